@@ -19,12 +19,17 @@ function(bacsim_add_library name)
   bacsim_set_warnings(bacsim_${name})
 endfunction()
 
-# bacsim_add_test(name src... LIBS lib...): one GoogleTest binary, its tests registered in CTest.
+# bacsim_add_test(name src... LIBS lib... [LABELS label...]): one GoogleTest binary, its tests
+# registered in CTest with the labels given (default `unit`: fast, no rendering, no long runs).
+# Labels in use: unit, e2e (whole pipelines, real MuJoCo/OSMesa/AprilTag/Ceres), slow.
 function(bacsim_add_test name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "LIBS;LABELS" ${ARGN})
+  if(NOT ARG_LABELS)
+    set(ARG_LABELS unit)
+  endif()
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE BACSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   bacsim_set_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${ARG_LABELS}")
 endfunction()

@@ -1,4 +1,4 @@
-// OSMesa off-screen rendering, the sequence of PLATFORM.md: context, MakeCurrent, mjr_makeContext,
+// OSMesa off-screen rendering, in the order MuJoCo needs it: context, MakeCurrent, mjr_makeContext,
 // mjr_setBuffer(mjFB_OFFSCREEN), mjv_updateScene, mjr_render, mjr_readPixels, bottom-up row flip.
 #include "bacsim/sim/render.h"
 

@@ -1,4 +1,4 @@
-// Property tests of the SO(3) maths over hard cases (STYLE.md): 0, 1e-9, 1e-5, pi - 1e-6, pi, random.
+// Property tests of the SO(3) maths over hard cases: 0, 1e-9, 1e-5, pi - 1e-6, pi, random.
 #include <gtest/gtest.h>
 
 #include <random>

@@ -11,5 +11,6 @@ set_tests_properties(results_report_fixture PROPERTIES FIXTURES_SETUP results_re
 add_test(NAME results_make_report
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_make_report.py
           ${BACSIM_REPORT_SCRIPT} ${_fixture_dir})
+set_tests_properties(results_report_fixture results_make_report PROPERTIES LABELS "unit")
 set_tests_properties(results_make_report PROPERTIES FIXTURES_REQUIRED results_report_dir
   TIMEOUT 300)

@@ -278,7 +278,7 @@ TEST_P(RenderedPose, KnownPosesYieldKnownBoardPose) {
   const double cases[][4] = {{0, 0, 0, 0.6},    {15, 0, 0, 0.6},  {0, -20, 0, 0.55},
                              {10, 12, 35, 0.6}, {-18, 8, -60, 0.5}, {5, -5, 90, 0.7}};
   // Joint: 0.05 deg, all six tags, 3 mm. Averaged per-tag AprilTag poses: 1 deg and 1 cm (a
-  // single tag flips by up to ~1 deg near fronto-parallel, PLATFORM.md), flipped tags rejected.
+  // single tag flips by up to ~1 deg near fronto-parallel: the two-solution ambiguity), flipped tags rejected.
   const bool joint = GetParam() == BoardSolver::kJoint;
   const double tol_deg = joint ? 0.05 : 1.0;
   const double tol_m = joint ? 0.003 : 0.01;

@@ -11,8 +11,8 @@
 // (mj_integratePos, the position update of mj_step: the rig is kinematic, so its dynamics, qacc
 // and gravity play no part). At each sample instant inside a step (the IMU sample, any camera
 // exposure) MuJoCo integrates up to it and mj_forward makes sensors, xmat and cam_xmat
-// consistent with qpos/qvel there (the PLATFORM.md pitfall of reading them after mj_step does not
-// arise). The gyro reading is exactly R_site^T cvel[0:3].
+// consistent with qpos/qvel there (after a plain mj_step those are still from the start of the step,
+// qpos/qvel from its end; that pitfall does not arise). The gyro reading is exactly R_site^T cvel[0:3].
 // Specific forces come from the Motion's analytic accelerations (MuJoCo's accelerometer would
 // see the kinematic drive's step changes in velocity, not the hand's motion).
 #pragma once

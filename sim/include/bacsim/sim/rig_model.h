@@ -29,7 +29,7 @@ struct ScreenModel {
   double height_m = 0.0;         // [m] screen face along y of {W} (TagBoard::height_m)
   std::string texture_png;       // absolute path of the board image; empty = plain white screen
   double thickness_m = 0.01;     // [m] box depth below z = 0
-  int offsamples = 0;            // off-screen MSAA samples (0: fastest, PLATFORM.md)
+  int offsamples = 0;            // off-screen MSAA samples (0: fastest; 4x MSAA costs 2-4x, same pose accuracy)
 };
 
 // MuJoCo's name of the gyro sensor on an IMU site.

@@ -1,5 +1,5 @@
-// Parameter sweeps (DESIGN.md: "sweeps over reference noise, the window p and the spread of error
-// sizes across axes turn this into a map of where BAC wins"): the cartesian product of a few
+// Parameter sweeps (reference noise, the window p and the size of the per-axis errors turn a
+// single verdict into a map of where BAC wins): the cartesian product of a few
 // scenario keys' values, one Monte Carlo experiment (RunExperiment) per point, and a table of
 // BAC's improvement over AVE per point.
 //
