@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.18)
 project(bacsim VERSION 0.1.0 LANGUAGES C CXX)
 
 # bacsim: simulation-based validation harness for multi-gyroscope orientation fusion.
-# fusion/ and noise/ build without MuJoCo or GL; BACSIM_WITH_SIM adds sim/ and experiments/.
+# fusion/, data/ and noise/ build without MuJoCo or GL; BACSIM_WITH_SIM adds sim/ and experiments/.
 option(BACSIM_WITH_SIM "Build the MuJoCo/OSMesa/AprilTag simulator and the experiment runner" ON)
 option(BACSIM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(BACSIM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
@@ -23,6 +23,7 @@ find_package(Ceres CONFIG REQUIRED)
 find_package(yaml-cpp CONFIG REQUIRED)
 
 add_subdirectory(fusion)
+add_subdirectory(data)
 add_subdirectory(noise)
 add_subdirectory(experiments/results)
 add_subdirectory(experiments/scenario)
@@ -49,7 +50,7 @@ if(BACSIM_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 
-# Exported package: find_package(bacsim) gives bacsim::fusion and bacsim::noise.
+# Exported package: find_package(bacsim) gives bacsim::fusion, bacsim::data and bacsim::noise.
 include(CMakePackageConfigHelpers)
 install(EXPORT bacsimTargets NAMESPACE bacsim:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bacsim)
 configure_package_config_file(cmake/bacsimConfig.cmake.in

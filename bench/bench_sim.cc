@@ -54,7 +54,7 @@ void BM_Track15s(benchmark::State& state) {
   const Motion motion = MakeMotion(MotionParams{}, rig.screen.distance_m, options.duration_s, 1);
   uint64_t track = 0;
   for (auto _ : state) {
-    Track tr = sim.Simulate(motion, options, 1, track++);
+    data::Track tr = sim.Simulate(motion, options, 1, track++);
     benchmark::DoNotOptimize(tr.w_meas.w.data());
   }
   const double steps = options.duration_s * options.imu_rate_hz * options.substeps;
@@ -79,7 +79,7 @@ void BM_SimulateTrack15s(benchmark::State& state) {
   const RigSpec rig = DefaultRigSpec();
   uint64_t track = 0;
   for (auto _ : state) {
-    Track tr = SimulateTrack(rig, MotionParams{}, SimOptions{}, 1, track++);
+    data::Track tr = SimulateTrack(rig, MotionParams{}, SimOptions{}, 1, track++);
     benchmark::DoNotOptimize(tr.w_meas.w.data());
   }
 }

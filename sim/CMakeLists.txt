@@ -1,5 +1,5 @@
 # bacsim::sim - MuJoCo rig, hand-held motion, IMU sampling, off-screen camera, AprilTag board
-# pose, time sync and the EuRoC/ASL dataset writer/reader. One source per line.
+# pose. Tracks and datasets are bacsim::data's. One source per line.
 bacsim_add_library(sim
   SOURCES
     src/mujoco_model.cc
@@ -7,8 +7,6 @@ bacsim_add_library(sim
     src/rig_model.cc
     src/motion.cc
     src/driver.cc
-    src/time_sync.cc
-    src/dataset.cc
     src/tag_board.cc
     src/render.cc
     src/camera.cc
@@ -16,6 +14,7 @@ bacsim_add_library(sim
     src/camera_reference.cc
   PUBLIC_DEPS
     bacsim::fusion
+    bacsim::data
     bacsim::noise
     Eigen3::Eigen
   PRIVATE_DEPS

@@ -1,5 +1,6 @@
 # One GoogleTest suite per module; sim and end-to-end suites only with BACSIM_WITH_SIM.
 add_subdirectory(fusion)
+add_subdirectory(data)
 add_subdirectory(package)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/noise/CMakeLists.txt)
   add_subdirectory(noise)

@@ -5,7 +5,8 @@
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/calibration_io.h"
 #include "bacsim/noise/imu_error_params.h"
-#include "bacsim/sim/dataset.h"
+#include "bacsim/data/dataset.h"
+#include "bacsim/data/references.h"
 #include "commands.h"
 
 namespace bacsim::cli {
@@ -36,12 +37,12 @@ void RegisterCalibrateCommand(CLI::App& app) {
   cmd->add_option("--rate-hold", a->rate_hold, "rate between samples")->capture_default_str()->check(CLI::IsMember({"linear", "zero_order"}));
   cmd->add_option("--threads", a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
   cmd->callback([a] {
-    const sim::Dataset data = sim::ReadDataset(a->dataset);
-    const sim::Track& t = data.track;
-    const double var = std::pow(a->ref_sigma_deg * M_PI / 180.0, 2);
-    std::vector<fusion::OrientationReference> refs;
-    for (int j = 0; j < t.NumFrames(); ++j)
-      if (t.ref_valid[j]) refs.push_back({t.t_cam_s[j] - data.camera.time_offset_s, t.R_w_m_ref[j], fusion::Mat3::Identity() * var});
+    const data::Dataset data = data::ReadDataset(a->dataset);
+    const data::Track& t = data.track;
+    data::ReferenceOptions ref_opt;
+    ref_opt.time_offset_s = data.camera.time_offset_s;
+    const std::vector<fusion::OrientationReference> refs =
+        data::TrackReferences(t, data::UniformFrameCovariance(t, a->ref_sigma_deg * M_PI / 180.0), ref_opt);
     const noise::ImuErrorParams preset = noise::Preset("mpu9150");
     fusion::ImuNoiseDensities d;
     d.noise_density = a->noise_density > 0 ? a->noise_density : preset.gyroscope_noise_density.maxCoeff();

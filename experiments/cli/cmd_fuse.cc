@@ -42,7 +42,7 @@ void RegisterFuseCommand(CLI::App& app) {
     std::stringstream ss(a->bac2);
     for (std::string item; std::getline(ss, item, ',');)
       if (!item.empty()) a->opt.stage_c.bac2_imus.push_back(std::stoi(item) - 1);
-    const sim::Dataset data = sim::ReadDataset(a->dataset);
+    const data::Dataset data = data::ReadDataset(a->dataset);
     const fusion::StageAResult calib = fusion::ReadCalibrationYaml(a->calib);
     const experiments::ScoredTrack r = experiments::FuseDataset(data, calib, a->opt);
     std::filesystem::create_directories(a->out);

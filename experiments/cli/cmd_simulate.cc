@@ -1,5 +1,5 @@
 // bacsim simulate SCENARIO --out DIR [--tracks N] [--seed S] [--frames] [--calibration]
-// Writes simulated tracks of a scenario as EuRoC/ASL datasets (sim/dataset.h), one folder per
+// Writes simulated tracks of a scenario as EuRoC/ASL datasets (data/dataset.h), one folder per
 // track, with the truth beside the measurements.
 #include <chrono>
 #include <cstdio>
@@ -10,10 +10,10 @@
 #include "bacsim/experiments/runner.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/sim/camera_reference.h"
-#include "bacsim/sim/dataset.h"
+#include "bacsim/data/dataset.h"
 #include "bacsim/sim/driver.h"
 #include "bacsim/sim/tag_board.h"
-#include "bacsim/sim/time_sync.h"
+#include "bacsim/data/time_sync.h"
 #include "commands.h"
 
 namespace bacsim::cli {
@@ -39,7 +39,7 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
                      sim::RigSimulator* simulator, sim::CameraReference* camera,
                      const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                      bool frames, const fs::path& dir) {
-  sim::PrepareDatasetDir(dir.string(), frames);
+  data::PrepareDatasetDir(dir.string(), frames);
   sim::SimOptions opt;
   opt.duration_s = duration_s;
   opt.imu_rate_hz = sc.imu_rate_hz;
@@ -52,7 +52,7 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
     hook = [&](const sim::CameraFrame& f) {
       sim::CameraReading r;
       const auto pose = camera->Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
-      if (frames) camera->WriteFramePng(sim::FramePath(dir.string(), f.t_stamp_s));
+      if (frames) camera->WriteFramePng(data::FramePath(dir.string(), f.t_stamp_s));
       if (pose) {
         r.valid = true;
         r.R_w_m = pose->R_w_m;
@@ -61,22 +61,22 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
     };
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const sim::Track track = simulator->Simulate(motion, opt, sc.seed, track_id, hook);
+  const data::Track track = simulator->Simulate(motion, opt, sc.seed, track_id, hook);
   const double sim_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  sim::DatasetWriteOptions w;
+  data::DatasetWriteOptions w;
   w.imu_rate_hz = sc.imu_rate_hz;
   w.seed = sc.seed;
   w.frames = frames;
-  sim::WriteDataset(dir.string(), track, rig, w);
+  data::WriteDataset(dir.string(), track, sim::DatasetRigOf(rig), w);
 
   int valid = 0;
   for (bool v : track.ref_valid) valid += v ? 1 : 0;
   char line[256];
   std::string sync = "time offset not estimated";
   try {
-    const sim::TimeOffsetEstimate est =
-        sim::EstimateTimeOffset(track.t_cam_s, track.R_w_m_ref, track.ref_valid, track.w_meas);
+    const data::TimeOffsetEstimate est =
+        data::EstimateTimeOffset(track.t_cam_s, track.R_w_m_ref, track.ref_valid, track.w_meas);
     std::snprintf(line, sizeof(line), "time offset %+.2f ms (true %+.2f ms)", 1e3 * est.offset_s,
                   1e3 * track.time_offset_s);
     sync = line;
@@ -117,7 +117,7 @@ void RegisterSimulateCommand(CLI::App& app) {
                                   sc.source_file + ")");
     }
     const fs::path out(args->out);
-    sim::PrepareOutputDir(out.string());
+    data::PrepareOutputDir(out.string());
     experiments::WriteResolvedScenario(sc, (out / "scenario.resolved.yaml").string());
 
     const sim::RigSpec rig = experiments::RigOf(sc);

@@ -5,7 +5,7 @@ bacsim_add_library(results
     src/stats.cc
     src/summary.cc
     src/results_io.cc
-    src/text_io.cc)
+  PUBLIC_DEPS bacsim::data)
 
 # The report generator needs Debian's python3 with numpy and matplotlib; a python3 first on PATH
 # (pyenv, venv) may lack them, so take the first candidate that imports both.

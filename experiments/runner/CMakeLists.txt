@@ -5,7 +5,7 @@ bacsim_add_library(runner
     src/fuse.cc
     src/runner.cc
     src/sweep.cc
-  PUBLIC_DEPS bacsim::fusion bacsim::results bacsim::scenario bacsim::sim Eigen3::Eigen)
+  PUBLIC_DEPS bacsim::fusion bacsim::data bacsim::results bacsim::scenario bacsim::sim Eigen3::Eigen)
 target_include_directories(bacsim_runner PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/experiments/include>)
 target_compile_definitions(bacsim_runner PRIVATE

@@ -82,7 +82,7 @@ const mjData* RigSimulator::StateAt(double t_s) {
   return d;
 }
 
-Track RigSimulator::Simulate(const Motion& motion, const SimOptions& options, uint64_t base_seed,
+data::Track RigSimulator::Simulate(const Motion& motion, const SimOptions& options, uint64_t base_seed,
                              uint64_t track_index, const CameraHook& hook) {
   if (!(options.duration_s > 0.0) || !std::isfinite(options.duration_s)) {
     throw std::invalid_argument("simulate: duration_s must be > 0");
@@ -104,7 +104,7 @@ Track RigSimulator::Simulate(const Motion& motion, const SimOptions& options, ui
   const int j_first = std::max(0, static_cast<int>(std::ceil(offset * cam_rate - 1e-9)));
   const int j_last = static_cast<int>(std::floor((t_last + offset) * cam_rate + 1e-9));
 
-  Track tr;
+  data::Track tr;
   tr.time_offset_s = offset;
   for (const ImuSpec& imu : rig_.imus) {
     tr.imu_names.push_back(imu.name);
@@ -253,7 +253,7 @@ Track RigSimulator::Simulate(const Motion& motion, const SimOptions& options, ui
   return tr;
 }
 
-Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options,
+data::Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options,
                     uint64_t base_seed, uint64_t track) {
   RigSimulator sim(rig);
   const Motion mo = MakeMotion(motion, rig.screen.distance_m, options.duration_s,

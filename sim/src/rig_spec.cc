@@ -73,4 +73,30 @@ void ValidateRigSpec(const RigSpec& rig) {
   }
 }
 
+data::DatasetRig DatasetRigOf(const RigSpec& rig) {
+  data::DatasetRig out;
+  for (const ImuSpec& imu : rig.imus) {
+    data::DatasetImu d;
+    d.name = imu.name;
+    d.R_m_i = imu.R_m_i;
+    d.C0 = imu.errors.C;
+    d.position_m = imu.position_m;
+    out.imus.push_back(d);
+  }
+  const CameraParams& c = rig.camera;
+  const double f = 0.5 * c.height_px / std::tan(0.5 * c.fovy_deg * M_PI / 180.0);
+  data::DatasetCamera& cam = out.camera;
+  cam.width_px = c.width_px;
+  cam.height_px = c.height_px;
+  cam.fovy_deg = c.fovy_deg;
+  cam.fx_px = f;
+  cam.fy_px = f;
+  cam.cx_px = 0.5 * c.width_px;
+  cam.cy_px = 0.5 * c.height_px;
+  cam.rate_hz = c.rate_hz;
+  cam.time_offset_s = c.time_offset_s;
+  cam.pixel_noise_sigma = c.pixel_noise_sigma;
+  return out;
+}
+
 }  // namespace bacsim::sim

@@ -1,6 +1,7 @@
 // Stage A end to end: the simulator's calibration track, rendered and measured by the AprilTag
 // camera pipeline, calibrated by Ceres; the recovered C_i and R_m_i are compared with the truth.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -28,7 +29,7 @@ TEST(CalibrationEndToEnd, RenderedCameraRecoversMountingAndScale) {
   s.protocol.aided_s = 2.0;
   s.protocol.open_loop_s = 0.5;
   s.protocol.calibration_s = 30.0;
-  const fs::path out = fs::temp_directory_path() / "bacsim_test_calibration_e2e";
+  const fs::path out = fs::temp_directory_path() / ("bacsim_test_calibration_e2e_" + std::to_string(::getpid()));
   fs::remove_all(out);
   be::RunOptions o;
   o.out_dir = out.string();

@@ -1,6 +1,7 @@
 // End-to-end runs of the experiment runner through the real MuJoCo, OSMesa, AprilTag and Ceres
 // path, on short tracks: outputs, determinism across thread counts, resume, bad output folders.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -8,7 +9,7 @@
 #include <sstream>
 
 #include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 #include "bacsim/experiments/scenario.h"
 
 namespace be = bacsim::experiments;
@@ -25,10 +26,10 @@ be::Scenario ShortPaper() {
   return s;
 }
 
-std::string Slurp(const fs::path& p) { return be::ReadTextFile(p.string()); }
+std::string Slurp(const fs::path& p) { return bacsim::data::ReadTextFile(p.string()); }
 
 fs::path FreshDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("bacsim_test_runner_" + name);
+  const fs::path d = fs::temp_directory_path() / ("bacsim_test_runner_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(d);
   return d;
 }

@@ -2,6 +2,7 @@
 // systematic_scale factor, and an end-to-end sweep on the synthetic reference (real simulator,
 // real stage B/C) that is the same whatever the thread count and resumes.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <functional>
@@ -11,17 +12,17 @@
 
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/experiments/sweep.h"
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 
 namespace be = bacsim::experiments;
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string Slurp(const fs::path& p) { return be::ReadTextFile(p.string()); }
+std::string Slurp(const fs::path& p) { return bacsim::data::ReadTextFile(p.string()); }
 
 fs::path FreshDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("bacsim_test_sweep_" + name);
+  const fs::path d = fs::temp_directory_path() / ("bacsim_test_sweep_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(d);
   return d;
 }

@@ -1,5 +1,6 @@
 // Camera pipeline: tag texture, OSMesa render, pixel noise, AprilTag board pose.
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <mujoco/mujoco.h>
 
 #include <cmath>
@@ -24,7 +25,7 @@ using fusion::Vec3;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 std::string TempDir() {
-  const auto dir = std::filesystem::temp_directory_path() / "bacsim_test_camera";
+  const auto dir = std::filesystem::temp_directory_path() / ("bacsim_test_camera_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   return dir.string();
 }

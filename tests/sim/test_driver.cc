@@ -18,7 +18,7 @@ constexpr double kDeg = M_PI / 180.0;
 
 // Max over IMUs and samples of |Log(R_mujoco^T R_integrated)|, integrating each IMU's true rate
 // rotated into {M} by R_m_i (eq. 11) from the true initial orientation.
-double MaxIntegrationError(const Track& tr) {
+double MaxIntegrationError(const data::Track& tr) {
   double worst = 0.0;
   for (int i = 0; i < tr.NumImus(); ++i) {
     std::vector<fusion::Vec3> w_m;
@@ -35,7 +35,7 @@ double MaxIntegrationError(const Track& tr) {
 
 class DriverTest : public MujocoTest {
  protected:
-  Track Run(double imu_rate_hz, int substeps, double duration_s = 15.0, uint64_t seed = 5,
+  data::Track Run(double imu_rate_hz, int substeps, double duration_s = 15.0, uint64_t seed = 5,
             const CameraHook& hook = {}) {
     RigSimulator sim(rig_);
     Watch(sim.mujoco().data());
@@ -44,7 +44,7 @@ class DriverTest : public MujocoTest {
     o.duration_s = duration_s;
     o.imu_rate_hz = imu_rate_hz;
     o.substeps = substeps;
-    Track tr = sim.Simulate(mo, o, seed, 0, hook);
+    data::Track tr = sim.Simulate(mo, o, seed, 0, hook);
     // Test the warning counters before the simulator (and its mjData) goes away.
     for (int i = 0; i < mjNWARNING; ++i) EXPECT_EQ(sim.mujoco().data()->warning[i].number, 0);
     last_motion_error_ = 0.0;
@@ -66,10 +66,10 @@ class DriverTest : public MujocoTest {
 };
 
 TEST_F(DriverTest, IdealGyroIntegrationReproducesMujocoOrientation) {
-  const Track coarse = Run(342.0, 4);
+  const data::Track coarse = Run(342.0, 4);
   // MuJoCo's pose is the Motion's at step ends; samples sit mid-step, O(h^2) off the curve.
   EXPECT_LT(last_motion_error_, 1e-5);
-  const Track fine = Run(684.0, 4);
+  const data::Track fine = Run(684.0, 4);
   const double e_coarse = MaxIntegrationError(coarse);
   const double e_fine = MaxIntegrationError(fine);
   // Rates held constant over a sample period (eq. 9): first-order in the period.
@@ -80,7 +80,7 @@ TEST_F(DriverTest, IdealGyroIntegrationReproducesMujocoOrientation) {
 }
 
 TEST_F(DriverTest, AllImusSeeOneRigidBodyRate) {
-  const Track tr = Run(342.0, 4, 3.0);
+  const data::Track tr = Run(342.0, 4, 3.0);
   ASSERT_EQ(tr.NumImus(), 3);
   for (int k = 0; k < tr.NumImuSamples(); ++k) {
     const fusion::Vec3 w0 = tr.calib_true[0].R_m_i * tr.w_true.Rate(0, k);
@@ -111,7 +111,7 @@ TEST_F(DriverTest, AllImusSeeOneRigidBodyRate) {
 
 TEST_F(DriverTest, ClockAndCameraOffset) {
   rig_.camera.time_offset_s = 0.0073;
-  const Track tr = Run(342.0, 4, 5.0);
+  const data::Track tr = Run(342.0, 4, 5.0);
   EXPECT_EQ(tr.NumImuSamples(), 5 * 342 + 1);
   EXPECT_NEAR(tr.t_imu_s[1], 1.0 / 342.0, 1e-15);
   EXPECT_LT(last_motion_error_, 1e-5);  // exposures are hit, to the secant path's O(h^2)
@@ -129,9 +129,9 @@ TEST_F(DriverTest, NoiseModelsAreAppliedAndSeeded) {
     imu.errors.gyroscope_noise_density = fusion::Vec3::Constant(1e-3);
     imu.errors.gyroscope_bias = fusion::Vec3(0.01, -0.02, 0.005);
   }
-  const Track a = Run(342.0, 4, 10.0, 9);
-  const Track b = Run(342.0, 4, 10.0, 9);
-  const Track c = Run(342.0, 4, 10.0, 10);
+  const data::Track a = Run(342.0, 4, 10.0, 9);
+  const data::Track b = Run(342.0, 4, 10.0, 9);
+  const data::Track c = Run(342.0, 4, 10.0, 10);
   EXPECT_EQ((a.w_meas.w - b.w_meas.w).norm(), 0.0);
   EXPECT_GT((a.w_meas.w - c.w_meas.w).norm(), 1e-3);
   // w_meas = C^-1 (w + b + n) with C = I: residual mean = bias, std = N sqrt(rate).
@@ -162,14 +162,14 @@ TEST_F(DriverTest, HookSeesTheStateAtTheExposure) {
     r.R_w_m = f.R_w_m;
     return r;
   };
-  const Track tr = Run(342.0, 4, 2.0, 5, hook);
+  const data::Track tr = Run(342.0, 4, 2.0, 5, hook);
   EXPECT_EQ(calls, tr.NumFrames());
   for (int j = 0; j < tr.NumFrames(); ++j) EXPECT_EQ(tr.ref_valid[j], j % 3 != 0);
 }
 
 TEST_F(DriverTest, SyntheticReferenceNoise) {
   rig_.camera.synthetic_noise_deg = 0.05;
-  const Track tr = Run(342.0, 4, 15.0);
+  const data::Track tr = Run(342.0, 4, 15.0);
   double ss = 0.0;
   for (int j = 0; j < tr.NumFrames(); ++j) {
     ASSERT_TRUE(tr.ref_valid[j]);

@@ -13,12 +13,17 @@
 #include <system_error>
 
 #include "bacsim/experiments/results.h"
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 
 namespace bacsim::experiments {
 namespace {
 
 namespace fs = std::filesystem;
+using data::Fnv1a64;
+using data::Hex64;
+using data::JsonString;
+using data::ReadTextFile;
+using data::WriteAtomically;
 
 const char* const kAxisNames[3] = {"x", "y", "z"};
 const char* const kTracksHeader = "track,method,horizon_s,angle_rad";

@@ -4,6 +4,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bacsim/data/references.h"
+
 namespace bacsim::experiments {
 
 const std::vector<double>& TestHorizons() {
@@ -11,7 +13,7 @@ const std::vector<double>& TestHorizons() {
   return h;
 }
 
-ScoredTrack ScoreTrack(const sim::Track& t, const std::vector<fusion::OrientationReference>& refs,
+ScoredTrack ScoreTrack(const data::Track& t, const std::vector<fusion::OrientationReference>& refs,
                        const std::vector<fusion::GyroCalibration>& calibs,
                        const std::vector<fusion::ImuNoiseDensities>& densities, StageCOptions options,
                        double aided_end_s, double open_loop_s, int track_index,
@@ -80,25 +82,23 @@ ScoredTrack ScoreTrack(const sim::Track& t, const std::vector<fusion::Orientatio
   return r;
 }
 
-ScoredTrack FuseDataset(const sim::Dataset& data, const fusion::StageAResult& calib, const FuseOptions& options) {
-  const sim::Track& t = data.track;
+ScoredTrack FuseDataset(const data::Dataset& data, const fusion::StageAResult& calib, const FuseOptions& options) {
+  const data::Track& t = data.track;
   if (t.NumImuSamples() < 2) throw std::invalid_argument("fuse: the dataset has fewer than 2 IMU samples");
   const double t0 = t.t_imu_s.front();
   const double t_aided_end = t0 + options.aided_s;
-  const double var = std::pow(options.ref_sigma_deg * M_PI / 180.0, 2);
   if (options.score_against != "truth" && options.score_against != "camera")
     throw std::invalid_argument("fuse: score_against '" + options.score_against + "' is not truth or camera");
   const bool camera = options.score_against == "camera";
   if (camera && !(data.camera.rate_hz > 0.0))
     throw std::invalid_argument("fuse: score_against camera needs the camera rate (dataset.yaml cam0.rate_hz > 0)");
-  std::vector<fusion::OrientationReference> refs, score_frames;
-  for (int j = 0; j < t.NumFrames(); ++j) {
-    const double t_imu = t.t_cam_s[j] - data.camera.time_offset_s;
-    if (!t.ref_valid[j] || t_imu < t0) continue;
-    const fusion::OrientationReference ref{t_imu, t.R_w_m_ref[j], fusion::Mat3::Identity() * var};
-    if (t_imu <= t_aided_end) refs.push_back(ref);
-    if (camera) score_frames.push_back(ref);
-  }
+  const std::vector<fusion::Mat3> cov = data::UniformFrameCovariance(t, options.ref_sigma_deg * M_PI / 180.0);
+  data::ReferenceOptions ref_opt;
+  ref_opt.time_offset_s = data.camera.time_offset_s;
+  std::vector<fusion::OrientationReference> score_frames;
+  if (camera) score_frames = data::TrackReferences(t, cov, ref_opt);
+  ref_opt.until_s = t_aided_end;
+  const std::vector<fusion::OrientationReference> refs = data::TrackReferences(t, cov, ref_opt);
   std::vector<fusion::ImuNoiseDensities> densities;
   for (const auto& imu : calib.imus) densities.push_back(imu.noise);
   if (densities.empty()) densities.assign(calib.calibs.size(), fusion::ImuNoiseDensities{});

@@ -14,9 +14,11 @@
 #include <stdexcept>
 #include <thread>
 
+#include "bacsim/data/references.h"
+#include "bacsim/data/text_io.h"
+#include "bacsim/data/time_sync.h"
 #include "bacsim/experiments/fuse.h"
 #include "bacsim/experiments/results.h"
-#include "bacsim/experiments/text_io.h"
 #include "bacsim/experiments/stage_c.h"
 #include "bacsim/fusion/calibration_io.h"
 #include "bacsim/noise/seed.h"
@@ -24,10 +26,13 @@
 #include "bacsim/sim/driver.h"
 #include "bacsim/sim/motion.h"
 #include "bacsim/sim/tag_board.h"
-#include "bacsim/sim/time_sync.h"
 
 namespace bacsim::experiments {
 namespace fs = std::filesystem;
+using data::Fnv1a64;
+using data::Hex64;
+using data::ReadTextFile;
+using data::WriteAtomically;
 
 namespace {
 
@@ -97,7 +102,7 @@ class Worker {
   // Simulates a track of duration_s; the camera measures the frames exposed up to
   // reference_until_s whose index satisfies `wanted`. Returns the track with R_w_m_ref/ref_valid
   // filled and the references' covariances in *cov.
-  sim::Track Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
+  data::Track Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                       double reference_until_s, const std::function<bool(int)>& wanted,
                       std::vector<fusion::Mat3>* cov) {
     sim::SimOptions opt;
@@ -109,7 +114,7 @@ class Worker {
     cov->clear();
     const double synth_var = std::pow(config_.camera.synthetic_noise_deg * M_PI / 180.0, 2);
     if (!camera_) {
-      sim::Track t = sim_.Simulate(motion, opt, config_.seed, track_id);
+      data::Track t = sim_.Simulate(motion, opt, config_.seed, track_id);
       cov->assign(t.NumFrames(), fusion::Mat3::Identity() * synth_var);
       return t;
     }
@@ -126,7 +131,7 @@ class Worker {
       covs[f.index] = pose->cov_rot;
       return r;
     };
-    sim::Track t = sim_.Simulate(motion, opt, config_.seed, track_id, hook);
+    data::Track t = sim_.Simulate(motion, opt, config_.seed, track_id, hook);
     covs.resize(t.NumFrames(), fusion::Mat3::Zero());
     *cov = std::move(covs);
     return t;
@@ -140,21 +145,15 @@ class Worker {
   std::unique_ptr<sim::CameraReference> camera_;
 };
 
-// References for the fusion core from a track's camera frames up to until_s (IMU clock).
-std::vector<fusion::OrientationReference> ReferencesOf(const sim::Track& t, const std::vector<fusion::Mat3>& cov,
+// References for the fusion core from a track's camera frames up to until_s (IMU clock), the
+// covariance floored: a reference is never better than 1e-4 rad per axis.
+std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, const std::vector<fusion::Mat3>& cov,
                                                        double time_offset_est_s, double until_s) {
-  std::vector<fusion::OrientationReference> refs;
-  for (int j = 0; j < t.NumFrames(); ++j) {
-    const double t_imu = t.t_cam_s[j] - time_offset_est_s;
-    if (!t.ref_valid[j] || t_imu > until_s + 1e-9 || t_imu < t.t_imu_s.front()) continue;
-    fusion::OrientationReference r;
-    r.t_s = t_imu;
-    r.R_w_m = t.R_w_m_ref[j];
-    // Floor the covariance: a reference is never better than 1e-4 rad per axis.
-    r.cov = cov[j] + fusion::Mat3::Identity() * 1e-8;
-    refs.push_back(r);
-  }
-  return refs;
+  data::ReferenceOptions o;
+  o.time_offset_s = time_offset_est_s;
+  o.until_s = until_s;
+  o.cov_floor_rad2 = 1e-8;
+  return data::TrackReferences(t, cov, o);
 }
 
 std::vector<int> Bac2Imus(const std::string& spec, int n) {
@@ -312,7 +311,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   const fs::path offset_file = out / "time_offset_s.txt";
   std::map<std::string, std::string> metadata;
   // The camera-IMU time offset the references are stamped with: estimated on the calibration
-  // track by cross-correlating angular speeds (sim/time_sync.h), as a real rig would; the true
+  // track by cross-correlating angular speeds (data/time_sync.h), as a real rig would; the true
   // one when stage A is skipped.
   double offset_s = config.camera.time_offset_s;
   if (p.stage_a == "truth") {
@@ -325,7 +324,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   } else {
     const auto t0 = Clock::now();
     progress.Message("stage A: simulating and rendering the " + std::to_string(p.calibration_s) + " s calibration track");
-    std::vector<sim::Track> parts(threads);
+    std::vector<data::Track> parts(threads);
     std::vector<std::vector<fusion::Mat3>> covs(threads);
     std::vector<std::string> errors(threads);
     std::vector<std::thread> pool;
@@ -342,7 +341,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
     for (auto& t : pool) t.join();
     for (const auto& e : errors)
       if (!e.empty()) throw std::runtime_error("stage A calibration track: " + e);
-    sim::Track calib_track = parts[0];
+    data::Track calib_track = parts[0];
     std::vector<fusion::Mat3> calib_cov = covs[0];
     for (int j = 0; j < calib_track.NumFrames(); ++j) {
       const int w = j % threads;
@@ -352,7 +351,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
     }
     const auto t1 = Clock::now();
     result.timings_s["stage_a_simulate_render"] = Seconds(t0, t1);
-    offset_s = sim::EstimateTimeOffset(calib_track.t_cam_s, calib_track.R_w_m_ref, calib_track.ref_valid,
+    offset_s = data::EstimateTimeOffset(calib_track.t_cam_s, calib_track.R_w_m_ref, calib_track.ref_valid,
                                        calib_track.w_meas)
                    .offset_s;
     {
@@ -428,7 +427,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
             std::vector<fusion::Mat3> cov;
             // Scored against the camera (section VI): the open loop's frames are measured too.
             const double duration_s = p.aided_s + p.open_loop_s + kTrackMargin_s;
-            const sim::Track t = worker.Simulate(config.motion, duration_s, static_cast<uint64_t>(k),
+            const data::Track t = worker.Simulate(config.motion, duration_s, static_cast<uint64_t>(k),
                                                  score_camera ? duration_s : p.aided_s, [](int) { return true; }, &cov);
             const auto a1 = Clock::now();
             const auto refs = ReferencesOf(t, cov, offset_s, p.aided_s);

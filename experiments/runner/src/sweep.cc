@@ -1,5 +1,5 @@
 #include "bacsim/experiments/sweep.h"
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -18,6 +18,11 @@
 
 namespace bacsim::experiments {
 namespace fs = std::filesystem;
+using data::Fnv1a64;
+using data::Hex64;
+using data::JsonString;
+using data::ReadTextFile;
+using data::WriteAtomically;
 
 namespace {
 

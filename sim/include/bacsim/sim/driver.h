@@ -26,7 +26,7 @@
 #include "bacsim/sim/mujoco_model.h"
 #include "bacsim/sim/rig_model.h"
 #include "bacsim/sim/rig_spec.h"
-#include "bacsim/sim/track.h"
+#include "bacsim/data/track.h"
 
 namespace bacsim::sim {
 
@@ -68,7 +68,7 @@ class RigSimulator {
   // Simulates one track. IMU k's noise is seeded with noise::SeedStream{base_seed, track, k}.
   // Without a hook the reference is synthetic: truth * Exp(n), n ~ N(0, synthetic_noise_deg^2)
   // per axis of {M}, every frame valid. Throws std::invalid_argument on bad options.
-  Track Simulate(const Motion& motion, const SimOptions& options, uint64_t base_seed,
+  data::Track Simulate(const Motion& motion, const SimOptions& options, uint64_t base_seed,
                  uint64_t track, const CameraHook& hook = {});
 
   // A scratch mjData (not the simulation's) set to the Motion's pose and rate at t_s, forwarded:
@@ -93,7 +93,7 @@ inline constexpr uint64_t kReferenceStream = 0x726566ULL;        // "ref"
 
 // One call: builds the rig, the Motion (MakeMotion seeded by TrackStreamSeed(.., kMotionStream))
 // and simulates it with the synthetic reference.
-Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options,
+data::Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options,
                     uint64_t base_seed, uint64_t track);
 
 }  // namespace bacsim::sim

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "bacsim/data/dataset.h"
 #include "bacsim/noise/imu_error_params.h"
 #include "bacsim/sim/params.h"
 
@@ -36,5 +37,9 @@ RigSpec DefaultRigSpec();
 // a name is empty, repeated or not a valid MJCF name, or a value is not finite; and when the
 // camera parameters are out of range (rate, resolution, fovy).
 void ValidateRigSpec(const RigSpec& rig);
+
+// What a dataset records of the rig: names, mountings, nominal C0, positions, and the pinhole
+// intrinsics of the camera, f = (H/2) / tan(fovy/2), principal point at the image centre.
+data::DatasetRig DatasetRigOf(const RigSpec& rig);
 
 }  // namespace bacsim::sim

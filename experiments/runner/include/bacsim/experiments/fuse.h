@@ -1,5 +1,5 @@
 // Stages B and C on one track: what every Monte Carlo track runs after simulation, and what
-// `bacsim fuse` runs on a dataset folder (EuRoC layout, sim/dataset.h) with a stage-A calibration.
+// `bacsim fuse` runs on a dataset folder (EuRoC layout, data/dataset.h) with a stage-A calibration.
 #pragma once
 
 #include <string>
@@ -8,7 +8,7 @@
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/stage_c.h"
 #include "bacsim/fusion/calibration.h"
-#include "bacsim/sim/dataset.h"
+#include "bacsim/data/dataset.h"
 
 namespace bacsim::experiments {
 
@@ -27,7 +27,7 @@ struct ScoredTrack {
 // camera's valid frames, IMU clock, ascending, e.g. the whole track's; those before the open loop
 // are ignored) it starts from the last reference itself, as a real experiment must, and is scored
 // against the frames by RunStageC's nearest-frame rule; `frame_period_s` is the camera's period.
-ScoredTrack ScoreTrack(const sim::Track& track, const std::vector<fusion::OrientationReference>& refs,
+ScoredTrack ScoreTrack(const data::Track& track, const std::vector<fusion::OrientationReference>& refs,
                        const std::vector<fusion::GyroCalibration>& calibs,
                        const std::vector<fusion::ImuNoiseDensities>& densities, StageCOptions options,
                        double aided_end_s, double open_loop_s, int track_index,
@@ -48,6 +48,6 @@ struct FuseOptions {
 // Throws std::invalid_argument when the calibration and the dataset disagree (IMU count), the
 // aided part holds too few valid references, the open loop is shorter than one horizon step, or
 // (score_against camera) a horizon has no valid camera pose within one frame period.
-ScoredTrack FuseDataset(const sim::Dataset& data, const fusion::StageAResult& calib, const FuseOptions& options);
+ScoredTrack FuseDataset(const data::Dataset& data, const fusion::StageAResult& calib, const FuseOptions& options);
 
 }  // namespace bacsim::experiments

@@ -15,7 +15,7 @@
 
 #include "bacsim/fusion/integration.h"
 
-namespace bacsim::sim {
+namespace bacsim::data {
 
 struct TimeOffsetOptions {
   double max_offset_s = 0.1;  // [s] search range +-max_offset_s
@@ -36,4 +36,4 @@ TimeOffsetEstimate EstimateTimeOffset(const std::vector<double>& t_cam_s,
                                       const fusion::MultiImuSeries& gyro,
                                       const TimeOffsetOptions& options = {});
 
-}  // namespace bacsim::sim
+}  // namespace bacsim::data

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-namespace bacsim::experiments {
+namespace bacsim::data {
 
 // Writes `text` to path via a temporary file in the same folder and an atomic rename; creates the
 // folder. Throws std::runtime_error naming the file.
@@ -22,4 +22,4 @@ std::string JsonString(const std::string& s);
 uint64_t Fnv1a64(const std::string& s);
 std::string Hex64(uint64_t v);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::data

@@ -9,7 +9,7 @@
 #include "bacsim/fusion/gyro_model.h"
 #include "bacsim/fusion/integration.h"
 
-namespace bacsim::sim {
+namespace bacsim::data {
 
 struct Track {
   std::vector<std::string> imu_names;      // one per IMU, the order of the 3N rows below
@@ -44,4 +44,4 @@ struct Track {
 // Throws std::invalid_argument naming `who` and the field whose size disagrees with the others.
 void ValidateTrack(const Track& track, const std::string& who);
 
-}  // namespace bacsim::sim
+}  // namespace bacsim::data

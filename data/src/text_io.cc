@@ -1,4 +1,4 @@
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 
 #include <cstdio>
 #include <filesystem>
@@ -6,7 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace bacsim::experiments {
+namespace bacsim::data {
 namespace fs = std::filesystem;
 
 void WriteAtomically(const std::string& path, const std::string& text) {
@@ -77,4 +77,4 @@ std::string Hex64(uint64_t v) {
   return buf;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::data

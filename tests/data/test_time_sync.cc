@@ -3,20 +3,20 @@
 
 #include <cstdio>
 
-#include "bacsim/sim/driver.h"
-#include "bacsim/sim/time_sync.h"
+#include "bacsim/data/time_sync.h"
+#include "synthetic_track.h"
 
-namespace bacsim::sim {
+namespace bacsim::data {
 namespace {
 
-Track NoisyTrack(double offset_s, uint64_t track) {
-  RigSpec rig = DefaultRigSpec();
-  rig.camera.time_offset_s = offset_s;
-  rig.camera.synthetic_noise_deg = 0.05;  // camera-like reference noise per axis
-  for (ImuSpec& imu : rig.imus) imu.errors = noise::Preset("mpu9150");
-  SimOptions o;
+// 15 s of hand-held-like motion, camera-like reference noise (0.05 deg per axis).
+Track NoisyTrack(double offset_s, uint32_t track) {
+  testing::SyntheticTrackOptions o;
   o.duration_s = 15.0;
-  return SimulateTrack(rig, MotionParams{}, o, 2024, track);
+  o.time_offset_s = offset_s;
+  o.ref_sigma_deg = 0.05;
+  o.seed = 2024 + track;
+  return testing::SyntheticTrack(o);
 }
 
 TEST(TimeSync, RecoversKnownOffsetsWithinOneMillisecond) {
@@ -52,4 +52,4 @@ TEST(TimeSync, SkipsInvalidFramesAndRejectsBadInput) {
 }
 
 }  // namespace
-}  // namespace bacsim::sim
+}  // namespace bacsim::data

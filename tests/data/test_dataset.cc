@@ -8,10 +8,10 @@
 #include <unistd.h>
 
 #include "bacsim/fusion/so3.h"
-#include "bacsim/sim/dataset.h"
-#include "bacsim/sim/driver.h"
+#include "bacsim/data/dataset.h"
+#include "synthetic_track.h"
 
-namespace bacsim::sim {
+namespace bacsim::data {
 namespace {
 
 namespace fs = std::filesystem;
@@ -23,12 +23,28 @@ class DatasetTest : public ::testing::Test {
            ("bacsim_dataset_" + std::to_string(::getpid()) + "_" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
-    rig_ = DefaultRigSpec();
-    rig_.camera.time_offset_s = 0.004;
-    for (ImuSpec& imu : rig_.imus) imu.errors = noise::Preset("mpu9150");
-    SimOptions o;
+    testing::SyntheticTrackOptions o;
     o.duration_s = 2.0;
-    track_ = SimulateTrack(rig_, MotionParams{}, o, 3, 1);
+    o.time_offset_s = 0.004;
+    o.seed = 3;
+    track_ = testing::SyntheticTrack(o);
+    for (int i = 0; i < track_.NumImus(); ++i) {
+      DatasetImu imu;
+      imu.name = track_.imu_names[i];
+      imu.R_m_i = track_.calib_true[i].R_m_i;
+      imu.C0 = track_.calib_true[i].C;
+      imu.position_m = Eigen::Vector3d(0.01 * i, -0.02, 0.003 * i);
+      rig_.imus.push_back(imu);
+    }
+    DatasetCamera& c = rig_.camera;
+    c.width_px = 640;
+    c.height_px = 480;
+    c.fovy_deg = 42.5;
+    c.fx_px = c.fy_px = 0.5 * 480 / std::tan(0.5 * 42.5 * M_PI / 180.0);
+    c.cx_px = 320;
+    c.cy_px = 240;
+    c.rate_hz = 30;
+    c.time_offset_s = 0.004;
     for (size_t j = 0; j < track_.ref_valid.size(); j += 5) {
       track_.ref_valid[j] = false;
       track_.R_w_m_ref[j] = Eigen::Matrix3d::Identity();
@@ -61,7 +77,7 @@ class DatasetTest : public ::testing::Test {
   }
 
   fs::path dir_;
-  RigSpec rig_;
+  DatasetRig rig_;
   Track track_;
 };
 
@@ -183,5 +199,26 @@ TEST_F(DatasetTest, UnwritableOutputFolder) {
   fs::permissions(ro, fs::perms::owner_all);
 }
 
+TEST_F(DatasetTest, RigThatDisagreesWithTheTrackIsNamed) {
+  DatasetRig fewer = rig_;
+  fewer.imus.pop_back();
+  try {
+    WriteDataset((dir_ / "fewer").string(), track_, fewer, {});
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("rig has 2 IMUs, track 3"), std::string::npos) << e.what();
+  }
+  DatasetRig renamed = rig_;
+  renamed.imus[1].name = "other";
+  try {
+    WriteDataset((dir_ / "renamed").string(), track_, renamed, {});
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("rig IMU 1 is 'other', track IMU '" + track_.imu_names[1] + "'"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
-}  // namespace bacsim::sim
+}  // namespace bacsim::data

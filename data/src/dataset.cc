@@ -1,4 +1,4 @@
-#include "bacsim/sim/dataset.h"
+#include "bacsim/data/dataset.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -14,7 +14,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace bacsim::sim {
+namespace bacsim::data {
 
 namespace fs = std::filesystem;
 
@@ -224,13 +224,19 @@ void PrepareDatasetDir(const std::string& dir, bool frames) {
   if (frames) MakeDir(fs::path(dir) / "cam0" / "data");
 }
 
-void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig,
+void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& rig,
                   const DatasetWriteOptions& options) {
   ValidateTrack(t, "dataset '" + dir_str + "'");
   if (rig.imus.size() != t.imu_names.size()) {
     throw std::invalid_argument("dataset '" + dir_str + "': rig has " +
                                 std::to_string(rig.imus.size()) + " IMUs, track " +
                                 std::to_string(t.imu_names.size()));
+  }
+  for (size_t i = 0; i < rig.imus.size(); ++i) {
+    if (rig.imus[i].name != t.imu_names[i]) {
+      throw std::invalid_argument("dataset '" + dir_str + "': rig IMU " + std::to_string(i) + " is '" +
+                                  rig.imus[i].name + "', track IMU '" + t.imu_names[i] + "'");
+    }
   }
   const fs::path dir(dir_str);
   PrepareDatasetDir(dir_str, options.frames);
@@ -329,8 +335,8 @@ void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig
     y << YAML::BeginMap;
     y << YAML::Key << "name" << YAML::Value << t.imu_names[i];
     y << YAML::Key << "folder" << YAML::Value << t.imu_names[i];
-    y << YAML::Key << "R_m_i" << YAML::Value << YAML::Flow << Flat(t.calib_true[i].R_m_i);
-    y << YAML::Key << "C" << YAML::Value << YAML::Flow << Flat(t.calib_true[i].C);
+    y << YAML::Key << "R_m_i" << YAML::Value << YAML::Flow << Flat(rig.imus[i].R_m_i);
+    y << YAML::Key << "C" << YAML::Value << YAML::Flow << Flat(rig.imus[i].C0);
     const Eigen::Vector3d& pos = rig.imus[i].position_m;
     y << YAML::Key << "position_m" << YAML::Value << YAML::Flow
       << std::vector<double>{pos.x(), pos.y(), pos.z()};
@@ -338,12 +344,11 @@ void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig
     y << YAML::EndMap;
   }
   y << YAML::EndSeq;
-  const CameraParams& c = rig.camera;
-  const double f = 0.5 * c.height_px / std::tan(0.5 * c.fovy_deg * M_PI / 180.0);
+  const DatasetCamera& c = rig.camera;
   y << YAML::Key << "cam0" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "camera_model" << YAML::Value << "pinhole";
   y << YAML::Key << "intrinsics" << YAML::Value << YAML::Flow
-    << std::vector<double>{f, f, 0.5 * c.width_px, 0.5 * c.height_px};
+    << std::vector<double>{c.fx_px, c.fy_px, c.cx_px, c.cy_px};
   y << YAML::Key << "resolution" << YAML::Value << YAML::Flow
     << std::vector<int>{c.width_px, c.height_px};
   y << YAML::Key << "fovy_deg" << YAML::Value << c.fovy_deg;
@@ -486,4 +491,4 @@ Dataset ReadDataset(const std::string& dir_str) {
   return ds;
 }
 
-}  // namespace bacsim::sim
+}  // namespace bacsim::data

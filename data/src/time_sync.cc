@@ -1,4 +1,4 @@
-#include "bacsim/sim/time_sync.h"
+#include "bacsim/data/time_sync.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include "bacsim/fusion/so3.h"
 
-namespace bacsim::sim {
+namespace bacsim::data {
 
 namespace {
 
@@ -126,4 +126,4 @@ TimeOffsetEstimate EstimateTimeOffset(const std::vector<double>& t_cam_s,
   return est;
 }
 
-}  // namespace bacsim::sim
+}  // namespace bacsim::data

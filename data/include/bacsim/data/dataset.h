@@ -22,10 +22,11 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/sim/rig_spec.h"
-#include "bacsim/sim/track.h"
+#include <Eigen/Core>
 
-namespace bacsim::sim {
+#include "bacsim/data/track.h"
+
+namespace bacsim::data {
 
 struct DatasetCamera {
   int width_px = 0;
@@ -37,6 +38,21 @@ struct DatasetCamera {
   double cy_px = 0.0;         // [px] H/2
   double rate_hz = 0.0;       // [Hz]
   double time_offset_s = 0.0; // [s] camera clock minus IMU clock
+  double pixel_noise_sigma = 0.0;  // [grey levels] written for the record, not read back
+};
+
+// One IMU as a dataset records it: name (= its folder), mounting R_m_i, nominal C0, position.
+struct DatasetImu {
+  std::string name;
+  Eigen::Matrix3d R_m_i = Eigen::Matrix3d::Identity();  // IMU frame -> {M}
+  Eigen::Matrix3d C0 = Eigen::Matrix3d::Identity();     // nominal scale-misalignment of eq. (3)
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero(); // [m] IMU origin in {M}
+};
+
+// The rig a dataset describes besides its measurements; the simulator fills it from its own rig.
+struct DatasetRig {
+  std::vector<DatasetImu> imus;  // in the order of the track's IMUs
+  DatasetCamera camera;          // intrinsics, size, fovy, rate (time offset: the track's)
 };
 
 struct Dataset {
@@ -65,9 +81,9 @@ void PrepareDatasetDir(const std::string& dir, bool frames);
 // Creates dir and checks that a file can be written in it (same errors).
 void PrepareOutputDir(const std::string& dir);
 
-// Writes every file above. Throws std::invalid_argument on an inconsistent track or rig, and
-// std::runtime_error naming the file that cannot be written.
-void WriteDataset(const std::string& dir, const Track& track, const RigSpec& rig,
+// Writes every file above. Throws std::invalid_argument on an inconsistent track or rig (IMU count
+// or names differ), and std::runtime_error naming the file that cannot be written.
+void WriteDataset(const std::string& dir, const Track& track, const DatasetRig& rig,
                   const DatasetWriteOptions& options);
 
 // Reads a dataset written by WriteDataset. Throws std::runtime_error naming a missing file, and
@@ -78,4 +94,4 @@ Dataset ReadDataset(const std::string& dir);
 int64_t ToNs(double t_s);
 inline double FromNs(int64_t t_ns) { return static_cast<double>(t_ns) / 1e9; }
 
-}  // namespace bacsim::sim
+}  // namespace bacsim::data

@@ -1,0 +1,17 @@
+# bacsim::data - what a recording holds, without the simulator: the track, the EuRoC/ASL dataset
+# writer/reader, the track-to-references conversion, camera-IMU time sync, atomic text files.
+# Needs Eigen, the fusion core's types and yaml-cpp; no MuJoCo, GL or AprilTag.
+bacsim_add_library(data
+  SOURCES
+    src/dataset.cc
+    src/references.cc
+    src/text_io.cc
+    src/time_sync.cc
+  PUBLIC_DEPS
+    bacsim::fusion
+    Eigen3::Eigen
+  PRIVATE_DEPS
+    yaml-cpp)
+install(TARGETS bacsim_data EXPORT bacsimTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
