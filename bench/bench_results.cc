@@ -22,7 +22,7 @@ std::vector<TrackScores> PaperSizedTracks() {
   for (int i = 0; i < 44; ++i) {
     tracks[i].track = i;
     tracks[i].horizons_s = grid;
-    for (const char* m : {"ave", "bac", "bac2", "oracle", "imu1", "imu2", "imu3"}) {
+    for (const char* m : {"ave", "bac", "bac2", "oracle", "imu0", "imu1", "imu2"}) {
       for (double h : grid) tracks[i].angle_rad[m].push_back(std::abs(1e-3 * h * (1 + 0.1 * normal(rng))));
     }
     tracks[i].bac_imu = {{0, 1, 2}};

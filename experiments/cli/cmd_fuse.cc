@@ -36,12 +36,12 @@ void RegisterFuseCommand(CLI::App& app) {
                   "score against the ground truth (open loop from the true orientation) or the camera poses "
                   "cam0/poses.csv (open loop from the last aided pose, the paper's section VI)")
       ->capture_default_str()->check(CLI::IsMember({"truth", "camera"}));
-  cmd->add_option("--bac2", a->bac2, "the two IMUs (1-based) of BAC-2, empty for none")->capture_default_str();
+  cmd->add_option("--bac2", a->bac2, "the two IMUs I,J (0-based, imu0 = 0) of BAC-2, empty for none")->capture_default_str();
   cmd->callback([a] {
     a->opt.stage_c.bac2_imus.clear();
     std::stringstream ss(a->bac2);
     for (std::string item; std::getline(ss, item, ',');)
-      if (!item.empty()) a->opt.stage_c.bac2_imus.push_back(std::stoi(item) - 1);
+      if (!item.empty()) a->opt.stage_c.bac2_imus.push_back(std::stoi(item));
     const sim::Dataset data = sim::ReadDataset(a->dataset);
     const fusion::StageAResult calib = fusion::ReadCalibrationYaml(a->calib);
     const experiments::ScoredTrack r = experiments::FuseDataset(data, calib, a->opt);

@@ -10,7 +10,7 @@ namespace bacsim::cli {
 namespace {
 struct NoiseArgs {
   std::string scenario;
-  int imu = 1;
+  int imu = 0;
   double seconds = 0.0;
   std::string out;
   long long seed = -1;
@@ -26,9 +26,9 @@ void RegisterNoiseCommand(CLI::App& app) {
   cmd->add_option("scenario", args->scenario,
                   "scenario YAML file, or the name of a shipped one (paper, white, ...)")
       ->required();
-  cmd->add_option("--imu", args->imu, "IMU number K, 1-based as in the scenario's imus list")
+  cmd->add_option("--imu", args->imu, "IMU number K, 0-based (imu0, imu1, ...) as in the scenario's imus list")
       ->required()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--seconds", args->seconds, "recording length T [s]")
       ->required()
       ->check(CLI::PositiveNumber);
@@ -42,8 +42,8 @@ void RegisterNoiseCommand(CLI::App& app) {
         experiments::LoadScenario(experiments::FindScenarioFile(args->scenario));
     const std::uint64_t seed = args->seed >= 0 ? static_cast<std::uint64_t>(args->seed) : sc.seed;
     const long long rows = experiments::WriteStaticNoiseCsv(
-        sc, args->imu - 1, args->seconds, seed, args->out, static_cast<std::uint64_t>(args->track));
-    std::cout << "wrote " << rows << " samples of " << sc.imus[args->imu - 1].name << " ("
+        sc, args->imu, args->seconds, seed, args->out, static_cast<std::uint64_t>(args->track));
+    std::cout << "wrote " << rows << " samples of " << sc.imus[args->imu].name << " ("
               << sc.name << ", " << sc.imu_rate_hz << " Hz, seed " << seed << ") to " << args->out
               << "\n";
   });

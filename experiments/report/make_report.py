@@ -281,8 +281,9 @@ IMU_COLORS = ["#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf", 
 
 def imu_color(method):
     """The colour of IMU k (method "imuk") in every figure."""
-    k = int(method[3:]) if method.startswith("imu") and method[3:].isdigit() else 0
-    return IMU_COLORS[(k - 1) % len(IMU_COLORS)] if k > 0 else "#7f7f7f"
+    if not (method.startswith("imu") and method[3:].isdigit()):
+        return "#7f7f7f"
+    return IMU_COLORS[int(method[3:]) % len(IMU_COLORS)]
 
 
 def method_style(method):
@@ -399,7 +400,7 @@ def fig_typical_track(typical, out_dir):
             if key not in aided:
                 continue
             t, v = aided[key]
-            is_chosen = imu == "imu%d" % (chosen_imu + 1)
+            is_chosen = imu == "imu%d" % chosen_imu
             ax.plot(t, 1e3 * np.array(v), color=imu_color(imu),
                     lw=2.2 if is_chosen else 0.9, ls="-" if is_chosen else ":",
                     label=label(imu) + (" (chosen)" if is_chosen else ""))

@@ -7,17 +7,17 @@ name: fast-systematic
 description: "Per-axis systematic errors changing faster than the BAC window: the hypothesis fails"
 
 imus:
-  - base_imu: imu1
+  - base_imu: imu0
     scale_drift: {tau_s: 0.3}
     bias_drift: {tau_s: 0.2}
     scale_regime: {mean_dwell_s: 0.4}
     bias_regime: {mean_dwell_s: 0.3}
-  - base_imu: imu2
+  - base_imu: imu1
     scale_drift: {tau_s: 0.4}
     bias_drift: {tau_s: 0.25}
     scale_regime: {mean_dwell_s: 0.5}
     bias_regime: {mean_dwell_s: 0.4}
-  - base_imu: imu3
+  - base_imu: imu2
     scale_drift: {tau_s: 0.3}
     bias_drift: {tau_s: 0.2}
     scale_regime: {mean_dwell_s: 0.4}

@@ -15,7 +15,7 @@ seed: 1
 imu_rate_hz: 342
 
 imus:
-  - name: imu1
+  - name: imu0
     mounting_rpy_deg: [0.0, 0.0, 0.0]
     position_m: [0.03, 0.0, 0.0]
     preset: mpu9150
@@ -26,7 +26,7 @@ imus:
     bias_drift: {sigma: [3.0e-4, 9.0e-4, 4.0e-4], tau_s: 20.0}
     scale_regime: {sigma: [0.0010, 0.0030, 0.0015], mean_dwell_s: 20.0}
     bias_regime: {sigma: [2.0e-4, 6.0e-4, 3.0e-4], mean_dwell_s: 15.0}
-  - name: imu2
+  - name: imu1
     mounting_rpy_deg: [2.0, -3.0, 1.5]
     position_m: [-0.03, 0.0, 0.0]
     preset: mpu9150
@@ -37,7 +37,7 @@ imus:
     bias_drift: {sigma: [8.0e-4, 3.0e-4, 6.0e-4], tau_s: 25.0}
     scale_regime: {sigma: [0.0030, 0.0010, 0.0020], mean_dwell_s: 25.0}
     bias_regime: {sigma: [5.0e-4, 2.0e-4, 4.0e-4], mean_dwell_s: 20.0}
-  - name: imu3
+  - name: imu2
     mounting_rpy_deg: [-2.5, 1.5, -2.0]
     position_m: [0.0, 0.03, 0.0]
     preset: mpu9150
@@ -78,4 +78,4 @@ protocol:
   open_loop_s: 5.0
   calibration_s: 60.0
   bac_window: 30
-  bac2_imus: "2,3"
+  bac2_imus: "1,2"

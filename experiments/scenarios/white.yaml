@@ -12,6 +12,6 @@ imu_defaults:
   gyroscope_random_walk: 3.0e-6
 
 imus:
-  - {name: imu1, mounting_rpy_deg: [0.0, 0.0, 0.0], position_m: [0.03, 0.0, 0.0]}
-  - {name: imu2, mounting_rpy_deg: [2.0, -3.0, 1.5], position_m: [-0.03, 0.0, 0.0]}
-  - {name: imu3, mounting_rpy_deg: [-2.5, 1.5, -2.0], position_m: [0.0, 0.03, 0.0]}
+  - {name: imu0, mounting_rpy_deg: [0.0, 0.0, 0.0], position_m: [0.03, 0.0, 0.0]}
+  - {name: imu1, mounting_rpy_deg: [2.0, -3.0, 1.5], position_m: [-0.03, 0.0, 0.0]}
+  - {name: imu2, mounting_rpy_deg: [-2.5, 1.5, -2.0], position_m: [0.0, 0.03, 0.0]}

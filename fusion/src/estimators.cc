@@ -47,7 +47,7 @@ LinearFusion MakeSingle(const std::vector<GyroCalibration>& calibs, const std::v
     throw std::invalid_argument("MakeSingle: IMU index " + std::to_string(imu) + " not in [0, " +
                                 std::to_string(n) + ")");
   LinearFusion f;
-  f.name = "imu" + std::to_string(imu + 1);
+  f.name = "imu" + std::to_string(imu);
   f.M.setZero(3, 3 * n);
   f.M.block<3, 3>(0, 3 * imu) = calibs[imu].R_m_i * calibs[imu].C;
   f.c = -calibs[imu].R_m_i * biases[imu];

@@ -21,9 +21,9 @@ RigSpec DefaultRigSpec() {
     return s;
   };
   rig.imus = {
-      imu("imu1", fusion::Rz(2.0 * kDeg) * fusion::Rx(-3.0 * kDeg), Eigen::Vector3d(-0.04, 0.02, -0.01)),
-      imu("imu2", fusion::Ry(4.0 * kDeg) * fusion::Rz(-1.5 * kDeg), Eigen::Vector3d(0.04, 0.02, -0.01)),
-      imu("imu3", fusion::Rx(2.5 * kDeg) * fusion::Ry(-3.5 * kDeg), Eigen::Vector3d(0.0, -0.03, -0.01)),
+      imu("imu0", fusion::Rz(2.0 * kDeg) * fusion::Rx(-3.0 * kDeg), Eigen::Vector3d(-0.04, 0.02, -0.01)),
+      imu("imu1", fusion::Ry(4.0 * kDeg) * fusion::Rz(-1.5 * kDeg), Eigen::Vector3d(0.04, 0.02, -0.01)),
+      imu("imu2", fusion::Rx(2.5 * kDeg) * fusion::Ry(-3.5 * kDeg), Eigen::Vector3d(0.0, -0.03, -0.01)),
   };
   return rig;
 }

@@ -56,7 +56,7 @@ TEST(Runner, ShortPaperRunIsCompleteAndThreadCountIndependent) {
                         "typical_track.csv", "run.json"})
     EXPECT_TRUE(fs::exists(a / f)) << f;
   // Every method of the protocol is scored, starting at zero error.
-  for (const char* m : {"bac", "bac2", "ave", "imu1", "imu2", "imu3", "oracle"}) {
+  for (const char* m : {"bac", "bac2", "ave", "imu0", "imu1", "imu2", "oracle"}) {
     const auto* ms = ra.summary.Find(m);
     ASSERT_NE(ms, nullptr) << m;
     EXPECT_LT(ms->horizons.front().mean_rad, 1e-9) << m;
@@ -110,7 +110,7 @@ TEST(Runner, ScoreAgainstCameraScoresEveryMethodAgainstTheFrames) {
   EXPECT_EQ(r.tracks_run, 2);
   EXPECT_EQ(r.tracks_excluded, 0);
   EXPECT_EQ(r.summary.tracks_included, 2);
-  for (const char* m : {"bac", "bac2", "ave", "imu1", "imu2", "imu3", "oracle"}) {
+  for (const char* m : {"bac", "bac2", "ave", "imu0", "imu1", "imu2", "oracle"}) {
     const auto* ms = r.summary.Find(m);
     ASSERT_NE(ms, nullptr) << m;
     ASSERT_GE(ms->horizons.size(), 2u) << m;

@@ -111,7 +111,7 @@ TEST(StageC, ReplayCriterionAvoidsCorruptedAxis) {
       EXPECT_LT(ang[0], 1e-12) << name;
     }
     EXPECT_LT(r.angle_rad.at("bac")[4], r.angle_rad.at("ave")[4]);
-    EXPECT_TRUE(r.angle_rad.count("bac2") && r.angle_rad.count("imu3") && r.angle_rad.count("oracle"));
+    EXPECT_TRUE(r.angle_rad.count("bac2") && r.angle_rad.count("imu2") && r.angle_rad.count("oracle"));
   }
 }
 
@@ -176,7 +176,7 @@ TEST(StageC, CameraScoresEqualTruthScoresWithExactFrames) {
       EXPECT_NEAR(cam.t_scored_s[q], 10.0 + opt.horizons_s[q], 1e-12);
     }
   }
-  EXPECT_GT(truth.angle_rad.at("imu3").back(), 1e-3);  // the corrupted IMU does drift
+  EXPECT_GT(truth.angle_rad.at("imu2").back(), 1e-3);  // the corrupted IMU does drift
 }
 
 // Noisy camera frames: zero error at h = 0 (the start is that frame), then the scores carry the

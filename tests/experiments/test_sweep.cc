@@ -138,7 +138,7 @@ TEST(Sweep, StrictParserNamesAWrongKeyOrValueBeforeAnythingRuns) {
 TEST(Sweep, SystematicScaleZeroRemovesEverySystematicTerm) {
   be::Scenario s = be::ParseScenario(
       "base: " + be::FindScenarioFile("paper") +
-          "\nimus:\n  - {base_imu: imu1, schedule: [{t_s: 1.0, bias: 0.01, scale: 0.02}]}\n  - {base_imu: imu2}\n",
+          "\nimus:\n  - {base_imu: imu0, schedule: [{t_s: 1.0, bias: 0.01, scale: 0.02}]}\n  - {base_imu: imu1}\n",
       "test.yaml");
   const be::Scenario original = s;
   ASSERT_TRUE(s.imus[0].errors.bias_drift.Active());
@@ -197,7 +197,7 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
                                            "baseline_mean_rad", "improvement_pct", "ci_lo", "ci_hi", "p_holm",
                                            "verdict", "better_up_to_s", "agreement_all_axes", "tracks_included"};
   EXPECT_EQ(rows[0], header);
-  // 2 points x 6 tested methods (bac, bac2, oracle, imu1-3) x the report horizons within 1 s (0.5, 1).
+  // 2 points x 6 tested methods (bac, bac2, oracle, imu0-2) x the report horizons within 1 s (0.5, 1).
   ASSERT_EQ(rows.size(), 1u + 2 * 6 * 2);
   std::set<std::string> methods;
   for (size_t i = 1; i < rows.size(); ++i) {
@@ -209,9 +209,9 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
     EXPECT_EQ(rows[i][13], "3");
     methods.insert(rows[i][2]);
   }
-  EXPECT_EQ(methods, (std::set<std::string>{"bac", "bac2", "oracle", "imu1", "imu2", "imu3"}));
+  EXPECT_EQ(methods, (std::set<std::string>{"bac", "bac2", "oracle", "imu0", "imu1", "imu2"}));
   // The window changes BAC but not the single IMUs.
-  EXPECT_EQ(rows[1 + 6 * 2 - 1][4], rows[1 + 12 + 6 * 2 - 1][4]);  // imu3 at 1 s
+  EXPECT_EQ(rows[1 + 6 * 2 - 1][4], rows[1 + 12 + 6 * 2 - 1][4]);  // imu2 at 1 s
   for (const char* f : {"sweep.json", "sweep.id", "fig_sweep.png", "fig_sweep.svg", "sweep.md", "sweep.html"})
     EXPECT_TRUE(fs::exists(tmp / "t1" / f)) << f;
   EXPECT_TRUE(fs::exists(tmp / "t1" / "points" / "00_protocol.bac_window=10" / "summary.json"));

@@ -95,21 +95,21 @@ TEST(GyroModel, CorrectRateAndBiasProcess) {
 
 TEST(GyroModel, CalibrationValidation) {
   bf::GyroCalibration c;
-  EXPECT_NO_THROW(bf::ValidateCalibration(c, "imu1"));
+  EXPECT_NO_THROW(bf::ValidateCalibration(c, "imu0"));
   c.C(0, 1) = 0.01;
   try {
-    bf::ValidateCalibration(c, "imu1");
+    bf::ValidateCalibration(c, "imu0");
     FAIL() << "upper-triangular element accepted";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("lower triangular"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("imu1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("imu0"), std::string::npos) << e.what();
   }
   c.C = bf::Mat3::Identity();
   c.C(2, 2) = 0.0;
-  EXPECT_THROW(bf::ValidateCalibration(c, "imu1"), std::invalid_argument);
+  EXPECT_THROW(bf::ValidateCalibration(c, "imu0"), std::invalid_argument);
   c.C = bf::Mat3::Identity();
   c.R_m_i = 2.0 * bf::Mat3::Identity();
-  EXPECT_THROW(bf::ValidateCalibration(c, "imu1"), std::invalid_argument);
+  EXPECT_THROW(bf::ValidateCalibration(c, "imu0"), std::invalid_argument);
 }
 
 // Constant rate w about x for T seconds must give Rx(w T), for even and uneven steps.

@@ -73,7 +73,7 @@ TEST(Scenario, PaperIsTheRigOfTheBrief) {
   const auto& e2 = sc.imus[1].errors;
   EXPECT_NEAR(e2.gyroscope_noise_density.x(), 0.005 * M_PI / 180.0, 1e-12);  // from the preset
   EXPECT_EQ(e2.scale_drift.sigma, Vec3(0.0045, 0.0015, 0.0030));
-  EXPECT_NEAR(1.0 / e2.C(1, 1), 1.012, 1e-12);  // scale_error y of imu2
+  EXPECT_NEAR(1.0 / e2.C(1, 1), 1.012, 1e-12);  // scale_error y of imu1
   // R_m_i = Rz(yaw) Ry(pitch) Rx(roll).
   const Vec3 rpy = sc.imus[1].mounting_rpy_deg * M_PI / 180.0;
   const Eigen::Matrix3d R =
@@ -86,7 +86,7 @@ TEST(Scenario, BaseAndOverrides) {
   const be::Scenario paper = be::LoadScenario(be::FindScenarioFile("paper"));
   const be::Scenario two = be::LoadScenario(be::FindScenarioFile("paper-2imu"));
   ASSERT_EQ(two.imus.size(), 2u);
-  EXPECT_EQ(two.imus[0].name, "imu2");
+  EXPECT_EQ(two.imus[0].name, "imu0");
   EXPECT_EQ(two.imus[0].errors.C, paper.imus[1].errors.C);
   EXPECT_EQ(two.imus[1].errors.bias_regime.sigma, paper.imus[2].errors.bias_regime.sigma);
   EXPECT_EQ(two.protocol.bac2_imus, "");

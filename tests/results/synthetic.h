@@ -1,6 +1,6 @@
 // Synthetic per-track scores with a known answer, shared by the summary tests and the report
 // fixture: BAC 20% better than AVE up to 1 s, 10% better at 1.5 s, equal from 2 s on (with 5%
-// independent per-track noise); BAC-2 equal to AVE; IMU1 30% worse everywhere; IMU2 equal;
+// independent per-track noise); BAC-2 equal to AVE; imu0 30% worse everywhere; imu1 equal;
 // the oracle 25% better everywhere.
 #pragma once
 
@@ -37,8 +37,8 @@ inline std::vector<TrackScores> MakeSyntheticTracks(int n_tracks, uint64_t seed,
       t.angle_rad["bac"].push_back(noisy(BacFactor(h)));
       t.angle_rad["bac2"].push_back(noisy(1.0));
       t.angle_rad["oracle"].push_back(noisy(0.75));
-      t.angle_rad["imu1"].push_back(noisy(1.3));
-      t.angle_rad["imu2"].push_back(noisy(1.0));
+      t.angle_rad["imu0"].push_back(noisy(1.3));
+      t.angle_rad["imu1"].push_back(noisy(1.0));
     }
     // Axis choices: x always IMU 0, y alternates 1/2, z IMU 2; the oracle agrees on x always,
     // on y for even tracks only (it picks 1), never on z (it picks 0).

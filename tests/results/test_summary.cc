@@ -64,12 +64,12 @@ TEST_F(SummaryTest, BacBetterAtShortHorizonsThenNoDifference) {
 }
 
 TEST_F(SummaryTest, WorseAndOracleAndEqualMethods) {
-  const MethodSummary* imu1 = summary_.Find("imu1");
-  ASSERT_NE(imu1, nullptr);
-  EXPECT_TRUE(std::isnan(imu1->better_up_to_s));
-  for (double h : summary_.test_horizons_s) EXPECT_EQ(At(*imu1, h).verdict, kVerdictWorse);
-  EXPECT_NEAR(At(*imu1, 1.0).improvement_pct, -30.0, 3.0);
-  EXPECT_NE(imu1->headline.find("worse"), std::string::npos);
+  const MethodSummary* imu0 = summary_.Find("imu0");
+  ASSERT_NE(imu0, nullptr);
+  EXPECT_TRUE(std::isnan(imu0->better_up_to_s));
+  for (double h : summary_.test_horizons_s) EXPECT_EQ(At(*imu0, h).verdict, kVerdictWorse);
+  EXPECT_NEAR(At(*imu0, 1.0).improvement_pct, -30.0, 3.0);
+  EXPECT_NE(imu0->headline.find("worse"), std::string::npos);
   EXPECT_DOUBLE_EQ(summary_.Find("oracle")->better_up_to_s, 5.0);
   // BAC-2 is built equal to AVE: no horizon better (Holm keeps the family-wise error at 5%).
   EXPECT_TRUE(std::isnan(summary_.Find("bac2")->better_up_to_s));
@@ -79,7 +79,7 @@ TEST_F(SummaryTest, ResolvedMethodsHorizonsAndDescriptiveStats) {
   ASSERT_EQ(summary_.methods.size(), 6u);
   EXPECT_EQ(summary_.methods[0].method, "ave");
   EXPECT_TRUE(summary_.methods[0].is_baseline);
-  const std::vector<std::string> order = {"bac", "bac2", "oracle", "imu1", "imu2"};
+  const std::vector<std::string> order = {"bac", "bac2", "oracle", "imu0", "imu1"};
   EXPECT_EQ(summary_.options.tested, order);
   EXPECT_EQ(summary_.test_horizons_s,
             (std::vector<double>{0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0}));
@@ -111,7 +111,7 @@ TEST_F(SummaryTest, ExclusionsAxisUsageAgreement) {
   EXPECT_EQ(summary_.excluded[0].track, 44);
   EXPECT_EQ(summary_.exclusion_reasons.at("stage B diverged"), 1);
   const AxisUsage& u = summary_.axis_usage;
-  ASSERT_EQ(u.imus.size(), 3u);  // imu3 only through the axis choices
+  ASSERT_EQ(u.imus.size(), 3u);  // imu2 only through the axis choices
   EXPECT_EQ(u.bac[0], (std::array<int, 3>{{44, 0, 0}}));
   EXPECT_EQ(u.bac[1], (std::array<int, 3>{{0, 22, 0}}));
   EXPECT_EQ(u.bac[2], (std::array<int, 3>{{0, 22, 44}}));

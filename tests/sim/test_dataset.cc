@@ -101,7 +101,7 @@ TEST_F(DatasetTest, RoundTripIsExactToWrittenPrecision) {
     ASSERT_EQ(ds.frame_files[j], FrameFileName(track_.t_cam_s[j]));
   }
   // EuRoC header and TUM files exist.
-  std::ifstream imu(dir_ / "imu1" / "data.csv");
+  std::ifstream imu(dir_ / "imu0" / "data.csv");
   std::string header;
   std::getline(imu, header);
   EXPECT_EQ(header, "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1]");
@@ -110,7 +110,7 @@ TEST_F(DatasetTest, RoundTripIsExactToWrittenPrecision) {
 }
 
 TEST_F(DatasetTest, MalformedRowNamesFileAndLine) {
-  const fs::path p = dir_ / "imu2" / "data.csv";
+  const fs::path p = dir_ / "imu1" / "data.csv";
   EditLine(p, 5, "12345,0.1,0.2");
   std::string msg = ReadError();
   EXPECT_NE(msg.find(p.string() + ":5:"), std::string::npos) << msg;
@@ -123,7 +123,7 @@ TEST_F(DatasetTest, MalformedRowNamesFileAndLine) {
 }
 
 TEST_F(DatasetTest, BadNumberAndTimestampMismatch) {
-  const fs::path p = dir_ / "imu1" / "true.csv";
+  const fs::path p = dir_ / "imu0" / "true.csv";
   std::ifstream in(p);
   std::string l1, l2, l3;
   std::getline(in, l1);

@@ -29,12 +29,12 @@ uint64_t MethodSeed(uint64_t seed, const std::string& method) {
   return z ^ (z >> 31);
 }
 
-// imuK -> K (>= 1), else 0.
+// imuK -> K (0-based, >= 0), else -1.
 int ImuNumber(const std::string& method) {
-  if (method.size() < 4 || method.compare(0, 3, "imu") != 0) return 0;
+  if (method.size() < 4 || method.compare(0, 3, "imu") != 0) return -1;
   int k = 0;
   for (size_t i = 3; i < method.size(); ++i) {
-    if (method[i] < '0' || method[i] > '9' || k > 100000) return 0;
+    if (method[i] < '0' || method[i] > '9' || k > 100000) return -1;
     k = 10 * k + (method[i] - '0');
   }
   return k;
@@ -48,7 +48,7 @@ std::vector<std::string> AutoTested(const std::set<std::string>& present, const 
   std::vector<std::string> imus, rest;
   for (const auto& m : present) {
     if (m == base || m == "bac" || m == "bac2" || m == "oracle") continue;
-    (ImuNumber(m) > 0 ? imus : rest).push_back(m);
+    (ImuNumber(m) >= 0 ? imus : rest).push_back(m);
   }
   std::sort(imus.begin(), imus.end(), [](const std::string& a, const std::string& b) {
     return ImuNumber(a) < ImuNumber(b);
@@ -326,12 +326,12 @@ ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
 
   // Axis usage (Fig. 2) and BAC-oracle agreement.
   int n_imus = 0;
-  for (const auto& m : present) n_imus = std::max(n_imus, ImuNumber(m));
+  for (const auto& m : present) n_imus = std::max(n_imus, ImuNumber(m) + 1);
   for (const TrackScores* t : inc) {
     for (int a = 0; a < 3; ++a) n_imus = std::max({n_imus, t->bac_imu[a] + 1, t->oracle_imu[a] + 1});
   }
   AxisUsage& u = s.axis_usage;
-  for (int i = 0; i < n_imus; ++i) u.imus.push_back("imu" + std::to_string(i + 1));
+  for (int i = 0; i < n_imus; ++i) u.imus.push_back("imu" + std::to_string(i));
   u.bac.assign(n_imus, {{0, 0, 0}});
   u.oracle.assign(n_imus, {{0, 0, 0}});
   Agreement& g = s.agreement;

@@ -69,7 +69,7 @@ ScoredTrack ScoreTrack(const sim::Track& t, const std::vector<fusion::Orientatio
   for (size_t q = 0; q < r.stage_b.t_ref_s.size(); ++q)
     for (int i = 0; i < n; ++i)
       for (int a = 0; a < 3; ++a)
-        r.rows.push_back({r.stage_b.t_ref_s[q], "aided", "e_imu" + std::to_string(i + 1) + "_" + "xyz"[a],
+        r.rows.push_back({r.stage_b.t_ref_s[q], "aided", "e_imu" + std::to_string(i) + "_" + "xyz"[a],
                           r.stage_b.imus[i].e_i[q](a)});
   for (int a = 0; a < 3; ++a)
     r.rows.push_back({in.t_open_s, "aided", std::string("bac_chosen_") + "xyz"[a],

@@ -170,9 +170,9 @@ std::vector<int> Bac2Imus(const std::string& spec, int n) {
     } catch (const std::exception&) {
       pos = 0;
     }
-    if (pos != item.size() || v < 1 || v > n)
-      throw std::invalid_argument("protocol.bac2_imus: '" + item + "' is not an IMU number in 1.." + std::to_string(n));
-    out.push_back(v - 1);
+    if (pos != item.size() || v < 0 || v >= n)
+      throw std::invalid_argument("protocol.bac2_imus: '" + item + "' is not an IMU number in 0.." + std::to_string(n - 1));
+    out.push_back(v);
   }
   if (!out.empty() && out.size() != 2)
     throw std::invalid_argument("protocol.bac2_imus: BAC-2 takes exactly two IMUs, got '" + spec + "'");

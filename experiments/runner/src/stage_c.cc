@@ -56,7 +56,7 @@ void CheckInput(const StageCInput& in, const StageCOptions& opt) {
     throw std::invalid_argument(os.str());
   }
   for (int i : opt.bac2_imus)
-    if (i < 0 || i >= n) throw std::invalid_argument("stage C: BAC-2 IMU " + std::to_string(i + 1) + " does not exist");
+    if (i < 0 || i >= n) throw std::invalid_argument("stage C: BAC-2 IMU " + std::to_string(i) + " does not exist");
   if (in.t_score_s.size() != in.R_w_m_score.size())
     throw std::invalid_argument("stage C: score frame times and orientations differ in number");
   if (!in.t_score_s.empty()) {

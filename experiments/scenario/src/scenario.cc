@@ -351,7 +351,7 @@ void ReadScenarioNode(const YAML::Node& root, const std::string& file, const std
           }
         if (!found) m.Fail("base_imu", "no IMU named '" + from + "' in the base scenario");
       }
-      if (imu.name.empty()) imu.name = "imu" + std::to_string(i + 1);
+      if (imu.name.empty()) imu.name = "imu" + std::to_string(i);
       m.Read("name", &imu.name);
       m.Read("mounting_rpy_deg", &imu.mounting_rpy_deg);
       m.Read("position_m", &imu.position_m);

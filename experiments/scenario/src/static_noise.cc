@@ -15,7 +15,7 @@ constexpr double kStandardGravity = 9.80665;  // [m/s^2]
 
 void CheckArgs(const Scenario& sc, int imu, double seconds) {
   if (imu < 0 || imu >= static_cast<int>(sc.imus.size()))
-    throw std::invalid_argument("IMU index " + std::to_string(imu + 1) + " out of range: scenario '" +
+    throw std::invalid_argument("IMU index " + std::to_string(imu) + " out of range: scenario '" +
                                 sc.name + "' has " + std::to_string(sc.imus.size()) + " IMUs");
   if (!(seconds > 0.0) || !std::isfinite(seconds))
     throw std::invalid_argument("the duration must be > 0 s");

@@ -14,7 +14,7 @@ struct Protocol {
   double max_condition = 5.0;         // [-] BAC condition-number limit
   std::string criterion = "stage_b";  // "stage_b" (paper) | "replay" (each IMU open loop over window)
   std::string score_against = "truth";// "truth" | "camera"
-  std::string bac2_imus = "2,3";      // the two IMUs of BAC-2 (1-based), "" = none
+  std::string bac2_imus = "1,2";      // the two IMUs of BAC-2 (0-based), "" = none
   std::string stage_a = "estimate";   // "estimate" (Ceres stage A) | "truth" (true C, R_m_i)
   // How a gyro sample stands for the rate until the next one, in every integration (stages A-C):
   // "linear" (instantaneous samples, as MEMS gyros and MuJoCo give them) or "zero_order" (the

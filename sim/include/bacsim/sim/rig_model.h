@@ -5,7 +5,7 @@
 //   xmat of "rig" is R_w_m. A thin plate geom behind the camera, no collisions.
 // - camera "cam0" at the body origin with MuJoCo's camera frame R_m_gl = diag(1, -1, -1), fovy from
 //   CameraParams; <visual><global offwidth offheight/> = the camera resolution.
-// - sites "imu1".."imuN" (RigSpec names) at position_m with orientation R_m_i; a gyro sensor
+// - sites "imu0".."imu<N-1>" (RigSpec names) at position_m with orientation R_m_i; a gyro sensor
 //   "gyro_<name>" on each. No sensornoise (noise/ adds noise).
 // - static body "screen": a box whose +z face lies in z = 0 of {W}, showing the tag texture with
 //   texrepeat 1 1 and emission 1 (image right = +x, image up = +y of {W}).

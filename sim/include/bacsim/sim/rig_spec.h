@@ -17,7 +17,7 @@
 namespace bacsim::sim {
 
 struct ImuSpec {
-  std::string name;                                     // site name, e.g. "imu1"
+  std::string name;                                     // site name, e.g. "imu0"
   Eigen::Matrix3d R_m_i = Eigen::Matrix3d::Identity();  // mounting, IMU frame -> {M}
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero(); // [m] IMU origin in {M}
   noise::ImuErrorParams errors;                         // error model (default: ideal)

@@ -31,7 +31,7 @@ struct TrackScores {
   std::string exclusion_reason;
   std::vector<double> horizons_s;  // [s] open-loop horizons, the same grid for every method
   // method -> |Log(R_true^T R_est)| [rad] at each horizon; methods "bac", "bac2", "ave",
-  // "imu1".."imuN", "oracle" (BAC with the oracle's axis choice), or any other name.
+  // "imu0".."imu<N-1>", "oracle" (BAC with the oracle's axis choice), or any other name.
   std::map<std::string, std::vector<double>> angle_rad;
   std::array<int, 3> bac_imu{{-1, -1, -1}};     // 0-based IMU chosen per axis x, y, z; -1 = none
   std::array<int, 3> oracle_imu{{-1, -1, -1}};  // the oracle's choice (truly smallest error)
@@ -42,7 +42,7 @@ struct TrackScores {
 struct SummaryOptions {
   std::string baseline = "ave";
   // Methods compared with the baseline; empty = every method present except the baseline, in the
-  // order bac, bac2, oracle, imu1..imuN, then the rest alphabetically.
+  // order bac, bac2, oracle, imu0..imu<N-1>, then the rest alphabetically.
   std::vector<std::string> tested;
   std::vector<double> report_horizons_s = {0.5, 1.0, 2.0, 5.0};  // [s] the report's table
   // [s] the family of hypothesis tests (Holm over these, per method) and the prefix behind
@@ -91,7 +91,7 @@ struct MethodSummary {
 
 // How often each axis of each IMU was chosen (paper Fig. 2): count[imu][axis].
 struct AxisUsage {
-  std::vector<std::string> imus;             // "imu1".."imuN"
+  std::vector<std::string> imus;             // "imu0".."imu<N-1>"
   std::vector<std::array<int, 3>> bac;       // BAC's choice (whether or not it fell back)
   std::vector<std::array<int, 3>> oracle;
   int tracks_bac = 0;                        // included tracks with a BAC choice
@@ -147,7 +147,7 @@ void WriteExclusionsCsv(const std::string& path, const std::vector<TrackScores>&
 struct TypicalTrackRow {
   double time_s = 0.0;  // [s] time within the track
   std::string phase;    // "aided" | "open_loop"
-  std::string series;   // e.g. "e_imu1_x" [rad], "bac_chosen_x" (0-based IMU), "bac_angle" [rad]
+  std::string series;   // e.g. "e_imu0_x" [rad], "bac_chosen_x" (0-based IMU), "bac_angle" [rad]
   double value = 0.0;
 };
 void WriteTypicalTrackCsv(const std::string& path, const std::vector<TypicalTrackRow>& rows);

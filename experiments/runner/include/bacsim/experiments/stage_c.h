@@ -61,7 +61,7 @@ Eigen::MatrixXd CriterionMse(const StageCInput& in, const StageCOptions& opt);
 // orientation, against the exact truth at every IMU sample (no reference noise).
 Eigen::MatrixXd OracleMse(const StageCInput& in, const StageCOptions& opt);
 
-// Runs the methods bac, bac2, ave, imu1..N and oracle (BAC with the oracle's choice) open loop
+// Runs the methods bac, bac2, ave, imu0..imu<N-1> and oracle (BAC with the oracle's choice) open loop
 // from R_w_m_open0 at t_open_s and scores them at every horizon h. Against the truth (no score
 // frames): at t_open + h, R_ref interpolated on SO(3) between the IMU samples. Against the camera:
 // at the time t_j of the score frame nearest to t_open + h, R_ref = R_w_m_score[j], R_est

@@ -16,7 +16,7 @@
 namespace bacsim::experiments {
 
 struct ScenarioImu {
-  std::string name;                                     // unique, e.g. "imu1"
+  std::string name;                                     // unique, e.g. "imu0"
   Eigen::Vector3d mounting_rpy_deg = Eigen::Vector3d::Zero();  // [deg] roll, pitch, yaw of R_m_i
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero(); // [m] IMU site in the Master (camera) frame
   noise::ImuErrorParams errors;                         // error model of the gyroscope triad
