@@ -47,7 +47,7 @@ inline Track SyntheticTrack(const SyntheticTrackOptions& o) {
                                            fusion::Exp(fusion::Vec3(-0.04, 0.02, 0.06))};
   const int n = static_cast<int>(R_m_i.size());
   for (int i = 0; i < n; ++i) {
-    tr.imu_names.push_back("imu" + std::to_string(i + 1));
+    tr.imu_names.push_back("imu" + std::to_string(i));
     fusion::GyroCalibration c;
     c.R_m_i = R_m_i[i];
     c.C = fusion::Mat3::Identity() + 0.01 * (i + 1) * fusion::Mat3::Identity();
