@@ -4,6 +4,7 @@
 bacsim_add_library(data
   SOURCES
     src/dataset.cc
+    src/fuse_dataset.cc
     src/references.cc
     src/text_io.cc
     src/time_sync.cc

@@ -1,5 +1,6 @@
 # bacsim::fusion - the fusion core: SO(3), gyro model, integration, AVE, BAC, open loop,
-# calibration (stages A and B, Ceres). Needs Eigen and Ceres only.
+# calibration (stages A and B, Ceres), stage C and the per-track stage B + C pipeline.
+# Needs Eigen and Ceres only.
 bacsim_add_library(fusion
   SOURCES
     src/so3.cc
@@ -7,6 +8,8 @@ bacsim_add_library(fusion
     src/integration.cc
     src/estimators.cc
     src/open_loop.cc
+    src/stage_c.cc
+    src/track_fusion.cc
     src/calibration_costs.cc
     src/calibration.cc
     src/calibration_io.cc

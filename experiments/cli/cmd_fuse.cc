@@ -3,6 +3,7 @@
 #include <iomanip>
 #include <iostream>
 
+#include "bacsim/data/fuse_dataset.h"
 #include "bacsim/experiments/fuse.h"
 #include "bacsim/fusion/calibration_io.h"
 #include "commands.h"
@@ -11,7 +12,7 @@ namespace bacsim::cli {
 namespace {
 struct FuseArgs {
   std::string dataset, calib, out;
-  experiments::FuseOptions opt;
+  data::FuseOptions opt;
   std::string bac2 = "2,3";
 };
 }  // namespace
@@ -44,7 +45,7 @@ void RegisterFuseCommand(CLI::App& app) {
       if (!item.empty()) a->opt.stage_c.bac2_imus.push_back(std::stoi(item) - 1);
     const data::Dataset data = data::ReadDataset(a->dataset);
     const fusion::StageAResult calib = fusion::ReadCalibrationYaml(a->calib);
-    const experiments::ScoredTrack r = experiments::FuseDataset(data, calib, a->opt);
+    const experiments::ScoredTrack r = experiments::ScoredTrackOf(data::FuseDataset(data, calib, a->opt), 0);
     std::filesystem::create_directories(a->out);
     experiments::WriteResultFolder(a->out, {r.scores});
     experiments::WriteTypicalTrackCsv(a->out + "/typical_track.csv", r.rows);

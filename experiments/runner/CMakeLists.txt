@@ -1,7 +1,6 @@
-# bacsim::runner - stage C, stages B + C on one track (fuse), the Monte Carlo runner.
+# bacsim::runner - per-track scores of stages B + C (fuse), the Monte Carlo runner.
 bacsim_add_library(runner
   SOURCES
-    src/stage_c.cc
     src/fuse.cc
     src/runner.cc
     src/sweep.cc

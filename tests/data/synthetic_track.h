@@ -1,7 +1,7 @@
 // A track made without the simulator, for the data suite: rotation R_w_m(t) = Exp(phi(t)) with
 // phi a sum of sinusoids per axis (hand-held-like, 0.3-1.7 Hz), body rate from the exact
 // derivative w_m = J_r(phi) dphi/dt (right Jacobian of SO(3)), each IMU's true rate R_m_i^T w_m,
-// measured rate C0 w + b + white noise (fixed seed). Camera frames at cam_rate_hz stamped on the
+// measured rate C0^-1 (w + b) + white noise (fixed seed), so that eq. (4) w = C0 w_meas - b holds. Camera frames at cam_rate_hz stamped on the
 // camera clock (exposure + time_offset_s), the reference the truth perturbed by sigma per axis.
 #pragma once
 
@@ -74,7 +74,7 @@ inline Track SyntheticTrack(const SyntheticTrackOptions& o) {
       tr.bias_true.block<3, 1>(3 * i, k) = b;
       tr.C_true[i][k] = tr.calib_true[i].C;
       const fusion::Vec3 noise(unit(rng), unit(rng), unit(rng));
-      tr.w_meas.w.block<3, 1>(3 * i, k) = tr.calib_true[i].C * w + b + o.gyro_sigma * noise;
+      tr.w_meas.w.block<3, 1>(3 * i, k) = tr.calib_true[i].C.inverse() * (w + b) + o.gyro_sigma * noise;
     }
   }
   tr.w_true.t_s = tr.w_meas.t_s = tr.t_imu_s;

@@ -19,8 +19,8 @@
 #include "bacsim/data/time_sync.h"
 #include "bacsim/experiments/fuse.h"
 #include "bacsim/experiments/results.h"
-#include "bacsim/experiments/stage_c.h"
 #include "bacsim/fusion/calibration_io.h"
+#include "bacsim/fusion/stage_c.h"
 #include "bacsim/noise/seed.h"
 #include "bacsim/sim/camera_reference.h"
 #include "bacsim/sim/driver.h"
@@ -398,7 +398,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   }
   Progress track_progress(options.progress, p.tracks, result.tracks_resumed);
 
-  StageCOptions c_opt;
+  fusion::StageCOptions c_opt;
   c_opt.window = p.bac_window;
   c_opt.bac.max_condition = p.max_condition;
   c_opt.criterion = p.criterion;

@@ -1,53 +1,35 @@
-// Stages B and C on one track: what every Monte Carlo track runs after simulation, and what
-// `bacsim fuse` runs on a dataset folder (EuRoC layout, data/dataset.h) with a stage-A calibration.
+// Stages B and C of one track as an experiment scores it: fusion::FuseTrack (the pipeline),
+// turned into the per-track result rows (TrackScores) and the Fig. 4 material of results.h.
 #pragma once
 
-#include <string>
 #include <vector>
 
+#include "bacsim/data/track.h"
 #include "bacsim/experiments/results.h"
-#include "bacsim/experiments/stage_c.h"
-#include "bacsim/fusion/calibration.h"
-#include "bacsim/data/dataset.h"
+#include "bacsim/fusion/track_fusion.h"
 
 namespace bacsim::experiments {
 
 struct ScoredTrack {
-  TrackScores scores;                 // errors against the truth or the camera (ScoreTrack)
-  StageCResult stage_c;
+  TrackScores scores;                 // errors against the truth or the camera
+  fusion::StageCResult stage_c;
   fusion::StageBResult stage_b;
   std::vector<TypicalTrackRow> rows;  // Fig. 4 material: stage-B per-axis errors, open-loop errors
 };
 
-// Stage B over the references (all within the aided part), then stage C from the last reference
-// on, scored at horizons every 0.05 s (plus the test horizons) up to open_loop_s, clipped to the
-// data. `options.horizons_s` is filled here.
-// Without score frames the open loop starts from the true orientation at the last reference and
-// is scored against the track's truth. With score frames (score_against camera, section VI: the
-// camera's valid frames, IMU clock, ascending, e.g. the whole track's; those before the open loop
-// are ignored) it starts from the last reference itself, as a real experiment must, and is scored
-// against the frames by RunStageC's nearest-frame rule; `frame_period_s` is the camera's period.
+// The scores and rows of a fused track, numbered track_index.
+ScoredTrack ScoredTrackOf(fusion::TrackFusionResult fused, int track_index);
+
+// fusion::FuseTrack on a simulated track (measured rates, truth) with aided part up to
+// aided_end_s, then ScoredTrackOf. frame_period_s: the camera's period (with score frames).
 ScoredTrack ScoreTrack(const data::Track& track, const std::vector<fusion::OrientationReference>& refs,
                        const std::vector<fusion::GyroCalibration>& calibs,
-                       const std::vector<fusion::ImuNoiseDensities>& densities, StageCOptions options,
+                       const std::vector<fusion::ImuNoiseDensities>& densities, const fusion::StageCOptions& options,
                        double aided_end_s, double open_loop_s, int track_index,
                        const std::vector<fusion::OrientationReference>& score_frames = {},
                        double frame_period_s = 0.0);
 
 // The horizons the runner tests and reports on, always on the scored grid.
-const std::vector<double>& TestHorizons();
-
-struct FuseOptions {
-  double aided_s = 10.0;        // [s] from the first IMU sample: camera-aided part (stage B)
-  double open_loop_s = 5.0;     // [s] scored open loop after it (clipped to the data)
-  double ref_sigma_deg = 0.05;  // [deg] per-axis 1-sigma of the camera references
-  std::string score_against = "truth";  // "truth" (ground truth) | "camera" (cam0 poses, section VI)
-  StageCOptions stage_c;        // window, condition limit, criterion, BAC-2 IMUs
-};
-
-// Throws std::invalid_argument when the calibration and the dataset disagree (IMU count), the
-// aided part holds too few valid references, the open loop is shorter than one horizon step, or
-// (score_against camera) a horizon has no valid camera pose within one frame period.
-ScoredTrack FuseDataset(const data::Dataset& data, const fusion::StageAResult& calib, const FuseOptions& options);
+inline const std::vector<double>& TestHorizons() { return fusion::StandardHorizons(); }
 
 }  // namespace bacsim::experiments

@@ -4,10 +4,9 @@
 
 #include <random>
 
-#include "bacsim/experiments/stage_c.h"
+#include "bacsim/fusion/stage_c.h"
 #include "bacsim/fusion/open_loop.h"
 
-namespace be = bacsim::experiments;
 namespace bf = bacsim::fusion;
 
 namespace {
@@ -20,8 +19,8 @@ bf::Vec3 TrueRateM(double t) {
 }
 
 // Three IMUs; IMU `bad` has an unknown scale error on axis `axis`; references with noise sigma_ref.
-be::StageCInput MakeTrack(int bad, int axis, double scale, double sigma_ref, uint64_t seed) {
-  be::StageCInput in;
+bf::StageCInput MakeTrack(int bad, int axis, double scale, double sigma_ref, uint64_t seed) {
+  bf::StageCInput in;
   const std::vector<bf::Mat3> mount = {bf::Mat3::Identity(), bf::Exp(bf::Vec3(0.05, -0.03, 0.04)),
                                        bf::Exp(bf::Vec3(-0.04, 0.06, -0.02))};
   in.calibs.resize(3);
@@ -61,7 +60,7 @@ be::StageCInput MakeTrack(int bad, int axis, double scale, double sigma_ref, uin
 // Camera frames over the open loop (score_against camera): 30 fps from t_open to the track's end,
 // the exact orientation times a rotation noise of sigma_ref per axis; the frame at t_open is the
 // last aided reference, which the open loop then starts from.
-void AddScoreFrames(be::StageCInput* in, double sigma_ref, uint64_t seed) {
+void AddScoreFrames(bf::StageCInput* in, double sigma_ref, uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> gr(0.0, sigma_ref);
   in->score_period_s = 1.0 / kCamHz;
@@ -69,14 +68,14 @@ void AddScoreFrames(be::StageCInput* in, double sigma_ref, uint64_t seed) {
     const double t = j / kCamHz;
     in->t_score_s.push_back(t);
     in->R_w_m_score.push_back(j == 300 ? in->R_w_m_ref.back()
-                                       : be::InterpolateRotation(in->imu.t_s, in->R_w_m_true, t) *
+                                       : bf::InterpolateRotation(in->imu.t_s, in->R_w_m_true, t) *
                                              bf::Exp(bf::Vec3(gr(rng), gr(rng), gr(rng))));
   }
   in->R_w_m_open0 = in->R_w_m_ref.back();
 }
 
-be::StageCOptions ReplayOptions(std::vector<double> horizons_s) {
-  be::StageCOptions opt;
+bf::StageCOptions ReplayOptions(std::vector<double> horizons_s) {
+  bf::StageCOptions opt;
   opt.hold = bf::RateHold::kZeroOrder;
   opt.criterion = "replay";
   opt.window = 60;
@@ -86,7 +85,7 @@ be::StageCOptions ReplayOptions(std::vector<double> horizons_s) {
 }  // namespace
 
 TEST(StageC, HorizonGrid) {
-  const auto h = be::HorizonGrid(5.0, 0.5, {0.25, 1.0, 5.0});
+  const auto h = bf::HorizonGrid(5.0, 0.5, {0.25, 1.0, 5.0});
   EXPECT_EQ(h.size(), 12u);
   EXPECT_DOUBLE_EQ(h.front(), 0.0);
   EXPECT_DOUBLE_EQ(h[1], 0.25);
@@ -98,12 +97,12 @@ TEST(StageC, HorizonGrid) {
 TEST(StageC, ReplayCriterionAvoidsCorruptedAxis) {
   for (int axis = 0; axis < 3; ++axis) {
     auto in = MakeTrack(2, axis, 1.02, 0.0, 10 + axis);
-    be::StageCOptions opt;
+    bf::StageCOptions opt;
     opt.hold = bf::RateHold::kZeroOrder;  // the synthetic truth follows Assumption 1 exactly
     opt.criterion = "replay";
     opt.window = 60;
-    opt.horizons_s = be::HorizonGrid(5.0, 0.5, {});
-    const auto r = be::RunStageC(in, opt);
+    opt.horizons_s = bf::HorizonGrid(5.0, 0.5, {});
+    const auto r = bf::RunStageC(in, opt);
     EXPECT_NE(r.bac.imu_of_axis[axis], 2);
     EXPECT_NE(r.oracle.imu_of_axis[axis], 2);
     for (const auto& [name, ang] : r.angle_rad) {
@@ -120,13 +119,13 @@ TEST(StageC, ReplayCriterionAvoidsCorruptedAxis) {
 TEST(StageC, ReferenceNoiseDegradesTheChoice) {
   int agree_clean = 0, agree_noisy = 0, total = 0;
   for (uint64_t seed = 1; seed <= 8; ++seed) {
-    be::StageCOptions opt;
+    bf::StageCOptions opt;
     opt.hold = bf::RateHold::kZeroOrder;  // the synthetic truth follows Assumption 1 exactly
     opt.criterion = "replay";
     opt.window = 30;
     opt.horizons_s = {0.0, 1.0};
-    const auto clean = be::RunStageC(MakeTrack(1, 1, 1.003, 0.0, seed), opt);
-    const auto noisy = be::RunStageC(MakeTrack(1, 1, 1.003, 0.01, seed), opt);
+    const auto clean = bf::RunStageC(MakeTrack(1, 1, 1.003, 0.0, seed), opt);
+    const auto noisy = bf::RunStageC(MakeTrack(1, 1, 1.003, 0.01, seed), opt);
     for (int a = 0; a < 3; ++a) {
       agree_clean += clean.bac.imu_of_axis[a] == clean.oracle.imu_of_axis[a];
       agree_noisy += noisy.bac.imu_of_axis[a] == noisy.oracle.imu_of_axis[a];
@@ -139,22 +138,22 @@ TEST(StageC, ReferenceNoiseDegradesTheChoice) {
 
 TEST(StageC, BadInput) {
   auto in = MakeTrack(-1, 0, 1.0, 0.0, 1);
-  be::StageCOptions opt;
+  bf::StageCOptions opt;
   opt.hold = bf::RateHold::kZeroOrder;
   opt.horizons_s = {0.0, 1.0};
   opt.criterion = "stage_b";  // no stage-B estimates given
-  EXPECT_THROW(be::RunStageC(in, opt), std::invalid_argument);
+  EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
   opt.criterion = "nonsense";
-  EXPECT_THROW(be::RunStageC(in, opt), std::invalid_argument);
+  EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
   opt.criterion = "replay";
   opt.window = 1000;
-  EXPECT_THROW(be::RunStageC(in, opt), std::invalid_argument);
+  EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
   opt.window = 30;
   opt.horizons_s = {6.0};
-  EXPECT_THROW(be::RunStageC(in, opt), std::invalid_argument);
+  EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
   opt.horizons_s = {1.0};
   opt.bac2_imus = {0, 5};
-  EXPECT_THROW(be::RunStageC(in, opt), std::invalid_argument);
+  EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
 }
 
 // Camera frames equal to the truth, scored on horizons that fall on frame times: the same numbers
@@ -163,9 +162,9 @@ TEST(StageC, CameraScoresEqualTruthScoresWithExactFrames) {
   const auto truth_in = MakeTrack(2, 1, 1.02, 0.0, 21);
   auto cam_in = truth_in;
   AddScoreFrames(&cam_in, 0.0, 5);
-  const auto opt = ReplayOptions(be::HorizonGrid(5.0, 0.1, {}));  // every third frame
-  const auto truth = be::RunStageC(truth_in, opt);
-  const auto cam = be::RunStageC(cam_in, opt);
+  const auto opt = ReplayOptions(bf::HorizonGrid(5.0, 0.1, {}));  // every third frame
+  const auto truth = bf::RunStageC(truth_in, opt);
+  const auto cam = bf::RunStageC(cam_in, opt);
   ASSERT_EQ(cam.angle_rad.size(), truth.angle_rad.size());
   EXPECT_EQ(cam.bac.imu_of_axis, truth.bac.imu_of_axis);
   for (const auto& [name, ang] : truth.angle_rad) {
@@ -187,9 +186,9 @@ TEST(StageC, CameraScoresCarryTheReferenceNoise) {
   const auto truth_in = MakeTrack(-1, 0, 1.0, sigma, 31);
   auto cam_in = truth_in;
   AddScoreFrames(&cam_in, sigma, 7);
-  const auto opt = ReplayOptions(be::HorizonGrid(1.0, 0.05, {}));
-  const auto truth = be::RunStageC(truth_in, opt);
-  const auto cam = be::RunStageC(cam_in, opt);
+  const auto opt = ReplayOptions(bf::HorizonGrid(1.0, 0.05, {}));
+  const auto truth = bf::RunStageC(truth_in, opt);
+  const auto cam = bf::RunStageC(cam_in, opt);
   for (const auto& [name, ang] : cam.angle_rad) {
     EXPECT_LT(ang[0], 1e-12) << name;
     double mean_cam = 0.0, mean_truth = 0.0;
@@ -224,22 +223,22 @@ TEST(StageC, CameraScoresAcrossDroppedFrames) {
       }
   };
   drop(10.49, 10.51);  // the frame at 10.5 s
-  const auto r = be::RunStageC(in, opt);
+  const auto r = bf::RunStageC(in, opt);
   EXPECT_NEAR(r.t_scored_s[1], 10.5 - 1.0 / kCamHz, 1e-9);
-  EXPECT_EQ(be::NearestScoreFrame(in.t_score_s, 1.0 / kCamHz, 10.5, 10.0, 15.0),
-            be::NearestScoreFrame(in.t_score_s, 1.0 / kCamHz, 10.5 - 1.0 / kCamHz, 10.0, 15.0));
-  EXPECT_EQ(be::NearestScoreFrame(in.t_score_s, 1.0 / kCamHz, 14.99, 10.0, 14.9), -1);  // beyond t_max
+  EXPECT_EQ(bf::NearestScoreFrame(in.t_score_s, 1.0 / kCamHz, 10.5, 10.0, 15.0),
+            bf::NearestScoreFrame(in.t_score_s, 1.0 / kCamHz, 10.5 - 1.0 / kCamHz, 10.0, 15.0));
+  EXPECT_EQ(bf::NearestScoreFrame(in.t_score_s, 1.0 / kCamHz, 14.99, 10.0, 14.9), -1);  // beyond t_max
   drop(10.95, 11.05);  // the frames at 10.967, 11.0 and 11.033 s
   try {
-    be::RunStageC(in, opt);
+    bf::RunStageC(in, opt);
     FAIL() << "a horizon without a camera frame was scored";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("camera lost the screen in the open loop at h = 1 s"), std::string::npos)
         << e.what();
   }
   in.score_period_s = 0.0;
-  EXPECT_THROW(be::RunStageC(in, opt), std::invalid_argument);
+  EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
   in.score_period_s = 1.0 / kCamHz;
   in.R_w_m_score.pop_back();
-  EXPECT_THROW(be::RunStageC(in, opt), std::invalid_argument);
+  EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
 }

@@ -11,20 +11,17 @@
 #include "bacsim/fusion/estimators.h"
 #include "bacsim/fusion/integration.h"
 
-namespace bacsim::experiments {
-
-using fusion::Mat3;
-using fusion::Vec3;
+namespace bacsim::fusion {
 
 struct StageCInput {
-  std::vector<fusion::GyroCalibration> calibs;  // stage A (or the true values)
+  std::vector<GyroCalibration> calibs;  // stage A (or the true values)
   std::vector<Vec3> biases;                     // [rad/s] per IMU, stage B's last estimate
   // The aided window BAC selects on: reference times and orientations (the camera), and each
   // IMU's stage-B Master orientation at the same times (the paper's criterion).
   std::vector<double> t_ref_s;
   std::vector<Mat3> R_w_m_ref;
   std::vector<std::vector<Mat3>> R_w_m_est;     // [imu][ref]; may be empty for criterion "replay"
-  fusion::MultiImuSeries imu;                   // measured rates of the whole track
+  MultiImuSeries imu;                   // measured rates of the whole track
   std::vector<Mat3> R_w_m_true;                 // exact truth at imu.t_s
   double t_open_s = 0.0;                        // [s] start of the open loop (end of aided part)
   Mat3 R_w_m_open0 = Mat3::Identity();          // orientation the open loop starts from
@@ -38,11 +35,11 @@ struct StageCInput {
 
 struct StageCOptions {
   int window = 30;                          // p, in reference samples (eq. 18)
-  fusion::BacOptions bac;                   // condition-number limit
+  BacOptions bac;                   // condition-number limit
   std::string criterion = "stage_b";        // "stage_b" | "replay"
   std::vector<int> bac2_imus = {1, 2};      // 0-based IMUs of BAC-2; empty = no BAC-2
   std::vector<double> horizons_s;           // [s] scored horizons after t_open_s
-  fusion::RateHold hold = fusion::RateHold::kLinear;  // rate between samples (open loop, replay)
+  RateHold hold = RateHold::kLinear;  // rate between samples (open loop, replay)
 };
 
 struct StageCResult {
@@ -50,7 +47,7 @@ struct StageCResult {
   std::vector<double> t_scored_s;                        // [s] when each horizon was scored
   std::map<std::string, std::vector<double>> angle_rad;  // method -> |Log(R_ref^T R_est)|
   std::map<std::string, std::vector<Vec3>> error_m;      // method -> Log(R_ref^T R_est)
-  fusion::BacChoice bac, bac2, oracle;                   // bac2 in the subset's IMU numbering
+  BacChoice bac, bac2, oracle;                   // bac2 in the subset's IMU numbering
   std::vector<int> bac2_imus;
 };
 
@@ -81,7 +78,10 @@ int NearestScoreFrame(const std::vector<double>& t_frames_s, double period_s, do
 // enclose it. Throws when t_s lies outside the samples.
 Mat3 InterpolateRotation(const std::vector<double>& t_samples_s, const std::vector<Mat3>& R, double t_s);
 
+// The horizons every track is tested and reported at [s]: 0.25, 0.5, 1, 1.5, 2, 2.5, 3, 4, 5.
+const std::vector<double>& StandardHorizons();
+
 // Horizons 0, step, 2 step, ... up to `length_s`, plus each of `extra_s` within it, sorted.
 std::vector<double> HorizonGrid(double length_s, double step_s, const std::vector<double>& extra_s);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::fusion

@@ -1,4 +1,4 @@
-#include "bacsim/experiments/stage_c.h"
+#include "bacsim/fusion/stage_c.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include "bacsim/fusion/open_loop.h"
 
-namespace bacsim::experiments {
+namespace bacsim::fusion {
 namespace {
 
 std::vector<Vec3> Subset(const std::vector<Vec3>& v, const std::vector<int>& idx) {
@@ -16,15 +16,15 @@ std::vector<Vec3> Subset(const std::vector<Vec3>& v, const std::vector<int>& idx
   return out;
 }
 
-std::vector<fusion::GyroCalibration> Subset(const std::vector<fusion::GyroCalibration>& v,
+std::vector<GyroCalibration> Subset(const std::vector<GyroCalibration>& v,
                                             const std::vector<int>& idx) {
-  std::vector<fusion::GyroCalibration> out;
+  std::vector<GyroCalibration> out;
   for (int i : idx) out.push_back(v[i]);
   return out;
 }
 
-fusion::MultiImuSeries SubsetSeries(const fusion::MultiImuSeries& s, const std::vector<int>& idx) {
-  fusion::MultiImuSeries out;
+MultiImuSeries SubsetSeries(const MultiImuSeries& s, const std::vector<int>& idx) {
+  MultiImuSeries out;
   out.t_s = s.t_s;
   out.w.resize(3 * static_cast<Eigen::Index>(idx.size()), s.w.cols());
   for (size_t j = 0; j < idx.size(); ++j) out.w.middleRows(3 * j, 3) = s.w.middleRows(3 * idx[j], 3);
@@ -69,10 +69,10 @@ void CheckInput(const StageCInput& in, const StageCOptions& opt) {
 
 // Replays each IMU alone from R_0 at t_0 and returns its orientation at the query times.
 std::vector<std::vector<Mat3>> ReplayEach(const StageCInput& in, const Mat3& R_0, double t_0,
-                                          const std::vector<double>& t_q, fusion::RateHold hold) {
+                                          const std::vector<double>& t_q, RateHold hold) {
   std::vector<std::vector<Mat3>> est;
   for (int i = 0; i < static_cast<int>(in.calibs.size()); ++i)
-    est.push_back(fusion::IntegrateToTimes(fusion::MakeSingle(in.calibs, in.biases, i), R_0, t_0, in.imu, t_q, hold));
+    est.push_back(IntegrateToTimes(MakeSingle(in.calibs, in.biases, i), R_0, t_0, in.imu, t_q, hold));
   return est;
 }
 
@@ -84,13 +84,13 @@ Eigen::MatrixXd CriterionMse(const StageCInput& in, const StageCOptions& opt) {
   if (opt.criterion == "stage_b") {
     if (in.R_w_m_est.size() != in.calibs.size())
       throw std::invalid_argument("stage C: criterion stage_b needs the stage-B estimates of every IMU");
-    return fusion::WindowAxisMse(in.R_w_m_ref, in.R_w_m_est, in.calibs, opt.window);
+    return WindowAxisMse(in.R_w_m_ref, in.R_w_m_est, in.calibs, opt.window);
   }
   if (opt.criterion == "replay") {
     const std::vector<double> t_q(in.t_ref_s.end() - opt.window, in.t_ref_s.end());
     const std::vector<Mat3> ref(in.R_w_m_ref.end() - opt.window, in.R_w_m_ref.end());
     const auto est = ReplayEach(in, ref.front(), t_q.front(), t_q, opt.hold);
-    return fusion::WindowAxisMse(ref, est, in.calibs, opt.window);
+    return WindowAxisMse(ref, est, in.calibs, opt.window);
   }
   (void)K;
   throw std::invalid_argument("stage C: unknown criterion '" + opt.criterion + "' (stage_b | replay)");
@@ -105,7 +105,7 @@ Eigen::MatrixXd OracleMse(const StageCInput& in, const StageCOptions& opt) {
   const std::vector<double> t_q(in.imu.t_s.begin() + k0, in.imu.t_s.begin() + k1 + 1);
   const std::vector<Mat3> truth(in.R_w_m_true.begin() + k0, in.R_w_m_true.begin() + k1 + 1);
   const auto est = ReplayEach(in, truth.front(), t_q.front(), t_q, opt.hold);
-  return fusion::WindowAxisMse(truth, est, in.calibs, static_cast<int>(t_q.size()));
+  return WindowAxisMse(truth, est, in.calibs, static_cast<int>(t_q.size()));
 }
 
 StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
@@ -118,24 +118,24 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
   const int n = static_cast<int>(in.calibs.size());
 
   const Eigen::MatrixXd mse = CriterionMse(in, opt);
-  out.bac = fusion::ChooseBestAxes(mse, in.calibs, opt.bac);
-  out.oracle = fusion::ChooseBestAxes(OracleMse(in, opt), in.calibs, opt.bac);
+  out.bac = ChooseBestAxes(mse, in.calibs, opt.bac);
+  out.oracle = ChooseBestAxes(OracleMse(in, opt), in.calibs, opt.bac);
 
-  std::vector<std::pair<fusion::LinearFusion, const fusion::MultiImuSeries*>> methods;
-  methods.push_back({fusion::MakeBac(out.bac, in.calibs, in.biases), &in.imu});
-  methods.push_back({fusion::MakeAve(in.calibs, in.biases), &in.imu});
-  for (int i = 0; i < n; ++i) methods.push_back({fusion::MakeSingle(in.calibs, in.biases, i), &in.imu});
-  auto oracle = fusion::MakeBac(out.oracle, in.calibs, in.biases);
+  std::vector<std::pair<LinearFusion, const MultiImuSeries*>> methods;
+  methods.push_back({MakeBac(out.bac, in.calibs, in.biases), &in.imu});
+  methods.push_back({MakeAve(in.calibs, in.biases), &in.imu});
+  for (int i = 0; i < n; ++i) methods.push_back({MakeSingle(in.calibs, in.biases, i), &in.imu});
+  auto oracle = MakeBac(out.oracle, in.calibs, in.biases);
   oracle.name = "oracle";
   methods.push_back({oracle, &in.imu});
-  fusion::MultiImuSeries imu2;
+  MultiImuSeries imu2;
   if (!opt.bac2_imus.empty()) {
     const auto calibs2 = Subset(in.calibs, opt.bac2_imus);
     Eigen::MatrixXd mse2(opt.bac2_imus.size(), 3);
     for (size_t j = 0; j < opt.bac2_imus.size(); ++j) mse2.row(j) = mse.row(opt.bac2_imus[j]);
-    out.bac2 = fusion::ChooseBestAxes(mse2, calibs2, opt.bac);
+    out.bac2 = ChooseBestAxes(mse2, calibs2, opt.bac);
     imu2 = SubsetSeries(in.imu, opt.bac2_imus);
-    auto bac2 = fusion::MakeBac(out.bac2, calibs2, Subset(in.biases, opt.bac2_imus));
+    auto bac2 = MakeBac(out.bac2, calibs2, Subset(in.biases, opt.bac2_imus));
     bac2.name = "bac2";
     methods.push_back({bac2, &imu2});
   }
@@ -168,11 +168,11 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
     ref.push_back(in.R_w_m_score[j]);
   }
   for (const auto& [f, series] : methods) {
-    const auto R = fusion::IntegrateToTimes(f, in.R_w_m_open0, in.t_open_s, *series, t_q, opt.hold);
+    const auto R = IntegrateToTimes(f, in.R_w_m_open0, in.t_open_s, *series, t_q, opt.hold);
     auto& ang = out.angle_rad[f.name];
     auto& err = out.error_m[f.name];
     for (size_t q = 0; q < R.size(); ++q) {
-      err.push_back(fusion::Log(ref[q].transpose() * R[q]));
+      err.push_back(Log(ref[q].transpose() * R[q]));
       ang.push_back(err.back().norm());
     }
   }
@@ -208,7 +208,12 @@ Mat3 InterpolateRotation(const std::vector<double>& t_samples_s, const std::vect
   }
   const int k = std::min(SampleAtOrBefore(t_samples_s, t_s), static_cast<int>(t_samples_s.size()) - 2);
   const double a = std::clamp((t_s - t_samples_s[k]) / (t_samples_s[k + 1] - t_samples_s[k]), 0.0, 1.0);
-  return R[k] * fusion::Exp(a * fusion::Log(R[k].transpose() * R[k + 1]));
+  return R[k] * Exp(a * Log(R[k].transpose() * R[k + 1]));
+}
+
+const std::vector<double>& StandardHorizons() {
+  static const std::vector<double> h = {0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0};
+  return h;
 }
 
 std::vector<double> HorizonGrid(double length_s, double step_s, const std::vector<double>& extra_s) {
@@ -223,4 +228,4 @@ std::vector<double> HorizonGrid(double length_s, double step_s, const std::vecto
   return h;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::fusion

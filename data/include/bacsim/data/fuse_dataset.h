@@ -1,0 +1,28 @@
+// Stages B and C on a dataset folder's track with a stage-A calibration: what `bacsim fuse` runs,
+// and what a library user calls to get BAC, AVE and the single IMUs on a recording.
+#pragma once
+
+#include <string>
+
+#include "bacsim/data/dataset.h"
+#include "bacsim/fusion/calibration.h"
+#include "bacsim/fusion/track_fusion.h"
+
+namespace bacsim::data {
+
+struct FuseOptions {
+  double aided_s = 10.0;        // [s] from the first IMU sample: camera-aided part (stage B)
+  double open_loop_s = 5.0;     // [s] scored open loop after it (clipped to the data)
+  double ref_sigma_deg = 0.05;  // [deg] per-axis 1-sigma of the camera references
+  std::string score_against = "truth";  // "truth" (ground truth) | "camera" (cam0 poses, section VI)
+  fusion::StageCOptions stage_c;        // window, condition limit, criterion, BAC-2 IMUs
+};
+
+// Throws std::invalid_argument starting "fuse: " when the calibration and the dataset disagree
+// (IMU count), the aided part holds too few valid references, the open loop is shorter than one
+// horizon step, or (score_against camera) a horizon has no valid camera pose within one frame
+// period.
+fusion::TrackFusionResult FuseDataset(const Dataset& dataset, const fusion::StageAResult& calib,
+                                      const FuseOptions& options);
+
+}  // namespace bacsim::data

@@ -1,0 +1,45 @@
+// Stages B and C on one track, the pipeline every Monte Carlo track and `bacsim fuse` run: stage B
+// (bias tracking, Ceres) over the aided part's references, then stage C (BAC's choice, the
+// oracle, the open loop of every method) from the last reference on, scored at horizons every
+// horizon_step_s plus StandardHorizons() up to open_loop_s, clipped to the data.
+//
+// Without score frames the open loop starts from the true orientation at the last reference and
+// is scored against the truth. With score frames (the camera's valid frames on the IMU clock,
+// ascending, e.g. the whole track's; those before the open loop are ignored) it starts from the
+// last reference itself, as a real experiment must, and is scored against the frames by
+// RunStageC's nearest-frame rule (section VI of the paper).
+#pragma once
+
+#include <vector>
+
+#include "bacsim/fusion/calibration.h"
+#include "bacsim/fusion/stage_c.h"
+
+namespace bacsim::fusion {
+
+struct TrackFusionOptions {
+  double aided_end_s = 10.0;     // [s] IMU clock: the last sample of stage B's part
+  double open_loop_s = 5.0;      // [s] scored open loop after the last reference
+  double horizon_step_s = 0.05;  // [s] scored horizon grid, plus StandardHorizons()
+  StageCOptions stage_c;         // window, condition limit, criterion, BAC-2, rate hold
+  // The score frames' period [s] (needed with score frames: the nearest-frame rule).
+  double frame_period_s = 0.0;
+};
+
+struct TrackFusionResult {
+  StageBResult stage_b;
+  StageCResult stage_c;
+  double t_open_s = 0.0;  // [s] start of the open loop (the last aided reference)
+};
+
+// imu: the whole track's measured rates; R_w_m_true: the exact orientation at imu.t_s (the oracle
+// and truth scoring need it); refs: stage B's references (all within the aided part). Throws
+// std::invalid_argument when the calibrations and the IMUs disagree in number, the track ends
+// less than one horizon step after its aided part, or RunStageC rejects its input.
+TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<Mat3>& R_w_m_true,
+                            const std::vector<OrientationReference>& refs,
+                            const std::vector<GyroCalibration>& calibs,
+                            const std::vector<ImuNoiseDensities>& densities, const TrackFusionOptions& options,
+                            const std::vector<OrientationReference>& score_frames = {});
+
+}  // namespace bacsim::fusion

@@ -1,0 +1,65 @@
+#include "bacsim/fusion/track_fusion.h"
+
+#include <algorithm>
+#include <sstream>
+#include <stdexcept>
+
+namespace bacsim::fusion {
+
+TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<Mat3>& R_w_m_true,
+                            const std::vector<OrientationReference>& refs,
+                            const std::vector<GyroCalibration>& calibs,
+                            const std::vector<ImuNoiseDensities>& densities, const TrackFusionOptions& options,
+                            const std::vector<OrientationReference>& score_frames) {
+  const int n = imu.NumImus();
+  if (static_cast<int>(calibs.size()) != n) {
+    std::ostringstream os;
+    os << "the calibration has " << calibs.size() << " IMUs but the track " << n;
+    throw std::invalid_argument(os.str());
+  }
+  MultiImuSeries aided;
+  int k_end = 0;
+  while (k_end < imu.NumSamples() && imu.t_s[k_end] <= options.aided_end_s + 1e-12) ++k_end;
+  aided.t_s.assign(imu.t_s.begin(), imu.t_s.begin() + k_end);
+  aided.w = imu.w.leftCols(k_end);
+
+  TrackFusionResult r;
+  StageBOptions b_opt;
+  b_opt.solve.num_threads = 1;  // tracks run in parallel already
+  b_opt.solve.rate_hold = options.stage_c.hold;
+  r.stage_b = TrackStageB(aided, refs, calibs, densities, b_opt);
+
+  StageCInput in;
+  in.calibs = calibs;
+  in.biases = r.stage_b.FinalBiases();
+  in.t_ref_s = r.stage_b.t_ref_s;
+  in.R_w_m_ref = r.stage_b.R_w_m_ref;
+  in.R_w_m_est = r.stage_b.EstimatedOrientations();
+  in.imu = imu;
+  in.R_w_m_true = R_w_m_true;
+  in.t_open_s = r.stage_b.t_ref_s.back();
+  if (score_frames.empty()) {
+    in.R_w_m_open0 = InterpolateRotation(imu.t_s, R_w_m_true, in.t_open_s);
+  } else {
+    in.R_w_m_open0 = r.stage_b.R_w_m_ref.back();
+    in.score_period_s = options.frame_period_s;
+    for (const auto& f : score_frames)
+      if (f.t_s >= in.t_open_s - 1e-9) {
+        in.t_score_s.push_back(f.t_s);
+        in.R_w_m_score.push_back(f.R_w_m);
+      }
+  }
+  const double length = std::min(options.open_loop_s, imu.t_s.back() - in.t_open_s);
+  if (!(length >= options.horizon_step_s)) {
+    std::ostringstream os;
+    os << "the track ends less than " << options.horizon_step_s << " s after its aided part";
+    throw std::invalid_argument(os.str());
+  }
+  StageCOptions c_opt = options.stage_c;
+  c_opt.horizons_s = HorizonGrid(length, options.horizon_step_s, StandardHorizons());
+  r.stage_c = RunStageC(in, c_opt);
+  r.t_open_s = in.t_open_s;
+  return r;
+}
+
+}  // namespace bacsim::fusion
