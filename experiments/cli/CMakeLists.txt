@@ -1,5 +1,5 @@
 # The `bacsim` command line: one file per subcommand, all work in the libraries.
-set(BACSIM_CLI_SOURCES main.cc commands.cc cmd_run.cc cmd_fuse.cc)
+set(BACSIM_CLI_SOURCES main.cc commands.cc programs.cc cmd_run.cc cmd_fuse.cc cmd_summarize.cc)
 foreach(cmd noise simulate calibrate sweep)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${cmd}.cc)
     list(APPEND BACSIM_CLI_SOURCES cmd_${cmd}.cc)
@@ -10,5 +10,22 @@ endforeach()
 add_executable(bacsim ${BACSIM_CLI_SOURCES})
 set_target_properties(bacsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/experiments)
 target_link_libraries(bacsim PRIVATE bacsim::runner bacsim::scenario bacsim::sim CLI11::CLI11)
-target_compile_definitions(bacsim PRIVATE BACSIM_VERSION="${PROJECT_VERSION}" ${BACSIM_CLI_DEFS})
+target_compile_definitions(bacsim PRIVATE BACSIM_VERSION="${PROJECT_VERSION}" BACSIM_PYTHON3="${BACSIM_PYTHON3}"
+  ${BACSIM_CLI_DEFS})
 bacsim_set_warnings(bacsim)
+
+# The data the command line finds relative to itself (programs.h, DataDir): the shipped scenarios
+# and the report scripts in <prefix>/share/bacsim, copied to <build>/share/bacsim for the build
+# tree's experiments/bacsim.
+set(BACSIM_DATA_SOURCES ${PROJECT_SOURCE_DIR}/experiments/scenarios ${PROJECT_SOURCE_DIR}/experiments/report)
+add_custom_target(bacsim_data ALL
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/share/bacsim
+  COMMAND ${CMAKE_COMMAND} -E copy_directory ${PROJECT_SOURCE_DIR}/experiments/scenarios
+          ${PROJECT_BINARY_DIR}/share/bacsim/scenarios
+  COMMAND ${CMAKE_COMMAND} -E copy_directory ${PROJECT_SOURCE_DIR}/experiments/report
+          ${PROJECT_BINARY_DIR}/share/bacsim/report
+  COMMENT "bacsim data (scenarios, report scripts) into share/bacsim")
+add_dependencies(bacsim bacsim_data)
+install(TARGETS bacsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/experiments/scenarios ${PROJECT_SOURCE_DIR}/experiments/report
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/bacsim PATTERN "__pycache__" EXCLUDE)

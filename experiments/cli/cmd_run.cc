@@ -1,16 +1,15 @@
-// bacsim run SCENARIO --out DIR [--tracks N] [--seed S] [--threads T] [--resume]
-#include <csignal>
+// bacsim run SCENARIO --out DIR [--tracks N] [--seed S] [--threads T] [--resume] [--shard K/N]
 #include <iomanip>
 #include <iostream>
 
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/runner.h"
 #include "commands.h"
+#include "programs.h"
+#include "run_output.h"
 
 namespace bacsim::cli {
 namespace {
-std::atomic<bool> g_interrupt{false};
-extern "C" void OnSigint(int) { g_interrupt.store(true); }
 
 struct RunArgs {
   std::string scenario;
@@ -21,7 +20,11 @@ struct RunArgs {
   bool resume = false;
   bool no_report = false;
   bool quiet = false;
+  std::string shard;
+  double wait_stage_a_s = 1800.0;
 };
+
+}  // namespace
 
 // The table a person reads first: improvement over AVE at the report horizons.
 void PrintHeadline(const experiments::ExperimentSummary& s) {
@@ -42,7 +45,6 @@ void PrintHeadline(const experiments::ExperimentSummary& s) {
     std::cout << "\n          " << m.headline << "\n";
   }
 }
-}  // namespace
 
 void RegisterRunCommand(CLI::App& app) {
   auto args = std::make_shared<RunArgs>();
@@ -59,6 +61,13 @@ void RegisterRunCommand(CLI::App& app) {
   cmd->add_option("--threads", args->threads, "worker threads (default: all cores); results do not depend on it")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--resume", args->resume, "continue an interrupted run in --out without redoing finished tracks");
+  cmd->add_option("--shard", args->shard,
+                  "K/N: run shard K of N (1 <= K <= N) of the tracks into the shared --out folder (tracks k with "
+                  "k mod N = K-1); stage A runs once for all shards; `bacsim summarize DIR` merges them")
+      ->type_name("K/N");
+  cmd->add_option("--wait-stage-a", args->wait_stage_a_s,
+                  "seconds a shard waits for stage A computed by another process (default 1800)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-report", args->no_report, "skip the figures and the HTML/Markdown report");
   cmd->add_flag("--quiet", args->quiet, "no progress display");
   cmd->callback([args] {
@@ -70,24 +79,36 @@ void RegisterRunCommand(CLI::App& app) {
     opt.threads = args->threads;
     opt.resume = args->resume;
     opt.progress = !args->quiet;
-    opt.report = !args->no_report;
-    opt.interrupt = &g_interrupt;
-    std::signal(SIGINT, OnSigint);
-    std::signal(SIGTERM, OnSigint);
+    if (!args->shard.empty()) opt.shard = experiments::ParseShard(args->shard, "--shard");
+    opt.stage_a_wait_s = args->wait_stage_a_s;
+    opt.interrupt = CatchInterrupts();
     const auto r = experiments::RunExperiment(config, opt);
+    const std::string part = !opt.shard.given ? "" : " (shard " + opt.shard.Label() + ")";
     if (r.interrupted) {
-      std::cerr << "bacsim: interrupted: " << r.tracks_run + r.tracks_resumed << " of " << r.tracks_total
-                << " tracks are saved in " << args->out << "; rerun with --resume to finish\n";
+      std::cerr << "bacsim: interrupted" << part << ": the finished tracks are saved in " << args->out
+                << "; rerun with --resume" << (!opt.shard.given ? "" : " or the same --shard") << " to finish\n";
       SetExitCode(130);
       return;
     }
-    std::cout << "scenario " << config.name << ", seed " << config.seed << ": " << r.tracks_run << " tracks run, "
-              << r.tracks_resumed << " resumed, " << r.tracks_excluded << " excluded\n";
-    PrintHeadline(r.summary);
+    std::cout << "scenario " << config.name << ", seed " << config.seed << part << ": " << r.tracks_run
+              << " tracks run, " << r.tracks_resumed << " resumed, " << r.tracks_busy
+              << " left to another process, " << r.tracks_excluded << " excluded\n";
     std::cout << "timings [s]:";
     for (const auto& [k, v] : r.timings_s) std::cout << " " << k << "=" << std::setprecision(3) << v;
     std::cout << "\n";
-    if (!r.report_path.empty()) std::cout << "report: " << r.report_path << "\n";
+    if (!r.summarized) {
+      if (r.tracks_busy > 0)
+        std::cerr << "bacsim: " << r.tracks_busy << " tracks are being run by another process in " << args->out
+                  << "; summarise once it has finished: bacsim summarize " << args->out << "\n";
+      else
+        std::cout << "shard done; once every shard is: bacsim summarize " << args->out << "\n";
+      return;
+    }
+    PrintHeadline(r.summary);
+    if (!args->no_report) {
+      DrawReport("make_report.py", args->out);
+      std::cout << "report: " << args->out << "/report.html\n";
+    }
   });
 }
 

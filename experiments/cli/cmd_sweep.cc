@@ -1,17 +1,15 @@
 // bacsim sweep SCENARIO --out DIR --set KEY=V1,V2,... [--set KEY2=...] [--tracks N] [--seed S]
 //              [--threads T] [--resume] [--quiet]
-#include <atomic>
-#include <csignal>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 
 #include "bacsim/experiments/sweep.h"
 #include "commands.h"
+#include "programs.h"
 
 namespace bacsim::cli {
 namespace {
-std::atomic<bool> g_sweep_interrupt{false};
-extern "C" void OnSweepSignal(int) { g_sweep_interrupt.store(true); }
 
 struct SweepArgs {
   std::string scenario;
@@ -24,6 +22,8 @@ struct SweepArgs {
   bool point_reports = false;
   bool no_report = false;
   bool quiet = false;
+  std::string shard;
+  double wait_stage_a_s = 1800.0;
 };
 
 // BAC's improvement over AVE at 1 s per point: the line a person reads first.
@@ -68,6 +68,13 @@ void RegisterSweepCommand(CLI::App& app) {
   cmd->add_option("--threads", args->threads, "worker threads per point (default: all cores); results do not depend on it")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--resume", args->resume, "continue an interrupted sweep in --out, keeping finished points and tracks");
+  cmd->add_option("--shard", args->shard,
+                  "K/N: run shard K of N (1 <= K <= N) of every point's tracks into the shared --out folder "
+                  "(points x shards); `bacsim summarize DIR` merges them")
+      ->type_name("K/N");
+  cmd->add_option("--wait-stage-a", args->wait_stage_a_s,
+                  "seconds a shard waits for a point's stage A computed by another process (default 1800)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--point-reports", args->point_reports, "also draw each point's own figures and report.html");
   cmd->add_flag("--no-report", args->no_report, "skip fig_sweep.* and sweep.md/.html");
   cmd->add_flag("--quiet", args->quiet, "no progress display");
@@ -81,11 +88,9 @@ void RegisterSweepCommand(CLI::App& app) {
     opt.threads = args->threads;
     opt.resume = args->resume;
     opt.progress = !args->quiet;
-    opt.point_reports = args->point_reports;
-    opt.report = !args->no_report;
-    opt.interrupt = &g_sweep_interrupt;
-    std::signal(SIGINT, OnSweepSignal);
-    std::signal(SIGTERM, OnSweepSignal);
+    if (!args->shard.empty()) opt.shard = experiments::ParseShard(args->shard, "--shard");
+    opt.stage_a_wait_s = args->wait_stage_a_s;
+    opt.interrupt = CatchInterrupts();
     const auto r = experiments::RunSweep(experiments::FindScenarioFile(args->scenario), axes, opt);
     if (r.interrupted) {
       std::cerr << "bacsim: interrupted: " << r.results.size() << " of " << r.points.size()
@@ -94,10 +99,21 @@ void RegisterSweepCommand(CLI::App& app) {
       SetExitCode(130);
       return;
     }
+    if (!r.summarized) {
+      std::cout << r.points.size() << " points, shard " << opt.shard.Label()
+                << " done; once every shard is: bacsim summarize " << args->out << "\n";
+      return;
+    }
     std::cout << r.points.size() << " points\n";
     PrintTable(r);
     std::cout << "table: " << r.csv_path << "\n";
-    if (!r.report_path.empty()) std::cout << "report: " << r.report_path << "\n";
+    if (args->point_reports)
+      for (const auto& pt : r.points)
+        DrawReport("make_report.py", (std::filesystem::path(args->out) / "points" / pt.name).string());
+    if (!args->no_report) {
+      DrawReport("make_sweep_report.py", args->out);
+      std::cout << "report: " << args->out << "/sweep.html\n";
+    }
   });
 }
 

@@ -3,13 +3,17 @@ bacsim_add_library(runner
   SOURCES
     src/stage_c.cc
     src/fuse.cc
+    src/parallel_for.cc
+    src/run_folder.cc
+    src/sim_worker.cc
+    src/calibration_stage.cc
+    src/track_stage.cc
+    src/summarize.cc
     src/runner.cc
     src/sweep.cc
-  PUBLIC_DEPS bacsim::fusion bacsim::results bacsim::scenario bacsim::sim Eigen3::Eigen)
+  PUBLIC_DEPS bacsim::fusion bacsim::results bacsim::scenario bacsim::sim Eigen3::Eigen
+  PRIVATE_DEPS yaml-cpp)
 target_include_directories(bacsim_runner PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/experiments/include>)
 target_compile_definitions(bacsim_runner PRIVATE
-  BACSIM_VERSION="${PROJECT_VERSION}"
-  BACSIM_PYTHON3="${BACSIM_PYTHON3}"
-  BACSIM_REPORT_SCRIPT="${BACSIM_REPORT_SCRIPT}"
-  BACSIM_SWEEP_REPORT_SCRIPT="${PROJECT_SOURCE_DIR}/experiments/report/make_sweep_report.py")
+  BACSIM_VERSION="${PROJECT_VERSION}")

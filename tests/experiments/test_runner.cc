@@ -1,15 +1,20 @@
 // End-to-end runs of the experiment runner through the real MuJoCo, OSMesa, AprilTag and Ceres
 // path, on short tracks: outputs, determinism across thread counts, resume, bad output folders.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include <thread>
+
+#include "bacsim/experiments/run_folder.h"
 #include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/text_io.h"
 #include "bacsim/experiments/scenario.h"
+#include "bacsim/experiments/summarize.h"
+#include "bacsim/experiments/text_io.h"
 
 namespace be = bacsim::experiments;
 namespace fs = std::filesystem;
@@ -28,7 +33,7 @@ be::Scenario ShortPaper() {
 std::string Slurp(const fs::path& p) { return be::ReadTextFile(p.string()); }
 
 fs::path FreshDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("bacsim_test_runner_" + name);
+  const fs::path d = fs::temp_directory_path() / ("bacsim_test_runner_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(d);
   return d;
 }
@@ -38,7 +43,6 @@ be::RunOptions Options(const fs::path& out, int threads) {
   o.out_dir = out.string();
   o.threads = threads;
   o.progress = false;
-  o.report = false;
   return o;
 }
 
@@ -53,7 +57,7 @@ TEST(Runner, ShortPaperRunIsCompleteAndThreadCountIndependent) {
   EXPECT_EQ(ra.tracks_excluded, 0);
   EXPECT_EQ(ra.summary.tracks_included, 3);
   for (const char* f : {"tracks.csv", "axis_choice.csv", "summary.json", "scenario.resolved.yaml", "calib.yaml",
-                        "typical_track.csv", "run.json"})
+                        "typical_track.csv", "run.json", "stage_a.json", "timings.json"})
     EXPECT_TRUE(fs::exists(a / f)) << f;
   // Every method of the protocol is scored, starting at zero error.
   for (const char* m : {"bac", "bac2", "ave", "imu1", "imu2", "imu3", "oracle"}) {
@@ -65,7 +69,7 @@ TEST(Runner, ShortPaperRunIsCompleteAndThreadCountIndependent) {
   // Identical numbers whatever the thread count.
   EXPECT_EQ(Slurp(a / "tracks.csv"), Slurp(b / "tracks.csv"));
   EXPECT_EQ(Slurp(a / "axis_choice.csv"), Slurp(b / "axis_choice.csv"));
-  EXPECT_EQ(Slurp(a / "calib.yaml").size() > 0, true);
+  EXPECT_EQ(Slurp(a / "summary.json"), Slurp(b / "summary.json"));
 
   // Resume: a track whose files are gone is run again, the others are kept, the result is the same.
   const std::string before = Slurp(a / "tracks.csv");
@@ -137,5 +141,159 @@ TEST(Runner, BadProtocolIsRefusedBeforeAnyWork) {
   s = ShortPaper();
   s.imus.resize(1);
   EXPECT_THROW(be::RunExperiment(s, Options(d, 1)), std::invalid_argument);
+  fs::remove_all(d);
+}
+
+namespace {
+
+// A run of the synthetic camera (no rendering): seconds, for the shard tests.
+be::Scenario SyntheticShort(int tracks) {
+  be::Scenario s = ShortPaper();
+  s.camera.render = false;
+  s.protocol.tracks = tracks;
+  return s;
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+// Shards of one run in one folder, summarised, give the single-process run's files byte for byte;
+// stage A is computed by one shard only.
+TEST(Runner, ShardsSummarisedEqualTheSingleProcessRun) {
+  const be::Scenario s = SyntheticShort(5);
+  const fs::path one = FreshDir("single"), sh = FreshDir("shards");
+  const be::RunResult r1 = be::RunExperiment(s, Options(one, 2));
+  ASSERT_TRUE(r1.summarized);
+  int computed = 0, ran = 0;
+  for (int k = 1; k <= 3; ++k) {
+    be::RunOptions o = Options(sh, 1);
+    o.shard = be::ParseShard(std::to_string(k) + "/3");
+    const be::RunResult r = be::RunExperiment(s, o);
+    EXPECT_FALSE(r.summarized);
+    EXPECT_EQ(r.tracks_run, k <= 2 ? 2 : 1) << k;  // tracks 0,3 / 1,4 / 2
+    computed += r.stage_a_computed_here;
+    ran += r.tracks_run;
+    EXPECT_TRUE(fs::exists(sh / "shards" / ("shard_" + std::to_string(k) + "_of_3.json")));
+  }
+  EXPECT_EQ(computed, 1);
+  EXPECT_EQ(ran, 5);
+  EXPECT_NE(Slurp(sh / "tracks" / "track_0004" / "done").find("shard=2/3"), std::string::npos);
+  EXPECT_FALSE(fs::exists(sh / "summary.json"));
+  be::SummarizeRun(sh.string());
+  for (const char* f : {"summary.json", "tracks.csv", "axis_choice.csv", "typical_track.csv"})
+    EXPECT_EQ(Slurp(one / f), Slurp(sh / f)) << f;
+
+  // A shard of another seed or scenario into the same folder is refused, naming the folder.
+  be::Scenario other = s;
+  other.seed = 7;
+  be::RunOptions o = Options(sh, 1);
+  o.shard = be::ParseShard("1/3");
+  std::string e = ErrorOf([&] { be::RunExperiment(other, o); });
+  EXPECT_NE(e.find("holds a different run"), std::string::npos) << e;
+  EXPECT_NE(e.find(sh.string()), std::string::npos) << e;
+  EXPECT_NE(e.find("seed 7"), std::string::npos) << e;
+  be::Scenario longer = s;
+  longer.protocol.tracks = 6;
+  e = ErrorOf([&] { be::RunExperiment(longer, o); });
+  EXPECT_NE(e.find("holds a different run"), std::string::npos) << e;
+
+  // Missing tracks: named, and summarised without them only when asked.
+  fs::remove_all(sh / "tracks" / "track_0001");
+  fs::remove_all(sh / "tracks" / "track_0003");
+  e = ErrorOf([&] { be::SummarizeRun(sh.string()); });
+  EXPECT_NE(e.find("2 of 5 tracks missing: track_0001, track_0003"), std::string::npos) << e;
+  EXPECT_NE(e.find("--allow-missing"), std::string::npos) << e;
+  EXPECT_NE(e.find(sh.string()), std::string::npos) << e;
+  be::SummarizeOptions so;
+  so.allow_missing = true;
+  const be::SummarizeResult part = be::SummarizeRun(sh.string(), so);
+  EXPECT_EQ(part.summary.tracks_included, 3);
+  EXPECT_EQ(part.missing, (std::vector<int>{1, 3}));
+  EXPECT_NE(Slurp(sh / "summary.json").find("\"tracks_missing\": \"2 (track_0001, track_0003)\""), std::string::npos);
+
+  // Rerunning the shards completes the folder without redoing finished tracks.
+  int redone = 0;
+  for (int k = 1; k <= 3; ++k) {
+    o.shard = be::ParseShard(std::to_string(k) + "/3");
+    const be::RunResult r = be::RunExperiment(s, o);
+    EXPECT_FALSE(r.stage_a_computed_here);
+    redone += r.tracks_run;
+  }
+  EXPECT_EQ(redone, 2);
+  be::SummarizeRun(sh.string());
+  EXPECT_EQ(Slurp(one / "summary.json"), Slurp(sh / "summary.json"));
+  fs::remove_all(one);
+  fs::remove_all(sh);
+}
+
+// Two processes working on the same shard at once (a resubmitted array task while the first still
+// runs) never run a track twice: each track is claimed under its own lock.
+TEST(Runner, TwoWorkersOnOneShardNeverRunATrackTwice) {
+  const be::Scenario s = SyntheticShort(6);
+  const fs::path d = FreshDir("concurrent");
+  be::RunOptions o = Options(d, 1);
+  o.shard = be::ParseShard("1/1");
+  be::RunResult ra, rb;
+  std::thread ta([&] { ra = be::RunExperiment(s, o); });
+  std::thread tb([&] { rb = be::RunExperiment(s, o); });
+  ta.join();
+  tb.join();
+  EXPECT_EQ(ra.tracks_run + rb.tracks_run, 6);
+  EXPECT_EQ(ra.stage_a_computed_here + rb.stage_a_computed_here, 1);
+  const be::RunFolder folder = be::RunFolder::Existing(d.string());
+  EXPECT_TRUE(folder.MissingTracks().empty());
+  fs::remove_all(d);
+}
+
+// A track folder of another run is refused on resume, naming it; it is never merged.
+TEST(Runner, ResumeRefusesAForeignTrack) {
+  const be::Scenario s = SyntheticShort(2);
+  be::Scenario other = s;
+  other.seed = 5;
+  const fs::path a = FreshDir("mine"), b = FreshDir("foreign");
+  be::RunExperiment(s, Options(a, 1));
+  be::RunExperiment(other, Options(b, 1));
+  fs::remove_all(a / "tracks" / "track_0001");
+  fs::copy(b / "tracks" / "track_0001", a / "tracks" / "track_0001");
+  be::RunOptions o = Options(a, 1);
+  o.resume = true;
+  const std::string e = ErrorOf([&] { be::RunExperiment(s, o); });
+  EXPECT_NE(e.find("track folder " + (a / "tracks" / "track_0001").string() + " belongs to another run"),
+            std::string::npos)
+      << e;
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+// Ctrl-C during stage A stops it at once: nothing of stage A is written.
+TEST(Runner, InterruptDuringStageAStopsAtOnce) {
+  be::Scenario s = ShortPaper();
+  s.protocol.calibration_s = 60.0;
+  const fs::path d = FreshDir("interrupt");
+  std::atomic<bool> stop{false};
+  be::RunOptions o = Options(d, 2);
+  o.interrupt = &stop;
+  std::thread t([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    stop = true;
+  });
+  const auto t0 = std::chrono::steady_clock::now();
+  const be::RunResult r = be::RunExperiment(s, o);
+  const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  t.join();
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_FALSE(fs::exists(d / "stage_a.json"));
+  EXPECT_FALSE(fs::exists(d / "calib.yaml"));
+  EXPECT_EQ(r.tracks_run, 0);
+  // Rendering 1,800 frames takes well over 10 s on two threads here; stopping took a frame or two.
+  EXPECT_LT(took_s, 10.0);
   fs::remove_all(d);
 }

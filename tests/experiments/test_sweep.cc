@@ -2,6 +2,7 @@
 // systematic_scale factor, and an end-to-end sweep on the synthetic reference (real simulator,
 // real stage B/C) that is the same whatever the thread count and resumes.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <functional>
@@ -21,7 +22,7 @@ namespace {
 std::string Slurp(const fs::path& p) { return be::ReadTextFile(p.string()); }
 
 fs::path FreshDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("bacsim_test_sweep_" + name);
+  const fs::path d = fs::temp_directory_path() / ("bacsim_test_sweep_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(d);
   return d;
 }
@@ -129,7 +130,6 @@ TEST(Sweep, StrictParserNamesAWrongKeyOrValueBeforeAnythingRuns) {
   be::SweepOptions o;
   o.out_dir = out.string();
   o.progress = false;
-  o.report = false;
   e = ErrorOf([&] { be::RunSweep(paper, {be::ParseSweepAxis("camera.pixel_noise_sigma=1,-1")}, o); });
   EXPECT_NE(e.find("camera.pixel_noise_sigma"), std::string::npos) << e;
   EXPECT_FALSE(fs::exists(out));
@@ -179,11 +179,9 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
   o.progress = false;
   o.out_dir = (tmp / "t1").string();
   o.threads = 1;
-  o.report = true;
   const be::SweepResult r1 = be::RunSweep(scenario, axes, o);
   o.out_dir = (tmp / "t2").string();
   o.threads = 2;
-  o.report = false;
   const be::SweepResult r2 = be::RunSweep(scenario, axes, o);
   ASSERT_FALSE(r1.interrupted);
   ASSERT_EQ(r1.results.size(), 2u);
@@ -212,7 +210,7 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
   EXPECT_EQ(methods, (std::set<std::string>{"bac", "bac2", "oracle", "imu1", "imu2", "imu3"}));
   // The window changes BAC but not the single IMUs.
   EXPECT_EQ(rows[1 + 6 * 2 - 1][4], rows[1 + 12 + 6 * 2 - 1][4]);  // imu3 at 1 s
-  for (const char* f : {"sweep.json", "sweep.id", "fig_sweep.png", "fig_sweep.svg", "sweep.md", "sweep.html"})
+  for (const char* f : {"sweep.json", "sweep.id", "sweep.grid.json"})
     EXPECT_TRUE(fs::exists(tmp / "t1" / f)) << f;
   EXPECT_TRUE(fs::exists(tmp / "t1" / "points" / "00_protocol.bac_window=10" / "summary.json"));
   EXPECT_NE(Slurp(tmp / "t1" / "sweep.json").find("\"resolved_scenario\""), std::string::npos);
@@ -229,5 +227,36 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
   EXPECT_EQ(rr.results[1].run.tracks_resumed, 2);
   EXPECT_EQ(rr.results[1].run.tracks_run, 1);
   EXPECT_EQ(Slurp(tmp / "t2" / "sweep.csv"), csv);
+  fs::remove_all(tmp);
+}
+
+// A sweep split into shards (points x shards) and summarised gives the unsharded sweep's table.
+TEST(Sweep, ShardsSummarisedEqualTheUnshardedSweep) {
+  const fs::path tmp = FreshDir("shards");
+  const std::string scenario = ShortScenarioFile(tmp).string();
+  const std::vector<be::SweepAxis> axes = {be::ParseSweepAxis("protocol.bac_window=10,30")};
+  be::SweepOptions o;
+  o.progress = false;
+  o.threads = 1;
+  o.out_dir = (tmp / "whole").string();
+  const be::SweepResult whole = be::RunSweep(scenario, axes, o);
+  ASSERT_TRUE(whole.summarized);
+  o.out_dir = (tmp / "sharded").string();
+  for (const char* k : {"1/2", "2/2"}) {
+    o.shard = be::ParseShard(k);
+    const be::SweepResult r = be::RunSweep(scenario, axes, o);
+    EXPECT_FALSE(r.summarized) << k;
+  }
+  EXPECT_FALSE(fs::exists(tmp / "sharded" / "sweep.csv"));
+  fs::remove_all(tmp / "sharded" / "points" / "01_protocol.bac_window=30" / "tracks" / "track_0001");
+  const std::string e = ErrorOf([&] { be::SummarizeSweep((tmp / "sharded").string(), false, 2); });
+  EXPECT_NE(e.find("points/01_protocol.bac_window=30: track_0001"), std::string::npos) << e;
+  o.shard = be::ParseShard("2/2");
+  be::RunSweep(scenario, axes, o);
+  ASSERT_TRUE(be::IsSweepFolder((tmp / "sharded").string()));
+  be::SummarizeSweep((tmp / "sharded").string(), false, 2);
+  EXPECT_EQ(Slurp(tmp / "whole" / "sweep.csv"), Slurp(tmp / "sharded" / "sweep.csv"));
+  for (const char* p : {"00_protocol.bac_window=10", "01_protocol.bac_window=30"})
+    EXPECT_EQ(Slurp(tmp / "whole" / "points" / p / "summary.json"), Slurp(tmp / "sharded" / "points" / p / "summary.json"));
   fs::remove_all(tmp);
 }

@@ -1,17 +1,23 @@
 #include "bacsim/experiments/sweep.h"
+
+#include "bacsim/experiments/parallel_for.h"
+#include "bacsim/experiments/run_folder.h"
+#include "bacsim/experiments/summarize.h"
 #include "bacsim/experiments/text_io.h"
 
 #include <yaml-cpp/yaml.h>
+
+#include <unistd.h>
 
 #include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -218,6 +224,37 @@ std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const s
   return points;
 }
 
+namespace {
+
+// The grid's identity: every point's resolved scenario and seed.
+std::string GridIdentity(const std::vector<SweepPoint>& points) {
+  std::string identity_text;
+  for (const auto& pt : points)
+    identity_text += pt.name + "\n" + ResolvedScenarioYaml(pt.scenario) + "seed=" + std::to_string(pt.scenario.seed) + "\n";
+  std::ostringstream id;
+  id << std::hex << std::setw(16) << std::setfill('0') << Fnv1a64(identity_text);
+  return id.str() + " " + std::to_string(points.size()) + " points\n";
+}
+
+std::string GridJson(const std::string& scenario_path, const std::vector<SweepAxis>& axes, int tracks, long long seed) {
+  std::ostringstream js;
+  js << "{\n  \"format\": \"bacsim-sweep-grid\",\n  \"scenario\": "
+     << JsonString(fs::absolute(scenario_path).lexically_normal().string()) << ",\n  \"tracks\": " << tracks
+     << ",\n  \"seed\": " << seed << ",\n  \"axes\": [";
+  for (size_t a = 0; a < axes.size(); ++a) {
+    js << (a ? ", " : "") << "{\"key\": " << JsonString(axes[a].key) << ", \"values\": [";
+    for (size_t v = 0; v < axes[a].values.size(); ++v) js << (v ? ", " : "") << JsonString(axes[a].values[v]);
+    js << "]}";
+  }
+  js << "]\n}\n";
+  return js.str();
+}
+
+void WriteSweepTables(const std::string& scenario_path, const std::string& identity, SweepResult* result,
+                      const fs::path& out);
+
+}  // namespace
+
 SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAxis>& axes,
                      const SweepOptions& options) {
   SweepResult result;
@@ -225,28 +262,33 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
   result.points = BuildSweepGrid(scenario_path, axes, options.tracks, options.seed);
   if (options.out_dir.empty()) throw std::invalid_argument("sweep: no output folder given (--out)");
   const fs::path out(options.out_dir);
+  const bool sharded = options.shard.given;
 
-  // The grid's identity: every point's resolved scenario and seed.
-  std::string identity_text;
-  for (const auto& pt : result.points)
-    identity_text += pt.name + "\n" + ResolvedScenarioYaml(pt.scenario) + "seed=" + std::to_string(pt.scenario.seed) + "\n";
-  std::ostringstream id;
-  id << std::hex << std::setw(16) << std::setfill('0') << Fnv1a64(identity_text);
-  const std::string identity = id.str() + " " + std::to_string(result.points.size()) + " points\n";
-  const fs::path id_file = out / "sweep.id";
-  if (fs::exists(id_file)) {
-    const std::string there = ReadTextFile(id_file);
-    if (there != identity)
-      throw std::invalid_argument("output folder " + out.string() + " holds a different sweep (" + Trim(there) +
-                                  "; this one " + Trim(identity) + "): choose another --out or delete it");
-    if (!options.resume)
-      throw std::invalid_argument("output folder " + out.string() +
-                                  " holds this sweep already: pass --resume to continue it, or choose another --out");
-  }
+  const std::string identity = GridIdentity(result.points);
   std::error_code ec;
   fs::create_directories(out / "points", ec);
   if (ec) throw std::runtime_error("cannot create output folder " + (out / "points").string() + ": " + ec.message());
-  WriteAtomically(id_file, identity);
+  {
+    // Shards start together: one at a time checks and writes the identity.
+    std::optional<FileLock> lock;
+    for (int i = 0; !(lock = FileLock::TryAcquire((out / "sweep.lock").string())); ++i) {
+      if (i > 600) throw std::runtime_error((out / "sweep.lock").string() + ": held by another process for over 60 s");
+      ::usleep(100000);
+    }
+    const fs::path id_file = out / "sweep.id";
+    if (fs::exists(id_file)) {
+      const std::string there = ReadTextFile(id_file);
+      if (there != identity)
+        throw std::invalid_argument("output folder " + out.string() + " holds a different sweep (" + Trim(there) +
+                                    "; this one " + Trim(identity) + "): choose another --out or delete it");
+      if (!options.resume && !sharded)
+        throw std::invalid_argument("output folder " + out.string() +
+                                    " holds this sweep already: pass --resume to continue it, or choose another --out");
+    } else {
+      WriteAtomically((out / "sweep.grid.json").string(), GridJson(scenario_path, axes, options.tracks, options.seed));
+      WriteAtomically(id_file, identity);
+    }
+  }
 
   const int n = static_cast<int>(result.points.size());
   for (const SweepPoint& pt : result.points) {
@@ -260,7 +302,8 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
     ro.threads = options.threads;
     ro.resume = options.resume;
     ro.progress = options.progress;
-    ro.report = options.point_reports;
+    ro.shard = options.shard;
+    ro.stage_a_wait_s = options.stage_a_wait_s;
     ro.interrupt = options.interrupt;
     const auto t0 = Clock::now();
     SweepPointResult r;
@@ -272,7 +315,77 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
     }
     result.results.push_back(std::move(r));
   }
+  if (sharded) return result;
+  for (const auto& r : result.results)
+    if (!r.run.summarized) return result;  // tracks left to another process
+  WriteSweepTables(scenario_path, identity, &result, out);
+  return result;
+}
 
+bool IsSweepFolder(const std::string& dir) { return fs::exists(fs::path(dir) / "sweep.id"); }
+
+SweepResult SummarizeSweep(const std::string& dir, bool allow_missing, int threads) {
+  const fs::path out(dir);
+  const std::string grid_file = (out / "sweep.grid.json").string();
+  if (!fs::exists(grid_file)) throw std::invalid_argument("sweep folder " + dir + " has no sweep.grid.json");
+  std::string scenario;
+  std::vector<SweepAxis> axes;
+  int tracks = -1;
+  long long seed = -1;
+  try {
+    const YAML::Node g = YAML::Load(ReadTextFile(grid_file));
+    scenario = g["scenario"].as<std::string>();
+    tracks = g["tracks"].as<int>();
+    seed = g["seed"].as<long long>();
+    for (const auto& a : g["axes"]) {
+      SweepAxis axis;
+      axis.key = a["key"].as<std::string>();
+      for (const auto& v : a["values"]) axis.values.push_back(v.as<std::string>());
+      axes.push_back(axis);
+    }
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(grid_file + ": unreadable sweep grid: " + e.msg);
+  }
+  SweepResult result;
+  result.axes = axes;
+  result.points = BuildSweepGrid(scenario, axes, tracks, seed);
+  const std::string identity = GridIdentity(result.points);
+  if (ReadTextFile((out / "sweep.id").string()) != identity)
+    throw std::invalid_argument("sweep folder " + dir + ": the grid rebuilt from " + scenario +
+                                " no longer matches sweep.id (the scenario file changed since the sweep ran)");
+  // Every point's missing tracks first, so that the error lists all of them.
+  std::string missing;
+  for (const auto& pt : result.points) {
+    const auto m = RunFolder::Existing((out / "points" / pt.name).string()).MissingTracks();
+    if (!m.empty()) missing += "\n  points/" + pt.name + ": " + TrackList(m);
+  }
+  if (!missing.empty() && !allow_missing)
+    throw std::invalid_argument("sweep folder " + dir + ": tracks missing:" + missing +
+                                "\nfinish them (rerun the missing shards) or pass --allow-missing");
+  result.results.resize(result.points.size());
+  ParallelFor(
+      result.points.size(), threads,
+      [&](int) -> ItemFn {
+        return [&](size_t i) {
+          SummarizeOptions so;
+          so.allow_missing = allow_missing;
+          result.results[i].run.summary = SummarizeRun((out / "points" / result.points[i].name).string(), so).summary;
+          result.results[i].run.summarized = true;
+          result.results[i].time_s = std::nan("");
+        };
+      },
+      nullptr, "summarising the sweep's points");
+  WriteSweepTables(scenario, identity, &result, out);
+  return result;
+}
+
+namespace {
+
+void WriteSweepTables(const std::string& scenario_path, const std::string& identity, SweepResult* result_ptr,
+                      const fs::path& out) {
+  SweepResult& result = *result_ptr;
+  const auto& axes = result.axes;
+  const int n = static_cast<int>(result.points.size());
   // sweep.csv: one row per point x tested method x report horizon.
   std::ostringstream csv;
   csv << "point";
@@ -319,31 +432,18 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
     for (size_t a = 0; a < axes.size(); ++a)
       js << (a ? ", " : "") << JsonString(axes[a].key) << ": " << JsonString(pt.values[a]);
     js << "}, \"systematic_scale\": " << JsonNum(pt.systematic_scale) << ", \"tracks\": " << pt.scenario.protocol.tracks
-       << ", \"seed\": " << pt.scenario.seed << ", \"tracks_run\": " << r.run.tracks_run
-       << ", \"tracks_resumed\": " << r.run.tracks_resumed << ", \"tracks_excluded\": " << r.run.tracks_excluded
+       << ", \"seed\": " << pt.scenario.seed << ", \"tracks_excluded\": " << r.run.summary.excluded.size()
        << ", \"tracks_included\": " << r.run.summary.tracks_included << ", \"time_s\": " << JsonNum(r.time_s)
-       << ", \"timings_s\": {";
-    bool first = true;
-    for (const auto& [k, v] : r.run.timings_s) {
-      js << (first ? "" : ", ") << JsonString(k) << ": " << JsonNum(v);
-      first = false;
-    }
-    js << "},\n     \"overrides_yaml\": " << JsonString(pt.overrides_yaml)
+       << ",\n     \"overrides_yaml\": " << JsonString(pt.overrides_yaml)
        << ",\n     \"resolved_scenario\": " << JsonString(ResolvedScenarioYaml(pt.scenario)) << "}";
   }
   js << "\n  ]\n}\n";
   result.json_path = (out / "sweep.json").string();
   WriteAtomically(result.json_path, js.str());
 
-  if (options.report) {
-    const std::string script = options.report_script.empty() ? BACSIM_SWEEP_REPORT_SCRIPT : options.report_script;
-    const std::string cmd = std::string(BACSIM_PYTHON3) + " '" + script + "' '" + out.string() + "'";
-    const int rc = std::system(cmd.c_str());
-    if (rc != 0)
-      throw std::runtime_error("sweep report generator failed (" + cmd + "), exit status " + std::to_string(rc));
-    result.report_path = (out / "sweep.html").string();
-  }
-  return result;
+  result.summarized = true;
 }
+
+}  // namespace
 
 }  // namespace bacsim::experiments

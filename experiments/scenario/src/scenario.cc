@@ -491,7 +491,15 @@ void WriteResolvedScenario(const Scenario& scenario, const std::string& path) {
   if (!out) throw std::runtime_error("failed writing resolved scenario '" + path + "'");
 }
 
-std::string ScenarioDir() { return BACSIM_SCENARIO_DIR; }
+namespace {
+std::string& ScenarioDirSetting() {
+  static std::string dir = BACSIM_SCENARIO_DIR;
+  return dir;
+}
+}  // namespace
+
+std::string ScenarioDir() { return ScenarioDirSetting(); }
+void SetScenarioDir(const std::string& dir) { ScenarioDirSetting() = dir; }
 
 std::string FindScenarioFile(const std::string& name_or_path) {
   if (std::ifstream(name_or_path).good()) return name_or_path;

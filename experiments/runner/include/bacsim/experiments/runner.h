@@ -1,8 +1,10 @@
-// The Monte Carlo experiment runner (issue: the experiment runner): the paper's protocol of
-// section VI on simulated rigs. One calibration track per rig (stage A), then independent tracks
-// of `aided_s` camera-aided seconds (stage B) and `open_loop_s` open-loop seconds (stage C), run in
-// parallel with results independent of the thread count, each finished track saved at once so an
-// interrupted run resumes without redoing it.
+// The Monte Carlo experiment runner: the paper's protocol of section VI on simulated rigs. One
+// calibration track per rig (stage A, calibration_stage.h), then independent tracks of `aided_s`
+// camera-aided seconds (stage B) and `open_loop_s` open-loop seconds (stage C) (track_stage.h),
+// run in parallel with results independent of the thread count, each finished track saved at
+// once in the run folder (run_folder.h) so that an interrupted run resumes without redoing it, and
+// summarised (summarize.h). A run may be split into shards (processes, e.g. Slurm array tasks)
+// working in one shared folder. The report is drawn by the command line, not here.
 #pragma once
 
 #include <atomic>
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "bacsim/experiments/results.h"
+#include "bacsim/experiments/run_folder.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/sim/rig_spec.h"
@@ -32,9 +35,11 @@ struct RunOptions {
   int threads = 0;          // 0 = hardware concurrency
   bool resume = false;      // keep the finished tracks of the same run in out_dir
   bool progress = true;     // progress line on stderr when it is a terminal
-  bool report = true;       // run the report generator at the end
-  std::string report_script;  // path of make_report.py; empty = next to the sources
-  // Set to true from a signal handler to stop after the tracks under way.
+  // The share of the tracks to run; a shard joins the run in out_dir (same identity) and leaves
+  // the summary to SummarizeRun once all shards are done.
+  Shard shard;
+  double stage_a_wait_s = 1800.0;  // [s] how long to wait for another process's stage A
+  // Set to true from a signal handler: stops stage A at once and the tracks after those under way.
   std::atomic<bool>* interrupt = nullptr;
 };
 
@@ -42,11 +47,14 @@ struct RunResult {
   int tracks_total = 0;
   int tracks_run = 0;       // run in this call
   int tracks_resumed = 0;   // found finished in out_dir
+  int tracks_busy = 0;      // held by another process working in out_dir
   int tracks_excluded = 0;
   bool interrupted = false;
+  bool stage_a_computed_here = false;
+  bool summarized = false;  // summary.json written (a whole run that finished every track)
+  Shard shard;
   std::map<std::string, double> timings_s;  // stage -> seconds (wall, summed over threads for tracks)
-  std::string report_path;
-  ExperimentSummary summary;                // of every finished track (empty when interrupted)
+  ExperimentSummary summary;                // when summarized
 };
 
 // Runs the experiment. Throws std::invalid_argument on a bad configuration or an out_dir holding

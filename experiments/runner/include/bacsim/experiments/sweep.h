@@ -6,6 +6,8 @@
 // Output folder:
 //   points/<index>_<key=value,...>/   one run folder per point (see runner.h)
 //   sweep.id                          the grid's identity (a resumed sweep must match it)
+//   sweep.grid.json                   the scenario file, keys, values, tracks and seed: what
+//                                     `bacsim summarize` rebuilds the grid from
 //   sweep.csv   point,<key 1>,...,<key K>,method,horizon_s,mean_rad,baseline_mean_rad,
 //               improvement_pct,ci_lo,ci_hi,p_holm,verdict,better_up_to_s,agreement_all_axes,
 //               tracks_included      one row per point x tested method x report horizon
@@ -66,9 +68,10 @@ struct SweepOptions {
   int threads = 0;          // per point; 0 = hardware concurrency. Results do not depend on it.
   bool resume = false;      // keep finished points and tracks in out_dir
   bool progress = true;     // a line per point on stderr, plus the runner's progress
-  bool point_reports = false;  // each point's own figures and report.html
-  bool report = true;       // fig_sweep.*, sweep.md, sweep.html
-  std::string report_script;   // make_sweep_report.py; empty = next to the sources
+  // Shard K of N of every point's tracks (points x shards: N processes share the whole grid);
+  // a shard leaves sweep.csv/json to SummarizeSweep once all shards are done.
+  Shard shard;
+  double stage_a_wait_s = 1800.0;  // [s] see RunOptions
   std::atomic<bool>* interrupt = nullptr;  // set from a signal handler: stop after the tracks under way
 };
 
@@ -82,13 +85,23 @@ struct SweepResult {
   std::vector<SweepPoint> points;
   std::vector<SweepPointResult> results;  // of the points finished (all unless interrupted)
   bool interrupted = false;
-  std::string csv_path, json_path, report_path;
+  bool summarized = false;  // sweep.csv and sweep.json written
+  std::string csv_path, json_path;
 };
 
-// Runs the sweep. Throws std::invalid_argument on a bad grid (before running anything) or an
-// out_dir holding a different sweep (or this one without resume); std::runtime_error on I/O or
-// report failures.
+// Runs the sweep (or its shard). Throws std::invalid_argument on a bad grid (before running
+// anything) or an out_dir holding a different sweep (or this one without resume or a shard);
+// std::runtime_error on I/O failures. The report is drawn by the caller.
 SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAxis>& axes,
                      const SweepOptions& options);
+
+// True when dir holds a sweep (sweep.id).
+bool IsSweepFolder(const std::string& dir);
+
+// Summarises a sweep folder after its shards: rebuilds the grid from sweep.grid.json (checking
+// its identity against sweep.id), summarises every point folder (SummarizeRun, points in
+// parallel on `threads` threads), writes sweep.csv and sweep.json. Missing tracks of any point
+// are an error listing them unless allow_missing.
+SweepResult SummarizeSweep(const std::string& dir, bool allow_missing, int threads = 0);
 
 }  // namespace bacsim::experiments

@@ -57,8 +57,10 @@ std::string ResolvedScenarioYaml(const Scenario& scenario);
 // Writes ResolvedScenarioYaml to path; throws std::runtime_error naming the file on failure.
 void WriteResolvedScenario(const Scenario& scenario, const std::string& path);
 
-// The directory of the shipped scenarios (experiments/scenarios in the source tree).
+// The directory of the shipped scenarios: the one set by SetScenarioDir (the command line sets
+// <data folder>/scenarios), else experiments/scenarios in the source tree.
 std::string ScenarioDir();
+void SetScenarioDir(const std::string& dir);
 // A path as given when it names a file; else ScenarioDir()/<name>.yaml when that exists (so
 // `paper` finds the shipped paper.yaml); else throws std::invalid_argument listing what was tried.
 std::string FindScenarioFile(const std::string& name_or_path);

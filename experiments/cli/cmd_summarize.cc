@@ -1,0 +1,58 @@
+// bacsim summarize DIR [--allow-missing] [--no-report]: the summary, figures and report of a run
+// folder (or a sweep folder) from the tracks it holds, e.g. after the shards of a Slurm array.
+#include <iostream>
+#include <memory>
+
+#include "bacsim/experiments/summarize.h"
+#include "bacsim/experiments/sweep.h"
+#include "commands.h"
+#include "programs.h"
+#include "run_output.h"
+
+namespace bacsim::cli {
+namespace {
+struct SummarizeArgs {
+  std::string dir;
+  bool allow_missing = false;
+  bool no_report = false;
+  int threads = 0;
+};
+}  // namespace
+
+void RegisterSummarizeCommand(CLI::App& app) {
+  auto args = std::make_shared<SummarizeArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "summarize", "Summarise a run folder (or a sweep folder) from the tracks it holds, e.g. after the shards "
+                   "of `run --shard K/N`: tracks.csv, summary.json (byte-identical to a single-process run), "
+                   "figures and report.html");
+  cmd->add_option("dir", args->dir, "run folder (holding run.json) or sweep folder (holding sweep.id)")->required();
+  cmd->add_flag("--allow-missing", args->allow_missing,
+                "summarise the finished tracks even when some are missing (they are listed in summary.json)");
+  cmd->add_flag("--no-report", args->no_report, "skip the figures and the HTML/Markdown report");
+  cmd->add_option("--threads", args->threads, "threads summarising a sweep's points (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->callback([args] {
+    if (experiments::IsSweepFolder(args->dir)) {
+      const auto r = experiments::SummarizeSweep(args->dir, args->allow_missing, args->threads);
+      std::cout << r.points.size() << " points summarised\ntable: " << r.csv_path << "\n";
+      if (!args->no_report) {
+        DrawReport("make_sweep_report.py", args->dir);
+        std::cout << "report: " << args->dir << "/sweep.html\n";
+      }
+      return;
+    }
+    experiments::SummarizeOptions opt;
+    opt.allow_missing = args->allow_missing;
+    const auto r = experiments::SummarizeRun(args->dir, opt);
+    if (!r.missing.empty())
+      std::cerr << "bacsim summarize: " << r.missing.size() << " of " << r.tracks_total
+                << " tracks missing, summarised without them: " << experiments::TrackList(r.missing) << "\n";
+    PrintHeadline(r.summary);
+    if (!args->no_report) {
+      DrawReport("make_report.py", args->dir);
+      std::cout << "report: " << args->dir << "/report.html\n";
+    }
+  });
+}
+
+}  // namespace bacsim::cli

@@ -1,0 +1,87 @@
+#include "programs.h"
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+
+extern char** environ;
+
+namespace bacsim::cli {
+namespace fs = std::filesystem;
+
+std::string DataDir() {
+  if (const char* env = std::getenv("BACSIM_DATA_DIR"); env && *env) return env;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return "";
+  const fs::path dir = (exe.parent_path() / ".." / "share" / "bacsim").lexically_normal();
+  return fs::is_directory(dir, ec) ? dir.string() : "";
+}
+
+int SpawnAndWait(const std::vector<std::string>& argv) {
+  if (argv.empty()) throw std::invalid_argument("SpawnAndWait: no program");
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = 0;
+  const int rc = argv[0].find('/') == std::string::npos
+                     ? posix_spawnp(&pid, argv[0].c_str(), nullptr, nullptr, args.data(), environ)
+                     : posix_spawn(&pid, argv[0].c_str(), nullptr, nullptr, args.data(), environ);
+  if (rc != 0) throw std::runtime_error("cannot start " + argv[0] + ": " + std::strerror(rc));
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) throw std::runtime_error("waiting for " + argv[0] + ": " + std::strerror(errno));
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return 1;
+}
+
+namespace {
+std::atomic<bool> g_interrupt{false};
+
+extern "C" void OnInterrupt(int) {
+  if (g_interrupt.exchange(true)) {
+    static const char kAgain[] = "\nbacsim: interrupted again: stopping now\n";
+    (void)!write(STDERR_FILENO, kAgain, sizeof kAgain - 1);
+    _exit(130);
+  }
+  static const char kAck[] =
+      "\nbacsim: interrupt received: stopping after the tracks under way (finished tracks are kept; "
+      "Ctrl-C again to stop at once)\n";
+  (void)!write(STDERR_FILENO, kAck, sizeof kAck - 1);
+}
+}  // namespace
+
+std::atomic<bool>* CatchInterrupts() {
+  struct sigaction sa {};
+  sa.sa_handler = OnInterrupt;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  return &g_interrupt;
+}
+
+void DrawReport(const std::string& script_name, const std::string& folder) {
+  const std::string data = DataDir();
+  if (data.empty())
+    throw std::runtime_error("cannot draw the report: no data folder next to the executable "
+                             "(looked for ../share/bacsim; set BACSIM_DATA_DIR)");
+  const std::string script = (fs::path(data) / "report" / script_name).string();
+  if (!fs::is_regular_file(script)) throw std::runtime_error("cannot draw the report: " + script + " is missing");
+  // The python3 found at configure time (with numpy and matplotlib), else python3 on PATH.
+  std::string python = BACSIM_PYTHON3;
+  if (python.find('/') != std::string::npos && access(python.c_str(), X_OK) != 0) python = "python3";
+  const int status = SpawnAndWait({python, script, folder});
+  if (status != 0)
+    throw std::runtime_error("report generator " + script + " failed on " + folder + " (exit status " +
+                             std::to_string(status) + ")");
+}
+
+}  // namespace bacsim::cli

@@ -1,0 +1,40 @@
+// The track stage: the tracks of one shard of a run (all of them for an unsharded run), each
+// simulated, measured by the camera, run through stage B and every stage-C method, scored and
+// saved at once in DIR/tracks/track_NNNN/ under that track's lock. Finished tracks of this run
+// are kept (resume); a track another process holds is skipped, so no track is run twice.
+#pragma once
+
+#include <atomic>
+#include <map>
+#include <string>
+
+#include "bacsim/experiments/calibration_stage.h"
+#include "bacsim/experiments/run_folder.h"
+#include "bacsim/experiments/scenario.h"
+#include "bacsim/experiments/stage_c.h"
+
+namespace bacsim::experiments {
+
+struct TrackStageOptions {
+  int threads = 0;
+  bool progress = true;
+  Shard shard;
+  StageCOptions stage_c;
+  // Set: stop after the tracks under way (they are saved).
+  const std::atomic<bool>* interrupt = nullptr;
+};
+
+struct TrackStageResult {
+  int run = 0;       // run and saved by this call
+  int resumed = 0;   // found finished
+  int busy = 0;      // held by another process, left to it
+  int excluded = 0;  // of those run here
+  bool interrupted = false;
+  std::map<std::string, double> timings_s;
+};
+
+TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, const CalibrationStage& stage_a,
+                               const sim::ScreenModel& screen, const sim::TagBoard& board,
+                               const TrackStageOptions& options);
+
+}  // namespace bacsim::experiments

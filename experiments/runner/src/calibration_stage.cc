@@ -1,0 +1,183 @@
+#include "bacsim/experiments/calibration_stage.h"
+
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+#include "bacsim/experiments/parallel_for.h"
+#include "bacsim/experiments/runner.h"
+#include "bacsim/experiments/text_io.h"
+#include "bacsim/fusion/calibration_io.h"
+#include "bacsim/sim/time_sync.h"
+#include "progress.h"
+#include "sim_worker.h"
+
+namespace bacsim::experiments {
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+constexpr uint64_t kCalibrationTrack = 0xca11b000ULL;  // track id of the stage-A track's streams
+
+std::string StageAJson(const CalibrationStage& s) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "{\n  \"format\": \"bacsim-stage-a\",\n  \"time_offset_s\": " << s.time_offset_s
+     << ",\n  \"description\": " << JsonString(s.description) << ",\n  \"warnings\": " << JsonString(s.warnings)
+     << "\n}\n";
+  return os.str();
+}
+
+// Stage A as saved in the folder by whichever process computed it.
+CalibrationStage ReadStageA(const Scenario& config, const RunFolder& folder) {
+  const std::string file = folder.Path("stage_a.json");
+  CalibrationStage s;
+  try {
+    const YAML::Node n = YAML::Load(ReadTextFile(file));
+    s.time_offset_s = n["time_offset_s"].as<double>();
+    s.description = n["description"].as<std::string>();
+    s.warnings = n["warnings"].as<std::string>();
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(file + ": unreadable stage A result: " + e.msg);
+  }
+  if (config.protocol.stage_a == "truth") {
+    for (const auto& imu : config.imus) s.calibs.push_back(imu.TrueCalibration());
+  } else {
+    s.calibs = fusion::ReadCalibrationYaml(folder.Path("calib.yaml")).calibs;
+    if (s.calibs.size() != config.imus.size())
+      throw std::runtime_error(folder.Path("calib.yaml") + ": " + std::to_string(s.calibs.size()) +
+                               " IMUs, the scenario has " + std::to_string(config.imus.size()));
+  }
+  return s;
+}
+
+std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunFolder& folder,
+                                              const sim::ScreenModel& screen, const sim::TagBoard& board,
+                                              const CalibrationStageOptions& options) {
+  const Protocol& p = config.protocol;
+  CalibrationStage out;
+  out.computed_here = true;
+  if (p.stage_a == "truth") {
+    for (const auto& imu : config.imus) out.calibs.push_back(imu.TrueCalibration());
+    out.time_offset_s = config.camera.time_offset_s;
+    out.description = "truth";
+    WriteAtomically(folder.Path("stage_a.json"), StageAJson(out));
+    return out;
+  }
+  std::vector<fusion::ImuNoiseDensities> densities;
+  for (const auto& imu : config.imus) densities.push_back(DensitiesOf(imu.errors));
+
+  // The calibration track rendered by all threads: part w measures the frames j with
+  // j mod parts == w; each frame's pixel noise depends only on j, so the merged track does not
+  // depend on the thread count.
+  const auto t0 = Clock::now();
+  const int parts = WorkerCount(options.threads, static_cast<size_t>(kMaxThreads));
+  const int frames = static_cast<int>(std::floor(p.calibration_s * config.camera.rate_hz)) + 1;
+  Progress progress(options.progress, "stage A frames", config.camera.render ? frames : 0, 0);
+  progress.Message("stage A: simulating and rendering the " + std::to_string(p.calibration_s) +
+                   " s calibration track on " + std::to_string(parts) + " threads");
+  std::vector<sim::Track> tracks(parts);
+  std::vector<std::vector<fusion::Mat3>> covs(parts);
+  try {
+    ParallelFor(
+        parts, parts,
+        [&](int) -> ItemFn {
+          auto worker = std::make_shared<Worker>(config, screen, board);
+          return [&, worker](size_t w) {
+            tracks[w] = worker->Simulate(config.calibration_motion, p.calibration_s, kCalibrationTrack,
+                                         p.calibration_s, [&](int j) { return j % parts == static_cast<int>(w); },
+                                         &covs[w], options.interrupt, [&] { progress.Step(); });
+          };
+        },
+        options.interrupt, "stage A calibration track");
+  } catch (const std::runtime_error& e) {
+    if (options.interrupt && options.interrupt->load()) return std::nullopt;
+    throw;
+  }
+  if (options.interrupt && options.interrupt->load()) return std::nullopt;
+  sim::Track calib_track = tracks[0];
+  std::vector<fusion::Mat3> calib_cov = covs[0];
+  for (int j = 0; j < calib_track.NumFrames(); ++j) {
+    const int w = j % parts;
+    calib_track.R_w_m_ref[j] = tracks[w].R_w_m_ref[j];
+    calib_track.ref_valid[j] = tracks[w].ref_valid[j];
+    calib_cov[j] = covs[w][j];
+  }
+  const auto t1 = Clock::now();
+  out.timings_s["stage_a_simulate_render"] = Seconds(t0, t1);
+  // The camera-IMU time offset the references are stamped with: estimated on the calibration
+  // track by cross-correlating angular speeds (sim/time_sync.h), as a real rig would.
+  out.time_offset_s =
+      sim::EstimateTimeOffset(calib_track.t_cam_s, calib_track.R_w_m_ref, calib_track.ref_valid, calib_track.w_meas)
+          .offset_s;
+  const auto refs = ReferencesOf(calib_track, calib_cov, out.time_offset_s, p.calibration_s);
+  progress.Message("stage A: solving with " + std::to_string(refs.size()) + " references");
+  fusion::StageAOptions a_opt;
+  a_opt.solve.num_threads = parts;
+  a_opt.solve.rate_hold = options.rate_hold;
+  const fusion::StageAResult a = fusion::CalibrateStageA(calib_track.w_meas, refs, densities, a_opt);
+  out.timings_s["stage_a_solve"] = Seconds(t1, Clock::now());
+  out.calibs = a.calibs;
+  // Stage A's accuracy against the truth the simulator knows.
+  double worst_R_deg = 0.0, worst_C = 0.0;
+  for (size_t i = 0; i < out.calibs.size(); ++i) {
+    worst_R_deg =
+        std::max(worst_R_deg, fusion::AngleBetween(out.calibs[i].R_m_i, calib_track.calib_true[i].R_m_i) * 180 / M_PI);
+    worst_C = std::max(worst_C, (out.calibs[i].C - calib_track.calib_true[i].C).cwiseAbs().maxCoeff());
+  }
+  std::ostringstream os;
+  os << "estimate: worst R_m_i error " << std::setprecision(3) << worst_R_deg << " deg, worst C element error "
+     << worst_C << ", " << refs.size() << " references";
+  out.description = os.str();
+  for (const auto& w : a.warnings) {
+    progress.Message("stage A warning: " + w);
+    out.warnings += (out.warnings.empty() ? "" : "; ") + w;
+  }
+  fusion::WriteCalibrationYaml(a, folder.Path("calib.yaml"));
+  WriteAtomically(folder.Path("stage_a.json"), StageAJson(out));  // last: its presence means done
+  return out;
+}
+
+}  // namespace
+
+std::optional<CalibrationStage> RunCalibrationStage(const Scenario& config, const RunFolder& folder,
+                                                    const sim::ScreenModel& screen, const sim::TagBoard& board,
+                                                    const CalibrationStageOptions& options) {
+  const std::string done = folder.Path("stage_a.json");
+  const std::string lock_path = folder.LockPath("stage_a");
+  const auto t0 = Clock::now();
+  bool said_waiting = false;
+  for (;;) {
+    if (fs::exists(done)) return ReadStageA(config, folder);
+    if (auto lock = FileLock::TryAcquire(lock_path)) {
+      // Another process may have finished between the check and the lock.
+      if (fs::exists(done)) return ReadStageA(config, folder);
+      return ComputeStageA(config, folder, screen, board, options);
+    }
+    if (options.interrupt && options.interrupt->load()) return std::nullopt;
+    const double waited_s = Seconds(t0, Clock::now());
+    if (waited_s > options.wait_s) {
+      std::ostringstream os;
+      os << (options.who.empty() ? std::string("run") : options.who) << ": waited " << options.wait_s
+         << " s for stage A in " << folder.dir() << ": " << done << " is not written and another process holds "
+         << lock_path << "; raise --wait-stage-a, or rerun once that process has ended";
+      throw std::runtime_error(os.str());
+    }
+    if (!said_waiting && options.progress && isatty(STDERR_FILENO)) {
+      std::fprintf(stderr, "[bacsim] waiting for stage A of another process (%s)\n", lock_path.c_str());
+      said_waiting = true;
+    }
+    ::usleep(200000);
+  }
+}
+
+}  // namespace bacsim::experiments

@@ -1,0 +1,61 @@
+#include "bacsim/experiments/parallel_for.h"
+
+#include <algorithm>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+#include <thread>
+#include <vector>
+
+namespace bacsim::experiments {
+
+int WorkerCount(int requested, size_t n_items) {
+  int t = requested > 0 ? requested : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  t = std::min(t, kMaxThreads);
+  if (n_items < static_cast<size_t>(t)) t = static_cast<int>(std::max<size_t>(n_items, 1));
+  return std::max(t, 1);
+}
+
+void ParallelFor(size_t n, int threads, const MakeWorkerFn& make_worker, const std::atomic<bool>* stop,
+                 const std::string& what) {
+  if (n == 0) return;
+  const int workers = WorkerCount(threads, n);
+  std::atomic<size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::mutex mutex;
+  std::string first_error;
+  const auto fail = [&](const std::string& e) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (first_error.empty()) first_error = e;
+    failed.store(true);
+  };
+  const auto body = [&](int w) {
+    try {
+      const ItemFn item = make_worker(w);
+      for (size_t i; !failed.load() && !(stop && stop->load()) && (i = next.fetch_add(1)) < n;) item(i);
+    } catch (const std::exception& e) {
+      fail(e.what());
+    } catch (...) {
+      fail("unknown error");
+    }
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(workers);
+  std::string spawn_error;
+  for (int w = 0; w < workers; ++w) {
+    try {
+      pool.emplace_back(body, w);
+    } catch (const std::system_error& e) {
+      spawn_error = "cannot start worker thread " + std::to_string(w + 1) + " of " + std::to_string(workers) +
+                    " (" + e.what() + "): lower --threads";
+      fail(spawn_error);
+      break;
+    }
+  }
+  for (auto& t : pool) t.join();
+  if (!spawn_error.empty()) throw std::runtime_error(what + ": " + spawn_error);
+  if (failed.load()) throw std::runtime_error(what + ": " + first_error);
+}
+
+}  // namespace bacsim::experiments

@@ -1,0 +1,49 @@
+// One thread's simulator and camera (MuJoCo model, OSMesa context, AprilTag detector), shared by
+// the calibration stage and the track stage. Internal to the runner.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "bacsim/experiments/scenario.h"
+#include "bacsim/fusion/calibration.h"
+#include "bacsim/sim/camera_reference.h"
+#include "bacsim/sim/driver.h"
+#include "bacsim/sim/motion.h"
+#include "bacsim/sim/tag_board.h"
+
+namespace bacsim::experiments {
+
+// Thrown out of a simulation when the user interrupts (Ctrl-C).
+struct Interrupted : std::exception {
+  const char* what() const noexcept override { return "interrupted"; }
+};
+
+class Worker {
+ public:
+  Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board);
+
+  // Simulates a track of duration_s; the camera measures the frames exposed up to
+  // reference_until_s whose index satisfies `wanted`; `measured` is called after each measured
+  // frame. Returns the track with R_w_m_ref/ref_valid filled and the references' covariances in
+  // *cov. Throws Interrupted as soon as *interrupt is set.
+  sim::Track Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
+                      double reference_until_s, const std::function<bool(int)>& wanted,
+                      std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt = nullptr,
+                      const std::function<void()>& measured = {});
+
+ private:
+  const Scenario& config_;
+  sim::RigSpec rig_;
+  sim::RigSimulator sim_;
+  sim::TagBoard board_;
+  std::unique_ptr<sim::CameraReference> camera_;
+};
+
+// References for the fusion core from a track's camera frames up to until_s (IMU clock).
+std::vector<fusion::OrientationReference> ReferencesOf(const sim::Track& t, const std::vector<fusion::Mat3>& cov,
+                                                       double time_offset_est_s, double until_s);
+
+}  // namespace bacsim::experiments

@@ -1,0 +1,94 @@
+#include "bacsim/experiments/summarize.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <iomanip>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "bacsim/experiments/run_folder.h"
+#include "bacsim/experiments/text_io.h"
+
+namespace bacsim::experiments {
+namespace fs = std::filesystem;
+
+std::string TrackList(const std::vector<int>& tracks) {
+  constexpr size_t kShown = 10;
+  std::string s;
+  for (size_t i = 0; i < tracks.size() && i < kShown; ++i) s += (i ? ", " : "") + TrackDirName(tracks[i]);
+  if (tracks.size() > kShown) s += ", ... (" + std::to_string(tracks.size() - kShown) + " more)";
+  return s;
+}
+
+SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& options) {
+  const RunFolder folder = RunFolder::Existing(dir);
+  const RunInfo& info = folder.info();
+  const std::string stage_a_file = folder.Path("stage_a.json");
+  if (!fs::exists(stage_a_file))
+    throw std::invalid_argument("run folder " + dir + ": stage A is not done (no stage_a.json): run `bacsim run` "
+                                "or its shards first");
+  SummarizeResult r;
+  r.tracks_total = info.tracks;
+  r.missing = folder.MissingTracks();
+  if (!r.missing.empty() && !options.allow_missing)
+    throw std::invalid_argument("run folder " + dir + ": " + std::to_string(r.missing.size()) + " of " +
+                                std::to_string(info.tracks) + " tracks missing: " + TrackList(r.missing) +
+                                "; finish them (rerun the missing shards, or `bacsim run ... --resume`) or pass "
+                                "--allow-missing to summarise the " +
+                                std::to_string(info.tracks - static_cast<int>(r.missing.size())) + " finished ones");
+  if (static_cast<int>(r.missing.size()) == info.tracks)
+    throw std::invalid_argument("run folder " + dir + ": no finished track to summarise");
+
+  std::vector<TrackScores> tracks;
+  std::vector<bool> missing(info.tracks, false);
+  for (int k : r.missing) missing[k] = true;
+  for (int k = 0; k < info.tracks; ++k) {
+    if (missing[k]) continue;
+    for (auto& s : ReadResultFolder(folder.TrackDir(k))) tracks.push_back(std::move(s));
+  }
+  for (const auto& t : tracks) r.tracks_excluded += t.excluded;
+  WriteResultFolder(dir, tracks);
+  SummaryOptions s_opt;
+  s_opt.seed = info.seed;
+  r.summary = ComputeSummary(tracks, s_opt);
+
+  // Metadata: from the folder only (no timings, thread counts or host names), so that it does
+  // not depend on how the tracks were run.
+  std::map<std::string, std::string> metadata;
+  try {
+    const YAML::Node a = YAML::Load(ReadTextFile(stage_a_file));
+    metadata["stage_a"] = a["description"].as<std::string>();
+    const std::string warnings = a["warnings"].as<std::string>();
+    if (!warnings.empty()) metadata["stage_a_warnings"] = warnings;
+    std::ostringstream os;
+    os << std::setprecision(4) << a["time_offset_s"].as<double>() * 1e3 << " ms used (true "
+       << info.true_time_offset_s * 1e3 << " ms)";
+    metadata["camera_imu_time_offset"] = os.str();
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(stage_a_file + ": unreadable stage A result: " + e.msg);
+  }
+  const fs::path typical_out = fs::path(dir) / "typical_track.csv";
+  try {
+    const int typical = ChooseTypicalTrack(tracks, "bac", "ave", 1.0);
+    WriteAtomically(typical_out.string(),
+                    ReadTextFile((fs::path(folder.TrackDir(typical)) / "typical_track.csv").string()));
+    metadata["typical_track"] = std::to_string(typical);
+  } catch (const std::exception& e) {
+    metadata["typical_track"] = std::string("none: ") + e.what();
+  }
+  metadata["scenario"] = info.scenario;
+  metadata["description"] = info.description;
+  metadata["seed"] = std::to_string(info.seed);
+  metadata["version"] = BACSIM_VERSION;
+  metadata["imus"] = std::to_string(info.imus);
+  metadata["resolved_scenario"] = "scenario.resolved.yaml";
+  metadata["score_against"] = info.score_against;
+  if (!r.missing.empty())
+    metadata["tracks_missing"] = std::to_string(r.missing.size()) + " (" + TrackList(r.missing) + ")";
+  WriteSummaryJson((fs::path(dir) / "summary.json").string(), r.summary, metadata);
+  return r;
+}
+
+}  // namespace bacsim::experiments

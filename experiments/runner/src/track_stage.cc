@@ -1,0 +1,148 @@
+#include "bacsim/experiments/track_stage.h"
+
+#include <chrono>
+#include <filesystem>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+
+#include "bacsim/experiments/fuse.h"
+#include "bacsim/experiments/parallel_for.h"
+#include "bacsim/experiments/results.h"
+#include "bacsim/experiments/runner.h"
+#include "bacsim/experiments/text_io.h"
+#include "progress.h"
+#include "sim_worker.h"
+
+namespace bacsim::experiments {
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+constexpr double kTrackMargin_s = 0.05;      // [s] simulated beyond the last horizon
+constexpr double kMinValidFrameShare = 0.5;  // fewer measured frames: track excluded
+
+struct TrackOutcome {
+  TrackScores scores;
+  std::vector<TypicalTrackRow> typical;
+};
+
+// The one place a scored track is simulated: truth motion, IMU measurements and camera
+// references of track k (the aided part only, or the whole track when scoring against the camera).
+sim::Track SimulateTrack(Worker& worker, const Scenario& config, int k, std::vector<fusion::Mat3>* cov) {
+  const Protocol& p = config.protocol;
+  const double duration_s = p.aided_s + p.open_loop_s + kTrackMargin_s;
+  const bool score_camera = p.score_against == "camera";
+  return worker.Simulate(config.motion, duration_s, static_cast<uint64_t>(k), score_camera ? duration_s : p.aided_s,
+                         [](int) { return true; }, cov);
+}
+
+// Track k through stages B and C, scored; an exception excludes the track with its reason.
+TrackOutcome RunOneTrack(Worker& worker, const Scenario& config, const CalibrationStage& stage_a,
+                         const std::vector<fusion::ImuNoiseDensities>& densities, const StageCOptions& c_opt, int k,
+                         double* t_sim_s, double* t_bc_s) {
+  const Protocol& p = config.protocol;
+  TrackOutcome o;
+  o.scores.track = k;
+  const auto a0 = Clock::now();
+  try {
+    std::vector<fusion::Mat3> cov;
+    const sim::Track t = SimulateTrack(worker, config, k, &cov);
+    const auto a1 = Clock::now();
+    const auto refs = ReferencesOf(t, cov, stage_a.time_offset_s, p.aided_s);
+    int frames_aided = 0;
+    for (int j = 0; j < t.NumFrames(); ++j) frames_aided += t.t_cam_exposure_s[j] <= p.aided_s + 1e-9;
+    if (refs.size() < kMinValidFrameShare * frames_aided) {
+      std::ostringstream os;
+      os << "camera lost the screen: " << refs.size() << " of " << frames_aided << " aided frames measured";
+      throw std::runtime_error(os.str());
+    }
+    // Scored against the camera (section VI): the open loop's frames are measured too.
+    std::vector<fusion::OrientationReference> score_frames;
+    if (p.score_against == "camera")
+      score_frames = ReferencesOf(t, cov, stage_a.time_offset_s, p.aided_s + p.open_loop_s + kTrackMargin_s);
+    ScoredTrack st = ScoreTrack(t, refs, stage_a.calibs, densities, c_opt, p.aided_s, p.open_loop_s, k, score_frames,
+                                1.0 / config.camera.rate_hz);
+    *t_sim_s += Seconds(a0, a1);
+    *t_bc_s += Seconds(a1, Clock::now());
+    o.scores = std::move(st.scores);
+    o.typical = std::move(st.rows);
+  } catch (const std::exception& e) {
+    o.scores.excluded = true;
+    o.scores.exclusion_reason = e.what();
+  }
+  return o;
+}
+
+}  // namespace
+
+TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, const CalibrationStage& stage_a,
+                               const sim::ScreenModel& screen, const sim::TagBoard& board,
+                               const TrackStageOptions& options) {
+  const Protocol& p = config.protocol;
+  TrackStageResult result;
+  std::vector<int> todo;
+  int share = 0;
+  for (int k = 0; k < p.tracks; ++k) {
+    if (!options.shard.Owns(k)) continue;
+    ++share;
+    if (folder.TrackDone(k))
+      ++result.resumed;
+    else
+      todo.push_back(k);
+  }
+  std::vector<fusion::ImuNoiseDensities> densities;
+  for (const auto& imu : config.imus) densities.push_back(DensitiesOf(imu.errors));
+  Progress progress(options.progress, "tracks", share, result.resumed);
+  std::atomic<int> ran{0}, busy{0}, excluded{0}, late{0};
+  std::mutex timing_mutex;
+  const auto t0 = Clock::now();
+  ParallelFor(
+      todo.size(), options.threads,
+      [&](int) -> ItemFn {
+        auto worker = std::make_shared<Worker>(config, screen, board);
+        // Per-worker timings, added up when the worker ends.
+        auto times = std::shared_ptr<std::pair<double, double>>(new std::pair<double, double>(0, 0), [&](auto* t) {
+          std::lock_guard<std::mutex> lock(timing_mutex);
+          result.timings_s["tracks_simulate_render"] += t->first;
+          result.timings_s["tracks_stage_b_c"] += t->second;
+          delete t;
+        });
+        return [&, worker, times](size_t q) {
+          const int k = todo[q];
+          const auto lock = folder.ClaimTrack(k);
+          if (!lock) {
+            ++busy;
+            return;
+          }
+          if (folder.TrackDone(k)) {  // finished by another process since the list was made
+            ++late;
+            return;
+          }
+          const TrackOutcome o = RunOneTrack(*worker, config, stage_a, densities, options.stage_c, k, &times->first,
+                                             &times->second);
+          const std::string dir = folder.TrackDir(k);
+          fs::create_directories(dir);
+          WriteResultFolder(dir, {o.scores});
+          if (!o.typical.empty()) WriteTypicalTrackCsv((fs::path(dir) / "typical_track.csv").string(), o.typical);
+          folder.MarkTrackDone(k, options.shard);
+          excluded += o.scores.excluded;
+          ++ran;
+          progress.Step();
+        };
+      },
+      options.interrupt, "track worker");
+  result.timings_s["tracks_wall"] = Seconds(t0, Clock::now());
+  result.run = ran.load();
+  result.resumed += late.load();
+  result.busy = busy.load();
+  result.excluded = excluded.load();
+  result.interrupted = options.interrupt && options.interrupt->load() &&
+                       result.run + result.resumed + result.busy < share;
+  return result;
+}
+
+}  // namespace bacsim::experiments
