@@ -18,14 +18,14 @@ bacsim_set_warnings(bacsim)
 # and the report scripts in <prefix>/share/bacsim, copied to <build>/share/bacsim for the build
 # tree's experiments/bacsim.
 set(BACSIM_DATA_SOURCES ${PROJECT_SOURCE_DIR}/experiments/scenarios ${PROJECT_SOURCE_DIR}/experiments/report)
-add_custom_target(bacsim_data ALL
+add_custom_target(bacsim_share ALL
   COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/share/bacsim
   COMMAND ${CMAKE_COMMAND} -E copy_directory ${PROJECT_SOURCE_DIR}/experiments/scenarios
           ${PROJECT_BINARY_DIR}/share/bacsim/scenarios
   COMMAND ${CMAKE_COMMAND} -E copy_directory ${PROJECT_SOURCE_DIR}/experiments/report
           ${PROJECT_BINARY_DIR}/share/bacsim/report
   COMMENT "bacsim data (scenarios, report scripts) into share/bacsim")
-add_dependencies(bacsim bacsim_data)
+add_dependencies(bacsim bacsim_share)
 install(TARGETS bacsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/experiments/scenarios ${PROJECT_SOURCE_DIR}/experiments/report
   DESTINATION ${CMAKE_INSTALL_DATADIR}/bacsim PATTERN "__pycache__" EXCLUDE)

@@ -12,9 +12,9 @@
 
 #include "bacsim/experiments/run_folder.h"
 #include "bacsim/experiments/runner.h"
+#include "bacsim/data/text_io.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/experiments/summarize.h"
-#include "bacsim/experiments/text_io.h"
 
 namespace be = bacsim::experiments;
 namespace fs = std::filesystem;
@@ -30,7 +30,7 @@ be::Scenario ShortPaper() {
   return s;
 }
 
-std::string Slurp(const fs::path& p) { return be::ReadTextFile(p.string()); }
+std::string Slurp(const fs::path& p) { return bacsim::data::ReadTextFile(p.string()); }
 
 fs::path FreshDir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("bacsim_test_runner_" + std::to_string(::getpid()) + "_" + name);

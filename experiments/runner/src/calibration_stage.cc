@@ -12,14 +12,19 @@
 
 #include "bacsim/experiments/parallel_for.h"
 #include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 #include "bacsim/fusion/calibration_io.h"
-#include "bacsim/sim/time_sync.h"
+#include "bacsim/data/time_sync.h"
 #include "progress.h"
 #include "sim_worker.h"
 
 namespace bacsim::experiments {
 namespace fs = std::filesystem;
+using data::Fnv1a64;
+using data::Hex64;
+using data::JsonString;
+using data::ReadTextFile;
+using data::WriteAtomically;
 
 namespace {
 
@@ -85,7 +90,7 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   Progress progress(options.progress, "stage A frames", config.camera.render ? frames : 0, 0);
   progress.Message("stage A: simulating and rendering the " + std::to_string(p.calibration_s) +
                    " s calibration track on " + std::to_string(parts) + " threads");
-  std::vector<sim::Track> tracks(parts);
+  std::vector<data::Track> tracks(parts);
   std::vector<std::vector<fusion::Mat3>> covs(parts);
   try {
     ParallelFor(
@@ -104,7 +109,7 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
     throw;
   }
   if (options.interrupt && options.interrupt->load()) return std::nullopt;
-  sim::Track calib_track = tracks[0];
+  data::Track calib_track = tracks[0];
   std::vector<fusion::Mat3> calib_cov = covs[0];
   for (int j = 0; j < calib_track.NumFrames(); ++j) {
     const int w = j % parts;
@@ -115,9 +120,9 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   const auto t1 = Clock::now();
   out.timings_s["stage_a_simulate_render"] = Seconds(t0, t1);
   // The camera-IMU time offset the references are stamped with: estimated on the calibration
-  // track by cross-correlating angular speeds (sim/time_sync.h), as a real rig would.
+  // track by cross-correlating angular speeds (data/time_sync.h), as a real rig would.
   out.time_offset_s =
-      sim::EstimateTimeOffset(calib_track.t_cam_s, calib_track.R_w_m_ref, calib_track.ref_valid, calib_track.w_meas)
+      data::EstimateTimeOffset(calib_track.t_cam_s, calib_track.R_w_m_ref, calib_track.ref_valid, calib_track.w_meas)
           .offset_s;
   const auto refs = ReferencesOf(calib_track, calib_cov, out.time_offset_s, p.calibration_s);
   progress.Message("stage A: solving with " + std::to_string(refs.size()) + " references");

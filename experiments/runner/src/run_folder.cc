@@ -14,10 +14,15 @@
 #include <stdexcept>
 
 #include "bacsim/experiments/scenario.h"
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 
 namespace bacsim::experiments {
 namespace fs = std::filesystem;
+using data::Fnv1a64;
+using data::Hex64;
+using data::JsonString;
+using data::ReadTextFile;
+using data::WriteAtomically;
 
 namespace {
 

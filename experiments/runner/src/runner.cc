@@ -13,7 +13,7 @@
 #include "bacsim/experiments/parallel_for.h"
 #include "bacsim/experiments/run_folder.h"
 #include "bacsim/experiments/summarize.h"
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 #include "bacsim/experiments/track_stage.h"
 #include "bacsim/noise/seed.h"
 #include "bacsim/sim/rig_model.h"
@@ -21,6 +21,11 @@
 
 namespace bacsim::experiments {
 namespace fs = std::filesystem;
+using data::Fnv1a64;
+using data::Hex64;
+using data::JsonString;
+using data::ReadTextFile;
+using data::WriteAtomically;
 
 namespace {
 

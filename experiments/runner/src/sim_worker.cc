@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "bacsim/experiments/runner.h"
-#include "bacsim/sim/time_sync.h"
+#include "bacsim/data/references.h"
 
 namespace bacsim::experiments {
 
@@ -28,7 +28,7 @@ Worker::Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::Tag
     camera_ = std::make_unique<sim::CameraReference>(sim_.mujoco().model(), c.camera, board_, 0, CameraParamsOf());
 }
 
-sim::Track Worker::Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
+data::Track Worker::Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                             double reference_until_s, const std::function<bool(int)>& wanted,
                             std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt,
                             const std::function<void()>& measured) {
@@ -40,7 +40,7 @@ sim::Track Worker::Simulate(const sim::MotionParams& motion_params, double durat
   cov->clear();
   const double synth_var = std::pow(config_.camera.synthetic_noise_deg * M_PI / 180.0, 2);
   if (!camera_) {
-    sim::Track t = sim_.Simulate(motion, opt, config_.seed, track_id);
+    data::Track t = sim_.Simulate(motion, opt, config_.seed, track_id);
     cov->assign(t.NumFrames(), fusion::Mat3::Identity() * synth_var);
     return t;
   }
@@ -59,26 +59,19 @@ sim::Track Worker::Simulate(const sim::MotionParams& motion_params, double durat
     covs[f.index] = pose->cov_rot;
     return r;
   };
-  sim::Track t = sim_.Simulate(motion, opt, config_.seed, track_id, hook);
+  data::Track t = sim_.Simulate(motion, opt, config_.seed, track_id, hook);
   covs.resize(t.NumFrames(), fusion::Mat3::Zero());
   *cov = std::move(covs);
   return t;
 }
 
-std::vector<fusion::OrientationReference> ReferencesOf(const sim::Track& t, const std::vector<fusion::Mat3>& cov,
+std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, const std::vector<fusion::Mat3>& cov,
                                                        double time_offset_est_s, double until_s) {
-  std::vector<fusion::OrientationReference> refs;
-  for (int j = 0; j < t.NumFrames(); ++j) {
-    const double t_imu = t.t_cam_s[j] - time_offset_est_s;
-    if (!t.ref_valid[j] || t_imu > until_s + 1e-9 || t_imu < t.t_imu_s.front()) continue;
-    fusion::OrientationReference r;
-    r.t_s = t_imu;
-    r.R_w_m = t.R_w_m_ref[j];
-    // Floor the covariance: a reference is never better than 1e-4 rad per axis.
-    r.cov = cov[j] + fusion::Mat3::Identity() * 1e-8;
-    refs.push_back(r);
-  }
-  return refs;
+  data::ReferenceOptions o;
+  o.time_offset_s = time_offset_est_s;
+  o.until_s = until_s;
+  o.cov_floor_rad2 = 1e-8;  // a reference is never better than 1e-4 rad per axis
+  return data::TrackReferences(t, cov, o);
 }
 
 }  // namespace bacsim::experiments

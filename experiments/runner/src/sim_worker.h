@@ -7,6 +7,7 @@
 #include <memory>
 #include <vector>
 
+#include "bacsim/data/track.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/sim/camera_reference.h"
@@ -29,7 +30,7 @@ class Worker {
   // reference_until_s whose index satisfies `wanted`; `measured` is called after each measured
   // frame. Returns the track with R_w_m_ref/ref_valid filled and the references' covariances in
   // *cov. Throws Interrupted as soon as *interrupt is set.
-  sim::Track Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
+  data::Track Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                       double reference_until_s, const std::function<bool(int)>& wanted,
                       std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt = nullptr,
                       const std::function<void()>& measured = {});
@@ -42,8 +43,9 @@ class Worker {
   std::unique_ptr<sim::CameraReference> camera_;
 };
 
-// References for the fusion core from a track's camera frames up to until_s (IMU clock).
-std::vector<fusion::OrientationReference> ReferencesOf(const sim::Track& t, const std::vector<fusion::Mat3>& cov,
+// References for the fusion core from a track's camera frames up to until_s (IMU clock), the
+// covariance floored at 1e-8 rad^2 per axis.
+std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, const std::vector<fusion::Mat3>& cov,
                                                        double time_offset_est_s, double until_s);
 
 }  // namespace bacsim::experiments

@@ -1,9 +1,9 @@
 #include "bacsim/experiments/sweep.h"
 
+#include "bacsim/data/text_io.h"
 #include "bacsim/experiments/parallel_for.h"
 #include "bacsim/experiments/run_folder.h"
 #include "bacsim/experiments/summarize.h"
-#include "bacsim/experiments/text_io.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -24,6 +24,11 @@
 
 namespace bacsim::experiments {
 namespace fs = std::filesystem;
+using data::Fnv1a64;
+using data::Hex64;
+using data::JsonString;
+using data::ReadTextFile;
+using data::WriteAtomically;
 
 namespace {
 

@@ -10,12 +10,17 @@
 #include "bacsim/experiments/parallel_for.h"
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 #include "progress.h"
 #include "sim_worker.h"
 
 namespace bacsim::experiments {
 namespace fs = std::filesystem;
+using data::Fnv1a64;
+using data::Hex64;
+using data::JsonString;
+using data::ReadTextFile;
+using data::WriteAtomically;
 
 namespace {
 
@@ -32,7 +37,7 @@ struct TrackOutcome {
 
 // The one place a scored track is simulated: truth motion, IMU measurements and camera
 // references of track k (the aided part only, or the whole track when scoring against the camera).
-sim::Track SimulateTrack(Worker& worker, const Scenario& config, int k, std::vector<fusion::Mat3>* cov) {
+data::Track SimulateTrack(Worker& worker, const Scenario& config, int k, std::vector<fusion::Mat3>* cov) {
   const Protocol& p = config.protocol;
   const double duration_s = p.aided_s + p.open_loop_s + kTrackMargin_s;
   const bool score_camera = p.score_against == "camera";
@@ -50,7 +55,7 @@ TrackOutcome RunOneTrack(Worker& worker, const Scenario& config, const Calibrati
   const auto a0 = Clock::now();
   try {
     std::vector<fusion::Mat3> cov;
-    const sim::Track t = SimulateTrack(worker, config, k, &cov);
+    const data::Track t = SimulateTrack(worker, config, k, &cov);
     const auto a1 = Clock::now();
     const auto refs = ReferencesOf(t, cov, stage_a.time_offset_s, p.aided_s);
     int frames_aided = 0;
