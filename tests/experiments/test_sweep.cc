@@ -130,7 +130,6 @@ TEST(Sweep, StrictParserNamesAWrongKeyOrValueBeforeAnythingRuns) {
   be::SweepOptions o;
   o.out_dir = out.string();
   o.progress = false;
-  o.report = false;
   e = ErrorOf([&] { be::RunSweep(paper, {be::ParseSweepAxis("camera.pixel_noise_sigma=1,-1")}, o); });
   EXPECT_NE(e.find("camera.pixel_noise_sigma"), std::string::npos) << e;
   EXPECT_FALSE(fs::exists(out));
@@ -139,7 +138,7 @@ TEST(Sweep, StrictParserNamesAWrongKeyOrValueBeforeAnythingRuns) {
 TEST(Sweep, SystematicScaleZeroRemovesEverySystematicTerm) {
   be::Scenario s = be::ParseScenario(
       "base: " + be::FindScenarioFile("paper") +
-          "\nimus:\n  - {base_imu: imu0, schedule: [{t_s: 1.0, bias: 0.01, scale: 0.02}]}\n  - {base_imu: imu1}\n",
+          "\nimus:\n  - {base_imu: imu1, schedule: [{t_s: 1.0, bias: 0.01, scale: 0.02}]}\n  - {base_imu: imu2}\n",
       "test.yaml");
   const be::Scenario original = s;
   ASSERT_TRUE(s.imus[0].errors.bias_drift.Active());
@@ -180,11 +179,9 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
   o.progress = false;
   o.out_dir = (tmp / "t1").string();
   o.threads = 1;
-  o.report = true;
   const be::SweepResult r1 = be::RunSweep(scenario, axes, o);
   o.out_dir = (tmp / "t2").string();
   o.threads = 2;
-  o.report = false;
   const be::SweepResult r2 = be::RunSweep(scenario, axes, o);
   ASSERT_FALSE(r1.interrupted);
   ASSERT_EQ(r1.results.size(), 2u);
@@ -198,7 +195,7 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
                                            "baseline_mean_rad", "improvement_pct", "ci_lo", "ci_hi", "p_holm",
                                            "verdict", "better_up_to_s", "agreement_all_axes", "tracks_included"};
   EXPECT_EQ(rows[0], header);
-  // 2 points x 6 tested methods (bac, bac2, oracle, imu0-2) x the report horizons within 1 s (0.5, 1).
+  // 2 points x 6 tested methods (bac, bac2, oracle, imu1-3) x the report horizons within 1 s (0.5, 1).
   ASSERT_EQ(rows.size(), 1u + 2 * 6 * 2);
   std::set<std::string> methods;
   for (size_t i = 1; i < rows.size(); ++i) {
@@ -213,7 +210,7 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
   EXPECT_EQ(methods, (std::set<std::string>{"bac", "bac2", "oracle", "imu0", "imu1", "imu2"}));
   // The window changes BAC but not the single IMUs.
   EXPECT_EQ(rows[1 + 6 * 2 - 1][4], rows[1 + 12 + 6 * 2 - 1][4]);  // imu2 at 1 s
-  for (const char* f : {"sweep.json", "sweep.id", "fig_sweep.png", "fig_sweep.svg", "sweep.md", "sweep.html"})
+  for (const char* f : {"sweep.json", "sweep.id", "sweep.grid.json"})
     EXPECT_TRUE(fs::exists(tmp / "t1" / f)) << f;
   EXPECT_TRUE(fs::exists(tmp / "t1" / "points" / "00_protocol.bac_window=10" / "summary.json"));
   EXPECT_NE(Slurp(tmp / "t1" / "sweep.json").find("\"resolved_scenario\""), std::string::npos);
@@ -230,5 +227,36 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
   EXPECT_EQ(rr.results[1].run.tracks_resumed, 2);
   EXPECT_EQ(rr.results[1].run.tracks_run, 1);
   EXPECT_EQ(Slurp(tmp / "t2" / "sweep.csv"), csv);
+  fs::remove_all(tmp);
+}
+
+// A sweep split into shards (points x shards) and summarised gives the unsharded sweep's table.
+TEST(Sweep, ShardsSummarisedEqualTheUnshardedSweep) {
+  const fs::path tmp = FreshDir("shards");
+  const std::string scenario = ShortScenarioFile(tmp).string();
+  const std::vector<be::SweepAxis> axes = {be::ParseSweepAxis("protocol.bac_window=10,30")};
+  be::SweepOptions o;
+  o.progress = false;
+  o.threads = 1;
+  o.out_dir = (tmp / "whole").string();
+  const be::SweepResult whole = be::RunSweep(scenario, axes, o);
+  ASSERT_TRUE(whole.summarized);
+  o.out_dir = (tmp / "sharded").string();
+  for (const char* k : {"1/2", "2/2"}) {
+    o.shard = be::ParseShard(k);
+    const be::SweepResult r = be::RunSweep(scenario, axes, o);
+    EXPECT_FALSE(r.summarized) << k;
+  }
+  EXPECT_FALSE(fs::exists(tmp / "sharded" / "sweep.csv"));
+  fs::remove_all(tmp / "sharded" / "points" / "01_protocol.bac_window=30" / "tracks" / "track_0001");
+  const std::string e = ErrorOf([&] { be::SummarizeSweep((tmp / "sharded").string(), false, 2); });
+  EXPECT_NE(e.find("points/01_protocol.bac_window=30: track_0001"), std::string::npos) << e;
+  o.shard = be::ParseShard("2/2");
+  be::RunSweep(scenario, axes, o);
+  ASSERT_TRUE(be::IsSweepFolder((tmp / "sharded").string()));
+  be::SummarizeSweep((tmp / "sharded").string(), false, 2);
+  EXPECT_EQ(Slurp(tmp / "whole" / "sweep.csv"), Slurp(tmp / "sharded" / "sweep.csv"));
+  for (const char* p : {"00_protocol.bac_window=10", "01_protocol.bac_window=30"})
+    EXPECT_EQ(Slurp(tmp / "whole" / "points" / p / "summary.json"), Slurp(tmp / "sharded" / "points" / p / "summary.json"));
   fs::remove_all(tmp);
 }
