@@ -34,7 +34,6 @@ TEST(CalibrationEndToEnd, RenderedCameraRecoversMountingAndScale) {
   be::RunOptions o;
   o.out_dir = out.string();
   o.progress = false;
-  o.report = false;
   be::RunExperiment(s, o);
   const bf::StageAResult a = bf::ReadCalibrationYaml((out / "calib.yaml").string());
   ASSERT_EQ(a.calibs.size(), s.imus.size());
@@ -42,7 +41,7 @@ TEST(CalibrationEndToEnd, RenderedCameraRecoversMountingAndScale) {
     const bf::GyroCalibration truth = s.imus[i].TrueCalibration();
     const double angle_deg = bf::AngleBetween(a.calibs[i].R_m_i, truth.R_m_i) * 180.0 / M_PI;
     const double dC = (a.calibs[i].C - truth.C).cwiseAbs().maxCoeff();
-    std::printf("imu%zu: R_m_i error %.4f deg, max |dC| %.2e, R_m_i 1-sigma %.4f deg\n", i + 1, angle_deg, dC,
+    std::printf("imu%zu: R_m_i error %.4f deg, max |dC| %.2e, R_m_i 1-sigma %.4f deg\n", i, angle_deg, dC,
                 a.imus[i].sigma_R_m_i_rad.maxCoeff() * 180.0 / M_PI);
     EXPECT_LT(angle_deg, 0.05) << "imu " << i + 1;
     EXPECT_LT(dC, 1e-3) << "imu " << i + 1 << "\nC =\n" << a.calibs[i].C << "\ntrue C =\n" << truth.C;
