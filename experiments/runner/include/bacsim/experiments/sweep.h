@@ -11,8 +11,9 @@
 //   sweep.csv   point,<key 1>,...,<key K>,method,horizon_s,mean_rad,baseline_mean_rad,
 //               improvement_pct,ci_lo,ci_hi,p_holm,verdict,better_up_to_s,agreement_all_axes,
 //               tracks_included      one row per point x tested method x report horizon
-//   sweep.json  the grid, each point's overrides, resolved scenario and timings
-//   fig_sweep.png/.svg, sweep.md, sweep.html   from experiments/report/make_sweep_report.py
+//   sweep.json  the grid, each point's overrides, resolved scenario and wall time (null when
+//               summarised after shards)
+//   fig_sweep.png/.svg, sweep.md, sweep.html   from report/make_sweep_report.py (drawn by the CLI)
 #pragma once
 
 #include <atomic>
