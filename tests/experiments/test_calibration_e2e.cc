@@ -34,7 +34,6 @@ TEST(CalibrationEndToEnd, RenderedCameraRecoversMountingAndScale) {
   be::RunOptions o;
   o.out_dir = out.string();
   o.progress = false;
-  o.report = false;
   be::RunExperiment(s, o);
   const bf::StageAResult a = bf::ReadCalibrationYaml((out / "calib.yaml").string());
   ASSERT_EQ(a.calibs.size(), s.imus.size());
