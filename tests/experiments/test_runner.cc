@@ -242,10 +242,13 @@ TEST(Runner, TwoWorkersOnOneShardNeverRunATrackTwice) {
   be::RunOptions o = Options(d, 1);
   o.shard = be::ParseShard("1/1");
   be::RunResult ra, rb;
-  std::thread ta([&] { ra = be::RunExperiment(s, o); });
-  std::thread tb([&] { rb = be::RunExperiment(s, o); });
+  std::string ea, eb;
+  std::thread ta([&] { ea = ErrorOf([&] { ra = be::RunExperiment(s, o); }); });
+  std::thread tb([&] { eb = ErrorOf([&] { rb = be::RunExperiment(s, o); }); });
   ta.join();
   tb.join();
+  EXPECT_EQ(ea, "");
+  EXPECT_EQ(eb, "");
   EXPECT_EQ(ra.tracks_run + rb.tracks_run, 6);
   EXPECT_EQ(ra.stage_a_computed_here + rb.stage_a_computed_here, 1);
   const be::RunFolder folder = be::RunFolder::Existing(d.string());
@@ -295,5 +298,24 @@ TEST(Runner, InterruptDuringStageAStopsAtOnce) {
   EXPECT_EQ(r.tracks_run, 0);
   // Rendering 1,800 frames takes well over 10 s on two threads here; stopping took a frame or two.
   EXPECT_LT(took_s, 10.0);
+  fs::remove_all(d);
+}
+
+// A shard whose stage A is held by another process that never finishes gives up after
+// --wait-stage-a with a message naming the folder, the lock and the option.
+TEST(Runner, WaitingForStageATimesOutClearly) {
+  const be::Scenario s = SyntheticShort(2);
+  const fs::path d = FreshDir("stage_a_wait");
+  const be::RunFolder folder = be::RunFolder::Open(d.string(), s, be::FolderMode::kJoin);
+  const auto held = be::FileLock::TryAcquire(folder.LockPath("stage_a"));
+  ASSERT_TRUE(held.has_value());
+  be::RunOptions o = Options(d, 1);
+  o.shard = be::ParseShard("2/2");
+  o.stage_a_wait_s = 0.5;
+  const std::string e = ErrorOf([&] { be::RunExperiment(s, o); });
+  EXPECT_NE(e.find("shard 2/2: waited 0.5 s for stage A in " + d.string()), std::string::npos) << e;
+  EXPECT_NE(e.find(folder.LockPath("stage_a")), std::string::npos) << e;
+  EXPECT_NE(e.find("--wait-stage-a"), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(d / "tracks" / "track_0001" / "done"));
   fs::remove_all(d);
 }

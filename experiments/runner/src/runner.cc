@@ -2,10 +2,12 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -163,7 +165,9 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   // process and renamed into place, so that shards starting together never read a torn file.
   const sim::TagBoard board = sim::MakeTagBoard(config.screen);
   const std::string texture = folder.Path("tag_board.png");
-  const std::string texture_tmp = texture + "." + std::to_string(::getpid()) + ".tmp";
+  static std::atomic<int> texture_count{0};
+  const std::string texture_tmp =
+      texture + "." + std::to_string(::getpid()) + "." + std::to_string(texture_count++) + ".tmp";
   sim::ScreenModel screen = sim::MakeScreenModel(board, texture_tmp);
   std::error_code ec;
   fs::rename(texture_tmp, texture, ec);
@@ -217,6 +221,9 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
     result.timings_s["summary"] = Seconds(t_sum, Clock::now());
   }
   result.timings_s["total_wall"] = Seconds(t_start, Clock::now());
+  // Two processes of one shard (a resubmitted task while the first still runs) end together.
+  std::optional<FileLock> timings_lock;
+  for (int i = 0; !(timings_lock = FileLock::TryAcquire(folder.LockPath("timings"))) && i < 100; ++i) ::usleep(50000);
   WriteTimings(sharded ? folder.Path("shards/shard_" + std::to_string(options.shard.index) + "_of_" +
                                      std::to_string(options.shard.count) + ".json")
                        : folder.Path("timings.json"),
