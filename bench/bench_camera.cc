@@ -53,7 +53,7 @@ struct Setup {
     screen.height_m = board.height_m;
     screen.texture_png = (dir / ("board_" + std::to_string(seed) + ".png")).string();
     WriteTagBoardPng(board, 8, screen.texture_png);
-    model = std::make_unique<MujocoModel>(MujocoModel::FromXmlString(BuildRigXml(rig, screen)));
+    model = std::make_unique<MujocoModel>(LoadRigModel(rig, screen));
   }
 
   // Puts the rig at the track's pose at t_s (free joint: position, quaternion w first).

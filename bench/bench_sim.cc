@@ -13,7 +13,7 @@ namespace {
 
 // mj_step of the rig model (free body, 3 gyros) with a constant body rate.
 void BM_MujocoStep(benchmark::State& state) {
-  MujocoModel mj = MujocoModel::FromXmlString(BuildRigXml(DefaultRigSpec(), ScreenModel{}));
+  MujocoModel mj = LoadRigModel(DefaultRigSpec());
   mjModel* m = mj.model();
   mjData* d = mj.data();
   m->opt.timestep = 1.0 / (342.0 * 4);
@@ -31,7 +31,7 @@ BENCHMARK(BM_MujocoStep);
 
 // mj_forward alone (what the driver calls at each sample instant).
 void BM_MujocoForward(benchmark::State& state) {
-  MujocoModel mj = MujocoModel::FromXmlString(BuildRigXml(DefaultRigSpec(), ScreenModel{}));
+  MujocoModel mj = LoadRigModel(DefaultRigSpec());
   mjData* d = mj.data();
   d->qvel[3] = 0.3;
   for (auto _ : state) {

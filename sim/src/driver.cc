@@ -53,14 +53,14 @@ uint64_t TrackStreamSeed(uint64_t base_seed, uint64_t track, uint64_t what) {
 }
 
 RigSimulator::RigSimulator(const RigSpec& rig, const ScreenModel& screen)
-    : rig_(rig), mujoco_(MujocoModel::FromXmlString(BuildRigXml(rig, screen), "bacsim_rig.xml")) {
+    : rig_(rig), mujoco_(LoadRigModel(rig, screen)) {
   const mjModel* m = mujoco_.model();
   rig_body_ = mujoco_.Id(mjOBJ_BODY, kRigBody);
   const int joint = mujoco_.Id(mjOBJ_JOINT, kRigJoint);
   qpos_adr_ = m->jnt_qposadr[joint];
   qvel_adr_ = m->jnt_dofadr[joint];
-  for (const ImuSpec& imu : rig_.imus) {
-    const int sensor = mujoco_.Id(mjOBJ_SENSOR, GyroSensorName(imu.name));
+  for (int k = 0; k < static_cast<int>(rig_.imus.size()); ++k) {
+    const int sensor = mujoco_.Id(mjOBJ_SENSOR, GyroSensorName(ImuSiteName(k)));
     gyro_adr_.push_back(m->sensor_adr[sensor]);
   }
   scratch_.reset(mj_makeData(m), [](mjData* d) { mj_deleteData(d); });
@@ -84,6 +84,13 @@ const mjData* RigSimulator::StateAt(double t_s) {
 
 Track RigSimulator::Simulate(const Motion& motion, const SimOptions& options, uint64_t base_seed,
                              uint64_t track_index, const CameraHook& hook) {
+  Track tr = SimulateTruth(motion, options, base_seed, track_index, hook);
+  ApplyImuErrors(rig_, options.imu_rate_hz, base_seed, track_index, &tr);
+  return tr;
+}
+
+Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& options, uint64_t base_seed,
+                                  uint64_t track_index, const CameraHook& hook) {
   if (!(options.duration_s > 0.0) || !std::isfinite(options.duration_s)) {
     throw std::invalid_argument("simulate: duration_s must be > 0");
   }
@@ -106,22 +113,11 @@ Track RigSimulator::Simulate(const Motion& motion, const SimOptions& options, ui
 
   Track tr;
   tr.time_offset_s = offset;
-  for (const ImuSpec& imu : rig_.imus) {
-    tr.imu_names.push_back(imu.name);
-    fusion::GyroCalibration c;
-    c.C = imu.errors.C;
-    c.R_m_i = imu.R_m_i;
-    tr.calib_true.push_back(c);
-  }
   tr.t_imu_s.resize(K);
   for (int k = 0; k < K; ++k) tr.t_imu_s[k] = k * dt_imu;
   tr.w_true.t_s = tr.t_imu_s;
-  tr.w_meas.t_s = tr.t_imu_s;
   tr.w_true.w.resize(3 * n_imu, K);
-  tr.w_meas.w.resize(3 * n_imu, K);
   tr.f_true.resize(3 * n_imu, K);
-  tr.bias_true.resize(3 * n_imu, K);
-  tr.C_true.assign(n_imu, std::vector<Eigen::Matrix3d>(K));
   tr.R_w_m.resize(K);
   tr.p_w_m.resize(K);
   const int n_frames = std::max(0, j_last - j_first + 1);
@@ -134,11 +130,6 @@ Track RigSimulator::Simulate(const Motion& motion, const SimOptions& options, ui
   tr.R_w_m_ref.assign(n_frames, Eigen::Matrix3d::Identity());
   tr.ref_valid.assign(n_frames, false);
 
-  std::vector<noise::GyroSimulator> gyros;
-  for (int i = 0; i < n_imu; ++i) {
-    gyros.emplace_back(rig_.imus[i].errors, options.imu_rate_hz,
-                       noise::SeedStream{base_seed, track_index, static_cast<uint64_t>(i)});
-  }
   std::mt19937_64 ref_rng(TrackStreamSeed(base_seed, track_index, kReferenceStream));
   std::normal_distribution<double> normal(0.0, 1.0);
   const double ref_sigma = rig_.camera.synthetic_noise_deg * M_PI / 180.0;
@@ -216,9 +207,6 @@ Track RigSimulator::Simulate(const Motion& motion, const SimOptions& options, ui
               imu.R_m_i.transpose() * SpecificForceM(R_w_m, w_m, alpha_m, a_w, imu.position_m);
           tr.w_true.w.block<3, 1>(3 * i, k) = w_i;
           tr.f_true.block<3, 1>(3 * i, k) = f_i;
-          tr.w_meas.w.block<3, 1>(3 * i, k) = gyros[i].Measure(e.t_s, w_i, f_i);
-          tr.bias_true.block<3, 1>(3 * i, k) = gyros[i].Truth().b;
-          tr.C_true[i][k] = gyros[i].Truth().C;
         }
       }
       if (e.frame >= 0) {
@@ -251,6 +239,41 @@ Track RigSimulator::Simulate(const Motion& motion, const SimOptions& options, ui
   }
   motion_ = nullptr;
   return tr;
+}
+
+void ApplyImuErrors(const RigSpec& rig, double imu_rate_hz, uint64_t base_seed, uint64_t track_index,
+                    Track* tr) {
+  const int n_imu = static_cast<int>(rig.imus.size());
+  const int K = tr->NumImuSamples();
+  if (tr->w_true.w.rows() != 3 * n_imu || tr->w_true.w.cols() != K || tr->f_true.rows() != 3 * n_imu ||
+      tr->f_true.cols() != K) {
+    throw std::invalid_argument("ApplyImuErrors: the track's true rates are not " + std::to_string(n_imu) +
+                                " IMUs x " + std::to_string(K) + " samples");
+  }
+  tr->imu_names.clear();
+  tr->calib_true.clear();
+  for (const ImuSpec& imu : rig.imus) {
+    tr->imu_names.push_back(imu.name);
+    fusion::GyroCalibration c;
+    c.C = imu.errors.C;
+    c.R_m_i = imu.R_m_i;
+    tr->calib_true.push_back(c);
+  }
+  tr->w_meas.t_s = tr->t_imu_s;
+  tr->w_meas.w.resize(3 * n_imu, K);
+  tr->bias_true.resize(3 * n_imu, K);
+  tr->C_true.assign(n_imu, std::vector<Eigen::Matrix3d>(K));
+  // Each IMU's error processes run over its own samples in time order, from its own streams.
+  for (int i = 0; i < n_imu; ++i) {
+    noise::GyroSimulator gyro(rig.imus[i].errors, imu_rate_hz,
+                              noise::SeedStream{base_seed, track_index, static_cast<uint64_t>(i)});
+    for (int k = 0; k < K; ++k) {
+      tr->w_meas.w.block<3, 1>(3 * i, k) =
+          gyro.Measure(tr->t_imu_s[k], tr->w_true.w.block<3, 1>(3 * i, k), tr->f_true.block<3, 1>(3 * i, k));
+      tr->bias_true.block<3, 1>(3 * i, k) = gyro.Truth().b;
+      tr->C_true[i][k] = gyro.Truth().C;
+    }
+  }
 }
 
 Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options,

@@ -33,12 +33,23 @@ MujocoModel MujocoModel::FromXmlString(const std::string& xml, const std::string
   return MujocoModel(m, name);
 }
 
-MujocoModel MujocoModel::FromFile(const std::string& path) {
+MujocoModel MujocoModel::FromFile(const std::string& path,
+                                  const std::map<std::string, std::string>& assets) {
   if (!std::ifstream(path).good()) {
     throw std::runtime_error("MuJoCo model file '" + path + "' does not exist or cannot be read");
   }
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  for (const auto& [name, bytes] : assets) {
+    if (mj_makeEmptyFileVFS(vfs.get(), name.c_str(), static_cast<int>(bytes.size())) != 0) {
+      mj_deleteVFS(vfs.get());
+      throw std::runtime_error("MuJoCo virtual file system rejected '" + name + "' for " + path);
+    }
+    std::memcpy(vfs->filedata[mj_findFileVFS(vfs.get(), name.c_str())], bytes.data(), bytes.size());
+  }
   char error[1024] = "";
-  mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
+  mjModel* m = mj_loadXML(path.c_str(), assets.empty() ? nullptr : vfs.get(), error, sizeof(error));
+  mj_deleteVFS(vfs.get());
   if (!m) throw std::runtime_error("MuJoCo could not load model file '" + path + "': " + error);
   return MujocoModel(m, path);
 }

@@ -1,58 +1,141 @@
 #include "bacsim/sim/rig_model.h"
 
+#include <mujoco/mujoco.h>
+#include <unistd.h>
+
 #include <Eigen/Geometry>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
 namespace bacsim::sim {
 
+namespace fs = std::filesystem;
+
 namespace {
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.17g", v);
-  return buf;
+std::string ReadBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("rig model: cannot read the screen texture '" + path + "'");
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
 }
 
-std::string Vec(const Eigen::Vector3d& v) { return Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z()); }
-
-// MJCF quaternion "w x y z" of a rotation matrix (frame -> parent).
-std::string Quat(const Eigen::Matrix3d& R) {
-  const Eigen::Quaterniond q(R);
-  return Num(q.w()) + " " + Num(q.x()) + " " + Num(q.y()) + " " + Num(q.z());
+// Width and height of a PNG from its IHDR chunk (bytes 16-23, big-endian), -1 when not a PNG.
+std::pair<int, int> PngSize(const std::string& bytes) {
+  static const char kSig[] = "\x89PNG\r\n\x1a\n";
+  if (bytes.size() < 24 || bytes.compare(0, 8, std::string(kSig, 8)) != 0) return {-1, -1};
+  const auto be32 = [&](size_t at) {
+    uint32_t v = 0;
+    for (size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<unsigned char>(bytes[at + i]);
+    return static_cast<int>(v);
+  };
+  return {be32(16), be32(20)};
 }
 
-std::string XmlEscape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+fs::path ExecutableDir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path() : exe.parent_path();
+}
+
+// Id of a named element of the rig model, or an error naming the file and the element.
+int NeedId(const mjModel* m, int type, const std::string& name, const std::string& file) {
+  const int id = mj_name2id(m, type, name.c_str());
+  if (id < 0) {
+    throw std::runtime_error("rig model '" + file + "': no " + std::string(mju_type2Str(type)) + " named '" +
+                             name + "'");
+  }
+  return id;
+}
+
+// The number of consecutive IMU sites imu0, imu1, ... on the rig body, each with its gyro.
+int CheckImuSites(const mjModel* m, int needed, const std::string& file) {
+  const int rig_body = NeedId(m, mjOBJ_BODY, kRigBody, file);
+  int n = 0;
+  while (mj_name2id(m, mjOBJ_SITE, ImuSiteName(n).c_str()) >= 0) ++n;
+  if (n == 0) {
+    throw std::runtime_error("rig model '" + file +
+                             "' names no IMU site: the simulator looks for sites imu0, imu1, ... on body '" +
+                             kRigBody + "'");
+  }
+  if (n < needed) {
+    throw std::runtime_error("rig model '" + file + "' has " + std::to_string(n) + " IMU sites (imu0..imu" +
+                             std::to_string(n - 1) + ") but the rig has " + std::to_string(needed) +
+                             " IMUs: site '" + ImuSiteName(n) + "' is missing");
+  }
+  for (int k = 0; k < std::max(needed, 1); ++k) {
+    const std::string site = ImuSiteName(k);
+    const int sid = mj_name2id(m, mjOBJ_SITE, site.c_str());
+    if (m->site_bodyid[sid] != rig_body) {
+      throw std::runtime_error("rig model '" + file + "': IMU site '" + site + "' is not on body '" + kRigBody + "'");
+    }
+    const int s = mj_name2id(m, mjOBJ_SENSOR, GyroSensorName(site).c_str());
+    if (s < 0 || m->sensor_type[s] != mjSENS_GYRO || m->sensor_objid[s] != sid) {
+      throw std::runtime_error("rig model '" + file + "': IMU site '" + site + "' has no gyro sensor '" +
+                               GyroSensorName(site) + "' on it");
     }
   }
-  return out;
+  return n;
+}
+
+void SetSiteFrame(mjModel* m, int sid, const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
+  const Eigen::Quaterniond q(R);
+  const double qv[4] = {q.w(), q.x(), q.y(), q.z()};
+  double norm2 = 0.0;
+  for (double v : qv) norm2 += v * v;
+  const double norm = std::sqrt(norm2);
+  for (int a = 0; a < 3; ++a) m->site_pos[3 * sid + a] = p[a];
+  for (int a = 0; a < 4; ++a) m->site_quat[4 * sid + a] = qv[a] / norm;  // as MuJoCo's compiler normalises
+  // Kinematics copies the body frame for a site at the body origin (sameframe 1), else composes.
+  const bool at_origin = p.isZero(0.0) && m->site_quat[4 * sid] == 1.0 && m->site_quat[4 * sid + 1] == 0.0 &&
+                         m->site_quat[4 * sid + 2] == 0.0 && m->site_quat[4 * sid + 3] == 0.0;
+  m->site_sameframe[sid] = at_origin ? 1 : 0;
 }
 
 }  // namespace
 
-std::string GyroSensorName(const std::string& imu_name) { return "gyro_" + imu_name; }
+std::string ImuSiteName(int k) { return "imu" + std::to_string(k); }
+
+std::string GyroSensorName(const std::string& site_name) { return "gyro_" + site_name; }
+
+std::string ModelsDir(const std::string& given) {
+  if (!given.empty()) {
+    if (!fs::exists(fs::path(given) / kRigModelFile)) {
+      throw std::runtime_error("models folder '" + given + "' holds no " + kRigModelFile);
+    }
+    return given;
+  }
+  const fs::path exe_dir = ExecutableDir();
+  std::string looked;
+  fs::path up = exe_dir;
+  for (int level = 1; level <= 3 && up.has_relative_path(); ++level) {
+    up = up.parent_path();
+    const fs::path dir = up / "share" / "bacsim" / "models";
+    if (fs::exists(dir / kRigModelFile)) return dir.string();
+    looked += (looked.empty() ? "" : ", ") + dir.string();
+  }
+  throw std::runtime_error(std::string("cannot find the rig model ") + kRigModelFile + " next to the executable (" +
+                           (looked.empty() ? exe_dir.string() : looked) + "): give its path");
+}
+
+std::string RigModelFile(const std::string& given) {
+  return given.empty() ? (fs::path(ModelsDir()) / kRigModelFile).string() : given;
+}
 
 ScreenModel MakeScreenModel(const TagBoard& board, const std::string& texture_png, int px_per_cell) {
   ScreenModel screen;
   screen.width_m = board.width_m;
   screen.height_m = board.height_m;
-  screen.texture_png = std::filesystem::absolute(texture_png).string();
+  screen.texture_png = fs::absolute(texture_png).string();
   WriteTagBoardPng(board, px_per_cell, screen.texture_png);
   return screen;
 }
 
-std::string BuildRigXml(const RigSpec& rig, const ScreenModel& screen) {
+MujocoModel LoadRigModel(const RigSpec& rig, const ScreenModel& screen) {
   ValidateRigSpec(rig);
   const ScreenParams& sp = rig.screen;
   double width_m = screen.width_m;
@@ -64,61 +147,80 @@ std::string BuildRigXml(const RigSpec& rig, const ScreenModel& screen) {
   }
   if (screen.offsamples < 0) throw std::invalid_argument("rig model: offsamples must be >= 0");
 
-  // MuJoCo's camera frame in {M}: R_m_gl = diag(1, -1, -1), a half turn about x.
-  const Eigen::Matrix3d R_m_gl = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
-  const CameraParams& cam = rig.camera;
-
-  std::ostringstream x;
-  x << "<mujoco model=\"bacsim_rig\">\n"
-    << "  <compiler angle=\"radian\"/>\n"
-    // The rig is driven kinematically (driver.h): no contacts, gravity only documents {W}'s -z.
-    << "  <option timestep=\"0.001\" gravity=\"0 0 -9.81\">\n"
-    << "    <flag contact=\"disable\"/>\n"
-    << "  </option>\n"
-    << "  <visual>\n"
-    << "    <global offwidth=\"" << cam.width_px << "\" offheight=\"" << cam.height_px << "\"/>\n"
-    << "    <quality offsamples=\"" << screen.offsamples << "\"/>\n"
-    << "  </visual>\n";
+  const std::string file = RigModelFile(rig.model_file);
+  std::map<std::string, std::string> assets;
+  std::pair<int, int> texture_size{-1, -1};
   if (!screen.texture_png.empty()) {
-    x << "  <asset>\n"
-      << "    <texture name=\"tagboard\" type=\"2d\" file=\"" << XmlEscape(screen.texture_png) << "\"/>\n"
-      << "    <material name=\"tagboard\" texture=\"tagboard\" texrepeat=\"1 1\" emission=\"1\""
-      << " specular=\"0\" shininess=\"0\" reflectance=\"0\"/>\n"
-      << "  </asset>\n";
+    std::string png = ReadBytes(screen.texture_png);
+    texture_size = PngSize(png);
+    if (texture_size.first < 1) throw std::runtime_error("rig model: '" + screen.texture_png + "' is not a PNG");
+    assets[kScreenTextureFile] = std::move(png);
   }
-  x << "  <worldbody>\n"
-    << "    <light name=\"top\" pos=\"0 0 2\" dir=\"0 0 -1\" directional=\"true\"/>\n"
-    << "    <body name=\"" << kScreenBody << "\" pos=\"0 0 0\">\n"
-    << "      <geom name=\"screen_face\" type=\"box\" pos=\"0 0 " << Num(-0.5 * screen.thickness_m)
-    << "\" size=\"" << Num(0.5 * width_m) << " " << Num(0.5 * height_m) << " "
-    << Num(0.5 * screen.thickness_m) << "\" contype=\"0\" conaffinity=\"0\" ";
-  if (screen.texture_png.empty()) {
-    x << "rgba=\"1 1 1 1\"/>\n";
-  } else {
-    x << "material=\"tagboard\"/>\n";
+  MujocoModel mj = MujocoModel::FromFile(file, assets);
+  mjModel* m = mj.model();
+  CheckImuSites(m, static_cast<int>(rig.imus.size()), file);
+  const int cam = NeedId(m, mjOBJ_CAMERA, kCamera, file);
+  const int joint = NeedId(m, mjOBJ_JOINT, kRigJoint, file);
+  const int rig_body = NeedId(m, mjOBJ_BODY, kRigBody, file);
+  NeedId(m, mjOBJ_BODY, kScreenBody, file);
+  const int face = NeedId(m, mjOBJ_GEOM, kScreenGeom, file);
+  const int tex = NeedId(m, mjOBJ_TEXTURE, kScreenTexture, file);
+  if (m->jnt_type[joint] != mjJNT_FREE || m->jnt_bodyid[joint] != rig_body) {
+    throw std::runtime_error("rig model '" + file + "': joint '" + kRigJoint + "' must be the free joint of body '" +
+                             kRigBody + "'");
   }
-  x << "    </body>\n"
-    << "    <body name=\"" << kRigBody << "\" pos=\"0 0 " << Num(sp.distance_m) << "\">\n"
-    << "      <freejoint name=\"" << kRigJoint << "\"/>\n"
-    // Isotropic inertia at the origin: the free body has no gyroscopic bias force.
-    << "      <inertial pos=\"0 0 0\" mass=\"0.3\" diaginertia=\"0.001 0.001 0.001\"/>\n"
-    << "      <geom name=\"plate\" type=\"box\" pos=\"0 0 -0.02\" size=\"0.07 0.05 0.004\""
-    << " contype=\"0\" conaffinity=\"0\" rgba=\"0.3 0.3 0.3 1\"/>\n"
-    << "      <camera name=\"" << kCamera << "\" pos=\"0 0 0\" quat=\"" << Quat(R_m_gl)
-    << "\" fovy=\"" << Num(cam.fovy_deg) << "\"/>\n";
-  for (const ImuSpec& imu : rig.imus) {
-    x << "      <site name=\"" << imu.name << "\" pos=\"" << Vec(imu.position_m) << "\" quat=\""
-      << Quat(imu.R_m_i) << "\" size=\"0.005\"/>\n";
+  if (texture_size.first > 0 && (m->tex_width[tex] != texture_size.first || m->tex_height[tex] != texture_size.second)) {
+    throw std::runtime_error("rig model '" + file + "': texture '" + kScreenTexture + "' does not come from file " +
+                             kScreenTextureFile + " (the board image is " + std::to_string(texture_size.first) +
+                             " x " + std::to_string(texture_size.second) + " px, the texture " +
+                             std::to_string(m->tex_width[tex]) + " x " + std::to_string(m->tex_height[tex]) + ")");
   }
-  x << "    </body>\n"
-    << "  </worldbody>\n"
-    << "  <sensor>\n";
-  for (const ImuSpec& imu : rig.imus) {
-    x << "    <gyro name=\"" << GyroSensorName(imu.name) << "\" site=\"" << imu.name << "\"/>\n";
+
+  // The camera and its off-screen buffer.
+  m->cam_fovy[cam] = rig.camera.fovy_deg;
+  m->vis.global.offwidth = rig.camera.width_px;
+  m->vis.global.offheight = rig.camera.height_px;
+  m->vis.quality.offsamples = screen.offsamples;
+  // The rig at rest distance_m in front of the screen centre (the free joint's reference pose).
+  const int qadr = m->jnt_qposadr[joint];
+  m->body_pos[3 * rig_body + 2] = sp.distance_m;
+  m->qpos0[qadr] = 0.0;
+  m->qpos0[qadr + 1] = 0.0;
+  m->qpos0[qadr + 2] = sp.distance_m;
+  // The screen box: face in z = 0, thickness below.
+  m->geom_size[3 * face] = 0.5 * width_m;
+  m->geom_size[3 * face + 1] = 0.5 * height_m;
+  m->geom_size[3 * face + 2] = 0.5 * screen.thickness_m;
+  m->geom_pos[3 * face] = 0.0;
+  m->geom_pos[3 * face + 1] = 0.0;
+  m->geom_pos[3 * face + 2] = -0.5 * screen.thickness_m;
+  m->geom_rbound[face] = 0.5 * std::sqrt(width_m * width_m + height_m * height_m +
+                                         screen.thickness_m * screen.thickness_m);
+  m->geom_sameframe[face] = 0;
+  // IMU k on site imu<k>: position and mounting R_m_i in {M}.
+  for (size_t k = 0; k < rig.imus.size(); ++k) {
+    const int sid = mj_name2id(m, mjOBJ_SITE, ImuSiteName(static_cast<int>(k)).c_str());
+    SetSiteFrame(m, sid, rig.imus[k].position_m, rig.imus[k].R_m_i);
   }
-  x << "  </sensor>\n"
-    << "</mujoco>\n";
-  return x.str();
+  return mj;
+}
+
+std::vector<ImuSpec> ReadModelImus(const std::string& file) {
+  MujocoModel mj = MujocoModel::FromFile(file);
+  const mjModel* m = mj.model();
+  const int n = CheckImuSites(m, 0, file);
+  CheckImuSites(m, n, file);
+  std::vector<ImuSpec> imus;
+  for (int k = 0; k < n; ++k) {
+    const int sid = mj_name2id(m, mjOBJ_SITE, ImuSiteName(k).c_str());
+    ImuSpec s;
+    s.name = ImuSiteName(k);
+    s.position_m = Eigen::Vector3d(m->site_pos[3 * sid], m->site_pos[3 * sid + 1], m->site_pos[3 * sid + 2]);
+    const mjtNum* q = m->site_quat + 4 * sid;
+    s.R_m_i = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+    imus.push_back(s);
+  }
+  return imus;
 }
 
 }  // namespace bacsim::sim

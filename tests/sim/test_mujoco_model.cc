@@ -66,16 +66,17 @@ TEST_F(MujocoTest, GyroSensorIsSiteRateInSiteFrame) {
 
 TEST_F(MujocoTest, RigModelHasNamedElementsAndMountings) {
   RigSpec rig = DefaultRigSpec();
-  MujocoModel mj = MujocoModel::FromXmlString(BuildRigXml(rig, ScreenModel{}));
+  MujocoModel mj = LoadRigModel(rig);
   mjModel* m = mj.model();
   mjData* d = mj.data();
   Watch(d);
   mj_forward(m, d);
   const int body = mj.Id(mjOBJ_BODY, kRigBody);
   const RowMat R_w_m(d->xmat + 9 * body);
-  for (const ImuSpec& imu : rig.imus) {
-    const int site = mj.Id(mjOBJ_SITE, imu.name);
-    mj.Id(mjOBJ_SENSOR, GyroSensorName(imu.name));
+  for (int k = 0; k < static_cast<int>(rig.imus.size()); ++k) {
+    const ImuSpec& imu = rig.imus[k];
+    const int site = mj.Id(mjOBJ_SITE, ImuSiteName(k));
+    mj.Id(mjOBJ_SENSOR, GyroSensorName(ImuSiteName(k)));
     const RowMat R_w_i(d->site_xmat + 9 * site);
     EXPECT_LT((R_w_m.transpose() * R_w_i - imu.R_m_i).norm(), 1e-12) << imu.name;
     const Eigen::Vector3d p_w(d->site_xpos + 3 * site);
@@ -94,7 +95,7 @@ TEST_F(MujocoTest, RigModelHasNamedElementsAndMountings) {
   // Screen face at z = 0 of {W}.
   const int screen = mj.Id(mjOBJ_GEOM, "screen_face");
   EXPECT_NEAR(d->geom_xpos[3 * screen + 2] + m->geom_size[3 * screen + 2], 0.0, 1e-15);
-  EXPECT_THROW(mj.Id(mjOBJ_SITE, "imu9"), std::invalid_argument);
+  EXPECT_THROW(mj.Id(mjOBJ_SITE, "imu16"), std::invalid_argument);
 }
 
 TEST_F(MujocoTest, MalformedXmlGivesMujocoErrorText) {
@@ -139,16 +140,16 @@ TEST_F(MujocoTest, MissingAndMalformedModelFiles) {
 TEST(RigModel, RejectsBadSpecs) {
   RigSpec rig = DefaultRigSpec();
   rig.imus[1].R_m_i(0, 0) = 2.0;
-  EXPECT_THROW(BuildRigXml(rig, {}), std::invalid_argument);
+  EXPECT_THROW(LoadRigModel(rig), std::invalid_argument);
   rig = DefaultRigSpec();
   rig.imus[2].name = rig.imus[0].name;
-  EXPECT_THROW(BuildRigXml(rig, {}), std::invalid_argument);
+  EXPECT_THROW(LoadRigModel(rig), std::invalid_argument);
   rig = DefaultRigSpec();
   rig.imus[0].name = "a b";
-  EXPECT_THROW(BuildRigXml(rig, {}), std::invalid_argument);
+  EXPECT_THROW(LoadRigModel(rig), std::invalid_argument);
   rig = DefaultRigSpec();
   rig.camera.fovy_deg = 0.0;
-  EXPECT_THROW(BuildRigXml(rig, {}), std::invalid_argument);
+  EXPECT_THROW(LoadRigModel(rig), std::invalid_argument);
 }
 
 }  // namespace

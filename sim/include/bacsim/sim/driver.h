@@ -59,17 +59,24 @@ using CameraHook = std::function<CameraReading(const CameraFrame&)>;
 
 class RigSimulator {
  public:
-  // Builds the MJCF (BuildRigXml) and compiles it. Throws with MuJoCo's error text.
+  // Loads the rig's model file and applies rig and screen to it (LoadRigModel). Throws naming the
+  // file and what is wrong.
   explicit RigSimulator(const RigSpec& rig, const ScreenModel& screen = {});
 
   const RigSpec& rig() const { return rig_; }
   MujocoModel& mujoco() { return mujoco_; }
 
-  // Simulates one track. IMU k's noise is seeded with noise::SeedStream{base_seed, track, k}.
-  // Without a hook the reference is synthetic: truth * Exp(n), n ~ N(0, synthetic_noise_deg^2)
-  // per axis of {M}, every frame valid. Throws std::invalid_argument on bad options.
+  // Simulates one track: SimulateTruth, then ApplyImuErrors.
   Track Simulate(const Motion& motion, const SimOptions& options, uint64_t base_seed,
                  uint64_t track, const CameraHook& hook = {});
+  // The truth of one track without the IMU measurements: poses, true rates and specific forces,
+  // camera exposures and references (w_meas, bias_true, C_true, imu_names and calib_true stay
+  // empty). Without a hook the reference is synthetic: truth * Exp(n), n ~ N(0,
+  // synthetic_noise_deg^2) per axis of {M}, every frame valid. Nothing here depends on the IMU
+  // error models, so the truth can be cached and measured again under other errors.
+  // Throws std::invalid_argument on bad options.
+  Track SimulateTruth(const Motion& motion, const SimOptions& options, uint64_t base_seed,
+                      uint64_t track, const CameraHook& hook = {});
 
   // A scratch mjData (not the simulation's) set to the Motion's pose and rate at t_s, forwarded:
   // for rendering sub-exposures. Valid during Simulate only, until the next call.
@@ -85,6 +92,12 @@ class RigSimulator {
   int qvel_adr_ = 0;
   std::vector<int> gyro_adr_;
 };
+
+// The IMU measurements of a track's truth under the rig's error models: w_meas, bias_true, C_true,
+// imu_names and calib_true. IMU k's noise is seeded with noise::SeedStream{base_seed, track, k}.
+// Throws std::invalid_argument when the truth does not hold the rig's IMUs.
+void ApplyImuErrors(const RigSpec& rig, double imu_rate_hz, uint64_t base_seed, uint64_t track,
+                    Track* tr);
 
 // Seed of a track's motion / synthetic reference streams (splitmix64 of base seed, track, what).
 uint64_t TrackStreamSeed(uint64_t base_seed, uint64_t track, uint64_t what);

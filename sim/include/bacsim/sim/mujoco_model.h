@@ -2,6 +2,7 @@
 // only declared), so targets that do not link MuJoCo can still see the interface.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <string>
 
@@ -16,8 +17,11 @@ class MujocoModel {
   // the text (textures) are read from disk: give them absolute paths. Throws std::runtime_error
   // with MuJoCo's own error text when the model does not compile.
   static MujocoModel FromXmlString(const std::string& xml, const std::string& name = "model.xml");
-  // Loads an MJCF file. Throws std::runtime_error naming the path, with MuJoCo's error text.
-  static MujocoModel FromFile(const std::string& path);
+  // Loads an MJCF file. `assets` (file name -> bytes) are served in place of the files of those
+  // names the model refers to (MuJoCo's virtual file system matches names without their folder).
+  // Throws std::runtime_error naming the path, with MuJoCo's error text.
+  static MujocoModel FromFile(const std::string& path,
+                              const std::map<std::string, std::string>& assets = {});
 
   mjModel* model() const { return model_.get(); }
   mjData* data() const { return data_.get(); }

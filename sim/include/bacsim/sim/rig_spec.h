@@ -1,6 +1,6 @@
 // The rig as a scenario describes it (plain structs, no MuJoCo needed to include): N IMUs on a
 // plate with the camera, the camera's parameters and the tag screen. experiments/ fills RigSpec
-// from a scenario file; sim/ turns it into MJCF (rig_model.h) and simulates it (driver.h).
+// from a scenario file; sim/ applies it to the rig's MJCF model (rig_model.h) and simulates it (driver.h).
 //
 // Frames (see tag_board.h): {W} world = board frame, {M} camera (Master) frame in the vision
 // convention (x right, y down, z along the optical axis). The rig's MuJoCo body frame is {M}
@@ -17,7 +17,7 @@
 namespace bacsim::sim {
 
 struct ImuSpec {
-  std::string name;                                     // site name, e.g. "imu1"
+  std::string name;                                     // e.g. "imu1"; IMU k (0-based) rides site "imu<k>"
   Eigen::Matrix3d R_m_i = Eigen::Matrix3d::Identity();  // mounting, IMU frame -> {M}
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero(); // [m] IMU origin in {M}
   noise::ImuErrorParams errors;                         // error model (default: ideal)
@@ -27,6 +27,7 @@ struct RigSpec {
   std::vector<ImuSpec> imus;
   CameraParams camera;
   ScreenParams screen;
+  std::string model_file;  // MJCF of the rig (rig_model.h); empty = the shipped bacsim_rig.xml
 };
 
 // The paper's Fig. 1 rig: three IMUs a few degrees apart around the camera.
