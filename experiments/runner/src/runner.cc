@@ -18,11 +18,13 @@
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/text_io.h"
 #include "bacsim/experiments/stage_c.h"
+#include "bacsim/experiments/truth_cache.h"
 #include "bacsim/fusion/calibration_io.h"
 #include "bacsim/noise/seed.h"
 #include "bacsim/sim/camera_reference.h"
 #include "bacsim/sim/driver.h"
 #include "bacsim/sim/motion.h"
+#include "bacsim/sim/rig_model.h"
 #include "bacsim/sim/tag_board.h"
 #include "bacsim/sim/time_sync.h"
 
@@ -85,58 +87,82 @@ sim::CameraReferenceParams CameraParamsOf() {
   return p;
 }
 
-// One thread's simulator and camera: MuJoCo model, OSMesa context, AprilTag detector.
+// One thread's simulator and camera: MuJoCo model, OSMesa context, AprilTag detector; and the
+// truth cache (truth_cache.h) in truth_dir.
 class Worker {
  public:
-  Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board)
-      : config_(c), rig_(RigOf(c)), sim_(rig_, screen), board_(board) {
+  Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board, const fs::path& truth_dir)
+      : config_(c), rig_(RigOf(c)), sim_(rig_, screen), board_(board), truth_dir_(truth_dir) {
     if (c.camera.render)
       camera_ = std::make_unique<sim::CameraReference>(sim_.mujoco().model(), c.camera, board_, 0, CameraParamsOf());
+    model_bytes_ = ReadTextFile(sim::RigModelFile(rig_.model_file));
+    if (!screen.texture_png.empty()) texture_bytes_ = ReadTextFile(screen.texture_png);
   }
 
   // Simulates a track of duration_s; the camera measures the frames exposed up to
-  // reference_until_s whose index satisfies `wanted`. Returns the track with R_w_m_ref/ref_valid
-  // filled and the references' covariances in *cov.
+  // reference_until_s whose index j has j % frame_stride == frame_offset. The truth and the
+  // references come from the cache when it holds them for this key, else are simulated and cached;
+  // then the IMU errors are applied. Returns the track with R_w_m_ref/ref_valid filled and the
+  // references' covariances in *cov.
   sim::Track Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
-                      double reference_until_s, const std::function<bool(int)>& wanted,
+                      double reference_until_s, int frame_stride, int frame_offset,
                       std::vector<fusion::Mat3>* cov) {
-    sim::SimOptions opt;
-    opt.duration_s = duration_s;
-    opt.imu_rate_hz = config_.imu_rate_hz;
-    const sim::Motion motion = sim::MakeMotion(
-        motion_params, config_.screen.distance_m, duration_s,
-        sim::TrackStreamSeed(config_.seed, track_id, sim::kMotionStream));
-    cov->clear();
-    const double synth_var = std::pow(config_.camera.synthetic_noise_deg * M_PI / 180.0, 2);
-    if (!camera_) {
-      sim::Track t = sim_.Simulate(motion, opt, config_.seed, track_id);
-      cov->assign(t.NumFrames(), fusion::Mat3::Identity() * synth_var);
-      return t;
+    TruthRequest request{motion_params, duration_s, track_id, reference_until_s, frame_stride, frame_offset};
+    const std::string key = TruthKey(config_, request, CameraParamsOf(), model_bytes_, texture_bytes_);
+    const fs::path file = truth_dir_ / (track_id == kCalibrationTrack
+                                            ? "calibration_" + std::to_string(frame_offset) + "_of_" +
+                                                  std::to_string(frame_stride) + ".bin"
+                                            : TrackDirName(static_cast<int>(track_id)) + ".bin");
+    std::optional<CachedTruth> truth = ReadCachedTruth(file.string(), key);
+    if (!truth) {
+      truth = SimulateTruth(request);
+      WriteCachedTruth(file.string(), key, *truth);
     }
-    camera_->Reset(sim::TrackStreamSeed(config_.seed, track_id, kCameraStream));
-    std::vector<fusion::Mat3> covs;
-    sim::CameraHook hook = [&](const sim::CameraFrame& f) {
-      sim::CameraReading r;
-      if (static_cast<int>(covs.size()) <= f.index) covs.resize(f.index + 1, fusion::Mat3::Zero());
-      if (f.t_exposure_s > reference_until_s + 1e-9 || !wanted(f.index)) return r;
-      const auto pose = camera_->Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
-      if (!pose) return r;
-      r.valid = true;
-      r.R_w_m = pose->R_w_m;
-      covs[f.index] = pose->cov_rot;
-      return r;
-    };
-    sim::Track t = sim_.Simulate(motion, opt, config_.seed, track_id, hook);
-    covs.resize(t.NumFrames(), fusion::Mat3::Zero());
-    *cov = std::move(covs);
-    return t;
+    sim::ApplyImuErrors(rig_, config_.imu_rate_hz, config_.seed, track_id, &truth->track);
+    *cov = std::move(truth->cov);
+    return std::move(truth->track);
   }
 
  private:
+  CachedTruth SimulateTruth(const TruthRequest& r) {
+    sim::SimOptions opt;
+    opt.duration_s = r.duration_s;
+    opt.imu_rate_hz = config_.imu_rate_hz;
+    opt.substeps = r.substeps;
+    const sim::Motion motion = sim::MakeMotion(
+        r.motion, config_.screen.distance_m, r.duration_s,
+        sim::TrackStreamSeed(config_.seed, r.track_id, sim::kMotionStream));
+    CachedTruth out;
+    const double synth_var = std::pow(config_.camera.synthetic_noise_deg * M_PI / 180.0, 2);
+    if (!camera_) {
+      out.track = sim_.SimulateTruth(motion, opt, config_.seed, r.track_id);
+      out.cov.assign(out.track.NumFrames(), fusion::Mat3::Identity() * synth_var);
+      return out;
+    }
+    camera_->Reset(sim::TrackStreamSeed(config_.seed, r.track_id, kCameraStream));
+    std::vector<fusion::Mat3>& covs = out.cov;
+    sim::CameraHook hook = [&](const sim::CameraFrame& f) {
+      sim::CameraReading reading;
+      if (static_cast<int>(covs.size()) <= f.index) covs.resize(f.index + 1, fusion::Mat3::Zero());
+      if (f.t_exposure_s > r.reference_until_s + 1e-9 || f.index % r.frame_stride != r.frame_offset) return reading;
+      const auto pose = camera_->Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
+      if (!pose) return reading;
+      reading.valid = true;
+      reading.R_w_m = pose->R_w_m;
+      covs[f.index] = pose->cov_rot;
+      return reading;
+    };
+    out.track = sim_.SimulateTruth(motion, opt, config_.seed, r.track_id, hook);
+    covs.resize(out.track.NumFrames(), fusion::Mat3::Zero());
+    return out;
+  }
+
   const Scenario& config_;
   sim::RigSpec rig_;
   sim::RigSimulator sim_;
   sim::TagBoard board_;
+  fs::path truth_dir_;
+  std::string model_bytes_, texture_bytes_;
   std::unique_ptr<sim::CameraReference> camera_;
 };
 
@@ -300,6 +326,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   // The screen texture, generated from the tag family's code bits.
   const sim::TagBoard board = sim::MakeTagBoard(config.screen);
   const sim::ScreenModel screen = sim::MakeScreenModel(board, (out / "tag_board.png").string());
+  const fs::path truth_dir = options.truth_dir.empty() ? out / "truth" : fs::path(options.truth_dir);
 
   Progress progress(options.progress, p.tracks, 0);
 
@@ -332,9 +359,9 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
     for (int w = 0; w < threads; ++w)
       pool.emplace_back([&, w] {
         try {
-          Worker worker(config, screen, board);
+          Worker worker(config, screen, board, truth_dir);
           parts[w] = worker.Simulate(config.calibration_motion, p.calibration_s, kCalibrationTrack, p.calibration_s,
-                                     [&](int j) { return j % threads == w; }, &covs[w]);
+                                     threads, w, &covs[w]);
         } catch (const std::exception& e) {
           errors[w] = e.what();
         }
@@ -416,7 +443,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   for (int w = 0; w < threads; ++w)
     pool.emplace_back([&, w] {
       try {
-        Worker worker(config, screen, board);
+        Worker worker(config, screen, board, truth_dir);
         double t_sim = 0, t_bc = 0;
         for (size_t q; (q = next.fetch_add(1)) < todo.size();) {
           if (options.interrupt && options.interrupt->load()) break;
@@ -429,7 +456,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
             // Scored against the camera (section VI): the open loop's frames are measured too.
             const double duration_s = p.aided_s + p.open_loop_s + kTrackMargin_s;
             const sim::Track t = worker.Simulate(config.motion, duration_s, static_cast<uint64_t>(k),
-                                                 score_camera ? duration_s : p.aided_s, [](int) { return true; }, &cov);
+                                                 score_camera ? duration_s : p.aided_s, 1, 0, &cov);
             const auto a1 = Clock::now();
             const auto refs = ReferencesOf(t, cov, offset_s, p.aided_s);
             int frames_aided = 0;

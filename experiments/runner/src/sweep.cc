@@ -257,6 +257,7 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
     if (options.progress) std::cerr << "sweep: point " << pt.index + 1 << " of " << n << ": " << pt.name << "\n";
     RunOptions ro;
     ro.out_dir = (out / "points" / pt.name).string();
+    ro.truth_dir = (out / "truth").string();  // one truth for every point (truth_cache.h)
     ro.threads = options.threads;
     ro.resume = options.resume;
     ro.progress = options.progress;

@@ -34,6 +34,7 @@ struct RunOptions {
   bool progress = true;     // progress line on stderr when it is a terminal
   bool report = true;       // run the report generator at the end
   std::string report_script;  // path of make_report.py; empty = next to the sources
+  std::string truth_dir;      // cached truth of the tracks (truth_cache.h); empty = out_dir/truth
   // Set to true from a signal handler to stop after the tracks under way.
   std::atomic<bool>* interrupt = nullptr;
 };
