@@ -82,14 +82,14 @@ const mjData* RigSimulator::StateAt(double t_s) {
   return d;
 }
 
-Track RigSimulator::Simulate(const Motion& motion, const SimOptions& options, uint64_t base_seed,
+data::Track RigSimulator::Simulate(const Motion& motion, const SimOptions& options, uint64_t base_seed,
                              uint64_t track_index, const CameraHook& hook) {
-  Track tr = SimulateTruth(motion, options, base_seed, track_index, hook);
+  data::Track tr = SimulateTruth(motion, options, base_seed, track_index, hook);
   ApplyImuErrors(rig_, options.imu_rate_hz, base_seed, track_index, &tr);
   return tr;
 }
 
-Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& options, uint64_t base_seed,
+data::Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& options, uint64_t base_seed,
                                   uint64_t track_index, const CameraHook& hook) {
   if (!(options.duration_s > 0.0) || !std::isfinite(options.duration_s)) {
     throw std::invalid_argument("simulate: duration_s must be > 0");
@@ -111,7 +111,7 @@ Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& option
   const int j_first = std::max(0, static_cast<int>(std::ceil(offset * cam_rate - 1e-9)));
   const int j_last = static_cast<int>(std::floor((t_last + offset) * cam_rate + 1e-9));
 
-  Track tr;
+  data::Track tr;
   tr.time_offset_s = offset;
   tr.t_imu_s.resize(K);
   for (int k = 0; k < K; ++k) tr.t_imu_s[k] = k * dt_imu;
@@ -242,7 +242,7 @@ Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& option
 }
 
 void ApplyImuErrors(const RigSpec& rig, double imu_rate_hz, uint64_t base_seed, uint64_t track_index,
-                    Track* tr) {
+                    data::Track* tr) {
   const int n_imu = static_cast<int>(rig.imus.size());
   const int K = tr->NumImuSamples();
   if (tr->w_true.w.rows() != 3 * n_imu || tr->w_true.w.cols() != K || tr->f_true.rows() != 3 * n_imu ||
@@ -276,7 +276,7 @@ void ApplyImuErrors(const RigSpec& rig, double imu_rate_hz, uint64_t base_seed, 
   }
 }
 
-Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options,
+data::Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options,
                     uint64_t base_seed, uint64_t track) {
   RigSimulator sim(rig);
   const Motion mo = MakeMotion(motion, rig.screen.distance_m, options.duration_s,

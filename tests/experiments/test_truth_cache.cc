@@ -10,7 +10,7 @@
 #include <random>
 
 #include "bacsim/experiments/scenario.h"
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 #include "bacsim/experiments/truth_cache.h"
 #include "bacsim/noise/gyro_simulator.h"
 #include "bacsim/sim/driver.h"
@@ -73,7 +73,7 @@ bool SameMatrix(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
 TEST(TruthCache, RoundTripIsExactAndMeasuringCachedTruthEqualsMeasuringDuringTheSimulation) {
   Fixture f;
   sim::RigSimulator simulator(f.rig);
-  const sim::Track direct = simulator.Simulate(f.motion, f.options, 7, 3);
+  const bacsim::data::Track direct = simulator.Simulate(f.motion, f.options, 7, 3);
   be::CachedTruth truth;
   truth.track = simulator.SimulateTruth(f.motion, f.options, 7, 3);
   std::mt19937_64 rng(1);
@@ -88,8 +88,8 @@ TEST(TruthCache, RoundTripIsExactAndMeasuringCachedTruthEqualsMeasuringDuringThe
   std::string why;
   std::optional<be::CachedTruth> back = be::ReadCachedTruth(file.string(), key, &why);
   ASSERT_TRUE(back) << why;
-  const sim::Track& a = truth.track;
-  sim::Track b = back->track;
+  const bacsim::data::Track& a = truth.track;
+  bacsim::data::Track b = back->track;
   EXPECT_TRUE(Same(a.t_imu_s, b.t_imu_s));
   EXPECT_TRUE(SameMats(a.R_w_m, b.R_w_m));
   EXPECT_TRUE(SameMats(a.p_w_m, b.p_w_m));
@@ -129,7 +129,7 @@ TEST(TruthCache, RoundTripIsExactAndMeasuringCachedTruthEqualsMeasuringDuringThe
   EXPECT_FALSE(be::ReadCachedTruth(file.string(), Key(moved), &why));
   EXPECT_NE(why.find("stale"), std::string::npos) << why;
   // A damaged payload or a truncated file: refused.
-  std::string bytes = be::ReadTextFile(file.string());
+  std::string bytes = bacsim::data::ReadTextFile(file.string());
   std::string damaged = bytes;
   damaged[damaged.size() - 100] ^= 0x10;
   std::ofstream(file, std::ios::binary | std::ios::trunc) << damaged;

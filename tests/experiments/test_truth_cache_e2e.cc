@@ -8,7 +8,7 @@
 
 #include "bacsim/experiments/runner.h"
 #include "bacsim/experiments/scenario.h"
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 
 namespace be = bacsim::experiments;
 namespace fs = std::filesystem;
@@ -47,7 +47,7 @@ std::map<std::string, fs::file_time_type> Stamps(const fs::path& dir) {
   return m;
 }
 
-std::string Csv(const fs::path& out) { return be::ReadTextFile((out / "tracks.csv").string()); }
+std::string Csv(const fs::path& out) { return bacsim::data::ReadTextFile((out / "tracks.csv").string()); }
 
 }  // namespace
 

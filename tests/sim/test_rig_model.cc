@@ -174,7 +174,7 @@ TEST_F(MujocoTest, ScreenTextureIsTheScenariosBoard) {
 }
 
 // Simulates 2 s of hand-held motion of the rig whose IMUs are the file's sites.
-Track SimulateFileRig(const std::string& file, int n_imus) {
+data::Track SimulateFileRig(const std::string& file, int n_imus) {
   RigSpec rig;
   rig.model_file = file;
   std::vector<ImuSpec> imus = ReadModelImus(file);
@@ -188,12 +188,12 @@ Track SimulateFileRig(const std::string& file, int n_imus) {
 }
 
 TEST_F(MujocoTest, RotatingAnImuSiteInTheMjcfRotatesItsGyroReading) {
-  const Track base = SimulateFileRig(RigModelFile(), 3);
+  const data::Track base = SimulateFileRig(RigModelFile(), 3);
   // Site imu1 turned by Q in its own frame: R_m_i' = R_m_i Q, so w' = Q^T w and f' = Q^T f.
   const Eigen::Matrix3d Q = fusion::Exp(Eigen::Vector3d(0.3, -0.7, 1.1));
   const Eigen::Quaterniond q_new(base.calib_true[1].R_m_i * Q);
   const std::string file = EditedModel("rotated", [&](std::string* x) { SetSiteAttr(x, "imu1", "quat", Str(q_new)); });
-  const Track turned = SimulateFileRig(file, 3);
+  const data::Track turned = SimulateFileRig(file, 3);
   double worst_w = 0.0, worst_f = 0.0, other = 0.0;
   for (int k = 0; k < base.NumImuSamples(); ++k) {
     worst_w = std::max(worst_w, (turned.w_true.Rate(1, k) - Q.transpose() * base.w_true.Rate(1, k)).norm());
@@ -209,11 +209,11 @@ TEST_F(MujocoTest, RotatingAnImuSiteInTheMjcfRotatesItsGyroReading) {
 }
 
 TEST_F(MujocoTest, MovingAnImuSiteInTheMjcfAddsTheRigidBodyTermsToItsSpecificForce) {
-  const Track base = SimulateFileRig(RigModelFile(), 3);
+  const data::Track base = SimulateFileRig(RigModelFile(), 3);
   const Eigen::Vector3d dr(0.05, -0.08, 0.03);  // [m] in {M}
   const Eigen::Vector3d p_new = ReadModelImus(RigModelFile())[2].position_m + dr;
   const std::string file = EditedModel("moved", [&](std::string* x) { SetSiteAttr(x, "imu2", "pos", Str(p_new)); });
-  const Track moved = SimulateFileRig(file, 3);
+  const data::Track moved = SimulateFileRig(file, 3);
   const Motion mo = MakeMotion(MotionParams{}, ScreenParams{}.distance_m, 2.0, 11);
   const Eigen::Matrix3d& R_m_i = base.calib_true[2].R_m_i;
   const double h_s = 1.0 / 342.0 / 4;  // the driver's step: alpha is the rate's difference over it
@@ -250,7 +250,7 @@ TEST_F(MujocoTest, AnyNumberOfImusFromTwoToSixteen) {
     const Motion mo = MakeMotion(MotionParams{}, rig.screen.distance_m, 1.0, 5);
     SimOptions o;
     o.duration_s = 1.0;
-    const Track tr = sim.Simulate(mo, o, 1, 0);
+    const data::Track tr = sim.Simulate(mo, o, 1, 0);
     ASSERT_EQ(tr.NumImus(), n);
     EXPECT_EQ(tr.imu_names.back(), "a" + std::to_string(n - 1));
     // Every IMU sees the one body rate through its own mounting: R_m_i w_i is the same for all.

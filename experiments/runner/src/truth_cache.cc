@@ -5,9 +5,13 @@
 #include <fstream>
 #include <sstream>
 
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 
 namespace bacsim::experiments {
+
+using data::Fnv1a64;
+using data::Hex64;
+using data::WriteAtomically;
 
 namespace {
 
@@ -136,7 +140,7 @@ std::string TruthKey(const Scenario& c, const TruthRequest& r, const sim::Camera
 }
 
 void WriteCachedTruth(const std::string& path, const std::string& key, const CachedTruth& truth) {
-  const sim::Track& t = truth.track;
+  const data::Track& t = truth.track;
   const int K = t.NumImuSamples(), F = t.NumFrames();
   const int N = static_cast<int>(t.w_true.w.rows() / 3);
   if (t.w_true.w.cols() != K || t.f_true.rows() != 3 * N || t.f_true.cols() != K ||
@@ -196,7 +200,7 @@ std::optional<CachedTruth> ReadCachedTruth(const std::string& path, const std::s
 
   Reader r(bytes, at);
   CachedTruth out;
-  sim::Track& t = out.track;
+  data::Track& t = out.track;
   const int K = static_cast<int>(r.Count()), N = static_cast<int>(r.Count()), F = static_cast<int>(r.Count());
   if (!r.ok()) return fail(path + ": bad counts");
   t.time_offset_s = r.D();

@@ -26,7 +26,7 @@
 #include "bacsim/sim/mujoco_model.h"
 #include "bacsim/sim/rig_model.h"
 #include "bacsim/sim/rig_spec.h"
-#include "bacsim/sim/track.h"
+#include "bacsim/data/track.h"
 
 namespace bacsim::sim {
 
@@ -67,7 +67,7 @@ class RigSimulator {
   MujocoModel& mujoco() { return mujoco_; }
 
   // Simulates one track: SimulateTruth, then ApplyImuErrors.
-  Track Simulate(const Motion& motion, const SimOptions& options, uint64_t base_seed,
+  data::Track Simulate(const Motion& motion, const SimOptions& options, uint64_t base_seed,
                  uint64_t track, const CameraHook& hook = {});
   // The truth of one track without the IMU measurements: poses, true rates and specific forces,
   // camera exposures and references (w_meas, bias_true, C_true, imu_names and calib_true stay
@@ -75,7 +75,7 @@ class RigSimulator {
   // synthetic_noise_deg^2) per axis of {M}, every frame valid. Nothing here depends on the IMU
   // error models, so the truth can be cached and measured again under other errors.
   // Throws std::invalid_argument on bad options.
-  Track SimulateTruth(const Motion& motion, const SimOptions& options, uint64_t base_seed,
+  data::Track SimulateTruth(const Motion& motion, const SimOptions& options, uint64_t base_seed,
                       uint64_t track, const CameraHook& hook = {});
 
   // A scratch mjData (not the simulation's) set to the Motion's pose and rate at t_s, forwarded:
@@ -97,7 +97,7 @@ class RigSimulator {
 // imu_names and calib_true. IMU k's noise is seeded with noise::SeedStream{base_seed, track, k}.
 // Throws std::invalid_argument when the truth does not hold the rig's IMUs.
 void ApplyImuErrors(const RigSpec& rig, double imu_rate_hz, uint64_t base_seed, uint64_t track,
-                    Track* tr);
+                    data::Track* tr);
 
 // Seed of a track's motion / synthetic reference streams (splitmix64 of base seed, track, what).
 uint64_t TrackStreamSeed(uint64_t base_seed, uint64_t track, uint64_t what);
@@ -106,7 +106,7 @@ inline constexpr uint64_t kReferenceStream = 0x726566ULL;        // "ref"
 
 // One call: builds the rig, the Motion (MakeMotion seeded by TrackStreamSeed(.., kMotionStream))
 // and simulates it with the synthetic reference.
-Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options,
+data::Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options,
                     uint64_t base_seed, uint64_t track);
 
 }  // namespace bacsim::sim

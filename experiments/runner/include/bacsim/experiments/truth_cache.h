@@ -24,12 +24,12 @@
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/sim/camera_reference.h"
-#include "bacsim/sim/track.h"
+#include "bacsim/data/track.h"
 
 namespace bacsim::experiments {
 
 struct CachedTruth {
-  sim::Track track;               // the fields SimulateTruth fills
+  data::Track track;               // the fields SimulateTruth fills
   std::vector<fusion::Mat3> cov;  // [rad^2] reference covariance per camera frame
 };
 
