@@ -8,6 +8,7 @@ bacsim_add_library(runner
     src/calibration_stage.cc
     src/track_stage.cc
     src/summarize.cc
+    src/truth_cache.cc
     src/runner.cc
     src/sweep.cc
   PUBLIC_DEPS bacsim::fusion bacsim::data bacsim::results bacsim::scenario bacsim::sim Eigen3::Eigen

@@ -31,7 +31,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
-constexpr uint64_t kCalibrationTrack = 0xca11b000ULL;  // track id of the stage-A track's streams
 
 std::string StageAJson(const CalibrationStage& s) {
   std::ostringstream os;
@@ -96,10 +95,10 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
     ParallelFor(
         parts, parts,
         [&](int) -> ItemFn {
-          auto worker = std::make_shared<Worker>(config, screen, board);
+          auto worker = std::make_shared<Worker>(config, screen, board, options.truth_dir);
           return [&, worker](size_t w) {
             tracks[w] = worker->Simulate(config.calibration_motion, p.calibration_s, kCalibrationTrack,
-                                         p.calibration_s, [&](int j) { return j % parts == static_cast<int>(w); },
+                                         p.calibration_s, parts, static_cast<int>(w),
                                          &covs[w], options.interrupt, [&] { progress.Step(); });
           };
         },

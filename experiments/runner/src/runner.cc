@@ -182,6 +182,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   a_opt.who = who;
   a_opt.rate_hold = HoldOf(p.rate_hold);
   a_opt.interrupt = options.interrupt;
+  a_opt.truth_dir = options.truth_dir.empty() ? folder.Path("truth") : options.truth_dir;
   const std::optional<CalibrationStage> stage_a = RunCalibrationStage(config, folder, screen, board, a_opt);
   if (!stage_a) {
     result.interrupted = true;
@@ -196,6 +197,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   t_opt.progress = options.progress;
   t_opt.shard = options.shard;
   t_opt.interrupt = options.interrupt;
+  t_opt.truth_dir = a_opt.truth_dir;
   t_opt.stage_c.window = p.bac_window;
   t_opt.stage_c.bac.max_condition = p.max_condition;
   t_opt.stage_c.criterion = p.criterion;

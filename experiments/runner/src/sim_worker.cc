@@ -1,9 +1,15 @@
 #include "sim_worker.h"
 
 #include <cmath>
+#include <iomanip>
+#include <optional>
+#include <sstream>
 
 #include "bacsim/experiments/runner.h"
 #include "bacsim/data/references.h"
+#include "bacsim/data/text_io.h"
+#include "bacsim/experiments/truth_cache.h"
+#include "bacsim/sim/rig_model.h"
 
 namespace bacsim::experiments {
 
@@ -22,16 +28,52 @@ sim::CameraReferenceParams CameraParamsOf() {
 
 }  // namespace
 
-Worker::Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board)
-    : config_(c), rig_(RigOf(c)), sim_(rig_, screen), board_(board) {
+Worker::Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
+               const std::filesystem::path& truth_dir)
+    : config_(c), rig_(RigOf(c)), sim_(rig_, screen), board_(board), truth_dir_(truth_dir) {
   if (c.camera.render)
     camera_ = std::make_unique<sim::CameraReference>(sim_.mujoco().model(), c.camera, board_, 0, CameraParamsOf());
+  if (!truth_dir_.empty()) {
+    model_bytes_ = data::ReadTextFile(sim::RigModelFile(rig_.model_file));
+    if (!screen.texture_png.empty()) texture_bytes_ = data::ReadTextFile(screen.texture_png);
+  }
 }
 
 data::Track Worker::Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
-                            double reference_until_s, const std::function<bool(int)>& wanted,
+                            double reference_until_s, int frame_stride, int frame_offset,
                             std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt,
                             const std::function<void()>& measured) {
+  data::Track track;
+  if (truth_dir_.empty()) {
+    SimulateTruth(motion_params, duration_s, track_id, reference_until_s, frame_stride, frame_offset, &track, cov,
+                  interrupt, measured);
+  } else {
+    const TruthRequest request{motion_params, duration_s, track_id, reference_until_s, frame_stride, frame_offset};
+    const std::string key = TruthKey(config_, request, CameraParamsOf(), model_bytes_, texture_bytes_);
+    std::ostringstream name;
+    if (track_id == kCalibrationTrack)
+      name << "calibration_" << frame_offset << "_of_" << frame_stride << ".bin";
+    else
+      name << "track_" << std::setw(4) << std::setfill('0') << track_id << ".bin";
+    const std::string file = (truth_dir_ / name.str()).string();
+    std::optional<CachedTruth> cached = ReadCachedTruth(file, key);
+    if (!cached) {
+      cached.emplace();
+      SimulateTruth(motion_params, duration_s, track_id, reference_until_s, frame_stride, frame_offset,
+                    &cached->track, &cached->cov, interrupt, measured);
+      WriteCachedTruth(file, key, *cached);
+    }
+    track = std::move(cached->track);
+    *cov = std::move(cached->cov);
+  }
+  sim::ApplyImuErrors(rig_, config_.imu_rate_hz, config_.seed, track_id, &track);
+  return track;
+}
+
+void Worker::SimulateTruth(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
+                           double reference_until_s, int frame_stride, int frame_offset, data::Track* track,
+                           std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt,
+                           const std::function<void()>& measured) {
   sim::SimOptions opt;
   opt.duration_s = duration_s;
   opt.imu_rate_hz = config_.imu_rate_hz;
@@ -40,17 +82,17 @@ data::Track Worker::Simulate(const sim::MotionParams& motion_params, double dura
   cov->clear();
   const double synth_var = std::pow(config_.camera.synthetic_noise_deg * M_PI / 180.0, 2);
   if (!camera_) {
-    data::Track t = sim_.Simulate(motion, opt, config_.seed, track_id);
-    cov->assign(t.NumFrames(), fusion::Mat3::Identity() * synth_var);
-    return t;
+    *track = sim_.SimulateTruth(motion, opt, config_.seed, track_id);
+    cov->assign(track->NumFrames(), fusion::Mat3::Identity() * synth_var);
+    return;
   }
   camera_->Reset(sim::TrackStreamSeed(config_.seed, track_id, kCameraStream));
-  std::vector<fusion::Mat3> covs;
+  std::vector<fusion::Mat3>& covs = *cov;
   sim::CameraHook hook = [&](const sim::CameraFrame& f) {
     if (interrupt && interrupt->load()) throw Interrupted();
     sim::CameraReading r;
     if (static_cast<int>(covs.size()) <= f.index) covs.resize(f.index + 1, fusion::Mat3::Zero());
-    if (f.t_exposure_s > reference_until_s + 1e-9 || !wanted(f.index)) return r;
+    if (f.t_exposure_s > reference_until_s + 1e-9 || f.index % frame_stride != frame_offset) return r;
     const auto pose = camera_->Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
     if (measured) measured();
     if (!pose) return r;
@@ -59,10 +101,8 @@ data::Track Worker::Simulate(const sim::MotionParams& motion_params, double dura
     covs[f.index] = pose->cov_rot;
     return r;
   };
-  data::Track t = sim_.Simulate(motion, opt, config_.seed, track_id, hook);
-  covs.resize(t.NumFrames(), fusion::Mat3::Zero());
-  *cov = std::move(covs);
-  return t;
+  *track = sim_.SimulateTruth(motion, opt, config_.seed, track_id, hook);
+  covs.resize(track->NumFrames(), fusion::Mat3::Zero());
 }
 
 std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, const std::vector<fusion::Mat3>& cov,

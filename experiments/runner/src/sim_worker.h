@@ -3,6 +3,7 @@
 #pragma once
 
 #include <atomic>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -22,26 +23,41 @@ struct Interrupted : std::exception {
   const char* what() const noexcept override { return "interrupted"; }
 };
 
+// With a truth folder, the truth motion and the camera references of a track are simulated once
+// and cached there (truth_cache.h); the IMU errors are applied afterwards, every time.
 class Worker {
  public:
-  Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board);
+  Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
+         const std::filesystem::path& truth_dir);
 
   // Simulates a track of duration_s; the camera measures the frames exposed up to
-  // reference_until_s whose index satisfies `wanted`; `measured` is called after each measured
-  // frame. Returns the track with R_w_m_ref/ref_valid filled and the references' covariances in
-  // *cov. Throws Interrupted as soon as *interrupt is set.
+  // reference_until_s whose index j has j % frame_stride == frame_offset; `measured` is called
+  // after each measured frame. The truth and references come from the cache when it holds them
+  // for this key, else are simulated and cached. Returns the track with R_w_m_ref/ref_valid filled
+  // and the references' covariances in *cov. Throws Interrupted as soon as *interrupt is set.
   data::Track Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
-                      double reference_until_s, const std::function<bool(int)>& wanted,
+                      double reference_until_s, int frame_stride, int frame_offset,
                       std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt = nullptr,
                       const std::function<void()>& measured = {});
 
  private:
+  struct Truth;
+  void SimulateTruth(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
+                     double reference_until_s, int frame_stride, int frame_offset, data::Track* track,
+                     std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt,
+                     const std::function<void()>& measured);
+
   const Scenario& config_;
   sim::RigSpec rig_;
   sim::RigSimulator sim_;
   sim::TagBoard board_;
+  std::filesystem::path truth_dir_;
+  std::string model_bytes_, texture_bytes_;
   std::unique_ptr<sim::CameraReference> camera_;
 };
+
+// Track id of the stage-A calibration track's seed streams.
+constexpr uint64_t kCalibrationTrack = 0xca11b000ULL;
 
 // References for the fusion core from a track's camera frames up to until_s (IMU clock), the
 // covariance floored at 1e-8 rad^2 per axis.

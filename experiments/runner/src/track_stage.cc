@@ -42,7 +42,7 @@ data::Track SimulateTrack(Worker& worker, const Scenario& config, int k, std::ve
   const double duration_s = p.aided_s + p.open_loop_s + kTrackMargin_s;
   const bool score_camera = p.score_against == "camera";
   return worker.Simulate(config.motion, duration_s, static_cast<uint64_t>(k), score_camera ? duration_s : p.aided_s,
-                         [](int) { return true; }, cov);
+                         1, 0, cov);
 }
 
 // Track k through stages B and C, scored; an exception excludes the track with its reason.
@@ -108,7 +108,7 @@ TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, 
   ParallelFor(
       todo.size(), options.threads,
       [&](int) -> ItemFn {
-        auto worker = std::make_shared<Worker>(config, screen, board);
+        auto worker = std::make_shared<Worker>(config, screen, board, options.truth_dir);
         // Per-worker timings, added up when the worker ends.
         auto times = std::shared_ptr<std::pair<double, double>>(new std::pair<double, double>(0, 0), [&](auto* t) {
           std::lock_guard<std::mutex> lock(timing_mutex);

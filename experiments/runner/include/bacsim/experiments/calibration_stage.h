@@ -35,6 +35,7 @@ struct CalibrationStageOptions {
   std::string who;         // e.g. "shard 2/4", for messages
   fusion::RateHold rate_hold = fusion::RateHold::kLinear;  // protocol.rate_hold
   const std::atomic<bool>* interrupt = nullptr;  // set: stop at once (frames, waiting)
+  std::string truth_dir;   // truth cache folder (truth_cache.h); empty = no cache
 };
 
 // Stage A of the run in `folder`: read from the folder when done, else computed here if no

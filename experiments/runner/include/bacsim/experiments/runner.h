@@ -39,6 +39,7 @@ struct RunOptions {
   // the summary to SummarizeRun once all shards are done.
   Shard shard;
   double stage_a_wait_s = 1800.0;  // [s] how long to wait for another process's stage A
+  std::string truth_dir;      // cached truth of the tracks (truth_cache.h); empty = out_dir/truth
   // Set to true from a signal handler: stops stage A at once and the tracks after those under way.
   std::atomic<bool>* interrupt = nullptr;
 };

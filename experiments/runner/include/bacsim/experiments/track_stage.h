@@ -22,6 +22,7 @@ struct TrackStageOptions {
   fusion::StageCOptions stage_c;
   // Set: stop after the tracks under way (they are saved).
   const std::atomic<bool>* interrupt = nullptr;
+  std::string truth_dir;   // truth cache folder (truth_cache.h); empty = no cache
 };
 
 struct TrackStageResult {
