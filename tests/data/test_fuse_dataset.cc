@@ -51,7 +51,7 @@ TEST_F(FuseDatasetTest, BiasesRecoveredAndOpenLoopErrorsSmall) {
     EXPECT_LT((b[i] - b_true).norm(), 5e-4) << "IMU " << i << ": " << b[i].transpose() << " vs " << b_true.transpose();
   }
   // Stage C: every method scored; at 1 s and 2 s the errors are those of white noise (< 3 mrad).
-  for (const char* m : {"bac", "ave", "bac2", "oracle", "imu1", "imu2", "imu3"}) {
+  for (const char* m : {"bac", "ave", "bac2", "oracle", "imu0", "imu1", "imu2"}) {
     ASSERT_TRUE(r.stage_c.angle_rad.count(m)) << m;
   }
   const auto& h = r.stage_c.horizons_s;
