@@ -5,6 +5,7 @@ bacsim_add_library(noise
   SOURCES
     src/imu_error_params.cc
     src/gyro_simulator.cc
+    src/accel_simulator.cc
     src/allan.cc
   PUBLIC_DEPS bacsim::fusion Eigen3::Eigen)
 install(TARGETS bacsim_noise EXPORT bacsimTargets

@@ -1,10 +1,12 @@
 // bacsim calibrate DATASET --out calib.yaml: stage A (Ceres) on a calibration dataset folder.
+// Writes our calibration file, the bias time series beside it (<stem>-bias.csv), and the same
+// result as Kalibr writes it (<stem>-imu.yaml, <stem>-camchain-imucam.yaml).
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/calibration_io.h"
-#include "bacsim/noise/imu_error_params.h"
 #include "bacsim/sim/dataset.h"
 #include "commands.h"
 
@@ -13,7 +15,7 @@ namespace {
 struct CalibrateArgs {
   std::string dataset, out;
   double ref_sigma_deg = 0.05;
-  double noise_density = -1.0;   // default: the mpu9150 preset
+  double noise_density = -1.0;   // default: each IMU's sensor.yaml
   double random_walk = -1.0;
   std::string rate_hold = "linear";
   int threads = 0;
@@ -24,35 +26,73 @@ void RegisterCalibrateCommand(CLI::App& app) {
   auto a = std::make_shared<CalibrateArgs>();
   CLI::App* cmd = app.add_subcommand(
       "calibrate", "Stage A: estimate each IMU's C (scale-misalignment), R_m_i (mounting), biases over time and "
-                   "their uncertainties from a dataset folder (EuRoC layout); writes a Kalibr-style yaml");
+                   "their uncertainties from a dataset folder (EuRoC layout); writes calib.yaml, a bias CSV and "
+                   "Kalibr-style imu.yaml + camchain");
   cmd->add_option("dataset", a->dataset, "dataset folder (as written by bacsim simulate)")->required()->check(CLI::ExistingDirectory);
-  cmd->add_option("--out", a->out, "calibration yaml to write")->required();
-  cmd->add_option("--ref-sigma-deg", a->ref_sigma_deg, "per-axis 1-sigma of the camera references [deg]")
+  cmd->add_option("--out", a->out, "calibration yaml to write (<stem>-bias.csv, <stem>-imu.yaml, "
+                                   "<stem>-camchain-imucam.yaml beside it)")->required();
+  cmd->add_option("--ref-sigma-deg", a->ref_sigma_deg,
+                  "per-axis 1-sigma [deg] of reference frames that carry no covariance of their own "
+                  "(attitude0 rows without covariance columns and no sigma_rad in its sensor.yaml)")
       ->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--noise-density", a->noise_density, "gyro white-noise density [rad/s/sqrt(Hz)] (default: MPU-9150 preset)")
+  cmd->add_option("--noise-density", a->noise_density, "gyro white-noise density [rad/s/sqrt(Hz)] (default: each IMU's sensor.yaml)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--random-walk", a->random_walk, "gyro bias random walk [rad/s^2/sqrt(Hz)] (default: MPU-9150 preset)")
+  cmd->add_option("--random-walk", a->random_walk, "gyro bias random walk [rad/s^2/sqrt(Hz)] (default: each IMU's sensor.yaml)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--rate-hold", a->rate_hold, "rate between samples")->capture_default_str()->check(CLI::IsMember({"linear", "zero_order"}));
   cmd->add_option("--threads", a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
   cmd->callback([a] {
     const sim::Dataset data = sim::ReadDataset(a->dataset);
     const sim::Track& t = data.track;
-    const double var = std::pow(a->ref_sigma_deg * M_PI / 180.0, 2);
+    const double default_sigma_rad = a->ref_sigma_deg * M_PI / 180.0;
     std::vector<fusion::OrientationReference> refs;
-    for (int j = 0; j < t.NumFrames(); ++j)
-      if (t.ref_valid[j]) refs.push_back({t.t_cam_s[j] - data.camera.time_offset_s, t.R_w_m_ref[j], fusion::Mat3::Identity() * var});
-    const noise::ImuErrorParams preset = noise::Preset("mpu9150");
-    fusion::ImuNoiseDensities d;
-    d.noise_density = a->noise_density > 0 ? a->noise_density : preset.gyroscope_noise_density.maxCoeff();
-    d.bias_random_walk = a->random_walk > 0 ? a->random_walk : std::max(preset.gyroscope_random_walk.maxCoeff(), 1e-7);
+    int with_cov = 0;
+    for (int j = 0; j < t.NumFrames(); ++j) {
+      if (!t.ref_valid[j]) continue;
+      with_cov += data.ref_has_cov[j] ? 1 : 0;
+      refs.push_back({t.t_cam_s[j] - data.camera.time_offset_s, t.R_w_m_ref[j],
+                      sim::ReferenceCovariance(data, j, default_sigma_rad)});
+    }
+    std::vector<fusion::ImuNoiseDensities> dens;
+    for (const sim::DatasetImuSensor& s : data.imu_sensors) {
+      fusion::ImuNoiseDensities d;
+      d.noise_density = a->noise_density > 0 ? a->noise_density : s.gyroscope_noise_density;
+      d.bias_random_walk = a->random_walk > 0 ? a->random_walk : s.gyroscope_random_walk;
+      dens.push_back(d);
+    }
     fusion::StageAOptions opt;
     opt.solve.num_threads = a->threads;
     opt.solve.rate_hold = a->rate_hold == "linear" ? fusion::RateHold::kLinear : fusion::RateHold::kZeroOrder;
     std::cout << "stage A: " << t.NumImus() << " IMUs, " << t.NumImuSamples() << " samples, " << refs.size() << " of "
-              << t.NumFrames() << " camera frames valid\n";
-    const fusion::StageAResult r = fusion::CalibrateStageA(t.w_meas, refs, {d}, opt);
+              << t.NumFrames() << " camera frames valid (" << with_cov << " with their own covariance)\n";
+    const fusion::StageAResult r = fusion::CalibrateStageA(t.w_meas, refs, dens, opt);
+
+    // Kalibr's view of the same result: densities and positions from the dataset, camera offset
+    // as the dataset states it (stage A does not estimate it).
+    std::vector<fusion::KalibrImu> kimus;
+    for (size_t i = 0; i < r.imus.size(); ++i) {
+      fusion::KalibrImu k;
+      k.rostopic = "/imu" + std::to_string(i);
+      k.update_rate_hz = data.imu_sensors[i].rate_hz;
+      k.gyroscope_noise_density = r.imus[i].noise.noise_density;
+      k.gyroscope_random_walk = r.imus[i].noise.bias_random_walk;
+      k.accelerometer_noise_density = data.imu_sensors[i].accelerometer_noise_density;
+      k.accelerometer_random_walk = data.imu_sensors[i].accelerometer_random_walk;
+      k.C = r.imus[i].calib.C;
+      k.b = r.imus[i].bias.b.empty() ? fusion::Vec3::Zero() : r.imus[i].bias.b.back();
+      k.R_m_i = r.imus[i].calib.R_m_i;
+      k.p_m_i = data.imu_sensors[i].p_b_s;
+      kimus.push_back(k);
+    }
+    fusion::KalibrCamera kc;
+    kc.width_px = data.camera.width_px;
+    kc.height_px = data.camera.height_px;
+    kc.intrinsics = {data.camera.fx_px, data.camera.fy_px, data.camera.cx_px, data.camera.cy_px};
+    kc.time_offset_s = data.camera.time_offset_s;
+    const std::filesystem::path out(a->out);
+    const std::string stem = (out.parent_path() / out.stem()).string();
     fusion::WriteCalibrationYaml(r, a->out);
+    fusion::WriteKalibrFiles(kimus, kc, stem + "-imu.yaml", stem + "-camchain-imucam.yaml");
     for (size_t i = 0; i < r.imus.size(); ++i) {
       const auto& imu = r.imus[i];
       std::cout << "  " << t.imu_names[i] << ": " << imu.iterations << " iterations, cost " << imu.final_cost
@@ -64,7 +104,8 @@ void RegisterCalibrateCommand(CLI::App& app) {
       std::cout << "\n";
     }
     for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
-    std::cout << "time " << r.time_s << " s; written: " << a->out << "\n";
+    std::cout << "time " << r.time_s << " s; written: " << a->out << ", " << stem << "-bias.csv, " << stem
+              << "-imu.yaml, " << stem << "-camchain-imucam.yaml\n";
   });
 }
 

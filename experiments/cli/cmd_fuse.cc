@@ -12,7 +12,7 @@ namespace {
 struct FuseArgs {
   std::string dataset, calib, out;
   experiments::FuseOptions opt;
-  std::string bac2 = "2,3";
+  std::string bac2 = "1,2";
 };
 }  // namespace
 
@@ -27,14 +27,14 @@ void RegisterFuseCommand(CLI::App& app) {
   cmd->add_option("--out", a->out, "output folder")->required();
   cmd->add_option("--aided-s", a->opt.aided_s, "camera-aided seconds from the start")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--open-loop-s", a->opt.open_loop_s, "scored open-loop seconds")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--ref-sigma-deg", a->opt.ref_sigma_deg, "per-axis 1-sigma of the camera references")->capture_default_str()
+  cmd->add_option("--ref-sigma-deg", a->opt.ref_sigma_deg, "per-axis 1-sigma [deg] of reference frames without their own covariance (attitude0)")->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_option("--window", a->opt.stage_c.window, "BAC window p in reference samples")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--max-condition", a->opt.stage_c.bac.max_condition, "BAC condition-number limit")->capture_default_str();
   cmd->add_option("--criterion", a->opt.stage_c.criterion, "BAC criterion")->capture_default_str()->check(CLI::IsMember({"stage_b", "replay"}));
   cmd->add_option("--score-against", a->opt.score_against,
                   "score against the ground truth (open loop from the true orientation) or the camera poses "
-                  "cam0/poses.csv (open loop from the last aided pose, the paper's section VI)")
+                  "mav0/attitude0 (open loop from the last aided pose, the paper's section VI)")
       ->capture_default_str()->check(CLI::IsMember({"truth", "camera"}));
   cmd->add_option("--bac2", a->bac2, "the two IMUs I,J (0-based, imu0 = 0) of BAC-2, empty for none")->capture_default_str();
   cmd->callback([a] {
@@ -48,10 +48,10 @@ void RegisterFuseCommand(CLI::App& app) {
     std::filesystem::create_directories(a->out);
     experiments::WriteResultFolder(a->out, {r.scores});
     experiments::WriteTypicalTrackCsv(a->out + "/typical_track.csv", r.rows);
-    std::cout << "BAC axes (IMU per x, y, z): " << r.stage_c.bac.imu_of_axis[0] + 1 << " "
-              << r.stage_c.bac.imu_of_axis[1] + 1 << " " << r.stage_c.bac.imu_of_axis[2] + 1
-              << (r.stage_c.bac.fallback ? " (fallback)" : "") << ", oracle " << r.stage_c.oracle.imu_of_axis[0] + 1
-              << " " << r.stage_c.oracle.imu_of_axis[1] + 1 << " " << r.stage_c.oracle.imu_of_axis[2] + 1 << "\n";
+    std::cout << "BAC axes (IMU per x, y, z): imu" << r.stage_c.bac.imu_of_axis[0] << " imu"
+              << r.stage_c.bac.imu_of_axis[1] << " imu" << r.stage_c.bac.imu_of_axis[2]
+              << (r.stage_c.bac.fallback ? " (fallback)" : "") << ", oracle imu" << r.stage_c.oracle.imu_of_axis[0]
+              << " imu" << r.stage_c.oracle.imu_of_axis[1] << " imu" << r.stage_c.oracle.imu_of_axis[2] << "\n";
     std::cout << "open-loop error [mrad] against the " << (a->opt.score_against == "camera" ? "camera" : "truth")
               << " at horizon:\n  method ";
     const std::vector<double> show = {0.5, 1.0, 2.0, 5.0};

@@ -1,6 +1,6 @@
-// bacsim simulate SCENARIO --out DIR [--tracks N] [--seed S] [--frames] [--calibration]
+// bacsim simulate SCENARIO --out DIR [--tracks N] [--seed S] [--frames] [--calibration] [--epoch-ns E]
 // Writes simulated tracks of a scenario as EuRoC/ASL datasets (sim/dataset.h), one folder per
-// track, with the truth beside the measurements.
+// track, with the truth beside the measurements and the true calibration as Kalibr writes it.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -32,13 +32,14 @@ struct SimulateArgs {
   long long seed = -1;
   bool frames = false;
   bool calibration = false;
+  long long epoch_ns = sim::kDefaultEpochNs;
 };
 
 // Simulates one track into dir; returns a line for the summary.
 std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
                      sim::RigSimulator* simulator, sim::CameraReference* camera,
                      const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
-                     bool frames, const fs::path& dir) {
+                     bool frames, int64_t epoch_ns, const fs::path& dir) {
   sim::PrepareDatasetDir(dir.string(), frames);
   sim::SimOptions opt;
   opt.duration_s = duration_s;
@@ -47,15 +48,18 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
       sim::MakeMotion(motion_params, sc.screen.distance_m, duration_s,
                       sim::TrackStreamSeed(sc.seed, track_id, sim::kMotionStream));
   sim::CameraHook hook;
+  std::vector<Eigen::Matrix3d> ref_cov;  // per frame: the board pose's rotation covariance
   if (camera) {
     camera->Reset(sim::TrackStreamSeed(sc.seed, track_id, kCameraStream));
     hook = [&](const sim::CameraFrame& f) {
       sim::CameraReading r;
       const auto pose = camera->Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
-      if (frames) camera->WriteFramePng(sim::FramePath(dir.string(), f.t_stamp_s));
+      if (frames) camera->WriteFramePng(sim::FramePath(dir.string(), f.t_stamp_s, epoch_ns));
+      if (static_cast<int>(ref_cov.size()) <= f.index) ref_cov.resize(f.index + 1, Eigen::Matrix3d::Zero());
       if (pose) {
         r.valid = true;
         r.R_w_m = pose->R_w_m;
+        ref_cov[f.index] = pose->cov_rot;
       }
       return r;
     };
@@ -67,7 +71,18 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
   sim::DatasetWriteOptions w;
   w.imu_rate_hz = sc.imu_rate_hz;
   w.seed = sc.seed;
+  w.track = track_id;
+  w.epoch_ns = epoch_ns;
   w.frames = frames;
+  for (const auto& imu : rig.imus) w.gyro_densities.push_back(experiments::DensitiesOf(imu.errors));
+  if (camera) {
+    ref_cov.resize(track.NumFrames(), Eigen::Matrix3d::Zero());
+    w.ref_cov = std::move(ref_cov);
+  } else {
+    // Synthetic reference: truth * Exp(n), n ~ N(0, sigma^2) per axis.
+    w.ref_sigma_rad = sc.camera.synthetic_noise_deg * M_PI / 180.0;
+    w.ref_source = "camera (synthetic)";
+  }
   sim::WriteDataset(dir.string(), track, rig, w);
 
   int valid = 0;
@@ -108,6 +123,10 @@ void RegisterSimulateCommand(CLI::App& app) {
                 "write the rendered PNG frames to cam0/data/ (needs camera.render: true)");
   cmd->add_flag("--calibration", args->calibration,
                 "also write the stage-A calibration track to calibration/");
+  cmd->add_option("--epoch-ns", args->epoch_ns,
+                  "absolute timestamp [ns] of t = 0 (default 1.7e18, Nov 2023; stamps under 1 s "
+                  "are refused, as Kalibr's bag creator does)")
+      ->check(CLI::Range(1000000000LL, 4000000000000000000LL));
   cmd->callback([args]() {
     experiments::Scenario sc =
         experiments::LoadScenario(experiments::FindScenarioFile(args->scenario));
@@ -132,14 +151,14 @@ void RegisterSimulateCommand(CLI::App& app) {
     if (args->calibration) {
       std::cout << WriteOne(sc, rig, &simulator, camera.get(), sc.calibration_motion,
                             sc.protocol.calibration_s, kCalibrationTrack, args->frames,
-                            out / "calibration")
+                            args->epoch_ns, out / "calibration")
                 << "\n";
     }
     for (int k = 0; k < args->tracks; ++k) {
       char name[32];
       std::snprintf(name, sizeof(name), "track_%03d", k);
       std::cout << WriteOne(sc, rig, &simulator, camera.get(), sc.motion, duration_s,
-                            static_cast<uint64_t>(k), args->frames, out / name)
+                            static_cast<uint64_t>(k), args->frames, args->epoch_ns, out / name)
                 << "\n";
     }
     std::cout << "wrote " << args->tracks << " track(s) of scenario '" << sc.name << "' (seed "

@@ -2,6 +2,11 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -96,12 +101,13 @@ struct Reader {
 
 }  // namespace
 
-std::string CalibrationToYaml(const StageAResult& result) {
+std::string CalibrationToYaml(const StageAResult& result, const std::string& bias_file) {
   YAML::Emitter e;
   e.SetDoublePrecision(17);
   e << YAML::Comment("bacsim stage A gyro calibration; w_I = C w_meas - b (eq. 4), w_M = R_m_i w_I (eq. 11)");
   e << YAML::BeginMap;
   e << YAML::Key << "imu_count" << YAML::Value << static_cast<int>(result.imus.size());
+  e << YAML::Key << "bias_file" << YAML::Value << bias_file;
   for (size_t i = 0; i < result.imus.size(); ++i) {
     const StageAImu& m = result.imus[i];
     e << YAML::Key << "imu" + std::to_string(i) << YAML::Value << YAML::BeginMap;
@@ -126,12 +132,6 @@ std::string CalibrationToYaml(const StageAResult& result) {
     e << YAML::Key << "gyroscope_bias_tau_s" << YAML::Value << m.noise.bias_tau_s;
     e << YAML::Key << "bias_end" << YAML::Value;
     EmitVec3(e, m.bias.b.empty() ? Vec3::Zero() : m.bias.b.back());
-    e << YAML::Key << "bias" << YAML::Value << YAML::BeginMap;
-    e << YAML::Key << "t_begin_s" << YAML::Value << YAML::Flow << m.bias.t_begin_s;
-    e << YAML::Key << "t_end_s" << YAML::Value << YAML::Flow << m.bias.t_end_s;
-    e << YAML::Key << "b" << YAML::Value << YAML::BeginSeq;
-    for (const auto& b : m.bias.b) EmitVec3(e, b);
-    e << YAML::EndSeq << YAML::EndMap;
     e << YAML::Key << "initial_cost" << YAML::Value << m.initial_cost;
     e << YAML::Key << "final_cost" << YAML::Value << m.final_cost;
     e << YAML::Key << "chi2_per_dof" << YAML::Value << m.chi2_per_dof;
@@ -150,12 +150,36 @@ std::string CalibrationToYaml(const StageAResult& result) {
   return std::string(e.c_str()) + "\n";
 }
 
-void WriteCalibrationYaml(const StageAResult& result, const std::string& path) {
-  const std::string text = CalibrationToYaml(result);
+namespace {
+
+void WriteTextFile(const std::string& path, const std::string& text, const char* who) {
   std::ofstream f(path);
-  if (!f) throw std::runtime_error("WriteCalibrationYaml: cannot open '" + path + "' for writing");
+  if (!f) throw std::runtime_error(std::string(who) + ": cannot open '" + path + "' for writing");
   f << text;
-  if (!f) throw std::runtime_error("WriteCalibrationYaml: writing '" + path + "' failed");
+  f.close();
+  if (!f) throw std::runtime_error(std::string(who) + ": writing '" + path + "' failed");
+}
+
+std::string BiasFileOf(const std::string& path) {
+  return std::filesystem::path(path).stem().string() + "-bias.csv";
+}
+
+}  // namespace
+
+void WriteCalibrationYaml(const StageAResult& result, const std::string& path) {
+  const std::string bias_file = BiasFileOf(path);
+  const std::string text = CalibrationToYaml(result, bias_file);
+  WriteTextFile((std::filesystem::path(path).parent_path() / bias_file).string(), BiasCsv(result),
+                "WriteCalibrationYaml");
+  WriteTextFile(path, text, "WriteCalibrationYaml");
+}
+
+void WriteKalibrFiles(const std::vector<KalibrImu>& imus, const KalibrCamera& camera,
+                      const std::string& imu_path, const std::string& camchain_path) {
+  const std::string imu = KalibrImuYaml(imus);
+  const std::string chain = KalibrCamchainYaml(camera, imus);
+  WriteTextFile(imu_path, imu, "WriteKalibrFiles");
+  WriteTextFile(camchain_path, chain, "WriteKalibrFiles");
 }
 
 StageAResult CalibrationFromYaml(const std::string& text, const std::string& source) {
@@ -185,16 +209,6 @@ StageAResult CalibrationFromYaml(const std::string& text, const std::string& sou
     m.noise.noise_density = rd.Double(node, "gyroscope_noise_density", w);
     m.noise.bias_random_walk = rd.Double(node, "gyroscope_random_walk", w);
     m.noise.bias_tau_s = rd.Double(node, "gyroscope_bias_tau_s", w);
-    const YAML::Node bias = rd.Get(node, "bias", w);
-    m.bias.t_begin_s = rd.Doubles(rd.Get(bias, "t_begin_s", w + "bias."), w + "bias.t_begin_s");
-    m.bias.t_end_s = rd.Doubles(rd.Get(bias, "t_end_s", w + "bias."), w + "bias.t_end_s");
-    const YAML::Node b = rd.Get(bias, "b", w + "bias.");
-    if (!b.IsSequence() || b.size() != m.bias.t_begin_s.size() ||
-        m.bias.t_end_s.size() != m.bias.t_begin_s.size())
-      throw std::runtime_error(source + ": key '" + w +
-                               "bias': t_begin_s, t_end_s and b must have the same length");
-    for (size_t k = 0; k < b.size(); ++k)
-      m.bias.b.push_back(rd.Vector3(b[k], w + "bias.b[" + std::to_string(k) + "]"));
     m.initial_cost = rd.Double(node, "initial_cost", w);
     m.final_cost = rd.Double(node, "final_cost", w);
     m.chi2_per_dof = rd.Double(node, "chi2_per_dof", w);
@@ -219,7 +233,141 @@ StageAResult ReadCalibrationYaml(const std::string& path) {
   if (!f) throw std::runtime_error("ReadCalibrationYaml: cannot open '" + path + "'");
   std::stringstream ss;
   ss << f.rdbuf();
-  return CalibrationFromYaml(ss.str(), path);
+  StageAResult res = CalibrationFromYaml(ss.str(), path);
+  std::string bias_file;
+  try {
+    bias_file = YAML::Load(ss.str())["bias_file"].as<std::string>("");
+  } catch (const YAML::Exception&) {
+    throw std::runtime_error(path + ": key 'bias_file' must be a file name");
+  }
+  if (bias_file.empty()) return res;
+  const std::string bias_path = (std::filesystem::path(path).parent_path() / bias_file).string();
+  std::ifstream b(bias_path);
+  if (!b) throw std::runtime_error(path + ": bias_file '" + bias_path + "' is missing or unreadable");
+  std::string line;
+  for (int n = 1; std::getline(b, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    const std::string where = bias_path + ":" + std::to_string(n) + ": ";
+    std::vector<std::string> cells;
+    std::stringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) cells.push_back(cell);
+    if (cells.size() != 6) throw std::runtime_error(where + "expected 6 columns, got " + std::to_string(cells.size()));
+    char* end = nullptr;
+    const long imu = cells[0].size() > 3 && cells[0].compare(0, 3, "imu") == 0
+                         ? std::strtol(cells[0].c_str() + 3, &end, 10) : -1;
+    if (imu < 0 || imu >= static_cast<long>(res.imus.size()) || (end && *end != '\0'))
+      throw std::runtime_error(where + "IMU '" + cells[0] + "' is not one of imu0..imu" +
+                               std::to_string(res.imus.size() - 1));
+    double v[5];
+    for (int k = 0; k < 5; ++k) {
+      v[k] = std::strtod(cells[1 + k].c_str(), &end);
+      if (cells[1 + k].empty() || *end != '\0' || !std::isfinite(v[k]))
+        throw std::runtime_error(where + "column " + std::to_string(k + 2) + " '" + cells[1 + k] +
+                                 "' is not a finite number");
+    }
+    BiasTrack& t = res.imus[imu].bias;
+    t.t_begin_s.push_back(v[0]);
+    t.t_end_s.push_back(v[1]);
+    t.b.emplace_back(v[2], v[3], v[4]);
+  }
+  return res;
+}
+
+namespace {
+
+// 4x4 homogeneous transform [R p; 0 1] as Kalibr writes it: a list of four rows.
+void EmitTransform(YAML::Emitter& e, const Mat3& R, const Vec3& p) {
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topLeftCorner<3, 3>() = R;
+  T.topRightCorner<3, 1>() = p;
+  EmitMatrix(e, T);
+}
+
+void CheckKalibrImus(const std::vector<KalibrImu>& imus, const char* who) {
+  if (imus.empty()) throw std::invalid_argument(std::string(who) + ": no IMUs");
+  for (size_t i = 0; i < imus.size(); ++i)
+    if (!(std::abs(imus[i].C.determinant()) > 1e-12))
+      throw std::invalid_argument(std::string(who) + ": C of imu" + std::to_string(i) + " is singular");
+}
+
+}  // namespace
+
+std::string KalibrImuYaml(const std::vector<KalibrImu>& imus) {
+  CheckKalibrImus(imus, "KalibrImuYaml");
+  YAML::Emitter e;
+  e.SetDoublePrecision(17);
+  e << YAML::Comment("Kalibr-style IMU file (bacsim); gyro model w_meas = M w + bias, M = C^-1 of bacsim's w = C w_meas - b");
+  e << YAML::BeginMap;
+  const KalibrImu& ref = imus[0];
+  for (size_t i = 0; i < imus.size(); ++i) {
+    const KalibrImu& m = imus[i];
+    const Mat3 M = m.C.inverse();
+    // T_i_b = T_m_i^-1 T_m_0: imu0 coordinates into IMU i.
+    const Mat3 R_i_b = m.R_m_i.transpose() * ref.R_m_i;
+    const Vec3 p_i_b = m.R_m_i.transpose() * (ref.p_m_i - m.p_m_i);
+    e << YAML::Key << "imu" + std::to_string(i) << YAML::Value << YAML::BeginMap;
+    e << YAML::Key << "T_i_b" << YAML::Value;
+    EmitTransform(e, R_i_b, p_i_b);
+    e << YAML::Key << "accelerometer_noise_density" << YAML::Value << m.accelerometer_noise_density;
+    e << YAML::Key << "accelerometer_random_walk" << YAML::Value << m.accelerometer_random_walk;
+    e << YAML::Key << "gyroscope_noise_density" << YAML::Value << m.gyroscope_noise_density;
+    e << YAML::Key << "gyroscope_random_walk" << YAML::Value << m.gyroscope_random_walk;
+    e << YAML::Key << "model" << YAML::Value << "scale-misalignment";
+    e << YAML::Key << "gyroscopes" << YAML::Value << YAML::BeginMap;
+    e << YAML::Key << "M" << YAML::Value;
+    EmitMatrix(e, M);
+    e << YAML::Key << "bias" << YAML::Value;
+    EmitVec3(e, M * m.b);
+    e << YAML::EndMap;
+    e << YAML::Key << "rostopic" << YAML::Value << m.rostopic;
+    e << YAML::Key << "time_offset" << YAML::Value << m.time_offset_s - ref.time_offset_s;
+    e << YAML::Key << "update_rate" << YAML::Value << m.update_rate_hz;
+    e << YAML::EndMap;
+  }
+  e << YAML::EndMap;
+  if (!e.good()) throw std::runtime_error("KalibrImuYaml: " + e.GetLastError());
+  return std::string(e.c_str()) + "\n";
+}
+
+std::string KalibrCamchainYaml(const KalibrCamera& c, const std::vector<KalibrImu>& imus) {
+  CheckKalibrImus(imus, "KalibrCamchainYaml");
+  if (c.intrinsics.size() != 4 || c.distortion.size() != 4)
+    throw std::invalid_argument("KalibrCamchainYaml: intrinsics and distortion need 4 numbers each");
+  const KalibrImu& ref = imus[0];
+  // T_cam_imu = T_m_c^-1 T_m_0.
+  const Mat3 R = c.R_m_c.transpose() * ref.R_m_i;
+  const Vec3 p = c.R_m_c.transpose() * (ref.p_m_i - c.p_m_c);
+  YAML::Emitter e;
+  e.SetDoublePrecision(17);
+  e << YAML::Comment("Kalibr-style camera-IMU chain (bacsim); T_cam_imu maps imu0 into cam0, t_imu = t_cam + timeshift_cam_imu");
+  e << YAML::BeginMap << YAML::Key << "cam0" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "T_cam_imu" << YAML::Value;
+  EmitTransform(e, R, p);
+  e << YAML::Key << "camera_model" << YAML::Value << "pinhole";
+  e << YAML::Key << "distortion_coeffs" << YAML::Value << YAML::Flow << c.distortion;
+  e << YAML::Key << "distortion_model" << YAML::Value << "radtan";
+  e << YAML::Key << "intrinsics" << YAML::Value << YAML::Flow << c.intrinsics;
+  e << YAML::Key << "resolution" << YAML::Value << YAML::Flow << std::vector<int>{c.width_px, c.height_px};
+  e << YAML::Key << "rostopic" << YAML::Value << c.rostopic;
+  e << YAML::Key << "timeshift_cam_imu" << YAML::Value << -(c.time_offset_s - ref.time_offset_s);
+  e << YAML::EndMap << YAML::EndMap;
+  if (!e.good()) throw std::runtime_error("KalibrCamchainYaml: " + e.GetLastError());
+  return std::string(e.c_str()) + "\n";
+}
+
+std::string BiasCsv(const StageAResult& result) {
+  std::string out = "#imu,t_begin [s],t_end [s],b_x [rad s^-1],b_y [rad s^-1],b_z [rad s^-1]\n";
+  char buf[256];
+  for (size_t i = 0; i < result.imus.size(); ++i) {
+    const BiasTrack& bt = result.imus[i].bias;
+    for (size_t k = 0; k < bt.b.size(); ++k) {
+      std::snprintf(buf, sizeof(buf), "imu%zu,%.17g,%.17g,%.17g,%.17g,%.17g\n", i, bt.t_begin_s[k],
+                    bt.t_end_s[k], bt.b[k].x(), bt.b[k].y(), bt.b[k].z());
+      out += buf;
+    }
+  }
+  return out;
 }
 
 }  // namespace bacsim::fusion

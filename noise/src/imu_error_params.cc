@@ -65,7 +65,20 @@ Vec3 ImuErrorParams::WhiteSigma(double rate_hz) const {
   return gyroscope_noise_density * std::sqrt(rate_hz);
 }
 
+void Validate(const AccelErrorParams& p, const std::string& who) {
+  CheckNonNegative(p.noise_density, who, "accelerometer_noise_density");
+  CheckNonNegative(p.random_walk, who, "accelerometer_random_walk");
+  CheckFinite(p.bias, who, "accelerometer_bias");
+  CheckNonNegative(p.turn_on_bias, who, "accelerometer_turn_on_bias");
+  if (!p.C.allFinite()) Fail(who, "accelerometer_C", "has a non-finite element");
+  if (std::abs(p.C.determinant()) < 1e-6) Fail(who, "accelerometer_C", "is singular");
+  for (int r = 0; r < 3; ++r)
+    for (int k = r + 1; k < 3; ++k)
+      if (p.C(r, k) != 0.0) Fail(who, "accelerometer_C", "must be lower triangular");
+}
+
 void Validate(const ImuErrorParams& p, const std::string& who) {
+  Validate(p.accel, who);
   CheckNonNegative(p.gyroscope_noise_density, who, "gyroscope_noise_density");
   CheckNonNegative(p.gyroscope_random_walk, who, "gyroscope_random_walk");
   CheckNonNegative(p.bias_gm.sigma, who, "bias_gm.sigma");
@@ -179,7 +192,11 @@ LowerTriangularForm FullToLowerTriangular(const Mat3& C) {
 // the values are typical of Allan analyses of this gyro family (bias instability ~10 deg/h).
 ImuErrorParams Preset(const std::string& name) {
   ImuErrorParams p;
-  if (name == "ideal") return p;
+  if (name == "ideal") {
+    p.accel.noise_density = Vec3::Zero();
+    p.accel.random_walk = Vec3::Zero();
+    return p;
+  }
   if (name == "mpu9150") {
     const double fs = 250.0 * kDegToRad;                                   // [rad/s]
     p.gyroscope_noise_density = Vec3::Constant(0.005 * kDegToRad);         // 8.73e-5

@@ -14,6 +14,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bacsim/fusion/calibration_io.h"
+#include "bacsim/noise/accel_simulator.h"
+
 namespace bacsim::sim {
 
 namespace fs = std::filesystem;
@@ -51,13 +54,19 @@ void ValidateTrack(const Track& t, const std::string& who) {
 
 int64_t ToNs(double t_s) { return static_cast<int64_t>(std::llround(t_s * 1e9)); }
 
-std::string FrameFileName(double t_stamp_s) { return std::to_string(ToNs(t_stamp_s)) + ".png"; }
+std::string FrameFileName(double t_stamp_s, int64_t epoch_ns) {
+  return std::to_string(epoch_ns + ToNs(t_stamp_s)) + ".png";
+}
 
-std::string FramePath(const std::string& dir, double t_stamp_s) {
-  return (fs::path(dir) / "cam0" / "data" / FrameFileName(t_stamp_s)).string();
+std::string FramePath(const std::string& dir, double t_stamp_s, int64_t epoch_ns) {
+  return (fs::path(dir) / "mav0" / "cam0" / "data" / FrameFileName(t_stamp_s, epoch_ns)).string();
 }
 
 namespace {
+
+constexpr char kImuHeader[] =
+    "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+    "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]";
 
 void MakeDir(const fs::path& p) {
   std::error_code ec;
@@ -88,23 +97,33 @@ class OutFile {
   FILE* f_;
 };
 
+void WriteText(const fs::path& p, const std::string& text) {
+  OutFile f(p);
+  std::fputs(text.c_str(), f.get());
+  f.Close();
+}
+
 void Put(FILE* f, double v) { std::fprintf(f, ",%.17g", v); }
-void PutQuat(FILE* f, const Eigen::Matrix3d& R, bool w_first) {
+void PutNs(FILE* f, int64_t ns) { std::fprintf(f, "%lld", static_cast<long long>(ns)); }
+Eigen::Quaterniond Quat(const Eigen::Matrix3d& R) {
   Eigen::Quaterniond q(R);
   q.normalize();
   if (q.w() < 0.0) q.coeffs() = -q.coeffs();
-  if (w_first) Put(f, q.w());
+  return q;
+}
+void PutQuat(FILE* f, const Eigen::Matrix3d& R) {
+  const Eigen::Quaterniond q = Quat(R);
+  Put(f, q.w());
   Put(f, q.x());
   Put(f, q.y());
   Put(f, q.z());
-  if (!w_first) Put(f, q.w());
 }
 
-void PutTum(FILE* f, double t_s, const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
-  std::fprintf(f, "%.9f %.17g %.17g %.17g", t_s, p.x(), p.y(), p.z());
-  Eigen::Quaterniond q(R);
-  q.normalize();
-  if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+// TUM line: the stamp in seconds printed from the integer nanoseconds (no rounding).
+void PutTum(FILE* f, int64_t t_ns, const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
+  std::fprintf(f, "%lld.%09lld %.17g %.17g %.17g", static_cast<long long>(t_ns / 1000000000LL),
+               static_cast<long long>(t_ns % 1000000000LL), p.x(), p.y(), p.z());
+  const Eigen::Quaterniond q = Quat(R);
   std::fprintf(f, " %.17g %.17g %.17g %.17g\n", q.x(), q.y(), q.z(), q.w());
 }
 
@@ -115,6 +134,30 @@ std::vector<double> Flat(const Eigen::Matrix3d& M) {
   return v;
 }
 
+// 4x4 sensor-to-body transform, row-major, as EuRoC's T_BS.
+std::vector<double> FlatT(const Eigen::Matrix3d& R, const Eigen::Vector3d& p) {
+  std::vector<double> v;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) v.push_back(R(r, c));
+    v.push_back(p[r]);
+  }
+  for (double x : {0.0, 0.0, 0.0, 1.0}) v.push_back(x);
+  return v;
+}
+
+void EmitT(YAML::Emitter& y, const Eigen::Matrix3d& R, const Eigen::Vector3d& p) {
+  y << YAML::Key << "T_BS" << YAML::Value << YAML::BeginMap;
+  y << YAML::Key << "cols" << YAML::Value << 4;
+  y << YAML::Key << "rows" << YAML::Value << 4;
+  y << YAML::Key << "data" << YAML::Value << YAML::Flow << FlatT(R, p);
+  y << YAML::EndMap;
+}
+
+std::string Text(const YAML::Emitter& y, const std::string& who) {
+  if (!y.good()) throw std::runtime_error(who + ": " + y.GetLastError());
+  return std::string(y.c_str()) + "\n";
+}
+
 // One parsed CSV row: the timestamp, the other cells, and where it came from.
 struct Row {
   int line = 0;
@@ -122,12 +165,14 @@ struct Row {
   std::vector<std::string> cells;  // after the timestamp
 };
 
-std::vector<Row> ReadCsv(const fs::path& p, size_t columns) {
+// Rows of a CSV whose column count is one of `columns` (the first row decides; all agree).
+std::vector<Row> ReadCsv(const fs::path& p, const std::vector<size_t>& columns) {
   std::ifstream in(p);
   if (!in) throw std::runtime_error("dataset file '" + p.string() + "' is missing or unreadable");
   std::vector<Row> rows;
   std::string line;
   int n = 0;
+  size_t expected = 0;
   while (std::getline(in, line)) {
     ++n;
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -137,9 +182,23 @@ std::vector<Row> ReadCsv(const fs::path& p, size_t columns) {
     std::string cell;
     while (std::getline(ss, cell, ',')) cells.push_back(cell);
     if (!line.empty() && line.back() == ',') cells.push_back("");
+    for (std::string& c : cells) {
+      while (!c.empty() && c.front() == ' ') c.erase(c.begin());
+      while (!c.empty() && c.back() == ' ') c.pop_back();
+    }
     const std::string where = p.string() + ":" + std::to_string(n) + ": ";
-    if (cells.size() != columns) {
-      throw std::runtime_error(where + "expected " + std::to_string(columns) + " columns, got " +
+    if (expected == 0) {
+      for (size_t c : columns)
+        if (cells.size() == c) expected = c;
+      if (expected == 0) {
+        std::string want;
+        for (size_t c : columns) want += (want.empty() ? "" : " or ") + std::to_string(c);
+        throw std::runtime_error(where + "expected " + want + " columns, got " +
+                                 std::to_string(cells.size()));
+      }
+    }
+    if (cells.size() != expected) {
+      throw std::runtime_error(where + "expected " + std::to_string(expected) + " columns (as the first row), got " +
                                std::to_string(cells.size()));
     }
     Row r;
@@ -192,19 +251,46 @@ void CheckTimes(const fs::path& p, const std::vector<Row>& rows, const std::vect
   }
 }
 
-Eigen::Matrix3d Mat3From(const YAML::Node& n, const std::string& where) {
-  if (!n || !n.IsSequence() || n.size() != 9) {
-    throw std::runtime_error(where + ": expected a list of 9 numbers (row-major 3x3)");
-  }
-  Eigen::Matrix3d M;
-  for (int k = 0; k < 9; ++k) M(k / 3, k % 3) = n[k].as<double>();
-  return M;
-}
-
 YAML::Node Need(const YAML::Node& n, const std::string& key, const std::string& where) {
   const YAML::Node v = n[key];
   if (!v) throw std::runtime_error(where + ": missing key '" + key + "'");
   return v;
+}
+
+std::vector<double> Numbers(const YAML::Node& n, size_t count, const std::string& where) {
+  if (!n.IsSequence() || n.size() != count)
+    throw std::runtime_error(where + ": expected a list of " + std::to_string(count) + " numbers");
+  return n.as<std::vector<double>>();
+}
+
+Eigen::Matrix3d Mat3From(const YAML::Node& n, const std::string& where) {
+  const std::vector<double> v = Numbers(n, 9, where + " (row-major 3x3)");
+  Eigen::Matrix3d M;
+  for (int k = 0; k < 9; ++k) M(k / 3, k % 3) = v[k];
+  return M;
+}
+
+YAML::Node LoadYaml(const fs::path& p) {
+  if (!fs::exists(p)) throw std::runtime_error("dataset file '" + p.string() + "' is missing");
+  try {
+    return YAML::LoadFile(p.string());
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(p.string() + ": " + e.what());
+  }
+}
+
+// T_BS of a sensor.yaml: rotation (orthonormal, det +1 within 1e-6) and translation.
+void ReadTbs(const YAML::Node& root, const std::string& where, Eigen::Matrix3d* R, Eigen::Vector3d* p) {
+  const YAML::Node t = Need(root, "T_BS", where);
+  const std::vector<double> v = Numbers(Need(t, "data", where + ": T_BS"), 16, where + ": T_BS.data");
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) (*R)(r, c) = v[4 * r + c];
+    (*p)[r] = v[4 * r + 3];
+  }
+  const double err = (R->transpose() * *R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (err > 1e-6 || R->determinant() < 0.0)
+    throw std::runtime_error(where + ": T_BS rotation is not orthonormal with det +1 (|R^T R - I| = " +
+                             std::to_string(err) + ")");
 }
 
 }  // namespace
@@ -220,155 +306,299 @@ void PrepareOutputDir(const std::string& dir) {
 
 void PrepareDatasetDir(const std::string& dir, bool frames) {
   PrepareOutputDir(dir);
-  MakeDir(fs::path(dir) / "cam0");
-  if (frames) MakeDir(fs::path(dir) / "cam0" / "data");
+  MakeDir(fs::path(dir) / "mav0" / "cam0");
+  if (frames) MakeDir(fs::path(dir) / "mav0" / "cam0" / "data");
 }
 
 void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig,
                   const DatasetWriteOptions& options) {
-  ValidateTrack(t, "dataset '" + dir_str + "'");
-  if (rig.imus.size() != t.imu_names.size()) {
-    throw std::invalid_argument("dataset '" + dir_str + "': rig has " +
-                                std::to_string(rig.imus.size()) + " IMUs, track " +
-                                std::to_string(t.imu_names.size()));
-  }
-  const fs::path dir(dir_str);
-  PrepareDatasetDir(dir_str, options.frames);
+  const std::string who = "dataset '" + dir_str + "'";
+  ValidateTrack(t, who);
   const int n = t.NumImus();
   const int K = t.NumImuSamples();
   const int J = t.NumFrames();
+  if (static_cast<int>(rig.imus.size()) != n) {
+    throw std::invalid_argument(who + ": rig has " + std::to_string(rig.imus.size()) + " IMUs, track " +
+                                std::to_string(n));
+  }
+  if (static_cast<int>(options.gyro_densities.size()) != n) {
+    throw std::invalid_argument(who + ": gyro_densities has " + std::to_string(options.gyro_densities.size()) +
+                                " entries, need one per IMU (" + std::to_string(n) + ")");
+  }
+  if (!options.ref_cov.empty() && static_cast<int>(options.ref_cov.size()) != J) {
+    throw std::invalid_argument(who + ": ref_cov has " + std::to_string(options.ref_cov.size()) +
+                                " entries, the track " + std::to_string(J) + " frames");
+  }
+  if (!(options.imu_rate_hz > 0.0)) throw std::invalid_argument(who + ": imu_rate_hz must be > 0");
+  for (int k = 0; k < K; ++k) {
+    if (options.epoch_ns + ToNs(t.t_imu_s[k]) < 1000000000LL)
+      throw std::invalid_argument(who + ": epoch_ns " + std::to_string(options.epoch_ns) +
+                                  " puts IMU stamps under 1 s; use a realistic epoch");
+  }
+  const fs::path dir(dir_str);
+  const fs::path mav0 = dir / "mav0";
+  PrepareDatasetDir(dir_str, options.frames);
+  const auto ns = [&](double t_s) { return options.epoch_ns + ToNs(t_s); };
 
-  // Per IMU: measured and true series.
+  // Accelerometers from the true specific force, each IMU on its own streams.
+  Eigen::MatrixXd a_meas(3 * n, K), a_bias(3 * n, K);
   for (int i = 0; i < n; ++i) {
-    MakeDir(dir / t.imu_names[i]);
-    OutFile data(dir / t.imu_names[i] / "data.csv");
-    std::fprintf(data.get(),
-                 "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1]\n");
-    OutFile truth(dir / t.imu_names[i] / "true.csv");
+    noise::AccelSimulator acc(rig.imus[i].errors.accel, options.imu_rate_hz,
+                              noise::SeedStream{options.seed, options.track, static_cast<uint64_t>(i)},
+                              t.imu_names[i]);
+    for (int k = 0; k < K; ++k) {
+      a_meas.block<3, 1>(3 * i, k) = acc.Measure(t.t_imu_s[k], t.f_true.block<3, 1>(3 * i, k));
+      a_bias.block<3, 1>(3 * i, k) = acc.Bias();
+    }
+  }
+
+  // body.yaml: {M} is the body.
+  {
+    YAML::Emitter y;
+    y << YAML::BeginMap;
+    y << YAML::Key << "comment" << YAML::Value
+      << "body frame {M} = cam0 (x right, y down, z along the optical axis); every sensor's T_BS "
+         "maps its frame into {M}; the reference attitude0 and the ground truth are R_w_m of {M} in "
+         "the tag board frame {W} (screen z = 0, +z towards the camera)";
+    y << YAML::Key << "frame" << YAML::Value << "M";
+    y << YAML::EndMap;
+    WriteText(mav0 / "body.yaml", Text(y, who));
+  }
+
+  // Per IMU: 7-column measurements, sensor.yaml, truth.
+  for (int i = 0; i < n; ++i) {
+    const std::string folder = "imu" + std::to_string(i);
+    MakeDir(mav0 / folder);
+    const noise::AccelErrorParams& ap = rig.imus[i].errors.accel;
+    {
+      YAML::Emitter y;
+      y.SetDoublePrecision(17);
+      y << YAML::BeginMap;
+      y << YAML::Key << "sensor_type" << YAML::Value << "imu";
+      y << YAML::Key << "comment" << YAML::Value
+        << "bacsim simulated IMU '" + t.imu_names[i] + "'; gyro corrected as w = C w_meas - b (C, "
+           "mounting and biases in bacsim_truth.yaml and truth.csv)";
+      EmitT(y, t.calib_true[i].R_m_i, rig.imus[i].position_m);
+      y << YAML::Key << "rate_hz" << YAML::Value << options.imu_rate_hz;
+      y << YAML::Key << "gyroscope_noise_density" << YAML::Value << options.gyro_densities[i].noise_density;
+      y << YAML::Key << "gyroscope_random_walk" << YAML::Value << options.gyro_densities[i].bias_random_walk;
+      y << YAML::Key << "accelerometer_noise_density" << YAML::Value << ap.noise_density.maxCoeff();
+      y << YAML::Key << "accelerometer_random_walk" << YAML::Value << ap.random_walk.maxCoeff();
+      y << YAML::EndMap;
+      WriteText(mav0 / folder / "sensor.yaml", Text(y, who));
+    }
+    OutFile data(mav0 / folder / "data.csv");
+    std::fprintf(data.get(), "%s\n", kImuHeader);
+    OutFile truth(mav0 / folder / "truth.csv");
     std::fprintf(truth.get(),
                  "#timestamp [ns],w_x [rad s^-1],w_y [rad s^-1],w_z [rad s^-1],f_x [m s^-2],"
                  "f_y [m s^-2],f_z [m s^-2],b_x [rad s^-1],b_y [rad s^-1],b_z [rad s^-1],"
-                 "C_00,C_01,C_02,C_10,C_11,C_12,C_20,C_21,C_22\n");
+                 "C_00,C_01,C_02,C_10,C_11,C_12,C_20,C_21,C_22,ba_x [m s^-2],ba_y [m s^-2],"
+                 "ba_z [m s^-2]\n");
     for (int k = 0; k < K; ++k) {
-      const long long ns = static_cast<long long>(ToNs(t.t_imu_s[k]));
-      std::fprintf(data.get(), "%lld", ns);
+      const int64_t t_ns = ns(t.t_imu_s[k]);
+      PutNs(data.get(), t_ns);
       for (int a = 0; a < 3; ++a) Put(data.get(), t.w_meas.w(3 * i + a, k));
+      for (int a = 0; a < 3; ++a) Put(data.get(), a_meas(3 * i + a, k));
       std::fprintf(data.get(), "\n");
-      std::fprintf(truth.get(), "%lld", ns);
+      PutNs(truth.get(), t_ns);
       for (int a = 0; a < 3; ++a) Put(truth.get(), t.w_true.w(3 * i + a, k));
       for (int a = 0; a < 3; ++a) Put(truth.get(), t.f_true(3 * i + a, k));
       for (int a = 0; a < 3; ++a) Put(truth.get(), t.bias_true(3 * i + a, k));
       for (double c : Flat(t.C_true[i][k])) Put(truth.get(), c);
+      for (int a = 0; a < 3; ++a) Put(truth.get(), a_bias(3 * i + a, k));
       std::fprintf(truth.get(), "\n");
     }
     data.Close();
     truth.Close();
   }
 
-  // Ground truth of {M} at IMU rate, EuRoC columns, and TUM.
-  MakeDir(dir / "state_groundtruth_estimate0");
-  OutFile gt(dir / "state_groundtruth_estimate0" / "data.csv");
+  // Ground truth of {M} at IMU rate (EuRoC's 17 columns) and TUM.
+  MakeDir(mav0 / "state_groundtruth_estimate0");
+  OutFile gt(mav0 / "state_groundtruth_estimate0" / "data.csv");
   std::fprintf(gt.get(),
-               "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], "
-               "q_RS_y [], q_RS_z []\n");
+               "#timestamp,p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],"
+               "q_RS_z [],v_RS_R_x [m s^-1],v_RS_R_y [m s^-1],v_RS_R_z [m s^-1],b_w_RS_S_x [rad s^-1],"
+               "b_w_RS_S_y [rad s^-1],b_w_RS_S_z [rad s^-1],b_a_RS_S_x [m s^-2],b_a_RS_S_y [m s^-2],"
+               "b_a_RS_S_z [m s^-2]\n");
   OutFile gt_tum(dir / "groundtruth.tum");
   std::fprintf(gt_tum.get(), "# t x y z qx qy qz qw: true pose of {M} in {W}, IMU clock\n");
   for (int k = 0; k < K; ++k) {
-    std::fprintf(gt.get(), "%lld", static_cast<long long>(ToNs(t.t_imu_s[k])));
+    const int64_t t_ns = ns(t.t_imu_s[k]);
+    PutNs(gt.get(), t_ns);
     for (int a = 0; a < 3; ++a) Put(gt.get(), t.p_w_m[k][a]);
-    PutQuat(gt.get(), t.R_w_m[k], true);
+    PutQuat(gt.get(), t.R_w_m[k]);
+    // v = dp/dt by central differences (one-sided at the ends).
+    const int k0 = std::max(0, k - 1), k1 = std::min(K - 1, k + 1);
+    const Eigen::Vector3d v =
+        k1 > k0 ? Eigen::Vector3d((t.p_w_m[k1] - t.p_w_m[k0]) / (t.t_imu_s[k1] - t.t_imu_s[k0]))
+                : Eigen::Vector3d::Zero();
+    for (int a = 0; a < 3; ++a) Put(gt.get(), v[a]);
+    for (int a = 0; a < 3; ++a) Put(gt.get(), t.bias_true(a, k));
+    for (int a = 0; a < 3; ++a) Put(gt.get(), a_bias(a, k));
     std::fprintf(gt.get(), "\n");
-    PutTum(gt_tum.get(), t.t_imu_s[k], t.p_w_m[k], t.R_w_m[k]);
+    PutTum(gt_tum.get(), t_ns, t.p_w_m[k], t.R_w_m[k]);
   }
   gt.Close();
   gt_tum.Close();
 
-  // Camera: frame list, camera-derived orientations, truth at the exposures.
-  OutFile cam(dir / "cam0" / "data.csv");
-  std::fprintf(cam.get(), "#timestamp [ns],filename\n");
-  OutFile poses(dir / "cam0" / "poses.csv");
-  std::fprintf(poses.get(), "#timestamp [ns],valid,q_w [],q_x [],q_y [],q_z []\n");
-  OutFile ctruth(dir / "cam0" / "truth.csv");
-  std::fprintf(ctruth.get(),
-               "#timestamp [ns],exposure [ns],p_x [m],p_y [m],p_z [m],q_w [],q_x [],q_y [],q_z []\n");
-  OutFile cam_tum(dir / "camera.tum");
-  std::fprintf(cam_tum.get(),
-               "# t x y z qx qy qz qw: camera-derived orientation (valid frames), true position, "
-               "camera clock\n");
-  for (int j = 0; j < J; ++j) {
-    const long long ns = static_cast<long long>(ToNs(t.t_cam_s[j]));
-    std::fprintf(cam.get(), "%lld,%s\n", ns, FrameFileName(t.t_cam_s[j]).c_str());
-    std::fprintf(poses.get(), "%lld,%d", ns, t.ref_valid[j] ? 1 : 0);
-    PutQuat(poses.get(), t.R_w_m_ref[j], true);
-    std::fprintf(poses.get(), "\n");
-    std::fprintf(ctruth.get(), "%lld,%lld", ns,
-                 static_cast<long long>(ToNs(t.t_cam_exposure_s[j])));
-    for (int a = 0; a < 3; ++a) Put(ctruth.get(), t.p_w_m_cam[j][a]);
-    PutQuat(ctruth.get(), t.R_w_m_cam[j], true);
-    std::fprintf(ctruth.get(), "\n");
-    if (t.ref_valid[j]) PutTum(cam_tum.get(), t.t_cam_s[j], t.p_w_m_cam[j], t.R_w_m_ref[j]);
-  }
-  cam.Close();
-  poses.Close();
-  ctruth.Close();
-  cam_tum.Close();
-
-  // dataset.yaml
-  YAML::Emitter y;
-  y.SetDoublePrecision(17);
-  y << YAML::BeginMap;
-  y << YAML::Key << "format" << YAML::Value << "bacsim-euroc-1";
-  y << YAML::Key << "seed" << YAML::Value << options.seed;
-  y << YAML::Key << "imu_rate_hz" << YAML::Value << options.imu_rate_hz;
-  y << YAML::Key << "frames" << YAML::Value << options.frames;
-  y << YAML::Key << "frames_note" << YAML::Value
-    << "{W}: board frame, screen z = 0, +z towards the camera; {M}: camera, x right, y down, "
-       "z forward; R_a_b maps b to a; matrices row-major";
-  y << YAML::Key << "imus" << YAML::Value << YAML::BeginSeq;
-  for (int i = 0; i < n; ++i) {
-    y << YAML::BeginMap;
-    y << YAML::Key << "name" << YAML::Value << t.imu_names[i];
-    y << YAML::Key << "folder" << YAML::Value << t.imu_names[i];
-    y << YAML::Key << "R_m_i" << YAML::Value << YAML::Flow << Flat(t.calib_true[i].R_m_i);
-    y << YAML::Key << "C" << YAML::Value << YAML::Flow << Flat(t.calib_true[i].C);
-    const Eigen::Vector3d& pos = rig.imus[i].position_m;
-    y << YAML::Key << "position_m" << YAML::Value << YAML::Flow
-      << std::vector<double>{pos.x(), pos.y(), pos.z()};
-    y << YAML::Key << "biases" << YAML::Value << t.imu_names[i] + "/true.csv";
-    y << YAML::EndMap;
-  }
-  y << YAML::EndSeq;
+  // Camera: frame list, sensor.yaml, truth at the exposures.
   const CameraParams& c = rig.camera;
   const double f = 0.5 * c.height_px / std::tan(0.5 * c.fovy_deg * M_PI / 180.0);
-  y << YAML::Key << "cam0" << YAML::Value << YAML::BeginMap;
-  y << YAML::Key << "camera_model" << YAML::Value << "pinhole";
-  y << YAML::Key << "intrinsics" << YAML::Value << YAML::Flow
-    << std::vector<double>{f, f, 0.5 * c.width_px, 0.5 * c.height_px};
-  y << YAML::Key << "resolution" << YAML::Value << YAML::Flow
-    << std::vector<int>{c.width_px, c.height_px};
-  y << YAML::Key << "fovy_deg" << YAML::Value << c.fovy_deg;
-  y << YAML::Key << "rate_hz" << YAML::Value << c.rate_hz;
-  y << YAML::Key << "time_offset_s" << YAML::Value << t.time_offset_s;
-  y << YAML::Key << "pixel_noise_sigma" << YAML::Value << c.pixel_noise_sigma;
-  y << YAML::EndMap;
-  y << YAML::EndMap;
-  OutFile yf(dir / "dataset.yaml");
-  std::fprintf(yf.get(), "%s\n", y.c_str());
-  yf.Close();
+  {
+    YAML::Emitter y;
+    y.SetDoublePrecision(17);
+    y << YAML::BeginMap;
+    y << YAML::Key << "sensor_type" << YAML::Value << "camera";
+    y << YAML::Key << "comment" << YAML::Value
+      << "bacsim rendered camera (the body frame {M} itself); frames in data/ when written";
+    EmitT(y, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero());
+    y << YAML::Key << "rate_hz" << YAML::Value << c.rate_hz;
+    y << YAML::Key << "resolution" << YAML::Value << YAML::Flow << std::vector<int>{c.width_px, c.height_px};
+    y << YAML::Key << "camera_model" << YAML::Value << "pinhole";
+    y << YAML::Key << "intrinsics" << YAML::Value << YAML::Flow
+      << std::vector<double>{f, f, 0.5 * c.width_px, 0.5 * c.height_px};
+    y << YAML::Key << "distortion_model" << YAML::Value << "radial-tangential";
+    y << YAML::Key << "distortion_coefficients" << YAML::Value << YAML::Flow
+      << std::vector<double>{0.0, 0.0, 0.0, 0.0};
+    y << YAML::EndMap;
+    WriteText(mav0 / "cam0" / "sensor.yaml", Text(y, who));
+  }
+  OutFile cam(mav0 / "cam0" / "data.csv");
+  std::fprintf(cam.get(), "#timestamp [ns],filename\n");
+  OutFile ctruth(mav0 / "cam0" / "truth.csv");
+  std::fprintf(ctruth.get(),
+               "#timestamp [ns],exposure [ns],p_x [m],p_y [m],p_z [m],q_w [],q_x [],q_y [],q_z []\n");
+  for (int j = 0; j < J; ++j) {
+    const int64_t t_ns = ns(t.t_cam_s[j]);
+    PutNs(cam.get(), t_ns);
+    std::fprintf(cam.get(), ",%s\n", FrameFileName(t.t_cam_s[j], options.epoch_ns).c_str());
+    PutNs(ctruth.get(), t_ns);
+    std::fprintf(ctruth.get(), ",");
+    PutNs(ctruth.get(), ns(t.t_cam_exposure_s[j]));
+    for (int a = 0; a < 3; ++a) Put(ctruth.get(), t.p_w_m_cam[j][a]);
+    PutQuat(ctruth.get(), t.R_w_m_cam[j]);
+    std::fprintf(ctruth.get(), "\n");
+  }
+  cam.Close();
+  ctruth.Close();
+
+  // The reference: the frames the camera measured, with their covariance.
+  MakeDir(mav0 / "attitude0");
+  {
+    YAML::Emitter y;
+    y.SetDoublePrecision(17);
+    y << YAML::BeginMap;
+    y << YAML::Key << "sensor_type" << YAML::Value << "attitude";
+    y << YAML::Key << "comment" << YAML::Value
+      << "orientation R_w_m of the body {M} in the tag board frame {W}, camera clock; covariance "
+         "columns: right perturbation R = R_true Exp(d), d in {M} [rad^2]";
+    y << YAML::Key << "source" << YAML::Value << options.ref_source;
+    y << YAML::Key << "rate_hz" << YAML::Value << c.rate_hz;
+    if (options.ref_sigma_rad > 0.0) y << YAML::Key << "sigma_rad" << YAML::Value << options.ref_sigma_rad;
+    y << YAML::EndMap;
+    WriteText(mav0 / "attitude0" / "sensor.yaml", Text(y, who));
+  }
+  OutFile att(mav0 / "attitude0" / "data.csv");
+  const bool with_cov = !options.ref_cov.empty();
+  std::fprintf(att.get(), "#timestamp [ns],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z []%s\n",
+               with_cov ? ",cov_xx [rad^2],cov_xy [rad^2],cov_xz [rad^2],cov_yy [rad^2],"
+                          "cov_yz [rad^2],cov_zz [rad^2]"
+                        : "");
+  OutFile att_tum(dir / "attitude0.tum");
+  std::fprintf(att_tum.get(),
+               "# t x y z qx qy qz qw: reference orientation (attitude0), true position, camera clock\n");
+  for (int j = 0; j < J; ++j) {
+    if (!t.ref_valid[j]) continue;
+    const int64_t t_ns = ns(t.t_cam_s[j]);
+    PutNs(att.get(), t_ns);
+    PutQuat(att.get(), t.R_w_m_ref[j]);
+    if (with_cov) {
+      const Eigen::Matrix3d& S = options.ref_cov[j];
+      for (double v : {S(0, 0), S(0, 1), S(0, 2), S(1, 1), S(1, 2), S(2, 2)}) Put(att.get(), v);
+    }
+    std::fprintf(att.get(), "\n");
+    PutTum(att_tum.get(), t_ns, t.p_w_m_cam[j], t.R_w_m_ref[j]);
+  }
+  att.Close();
+  att_tum.Close();
+
+  // Simulator-only truth.
+  {
+    YAML::Emitter y;
+    y.SetDoublePrecision(17);
+    y << YAML::BeginMap;
+    y << YAML::Key << "format" << YAML::Value << "bacsim-truth-1";
+    y << YAML::Key << "epoch_ns" << YAML::Value << static_cast<long long>(options.epoch_ns);
+    y << YAML::Key << "seed" << YAML::Value << options.seed;
+    y << YAML::Key << "track" << YAML::Value << options.track;
+    y << YAML::Key << "imu_rate_hz" << YAML::Value << options.imu_rate_hz;
+    y << YAML::Key << "frames" << YAML::Value << options.frames;
+    y << YAML::Key << "frames_note" << YAML::Value
+      << "{W}: board frame, screen z = 0, +z towards the camera; {M}: camera, x right, y down, "
+         "z forward; R_a_b maps b to a; matrices row-major; gyro w_I = C w_meas - b, "
+         "accelerometer f_I = C_a a_meas - b_a";
+    y << YAML::Key << "imus" << YAML::Value << YAML::BeginSeq;
+    for (int i = 0; i < n; ++i) {
+      y << YAML::BeginMap;
+      y << YAML::Key << "name" << YAML::Value << t.imu_names[i];
+      y << YAML::Key << "folder" << YAML::Value << "imu" + std::to_string(i);
+      y << YAML::Key << "R_m_i" << YAML::Value << YAML::Flow << Flat(t.calib_true[i].R_m_i);
+      y << YAML::Key << "C" << YAML::Value << YAML::Flow << Flat(t.calib_true[i].C);
+      y << YAML::Key << "accelerometer_C" << YAML::Value << YAML::Flow << Flat(rig.imus[i].errors.accel.C);
+      const Eigen::Vector3d& pos = rig.imus[i].position_m;
+      y << YAML::Key << "position_m" << YAML::Value << YAML::Flow
+        << std::vector<double>{pos.x(), pos.y(), pos.z()};
+      y << YAML::EndMap;
+    }
+    y << YAML::EndSeq;
+    y << YAML::Key << "cam0" << YAML::Value << YAML::BeginMap;
+    y << YAML::Key << "fovy_deg" << YAML::Value << c.fovy_deg;
+    y << YAML::Key << "time_offset_s" << YAML::Value << t.time_offset_s;
+    y << YAML::Key << "pixel_noise_sigma" << YAML::Value << c.pixel_noise_sigma;
+    y << YAML::EndMap;
+    y << YAML::EndMap;
+    WriteText(mav0 / "bacsim_truth.yaml", Text(y, who));
+  }
+
+  // The true calibration as Kalibr writes it.
+  std::vector<fusion::KalibrImu> kimus(n);
+  for (int i = 0; i < n; ++i) {
+    fusion::KalibrImu& k = kimus[i];
+    k.rostopic = "/imu" + std::to_string(i);
+    k.update_rate_hz = options.imu_rate_hz;
+    k.gyroscope_noise_density = options.gyro_densities[i].noise_density;
+    k.gyroscope_random_walk = options.gyro_densities[i].bias_random_walk;
+    k.accelerometer_noise_density = rig.imus[i].errors.accel.noise_density.maxCoeff();
+    k.accelerometer_random_walk = rig.imus[i].errors.accel.random_walk.maxCoeff();
+    k.C = t.calib_true[i].C;
+    k.b = t.bias_true.block<3, 1>(3 * i, 0);
+    k.R_m_i = t.calib_true[i].R_m_i;
+    k.p_m_i = rig.imus[i].position_m;
+  }
+  fusion::KalibrCamera kc;
+  kc.width_px = c.width_px;
+  kc.height_px = c.height_px;
+  kc.intrinsics = {f, f, 0.5 * c.width_px, 0.5 * c.height_px};
+  kc.time_offset_s = t.time_offset_s;
+  kc.R_m_c = Eigen::Matrix3d::Identity();
+  WriteText(dir / "truth-imu.yaml", fusion::KalibrImuYaml(kimus));
+  WriteText(dir / "truth-camchain-imucam.yaml", fusion::KalibrCamchainYaml(kc, kimus));
 }
 
 Dataset ReadDataset(const std::string& dir_str) {
   const fs::path dir(dir_str);
-  const fs::path yaml_path = dir / "dataset.yaml";
-  if (!fs::exists(yaml_path)) {
-    throw std::runtime_error("dataset file '" + yaml_path.string() + "' is missing");
-  }
+  const fs::path mav0 = dir / "mav0";
+  if (!fs::is_directory(mav0)) throw std::runtime_error("dataset folder '" + mav0.string() + "' is missing");
   Dataset ds;
   Track& t = ds.track;
-  const std::string yw = yaml_path.string();
+  const fs::path truth_path = mav0 / "bacsim_truth.yaml";
+  const std::string yw = truth_path.string();
+  const YAML::Node root = LoadYaml(truth_path);
   try {
-    const YAML::Node root = YAML::LoadFile(yw);
+    ds.epoch_ns = Need(root, "epoch_ns", yw).as<int64_t>();
     ds.seed = Need(root, "seed", yw).as<uint64_t>();
+    ds.track_index = Need(root, "track", yw).as<uint64_t>();
     ds.imu_rate_hz = Need(root, "imu_rate_hz", yw).as<double>();
     ds.frames = Need(root, "frames", yw).as<bool>();
     const YAML::Node imus = Need(root, "imus", yw);
@@ -376,38 +606,44 @@ Dataset ReadDataset(const std::string& dir_str) {
     for (size_t i = 0; i < imus.size(); ++i) {
       const std::string where = yw + ": imus[" + std::to_string(i) + "]";
       t.imu_names.push_back(Need(imus[i], "name", where).as<std::string>());
-      fusion::GyroCalibration c;
-      c.R_m_i = Mat3From(Need(imus[i], "R_m_i", where), where + ".R_m_i");
-      c.C = Mat3From(Need(imus[i], "C", where), where + ".C");
-      t.calib_true.push_back(c);
-      const YAML::Node p = Need(imus[i], "position_m", where);
-      if (!p.IsSequence() || p.size() != 3) throw std::runtime_error(where + ".position_m: need 3 numbers");
-      ds.imu_positions_m.emplace_back(p[0].as<double>(), p[1].as<double>(), p[2].as<double>());
+      fusion::GyroCalibration g;
+      g.R_m_i = Mat3From(Need(imus[i], "R_m_i", where), where + ".R_m_i");
+      g.C = Mat3From(Need(imus[i], "C", where), where + ".C");
+      t.calib_true.push_back(g);
     }
     const YAML::Node cam = Need(root, "cam0", yw);
-    const YAML::Node in = Need(cam, "intrinsics", yw + ": cam0");
-    const YAML::Node res = Need(cam, "resolution", yw + ": cam0");
-    if (!in.IsSequence() || in.size() != 4 || !res.IsSequence() || res.size() != 2) {
-      throw std::runtime_error(yw + ": cam0 intrinsics need 4 numbers, resolution 2");
-    }
-    ds.camera.fx_px = in[0].as<double>();
-    ds.camera.fy_px = in[1].as<double>();
-    ds.camera.cx_px = in[2].as<double>();
-    ds.camera.cy_px = in[3].as<double>();
-    ds.camera.width_px = res[0].as<int>();
-    ds.camera.height_px = res[1].as<int>();
     ds.camera.fovy_deg = Need(cam, "fovy_deg", yw + ": cam0").as<double>();
-    ds.camera.rate_hz = Need(cam, "rate_hz", yw + ": cam0").as<double>();
     ds.camera.time_offset_s = Need(cam, "time_offset_s", yw + ": cam0").as<double>();
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(yw + ": " + e.what());
   }
   t.time_offset_s = ds.camera.time_offset_s;
   const int n = t.NumImus();
+  const auto rel_s = [&](int64_t t_ns) { return FromNs(t_ns - ds.epoch_ns); };
+
+  // Camera sensor.yaml: intrinsics and rate.
+  {
+    const fs::path p = mav0 / "cam0" / "sensor.yaml";
+    const YAML::Node y = LoadYaml(p);
+    const std::string w = p.string();
+    try {
+      const std::vector<double> in = Numbers(Need(y, "intrinsics", w), 4, w + ": intrinsics");
+      const std::vector<double> res = Numbers(Need(y, "resolution", w), 2, w + ": resolution");
+      ds.camera.fx_px = in[0];
+      ds.camera.fy_px = in[1];
+      ds.camera.cx_px = in[2];
+      ds.camera.cy_px = in[3];
+      ds.camera.width_px = static_cast<int>(res[0]);
+      ds.camera.height_px = static_cast<int>(res[1]);
+      ds.camera.rate_hz = Need(y, "rate_hz", w).as<double>();
+    } catch (const YAML::Exception& e) {
+      throw std::runtime_error(w + ": " + e.what());
+    }
+  }
 
   // Ground truth defines the IMU sample times.
-  const fs::path gt_path = dir / "state_groundtruth_estimate0" / "data.csv";
-  const std::vector<Row> gt = ReadCsv(gt_path, 8);
+  const fs::path gt_path = mav0 / "state_groundtruth_estimate0" / "data.csv";
+  const std::vector<Row> gt = ReadCsv(gt_path, {8, 17});
   std::vector<int64_t> t_ns;
   for (const Row& r : gt) {
     if (!t_ns.empty() && r.t_ns <= t_ns.back()) {
@@ -415,7 +651,7 @@ Dataset ReadDataset(const std::string& dir_str) {
                                ": timestamps not increasing");
     }
     t_ns.push_back(r.t_ns);
-    t.t_imu_s.push_back(FromNs(r.t_ns));
+    t.t_imu_s.push_back(rel_s(r.t_ns));
     t.p_w_m.emplace_back(Number(gt_path, r, 0), Number(gt_path, r, 1), Number(gt_path, r, 2));
     t.R_w_m.push_back(QuatAt(gt_path, r, 3));
   }
@@ -425,17 +661,43 @@ Dataset ReadDataset(const std::string& dir_str) {
   t.w_meas.w.resize(3 * n, K);
   t.f_true.resize(3 * n, K);
   t.bias_true.resize(3 * n, K);
+  ds.a_meas = Eigen::MatrixXd::Zero(3 * n, K);
   t.C_true.assign(n, std::vector<Eigen::Matrix3d>(K));
   for (int i = 0; i < n; ++i) {
-    const fs::path data_path = dir / t.imu_names[i] / "data.csv";
-    const std::vector<Row> data = ReadCsv(data_path, 4);
+    const fs::path folder = mav0 / ("imu" + std::to_string(i));
+    {
+      const fs::path p = folder / "sensor.yaml";
+      const YAML::Node y = LoadYaml(p);
+      const std::string w = p.string();
+      DatasetImuSensor s;
+      try {
+        ReadTbs(y, w, &s.R_b_s, &s.p_b_s);
+        const auto positive = [&](const char* key) {
+          const double v = Need(y, key, w).as<double>();
+          if (!(v > 0.0) || !std::isfinite(v)) throw std::runtime_error(w + ": key '" + key + "' must be > 0");
+          return v;
+        };
+        s.rate_hz = positive("rate_hz");
+        s.gyroscope_noise_density = positive("gyroscope_noise_density");
+        s.gyroscope_random_walk = positive("gyroscope_random_walk");
+        s.accelerometer_noise_density = Need(y, "accelerometer_noise_density", w).as<double>();
+        s.accelerometer_random_walk = Need(y, "accelerometer_random_walk", w).as<double>();
+      } catch (const YAML::Exception& e) {
+        throw std::runtime_error(w + ": " + e.what());
+      }
+      ds.imu_positions_m.push_back(s.p_b_s);
+      ds.imu_sensors.push_back(s);
+    }
+    const fs::path data_path = folder / "data.csv";
+    const std::vector<Row> data = ReadCsv(data_path, {4, 7});
     CheckTimes(data_path, data, t_ns, gt_path.string());
-    const fs::path true_path = dir / t.imu_names[i] / "true.csv";
-    const std::vector<Row> tru = ReadCsv(true_path, 19);
+    const fs::path true_path = folder / "truth.csv";
+    const std::vector<Row> tru = ReadCsv(true_path, {22});
     CheckTimes(true_path, tru, t_ns, gt_path.string());
     for (int k = 0; k < K; ++k) {
       for (int a = 0; a < 3; ++a) {
         t.w_meas.w(3 * i + a, k) = Number(data_path, data[k], a);
+        if (data[k].cells.size() == 6) ds.a_meas(3 * i + a, k) = Number(data_path, data[k], 3 + a);
         t.w_true.w(3 * i + a, k) = Number(true_path, tru[k], a);
         t.f_true(3 * i + a, k) = Number(true_path, tru[k], 3 + a);
         t.bias_true(3 * i + a, k) = Number(true_path, tru[k], 6 + a);
@@ -444,8 +706,8 @@ Dataset ReadDataset(const std::string& dir_str) {
     }
   }
 
-  const fs::path cam_path = dir / "cam0" / "data.csv";
-  const std::vector<Row> cam = ReadCsv(cam_path, 2);
+  const fs::path cam_path = mav0 / "cam0" / "data.csv";
+  const std::vector<Row> cam = ReadCsv(cam_path, {2});
   std::vector<int64_t> cam_ns;
   for (const Row& r : cam) {
     if (!cam_ns.empty() && r.t_ns <= cam_ns.back()) {
@@ -453,22 +715,12 @@ Dataset ReadDataset(const std::string& dir_str) {
                                ": timestamps not increasing");
     }
     cam_ns.push_back(r.t_ns);
-    t.t_cam_s.push_back(FromNs(r.t_ns));
+    t.t_cam_s.push_back(rel_s(r.t_ns));
     ds.frame_files.push_back(r.cells[0]);
   }
-  const fs::path poses_path = dir / "cam0" / "poses.csv";
-  const std::vector<Row> poses = ReadCsv(poses_path, 6);
-  CheckTimes(poses_path, poses, cam_ns, cam_path.string());
-  for (const Row& r : poses) {
-    if (r.cells[0] != "0" && r.cells[0] != "1") {
-      throw std::runtime_error(poses_path.string() + ":" + std::to_string(r.line) +
-                               ": valid flag '" + r.cells[0] + "' is not 0 or 1");
-    }
-    t.ref_valid.push_back(r.cells[0] == "1");
-    t.R_w_m_ref.push_back(QuatAt(poses_path, r, 1));
-  }
-  const fs::path ctruth_path = dir / "cam0" / "truth.csv";
-  const std::vector<Row> ctruth = ReadCsv(ctruth_path, 9);
+  const int J = static_cast<int>(cam_ns.size());
+  const fs::path ctruth_path = mav0 / "cam0" / "truth.csv";
+  const std::vector<Row> ctruth = ReadCsv(ctruth_path, {9});
   CheckTimes(ctruth_path, ctruth, cam_ns, cam_path.string());
   for (const Row& r : ctruth) {
     char* end = nullptr;
@@ -477,13 +729,62 @@ Dataset ReadDataset(const std::string& dir_str) {
       throw std::runtime_error(ctruth_path.string() + ":" + std::to_string(r.line) +
                                ": exposure '" + r.cells[0] + "' is not an integer [ns]");
     }
-    t.t_cam_exposure_s.push_back(FromNs(ex));
+    t.t_cam_exposure_s.push_back(rel_s(ex));
     t.p_w_m_cam.emplace_back(Number(ctruth_path, r, 1), Number(ctruth_path, r, 2),
                              Number(ctruth_path, r, 3));
     t.R_w_m_cam.push_back(QuatAt(ctruth_path, r, 4));
   }
+
+  // The reference: rows at a subset of the camera stamps.
+  {
+    const fs::path p = mav0 / "attitude0" / "sensor.yaml";
+    const YAML::Node y = LoadYaml(p);
+    if (y["sigma_rad"]) {
+      try {
+        ds.ref_sigma_rad = y["sigma_rad"].as<double>();
+      } catch (const YAML::Exception&) {
+        throw std::runtime_error(p.string() + ": key 'sigma_rad' is not a number");
+      }
+      if (!(ds.ref_sigma_rad > 0.0) || !std::isfinite(ds.ref_sigma_rad))
+        throw std::runtime_error(p.string() + ": key 'sigma_rad' must be > 0");
+    }
+  }
+  t.R_w_m_ref.assign(J, Eigen::Matrix3d::Identity());
+  t.ref_valid.assign(J, false);
+  ds.ref_cov.assign(J, Eigen::Matrix3d::Zero());
+  ds.ref_has_cov.assign(J, false);
+  const fs::path att_path = mav0 / "attitude0" / "data.csv";
+  const std::vector<Row> att = ReadCsv(att_path, {5, 11});
+  size_t j = 0;
+  for (const Row& r : att) {
+    while (j < cam_ns.size() && cam_ns[j] < r.t_ns) ++j;
+    if (j == cam_ns.size() || cam_ns[j] != r.t_ns) {
+      throw std::runtime_error(att_path.string() + ":" + std::to_string(r.line) + ": timestamp " +
+                               std::to_string(r.t_ns) + " is not a later stamp of " + cam_path.string());
+    }
+    t.ref_valid[j] = true;
+    t.R_w_m_ref[j] = QuatAt(att_path, r, 0);
+    if (r.cells.size() == 10) {
+      const double xx = Number(att_path, r, 4), xy = Number(att_path, r, 5), xz = Number(att_path, r, 6),
+                   yy = Number(att_path, r, 7), yz = Number(att_path, r, 8), zz = Number(att_path, r, 9);
+      Eigen::Matrix3d S;
+      S << xx, xy, xz, xy, yy, yz, xz, yz, zz;
+      if (S.ldlt().info() != Eigen::Success || !(S.ldlt().vectorD().array() > 0.0).all())
+        throw std::runtime_error(att_path.string() + ":" + std::to_string(r.line) +
+                                 ": covariance is not positive definite");
+      ds.ref_cov[j] = S;
+      ds.ref_has_cov[j] = true;
+    }
+    ++j;
+  }
   ValidateTrack(t, "dataset '" + dir_str + "'");
   return ds;
+}
+
+Eigen::Matrix3d ReferenceCovariance(const Dataset& data, int j, double default_sigma_rad) {
+  if (j >= 0 && j < static_cast<int>(data.ref_has_cov.size()) && data.ref_has_cov[j]) return data.ref_cov[j];
+  const double s = data.ref_sigma_rad > 0.0 ? data.ref_sigma_rad : default_sigma_rad;
+  return Eigen::Matrix3d::Identity() * s * s;
 }
 
 }  // namespace bacsim::sim

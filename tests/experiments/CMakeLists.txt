@@ -2,3 +2,9 @@ bacsim_add_test(test_stage_c test_stage_c.cc LIBS bacsim::runner)
 bacsim_add_test(test_runner test_runner.cc LIBS bacsim::runner LABELS e2e)
 bacsim_add_test(test_calibration_e2e test_calibration_e2e.cc LIBS bacsim::runner LABELS e2e)
 bacsim_add_test(test_sweep test_sweep.cc LIBS bacsim::runner LABELS e2e)
+# An independent reader (Python, written from the EuRoC, TUM and Kalibr format descriptions) loads
+# what simulate and calibrate write.
+add_test(NAME export_formats_independent_reader
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_export_formats.py $<TARGET_FILE:bacsim>
+          ${PROJECT_SOURCE_DIR}/experiments/scenarios ${CMAKE_CURRENT_BINARY_DIR}/export_formats)
+set_tests_properties(export_formats_independent_reader PROPERTIES LABELS "e2e" TIMEOUT 600)

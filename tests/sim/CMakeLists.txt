@@ -5,5 +5,5 @@ bacsim_add_test(test_sim
   test_driver.cc
   test_time_sync.cc
   test_dataset.cc
-  LIBS bacsim::sim mujoco::mujoco)
+  LIBS bacsim::sim mujoco::mujoco yaml-cpp)
 bacsim_add_test(test_camera test_camera.cc LIBS bacsim::sim mujoco::mujoco)

@@ -1,11 +1,14 @@
-// Dataset writer/reader: exact round trip, clear errors for malformed or missing files.
+// Dataset writer/reader: the mav0/ layout, exact round trip, the accelerometer model, clear errors
+// for malformed or missing files.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <yaml-cpp/yaml.h>
 
 #include "bacsim/fusion/so3.h"
 #include "bacsim/sim/dataset.h"
@@ -15,6 +18,24 @@ namespace bacsim::sim {
 namespace {
 
 namespace fs = std::filesystem;
+
+DatasetWriteOptions OptionsFor(const RigSpec& rig, const Track& t) {
+  DatasetWriteOptions w;
+  w.seed = 3;
+  w.track = 1;
+  for (size_t i = 0; i < rig.imus.size(); ++i) {
+    fusion::ImuNoiseDensities d;
+    d.noise_density = 1e-4 * (i + 1);
+    d.bias_random_walk = 1e-5;
+    w.gyro_densities.push_back(d);
+  }
+  for (int j = 0; j < t.NumFrames(); ++j) {
+    Eigen::Matrix3d S;
+    S << 4.0, 0.5, -0.25, 0.5, 3.0, 0.125, -0.25, 0.125, 2.0;
+    w.ref_cov.push_back(S * 1e-9 * (1 + j % 3));
+  }
+  return w;
+}
 
 class DatasetTest : public ::testing::Test {
  protected:
@@ -26,6 +47,9 @@ class DatasetTest : public ::testing::Test {
     rig_ = DefaultRigSpec();
     rig_.camera.time_offset_s = 0.004;
     for (ImuSpec& imu : rig_.imus) imu.errors = noise::Preset("mpu9150");
+    // imu1's accelerometer with a scale-misalignment and a fixed bias.
+    rig_.imus[1].errors.accel.C << 1.01, 0.0, 0.0, 0.002, 0.99, 0.0, -0.003, 0.001, 1.02;
+    rig_.imus[1].errors.accel.bias = Eigen::Vector3d(0.05, -0.02, 0.1);
     SimOptions o;
     o.duration_s = 2.0;
     track_ = SimulateTrack(rig_, MotionParams{}, o, 3, 1);
@@ -33,15 +57,15 @@ class DatasetTest : public ::testing::Test {
       track_.ref_valid[j] = false;
       track_.R_w_m_ref[j] = Eigen::Matrix3d::Identity();
     }
-    DatasetWriteOptions w;
-    w.seed = 3;
-    WriteDataset(dir_.string(), track_, rig_, w);
+    options_ = OptionsFor(rig_, track_);
+    WriteDataset(dir_.string(), track_, rig_, options_);
   }
   void TearDown() override {
     std::error_code ec;
     fs::permissions(dir_, fs::perms::owner_all, fs::perm_options::add, ec);
     fs::remove_all(dir_, ec);
   }
+  fs::path Mav0() const { return dir_ / "mav0"; }
   // Replaces line `line` (1-based) of a file.
   void EditLine(const fs::path& p, int line, const std::string& text) {
     std::ifstream in(p);
@@ -50,6 +74,13 @@ class DatasetTest : public ::testing::Test {
     for (int n = 1; std::getline(in, l); ++n) out << (n == line ? text : l) << "\n";
     in.close();
     std::ofstream(p) << out.str();
+  }
+  std::string Line(const fs::path& p, int line) {
+    std::ifstream in(p);
+    std::string l;
+    for (int n = 1; std::getline(in, l); ++n)
+      if (n == line) return l;
+    return "";
   }
   std::string ReadError() {
     try {
@@ -63,6 +94,7 @@ class DatasetTest : public ::testing::Test {
   fs::path dir_;
   RigSpec rig_;
   Track track_;
+  DatasetWriteOptions options_;
 };
 
 TEST_F(DatasetTest, RoundTripIsExactToWrittenPrecision) {
@@ -72,18 +104,25 @@ TEST_F(DatasetTest, RoundTripIsExactToWrittenPrecision) {
   ASSERT_EQ(r.NumImuSamples(), track_.NumImuSamples());
   ASSERT_EQ(r.NumFrames(), track_.NumFrames());
   EXPECT_EQ(ds.seed, 3u);
+  EXPECT_EQ(ds.track_index, 1u);
+  EXPECT_EQ(ds.epoch_ns, kDefaultEpochNs);
   EXPECT_DOUBLE_EQ(ds.camera.time_offset_s, 0.004);
   EXPECT_EQ(ds.camera.width_px, rig_.camera.width_px);
   EXPECT_NEAR(ds.camera.fy_px, 0.5 * 480 / std::tan(0.5 * 42.5 * M_PI / 180.0), 1e-9);
+  EXPECT_EQ(ds.camera.rate_hz, rig_.camera.rate_hz);
   // Numbers with 17 digits survive bit for bit; times to the nanosecond.
   EXPECT_EQ((r.w_meas.w - track_.w_meas.w).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ((r.w_true.w - track_.w_true.w).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ((r.f_true - track_.f_true).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ((r.bias_true - track_.bias_true).cwiseAbs().maxCoeff(), 0.0);
+  ASSERT_EQ(ds.imu_sensors.size(), rig_.imus.size());
   for (int i = 0; i < r.NumImus(); ++i) {
     EXPECT_EQ(r.calib_true[i].R_m_i, track_.calib_true[i].R_m_i);
     EXPECT_EQ(r.calib_true[i].C, track_.calib_true[i].C);
     EXPECT_EQ(ds.imu_positions_m[i], rig_.imus[i].position_m);
+    EXPECT_EQ(ds.imu_sensors[i].R_b_s, rig_.imus[i].R_m_i);
+    EXPECT_EQ(ds.imu_sensors[i].gyroscope_noise_density, options_.gyro_densities[i].noise_density);
+    EXPECT_EQ(ds.imu_sensors[i].accelerometer_noise_density, rig_.imus[i].errors.accel.noise_density.maxCoeff());
     for (int k = 0; k < r.NumImuSamples(); k += 37) EXPECT_EQ(r.C_true[i][k], track_.C_true[i][k]);
   }
   for (int k = 0; k < r.NumImuSamples(); ++k) {
@@ -96,40 +135,132 @@ TEST_F(DatasetTest, RoundTripIsExactToWrittenPrecision) {
     ASSERT_NEAR(r.t_cam_s[j], track_.t_cam_s[j], 0.5e-9 + 1e-15);
     ASSERT_NEAR(r.t_cam_exposure_s[j], track_.t_cam_exposure_s[j], 0.5e-9 + 1e-15);
     ASSERT_EQ(r.ref_valid[j], track_.ref_valid[j]);
-    ASSERT_LT(fusion::AngleBetween(r.R_w_m_ref[j], track_.R_w_m_ref[j]), 1e-14);
+    ASSERT_EQ(ds.ref_has_cov[j], track_.ref_valid[j]);
+    if (r.ref_valid[j]) {
+      ASSERT_LT(fusion::AngleBetween(r.R_w_m_ref[j], track_.R_w_m_ref[j]), 1e-14);
+      ASSERT_EQ(ds.ref_cov[j], options_.ref_cov[j]);
+      ASSERT_EQ(ReferenceCovariance(ds, j, 1.0), options_.ref_cov[j]);
+    } else {
+      // No reference row: the default sigma.
+      ASSERT_EQ(ReferenceCovariance(ds, j, 0.01), Eigen::Matrix3d::Identity() * 1e-4);
+    }
     ASSERT_LT(fusion::AngleBetween(r.R_w_m_cam[j], track_.R_w_m_cam[j]), 1e-14);
     ASSERT_EQ(ds.frame_files[j], FrameFileName(track_.t_cam_s[j]));
   }
-  // EuRoC header and TUM files exist.
-  std::ifstream imu(dir_ / "imu0" / "data.csv");
-  std::string header;
-  std::getline(imu, header);
-  EXPECT_EQ(header, "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1]");
   EXPECT_TRUE(fs::exists(dir_ / "groundtruth.tum"));
-  EXPECT_TRUE(fs::exists(dir_ / "camera.tum"));
+  EXPECT_TRUE(fs::exists(dir_ / "attitude0.tum"));
+  EXPECT_TRUE(fs::exists(Mav0() / "body.yaml"));
+}
+
+TEST_F(DatasetTest, EurocLayoutHeadersAndAbsoluteStamps) {
+  for (int i = 0; i < track_.NumImus(); ++i) {
+    const fs::path p = Mav0() / ("imu" + std::to_string(i)) / "data.csv";
+    std::ifstream imu(p);
+    std::string line;
+    std::getline(imu, line);
+    EXPECT_EQ(line,
+              "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+              "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]");
+    long long prev = 0;
+    int rows = 0;
+    while (std::getline(imu, line)) {
+      const long long ns = std::stoll(line.substr(0, line.find(',')));
+      ASSERT_EQ(line.find(','), 19u) << "19-digit stamps: " << line;
+      ASSERT_GT(ns, prev);
+      ASSERT_GE(ns, kDefaultEpochNs);
+      prev = ns;
+      ++rows;
+    }
+    EXPECT_EQ(rows, track_.NumImuSamples());
+  }
+  EXPECT_EQ(Line(Mav0() / "attitude0" / "data.csv", 1),
+            "#timestamp [ns],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z [],cov_xx [rad^2],cov_xy [rad^2],"
+            "cov_xz [rad^2],cov_yy [rad^2],cov_yz [rad^2],cov_zz [rad^2]");
+  // Ground truth: EuRoC's 17 columns, velocity close to the true motion's.
+  const std::string gt = Line(Mav0() / "state_groundtruth_estimate0" / "data.csv", 100);
+  EXPECT_EQ(std::count(gt.begin(), gt.end(), ','), 16);
+  const YAML::Node cam = YAML::LoadFile((Mav0() / "cam0" / "sensor.yaml").string());
+  EXPECT_EQ(cam["sensor_type"].as<std::string>(), "camera");
+  EXPECT_EQ(cam["camera_model"].as<std::string>(), "pinhole");
+  EXPECT_EQ(cam["distortion_model"].as<std::string>(), "radial-tangential");
+  const YAML::Node att = YAML::LoadFile((Mav0() / "attitude0" / "sensor.yaml").string());
+  EXPECT_EQ(att["sensor_type"].as<std::string>(), "attitude");
+  EXPECT_EQ(att["source"].as<std::string>(), "camera");
+}
+
+// a_meas = C_a^-1 (f + b_a + n): the white noise recovered from the written files has the
+// density's discrete sigma N sqrt(f) (2,052 values per IMU: within 5 %, 3 standard errors), and the
+// scale-misalignment of imu1 is inverted exactly.
+TEST_F(DatasetTest, AccelerometerModelMatchesItsParameters) {
+  const Dataset ds = ReadDataset(dir_.string());
+  const int K = ds.track.NumImuSamples();
+  std::ifstream in(Mav0() / "imu1" / "truth.csv");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_NE(line.find("ba_x [m s^-2]"), std::string::npos) << line;
+  for (int i = 0; i < ds.track.NumImus(); ++i) {
+    std::ifstream tf(Mav0() / ("imu" + std::to_string(i)) / "truth.csv");
+    std::getline(tf, line);
+    const noise::AccelErrorParams& p = rig_.imus[i].errors.accel;
+    double ss = 0.0;
+    int n = 0;
+    for (int k = 0; k < K && std::getline(tf, line); ++k) {
+      std::vector<double> v;
+      std::stringstream ls(line);
+      for (std::string c; std::getline(ls, c, ',');) v.push_back(std::stod(c));
+      ASSERT_EQ(v.size(), 22u);
+      const Eigen::Vector3d f(v[4], v[5], v[6]), ba(v[19], v[20], v[21]);
+      if (k == 0) EXPECT_LT((ba - p.bias).norm(), 1e-12);  // random walk starts at 0
+      const Eigen::Vector3d noise = p.C * ds.a_meas.block<3, 1>(3 * i, k) - f - ba;
+      ss += noise.squaredNorm();
+      n += 3;
+    }
+    const double sigma = std::sqrt(ss / n);
+    const double expected = p.noise_density.x() * std::sqrt(options_.imu_rate_hz);
+    EXPECT_NEAR(sigma / expected, 1.0, 0.05) << "imu" << i;
+  }
+}
+
+TEST_F(DatasetTest, FourColumnImuFilesAreRead) {
+  const fs::path p = Mav0() / "imu0" / "data.csv";
+  std::ifstream in(p);
+  std::stringstream out;
+  std::string l;
+  while (std::getline(in, l)) {
+    int commas = 0;
+    size_t cut = l.size();
+    for (size_t c = 0; c < l.size(); ++c)
+      if (l[c] == ',' && ++commas == 4) cut = c;
+    out << l.substr(0, cut) << "\n";
+  }
+  in.close();
+  std::ofstream(p) << out.str();
+  const Dataset ds = ReadDataset(dir_.string());
+  EXPECT_EQ((ds.track.w_meas.w - track_.w_meas.w).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(ds.a_meas.topRows(3).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT(ds.a_meas.row(3).cwiseAbs().maxCoeff(), 1.0);  // imu1 still has its accelerometer
 }
 
 TEST_F(DatasetTest, MalformedRowNamesFileAndLine) {
-  const fs::path p = dir_ / "imu1" / "data.csv";
+  const fs::path p = Mav0() / "imu1" / "data.csv";
   EditLine(p, 5, "12345,0.1,0.2");
   std::string msg = ReadError();
   EXPECT_NE(msg.find(p.string() + ":5:"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("expected 4 columns, got 3"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("expected 7 columns (as the first row), got 3"), std::string::npos) << msg;
 
-  EditLine(p, 5, "abc,0.1,0.2,0.3");
+  EditLine(p, 5, "abc,0.1,0.2,0.3,1,2,3");
   msg = ReadError();
   EXPECT_NE(msg.find(p.string() + ":5:"), std::string::npos) << msg;
   EXPECT_NE(msg.find("timestamp 'abc'"), std::string::npos) << msg;
+
+  EditLine(p, 2, "12345,0.1,0.2");
+  msg = ReadError();
+  EXPECT_NE(msg.find(p.string() + ":2: expected 4 or 7 columns, got 3"), std::string::npos) << msg;
 }
 
 TEST_F(DatasetTest, BadNumberAndTimestampMismatch) {
-  const fs::path p = dir_ / "imu0" / "true.csv";
-  std::ifstream in(p);
-  std::string l1, l2, l3;
-  std::getline(in, l1);
-  std::getline(in, l2);
-  std::getline(in, l3);
-  in.close();
+  const fs::path p = Mav0() / "imu0" / "truth.csv";
+  const std::string l3 = Line(p, 3);
   std::string bad = l3;
   bad.replace(bad.find(',') + 1, 0, "x");  // column 2 becomes "x<number>"
   EditLine(p, 3, bad);
@@ -137,28 +268,79 @@ TEST_F(DatasetTest, BadNumberAndTimestampMismatch) {
   EXPECT_NE(msg.find(p.string() + ":3: column 2"), std::string::npos) << msg;
 
   EditLine(p, 3, l3);
-  const fs::path q = dir_ / "cam0" / "poses.csv";
-  EditLine(q, 4, "1,1,1,0,0,0");
+  const fs::path q = Mav0() / "cam0" / "truth.csv";
+  EditLine(q, 4, "1,1,0,0,0,1,0,0,0");
   msg = ReadError();
   EXPECT_NE(msg.find(q.string() + ":4: timestamp 1 differs"), std::string::npos) << msg;
 }
 
+TEST_F(DatasetTest, ReferenceRowsMustBeCameraStamps) {
+  const fs::path p = Mav0() / "attitude0" / "data.csv";
+  std::string l = Line(p, 3);
+  l.replace(0, l.find(','), std::to_string(kDefaultEpochNs + 1));
+  EditLine(p, 3, l);
+  const std::string msg = ReadError();
+  EXPECT_NE(msg.find(p.string() + ":3: timestamp"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("is not a later stamp of"), std::string::npos) << msg;
+}
+
+TEST_F(DatasetTest, NonOrthonormalTbsIsRefused) {
+  const fs::path p = Mav0() / "imu2" / "sensor.yaml";
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  in.close();
+  std::string text = ss.str();
+  const size_t at = text.find("data: [") + 7;
+  text.replace(at, text.find(',', at) - at, "1.5");
+  std::ofstream(p) << text;
+  const std::string msg = ReadError();
+  EXPECT_NE(msg.find(p.string() + ": T_BS rotation is not orthonormal"), std::string::npos) << msg;
+}
+
 TEST_F(DatasetTest, MissingFileIsNamed) {
-  fs::remove(dir_ / "cam0" / "truth.csv");
+  fs::remove(Mav0() / "cam0" / "truth.csv");
   std::string msg = ReadError();
-  EXPECT_NE(msg.find((dir_ / "cam0" / "truth.csv").string()), std::string::npos) << msg;
+  EXPECT_NE(msg.find((Mav0() / "cam0" / "truth.csv").string()), std::string::npos) << msg;
   EXPECT_NE(msg.find("missing"), std::string::npos) << msg;
-  fs::remove(dir_ / "dataset.yaml");
+  fs::remove(Mav0() / "bacsim_truth.yaml");
   msg = ReadError();
-  EXPECT_NE(msg.find("dataset.yaml"), std::string::npos) << msg;
-  EXPECT_THROW(ReadDataset("/nonexistent/bacsim"), std::runtime_error);
+  EXPECT_NE(msg.find("bacsim_truth.yaml' is missing"), std::string::npos) << msg;
+  try {
+    ReadDataset("/nonexistent/bacsim");
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/bacsim/mav0' is missing"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(DatasetTest, YamlErrorsNameTheKey) {
-  std::ofstream(dir_ / "dataset.yaml") << "seed: 1\nimu_rate_hz: 342\nframes: false\n";
+  std::ofstream(Mav0() / "bacsim_truth.yaml")
+      << "epoch_ns: 1700000000000000000\nseed: 1\ntrack: 0\nimu_rate_hz: 342\nframes: false\n";
   const std::string msg = ReadError();
-  EXPECT_NE(msg.find("dataset.yaml"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("'imus'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("bacsim_truth.yaml: missing key 'imus'"), std::string::npos) << msg;
+}
+
+TEST_F(DatasetTest, BadOptionsAreRefusedBeforeWriting) {
+  const fs::path out = dir_ / "other";
+  DatasetWriteOptions w = options_;
+  w.epoch_ns = 0;
+  try {
+    WriteDataset(out.string(), track_, rig_, w);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("puts IMU stamps under 1 s"), std::string::npos) << e.what();
+  }
+  w = options_;
+  w.gyro_densities.pop_back();
+  try {
+    WriteDataset(out.string(), track_, rig_, w);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("gyro_densities has 2 entries, need one per IMU (3)"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(out));
 }
 
 TEST_F(DatasetTest, UnwritableOutputFolder) {
@@ -167,7 +349,7 @@ TEST_F(DatasetTest, UnwritableOutputFolder) {
     const fs::path file = dir_ / "plain_file";
     std::ofstream(file) << "x";
     try {
-      WriteDataset((file / "out").string(), track_, rig_, {});
+      WriteDataset((file / "out").string(), track_, rig_, options_);
       FAIL() << "no exception";
     } catch (const std::runtime_error& e) {
       EXPECT_NE(std::string(e.what()).find("cannot create output folder"), std::string::npos)
@@ -178,7 +360,7 @@ TEST_F(DatasetTest, UnwritableOutputFolder) {
   const fs::path ro = dir_ / "readonly";
   fs::create_directories(ro);
   fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec);
-  EXPECT_THROW(WriteDataset((ro / "out").string(), track_, rig_, {}), std::runtime_error);
+  EXPECT_THROW(WriteDataset((ro / "out").string(), track_, rig_, options_), std::runtime_error);
   EXPECT_THROW(PrepareDatasetDir(ro.string(), false), std::runtime_error);
   fs::permissions(ro, fs::perms::owner_all);
 }

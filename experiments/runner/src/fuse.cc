@@ -85,17 +85,17 @@ ScoredTrack FuseDataset(const sim::Dataset& data, const fusion::StageAResult& ca
   if (t.NumImuSamples() < 2) throw std::invalid_argument("fuse: the dataset has fewer than 2 IMU samples");
   const double t0 = t.t_imu_s.front();
   const double t_aided_end = t0 + options.aided_s;
-  const double var = std::pow(options.ref_sigma_deg * M_PI / 180.0, 2);
+  const double default_sigma_rad = options.ref_sigma_deg * M_PI / 180.0;
   if (options.score_against != "truth" && options.score_against != "camera")
     throw std::invalid_argument("fuse: score_against '" + options.score_against + "' is not truth or camera");
   const bool camera = options.score_against == "camera";
   if (camera && !(data.camera.rate_hz > 0.0))
-    throw std::invalid_argument("fuse: score_against camera needs the camera rate (dataset.yaml cam0.rate_hz > 0)");
+    throw std::invalid_argument("fuse: score_against camera needs the camera rate (mav0/cam0/sensor.yaml rate_hz > 0)");
   std::vector<fusion::OrientationReference> refs, score_frames;
   for (int j = 0; j < t.NumFrames(); ++j) {
     const double t_imu = t.t_cam_s[j] - data.camera.time_offset_s;
     if (!t.ref_valid[j] || t_imu < t0) continue;
-    const fusion::OrientationReference ref{t_imu, t.R_w_m_ref[j], fusion::Mat3::Identity() * var};
+    const fusion::OrientationReference ref{t_imu, t.R_w_m_ref[j], sim::ReferenceCovariance(data, j, default_sigma_rad)};
     if (t_imu <= t_aided_end) refs.push_back(ref);
     if (camera) score_frames.push_back(ref);
   }

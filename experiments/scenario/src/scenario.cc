@@ -213,6 +213,11 @@ void VisitImuErrors(V& v, S& p) {
   v.Section("scale_drift", [&](V& s) { VisitGaussMarkov(s, p.scale_drift); });
   v.Section("bias_regime", [&](V& s) { VisitRegime(s, p.bias_regime); });
   v.Section("scale_regime", [&](V& s) { VisitRegime(s, p.scale_regime); });
+  v("accelerometer_noise_density", p.accel.noise_density, Check::kNonNegative);
+  v("accelerometer_random_walk", p.accel.random_walk, Check::kNonNegative);
+  v("accelerometer_bias", p.accel.bias);
+  v("accelerometer_turn_on_bias", p.accel.turn_on_bias, Check::kNonNegative);
+  v("accelerometer_C", p.accel.C);
 }
 
 // ---------------------------------------------------------------------------------------------

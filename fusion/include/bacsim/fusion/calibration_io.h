@@ -1,25 +1,84 @@
-// Stage A results as a Kalibr-style yaml file: one map imu<i> per IMU with C, R_m_i, their 1-sigma
-// uncertainties and joint covariance (order in covariance_order; R_m_i as a right perturbation in
-// rad), the gyro densities used, the biases over time, and the solve's final cost, iterations and
-// time. Read back by `bacsim fuse`.
+// Stage A results as our own yaml file: one map imu<i> per IMU (0-based) with C, R_m_i, their
+// 1-sigma uncertainties and joint covariance (order in covariance_order; R_m_i as a right
+// perturbation in rad), the gyro densities used, the last bias, and the solve's final cost,
+// iterations and time; the biases over time in a CSV beside it (key bias_file). Read back by
+// `bacsim fuse`. Below: the same result as Kalibr's files.
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "bacsim/fusion/calibration.h"
 
 namespace bacsim::fusion {
 
-// The yaml text of a result (full double precision). The per-reference orientation states are
-// not written.
-std::string CalibrationToYaml(const StageAResult& result);
-// Writes CalibrationToYaml to path; throws std::runtime_error naming the path when it cannot.
+// The yaml text of a result (full double precision); bias_file names the bias CSV (empty: none).
+// The per-reference orientation states are not written.
+std::string CalibrationToYaml(const StageAResult& result, const std::string& bias_file = "");
+// Writes CalibrationToYaml to path and BiasCsv to <path stem>-bias.csv beside it; throws
+// std::runtime_error naming the path when it cannot.
 void WriteCalibrationYaml(const StageAResult& result, const std::string& path);
 
-// Parses a file written by WriteCalibrationYaml (R_w_m and t_ref_s stay empty). Throws
-// std::runtime_error naming the file and key that is missing or malformed, and
+// Parses a file written by CalibrationToYaml (R_w_m, t_ref_s and the bias track stay empty).
+// Throws std::runtime_error naming the file and key that is missing or malformed, and
 // std::invalid_argument when a calibration read is not valid (ValidateCalibration).
 StageAResult CalibrationFromYaml(const std::string& text, const std::string& source = "<string>");
+// Reads a file written by WriteCalibrationYaml with its bias CSV (errors name file and line).
 StageAResult ReadCalibrationYaml(const std::string& path);
+
+
+// ---------------------------------------------------------------------------------------------
+// Kalibr-style files beside our own: what Kalibr's multi-IMU calibration writes and reads.
+//
+// Directions: our correction is w = C w_meas - b (eq. 4); Kalibr's scale-misalignment model is
+// w_meas = M w + b_k, so M = C^-1 and b_k = C^-1 b. Kalibr's T_i_b maps the reference IMU (imu0)
+// into IMU i: T_i_b = T_m_i^-1 T_m_0. T_cam_imu maps imu0 into the camera. timeshift_cam_imu is
+// t_imu = t_cam + timeshift, the opposite sign of our camera-minus-IMU offset.
+//
+// No "%YAML:1.0" first line (which OpenCV's FileStorage, and so OpenVINS, expects): it is not
+// valid YAML, and Kalibr's own reader (a YAML parser) and yaml-cpp reject it. A reader through
+// OpenCV prepends it.
+
+struct KalibrImu {
+  std::string rostopic = "/imu0";
+  double update_rate_hz = 0.0;                   // [Hz]
+  double gyroscope_noise_density = 0.0;          // [rad/s/sqrt(Hz)]
+  double gyroscope_random_walk = 0.0;            // [rad/s^2/sqrt(Hz)]
+  double accelerometer_noise_density = 0.0;      // [m/s^2/sqrt(Hz)]
+  double accelerometer_random_walk = 0.0;        // [m/s^3/sqrt(Hz)]
+  Mat3 C = Mat3::Identity();                     // our correction matrix (eq. 4)
+  Vec3 b = Vec3::Zero();                         // [rad/s] our bias b (eq. 4)
+  Mat3 R_m_i = Mat3::Identity();                 // mounting of the IMU in the body/camera {M}
+  Vec3 p_m_i = Vec3::Zero();                     // [m] IMU origin in {M}
+  double time_offset_s = 0.0;                    // [s] this IMU's clock minus imu0's
+};
+
+struct KalibrCamera {
+  std::string rostopic = "/cam0/image_raw";
+  int width_px = 0;
+  int height_px = 0;
+  std::vector<double> intrinsics;                 // [px] fu, fv, cu, cv
+  std::vector<double> distortion = {0, 0, 0, 0};  // radial-tangential k1, k2, p1, p2
+  Mat3 R_m_c = Mat3::Identity();                  // camera frame into {M}
+  Vec3 p_m_c = Vec3::Zero();                      // [m]
+  double time_offset_s = 0.0;                     // [s] camera clock minus IMU clock
+};
+
+// imu.yaml: top-level imu0, imu1, ... each with rostopic, update_rate, the four noise keys, T_i_b,
+// time_offset, model scale-misalignment and gyroscopes {M, bias}. Throws std::invalid_argument
+// on no IMUs or a singular C.
+std::string KalibrImuYaml(const std::vector<KalibrImu>& imus);
+// camchain: cam0 with camera_model, intrinsics, distortion, resolution, rostopic, T_cam_imu (imu0
+// into the camera) and timeshift_cam_imu.
+std::string KalibrCamchainYaml(const KalibrCamera& camera, const std::vector<KalibrImu>& imus);
+
+// Bias time series of a result as CSV: "imu,t_begin [s],t_end [s],b_x [rad s^-1],b_y,b_z", one
+// row per piece per IMU, 17 significant digits.
+std::string BiasCsv(const StageAResult& result);
+
+// Writes KalibrImuYaml and KalibrCamchainYaml to the two paths (std::runtime_error naming a path
+// that cannot be written).
+void WriteKalibrFiles(const std::vector<KalibrImu>& imus, const KalibrCamera& camera,
+                      const std::string& imu_path, const std::string& camchain_path);
 
 }  // namespace bacsim::fusion

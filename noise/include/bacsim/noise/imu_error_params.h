@@ -67,6 +67,23 @@ struct TemperatureProfile {
   double At(double t_s) const;    // [degC]
 };
 
+// Accelerometer triad, the same shape as the gyro's linear model (the fusion core does not use it;
+// datasets carry it for the field's tools):
+//   correction  f_I = C_a a_meas - b_a - n_a        sensor  a_meas = C_a^-1 (f_I + b_a + n_a)
+// with b_a = bias + a turn-on constant drawn per track + a random walk starting at 0. Defaults:
+// the InvenSense MPU-9150's accelerometer noise of 400 ug/sqrt(Hz). Its datasheet gives no bias
+// random walk (4e-4 m/s^3/sqrt(Hz) is a typical figure for this class of part) and only
+// tolerances for scale (+-3 %) and cross-axis (+-2 %) errors, so C_a is the identity unless a
+// scenario sets it. Scenario keys: accelerometer_noise_density, accelerometer_random_walk,
+// accelerometer_bias, accelerometer_turn_on_bias, accelerometer_C.
+struct AccelErrorParams {
+  Vec3 noise_density = Vec3::Constant(400e-6 * 9.80665);  // [m/s^2/sqrt(Hz)] 3.92e-3
+  Vec3 random_walk = Vec3::Constant(4.0e-4);              // [m/s^3/sqrt(Hz)]
+  Vec3 bias = Vec3::Zero();                               // [m/s^2] fixed bias
+  Vec3 turn_on_bias = Vec3::Zero();                       // [m/s^2] sigma of a per-track constant
+  Mat3 C = Mat3::Identity();                              // [-] lower triangular, non-singular
+};
+
 struct ImuErrorParams {
   // Stochastic terms (Kalibr names).
   Vec3 gyroscope_noise_density = Vec3::Zero();  // [rad/s/sqrt(Hz)] white noise; sigma_d = N sqrt(f)
@@ -99,6 +116,8 @@ struct ImuErrorParams {
   RegimeParams scale_regime;                    // [-] regime-switching scale error
   std::vector<ScheduleStep> schedule;           // deterministic piecewise-constant errors
 
+  AccelErrorParams accel;                       // the accelerometer of the same IMU
+
   // Discrete white-noise sigma per axis at a sample rate [rad/s].
   Vec3 WhiteSigma(double rate_hz) const;
 };
@@ -120,6 +139,8 @@ class ParamError : public std::invalid_argument {
 // allow_full_c, a negative LSB or range, a non-positive temperature period, or schedule steps out
 // of order.
 void Validate(const ImuErrorParams& p, const std::string& who);
+// The accelerometer terms (also checked by the above): ParamError naming accelerometer_* keys.
+void Validate(const AccelErrorParams& p, const std::string& who);
 
 // Lower-triangular C with the sensor-side scale errors s and cross-axis couplings m:
 //   C^-1 = [[1+s_x, 0, 0], [m_yx, 1+s_y, 0], [m_zx, m_zy, 1+s_z]]

@@ -19,6 +19,9 @@ enum class NoiseTerm : std::uint64_t {
   kScaleDrift = 6,   // systematic slowly drifting scale error
   kBiasRegime = 7,   // systematic regime-switching bias
   kScaleRegime = 8,  // systematic regime-switching scale error
+  kAccelWhite = 9,       // accelerometer white noise
+  kAccelRandomWalk = 10, // accelerometer bias random walk
+  kAccelTurnOn = 11,     // accelerometer per-track constant bias
 };
 
 // splitmix64 finaliser (a bijection on 64-bit words with full avalanche).

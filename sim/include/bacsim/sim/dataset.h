@@ -1,31 +1,49 @@
-// Datasets in the EuRoC/ASL layout, with the simulator's truth beside the measurements, and a
-// reader that needs no MuJoCo. Times are written as integer nanoseconds, numbers with 17
-// significant digits (a double survives the round trip bit for bit).
+// Datasets in the EuRoC/ASL layout that the field's tools load (every folder 0-based, every
+// timestamp an absolute integer nanosecond count, numbers with 17 significant digits so a double
+// survives the round trip bit for bit), with the simulator's truth beside the measurements, and a
+// reader that needs no MuJoCo.
 //
-// DIR/dataset.yaml                          rig: per IMU name, folder, R_m_i, C0, position; camera
-//                                           intrinsics (fx, fy, cx, cy, size, fovy), rate and
-//                                           time offset; IMU rate; seed; frames written or not
-// DIR/<imu>/data.csv                        #timestamp [ns],w_RS_S_x [rad s^-1],... measured rates
-// DIR/<imu>/true.csv                        true rate, specific force f [m s^-2], bias b [rad s^-1]
-//                                           and C(t) (row-major) per sample
-// DIR/cam0/data.csv                         #timestamp [ns],filename (camera clock); PNG frames in
-//                                           cam0/data/ when written by the renderer
-// DIR/cam0/poses.csv                        camera-derived R_w_m: timestamp, valid, q_w, q_x, q_y, q_z
-// DIR/cam0/truth.csv                        stamp, exposure [ns] (IMU clock), true p_w_m, q_w_m
-// DIR/state_groundtruth_estimate0/data.csv  true pose of {M} in {W} at IMU rate (q_w first)
-// DIR/groundtruth.tum, DIR/camera.tum       TUM "t x y z qx qy qz qw" (s) for evo; camera.tum has
-//                                           the valid camera-derived orientations at their stamps
-//                                           with the true positions
+// DIR/mav0/body.yaml                  the body frame {M} (= the camera frame cam0)
+// DIR/mav0/imuK/data.csv              #timestamp [ns],w_RS_S_x..z [rad s^-1],a_RS_S_x..z [m s^-2]
+//                                     measured gyro then accelerometer (7 columns)
+// DIR/mav0/imuK/sensor.yaml           sensor_type imu, T_BS (sensor to body, 4x4 row-major), rate_hz,
+//                                     gyroscope_/accelerometer_ noise_density and random_walk
+// DIR/mav0/imuK/truth.csv             simulator only: true rate, specific force, gyro bias b, C(t)
+//                                     (row-major) and accelerometer bias per sample
+// DIR/mav0/cam0/data.csv              #timestamp [ns],filename (camera clock); PNG frames in
+//                                     cam0/data/ when written by the renderer
+// DIR/mav0/cam0/sensor.yaml           sensor_type camera, T_BS, rate_hz, resolution, pinhole
+//                                     intrinsics [fu, fv, cu, cv], radial-tangential distortion
+// DIR/mav0/cam0/truth.csv             simulator only: stamp, exposure [ns] (IMU clock), true p_w_m, q_w_m
+// DIR/mav0/attitude0/data.csv         the orientation reference R_w_m of {M} at the frames it measured
+//                                     (camera clock): q_RS_w, q_RS_x, q_RS_y, q_RS_z, then its rotation
+//                                     covariance cov_xx, xy, xz, yy, yz, zz [rad^2] (right
+//                                     perturbation, {M} axes) when the source gives one
+// DIR/mav0/attitude0/sensor.yaml      sensor_type attitude, source, rate_hz, optional sigma_rad (the
+//                                     1-sigma per axis of rows without a covariance)
+// DIR/mav0/state_groundtruth_estimate0/data.csv   true pose of {M} in {W} at IMU rate, EuRoC's 17
+//                                     columns (q_w first; velocity by central differences; biases of imu0)
+// DIR/mav0/bacsim_truth.yaml          simulator only: epoch, seed, track, per IMU R_m_i, C0,
+//                                     accelerometer C, position; camera fovy, time offset, pixel noise
+// DIR/groundtruth.tum, DIR/attitude0.tum  TUM "t x y z qx qy qz qw" (s) for evo; attitude0.tum holds
+//                                     the reference's orientations at their stamps with the true positions
+// DIR/truth-imu.yaml, DIR/truth-camchain-imucam.yaml  the true calibration as Kalibr writes it
+//                                     (calibration_io.h)
 #pragma once
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "bacsim/fusion/calibration.h"
 #include "bacsim/sim/rig_spec.h"
 #include "bacsim/sim/track.h"
 
 namespace bacsim::sim {
+
+// Default origin of the absolute timestamps: 1.7e18 ns (November 2023). Simulated times t_s are
+// written as kDefaultEpochNs + t_s * 1e9, so tools that reject stamps under 1 s load them.
+constexpr int64_t kDefaultEpochNs = 1700000000000000000LL;
 
 struct DatasetCamera {
   int width_px = 0;
@@ -39,40 +57,75 @@ struct DatasetCamera {
   double time_offset_s = 0.0; // [s] camera clock minus IMU clock
 };
 
+// What an IMU's sensor.yaml says.
+struct DatasetImuSensor {
+  Eigen::Matrix3d R_b_s = Eigen::Matrix3d::Identity();  // T_BS rotation: sensor into body {M}
+  Eigen::Vector3d p_b_s = Eigen::Vector3d::Zero();      // [m] T_BS translation
+  double rate_hz = 0.0;
+  double gyroscope_noise_density = 0.0;      // [rad/s/sqrt(Hz)]
+  double gyroscope_random_walk = 0.0;        // [rad/s^2/sqrt(Hz)]
+  double accelerometer_noise_density = 0.0;  // [m/s^2/sqrt(Hz)]
+  double accelerometer_random_walk = 0.0;    // [m/s^3/sqrt(Hz)]
+};
+
 struct Dataset {
-  Track track;
-  std::vector<Eigen::Vector3d> imu_positions_m;  // [m] per IMU, in {M}
+  Track track;                                   // times t_s relative to epoch_ns
+  std::vector<Eigen::Vector3d> imu_positions_m;  // [m] per IMU, in {M} (from T_BS)
+  std::vector<DatasetImuSensor> imu_sensors;     // per IMU, from its sensor.yaml
   DatasetCamera camera;
   double imu_rate_hz = 0.0;
   uint64_t seed = 0;
+  uint64_t track_index = 0;
+  int64_t epoch_ns = kDefaultEpochNs;  // absolute stamp of t_s = 0
   bool frames = false;                 // cam0/data/ holds the PNG frames
   std::vector<std::string> frame_files;  // cam0/data.csv's filename column
+  Eigen::MatrixXd a_meas;              // [m/s^2] 3N x K measured specific force (0 for 4-column files)
+  // Per camera frame: the reference's rotation covariance [rad^2] where attitude0 gives one.
+  std::vector<Eigen::Matrix3d> ref_cov;
+  std::vector<bool> ref_has_cov;
+  double ref_sigma_rad = 0.0;  // [rad] attitude0/sensor.yaml sigma_rad, 0 = not given
 };
 
 struct DatasetWriteOptions {
   double imu_rate_hz = 342.0;
   uint64_t seed = 0;
+  uint64_t track = 0;               // track index: seeds the accelerometer streams like the gyro's
+  int64_t epoch_ns = kDefaultEpochNs;
   bool frames = false;  // true: the frames are (being) written to FramePath(dir, stamp)
+  // Gyro densities per IMU for sensor.yaml and the Kalibr files (one per IMU, required).
+  std::vector<fusion::ImuNoiseDensities> gyro_densities;
+  // Per camera frame rotation covariance of the reference [rad^2] (empty: no covariance columns).
+  std::vector<Eigen::Matrix3d> ref_cov;
+  double ref_sigma_rad = 0.0;       // [rad] attitude0 sigma_rad default, 0 = not written
+  std::string ref_source = "camera";
 };
 
-// cam0/data/<stamp ns>.png: where the renderer writes frame j (stamp on the camera clock).
-std::string FrameFileName(double t_stamp_s);
-std::string FramePath(const std::string& dir, double t_stamp_s);
+// mav0/cam0/data/<stamp ns>.png: where the renderer writes frame j (stamp on the camera clock,
+// relative to epoch_ns).
+std::string FrameFileName(double t_stamp_s, int64_t epoch_ns = kDefaultEpochNs);
+std::string FramePath(const std::string& dir, double t_stamp_s, int64_t epoch_ns = kDefaultEpochNs);
 
-// Creates dir (and cam0/data/ when frames) before simulation starts, so an unwritable folder is
-// reported before any work. Throws std::runtime_error naming the folder and the system's reason.
+// Creates dir (and mav0/cam0/data/ when frames) before simulation starts, so an unwritable folder
+// is reported before any work. Throws std::runtime_error naming the folder and the system's reason.
 void PrepareDatasetDir(const std::string& dir, bool frames);
 // Creates dir and checks that a file can be written in it (same errors).
 void PrepareOutputDir(const std::string& dir);
 
-// Writes every file above. Throws std::invalid_argument on an inconsistent track or rig, and
-// std::runtime_error naming the file that cannot be written.
+// Writes every file above; the accelerometers are simulated here from the track's true specific
+// force with rig.imus[i].errors.accel (noise::AccelSimulator, seeded by options.seed, track, i).
+// Throws std::invalid_argument on an inconsistent track, rig or options, and std::runtime_error
+// naming the file that cannot be written.
 void WriteDataset(const std::string& dir, const Track& track, const RigSpec& rig,
                   const DatasetWriteOptions& options);
 
-// Reads a dataset written by WriteDataset. Throws std::runtime_error naming a missing file, and
+// Reads a dataset written by WriteDataset (IMU files of 4 or 7 columns). Throws
+// std::runtime_error naming a missing file, "file: key" for a malformed yaml, and
 // "file:line: what" for a malformed row (column count, number, timestamps that disagree).
 Dataset ReadDataset(const std::string& dir);
+
+// The rotation covariance [rad^2] of reference frame j: the dataset's own where it has one, else
+// its sigma_rad, else default_sigma_rad, per axis.
+Eigen::Matrix3d ReferenceCovariance(const Dataset& data, int j, double default_sigma_rad);
 
 // Nanoseconds of a time in seconds (rounded), and back.
 int64_t ToNs(double t_s);
