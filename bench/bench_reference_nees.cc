@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
       }
       return r;
     };
-    const sim::Track t = simulator.Simulate(motion, opt, seed, 0, hook);
+    const data::Track t = simulator.Simulate(motion, opt, seed, 0, hook);
     std::vector<fusion::OrientationReference> refs_own, refs_fixed;
     std::vector<double> sig;
     for (int j = 0; j < t.NumFrames(); ++j) {

@@ -7,7 +7,8 @@
 
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/calibration_io.h"
-#include "bacsim/sim/dataset.h"
+#include "bacsim/data/dataset.h"
+#include "bacsim/data/references.h"
 #include "commands.h"
 
 namespace bacsim::cli {
@@ -42,19 +43,17 @@ void RegisterCalibrateCommand(CLI::App& app) {
   cmd->add_option("--rate-hold", a->rate_hold, "rate between samples")->capture_default_str()->check(CLI::IsMember({"linear", "zero_order"}));
   cmd->add_option("--threads", a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
   cmd->callback([a] {
-    const sim::Dataset data = sim::ReadDataset(a->dataset);
-    const sim::Track& t = data.track;
-    const double default_sigma_rad = a->ref_sigma_deg * M_PI / 180.0;
-    std::vector<fusion::OrientationReference> refs;
+    const data::Dataset data = data::ReadDataset(a->dataset);
+    const data::Track& t = data.track;
+    // Each frame weighted by its own covariance where the dataset has one.
+    data::ReferenceOptions ref_opt;
+    ref_opt.time_offset_s = data.camera.time_offset_s;
+    const std::vector<fusion::OrientationReference> refs =
+        data::TrackReferences(t, data::FrameCovariances(data, a->ref_sigma_deg * M_PI / 180.0), ref_opt);
     int with_cov = 0;
-    for (int j = 0; j < t.NumFrames(); ++j) {
-      if (!t.ref_valid[j]) continue;
-      with_cov += data.ref_has_cov[j] ? 1 : 0;
-      refs.push_back({t.t_cam_s[j] - data.camera.time_offset_s, t.R_w_m_ref[j],
-                      sim::ReferenceCovariance(data, j, default_sigma_rad)});
-    }
+    for (int j = 0; j < t.NumFrames(); ++j) with_cov += t.ref_valid[j] && data.ref_has_cov[j] ? 1 : 0;
     std::vector<fusion::ImuNoiseDensities> dens;
-    for (const sim::DatasetImuSensor& s : data.imu_sensors) {
+    for (const data::DatasetImuSensor& s : data.imu_sensors) {
       fusion::ImuNoiseDensities d;
       d.noise_density = a->noise_density > 0 ? a->noise_density : s.gyroscope_noise_density;
       d.bias_random_walk = a->random_walk > 0 ? a->random_walk : s.gyroscope_random_walk;

@@ -1,5 +1,5 @@
 // bacsim simulate SCENARIO --out DIR [--tracks N] [--seed S] [--frames] [--calibration] [--epoch-ns E]
-// Writes simulated tracks of a scenario as EuRoC/ASL datasets (sim/dataset.h), one folder per
+// Writes simulated tracks of a scenario as EuRoC/ASL datasets (data/dataset.h), one folder per
 // track, with the truth beside the measurements and the true calibration as Kalibr writes it.
 #include <chrono>
 #include <cstdio>
@@ -10,10 +10,11 @@
 #include "bacsim/experiments/runner.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/sim/camera_reference.h"
-#include "bacsim/sim/dataset.h"
+#include "bacsim/data/dataset.h"
 #include "bacsim/sim/driver.h"
 #include "bacsim/sim/tag_board.h"
-#include "bacsim/sim/time_sync.h"
+#include "bacsim/data/time_sync.h"
+#include "bacsim/noise/accel_simulator.h"
 #include "commands.h"
 
 namespace bacsim::cli {
@@ -32,7 +33,7 @@ struct SimulateArgs {
   long long seed = -1;
   bool frames = false;
   bool calibration = false;
-  long long epoch_ns = sim::kDefaultEpochNs;
+  long long epoch_ns = data::kDefaultEpochNs;
 };
 
 // Simulates one track into dir; returns a line for the summary.
@@ -40,7 +41,7 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
                      sim::RigSimulator* simulator, sim::CameraReference* camera,
                      const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                      bool frames, int64_t epoch_ns, const fs::path& dir) {
-  sim::PrepareDatasetDir(dir.string(), frames);
+  data::PrepareDatasetDir(dir.string(), frames);
   sim::SimOptions opt;
   opt.duration_s = duration_s;
   opt.imu_rate_hz = sc.imu_rate_hz;
@@ -54,7 +55,7 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
     hook = [&](const sim::CameraFrame& f) {
       sim::CameraReading r;
       const auto pose = camera->Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
-      if (frames) camera->WriteFramePng(sim::FramePath(dir.string(), f.t_stamp_s, epoch_ns));
+      if (frames) camera->WriteFramePng(data::FramePath(dir.string(), f.t_stamp_s, epoch_ns));
       if (static_cast<int>(ref_cov.size()) <= f.index) ref_cov.resize(f.index + 1, Eigen::Matrix3d::Zero());
       if (pose) {
         r.valid = true;
@@ -65,16 +66,15 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
     };
   }
   const auto t0 = std::chrono::steady_clock::now();
-  const sim::Track track = simulator->Simulate(motion, opt, sc.seed, track_id, hook);
+  const data::Track track = simulator->Simulate(motion, opt, sc.seed, track_id, hook);
   const double sim_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  sim::DatasetWriteOptions w;
+  data::DatasetWriteOptions w;
   w.imu_rate_hz = sc.imu_rate_hz;
   w.seed = sc.seed;
   w.track = track_id;
   w.epoch_ns = epoch_ns;
   w.frames = frames;
-  for (const auto& imu : rig.imus) w.gyro_densities.push_back(experiments::DensitiesOf(imu.errors));
   if (camera) {
     ref_cov.resize(track.NumFrames(), Eigen::Matrix3d::Zero());
     w.ref_cov = std::move(ref_cov);
@@ -83,15 +83,35 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
     w.ref_sigma_rad = sc.camera.synthetic_noise_deg * M_PI / 180.0;
     w.ref_source = "camera (synthetic)";
   }
-  sim::WriteDataset(dir.string(), track, rig, w);
+  data::DatasetRig drig = sim::DatasetRigOf(rig);
+  const int n = track.NumImus(), K = track.NumImuSamples();
+  w.a_meas.resize(3 * n, K);
+  w.a_bias.resize(3 * n, K);
+  for (int i = 0; i < n; ++i) {
+    const noise::ImuErrorParams& e = rig.imus[i].errors;
+    const fusion::ImuNoiseDensities d = experiments::DensitiesOf(e);
+    drig.imus[i].gyroscope_noise_density = d.noise_density;
+    drig.imus[i].gyroscope_random_walk = d.bias_random_walk;
+    drig.imus[i].accelerometer_noise_density = e.accel.noise_density.maxCoeff();
+    drig.imus[i].accelerometer_random_walk = e.accel.random_walk.maxCoeff();
+    drig.imus[i].accelerometer_C = e.accel.C;
+    // The accelerometer from the true specific force, on its own streams of IMU i.
+    noise::AccelSimulator acc(e.accel, sc.imu_rate_hz, noise::SeedStream{sc.seed, track_id, static_cast<uint64_t>(i)},
+                              rig.imus[i].name);
+    for (int k = 0; k < K; ++k) {
+      w.a_meas.block<3, 1>(3 * i, k) = acc.Measure(track.t_imu_s[k], track.f_true.block<3, 1>(3 * i, k));
+      w.a_bias.block<3, 1>(3 * i, k) = acc.Bias();
+    }
+  }
+  data::WriteDataset(dir.string(), track, drig, w);
 
   int valid = 0;
   for (bool v : track.ref_valid) valid += v ? 1 : 0;
   char line[256];
   std::string sync = "time offset not estimated";
   try {
-    const sim::TimeOffsetEstimate est =
-        sim::EstimateTimeOffset(track.t_cam_s, track.R_w_m_ref, track.ref_valid, track.w_meas);
+    const data::TimeOffsetEstimate est =
+        data::EstimateTimeOffset(track.t_cam_s, track.R_w_m_ref, track.ref_valid, track.w_meas);
     std::snprintf(line, sizeof(line), "time offset %+.2f ms (true %+.2f ms)", 1e3 * est.offset_s,
                   1e3 * track.time_offset_s);
     sync = line;
@@ -136,7 +156,7 @@ void RegisterSimulateCommand(CLI::App& app) {
                                   sc.source_file + ")");
     }
     const fs::path out(args->out);
-    sim::PrepareOutputDir(out.string());
+    data::PrepareOutputDir(out.string());
     experiments::WriteResolvedScenario(sc, (out / "scenario.resolved.yaml").string());
 
     const sim::RigSpec rig = experiments::RigOf(sc);

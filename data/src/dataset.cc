@@ -1,4 +1,4 @@
-#include "bacsim/sim/dataset.h"
+#include "bacsim/data/dataset.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -15,9 +15,8 @@
 #include <stdexcept>
 
 #include "bacsim/fusion/calibration_io.h"
-#include "bacsim/noise/accel_simulator.h"
 
-namespace bacsim::sim {
+namespace bacsim::data {
 
 namespace fs = std::filesystem;
 
@@ -67,6 +66,8 @@ namespace {
 constexpr char kImuHeader[] =
     "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
     "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]";
+constexpr char kGyroHeader[] =
+    "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1]";
 
 void MakeDir(const fs::path& p) {
   std::error_code ec;
@@ -310,7 +311,7 @@ void PrepareDatasetDir(const std::string& dir, bool frames) {
   if (frames) MakeDir(fs::path(dir) / "mav0" / "cam0" / "data");
 }
 
-void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig,
+void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& rig,
                   const DatasetWriteOptions& options) {
   const std::string who = "dataset '" + dir_str + "'";
   ValidateTrack(t, who);
@@ -321,9 +322,17 @@ void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig
     throw std::invalid_argument(who + ": rig has " + std::to_string(rig.imus.size()) + " IMUs, track " +
                                 std::to_string(n));
   }
-  if (static_cast<int>(options.gyro_densities.size()) != n) {
-    throw std::invalid_argument(who + ": gyro_densities has " + std::to_string(options.gyro_densities.size()) +
-                                " entries, need one per IMU (" + std::to_string(n) + ")");
+  for (int i = 0; i < n; ++i) {
+    if (rig.imus[i].name != t.imu_names[i]) {
+      throw std::invalid_argument(who + ": rig IMU " + std::to_string(i) + " is '" + rig.imus[i].name +
+                                  "', track IMU '" + t.imu_names[i] + "'");
+    }
+  }
+  const bool accel = options.a_meas.size() > 0;
+  if (accel && (options.a_meas.rows() != 3 * n || options.a_meas.cols() != K || options.a_bias.rows() != 3 * n ||
+                options.a_bias.cols() != K)) {
+    throw std::invalid_argument(who + ": a_meas and a_bias must be " + std::to_string(3 * n) + " x " +
+                                std::to_string(K) + " (3 rows per IMU, one column per sample)");
   }
   if (!options.ref_cov.empty() && static_cast<int>(options.ref_cov.size()) != J) {
     throw std::invalid_argument(who + ": ref_cov has " + std::to_string(options.ref_cov.size()) +
@@ -340,17 +349,7 @@ void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig
   PrepareDatasetDir(dir_str, options.frames);
   const auto ns = [&](double t_s) { return options.epoch_ns + ToNs(t_s); };
 
-  // Accelerometers from the true specific force, each IMU on its own streams.
-  Eigen::MatrixXd a_meas(3 * n, K), a_bias(3 * n, K);
-  for (int i = 0; i < n; ++i) {
-    noise::AccelSimulator acc(rig.imus[i].errors.accel, options.imu_rate_hz,
-                              noise::SeedStream{options.seed, options.track, static_cast<uint64_t>(i)},
-                              t.imu_names[i]);
-    for (int k = 0; k < K; ++k) {
-      a_meas.block<3, 1>(3 * i, k) = acc.Measure(t.t_imu_s[k], t.f_true.block<3, 1>(3 * i, k));
-      a_bias.block<3, 1>(3 * i, k) = acc.Bias();
-    }
-  }
+  const Eigen::MatrixXd a_bias = accel ? options.a_bias : Eigen::MatrixXd::Zero(3 * n, K);
 
   // body.yaml: {M} is the body.
   {
@@ -369,7 +368,7 @@ void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig
   for (int i = 0; i < n; ++i) {
     const std::string folder = "imu" + std::to_string(i);
     MakeDir(mav0 / folder);
-    const noise::AccelErrorParams& ap = rig.imus[i].errors.accel;
+    const DatasetImu& di = rig.imus[i];
     {
       YAML::Emitter y;
       y.SetDoublePrecision(17);
@@ -378,17 +377,17 @@ void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig
       y << YAML::Key << "comment" << YAML::Value
         << "bacsim simulated IMU '" + t.imu_names[i] + "'; gyro corrected as w = C w_meas - b (C, "
            "mounting and biases in bacsim_truth.yaml and truth.csv)";
-      EmitT(y, t.calib_true[i].R_m_i, rig.imus[i].position_m);
+      EmitT(y, di.R_m_i, di.position_m);
       y << YAML::Key << "rate_hz" << YAML::Value << options.imu_rate_hz;
-      y << YAML::Key << "gyroscope_noise_density" << YAML::Value << options.gyro_densities[i].noise_density;
-      y << YAML::Key << "gyroscope_random_walk" << YAML::Value << options.gyro_densities[i].bias_random_walk;
-      y << YAML::Key << "accelerometer_noise_density" << YAML::Value << ap.noise_density.maxCoeff();
-      y << YAML::Key << "accelerometer_random_walk" << YAML::Value << ap.random_walk.maxCoeff();
+      y << YAML::Key << "gyroscope_noise_density" << YAML::Value << di.gyroscope_noise_density;
+      y << YAML::Key << "gyroscope_random_walk" << YAML::Value << di.gyroscope_random_walk;
+      y << YAML::Key << "accelerometer_noise_density" << YAML::Value << di.accelerometer_noise_density;
+      y << YAML::Key << "accelerometer_random_walk" << YAML::Value << di.accelerometer_random_walk;
       y << YAML::EndMap;
       WriteText(mav0 / folder / "sensor.yaml", Text(y, who));
     }
     OutFile data(mav0 / folder / "data.csv");
-    std::fprintf(data.get(), "%s\n", kImuHeader);
+    std::fprintf(data.get(), "%s\n", accel ? kImuHeader : kGyroHeader);
     OutFile truth(mav0 / folder / "truth.csv");
     std::fprintf(truth.get(),
                  "#timestamp [ns],w_x [rad s^-1],w_y [rad s^-1],w_z [rad s^-1],f_x [m s^-2],"
@@ -399,7 +398,8 @@ void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig
       const int64_t t_ns = ns(t.t_imu_s[k]);
       PutNs(data.get(), t_ns);
       for (int a = 0; a < 3; ++a) Put(data.get(), t.w_meas.w(3 * i + a, k));
-      for (int a = 0; a < 3; ++a) Put(data.get(), a_meas(3 * i + a, k));
+      if (accel)
+        for (int a = 0; a < 3; ++a) Put(data.get(), options.a_meas(3 * i + a, k));
       std::fprintf(data.get(), "\n");
       PutNs(truth.get(), t_ns);
       for (int a = 0; a < 3; ++a) Put(truth.get(), t.w_true.w(3 * i + a, k));
@@ -443,8 +443,7 @@ void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig
   gt_tum.Close();
 
   // Camera: frame list, sensor.yaml, truth at the exposures.
-  const CameraParams& c = rig.camera;
-  const double f = 0.5 * c.height_px / std::tan(0.5 * c.fovy_deg * M_PI / 180.0);
+  const DatasetCamera& c = rig.camera;
   {
     YAML::Emitter y;
     y.SetDoublePrecision(17);
@@ -457,7 +456,7 @@ void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig
     y << YAML::Key << "resolution" << YAML::Value << YAML::Flow << std::vector<int>{c.width_px, c.height_px};
     y << YAML::Key << "camera_model" << YAML::Value << "pinhole";
     y << YAML::Key << "intrinsics" << YAML::Value << YAML::Flow
-      << std::vector<double>{f, f, 0.5 * c.width_px, 0.5 * c.height_px};
+      << std::vector<double>{c.fx_px, c.fy_px, c.cx_px, c.cy_px};
     y << YAML::Key << "distortion_model" << YAML::Value << "radial-tangential";
     y << YAML::Key << "distortion_coefficients" << YAML::Value << YAML::Flow
       << std::vector<double>{0.0, 0.0, 0.0, 0.0};
@@ -543,9 +542,9 @@ void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig
       y << YAML::BeginMap;
       y << YAML::Key << "name" << YAML::Value << t.imu_names[i];
       y << YAML::Key << "folder" << YAML::Value << "imu" + std::to_string(i);
-      y << YAML::Key << "R_m_i" << YAML::Value << YAML::Flow << Flat(t.calib_true[i].R_m_i);
-      y << YAML::Key << "C" << YAML::Value << YAML::Flow << Flat(t.calib_true[i].C);
-      y << YAML::Key << "accelerometer_C" << YAML::Value << YAML::Flow << Flat(rig.imus[i].errors.accel.C);
+      y << YAML::Key << "R_m_i" << YAML::Value << YAML::Flow << Flat(rig.imus[i].R_m_i);
+      y << YAML::Key << "C" << YAML::Value << YAML::Flow << Flat(rig.imus[i].C0);
+      y << YAML::Key << "accelerometer_C" << YAML::Value << YAML::Flow << Flat(rig.imus[i].accelerometer_C);
       const Eigen::Vector3d& pos = rig.imus[i].position_m;
       y << YAML::Key << "position_m" << YAML::Value << YAML::Flow
         << std::vector<double>{pos.x(), pos.y(), pos.z()};
@@ -567,19 +566,19 @@ void WriteDataset(const std::string& dir_str, const Track& t, const RigSpec& rig
     fusion::KalibrImu& k = kimus[i];
     k.rostopic = "/imu" + std::to_string(i);
     k.update_rate_hz = options.imu_rate_hz;
-    k.gyroscope_noise_density = options.gyro_densities[i].noise_density;
-    k.gyroscope_random_walk = options.gyro_densities[i].bias_random_walk;
-    k.accelerometer_noise_density = rig.imus[i].errors.accel.noise_density.maxCoeff();
-    k.accelerometer_random_walk = rig.imus[i].errors.accel.random_walk.maxCoeff();
-    k.C = t.calib_true[i].C;
+    k.gyroscope_noise_density = rig.imus[i].gyroscope_noise_density;
+    k.gyroscope_random_walk = rig.imus[i].gyroscope_random_walk;
+    k.accelerometer_noise_density = rig.imus[i].accelerometer_noise_density;
+    k.accelerometer_random_walk = rig.imus[i].accelerometer_random_walk;
+    k.C = rig.imus[i].C0;
     k.b = t.bias_true.block<3, 1>(3 * i, 0);
-    k.R_m_i = t.calib_true[i].R_m_i;
+    k.R_m_i = rig.imus[i].R_m_i;
     k.p_m_i = rig.imus[i].position_m;
   }
   fusion::KalibrCamera kc;
   kc.width_px = c.width_px;
   kc.height_px = c.height_px;
-  kc.intrinsics = {f, f, 0.5 * c.width_px, 0.5 * c.height_px};
+  kc.intrinsics = {c.fx_px, c.fy_px, c.cx_px, c.cy_px};
   kc.time_offset_s = t.time_offset_s;
   kc.R_m_c = Eigen::Matrix3d::Identity();
   WriteText(dir / "truth-imu.yaml", fusion::KalibrImuYaml(kimus));
@@ -781,10 +780,12 @@ Dataset ReadDataset(const std::string& dir_str) {
   return ds;
 }
 
-Eigen::Matrix3d ReferenceCovariance(const Dataset& data, int j, double default_sigma_rad) {
-  if (j >= 0 && j < static_cast<int>(data.ref_has_cov.size()) && data.ref_has_cov[j]) return data.ref_cov[j];
+std::vector<Eigen::Matrix3d> FrameCovariances(const Dataset& data, double default_sigma_rad) {
   const double s = data.ref_sigma_rad > 0.0 ? data.ref_sigma_rad : default_sigma_rad;
-  return Eigen::Matrix3d::Identity() * s * s;
+  std::vector<Eigen::Matrix3d> cov(data.track.NumFrames(), Eigen::Matrix3d::Identity() * s * s);
+  for (size_t j = 0; j < cov.size() && j < data.ref_has_cov.size(); ++j)
+    if (data.ref_has_cov[j]) cov[j] = data.ref_cov[j];
+  return cov;
 }
 
-}  // namespace bacsim::sim
+}  // namespace bacsim::data

@@ -1,11 +1,11 @@
 // Datasets in the EuRoC/ASL layout that the field's tools load (every folder 0-based, every
 // timestamp an absolute integer nanosecond count, numbers with 17 significant digits so a double
 // survives the round trip bit for bit), with the simulator's truth beside the measurements, and a
-// reader that needs no MuJoCo.
+// reader that needs no MuJoCo (nor the simulator: the caller describes the rig in a DatasetRig).
 //
 // DIR/mav0/body.yaml                  the body frame {M} (= the camera frame cam0)
 // DIR/mav0/imuK/data.csv              #timestamp [ns],w_RS_S_x..z [rad s^-1],a_RS_S_x..z [m s^-2]
-//                                     measured gyro then accelerometer (7 columns)
+//                                     measured gyro then accelerometer (7 columns; 4 without one)
 // DIR/mav0/imuK/sensor.yaml           sensor_type imu, T_BS (sensor to body, 4x4 row-major), rate_hz,
 //                                     gyroscope_/accelerometer_ noise_density and random_walk
 // DIR/mav0/imuK/truth.csv             simulator only: true rate, specific force, gyro bias b, C(t)
@@ -35,11 +35,11 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/fusion/calibration.h"
-#include "bacsim/sim/rig_spec.h"
-#include "bacsim/sim/track.h"
+#include <Eigen/Core>
 
-namespace bacsim::sim {
+#include "bacsim/data/track.h"
+
+namespace bacsim::data {
 
 // Default origin of the absolute timestamps: 1.7e18 ns (November 2023). Simulated times t_s are
 // written as kDefaultEpochNs + t_s * 1e9, so tools that reject stamps under 1 s load them.
@@ -55,6 +55,27 @@ struct DatasetCamera {
   double cy_px = 0.0;         // [px] H/2
   double rate_hz = 0.0;       // [Hz]
   double time_offset_s = 0.0; // [s] camera clock minus IMU clock
+  double pixel_noise_sigma = 0.0;  // [grey levels] written for the record, not read back
+};
+
+// One IMU as a dataset records it: name, mounting R_m_i, nominal C0, position, and the figures
+// of its sensor.yaml. Its folder is imu<index>.
+struct DatasetImu {
+  std::string name;
+  Eigen::Matrix3d R_m_i = Eigen::Matrix3d::Identity();  // IMU frame -> {M}
+  Eigen::Matrix3d C0 = Eigen::Matrix3d::Identity();     // nominal scale-misalignment of eq. (3)
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero(); // [m] IMU origin in {M}
+  Eigen::Matrix3d accelerometer_C = Eigen::Matrix3d::Identity();  // f = C_a a_meas - b_a
+  double gyroscope_noise_density = 0.0;      // [rad/s/sqrt(Hz)]
+  double gyroscope_random_walk = 0.0;        // [rad/s^2/sqrt(Hz)]
+  double accelerometer_noise_density = 0.0;  // [m/s^2/sqrt(Hz)]
+  double accelerometer_random_walk = 0.0;    // [m/s^3/sqrt(Hz)]
+};
+
+// The rig a dataset describes besides its measurements; the simulator fills it from its own rig.
+struct DatasetRig {
+  std::vector<DatasetImu> imus;  // in the order of the track's IMUs
+  DatasetCamera camera;          // intrinsics, size, fovy, rate (time offset: the track's)
 };
 
 // What an IMU's sensor.yaml says.
@@ -89,11 +110,13 @@ struct Dataset {
 struct DatasetWriteOptions {
   double imu_rate_hz = 342.0;
   uint64_t seed = 0;
-  uint64_t track = 0;               // track index: seeds the accelerometer streams like the gyro's
+  uint64_t track = 0;               // track index, for the record
   int64_t epoch_ns = kDefaultEpochNs;
   bool frames = false;  // true: the frames are (being) written to FramePath(dir, stamp)
-  // Gyro densities per IMU for sensor.yaml and the Kalibr files (one per IMU, required).
-  std::vector<fusion::ImuNoiseDensities> gyro_densities;
+  // [m/s^2] 3N x K measured specific force and the accelerometer bias behind it (empty: 4-column
+  // gyro-only IMU files).
+  Eigen::MatrixXd a_meas;
+  Eigen::MatrixXd a_bias;
   // Per camera frame rotation covariance of the reference [rad^2] (empty: no covariance columns).
   std::vector<Eigen::Matrix3d> ref_cov;
   double ref_sigma_rad = 0.0;       // [rad] attitude0 sigma_rad default, 0 = not written
@@ -111,11 +134,9 @@ void PrepareDatasetDir(const std::string& dir, bool frames);
 // Creates dir and checks that a file can be written in it (same errors).
 void PrepareOutputDir(const std::string& dir);
 
-// Writes every file above; the accelerometers are simulated here from the track's true specific
-// force with rig.imus[i].errors.accel (noise::AccelSimulator, seeded by options.seed, track, i).
-// Throws std::invalid_argument on an inconsistent track, rig or options, and std::runtime_error
-// naming the file that cannot be written.
-void WriteDataset(const std::string& dir, const Track& track, const RigSpec& rig,
+// Writes every file above. Throws std::invalid_argument on an inconsistent track, rig (IMU count
+// or names differ) or options, and std::runtime_error naming the file that cannot be written.
+void WriteDataset(const std::string& dir, const Track& track, const DatasetRig& rig,
                   const DatasetWriteOptions& options);
 
 // Reads a dataset written by WriteDataset (IMU files of 4 or 7 columns). Throws
@@ -123,12 +144,12 @@ void WriteDataset(const std::string& dir, const Track& track, const RigSpec& rig
 // "file:line: what" for a malformed row (column count, number, timestamps that disagree).
 Dataset ReadDataset(const std::string& dir);
 
-// The rotation covariance [rad^2] of reference frame j: the dataset's own where it has one, else
-// its sigma_rad, else default_sigma_rad, per axis.
-Eigen::Matrix3d ReferenceCovariance(const Dataset& data, int j, double default_sigma_rad);
+// The rotation covariance [rad^2] of every camera frame for TrackReferences (references.h): the
+// dataset's own where attitude0 gives one, else its sigma_rad, else default_sigma_rad, per axis.
+std::vector<Eigen::Matrix3d> FrameCovariances(const Dataset& data, double default_sigma_rad);
 
 // Nanoseconds of a time in seconds (rounded), and back.
 int64_t ToNs(double t_s);
 inline double FromNs(int64_t t_ns) { return static_cast<double>(t_ns) / 1e9; }
 
-}  // namespace bacsim::sim
+}  // namespace bacsim::data

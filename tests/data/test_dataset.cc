@@ -1,5 +1,5 @@
-// Dataset writer/reader: the mav0/ layout, exact round trip, the accelerometer model, clear errors
-// for malformed or missing files.
+// Dataset writer/reader: the mav0/ layout, exact round trip, clear errors for malformed or missing
+// files. A synthetic track (no simulator); the accelerometer columns are given.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,25 +10,53 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include "bacsim/data/dataset.h"
 #include "bacsim/fusion/so3.h"
-#include "bacsim/sim/dataset.h"
-#include "bacsim/sim/driver.h"
+#include "synthetic_track.h"
 
-namespace bacsim::sim {
+namespace bacsim::data {
 namespace {
 
 namespace fs = std::filesystem;
 
-DatasetWriteOptions OptionsFor(const RigSpec& rig, const Track& t) {
+DatasetRig RigFor(const Track& t) {
+  DatasetRig rig;
+  for (int i = 0; i < t.NumImus(); ++i) {
+    DatasetImu imu;
+    imu.name = t.imu_names[i];
+    imu.R_m_i = t.calib_true[i].R_m_i;
+    imu.C0 = t.calib_true[i].C;
+    imu.position_m = Eigen::Vector3d(0.01 * i, -0.02, 0.003 * i);
+    imu.gyroscope_noise_density = 1e-4 * (i + 1);
+    imu.gyroscope_random_walk = 1e-5;
+    imu.accelerometer_noise_density = 4e-3;
+    imu.accelerometer_random_walk = 4e-4;
+    rig.imus.push_back(imu);
+  }
+  DatasetCamera& c = rig.camera;
+  c.width_px = 640;
+  c.height_px = 480;
+  c.fovy_deg = 42.5;
+  c.fx_px = c.fy_px = 0.5 * 480 / std::tan(0.5 * 42.5 * M_PI / 180.0);
+  c.cx_px = 320;
+  c.cy_px = 240;
+  c.rate_hz = 30;
+  c.time_offset_s = 0.004;
+  return rig;
+}
+
+DatasetWriteOptions OptionsFor(const Track& t) {
   DatasetWriteOptions w;
   w.seed = 3;
   w.track = 1;
-  for (size_t i = 0; i < rig.imus.size(); ++i) {
-    fusion::ImuNoiseDensities d;
-    d.noise_density = 1e-4 * (i + 1);
-    d.bias_random_walk = 1e-5;
-    w.gyro_densities.push_back(d);
-  }
+  const int n = t.NumImus(), K = t.NumImuSamples();
+  w.a_meas.resize(3 * n, K);
+  w.a_bias.resize(3 * n, K);
+  for (int r = 0; r < 3 * n; ++r)
+    for (int k = 0; k < K; ++k) {
+      w.a_meas(r, k) = (r % 3 == 2 ? 9.81 : 0.0) + 0.01 * std::sin(0.1 * k + r);
+      w.a_bias(r, k) = 1e-3 * r + 1e-6 * k;
+    }
   for (int j = 0; j < t.NumFrames(); ++j) {
     Eigen::Matrix3d S;
     S << 4.0, 0.5, -0.25, 0.5, 3.0, 0.125, -0.25, 0.125, 2.0;
@@ -44,20 +72,17 @@ class DatasetTest : public ::testing::Test {
            ("bacsim_dataset_" + std::to_string(::getpid()) + "_" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
-    rig_ = DefaultRigSpec();
-    rig_.camera.time_offset_s = 0.004;
-    for (ImuSpec& imu : rig_.imus) imu.errors = noise::Preset("mpu9150");
-    // imu1's accelerometer with a scale-misalignment and a fixed bias.
-    rig_.imus[1].errors.accel.C << 1.01, 0.0, 0.0, 0.002, 0.99, 0.0, -0.003, 0.001, 1.02;
-    rig_.imus[1].errors.accel.bias = Eigen::Vector3d(0.05, -0.02, 0.1);
-    SimOptions o;
+    testing::SyntheticTrackOptions o;
     o.duration_s = 2.0;
-    track_ = SimulateTrack(rig_, MotionParams{}, o, 3, 1);
+    o.time_offset_s = 0.004;
+    o.seed = 3;
+    track_ = testing::SyntheticTrack(o);
+    rig_ = RigFor(track_);
     for (size_t j = 0; j < track_.ref_valid.size(); j += 5) {
       track_.ref_valid[j] = false;
       track_.R_w_m_ref[j] = Eigen::Matrix3d::Identity();
     }
-    options_ = OptionsFor(rig_, track_);
+    options_ = OptionsFor(track_);
     WriteDataset(dir_.string(), track_, rig_, options_);
   }
   void TearDown() override {
@@ -92,7 +117,7 @@ class DatasetTest : public ::testing::Test {
   }
 
   fs::path dir_;
-  RigSpec rig_;
+  DatasetRig rig_;
   Track track_;
   DatasetWriteOptions options_;
 };
@@ -110,6 +135,7 @@ TEST_F(DatasetTest, RoundTripIsExactToWrittenPrecision) {
   EXPECT_EQ(ds.camera.width_px, rig_.camera.width_px);
   EXPECT_NEAR(ds.camera.fy_px, 0.5 * 480 / std::tan(0.5 * 42.5 * M_PI / 180.0), 1e-9);
   EXPECT_EQ(ds.camera.rate_hz, rig_.camera.rate_hz);
+  EXPECT_EQ((ds.a_meas - options_.a_meas).cwiseAbs().maxCoeff(), 0.0);
   // Numbers with 17 digits survive bit for bit; times to the nanosecond.
   EXPECT_EQ((r.w_meas.w - track_.w_meas.w).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ((r.w_true.w - track_.w_true.w).cwiseAbs().maxCoeff(), 0.0);
@@ -121,8 +147,8 @@ TEST_F(DatasetTest, RoundTripIsExactToWrittenPrecision) {
     EXPECT_EQ(r.calib_true[i].C, track_.calib_true[i].C);
     EXPECT_EQ(ds.imu_positions_m[i], rig_.imus[i].position_m);
     EXPECT_EQ(ds.imu_sensors[i].R_b_s, rig_.imus[i].R_m_i);
-    EXPECT_EQ(ds.imu_sensors[i].gyroscope_noise_density, options_.gyro_densities[i].noise_density);
-    EXPECT_EQ(ds.imu_sensors[i].accelerometer_noise_density, rig_.imus[i].errors.accel.noise_density.maxCoeff());
+    EXPECT_EQ(ds.imu_sensors[i].gyroscope_noise_density, rig_.imus[i].gyroscope_noise_density);
+    EXPECT_EQ(ds.imu_sensors[i].accelerometer_noise_density, rig_.imus[i].accelerometer_noise_density);
     for (int k = 0; k < r.NumImuSamples(); k += 37) EXPECT_EQ(r.C_true[i][k], track_.C_true[i][k]);
   }
   for (int k = 0; k < r.NumImuSamples(); ++k) {
@@ -131,6 +157,8 @@ TEST_F(DatasetTest, RoundTripIsExactToWrittenPrecision) {
     ASSERT_LT(fusion::AngleBetween(r.R_w_m[k], track_.R_w_m[k]), 1e-14);
     ASSERT_EQ(r.p_w_m[k], track_.p_w_m[k]);
   }
+  const std::vector<Eigen::Matrix3d> cov = FrameCovariances(ds, 0.01);
+  ASSERT_EQ(static_cast<int>(cov.size()), r.NumFrames());
   for (int j = 0; j < r.NumFrames(); ++j) {
     ASSERT_NEAR(r.t_cam_s[j], track_.t_cam_s[j], 0.5e-9 + 1e-15);
     ASSERT_NEAR(r.t_cam_exposure_s[j], track_.t_cam_exposure_s[j], 0.5e-9 + 1e-15);
@@ -139,10 +167,10 @@ TEST_F(DatasetTest, RoundTripIsExactToWrittenPrecision) {
     if (r.ref_valid[j]) {
       ASSERT_LT(fusion::AngleBetween(r.R_w_m_ref[j], track_.R_w_m_ref[j]), 1e-14);
       ASSERT_EQ(ds.ref_cov[j], options_.ref_cov[j]);
-      ASSERT_EQ(ReferenceCovariance(ds, j, 1.0), options_.ref_cov[j]);
+      ASSERT_EQ(cov[j], options_.ref_cov[j]);
     } else {
       // No reference row: the default sigma.
-      ASSERT_EQ(ReferenceCovariance(ds, j, 0.01), Eigen::Matrix3d::Identity() * 1e-4);
+      ASSERT_EQ(cov[j], Eigen::Matrix3d::Identity() * 1e-4);
     }
     ASSERT_LT(fusion::AngleBetween(r.R_w_m_cam[j], track_.R_w_m_cam[j]), 1e-14);
     ASSERT_EQ(ds.frame_files[j], FrameFileName(track_.t_cam_s[j]));
@@ -188,39 +216,6 @@ TEST_F(DatasetTest, EurocLayoutHeadersAndAbsoluteStamps) {
   EXPECT_EQ(att["source"].as<std::string>(), "camera");
 }
 
-// a_meas = C_a^-1 (f + b_a + n): the white noise recovered from the written files has the
-// density's discrete sigma N sqrt(f) (2,052 values per IMU: within 5 %, 3 standard errors), and the
-// scale-misalignment of imu1 is inverted exactly.
-TEST_F(DatasetTest, AccelerometerModelMatchesItsParameters) {
-  const Dataset ds = ReadDataset(dir_.string());
-  const int K = ds.track.NumImuSamples();
-  std::ifstream in(Mav0() / "imu1" / "truth.csv");
-  std::string line;
-  std::getline(in, line);
-  EXPECT_NE(line.find("ba_x [m s^-2]"), std::string::npos) << line;
-  for (int i = 0; i < ds.track.NumImus(); ++i) {
-    std::ifstream tf(Mav0() / ("imu" + std::to_string(i)) / "truth.csv");
-    std::getline(tf, line);
-    const noise::AccelErrorParams& p = rig_.imus[i].errors.accel;
-    double ss = 0.0;
-    int n = 0;
-    for (int k = 0; k < K && std::getline(tf, line); ++k) {
-      std::vector<double> v;
-      std::stringstream ls(line);
-      for (std::string c; std::getline(ls, c, ',');) v.push_back(std::stod(c));
-      ASSERT_EQ(v.size(), 22u);
-      const Eigen::Vector3d f(v[4], v[5], v[6]), ba(v[19], v[20], v[21]);
-      if (k == 0) EXPECT_LT((ba - p.bias).norm(), 1e-12);  // random walk starts at 0
-      const Eigen::Vector3d noise = p.C * ds.a_meas.block<3, 1>(3 * i, k) - f - ba;
-      ss += noise.squaredNorm();
-      n += 3;
-    }
-    const double sigma = std::sqrt(ss / n);
-    const double expected = p.noise_density.x() * std::sqrt(options_.imu_rate_hz);
-    EXPECT_NEAR(sigma / expected, 1.0, 0.05) << "imu" << i;
-  }
-}
-
 TEST_F(DatasetTest, FourColumnImuFilesAreRead) {
   const fs::path p = Mav0() / "imu0" / "data.csv";
   std::ifstream in(p);
@@ -238,7 +233,8 @@ TEST_F(DatasetTest, FourColumnImuFilesAreRead) {
   const Dataset ds = ReadDataset(dir_.string());
   EXPECT_EQ((ds.track.w_meas.w - track_.w_meas.w).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ(ds.a_meas.topRows(3).cwiseAbs().maxCoeff(), 0.0);
-  EXPECT_GT(ds.a_meas.row(3).cwiseAbs().maxCoeff(), 1.0);  // imu1 still has its accelerometer
+  EXPECT_EQ((ds.a_meas.bottomRows(3 * (track_.NumImus() - 1)) - options_.a_meas.bottomRows(3 * (track_.NumImus() - 1)))
+                .cwiseAbs().maxCoeff(), 0.0);  // the other IMUs keep their accelerometers
 }
 
 TEST_F(DatasetTest, MalformedRowNamesFileAndLine) {
@@ -332,13 +328,21 @@ TEST_F(DatasetTest, BadOptionsAreRefusedBeforeWriting) {
     EXPECT_NE(std::string(e.what()).find("puts IMU stamps under 1 s"), std::string::npos) << e.what();
   }
   w = options_;
-  w.gyro_densities.pop_back();
+  w.a_meas.conservativeResize(3 * track_.NumImus() - 1, Eigen::NoChange);
   try {
     WriteDataset(out.string(), track_, rig_, w);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("gyro_densities has 2 entries, need one per IMU (3)"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("a_meas and a_bias must be 9 x"), std::string::npos) << e.what();
+  }
+  w = options_;
+  DatasetRig other = rig_;
+  other.imus[1].name = "imuX";
+  try {
+    WriteDataset(out.string(), track_, other, w);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("rig IMU 1 is 'imuX', track IMU 'imu1'"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(out));
 }
@@ -366,4 +370,4 @@ TEST_F(DatasetTest, UnwritableOutputFolder) {
 }
 
 }  // namespace
-}  // namespace bacsim::sim
+}  // namespace bacsim::data
