@@ -17,8 +17,9 @@ fusion::TrackFusionResult FuseDataset(const Dataset& dataset, const fusion::Stag
     throw std::invalid_argument("fuse: score_against '" + options.score_against + "' is not truth or camera");
   const bool camera = options.score_against == "camera";
   if (camera && !(dataset.camera.rate_hz > 0.0))
-    throw std::invalid_argument("fuse: score_against camera needs the camera rate (dataset.yaml cam0.rate_hz > 0)");
-  const std::vector<fusion::Mat3> cov = UniformFrameCovariance(t, options.ref_sigma_deg * M_PI / 180.0);
+    throw std::invalid_argument("fuse: score_against camera needs the camera rate (mav0/cam0/sensor.yaml rate_hz > 0)");
+  // Each frame weighted by its own covariance where the dataset has one.
+  const std::vector<fusion::Mat3> cov = FrameCovariances(dataset, options.ref_sigma_deg * M_PI / 180.0);
   ReferenceOptions ref_opt;
   ref_opt.time_offset_s = dataset.camera.time_offset_s;
   std::vector<fusion::OrientationReference> score_frames;

@@ -1,6 +1,6 @@
-// bacsim simulate SCENARIO --out DIR [--tracks N] [--seed S] [--frames] [--calibration]
+// bacsim simulate SCENARIO --out DIR [--tracks N] [--seed S] [--frames] [--calibration] [--epoch-ns E]
 // Writes simulated tracks of a scenario as EuRoC/ASL datasets (data/dataset.h), one folder per
-// track, with the truth beside the measurements.
+// track, with the truth beside the measurements and the true calibration as Kalibr writes it.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -14,6 +14,7 @@
 #include "bacsim/sim/driver.h"
 #include "bacsim/sim/tag_board.h"
 #include "bacsim/data/time_sync.h"
+#include "bacsim/noise/accel_simulator.h"
 #include "commands.h"
 
 namespace bacsim::cli {
@@ -32,13 +33,14 @@ struct SimulateArgs {
   long long seed = -1;
   bool frames = false;
   bool calibration = false;
+  long long epoch_ns = data::kDefaultEpochNs;
 };
 
 // Simulates one track into dir; returns a line for the summary.
 std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
                      sim::RigSimulator* simulator, sim::CameraReference* camera,
                      const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
-                     bool frames, const fs::path& dir) {
+                     bool frames, int64_t epoch_ns, const fs::path& dir) {
   data::PrepareDatasetDir(dir.string(), frames);
   sim::SimOptions opt;
   opt.duration_s = duration_s;
@@ -47,15 +49,18 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
       sim::MakeMotion(motion_params, sc.screen.distance_m, duration_s,
                       sim::TrackStreamSeed(sc.seed, track_id, sim::kMotionStream));
   sim::CameraHook hook;
+  std::vector<Eigen::Matrix3d> ref_cov;  // per frame: the board pose's rotation covariance
   if (camera) {
     camera->Reset(sim::TrackStreamSeed(sc.seed, track_id, kCameraStream));
     hook = [&](const sim::CameraFrame& f) {
       sim::CameraReading r;
       const auto pose = camera->Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
-      if (frames) camera->WriteFramePng(data::FramePath(dir.string(), f.t_stamp_s));
+      if (frames) camera->WriteFramePng(data::FramePath(dir.string(), f.t_stamp_s, epoch_ns));
+      if (static_cast<int>(ref_cov.size()) <= f.index) ref_cov.resize(f.index + 1, Eigen::Matrix3d::Zero());
       if (pose) {
         r.valid = true;
         r.R_w_m = pose->R_w_m;
+        ref_cov[f.index] = pose->cov_rot;
       }
       return r;
     };
@@ -67,8 +72,38 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
   data::DatasetWriteOptions w;
   w.imu_rate_hz = sc.imu_rate_hz;
   w.seed = sc.seed;
+  w.track = track_id;
+  w.epoch_ns = epoch_ns;
   w.frames = frames;
-  data::WriteDataset(dir.string(), track, sim::DatasetRigOf(rig), w);
+  if (camera) {
+    ref_cov.resize(track.NumFrames(), Eigen::Matrix3d::Zero());
+    w.ref_cov = std::move(ref_cov);
+  } else {
+    // Synthetic reference: truth * Exp(n), n ~ N(0, sigma^2) per axis.
+    w.ref_sigma_rad = sc.camera.synthetic_noise_deg * M_PI / 180.0;
+    w.ref_source = "camera (synthetic)";
+  }
+  data::DatasetRig drig = sim::DatasetRigOf(rig);
+  const int n = track.NumImus(), K = track.NumImuSamples();
+  w.a_meas.resize(3 * n, K);
+  w.a_bias.resize(3 * n, K);
+  for (int i = 0; i < n; ++i) {
+    const noise::ImuErrorParams& e = rig.imus[i].errors;
+    const fusion::ImuNoiseDensities d = experiments::DensitiesOf(e);
+    drig.imus[i].gyroscope_noise_density = d.noise_density;
+    drig.imus[i].gyroscope_random_walk = d.bias_random_walk;
+    drig.imus[i].accelerometer_noise_density = e.accel.noise_density.maxCoeff();
+    drig.imus[i].accelerometer_random_walk = e.accel.random_walk.maxCoeff();
+    drig.imus[i].accelerometer_C = e.accel.C;
+    // The accelerometer from the true specific force, on its own streams of IMU i.
+    noise::AccelSimulator acc(e.accel, sc.imu_rate_hz, noise::SeedStream{sc.seed, track_id, static_cast<uint64_t>(i)},
+                              rig.imus[i].name);
+    for (int k = 0; k < K; ++k) {
+      w.a_meas.block<3, 1>(3 * i, k) = acc.Measure(track.t_imu_s[k], track.f_true.block<3, 1>(3 * i, k));
+      w.a_bias.block<3, 1>(3 * i, k) = acc.Bias();
+    }
+  }
+  data::WriteDataset(dir.string(), track, drig, w);
 
   int valid = 0;
   for (bool v : track.ref_valid) valid += v ? 1 : 0;
@@ -108,6 +143,10 @@ void RegisterSimulateCommand(CLI::App& app) {
                 "write the rendered PNG frames to cam0/data/ (needs camera.render: true)");
   cmd->add_flag("--calibration", args->calibration,
                 "also write the stage-A calibration track to calibration/");
+  cmd->add_option("--epoch-ns", args->epoch_ns,
+                  "absolute timestamp [ns] of t = 0 (default 1.7e18, Nov 2023; stamps under 1 s "
+                  "are refused, as Kalibr's bag creator does)")
+      ->check(CLI::Range(1000000000LL, 4000000000000000000LL));
   cmd->callback([args]() {
     experiments::Scenario sc =
         experiments::LoadScenario(experiments::FindScenarioFile(args->scenario));
@@ -132,14 +171,14 @@ void RegisterSimulateCommand(CLI::App& app) {
     if (args->calibration) {
       std::cout << WriteOne(sc, rig, &simulator, camera.get(), sc.calibration_motion,
                             sc.protocol.calibration_s, kCalibrationTrack, args->frames,
-                            out / "calibration")
+                            args->epoch_ns, out / "calibration")
                 << "\n";
     }
     for (int k = 0; k < args->tracks; ++k) {
       char name[32];
       std::snprintf(name, sizeof(name), "track_%03d", k);
       std::cout << WriteOne(sc, rig, &simulator, camera.get(), sc.motion, duration_s,
-                            static_cast<uint64_t>(k), args->frames, out / name)
+                            static_cast<uint64_t>(k), args->frames, args->epoch_ns, out / name)
                 << "\n";
     }
     std::cout << "wrote " << args->tracks << " track(s) of scenario '" << sc.name << "' (seed "
