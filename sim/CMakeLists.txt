@@ -8,6 +8,7 @@ bacsim_add_library(sim
     src/motion.cc
     src/driver.cc
     src/time_sync.cc
+    src/recording.cc
     src/dataset.cc
     src/tag_board.cc
     src/render.cc

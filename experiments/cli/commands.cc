@@ -17,6 +17,12 @@ void RegisterAllCommands(CLI::App& app) {
   RegisterCalibrateCommand(app);
 #endif
   RegisterFuseCommand(app);
+#ifdef BACSIM_HAVE_CMD_SYNC
+  RegisterSyncCommand(app);
+#endif
+#ifdef BACSIM_HAVE_CMD_EVALUATE
+  RegisterEvaluateCommand(app);
+#endif
 #ifdef BACSIM_HAVE_CMD_NOISE
   RegisterNoiseCommand(app);
 #endif

@@ -13,6 +13,8 @@ void RegisterNoiseCommand(CLI::App& app);     // bacsim noise SCENARIO --imu K -
 void RegisterSimulateCommand(CLI::App& app);  // bacsim simulate SCENARIO --out DIR
 void RegisterCalibrateCommand(CLI::App& app); // bacsim calibrate DATASET --out calib.yaml
 void RegisterSweepCommand(CLI::App& app);     // bacsim sweep SCENARIO --out DIR --set KEY=V1,V2 ...
+void RegisterSyncCommand(CLI::App& app);      // bacsim sync A.csv B.csv [--reference]
+void RegisterEvaluateCommand(CLI::App& app);  // bacsim evaluate DATASET --out DIR
 
 // All of the above, in the order --help lists them.
 void RegisterAllCommands(CLI::App& app);

@@ -5,6 +5,7 @@ bacsim_add_library(runner
     src/fuse.cc
     src/runner.cc
     src/sweep.cc
+    src/evaluate.cc
   PUBLIC_DEPS bacsim::fusion bacsim::results bacsim::scenario bacsim::sim Eigen3::Eigen)
 target_include_directories(bacsim_runner PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/experiments/include>)

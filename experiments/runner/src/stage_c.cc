@@ -38,7 +38,7 @@ int SampleAtOrBefore(const std::vector<double>& t_s, double t) {
 
 void CheckInput(const StageCInput& in, const StageCOptions& opt) {
   const int n = static_cast<int>(in.calibs.size());
-  if (n < 2) throw std::invalid_argument("stage C: BAC needs N >= 2 IMUs, got " + std::to_string(n));
+  if (n < 1) throw std::invalid_argument("stage C: no IMU");
   if (static_cast<int>(in.biases.size()) != n || in.imu.NumImus() != n) {
     std::ostringstream os;
     os << "stage C: " << n << " calibrations, " << in.biases.size() << " biases and "
@@ -117,19 +117,23 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
   out.bac2_imus = opt.bac2_imus;
   const int n = static_cast<int>(in.calibs.size());
 
-  const Eigen::MatrixXd mse = CriterionMse(in, opt);
-  out.bac = fusion::ChooseBestAxes(mse, in.calibs, opt.bac);
-  out.oracle = fusion::ChooseBestAxes(OracleMse(in, opt), in.calibs, opt.bac);
-
+  // One IMU: BAC (and its oracle) does not apply; AVE and the single IMU remain.
+  const Eigen::MatrixXd mse = n >= 2 ? CriterionMse(in, opt) : Eigen::MatrixXd();
   std::vector<std::pair<fusion::LinearFusion, const fusion::MultiImuSeries*>> methods;
-  methods.push_back({fusion::MakeBac(out.bac, in.calibs, in.biases), &in.imu});
+  if (n >= 2) {
+    out.bac = fusion::ChooseBestAxes(mse, in.calibs, opt.bac);
+    out.oracle = fusion::ChooseBestAxes(OracleMse(in, opt), in.calibs, opt.bac);
+    methods.push_back({fusion::MakeBac(out.bac, in.calibs, in.biases), &in.imu});
+  }
   methods.push_back({fusion::MakeAve(in.calibs, in.biases), &in.imu});
   for (int i = 0; i < n; ++i) methods.push_back({fusion::MakeSingle(in.calibs, in.biases, i), &in.imu});
-  auto oracle = fusion::MakeBac(out.oracle, in.calibs, in.biases);
-  oracle.name = "oracle";
-  methods.push_back({oracle, &in.imu});
+  if (n >= 2) {
+    auto oracle = fusion::MakeBac(out.oracle, in.calibs, in.biases);
+    oracle.name = "oracle";
+    methods.push_back({oracle, &in.imu});
+  }
   fusion::MultiImuSeries imu2;
-  if (!opt.bac2_imus.empty()) {
+  if (n >= 2 && !opt.bac2_imus.empty()) {
     const auto calibs2 = Subset(in.calibs, opt.bac2_imus);
     Eigen::MatrixXd mse2(opt.bac2_imus.size(), 3);
     for (size_t j = 0; j < opt.bac2_imus.size(); ++j) mse2.row(j) = mse.row(opt.bac2_imus[j]);

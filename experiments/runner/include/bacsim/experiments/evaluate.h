@@ -1,0 +1,80 @@
+// The paper's protocol on a recording (real, or written by a simulator in the same layout):
+// clocks aligned per recording, stage A on a calibration recording or segment, then windows of
+// aided (stage B) + open loop (stage C) over the whole recording, every method scored against the
+// ground truth where the recording has one, else against its reference, summarised and reported
+// as `bacsim run` does.
+//
+// Clocks. imu0's clock is the time base. Each further IMU's offset to it (t_imuK = t_imu0 + d_K)
+// comes from gyro-gyro speed correlation on its own stamps; its rates are then linearly
+// interpolated onto imu0's stamps (d_K removed) over the span all IMUs cover, gaps included. The
+// reference's offset (t_ref = t_imu0 + d_ref) comes from the reference's interval speeds against
+// the aligned IMUs. Ground truth is taken to be on imu0's clock. All searches are centred on 0
+// (the files of one recording carry stamps of roughly one epoch) with the options' half-width.
+#pragma once
+
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "bacsim/experiments/fuse.h"
+#include "bacsim/experiments/results.h"
+#include "bacsim/fusion/calibration.h"
+#include "bacsim/sim/recording.h"
+#include "bacsim/sim/time_sync.h"
+#include "bacsim/sim/track.h"
+
+namespace bacsim::experiments {
+
+struct SyncedRecording {
+  sim::Track track;  // imu_names, t_imu_s (imu0 clock), w_meas (all IMUs on it), R_w_m (truth or
+                     // the reference interpolated: see has_truth)
+  std::vector<fusion::OrientationReference> refs;  // valid reference samples on imu0's clock
+  double reference_period_s = 0.0;                 // [s] median spacing of the reference
+  bool has_truth = false;
+  std::vector<sim::TimeOffsetEstimate> imu_offsets;  // [K] t_imuK = t_imu0 + offset (K = 0: zero)
+  sim::TimeOffsetEstimate reference_offset;          // t_ref = t_imu0 + offset
+};
+
+// Offsets and the common series. sigma_default_rad is the reference's per-axis 1-sigma where the
+// file gives neither covariances nor sigma_rad. Throws std::invalid_argument with the likely cause:
+// no reference, a reference that never overlaps the IMUs, an offset peak at the edge of the search
+// or ambiguous, a reference that does not fit the gyros (naming a quaternion order x, y, z, w when
+// that order fits).
+SyncedRecording SyncRecording(const sim::Recording& rec, const sim::TimeOffsetOptions& sync,
+                              double sigma_default_rad);
+
+struct EvaluateOptions {
+  double aided_s = 10.0;      // [s] stage-B part of each window
+  double open_loop_s = 5.0;   // [s] scored open loop after it
+  double stride_s = 0.0;      // [s] between window starts; 0 = aided_s + open_loop_s (disjoint)
+  double ref_sigma_deg = 0.05;  // [deg] reference 1-sigma where the recording gives none
+  // Stage A: a calibration file (bacsim calibrate), else a calibration recording, else a segment
+  // [begin, end) of this recording in seconds from its start (windows overlapping it are
+  // skipped), else the whole recording (reported as optimistic).
+  std::string calib_file;
+  std::string calibration_dir;
+  double calibration_begin_s = std::numeric_limits<double>::quiet_NaN();
+  double calibration_end_s = std::numeric_limits<double>::quiet_NaN();
+  sim::TimeOffsetOptions sync;  // center 0 unless set
+  StageCOptions stage_c;
+  bool bac2_given = false;      // stage_c.bac2_imus set by the user (else {1, 2} when >= 3 IMUs)
+  uint64_t seed = 1;            // bootstrap seed of the summary
+  bool report = true;           // run the report generator
+};
+
+struct EvaluateResult {
+  SyncedRecording synced;
+  std::vector<TrackScores> windows;
+  ExperimentSummary summary;
+  std::map<std::string, std::string> metadata;
+  std::vector<std::string> warnings;  // also printed by the CLI
+  std::string report_path;
+};
+
+// Everything is computed before the first file is written to out_dir; bad input throws
+// std::invalid_argument / std::runtime_error naming what is wrong and leaves out_dir untouched.
+EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::string& out_dir,
+                                 const EvaluateOptions& options);
+
+}  // namespace bacsim::experiments
