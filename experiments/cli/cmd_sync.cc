@@ -6,9 +6,9 @@
 #include <memory>
 #include <sstream>
 
-#include "bacsim/experiments/text_io.h"
-#include "bacsim/sim/recording.h"
-#include "bacsim/sim/time_sync.h"
+#include "bacsim/data/text_io.h"
+#include "bacsim/data/recording.h"
+#include "bacsim/data/time_sync.h"
 #include "commands.h"
 
 namespace bacsim::cli {
@@ -16,7 +16,7 @@ namespace {
 struct SyncArgs {
   std::string a, b;
   bool reference = false;
-  sim::TimeOffsetOptions opt;
+  data::TimeOffsetOptions opt;
   double center_s = 0.0;
   std::string curve;
 };
@@ -51,19 +51,19 @@ void RegisterSyncCommand(CLI::App& app) {
   cmd->add_option("--curve", s->curve, "write the correlation over the searched offsets to this CSV (offset_s,correlation)");
   cmd->callback([s, center] {
     if (center->count() > 0) s->opt.center_s = s->center_s;
-    sim::SampleCounts ca, cb;
-    const sim::RateLog a = sim::ReadGyroCsv(s->a, &ca);
-    sim::TimeOffsetEstimate est;
+    data::SampleCounts ca, cb;
+    const data::RateLog a = data::ReadGyroCsv(s->a, &ca);
+    data::TimeOffsetEstimate est;
     std::string b_counts;
     if (s->reference) {
-      const sim::RecordedAttitude ref = sim::ReadAttitudeCsv(s->b);
-      b_counts = sim::Describe(ref.counts);
+      const data::RecordedAttitude ref = data::ReadAttitudeCsv(s->b);
+      b_counts = data::Describe(ref.counts);
       // Reference minus gyro: t_B = t_A + offset.
-      est = sim::EstimateReferenceOffset(ref.t_s, ref.R_w_m, std::vector<bool>(ref.t_s.size(), true), a, s->opt);
+      est = data::EstimateReferenceOffset(ref.t_s, ref.R_w_m, std::vector<bool>(ref.t_s.size(), true), a, s->opt);
     } else {
-      const sim::RateLog b = sim::ReadGyroCsv(s->b, &cb);
-      b_counts = sim::Describe(cb);
-      est = sim::EstimateGyroOffset(a, b, s->opt);
+      const data::RateLog b = data::ReadGyroCsv(s->b, &cb);
+      b_counts = data::Describe(cb);
+      est = data::EstimateGyroOffset(a, b, s->opt);
     }
     std::cout << std::setprecision(12);
     if (s->reference)
@@ -78,12 +78,12 @@ void RegisterSyncCommand(CLI::App& app) {
     std::cout << std::setprecision(12) << "\nsearch " << est.center_s << " +- " << est.max_offset_s << " s, grid "
               << std::setprecision(4) << est.grid_step_s * 1e3 << " ms, low-pass " << est.lowpass_hz << " Hz, "
               << est.intervals_used << " intervals\n";
-    std::cout << "A: " << sim::Describe(ca) << "\nB: " << b_counts << "\n";
+    std::cout << "A: " << data::Describe(ca) << "\nB: " << b_counts << "\n";
     if (!s->curve.empty()) {
       std::ostringstream os;
       os << std::setprecision(17) << "offset_s,correlation\n";
       for (size_t k = 0; k < est.lags_s.size(); ++k) os << est.lags_s[k] << "," << est.correlation[k] << "\n";
-      experiments::WriteAtomically(s->curve, os.str());
+      data::WriteAtomically(s->curve, os.str());
       std::cout << "written: " << s->curve << "\n";
     }
   });

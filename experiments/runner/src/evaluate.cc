@@ -11,7 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 #include "bacsim/fusion/calibration_io.h"
 
 extern char** environ;
@@ -35,7 +35,7 @@ std::string Num(double v) {
 }
 
 // Linear interpolation of a rate log at t (t inside its span).
-Eigen::Vector3d RateAt(const sim::RateLog& log, double t) {
+Eigen::Vector3d RateAt(const data::RateLog& log, double t) {
   const auto it = std::upper_bound(log.t_s.begin(), log.t_s.end(), t);
   size_t k = static_cast<size_t>(it - log.t_s.begin());
   k = std::clamp<size_t>(k, 1, log.t_s.size() - 1) - 1;
@@ -90,12 +90,12 @@ double DirectionMisfit(const std::vector<double>& t_ref, const std::vector<Eigen
   return norm > 0.0 ? res / norm : 0.0;
 }
 
-sim::Track SliceTrack(const sim::Track& t, double t0, double t1) {
+data::Track SliceTrack(const data::Track& t, double t0, double t1) {
   size_t a = 0, b = 0;
   while (a < t.t_imu_s.size() && t.t_imu_s[a] < t0 - 1e-12) ++a;
   b = a;
   while (b < t.t_imu_s.size() && t.t_imu_s[b] <= t1 + 1e-12) ++b;
-  sim::Track s;
+  data::Track s;
   s.imu_names = t.imu_names;
   s.t_imu_s.assign(t.t_imu_s.begin() + a, t.t_imu_s.begin() + b);
   if (!t.R_w_m.empty()) s.R_w_m.assign(t.R_w_m.begin() + a, t.R_w_m.begin() + b);
@@ -104,7 +104,7 @@ sim::Track SliceTrack(const sim::Track& t, double t0, double t1) {
   return s;
 }
 
-std::vector<fusion::ImuNoiseDensities> DensitiesOf(const sim::Recording& rec, std::vector<std::string>* warnings) {
+std::vector<fusion::ImuNoiseDensities> DensitiesOf(const data::Recording& rec, std::vector<std::string>* warnings) {
   std::vector<fusion::ImuNoiseDensities> d(rec.imus.size());
   for (size_t i = 0; i < rec.imus.size(); ++i) {
     const auto& imu = rec.imus[i];
@@ -134,9 +134,9 @@ void RunReport(const std::string& out) {
 
 }  // namespace
 
-SyncedRecording SyncRecording(const sim::Recording& rec, const sim::TimeOffsetOptions& sync_in,
+SyncedRecording SyncRecording(const data::Recording& rec, const data::TimeOffsetOptions& sync_in,
                               double sigma_default_rad) {
-  sim::TimeOffsetOptions sync = sync_in;
+  data::TimeOffsetOptions sync = sync_in;
   if (!std::isfinite(sync.center_s)) sync.center_s = 0.0;
   if (rec.reference.empty()) {
     throw std::invalid_argument(rec.dir + ": no reference orientation (none of mav0/attitude0/data.csv, "
@@ -144,20 +144,20 @@ SyncedRecording SyncRecording(const sim::Recording& rec, const sim::TimeOffsetOp
   }
   SyncedRecording out;
   const int n = static_cast<int>(rec.imus.size());
-  const sim::RateLog& base = rec.imus[0].gyro;
+  const data::RateLog& base = rec.imus[0].gyro;
   out.imu_offsets.resize(n);
   out.imu_offsets[0].peak_correlation = 1.0;
   double lo = base.t_s.front(), hi = base.t_s.back();
   for (int i = 1; i < n; ++i) {
     try {
-      out.imu_offsets[i] = sim::EstimateGyroOffset(rec.imus[i].gyro, base, sync);
+      out.imu_offsets[i] = data::EstimateGyroOffset(rec.imus[i].gyro, base, sync);
     } catch (const std::invalid_argument& e) {
       throw std::invalid_argument(rec.imus[i].file + " against " + rec.imus[0].file + ": " + e.what());
     }
     lo = std::max(lo, rec.imus[i].gyro.t_s.front() - out.imu_offsets[i].offset_s);
     hi = std::min(hi, rec.imus[i].gyro.t_s.back() - out.imu_offsets[i].offset_s);
   }
-  sim::Track& t = out.track;
+  data::Track& t = out.track;
   for (const auto& imu : rec.imus) t.imu_names.push_back(imu.name);
   for (double ts : base.t_s)
     if (ts >= lo && ts <= hi) t.t_imu_s.push_back(ts);
@@ -170,7 +170,7 @@ SyncedRecording SyncRecording(const sim::Recording& rec, const sim::TimeOffsetOp
           RateAt(rec.imus[i].gyro, t.t_imu_s[k] + out.imu_offsets[i].offset_s);
 
   // Reference: overlap, offset, order check.
-  const sim::RecordedAttitude& ref = rec.reference;
+  const data::RecordedAttitude& ref = rec.reference;
   if (ref.t_s.back() < lo - sync.max_offset_s || ref.t_s.front() > hi + sync.max_offset_s) {
     throw std::invalid_argument(ref.file + ": the reference never overlaps the IMUs: it spans [" + Num(ref.t_s.front()) +
                                 ", " + Num(ref.t_s.back()) + "] s, the IMUs [" + Num(lo) + ", " + Num(hi) +
@@ -179,7 +179,7 @@ SyncedRecording SyncRecording(const sim::Recording& rec, const sim::TimeOffsetOp
   }
   const std::vector<bool> valid(ref.t_s.size(), true);
   try {
-    out.reference_offset = sim::EstimateTimeOffset(ref.t_s, ref.R_w_m, valid, t.w_meas, sync);
+    out.reference_offset = data::EstimateTimeOffset(ref.t_s, ref.R_w_m, valid, t.w_meas, sync);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(ref.file + " against the IMUs: " + e.what());
   }
@@ -237,7 +237,7 @@ SyncedRecording SyncRecording(const sim::Recording& rec, const sim::TimeOffsetOp
   out.has_truth = !rec.ground_truth.empty();
   const std::vector<double>& tq = out.has_truth ? rec.ground_truth.t_s : t_ref;
   const std::vector<Eigen::Matrix3d>& Rq = out.has_truth ? rec.ground_truth.R_w_m : R_ref;
-  t = SliceTrack(sim::Track(t), tq.front(), tq.back());
+  t = SliceTrack(data::Track(t), tq.front(), tq.back());
   if (t.t_imu_s.size() < 3) throw std::invalid_argument(rec.dir + ": the ground truth does not overlap the IMUs");
   t.R_w_m.resize(t.t_imu_s.size());
   for (size_t k = 0; k < t.t_imu_s.size(); ++k) t.R_w_m[k] = InterpolateRotation(tq, Rq, t.t_imu_s[k]);
@@ -253,7 +253,7 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   if (!(opt.aided_s > 0.0) || !(opt.open_loop_s >= 0.05) || !(opt.stride_s >= 0.0))
     throw std::invalid_argument("evaluate: aided_s must be > 0, open_loop_s >= 0.05 s and stride_s >= 0");
   EvaluateResult res;
-  const sim::Recording rec = sim::ReadRecording(dataset_dir);
+  const data::Recording rec = data::ReadRecording(dataset_dir);
   const double sigma_default = opt.ref_sigma_deg * M_PI / 180.0;
   res.synced = SyncRecording(rec, opt.sync, sigma_default);
   const SyncedRecording& s = res.synced;
@@ -274,7 +274,7 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
     fusion::StageAOptions a_opt;
     a_opt.solve.rate_hold = opt.stage_c.hold;
     if (!opt.calibration_dir.empty()) {
-      const sim::Recording crec = sim::ReadRecording(opt.calibration_dir);
+      const data::Recording crec = data::ReadRecording(opt.calibration_dir);
       if (crec.imus.size() != rec.imus.size())
         throw std::invalid_argument("evaluate: the calibration recording " + opt.calibration_dir + " has " +
                                     std::to_string(crec.imus.size()) + " IMUs, the recording " + std::to_string(n));
@@ -295,7 +295,7 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
         res.warnings.push_back("stage A calibrated on the evaluated recording itself (optimistic): give --calib, "
                                "--calibration or --calibration-segment");
       }
-      const sim::Track seg = SliceTrack(s.track, seg0, seg1);
+      const data::Track seg = SliceTrack(s.track, seg0, seg1);
       series = seg.w_meas;
       for (const auto& r : s.refs)
         if (r.t_s >= seg0 && r.t_s <= seg1) refs.push_back(r);
@@ -329,7 +329,7 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   int index = 0;
   for (double w0 = t0; w0 + length <= t0 + span + 1e-9; w0 += stride) {
     if (std::isfinite(seg0) && w0 < seg1 && w0 + length > seg0) continue;  // overlaps stage A's data
-    const sim::Track win = SliceTrack(s.track, w0, w0 + length);
+    const data::Track win = SliceTrack(s.track, w0, w0 + length);
     std::vector<fusion::OrientationReference> refs, frames;
     for (const auto& r : s.refs)
       if (r.t_s >= w0 && r.t_s <= w0 + opt.aided_s) refs.push_back(r);
@@ -381,12 +381,12 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
         i == 0 ? std::string("0 (time base)")
                : Ms(e.offset_s) + " (t_" + rec.imus[i].name + " = t_imu0 + offset; peak " + Num(e.peak_correlation) +
                      ", second peak ratio " + Num(e.second_peak_ratio) + ")";
-    md["samples_" + rec.imus[i].name] = sim::Describe(rec.imus[i].counts);
+    md["samples_" + rec.imus[i].name] = data::Describe(rec.imus[i].counts);
   }
   md["time_offset_reference"] = Ms(s.reference_offset.offset_s) + " (t_ref = t_imu0 + offset; peak " +
                                 Num(s.reference_offset.peak_correlation) + ", second peak ratio " +
                                 Num(s.reference_offset.second_peak_ratio) + ")";
-  md["samples_reference"] = sim::Describe(rec.reference.counts);
+  md["samples_reference"] = data::Describe(rec.reference.counts);
   for (size_t k = 0; k < res.warnings.size(); ++k) md["warning_" + std::to_string(k + 1)] = res.warnings[k];
 
   // Everything computed: write.

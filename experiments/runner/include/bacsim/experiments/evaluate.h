@@ -20,20 +20,20 @@
 #include "bacsim/experiments/fuse.h"
 #include "bacsim/experiments/results.h"
 #include "bacsim/fusion/calibration.h"
-#include "bacsim/sim/recording.h"
-#include "bacsim/sim/time_sync.h"
-#include "bacsim/sim/track.h"
+#include "bacsim/data/recording.h"
+#include "bacsim/data/time_sync.h"
+#include "bacsim/data/track.h"
 
 namespace bacsim::experiments {
 
 struct SyncedRecording {
-  sim::Track track;  // imu_names, t_imu_s (imu0 clock), w_meas (all IMUs on it), R_w_m (truth or
+  data::Track track;  // imu_names, t_imu_s (imu0 clock), w_meas (all IMUs on it), R_w_m (truth or
                      // the reference interpolated: see has_truth)
   std::vector<fusion::OrientationReference> refs;  // valid reference samples on imu0's clock
   double reference_period_s = 0.0;                 // [s] median spacing of the reference
   bool has_truth = false;
-  std::vector<sim::TimeOffsetEstimate> imu_offsets;  // [K] t_imuK = t_imu0 + offset (K = 0: zero)
-  sim::TimeOffsetEstimate reference_offset;          // t_ref = t_imu0 + offset
+  std::vector<data::TimeOffsetEstimate> imu_offsets;  // [K] t_imuK = t_imu0 + offset (K = 0: zero)
+  data::TimeOffsetEstimate reference_offset;          // t_ref = t_imu0 + offset
 };
 
 // Offsets and the common series. sigma_default_rad is the reference's per-axis 1-sigma where the
@@ -41,7 +41,7 @@ struct SyncedRecording {
 // no reference, a reference that never overlaps the IMUs, an offset peak at the edge of the search
 // or ambiguous, a reference that does not fit the gyros (naming a quaternion order x, y, z, w when
 // that order fits).
-SyncedRecording SyncRecording(const sim::Recording& rec, const sim::TimeOffsetOptions& sync,
+SyncedRecording SyncRecording(const data::Recording& rec, const data::TimeOffsetOptions& sync,
                               double sigma_default_rad);
 
 struct EvaluateOptions {
@@ -56,7 +56,7 @@ struct EvaluateOptions {
   std::string calibration_dir;
   double calibration_begin_s = std::numeric_limits<double>::quiet_NaN();
   double calibration_end_s = std::numeric_limits<double>::quiet_NaN();
-  sim::TimeOffsetOptions sync;  // center 0 unless set
+  data::TimeOffsetOptions sync;  // center 0 unless set
   StageCOptions stage_c;
   bool bac2_given = false;      // stage_c.bac2_imus set by the user (else {1, 2} when >= 3 IMUs)
   uint64_t seed = 1;            // bootstrap seed of the summary

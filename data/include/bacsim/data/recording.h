@@ -33,9 +33,9 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/sim/time_sync.h"
+#include "bacsim/data/time_sync.h"
 
-namespace bacsim::sim {
+namespace bacsim::data {
 
 struct SampleCounts {
   int rows = 0;           // data rows in the file
@@ -100,4 +100,4 @@ void CheckRateUnits(const RateLog& log, const std::string& file);
 // (max 0.05 s)".
 std::string Describe(const SampleCounts& c);
 
-}  // namespace bacsim::sim
+}  // namespace bacsim::data

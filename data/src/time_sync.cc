@@ -1,4 +1,4 @@
-#include "bacsim/sim/time_sync.h"
+#include "bacsim/data/time_sync.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 
 #include "bacsim/fusion/so3.h"
 
-namespace bacsim::sim {
+namespace bacsim::data {
 
 namespace {
 
@@ -344,4 +344,4 @@ TimeOffsetEstimate EstimateTimeOffset(const std::vector<double>& t_cam_s,
   return ReferenceAgainst(t_cam_s, R_w_m_cam, valid, MakeSpeedIntegral(logs, opt), opt, who);
 }
 
-}  // namespace bacsim::sim
+}  // namespace bacsim::data

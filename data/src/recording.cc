@@ -1,4 +1,4 @@
-#include "bacsim/sim/recording.h"
+#include "bacsim/data/recording.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -9,11 +9,12 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
-namespace bacsim::sim {
+#include "bacsim/data/text_io.h"
+
+namespace bacsim::data {
 
 namespace fs = std::filesystem;
 
@@ -68,8 +69,7 @@ struct Table {
 };
 
 Table ReadTable(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot be read (" + std::string(std::strerror(errno)) + ")");
+  std::istringstream in(ReadTextFile(path));
   Table t;
   t.file = path;
   std::string s;
@@ -236,11 +236,7 @@ double YamlNumber(const YAML::Node& n, const std::string& key, const std::string
 }
 
 YAML::Node LoadYaml(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot be read");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string text = ss.str();
+  std::string text = ReadTextFile(path);
   if (text.rfind("%YAML:", 0) == 0) text = text.substr(text.find('\n') == std::string::npos ? text.size() : text.find('\n'));
   try {
     return YAML::Load(text);
@@ -427,4 +423,4 @@ Recording ReadRecording(const std::string& dir) {
   return rec;
 }
 
-}  // namespace bacsim::sim
+}  // namespace bacsim::data

@@ -35,7 +35,7 @@
 
 #include "bacsim/fusion/integration.h"
 
-namespace bacsim::sim {
+namespace bacsim::data {
 
 struct TimeOffsetOptions {
   double max_offset_s = 1.0;  // [s] search range center_s +- max_offset_s
@@ -93,4 +93,4 @@ TimeOffsetEstimate EstimateTimeOffset(const std::vector<double>& t_cam_s,
 // at or above 0.45 of the grid rate: resampled only.
 RateLog LowPassRates(const RateLog& log, double cutoff_hz);
 
-}  // namespace bacsim::sim
+}  // namespace bacsim::data
