@@ -10,10 +10,10 @@
 #include <string>
 
 #include "bacsim/experiments/evaluate.h"
-#include "bacsim/sim/recording.h"
+#include "bacsim/data/recording.h"
 
 namespace be = bacsim::experiments;
-namespace bs = bacsim::sim;
+namespace bs = bacsim::data;
 namespace fs = std::filesystem;
 
 namespace {
