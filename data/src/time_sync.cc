@@ -1,5 +1,6 @@
 #include "bacsim/data/time_sync.h"
 
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -239,9 +240,53 @@ double AutoCenter(const TimeOffsetOptions& opt, double a_front, double a_back, d
   return overlap ? 0.0 : a_front - b_front;
 }
 
+// Rotation of a gyro log over [a, b] on its clock: product of Exp(w dt), rates linear between
+// samples, each step integrated with the rate at its midpoint. a, b inside the log.
+Eigen::Matrix3d GyroRotation(const RateLog& g, double a, double b) {
+  size_t k = static_cast<size_t>(std::upper_bound(g.t_s.begin(), g.t_s.end(), a) - g.t_s.begin());
+  k = std::clamp<size_t>(k, 1, g.t_s.size() - 1) - 1;
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  double t = a;
+  while (t < b && k + 1 < g.t_s.size()) {
+    const double next = std::min(b, g.t_s[k + 1]);
+    if (next > t) {
+      const double tm = 0.5 * (t + next);
+      const double u = std::clamp((tm - g.t_s[k]) / (g.t_s[k + 1] - g.t_s[k]), 0.0, 1.0);
+      R = R * fusion::Exp(((1.0 - u) * g.w[k] + u * g.w[k + 1]) * (next - t));
+    }
+    t = next;
+    ++k;
+  }
+  return R;
+}
+
+// Kabsch misfit of the reference's body-frame rotation vectors against each gyro's over the
+// same intervals shifted by d (one constant rotation per gyro): sum |v_ref - R v_gyro|^2 over
+// the gyros and intervals / (gyros sum |v_ref|^2).
+double AxisMisfit(const Intervals& A, const std::vector<Eigen::Vector3d>& v_ref, const std::vector<RateLog>& logs,
+                  double d) {
+  double res = 0.0, norm = 0.0;
+  for (const RateLog& g : logs) {
+    std::vector<Eigen::Vector3d> vg(v_ref.size());
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    for (size_t j = 0; j < v_ref.size(); ++j) {
+      vg[j] = fusion::Log(GyroRotation(g, A.a_s[j] - d, A.b_s[j] - d));
+      H += v_ref[j] * vg[j].transpose();
+      norm += v_ref[j].squaredNorm();
+    }
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+    D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
+    const Eigen::Matrix3d R = svd.matrixU() * D * svd.matrixV().transpose();
+    for (size_t j = 0; j < v_ref.size(); ++j) res += (v_ref[j] - R * vg[j]).squaredNorm();
+  }
+  return norm > 0.0 ? res / norm : 0.0;
+}
+
 TimeOffsetEstimate ReferenceAgainst(const std::vector<double>& t_ref_s, const std::vector<Eigen::Matrix3d>& R,
                                     const std::vector<bool>& valid, const SpeedIntegral& S,
-                                    const TimeOffsetOptions& opt, const std::string& who) {
+                                    const TimeOffsetOptions& opt, const std::string& who,
+                                    const std::vector<RateLog>& logs) {
   if (t_ref_s.size() != R.size() || t_ref_s.size() != valid.size()) {
     throw std::invalid_argument(who + ": reference times (" + std::to_string(t_ref_s.size()) + "), orientations (" +
                                 std::to_string(R.size()) + ") and valid flags (" + std::to_string(valid.size()) +
@@ -262,7 +307,39 @@ TimeOffsetEstimate ReferenceAgainst(const std::vector<double>& t_ref_s, const st
     A.b_s.push_back(b);
     A.speed.push_back(fusion::AngleBetween(R[j], R[j + 1]) / (b - a));
   }
-  return Search(A, S, center, step, L, opt, who);
+  TimeOffsetEstimate est = Search(A, S, center, step, L, opt, who);
+  // Refinement on the rotation axes as well as the speed: minimise the Kabsch misfit of the
+  // reference's relative rotations against each gyro's integrated rotation over the lag, by a
+  // golden-section search within one grid step of the speed estimate (kept when the axes do not
+  // fit, misfit > 0.25: then the reference's frame or order is wrong, which the caller reports).
+  std::vector<Eigen::Vector3d> v_ref;
+  for (size_t j = 0, q = 0; j + 1 < t_ref_s.size() && q < A.a_s.size(); ++j)
+    if (valid[j] && valid[j + 1] && t_ref_s[j] == A.a_s[q]) {
+      v_ref.push_back(fusion::Log(R[j].transpose() * R[j + 1]));
+      ++q;
+    }
+  if (v_ref.size() != A.a_s.size() || logs.empty() || AxisMisfit(A, v_ref, logs, est.offset_s) > 0.25) return est;
+  double x0 = est.offset_s - step, x1 = est.offset_s + step;
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  double xa = x1 - g * (x1 - x0), xb = x0 + g * (x1 - x0);
+  double fa = AxisMisfit(A, v_ref, logs, xa), fb = AxisMisfit(A, v_ref, logs, xb);
+  for (int it = 0; it < 40 && x1 - x0 > 1e-7; ++it) {
+    if (fa <= fb) {
+      x1 = xb;
+      xb = xa;
+      fb = fa;
+      xa = x1 - g * (x1 - x0);
+      fa = AxisMisfit(A, v_ref, logs, xa);
+    } else {
+      x0 = xa;
+      xa = xb;
+      fa = fb;
+      xb = x0 + g * (x1 - x0);
+      fb = AxisMisfit(A, v_ref, logs, xb);
+    }
+  }
+  est.offset_s = 0.5 * (x0 + x1);
+  return est;
 }
 
 }  // namespace
@@ -324,7 +401,7 @@ TimeOffsetEstimate EstimateReferenceOffset(const std::vector<double>& t_ref_s,
   const std::string who = "time offset (reference vs gyro)";
   CheckOptions(opt, who);
   CheckLog(gyro, who + ", gyro");
-  return ReferenceAgainst(t_ref_s, R_w_m_ref, valid, MakeSpeedIntegral({gyro}, opt), opt, who);
+  return ReferenceAgainst(t_ref_s, R_w_m_ref, valid, MakeSpeedIntegral({gyro}, opt), opt, who, {gyro});
 }
 
 TimeOffsetEstimate EstimateTimeOffset(const std::vector<double>& t_cam_s,
@@ -341,7 +418,7 @@ TimeOffsetEstimate EstimateTimeOffset(const std::vector<double>& t_cam_s,
     logs[i].t_s = gyro.t_s;
     for (int k = 0; k < gyro.NumSamples(); ++k) logs[i].w.push_back(gyro.Rate(i, k));
   }
-  return ReferenceAgainst(t_cam_s, R_w_m_cam, valid, MakeSpeedIntegral(logs, opt), opt, who);
+  return ReferenceAgainst(t_cam_s, R_w_m_cam, valid, MakeSpeedIntegral(logs, opt), opt, who, logs);
 }
 
 }  // namespace bacsim::data

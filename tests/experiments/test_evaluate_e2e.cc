@@ -3,10 +3,10 @@
 // rows, 7-column IMU files, no simulator truth. IMU errors of the `paper` scenario. The offsets
 // must come back within 0.5 ms. The scores (mean error over the tracks per method and horizon, as
 // the summary reports them) are compared with the clean path: the same tracks scored in memory on
-// the true clocks. Measured: within 19 % (asserted: 25 %), not the 5 % aimed at. The likely cause
-// is the residual offset of the 10 Hz reference (0.1-0.25 ms): each reference is then off by
-// |w| times it (0.2-0.5 mrad at 2 rad/s), which moves stage B's biases, while the open-loop errors
-// here are only 1-2 mrad. Single tracks differ more.
+// the true clocks. Measured: within 19 % (asserted: 25 %), not the 5 % aimed at, and not yet
+// explained: the residual offsets (printed per track: up to 0.25 ms between IMUs, 0.12 ms for the
+// reference) put a sample |w| times that off (0.2-0.5 mrad at 2 rad/s) while the open-loop errors
+// here are 1-2 mrad; the interpolation onto imu0's stamps is the other candidate.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -150,6 +150,10 @@ TEST(EvaluateEndToEnd, ForeignFormatRecordingsRecoverOffsetsAndScores) {
     }
     EXPECT_NEAR(r.synced.reference_offset.offset_s, kRefOffsetS, 5e-4) << "track " << tr;
     worst_offset_ms = std::max(worst_offset_ms, 1e3 * std::abs(r.synced.reference_offset.offset_s - kRefOffsetS));
+    std::printf("track %u: offset errors imu1 %+.4f ms, imu2 %+.4f ms, reference %+.4f ms\n", tr,
+                1e3 * (r.synced.imu_offsets[1].offset_s - kImuOffsetsS[1]),
+                1e3 * (r.synced.imu_offsets[2].offset_s - kImuOffsetsS[2]),
+                1e3 * (r.synced.reference_offset.offset_s - kRefOffsetS));
     EXPECT_TRUE(r.synced.has_truth);
     ASSERT_EQ(r.windows.size(), 1u);
     ASSERT_FALSE(r.windows[0].excluded) << r.windows[0].exclusion_reason;
