@@ -11,6 +11,7 @@ bacsim_add_library(runner
     src/truth_cache.cc
     src/runner.cc
     src/sweep.cc
+    src/evaluate.cc
   PUBLIC_DEPS bacsim::fusion bacsim::data bacsim::results bacsim::scenario bacsim::sim Eigen3::Eigen
   PRIVATE_DEPS yaml-cpp)
 target_include_directories(bacsim_runner PUBLIC

@@ -14,3 +14,5 @@ add_test(NAME export_formats_independent_reader
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_export_formats.py $<TARGET_FILE:bacsim>
           ${PROJECT_SOURCE_DIR}/experiments/scenarios ${CMAKE_CURRENT_BINARY_DIR}/export_formats)
 set_tests_properties(export_formats_independent_reader PROPERTIES LABELS "e2e" TIMEOUT 600)
+bacsim_add_test(test_evaluate_e2e test_evaluate_e2e.cc LIBS bacsim::runner LABELS e2e)
+bacsim_add_test(test_evaluate test_evaluate.cc LIBS bacsim::runner)
