@@ -7,6 +7,7 @@
 
 #include "bacsim/experiments/evaluate.h"
 #include "commands.h"
+#include "programs.h"
 
 namespace bacsim::cli {
 namespace {
@@ -55,7 +56,6 @@ void RegisterEvaluateCommand(CLI::App& app) {
   cmd->add_flag("--no-report", a->no_report, "skip the figures and report.html");
   cmd->callback([a, center, bac2] {
     if (center->count() > 0) a->opt.sync.center_s = a->center_s;
-    a->opt.report = !a->no_report;
     if (!a->segment.empty()) {
       const size_t c = a->segment.find(':');
       try {
@@ -100,8 +100,9 @@ void RegisterEvaluateCommand(CLI::App& app) {
       }
       std::cout << "\n";
     }
+    if (!a->no_report) DrawReport("make_report.py", a->out);
     std::cout << "written: " << a->out << "/tracks.csv, axis_choice.csv, summary.json"
-              << (r.report_path.empty() ? "" : ", report.html") << "\n";
+              << (a->no_report ? "" : ", report.html") << "\n";
   });
 }
 

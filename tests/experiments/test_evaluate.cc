@@ -96,7 +96,6 @@ be::EvaluateOptions Options() {
   be::EvaluateOptions o;
   o.aided_s = 6.0;
   o.open_loop_s = 2.0;
-  o.report = false;
   o.ref_sigma_deg = 0.01;
   return o;
 }

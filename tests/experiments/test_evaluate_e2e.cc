@@ -132,7 +132,6 @@ TEST(EvaluateEndToEnd, ForeignFormatRecordingsRecoverOffsetsAndScores) {
 
   be::EvaluateOptions opt;
   opt.calib_file = calib_path;
-  opt.report = false;
   opt.ref_sigma_deg = 0.02;
   double worst_offset_ms = 0.0, worst_track_rel = 0.0;
   constexpr int kTracks = 4;
@@ -163,7 +162,7 @@ TEST(EvaluateEndToEnd, ForeignFormatRecordingsRecoverOffsetsAndScores) {
     std::vector<bf::OrientationReference> aided;
     for (const auto& ref : refs)
       if (ref.t_s <= t0 + 10.0) aided.push_back(ref);
-    be::StageCOptions c_opt;
+    bacsim::fusion::StageCOptions c_opt;
     const be::ScoredTrack clean = be::ScoreTrack(t, aided, calib.calibs, dens_b, c_opt, t0 + 10.0, 5.0, 0);
     for (const auto& [method, ang] : clean.scores.angle_rad) {
       ASSERT_TRUE(r.windows[0].angle_rad.count(method)) << method;

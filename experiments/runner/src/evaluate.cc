@@ -118,20 +118,6 @@ std::vector<fusion::ImuNoiseDensities> DensitiesOf(const data::Recording& rec, s
   return d;
 }
 
-void RunReport(const std::string& out) {
-  std::vector<std::string> args = {BACSIM_PYTHON3, BACSIM_REPORT_SCRIPT, out};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0)
-    throw std::runtime_error(std::string("report generator: cannot start ") + BACSIM_PYTHON3);
-  int status = 0;
-  if (waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
-    throw std::runtime_error(std::string("report generator failed: ") + BACSIM_PYTHON3 + " " + BACSIM_REPORT_SCRIPT +
-                             " " + out);
-}
-
 }  // namespace
 
 SyncedRecording SyncRecording(const data::Recording& rec, const data::TimeOffsetOptions& sync_in,
@@ -240,7 +226,7 @@ SyncedRecording SyncRecording(const data::Recording& rec, const data::TimeOffset
   t = SliceTrack(data::Track(t), tq.front(), tq.back());
   if (t.t_imu_s.size() < 3) throw std::invalid_argument(rec.dir + ": the ground truth does not overlap the IMUs");
   t.R_w_m.resize(t.t_imu_s.size());
-  for (size_t k = 0; k < t.t_imu_s.size(); ++k) t.R_w_m[k] = InterpolateRotation(tq, Rq, t.t_imu_s[k]);
+  for (size_t k = 0; k < t.t_imu_s.size(); ++k) t.R_w_m[k] = fusion::InterpolateRotation(tq, Rq, t.t_imu_s[k]);
   std::vector<fusion::OrientationReference> inside;
   for (const auto& r : out.refs)
     if (r.t_s >= t.t_imu_s.front() && r.t_s <= t.t_imu_s.back()) inside.push_back(r);
@@ -312,7 +298,7 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   if (dens_b.size() != static_cast<size_t>(n)) dens_b = densities;
 
   // Windows.
-  StageCOptions c_opt = opt.stage_c;
+  fusion::StageCOptions c_opt = opt.stage_c;
   if (!opt.bac2_given) c_opt.bac2_imus = n >= 3 ? std::vector<int>{1, 2} : std::vector<int>{};
   const double length = opt.aided_s + opt.open_loop_s;
   const double stride = opt.stride_s > 0.0 ? opt.stride_s : length;
@@ -393,10 +379,6 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   fs::create_directories(out_dir);
   WriteResultFolder(out_dir, res.windows);
   WriteSummaryJson((fs::path(out_dir) / "summary.json").string(), res.summary, md);
-  if (opt.report) {
-    RunReport(out_dir);
-    res.report_path = (fs::path(out_dir) / "report.html").string();
-  }
   return res;
 }
 

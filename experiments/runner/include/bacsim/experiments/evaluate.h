@@ -57,10 +57,9 @@ struct EvaluateOptions {
   double calibration_begin_s = std::numeric_limits<double>::quiet_NaN();
   double calibration_end_s = std::numeric_limits<double>::quiet_NaN();
   data::TimeOffsetOptions sync;  // center 0 unless set
-  StageCOptions stage_c;
+  fusion::StageCOptions stage_c;
   bool bac2_given = false;      // stage_c.bac2_imus set by the user (else {1, 2} when >= 3 IMUs)
   uint64_t seed = 1;            // bootstrap seed of the summary
-  bool report = true;           // run the report generator
 };
 
 struct EvaluateResult {
@@ -69,7 +68,6 @@ struct EvaluateResult {
   ExperimentSummary summary;
   std::map<std::string, std::string> metadata;
   std::vector<std::string> warnings;  // also printed by the CLI
-  std::string report_path;
 };
 
 // Everything is computed before the first file is written to out_dir; bad input throws
