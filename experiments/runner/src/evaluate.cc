@@ -1,7 +1,5 @@
 #include "bacsim/experiments/evaluate.h"
 
-#include <spawn.h>
-#include <sys/wait.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -14,7 +12,6 @@
 #include "bacsim/data/text_io.h"
 #include "bacsim/fusion/calibration_io.h"
 
-extern char** environ;
 
 namespace bacsim::experiments {
 
