@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <algorithm>
@@ -48,9 +49,22 @@ struct PreparedRefs {
 };
 
 PreparedRefs PrepareReferences(const MultiImuSeries& imu,
-                               const std::vector<OrientationReference>& refs, int min_refs,
+                               const std::vector<OrientationReference>& refs, const SolveOptions& solve,
                                const std::string& who) {
+  const int min_refs = solve.min_references;
   ValidateSeries(imu, who);
+  if (!(solve.max_abs_rate_rad_s > 0.0))
+    throw std::invalid_argument(who + ": max_abs_rate_rad_s must be > 0");
+  for (Eigen::Index k = 0; k < imu.w.cols(); ++k)
+    for (Eigen::Index r = 0; r < imu.w.rows(); ++r)
+      if (std::abs(imu.w(r, k)) > solve.max_abs_rate_rad_s) {
+        std::ostringstream os;
+        os << who << ": rate of IMU " << r / 3 << " axis " << "xyz"[r % 3] << " at sample " << k
+           << " (t = " << Fmt(imu.t_s[k]) << " s) is " << Fmt(imu.w(r, k)) << " rad/s, beyond "
+           << Fmt(solve.max_abs_rate_rad_s) << " rad/s: no gyroscope measures that (a corrupt sample, "
+           << "or not in rad/s?)";
+        throw std::invalid_argument(os.str());
+      }
   if (imu.NumSamples() < 2)
     throw std::invalid_argument(who + ": need at least 2 IMU samples, got " +
                                 std::to_string(imu.NumSamples()));
@@ -332,6 +346,14 @@ ImuOutcome SolveImu(const ImuJob& job) {
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
+  const std::string failed = std::string(job.estimate_calib ? "stage A" : "stage B") +
+                             " failed: imu" + std::to_string(job.index) + ": ";
+  // A solve that failed, or whose cost is not finite, gives no estimate at all.
+  if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE)
+    throw std::runtime_error(failed + "the solver failed: " + summary.message);
+  if (!std::isfinite(summary.initial_cost) || !std::isfinite(summary.final_cost))
+    throw std::runtime_error(failed + "the cost is not finite (initial " + Fmt(summary.initial_cost) +
+                             ", final " + Fmt(summary.final_cost) + ")");
   out.initial_cost = summary.initial_cost;
   out.final_cost = summary.final_cost;
   out.iterations = static_cast<int>(summary.iterations.size()) - 1;
@@ -352,6 +374,10 @@ ImuOutcome SolveImu(const ImuJob& job) {
   for (size_t j = 0; j < refs.size(); ++j)
     out.R_ref_nodes.push_back(internal::QuatToRot(q[L.node_of_ref[j]].data()));
   for (auto& bb : b) out.bias.emplace_back(bb[0], bb[1], bb[2]);
+  if (!out.calib.C.allFinite() || !out.calib.R_m_i.allFinite())
+    throw std::runtime_error(failed + "C or R_m_i is not finite");
+  for (const Vec3& bb : out.bias)
+    if (!bb.allFinite()) throw std::runtime_error(failed + "a bias is not finite");
 
   if (job.estimate_calib) {
     // Marginal covariance of (C, R_m_i): Schur complement of the states in J^T J, in the tangent
@@ -362,7 +388,14 @@ ImuOutcome SolveImu(const ImuJob& job) {
     for (auto& qq : q) eo.parameter_blocks.push_back(qq.data());
     for (auto& bb : b) eo.parameter_blocks.push_back(bb.data());
     ceres::CRSMatrix crs;
-    problem.Evaluate(eo, nullptr, nullptr, nullptr, &crs);
+    if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &crs))
+      throw std::runtime_error(failed + "the Jacobian cannot be evaluated at the solution");
+    if (crs.num_cols != kNumCalibParams + 3 * num_nodes + 3 * num_bias ||
+        crs.rows.size() != static_cast<size_t>(crs.num_rows) + 1 ||
+        crs.values.size() != crs.cols.size())
+      throw std::runtime_error(failed + "the Jacobian has an unexpected shape");
+    for (double v : crs.values)
+      if (!std::isfinite(v)) throw std::runtime_error(failed + "the Jacobian is not finite at the solution");
     const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor>> J_row(
         crs.num_rows, crs.num_cols, static_cast<Eigen::Index>(crs.values.size()), crs.rows.data(),
         crs.cols.data(), crs.values.data());
@@ -402,6 +435,8 @@ ImuOutcome SolveImu(const ImuJob& job) {
       else
         out.warnings.push_back("ceres::Covariance failed (rank deficient); using the Schur complement");
     }
+    if (!out.cov.allFinite())
+      throw std::runtime_error(failed + "the covariance of C and R_m_i is not finite (the state block is singular)");
     for (int k = 0; k < kNumCalibParams; ++k) {
       const double sigma = std::sqrt(std::max(out.cov(k, k), 0.0));
       if (!(sigma <= job.unobservable_sigma)) {
@@ -411,6 +446,15 @@ ImuOutcome SolveImu(const ImuJob& job) {
                                " > " + Fmt(job.unobservable_sigma) +
                                ": the value returned is not an estimate");
       }
+    }
+  }
+  // A parameter the motion does not fix is reported unobservable, whatever its value; the others
+  // must give a plausible C.
+  if (job.estimate_calib && out.unobservable.empty()) {
+    try {
+      CheckPlausibleC(out.calib.C, "estimated");
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(failed + e.what());
     }
   }
   out.time_s = Seconds(start);
@@ -492,6 +536,77 @@ const char* CalibParamName(int index) {
   return kNames[index];
 }
 
+void CheckPlausibleC(const Mat3& C, const std::string& who) {
+  if (!C.allFinite()) throw std::invalid_argument(who + " C has a non-finite element");
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) {
+      const double d = C(r, c) - (r == c ? 1.0 : 0.0);
+      if (!(std::abs(d) <= kMaxCDeviation)) {
+        std::ostringstream os;
+        os << who << " C(" << r << "," << c << ") = " << Fmt(C(r, c)) << " is not within "
+           << Fmt(kMaxCDeviation) << " of the identity: no gyroscope's scale or cross-axis error "
+           << "is that large";
+        throw std::invalid_argument(os.str());
+      }
+    }
+  const Eigen::JacobiSVD<Mat3> svd(C);
+  const Vec3 sv = svd.singularValues();
+  const double cond = sv(2) > 0.0 ? sv(0) / sv(2) : std::numeric_limits<double>::infinity();
+  if (!(cond <= kMaxCCondition)) {
+    std::ostringstream os;
+    os << who << " C is near singular: condition number " << Fmt(cond) << " > " << Fmt(kMaxCCondition)
+       << " (det " << Fmt(C.determinant()) << ")";
+    throw std::invalid_argument(os.str());
+  }
+}
+
+std::vector<std::string> StageAProblems(const StageAResult& result,
+                                        const std::vector<GyroCalibration>& truth, double n_sigma) {
+  std::vector<std::string> out;
+  if (!truth.empty() && truth.size() != result.imus.size())
+    throw std::invalid_argument("StageAProblems: " + std::to_string(truth.size()) + " true calibrations for " +
+                                std::to_string(result.imus.size()) + " IMUs");
+  for (size_t i = 0; i < result.imus.size(); ++i) {
+    const StageAImu& m = result.imus[i];
+    const std::string who = "imu" + std::to_string(i) + ": ";
+    if (!m.converged)
+      out.push_back(who + "the solve did not converge (" + std::to_string(m.iterations) + " iterations)");
+    if (!m.unobservable.empty()) {
+      std::string list;
+      for (const auto& u : m.unobservable) list += (list.empty() ? "" : ", ") + u;
+      out.push_back(who + list + " not observable from the calibration motion");
+    }
+    if (truth.empty()) continue;
+    // R_m_i: the right-perturbation error per IMU axis against its 1-sigma.
+    const Vec3 e = Log(truth[i].R_m_i.transpose() * m.calib.R_m_i);
+    for (int a = 0; a < 3; ++a) {
+      const double allowed = n_sigma * m.sigma_R_m_i_rad(a) + kTruthFloorRad;
+      if (!(std::abs(e(a)) <= allowed)) {
+        std::ostringstream os;
+        os << who << "R_m_i is " << Fmt(AngleBetween(truth[i].R_m_i, m.calib.R_m_i) * 180.0 / M_PI)
+           << " deg from the truth (axis " << "xyz"[a] << ": " << Fmt(e(a) * 180.0 / M_PI) << " deg, more than "
+           << Fmt(n_sigma) << " sigma + " << Fmt(kTruthFloorRad * 180.0 / M_PI) << " deg = "
+           << Fmt(allowed * 180.0 / M_PI) << " deg)";
+        out.push_back(os.str());
+        break;
+      }
+    }
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c <= r; ++c) {
+        const double d = m.calib.C(r, c) - truth[i].C(r, c);
+        const double allowed = n_sigma * m.sigma_C(r, c) + kTruthFloorC;
+        if (!(std::abs(d) <= allowed)) {
+          std::ostringstream os;
+          os << who << "C(" << r << "," << c << ") = " << Fmt(m.calib.C(r, c)) << " is " << Fmt(d)
+             << " from the truth " << Fmt(truth[i].C(r, c)) << ", more than " << Fmt(n_sigma) << " sigma + "
+             << Fmt(kTruthFloorC) << " = " << Fmt(allowed);
+          out.push_back(os.str());
+        }
+      }
+  }
+  return out;
+}
+
 std::vector<Vec3> StageAResult::FinalBiases() const {
   std::vector<Vec3> out;
   for (const auto& m : imus) out.push_back(m.bias.b.empty() ? Vec3::Zero() : m.bias.b.back());
@@ -515,7 +630,7 @@ StageAResult CalibrateStageA(const MultiImuSeries& imu, const std::vector<Orient
                              const StageAOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const std::string who = "CalibrateStageA";
-  PreparedRefs prepared = PrepareReferences(imu, refs, options.solve.min_references, who);
+  PreparedRefs prepared = PrepareReferences(imu, refs, options.solve, who);
   const int N = imu.NumImus();
   const auto dens = ExpandNoise(noise, N, who);
   if (!(options.unobservable_sigma > 0.0))
@@ -566,7 +681,7 @@ StageBResult TrackStageB(const MultiImuSeries& imu, const std::vector<Orientatio
                          const StageBOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const std::string who = "TrackStageB";
-  PreparedRefs prepared = PrepareReferences(imu, refs, options.solve.min_references, who);
+  PreparedRefs prepared = PrepareReferences(imu, refs, options.solve, who);
   const int N = imu.NumImus();
   const auto dens = ExpandNoise(noise, N, who);
   if (static_cast<int>(calibs.size()) != N)

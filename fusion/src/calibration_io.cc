@@ -178,6 +178,7 @@ StageAResult CalibrationFromYaml(const std::string& text, const std::string& sou
     m.calib.C = rd.Matrix(rd.Get(node, "C", w), 3, 3, w + "C");
     m.calib.R_m_i = rd.Matrix(rd.Get(node, "R_m_i", w), 3, 3, w + "R_m_i");
     ValidateCalibration(m.calib, source + ": " + key);
+    CheckPlausibleC(m.calib.C, source + ": " + key + ":");
     m.sigma_C = rd.Matrix(rd.Get(node, "C_sigma", w), 3, 3, w + "C_sigma");
     m.sigma_R_m_i_rad = rd.Vector3(rd.Get(node, "R_m_i_sigma_rad", w), w + "R_m_i_sigma_rad");
     m.cov = rd.Matrix(rd.Get(node, "covariance", w), 9, 9, w + "covariance");

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <random>
 
@@ -22,6 +23,15 @@ namespace {
 using namespace synthetic;  // NOLINT: test-local shorthand
 
 double MaxAbs(const Mat3& M) { return M.cwiseAbs().maxCoeff(); }
+
+std::string MessageOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "(no exception)";
+}
 
 // ---------------------------------------------------------------------------------------------
 // Cost functions against numerical derivatives (ceres::GradientChecker).
@@ -334,7 +344,10 @@ TEST(StageA, BadInputIsRejectedClearly) {
   EXPECT_THROW(CalibrateStageA(d.series, unsorted, {sc.noise}), std::invalid_argument);
   // Partial overlap: a warning, not an error.
   auto partial = d.refs;
-  for (auto& r : partial) r.t_s += 1.0;
+  for (int k = 1; k <= 10; ++k) {
+    partial.push_back(d.refs.back());
+    partial.back().t_s += k / 30.0;
+  }
   const auto res_partial = CalibrateStageA(d.series, partial, {sc.noise});
   ASSERT_FALSE(res_partial.warnings.empty());
   EXPECT_NE(res_partial.warnings[0].find("outside the IMU data"), std::string::npos);
@@ -345,6 +358,106 @@ TEST(StageA, BadInputIsRejectedClearly) {
   EXPECT_FALSE(res.imus[0].converged);
   ASSERT_FALSE(res.warnings.empty());
   EXPECT_NE(res.warnings[0].find("did not converge"), std::string::npos);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Hardening: what the solver is given and what it gives back.
+
+// One corrupt gyro sample of 1e154 used to give C(0,0) = 110 and NaN sigmas without an error, and
+// one of 1e200 a heap-buffer-overflow (the failed problem.Evaluate was not checked).
+TEST(StageAHardening, ImplausibleRateIsRefusedNamingTheSample) {
+  Scenario sc;
+  sc.duration_s = 3.0;
+  sc.imus = {ThreeImus()[0]};
+  for (double bad : {1e154, 1e200, 200.0}) {
+    Data d = Generate(sc);
+    d.series.w(1, 100) = bad;
+    const std::string msg = MessageOf([&] { CalibrateStageA(d.series, d.refs, {sc.noise}); });
+    EXPECT_NE(msg.find("rate of IMU 0 axis y at sample 100"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("beyond 100 rad/s"), std::string::npos) << msg;
+    EXPECT_THROW(TrackStageB(d.series, d.refs, {sc.imus[0].calib}, {sc.noise}), std::invalid_argument);
+  }
+}
+
+TEST(StageAHardening, FailedSolveThrowsInsteadOfReturningNonsense) {
+  Scenario sc;
+  sc.duration_s = 3.0;
+  sc.imus = {ThreeImus()[0]};
+  StageAOptions no_rate_check;
+  no_rate_check.solve.max_abs_rate_rad_s = std::numeric_limits<double>::infinity();
+  for (double bad : {1e154, 1e200}) {
+    Data d = Generate(sc);
+    d.series.w(1, 100) = bad;
+    try {
+      const StageAResult r = CalibrateStageA(d.series, d.refs, {sc.noise}, no_rate_check);
+      ADD_FAILURE() << bad << ": no error; C(0,0) = " << r.imus[0].calib.C(0, 0) << ", sigma "
+                    << r.imus[0].sigma_C(0, 0);
+    } catch (const std::runtime_error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("stage A failed: imu0: ", 0), 0u) << e.what();
+    }
+  }
+}
+
+TEST(StageAHardening, ImplausibleCIsRefused) {
+  EXPECT_NO_THROW(CheckPlausibleC(TruthC(2), "x"));
+  Mat3 big = Mat3::Identity();
+  big(0, 0) = 110.0;
+  EXPECT_NE(MessageOf([&] { CheckPlausibleC(big, "imu0:"); }).find("imu0: C(0,0) = 110 is not within 0.5"),
+            std::string::npos);
+  // det 1e-5, condition number 1e6: passed ValidateCalibration (det >= 1e-6) before.
+  Mat3 near_singular = Mat3::Identity();
+  near_singular(2, 2) = 1e-5;
+  EXPECT_NE(MessageOf([&] { CheckPlausibleC(near_singular, "x"); }).find("C(2,2) = 1e-05 is not within"),
+            std::string::npos);
+  Mat3 ill = Mat3::Identity();
+  ill << 1.5, 0, 0, -0.5, 0.5, 0, 0.5, -0.5, 0.5;  // condition number 5.5
+  EXPECT_NE(MessageOf([&] { CheckPlausibleC(ill, "x"); }).find("near singular: condition number"),
+            std::string::npos);
+}
+
+TEST(StageAHardening, ProblemsNameNonConvergenceUnobservabilityAndTruthMismatch) {
+  Scenario sc;
+  sc.duration_s = 5.0;
+  sc.imus = ThreeImus();
+  const Data d = Generate(sc);
+  const StageAResult r = CalibrateStageA(d.series, d.refs, {sc.noise});
+  std::vector<GyroCalibration> truth;
+  for (const auto& m : sc.imus) truth.push_back(m.calib);
+  EXPECT_TRUE(StageAProblems(r).empty());
+  EXPECT_TRUE(StageAProblems(r, truth).empty()) << StageAProblems(r, truth).front();
+  // A mounting 173 deg off, a C element 0.05 off.
+  auto wrong = truth;
+  wrong[1].R_m_i = wrong[1].R_m_i * Rx(173.0 * kDeg);
+  wrong[2].C(1, 0) += 0.05;
+  const auto p = StageAProblems(r, wrong);
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_EQ(p[0].rfind("imu1: R_m_i is 173 deg from the truth", 0), 0u) << p[0];
+  EXPECT_EQ(p[1].rfind("imu2: C(1,0) = ", 0), 0u) << p[1];
+  // Not converged.
+  StageAOptions one_iter;
+  one_iter.solve.max_iterations = 1;
+  const auto p1 = StageAProblems(CalibrateStageA(d.series, d.refs, {sc.noise}, one_iter));
+  ASSERT_FALSE(p1.empty());
+  EXPECT_NE(p1[0].find("did not converge"), std::string::npos) << p1[0];
+  // Unobservable.
+  Scenario axis = sc;
+  axis.motion.single_axis = true;
+  axis.imus = {ThreeImus()[0]};
+  const Data da = Generate(axis);
+  const auto pu = StageAProblems(CalibrateStageA(da.series, da.refs, {sc.noise}));
+  ASSERT_FALSE(pu.empty());
+  EXPECT_NE(pu.back().find("not observable from the calibration motion"), std::string::npos) << pu.back();
+}
+
+TEST(StageAHardening, CalibrationYamlWithNearSingularCIsRefused) {
+  Scenario sc;
+  sc.duration_s = 3.0;
+  sc.imus = {ThreeImus()[0]};
+  const Data d = Generate(sc);
+  StageAResult a = CalibrateStageA(d.series, d.refs, {sc.noise});
+  a.imus[0].calib.C(2, 2) = 1e-5;  // det 1e-5
+  const std::string msg = MessageOf([&] { CalibrationFromYaml(CalibrationToYaml(a), "c.yaml"); });
+  EXPECT_NE(msg.find("c.yaml: imu0: C(2,2) = 1e-05 is not within 0.5 of the identity"), std::string::npos) << msg;
 }
 
 // ---------------------------------------------------------------------------------------------

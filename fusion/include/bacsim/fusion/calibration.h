@@ -57,6 +57,9 @@ struct SolveOptions {
   int num_threads = 0;                 // IMUs solved at once; 0 = min(hardware, N). No effect on results
   int min_references = 10;             // [-] fewer references inside the IMU data is an error
   double max_chi2_per_dof = 3.0;       // [-] above: warning, the noise model does not fit the data
+  // [rad/s] a measured rate above this on any axis is refused before the solve: MEMS gyros end at
+  // 2000-4000 deg/s (35-70 rad/s); beyond this the sample is corrupt or not in rad/s.
+  double max_abs_rate_rad_s = 100.0;
 };
 
 // How the covariance of (C, R_m_i) is computed. Both invert the Gauss-Newton information in the
@@ -86,6 +89,15 @@ struct BiasTrack {
   // Bias at t_s (the first / last piece outside the covered span). Throws when empty.
   Vec3 At(double t_s) const;
 };
+
+// [-] A gyro's C (eq. 4) lies within this of the identity in every element (datasheets give scale
+// errors and cross-axis sensitivities of a few percent), and its condition number is at most
+// kMaxCCondition. A C outside is refused where it is estimated (stage A) and where it is read.
+constexpr double kMaxCDeviation = 0.5;
+constexpr double kMaxCCondition = 4.0;
+// Throws std::invalid_argument "who: C(r,c) = ... is not within 0.5 of the identity ..." or
+// "...condition number ..." for an implausible C.
+void CheckPlausibleC(const Mat3& C, const std::string& who);
 
 // Order of the calibration parameters in the joint covariance.
 constexpr int kNumCalibParams = 9;
@@ -124,12 +136,28 @@ struct StageAResult {
 };
 
 // Stage A. noise holds one entry per IMU (or one for all). Throws std::invalid_argument on an
-// invalid series, references or densities, no time overlap, or fewer than
-// options.solve.min_references references inside the IMU data. Unobservable parameters, a solver
-// that did not converge and a poor fit are reported in warnings (and unobservable).
+// invalid series (non-finite rate, a rate above options.solve.max_abs_rate_rad_s), references or
+// densities, no time overlap, or fewer than options.solve.min_references references inside the
+// IMU data. Throws std::runtime_error "stage A failed: imu<i>: ..." when a solve fails: Ceres
+// reports a failure, the cost or its Jacobian cannot be evaluated, or the result is not finite
+// or not plausible (CheckPlausibleC, non-finite covariance). Unobservable parameters, a solver
+// that did not converge and a poor fit are reported in warnings (and unobservable); see
+// StageAProblems.
 StageAResult CalibrateStageA(const MultiImuSeries& imu, const std::vector<OrientationReference>& refs,
                              const std::vector<ImuNoiseDensities>& noise,
                              const StageAOptions& options = {});
+
+// Why a stage-A result cannot be trusted, one sentence per problem ("imu1: did not converge ...",
+// "imu0: R_m_i is 173 deg from the truth, more than 5 sigma ..."): an IMU whose solve did not
+// converge, parameters the motion does not make observable, and, when the true calibrations are
+// given (a simulation), an estimate farther from the truth than n_sigma of its own 1-sigma plus
+// the model-error floor (kTruthFloorC in C, kTruthFloorRad in R_m_i: errors of the true sensor that
+// the constant-C model does not represent, such as drifting scale). Empty when it can be trusted.
+constexpr double kTruthFloorC = 0.01;
+constexpr double kTruthFloorRad = 0.25 * 3.14159265358979323846 / 180.0;
+std::vector<std::string> StageAProblems(const StageAResult& result,
+                                        const std::vector<GyroCalibration>& truth = {},
+                                        double n_sigma = 5.0);
 
 struct StageBImu {
   Vec3 bias_end = Vec3::Zero();  // [rad/s] bias of the last aided interval (for the open loop)
