@@ -449,7 +449,12 @@ def build_content(summary, axis_choice, have_typical):
     tested = [m for m in summary["methods"] if not m["is_baseline"]]
     bac = next((m for m in tested if m["method"] == "bac"), None)
     n_inc = summary["tracks"]["included"]
-    if bac is not None:
+    withheld = summary.get("verdict_withheld") or []
+    if withheld:
+        # A failed or suspect stage, or most tracks excluded: the numbers below are shown, the
+        # verdict is not given.
+        blocks.append(("strong", "no verdict: %s." % "; ".join(withheld)))
+    elif bac is not None:
         if bac["better_up_to_s"] is not None:
             head = "BAC significantly better than %s up to %s s" % (label(base),
                                                                   fmt_s(bac["better_up_to_s"]))

@@ -6,7 +6,7 @@ bacsim_add_library(scenario
     src/strict_yaml.cc
     src/scenario.cc
     src/static_noise.cc
-  PUBLIC_DEPS bacsim::noise bacsim::fusion yaml-cpp Eigen3::Eigen)
+  PUBLIC_DEPS bacsim::noise bacsim::fusion bacsim::results yaml-cpp Eigen3::Eigen)
 target_include_directories(bacsim_scenario PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/experiments/include>
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/sim/include>)

@@ -167,6 +167,58 @@ TEST(Scenario, BadValuesNameFileLineAndKey) {
 
 // Resolving and re-parsing gives the same scenario: the resolved YAML (every double in shortest
 // round-trip form) is a fixed point, and the fields compare equal.
+// Constraints that used to pass the parser and fail per track after minutes of stage A (or hang,
+// exhaust memory, or convert 1e300 to int), now errors at parse time with file, line and key and
+// the bound.
+TEST(ScenarioHardening, LateConstraintsFailAtParseTimeWithFileLineKey) {
+  struct Case {
+    const char* yaml;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"protocol:\n  bac_window: 301\n", "c.yaml:8: 'protocol.bac_window': must be <= 300, the aided camera frames"},
+      {"protocol:\n  max_condition: 1\n", "c.yaml:8: 'protocol.max_condition': must be > 1"},
+      {"protocol:\n  max_condition: 0.5\n", "c.yaml:8: 'protocol.max_condition': must be > 1"},
+      {"protocol:\n  open_loop_s: 0.04\n", "c.yaml:8: 'protocol.open_loop_s': must be >= 0.05 (one step of the scored horizon grid)"},
+      {"motion:\n  pivot_fraction: 2\n", "c.yaml:8: 'motion.pivot_fraction': must be in [0, 1]"},
+      {"calibration_motion:\n  max_tilt_deg: 95\n", "c.yaml:8: 'calibration_motion.max_tilt_deg': must be in (0, 90)"},
+      {"camera:\n  width_px: 10\n", "c.yaml:8: 'camera.width_px': must be >= 16"},
+      {"camera:\n  fovy_deg: 179\n", "c.yaml:8: 'camera.fovy_deg': must be in (1, 170)"},
+      {"imu_rate_hz: 1e7\n", "c.yaml:7: 'imu_rate_hz': must be <= 10000 (the fastest MEMS gyro output rate), got 10000000"},
+      {"protocol:\n  open_loop_s: 1e7\n", "c.yaml:8: 'protocol.open_loop_s': must be <= 3600 (simulated seconds per track)"},
+      {"protocol:\n  aided_s: 1e300\n", "c.yaml:8: 'protocol.aided_s': must be <= 3600"},
+      {"protocol:\n  tracks: 1000000\n", "c.yaml:8: 'protocol.tracks': must be <= 100000"},
+      {"imu_rate_hz: 9000\nprotocol:\n  calibration_s: 3000\n", "c.yaml:7: 'imu_rate_hz': imu_rate_hz x track length = 27000000 samples per track, more than 20000000"},
+      {"protocol:\n  aided_s: 0.2\n", "c.yaml:8: 'protocol.aided_s': must be >= 10 (aided_s x camera.rate_hz: stage B needs 10 references), got 6"},
+  };
+  for (const Case& c : cases) {
+    EXPECT_TRUE(Contains(LoadError("c.yaml", kMinimal + c.yaml), c.expect)) << c.yaml;
+  }
+  // Per IMU: a dwell of 1e-9 s, a near-singular C (det 1e-5, condition number 1e6), a bad name.
+  EXPECT_TRUE(Contains(LoadError("d.yaml", kMinimal + "    bias_regime: {sigma: 1e-4, mean_dwell_s: 1e-9}\n"),
+                       "d.yaml:7: 'imus[1].bias_regime.mean_dwell_s': must be >= 0.001"));
+  EXPECT_TRUE(Contains(LoadError("s.yaml", kMinimal + "    C: [[1, 0, 0], [0, 1, 0], [0, 0, 1.0e-5]]\n"),
+                       "s.yaml:7: 'imus[1].C': C(2,2) = 1e-05 is not within 0.5 of the identity"));
+  EXPECT_TRUE(Contains(LoadError("n.yaml", "name: t\nimus:\n  - name: 'a b'\n"),
+                       "n.yaml:3: 'imus[0].name': must be letters, digits, '_' or '-', got 'a b'"));
+  // The shipped scenarios and the defaults pass.
+  EXPECT_EQ(LoadError("ok.yaml", kMinimal + "protocol:\n  bac_window: 300\n  open_loop_s: 0.05\n"), "");
+}
+
+TEST(ScenarioHardening, InputFilesAreRegularAndBounded) {
+  // base: /dev/zero used to read forever; a folder gave "basic_filebuf::underflow" naming no file.
+  EXPECT_TRUE(Contains(LoadError("z.yaml", "base: /dev/zero\n" + kMinimal),
+                       "z.yaml:1: 'base': /dev/zero: not a regular file (a device, pipe or socket)"));
+  EXPECT_TRUE(Contains(LoadError("dir.yaml", "base: /tmp\n" + kMinimal), "dir.yaml:1: 'base': /tmp: not a regular file (a folder)"));
+  const std::string big = WriteFile("big.yaml", kMinimal + "# " + std::string(2 << 20, 'x') + "\n");
+  try {
+    be::LoadScenario(big);
+    ADD_FAILURE() << "no error";
+  } catch (const std::exception& e) {
+    EXPECT_TRUE(Contains(e.what(), big + ": " + std::to_string(kMinimal.size() + 3 + (2 << 20)) + " bytes, more than the 1048576 bytes"));
+  }
+}
+
 TEST(Scenario, ResolvedRoundTrip) {
   std::vector<std::string> files;
   for (const char* name : kShipped) files.push_back(be::FindScenarioFile(name));

@@ -89,6 +89,27 @@ def main(script, fixture):
         check("fig_typical_track.png" in page, "typical track figure referenced")
         check("agreement" in page.lower(), "agreement reported")
 
+        # A withheld verdict (failed stage A) is the headline; no "significantly better" claim.
+        withheld = os.path.join(work, "withheld")
+        shutil.copytree(fixture, withheld)
+        with open(os.path.join(withheld, "summary.json"), encoding="utf-8") as f:
+            s = json.load(f)
+        s["verdict_withheld"] = ["stage A failed: imu1: R_m_i is 173 deg from the truth"]
+        for m in s["methods"]:
+            m["better_up_to_s"] = None
+            for h in m["horizons"]:
+                if h["tested"] and not m["is_baseline"]:
+                    h["verdict"] = "no verdict"
+        with open(os.path.join(withheld, "summary.json"), "w", encoding="utf-8") as f:
+            json.dump(s, f)
+        r = run(script, withheld)
+        check(r.returncode == 0, "withheld: exit status %d: %s" % (r.returncode, r.stderr))
+        with open(os.path.join(withheld, "report.html"), encoding="utf-8") as f:
+            page = f.read()
+        check("no verdict: stage A failed: imu1: R_m_i is 173 deg from the truth." in page,
+              "withheld verdict is the headline")
+        check("significantly better than" not in page, "no verdict claimed when withheld")
+
         # Broken inputs: a clear error naming the file (and line), never a traceback.
         def broken(name, mutate, expect):
             folder = os.path.join(work, name)

@@ -1,12 +1,16 @@
 // Result files: round trips, atomic writes, and clear errors on malformed input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <thread>
+#include <vector>
 #include <fstream>
 #include <sstream>
 #include <string>
 
 #include "bacsim/experiments/results.h"
+#include "bacsim/experiments/text_io.h"
 #include "synthetic.h"
 
 namespace bacsim::experiments {
@@ -141,7 +145,7 @@ TEST_F(ResultsIoTest, SummaryJsonHasTheKeysAndNullForNonFinite) {
                           "\"scenario\": \"synthetic \\\"test\\\"\"", "\"methods\"",
                           "\"improvement_ci\"", "\"p_holm\"", "\"verdict\"", "\"axis_usage\"",
                           "\"agreement\"", "\"excluded_list\"", "\"better_up_to_s\"",
-                          "\"improvement_pct\": null"}) {
+                          "\"improvement_pct\": null", "\"verdict_withheld\": []"}) {
     EXPECT_NE(json.find(key), std::string::npos) << key;
   }
   EXPECT_EQ(json.find("nan"), std::string::npos);
@@ -154,6 +158,54 @@ TEST_F(ResultsIoTest, UnwritablePathThrowsNamingIt) {
   const std::string msg =
       ErrorOf([&] { WriteTracksCsv(Path("plain_file") + "/sub/tracks.csv", {}); });
   EXPECT_NE(msg.find("plain_file"), std::string::npos) << msg;
+}
+
+// Every writer used the same <file>.tmp: two resumes of one folder (or two threads) writing the
+// same file collided (one renamed the other's half-written temporary, or found none).
+TEST_F(ResultsIoTest, ConcurrentAtomicWritersNeverCollide) {
+  const std::string target = Path("shared.txt");
+  std::vector<std::string> texts;
+  for (int w = 0; w < 8; ++w) texts.push_back(std::string(20000 + w, static_cast<char>('a' + w)));
+  std::vector<std::string> errors(texts.size());
+  std::vector<std::thread> pool;
+  for (size_t w = 0; w < texts.size(); ++w)
+    pool.emplace_back([&, w] {
+      try {
+        for (int k = 0; k < 40; ++k) WriteAtomically(target, texts[w]);
+      } catch (const std::exception& e) {
+        errors[w] = e.what();
+      }
+    });
+  for (auto& t : pool) t.join();
+  for (const auto& e : errors) EXPECT_EQ(e, "");
+  const std::string got = ReadTextFile(target);
+  EXPECT_NE(std::find(texts.begin(), texts.end(), got), texts.end()) << "torn file of " << got.size() << " bytes";
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir_)) {
+    ++files;
+    EXPECT_EQ(entry.path().filename(), "shared.txt");
+  }
+  EXPECT_EQ(files, 1);  // no temporary left behind
+}
+
+TEST_F(ResultsIoTest, FailedAtomicWriteLeavesNoTemporary) {
+  fs::create_directories(Path("a_folder/inside"));
+  const std::string msg = ErrorOf([&] { WriteAtomically(Path("a_folder"), "text"); });
+  EXPECT_NE(msg.find(Path("a_folder") + ": cannot rename the temporary file into place"), std::string::npos) << msg;
+  for (const auto& entry : fs::directory_iterator(dir_))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+}
+
+// Reading /dev/zero never ended; a folder gave "basic_filebuf::underflow" naming no file.
+TEST_F(ResultsIoTest, ReadsAreBoundedAndNameTheFile) {
+  EXPECT_EQ(ErrorOf([] { ReadTextFile("/dev/zero"); }), "/dev/zero: not a regular file (a device, pipe or socket)");
+  EXPECT_EQ(ErrorOf([&] { ReadTextFile(dir_.string()); }), dir_.string() + ": not a regular file (a folder)");
+  Write("ten", "0123456789");
+  EXPECT_EQ(ReadTextFile(Path("ten"), 10), "0123456789");
+  EXPECT_EQ(ErrorOf([&] { ReadTextFile(Path("ten"), 9); }),
+            Path("ten") + ": 10 bytes, more than the 9 bytes this file may have");
+  EXPECT_NE(ErrorOf([&] { ReadTextFile(Path("missing")); }).find(Path("missing") + ": cannot read: No such file"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -200,6 +200,37 @@ TEST(SummaryErrors, BadInputNamesTheTrack) {
   EXPECT_THROW(ComputeSummary(tracks, SummaryOptions{}), std::invalid_argument);
 }
 
+// A failed stage A or most tracks excluded used to leave a confident verdict ("+33.6 %, better").
+TEST(SummaryVerdict, MostTracksExcludedWithholdsTheVerdict) {
+  const auto tracks = testing::MakeSyntheticTracks(20, 11, 21);  // 21 of 41 excluded
+  SummaryOptions o;
+  o.bootstrap = 200;
+  const ExperimentSummary s = ComputeSummary(tracks, o);
+  ASSERT_EQ(s.verdict_withheld.size(), 1u);
+  EXPECT_EQ(s.verdict_withheld[0], "most tracks excluded: 21 of 41");
+  const MethodSummary* bac = s.Find("bac");
+  ASSERT_NE(bac, nullptr);
+  EXPECT_EQ(bac->headline, "bac: no verdict: most tracks excluded: 21 of 41");
+  EXPECT_TRUE(std::isnan(bac->better_up_to_s));
+  for (const auto& h : bac->horizons)
+    if (h.tested) EXPECT_EQ(h.verdict, kVerdictWithheld) << h.horizon_s;
+  // Half excluded still gives a verdict.
+  EXPECT_TRUE(ComputeSummary(testing::MakeSyntheticTracks(20, 11, 20), o).verdict_withheld.empty());
+}
+
+TEST(SummaryVerdict, FailedStageAWithholdsEveryVerdict) {
+  SummaryOptions o;
+  o.bootstrap = 200;
+  ExperimentSummary s = ComputeSummary(testing::MakeSyntheticTracks(30, 11, 0), o);
+  ASSERT_TRUE(std::isfinite(s.Find("bac")->better_up_to_s));  // BAC is better before
+  WithholdVerdict(&s, "stage A failed: imu1: R_m_i is 173 deg from the truth");
+  for (const auto& m : s.methods) {
+    if (m.is_baseline) continue;
+    EXPECT_EQ(m.headline, m.method + ": no verdict: stage A failed: imu1: R_m_i is 173 deg from the truth");
+    for (const auto& h : m.horizons) EXPECT_NE(h.verdict, kVerdictBetter);
+  }
+}
+
 TEST(TypicalTrack, MedianRatio) {
   auto tracks = testing::MakeSyntheticTracks(5, 3, 1);
   std::vector<std::pair<double, int>> r;

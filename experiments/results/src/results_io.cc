@@ -311,6 +311,10 @@ void WriteSummaryJson(const std::string& path, const ExperimentSummary& s,
   for (const auto& [reason, count] : s.exclusion_reasons) j.Int(reason, count);
   j.Close('}').Close('}');
 
+  std::string withheld = "[";
+  for (size_t i = 0; i < s.verdict_withheld.size(); ++i)
+    withheld += (i ? ", " : "") + JsonString(s.verdict_withheld[i]);
+  j.Raw("verdict_withheld", withheld + "]");
   j.Raw("horizons_s", JsonNums(s.horizons_s))
       .Raw("test_horizons_s", JsonNums(s.test_horizons_s))
       .Raw("report_horizons_s", JsonNums(s.report_horizons_s))

@@ -372,7 +372,23 @@ ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
     g.all_axes = kNaN;
   }
   g.chance_per_axis = n_imus > 0 ? 1.0 / n_imus : kNaN;
+  if (static_cast<double>(s.excluded.size()) > kMaxExcludedShare * s.tracks_total)
+    WithholdVerdict(&s, "most tracks excluded: " + std::to_string(s.excluded.size()) + " of " +
+                            std::to_string(s.tracks_total));
   return s;
+}
+
+void WithholdVerdict(ExperimentSummary* s, const std::string& reason) {
+  s->verdict_withheld.push_back(reason);
+  std::string all;
+  for (const auto& r : s->verdict_withheld) all += (all.empty() ? "" : "; ") + r;
+  for (auto& m : s->methods) {
+    if (m.is_baseline) continue;
+    m.better_up_to_s = kNaN;
+    for (auto& h : m.horizons)
+      if (h.tested) h.verdict = kVerdictWithheld;
+    m.headline = m.method + ": no verdict: " + all;
+  }
 }
 
 int ChooseTypicalTrack(const std::vector<TrackScores>& tracks, const std::string& method,

@@ -222,6 +222,24 @@ std::string IdentityIn(const std::string& run_json) {
   return run_json.substr(k + 13, 16);
 }
 
+std::string StageAFailed(const std::vector<std::string>& problems) {
+  std::string all;
+  for (const auto& q : problems) all += (all.empty() ? "" : "; ") + q;
+  return "stage A failed: " + all;
+}
+
+// Stage A's problems against the scenario's truth, printed to stderr (terminal or not); without
+// accept_suspect they stop the run.
+std::vector<std::string> StageAProblemsOrStop(const fusion::StageAResult& a, const Scenario& c, bool accept_suspect) {
+  std::vector<fusion::GyroCalibration> truth;
+  for (const auto& imu : c.imus) truth.push_back(imu.TrueCalibration());
+  const std::vector<std::string> problems = fusion::StageAProblems(a, truth);
+  for (const auto& q : problems) std::cerr << "bacsim: stage A failed: " << q << "\n";
+  if (!problems.empty() && !accept_suspect)
+    throw SuspectResultError(StageAFailed(problems) + " (pass --accept-suspect to run the tracks anyway; the verdict is then withheld)");
+  return problems;
+}
+
 struct TrackOutcome {
   TrackScores scores;
   std::vector<TypicalTrackRow> typical;
@@ -315,11 +333,14 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   // track by cross-correlating angular speeds (sim/time_sync.h), as a real rig would; the true
   // one when stage A is skipped.
   double offset_s = config.camera.time_offset_s;
+  std::vector<std::string> stage_a_problems;
   if (p.stage_a == "truth") {
     for (const auto& imu : config.imus) calibs.push_back(imu.TrueCalibration());
     metadata["stage_a"] = "truth";
   } else if (options.resume && fs::exists(calib_yaml) && fs::exists(offset_file)) {
-    calibs = fusion::ReadCalibrationYaml(calib_yaml.string()).calibs;
+    const fusion::StageAResult a = fusion::ReadCalibrationYaml(calib_yaml.string());
+    calibs = a.calibs;
+    stage_a_problems = StageAProblemsOrStop(a, config, options.accept_suspect);
     offset_s = std::stod(ReadTextFile(offset_file));
     metadata["stage_a"] = "estimate (resumed from calib.yaml)";
   } else {
@@ -368,7 +389,8 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
     a_opt.solve.rate_hold = HoldOf(p.rate_hold);
     const fusion::StageAResult a = fusion::CalibrateStageA(calib_track.w_meas, refs, densities, a_opt);
     result.timings_s["stage_a_solve"] = Seconds(t1, Clock::now());
-    fusion::WriteCalibrationYaml(a, calib_yaml.string());
+    stage_a_problems = StageAProblemsOrStop(a, config, options.accept_suspect);
+    WriteAtomically(calib_yaml, fusion::CalibrationToYaml(a));
     calibs = a.calibs;
     // Stage A's accuracy against the truth the simulator knows.
     double worst_R_deg = 0.0, worst_C = 0.0;
@@ -489,6 +511,8 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   SummaryOptions s_opt;
   s_opt.seed = config.seed;
   result.summary = ComputeSummary(tracks, s_opt);
+  if (!stage_a_problems.empty()) WithholdVerdict(&result.summary, StageAFailed(stage_a_problems));
+  for (const auto& w : result.summary.verdict_withheld) std::cerr << "bacsim: no verdict: " << w << "\n";
   const ExperimentSummary& summary = result.summary;
   try {
     const int typical = ChooseTypicalTrack(tracks, "bac", "ave", 1.0);

@@ -262,6 +262,7 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
     ro.progress = options.progress;
     ro.report = options.point_reports;
     ro.interrupt = options.interrupt;
+    ro.accept_suspect = options.accept_suspect;
     const auto t0 = Clock::now();
     SweepPointResult r;
     r.run = RunExperiment(pt.scenario, ro);

@@ -2,7 +2,10 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <cctype>
 #include <charconv>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -11,7 +14,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bacsim/experiments/limits.h"
 #include "bacsim/experiments/strict_yaml.h"
+#include "bacsim/experiments/text_io.h"
+#include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/so3.h"
 
 #ifndef BACSIM_SCENARIO_DIR
@@ -291,6 +297,136 @@ void ReadImuErrors(StrictMap& m, noise::ImuErrorParams* p) {
   }
 }
 
+// ---------------------------------------------------------------------------------------------
+// Constraints between fields and upper bounds (limits.h), checked on the scenario as read so far
+// (a base and what overrides it) so that nothing fails after the work has started. Errors name
+// the file and the line of the key in this file (of its section, or of the top, when the value
+// came from a base).
+
+// A number in an error message: whole numbers in full, others in %g form.
+std::string Fmt(double x) {
+  char buf[64];
+  if (std::isfinite(x) && x == std::floor(x) && std::abs(x) < 1e15)
+    std::snprintf(buf, sizeof buf, "%.0f", x);
+  else
+    std::snprintf(buf, sizeof buf, "%g", x);
+  return buf;
+}
+
+class Constraints {
+ public:
+  Constraints(const YAML::Node& root, std::string file) : root_(root), file_(std::move(file)) {}
+  [[noreturn]] void Fail(const std::string& path, const std::string& what) const {
+    std::ostringstream os;
+    os << file_ << ":" << LineOfTerm(root_, path) << ": '" << path << "': " << what;
+    throw std::invalid_argument(os.str());
+  }
+  void AtMost(const std::string& path, double value, double max, const std::string& why) const {
+    if (!(value <= max)) Fail(path, "must be <= " + Fmt(max) + " (" + why + "), got " + Fmt(value));
+  }
+  void AtLeast(const std::string& path, double value, double min, const std::string& why) const {
+    if (!(value >= min)) Fail(path, "must be >= " + Fmt(min) + " (" + why + "), got " + Fmt(value));
+  }
+
+ private:
+  YAML::Node root_;
+  std::string file_;
+};
+
+bool ValidImuName(const std::string& s) {
+  if (s.empty()) return false;
+  for (char c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-')) return false;
+  return true;
+}
+
+void CheckMotion(const Constraints& k, const std::string& sec, const sim::MotionParams& m, double imu_rate_hz) {
+  if (!(m.max_tilt_deg > 0.0 && m.max_tilt_deg < 90.0))
+    k.Fail(sec + ".max_tilt_deg", "must be in (0, 90) deg, got " + Fmt(m.max_tilt_deg));
+  if (!(m.pivot_fraction >= 0.0 && m.pivot_fraction <= 1.0))
+    k.Fail(sec + ".pivot_fraction", "must be in [0, 1] (0: about the camera, 1: about the screen), got " +
+                                        Fmt(m.pivot_fraction));
+  k.AtMost(sec + ".bandwidth_hz", m.bandwidth_hz, 0.25 * imu_rate_hz,
+           "a quarter of imu_rate_hz: the motion must be sampled well by the IMUs");
+  k.AtMost(sec + ".rate_rms_dps", m.rate_rms_dps, 1000.0, "hand-held motion; gyros saturate at 2000 deg/s");
+  k.AtMost(sec + ".translation_rms_m", m.translation_rms_m, 0.2, "hand-held motion near the screen");
+}
+
+void CheckImuErrors(const Constraints& k, const std::string& at, const noise::ImuErrorParams& e) {
+  const auto dwell = [&](const std::string& key, const Vec3& v) {
+    for (int a = 0; a < 3; ++a)
+      k.AtLeast(at + "." + key, v[a], limits::kMinDwellS,
+                "a shorter dwell is white noise, and a switch per sample exceeds the time budget");
+  };
+  dwell("bias_regime.mean_dwell_s", e.bias_regime.mean_dwell_s);
+  dwell("scale_regime.mean_dwell_s", e.scale_regime.mean_dwell_s);
+  k.AtMost(at + ".schedule", static_cast<double>(e.schedule.size()), 10000.0, "steps per IMU");
+  try {
+    fusion::CheckPlausibleC(e.C, "");
+  } catch (const std::invalid_argument& ex) {
+    std::string what = ex.what();
+    if (!what.empty() && what[0] == ' ') what.erase(0, 1);
+    k.Fail(at + ".C", what);
+  }
+}
+
+void CheckScenario(const Scenario& sc, const YAML::Node& root, const std::string& file) {
+  using namespace limits;
+  const Constraints k(root, file);
+  k.AtMost("imu_rate_hz", sc.imu_rate_hz, kMaxImuRateHz, "the fastest MEMS gyro output rate");
+  k.AtMost("imus", static_cast<double>(sc.imus.size()), kMaxImus, "IMUs the rig model holds");
+  for (size_t i = 0; i < sc.imus.size(); ++i) {
+    const ScenarioImu& imu = sc.imus[i];
+    const std::string at = "imus[" + std::to_string(i) + "]";
+    if (!ValidImuName(imu.name)) k.Fail(at + ".name", "must be letters, digits, '_' or '-', got '" + imu.name + "'");
+    k.AtMost(at + ".position_m", imu.position_m.norm(), 1.0, "distance from the camera on a hand-held rig [m]");
+    CheckImuErrors(k, at, imu.errors);
+  }
+  CheckMotion(k, "motion", sc.motion, sc.imu_rate_hz);
+  CheckMotion(k, "calibration_motion", sc.calibration_motion, sc.imu_rate_hz);
+
+  const sim::CameraParams& c = sc.camera;
+  k.AtMost("camera.rate_hz", c.rate_hz, std::min(kMaxCameraRateHz, sc.imu_rate_hz),
+           "a machine-vision camera, and no faster than the IMUs");
+  for (const auto& [key, px] : {std::pair<const char*, int>{"camera.width_px", c.width_px}, {"camera.height_px", c.height_px}}) {
+    k.AtLeast(key, px, 16, "the smallest image the tag detector works on");
+    k.AtMost(key, px, kMaxImagePx, "an 8192 x 8192 px frame is 256 MB");
+  }
+  if (!(c.fovy_deg > 1.0 && c.fovy_deg < 170.0)) k.Fail("camera.fovy_deg", "must be in (1, 170) deg, got " + Fmt(c.fovy_deg));
+  k.AtMost("camera.synthetic_noise_deg", c.synthetic_noise_deg, 10.0, "a reference worse than that is not one");
+  k.AtMost("camera.pixel_noise_sigma", c.pixel_noise_sigma, 255.0, "grey levels 0-255");
+  k.AtMost("camera.motion_blur_s", c.motion_blur_s, 1.0 / c.rate_hz, "an exposure fits in a frame period");
+  k.AtMost("camera.time_offset_s", std::abs(c.time_offset_s), 1.0, "camera-IMU offset [s], absolute");
+  const sim::ScreenParams& s = sc.screen;
+  k.AtMost("screen.rows", static_cast<double>(s.rows) * s.cols, 587.0, "rows x cols tags of the tag36h11 family");
+  k.AtMost("screen.distance_m", s.distance_m, 10.0, "a screen seen by a hand-held camera [m]");
+
+  const Protocol& p = sc.protocol;
+  k.AtMost("protocol.tracks", p.tracks, kMaxTracks, "a day of CPU at ~1 s per track");
+  for (const auto& [key, v] : {std::pair<const char*, double>{"protocol.aided_s", p.aided_s},
+                               {"protocol.open_loop_s", p.open_loop_s},
+                               {"protocol.calibration_s", p.calibration_s}})
+    k.AtMost(key, v, kMaxTrackSeconds, "simulated seconds per track");
+  k.AtMost("protocol.open_loop_s", p.aided_s + p.open_loop_s, kMaxTrackSeconds, "aided_s + open_loop_s, simulated seconds per track");
+  const double samples = sc.imu_rate_hz * std::max(p.aided_s + p.open_loop_s, p.calibration_s);
+  if (!(samples <= kMaxSamplesPerTrack)) {
+    k.Fail("imu_rate_hz", "imu_rate_hz x track length = " + Fmt(samples) + " samples per track, more than " +
+                              Fmt(kMaxSamplesPerTrack) + " (the memory budget of a track, ~2 GB)");
+  }
+  k.AtLeast("protocol.open_loop_s", p.open_loop_s, kHorizonStepS, "one step of the scored horizon grid");
+  // Stage B needs references; BAC's window counts aided references, the first frame excluded
+  // (it may precede the first IMU sample once the time offset is applied).
+  const double aided_frames = std::floor(p.aided_s * c.rate_hz);
+  k.AtLeast("protocol.aided_s", aided_frames, 10.0, "aided_s x camera.rate_hz: stage B needs 10 references");
+  k.AtLeast("protocol.calibration_s", std::floor(p.calibration_s * c.rate_hz), 10.0,
+            "calibration_s x camera.rate_hz: stage A needs 10 references");
+  if (p.bac_window > aided_frames)
+    k.Fail("protocol.bac_window", "must be <= " + Fmt(aided_frames) + ", the aided camera frames (floor(aided_s x camera.rate_hz)), got " +
+                                      std::to_string(p.bac_window));
+  if (!(p.max_condition > 1.0))
+    k.Fail("protocol.max_condition", "must be > 1 (the condition number of a composition is >= 1), got " + Fmt(p.max_condition));
+}
+
 struct ReadContext {
   std::vector<std::string> chain;  // files being read (cycle guard)
 };
@@ -383,6 +519,7 @@ void ReadScenarioNode(const YAML::Node& root, const std::string& file, const std
   r.Section("screen", [&](Reader& s) { VisitScreen(s, sc->screen); });
   r.Section("protocol", [&](Reader& s) { VisitProtocol(s, sc->protocol); });
   top.Finish();
+  CheckScenario(*sc, root, file);
 }
 
 YAML::Node LoadYaml(const std::string& text, const std::string& file) {
@@ -398,13 +535,11 @@ YAML::Node LoadYaml(const std::string& text, const std::string& file) {
 void ReadScenarioFile(const std::string& path, Scenario* sc, ReadContext* ctx) {
   for (const auto& f : ctx->chain)
     if (f == path) throw std::invalid_argument(path + ": scenario includes itself through 'base'");
-  if (ctx->chain.size() > 16) throw std::invalid_argument(path + ": 'base' chain too deep");
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read scenario file '" + path + "'");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  if (ctx->chain.size() > static_cast<size_t>(limits::kMaxBaseChain))
+    throw std::invalid_argument(path + ": 'base' chain too deep");
+  const std::string text = ReadTextFile(path, limits::kMaxScenarioFileBytes);
   ctx->chain.push_back(path);
-  ReadScenarioNode(LoadYaml(ss.str(), path), path, DirOf(path), sc, ctx);
+  ReadScenarioNode(LoadYaml(text, path), path, DirOf(path), sc, ctx);
   ctx->chain.pop_back();
 }
 

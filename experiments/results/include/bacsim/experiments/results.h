@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <limits>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,7 @@ struct SummaryOptions {
 inline constexpr const char* kVerdictBetter = "better";
 inline constexpr const char* kVerdictWorse = "worse";
 inline constexpr const char* kVerdictNone = "no significant difference";
+inline constexpr const char* kVerdictWithheld = "no verdict";
 
 // One method at one horizon, over the included tracks.
 struct HorizonStats {
@@ -124,15 +126,35 @@ struct ExperimentSummary {
   std::vector<MethodSummary> methods;   // baseline first, then options.tested in order
   AxisUsage axis_usage;
   Agreement agreement;
+  // Why no verdict is given ("stage A failed: ...", "most tracks excluded: ..."); empty when the
+  // verdicts stand. When not empty every tested horizon's verdict is kVerdictWithheld, no
+  // better_up_to_s is given and each headline reads "no verdict: <reasons>".
+  std::vector<std::string> verdict_withheld;
 
   const MethodSummary* Find(const std::string& method) const;  // nullptr when absent
 };
+
+// A result that cannot be trusted (a failed or suspect stage A) when the user did not ask to go
+// on (--accept-suspect): nothing more is computed or written. The CLI exits kExitSuspect, as it
+// does when a finished result withholds its verdict without --accept-suspect.
+class SuspectResultError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+inline constexpr int kExitSuspect = 3;
+
+// A result withholds its verdict when more than this share of its tracks is excluded.
+inline constexpr double kMaxExcludedShare = 0.5;
 
 // Throws std::invalid_argument when no track is included, the included tracks' horizon grids
 // differ, a method is missing on an included track, a value is negative or not finite (naming
 // the track, method and horizon), or a requested method is absent.
 ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
                                  const SummaryOptions& options);
+
+// Withholds every verdict of s for `reason` (appended to s->verdict_withheld; see there).
+// ComputeSummary does it itself when more than kMaxExcludedShare of the tracks are excluded.
+void WithholdVerdict(ExperimentSummary* s, const std::string& reason);
 
 // The included track whose method/baseline error ratio at horizon_s is the median one (ties to
 // the lower track number): a "typical track" for Fig. 4. Throws when none qualifies.
@@ -154,7 +176,7 @@ void WriteTypicalTrackCsv(const std::string& path, const std::vector<TypicalTrac
 
 // summary.json: {"format": "bacsim-summary", "format_version": 1, "metadata": {...strings},
 // "options", "tracks", "horizons_s", "test_horizons_s", "report_horizons_s",
-// "missing_horizons_s", "methods": [...],
+// "missing_horizons_s", "verdict_withheld": [reasons], "methods": [...],
 // "axis_usage", "agreement"}; non-finite numbers are written as null.
 void WriteSummaryJson(const std::string& path, const ExperimentSummary& summary,
                       const std::map<std::string, std::string>& metadata);

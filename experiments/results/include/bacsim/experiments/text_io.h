@@ -5,15 +5,22 @@
 
 #include <cstdint>
 #include <string>
+#include <string>
 
 namespace bacsim::experiments {
 
-// Writes `text` to path via a temporary file in the same folder and an atomic rename; creates the
-// folder. Throws std::runtime_error naming the file.
+// Writes `text` to path via a temporary file in the same folder with a name unique to this call
+// (<path>.tmp.<pid>.<counter>.<random>, so concurrent writers never share one), fsync of the file,
+// an atomic rename and fsync of the folder; creates the folder. On failure the temporary file is
+// removed and the target left as it was. Throws std::runtime_error naming the file.
 void WriteAtomically(const std::string& path, const std::string& text);
 
-// The whole file; throws std::runtime_error naming it when it cannot be read.
-std::string ReadTextFile(const std::string& path);
+// [bytes] default size limit of ReadTextFile: far above any text file bacsim reads whole.
+inline constexpr long long kMaxTextFileBytes = 1LL << 30;
+
+// The whole file. Throws std::runtime_error naming it when it cannot be read, is not a regular
+// file (a folder, /dev/zero, a pipe) or is larger than max_bytes.
+std::string ReadTextFile(const std::string& path, long long max_bytes = kMaxTextFileBytes);
 
 // s as a JSON string literal, quotes included.
 std::string JsonString(const std::string& s);

@@ -36,6 +36,10 @@ struct RunOptions {
   std::string report_script;  // path of make_report.py; empty = next to the sources
   // Set to true from a signal handler to stop after the tracks under way.
   std::atomic<bool>* interrupt = nullptr;
+  // Go on after a failed or suspect stage A (fusion::StageAProblems against the scenario's true
+  // calibration): the tracks run, the verdict is withheld. Without it such a run stops after
+  // stage A with SuspectResultError and writes no calib.yaml.
+  bool accept_suspect = false;
 };
 
 struct RunResult {
@@ -47,6 +51,7 @@ struct RunResult {
   std::map<std::string, double> timings_s;  // stage -> seconds (wall, summed over threads for tracks)
   std::string report_path;
   ExperimentSummary summary;                // of every finished track (empty when interrupted)
+  // summary.verdict_withheld: why there is no verdict (also printed to stderr).
 };
 
 // Runs the experiment. Throws std::invalid_argument on a bad configuration or an out_dir holding

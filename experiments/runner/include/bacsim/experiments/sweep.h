@@ -70,6 +70,7 @@ struct SweepOptions {
   bool report = true;       // fig_sweep.*, sweep.md, sweep.html
   std::string report_script;   // make_sweep_report.py; empty = next to the sources
   std::atomic<bool>* interrupt = nullptr;  // set from a signal handler: stop after the tracks under way
+  bool accept_suspect = false;  // RunOptions::accept_suspect of every point
 };
 
 struct SweepPointResult {
