@@ -2,6 +2,8 @@
 #include <iomanip>
 #include <iostream>
 
+#include "bacsim/experiments/results.h"
+#include "bacsim/experiments/text_io.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/calibration_io.h"
 #include "bacsim/noise/imu_error_params.h"
@@ -17,6 +19,7 @@ struct CalibrateArgs {
   double random_walk = -1.0;
   std::string rate_hold = "linear";
   int threads = 0;
+  bool accept_suspect = false;
 };
 }  // namespace
 
@@ -34,7 +37,8 @@ void RegisterCalibrateCommand(CLI::App& app) {
   cmd->add_option("--random-walk", a->random_walk, "gyro bias random walk [rad/s^2/sqrt(Hz)] (default: MPU-9150 preset)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--rate-hold", a->rate_hold, "rate between samples")->capture_default_str()->check(CLI::IsMember({"linear", "zero_order"}));
-  cmd->add_option("--threads", a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
+  AddThreadsOption(cmd, &a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
+  AddAcceptSuspectFlag(cmd, &a->accept_suspect);
   cmd->callback([a] {
     const sim::Dataset data = sim::ReadDataset(a->dataset);
     const sim::Track& t = data.track;
@@ -52,7 +56,15 @@ void RegisterCalibrateCommand(CLI::App& app) {
     std::cout << "stage A: " << t.NumImus() << " IMUs, " << t.NumImuSamples() << " samples, " << refs.size() << " of "
               << t.NumFrames() << " camera frames valid\n";
     const fusion::StageAResult r = fusion::CalibrateStageA(t.w_meas, refs, {d}, opt);
-    fusion::WriteCalibrationYaml(r, a->out);
+    // Checked against the dataset's true calibration when it has one.
+    const auto problems = fusion::StageAProblems(r, t.calib_true.size() == r.imus.size() ? t.calib_true
+                                                                                         : std::vector<fusion::GyroCalibration>{});
+    for (const auto& q : problems) std::cerr << "bacsim calibrate: stage A failed: " << q << "\n";
+    if (!problems.empty() && !a->accept_suspect)
+      throw experiments::SuspectResultError("stage A failed (" + std::to_string(problems.size()) +
+                                            " problems above); " + a->out +
+                                            " not written (pass --accept-suspect to write it anyway)");
+    experiments::WriteAtomically(a->out, fusion::CalibrationToYaml(r));
     for (size_t i = 0; i < r.imus.size(); ++i) {
       const auto& imu = r.imus[i];
       std::cout << "  " << t.imu_names[i] << ": " << imu.iterations << " iterations, cost " << imu.final_cost

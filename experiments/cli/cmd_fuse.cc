@@ -4,6 +4,8 @@
 #include <iostream>
 
 #include "bacsim/experiments/fuse.h"
+#include "bacsim/experiments/limits.h"
+#include "bacsim/experiments/results.h"
 #include "bacsim/fusion/calibration_io.h"
 #include "commands.h"
 
@@ -13,6 +15,7 @@ struct FuseArgs {
   std::string dataset, calib, out;
   experiments::FuseOptions opt;
   std::string bac2 = "2,3";
+  bool accept_suspect = false;
 };
 }  // namespace
 
@@ -25,18 +28,24 @@ void RegisterFuseCommand(CLI::App& app) {
   cmd->add_option("dataset", a->dataset, "dataset folder (as written by bacsim simulate)")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--calib", a->calib, "stage-A calibration yaml (bacsim calibrate)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", a->out, "output folder")->required();
-  cmd->add_option("--aided-s", a->opt.aided_s, "camera-aided seconds from the start")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--open-loop-s", a->opt.open_loop_s, "scored open-loop seconds")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--aided-s", a->opt.aided_s, "camera-aided seconds from the start")->capture_default_str()
+      ->check(Number(0.0, experiments::limits::kMaxTrackSeconds, true, "seconds"));
+  cmd->add_option("--open-loop-s", a->opt.open_loop_s, "scored open-loop seconds")->capture_default_str()
+      ->check(Number(experiments::limits::kHorizonStepS, experiments::limits::kMaxTrackSeconds, false,
+                     "seconds, at least one horizon step"));
   cmd->add_option("--ref-sigma-deg", a->opt.ref_sigma_deg, "per-axis 1-sigma of the camera references")->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--window", a->opt.stage_c.window, "BAC window p in reference samples")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--max-condition", a->opt.stage_c.bac.max_condition, "BAC condition-number limit")->capture_default_str();
+      ->check(Number(0.0, 10.0, true, "degrees"));
+  cmd->add_option("--window", a->opt.stage_c.window, "BAC window p in reference samples")->capture_default_str()
+      ->check(WholeNumber(1, 1000000, "reference samples"));
+  cmd->add_option("--max-condition", a->opt.stage_c.bac.max_condition, "BAC condition-number limit")->capture_default_str()
+      ->check(Number(1.0, 1e12, true, "a condition number is >= 1"));
   cmd->add_option("--criterion", a->opt.stage_c.criterion, "BAC criterion")->capture_default_str()->check(CLI::IsMember({"stage_b", "replay"}));
   cmd->add_option("--score-against", a->opt.score_against,
                   "score against the ground truth (open loop from the true orientation) or the camera poses "
                   "cam0/poses.csv (open loop from the last aided pose, the paper's section VI)")
       ->capture_default_str()->check(CLI::IsMember({"truth", "camera"}));
-  cmd->add_option("--bac2", a->bac2, "the two IMUs (1-based) of BAC-2, empty for none")->capture_default_str();
+  AddBac2Option(cmd, &a->bac2, "the two IMUs (1-based) of BAC-2, empty for none");
+  AddAcceptSuspectFlag(cmd, &a->accept_suspect);
   cmd->callback([a] {
     a->opt.stage_c.bac2_imus.clear();
     std::stringstream ss(a->bac2);
@@ -44,6 +53,13 @@ void RegisterFuseCommand(CLI::App& app) {
       if (!item.empty()) a->opt.stage_c.bac2_imus.push_back(std::stoi(item) - 1);
     const sim::Dataset data = sim::ReadDataset(a->dataset);
     const fusion::StageAResult calib = fusion::ReadCalibrationYaml(a->calib);
+    const auto& truth = data.track.calib_true;
+    const auto problems =
+        fusion::StageAProblems(calib, truth.size() == calib.imus.size() ? truth : std::vector<fusion::GyroCalibration>{});
+    for (const auto& q : problems) std::cerr << "bacsim fuse: " << a->calib << ": stage A failed: " << q << "\n";
+    if (!problems.empty() && !a->accept_suspect)
+      throw experiments::SuspectResultError(a->calib + ": stage A failed (" + std::to_string(problems.size()) +
+                                            " problems above); pass --accept-suspect to fuse with it anyway");
     const experiments::ScoredTrack r = experiments::FuseDataset(data, calib, a->opt);
     std::filesystem::create_directories(a->out);
     experiments::WriteResultFolder(a->out, {r.scores});

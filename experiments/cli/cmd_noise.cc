@@ -1,7 +1,9 @@
 // bacsim noise SCENARIO --imu K --seconds T --out FILE.csv [--seed S] [--track N]
 #include <iostream>
+#include <limits>
 #include <memory>
 
+#include "bacsim/experiments/limits.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/experiments/static_noise.h"
 #include "commands.h"
@@ -28,18 +30,20 @@ void RegisterNoiseCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--imu", args->imu, "IMU number K, 1-based as in the scenario's imus list")
       ->required()
-      ->check(CLI::PositiveNumber);
+      ->check(WholeNumber(1, experiments::limits::kMaxImus, "an IMU of the scenario, 1-based"));
   cmd->add_option("--seconds", args->seconds, "recording length T [s]")
       ->required()
-      ->check(CLI::PositiveNumber);
+      ->check(Number(0.0, 86400.0, true, "seconds; a day of samples at most"));
   cmd->add_option("--out", args->out, "output CSV file")->required();
-  cmd->add_option("--seed", args->seed, "base seed (default: the scenario's seed)")
-      ->check(CLI::NonNegativeNumber);
+  AddSeedOption(cmd, &args->seed);
   cmd->add_option("--track", args->track, "track index of the seed streams (default 0)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(WholeNumber(0, std::numeric_limits<long long>::max(), "a track index"));
   cmd->callback([args]() {
     const experiments::Scenario sc =
         experiments::LoadScenario(experiments::FindScenarioFile(args->scenario));
+    if (args->imu > static_cast<int>(sc.imus.size()))
+      throw std::invalid_argument("--imu " + std::to_string(args->imu) + ": the scenario has " +
+                                  std::to_string(sc.imus.size()) + " IMUs (1.." + std::to_string(sc.imus.size()) + ")");
     const std::uint64_t seed = args->seed >= 0 ? static_cast<std::uint64_t>(args->seed) : sc.seed;
     const long long rows = experiments::WriteStaticNoiseCsv(
         sc, args->imu - 1, args->seconds, seed, args->out, static_cast<std::uint64_t>(args->track));

@@ -21,6 +21,7 @@ struct RunArgs {
   bool resume = false;
   bool no_report = false;
   bool quiet = false;
+  bool accept_suspect = false;
 };
 
 // The table a person reads first: improvement over AVE at the report horizons.
@@ -53,11 +54,10 @@ void RegisterRunCommand(CLI::App& app) {
                   "scenario YAML file, or the name of a shipped one (paper, white, fast-systematic, ...)")
       ->required();
   cmd->add_option("--out", args->out, "output folder (created; refused if it holds a different run)")->required();
-  cmd->add_option("--tracks", args->tracks, "number of tracks (default: the scenario's protocol.tracks)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", args->seed, "base seed (default: the scenario's seed)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--threads", args->threads, "worker threads (default: all cores); results do not depend on it")
-      ->check(CLI::NonNegativeNumber);
+  AddTracksOption(cmd, &args->tracks, "number of tracks (default: the scenario's protocol.tracks)");
+  AddSeedOption(cmd, &args->seed);
+  AddThreadsOption(cmd, &args->threads, "worker threads (default: all cores); results do not depend on it");
+  AddAcceptSuspectFlag(cmd, &args->accept_suspect);
   cmd->add_flag("--resume", args->resume, "continue an interrupted run in --out without redoing finished tracks");
   cmd->add_flag("--no-report", args->no_report, "skip the figures and the HTML/Markdown report");
   cmd->add_flag("--quiet", args->quiet, "no progress display");
@@ -72,6 +72,7 @@ void RegisterRunCommand(CLI::App& app) {
     opt.progress = !args->quiet;
     opt.report = !args->no_report;
     opt.interrupt = &g_interrupt;
+    opt.accept_suspect = args->accept_suspect;
     std::signal(SIGINT, OnSigint);
     std::signal(SIGTERM, OnSigint);
     const auto r = experiments::RunExperiment(config, opt);
@@ -88,6 +89,7 @@ void RegisterRunCommand(CLI::App& app) {
     for (const auto& [k, v] : r.timings_s) std::cout << " " << k << "=" << std::setprecision(3) << v;
     std::cout << "\n";
     if (!r.report_path.empty()) std::cout << "report: " << r.report_path << "\n";
+    ExitIfWithheld(!r.summary.verdict_withheld.empty(), args->accept_suspect);
   });
 }
 

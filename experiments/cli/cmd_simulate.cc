@@ -32,6 +32,7 @@ struct SimulateArgs {
   long long seed = -1;
   bool frames = false;
   bool calibration = false;
+  bool force = false;
 };
 
 // Simulates one track into dir; returns a line for the summary.
@@ -100,10 +101,9 @@ void RegisterSimulateCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--out", args->out, "output folder (track_000/, track_001/, ... inside)")
       ->required();
-  cmd->add_option("--tracks", args->tracks, "number of tracks (default 1)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", args->seed, "base seed (default: the scenario's seed)")
-      ->check(CLI::NonNegativeNumber);
+  AddTracksOption(cmd, &args->tracks, "number of tracks (default 1)");
+  AddSeedOption(cmd, &args->seed);
+  cmd->add_flag("--force", args->force, "write into --out even when it is not empty (files are overwritten)");
   cmd->add_flag("--frames", args->frames,
                 "write the rendered PNG frames to cam0/data/ (needs camera.render: true)");
   cmd->add_flag("--calibration", args->calibration,
@@ -117,6 +117,7 @@ void RegisterSimulateCommand(CLI::App& app) {
                                   sc.source_file + ")");
     }
     const fs::path out(args->out);
+    RequireEmptyFolder(out.string(), args->force, "--out");
     sim::PrepareOutputDir(out.string());
     experiments::WriteResolvedScenario(sc, (out / "scenario.resolved.yaml").string());
 

@@ -24,6 +24,7 @@ struct SweepArgs {
   bool point_reports = false;
   bool no_report = false;
   bool quiet = false;
+  bool accept_suspect = false;
 };
 
 // BAC's improvement over AVE at 1 s per point: the line a person reads first.
@@ -61,12 +62,10 @@ void RegisterSweepCommand(CLI::App& app) {
                   "or systematic_scale (factor on every IMU's drift, regime and schedule magnitudes); repeatable")
       ->required()
       ->allow_extra_args(false);
-  cmd->add_option("--tracks", args->tracks, "tracks per point (default: the scenario's protocol.tracks)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", args->seed, "base seed of every point (default: the scenario's seed)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--threads", args->threads, "worker threads per point (default: all cores); results do not depend on it")
-      ->check(CLI::NonNegativeNumber);
+  AddTracksOption(cmd, &args->tracks, "tracks per point (default: the scenario's protocol.tracks)");
+  AddSeedOption(cmd, &args->seed);
+  AddThreadsOption(cmd, &args->threads, "worker threads per point (default: all cores); results do not depend on it");
+  AddAcceptSuspectFlag(cmd, &args->accept_suspect);
   cmd->add_flag("--resume", args->resume, "continue an interrupted sweep in --out, keeping finished points and tracks");
   cmd->add_flag("--point-reports", args->point_reports, "also draw each point's own figures and report.html");
   cmd->add_flag("--no-report", args->no_report, "skip fig_sweep.* and sweep.md/.html");
@@ -84,6 +83,7 @@ void RegisterSweepCommand(CLI::App& app) {
     opt.point_reports = args->point_reports;
     opt.report = !args->no_report;
     opt.interrupt = &g_sweep_interrupt;
+    opt.accept_suspect = args->accept_suspect;
     std::signal(SIGINT, OnSweepSignal);
     std::signal(SIGTERM, OnSweepSignal);
     const auto r = experiments::RunSweep(experiments::FindScenarioFile(args->scenario), axes, opt);
@@ -98,6 +98,9 @@ void RegisterSweepCommand(CLI::App& app) {
     PrintTable(r);
     std::cout << "table: " << r.csv_path << "\n";
     if (!r.report_path.empty()) std::cout << "report: " << r.report_path << "\n";
+    bool withheld = false;
+    for (const auto& p : r.results) withheld |= !p.run.summary.verdict_withheld.empty();
+    ExitIfWithheld(withheld, args->accept_suspect);
   });
 }
 

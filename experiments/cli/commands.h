@@ -1,9 +1,15 @@
 // Subcommands of the bacsim command line. Each Register* adds one subcommand whose callback does
-// the work; a callback reports failure by throwing (main prints the message, exit status 1) or by
-// setting the exit code.
+// the work; a callback reports failure by throwing (main prints "bacsim SUBCOMMAND: error: ...",
+// exit status 1; SuspectResultError 3) or by setting the exit code.
+//
+// Options that several subcommands share are added by one function each (Add*Option below), so
+// that an option has one range, one message and one default everywhere; range errors are words
+// ("--tracks: must be a whole number in 1..100000 (tracks), got '1e9'"), exit status 2.
 #pragma once
 
 #include <CLI/CLI.hpp>
+
+#include <string>
 
 namespace bacsim::cli {
 
@@ -20,5 +26,26 @@ void RegisterAllCommands(CLI::App& app);
 // The exit status the last command asked for (0 unless set).
 int ExitCode();
 void SetExitCode(int code);
+
+// Validators whose message says what was expected, in words, and what was given.
+// A whole number in lo..hi (no sign for lo >= 0, no exponent, no fraction).
+CLI::Validator WholeNumber(long long lo, long long hi, const std::string& what);
+// A finite number in (lo, hi] (lo_open) or [lo, hi].
+CLI::Validator Number(double lo, double hi, bool lo_open, const std::string& what);
+
+// The shared options.
+CLI::Option* AddSeedOption(CLI::App* cmd, long long* seed);  // --seed S, 0..2^63-1, -1 = scenario's
+CLI::Option* AddTracksOption(CLI::App* cmd, int* tracks, const std::string& help);  // 1..kMaxTracks
+CLI::Option* AddThreadsOption(CLI::App* cmd, int* threads, const std::string& help);  // 0..kMaxThreads
+// --accept-suspect: go on after a failed or suspect stage A (the verdict is withheld, exit 0).
+CLI::Option* AddAcceptSuspectFlag(CLI::App* cmd, bool* accept);
+// --bac2 K,L: two distinct IMU numbers, or "" for none.
+CLI::Option* AddBac2Option(CLI::App* cmd, std::string* bac2, const std::string& help);
+
+// Throws std::invalid_argument naming `option` when dir exists and is not empty, unless force.
+void RequireEmptyFolder(const std::string& dir, bool force, const std::string& option);
+// Exit kExitSuspect (via SetExitCode) when a finished result withholds its verdict and the user
+// did not pass --accept-suspect; the reasons are on stderr already.
+void ExitIfWithheld(bool withheld, bool accept_suspect);
 
 }  // namespace bacsim::cli

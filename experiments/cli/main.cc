@@ -1,10 +1,14 @@
 // The bacsim command line: thin; each subcommand registers itself (commands.h) and calls library
-// code. Exit status: 0 done, 1 failed (message on stderr), 2 bad usage, 130 interrupted.
+// code. Exit status: 0 done, 1 failed, 2 bad usage, 3 a result that cannot be trusted (a failed or
+// suspect stage A, most tracks excluded) without --accept-suspect, 130 interrupted. Every error is
+// one line on stderr: "bacsim SUBCOMMAND: error: ...".
 #include <CLI/CLI.hpp>
 
 #include <exception>
 #include <iostream>
+#include <string>
 
+#include "bacsim/experiments/results.h"
 #include "commands.h"
 
 int main(int argc, char** argv) {
@@ -13,12 +17,34 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", BACSIM_VERSION);
   bacsim::cli::RegisterAllCommands(app);
+
+  // The subcommand named on the command line, for the error prefix; an unknown one is named.
+  std::string who = "bacsim";
+  std::string names;
+  bool known = false;
+  for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+    names += (names.empty() ? "" : ", ") + sub->get_name();
+    if (argc > 1 && sub->get_name() == argv[1]) {
+      who += " " + sub->get_name();
+      known = true;
+    }
+  }
+  if (argc > 1 && !known && argv[1][0] != '-') {
+    std::cerr << "bacsim: error: unknown subcommand '" << argv[1] << "' (one of: " << names
+              << "; bacsim --help lists them)\n";
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    std::cerr << who << ": error: " << e.what() << " (" << who << " --help lists the options)\n";
+    return 2;
+  } catch (const bacsim::experiments::SuspectResultError& e) {
+    std::cerr << who << ": error: " << e.what() << "\n";
+    return bacsim::experiments::kExitSuspect;
   } catch (const std::exception& e) {
-    std::cerr << "bacsim: error: " << e.what() << "\n";
+    std::cerr << who << ": error: " << e.what() << "\n";
     return 1;
   }
   return bacsim::cli::ExitCode();

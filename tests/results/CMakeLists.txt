@@ -5,6 +5,7 @@ bacsim_add_test(test_results test_stats.cc test_summary.cc test_results_io.cc
 add_executable(make_results_fixture make_results_fixture.cc)
 target_link_libraries(make_results_fixture PRIVATE bacsim::results)
 bacsim_set_warnings(make_results_fixture)
+bacsim_unit_test_needs(make_results_fixture)
 set(_fixture_dir ${CMAKE_CURRENT_BINARY_DIR}/report_fixture)
 add_test(NAME results_report_fixture COMMAND make_results_fixture ${_fixture_dir})
 set_tests_properties(results_report_fixture PROPERTIES FIXTURES_SETUP results_report_dir)

@@ -1,6 +1,8 @@
 // Test fixture that fails a test on any MuJoCo warning (MuJoCo's own tests do the same): the
-// warning hook records the text, TearDown checks it and the warning counters of every mjData the
-// test registered.
+// warning hook records the text and TearDown checks it; the warning counters of an mjData are
+// checked by the guard Watch returns, when it goes out of scope. Declare the guard after the
+// owner of the mjData, so that it runs while the data still exists (TearDown runs after the test
+// body's locals, and their mjData, are gone).
 #pragma once
 
 #include <gtest/gtest.h>
@@ -21,14 +23,22 @@ class MujocoTest : public ::testing::Test {
   void TearDown() override {
     mju_user_warning = previous_;
     for (const std::string& w : Warnings()) ADD_FAILURE() << "MuJoCo warning: " << w;
-    for (const mjData* d : watched_) {
-      for (int i = 0; i < mjNWARNING; ++i) {
-        EXPECT_EQ(d->warning[i].number, 0) << "MuJoCo warning counter " << i << " is set";
-      }
-    }
   }
-  // Checks this data's warning counters at the end of the test.
-  void Watch(const mjData* d) { watched_.push_back(d); }
+  // Checks d's warning counters when destroyed.
+  class WarningGuard {
+   public:
+    explicit WarningGuard(const mjData* d) : d_(d) {}
+    WarningGuard(const WarningGuard&) = delete;
+    WarningGuard& operator=(const WarningGuard&) = delete;
+    ~WarningGuard() {
+      for (int i = 0; i < mjNWARNING; ++i)
+        EXPECT_EQ(d_->warning[i].number, 0) << "MuJoCo warning counter " << i << " is set";
+    }
+
+   private:
+    const mjData* d_;
+  };
+  [[nodiscard]] static WarningGuard Watch(const mjData* d) { return WarningGuard(d); }
 
   static std::vector<std::string>& Warnings() {
     static std::vector<std::string> w;
@@ -37,7 +47,6 @@ class MujocoTest : public ::testing::Test {
 
  private:
   void (*previous_)(const char*) = nullptr;
-  std::vector<const mjData*> watched_;
 };
 
 }  // namespace bacsim::sim::testing

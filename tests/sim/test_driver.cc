@@ -38,7 +38,6 @@ class DriverTest : public MujocoTest {
   Track Run(double imu_rate_hz, int substeps, double duration_s = 15.0, uint64_t seed = 5,
             const CameraHook& hook = {}) {
     RigSimulator sim(rig_);
-    Watch(sim.mujoco().data());
     const Motion mo = MakeMotion(motion_, rig_.screen.distance_m, duration_s, 77);
     SimOptions o;
     o.duration_s = duration_s;
@@ -58,7 +57,6 @@ class DriverTest : public MujocoTest {
     }
     return tr;
   }
-  void Watch(const mjData*) {}  // the simulator's data is checked in Run
 
   RigSpec rig_ = DefaultRigSpec();
   MotionParams motion_;

@@ -40,7 +40,7 @@ TEST_F(MujocoTest, GyroSensorIsSiteRateInSiteFrame) {
   MujocoModel mj = MujocoModel::FromXmlString(kTwoSites);
   mjModel* m = mj.model();
   mjData* d = mj.data();
-  Watch(d);
+  const auto watch = Watch(d);
   const int body = mj.Id(mjOBJ_BODY, "b");
   std::mt19937_64 rng(7);
   std::normal_distribution<double> n(0.0, 2.0);
@@ -69,7 +69,7 @@ TEST_F(MujocoTest, RigModelHasNamedElementsAndMountings) {
   MujocoModel mj = MujocoModel::FromXmlString(BuildRigXml(rig, ScreenModel{}));
   mjModel* m = mj.model();
   mjData* d = mj.data();
-  Watch(d);
+  const auto watch = Watch(d);
   mj_forward(m, d);
   const int body = mj.Id(mjOBJ_BODY, kRigBody);
   const RowMat R_w_m(d->xmat + 9 * body);

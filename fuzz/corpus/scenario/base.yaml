@@ -1,0 +1,4 @@
+name: t
+base: other.yaml
+imus:
+  - {name: a, base_imu: x}

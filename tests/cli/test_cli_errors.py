@@ -1,0 +1,162 @@
+#!/usr/bin/env python3
+"""CTest check of the bacsim command line on bad input:
+
+    test_cli_errors.py BACSIM_EXE
+
+Each case runs the real CLI and checks the exit status (2 for usage errors, 1 for bad input
+files, 3 for a suspect stage A without --accept-suspect), that the message on stderr names the
+subcommand, the option or file:line:key and what was expected, and that nothing was written."""
+
+import glob
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+failures = []
+
+
+def check(cond, what):
+    if not cond:
+        failures.append(what)
+        print("FAIL: " + what)
+
+
+def run(exe, args, timeout=300):
+    return subprocess.run([exe] + args, capture_output=True, text=True, timeout=timeout)
+
+
+def expect(exe, args, code, parts, absent=()):
+    r = run(exe, args)
+    name = " ".join(args)
+    check(r.returncode == code, "%s: exit status %d, expected %d; stderr: %s"
+          % (name, r.returncode, code, r.stderr.strip()))
+    for p in parts:
+        check(p in r.stderr, "%s: stderr contains %r: %s" % (name, p, r.stderr.strip()))
+    for p in absent:
+        check(p not in r.stderr, "%s: stderr does not contain %r" % (name, p))
+    return r
+
+
+MINIMAL = """name: t
+imu_rate_hz: 200
+imus:
+  - name: a
+    preset: mpu9150
+  - name: b
+    preset: mpu9150
+    mounting_rpy_deg: [3, -2, 1]
+  - name: c
+    preset: mpu9150
+    mounting_rpy_deg: [-2, 1, 3]
+camera: {render: false}
+protocol: {tracks: 2, aided_s: 1.0, open_loop_s: 0.5, calibration_s: 2.0, bac_window: 10}
+"""
+
+
+def main(exe):
+    work = tempfile.mkdtemp(prefix="bacsim_cli_test_")
+    try:
+        out = os.path.join(work, "out")
+        # Usage errors: exit 2, "bacsim SUBCOMMAND: error: --option: ...", in words.
+        expect(exe, ["frobnicate"], 2, ["bacsim: error: unknown subcommand 'frobnicate' (one of: run"])
+        expect(exe, ["noise", "paper", "--imu", "0", "--seconds", "1", "--out", out + ".csv"], 2,
+               ["bacsim noise: error: --imu: must be a whole number in 1..16 (an IMU of the scenario, "
+                "1-based), got 0"], absent=["179769313"])
+        expect(exe, ["run", "paper", "--out", out, "--tracks", "1e9"], 2,
+               ["bacsim run: error: --tracks: must be a whole number in 1..100000", "got '1e9'"])
+        expect(exe, ["run", "paper", "--out", out, "--tracks", "0"], 2,
+               ["bacsim run: error: --tracks: must be a whole number in 1..100000"])
+        expect(exe, ["run", "paper", "--out", out, "--seed", "9223372036854775808"], 2,
+               ["bacsim run: error: --seed: must be a whole number in 0..9223372036854775807 (a seed), "
+                "got 9223372036854775808"])
+        expect(exe, ["sweep", "paper", "--out", out, "--set", "protocol.bac_window=10", "--seed", "-1"], 2,
+               ["bacsim sweep: error: --seed: must be a whole number in 0..9223372036854775807"])
+        expect(exe, ["run", "paper", "--out", out, "--threads", "1000"], 2,
+               ["bacsim run: error: --threads: must be a whole number in 0..256"])
+        dataset = os.path.join(work, "dataset")
+        os.makedirs(dataset)
+        calib = os.path.join(work, "calib.yaml")
+        with open(calib, "w") as f:
+            f.write("imu_count: 1\n")
+        expect(exe, ["fuse", dataset, "--calib", calib, "--out", out, "--bac2", "1,1"], 2,
+               ["bacsim fuse: error: --bac2: must name two distinct IMUs, got '1,1'"])
+        expect(exe, ["fuse", dataset, "--calib", calib, "--out", out, "--open-loop-s", "0.04"], 2,
+               ["bacsim fuse: error: --open-loop-s: must be a number in [0.05, 3600]"])
+        check(not os.path.exists(out), "nothing written by refused commands")
+
+        # Bad scenario files: exit 1, file:line:key, before any work.
+        sc = os.path.join(work, "window.yaml")
+        with open(sc, "w") as f:
+            f.write(MINIMAL.replace("bac_window: 10", "bac_window: 301"))
+        expect(exe, ["run", sc, "--out", out], 1,
+               ["bacsim run: error: %s:13: 'protocol.bac_window': must be <= 30" % sc])
+        zero = os.path.join(work, "zero.yaml")
+        with open(zero, "w") as f:
+            f.write("base: /dev/zero\n" + MINIMAL)
+        expect(exe, ["run", zero, "--out", out], 1,
+               ["%s:1: 'base': /dev/zero: not a regular file" % zero])
+        expect(exe, ["run", work, "--out", out], 1, ["%s: not a regular file (a folder)" % work])
+        check(not os.path.exists(out), "nothing written by refused scenarios")
+
+        # simulate refuses a non-empty folder unless --force.
+        full = os.path.join(work, "full")
+        os.makedirs(full)
+        with open(os.path.join(full, "keep.txt"), "w") as f:
+            f.write("mine\n")
+        good = os.path.join(work, "good.yaml")
+        with open(good, "w") as f:
+            f.write(MINIMAL)
+        expect(exe, ["simulate", good, "--out", full], 1,
+               ["bacsim simulate: error: --out %s: the folder is not empty" % full, "--force"])
+        check(sorted(os.listdir(full)) == ["keep.txt"], "simulate left the non-empty folder alone")
+
+        # A corrupt gyro sample (1e154) in a dataset: refused naming the sample, no calib.yaml.
+        data = os.path.join(work, "sim")
+        r = run(exe, ["simulate", good, "--out", data, "--calibration"])
+        check(r.returncode == 0, "simulate: exit 0: %s" % r.stderr.strip())
+        csvs = []
+        for p in sorted(glob.glob(os.path.join(data, "calibration", "**", "data.csv"), recursive=True)):
+            with open(p) as f:
+                if "w_RS_S_x" in f.readline():
+                    csvs.append(p)  # a gyro file, whatever the folder layout
+        check(len(csvs) >= 2, "calibration dataset has IMU CSVs: %s" % csvs)
+        if csvs:
+            with open(csvs[0]) as f:
+                lines = f.read().split("\n")
+            cells = lines[101].split(",")
+            cells[1] = "1e154"
+            lines[101] = ",".join(cells)
+            with open(csvs[0], "w") as f:
+                f.write("\n".join(lines))
+            cal = os.path.join(work, "cal.yaml")
+            r = run(exe, ["calibrate", os.path.join(data, "calibration"), "--out", cal])
+            check(r.returncode != 0, "calibrate of a 1e154 sample fails, got %d" % r.returncode)
+            check("bacsim calibrate: error:" in r.stderr and ("1e+154" in r.stderr or "1e154" in r.stderr),
+                  "calibrate names the corrupt sample: %s" % r.stderr.strip())
+            check(not os.path.exists(cal), "no calib.yaml from a refused calibration")
+
+        # A stage A that cannot work (no rotation: nothing observable) stops the run, exit 3,
+        # said on stderr although it is not a terminal, and no calib.yaml.
+        static = os.path.join(work, "static.yaml")
+        with open(static, "w") as f:
+            f.write(MINIMAL + "calibration_motion: {kind: static}\n")
+        run_out = os.path.join(work, "run_static")
+        r = expect(exe, ["run", static, "--out", run_out, "--quiet", "--no-report"], 3,
+                   ["bacsim: stage A failed: imu0: ", "not observable from the calibration motion",
+                    "bacsim run: error: stage A failed: ", "--accept-suspect"])
+        check(not os.path.exists(os.path.join(run_out, "calib.yaml")), "no calib.yaml from a failed stage A")
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    if failures:
+        print("%d check(s) failed" % len(failures))
+        return 1
+    print("all CLI bad-input checks passed")
+    return 0
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        sys.exit("usage: test_cli_errors.py BACSIM_EXE")
+    sys.exit(main(sys.argv[1]))
