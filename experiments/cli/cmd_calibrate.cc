@@ -3,11 +3,12 @@
 #include <iostream>
 
 #include "bacsim/experiments/results.h"
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/calibration_io.h"
 #include "bacsim/noise/imu_error_params.h"
-#include "bacsim/sim/dataset.h"
+#include "bacsim/data/dataset.h"
+#include "bacsim/data/references.h"
 #include "commands.h"
 
 namespace bacsim::cli {
@@ -40,12 +41,12 @@ void RegisterCalibrateCommand(CLI::App& app) {
   AddThreadsOption(cmd, &a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
   cmd->callback([a] {
-    const sim::Dataset data = sim::ReadDataset(a->dataset);
-    const sim::Track& t = data.track;
-    const double var = std::pow(a->ref_sigma_deg * M_PI / 180.0, 2);
-    std::vector<fusion::OrientationReference> refs;
-    for (int j = 0; j < t.NumFrames(); ++j)
-      if (t.ref_valid[j]) refs.push_back({t.t_cam_s[j] - data.camera.time_offset_s, t.R_w_m_ref[j], fusion::Mat3::Identity() * var});
+    const data::Dataset data = data::ReadDataset(a->dataset);
+    const data::Track& t = data.track;
+    data::ReferenceOptions ref_opt;
+    ref_opt.time_offset_s = data.camera.time_offset_s;
+    const std::vector<fusion::OrientationReference> refs =
+        data::TrackReferences(t, data::UniformFrameCovariance(t, a->ref_sigma_deg * M_PI / 180.0), ref_opt);
     const noise::ImuErrorParams preset = noise::Preset("mpu9150");
     fusion::ImuNoiseDensities d;
     d.noise_density = a->noise_density > 0 ? a->noise_density : preset.gyroscope_noise_density.maxCoeff();
@@ -64,7 +65,7 @@ void RegisterCalibrateCommand(CLI::App& app) {
       throw experiments::SuspectResultError("stage A failed (" + std::to_string(problems.size()) +
                                             " problems above); " + a->out +
                                             " not written (pass --accept-suspect to write it anyway)");
-    experiments::WriteAtomically(a->out, fusion::CalibrationToYaml(r));
+    data::WriteAtomically(a->out, fusion::CalibrationToYaml(r));
     for (size_t i = 0; i < r.imus.size(); ++i) {
       const auto& imu = r.imus[i];
       std::cout << "  " << t.imu_names[i] << ": " << imu.iterations << " iterations, cost " << imu.final_cost

@@ -98,7 +98,7 @@ def main(script, fixture):
         for m in s["methods"]:
             m["better_up_to_s"] = None
             for h in m["horizons"]:
-                if h["tested"] and not m["is_baseline"]:
+                if h.get("tested") and not m["is_baseline"]:
                     h["verdict"] = "no verdict"
         with open(os.path.join(withheld, "summary.json"), "w", encoding="utf-8") as f:
             json.dump(s, f)

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "bacsim/experiments/results.h"
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 #include "synthetic.h"
 
 namespace bacsim::experiments {
@@ -171,14 +171,14 @@ TEST_F(ResultsIoTest, ConcurrentAtomicWritersNeverCollide) {
   for (size_t w = 0; w < texts.size(); ++w)
     pool.emplace_back([&, w] {
       try {
-        for (int k = 0; k < 40; ++k) WriteAtomically(target, texts[w]);
+        for (int k = 0; k < 40; ++k) data::WriteAtomically(target, texts[w]);
       } catch (const std::exception& e) {
         errors[w] = e.what();
       }
     });
   for (auto& t : pool) t.join();
   for (const auto& e : errors) EXPECT_EQ(e, "");
-  const std::string got = ReadTextFile(target);
+  const std::string got = data::ReadTextFile(target);
   EXPECT_NE(std::find(texts.begin(), texts.end(), got), texts.end()) << "torn file of " << got.size() << " bytes";
   int files = 0;
   for (const auto& entry : fs::directory_iterator(dir_)) {
@@ -190,7 +190,7 @@ TEST_F(ResultsIoTest, ConcurrentAtomicWritersNeverCollide) {
 
 TEST_F(ResultsIoTest, FailedAtomicWriteLeavesNoTemporary) {
   fs::create_directories(Path("a_folder/inside"));
-  const std::string msg = ErrorOf([&] { WriteAtomically(Path("a_folder"), "text"); });
+  const std::string msg = ErrorOf([&] { data::WriteAtomically(Path("a_folder"), "text"); });
   EXPECT_NE(msg.find(Path("a_folder") + ": cannot rename the temporary file into place"), std::string::npos) << msg;
   for (const auto& entry : fs::directory_iterator(dir_))
     EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
@@ -198,13 +198,13 @@ TEST_F(ResultsIoTest, FailedAtomicWriteLeavesNoTemporary) {
 
 // Reading /dev/zero never ended; a folder gave "basic_filebuf::underflow" naming no file.
 TEST_F(ResultsIoTest, ReadsAreBoundedAndNameTheFile) {
-  EXPECT_EQ(ErrorOf([] { ReadTextFile("/dev/zero"); }), "/dev/zero: not a regular file (a device, pipe or socket)");
-  EXPECT_EQ(ErrorOf([&] { ReadTextFile(dir_.string()); }), dir_.string() + ": not a regular file (a folder)");
+  EXPECT_EQ(ErrorOf([] { data::ReadTextFile("/dev/zero"); }), "/dev/zero: not a regular file (a device, pipe or socket)");
+  EXPECT_EQ(ErrorOf([&] { data::ReadTextFile(dir_.string()); }), dir_.string() + ": not a regular file (a folder)");
   Write("ten", "0123456789");
-  EXPECT_EQ(ReadTextFile(Path("ten"), 10), "0123456789");
-  EXPECT_EQ(ErrorOf([&] { ReadTextFile(Path("ten"), 9); }),
+  EXPECT_EQ(data::ReadTextFile(Path("ten"), 10), "0123456789");
+  EXPECT_EQ(ErrorOf([&] { data::ReadTextFile(Path("ten"), 9); }),
             Path("ten") + ": 10 bytes, more than the 9 bytes this file may have");
-  EXPECT_NE(ErrorOf([&] { ReadTextFile(Path("missing")); }).find(Path("missing") + ": cannot read: No such file"),
+  EXPECT_NE(ErrorOf([&] { data::ReadTextFile(Path("missing")); }).find(Path("missing") + ": cannot read: No such file"),
             std::string::npos);
 }
 

@@ -16,7 +16,7 @@
 
 #include "bacsim/experiments/limits.h"
 #include "bacsim/experiments/strict_yaml.h"
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/so3.h"
 
@@ -537,7 +537,7 @@ void ReadScenarioFile(const std::string& path, Scenario* sc, ReadContext* ctx) {
     if (f == path) throw std::invalid_argument(path + ": scenario includes itself through 'base'");
   if (ctx->chain.size() > static_cast<size_t>(limits::kMaxBaseChain))
     throw std::invalid_argument(path + ": 'base' chain too deep");
-  const std::string text = ReadTextFile(path, limits::kMaxScenarioFileBytes);
+  const std::string text = data::ReadTextFile(path, limits::kMaxScenarioFileBytes);
   ctx->chain.push_back(path);
   ReadScenarioNode(LoadYaml(text, path), path, DirOf(path), sc, ctx);
   ctx->chain.pop_back();

@@ -1,4 +1,4 @@
-#include "bacsim/experiments/text_io.h"
+#include "bacsim/data/text_io.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -13,7 +13,7 @@
 #include <random>
 #include <stdexcept>
 
-namespace bacsim::experiments {
+namespace bacsim::data {
 namespace fs = std::filesystem;
 
 namespace {
@@ -170,4 +170,4 @@ std::string Hex64(uint64_t v) {
   return buf;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::data

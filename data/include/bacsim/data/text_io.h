@@ -7,7 +7,7 @@
 #include <string>
 #include <string>
 
-namespace bacsim::experiments {
+namespace bacsim::data {
 
 // Writes `text` to path via a temporary file in the same folder with a name unique to this call
 // (<path>.tmp.<pid>.<counter>.<random>, so concurrent writers never share one), fsync of the file,
@@ -29,4 +29,4 @@ std::string JsonString(const std::string& s);
 uint64_t Fnv1a64(const std::string& s);
 std::string Hex64(uint64_t v);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::data
