@@ -2,12 +2,18 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 
 namespace bacsim::fusion {
 namespace {
+
+constexpr int kMaxCalibImus = 64;
+constexpr std::uintmax_t kMaxCalibBytes = 256u << 20;
 
 template <class M>
 void EmitMatrix(YAML::Emitter& e, const M& m) {
@@ -167,8 +173,10 @@ StageAResult CalibrationFromYaml(const std::string& text, const std::string& sou
     throw std::runtime_error(source + ": not valid yaml: " + ex.what());
   }
   if (!root.IsMap()) throw std::runtime_error(source + ": top level must be a map");
-  const int n = static_cast<int>(rd.Double(root, "imu_count", ""));
-  if (n < 1) throw std::runtime_error(source + ": imu_count must be >= 1");
+  const double count = rd.Double(root, "imu_count", "");
+  if (!(count >= 1 && count <= kMaxCalibImus) || count != std::floor(count))
+    throw std::runtime_error(source + ": imu_count must be a whole number in 1.." + std::to_string(kMaxCalibImus));
+  const int n = static_cast<int>(count);
   StageAResult res;
   for (int i = 0; i < n; ++i) {
     const std::string key = "imu" + std::to_string(i);
@@ -199,7 +207,10 @@ StageAResult CalibrationFromYaml(const std::string& text, const std::string& sou
     m.initial_cost = rd.Double(node, "initial_cost", w);
     m.final_cost = rd.Double(node, "final_cost", w);
     m.chi2_per_dof = rd.Double(node, "chi2_per_dof", w);
-    m.iterations = static_cast<int>(rd.Double(node, "iterations", w));
+    const double iterations = rd.Double(node, "iterations", w);
+    if (!(iterations >= 0 && iterations <= 1e9) || iterations != std::floor(iterations))
+      throw std::runtime_error(source + ": key '" + w + "iterations' must be a whole number >= 0");
+    m.iterations = static_cast<int>(iterations);
     m.time_s = rd.Double(node, "time_s", w);
     try {
       m.converged = rd.Get(node, "converged", w).as<bool>();
@@ -216,6 +227,13 @@ StageAResult CalibrationFromYaml(const std::string& text, const std::string& sou
 }
 
 StageAResult ReadCalibrationYaml(const std::string& path) {
+  // Only regular files of a plausible size (a calib.yaml of 16 IMUs over an hour is a few MB).
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
+    throw std::runtime_error("ReadCalibrationYaml: '" + path + "' is not a regular file");
+  if (std::filesystem::exists(path, ec) && std::filesystem::file_size(path, ec) > kMaxCalibBytes)
+    throw std::runtime_error("ReadCalibrationYaml: '" + path + "' is larger than " + std::to_string(kMaxCalibBytes) +
+                             " bytes");
   std::ifstream f(path);
   if (!f) throw std::runtime_error("ReadCalibrationYaml: cannot open '" + path + "'");
   std::stringstream ss;

@@ -458,6 +458,13 @@ TEST(StageAHardening, CalibrationYamlWithNearSingularCIsRefused) {
   a.imus[0].calib.C(2, 2) = 1e-5;  // det 1e-5
   const std::string msg = MessageOf([&] { CalibrationFromYaml(CalibrationToYaml(a), "c.yaml"); });
   EXPECT_NE(msg.find("c.yaml: imu0: C(2,2) = 1e-05 is not within 0.5 of the identity"), std::string::npos) << msg;
+  // imu_count: 1e300 was a float-to-int conversion out of range (undefined behaviour).
+  EXPECT_EQ(MessageOf([] { CalibrationFromYaml("imu_count: 1e300\n", "n.yaml"); }),
+            "n.yaml: imu_count must be a whole number in 1..64");
+  EXPECT_EQ(MessageOf([] { CalibrationFromYaml("imu_count: 1.5\n", "n.yaml"); }),
+            "n.yaml: imu_count must be a whole number in 1..64");
+  EXPECT_NE(MessageOf([] { ReadCalibrationYaml("/dev/zero"); }).find("'/dev/zero' is not a regular file"),
+            std::string::npos);
 }
 
 // ---------------------------------------------------------------------------------------------
