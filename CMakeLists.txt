@@ -6,6 +6,7 @@ project(bacsim VERSION 0.1.0 LANGUAGES C CXX)
 option(BACSIM_WITH_SIM "Build the MuJoCo/OSMesa/AprilTag simulator and the experiment runner" ON)
 option(BACSIM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(BACSIM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(BACSIM_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; see scripts/fuzz.sh)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -48,6 +49,9 @@ endif()
 if(BACSIM_BUILD_BENCHMARKS)
   find_package(benchmark CONFIG REQUIRED)
   add_subdirectory(bench)
+endif()
+if(BACSIM_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 # Exported package: find_package(bacsim) gives bacsim::fusion, bacsim::data and bacsim::noise.

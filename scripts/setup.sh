@@ -12,4 +12,5 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libmujoco-dev libqhull-dev libosmesa6-dev libapriltag-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
   libyaml-cpp-dev libcli11-dev libpng-dev zlib1g-dev \
-  python3 python3-numpy python3-matplotlib
+  python3 python3-numpy python3-matplotlib \
+  clang-14 libclang-rt-14-dev
