@@ -4,6 +4,7 @@
 bacsim_add_library(data
   SOURCES
     src/dataset.cc
+    src/calibration_file.cc
     src/fuse_dataset.cc
     src/recording.cc
     src/references.cc

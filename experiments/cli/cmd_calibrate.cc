@@ -5,6 +5,9 @@
 #include <iomanip>
 #include <iostream>
 
+#include "bacsim/experiments/results.h"
+#include "bacsim/data/calibration_file.h"
+#include "bacsim/data/text_io.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/calibration_io.h"
 #include "bacsim/data/dataset.h"
@@ -20,6 +23,7 @@ struct CalibrateArgs {
   double random_walk = -1.0;
   std::string rate_hold = "linear";
   int threads = 0;
+  bool accept_suspect = false;
 };
 }  // namespace
 
@@ -41,7 +45,8 @@ void RegisterCalibrateCommand(CLI::App& app) {
   cmd->add_option("--random-walk", a->random_walk, "gyro bias random walk [rad/s^2/sqrt(Hz)] (default: each IMU's sensor.yaml)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--rate-hold", a->rate_hold, "rate between samples")->capture_default_str()->check(CLI::IsMember({"linear", "zero_order"}));
-  cmd->add_option("--threads", a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
+  AddThreadsOption(cmd, &a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
+  AddAcceptSuspectFlag(cmd, &a->accept_suspect);
   cmd->callback([a] {
     const data::Dataset data = data::ReadDataset(a->dataset);
     const data::Track& t = data.track;
@@ -65,6 +70,14 @@ void RegisterCalibrateCommand(CLI::App& app) {
     std::cout << "stage A: " << t.NumImus() << " IMUs, " << t.NumImuSamples() << " samples, " << refs.size() << " of "
               << t.NumFrames() << " camera frames valid (" << with_cov << " with their own covariance)\n";
     const fusion::StageAResult r = fusion::CalibrateStageA(t.w_meas, refs, dens, opt);
+    // Checked against the dataset's true calibration when it has one.
+    const auto problems = fusion::StageAProblems(r, t.calib_true.size() == r.imus.size() ? t.calib_true
+                                                                                         : std::vector<fusion::GyroCalibration>{});
+    for (const auto& q : problems) std::cerr << "bacsim calibrate: stage A failed: " << q << "\n";
+    if (!problems.empty() && !a->accept_suspect)
+      throw experiments::SuspectResultError("stage A failed (" + std::to_string(problems.size()) +
+                                            " problems above); " + a->out +
+                                            " not written (pass --accept-suspect to write it anyway)");
 
     // Kalibr's view of the same result: densities and positions from the dataset, camera offset
     // as the dataset states it (stage A does not estimate it).
@@ -90,7 +103,7 @@ void RegisterCalibrateCommand(CLI::App& app) {
     kc.time_offset_s = data.camera.time_offset_s;
     const std::filesystem::path out(a->out);
     const std::string stem = (out.parent_path() / out.stem()).string();
-    fusion::WriteCalibrationYaml(r, a->out);
+    data::WriteCalibrationFiles(r, a->out);
     fusion::WriteKalibrFiles(kimus, kc, stem + "-imu.yaml", stem + "-camchain-imucam.yaml");
     for (size_t i = 0; i < r.imus.size(); ++i) {
       const auto& imu = r.imus[i];

@@ -22,6 +22,7 @@ struct RunArgs {
   bool quiet = false;
   std::string shard;
   double wait_stage_a_s = 1800.0;
+  bool accept_suspect = false;
 };
 
 }  // namespace
@@ -55,11 +56,10 @@ void RegisterRunCommand(CLI::App& app) {
                   "scenario YAML file, or the name of a shipped one (paper, white, fast-systematic, ...)")
       ->required();
   cmd->add_option("--out", args->out, "output folder (created; refused if it holds a different run)")->required();
-  cmd->add_option("--tracks", args->tracks, "number of tracks (default: the scenario's protocol.tracks)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", args->seed, "base seed (default: the scenario's seed)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--threads", args->threads, "worker threads (default: all cores); results do not depend on it")
-      ->check(CLI::NonNegativeNumber);
+  AddTracksOption(cmd, &args->tracks, "number of tracks (default: the scenario's protocol.tracks)");
+  AddSeedOption(cmd, &args->seed);
+  AddThreadsOption(cmd, &args->threads, "worker threads (default: all cores); results do not depend on it");
+  AddAcceptSuspectFlag(cmd, &args->accept_suspect);
   cmd->add_flag("--resume", args->resume, "continue an interrupted run in --out without redoing finished tracks");
   cmd->add_option("--shard", args->shard,
                   "K/N: run shard K of N (1 <= K <= N) of the tracks into the shared --out folder (tracks k with "
@@ -82,6 +82,7 @@ void RegisterRunCommand(CLI::App& app) {
     if (!args->shard.empty()) opt.shard = experiments::ParseShard(args->shard, "--shard");
     opt.stage_a_wait_s = args->wait_stage_a_s;
     opt.interrupt = CatchInterrupts();
+    opt.accept_suspect = args->accept_suspect;
     const auto r = experiments::RunExperiment(config, opt);
     const std::string part = !opt.shard.given ? "" : " (shard " + opt.shard.Label() + ")";
     if (r.interrupted) {
@@ -109,6 +110,7 @@ void RegisterRunCommand(CLI::App& app) {
       DrawReport("make_report.py", args->out);
       std::cout << "report: " << args->out << "/report.html\n";
     }
+    ExitIfWithheld(!r.summary.verdict_withheld.empty(), args->accept_suspect);
   });
 }
 

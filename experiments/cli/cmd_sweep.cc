@@ -24,6 +24,7 @@ struct SweepArgs {
   bool quiet = false;
   std::string shard;
   double wait_stage_a_s = 1800.0;
+  bool accept_suspect = false;
 };
 
 // BAC's improvement over AVE at 1 s per point: the line a person reads first.
@@ -61,12 +62,10 @@ void RegisterSweepCommand(CLI::App& app) {
                   "or systematic_scale (factor on every IMU's drift, regime and schedule magnitudes); repeatable")
       ->required()
       ->allow_extra_args(false);
-  cmd->add_option("--tracks", args->tracks, "tracks per point (default: the scenario's protocol.tracks)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", args->seed, "base seed of every point (default: the scenario's seed)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--threads", args->threads, "worker threads per point (default: all cores); results do not depend on it")
-      ->check(CLI::NonNegativeNumber);
+  AddTracksOption(cmd, &args->tracks, "tracks per point (default: the scenario's protocol.tracks)");
+  AddSeedOption(cmd, &args->seed);
+  AddThreadsOption(cmd, &args->threads, "worker threads per point (default: all cores); results do not depend on it");
+  AddAcceptSuspectFlag(cmd, &args->accept_suspect);
   cmd->add_flag("--resume", args->resume, "continue an interrupted sweep in --out, keeping finished points and tracks");
   cmd->add_option("--shard", args->shard,
                   "K/N: run shard K of N (1 <= K <= N) of every point's tracks into the shared --out folder "
@@ -91,6 +90,7 @@ void RegisterSweepCommand(CLI::App& app) {
     if (!args->shard.empty()) opt.shard = experiments::ParseShard(args->shard, "--shard");
     opt.stage_a_wait_s = args->wait_stage_a_s;
     opt.interrupt = CatchInterrupts();
+    opt.accept_suspect = args->accept_suspect;
     const auto r = experiments::RunSweep(experiments::FindScenarioFile(args->scenario), axes, opt);
     if (r.interrupted) {
       std::cerr << "bacsim: interrupted: " << r.results.size() << " of " << r.points.size()
@@ -114,6 +114,9 @@ void RegisterSweepCommand(CLI::App& app) {
       DrawReport("make_sweep_report.py", args->out);
       std::cout << "report: " << args->out << "/sweep.html\n";
     }
+    bool withheld = false;
+    for (const auto& p : r.results) withheld |= !p.run.summary.verdict_withheld.empty();
+    ExitIfWithheld(withheld, args->accept_suspect);
   });
 }
 

@@ -5,13 +5,16 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
 
 #include "bacsim/experiments/parallel_for.h"
+#include "bacsim/experiments/results.h"
 #include "bacsim/experiments/runner.h"
+#include "bacsim/data/calibration_file.h"
 #include "bacsim/data/text_io.h"
 #include "bacsim/fusion/calibration_io.h"
 #include "bacsim/data/time_sync.h"
@@ -37,12 +40,20 @@ std::string StageAJson(const CalibrationStage& s) {
   os.precision(17);
   os << "{\n  \"format\": \"bacsim-stage-a\",\n  \"time_offset_s\": " << s.time_offset_s
      << ",\n  \"description\": " << JsonString(s.description) << ",\n  \"warnings\": " << JsonString(s.warnings)
-     << "\n}\n";
+     << ",\n  \"failure\": " << JsonString(s.failure) << "\n}\n";
   return os.str();
 }
 
+// A failed stage A is printed to stderr (terminal or not); without accept_suspect it stops the run.
+void ReportFailure(const std::string& failure, bool accept_suspect) {
+  if (failure.empty()) return;
+  std::fprintf(stderr, "bacsim: %s\n", failure.c_str());
+  if (!accept_suspect)
+    throw SuspectResultError(failure + " (pass --accept-suspect to run the tracks anyway; the verdict is then withheld)");
+}
+
 // Stage A as saved in the folder by whichever process computed it.
-CalibrationStage ReadStageA(const Scenario& config, const RunFolder& folder) {
+CalibrationStage ReadStageA(const Scenario& config, const RunFolder& folder, bool accept_suspect) {
   const std::string file = folder.Path("stage_a.json");
   CalibrationStage s;
   try {
@@ -50,6 +61,7 @@ CalibrationStage ReadStageA(const Scenario& config, const RunFolder& folder) {
     s.time_offset_s = n["time_offset_s"].as<double>();
     s.description = n["description"].as<std::string>();
     s.warnings = n["warnings"].as<std::string>();
+    if (n["failure"]) s.failure = n["failure"].as<std::string>();
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(file + ": unreadable stage A result: " + e.msg);
   }
@@ -61,6 +73,7 @@ CalibrationStage ReadStageA(const Scenario& config, const RunFolder& folder) {
       throw std::runtime_error(folder.Path("calib.yaml") + ": " + std::to_string(s.calibs.size()) +
                                " IMUs, the scenario has " + std::to_string(config.imus.size()));
   }
+  ReportFailure(s.failure, accept_suspect);
   return s;
 }
 
@@ -146,7 +159,12 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
     progress.Message("stage A warning: " + w);
     out.warnings += (out.warnings.empty() ? "" : "; ") + w;
   }
-  fusion::WriteCalibrationYaml(a, folder.Path("calib.yaml"));
+  // Stage A judged against the truth the simulator knows; a failed one writes nothing unless the
+  // user goes on, and then withholds the verdict.
+  const std::vector<std::string> problems = fusion::StageAProblems(a, calib_track.calib_true);
+  for (const auto& q : problems) out.failure += (out.failure.empty() ? "stage A failed: " : "; ") + q;
+  ReportFailure(out.failure, options.accept_suspect);
+  data::WriteCalibrationFiles(a, folder.Path("calib.yaml"));
   WriteAtomically(folder.Path("stage_a.json"), StageAJson(out));  // last: its presence means done
   return out;
 }
@@ -161,10 +179,10 @@ std::optional<CalibrationStage> RunCalibrationStage(const Scenario& config, cons
   const auto t0 = Clock::now();
   bool said_waiting = false;
   for (;;) {
-    if (fs::exists(done)) return ReadStageA(config, folder);
+    if (fs::exists(done)) return ReadStageA(config, folder, options.accept_suspect);
     if (auto lock = FileLock::TryAcquire(lock_path)) {
       // Another process may have finished between the check and the lock.
-      if (fs::exists(done)) return ReadStageA(config, folder);
+      if (fs::exists(done)) return ReadStageA(config, folder, options.accept_suspect);
       return ComputeStageA(config, folder, screen, board, options);
     }
     if (options.interrupt && options.interrupt->load()) return std::nullopt;

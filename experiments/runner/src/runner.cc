@@ -183,6 +183,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   a_opt.rate_hold = HoldOf(p.rate_hold);
   a_opt.interrupt = options.interrupt;
   a_opt.truth_dir = options.truth_dir.empty() ? folder.Path("truth") : options.truth_dir;
+  a_opt.accept_suspect = options.accept_suspect;
   const std::optional<CalibrationStage> stage_a = RunCalibrationStage(config, folder, screen, board, a_opt);
   if (!stage_a) {
     result.interrupted = true;

@@ -1,5 +1,6 @@
 #include "bacsim/experiments/summarize.h"
 
+#include <cstdio>
 #include <yaml-cpp/yaml.h>
 
 #include <filesystem>
@@ -67,6 +68,8 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
     metadata["stage_a"] = a["description"].as<std::string>();
     const std::string warnings = a["warnings"].as<std::string>();
     if (!warnings.empty()) metadata["stage_a_warnings"] = warnings;
+    if (a["failure"] && !a["failure"].as<std::string>().empty())
+      WithholdVerdict(&r.summary, a["failure"].as<std::string>());
     std::ostringstream os;
     os << std::setprecision(4) << a["time_offset_s"].as<double>() * 1e3 << " ms used (true "
        << info.true_time_offset_s * 1e3 << " ms)";
@@ -92,6 +95,7 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
   metadata["score_against"] = info.score_against;
   if (!r.missing.empty())
     metadata["tracks_missing"] = std::to_string(r.missing.size()) + " (" + TrackList(r.missing) + ")";
+  for (const auto& w : r.summary.verdict_withheld) std::fprintf(stderr, "bacsim: no verdict: %s\n", w.c_str());
   WriteSummaryJson((fs::path(dir) / "summary.json").string(), r.summary, metadata);
   return r;
 }

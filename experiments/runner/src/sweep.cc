@@ -311,6 +311,7 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
     ro.shard = options.shard;
     ro.stage_a_wait_s = options.stage_a_wait_s;
     ro.interrupt = options.interrupt;
+    ro.accept_suspect = options.accept_suspect;
     const auto t0 = Clock::now();
     SweepPointResult r;
     r.run = RunExperiment(pt.scenario, ro);

@@ -24,6 +24,9 @@ struct CalibrationStage {
   double time_offset_s = 0.0;  // [s] camera-IMU offset the references are stamped with
   std::string description;     // how stage A went, for the summary ("estimate: worst R_m_i error ...")
   std::string warnings;        // stage A's warnings, "; "-joined (empty: none)
+  // "stage A failed: ..." when stage A is off against the scenario's truth by more than its own
+  // sigmas allow, unobservable or not converged (fusion::StageAProblems); empty when sound.
+  std::string failure;
   bool computed_here = false;  // false: read from the folder
   std::map<std::string, double> timings_s;
 };
@@ -36,6 +39,9 @@ struct CalibrationStageOptions {
   fusion::RateHold rate_hold = fusion::RateHold::kLinear;  // protocol.rate_hold
   const std::atomic<bool>* interrupt = nullptr;  // set: stop at once (frames, waiting)
   std::string truth_dir;   // truth cache folder (truth_cache.h); empty = no cache
+  // Go on after a failed stage A (the verdict is then withheld); without it RunCalibrationStage
+  // throws SuspectResultError and no calib.yaml is written.
+  bool accept_suspect = false;
 };
 
 // Stage A of the run in `folder`: read from the folder when done, else computed here if no

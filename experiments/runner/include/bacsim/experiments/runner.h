@@ -42,6 +42,10 @@ struct RunOptions {
   std::string truth_dir;      // cached truth of the tracks (truth_cache.h); empty = out_dir/truth
   // Set to true from a signal handler: stops stage A at once and the tracks after those under way.
   std::atomic<bool>* interrupt = nullptr;
+  // Go on after a failed or suspect stage A (fusion::StageAProblems against the scenario's true
+  // calibration): the tracks run, the verdict is withheld. Without it such a run stops after
+  // stage A with SuspectResultError and writes no calib.yaml.
+  bool accept_suspect = false;
 };
 
 struct RunResult {
@@ -56,6 +60,7 @@ struct RunResult {
   Shard shard;
   std::map<std::string, double> timings_s;  // stage -> seconds (wall, summed over threads for tracks)
   ExperimentSummary summary;                // when summarized
+  // summary.verdict_withheld: why there is no verdict (also printed to stderr).
 };
 
 // Runs the experiment. Throws std::invalid_argument on a bad configuration or an out_dir holding

@@ -74,6 +74,7 @@ struct SweepOptions {
   Shard shard;
   double stage_a_wait_s = 1800.0;  // [s] see RunOptions
   std::atomic<bool>* interrupt = nullptr;  // set from a signal handler: stop after the tracks under way
+  bool accept_suspect = false;  // RunOptions::accept_suspect of every point
 };
 
 struct SweepPointResult {
