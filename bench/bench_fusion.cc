@@ -1,11 +1,12 @@
 // Benchmarks of the fusion core's hot paths: Exp, one integration step, and one open-loop step of
-// AVE and BAC with N = 3. Run: build/bench/bench_fusion
+// AVE and BAC with N = 3, and the online BAC per IMU sample. Run: build/bench/bench_fusion
 #include <benchmark/benchmark.h>
 
 #include <random>
 
 #include "bacsim/fusion/estimators.h"
 #include "bacsim/fusion/integration.h"
+#include "bacsim/fusion/online_bac.h"
 #include "bacsim/fusion/open_loop.h"
 
 namespace bf = bacsim::fusion;
@@ -108,5 +109,34 @@ static void BM_EvaluateOpenLoopBac3(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * kSamples);
 }
 BENCHMARK(BM_EvaluateOpenLoopBac3)->Arg(0)->Arg(1);
+
+// Online BAC (online_bac.h) per multi-IMU sample (N = 3, 342 Hz) with a reference frame every
+// 11.4 samples (30 Hz) arriving 3 samples late: trackers, window, re-selection and the fused rate;
+// range(0) = 1 also asks for the fused orientation after every sample. Items = samples of all N
+// IMUs together.
+static void BM_OnlineBac3(benchmark::State& state) {
+  const bool orientation = state.range(0) != 0;
+  const auto calibs = ThreeImus();
+  const auto s = Series3();
+  bf::OnlineBacOptions opt;
+  bf::OnlineBac online(calibs, std::vector<bf::Vec3>(3, bf::Vec3(1e-3, 0, 0)), opt);
+  const auto jitter = RandomRates(64, 9);
+  Eigen::Index k = 0;
+  double t = 0.0, t_next_ref = 0.0;
+  int64_t i = 0;
+  for (auto _ : state) {
+    online.AddImu(t, s.w.col(k));
+    if (t >= t_next_ref + 3 * kDt) {
+      online.AddReference(t_next_ref, bf::Exp(1e-3 * jitter[i++ & 63]));
+      t_next_ref += 1.0 / 30.0;
+    }
+    benchmark::DoNotOptimize(online.Rate());
+    if (orientation && online.FramesSeen() > 0) benchmark::DoNotOptimize(online.Orientation());
+    k = (k + 1) & (kSamples - 1);
+    t += kDt;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_OnlineBac3)->Arg(0)->Arg(1);
 
 BENCHMARK_MAIN();

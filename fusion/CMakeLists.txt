@@ -7,6 +7,7 @@ bacsim_add_library(fusion
     src/integration.cc
     src/estimators.cc
     src/open_loop.cc
+    src/online_bac.cc
     src/calibration_costs.cc
     src/calibration.cc
     src/calibration_io.cc
