@@ -8,6 +8,8 @@ bacsim_add_library(fusion
     src/estimators.cc
     src/open_loop.cc
     src/online_bac.cc
+    src/hybrid.cc
+    src/estimator_registry.cc
     src/calibration_costs.cc
     src/calibration.cc
     src/calibration_io.cc

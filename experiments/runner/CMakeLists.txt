@@ -3,6 +3,7 @@ bacsim_add_library(runner
   SOURCES
     src/stage_c.cc
     src/fuse.cc
+    src/method_failures.cc
     src/runner.cc
     src/sweep.cc
   PUBLIC_DEPS bacsim::fusion bacsim::results bacsim::scenario bacsim::sim Eigen3::Eigen)

@@ -40,6 +40,11 @@ ScoredTrack ScoreTrack(const sim::Track& t, const std::vector<fusion::Orientatio
   in.t_ref_s = r.stage_b.t_ref_s;
   in.R_w_m_ref = r.stage_b.R_w_m_ref;
   in.R_w_m_est = r.stage_b.EstimatedOrientations();
+  for (size_t j = 0, q = 0; q < in.t_ref_s.size(); ++q) {  // the covariance of each reference used
+    while (j < refs.size() && refs[j].t_s < in.t_ref_s[q] - 1e-12) ++j;
+    if (j < refs.size() && std::abs(refs[j].t_s - in.t_ref_s[q]) <= 1e-12) in.cov_ref.push_back(refs[j].cov);
+  }
+  if (in.cov_ref.size() != in.t_ref_s.size()) in.cov_ref.clear();
   in.imu = t.w_meas;
   in.R_w_m_true = t.R_w_m;
   in.t_open_s = r.stage_b.t_ref_s.back();

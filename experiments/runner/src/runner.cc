@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "bacsim/experiments/fuse.h"
+#include "bacsim/experiments/method_failures.h"
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/text_io.h"
 #include "bacsim/experiments/stage_c.h"
@@ -423,6 +424,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
           const int k = todo[q];
           TrackOutcome o;
           o.scores.track = k;
+          std::map<std::string, std::string> failed_methods;
           const auto a0 = Clock::now();
           try {
             std::vector<fusion::Mat3> cov;
@@ -446,6 +448,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
             t_sim += Seconds(a0, a1);
             t_bc += Seconds(a1, Clock::now());
             o.scores = std::move(st.scores);
+            failed_methods = st.stage_c.failed_methods;
             o.typical = std::move(st.rows);
           } catch (const std::exception& e) {
             o.scores.excluded = true;
@@ -455,6 +458,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
           const fs::path dir = out / "tracks" / TrackDirName(k);
           fs::create_directories(dir);
           WriteResultFolder(dir.string(), {o.scores});
+          WriteMethodFailures(dir.string(), failed_methods);
           if (!o.typical.empty()) WriteTypicalTrackCsv((dir / "typical_track.csv").string(), o.typical);
           WriteAtomically(dir / "done", "1\n");
           ++ran;
@@ -480,9 +484,15 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   // Merge the per-track files, summarise, report.
   const auto t_sum = Clock::now();
   std::vector<TrackScores> tracks;
+  std::vector<std::string> track_dirs;
   for (int k = 0; k < p.tracks; ++k) {
-    auto one = ReadResultFolder((out / "tracks" / TrackDirName(k)).string());
+    track_dirs.push_back((out / "tracks" / TrackDirName(k)).string());
+    auto one = ReadResultFolder(track_dirs.back());
     for (auto& s : one) tracks.push_back(std::move(s));
+  }
+  for (const auto& [method, why] : DropFailedMethods(track_dirs, &tracks)) {
+    std::fprintf(stderr, "[bacsim] estimator '%s' %s\n", method.c_str(), why.c_str());
+    metadata["failed_method_" + method] = why;
   }
   for (const auto& t : tracks) result.tracks_excluded += t.excluded;
   WriteResultFolder(out.string(), tracks);

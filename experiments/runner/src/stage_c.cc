@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
+#include "bacsim/fusion/estimator_registry.h"
+#include "bacsim/fusion/hybrid.h"
 #include "bacsim/fusion/open_loop.h"
 
 namespace bacsim::experiments {
@@ -140,6 +143,20 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
     methods.push_back({bac2, &imu2});
   }
 
+  // Registered estimators from the window's evidence; one that fails is named and left out.
+  fusion::WindowEvidence evidence{in.calibs, in.biases, mse, {}, opt.window, out.bac};
+  if (in.cov_ref.size() == in.t_ref_s.size())
+    evidence.noise_se = fusion::WindowMseNoiseSe({in.cov_ref.end() - opt.window, in.cov_ref.end()}, in.calibs);
+  std::set<std::string> registered;
+  for (const auto& e : fusion::RegisteredEstimators()) {
+    registered.insert(e.name);
+    try {
+      methods.push_back({fusion::MakeRegistered(e, evidence), &in.imu});
+    } catch (const std::exception& x) {
+      out.failed_methods[e.name] = x.what();
+    }
+  }
+
   // The reference at each horizon: the exact orientation interpolated on SO(3) between IMU
   // samples, or the camera frame nearest to t_open + h (RunStageC's rule in stage_c.h).
   std::vector<double>& t_q = out.t_scored_s;
@@ -174,7 +191,13 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
     for (size_t q = 0; q < R.size(); ++q) {
       err.push_back(fusion::Log(ref[q].transpose() * R[q]));
       ang.push_back(err.back().norm());
+      if (!std::isfinite(ang.back()) && registered.count(f.name) && !out.failed_methods.count(f.name))
+        out.failed_methods[f.name] = "estimator '" + f.name + "': its orientation error is not finite";
     }
+  }
+  for (const auto& [name, reason] : out.failed_methods) {
+    out.angle_rad.erase(name);
+    out.error_m.erase(name);
   }
   return out;
 }

@@ -24,6 +24,8 @@ struct StageCInput {
   std::vector<double> t_ref_s;
   std::vector<Mat3> R_w_m_ref;
   std::vector<std::vector<Mat3>> R_w_m_est;     // [imu][ref]; may be empty for criterion "replay"
+  std::vector<Mat3> cov_ref;                    // [rad^2] covariance of each reference (optional:
+                                                // empty = unknown, pruned_ave then fails)
   fusion::MultiImuSeries imu;                   // measured rates of the whole track
   std::vector<Mat3> R_w_m_true;                 // exact truth at imu.t_s
   double t_open_s = 0.0;                        // [s] start of the open loop (end of aided part)
@@ -52,6 +54,9 @@ struct StageCResult {
   std::map<std::string, std::vector<Vec3>> error_m;      // method -> Log(R_ref^T R_est)
   fusion::BacChoice bac, bac2, oracle;                   // bac2 in the subset's IMU numbering
   std::vector<int> bac2_imus;
+  // Registered estimators (estimator_registry.h) that failed on this track: name -> reason. They
+  // are not in angle_rad / error_m.
+  std::map<std::string, std::string> failed_methods;
 };
 
 // The window's per-axis MSE of each IMU for BAC's criterion (eq. 16-18).
@@ -61,7 +66,8 @@ Eigen::MatrixXd CriterionMse(const StageCInput& in, const StageCOptions& opt);
 // orientation, against the exact truth at every IMU sample (no reference noise).
 Eigen::MatrixXd OracleMse(const StageCInput& in, const StageCOptions& opt);
 
-// Runs the methods bac, bac2, ave, imu1..N and oracle (BAC with the oracle's choice) open loop
+// Runs the methods bac, bac2, ave, imu1..N, oracle (BAC with the oracle's choice) and every
+// registered estimator (hybrids, plug-ins; a failing one is left out and named) open loop
 // from R_w_m_open0 at t_open_s and scores them at every horizon h. Against the truth (no score
 // frames): at t_open + h, R_ref interpolated on SO(3) between the IMU samples. Against the camera:
 // at the time t_j of the score frame nearest to t_open + h, R_ref = R_w_m_score[j], R_est

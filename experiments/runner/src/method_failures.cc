@@ -1,0 +1,63 @@
+#include "bacsim/experiments/method_failures.h"
+
+#include <filesystem>
+#include <set>
+#include <sstream>
+
+#include "bacsim/experiments/text_io.h"
+
+namespace bacsim::experiments {
+namespace fs = std::filesystem;
+
+void WriteMethodFailures(const std::string& dir, const std::map<std::string, std::string>& failed) {
+  if (failed.empty()) return;
+  std::string text = "method,reason\n";
+  for (const auto& [method, reason] : failed) {
+    std::string r = reason;
+    for (char& c : r)
+      if (c == '\n' || c == '\r' || c == ',') c = ';';
+    text += method + "," + r + "\n";
+  }
+  WriteAtomically((fs::path(dir) / "method_failures.csv").string(), text);
+}
+
+std::map<std::string, std::string> DropFailedMethods(const std::vector<std::string>& track_dirs,
+                                                     std::vector<TrackScores>* tracks) {
+  struct Failure {
+    int count = 0;
+    std::string first;
+  };
+  std::map<std::string, Failure> failed;
+  for (const auto& dir : track_dirs) {
+    const fs::path file = fs::path(dir) / "method_failures.csv";
+    if (!fs::exists(file)) continue;
+    std::istringstream in(ReadTextFile(file.string()));
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+      const size_t comma = line.find(',');
+      if (comma == std::string::npos) continue;
+      Failure& f = failed[line.substr(0, comma)];
+      if (f.count++ == 0) f.first = fs::path(dir).filename().string() + ": " + line.substr(comma + 1);
+    }
+  }
+  // A method present on some included tracks but not on all cannot be summarised either.
+  std::map<std::string, int> present;
+  int included = 0;
+  for (const auto& t : *tracks) {
+    if (t.excluded) continue;
+    ++included;
+    for (const auto& [m, v] : t.angle_rad) ++present[m];
+  }
+  for (const auto& [m, k] : present)
+    if (k < included && !failed.count(m)) failed[m] = {included - k, "missing on some tracks"};
+  std::map<std::string, std::string> out;
+  for (const auto& [m, f] : failed) {
+    for (auto& t : *tracks) t.angle_rad.erase(m);
+    out[m] = "failed on " + std::to_string(f.count) + " of " + std::to_string(track_dirs.size()) +
+             " tracks (first: " + f.first + "); left out of the summary";
+  }
+  return out;
+}
+
+}  // namespace bacsim::experiments

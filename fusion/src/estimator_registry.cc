@@ -1,0 +1,90 @@
+#include "bacsim/fusion/estimator_registry.h"
+
+#include <map>
+#include <mutex>
+#include <stdexcept>
+
+#include "bacsim/fusion/hybrid.h"
+
+namespace bacsim::fusion {
+namespace {
+
+bool IsBuiltInName(const std::string& name) {
+  if (name == "bac" || name == "bac2" || name == "ave" || name == "oracle") return true;
+  if (name.size() > 3 && name.compare(0, 3, "imu") == 0 &&
+      name.find_first_not_of("0123456789", 3) == std::string::npos)
+    return true;
+  return false;
+}
+
+struct Registry {
+  std::mutex mutex;
+  std::map<std::string, RegisteredEstimator> estimators;
+};
+
+void Add(Registry& r, const std::string& name, const std::string& description, EstimatorFactory make) {
+  if (name.empty() || name.size() > 64 || name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") !=
+                                              std::string::npos)
+    throw std::invalid_argument("RegisterEstimator: name '" + name + "' must be 1-64 characters of [a-z0-9_]");
+  if (IsBuiltInName(name)) throw std::invalid_argument("RegisterEstimator: '" + name + "' is a built-in method");
+  if (!make) throw std::invalid_argument("RegisterEstimator: '" + name + "' has no factory");
+  if (!r.estimators.emplace(name, RegisteredEstimator{name, description, std::move(make)}).second)
+    throw std::invalid_argument("RegisterEstimator: '" + name + "' is registered twice");
+}
+
+// The registry with the built-in hybrids, made on first use (so that plug-ins registering from
+// static initialisers in any order find it).
+Registry& TheRegistry() {
+  static Registry* r = [] {
+    auto* reg = new Registry;
+    Add(*reg, "mse_weighted", "per-axis inverse-MSE weighted least squares over all IMU axes (soft BAC)",
+        [](const WindowEvidence& ev) { return MakeMseWeighted(ev.mse, ev.calibs, ev.biases); });
+    Add(*reg, "pruned_ave",
+        "AVE over the axes not significantly worse than BAC's choice against the reference noise",
+        [](const WindowEvidence& ev) {
+          if (ev.noise_se.size() == 0)
+            throw std::invalid_argument("needs the reference covariance of the window frames");
+          return MakePrunedAve(ev.mse, ev.noise_se, ev.bac, ev.calibs, ev.biases);
+        });
+    return reg;
+  }();
+  return *r;
+}
+
+}  // namespace
+
+bool RegisterEstimator(const std::string& name, const std::string& description, EstimatorFactory make) {
+  Registry& r = TheRegistry();
+  std::lock_guard<std::mutex> lock(r.mutex);
+  Add(r, name, description, std::move(make));
+  return true;
+}
+
+std::vector<RegisteredEstimator> RegisteredEstimators() {
+  Registry& r = TheRegistry();
+  std::lock_guard<std::mutex> lock(r.mutex);
+  std::vector<RegisteredEstimator> out;
+  for (const auto& [name, e] : r.estimators) out.push_back(e);
+  return out;
+}
+
+LinearFusion MakeRegistered(const RegisteredEstimator& estimator, const WindowEvidence& evidence) {
+  const std::string who = "estimator '" + estimator.name + "': ";
+  LinearFusion f;
+  try {
+    f = estimator.make(evidence);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(who + e.what());
+  } catch (...) {
+    throw std::runtime_error(who + "threw a non-standard exception");
+  }
+  const Eigen::Index cols = 3 * static_cast<Eigen::Index>(evidence.calibs.size());
+  if (f.M.rows() != 3 || f.M.cols() != cols)
+    throw std::runtime_error(who + "its map is " + std::to_string(f.M.rows()) + " x " + std::to_string(f.M.cols()) +
+                             ", not 3 x " + std::to_string(cols));
+  if (!f.M.allFinite() || !f.c.allFinite()) throw std::runtime_error(who + "its map has NaN or infinite entries");
+  f.name = estimator.name;
+  return f;
+}
+
+}  // namespace bacsim::fusion
