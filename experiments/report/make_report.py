@@ -291,6 +291,8 @@ def method_style(method):
         "bac2": dict(color="#ff7f0e", lw=1.8, ls="-"),
         "oracle": dict(color="#555555", lw=1.5, ls="--"),
         "ave": dict(color="black", lw=1.5, ls="-"),
+        "mse_weighted": dict(color="#2ca02c", lw=2.0, ls="-"),
+        "pruned_ave": dict(color="#9467bd", lw=2.0, ls="-."),
     }
     if method in styles:
         return styles[method]
@@ -307,10 +309,27 @@ def series(m, key):
     return np.array([num(h[key]) for h in m["horizons"]])
 
 
+def is_single_imu(method):
+    return method.startswith("imu") and method[3:].isdigit()
+
+
 def fig_improvement(summary, out_dir):
-    fig, ax = plt.subplots(figsize=(8, 5))
+    # Fused methods with their CI bands on the left; single IMUs (curves only) in a panel of
+    # their own, so that the bands stay readable.
+    fig, (ax, ax_imu) = plt.subplots(1, 2, figsize=(12, 5), gridspec_kw={"width_ratios": [3, 2]})
+    ax_imu.axhline(0.0, color="black", lw=1.2, label="AVE (baseline)")
+    for m in summary["methods"][1:]:
+        if is_single_imu(m["method"]):
+            ax_imu.plot(series(m, "horizon_s"), series(m, "improvement_pct"), label=label(m["method"]),
+                        **method_style(m["method"]))
+    ax_imu.set_xlabel("open-loop horizon [s]")
+    ax_imu.set_title("Single IMUs against AVE", fontsize=10)
+    ax_imu.grid(alpha=0.3)
+    ax_imu.legend(fontsize=8, loc="best")
     ax.axhline(0.0, color="black", lw=1.2, label="AVE (baseline)")
     for m in summary["methods"][1:]:
+        if is_single_imu(m["method"]):
+            continue
         x = series(m, "horizon_s")
         y = series(m, "improvement_pct")
         lo = np.array([num(h["improvement_ci"]["lo"]) for h in m["horizons"]])
@@ -501,7 +520,7 @@ def build_content(summary, axis_choice, have_typical):
                        % ", ".join(fmt_s(h) for h in summary["missing_horizons_s"])))
 
     rows = [["method", "significantly better up to", "better at [s]", "worse at [s]",
-             "no significant difference at [s]"]]
+             "no significant difference at [s]", "too few tracks for a verdict at [s]"]]
     for m in tested:
         up = m["better_up_to_s"]
         by = {}
@@ -510,7 +529,8 @@ def build_content(summary, axis_choice, have_typical):
                 by.setdefault(h["verdict"], []).append(fmt_h(h["horizon_s"]))
         rows.append([label(m["method"]), "%s s" % fmt_s(up) if up is not None else "-",
                      ", ".join(by.get("better", [])) or "-", ", ".join(by.get("worse", [])) or "-",
-                     ", ".join(by.get("no significant difference", [])) or "-"])
+                     ", ".join(by.get("no significant difference", [])) or "-",
+                     ", ".join(by.get("too few tracks for a verdict", [])) or "-"])
     blocks.append(("table", rows))
 
     blocks.append(("h2", "Axis choice"))

@@ -211,5 +211,29 @@ TEST(TypicalTrack, MedianRatio) {
   EXPECT_THROW(ChooseTypicalTrack(tracks, "bac", "ave", 9.0), std::invalid_argument);
 }
 
+// Fewer tracks than any Holm-corrected Wilcoxon verdict needs (2 / 2^n * 9 horizons >= 0.05 for
+// n < 9): the verdict says so instead of "no significant difference"; from n = 9 on it is a verdict.
+TEST(SummaryTooFew, VerdictNamesTooFewTracks) {
+  EXPECT_TRUE(TooFewForVerdict(8, 9, 0.05));
+  EXPECT_FALSE(TooFewForVerdict(9, 9, 0.05));
+  EXPECT_TRUE(TooFewForVerdict(5, 1, 0.05));   // 2 / 32 = 0.0625
+  EXPECT_FALSE(TooFewForVerdict(6, 1, 0.05));  // 2 / 64
+  const auto few = ComputeSummary(testing::MakeSyntheticTracks(8, 11), SummaryOptions{});
+  const MethodSummary* bac = few.Find("bac");
+  ASSERT_NE(bac, nullptr);
+  for (const auto& h : bac->horizons) {
+    if (h.tested) {
+      EXPECT_EQ(h.verdict, kVerdictTooFew) << h.horizon_s << " s";
+    }
+  }
+  EXPECT_NE(bac->headline.find("too few tracks for a verdict"), std::string::npos) << bac->headline;
+  const auto enough = ComputeSummary(testing::MakeSyntheticTracks(12, 11), SummaryOptions{});
+  for (const auto& h : enough.Find("bac")->horizons) {
+    if (h.tested) {
+      EXPECT_NE(h.verdict, kVerdictTooFew) << h.horizon_s << " s";
+    }
+  }
+}
+
 }  // namespace
 }  // namespace bacsim::experiments

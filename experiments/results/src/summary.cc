@@ -87,6 +87,10 @@ std::string Headline(const MethodSummary& m, const ExperimentSummary& s) {
     }
   }
   std::string out;
+  bool too_few = true;
+  for (const auto& h : m.horizons)
+    if (h.tested) too_few = too_few && h.verdict == kVerdictTooFew;
+  if (too_few) return m.method + ": " + kVerdictTooFew + tail;
   if (worse.size() == s.test_horizons_s.size()) {
     return m.method + " is significantly worse than " + s.options.baseline +
            " at every tested horizon" + tail;
@@ -104,6 +108,12 @@ std::string Headline(const MethodSummary& m, const ExperimentSummary& s) {
 }
 
 }  // namespace
+
+bool TooFewForVerdict(int n, int family_size, double alpha) {
+  if (n <= 0) return true;
+  if (n >= 60) return false;
+  return std::ldexp(2.0, -n) * std::max(1, family_size) >= alpha;
+}
 
 const MethodSummary* ExperimentSummary::Find(const std::string& method) const {
   for (const auto& m : methods) {
@@ -307,7 +317,9 @@ ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
         HorizonStats& h = *fam[j];
         h.p_holm = adj[j];
         const double null_mean = h.wilcoxon.n * (h.wilcoxon.n + 1.0) / 4.0;
-        if (adj[j] < options.alpha && h.wilcoxon.w_plus < null_mean) {
+        if (TooFewForVerdict(n, static_cast<int>(fam.size()), options.alpha)) {
+          h.verdict = kVerdictTooFew;
+        } else if (adj[j] < options.alpha && h.wilcoxon.w_plus < null_mean) {
           h.verdict = kVerdictBetter;
         } else if (adj[j] < options.alpha && h.wilcoxon.w_plus > null_mean) {
           h.verdict = kVerdictWorse;

@@ -62,6 +62,13 @@ struct SummaryOptions {
 inline constexpr const char* kVerdictBetter = "better";
 inline constexpr const char* kVerdictWorse = "worse";
 inline constexpr const char* kVerdictNone = "no significant difference";
+// When no Holm-corrected verdict is possible at all (TooFewForVerdict).
+inline constexpr const char* kVerdictTooFew = "too few tracks for a verdict";
+
+// True when the smallest two-sided exact Wilcoxon p of n non-zero paired differences, 2 / 2^n,
+// times the family size m (Holm's first factor) is not below alpha: no verdict can be reached,
+// e.g. n < 9 over 9 horizons at alpha 0.05.
+bool TooFewForVerdict(int n, int family_size, double alpha);
 
 // One method at one horizon, over the included tracks.
 struct HorizonStats {
