@@ -1,6 +1,6 @@
 # The `bacsim` command line: one file per subcommand, all work in the libraries.
 set(BACSIM_CLI_SOURCES main.cc commands.cc cmd_run.cc cmd_fuse.cc)
-foreach(cmd noise simulate calibrate sweep)
+foreach(cmd noise simulate calibrate sweep compare)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${cmd}.cc)
     list(APPEND BACSIM_CLI_SOURCES cmd_${cmd}.cc)
     string(TOUPPER ${cmd} CMD)

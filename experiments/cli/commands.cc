@@ -20,6 +20,9 @@ void RegisterAllCommands(CLI::App& app) {
 #ifdef BACSIM_HAVE_CMD_NOISE
   RegisterNoiseCommand(app);
 #endif
+#ifdef BACSIM_HAVE_CMD_COMPARE
+  RegisterCompareCommand(app);
+#endif
 }
 
 int ExitCode() { return g_exit_code; }

@@ -13,6 +13,7 @@ void RegisterNoiseCommand(CLI::App& app);     // bacsim noise SCENARIO --imu K -
 void RegisterSimulateCommand(CLI::App& app);  // bacsim simulate SCENARIO --out DIR
 void RegisterCalibrateCommand(CLI::App& app); // bacsim calibrate DATASET --out calib.yaml
 void RegisterSweepCommand(CLI::App& app);     // bacsim sweep SCENARIO --out DIR --set KEY=V1,V2 ...
+void RegisterCompareCommand(CLI::App& app);   // bacsim compare RUN_A RUN_B
 
 // All of the above, in the order --help lists them.
 void RegisterAllCommands(CLI::App& app);

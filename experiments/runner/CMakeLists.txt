@@ -4,9 +4,11 @@ bacsim_add_library(runner
     src/stage_c.cc
     src/fuse.cc
     src/method_failures.cc
+    src/compare.cc
     src/runner.cc
     src/sweep.cc
-  PUBLIC_DEPS bacsim::fusion bacsim::results bacsim::scenario bacsim::sim Eigen3::Eigen)
+  PUBLIC_DEPS bacsim::fusion bacsim::results bacsim::scenario bacsim::sim Eigen3::Eigen
+  PRIVATE_DEPS yaml-cpp)
 target_include_directories(bacsim_runner PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/experiments/include>)
 target_compile_definitions(bacsim_runner PRIVATE
