@@ -36,6 +36,7 @@ if(BACSIM_WITH_SIM)
   add_subdirectory(models)
   add_subdirectory(sim)
   add_subdirectory(experiments)
+  add_subdirectory(examples)
 endif()
 
 if(BACSIM_BUILD_TESTS)

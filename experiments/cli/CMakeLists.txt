@@ -11,4 +11,7 @@ add_executable(bacsim ${BACSIM_CLI_SOURCES})
 set_target_properties(bacsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/experiments)
 target_link_libraries(bacsim PRIVATE bacsim::runner bacsim::scenario bacsim::sim CLI11::CLI11)
 target_compile_definitions(bacsim PRIVATE BACSIM_VERSION="${PROJECT_VERSION}" ${BACSIM_CLI_DEFS})
+# Plug-in estimators (fusion/include/bacsim/fusion/estimator_registry.h): -DBACSIM_PLUGINS=a.cc;b.cc
+set(BACSIM_PLUGINS "" CACHE STRING "C++ files of plug-in estimators compiled into bacsim")
+target_sources(bacsim PRIVATE ${BACSIM_PLUGINS})
 bacsim_set_warnings(bacsim)

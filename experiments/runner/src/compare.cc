@@ -194,7 +194,9 @@ CompareResult CompareRuns(const std::string& run_a, const std::string& run_b, co
   const auto diff = TruthDifferences(ReadTextFile(ya), ReadTextFile(yb), &notes);
   if (!diff.empty()) {
     std::string msg = "compare: the runs do not share their truth (" + ya + " vs " + yb + "):";
-    for (const auto& d : diff) msg += "\n  " + d;
+    const size_t shown = std::min<size_t>(diff.size(), 12);
+    for (size_t i = 0; i < shown; ++i) msg += "\n  " + diff[i];
+    if (diff.size() > shown) msg += "\n  ... and " + std::to_string(diff.size() - shown) + " more keys";
     throw std::invalid_argument(msg);
   }
   CompareResult r;
