@@ -197,21 +197,23 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
                                            "baseline_mean_rad", "improvement_pct", "ci_lo", "ci_hi", "p_holm",
                                            "verdict", "better_up_to_s", "agreement_all_axes", "tracks_included"};
   EXPECT_EQ(rows[0], header);
-  // 2 points x 6 tested methods (bac, bac2, oracle, imu1-3) x the report horizons within 1 s (0.5, 1).
-  ASSERT_EQ(rows.size(), 1u + 2 * 6 * 2);
+  // 2 points x 8 tested methods (bac, bac2, oracle, imu1-3, then the registered mse_weighted and
+  // pruned_ave) x the report horizons within 1 s (0.5, 1).
+  ASSERT_EQ(rows.size(), 1u + 2 * 8 * 2);
   std::set<std::string> methods;
   for (size_t i = 1; i < rows.size(); ++i) {
     ASSERT_EQ(rows[i].size(), header.size()) << i;
-    const int point = (i - 1) / 12;
+    const int point = (i - 1) / 16;
     EXPECT_EQ(rows[i][0], std::to_string(point));
     EXPECT_EQ(rows[i][1], point == 0 ? "10" : "30");
     EXPECT_TRUE(rows[i][3] == "0.5" || rows[i][3] == "1") << rows[i][3];
     EXPECT_EQ(rows[i][13], "3");
     methods.insert(rows[i][2]);
   }
-  EXPECT_EQ(methods, (std::set<std::string>{"bac", "bac2", "oracle", "imu1", "imu2", "imu3"}));
+  EXPECT_EQ(methods, (std::set<std::string>{"bac", "bac2", "oracle", "imu1", "imu2", "imu3", "mse_weighted",
+                                            "pruned_ave"}));
   // The window changes BAC but not the single IMUs.
-  EXPECT_EQ(rows[1 + 6 * 2 - 1][4], rows[1 + 12 + 6 * 2 - 1][4]);  // imu3 at 1 s
+  EXPECT_EQ(rows[1 + 6 * 2 - 1][4], rows[1 + 16 + 6 * 2 - 1][4]);  // imu3 at 1 s
   for (const char* f : {"sweep.json", "sweep.id", "fig_sweep.png", "fig_sweep.svg", "sweep.md", "sweep.html"})
     EXPECT_TRUE(fs::exists(tmp / "t1" / f)) << f;
   EXPECT_TRUE(fs::exists(tmp / "t1" / "points" / "00_protocol.bac_window=10" / "summary.json"));
