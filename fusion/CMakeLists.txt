@@ -10,6 +10,9 @@ bacsim_add_library(fusion
     src/open_loop.cc
     src/stage_c.cc
     src/track_fusion.cc
+    src/online_bac.cc
+    src/hybrid.cc
+    src/estimator_registry.cc
     src/calibration_costs.cc
     src/calibration.cc
     src/calibration_io.cc

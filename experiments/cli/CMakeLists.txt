@@ -1,6 +1,6 @@
 # The `bacsim` command line: one file per subcommand, all work in the libraries.
 set(BACSIM_CLI_SOURCES main.cc commands.cc programs.cc cmd_run.cc cmd_fuse.cc cmd_summarize.cc)
-foreach(cmd noise simulate calibrate sweep sync evaluate)
+foreach(cmd noise simulate calibrate sweep sync evaluate compare)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${cmd}.cc)
     list(APPEND BACSIM_CLI_SOURCES cmd_${cmd}.cc)
     string(TOUPPER ${cmd} CMD)
@@ -12,6 +12,9 @@ set_target_properties(bacsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINAR
 target_link_libraries(bacsim PRIVATE bacsim::runner bacsim::scenario bacsim::sim CLI11::CLI11)
 target_compile_definitions(bacsim PRIVATE BACSIM_VERSION="${PROJECT_VERSION}" BACSIM_PYTHON3="${BACSIM_PYTHON3}"
   ${BACSIM_CLI_DEFS})
+# Plug-in estimators (fusion/include/bacsim/fusion/estimator_registry.h): -DBACSIM_PLUGINS=a.cc;b.cc
+set(BACSIM_PLUGINS "" CACHE STRING "C++ files of plug-in estimators compiled into bacsim")
+target_sources(bacsim PRIVATE ${BACSIM_PLUGINS})
 bacsim_set_warnings(bacsim)
 
 # The data the command line finds relative to itself (programs.h, DataDir): the shipped scenarios

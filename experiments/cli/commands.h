@@ -22,6 +22,7 @@ void RegisterSweepCommand(CLI::App& app);     // bacsim sweep SCENARIO --out DIR
 void RegisterSummarizeCommand(CLI::App& app); // bacsim summarize DIR
 void RegisterSyncCommand(CLI::App& app);      // bacsim sync A.csv B.csv [--reference]
 void RegisterEvaluateCommand(CLI::App& app);  // bacsim evaluate DATASET --out DIR
+void RegisterCompareCommand(CLI::App& app);   // bacsim compare RUN_A RUN_B
 
 // All of the above, in the order --help lists them.
 void RegisterAllCommands(CLI::App& app);

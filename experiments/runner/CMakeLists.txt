@@ -9,6 +9,8 @@ bacsim_add_library(runner
     src/track_stage.cc
     src/summarize.cc
     src/truth_cache.cc
+    src/method_failures.cc
+    src/compare.cc
     src/runner.cc
     src/sweep.cc
     src/evaluate.cc

@@ -16,3 +16,5 @@ add_test(NAME export_formats_independent_reader
 set_tests_properties(export_formats_independent_reader PROPERTIES LABELS "e2e" TIMEOUT 600)
 bacsim_add_test(test_evaluate_e2e test_evaluate_e2e.cc LIBS bacsim::runner LABELS e2e)
 bacsim_add_test(test_evaluate test_evaluate.cc LIBS bacsim::runner)
+bacsim_add_test(test_plugins test_plugins.cc LIBS bacsim::runner)
+bacsim_add_test(test_compare test_compare.cc LIBS bacsim::runner)

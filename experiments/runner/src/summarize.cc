@@ -1,5 +1,9 @@
 #include "bacsim/experiments/summarize.h"
 
+#include <map>
+
+#include "bacsim/experiments/method_failures.h"
+
 #include <cstdio>
 #include <yaml-cpp/yaml.h>
 
@@ -48,12 +52,17 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
     throw std::invalid_argument("run folder " + dir + ": no finished track to summarise");
 
   std::vector<TrackScores> tracks;
+  std::vector<std::string> track_dirs;
   std::vector<bool> missing(info.tracks, false);
   for (int k : r.missing) missing[k] = true;
   for (int k = 0; k < info.tracks; ++k) {
     if (missing[k]) continue;
-    for (auto& s : ReadResultFolder(folder.TrackDir(k))) tracks.push_back(std::move(s));
+    track_dirs.push_back(folder.TrackDir(k));
+    for (auto& s : ReadResultFolder(track_dirs.back())) tracks.push_back(std::move(s));
   }
+  // A registered estimator (hybrid, plug-in) that failed on any track is left out, and named.
+  const std::map<std::string, std::string> failed = DropFailedMethods(track_dirs, &tracks);
+  for (const auto& [method, why] : failed) std::fprintf(stderr, "[bacsim] estimator '%s' %s\n", method.c_str(), why.c_str());
   for (const auto& t : tracks) r.tracks_excluded += t.excluded;
   WriteResultFolder(dir, tracks);
   SummaryOptions s_opt;
@@ -86,6 +95,7 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
   } catch (const std::exception& e) {
     metadata["typical_track"] = std::string("none: ") + e.what();
   }
+  for (const auto& [method, why] : failed) metadata["failed_method_" + method] = why;
   metadata["scenario"] = info.scenario;
   metadata["description"] = info.description;
   metadata["seed"] = std::to_string(info.seed);

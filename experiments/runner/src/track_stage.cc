@@ -1,5 +1,9 @@
 #include "bacsim/experiments/track_stage.h"
 
+#include <map>
+
+#include "bacsim/experiments/method_failures.h"
+
 #include <chrono>
 #include <filesystem>
 #include <mutex>
@@ -33,6 +37,7 @@ constexpr double kMinValidFrameShare = 0.5;  // fewer measured frames: track exc
 struct TrackOutcome {
   TrackScores scores;
   std::vector<TypicalTrackRow> typical;
+  std::map<std::string, std::string> failed_methods;  // registered estimator -> why it failed here
 };
 
 // The one place a scored track is simulated: truth motion, IMU measurements and camera
@@ -74,6 +79,7 @@ TrackOutcome RunOneTrack(Worker& worker, const Scenario& config, const Calibrati
     *t_sim_s += Seconds(a0, a1);
     *t_bc_s += Seconds(a1, Clock::now());
     o.scores = std::move(st.scores);
+    o.failed_methods = st.stage_c.failed_methods;
     o.typical = std::move(st.rows);
   } catch (const std::exception& e) {
     o.scores.excluded = true;
@@ -132,6 +138,7 @@ TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, 
           const std::string dir = folder.TrackDir(k);
           fs::create_directories(dir);
           WriteResultFolder(dir, {o.scores});
+          WriteMethodFailures(dir, o.failed_methods);
           if (!o.typical.empty()) WriteTypicalTrackCsv((fs::path(dir) / "typical_track.csv").string(), o.typical);
           folder.MarkTrackDone(k, options.shard);
           excluded += o.scores.excluded;
