@@ -81,29 +81,29 @@ std::vector<Mat3> IntegrateToTimes(const LinearFusion& fusion, const Mat3& R_w_m
     os << "IntegrateToTimes: start time " << t_0_s << " s is outside the IMU series";
     throw std::invalid_argument(os.str());
   }
-  // Sample k holds the rate over [t_k, t_(k+1)); start in the interval containing t_0.
+  // The trajectory steps from t_0 to the next sample, then sample to sample; each query time
+  // branches off it with a partial step that is never carried forward, so the query times do not
+  // change the trajectory (nor the other queries' results). Sample k holds interval [t_k, t_(k+1)).
   int k = static_cast<int>(std::upper_bound(series.t_s.begin(), series.t_s.end(), t_0_s) -
                            series.t_s.begin()) - 1;
-  Mat3 R = R_w_m_0;
+  Mat3 R = R_w_m_0;    // on the trajectory at time t
   double t = t_0_s;
+  double t_prev = t_0_s;
   for (size_t q = 0; q < t_query_s.size(); ++q) {
     const double t_q = t_query_s[q];
-    if (t_q < t || t_q > series.t_s.back()) {
+    if (t_q < t_prev || t_q > series.t_s.back()) {
       std::ostringstream os;
       os.precision(12);
       os << "IntegrateToTimes: query time " << q << " (" << t_q << " s) is "
-         << (t_q < t ? "before the previous one or the start" : "after the last IMU sample");
+         << (t_q < t_prev ? "before the previous one or the start" : "after the last IMU sample");
       throw std::invalid_argument(os.str());
     }
+    t_prev = t_q;
     while (k + 1 < K && series.t_s[k + 1] <= t_q) {
       R = IntegrateStep(R, PartRate(fusion, series, k, t, series.t_s[k + 1], hold), series.t_s[k + 1] - t);
       t = series.t_s[++k];
     }
-    if (t_q > t) {
-      R = IntegrateStep(R, PartRate(fusion, series, k, t, t_q, hold), t_q - t);
-      t = t_q;
-    }
-    out.push_back(R);
+    out.push_back(t_q > t ? IntegrateStep(R, PartRate(fusion, series, k, t, t_q, hold), t_q - t) : R);
   }
   return out;
 }

@@ -12,6 +12,10 @@ namespace bf = bacsim::fusion;
 
 namespace {
 
+// The synthetic truth below is integrated under the paper's Assumption 1 (each sample held over
+// its interval), so the estimators are integrated the same way, not with the library's default.
+constexpr bf::RateHold kAssumption1 = bf::RateHold::kZeroOrder;
+
 constexpr double kRateHz = 342.0;
 
 // A smooth multi-axis Master-frame rate [rad/s].
@@ -67,7 +71,7 @@ std::vector<std::vector<bf::Mat3>> ReplayEach(const Synthetic& s) {
   std::vector<std::vector<bf::Mat3>> est;
   for (int i = 0; i < static_cast<int>(s.calibs.size()); ++i)
     est.push_back(bf::IntegrateFusion(bf::MakeSingle(s.calibs, ZeroBiases(s.calibs.size()), i),
-                                      s.R_w_m_true[0], s.series));
+                                      s.R_w_m_true[0], s.series, kAssumption1));
   return est;
 }
 
@@ -210,8 +214,8 @@ TEST(Estimators, BacAvoidsCorruptedAxisAndBeatsAve) {
       const auto open = Slice(s.series, K_aided - 1, s.series.NumSamples());
       std::vector<bf::Mat3> truth(s.R_w_m_true.begin() + K_aided - 1, s.R_w_m_true.end());
       const auto b = ZeroBiases(3);
-      const auto e_bac = bf::EvaluateOpenLoop(bf::MakeBac(choice, s.calibs, b), truth[0], open, truth);
-      const auto e_ave = bf::EvaluateOpenLoop(bf::MakeAve(s.calibs, b), truth[0], open, truth);
+      const auto e_bac = bf::EvaluateOpenLoop(bf::MakeBac(choice, s.calibs, b), truth[0], open, truth, kAssumption1);
+      const auto e_ave = bf::EvaluateOpenLoop(bf::MakeAve(s.calibs, b), truth[0], open, truth, kAssumption1);
       const int k2 = static_cast<int>(2.0 * kRateHz);
       EXPECT_LT(e_bac.angle_rad[k2], e_ave.angle_rad[k2]) << "seed " << seed << " axis " << bad_axis;
     }
@@ -285,7 +289,8 @@ TEST(Estimators, AxisErrorIsInTheImuFrame) {
 
 TEST(OpenLoop, ExactRatesGiveZeroError) {
   const auto s = MakeSynthetic(ThreeMountings(), 2.0, -1, 0, 1.0, 0.0, 1);
-  const auto r = bf::EvaluateOpenLoop(bf::MakeAve(s.calibs, ZeroBiases(3)), s.R_w_m_true[0], s.series, s.R_w_m_true);
+  const auto r = bf::EvaluateOpenLoop(bf::MakeAve(s.calibs, ZeroBiases(3)), s.R_w_m_true[0], s.series, s.R_w_m_true,
+                                    kAssumption1);
   ASSERT_EQ(r.angle_rad.size(), s.R_w_m_true.size());
   EXPECT_NEAR(r.horizon_s.back(), s.series.t_s.back(), 1e-12);
   for (double a : r.angle_rad) EXPECT_LT(a, 1e-11);
@@ -312,9 +317,9 @@ TEST(OpenLoop, IntegrateToTimesMatchesSampleIntegration) {
   const auto s = MakeSynthetic(ThreeMountings(), 1.0, -1, 0, 1.0, 0.0, 1);
   const auto f = bf::MakeAve(s.calibs, ZeroBiases(3));
   // At the sample times themselves it reproduces IntegrateFusion.
-  const auto R_all = bf::IntegrateFusion(f, s.R_w_m_true[0], s.series);
+  const auto R_all = bf::IntegrateFusion(f, s.R_w_m_true[0], s.series, kAssumption1);
   const std::vector<double> q = {0.0, s.series.t_s[10], s.series.t_s[200], s.series.t_s.back()};
-  const auto R_q = bf::IntegrateToTimes(f, s.R_w_m_true[0], 0.0, s.series, q);
+  const auto R_q = bf::IntegrateToTimes(f, s.R_w_m_true[0], 0.0, s.series, q, kAssumption1);
   EXPECT_LT(bf::AngleBetween(R_q[1], R_all[10]), 1e-13);
   EXPECT_LT(bf::AngleBetween(R_q[2], R_all[200]), 1e-13);
   EXPECT_LT(bf::AngleBetween(R_q[3], R_all.back()), 1e-12);

@@ -20,17 +20,19 @@ struct OpenLoopErrors {
 // orientations at the same times. Throws on mismatched sizes or invalid series.
 OpenLoopErrors EvaluateOpenLoop(const LinearFusion& fusion, const Mat3& R_w_m_0,
                                 const MultiImuSeries& series, const std::vector<Mat3>& R_w_m_true,
-                                RateHold hold = RateHold::kZeroOrder);
+                                RateHold hold = RateHold::kLinear);
 
 // The estimated orientations alone (no truth needed).
 std::vector<Mat3> IntegrateFusion(const LinearFusion& fusion, const Mat3& R_w_m_0,
-                                  const MultiImuSeries& series, RateHold hold = RateHold::kZeroOrder);
+                                  const MultiImuSeries& series, RateHold hold = RateHold::kLinear);
 
 // Orientations at arbitrary query times (ascending, within [t_0, t_last]) from R_w_m_0 at `t_0_s`,
-// rates between samples as `hold` says, partial steps at the query times.
+// rates between samples as `hold` says. The trajectory steps sample to sample (the first step from
+// t_0); each query branches off it by a partial step, so adding query times leaves every other
+// result bit-identical.
 // t_0_s may lie between samples. Throws when a query time is outside the series or descending.
 std::vector<Mat3> IntegrateToTimes(const LinearFusion& fusion, const Mat3& R_w_m_0, double t_0_s,
                                    const MultiImuSeries& series, const std::vector<double>& t_query_s,
-                                   RateHold hold = RateHold::kZeroOrder);
+                                   RateHold hold = RateHold::kLinear);
 
 }  // namespace bacsim::fusion
