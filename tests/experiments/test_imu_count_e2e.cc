@@ -44,7 +44,6 @@ TEST(ImuCount, TwoAndSixteenImusRunEndToEnd) {
     o.out_dir = out.string();
     o.threads = 2;
     o.progress = false;
-    o.report = false;
     const be::RunResult r = be::RunExperiment(s, o);
     EXPECT_EQ(r.tracks_run, 2) << n;
     EXPECT_EQ(r.summary.tracks_included, 2) << n;

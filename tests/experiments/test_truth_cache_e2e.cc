@@ -36,7 +36,6 @@ be::RunResult RunIn(const be::Scenario& s, const fs::path& out, const fs::path& 
   o.truth_dir = truth_dir.string();
   o.threads = 2;
   o.progress = false;
-  o.report = false;
   return be::RunExperiment(s, o);
 }
 
