@@ -58,7 +58,7 @@ bacsim::fusion::StageCInput MakeTrack(int bad, int axis, double scale, double si
   for (int j = 0; j <= 300; ++j) {
     const double t = j / kCamHz;
     in.t_ref_s.push_back(t);
-    in.R_w_m_ref.push_back(be::InterpolateRotation(in.imu.t_s, in.R_w_m_true, t) *
+    in.R_w_m_ref.push_back(bacsim::fusion::InterpolateRotation(in.imu.t_s, in.R_w_m_true, t) *
                            bf::Exp(bf::Vec3(gr(rng), gr(rng), gr(rng))));
     in.cov_ref.push_back(bf::Mat3::Identity() * sigma_ref * sigma_ref);
   }
