@@ -25,7 +25,17 @@ class FuseDatasetTest : public ::testing::Test {
     o.seed = 11;
     const Track t = testing::SyntheticTrack(o);
     DatasetRig rig;
-    for (int i = 0; i < t.NumImus(); ++i) rig.imus.push_back({t.imu_names[i], t.calib_true[i].R_m_i, t.calib_true[i].C, {}});
+    for (int i = 0; i < t.NumImus(); ++i) {
+      DatasetImu imu;
+      imu.name = t.imu_names[i];
+      imu.R_m_i = t.calib_true[i].R_m_i;
+      imu.C0 = t.calib_true[i].C;
+      imu.gyroscope_noise_density = 1e-4;  // sensor.yaml needs its noise figures
+      imu.gyroscope_random_walk = 1e-5;
+      imu.accelerometer_noise_density = 4e-3;
+      imu.accelerometer_random_walk = 4e-4;
+      rig.imus.push_back(imu);
+    }
     rig.camera.rate_hz = 30.0;
     WriteDataset(dir_.string(), t, rig, {});
     truth_ = t;
