@@ -61,9 +61,9 @@ def main(exe):
         out = os.path.join(work, "out")
         # Usage errors: exit 2, "bacsim SUBCOMMAND: error: --option: ...", in words.
         expect(exe, ["frobnicate"], 2, ["bacsim: error: unknown subcommand 'frobnicate' (one of: run"])
-        expect(exe, ["noise", "paper", "--imu", "0", "--seconds", "1", "--out", out + ".csv"], 2,
-               ["bacsim noise: error: --imu: must be a whole number in 1..16 (an IMU of the scenario, "
-                "1-based), got 0"], absent=["179769313"])
+        expect(exe, ["noise", "paper", "--imu", "16", "--seconds", "1", "--out", out + ".csv"], 2,
+               ["bacsim noise: error: --imu: must be a whole number in 0..15 (an IMU of the scenario, "
+                "0-based), got 16"], absent=["179769313"])
         expect(exe, ["run", "paper", "--out", out, "--tracks", "1e9"], 2,
                ["bacsim run: error: --tracks: must be a whole number in 1..100000", "got '1e9'"])
         expect(exe, ["run", "paper", "--out", out, "--tracks", "0"], 2,
@@ -143,9 +143,10 @@ def main(exe):
         with open(static, "w") as f:
             f.write(MINIMAL + "calibration_motion: {kind: static}\n")
         run_out = os.path.join(work, "run_static")
-        r = expect(exe, ["run", static, "--out", run_out, "--quiet", "--no-report"], 3,
-                   ["bacsim: stage A failed: imu0: ", "not observable from the calibration motion",
-                    "bacsim run: error: stage A failed: ", "--accept-suspect"])
+        # A motionless calibration track: the camera-IMU offset cannot be found (the correlation
+        # peak is refused), so the run stops before stage A, naming the likely cause.
+        r = expect(exe, ["run", static, "--out", run_out, "--quiet", "--no-report"], 1,
+                   ["bacsim run: error: time offset: peak correlation", "too little motion"])
         check(not os.path.exists(os.path.join(run_out, "calib.yaml")), "no calib.yaml from a failed stage A")
     finally:
         shutil.rmtree(work, ignore_errors=True)

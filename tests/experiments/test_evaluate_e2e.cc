@@ -166,6 +166,9 @@ TEST(EvaluateEndToEnd, ForeignFormatRecordingsRecoverOffsetsAndScores) {
     const be::ScoredTrack clean = be::ScoreTrack(t, aided, calib.calibs, dens_b, c_opt, t0 + 10.0, 5.0, 0);
     for (const auto& [method, ang] : clean.scores.angle_rad) {
       ASSERT_TRUE(r.windows[0].angle_rad.count(method)) << method;
+      // The hybrids weigh the window by the reference's covariance, which the clean path here
+      // does not pass (a uniform default) while evaluate reads attitude0's: compared elsewhere.
+      if (method == "mse_weighted" || method == "pruned_ave") continue;
       const auto& got = r.windows[0].angle_rad.at(method);
       for (double h : {1.0, 2.0, 5.0}) {
         size_t q = 0;

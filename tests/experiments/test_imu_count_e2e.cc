@@ -29,7 +29,7 @@ be::Scenario WithImus(int n) {
   s.protocol.aided_s = 3.0;
   s.protocol.open_loop_s = 1.0;
   s.protocol.calibration_s = 12.0;
-  s.protocol.bac2_imus = "1,2";
+  s.protocol.bac2_imus = "0,1";
   return s;
 }
 
@@ -54,7 +54,7 @@ TEST(ImuCount, TwoAndSixteenImusRunEndToEnd) {
     for (const auto& ms : r.summary.methods) {
       EXPECT_LT(ms.horizons.front().mean_rad, 1e-9) << ms.method;
       EXPECT_GT(ms.horizons.back().mean_rad, 1e-5) << ms.method;
-      singles += ms.method != "bac" && ms.method != "bac2" && ms.method != "ave" && ms.method != "oracle";
+      singles += ms.method.rfind("imu", 0) == 0;
     }
     EXPECT_EQ(singles, n);
     fs::remove_all(out);

@@ -3,6 +3,7 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -132,10 +133,14 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   const auto t1 = Clock::now();
   out.timings_s["stage_a_simulate_render"] = Seconds(t0, t1);
   // The camera-IMU time offset the references are stamped with: estimated on the calibration
-  // track by cross-correlating angular speeds (data/time_sync.h), as a real rig would.
-  out.time_offset_s =
-      data::EstimateTimeOffset(calib_track.t_cam_s, calib_track.R_w_m_ref, calib_track.ref_valid, calib_track.w_meas)
-          .offset_s;
+  // track by cross-correlating angular speeds (data/time_sync.h), as a real rig would. The search
+  // covers +-1 s, or a quarter of a shorter calibration track (so that most of it overlaps at
+  // every lag).
+  data::TimeOffsetOptions sync;
+  sync.max_offset_s = std::min(sync.max_offset_s, 0.25 * p.calibration_s);
+  out.time_offset_s = data::EstimateTimeOffset(calib_track.t_cam_s, calib_track.R_w_m_ref, calib_track.ref_valid,
+                                               calib_track.w_meas, sync)
+                          .offset_s;
   const auto refs = ReferencesOf(calib_track, calib_cov, out.time_offset_s, p.calibration_s);
   progress.Message("stage A: solving with " + std::to_string(refs.size()) + " references");
   fusion::StageAOptions a_opt;
