@@ -1,5 +1,7 @@
 #include "bacsim/experiments/calibration_stage.h"
 
+#include "stopwatch.h"
+
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
@@ -32,8 +34,6 @@ using data::WriteAtomically;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 
 std::string StageAJson(const CalibrationStage& s) {

@@ -46,7 +46,7 @@ void ParallelFor(size_t n, int threads, const MakeWorkerFn& make_worker, const s
   for (int w = 0; w < workers; ++w) {
     try {
       pool.emplace_back(body, w);
-    } catch (const std::exception& e) {  // std::system_error, or bad_alloc under a memory limit
+    } catch (const std::exception& e) {  // a system error, or bad_alloc under a memory limit
       spawn_error = "cannot start worker thread " + std::to_string(w + 1) + " of " + std::to_string(workers) +
                     " (" + e.what() + "): lower --threads";
       fail(spawn_error);

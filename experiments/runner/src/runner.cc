@@ -1,5 +1,7 @@
 #include "bacsim/experiments/runner.h"
 
+#include "stopwatch.h"
+
 #include <unistd.h>
 
 #include <atomic>
@@ -31,10 +33,6 @@ using data::WriteAtomically;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
 
 std::vector<int> Bac2Imus(const std::string& spec, int n) {
   std::vector<int> out;

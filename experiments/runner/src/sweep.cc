@@ -1,5 +1,7 @@
 #include "bacsim/experiments/sweep.h"
 
+#include "stopwatch.h"
+
 #include "bacsim/data/text_io.h"
 #include "bacsim/experiments/parallel_for.h"
 #include "bacsim/experiments/run_folder.h"
@@ -32,7 +34,6 @@ using data::WriteAtomically;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
 
 std::string Trim(const std::string& s) {
   const size_t a = s.find_first_not_of(" \t");

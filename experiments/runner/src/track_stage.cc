@@ -1,5 +1,7 @@
 #include "bacsim/experiments/track_stage.h"
 
+#include "stopwatch.h"
+
 #include <map>
 
 #include "bacsim/experiments/method_failures.h"
@@ -28,8 +30,6 @@ using data::WriteAtomically;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 constexpr double kTrackMargin_s = 0.05;      // [s] simulated beyond the last horizon
 constexpr double kMinValidFrameShare = 0.5;  // fewer measured frames: track excluded
