@@ -8,6 +8,7 @@ files, 3 for a suspect stage A without --accept-suspect), that the message on st
 subcommand, the option or file:line:key and what was expected, and that nothing was written."""
 
 import glob
+import json
 import os
 import shutil
 import subprocess
@@ -148,6 +149,35 @@ def main(exe):
         r = expect(exe, ["run", static, "--out", run_out, "--quiet", "--no-report"], 1,
                    ["bacsim run: error: time offset: peak correlation", "too little motion"])
         check(not os.path.exists(os.path.join(run_out, "calib.yaml")), "no calib.yaml from a failed stage A")
+
+        # A stage A whose model does not hold (imu1's scale jumps by ~20 % every 2 s while stage A
+        # fits one constant C): off the truth by more than its own sigmas allow. Exit 3, said on
+        # stderr although it is not a terminal, no calib.yaml; with --accept-suspect the tracks
+        # run, exit 0, and the verdict is withheld on stderr and in summary.json.
+        jumpy = os.path.join(work, "jumpy.yaml")
+        with open(jumpy, "w") as f:
+            f.write(MINIMAL.replace("    mounting_rpy_deg: [3, -2, 1]\n",
+                                    "    mounting_rpy_deg: [3, -2, 1]\n"
+                                    "    scale_regime: {sigma: [0.2, 0.2, 0.2], mean_dwell_s: 2.0}\n")
+                    .replace("calibration_s: 2.0", "calibration_s: 20.0"))
+        run_out = os.path.join(work, "run_jumpy")
+        expect(exe, ["run", jumpy, "--out", run_out, "--quiet", "--no-report"], 3,
+               ["bacsim run: error: stage A failed: imu1: ", "from the truth", "more than 5 sigma",
+                "pass --accept-suspect"])
+        check(not os.path.exists(os.path.join(run_out, "calib.yaml")), "no calib.yaml from a suspect stage A")
+        check(not os.path.exists(os.path.join(run_out, "summary.json")), "no summary.json from a suspect stage A")
+        run_out = os.path.join(work, "run_jumpy_accepted")
+        r = expect(exe, ["run", jumpy, "--out", run_out, "--quiet", "--no-report", "--accept-suspect"], 0,
+                   ["bacsim: stage A failed: imu1: ", "bacsim: no verdict: stage A failed: imu1: "])
+        try:
+            with open(os.path.join(run_out, "summary.json")) as f:
+                summary = json.load(f)
+            withheld = summary.get("verdict_withheld", [])
+            check(len(withheld) == 1 and withheld[0].startswith("stage A failed: imu1: "),
+                  "summary.json withholds the verdict: %r" % withheld)
+        except (OSError, ValueError) as e:
+            check(False, "summary.json of the accepted run: %s" % e)
+        check("no verdict: stage A failed" in r.stdout, "the printed table says no verdict: %s" % r.stdout[-400:])
     finally:
         shutil.rmtree(work, ignore_errors=True)
     if failures:
