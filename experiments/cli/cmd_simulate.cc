@@ -1,12 +1,14 @@
-// bacsim simulate SCENARIO --out DIR [--tracks N] [--seed S] [--frames] [--calibration] [--epoch-ns E]
+// bacsim simulate SCENARIO --out DIR [--tracks N] [--seed S] [--frames] [--calibration] [--epoch-ns E] [--quiet]
 // Writes simulated tracks of a scenario as EuRoC/ASL datasets (data/dataset.h), one folder per
 // track, with the truth beside the measurements and the true calibration as Kalibr writes it.
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 
+#include "bacsim/experiments/progress.h"
 #include "bacsim/experiments/runner.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/sim/camera_reference.h"
@@ -16,6 +18,7 @@
 #include "bacsim/data/time_sync.h"
 #include "bacsim/noise/accel_simulator.h"
 #include "commands.h"
+#include "programs.h"
 
 namespace bacsim::cli {
 namespace {
@@ -35,13 +38,20 @@ struct SimulateArgs {
   bool calibration = false;
   long long epoch_ns = data::kDefaultEpochNs;
   bool force = false;
+  bool quiet = false;
+};
+
+// Thrown from the camera hook when Ctrl-C arrives: the track under way is abandoned.
+struct Interrupted : std::exception {
+  const char* what() const noexcept override { return "interrupted"; }
 };
 
 // Simulates one track into dir; returns a line for the summary.
 std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
                      sim::RigSimulator* simulator, sim::CameraReference* camera,
                      const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
-                     bool frames, int64_t epoch_ns, const fs::path& dir) {
+                     bool frames, int64_t epoch_ns, const fs::path& dir,
+                     const std::atomic<bool>* interrupt) {
   data::PrepareDatasetDir(dir.string(), frames);
   sim::SimOptions opt;
   opt.duration_s = duration_s;
@@ -54,6 +64,7 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
   if (camera) {
     camera->Reset(sim::TrackStreamSeed(sc.seed, track_id, kCameraStream));
     hook = [&](const sim::CameraFrame& f) {
+      if (interrupt->load()) throw Interrupted();
       sim::CameraReading r;
       const auto pose = camera->Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
       if (frames) camera->WriteFramePng(data::FramePath(dir.string(), f.t_stamp_s, epoch_ns));
@@ -143,6 +154,7 @@ void RegisterSimulateCommand(CLI::App& app) {
                 "write the rendered PNG frames to cam0/data/ (needs camera.render: true)");
   cmd->add_flag("--calibration", args->calibration,
                 "also write the stage-A calibration track to calibration/");
+  cmd->add_flag("--quiet", args->quiet, "no progress display");
   cmd->add_option("--epoch-ns", args->epoch_ns,
                   "absolute timestamp [ns] of t = 0 (default 1.7e18, Nov 2023; stamps under 1 s "
                   "are refused, as Kalibr's bag creator does)")
@@ -169,18 +181,39 @@ void RegisterSimulateCommand(CLI::App& app) {
       camera = std::make_unique<sim::CameraReference>(simulator.mujoco().model(), sc.camera, board, 0);
     }
     const double duration_s = sc.protocol.aided_s + sc.protocol.open_loop_s;
-    if (args->calibration) {
-      std::cout << WriteOne(sc, rig, &simulator, camera.get(), sc.calibration_motion,
-                            sc.protocol.calibration_s, kCalibrationTrack, args->frames,
-                            args->epoch_ns, out / "calibration")
-                << "\n";
-    }
-    for (int k = 0; k < args->tracks; ++k) {
+    // Ctrl-C stops after the track under way is abandoned: its folder is removed, the finished
+    // ones are kept, exit status 130.
+    const std::atomic<bool>* interrupt = CatchInterrupts();
+    experiments::Progress progress(!args->quiet, "simulate: tracks written", args->tracks + (args->calibration ? 1 : 0),
+                                   0);
+    auto write_one = [&](const sim::MotionParams& motion, double seconds, uint64_t track_id, const fs::path& dir) {
+      if (interrupt->load()) return false;
+      try {
+        const std::string line = WriteOne(sc, rig, &simulator, camera.get(), motion, seconds, track_id,
+                                          args->frames, args->epoch_ns, dir, interrupt);
+        std::cout << line << std::endl;
+        progress.Step();
+      } catch (const Interrupted&) {
+        std::error_code ec;
+        fs::remove_all(dir, ec);
+        return false;
+      }
+      return !interrupt->load();
+    };
+    bool finished = !args->calibration ||
+                    write_one(sc.calibration_motion, sc.protocol.calibration_s, kCalibrationTrack, out / "calibration");
+    int written = 0;
+    for (int k = 0; finished && k < args->tracks; ++k) {
       char name[32];
       std::snprintf(name, sizeof(name), "track_%03d", k);
-      std::cout << WriteOne(sc, rig, &simulator, camera.get(), sc.motion, duration_s,
-                            static_cast<uint64_t>(k), args->frames, args->epoch_ns, out / name)
-                << "\n";
+      finished = write_one(sc.motion, duration_s, static_cast<uint64_t>(k), out / name);
+      if (finished || fs::exists(out / name)) ++written;
+    }
+    if (!finished) {
+      std::cerr << "bacsim simulate: interrupted: " << written << " finished track(s) kept in " << out.string()
+                << ", the track under way removed\n";
+      SetExitCode(130);
+      return;
     }
     std::cout << "wrote " << args->tracks << " track(s) of scenario '" << sc.name << "' (seed "
               << sc.seed << ") to " << out.string() << "\n";

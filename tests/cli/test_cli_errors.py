@@ -11,6 +11,7 @@ import glob
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -178,6 +179,29 @@ def main(exe):
         except (OSError, ValueError) as e:
             check(False, "summary.json of the accepted run: %s" % e)
         check("no verdict: stage A failed" in r.stdout, "the printed table says no verdict: %s" % r.stdout[-400:])
+
+        # Ctrl-C during `simulate`: acknowledged on stderr, exit 130, the track under way removed,
+        # every folder left a whole dataset, and the count said matches the folders kept.
+        rendered = os.path.join(work, "rendered.yaml")
+        with open(rendered, "w") as f:
+            f.write(MINIMAL.replace("camera: {render: false}", "camera: {render: true}"))
+        sim_out = os.path.join(work, "sim_interrupted")
+        p = subprocess.Popen([exe, "simulate", rendered, "--tracks", "50", "--out", sim_out],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        first = p.stdout.readline()
+        p.send_signal(signal.SIGINT)
+        rest, err = p.communicate(timeout=120)
+        check(first.startswith(os.path.join(sim_out, "track_000") + ":"), "simulate printed a track: %r" % first)
+        check(p.returncode == 130, "simulate interrupted: exit status %d, expected 130; %s" % (p.returncode, err))
+        check("bacsim: interrupt received" in err, "the interrupt is acknowledged: %s" % err)
+        kept = sorted(d for d in os.listdir(sim_out) if d.startswith("track_"))
+        check("interrupted: %d finished track(s) kept" % len(kept) in err,
+              "simulate says how many tracks it kept (%d): %s" % (len(kept), err))
+        check(0 < len(kept) < 50, "simulate stopped early: %d tracks" % len(kept))
+        for d in kept:
+            check(os.path.isfile(os.path.join(sim_out, d, "mav0", "imu2", "data.csv")) and
+                  os.path.isfile(os.path.join(sim_out, d, "mav0", "state_groundtruth_estimate0", "data.csv")),
+                  "kept track %s is a whole dataset" % d)
     finally:
         shutil.rmtree(work, ignore_errors=True)
     if failures:

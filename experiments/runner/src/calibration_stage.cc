@@ -21,7 +21,7 @@
 #include "bacsim/data/text_io.h"
 #include "bacsim/fusion/calibration_io.h"
 #include "bacsim/data/time_sync.h"
-#include "progress.h"
+#include "bacsim/experiments/progress.h"
 #include "sim_worker.h"
 
 namespace bacsim::experiments {

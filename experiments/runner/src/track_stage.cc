@@ -17,7 +17,7 @@
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/runner.h"
 #include "bacsim/data/text_io.h"
-#include "progress.h"
+#include "bacsim/experiments/progress.h"
 #include "sim_worker.h"
 
 namespace bacsim::experiments {

@@ -1,5 +1,5 @@
 // A progress line on a terminal (stderr): items done, rate, time left. Quiet when stderr is not a
-// terminal or progress is off. Internal to the runner.
+// terminal or progress is off. Used by the runner and `bacsim simulate`.
 #pragma once
 
 #include <unistd.h>
