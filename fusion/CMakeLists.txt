@@ -13,6 +13,7 @@ bacsim_add_library(fusion
     src/online_bac.cc
     src/hybrid.cc
     src/estimator_registry.cc
+    src/number_text.cc
     src/calibration_costs.cc
     src/calibration.cc
     src/calibration_io.cc

@@ -12,6 +12,7 @@
 #include <string>
 #include <system_error>
 
+#include "bacsim/fusion/number_text.h"
 #include "bacsim/experiments/results.h"
 #include "bacsim/data/text_io.h"
 
@@ -32,13 +33,7 @@ const char* const kExclusionsHeader = "track,reason";
 const char* const kTypicalHeader = "time_s,phase,series,value";
 
 // Shortest text that reads back to the same double; "nan", "inf", "-inf" otherwise.
-std::string Num(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
-}
+std::string Num(double v) { return fusion::ExactNumber(v); }
 
 // A CSV field: quoted when it holds a comma or quote; line breaks become spaces.
 std::string Field(std::string s) {

@@ -1,3 +1,4 @@
+#include "bacsim/fusion/number_text.h"
 #include "bacsim/experiments/compare.h"
 
 #include <yaml-cpp/yaml.h>
@@ -40,11 +41,7 @@ bool AllowedToDiffer(const std::string& key) {
   return kAllowed.count(key) > 0;
 }
 
-std::string Fmt(double v, int prec = 3) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", prec, v);
-  return buf;
-}
+std::string Fmt(double v, int prec = 3) { return fusion::ReadableNumber(v, prec); }
 
 // Index of the grid horizon nearest h within half the local spacing, or -1.
 int NearestHorizon(const std::vector<double>& grid, double h) {

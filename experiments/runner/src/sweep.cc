@@ -1,3 +1,4 @@
+#include "bacsim/fusion/number_text.h"
 #include "bacsim/experiments/sweep.h"
 
 #include "stopwatch.h"
@@ -61,12 +62,7 @@ bool IsName(const std::string& s) {
 }
 
 // Shortest text that reads back to the same double; "nan" when not finite.
-std::string Num(double v) {
-  if (!std::isfinite(v)) return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
-}
+std::string Num(double v) { return fusion::ExactNumber(v); }
 
 std::string JsonNum(double v) { return std::isfinite(v) ? Num(v) : "null"; }
 

@@ -1,3 +1,4 @@
+#include "bacsim/fusion/number_text.h"
 #include "bacsim/experiments/truth_cache.h"
 
 #include <cstdio>
@@ -17,11 +18,7 @@ namespace {
 
 constexpr const char* kMagic = "bacsim-truth-cache 1";
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.17g", v);
-  return buf;
-}
+std::string Num(double v) { return fusion::ExactNumber(v); }
 
 class KeyText {
  public:
