@@ -1,10 +1,11 @@
 # bacsim::data - what a recording holds, without the simulator: the track, the EuRoC/ASL dataset
-# writer/reader, the track-to-references conversion, camera-IMU time sync, atomic text files.
+# writer/reader, the track-to-references conversion, camera-IMU time sync, the calibration files
+# (calib.yaml and Kalibr's), atomic text files.
 # Needs Eigen, the fusion core's types and yaml-cpp; no MuJoCo, GL or AprilTag.
 bacsim_add_library(data
   SOURCES
     src/dataset.cc
-    src/calibration_file.cc
+    src/calibration_io.cc
     src/fuse_dataset.cc
     src/recording.cc
     src/references.cc

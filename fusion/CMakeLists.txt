@@ -16,9 +16,8 @@ bacsim_add_library(fusion
     src/number_text.cc
     src/calibration_costs.cc
     src/calibration.cc
-    src/calibration_io.cc
   PUBLIC_DEPS Eigen3::Eigen
-  PRIVATE_DEPS Ceres::ceres yaml-cpp)
+  PRIVATE_DEPS Ceres::ceres)
 install(TARGETS bacsim_fusion EXPORT bacsimTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -5,12 +5,12 @@
 #include <stdexcept>
 #include <string>
 
-#include "bacsim/fusion/calibration_io.h"
+#include "bacsim/data/calibration_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    bacsim::fusion::CalibrationFromYaml(text, "fuzz.yaml");
+    bacsim::data::CalibrationFromYaml(text, "fuzz.yaml");
   } catch (const std::runtime_error&) {
   } catch (const std::invalid_argument&) {
   }

@@ -14,7 +14,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/fusion/calibration_io.h"
+#include "bacsim/data/calibration_io.h"
 
 namespace bacsim::data {
 
@@ -561,9 +561,9 @@ void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& 
   }
 
   // The true calibration as Kalibr writes it.
-  std::vector<fusion::KalibrImu> kimus(n);
+  std::vector<data::KalibrImu> kimus(n);
   for (int i = 0; i < n; ++i) {
-    fusion::KalibrImu& k = kimus[i];
+    data::KalibrImu& k = kimus[i];
     k.rostopic = "/imu" + std::to_string(i);
     k.update_rate_hz = options.imu_rate_hz;
     k.gyroscope_noise_density = rig.imus[i].gyroscope_noise_density;
@@ -575,14 +575,14 @@ void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& 
     k.R_m_i = rig.imus[i].R_m_i;
     k.p_m_i = rig.imus[i].position_m;
   }
-  fusion::KalibrCamera kc;
+  data::KalibrCamera kc;
   kc.width_px = c.width_px;
   kc.height_px = c.height_px;
   kc.intrinsics = {c.fx_px, c.fy_px, c.cx_px, c.cy_px};
   kc.time_offset_s = t.time_offset_s;
   kc.R_m_c = Eigen::Matrix3d::Identity();
-  WriteText(dir / "truth-imu.yaml", fusion::KalibrImuYaml(kimus));
-  WriteText(dir / "truth-camchain-imucam.yaml", fusion::KalibrCamchainYaml(kc, kimus));
+  WriteText(dir / "truth-imu.yaml", data::KalibrImuYaml(kimus));
+  WriteText(dir / "truth-camchain-imucam.yaml", data::KalibrCamchainYaml(kc, kimus));
 }
 
 Dataset ReadDataset(const std::string& dir_str) {

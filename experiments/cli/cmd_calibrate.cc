@@ -6,10 +6,10 @@
 #include <iostream>
 
 #include "bacsim/experiments/results.h"
-#include "bacsim/data/calibration_file.h"
+#include "bacsim/data/calibration_io.h"
 #include "bacsim/data/text_io.h"
 #include "bacsim/fusion/calibration.h"
-#include "bacsim/fusion/calibration_io.h"
+#include "bacsim/data/calibration_io.h"
 #include "bacsim/data/dataset.h"
 #include "bacsim/data/references.h"
 #include "commands.h"
@@ -81,9 +81,9 @@ void RegisterCalibrateCommand(CLI::App& app) {
 
     // Kalibr's view of the same result: densities and positions from the dataset, camera offset
     // as the dataset states it (stage A does not estimate it).
-    std::vector<fusion::KalibrImu> kimus;
+    std::vector<data::KalibrImu> kimus;
     for (size_t i = 0; i < r.imus.size(); ++i) {
-      fusion::KalibrImu k;
+      data::KalibrImu k;
       k.rostopic = "/imu" + std::to_string(i);
       k.update_rate_hz = data.imu_sensors[i].rate_hz;
       k.gyroscope_noise_density = r.imus[i].noise.noise_density;
@@ -96,15 +96,15 @@ void RegisterCalibrateCommand(CLI::App& app) {
       k.p_m_i = data.imu_sensors[i].p_b_s;
       kimus.push_back(k);
     }
-    fusion::KalibrCamera kc;
+    data::KalibrCamera kc;
     kc.width_px = data.camera.width_px;
     kc.height_px = data.camera.height_px;
     kc.intrinsics = {data.camera.fx_px, data.camera.fy_px, data.camera.cx_px, data.camera.cy_px};
     kc.time_offset_s = data.camera.time_offset_s;
     const std::filesystem::path out(a->out);
     const std::string stem = (out.parent_path() / out.stem()).string();
-    data::WriteCalibrationFiles(r, a->out);
-    fusion::WriteKalibrFiles(kimus, kc, stem + "-imu.yaml", stem + "-camchain-imucam.yaml");
+    data::WriteCalibrationYaml(r, a->out);
+    data::WriteKalibrFiles(kimus, kc, stem + "-imu.yaml", stem + "-camchain-imucam.yaml");
     for (size_t i = 0; i < r.imus.size(); ++i) {
       const auto& imu = r.imus[i];
       std::cout << "  " << t.imu_names[i] << ": " << imu.iterations << " iterations, cost " << imu.final_cost

@@ -7,7 +7,7 @@
 #include "bacsim/experiments/fuse.h"
 #include "bacsim/experiments/limits.h"
 #include "bacsim/experiments/results.h"
-#include "bacsim/fusion/calibration_io.h"
+#include "bacsim/data/calibration_io.h"
 #include "commands.h"
 
 namespace bacsim::cli {
@@ -53,7 +53,7 @@ void RegisterFuseCommand(CLI::App& app) {
     for (std::string item; std::getline(ss, item, ',');)
       if (!item.empty()) a->opt.stage_c.bac2_imus.push_back(std::stoi(item));
     const data::Dataset data = data::ReadDataset(a->dataset);
-    const fusion::StageAResult calib = fusion::ReadCalibrationYaml(a->calib);
+    const fusion::StageAResult calib = data::ReadCalibrationYaml(a->calib);
     const auto& truth = data.track.calib_true;
     const auto problems =
         fusion::StageAProblems(calib, truth.size() == calib.imus.size() ? truth : std::vector<fusion::GyroCalibration>{});

@@ -8,7 +8,7 @@
 
 #include "bacsim/experiments/runner.h"
 #include "bacsim/experiments/scenario.h"
-#include "bacsim/fusion/calibration_io.h"
+#include "bacsim/data/calibration_io.h"
 #include "bacsim/noise/imu_error_params.h"
 
 namespace be = bacsim::experiments;
@@ -35,7 +35,7 @@ TEST(CalibrationEndToEnd, RenderedCameraRecoversMountingAndScale) {
   o.out_dir = out.string();
   o.progress = false;
   be::RunExperiment(s, o);
-  const bf::StageAResult a = bf::ReadCalibrationYaml((out / "calib.yaml").string());
+  const bf::StageAResult a = bacsim::data::ReadCalibrationYaml((out / "calib.yaml").string());
   ASSERT_EQ(a.calibs.size(), s.imus.size());
   for (size_t i = 0; i < s.imus.size(); ++i) {
     const bf::GyroCalibration truth = s.imus[i].TrueCalibration();

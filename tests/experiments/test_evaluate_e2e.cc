@@ -19,7 +19,7 @@
 #include "bacsim/experiments/evaluate.h"
 #include "bacsim/experiments/fuse.h"
 #include "bacsim/experiments/scenario.h"
-#include "bacsim/fusion/calibration_io.h"
+#include "bacsim/data/calibration_io.h"
 #include "bacsim/noise/imu_error_params.h"
 #include "bacsim/sim/driver.h"
 
@@ -125,8 +125,8 @@ TEST(EvaluateEndToEnd, ForeignFormatRecordingsRecoverOffsetsAndScores) {
   const std::vector<bf::ImuNoiseDensities> dens(cal.NumImus());
   fs::create_directories(root);
   const std::string calib_path = (root / "calib.yaml").string();
-  bf::WriteCalibrationYaml(bf::CalibrateStageA(cal.w_meas, cal_refs, dens), calib_path);
-  const bf::StageAResult calib = bf::ReadCalibrationYaml(calib_path);
+  bacsim::data::WriteCalibrationYaml(bf::CalibrateStageA(cal.w_meas, cal_refs, dens), calib_path);
+  const bf::StageAResult calib = bacsim::data::ReadCalibrationYaml(calib_path);
   std::vector<bf::ImuNoiseDensities> dens_b;
   for (const auto& imu : calib.imus) dens_b.push_back(imu.noise);
 

@@ -17,9 +17,9 @@
 #include "bacsim/experiments/parallel_for.h"
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/runner.h"
-#include "bacsim/data/calibration_file.h"
+#include "bacsim/data/calibration_io.h"
 #include "bacsim/data/text_io.h"
-#include "bacsim/fusion/calibration_io.h"
+#include "bacsim/data/calibration_io.h"
 #include "bacsim/data/time_sync.h"
 #include "bacsim/experiments/progress.h"
 #include "sim_worker.h"
@@ -69,7 +69,7 @@ CalibrationStage ReadStageA(const Scenario& config, const RunFolder& folder, boo
   if (config.protocol.stage_a == "truth") {
     for (const auto& imu : config.imus) s.calibs.push_back(imu.TrueCalibration());
   } else {
-    s.calibs = fusion::ReadCalibrationYaml(folder.Path("calib.yaml")).calibs;
+    s.calibs = data::ReadCalibrationYaml(folder.Path("calib.yaml")).calibs;
     if (s.calibs.size() != config.imus.size())
       throw std::runtime_error(folder.Path("calib.yaml") + ": " + std::to_string(s.calibs.size()) +
                                " IMUs, the scenario has " + std::to_string(config.imus.size()));
@@ -169,7 +169,7 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   const std::vector<std::string> problems = fusion::StageAProblems(a, calib_track.calib_true);
   for (const auto& q : problems) out.failure += (out.failure.empty() ? "stage A failed: " : "; ") + q;
   ReportFailure(out.failure, options.accept_suspect);
-  data::WriteCalibrationFiles(a, folder.Path("calib.yaml"));
+  data::WriteCalibrationYaml(a, folder.Path("calib.yaml"));
   WriteAtomically(folder.Path("stage_a.json"), StageAJson(out));  // last: its presence means done
   return out;
 }

@@ -10,7 +10,7 @@
 #include <stdexcept>
 
 #include "bacsim/data/text_io.h"
-#include "bacsim/fusion/calibration_io.h"
+#include "bacsim/data/calibration_io.h"
 
 
 namespace bacsim::experiments {
@@ -249,7 +249,7 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   const double t_start = s.track.t_imu_s.front();
   double seg0 = std::numeric_limits<double>::quiet_NaN(), seg1 = seg0;
   if (!opt.calib_file.empty()) {
-    calib = fusion::ReadCalibrationYaml(opt.calib_file);
+    calib = data::ReadCalibrationYaml(opt.calib_file);
     stage_a_source = "file " + opt.calib_file;
   } else {
     fusion::MultiImuSeries series;

@@ -9,22 +9,24 @@
 #include <vector>
 
 #include "bacsim/fusion/calibration.h"
+#include "bacsim/fusion/so3.h"
 
-namespace bacsim::fusion {
+namespace bacsim::data {
 
 // The yaml text of a result (full double precision); bias_file names the bias CSV (empty: none).
 // The per-reference orientation states are not written.
-std::string CalibrationToYaml(const StageAResult& result, const std::string& bias_file = "");
-// Writes CalibrationToYaml to path and BiasCsv to <path stem>-bias.csv beside it; throws
+std::string CalibrationToYaml(const fusion::StageAResult& result, const std::string& bias_file = "");
+// Writes BiasCsv to <path stem>-bias.csv beside path, then CalibrationToYaml to path, each
+// atomically (WriteAtomically), so that a calib.yaml on disk always has its bias file; throws
 // std::runtime_error naming the path when it cannot.
-void WriteCalibrationYaml(const StageAResult& result, const std::string& path);
+void WriteCalibrationYaml(const fusion::StageAResult& result, const std::string& path);
 
 // Parses a file written by CalibrationToYaml (R_w_m, t_ref_s and the bias track stay empty).
 // Throws std::runtime_error naming the file and key that is missing or malformed, and
 // std::invalid_argument when a calibration read is not valid (ValidateCalibration).
-StageAResult CalibrationFromYaml(const std::string& text, const std::string& source = "<string>");
+fusion::StageAResult CalibrationFromYaml(const std::string& text, const std::string& source = "<string>");
 // Reads a file written by WriteCalibrationYaml with its bias CSV (errors name file and line).
-StageAResult ReadCalibrationYaml(const std::string& path);
+fusion::StageAResult ReadCalibrationYaml(const std::string& path);
 
 
 // ---------------------------------------------------------------------------------------------
@@ -46,10 +48,10 @@ struct KalibrImu {
   double gyroscope_random_walk = 0.0;            // [rad/s^2/sqrt(Hz)]
   double accelerometer_noise_density = 0.0;      // [m/s^2/sqrt(Hz)]
   double accelerometer_random_walk = 0.0;        // [m/s^3/sqrt(Hz)]
-  Mat3 C = Mat3::Identity();                     // our correction matrix (eq. 4)
-  Vec3 b = Vec3::Zero();                         // [rad/s] our bias b (eq. 4)
-  Mat3 R_m_i = Mat3::Identity();                 // mounting of the IMU in the body/camera {M}
-  Vec3 p_m_i = Vec3::Zero();                     // [m] IMU origin in {M}
+  fusion::Mat3 C = fusion::Mat3::Identity();                     // our correction matrix (eq. 4)
+  fusion::Vec3 b = fusion::Vec3::Zero();                         // [rad/s] our bias b (eq. 4)
+  fusion::Mat3 R_m_i = fusion::Mat3::Identity();                 // mounting of the IMU in the body/camera {M}
+  fusion::Vec3 p_m_i = fusion::Vec3::Zero();                     // [m] IMU origin in {M}
   double time_offset_s = 0.0;                    // [s] this IMU's clock minus imu0's
 };
 
@@ -59,8 +61,8 @@ struct KalibrCamera {
   int height_px = 0;
   std::vector<double> intrinsics;                 // [px] fu, fv, cu, cv
   std::vector<double> distortion = {0, 0, 0, 0};  // radial-tangential k1, k2, p1, p2
-  Mat3 R_m_c = Mat3::Identity();                  // camera frame into {M}
-  Vec3 p_m_c = Vec3::Zero();                      // [m]
+  fusion::Mat3 R_m_c = fusion::Mat3::Identity();                  // camera frame into {M}
+  fusion::Vec3 p_m_c = fusion::Vec3::Zero();                      // [m]
   double time_offset_s = 0.0;                     // [s] camera clock minus IMU clock
 };
 
@@ -74,11 +76,11 @@ std::string KalibrCamchainYaml(const KalibrCamera& camera, const std::vector<Kal
 
 // Bias time series of a result as CSV: "imu,t_begin [s],t_end [s],b_x [rad s^-1],b_y,b_z", one
 // row per piece per IMU, 17 significant digits.
-std::string BiasCsv(const StageAResult& result);
+std::string BiasCsv(const fusion::StageAResult& result);
 
 // Writes KalibrImuYaml and KalibrCamchainYaml to the two paths (std::runtime_error naming a path
 // that cannot be written).
 void WriteKalibrFiles(const std::vector<KalibrImu>& imus, const KalibrCamera& camera,
                       const std::string& imu_path, const std::string& camchain_path);
 
-}  // namespace bacsim::fusion
+}  // namespace bacsim::data

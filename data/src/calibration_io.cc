@@ -1,4 +1,4 @@
-#include "bacsim/fusion/calibration_io.h"
+#include "bacsim/data/calibration_io.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -12,7 +12,20 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace bacsim::fusion {
+#include "bacsim/data/text_io.h"
+
+namespace bacsim::data {
+
+using fusion::BiasTrack;
+using fusion::CalibParamName;
+using fusion::CheckPlausibleC;
+using fusion::kNumCalibParams;
+using fusion::Mat3;
+using fusion::StageAImu;
+using fusion::StageAResult;
+using fusion::ValidateCalibration;
+using fusion::Vec3;
+
 namespace {
 
 constexpr int kMaxCalibImus = 64;
@@ -156,14 +169,6 @@ std::string CalibrationToYaml(const StageAResult& result, const std::string& bia
 
 namespace {
 
-void WriteTextFile(const std::string& path, const std::string& text, const char* who) {
-  std::ofstream f(path);
-  if (!f) throw std::runtime_error(std::string(who) + ": cannot open '" + path + "' for writing");
-  f << text;
-  f.close();
-  if (!f) throw std::runtime_error(std::string(who) + ": writing '" + path + "' failed");
-}
-
 std::string BiasFileOf(const std::string& path) {
   return std::filesystem::path(path).stem().string() + "-bias.csv";
 }
@@ -173,17 +178,16 @@ std::string BiasFileOf(const std::string& path) {
 void WriteCalibrationYaml(const StageAResult& result, const std::string& path) {
   const std::string bias_file = BiasFileOf(path);
   const std::string text = CalibrationToYaml(result, bias_file);
-  WriteTextFile((std::filesystem::path(path).parent_path() / bias_file).string(), BiasCsv(result),
-                "WriteCalibrationYaml");
-  WriteTextFile(path, text, "WriteCalibrationYaml");
+  WriteAtomically((std::filesystem::path(path).parent_path() / bias_file).string(), BiasCsv(result));
+  WriteAtomically(path, text);
 }
 
 void WriteKalibrFiles(const std::vector<KalibrImu>& imus, const KalibrCamera& camera,
                       const std::string& imu_path, const std::string& camchain_path) {
   const std::string imu = KalibrImuYaml(imus);
   const std::string chain = KalibrCamchainYaml(camera, imus);
-  WriteTextFile(imu_path, imu, "WriteKalibrFiles");
-  WriteTextFile(camchain_path, chain, "WriteKalibrFiles");
+  WriteAtomically(imu_path, imu);
+  WriteAtomically(camchain_path, chain);
 }
 
 StageAResult CalibrationFromYaml(const std::string& text, const std::string& source) {
@@ -387,4 +391,4 @@ std::string BiasCsv(const StageAResult& result) {
   return out;
 }
 
-}  // namespace bacsim::fusion
+}  // namespace bacsim::data
