@@ -6,6 +6,7 @@ bacsim_add_library(data
   SOURCES
     src/dataset.cc
     src/calibration_io.cc
+    src/csv.cc
     src/fuse_dataset.cc
     src/recording.cc
     src/references.cc

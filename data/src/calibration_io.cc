@@ -12,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bacsim/data/csv.h"
 #include "bacsim/data/text_io.h"
 
 namespace bacsim::data {
@@ -244,49 +245,33 @@ StageAResult CalibrationFromYaml(const std::string& text, const std::string& sou
 
 StageAResult ReadCalibrationYaml(const std::string& path) {
   // Only regular files of a plausible size (a calib.yaml of 16 IMUs over an hour is a few MB).
-  std::error_code ec;
-  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
-    throw std::runtime_error("ReadCalibrationYaml: '" + path + "' is not a regular file");
-  if (std::filesystem::exists(path, ec) && std::filesystem::file_size(path, ec) > kMaxCalibBytes)
-    throw std::runtime_error("ReadCalibrationYaml: '" + path + "' is larger than " + std::to_string(kMaxCalibBytes) +
-                             " bytes");
-  std::ifstream f(path);
-  if (!f) throw std::runtime_error("ReadCalibrationYaml: cannot open '" + path + "'");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  StageAResult res = CalibrationFromYaml(ss.str(), path);
+  const std::string text = ReadTextFile(path, static_cast<long long>(kMaxCalibBytes));
+  StageAResult res = CalibrationFromYaml(text, path);
   std::string bias_file;
   try {
-    bias_file = YAML::Load(ss.str())["bias_file"].as<std::string>("");
+    bias_file = YAML::Load(text)["bias_file"].as<std::string>("");
   } catch (const YAML::Exception&) {
     throw std::runtime_error(path + ": key 'bias_file' must be a file name");
   }
   if (bias_file.empty()) return res;
   const std::string bias_path = (std::filesystem::path(path).parent_path() / bias_file).string();
-  std::ifstream b(bias_path);
-  if (!b) throw std::runtime_error(path + ": bias_file '" + bias_path + "' is missing or unreadable");
-  std::string line;
-  for (int n = 1; std::getline(b, line); ++n) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    const std::string where = bias_path + ":" + std::to_string(n) + ": ";
-    std::vector<std::string> cells;
-    std::stringstream ls(line);
-    for (std::string cell; std::getline(ls, cell, ',');) cells.push_back(cell);
-    if (cells.size() != 6) throw std::runtime_error(where + "expected 6 columns, got " + std::to_string(cells.size()));
+  std::error_code ec;
+  if (!std::filesystem::exists(bias_path, ec))
+    throw std::runtime_error(path + ": bias_file '" + bias_path + "' is missing or unreadable");
+  CsvOptions opt;
+  opt.columns = {6};
+  opt.max_bytes = static_cast<long long>(kMaxCalibBytes);
+  const CsvFile csv = ReadCsv(bias_path, opt);
+  const std::string last = "imu" + std::to_string(res.imus.size() - 1);
+  for (const CsvRow& row : csv.rows) {
+    const std::string& name = row.cells[0];
     char* end = nullptr;
-    const long imu = cells[0].size() > 3 && cells[0].compare(0, 3, "imu") == 0
-                         ? std::strtol(cells[0].c_str() + 3, &end, 10) : -1;
+    const long imu = name.size() > 3 && name.compare(0, 3, "imu") == 0 ? std::strtol(name.c_str() + 3, &end, 10) : -1;
     if (imu < 0 || imu >= static_cast<long>(res.imus.size()) || (end && *end != '\0'))
-      throw std::runtime_error(where + "IMU '" + cells[0] + "' is not one of imu0..imu" +
-                               std::to_string(res.imus.size() - 1));
+      throw std::runtime_error(csv.Where(row) + "IMU '" + name + "' is not one of imu0.." + last);
+    static const char* const kColumns[5] = {"t_begin", "t_end", "b_x", "b_y", "b_z"};
     double v[5];
-    for (int k = 0; k < 5; ++k) {
-      v[k] = std::strtod(cells[1 + k].c_str(), &end);
-      if (cells[1 + k].empty() || *end != '\0' || !std::isfinite(v[k]))
-        throw std::runtime_error(where + "column " + std::to_string(k + 2) + " '" + cells[1 + k] +
-                                 "' is not a finite number");
-    }
+    for (int k = 0; k < 5; ++k) v[k] = CsvDouble(csv, row, 1 + k, kColumns[k]);
     BiasTrack& t = res.imus[imu].bias;
     t.t_begin_s.push_back(v[0]);
     t.t_end_s.push_back(v[1]);

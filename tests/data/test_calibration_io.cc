@@ -44,7 +44,7 @@ TEST(CalibrationYaml, NearSingularCAndBadCountsAreRefused) {
             "n.yaml: imu_count must be a whole number in 1..64");
   EXPECT_EQ(MessageOf([] { CalibrationFromYaml("imu_count: 1.5\n", "n.yaml"); }),
             "n.yaml: imu_count must be a whole number in 1..64");
-  EXPECT_NE(MessageOf([] { ReadCalibrationYaml("/dev/zero"); }).find("'/dev/zero' is not a regular file"),
+  EXPECT_NE(MessageOf([] { ReadCalibrationYaml("/dev/zero"); }).find("/dev/zero: not a regular file"),
             std::string::npos);
 }
 

@@ -111,7 +111,7 @@ TEST_F(ResultsIoTest, MalformedFilesNameFileAndLine) {
       << number;
 
   Write("f.csv", "track,method,horizon_s,angle_rad\n0,ave,0\n");
-  EXPECT_NE(ErrorOf([&] { ReadTracksCsv(Path("f.csv")); }).find("f.csv:2: 3 fields"),
+  EXPECT_NE(ErrorOf([&] { ReadTracksCsv(Path("f.csv")); }).find("f.csv:2: expected 4 columns, got 3"),
             std::string::npos);
 
   Write("o.csv", "track,method,horizon_s,angle_rad\n0,ave,0.5,0\n0,ave,0.5,0\n");

@@ -2,6 +2,7 @@
 // sibling and renamed over the target, so readers never see a half-written file.
 #include <algorithm>
 #include <charconv>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,12 +15,15 @@
 
 #include "bacsim/fusion/number_text.h"
 #include "bacsim/experiments/results.h"
+#include "bacsim/data/csv.h"
 #include "bacsim/data/text_io.h"
 
 namespace bacsim::experiments {
 namespace {
 
 namespace fs = std::filesystem;
+using data::CsvFile;
+using data::CsvRow;
 using data::Fnv1a64;
 using data::Hex64;
 using data::JsonString;
@@ -54,98 +58,16 @@ const std::string& Name(const std::string& s, const std::string& path, const cha
   return s;
 }
 
-// CSV reading: one record per line (no line breaks inside fields), "..." quoting with "".
-struct CsvFile {
-  std::string path;
-  std::vector<std::pair<int, std::vector<std::string>>> rows;  // line number, fields
-};
-
-std::vector<std::string> SplitCsv(const std::string& line, const std::string& path, int lineno) {
-  std::vector<std::string> f;
-  std::string cur;
-  bool quoted = false, was_quoted = false;
-  for (size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        cur += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        cur += c;
-      }
-    } else if (c == '"' && cur.empty() && !was_quoted) {
-      quoted = was_quoted = true;
-    } else if (c == ',') {
-      f.push_back(cur);
-      cur.clear();
-      was_quoted = false;
-    } else {
-      cur += c;
-    }
-  }
-  if (quoted) throw std::runtime_error(path + ":" + std::to_string(lineno) + ": unclosed quote");
-  f.push_back(cur);
-  return f;
-}
-
+// CSV reading through data::ReadCsv: the header must be the one written, numbers parse whole.
 CsvFile ReadCsv(const std::string& path, const char* header) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open (missing file?)");
-  CsvFile csv;
-  csv.path = path;
-  std::string line;
-  int lineno = 0;
-  bool have_header = false;
-  const std::string head(header);
-  const size_t want = static_cast<size_t>(std::count(head.begin(), head.end(), ',')) + 1;
-  while (std::getline(in, line)) {
-    ++lineno;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty()) continue;
-    if (!have_header) {
-      if (line != head) {
-        throw std::runtime_error(path + ":" + std::to_string(lineno) + ": header is '" + line +
-                                 "', expected '" + header + "'");
-      }
-      have_header = true;
-      continue;
-    }
-    csv.rows.emplace_back(lineno, SplitCsv(line, path, lineno));
-    if (csv.rows.back().second.size() != want) {
-      throw std::runtime_error(path + ":" + std::to_string(lineno) + ": " +
-                               std::to_string(csv.rows.back().second.size()) +
-                               " fields, expected " + std::to_string(want));
-    }
-  }
-  if (!have_header) throw std::runtime_error(path + ": empty file, expected header '" + header + "'");
-  return csv;
+  data::CsvOptions o;
+  o.header = data::CsvHeader::kRequired;
+  o.expected_header = header;
+  return data::ReadCsv(path, o);
 }
 
-std::string At(const CsvFile& csv, int lineno, const std::string& column) {
-  return csv.path + ":" + std::to_string(lineno) + ": column " + column;
-}
-
-double ParseDouble(const std::string& s, const CsvFile& csv, int lineno, const char* column) {
-  double v = 0.0;
-  const char* b = s.data();
-  const char* e = s.data() + s.size();
-  if (!s.empty() && *b == '+') ++b;
-  const auto res = std::from_chars(b, e, v);
-  if (s.empty() || res.ec != std::errc() || res.ptr != e) {
-    throw std::runtime_error(At(csv, lineno, column) + ": '" + s + "' is not a number");
-  }
-  return v;
-}
-
-int ParseInt(const std::string& s, const CsvFile& csv, int lineno, const char* column) {
-  int v = 0;
-  const auto res = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (s.empty() || res.ec != std::errc() || res.ptr != s.data() + s.size()) {
-    throw std::runtime_error(At(csv, lineno, column) + ": '" + s + "' is not an integer");
-  }
-  return v;
+int Int(const CsvFile& csv, const CsvRow& row, size_t col, const char* column) {
+  return static_cast<int>(data::CsvInteger(csv, row, col, column, INT_MIN, INT_MAX));
 }
 
 TrackScores& TrackOf(std::vector<TrackScores>* tracks, int track) {
@@ -401,12 +323,13 @@ std::vector<TrackScores> ReadTracksCsv(const std::string& path) {
   std::vector<TrackScores> tracks;
   std::map<int, size_t> index;                        // track -> position in tracks
   std::map<std::pair<int, std::string>, std::vector<double>> horizons;  // per (track, method)
-  for (const auto& [lineno, f] : csv.rows) {
-    const int track = ParseInt(f[0], csv, lineno, "track");
+  for (const CsvRow& row : csv.rows) {
+    const auto& f = row.cells;
+    const int track = Int(csv, row, 0, "track");
     const std::string& method = f[1];
-    if (method.empty()) throw std::runtime_error(At(csv, lineno, "method") + ": empty");
-    const double h = ParseDouble(f[2], csv, lineno, "horizon_s");
-    const double angle = ParseDouble(f[3], csv, lineno, "angle_rad");
+    if (method.empty()) throw std::runtime_error(csv.At(row, "method") + ": empty");
+    const double h = data::CsvDouble(csv, row, 2, "horizon_s", true);
+    const double angle = data::CsvDouble(csv, row, 3, "angle_rad", true);
     auto it = index.find(track);
     if (it == index.end()) {
       it = index.emplace(track, tracks.size()).first;
@@ -416,7 +339,7 @@ std::vector<TrackScores> ReadTracksCsv(const std::string& path) {
     TrackScores& t = tracks[it->second];
     std::vector<double>& hs = horizons[{track, method}];
     if (!hs.empty() && !(h > hs.back())) {
-      throw std::runtime_error(At(csv, lineno, "horizon_s") + ": horizons of track " +
+      throw std::runtime_error(csv.At(row, "horizon_s") + ": horizons of track " +
                                std::to_string(track) + ", method '" + method +
                                "' are not increasing");
     }
@@ -443,32 +366,33 @@ std::vector<TrackScores> ReadTracksCsv(const std::string& path) {
 void ReadAxisChoiceCsv(const std::string& path, std::vector<TrackScores>* tracks) {
   const CsvFile csv = ReadCsv(path, kAxisHeader);
   std::map<int, int> seen;  // track -> axes bitmask
-  for (const auto& [lineno, f] : csv.rows) {
-    const int track = ParseInt(f[0], csv, lineno, "track");
+  for (const CsvRow& row : csv.rows) {
+    const auto& f = row.cells;
+    const int track = Int(csv, row, 0, "track");
     int axis = -1;
     for (int a = 0; a < 3; ++a) {
       if (f[1] == kAxisNames[a]) axis = a;
     }
-    if (axis < 0) throw std::runtime_error(At(csv, lineno, "axis") + ": '" + f[1] + "' is not x, y or z");
+    if (axis < 0) throw std::runtime_error(csv.At(row, "axis") + ": '" + f[1] + "' is not x, y or z");
     if (seen[track] & (1 << axis)) {
-      throw std::runtime_error(csv.path + ":" + std::to_string(lineno) + ": track " +
+      throw std::runtime_error(csv.Where(row) + "track " +
                                std::to_string(track) + " axis " + f[1] + " repeated");
     }
     seen[track] |= 1 << axis;
-    const int bac = ParseInt(f[2], csv, lineno, "bac_imu");
-    const int oracle = ParseInt(f[3], csv, lineno, "oracle_imu");
+    const int bac = Int(csv, row, 2, "bac_imu");
+    const int oracle = Int(csv, row, 3, "oracle_imu");
     if (bac < -1 || oracle < -1) {
-      throw std::runtime_error(csv.path + ":" + std::to_string(lineno) +
-                               ": IMU indices must be >= 0, or -1 for none");
+      throw std::runtime_error(csv.Where(row) +
+                               "IMU indices must be >= 0, or -1 for none");
     }
     if (f[4] != "0" && f[4] != "1") {
-      throw std::runtime_error(At(csv, lineno, "fallback") + ": '" + f[4] + "' is not 0 or 1");
+      throw std::runtime_error(csv.At(row, "fallback") + ": '" + f[4] + "' is not 0 or 1");
     }
     TrackScores& t = TrackOf(tracks, track);
     t.bac_imu[axis] = bac;
     t.oracle_imu[axis] = oracle;
     t.bac_fallback = f[4] == "1";
-    t.bac_condition = ParseDouble(f[5], csv, lineno, "condition");
+    t.bac_condition = data::CsvDouble(csv, row, 5, "condition", true);
   }
   for (const auto& [track, mask] : seen) {
     if (mask != 7) {
@@ -480,8 +404,9 @@ void ReadAxisChoiceCsv(const std::string& path, std::vector<TrackScores>* tracks
 
 void ReadExclusionsCsv(const std::string& path, std::vector<TrackScores>* tracks) {
   const CsvFile csv = ReadCsv(path, kExclusionsHeader);
-  for (const auto& [lineno, f] : csv.rows) {
-    TrackScores& t = TrackOf(tracks, ParseInt(f[0], csv, lineno, "track"));
+  for (const CsvRow& row : csv.rows) {
+    const auto& f = row.cells;
+    TrackScores& t = TrackOf(tracks, Int(csv, row, 0, "track"));
     t.excluded = true;
     t.exclusion_reason = f[1].empty() ? "unspecified" : f[1];
   }

@@ -2,13 +2,12 @@
 
 #include <filesystem>
 #include <set>
-#include <sstream>
 
+#include "bacsim/data/csv.h"
 #include "bacsim/data/text_io.h"
 
 namespace bacsim::experiments {
 using data::Fnv1a64;
-using data::ReadTextFile;
 using data::WriteAtomically;
 namespace fs = std::filesystem;
 
@@ -34,14 +33,12 @@ std::map<std::string, std::string> DropFailedMethods(const std::vector<std::stri
   for (const auto& dir : track_dirs) {
     const fs::path file = fs::path(dir) / "method_failures.csv";
     if (!fs::exists(file)) continue;
-    std::istringstream in(ReadTextFile(file.string()));
-    std::string line;
-    std::getline(in, line);  // header
-    while (std::getline(in, line)) {
-      const size_t comma = line.find(',');
-      if (comma == std::string::npos) continue;
-      Failure& f = failed[line.substr(0, comma)];
-      if (f.count++ == 0) f.first = fs::path(dir).filename().string() + ": " + line.substr(comma + 1);
+    data::CsvOptions opt;
+    opt.header = data::CsvHeader::kRequired;
+    opt.expected_header = "method,reason";
+    for (const data::CsvRow& row : data::ReadCsv(file.string(), opt).rows) {
+      Failure& f = failed[row.cells[0]];
+      if (f.count++ == 0) f.first = fs::path(dir).filename().string() + ": " + row.cells[1];
     }
   }
   // A method present on some included tracks but not on all cannot be summarised either.
