@@ -283,6 +283,67 @@ double AxisMisfit(const Intervals& A, const std::vector<Eigen::Vector3d>& v_ref,
   return norm > 0.0 ? res / norm : 0.0;
 }
 
+// Least-squares fit y_j ~ M x_j + c s_j (M 3x3, c 3x1; s_j a per-row scale of the constant, e.g.
+// the interval length) and the residual sum |y - M x - c s|^2. M absorbs the unknown rotation and
+// each gyro's scale and misalignment errors, c its bias, so that neither pulls the lag.
+double AffineResidual(const std::vector<Eigen::Vector3d>& y, const std::vector<Eigen::Vector3d>& x,
+                      const std::vector<double>& s) {
+  Eigen::Matrix4d XtX = Eigen::Matrix4d::Zero();
+  Eigen::Matrix<double, 4, 3> XtY = Eigen::Matrix<double, 4, 3>::Zero();
+  double yy = 0.0;
+  for (size_t j = 0; j < y.size(); ++j) {
+    const Eigen::Vector4d r(x[j](0), x[j](1), x[j](2), s[j]);
+    XtX += r * r.transpose();
+    XtY += r * y[j].transpose();
+    yy += y[j].squaredNorm();
+  }
+  const Eigen::Matrix<double, 4, 3> B = XtX.ldlt().solve(XtY);
+  // |Y - X B|^2 = |Y|^2 - tr(B^T X^T Y) for the least-squares B.
+  return std::max(0.0, yy - (B.transpose() * XtY).trace());
+}
+
+// The affine misfit of the reference's relative rotations against each gyro's over the intervals
+// shifted by d: sum over gyros of AffineResidual(v_ref, v_gyro, interval length) / (gyros sum
+// |v_ref|^2). Used to refine the lag; AxisMisfit (a rotation only) judges the fit.
+double AffineAxisMisfit(const Intervals& A, const std::vector<Eigen::Vector3d>& v_ref,
+                        const std::vector<RateLog>& logs, double d) {
+  double res = 0.0, norm = 0.0;
+  std::vector<double> len(v_ref.size());
+  for (size_t j = 0; j < v_ref.size(); ++j) len[j] = A.b_s[j] - A.a_s[j];
+  for (const RateLog& g : logs) {
+    std::vector<Eigen::Vector3d> vg(v_ref.size());
+    for (size_t j = 0; j < v_ref.size(); ++j) {
+      vg[j] = fusion::Log(GyroRotation(g, A.a_s[j] - d, A.b_s[j] - d));
+      norm += v_ref[j].squaredNorm();
+    }
+    res += AffineResidual(v_ref, vg, len);
+  }
+  return norm > 0.0 ? res / norm : 0.0;
+}
+
+// Golden-section minimisation of f over [x0, x1] to a bracket of tol.
+double GoldenMin(const std::function<double(double)>& f, double x0, double x1, double tol) {
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  double xa = x1 - g * (x1 - x0), xb = x0 + g * (x1 - x0);
+  double fa = f(xa), fb = f(xb);
+  for (int it = 0; it < 80 && x1 - x0 > tol; ++it) {
+    if (fa <= fb) {
+      x1 = xb;
+      xb = xa;
+      fb = fa;
+      xa = x1 - g * (x1 - x0);
+      fa = f(xa);
+    } else {
+      x0 = xa;
+      xa = xb;
+      fa = fb;
+      xb = x0 + g * (x1 - x0);
+      fb = f(xb);
+    }
+  }
+  return 0.5 * (x0 + x1);
+}
+
 TimeOffsetEstimate ReferenceAgainst(const std::vector<double>& t_ref_s, const std::vector<Eigen::Matrix3d>& R,
                                     const std::vector<bool>& valid, const SpeedIntegral& S,
                                     const TimeOffsetOptions& opt, const std::string& who,
@@ -319,26 +380,8 @@ TimeOffsetEstimate ReferenceAgainst(const std::vector<double>& t_ref_s, const st
       ++q;
     }
   if (v_ref.size() != A.a_s.size() || logs.empty() || AxisMisfit(A, v_ref, logs, est.offset_s) > 0.25) return est;
-  double x0 = est.offset_s - step, x1 = est.offset_s + step;
-  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
-  double xa = x1 - g * (x1 - x0), xb = x0 + g * (x1 - x0);
-  double fa = AxisMisfit(A, v_ref, logs, xa), fb = AxisMisfit(A, v_ref, logs, xb);
-  for (int it = 0; it < 40 && x1 - x0 > 1e-7; ++it) {
-    if (fa <= fb) {
-      x1 = xb;
-      xb = xa;
-      fb = fa;
-      xa = x1 - g * (x1 - x0);
-      fa = AxisMisfit(A, v_ref, logs, xa);
-    } else {
-      x0 = xa;
-      xa = xb;
-      fa = fb;
-      xb = x0 + g * (x1 - x0);
-      fb = AxisMisfit(A, v_ref, logs, xb);
-    }
-  }
-  est.offset_s = 0.5 * (x0 + x1);
+  est.offset_s = GoldenMin([&](double d) { return AffineAxisMisfit(A, v_ref, logs, d); }, est.offset_s - step,
+                           est.offset_s + step, 1e-7);
   return est;
 }
 
@@ -391,7 +434,47 @@ TimeOffsetEstimate EstimateGyroOffset(const RateLog& a, const RateLog& b, const 
     A.b_s.push_back(t + step);
     A.speed.push_back(SA.Mean(t, t + step));
   }
-  return Search(A, SB, center, step, L, opt, who);
+  TimeOffsetEstimate est = Search(A, SB, center, step, L, opt, who);
+  // Refinement on the rate vectors as well as the speed: minimise over the lag d the affine misfit
+  // of A's low-passed rates against B's at t - d, w_A(t) ~ M w_B(t - d) + c (M: the rotation
+  // between the gyros and their scale and misalignment differences, c: their bias difference),
+  // by a golden-section search within one grid step of the speed estimate. The speed alone sees
+  // no direction and is pulled by each gyro's biases and scale errors (~0.1-0.3 ms on the `paper`
+  // IMUs; the vector fit ~0.01 ms). Kept as is when the vectors do not fit (relative misfit > 0.25).
+  const RateLog FA = LowPassRates(RemoveStaticBias(a, opt.static_s), opt.lowpass_hz);
+  const RateLog FB = LowPassRates(RemoveStaticBias(b, opt.static_s), opt.lowpass_hz);
+  const double hb = FB.t_s.size() > 1 ? FB.t_s[1] - FB.t_s[0] : 1.0;
+  const double edge = std::min(0.5, 0.05 * (FA.t_s.back() - FA.t_s.front()));  // filter start-up, both ends
+  std::vector<Eigen::Vector3d> y;
+  std::vector<double> ta;
+  for (size_t k = 0; k < FA.t_s.size(); ++k) {
+    const double t = FA.t_s[k];
+    if (t < FA.t_s.front() + edge || t > FA.t_s.back() - edge) continue;
+    if (t - est.offset_s - 2.0 * step < FB.t_s.front() + edge || t - est.offset_s + 2.0 * step > FB.t_s.back() - edge)
+      continue;
+    ta.push_back(t);
+    y.push_back(FA.w[k]);
+  }
+  if (ta.size() < 30) return est;
+  double yy = 0.0;
+  Eigen::Vector3d ym = Eigen::Vector3d::Zero();
+  for (const auto& v : y) ym += v / static_cast<double>(y.size());
+  for (const auto& v : y) yy += (v - ym).squaredNorm();
+  if (!(yy > 0.0)) return est;
+  const std::vector<double> ones(ta.size(), 1.0);
+  std::vector<Eigen::Vector3d> x(ta.size());
+  const std::function<double(double)> misfit = [&](double d) {
+    for (size_t k = 0; k < ta.size(); ++k) {
+      const double u = (ta[k] - d - FB.t_s.front()) / hb;
+      const size_t q = std::min(static_cast<size_t>(std::max(0.0, std::floor(u))), FB.t_s.size() - 2);
+      const double f = u - static_cast<double>(q);
+      x[k] = (1.0 - f) * FB.w[q] + f * FB.w[q + 1];
+    }
+    return AffineResidual(y, x, ones) / yy;
+  };
+  if (misfit(est.offset_s) > 0.25) return est;
+  est.offset_s = GoldenMin(misfit, est.offset_s - step, est.offset_s + step, 1e-8);
+  return est;
 }
 
 TimeOffsetEstimate EstimateReferenceOffset(const std::vector<double>& t_ref_s,

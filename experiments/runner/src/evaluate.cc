@@ -87,11 +87,16 @@ double DirectionMisfit(const std::vector<double>& t_ref, const std::vector<Eigen
   return norm > 0.0 ? res / norm : 0.0;
 }
 
-data::Track SliceTrack(const data::Track& t, double t0, double t1) {
+// The samples inside [t0, t1]; covering: from the last at or before t0 to the first at or after
+// t1 instead, so that a reference at t0 or t1 (whose stamp rarely falls on an IMU sample) lies
+// inside the slice's span and is not dropped by stage B.
+data::Track SliceTrack(const data::Track& t, double t0, double t1, bool covering) {
   size_t a = 0, b = 0;
   while (a < t.t_imu_s.size() && t.t_imu_s[a] < t0 - 1e-12) ++a;
+  if (covering && a > 0 && (a == t.t_imu_s.size() || t.t_imu_s[a] > t0 + 1e-12)) --a;
   b = a;
   while (b < t.t_imu_s.size() && t.t_imu_s[b] <= t1 + 1e-12) ++b;
+  if (covering && b < t.t_imu_s.size() && b > 0 && t.t_imu_s[b - 1] < t1 - 1e-12) ++b;
   data::Track s;
   s.imu_names = t.imu_names;
   s.t_imu_s.assign(t.t_imu_s.begin() + a, t.t_imu_s.begin() + b);
@@ -220,7 +225,7 @@ SyncedRecording SyncRecording(const data::Recording& rec, const data::TimeOffset
   out.has_truth = !rec.ground_truth.empty();
   const std::vector<double>& tq = out.has_truth ? rec.ground_truth.t_s : t_ref;
   const std::vector<Eigen::Matrix3d>& Rq = out.has_truth ? rec.ground_truth.R_w_m : R_ref;
-  t = SliceTrack(data::Track(t), tq.front(), tq.back());
+  t = SliceTrack(data::Track(t), tq.front(), tq.back(), false);
   if (t.t_imu_s.size() < 3) throw std::invalid_argument(rec.dir + ": the ground truth does not overlap the IMUs");
   t.R_w_m.resize(t.t_imu_s.size());
   for (size_t k = 0; k < t.t_imu_s.size(); ++k) t.R_w_m[k] = fusion::InterpolateRotation(tq, Rq, t.t_imu_s[k]);
@@ -278,7 +283,7 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
         res.warnings.push_back("stage A calibrated on the evaluated recording itself (optimistic): give --calib, "
                                "--calibration or --calibration-segment");
       }
-      const data::Track seg = SliceTrack(s.track, seg0, seg1);
+      const data::Track seg = SliceTrack(s.track, seg0, seg1, true);
       series = seg.w_meas;
       for (const auto& r : s.refs)
         if (r.t_s >= seg0 && r.t_s <= seg1) refs.push_back(r);
@@ -312,15 +317,25 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   int index = 0;
   for (double w0 = t0; w0 + length <= t0 + span + 1e-9; w0 += stride) {
     if (std::isfinite(seg0) && w0 < seg1 && w0 + length > seg0) continue;  // overlaps stage A's data
-    const data::Track win = SliceTrack(s.track, w0, w0 + length);
+    const data::Track win = SliceTrack(s.track, w0, w0 + length, true);
     std::vector<fusion::OrientationReference> refs, frames;
+    // Window bounds to within kStampTol: stamps are integer ns, so a reference on a bound (the
+    // recording's period dividing aided_s) stays in whatever the rounding of t - offset.
+    constexpr double kStampTol = 1e-9;  // [s]
     for (const auto& r : s.refs)
-      if (r.t_s >= w0 && r.t_s <= w0 + opt.aided_s) refs.push_back(r);
+      if (r.t_s >= w0 - kStampTol && r.t_s <= w0 + opt.aided_s + kStampTol) refs.push_back(r);
     for (const auto& r : score_frames)
-      if (r.t_s >= w0 && r.t_s <= w0 + length) frames.push_back(r);
+      if (r.t_s >= w0 - kStampTol && r.t_s <= w0 + length + kStampTol) frames.push_back(r);
+    // The aided part ends at the first IMU sample at or after its last reference, so that this
+    // reference (whose stamp rarely falls on an IMU sample) is inside it and opens the open loop.
+    double aided_end = w0 + opt.aided_s;
+    if (!refs.empty()) {
+      const auto it = std::lower_bound(win.t_imu_s.begin(), win.t_imu_s.end(), refs.back().t_s - 1e-12);
+      if (it != win.t_imu_s.end()) aided_end = *it;
+    }
     TrackScores sc;
     try {
-      ScoredTrack st = ScoreTrack(win, refs, calib.calibs, dens_b, c_opt, w0 + opt.aided_s, opt.open_loop_s, index,
+      ScoredTrack st = ScoreTrack(win, refs, calib.calibs, dens_b, c_opt, aided_end, opt.open_loop_s, index,
                                   frames, s.has_truth ? 0.0 : s.reference_period_s);
       sc = st.scores;
     } catch (const std::invalid_argument& e) {

@@ -18,11 +18,14 @@
 // offset). For a candidate offset d each interval [a, b] of A maps to [a - d, b - d] on B's clock;
 // the normalised cross-correlation of the two interval-speed series is evaluated on a lag grid
 // around `center_s`, the best grid point is refined below one grid step by maximising the
-// (continuous) correlation with a golden-section search between its neighbours. A reference's
-// offset is then refined once more on the rotation axes: the lag within one grid step that
-// minimises the misfit of its relative rotations Log(R_j^T R_(j+1)) against each gyro's integrated
-// rotation over the same interval, up to one constant rotation per gyro (Kabsch); about 1.6x
-// smaller errors than the speed alone on a 10 Hz reference.
+// (continuous) correlation with a golden-section search between its neighbours. The offset is
+// then refined once more on the vectors, within one grid step, by golden section: gyro against
+// gyro, the lag minimising the misfit of A's low-passed rates against B's, w_A(t) ~ M w_B(t - d)
+// + c (M a 3x3 matrix: the rotation between the gyros and their scale/misalignment differences,
+// c their bias difference; ~0.01 ms instead of 0.1-0.25 ms on the `paper` IMUs); a reference,
+// the lag minimising the misfit of its relative rotations Log(R_j^T R_(j+1)) against each gyro's
+// integrated rotation over the same interval, v_ref ~ M v_gyro + c dt (~0.03 ms on a 10 Hz
+// reference of 0.02 deg). Either refinement is skipped when the vectors do not fit (misfit > 0.25).
 //
 // Peak quality: the main lobe is the run of lags around the best one over which the correlation
 // falls monotonically; the highest correlation outside it is the second peak. Refused (thrown, with

@@ -10,6 +10,11 @@
 // reference's offset (t_ref = t_imu0 + d_ref) comes from the reference's interval speeds against
 // the aligned IMUs. Ground truth is taken to be on imu0's clock. All searches are centred on 0
 // (the files of one recording carry stamps of roughly one epoch) with the options' half-width.
+//
+// Windows. Each window's IMU slice covers its first and last reference (one sample beyond when a
+// stamp falls between samples), its aided part ends at the first IMU sample at or after its last
+// reference, and references within 1 ns of a window bound belong to it: so a window holds the
+// same references whatever the offsets do to their stamps.
 #pragma once
 
 #include <limits>
