@@ -14,6 +14,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bacsim/data/recording.h"
 #include "bacsim/fusion/calibration_io.h"
 
 namespace bacsim::data {
@@ -281,19 +282,6 @@ YAML::Node LoadYaml(const fs::path& p) {
 }
 
 // T_BS of a sensor.yaml: rotation (orthonormal, det +1 within 1e-6) and translation.
-void ReadTbs(const YAML::Node& root, const std::string& where, Eigen::Matrix3d* R, Eigen::Vector3d* p) {
-  const YAML::Node t = Need(root, "T_BS", where);
-  const std::vector<double> v = Numbers(Need(t, "data", where + ": T_BS"), 16, where + ": T_BS.data");
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) (*R)(r, c) = v[4 * r + c];
-    (*p)[r] = v[4 * r + 3];
-  }
-  const double err = (R->transpose() * *R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  if (err > 1e-6 || R->determinant() < 0.0)
-    throw std::runtime_error(where + ": T_BS rotation is not orthonormal with det +1 (|R^T R - I| = " +
-                             std::to_string(err) + ")");
-}
-
 }  // namespace
 
 void PrepareOutputDir(const std::string& dir) {
@@ -640,21 +628,32 @@ Dataset ReadDataset(const std::string& dir_str) {
     }
   }
 
+  // The measurements, through the one reader of the layout (recording.h) and its checks: finite
+  // values, rad/s-looking rates, integer-ns stamps, monotonicity, unit quaternions, rigid T_BS.
+  const Recording rec = ReadRecording(dir_str);
+  // A simulated dataset drops nothing: every row the sample rule would drop is an error here.
+  const auto all_kept = [](const std::string& file, const SampleCounts& c, bool gaps_allowed) {
+    if (c.kept != c.rows)
+      throw std::runtime_error(file + ":" + std::to_string(c.first_dropped_line) + ": row dropped by the sample rule (" +
+                               Describe(c) + "); a simulated dataset drops none");
+    if (!gaps_allowed && c.gaps > 0)
+      throw std::runtime_error(file + ": " + Describe(c) + "; a simulated dataset has no gaps");
+  };
   // Ground truth defines the IMU sample times.
   const fs::path gt_path = mav0 / "state_groundtruth_estimate0" / "data.csv";
-  const std::vector<Row> gt = ReadCsv(gt_path, {8, 17});
-  std::vector<int64_t> t_ns;
-  for (const Row& r : gt) {
-    if (!t_ns.empty() && r.t_ns <= t_ns.back()) {
-      throw std::runtime_error(gt_path.string() + ":" + std::to_string(r.line) +
-                               ": timestamps not increasing");
-    }
-    t_ns.push_back(r.t_ns);
-    t.t_imu_s.push_back(rel_s(r.t_ns));
-    t.p_w_m.emplace_back(Number(gt_path, r, 0), Number(gt_path, r, 1), Number(gt_path, r, 2));
-    t.R_w_m.push_back(QuatAt(gt_path, r, 3));
+  if (rec.ground_truth.empty()) throw std::runtime_error(gt_path.string() + ": missing");
+  all_kept(gt_path.string(), rec.ground_truth.counts, false);
+  const std::vector<int64_t>& t_ns = rec.ground_truth.t_ns;
+  for (size_t k = 0; k < t_ns.size(); ++k) {
+    t.t_imu_s.push_back(rel_s(t_ns[k]));
+    t.p_w_m.push_back(rec.ground_truth.p_w_m[k]);
+    t.R_w_m.push_back(rec.ground_truth.R_w_m[k]);
   }
   const int K = static_cast<int>(t_ns.size());
+  if (static_cast<int>(rec.imus.size()) != n) {
+    throw std::runtime_error(yw + ": " + std::to_string(n) + " IMUs, but " + (mav0 / "imu0").string() + ".. holds " +
+                             std::to_string(rec.imus.size()));
+  }
   t.w_true.t_s = t.w_meas.t_s = t.t_imu_s;
   t.w_true.w.resize(3 * n, K);
   t.w_meas.w.resize(3 * n, K);
@@ -664,39 +663,44 @@ Dataset ReadDataset(const std::string& dir_str) {
   t.C_true.assign(n, std::vector<Eigen::Matrix3d>(K));
   for (int i = 0; i < n; ++i) {
     const fs::path folder = mav0 / ("imu" + std::to_string(i));
+    const RecordedImu& imu = rec.imus[i];
     {
-      const fs::path p = folder / "sensor.yaml";
-      const YAML::Node y = LoadYaml(p);
-      const std::string w = p.string();
+      const std::string w = (folder / "sensor.yaml").string();
+      if (!imu.has_sensor_yaml) throw std::runtime_error("'" + w + "' is missing");
       DatasetImuSensor s;
-      try {
-        ReadTbs(y, w, &s.R_b_s, &s.p_b_s);
-        const auto positive = [&](const char* key) {
-          const double v = Need(y, key, w).as<double>();
-          if (!(v > 0.0) || !std::isfinite(v)) throw std::runtime_error(w + ": key '" + key + "' must be > 0");
-          return v;
-        };
-        s.rate_hz = positive("rate_hz");
-        s.gyroscope_noise_density = positive("gyroscope_noise_density");
-        s.gyroscope_random_walk = positive("gyroscope_random_walk");
-        s.accelerometer_noise_density = Need(y, "accelerometer_noise_density", w).as<double>();
-        s.accelerometer_random_walk = Need(y, "accelerometer_random_walk", w).as<double>();
-      } catch (const YAML::Exception& e) {
-        throw std::runtime_error(w + ": " + e.what());
-      }
+      s.R_b_s = imu.T_BS.topLeftCorner<3, 3>();
+      s.p_b_s = imu.T_BS.topRightCorner<3, 1>();
+      const auto positive = [&](const char* key, double v) {
+        if (!(v > 0.0) || !std::isfinite(v)) throw std::runtime_error(w + ": key '" + key + "' must be > 0");
+        return v;
+      };
+      s.rate_hz = positive("rate_hz", imu.rate_hz);
+      s.gyroscope_noise_density = positive("gyroscope_noise_density", imu.gyroscope_noise_density);
+      s.gyroscope_random_walk = positive("gyroscope_random_walk", imu.gyroscope_random_walk);
+      s.accelerometer_noise_density = imu.accelerometer_noise_density;
+      s.accelerometer_random_walk = imu.accelerometer_random_walk;
       ds.imu_positions_m.push_back(s.p_b_s);
       ds.imu_sensors.push_back(s);
     }
     const fs::path data_path = folder / "data.csv";
-    const std::vector<Row> data = ReadCsv(data_path, {4, 7});
-    CheckTimes(data_path, data, t_ns, gt_path.string());
+    all_kept(imu.file, imu.counts, false);
+    if (imu.t_ns.size() != t_ns.size()) {
+      throw std::runtime_error(imu.file + ": " + std::to_string(imu.t_ns.size()) + " rows, " + gt_path.string() +
+                               " has " + std::to_string(t_ns.size()));
+    }
+    for (size_t k = 0; k < t_ns.size(); ++k)
+      if (imu.t_ns[k] != t_ns[k]) {
+        throw std::runtime_error(imu.file + ":" + std::to_string(imu.line[k]) + ": timestamp " +
+                                 std::to_string(imu.t_ns[k]) + " differs from " + gt_path.string() + " (" +
+                                 std::to_string(t_ns[k]) + ")");
+      }
     const fs::path true_path = folder / "truth.csv";
     const std::vector<Row> tru = ReadCsv(true_path, {22});
     CheckTimes(true_path, tru, t_ns, gt_path.string());
     for (int k = 0; k < K; ++k) {
+      t.w_meas.w.block<3, 1>(3 * i, k) = imu.gyro.w[k];
+      if (!imu.accel.empty()) ds.a_meas.block<3, 1>(3 * i, k) = imu.accel[k];
       for (int a = 0; a < 3; ++a) {
-        t.w_meas.w(3 * i + a, k) = Number(data_path, data[k], a);
-        if (data[k].cells.size() == 6) ds.a_meas(3 * i + a, k) = Number(data_path, data[k], 3 + a);
         t.w_true.w(3 * i + a, k) = Number(true_path, tru[k], a);
         t.f_true(3 * i + a, k) = Number(true_path, tru[k], 3 + a);
         t.bias_true(3 * i + a, k) = Number(true_path, tru[k], 6 + a);
@@ -735,43 +739,26 @@ Dataset ReadDataset(const std::string& dir_str) {
   }
 
   // The reference: rows at a subset of the camera stamps.
-  {
-    const fs::path p = mav0 / "attitude0" / "sensor.yaml";
-    const YAML::Node y = LoadYaml(p);
-    if (y["sigma_rad"]) {
-      try {
-        ds.ref_sigma_rad = y["sigma_rad"].as<double>();
-      } catch (const YAML::Exception&) {
-        throw std::runtime_error(p.string() + ": key 'sigma_rad' is not a number");
-      }
-      if (!(ds.ref_sigma_rad > 0.0) || !std::isfinite(ds.ref_sigma_rad))
-        throw std::runtime_error(p.string() + ": key 'sigma_rad' must be > 0");
-    }
-  }
+  const fs::path att_path = mav0 / "attitude0" / "data.csv";
+  const RecordedAttitude& att = rec.reference;
+  if (att.source != "attitude0") throw std::runtime_error("'" + att_path.string() + "' is missing");
+  all_kept(att.file, att.counts, true);  // gaps: frames without a reference
+  ds.ref_sigma_rad = att.sigma_rad;
   t.R_w_m_ref.assign(J, Eigen::Matrix3d::Identity());
   t.ref_valid.assign(J, false);
   ds.ref_cov.assign(J, Eigen::Matrix3d::Zero());
   ds.ref_has_cov.assign(J, false);
-  const fs::path att_path = mav0 / "attitude0" / "data.csv";
-  const std::vector<Row> att = ReadCsv(att_path, {5, 11});
   size_t j = 0;
-  for (const Row& r : att) {
-    while (j < cam_ns.size() && cam_ns[j] < r.t_ns) ++j;
-    if (j == cam_ns.size() || cam_ns[j] != r.t_ns) {
-      throw std::runtime_error(att_path.string() + ":" + std::to_string(r.line) + ": timestamp " +
-                               std::to_string(r.t_ns) + " is not a later stamp of " + cam_path.string());
+  for (size_t r = 0; r < att.t_ns.size(); ++r) {
+    while (j < cam_ns.size() && cam_ns[j] < att.t_ns[r]) ++j;
+    if (j == cam_ns.size() || cam_ns[j] != att.t_ns[r]) {
+      throw std::runtime_error(att_path.string() + ":" + std::to_string(att.line[r]) + ": timestamp " +
+                               std::to_string(att.t_ns[r]) + " is not a later stamp of " + cam_path.string());
     }
     t.ref_valid[j] = true;
-    t.R_w_m_ref[j] = QuatAt(att_path, r, 0);
-    if (r.cells.size() == 10) {
-      const double xx = Number(att_path, r, 4), xy = Number(att_path, r, 5), xz = Number(att_path, r, 6),
-                   yy = Number(att_path, r, 7), yz = Number(att_path, r, 8), zz = Number(att_path, r, 9);
-      Eigen::Matrix3d S;
-      S << xx, xy, xz, xy, yy, yz, xz, yz, zz;
-      if (S.ldlt().info() != Eigen::Success || !(S.ldlt().vectorD().array() > 0.0).all())
-        throw std::runtime_error(att_path.string() + ":" + std::to_string(r.line) +
-                                 ": covariance is not positive definite");
-      ds.ref_cov[j] = S;
+    t.R_w_m_ref[j] = att.R_w_m[r];
+    if (!att.cov.empty()) {
+      ds.ref_cov[j] = att.cov[r];
       ds.ref_has_cov[j] = true;
     }
     ++j;

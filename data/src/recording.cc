@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cerrno>
@@ -137,6 +138,9 @@ Stamped ParseRows(const Table& t, const std::vector<size_t>& allowed, TimeUnit u
   bool all_integer = true;
   for (size_t r = 0; r < t.fields.size(); ++r) {
     const auto& f = t.fields[r];
+    if (r > 0 && f.size() != t.fields[0].size())
+      Fail(t.file, t.line[r], "expected " + std::to_string(t.fields[0].size()) + " columns (as the first row), got " +
+                                  std::to_string(f.size()));
     if (std::find(allowed.begin(), allowed.end(), f.size()) == allowed.end())
       Fail(t.file, t.line[r], "expected " + allowed_s + " columns, got " + std::to_string(f.size()));
     const std::string& ts = f[0];
@@ -179,6 +183,8 @@ Stamped ParseRows(const Table& t, const std::vector<size_t>& allowed, TimeUnit u
   for (size_t r = 0; r < raw_t.size(); ++r) {
     bool finite = true;
     for (double v : vals[r]) finite = finite && std::isfinite(v);
+    const bool drop = !finite || (have_last && raw_t[r] <= last);
+    if (drop && c.first_dropped_line == 0) c.first_dropped_line = lines[r];
     if (!finite) {
       ++c.nan_rows;
       continue;
@@ -285,15 +291,20 @@ RecordedAttitude AttitudeFromRows(const Stamped& rows, const std::string& file, 
   RecordedAttitude a;
   a.source = source;
   a.file = file;
+  a.t_ns = rows.t_ns;
+  a.line = rows.line;
   for (size_t r = 0; r < rows.values.size(); ++r) {
     a.t_s.push_back(rows.t_ns.empty() ? rows.t_s[r] : static_cast<double>(rows.t_ns[r] - epoch_ns) * 1e-9);
     a.R_w_m.push_back(QuaternionRow(rows.values[r], q_at, file, rows.line[r]));
+    if (q_at >= 3) a.p_w_m.emplace_back(rows.values[r][0], rows.values[r][1], rows.values[r][2]);
     if (cov && rows.values[r].size() >= q_at + 10) {
       const auto& v = rows.values[r];
       Eigen::Matrix3d P;
       P << v[q_at + 4], v[q_at + 5], v[q_at + 6], v[q_at + 5], v[q_at + 7], v[q_at + 8], v[q_at + 6], v[q_at + 8],
           v[q_at + 9];
-      if (P.diagonal().minCoeff() <= 0.0) Fail(file, rows.line[r], "covariance diagonal not positive");
+      const Eigen::LDLT<Eigen::Matrix3d> ldlt(P);
+      if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all())
+        Fail(file, rows.line[r], "covariance is not positive definite");
       a.cov.push_back(P);
     }
   }
@@ -379,6 +390,8 @@ Recording ReadRecording(const std::string& dir) {
   for (size_t i = 0; i < rec.imus.size(); ++i) {
     RecordedImu& imu = rec.imus[i];
     const Stamped& rows = imu_rows[i];
+    imu.t_ns = rows.t_ns;
+    imu.line = rows.line;
     for (size_t r = 0; r < rows.values.size(); ++r) {
       imu.gyro.t_s.push_back(static_cast<double>(rows.t_ns[r] - rec.epoch_ns) * 1e-9);
       imu.gyro.w.emplace_back(rows.values[r][0], rows.values[r][1], rows.values[r][2]);

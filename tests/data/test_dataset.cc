@@ -276,8 +276,78 @@ TEST_F(DatasetTest, ReferenceRowsMustBeCameraStamps) {
   l.replace(0, l.find(','), std::to_string(kDefaultEpochNs + 1));
   EditLine(p, 3, l);
   const std::string msg = ReadError();
-  EXPECT_NE(msg.find(p.string() + ":3: timestamp"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("is not a later stamp of"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(p.string() + ":3: row dropped by the sample rule"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("1 non-monotonic stamps dropped"), std::string::npos) << msg;
+  // A later stamp that is no camera stamp.
+  l.replace(0, l.find(','), std::to_string(std::stoll(Line(p, 4).substr(0, Line(p, 4).find(','))) - 1));
+  EditLine(p, 3, l);
+  const std::string msg2 = ReadError();
+  EXPECT_NE(msg2.find(p.string() + ":3: timestamp"), std::string::npos) << msg2;
+  EXPECT_NE(msg2.find("is not a later stamp of"), std::string::npos) << msg2;
+}
+
+// The plausibility checks of the recording reader apply to simulated datasets too.
+TEST_F(DatasetTest, RecordingChecksApplyToSimulatedDatasets) {
+  const fs::path p = Mav0() / "imu0" / "data.csv";
+  const std::string original = [&] {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  }();
+  // Rates in deg/s.
+  {
+    std::istringstream in(original);
+    std::stringstream out;
+    std::string l;
+    for (int n = 1; std::getline(in, l); ++n) {
+      if (n == 1) {
+        out << l << "\n";
+        continue;
+      }
+      std::stringstream cells(l);
+      std::string c;
+      for (int k = 0; std::getline(cells, c, ','); ++k) {
+        out << (k ? "," : "");
+        if (k >= 1 && k <= 3) {
+          char b[64];
+          std::snprintf(b, sizeof b, "%.17g", std::stod(c) * 180.0 / M_PI);
+          out << b;
+        } else {
+          out << c;
+        }
+      }
+      out << "\n";
+    }
+    std::ofstream(p) << out.str();
+  }
+  std::string msg = ReadError();
+  EXPECT_NE(msg.find(p.string() + ": the rates look like deg/s"), std::string::npos) << msg;
+  // A non-finite value: named by file and line.
+  std::ofstream(p) << original;
+  std::string l4 = Line(p, 4);
+  l4.replace(l4.find(',') + 1, l4.find(',', l4.find(',') + 1) - l4.find(',') - 1, "nan");
+  EditLine(p, 4, l4);
+  msg = ReadError();
+  EXPECT_NE(msg.find(p.string() + ":4: row dropped by the sample rule"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("1 non-finite dropped"), std::string::npos) << msg;
+  // Stamps in microseconds.
+  std::ofstream(p) << original;
+  std::istringstream in(original);
+  std::stringstream out;
+  std::string l;
+  for (int n = 1; std::getline(in, l); ++n) {
+    if (n == 1) {
+      out << l << "\n";
+      continue;
+    }
+    const size_t comma = l.find(',');
+    out << std::stoll(l.substr(0, comma)) / 1000 << l.substr(comma) << "\n";
+  }
+  std::ofstream(p) << out.str();
+  msg = ReadError();
+  EXPECT_NE(msg.find(p.string() + ": median stamp spacing"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("look like microseconds"), std::string::npos) << msg;
 }
 
 TEST_F(DatasetTest, NonOrthonormalTbsIsRefused) {
@@ -291,7 +361,7 @@ TEST_F(DatasetTest, NonOrthonormalTbsIsRefused) {
   text.replace(at, text.find(',', at) - at, "1.5");
   std::ofstream(p) << text;
   const std::string msg = ReadError();
-  EXPECT_NE(msg.find(p.string() + ": T_BS rotation is not orthonormal"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(p.string() + ": key T_BS: not a rigid transform"), std::string::npos) << msg;
 }
 
 TEST_F(DatasetTest, MissingFileIsNamed) {

@@ -139,9 +139,14 @@ void PrepareOutputDir(const std::string& dir);
 void WriteDataset(const std::string& dir, const Track& track, const DatasetRig& rig,
                   const DatasetWriteOptions& options);
 
-// Reads a dataset written by WriteDataset (IMU files of 4 or 7 columns). Throws
-// std::runtime_error naming a missing file, "file: key" for a malformed yaml, and
-// "file:line: what" for a malformed row (column count, number, timestamps that disagree).
+// Reads a dataset written by WriteDataset (IMU files of 4 or 7 columns). The measurements
+// (imuK/data.csv and sensor.yaml, attitude0, state_groundtruth_estimate0) go through
+// ReadRecording (recording.h), the one reader of the layout, and so through its checks (finite
+// values, rad/s-looking rates, integer-ns stamps, monotonicity, unit quaternions, rigid T_BS,
+// positive definite covariances); on top, a simulated dataset drops no row, has no IMU gaps and
+// every IMU and truth file has the ground truth's stamps. Throws std::runtime_error naming a
+// missing file, "file: key" for a malformed yaml, and "file:line: what" for a malformed row
+// (column count, number, timestamps that disagree, a row the sample rule drops).
 Dataset ReadDataset(const std::string& dir);
 
 // The rotation covariance [rad^2] of every camera frame for TrackReferences (references.h): the

@@ -17,7 +17,8 @@
 // Ground truth (optional): state_groundtruth_estimate0, on the clock of imu0.
 // Anything else (cameras, simulator truth files) is ignored by this reader.
 //
-// Sample rule, per file: a row with a non-finite value is dropped; a row whose stamp equals the
+// Sample rule, per file: every row has the column count of the first; a row with a non-finite
+// value is dropped; a row whose stamp equals the
 // previous kept stamp is dropped (duplicate); a row whose stamp is before it is dropped (non-
 // monotonic); an interval longer than 2.5 median periods is a gap (kept; IMU rates are linearly
 // interpolated across it). Each count is in the file's SampleCounts.
@@ -25,7 +26,10 @@
 // parse; stamps whose median spacing looks like microseconds or seconds instead of ns; rates that
 // look like deg/s (95th percentile of |w| above 10 rad/s while the same divided by 57.3 is a
 // plausible body motion); a quaternion column set whose norm is not 1 (Euler angles, positions);
-// a non-rigid T_BS; no imu0.
+// a non-rigid T_BS; a covariance that is not positive definite; no imu0.
+//
+// Simulated datasets (dataset.h) are read through this reader too, so the same checks apply to
+// them; ReadDataset adds the simulator's truth and the camera on top.
 #pragma once
 
 #include <Eigen/Core>
@@ -45,12 +49,15 @@ struct SampleCounts {
   int non_monotonic = 0;  // dropped: stamp before the previous kept one
   int gaps = 0;           // intervals > 2.5 median periods (kept)
   double max_gap_s = 0.0; // [s] the longest interval
+  int first_dropped_line = 0;  // 1-based file line of the first dropped row, 0 = none
 };
 
 struct RecordedImu {
   std::string name;           // folder name, e.g. imu0
   std::string file;           // its data.csv
   RateLog gyro;               // [s] on this IMU's clock, relative to Recording::epoch_ns; [rad/s]
+  std::vector<int64_t> t_ns;  // [ns] the kept rows' absolute stamps, as in the file
+  std::vector<int> line;      // 1-based file line of each kept row
   std::vector<Eigen::Vector3d> accel;  // [m/s^2] per sample, empty for 4-column files
   Eigen::Matrix4d T_BS = Eigen::Matrix4d::Identity();  // sensor to body (identity when absent)
   bool has_sensor_yaml = false;
@@ -67,6 +74,9 @@ struct RecordedAttitude {
   std::string file;
   std::vector<double> t_s;    // [s] on the source's clock, relative to Recording::epoch_ns
   std::vector<Eigen::Matrix3d> R_w_m;
+  std::vector<Eigen::Vector3d> p_w_m;  // [m] positions where the file has them (vicon0, ground truth)
+  std::vector<int64_t> t_ns;         // [ns] absolute stamps when the file's are integer ns, else empty
+  std::vector<int> line;             // 1-based file line of each kept row
   std::vector<Eigen::Matrix3d> cov;  // [rad^2] per sample when the file has them, else empty
   double sigma_rad = 0.0;            // [rad] sensor.yaml sigma_rad, 0 = not given
   SampleCounts counts;
