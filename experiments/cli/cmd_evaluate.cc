@@ -44,6 +44,15 @@ void RegisterEvaluateCommand(CLI::App& app) {
   cmd->add_option("--ref-sigma-deg", a->opt.ref_sigma_deg,
                   "per-axis 1-sigma of the reference where the recording gives neither covariances nor sigma_rad")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--gyro-noise-density", a->opt.gyro_noise_density,
+                  "gyro white-noise density of every IMU for stage A [rad/s/sqrt(Hz)] (default: sensor.yaml, else "
+                  "the Allan estimate over a still segment, else 8.7e-5 with a warning)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--gyro-random-walk", a->opt.gyro_random_walk,
+                  "gyro bias random walk of every IMU [rad/s^2/sqrt(Hz)] (default: sensor.yaml, else 2e-5 with a warning)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--static-min-s", a->opt.static_min_s, "shortest still segment for the Allan noise estimate [s]")
+      ->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--max-offset-s", a->opt.sync.max_offset_s, "clock-offset search half-width [s]")->capture_default_str()
       ->check(CLI::PositiveNumber);
   auto* center = cmd->add_option("--center-s", a->center_s, "clock-offset search center [s] (default 0)");
@@ -80,6 +89,11 @@ void RegisterEvaluateCommand(CLI::App& app) {
       if (k.rfind("time_offset_", 0) == 0) std::cout << "  " << k.substr(12) << ": " << v << "\n";
     for (const auto& [k, v] : r.metadata)
       if (k.rfind("samples_", 0) == 0) std::cout << "  " << k.substr(8) << " samples: " << v << "\n";
+    if (r.metadata.count("still_segment")) std::cout << "still segment: " << r.metadata.at("still_segment") << "\n";
+    for (const auto& [k, v] : r.metadata)
+      if (k.rfind("gyro_noise_", 0) == 0) std::cout << "  " << k.substr(11) << " gyro noise: " << v << "\n";
+    for (const auto& [k, v] : r.metadata)
+      if (k.rfind("stage_a_", 0) == 0) std::cout << "  " << k.substr(8) << " stage A: " << v << "\n";
     std::cout << "scored against " << r.metadata.at("score_against") << "; stage A: " << r.metadata.at("stage_a")
               << "; windows: " << r.metadata.at("windows") << " (" << r.summary.tracks_included << " included)\n";
     if (r.metadata.count("bac")) std::cout << "BAC: " << r.metadata.at("bac") << "\n";

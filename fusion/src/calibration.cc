@@ -607,6 +607,29 @@ std::vector<std::string> StageAProblems(const StageAResult& result,
   return out;
 }
 
+std::vector<std::string> ScaleStageACovariance(StageAResult* result, double lo, double hi) {
+  std::vector<std::string> out;
+  for (size_t i = 0; i < result->imus.size(); ++i) {
+    StageAImu& m = result->imus[i];
+    const double s = m.chi2_per_dof;
+    if (!(s > 0.0) || !std::isfinite(s) || (s >= lo && s <= hi)) continue;
+    m.cov *= s;
+    m.sigma_C *= std::sqrt(s);
+    m.sigma_R_m_i_rad *= std::sqrt(s);
+    std::ostringstream os;
+    os << "imu" << i << ": stage A chi2/dof " << Fmt(s) << " is outside [" << Fmt(lo) << ", " << Fmt(hi)
+       << "]: its covariance is scaled by " << Fmt(s) << " (sigmas by " << Fmt(std::sqrt(s)) << "); "
+       << (s > hi ? "the residuals are larger than the noise model says: likely a residual time offset between the "
+                    "IMU and the reference, rates or stamps in other units, or noise densities / a reference "
+                    "covariance set too small"
+                  : "the residuals are smaller than the noise model says: likely noise densities or a reference "
+                    "covariance set too large");
+    out.push_back(os.str());
+    result->warnings.push_back(os.str());
+  }
+  return out;
+}
+
 std::vector<Vec3> StageAResult::FinalBiases() const {
   std::vector<Vec3> out;
   for (const auto& m : imus) out.push_back(m.bias.b.empty() ? Vec3::Zero() : m.bias.b.back());

@@ -1,5 +1,6 @@
 #include "bacsim/noise/allan.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -43,6 +44,21 @@ std::vector<long long> LogSpacedClusterSizes(long long n_samples, int points_per
     if (m.empty() || v > m.back()) m.push_back(v);
   }
   return m;
+}
+
+double WhiteNoiseDensity(const std::vector<double>& y, double rate_hz, double max_tau_s) {
+  if (!(rate_hz > 0.0)) throw std::invalid_argument("WhiteNoiseDensity: rate_hz must be > 0");
+  const long long n = static_cast<long long>(y.size());
+  if (n < 100) throw std::invalid_argument("WhiteNoiseDensity: " + std::to_string(n) + " samples, need >= 100");
+  const double tau_max = std::min(max_tau_s, 0.1 * static_cast<double>(n) / rate_hz);
+  std::vector<long long> m;
+  for (long long v : LogSpacedClusterSizes(n, 10))
+    if (v >= 10 && static_cast<double>(v) / rate_hz <= tau_max) m.push_back(v);
+  if (m.empty()) m.push_back(10);
+  std::vector<double> N;
+  for (const AllanPoint& p : OverlappingAllanDeviation(y, rate_hz, m)) N.push_back(p.adev * std::sqrt(p.tau_s));
+  std::nth_element(N.begin(), N.begin() + N.size() / 2, N.end());
+  return N[N.size() / 2];
 }
 
 }  // namespace bacsim::noise

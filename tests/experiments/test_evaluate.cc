@@ -5,12 +5,15 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <string>
 
 #include "bacsim/experiments/evaluate.h"
 #include "bacsim/data/recording.h"
+#include "bacsim/fusion/calibration.h"
 
 namespace be = bacsim::experiments;
 namespace bs = bacsim::data;
@@ -207,4 +210,74 @@ TEST(Evaluate, BadInputIsAClearErrorAndWritesNothing) {
   o.open_loop_s = 30.0;
   m = EvaluateError(Write("short", Spec{}), o);
   EXPECT_NE(m.find("shorter than one window"), std::string::npos) << m;
+}
+
+// Stage A's noise on real data: the still segment is found and the white-noise density of each IMU
+// and axis comes back from its own samples (own clock and rate) within 10 % (fixed seed).
+TEST(StageANoise, AllanDensitiesFromTheStillSegmentPerImuAndAxis) {
+  const std::vector<Eigen::Vector3d> N = {{1e-4, 2e-4, 4e-4}, {3e-4, 1.5e-4, 6e-4}};  // [rad/s/sqrt(Hz)]
+  const std::vector<double> rate_hz = {200.0, 250.0}, offset_s = {0.0, 0.021};
+  const Eigen::Vector3d bias(0.004, -0.002, 0.007);  // [rad/s]
+  constexpr double kStillS = 20.0, kMovingS = 10.0;
+  bs::Recording rec;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (size_t i = 0; i < N.size(); ++i) {
+    bs::RecordedImu imu;
+    imu.name = "imu" + std::to_string(i);
+    const double h = 1.0 / rate_hz[i];
+    for (double t = 0.0; t < kStillS + kMovingS; t += h) {
+      const double t0 = t - offset_s[i];  // imu0's clock
+      Eigen::Vector3d w = bias + (t0 > kStillS ? BodyRate(t0) : Eigen::Vector3d::Zero());
+      for (int a = 0; a < 3; ++a) w(a) += N[i](a) / std::sqrt(h) * g(rng);  // white: sigma = N sqrt(rate)
+      imu.gyro.t_s.push_back(t);
+      imu.gyro.w.push_back(w);
+    }
+    rec.imus.push_back(imu);
+  }
+  const be::StaticNoiseEstimate e = be::EstimateStaticNoise(rec, offset_s, 5.0);
+  ASSERT_TRUE(e.found);
+  EXPECT_NEAR(e.t0_s, 0.0, 1e-9);
+  EXPECT_NEAR(e.t1_s, kStillS, 1.0);
+  ASSERT_EQ(e.density.size(), N.size());
+  for (size_t i = 0; i < N.size(); ++i)
+    for (int a = 0; a < 3; ++a)
+    {
+      EXPECT_NEAR(e.density[i](a) / N[i](a), 1.0, 0.10) << "imu" << i << " axis " << a;
+      std::printf("imu%zu axis %d: Allan density / true %.3f\n", i, a, e.density[i](a) / N[i](a));
+    }
+  // No still segment of 5 s: nothing estimated.
+  bs::Recording moving = rec;
+  for (auto& imu : moving.imus)
+    for (size_t k = 0; k < imu.gyro.t_s.size(); ++k) imu.gyro.w[k] += BodyRate(imu.gyro.t_s[k]);
+  EXPECT_FALSE(be::EstimateStaticNoise(moving, offset_s, 5.0).found);
+}
+
+// A poor stage-A fit rescales its covariance by chi2/dof and says why; a good one is left alone.
+TEST(StageANoise, CovarianceScaledByChi2OutsideTheBand) {
+  bacsim::fusion::StageAResult r;
+  for (double chi2 : {1.0, 4.0, 0.25}) {
+    bacsim::fusion::StageAImu m;
+    m.chi2_per_dof = chi2;
+    m.cov = bacsim::fusion::Mat9::Identity() * 1e-6;
+    m.sigma_C = Eigen::Matrix3d::Constant(1e-3);
+    m.sigma_R_m_i_rad = Eigen::Vector3d::Constant(1e-3);
+    r.imus.push_back(m);
+  }
+  const std::vector<std::string> w = bacsim::fusion::ScaleStageACovariance(&r, 0.5, 2.0);
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_DOUBLE_EQ(r.imus[0].cov(0, 0), 1e-6);
+  EXPECT_DOUBLE_EQ(r.imus[0].sigma_R_m_i_rad(0), 1e-3);
+  EXPECT_DOUBLE_EQ(r.imus[1].cov(8, 8), 4e-6);
+  EXPECT_DOUBLE_EQ(r.imus[1].sigma_R_m_i_rad(2), 2e-3);
+  EXPECT_DOUBLE_EQ(r.imus[1].sigma_C(1, 0), 2e-3);
+  EXPECT_DOUBLE_EQ(r.imus[2].cov(3, 3), 0.25e-6);
+  EXPECT_DOUBLE_EQ(r.imus[2].sigma_R_m_i_rad(1), 0.5e-3);
+  EXPECT_NE(w[0].find("imu1: stage A chi2/dof 4 is outside [0.5, 2]"), std::string::npos) << w[0];
+  EXPECT_NE(w[0].find("time offset"), std::string::npos) << w[0];
+  EXPECT_NE(w[0].find("units"), std::string::npos) << w[0];
+  EXPECT_NE(w[0].find("noise densities"), std::string::npos) << w[0];
+  EXPECT_NE(w[1].find("imu2"), std::string::npos) << w[1];
+  EXPECT_NE(w[1].find("set too large"), std::string::npos) << w[1];
+  EXPECT_EQ(r.warnings, w);
 }

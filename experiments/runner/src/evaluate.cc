@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -11,6 +12,7 @@
 
 #include "bacsim/data/text_io.h"
 #include "bacsim/fusion/calibration_io.h"
+#include "bacsim/noise/allan.h"
 
 
 namespace bacsim::experiments {
@@ -106,21 +108,93 @@ data::Track SliceTrack(const data::Track& t, double t0, double t1, bool covering
   return s;
 }
 
-std::vector<fusion::ImuNoiseDensities> DensitiesOf(const data::Recording& rec, std::vector<std::string>* warnings) {
+// Per IMU, the first available of: the options, sensor.yaml, the Allan estimate (white noise;
+// the RMS over the axes, as stage A takes one density per IMU), the defaults with a warning.
+std::vector<fusion::ImuNoiseDensities> DensitiesOf(const data::Recording& rec, const EvaluateOptions& opt,
+                                                   const StaticNoiseEstimate& still, std::vector<std::string>* source,
+                                                   std::vector<std::string>* warnings) {
   std::vector<fusion::ImuNoiseDensities> d(rec.imus.size());
+  source->assign(rec.imus.size(), "");
   for (size_t i = 0; i < rec.imus.size(); ++i) {
     const auto& imu = rec.imus[i];
-    if (imu.gyroscope_noise_density > 0.0) d[i].noise_density = imu.gyroscope_noise_density;
-    if (imu.gyroscope_random_walk > 0.0) d[i].bias_random_walk = imu.gyroscope_random_walk;
-    if (!(imu.gyroscope_noise_density > 0.0) || !(imu.gyroscope_random_walk > 0.0))
-      warnings->push_back(imu.name + ": no gyroscope_noise_density / gyroscope_random_walk in sensor.yaml; using the "
-                                     "defaults " + Num(d[i].noise_density) + " rad/s/sqrt(Hz), " +
+    std::string& src = (*source)[i];
+    if (opt.gyro_noise_density > 0.0) {
+      d[i].noise_density = opt.gyro_noise_density;
+      src = "option";
+    } else if (imu.gyroscope_noise_density > 0.0) {
+      d[i].noise_density = imu.gyroscope_noise_density;
+      src = "sensor.yaml";
+    } else if (still.found && i < still.density.size()) {
+      d[i].noise_density = std::sqrt(still.density[i].squaredNorm() / 3.0);
+      src = "allan";
+    } else {
+      src = "default";
+      warnings->push_back(imu.name + ": no gyroscope_noise_density (option, sensor.yaml, or a still segment of >= " +
+                          Num(opt.static_min_s) + " s for an Allan estimate); using the default " +
+                          Num(d[i].noise_density) + " rad/s/sqrt(Hz)");
+    }
+    if (opt.gyro_random_walk > 0.0) {
+      d[i].bias_random_walk = opt.gyro_random_walk;
+    } else if (imu.gyroscope_random_walk > 0.0) {
+      d[i].bias_random_walk = imu.gyroscope_random_walk;
+    } else {
+      warnings->push_back(imu.name + ": no gyroscope_random_walk (option or sensor.yaml); using the default " +
                           Num(d[i].bias_random_walk) + " rad/s^2/sqrt(Hz)");
+    }
   }
   return d;
 }
 
 }  // namespace
+
+StaticNoiseEstimate EstimateStaticNoise(const data::Recording& rec, const std::vector<double>& imu_offsets_s,
+                                        double min_static_s) {
+  constexpr double kBlockS = 1.0, kMaxStd = 0.01, kMaxMean = 0.1;  // [s], [rad/s], [rad/s]
+  StaticNoiseEstimate out;
+  if (rec.imus.empty() || imu_offsets_s.size() != rec.imus.size()) return out;
+  const data::RateLog& g0 = rec.imus[0].gyro;
+  // Still blocks of imu0, then the longest run of them.
+  double best0 = 0.0, best1 = 0.0, run0 = 0.0;
+  bool in_run = false;
+  size_t k = 0;
+  for (double b0 = g0.t_s.front(); b0 + kBlockS <= g0.t_s.back(); b0 += kBlockS) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sq = Eigen::Vector3d::Zero();
+    int cnt = 0;
+    while (k < g0.t_s.size() && g0.t_s[k] < b0) ++k;
+    for (size_t q = k; q < g0.t_s.size() && g0.t_s[q] < b0 + kBlockS; ++q, ++cnt) {
+      sum += g0.w[q];
+      sq += g0.w[q].cwiseProduct(g0.w[q]);
+    }
+    bool still = cnt >= 10;
+    if (still) {
+      const Eigen::Vector3d mean = sum / cnt;
+      const Eigen::Vector3d var = (sq / cnt - mean.cwiseProduct(mean)).cwiseMax(0.0);
+      still = var.cwiseSqrt().maxCoeff() < kMaxStd && mean.norm() < kMaxMean;
+    }
+    if (still && !in_run) run0 = b0, in_run = true;
+    if (!still) in_run = false;
+    if (in_run && b0 + kBlockS - run0 > best1 - best0) best0 = run0, best1 = b0 + kBlockS;
+  }
+  if (!(best1 - best0 >= min_static_s)) return out;
+  out.t0_s = best0;
+  out.t1_s = best1;
+  for (size_t i = 0; i < rec.imus.size(); ++i) {
+    const data::RateLog& g = rec.imus[i].gyro;
+    std::array<std::vector<double>, 3> y;
+    for (size_t q = 0; q < g.t_s.size(); ++q) {
+      const double t0 = g.t_s[q] - imu_offsets_s[i];  // on imu0's clock
+      if (t0 >= best0 && t0 < best1)
+        for (int a = 0; a < 3; ++a) y[a].push_back(g.w[q](a));
+    }
+    if (y[0].size() < 100) return StaticNoiseEstimate{};
+    const double rate_hz = static_cast<double>(y[0].size() - 1) / (best1 - best0);
+    Eigen::Vector3d n;
+    for (int a = 0; a < 3; ++a) n(a) = noise::WhiteNoiseDensity(y[a], rate_hz);
+    out.density.push_back(n);
+  }
+  out.found = true;
+  return out;
+}
 
 SyncedRecording SyncRecording(const data::Recording& rec, const data::TimeOffsetOptions& sync_in,
                               double sigma_default_rad) {
@@ -246,7 +320,12 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   res.synced = SyncRecording(rec, opt.sync, sigma_default);
   const SyncedRecording& s = res.synced;
   const int n = s.track.NumImus();
-  std::vector<fusion::ImuNoiseDensities> densities = DensitiesOf(rec, &res.warnings);
+  std::vector<double> offsets;
+  for (const auto& e : s.imu_offsets) offsets.push_back(e.offset_s);
+  res.static_noise = EstimateStaticNoise(rec, offsets, opt.static_min_s);
+  std::vector<fusion::ImuNoiseDensities> densities =
+      DensitiesOf(rec, opt, res.static_noise, &res.density_source, &res.warnings);
+  res.densities = densities;
 
   // Stage A.
   fusion::StageAResult calib;
@@ -290,6 +369,7 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
       if (stage_a_source == "the whole recording") seg0 = seg1 = std::numeric_limits<double>::quiet_NaN();
     }
     calib = fusion::CalibrateStageA(series, refs, densities, a_opt);
+    fusion::ScaleStageACovariance(&calib);
     for (const auto& w : calib.warnings) res.warnings.push_back("stage A: " + w);
   }
   if (static_cast<int>(calib.calibs.size()) != n)
@@ -385,8 +465,26 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
                                 Num(s.reference_offset.peak_correlation) + ", second peak ratio " +
                                 Num(s.reference_offset.second_peak_ratio) + ")";
   md["samples_reference"] = data::Describe(rec.reference.counts);
+  if (res.static_noise.found)
+    md["still_segment"] = "[" + Num(res.static_noise.t0_s) + ", " + Num(res.static_noise.t1_s) + "] s (imu0 clock)";
+  for (int i = 0; i < n; ++i) {
+    std::string v = Num(res.densities[i].noise_density) + " rad/s/sqrt(Hz) (" + res.density_source[i] + ")";
+    if (res.static_noise.found) {
+      const Eigen::Vector3d& a = res.static_noise.density[i];
+      v += "; Allan over the still segment x " + Num(a(0)) + ", y " + Num(a(1)) + ", z " + Num(a(2));
+    }
+    md["gyro_noise_" + rec.imus[i].name] = v;
+    if (i < static_cast<int>(calib.imus.size()) && opt.calib_file.empty()) {
+      const auto& m = calib.imus[i];
+      md["stage_a_" + rec.imus[i].name] = "chi2/dof " + Num(m.chi2_per_dof) + ", sigma R_m_i [deg] " +
+                                          Num(m.sigma_R_m_i_rad(0) * 180.0 / M_PI) + " " +
+                                          Num(m.sigma_R_m_i_rad(1) * 180.0 / M_PI) + " " +
+                                          Num(m.sigma_R_m_i_rad(2) * 180.0 / M_PI);
+    }
+  }
   for (size_t k = 0; k < res.warnings.size(); ++k) md["warning_" + std::to_string(k + 1)] = res.warnings[k];
 
+  res.stage_a = calib;
   // Everything computed: write.
   fs::create_directories(out_dir);
   WriteResultFolder(out_dir, res.windows);

@@ -147,6 +147,14 @@ StageAResult CalibrateStageA(const MultiImuSeries& imu, const std::vector<Orient
                              const std::vector<ImuNoiseDensities>& noise,
                              const StageAOptions& options = {});
 
+// Stage A's covariance where its fit says the noise model is off: for each IMU whose chi2/dof lies
+// outside [lo, hi], cov is multiplied by chi2/dof (sigma_C and sigma_R_m_i_rad by its square root),
+// the usual rescaling of a least-squares covariance by the observed residual variance. Returns one
+// warning per rescaled IMU naming the likely causes (a residual time offset, rates or stamps in
+// other units, noise densities or a reference covariance that do not describe the data); the
+// same sentences are appended to result->warnings.
+std::vector<std::string> ScaleStageACovariance(StageAResult* result, double lo = 0.5, double hi = 2.0);
+
 // Why a stage-A result cannot be trusted, one sentence per problem ("imu1: did not converge ...",
 // "imu0: R_m_i is 173 deg from the truth, more than 5 sigma ..."): an IMU whose solve did not
 // converge, parameters the motion does not make observable, and, when the true calibrations are

@@ -23,4 +23,11 @@ std::vector<AllanPoint> OverlappingAllanDeviation(const std::vector<double>& y, 
 // Roughly log-spaced cluster sizes from 1 to n_samples / 2 (points_per_decade per decade).
 std::vector<long long> LogSpacedClusterSizes(long long n_samples, int points_per_decade = 10);
 
+// White rate-noise density N [unit of y / sqrt(Hz)] of a static record y at rate_hz, read off its
+// Allan deviation where white noise dominates: the median of sigma(tau) sqrt(tau) over the
+// log-spaced tau in [10 samples, min(max_tau_s, duration / 10)] (below 10 samples a sensor's
+// anti-alias filter lowers sigma; at long tau bias instability and random walk raise it). Throws
+// std::invalid_argument when the record is shorter than 100 samples or rate_hz <= 0.
+double WhiteNoiseDensity(const std::vector<double>& y, double rate_hz, double max_tau_s = 1.0);
+
 }  // namespace bacsim::noise

@@ -17,6 +17,7 @@
 // same references whatever the offsets do to their stamps.
 #pragma once
 
+#include <Eigen/Core>
 #include <limits>
 #include <map>
 #include <string>
@@ -49,11 +50,34 @@ struct SyncedRecording {
 SyncedRecording SyncRecording(const data::Recording& rec, const data::TimeOffsetOptions& sync,
                               double sigma_default_rad);
 
+// The static segment of a recording and the gyro white-noise densities read off it.
+struct StaticNoiseEstimate {
+  bool found = false;
+  double t0_s = 0.0, t1_s = 0.0;  // [s] the longest still segment on imu0's clock
+  // [rad/s/sqrt(Hz)] per IMU and axis: noise::WhiteNoiseDensity of the IMU's own samples (its own
+  // clock and rate, not resampled) over the segment.
+  std::vector<Eigen::Vector3d> density;
+};
+
+// Still: 1 s blocks of imu0 in which every axis's standard deviation is below 0.01 rad/s and the
+// mean rate below 0.1 rad/s (a gyro bias, no rotation); the longest run of such blocks if it lasts
+// min_static_s or more. imu_offsets_s[K]: t_imuK = t_imu0 + offset.
+StaticNoiseEstimate EstimateStaticNoise(const data::Recording& rec, const std::vector<double>& imu_offsets_s,
+                                        double min_static_s = 5.0);
+
 struct EvaluateOptions {
   double aided_s = 10.0;      // [s] stage-B part of each window
   double open_loop_s = 5.0;   // [s] scored open loop after it
   double stride_s = 0.0;      // [s] between window starts; 0 = aided_s + open_loop_s (disjoint)
   double ref_sigma_deg = 0.05;  // [deg] reference 1-sigma where the recording gives none
+  // Stage A's gyro noise, per IMU, the first available of: these options (all IMUs), the IMU's
+  // sensor.yaml, the Allan estimate over a still segment of >= static_min_s (white noise only:
+  // the random walk needs a far longer record), the defaults of fusion::ImuNoiseDensities with a
+  // warning. Stage A's covariance is rescaled by its chi2/dof outside [0.5, 2] with a warning
+  // (fusion::ScaleStageACovariance).
+  double gyro_noise_density = 0.0;  // [rad/s/sqrt(Hz)] 0 = not given
+  double gyro_random_walk = 0.0;    // [rad/s^2/sqrt(Hz)] 0 = not given
+  double static_min_s = 5.0;        // [s]
   // Stage A: a calibration file (bacsim calibrate), else a calibration recording, else a segment
   // [begin, end) of this recording in seconds from its start (windows overlapping it are
   // skipped), else the whole recording (reported as optimistic).
@@ -73,6 +97,10 @@ struct EvaluateResult {
   ExperimentSummary summary;
   std::map<std::string, std::string> metadata;
   std::vector<std::string> warnings;  // also printed by the CLI
+  StaticNoiseEstimate static_noise;
+  std::vector<fusion::ImuNoiseDensities> densities;  // what stage A used, per IMU
+  std::vector<std::string> density_source;           // per IMU: option | sensor.yaml | allan | default
+  fusion::StageAResult stage_a;                      // covariance rescaled as above (not for --calib)
 };
 
 // Everything is computed before the first file is written to out_dir; bad input throws
