@@ -1,8 +1,11 @@
 // OSMesa off-screen rendering, in the order MuJoCo needs it: context, MakeCurrent, mjr_makeContext,
-// mjr_setBuffer(mjFB_OFFSCREEN), mjv_updateScene, mjr_render, mjr_readPixels, bottom-up row flip.
+// mjr_setBuffer(mjFB_OFFSCREEN), mjv_updateScene, mjr_render, read back, bottom-up row flip.
 #include "bacsim/sim/render.h"
 
+#define GL_GLEXT_PROTOTYPES 1
 #include <GL/osmesa.h>
+#include <GL/gl.h>
+#include <GL/glext.h>
 #include <mujoco/mujoco.h>
 
 #include <cstdlib>
@@ -11,10 +14,20 @@
 
 namespace bacsim::sim {
 
+namespace {
+
+// Luma (BT.601) with integer weights summing to 256: (77 R + 150 G + 29 B + 128) / 256, at most
+// 65408, so 16-bit lanes hold it exactly and the compiler vectorises the row loops.
+inline uint8_t Luma(uint16_t r, uint16_t g, uint16_t b) {
+  return static_cast<uint8_t>(static_cast<uint16_t>(77 * r + 150 * g + 29 * b + 128) >> 8);
+}
+
+}  // namespace
+
 struct Renderer::Gl {
   OSMesaContext context = nullptr;
   std::vector<uint8_t> window;  // OSMesa's window buffer (RGBA); MuJoCo draws into its own FBO
-  std::vector<uint8_t> rgb;     // bottom-up RGB read back from the off-screen buffer
+  std::vector<uint8_t> rgba;    // bottom-up RGBA read back from the off-screen buffer
   mjvScene scene;
   mjvCamera camera;
   mjvOption option;
@@ -46,7 +59,7 @@ Renderer::Renderer(const mjModel* m, const std::string& camera_name, int width_p
   if (!ctx) throw std::runtime_error("Renderer: OSMesaCreateContextExt failed");
   gl_->context = ctx;
   gl_->window.resize(static_cast<size_t>(width_px) * height_px * 4);
-  gl_->rgb.resize(static_cast<size_t>(width_px) * height_px * 3);
+  gl_->rgba.resize(static_cast<size_t>(width_px) * height_px * 4);
   if (!OSMesaMakeCurrent(ctx, gl_->window.data(), GL_UNSIGNED_BYTE, width_px_, height_px_)) {
     OSMesaDestroyContext(ctx);
     throw std::runtime_error("Renderer: OSMesaMakeCurrent failed");
@@ -55,6 +68,9 @@ Renderer::Renderer(const mjModel* m, const std::string& camera_name, int width_p
   mjv_defaultScene(&gl_->scene);
   mjv_defaultCamera(&gl_->camera);
   mjv_defaultOption(&gl_->option);
+  // Sites are MuJoCo's markers of frames (the IMU sites), not things a camera sees; 16 spheres
+  // cost llvmpipe ~0.2 ms of vertex work a frame even behind the camera, where they are.
+  for (int g = 0; g < mjNGROUP; ++g) gl_->option.sitegroup[g] = 0;
   mjr_defaultContext(&gl_->context_mj);
   mjv_makeScene(m, &gl_->scene, 1000);
   mjr_makeContext(m, &gl_->context_mj, mjFONTSCALE_100);
@@ -110,17 +126,30 @@ void Renderer::Draw(const mjData* d) {
 }
 
 void Renderer::Read(uint8_t* grey) {
-  const mjrRect viewport = {0, 0, width_px_, height_px_};
-  mjr_readPixels(gl_->rgb.data(), nullptr, viewport, &gl_->context_mj);
-  // Luma (BT.601, integer weights summing to 256) with the bottom-up rows flipped.
-  const int w = width_px_;
-  for (int y = 0; y < height_px_; ++y) {
-    const uint8_t* src = gl_->rgb.data() + static_cast<size_t>(height_px_ - 1 - y) * w * 3;
-    uint8_t* dst = grey + static_cast<size_t>(y) * w;
-    for (int x = 0; x < w; ++x) {
-      const int r = src[3 * x], g = src[3 * x + 1], b = src[3 * x + 2];
-      dst[x] = static_cast<uint8_t>((77 * r + 150 * g + 29 * b + 128) >> 8);
+  const int w = width_px_, h = height_px_;
+  const mjrContext& con = gl_->context_mj;
+  if (con.offSamples > 0) {
+    // The multisampled buffer is resolved by MuJoCo's read (a blit), in RGB.
+    const mjrRect viewport = {0, 0, w, h};
+    std::vector<uint8_t>& rgb = gl_->rgba;  // 3 of its 4 bytes a pixel
+    mjr_readPixels(rgb.data(), nullptr, viewport, &gl_->context_mj);
+    for (int y = 0; y < h; ++y) {
+      const uint8_t* src = rgb.data() + static_cast<size_t>(h - 1 - y) * w * 3;
+      uint8_t* dst = grey + static_cast<size_t>(y) * w;
+      for (int x = 0; x < w; ++x) dst[x] = Luma(src[3 * x], src[3 * x + 1], src[3 * x + 2]);
     }
+    return;
+  }
+  // The off-screen buffer read in its own format, RGBA8: Mesa copies it, where MuJoCo's RGB read
+  // converts pixel by pixel (0.3 ms a frame). The same pixel values either way.
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, con.offFBO);
+  glReadBuffer(GL_COLOR_ATTACHMENT0);
+  glPixelStorei(GL_PACK_ALIGNMENT, 4);
+  glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, gl_->rgba.data());
+  for (int y = 0; y < h; ++y) {
+    const uint8_t* src = gl_->rgba.data() + static_cast<size_t>(h - 1 - y) * w * 4;
+    uint8_t* dst = grey + static_cast<size_t>(y) * w;
+    for (int x = 0; x < w; ++x) dst[x] = Luma(src[4 * x], src[4 * x + 1], src[4 * x + 2]);
   }
 }
 

@@ -181,6 +181,9 @@ MujocoModel LoadRigModel(const RigSpec& rig, const ScreenModel& screen) {
   m->vis.global.offwidth = rig.camera.width_px;
   m->vis.global.offheight = rig.camera.height_px;
   m->vis.quality.offsamples = screen.offsamples;
+  // No shadow map: the camera renders the self-luminous screen without lights (render.cc), and
+  // MuJoCo's default 4096^2 map costs 64 MB and 0.26 s of llvmpipe per renderer for nothing.
+  m->vis.quality.shadowsize = 0;
   // The rig at rest distance_m in front of the screen centre (the free joint's reference pose).
   const int qadr = m->jnt_qposadr[joint];
   m->body_pos[3 * rig_body + 2] = sp.distance_m;
