@@ -38,6 +38,60 @@ std::vector<double> InverseCdfTable() {
   return z;
 }
 
+// std::mt19937_64 (same seeding from a seed sequence, same numbers), generating a whole state of
+// 312 numbers at a time in loops without dependencies between their iterations, which the
+// compiler vectorises: the noise of a frame takes 76,800 numbers, and the standard engine's
+// one-at-a-time generation and tempering were half of PixelNoise::Apply.
+class Mt19937_64 {
+ public:
+  static constexpr size_t kStateSize = 312;
+
+  explicit Mt19937_64(std::seed_seq& seq) {
+    // [rand.eng.mers] seed(q): two 32-bit words of q per state word, low word first; an all-zero
+    // state (ignoring the low r bits of the first word) becomes 2^63.
+    uint32_t a[2 * kStateSize];
+    seq.generate(a, a + 2 * kStateSize);
+    bool zero = true;
+    for (size_t k = 0; k < kStateSize; ++k) {
+      x_[k] = static_cast<uint64_t>(a[2 * k]) | static_cast<uint64_t>(a[2 * k + 1]) << 32;
+      zero = zero && (k == 0 ? (x_[0] & kUpperMask) == 0 : x_[k] == 0);
+    }
+    if (zero) x_[0] = uint64_t{1} << 63;
+  }
+
+  // The next kStateSize numbers of the engine, in order.
+  void NextBlock(uint64_t* out) {
+    Twist();
+    for (size_t k = 0; k < kStateSize; ++k) {
+      uint64_t z = x_[k];
+      z ^= (z >> 29) & 0x5555555555555555ULL;
+      z ^= (z << 17) & 0x71d67fffeda60000ULL;
+      z ^= (z << 37) & 0xfff7eee000000000ULL;
+      z ^= z >> 43;
+      out[k] = z;
+    }
+  }
+
+ private:
+  static constexpr size_t kShift = 156;  // m
+  static constexpr uint64_t kUpperMask = ~uint64_t{0} << 31;
+  static constexpr uint64_t kLowerMask = ~kUpperMask;
+  static constexpr uint64_t kMatrixA = 0xb5026f5aa96619e9ULL;
+
+  static uint64_t Step(uint64_t xk, uint64_t xk1, uint64_t xkm) {
+    const uint64_t y = (xk & kUpperMask) | (xk1 & kLowerMask);
+    return xkm ^ (y >> 1) ^ ((uint64_t{0} - (y & 1)) & kMatrixA);
+  }
+  void Twist() {
+    for (size_t k = 0; k < kStateSize - kShift; ++k) x_[k] = Step(x_[k], x_[k + 1], x_[k + kShift]);
+    for (size_t k = kStateSize - kShift; k < kStateSize - 1; ++k)
+      x_[k] = Step(x_[k], x_[k + 1], x_[k + kShift - kStateSize]);
+    x_[kStateSize - 1] = Step(x_[kStateSize - 1], x_[0], x_[kShift - 1]);
+  }
+
+  uint64_t x_[kStateSize];
+};
+
 }  // namespace
 
 Intrinsics Intrinsics::FromParams(const CameraParams& params) {
@@ -73,37 +127,44 @@ PixelNoise::PixelNoise(double sigma, uint64_t seed) : sigma_(sigma), seed_(seed)
   }
   if (sigma == 0.0) return;
   static const std::vector<double> z = InverseCdfTable();
-  offset_q4_.resize(kTableSize);
+  offset_.resize(kTableSize);
   for (int k = 0; k < kTableSize; ++k) {
-    offset_q4_[k] = static_cast<int16_t>(std::lround(std::min(2000.0, std::max(-2000.0, 16.0 * sigma * z[k]))));
+    // The noise in 1/16 grey levels, then rounded to a whole grey level (half up): adding it to
+    // a grey level v and rounding, (16 v + q4 + 8) >> 4, is v + ((q4 + 8) >> 4).
+    const int q4 = static_cast<int>(std::lround(std::min(2000.0, std::max(-2000.0, 16.0 * sigma * z[k]))));
+    offset_[k] = static_cast<int8_t>((q4 + 8) >> 4);
   }
 }
 
 void PixelNoise::Apply(uint64_t frame_index, GreyImage* image) const {
-  if (offset_q4_.empty()) return;
+  if (offset_.empty()) return;
   std::seed_seq seq{static_cast<uint32_t>(seed_), static_cast<uint32_t>(seed_ >> 32),
                     static_cast<uint32_t>(frame_index), static_cast<uint32_t>(frame_index >> 32)};
-  std::mt19937_64 rng(seq);
+  Mt19937_64 rng(seq);
   uint8_t* p = image->px.data();
   const size_t n = image->px.size();
-  const int16_t* table = offset_q4_.data();
-  auto add = [table](uint8_t v, uint64_t u16) {
-    // value + noise, rounded to the nearest grey level and clamped.
-    const int q = (static_cast<int>(v) << 4) + table[u16] + 8;
-    const int g = q >> 4;
-    return static_cast<uint8_t>(g < 0 ? 0 : (g > 255 ? 255 : g));
-  };
-  size_t i = 0;
-  for (; i + 4 <= n; i += 4) {
-    const uint64_t r = rng();
-    p[i] = add(p[i], r & 0xffff);
-    p[i + 1] = add(p[i + 1], (r >> 16) & 0xffff);
-    p[i + 2] = add(p[i + 2], (r >> 32) & 0xffff);
-    p[i + 3] = add(p[i + 3], r >> 48);
-  }
-  if (i < n) {
-    uint64_t r = rng();
-    for (; i < n; ++i, r >>= 16) p[i] = add(p[i], r & 0xffff);
+  const int8_t* table = offset_.data();
+  // Pixel i takes the 16-bit uniform i % 4 (from the low bits) of draw i / 4, a block of
+  // kStateSize draws at a time: first the noise of the block's pixels from the table, then
+  // value + noise clamped to 0..255 (a loop the compiler vectorises).
+  constexpr size_t kBlock = Mt19937_64::kStateSize;
+  uint64_t draws[kBlock];
+  int8_t noise[4 * kBlock];
+  for (size_t i = 0; i < n; i += 4 * kBlock) {
+    rng.NextBlock(draws);
+    const size_t m = std::min(n - i, 4 * kBlock);
+    for (size_t d = 0; d < kBlock; ++d) {
+      const uint64_t r = draws[d];
+      noise[4 * d] = table[r & 0xffff];
+      noise[4 * d + 1] = table[(r >> 16) & 0xffff];
+      noise[4 * d + 2] = table[(r >> 32) & 0xffff];
+      noise[4 * d + 3] = table[r >> 48];
+    }
+    uint8_t* q = p + i;
+    for (size_t k = 0; k < m; ++k) {
+      const int g = q[k] + noise[k];
+      q[k] = static_cast<uint8_t>(g < 0 ? 0 : (g > 255 ? 255 : g));
+    }
   }
 }
 

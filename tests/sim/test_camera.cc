@@ -3,6 +3,7 @@
 #include <unistd.h>
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -194,6 +195,58 @@ TEST(PixelNoise, SeededDeterministicAndGaussian) {
   EXPECT_NEAR(mean, 0.0, 0.03);                       // 5 standard errors
   EXPECT_NEAR(std::sqrt(var), std::sqrt(9.0 + 1.0 / 12.0), 0.03);
   EXPECT_THROW(PixelNoise(-1.0, 1), std::invalid_argument);
+}
+
+// The noise of pixel i is a non-decreasing function (the table of the inverse CDF) of the 16-bit
+// uniform i % 4 of draw i / 4 of std::mt19937_64 seeded by (seed, frame): ordered by that
+// uniform, the noise never decreases. A frame whose noise came from other numbers, or from the
+// right numbers in another order, breaks the order (here 9,999 pixels, 2,500 draws, a tail of
+// 3 pixels in the last draw).
+TEST(PixelNoise, DrawsAreTheStdMt19937_64StreamOfTheFrame) {
+  const uint64_t seed = 0x0123456789abcdefULL, frame = (uint64_t{1} << 35) + 17;
+  GreyImage im;
+  im.Resize(101, 99);
+  std::fill(im.px.begin(), im.px.end(), 128);
+  PixelNoise(10.0, seed).Apply(frame, &im);  // |noise| <= 44 grey levels: never clamped
+  std::seed_seq seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32), static_cast<uint32_t>(frame),
+                    static_cast<uint32_t>(frame >> 32)};
+  std::mt19937_64 rng(seq);
+  std::vector<std::pair<uint32_t, int>> u_noise(im.px.size());
+  uint64_t r = 0;
+  for (size_t i = 0; i < im.px.size(); ++i) {
+    if (i % 4 == 0) r = rng();
+    u_noise[i] = {static_cast<uint32_t>((r >> (16 * (i % 4))) & 0xffff), im.px[i] - 128};
+  }
+  std::sort(u_noise.begin(), u_noise.end());
+  int decreasing = 0;
+  for (size_t i = 1; i < u_noise.size(); ++i) decreasing += u_noise[i].second < u_noise[i - 1].second;
+  EXPECT_EQ(decreasing, 0);
+  EXPECT_LE(u_noise.front().second, -25);  // the noise spans the distribution
+  EXPECT_GE(u_noise.back().second, 25);
+}
+
+// Frames of fixed content, seeds and frame indices (FNV-1a of the pixels): the noise of the
+// runs made so far stays what it was when the engine's numbers are generated otherwise. Sizes
+// with and without a tail draw; sigma 50 clamps at 0 and 255.
+TEST(PixelNoise, FramesKeepTheirNoise) {
+  struct Case {
+    int w, h;
+    double sigma;
+    uint64_t seed, frame, fnv1a;
+  };
+  const Case cases[] = {{640, 480, 2.0, 0x1234, 5, 0x42ddc31ec14ab1f3ULL},
+                        {37, 13, 50.0, 99, 0, 0x5cd786c7600f0554ULL},
+                        {31, 7, 0.5, uint64_t{1} << 40, (uint64_t{1} << 33) + 3, 0x1982a214e9a77d24ULL}};
+  for (const Case& c : cases) {
+    GreyImage im;
+    im.Resize(c.w, c.h);
+    for (int y = 0; y < c.h; ++y)
+      for (int x = 0; x < c.w; ++x) im.px[y * c.w + x] = static_cast<uint8_t>((3 * x + 7 * y) % 256);
+    PixelNoise(c.sigma, c.seed).Apply(c.frame, &im);
+    uint64_t h = 1469598103934665603ULL;
+    for (uint8_t v : im.px) h = (h ^ v) * 1099511628211ULL;
+    EXPECT_EQ(h, c.fnv1a) << c.w << " x " << c.h << " sigma " << c.sigma;
+  }
 }
 
 TEST(BoardPose, ExactProjectionsGiveExactPoseAndOutlierIsRejected) {

@@ -48,7 +48,8 @@ struct GreyImage {
 // Frame k's noise comes from its own std::mt19937_64 stream seeded by (seed, k), so a frame's
 // noise does not depend on which frames were drawn before it. Each 64-bit draw gives four 16-bit
 // uniforms mapped through a table of the Gaussian inverse CDF at the 65536 bin midpoints (tails
-// cut at 4.4 sigma); this is what makes full-frame noise cost ~0.3 ms instead of ~8 ms.
+// cut at 4.4 sigma), rounded to whole grey levels; this is what makes full-frame noise cost
+// ~0.2 ms instead of ~8 ms (camera.cc generates the engine's numbers a block at a time).
 class PixelNoise {
  public:
   PixelNoise(double sigma, uint64_t seed);
@@ -60,7 +61,7 @@ class PixelNoise {
  private:
   double sigma_;
   uint64_t seed_;
-  std::vector<int16_t> offset_q4_;  // noise in 1/16 grey levels per 16-bit uniform
+  std::vector<int8_t> offset_;  // noise in grey levels per 16-bit uniform
 };
 
 // Writes an 8-bit grey PNG (top row first). Throws naming the path when it cannot be written.
