@@ -17,6 +17,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -168,6 +169,20 @@ void BM_Noise(benchmark::State& state) {
   state.counters["fps"] = benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
 }
 
+// What PixelNoise::Apply replaced: one frame's 76,800 numbers drawn from std::mt19937_64 one at a
+// time (seeded per frame the same way), without the table; compare with BM_Noise.
+void BM_NoiseStdEngineDrawsOnly(benchmark::State& state) {
+  uint64_t k = 0, sink = 0;
+  for (auto _ : state) {
+    std::seed_seq seq{7u, 0u, static_cast<uint32_t>(k), static_cast<uint32_t>(k >> 32)};
+    std::mt19937_64 rng(seq);
+    for (int i = 0; i < 640 * 480 / 4; ++i) sink += rng();
+    ++k;
+  }
+  benchmark::DoNotOptimize(sink);
+  state.counters["fps"] = benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
+}
+
 // Detection alone on pre-rendered frames of the track; arg 0: noise, arg 1: 1 = ROI, 0 = full frame.
 void BM_Detect(benchmark::State& state) {
   Setup& s = DefaultSetup();
@@ -252,6 +267,7 @@ void BM_Accuracy(benchmark::State& state) {
 BENCHMARK(BM_Render)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderDrawOnly)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Noise)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NoiseStdEngineDrawsOnly)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Detect)->MeasureProcessCPUTime()->ArgNames({"noise", "roi"})->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pose)->MeasureProcessCPUTime()->ArgNames({"averaged"})->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);

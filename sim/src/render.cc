@@ -122,6 +122,10 @@ void Renderer::Draw(const mjData* d) {
     }
   }
   const mjrRect viewport = {0, 0, width_px_, height_px_};
+  // MuJoCo clears colour and depth but not stencil, which llvmpipe then does as a masked
+  // read-modify-write of every depth-stencil word; clearing the (unused) stencil first merges
+  // the two into one plain fill. The depth and colour values are MuJoCo's.
+  glClear(GL_STENCIL_BUFFER_BIT);
   mjr_render(viewport, &gl_->scene, &gl_->context_mj);
 }
 
