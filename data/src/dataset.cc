@@ -15,6 +15,7 @@
 #include <stdexcept>
 
 #include "bacsim/data/calibration_io.h"
+#include "bacsim/data/csv.h"
 #include "bacsim/data/recording.h"
 
 namespace bacsim::data {
@@ -167,51 +168,27 @@ struct Row {
   std::vector<std::string> cells;  // after the timestamp
 };
 
-// Rows of a CSV whose column count is one of `columns` (the first row decides; all agree).
+// Rows of a CSV whose column count is one of `columns` (the first row decides; all agree), through
+// the one CSV reader; '#' lines are comments, the first cell an integer timestamp [ns].
 std::vector<Row> ReadCsv(const fs::path& p, const std::vector<size_t>& columns) {
-  std::ifstream in(p);
-  if (!in) throw std::runtime_error("dataset file '" + p.string() + "' is missing or unreadable");
+  std::error_code ec;
+  if (!fs::exists(p, ec)) throw std::runtime_error("dataset file '" + p.string() + "' is missing or unreadable");
+  CsvOptions o;
+  o.header = CsvHeader::kNone;
+  o.columns = columns;
+  o.trim = true;
+  const CsvFile csv = data::ReadCsv(p.string(), o);
   std::vector<Row> rows;
-  std::string line;
-  int n = 0;
-  size_t expected = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    if (!line.empty() && line.back() == ',') cells.push_back("");
-    for (std::string& c : cells) {
-      while (!c.empty() && c.front() == ' ') c.erase(c.begin());
-      while (!c.empty() && c.back() == ' ') c.pop_back();
-    }
-    const std::string where = p.string() + ":" + std::to_string(n) + ": ";
-    if (expected == 0) {
-      for (size_t c : columns)
-        if (cells.size() == c) expected = c;
-      if (expected == 0) {
-        std::string want;
-        for (size_t c : columns) want += (want.empty() ? "" : " or ") + std::to_string(c);
-        throw std::runtime_error(where + "expected " + want + " columns, got " +
-                                 std::to_string(cells.size()));
-      }
-    }
-    if (cells.size() != expected) {
-      throw std::runtime_error(where + "expected " + std::to_string(expected) + " columns (as the first row), got " +
-                               std::to_string(cells.size()));
-    }
+  rows.reserve(csv.rows.size());
+  for (const CsvRow& c : csv.rows) {
     Row r;
-    r.line = n;
+    r.line = c.line;
     errno = 0;
     char* end = nullptr;
-    r.t_ns = std::strtoll(cells[0].c_str(), &end, 10);
-    if (cells[0].empty() || *end != '\0' || errno != 0) {
-      throw std::runtime_error(where + "timestamp '" + cells[0] + "' is not an integer [ns]");
-    }
-    r.cells.assign(cells.begin() + 1, cells.end());
+    r.t_ns = std::strtoll(c.cells[0].c_str(), &end, 10);
+    if (c.cells[0].empty() || *end != '\0' || errno != 0)
+      throw std::runtime_error(csv.Where(c) + "timestamp '" + c.cells[0] + "' is not an integer [ns]");
+    r.cells.assign(c.cells.begin() + 1, c.cells.end());
     rows.push_back(std::move(r));
   }
   return rows;

@@ -1,4 +1,5 @@
 #include "bacsim/data/recording.h"
+#include "bacsim/fusion/number_text.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -13,6 +14,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bacsim/data/csv.h"
 #include "bacsim/data/text_io.h"
 
 namespace bacsim::data {
@@ -24,12 +26,7 @@ namespace {
 constexpr double kRadPerDeg = M_PI / 180.0;
 constexpr double kMaxPlausibleRate = 10.0;  // [rad/s] 95th percentile of |w| of hand/vehicle motion
 
-std::string Num(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
+std::string Num(double v) { return fusion::ReadableNumber(v, 6); }
 
 std::string Trim(const std::string& s) {
   const size_t a = s.find_first_not_of(" \t\r\n");
@@ -69,31 +66,17 @@ struct Table {
   std::vector<std::vector<std::string>> fields;
 };
 
+// Through the one CSV reader: a first line that is a comment or not all numbers is the header.
 Table ReadTable(const std::string& path) {
-  std::istringstream in(ReadTextFile(path));
+  CsvOptions o;
+  o.trim = true;
+  const CsvFile csv = ReadCsv(path, o);
   Table t;
   t.file = path;
-  std::string s;
-  int n = 0;
-  bool first = true;
-  while (std::getline(in, s)) {
-    ++n;
-    const std::string line = Trim(s);
-    if (line.empty()) continue;
-    std::vector<std::string> f = SplitFields(line);
-    if (first) {
-      first = false;
-      bool numeric = line[0] != '#';
-      double v;
-      for (const auto& x : f) numeric = numeric && ParseDouble(x, &v);
-      if (!numeric) {
-        t.header = line;
-        continue;
-      }
-    }
-    if (line[0] == '#') continue;
-    t.line.push_back(n);
-    t.fields.push_back(std::move(f));
+  t.header = Trim(csv.header);
+  for (const CsvRow& r : csv.rows) {
+    t.line.push_back(r.line);
+    t.fields.push_back(r.cells);
   }
   return t;
 }

@@ -1,4 +1,5 @@
 #include "bacsim/data/time_sync.h"
+#include "bacsim/fusion/number_text.h"
 
 #include <Eigen/SVD>
 #include <algorithm>
@@ -14,12 +15,7 @@ namespace bacsim::data {
 
 namespace {
 
-std::string Num(double v) {
-  std::ostringstream os;
-  os.precision(10);
-  os << v;
-  return os.str();
-}
+std::string Num(double v) { return fusion::ReadableNumber(v, 10); }
 
 double MedianPeriod(const std::vector<double>& t_s) {
   std::vector<double> dt(t_s.size() - 1);

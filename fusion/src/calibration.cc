@@ -1,4 +1,5 @@
 #include "bacsim/fusion/calibration.h"
+#include "bacsim/fusion/number_text.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -35,12 +36,7 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-std::string Fmt(double x) {
-  std::ostringstream os;
-  os.precision(6);
-  os << x;
-  return os.str();
-}
+std::string Fmt(double v) { return fusion::ReadableNumber(v, 6); }
 
 // References validated and cut to the span of the IMU data.
 struct PreparedRefs {

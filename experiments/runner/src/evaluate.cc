@@ -1,4 +1,5 @@
 #include "bacsim/experiments/evaluate.h"
+#include "bacsim/fusion/number_text.h"
 
 
 #include <Eigen/Geometry>
@@ -27,11 +28,7 @@ std::string Ms(double s) {
   return os.str();
 }
 
-std::string Num(double v) {
-  std::ostringstream os;
-  os << std::setprecision(6) << v;
-  return os.str();
-}
+std::string Num(double v) { return fusion::ReadableNumber(v, 6); }
 
 // Linear interpolation of a rate log at t (t inside its span).
 Eigen::Vector3d RateAt(const data::RateLog& log, double t) {
