@@ -13,9 +13,7 @@ fusion::TrackFusionResult FuseDataset(const Dataset& dataset, const fusion::Stag
   if (t.NumImuSamples() < 2) throw std::invalid_argument("fuse: the dataset has fewer than 2 IMU samples");
   const double t0 = t.t_imu_s.front();
   const double t_aided_end = t0 + options.aided_s;
-  if (options.score_against != "truth" && options.score_against != "camera")
-    throw std::invalid_argument("fuse: score_against '" + options.score_against + "' is not truth or camera");
-  const bool camera = options.score_against == "camera";
+  const bool camera = options.score_against == fusion::ScoreAgainst::kCamera;
   if (camera && !(dataset.camera.rate_hz > 0.0))
     throw std::invalid_argument("fuse: score_against camera needs the camera rate (mav0/cam0/sensor.yaml rate_hz > 0)");
   // Each frame weighted by its own covariance where the dataset has one.

@@ -21,7 +21,7 @@ struct CalibrateArgs {
   double ref_sigma_deg = 0.05;
   double noise_density = -1.0;   // default: each IMU's sensor.yaml
   double random_walk = -1.0;
-  std::string rate_hold = "linear";
+  fusion::RateHold rate_hold = fusion::RateHold::kLinear;
   int threads = 0;
   bool accept_suspect = false;
 };
@@ -44,7 +44,7 @@ void RegisterCalibrateCommand(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--random-walk", a->random_walk, "gyro bias random walk [rad/s^2/sqrt(Hz)] (default: each IMU's sensor.yaml)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--rate-hold", a->rate_hold, "rate between samples")->capture_default_str()->check(CLI::IsMember({"linear", "zero_order"}));
+  AddChoiceOption(cmd, "--rate-hold", &a->rate_hold, fusion::kRateHolds, "rate between samples");
   AddThreadsOption(cmd, &a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
   cmd->callback([a] {
@@ -66,7 +66,7 @@ void RegisterCalibrateCommand(CLI::App& app) {
     }
     fusion::StageAOptions opt;
     opt.solve.num_threads = a->threads;
-    opt.solve.rate_hold = a->rate_hold == "linear" ? fusion::RateHold::kLinear : fusion::RateHold::kZeroOrder;
+    opt.solve.rate_hold = a->rate_hold;
     std::cout << "stage A: " << t.NumImus() << " IMUs, " << t.NumImuSamples() << " samples, " << refs.size() << " of "
               << t.NumFrames() << " camera frames valid (" << with_cov << " with their own covariance)\n";
     const fusion::StageAResult r = fusion::CalibrateStageA(t.w_meas, refs, dens, opt);

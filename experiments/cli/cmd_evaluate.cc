@@ -12,7 +12,7 @@
 namespace bacsim::cli {
 namespace {
 struct EvaluateArgs {
-  std::string dataset, out, bac2, segment;
+  std::string dataset, out, segment;
   experiments::EvaluateOptions opt;
   double center_s = 0.0;
   bool no_report = false;
@@ -51,7 +51,7 @@ void RegisterEvaluateCommand(CLI::App& app) {
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--window", a->opt.stage_c.window, "BAC window p in reference samples")->capture_default_str()
       ->check(CLI::PositiveNumber);
-  auto* bac2 = cmd->add_option("--bac2", a->bac2, "the two 0-based IMUs of BAC-2, empty for none (default 1,2 with >= 3 IMUs)");
+  auto* bac2 = AddBac2Option(cmd, &a->opt.stage_c.bac2_imus, "the two 0-based IMUs of BAC-2, empty for none (none with fewer than 3 IMUs)");
   cmd->add_option("--seed", a->opt.seed, "bootstrap seed")->capture_default_str();
   cmd->add_flag("--no-report", a->no_report, "skip the figures and report.html");
   cmd->callback([a, center, bac2] {
@@ -67,12 +67,6 @@ void RegisterEvaluateCommand(CLI::App& app) {
       }
     }
     a->opt.bac2_given = bac2->count() > 0;
-    if (a->opt.bac2_given) {
-      a->opt.stage_c.bac2_imus.clear();
-      std::stringstream ss(a->bac2);
-      for (std::string item; std::getline(ss, item, ',');)
-        if (!item.empty()) a->opt.stage_c.bac2_imus.push_back(std::stoi(item));
-    }
     const experiments::EvaluateResult r = experiments::EvaluateRecording(a->dataset, a->out, a->opt);
     for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
     std::cout << "clock offsets (t_X = t_imu0 + offset):\n";

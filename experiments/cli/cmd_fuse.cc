@@ -15,7 +15,6 @@ namespace {
 struct FuseArgs {
   std::string dataset, calib, out;
   data::FuseOptions opt;
-  std::string bac2 = "1,2";
   bool accept_suspect = false;
 };
 }  // namespace
@@ -40,19 +39,21 @@ void RegisterFuseCommand(CLI::App& app) {
       ->check(WholeNumber(1, 1000000, "reference samples"));
   cmd->add_option("--max-condition", a->opt.stage_c.bac.max_condition, "BAC condition-number limit")->capture_default_str()
       ->check(Number(1.0, 1e12, true, "a condition number is >= 1"));
-  cmd->add_option("--criterion", a->opt.stage_c.criterion, "BAC criterion")->capture_default_str()->check(CLI::IsMember({"stage_b", "replay"}));
-  cmd->add_option("--score-against", a->opt.score_against,
+  AddChoiceOption(cmd, "--criterion", &a->opt.stage_c.criterion, fusion::kBacCriteria, "BAC criterion");
+  AddChoiceOption(cmd, "--score-against", &a->opt.score_against, fusion::kScoreAgainsts,
                   "score against the ground truth (open loop from the true orientation) or the camera poses "
-                  "mav0/attitude0 (open loop from the last aided pose, the paper's section VI)")
-      ->capture_default_str()->check(CLI::IsMember({"truth", "camera"}));
-  AddBac2Option(cmd, &a->bac2, "the two IMUs (0-based, imu0 = 0) of BAC-2, empty for none");
+                  "mav0/attitude0 (open loop from the last aided pose, the paper's section VI)");
+  AddBac2Option(cmd, &a->opt.stage_c.bac2_imus, "the two IMUs (0-based, imu0 = 0) of BAC-2, empty for none");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
   cmd->callback([a] {
-    a->opt.stage_c.bac2_imus.clear();
-    std::stringstream ss(a->bac2);
-    for (std::string item; std::getline(ss, item, ',');)
-      if (!item.empty()) a->opt.stage_c.bac2_imus.push_back(std::stoi(item));
     const data::Dataset data = data::ReadDataset(a->dataset);
+    const int n = data.track.NumImus();
+    for (int i : a->opt.stage_c.bac2_imus)
+      if (i >= n)
+        throw std::invalid_argument("--bac2 " + fusion::Bac2ImusToString(a->opt.stage_c.bac2_imus) + ": IMU " +
+                                    std::to_string(i) + " does not exist: " + a->dataset + " has " + std::to_string(n) +
+                                    " IMUs, imu0..imu" + std::to_string(n - 1) +
+                                    (n == 2 ? " (with two IMUs BAC itself is BAC-2: pass --bac2 \"\")" : ""));
     const fusion::StageAResult calib = fusion::ReadCalibrationYaml(a->calib);
     const auto& truth = data.track.calib_true;
     const auto problems =
@@ -69,7 +70,7 @@ void RegisterFuseCommand(CLI::App& app) {
               << r.stage_c.bac.imu_of_axis[1] << " imu" << r.stage_c.bac.imu_of_axis[2]
               << (r.stage_c.bac.fallback ? " (fallback)" : "") << ", oracle imu" << r.stage_c.oracle.imu_of_axis[0]
               << " imu" << r.stage_c.oracle.imu_of_axis[1] << " imu" << r.stage_c.oracle.imu_of_axis[2] << "\n";
-    std::cout << "open-loop error [mrad] against the " << (a->opt.score_against == "camera" ? "camera" : "truth")
+    std::cout << "open-loop error [mrad] against the " << fusion::ToString(a->opt.score_against)
               << " at horizon:\n  method ";
     const std::vector<double> show = {0.5, 1.0, 2.0, 5.0};
     for (double h : show) std::cout << std::setw(9) << h << " s";

@@ -11,6 +11,7 @@
 #include "bacsim/experiments/limits.h"
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/scenario.h"
+#include "bacsim/fusion/stage_c.h"
 #include "programs.h"
 
 namespace bacsim::cli {
@@ -108,24 +109,21 @@ CLI::Option* AddAcceptSuspectFlag(CLI::App* cmd, bool* accept) {
                        "by more than its sigmas): the numbers are written, the verdict is withheld, exit 0");
 }
 
-CLI::Option* AddBac2Option(CLI::App* cmd, std::string* bac2, const std::string& help) {
-  return cmd->add_option("--bac2", *bac2, help)->capture_default_str()->check(CLI::Validator(
+CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::string& help) {
+  auto* opt = cmd->add_option_function<std::string>(
+      "--bac2", [bac2](const std::string& s) { *bac2 = fusion::ParseBac2Imus(s); },
+      help + " (default \"" + fusion::Bac2ImusToString(*bac2) + "\")");
+  opt->check(CLI::Validator(
       [](std::string& s) -> std::string {
-        if (s.empty()) return "";
-        const std::string expect = "must be two distinct IMU numbers K,L (or empty for none), got '" + s + "'";
-        const auto comma = s.find(',');
-        if (comma == std::string::npos) return expect;
-        long long v[2] = {0, 0};
-        const std::string part[2] = {s.substr(0, comma), s.substr(comma + 1)};
-        for (int k = 0; k < 2; ++k) {
-          const char* end = part[k].data() + part[k].size();
-          const auto r = std::from_chars(part[k].data(), end, v[k]);
-          if (part[k].empty() || r.ptr != end || r.ec != std::errc() || v[k] < 0 || v[k] > 64) return expect;
+        try {
+          fusion::ParseBac2Imus(s);
+        } catch (const std::invalid_argument& e) {
+          return e.what();
         }
-        if (v[0] == v[1]) return "must name two distinct IMUs, got '" + s + "' (BAC-2 of one IMU is that IMU)";
         return "";
       },
       "K,L"));
+  return opt;
 }
 
 void RequireEmptyFolder(const std::string& dir, bool force, const std::string& option) {

@@ -9,7 +9,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include <array>
 #include <string>
+#include <vector>
 
 namespace bacsim::cli {
 
@@ -43,8 +45,33 @@ CLI::Option* AddTracksOption(CLI::App* cmd, int* tracks, const std::string& help
 CLI::Option* AddThreadsOption(CLI::App* cmd, int* threads, const std::string& help);  // 0..kMaxThreads
 // --accept-suspect: go on after a failed or suspect stage A (the verdict is withheld, exit 0).
 CLI::Option* AddAcceptSuspectFlag(CLI::App* cmd, bool* accept);
-// --bac2 K,L: two distinct IMU numbers, or "" for none.
-CLI::Option* AddBac2Option(CLI::App* cmd, std::string* bac2, const std::string& help);
+// --bac2 K,L: two distinct IMU numbers, or "" for none, parsed by fusion::ParseBac2Imus into *bac2
+// (whose value is the default); whether they exist is the command's check.
+CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::string& help);
+
+// --NAME for one of the values `all` of an enum (fusion::RateHold, fusion::BacCriterion, ...), given
+// by its ToString name; *value is the default. A name not in `all` is an error listing them.
+template <class E, size_t N>
+CLI::Option* AddChoiceOption(CLI::App* cmd, const std::string& name, E* value, const std::array<E, N>& all,
+                             const std::string& help) {
+  std::string list;
+  for (E e : all) list += std::string(list.empty() ? "" : ", ") + ToString(e);
+  auto* opt = cmd->add_option_function<std::string>(
+      name,
+      [value, all](const std::string& s) {
+        for (E e : all)
+          if (s == ToString(e)) *value = e;
+      },
+      help + ": " + list + " (default " + ToString(*value) + ")");
+  opt->check(CLI::Validator(
+      [all, list](std::string& s) -> std::string {
+        for (E e : all)
+          if (s == ToString(e)) return "";
+        return "must be one of " + list + ", got '" + s + "'";
+      },
+      "NAME"));
+  return opt;
+}
 
 // Throws std::invalid_argument naming `option` when dir exists and is not empty, unless force.
 void RequireEmptyFolder(const std::string& dir, bool force, const std::string& option);

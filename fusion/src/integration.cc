@@ -6,6 +6,14 @@
 
 namespace bacsim::fusion {
 
+const char* ToString(RateHold hold) {
+  switch (hold) {
+    case RateHold::kLinear: return "linear";
+    case RateHold::kZeroOrder: return "zero_order";
+  }
+  return "?";
+}
+
 void ValidateTimes(const std::vector<double>& t_s, const std::string& who) {
   for (size_t k = 0; k < t_s.size(); ++k) {
     if (!std::isfinite(t_s[k])) {

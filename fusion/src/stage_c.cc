@@ -83,20 +83,19 @@ std::vector<std::vector<Mat3>> ReplayEach(const StageCInput& in, const Mat3& R_0
 
 Eigen::MatrixXd CriterionMse(const StageCInput& in, const StageCOptions& opt) {
   CheckInput(in, opt);
-  const int K = static_cast<int>(in.t_ref_s.size());
-  if (opt.criterion == "stage_b") {
-    if (in.R_w_m_est.size() != in.calibs.size())
-      throw std::invalid_argument("stage C: criterion stage_b needs the stage-B estimates of every IMU");
-    return WindowAxisMse(in.R_w_m_ref, in.R_w_m_est, in.calibs, opt.window);
+  switch (opt.criterion) {
+    case BacCriterion::kStageB:
+      if (in.R_w_m_est.size() != in.calibs.size())
+        throw std::invalid_argument("stage C: criterion stage_b needs the stage-B estimates of every IMU");
+      return WindowAxisMse(in.R_w_m_ref, in.R_w_m_est, in.calibs, opt.window);
+    case BacCriterion::kReplay: {
+      const std::vector<double> t_q(in.t_ref_s.end() - opt.window, in.t_ref_s.end());
+      const std::vector<Mat3> ref(in.R_w_m_ref.end() - opt.window, in.R_w_m_ref.end());
+      const auto est = ReplayEach(in, ref.front(), t_q.front(), t_q, opt.hold);
+      return WindowAxisMse(ref, est, in.calibs, opt.window);
+    }
   }
-  if (opt.criterion == "replay") {
-    const std::vector<double> t_q(in.t_ref_s.end() - opt.window, in.t_ref_s.end());
-    const std::vector<Mat3> ref(in.R_w_m_ref.end() - opt.window, in.R_w_m_ref.end());
-    const auto est = ReplayEach(in, ref.front(), t_q.front(), t_q, opt.hold);
-    return WindowAxisMse(ref, est, in.calibs, opt.window);
-  }
-  (void)K;
-  throw std::invalid_argument("stage C: unknown criterion '" + opt.criterion + "' (stage_b | replay)");
+  throw std::invalid_argument("stage C: unknown BAC criterion " + std::to_string(static_cast<int>(opt.criterion)));
 }
 
 Eigen::MatrixXd OracleMse(const StageCInput& in, const StageCOptions& opt) {
@@ -236,6 +235,47 @@ Mat3 InterpolateRotation(const std::vector<double>& t_samples_s, const std::vect
   const int k = std::min(SampleAtOrBefore(t_samples_s, t_s), static_cast<int>(t_samples_s.size()) - 2);
   const double a = std::clamp((t_s - t_samples_s[k]) / (t_samples_s[k + 1] - t_samples_s[k]), 0.0, 1.0);
   return R[k] * Exp(a * Log(R[k].transpose() * R[k + 1]));
+}
+
+const char* ToString(BacCriterion criterion) {
+  switch (criterion) {
+    case BacCriterion::kStageB: return "stage_b";
+    case BacCriterion::kReplay: return "replay";
+  }
+  return "?";
+}
+
+std::vector<int> ParseBac2Imus(const std::string& spec) {
+  // The comma-separated fields, spaces trimmed, empty ones kept ("1," has two fields).
+  std::vector<std::string> fields;
+  for (size_t start = 0;;) {
+    const size_t comma = spec.find(',', start);
+    const std::string f = spec.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const size_t b = f.find_first_not_of(" \t");
+    fields.push_back(b == std::string::npos ? "" : f.substr(b, f.find_last_not_of(" \t") - b + 1));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  if (fields.size() == 1 && fields[0].empty()) return {};
+  if (fields.size() != 2)
+    throw std::invalid_argument("BAC-2 takes exactly two IMUs \"i,j\" (or \"\" for none), got '" + spec + "'");
+  std::vector<int> out;
+  for (const std::string& f : fields) {
+    bool digits = !f.empty() && f.size() <= 4;
+    for (char c : f) digits = digits && c >= '0' && c <= '9';
+    if (!digits)
+      throw std::invalid_argument("'" + f + "' in '" + spec + "' is not an IMU number (0-based, imu0 = 0)");
+    out.push_back(std::stoi(f));
+  }
+  if (out[0] == out[1])
+    throw std::invalid_argument("the two IMUs of BAC-2 must differ, got '" + spec + "' (BAC-2 of one IMU is that IMU)");
+  return out;
+}
+
+std::string Bac2ImusToString(const std::vector<int>& imus) {
+  std::string s;
+  for (int i : imus) s += (s.empty() ? "" : ",") + std::to_string(i);
+  return s;
 }
 
 const std::vector<double>& StandardHorizons() {

@@ -6,6 +6,14 @@
 
 namespace bacsim::fusion {
 
+const char* ToString(ScoreAgainst score_against) {
+  switch (score_against) {
+    case ScoreAgainst::kTruth: return "truth";
+    case ScoreAgainst::kCamera: return "camera";
+  }
+  return "?";
+}
+
 TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<Mat3>& R_w_m_true,
                             const std::vector<OrientationReference>& refs,
                             const std::vector<GyroCalibration>& calibs,

@@ -81,7 +81,9 @@ def main(exe):
         with open(calib, "w") as f:
             f.write("imu_count: 1\n")
         expect(exe, ["fuse", dataset, "--calib", calib, "--out", out, "--bac2", "1,1"], 2,
-               ["bacsim fuse: error: --bac2: must name two distinct IMUs, got '1,1'"])
+               ["bacsim fuse: error: --bac2: the two IMUs of BAC-2 must differ, got '1,1'"])
+        expect(exe, ["fuse", dataset, "--calib", calib, "--out", out, "--criterion", "best"], 2,
+               ["bacsim fuse: error: --criterion: must be one of stage_b, replay, got 'best'"])
         expect(exe, ["fuse", dataset, "--calib", calib, "--out", out, "--open-loop-s", "0.04"], 2,
                ["bacsim fuse: error: --open-loop-s: must be a number in [0.05, 3600]"])
         check(not os.path.exists(out), "nothing written by refused commands")

@@ -29,7 +29,7 @@ be::Scenario WithImus(int n) {
   s.protocol.aided_s = 3.0;
   s.protocol.open_loop_s = 1.0;
   s.protocol.calibration_s = 12.0;
-  s.protocol.bac2_imus = "0,1";
+  s.protocol.bac2_imus = {0, 1};
   return s;
 }
 

@@ -68,7 +68,7 @@ bacsim::fusion::StageCInput MakeTrack(int bad, int axis, double scale, double si
 
 bacsim::fusion::StageCOptions Options() {
   bacsim::fusion::StageCOptions opt;
-  opt.criterion = "replay";
+  opt.criterion = bf::BacCriterion::kReplay;
   opt.window = 30;
   opt.bac2_imus = {};
   opt.horizons_s = {0.5, 1.0, 2.0};

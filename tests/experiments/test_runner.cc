@@ -107,8 +107,8 @@ TEST(Runner, ShortPaperRunIsCompleteAndThreadCountIndependent) {
 TEST(Runner, ScoreAgainstCameraScoresEveryMethodAgainstTheFrames) {
   be::Scenario s = ShortPaper();
   s.protocol.tracks = 2;
-  s.protocol.stage_a = "truth";
-  s.protocol.score_against = "camera";
+  s.protocol.stage_a = be::StageA::kTruth;
+  s.protocol.score_against = bacsim::fusion::ScoreAgainst::kCamera;
   const fs::path d = FreshDir("camera");
   const be::RunResult r = be::RunExperiment(s, Options(d, 2));
   EXPECT_EQ(r.tracks_run, 2);

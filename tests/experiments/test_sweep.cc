@@ -101,7 +101,7 @@ TEST(Sweep, GridAppliesEveryValueAndNamesItsPoints) {
     EXPECT_EQ(grid[i].index, i);
     EXPECT_DOUBLE_EQ(grid[i].scenario.camera.synthetic_noise_deg, noise[i]) << i;
     EXPECT_EQ(grid[i].scenario.protocol.bac_window, window[i]) << i;
-    EXPECT_EQ(grid[i].scenario.protocol.criterion, "replay") << i;
+    EXPECT_EQ(grid[i].scenario.protocol.criterion, bacsim::fusion::BacCriterion::kReplay) << i;
     EXPECT_EQ(grid[i].scenario.protocol.tracks, 7) << i;
     EXPECT_EQ(grid[i].scenario.seed, 5u) << i;
     EXPECT_EQ(grid[i].scenario.imus.size(), 3u) << i;  // from the base

@@ -186,7 +186,7 @@ TEST(TruthCache, KeyHoldsWhatTheTruthDependsOnAndNothingElse) {
   s.imus[2].name = "other";
   s.protocol.bac_window += 5;
   s.protocol.tracks = 7;
-  s.protocol.criterion = "replay";
+  s.protocol.criterion = bacsim::fusion::BacCriterion::kReplay;
   s.name = "renamed";
   EXPECT_EQ(Key(s), k0);
 }

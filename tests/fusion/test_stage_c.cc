@@ -6,6 +6,7 @@
 
 #include "bacsim/fusion/stage_c.h"
 #include "bacsim/fusion/open_loop.h"
+#include "bacsim/fusion/track_fusion.h"
 
 namespace bf = bacsim::fusion;
 
@@ -77,7 +78,7 @@ void AddScoreFrames(bf::StageCInput* in, double sigma_ref, uint64_t seed) {
 bf::StageCOptions ReplayOptions(std::vector<double> horizons_s) {
   bf::StageCOptions opt;
   opt.hold = bf::RateHold::kZeroOrder;
-  opt.criterion = "replay";
+  opt.criterion = bf::BacCriterion::kReplay;
   opt.window = 60;
   opt.horizons_s = std::move(horizons_s);
   return opt;
@@ -99,7 +100,7 @@ TEST(StageC, ReplayCriterionAvoidsCorruptedAxis) {
     auto in = MakeTrack(2, axis, 1.02, 0.0, 10 + axis);
     bf::StageCOptions opt;
     opt.hold = bf::RateHold::kZeroOrder;  // the synthetic truth follows Assumption 1 exactly
-    opt.criterion = "replay";
+    opt.criterion = bf::BacCriterion::kReplay;
     opt.window = 60;
     opt.horizons_s = bf::HorizonGrid(5.0, 0.5, {});
     const auto r = bf::RunStageC(in, opt);
@@ -121,7 +122,7 @@ TEST(StageC, ReferenceNoiseDegradesTheChoice) {
   for (uint64_t seed = 1; seed <= 8; ++seed) {
     bf::StageCOptions opt;
     opt.hold = bf::RateHold::kZeroOrder;  // the synthetic truth follows Assumption 1 exactly
-    opt.criterion = "replay";
+    opt.criterion = bf::BacCriterion::kReplay;
     opt.window = 30;
     opt.horizons_s = {0.0, 1.0};
     const auto clean = bf::RunStageC(MakeTrack(1, 1, 1.003, 0.0, seed), opt);
@@ -141,11 +142,9 @@ TEST(StageC, BadInput) {
   bf::StageCOptions opt;
   opt.hold = bf::RateHold::kZeroOrder;
   opt.horizons_s = {0.0, 1.0};
-  opt.criterion = "stage_b";  // no stage-B estimates given
+  opt.criterion = bf::BacCriterion::kStageB;  // no stage-B estimates given
   EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
-  opt.criterion = "nonsense";
-  EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
-  opt.criterion = "replay";
+  opt.criterion = bf::BacCriterion::kReplay;
   opt.window = 1000;
   EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
   opt.window = 30;
@@ -241,4 +240,39 @@ TEST(StageC, CameraScoresAcrossDroppedFrames) {
   in.score_period_s = 1.0 / kCamHz;
   in.R_w_m_score.pop_back();
   EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
+}
+
+// BAC-2's IMU spec, the one parser of the scenario files and the command line.
+TEST(StageC, ParseBac2Imus) {
+  EXPECT_EQ(bf::ParseBac2Imus("1,2"), (std::vector<int>{1, 2}));
+  EXPECT_EQ(bf::ParseBac2Imus(" 2 , 0 "), (std::vector<int>{2, 0}));
+  EXPECT_TRUE(bf::ParseBac2Imus("").empty());
+  EXPECT_TRUE(bf::ParseBac2Imus("  ").empty());
+  EXPECT_EQ(bf::Bac2ImusToString({0, 3}), "0,3");
+  EXPECT_EQ(bf::Bac2ImusToString({}), "");
+  const auto error = [](const std::string& spec) {
+    try {
+      bf::ParseBac2Imus(spec);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error("1,1"), "the two IMUs of BAC-2 must differ, got '1,1' (BAC-2 of one IMU is that IMU)");
+  EXPECT_EQ(error("1"), "BAC-2 takes exactly two IMUs \"i,j\" (or \"\" for none), got '1'");
+  EXPECT_EQ(error("0,1,2"), "BAC-2 takes exactly two IMUs \"i,j\" (or \"\" for none), got '0,1,2'");
+  EXPECT_EQ(error("0;1"), "BAC-2 takes exactly two IMUs \"i,j\" (or \"\" for none), got '0;1'");
+  EXPECT_EQ(error("x,1"), "'x' in 'x,1' is not an IMU number (0-based, imu0 = 0)");
+  EXPECT_EQ(error("1,+2"), "'+2' in '1,+2' is not an IMU number (0-based, imu0 = 0)");
+  EXPECT_EQ(error("1,99999999999"), "'99999999999' in '1,99999999999' is not an IMU number (0-based, imu0 = 0)");
+}
+
+// The names the files and the command line use, one per value.
+TEST(StageC, ChoiceNames) {
+  EXPECT_STREQ(bf::ToString(bf::BacCriterion::kStageB), "stage_b");
+  EXPECT_STREQ(bf::ToString(bf::BacCriterion::kReplay), "replay");
+  EXPECT_STREQ(bf::ToString(bf::ScoreAgainst::kTruth), "truth");
+  EXPECT_STREQ(bf::ToString(bf::ScoreAgainst::kCamera), "camera");
+  EXPECT_STREQ(bf::ToString(bf::RateHold::kLinear), "linear");
+  EXPECT_STREQ(bf::ToString(bf::RateHold::kZeroOrder), "zero_order");
 }

@@ -89,7 +89,7 @@ TEST(Scenario, BaseAndOverrides) {
   EXPECT_EQ(two.imus[0].name, "imu0");
   EXPECT_EQ(two.imus[0].errors.C, paper.imus[1].errors.C);
   EXPECT_EQ(two.imus[1].errors.bias_regime.sigma, paper.imus[2].errors.bias_regime.sigma);
-  EXPECT_EQ(two.protocol.bac2_imus, "");
+  EXPECT_TRUE(two.protocol.bac2_imus.empty());
   EXPECT_EQ(two.camera.rate_hz, paper.camera.rate_hz);
 
   const be::Scenario fast = be::LoadScenario(be::FindScenarioFile("fast-systematic"));
@@ -203,6 +203,50 @@ TEST(ScenarioHardening, LateConstraintsFailAtParseTimeWithFileLineKey) {
                        "n.yaml:3: 'imus[0].name': must be letters, digits, '_' or '-', got 'a b'"));
   // The shipped scenarios and the defaults pass.
   EXPECT_EQ(LoadError("ok.yaml", kMinimal + "protocol:\n  bac_window: 300\n  open_loop_s: 0.05\n"), "");
+}
+
+// The protocol's choices are parsed once, into enums and 0-based indices; a bad value is an error
+// at its file, line and key naming what is allowed.
+TEST(Scenario, ProtocolChoicesAreTyped) {
+  const std::string path =
+      WriteFile("typed.yaml", kMinimal + "protocol: {bac2_imus: ' 1 , 0 ', criterion: replay, score_against: camera,\n"
+                                         "           stage_a: truth, rate_hold: zero_order}\n");
+  const be::Scenario sc = be::LoadScenario(path);
+  EXPECT_EQ(sc.protocol.bac2_imus, (std::vector<int>{1, 0}));
+  EXPECT_EQ(sc.protocol.criterion, bacsim::fusion::BacCriterion::kReplay);
+  EXPECT_EQ(sc.protocol.score_against, bacsim::fusion::ScoreAgainst::kCamera);
+  EXPECT_EQ(sc.protocol.stage_a, be::StageA::kTruth);
+  EXPECT_EQ(sc.protocol.rate_hold, bacsim::fusion::RateHold::kZeroOrder);
+  const std::string resolved = be::ResolvedScenarioYaml(sc);
+  for (const char* line : {"bac2_imus: \"1,0\"", "criterion: \"replay\"", "score_against: \"camera\"",
+                           "stage_a: \"truth\"", "rate_hold: \"zero_order\""})
+    EXPECT_TRUE(Contains(resolved, line));
+  const be::Scenario defaults = be::LoadScenario(WriteFile("defaults.yaml", kMinimal));
+  EXPECT_EQ(defaults.protocol.bac2_imus, (std::vector<int>{1, 2}));
+  EXPECT_EQ(defaults.protocol.criterion, bacsim::fusion::BacCriterion::kStageB);
+  EXPECT_EQ(defaults.protocol.score_against, bacsim::fusion::ScoreAgainst::kTruth);
+  EXPECT_EQ(defaults.protocol.stage_a, be::StageA::kEstimate);
+  EXPECT_EQ(defaults.protocol.rate_hold, bacsim::fusion::RateHold::kLinear);
+
+  struct Case {
+    const char* yaml;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"protocol:\n  rate_hold: cubic\n", "p.yaml:8: 'protocol.rate_hold': must be one of linear, zero_order, got 'cubic'"},
+      {"protocol:\n  stage_a: guess\n", "p.yaml:8: 'protocol.stage_a': must be one of estimate, truth, got 'guess'"},
+      {"protocol:\n  score_against: ground\n", "p.yaml:8: 'protocol.score_against': must be one of truth, camera, got 'ground'"},
+      {"protocol:\n  criterion: best\n", "p.yaml:8: 'protocol.criterion': must be one of stage_b, replay, got 'best'"},
+      {"protocol:\n  bac2_imus: '1,1'\n", "p.yaml:8: 'protocol.bac2_imus': the two IMUs of BAC-2 must differ, got '1,1'"},
+      {"protocol:\n  bac2_imus: 'a,1'\n", "p.yaml:8: 'protocol.bac2_imus': 'a' in 'a,1' is not an IMU number (0-based, imu0 = 0)"},
+      {"protocol:\n  bac2_imus: '-1,1'\n", "p.yaml:8: 'protocol.bac2_imus': '-1' in '-1,1' is not an IMU number"},
+      {"protocol:\n  bac2_imus: '0,1,2'\n", "p.yaml:8: 'protocol.bac2_imus': BAC-2 takes exactly two IMUs"},
+      {"protocol:\n  bac2_imus: '1,'\n", "p.yaml:8: 'protocol.bac2_imus': '' in '1,' is not an IMU number"},
+      {"protocol:\n  bac2_imus: '0,2'\n",
+       "p.yaml:8: 'protocol.bac2_imus': IMU 2 does not exist: the rig has 2 IMUs, imu0..imu1 (with two IMUs BAC "
+       "itself is BAC-2: give \"\")"},
+  };
+  for (const Case& c : cases) EXPECT_TRUE(Contains(LoadError("p.yaml", kMinimal + c.yaml), c.expect)) << c.yaml;
 }
 
 TEST(ScenarioHardening, InputFilesAreRegularAndBounded) {

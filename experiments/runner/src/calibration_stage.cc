@@ -66,7 +66,7 @@ CalibrationStage ReadStageA(const Scenario& config, const RunFolder& folder, boo
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(file + ": unreadable stage A result: " + e.msg);
   }
-  if (config.protocol.stage_a == "truth") {
+  if (config.protocol.stage_a == StageA::kTruth) {
     for (const auto& imu : config.imus) s.calibs.push_back(imu.TrueCalibration());
   } else {
     s.calibs = fusion::ReadCalibrationYaml(folder.Path("calib.yaml")).calibs;
@@ -84,7 +84,7 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   const Protocol& p = config.protocol;
   CalibrationStage out;
   out.computed_here = true;
-  if (p.stage_a == "truth") {
+  if (p.stage_a == StageA::kTruth) {
     for (const auto& imu : config.imus) out.calibs.push_back(imu.TrueCalibration());
     out.time_offset_s = config.camera.time_offset_s;
     out.description = "truth";

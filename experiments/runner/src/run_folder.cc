@@ -105,7 +105,7 @@ RunInfo RunInfoOf(const Scenario& c) {
   r.seed = c.seed;
   r.tracks = c.protocol.tracks;
   r.imus = static_cast<int>(c.imus.size());
-  r.score_against = c.protocol.score_against;
+  r.score_against = fusion::ToString(c.protocol.score_against);
   r.true_time_offset_s = c.camera.time_offset_s;
   return r;
 }

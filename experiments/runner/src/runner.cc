@@ -34,35 +34,6 @@ using data::WriteAtomically;
 namespace {
 
 
-std::vector<int> Bac2Imus(const std::string& spec, int n) {
-  std::vector<int> out;
-  std::stringstream ss(spec);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (item.empty()) continue;
-    size_t pos = 0;
-    int v = 0;
-    try {
-      v = std::stoi(item, &pos);
-    } catch (const std::exception&) {
-      pos = 0;
-    }
-    if (pos != item.size() || v < 0 || v >= n)
-      throw std::invalid_argument("protocol.bac2_imus: '" + item + "' is not an IMU number in 0.." + std::to_string(n - 1));
-    out.push_back(v);
-  }
-  if (!out.empty() && out.size() != 2)
-    throw std::invalid_argument("protocol.bac2_imus: BAC-2 takes exactly two IMUs, got '" + spec + "'");
-  if (out.size() == 2 && out[0] == out[1]) throw std::invalid_argument("protocol.bac2_imus: the two IMUs must differ");
-  return out;
-}
-
-fusion::RateHold HoldOf(const std::string& s) {
-  if (s == "linear") return fusion::RateHold::kLinear;
-  if (s == "zero_order") return fusion::RateHold::kZeroOrder;
-  throw std::invalid_argument("protocol.rate_hold: '" + s + "' is not linear or zero_order");
-}
-
 void ValidateConfig(const Scenario& c) {
   const Protocol& p = c.protocol;
   const int n = static_cast<int>(c.imus.size());
@@ -73,14 +44,16 @@ void ValidateConfig(const Scenario& c) {
   if (p.bac_window < 1 || p.bac_window > frames_aided)
     throw std::invalid_argument("protocol.bac_window = " + std::to_string(p.bac_window) + " must be in [1, " +
                                 std::to_string(frames_aided) + "] (camera frames in the aided part)");
-  if (p.criterion != "stage_b" && p.criterion != "replay")
-    throw std::invalid_argument("protocol.criterion: '" + p.criterion + "' is not stage_b or replay");
-  if (p.score_against != "truth" && p.score_against != "camera")
-    throw std::invalid_argument("protocol.score_against: '" + p.score_against + "' is not truth or camera");
-  if (p.stage_a != "estimate" && p.stage_a != "truth")
-    throw std::invalid_argument("protocol.stage_a: '" + p.stage_a + "' is not estimate or truth");
-  Bac2Imus(p.bac2_imus, n);
-  HoldOf(p.rate_hold);
+  // The parser checks a bac2_imus it reads against the rig; the default (1, 2) or a base's value
+  // may still name an IMU a smaller rig lacks.
+  if (!p.bac2_imus.empty() && (p.bac2_imus.size() != 2 || p.bac2_imus[0] == p.bac2_imus[1]))
+    throw std::invalid_argument("protocol.bac2_imus: BAC-2 takes two different IMUs, got '" +
+                                fusion::Bac2ImusToString(p.bac2_imus) + "'");
+  for (int i : p.bac2_imus)
+    if (i < 0 || i >= n)
+      throw std::invalid_argument("protocol.bac2_imus: IMU " + std::to_string(i) + " does not exist: scenario '" +
+                                  c.name + "' has " + std::to_string(n) + " IMUs, imu0..imu" + std::to_string(n - 1) +
+                                  (n == 2 ? " (with two IMUs BAC itself is BAC-2: set bac2_imus: \"\")" : ""));
   if (c.camera.render && c.camera.motion_blur_s > 0.0)
     throw std::invalid_argument("camera.motion_blur_s: the runner renders single exposures; set it to 0");
 }
@@ -178,7 +151,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   a_opt.progress = options.progress;
   a_opt.wait_s = options.stage_a_wait_s;
   a_opt.who = who;
-  a_opt.rate_hold = HoldOf(p.rate_hold);
+  a_opt.rate_hold = p.rate_hold;
   a_opt.interrupt = options.interrupt;
   a_opt.truth_dir = options.truth_dir.empty() ? folder.Path("truth") : options.truth_dir;
   a_opt.accept_suspect = options.accept_suspect;
@@ -200,8 +173,8 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   t_opt.stage_c.window = p.bac_window;
   t_opt.stage_c.bac.max_condition = p.max_condition;
   t_opt.stage_c.criterion = p.criterion;
-  t_opt.stage_c.bac2_imus = Bac2Imus(p.bac2_imus, static_cast<int>(config.imus.size()));
-  t_opt.stage_c.hold = HoldOf(p.rate_hold);
+  t_opt.stage_c.bac2_imus = p.bac2_imus;
+  t_opt.stage_c.hold = p.rate_hold;
   const TrackStageResult tracks = RunTrackStage(config, folder, *stage_a, screen, board, t_opt);
   for (const auto& [k, v] : tracks.timings_s) result.timings_s[k] = v;
   result.tracks_run = tracks.run;

@@ -45,7 +45,7 @@ struct TrackOutcome {
 data::Track SimulateTrack(Worker& worker, const Scenario& config, int k, std::vector<fusion::Mat3>* cov) {
   const Protocol& p = config.protocol;
   const double duration_s = p.aided_s + p.open_loop_s + kTrackMargin_s;
-  const bool score_camera = p.score_against == "camera";
+  const bool score_camera = p.score_against == fusion::ScoreAgainst::kCamera;
   return worker.Simulate(config.motion, duration_s, static_cast<uint64_t>(k), score_camera ? duration_s : p.aided_s,
                          1, 0, cov);
 }
@@ -72,7 +72,7 @@ TrackOutcome RunOneTrack(Worker& worker, const Scenario& config, const Calibrati
     }
     // Scored against the camera (section VI): the open loop's frames are measured too.
     std::vector<fusion::OrientationReference> score_frames;
-    if (p.score_against == "camera")
+    if (p.score_against == fusion::ScoreAgainst::kCamera)
       score_frames = ReferencesOf(t, cov, stage_a.time_offset_s, p.aided_s + p.open_loop_s + kTrackMargin_s);
     ScoredTrack st = ScoreTrack(t, refs, stage_a.calibs, densities, c_opt, p.aided_s, p.open_loop_s, k, score_frames,
                                 1.0 / config.camera.rate_hz);

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <charconv>
 #include <cstdio>
@@ -64,6 +65,37 @@ class Reader {
     }
     m_->Fail(key, "must be one of " + list + ", got '" + v + "'");
   }
+  // A choice parsed once into its enum value; the names are ToString's of `all`.
+  template <class E, size_t N>
+  void Enum(const char* key, E& value, const std::array<E, N>& all) {
+    std::string v;
+    if (!m_->Read(key, &v)) return;
+    std::string list;
+    for (E e : all) {
+      if (v == ToString(e)) {
+        value = e;
+        return;
+      }
+      list += std::string(list.empty() ? "" : ", ") + ToString(e);
+    }
+    m_->Fail(key, "must be one of " + list + ", got '" + v + "'");
+  }
+  // BAC-2's IMUs, "i,j" (0-based) or "" in the file; each must be one of the n_imus IMUs read so
+  // far (the rig of this file or its base).
+  void Bac2Imus(const char* key, std::vector<int>& value, int n_imus) {
+    std::string v;
+    if (!m_->Read(key, &v)) return;
+    try {
+      value = fusion::ParseBac2Imus(v);
+    } catch (const std::invalid_argument& e) {
+      m_->Fail(key, e.what());
+    }
+    for (int i : value)
+      if (i >= n_imus)
+        m_->Fail(key, "IMU " + std::to_string(i) + " does not exist: the rig has " + std::to_string(n_imus) +
+                          " IMUs, imu0..imu" + std::to_string(n_imus - 1) +
+                          (n_imus == 2 ? " (with two IMUs BAC itself is BAC-2: give \"\")" : ""));
+  }
   template <class F>
   void Section(const char* key, F&& visit) {
     if (!m_->Has(key)) return;
@@ -97,6 +129,13 @@ class Writer {
   }
   void Choice(const char* key, const std::string& value, std::initializer_list<const char*>) {
     (*this)(key, value);
+  }
+  template <class E, size_t N>
+  void Enum(const char* key, const E& value, const std::array<E, N>&) {
+    (*this)(key, std::string(ToString(value)));
+  }
+  void Bac2Imus(const char* key, const std::vector<int>& value, int) {
+    (*this)(key, fusion::Bac2ImusToString(value));
   }
   template <class F>
   void Section(const char* key, F&& visit) {
@@ -162,18 +201,18 @@ void VisitScreen(V& v, S& s) {
 }
 
 template <class V, class S>
-void VisitProtocol(V& v, S& p) {
+void VisitProtocol(V& v, S& p, int n_imus) {
   v("tracks", p.tracks, Check::kPositive);
   v("aided_s", p.aided_s, Check::kPositive);
   v("open_loop_s", p.open_loop_s, Check::kPositive);
   v("calibration_s", p.calibration_s, Check::kPositive);
   v("bac_window", p.bac_window, Check::kPositive);
   v("max_condition", p.max_condition, Check::kPositive);
-  v.Choice("criterion", p.criterion, {"stage_b", "replay"});
-  v.Choice("score_against", p.score_against, {"truth", "camera"});
-  v("bac2_imus", p.bac2_imus);
-  v.Choice("stage_a", p.stage_a, {"estimate", "truth"});
-  v.Choice("rate_hold", p.rate_hold, {"linear", "zero_order"});
+  v.Enum("criterion", p.criterion, fusion::kBacCriteria);
+  v.Enum("score_against", p.score_against, fusion::kScoreAgainsts);
+  v.Bac2Imus("bac2_imus", p.bac2_imus, n_imus);
+  v.Enum("stage_a", p.stage_a, kStageAs);
+  v.Enum("rate_hold", p.rate_hold, fusion::kRateHolds);
 }
 
 template <class V, class S>
@@ -522,7 +561,7 @@ void ReadScenarioNode(const YAML::Node& root, const std::string& file, const std
   r.Section("calibration_motion", [&](Reader& s) { VisitMotion(s, sc->calibration_motion); });
   r.Section("camera", [&](Reader& s) { VisitCamera(s, sc->camera); });
   r.Section("screen", [&](Reader& s) { VisitScreen(s, sc->screen); });
-  r.Section("protocol", [&](Reader& s) { VisitProtocol(s, sc->protocol); });
+  r.Section("protocol", [&](Reader& s) { VisitProtocol(s, sc->protocol, static_cast<int>(sc->imus.size())); });
   top.Finish();
   CheckScenario(*sc, root, file);
 }
@@ -618,7 +657,7 @@ std::string ResolvedScenarioYaml(const Scenario& sc) {
   w.Section("calibration_motion", [&](Writer& s) { VisitMotion(s, sc.calibration_motion); });
   w.Section("camera", [&](Writer& s) { VisitCamera(s, sc.camera); });
   w.Section("screen", [&](Writer& s) { VisitScreen(s, sc.screen); });
-  w.Section("protocol", [&](Writer& s) { VisitProtocol(s, sc.protocol); });
+  w.Section("protocol", [&](Writer& s) { VisitProtocol(s, sc.protocol, static_cast<int>(sc.imus.size())); });
   e << YAML::EndMap;
   if (!e.good()) throw std::runtime_error("ResolvedScenarioYaml: " + e.GetLastError());
   return std::string("# Resolved scenario: every default filled in.\n") + e.c_str() + "\n";

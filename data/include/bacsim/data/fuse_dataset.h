@@ -14,7 +14,7 @@ struct FuseOptions {
   double aided_s = 10.0;        // [s] from the first IMU sample: camera-aided part (stage B)
   double open_loop_s = 5.0;     // [s] scored open loop after it (clipped to the data)
   double ref_sigma_deg = 0.05;  // [deg] per-axis 1-sigma of references without their own covariance
-  std::string score_against = "truth";  // "truth" (ground truth) | "camera" (cam0 poses, section VI)
+  fusion::ScoreAgainst score_against = fusion::ScoreAgainst::kTruth;  // ground truth | camera poses (section VI)
   fusion::StageCOptions stage_c;        // window, condition limit, criterion, BAC-2 IMUs
 };
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,9 @@ enum class RateHold {
   kZeroOrder,  // sample k held over [t_k, t_k+1), Assumption 1 of the paper (eq. 9); integrating
                // instantaneous samples this way lags by half a sample
 };
+inline constexpr std::array<RateHold, 2> kRateHolds = {RateHold::kLinear, RateHold::kZeroOrder};
+// The name scenario files, the command line and the outputs use: "linear", "zero_order".
+const char* ToString(RateHold hold);
 
 // Synchronised rate samples of N IMUs: column k of w holds [w_1; ...; w_N] at t_s[k].
 struct MultiImuSeries {

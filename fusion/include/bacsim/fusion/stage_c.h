@@ -4,6 +4,7 @@
 // the oracle choice only a simulation can make.
 #pragma once
 
+#include <array>
 #include <map>
 #include <string>
 #include <vector>
@@ -20,7 +21,7 @@ struct StageCInput {
   // IMU's stage-B Master orientation at the same times (the paper's criterion).
   std::vector<double> t_ref_s;
   std::vector<Mat3> R_w_m_ref;
-  std::vector<std::vector<Mat3>> R_w_m_est;     // [imu][ref]; may be empty for criterion "replay"
+  std::vector<std::vector<Mat3>> R_w_m_est;     // [imu][ref]; may be empty for BacCriterion::kReplay
   std::vector<Mat3> cov_ref;                    // [rad^2] covariance of each reference (optional:
                                                 // empty = unknown, pruned_ave then fails)
   MultiImuSeries imu;                   // measured rates of the whole track
@@ -35,10 +36,26 @@ struct StageCInput {
   double score_period_s = 0.0;                  // [s] camera frame period, needed with t_score_s
 };
 
+// What BAC's per-axis MSE of eq. (18) is computed from over the window.
+enum class BacCriterion {
+  kStageB,  // each IMU's stage-B orientation against the references (the paper)
+  kReplay,  // each IMU integrated alone over the window from its first reference
+};
+inline constexpr std::array<BacCriterion, 2> kBacCriteria = {BacCriterion::kStageB, BacCriterion::kReplay};
+// The name scenario files, the command line and the outputs use: "stage_b", "replay".
+const char* ToString(BacCriterion criterion);
+
+// BAC-2's IMUs from their spec: two different 0-based IMU numbers "i,j", or "" for none (spaces
+// around the numbers are allowed). Throws std::invalid_argument saying what is wrong with the
+// spec; whether the IMUs exist is the caller's check (RunStageC checks it too).
+std::vector<int> ParseBac2Imus(const std::string& spec);
+// The spec of ParseBac2Imus: "1,2", or "" for none.
+std::string Bac2ImusToString(const std::vector<int>& imus);
+
 struct StageCOptions {
   int window = 30;                          // p, in reference samples (eq. 18)
   BacOptions bac;                   // condition-number limit
-  std::string criterion = "stage_b";        // "stage_b" | "replay"
+  BacCriterion criterion = BacCriterion::kStageB;
   std::vector<int> bac2_imus = {1, 2};      // 0-based IMUs of BAC-2; empty = no BAC-2
   std::vector<double> horizons_s;           // [s] scored horizons after t_open_s
   RateHold hold = RateHold::kLinear;  // rate between samples (open loop, replay)

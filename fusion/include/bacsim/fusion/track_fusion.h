@@ -10,12 +10,22 @@
 // RunStageC's nearest-frame rule (section VI of the paper).
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/stage_c.h"
 
 namespace bacsim::fusion {
+
+// What the open loop of a track is scored against.
+enum class ScoreAgainst {
+  kTruth,   // the exact orientation; the open loop starts from the true orientation
+  kCamera,  // the camera's valid frames; the open loop starts from the last reference (section VI)
+};
+inline constexpr std::array<ScoreAgainst, 2> kScoreAgainsts = {ScoreAgainst::kTruth, ScoreAgainst::kCamera};
+// The name scenario files, the command line and the outputs use: "truth", "camera".
+const char* ToString(ScoreAgainst score_against);
 
 struct TrackFusionOptions {
   double aided_end_s = 10.0;     // [s] IMU clock: the last sample of stage B's part
