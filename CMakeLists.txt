@@ -2,7 +2,8 @@ cmake_minimum_required(VERSION 3.18)
 project(bacsim VERSION 0.1.0 LANGUAGES C CXX)
 
 # bacsim: simulation-based validation harness for multi-gyroscope orientation fusion.
-# fusion/, data/ and noise/ build without MuJoCo or GL; BACSIM_WITH_SIM adds sim/ and experiments/.
+# fusion/, data/, noise/ and the dataset subcommands of the CLI (calibrate, fuse, sync, compare)
+# build without MuJoCo or GL; BACSIM_WITH_SIM adds sim/, the runner and the simulating subcommands.
 option(BACSIM_WITH_SIM "Build the MuJoCo/OSMesa/AprilTag simulator and the experiment runner" ON)
 option(BACSIM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(BACSIM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
@@ -22,6 +23,7 @@ include(GNUInstallDirs)
 find_package(Eigen3 3.3 CONFIG REQUIRED)
 find_package(Ceres CONFIG REQUIRED)
 find_package(yaml-cpp CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
 
 add_subdirectory(fusion)
 add_subdirectory(data)
@@ -34,12 +36,12 @@ if(BACSIM_WITH_SIM)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
   find_package(PNG REQUIRED)
-  find_package(CLI11 CONFIG REQUIRED)
   add_subdirectory(models)
   add_subdirectory(sim)
   add_subdirectory(experiments)
   add_subdirectory(examples)
 endif()
+add_subdirectory(experiments/cli)
 
 if(BACSIM_BUILD_TESTS)
   enable_testing()

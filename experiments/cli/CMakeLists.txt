@@ -1,15 +1,22 @@
-# The `bacsim` command line: one file per subcommand, all work in the libraries.
-set(BACSIM_CLI_SOURCES main.cc commands.cc programs.cc cmd_run.cc cmd_fuse.cc cmd_summarize.cc)
-foreach(cmd noise simulate calibrate sweep sync evaluate compare)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${cmd}.cc)
-    list(APPEND BACSIM_CLI_SOURCES cmd_${cmd}.cc)
-    string(TOUPPER ${cmd} CMD)
-    list(APPEND BACSIM_CLI_DEFS BACSIM_HAVE_CMD_${CMD})
-  endif()
+# The `bacsim` command line: one file per subcommand, all work in the libraries. The dataset
+# subcommands (calibrate, fuse, sync, compare) need data + fusion + results only and build without
+# the simulator; the simulating ones (run, simulate, sweep, noise, summarize, evaluate) come with
+# BACSIM_WITH_SIM. Nothing the first set links loads MuJoCo, OSMesa or AprilTag.
+set(BACSIM_CLI_COMMANDS calibrate fuse sync compare)
+set(BACSIM_CLI_LIBS bacsim::results bacsim::data bacsim::fusion bacsim::scenario CLI11::CLI11)
+if(BACSIM_WITH_SIM)
+  list(APPEND BACSIM_CLI_COMMANDS run summarize noise simulate sweep evaluate)
+  list(APPEND BACSIM_CLI_LIBS bacsim::runner bacsim::sim)
+endif()
+set(BACSIM_CLI_SOURCES main.cc commands.cc programs.cc)
+foreach(cmd ${BACSIM_CLI_COMMANDS})
+  list(APPEND BACSIM_CLI_SOURCES cmd_${cmd}.cc)
+  string(TOUPPER ${cmd} CMD)
+  list(APPEND BACSIM_CLI_DEFS BACSIM_HAVE_CMD_${CMD})
 endforeach()
 add_executable(bacsim ${BACSIM_CLI_SOURCES})
 set_target_properties(bacsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/experiments)
-target_link_libraries(bacsim PRIVATE bacsim::runner bacsim::scenario bacsim::sim CLI11::CLI11)
+target_link_libraries(bacsim PRIVATE ${BACSIM_CLI_LIBS})
 target_compile_definitions(bacsim PRIVATE BACSIM_VERSION="${PROJECT_VERSION}" BACSIM_PYTHON3="${BACSIM_PYTHON3}"
   ${BACSIM_CLI_DEFS})
 # Plug-in estimators (fusion/include/bacsim/fusion/estimator_registry.h): -DBACSIM_PLUGINS=a.cc;b.cc

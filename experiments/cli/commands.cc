@@ -29,18 +29,24 @@ std::string G(double x) {
 void RegisterAllCommands(CLI::App& app) {
   // Shipped scenarios are found in the data folder next to the executable (relocatable installs).
   if (const std::string data = DataDir(); !data.empty()) experiments::SetScenarioDir(data + "/scenarios");
+#ifdef BACSIM_HAVE_CMD_RUN
   RegisterRunCommand(app);
+#endif
 #ifdef BACSIM_HAVE_CMD_SWEEP
   RegisterSweepCommand(app);
 #endif
+#ifdef BACSIM_HAVE_CMD_SUMMARIZE
   RegisterSummarizeCommand(app);
+#endif
 #ifdef BACSIM_HAVE_CMD_SIMULATE
   RegisterSimulateCommand(app);
 #endif
 #ifdef BACSIM_HAVE_CMD_CALIBRATE
   RegisterCalibrateCommand(app);
 #endif
+#ifdef BACSIM_HAVE_CMD_FUSE
   RegisterFuseCommand(app);
+#endif
 #ifdef BACSIM_HAVE_CMD_SYNC
   RegisterSyncCommand(app);
 #endif

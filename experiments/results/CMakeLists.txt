@@ -1,11 +1,15 @@
-# bacsim::results - statistics (Wilcoxon signed-rank, bootstrap CIs, Holm) and the result files
-# of an experiment (per-track CSV, summary JSON). Standard library only; builds without sim.
+# bacsim::results - statistics (Wilcoxon signed-rank, bootstrap CIs, Holm), the result files of an
+# experiment (per-track CSV, summary JSON), a fused track's scores (fuse.h) and the paired
+# comparison of two runs (compare.h). Builds without the simulator.
 bacsim_add_library(results
   SOURCES
     src/stats.cc
     src/summary.cc
     src/results_io.cc
-  PUBLIC_DEPS bacsim::data)
+    src/fuse.cc
+    src/compare.cc
+  PUBLIC_DEPS bacsim::data bacsim::fusion
+  PRIVATE_DEPS yaml-cpp)
 
 # The report generator needs Debian's python3 with numpy and matplotlib; a python3 first on PATH
 # (pyenv, venv) may lack them, so take the first candidate that imports both.

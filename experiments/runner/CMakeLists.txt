@@ -1,7 +1,6 @@
-# bacsim::runner - per-track scores of stages B + C (fuse), the Monte Carlo runner.
+# bacsim::runner - the Monte Carlo runner (stage A, the tracks, sweeps, evaluate).
 bacsim_add_library(runner
   SOURCES
-    src/fuse.cc
     src/parallel_for.cc
     src/run_folder.cc
     src/sim_worker.cc
@@ -10,7 +9,6 @@ bacsim_add_library(runner
     src/summarize.cc
     src/truth_cache.cc
     src/method_failures.cc
-    src/compare.cc
     src/runner.cc
     src/sweep.cc
     src/evaluate.cc
