@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The real Slurm test: a single-node Slurm (munged, slurmctld, slurmd on localhost, generated
 # slurm.conf, no systemd) started here; a 4-task array of a short run (synthetic camera) and the
-# dependent summarize job submitted with scripts/slurm/submit.sh; one task killed, the summarize
+# dependent summarize job submitted with scripts/slurm/submit.sh; one task lost (cancelled), the summarize
 # job then never starts, the resubmitted array finishes only what is missing; the merged
 # summary.json byte-identical to a single-process run of the same scenario and seed; bad shards
 # refused. The daemons are stopped by their pid files whatever happens.
@@ -57,13 +57,13 @@ export BACSIM="$bacsim"
 export SBATCH_ARGS="--chdir=$scratch --output=$scratch/%x-%A_%a.out"
 submit() { bash "$src/scripts/slurm/submit.sh" run 4 "$scratch/short.yaml" "$scratch/array"; }
 
-# First submission: task 2 is killed while it runs; the summarize job can then never start.
-read -r _ array _ summary <<<"$(submit)"
-for _ in $(seq 1 300); do
-  [ -n "$(squeue -j "${array}_2" -h -t R 2>/dev/null)" ] && break
-  sleep 0.1
-done
-scancel --signal=KILL "${array}_2"
+# First submission: task 2 is lost (cancelled while held, so that it never runs however fast the
+# others are: killing it while it runs raced with its 2 tracks finishing in well under a second);
+# the summarize job can then never start.
+read -r _ array _ summary <<<"$(SBATCH_ARGS="$SBATCH_ARGS --hold" submit)"
+scancel "${array}_2"
+scontrol release "$array"
+scontrol release "$summary"
 for _ in $(seq 1 120); do
   # The array is done when only the summarize job is left (pending on a dependency never satisfied).
   [ -z "$(squeue -j "$array" -h 2>/dev/null)" ] && break
@@ -72,11 +72,11 @@ done
 [ -z "$(squeue -j "$array" -h)" ] || fail "array $array still running"
 reason="$(squeue -j "$summary" -h -o '%r' 2>/dev/null || true)"
 scancel "$summary" 2>/dev/null || true
-[ ! -f "$scratch/array/summary.json" ] || fail "summarize ran although task 2 was killed (reason '$reason')"
+[ ! -f "$scratch/array/summary.json" ] || fail "summarize ran although task 2 was cancelled (reason '$reason')"
 missing=0
 for k in $(seq 0 7); do [ -f "$scratch/array/tracks/$(printf 'track_%04d' "$k")/done" ] || missing=$((missing + 1)); done
 echo "after killing task 2: $missing of 8 tracks missing (summarize job: $reason)"
-[ "$missing" -gt 0 ] || fail "task 2 finished before it was killed: nothing left to resume"
+[ "$missing" -gt 0 ] || fail "task 2 ran although it was cancelled: nothing left to resume"
 expect_error "tracks missing: track_0001" "$bacsim" summarize "$scratch/array" --no-report
 computed=$(cat "$scratch"/array/shards/*.json | grep -c '"stage_a_computed_here": true' || true)
 [ "$computed" -le 1 ] || fail "stage A computed by $computed shards"
@@ -99,4 +99,4 @@ done
 cmp "$scratch/single/summary.json" "$scratch/array/summary.json" || fail "summary.json differs from the single-process run"
 cmp "$scratch/single/tracks.csv" "$scratch/array/tracks.csv" || fail "tracks.csv differs"
 [ -f "$scratch/array/report.html" ] || fail "the summarize job drew no report"
-echo "PASS: 4-task Slurm array (one task killed, resubmitted) gives the single-process summary.json byte for byte"
+echo "PASS: 4-task Slurm array (one task cancelled, resubmitted) gives the single-process summary.json byte for byte"

@@ -1,4 +1,5 @@
 #include "bacsim/experiments/scenario.h"
+#include "bacsim/fusion/number_text.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -112,9 +113,7 @@ class Reader {
 
 // Shortest decimal form that reads back as the same double.
 std::string Num(double x) {
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof(buf), x);
-  std::string s(buf, res.ptr);
+  std::string s = fusion::ExactNumber(x);
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // keep it a float in YAML
   return s;
 }
@@ -349,12 +348,8 @@ void ReadImuErrors(StrictMap& m, noise::ImuErrorParams* p) {
 
 // A number in an error message: whole numbers in full, others in %g form.
 std::string Fmt(double x) {
-  char buf[64];
-  if (std::isfinite(x) && x == std::floor(x) && std::abs(x) < 1e15)
-    std::snprintf(buf, sizeof buf, "%.0f", x);
-  else
-    std::snprintf(buf, sizeof buf, "%g", x);
-  return buf;
+  return std::isfinite(x) && x == std::floor(x) && std::abs(x) < 1e15 ? fusion::ReadableNumber(x, 15)
+                                                                       : fusion::ReadableNumber(x);
 }
 
 class Constraints {
