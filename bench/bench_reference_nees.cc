@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
     opt.imu_rate_hz = sc.imu_rate_hz;
     const sim::Motion motion = sim::MakeMotion(sc.calibration_motion, sc.screen.distance_m, seconds,
                                                sim::TrackStreamSeed(seed, 0, sim::kMotionStream));
-    camera.Reset(sim::TrackStreamSeed(seed, 0, 0x63616dULL));
+    camera.Reset(sim::TrackStreamSeed(seed, 0, noise::kCameraStream));
     std::vector<fusion::Mat3> cov;
     const sim::CameraHook hook = [&](const sim::CameraFrame& f) {
       sim::CameraReading r;

@@ -17,6 +17,7 @@
 #include "bacsim/sim/tag_board.h"
 #include "bacsim/data/time_sync.h"
 #include "bacsim/noise/accel_simulator.h"
+#include "bacsim/noise/seed.h"
 #include "commands.h"
 #include "programs.h"
 
@@ -26,8 +27,8 @@ namespace {
 namespace fs = std::filesystem;
 
 // The same seed streams as `bacsim run`: track k of a run and of `simulate` are the same track.
-constexpr uint64_t kCalibrationTrack = 0xca11b000ULL;
-constexpr uint64_t kCameraStream = 0x63616dULL;
+using noise::kCalibrationTrack;
+using noise::kCameraStream;
 
 struct SimulateArgs {
   std::string scenario;

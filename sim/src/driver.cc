@@ -46,12 +46,6 @@ struct Boundary {
 
 }  // namespace
 
-uint64_t TrackStreamSeed(uint64_t base_seed, uint64_t track, uint64_t what) {
-  uint64_t h = noise::SplitMix64(base_seed);
-  h = noise::SplitMix64(h ^ track);
-  return noise::SplitMix64(h ^ what);
-}
-
 RigSimulator::RigSimulator(const RigSpec& rig, const ScreenModel& screen)
     : rig_(rig), mujoco_(LoadRigModel(rig, screen)) {
   const mjModel* m = mujoco_.model();

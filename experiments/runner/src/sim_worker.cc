@@ -15,7 +15,7 @@ namespace bacsim::experiments {
 
 namespace {
 
-constexpr uint64_t kCameraStream = 0x63616dULL;  // "cam": pixel noise of a track
+using noise::kCameraStream;
 
 // The detector searches the whole frame: at the default geometry the screen fills most of it,
 // and cropping to the predicted screen region was slower (bench_camera BM_Pipeline: 215 fps full

@@ -8,6 +8,7 @@
 #include <memory>
 #include <vector>
 
+#include "bacsim/noise/seed.h"
 #include "bacsim/data/track.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/fusion/calibration.h"
@@ -56,8 +57,8 @@ class Worker {
   std::unique_ptr<sim::CameraReference> camera_;
 };
 
-// Track id of the stage-A calibration track's seed streams.
-constexpr uint64_t kCalibrationTrack = 0xca11b000ULL;
+// Track id of the stage-A calibration track's seed streams (noise/seed.h).
+using noise::kCalibrationTrack;
 
 // References for the fusion core from a track's camera frames up to until_s (IMU clock), the
 // covariance floored at 1e-8 rad^2 per axis.

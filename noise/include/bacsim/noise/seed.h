@@ -41,6 +41,21 @@ inline std::uint64_t SeedFor(std::uint64_t base_seed, std::uint64_t track, std::
   return SplitMix64(h ^ static_cast<std::uint64_t>(term));
 }
 
+// Track-level streams (the one registry of them): the motion, the synthetic reference and the
+// camera's pixel noise of track `track`, each seeded by TrackStreamSeed(base seed, track, id).
+// The values are part of the seed derivation: never change them.
+inline constexpr std::uint64_t kMotionStream = 0x6d6f74696f6eULL;  // "motion"
+inline constexpr std::uint64_t kReferenceStream = 0x726566ULL;     // "ref"
+inline constexpr std::uint64_t kCameraStream = 0x63616dULL;        // "cam"
+// The track id of stage A's calibration track (tracks of a run are 0, 1, ...).
+inline constexpr std::uint64_t kCalibrationTrack = 0xca11b000ULL;
+
+inline std::uint64_t TrackStreamSeed(std::uint64_t base_seed, std::uint64_t track, std::uint64_t stream) {
+  std::uint64_t h = SplitMix64(base_seed);
+  h = SplitMix64(h ^ track);
+  return SplitMix64(h ^ stream);
+}
+
 // Where the streams of one IMU come from: the scenario seed, the track index and the IMU index
 // (0-based).
 struct SeedStream {

@@ -17,6 +17,8 @@
 // see the kinematic drive's step changes in velocity, not the hand's motion).
 #pragma once
 
+#include "bacsim/noise/seed.h"
+
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
@@ -99,10 +101,11 @@ class RigSimulator {
 void ApplyImuErrors(const RigSpec& rig, double imu_rate_hz, uint64_t base_seed, uint64_t track,
                     data::Track* tr);
 
-// Seed of a track's motion / synthetic reference streams (splitmix64 of base seed, track, what).
-uint64_t TrackStreamSeed(uint64_t base_seed, uint64_t track, uint64_t what);
-inline constexpr uint64_t kMotionStream = 0x6d6f74696f6eULL;     // "motion"
-inline constexpr uint64_t kReferenceStream = 0x726566ULL;        // "ref"
+// A track's streams (motion, synthetic reference, camera) are seeded by noise::TrackStreamSeed
+// with the ids registered in noise/seed.h.
+using noise::kMotionStream;
+using noise::kReferenceStream;
+using noise::TrackStreamSeed;
 
 // One call: builds the rig, the Motion (MakeMotion seeded by TrackStreamSeed(.., kMotionStream))
 // and simulates it with the synthetic reference.
