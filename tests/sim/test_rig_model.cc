@@ -124,7 +124,7 @@ TEST_F(MujocoTest, ScenarioMountingsAndScreenAreAppliedToTheLoadedModel) {
   MujocoModel mj = LoadRigModel(rig, screen);
   mjModel* m = mj.model();
   mjData* d = mj.data();
-  Watch(d);
+  const auto guard = Watch(d);
   mj.Reset();
   mj_forward(m, d);
   const int body = mj.Id(mjOBJ_BODY, kRigBody);
