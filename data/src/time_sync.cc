@@ -131,6 +131,30 @@ struct Intervals {
   std::vector<double> a_s, b_s, speed;
 };
 
+// Golden-section minimisation of f over [x0, x1] to a bracket of tol (at most max_iterations).
+double GoldenMin(const std::function<double(double)>& f, double x0, double x1, double tol,
+                 int max_iterations = 80) {
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  double xa = x1 - g * (x1 - x0), xb = x0 + g * (x1 - x0);
+  double fa = f(xa), fb = f(xb);
+  for (int it = 0; it < max_iterations && x1 - x0 > tol; ++it) {
+    if (fa <= fb) {
+      x1 = xb;
+      xb = xa;
+      fb = fa;
+      xa = x1 - g * (x1 - x0);
+      fa = f(xa);
+    } else {
+      x0 = xa;
+      xa = xb;
+      fa = fb;
+      xb = x0 + g * (x1 - x0);
+      fb = f(xb);
+    }
+  }
+  return 0.5 * (x0 + x1);
+}
+
 // The search of the header on the lag grid center + l step, |l| <= L, then the refinement.
 TimeOffsetEstimate Search(const Intervals& A, const SpeedIntegral& B, double center, double step, int L,
                           const TimeOffsetOptions& opt, const std::string& who) {
@@ -193,26 +217,7 @@ TimeOffsetEstimate Search(const Intervals& A, const SpeedIntegral& B, double cen
                                 "the search around the true offset");
   }
   // Golden-section maximisation of the continuous correlation between the neighbours.
-  double x0 = lag(best) - step, x1 = lag(best) + step;
-  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
-  double xa = x1 - g * (x1 - x0), xb = x0 + g * (x1 - x0);
-  double fa = c_at(xa), fb = c_at(xb);
-  for (int it = 0; it < 60 && x1 - x0 > 1e-9 * step; ++it) {
-    if (fa >= fb) {
-      x1 = xb;
-      xb = xa;
-      fb = fa;
-      xa = x1 - g * (x1 - x0);
-      fa = c_at(xa);
-    } else {
-      x0 = xa;
-      xa = xb;
-      fa = fb;
-      xb = x0 + g * (x1 - x0);
-      fb = c_at(xb);
-    }
-  }
-  est.offset_s = 0.5 * (x0 + x1);
+  est.offset_s = GoldenMin([&](double x) { return -c_at(x); }, lag(best) - step, lag(best) + step, 1e-9 * step, 60);
   est.peak_correlation = std::max(c[best], c_at(est.offset_s));
   return est;
 }
@@ -315,29 +320,6 @@ double AffineAxisMisfit(const Intervals& A, const std::vector<Eigen::Vector3d>& 
     res += AffineResidual(v_ref, vg, len);
   }
   return norm > 0.0 ? res / norm : 0.0;
-}
-
-// Golden-section minimisation of f over [x0, x1] to a bracket of tol.
-double GoldenMin(const std::function<double(double)>& f, double x0, double x1, double tol) {
-  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
-  double xa = x1 - g * (x1 - x0), xb = x0 + g * (x1 - x0);
-  double fa = f(xa), fb = f(xb);
-  for (int it = 0; it < 80 && x1 - x0 > tol; ++it) {
-    if (fa <= fb) {
-      x1 = xb;
-      xb = xa;
-      fb = fa;
-      xa = x1 - g * (x1 - x0);
-      fa = f(xa);
-    } else {
-      x0 = xa;
-      xa = xb;
-      fa = fb;
-      xb = x0 + g * (x1 - x0);
-      fb = f(xb);
-    }
-  }
-  return 0.5 * (x0 + x1);
 }
 
 TimeOffsetEstimate ReferenceAgainst(const std::vector<double>& t_ref_s, const std::vector<Eigen::Matrix3d>& R,
