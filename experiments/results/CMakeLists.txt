@@ -1,6 +1,9 @@
 # bacsim::results - statistics (Wilcoxon signed-rank, bootstrap CIs, Holm), the result files of an
-# experiment (per-track CSV, summary JSON), a fused track's scores (fuse.h) and the paired
-# comparison of two runs (compare.h). Builds without the simulator.
+# experiment (per-track CSV, summary JSON), a fused track's scores (fuse.h), the paired
+# comparison of two runs (compare.h), the run folder (run_folder.h, method_failures.h) and its
+# summary from the tracks it holds (summarize.h), and the paper's protocol on a recording
+# (evaluate.h). Builds without the simulator: the runner (bacsim::runner) writes run folders
+# through it, `bacsim summarize` and `bacsim evaluate` need nothing else.
 bacsim_add_library(results
   SOURCES
     src/stats.cc
@@ -8,8 +11,14 @@ bacsim_add_library(results
     src/results_io.cc
     src/fuse.cc
     src/compare.cc
-  PUBLIC_DEPS bacsim::data bacsim::fusion
-  PRIVATE_DEPS yaml-cpp)
+    src/method_failures.cc
+    src/run_folder.cc
+    src/summarize.cc
+    src/evaluate.cc
+  PUBLIC_DEPS bacsim::data bacsim::fusion bacsim::scenario
+  PRIVATE_DEPS bacsim::noise yaml-cpp)
+target_compile_definitions(bacsim_results PRIVATE
+  BACSIM_VERSION="${PROJECT_VERSION}")
 
 # The report generator needs Debian's python3 with numpy and matplotlib; a python3 first on PATH
 # (pyenv, venv) may lack them, so take the first candidate that imports both.
