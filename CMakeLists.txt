@@ -2,8 +2,9 @@ cmake_minimum_required(VERSION 3.18)
 project(bacsim VERSION 0.1.0 LANGUAGES C CXX)
 
 # bacsim: simulation-based validation harness for multi-gyroscope orientation fusion.
-# fusion/, data/, noise/ and the dataset subcommands of the CLI (calibrate, fuse, sync, compare)
-# build without MuJoCo or GL; BACSIM_WITH_SIM adds sim/, the runner and the simulating subcommands.
+# fusion/, data/, noise/ and the CLI's subcommands on recorded data (calibrate, fuse, sync, compare,
+# evaluate, summarize) build without MuJoCo or GL; BACSIM_WITH_SIM adds sim/, the runner and the
+# simulating subcommands.
 option(BACSIM_WITH_SIM "Build the MuJoCo/OSMesa/AprilTag simulator and the experiment runner" ON)
 option(BACSIM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(BACSIM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)

@@ -1,14 +1,16 @@
 # The `bacsim` command line: one file per subcommand, all work in the libraries. The dataset
-# subcommands (calibrate, fuse, sync, compare) need data + fusion + results only and build without
-# the simulator; the simulating ones (run, simulate, sweep, noise, summarize, evaluate) come with
-# BACSIM_WITH_SIM. Nothing the first set links loads MuJoCo, OSMesa or AprilTag.
-set(BACSIM_CLI_COMMANDS calibrate fuse sync compare)
+# subcommands (calibrate, fuse, sync, compare), `evaluate` (a real recording) and `summarize` (a
+# run folder) need data + fusion + results only and build without the simulator; the simulating
+# ones (run, simulate, sweep, noise) come with BACSIM_WITH_SIM, and so does summarising a sweep
+# folder (its grid is rebuilt by the runner's sweep code). Nothing the first set links loads
+# MuJoCo, OSMesa or AprilTag.
+set(BACSIM_CLI_COMMANDS calibrate fuse sync compare evaluate summarize)
 set(BACSIM_CLI_LIBS bacsim::results bacsim::data bacsim::fusion bacsim::scenario CLI11::CLI11)
 if(BACSIM_WITH_SIM)
-  list(APPEND BACSIM_CLI_COMMANDS run summarize noise simulate sweep evaluate)
+  list(APPEND BACSIM_CLI_COMMANDS run noise simulate sweep)
   list(APPEND BACSIM_CLI_LIBS bacsim::runner bacsim::sim)
 endif()
-set(BACSIM_CLI_SOURCES main.cc commands.cc programs.cc)
+set(BACSIM_CLI_SOURCES main.cc commands.cc programs.cc run_output.cc)
 foreach(cmd ${BACSIM_CLI_COMMANDS})
   list(APPEND BACSIM_CLI_SOURCES cmd_${cmd}.cc)
   string(TOUPPER ${cmd} CMD)

@@ -27,26 +27,6 @@ struct RunArgs {
 
 }  // namespace
 
-// The table a person reads first: improvement over AVE at the report horizons.
-void PrintHeadline(const experiments::ExperimentSummary& s) {
-  const auto& opt = s.options;
-  std::cout << "tracks: " << s.tracks_included << " included, " << s.excluded.size() << " excluded\n";
-  std::cout << "improvement over AVE [%] (mean, 95% CI; Holm-adjusted Wilcoxon p; verdict)\n";
-  for (const auto& m : s.methods) {
-    if (m.is_baseline) continue;
-    std::cout << "  " << std::left << std::setw(7) << m.method << std::right;
-    for (const auto& h : m.horizons) {
-      bool report = false;
-      for (double r : opt.report_horizons_s) report |= std::abs(r - h.horizon_s) < 1e-9;
-      if (!report) continue;
-      std::cout << std::fixed << std::setprecision(1) << "  " << h.horizon_s << " s: " << std::showpos
-                << h.improvement_pct << " [" << h.improvement_ci.lo << ", " << h.improvement_ci.hi << "]"
-                << std::noshowpos;
-    }
-    std::cout << "\n          " << m.headline << "\n";
-  }
-}
-
 void RegisterRunCommand(CLI::App& app) {
   auto args = std::make_shared<RunArgs>();
   CLI::App* cmd = app.add_subcommand(

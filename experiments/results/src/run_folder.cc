@@ -217,4 +217,6 @@ std::vector<int> RunFolder::MissingTracks() const {
   return missing;
 }
 
+bool IsSweepFolder(const std::string& dir) { return fs::exists(fs::path(dir) / "sweep.id"); }
+
 }  // namespace bacsim::experiments

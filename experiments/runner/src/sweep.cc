@@ -326,8 +326,6 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
   return result;
 }
 
-bool IsSweepFolder(const std::string& dir) { return fs::exists(fs::path(dir) / "sweep.id"); }
-
 SweepResult SummarizeSweep(const std::string& dir, bool allow_missing, int threads) {
   const fs::path out(dir);
   const std::string grid_file = (out / "sweep.grid.json").string();

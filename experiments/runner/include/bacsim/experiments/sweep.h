@@ -97,8 +97,7 @@ struct SweepResult {
 SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAxis>& axes,
                      const SweepOptions& options);
 
-// True when dir holds a sweep (sweep.id).
-bool IsSweepFolder(const std::string& dir);
+// IsSweepFolder (a sweep folder or a run folder?) is in run_folder.h, with the run folder.
 
 // Summarises a sweep folder after its shards: rebuilds the grid from sweep.grid.json (checking
 // its identity against sweep.id), summarises every point folder (SummarizeRun, points in
