@@ -2,7 +2,10 @@
 # A bacsim built and installed with -DBACSIM_WITH_SIM=OFF, used on a dataset the full build
 # simulated: a consumer project (find_package(bacsim)) runs stages A, B and C through the library
 # (tests/package/consumer/fuse_dataset.cc states its bounds), and the SIM=OFF bacsim offers
-# calibrate and fuse, refuses `run`, links no MuJoCo/OSMesa/AprilTag, and runs calibrate + fuse.
+# calibrate, fuse, evaluate and summarize, refuses `run`, links no MuJoCo/OSMesa/AprilTag, runs
+# calibrate + fuse, evaluates the dataset's track (the same files as the full build's evaluate,
+# errors and stage A within bounds) and re-summarises a run folder of the full build (the same
+# summary.json and tracks.csv as the run wrote); a sweep folder it refuses.
 # Args: FULL_BUILD_DIR SOURCE_DIR
 set -euo pipefail
 build="$1"; src="$2"
@@ -19,6 +22,13 @@ camera: {render: false}
 protocol: {aided_s: 10.0, open_loop_s: 2.5, calibration_s: 20.0}
 YAML
 "$build/experiments/bacsim" simulate "$work/short.yaml" --out "$work/ds" --tracks 1 --calibration > "$work/simulate.log"
+# What the full build makes of it: evaluate (one window of 9.5 s aided + 2.5 s open loop over the
+# 12.5 s track, stage A on the calibration recording) and a two-track run of the same scenario.
+eval_args=(--calibration "$work/ds/calibration" --aided-s 9.5 --open-loop-s 2.5 --no-report)
+"$build/experiments/bacsim" evaluate "$work/ds/track_000" --out "$work/eval_full" "${eval_args[@]}" \
+  > "$work/eval_full.log" || fail "full build's evaluate"
+"$build/experiments/bacsim" run "$work/short.yaml" --out "$work/run_full" --tracks 2 --no-report > "$work/run.log" 2>&1 \
+  || { tail -20 "$work/run.log"; fail "full build's run"; }
 
 # The SIM=OFF build and install (ccache makes the rebuild cheap when it is set up).
 launcher=()
@@ -35,11 +45,13 @@ cmake -S "$src/tests/package/consumer" -B "$work/consumer" -DCMAKE_PREFIX_PATH="
 cmake --build "$work/consumer" > "$work/consumer-build.log"
 "$work/consumer/fuse_dataset" "$work/ds/calibration" "$work/ds/track_000" || fail "consumer fuse_dataset"
 
-# The command line: no simulator linked, dataset subcommands only.
+# The command line: no simulator linked, the subcommands on recorded data only.
 if ldd "$bin" | grep -E 'mujoco|OSMesa|apriltag|libGL\.|libGLX|libEGL'; then fail "SIM=OFF bacsim links the simulator"; fi
 help="$("$bin" --help)"
-for c in calibrate fuse; do grep -qE "^  $c " <<< "$help" || fail "SIM=OFF bacsim --help does not list $c"; done
-for c in run simulate sweep; do
+for c in calibrate fuse sync compare evaluate summarize; do
+  grep -qE "^  $c " <<< "$help" || fail "SIM=OFF bacsim --help does not list $c"
+done
+for c in run simulate sweep noise; do
   if grep -qE "^  $c " <<< "$help"; then fail "SIM=OFF bacsim --help lists $c"; fi
 done
 set +e
@@ -53,4 +65,40 @@ grep -q "unknown subcommand 'run'" <<< "$err" || fail "bacsim run: '$err'"
   > "$work/fuse.log" || fail "fuse"
 [ -s "$work/fused/tracks.csv" ] || fail "fuse wrote no tracks.csv"
 grep -q '^  bac ' "$work/fuse.log" || fail "fuse printed no BAC errors"
-echo "SIM=OFF package: consumer and CLI pass"
+
+# evaluate: the same files as the full build's (same code, same input), and numbers that fail when
+# the pipeline breaks: every method's mean open-loop error below 20 mrad at every horizon (about
+# 0.2-7 mrad here; a wrong clock offset or calibration gives tens to hundreds), stage A's chi2/dof
+# of every IMU within 0.8..1.25 (about 0.97-0.98 here).
+"$bin" evaluate "$work/ds/track_000" --out "$work/eval" "${eval_args[@]}" > "$work/eval.log" \
+  || { cat "$work/eval.log"; fail "SIM=OFF evaluate"; }
+for f in tracks.csv summary.json axis_choice.csv exclusions.csv; do
+  cmp -s "$work/eval_full/$f" "$work/eval/$f" || fail "SIM=OFF evaluate: $f differs from the full build's"
+done
+awk '
+  /^mean open-loop error/ { table = 1; next }
+  table && /^  method/ { next }
+  table && /^  [a-z]/ { n++; for (i = 2; i <= NF; i++) if ($i != "-" && ($i + 0 >= 20 || $i + 0 <= 0)) bad = bad " " $1 "=" $i }
+  table && !/^  / { table = 0 }
+  / stage A: chi2\/dof / { for (i = 1; i <= NF; i++) if ($i == "chi2/dof") { c = $(i + 1) + 0; k++; if (c < 0.8 || c > 1.25) bad = bad " chi2/dof=" c } }
+  END { if (n < 5 || k != 3 || bad != "") { print "methods " n ", stage A lines " k ", out of bounds:" bad; exit 1 } }
+' "$work/eval.log" || { cat "$work/eval.log"; fail "SIM=OFF evaluate: errors or stage A out of bounds"; }
+grep -q "scored against truth" "$work/eval.log" || fail "SIM=OFF evaluate did not score against the truth"
+
+# summarize: the full build's run folder without its summary, re-summarised by the SIM=OFF bacsim,
+# gives back the files the run wrote, byte for byte.
+mkdir "$work/run_written"
+mv "$work/run_full/summary.json" "$work/run_full/tracks.csv" "$work/run_written/"
+"$bin" summarize "$work/run_full" --no-report > "$work/summarize.log" || { cat "$work/summarize.log"; fail "SIM=OFF summarize"; }
+for f in summary.json tracks.csv; do
+  cmp -s "$work/run_written/$f" "$work/run_full/$f" || fail "SIM=OFF summarize: $f differs from what the run wrote"
+done
+grep -q "^tracks: 2 included, 0 excluded" "$work/summarize.log" || fail "SIM=OFF summarize: '$(head -1 "$work/summarize.log")'"
+# A sweep folder needs the runner's sweep code: refused, naming the folder.
+mkdir "$work/sweep" && : > "$work/sweep/sweep.id"
+set +e
+err="$("$bin" summarize "$work/sweep" 2>&1)"; rc=$?
+set -e
+[ "$rc" = 1 ] || fail "SIM=OFF summarize of a sweep folder: exit $rc, expected 1"
+grep -q "$work/sweep is a sweep folder (sweep.id)" <<< "$err" || fail "SIM=OFF summarize of a sweep folder: '$err'"
+echo "SIM=OFF package: consumer and CLI (calibrate, fuse, evaluate, summarize) pass"
