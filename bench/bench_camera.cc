@@ -233,11 +233,16 @@ void BM_Pose(benchmark::State& state) {
   state.counters["fps"] = benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
 }
 
-// The whole pipeline, CameraReference::Measure; arg 0: noise, arg 1: RoiSource.
+// The whole pipeline, CameraReference::Measure; arg 0: noise, arg 1: RoiSource, arg 2: 1 = the
+// defaults (only the screen region rendered and noised, no mipmaps where the screen is magnified),
+// 0 = whole frames, always mipmapped (the same measurements, counter without_mipmaps: the
+// fraction of frames rendered without).
 void BM_Pipeline(benchmark::State& state) {
   Setup& s = DefaultSetup();
   CameraReferenceParams rp;
   rp.roi = static_cast<RoiSource>(state.range(1));
+  rp.whole_frame = state.range(2) == 0;
+  rp.skip_mipmaps_when_magnified = state.range(2) != 0;
   CameraReference ref(s.model->model(), Cam(state.range(0) != 0), s.board, 11, rp);
   TrackCursor cur;
   for (auto _ : state) {
@@ -248,6 +253,8 @@ void BM_Pipeline(benchmark::State& state) {
   }
   state.counters["fps"] = benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
   state.counters["missing"] = static_cast<double>(ref.missing_frames());
+  state.counters["without_mipmaps"] =
+      static_cast<double>(ref.frames_without_mipmaps()) / static_cast<double>(std::max<uint64_t>(1, ref.frames()));
 }
 
 // Accuracy over the 15 s track (450 frames); arg 0: noise, arg 1: 0 = joint, 1 = averaged.
@@ -271,11 +278,13 @@ BENCHMARK(BM_NoiseStdEngineDrawsOnly)->MeasureProcessCPUTime()->Unit(benchmark::
 BENCHMARK(BM_Detect)->MeasureProcessCPUTime()->ArgNames({"noise", "roi"})->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pose)->MeasureProcessCPUTime()->ArgNames({"averaged"})->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_Pipeline)->MeasureProcessCPUTime()->ArgNames({"noise", "roi"})
-    ->Args({0, static_cast<int>(RoiSource::kRenderState)})
-    ->Args({1, static_cast<int>(RoiSource::kRenderState)})
-    ->Args({1, static_cast<int>(RoiSource::kTracking)})
-    ->Args({1, static_cast<int>(RoiSource::kFullFrame)})
+BENCHMARK(BM_Pipeline)->MeasureProcessCPUTime()->ArgNames({"noise", "roi", "fast"})
+    ->Args({0, static_cast<int>(RoiSource::kRenderState), 1})
+    ->Args({1, static_cast<int>(RoiSource::kRenderState), 1})
+    ->Args({1, static_cast<int>(RoiSource::kTracking), 1})
+    ->Args({1, static_cast<int>(RoiSource::kFullFrame), 1})
+    ->Args({1, static_cast<int>(RoiSource::kRenderState), 0})
+    ->Args({1, static_cast<int>(RoiSource::kFullFrame), 0})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Accuracy)->ArgNames({"noise", "averaged"})->Args({0, 0})->Args({1, 0})->Args({0, 1})
     ->Args({1, 1})->Iterations(1)->Unit(benchmark::kSecond);

@@ -179,7 +179,9 @@ void RegisterSimulateCommand(CLI::App& app) {
     sim::RigSimulator simulator(rig, screen);
     std::unique_ptr<sim::CameraReference> camera;
     if (sc.camera.render) {
-      camera = std::make_unique<sim::CameraReference>(simulator.mujoco().model(), sc.camera, board, 0);
+      sim::CameraReferenceParams params;
+      params.whole_frame = args->frames;  // written frames are whole
+      camera = std::make_unique<sim::CameraReference>(simulator.mujoco().model(), sc.camera, board, 0, params);
     }
     const double duration_s = sc.protocol.aided_s + sc.protocol.open_loop_s;
     // Ctrl-C stops after the track under way is abandoned: its folder is removed, the finished

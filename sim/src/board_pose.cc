@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <map>
 #include <stdexcept>
 
@@ -526,6 +527,43 @@ PixelRect PredictBoardRoi(const TagBoard& board, const Intrinsics& k, const Eige
   r.y1 = static_cast<int>(std::ceil(std::min<double>(k.height_px, y1 + margin_px)));
   if (r.Empty()) return PixelRect{};
   return r;
+}
+
+double ScreenTexelsPerPixel(const TagBoard& board, int texture_w, int texture_h, const Intrinsics& k,
+                            const Eigen::Matrix3d& R_w_m, const Eigen::Vector3d& p_w_m) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double hx = 0.5 * board.width_m, hy = 0.5 * board.height_m;
+  if (!(hx > 0.0 && hy > 0.0) || texture_w < 1 || texture_h < 1) return kInf;
+  // In front of the face (z = 0, normal +z) and within its extent: of the screen box only the
+  // face is in view.
+  if (!(p_w_m.z() > 0.0 && std::abs(p_w_m.x()) < hx && std::abs(p_w_m.y()) < hy)) return kInf;
+  const Eigen::Matrix3d R_m_w = R_w_m.transpose();
+  const Vec3 a = R_m_w.col(0), b = R_m_w.col(1);  // d x_m / d x_w, d x_m / d y_w
+  const double sx = texture_w / board.width_m, sy = texture_h / board.height_m;  // texels per m
+  constexpr int kGrid = 9;
+  double worst = 0.0;
+  for (int i = 0; i < kGrid; ++i) {
+    for (int j = 0; j < kGrid; ++j) {
+      const Vec3 x_w(-hx + 2.0 * hx * i / (kGrid - 1), -hy + 2.0 * hy * j / (kGrid - 1), 0.0);
+      const Vec3 x_m = R_m_w * (x_w - p_w_m);
+      if (!(x_m.z() > 1e-9)) return kInf;
+      // Pixel (u, v) per board metre (X, Y): J = d(u, v) / d(X, Y).
+      const double z = x_m.z(), u = x_m.x() / z, v = x_m.y() / z;
+      Eigen::Matrix2d J;
+      J << k.fx_px * (a.x() - u * a.z()) / z, k.fx_px * (b.x() - u * b.z()) / z,
+          k.fy_px * (a.y() - v * a.z()) / z, k.fy_px * (b.y() - v * b.z()) / z;
+      const double det = J.determinant();
+      if (!(std::abs(det) > 1e-12)) return kInf;
+      // Texels per pixel, T = diag(sx, sy) J^-1; its largest singular value, the longest texel
+      // step of a unit pixel step in any direction, bounds llvmpipe's measure (the longer of
+      // the texel steps of the x and y pixel steps).
+      const Eigen::Matrix2d T = Eigen::Vector2d(sx, sy).asDiagonal() * J.inverse();
+      const double f = 0.5 * T.squaredNorm();
+      const double g = std::abs(T.determinant());
+      worst = std::max(worst, std::sqrt(f + std::sqrt(std::max(0.0, f * f - g * g))));
+    }
+  }
+  return worst;
 }
 
 }  // namespace bacsim::sim

@@ -59,6 +59,9 @@ class Mt19937_64 {
     if (zero) x_[0] = uint64_t{1} << 63;
   }
 
+  // Skips the next kStateSize numbers (the state advances as NextBlock's does).
+  void SkipBlock() { Twist(); }
+
   // The next kStateSize numbers of the engine, in order.
   void NextBlock(uint64_t* out) {
     Twist();
@@ -136,34 +139,54 @@ PixelNoise::PixelNoise(double sigma, uint64_t seed) : sigma_(sigma), seed_(seed)
   }
 }
 
-void PixelNoise::Apply(uint64_t frame_index, GreyImage* image) const {
+void PixelNoise::Apply(uint64_t frame_index, GreyImage* image, const PixelRect* region) const {
   if (offset_.empty()) return;
+  const int w = image->width_px;
+  const PixelRect r = region ? region->GrownClipped(0, w, image->height_px)
+                             : PixelRect{0, 0, w, image->height_px};
+  if (r.Empty()) return;
   std::seed_seq seq{static_cast<uint32_t>(seed_), static_cast<uint32_t>(seed_ >> 32),
                     static_cast<uint32_t>(frame_index), static_cast<uint32_t>(frame_index >> 32)};
   Mt19937_64 rng(seq);
   uint8_t* p = image->px.data();
-  const size_t n = image->px.size();
   const int8_t* table = offset_.data();
   // Pixel i takes the 16-bit uniform i % 4 (from the low bits) of draw i / 4, a block of
   // kStateSize draws at a time: first the noise of the block's pixels from the table, then
-  // value + noise clamped to 0..255 (a loop the compiler vectorises).
+  // value + noise clamped to 0..255 (a loop the compiler vectorises). Within a region, pixel i
+  // gets the same draw as in the whole image: blocks before, between and after the region's
+  // pixels are skipped (the engine still advances), and only the region's row pieces are noised.
   constexpr size_t kBlock = Mt19937_64::kStateSize;
+  constexpr size_t kPixels = 4 * kBlock;
   uint64_t draws[kBlock];
-  int8_t noise[4 * kBlock];
-  for (size_t i = 0; i < n; i += 4 * kBlock) {
-    rng.NextBlock(draws);
-    const size_t m = std::min(n - i, 4 * kBlock);
-    for (size_t d = 0; d < kBlock; ++d) {
-      const uint64_t r = draws[d];
-      noise[4 * d] = table[r & 0xffff];
-      noise[4 * d + 1] = table[(r >> 16) & 0xffff];
-      noise[4 * d + 2] = table[(r >> 32) & 0xffff];
-      noise[4 * d + 3] = table[r >> 48];
+  int8_t noise[kPixels];
+  const size_t first = static_cast<size_t>(r.y0) * w + r.x0;
+  const size_t end = static_cast<size_t>(r.y1 - 1) * w + r.x1;
+  for (size_t i = 0; i < end; i += kPixels) {
+    if (i + kPixels <= first) {
+      rng.SkipBlock();
+      continue;
     }
-    uint8_t* q = p + i;
-    for (size_t k = 0; k < m; ++k) {
-      const int g = q[k] + noise[k];
-      q[k] = static_cast<uint8_t>(g < 0 ? 0 : (g > 255 ? 255 : g));
+    rng.NextBlock(draws);
+    const size_t block_end = std::min(end, i + kPixels);
+    // The region's row pieces [row + x0, row + x1) that overlap [i, block_end).
+    const int y_first = std::max<int>(r.y0, static_cast<int>(i / w));
+    const int y_last = std::min<int>(r.y1 - 1, static_cast<int>((block_end - 1) / w));
+    for (int y = y_first; y <= y_last; ++y) {
+      const size_t a = std::max(i, static_cast<size_t>(y) * w + r.x0);
+      const size_t b = std::min(block_end, static_cast<size_t>(y) * w + r.x1);
+      if (a >= b) continue;
+      for (size_t d = (a - i) / 4; d < (b - i + 3) / 4; ++d) {
+        const uint64_t u = draws[d];
+        noise[4 * d] = table[u & 0xffff];
+        noise[4 * d + 1] = table[(u >> 16) & 0xffff];
+        noise[4 * d + 2] = table[(u >> 32) & 0xffff];
+        noise[4 * d + 3] = table[u >> 48];
+      }
+      uint8_t* q = p + i;
+      for (size_t k = a - i; k < b - i; ++k) {
+        const int g = q[k] + noise[k];
+        q[k] = static_cast<uint8_t>(g < 0 ? 0 : (g > 255 ? 255 : g));
+      }
     }
   }
 }
@@ -243,31 +266,32 @@ Camera::~Camera() = default;
 
 int Camera::camera_id() const { return renderer_->camera_id(); }
 
-const GreyImage& Camera::Capture(const mjData* d) {
-  renderer_->RenderGrey(d, frame_.px.data());
-  noise_.Apply(frame_index_++, &frame_);
+const GreyImage& Camera::Capture(const mjData* d, const PixelRect* region) {
+  renderer_->RenderGrey(d, frame_.px.data(), region);
+  noise_.Apply(frame_index_++, &frame_, region);
   return frame_;
 }
 
-const GreyImage& Camera::Capture(const std::vector<const mjData*>& sub_exposure_states) {
+const GreyImage& Camera::Capture(const std::vector<const mjData*>& sub_exposure_states,
+                                 const PixelRect* region) {
   if (sub_exposure_states.empty()) {
     throw std::invalid_argument("Camera::Capture: no sub-exposure states");
   }
-  if (sub_exposure_states.size() == 1) return Capture(sub_exposure_states[0]);
+  if (sub_exposure_states.size() == 1) return Capture(sub_exposure_states[0], region);
   if (sub_exposure_states.size() > 256) {
     throw std::invalid_argument("Camera::Capture: at most 256 sub-exposure states, got " +
                                 std::to_string(sub_exposure_states.size()));
   }
   accumulator_.assign(frame_.px.size(), 0);
   for (const mjData* d : sub_exposure_states) {
-    renderer_->RenderGrey(d, frame_.px.data());
+    renderer_->RenderGrey(d, frame_.px.data(), region);
     for (size_t i = 0; i < frame_.px.size(); ++i) accumulator_[i] += frame_.px[i];
   }
   const uint32_t n = static_cast<uint32_t>(sub_exposure_states.size());
   for (size_t i = 0; i < frame_.px.size(); ++i) {
     frame_.px[i] = static_cast<uint8_t>((accumulator_[i] + n / 2) / n);
   }
-  noise_.Apply(frame_index_++, &frame_);
+  noise_.Apply(frame_index_++, &frame_, region);
   return frame_;
 }
 

@@ -1,7 +1,29 @@
-// Render -> noise -> detect in the predicted screen region -> board pose.
+// Plan the frame (detector's region, capture region, mipmaps) -> render and noise -> detect ->
+// board pose.
 #include "bacsim/sim/camera_reference.h"
 
+#include <mujoco/mujoco.h>
+
+#include <stdexcept>
+
+#include "bacsim/sim/render.h"
+#include "bacsim/sim/rig_model.h"
+
 namespace bacsim::sim {
+
+namespace {
+
+// The corner refinement samples up to 3 px outside a tag's border, bilinearly: 4 px around the
+// detector's region cover every pixel it reads.
+constexpr int kRefineReachPx = 4;
+
+PixelRect Union(const PixelRect& a, const PixelRect& b) {
+  if (a.Empty()) return b;
+  if (b.Empty()) return a;
+  return PixelRect{std::min(a.x0, b.x0), std::min(a.y0, b.y0), std::max(a.x1, b.x1), std::max(a.y1, b.y1)};
+}
+
+}  // namespace
 
 CameraReference::CameraReference(const mjModel* m, const CameraParams& camera,
                                  const TagBoard& board, uint64_t seed,
@@ -9,39 +31,92 @@ CameraReference::CameraReference(const mjModel* m, const CameraParams& camera,
     : camera_(m, camera, seed, params.camera_name),
       board_(board),
       params_(params),
-      detector_(params.detector) {}
-
-std::optional<BoardPose> CameraReference::Measure(const mjData* d, double t_s) {
-  camera_.Capture(d);
-  last_t_s_ = t_s;
-  return Process(d);
+      detector_(params.detector) {
+  // Mipmaps may be skipped when the screen face carries the model's only texture, once across the
+  // face (texrepeat 1 1, not uniform): then its texel density is the texture's size over the board.
+  const int screen = mj_name2id(m, mjOBJ_GEOM, kScreenGeom);
+  int textured_others = 0;
+  for (int g = 0; g < m->ngeom; ++g) {
+    const int mat = m->geom_matid[g];
+    if (g != screen && mat >= 0 && m->mat_texid[mat] >= 0) ++textured_others;
+  }
+  const int mat = screen >= 0 ? m->geom_matid[screen] : -1;
+  const int tex = mat >= 0 ? m->mat_texid[mat] : -1;
+  if (tex >= 0 && textured_others == 0 && m->tex_type[tex] == mjTEXTURE_2D &&
+      m->mat_texrepeat[2 * mat] == 1.0f && m->mat_texrepeat[2 * mat + 1] == 1.0f &&
+      !m->mat_texuniform[mat]) {
+    texture_w_ = m->tex_width[tex];
+    texture_h_ = m->tex_height[tex];
+  }
 }
 
-std::optional<BoardPose> CameraReference::Measure(
-    const std::vector<const mjData*>& sub_exposure_states, double t_s) {
-  camera_.Capture(sub_exposure_states);
-  last_t_s_ = t_s;
-  // The mid-exposure state predicts where the screen is.
-  return Process(sub_exposure_states[sub_exposure_states.size() / 2]);
-}
-
-std::optional<BoardPose> CameraReference::Process(const mjData* d) {
-  ++frames_;
+void CameraReference::PlanFrame(const mjData* d) {
   const Intrinsics& k = camera_.intrinsics();
+  const Eigen::Matrix3d R_w_m = CameraRotationWM(d, camera_.camera_id());
+  const Eigen::Vector3d p_w_m = CameraPositionW(d, camera_.camera_id());
+  const PixelRect whole{0, 0, k.width_px, k.height_px};
   switch (params_.roi) {
     case RoiSource::kFullFrame:
-      roi_ = PixelRect{0, 0, k.width_px, k.height_px};
+      roi_ = whole;
       break;
     case RoiSource::kRenderState:
-      roi_ = PredictBoardRoi(board_, k, CameraRotationWM(d, camera_.camera_id()),
-                             CameraPositionW(d, camera_.camera_id()), params_.roi_margin_px);
+      roi_ = PredictBoardRoi(board_, k, R_w_m, p_w_m, params_.roi_margin_px);
       break;
     case RoiSource::kTracking:
       roi_ = previous_ ? PredictBoardRoi(board_, k, previous_->R_w_m, previous_->p_w_m,
                                          params_.roi_margin_px)
-                       : PixelRect{0, 0, k.width_px, k.height_px};
+                       : whole;
       break;
   }
+  if (params_.whole_frame) {
+    capture_region_ = whole;
+    return;
+  }
+  const PixelRect screen =
+      PredictBoardRoi(board_, k, R_w_m, p_w_m, params_.roi_margin_px + kRefineReachPx);
+  const PixelRect detected = roi_.Area() == whole.Area()
+                                 ? PixelRect{}
+                                 : roi_.GrownClipped(kRefineReachPx, k.width_px, k.height_px);
+  capture_region_ = Union(screen, detected);
+}
+
+void CameraReference::ChooseMipmapping(const std::vector<const mjData*>& states) {
+  bool magnified = params_.skip_mipmaps_when_magnified && texture_w_ > 0;
+  for (size_t i = 0; magnified && i < states.size(); ++i) {
+    const mjData* d = states[i];
+    magnified = ScreenTexelsPerPixel(board_, texture_w_, texture_h_, camera_.intrinsics(),
+                                     CameraRotationWM(d, camera_.camera_id()),
+                                     CameraPositionW(d, camera_.camera_id())) <
+                kMagnifiedTexelsPerPixel;
+  }
+  camera_.renderer().SetMipmapping(!magnified);
+  if (magnified) ++frames_without_mipmaps_;
+}
+
+std::optional<BoardPose> CameraReference::Measure(const mjData* d, double t_s) {
+  PlanFrame(d);
+  ChooseMipmapping({d});
+  camera_.Capture(d, &capture_region_);
+  last_t_s_ = t_s;
+  return Detect();
+}
+
+std::optional<BoardPose> CameraReference::Measure(
+    const std::vector<const mjData*>& sub_exposure_states, double t_s) {
+  if (sub_exposure_states.empty()) {
+    throw std::invalid_argument("CameraReference::Measure: no sub-exposure states");
+  }
+  // The mid-exposure state predicts where the screen is.
+  PlanFrame(sub_exposure_states[sub_exposure_states.size() / 2]);
+  ChooseMipmapping(sub_exposure_states);
+  camera_.Capture(sub_exposure_states, &capture_region_);
+  last_t_s_ = t_s;
+  return Detect();
+}
+
+std::optional<BoardPose> CameraReference::Detect() {
+  ++frames_;
+  const Intrinsics& k = camera_.intrinsics();
   detections_.clear();
   if (!roi_.Empty()) {
     const bool per_tag = params_.pose.solver == BoardSolver::kAveraged;
@@ -55,6 +130,10 @@ std::optional<BoardPose> CameraReference::Process(const mjData* d) {
 }
 
 void CameraReference::WriteFramePng(const std::string& path) const {
+  if (!params_.whole_frame) {
+    throw std::logic_error("CameraReference::WriteFramePng: only the screen region of the frame "
+                           "was rendered; set CameraReferenceParams.whole_frame to write frames");
+  }
   const GreyImage& f = camera_.frame();
   WriteGreyPng(f.px.data(), f.width_px, f.height_px, path);
 }

@@ -8,6 +8,7 @@
 #include <GL/glext.h>
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <vector>
 #include <stdexcept>
@@ -129,37 +130,66 @@ void Renderer::Draw(const mjData* d) {
   mjr_render(viewport, &gl_->scene, &gl_->context_mj);
 }
 
-void Renderer::Read(uint8_t* grey) {
+void Renderer::Read(uint8_t* grey, const PixelRect* region) {
   const int w = width_px_, h = height_px_;
+  const PixelRect r = region ? region->GrownClipped(0, w, h) : PixelRect{0, 0, w, h};
+  if (r.Empty()) {
+    std::fill(grey, grey + static_cast<size_t>(w) * h, uint8_t{0});
+    return;
+  }
   const mjrContext& con = gl_->context_mj;
   if (con.offSamples > 0) {
-    // The multisampled buffer is resolved by MuJoCo's read (a blit), in RGB.
+    // The multisampled buffer is resolved by MuJoCo's read (a blit) of the whole image, in RGB.
     const mjrRect viewport = {0, 0, w, h};
     std::vector<uint8_t>& rgb = gl_->rgba;  // 3 of its 4 bytes a pixel
     mjr_readPixels(rgb.data(), nullptr, viewport, &gl_->context_mj);
     for (int y = 0; y < h; ++y) {
       const uint8_t* src = rgb.data() + static_cast<size_t>(h - 1 - y) * w * 3;
       uint8_t* dst = grey + static_cast<size_t>(y) * w;
-      for (int x = 0; x < w; ++x) dst[x] = Luma(src[3 * x], src[3 * x + 1], src[3 * x + 2]);
+      const bool row_in = y >= r.y0 && y < r.y1;
+      for (int x = 0; x < w; ++x) {
+        dst[x] = row_in && x >= r.x0 && x < r.x1 ? Luma(src[3 * x], src[3 * x + 1], src[3 * x + 2]) : 0;
+      }
     }
     return;
   }
   // The off-screen buffer read in its own format, RGBA8: Mesa copies it, where MuJoCo's RGB read
-  // converts pixel by pixel (0.3 ms a frame). The same pixel values either way.
+  // converts pixel by pixel (0.3 ms a frame). The same pixel values either way. GL's rows are
+  // bottom-up: image rows [y0, y1) are GL rows [h - y1, h - y0).
+  const int rw = r.x1 - r.x0, rh = r.y1 - r.y0;
   glBindFramebuffer(GL_READ_FRAMEBUFFER, con.offFBO);
   glReadBuffer(GL_COLOR_ATTACHMENT0);
   glPixelStorei(GL_PACK_ALIGNMENT, 4);
-  glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, gl_->rgba.data());
-  for (int y = 0; y < h; ++y) {
-    const uint8_t* src = gl_->rgba.data() + static_cast<size_t>(h - 1 - y) * w * 4;
-    uint8_t* dst = grey + static_cast<size_t>(y) * w;
-    for (int x = 0; x < w; ++x) dst[x] = Luma(src[4 * x], src[4 * x + 1], src[4 * x + 2]);
+  glReadPixels(r.x0, h - r.y1, rw, rh, GL_RGBA, GL_UNSIGNED_BYTE, gl_->rgba.data());
+  std::fill(grey, grey + static_cast<size_t>(r.y0) * w, uint8_t{0});
+  for (int y = r.y0; y < r.y1; ++y) {
+    const uint8_t* src = gl_->rgba.data() + static_cast<size_t>(r.y1 - 1 - y) * rw * 4;
+    uint8_t* row = grey + static_cast<size_t>(y) * w;
+    std::fill(row, row + r.x0, uint8_t{0});
+    uint8_t* dst = row + r.x0;
+    for (int x = 0; x < rw; ++x) dst[x] = Luma(src[4 * x], src[4 * x + 1], src[4 * x + 2]);
+    std::fill(row + r.x1, row + w, uint8_t{0});
   }
+  std::fill(grey + static_cast<size_t>(r.y1) * w, grey + static_cast<size_t>(h) * w, uint8_t{0});
 }
 
-void Renderer::RenderGrey(const mjData* d, uint8_t* grey) {
+void Renderer::RenderGrey(const mjData* d, uint8_t* grey, const PixelRect* region) {
   Draw(d);
-  Read(grey);
+  Read(grey, region);
+}
+
+void Renderer::SetMipmapping(bool on) {
+  if (on == mipmapping_) return;
+  MakeCurrent();
+  const mjrContext& con = gl_->context_mj;
+  for (int t = 0; t < con.ntexture; ++t) {
+    if (con.textureType[t] != mjTEXTURE_2D) continue;
+    glBindTexture(GL_TEXTURE_2D, con.texture[t]);
+    // MuJoCo's own setting (mjr_uploadTexture) is GL_LINEAR_MIPMAP_LINEAR.
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, on ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR);
+  }
+  glBindTexture(GL_TEXTURE_2D, 0);
+  mipmapping_ = on;
 }
 
 void Renderer::UploadTexture(int tex_id) {
@@ -169,6 +199,11 @@ void Renderer::UploadTexture(int tex_id) {
   }
   MakeCurrent();
   mjr_uploadTexture(m_, &gl_->context_mj, tex_id);
+  if (!mipmapping_) {
+    // The upload sets MuJoCo's minification filter again.
+    mipmapping_ = true;
+    SetMipmapping(false);
+  }
 }
 
 }  // namespace bacsim::sim

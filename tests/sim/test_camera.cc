@@ -4,6 +4,7 @@
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +17,7 @@
 #include "bacsim/sim/board_pose.h"
 #include "bacsim/sim/camera.h"
 #include "bacsim/sim/camera_reference.h"
+#include "bacsim/sim/render.h"
 #include "bacsim/sim/tag_board.h"
 
 namespace bacsim::sim {
@@ -55,7 +57,7 @@ struct Scene {
         << "<asset><texture name='tags' type='2d' file='" << png << "'/>"
         << "<material name='screen' texture='tags' texrepeat='1 1' emission='1' specular='0' "
            "shininess='0' reflectance='0'/></asset><worldbody>"
-        << "<body name='screen' pos='0 0 -0.005'><geom type='box' size='" << 0.5 * board.width_m
+        << "<body name='screen' pos='0 0 -0.005'><geom name='screen_face' type='box' size='" << 0.5 * board.width_m
         << " " << 0.5 * board.height_m << " 0.005' material='screen'/></body>"
         << "<body name='rig'><freejoint name='rig_free'/><geom type='box' size='0.01 0.01 0.01' "
            "pos='0 0 -0.03' rgba='0.2 0.2 0.2 1' contype='0' conaffinity='0'/>"
@@ -383,9 +385,11 @@ TEST(CameraReference, NoisyFramesAreSeededAndStillMeasured) {
   Vec3 p_w_m;
   TiltedPose(8 * kDeg, -6 * kDeg, 15 * kDeg, 0.6, &R_w_m, &p_w_m);
   scene.SetPose(R_w_m, p_w_m);
-  CameraReference a(scene.model.get(), scene.camera, scene.board, 99);
-  CameraReference b(scene.model.get(), scene.camera, scene.board, 99);
-  CameraReference c(scene.model.get(), scene.camera, scene.board, 100);
+  CameraReferenceParams whole;
+  whole.whole_frame = true;
+  CameraReference a(scene.model.get(), scene.camera, scene.board, 99, whole);
+  CameraReference b(scene.model.get(), scene.camera, scene.board, 99, whole);
+  CameraReference c(scene.model.get(), scene.camera, scene.board, 100, whole);
   const auto pa = a.Measure(scene.data.get(), 0.0);
   const auto pb = b.Measure(scene.data.get(), 0.0);
   c.Measure(scene.data.get(), 0.0);
@@ -398,6 +402,144 @@ TEST(CameraReference, NoisyFramesAreSeededAndStillMeasured) {
   const std::string png = TempDir() + "/frame.png";
   a.WriteFramePng(png);
   EXPECT_EQ(ReadGreyPng(png).px, a.frame().px);
+}
+
+TEST(PixelNoise, RegionGetsTheWholeFrameNoiseAndNothingElse) {
+  const PixelNoise noise(3.0, 7);
+  GreyImage flat;
+  flat.Resize(640, 480);
+  std::fill(flat.px.begin(), flat.px.end(), uint8_t{128});
+  GreyImage whole = flat;
+  noise.Apply(5, &whole);
+  // Regions starting, ending and lying inside the engine's 1248-pixel blocks, one row, the image.
+  const PixelRect regions[] = {{100, 37, 533, 411}, {0, 0, 640, 1}, {639, 479, 640, 480},
+                               {3, 1, 5, 2},        {0, 0, 640, 480}, {-20, -5, 700, 3}};
+  for (const PixelRect& r : regions) {
+    GreyImage part = flat;
+    noise.Apply(5, &part, &r);
+    const PixelRect c = r.GrownClipped(0, 640, 480);
+    size_t differing_inside = 0, noised_outside = 0;
+    for (int y = 0; y < 480; ++y) {
+      for (int x = 0; x < 640; ++x) {
+        const size_t i = static_cast<size_t>(y) * 640 + x;
+        const bool inside = x >= c.x0 && x < c.x1 && y >= c.y0 && y < c.y1;
+        if (inside && part.px[i] != whole.px[i]) ++differing_inside;
+        if (!inside && part.px[i] != 128) ++noised_outside;
+      }
+    }
+    EXPECT_EQ(differing_inside, 0u) << "region " << r.x0 << " " << r.y0 << " " << r.x1 << " " << r.y1;
+    EXPECT_EQ(noised_outside, 0u) << "region " << r.x0 << " " << r.y0 << " " << r.x1 << " " << r.y1;
+  }
+  // An empty region adds nothing.
+  GreyImage none = flat;
+  const PixelRect empty{10, 10, 10, 20};
+  noise.Apply(5, &none, &empty);
+  EXPECT_EQ(none.px, flat.px);
+}
+
+TEST(ScreenTexelsPerPixel, HeadOnIsTexelsPerMetreTimesDistanceOverFocalLength) {
+  const TagBoard board = MakeTagBoard(ScreenParams{});
+  const Intrinsics k = Intrinsics::FromParams(CameraParams{});
+  const int tw = 320, th = 224;
+  for (double h : {0.3, 0.6, 1.1}) {
+    // Looking straight at the face, every point is at depth h: ds/dx = (tw / width) h / f.
+    const double expected = tw / board.width_m * h / k.fx_px;
+    const double got = ScreenTexelsPerPixel(board, tw, th, k, LookingDown(), Vec3(0.01, -0.02, h));
+    EXPECT_NEAR(got, expected, 1e-12 * expected) << "h = " << h;
+  }
+  // Tilting the view away from the normal squeezes the far side: more texels per pixel.
+  Mat3 R;
+  Vec3 p;
+  TiltedPose(0.0, 25.0 * kDeg, 0.0, 0.6, &R, &p);
+  EXPECT_GT(ScreenTexelsPerPixel(board, tw, th, k, R, p),
+            1.1 * ScreenTexelsPerPixel(board, tw, th, k, LookingDown(), Vec3(0, 0, 0.6)));
+  // Beside the face's extent (the box's side in view), behind it, or looking away: infinity.
+  EXPECT_TRUE(std::isinf(ScreenTexelsPerPixel(board, tw, th, k, LookingDown(), Vec3(0.3, 0, 0.6))));
+  EXPECT_TRUE(std::isinf(ScreenTexelsPerPixel(board, tw, th, k, Mat3::Identity(), Vec3(0, 0, -0.6))));
+  EXPECT_TRUE(std::isinf(ScreenTexelsPerPixel(board, tw, th, k, Mat3::Identity(), Vec3(0, 0, 0.6))));
+}
+
+// The claim behind rendering without mipmaps: below kMagnifiedTexelsPerPixel the frames are the
+// same pixel for pixel; beyond 1 texel per pixel they are not (so the switch is real).
+TEST(Renderer, WithoutMipmapsTheSamePixelsWhereverTheScreenIsMagnified) {
+  Scene scene;
+  CameraParams cam = scene.camera;
+  cam.pixel_noise_sigma = 0.0;
+  Camera camera(scene.model.get(), cam, 1);
+  const int tex = scene.model->mat_texid[scene.model->geom_matid[0]];
+  ASSERT_GE(tex, 0);
+  const int tw = scene.model->tex_width[tex], th = scene.model->tex_height[tex];
+  int same_magnified = 0, differing_minified = 0;
+  double largest_magnified = 0.0;
+  for (double h : {0.45, 0.55, 0.6, 0.65, 0.7, 0.74, 1.0, 1.4}) {
+    for (const auto& tilt : {std::array<double, 3>{0, 0, 0}, {8, -6, 30}, {-12, 10, -70}, {0, 15, 10}}) {
+      // Turned about its own centre, a little off the board's centre, still facing the board.
+      const Mat3 R = LookingDown() * fusion::Rx(tilt[0] * kDeg) * fusion::Ry(tilt[1] * kDeg) *
+                     fusion::Rz(tilt[2] * kDeg);
+      const Vec3 p(0.03, -0.02, h);
+      scene.SetPose(R, p);
+      camera.renderer().SetMipmapping(true);
+      const std::vector<uint8_t> mip = camera.Capture(scene.data.get()).px;
+      camera.renderer().SetMipmapping(false);
+      const std::vector<uint8_t> plain = camera.Capture(scene.data.get()).px;
+      const double rho = ScreenTexelsPerPixel(scene.board, tw, th, camera.intrinsics(), R, p);
+      if (rho < kMagnifiedTexelsPerPixel) {
+        EXPECT_EQ(mip, plain) << "h " << h << " tilt " << tilt[0] << " " << tilt[1] << ": " << rho
+                              << " texels per pixel";
+        ++same_magnified;
+        largest_magnified = std::max(largest_magnified, rho);
+      } else if (rho > 1.3 && mip != plain) {
+        ++differing_minified;
+      }
+    }
+  }
+  EXPECT_GE(same_magnified, 16);
+  EXPECT_GT(largest_magnified, 0.9);  // the check reached close to the bound
+  EXPECT_GE(differing_minified, 6);
+  camera.renderer().SetMipmapping(true);
+}
+
+// Only the screen region rendered and noised: the detector sees the same pixels where it looks,
+// so the same detections and poses as from whole frames, for every region source.
+TEST(CameraReference, ScreenRegionGivesTheWholeFramesMeasurements) {
+  Scene scene;
+  for (RoiSource roi : {RoiSource::kFullFrame, RoiSource::kRenderState, RoiSource::kTracking}) {
+    CameraReferenceParams whole, part;
+    whole.roi = part.roi = roi;
+    whole.whole_frame = true;
+    whole.skip_mipmaps_when_magnified = false;
+    CameraReference a(scene.model.get(), scene.camera, scene.board, 3, whole);
+    CameraReference b(scene.model.get(), scene.camera, scene.board, 3, part);
+    const double cases[][4] = {{0, 0, 0, 0.6}, {14, -9, 20, 0.62}, {-20, 12, -50, 0.5}, {6, 18, 80, 0.9}};
+    int frame = 0;
+    for (const auto& c : cases) {
+      Mat3 R;
+      Vec3 p;
+      TiltedPose(c[0] * kDeg, c[1] * kDeg, c[2] * kDeg, c[3], &R, &p);
+      scene.SetPose(R, p);
+      const auto pa = a.Measure(scene.data.get(), 0.0, frame);
+      const auto pb = b.Measure(scene.data.get(), 0.0, frame);
+      ++frame;
+      ASSERT_TRUE(pa && pb) << "case " << c[0] << " " << c[1];
+      EXPECT_EQ(pa->R_w_m, pb->R_w_m) << "case " << c[0] << " " << c[1];
+      EXPECT_EQ(pa->p_w_m, pb->p_w_m);
+      EXPECT_EQ(pa->n_tags, pb->n_tags);
+      // The region holds the screen; outside it the frame is black.
+      const PixelRect& r = b.last_capture_region();
+      EXPECT_LT(r.Area(), a.last_capture_region().Area());
+      for (int y = r.y0; y < r.y1; ++y) {
+        for (int x = r.x0; x < r.x1; ++x) {
+          const size_t i = static_cast<size_t>(y) * scene.camera.width_px + x;
+          ASSERT_EQ(a.frame().px[i], b.frame().px[i]) << "pixel " << x << " " << y;
+        }
+      }
+      EXPECT_EQ(b.frame().px[0], 0);
+    }
+    // Fronto-parallel at 0.6 m the screen is magnified: rendered without mipmaps.
+    EXPECT_EQ(a.frames_without_mipmaps(), 0u);
+    EXPECT_GE(b.frames_without_mipmaps(), 1u);
+    EXPECT_THROW(b.WriteFramePng(TempDir() + "/part.png"), std::logic_error);
+  }
 }
 
 TEST(Camera, MotionBlurAveragesSubExposures) {

@@ -12,16 +12,10 @@
 #include <vector>
 
 #include "bacsim/sim/camera.h"
+#include "bacsim/sim/pixel_rect.h"
 #include "bacsim/sim/tag_board.h"
 
 namespace bacsim::sim {
-
-// Pixel rectangle [x0, x1) x [y0, y1) of a GreyImage.
-struct PixelRect {
-  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-  bool Empty() const { return x1 <= x0 || y1 <= y0; }
-  int Area() const { return Empty() ? 0 : (x1 - x0) * (y1 - y0); }
-};
 
 struct TagDetection {
   int id = -1;
@@ -105,5 +99,15 @@ std::optional<BoardPose> SolveBoardPose(const TagBoard& board, const Intrinsics&
 // screen is behind the camera the whole image is returned.
 PixelRect PredictBoardRoi(const TagBoard& board, const Intrinsics& k, const Eigen::Matrix3d& R_w_m,
                           const Eigen::Vector3d& p_w_m, double margin_px);
+
+// How many texels of the screen's texture (texture_w x texture_h texels over the screen face) one
+// pixel step spans at most, seen from the pose (R_w_m, p_w_m): the largest singular value of
+// d(s, t) / d(x, y) (s, t in texels, x, y in pixels), which bounds the length of the texel step of
+// any pixel step (llvmpipe takes its level of detail from those of the x and y steps), over a
+// 9 x 9 grid of the screen face. Above 1 the texture is minified somewhere. Infinity
+// when the camera is not in front of the face within its extent (then the screen box's sides may
+// be in view, where the texture is squeezed) or the face is seen edge-on.
+double ScreenTexelsPerPixel(const TagBoard& board, int texture_w, int texture_h, const Intrinsics& k,
+                            const Eigen::Matrix3d& R_w_m, const Eigen::Vector3d& p_w_m);
 
 }  // namespace bacsim::sim

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "bacsim/sim/params.h"
+#include "bacsim/sim/pixel_rect.h"
 
 typedef struct mjModel_ mjModel;
 typedef struct mjData_ mjData;
@@ -53,7 +54,9 @@ struct GreyImage {
 class PixelNoise {
  public:
   PixelNoise(double sigma, uint64_t seed);
-  void Apply(uint64_t frame_index, GreyImage* image) const;
+  // Adds frame frame_index's noise to image; with a region (clipped to the image), to its pixels
+  // only, each the same noise as in the whole image.
+  void Apply(uint64_t frame_index, GreyImage* image, const PixelRect* region = nullptr) const;
   double sigma() const { return sigma_; }
   // A new base seed (e.g. per Monte Carlo track); the table is kept.
   void Reseed(uint64_t seed) { seed_ = seed; }
@@ -84,9 +87,12 @@ class Camera {
   Camera& operator=(const Camera&) = delete;
 
   // Renders the state d and adds noise; returns the noisy frame (valid until the next Capture).
-  const GreyImage& Capture(const mjData* d);
+  // With a region only its pixels are read back and noised, each the same as in the whole frame;
+  // the rest of the frame is 0 (black, no noise).
+  const GreyImage& Capture(const mjData* d, const PixelRect* region = nullptr);
   // Motion blur: the mean of the renders of the states over the exposure, then noise.
-  const GreyImage& Capture(const std::vector<const mjData*>& sub_exposure_states);
+  const GreyImage& Capture(const std::vector<const mjData*>& sub_exposure_states,
+                           const PixelRect* region = nullptr);
 
   // Noise streams of a new base seed, frame index back to 0 (one camera serving many tracks).
   void Reseed(uint64_t seed) {

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "bacsim/sim/board_pose.h"
 #include "bacsim/sim/camera.h"
@@ -25,7 +26,22 @@ struct CameraReferenceParams {
   RoiSource roi = RoiSource::kRenderState;
   double roi_margin_px = 24.0;   // [px] grown around the predicted screen box
   std::string camera_name = "cam0";
+  // Render, read back and noise the whole frame (needed to write frames). Otherwise only the
+  // screen's box seen from the rendered state, grown by roi_margin_px + 4 px, together with the
+  // detector's region grown by 4 px (the corner refinement's reach): the rest of the frame is
+  // background, left black and noise-free, and every pixel the detector's result depends on is
+  // the same as in the whole frame. Frames are the same either way inside that region.
+  bool whole_frame = false;
+  // Frames in which the screen's texture is magnified everywhere (ScreenTexelsPerPixel below
+  // kMagnifiedTexelsPerPixel) are rendered without mipmaps (Renderer::SetMipmapping): the same
+  // pixels, a third less rasterising. False: always MuJoCo's mipmapped filtering.
+  bool skip_mipmaps_when_magnified = true;
 };
+
+// The texels-per-pixel bound under which a frame is rendered without mipmaps: llvmpipe switches
+// to minification at 1 (level of detail 0), per 2 x 2 pixel quad; 5% margin for the grid
+// sampling of ScreenTexelsPerPixel and the quads' finite differences.
+inline constexpr double kMagnifiedTexelsPerPixel = 0.95;
 
 class CameraReference {
  public:
@@ -50,11 +66,16 @@ class CameraReference {
   // Motion blur: the frame is the mean of the renders of the sub-exposure states.
   std::optional<BoardPose> Measure(const std::vector<const mjData*>& sub_exposure_states, double t_s);
 
-  // The last noisy frame as an 8-bit grey PNG.
+  // The last noisy frame as an 8-bit grey PNG. Throws std::logic_error unless the frame is whole
+  // (CameraReferenceParams.whole_frame).
   void WriteFramePng(const std::string& path) const;
 
   const GreyImage& frame() const { return camera_.frame(); }
   const PixelRect& last_roi() const { return roi_; }
+  // The part of the last frame that was rendered and noised (the whole image with whole_frame).
+  const PixelRect& last_capture_region() const { return capture_region_; }
+  // Frames rendered without mipmaps so far (skip_mipmaps_when_magnified).
+  uint64_t frames_without_mipmaps() const { return frames_without_mipmaps_; }
   const std::vector<TagDetection>& last_detections() const { return detections_; }
   double last_t_s() const { return last_t_s_; }
   uint64_t frames() const { return frames_; }
@@ -64,13 +85,20 @@ class CameraReference {
   const CameraReferenceParams& params() const { return params_; }
 
  private:
-  std::optional<BoardPose> Process(const mjData* d);
+  // The detector's region and the capture region for the state d (the mid-exposure state).
+  void PlanFrame(const mjData* d);
+  std::optional<BoardPose> Detect();
+  // Mipmaps off when the screen's texture is magnified in every one of the states.
+  void ChooseMipmapping(const std::vector<const mjData*>& states);
 
   Camera camera_;
   TagBoard board_;
   CameraReferenceParams params_;
   TagDetector detector_;
   PixelRect roi_;
+  PixelRect capture_region_;
+  int texture_w_ = 0, texture_h_ = 0;  // the screen face's texture; 0: not found, mipmaps kept
+  uint64_t frames_without_mipmaps_ = 0;
   std::vector<TagDetection> detections_;
   std::optional<BoardPose> previous_;
   double last_t_s_ = 0.0;

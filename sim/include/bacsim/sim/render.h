@@ -6,6 +6,8 @@
 #include <memory>
 #include <string>
 
+#include "bacsim/sim/pixel_rect.h"
+
 typedef struct mjModel_ mjModel;
 typedef struct mjData_ mjData;
 
@@ -25,13 +27,23 @@ class Renderer {
   Renderer& operator=(const Renderer&) = delete;
 
   // Renders the state d and writes the grey image (luma of the RGB render), top row first,
-  // width_px * height_px bytes, to grey.
-  void RenderGrey(const mjData* d, uint8_t* grey);
+  // width_px * height_px bytes, to grey. With a region (clipped to the image) only its pixels are
+  // read back and converted, the same values as in the whole image; the others are set to 0.
+  void RenderGrey(const mjData* d, uint8_t* grey, const PixelRect* region = nullptr);
 
   // The two halves of RenderGrey, for benchmarks: Draw queues the scene (mjv_updateScene,
   // mjr_render); Read waits for llvmpipe and reads the pixels back (most of the time is here).
   void Draw(const mjData* d);
-  void Read(uint8_t* grey);
+  void Read(uint8_t* grey, const PixelRect* region = nullptr);
+
+  // Minification of the model's 2D textures: trilinear over mipmaps (on, MuJoCo's choice and the
+  // default) or bilinear on the full-resolution texture (off). A pixel where the texture is
+  // magnified (at most one texel per pixel step, level of detail <= 0) is filtered by the
+  // magnification filter, bilinear, either way: off gives the same pixels there, and llvmpipe
+  // then skips the level-of-detail computation (a third of the rasterising time here). Off where
+  // a texture is minified aliases it. Kept until changed.
+  void SetMipmapping(bool on);
+  bool mipmapping() const { return mipmapping_; }
 
   // Re-uploads texture tex_id of the model after its pixels were changed in memory.
   void UploadTexture(int tex_id);
@@ -49,6 +61,7 @@ class Renderer {
   int width_px_ = 0;
   int height_px_ = 0;
   bool lights_ = false;
+  bool mipmapping_ = true;
   std::unique_ptr<Gl> gl_;
 };
 
