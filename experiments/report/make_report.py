@@ -27,6 +27,8 @@ try:
     import matplotlib
 
     matplotlib.use("Agg")
+    # Fixed ids inside the SVGs (they are random otherwise): the same folder gives the same files.
+    matplotlib.rcParams["svg.hashsalt"] = "bacsim"
     import matplotlib.pyplot as plt
 except ImportError as exc:  # pragma: no cover - depends on the machine
     sys.stderr.write(
@@ -302,7 +304,8 @@ def method_style(method):
 
 def save(fig, out_dir, name):
     fig.savefig(os.path.join(out_dir, name + ".png"), dpi=130)
-    fig.savefig(os.path.join(out_dir, name + ".svg"))
+    # No date in the SVG's metadata: the same folder gives the same files.
+    fig.savefig(os.path.join(out_dir, name + ".svg"), metadata={"Date": None})
     plt.close(fig)
 
 
@@ -655,6 +658,38 @@ def write_atomically(path, text):
     os.replace(tmp, path)
 
 
+def draw_figures(summary, typical, out_dir):
+    """The figures, on two processes where there are two cores: drawing them is most of the
+    report's time (4.3 s of 5 on one core for the default experiment), and they are independent.
+    The same files either way; a figure that fails raises here."""
+    jobs = [(fig_improvement, summary), (fig_axis_usage, summary), (fig_errors, summary)]
+    if typical is not None:
+        jobs.insert(0, (fig_typical_track, typical))
+    processes = min(2, os.cpu_count() or 1, len(jobs))
+    if processes < 2 or not hasattr(os, "fork"):
+        for fn, data in jobs:
+            fn(data, out_dir)
+        return
+    import multiprocessing
+
+    # Forked children inherit the jobs (data and functions) and the loaded matplotlib; a
+    # child's exception is re-raised by starmap.
+    _JOBS[:] = jobs
+    try:
+        with multiprocessing.get_context("fork").Pool(processes) as pool:
+            pool.starmap(_draw_one, [(i, out_dir) for i in range(len(jobs))], chunksize=1)
+    finally:
+        _JOBS.clear()
+
+
+_JOBS = []  # draw_figures' jobs, read by the forked children
+
+
+def _draw_one(i, out_dir):
+    fn, data = _JOBS[i]
+    fn(data, out_dir)
+
+
 def make_report(out_dir):
     if not os.path.isdir(out_dir):
         raise ReportError("%s: not a folder" % out_dir)
@@ -667,11 +702,7 @@ def make_report(out_dir):
     typical = load_typical(paths["typical_track"])
     check_consistency(summary, tracks, axis_choice, paths)
 
-    fig_improvement(summary, out_dir)
-    fig_errors(summary, out_dir)
-    fig_axis_usage(summary, out_dir)
-    if typical is not None:
-        fig_typical_track(typical, out_dir)
+    draw_figures(summary, typical, out_dir)
     blocks = build_content(summary, axis_choice, typical is not None)
     title = blocks[0][1]
     write_atomically(os.path.join(out_dir, "report.md"), render_md(blocks))

@@ -31,6 +31,8 @@ try:
     import matplotlib
 
     matplotlib.use("Agg")
+    # Fixed ids inside the SVGs (they are random otherwise): the same folder gives the same files.
+    matplotlib.rcParams["svg.hashsalt"] = "bacsim"
     import matplotlib.pyplot as plt
 except ImportError as exc:  # pragma: no cover - depends on the machine
     sys.stderr.write("make_sweep_report: error: %s; needs numpy and matplotlib (Debian: apt-get install "
@@ -115,7 +117,7 @@ def mark(verdict):
 
 def save(fig, out_dir, name):
     fig.savefig(os.path.join(out_dir, name + ".png"), dpi=130)
-    fig.savefig(os.path.join(out_dir, name + ".svg"))
+    fig.savefig(os.path.join(out_dir, name + ".svg"), metadata={"Date": None})
     plt.close(fig)
 
 

@@ -50,6 +50,21 @@ def main(script, fixture):
                 check(False, name + ".svg written")
         for name in ("report.md", "report.html"):
             check(os.path.isfile(os.path.join(good, name)), name + " written")
+
+        # The same folder gives the same files, byte for byte (figures drawn on two processes
+        # where there are two cores; no date and fixed ids in the SVGs).
+        again = os.path.join(work, "again")
+        shutil.copytree(fixture, again)
+        r = run(script, again)
+        check(r.returncode == 0, "second make_report exit status %d: %s" % (r.returncode, r.stderr))
+        for name in sorted(os.listdir(good)):
+            if not (name.startswith("fig_") or name.startswith("report.")):
+                continue
+            with open(os.path.join(good, name), "rb") as a:
+                first = a.read()
+            path = os.path.join(again, name)
+            second = open(path, "rb").read() if os.path.isfile(path) else b""
+            check(first == second, name + " is the same from a second run")
         with open(os.path.join(good, "report.html"), encoding="utf-8") as f:
             page = f.read()
         with open(os.path.join(good, "summary.json"), encoding="utf-8") as f:
