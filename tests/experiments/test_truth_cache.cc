@@ -1,6 +1,6 @@
 // The truth cache: an exact round trip, stale and damaged files refused, the key covering what the
 // truth depends on and nothing else, and IMU errors applied to cached truth giving the same
-// measurements as applying them during the simulation.
+// measurements as applying them during the simulation; the option that moves or turns it off.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -9,7 +9,9 @@
 #include <functional>
 #include <random>
 
+#include "bacsim/experiments/runner.h"
 #include "bacsim/experiments/scenario.h"
+#include "bacsim/experiments/sweep.h"
 #include "bacsim/data/text_io.h"
 #include "bacsim/experiments/truth_cache.h"
 #include "bacsim/noise/gyro_simulator.h"
@@ -189,4 +191,46 @@ TEST(TruthCache, KeyHoldsWhatTheTruthDependsOnAndNothingElse) {
   s.protocol.criterion = bacsim::fusion::BacCriterion::kReplay;
   s.name = "renamed";
   EXPECT_EQ(Key(s), k0);
+}
+
+// The option (RunOptions::truth_cache, --truth-cache): default, off, a folder; bad values named,
+// and refused by the runner before it creates the run folder.
+TEST(TruthCacheOption, BadValuesAreRefusedBeforeAnyWork) {
+  EXPECT_EQ(be::TruthCacheFolder("", "run"), (fs::path("run") / "truth").string());
+  EXPECT_EQ(be::TruthCacheFolder("off", "run"), "");
+  EXPECT_EQ(be::TruthCacheFolder("./off", "run"), "./off");
+  EXPECT_EQ(be::TruthCacheProblem("elsewhere/truth"), "");
+  EXPECT_NE(be::TruthCacheProblem("").find("must be a folder or 'off'"), std::string::npos);
+  for (const char* v : {"OFF", "Off", "none", "no", "false", "0", "disabled"})
+    EXPECT_NE(be::TruthCacheProblem(v).find("write 'off'"), std::string::npos) << v;
+  const fs::path file = fs::temp_directory_path() / "bacsim_test_truth_option_file";
+  bacsim::data::WriteAtomically(file.string(), "x\n");
+  EXPECT_NE(be::TruthCacheProblem(file.string()).find("exists and is not a folder"), std::string::npos);
+
+  const fs::path out = fs::temp_directory_path() / "bacsim_test_truth_option_refused";
+  fs::remove_all(out);
+  be::RunOptions o;
+  o.out_dir = out.string();
+  o.truth_cache = "None";
+  o.progress = false;
+  try {
+    be::RunExperiment(be::LoadScenario(be::FindScenarioFile("paper")), o);
+    ADD_FAILURE() << "--truth-cache None accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("truth cache: 'None' is ambiguous"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(out));
+  be::SweepOptions so;
+  so.out_dir = out.string();
+  so.truth_cache = file.string();
+  so.progress = false;
+  try {
+    be::RunSweep(be::FindScenarioFile("paper"), {be::ParseSweepAxis("systematic_scale=0,1")}, so);
+    ADD_FAILURE() << "a sweep with a file as its truth cache accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string() + ": exists and is not a folder"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(out));
+  fs::remove_all(file);
 }

@@ -1,14 +1,18 @@
 // The truth cache in the runner, end to end with the rendered camera: a run reading another run's
 // truth gives the same numbers as simulating it; changing an IMU error model reuses the truth
-// (same numbers as a run that simulates everything); changing the rig's geometry rebuilds it.
+// (same numbers as a run that simulates everything); changing the rig's geometry rebuilds it; with
+// the cache off nothing is written under DIR/truth, the numbers are byte-identical, and resume works
+// whatever the setting.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <map>
+#include <set>
 
 #include "bacsim/experiments/runner.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/data/text_io.h"
+#include "bacsim/experiments/truth_cache.h"  // kTruthCacheOff
 
 namespace be = bacsim::experiments;
 namespace fs = std::filesystem;
@@ -30,10 +34,12 @@ fs::path Fresh(const std::string& name) {
   return d;
 }
 
-be::RunResult RunIn(const be::Scenario& s, const fs::path& out, const fs::path& truth_dir = {}) {
+be::RunResult RunIn(const be::Scenario& s, const fs::path& out, const std::string& truth_cache = {},
+                   bool resume = false) {
   be::RunOptions o;
   o.out_dir = out.string();
-  o.truth_dir = truth_dir.string();
+  o.truth_cache = truth_cache;
+  o.resume = resume;
   o.threads = 2;
   o.progress = false;
   return be::RunExperiment(s, o);
@@ -47,6 +53,7 @@ std::map<std::string, fs::file_time_type> Stamps(const fs::path& dir) {
 }
 
 std::string Csv(const fs::path& out) { return bacsim::data::ReadTextFile((out / "tracks.csv").string()); }
+std::string Summary(const fs::path& out) { return bacsim::data::ReadTextFile((out / "summary.json").string()); }
 
 }  // namespace
 
@@ -62,7 +69,7 @@ TEST(TruthCacheRun, ReusedForImuErrorsRebuiltForGeometry) {
 
   // The same scenario from the cache: the same numbers, nothing simulated again.
   const fs::path b = Fresh("b");
-  RunIn(s, b, truth);
+  RunIn(s, b, truth.string());
   EXPECT_EQ(Csv(b), Csv(a));
   EXPECT_EQ(Stamps(truth), stamps);
   EXPECT_FALSE(fs::exists(b / "truth"));
@@ -71,7 +78,7 @@ TEST(TruthCacheRun, ReusedForImuErrorsRebuiltForGeometry) {
   be::Scenario noisier = s;
   for (auto& imu : noisier.imus) imu.errors.gyroscope_noise_density *= 2.0;
   const fs::path c = Fresh("c"), d = Fresh("d");
-  RunIn(noisier, c, truth);
+  RunIn(noisier, c, truth.string());
   EXPECT_EQ(Stamps(truth), stamps);
   RunIn(noisier, d);
   EXPECT_EQ(Csv(c), Csv(d));
@@ -82,9 +89,51 @@ TEST(TruthCacheRun, ReusedForImuErrorsRebuiltForGeometry) {
   be::Scenario turned = s;
   turned.imus[1].mounting_rpy_deg.x() += 1.0;
   const fs::path e = Fresh("e"), g = Fresh("g");
-  RunIn(turned, e, truth);
+  RunIn(turned, e, truth.string());
   for (const auto& [name, t] : Stamps(truth)) EXPECT_NE(t, stamps.at(name)) << name << " was not rebuilt";
   RunIn(turned, g);
   EXPECT_EQ(Csv(e), Csv(g));
   for (const fs::path& p : {a, b, c, d, e, g}) fs::remove_all(p);
+}
+
+// --truth-cache off: nothing under DIR/truth (nor anywhere else: the run folder holds what a cached
+// run holds but truth/), summary.json and tracks.csv byte-identical to the cached run's; a run
+// whose tracks were partly run with the cache off resumes with it off or on, to the same bytes.
+TEST(TruthCacheRun, OffWritesNoTruthAndGivesTheSameNumbersAndResumes) {
+  const be::Scenario s = Short();
+  const fs::path on = Fresh("on"), off = Fresh("off");
+  const be::RunResult r_on = RunIn(s, on);
+  ASSERT_TRUE(r_on.summarized);
+  ASSERT_TRUE(fs::exists(on / "truth" / "track_0001.bin"));
+  const be::RunResult r_off = RunIn(s, off, be::kTruthCacheOff);
+  ASSERT_TRUE(r_off.summarized);
+  EXPECT_FALSE(fs::exists(off / "truth"));
+  EXPECT_FALSE(fs::exists(fs::path(be::kTruthCacheOff)));  // "off" is no folder name
+  EXPECT_EQ(Summary(off), Summary(on));
+  EXPECT_EQ(Csv(off), Csv(on));
+  std::set<std::string> top_on, top_off;
+  for (const auto& e : fs::directory_iterator(on)) top_on.insert(e.path().filename().string());
+  for (const auto& e : fs::directory_iterator(off)) top_off.insert(e.path().filename().string());
+  top_on.erase("truth");
+  EXPECT_EQ(top_off, top_on);
+
+  // Resume with the cache off: a lost track is run again (simulated in memory), the rest resumed.
+  fs::remove_all(off / "tracks" / "track_0001");
+  fs::remove(off / "summary.json");
+  const be::RunResult again = RunIn(s, off, be::kTruthCacheOff, /*resume=*/true);
+  EXPECT_EQ(again.tracks_run, 1);
+  EXPECT_EQ(again.tracks_resumed, 1);
+  EXPECT_FALSE(fs::exists(off / "truth"));
+  EXPECT_EQ(Summary(off), Summary(on));
+  EXPECT_EQ(Csv(off), Csv(on));
+
+  // The run's identity does not hold the setting: the same folder resumes with the cache on, which
+  // caches only what it simulates (the lost track), to the same bytes.
+  fs::remove_all(off / "tracks" / "track_0000");
+  const be::RunResult on_again = RunIn(s, off, "", /*resume=*/true);
+  EXPECT_EQ(on_again.tracks_run, 1);
+  EXPECT_TRUE(fs::exists(off / "truth" / "track_0000.bin"));
+  EXPECT_FALSE(fs::exists(off / "truth" / "track_0001.bin"));
+  EXPECT_EQ(Summary(off), Summary(on));
+  for (const fs::path& p : {on, off}) fs::remove_all(p);
 }

@@ -19,6 +19,7 @@
 #include "bacsim/experiments/summarize.h"
 #include "bacsim/data/text_io.h"
 #include "bacsim/experiments/track_stage.h"
+#include "bacsim/experiments/truth_cache.h"
 #include "bacsim/noise/seed.h"
 #include "bacsim/sim/rig_model.h"
 #include "bacsim/sim/tag_board.h"
@@ -129,6 +130,8 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   const bool sharded = options.shard.given;
   const std::string who = sharded ? "shard " + options.shard.Label() : "run";
 
+  // A bad truth cache option is refused before the folder is touched.
+  const std::string truth_dir = TruthCacheFolder(options.truth_cache, options.out_dir);
   const RunFolder folder = RunFolder::Open(
       options.out_dir, config, sharded ? FolderMode::kJoin : options.resume ? FolderMode::kResume : FolderMode::kFresh);
 
@@ -153,7 +156,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   a_opt.who = who;
   a_opt.rate_hold = p.rate_hold;
   a_opt.interrupt = options.interrupt;
-  a_opt.truth_dir = options.truth_dir.empty() ? folder.Path("truth") : options.truth_dir;
+  a_opt.truth_dir = truth_dir;
   a_opt.accept_suspect = options.accept_suspect;
   const std::optional<CalibrationStage> stage_a = RunCalibrationStage(config, folder, screen, board, a_opt);
   if (!stage_a) {

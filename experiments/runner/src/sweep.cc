@@ -7,6 +7,7 @@
 #include "bacsim/experiments/parallel_for.h"
 #include "bacsim/experiments/run_folder.h"
 #include "bacsim/experiments/summarize.h"
+#include "bacsim/experiments/truth_cache.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -265,6 +266,7 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
   if (options.out_dir.empty()) throw std::invalid_argument("sweep: no output folder given (--out)");
   const fs::path out(options.out_dir);
   const bool sharded = options.shard.given;
+  const std::string truth_dir = TruthCacheFolder(options.truth_cache, out.string());  // checked before any work
 
   const std::string identity = GridIdentity(result.points);
   std::error_code ec;
@@ -301,7 +303,7 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
     if (options.progress) std::cerr << "sweep: point " << pt.index + 1 << " of " << n << ": " << pt.name << "\n";
     RunOptions ro;
     ro.out_dir = (out / "points" / pt.name).string();
-    ro.truth_dir = (out / "truth").string();  // one truth for every point (truth_cache.h)
+    ro.truth_cache = truth_dir.empty() ? kTruthCacheOff : truth_dir;  // one truth for every point
     ro.threads = options.threads;
     ro.resume = options.resume;
     ro.progress = options.progress;

@@ -1,10 +1,13 @@
 #include "bacsim/fusion/number_text.h"
 #include "bacsim/experiments/truth_cache.h"
 
+#include <cctype>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include "bacsim/data/text_io.h"
 
@@ -95,6 +98,29 @@ bool Line(const std::string& s, size_t* at, std::string* line) {
 }
 
 }  // namespace
+
+std::string TruthCacheProblem(const std::string& value) {
+  if (value.empty()) return "must be a folder or 'off', got ''";
+  if (value == kTruthCacheOff) return "";
+  std::string lower;
+  for (char ch : value) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  for (const char* word : {"off", "none", "no", "false", "0", "disable", "disabled"})
+    if (lower == word)
+      return "'" + value + "' is ambiguous: write 'off' to turn the cache off, or ./" + value +
+             " for a folder of that name";
+  std::error_code ec;
+  const auto st = std::filesystem::status(value, ec);
+  if (std::filesystem::exists(st) && !std::filesystem::is_directory(st))
+    return value + ": exists and is not a folder (a folder or 'off')";
+  return "";
+}
+
+std::string TruthCacheFolder(const std::string& value, const std::string& out_dir) {
+  if (value.empty()) return (std::filesystem::path(out_dir) / "truth").string();
+  if (const std::string why = TruthCacheProblem(value); !why.empty())
+    throw std::invalid_argument("truth cache: " + why);
+  return value == kTruthCacheOff ? std::string() : value;
+}
 
 std::string TruthKey(const Scenario& c, const TruthRequest& r, const sim::CameraReferenceParams& cam,
                      const std::string& model_file_bytes, const std::string& texture_bytes) {

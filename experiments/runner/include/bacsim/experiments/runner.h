@@ -39,7 +39,10 @@ struct RunOptions {
   // the summary to SummarizeRun once all shards are done.
   Shard shard;
   double stage_a_wait_s = 1800.0;  // [s] how long to wait for another process's stage A
-  std::string truth_dir;      // cached truth of the tracks (truth_cache.h); empty = out_dir/truth
+  // `--truth-cache`: the folder caching the tracks' truth (truth_cache.h); empty = out_dir/truth,
+  // "off" (kTruthCacheOff) = no cache, nothing written, the same numbers. Not part of the run's
+  // identity: a run may be resumed with another setting.
+  std::string truth_cache;
   // Set to true from a signal handler: stops stage A at once and the tracks after those under way.
   std::atomic<bool>* interrupt = nullptr;
   // Go on after a failed or suspect stage A (fusion::StageAProblems against the scenario's true

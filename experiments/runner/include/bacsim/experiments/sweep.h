@@ -75,6 +75,10 @@ struct SweepOptions {
   double stage_a_wait_s = 1800.0;  // [s] see RunOptions
   std::atomic<bool>* interrupt = nullptr;  // set from a signal handler: stop after the tracks under way
   bool accept_suspect = false;  // RunOptions::accept_suspect of every point
+  // `--truth-cache`: the truth cache of every point (truth_cache.h); empty = out_dir/truth, one
+  // truth simulated at the first point and read by the others; "off" = none: every point
+  // simulates and renders its tracks again (~ points x one run), nothing written.
+  std::string truth_cache;
 };
 
 struct SweepPointResult {

@@ -8,6 +8,11 @@
 // another key (scenario, seed or code changed) or a damaged one is stale: it is never used, the
 // caller simulates again and overwrites it.
 //
+// The cache is on by default (OUT/truth of the run or sweep folder) and may be moved or turned off
+// (RunOptions/SweepOptions::truth_cache, `--truth-cache DIR|off`). Off, every track is simulated
+// and rendered in memory and nothing is written: the numbers are the same (the IMU errors are
+// applied to the same truth either way), a sweep then simulates every point again.
+//
 // File (one reader and one writer, both here): the line "bacsim-truth-cache 1", the line
 // "key <bytes>" and the key text, the line "payload <bytes> <FNV-1a 64 of the payload, hex>" and
 // the payload: int64 counts K (IMU samples), N (IMUs), F (camera frames), then doubles in this
@@ -43,6 +48,19 @@ struct TruthRequest {
   int frame_offset = 0;
   int substeps = 4;                // MuJoCo steps per IMU period
 };
+
+// The value of the truth cache option that turns it off.
+inline constexpr const char* kTruthCacheOff = "off";
+
+// What is wrong with a truth cache option given explicitly ("" when nothing): it is empty, a
+// spelling of off other than "off" (OFF, none, no, false, 0, ...; a folder of that name is
+// ./NAME), or names something that exists and is not a folder.
+std::string TruthCacheProblem(const std::string& value);
+
+// The truth cache folder of option value for the run or sweep folder out_dir: out_dir/truth for
+// "" (the default), "" (no cache) for "off", else value. Throws std::invalid_argument
+// "truth cache: ..." for a bad value (TruthCacheProblem).
+std::string TruthCacheFolder(const std::string& value, const std::string& out_dir);
 
 // The key text: format version, seed, the request, the IMU rate, each IMU's mounting and position
 // (not its error model), motion, camera, screen, the camera pipeline's detector and pose settings,
