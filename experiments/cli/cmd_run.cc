@@ -1,4 +1,5 @@
 // bacsim run SCENARIO --out DIR [--tracks N] [--seed S] [--threads T] [--resume] [--shard K/N]
+//            [--truth-cache DIR|off]
 #include <iomanip>
 #include <iostream>
 
@@ -23,6 +24,7 @@ struct RunArgs {
   std::string shard;
   double wait_stage_a_s = 1800.0;
   bool accept_suspect = false;
+  std::string truth_cache;  // empty = DIR/truth
 };
 
 }  // namespace
@@ -61,6 +63,10 @@ void RegisterRunCommand(CLI::App& app) {
   AddThreadsOption(cmd, &args->threads, "worker threads (default: all cores); results do not depend on it");
   AddAcceptSuspectFlag(cmd, &args->accept_suspect);
   cmd->add_flag("--resume", args->resume, "continue an interrupted run in --out without redoing finished tracks");
+  AddTruthCacheOption(cmd, &args->truth_cache,
+                      "where the tracks' simulated truth (poses, true rates, camera references; ~70 MB for "
+                      "`paper`) is cached, or 'off' to simulate in memory and write none; the numbers are the "
+                      "same either way, and --resume works with any setting (default: DIR/truth in --out)");
   cmd->add_option("--shard", args->shard,
                   "K/N: run shard K of N (1 <= K <= N) of the tracks into the shared --out folder (tracks k with "
                   "k mod N = K-1); stage A runs once for all shards; `bacsim summarize DIR` merges them")
@@ -83,6 +89,7 @@ void RegisterRunCommand(CLI::App& app) {
     opt.stage_a_wait_s = args->wait_stage_a_s;
     opt.interrupt = CatchInterrupts();
     opt.accept_suspect = args->accept_suspect;
+    opt.truth_cache = args->truth_cache;
     const auto r = experiments::RunExperiment(config, opt);
     const std::string part = !opt.shard.given ? "" : " (shard " + opt.shard.Label() + ")";
     if (r.interrupted) {

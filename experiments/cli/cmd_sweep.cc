@@ -1,5 +1,5 @@
 // bacsim sweep SCENARIO --out DIR --set KEY=V1,V2,... [--set KEY2=...] [--tracks N] [--seed S]
-//              [--threads T] [--resume] [--quiet]
+//              [--threads T] [--resume] [--truth-cache DIR|off] [--quiet]
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -25,6 +25,7 @@ struct SweepArgs {
   std::string shard;
   double wait_stage_a_s = 1800.0;
   bool accept_suspect = false;
+  std::string truth_cache;  // empty = DIR/truth
 };
 
 // BAC's improvement over AVE at 1 s per point: the line a person reads first.
@@ -67,6 +68,11 @@ void RegisterSweepCommand(CLI::App& app) {
   AddThreadsOption(cmd, &args->threads, "worker threads per point (default: all cores); results do not depend on it");
   AddAcceptSuspectFlag(cmd, &args->accept_suspect);
   cmd->add_flag("--resume", args->resume, "continue an interrupted sweep in --out, keeping finished points and tracks");
+  AddTruthCacheOption(cmd, &args->truth_cache,
+                      "where the tracks' simulated truth is cached for every point (the first point simulates "
+                      "it, the others read it), or 'off' to write none: every point then simulates and renders "
+                      "its tracks again (about points x one run); the same numbers either way (default: "
+                      "DIR/truth in --out)");
   cmd->add_option("--shard", args->shard,
                   "K/N: run shard K of N (1 <= K <= N) of every point's tracks into the shared --out folder "
                   "(points x shards); `bacsim summarize DIR` merges them")
@@ -91,6 +97,7 @@ void RegisterSweepCommand(CLI::App& app) {
     opt.stage_a_wait_s = args->wait_stage_a_s;
     opt.interrupt = CatchInterrupts();
     opt.accept_suspect = args->accept_suspect;
+    opt.truth_cache = args->truth_cache;
     const auto r = experiments::RunSweep(experiments::FindScenarioFile(args->scenario), axes, opt);
     if (r.interrupted) {
       std::cerr << "bacsim: interrupted: " << r.results.size() << " of " << r.points.size()

@@ -12,6 +12,9 @@
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/fusion/stage_c.h"
+#if defined(BACSIM_HAVE_CMD_RUN) || defined(BACSIM_HAVE_CMD_SWEEP)
+#include "bacsim/experiments/truth_cache.h"
+#endif
 #include "programs.h"
 
 namespace bacsim::cli {
@@ -114,6 +117,14 @@ CLI::Option* AddAcceptSuspectFlag(CLI::App* cmd, bool* accept) {
                        "go on after a failed or suspect stage A (not converged, unobservable, off the truth "
                        "by more than its sigmas): the numbers are written, the verdict is withheld, exit 0");
 }
+
+#if defined(BACSIM_HAVE_CMD_RUN) || defined(BACSIM_HAVE_CMD_SWEEP)
+CLI::Option* AddTruthCacheOption(CLI::App* cmd, std::string* value, const std::string& help) {
+  return cmd->add_option("--truth-cache", *value, help)
+      ->type_name("DIR|off")
+      ->check(CLI::Validator([](std::string& s) { return experiments::TruthCacheProblem(s); }, ""));
+}
+#endif
 
 CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::string& help) {
   auto* opt = cmd->add_option_function<std::string>(

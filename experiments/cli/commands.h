@@ -45,6 +45,10 @@ CLI::Option* AddTracksOption(CLI::App* cmd, int* tracks, const std::string& help
 CLI::Option* AddThreadsOption(CLI::App* cmd, int* threads, const std::string& help);  // 0..kMaxThreads
 // --accept-suspect: go on after a failed or suspect stage A (the verdict is withheld, exit 0).
 CLI::Option* AddAcceptSuspectFlag(CLI::App* cmd, bool* accept);
+// --truth-cache DIR|off: where the runner caches the tracks' truth (experiments/truth_cache.h);
+// *value stays empty (DIR/truth of --out) unless given; a bad value (empty, OFF, none, a file) is
+// an error. Only in a CLI with the simulator (run, sweep).
+CLI::Option* AddTruthCacheOption(CLI::App* cmd, std::string* value, const std::string& help);
 // --bac2 K,L: two distinct IMU numbers, or "" for none, parsed by fusion::ParseBac2Imus into *bac2
 // (whose value is the default); whether they exist is the command's check.
 CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::string& help);

@@ -5,7 +5,8 @@
 
 Each case runs the real CLI and checks the exit status (2 for usage errors, 1 for bad input
 files, 3 for a suspect stage A without --accept-suspect), that the message on stderr names the
-subcommand, the option or file:line:key and what was expected, and that nothing was written."""
+subcommand, the option or file:line:key and what was expected, and that nothing was written; and
+that `--truth-cache off` writes no DIR/truth and changes no byte of the results."""
 
 import glob
 import json
@@ -88,6 +89,13 @@ def main(exe):
                ["bacsim fuse: error: --criterion: must be one of stage_b, replay, got 'best'"])
         expect(exe, ["fuse", dataset, "--calib", calib, "--out", out, "--open-loop-s", "0.04"], 2,
                ["bacsim fuse: error: --open-loop-s: must be a number in [0.05, 3600]"])
+        expect(exe, ["run", "paper", "--out", out, "--truth-cache", ""], 2,
+               ["bacsim run: error: --truth-cache: must be a folder or 'off', got ''"])
+        expect(exe, ["run", "paper", "--out", out, "--truth-cache", "OFF"], 2,
+               ["bacsim run: error: --truth-cache: 'OFF' is ambiguous: write 'off' to turn the cache off, "
+                "or ./OFF for a folder of that name"])
+        expect(exe, ["sweep", "paper", "--out", out, "--set", "protocol.bac_window=10", "--truth-cache", calib], 2,
+               ["bacsim sweep: error: --truth-cache: %s: exists and is not a folder" % calib])
         check(not os.path.exists(out), "nothing written by refused commands")
 
         # Bad scenario files: exit 1, file:line:key, before any work.
@@ -115,6 +123,32 @@ def main(exe):
         expect(exe, ["simulate", good, "--out", full], 1,
                ["bacsim simulate: error: --out %s: the folder is not empty" % full, "--force"])
         check(sorted(os.listdir(full)) == ["keep.txt"], "simulate left the non-empty folder alone")
+
+        # --truth-cache off: nothing under DIR/truth, and the same bytes as with the cache, for run
+        # and sweep (whose points then each simulate their tracks). 20 s of calibration: stage A holds.
+        long_cal = os.path.join(work, "long_calibration.yaml")
+        with open(long_cal, "w") as f:
+            f.write(MINIMAL.replace("calibration_s: 2.0", "calibration_s: 20.0"))
+        def slurp(path):
+            try:
+                with open(path, "rb") as f:
+                    return f.read()
+            except OSError as e:
+                return "unreadable: %s" % e
+        for sub, extra, files in (("run", [], ["summary.json", "tracks.csv"]),
+                                  ("sweep", ["--set", "systematic_scale=0,1"],
+                                   ["sweep.csv", "points/00_systematic_scale=0/summary.json",
+                                    "points/01_systematic_scale=1/tracks.csv"])):
+            cached, uncached = os.path.join(work, sub + "_cached"), os.path.join(work, sub + "_uncached")
+            for d, opt in ((cached, []), (uncached, ["--truth-cache", "off"])):
+                r = run(exe, [sub, long_cal, "--out", d, "--quiet", "--no-report"] + extra + opt)
+                check(r.returncode == 0, "%s %s: exit 0: %s" % (sub, " ".join(opt), r.stderr.strip()))
+            check(os.path.isdir(os.path.join(cached, "truth")), "%s caches the truth in DIR/truth by default" % sub)
+            check(not os.path.exists(os.path.join(uncached, "truth")), "%s --truth-cache off writes no DIR/truth" % sub)
+            check(not os.path.exists("off"), "%s --truth-cache off creates no folder 'off'" % sub)
+            for f in files:
+                a, b = slurp(os.path.join(cached, f)), slurp(os.path.join(uncached, f))
+                check(isinstance(a, bytes) and a == b, "%s: %s the same with and without the cache" % (sub, f))
 
         # A corrupt gyro sample (1e154) in a dataset: refused naming the sample, no calib.yaml.
         data = os.path.join(work, "sim")
