@@ -30,6 +30,8 @@ function(bacsim_add_test name)
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE BACSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # The helpers every suite may share: #include "common/....h" (tests/common/).
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   bacsim_set_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${ARG_LABELS}")
   if(unit IN_LIST ARG_LABELS)

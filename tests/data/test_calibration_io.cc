@@ -14,21 +14,15 @@
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/so3.h"
 #include "calibration_synthetic.h"
+#include "common/message_of.h"
 
 namespace bacsim::data {
 namespace {
 
+using bacsim::testutil::MessageOf;
+
 using namespace fusion;             // NOLINT: test-local shorthand
 using namespace fusion::synthetic;  // NOLINT: test-local shorthand
-
-std::string MessageOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no exception)";
-}
 
 TEST(CalibrationYaml, NearSingularCAndBadCountsAreRefused) {
   Scenario sc;

@@ -7,18 +7,12 @@
 #include <string>
 
 #include "bacsim/data/csv.h"
+#include "common/message_of.h"
 
 namespace bacsim::data {
 namespace {
 
-std::string MessageOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no exception)";
-}
+using bacsim::testutil::MessageOf;
 
 TEST(Csv, QuotesCommentsBlankLinesAndCrLf) {
   const CsvFile f = ParseCsv("# a comment header\r\n1,\"x, \"\"y\"\"\",3\r\n\r\n# later comment\n 4 ,b,6\n", "t.csv");

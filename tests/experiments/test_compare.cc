@@ -7,10 +7,13 @@
 #include <random>
 
 #include "bacsim/experiments/compare.h"
+#include "common/message_of.h"
 
 namespace be = bacsim::experiments;
 
 namespace {
+
+using bacsim::testutil::MessageOf;
 
 std::vector<be::TrackScores> Tracks(int n, uint64_t seed, double bac_factor) {
   std::mt19937_64 rng(seed);
@@ -27,15 +30,6 @@ std::vector<be::TrackScores> Tracks(int n, uint64_t seed, double bac_factor) {
     }
   }
   return out;
-}
-
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no exception)";
 }
 
 }  // namespace
@@ -73,7 +67,7 @@ TEST(Compare, FlagsADegradedMethodAndPassesIdenticalRuns) {
 TEST(Compare, RefusesOtherTracksAndOtherTruths) {
   const auto a = Tracks(12, 1, 1.0);
   auto b = Tracks(13, 1, 1.0);
-  EXPECT_NE(Message([&] { be::CompareTracks(a, b, {}); }).find("only in B: track 12"), std::string::npos);
+  EXPECT_NE(MessageOf([&] { be::CompareTracks(a, b, {}); }).find("only in B: track 12"), std::string::npos);
   std::vector<std::string> notes;
   const auto diff = be::TruthDifferences("name: x\nseed: 1\nprotocol: {bac_window: 30, tracks: 44}\n",
                                          "name: y\nseed: 7\nprotocol: {bac_window: 2, tracks: 44}\n", &notes);

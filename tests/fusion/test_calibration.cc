@@ -18,22 +18,16 @@
 #include "bacsim/fusion/estimators.h"
 #include "calibration_costs.h"
 #include "calibration_synthetic.h"
+#include "common/message_of.h"
 
 namespace bacsim::fusion {
 namespace {
 
+using bacsim::testutil::MessageOf;
+
 using namespace synthetic;  // NOLINT: test-local shorthand
 
 double MaxAbs(const Mat3& M) { return M.cwiseAbs().maxCoeff(); }
-
-std::string MessageOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no exception)";
-}
 
 // ---------------------------------------------------------------------------------------------
 // Cost functions against numerical derivatives (ceres::GradientChecker).

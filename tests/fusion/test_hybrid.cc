@@ -8,10 +8,13 @@
 
 #include "bacsim/fusion/estimator_registry.h"
 #include "bacsim/fusion/hybrid.h"
+#include "common/message_of.h"
 
 namespace bf = bacsim::fusion;
 
 namespace {
+
+using bacsim::testutil::MessageOf;
 
 std::vector<bf::GyroCalibration> Calibs() {
   std::vector<bf::GyroCalibration> c(3);
@@ -27,15 +30,6 @@ const std::vector<bf::Vec3> kBiases = {bf::Vec3(1e-3, 0, 2e-4), bf::Vec3(0, -2e-
 void ExpectSameMap(const bf::LinearFusion& a, const bf::LinearFusion& b, double tol) {
   EXPECT_LT((a.M - b.M).cwiseAbs().maxCoeff(), tol) << a.name << " vs " << b.name;
   EXPECT_LT((a.c - b.c).cwiseAbs().maxCoeff(), tol) << a.name << " vs " << b.name;
-}
-
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no exception)";
 }
 
 }  // namespace
@@ -67,7 +61,7 @@ TEST(Hybrid, MseWeightedIsInverseVarianceAveraging) {
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(f.M(a, 3 * i + a), 1 / mse(i, a) / total, 1e-14);
   }
   EXPECT_EQ(f.name, "mse_weighted");
-  EXPECT_NE(Message([&] { bf::MakeMseWeighted(-mse, calibs, zero); }).find("MSE of IMU 0 axis x is -1e-06"),
+  EXPECT_NE(MessageOf([&] { bf::MakeMseWeighted(-mse, calibs, zero); }).find("MSE of IMU 0 axis x is -1e-06"),
             std::string::npos);
 }
 
@@ -78,7 +72,7 @@ TEST(Hybrid, NoiseSeMatchesClosedForm) {
   const Eigen::MatrixXd se = bf::WindowMseNoiseSe(cov, Calibs());
   for (int i = 0; i < 3; ++i)
     for (int a = 0; a < 3; ++a) EXPECT_NEAR(se(i, a), s2 * std::sqrt(2.0 / 25.0), 1e-18);
-  EXPECT_NE(Message([] { bf::WindowMseNoiseSe({}, Calibs()); }).find("no reference covariance"), std::string::npos);
+  EXPECT_NE(MessageOf([] { bf::WindowMseNoiseSe({}, Calibs()); }).find("no reference covariance"), std::string::npos);
 }
 
 TEST(Hybrid, PrunedAveDropsOnlySignificantlyWorseAxes) {
@@ -103,16 +97,16 @@ TEST(EstimatorRegistry, BuiltInHybridsAndChecks) {
   for (const auto& e : bf::RegisteredEstimators()) names.push_back(e.name);
   EXPECT_NE(std::find(names.begin(), names.end(), "mse_weighted"), names.end());
   EXPECT_NE(std::find(names.begin(), names.end(), "pruned_ave"), names.end());
-  EXPECT_NE(Message([] { bf::RegisterEstimator("bac", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; }); })
+  EXPECT_NE(MessageOf([] { bf::RegisterEstimator("bac", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; }); })
                 .find("'bac' is a built-in method"),
             std::string::npos);
-  EXPECT_NE(Message([] { bf::RegisterEstimator("imu0", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; }); })
+  EXPECT_NE(MessageOf([] { bf::RegisterEstimator("imu0", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; }); })
                 .find("built-in"),
             std::string::npos);
-  EXPECT_NE(Message([] { bf::RegisterEstimator("Bad Name", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; }); })
+  EXPECT_NE(MessageOf([] { bf::RegisterEstimator("Bad Name", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; }); })
                 .find("[a-z0-9_]"),
             std::string::npos);
-  EXPECT_NE(Message([] { bf::RegisterEstimator("mse_weighted", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; }); })
+  EXPECT_NE(MessageOf([] { bf::RegisterEstimator("mse_weighted", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; }); })
                 .find("registered twice"),
             std::string::npos);
 
@@ -124,15 +118,15 @@ TEST(EstimatorRegistry, BuiltInHybridsAndChecks) {
   const bf::RegisteredEstimator throws{"thrower", "", [](const bf::WindowEvidence&) -> bf::LinearFusion {
                                          throw std::runtime_error("boom");
                                        }};
-  EXPECT_EQ(Message([&] { bf::MakeRegistered(throws, ev); }), "estimator 'thrower': boom");
+  EXPECT_EQ(MessageOf([&] { bf::MakeRegistered(throws, ev); }), "estimator 'thrower': boom");
   const bf::RegisteredEstimator nan{"nan_map", "", [](const bf::WindowEvidence& e) {
                                       auto f = bf::MakeAve(e.calibs, e.biases);
                                       f.c(1) = std::numeric_limits<double>::quiet_NaN();
                                       return f;
                                     }};
-  EXPECT_EQ(Message([&] { bf::MakeRegistered(nan, ev); }), "estimator 'nan_map': its map has NaN or infinite entries");
+  EXPECT_EQ(MessageOf([&] { bf::MakeRegistered(nan, ev); }), "estimator 'nan_map': its map has NaN or infinite entries");
   // pruned_ave without the reference covariance names what it lacks.
   for (const auto& e : bf::RegisteredEstimators())
     if (e.name == "pruned_ave")
-      EXPECT_NE(Message([&] { bf::MakeRegistered(e, ev); }).find("needs the reference covariance"), std::string::npos);
+      EXPECT_NE(MessageOf([&] { bf::MakeRegistered(e, ev); }).find("needs the reference covariance"), std::string::npos);
 }

@@ -12,10 +12,13 @@
 #include "bacsim/fusion/estimators.h"
 #include "bacsim/fusion/online_bac.h"
 #include "bacsim/fusion/open_loop.h"
+#include "common/message_of.h"
 
 namespace bf = bacsim::fusion;
 
 namespace {
+
+using bacsim::testutil::MessageOf;
 
 constexpr double kImuHz = 342.0;
 constexpr double kCamHz = 30.0;
@@ -135,15 +138,6 @@ void ExpectBatchEqual(const Data& d, const bf::OnlineBacOptions& opt, const Trac
   EXPECT_LT((tr.w_end - bac.Apply(d.imu.w.col(d.imu.NumSamples() - 1))).norm(), 1e-12);
 }
 
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "(no exception)";
-}
-
 }  // namespace
 
 TEST(OnlineBac, EqualsBatchBacWhileWindowFillsAndAfter) {
@@ -180,8 +174,8 @@ TEST(OnlineBac, BeforeTheSecondFrameItIsAve) {
   online.AddImu(d.imu.t_s[0], d.imu.w.col(0));
   EXPECT_FALSE(online.HasChoice());
   EXPECT_LT((online.Rate() - bf::MakeAve(d.calibs, d.biases).Apply(d.imu.w.col(0))).norm(), 1e-15);
-  EXPECT_NE(Message([&] { online.Choice(); }).find("no choice yet"), std::string::npos);
-  EXPECT_NE(Message([&] { online.Orientation(); }).find("no reference frame yet"), std::string::npos);
+  EXPECT_NE(MessageOf([&] { online.Choice(); }).find("no choice yet"), std::string::npos);
+  EXPECT_NE(MessageOf([&] { online.Orientation(); }).find("no reference frame yet"), std::string::npos);
 }
 
 TEST(OnlineBac, RefusesFramesOutOfOrderInTheFutureOrTooLate) {
@@ -189,22 +183,22 @@ TEST(OnlineBac, RefusesFramesOutOfOrderInTheFutureOrTooLate) {
   bf::OnlineBacOptions opt;
   opt.max_reference_delay_s = 0.5;
   bf::OnlineBac online(d.calibs, d.biases, opt);
-  EXPECT_NE(Message([&] { online.AddReference(0.1, bf::Mat3::Identity()); }).find("in the future of the IMU stream"),
+  EXPECT_NE(MessageOf([&] { online.AddReference(0.1, bf::Mat3::Identity()); }).find("in the future of the IMU stream"),
             std::string::npos);
   for (int k = 0; k < 300; ++k) online.AddImu(d.imu.t_s[k], d.imu.w.col(k));
   const double t_last = d.imu.t_s[299];
-  const std::string future = Message([&] { online.AddReference(t_last + 0.01, bf::Mat3::Identity()); });
+  const std::string future = MessageOf([&] { online.AddReference(t_last + 0.01, bf::Mat3::Identity()); });
   EXPECT_NE(future.find("in the future of the IMU stream"), std::string::npos) << future;
   EXPECT_NE(future.find("last IMU sample at"), std::string::npos) << future;
-  const std::string late = Message([&] { online.AddReference(t_last - 0.7, bf::Mat3::Identity()); });
+  const std::string late = MessageOf([&] { online.AddReference(t_last - 0.7, bf::Mat3::Identity()); });
   EXPECT_NE(late.find("arrives too late"), std::string::npos) << late;
   EXPECT_NE(late.find("max_reference_delay_s"), std::string::npos) << late;
   online.AddReference(t_last - 0.2, bf::Mat3::Identity());
-  const std::string order = Message([&] { online.AddReference(t_last - 0.3, bf::Mat3::Identity()); });
+  const std::string order = MessageOf([&] { online.AddReference(t_last - 0.3, bf::Mat3::Identity()); });
   EXPECT_NE(order.find("out of order"), std::string::npos) << order;
-  const std::string again = Message([&] { online.AddImu(t_last, d.imu.w.col(0)); });
+  const std::string again = MessageOf([&] { online.AddImu(t_last, d.imu.w.col(0)); });
   EXPECT_NE(again.find("is not after the previous one"), std::string::npos) << again;
   bf::OnlineBacOptions zero;
   zero.window = 0;
-  EXPECT_NE(Message([&] { bf::OnlineBac(d.calibs, d.biases, zero); }).find("window p = 0"), std::string::npos);
+  EXPECT_NE(MessageOf([&] { bf::OnlineBac(d.calibs, d.biases, zero); }).find("window p = 0"), std::string::npos);
 }

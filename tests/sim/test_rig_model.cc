@@ -14,9 +14,12 @@
 #include "bacsim/sim/driver.h"
 #include "bacsim/sim/rig_model.h"
 #include "mujoco_fixture.h"
+#include "common/message_of.h"
 
 namespace bacsim::sim {
 namespace {
+
+using bacsim::testutil::MessageOf;
 
 namespace fs = std::filesystem;
 using testing::MujocoTest;
@@ -69,15 +72,6 @@ std::string Str(const Eigen::Quaterniond& q) {
   os.precision(17);
   os << q.w() << " " << q.x() << " " << q.y() << " " << q.z();
   return os.str();
-}
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "no exception";
 }
 
 TEST_F(MujocoTest, ShippedModelIsThePaperRigWithSixteenSites) {
@@ -267,11 +261,11 @@ TEST(RigModelErrors, NameTheFileAndWhatIsMissing) {
   RigSpec rig = DefaultRigSpec();
   // A file that does not load: the path and MuJoCo's text.
   rig.model_file = EditedModel("broken", [](std::string* x) { x->replace(x->find("</worldbody>"), 12, ""); });
-  std::string msg = ErrorOf([&] { LoadRigModel(rig); });
+  std::string msg = MessageOf([&] { LoadRigModel(rig); });
   EXPECT_NE(msg.find(rig.model_file), std::string::npos) << msg;
   EXPECT_NE(msg.find("XML"), std::string::npos) << msg;
   rig.model_file = "/nonexistent/bacsim_rig.xml";
-  msg = ErrorOf([&] { LoadRigModel(rig); });
+  msg = MessageOf([&] { LoadRigModel(rig); });
   EXPECT_NE(msg.find("/nonexistent/bacsim_rig.xml"), std::string::npos) << msg;
   // No IMU site at all.
   rig.model_file = EditedModel("nosites", [](std::string* x) {
@@ -282,7 +276,7 @@ TEST(RigModelErrors, NameTheFileAndWhatIsMissing) {
       x->erase(s, x->find("/>", s) + 2 - s);
     }
   });
-  msg = ErrorOf([&] { LoadRigModel(rig); });
+  msg = MessageOf([&] { LoadRigModel(rig); });
   EXPECT_NE(msg.find(rig.model_file), std::string::npos) << msg;
   EXPECT_NE(msg.find("names no IMU site"), std::string::npos) << msg;
   // Fewer sites than IMUs: 17 IMUs on the 16-site file.
@@ -291,7 +285,7 @@ TEST(RigModelErrors, NameTheFileAndWhatIsMissing) {
     rig.imus.push_back(rig.imus[0]);
     rig.imus.back().name = "x" + std::to_string(rig.imus.size());
   }
-  msg = ErrorOf([&] { LoadRigModel(rig); });
+  msg = MessageOf([&] { LoadRigModel(rig); });
   EXPECT_NE(msg.find(RigModelFile()), std::string::npos) << msg;
   EXPECT_NE(msg.find("has 16 IMU sites"), std::string::npos) << msg;
   EXPECT_NE(msg.find("site 'imu16' is missing"), std::string::npos) << msg;
@@ -301,7 +295,7 @@ TEST(RigModelErrors, NameTheFileAndWhatIsMissing) {
     const size_t s = x->find("<gyro name=\"gyro_imu1\"");
     x->erase(s, x->find("/>", s) + 2 - s);
   });
-  msg = ErrorOf([&] { LoadRigModel(rig); });
+  msg = MessageOf([&] { LoadRigModel(rig); });
   EXPECT_NE(msg.find(rig.model_file), std::string::npos) << msg;
   EXPECT_NE(msg.find("'imu1' has no gyro sensor 'gyro_imu1'"), std::string::npos) << msg;
   // No camera.
@@ -309,11 +303,11 @@ TEST(RigModelErrors, NameTheFileAndWhatIsMissing) {
     const size_t s = x->find("<camera name=\"cam0\"");
     x->erase(s, x->find("/>", s) + 2 - s);
   });
-  msg = ErrorOf([&] { LoadRigModel(rig); });
+  msg = MessageOf([&] { LoadRigModel(rig); });
   EXPECT_NE(msg.find(rig.model_file), std::string::npos) << msg;
   EXPECT_NE(msg.find("no camera named 'cam0'"), std::string::npos) << msg;
   // A models folder without the model.
-  msg = ErrorOf([] { ModelsDir("/tmp"); });
+  msg = MessageOf([] { ModelsDir("/tmp"); });
   EXPECT_NE(msg.find("'/tmp' holds no bacsim_rig.xml"), std::string::npos) << msg;
 }
 
