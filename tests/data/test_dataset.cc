@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -91,14 +92,22 @@ class DatasetTest : public ::testing::Test {
     fs::remove_all(dir_, ec);
   }
   fs::path Mav0() const { return dir_ / "mav0"; }
-  // Replaces line `line` (1-based) of a file.
-  void EditLine(const fs::path& p, int line, const std::string& text) {
+  // Rewrites a file line by line: line n (1-based) becomes edit(n, line).
+  void RewriteLines(const fs::path& p, const std::function<std::string(int, const std::string&)>& edit) {
     std::ifstream in(p);
     std::stringstream out;
     std::string l;
-    for (int n = 1; std::getline(in, l); ++n) out << (n == line ? text : l) << "\n";
+    for (int n = 1; std::getline(in, l); ++n) out << edit(n, l) << "\n";
     in.close();
     std::ofstream(p) << out.str();
+  }
+  // Replaces line `line` (1-based) of a file.
+  void EditLine(const fs::path& p, int line, const std::string& text) {
+    RewriteLines(p, [&](int n, const std::string& l) { return n == line ? text : l; });
+  }
+  // Replaces every row of a CSV file but its header line by edit(row).
+  void EditRows(const fs::path& p, const std::function<std::string(const std::string&)>& edit) {
+    RewriteLines(p, [&](int n, const std::string& l) { return n == 1 ? l : edit(l); });
   }
   std::string Line(const fs::path& p, int line) {
     std::ifstream in(p);
@@ -296,31 +305,21 @@ TEST_F(DatasetTest, RecordingChecksApplyToSimulatedDatasets) {
     return ss.str();
   }();
   // Rates in deg/s.
-  {
-    std::istringstream in(original);
-    std::stringstream out;
-    std::string l;
-    for (int n = 1; std::getline(in, l); ++n) {
-      if (n == 1) {
-        out << l << "\n";
-        continue;
+  EditRows(p, [](const std::string& row) {
+    std::stringstream cells(row);
+    std::string c, out;
+    for (int k = 0; std::getline(cells, c, ','); ++k) {
+      out += k ? "," : "";
+      if (k >= 1 && k <= 3) {
+        char b[64];
+        std::snprintf(b, sizeof b, "%.17g", std::stod(c) * 180.0 / M_PI);
+        out += b;
+      } else {
+        out += c;
       }
-      std::stringstream cells(l);
-      std::string c;
-      for (int k = 0; std::getline(cells, c, ','); ++k) {
-        out << (k ? "," : "");
-        if (k >= 1 && k <= 3) {
-          char b[64];
-          std::snprintf(b, sizeof b, "%.17g", std::stod(c) * 180.0 / M_PI);
-          out << b;
-        } else {
-          out << c;
-        }
-      }
-      out << "\n";
     }
-    std::ofstream(p) << out.str();
-  }
+    return out;
+  });
   std::string msg = ReadError();
   EXPECT_NE(msg.find(p.string() + ": the rates look like deg/s"), std::string::npos) << msg;
   // A non-finite value: named by file and line.
@@ -333,18 +332,10 @@ TEST_F(DatasetTest, RecordingChecksApplyToSimulatedDatasets) {
   EXPECT_NE(msg.find("1 non-finite dropped"), std::string::npos) << msg;
   // Stamps in microseconds.
   std::ofstream(p) << original;
-  std::istringstream in(original);
-  std::stringstream out;
-  std::string l;
-  for (int n = 1; std::getline(in, l); ++n) {
-    if (n == 1) {
-      out << l << "\n";
-      continue;
-    }
-    const size_t comma = l.find(',');
-    out << std::stoll(l.substr(0, comma)) / 1000 << l.substr(comma) << "\n";
-  }
-  std::ofstream(p) << out.str();
+  EditRows(p, [](const std::string& row) {
+    const size_t comma = row.find(',');
+    return std::to_string(std::stoll(row.substr(0, comma)) / 1000) + row.substr(comma);
+  });
   msg = ReadError();
   EXPECT_NE(msg.find(p.string() + ": median stamp spacing"), std::string::npos) << msg;
   EXPECT_NE(msg.find("look like microseconds"), std::string::npos) << msg;
