@@ -5,6 +5,8 @@
 //
 // Output folder:
 //   points/<index>_<key=value,...>/   one run folder per point (see runner.h)
+//   truth/                            the truth cache of every point (truth_cache.h), unless
+//                                     SweepOptions::truth_cache moves it or turns it off
 //   sweep.id                          the grid's identity (a resumed sweep must match it)
 //   sweep.grid.json                   the scenario file, keys, values, tracks and seed: what
 //                                     `bacsim summarize` rebuilds the grid from
