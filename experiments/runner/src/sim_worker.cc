@@ -17,22 +17,13 @@ namespace {
 
 using noise::kCameraStream;
 
-// The detector searches the whole frame: at the default geometry the screen fills most of it,
-// and cropping to the predicted screen region was slower (bench_camera BM_Pipeline: 215 fps full
-// frame vs 180 fps region, with pixel noise, one core).
-sim::CameraReferenceParams CameraParamsOf() {
-  sim::CameraReferenceParams p;
-  p.roi = sim::RoiSource::kFullFrame;
-  return p;
-}
-
 }  // namespace
 
 Worker::Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
                const std::filesystem::path& truth_dir)
     : config_(c), rig_(RigOf(c)), sim_(rig_, screen), board_(board), truth_dir_(truth_dir) {
   if (c.camera.render)
-    camera_ = std::make_unique<sim::CameraReference>(sim_.mujoco().model(), c.camera, board_, 0, CameraParamsOf());
+    camera_ = std::make_unique<sim::CameraReference>(sim_.mujoco().model(), c.camera, board_, 0, sim::CameraReferenceParams{});
   if (!truth_dir_.empty()) {
     model_bytes_ = data::ReadTextFile(sim::RigModelFile(rig_.model_file));
     if (!screen.texture_png.empty()) texture_bytes_ = data::ReadTextFile(screen.texture_png);
@@ -49,7 +40,7 @@ data::Track Worker::Simulate(const sim::MotionParams& motion_params, double dura
                   interrupt, measured);
   } else {
     const TruthRequest request{motion_params, duration_s, track_id, reference_until_s, frame_stride, frame_offset};
-    const std::string key = TruthKey(config_, request, CameraParamsOf(), model_bytes_, texture_bytes_);
+    const std::string key = TruthKey(config_, request, sim::CameraReferenceParams{}, model_bytes_, texture_bytes_);
     std::ostringstream name;
     if (track_id == kCalibrationTrack)
       name << "calibration_" << frame_offset << "_of_" << frame_stride << ".bin";

@@ -23,7 +23,11 @@ enum class RoiSource {
 struct CameraReferenceParams {
   DetectorParams detector;
   BoardPoseParams pose;
-  RoiSource roi = RoiSource::kRenderState;
+  // The whole frame, for the runner and simulate alike: with only the screen region rendered,
+  // the black rest costs AprilTag little (bench_camera BM_Pipeline, noise 1, fast 1: 2.68 ms a
+  // frame whole, 2.72 ms in the region, one core), and the detections do not depend on a
+  // predicted region's tiling.
+  RoiSource roi = RoiSource::kFullFrame;
   double roi_margin_px = 24.0;   // [px] grown around the predicted screen box
   std::string camera_name = "cam0";
   // Render, read back and noise the whole frame (needed to write frames). Otherwise only the
