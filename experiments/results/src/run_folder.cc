@@ -15,6 +15,7 @@
 
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/data/text_io.h"
+#include "bacsim/fusion/number_text.h"
 
 namespace bacsim::experiments {
 namespace fs = std::filesystem;
@@ -26,19 +27,13 @@ using data::WriteAtomically;
 
 namespace {
 
-std::string ShortestNumber(double v) {
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, res.ptr);
-}
-
 std::string RunJson(const RunInfo& r) {
   std::ostringstream os;
   os << "{\n  \"format\": \"bacsim-run\",\n  \"identity\": \"" << r.identity << "\",\n  \"scenario\": "
      << JsonString(r.scenario) << ",\n  \"description\": " << JsonString(r.description) << ",\n  \"seed\": "
      << r.seed << ",\n  \"tracks\": " << r.tracks << ",\n  \"imus\": " << r.imus
      << ",\n  \"score_against\": " << JsonString(r.score_against)
-     << ",\n  \"true_time_offset_s\": " << ShortestNumber(r.true_time_offset_s) << "\n}\n";
+     << ",\n  \"true_time_offset_s\": " << fusion::ExactNumber(r.true_time_offset_s) << "\n}\n";
   return os.str();
 }
 
