@@ -80,9 +80,9 @@ void CameraReference::PlanFrame(const mjData* d) {
   capture_region_ = Union(screen, detected);
 }
 
-void CameraReference::ChooseMipmapping(const std::vector<const mjData*>& states) {
+void CameraReference::ChooseMipmapping(const mjData* const* states, size_t n) {
   bool magnified = params_.skip_mipmaps_when_magnified && texture_w_ > 0;
-  for (size_t i = 0; magnified && i < states.size(); ++i) {
+  for (size_t i = 0; magnified && i < n; ++i) {
     const mjData* d = states[i];
     magnified = ScreenTexelsPerPixel(board_, texture_w_, texture_h_, camera_.intrinsics(),
                                      CameraRotationWM(d, camera_.camera_id()),
@@ -95,7 +95,7 @@ void CameraReference::ChooseMipmapping(const std::vector<const mjData*>& states)
 
 std::optional<BoardPose> CameraReference::Measure(const mjData* d, double t_s) {
   PlanFrame(d);
-  ChooseMipmapping({d});
+  ChooseMipmapping(&d, 1);
   camera_.Capture(d, &capture_region_);
   last_t_s_ = t_s;
   return Detect();
@@ -108,7 +108,7 @@ std::optional<BoardPose> CameraReference::Measure(
   }
   // The mid-exposure state predicts where the screen is.
   PlanFrame(sub_exposure_states[sub_exposure_states.size() / 2]);
-  ChooseMipmapping(sub_exposure_states);
+  ChooseMipmapping(sub_exposure_states.data(), sub_exposure_states.size());
   camera_.Capture(sub_exposure_states, &capture_region_);
   last_t_s_ = t_s;
   return Detect();

@@ -17,13 +17,20 @@ namespace {
 
 using noise::kCameraStream;
 
+// The camera pipeline's settings (the library's defaults): what the camera measures with and what
+// the truth cache's key records, so the two cannot drift apart.
+const sim::CameraReferenceParams& CameraParams() {
+  static const sim::CameraReferenceParams params;
+  return params;
+}
+
 }  // namespace
 
 Worker::Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
                const std::filesystem::path& truth_dir)
     : config_(c), rig_(RigOf(c)), sim_(rig_, screen), board_(board), truth_dir_(truth_dir) {
   if (c.camera.render)
-    camera_ = std::make_unique<sim::CameraReference>(sim_.mujoco().model(), c.camera, board_, 0, sim::CameraReferenceParams{});
+    camera_ = std::make_unique<sim::CameraReference>(sim_.mujoco().model(), c.camera, board_, 0, CameraParams());
   if (!truth_dir_.empty()) {
     model_bytes_ = data::ReadTextFile(sim::RigModelFile(rig_.model_file));
     if (!screen.texture_png.empty()) texture_bytes_ = data::ReadTextFile(screen.texture_png);
@@ -40,7 +47,7 @@ data::Track Worker::Simulate(const sim::MotionParams& motion_params, double dura
                   interrupt, measured);
   } else {
     const TruthRequest request{motion_params, duration_s, track_id, reference_until_s, frame_stride, frame_offset};
-    const std::string key = TruthKey(config_, request, sim::CameraReferenceParams{}, model_bytes_, texture_bytes_);
+    const std::string key = TruthKey(config_, request, CameraParams(), model_bytes_, texture_bytes_);
     std::ostringstream name;
     if (track_id == kCalibrationTrack)
       name << "calibration_" << frame_offset << "_of_" << frame_stride << ".bin";

@@ -92,8 +92,8 @@ class CameraReference {
   // The detector's region and the capture region for the state d (the mid-exposure state).
   void PlanFrame(const mjData* d);
   std::optional<BoardPose> Detect();
-  // Mipmaps off when the screen's texture is magnified in every one of the states.
-  void ChooseMipmapping(const std::vector<const mjData*>& states);
+  // Mipmaps off when the screen's texture is magnified in every one of the n states.
+  void ChooseMipmapping(const mjData* const* states, size_t n);
 
   Camera camera_;
   TagBoard board_;

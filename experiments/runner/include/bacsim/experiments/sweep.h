@@ -103,8 +103,6 @@ struct SweepResult {
 SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAxis>& axes,
                      const SweepOptions& options);
 
-// IsSweepFolder (a sweep folder or a run folder?) is in run_folder.h, with the run folder.
-
 // Summarises a sweep folder after its shards: rebuilds the grid from sweep.grid.json (checking
 // its identity against sweep.id), summarises every point folder (SummarizeRun, points in
 // parallel on `threads` threads), writes sweep.csv and sweep.json. Missing tracks of any point
