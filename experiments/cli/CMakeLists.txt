@@ -1,9 +1,8 @@
 # The `bacsim` command line: one file per subcommand, all work in the libraries. The dataset
 # subcommands (calibrate, fuse, sync, compare), `evaluate` (a real recording) and `summarize` (a
-# run folder) need data + fusion + results only and build without the simulator; the simulating
-# ones (run, simulate, sweep, noise) come with BACSIM_WITH_SIM, and so does summarising a sweep
-# folder (its grid is rebuilt by the runner's sweep code). Nothing the first set links loads
-# MuJoCo, OSMesa or AprilTag.
+# run or sweep folder) need data + fusion + results only and build without the simulator; the
+# simulating ones (run, simulate, sweep, noise) come with BACSIM_WITH_SIM. Nothing the first set
+# links loads MuJoCo, OSMesa or AprilTag.
 set(BACSIM_CLI_COMMANDS calibrate fuse sync compare evaluate summarize)
 set(BACSIM_CLI_LIBS bacsim::results bacsim::data bacsim::fusion bacsim::scenario CLI11::CLI11)
 if(BACSIM_WITH_SIM)

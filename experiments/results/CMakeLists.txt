@@ -1,9 +1,10 @@
 # bacsim::results - statistics (Wilcoxon signed-rank, bootstrap CIs, Holm), the result files of an
 # experiment (per-track CSV, summary JSON), a fused track's scores (fuse.h), the paired
 # comparison of two runs (compare.h), the run folder (run_folder.h, method_failures.h) and its
-# summary from the tracks it holds (summarize.h), and the paper's protocol on a recording
-# (evaluate.h). Builds without the simulator: the runner (bacsim::runner) writes run folders
-# through it, `bacsim summarize` and `bacsim evaluate` need nothing else.
+# summary from the tracks it holds (summarize.h), a sweep's grid and tables (sweep_grid.h), the
+# one bounded parallel-for (parallel_for.h), and the paper's protocol on a recording (evaluate.h).
+# Builds without the simulator: the runner (bacsim::runner) writes run and sweep folders through
+# it, `bacsim summarize` (run and sweep folders) and `bacsim evaluate` need nothing else.
 bacsim_add_library(results
   SOURCES
     src/stats.cc
@@ -15,6 +16,8 @@ bacsim_add_library(results
     src/run_folder.cc
     src/summarize.cc
     src/evaluate.cc
+    src/parallel_for.cc
+    src/sweep_grid.cc
   PUBLIC_DEPS bacsim::data bacsim::fusion bacsim::scenario
   PRIVATE_DEPS bacsim::noise yaml-cpp)
 target_compile_definitions(bacsim_results PRIVATE

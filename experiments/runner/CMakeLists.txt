@@ -2,7 +2,6 @@
 # folder, its summary and `evaluate` are in bacsim::results, which builds without it.
 bacsim_add_library(runner
   SOURCES
-    src/parallel_for.cc
     src/sim_worker.cc
     src/calibration_stage.cc
     src/track_stage.cc

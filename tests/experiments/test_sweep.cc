@@ -1,6 +1,7 @@
-// Parameter sweeps: --set parsing and its errors, the grid's order and strict validation, the
-// systematic_scale factor, and an end-to-end sweep on the synthetic reference (real simulator,
-// real stage B/C) that is the same whatever the thread count and resumes.
+// Parameter sweeps end to end on the synthetic reference (real simulator, real stage B/C): a bad
+// point stops the sweep before anything runs, a sweep is the same whatever the thread count and
+// resumes, and shards summarised give the unsharded sweep's tables. The grid alone is tested in
+// tests/results/test_sweep_grid.cc.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -60,115 +61,16 @@ std::vector<std::vector<std::string>> CsvRows(const std::string& text) {
 
 }  // namespace
 
-TEST(Sweep, ParsesKeyAndValues) {
-  const be::SweepAxis a = be::ParseSweepAxis("protocol.bac_window=10, 30,90");
-  EXPECT_EQ(a.key, "protocol.bac_window");
-  EXPECT_EQ(a.values, (std::vector<std::string>{"10", "30", "90"}));
-  EXPECT_EQ(be::ParseSweepAxis("systematic_scale=0").values, std::vector<std::string>{"0"});
-
-  std::string e = ErrorOf([] { be::ParseSweepAxis("protocol.bac_window"); });
-  EXPECT_NE(e.find("'='"), std::string::npos) << e;
-  e = ErrorOf([] { be::ParseSweepAxis("protocol.bac_window="); });
-  EXPECT_NE(e.find("'protocol.bac_window' has no values"), std::string::npos) << e;
-  e = ErrorOf([] { be::ParseSweepAxis("protocol.bac_window=10,,30"); });
-  EXPECT_NE(e.find("empty value"), std::string::npos) << e;
-  EXPECT_NE(ErrorOf([] { be::ParseSweepAxis("=10"); }), "");
-  EXPECT_NE(ErrorOf([] { be::ParseSweepAxis("protocol..x=1"); }), "");
-  e = ErrorOf([] { be::ParseSweepAxis("imus.scale_error=1"); });
-  EXPECT_NE(e.find("systematic_scale"), std::string::npos) << e;
-}
-
-TEST(Sweep, CartesianProductFirstKeySlowest) {
-  const std::vector<be::SweepAxis> axes = {{"a", {"1", "2"}}, {"b", {"x", "y", "z"}}};
-  const auto rows = be::CartesianProduct(axes);
-  const std::vector<std::vector<std::string>> want = {{"1", "x"}, {"1", "y"}, {"1", "z"},
-                                                      {"2", "x"}, {"2", "y"}, {"2", "z"}};
-  EXPECT_EQ(rows, want);
-  EXPECT_TRUE(be::CartesianProduct({}).empty());
-}
-
-TEST(Sweep, GridAppliesEveryValueAndNamesItsPoints) {
-  const std::string paper = be::FindScenarioFile("paper");
-  const auto grid = be::BuildSweepGrid(
-      paper, {be::ParseSweepAxis("camera.synthetic_noise_deg=0.01,0.2"), be::ParseSweepAxis("protocol.bac_window=10,90"),
-              be::ParseSweepAxis("protocol.criterion=replay")},
-      7, 5);
-  ASSERT_EQ(grid.size(), 4u);
-  EXPECT_EQ(grid[0].name, "00_camera.synthetic_noise_deg=0.01,protocol.bac_window=10,protocol.criterion=replay");
-  const double noise[4] = {0.01, 0.01, 0.2, 0.2};
-  const int window[4] = {10, 90, 10, 90};
-  for (int i = 0; i < 4; ++i) {
-    EXPECT_EQ(grid[i].index, i);
-    EXPECT_DOUBLE_EQ(grid[i].scenario.camera.synthetic_noise_deg, noise[i]) << i;
-    EXPECT_EQ(grid[i].scenario.protocol.bac_window, window[i]) << i;
-    EXPECT_EQ(grid[i].scenario.protocol.criterion, bacsim::fusion::BacCriterion::kReplay) << i;
-    EXPECT_EQ(grid[i].scenario.protocol.tracks, 7) << i;
-    EXPECT_EQ(grid[i].scenario.seed, 5u) << i;
-    EXPECT_EQ(grid[i].scenario.imus.size(), 3u) << i;  // from the base
-  }
-  EXPECT_TRUE(grid[0].scenario.camera.render);
-  EXPECT_FALSE(be::BuildSweepGrid(paper, {be::ParseSweepAxis("camera.render=false")})[0].scenario.camera.render);
-}
-
-TEST(Sweep, StrictParserNamesAWrongKeyOrValueBeforeAnythingRuns) {
-  const std::string paper = be::FindScenarioFile("paper");
-  std::string e = ErrorOf([&] { be::BuildSweepGrid(paper, {be::ParseSweepAxis("protocol.bac_windo=10")}); });
-  EXPECT_NE(e.find("protocol.bac_windo"), std::string::npos) << e;
-  EXPECT_NE(e.find("bac_window"), std::string::npos) << e;  // the nearest known key
-  e = ErrorOf([&] { be::BuildSweepGrid(paper, {be::ParseSweepAxis("protocol.bac_window=10,ten")}); });
-  EXPECT_NE(e.find("protocol.bac_window"), std::string::npos) << e;
-  EXPECT_NE(e.find("sweep point 1"), std::string::npos) << e;
-  e = ErrorOf([&] { be::BuildSweepGrid(paper, {be::ParseSweepAxis("systematic_scale=1,-2")}); });
-  EXPECT_NE(e.find("systematic_scale"), std::string::npos) << e;
-  e = ErrorOf([&] {
-    be::BuildSweepGrid(paper, {be::ParseSweepAxis("protocol.tracks=1"), be::ParseSweepAxis("protocol.tracks=2")});
-  });
-  EXPECT_NE(e.find("twice"), std::string::npos) << e;
-
+TEST(Sweep, ABadPointStopsTheSweepBeforeAnythingRuns) {
   // RunSweep validates the whole grid first: the bad last point stops it before point 0 runs.
+  const std::string paper = be::FindScenarioFile("paper");
   const fs::path out = FreshDir("bad");
   be::SweepOptions o;
   o.out_dir = out.string();
   o.progress = false;
-  e = ErrorOf([&] { be::RunSweep(paper, {be::ParseSweepAxis("camera.pixel_noise_sigma=1,-1")}, o); });
+  const std::string e = ErrorOf([&] { be::RunSweep(paper, {be::ParseSweepAxis("camera.pixel_noise_sigma=1,-1")}, o); });
   EXPECT_NE(e.find("camera.pixel_noise_sigma"), std::string::npos) << e;
   EXPECT_FALSE(fs::exists(out));
-}
-
-TEST(Sweep, SystematicScaleZeroRemovesEverySystematicTerm) {
-  be::Scenario s = be::ParseScenario(
-      "base: " + be::FindScenarioFile("paper") +
-          "\nimus:\n  - {base_imu: imu1, schedule: [{t_s: 1.0, bias: 0.01, scale: 0.02}]}\n  - {base_imu: imu2}\n",
-      "test.yaml");
-  const be::Scenario original = s;
-  ASSERT_TRUE(s.imus[0].errors.bias_drift.Active());
-  ASSERT_EQ(s.imus[0].errors.schedule.size(), 1u);
-  be::Scenario doubled = s;
-  be::ScaleSystematicErrors(&doubled, 2.0);
-  EXPECT_DOUBLE_EQ(doubled.imus[1].errors.scale_regime.sigma.y(), 2.0 * original.imus[1].errors.scale_regime.sigma.y());
-  EXPECT_DOUBLE_EQ(doubled.imus[0].errors.schedule[0].scale.z(), 0.04);
-  be::ScaleSystematicErrors(&s, 0.0);
-  for (size_t i = 0; i < s.imus.size(); ++i) {
-    const auto& e = s.imus[i].errors;
-    EXPECT_FALSE(e.bias_drift.Active()) << i;
-    EXPECT_FALSE(e.scale_drift.Active()) << i;
-    EXPECT_FALSE(e.bias_regime.Active()) << i;
-    EXPECT_FALSE(e.scale_regime.Active()) << i;
-    for (const auto& step : e.schedule) {
-      EXPECT_EQ(step.bias.norm(), 0.0) << i;
-      EXPECT_EQ(step.scale.norm(), 0.0) << i;
-    }
-    // The stochastic noise and the rig constants stay.
-    EXPECT_EQ(e.gyroscope_noise_density, original.imus[i].errors.gyroscope_noise_density) << i;
-    EXPECT_EQ(e.C, original.imus[i].errors.C) << i;
-    EXPECT_EQ(e.bias_drift.tau_s, original.imus[i].errors.bias_drift.tau_s) << i;
-  }
-  EXPECT_NE(ErrorOf([&] { be::ScaleSystematicErrors(&s, -1.0); }), "");
-
-  // Through the grid.
-  const auto grid = be::BuildSweepGrid(be::FindScenarioFile("paper"), {be::ParseSweepAxis("systematic_scale=0,4")});
-  EXPECT_FALSE(grid[0].scenario.imus[2].errors.scale_drift.Active());
-  EXPECT_DOUBLE_EQ(grid[1].scenario.imus[2].errors.bias_drift.sigma.z(), 4 * 9.0e-4);
 }
 
 TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {

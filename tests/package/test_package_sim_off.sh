@@ -4,8 +4,8 @@
 # (tests/package/consumer/fuse_dataset.cc states its bounds), and the SIM=OFF bacsim offers
 # calibrate, fuse, evaluate and summarize, refuses `run`, links no MuJoCo/OSMesa/AprilTag, runs
 # calibrate + fuse, evaluates the dataset's track (the same files as the full build's evaluate,
-# errors and stage A within bounds) and re-summarises a run folder of the full build (the same
-# summary.json and tracks.csv as the run wrote); a sweep folder it refuses.
+# errors and stage A within bounds) and re-summarises a run folder and a sweep folder of the full
+# build (the same summary.json and tracks.csv as the run wrote, the same sweep tables).
 # Args: FULL_BUILD_DIR SOURCE_DIR
 set -euo pipefail
 build="$1"; src="$2"
@@ -94,11 +94,29 @@ for f in summary.json tracks.csv; do
   cmp -s "$work/run_written/$f" "$work/run_full/$f" || fail "SIM=OFF summarize: $f differs from what the run wrote"
 done
 grep -q "^tracks: 2 included, 0 excluded" "$work/summarize.log" || fail "SIM=OFF summarize: '$(head -1 "$work/summarize.log")'"
-# A sweep folder needs the runner's sweep code: refused, naming the folder.
-mkdir "$work/sweep" && : > "$work/sweep/sweep.id"
+# A sweep folder: the full build's two-point sweep, summarised by the full build and then by the
+# SIM=OFF bacsim: the same sweep.csv, sweep.json and point summaries, byte for byte.
+"$build/experiments/bacsim" sweep "$work/short.yaml" --out "$work/sweep" --tracks 2 --set protocol.bac_window=10,30 \
+  --no-report --quiet > "$work/sweep.log" 2>&1 || { tail -20 "$work/sweep.log"; fail "full build's sweep"; }
+"$build/experiments/bacsim" summarize "$work/sweep" --no-report > "$work/sweep_summarize_full.log" \
+  || fail "full build's summarize of the sweep"
+mkdir "$work/sweep_written"
+cp "$work/sweep/sweep.csv" "$work/sweep/sweep.json" "$work/sweep_written/"
+cp "$work/sweep/points/01_protocol.bac_window=30/summary.json" "$work/sweep_written/point1_summary.json"
+rm "$work/sweep/sweep.csv" "$work/sweep/sweep.json" "$work/sweep/points/01_protocol.bac_window=30/summary.json"
+"$bin" summarize "$work/sweep" --no-report --threads 2 > "$work/sweep_summarize.log" \
+  || { cat "$work/sweep_summarize.log"; fail "SIM=OFF summarize of a sweep folder"; }
+for f in sweep.csv sweep.json; do
+  cmp -s "$work/sweep_written/$f" "$work/sweep/$f" || fail "SIM=OFF summarize: the sweep's $f differs from the full build's"
+done
+cmp -s "$work/sweep_written/point1_summary.json" "$work/sweep/points/01_protocol.bac_window=30/summary.json" \
+  || fail "SIM=OFF summarize: point 1's summary.json differs from the full build's"
+grep -q "^2 points summarised" "$work/sweep_summarize.log" || fail "SIM=OFF summarize of a sweep: '$(head -1 "$work/sweep_summarize.log")'"
+# A sweep folder whose grid cannot be read is refused, naming the file.
+mkdir "$work/sweep_bad" && : > "$work/sweep_bad/sweep.id"
 set +e
-err="$("$bin" summarize "$work/sweep" 2>&1)"; rc=$?
+err="$("$bin" summarize "$work/sweep_bad" 2>&1)"; rc=$?
 set -e
-[ "$rc" = 1 ] || fail "SIM=OFF summarize of a sweep folder: exit $rc, expected 1"
-grep -q "$work/sweep is a sweep folder (sweep.id)" <<< "$err" || fail "SIM=OFF summarize of a sweep folder: '$err'"
-echo "SIM=OFF package: consumer and CLI (calibrate, fuse, evaluate, summarize) pass"
+[ "$rc" = 1 ] || fail "SIM=OFF summarize of a broken sweep folder: exit $rc, expected 1"
+grep -q "sweep folder $work/sweep_bad has no sweep.grid.json" <<< "$err" || fail "SIM=OFF summarize of a broken sweep folder: '$err'"
+echo "SIM=OFF package: consumer and CLI (calibrate, fuse, evaluate, summarize of a run and a sweep) pass"

@@ -1,5 +1,7 @@
 bacsim_add_test(test_results test_stats.cc test_summary.cc test_results_io.cc
   LIBS bacsim::results)
+bacsim_add_test(test_run_folder test_run_folder.cc LIBS bacsim::results)
+bacsim_add_test(test_sweep_grid test_sweep_grid.cc LIBS bacsim::results)
 
 # The report generator on a tiny synthetic result folder made with the library itself.
 add_executable(make_results_fixture make_results_fixture.cc)

@@ -112,7 +112,7 @@ class RunFolder {
 
 std::string TrackDirName(int track);
 
-// True when dir holds a sweep (sweep.id, written by RunSweep in sweep.h): a folder of run folders
+// True when dir holds a sweep (sweep.id, its layout in sweep_grid.h): a folder of run folders
 // under points/, summarised by SummarizeSweep instead of SummarizeRun.
 bool IsSweepFolder(const std::string& dir);
 

@@ -1,0 +1,367 @@
+#include "bacsim/experiments/sweep_grid.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+#include <tuple>
+
+#include "bacsim/data/text_io.h"
+#include "bacsim/experiments/parallel_for.h"
+#include "bacsim/experiments/run_folder.h"
+#include "bacsim/experiments/summarize.h"
+#include "bacsim/fusion/number_text.h"
+#include "bacsim/noise/imu_error_params.h"
+
+namespace bacsim::experiments {
+namespace fs = std::filesystem;
+using data::Fnv1a64;
+using data::JsonString;
+using data::ReadTextFile;
+using data::WriteAtomically;
+
+namespace {
+
+std::string Trim(const std::string& s) {
+  const size_t a = s.find_first_not_of(" \t");
+  if (a == std::string::npos) return "";
+  const size_t b = s.find_last_not_of(" \t");
+  return s.substr(a, b - a + 1);
+}
+
+std::vector<std::string> Split(const std::string& s, char sep) {
+  std::vector<std::string> parts;
+  size_t start = 0;
+  for (;;) {
+    const size_t at = s.find(sep, start);
+    parts.push_back(s.substr(start, at == std::string::npos ? std::string::npos : at - start));
+    if (at == std::string::npos) return parts;
+    start = at + 1;
+  }
+}
+
+bool IsName(const std::string& s) {
+  if (s.empty()) return false;
+  for (char c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
+  return true;
+}
+
+// Shortest text that reads back to the same double; "nan" when not finite.
+std::string Num(double v) { return fusion::ExactNumber(v); }
+
+std::string JsonNum(double v) { return std::isfinite(v) ? Num(v) : "null"; }
+
+// "key=value,key=value" with characters a folder name should not hold replaced.
+std::string PointLabel(const std::vector<SweepAxis>& axes, const std::vector<std::string>& values) {
+  std::string label;
+  for (size_t a = 0; a < axes.size(); ++a) {
+    if (a) label += ",";
+    label += axes[a].key + "=" + values[a];
+  }
+  for (char& c : label)
+    if (c == '/' || c == '\\' || c == ' ' || c == ':' || c == '"' || c == '\'') c = '_';
+  return label;
+}
+
+double ParseFactor(const std::string& v, const std::string& where) {
+  const char* begin = v.c_str();
+  char* end = nullptr;
+  const double f = std::strtod(begin, &end);
+  if (end == begin || *end != '\0' || !std::isfinite(f) || f < 0.0)
+    throw std::invalid_argument(where + ": '" + std::string(kSystematicScaleKey) + "' value '" + v +
+                                "' is not a finite number >= 0");
+  return f;
+}
+
+bool IsReportHorizon(const ExperimentSummary& s, double h) {
+  for (double r : s.report_horizons_s)
+    if (std::abs(r - h) < 1e-9) return true;
+  return false;
+}
+
+}  // namespace
+
+SweepAxis ParseSweepAxis(const std::string& spec) {
+  const size_t eq = spec.find('=');
+  if (eq == std::string::npos)
+    throw std::invalid_argument("--set '" + spec + "': expected KEY=V1,V2,... (no '=')");
+  SweepAxis axis;
+  axis.key = Trim(spec.substr(0, eq));
+  if (axis.key.empty()) throw std::invalid_argument("--set '" + spec + "': the key before '=' is empty");
+  for (const std::string& part : Split(axis.key, '.'))
+    if (!IsName(part))
+      throw std::invalid_argument("--set '" + spec + "': key '" + axis.key +
+                                  "' is not a dotted path of names (e.g. protocol.bac_window)");
+  const std::string first = Split(axis.key, '.').front();
+  if (first == "imus" || first == "imu_defaults" || first == "base")
+    throw std::invalid_argument("--set '" + spec + "': key '" + axis.key + "' cannot be swept ('" + first +
+                                "' is not a section of single values); use systematic_scale or one "
+                                "scenario file per value");
+  const std::string list = spec.substr(eq + 1);
+  if (Trim(list).empty()) throw std::invalid_argument("--set '" + spec + "': key '" + axis.key + "' has no values");
+  for (const std::string& v : Split(list, ',')) {
+    const std::string t = Trim(v);
+    if (t.empty())
+      throw std::invalid_argument("--set '" + spec + "': key '" + axis.key + "' has an empty value in '" + list + "'");
+    axis.values.push_back(t);
+  }
+  return axis;
+}
+
+std::vector<std::vector<std::string>> CartesianProduct(const std::vector<SweepAxis>& axes) {
+  std::vector<std::vector<std::string>> rows;
+  if (axes.empty()) return rows;
+  for (const auto& a : axes)
+    if (a.values.empty()) return rows;
+  std::vector<size_t> idx(axes.size(), 0);
+  for (;;) {
+    std::vector<std::string> row;
+    for (size_t a = 0; a < axes.size(); ++a) row.push_back(axes[a].values[idx[a]]);
+    rows.push_back(row);
+    // Odometer: the last axis turns fastest.
+    size_t a = axes.size();
+    while (a > 0) {
+      --a;
+      if (++idx[a] < axes[a].values.size()) break;
+      idx[a] = 0;
+      if (a == 0) return rows;
+    }
+  }
+}
+
+void ScaleSystematicErrors(Scenario* scenario, double factor) {
+  if (!std::isfinite(factor) || factor < 0.0)
+    throw std::invalid_argument(std::string(kSystematicScaleKey) + ": factor " + Num(factor) +
+                                " is not a finite number >= 0");
+  for (ScenarioImu& imu : scenario->imus) {
+    noise::ImuErrorParams& e = imu.errors;
+    e.bias_drift.sigma *= factor;
+    e.scale_drift.sigma *= factor;
+    e.bias_regime.sigma *= factor;
+    e.scale_regime.sigma *= factor;
+    for (noise::ScheduleStep& step : e.schedule) {
+      step.bias *= factor;
+      step.scale *= factor;
+    }
+  }
+}
+
+std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const std::vector<SweepAxis>& axes,
+                                       int tracks, long long seed) {
+  if (axes.empty()) throw std::invalid_argument("sweep: no key to sweep (give --set KEY=V1,V2,...)");
+  if (!fs::is_regular_file(scenario_path))
+    throw std::invalid_argument("sweep: scenario file '" + scenario_path + "' does not exist");
+  const std::string base = fs::absolute(scenario_path).lexically_normal().string();
+  for (size_t a = 0; a < axes.size(); ++a)
+    for (size_t b = 0; b < axes.size(); ++b) {
+      if (a == b) continue;
+      if (axes[a].key == axes[b].key)
+        throw std::invalid_argument("sweep: key '" + axes[a].key + "' is given twice");
+      if (axes[b].key.rfind(axes[a].key + ".", 0) == 0)
+        throw std::invalid_argument("sweep: key '" + axes[a].key + "' and key '" + axes[b].key +
+                                    "' overlap (one is inside the other)");
+    }
+  const auto combos = CartesianProduct(axes);
+  if (combos.empty()) throw std::invalid_argument("sweep: a key has no values");
+  const int width = std::max<int>(2, static_cast<int>(std::to_string(combos.size() - 1).size()));
+
+  std::vector<SweepPoint> points;
+  for (size_t i = 0; i < combos.size(); ++i) {
+    SweepPoint pt;
+    pt.index = static_cast<int>(i);
+    pt.values = combos[i];
+    std::ostringstream name;
+    name << std::setw(width) << std::setfill('0') << i << "_" << PointLabel(axes, pt.values);
+    pt.name = name.str();
+    std::string where = "sweep point " + std::to_string(i) + " (";
+    for (size_t a = 0; a < axes.size(); ++a) where += (a ? ", " : "") + axes[a].key + "=" + pt.values[a];
+    where += ")";
+
+    YAML::Node root(YAML::NodeType::Map);
+    root["base"] = base;
+    for (size_t a = 0; a < axes.size(); ++a) {
+      if (axes[a].key == kSystematicScaleKey) {
+        pt.systematic_scale = ParseFactor(pt.values[a], where);
+        continue;
+      }
+      YAML::Node value;
+      try {
+        value = YAML::Load(pt.values[a]);
+      } catch (const YAML::Exception& e) {
+        throw std::invalid_argument(where + ": '" + axes[a].key + "': value '" + pt.values[a] +
+                                    "' is not a YAML scalar: " + e.msg);
+      }
+      const std::vector<std::string> path = Split(axes[a].key, '.');
+      std::vector<YAML::Node> chain{root};
+      for (size_t s = 0; s + 1 < path.size(); ++s) chain.push_back(chain.back()[path[s]]);
+      chain.back()[path.back()] = value;
+    }
+    YAML::Emitter em;
+    em << root;
+    pt.overrides_yaml = std::string(em.c_str()) + "\n";
+    pt.scenario = ParseScenario(pt.overrides_yaml, where, ".");
+    if (pt.systematic_scale != 1.0) ScaleSystematicErrors(&pt.scenario, pt.systematic_scale);
+    if (tracks > 0) pt.scenario.protocol.tracks = tracks;
+    if (seed >= 0) pt.scenario.seed = static_cast<uint64_t>(seed);
+    pt.scenario.source_file = base;
+    for (size_t k = 0; k < pt.scenario.imus.size(); ++k)
+      noise::Validate(pt.scenario.imus[k].errors, where + ": imus[" + std::to_string(k) + "]");
+    points.push_back(std::move(pt));
+  }
+  return points;
+}
+
+std::string SweepIdentity(const std::vector<SweepPoint>& points) {
+  std::string identity_text;
+  for (const auto& pt : points)
+    identity_text += pt.name + "\n" + ResolvedScenarioYaml(pt.scenario) + "seed=" + std::to_string(pt.scenario.seed) + "\n";
+  std::ostringstream id;
+  id << std::hex << std::setw(16) << std::setfill('0') << Fnv1a64(identity_text);
+  return id.str() + " " + std::to_string(points.size()) + " points\n";
+}
+
+std::string SweepGridJson(const std::string& scenario_path, const std::vector<SweepAxis>& axes, int tracks,
+                          long long seed) {
+  std::ostringstream js;
+  js << "{\n  \"format\": \"bacsim-sweep-grid\",\n  \"scenario\": "
+     << JsonString(fs::absolute(scenario_path).lexically_normal().string()) << ",\n  \"tracks\": " << tracks
+     << ",\n  \"seed\": " << seed << ",\n  \"axes\": [";
+  for (size_t a = 0; a < axes.size(); ++a) {
+    js << (a ? ", " : "") << "{\"key\": " << JsonString(axes[a].key) << ", \"values\": [";
+    for (size_t v = 0; v < axes[a].values.size(); ++v) js << (v ? ", " : "") << JsonString(axes[a].values[v]);
+    js << "]}";
+  }
+  js << "]\n}\n";
+  return js.str();
+}
+
+
+SweepSummary SummarizeSweep(const std::string& dir, bool allow_missing, int threads) {
+  const fs::path out(dir);
+  const std::string grid_file = (out / "sweep.grid.json").string();
+  if (!fs::exists(grid_file)) throw std::invalid_argument("sweep folder " + dir + " has no sweep.grid.json");
+  std::string scenario;
+  std::vector<SweepAxis> axes;
+  int tracks = -1;
+  long long seed = -1;
+  try {
+    const YAML::Node g = YAML::Load(ReadTextFile(grid_file));
+    scenario = g["scenario"].as<std::string>();
+    tracks = g["tracks"].as<int>();
+    seed = g["seed"].as<long long>();
+    for (const auto& a : g["axes"]) {
+      SweepAxis axis;
+      axis.key = a["key"].as<std::string>();
+      for (const auto& v : a["values"]) axis.values.push_back(v.as<std::string>());
+      axes.push_back(axis);
+    }
+  } catch (const YAML::Exception& e) {
+    throw std::invalid_argument(grid_file + ": unreadable sweep grid: " + e.msg);
+  }
+  SweepSummary result;
+  result.axes = axes;
+  result.points = BuildSweepGrid(scenario, axes, tracks, seed);
+  const std::string identity = SweepIdentity(result.points);
+  if (ReadTextFile((out / "sweep.id").string()) != identity)
+    throw std::invalid_argument("sweep folder " + dir + ": the grid rebuilt from " + scenario +
+                                " no longer matches sweep.id (the scenario file changed since the sweep ran)");
+  // Every point's missing tracks first, so that the error lists all of them.
+  std::string missing;
+  for (const auto& pt : result.points) {
+    const auto m = RunFolder::Existing((out / "points" / pt.name).string()).MissingTracks();
+    if (!m.empty()) missing += "\n  points/" + pt.name + ": " + TrackList(m);
+  }
+  if (!missing.empty() && !allow_missing)
+    throw std::invalid_argument("sweep folder " + dir + ": tracks missing:" + missing +
+                                "\nfinish them (rerun the missing shards) or pass --allow-missing");
+  result.summaries.resize(result.points.size());
+  ParallelFor(
+      result.points.size(), threads,
+      [&](int) -> ItemFn {
+        return [&](size_t i) {
+          SummarizeOptions so;
+          so.allow_missing = allow_missing;
+          result.summaries[i] = SummarizeRun((out / "points" / result.points[i].name).string(), so).summary;
+        };
+      },
+      nullptr, "summarising the sweep's points");
+  std::vector<SweepPointSummary> tables;
+  for (const ExperimentSummary& summary : result.summaries) tables.push_back({&summary, std::nan("")});
+  std::tie(result.csv_path, result.json_path) = WriteSweepTables(scenario, identity, axes, result.points, tables, dir);
+  return result;
+}
+
+std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario_path, const std::string& identity,
+                                                     const std::vector<SweepAxis>& axes,
+                                                     const std::vector<SweepPoint>& points,
+                                                     const std::vector<SweepPointSummary>& summaries,
+                                                     const std::string& out_dir) {
+  if (summaries.size() != points.size())
+    throw std::invalid_argument("WriteSweepTables: " + std::to_string(summaries.size()) + " summaries for " +
+                                std::to_string(points.size()) + " points");
+  for (const SweepPointSummary& p : summaries)
+    if (!p.summary) throw std::invalid_argument("WriteSweepTables: a point without its summary");
+  const fs::path out(out_dir);
+  const int n = static_cast<int>(points.size());
+  // sweep.csv: one row per point x tested method x report horizon.
+  std::ostringstream csv;
+  csv << "point";
+  for (const auto& a : axes) csv << "," << a.key;
+  csv << ",method,horizon_s,mean_rad,baseline_mean_rad,improvement_pct,ci_lo,ci_hi,p_holm,verdict,"
+         "better_up_to_s,agreement_all_axes,tracks_included\n";
+  for (int i = 0; i < n; ++i) {
+    const ExperimentSummary& s = *summaries[i].summary;
+    const MethodSummary* base = s.Find(s.options.baseline);
+    for (const MethodSummary& m : s.methods) {
+      if (m.is_baseline) continue;
+      for (size_t h = 0; h < m.horizons.size(); ++h) {
+        const HorizonStats& hs = m.horizons[h];
+        if (!IsReportHorizon(s, hs.horizon_s)) continue;
+        csv << i;
+        for (const auto& v : points[i].values) csv << "," << v;
+        csv << "," << m.method << "," << Num(hs.horizon_s) << "," << Num(hs.mean_rad) << ","
+            << Num(base ? base->horizons[h].mean_rad : std::nan("")) << "," << Num(hs.improvement_pct) << ","
+            << Num(hs.improvement_ci.lo) << "," << Num(hs.improvement_ci.hi) << "," << Num(hs.p_holm) << ","
+            << hs.verdict << "," << Num(m.better_up_to_s) << "," << Num(s.agreement.all_axes) << ","
+            << s.tracks_included << "\n";
+      }
+    }
+  }
+  const std::string csv_path = (out / "sweep.csv").string();
+  WriteAtomically(csv_path, csv.str());
+
+  // sweep.json: the grid and every point's scenario and timings.
+  std::ostringstream js;
+  js << "{\n  \"format\": \"bacsim-sweep\",\n  \"format_version\": 1,\n  \"scenario\": "
+     << JsonString(fs::absolute(scenario_path).lexically_normal().string()) << ",\n  \"identity\": "
+     << JsonString(Trim(identity)) << ",\n  \"axes\": [";
+  for (size_t a = 0; a < axes.size(); ++a) {
+    js << (a ? ", " : "") << "{\"key\": " << JsonString(axes[a].key) << ", \"values\": [";
+    for (size_t v = 0; v < axes[a].values.size(); ++v) js << (v ? ", " : "") << JsonString(axes[a].values[v]);
+    js << "]}";
+  }
+  js << "],\n  \"points\": [";
+  for (int i = 0; i < n; ++i) {
+    const SweepPoint& pt = points[i];
+    const ExperimentSummary& s = *summaries[i].summary;
+    js << (i ? "," : "") << "\n    {\"index\": " << i << ", \"name\": " << JsonString(pt.name)
+       << ", \"dir\": " << JsonString("points/" + pt.name) << ", \"values\": {";
+    for (size_t a = 0; a < axes.size(); ++a)
+      js << (a ? ", " : "") << JsonString(axes[a].key) << ": " << JsonString(pt.values[a]);
+    js << "}, \"systematic_scale\": " << JsonNum(pt.systematic_scale) << ", \"tracks\": " << pt.scenario.protocol.tracks
+       << ", \"seed\": " << pt.scenario.seed << ", \"tracks_excluded\": " << s.excluded.size()
+       << ", \"tracks_included\": " << s.tracks_included << ", \"time_s\": " << JsonNum(summaries[i].time_s)
+       << ",\n     \"overrides_yaml\": " << JsonString(pt.overrides_yaml)
+       << ",\n     \"resolved_scenario\": " << JsonString(ResolvedScenarioYaml(pt.scenario)) << "}";
+  }
+  js << "\n  ]\n}\n";
+  const std::string json_path = (out / "sweep.json").string();
+  WriteAtomically(json_path, js.str());
+  return {csv_path, json_path};
+}
+
+}  // namespace bacsim::experiments
