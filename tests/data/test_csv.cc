@@ -27,7 +27,9 @@ TEST(Csv, QuotesCommentsBlankLinesAndCrLf) {
   trim.header = CsvHeader::kNone;
   trim.trim = true;
   EXPECT_EQ(ParseCsv("4 , b\n", "t.csv", trim).rows[0].cells, (std::vector<std::string>{"4", "b"}));
-  EXPECT_EQ(MessageOf([] { ParseCsv("1,\"open\n", "q.csv", CsvOptions{CsvHeader::kNone}); }), "q.csv:1: unclosed quote");
+  CsvOptions no_header;
+  no_header.header = CsvHeader::kNone;
+  EXPECT_EQ(MessageOf([&] { ParseCsv("1,\"open\n", "q.csv", no_header); }), "q.csv:1: unclosed quote");
 }
 
 TEST(Csv, HeaderDetectedRequiredOrNone) {
@@ -53,7 +55,9 @@ TEST(Csv, ColumnCountsAgreeWithTheFirstRow) {
 }
 
 TEST(Csv, NumbersParseWholeAndNameTheColumn) {
-  const CsvFile f = ParseCsv("+1.5,nan,1e400,12,x7,3000000000\n", "n.csv", CsvOptions{CsvHeader::kNone});
+  CsvOptions no_header;
+  no_header.header = CsvHeader::kNone;
+  const CsvFile f = ParseCsv("+1.5,nan,1e400,12,x7,3000000000\n", "n.csv", no_header);
   const CsvRow& r = f.rows[0];
   EXPECT_EQ(CsvDouble(f, r, 0, "a"), 1.5);
   EXPECT_TRUE(std::isnan(CsvDouble(f, r, 1, "b", true)));

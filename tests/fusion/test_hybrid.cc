@@ -126,7 +126,12 @@ TEST(EstimatorRegistry, BuiltInHybridsAndChecks) {
                                     }};
   EXPECT_EQ(MessageOf([&] { bf::MakeRegistered(nan, ev); }), "estimator 'nan_map': its map has NaN or infinite entries");
   // pruned_ave without the reference covariance names what it lacks.
-  for (const auto& e : bf::RegisteredEstimators())
-    if (e.name == "pruned_ave")
-      EXPECT_NE(MessageOf([&] { bf::MakeRegistered(e, ev); }).find("needs the reference covariance"), std::string::npos);
+  bool found = false;
+  for (const auto& e : bf::RegisteredEstimators()) {
+    if (e.name != "pruned_ave") continue;
+    found = true;
+    const std::string m = MessageOf([&] { bf::MakeRegistered(e, ev); });
+    EXPECT_NE(m.find("needs the reference covariance"), std::string::npos) << m;
+  }
+  EXPECT_TRUE(found) << "pruned_ave is not registered";
 }
