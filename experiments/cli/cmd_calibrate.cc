@@ -12,16 +12,17 @@
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/dataset.h"
 #include "bacsim/data/references.h"
+#include "bacsim/fusion/protocol_defaults.h"
 #include "commands.h"
 
 namespace bacsim::cli {
 namespace {
 struct CalibrateArgs {
   std::string dataset, out;
-  double ref_sigma_deg = 0.05;
+  double ref_sigma_deg = fusion::kDefaultRefSigmaDeg;
   double noise_density = -1.0;   // default: each IMU's sensor.yaml
   double random_walk = -1.0;
-  fusion::RateHold rate_hold = fusion::RateHold::kLinear;
+  fusion::RateHold rate_hold = fusion::kDefaultRateHold;
   int threads = 0;
   bool accept_suspect = false;
 };

@@ -22,9 +22,11 @@ void RegisterCompareCommand(CLI::App& app) {
       "error; exit status 3 when a method is significantly worse in RUN_B (a CI gate)");
   cmd->add_option("run_a", args->run_a, "the baseline run folder (e.g. last week's)")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("run_b", args->run_b, "the run folder under test")->required()->check(CLI::ExistingDirectory);
-  cmd->add_option("--alpha", args->options.alpha, "family-wise level per method (default 0.05)")
+  cmd->add_option("--alpha", args->options.alpha, "family-wise level per method")
+      ->capture_default_str()
       ->check(CLI::Range(1e-6, 0.5));
-  cmd->add_option("--bootstrap", args->options.bootstrap, "bootstrap resamples (default 2000)")
+  cmd->add_option("--bootstrap", args->options.bootstrap, "bootstrap resamples")
+      ->capture_default_str()
       ->check(CLI::Range(100, 100000));
   cmd->callback([args] {
     const auto r = experiments::CompareRuns(args->run_a, args->run_b, args->options);

@@ -22,7 +22,7 @@ struct RunArgs {
   bool no_report = false;
   bool quiet = false;
   std::string shard;
-  double wait_stage_a_s = 1800.0;
+  double wait_stage_a_s = experiments::kStageAWaitS;
   bool accept_suspect = false;
   std::string truth_cache;  // empty = DIR/truth
 };
@@ -52,7 +52,8 @@ void RegisterRunCommand(CLI::App& app) {
                   "k mod N = K-1); stage A runs once for all shards; `bacsim summarize DIR` merges them")
       ->type_name("K/N");
   cmd->add_option("--wait-stage-a", args->wait_stage_a_s,
-                  "seconds a shard waits for stage A computed by another process (default 1800)")
+                  "seconds a shard waits for stage A computed by another process")
+      ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-report", args->no_report, "skip the figures and the HTML/Markdown report");
   cmd->add_flag("--quiet", args->quiet, "no progress display");

@@ -23,7 +23,7 @@ struct SweepArgs {
   bool no_report = false;
   bool quiet = false;
   std::string shard;
-  double wait_stage_a_s = 1800.0;
+  double wait_stage_a_s = experiments::kStageAWaitS;
   bool accept_suspect = false;
   std::string truth_cache;  // empty = DIR/truth
 };
@@ -78,7 +78,8 @@ void RegisterSweepCommand(CLI::App& app) {
                   "(points x shards); `bacsim summarize DIR` merges them")
       ->type_name("K/N");
   cmd->add_option("--wait-stage-a", args->wait_stage_a_s,
-                  "seconds a shard waits for a point's stage A computed by another process (default 1800)")
+                  "seconds a shard waits for a point's stage A computed by another process")
+      ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--point-reports", args->point_reports, "also draw each point's own figures and report.html");
   cmd->add_flag("--no-report", args->no_report, "skip fig_sweep.* and sweep.md/.html");

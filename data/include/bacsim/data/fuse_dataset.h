@@ -6,14 +6,15 @@
 
 #include "bacsim/data/dataset.h"
 #include "bacsim/fusion/calibration.h"
+#include "bacsim/fusion/protocol_defaults.h"
 #include "bacsim/fusion/track_fusion.h"
 
 namespace bacsim::data {
 
 struct FuseOptions {
-  double aided_s = 10.0;        // [s] from the first IMU sample: camera-aided part (stage B)
-  double open_loop_s = 5.0;     // [s] scored open loop after it (clipped to the data)
-  double ref_sigma_deg = 0.05;  // [deg] per-axis 1-sigma of references without their own covariance
+  double aided_s = fusion::kDefaultAidedS;        // [s] from the first IMU sample: camera-aided part (stage B)
+  double open_loop_s = fusion::kDefaultOpenLoopS;  // [s] scored open loop after it (clipped to the data)
+  double ref_sigma_deg = fusion::kDefaultRefSigmaDeg;  // [deg] per-axis 1-sigma of references without their own covariance
   fusion::ScoreAgainst score_against = fusion::ScoreAgainst::kTruth;  // ground truth | camera poses (section VI)
   fusion::StageCOptions stage_c;        // window, condition limit, criterion, BAC-2 IMUs
 };

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "bacsim/fusion/integration.h"
+#include "bacsim/fusion/protocol_defaults.h"
 #include "bacsim/fusion/stage_c.h"
 #include "bacsim/fusion/track_fusion.h"
 
@@ -21,10 +22,10 @@ inline const char* ToString(StageA stage_a) { return stage_a == StageA::kTruth ?
 
 struct Protocol {
   int tracks = 44;                    // Monte Carlo tracks
-  double aided_s = 10.0;              // [s] camera-aided part of a track (stage B)
-  double open_loop_s = 5.0;           // [s] open-loop part (stage C)
+  double aided_s = fusion::kDefaultAidedS;        // [s] camera-aided part of a track (stage B)
+  double open_loop_s = fusion::kDefaultOpenLoopS;  // [s] open-loop part (stage C)
   double calibration_s = 60.0;        // [s] stage-A calibration track, once per rig
-  int bac_window = 30;                // BAC window p, in aided reference samples (eq. 18)
+  int bac_window = fusion::kDefaultBacWindow;     // BAC window p, in aided reference samples (eq. 18)
   double max_condition = 5.0;         // [-] BAC condition-number limit
   // stage_b (the paper) | replay (each IMU open loop over the window)
   fusion::BacCriterion criterion = fusion::BacCriterion::kStageB;
@@ -34,7 +35,7 @@ struct Protocol {
   // How a gyro sample stands for the rate until the next one, in every integration (stages A-C):
   // linear (instantaneous samples, as MEMS gyros and MuJoCo give them) or zero_order (the
   // paper's Assumption 1; on instantaneous samples it lags by half a sample).
-  fusion::RateHold rate_hold = fusion::RateHold::kLinear;
+  fusion::RateHold rate_hold = fusion::kDefaultRateHold;
 };
 
 }  // namespace bacsim::experiments

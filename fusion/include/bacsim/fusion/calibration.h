@@ -18,6 +18,7 @@
 
 #include "bacsim/fusion/gyro_model.h"
 #include "bacsim/fusion/integration.h"
+#include "bacsim/fusion/protocol_defaults.h"
 
 namespace bacsim::fusion {
 
@@ -48,7 +49,7 @@ enum class StateRate {
 };
 
 struct SolveOptions {
-  RateHold rate_hold = RateHold::kLinear;
+  RateHold rate_hold = kDefaultRateHold;
   StateRate state_rate = StateRate::kPerReference;
   int max_iterations = 50;             // [-] Levenberg-Marquardt iterations per IMU
   double function_tolerance = 1e-12;   // [-] relative cost change that ends the solve

@@ -34,13 +34,14 @@
 
 #include "bacsim/fusion/estimators.h"
 #include "bacsim/fusion/integration.h"
+#include "bacsim/fusion/protocol_defaults.h"
 
 namespace bacsim::fusion {
 
 struct OnlineBacOptions {
-  int window = 30;                       // p, in reference frames (eq. 18)
+  int window = kDefaultBacWindow;        // p, in reference frames (eq. 18)
   BacOptions bac;                        // condition-number limit of eq. (24)
-  RateHold hold = RateHold::kLinear;     // rate between samples, as in IntegrateToTimes
+  RateHold hold = kDefaultRateHold;      // rate between samples, as in IntegrateToTimes
   double tracking_gain = 1.0;            // g in [0, 1]
   double max_reference_delay_s = 1.0;    // [s] how late a reference frame may arrive
 };

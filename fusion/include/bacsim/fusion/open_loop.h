@@ -7,6 +7,7 @@
 
 #include "bacsim/fusion/estimators.h"
 #include "bacsim/fusion/integration.h"
+#include "bacsim/fusion/protocol_defaults.h"
 
 namespace bacsim::fusion {
 
@@ -20,11 +21,11 @@ struct OpenLoopErrors {
 // orientations at the same times. Throws on mismatched sizes or invalid series.
 OpenLoopErrors EvaluateOpenLoop(const LinearFusion& fusion, const Mat3& R_w_m_0,
                                 const MultiImuSeries& series, const std::vector<Mat3>& R_w_m_true,
-                                RateHold hold = RateHold::kLinear);
+                                RateHold hold = kDefaultRateHold);
 
 // The estimated orientations alone (no truth needed).
 std::vector<Mat3> IntegrateFusion(const LinearFusion& fusion, const Mat3& R_w_m_0,
-                                  const MultiImuSeries& series, RateHold hold = RateHold::kLinear);
+                                  const MultiImuSeries& series, RateHold hold = kDefaultRateHold);
 
 // Orientations at arbitrary query times (ascending, within [t_0, t_last]) from R_w_m_0 at `t_0_s`,
 // rates between samples as `hold` says. The trajectory steps sample to sample (the first step from
@@ -33,6 +34,6 @@ std::vector<Mat3> IntegrateFusion(const LinearFusion& fusion, const Mat3& R_w_m_
 // t_0_s may lie between samples. Throws when a query time is outside the series or descending.
 std::vector<Mat3> IntegrateToTimes(const LinearFusion& fusion, const Mat3& R_w_m_0, double t_0_s,
                                    const MultiImuSeries& series, const std::vector<double>& t_query_s,
-                                   RateHold hold = RateHold::kLinear);
+                                   RateHold hold = kDefaultRateHold);
 
 }  // namespace bacsim::fusion

@@ -11,6 +11,7 @@
 
 #include "bacsim/fusion/estimators.h"
 #include "bacsim/fusion/integration.h"
+#include "bacsim/fusion/protocol_defaults.h"
 
 namespace bacsim::fusion {
 
@@ -53,12 +54,12 @@ std::vector<int> ParseBac2Imus(const std::string& spec);
 std::string Bac2ImusToString(const std::vector<int>& imus);
 
 struct StageCOptions {
-  int window = 30;                          // p, in reference samples (eq. 18)
+  int window = kDefaultBacWindow;           // p, in reference samples (eq. 18)
   BacOptions bac;                   // condition-number limit
   BacCriterion criterion = BacCriterion::kStageB;
   std::vector<int> bac2_imus = {1, 2};      // 0-based IMUs of BAC-2; empty = no BAC-2
   std::vector<double> horizons_s;           // [s] scored horizons after t_open_s
-  RateHold hold = RateHold::kLinear;  // rate between samples (open loop, replay)
+  RateHold hold = kDefaultRateHold;  // rate between samples (open loop, replay)
 };
 
 struct StageCResult {

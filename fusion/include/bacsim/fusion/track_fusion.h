@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "bacsim/fusion/calibration.h"
+#include "bacsim/fusion/protocol_defaults.h"
 #include "bacsim/fusion/stage_c.h"
 
 namespace bacsim::fusion {
@@ -28,8 +29,8 @@ inline constexpr std::array<ScoreAgainst, 2> kScoreAgainsts = {ScoreAgainst::kTr
 const char* ToString(ScoreAgainst score_against);
 
 struct TrackFusionOptions {
-  double aided_end_s = 10.0;     // [s] IMU clock: the last sample of stage B's part
-  double open_loop_s = 5.0;      // [s] scored open loop after the last reference
+  double aided_end_s = kDefaultAidedS;  // [s] IMU clock: the last sample of stage B's part
+  double open_loop_s = kDefaultOpenLoopS;  // [s] scored open loop after the last reference
   double horizon_step_s = 0.05;  // [s] scored horizon grid, plus StandardHorizons()
   StageCOptions stage_c;         // window, condition limit, criterion, BAC-2, rate hold
   // The score frames' period [s] (needed with score frames: the nearest-frame rule).

@@ -29,6 +29,7 @@
 #include "bacsim/data/recording.h"
 #include "bacsim/data/time_sync.h"
 #include "bacsim/data/track.h"
+#include "bacsim/fusion/protocol_defaults.h"
 
 namespace bacsim::experiments {
 
@@ -66,10 +67,10 @@ StaticNoiseEstimate EstimateStaticNoise(const data::Recording& rec, const std::v
                                         double min_static_s = 5.0);
 
 struct EvaluateOptions {
-  double aided_s = 10.0;      // [s] stage-B part of each window
-  double open_loop_s = 5.0;   // [s] scored open loop after it
+  double aided_s = fusion::kDefaultAidedS;        // [s] stage-B part of each window
+  double open_loop_s = fusion::kDefaultOpenLoopS;  // [s] scored open loop after it
   double stride_s = 0.0;      // [s] between window starts; 0 = aided_s + open_loop_s (disjoint)
-  double ref_sigma_deg = 0.05;  // [deg] reference 1-sigma where the recording gives none
+  double ref_sigma_deg = fusion::kDefaultRefSigmaDeg;  // [deg] reference 1-sigma where the recording gives none
   // Stage A's gyro noise, per IMU, the first available of: these options (all IMUs), the IMU's
   // sensor.yaml, the Allan estimate over a still segment of >= static_min_s (white noise only:
   // the random walk needs a far longer record), the defaults of fusion::ImuNoiseDensities with a

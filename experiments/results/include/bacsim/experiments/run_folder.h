@@ -43,6 +43,10 @@ class FileLock {
   int fd_ = -1;
 };
 
+// [s] How long a shard waits, by default, for stage A that another process computes in the same
+// run folder (`--wait-stage-a`).
+inline constexpr double kStageAWaitS = 1800.0;
+
 // Shard K of N (1-based) takes the tracks k with k mod N == K - 1.
 struct Shard {
   int index = 1;  // K, 1..count

@@ -14,6 +14,7 @@
 #include "bacsim/experiments/run_folder.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/fusion/calibration.h"
+#include "bacsim/fusion/protocol_defaults.h"
 #include "bacsim/sim/rig_model.h"
 #include "bacsim/sim/tag_board.h"
 
@@ -34,9 +35,9 @@ struct CalibrationStage {
 struct CalibrationStageOptions {
   int threads = 0;
   bool progress = true;
-  double wait_s = 1800.0;  // [s] how long to wait for another process's stage A
+  double wait_s = kStageAWaitS;  // [s] how long to wait for another process's stage A
   std::string who;         // e.g. "shard 2/4", for messages
-  fusion::RateHold rate_hold = fusion::RateHold::kLinear;  // protocol.rate_hold
+  fusion::RateHold rate_hold = fusion::kDefaultRateHold;  // protocol.rate_hold
   const std::atomic<bool>* interrupt = nullptr;  // set: stop at once (frames, waiting)
   std::string truth_dir;   // truth cache folder (truth_cache.h); empty = no cache
   // Go on after a failed stage A (the verdict is then withheld); without it RunCalibrationStage

@@ -38,7 +38,7 @@ struct RunOptions {
   // The share of the tracks to run; a shard joins the run in out_dir (same identity) and leaves
   // the summary to SummarizeRun once all shards are done.
   Shard shard;
-  double stage_a_wait_s = 1800.0;  // [s] how long to wait for another process's stage A
+  double stage_a_wait_s = kStageAWaitS;  // [s] how long to wait for another process's stage A
   // `--truth-cache`: the folder caching the tracks' truth (truth_cache.h); empty = out_dir/truth,
   // "off" (kTruthCacheOff) = no cache, nothing written, the same numbers. Not part of the run's
   // identity: a run may be resumed with another setting.

@@ -24,7 +24,7 @@ struct SweepOptions {
   // Shard K of N of every point's tracks (points x shards: N processes share the whole grid);
   // a shard leaves sweep.csv/json to SummarizeSweep (sweep_grid.h) once all shards are done.
   Shard shard;
-  double stage_a_wait_s = 1800.0;  // [s] see RunOptions
+  double stage_a_wait_s = kStageAWaitS;  // [s] see RunOptions
   std::atomic<bool>* interrupt = nullptr;  // set from a signal handler: stop after the tracks under way
   bool accept_suspect = false;  // RunOptions::accept_suspect of every point
   // `--truth-cache`: the truth cache of every point (truth_cache.h); empty = out_dir/truth, one

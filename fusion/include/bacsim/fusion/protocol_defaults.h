@@ -1,0 +1,18 @@
+// The paper's protocol (section VI) as defaults: the one place the library's option structs, the
+// scenario's protocol and the command line take them from, so that a library user, a scenario
+// file without the key and a command without the option all get the same value.
+#pragma once
+
+#include "bacsim/fusion/integration.h"
+
+namespace bacsim::fusion {
+
+inline constexpr double kDefaultAidedS = 10.0;    // [s] camera-aided part of a track or window (stage B)
+inline constexpr double kDefaultOpenLoopS = 5.0;  // [s] scored open loop after it (stage C)
+inline constexpr int kDefaultBacWindow = 30;      // p, reference frames in BAC's window (eq. 18)
+// Instantaneous gyro samples, linear between them: zero order hold lags by half a sample.
+inline constexpr RateHold kDefaultRateHold = RateHold::kLinear;
+// [deg] per-axis 1-sigma of a reference frame that carries no covariance of its own.
+inline constexpr double kDefaultRefSigmaDeg = 0.05;
+
+}  // namespace bacsim::fusion
