@@ -1,12 +1,13 @@
 # bacsim::data - what a recording holds, without the simulator: the track, the EuRoC/ASL dataset
 # writer/reader, the track-to-references conversion, camera-IMU time sync, the calibration files
-# (calib.yaml and Kalibr's), atomic text files.
+# (calib.yaml and Kalibr's), atomic text files, where the shipped data is (data_dir.h).
 # Needs Eigen, the fusion core's types and yaml-cpp; no MuJoCo, GL or AprilTag.
 bacsim_add_library(data
   SOURCES
     src/dataset.cc
     src/calibration_io.cc
     src/csv.cc
+    src/data_dir.cc
     src/fuse_dataset.cc
     src/recording.cc
     src/references.cc

@@ -25,18 +25,16 @@ set(BACSIM_PLUGINS "" CACHE STRING "C++ files of plug-in estimators compiled int
 target_sources(bacsim PRIVATE ${BACSIM_PLUGINS})
 bacsim_set_warnings(bacsim)
 
-# The data the command line finds relative to itself (programs.h, DataDir): the shipped scenarios
-# and the report scripts in <prefix>/share/bacsim, copied to <build>/share/bacsim for the build
-# tree's experiments/bacsim.
-set(BACSIM_DATA_SOURCES ${PROJECT_SOURCE_DIR}/experiments/scenarios ${PROJECT_SOURCE_DIR}/experiments/report)
-add_custom_target(bacsim_share ALL
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/share/bacsim
-  COMMAND ${CMAKE_COMMAND} -E copy_directory ${PROJECT_SOURCE_DIR}/experiments/scenarios
-          ${PROJECT_BINARY_DIR}/share/bacsim/scenarios
-  COMMAND ${CMAKE_COMMAND} -E copy_directory ${PROJECT_SOURCE_DIR}/experiments/report
-          ${PROJECT_BINARY_DIR}/share/bacsim/report
-  COMMENT "bacsim data (scenarios, report scripts) into share/bacsim")
-add_dependencies(bacsim bacsim_share)
+# The data the command line and the libraries find relative to the executable (data/data_dir.h):
+# the shipped scenarios and the report scripts in <prefix>/share/bacsim, copied at configure time
+# to <build>/share/bacsim for the build tree's programs (a changed or added file re-runs the
+# configuration), as models/ is.
+file(GLOB _bacsim_data_files CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/experiments
+  ${PROJECT_SOURCE_DIR}/experiments/scenarios/*.yaml ${PROJECT_SOURCE_DIR}/experiments/scenarios/*.md
+  ${PROJECT_SOURCE_DIR}/experiments/report/*.py)
+foreach(f ${_bacsim_data_files})
+  configure_file(${PROJECT_SOURCE_DIR}/experiments/${f} ${PROJECT_BINARY_DIR}/share/bacsim/${f} COPYONLY)
+endforeach()
 install(TARGETS bacsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/experiments/scenarios ${PROJECT_SOURCE_DIR}/experiments/report
   DESTINATION ${CMAKE_INSTALL_DATADIR}/bacsim PATTERN "__pycache__" EXCLUDE)

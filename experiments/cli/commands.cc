@@ -30,8 +30,6 @@ std::string G(double x) {
 }  // namespace
 
 void RegisterAllCommands(CLI::App& app) {
-  // Shipped scenarios are found in the data folder next to the executable (relocatable installs).
-  if (const std::string data = DataDir(); !data.empty()) experiments::SetScenarioDir(data + "/scenarios");
 #ifdef BACSIM_HAVE_CMD_RUN
   RegisterRunCommand(app);
 #endif

@@ -11,19 +11,14 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "bacsim/data/data_dir.h"
+
 extern char** environ;
 
 namespace bacsim::cli {
 namespace fs = std::filesystem;
 
-std::string DataDir() {
-  if (const char* env = std::getenv("BACSIM_DATA_DIR"); env && *env) return env;
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) return "";
-  const fs::path dir = (exe.parent_path() / ".." / "share" / "bacsim").lexically_normal();
-  return fs::is_directory(dir, ec) ? dir.string() : "";
-}
+std::string DataDir() { return data::FindDataDir("report"); }
 
 int SpawnAndWait(const std::vector<std::string>& argv) {
   if (argv.empty()) throw std::invalid_argument("SpawnAndWait: no program");

@@ -10,5 +10,3 @@ bacsim_add_library(runner
     src/sweep.cc
   PUBLIC_DEPS bacsim::fusion bacsim::data bacsim::results bacsim::scenario bacsim::sim Eigen3::Eigen
   PRIVATE_DEPS yaml-cpp)
-target_include_directories(bacsim_runner PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/experiments/include>)

@@ -10,6 +10,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bacsim/data/data_dir.h"
+
 namespace bacsim::sim {
 
 namespace fs = std::filesystem;
@@ -34,12 +36,6 @@ std::pair<int, int> PngSize(const std::string& bytes) {
     return static_cast<int>(v);
   };
   return {be32(16), be32(20)};
-}
-
-fs::path ExecutableDir() {
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? fs::path() : exe.parent_path();
 }
 
 // Id of a named element of the rig model, or an error naming the file and the element.
@@ -109,17 +105,13 @@ std::string ModelsDir(const std::string& given) {
     }
     return given;
   }
-  const fs::path exe_dir = ExecutableDir();
   std::string looked;
-  fs::path up = exe_dir;
-  for (int level = 1; level <= 3 && up.has_relative_path(); ++level) {
-    up = up.parent_path();
-    const fs::path dir = up / "share" / "bacsim" / "models";
-    if (fs::exists(dir / kRigModelFile)) return dir.string();
-    looked += (looked.empty() ? "" : ", ") + dir.string();
-  }
-  throw std::runtime_error(std::string("cannot find the rig model ") + kRigModelFile + " next to the executable (" +
-                           (looked.empty() ? exe_dir.string() : looked) + "): give its path");
+  const std::string data = data::FindDataDir(std::string("models/") + kRigModelFile, &looked);
+  const fs::path dir = fs::path(data) / "models";
+  if (data.empty() || !fs::exists(dir / kRigModelFile))
+    throw std::runtime_error(std::string("cannot find the rig model ") + kRigModelFile + " (looked for " + looked +
+                             "): give its path, or set BACSIM_DATA_DIR to a folder holding models/");
+  return dir.string();
 }
 
 std::string RigModelFile(const std::string& given) {

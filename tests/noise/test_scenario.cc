@@ -4,12 +4,14 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/experiments/static_noise.h"
 #include "bacsim/noise/allan.h"
+#include "common/message_of.h"
 
 namespace be = bacsim::experiments;
 using Vec3 = Eigen::Vector3d;
@@ -62,6 +64,20 @@ TEST(Scenario, ShippedScenariosParse) {
     EXPECT_GE(sc.imus.size(), 2u);
     for (const auto& imu : sc.imus) EXPECT_NO_THROW(bacsim::noise::Validate(imu.errors, imu.name));
   }
+}
+
+TEST(Scenario, ShippedScenariosComeFromTheBuildTreesDataFolderNotTheSources) {
+  // Copied at configure time into <build>/share/bacsim/scenarios; the test program is
+  // <build>/tests/noise/test_scenario.
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe");
+  const std::filesystem::path build = exe.parent_path().parent_path().parent_path();
+  EXPECT_EQ(std::filesystem::path(be::ScenarioDir()), build / "share" / "bacsim" / "scenarios");
+  EXPECT_EQ(std::filesystem::path(be::FindScenarioFile("paper")), build / "share" / "bacsim" / "scenarios" / "paper.yaml");
+  const std::string missing = bacsim::testutil::MessageOf([] { be::FindScenarioFile("no-such-scenario"); });
+  EXPECT_NE(missing.find("no scenario 'no-such-scenario' (tried 'no-such-scenario' and '" +
+                         (build / "share" / "bacsim" / "scenarios" / "no-such-scenario.yaml").string() + "')"),
+            std::string::npos)
+      << missing;
 }
 
 TEST(Scenario, PaperIsTheRigOfTheBrief) {

@@ -212,8 +212,13 @@ TEST(SummaryVerdict, MostTracksExcludedWithholdsTheVerdict) {
   ASSERT_NE(bac, nullptr);
   EXPECT_EQ(bac->headline, "bac: no verdict: most tracks excluded: 21 of 41");
   EXPECT_TRUE(std::isnan(bac->better_up_to_s));
-  for (const auto& h : bac->horizons)
-    if (h.tested) EXPECT_EQ(h.verdict, kVerdictWithheld) << h.horizon_s;
+  int tested = 0;
+  for (const auto& h : bac->horizons) {
+    if (!h.tested) continue;
+    ++tested;
+    EXPECT_EQ(h.verdict, kVerdictWithheld) << h.horizon_s;
+  }
+  EXPECT_GT(tested, 0);
   // Half excluded still gives a verdict.
   EXPECT_TRUE(ComputeSummary(testing::MakeSyntheticTracks(20, 11, 20), o).verdict_withheld.empty());
 }

@@ -16,15 +16,13 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bacsim/data/data_dir.h"
 #include "bacsim/experiments/limits.h"
 #include "bacsim/experiments/strict_yaml.h"
 #include "bacsim/data/text_io.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/so3.h"
 
-#ifndef BACSIM_SCENARIO_DIR
-#define BACSIM_SCENARIO_DIR "experiments/scenarios"
-#endif
 
 namespace bacsim::experiments {
 
@@ -666,18 +664,31 @@ void WriteResolvedScenario(const Scenario& scenario, const std::string& path) {
 }
 
 namespace {
-std::string& ScenarioDirSetting() {
-  static std::string dir = BACSIM_SCENARIO_DIR;
-  return dir;
+struct ScenarioDirState {
+  std::string dir;
+  std::string looked;  // where FindDataDir looked, for the error when there is none
+};
+ScenarioDirState& ScenarioDirSetting() {
+  static ScenarioDirState state = [] {
+    ScenarioDirState s;
+    const std::string data = data::FindDataDir("scenarios", &s.looked);
+    if (!data.empty()) s.dir = data + "/scenarios";
+    return s;
+  }();
+  return state;
 }
 }  // namespace
 
-std::string ScenarioDir() { return ScenarioDirSetting(); }
-void SetScenarioDir(const std::string& dir) { ScenarioDirSetting() = dir; }
+std::string ScenarioDir() { return ScenarioDirSetting().dir; }
+void SetScenarioDir(const std::string& dir) { ScenarioDirSetting().dir = dir; }
 
 std::string FindScenarioFile(const std::string& name_or_path) {
   if (std::ifstream(name_or_path).good()) return name_or_path;
-  const std::string shipped = ScenarioDir() + "/" + name_or_path + ".yaml";
+  const ScenarioDirState& shipped_dir = ScenarioDirSetting();
+  if (shipped_dir.dir.empty())
+    throw std::invalid_argument("no scenario '" + name_or_path + "': no such file, and no shipped scenarios found (looked for " +
+                                shipped_dir.looked + "; set BACSIM_DATA_DIR to a folder holding scenarios/)");
+  const std::string shipped = shipped_dir.dir + "/" + name_or_path + ".yaml";
   if (std::ifstream(shipped).good()) return shipped;
   throw std::invalid_argument("no scenario '" + name_or_path + "' (tried '" + name_or_path +
                               "' and '" + shipped + "')");

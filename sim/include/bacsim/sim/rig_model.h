@@ -54,9 +54,9 @@ std::string ImuSiteName(int k);
 std::string GyroSensorName(const std::string& site_name);
 
 // The folder of the shipped model files: `given` when not empty (it must hold kRigModelFile);
-// else the first of <dir of the executable>/../share/bacsim/models, ../../share/bacsim/models,
-// ../../../share/bacsim/models holding it (an install tree, then the build tree, which gets a copy
-// of models/ at configure time). Throws std::runtime_error listing the places looked at.
+// else models/ of the data folder (data::FindDataDir: $BACSIM_DATA_DIR, or share/bacsim of the
+// install or build tree, which gets a copy of models/ at configure time). Throws
+// std::runtime_error listing the places looked at.
 std::string ModelsDir(const std::string& given = "");
 // The rig's model file: `given` when not empty, else ModelsDir()/kRigModelFile.
 std::string RigModelFile(const std::string& given = "");
