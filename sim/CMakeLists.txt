@@ -16,6 +16,7 @@ bacsim_add_library(sim
     bacsim::fusion
     bacsim::data
     bacsim::noise
+    bacsim::sim_params
     Eigen3::Eigen
   PRIVATE_DEPS
     mujoco::mujoco
