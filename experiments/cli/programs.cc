@@ -18,8 +18,6 @@ extern char** environ;
 namespace bacsim::cli {
 namespace fs = std::filesystem;
 
-std::string DataDir() { return data::FindDataDir("report"); }
-
 int SpawnAndWait(const std::vector<std::string>& argv) {
   if (argv.empty()) throw std::invalid_argument("SpawnAndWait: no program");
   std::vector<char*> args;
@@ -64,10 +62,11 @@ std::atomic<bool>* CatchInterrupts() {
 }
 
 void DrawReport(const std::string& script_name, const std::string& folder) {
-  const std::string data = DataDir();
+  std::string looked;
+  const std::string data = data::FindDataDir("report/" + script_name, &looked);
   if (data.empty())
-    throw std::runtime_error("cannot draw the report: no data folder next to the executable "
-                             "(looked for ../share/bacsim; set BACSIM_DATA_DIR)");
+    throw std::runtime_error("cannot draw the report: " + script_name + " not found (looked for " + looked +
+                             "; set BACSIM_DATA_DIR)");
   const std::string script = (fs::path(data) / "report" / script_name).string();
   if (!fs::is_regular_file(script)) throw std::runtime_error("cannot draw the report: " + script + " is missing");
   // The python3 found at configure time (with numpy and matplotlib), else python3 on PATH.

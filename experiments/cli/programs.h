@@ -9,11 +9,6 @@
 
 namespace bacsim::cli {
 
-// The data folder holding the report scripts (data::FindDataDir): $BACSIM_DATA_DIR when set, else
-// <prefix>/share/bacsim of an install tree (bin/bacsim) or <build>/share/bacsim of a build tree
-// (experiments/bacsim; the build copies the data there). Empty when neither exists.
-std::string DataDir();
-
 // Starts argv[0] (searched on PATH when it has no '/') with argv, waits, and returns its exit
 // status (128 + signal when killed). Throws std::runtime_error naming the program when it cannot
 // be started.

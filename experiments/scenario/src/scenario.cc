@@ -23,7 +23,6 @@
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/so3.h"
 
-
 namespace bacsim::experiments {
 
 namespace {
@@ -663,32 +662,19 @@ void WriteResolvedScenario(const Scenario& scenario, const std::string& path) {
   if (!out) throw std::runtime_error("failed writing resolved scenario '" + path + "'");
 }
 
-namespace {
-struct ScenarioDirState {
-  std::string dir;
-  std::string looked;  // where FindDataDir looked, for the error when there is none
-};
-ScenarioDirState& ScenarioDirSetting() {
-  static ScenarioDirState state = [] {
-    ScenarioDirState s;
-    const std::string data = data::FindDataDir("scenarios", &s.looked);
-    if (!data.empty()) s.dir = data + "/scenarios";
-    return s;
-  }();
-  return state;
+std::string ScenarioDir() {
+  const std::string data = data::FindDataDir("scenarios");
+  return data.empty() ? "" : data + "/scenarios";
 }
-}  // namespace
-
-std::string ScenarioDir() { return ScenarioDirSetting().dir; }
-void SetScenarioDir(const std::string& dir) { ScenarioDirSetting().dir = dir; }
 
 std::string FindScenarioFile(const std::string& name_or_path) {
   if (std::ifstream(name_or_path).good()) return name_or_path;
-  const ScenarioDirState& shipped_dir = ScenarioDirSetting();
-  if (shipped_dir.dir.empty())
+  std::string looked;
+  const std::string data = data::FindDataDir("scenarios", &looked);
+  if (data.empty())
     throw std::invalid_argument("no scenario '" + name_or_path + "': no such file, and no shipped scenarios found (looked for " +
-                                shipped_dir.looked + "; set BACSIM_DATA_DIR to a folder holding scenarios/)");
-  const std::string shipped = shipped_dir.dir + "/" + name_or_path + ".yaml";
+                                looked + "; set BACSIM_DATA_DIR to a folder holding scenarios/)");
+  const std::string shipped = data + "/scenarios/" + name_or_path + ".yaml";
   if (std::ifstream(shipped).good()) return shipped;
   throw std::invalid_argument("no scenario '" + name_or_path + "' (tried '" + name_or_path +
                               "' and '" + shipped + "')");

@@ -57,11 +57,9 @@ std::string ResolvedScenarioYaml(const Scenario& scenario);
 // Writes ResolvedScenarioYaml to path; throws std::runtime_error naming the file on failure.
 void WriteResolvedScenario(const Scenario& scenario, const std::string& path);
 
-// The directory of the shipped scenarios: the one set by SetScenarioDir, else scenarios/ of the
-// data folder (data::FindDataDir: $BACSIM_DATA_DIR, or share/bacsim of the install or build tree);
-// "" when there is none.
+// The directory of the shipped scenarios: scenarios/ of the data folder (data::FindDataDir:
+// $BACSIM_DATA_DIR, or share/bacsim of the install or build tree); "" when there is none.
 std::string ScenarioDir();
-void SetScenarioDir(const std::string& dir);
 // A path as given when it names a file; else ScenarioDir()/<name>.yaml when that exists (so
 // `paper` finds the shipped paper.yaml); else throws std::invalid_argument listing what was tried.
 std::string FindScenarioFile(const std::string& name_or_path);
