@@ -102,6 +102,10 @@ struct EvaluateResult {
   std::vector<fusion::ImuNoiseDensities> densities;  // what stage A used, per IMU
   std::vector<std::string> density_source;           // per IMU: option | sensor.yaml | allan | default
   fusion::StageAResult stage_a;                      // covariance rescaled as above (not for --calib)
+  // The self-check's findings: why the scores cannot be right (one sentence each, with the likely
+  // causes). Not empty: summary's verdicts are withheld for them, and the CLI exits 3 unless
+  // --accept-suspect.
+  std::vector<std::string> suspect;
 };
 
 // Everything is computed before the first file is written to out_dir; bad input throws
