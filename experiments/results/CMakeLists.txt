@@ -16,6 +16,8 @@ bacsim_add_library(results
     src/run_folder.cc
     src/summarize.cc
     src/evaluate.cc
+    src/evaluate_files.cc
+    src/recording_sync.cc
     src/parallel_for.cc
     src/sweep_grid.cc
   PUBLIC_DEPS bacsim::data bacsim::fusion bacsim::scenario

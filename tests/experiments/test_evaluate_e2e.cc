@@ -1,26 +1,31 @@
-// bacsim evaluate on foreign-format recordings made from our own simulation: each IMU on its own
-// clock (known offsets within +-30 ms), a 10 Hz reference 0.7 s ahead, dropped and duplicated IMU
-// rows, 7-column IMU files, no simulator truth. IMU errors of the `paper` scenario. The offsets
-// must come back within 0.5 ms. The scores (mean error over the tracks per method and horizon, as
-// the summary reports them) are compared with the clean path: the same tracks scored in memory on
-// the true clocks. Asserted within 5 % (measured 1.5 %), every perturbation alone and all together.
-// With the true offsets given the two paths agree exactly; the gaps of 19 % measured before came
-// from references dropped at the window's ends (stamps off the IMU grid) and from offset errors of
-// 0.1-0.25 ms (speed-only estimate), which the stage-B bias turns into rate errors of
-// angular acceleration x offset.
+// bacsim evaluate on recordings made from our own simulation in every shape real recordings come
+// in: each IMU on its own clock, an orientation reference on its own clock (an attitude reference
+// at 10 Hz, EuRoC's raw vicon0 at 100 Hz, or the ground truth as the only source at 10 Hz,
+// quantised to 0.1 deg as a flight controller logs it), a ground truth on its own clock, four IMUs
+// one of which barely correlates, dropped, duplicated and hand-typed rows, single-sample gaps and
+// a 32-bit microsecond clock that wraps. IMU errors of the `paper` scenario.
+//
+// For each shape the offsets must come back within 0.5 ms, the self-check must pass, and the
+// scores (mean error over the tracks per method and horizon, as the summary reports them) must be
+// within 5 % of the clean path: the same tracks, references, truth and calibration file scored in
+// memory on the true clocks. And a recording whose ground truth is used on a wrong clock (an
+// offset declared but wrong: the error users met, a reference offset applied to the aiding but
+// not to the scoring) must be refused by the self-check, not scored.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <array>
 #include <map>
 #include <random>
 
+#include "bacsim/data/calibration_io.h"
 #include "bacsim/experiments/evaluate.h"
 #include "bacsim/experiments/fuse.h"
 #include "bacsim/experiments/scenario.h"
-#include "bacsim/data/calibration_io.h"
+#include "bacsim/fusion/so3.h"
 #include "bacsim/noise/imu_error_params.h"
 #include "bacsim/sim/driver.h"
 
@@ -33,62 +38,125 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr int64_t kEpochNs = 1700000000000000000;
-constexpr double kRefOffsetS = 0.7;
-const std::vector<double> kImuOffsetsS = {0.0, 0.0237, -0.0291};
+constexpr double kSigmaDeg = 0.02;  // [deg] per-axis noise of the attitude and vicon references
+constexpr double kDeg = M_PI / 180.0;
 
-bs::RigSpec Rig() {
+bs::RigSpec Rig(int imus) {
   bs::RigSpec rig = bs::DefaultRigSpec();
   rig.camera.time_offset_s = 0.0;
-  rig.camera.synthetic_noise_deg = 0.02;
+  rig.camera.synthetic_noise_deg = kSigmaDeg;
   const be::Scenario paper = be::LoadScenario(be::FindScenarioFile("paper"));
   for (size_t i = 0; i < rig.imus.size() && i < paper.imus.size(); ++i) rig.imus[i].errors = paper.imus[i].errors;
+  if (imus == 4) {
+    bs::ImuSpec s = rig.imus[0];
+    s.name = "imu3";
+    s.R_m_i = bf::Rz(-3.0 * kDeg) * bf::Rx(1.5 * kDeg);
+    s.position_m = Eigen::Vector3d(0.0, 0.03, -0.01);
+    rig.imus.push_back(s);
+  }
   return rig;
 }
 
-bd::Track Simulate(double duration_s, uint64_t track) {
+bd::Track Simulate(int imus, double duration_s, uint64_t track) {
   bs::SimOptions o;
   o.duration_s = duration_s;
-  return bs::SimulateTrack(Rig(), bs::MotionParams{}, o, 77, track);
+  return bs::SimulateTrack(Rig(imus), bs::MotionParams{}, o, 77, track);
 }
 
-// Every third valid camera frame within [t_from, t_to] (IMU clock): the 10 Hz reference.
-std::vector<bf::OrientationReference> TenHertz(const bd::Track& t, double t_from, double t_to, double sigma_rad) {
-  std::vector<bf::OrientationReference> r;
-  for (int j = 0; j < t.NumFrames(); j += 3)
-    if (t.ref_valid[j] && t.t_cam_exposure_s[j] >= t_from && t.t_cam_exposure_s[j] <= t_to)
-      r.push_back({t.t_cam_exposure_s[j], t.R_w_m_ref[j], bf::Mat3::Identity() * sigma_rad * sigma_rad});
-  return r;
+// A recording's shape: what is written and how it is damaged.
+struct Shape {
+  std::string name;
+  int imus = 3;
+  double seconds = 16.0;  // [s] of recording: one window of 10 s aided + 5 s open loop per 15 s
+  int tracks = 4;         // recordings (tracks) compared
+  std::vector<double> imu_offsets_s = {0.0, 0.0237, -0.0291};  // t_imuK = t_true + offset
+  double drop = 0.01;  // share of IMU rows dropped
+  double dup = 0.01;   // share of IMU rows written twice
+  bool attitude = true;          // attitude0 at 10 Hz (the camera's every third frame)
+  double attitude_offset_s = 0.7;
+  enum class Truth { kNone, kImuRate, kOnlySource } truth = Truth::kImuRate;
+  double truth_offset_s = 0.0;   // the ground truth's clock
+  bool vicon = false;            // vicon0 at 100 Hz, EuRoC's raw layout, the only source
+  double vicon_offset_s = 0.0;
+  int weak_imu = -1;             // this IMU's rates drowned in noise (left out)
+  double weak_noise = 0.0;       // [rad/s] per-axis white noise added to it
+  bool hand_typed = false;       // imu1: rows typed twice, single samples missing, a wrapping 32-bit us clock
+  std::map<std::string, double> declared;  // --time-offset given to evaluate
+};
+
+Shape Named(const std::string& name) {
+  Shape s;
+  s.name = name;
+  return s;
 }
 
 int64_t Ns(double t_s) { return kEpochNs + static_cast<int64_t>(std::llround(t_s * 1e9)); }
 
-// Which perturbations a recording carries (all in the real test; one at a time in the ablation).
-struct Perturb {
-  std::string name;
-  bool imu_offsets = true;  // imu1, imu2 on clocks offset by kImuOffsetsS
-  bool ref_offset = true;   // reference kRefOffsetS ahead
-  bool drops = true;        // 1 % of IMU rows dropped
-  bool dups = true;         // 1 % of IMU rows duplicated
-};
+// The orientation as a flight controller logs it: ZYX Euler angles in 0.1 deg steps.
+Eigen::Matrix3d Quantised(const Eigen::Matrix3d& R) {
+  const Eigen::Vector3d e = R.eulerAngles(2, 1, 0);
+  const double step = 0.1 * kDeg;
+  const auto q = [&](double a) { return std::round(a / step) * step; };
+  return (Eigen::AngleAxisd(q(e(0)), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(q(e(1)), Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(q(e(2)), Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
 
-void WriteRecording(const fs::path& dir, const bd::Track& t, const std::vector<bf::OrientationReference>& refs,
-                    uint32_t seed, const Perturb& pert) {
+// The orientation samples a shape's reference holds, on the true clock, with their covariance.
+std::vector<bf::OrientationReference> ReferenceOf(const bd::Track& t, const Shape& s, uint32_t seed) {
+  std::vector<bf::OrientationReference> r;
+  const bf::Mat3 cov = bf::Mat3::Identity() * std::pow(kSigmaDeg * kDeg, 2);
+  if (s.truth == Shape::Truth::kOnlySource || s.vicon) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> n(0.0, kSigmaDeg * kDeg);
+    const int every = s.vicon ? 342 / 100 : 342 / 10;  // ~100 Hz or ~10 Hz of the 342 Hz truth
+    for (int k = 171; k < t.NumImuSamples() - 30; k += every) {
+      if (s.vicon)
+        r.push_back({t.t_imu_s[k], t.R_w_m[k] * bf::Exp(Eigen::Vector3d(n(rng), n(rng), n(rng))), cov});
+      else
+        r.push_back({t.t_imu_s[k], Quantised(t.R_w_m[k]), bf::Mat3::Identity() * std::pow(0.03 * kDeg, 2)});
+    }
+    return r;
+  }
+  for (int j = 0; j < t.NumFrames(); j += 3)  // every third valid camera frame: 10 Hz
+    if (t.ref_valid[j] && t.t_cam_exposure_s[j] >= 0.5 && t.t_cam_exposure_s[j] <= s.seconds - 1.5)
+      r.push_back({t.t_cam_exposure_s[j], t.R_w_m_ref[j], cov});
+  return r;
+}
+
+// Stamps of imu1 from a 32-bit microsecond counter that wraps 8 s into the recording; every other
+// stream on a 64-bit clock of the same origin (so no offset: only the wrap).
+constexpr int64_t kWrapUs = int64_t{1} << 32;
+constexpr int64_t kWrapBaseNs = (kWrapUs - 8000000) * 1000;
+
+int64_t StampNs(double t_s, const Shape& s, bool wrapped) {
+  if (!s.hand_typed) return Ns(t_s);
+  const int64_t ns = kWrapBaseNs + static_cast<int64_t>(std::llround(t_s * 1e9));
+  return wrapped ? (ns / 1000 % kWrapUs) * 1000 + ns % 1000 : ns;
+}
+
+void WriteImus(const fs::path& mav0, const bd::Track& t, const Shape& s, uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::normal_distribution<double> weak(0.0, s.weak_noise);
   for (int i = 0; i < t.NumImus(); ++i) {
-    const fs::path d = dir / "mav0" / ("imu" + std::to_string(i));
+    const fs::path d = mav0 / ("imu" + std::to_string(i));
     fs::create_directories(d);
     std::ofstream f(d / "data.csv");
     f << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],a_RS_S_x [m s^-2],"
          "a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]\n";
     f.precision(17);
+    const bool typed = s.hand_typed && i == 1;
     for (int k = 0; k < t.NumImuSamples(); ++k) {
       const double p = u(rng);
-      if (pert.drops && k > 0 && k + 1 < t.NumImuSamples() && p < 0.01) continue;  // dropped
-      const int copies = pert.dups && p > 0.99 ? 2 : 1;                            // duplicated
+      if (k > 0 && k + 1 < t.NumImuSamples() && p < s.drop) continue;  // dropped
+      if (typed && k % 997 == 500) continue;                            // one sample missing
+      const int copies = p > 1.0 - s.dup || (typed && k % 1009 == 300) ? 2 : 1;
+      Eigen::Vector3d w = t.w_meas.w.block<3, 1>(3 * i, k);
+      if (i == s.weak_imu) w += Eigen::Vector3d(weak(rng), weak(rng), weak(rng));
       for (int c = 0; c < copies; ++c) {
-        f << Ns(t.t_imu_s[k] + (pert.imu_offsets ? kImuOffsetsS[i] : 0.0));
-        for (int a = 0; a < 3; ++a) f << "," << t.w_meas.w(3 * i + a, k);
+        f << StampNs(t.t_imu_s[k] + s.imu_offsets_s[static_cast<size_t>(i)], s, typed);
+        for (int a = 0; a < 3; ++a) f << "," << w(a);
         for (int a = 0; a < 3; ++a) f << "," << t.f_true(3 * i + a, k);
         f << "\n";
       }
@@ -100,27 +168,111 @@ void WriteRecording(const fs::path& dir, const bd::Track& t, const std::vector<b
       for (int c = 0; c < 4; ++c) y << (r || c ? ", " : "") << (r < 3 && c < 3 ? R(r, c) : (r == c ? 1.0 : 0.0));
     y << "]\nrate_hz: 342\n";
   }
-  const fs::path a = dir / "mav0" / "attitude0";
-  fs::create_directories(a);
-  std::ofstream f(a / "data.csv");
-  f << "#timestamp [ns],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z []\n";
-  f.precision(17);
-  for (const auto& r : refs) {
-    const Eigen::Quaterniond q(r.R_w_m);
-    f << Ns(r.t_s + (pert.ref_offset ? kRefOffsetS : 0.0)) << "," << q.w() << "," << q.x() << "," << q.y() << "," << q.z() << "\n";
-  }
-  const fs::path g = dir / "mav0" / "state_groundtruth_estimate0";
+}
+
+// EuRoC's state_groundtruth_estimate0 (17 columns) of the samples `truth` (stamps + offset).
+void WriteGroundTruth(const fs::path& mav0, const std::vector<double>& t_s, const std::vector<Eigen::Matrix3d>& R,
+                      double offset_s, const Shape& s) {
+  const fs::path g = mav0 / "state_groundtruth_estimate0";
   fs::create_directories(g);
   std::ofstream gt(g / "data.csv");
   gt << "#timestamp,p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z [],v_RS_R_x [m s^-1],"
         "v_RS_R_y [m s^-1],v_RS_R_z [m s^-1],b_w_RS_S_x [rad s^-1],b_w_RS_S_y [rad s^-1],b_w_RS_S_z [rad s^-1],"
         "b_a_RS_S_x [m s^-2],b_a_RS_S_y [m s^-2],b_a_RS_S_z [m s^-2]\n";
   gt.precision(17);
-  for (int k = 0; k < t.NumImuSamples(); ++k) {
-    const Eigen::Quaterniond q(t.R_w_m[k]);
-    gt << Ns(t.t_imu_s[k]) << "," << t.p_w_m[k].x() << "," << t.p_w_m[k].y() << "," << t.p_w_m[k].z() << "," << q.w()
-       << "," << q.x() << "," << q.y() << "," << q.z() << ",0,0,0,0,0,0,0,0,0\n";
+  for (size_t k = 0; k < t_s.size(); ++k) {
+    const Eigen::Quaterniond q(R[k]);
+    gt << StampNs(t_s[k] + offset_s, s, false) << ",0.1,0.2,0.3," << q.w() << "," << q.x() << "," << q.y() << ","
+       << q.z() << ",0,0,0,0,0,0,0,0,0\n";
   }
+}
+
+void WriteRecording(const fs::path& dir, const bd::Track& t, const std::vector<bf::OrientationReference>& refs,
+                    uint32_t seed, const Shape& s) {
+  const fs::path mav0 = dir / "mav0";
+  WriteImus(mav0, t, s, seed);
+  std::vector<double> tr;
+  std::vector<Eigen::Matrix3d> Rr;
+  for (const auto& r : refs) tr.push_back(r.t_s), Rr.push_back(r.R_w_m);
+  if (s.truth == Shape::Truth::kOnlySource) {
+    WriteGroundTruth(mav0, tr, Rr, s.truth_offset_s, s);
+    return;
+  }
+  if (s.vicon) {
+    fs::create_directories(mav0 / "vicon0");
+    std::ofstream f(mav0 / "vicon0" / "data.csv");
+    f << "#timestamp [ns], p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z []\n";
+    f.precision(17);
+    for (size_t k = 0; k < tr.size(); ++k) {
+      const Eigen::Quaterniond q(Rr[k]);
+      f << StampNs(tr[k] + s.vicon_offset_s, s, false) << ",1.5,-0.5,0.8," << q.w() << "," << q.x() << "," << q.y()
+        << "," << q.z() << "\n";
+    }
+    return;
+  }
+  fs::create_directories(mav0 / "attitude0");
+  std::ofstream f(mav0 / "attitude0" / "data.csv");
+  f << "#timestamp [ns],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z []\n";
+  f.precision(17);
+  for (size_t k = 0; k < tr.size(); ++k) {
+    const Eigen::Quaterniond q(Rr[k]);
+    f << StampNs(tr[k] + s.attitude_offset_s, s, false) << "," << q.w() << "," << q.x() << "," << q.y() << "," << q.z()
+      << "\n";
+  }
+  if (s.truth == Shape::Truth::kImuRate) WriteGroundTruth(mav0, t.t_imu_s, t.R_w_m, s.truth_offset_s, s);
+}
+
+// The stage-A file every recording of a test is evaluated with: a 30 s calibration track on the
+// true clocks.
+std::string CalibrationFile(const fs::path& root, int imus) {
+  const bd::Track cal = Simulate(imus, 30.0, 100);
+  std::vector<bf::OrientationReference> refs;
+  for (int j = 0; j < cal.NumFrames(); j += 3)
+    if (cal.ref_valid[j]) refs.push_back({cal.t_cam_exposure_s[j], cal.R_w_m_ref[j], bf::Mat3::Identity() * std::pow(kSigmaDeg * kDeg, 2)});
+  fs::create_directories(root);
+  const std::string path = (root / "calib.yaml").string();
+  bd::WriteCalibrationYaml(bf::CalibrateStageA(cal.w_meas, refs, std::vector<bf::ImuNoiseDensities>(cal.NumImus())), path);
+  return path;
+}
+
+// The clean path of one track: what evaluate should reproduce, scored in memory on true clocks
+// (the weak IMU, which evaluate leaves out, left out here too).
+be::ScoredTrack Clean(const bd::Track& t_all, const std::vector<bf::OrientationReference>& refs, const Shape& s,
+                      const bf::StageAResult& calib, double t0) {
+  std::vector<int> keep;
+  for (int i = 0; i < t_all.NumImus(); ++i)
+    if (i != s.weak_imu) keep.push_back(i);
+  bd::Track t = t_all;
+  t.imu_names.clear();
+  Eigen::MatrixXd w(3 * keep.size(), t_all.w_meas.w.cols());
+  std::vector<bf::GyroCalibration> calibs;
+  std::vector<bf::ImuNoiseDensities> dens;
+  for (size_t q = 0; q < keep.size(); ++q) {
+    w.middleRows(3 * q, 3) = t_all.w_meas.w.middleRows(3 * keep[q], 3);
+    t.imu_names.push_back(t_all.imu_names[keep[q]]);
+    calibs.push_back(calib.calibs[keep[q]]);
+    dens.push_back(calib.imus[keep[q]].noise);
+  }
+  t.w_meas.w = w;
+  std::vector<bf::OrientationReference> aided;
+  for (const auto& r : refs)
+    if (r.t_s >= t0 - 1e-9 && r.t_s <= t0 + 10.0 + 1e-9) aided.push_back(r);  // the reference on the bound in, as evaluate does
+  bf::StageCOptions c_opt;
+  if (s.weak_imu == 1 || s.weak_imu == 2) c_opt.bac2_imus = {};
+  double aided_end = t0 + 10.0;
+  const auto it = std::lower_bound(t.t_imu_s.begin(), t.t_imu_s.end(), aided.back().t_s - 1e-12);
+  if (it != t.t_imu_s.end()) aided_end = *it;
+  if (s.truth == Shape::Truth::kOnlySource) {
+    std::vector<double> tq;
+    std::vector<Eigen::Matrix3d> Rq;
+    for (const auto& r : refs) tq.push_back(r.t_s), Rq.push_back(r.R_w_m);
+    for (int k = 0; k < t.NumImuSamples(); ++k)  // the truth where the 10 Hz samples cover it
+      t.R_w_m[k] = t.t_imu_s[k] <= tq.front() ? Rq.front()
+                   : t.t_imu_s[k] >= tq.back() ? Rq.back()
+                                               : bf::InterpolateRotation(tq, Rq, t.t_imu_s[k]);
+  }
+  if (s.vicon) return be::ScoreTrack(t, aided, calibs, dens, c_opt, aided_end, 5.0, 0, refs, (refs.back().t_s - refs.front().t_s) / (refs.size() - 1));
+  return be::ScoreTrack(t, aided, calibs, dens, c_opt, aided_end, 5.0, 0);
 }
 
 struct Agreement {
@@ -128,126 +280,216 @@ struct Agreement {
   double worst_rel = 0.0;        // worst |mean evaluate - mean clean| / mean clean over methods, horizons
   std::string worst_what;        // where
   double worst_track_rel = 0.0;  // the same per single track
+  int windows = 0;               // compared
+  int same_bac_choice = 0;       // of them, with the same BAC choice in both paths
 };
 
-// evaluate on kTracks recordings carrying `pert`, against the clean path: the same tracks and
-// reference scored in memory on the true clocks with the same calibration file.
-Agreement Compare(const fs::path& root, const Perturb& pert) {
-  const double sigma = 0.02 * M_PI / 180.0;
-  // Stage A once on a 30 s calibration track (true clocks), through the calibration file.
-  const bd::Track cal = Simulate(30.0, 100);
-  const std::vector<bf::OrientationReference> cal_refs = TenHertz(cal, 0.0, 30.0, sigma);
-  const std::vector<bf::ImuNoiseDensities> dens(cal.NumImus());
-  fs::create_directories(root);
-  const std::string calib_path = (root / "calib.yaml").string();
-  bacsim::data::WriteCalibrationYaml(bf::CalibrateStageA(cal.w_meas, cal_refs, dens), calib_path);
-  const bf::StageAResult calib = bacsim::data::ReadCalibrationYaml(calib_path);
-  std::vector<bf::ImuNoiseDensities> dens_b;
-  for (const auto& imu : calib.imus) dens_b.push_back(imu.noise);
+void CheckOffsets(const be::EvaluateResult& r, const Shape& s, const std::string& who, Agreement* out) {
+  const auto& c = r.synced.imu_offsets;
+  EXPECT_EQ(c.size(), static_cast<size_t>(s.imus)) << who;
+  if (c.size() != static_cast<size_t>(s.imus)) return;
+  for (int i = 1; i < s.imus; ++i) {
+    if (i == s.weak_imu) continue;
+    const double e = c[i].offset_s - (s.imu_offsets_s[i] - s.imu_offsets_s[0]);
+    EXPECT_NEAR(e, 0.0, 5e-4) << who << " imu" << i;
+    out->worst_offset_ms = std::max(out->worst_offset_ms, 1e3 * std::abs(e));
+  }
+  const double want_ref = (s.truth == Shape::Truth::kOnlySource ? s.truth_offset_s
+                           : s.vicon                            ? s.vicon_offset_s
+                                                                : s.attitude_offset_s) -
+                          s.imu_offsets_s[0];
+  const double e_ref = r.synced.reference_offset.offset_s - want_ref;
+  EXPECT_NEAR(e_ref, 0.0, 5e-4) << who << " reference";
+  out->worst_offset_ms = std::max(out->worst_offset_ms, 1e3 * std::abs(e_ref));
+  if (s.truth == Shape::Truth::kImuRate) {
+    const double e_gt = r.synced.ground_truth_offset.offset_s - (s.truth_offset_s - s.imu_offsets_s[0]);
+    EXPECT_NEAR(e_gt, 0.0, 5e-4) << who << " ground truth";
+    out->worst_offset_ms = std::max(out->worst_offset_ms, 1e3 * std::abs(e_gt));
+  }
+}
 
+// The recording's name of a clean-path method (the clean path numbers the kept IMUs 0..).
+std::string RecordingName(const std::string& m, const Shape& s) {
+  if (s.weak_imu < 0 || m.size() < 4 || m.compare(0, 3, "imu") != 0) return m;
+  const int q = std::stoi(m.substr(3));
+  return "imu" + std::to_string(q >= s.weak_imu ? q + 1 : q);
+}
+
+// The clean path's choice (its IMUs numbered 0..) equal to evaluate's (the recording's numbers).
+bool SameChoice(const std::array<int, 3>& clean, const std::array<int, 3>& got, const Shape& s) {
+  for (int a = 0; a < 3; ++a) {
+    const int c = clean[a] < 0 || s.weak_imu < 0 || clean[a] < s.weak_imu ? clean[a] : clean[a] + 1;
+    if (c != got[a]) return false;
+  }
+  return true;
+}
+
+// evaluate on kTracks recordings of `shape`, against the clean path.
+Agreement Compare(const fs::path& root, const Shape& s) {
+  const int tracks = s.tracks;
+  const std::string calib_path = CalibrationFile(root, s.imus);
+  const bf::StageAResult calib = bd::ReadCalibrationYaml(calib_path);
   be::EvaluateOptions opt;
   opt.calib_file = calib_path;
-  opt.ref_sigma_deg = 0.02;
+  opt.ref_sigma_deg = s.truth == Shape::Truth::kOnlySource ? 0.03 : kSigmaDeg;
+  opt.clocks.declared_s = s.declared;
   Agreement out;
-  constexpr int kTracks = 4;
   std::map<std::string, std::map<double, std::pair<double, double>>> mean;  // method -> h -> (evaluate, clean)
-  for (uint32_t tr = 0; tr < kTracks; ++tr) {
-    const bd::Track t = Simulate(16.0, tr);
-    const std::vector<bf::OrientationReference> refs = TenHertz(t, 0.5, 14.5, sigma);
+  for (int tr = 0; tr < tracks; ++tr) {
+    const bd::Track t = Simulate(s.imus, s.seconds, static_cast<uint64_t>(tr));
+    const std::vector<bf::OrientationReference> refs = ReferenceOf(t, s, 50 + tr);
     const fs::path dir = root / ("rec" + std::to_string(tr));
-    WriteRecording(dir, t, refs, 10 + tr, pert);
+    WriteRecording(dir, t, refs, 10 + tr, s);
+    const std::string who = s.name + " track " + std::to_string(tr);
     const be::EvaluateResult r = be::EvaluateRecording(dir.string(), (root / ("out" + std::to_string(tr))).string(), opt);
-    EXPECT_EQ(r.synced.imu_offsets.size(), kImuOffsetsS.size());
-    if (r.synced.imu_offsets.size() != kImuOffsetsS.size()) return out;
-    for (size_t i = 1; i < kImuOffsetsS.size(); ++i) {
-      const double want = pert.imu_offsets ? kImuOffsetsS[i] : 0.0;
-      EXPECT_NEAR(r.synced.imu_offsets[i].offset_s, want, 5e-4) << pert.name << " track " << tr << " imu" << i;
-      out.worst_offset_ms = std::max(out.worst_offset_ms, 1e3 * std::abs(r.synced.imu_offsets[i].offset_s - want));
-    }
-    const double want_ref = pert.ref_offset ? kRefOffsetS : 0.0;
-    EXPECT_NEAR(r.synced.reference_offset.offset_s, want_ref, 5e-4) << pert.name << " track " << tr;
-    out.worst_offset_ms = std::max(out.worst_offset_ms, 1e3 * std::abs(r.synced.reference_offset.offset_s - want_ref));
-    std::printf("%s track %u: offset errors imu1 %+.4f ms, imu2 %+.4f ms, reference %+.4f ms\n", pert.name.c_str(), tr,
-                1e3 * (r.synced.imu_offsets[1].offset_s - (pert.imu_offsets ? kImuOffsetsS[1] : 0.0)),
-                1e3 * (r.synced.imu_offsets[2].offset_s - (pert.imu_offsets ? kImuOffsetsS[2] : 0.0)),
-                1e3 * (r.synced.reference_offset.offset_s - want_ref));
-    EXPECT_TRUE(r.synced.has_truth);
-    EXPECT_EQ(r.windows.size(), 1u);
-    if (r.windows.size() != 1u) return out;
-    EXPECT_FALSE(r.windows[0].excluded) << r.windows[0].exclusion_reason;
-
-    // Clean path: the same track and reference on the true clock.
-    const double t0 = refs.front().t_s;
-    std::vector<bf::OrientationReference> aided;
+    CheckOffsets(r, s, who, &out);
+    EXPECT_TRUE(r.suspect.empty()) << who << ": " << (r.suspect.empty() ? "" : r.suspect[0]);
+    EXPECT_EQ(r.synced.has_truth, s.truth != Shape::Truth::kNone && !s.vicon) << who;
+    EXPECT_EQ(r.synced.left_out.size(), s.weak_imu >= 0 ? 1u : 0u) << who;
+    // The windows start at evaluate's first reference (a reference whose stamp its offset error
+    // moves out of the data is not used), here on the true clock.
+    double t_first = refs.front().t_s;
     for (const auto& ref : refs)
-      if (ref.t_s <= t0 + 10.0 + 1e-9) aided.push_back(ref);  // the reference on the bound in, as evaluate does
-    bacsim::fusion::StageCOptions c_opt;
-    const be::ScoredTrack clean = be::ScoreTrack(t, aided, calib.calibs, dens_b, c_opt, t0 + 10.0, 5.0, 0);
+      if (std::abs(ref.t_s - r.synced.refs.front().t_s) < std::abs(t_first - r.synced.refs.front().t_s)) t_first = ref.t_s;
+    const double t_end = s.truth == Shape::Truth::kImuRate ? std::min(t.t_imu_s.back(), refs.back().t_s + 5.0)
+                                                           : refs.back().t_s;
+    const size_t windows = static_cast<size_t>((t_end - t_first + 1e-6) / 15.0);
+    EXPECT_EQ(r.windows.size(), windows) << who;
+    if (r.windows.size() != windows) return out;
+    for (size_t w = 0; w < windows; ++w) {
+    EXPECT_FALSE(r.windows[w].excluded) << r.windows[w].exclusion_reason;
+    const be::ScoredTrack clean = Clean(t, refs, s, calib, t_first + 15.0 * w);
+    ++out.windows;
+    out.same_bac_choice += SameChoice(clean.scores.bac_imu, r.windows[w].bac_imu, s);
     for (const auto& [method, ang] : clean.scores.angle_rad) {
-      EXPECT_TRUE(r.windows[0].angle_rad.count(method)) << method;
-      if (!r.windows[0].angle_rad.count(method)) continue;
+      const std::string name = RecordingName(method, s);
+      if (!r.windows[w].angle_rad.count(name)) {
+        EXPECT_TRUE(method == "oracle" && !r.synced.has_truth) << who << ": " << name << " not scored";
+        continue;
+      }
       // The hybrids weigh the window by the reference's covariance, which the clean path here
       // does not pass (a uniform default) while evaluate reads attitude0's: compared elsewhere.
       if (method == "mse_weighted" || method == "pruned_ave") continue;
-      const auto& got = r.windows[0].angle_rad.at(method);
+      // BAC and the oracle are compared where both paths chose the same axes (a near tie flips
+      // with any perturbation, and a flipped choice is another estimate); how often they agree
+      // is asserted below.
+      if ((method == "bac" && !SameChoice(clean.scores.bac_imu, r.windows[w].bac_imu, s)) ||
+          (method == "oracle" && !SameChoice(clean.scores.oracle_imu, r.windows[w].oracle_imu, s)))
+        continue;
+      const auto& got = r.windows[w].angle_rad.at(name);
       for (double h : {1.0, 2.0, 5.0}) {
         size_t q = 0;
         while (q < clean.scores.horizons_s.size() && std::abs(clean.scores.horizons_s[q] - h) > 1e-9) ++q;
-        EXPECT_LT(q, clean.scores.horizons_s.size());
-        EXPECT_LT(q, got.size());
+        EXPECT_LT(q, got.size()) << who;
+        EXPECT_LT(q, clean.scores.horizons_s.size()) << who;
         if (q >= got.size() || q >= clean.scores.horizons_s.size()) continue;
         out.worst_track_rel = std::max(out.worst_track_rel, std::abs(got[q] - ang[q]) / ang[q]);
-        mean[method][h].first += got[q] / kTracks;
-        mean[method][h].second += ang[q] / kTracks;
+        mean[name][h].first += got[q] / (tracks * windows);
+        mean[name][h].second += ang[q] / (tracks * windows);
       }
+    }
     }
   }
   for (const auto& [method, by_h] : mean)
     for (const auto& [h, m] : by_h) {
       const double rel = std::abs(m.first - m.second) / m.second;
-      std::printf("%s %s h=%g: evaluate %.4g clean %.4g (%+.1f %%)\n", pert.name.c_str(), method.c_str(), h, m.first,
-                  m.second, 100.0 * (m.first - m.second) / m.second);
       if (rel > out.worst_rel) {
         out.worst_rel = rel;
         out.worst_what = method + " at " + std::to_string(h) + " s";
       }
     }
+  std::printf("%s: worst offset error %.4f ms; mean scores within %.2f %% of the clean path (%s; single tracks "
+              "within %.1f %%); the same BAC choice in %d of %d windows\n", s.name.c_str(), out.worst_offset_ms,
+              100.0 * out.worst_rel, out.worst_what.c_str(), 100.0 * out.worst_track_rel, out.same_bac_choice,
+              out.windows);
   return out;
+}
+
+void ExpectAgreement(const Shape& s) {
+  const fs::path root = fs::temp_directory_path() / ("bacsim_test_evaluate_e2e_" + s.name);
+  fs::remove_all(root);
+  const Agreement a = Compare(root, s);
+  EXPECT_LT(a.worst_rel, 0.05) << s.name << ": " << a.worst_what;
+  EXPECT_GE(a.same_bac_choice, 0.75 * a.windows) << s.name;
+  fs::remove_all(root);
 }
 
 }  // namespace
 
-TEST(EvaluateEndToEnd, ForeignFormatRecordingsRecoverOffsetsAndScores) {
-  const fs::path root = fs::temp_directory_path() / "bacsim_test_evaluate_e2e";
-  fs::remove_all(root);
-  const Agreement a = Compare(root, Perturb{"all"});
-  EXPECT_LT(a.worst_rel, 0.05) << a.worst_what;
-  std::printf("evaluate e2e: worst offset error %.4f ms; mean scores within %.2f %% of the clean path (%s; single "
-              "tracks within %.1f %%)\n", a.worst_offset_ms, 100.0 * a.worst_rel, a.worst_what.c_str(),
-              100.0 * a.worst_track_rel);
-  fs::remove_all(root);
+// An attitude reference 0.7 s ahead, a ground truth on imu0's clock, IMUs +-30 ms apart, 1 % of
+// rows dropped and 1 % duplicated.
+TEST(EvaluateEndToEnd, ForeignFormatRecordingsRecoverOffsetsAndScores) { ExpectAgreement(Named("all")); }
+
+// (a) The ground truth as the only orientation source: 10 Hz, on its own clock 0.7 s off,
+// quantised to 0.1 deg. One offset for aiding and scoring.
+TEST(EvaluateEndToEnd, GroundTruthAsTheOnlyReferenceOnItsOwnClock) {
+  Shape s = Named("truth_only");
+  s.attitude = false;
+  s.truth = Shape::Truth::kOnlySource;
+  s.truth_offset_s = 0.7;
+  s.seconds = 62.0;
+  s.tracks = 6;
+  ExpectAgreement(s);
 }
 
-// One perturbation at a time: the gap each causes on its own.
-TEST(EvaluateEndToEnd, AblationOnePerturbationAtATime) {
-  const fs::path root = fs::temp_directory_path() / "bacsim_test_evaluate_ablation";
-  std::vector<Perturb> cases = {{"none", false, false, false, false},
-                                {"imu_offsets", true, false, false, false},
-                                {"ref_offset", false, true, false, false},
-                                {"drops", false, false, true, false},
-                                {"dups", false, false, false, true},
-                                {"all", true, true, true, true}};
-  std::string table;
-  for (const auto& c : cases) {
-    fs::remove_all(root);
-    const Agreement a = Compare(root, c);
-    char line[256];
-    std::snprintf(line, sizeof line, "| %s | %.4f | %.2f | %s | %.1f |\n", c.name.c_str(), a.worst_offset_ms,
-                  100.0 * a.worst_rel, a.worst_what.c_str(), 100.0 * a.worst_track_rel);
-    table += line;
-    EXPECT_LT(a.worst_rel, 0.05) << c.name << ": " << a.worst_what;
+// (b) An attitude reference and a ground truth, each on its own clock.
+TEST(EvaluateEndToEnd, ReferenceAndGroundTruthEachOnItsOwnClock) {
+  Shape s = Named("own_clocks");
+  s.attitude_offset_s = 0.7;
+  s.truth_offset_s = -0.45;
+  ExpectAgreement(s);
+}
+
+// (c) EuRoC's raw vicon0 (position and orientation, 100 Hz) as the only source, on its own clock.
+TEST(EvaluateEndToEnd, RawVicon0AsTheReference) {
+  Shape s = Named("vicon0");
+  s.attitude = false;
+  s.truth = Shape::Truth::kNone;
+  s.vicon = true;
+  s.vicon_offset_s = -0.3;
+  s.seconds = 62.0;
+  ExpectAgreement(s);
+}
+
+// (d) Four IMUs on clocks up to +-100 ms apart; imu2's rates drowned in noise (peak about 0.8) is
+// left out with a warning, the other three are evaluated under their own names.
+TEST(EvaluateEndToEnd, FourImusOneWeaklyCorrelatedIsLeftOut) {
+  Shape s = Named("four_imus");
+  s.imus = 4;
+  s.imu_offsets_s = {0.0, 0.1, -0.1, 0.06};
+  s.weak_imu = 2;
+  s.weak_noise = 1.5;
+  ExpectAgreement(s);
+}
+
+// A ground truth on its own clock 0.7 s off, declared (wrongly) on imu0's: the scores would be
+// those of a wrong clock, and the self-check must say so instead of reporting them.
+TEST(EvaluateEndToEnd, GroundTruthOnAWrongClockIsRefusedBySelfCheck) {
+  const fs::path root = fs::temp_directory_path() / "bacsim_test_evaluate_e2e_wrong_clock";
+  fs::remove_all(root);
+  Shape s = Named("wrong_clock");
+  s.truth_offset_s = 0.7;
+  s.declared = {{"ground_truth", 0.0}};
+  be::EvaluateOptions opt;
+  opt.calib_file = CalibrationFile(root, 3);
+  opt.ref_sigma_deg = kSigmaDeg;
+  opt.clocks.declared_s = s.declared;
+  int refused = 0;
+  for (int tr = 0; tr < 2; ++tr) {
+    const bd::Track t = Simulate(3, 16.0, static_cast<uint64_t>(tr));
+    const fs::path dir = root / ("rec" + std::to_string(tr));
+    WriteRecording(dir, t, ReferenceOf(t, s, 50 + tr), 10 + tr, s);
+    const be::EvaluateResult r = be::EvaluateRecording(dir.string(), (root / "out").string(), opt);
+    ASSERT_FALSE(r.suspect.empty()) << "track " << tr << ": scores of a wrong clock not flagged";
+    EXPECT_NE(r.suspect[0].find("clock offset"), std::string::npos) << r.suspect[0];
+    EXPECT_FALSE(r.summary.verdict_withheld.empty());
+    for (const auto& m : r.summary.methods)
+      for (const auto& h : m.horizons)
+        if (h.tested) {
+          EXPECT_EQ(h.verdict, be::kVerdictWithheld) << m.method;
+        }
+    refused += !r.suspect.empty();
   }
-  std::printf("| perturbation | worst offset error [ms] | worst mean gap [%%] | where | worst single track [%%] |\n%s",
-              table.c_str());
+  EXPECT_EQ(refused, 2);
   fs::remove_all(root);
 }

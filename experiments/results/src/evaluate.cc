@@ -1,112 +1,53 @@
+// The paper's protocol on a recording (evaluate.h): read, clocks, stage A, windows, the
+// self-check, the summary and the files.
 #include "bacsim/experiments/evaluate.h"
-#include "bacsim/fusion/number_text.h"
-
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
-#include <iomanip>
-#include <sstream>
 #include <stdexcept>
 
-#include "bacsim/data/text_io.h"
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/noise/allan.h"
-
+#include "evaluate_internal.h"
 
 namespace bacsim::experiments {
 
 namespace fs = std::filesystem;
+using detail::Ms;
+using detail::Num;
+using detail::SliceTrack;
 
 namespace {
 
-std::string Ms(double s) {
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(3) << s * 1e3 << " ms";
-  return os.str();
+constexpr double kStampTol = 1e-9;  // [s] stamps are integer ns: a reference within this of a bound is on it
+
+void Say(const EvaluateOptions& opt, const std::string& line) {
+  if (opt.progress) opt.progress(line);
 }
 
-std::string Num(double v) { return fusion::ReadableNumber(v, 6); }
-
-// Linear interpolation of a rate log at t (t inside its span).
-Eigen::Vector3d RateAt(const data::RateLog& log, double t) {
-  const auto it = std::upper_bound(log.t_s.begin(), log.t_s.end(), t);
-  size_t k = static_cast<size_t>(it - log.t_s.begin());
-  k = std::clamp<size_t>(k, 1, log.t_s.size() - 1) - 1;
-  const double a = std::clamp((t - log.t_s[k]) / (log.t_s[k + 1] - log.t_s[k]), 0.0, 1.0);
-  return (1.0 - a) * log.w[k] + a * log.w[k + 1];
+// ReadRecording, and at once what it holds and its damage, so that it is seen whatever comes next.
+data::Recording ReadReported(const std::string& dir, const std::string& role, const EvaluateOptions& opt) {
+  data::Recording rec = data::ReadRecording(dir);
+  Say(opt, role + " " + dir + ":");
+  for (const auto& imu : rec.imus) Say(opt, "  " + imu.name + " samples: " + data::Describe(imu.counts));
+  Say(opt, "  reference (" + rec.reference.source + ") samples: " + data::Describe(rec.reference.counts));
+  if (!rec.ground_truth.empty() && rec.ground_truth.file != rec.reference.file)
+    Say(opt, "  ground truth samples: " + data::Describe(rec.ground_truth.counts));
+  return rec;
 }
 
-double MedianSpacing(const std::vector<double>& t) {
-  std::vector<double> d;
-  for (size_t k = 0; k + 1 < t.size(); ++k) d.push_back(t[k + 1] - t[k]);
-  if (d.empty()) return 0.0;
-  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-  return d[d.size() / 2];
+void SayClocks(const SyncedRecording& s, const std::string& role, const EvaluateOptions& opt) {
+  Say(opt, role + " clock offsets (t_X = t_imu0 + offset):");
+  for (const StreamClock& c : s.clocks)
+    Say(opt, "  " + c.stream + ": " + (c.how == "left out" ? std::string("left out") : c.Describe()));
 }
 
-// The quaternion of R read as if its file had x, y, z, w order.
-Eigen::Matrix3d AsXyzw(const Eigen::Matrix3d& R) {
-  const Eigen::Quaterniond q(R);  // the file's columns 1..4 as (w, x, y, z)
-  return Eigen::Quaterniond(q.z(), q.w(), q.x(), q.y()).normalized().toRotationMatrix();
-}
-
-// How well the reference's body-frame rotations between consecutive samples, Log(R_j^T R_(j+1)),
-// match imu0's integrated rate over the same intervals up to one constant rotation (Kabsch):
-// sum |v_ref - R v_gyro|^2 / sum |v_ref|^2, 0 = perfect. The speed correlation cannot see a
-// wrong quaternion order or an inverted reference (both keep every relative angle); this can.
-double DirectionMisfit(const std::vector<double>& t_ref, const std::vector<Eigen::Matrix3d>& R_ref,
-                       const fusion::MultiImuSeries& imu) {
-  std::vector<Eigen::Vector3d> vr, vg;
-  for (size_t j = 0; j + 1 < t_ref.size(); ++j) {
-    const double a = t_ref[j], b = t_ref[j + 1];
-    if (a < imu.t_s.front() || b > imu.t_s.back()) continue;
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
-    for (size_t k = std::upper_bound(imu.t_s.begin(), imu.t_s.end(), a) - imu.t_s.begin();
-         k < imu.t_s.size() && imu.t_s[k] <= b; ++k)
-      g += imu.Rate(0, static_cast<int>(k)) * (imu.t_s[k] - imu.t_s[k - 1]);
-    vr.push_back(fusion::Log(R_ref[j].transpose() * R_ref[j + 1]));
-    vg.push_back(g);
-  }
-  if (vr.size() < 10) return 0.0;
-  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-  double norm = 0.0;
-  for (size_t j = 0; j < vr.size(); ++j) {
-    H += vr[j] * vg[j].transpose();
-    norm += vr[j].squaredNorm();
-  }
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
-  const Eigen::Matrix3d R = svd.matrixU() * D * svd.matrixV().transpose();
-  double res = 0.0;
-  for (size_t j = 0; j < vr.size(); ++j) res += (vr[j] - R * vg[j]).squaredNorm();
-  return norm > 0.0 ? res / norm : 0.0;
-}
-
-// The samples inside [t0, t1]; covering: from the last at or before t0 to the first at or after
-// t1 instead, so that a reference at t0 or t1 (whose stamp rarely falls on an IMU sample) lies
-// inside the slice's span and is not dropped by stage B.
-data::Track SliceTrack(const data::Track& t, double t0, double t1, bool covering) {
-  size_t a = 0, b = 0;
-  while (a < t.t_imu_s.size() && t.t_imu_s[a] < t0 - 1e-12) ++a;
-  if (covering && a > 0 && (a == t.t_imu_s.size() || t.t_imu_s[a] > t0 + 1e-12)) --a;
-  b = a;
-  while (b < t.t_imu_s.size() && t.t_imu_s[b] <= t1 + 1e-12) ++b;
-  if (covering && b < t.t_imu_s.size() && b > 0 && t.t_imu_s[b - 1] < t1 - 1e-12) ++b;
-  data::Track s;
-  s.imu_names = t.imu_names;
-  s.t_imu_s.assign(t.t_imu_s.begin() + a, t.t_imu_s.begin() + b);
-  if (!t.R_w_m.empty()) s.R_w_m.assign(t.R_w_m.begin() + a, t.R_w_m.begin() + b);
-  s.w_meas.t_s = s.t_imu_s;
-  s.w_meas.w = t.w_meas.w.middleCols(a, b - a);
-  return s;
-}
-
-// Per IMU, the first available of: the options, sensor.yaml, the Allan estimate (white noise;
-// the RMS over the axes, as stage A takes one density per IMU), the defaults with a warning.
+// Per IMU of the recording, the first available of: the options, sensor.yaml, the Allan estimate
+// (white noise; the RMS over the axes, as stage A takes one density per IMU), the defaults with a
+// warning.
 std::vector<fusion::ImuNoiseDensities> DensitiesOf(const data::Recording& rec, const EvaluateOptions& opt,
                                                    const StaticNoiseEstimate& still, std::vector<std::string>* source,
                                                    std::vector<std::string>* warnings) {
@@ -140,6 +81,306 @@ std::vector<fusion::ImuNoiseDensities> DensitiesOf(const data::Recording& rec, c
     }
   }
   return d;
+}
+
+template <class T>
+std::vector<T> Pick(const std::vector<T>& all, const std::vector<int>& index) {
+  std::vector<T> out;
+  for (int i : index) out.push_back(all[static_cast<size_t>(i)]);
+  return out;
+}
+
+fusion::StageAResult PickImus(const fusion::StageAResult& r, const std::vector<int>& index) {
+  fusion::StageAResult out = r;
+  out.calibs = Pick(r.calibs, index);
+  out.imus = Pick(r.imus, index);
+  return out;
+}
+
+// Leaves out of s every evaluated IMU not in `keep` (recording indices), for `reason`.
+void KeepOnly(SyncedRecording* s, const std::vector<int>& keep, const std::string& reason) {
+  std::vector<int> rows, index;
+  std::vector<std::string> names;
+  for (size_t q = 0; q < s->imu_index.size(); ++q) {
+    const int i = s->imu_index[q];
+    if (std::find(keep.begin(), keep.end(), i) != keep.end()) {
+      rows.push_back(static_cast<int>(q));
+      index.push_back(i);
+      names.push_back(s->track.imu_names[q]);
+      continue;
+    }
+    s->left_out.push_back({s->track.imu_names[q], s->imu_offsets[static_cast<size_t>(i)].peak_correlation, reason});
+    s->warnings.push_back(s->track.imu_names[q] + " left out: " + reason);
+    for (StreamClock& c : s->clocks)
+      if (c.stream == s->track.imu_names[q]) c.how = "left out";
+  }
+  if (rows.size() == s->imu_index.size()) return;
+  Eigen::MatrixXd w(3 * static_cast<Eigen::Index>(rows.size()), s->track.w_meas.w.cols());
+  for (size_t q = 0; q < rows.size(); ++q) w.middleRows(3 * q, 3) = s->track.w_meas.w.middleRows(3 * rows[q], 3);
+  s->track.w_meas.w = w;
+  s->track.imu_names = names;
+  s->imu_index = index;
+}
+
+struct StageA {
+  fusion::StageAResult calib;  // for the evaluated IMUs, in track order
+  std::string source;
+  double seg0 = std::numeric_limits<double>::quiet_NaN(), seg1 = seg0;  // [s] imu0 clock, NaN = none
+  bool solved = false;  // here (not read from a file)
+};
+
+// A calibration file: one entry per IMU of the recording, or per evaluated IMU.
+StageA StageAFromFile(const std::string& path, const data::Recording& rec, const SyncedRecording& s) {
+  StageA a;
+  const fusion::StageAResult all = data::ReadCalibrationYaml(path);
+  a.source = "file " + path;
+  if (all.calibs.size() == rec.imus.size()) a.calib = PickImus(all, s.imu_index);
+  else if (all.calibs.size() == s.imu_index.size()) a.calib = all;
+  else
+    throw std::invalid_argument("evaluate: the calibration " + path + " has " + std::to_string(all.calibs.size()) +
+                                " IMUs, the recording " + std::to_string(rec.imus.size()) + " (" +
+                                std::to_string(s.imu_index.size()) + " evaluated)");
+  return a;
+}
+
+// Stage A on a calibration recording (its own clocks: the recording's declared offsets are not
+// applied to it) over the IMUs both recordings can evaluate.
+StageA StageAOnRecording(const data::Recording& rec, SyncedRecording* s, const EvaluateOptions& opt,
+                         const std::vector<fusion::ImuNoiseDensities>& densities, double sigma_default,
+                         std::vector<std::string>* warnings) {
+  StageA a;
+  const data::Recording crec = ReadReported(opt.calibration_dir, "calibration recording", opt);
+  if (crec.imus.size() != rec.imus.size())
+    throw std::invalid_argument("evaluate: the calibration recording " + opt.calibration_dir + " has " +
+                                std::to_string(crec.imus.size()) + " IMUs, the recording " +
+                                std::to_string(rec.imus.size()));
+  ClockOptions c_opt = opt.clocks;
+  c_opt.declared_s.clear();
+  SyncedRecording cs = SyncRecording(crec, c_opt, sigma_default);
+  SayClocks(cs, "calibration recording", opt);
+  for (const auto& w : cs.warnings) warnings->push_back("calibration recording: " + w);
+  KeepOnly(s, cs.imu_index, "left out of the calibration recording, so stage A cannot calibrate it");
+  KeepOnly(&cs, s->imu_index, "left out of the evaluated recording");
+  fusion::StageAOptions a_opt;
+  a_opt.solve.rate_hold = opt.stage_c.hold;
+  a.calib = fusion::CalibrateStageA(cs.track.w_meas, cs.refs, Pick(densities, s->imu_index), a_opt);
+  a.source = "recording " + opt.calibration_dir;
+  a.solved = true;
+  return a;
+}
+
+// Stage A on [seg0, seg1) of this recording, or on all of it (reported as optimistic).
+StageA StageAOnSegment(const SyncedRecording& s, const EvaluateOptions& opt,
+                       const std::vector<fusion::ImuNoiseDensities>& densities, std::vector<std::string>* warnings) {
+  StageA a;
+  const double t_start = s.track.t_imu_s.front();
+  double seg0 = s.track.t_imu_s.front(), seg1 = s.track.t_imu_s.back() + kStampTol;
+  if (std::isfinite(opt.calibration_begin_s) && std::isfinite(opt.calibration_end_s)) {
+    seg0 = t_start + opt.calibration_begin_s;
+    seg1 = t_start + opt.calibration_end_s;
+    if (!(seg1 > seg0)) throw std::invalid_argument("evaluate: --calibration-segment end must be after its begin");
+    a.source = "segment [" + Num(opt.calibration_begin_s) + ", " + Num(opt.calibration_end_s) + ") s";
+    a.seg0 = seg0;
+    a.seg1 = seg1;
+  } else {
+    a.source = "the whole recording";
+    warnings->push_back("stage A calibrated on the evaluated recording itself (optimistic): give --calib, "
+                        "--calibration or --calibration-segment");
+  }
+  const data::Track seg = SliceTrack(s.track, seg0, seg1, true);
+  std::vector<fusion::OrientationReference> refs;
+  for (const auto& r : s.refs)
+    if (r.t_s >= seg0 - kStampTol && r.t_s < seg1 - kStampTol) refs.push_back(r);
+  fusion::StageAOptions a_opt;
+  a_opt.solve.rate_hold = opt.stage_c.hold;
+  a.calib = fusion::CalibrateStageA(seg.w_meas, refs, Pick(densities, s.imu_index), a_opt);
+  a.solved = true;
+  return a;
+}
+
+StageA RunStageA(const data::Recording& rec, SyncedRecording* s, const EvaluateOptions& opt,
+                 const std::vector<fusion::ImuNoiseDensities>& densities, double sigma_default,
+                 std::vector<std::string>* warnings) {
+  StageA a = !opt.calib_file.empty()         ? StageAFromFile(opt.calib_file, rec, *s)
+             : !opt.calibration_dir.empty() ? StageAOnRecording(rec, s, opt, densities, sigma_default, warnings)
+                                            : StageAOnSegment(*s, opt, densities, warnings);
+  if (a.solved) {
+    fusion::ScaleStageACovariance(&a.calib);
+    for (const auto& w : a.calib.warnings) warnings->push_back("stage A: " + w);
+  }
+  return a;
+}
+
+// Window starts: from the start of the data, and with a calibration segment before it (where a
+// window fits) and from its end on, stride apart.
+std::vector<double> WindowStarts(double t0, double t_end, double length, double stride, const StageA& a) {
+  std::vector<std::pair<double, double>> regions;
+  if (std::isfinite(a.seg0)) {
+    regions.push_back({t0, std::min(a.seg0, t_end)});
+    regions.push_back({std::max(a.seg1, t0), t_end});
+  } else {
+    regions.push_back({t0, t_end});
+  }
+  std::vector<double> starts;
+  for (const auto& [lo, hi] : regions)
+    for (double w0 = lo; w0 + length <= hi + kStampTol; w0 += stride) starts.push_back(w0);
+  return starts;
+}
+
+// The method names and IMU indices of a window scored on the evaluated IMUs, in the recording's
+// numbering (imu3 stays imu3 when imu2 is left out).
+void Renumber(TrackScores* sc, const std::vector<int>& index) {
+  std::map<std::string, std::vector<double>> renamed;
+  for (auto& [m, v] : sc->angle_rad) {
+    std::string name = m;
+    if (m.size() > 3 && m.compare(0, 3, "imu") == 0 && m.find_first_not_of("0123456789", 3) == std::string::npos) {
+      const size_t q = std::stoul(m.substr(3));
+      if (q < index.size()) name = "imu" + std::to_string(index[q]);
+    }
+    renamed[name] = std::move(v);
+  }
+  sc->angle_rad = std::move(renamed);
+  for (auto* a : {&sc->bac_imu, &sc->oracle_imu})
+    for (int& i : *a)
+      if (i >= 0 && i < static_cast<int>(index.size())) i = index[static_cast<size_t>(i)];
+}
+
+// [rad] the angle turned over [t0, t0 + h] by imu0's measured rate.
+double AngleTurned(const data::Track& t, double t0, double h) {
+  double a = 0.0;
+  for (size_t k = 1; k < t.t_imu_s.size(); ++k) {
+    const double lo = std::max(t.t_imu_s[k - 1], t0), hi = std::min(t.t_imu_s[k], t0 + h);
+    if (hi > lo) a += t.w_meas.Rate(0, static_cast<int>(k - 1)).norm() * (hi - lo);
+  }
+  return a;
+}
+
+double MedianOf(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+struct CheckInput {
+  const SyncedRecording* s = nullptr;
+  double truth_sigma_rad = 0.0;  // [rad] per-axis 1-sigma of the scoring source (truth or reference)
+  double max_noise_density = 0.0;  // [rad/s/sqrt(Hz)] the noisiest evaluated IMU
+};
+
+// What the self-check needs of one scored window (see evaluate.h).
+WindowCheck CheckOf(const ScoredTrack& st, const data::Track& win, const std::vector<fusion::OrientationReference>& refs,
+                    const CheckInput& in) {
+  WindowCheck c;
+  const fusion::StageBResult& b = st.stage_b;
+  if (b.t_ref_s.size() < 2 || refs.empty()) return c;
+  std::vector<double> stated;
+  for (const auto& r : refs) stated.push_back(std::sqrt(r.cov.trace() / 3.0));
+  const double sigma_ref = MedianOf(stated);
+  const double ta = b.t_ref_s.front(), tb = b.t_ref_s.back();
+  Eigen::Matrix3d src = b.R_w_m_ref.front().transpose() * b.R_w_m_ref.back();
+  if (in.s->has_truth)
+    src = fusion::InterpolateRotation(win.t_imu_s, win.R_w_m, ta).transpose() *
+          fusion::InterpolateRotation(win.t_imu_s, win.R_w_m, tb);
+  std::vector<double> start, fit;
+  double rms_all = 0.0;
+  for (const fusion::StageBImu& imu : b.imus) {
+    if (imu.R_w_m.size() < 2) continue;
+    start.push_back(fusion::Log(src.transpose() * imu.R_w_m.front().transpose() * imu.R_w_m.back()).norm());
+    double sq = 0.0;
+    for (const auto& e : imu.e_i) sq += e.squaredNorm();
+    const double rms = std::sqrt(sq / (3.0 * std::max<size_t>(1, imu.e_i.size())));
+    fit.push_back(rms / sigma_ref);
+    rms_all = std::max(rms_all, rms);
+  }
+  c.start_rad = MedianOf(start);
+  const double sigma_b = std::max(sigma_ref, rms_all);
+  c.start_sigma_rad = std::sqrt(2.0 * (sigma_b * sigma_b + in.truth_sigma_rad * in.truth_sigma_rad));
+  c.fit_ratio = MedianOf(fit);
+  // Growth at the last horizon every method has.
+  const auto& scores = st.scores;
+  if (scores.horizons_s.empty()) return c;
+  const size_t q = scores.horizons_s.size() - 1;
+  const double h = scores.horizons_s[q];
+  c.growth_rad = std::numeric_limits<double>::infinity();
+  for (const auto& [m, v] : scores.angle_rad)
+    if (q < v.size() && std::isfinite(v[q])) c.growth_rad = std::min(c.growth_rad, v[q]);
+  const double t_open = tb;
+  c.growth_bound_rad = kStartSigmas * std::sqrt(3.0) * c.start_sigma_rad +
+                       std::sqrt(3.0) * (kGrowthSigmas * in.max_noise_density * std::sqrt(h) + kGrowthBiasRadS * h) +
+                       kGrowthScale * AngleTurned(win, t_open, h);
+  return c;
+}
+
+struct Scored {
+  std::vector<TrackScores> windows;
+  std::vector<WindowCheck> checks;
+};
+
+// Every window scored: stage B on its aided references, stage C, scores, the self-check's input.
+Scored ScoreWindows(const SyncedRecording& s, const StageA& a, const std::vector<fusion::ImuNoiseDensities>& dens_b,
+                    const EvaluateOptions& opt, const CheckInput& check) {
+  const int n = s.track.NumImus();
+  fusion::StageCOptions c_opt = opt.stage_c;
+  if (!opt.bac2_given) {
+    // BAC-2 of the recording's imu1 and imu2 when both are evaluated and there are >= 3.
+    std::vector<int> pair;
+    for (int want : {1, 2})
+      for (size_t q = 0; q < s.imu_index.size(); ++q)
+        if (s.imu_index[q] == want) pair.push_back(static_cast<int>(q));
+    c_opt.bac2_imus = n >= 3 && pair.size() == 2 ? pair : std::vector<int>{};
+  }
+  const double length = opt.aided_s + opt.open_loop_s;
+  const double stride = opt.stride_s > 0.0 ? opt.stride_s : length;
+  const double t0 = std::max(s.track.t_imu_s.front(), s.refs.front().t_s);
+  const double t_end = std::min(s.track.t_imu_s.back(), s.refs.back().t_s + (s.has_truth ? opt.open_loop_s : 0.0));
+  if (t_end - t0 < length) {
+    throw std::invalid_argument("evaluate: the recording is shorter than one window: " + Num(t_end - t0) +
+                                " s of IMU data with a reference < aided " + Num(opt.aided_s) + " s + open loop " +
+                                Num(opt.open_loop_s) + " s");
+  }
+  std::vector<fusion::OrientationReference> score_frames;
+  if (!s.has_truth) score_frames = s.refs;
+  Scored out;
+  int index = 0;
+  for (double w0 : WindowStarts(t0, t_end, length, stride, a)) {
+    const data::Track win = SliceTrack(s.track, w0, w0 + length, true);
+    std::vector<fusion::OrientationReference> refs, frames;
+    for (const auto& r : s.refs)
+      if (r.t_s >= w0 - kStampTol && r.t_s <= w0 + opt.aided_s + kStampTol) refs.push_back(r);
+    for (const auto& r : score_frames)
+      if (r.t_s >= w0 - kStampTol && r.t_s <= w0 + length + kStampTol) frames.push_back(r);
+    // The aided part ends at the first IMU sample at or after its last reference, so that this
+    // reference (whose stamp rarely falls on an IMU sample) is inside it and opens the open loop.
+    double aided_end = w0 + opt.aided_s;
+    if (!refs.empty()) {
+      const auto it = std::lower_bound(win.t_imu_s.begin(), win.t_imu_s.end(), refs.back().t_s - 1e-12);
+      if (it != win.t_imu_s.end()) aided_end = *it;
+    }
+    TrackScores sc;
+    try {
+      const ScoredTrack st = ScoreTrack(win, refs, a.calib.calibs, dens_b, c_opt, aided_end, opt.open_loop_s, index,
+                                        frames, s.has_truth ? 0.0 : s.reference_period_s);
+      sc = st.scores;
+      out.checks.push_back(CheckOf(st, win, refs, check));
+    } catch (const std::invalid_argument& e) {
+      sc.track = index;
+      sc.excluded = true;
+      sc.exclusion_reason = e.what();
+    }
+    if (!s.has_truth) sc.angle_rad.erase("oracle"), sc.oracle_imu = {-1, -1, -1};
+    if (n == 1) {
+      for (const char* m : {"bac", "bac2", "oracle"}) sc.angle_rad.erase(m);
+      sc.bac_imu = sc.oracle_imu = {-1, -1, -1};
+      sc.bac_fallback = false;
+    }
+    Renumber(&sc, s.imu_index);
+    out.windows.push_back(sc);
+    ++index;
+  }
+  if (out.windows.empty())
+    throw std::invalid_argument("evaluate: no window outside the calibration segment fits the recording");
+  return out;
 }
 
 }  // namespace
@@ -193,117 +434,40 @@ StaticNoiseEstimate EstimateStaticNoise(const data::Recording& rec, const std::v
   return out;
 }
 
-SyncedRecording SyncRecording(const data::Recording& rec, const data::TimeOffsetOptions& sync_in,
-                              double sigma_default_rad) {
-  data::TimeOffsetOptions sync = sync_in;
-  if (!std::isfinite(sync.center_s)) sync.center_s = 0.0;
-  if (rec.reference.empty()) {
-    throw std::invalid_argument(rec.dir + ": no reference orientation (none of mav0/attitude0/data.csv, "
-                                          "mav0/vicon0/data.csv, mav0/state_groundtruth_estimate0/data.csv)");
+std::vector<std::string> CheckScores(const std::vector<WindowCheck>& windows, const std::string& score_source) {
+  std::vector<double> start, fit, growth;
+  double start_sigma = 0.0;
+  for (const auto& w : windows) {
+    if (!(w.start_sigma_rad > 0.0)) continue;
+    start.push_back(w.start_rad / (std::sqrt(3.0) * w.start_sigma_rad));
+    fit.push_back(w.fit_ratio);
+    if (w.growth_bound_rad > 0.0 && std::isfinite(w.growth_rad)) growth.push_back(w.growth_rad / w.growth_bound_rad);
+    start_sigma += w.start_sigma_rad / static_cast<double>(windows.size());
   }
-  SyncedRecording out;
-  const int n = static_cast<int>(rec.imus.size());
-  const data::RateLog& base = rec.imus[0].gyro;
-  out.imu_offsets.resize(n);
-  out.imu_offsets[0].peak_correlation = 1.0;
-  double lo = base.t_s.front(), hi = base.t_s.back();
-  for (int i = 1; i < n; ++i) {
-    try {
-      out.imu_offsets[i] = data::EstimateGyroOffset(rec.imus[i].gyro, base, sync);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(rec.imus[i].file + " against " + rec.imus[0].file + ": " + e.what());
-    }
-    lo = std::max(lo, rec.imus[i].gyro.t_s.front() - out.imu_offsets[i].offset_s);
-    hi = std::min(hi, rec.imus[i].gyro.t_s.back() - out.imu_offsets[i].offset_s);
-  }
-  data::Track& t = out.track;
-  for (const auto& imu : rec.imus) t.imu_names.push_back(imu.name);
-  for (double ts : base.t_s)
-    if (ts >= lo && ts <= hi) t.t_imu_s.push_back(ts);
-  if (t.t_imu_s.size() < 3) throw std::invalid_argument(rec.dir + ": the IMUs share less than 3 samples of time");
-  t.w_meas.t_s = t.t_imu_s;
-  t.w_meas.w.resize(3 * n, static_cast<Eigen::Index>(t.t_imu_s.size()));
-  for (int i = 0; i < n; ++i)
-    for (size_t k = 0; k < t.t_imu_s.size(); ++k)
-      t.w_meas.w.block<3, 1>(3 * i, static_cast<Eigen::Index>(k)) =
-          RateAt(rec.imus[i].gyro, t.t_imu_s[k] + out.imu_offsets[i].offset_s);
-
-  // Reference: overlap, offset, order check.
-  const data::RecordedAttitude& ref = rec.reference;
-  if (ref.t_s.back() < lo - sync.max_offset_s || ref.t_s.front() > hi + sync.max_offset_s) {
-    throw std::invalid_argument(ref.file + ": the reference never overlaps the IMUs: it spans [" + Num(ref.t_s.front()) +
-                                ", " + Num(ref.t_s.back()) + "] s, the IMUs [" + Num(lo) + ", " + Num(hi) +
-                                "] s (from imu0's first stamp), search +-" + Num(sync.max_offset_s) +
-                                " s: a different recording or a clock in other units");
-  }
-  const std::vector<bool> valid(ref.t_s.size(), true);
-  try {
-    out.reference_offset = data::EstimateTimeOffset(ref.t_s, ref.R_w_m, valid, t.w_meas, sync);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(ref.file + " against the IMUs: " + e.what());
-  }
-  {
-    // Directions: the order of the quaternion columns and the sense of the reference.
-    std::vector<double> tr;
-    std::vector<Eigen::Matrix3d> swapped, inverted;
-    for (size_t j = 0; j < ref.t_s.size(); ++j) {
-      tr.push_back(ref.t_s[j] - out.reference_offset.offset_s);
-      swapped.push_back(AsXyzw(ref.R_w_m[j]));
-      inverted.push_back(ref.R_w_m[j].transpose());
-    }
-    const double as_read = DirectionMisfit(tr, ref.R_w_m, t.w_meas);
-    const double as_xyzw = DirectionMisfit(tr, swapped, t.w_meas);
-    const double as_inverse = DirectionMisfit(tr, inverted, t.w_meas);
-    constexpr double kMaxMisfit = 0.25;
-    if (as_read > kMaxMisfit) {
-      std::string cause = "the reference is of another body, or the rates are not of this rig";
-      const bool xyzw = as_xyzw < 0.5 * as_read && as_xyzw <= kMaxMisfit;
-      const bool inverse = as_inverse < 0.5 * as_read && as_inverse <= kMaxMisfit;
-      if (xyzw && inverse)
-        cause = "the quaternions look like x, y, z, w order, or the orientations inverted (world to body): either "
-                "fits (misfit " + Num(as_xyzw) + " / " + Num(as_inverse) + "); the layout wants q_w first, body to world";
-      else if (xyzw)
-        cause = "the quaternions look like x, y, z, w order (read so, the misfit is " + Num(as_xyzw) +
-                "); the layout wants q_w first";
-      else if (inverse)
-        cause = "the orientations look inverted (world to body instead of body to world; inverted, the misfit is " +
-                Num(as_inverse) + ")";
-      throw std::invalid_argument(ref.file + ": the reference's rotation axes do not fit imu0's rates (misfit " +
-                                  Num(as_read) + " of the rotation, limit " + Num(kMaxMisfit) + "): " + cause);
-    }
-  }
-  const double d_ref = out.reference_offset.offset_s;
-  const double var_default = sigma_default_rad * sigma_default_rad;
-  const double var_file = ref.sigma_rad * ref.sigma_rad;
-  std::vector<double> t_ref;
-  std::vector<Eigen::Matrix3d> R_ref;
-  for (size_t j = 0; j < ref.t_s.size(); ++j) {
-    const double tj = ref.t_s[j] - d_ref;
-    if (tj < t.t_imu_s.front() || tj > t.t_imu_s.back()) continue;
-    const Eigen::Matrix3d cov = !ref.cov.empty() ? ref.cov[j]
-                                : var_file > 0.0 ? Eigen::Matrix3d(Eigen::Matrix3d::Identity() * var_file)
-                                                 : Eigen::Matrix3d(Eigen::Matrix3d::Identity() * var_default);
-    out.refs.push_back({tj, ref.R_w_m[j], cov});
-    t_ref.push_back(tj);
-    R_ref.push_back(ref.R_w_m[j]);
-  }
-  if (out.refs.size() < 10)
-    throw std::invalid_argument(ref.file + ": only " + std::to_string(out.refs.size()) +
-                                " reference samples fall inside the IMU data after the offset");
-  out.reference_period_s = MedianSpacing(t_ref);
-
-  // Truth (imu0's clock) or the reference, at every IMU sample, over the span it covers.
-  out.has_truth = !rec.ground_truth.empty();
-  const std::vector<double>& tq = out.has_truth ? rec.ground_truth.t_s : t_ref;
-  const std::vector<Eigen::Matrix3d>& Rq = out.has_truth ? rec.ground_truth.R_w_m : R_ref;
-  t = SliceTrack(data::Track(t), tq.front(), tq.back(), false);
-  if (t.t_imu_s.size() < 3) throw std::invalid_argument(rec.dir + ": the ground truth does not overlap the IMUs");
-  t.R_w_m.resize(t.t_imu_s.size());
-  for (size_t k = 0; k < t.t_imu_s.size(); ++k) t.R_w_m[k] = fusion::InterpolateRotation(tq, Rq, t.t_imu_s[k]);
-  std::vector<fusion::OrientationReference> inside;
-  for (const auto& r : out.refs)
-    if (r.t_s >= t.t_imu_s.front() && r.t_s <= t.t_imu_s.back()) inside.push_back(r);
-  out.refs = inside;
+  std::vector<std::string> out;
+  if (start.empty()) return out;
+  const double s = MedianOf(start), f = MedianOf(fit), g = MedianOf(growth);
+  if (s > kStartSigmas)
+    out.push_back("at the start of the open loops, where stage B has just aligned to the reference, its rotation over "
+                  "the aided part differs from the " + score_source + "'s by " + Num(s) + " sigma (median over " +
+                  std::to_string(start.size()) + " windows; limit " + Num(kStartSigmas) + ", sigma " +
+                  Num(start_sigma * 180.0 / M_PI) + " deg): the " + score_source +
+                  " and the reference disagree. Likely causes: a clock offset not applied or wrong (declared "
+                  "time_offset_s, --time-offset), a body frame of the " + score_source +
+                  " other than the reference's, or orientations in other units or order");
+  if (f > kFitSigmas)
+    out.push_back("while aided, stage B's residuals against the reference are " + Num(f) +
+                  " times its stated 1-sigma per axis (median over windows; limit " + Num(kFitSigmas) +
+                  "): the gyros do not follow the reference. Likely causes: a wrong clock offset of the reference "
+                  "(declared or estimated), rates or stamps in other units, a reference of another body or frame, "
+                  "or a reference far noisier than stated (--ref-sigma-deg)");
+  if (std::isfinite(g) && g > 1.0)
+    out.push_back("the best method's open-loop error at the last horizon is " + Num(g) +
+                  " times what the IMUs can do (median over windows; the bound: " + Num(kGrowthSigmas) +
+                  " sigma of angle random walk, a bias error of " + Num(kGrowthBiasRadS) + " rad/s and " +
+                  Num(100.0 * kGrowthScale) + " % of the angle turned): the " + score_source +
+                  " does not describe the motion the gyros measured. Likely causes: its clock (offset or rate), "
+                  "its frame, or rates in other units");
   return out;
 }
 
@@ -312,180 +476,51 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   if (!(opt.aided_s > 0.0) || !(opt.open_loop_s >= 0.05) || !(opt.stride_s >= 0.0))
     throw std::invalid_argument("evaluate: aided_s must be > 0, open_loop_s >= 0.05 s and stride_s >= 0");
   EvaluateResult res;
-  const data::Recording rec = data::ReadRecording(dataset_dir);
+  const data::Recording rec = ReadReported(dataset_dir, "recording", opt);
   const double sigma_default = opt.ref_sigma_deg * M_PI / 180.0;
-  res.synced = SyncRecording(rec, opt.sync, sigma_default);
-  const SyncedRecording& s = res.synced;
-  const int n = s.track.NumImus();
+  res.synced = SyncRecording(rec, opt.clocks, sigma_default);
+  SyncedRecording& s = res.synced;
+  SayClocks(s, "recording", opt);
   std::vector<double> offsets;
   for (const auto& e : s.imu_offsets) offsets.push_back(e.offset_s);
   res.static_noise = EstimateStaticNoise(rec, offsets, opt.static_min_s);
-  std::vector<fusion::ImuNoiseDensities> densities =
+  const std::vector<fusion::ImuNoiseDensities> densities =
       DensitiesOf(rec, opt, res.static_noise, &res.density_source, &res.warnings);
   res.densities = densities;
-
-  // Stage A.
-  fusion::StageAResult calib;
-  std::string stage_a_source;
-  const double t_start = s.track.t_imu_s.front();
-  double seg0 = std::numeric_limits<double>::quiet_NaN(), seg1 = seg0;
-  if (!opt.calib_file.empty()) {
-    calib = data::ReadCalibrationYaml(opt.calib_file);
-    stage_a_source = "file " + opt.calib_file;
-  } else {
-    fusion::MultiImuSeries series;
-    std::vector<fusion::OrientationReference> refs;
-    fusion::StageAOptions a_opt;
-    a_opt.solve.rate_hold = opt.stage_c.hold;
-    if (!opt.calibration_dir.empty()) {
-      const data::Recording crec = data::ReadRecording(opt.calibration_dir);
-      if (crec.imus.size() != rec.imus.size())
-        throw std::invalid_argument("evaluate: the calibration recording " + opt.calibration_dir + " has " +
-                                    std::to_string(crec.imus.size()) + " IMUs, the recording " + std::to_string(n));
-      const SyncedRecording cs = SyncRecording(crec, opt.sync, sigma_default);
-      series = cs.track.w_meas;
-      refs = cs.refs;
-      stage_a_source = "recording " + opt.calibration_dir;
-    } else {
-      if (std::isfinite(opt.calibration_begin_s) && std::isfinite(opt.calibration_end_s)) {
-        seg0 = t_start + opt.calibration_begin_s;
-        seg1 = t_start + opt.calibration_end_s;
-        if (!(seg1 > seg0)) throw std::invalid_argument("evaluate: --calibration-segment end must be after its begin");
-        stage_a_source = "segment [" + Num(opt.calibration_begin_s) + ", " + Num(opt.calibration_end_s) + ") s";
-      } else {
-        seg0 = s.track.t_imu_s.front();
-        seg1 = s.track.t_imu_s.back();
-        stage_a_source = "the whole recording";
-        res.warnings.push_back("stage A calibrated on the evaluated recording itself (optimistic): give --calib, "
-                               "--calibration or --calibration-segment");
-      }
-      const data::Track seg = SliceTrack(s.track, seg0, seg1, true);
-      series = seg.w_meas;
-      for (const auto& r : s.refs)
-        if (r.t_s >= seg0 && r.t_s <= seg1) refs.push_back(r);
-      if (stage_a_source == "the whole recording") seg0 = seg1 = std::numeric_limits<double>::quiet_NaN();
-    }
-    calib = fusion::CalibrateStageA(series, refs, densities, a_opt);
-    fusion::ScaleStageACovariance(&calib);
-    for (const auto& w : calib.warnings) res.warnings.push_back("stage A: " + w);
-  }
-  if (static_cast<int>(calib.calibs.size()) != n)
-    throw std::invalid_argument("evaluate: the calibration has " + std::to_string(calib.calibs.size()) +
-                                " IMUs, the recording " + std::to_string(n));
+  StageA a = RunStageA(rec, &s, opt, densities, sigma_default, &res.warnings);
+  res.warnings.insert(res.warnings.begin(), s.warnings.begin(), s.warnings.end());
+  for (const auto& q : fusion::StageAProblems(a.calib)) res.suspect.push_back("stage A (" + a.source + "): " + q);
   std::vector<fusion::ImuNoiseDensities> dens_b;
-  for (const auto& imu : calib.imus) dens_b.push_back(imu.noise);
-  if (dens_b.size() != static_cast<size_t>(n)) dens_b = densities;
+  for (const auto& imu : a.calib.imus) dens_b.push_back(imu.noise);
+  if (dens_b.size() != s.imu_index.size()) dens_b = Pick(densities, s.imu_index);
 
-  // Windows.
-  fusion::StageCOptions c_opt = opt.stage_c;
-  if (!opt.bac2_given) c_opt.bac2_imus = n >= 3 ? std::vector<int>{1, 2} : std::vector<int>{};
-  const double length = opt.aided_s + opt.open_loop_s;
-  const double stride = opt.stride_s > 0.0 ? opt.stride_s : length;
-  const double t0 = std::max(s.track.t_imu_s.front(), s.refs.front().t_s);
-  const double t1 = std::min(s.track.t_imu_s.back(), s.refs.back().t_s + (s.has_truth ? opt.open_loop_s : 0.0));
-  const double span = std::min(t1, s.track.t_imu_s.back()) - t0;
-  if (span < length) {
-    throw std::invalid_argument("evaluate: the recording is shorter than one window: " + Num(span) +
-                                " s of IMU data with a reference < aided " + Num(opt.aided_s) + " s + open loop " +
-                                Num(opt.open_loop_s) + " s");
-  }
-  std::vector<fusion::OrientationReference> score_frames;
-  if (!s.has_truth) score_frames = s.refs;
-  int index = 0;
-  for (double w0 = t0; w0 + length <= t0 + span + 1e-9; w0 += stride) {
-    if (std::isfinite(seg0) && w0 < seg1 && w0 + length > seg0) continue;  // overlaps stage A's data
-    const data::Track win = SliceTrack(s.track, w0, w0 + length, true);
-    std::vector<fusion::OrientationReference> refs, frames;
-    // Window bounds to within kStampTol: stamps are integer ns, so a reference on a bound (the
-    // recording's period dividing aided_s) stays in whatever the rounding of t - offset.
-    constexpr double kStampTol = 1e-9;  // [s]
-    for (const auto& r : s.refs)
-      if (r.t_s >= w0 - kStampTol && r.t_s <= w0 + opt.aided_s + kStampTol) refs.push_back(r);
-    for (const auto& r : score_frames)
-      if (r.t_s >= w0 - kStampTol && r.t_s <= w0 + length + kStampTol) frames.push_back(r);
-    // The aided part ends at the first IMU sample at or after its last reference, so that this
-    // reference (whose stamp rarely falls on an IMU sample) is inside it and opens the open loop.
-    double aided_end = w0 + opt.aided_s;
-    if (!refs.empty()) {
-      const auto it = std::lower_bound(win.t_imu_s.begin(), win.t_imu_s.end(), refs.back().t_s - 1e-12);
-      if (it != win.t_imu_s.end()) aided_end = *it;
-    }
-    TrackScores sc;
-    try {
-      ScoredTrack st = ScoreTrack(win, refs, calib.calibs, dens_b, c_opt, aided_end, opt.open_loop_s, index,
-                                  frames, s.has_truth ? 0.0 : s.reference_period_s);
-      sc = st.scores;
-    } catch (const std::invalid_argument& e) {
-      sc.track = index;
-      sc.excluded = true;
-      sc.exclusion_reason = e.what();
-    }
-    if (!s.has_truth) sc.angle_rad.erase("oracle"), sc.oracle_imu = {-1, -1, -1};
-    if (n == 1) {
-      for (const char* m : {"bac", "bac2", "oracle"}) sc.angle_rad.erase(m);
-      sc.bac_imu = sc.oracle_imu = {-1, -1, -1};
-      sc.bac_fallback = false;
-    }
-    res.windows.push_back(sc);
-    ++index;
-  }
-  if (res.windows.empty())
-    throw std::invalid_argument("evaluate: no window outside the calibration segment fits the recording");
-  SummaryOptions s_opt;
-  s_opt.seed = opt.seed;
+  CheckInput check;
+  check.s = &s;
+  check.truth_sigma_rad = s.has_truth && !s.truth_is_reference && rec.ground_truth.sigma_rad > 0.0
+                              ? rec.ground_truth.sigma_rad
+                              : (rec.reference.sigma_rad > 0.0 ? rec.reference.sigma_rad : sigma_default);
+  for (const auto& d : dens_b) check.max_noise_density = std::max(check.max_noise_density, d.noise_density);
+  Scored scored = ScoreWindows(s, a, dens_b, opt, check);
+  res.windows = std::move(scored.windows);
+  res.checks = std::move(scored.checks);
   int included = 0;
   for (const auto& w : res.windows) included += !w.excluded;
   if (included == 0)
     throw std::invalid_argument("evaluate: every window failed; the first: " + res.windows.front().exclusion_reason);
+  const std::string score_source = s.has_truth ? "ground truth" : "reference";
+  for (const auto& q : CheckScores(res.checks, score_source)) res.suspect.push_back(q);
+  SummaryOptions s_opt;
+  s_opt.seed = opt.seed;
   res.summary = ComputeSummary(res.windows, s_opt);
+  for (const auto& q : res.suspect) WithholdVerdict(&res.summary, "suspect scores: " + q);
+  res.stage_a = a.calib;
+  res.metadata = detail::EvaluateMetadata(rec, res, a.source, opt);
 
-  auto& md = res.metadata;
-  md["scenario"] = "recording " + dataset_dir;
-  md["version"] = BACSIM_VERSION;
-  md["imus"] = std::to_string(n);
-  md["score_against"] = s.has_truth ? "truth (state_groundtruth_estimate0)" : "reference (" + rec.reference.source + ")";
-  md["reference_source"] = rec.reference.source;
-  md["stage_a"] = stage_a_source;
-  md["windows"] = std::to_string(res.windows.size()) + " of " + Num(opt.aided_s) + " s aided + " +
-                  Num(opt.open_loop_s) + " s open loop, stride " + Num(stride) + " s";
-  md["seed"] = std::to_string(opt.seed);
-  if (n == 1) md["bac"] = "not applicable (single IMU)";
-  for (int i = 0; i < n; ++i) {
-    const auto& e = s.imu_offsets[i];
-    md["time_offset_" + rec.imus[i].name] =
-        i == 0 ? std::string("0 (time base)")
-               : Ms(e.offset_s) + " (t_" + rec.imus[i].name + " = t_imu0 + offset; peak " + Num(e.peak_correlation) +
-                     ", second peak ratio " + Num(e.second_peak_ratio) + ")";
-    md["samples_" + rec.imus[i].name] = data::Describe(rec.imus[i].counts);
-  }
-  md["time_offset_reference"] = Ms(s.reference_offset.offset_s) + " (t_ref = t_imu0 + offset; peak " +
-                                Num(s.reference_offset.peak_correlation) + ", second peak ratio " +
-                                Num(s.reference_offset.second_peak_ratio) + ")";
-  md["samples_reference"] = data::Describe(rec.reference.counts);
-  if (res.static_noise.found)
-    md["still_segment"] = "[" + Num(res.static_noise.t0_s) + ", " + Num(res.static_noise.t1_s) + "] s (imu0 clock)";
-  for (int i = 0; i < n; ++i) {
-    std::string v = Num(res.densities[i].noise_density) + " rad/s/sqrt(Hz) (" + res.density_source[i] + ")";
-    if (res.static_noise.found) {
-      const Eigen::Vector3d& a = res.static_noise.density[i];
-      v += "; Allan over the still segment x " + Num(a(0)) + ", y " + Num(a(1)) + ", z " + Num(a(2));
-    }
-    md["gyro_noise_" + rec.imus[i].name] = v;
-    if (i < static_cast<int>(calib.imus.size()) && opt.calib_file.empty()) {
-      const auto& m = calib.imus[i];
-      md["stage_a_" + rec.imus[i].name] = "chi2/dof " + Num(m.chi2_per_dof) + ", sigma R_m_i [deg] " +
-                                          Num(m.sigma_R_m_i_rad(0) * 180.0 / M_PI) + " " +
-                                          Num(m.sigma_R_m_i_rad(1) * 180.0 / M_PI) + " " +
-                                          Num(m.sigma_R_m_i_rad(2) * 180.0 / M_PI);
-    }
-  }
-  for (size_t k = 0; k < res.warnings.size(); ++k) md["warning_" + std::to_string(k + 1)] = res.warnings[k];
-
-  res.stage_a = calib;
   // Everything computed: write.
   fs::create_directories(out_dir);
   WriteResultFolder(out_dir, res.windows);
-  WriteSummaryJson((fs::path(out_dir) / "summary.json").string(), res.summary, md);
+  WriteSummaryJson((fs::path(out_dir) / "summary.json").string(), res.summary, res.metadata);
+  detail::WriteUsedCalibration(rec, res, out_dir);
   return res;
 }
 

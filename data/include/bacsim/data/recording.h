@@ -34,6 +34,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -66,6 +67,8 @@ struct RecordedImu {
   double gyroscope_random_walk = 0.0;      // [rad/s^2/sqrt(Hz)], 0 = not given
   double accelerometer_noise_density = 0.0;
   double accelerometer_random_walk = 0.0;
+  // [s] sensor.yaml time_offset_s: t_imuK = t_imu0 + time_offset_s; NaN = not declared
+  double time_offset_s = std::numeric_limits<double>::quiet_NaN();
   SampleCounts counts;
 };
 
@@ -79,6 +82,8 @@ struct RecordedAttitude {
   std::vector<int> line;             // 1-based file line of each kept row
   std::vector<Eigen::Matrix3d> cov;  // [rad^2] per sample when the file has them, else empty
   double sigma_rad = 0.0;            // [rad] sensor.yaml sigma_rad, 0 = not given
+  // [s] sensor.yaml time_offset_s: t_source = t_imu0 + time_offset_s; NaN = not declared
+  double time_offset_s = std::numeric_limits<double>::quiet_NaN();
   SampleCounts counts;
   bool empty() const { return t_s.empty(); }
 };

@@ -1,24 +1,51 @@
 // The paper's protocol on a recording (real, or written by a simulator in the same layout):
-// clocks aligned per recording, stage A on a calibration recording or segment, then windows of
+// one clock model per recording, stage A on a calibration recording or segment, then windows of
 // aided (stage B) + open loop (stage C) over the whole recording, every method scored against the
-// ground truth where the recording has one, else against its reference, summarised and reported
-// as `bacsim run` does.
+// ground truth where the recording has one, else against its reference, a self-check of the
+// scores, summarised and reported as `bacsim run` does.
 //
-// Clocks. imu0's clock is the time base. Each further IMU's offset to it (t_imuK = t_imu0 + d_K)
-// comes from gyro-gyro speed correlation on its own stamps; its rates are then linearly
-// interpolated onto imu0's stamps (d_K removed) over the span all IMUs cover, gaps included. The
-// reference's offset (t_ref = t_imu0 + d_ref) comes from the reference's interval speeds against
-// the aligned IMUs. Ground truth is taken to be on imu0's clock. All searches are centred on 0
-// (the files of one recording carry stamps of roughly one epoch) with the options' half-width.
+// Clocks. imu0's clock is the time base. Every other stream (each IMU, the reference, the ground
+// truth) has one offset to it, t_stream = t_imu0 + offset, declared (an option, else
+// `time_offset_s` in the stream's sensor.yaml) or estimated, and that one offset is applied
+// wherever the stream is used (aiding, scoring, stage A, the figures):
+// - an IMU: gyro-gyro speed correlation against imu0 on its own stamps; its rates are then
+//   linearly interpolated onto imu0's stamps (offset removed) over the span all IMUs cover. An
+//   IMU whose estimate is refused (peak below min_correlation, at the edge of the search,
+//   ambiguous) is left out with a warning naming it, its peak and the reason, unless
+//   require_all_imus (then it is an error); the rest are evaluated under their own numbers.
+// - the reference: its interval speeds against the aligned IMUs, then refined on the vectors.
+// - the ground truth: when it is the reference (state_groundtruth_estimate0 as the only
+//   orientation source) it has the reference's offset, one for both; otherwise its own,
+//   estimated against the aligned IMUs as the reference is.
+// All searches are centred on 0 (the files of one recording carry stamps of roughly one epoch)
+// with the options' half-width.
 //
-// Windows. Each window's IMU slice covers its first and last reference (one sample beyond when a
-// stamp falls between samples), its aided part ends at the first IMU sample at or after its last
-// reference, and references within 1 ns of a window bound belong to it: so a window holds the
-// same references whatever the offsets do to their stamps.
+// Windows. Tiled from the start of the data, or, with a calibration segment, before the segment
+// (if one fits) and from the segment's end on, so that no window overlaps stage A's data. Each
+// window's IMU slice covers its first and last reference (one sample beyond when a stamp falls
+// between samples), its aided part ends at the first IMU sample at or after its last reference,
+// and references within 1 ns of a window bound belong to it: so a window holds the same
+// references whatever the offsets do to their stamps.
+//
+// Self-check (CheckScores): scores that cannot be right are not a verdict. Per window:
+// - start: the rotation of the scoring source (truth, else the reference) from the window's
+//   first aided reference to its last, against stage B's estimate of the same rotation (stage B
+//   has just aligned to the reference there), must be within kStartSigmas sigma of the two
+//   sources' noise (the reference's stated sigma, or stage B's measured residual when larger);
+//   a constant frame difference of the world cancels, a clock or body-frame difference does not.
+// - fit: stage B's residuals against the references, per axis, within kFitSigmas of the
+//   reference's stated sigma (the gyros follow the reference while aided).
+// - growth: the best method's open-loop error at the last horizon within what the IMUs can do:
+//   kGrowthSigmas x the angle random walk and a bias error of kGrowthBiasRadS, plus
+//   kGrowthScale of the angle turned.
+// The median over the windows is compared, so one bad window does not decide. A failed check
+// fills EvaluateResult::suspect (what is inconsistent and the likely causes: clock, units,
+// frames) and withholds every verdict; the CLI exits 3 unless --accept-suspect.
 #pragma once
 
 #include <Eigen/Core>
 #include <limits>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -33,23 +60,57 @@
 
 namespace bacsim::experiments {
 
+// The clock of one stream: t_stream = t_imu0 + offset_s.
+struct StreamClock {
+  std::string stream;       // imu0, imu1, ..., "reference", "ground_truth"
+  std::string file;         // its data.csv
+  std::string how;          // "time base" | "estimated" | "declared (option)" | "declared (sensor.yaml)"
+                            // | "the reference's (one source)"
+  double offset_s = 0.0;    // [s]
+  bool estimated = false;   // estimate holds the peak quality
+  data::TimeOffsetEstimate estimate;
+  std::string Describe() const;  // one line: offset in ms, how, peak and second-peak ratio
+};
+
+// An IMU of the recording that is not evaluated, and why.
+struct LeftOutImu {
+  std::string name;
+  double peak_correlation = 0.0;  // [-] of its offset estimate, NaN when the search gave none
+  std::string reason;
+};
+
+struct ClockOptions {
+  data::TimeOffsetOptions sync;  // search; min_peak_correlation: an IMU below it is left out
+  // Declared offsets [s] by stream name (imuK, reference, ground_truth), t_stream = t_imu0 +
+  // offset; they come before a sensor.yaml's time_offset_s, which comes before the estimate.
+  std::map<std::string, double> declared_s;
+  bool require_all_imus = false;  // an IMU that cannot be synchronised is an error, not left out
+};
+
 struct SyncedRecording {
-  data::Track track;  // imu_names, t_imu_s (imu0 clock), w_meas (all IMUs on it), R_w_m (truth or
-                     // the reference interpolated: see has_truth)
+  data::Track track;  // imu_names, t_imu_s (imu0 clock), w_meas (the evaluated IMUs on it), R_w_m
+                      // (truth or the reference interpolated: see has_truth)
   std::vector<fusion::OrientationReference> refs;  // valid reference samples on imu0's clock
   double reference_period_s = 0.0;                 // [s] median spacing of the reference
   bool has_truth = false;
-  std::vector<data::TimeOffsetEstimate> imu_offsets;  // [K] t_imuK = t_imu0 + offset (K = 0: zero)
-  data::TimeOffsetEstimate reference_offset;          // t_ref = t_imu0 + offset
+  bool truth_is_reference = false;  // the ground truth is the only orientation source
+  // Per IMU of the recording (left-out ones included, K = 0: zero): t_imuK = t_imu0 + offset.
+  std::vector<data::TimeOffsetEstimate> imu_offsets;
+  data::TimeOffsetEstimate reference_offset;     // t_ref = t_imu0 + offset
+  data::TimeOffsetEstimate ground_truth_offset;  // t_gt = t_imu0 + offset (has_truth)
+  std::vector<StreamClock> clocks;  // every stream of the recording: imu0, imu1, ..., reference, ground_truth
+  std::vector<int> imu_index;       // the recording's index of each evaluated IMU (track order)
+  std::vector<LeftOutImu> left_out;
+  std::vector<std::string> warnings;  // left-out IMUs, the reader's warnings
 };
 
 // Offsets and the common series. sigma_default_rad is the reference's per-axis 1-sigma where the
 // file gives neither covariances nor sigma_rad. Throws std::invalid_argument with the likely cause:
 // no reference, a reference that never overlaps the IMUs, an offset peak at the edge of the search
 // or ambiguous, a reference that does not fit the gyros (naming a quaternion order x, y, z, w when
-// that order fits).
-SyncedRecording SyncRecording(const data::Recording& rec, const data::TimeOffsetOptions& sync,
-                              double sigma_default_rad);
+// that order fits), an IMU that cannot be synchronised under require_all_imus, fewer than one IMU.
+SyncedRecording SyncRecording(const data::Recording& rec, const ClockOptions& clocks, double sigma_default_rad);
+
 
 // The static segment of a recording and the gyro white-noise densities read off it.
 struct StaticNoiseEstimate {
@@ -86,11 +147,34 @@ struct EvaluateOptions {
   std::string calibration_dir;
   double calibration_begin_s = std::numeric_limits<double>::quiet_NaN();
   double calibration_end_s = std::numeric_limits<double>::quiet_NaN();
-  data::TimeOffsetOptions sync;  // center 0 unless set
+  ClockOptions clocks;  // search centred on 0 unless set
   fusion::StageCOptions stage_c;
   bool bac2_given = false;      // stage_c.bac2_imus set by the user (else {1, 2} when >= 3 IMUs)
   uint64_t seed = 1;            // bootstrap seed of the summary
+  // Called with each line worth printing as soon as it is known (what each recording read holds,
+  // its damage, its clocks), so that it is seen even when a later step refuses the recording.
+  std::function<void(const std::string&)> progress;
 };
+
+// The self-check's bounds (see the header comment).
+inline constexpr double kStartSigmas = 5.0;      // [sigma] relative rotation at the open-loop start
+inline constexpr double kFitSigmas = 10.0;       // [sigma] stage B's residual RMS per axis
+inline constexpr double kGrowthSigmas = 5.0;     // [sigma] angle random walk
+inline constexpr double kGrowthBiasRadS = 0.01;  // [rad/s] bias error allowed in the open loop
+inline constexpr double kGrowthScale = 0.05;     // [-] share of the angle turned
+
+// What the self-check looks at in one scored window.
+struct WindowCheck {
+  double start_rad = 0.0;       // [rad] |Log| of (source rotation)^T (stage B rotation) over the aided part
+  double start_sigma_rad = 0.0; // [rad] per-axis 1-sigma of that difference
+  double fit_ratio = 0.0;       // [-] stage B's residual RMS per axis / the reference's stated sigma
+  double growth_rad = 0.0;      // [rad] the best method's error at the last horizon
+  double growth_bound_rad = 0.0;  // [rad] what the IMUs can do by then
+};
+
+// The reasons the windows' scores cannot be right (empty: they can). score_source names what the
+// scores are against ("ground truth", "reference").
+std::vector<std::string> CheckScores(const std::vector<WindowCheck>& windows, const std::string& score_source);
 
 struct EvaluateResult {
   SyncedRecording synced;
@@ -106,6 +190,7 @@ struct EvaluateResult {
   // causes). Not empty: summary's verdicts are withheld for them, and the CLI exits 3 unless
   // --accept-suspect.
   std::vector<std::string> suspect;
+  std::vector<WindowCheck> checks;  // per scored window
 };
 
 // Everything is computed before the first file is written to out_dir; bad input throws

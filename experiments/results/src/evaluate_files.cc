@@ -1,0 +1,122 @@
+// What an evaluation writes besides the result files: summary.json's metadata and the
+// calibration it used (evaluate.h).
+#include <cmath>
+#include <filesystem>
+
+#include "bacsim/data/calibration_io.h"
+#include "bacsim/data/text_io.h"
+#include "bacsim/experiments/evaluate.h"
+#include "evaluate_internal.h"
+
+namespace bacsim::experiments::detail {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Metadata = std::map<std::string, std::string>;
+
+void ClockMetadata(const data::Recording& rec, const EvaluateResult& res, Metadata* md) {
+  const SyncedRecording& s = res.synced;
+  for (const StreamClock& c : s.clocks) {
+    const std::string key = "time_offset_" + c.stream;
+    if (c.how == "left out") {
+      (*md)[key] = "left out";
+      continue;
+    }
+    const std::string sense = c.stream == "reference" ? "t_ref" : c.stream == "ground_truth" ? "t_gt" : "t_" + c.stream;
+    (*md)[key] = c.how == "time base" ? c.Describe() : c.Describe() + "; " + sense + " = t_imu0 + offset";
+  }
+  for (const auto& imu : rec.imus) (*md)["samples_" + imu.name] = data::Describe(imu.counts);
+  (*md)["samples_reference"] = data::Describe(rec.reference.counts);
+  if (s.has_truth && !s.truth_is_reference) (*md)["samples_ground_truth"] = data::Describe(rec.ground_truth.counts);
+  std::string left;
+  for (const LeftOutImu& l : s.left_out)
+    left += (left.empty() ? "" : "; ") + l.name + " (peak " + Num(l.peak_correlation) + "): " + l.reason;
+  if (!left.empty()) (*md)["left_out_imus"] = left;
+  std::string evaluated;
+  for (const auto& name : s.track.imu_names) evaluated += (evaluated.empty() ? "" : " ") + name;
+  (*md)["evaluated_imus"] = evaluated;
+}
+
+void NoiseMetadata(const data::Recording& rec, const EvaluateResult& res, const EvaluateOptions& opt, Metadata* md) {
+  if (res.static_noise.found)
+    (*md)["still_segment"] = "[" + Num(res.static_noise.t0_s) + ", " + Num(res.static_noise.t1_s) + "] s (imu0 clock)";
+  for (size_t i = 0; i < rec.imus.size(); ++i) {
+    std::string v = Num(res.densities[i].noise_density) + " rad/s/sqrt(Hz) (" + res.density_source[i] + ")";
+    if (res.static_noise.found && i < res.static_noise.density.size()) {
+      const Eigen::Vector3d& a = res.static_noise.density[i];
+      v += "; Allan over the still segment x " + Num(a(0)) + ", y " + Num(a(1)) + ", z " + Num(a(2));
+    }
+    (*md)["gyro_noise_" + rec.imus[i].name] = v;
+  }
+  if (!opt.calib_file.empty()) return;
+  const auto& names = res.synced.track.imu_names;
+  for (size_t q = 0; q < res.stage_a.imus.size() && q < names.size(); ++q) {
+    const auto& m = res.stage_a.imus[q];
+    (*md)["stage_a_" + names[q]] = "chi2/dof " + Num(m.chi2_per_dof) + ", sigma R_m_i [deg] " +
+                                   Num(m.sigma_R_m_i_rad(0) * 180.0 / M_PI) + " " +
+                                   Num(m.sigma_R_m_i_rad(1) * 180.0 / M_PI) + " " +
+                                   Num(m.sigma_R_m_i_rad(2) * 180.0 / M_PI);
+  }
+}
+
+}  // namespace
+
+Metadata EvaluateMetadata(const data::Recording& rec, const EvaluateResult& res, const std::string& stage_a_source,
+                          const EvaluateOptions& opt) {
+  Metadata md;
+  const SyncedRecording& s = res.synced;
+  const int n = s.track.NumImus();
+  md["scenario"] = "recording " + rec.dir;
+  md["version"] = BACSIM_VERSION;
+  md["imus"] = std::to_string(n);
+  md["score_against"] = !s.has_truth ? "reference (" + rec.reference.source + ")"
+                        : s.truth_is_reference
+                            ? "ground truth (state_groundtruth_estimate0, also the reference: one clock offset)"
+                            : "ground truth (state_groundtruth_estimate0, its own clock offset)";
+  md["reference_source"] = rec.reference.source;
+  md["stage_a"] = stage_a_source;
+  const double length = opt.aided_s + opt.open_loop_s;
+  md["windows"] = std::to_string(res.windows.size()) + " of " + Num(opt.aided_s) + " s aided + " +
+                  Num(opt.open_loop_s) + " s open loop, stride " + Num(opt.stride_s > 0.0 ? opt.stride_s : length) +
+                  " s";
+  md["seed"] = std::to_string(opt.seed);
+  if (n == 1) md["bac"] = "not applicable (single IMU)";
+  ClockMetadata(rec, res, &md);
+  NoiseMetadata(rec, res, opt, &md);
+  md["self_check"] = res.suspect.empty() ? "passed (" + std::to_string(res.checks.size()) + " windows)"
+                                         : std::to_string(res.suspect.size()) + " finding(s): scores suspect";
+  for (size_t k = 0; k < res.suspect.size(); ++k) md["suspect_" + std::to_string(k + 1)] = res.suspect[k];
+  for (size_t k = 0; k < res.warnings.size(); ++k) md["warning_" + std::to_string(k + 1)] = res.warnings[k];
+  md["calibration_written"] = "calib.yaml, calib-bias.csv, calib-imu.yaml (" + std::to_string(n) + " IMUs: " +
+                              md["evaluated_imus"] + ")";
+  return md;
+}
+
+void WriteUsedCalibration(const data::Recording& rec, const EvaluateResult& res, const std::string& out_dir) {
+  const fs::path out(out_dir);
+  data::WriteCalibrationYaml(res.stage_a, (out / "calib.yaml").string());
+  std::vector<data::KalibrImu> kimus;
+  const SyncedRecording& s = res.synced;
+  for (size_t q = 0; q < res.stage_a.imus.size() && q < s.imu_index.size(); ++q) {
+    const data::RecordedImu& imu = rec.imus[static_cast<size_t>(s.imu_index[q])];
+    const auto& m = res.stage_a.imus[q];
+    data::KalibrImu k;
+    k.rostopic = "/" + imu.name;
+    k.update_rate_hz = imu.rate_hz;
+    k.gyroscope_noise_density = m.noise.noise_density;
+    k.gyroscope_random_walk = m.noise.bias_random_walk;
+    k.accelerometer_noise_density = imu.accelerometer_noise_density;
+    k.accelerometer_random_walk = imu.accelerometer_random_walk;
+    k.C = m.calib.C;
+    k.b = m.bias.b.empty() ? fusion::Vec3::Zero() : m.bias.b.back();
+    k.R_m_i = m.calib.R_m_i;
+    k.p_m_i = imu.T_BS.topRightCorner<3, 1>();
+    k.time_offset_s = s.imu_offsets[static_cast<size_t>(s.imu_index[q])].offset_s;
+    kimus.push_back(k);
+  }
+  if (!kimus.empty()) data::WriteAtomically((out / "calib-imu.yaml").string(), data::KalibrImuYaml(kimus));
+}
+
+}  // namespace bacsim::experiments::detail
