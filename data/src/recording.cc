@@ -6,6 +6,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -62,21 +63,72 @@ bool ParseDouble(const std::string& s, double* v) {
 struct Table {
   std::string file;
   std::string header;                      // first line when it is not all numbers, else ""
+  int header_line = 0;                     // its 1-based line, 0 = none
   std::vector<int> line;                   // 1-based line numbers of the data rows
   std::vector<std::vector<std::string>> fields;
 };
 
-// Through the one CSV reader: a first line that is a comment or not all numbers is the header.
-Table ReadTable(const std::string& path) {
-  CsvOptions o;
-  o.trim = true;
-  const CsvFile csv = ReadCsv(path, o);
+Table TableOf(const CsvFile& csv) {
   Table t;
-  t.file = path;
+  t.file = csv.path;
   t.header = Trim(csv.header);
+  t.header_line = csv.header_line;
   for (const CsvRow& r : csv.rows) {
     t.line.push_back(r.line);
     t.fields.push_back(r.cells);
+  }
+  return t;
+}
+
+CsvOptions TableCsvOptions() {
+  CsvOptions o;
+  o.trim = true;
+  return o;
+}
+
+// Through the one CSV reader: a first line that is a comment or not all numbers is the header.
+Table ReadTable(const std::string& path) { return TableOf(ReadCsv(path, TableCsvOptions())); }
+
+bool AllNumbers(const std::vector<std::string>& f) {
+  double v = 0.0;
+  for (const std::string& x : f)
+    if (!ParseDouble(x, &v)) return false;
+  return true;
+}
+
+// Whitespace-separated text (TUM): the first line that is neither blank nor a '#' comment has no
+// comma and more than one field.
+bool IsWhitespaceSeparated(const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    const std::string s = Trim(line);
+    if (s.empty() || s[0] == '#') continue;
+    return s.find(',') == std::string::npos && s.find_first_of(" \t") != std::string::npos;
+  }
+  return false;
+}
+
+// Whitespace-separated rows: blank and '#' lines skipped; a first line that is not all numbers is
+// the header.
+Table SplitWhitespace(const std::string& text, const std::string& path) {
+  Table t;
+  t.file = path;
+  std::istringstream in(text);
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    const std::string s = Trim(line);
+    if (s.empty() || s[0] == '#') continue;
+    std::vector<std::string> f;
+    std::istringstream ls(s);
+    for (std::string w; ls >> w;) f.push_back(w);
+    if (t.fields.empty() && t.header.empty() && !AllNumbers(f)) {
+      t.header = s;
+      t.header_line = n;
+      continue;
+    }
+    t.line.push_back(n);
+    t.fields.push_back(std::move(f));
   }
   return t;
 }
@@ -91,7 +143,9 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// Stamps as read: integer ns (mav0 files) or seconds as doubles (free CSV logs).
+enum class TimeUnit { kNs, kSeconds, kDetect };
+
+// Stamps as read: integer ns (mav0 files) or seconds as doubles (free CSV logs); unwrapped.
 struct Stamped {
   std::vector<int64_t> t_ns;    // when integer ns
   std::vector<double> t_s;      // absolute [s] otherwise
@@ -99,16 +153,24 @@ struct Stamped {
   std::vector<int> line;
 };
 
-enum class TimeUnit { kNs, kSeconds, kDetect };
+// What ParseRows checks a file against.
+struct RowRule {
+  std::vector<size_t> columns;  // allowed column counts (the stamp included)
+  TimeUnit unit = TimeUnit::kDetect;
+  double max_rate_hz = 2e4;     // [Hz] a median rate above it: the stamps look like microseconds
+  double rate_hz = 0.0;         // [Hz] the nominal rate (sensor.yaml), 0 = the median spacing
+  std::string rate_from;        // the file rate_hz was read from, for messages
+};
 
-// Parses every row (columns must be one of `allowed` counts, first `used` values kept), applies
-// the sample rule and the unit checks of the time column.
-Stamped ParseRows(const Table& t, const std::vector<size_t>& allowed, TimeUnit unit, double max_rate_hz,
-                  SampleCounts* counts) {
+// Parses every row (columns must be one of rule.columns), applies the sample rule, the wrap rule
+// and the unit checks of the time column.
+Stamped ParseRows(const Table& t, const RowRule& rule, SampleCounts* counts) {
   SampleCounts c;
   c.rows = static_cast<int>(t.fields.size());
+  const std::vector<size_t>& allowed = rule.columns;
   std::string allowed_s;
   for (size_t k = 0; k < allowed.size(); ++k) allowed_s += (k ? " or " : "") + std::to_string(allowed[k]);
+  TimeUnit unit = rule.unit;
   if (unit == TimeUnit::kDetect) {
     const std::string h0 = t.header.empty() ? "" : SplitFields(t.header)[0];
     if (h0.find("[ns]") != std::string::npos || h0.find("_ns") != std::string::npos) unit = TimeUnit::kNs;
@@ -130,6 +192,7 @@ Stamped ParseRows(const Table& t, const std::vector<size_t>& allowed, TimeUnit u
     char* end = nullptr;
     const long double tv = std::strtold(ts.c_str(), &end);
     if (ts.empty() || end != ts.c_str() + ts.size()) Fail(t.file, t.line[r], "timestamp '" + ts + "' is not a number");
+    if (!std::isfinite(tv)) Fail(t.file, t.line[r], "timestamp '" + ts + "' is not a finite number");
     if (ts.find_first_of(".eE") != std::string::npos) all_integer = false;
     std::vector<double> v(f.size() - 1);
     for (size_t k = 1; k < f.size(); ++k)
@@ -154,46 +217,75 @@ Stamped ParseRows(const Table& t, const std::vector<size_t>& allowed, TimeUnit u
   if (unit == TimeUnit::kNs) {
     if (!all_integer) throw std::runtime_error(t.file + ": timestamps must be integer nanoseconds");
     const double rate = med > 0.0 ? 1e9 / med : 0.0;
-    if (rate > max_rate_hz) {
+    if (rate > rule.max_rate_hz) {
       throw std::runtime_error(t.file + ": median stamp spacing " + Num(med) + " ns is a rate of " + Num(rate) +
                                " Hz: the timestamps look like microseconds (or seconds), not ns (x1000 would give " +
                                Num(rate / 1000.0) + " Hz)");
     }
   }
+  const double unit_s = unit == TimeUnit::kNs ? 1e-9 : 1.0;
+  // The nominal period: sensor.yaml's rate_hz when given, else the median spacing.
+  const bool from_rate = rule.rate_hz > 0.0 && std::isfinite(rule.rate_hz);
+  c.period_s = from_rate ? 1.0 / rule.rate_hz : med * unit_s;
+  c.period_from_rate_hz = from_rate;
+  if (from_rate && std::abs(med * unit_s - c.period_s) > 0.25 * c.period_s) {
+    c.warnings.push_back(t.file + ": median stamp spacing " + Num(med * unit_s) + " s is not the nominal period " +
+                         Num(c.period_s) + " s (rate_hz " + Num(rule.rate_hz) + " of " + rule.rate_from +
+                         "); gaps are counted in the nominal period");
+  }
+  // A 32-bit microsecond clock's wrap in the file's unit, and how far from it a jump back may be.
+  const long double wrap = unit == TimeUnit::kNs ? static_cast<long double>(kClockWrapNs) : 4294.967296L;
+  const long double wrap_tolerance = 4.0L * static_cast<long double>(c.period_s / unit_s) + 0.01L * wrap;
   Stamped out;
   bool have_last = false;
   long double last = 0.0L;
+  long double unwrap = 0.0L;  // added to every raw stamp: the wraps so far
   for (size_t r = 0; r < raw_t.size(); ++r) {
+    long double tr = raw_t[r] + unwrap;
+    if (have_last && tr < last && std::abs((last - tr) - wrap) <= wrap_tolerance) {
+      unwrap += wrap;
+      tr += wrap;
+      ++c.wraps;
+      if (c.first_wrap_line == 0) c.first_wrap_line = lines[r];
+    }
     bool finite = true;
     for (double v : vals[r]) finite = finite && std::isfinite(v);
-    const bool drop = !finite || (have_last && raw_t[r] <= last);
+    const bool drop = !finite || (have_last && tr <= last);
     if (drop && c.first_dropped_line == 0) c.first_dropped_line = lines[r];
     if (!finite) {
       ++c.nan_rows;
       continue;
     }
-    if (have_last && raw_t[r] == last) {
+    if (have_last && tr == last) {
       ++c.duplicates;
       continue;
     }
-    if (have_last && raw_t[r] < last) {
+    if (have_last && tr < last) {
       ++c.non_monotonic;
       continue;
     }
     have_last = true;
-    last = raw_t[r];
-    if (unit == TimeUnit::kNs) out.t_ns.push_back(static_cast<int64_t>(raw_t[r]));
-    else out.t_s.push_back(static_cast<double>(raw_t[r]));
+    last = tr;
+    if (unit == TimeUnit::kNs) out.t_ns.push_back(static_cast<int64_t>(tr));
+    else out.t_s.push_back(static_cast<double>(tr));
     out.values.push_back(vals[r]);
     out.line.push_back(lines[r]);
   }
+  if (c.wraps > 0) {
+    c.warnings.push_back(t.file + ":" + std::to_string(c.first_wrap_line) +
+                         ": the clock wrapped (a 32-bit microsecond counter, 4294.967296 s)" +
+                         (c.wraps > 1 ? ", " + std::to_string(c.wraps) + " times from here" : std::string()) +
+                         "; unwrapped");
+  }
   c.kept = static_cast<int>(out.values.size());
   if (c.kept < 2) throw std::runtime_error(t.file + ": fewer than 2 usable rows (" + Describe(c) + ")");
-  const double unit_s = unit == TimeUnit::kNs ? 1e-9 : 1.0;
   for (size_t r = 0; r + 1 < out.values.size(); ++r) {
     const double dt = unit == TimeUnit::kNs ? (out.t_ns[r + 1] - out.t_ns[r]) * unit_s : out.t_s[r + 1] - out.t_s[r];
-    if (dt > 2.5 * med * unit_s) ++c.gaps;
-    c.max_gap_s = std::max(c.max_gap_s, dt);
+    if (c.period_s > 0.0 && dt > 1.5 * c.period_s) {
+      ++c.gaps;
+      c.missing += std::llround(dt / c.period_s) - 1;
+    }
+    c.max_interval_s = std::max(c.max_interval_s, dt);
   }
   if (counts) *counts = c;
   return out;
@@ -206,12 +298,16 @@ double Percentile(std::vector<double> v, double p) {
   return v[k];
 }
 
-Eigen::Matrix3d QuaternionRow(const std::vector<double>& v, size_t at, const std::string& file, int line) {
-  const Eigen::Quaterniond q(v[at], v[at + 1], v[at + 2], v[at + 3]);
+// The quaternion at value `at` (0-based among the values after the stamp): q_w, q_x, q_y, q_z, or
+// with w_last q_x, q_y, q_z, q_w.
+Eigen::Matrix3d QuaternionRow(const std::vector<double>& v, size_t at, bool w_last, const std::string& file,
+                              int line) {
+  const Eigen::Quaterniond q = w_last ? Eigen::Quaterniond(v[at + 3], v[at], v[at + 1], v[at + 2])
+                                      : Eigen::Quaterniond(v[at], v[at + 1], v[at + 2], v[at + 3]);
   const double n = q.norm();
   if (std::abs(n - 1.0) > 1e-2) {
-    Fail(file, line, "quaternion norm " + Num(n) + " is not 1: the columns are not a unit quaternion q_w, q_x, q_y, "
-                     "q_z (Euler angles? positions?)");
+    Fail(file, line, "quaternion norm " + Num(n) + " is not 1: the columns are not a unit quaternion " +
+                         (w_last ? "q_x, q_y, q_z, q_w" : "q_w, q_x, q_y, q_z") + " (Euler angles? positions?)");
   }
   return q.normalized().toRotationMatrix();
 }
@@ -234,7 +330,28 @@ YAML::Node LoadYaml(const std::string& path) {
   }
 }
 
-void ReadImuYaml(const std::string& path, RecordedImu* imu) {
+constexpr double kMaxTimeOffsetS = 1e6;  // [s] a declared clock offset beyond it is not one
+
+// A stream's declared clock offset to imu0 (key time_offset_s), checked.
+double YamlTimeOffset(const YAML::Node& y, const std::string& path) {
+  const double v = YamlNumber(y, "time_offset_s", path);
+  if (!std::isfinite(v) || std::abs(v) > kMaxTimeOffsetS) {
+    throw std::runtime_error(path + ": key time_offset_s: " + Num(v) + " is not a clock offset (a finite number of "
+                             "seconds within +-" + Num(kMaxTimeOffsetS) + ")");
+  }
+  return v;
+}
+
+// rate_hz: a finite number >= 0 (0 = not given).
+double YamlRate(const YAML::Node& y, const std::string& path) {
+  const double v = YamlNumber(y, "rate_hz", path);
+  if (!(v >= 0.0)) throw std::runtime_error(path + ": key rate_hz: negative");
+  if (!std::isfinite(v)) throw std::runtime_error(path + ": key rate_hz: not finite");
+  return v;
+}
+
+// `time_base`: this is imu0's sensor.yaml, whose time_offset_s must be 0 or absent.
+void ReadImuYaml(const std::string& path, bool time_base, RecordedImu* imu) {
   const YAML::Node y = LoadYaml(path);
   imu->has_sensor_yaml = true;
   if (y["T_BS"]) {
@@ -258,41 +375,116 @@ void ReadImuYaml(const std::string& path, RecordedImu* imu) {
     }
     imu->T_BS = M;
   }
-  if (y["rate_hz"]) imu->rate_hz = YamlNumber(y, "rate_hz", path);
+  if (y["rate_hz"]) imu->rate_hz = YamlRate(y, path);
   if (y["gyroscope_noise_density"]) imu->gyroscope_noise_density = YamlNumber(y, "gyroscope_noise_density", path);
   if (y["gyroscope_random_walk"]) imu->gyroscope_random_walk = YamlNumber(y, "gyroscope_random_walk", path);
   if (y["accelerometer_noise_density"])
     imu->accelerometer_noise_density = YamlNumber(y, "accelerometer_noise_density", path);
   if (y["accelerometer_random_walk"]) imu->accelerometer_random_walk = YamlNumber(y, "accelerometer_random_walk", path);
-  for (const char* key : {"gyroscope_noise_density", "gyroscope_random_walk", "rate_hz"})
+  for (const char* key : {"gyroscope_noise_density", "gyroscope_random_walk"})
     if (y[key] && !(YamlNumber(y, key, path) >= 0.0)) throw std::runtime_error(path + ": key " + key + ": negative");
+  if (y["time_offset_s"]) {
+    imu->time_offset_s = YamlTimeOffset(y, path);
+    if (time_base && imu->time_offset_s != 0.0) {
+      throw std::runtime_error(path + ": key time_offset_s: " + Num(imu->time_offset_s) + " s, but " + imu->name +
+                               " is the recording's time base (t_stream = t_imu0 + time_offset_s): its offset must "
+                               "be 0 or absent");
+    }
+  }
 }
 
-// Orientation rows: quaternion at column `q_at` (0-based among the values after the stamp).
-RecordedAttitude AttitudeFromRows(const Stamped& rows, const std::string& file, const std::string& source,
-                                  size_t q_at, bool cov, int64_t epoch_ns) {
-  RecordedAttitude a;
-  a.source = source;
-  a.file = file;
-  a.t_ns = rows.t_ns;
-  a.line = rows.line;
+// An orientation source's sensor.yaml: rate_hz, sigma_rad, time_offset_s.
+void ReadSourceYaml(const std::string& path, RecordedAttitude* a) {
+  const YAML::Node n = LoadYaml(path);
+  a->has_sensor_yaml = true;
+  if (n["rate_hz"]) a->rate_hz = YamlRate(n, path);
+  if (n["sigma_rad"]) a->sigma_rad = YamlNumber(n, "sigma_rad", path);
+  if (n["sigma_rad"] && !(a->sigma_rad > 0.0)) throw std::runtime_error(path + ": key sigma_rad: must be > 0");
+  if (n["time_offset_s"]) a->time_offset_s = YamlTimeOffset(n, path);
+}
+
+// Where an orientation log holds what (ReadAttitudeCsv's layouts, see recording.h).
+struct Layout {
+  const char* name = "";
+  size_t q_at = 0;        // first quaternion value, 0-based among the values after the stamp
+  bool w_last = false;    // q_x, q_y, q_z, q_w instead of q_w, q_x, q_y, q_z
+  bool position = false;  // values 0..2 are p_x, p_y, p_z [m]
+  bool cov = false;       // values q_at + 4 .. q_at + 9 are the covariance
+};
+
+// The quaternion component a header field names, 'w', 'x', 'y' or 'z', else 0: q_w, q_RS_w, qw
+// (case ignored; a leading '#' and a trailing unit in [...] dropped).
+char QuaternionComponent(std::string f) {
+  if (!f.empty() && f[0] == '#') f = f.substr(1);
+  if (f.find('[') != std::string::npos) f = f.substr(0, f.find('['));
+  f = Trim(f);
+  for (char& ch : f) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (f.size() < 2 || f[0] != 'q' || std::string("wxyz").find(f.back()) == std::string::npos) return 0;
+  const std::string mid = f.substr(1, f.size() - 2);
+  return mid.empty() || (mid.front() == '_' && mid.back() == '_') ? f.back() : 0;
+}
+
+// The layout of a table of `columns` columns (the stamp included), checked against its header.
+Layout LayoutOf(const Table& t, size_t columns, bool tum) {
+  Layout l;
+  if (tum) l = {"tum", 3, true, true, false};
+  else if (columns == 5) l = {"attitude", 0, false, false, false};
+  else if (columns == 11) l = {"attitude_cov", 0, false, false, true};
+  else if (columns == 8) l = {"pose", 3, false, true, false};
+  else if (columns == 17) l = {"euroc_groundtruth", 3, false, true, false};
+  else throw std::runtime_error(t.file + ": " + std::to_string(columns) + " columns: no orientation layout");
+  if (tum || t.header.empty()) return l;
+  const std::vector<std::string> f = SplitFields(t.header);
+  int at[4] = {-1, -1, -1, -1};  // the columns (0-based, the stamp is 0) the header names w, x, y, z
+  for (size_t k = 0; k < f.size(); ++k) {
+    const char comp = QuaternionComponent(f[k]);
+    const int i = comp ? static_cast<int>(std::string("wxyz").find(comp)) : -1;
+    if (i >= 0 && at[i] < 0) at[i] = static_cast<int>(k);
+  }
+  if (at[0] < 0 || at[1] < 0 || at[2] < 0 || at[3] < 0) return l;  // the header does not name it
+  const bool wxyz = at[1] == at[0] + 1 && at[2] == at[0] + 2 && at[3] == at[0] + 3;
+  const bool xyzw = at[2] == at[1] + 1 && at[3] == at[1] + 2 && at[0] == at[1] + 3;
+  const int first = static_cast<int>(l.q_at) + 1;
+  if ((!wxyz && !xyzw) || (wxyz ? at[0] : at[1]) != first) {
+    Fail(t.file, t.header_line,
+         "the header names the quaternion q_w, q_x, q_y, q_z at columns " + std::to_string(at[0] + 1) + ", " +
+             std::to_string(at[1] + 1) + ", " + std::to_string(at[2] + 1) + ", " + std::to_string(at[3] + 1) +
+             "; the " + std::to_string(columns) + "-column layout (" + l.name + ") has it at columns " +
+             std::to_string(first + 1) + " to " + std::to_string(first + 4) + ", in the order w, x, y, z or x, y, z, w");
+  }
+  l.w_last = xyzw;
+  return l;
+}
+
+// Absolute [s] of an integer-ns stamp, without the rounding of 1e-9 * (a ~1e18 integer).
+double AbsoluteSeconds(int64_t t_ns) {
+  return static_cast<double>(t_ns / 1000000000) + static_cast<double>(t_ns % 1000000000) * 1e-9;
+}
+
+// Orientation rows in layout `l`; t_s relative to epoch_ns when given, else absolute.
+void AttitudeFromRows(const Stamped& rows, const Layout& l, const std::optional<int64_t>& epoch_ns,
+                      RecordedAttitude* a) {
+  a->layout = l.name;
+  a->t_ns = rows.t_ns;
+  a->line = rows.line;
+  const size_t q_at = l.q_at;
   for (size_t r = 0; r < rows.values.size(); ++r) {
-    a.t_s.push_back(rows.t_ns.empty() ? rows.t_s[r] : static_cast<double>(rows.t_ns[r] - epoch_ns) * 1e-9);
-    a.R_w_m.push_back(QuaternionRow(rows.values[r], q_at, file, rows.line[r]));
-    if (q_at >= 3) a.p_w_m.emplace_back(rows.values[r][0], rows.values[r][1], rows.values[r][2]);
-    if (cov && rows.values[r].size() >= q_at + 10) {
-      const auto& v = rows.values[r];
+    const auto& v = rows.values[r];
+    if (rows.t_ns.empty()) a->t_s.push_back(rows.t_s[r]);
+    else if (epoch_ns) a->t_s.push_back(static_cast<double>(rows.t_ns[r] - *epoch_ns) * 1e-9);
+    else a->t_s.push_back(AbsoluteSeconds(rows.t_ns[r]));
+    a->R_w_m.push_back(QuaternionRow(v, q_at, l.w_last, a->file, rows.line[r]));
+    if (l.position) a->p_w_m.emplace_back(v[0], v[1], v[2]);
+    if (l.cov) {
       Eigen::Matrix3d P;
       P << v[q_at + 4], v[q_at + 5], v[q_at + 6], v[q_at + 5], v[q_at + 7], v[q_at + 8], v[q_at + 6], v[q_at + 8],
           v[q_at + 9];
       const Eigen::LDLT<Eigen::Matrix3d> ldlt(P);
       if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all())
-        Fail(file, rows.line[r], "covariance is not positive definite");
-      a.cov.push_back(P);
+        Fail(a->file, rows.line[r], "covariance is not positive definite");
+      a->cov.push_back(P);
     }
   }
-  if (!a.cov.empty() && a.cov.size() != a.t_s.size()) a.cov.clear();
-  return a;
 }
 
 }  // namespace
@@ -303,7 +495,13 @@ std::string Describe(const SampleCounts& c) {
   if (c.nan_rows) os << ", " << c.nan_rows << " non-finite dropped";
   if (c.duplicates) os << ", " << c.duplicates << " duplicate stamps dropped";
   if (c.non_monotonic) os << ", " << c.non_monotonic << " non-monotonic stamps dropped";
-  if (c.gaps) os << ", " << c.gaps << " gaps (longest " << Num(c.max_gap_s) << " s)";
+  if (c.wraps) os << ", the clock wrapped " << (c.wraps == 1 ? std::string("once") : std::to_string(c.wraps) + " times") << " (unwrapped)";
+  if (c.gaps) {
+    os << ", " << c.gaps << (c.gaps == 1 ? " gap (" : " gaps (") << c.missing
+       << (c.missing == 1 ? " sample" : " samples") << " missing, longest " << Num(c.max_interval_s) << " s)";
+  } else {
+    os << ", no gap (longest interval " << Num(c.max_interval_s) << " s)";
+  }
   return os.str();
 }
 
@@ -324,29 +522,55 @@ void CheckRateUnits(const RateLog& log, const std::string& file) {
 
 RateLog ReadGyroCsv(const std::string& path, SampleCounts* counts) {
   const Table t = ReadTable(path);
-  std::vector<size_t> allowed;
-  for (size_t k = 4; k <= 16; ++k) allowed.push_back(k);
-  const Stamped rows = ParseRows(t, allowed, TimeUnit::kDetect, 2e4, counts);
+  RowRule rule;
+  for (size_t k = 4; k <= 16; ++k) rule.columns.push_back(k);
+  rule.unit = TimeUnit::kDetect;
+  rule.max_rate_hz = 2e4;
+  const Stamped rows = ParseRows(t, rule, counts);
   RateLog log;
   for (size_t r = 0; r < rows.values.size(); ++r) {
-    log.t_s.push_back(rows.t_ns.empty() ? rows.t_s[r]
-                                        : static_cast<double>(rows.t_ns[r] / 1000000000) +
-                                              static_cast<double>(rows.t_ns[r] % 1000000000) * 1e-9);
+    log.t_s.push_back(rows.t_ns.empty() ? rows.t_s[r] : AbsoluteSeconds(rows.t_ns[r]));
     log.w.emplace_back(rows.values[r][0], rows.values[r][1], rows.values[r][2]);
   }
   CheckRateUnits(log, path);
   return log;
 }
 
-RecordedAttitude ReadAttitudeCsv(const std::string& path) {
-  const Table t = ReadTable(path);
-  SampleCounts c;
-  const Stamped rows = ParseRows(t, {5, 11}, TimeUnit::kDetect, 2e3, &c);
-  RecordedAttitude a = AttitudeFromRows(rows, path, "attitude", 0, true, 0);
-  if (!rows.t_ns.empty())
-    for (size_t r = 0; r < a.t_s.size(); ++r)
-      a.t_s[r] = static_cast<double>(rows.t_ns[r] / 1000000000) + static_cast<double>(rows.t_ns[r] % 1000000000) * 1e-9;
-  a.counts = c;
+RecordedAttitude ReadAttitudeCsv(const std::string& path, const AttitudeReadOptions& options) {
+  // A source folder DIR or DIR/data.csv: the sensor.yaml beside it, the folder's name as source.
+  fs::path file = path, yaml;
+  RecordedAttitude a;
+  a.source = file.filename().string();
+  if (fs::is_directory(file)) {
+    const fs::path folder = file.filename().empty() ? file.parent_path() : file;
+    file = folder / "data.csv";
+    yaml = folder / "sensor.yaml";
+    a.source = fs::absolute(folder).lexically_normal().filename().string();
+    if (!fs::exists(file)) {
+      throw std::runtime_error(file.string() + ": missing (" + path + " is a folder: a source folder such as "
+                               "mav0/attitude0 holds data.csv)");
+    }
+  } else if (file.filename() == "data.csv") {
+    yaml = file.parent_path() / "sensor.yaml";
+    a.source = fs::absolute(file).lexically_normal().parent_path().filename().string();
+  }
+  a.file = file.string();
+  RowRule rule;
+  if (!yaml.empty() && fs::exists(yaml)) {
+    ReadSourceYaml(yaml.string(), &a);
+    rule.rate_hz = a.rate_hz;
+    rule.rate_from = yaml.string();
+  }
+  const std::string text = ReadTextFile(a.file);
+  const bool tum = IsWhitespaceSeparated(text);
+  const Table t = tum ? SplitWhitespace(text, a.file) : TableOf(ParseCsv(text, a.file, TableCsvOptions()));
+  if (tum) rule.columns = {8};
+  else if (!options.columns.empty()) rule.columns = options.columns;
+  else rule.columns = {5, 8, 11, 17};
+  rule.unit = options.epoch_ns ? TimeUnit::kNs : tum ? TimeUnit::kSeconds : TimeUnit::kDetect;
+  rule.max_rate_hz = 2e3;
+  const Stamped rows = ParseRows(t, rule, &a.counts);
+  AttitudeFromRows(rows, LayoutOf(t, t.fields[0].size(), tum), options.epoch_ns, &a);
   return a;
 }
 
@@ -355,7 +579,8 @@ Recording ReadRecording(const std::string& dir) {
   rec.dir = dir;
   const fs::path mav0 = fs::path(dir) / "mav0";
   if (!fs::is_directory(mav0)) throw std::runtime_error(dir + ": no mav0/ folder (EuRoC/ASL layout expected)");
-  // IMUs: imu0, imu1, ... until the first missing one.
+  // IMUs: imu0, imu1, ... until the first missing one; sensor.yaml first (its rate_hz is the
+  // nominal period of the sample rule).
   std::vector<Stamped> imu_rows;
   for (int k = 0;; ++k) {
     const fs::path folder = mav0 / ("imu" + std::to_string(k));
@@ -364,8 +589,16 @@ Recording ReadRecording(const std::string& dir) {
     imu.name = "imu" + std::to_string(k);
     imu.file = (folder / "data.csv").string();
     if (!fs::exists(imu.file)) throw std::runtime_error(imu.file + ": missing");
-    imu_rows.push_back(ParseRows(ReadTable(imu.file), {4, 7}, TimeUnit::kNs, 2e4, &imu.counts));
-    if (fs::exists(folder / "sensor.yaml")) ReadImuYaml((folder / "sensor.yaml").string(), &imu);
+    RowRule rule;
+    rule.columns = {4, 7};
+    rule.unit = TimeUnit::kNs;
+    rule.max_rate_hz = 2e4;
+    if (fs::exists(folder / "sensor.yaml")) {
+      ReadImuYaml((folder / "sensor.yaml").string(), k == 0, &imu);
+      rule.rate_hz = imu.rate_hz;
+      rule.rate_from = (folder / "sensor.yaml").string();
+    }
+    imu_rows.push_back(ParseRows(ReadTable(imu.file), rule, &imu.counts));
     rec.imus.push_back(std::move(imu));
   }
   if (rec.imus.empty()) throw std::runtime_error((mav0 / "imu0").string() + ": missing (no IMU in the recording)");
@@ -387,35 +620,32 @@ Recording ReadRecording(const std::string& dir) {
       for (size_t r = 0; r + 1 < imu.gyro.t_s.size(); ++r) dt.push_back(imu.gyro.t_s[r + 1] - imu.gyro.t_s[r]);
       imu.rate_hz = 1.0 / Median(dt);
     }
+    rec.warnings.insert(rec.warnings.end(), imu.counts.warnings.begin(), imu.counts.warnings.end());
   }
-  // Reference: the first source present.
+  // Reference: the first source present; ground truth: state_groundtruth_estimate0. Each through
+  // the one orientation reader, with its own sensor.yaml.
   struct Source {
     const char* name;
     std::vector<size_t> columns;
-    size_t q_at;
-    bool cov;
   };
-  const std::vector<Source> sources = {{"attitude0", {5, 11}, 0, true},
-                                       {"vicon0", {8}, 3, false},
-                                       {"state_groundtruth_estimate0", {8, 17}, 3, false}};
+  const std::vector<Source> sources = {{"attitude0", {5, 11}}, {"vicon0", {8}}, {"state_groundtruth_estimate0", {8, 17}}};
+  const auto present = [&](const Source& s) { return fs::exists(mav0 / s.name / "data.csv"); };
+  const auto read = [&](const Source& s) {
+    AttitudeReadOptions o;
+    o.epoch_ns = rec.epoch_ns;
+    o.columns = s.columns;
+    RecordedAttitude a = ReadAttitudeCsv((mav0 / s.name).string(), o);
+    a.source = s.name;
+    rec.warnings.insert(rec.warnings.end(), a.counts.warnings.begin(), a.counts.warnings.end());
+    return a;
+  };
   for (const Source& s : sources) {
-    const fs::path f = mav0 / s.name / "data.csv";
-    if (!fs::exists(f)) continue;
-    SampleCounts c;
-    const Stamped rows = ParseRows(ReadTable(f.string()), s.columns, TimeUnit::kNs, 2e3, &c);
-    RecordedAttitude a = AttitudeFromRows(rows, f.string(), s.name, s.q_at, s.cov, rec.epoch_ns);
-    a.counts = c;
-    if (std::string(s.name) == "state_groundtruth_estimate0") rec.ground_truth = a;
-    if (rec.reference.empty()) {
-      const fs::path y = mav0 / s.name / "sensor.yaml";
-      if (fs::exists(y)) {
-        const YAML::Node n = LoadYaml(y.string());
-        if (n["sigma_rad"]) a.sigma_rad = YamlNumber(n, "sigma_rad", y.string());
-        if (n["sigma_rad"] && !(a.sigma_rad > 0.0)) throw std::runtime_error(y.string() + ": key sigma_rad: must be > 0");
-      }
-      rec.reference = a;
-    }
+    if (!present(s)) continue;
+    rec.reference = read(s);
+    break;
   }
+  const Source& truth = sources.back();
+  if (present(truth)) rec.ground_truth = rec.reference.source == truth.name ? rec.reference : read(truth);
   return rec;
 }
 
