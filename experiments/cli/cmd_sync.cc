@@ -1,10 +1,14 @@
 // bacsim sync A.csv B.csv: the clock offset between two gyro logs of one rigid body, or between a
-// gyro log and an orientation reference (--reference), by angular-speed cross-correlation.
+// gyro log and an orientation reference (--reference, any layout data::ReadAttitudeCsv reads), by
+// angular-speed cross-correlation.
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "bacsim/data/text_io.h"
 #include "bacsim/data/recording.h"
@@ -13,6 +17,15 @@
 
 namespace bacsim::cli {
 namespace {
+// An offset [s] to 1 us at least: 12 significant digits, more when its whole seconds take more
+// than 6 (clocks an epoch apart, e.g. a unix-time log against a microcontroller's counter).
+std::string Seconds(double s) {
+  const int whole = std::abs(s) >= 1.0 ? static_cast<int>(std::floor(std::log10(std::abs(s)))) + 1 : 1;
+  std::ostringstream os;
+  os << std::setprecision(std::max(12, whole + 6)) << s;
+  return os.str();
+}
+
 struct SyncArgs {
   std::string a, b;
   bool reference = false;
@@ -27,12 +40,18 @@ void RegisterSyncCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "sync",
       "Clock offset between two gyro logs of one rigid body (t_A = t_B + offset), or between a gyro log A and an "
-      "orientation reference B (--reference: t_B = t_A + offset is printed as reference minus gyro). CSV files: a "
-      "header line is detected; a time column in s or integer ns, then three rates [rad/s] (or q_w, q_x, q_y, q_z "
-      "for a reference)");
+      "orientation reference B (--reference: t_B = t_A + offset is printed as reference minus gyro). Gyro CSV files: "
+      "a header line is detected; a time column in s or integer ns, then three rates [rad/s]. A reference: a "
+      "recording's source folder (attitude0/, vicon0/, state_groundtruth_estimate0/) or its data.csv, or any file "
+      "in one of their layouts (time, q_w, q_x, q_y, q_z[, 6 covariance]; time, p xyz, q wxyz; EuRoC's 17-column "
+      "ground truth), or TUM (t x y z qx qy qz qw, whitespace-separated, seconds)");
   cmd->add_option("A", s->a, "gyro log A")->required()->check(CLI::ExistingFile);
-  cmd->add_option("B", s->b, "gyro log B, or with --reference an orientation log")->required()->check(CLI::ExistingFile);
-  cmd->add_flag("--reference", s->reference, "B is an orientation reference (time, q_w, q_x, q_y, q_z[, covariance])");
+  cmd->add_option("B", s->b, "gyro log B, or with --reference an orientation log or a source folder")
+      ->required()
+      ->check(CLI::ExistingPath);
+  cmd->add_flag("--reference", s->reference,
+                "B is an orientation reference: a source folder, its data.csv, an attitude0/vicon0/ground-truth "
+                "layout CSV or a TUM file");
   cmd->add_option("--max-offset-s", s->opt.max_offset_s, "search half-width around the center [s]")
       ->capture_default_str()->check(CLI::PositiveNumber);
   auto* center = cmd->add_option("--center-s", s->center_s,
@@ -52,33 +71,40 @@ void RegisterSyncCommand(CLI::App& app) {
   cmd->callback([s, center] {
     if (center->count() > 0) s->opt.center_s = s->center_s;
     data::SampleCounts ca, cb;
+    // What the readers repaired (a wrapped clock) or found doubtful, before any estimate can fail.
+    const auto warn = [](const std::vector<std::string>& warnings) {
+      for (const std::string& w : warnings) std::cerr << "bacsim: warning: " << w << "\n";
+    };
     const data::RateLog a = data::ReadGyroCsv(s->a, &ca);
+    warn(ca.warnings);
     data::TimeOffsetEstimate est;
-    std::string b_counts;
+    std::string b_counts, b_label = "B: ";
     if (s->reference) {
       const data::RecordedAttitude ref = data::ReadAttitudeCsv(s->b);
+      warn(ref.counts.warnings);
+      b_label = "B (" + ref.layout + " layout): ";
       b_counts = data::Describe(ref.counts);
       // Reference minus gyro: t_B = t_A + offset.
       est = data::EstimateReferenceOffset(ref.t_s, ref.R_w_m, std::vector<bool>(ref.t_s.size(), true), a, s->opt);
     } else {
       const data::RateLog b = data::ReadGyroCsv(s->b, &cb);
+      warn(cb.warnings);
       b_counts = data::Describe(cb);
       est = data::EstimateGyroOffset(a, b, s->opt);
     }
-    std::cout << std::setprecision(12);
     if (s->reference)
-      std::cout << "offset: t_B = t_A + offset, offset = " << est.offset_s << " s  (B = reference " << s->b
+      std::cout << "offset: t_B = t_A + offset, offset = " << Seconds(est.offset_s) << " s  (B = reference " << s->b
                 << ", A = gyro " << s->a << ")\n";
     else
-      std::cout << "offset: t_A = t_B + offset, offset = " << est.offset_s << " s  (A = " << s->a << ", B = " << s->b
-                << ")\n";
+      std::cout << "offset: t_A = t_B + offset, offset = " << Seconds(est.offset_s) << " s  (A = " << s->a
+                << ", B = " << s->b << ")\n";
     std::cout << std::setprecision(4) << "peak correlation " << est.peak_correlation << ", second peak "
               << est.second_peak_ratio << " of it";
-    if (std::isfinite(est.second_peak_offset_s)) std::cout << std::setprecision(12) << " (at " << est.second_peak_offset_s << " s)";
-    std::cout << std::setprecision(12) << "\nsearch " << est.center_s << " +- " << est.max_offset_s << " s, grid "
+    if (std::isfinite(est.second_peak_offset_s)) std::cout << " (at " << Seconds(est.second_peak_offset_s) << " s)";
+    std::cout << std::setprecision(12) << "\nsearch " << Seconds(est.center_s) << " +- " << est.max_offset_s << " s, grid "
               << std::setprecision(4) << est.grid_step_s * 1e3 << " ms, low-pass " << est.lowpass_hz << " Hz, "
               << est.intervals_used << " intervals\n";
-    std::cout << "A: " << data::Describe(ca) << "\nB: " << b_counts << "\n";
+    std::cout << "A: " << data::Describe(ca) << "\n" << b_label << b_counts << "\n";
     if (!s->curve.empty()) {
       std::ostringstream os;
       os << std::setprecision(17) << "offset_s,correlation\n";

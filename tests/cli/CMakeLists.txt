@@ -3,3 +3,7 @@ add_test(NAME cli_bad_input
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_errors.py $<TARGET_FILE:bacsim>)
 set_tests_properties(cli_bad_input PROPERTIES LABELS "unit;cli" TIMEOUT 600)
 bacsim_unit_test_needs(bacsim)
+# bacsim sync on every reference layout (the same offset from each) and on a wrapped clock; fast.
+add_test(NAME cli_sync_layouts
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_sync.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_sync_layouts PROPERTIES LABELS "unit;cli" TIMEOUT 300)
