@@ -346,6 +346,24 @@ Agreement Compare(const fs::path& root, const Shape& s) {
     EXPECT_TRUE(r.suspect.empty()) << who << ": " << (r.suspect.empty() ? "" : r.suspect[0]);
     EXPECT_EQ(r.synced.has_truth, s.truth != Shape::Truth::kNone && !s.vicon) << who;
     EXPECT_EQ(r.synced.left_out.size(), s.weak_imu >= 0 ? 1u : 0u) << who;
+    if (s.weak_imu >= 0 && r.synced.left_out.size() == 1u) {
+      // Left out for its peak (0.64-0.80 measured, below the default 0.85), named with it; kept with a lower
+      // --min-correlation; an error with --require-all-imus.
+      const be::LeftOutImu& l = r.synced.left_out[0];
+      EXPECT_EQ(l.name, "imu" + std::to_string(s.weak_imu));
+      EXPECT_GT(l.peak_correlation, 0.6) << who;
+      EXPECT_LT(l.peak_correlation, 0.85) << who;
+      EXPECT_NE(l.reason.find("peak"), std::string::npos) << l.reason;
+      std::printf("%s: %s left out, peak %.3f\n", who.c_str(), l.name.c_str(), l.peak_correlation);
+      if (tr == 0) {
+        be::EvaluateOptions low = opt;
+        low.clocks.sync.min_peak_correlation = 0.5;
+        EXPECT_TRUE(be::EvaluateRecording(dir.string(), (root / "out_low").string(), low).synced.left_out.empty());
+        be::EvaluateOptions all = opt;
+        all.clocks.require_all_imus = true;
+        EXPECT_THROW(be::EvaluateRecording(dir.string(), (root / "out_all").string(), all), std::invalid_argument);
+      }
+    }
     // The windows start at evaluate's first reference (a reference whose stamp its offset error
     // moves out of the data is not used), here on the true clock.
     double t_first = refs.front().t_s;
@@ -460,6 +478,34 @@ TEST(EvaluateEndToEnd, FourImusOneWeaklyCorrelatedIsLeftOut) {
   s.weak_imu = 2;
   s.weak_noise = 1.5;
   ExpectAgreement(s);
+}
+
+// (e) Damage typed by hand into imu1: rows written twice, single samples missing, and its clock a
+// 32-bit microsecond counter that wraps 8 s into the recording: unwrapped with a warning naming
+// the row, counted, and scored as the clean path.
+TEST(EvaluateEndToEnd, HandTypedDuplicatesGapsAndAWrappedClock) {
+  Shape s = Named("hand_typed");
+  s.hand_typed = true;
+  s.imu_offsets_s = {0.0, 0.0, 0.0};
+  s.drop = s.dup = 0.0;
+  ExpectAgreement(s);
+  const fs::path dir = fs::temp_directory_path() / "bacsim_test_evaluate_e2e_hand_typed_read";
+  fs::remove_all(dir);
+  const bd::Track t = Simulate(3, 16.0, 0);
+  WriteRecording(dir, t, ReferenceOf(t, s, 50), 10, s);
+  const bd::Recording rec = bd::ReadRecording(dir.string());
+  const bd::SampleCounts& c = rec.imus[1].counts;
+  EXPECT_EQ(c.wraps, 1);
+  EXPECT_GT(c.first_wrap_line, 2700);  // 8 s at 342 Hz, after the header
+  EXPECT_GE(c.duplicates, 5);
+  EXPECT_GE(c.gaps, 5);
+  EXPECT_EQ(c.missing, c.gaps);
+  EXPECT_EQ(c.non_monotonic, 0);
+  EXPECT_EQ(rec.imus[1].gyro.t_s.size(), rec.imus[0].gyro.t_s.size() - static_cast<size_t>(c.missing));
+  bool named = false;
+  for (const auto& w : rec.warnings) named = named || (w.find("imu1/data.csv:" + std::to_string(c.first_wrap_line)) != std::string::npos && w.find("wrap") != std::string::npos);
+  EXPECT_TRUE(named) << "no warning naming the wrapped row";
+  fs::remove_all(dir);
 }
 
 // A ground truth on its own clock 0.7 s off, declared (wrongly) on imu0's: the scores would be

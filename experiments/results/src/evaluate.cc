@@ -36,6 +36,7 @@ data::Recording ReadReported(const std::string& dir, const std::string& role, co
   Say(opt, "  reference (" + rec.reference.source + ") samples: " + data::Describe(rec.reference.counts));
   if (!rec.ground_truth.empty() && rec.ground_truth.file != rec.reference.file)
     Say(opt, "  ground truth samples: " + data::Describe(rec.ground_truth.counts));
+  for (const auto& w : rec.warnings) Say(opt, "  warning: " + w);
   return rec;
 }
 
@@ -489,6 +490,7 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   res.densities = densities;
   StageA a = RunStageA(rec, &s, opt, densities, sigma_default, &res.warnings);
   res.warnings.insert(res.warnings.begin(), s.warnings.begin(), s.warnings.end());
+  res.warnings.insert(res.warnings.begin(), rec.warnings.begin(), rec.warnings.end());
   for (const auto& q : fusion::StageAProblems(a.calib)) res.suspect.push_back("stage A (" + a.source + "): " + q);
   std::vector<fusion::ImuNoiseDensities> dens_b;
   for (const auto& imu : a.calib.imus) dens_b.push_back(imu.noise);
