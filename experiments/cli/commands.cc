@@ -8,9 +8,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bacsim/experiments/evaluate.h"
 #include "bacsim/experiments/limits.h"
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/scenario.h"
+#include "bacsim/fusion/calibration.h"
+#include "bacsim/fusion/number_text.h"
 #include "bacsim/fusion/stage_c.h"
 #if defined(BACSIM_HAVE_CMD_RUN) || defined(BACSIM_HAVE_CMD_SWEEP)
 #include "bacsim/experiments/truth_cache.h"
@@ -53,6 +56,9 @@ void RegisterAllCommands(CLI::App& app) {
 #endif
 #ifdef BACSIM_HAVE_CMD_EVALUATE
   RegisterEvaluateCommand(app);
+#endif
+#ifdef BACSIM_HAVE_CMD_SESSIONS
+  RegisterSessionsCommand(app);
 #endif
 #ifdef BACSIM_HAVE_CMD_NOISE
   RegisterNoiseCommand(app);
@@ -139,6 +145,42 @@ CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::str
       },
       "K,L"));
   return opt;
+}
+
+void AddRecordingOptions(CLI::App* cmd, experiments::EvaluateOptions* opt) {
+  const fusion::ImuNoiseDensities fallback;
+  cmd->add_option("--aided-s", opt->aided_s, "aided (stage B) seconds per window")->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--open-loop-s", opt->open_loop_s, "scored open-loop seconds per window")->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--stride-s", opt->stride_s, "seconds between window starts (0 = one window length)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--ref-sigma-deg", opt->ref_sigma_deg,
+                  "per-axis 1-sigma of the reference where the recording gives neither covariances nor sigma_rad")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--gyro-noise-density", opt->gyro_noise_density,
+                  "gyro white-noise density of every IMU for stage A [rad/s/sqrt(Hz)] (default: sensor.yaml, else "
+                  "the Allan estimate over a still segment, else " + fusion::ReadableNumber(fallback.noise_density) +
+                      " with a warning)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--gyro-random-walk", opt->gyro_random_walk,
+                  "gyro bias random walk of every IMU [rad/s^2/sqrt(Hz)] (default: sensor.yaml, else " +
+                      fusion::ReadableNumber(fallback.bias_random_walk) + " with a warning)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--static-min-s", opt->static_min_s, "shortest still segment for the Allan noise estimate [s]")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--max-offset-s", opt->sync.max_offset_s, "clock-offset search half-width [s]")->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option_function<double>(
+      "--center-s", [opt](double v) { opt->sync.center_s = v; }, "clock-offset search center [s] (default 0)");
+  cmd->add_option("--lowpass-hz", opt->sync.lowpass_hz, "body-motion band for the offsets, 0 = none [Hz]")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--window", opt->stage_c.window, "BAC window p in reference samples")->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  AddBac2Option(cmd, &opt->stage_c.bac2_imus,
+                "the two 0-based IMUs of BAC-2, empty for none (none with fewer than 3 IMUs)")
+      ->each([opt](const std::string&) { opt->bac2_given = true; });
+  cmd->add_option("--seed", opt->seed, "bootstrap seed")->capture_default_str();
 }
 
 void RequireEmptyFolder(const std::string& dir, bool force, const std::string& option) {

@@ -13,6 +13,10 @@
 #include <string>
 #include <vector>
 
+namespace bacsim::experiments {
+struct EvaluateOptions;
+}
+
 namespace bacsim::cli {
 
 void RegisterRunCommand(CLI::App& app);       // bacsim run SCENARIO --out DIR ...
@@ -25,6 +29,7 @@ void RegisterSummarizeCommand(CLI::App& app); // bacsim summarize DIR
 void RegisterSyncCommand(CLI::App& app);      // bacsim sync A.csv B.csv [--reference]
 void RegisterEvaluateCommand(CLI::App& app);  // bacsim evaluate DATASET --out DIR
 void RegisterCompareCommand(CLI::App& app);   // bacsim compare RUN_A RUN_B
+void RegisterSessionsCommand(CLI::App& app);  // bacsim sessions COLLECTION.yaml --out DIR
 
 // All of the above, in the order --help lists them.
 void RegisterAllCommands(CLI::App& app);
@@ -52,6 +57,13 @@ CLI::Option* AddTruthCacheOption(CLI::App* cmd, std::string* value, const std::s
 // --bac2 K,L: two distinct IMU numbers, or "" for none, parsed by fusion::ParseBac2Imus into *bac2
 // (whose value is the default); whether they exist is the command's check.
 CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::string& help);
+
+// The options of a recording's windows, clocks and stage C (experiments::EvaluateOptions): --aided-s,
+// --open-loop-s, --stride-s, --ref-sigma-deg, --gyro-noise-density, --gyro-random-walk,
+// --static-min-s, --max-offset-s, --center-s, --lowpass-hz, --window, --bac2, --seed; *opt holds
+// the defaults (fusion/protocol_defaults.h through EvaluateOptions). --center-s sets
+// opt->sync.center_s only when given; --bac2 sets opt->bac2_given.
+void AddRecordingOptions(CLI::App* cmd, experiments::EvaluateOptions* opt);
 
 // --NAME for one of the values `all` of an enum (fusion::RateHold, fusion::BacCriterion, ...), given
 // by its ToString name; *value is the default. A name not in `all` is an error listing them.
