@@ -17,3 +17,4 @@ bacsim_add_test(test_evaluate_e2e test_evaluate_e2e.cc LIBS bacsim::runner LABEL
 bacsim_add_test(test_evaluate test_evaluate.cc LIBS bacsim::runner)
 bacsim_add_test(test_plugins test_plugins.cc LIBS bacsim::runner)
 bacsim_add_test(test_compare test_compare.cc LIBS bacsim::runner)
+bacsim_add_test(test_sessions_e2e test_sessions_e2e.cc LIBS bacsim::runner LABELS e2e)
