@@ -3,3 +3,7 @@ add_test(NAME cli_bad_input
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_errors.py $<TARGET_FILE:bacsim>)
 set_tests_properties(cli_bad_input PROPERTIES LABELS "unit;cli" TIMEOUT 600)
 bacsim_unit_test_needs(bacsim)
+# bacsim sessions through the command line: exit statuses, messages, shards equal to one run.
+add_test(NAME cli_sessions
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_sessions.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_sessions PROPERTIES LABELS "e2e;cli" TIMEOUT 600)
