@@ -394,6 +394,25 @@ TEST_F(SessionsE2e, FailedAndSuspectRecordingsWithholdTheVerdictOrAreLeftOut) {
   EXPECT_TRUE(sus_acc.summary.verdict_withheld.empty());
   EXPECT_LT(sus_acc.summary.tracks_total, whole_.summary.tracks_total);
   EXPECT_EQ(sus_acc.sessions[0].recordings, 1);
+
+  // A session whose stage-A evaluation was suspect (stage_a.txt): once for the session, or every
+  // recording of it left out.
+  {
+    std::ofstream f(out / "sessions" / "afternoon" / "stage_a.txt", std::ios::app);
+    f << "suspect=stage A's chi2 is off (test)\n";
+  }
+  const be::SessionsResult a_sus = be::RunSessions(coll.string(), out.string(), Options());
+  ASSERT_EQ(a_sus.summary.verdict_withheld.size(), 3u);
+  EXPECT_EQ(a_sus.summary.verdict_withheld[1],
+            "session afternoon: stage A (evaluate flight3 --calibration cal_afternoon) is suspect: stage A's chi2 is "
+            "off (test)");
+  const be::SessionsResult a_acc = be::RunSessions(coll.string(), out.string(), o);
+  ASSERT_EQ(a_acc.left_out.size(), 3u);
+  EXPECT_EQ(a_acc.left_out[1], "afternoon/flight3: its session's stage A (evaluate flight3 --calibration "
+                               "cal_afternoon) is suspect: stage A's chi2 is off (test)");
+  EXPECT_EQ(a_acc.sessions[1].recordings, 0);
+  EXPECT_FALSE(a_acc.sessions[1].summarized);
+  EXPECT_NE(Slurp(out / "sessions.csv").find("afternoon,0,0,,,,,no window included\n"), std::string::npos);
 }
 
 }  // namespace

@@ -591,9 +591,12 @@ class Runner {
       md["score_against"] = "mixed: " + Join(v, "; ");
       Warn("the pool mixes windows scored against different references: " + md["score_against"]);
     }
+    int recordings_pooled = 0;
+    for (int n : session_recordings) recordings_pooled += n;
     md["windows"] = std::to_string(pooled.size()) + " of " + Num(eo.aided_s) + " s aided + " + Num(eo.open_loop_s) +
-                    " s open loop, stride " + stride + " s, from " + std::to_string(c_.NumRecordings()) +
-                    " recordings in " + std::to_string(c_.sessions.size()) + " sessions";
+                    " s open loop, stride " + stride + " s, from " + std::to_string(recordings_pooled) + " of " +
+                    std::to_string(c_.NumRecordings()) + " recordings in " + std::to_string(c_.sessions.size()) +
+                    " sessions";
     WriteResultFolder(dir_, pooled);
     WriteSummaryJson((fs::path(dir_) / "summary.json").string(), res->summary, md);
 
@@ -790,6 +793,8 @@ SessionsResult RunSessions(const std::string& collection_file, const std::string
       std::isfinite(e.calibration_end_s))
     throw std::invalid_argument("sessions: the calibration of each session comes from the collection file, not the "
                                 "options (calib_file, calibration_dir, calibration segment must be unset)");
+  if (options.shard.count < 1 || options.shard.index < 1 || options.shard.index > options.shard.count)
+    throw std::invalid_argument("sessions: shard " + options.shard.Label() + ": expected K/N with 1 <= K <= N");
   if (!(e.aided_s > 0.0) || !(e.open_loop_s > 0.0) || !(e.stride_s >= 0.0))
     throw std::invalid_argument("sessions: aided_s and open_loop_s must be > 0 and stride_s >= 0");
   const Collection c = ReadCollection(collection_file);
