@@ -511,7 +511,7 @@ class Runner {
         const Marker m = ReadMarker(it.dir, info_.identity);
         std::string why;
         if (!m.ok)
-          why = "failed: " + m.failure + " (delete " + (it.dir / kDone).string() + " to retry it)";
+          why = "failed: " + m.failure + " (delete sessions/" + it.name + "/" + kDone + " to retry it)";
         else if (!m.suspect.empty())
           why = "suspect: " + Join(m.suspect, "; ");
         else if (!stage_a_suspect.empty() && o_.accept_suspect)
