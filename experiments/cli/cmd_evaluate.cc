@@ -15,7 +15,6 @@ namespace {
 struct EvaluateArgs {
   std::string dataset, out, segment;
   experiments::EvaluateOptions opt;
-  double center_s = 0.0;
   std::vector<std::string> time_offsets;
   bool no_report = false;
   bool accept_suspect = false;
@@ -82,48 +81,15 @@ void RegisterEvaluateCommand(CLI::App& app) {
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--calibration-segment", a->segment,
                   "BEGIN:END seconds from the start of this recording: stage A there, windows skip it");
-  cmd->add_option("--aided-s", a->opt.aided_s, "aided (stage B) seconds per window")->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--open-loop-s", a->opt.open_loop_s, "scored open-loop seconds per window")->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--stride-s", a->opt.stride_s, "seconds between window starts (0 = one window length)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
-  cmd->add_option("--ref-sigma-deg", a->opt.ref_sigma_deg,
-                  "per-axis 1-sigma of the reference where the recording gives neither covariances nor sigma_rad")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--gyro-noise-density", a->opt.gyro_noise_density,
-                  "gyro white-noise density of every IMU for stage A [rad/s/sqrt(Hz)] (default: sensor.yaml, else "
-                  "the Allan estimate over a still segment, else 8.7e-5 with a warning)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--gyro-random-walk", a->opt.gyro_random_walk,
-                  "gyro bias random walk of every IMU [rad/s^2/sqrt(Hz)] (default: sensor.yaml, else 2e-5 with a warning)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--static-min-s", a->opt.static_min_s, "shortest still segment for the Allan noise estimate [s]")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--max-offset-s", a->opt.clocks.sync.max_offset_s, "clock-offset search half-width [s]")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  auto* center = cmd->add_option("--center-s", a->center_s, "clock-offset search center [s] (default 0)");
-  cmd->add_option("--lowpass-hz", a->opt.clocks.sync.lowpass_hz, "body-motion band for the offsets, 0 = none [Hz]")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
-  cmd->add_option("--min-correlation", a->opt.clocks.sync.min_peak_correlation,
-                  "an IMU whose rates correlate with imu0's below this peak is left out (with a warning), as is one "
-                  "whose offset is refused; the reference's offset is refused below it")
-      ->capture_default_str()->check(Number(-1.0, 1.0, false, "a correlation"));
-  cmd->add_flag("--require-all-imus", a->opt.clocks.require_all_imus,
-                "an IMU that cannot be synchronised is an error instead of being left out");
+  AddRecordingOptions(cmd, &a->opt);
   cmd->add_option("--time-offset", a->time_offsets,
                   "STREAM=SECONDS: declare a stream's clock offset, t_STREAM = t_imu0 + SECONDS, instead of "
                   "estimating it (STREAM imuK, reference, ground_truth; before time_offset_s in its sensor.yaml); "
                   "repeatable")
       ->type_name("STREAM=SECONDS");
-  cmd->add_option("--window", a->opt.stage_c.window, "BAC window p in reference samples")->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  auto* bac2 = AddBac2Option(cmd, &a->opt.stage_c.bac2_imus, "the two 0-based IMUs of BAC-2, empty for none (none with fewer than 3 IMUs)");
-  cmd->add_option("--seed", a->opt.seed, "bootstrap seed")->capture_default_str();
   cmd->add_flag("--no-report", a->no_report, "skip the figures and report.html");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
-  cmd->callback([a, center, bac2] {
-    if (center->count() > 0) a->opt.clocks.sync.center_s = a->center_s;
+  cmd->callback([a] {
     a->opt.clocks.declared_s = ParseTimeOffsets(a->time_offsets);
     if (!a->segment.empty()) {
       const size_t c = a->segment.find(':');
@@ -139,7 +105,6 @@ void RegisterEvaluateCommand(CLI::App& app) {
         throw std::invalid_argument("--calibration-segment '" + a->segment +
                                     "': expected 0 <= BEGIN < END, in seconds from the recording's start");
     }
-    a->opt.bac2_given = bac2->count() > 0;
     a->opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
     const experiments::EvaluateResult r = experiments::EvaluateRecording(a->dataset, a->out, a->opt);
     for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";

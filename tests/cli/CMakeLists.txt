@@ -7,3 +7,7 @@ bacsim_unit_test_needs(bacsim)
 add_test(NAME cli_sync_layouts
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_sync.py $<TARGET_FILE:bacsim>)
 set_tests_properties(cli_sync_layouts PROPERTIES LABELS "unit;cli" TIMEOUT 300)
+# bacsim sessions through the command line: exit statuses, messages, shards equal to one run.
+add_test(NAME cli_sessions
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_sessions.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_sessions PROPERTIES LABELS "e2e;cli" TIMEOUT 600)
