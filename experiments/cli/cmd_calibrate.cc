@@ -5,6 +5,7 @@
 #include <iomanip>
 #include <iostream>
 
+#include "bacsim/experiments/evaluate.h"
 #include "bacsim/experiments/results.h"
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/text_io.h"
@@ -28,12 +29,43 @@ struct CalibrateArgs {
 };
 }  // namespace
 
+namespace {
+// A recording that is not a simulated dataset (no mav0/bacsim_truth.yaml): evaluate's reader,
+// clock model and noise policy, stage A on all of it.
+void CalibrateRecording(const CalibrateArgs& a) {
+  experiments::EvaluateOptions opt;
+  opt.ref_sigma_deg = a.ref_sigma_deg;
+  if (a.noise_density > 0) opt.gyro_noise_density = a.noise_density;
+  if (a.random_walk > 0) opt.gyro_random_walk = a.random_walk;
+  opt.stage_c.hold = a.rate_hold;
+  opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
+  const experiments::RecordingCalibration r = experiments::CalibrateRecording(a.dataset, opt);
+  for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
+  for (const auto& q : r.problems) std::cerr << "bacsim calibrate: stage A failed: " << q << "\n";
+  if (!r.problems.empty() && !a.accept_suspect)
+    throw experiments::SuspectResultError("stage A failed (" + std::to_string(r.problems.size()) + " problems above); " +
+                                          a.out + " not written (pass --accept-suspect to write it anyway)");
+  experiments::WriteRecordingCalibration(r.recording, r.synced, r.stage_a, a.out);
+  for (size_t q = 0; q < r.stage_a.imus.size(); ++q) {
+    const auto& imu = r.stage_a.imus[q];
+    std::cout << "  " << r.synced.track.imu_names[q] << ": " << imu.iterations << " iterations, chi2/dof "
+              << std::setprecision(3) << imu.chi2_per_dof << ", R_m_i 1-sigma [deg] "
+              << imu.sigma_R_m_i_rad.transpose() * 180.0 / M_PI << "\n";
+  }
+  const std::filesystem::path out(a.out);
+  const std::string stem = (out.parent_path() / out.stem()).string();
+  std::cout << "written: " << a.out << ", " << stem << "-bias.csv, " << stem << "-imu.yaml (" << r.synced.track.NumImus()
+            << " IMUs: the evaluated ones, in their order; no camchain: a recording has no camera model)\n";
+}
+}  // namespace
+
 void RegisterCalibrateCommand(CLI::App& app) {
   auto a = std::make_shared<CalibrateArgs>();
   CLI::App* cmd = app.add_subcommand(
       "calibrate", "Stage A: estimate each IMU's C (scale-misalignment), R_m_i (mounting), biases over time and "
-                   "their uncertainties from a dataset folder (EuRoC layout); writes calib.yaml, a bias CSV and "
-                   "Kalibr-style imu.yaml + camchain");
+                   "their uncertainties from a dataset folder (EuRoC layout; a simulated dataset, or any recording "
+                   "through evaluate's reader and clock model); writes calib.yaml, a bias CSV and Kalibr-style "
+                   "imu.yaml (+ camchain for a simulated dataset)");
   cmd->add_option("dataset", a->dataset, "dataset folder (as written by bacsim simulate)")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--out", a->out, "calibration yaml to write (<stem>-bias.csv, <stem>-imu.yaml, "
                                    "<stem>-camchain-imucam.yaml beside it)")->required();
@@ -49,6 +81,10 @@ void RegisterCalibrateCommand(CLI::App& app) {
   AddThreadsOption(cmd, &a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
   cmd->callback([a] {
+    if (!std::filesystem::exists(std::filesystem::path(a->dataset) / "mav0" / "bacsim_truth.yaml")) {
+      CalibrateRecording(*a);
+      return;
+    }
     const data::Dataset data = data::ReadDataset(a->dataset);
     const data::Track& t = data.track;
     // Each frame weighted by its own covariance where the dataset has one.

@@ -1,4 +1,5 @@
 // bacsim evaluate DATASET --out DIR: the paper's protocol on a recording in the EuRoC layout.
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
@@ -45,11 +46,13 @@ std::map<std::string, double> ParseTimeOffsets(const std::vector<std::string>& i
 
 // The scores at the report's horizons [mrad], one line per method.
 void PrintScores(const experiments::ExperimentSummary& summary) {
-  std::cout << "mean open-loop error [mrad] at horizon:\n  method ";
+  int width = 7;
+  for (const auto& m : summary.methods) width = std::max(width, static_cast<int>(m.method.size()) + 1);
+  std::cout << "mean open-loop error [mrad] at horizon:\n  " << std::left << std::setw(width) << "method" << std::right;
   for (double h : summary.report_horizons_s) std::cout << std::setw(9) << h << " s";
   std::cout << "\n";
   for (const auto& m : summary.methods) {
-    std::cout << "  " << std::left << std::setw(7) << m.method << std::right;
+    std::cout << "  " << std::left << std::setw(width) << m.method << std::right;
     for (double h : summary.report_horizons_s) {
       std::string cell = "-";
       for (size_t q = 0; q < summary.horizons_s.size(); ++q)
@@ -86,7 +89,17 @@ void RegisterEvaluateCommand(CLI::App& app) {
                   "STREAM=SECONDS: declare a stream's clock offset, t_STREAM = t_imu0 + SECONDS, instead of "
                   "estimating it (STREAM imuK, reference, ground_truth; before time_offset_s in its sensor.yaml); "
                   "repeatable")
-      ->type_name("STREAM=SECONDS");
+      ->type_name("STREAM=SECONDS")
+      ->check(CLI::Validator(
+          [](std::string& item) -> std::string {
+            try {
+              ParseTimeOffsets({item});
+            } catch (const std::invalid_argument& e) {
+              return e.what();
+            }
+            return "";
+          },
+          ""));
   cmd->add_flag("--no-report", a->no_report, "skip the figures and report.html");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
   cmd->callback([a] {

@@ -1,9 +1,11 @@
 // bacsim fuse DATASET --calib calib.yaml --out DIR: stages B and C on one dataset folder.
 #include <filesystem>
 #include <iomanip>
+#include <cmath>
 #include <iostream>
 
 #include "bacsim/data/fuse_dataset.h"
+#include "bacsim/experiments/evaluate.h"
 #include "bacsim/experiments/fuse.h"
 #include "bacsim/experiments/limits.h"
 #include "bacsim/experiments/results.h"
@@ -17,6 +19,40 @@ struct FuseArgs {
   data::FuseOptions opt;
   bool accept_suspect = false;
 };
+}  // namespace
+
+namespace {
+// A recording that is not a simulated dataset (no mav0/bacsim_truth.yaml): evaluate's reader and
+// clock model, one window from the start (aided_s of stage B, open_loop_s scored), scored against
+// the ground truth where the recording has one, else the reference; the self-check applies.
+void FuseRecording(const FuseArgs& a) {
+  experiments::EvaluateOptions opt;
+  opt.calib_file = a.calib;
+  opt.aided_s = a.opt.aided_s;
+  opt.open_loop_s = a.opt.open_loop_s;
+  opt.stride_s = 1e9;  // one window
+  opt.ref_sigma_deg = a.opt.ref_sigma_deg;
+  opt.stage_c = a.opt.stage_c;
+  opt.bac2_given = true;
+  opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
+  const experiments::EvaluateResult r = experiments::EvaluateRecording(a.dataset, a.out, opt);
+  if (a.opt.score_against == fusion::ScoreAgainst::kCamera && r.synced.has_truth)
+    std::cerr << "bacsim fuse: warning: --score-against camera: a recording with a ground truth is scored against it\n";
+  for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
+  const experiments::TrackScores& w = r.windows.front();
+  if (w.excluded) throw std::invalid_argument(a.dataset + ": the window failed: " + w.exclusion_reason);
+  std::cout << "scored against " << r.metadata.at("score_against") << "; open-loop error [mrad] at horizon:\n";
+  for (const auto& [method, ang] : w.angle_rad) {
+    std::cout << "  " << std::left << std::setw(7) << method << std::right;
+    for (double h : {0.5, 1.0, 2.0, 5.0})
+      for (size_t q = 0; q < w.horizons_s.size(); ++q)
+        if (std::abs(w.horizons_s[q] - h) < 1e-9) std::cout << std::setw(11) << std::fixed << std::setprecision(3) << ang[q] * 1e3;
+    std::cout << "\n";
+  }
+  std::cout << "written: " << a.out << "/tracks.csv, axis_choice.csv, summary.json\n";
+  for (const auto& q : r.suspect) std::cerr << "bacsim fuse: suspect: " << q << "\n";
+  ExitIfWithheld(!r.suspect.empty(), a.accept_suspect);
+}
 }  // namespace
 
 void RegisterFuseCommand(CLI::App& app) {
@@ -46,6 +82,10 @@ void RegisterFuseCommand(CLI::App& app) {
   AddBac2Option(cmd, &a->opt.stage_c.bac2_imus, "the two IMUs (0-based, imu0 = 0) of BAC-2, empty for none");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
   cmd->callback([a] {
+    if (!std::filesystem::exists(std::filesystem::path(a->dataset) / "mav0" / "bacsim_truth.yaml")) {
+      FuseRecording(*a);
+      return;
+    }
     const data::Dataset data = data::ReadDataset(a->dataset);
     const int n = data.track.NumImus();
     for (int i : a->opt.stage_c.bac2_imus)

@@ -11,3 +11,8 @@ set_tests_properties(cli_sync_layouts PROPERTIES LABELS "unit;cli" TIMEOUT 300)
 add_test(NAME cli_sessions
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_sessions.py $<TARGET_FILE:bacsim>)
 set_tests_properties(cli_sessions PROPERTIES LABELS "e2e;cli" TIMEOUT 600)
+# bacsim evaluate, calibrate and fuse on plain recordings (no simulator files, a ground truth on its
+# own clock): clocks printed and recovered, the self-check refusing a wrong clock with exit 3.
+add_test(NAME cli_evaluate
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_evaluate.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_evaluate PROPERTIES LABELS "e2e;cli" TIMEOUT 600)

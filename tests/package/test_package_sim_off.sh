@@ -83,7 +83,7 @@ awk '
   / stage A: chi2\/dof / { for (i = 1; i <= NF; i++) if ($i == "chi2/dof") { c = $(i + 1) + 0; k++; if (c < 0.8 || c > 1.25) bad = bad " chi2/dof=" c } }
   END { if (n < 5 || k != 3 || bad != "") { print "methods " n ", stage A lines " k ", out of bounds:" bad; exit 1 } }
 ' "$work/eval.log" || { cat "$work/eval.log"; fail "SIM=OFF evaluate: errors or stage A out of bounds"; }
-grep -q "scored against truth" "$work/eval.log" || fail "SIM=OFF evaluate did not score against the truth"
+grep -q "scored against ground truth" "$work/eval.log" || fail "SIM=OFF evaluate did not score against the truth"
 
 # summarize: the full build's run folder without its summary, re-summarised by the SIM=OFF bacsim,
 # gives back the files the run wrote, byte for byte.

@@ -435,6 +435,31 @@ StaticNoiseEstimate EstimateStaticNoise(const data::Recording& rec, const std::v
   return out;
 }
 
+RecordingCalibration CalibrateRecording(const std::string& dataset_dir, const EvaluateOptions& opt) {
+  RecordingCalibration out;
+  out.recording = ReadReported(dataset_dir, "recording", opt);
+  const data::Recording& rec = out.recording;
+  const double sigma_default = opt.ref_sigma_deg * M_PI / 180.0;
+  out.synced = SyncRecording(rec, opt.clocks, sigma_default);
+  SayClocks(out.synced, "recording", opt);
+  std::vector<double> offsets;
+  for (const auto& e : out.synced.imu_offsets) offsets.push_back(e.offset_s);
+  std::vector<std::string> sources;
+  const auto densities = DensitiesOf(rec, opt, EstimateStaticNoise(rec, offsets, opt.static_min_s), &sources,
+                                     &out.warnings);
+  EvaluateOptions whole = opt;
+  whole.calibration_begin_s = whole.calibration_end_s = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::string> ignored;  // the "optimistic" warning is evaluate's, not calibrate's
+  StageA a = StageAOnSegment(out.synced, whole, densities, &ignored);
+  fusion::ScaleStageACovariance(&a.calib);
+  for (const auto& w : a.calib.warnings) out.warnings.push_back("stage A: " + w);
+  out.warnings.insert(out.warnings.begin(), out.synced.warnings.begin(), out.synced.warnings.end());
+  out.warnings.insert(out.warnings.begin(), rec.warnings.begin(), rec.warnings.end());
+  out.problems = fusion::StageAProblems(a.calib);
+  out.stage_a = a.calib;
+  return out;
+}
+
 std::vector<std::string> CheckScores(const std::vector<WindowCheck>& windows, const std::string& score_source) {
   std::vector<double> start, fit, growth;
   double start_sigma = 0.0;

@@ -94,14 +94,17 @@ Metadata EvaluateMetadata(const data::Recording& rec, const EvaluateResult& res,
   return md;
 }
 
-void WriteUsedCalibration(const data::Recording& rec, const EvaluateResult& res, const std::string& out_dir) {
-  const fs::path out(out_dir);
-  data::WriteCalibrationYaml(res.stage_a, (out / "calib.yaml").string());
+}  // namespace bacsim::experiments::detail
+
+namespace bacsim::experiments {
+
+void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording& s,
+                               const fusion::StageAResult& stage_a, const std::string& calib_path) {
+  data::WriteCalibrationYaml(stage_a, calib_path);
   std::vector<data::KalibrImu> kimus;
-  const SyncedRecording& s = res.synced;
-  for (size_t q = 0; q < res.stage_a.imus.size() && q < s.imu_index.size(); ++q) {
+  for (size_t q = 0; q < stage_a.imus.size() && q < s.imu_index.size(); ++q) {
     const data::RecordedImu& imu = rec.imus[static_cast<size_t>(s.imu_index[q])];
-    const auto& m = res.stage_a.imus[q];
+    const auto& m = stage_a.imus[q];
     data::KalibrImu k;
     k.rostopic = "/" + imu.name;
     k.update_rate_hz = imu.rate_hz;
@@ -116,7 +119,17 @@ void WriteUsedCalibration(const data::Recording& rec, const EvaluateResult& res,
     k.time_offset_s = s.imu_offsets[static_cast<size_t>(s.imu_index[q])].offset_s;
     kimus.push_back(k);
   }
-  if (!kimus.empty()) data::WriteAtomically((out / "calib-imu.yaml").string(), data::KalibrImuYaml(kimus));
+  const std::filesystem::path p(calib_path);
+  if (!kimus.empty())
+    data::WriteAtomically((p.parent_path() / (p.stem().string() + "-imu.yaml")).string(), data::KalibrImuYaml(kimus));
+}
+
+}  // namespace bacsim::experiments
+
+namespace bacsim::experiments::detail {
+
+void WriteUsedCalibration(const data::Recording& rec, const EvaluateResult& res, const std::string& out_dir) {
+  WriteRecordingCalibration(rec, res.synced, res.stage_a, (fs::path(out_dir) / "calib.yaml").string());
 }
 
 }  // namespace bacsim::experiments::detail

@@ -193,6 +193,24 @@ struct EvaluateResult {
   std::vector<WindowCheck> checks;  // per scored window
 };
 
+// Stage A on a whole recording with evaluate's clock model and noise policy (what `bacsim
+// calibrate` does on a recording that is not a simulated dataset): read (reported through
+// options.progress), clocks, noise densities, stage A, the covariance rescaled by chi2/dof. Throws
+// as EvaluateRecording does; writes nothing.
+struct RecordingCalibration {
+  data::Recording recording;
+  SyncedRecording synced;
+  fusion::StageAResult stage_a;     // for synced.imu_index, in that order
+  std::vector<std::string> warnings;
+  std::vector<std::string> problems;  // fusion::StageAProblems: why it cannot be trusted
+};
+RecordingCalibration CalibrateRecording(const std::string& dataset_dir, const EvaluateOptions& options);
+
+// The calibration files of a stage-A result for the evaluated IMUs of a recording: calib.yaml
+// (+ its bias CSV) at calib_path, Kalibr's results layout at <stem>-imu.yaml beside it.
+void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording& synced,
+                               const fusion::StageAResult& stage_a, const std::string& calib_path);
+
 // Everything is computed before the first file is written to out_dir; bad input throws
 // std::invalid_argument / std::runtime_error naming what is wrong and leaves out_dir untouched.
 EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::string& out_dir,

@@ -1,0 +1,156 @@
+#!/usr/bin/env python3
+"""CTest check of `bacsim evaluate`, `calibrate` and `fuse` on plain recordings through the real
+command line:
+
+    test_cli_evaluate.py BACSIM_EXE
+
+Recordings from `bacsim simulate` with the simulator's own files removed (no bacsim_truth.yaml,
+no truth.csv: what a real recording holds), the ground truth moved onto a clock of its own. Checks:
+- evaluate: exit 0, every stream's clock printed with its peak, the ground truth's offset found
+  (0.25 s), the self-check passed, calib.yaml and calib-imu.yaml written, and summary.json holding
+  the clocks;
+- the same recording with the ground truth's offset declared wrong (--time-offset
+  ground_truth=0): exit 3, the self-check's finding on stderr naming the clock, the verdict
+  withheld in summary.json; with --accept-suspect exit 0 and still withheld;
+- a malformed --time-offset: exit 2 naming the option; an unknown stream: exit 1 naming it;
+- calibrate on the plain calibration recording writes calib.yaml that evaluate --calib takes;
+- fuse on the plain recording with that file: exit 0, scores printed.
+"""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+failures = []
+
+SCENARIO = """name: t
+imu_rate_hz: 200
+imus:
+  - name: a
+    preset: mpu9150
+  - name: b
+    preset: mpu9150
+    mounting_rpy_deg: [3, -2, 1]
+  - name: c
+    preset: mpu9150
+    mounting_rpy_deg: [-2, 1, 3]
+camera: {render: false}
+protocol: {tracks: 1, aided_s: 10.0, open_loop_s: 10.0, calibration_s: 20.0, bac_window: 10}
+"""
+
+WINDOWS = ["--aided-s", "6", "--open-loop-s", "3", "--no-report"]
+GT_SHIFT_NS = 250000000  # the ground truth's clock: 0.25 s ahead of imu0's
+
+
+def check(cond, what):
+    if not cond:
+        failures.append(what)
+        print("FAIL: " + what)
+
+
+def run(exe, args, cwd):
+    return subprocess.run([exe] + args, capture_output=True, text=True, timeout=600, cwd=cwd)
+
+
+def make_plain(sim_dir, out_dir):
+    """A copy of a simulated dataset as a real recording holds it: no simulator truth files, and
+    the ground truth stamped on its own clock (GT_SHIFT_NS later)."""
+    shutil.copytree(sim_dir, out_dir)
+    mav0 = os.path.join(out_dir, "mav0")
+    os.remove(os.path.join(mav0, "bacsim_truth.yaml"))
+    for root, _, files in os.walk(mav0):
+        for f in files:
+            if f == "truth.csv":
+                os.remove(os.path.join(root, f))
+    gt = os.path.join(mav0, "state_groundtruth_estimate0", "data.csv")
+    with open(gt) as f:
+        lines = f.read().splitlines()
+    out = [lines[0]]
+    for line in lines[1:]:
+        stamp, rest = line.split(",", 1)
+        out.append("%d,%s" % (int(stamp) + GT_SHIFT_NS, rest))
+    with open(gt, "w") as f:
+        f.write("\n".join(out) + "\n")
+
+
+def main(exe):
+    work = tempfile.mkdtemp(prefix="bacsim_cli_evaluate_")
+    try:
+        with open(os.path.join(work, "t.yaml"), "w") as f:
+            f.write(SCENARIO)
+        r = run(exe, ["simulate", "t.yaml", "--out", "sim", "--calibration", "--seed", "4", "--tracks", "1"], work)
+        check(r.returncode == 0, "simulate: exit 0: %s" % r.stderr.strip())
+        make_plain(os.path.join(work, "sim", "track_000"), os.path.join(work, "rec"))
+        make_plain(os.path.join(work, "sim", "calibration"), os.path.join(work, "cal"))
+
+        # evaluate: clocks with their peaks, the ground truth's own offset, the self-check passed.
+        r = run(exe, ["evaluate", "rec", "--out", "ok", "--calibration", "cal"] + WINDOWS, work)
+        check(r.returncode == 0, "evaluate: exit 0, got %d: %s" % (r.returncode, r.stderr.strip()))
+        check("recording rec:" in r.stdout and "calibration recording cal:" in r.stdout,
+              "both recordings' contents printed: %s" % r.stdout[:400])
+        check("  imu1: " in r.stdout and "estimated; peak" in r.stdout, "IMU clocks with peaks: %s" % r.stdout[:800])
+        gt_line = [l for l in r.stdout.splitlines() if l.startswith("  ground_truth: ")]
+        check(len(gt_line) >= 1, "the ground truth's clock printed: %s" % r.stdout[:1200])
+        if gt_line:
+            ms = float(gt_line[0].split()[1])
+            # t_gt = t_imu0 + offset: the ground truth is 250 ms late on imu0's clock.
+            check(abs(ms - 250.0) < 0.5, "ground truth offset 250 ms within 0.5 ms, got %s" % gt_line[0])
+        for f in ("calib.yaml", "calib-imu.yaml", "calib-bias.csv", "summary.json", "tracks.csv"):
+            check(os.path.isfile(os.path.join(work, "ok", f)), "evaluate wrote %s" % f)
+        with open(os.path.join(work, "ok", "summary.json")) as f:
+            summary = json.load(f)
+        md = summary.get("metadata", {})
+        check("time_offset_ground_truth" in md and "peak" in md.get("time_offset_ground_truth", ""),
+              "summary.json holds the ground truth's clock with its peak: %s" % md.get("time_offset_ground_truth"))
+        check(md.get("self_check", "").startswith("passed"), "self-check passed: %s" % md.get("self_check"))
+        check(summary.get("verdict_withheld") == [], "no verdict withheld: %s" % summary.get("verdict_withheld"))
+
+        # The ground truth's offset declared wrong: the self-check refuses, exit 3.
+        bad = ["evaluate", "rec", "--out", "bad", "--calibration", "cal", "--time-offset", "ground_truth=0"] + WINDOWS
+        r = run(exe, bad, work)
+        check(r.returncode == 3, "wrong clock: exit 3, got %d: %s" % (r.returncode, r.stderr.strip()))
+        check("cannot be right" in r.stderr and "clock offset" in r.stderr,
+              "the finding names the clock: %s" % r.stderr.strip()[-800:])
+        with open(os.path.join(work, "bad", "summary.json")) as f:
+            summary = json.load(f)
+        check(len(summary.get("verdict_withheld", [])) >= 1, "verdict withheld in summary.json")
+        r = run(exe, bad[:3] + ["bad2"] + bad[4:] + ["--accept-suspect"], work)
+        check(r.returncode == 0, "--accept-suspect: exit 0, got %d: %s" % (r.returncode, r.stderr.strip()))
+        with open(os.path.join(work, "bad2", "summary.json")) as f:
+            check(len(json.load(f).get("verdict_withheld", [])) >= 1, "--accept-suspect: still withheld")
+
+        # Bad --time-offset values.
+        r = run(exe, ["evaluate", "rec", "--out", "x", "--time-offset", "imu1:0.2"] + WINDOWS, work)
+        check(r.returncode == 2 and "--time-offset" in r.stderr, "malformed --time-offset: exit 2: %d %s"
+              % (r.returncode, r.stderr.strip()))
+        r = run(exe, ["evaluate", "rec", "--out", "x", "--time-offset", "imu7=0.2"] + WINDOWS, work)
+        check(r.returncode == 1 and "imu7" in r.stderr and "no such stream" in r.stderr,
+              "unknown stream named: %d %s" % (r.returncode, r.stderr.strip()))
+        check(not os.path.exists(os.path.join(work, "x")), "nothing written for bad options")
+
+        # calibrate on the plain calibration recording, then evaluate --calib and fuse with it.
+        r = run(exe, ["calibrate", "cal", "--out", "c/calib.yaml"], work)
+        check(r.returncode == 0, "calibrate on a recording: exit 0, got %d: %s" % (r.returncode, r.stderr.strip()))
+        for f in ("calib.yaml", "calib-bias.csv", "calib-imu.yaml"):
+            check(os.path.isfile(os.path.join(work, "c", f)), "calibrate wrote %s" % f)
+        r = run(exe, ["evaluate", "rec", "--out", "with_calib", "--calib", "c/calib.yaml"] + WINDOWS, work)
+        check(r.returncode == 0, "evaluate --calib: exit 0, got %d: %s" % (r.returncode, r.stderr.strip()))
+        r = run(exe, ["fuse", "rec", "--calib", "c/calib.yaml", "--out", "fused", "--aided-s", "6",
+                      "--open-loop-s", "3"], work)
+        check(r.returncode == 0, "fuse on a recording: exit 0, got %d: %s" % (r.returncode, r.stderr.strip()))
+        check("scored against ground truth" in r.stdout and "  ave " in r.stdout, "fuse prints scores: %s"
+              % r.stdout[-600:])
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    if failures:
+        print("%d failed" % len(failures))
+        return 1
+    print("all checks passed")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1]))
