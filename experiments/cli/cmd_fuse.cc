@@ -1,6 +1,7 @@
 // bacsim fuse DATASET --calib calib.yaml --out DIR: stages B and C on one dataset folder.
 #include <filesystem>
 #include <iomanip>
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 
@@ -10,6 +11,7 @@
 #include "bacsim/experiments/limits.h"
 #include "bacsim/experiments/results.h"
 #include "bacsim/data/calibration_io.h"
+#include "bacsim/data/references.h"
 #include "commands.h"
 
 namespace bacsim::cli {
@@ -130,6 +132,24 @@ void RegisterFuseCommand(CLI::App& app) {
       std::cout << "\n";
     }
     std::cout << "written: " << a->out << "/tracks.csv, axis_choice.csv, typical_track.csv\n";
+    // The self-check (evaluate.h): scores that cannot be right are no verdict.
+    experiments::CheckContext check;
+    check.has_truth = a->opt.score_against == fusion::ScoreAgainst::kTruth;
+    std::vector<fusion::OrientationReference> stated;
+    const auto cov = data::FrameCovariances(data, a->opt.ref_sigma_deg * M_PI / 180.0);
+    for (int j = 0; j < data.track.NumFrames(); ++j)
+      if (data.track.ref_valid[j]) stated.push_back({0.0, fusion::Mat3::Identity(), cov[j]});
+    check.ref_sigma_rad = experiments::StatedSigma(stated);
+    check.truth_sigma_rad = check.has_truth ? 0.0 : check.ref_sigma_rad;
+    for (const auto& imu : calib.imus) check.max_noise_density = std::max(check.max_noise_density, imu.noise.noise_density);
+    const auto suspect = experiments::CheckScores({experiments::CheckFusedTrack(r, data.track, check)},
+                                                  check.has_truth ? "ground truth" : "reference");
+    if (!suspect.empty()) {
+      std::cerr << "bacsim fuse: the self-check finds these scores cannot be right; no verdict:\n";
+      for (const auto& q : suspect) std::cerr << "  - " << q << "\n";
+      if (!a->accept_suspect) std::cerr << "bacsim fuse: exit 3 (pass --accept-suspect to exit 0)\n";
+    }
+    ExitIfWithheld(!suspect.empty(), a->accept_suspect);
   });
 }
 

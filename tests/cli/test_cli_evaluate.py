@@ -14,7 +14,8 @@ no truth.csv: what a real recording holds), the ground truth moved onto a clock 
   withheld in summary.json; with --accept-suspect exit 0 and still withheld;
 - a malformed --time-offset: exit 2 naming the option; an unknown stream: exit 1 naming it;
 - calibrate on the plain calibration recording writes calib.yaml that evaluate --calib takes;
-- fuse on the plain recording with that file: exit 0, scores printed.
+- fuse on the plain recording with that file: exit 0, scores printed;
+- fuse on a simulated dataset whose gyros all read 0: the self-check refuses it, exit 3.
 """
 
 import json
@@ -143,6 +144,25 @@ def main(exe):
         check(r.returncode == 0, "fuse on a recording: exit 0, got %d: %s" % (r.returncode, r.stderr.strip()))
         check("scored against ground truth" in r.stdout and "  ave " in r.stdout, "fuse prints scores: %s"
               % r.stdout[-600:])
+
+        # fuse on a simulated dataset whose gyros read 0: scores that cannot be right, exit 3.
+        r = run(exe, ["calibrate", "sim/calibration", "--out", "sc/calib.yaml"], work)
+        check(r.returncode == 0, "calibrate a simulated dataset: exit 0: %s" % r.stderr.strip())
+        zero = os.path.join(work, "zero")
+        shutil.copytree(os.path.join(work, "sim", "track_000"), zero)
+        for i in range(3):
+            p = os.path.join(zero, "mav0", "imu%d" % i, "data.csv")
+            with open(p) as f:
+                lines = f.read().splitlines()
+            rows = [lines[0]] + [",".join([l.split(",")[0], "0", "0", "0"] + l.split(",")[4:]) for l in lines[1:]]
+            with open(p, "w") as f:
+                f.write("\n".join(rows) + "\n")
+        fuse = ["fuse", "sim/track_000", "--calib", "sc/calib.yaml", "--out", "fz0", "--aided-s", "8", "--open-loop-s", "4"]
+        r = run(exe, fuse, work)
+        check(r.returncode == 0, "fuse on the simulated dataset: exit 0, got %d: %s" % (r.returncode, r.stderr.strip()))
+        r = run(exe, [fuse[0], "zero"] + fuse[2:5] + ["fz1"] + fuse[6:], work)
+        check(r.returncode == 3 and "cannot be right" in r.stderr and "do not follow the reference" in r.stderr,
+              "fuse with zero gyros: exit 3 and the finding, got %d: %s" % (r.returncode, r.stderr.strip()[-600:]))
     finally:
         shutil.rmtree(work, ignore_errors=True)
     if failures:

@@ -263,56 +263,6 @@ double MedianOf(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-struct CheckInput {
-  const SyncedRecording* s = nullptr;
-  double truth_sigma_rad = 0.0;  // [rad] per-axis 1-sigma of the scoring source (truth or reference)
-  double max_noise_density = 0.0;  // [rad/s/sqrt(Hz)] the noisiest evaluated IMU
-};
-
-// What the self-check needs of one scored window (see evaluate.h).
-WindowCheck CheckOf(const ScoredTrack& st, const data::Track& win, const std::vector<fusion::OrientationReference>& refs,
-                    const CheckInput& in) {
-  WindowCheck c;
-  const fusion::StageBResult& b = st.stage_b;
-  if (b.t_ref_s.size() < 2 || refs.empty()) return c;
-  std::vector<double> stated;
-  for (const auto& r : refs) stated.push_back(std::sqrt(r.cov.trace() / 3.0));
-  const double sigma_ref = MedianOf(stated);
-  const double ta = b.t_ref_s.front(), tb = b.t_ref_s.back();
-  Eigen::Matrix3d src = b.R_w_m_ref.front().transpose() * b.R_w_m_ref.back();
-  if (in.s->has_truth)
-    src = fusion::InterpolateRotation(win.t_imu_s, win.R_w_m, ta).transpose() *
-          fusion::InterpolateRotation(win.t_imu_s, win.R_w_m, tb);
-  std::vector<double> start, fit;
-  double rms_all = 0.0;
-  for (const fusion::StageBImu& imu : b.imus) {
-    if (imu.R_w_m.size() < 2) continue;
-    start.push_back(fusion::Log(src.transpose() * imu.R_w_m.front().transpose() * imu.R_w_m.back()).norm());
-    double sq = 0.0;
-    for (const auto& e : imu.e_i) sq += e.squaredNorm();
-    const double rms = std::sqrt(sq / (3.0 * std::max<size_t>(1, imu.e_i.size())));
-    fit.push_back(rms / sigma_ref);
-    rms_all = std::max(rms_all, rms);
-  }
-  c.start_rad = MedianOf(start);
-  const double sigma_b = std::max(sigma_ref, rms_all);
-  c.start_sigma_rad = std::sqrt(2.0 * (sigma_b * sigma_b + in.truth_sigma_rad * in.truth_sigma_rad));
-  c.fit_ratio = MedianOf(fit);
-  // Growth at the last horizon every method has.
-  const auto& scores = st.scores;
-  if (scores.horizons_s.empty()) return c;
-  const size_t q = scores.horizons_s.size() - 1;
-  const double h = scores.horizons_s[q];
-  c.growth_rad = std::numeric_limits<double>::infinity();
-  for (const auto& [m, v] : scores.angle_rad)
-    if (q < v.size() && std::isfinite(v[q])) c.growth_rad = std::min(c.growth_rad, v[q]);
-  const double t_open = tb;
-  c.growth_bound_rad = kStartSigmas * std::sqrt(3.0) * c.start_sigma_rad +
-                       std::sqrt(3.0) * (kGrowthSigmas * in.max_noise_density * std::sqrt(h) + kGrowthBiasRadS * h) +
-                       kGrowthScale * AngleTurned(win, t_open, h);
-  return c;
-}
-
 struct Scored {
   std::vector<TrackScores> windows;
   std::vector<WindowCheck> checks;
@@ -320,7 +270,7 @@ struct Scored {
 
 // Every window scored: stage B on its aided references, stage C, scores, the self-check's input.
 Scored ScoreWindows(const SyncedRecording& s, const StageA& a, const std::vector<fusion::ImuNoiseDensities>& dens_b,
-                    const EvaluateOptions& opt, const CheckInput& check) {
+                    const EvaluateOptions& opt, const CheckContext& check) {
   const int n = s.track.NumImus();
   fusion::StageCOptions c_opt = opt.stage_c;
   if (!opt.bac2_given) {
@@ -363,7 +313,9 @@ Scored ScoreWindows(const SyncedRecording& s, const StageA& a, const std::vector
       const ScoredTrack st = ScoreTrack(win, refs, a.calib.calibs, dens_b, c_opt, aided_end, opt.open_loop_s, index,
                                         frames, s.has_truth ? 0.0 : s.reference_period_s);
       sc = st.scores;
-      out.checks.push_back(CheckOf(st, win, refs, check));
+      CheckContext c = check;
+      c.ref_sigma_rad = StatedSigma(refs);
+      out.checks.push_back(CheckFusedTrack(st, win, c));
     } catch (const std::invalid_argument& e) {
       sc.track = index;
       sc.excluded = true;
@@ -433,6 +385,50 @@ StaticNoiseEstimate EstimateStaticNoise(const data::Recording& rec, const std::v
   }
   out.found = true;
   return out;
+}
+
+double StatedSigma(const std::vector<fusion::OrientationReference>& refs) {
+  std::vector<double> stated;
+  for (const auto& r : refs) stated.push_back(std::sqrt(r.cov.trace() / 3.0));
+  return MedianOf(stated);
+}
+
+WindowCheck CheckFusedTrack(const ScoredTrack& st, const data::Track& track, const CheckContext& in) {
+  WindowCheck c;
+  const fusion::StageBResult& b = st.stage_b;
+  if (b.t_ref_s.size() < 2 || !(in.ref_sigma_rad > 0.0)) return c;
+  const double ta = b.t_ref_s.front(), tb = b.t_ref_s.back();
+  Eigen::Matrix3d src = b.R_w_m_ref.front().transpose() * b.R_w_m_ref.back();
+  if (in.has_truth)
+    src = fusion::InterpolateRotation(track.t_imu_s, track.R_w_m, ta).transpose() *
+          fusion::InterpolateRotation(track.t_imu_s, track.R_w_m, tb);
+  std::vector<double> start, fit;
+  double rms_all = 0.0;
+  for (const fusion::StageBImu& imu : b.imus) {
+    if (imu.R_w_m.size() < 2) continue;
+    start.push_back(fusion::Log(src.transpose() * imu.R_w_m.front().transpose() * imu.R_w_m.back()).norm());
+    double sq = 0.0;
+    for (const auto& e : imu.e_i) sq += e.squaredNorm();
+    const double rms = std::sqrt(sq / (3.0 * static_cast<double>(std::max<size_t>(1, imu.e_i.size()))));
+    fit.push_back(rms / in.ref_sigma_rad);
+    rms_all = std::max(rms_all, rms);
+  }
+  c.start_rad = MedianOf(start);
+  const double sigma_b = std::max(in.ref_sigma_rad, rms_all);
+  c.start_sigma_rad = std::sqrt(2.0 * (sigma_b * sigma_b + in.truth_sigma_rad * in.truth_sigma_rad));
+  c.fit_ratio = MedianOf(fit);
+  // Growth at the last horizon every method has.
+  const auto& scores = st.scores;
+  if (scores.horizons_s.empty()) return c;
+  const size_t q = scores.horizons_s.size() - 1;
+  const double h = scores.horizons_s[q];
+  c.growth_rad = std::numeric_limits<double>::infinity();
+  for (const auto& [m, v] : scores.angle_rad)
+    if (q < v.size() && std::isfinite(v[q])) c.growth_rad = std::min(c.growth_rad, v[q]);
+  c.growth_bound_rad = kStartSigmas * std::sqrt(3.0) * c.start_sigma_rad +
+                       std::sqrt(3.0) * (kGrowthSigmas * in.max_noise_density * std::sqrt(h) + kGrowthBiasRadS * h) +
+                       kGrowthScale * AngleTurned(track, tb, h);
+  return c;
 }
 
 RecordingCalibration CalibrateRecording(const std::string& dataset_dir, const EvaluateOptions& opt) {
@@ -521,8 +517,8 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   for (const auto& imu : a.calib.imus) dens_b.push_back(imu.noise);
   if (dens_b.size() != s.imu_index.size()) dens_b = Pick(densities, s.imu_index);
 
-  CheckInput check;
-  check.s = &s;
+  CheckContext check;
+  check.has_truth = s.has_truth;
   check.truth_sigma_rad = s.has_truth && !s.truth_is_reference && rec.ground_truth.sigma_rad > 0.0
                               ? rec.ground_truth.sigma_rad
                               : (rec.reference.sigma_rad > 0.0 ? rec.reference.sigma_rad : sigma_default);

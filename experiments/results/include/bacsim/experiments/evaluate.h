@@ -172,6 +172,20 @@ struct WindowCheck {
   double growth_bound_rad = 0.0;  // [rad] what the IMUs can do by then
 };
 
+// What the self-check knows of the sources besides a fused track.
+struct CheckContext {
+  bool has_truth = false;          // scored against a truth held in the track's R_w_m, else the reference
+  double ref_sigma_rad = 0.0;      // [rad] the references' stated per-axis 1-sigma (median)
+  double truth_sigma_rad = 0.0;    // [rad] per-axis 1-sigma of the scoring source
+  double max_noise_density = 0.0;  // [rad/s/sqrt(Hz)] the noisiest IMU's gyro white noise
+};
+
+// The median stated per-axis 1-sigma of references, sqrt(trace(cov) / 3).
+double StatedSigma(const std::vector<fusion::OrientationReference>& refs);
+
+// The self-check's view of one fused track (track: its IMU samples and, with has_truth, the truth).
+WindowCheck CheckFusedTrack(const ScoredTrack& st, const data::Track& track, const CheckContext& context);
+
 // The reasons the windows' scores cannot be right (empty: they can). score_source names what the
 // scores are against ("ground truth", "reference").
 std::vector<std::string> CheckScores(const std::vector<WindowCheck>& windows, const std::string& score_source);
