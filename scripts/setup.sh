@@ -13,4 +13,4 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libgtest-dev libgmock-dev libbenchmark-dev \
   libyaml-cpp-dev libcli11-dev libpng-dev zlib1g-dev \
   python3 python3-numpy python3-matplotlib python3-yaml \
-  slurm-wlm munge clang-14 libclang-rt-14-dev
+  slurm-wlm munge clang-14 libclang-rt-14-dev ccache

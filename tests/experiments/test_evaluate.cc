@@ -153,6 +153,20 @@ TEST(Evaluate, TwoImusAgainstTheReferenceAndOneImuWithoutBac) {
   be::EvaluateOptions o = Options();
   o.stride_s = 4.0;
   EXPECT_EQ(be::EvaluateRecording(dir.string(), (dir / "out2").string(), o).windows.size(), 5u);
+  // A calibration segment: windows before it where one fits, and from its end on (none overlaps
+  // it); the calibration used is written for reuse.
+  o = Options();
+  o.calibration_begin_s = 8.5;
+  o.calibration_end_s = 12.0;
+  const be::EvaluateResult rs = be::EvaluateRecording(dir.string(), (dir / "out3").string(), o);
+  EXPECT_EQ(rs.windows.size(), 2u);  // [0.3, 8.3] before it, [12, 20] after it
+  EXPECT_TRUE(rs.suspect.empty()) << (rs.suspect.empty() ? "" : rs.suspect[0]);
+  EXPECT_TRUE(fs::exists(dir / "out3" / "calib.yaml"));
+  EXPECT_TRUE(fs::exists(dir / "out3" / "calib-imu.yaml"));
+  o = Options();
+  o.calib_file = (dir / "out3" / "calib.yaml").string();
+  EXPECT_EQ(be::EvaluateRecording(dir.string(), (dir / "out4").string(), o).windows.size(), 3u);
+  EXPECT_TRUE(r.suspect.empty()) << (r.suspect.empty() ? "" : r.suspect[0]);
 
   Spec one;
   one.imus = 1;
