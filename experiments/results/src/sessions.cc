@@ -33,7 +33,6 @@ namespace {
 
 constexpr long long kMaxCollectionFileBytes = 1 << 20;  // far above any list of sessions
 // Stage A's evaluation scores the first window only: stage A does not depend on the windows.
-constexpr double kOneWindowStrideS = 1e9;  // [s]
 constexpr const char* kDone = "done";
 
 std::string Num(double v) { return fusion::ReadableNumber(v, 6); }
@@ -413,33 +412,21 @@ class Runner {
     }
   }
 
+  // Stage A on all of the session's calibration recording (CalibrateRecording: evaluate's reader,
+  // clocks and noise policy), written with its findings.
   void ComputeStageA(size_t s, const fs::path& calib) {
     const CollectionSession& ss = c_.sessions[s];
-    EvaluateOptions eo = o_.evaluate;
-    eo.calibration_dir = ss.calibration_dir;
-    eo.stride_s = kOneWindowStrideS;
-    const fs::path tmp = fs::path(dir_) / "tmp" / ("stage_a_" + ss.name + "." + std::to_string(::getpid()));
     Log(ss.name + ": stage A (" + StageADescription(s) + ") ...");
-    EvaluateResult r;
-    try {
-      r = EvaluateRecording(ss.recordings.front().dir, tmp.string(), eo);
-    } catch (...) {
-      std::error_code ec;
-      fs::remove_all(tmp, ec);
-      throw;
-    }
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    fs::remove(tmp.parent_path(), ec);  // DIR/tmp when empty (another process's stage A may be in it)
+    const RecordingCalibration r = CalibrateRecording(ss.calibration_dir, o_.evaluate);
     std::ostringstream os;
     os << "source=" << OneLine(StageADescription(s)) << "\n";
     for (const auto& w : r.warnings) os << "warning=" << OneLine(w) << "\n";
-    for (const auto& w : r.suspect) os << "suspect=" << OneLine(w) << "\n";
+    for (const auto& w : r.problems) os << "suspect=" << OneLine(w) << "\n";
     for (const auto& w : r.warnings) Warn(ss.name + ": stage A: " + w);
-    for (const auto& w : r.suspect) Warn(ss.name + ": stage A's evaluation is suspect: " + w);
+    for (const auto& w : r.problems) Warn(ss.name + ": stage A is suspect: " + w);
     // stage_a.txt first: a calib.yaml on disk always has it.
     WriteAtomically((calib.parent_path() / "stage_a.txt").string(), os.str());
-    data::WriteCalibrationYaml(r.stage_a, calib.string());
+    WriteRecordingCalibration(r.recording, r.synced, r.stage_a, calib.string());
     Log(ss.name + ": stage A written to " + calib.string());
   }
 
@@ -465,8 +452,8 @@ class Runner {
       m.imus = md("imus");
       m.score_against = md("score_against");
       std::vector<std::string> offsets;
-      for (const auto& [k, v] : r.metadata)
-        if (k.rfind("time_offset_", 0) == 0 && v.rfind("0 (time base)", 0) != 0) offsets.push_back(k.substr(12) + " " + v);
+      for (const StreamClock& c : r.synced.clocks)
+        if (c.how != "time base") offsets.push_back(c.stream + " " + (c.how == "left out" ? c.how : c.Describe()));
       m.offsets = Join(offsets, "; ");
       for (const auto& w : r.warnings) Warn(it.name + ": " + w);
       for (const auto& w : r.suspect) Warn(it.name + ": suspect: " + w);

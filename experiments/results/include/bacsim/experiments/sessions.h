@@ -30,10 +30,10 @@
 //   DIR/tracks.csv, axis_choice.csv, exclusions.csv, summary.json, sessions.csv   the pool
 //   DIR/locks/                        flock files (released by the kernel when a process dies)
 //
-// Stage A of a `calibration:` session is the one `bacsim evaluate FIRST --calibration CAL` computes
-// for the session's first recording (EvaluateRecording, its windows beyond the first skipped),
-// written once as calib.yaml; every recording of the session, the first included, is then
-// evaluated with that file, so all of them share one calibration bit for bit.
+// Stage A of a `calibration:` session is CalibrateRecording on its calibration recording (the
+// reader, clock model and noise policy of `bacsim evaluate`; what `bacsim calibrate CAL` writes),
+// written once as calib.yaml (+ calib-bias.csv, calib-imu.yaml); every recording of the session is
+// then evaluated with that file, so all of them share one calibration bit for bit.
 //
 // Trust. A recording whose evaluation threw is `failed` (its reason kept; delete its folder to
 // retry it); one whose EvaluateResult::suspect is not empty is `suspect`, and so is every
