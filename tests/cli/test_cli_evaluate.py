@@ -21,39 +21,15 @@ no truth.csv: what a real recording holds), the ground truth moved onto a clock 
 import json
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 
-failures = []
+from cli_util import check, finish, run, three_imu_scenario
 
-SCENARIO = """name: t
-imu_rate_hz: 200
-imus:
-  - name: a
-    preset: mpu9150
-  - name: b
-    preset: mpu9150
-    mounting_rpy_deg: [3, -2, 1]
-  - name: c
-    preset: mpu9150
-    mounting_rpy_deg: [-2, 1, 3]
-camera: {render: false}
-protocol: {tracks: 1, aided_s: 10.0, open_loop_s: 10.0, calibration_s: 20.0, bac_window: 10}
-"""
+SCENARIO = three_imu_scenario("{tracks: 1, aided_s: 10.0, open_loop_s: 10.0, calibration_s: 20.0, bac_window: 10}")
 
 WINDOWS = ["--aided-s", "6", "--open-loop-s", "3", "--no-report"]
 GT_SHIFT_NS = 250000000  # the ground truth's clock: 0.25 s ahead of imu0's
-
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-        print("FAIL: " + what)
-
-
-def run(exe, args, cwd):
-    return subprocess.run([exe] + args, capture_output=True, text=True, timeout=600, cwd=cwd)
 
 
 def make_plain(sim_dir, out_dir):
@@ -165,11 +141,7 @@ def main(exe):
               "fuse with zero gyros: exit 3 and the finding, got %d: %s" % (r.returncode, r.stderr.strip()[-600:]))
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    if failures:
-        print("%d failed" % len(failures))
-        return 1
-    print("all checks passed")
-    return 0
+    return finish()
 
 
 if __name__ == "__main__":

@@ -11,26 +11,12 @@ that their pooled files are byte-identical to one run's."""
 
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 
-failures = []
+from cli_util import check, finish, run, slurp, three_imu_scenario
 
-SCENARIO = """name: t
-imu_rate_hz: 200
-imus:
-  - name: a
-    preset: mpu9150
-  - name: b
-    preset: mpu9150
-    mounting_rpy_deg: [3, -2, 1]
-  - name: c
-    preset: mpu9150
-    mounting_rpy_deg: [-2, 1, 3]
-camera: {render: false}
-protocol: {tracks: 2, aided_s: 4.0, open_loop_s: 2.0, calibration_s: 20.0, bac_window: 10}
-"""
+SCENARIO = three_imu_scenario("{tracks: 2, aided_s: 4.0, open_loop_s: 2.0, calibration_s: 20.0, bac_window: 10}")
 
 COLLECTION = """sessions:
   - name: morning
@@ -43,24 +29,6 @@ COLLECTION = """sessions:
 
 WINDOWS = ["--aided-s", "2", "--open-loop-s", "1", "--stride-s", "1", "--no-report"]
 POOLED = ["tracks.csv", "axis_choice.csv", "exclusions.csv", "summary.json", "sessions.csv"]
-
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-        print("FAIL: " + what)
-
-
-def run(exe, args, cwd):
-    return subprocess.run([exe] + args, capture_output=True, text=True, timeout=600, cwd=cwd)
-
-
-def slurp(path):
-    try:
-        with open(path, "rb") as f:
-            return f.read()
-    except OSError as e:
-        return "unreadable: %s" % e
 
 
 def main(exe):
@@ -139,11 +107,7 @@ def main(exe):
               "--accept-suspect pools the other recordings")
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    if failures:
-        print("%d check(s) failed" % len(failures))
-        return 1
-    print("all sessions CLI checks passed")
-    return 0
+    return finish()
 
 
 if __name__ == "__main__":
