@@ -176,9 +176,21 @@ std::string BiasFileOf(const std::string& path) {
 
 }  // namespace
 
-void WriteCalibrationYaml(const StageAResult& result, const std::string& path) {
+std::vector<std::string> CalibrationOutputFiles(const std::string& path) {
+  const std::filesystem::path p(path);
+  const std::string stem = (p.parent_path() / p.stem()).string();
+  return {path, (p.parent_path() / BiasFileOf(path)).string(), stem + "-imu.yaml", stem + "-camchain-imucam.yaml"};
+}
+
+void CheckCalibrationOutput(const std::string& path, Parent parent) {
+  for (const std::string& f : CalibrationOutputFiles(path)) CheckOutputFile(f, parent);
+}
+
+void WriteCalibrationYaml(const StageAResult& result, const std::string& path, Parent parent) {
   const std::string bias_file = BiasFileOf(path);
   const std::string text = CalibrationToYaml(result, bias_file);
+  // Every file is checked before the first is written: no sibling lands beside a refused path.
+  CheckCalibrationOutput(path, parent);
   WriteAtomically((std::filesystem::path(path).parent_path() / bias_file).string(), BiasCsv(result));
   WriteAtomically(path, text);
 }

@@ -17,6 +17,7 @@
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/csv.h"
 #include "bacsim/data/recording.h"
+#include "bacsim/data/text_io.h"
 
 namespace bacsim::data {
 
@@ -71,12 +72,7 @@ constexpr char kImuHeader[] =
 constexpr char kGyroHeader[] =
     "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1]";
 
-void MakeDir(const fs::path& p) {
-  std::error_code ec;
-  fs::create_directories(p, ec);
-  if (ec) throw std::runtime_error("cannot create output folder '" + p.string() + "': " + ec.message());
-  if (!fs::is_directory(p)) throw std::runtime_error("output path '" + p.string() + "' is not a folder");
-}
+void MakeDir(const fs::path& p) { MakeOutputFolder(p.string()); }
 
 // A file opened for writing; Close() reports a failed write naming the file.
 class OutFile {
@@ -250,9 +246,13 @@ Eigen::Matrix3d Mat3From(const YAML::Node& n, const std::string& where) {
 }
 
 YAML::Node LoadYaml(const fs::path& p) {
-  if (!fs::exists(p)) throw std::runtime_error("dataset file '" + p.string() + "' is missing");
+  std::error_code ec;
+  if (!fs::exists(fs::symlink_status(p, ec))) throw std::runtime_error("dataset file '" + p.string() + "' is missing");
+  const std::string text = ReadTextFile(p.string());  // regular files only: no read blocks
   try {
-    return YAML::LoadFile(p.string());
+    return YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw std::runtime_error(p.string() + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(p.string() + ": " + e.what());
   }

@@ -51,50 +51,136 @@ bool WriteAll(int fd, const std::string& text) {
   return true;
 }
 
+// What a file that is not a regular one is, in words.
+std::string KindOf(mode_t mode) {
+  if (S_ISREG(mode)) return "a regular file";
+  if (S_ISDIR(mode)) return "a folder";
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISSOCK(mode)) return "a socket";
+  if (S_ISLNK(mode)) return "a symbolic link";
+  return "not a file";
+}
+
 }  // namespace
 
-void WriteAtomically(const std::string& path, const std::string& text) {
+void CheckOutputFile(const std::string& path, Parent parent) {
+  if (path.empty()) throw std::runtime_error("no output file given (an empty path)");
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) == 0) {
+    if (S_ISLNK(st.st_mode))
+      throw std::runtime_error(path + ": is a symbolic link; bacsim replaces only regular files and does not "
+                               "write through links (give the file it points to)");
+    if (!S_ISREG(st.st_mode))
+      throw std::runtime_error(path + ": not a regular file (" + KindOf(st.st_mode) +
+                               "); bacsim writes only regular files");
+  } else if (errno != ENOENT) {
+    throw std::runtime_error(path + ": cannot write: " + Errno());
+  }
   const fs::path target(path);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  {
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec) throw std::runtime_error(path + ": cannot create folder: " + ec.message());
+  struct stat ds {};
+  if (::stat(dir.c_str(), &ds) == 0) {
+    if (!S_ISDIR(ds.st_mode))
+      throw std::runtime_error(path + ": its folder " + dir.string() + " is not a folder (" + KindOf(ds.st_mode) + ")");
+    return;
   }
-  const std::string tmp = TemporaryName(path);
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error(path + ": cannot create a temporary file beside it: " + Errno());
-  const auto fail = [&](const std::string& what) {
-    const std::string why = Errno();
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    throw std::runtime_error(path + ": " + what + ": " + why);
-  };
-  if (!WriteAll(fd, text)) fail("write failed");
-  if (::fsync(fd) != 0) fail("fsync failed");
-  if (::close(fd) != 0) {
-    const std::string why = Errno();
-    ::unlink(tmp.c_str());
-    throw std::runtime_error(path + ": close failed: " + why);
+  if (errno != ENOENT) throw std::runtime_error(path + ": its folder " + dir.string() + ": " + Errno());
+  if (parent == Parent::kMustExist)
+    throw std::runtime_error(path + ": the folder " + dir.string() + " does not exist (it is not created for this file)");
+  MakeOutputFolder(dir.string());
+}
+
+void MakeOutputFolder(const std::string& dir) {
+  if (dir.empty()) throw std::runtime_error("no output folder given (an empty path)");
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) == 0) {  // a link to a folder is that folder
+    if (!S_ISDIR(st.st_mode))
+      throw std::runtime_error("output folder " + dir + ": exists and is not a folder (" + KindOf(st.st_mode) + ")");
+    return;
   }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string why = Errno();
-    ::unlink(tmp.c_str());
-    throw std::runtime_error(path + ": cannot rename the temporary file into place: " + why);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("output folder " + dir + ": cannot create it: " + ec.message());
+  if (!fs::is_directory(dir, ec)) throw std::runtime_error("output folder " + dir + ": exists and is not a folder");
+}
+
+AtomicFile::AtomicFile(const std::string& path, Parent parent) : path_(path) {
+  CheckOutputFile(path, parent);
+  tmp_ = TemporaryName(path);
+  fd_ = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error(path + ": cannot create a temporary file beside it: " + Errno());
+}
+
+AtomicFile::~AtomicFile() { Abandon(); }
+
+void AtomicFile::Abandon() {
+  if (fd_ >= 0) ::close(fd_);
+  if (fd_ >= 0 || closed_uncommitted_) ::unlink(tmp_.c_str());
+  fd_ = -1;
+  closed_uncommitted_ = false;
+}
+
+void AtomicFile::Fail(const std::string& what) {
+  const std::string why = Errno();
+  Abandon();
+  throw std::runtime_error(path_ + ": " + what + ": " + why);
+}
+
+void AtomicFile::Write(const char* data, size_t size) {
+  if (fd_ < 0) throw std::logic_error(path_ + ": AtomicFile::Write after Commit or a failure");
+  buffer_.append(data, size);
+  if (buffer_.size() >= kBufferBytes) Flush();
+}
+
+void AtomicFile::Flush() {
+  if (!WriteAll(fd_, buffer_)) Fail("write failed");
+  buffer_.clear();
+}
+
+void AtomicFile::Commit() {
+  if (fd_ < 0) throw std::logic_error(path_ + ": AtomicFile::Commit twice or after a failure");
+  Flush();
+  if (::fsync(fd_) != 0) Fail("fsync failed");
+  const int fd = fd_;
+  fd_ = -1;
+  closed_uncommitted_ = true;
+  if (::close(fd) != 0) Fail("close failed");
+  // The target may have been replaced by a device or a FIFO while we wrote: check again.
+  try {
+    CheckOutputFile(path_, Parent::kMustExist);
+  } catch (...) {
+    Abandon();
+    throw;
   }
+  if (::rename(tmp_.c_str(), path_.c_str()) != 0) Fail("cannot rename the temporary file into place");
+  closed_uncommitted_ = false;
   // The rename is durable once the folder is synced.
+  const fs::path target(path_);
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd < 0) throw std::runtime_error(path + ": cannot open its folder to sync it: " + Errno());
+  if (dfd < 0) throw std::runtime_error(path_ + ": cannot open its folder to sync it: " + Errno());
   const int rc = ::fsync(dfd);
   const std::string why = rc != 0 ? Errno() : "";
   ::close(dfd);
-  if (rc != 0) throw std::runtime_error(path + ": fsync of its folder failed: " + why);
+  if (rc != 0) throw std::runtime_error(path_ + ": fsync of its folder failed: " + why);
+}
+
+void WriteAtomically(const std::string& path, const std::string& text, Parent parent) {
+  AtomicFile f(path, parent);
+  f.Write(text);
+  f.Commit();
 }
 
 std::string ReadTextFile(const std::string& path, long long max_bytes) {
+  // stat before open: opening a FIFO blocks until a writer comes, a device may act on open.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw std::runtime_error(path + ": cannot read: " + Errno());
+  if (!S_ISREG(st.st_mode)) throw std::runtime_error(path + ": not a regular file (" + KindOf(st.st_mode) + ")");
+  // O_NONBLOCK: should it have become a FIFO since, the open does not block; fstat says what it is.
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) throw std::runtime_error(path + ": cannot read: " + Errno());
-  struct stat st {};
   if (::fstat(fd, &st) != 0) {
     const std::string why = Errno();
     ::close(fd);
@@ -102,8 +188,7 @@ std::string ReadTextFile(const std::string& path, long long max_bytes) {
   }
   if (!S_ISREG(st.st_mode)) {
     ::close(fd);
-    throw std::runtime_error(path + ": not a regular file" +
-                             std::string(S_ISDIR(st.st_mode) ? " (a folder)" : " (a device, pipe or socket)"));
+    throw std::runtime_error(path + ": not a regular file (" + KindOf(st.st_mode) + ")");
   }
   if (st.st_size > max_bytes) {
     ::close(fd);

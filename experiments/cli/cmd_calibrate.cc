@@ -33,6 +33,7 @@ namespace {
 // A recording that is not a simulated dataset (no mav0/bacsim_truth.yaml): evaluate's reader,
 // clock model and noise policy, stage A on all of it.
 void CalibrateRecording(const CalibrateArgs& a) {
+  data::CheckCalibrationOutput(a.out);  // before stage A: a refused --out costs nothing
   experiments::EvaluateOptions opt;
   opt.ref_sigma_deg = a.ref_sigma_deg;
   if (a.noise_density > 0) opt.gyro_noise_density = a.noise_density;
@@ -72,16 +73,19 @@ void RegisterCalibrateCommand(CLI::App& app) {
   cmd->add_option("--ref-sigma-deg", a->ref_sigma_deg,
                   "per-axis 1-sigma [deg] of reference frames that carry no covariance of their own "
                   "(attitude0 rows without covariance columns and no sigma_rad in its sensor.yaml)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxRefSigmaDeg, true, "degrees"));
   cmd->add_option("--noise-density", a->noise_density, "gyro white-noise density [rad/s/sqrt(Hz)] (default: each IMU's sensor.yaml)")
-      ->check(CLI::PositiveNumber);
+      ->check(Number(0.0, experiments::limits::kMaxGyroNoise, true, "rad/s/sqrt(Hz)"));
   cmd->add_option("--random-walk", a->random_walk, "gyro bias random walk [rad/s^2/sqrt(Hz)] (default: each IMU's sensor.yaml)")
-      ->check(CLI::PositiveNumber);
+      ->check(Number(0.0, experiments::limits::kMaxGyroNoise, true, "rad/s^2/sqrt(Hz)"));
   AddChoiceOption(cmd, "--rate-hold", &a->rate_hold, fusion::kRateHolds, "rate between samples");
   AddThreadsOption(cmd, &a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
   cmd->callback([a] {
-    if (!std::filesystem::exists(std::filesystem::path(a->dataset) / "mav0" / "bacsim_truth.yaml")) {
+    // --out and the files beside it are checked before any work: absent or regular files, not
+    // links, in an existing folder (calibrate creates no folder).
+    data::CheckCalibrationOutput(a->out);
+    if (!std::filesystem::exists(std::filesystem::symlink_status(std::filesystem::path(a->dataset) / "mav0" / "bacsim_truth.yaml"))) {
       CalibrateRecording(*a);
       return;
     }

@@ -24,10 +24,10 @@ void RegisterCompareCommand(CLI::App& app) {
   cmd->add_option("run_b", args->run_b, "the run folder under test")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--alpha", args->options.alpha, "family-wise level per method")
       ->capture_default_str()
-      ->check(CLI::Range(1e-6, 0.5));
+      ->check(Number(1e-6, 0.5, false, "a family-wise level"));
   cmd->add_option("--bootstrap", args->options.bootstrap, "bootstrap resamples")
       ->capture_default_str()
-      ->check(CLI::Range(100, 100000));
+      ->check(WholeNumber(100, 100000, "bootstrap resamples"));
   cmd->callback([args] {
     const auto r = experiments::CompareRuns(args->run_a, args->run_b, args->options);
     std::cout << experiments::FormatCompare(r, args->run_a, args->run_b);

@@ -44,6 +44,24 @@ std::map<std::string, double> ParseTimeOffsets(const std::vector<std::string>& i
   return out;
 }
 
+// --calibration-segment BEGIN:END [s] into *begin_s, *end_s: finite, 0 <= BEGIN < END <= a day.
+void ParseSegment(const std::string& segment, double* begin_s, double* end_s) {
+  const std::string expect = "'" + segment +
+                             "': expected BEGIN:END, 0 <= BEGIN < END <= 86400 seconds from the recording's start";
+  const size_t c = segment.find(':');
+  if (c == std::string::npos) throw std::invalid_argument(expect);
+  const auto number = [&](const std::string& s) {
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(v)) throw std::invalid_argument(expect);
+    return v;
+  };
+  const double b = number(segment.substr(0, c)), e = number(segment.substr(c + 1));
+  if (!(b >= 0.0) || !(e > b) || e > experiments::limits::kMaxRecordingSeconds) throw std::invalid_argument(expect);
+  *begin_s = b;
+  *end_s = e;
+}
+
 // The scores at the report's horizons [mrad], one line per method.
 void PrintScores(const experiments::ExperimentSummary& summary) {
   int width = 7;
@@ -83,7 +101,19 @@ void RegisterEvaluateCommand(CLI::App& app) {
   cmd->add_option("--calibration", a->opt.calibration_dir, "a calibration recording: stage A on all of it")
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--calibration-segment", a->segment,
-                  "BEGIN:END seconds from the start of this recording: stage A there, windows skip it");
+                  "BEGIN:END seconds from the start of this recording: stage A there, windows skip it")
+      ->type_name("BEGIN:END")
+      ->check(CLI::Validator(
+          [](std::string& s) -> std::string {
+            double b = 0.0, e = 0.0;
+            try {
+              ParseSegment(s, &b, &e);
+            } catch (const std::invalid_argument& ex) {
+              return ex.what();
+            }
+            return "";
+          },
+          ""));
   AddRecordingOptions(cmd, &a->opt);
   cmd->add_option("--time-offset", a->time_offsets,
                   "STREAM=SECONDS: declare a stream's clock offset, t_STREAM = t_imu0 + SECONDS, instead of "
@@ -104,20 +134,7 @@ void RegisterEvaluateCommand(CLI::App& app) {
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
   cmd->callback([a] {
     a->opt.clocks.declared_s = ParseTimeOffsets(a->time_offsets);
-    if (!a->segment.empty()) {
-      const size_t c = a->segment.find(':');
-      try {
-        if (c == std::string::npos) throw std::invalid_argument("no ':'");
-        a->opt.calibration_begin_s = std::stod(a->segment.substr(0, c));
-        a->opt.calibration_end_s = std::stod(a->segment.substr(c + 1));
-      } catch (const std::exception&) {
-        throw std::invalid_argument("--calibration-segment '" + a->segment + "': expected BEGIN:END in seconds");
-      }
-      if (!std::isfinite(a->opt.calibration_begin_s) || !std::isfinite(a->opt.calibration_end_s) ||
-          a->opt.calibration_begin_s < 0.0 || !(a->opt.calibration_end_s > a->opt.calibration_begin_s))
-        throw std::invalid_argument("--calibration-segment '" + a->segment +
-                                    "': expected 0 <= BEGIN < END, in seconds from the recording's start");
-    }
+    if (!a->segment.empty()) ParseSegment(a->segment, &a->opt.calibration_begin_s, &a->opt.calibration_end_s);
     a->opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
     const experiments::EvaluateResult r = experiments::EvaluateRecording(a->dataset, a->out, a->opt);
     for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";

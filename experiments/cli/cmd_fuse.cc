@@ -103,7 +103,7 @@ void RegisterFuseCommand(CLI::App& app) {
       throw experiments::SuspectResultError(a->calib + ": stage A failed (" + std::to_string(problems.size()) +
                                             " problems above); pass --accept-suspect to fuse with it anyway");
     const experiments::ScoredTrack r = experiments::ScoredTrackOf(data::FuseDataset(data, calib, a->opt), 0);
-    std::filesystem::create_directories(a->out);
+    data::MakeOutputFolder(a->out);  // fuse --out DIR is created
     experiments::WriteResultFolder(a->out, {r.scores});
     experiments::WriteTypicalTrackCsv(a->out + "/typical_track.csv", r.rows);
     std::cout << "BAC axes (IMU per x, y, z): imu" << r.stage_c.bac.imu_of_axis[0] << " imu"

@@ -1,4 +1,5 @@
 // bacsim noise SCENARIO --imu K --seconds T --out FILE.csv [--seed S] [--track N]
+#include <cmath>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -6,6 +7,7 @@
 #include "bacsim/experiments/limits.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/experiments/static_noise.h"
+#include "bacsim/fusion/number_text.h"
 #include "commands.h"
 
 namespace bacsim::cli {
@@ -41,9 +43,19 @@ void RegisterNoiseCommand(CLI::App& app) {
   cmd->callback([args]() {
     const experiments::Scenario sc =
         experiments::LoadScenario(experiments::FindScenarioFile(args->scenario));
-    if (args->imu > static_cast<int>(sc.imus.size()))
-      throw std::invalid_argument("--imu " + std::to_string(args->imu) + ": the scenario has " +
-                                  std::to_string(sc.imus.size()) + " IMUs (1.." + std::to_string(sc.imus.size()) + ")");
+    if (args->imu >= static_cast<int>(sc.imus.size()))
+      throw CLI::ValidationError("--imu: the scenario has " + std::to_string(sc.imus.size()) + " IMUs (0.." +
+                                 std::to_string(sc.imus.size() - 1) + "), got " + std::to_string(args->imu));
+    // Whether --seconds gives a recording (2 samples at least, a bounded number) depends on the
+    // scenario's rate: a usage error all the same (exit 2).
+    const long long samples = static_cast<long long>(std::floor(args->seconds * sc.imu_rate_hz + 1e-9));
+    if (samples < experiments::kMinStaticSamples || samples > experiments::kMaxStaticSamples)
+      throw CLI::ValidationError("--seconds: " + std::to_string(samples) + " samples at " +
+                                 fusion::ReadableNumber(sc.imu_rate_hz) + " Hz; a recording has " +
+                                 std::to_string(experiments::kMinStaticSamples) + ".." +
+                                 std::to_string(experiments::kMaxStaticSamples) + " (at least " +
+                                 fusion::ReadableNumber(experiments::kMinStaticSamples / sc.imu_rate_hz) +
+                                 " s), got " + fusion::ReadableNumber(args->seconds));
     const std::uint64_t seed = args->seed >= 0 ? static_cast<std::uint64_t>(args->seed) : sc.seed;
     const long long rows = experiments::WriteStaticNoiseCsv(
         sc, args->imu, args->seconds, seed, args->out, static_cast<std::uint64_t>(args->track));

@@ -54,7 +54,7 @@ void RegisterRunCommand(CLI::App& app) {
   cmd->add_option("--wait-stage-a", args->wait_stage_a_s,
                   "seconds a shard waits for stage A computed by another process")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Number(0.0, experiments::limits::kMaxStageAWaitS, true, "seconds; a week at most"));
   cmd->add_flag("--no-report", args->no_report, "skip the figures and the HTML/Markdown report");
   cmd->add_flag("--quiet", args->quiet, "no progress display");
   cmd->callback([args] {

@@ -75,7 +75,7 @@ void RegisterSessionsCommand(CLI::App& app) {
   cmd->add_option("--wait-stage-a", a->opt.stage_a_wait_s,
                   "seconds to wait for a session's stage A computed by another process")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Number(0.0, experiments::limits::kMaxStageAWaitS, true, "seconds; a week at most"));
   AddRecordingOptions(cmd, &a->opt.evaluate);
   cmd->add_flag("--no-report", a->no_report, "skip the figures and report.html");
   cmd->callback([a] {

@@ -48,11 +48,11 @@ struct Interrupted : std::exception {
 };
 
 // Simulates one track into dir; returns a line for the summary.
-std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
-                     sim::RigSimulator* simulator, sim::CameraReference* camera,
-                     const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
-                     bool frames, int64_t epoch_ns, const fs::path& dir,
-                     const std::atomic<bool>* interrupt) {
+std::string WriteTrack(const experiments::Scenario& sc, const sim::RigSpec& rig,
+                       sim::RigSimulator* simulator, sim::CameraReference* camera,
+                       const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
+                       bool frames, int64_t epoch_ns, const fs::path& dir,
+                       const std::atomic<bool>* interrupt, int* frames_measured) {
   data::PrepareDatasetDir(dir.string(), frames);
   sim::SimOptions opt;
   opt.duration_s = duration_s;
@@ -120,6 +120,7 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
 
   int valid = 0;
   for (bool v : track.ref_valid) valid += v ? 1 : 0;
+  *frames_measured = valid;
   char line[256];
   std::string sync = "time offset not estimated";
   try {
@@ -134,6 +135,33 @@ std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
   std::snprintf(line, sizeof(line), "%s: %d IMU samples, %d/%d frames measured, %.2f s; ",
                 dir.string().c_str(), track.NumImuSamples(), valid, track.NumFrames(), sim_s);
   return line + sync;
+}
+
+// A track is written whole or not at all: into <dir>.partial/, renamed to dir when complete; on
+// any failure (a full disk, Ctrl-C, a refused value) the partial folder is removed and dir left as
+// it was. A <dir>.partial/ left by a killed process is removed first.
+std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
+                     sim::RigSimulator* simulator, sim::CameraReference* camera,
+                     const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
+                     bool frames, int64_t epoch_ns, const fs::path& dir,
+                     const std::atomic<bool>* interrupt, int* frames_measured) {
+  const fs::path partial = dir.string() + ".partial";
+  std::error_code ec;
+  fs::remove_all(partial, ec);
+  std::string line;
+  try {
+    line = WriteTrack(sc, rig, simulator, camera, motion_params, duration_s, track_id, frames, epoch_ns, partial,
+                      interrupt, frames_measured);
+    if (fs::exists(fs::symlink_status(dir, ec))) fs::remove_all(dir);  // --force: the old track replaced
+    fs::rename(partial, dir);
+  } catch (...) {
+    fs::remove_all(partial, ec);
+    throw;
+  }
+  // The line names the track's folder, not the partial one it was written in.
+  const std::string from = partial.string(), to = dir.string();
+  for (size_t at = 0; (at = line.find(from, at)) != std::string::npos; at += to.size()) line.replace(at, from.size(), to);
+  return line;
 }
 
 }  // namespace
@@ -159,7 +187,7 @@ void RegisterSimulateCommand(CLI::App& app) {
   cmd->add_option("--epoch-ns", args->epoch_ns,
                   "absolute timestamp [ns] of t = 0 (default 1.7e18, Nov 2023; stamps under 1 s "
                   "are refused, as Kalibr's bag creator does)")
-      ->check(CLI::Range(1000000000LL, 4000000000000000000LL));
+      ->check(WholeNumber(1000000000LL, 4000000000000000000LL, "ns"));
   cmd->callback([args]() {
     experiments::Scenario sc =
         experiments::LoadScenario(experiments::FindScenarioFile(args->scenario));
@@ -189,16 +217,17 @@ void RegisterSimulateCommand(CLI::App& app) {
     const std::atomic<bool>* interrupt = CatchInterrupts();
     experiments::Progress progress(!args->quiet, "simulate: tracks written", args->tracks + (args->calibration ? 1 : 0),
                                    0);
+    std::vector<std::string> no_frames;  // tracks whose camera measured no frame
     auto write_one = [&](const sim::MotionParams& motion, double seconds, uint64_t track_id, const fs::path& dir) {
       if (interrupt->load()) return false;
       try {
+        int measured = 0;
         const std::string line = WriteOne(sc, rig, &simulator, camera.get(), motion, seconds, track_id,
-                                          args->frames, args->epoch_ns, dir, interrupt);
+                                          args->frames, args->epoch_ns, dir, interrupt, &measured);
         std::cout << line << std::endl;
         progress.Step();
-      } catch (const Interrupted&) {
-        std::error_code ec;
-        fs::remove_all(dir, ec);
+        if (camera && measured == 0) no_frames.push_back(dir.filename().string());
+      } catch (const Interrupted&) {  // WriteOne removed the track under way
         return false;
       }
       return !interrupt->load();
@@ -220,6 +249,15 @@ void RegisterSimulateCommand(CLI::App& app) {
     }
     std::cout << "wrote " << args->tracks << " track(s) of scenario '" << sc.name << "' (seed "
               << sc.seed << ") to " << out.string() << "\n";
+    // A dataset without a single reference frame cannot be calibrated or fused: written (it is
+    // what the scenario asks for, and shows what the camera saw), but not a success.
+    if (!no_frames.empty()) {
+      std::string list;
+      for (const auto& n : no_frames) list += (list.empty() ? "" : ", ") + n;
+      throw std::runtime_error("the camera measured no frame in " + list + " (the tag board is not in view, too "
+                               "small or too blurred: check camera and screen in " + sc.source_file +
+                               "); such a dataset has no reference for calibrate or fuse");
+    }
   });
 }
 

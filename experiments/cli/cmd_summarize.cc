@@ -33,7 +33,7 @@ void RegisterSummarizeCommand(CLI::App& app) {
                 "summarise the finished tracks even when some are missing (they are listed in summary.json)");
   cmd->add_flag("--no-report", args->no_report, "skip the figures and the HTML/Markdown report");
   cmd->add_option("--threads", args->threads, "threads summarising a sweep's points (default: all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(WholeNumber(0, experiments::limits::kMaxThreads, "threads; 0 = all cores"));
   cmd->callback([args] {
     if (experiments::IsSweepFolder(args->dir)) {
       const auto r = experiments::SummarizeSweep(args->dir, args->allow_missing, args->threads);

@@ -80,7 +80,7 @@ void RegisterSweepCommand(CLI::App& app) {
   cmd->add_option("--wait-stage-a", args->wait_stage_a_s,
                   "seconds a shard waits for a point's stage A computed by another process")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Number(0.0, experiments::limits::kMaxStageAWaitS, true, "seconds; a week at most"));
   cmd->add_flag("--point-reports", args->point_reports, "also draw each point's own figures and report.html");
   cmd->add_flag("--no-report", args->no_report, "skip fig_sweep.* and sweep.md/.html");
   cmd->add_flag("--quiet", args->quiet, "no progress display");

@@ -150,32 +150,33 @@ CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::str
 void AddRecordingOptions(CLI::App* cmd, experiments::EvaluateOptions* opt) {
   const fusion::ImuNoiseDensities fallback;
   cmd->add_option("--aided-s", opt->aided_s, "aided (stage B) seconds per window")->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Number(0.0, experiments::limits::kMaxTrackSeconds, true, "seconds"));
   cmd->add_option("--open-loop-s", opt->open_loop_s, "scored open-loop seconds per window")->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(Number(experiments::limits::kHorizonStepS, experiments::limits::kMaxTrackSeconds, false,
+                     "seconds; at least one horizon step"));
   cmd->add_option("--stride-s", opt->stride_s, "seconds between window starts (0 = one window length)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxRecordingSeconds, false, "seconds"));
   cmd->add_option("--ref-sigma-deg", opt->ref_sigma_deg,
                   "per-axis 1-sigma of the reference where the recording gives neither covariances nor sigma_rad")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxRefSigmaDeg, true, "degrees"));
   cmd->add_option("--gyro-noise-density", opt->gyro_noise_density,
                   "gyro white-noise density of every IMU for stage A [rad/s/sqrt(Hz)] (default: sensor.yaml, else "
                   "the Allan estimate over a still segment, else " + fusion::ReadableNumber(fallback.noise_density) +
                       " with a warning)")
-      ->check(CLI::PositiveNumber);
+      ->check(Number(0.0, experiments::limits::kMaxGyroNoise, true, "rad/s/sqrt(Hz)"));
   cmd->add_option("--gyro-random-walk", opt->gyro_random_walk,
                   "gyro bias random walk of every IMU [rad/s^2/sqrt(Hz)] (default: sensor.yaml, else " +
                       fusion::ReadableNumber(fallback.bias_random_walk) + " with a warning)")
-      ->check(CLI::PositiveNumber);
+      ->check(Number(0.0, experiments::limits::kMaxGyroNoise, true, "rad/s^2/sqrt(Hz)"));
   cmd->add_option("--static-min-s", opt->static_min_s, "shortest still segment for the Allan noise estimate [s]")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxRecordingSeconds, true, "seconds"));
   cmd->add_option("--max-offset-s", opt->clocks.sync.max_offset_s, "clock-offset search half-width [s]")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxClockOffsetS, true, "seconds"));
   cmd->add_option_function<double>(
       "--center-s", [opt](double v) { opt->clocks.sync.center_s = v; }, "clock-offset search center [s] (default 0)")
       ->check(Number(-1e9, 1e9, false, "seconds"));
   cmd->add_option("--lowpass-hz", opt->clocks.sync.lowpass_hz, "body-motion band for the offsets, 0 = none [Hz]")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxImuRateHz, false, "Hz, 0 = none"));
   cmd->add_option("--min-correlation", opt->clocks.sync.min_peak_correlation,
                   "an IMU whose rates correlate with imu0's below this peak is left out (with a warning), as is one "
                   "whose offset is refused; the reference's offset is refused below it")
@@ -183,7 +184,7 @@ void AddRecordingOptions(CLI::App* cmd, experiments::EvaluateOptions* opt) {
   cmd->add_flag("--require-all-imus", opt->clocks.require_all_imus,
                 "an IMU that cannot be synchronised is an error instead of being left out");
   cmd->add_option("--window", opt->stage_c.window, "BAC window p in reference samples")->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(WholeNumber(1, 1000000, "reference samples"));
   AddBac2Option(cmd, &opt->stage_c.bac2_imus,
                 "the two 0-based IMUs of BAC-2, empty for none (none with fewer than 3 IMUs)")
       ->each([opt](const std::string&) { opt->bac2_given = true; });

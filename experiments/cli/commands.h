@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "bacsim/experiments/limits.h"
+
 namespace bacsim::experiments {
 struct EvaluateOptions;
 }
@@ -41,7 +43,9 @@ void SetExitCode(int code);
 // Validators whose message says what was expected, in words, and what was given.
 // A whole number in lo..hi (no sign for lo >= 0, no exponent, no fraction).
 CLI::Validator WholeNumber(long long lo, long long hi, const std::string& what);
-// A finite number in (lo, hi] (lo_open) or [lo, hi].
+// A finite number in (lo, hi] (lo_open) or [lo, hi]: NaN and inf are refused ("must be a number
+// in (0, 10] (degrees), got 'nan'"). Every floating option of every subcommand is checked by it,
+// not by CLI11's PositiveNumber, NonNegativeNumber or Range, which let NaN through.
 CLI::Validator Number(double lo, double hi, bool lo_open, const std::string& what);
 
 // The shared options.

@@ -3,6 +3,7 @@
 #include <mujoco/mujoco.h>
 
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <stdexcept>
 
@@ -35,8 +36,14 @@ MujocoModel MujocoModel::FromXmlString(const std::string& xml, const std::string
 
 MujocoModel MujocoModel::FromFile(const std::string& path,
                                   const std::map<std::string, std::string>& assets) {
-  if (!std::ifstream(path).good()) {
-    throw std::runtime_error("MuJoCo model file '" + path + "' does not exist or cannot be read");
+  // MuJoCo opens the file itself: only a regular file, so that its read cannot block.
+  {
+    std::error_code ec;
+    const auto st = std::filesystem::status(path, ec);
+    if (ec || !std::filesystem::exists(st))
+      throw std::runtime_error("MuJoCo model file '" + path + "' does not exist or cannot be read");
+    if (!std::filesystem::is_regular_file(st))
+      throw std::runtime_error("MuJoCo model file '" + path + "': not a regular file");
   }
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "bacsim/data/data_dir.h"
+#include "bacsim/data/text_io.h"
 
 namespace bacsim::sim {
 
@@ -19,11 +20,11 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("rig model: cannot read the screen texture '" + path + "'");
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
+  try {
+    return data::ReadTextFile(path);  // regular files only: no read blocks
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("rig model: the screen texture: ") + e.what());
+  }
 }
 
 // Width and height of a PNG from its IHDR chunk (bytes 16-23, big-endian), -1 when not a PNG.

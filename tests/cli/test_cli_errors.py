@@ -13,6 +13,7 @@ import json
 import os
 import shutil
 import signal
+import stat
 import subprocess
 import sys
 import tempfile
@@ -27,11 +28,14 @@ def check(cond, what):
 
 
 def run(exe, args, timeout=300):
-    return subprocess.run([exe] + args, capture_output=True, text=True, timeout=timeout)
+    try:
+        return subprocess.run([exe] + args, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:  # a hang (a FIFO read or written) fails the check, not CI
+        return subprocess.CompletedProcess([exe] + args, -999, "", "TIMEOUT after %d s (hung)" % timeout)
 
 
-def expect(exe, args, code, parts, absent=()):
-    r = run(exe, args)
+def expect(exe, args, code, parts, absent=(), timeout=300):
+    r = run(exe, args, timeout)
     name = " ".join(args)
     check(r.returncode == code, "%s: exit status %d, expected %d; stderr: %s"
           % (name, r.returncode, code, r.stderr.strip()))
@@ -56,6 +60,129 @@ imus:
 camera: {render: false}
 protocol: {tracks: 2, aided_s: 1.0, open_loop_s: 0.5, calibration_s: 2.0, bac_window: 10}
 """
+
+
+def float_options(exe, sub):
+    """The floating options of a subcommand, from its --help (CLI11 names their type FLOAT)."""
+    r = run(exe, [sub, "--help"])
+    opts = []
+    for line in r.stdout.splitlines():
+        words = line.split()
+        if len(words) >= 2 and words[0].startswith("--") and words[1].startswith("FLOAT"):
+            opts.append(words[0].split(",")[0])
+    return opts
+
+
+def hardening_round_two(exe, work):
+    """Issue 23, points 1, 2, 5, 6 and 8: each finding of the campaign, as it was found."""
+    quick = 20  # [s] every case below is refused at once; longer is a hang
+    fifo = os.path.join(work, "fifo")
+    os.mkfifo(fifo)
+    out = os.path.join(work, "out2")
+
+    # 1. Inputs: a FIFO is refused, named, before any read (the old code blocked forever).
+    expect(exe, ["run", fifo, "--out", out], 1, ["bacsim run: error: %s: not a regular file (a FIFO)" % fifo],
+           timeout=quick)
+    expect(exe, ["noise", fifo, "--imu", "0", "--seconds", "1", "--out", out + ".csv"], 1,
+           ["bacsim noise: error: %s: not a regular file (a FIFO)" % fifo], timeout=quick)
+    ds = os.path.join(work, "fifo_dataset")
+    os.makedirs(os.path.join(ds, "mav0"))
+    os.mkfifo(os.path.join(ds, "mav0", "bacsim_truth.yaml"))
+    calib = os.path.join(work, "c.yaml")
+    with open(calib, "w") as f:
+        f.write("imu_count: 1\n")
+    expect(exe, ["fuse", ds, "--calib", calib, "--out", out], 1,
+           ["bacsim fuse: error: %s: not a regular file (a FIFO)" % os.path.join(ds, "mav0", "bacsim_truth.yaml")],
+           timeout=quick)
+    # A folder in place of a file: its name, not "basic_filebuf::underflow ... Is a directory".
+    dd = os.path.join(work, "dir_dataset")
+    os.makedirs(os.path.join(dd, "mav0", "bacsim_truth.yaml"))
+    expect(exe, ["fuse", dd, "--calib", calib, "--out", out], 1,
+           ["%s: not a regular file (a folder)" % os.path.join(dd, "mav0", "bacsim_truth.yaml")],
+           absent=["basic_filebuf"], timeout=quick)
+    check(not os.path.exists(out), "nothing written from refused inputs")
+
+    # 2. Outputs: a FIFO, a device node or a link is refused, named, before anything is written;
+    # a missing folder is refused where the command creates none.
+    expect(exe, ["noise", "paper", "--imu", "0", "--seconds", "1", "--out", fifo], 1,
+           ["bacsim noise: error: %s: not a regular file (a FIFO)" % fifo], timeout=quick)
+    check(stat.S_ISFIFO(os.lstat(fifo).st_mode), "the FIFO given as --out is still a FIFO")
+    target = os.path.join(work, "target.csv")
+    with open(target, "w") as f:
+        f.write("mine\n")
+    link = os.path.join(work, "link.csv")
+    os.symlink(target, link)
+    expect(exe, ["noise", "paper", "--imu", "0", "--seconds", "1", "--out", link], 1,
+           ["%s: is a symbolic link" % link], timeout=quick)
+    check(os.path.islink(link) and open(target).read() == "mine\n", "the link and its target are left alone")
+    expect(exe, ["noise", "paper", "--imu", "0", "--seconds", "1", "--out", os.path.join(work, "no", "dir", "n.csv")],
+           1, ["%s: the folder %s does not exist" % (os.path.join(work, "no", "dir", "n.csv"),
+                                                      os.path.join(work, "no", "dir"))], timeout=quick)
+    check(not os.path.exists(os.path.join(work, "no")), "noise creates no folder for --out")
+    # calibrate --out /dev/full (as root it replaced the device node and wrote siblings into /dev):
+    # a device is refused before stage A, and so is a folder that does not exist.
+    sim = os.path.join(work, "sim2")
+    good = os.path.join(work, "good2.yaml")
+    with open(good, "w") as f:
+        f.write(MINIMAL)
+    r = run(exe, ["simulate", good, "--out", sim, "--calibration", "--quiet"])
+    check(r.returncode == 0, "simulate for the output checks: %s" % r.stderr.strip())
+    cal_ds = os.path.join(sim, "calibration")
+    if os.path.exists("/dev/full"):
+        before = os.lstat("/dev/full")
+        expect(exe, ["calibrate", cal_ds, "--out", "/dev/full"], 1,
+               ["bacsim calibrate: error: /dev/full: not a regular file (a character device)"], timeout=quick)
+        after = os.lstat("/dev/full")
+        check(stat.S_ISCHR(after.st_mode) and after.st_rdev == before.st_rdev, "/dev/full is still the device")
+        check(not os.path.exists("/dev/full-bias.csv") and not os.path.exists("/dev/full-imu.yaml"),
+              "no sibling files written into /dev")
+    nodir = os.path.join(work, "nonexistent", "dir", "c.yaml")
+    expect(exe, ["calibrate", cal_ds, "--out", nodir], 1,
+           ["%s: the folder %s does not exist" % (nodir, os.path.dirname(nodir))], timeout=quick)
+    check(not os.path.exists(os.path.join(work, "nonexistent")), "calibrate creates no folder for --out")
+    # A sibling that is not a regular file is refused before anything is written.
+    cal_out = os.path.join(work, "cal2.yaml")
+    os.mkfifo(os.path.join(work, "cal2-imu.yaml"))
+    expect(exe, ["calibrate", cal_ds, "--out", cal_out], 1,
+           ["%s: not a regular file (a FIFO)" % os.path.join(work, "cal2-imu.yaml")], timeout=quick)
+    check(not os.path.exists(cal_out) and not os.path.exists(os.path.join(work, "cal2-bias.csv")),
+          "no calib.yaml or bias file beside a refused sibling")
+    expect(exe, ["fuse", cal_ds, "--calib", fifo, "--out", out], 1, ["%s: not a regular file (a FIFO)" % fifo],
+           timeout=quick)
+    gyro = os.path.join(cal_ds, "mav0", "imu0", "data.csv")
+    expect(exe, ["sync", gyro, os.path.join(cal_ds, "mav0", "imu1", "data.csv"), "--curve", fifo], 1,
+           ["bacsim sync: error: %s: not a regular file (a FIFO)" % fifo], timeout=quick)
+    # An output folder that is a file is refused, named.
+    expect(exe, ["run", good, "--out", target, "--quiet", "--no-report"], 1,
+           ["output folder %s: exists and is not a folder" % target], timeout=quick)
+
+    # 5. Bounds: NaN and inf refused for every floating option of every subcommand (exit 2, the
+    # option named), before any work; a sweep's grid and its tracks bounded, the bound said.
+    positionals = {"run": ["paper"], "sweep": ["paper"], "noise": ["paper"], "simulate": ["paper"],
+                   "calibrate": [cal_ds], "fuse": [cal_ds], "evaluate": [cal_ds], "sessions": [good],
+                   "sync": [gyro, gyro], "compare": [work, work], "summarize": [work]}
+    seen = 0
+    for sub, pos in sorted(positionals.items()):
+        for opt in float_options(exe, sub):
+            for bad in ("nan", "inf", "-nan"):
+                seen += 1
+                expect(exe, [sub] + pos + ["--out", out, opt, bad], 2,
+                       ["bacsim %s: error: %s: must be a number in" % (sub, opt), "got '%s'" % bad], timeout=quick)
+    check(seen >= 3 * 40, "floating options found in --help: %d cases" % seen)
+    expect(exe, ["evaluate", cal_ds, "--out", out, "--calibration-segment", "nan:5"], 2,
+           ["bacsim evaluate: error: --calibration-segment: 'nan:5': expected BEGIN:END"], timeout=quick)
+    check(not os.path.exists(out), "nothing written by refused NaN options")
+    values = ",".join(str(v) for v in range(300))
+    expect(exe, ["sweep", "paper", "--out", out, "--set", "protocol.bac_window=" + values,
+                 "--set", "camera.synthetic_noise_deg=" + values], 1,
+           ["sweep: the grid of 300 x 300 values has more than the 1000 points a sweep may have"], timeout=quick)
+    expect(exe, ["sweep", "paper", "--out", out, "--set", "protocol.bac_window=10,20", "--tracks", "60000"], 1,
+           ["sweep: 2 points x 60000 tracks = 120000 tracks, more than the 100000 a sweep may run"], timeout=quick)
+    check(not os.path.exists(out), "nothing written by refused sweeps")
+    short = os.path.join(work, "short.csv")
+    expect(exe, ["noise", "paper", "--imu", "0", "--seconds", "1e-9", "--out", short], 2,
+           ["bacsim noise: error: --seconds: 0 samples at 342 Hz; a recording has 2..", "got 1e-09"])
+    check(not os.path.exists(short), "no CSV from a too-short noise recording")
 
 
 def main(exe):
@@ -111,6 +238,8 @@ def main(exe):
                ["%s:1: 'base': /dev/zero: not a regular file" % zero])
         expect(exe, ["run", work, "--out", out], 1, ["%s: not a regular file (a folder)" % work])
         check(not os.path.exists(out), "nothing written by refused scenarios")
+
+        hardening_round_two(exe, work)
 
         # simulate refuses a non-empty folder unless --force.
         full = os.path.join(work, "full")

@@ -268,7 +268,7 @@ TEST(Scenario, ProtocolChoicesAreTyped) {
 TEST(ScenarioHardening, InputFilesAreRegularAndBounded) {
   // base: /dev/zero used to read forever; a folder gave "basic_filebuf::underflow" naming no file.
   EXPECT_TRUE(Contains(LoadError("z.yaml", "base: /dev/zero\n" + kMinimal),
-                       "z.yaml:1: 'base': /dev/zero: not a regular file (a device, pipe or socket)"));
+                       "z.yaml:1: 'base': /dev/zero: not a regular file (a character device)"));
   EXPECT_TRUE(Contains(LoadError("dir.yaml", "base: /tmp\n" + kMinimal), "dir.yaml:1: 'base': /tmp: not a regular file (a folder)"));
   const std::string big = WriteFile("big.yaml", kMinimal + "# " + std::string(2 << 20, 'x') + "\n");
   try {

@@ -198,7 +198,7 @@ TEST_F(ResultsIoTest, FailedAtomicWriteLeavesNoTemporary) {
 
 // Reading /dev/zero never ended; a folder gave "basic_filebuf::underflow" naming no file.
 TEST_F(ResultsIoTest, ReadsAreBoundedAndNameTheFile) {
-  EXPECT_EQ(ErrorOf([] { data::ReadTextFile("/dev/zero"); }), "/dev/zero: not a regular file (a device, pipe or socket)");
+  EXPECT_EQ(ErrorOf([] { data::ReadTextFile("/dev/zero"); }), "/dev/zero: not a regular file (a character device)");
   EXPECT_EQ(ErrorOf([&] { data::ReadTextFile(dir_.string()); }), dir_.string() + ": not a regular file (a folder)");
   Write("ten", "0123456789");
   EXPECT_EQ(data::ReadTextFile(Path("ten"), 10), "0123456789");

@@ -544,7 +544,7 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   res.metadata = detail::EvaluateMetadata(rec, res, a.source, opt);
 
   // Everything computed: write.
-  fs::create_directories(out_dir);
+  data::MakeOutputFolder(out_dir);  // evaluate --out DIR is created
   WriteResultFolder(out_dir, res.windows);
   WriteSummaryJson((fs::path(out_dir) / "summary.json").string(), res.summary, res.metadata);
   detail::WriteUsedCalibration(rec, res, out_dir);

@@ -135,6 +135,7 @@ RunFolder RunFolder::Open(const std::string& dir, const Scenario& scenario, Fold
   RunFolder f;
   f.dir_ = dir;
   f.info_ = RunInfoOf(scenario);
+  data::MakeOutputFolder(dir);  // run --out DIR is created with its parents; a file there is refused
   std::error_code ec;
   for (const char* sub : {"tracks", "locks"}) {
     fs::create_directories(fs::path(dir) / sub, ec);

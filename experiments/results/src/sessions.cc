@@ -195,6 +195,7 @@ void OpenFolder(const std::string& dir, const FolderInfo& me, bool resume) {
   if (resume && !fs::exists(json, ec))
     throw std::invalid_argument("--resume: output folder " + dir + " holds no collection run yet (no sessions.json); "
                                 "drop --resume to start one");
+  data::MakeOutputFolder(dir);  // sessions --out DIR is created; a file there is refused
   fs::create_directories(d / "locks", ec);
   if (ec) throw std::runtime_error("cannot create output folder " + (d / "locks").string() + ": " + ec.message());
   // Several shards start at once: one at a time checks and writes the identity.
@@ -438,8 +439,8 @@ class Runner {
     for (const auto& w : r.warnings) Warn(ss.name + ": stage A: " + w);
     for (const auto& w : r.suspect) Warn(ss.name + ": stage A's evaluation is suspect: " + w);
     // stage_a.txt first: a calib.yaml on disk always has it.
-    WriteAtomically((calib.parent_path() / "stage_a.txt").string(), os.str());
-    data::WriteCalibrationYaml(r.stage_a, calib.string());
+    WriteAtomically((calib.parent_path() / "stage_a.txt").string(), os.str(), data::Parent::kCreate);
+    data::WriteCalibrationYaml(r.stage_a, calib.string(), data::Parent::kCreate);
     Log(ss.name + ": stage A written to " + calib.string());
   }
 

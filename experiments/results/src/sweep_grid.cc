@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "bacsim/data/text_io.h"
+#include "bacsim/experiments/limits.h"
 #include "bacsim/experiments/parallel_for.h"
 #include "bacsim/experiments/run_folder.h"
 #include "bacsim/experiments/summarize.h"
@@ -165,6 +166,21 @@ std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const s
         throw std::invalid_argument("sweep: key '" + axes[a].key + "' and key '" + axes[b].key +
                                     "' overlap (one is inside the other)");
     }
+  // The grid's size before the grid is made (10 keys of 100 values would be 1e20 points).
+  unsigned long long product = 1;
+  std::string sizes;
+  for (const auto& a : axes) {
+    sizes += (sizes.empty() ? "" : " x ") + std::to_string(a.values.size());
+    if (a.values.empty()) throw std::invalid_argument("sweep: key '" + a.key + "' has no values");
+    product = product > static_cast<unsigned long long>(limits::kMaxSweepPoints) ? product : product * a.values.size();
+  }
+  if (product > static_cast<unsigned long long>(limits::kMaxSweepPoints))
+    throw std::invalid_argument("sweep: the grid of " + sizes + " values has more than the " +
+                                std::to_string(limits::kMaxSweepPoints) + " points a sweep may have");
+  if (tracks > 0 && product * static_cast<unsigned long long>(tracks) > static_cast<unsigned long long>(limits::kMaxTracks))
+    throw std::invalid_argument("sweep: " + std::to_string(product) + " points x " + std::to_string(tracks) +
+                                " tracks = " + std::to_string(product * tracks) + " tracks, more than the " +
+                                std::to_string(limits::kMaxTracks) + " a sweep may run (a day of CPU)");
   const auto combos = CartesianProduct(axes);
   if (combos.empty()) throw std::invalid_argument("sweep: a key has no values");
   const int width = std::max<int>(2, static_cast<int>(std::to_string(combos.size() - 1).size()));
@@ -212,6 +228,13 @@ std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const s
       noise::Validate(pt.scenario.imus[k].errors, where + ": imus[" + std::to_string(k) + "]");
     points.push_back(std::move(pt));
   }
+  // The tracks of every point (a point may sweep protocol.tracks itself) within the run's budget.
+  long long total = 0;
+  for (const auto& pt : points) total += pt.scenario.protocol.tracks;
+  if (total > limits::kMaxTracks)
+    throw std::invalid_argument("sweep: " + std::to_string(points.size()) + " points of " +
+                                std::to_string(total) + " tracks in all, more than the " +
+                                std::to_string(limits::kMaxTracks) + " a sweep may run (a day of CPU)");
   return points;
 }
 

@@ -37,6 +37,7 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
   const std::string truth_dir = TruthCacheFolder(options.truth_cache, out.string());  // checked before any work
 
   const std::string identity = SweepIdentity(result.points);
+  data::MakeOutputFolder(out.string());  // sweep --out DIR is created; a file there is refused
   std::error_code ec;
   fs::create_directories(out / "points", ec);
   if (ec) throw std::runtime_error("cannot create output folder " + (out / "points").string() + ": " + ec.message());

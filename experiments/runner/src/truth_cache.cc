@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -194,7 +195,7 @@ void WriteCachedTruth(const std::string& path, const std::string& key, const Cac
   std::string file = std::string(kMagic) + "\nkey " + std::to_string(key.size()) + "\n" + key + "payload " +
                      std::to_string(payload.size()) + " " + Hex64(Fnv1a64(payload)) + "\n";
   file += payload;
-  WriteAtomically(path, file);
+  WriteAtomically(path, file, data::Parent::kCreate);  // the cache folder is created
 }
 
 std::optional<CachedTruth> ReadCachedTruth(const std::string& path, const std::string& key, std::string* why_not) {
@@ -202,9 +203,10 @@ std::optional<CachedTruth> ReadCachedTruth(const std::string& path, const std::s
     if (why_not) *why_not = why;
     return std::nullopt;
   };
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail("no file " + path);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::error_code ec;
+  if (!std::filesystem::exists(std::filesystem::symlink_status(path, ec))) return fail("no file " + path);
+  // Through the one reader: a FIFO or a folder in the cache is an error naming it, not a hang.
+  const std::string bytes = data::ReadTextFile(path, std::numeric_limits<long long>::max());
   size_t at = 0;
   std::string line;
   if (!Line(bytes, &at, &line) || line != kMagic) return fail(path + ": not a truth cache of this format");

@@ -14,6 +14,7 @@
 #include <initializer_list>
 #include <map>
 #include <sstream>
+#include <filesystem>
 #include <stdexcept>
 
 #include "bacsim/data/data_dir.h"
@@ -656,10 +657,7 @@ std::string ResolvedScenarioYaml(const Scenario& sc) {
 }
 
 void WriteResolvedScenario(const Scenario& scenario, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error("cannot write resolved scenario '" + path + "'");
-  out << ResolvedScenarioYaml(scenario);
-  if (!out) throw std::runtime_error("failed writing resolved scenario '" + path + "'");
+  data::WriteAtomically(path, ResolvedScenarioYaml(scenario));
 }
 
 std::string ScenarioDir() {
@@ -667,15 +665,24 @@ std::string ScenarioDir() {
   return data.empty() ? "" : data + "/scenarios";
 }
 
+namespace {
+// Whether a file of that name exists, of any kind (stat only: opening a FIFO would block; what it
+// is, is ReadTextFile's check).
+bool Exists(const std::string& path) {
+  std::error_code ec;
+  return std::filesystem::exists(std::filesystem::symlink_status(path, ec));
+}
+}  // namespace
+
 std::string FindScenarioFile(const std::string& name_or_path) {
-  if (std::ifstream(name_or_path).good()) return name_or_path;
+  if (Exists(name_or_path)) return name_or_path;
   std::string looked;
   const std::string data = data::FindDataDir("scenarios", &looked);
   if (data.empty())
     throw std::invalid_argument("no scenario '" + name_or_path + "': no such file, and no shipped scenarios found (looked for " +
                                 looked + "; set BACSIM_DATA_DIR to a folder holding scenarios/)");
   const std::string shipped = data + "/scenarios/" + name_or_path + ".yaml";
-  if (std::ifstream(shipped).good()) return shipped;
+  if (Exists(shipped)) return shipped;
   throw std::invalid_argument("no scenario '" + name_or_path + "' (tried '" + name_or_path +
                               "' and '" + shipped + "')");
 }

@@ -2,14 +2,20 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <stdexcept>
+
+#include "bacsim/data/text_io.h"
+#include "bacsim/fusion/number_text.h"
 
 #include "bacsim/noise/gyro_simulator.h"
 
 namespace bacsim::experiments {
 
 namespace {
+
+long long SampleCount(const Scenario& sc, double seconds) {
+  return static_cast<long long>(std::floor(seconds * sc.imu_rate_hz + 1e-9));
+}
 
 constexpr double kStandardGravity = 9.80665;  // [m/s^2]
 
@@ -19,10 +25,17 @@ void CheckArgs(const Scenario& sc, int imu, double seconds) {
                                 sc.name + "' has " + std::to_string(sc.imus.size()) + " IMUs");
   if (!(seconds > 0.0) || !std::isfinite(seconds))
     throw std::invalid_argument("the duration must be > 0 s");
-}
-
-long long SampleCount(const Scenario& sc, double seconds) {
-  return static_cast<long long>(std::floor(seconds * sc.imu_rate_hz + 1e-9));
+  // Fewer than two samples is no noise record (no Allan variance, no rate): refused, not an empty CSV.
+  const long long n = SampleCount(sc, seconds);
+  if (n < kMinStaticSamples)
+    throw std::invalid_argument("--seconds " + fusion::ReadableNumber(seconds) + " gives " + std::to_string(n) +
+                                " sample(s) at " + fusion::ReadableNumber(sc.imu_rate_hz) + " Hz; at least " +
+                                std::to_string(kMinStaticSamples) + " are needed (" +
+                                fusion::ReadableNumber(kMinStaticSamples / sc.imu_rate_hz) + " s)");
+  if (n > kMaxStaticSamples)
+    throw std::invalid_argument("--seconds " + fusion::ReadableNumber(seconds) + " gives " + std::to_string(n) +
+                                " samples at " + fusion::ReadableNumber(sc.imu_rate_hz) + " Hz, more than the " +
+                                std::to_string(kMaxStaticSamples) + " a recording may have (memory)");
 }
 
 }  // namespace
@@ -45,10 +58,12 @@ std::vector<fusion::Vec3> StaticReadings(const Scenario& sc, int imu, double sec
 
 long long WriteStaticNoiseCsv(const Scenario& sc, int imu, double seconds, std::uint64_t seed,
                               const std::string& path, std::uint64_t track) {
+  CheckArgs(sc, imu, seconds);
+  // The file is checked before the work and written whole or not at all (data::AtomicFile): a
+  // FIFO or a device is refused, a full disk leaves no partial CSV.
+  data::AtomicFile out(path);
   const std::vector<fusion::Vec3> w = StaticReadings(sc, imu, seconds, seed, track);
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error("cannot write '" + path + "'");
-  out << "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1]\n";
+  out.Write("#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1]\n");
   char buf[128];
   for (size_t k = 0; k < w.size(); ++k) {
     const long long t_ns = std::llround(static_cast<double>(k) * 1e9 / sc.imu_rate_hz);
@@ -58,10 +73,9 @@ long long WriteStaticNoiseCsv(const Scenario& sc, int imu, double seconds, std::
       p = std::to_chars(p, buf + sizeof(buf), w[k][a]).ptr;
     }
     *p++ = '\n';
-    out.write(buf, p - buf);
+    out.Write(buf, static_cast<size_t>(p - buf));
   }
-  out.flush();
-  if (!out) throw std::runtime_error("failed writing '" + path + "'");
+  out.Commit();
   return static_cast<long long>(w.size());
 }
 

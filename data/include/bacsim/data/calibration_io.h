@@ -10,6 +10,7 @@
 
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/so3.h"
+#include "bacsim/data/text_io.h"
 
 namespace bacsim::data {
 
@@ -18,8 +19,16 @@ namespace bacsim::data {
 std::string CalibrationToYaml(const fusion::StageAResult& result, const std::string& bias_file = "");
 // Writes BiasCsv to <path stem>-bias.csv beside path, then CalibrationToYaml to path, each
 // atomically (WriteAtomically), so that a calib.yaml on disk always has its bias file; throws
-// std::runtime_error naming the path when it cannot.
-void WriteCalibrationYaml(const fusion::StageAResult& result, const std::string& path);
+// std::runtime_error naming the path when it cannot. Every file of CalibrationOutputFiles is
+// checked first (CheckCalibrationOutput), so that nothing is written beside a refused path.
+void WriteCalibrationYaml(const fusion::StageAResult& result, const std::string& path,
+                          Parent parent = Parent::kMustExist);
+// The files a calibration at `path` is written to: path, <stem>-bias.csv, and the Kalibr-style
+// <stem>-imu.yaml and <stem>-camchain-imucam.yaml that `calibrate` and `evaluate` write beside it.
+std::vector<std::string> CalibrationOutputFiles(const std::string& path);
+// CheckOutputFile of each of them (text_io.h: absent or a regular file, not a link; the folder must
+// exist unless parent is kCreate); throws naming the first refused one.
+void CheckCalibrationOutput(const std::string& path, Parent parent = Parent::kMustExist);
 
 // Parses a file written by CalibrationToYaml (R_w_m, t_ref_s and the bias track stay empty).
 // Throws std::runtime_error naming the file and key that is missing or malformed, and

@@ -36,4 +36,21 @@ inline constexpr int kMaxBaseChain = 16;  // `base:` includes
 // nothing.
 inline constexpr double kHorizonStepS = 0.05;
 
+// Command-line values (every floating option is checked by cli::Number: finite, in a range).
+// [deg] a reference 1-sigma beyond it is no orientation reference (the fuse --ref-sigma-deg bound).
+inline constexpr double kMaxRefSigmaDeg = 10.0;
+// [rad/s/sqrt(Hz)], [rad/s^2/sqrt(Hz)] a gyro noise density or bias random walk beyond 1 is no gyro
+// (MEMS: 1e-4..1e-2).
+inline constexpr double kMaxGyroNoise = 1.0;
+// [s] a declared or searched clock offset beyond it is not one (recording.h's time_offset_s bound).
+inline constexpr double kMaxClockOffsetS = 1e6;
+// [s] a log or still segment longer than a day is not one recording.
+inline constexpr double kMaxRecordingSeconds = 86400.0;
+// [s] how long a shard waits for another process's stage A: a week.
+inline constexpr double kMaxStageAWaitS = 7 * 86400.0;
+// Sweeps: each point is a run folder with its own report and, uncached, its own simulation; the
+// heat map and sweep.html stay readable up to a few hundred. Budget: the run's day of CPU, i.e.
+// points x tracks per point <= kMaxTracks, and at most kMaxSweepPoints points.
+inline constexpr int kMaxSweepPoints = 1000;
+
 }  // namespace bacsim::experiments::limits
