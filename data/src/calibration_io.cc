@@ -58,6 +58,11 @@ struct Reader {
   std::string source;
 
   YAML::Node Get(const YAML::Node& map, const std::string& key, const std::string& where) const {
+    // where is "imuK." or "": a scalar or list in place of the map is named, not yaml-cpp's
+    // "operator[] call on a scalar" without the file.
+    if (!map.IsMap())
+      throw std::runtime_error(source + ": key '" + (where.empty() ? std::string("(top level)") : where.substr(0, where.size() - 1)) +
+                               "' must be a map of keys");
     const YAML::Node n = map[key];
     if (!n) throw std::runtime_error(source + ": missing key '" + where + key + "'");
     return n;
@@ -113,7 +118,11 @@ struct Reader {
   }
   std::vector<std::string> Strings(const YAML::Node& n, const std::string& name) const {
     if (!n.IsSequence()) throw std::runtime_error(source + ": key '" + name + "' must be a list");
-    return n.as<std::vector<std::string>>();
+    try {
+      return n.as<std::vector<std::string>>();
+    } catch (const YAML::Exception&) {
+      throw std::runtime_error(source + ": key '" + name + "' must be a list of texts");
+    }
   }
 };
 

@@ -86,9 +86,11 @@ class OutFile {
   FILE* get() { return f_; }
   void Close() {
     const bool bad = std::ferror(f_) != 0;
+    const int write_errno = errno;
     const bool close_failed = std::fclose(f_) != 0;
     f_ = nullptr;
-    if (bad || close_failed) throw std::runtime_error("writing '" + path_ + "' failed");
+    if (bad || close_failed)
+      throw std::runtime_error("writing '" + path_ + "' failed: " + std::strerror(close_failed ? errno : write_errno));
   }
 
  private:
@@ -227,6 +229,7 @@ void CheckTimes(const fs::path& p, const std::vector<Row>& rows, const std::vect
 }
 
 YAML::Node Need(const YAML::Node& n, const std::string& key, const std::string& where) {
+  if (!n.IsMap()) throw std::runtime_error(where + ": must be a map of keys, holding '" + key + "'");
   const YAML::Node v = n[key];
   if (!v) throw std::runtime_error(where + ": missing key '" + key + "'");
   return v;
@@ -250,7 +253,14 @@ YAML::Node LoadYaml(const fs::path& p) {
   if (!fs::exists(fs::symlink_status(p, ec))) throw std::runtime_error("dataset file '" + p.string() + "' is missing");
   const std::string text = ReadTextFile(p.string());  // regular files only: no read blocks
   try {
-    return YAML::Load(text);
+    const YAML::Node n = YAML::Load(text);
+    // Every file of the layout is a map of keys: a scalar or list is refused naming the file
+    // (indexing it would throw yaml-cpp's message without the name).
+    if (!n.IsMap())
+      throw std::runtime_error(p.string() + ":" + std::to_string(n.Mark().line + 1) + ": not a map of keys (" +
+                               (n.IsSequence() ? "a list" : n.IsNull() ? "empty" : "a bare value") +
+                               " at the top level)");
+    return n;
   } catch (const YAML::ParserException& e) {
     throw std::runtime_error(p.string() + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
   } catch (const YAML::Exception& e) {
@@ -652,6 +662,7 @@ Dataset ReadDataset(const std::string& dir_str) {
         return v;
       };
       s.rate_hz = positive("rate_hz", imu.rate_hz);
+      s.update_rate_hz = UpdateRateHz(imu);
       s.gyroscope_noise_density = positive("gyroscope_noise_density", imu.gyroscope_noise_density);
       s.gyroscope_random_walk = positive("gyroscope_random_walk", imu.gyroscope_random_walk);
       s.accelerometer_noise_density = imu.accelerometer_noise_density;

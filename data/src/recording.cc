@@ -228,6 +228,7 @@ Stamped ParseRows(const Table& t, const RowRule& rule, SampleCounts* counts) {
   const bool from_rate = rule.rate_hz > 0.0 && std::isfinite(rule.rate_hz);
   c.period_s = from_rate ? 1.0 / rule.rate_hz : med * unit_s;
   c.period_from_rate_hz = from_rate;
+  c.median_interval_s = med * unit_s;
   if (from_rate && std::abs(med * unit_s - c.period_s) > 0.25 * c.period_s) {
     c.warnings.push_back(t.file + ": median stamp spacing " + Num(med * unit_s) + " s is not the nominal period " +
                          Num(c.period_s) + " s (rate_hz " + Num(rule.rate_hz) + " of " + rule.rate_from +
@@ -323,11 +324,18 @@ double YamlNumber(const YAML::Node& n, const std::string& key, const std::string
 YAML::Node LoadYaml(const std::string& path) {
   std::string text = ReadTextFile(path);
   if (text.rfind("%YAML:", 0) == 0) text = text.substr(text.find('\n') == std::string::npos ? text.size() : text.find('\n'));
+  YAML::Node n;
   try {
-    return YAML::Load(text);
+    n = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
+  // A sensor.yaml is a map of keys (or empty); indexing a scalar or a list would throw yaml-cpp's
+  // message without the file's name.
+  if (!n.IsMap() && !n.IsNull())
+    throw std::runtime_error(path + ":" + std::to_string(n.Mark().line + 1) + ": not a map of keys (" +
+                             (n.IsSequence() ? "a list" : "a bare value") + " at the top level)");
+  return n;
 }
 
 constexpr double kMaxTimeOffsetS = 1e6;  // [s] a declared clock offset beyond it is not one

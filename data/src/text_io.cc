@@ -75,7 +75,7 @@ void CheckOutputFile(const std::string& path, Parent parent) {
     if (!S_ISREG(st.st_mode))
       throw std::runtime_error(path + ": not a regular file (" + KindOf(st.st_mode) +
                                "); bacsim writes only regular files");
-  } else if (errno != ENOENT) {
+  } else if (errno != ENOENT && errno != ENOTDIR) {  // ENOTDIR: its folder is a file, said below
     throw std::runtime_error(path + ": cannot write: " + Errno());
   }
   const fs::path target(path);
@@ -102,7 +102,7 @@ void MakeOutputFolder(const std::string& dir) {
   }
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw std::runtime_error("output folder " + dir + ": cannot create it: " + ec.message());
+  if (ec) throw std::runtime_error("cannot create output folder " + dir + ": " + ec.message());
   if (!fs::is_directory(dir, ec)) throw std::runtime_error("output folder " + dir + ": exists and is not a folder");
 }
 
@@ -218,9 +218,48 @@ std::string ReadTextFile(const std::string& path, long long max_bytes) {
   return out;
 }
 
+size_t Utf8Length(const std::string& s, size_t at) {
+  const auto byte = [&](size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = byte(at);
+  if (c < 0x80) return 1;
+  size_t n = 0;
+  unsigned min = 0, cp = 0;
+  if ((c & 0xe0) == 0xc0) n = 2, min = 0x80, cp = c & 0x1f;
+  else if ((c & 0xf0) == 0xe0) n = 3, min = 0x800, cp = c & 0x0f;
+  else if ((c & 0xf8) == 0xf0) n = 4, min = 0x10000, cp = c & 0x07;
+  else return 0;
+  if (at + n > s.size()) return 0;
+  for (size_t k = 1; k < n; ++k) {
+    if ((byte(at + k) & 0xc0) != 0x80) return 0;
+    cp = (cp << 6) | (byte(at + k) & 0x3f);
+  }
+  if (cp < min || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) return 0;  // overlong, beyond, surrogate
+  return n;
+}
+
+size_t InvalidUtf8At(const std::string& s) {
+  for (size_t at = 0; at < s.size();) {
+    const size_t n = Utf8Length(s, at);
+    if (n == 0) return at;
+    at += n;
+  }
+  return std::string::npos;
+}
+
 std::string JsonString(const std::string& s) {
   std::string out = "\"";
-  for (unsigned char c : s) {
+  for (size_t at = 0; at < s.size(); ++at) {
+    const unsigned char c = static_cast<unsigned char>(s[at]);
+    if (c >= 0x80) {  // UTF-8 as it is; a byte that is not UTF-8 becomes U+FFFD: the JSON stays valid
+      const size_t n = Utf8Length(s, at);
+      if (n == 0) {
+        out += "\\ufffd";
+      } else {
+        out.append(s, at, n);
+        at += n - 1;
+      }
+      continue;
+    }
     switch (c) {
       case '"': out += "\\\""; break;
       case '\\': out += "\\\\"; break;

@@ -126,7 +126,7 @@ void RegisterCalibrateCommand(CLI::App& app) {
     for (size_t i = 0; i < r.imus.size(); ++i) {
       data::KalibrImu k;
       k.rostopic = "/imu" + std::to_string(i);
-      k.update_rate_hz = data.imu_sensors[i].rate_hz;
+      k.update_rate_hz = data.imu_sensors[i].update_rate_hz;  // the stamps' rate
       k.gyroscope_noise_density = r.imus[i].noise.noise_density;
       k.gyroscope_random_walk = r.imus[i].noise.bias_random_walk;
       k.accelerometer_noise_density = data.imu_sensors[i].accelerometer_noise_density;

@@ -12,6 +12,7 @@ import glob
 import json
 import os
 import shutil
+import resource
 import signal
 import stat
 import subprocess
@@ -27,9 +28,13 @@ def check(cond, what):
         print("FAIL: " + what)
 
 
-def run(exe, args, timeout=300):
+def run(exe, args, timeout=300, max_file_bytes=None):
+    def limit():  # a full disk without root or a tmpfs: files beyond the limit fail with EFBIG
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (max_file_bytes, resource.RLIM_INFINITY))
     try:
-        return subprocess.run([exe] + args, capture_output=True, text=True, timeout=timeout)
+        return subprocess.run([exe] + args, capture_output=True, text=True, errors="replace", timeout=timeout,
+                              preexec_fn=limit if max_file_bytes else None)
     except subprocess.TimeoutExpired:  # a hang (a FIFO read or written) fails the check, not CI
         return subprocess.CompletedProcess([exe] + args, -999, "", "TIMEOUT after %d s (hung)" % timeout)
 
@@ -183,6 +188,76 @@ def hardening_round_two(exe, work):
     expect(exe, ["noise", "paper", "--imu", "0", "--seconds", "1e-9", "--out", short], 2,
            ["bacsim noise: error: --seconds: 0 samples at 342 Hz; a recording has 2..", "got 1e-09"])
     check(not os.path.exists(short), "no CSV from a too-short noise recording")
+
+    # Kalibr's update_rate: the stamps' rate when sensor.yaml's rate_hz disagrees (rate_hz: 1e7
+    # for stamps at 200 Hz was copied into calib-imu.yaml); the reader's warning says so.
+    long_cal = os.path.join(work, "long2.yaml")
+    with open(long_cal, "w") as f:
+        f.write(MINIMAL.replace("calibration_s: 2.0", "calibration_s: 20.0"))
+    sim_long = os.path.join(work, "sim_long")
+    r = run(exe, ["simulate", long_cal, "--out", sim_long, "--calibration", "--quiet"])
+    check(r.returncode == 0, "simulate of a 20 s calibration: %s" % r.stderr.strip())
+    plain = os.path.join(work, "plain")
+    shutil.copytree(os.path.join(sim_long, "calibration"), plain)
+    os.remove(os.path.join(plain, "mav0", "bacsim_truth.yaml"))  # a plain recording
+    sensor = os.path.join(plain, "mav0", "imu0", "sensor.yaml")
+    with open(sensor) as f:
+        text = f.read()
+    with open(sensor, "w") as f:
+        f.write("\n".join("rate_hz: 1e7" if l.startswith("rate_hz:") else l for l in text.split("\n")))
+    pc = os.path.join(work, "pc.yaml")
+    r = run(exe, ["calibrate", plain, "--out", pc])
+    check(r.returncode == 0, "calibrate of the plain recording: %s" % r.stderr.strip())
+    check("is not the nominal period" in r.stderr, "the reader warns of rate_hz: %s" % r.stderr.strip()[-300:])
+    rates = []
+    try:
+        with open(os.path.join(work, "pc-imu.yaml")) as f:
+            rates = [float(l.split(":")[1]) for l in f if l.strip().startswith("update_rate:")]
+    except OSError as e:
+        check(False, "pc-imu.yaml: %s" % e)
+    check(rates == [200.0, 200.0, 200.0], "calib-imu.yaml states the stamps' rate, not rate_hz: %s" % rates)
+
+    # 6. Messages name the file: a sensor.yaml that is a bare value (yaml-cpp's "operator[] call
+    # on a scalar" without the name before); a scenario that is not UTF-8 (invalid run.json).
+    with open(sensor, "w") as f:
+        f.write("42\n")
+    expect(exe, ["calibrate", plain, "--out", os.path.join(work, "pc3.yaml")], 1,
+           ["bacsim calibrate: error: %s:1: not a map of keys (a bare value at the top level)" % sensor],
+           absent=["operator[]"], timeout=quick)
+    latin1 = os.path.join(work, "latin1.yaml")
+    with open(latin1, "wb") as f:
+        f.write(MINIMAL.replace("name: t", "name: t\xe9st").encode("latin-1"))
+    expect(exe, ["run", latin1, "--out", out, "--quiet", "--no-report"], 1,
+           ["bacsim run: error: %s:1: not UTF-8 text (byte 0xe9 in column 8)" % latin1], timeout=quick)
+    expect(exe, ["sweep", good, "--out", out, "--set", "description=a\xe9b".encode("latin-1").decode("utf-8", "surrogateescape")],
+           1, ["not UTF-8 text"], timeout=quick)
+    check(not os.path.exists(out), "nothing written from a scenario that is not UTF-8")
+
+    # 8. Output that cannot be completed is removed: a full disk (a file size limit) during
+    # noise leaves no partial CSV, during simulate no partial track (the finished ones kept).
+    noise_csv = os.path.join(work, "noise_full.csv")
+    r = run(exe, ["noise", "paper", "--imu", "0", "--seconds", "600", "--out", noise_csv], max_file_bytes=65536)
+    check(r.returncode == 1 and "noise_full.csv: write failed: File too large" in r.stderr,
+          "noise on a full disk fails naming the file: %d %s" % (r.returncode, r.stderr.strip()))
+    check(not any(n.startswith("noise_full.csv") for n in os.listdir(work)), "no partial CSV or temporary left")
+    sim_full = os.path.join(work, "sim_full")
+    r = run(exe, ["simulate", good, "--out", sim_full, "--tracks", "3", "--quiet"], max_file_bytes=60000)
+    check(r.returncode == 1 and "File too large" in r.stderr,
+          "simulate on a full disk fails naming why: %d %s" % (r.returncode, r.stderr.strip()))
+    left = sorted(os.listdir(sim_full)) if os.path.isdir(sim_full) else []
+    check(not any(n.startswith("track_") for n in left), "no partial track left: %s" % left)
+    r = run(exe, ["simulate", good, "--out", sim_full, "--force", "--tracks", "2", "--quiet"])
+    check(r.returncode == 0 and sorted(n for n in os.listdir(sim_full) if n.startswith("track_")) ==
+          ["track_000", "track_001"], "simulate --force afterwards: whole tracks only: %s" % os.listdir(sim_full))
+
+    # simulate with a camera that sees nothing (tags of 2 cm at 10 m): exit 1 naming why, not
+    # exit 0 with "0/46 frames measured".
+    blind = os.path.join(work, "blind.yaml")
+    with open(blind, "w") as f:
+        f.write(MINIMAL.replace("camera: {render: false}", "camera: {render: true}\n"
+                                "screen: {distance_m: 10.0, tag_size_m: 0.02}"))
+    expect(exe, ["simulate", blind, "--out", os.path.join(work, "sim_blind"), "--quiet"], 1,
+           ["bacsim simulate: error: the camera measured no frame in track_000", "check camera and screen in"])
 
 
 def main(exe):

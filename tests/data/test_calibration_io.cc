@@ -40,6 +40,14 @@ TEST(CalibrationYaml, NearSingularCAndBadCountsAreRefused) {
             "n.yaml: imu_count must be a whole number in 1..64");
   EXPECT_NE(MessageOf([] { ReadCalibrationYaml("/dev/zero"); }).find("/dev/zero: not a regular file"),
             std::string::npos);
+  // Issue 23: an IMU section that is a bare value gave yaml-cpp's "operator[] call on a scalar"
+  // without the file; a list of warnings holding a map, "bad conversion".
+  EXPECT_EQ(MessageOf([] { CalibrationFromYaml("imu_count: 1\nimu0: 7\n", "s.yaml"); }),
+            "s.yaml: key 'imu0' must be a map of keys");
+  a.imus[0].calib.C.setIdentity();
+  std::string text = CalibrationToYaml(a);
+  text.replace(text.rfind("warnings:"), std::string::npos, "warnings: [{a: 1}]\n");
+  EXPECT_EQ(MessageOf([&] { CalibrationFromYaml(text, "w.yaml"); }), "w.yaml: key 'warnings' must be a list of texts");
 }
 
 // Kalibr-style yaml round trip.

@@ -12,6 +12,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "bacsim/data/dataset.h"
+#include "bacsim/data/recording.h"
 #include "bacsim/fusion/so3.h"
 #include "synthetic_track.h"
 
@@ -376,6 +377,60 @@ TEST_F(DatasetTest, YamlErrorsNameTheKey) {
       << "epoch_ns: 1700000000000000000\nseed: 1\ntrack: 0\nimu_rate_hz: 342\nframes: false\n";
   const std::string msg = ReadError();
   EXPECT_NE(msg.find("bacsim_truth.yaml: missing key 'imus'"), std::string::npos) << msg;
+}
+
+// Issue 23: a sensor.yaml or bacsim_truth.yaml that is a bare value or a list gave yaml-cpp's
+// "operator[] call on a scalar" without the file's name; a FIFO in place of a file blocked the
+// read forever, a folder gave "basic_filebuf::underflow ... Is a directory".
+TEST_F(DatasetTest, ScalarYamlFifoAndFolderAreNamed) {
+  const fs::path sensor = Mav0() / "imu1" / "sensor.yaml";
+  std::ofstream(sensor) << "42\n";
+  std::string msg = ReadError();
+  EXPECT_NE(msg.find(sensor.string() + ":1: not a map of keys (a bare value at the top level)"), std::string::npos)
+      << msg;
+  std::ofstream(sensor) << "- 1\n- 2\n";
+  msg = ReadError();
+  EXPECT_NE(msg.find(sensor.string() + ":1: not a map of keys (a list at the top level)"), std::string::npos) << msg;
+  const fs::path cam = Mav0() / "cam0" / "sensor.yaml";
+  std::ofstream(cam) << "just text\n";
+  msg = ReadError();
+  EXPECT_NE(msg.find(cam.string() + ":1: not a map of keys"), std::string::npos) << msg;
+  const fs::path truth = Mav0() / "bacsim_truth.yaml";
+  const std::string good = [&] {
+    std::ifstream in(truth);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }();
+  std::ofstream(truth) << "imus: [1, 2]\nepoch_ns: 1700000000000000000\nseed: 1\ntrack: 0\nimu_rate_hz: 342\nframes: false\n";
+  msg = ReadError();
+  EXPECT_NE(msg.find("bacsim_truth.yaml: imus[0]: must be a map of keys, holding 'name'"), std::string::npos) << msg;
+  fs::remove(truth);
+  ASSERT_EQ(::mkfifo(truth.c_str(), 0644), 0);
+  msg = ReadError();  // returns at once: the reader stats before it opens
+  EXPECT_NE(msg.find(truth.string() + ": not a regular file (a FIFO)"), std::string::npos) << msg;
+  fs::remove(truth);
+  fs::create_directories(truth);
+  msg = ReadError();
+  EXPECT_NE(msg.find(truth.string() + ": not a regular file (a folder)"), std::string::npos) << msg;
+  EXPECT_EQ(msg.find("basic_filebuf"), std::string::npos) << msg;
+  fs::remove(truth);
+  std::ofstream(truth) << good;
+}
+
+// Issue 23: rate_hz: 1e7 in a sensor.yaml whose stamps run at 342 Hz was copied into the Kalibr
+// file. The dataset's update rate is the stamps' when rate_hz disagrees by more than 25 %, and
+// rate_hz itself when it agrees (so the Kalibr file of a good dataset says 342, not 342.00004).
+TEST_F(DatasetTest, KalibrUpdateRateIsTheStampsWhenRateHzDisagrees) {
+  const Dataset good = ReadDataset(dir_.string());
+  ASSERT_FALSE(good.imu_sensors.empty());
+  EXPECT_EQ(good.imu_sensors[0].update_rate_hz, good.imu_sensors[0].rate_hz);
+  const Recording rec = ReadRecording(dir_.string());
+  RecordedImu imu = rec.imus[0];
+  const double stamps_hz = 1.0 / imu.counts.median_interval_s;
+  EXPECT_NEAR(stamps_hz, good.imu_rate_hz, 1e-3 * good.imu_rate_hz);
+  imu.rate_hz = 1e7;
+  EXPECT_DOUBLE_EQ(UpdateRateHz(imu), stamps_hz);
+  imu.rate_hz = 1.2 * stamps_hz;  // within the reader's 25 %: sensor.yaml's value
+  EXPECT_DOUBLE_EQ(UpdateRateHz(imu), 1.2 * stamps_hz);
 }
 
 TEST_F(DatasetTest, BadOptionsAreRefusedBeforeWriting) {

@@ -107,7 +107,7 @@ void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording
     const auto& m = stage_a.imus[q];
     data::KalibrImu k;
     k.rostopic = "/" + imu.name;
-    k.update_rate_hz = imu.rate_hz;
+    k.update_rate_hz = data::UpdateRateHz(imu);  // the stamps' rate, not a sensor.yaml that disagrees
     k.gyroscope_noise_density = m.noise.noise_density;
     k.gyroscope_random_walk = m.noise.bias_random_walk;
     k.accelerometer_noise_density = imu.accelerometer_noise_density;

@@ -560,6 +560,19 @@ void ReadScenarioNode(const YAML::Node& root, const std::string& file, const std
 }
 
 YAML::Node LoadYaml(const std::string& text, const std::string& file) {
+  // A scenario is UTF-8 text (YAML's encoding): its name, description and IMU names go into
+  // run.json, summary.json and the report, which a byte that is not UTF-8 would make invalid.
+  const size_t bad = data::InvalidUtf8At(text);
+  if (bad != std::string::npos) {
+    const size_t line_start = text.rfind('\n', bad == 0 ? 0 : bad - 1);
+    const size_t column = bad - (line_start == std::string::npos ? 0 : line_start + 1) + 1;
+    char byte[8];
+    std::snprintf(byte, sizeof byte, "0x%02x", static_cast<unsigned char>(text[bad]));
+    std::ostringstream os;
+    os << file << ":" << 1 + std::count(text.begin(), text.begin() + static_cast<long>(bad), '\n')
+       << ": not UTF-8 text (byte " << byte << " in column " << column << "); a scenario is UTF-8";
+    throw std::invalid_argument(os.str());
+  }
   try {
     return YAML::Load(text);
   } catch (const YAML::ParserException& e) {

@@ -82,7 +82,8 @@ struct DatasetRig {
 struct DatasetImuSensor {
   Eigen::Matrix3d R_b_s = Eigen::Matrix3d::Identity();  // T_BS rotation: sensor into body {M}
   Eigen::Vector3d p_b_s = Eigen::Vector3d::Zero();      // [m] T_BS translation
-  double rate_hz = 0.0;
+  double rate_hz = 0.0;           // [Hz] sensor.yaml's rate_hz
+  double update_rate_hz = 0.0;  // [Hz] the stamps' (data::UpdateRateHz): what Kalibr files state
   double gyroscope_noise_density = 0.0;      // [rad/s/sqrt(Hz)]
   double gyroscope_random_walk = 0.0;        // [rad/s^2/sqrt(Hz)]
   double accelerometer_noise_density = 0.0;  // [m/s^2/sqrt(Hz)]

@@ -72,6 +72,7 @@ struct SampleCounts {
   int first_wrap_line = 0;  // 1-based file line of the first wrapped row, 0 = none
   double period_s = 0.0;    // [s] the nominal period the gaps are counted in
   bool period_from_rate_hz = false;  // period_s is 1 / rate_hz of sensor.yaml (else the median spacing)
+  double median_interval_s = 0.0;    // [s] the median spacing of the stamps, whatever rate_hz says
   int gaps = 0;             // intervals > 1.5 nominal periods (kept)
   int64_t missing = 0;      // samples missing in the gaps: sum of round(interval / period_s) - 1
   double max_interval_s = 0.0;  // [s] the longest interval between kept rows, a gap or not
@@ -100,6 +101,17 @@ struct RecordedImu {
   bool has_time_offset() const { return !std::isnan(time_offset_s); }
   SampleCounts counts;
 };
+
+// [Hz] the rate an IMU's stamps run at, as the Kalibr files written for it state it (update_rate):
+// sensor.yaml's rate_hz when the median stamp spacing agrees with it within 25 % (the reader's
+// rule), else 1 / the median spacing. A rate_hz far from the stamps (1e7 for stamps at 342 Hz) is
+// warned of by the reader and not copied into a Kalibr file.
+inline double UpdateRateHz(const RecordedImu& imu) {
+  const double med = imu.counts.median_interval_s;
+  if (!(med > 0.0)) return imu.rate_hz;
+  if (imu.rate_hz > 0.0 && std::abs(med * imu.rate_hz - 1.0) <= 0.25) return imu.rate_hz;
+  return 1.0 / med;
+}
 
 struct RecordedAttitude {
   std::string source;         // the folder's name (attitude0 | vicon0 | state_groundtruth_estimate0)

@@ -63,7 +63,12 @@ inline constexpr long long kMaxTextFileBytes = 1LL << 30;
 // open, so no read blocks) or is larger than max_bytes.
 std::string ReadTextFile(const std::string& path, long long max_bytes = kMaxTextFileBytes);
 
-// s as a JSON string literal, quotes included.
+// The byte offset of the first byte of s that is not part of valid UTF-8 (overlong forms and
+// surrogates included), std::string::npos when s is UTF-8 text.
+size_t InvalidUtf8At(const std::string& s);
+
+// s as a JSON string literal, quotes included; a byte that is not UTF-8 is written as \ufffd, so
+// that the JSON is valid whatever s holds.
 std::string JsonString(const std::string& s);
 
 // 64-bit FNV-1a of s, and a 64-bit value as 16 hex digits.
