@@ -132,6 +132,11 @@ def main(exe):
         check(not os.path.exists(os.path.join(work, "x")), "nothing written for bad options")
 
         # calibrate on the plain calibration recording, then evaluate --calib and fuse with it.
+        # calibrate creates no folder for --out (issue 23): a missing one is refused, named.
+        r = run(exe, ["calibrate", "cal", "--out", "c/calib.yaml"], work)
+        check(r.returncode == 1 and "c/calib.yaml: the folder c does not exist" in r.stderr,
+              "calibrate refuses a missing folder: %d %s" % (r.returncode, r.stderr.strip()))
+        os.makedirs(os.path.join(work, "c"))
         r = run(exe, ["calibrate", "cal", "--out", "c/calib.yaml"], work)
         check(r.returncode == 0, "calibrate on a recording: exit 0, got %d: %s" % (r.returncode, r.stderr.strip()))
         for f in ("calib.yaml", "calib-bias.csv", "calib-imu.yaml"):

@@ -191,7 +191,8 @@ TEST_F(ResultsIoTest, ConcurrentAtomicWritersNeverCollide) {
 TEST_F(ResultsIoTest, FailedAtomicWriteLeavesNoTemporary) {
   fs::create_directories(Path("a_folder/inside"));
   const std::string msg = ErrorOf([&] { data::WriteAtomically(Path("a_folder"), "text"); });
-  EXPECT_NE(msg.find(Path("a_folder") + ": cannot rename the temporary file into place"), std::string::npos) << msg;
+  // Refused before a temporary is made (it used to fail at the rename, the temporary removed).
+  EXPECT_NE(msg.find(Path("a_folder") + ": not a regular file (a folder)"), std::string::npos) << msg;
   for (const auto& entry : fs::directory_iterator(dir_))
     EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
 }

@@ -423,6 +423,7 @@ std::vector<TrackScores> ReadResultFolder(const std::string& dir) {
 }
 
 void WriteResultFolder(const std::string& dir, const std::vector<TrackScores>& tracks) {
+  data::MakeOutputFolder(dir);  // a result folder is created
   const fs::path d(dir);
   WriteTracksCsv((d / "tracks.csv").string(), tracks);
   WriteAxisChoiceCsv((d / "axis_choice.csv").string(), tracks);

@@ -477,14 +477,14 @@ class Runner {
       Fail(it, &m, e.what());
       return;
     }
-    WriteAtomically((it.dir / kDone).string(), MarkerText(info_.identity, o_.shard, m));
+    WriteAtomically((it.dir / kDone).string(), MarkerText(info_.identity, o_.shard, m), data::Parent::kCreate);
   }
 
   void Fail(const Item& it, Marker* m, const std::string& why) {
     m->ok = false;
     m->failure = why;
     Warn(it.name + ": failed: " + why);
-    WriteAtomically((it.dir / kDone).string(), MarkerText(info_.identity, o_.shard, *m));
+    WriteAtomically((it.dir / kDone).string(), MarkerText(info_.identity, o_.shard, *m), data::Parent::kCreate);
   }
 
   void Pool(SessionsResult* res) {

@@ -196,7 +196,7 @@ void ReadAxisChoiceCsv(const std::string& path, std::vector<TrackScores>* tracks
 void ReadExclusionsCsv(const std::string& path, std::vector<TrackScores>* tracks);
 // All three from a result folder (exclusions.csv and axis_choice.csv optional), sorted by track.
 std::vector<TrackScores> ReadResultFolder(const std::string& dir);
-// The three per-track files into a folder.
+// The three per-track files into a folder (created with its parents when absent).
 void WriteResultFolder(const std::string& dir, const std::vector<TrackScores>& tracks);
 
 }  // namespace bacsim::experiments
