@@ -20,7 +20,7 @@ void WriteMethodFailures(const std::string& dir, const std::map<std::string, std
       if (c == '\n' || c == '\r' || c == ',') c = ';';
     text += method + "," + r + "\n";
   }
-  WriteAtomically((fs::path(dir) / "method_failures.csv").string(), text);
+  WriteAtomically((fs::path(dir) / "method_failures.csv").string(), text, data::Parent::kCreate);
 }
 
 std::map<std::string, std::string> DropFailedMethods(const std::vector<std::string>& track_dirs,

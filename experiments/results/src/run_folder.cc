@@ -159,10 +159,10 @@ RunFolder RunFolder::Open(const std::string& dir, const Scenario& scenario, Fold
       throw std::invalid_argument("output folder " + dir +
                                   " holds this run already: pass --resume to continue it, or choose another --out");
   } else {
-    WriteAtomically(run_json.string(), RunJson(f.info_));
+    WriteAtomically(run_json.string(), RunJson(f.info_), data::Parent::kCreate);
   }
   const fs::path resolved = fs::path(dir) / "scenario.resolved.yaml";
-  if (!fs::exists(resolved)) WriteAtomically(resolved.string(), ResolvedScenarioYaml(scenario));
+  if (!fs::exists(resolved)) WriteAtomically(resolved.string(), ResolvedScenarioYaml(scenario), data::Parent::kCreate);
   return f;
 }
 
@@ -201,7 +201,7 @@ bool RunFolder::TrackDone(int track) const {
 
 void RunFolder::MarkTrackDone(int track, const Shard& by) const {
   WriteAtomically((fs::path(TrackDir(track)) / "done").string(),
-                  "identity=" + info_.identity + "\nshard=" + by.Label() + "\n");
+                  "identity=" + info_.identity + "\nshard=" + by.Label() + "\n", data::Parent::kCreate);
 }
 
 std::optional<FileLock> RunFolder::ClaimTrack(int track) const { return FileLock::TryAcquire(LockPath(TrackDirName(track))); }

@@ -90,7 +90,7 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
   try {
     const int typical = ChooseTypicalTrack(tracks, "bac", "ave", 1.0);
     WriteAtomically(typical_out.string(),
-                    ReadTextFile((fs::path(folder.TrackDir(typical)) / "typical_track.csv").string()));
+                    ReadTextFile((fs::path(folder.TrackDir(typical)) / "typical_track.csv").string()), data::Parent::kCreate);
     metadata["typical_track"] = std::to_string(typical);
   } catch (const std::exception& e) {
     metadata["typical_track"] = std::string("none: ") + e.what();

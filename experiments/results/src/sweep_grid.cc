@@ -355,7 +355,7 @@ std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario
     }
   }
   const std::string csv_path = (out / "sweep.csv").string();
-  WriteAtomically(csv_path, csv.str());
+  WriteAtomically(csv_path, csv.str(), data::Parent::kCreate);
 
   // sweep.json: the grid and every point's scenario and timings.
   std::ostringstream js;
@@ -383,7 +383,7 @@ std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario
   }
   js << "\n  ]\n}\n";
   const std::string json_path = (out / "sweep.json").string();
-  WriteAtomically(json_path, js.str());
+  WriteAtomically(json_path, js.str(), data::Parent::kCreate);
   return {csv_path, json_path};
 }
 

@@ -88,7 +88,7 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
     for (const auto& imu : config.imus) out.calibs.push_back(imu.TrueCalibration());
     out.time_offset_s = config.camera.time_offset_s;
     out.description = "truth";
-    WriteAtomically(folder.Path("stage_a.json"), StageAJson(out));
+    WriteAtomically(folder.Path("stage_a.json"), StageAJson(out), data::Parent::kCreate);
     return out;
   }
   std::vector<fusion::ImuNoiseDensities> densities;
@@ -170,7 +170,7 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   for (const auto& q : problems) out.failure += (out.failure.empty() ? "stage A failed: " : "; ") + q;
   ReportFailure(out.failure, options.accept_suspect);
   data::WriteCalibrationYaml(a, folder.Path("calib.yaml"));
-  WriteAtomically(folder.Path("stage_a.json"), StageAJson(out));  // last: its presence means done
+  WriteAtomically(folder.Path("stage_a.json"), StageAJson(out), data::Parent::kCreate);  // last: its presence means done
   return out;
 }
 

@@ -114,7 +114,7 @@ void WriteTimings(const std::string& path, const RunResult& r, int threads) {
     first = false;
   }
   os << "\n  }\n}\n";
-  WriteAtomically(path, os.str());
+  WriteAtomically(path, os.str(), data::Parent::kCreate);
 }
 
 }  // namespace

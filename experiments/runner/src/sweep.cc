@@ -58,8 +58,8 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
         throw std::invalid_argument("output folder " + out.string() +
                                     " holds this sweep already: pass --resume to continue it, or choose another --out");
     } else {
-      WriteAtomically((out / "sweep.grid.json").string(), SweepGridJson(scenario_path, axes, options.tracks, options.seed));
-      WriteAtomically(id_file, identity);
+      WriteAtomically((out / "sweep.grid.json").string(), SweepGridJson(scenario_path, axes, options.tracks, options.seed), data::Parent::kCreate);
+      WriteAtomically(id_file, identity, data::Parent::kCreate);
     }
   }
 
