@@ -191,14 +191,15 @@ TEST_F(ResultsIoTest, ConcurrentAtomicWritersNeverCollide) {
 TEST_F(ResultsIoTest, FailedAtomicWriteLeavesNoTemporary) {
   fs::create_directories(Path("a_folder/inside"));
   const std::string msg = ErrorOf([&] { data::WriteAtomically(Path("a_folder"), "text"); });
-  EXPECT_NE(msg.find(Path("a_folder") + ": cannot rename the temporary file into place"), std::string::npos) << msg;
+  // Refused before a temporary is made (it used to fail at the rename, the temporary removed).
+  EXPECT_NE(msg.find(Path("a_folder") + ": not a regular file (a folder)"), std::string::npos) << msg;
   for (const auto& entry : fs::directory_iterator(dir_))
     EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
 }
 
 // Reading /dev/zero never ended; a folder gave "basic_filebuf::underflow" naming no file.
 TEST_F(ResultsIoTest, ReadsAreBoundedAndNameTheFile) {
-  EXPECT_EQ(ErrorOf([] { data::ReadTextFile("/dev/zero"); }), "/dev/zero: not a regular file (a device, pipe or socket)");
+  EXPECT_EQ(ErrorOf([] { data::ReadTextFile("/dev/zero"); }), "/dev/zero: not a regular file (a character device)");
   EXPECT_EQ(ErrorOf([&] { data::ReadTextFile(dir_.string()); }), dir_.string() + ": not a regular file (a folder)");
   Write("ten", "0123456789");
   EXPECT_EQ(data::ReadTextFile(Path("ten"), 10), "0123456789");

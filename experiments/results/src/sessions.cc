@@ -194,6 +194,7 @@ void OpenFolder(const std::string& dir, const FolderInfo& me, bool resume) {
   if (resume && !fs::exists(json, ec))
     throw std::invalid_argument("--resume: output folder " + dir + " holds no collection run yet (no sessions.json); "
                                 "drop --resume to start one");
+  data::MakeOutputFolder(dir);  // sessions --out DIR is created; a file there is refused
   fs::create_directories(d / "locks", ec);
   if (ec) throw std::runtime_error("cannot create output folder " + (d / "locks").string() + ": " + ec.message());
   // Several shards start at once: one at a time checks and writes the identity.
@@ -425,7 +426,7 @@ class Runner {
     for (const auto& w : r.warnings) Warn(ss.name + ": stage A: " + w);
     for (const auto& w : r.problems) Warn(ss.name + ": stage A is suspect: " + w);
     // stage_a.txt first: a calib.yaml on disk always has it.
-    WriteAtomically((calib.parent_path() / "stage_a.txt").string(), os.str());
+    WriteAtomically((calib.parent_path() / "stage_a.txt").string(), os.str(), data::Parent::kCreate);
     WriteRecordingCalibration(r.recording, r.synced, r.stage_a, calib.string());
     Log(ss.name + ": stage A written to " + calib.string());
   }
@@ -463,14 +464,14 @@ class Runner {
       Fail(it, &m, e.what());
       return;
     }
-    WriteAtomically((it.dir / kDone).string(), MarkerText(info_.identity, o_.shard, m));
+    WriteAtomically((it.dir / kDone).string(), MarkerText(info_.identity, o_.shard, m), data::Parent::kCreate);
   }
 
   void Fail(const Item& it, Marker* m, const std::string& why) {
     m->ok = false;
     m->failure = why;
     Warn(it.name + ": failed: " + why);
-    WriteAtomically((it.dir / kDone).string(), MarkerText(info_.identity, o_.shard, *m));
+    WriteAtomically((it.dir / kDone).string(), MarkerText(info_.identity, o_.shard, *m), data::Parent::kCreate);
   }
 
   void Pool(SessionsResult* res) {
