@@ -88,7 +88,8 @@ void RegisterRunCommand(CLI::App& app) {
     if (!r.summarized) {
       if (r.tracks_busy > 0)
         std::cerr << "bacsim: " << r.tracks_busy << " tracks are being run by another process in " << args->out
-                  << "; summarise once it has finished: bacsim summarize " << args->out << "\n";
+                  << "; the process that finishes the last track writes summary.json (if it stops first: bacsim run "
+                  << "--resume with --out " << args->out << ")\n";
       else
         std::cout << "shard done; once every shard is: bacsim summarize " << args->out << "\n";
       return;

@@ -16,3 +16,8 @@ set_tests_properties(cli_sessions PROPERTIES LABELS "e2e;cli" TIMEOUT 600)
 add_test(NAME cli_evaluate
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_evaluate.py $<TARGET_FILE:bacsim>)
 set_tests_properties(cli_evaluate PROPERTIES LABELS "e2e;cli" TIMEOUT 600)
+# `run` and `run --resume` of one folder started together: both exit 0 and summary.json is written
+# (by whichever finishes the last track); fast, so `unit`.
+add_test(NAME cli_concurrent_run
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_concurrent_run.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_concurrent_run PROPERTIES LABELS "unit;cli" TIMEOUT 300)

@@ -187,8 +187,12 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   result.interrupted = tracks.interrupted;
 
   // A whole run summarises the folder at once; a shard leaves that to `bacsim summarize`, run
-  // when every shard has finished.
-  const bool summarize = !sharded && !result.interrupted && tracks.busy == 0;
+  // when every shard has finished. Tracks another process held (a `run --resume` of the same
+  // folder started alongside) are finished by it: whichever process marks the folder's last track
+  // done writes the summary. Each process marks its own tracks done before it looks, so the one
+  // that looks last sees every track done; two processes on one folder never both end without a
+  // summary (and when both see all done they write the same deterministic summary.json).
+  const bool summarize = !sharded && !result.interrupted && (tracks.busy == 0 || folder.MissingTracks().empty());
   if (summarize) {
     const auto t_sum = Clock::now();
     const SummarizeResult s = SummarizeRun(folder.dir());

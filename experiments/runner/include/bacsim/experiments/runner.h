@@ -59,7 +59,7 @@ struct RunResult {
   int tracks_excluded = 0;
   bool interrupted = false;
   bool stage_a_computed_here = false;
-  bool summarized = false;  // summary.json written (a whole run that finished every track)
+  bool summarized = false;  // summary.json written (a whole run that found every track of the folder done)
   Shard shard;
   std::map<std::string, double> timings_s;  // stage -> seconds (wall, summed over threads for tracks)
   ExperimentSummary summary;                // when summarized
