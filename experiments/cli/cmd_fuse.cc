@@ -8,6 +8,7 @@
 #include "bacsim/experiments/evaluate.h"
 #include "bacsim/experiments/fuse.h"
 #include "bacsim/experiments/limits.h"
+#include "bacsim/experiments/method_failures.h"
 #include "bacsim/experiments/results.h"
 #include "bacsim/data/calibration_io.h"
 #include "commands.h"
@@ -106,6 +107,10 @@ void RegisterFuseCommand(CLI::App& app) {
     std::filesystem::create_directories(a->out);
     experiments::WriteResultFolder(a->out, {r.scores});
     experiments::WriteTypicalTrackCsv(a->out + "/typical_track.csv", r.rows);
+    // A method that cannot be scored is named, never shown as nan nor left out silently.
+    experiments::WriteMethodFailures(a->out, r.stage_c.failed_methods);
+    for (const auto& [method, reason] : r.stage_c.failed_methods)
+      std::cerr << "bacsim fuse: " << method << " not scored: " << reason << "\n";
     std::cout << "BAC axes (IMU per x, y, z): imu" << r.stage_c.bac.imu_of_axis[0] << " imu"
               << r.stage_c.bac.imu_of_axis[1] << " imu" << r.stage_c.bac.imu_of_axis[2]
               << (r.stage_c.bac.fallback ? " (fallback)" : "") << ", oracle imu" << r.stage_c.oracle.imu_of_axis[0]
@@ -129,7 +134,8 @@ void RegisterFuseCommand(CLI::App& app) {
       }
       std::cout << "\n";
     }
-    std::cout << "written: " << a->out << "/tracks.csv, axis_choice.csv, typical_track.csv\n";
+    std::cout << "written: " << a->out << "/tracks.csv, axis_choice.csv, typical_track.csv"
+              << (r.stage_c.failed_methods.empty() ? "" : ", method_failures.csv") << "\n";
   });
 }
 

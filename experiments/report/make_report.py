@@ -207,7 +207,7 @@ def load_axis_choice(path):
         entry[0][a] = parse(int, bac, path, line, "bac_imu")
         entry[1][a] = parse(int, oracle, path, line, "oracle_imu")
         entry[2] = fallback == "1"
-        entry[3] = parse(float, cond, path, line, "condition")
+        entry[3] = float("nan") if cond == "" else parse(float, cond, path, line, "condition")
     return out
 
 

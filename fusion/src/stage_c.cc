@@ -70,6 +70,36 @@ void CheckInput(const StageCInput& in, const StageCOptions& opt) {
   }
 }
 
+std::string Fmt(double v) {
+  std::ostringstream os;
+  os.precision(6);
+  os << v;
+  return os.str();
+}
+
+// RunStageC's rule for implausible data: every sample in [k_first, k_last] of every IMU finite and
+// within max_abs_rate_rad_s on each axis (the limit stage B applies to the aided part).
+void CheckIntegratedRates(const MultiImuSeries& imu, int k_first, int k_last, double max_abs_rate_rad_s) {
+  if (!(max_abs_rate_rad_s > 0.0)) throw std::invalid_argument("stage C: max_abs_rate_rad_s must be > 0");
+  for (int k = std::max(k_first, 0); k <= std::min(k_last, imu.NumSamples() - 1); ++k)
+    for (Eigen::Index r = 0; r < imu.w.rows(); ++r) {
+      const double w = imu.w(r, k);
+      if (std::isfinite(w) && std::abs(w) <= max_abs_rate_rad_s) continue;
+      std::ostringstream os;
+      os << "stage C: rate of IMU " << r / 3 << " axis " << "xyz"[r % 3] << " at sample " << k << " (t = "
+         << Fmt(imu.t_s[k]) << " s) is " << Fmt(w) << " rad/s, "
+         << (std::isfinite(w) ? "beyond " + Fmt(max_abs_rate_rad_s) + " rad/s: no gyroscope measures that (a "
+                                "corrupt sample, or not in rad/s?)"
+                              : std::string("not a number"))
+         << "; the open loops integrate it, so the track is not scored";
+      throw std::invalid_argument(os.str());
+    }
+}
+
+bool IsRotation(const Mat3& R) {
+  return R.allFinite() && (R.transpose() * R - Mat3::Identity()).norm() <= 1e-6 && R.determinant() > 0.0;
+}
+
 // Replays each IMU alone from R_0 at t_0 and returns its orientation at the query times.
 std::vector<std::vector<Mat3>> ReplayEach(const StageCInput& in, const Mat3& R_0, double t_0,
                                           const std::vector<double>& t_q, RateHold hold) {
@@ -119,6 +149,45 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
   out.bac2_imus = opt.bac2_imus;
   const int n = static_cast<int>(in.calibs.size());
 
+  // The reference at each horizon: the exact orientation interpolated on SO(3) between IMU
+  // samples, or the camera frame nearest to t_open + h (RunStageC's rule in stage_c.h).
+  std::vector<double>& t_q = out.t_scored_s;
+  std::vector<Mat3> ref;
+  const bool camera = !in.t_score_s.empty();
+  for (double h : opt.horizons_s) {
+    if (in.t_open_s + h > in.imu.t_s.back() + 1e-9) {
+      std::ostringstream os;
+      os << "stage C: horizon " << h << " s runs past the end of the track";
+      throw std::invalid_argument(os.str());
+    }
+    const double t = std::min(in.t_open_s + h, in.imu.t_s.back());
+    if (!camera) {
+      t_q.push_back(t);
+      ref.push_back(InterpolateRotation(in.imu.t_s, in.R_w_m_true, t));
+      continue;
+    }
+    const int j = NearestScoreFrame(in.t_score_s, in.score_period_s, t, in.t_open_s, in.imu.t_s.back());
+    if (j < 0) {
+      std::ostringstream os;
+      os << "camera lost the screen in the open loop at h = " << h << " s (no measured frame within "
+         << in.score_period_s << " s of it)";
+      throw std::invalid_argument(os.str());
+    }
+    t_q.push_back(in.t_score_s[j]);
+    ref.push_back(in.R_w_m_score[j]);
+  }
+  if (!IsRotation(in.R_w_m_open0)) throw std::invalid_argument("stage C: the open loop's start orientation is not a rotation");
+  for (size_t q = 0; q < t_q.size(); ++q)
+    if (!IsRotation(ref[q]))
+      throw std::invalid_argument("stage C: the " + std::string(camera ? "score frame" : "truth") + " at h = " +
+                                  Fmt(opt.horizons_s[q]) + " s (t = " + Fmt(t_q[q]) + " s) is not a rotation");
+  // Every sample an open loop, the replay criterion or the oracle integrates: from BAC's window
+  // (or the open loop's start) to the sample after the last scored time.
+  const double t_first = n >= 2 ? in.t_ref_s[in.t_ref_s.size() - opt.window] : in.t_open_s;
+  const double t_last = t_q.empty() ? in.t_open_s : *std::max_element(t_q.begin(), t_q.end());
+  CheckIntegratedRates(in.imu, SampleAtOrBefore(in.imu.t_s, std::min(t_first, in.t_open_s)),
+                       SampleAtOrBefore(in.imu.t_s, t_last) + 1, opt.max_abs_rate_rad_s);
+
   // One IMU: BAC (and its oracle) does not apply; AVE and the single IMU remain.
   const Eigen::MatrixXd mse = n >= 2 ? CriterionMse(in, opt) : Eigen::MatrixXd();
   std::vector<std::pair<LinearFusion, const MultiImuSeries*>> methods;
@@ -160,33 +229,6 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
     }
   }
 
-  // The reference at each horizon: the exact orientation interpolated on SO(3) between IMU
-  // samples, or the camera frame nearest to t_open + h (RunStageC's rule in stage_c.h).
-  std::vector<double>& t_q = out.t_scored_s;
-  std::vector<Mat3> ref;
-  const bool camera = !in.t_score_s.empty();
-  for (double h : opt.horizons_s) {
-    if (in.t_open_s + h > in.imu.t_s.back() + 1e-9) {
-      std::ostringstream os;
-      os << "stage C: horizon " << h << " s runs past the end of the track";
-      throw std::invalid_argument(os.str());
-    }
-    const double t = std::min(in.t_open_s + h, in.imu.t_s.back());
-    if (!camera) {
-      t_q.push_back(t);
-      ref.push_back(InterpolateRotation(in.imu.t_s, in.R_w_m_true, t));
-      continue;
-    }
-    const int j = NearestScoreFrame(in.t_score_s, in.score_period_s, t, in.t_open_s, in.imu.t_s.back());
-    if (j < 0) {
-      std::ostringstream os;
-      os << "camera lost the screen in the open loop at h = " << h << " s (no measured frame within "
-         << in.score_period_s << " s of it)";
-      throw std::invalid_argument(os.str());
-    }
-    t_q.push_back(in.t_score_s[j]);
-    ref.push_back(in.R_w_m_score[j]);
-  }
   for (const auto& [f, series] : methods) {
     const auto R = IntegrateToTimes(f, in.R_w_m_open0, in.t_open_s, *series, t_q, opt.hold);
     auto& ang = out.angle_rad[f.name];
@@ -194,8 +236,9 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
     for (size_t q = 0; q < R.size(); ++q) {
       err.push_back(Log(ref[q].transpose() * R[q]));
       ang.push_back(err.back().norm());
-      if (!std::isfinite(ang.back()) && registered.count(f.name) && !out.failed_methods.count(f.name))
-        out.failed_methods[f.name] = "estimator '" + f.name + "': its orientation error is not finite";
+      if (!std::isfinite(ang.back()) && !out.failed_methods.count(f.name))
+        out.failed_methods[f.name] = (registered.count(f.name) ? "estimator '" : "method '") + f.name +
+                                     "': its orientation error is not finite at h = " + Fmt(opt.horizons_s[q]) + " s";
     }
   }
   for (const auto& [name, reason] : out.failed_methods) {

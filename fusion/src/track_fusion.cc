@@ -35,6 +35,7 @@ TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<Mat3>& 
   StageBOptions b_opt;
   b_opt.solve.num_threads = 1;  // tracks run in parallel already
   b_opt.solve.rate_hold = options.stage_c.hold;
+  b_opt.solve.max_abs_rate_rad_s = options.stage_c.max_abs_rate_rad_s;  // one limit for stages B and C
   r.stage_b = TrackStageB(aided, refs, calibs, densities, b_opt);
 
   StageCInput in;

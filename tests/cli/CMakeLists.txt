@@ -21,3 +21,8 @@ set_tests_properties(cli_evaluate PROPERTIES LABELS "e2e;cli" TIMEOUT 600)
 add_test(NAME cli_concurrent_run
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_concurrent_run.py $<TARGET_FILE:bacsim>)
 set_tests_properties(cli_concurrent_run PROPERTIES LABELS "unit;cli" TIMEOUT 300)
+# No nan from `fuse`: a 1e200 or 150 rad/s gyro sample in the open loop refuses the track naming the
+# sample (exit 1, nothing written); the clean track's files hold no nan. Fast, so `unit`.
+add_test(NAME cli_numbers
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_numbers.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_numbers PROPERTIES LABELS "unit;cli" TIMEOUT 300)

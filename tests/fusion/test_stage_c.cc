@@ -2,11 +2,14 @@
 // open-loop error at the horizons.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "bacsim/fusion/stage_c.h"
 #include "bacsim/fusion/open_loop.h"
 #include "bacsim/fusion/track_fusion.h"
+#include "common/message_of.h"
 
 namespace bf = bacsim::fusion;
 
@@ -275,4 +278,116 @@ TEST(StageC, ChoiceNames) {
   EXPECT_STREQ(bf::ToString(bf::ScoreAgainst::kCamera), "camera");
   EXPECT_STREQ(bf::ToString(bf::RateHold::kLinear), "linear");
   EXPECT_STREQ(bf::ToString(bf::RateHold::kZeroOrder), "zero_order");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Issue 23, point 3: a non-finite or implausible sample in the data stage C integrates refuses
+// the track, naming the sample; before, one 1e200 sample in the open loop gave -nan for every
+// method using that IMU (and the hybrids vanished without a word).
+
+namespace {
+using bacsim::testutil::MessageOf;
+
+// Every angle of every method is finite.
+bool AllFinite(const bf::StageCResult& r) {
+  for (const auto& [name, ang] : r.angle_rad)
+    for (double a : ang)
+      if (!std::isfinite(a)) return false;
+  return true;
+}
+}  // namespace
+
+TEST(StageCHardening, ImplausibleOpenLoopSampleRefusesTheTrack) {
+  const bf::StageCOptions opt = ReplayOptions({0.0, 1.0, 2.0, 5.0});
+  const int k = static_cast<int>(12.0 * kImuHz);  // 2 s into the open loop
+  for (double bad : {1e200, -150.0, std::numeric_limits<double>::infinity(),
+                     std::numeric_limits<double>::quiet_NaN()}) {
+    auto in = MakeTrack(-1, 0, 1.0, 0.0, 3);
+    in.imu.w(3, k) = bad;  // IMU 1, axis x
+    std::string msg;
+    EXPECT_THROW(
+        try { bf::RunStageC(in, opt); } catch (const std::invalid_argument& e) {
+          msg = e.what();
+          throw;
+        },
+        std::invalid_argument)
+        << "sample " << bad;
+    EXPECT_NE(msg.find("rate of IMU 1 axis x at sample " + std::to_string(k)), std::string::npos) << msg;
+  }
+  // A plausible rate is scored; every angle finite.
+  auto in = MakeTrack(-1, 0, 1.0, 0.0, 3);
+  in.imu.w(3, k) = 90.0;
+  const auto r = bf::RunStageC(in, opt);
+  EXPECT_TRUE(AllFinite(r));
+  for (const auto& [name, reason] : r.failed_methods)  // pruned_ave fails here: no reference covariance
+    EXPECT_EQ(reason.find("not finite"), std::string::npos) << name << ": " << reason;
+  EXPECT_TRUE(r.angle_rad.count("ave") && r.angle_rad.count("imu1") && r.angle_rad.count("mse_weighted"));
+}
+
+// The rule covers what is integrated only: a corrupt sample after the last scored time (beyond
+// the one the linear hold reads) does not refuse the track; one at the start of BAC's window
+// (the replay criterion and the oracle integrate it) does.
+TEST(StageCHardening, OnlyTheIntegratedSpanIsChecked) {
+  bf::StageCOptions opt = ReplayOptions({0.0, 1.0, 2.0});
+  auto in = MakeTrack(-1, 0, 1.0, 0.0, 4);
+  in.imu.w(5, static_cast<int>(13.5 * kImuHz)) = 1e200;
+  const auto r = bf::RunStageC(in, opt);
+  EXPECT_TRUE(AllFinite(r));
+  EXPECT_TRUE(r.angle_rad.count("ave") && r.angle_rad.count("imu1") && r.angle_rad.count("bac"));
+
+  auto w = MakeTrack(-1, 0, 1.0, 0.0, 4);
+  const double t_window = w.t_ref_s[w.t_ref_s.size() - opt.window];
+  const int k = static_cast<int>(std::ceil(t_window * kImuHz)) + 1;
+  w.imu.w(0, k) = 1e200;
+  EXPECT_NE(MessageOf([&] { bf::RunStageC(w, opt); }).find("rate of IMU 0 axis x at sample " + std::to_string(k)),
+            std::string::npos);
+}
+
+// A truth or score frame that is not a rotation refuses the track instead of scoring nan.
+TEST(StageCHardening, NonFiniteScoringReferenceRefusesTheTrack) {
+  const bf::StageCOptions opt = ReplayOptions({0.0, 1.0, 2.0});
+  auto in = MakeTrack(-1, 0, 1.0, 0.0, 5);
+  const int k = static_cast<int>(11.0 * kImuHz);  // the truth sample at h = 1 s
+  in.R_w_m_true[k](0, 0) = std::numeric_limits<double>::quiet_NaN();
+  in.R_w_m_true[k + 1](0, 0) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(MessageOf([&] { bf::RunStageC(in, opt); }).find("stage C: the truth at h = 1 s"), std::string::npos)
+      << MessageOf([&] { bf::RunStageC(in, opt); });
+  auto cam = MakeTrack(-1, 0, 1.0, 0.0, 5);
+  AddScoreFrames(&cam, 0.0, 6);
+  cam.R_w_m_score[30] = bf::Mat3::Constant(std::numeric_limits<double>::quiet_NaN());  // t = 11 s
+  EXPECT_NE(MessageOf([&] { bf::RunStageC(cam, opt); }).find("stage C: the score frame at h = 1 s"), std::string::npos)
+      << MessageOf([&] { bf::RunStageC(cam, opt); });
+}
+
+// The whole pipeline of `bacsim fuse` and every Monte Carlo track: the aided part is stage B's
+// (already refused there), the open loop stage C's; either way the track is refused by the same
+// limit, never scored with nan.
+TEST(StageCHardening, FuseTrackRefusesAnImplausibleOpenLoopSample) {
+  auto in = MakeTrack(-1, 0, 1.0, 0.05 * M_PI / 180.0, 7);
+  std::vector<bf::OrientationReference> refs;
+  for (size_t j = 0; j < in.t_ref_s.size(); ++j) {
+    bf::OrientationReference r;
+    r.t_s = in.t_ref_s[j];
+    r.R_w_m = in.R_w_m_ref[j];
+    r.cov = bf::Mat3::Identity() * std::pow(0.05 * M_PI / 180.0, 2);
+    refs.push_back(r);
+  }
+  bf::TrackFusionOptions opt;
+  opt.aided_end_s = 10.0;
+  opt.open_loop_s = 3.0;
+  opt.stage_c.window = 30;
+  const std::vector<bf::ImuNoiseDensities> dens(3);
+  const auto clean = bf::FuseTrack(in.imu, in.R_w_m_true, refs, in.calibs, dens, opt);
+  EXPECT_TRUE(AllFinite(clean.stage_c));
+  const int k_open = static_cast<int>(12.0 * kImuHz);
+  in.imu.w(7, k_open) = 1e200;  // IMU 2, axis y, in the open loop
+  EXPECT_NE(MessageOf([&] { bf::FuseTrack(in.imu, in.R_w_m_true, refs, in.calibs, dens, opt); })
+                .find("stage C: rate of IMU 2 axis y at sample " + std::to_string(k_open)),
+            std::string::npos);
+  in.imu.w(7, k_open) = 0.0;
+  const int k_aided = static_cast<int>(9.5 * kImuHz);
+  in.imu.w(7, k_aided) = 1e200;  // in the aided part: stage B's refusal
+  EXPECT_NE(MessageOf([&] { bf::FuseTrack(in.imu, in.R_w_m_true, refs, in.calibs, dens, opt); })
+                .find("TrackStageB: rate of IMU 2 axis y at sample " + std::to_string(k_aided)),
+            std::string::npos);
 }

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <filesystem>
 #include <thread>
 #include <vector>
@@ -38,12 +40,13 @@ class ResultsIoTest : public ::testing::Test {
     ss << in.rdbuf();
     return ss.str();
   }
-  // The message of the runtime_error fn throws, or "" when it does not throw.
+  // The message of the exception fn throws (runtime_error on reading, invalid_argument on writing
+  // what must not be written), or "" when it does not throw.
   template <typename Fn>
   static std::string ErrorOf(Fn fn) {
     try {
       fn();
-    } catch (const std::runtime_error& e) {
+    } catch (const std::exception& e) {
       return e.what();
     }
     return "";
@@ -93,8 +96,48 @@ TEST_F(ResultsIoTest, TracksCsvLayout) {
             "track,method,horizon_s,angle_rad\n3,ave,0,0\n3,ave,0.5,0.001\n");
   WriteAxisChoiceCsv(Path("axis_choice.csv"), {t});
   EXPECT_EQ(Slurp(Path("axis_choice.csv")),
-            "track,axis,bac_imu,oracle_imu,fallback,condition\n3,x,-1,-1,0,nan\n"
-            "3,y,-1,-1,0,nan\n3,z,-1,-1,0,nan\n");
+            "track,axis,bac_imu,oracle_imu,fallback,condition\n3,x,-1,-1,0,\n"
+            "3,y,-1,-1,0,\n3,z,-1,-1,0,\n");  // no BAC choice: an empty condition, never "nan"
+}
+
+// Issue 23, point 3: no "nan" in any result file. A non-finite angle, horizon or value is refused
+// by the writer naming file and place (a method that cannot be scored goes to
+// method_failures.csv instead); the readers refuse one too; an empty condition (or "nan", as older
+// folders wrote it) reads back as no choice.
+TEST_F(ResultsIoTest, NoNanIsWrittenOrRead) {
+  TrackScores t;
+  t.track = 2;
+  t.horizons_s = {0.0, 0.5};
+  t.angle_rad["ave"] = {0.0, 0.001};
+  t.angle_rad["bac"] = {0.0, std::numeric_limits<double>::quiet_NaN()};
+  const std::string nan_angle = ErrorOf([&] { WriteTracksCsv(Path("tracks.csv"), {t}); });
+  EXPECT_NE(nan_angle.find("tracks.csv: track 2, method 'bac', horizon 1: angle_rad is nan"), std::string::npos)
+      << nan_angle;
+  EXPECT_FALSE(fs::exists(Path("tracks.csv")));
+  t.angle_rad["bac"] = {0.0, std::numeric_limits<double>::infinity()};
+  EXPECT_NE(ErrorOf([&] { WriteTracksCsv(Path("tracks.csv"), {t}); }).find("angle_rad is inf"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] {
+              WriteTypicalTrackCsv(Path("typical.csv"),
+                                   {{1.0, "open_loop", "bac_angle", std::numeric_limits<double>::quiet_NaN()}});
+            }).find("typical.csv: series 'bac_angle' at 1 s: value is nan"),
+            std::string::npos);
+
+  Write("n.csv", "track,method,horizon_s,angle_rad\n0,ave,0,0\n0,ave,0.5,nan\n");
+  EXPECT_NE(ErrorOf([&] { ReadTracksCsv(Path("n.csv")); }).find("n.csv:3: column angle_rad: 'nan' is not a finite"),
+            std::string::npos);
+
+  t.angle_rad.erase("bac");
+  WriteAxisChoiceCsv(Path("axis_choice.csv"), {t});
+  EXPECT_EQ(Slurp(Path("axis_choice.csv")).find("nan"), std::string::npos);
+  std::vector<TrackScores> back = {t};
+  back[0].bac_condition = 1.0;
+  ReadAxisChoiceCsv(Path("axis_choice.csv"), &back);
+  EXPECT_TRUE(std::isnan(back[0].bac_condition));
+  Write("old.csv", "track,axis,bac_imu,oracle_imu,fallback,condition\n2,x,-1,-1,0,nan\n2,y,-1,-1,0,nan\n"
+                   "2,z,-1,-1,0,nan\n");
+  back[0].bac_condition = 1.0;
+  ReadAxisChoiceCsv(Path("old.csv"), &back);
+  EXPECT_TRUE(std::isnan(back[0].bac_condition));
 }
 
 TEST_F(ResultsIoTest, MalformedFilesNameFileAndLine) {

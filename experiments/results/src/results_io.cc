@@ -39,6 +39,16 @@ const char* const kTypicalHeader = "time_s,phase,series,value";
 // Shortest text that reads back to the same double; "nan", "inf", "-inf" otherwise.
 std::string Num(double v) { return fusion::ExactNumber(v); }
 
+// A number of a result file that must be finite (an angle, a horizon, a time, a value): no "nan"
+// or "inf" is ever written; a non-finite one is a bug upstream, refused naming file and place.
+std::string FiniteNum(double v, const std::string& path, const std::string& where) {
+  if (!std::isfinite(v))
+    throw std::invalid_argument(path + ": " + where + " is " + Num(v) +
+                                ": a result file holds finite numbers only (a method that cannot be scored is "
+                                "listed in method_failures.csv instead)");
+  return Num(v);
+}
+
 // A CSV field: quoted when it holds a comma or quote; line breaks become spaces.
 std::string Field(std::string s) {
   std::replace(s.begin(), s.end(), '\n', ' ');
@@ -153,7 +163,10 @@ void WriteTracksCsv(const std::string& path, const std::vector<TrackScores>& tra
       }
       const std::string prefix = std::to_string(t.track) + "," + method + ",";
       for (size_t k = 0; k < angles.size(); ++k) {
-        text += prefix + Num(t.horizons_s[k]) + "," + Num(angles[k]) + "\n";
+        const std::string where = "track " + std::to_string(t.track) + ", method '" + method + "', horizon " +
+                                  std::to_string(k);
+        text += prefix + FiniteNum(t.horizons_s[k], path, where + ": horizon_s") + "," +
+                FiniteNum(angles[k], path, where + ": angle_rad") + "\n";
       }
     }
   }
@@ -166,7 +179,7 @@ void WriteAxisChoiceCsv(const std::string& path, const std::vector<TrackScores>&
     for (int a = 0; a < 3; ++a) {
       text += std::to_string(t.track) + "," + kAxisNames[a] + "," + std::to_string(t.bac_imu[a]) +
               "," + std::to_string(t.oracle_imu[a]) + "," + (t.bac_fallback ? "1" : "0") + "," +
-              Num(t.bac_condition) + "\n";
+              (std::isnan(t.bac_condition) ? "" : Num(t.bac_condition)) + "\n";  // empty: no BAC choice
     }
   }
   WriteAtomically(path, text);
@@ -189,8 +202,9 @@ void WriteTypicalTrackCsv(const std::string& path, const std::vector<TypicalTrac
     if (r.phase != "aided" && r.phase != "open_loop") {
       throw std::invalid_argument(path + ": phase '" + r.phase + "' is not aided or open_loop");
     }
-    text += Num(r.time_s) + "," + r.phase + "," + Name(r.series, path, "series") + "," +
-            Num(r.value) + "\n";
+    const std::string where = "series '" + r.series + "' at " + Num(r.time_s) + " s";
+    text += FiniteNum(r.time_s, path, where + ": time_s") + "," + r.phase + "," + Name(r.series, path, "series") +
+            "," + FiniteNum(r.value, path, where + ": value") + "\n";
   }
   WriteAtomically(path, text);
 }
@@ -328,8 +342,9 @@ std::vector<TrackScores> ReadTracksCsv(const std::string& path) {
     const int track = Int(csv, row, 0, "track");
     const std::string& method = f[1];
     if (method.empty()) throw std::runtime_error(csv.At(row, "method") + ": empty");
-    const double h = data::CsvDouble(csv, row, 2, "horizon_s", true);
-    const double angle = data::CsvDouble(csv, row, 3, "angle_rad", true);
+    // Finite only: a "nan" angle would reach the summary's statistics.
+    const double h = data::CsvDouble(csv, row, 2, "horizon_s", false);
+    const double angle = data::CsvDouble(csv, row, 3, "angle_rad", false);
     auto it = index.find(track);
     if (it == index.end()) {
       it = index.emplace(track, tracks.size()).first;
@@ -392,7 +407,9 @@ void ReadAxisChoiceCsv(const std::string& path, std::vector<TrackScores>* tracks
     t.bac_imu[axis] = bac;
     t.oracle_imu[axis] = oracle;
     t.bac_fallback = f[4] == "1";
-    t.bac_condition = data::CsvDouble(csv, row, 5, "condition", true);
+    // Empty (or "nan", as older folders wrote it): no BAC choice on this track.
+    t.bac_condition = f[5].empty() ? std::numeric_limits<double>::quiet_NaN()
+                                   : data::CsvDouble(csv, row, 5, "condition", true);
   }
   for (const auto& [track, mask] : seen) {
     if (mask != 7) {

@@ -58,9 +58,8 @@ struct SolveOptions {
   int num_threads = 0;                 // IMUs solved at once; 0 = min(hardware, N). No effect on results
   int min_references = 10;             // [-] fewer references inside the IMU data is an error
   double max_chi2_per_dof = 3.0;       // [-] above: warning, the noise model does not fit the data
-  // [rad/s] a measured rate above this on any axis is refused before the solve: MEMS gyros end at
-  // 2000-4000 deg/s (35-70 rad/s); beyond this the sample is corrupt or not in rad/s.
-  double max_abs_rate_rad_s = 100.0;
+  // [rad/s] a measured rate above this on any axis is refused before the solve (kMaxAbsRateRadS).
+  double max_abs_rate_rad_s = kMaxAbsRateRadS;
 };
 
 // How the covariance of (C, R_m_i) is computed. Both invert the Gauss-Newton information in the

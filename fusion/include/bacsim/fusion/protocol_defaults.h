@@ -14,5 +14,10 @@ inline constexpr int kDefaultBacWindow = 30;      // p, reference frames in BAC'
 inline constexpr RateHold kDefaultRateHold = RateHold::kLinear;
 // [deg] per-axis 1-sigma of a reference frame that carries no covariance of its own.
 inline constexpr double kDefaultRefSigmaDeg = 0.05;
+// [rad/s] the largest plausible measured rate on any gyro axis: MEMS gyros end at 2000-4000
+// deg/s (35-70 rad/s); beyond this a sample is corrupt or not in rad/s. Stages A and B refuse
+// their data with a sample above it (SolveOptions), stage C the data its open loops integrate
+// (StageCOptions): one number for every stage.
+inline constexpr double kMaxAbsRateRadS = 100.0;
 
 }  // namespace bacsim::fusion

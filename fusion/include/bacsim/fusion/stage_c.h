@@ -60,6 +60,9 @@ struct StageCOptions {
   std::vector<int> bac2_imus = {1, 2};      // 0-based IMUs of BAC-2; empty = no BAC-2
   std::vector<double> horizons_s;           // [s] scored horizons after t_open_s
   RateHold hold = kDefaultRateHold;  // rate between samples (open loop, replay)
+  // [rad/s] a sample of the data stage C integrates (see RunStageC) that is not finite or exceeds
+  // this on any axis refuses the track (kMaxAbsRateRadS, the limit stages A and B apply).
+  double max_abs_rate_rad_s = kMaxAbsRateRadS;
 };
 
 struct StageCResult {
@@ -69,8 +72,9 @@ struct StageCResult {
   std::map<std::string, std::vector<Vec3>> error_m;      // method -> Log(R_ref^T R_est)
   BacChoice bac, bac2, oracle;                   // bac2 in the subset's IMU numbering
   std::vector<int> bac2_imus;
-  // Registered estimators (estimator_registry.h) that failed on this track: name -> reason. They
-  // are not in angle_rad / error_m.
+  // Methods that cannot be scored on this track: name -> reason. A registered estimator
+  // (estimator_registry.h) that cannot be built, or any method whose orientation error is not
+  // finite at some horizon. They are not in angle_rad / error_m: no angle there is non-finite.
   std::map<std::string, std::string> failed_methods;
 };
 
@@ -90,6 +94,17 @@ Eigen::MatrixXd OracleMse(const StageCInput& in, const StageCOptions& opt);
 // within one period when the frame there was not measured (one dropped frame). Throws
 // std::invalid_argument naming the horizon when no frame is that close ("camera lost the screen
 // in the open loop"), so a runner can exclude the track.
+//
+// The rule for implausible data (issue 23): every IMU sample stage C integrates, from the sample
+// at or before the start of BAC's window (replay criterion, oracle) to the one after the last
+// scored time (the linear hold reads it), on every IMU, must be finite and within
+// opt.max_abs_rate_rad_s on every axis; a sample that is not refuses the whole track with
+// std::invalid_argument naming the IMU, axis, sample, time and value ("stage C: rate of IMU 1 axis
+// x at sample 1201 (t = 6.005 s) is 1e+200 rad/s ..."), as stage B refuses its aided part: the
+// methods are compared on the same data or not at all, so a runner excludes the track with that
+// reason and `fuse` refuses it. Likewise a scoring reference (truth or score frame) or the start
+// orientation that is not a finite rotation. A method whose error still comes out non-finite is
+// listed in failed_methods with the horizon, never scored as NaN.
 StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt);
 
 // The score frame used for the time t_s under the rule above: the index into t_frames_s, or -1

@@ -46,7 +46,9 @@ struct TrackFusionResult {
 // imu: the whole track's measured rates; R_w_m_true: the exact orientation at imu.t_s (the oracle
 // and truth scoring need it); refs: stage B's references (all within the aided part). Throws
 // std::invalid_argument when the calibrations and the IMUs disagree in number, the track ends
-// less than one horizon step after its aided part, or RunStageC rejects its input.
+// less than one horizon step after its aided part, or stage B or RunStageC rejects its input: a
+// rate sample that is not finite or above options.stage_c.max_abs_rate_rad_s anywhere in the data
+// stages B and C integrate refuses the track, naming the sample (RunStageC's rule).
 TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<Mat3>& R_w_m_true,
                             const std::vector<OrientationReference>& refs,
                             const std::vector<GyroCalibration>& calibs,

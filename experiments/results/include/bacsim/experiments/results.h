@@ -6,11 +6,14 @@
 // interrupted run never leaves a half-written file):
 //   tracks.csv        track,method,horizon_s,angle_rad          (long format, one row per value)
 //   axis_choice.csv   track,axis,bac_imu,oracle_imu,fallback,condition   (3 rows per track,
-//                     axis x|y|z, IMU indices 0-based, -1 = none, fallback 0|1)
+//                     axis x|y|z, IMU indices 0-based, -1 = none, fallback 0|1, condition empty
+//                     when there is no choice)
 //   exclusions.csv    track,reason                              (excluded tracks only)
 //   typical_track.csv time_s,phase,series,value                 (phase aided|open_loop)
 //   summary.json      see WriteSummaryJson
-// Numbers are written in the shortest form that reads back to the same double.
+// Numbers are written in the shortest form that reads back to the same double. No result file
+// holds "nan": angles, horizons and values must be finite (the writers refuse others naming the
+// file and place; a method that cannot be scored is left out and listed in method_failures.csv).
 #pragma once
 
 #include <array>
