@@ -51,6 +51,8 @@ PreparedRefs PrepareReferences(const MultiImuSeries& imu,
   ValidateSeries(imu, who);
   if (!(solve.max_abs_rate_rad_s > 0.0))
     throw std::invalid_argument(who + ": max_abs_rate_rad_s must be > 0");
+  if (!(solve.reference_loss_k >= 0.0) || !std::isfinite(solve.reference_loss_k))
+    throw std::invalid_argument(who + ": reference_loss_k must be finite and >= 0 (0: no robust loss)");
   for (Eigen::Index k = 0; k < imu.w.cols(); ++k)
     for (Eigen::Index r = 0; r < imu.w.rows(); ++r)
       if (std::abs(imu.w(r, k)) > solve.max_abs_rate_rad_s) {
@@ -312,11 +314,15 @@ ImuOutcome SolveImu(const ImuJob& job) {
                              c6.data(), b[L.bias_of_interval[n]].data(), q_m.data(), q[n].data(),
                              q[n + 1].data());
   }
-  // References, eq. (14) first term.
+  // References, eq. (14) first term, through the robust loss (SolveOptions::reference_loss_k),
+  // plain least squares (a = infinity) until a wild frame switches it on below.
+  double loss_a = std::numeric_limits<double>::infinity();
+  std::vector<Mat3> sqrt_info_ref(refs.size());
   for (size_t j = 0; j < refs.size(); ++j) {
     const Mat3 Lc = refs[j].cov.llt().matrixL();
-    const Mat3 sqrt_info = Lc.inverse();
-    problem.AddResidualBlock(new ReferenceCost(refs[j].R_w_m, sqrt_info), nullptr,
+    sqrt_info_ref[j] = Lc.inverse();
+    problem.AddResidualBlock(new ReferenceCost(refs[j].R_w_m, sqrt_info_ref[j]),
+                             job.solve.reference_loss_k > 0.0 ? new internal::QuadraticLogTailLoss(&loss_a) : nullptr,
                              q[L.node_of_ref[j]].data());
   }
   // Bias process between the centres of consecutive pieces, eq. (5) with the exact
@@ -341,7 +347,42 @@ ImuOutcome SolveImu(const ImuJob& job) {
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
+  const auto c6_0 = c6;
+  const auto q_m_0 = q_m;
+  const auto q_0 = q;
+  const auto b_0 = b;
   ceres::Solve(so, &problem, &summary);
+  if (job.solve.reference_loss_k > 0.0 && summary.IsSolutionUsable()) {
+    // The whitened reference residuals of the least-squares fit, their robust scale, and the
+    // threshold a = k max(1, s_hat); a residual beyond it: solved again with the loss on.
+    std::vector<double> u(refs.size());
+    for (size_t j = 0; j < refs.size(); ++j)
+      u[j] = (sqrt_info_ref[j] * Log(refs[j].R_w_m.transpose() * internal::QuatToRot(q[L.node_of_ref[j]].data()))).norm();
+    std::vector<double> sorted = u;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double s_hat = sorted[sorted.size() / 2] / 1.5382;
+    const double a = job.solve.reference_loss_k * std::max(1.0, s_hat);
+    int beyond = 0;
+    double worst = 0.0, t_worst = 0.0;
+    for (size_t j = 0; j < refs.size(); ++j)
+      if (u[j] > a) {
+        ++beyond;
+        if (u[j] > worst) worst = u[j], t_worst = refs[j].t_s;
+      }
+    if (beyond > 0) {
+      // In place: the parameter blocks point into these arrays.
+      c6 = c6_0, q_m = q_m_0;
+      std::copy(q_0.begin(), q_0.end(), q.begin());
+      std::copy(b_0.begin(), b_0.end(), b.begin());
+      loss_a = a;
+      summary = ceres::Solver::Summary();
+      ceres::Solve(so, &problem, &summary);
+      out.warnings.push_back(std::to_string(beyond) + " of " + std::to_string(refs.size()) + " references lie beyond " +
+                             Fmt(a) + " sigma of the least-squares fit (the worst at t = " + Fmt(t_worst) + " s, " +
+                             Fmt(worst) + " sigma): solved with the robust loss, which all but ignores them (wild "
+                             "frames, or a reference covariance set far too small)");
+    }
+  }
   const std::string failed = std::string(job.estimate_calib ? "stage A" : "stage B") +
                              " failed: imu" + std::to_string(job.index) + ": ";
   // A solve that failed, or whose cost is not finite, gives no estimate at all.

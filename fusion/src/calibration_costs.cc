@@ -176,4 +176,17 @@ bool BiasProcessCost::Evaluate(double const* const* p, double* residuals,
   return true;
 }
 
+void QuadraticLogTailLoss::Evaluate(double s, double rho[3]) const {
+  const double a2 = *a_ * *a_;
+  if (!(s > a2)) {
+    rho[0] = s;
+    rho[1] = 1.0;
+    rho[2] = 0.0;
+    return;
+  }
+  rho[0] = a2 * (1.0 + std::log(s / a2));
+  rho[1] = a2 / s;
+  rho[2] = -a2 / (s * s);
+}
+
 }  // namespace bacsim::fusion::internal

@@ -80,4 +80,19 @@ class BiasProcessCost : public ceres::SizedCostFunction<3, 3, 3> {
   double inv_sigma_;  // [s/rad]
 };
 
+// The robust loss of the reference term (SolveOptions::reference_loss_k), on s = |r|^2 of the
+// whitened residual: rho(s) = s for s <= a^2 (exactly quadratic), a^2 (1 + ln(s / a^2)) beyond
+// (Cauchy's logarithmic tail, continuous with its first derivative at a^2). The pull of a residual
+// u = |r| is u up to a and a^2 / u beyond: a frame thousands of a off pulls almost nothing.
+// The threshold is read through a pointer so that one solve can switch it on (a = infinity: plain
+// least squares, rho = s, rho' = 1, rho'' = 0, the same numbers as no loss).
+class QuadraticLogTailLoss : public ceres::LossFunction {
+ public:
+  explicit QuadraticLogTailLoss(const double* a) : a_(a) {}
+  void Evaluate(double s, double rho[3]) const override;
+
+ private:
+  const double* a_;
+};
+
 }  // namespace bacsim::fusion::internal

@@ -514,6 +514,107 @@ TEST(StageB, RejectsMismatchedCalibrations) {
   EXPECT_THROW(TrackStageB(d.series, d.refs, two, {sc.noise}), std::invalid_argument);
 }
 
+// Issue 23, point 4: one reference frame replaced by a random rotation. Before, stage B's plain
+// least squares let it move the biases by far more than their own noise (0.1-3 rad of open-loop
+// error downstream); with the robust loss (SolveOptions::reference_loss_k) the final biases stay
+// within their noise of the clean track's, and without it (k = 0) the same test fails, so it can.
+TEST(StageBRobustLoss, OneWildReferenceFrameMovesTheBiasesLessThanTheirNoise) {
+  Scenario sc;
+  sc.duration_s = 10.0;
+  sc.imus = ThreeImus();
+  sc.noise.bias_random_walk = 5e-4;
+  sc.ref_sigma_rad = 0.05 * kDeg;
+  std::vector<GyroCalibration> calibs;
+  for (const auto& m : sc.imus) calibs.push_back(m.calib);
+  // The noise of the final biases: their RMS error against the truth over clean tracks of other
+  // noise draws, per IMU (3 axes pooled).
+  std::vector<double> se(3, 0.0);
+  constexpr int kDraws = 6;
+  for (int s = 0; s < kDraws; ++s) {
+    sc.seed = 100 + s;
+    const Data d = Generate(sc);
+    const StageBResult r = TrackStageB(d.series, d.refs, calibs, {sc.noise});
+    for (int i = 0; i < 3; ++i) se[i] += (r.imus[i].bias_end - d.bias[i].back()).squaredNorm() / 3.0;
+  }
+  sc.seed = 11;
+  const Data clean = Generate(sc);
+  const StageBResult r_clean = TrackStageB(clean.series, clean.refs, calibs, {sc.noise});
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  // The wild frame in the middle of the track, and near its end where it weighs most on the final
+  // bias (the last ~1 s of references smooth it).
+  for (int from_end : {150, 10, 3}) {
+    Data wild = clean;
+    const size_t j = wild.refs.size() - 1 - from_end;
+    wild.refs[j].R_w_m = Exp(Vec3(nd(rng), nd(rng), nd(rng)).normalized() * (0.5 + 2.5 * (rng() % 1000) / 1000.0));
+    SCOPED_TRACE("wild frame " + std::to_string(j) + " at t = " + std::to_string(wild.refs[j].t_s) + " s, " +
+                 std::to_string(AngleBetween(wild.refs[j].R_w_m, clean.R_true_ref[j])) + " rad off");
+    const StageBResult robust = TrackStageB(wild.series, wild.refs, calibs, {sc.noise});
+    StageBOptions plain_opt;
+    plain_opt.solve.reference_loss_k = 0.0;
+    const StageBResult plain = TrackStageB(wild.series, wild.refs, calibs, {sc.noise}, plain_opt);
+    ASSERT_FALSE(robust.warnings.empty());
+    EXPECT_NE(robust.warnings.front().find("solved with the robust loss"), std::string::npos) << robust.warnings.front();
+    bool plain_within = true;
+    for (int i = 0; i < 3; ++i) {
+      const double noise = std::sqrt(se[i] / kDraws);  // [rad/s] 1-sigma per axis
+      const Vec3 moved = robust.imus[i].bias_end - r_clean.imus[i].bias_end;
+      const Vec3 moved_plain = plain.imus[i].bias_end - r_clean.imus[i].bias_end;
+      std::printf("wild frame %zu: imu%d final-bias noise %.2e rad/s; moved %.2e robust, %.2e plain\n", j, i, noise,
+                  moved.cwiseAbs().maxCoeff(), moved_plain.cwiseAbs().maxCoeff());
+      EXPECT_LT(moved.cwiseAbs().maxCoeff(), noise) << "imu" << i;
+      plain_within = plain_within && moved_plain.cwiseAbs().maxCoeff() < noise;
+    }
+    // A frame mid-track weighs little on the final bias even unweighted (about half its noise
+    // here); near the end, least squares moves it by 50-300 times its noise.
+    if (from_end < 150) {
+      EXPECT_FALSE(plain_within) << "without the robust loss the wild frame should move some bias beyond its noise";
+    }
+  }
+  // The clean track: no reference beyond the threshold, so the numbers are least squares' own.
+  EXPECT_TRUE(r_clean.warnings.empty()) << r_clean.warnings.front();
+  StageBOptions plain_opt;
+  plain_opt.solve.reference_loss_k = 0.0;
+  const StageBResult r_plain = TrackStageB(clean.series, clean.refs, calibs, {sc.noise}, plain_opt);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(r_plain.imus[i].bias_end, r_clean.imus[i].bias_end);
+}
+
+// Stage A takes the same loss (the same reference term): a wild frame in the calibration
+// recording moves C and R_m_i of every track. Least squares moves them here by ~50 times their
+// 1-sigma (still within StageAProblems' model-error floor, so nothing warns), the robust loss by
+// a few hundredths of it.
+TEST(StageARobustLoss, OneWildReferenceFrameBarelyMovesTheCalibration) {
+  Scenario sc;
+  sc.imus = ThreeImus();
+  sc.ref_sigma_rad = 0.05 * kDeg;
+  sc.seed = 3;
+  const Data d = Generate(sc);
+  Data wild = d;
+  wild.refs[d.refs.size() / 2].R_w_m = d.refs[d.refs.size() / 2].R_w_m * Exp(Vec3(1.1, -0.7, 1.6));
+  const StageAResult clean = CalibrateStageA(d.series, d.refs, {sc.noise});
+  const StageAResult robust = CalibrateStageA(wild.series, wild.refs, {sc.noise});
+  StageAOptions plain_opt;
+  plain_opt.solve.reference_loss_k = 0.0;
+  const StageAResult plain = CalibrateStageA(wild.series, wild.refs, {sc.noise}, plain_opt);
+  // The largest move of any parameter in units of its 1-sigma.
+  const auto moved = [&](const StageAResult& r) {
+    double m = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      const Vec3 e = Log(clean.imus[i].calib.R_m_i.transpose() * r.imus[i].calib.R_m_i);
+      for (int a = 0; a < 3; ++a) m = std::max(m, std::abs(e(a)) / clean.imus[i].sigma_R_m_i_rad(a));
+      for (int row = 0; row < 3; ++row)
+        for (int c = 0; c <= row; ++c)
+          m = std::max(m, std::abs(r.imus[i].calib.C(row, c) - clean.imus[i].calib.C(row, c)) / clean.imus[i].sigma_C(row, c));
+    }
+    return m;
+  };
+  std::printf("stage A moved by %.3g sigma (robust), %.3g sigma (least squares)\n", moved(robust), moved(plain));
+  EXPECT_LT(moved(robust), 0.1);
+  EXPECT_GT(moved(plain), 1.0);
+  ASSERT_FALSE(robust.warnings.empty());
+  EXPECT_NE(robust.warnings.front().find("solved with the robust loss"), std::string::npos) << robust.warnings.front();
+}
+
 // ---------------------------------------------------------------------------------------------
 }  // namespace
 }  // namespace bacsim::fusion

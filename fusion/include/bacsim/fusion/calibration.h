@@ -48,6 +48,9 @@ enum class StateRate {
   kPerImuSample,  // one state per IMU sample and per reference (much larger, same optimum)
 };
 
+// [-] The default SolveOptions::reference_loss_k (see there).
+constexpr double kReferenceLossK = 10.0;
+
 struct SolveOptions {
   RateHold rate_hold = kDefaultRateHold;
   StateRate state_rate = StateRate::kPerReference;
@@ -60,6 +63,19 @@ struct SolveOptions {
   double max_chi2_per_dof = 3.0;       // [-] above: warning, the noise model does not fit the data
   // [rad/s] a measured rate above this on any axis is refused before the solve (kMaxAbsRateRadS).
   double max_abs_rate_rad_s = kMaxAbsRateRadS;
+  // [-] Robust loss of the reference term, eq. (14) first term, on the whitened residual
+  // r_j = L_j^-1 Log(R_ref,j^T R_w_m(t_j)) (cov_j = L_j L_j^T), per IMU. The plain least-squares
+  // solve comes first; s_hat = median_j |r_j| / 1.5382 (the median of a chi with 3 degrees of
+  // freedom, so s_hat ~ 1 where the covariance describes the residuals) and the threshold
+  // a = k max(1, s_hat). Only when some |r_j| > a is the IMU solved again, from the same start
+  // values, with rho(s) = s up to a^2 and a^2 (1 + ln(s / a^2)) beyond (QuadraticLogTailLoss):
+  // inliers stay exactly quadratic, so data without a wild frame give the least-squares numbers
+  // bit for bit, and a wild frame (a random rotation, thousands of sigma off) pulls like a
+  // residual of a^2 / |r_j| sigma instead of |r_j|. max(1, s_hat): where a gyro's model errors make
+  // every residual larger than the covariance says (a bad axis, BAC's very signal), the
+  // threshold grows with them instead of cutting into the fit. An inlier is beyond 10 sigma with
+  // probability ~1e-21. 0 = plain least squares always. Stages A and B alike.
+  double reference_loss_k = kReferenceLossK;
 };
 
 // How the covariance of (C, R_m_i) is computed. Both invert the Gauss-Newton information in the
