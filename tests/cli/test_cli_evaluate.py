@@ -127,6 +127,7 @@ def main(exe):
               % r.stdout[-600:])
 
         # fuse on a simulated dataset whose gyros read 0: scores that cannot be right, exit 3.
+        os.makedirs(os.path.join(work, "sc"))  # calibrate --out names a file: its folder must exist
         r = run(exe, ["calibrate", "sim/calibration", "--out", "sc/calib.yaml"], work)
         check(r.returncode == 0, "calibrate a simulated dataset: exit 0: %s" % r.stderr.strip())
         zero = os.path.join(work, "zero")
