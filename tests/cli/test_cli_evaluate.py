@@ -15,10 +15,13 @@ no truth.csv: what a real recording holds), the ground truth moved onto a clock 
 - a malformed --time-offset: exit 2 naming the option; an unknown stream: exit 1 naming it;
 - calibrate on the plain calibration recording writes calib.yaml that evaluate --calib takes;
 - fuse on the plain recording with that file: exit 0, scores printed;
-- fuse on a simulated dataset whose gyros all read 0: the self-check refuses it, exit 3.
+- fuse on a simulated dataset whose gyros all read 0, or whose attitude0 quaternions are in
+  x, y, z, w order: the self-check refuses it, exit 3;
+- evaluate with a calibration recording whose reference is rotated by 173 deg: exit 3.
 """
 
 import json
+import math
 import os
 import shutil
 import sys
@@ -30,6 +33,23 @@ SCENARIO = three_imu_scenario("{tracks: 1, aided_s: 10.0, open_loop_s: 10.0, cal
 
 WINDOWS = ["--aided-s", "6", "--open-loop-s", "3", "--no-report"]
 GT_SHIFT_NS = 250000000  # the ground truth's clock: 0.25 s ahead of imu0's
+
+
+def rewrite_rows(path, change):
+    """Rewrites every data row of a CSV (the header kept) through change(fields) -> fields."""
+    with open(path) as f:
+        lines = f.read().splitlines()
+    rows = [lines[0]] + [",".join(change(l.split(","))) for l in lines[1:]]
+    with open(path, "w") as f:
+        f.write("\n".join(rows) + "\n")
+
+
+def rotated(fields, angle_rad):
+    """q_w, q_x, q_y, q_z at fields[1:5] times a rotation about x (the body frame turned)."""
+    w1, x1, y1, z1 = (float(v) for v in fields[1:5])
+    w2, x2 = math.cos(angle_rad / 2), math.sin(angle_rad / 2)
+    q = [w1 * w2 - x1 * x2, w1 * x2 + x1 * w2, y1 * w2 + z1 * x2, z1 * w2 - y1 * x2]
+    return fields[:1] + ["%.17g" % v for v in q] + fields[5:]
 
 
 def make_plain(sim_dir, out_dir):
@@ -145,6 +165,23 @@ def main(exe):
         r = run(exe, [fuse[0], "zero"] + fuse[2:5] + ["fz1"] + fuse[6:], work)
         check(r.returncode == 3 and "cannot be right" in r.stderr and "do not follow the reference" in r.stderr,
               "fuse with zero gyros: exit 3 and the finding, got %d: %s" % (r.returncode, r.stderr.strip()[-600:]))
+
+        # The reference's quaternions in x, y, z, w order: exit 3.
+        xyzw = os.path.join(work, "xyzw")
+        shutil.copytree(os.path.join(work, "sim", "track_000"), xyzw)
+        rewrite_rows(os.path.join(xyzw, "mav0", "attitude0", "data.csv"), lambda f: [f[0], f[2], f[3], f[4], f[1]] + f[5:])
+        r = run(exe, [fuse[0], "xyzw"] + fuse[2:5] + ["fz2"] + fuse[6:], work)
+        check(r.returncode == 3 and "cannot be right" in r.stderr,
+              "fuse with x, y, z, w quaternions: exit 3, got %d: %s" % (r.returncode, r.stderr.strip()[-600:]))
+
+        # A calibration recording whose reference is turned by 173 deg: stage A absorbs it into
+        # R_m_i, and the evaluated recording's scores cannot be right: exit 3.
+        cal173 = os.path.join(work, "cal173")
+        shutil.copytree(os.path.join(work, "cal"), cal173)
+        rewrite_rows(os.path.join(cal173, "mav0", "attitude0", "data.csv"), lambda f: rotated(f, math.radians(173)))
+        r = run(exe, ["evaluate", "rec", "--out", "e173", "--calibration", "cal173"] + WINDOWS, work)
+        check(r.returncode == 3 and "cannot be right" in r.stderr,
+              "evaluate after a 173 deg calibration reference: exit 3, got %d: %s" % (r.returncode, r.stderr.strip()[-600:]))
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return finish()
