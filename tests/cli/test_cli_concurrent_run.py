@@ -15,22 +15,11 @@ import shutil
 import subprocess
 import sys
 import tempfile
+
+from cli_util import three_imu_scenario
 import time
 
-SCENARIO = """name: conc
-imu_rate_hz: 200
-imus:
-  - name: a
-    preset: mpu9150
-  - name: b
-    preset: mpu9150
-    mounting_rpy_deg: [3, -2, 1]
-  - name: c
-    preset: mpu9150
-    mounting_rpy_deg: [-2, 1, 3]
-camera: {render: false}
-protocol: {tracks: 6, aided_s: 4.0, open_loop_s: 2.0, calibration_s: 20.0, bac_window: 10}
-"""
+SCENARIO = three_imu_scenario("{tracks: 6, aided_s: 4.0, open_loop_s: 2.0, calibration_s: 20.0, bac_window: 10}")
 
 ROUNDS = 4
 

@@ -15,20 +15,9 @@ import subprocess
 import sys
 import tempfile
 
-SCENARIO = """name: t
-imu_rate_hz: 200
-imus:
-  - name: a
-    preset: mpu9150
-  - name: b
-    preset: mpu9150
-    mounting_rpy_deg: [3, -2, 1]
-  - name: c
-    preset: mpu9150
-    mounting_rpy_deg: [-2, 1, 3]
-camera: {render: false}
-protocol: {tracks: 1, aided_s: 4.0, open_loop_s: 5.0, calibration_s: 20.0, bac_window: 10}
-"""
+from cli_util import three_imu_scenario
+
+SCENARIO = three_imu_scenario("{tracks: 1, aided_s: 4.0, open_loop_s: 5.0, calibration_s: 20.0, bac_window: 10}")
 
 failures = []
 
