@@ -38,6 +38,10 @@ void RegisterSummarizeCommand(CLI::App& app) {
     if (experiments::IsSweepFolder(args->dir)) {
       const auto r = experiments::SummarizeSweep(args->dir, args->allow_missing, args->threads);
       std::cout << r.points.size() << " points summarised\ntable: " << r.csv_path << "\n";
+      std::string withheld;
+      for (size_t i = 0; i < r.points.size(); ++i)
+        if (!r.failures[i].empty()) withheld += "\n  " + r.points[i].name + ": " + r.failures[i];
+      if (!withheld.empty()) std::cerr << "bacsim summarize: points withheld (no result):" << withheld << "\n";
       if (!args->no_report) {
         DrawReport("make_sweep_report.py", args->dir);
         std::cout << "report: " << args->dir << "/sweep.html\n";

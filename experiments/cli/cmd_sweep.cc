@@ -34,6 +34,10 @@ void PrintTable(const experiments::SweepResult& r) {
   for (size_t i = 0; i < r.results.size(); ++i) {
     const auto& s = r.results[i].run.summary;
     std::cout << "  " << r.points[i].name << ":";
+    if (!r.results[i].failure.empty()) {
+      std::cout << " withheld: the point failed (" << r.results[i].failure << ")\n";
+      continue;
+    }
     const auto* bac = s.Find("bac");
     bool found = false;
     if (bac)
@@ -116,15 +120,25 @@ void RegisterSweepCommand(CLI::App& app) {
     PrintTable(r);
     std::cout << "table: " << r.csv_path << "\n";
     if (args->point_reports)
-      for (const auto& pt : r.points)
-        DrawReport("make_report.py", (std::filesystem::path(args->out) / "points" / pt.name).string());
+      for (size_t i = 0; i < r.points.size(); ++i)
+        if (r.results[i].failure.empty())
+          DrawReport("make_report.py", (std::filesystem::path(args->out) / "points" / r.points[i].name).string());
     if (!args->no_report) {
       DrawReport("make_sweep_report.py", args->out);
       std::cout << "report: " << args->out << "/sweep.html\n";
     }
     bool withheld = false;
-    for (const auto& p : r.results) withheld |= !p.run.summary.verdict_withheld.empty();
+    std::string failed;
+    for (size_t i = 0; i < r.results.size(); ++i) {
+      withheld |= !r.results[i].run.summary.verdict_withheld.empty();
+      if (!r.results[i].failure.empty()) failed += "\n  " + r.points[i].name + ": " + r.results[i].failure;
+    }
     ExitIfWithheld(withheld, args->accept_suspect);
+    if (!failed.empty()) {
+      // Failed points have no result at all: exit 3 even with --accept-suspect.
+      std::cerr << "bacsim sweep: points failed and withheld (the others are in the tables):" << failed << "\n";
+      SetExitCode(experiments::kExitSuspect);
+    }
   });
 }
 

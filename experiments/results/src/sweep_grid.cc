@@ -292,20 +292,38 @@ SweepSummary SummarizeSweep(const std::string& dir, bool allow_missing, int thre
   if (ReadTextFile((out / "sweep.id").string()) != identity)
     throw std::invalid_argument("sweep folder " + dir + ": the grid rebuilt from " + scenario +
                                 " no longer matches sweep.id (the scenario file changed since the sweep ran)");
-  // Every point's missing tracks first, so that the error lists all of them.
+  // Every point's missing tracks first, so that the error lists all of them. A failed point is
+  // withheld, not missing.
+  const size_t n = result.points.size();
+  result.failures.assign(n, "");
   std::string missing;
-  for (const auto& pt : result.points) {
-    const auto m = RunFolder::Existing((out / "points" / pt.name).string()).MissingTracks();
-    if (!m.empty()) missing += "\n  points/" + pt.name + ": " + TrackList(m);
+  for (size_t i = 0; i < n; ++i) {
+    const std::string pdir = (out / "points" / result.points[i].name).string();
+    result.failures[i] = PointFailure(pdir);
+    if (!result.failures[i].empty()) continue;
+    if (!fs::exists(fs::path(pdir) / "stage_a.json")) {
+      if (allow_missing) {
+        result.failures[i] = "stage A is not done (no stage_a.json)";
+        continue;
+      }
+      missing += "\n  points/" + result.points[i].name + ": stage A not done";
+      continue;
+    }
+    const RunFolder folder = RunFolder::Existing(pdir);
+    const auto m = folder.MissingTracks();
+    if (!m.empty()) missing += "\n  points/" + result.points[i].name + ": " + TrackList(m);
+    if (allow_missing && static_cast<int>(m.size()) == folder.info().tracks)
+      result.failures[i] = "no finished track";
   }
   if (!missing.empty() && !allow_missing)
     throw std::invalid_argument("sweep folder " + dir + ": tracks missing:" + missing +
                                 "\nfinish them (rerun the missing shards) or pass --allow-missing");
-  result.summaries.resize(result.points.size());
+  result.summaries.resize(n);
   ParallelFor(
-      result.points.size(), threads,
+      n, threads,
       [&](int) -> ItemFn {
         return [&](size_t i) {
+          if (!result.failures[i].empty()) return;
           SummarizeOptions so;
           so.allow_missing = allow_missing;
           result.summaries[i] = SummarizeRun((out / "points" / result.points[i].name).string(), so).summary;
@@ -313,9 +331,32 @@ SweepSummary SummarizeSweep(const std::string& dir, bool allow_missing, int thre
       },
       nullptr, "summarising the sweep's points");
   std::vector<SweepPointSummary> tables;
-  for (const ExperimentSummary& summary : result.summaries) tables.push_back({&summary, std::nan("")});
+  for (size_t i = 0; i < n; ++i)
+    tables.push_back({result.failures[i].empty() ? &result.summaries[i] : nullptr, std::nan(""), result.failures[i]});
   std::tie(result.csv_path, result.json_path) = WriteSweepTables(scenario, identity, axes, result.points, tables, dir);
   return result;
+}
+
+void RecordPointFailure(const std::string& point_dir, const std::string& reason) {
+  std::string line = reason;
+  for (char& c : line)
+    if (c == '\n' || c == '\r') c = ' ';
+  WriteAtomically((fs::path(point_dir) / kPointFailedFile).string(), line + "\n", data::Parent::kCreate);
+}
+
+std::string PointFailure(const std::string& point_dir) {
+  const fs::path file = fs::path(point_dir) / kPointFailedFile;
+  if (!fs::exists(file)) return "";
+  const std::string reason = Trim(ReadTextFile(file.string()));
+  return reason.empty() ? "failed (no reason recorded)" : reason;
+}
+
+void ClearPointFailure(const std::string& point_dir) {
+  std::error_code ec;
+  fs::remove(fs::path(point_dir) / kPointFailedFile, ec);
+  if (ec)
+    throw std::runtime_error("cannot remove " + (fs::path(point_dir) / kPointFailedFile).string() + ": " +
+                             ec.message());
 }
 
 std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario_path, const std::string& identity,
@@ -327,7 +368,8 @@ std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario
     throw std::invalid_argument("WriteSweepTables: " + std::to_string(summaries.size()) + " summaries for " +
                                 std::to_string(points.size()) + " points");
   for (const SweepPointSummary& p : summaries)
-    if (!p.summary) throw std::invalid_argument("WriteSweepTables: a point without its summary");
+    if (!p.summary && p.failure.empty())
+      throw std::invalid_argument("WriteSweepTables: a point without its summary or failure");
   const fs::path out(out_dir);
   const int n = static_cast<int>(points.size());
   // sweep.csv: one row per point x tested method x report horizon.
@@ -337,6 +379,12 @@ std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario
   csv << ",method,horizon_s,mean_rad,baseline_mean_rad,improvement_pct,ci_lo,ci_hi,p_holm,verdict,"
          "better_up_to_s,agreement_all_axes,tracks_included\n";
   for (int i = 0; i < n; ++i) {
+    if (!summaries[i].summary) {  // a failed point: one row that says so (the reason is in sweep.json)
+      csv << i;
+      for (const auto& v : points[i].values) csv << "," << v;
+      csv << ",,nan,nan,nan,nan,nan,nan,nan,point failed,nan,nan,0\n";
+      continue;
+    }
     const ExperimentSummary& s = *summaries[i].summary;
     const MethodSummary* base = s.Find(s.options.baseline);
     for (const MethodSummary& m : s.methods) {
@@ -370,7 +418,8 @@ std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario
   js << "],\n  \"points\": [";
   for (int i = 0; i < n; ++i) {
     const SweepPoint& pt = points[i];
-    const ExperimentSummary& s = *summaries[i].summary;
+    static const ExperimentSummary kNone;
+    const ExperimentSummary& s = summaries[i].summary ? *summaries[i].summary : kNone;
     js << (i ? "," : "") << "\n    {\"index\": " << i << ", \"name\": " << JsonString(pt.name)
        << ", \"dir\": " << JsonString("points/" + pt.name) << ", \"values\": {";
     for (size_t a = 0; a < axes.size(); ++a)
@@ -378,6 +427,10 @@ std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario
     js << "}, \"systematic_scale\": " << JsonNum(pt.systematic_scale) << ", \"tracks\": " << pt.scenario.protocol.tracks
        << ", \"seed\": " << pt.scenario.seed << ", \"tracks_excluded\": " << s.excluded.size()
        << ", \"tracks_included\": " << s.tracks_included << ", \"time_s\": " << JsonNum(summaries[i].time_s)
+       << ",\n     \"failure\": " << (summaries[i].failure.empty() ? "null" : JsonString(summaries[i].failure))
+       << ", \"verdict_withheld\": [";
+    for (size_t w = 0; w < s.verdict_withheld.size(); ++w) js << (w ? ", " : "") << JsonString(s.verdict_withheld[w]);
+    js << "]"
        << ",\n     \"overrides_yaml\": " << JsonString(pt.overrides_yaml)
        << ",\n     \"resolved_scenario\": " << JsonString(ResolvedScenarioYaml(pt.scenario)) << "}";
   }

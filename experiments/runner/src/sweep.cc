@@ -82,7 +82,19 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
     ro.accept_suspect = options.accept_suspect;
     const auto t0 = Clock::now();
     SweepPointResult r;
-    r.run = RunExperiment(pt.scenario, ro);
+    try {
+      r.run = RunExperiment(pt.scenario, ro);
+      ClearPointFailure(ro.out_dir);  // a point that failed before and now ran
+    } catch (const std::exception& e) {
+      if (options.interrupt && options.interrupt->load()) {
+        result.interrupted = true;
+        return result;
+      }
+      // The point is withheld with its reason, and the sweep goes on.
+      r.failure = e.what();
+      RecordPointFailure(ro.out_dir, r.failure);
+      std::cerr << "sweep: point " << pt.name << " failed and is withheld: " << r.failure << "\n";
+    }
     r.time_s = std::chrono::duration<double>(Clock::now() - t0).count();
     if (r.run.interrupted) {
       result.interrupted = true;
@@ -92,9 +104,10 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
   }
   if (sharded) return result;
   for (const auto& r : result.results)
-    if (!r.run.summarized) return result;  // tracks left to another process
+    if (r.failure.empty() && !r.run.summarized) return result;  // tracks left to another process
   std::vector<SweepPointSummary> tables;
-  for (const SweepPointResult& p : result.results) tables.push_back({&p.run.summary, p.time_s});
+  for (const SweepPointResult& p : result.results)
+    tables.push_back({p.failure.empty() ? &p.run.summary : nullptr, p.time_s, p.failure});
   std::tie(result.csv_path, result.json_path) =
       WriteSweepTables(scenario_path, identity, axes, result.points, tables, out.string());
   result.summarized = true;

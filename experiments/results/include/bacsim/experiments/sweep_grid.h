@@ -14,7 +14,10 @@
 //               improvement_pct,ci_lo,ci_hi,p_holm,verdict,better_up_to_s,agreement_all_axes,
 //               tracks_included      one row per point x tested method x report horizon
 //   sweep.json  the grid, each point's overrides, resolved scenario and wall time (null when
-//               summarised from the folder)
+//               summarised from the folder), its withheld verdict's reasons and, for a point that
+//               failed, the failure ("failure": null otherwise)
+//   points/<point>/point_failed.txt   the reason a point failed (stage A or any other error): the
+//               point is withheld, its sweep.csv row has method "" and verdict "point failed"
 //   fig_sweep.png/.svg, sweep.md, sweep.html   from report/make_sweep_report.py (drawn by the CLI)
 #pragma once
 
@@ -71,15 +74,25 @@ std::string SweepIdentity(const std::vector<SweepPoint>& points);
 std::string SweepGridJson(const std::string& scenario_path, const std::vector<SweepAxis>& axes, int tracks,
                           long long seed);
 
+// A failed point's record in its folder (points/<point>/point_failed.txt): the reason, one line.
+inline constexpr const char* kPointFailedFile = "point_failed.txt";
+void RecordPointFailure(const std::string& point_dir, const std::string& reason);
+// The reason recorded in point_dir, or "" when the point has not failed (no file).
+std::string PointFailure(const std::string& point_dir);
+// Removes point_dir's failure record (a point that now succeeded).
+void ClearPointFailure(const std::string& point_dir);
+
 // One point's outcome as the tables need it.
 struct SweepPointSummary {
-  const ExperimentSummary* summary = nullptr;
+  const ExperimentSummary* summary = nullptr;  // null exactly when the point failed
   double time_s = 0.0;  // [s] wall time of the point; NaN when unknown (written as null)
+  std::string failure;  // non-empty: the point failed (and is withheld) for this reason
 };
 
 // Writes out_dir/sweep.csv and out_dir/sweep.json (atomically) for the grid `points` of `axes`,
-// one summary per point in the same order; returns their paths (csv, json). Throws
-// std::invalid_argument when the counts differ, std::runtime_error on I/O failures.
+// one summary per point in the same order (or a failure); returns their paths (csv, json). Throws
+// std::invalid_argument when the counts differ or a point has neither, std::runtime_error on I/O
+// failures.
 std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario_path, const std::string& identity,
                                                      const std::vector<SweepAxis>& axes,
                                                      const std::vector<SweepPoint>& points,
@@ -89,7 +102,8 @@ std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario
 struct SweepSummary {
   std::vector<SweepAxis> axes;
   std::vector<SweepPoint> points;
-  std::vector<ExperimentSummary> summaries;  // one per point
+  std::vector<ExperimentSummary> summaries;  // one per point (empty for a failed point)
+  std::vector<std::string> failures;         // one per point: "" or why it failed (withheld)
   std::string csv_path, json_path;
 };
 
@@ -97,7 +111,8 @@ struct SweepSummary {
 // (checking its identity against sweep.id: a changed scenario file is an error), summarises every
 // point folder (SummarizeRun, points in parallel on `threads` threads, 0 = all cores), writes
 // sweep.csv and sweep.json. Missing tracks of any point are an error listing all of them unless
-// allow_missing. Throws std::invalid_argument naming the folder and what is wrong.
+// allow_missing. A point that failed (point_failed.txt) is withheld in the tables, as is, with
+// allow_missing, a point without stage A or without any finished track. Throws std::invalid_argument naming the folder and what is wrong.
 SweepSummary SummarizeSweep(const std::string& dir, bool allow_missing, int threads = 0);
 
 }  // namespace bacsim::experiments

@@ -36,12 +36,15 @@ struct SweepOptions {
 struct SweepPointResult {
   RunResult run;
   double time_s = 0.0;  // [s] wall time of the point in this call
+  // Non-empty: the point failed (stage A or any other error) for this reason; it is recorded in
+  // its folder (RecordPointFailure), withheld in the tables, and the sweep went on.
+  std::string failure;
 };
 
 struct SweepResult {
   std::vector<SweepAxis> axes;
   std::vector<SweepPoint> points;
-  std::vector<SweepPointResult> results;  // of the points finished (all unless interrupted)
+  std::vector<SweepPointResult> results;  // of the points finished or failed (all unless interrupted)
   bool interrupted = false;
   bool summarized = false;  // sweep.csv and sweep.json written
   std::string csv_path, json_path;
@@ -49,7 +52,8 @@ struct SweepResult {
 
 // Runs the sweep (or its shard). Throws std::invalid_argument on a bad grid (before running
 // anything) or an out_dir holding a different sweep (or this one without resume or a shard);
-// std::runtime_error on I/O failures. The report is drawn by the caller.
+// std::runtime_error on I/O failures. A point that fails while running (stage A, or any other
+// error) does not stop the sweep: see SweepPointResult::failure. The report is drawn by the caller.
 SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAxis>& axes,
                      const SweepOptions& options);
 
