@@ -115,6 +115,25 @@ def mark(verdict):
     return {"better": "+", "worse": "-"}.get(verdict, "")
 
 
+# A verdict in words, as the table shows it (never a bare symbol).
+VERDICT_WORDS = {"better": "better", "worse": "worse", "no significant difference": "no difference",
+                 "too few tracks for a verdict": "too few tracks", "no verdict": "withheld",
+                 "point failed": "withheld"}
+
+
+def verdict_word(verdict):
+    return VERDICT_WORDS.get(verdict, verdict or "not tested")
+
+
+def withheld_reason(p):
+    """Why a point gives no verdict ('' when it gives one): it failed, or its verdict is withheld."""
+    if p.get("failure"):
+        return "the point failed: " + p["failure"]
+    if p.get("verdict_withheld"):
+        return "; ".join(p["verdict_withheld"])
+    return ""
+
+
 def save(fig, out_dir, name):
     fig.savefig(os.path.join(out_dir, name + ".png"), dpi=130)
     fig.savefig(os.path.join(out_dir, name + ".svg"), metadata={"Date": None})
@@ -183,7 +202,10 @@ def fig_heat_map(keys, values, points, rows, out_dir, title_extra=""):
     im = ax.imshow(z, cmap="RdBu", vmin=-lim, vmax=lim, origin="lower", aspect="auto")
     for i in range(len(vy)):
         for j in range(len(vx)):
-            text = "n/a" if not np.isfinite(z[i, j]) else "%+.1f%s" % (z[i, j], marks[i][j] and " " + marks[i][j])
+            idx = point_index(points, keys[:2], [vy[i], vx[j]])
+            failed = idx is not None and withheld_reason(points[idx])
+            text = ("withheld" if failed else "n/a") if not np.isfinite(z[i, j]) else \
+                "%+.1f%s" % (z[i, j], marks[i][j] and " " + marks[i][j])
             dark = np.isfinite(z[i, j]) and abs(z[i, j]) > 0.6 * lim
             ax.text(j, i, text, ha="center", va="center", fontsize=9, color="white" if dark else "black",
                     fontweight="bold" if marks[i][j] else "normal")
@@ -217,45 +239,79 @@ def fig_points(points, rows, out_dir):
     save(fig, out_dir, "fig_sweep")
 
 
+def join_h(hs):
+    return ", ".join("%g" % h for h in hs) + " s"
+
+
+def verdict_summary(by):
+    """The verdicts of one point over its report horizons, in words."""
+    parts = []
+    for verdict in ("better", "worse", "no significant difference", "too few tracks for a verdict", "no verdict"):
+        if by.get(verdict):
+            parts.append("%s at %s" % (verdict_word(verdict), join_h(by[verdict])))
+    return "; ".join(parts) or "n/a"
+
+
 def table(keys, points, rows):
-    """Header and rows of the report's table: per point BAC at each report horizon."""
+    """Header and rows of the report's table: per point BAC at each report horizon, every verdict
+    in words; a point without a verdict says withheld and why."""
     horizons = sorted({r["horizon_s"] for r in rows if r["method"] == "bac"})
-    head = ["point"] + keys + ["BAC %g s [%%] (95%% CI)" % h for h in horizons] + \
+    head = ["point"] + keys + ["BAC %g s [%%] (95%% CI), verdict" % h for h in horizons] + \
         ["verdicts", "better up to [s]", "BAC-oracle agreement", "tracks", "time [s]"]
     body = []
     for p in points:
         cells = [str(p["index"])] + [p["values"][k] for k in keys]
-        verdicts, up_to, agree, tracks = [], None, None, None
+        why = withheld_reason(p)
+        if p.get("failure"):
+            cells += ["withheld"] * len(horizons)
+            cells += ["withheld: " + why, "n/a", "n/a", "0", fmt(p.get("time_s"), 1, False)]
+            body.append(cells)
+            continue
+        by, up_to, agree, tracks = {}, None, None, None
         for h in horizons:
             r = find(rows, p["index"], "bac", h)
             if r is None:
                 cells.append("n/a")
-                verdicts.append("?")
                 continue
-            cells.append("%s [%s, %s]" % (fmt(r["improvement_pct"]), fmt(r["ci_lo"]), fmt(r["ci_hi"])))
-            verdicts.append(mark(r["verdict"]) or "0")
+            cells.append("%s [%s, %s] %s" % (fmt(r["improvement_pct"]), fmt(r["ci_lo"]), fmt(r["ci_hi"]),
+                                             verdict_word(r["verdict"])))
+            by.setdefault(r["verdict"], []).append(h)
             up_to, agree, tracks = r["better_up_to_s"], r["agreement_all_axes"], r["tracks_included"]
-        cells += ["".join(verdicts), fmt(up_to, 2, False), fmt(agree * 100 if agree is not None else None, 0, False) + " %",
+        summary = ("withheld: " + why) if why else verdict_summary(by)
+        cells += [summary, fmt(up_to, 2, False),
+                  fmt(agree * 100 if agree is not None else None, 0, False) + " %",
                   str(tracks), fmt(p.get("time_s"), 1, False)]
         body.append(cells)
     return head, body
 
 
-def render_md(title, intro, head, body):
-    out = ["# " + title, "", intro, "", "![sweep](fig_sweep.png)", "",
+def withheld_note(points):
+    """A sentence on the points without a verdict, or ''."""
+    out = [(p, withheld_reason(p)) for p in points if withheld_reason(p)]
+    if not out:
+        return ""
+    return ("%d of %d points give no verdict and are withheld (no figure value): %s." %
+            (len(out), len(points), "; ".join("point %d (%s): %s" % (p["index"], p.get("name", ""), why)
+                                              for p, why in out)))
+
+
+def render_md(title, intro, head, body, note=""):
+    out = ["# " + title, "", intro, ""] + (["**" + note + "**", ""] if note else []) + ["![sweep](fig_sweep.png)", "",
            "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     out += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in body]
     return "\n".join(out) + "\n"
 
 
-def render_html(title, intro, head, body):
+def render_html(title, intro, head, body, note=""):
     e = html.escape
     out = ["<!DOCTYPE html>", "<html lang=\"en\"><head><meta charset=\"utf-8\">",
            "<title>%s</title>" % e(title),
            "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto}"
            "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 8px}"
            "td{text-align:right}</style></head><body>",
-           "<h1>%s</h1>" % e(title), "<p>%s</p>" % e(intro), "<img src=\"fig_sweep.svg\" alt=\"sweep\">",
+           "<h1>%s</h1>" % e(title), "<p>%s</p>" % e(intro)] + \
+        (["<p class=\"withheld\"><strong>%s</strong></p>" % e(note)] if note else []) + \
+        ["<img src=\"fig_sweep.svg\" alt=\"sweep\">",
            "<table><tr>" + "".join("<th>%s</th>" % e(h) for h in head) + "</tr>"]
     out += ["<tr>" + "".join("<td>%s</td>" % e(c) for c in row) + "</tr>" for row in body]
     out.append("</table></body></html>")
@@ -282,12 +338,15 @@ def make_sweep_report(sweep_dir):
         fig_points(points, rows, sweep_dir)
     title = "bacsim sweep: " + os.path.basename(grid.get("scenario", "")) + " over " + " x ".join(keys)
     intro = ("BAC's improvement over AVE, 100 (1 - mean err_BAC / mean err_AVE), per point of the grid, "
-             "with its 95% bootstrap CI. Verdicts per report horizon: + significantly better, - worse, "
-             "0 no significant difference (Wilcoxon signed-rank, Holm-adjusted over the horizons). "
+             "with its 95% bootstrap CI. The verdict at each report horizon, in words: better or worse "
+             "(significantly, Wilcoxon signed-rank, Holm-adjusted over the horizons), no difference (not "
+             "significant), too few tracks (too few for any test to be significant), withheld (the point "
+             "failed, e.g. its stage A, or a suspect stage withholds its verdict; the reason is given). "
              "Every point's own results are in points/<point>/.")
     head, body = table(keys, points, rows)
-    write_atomically(os.path.join(sweep_dir, "sweep.md"), render_md(title, intro, head, body))
-    write_atomically(os.path.join(sweep_dir, "sweep.html"), render_html(title, intro, head, body))
+    note = withheld_note(points)
+    write_atomically(os.path.join(sweep_dir, "sweep.md"), render_md(title, intro, head, body, note))
+    write_atomically(os.path.join(sweep_dir, "sweep.html"), render_html(title, intro, head, body, note))
 
 
 def main(argv):

@@ -26,3 +26,8 @@ set_tests_properties(cli_concurrent_run PROPERTIES LABELS "unit;cli" TIMEOUT 300
 add_test(NAME cli_numbers
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_numbers.py $<TARGET_FILE:bacsim>)
 set_tests_properties(cli_numbers PROPERTIES LABELS "unit;cli" TIMEOUT 300)
+# A sweep whose second point fails its stage A: the point withheld with its reason, the sweep goes
+# on, exit 3 names it, sweep.html says so; summarize (--allow-missing) of the folder works.
+add_test(NAME cli_sweep_withheld
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_sweep_withheld.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_sweep_withheld PROPERTIES LABELS "e2e;cli" TIMEOUT 600)
