@@ -3,10 +3,12 @@
 
     make_report.py OUT_DIR
 
-Reads OUT_DIR/summary.json, tracks.csv, axis_choice.csv, exclusions.csv (optional) and
-typical_track.csv (optional); writes fig_improvement, fig_errors, fig_axis_usage and
-fig_typical_track (PNG and SVG), report.md and report.html into OUT_DIR. Needs only the Python
-standard library, numpy and matplotlib (Debian: python3-numpy, python3-matplotlib).
+Reads OUT_DIR/summary.json, tracks.csv, axis_choice.csv, exclusions.csv (optional),
+typical_track.csv (optional) and scenario.resolved.yaml (optional); writes fig_improvement,
+fig_errors, fig_paired, fig_axis_usage, fig_axis_choice and fig_typical_track (PNG), report.md
+and report.html into OUT_DIR. One process, matplotlib loaded once (Agg, no pyplot), every figure
+drawn once. Needs the Python standard library, numpy and matplotlib (Debian: python3-numpy,
+python3-matplotlib); the scenario table needs python3-yaml (without it the report says so).
 Exits with status 2 and a message naming the file (and line) on missing or malformed input.
 """
 
@@ -27,9 +29,10 @@ try:
     import matplotlib
 
     matplotlib.use("Agg")
-    # Fixed ids inside the SVGs (they are random otherwise): the same folder gives the same files.
-    matplotlib.rcParams["svg.hashsalt"] = "bacsim"
-    import matplotlib.pyplot as plt
+    # Figures made without pyplot (its import and figure manager cost time, and nothing here is
+    # interactive): a Figure on an Agg canvas, saved once as PNG.
+    from matplotlib.figure import Figure
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 except ImportError as exc:  # pragma: no cover - depends on the machine
     sys.stderr.write(
         "make_report: error: %s; needs numpy and matplotlib (Debian: apt-get install "
@@ -39,7 +42,8 @@ except ImportError as exc:  # pragma: no cover - depends on the machine
     sys.exit(2)
 
 AXES = ("x", "y", "z")
-FIGURES = ("fig_improvement", "fig_errors", "fig_axis_usage", "fig_typical_track")
+FIGURES = ("fig_improvement", "fig_errors", "fig_paired", "fig_axis_usage", "fig_axis_choice",
+           "fig_typical_track")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -172,11 +176,10 @@ def parse(conv, text, path, line, column):
                              "an integer" if conv is int else "a number"))
 
 
-def load_tracks(path):
-    """{track: {method: (horizons array, angles array)}}."""
+def load_tracks_checked(path):
+    """{track: {method: (horizons array, angles array)}}, every line checked (names the line)."""
     data = {}
-    for line, (track, method, h, a) in read_csv(path, ["track", "method", "horizon_s",
-                                                       "angle_rad"]):
+    for line, (track, method, h, a) in read_csv(path, TRACKS_HEADER):
         t = parse(int, track, path, line, "track")
         hv = parse(float, h, path, line, "horizon_s")
         av = parse(float, a, path, line, "angle_rad")
@@ -190,6 +193,48 @@ def load_tracks(path):
         series[1].append(av)
     return {t: {m: (np.array(h), np.array(a)) for m, (h, a) in ms.items()}
             for t, ms in data.items()}
+
+
+TRACKS_HEADER = ["track", "method", "horizon_s", "angle_rad"]
+
+
+class _Recheck(Exception):
+    """The fast reader met something unusual: load_tracks_checked reads the file and names it."""
+
+
+def load_tracks(path):
+    """{track: {method: (horizons array, angles array)}}: the numbers converted by numpy per
+    series (tracks.csv of a 44-track run is ~50,000 lines); anything unusual is read again by
+    load_tracks_checked, which names the file and line."""
+    if not os.path.isfile(path):
+        return load_tracks_checked(path)
+    try:
+        with open(path, encoding="utf-8") as f:
+            lines = f.read().splitlines()
+        if not lines or lines[0] != ",".join(TRACKS_HEADER) or any('"' in x for x in lines[:1]):
+            raise _Recheck()
+        groups = {}
+        for line in lines[1:]:
+            if not line:
+                continue
+            fields = line.split(",")
+            if len(fields) != 4 or not fields[1] or '"' in line:
+                raise _Recheck()
+            g = groups.get((fields[0], fields[1]))
+            if g is None:
+                g = groups[(fields[0], fields[1])] = ([], [])
+            g[0].append(fields[2])
+            g[1].append(fields[3])
+        out = {}
+        for (track, method), (h, a) in groups.items():
+            hv = np.array(h, dtype=float)
+            av = np.array(a, dtype=float)
+            if len(hv) > 1 and not np.all(np.diff(hv) > 0):
+                raise _Recheck()
+            out.setdefault(int(track), {})[method] = (hv, av)
+        return out
+    except (_Recheck, ValueError):
+        return load_tracks_checked(path)
 
 
 def load_axis_choice(path):
@@ -227,30 +272,52 @@ def load_typical(path):
     return out
 
 
+def load_scenario(path):
+    """The resolved scenario as a dict, or (None, why not) when it cannot be shown."""
+    if not os.path.isfile(path):
+        return None, "%s is not in the folder" % os.path.basename(path)
+    try:
+        import yaml
+    except ImportError:
+        return None, "reading %s needs python3-yaml" % os.path.basename(path)
+    try:
+        with open(path, encoding="utf-8") as f:
+            doc = yaml.load(f, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    except yaml.YAMLError as exc:
+        raise ReportError("%s: malformed YAML: %s" % (path, str(exc).replace("\n", " ")))
+    if not isinstance(doc, dict):
+        raise ReportError("%s: not a scenario (no mapping at the top)" % path)
+    return doc, ""
+
+
 def check_consistency(summary, tracks, axis_choice, paths):
     """Refuse files from different runs: the summary's means and axis counts must follow from
-    tracks.csv and axis_choice.csv."""
+    tracks.csv and axis_choice.csv. Returns the included tracks and each method's per-track
+    errors at the summary's horizons, {method: array (tracks x horizons)}."""
     excluded = {e["track"] for e in summary["tracks"].get("excluded_list", [])}
     included = sorted(t for t in tracks if t not in excluded)
     n_inc = summary["tracks"].get("included")
     if len(included) != n_inc:
         raise ReportError("%s holds %d included tracks but summary.json says %d: files from "
                           "different runs?" % (paths["tracks"], len(included), n_inc))
+    values = {}
     for m in summary["methods"]:
         name = m["method"]
-        for h in m["horizons"]:
-            vals = []
-            for t in included:
-                if name not in tracks[t]:
-                    raise ReportError("%s: track %d has no method '%s'"
-                                      % (paths["tracks"], t, name))
-                hs, a = tracks[t][name]
-                k = int(np.argmin(np.abs(hs - h["horizon_s"])))
-                if abs(hs[k] - h["horizon_s"]) > 1e-9:
-                    raise ReportError("%s: track %d, method '%s' has no horizon %g s"
-                                      % (paths["tracks"], t, name, h["horizon_s"]))
-                vals.append(a[k])
-            mean = float(np.mean(vals))
+        grid = series(m, "horizon_s")
+        rows = []
+        for t in included:
+            if name not in tracks[t]:
+                raise ReportError("%s: track %d has no method '%s'" % (paths["tracks"], t, name))
+            hs, a = tracks[t][name]
+            ks = np.clip(np.searchsorted(hs, grid - 1e-9), 0, max(0, len(hs) - 1))
+            bad = np.abs(hs[ks] - grid) > 1e-9 if len(hs) else np.ones(len(grid), dtype=bool)
+            if bad.any():
+                raise ReportError("%s: track %d, method '%s' has no horizon %g s"
+                                  % (paths["tracks"], t, name, grid[int(np.argmax(bad))]))
+            rows.append(a[ks])
+        values[name] = np.array(rows).reshape(len(included), len(grid))
+        for k, h in enumerate(m["horizons"]):
+            mean = float(np.mean(values[name][:, k]))
             if not math.isclose(mean, num(h["mean_rad"]), rel_tol=1e-9, abs_tol=1e-15):
                 raise ReportError("%s disagrees with summary.json (method '%s' at %g s: mean "
                                   "%.6g vs %.6g rad): files from different runs?"
@@ -273,40 +340,54 @@ def check_consistency(summary, tracks, axis_choice, paths):
         if counts != usage[key]:
             raise ReportError("%s disagrees with summary.json axis_usage.%s: files from "
                               "different runs?" % (paths["axis_choice"], key))
+    return included, values
 
 
 # ---------------------------------------------------------------------------------------------
-# Figures
+# Figures: every method has its own colour, line style and marker, so that no line hides another
 
 IMU_COLORS = ["#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"]
+IMU_MARKERS = ["<", ">", "h", "*", "p", "8", "d"]
+OTHER_STYLES = [("#17becf", (0, (5, 1, 1, 1)), "X"), ("#bcbd22", (0, (2, 2)), "d"),
+                ("#e377c2", (0, (8, 2)), "p"), ("#8c564b", (0, (1, 2)), "h")]
+DPI = 80
 
 
 def imu_color(method):
     """The colour of IMU k (method "imuk") in every figure."""
-    if not (method.startswith("imu") and method[3:].isdigit()):
+    if not is_single_imu(method):
         return "#7f7f7f"
     return IMU_COLORS[int(method[3:]) % len(IMU_COLORS)]
 
 
 def method_style(method):
+    """Line keywords of a method: colour, width, dash pattern and marker, all distinct."""
     styles = {
-        "bac": dict(color="#1f77b4", lw=2.2, ls="-"),
-        "bac2": dict(color="#ff7f0e", lw=1.8, ls="-"),
-        "oracle": dict(color="#555555", lw=1.5, ls="--"),
-        "ave": dict(color="black", lw=1.5, ls="-"),
-        "mse_weighted": dict(color="#2ca02c", lw=2.0, ls="-"),
-        "pruned_ave": dict(color="#9467bd", lw=2.0, ls="-."),
+        "ave": dict(color="black", lw=1.6, ls="-", marker="s"),
+        "bac": dict(color="#1f77b4", lw=2.4, ls="-", marker="o"),
+        "bac2": dict(color="#ff7f0e", lw=1.8, ls=(0, (6, 2)), marker="^"),
+        "oracle": dict(color="#555555", lw=1.4, ls=(0, (1, 1.5)), marker="D"),
+        "mse_weighted": dict(color="#2ca02c", lw=1.8, ls="-.", marker="v"),
+        "pruned_ave": dict(color="#9467bd", lw=1.8, ls=(0, (3, 1, 1, 1, 1, 1)), marker="P"),
     }
     if method in styles:
-        return styles[method]
-    return dict(color=imu_color(method), lw=1.2, ls=":")
+        return dict(styles[method])
+    if is_single_imu(method):
+        k = int(method[3:])
+        return dict(color=imu_color(method), lw=1.2, ls=(0, (2, 1)), marker=IMU_MARKERS[k % len(IMU_MARKERS)])
+    color, ls, marker = OTHER_STYLES[sum(map(ord, method)) % len(OTHER_STYLES)]
+    return dict(color=color, lw=1.6, ls=ls, marker=marker)
+
+
+def new_figure(w, h):
+    fig = Figure(figsize=(w, h), dpi=DPI)
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def save(fig, out_dir, name):
-    fig.savefig(os.path.join(out_dir, name + ".png"), dpi=130)
-    # No date in the SVG's metadata: the same folder gives the same files.
-    fig.savefig(os.path.join(out_dir, name + ".svg"), metadata={"Date": None})
-    plt.close(fig)
+    # PNG only, fast zlib: the figures are for the page; the same folder gives the same bytes.
+    fig.savefig(os.path.join(out_dir, name + ".png"), dpi=DPI, pil_kwargs={"compress_level": 1})
 
 
 def series(m, key):
@@ -317,83 +398,169 @@ def is_single_imu(method):
     return method.startswith("imu") and method[3:].isdigit()
 
 
-def fig_improvement(summary, out_dir):
-    # Fused methods with their CI bands on the left; single IMUs (curves only) in a panel of
-    # their own, so that the bands stay readable.
-    fig, (ax, ax_imu) = plt.subplots(1, 2, figsize=(12, 5), gridspec_kw={"width_ratios": [3, 2]})
-    ax_imu.axhline(0.0, color="black", lw=1.2, label="AVE (baseline)")
-    for m in summary["methods"][1:]:
-        if is_single_imu(m["method"]):
-            ax_imu.plot(series(m, "horizon_s"), series(m, "improvement_pct"), label=label(m["method"]),
-                        **method_style(m["method"]))
-    ax_imu.set_xlabel("open-loop horizon [s]")
-    ax_imu.set_title("Single IMUs against AVE", fontsize=10)
-    ax_imu.grid(alpha=0.3)
-    ax_imu.legend(fontsize=8, loc="best")
-    ax.axhline(0.0, color="black", lw=1.2, label="AVE (baseline)")
-    for m in summary["methods"][1:]:
-        if is_single_imu(m["method"]):
+def tested_indices(m, test_horizons=()):
+    """Indices of m's tested horizons (the baseline's: those of test_horizons)."""
+    if m["is_baseline"]:
+        return [k for k, h in enumerate(m["horizons"])
+                if any(abs(h["horizon_s"] - t) < 1e-9 for t in test_horizons)]
+    return [k for k, h in enumerate(m["horizons"]) if h["tested"]]
+
+
+def verdict_markers(ax, m, x, y, st):
+    """Markers at every tested horizon of a method: filled = significantly better, bottom half
+    filled = significantly worse, hollow = no significant difference (or no verdict)."""
+    for fill, verdicts in (("full", ("better",)), ("bottom", ("worse",)), ("none", None)):
+        ks = [k for k in tested_indices(m) if (m["horizons"][k]["verdict"] in verdicts if verdicts else
+                                               m["horizons"][k]["verdict"] not in ("better", "worse"))]
+        ks = [k for k in ks if math.isfinite(y[k])]
+        if not ks:
             continue
+        ax.plot(x[ks], y[ks], ls="none", marker=st["marker"], ms=6.5, mec=st["color"], mew=1.3,
+                mfc=st["color"] if fill != "none" else "white", fillstyle=fill if fill != "none" else "full",
+                mfcalt="white")
+
+
+def fig_improvement(summary, data, out_dir):
+    # Fused methods with their CI bands on the left; single IMUs in a panel of their own.
+    fig = new_figure(12, 5)
+    ax, ax_imu = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 2]})
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.11, top=0.9, wspace=0.18)
+    for a in (ax, ax_imu):
+        a.axhline(0.0, color="black", lw=1.2, label="AVE (baseline)")
+    for m in summary["methods"][1:]:
         x = series(m, "horizon_s")
         y = series(m, "improvement_pct")
-        lo = np.array([num(h["improvement_ci"]["lo"]) for h in m["horizons"]])
-        hi = np.array([num(h["improvement_ci"]["hi"]) for h in m["horizons"]])
         st = method_style(m["method"])
-        ax.plot(x, y, label=label(m["method"]), **st)
-        ax.fill_between(x, lo, hi, color=st["color"], alpha=0.15, lw=0)
-        if m["method"] in ("bac", "bac2"):
-            for h in m["horizons"]:
-                if h["tested"] and h["improvement_pct"] is not None:
-                    marker = {"better": "o", "worse": "x"}.get(h["verdict"], "o")
-                    face = st["color"] if h["verdict"] == "better" else "white"
-                    ax.plot(h["horizon_s"], h["improvement_pct"], marker=marker, ms=6,
-                            mfc=face, mec=st["color"], ls="none")
-    bac = next((m for m in summary["methods"] if m["method"] == "bac"), None)
-    if bac is not None and bac["better_up_to_s"] is not None:
-        ax.axvline(bac["better_up_to_s"], color="#1f77b4", lw=0.8, ls=":")
+        target = ax_imu if is_single_imu(m["method"]) else ax
+        target.plot(x, y, label=label(m["method"]), color=st["color"], lw=st["lw"], ls=st["ls"],
+                    marker=st["marker"], ms=6.5, mfc="white", markevery=tested_indices(m) or None)
+        if target is ax:
+            lo = np.array([num(h["improvement_ci"]["lo"]) for h in m["horizons"]])
+            hi = np.array([num(h["improvement_ci"]["hi"]) for h in m["horizons"]])
+            ax.fill_between(x, lo, hi, color=st["color"], alpha=0.12, lw=0)
+        verdict_markers(target, m, x, y, st)
+    ax_imu.set_xlabel("open-loop horizon [s]")
+    ax_imu.set_title("Single IMUs against AVE", fontsize=10)
     ax.set_xlabel("open-loop horizon [s]")
     ax.set_ylabel("improvement over AVE [%]")
-    ax.set_title("Improvement over AVE with 95% bootstrap CI (filled marker: significantly "
-                 "better, Holm)", fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=2, loc="best")
-    fig.tight_layout()
+    ax.set_title("Improvement over AVE, 95% bootstrap CI; tested horizons: filled better,\n"
+                 "half-filled worse, hollow no significant difference (Holm)", fontsize=9)
+    for a in (ax, ax_imu):
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8, ncol=2, loc="lower left")
     save(fig, out_dir, "fig_improvement")
 
 
-def fig_errors(summary, out_dir):
-    fig, ax = plt.subplots(figsize=(8, 5))
+def t_quantile_975(dof):
+    """The 97.5 % quantile of Student's t with dof degrees of freedom (Cornish-Fisher expansion
+    about the normal quantile; exact values for 1 and 2; within 1e-3 from 3 on)."""
+    if dof <= 0:
+        return float("nan")
+    if dof == 1:
+        return 12.706204736
+    if dof == 2:
+        return 4.302652730
+    z = 1.959963985
+    g1 = (z ** 3 + z) / 4.0
+    g2 = (5 * z ** 5 + 16 * z ** 3 + 3 * z) / 96.0
+    g3 = (3 * z ** 7 + 19 * z ** 5 + 17 * z ** 3 - 15 * z) / 384.0
+    g4 = (79 * z ** 9 + 776 * z ** 7 + 1482 * z ** 5 - 1920 * z ** 3 - 945 * z) / 92160.0
+    return z + g1 / dof + g2 / dof ** 2 + g3 / dof ** 3 + g4 / dof ** 4
+
+
+def mean_ci(values):
+    """Mean over tracks (rows) per horizon (columns) and its 95 % t interval."""
+    n = values.shape[0]
+    mean = values.mean(axis=0)
+    if n < 2:
+        nan = np.full_like(mean, np.nan)
+        return mean, nan, nan
+    half = t_quantile_975(n - 1) * values.std(axis=0, ddof=1) / math.sqrt(n)
+    return mean, mean - half, mean + half
+
+
+def fig_errors(summary, data, out_dir):
+    fig = new_figure(12, 5)
+    ax, ax_imu = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 2]})
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.11, top=0.9, wspace=0.18)
+    base = summary["methods"][0]["method"]
     for m in summary["methods"]:
+        name = m["method"]
         x = series(m, "horizon_s")
-        mean = 1e3 * series(m, "mean_rad")
-        st = method_style(m["method"])
-        ax.plot(x, mean, label=label(m["method"]), **st)
-        if m["method"] in ("bac", summary["options"].get("baseline", "ave")):
-            p95 = 1e3 * series(m, "p95_rad")
-            ax.fill_between(x, mean, p95, color=st["color"], alpha=0.12, lw=0)
-    ax.set_xlabel("open-loop horizon [s]")
+        mean, lo, hi = (1e3 * v for v in data["ci"][name])
+        st = method_style(name)
+        for target in ((ax, ax_imu) if name == base else
+                       ((ax_imu,) if is_single_imu(name) else (ax,))):
+            target.plot(x, mean, label=label(name), color=st["color"], lw=st["lw"], ls=st["ls"],
+                        marker=st["marker"], ms=5, mfc="white",
+                        markevery=tested_indices(m, summary["test_horizons_s"]) or None)
+            target.fill_between(x, lo, hi, color=st["color"], alpha=0.15, lw=0)
     ax.set_ylabel("orientation error |Log(R_true^T R_est)| [mrad]")
-    ax.set_title("Mean error over tracks; shading up to the 95th percentile for BAC and the "
-                 "baseline", fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
-    fig.tight_layout()
+    ax.set_title("Mean error over tracks with its 95% interval (t, per horizon); fused methods",
+                 fontsize=10)
+    ax_imu.set_title("single IMUs", fontsize=10)
+    for a in (ax, ax_imu):
+        a.set_xlabel("open-loop horizon [s]")
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8, ncol=2, loc="upper left")
     save(fig, out_dir, "fig_errors")
 
 
-def fig_axis_usage(summary, out_dir):
+def fused_methods(summary):
+    return [m for m in summary["methods"][1:] if not is_single_imu(m["method"])]
+
+
+def fig_paired(summary, data, out_dir):
+    """Per-track differences method - baseline at each tested horizon: every track a dot, the
+    median a bar, the quartiles a line."""
+    methods = fused_methods(summary) or summary["methods"][1:]
+    test_h = summary["test_horizons_s"]
+    fig = new_figure(max(6.0, 2.6 * len(methods) + 1.0), 4.4)
+    axes = fig.subplots(1, len(methods), sharey=True, squeeze=False)[0]
+    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.14, top=0.86, wspace=0.08)
+    base = summary["methods"][0]["method"]
+    rng = np.random.RandomState(7)  # the jitter: fixed, the same folder gives the same figure
+    hs_all = series(summary["methods"][0], "horizon_s")
+    cols = [int(np.argmin(np.abs(hs_all - h))) for h in test_h]
+    cols = [c for c, h in zip(cols, test_h) if abs(hs_all[c] - h) < 1e-9]
+    for ax, m in zip(axes, methods):
+        d = 1e3 * (data["values"][m["method"]][:, cols] - data["values"][base][:, cols])
+        st = method_style(m["method"])
+        pos = np.arange(len(cols))
+        if d.size:
+            jitter = rng.uniform(-0.22, 0.22, size=d.shape)
+            ax.scatter((pos[None, :] + jitter).ravel(), d.ravel(), s=7, color=st["color"], alpha=0.45,
+                       lw=0)
+            q1, med, q3 = np.percentile(d, [25, 50, 75], axis=0)
+            ax.vlines(pos, q1, q3, color="black", lw=2.2)
+            ax.hlines(med, pos - 0.3, pos + 0.3, color="black", lw=2.0)
+        ax.axhline(0.0, color="0.3", lw=0.8)
+        ax.set_xticks(pos)
+        ax.set_xticklabels([fmt_h(hs_all[c]) for c in cols], fontsize=7)
+        ax.set_title("%s - %s" % (label(m["method"]), label(base)), fontsize=10)
+        ax.set_xlabel("horizon [s]")
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].set_ylabel("per-track error difference [mrad] (< 0: method better)")
+    fig.suptitle("Paired per-track differences against %s (dots: tracks; bar: median; line: "
+                 "quartiles)" % label(base), fontsize=10)
+    save(fig, out_dir, "fig_paired")
+
+
+def fig_axis_usage(summary, data, out_dir):
     usage = summary["axis_usage"]
     imus = usage["imus"]
     agree = summary["agreement"].get("per_axis", [None] * 3)
     n_bac = max(1, usage.get("tracks_bac", 0))
     n_oracle = max(1, usage.get("tracks_oracle", 0))
-    fig, axes = plt.subplots(1, 3, figsize=(10, 3.8), sharey=True)
+    fig = new_figure(10, 3.8)
+    axes = fig.subplots(1, 3, sharey=True)
+    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.12, top=0.9, wspace=0.08)
     x = np.arange(len(imus))
     for a, ax in enumerate(axes):
         bac = [100.0 * usage["bac"][i][a] / n_bac for i in range(len(imus))]
         oracle = [100.0 * usage["oracle"][i][a] / n_oracle for i in range(len(imus))]
         ax.bar(x - 0.2, bac, width=0.4, color="#1f77b4", label="BAC")
-        ax.bar(x + 0.2, oracle, width=0.4, color="#aaaaaa", label="oracle")
+        ax.bar(x + 0.2, oracle, width=0.4, color="#aaaaaa", hatch="//", label="oracle")
         ax.set_xticks(x)
         ax.set_xticklabels([label(i) for i in imus])
         title = "axis %s" % AXES[a]
@@ -402,16 +569,50 @@ def fig_axis_usage(summary, out_dir):
         ax.set_title(title, fontsize=10)
         ax.grid(axis="y", alpha=0.3)
     axes[0].set_ylabel("tracks choosing this IMU's axis [%]")
-    axes[0].legend(fontsize=8)
-    fig.tight_layout()
+    axes[0].legend(fontsize=8, loc="upper right")
     save(fig, out_dir, "fig_axis_usage")
 
 
-def fig_typical_track(typical, out_dir):
+def fig_axis_choice(summary, data, out_dir):
+    """Which IMU each axis was taken from, track by track in run order (for a recording: in
+    time), by BAC and by the oracle."""
+    choice = data["axis_choice"]
+    tracks = [t for t in data["included"] if t in choice]
+    imus = summary["axis_usage"]["imus"]
+    fig = new_figure(11, 4.6)
+    axes = fig.subplots(3, 1, sharex=True)
+    fig.subplots_adjust(left=0.08, right=0.99, bottom=0.1, top=0.9, hspace=0.15)
+    t = np.array(tracks)
+    for a, ax in enumerate(axes):
+        bac = np.array([choice[k][0][a] for k in tracks])
+        oracle = np.array([choice[k][1][a] for k in tracks])
+        fallback = np.array([choice[k][2] for k in tracks], dtype=bool)
+        ax.scatter(t, oracle, s=70, marker="s", facecolors="none", edgecolors="#888888", lw=1.2,
+                   label="oracle")
+        colors = [imu_color("imu%d" % i) if i >= 0 else "#000000" for i in bac]
+        ax.scatter(t, bac, s=22, marker="o", c=colors, label="BAC")
+        if fallback.any():
+            ax.scatter(t[fallback], bac[fallback], s=60, marker="x", color="black",
+                       label="BAC fallback")
+        ax.set_yticks(range(len(imus)))
+        ax.set_yticklabels([label(i) for i in imus], fontsize=8)
+        ax.set_ylim(-0.6, len(imus) - 0.4)
+        ax.set_ylabel("axis %s" % AXES[a])
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, ncol=3, loc="upper right", bbox_to_anchor=(1.0, 1.42))
+    axes[-1].set_xlabel("track (run order)")
+    axes[0].set_title("Axis choice over the run: the IMU each axis was taken from, per track "
+                      "(dots: BAC, squares: oracle)", fontsize=10, loc="left")
+    save(fig, out_dir, "fig_axis_choice")
+
+
+def fig_typical_track(summary, data, out_dir):
+    typical = data["typical"]
     aided, open_loop = typical["aided"], typical["open_loop"]
     imus = sorted({s.split("_")[1] for s in aided if s.startswith("e_imu")},
                   key=lambda s: int(s[3:]) if s[3:].isdigit() else 0)
-    fig = plt.figure(figsize=(11, 6.5))
+    fig = new_figure(11, 6.5)
+    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.08, top=0.94, wspace=0.2, hspace=0.12)
     grid = fig.add_gridspec(3, 2, width_ratios=[1.3, 1.0])
     for a, axis in enumerate(AXES):
         ax = fig.add_subplot(grid[a, 0])
@@ -439,14 +640,127 @@ def fig_typical_track(typical, out_dir):
     names.sort(key=lambda n: (order.get(n, 4), n))
     for name in names:
         t, v = open_loop[name + "_angle"]
-        ax.plot(t, 1e3 * np.array(v), label=label(name), **method_style(name))
+        st = method_style(name)
+        ax.plot(t, 1e3 * np.array(v), label=label(name), color=st["color"], lw=st["lw"], ls=st["ls"])
     ax.set_xlabel("time [s]")
     ax.set_ylabel("orientation error [mrad]")
     ax.set_title("open loop (stage C)", fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+    ax.legend(fontsize=8, loc="upper left")
     save(fig, out_dir, "fig_typical_track")
+
+
+# ---------------------------------------------------------------------------------------------
+# Verdict sentences: one per method, from the same per-horizon verdicts the tables show
+
+def join_horizons(hs):
+    return ", ".join(fmt_h(h) for h in hs) + " s"
+
+
+def horizon_span(hs, tested):
+    """The horizons hs (a subset of the tested horizons, in order) in words: a run of three or
+    more consecutive tested horizons as "a s to b s", otherwise listed."""
+    idx = [tested.index(h) for h in hs]
+    if len(hs) >= 3 and idx == list(range(idx[0], idx[0] + len(idx))):
+        return "%s s to %s s" % (fmt_h(hs[0]), fmt_h(hs[-1]))
+    return join_horizons(hs)
+
+
+def verdict_sentence(m, base_label, withheld=()):
+    """One sentence on method m against the baseline that says what its tested horizons say: at
+    how many horizons it is better or worse, which, and up to which horizon it is better from the
+    first on. A withheld verdict says so and why."""
+    name = label(m["method"])
+    tested = [h for h in m["horizons"] if h["tested"]]
+    hs = [h["horizon_s"] for h in tested]
+    n = len(tested)
+    if withheld:
+        return "%s: no verdict, withheld (%s)." % (name, "; ".join(withheld))
+    if n == 0:
+        return "%s: no horizon was tested." % name
+    by = {}
+    for h in tested:
+        by.setdefault(h["verdict"], []).append(h["horizon_s"])
+    better, worse = by.pop("better", []), by.pop("worse", [])
+    none = by.pop("no significant difference", [])
+    few = by.pop("too few tracks for a verdict", [])
+    other = sorted(h for v in by.values() for h in v)  # "no verdict" or unknown: not a verdict
+    if len(few) == n:
+        return ("%s: too few tracks for a verdict at any of the %d tested horizons (%s)."
+                % (name, n, horizon_span(few, hs)))
+    if len(other) == n:
+        return "%s: no verdict at any of the %d tested horizons." % (name, n)
+    if len(better) == n:
+        return ("%s is significantly better than %s at every tested horizon (%d of %d, %s)."
+                % (name, base_label, n, n, horizon_span(better, hs)))
+    if len(worse) == n:
+        return ("%s is significantly worse than %s at every tested horizon (%d of %d, %s)."
+                % (name, base_label, n, n, horizon_span(worse, hs)))
+    if len(none) == n:
+        return ("%s is not significantly different from %s at any of the %d tested horizons "
+                "(%s)." % (name, base_label, n, horizon_span(none, hs)))
+    parts = []
+    if better:
+        parts.append("significantly better than %s at %d of %d tested horizons (%s)"
+                     % (base_label, len(better), n, horizon_span(better, hs)))
+    if worse:
+        parts.append(("significantly worse at %d (%s)" if better else
+                      "significantly worse than %s at %%d of %d tested horizons (%%s)" % (base_label, n))
+                     % (len(worse), horizon_span(worse, hs)))
+    rest = []
+    if none:
+        rest.append("not significantly different at the other %d (%s)" % (len(none), horizon_span(none, hs)))
+    if few:
+        rest.append("too few tracks for a verdict at %d (%s)" % (len(few), horizon_span(few, hs)))
+    if other:
+        rest.append("no verdict at %d (%s)" % (len(other), join_horizons(other)))
+    text = "%s is %s" % (name, ", ".join(parts))
+    if rest:
+        text += ", and " + ", ".join(rest)
+    up_to = m.get("better_up_to_s")
+    if better and up_to is not None and len(better) > 1:
+        text += "; better at every tested horizon from %s s up to %s s" % (fmt_h(hs[0]), fmt_h(up_to))
+    return text + "."
+
+
+# ---------------------------------------------------------------------------------------------
+# The scenario table: IMU errors and mountings per IMU, camera, protocol
+
+def fmt_value(v):
+    """A scenario value, compact: numbers to 4 significant digits, lists and maps inline."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return "%.4g" % v
+    if isinstance(v, list):
+        return "[" + ", ".join(fmt_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return ", ".join("%s: %s" % (k, fmt_value(x)) for k, x in v.items())
+    return str(v)
+
+
+def scenario_blocks(doc, why):
+    if doc is None:
+        return [("p", "No scenario table: %s." % why)]
+    out = [("p", "From scenario.resolved.yaml (every default filled in): %s, IMU rate %s Hz."
+            % (doc.get("name", "?"), fmt_value(doc.get("imu_rate_hz", "?"))))]
+    imus = doc.get("imus") or []
+    if imus:
+        keys = []
+        for imu in imus:
+            for k in imu:
+                if k != "name" and k not in keys:
+                    keys.append(k)
+        rows = [["IMU error / mounting"] + [str(imu.get("name", i)) for i, imu in enumerate(imus)]]
+        for k in keys:
+            rows.append([k] + [fmt_value(imu[k]) if k in imu else "" for imu in imus])
+        out.append(("table", rows))
+    for section in ("camera", "protocol"):
+        if isinstance(doc.get(section), dict):
+            out.append(("p", section.capitalize() + ":"))
+            out.append(("table", [[section, "value"]] +
+                        [[k, fmt_value(v)] for k, v in doc[section].items()]))
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -459,7 +773,7 @@ def horizon_entry(m, h_s):
     return None
 
 
-def build_content(summary, axis_choice, have_typical):
+def build_content(summary, data):
     """Everything the report says, as (kind, payload) blocks rendered to Markdown and HTML."""
     md = summary["metadata"]
     opts = summary["options"]
@@ -470,21 +784,16 @@ def build_content(summary, axis_choice, have_typical):
         blocks.append(("p", md["scenario_description"]))
 
     tested = [m for m in summary["methods"] if not m["is_baseline"]]
-    bac = next((m for m in tested if m["method"] == "bac"), None)
     n_inc = summary["tracks"]["included"]
     withheld = summary.get("verdict_withheld") or []
     if withheld:
         # A failed or suspect stage, or most tracks excluded: the numbers below are shown, the
         # verdict is not given.
         blocks.append(("strong", "no verdict: %s." % "; ".join(withheld)))
-    elif bac is not None:
-        if bac["better_up_to_s"] is not None:
-            head = "BAC significantly better than %s up to %s s" % (label(base),
-                                                                  fmt_s(bac["better_up_to_s"]))
-        else:
-            head = "BAC not significantly better than %s at the first tested horizon" % label(base)
-        blocks.append(("strong", head + " (%d tracks, Holm-adjusted Wilcoxon signed-rank, "
-                                        "alpha %g)." % (n_inc, opts.get("alpha", 0.05))))
+    blocks.append(("p", "Verdicts against %s (%d tracks, Wilcoxon signed-rank on the per-track "
+                        "differences, Holm-adjusted over the tested horizons, alpha %g):"
+                   % (label(base), n_inc, opts.get("alpha", 0.05))))
+    blocks.append(("list", [verdict_sentence(m, label(base), withheld) for m in tested]))
 
     rows = [["key", "value"]]
     first = ["scenario", "seed", "version", "git_describe", "threads", "resolved_scenario"]
@@ -505,15 +814,21 @@ def build_content(summary, axis_choice, have_typical):
                         "tested horizons %s s of each method; the verdict is at alpha %g."
                         % (label(base), ", ".join(fmt_h(h) for h in summary["test_horizons_s"]),
                            opts.get("alpha", 0.05))))
-    rows = [["method", "horizon [s]", "mean error [mrad]", "improvement [%]", "95% CI [%]",
-             "p (raw)", "p (Holm)", "verdict"]]
+    rows = [["method", "horizon [s]", "mean error [mrad]", "95% CI of the mean [mrad]",
+             "improvement [%]", "95% CI [%]", "p (raw)", "p (Holm)", "verdict"]]
     ave = summary["methods"][0]
+
+    def mean_ci_cell(m, h_s):
+        k = next(i for i, h in enumerate(m["horizons"]) if abs(h["horizon_s"] - h_s) < 1e-9)
+        _, lo, hi = data["ci"][m["method"]]
+        return "[%s, %s]" % (fmt_mrad(lo[k]), fmt_mrad(hi[k]))
+
     for m in tested:
         for h_s in summary["report_horizons_s"]:
             h = horizon_entry(m, h_s)
             if h is None:
                 continue
-            rows.append([label(m["method"]), fmt_h(h_s), fmt_mrad(h["mean_rad"]),
+            rows.append([label(m["method"]), fmt_h(h_s), fmt_mrad(h["mean_rad"]), mean_ci_cell(m, h_s),
                          fmt_pct(h["improvement_pct"]),
                          fmt_ci(h["improvement_ci"]["lo"], h["improvement_ci"]["hi"]),
                          fmt_p(h["wilcoxon"]["p_two_sided"]), fmt_p(h["p_holm"]),
@@ -522,7 +837,7 @@ def build_content(summary, axis_choice, have_typical):
         h = horizon_entry(ave, h_s)
         if h is not None:
             rows.append([label(base) + " (baseline)", fmt_h(h_s), fmt_mrad(h["mean_rad"]),
-                         "0", "", "", "", ""])
+                         mean_ci_cell(ave, h_s), "0", "", "", "", ""])
     blocks.append(("table", rows))
     if summary["missing_horizons_s"]:
         blocks.append(("p", "Not on the horizon grid of this run (open loop too short?): %s s."
@@ -553,7 +868,7 @@ def build_content(summary, axis_choice, have_typical):
             % (pct(per_axis[0]), agr.get("tracks_compared", 0), pct(per_axis[1]),
                pct(per_axis[2]), pct(agr.get("all_axes")), pct(agr.get("chance_per_axis")),
                usage.get("bac_fallbacks", 0)))
-    conds = [v[3] for v in axis_choice.values() if math.isfinite(v[3])]
+    conds = [v[3] for v in data["axis_choice"].values() if math.isfinite(v[3])]
     if conds:
         text += " Condition number of the composition: median %.3g, max %.3g." % (
             float(np.median(conds)), max(conds))
@@ -563,6 +878,9 @@ def build_content(summary, axis_choice, have_typical):
         rows.append([label(imu)] + [str(c) for c in usage["bac"][i]] +
                     [str(c) for c in usage["oracle"][i]])
     blocks.append(("table", rows))
+
+    blocks.append(("h2", "Scenario"))
+    blocks.extend(scenario_blocks(data["scenario"], data["scenario_why"]))
 
     blocks.append(("h2", "Excluded tracks"))
     excl = summary["tracks"].get("excluded_list", [])
@@ -579,14 +897,22 @@ def build_content(summary, axis_choice, have_typical):
     blocks.append(("h2", "Figures"))
     captions = [
         ("fig_improvement", "Improvement over %s against open-loop horizon with 95%% bootstrap "
-                            "bands (paper Fig. 3); filled markers: significantly better after "
-                            "Holm." % label(base)),
-        ("fig_errors", "Mean orientation error against horizon per method, shaded up to the "
-                       "95th percentile over tracks."),
+                            "bands (paper Fig. 3); markers at every tested horizon of every "
+                            "method: filled significantly better, half-filled significantly worse, "
+                            "hollow no significant difference (Holm)." % label(base)),
+        ("fig_errors", "Mean orientation error against horizon per method, shaded: the 95% "
+                       "interval of the mean over tracks (t interval per horizon); markers at the "
+                       "tested horizons."),
+        ("fig_paired", "Per-track paired differences of each fused method's error minus %s's at "
+                       "each tested horizon (what the Wilcoxon test ranks): dots are tracks, bars "
+                       "medians, lines quartiles." % label(base)),
         ("fig_axis_usage", "How often each axis of each IMU was chosen by BAC and by the oracle "
                            "(paper Fig. 2)."),
+        ("fig_axis_choice", "The axis choice over the run: for every track in run order, the IMU "
+                            "each axis was taken from by BAC (dots, coloured by IMU) and by the "
+                            "oracle (squares)."),
     ]
-    if have_typical:
+    if data["typical"] is not None:
         captions.append(("fig_typical_track", "A typical track%s: per-axis errors in the aided "
                                               "part, BAC's chosen axes bold, and each method's "
                                               "open-loop error (paper Fig. 4)."
@@ -611,6 +937,8 @@ def render_md(blocks):
             out.append(payload)
         elif kind == "strong":
             out.append("**" + payload + "**")
+        elif kind == "list":
+            out.extend("- " + item for item in payload)
         elif kind == "table":
             cells = [[c.replace("|", "\\|") for c in row] for row in payload]
             out.append("| " + " | ".join(cells[0]) + " |")
@@ -638,6 +966,9 @@ def render_html(blocks, title):
             out.append("<p>%s</p>" % e(payload))
         elif kind == "strong":
             out.append("<p><strong>%s</strong></p>" % e(payload))
+        elif kind == "list":
+            out.append("<ul class=\"verdicts\">" + "".join("<li><strong>%s</strong></li>" % e(item)
+                                                          for item in payload) + "</ul>")
         elif kind == "table":
             out.append("<table>")
             out.append("<tr>" + "".join("<th>%s</th>" % e(c) for c in payload[0]) + "</tr>")
@@ -658,36 +989,13 @@ def write_atomically(path, text):
     os.replace(tmp, path)
 
 
-def draw_figures(summary, typical, out_dir):
-    """The figures, on two processes where there are two cores: drawing them is most of the
-    report's time (4.3 s of 5 on one core for the default experiment), and they are independent.
-    The same files either way; a figure that fails raises here."""
-    jobs = [(fig_improvement, summary), (fig_axis_usage, summary), (fig_errors, summary)]
-    if typical is not None:
-        jobs.insert(0, (fig_typical_track, typical))
-    processes = min(2, os.cpu_count() or 1, len(jobs))
-    if processes < 2 or not hasattr(os, "fork"):
-        for fn, data in jobs:
-            fn(data, out_dir)
-        return
-    import multiprocessing
-
-    # Forked children inherit the jobs (data and functions) and the loaded matplotlib; a
-    # child's exception is re-raised by starmap.
-    _JOBS[:] = jobs
-    try:
-        with multiprocessing.get_context("fork").Pool(processes) as pool:
-            pool.starmap(_draw_one, [(i, out_dir) for i in range(len(jobs))], chunksize=1)
-    finally:
-        _JOBS.clear()
-
-
-_JOBS = []  # draw_figures' jobs, read by the forked children
-
-
-def _draw_one(i, out_dir):
-    fn, data = _JOBS[i]
-    fn(data, out_dir)
+def draw_figures(summary, data, out_dir):
+    """Every figure, once, in this process (forking workers cost more than they saved)."""
+    figures = [fig_improvement, fig_errors, fig_paired, fig_axis_usage, fig_axis_choice]
+    if data["typical"] is not None:
+        figures.append(fig_typical_track)
+    for fn in figures:
+        fn(summary, data, out_dir)
 
 
 def make_report(out_dir):
@@ -695,15 +1003,19 @@ def make_report(out_dir):
         raise ReportError("%s: not a folder" % out_dir)
     paths = {k: os.path.join(out_dir, k + ext) for k, ext in
              (("summary", ".json"), ("tracks", ".csv"), ("axis_choice", ".csv"),
-              ("typical_track", ".csv"))}
+              ("typical_track", ".csv"), ("scenario", ".resolved.yaml"))}
     summary = load_summary(paths["summary"])
     tracks = load_tracks(paths["tracks"])
     axis_choice = load_axis_choice(paths["axis_choice"])
     typical = load_typical(paths["typical_track"])
-    check_consistency(summary, tracks, axis_choice, paths)
+    included, values = check_consistency(summary, tracks, axis_choice, paths)
+    scenario, scenario_why = load_scenario(paths["scenario"])
+    data = {"values": values, "included": included, "axis_choice": axis_choice,
+            "typical": typical, "scenario": scenario, "scenario_why": scenario_why,
+            "ci": {name: mean_ci(v) for name, v in values.items()}}
 
-    draw_figures(summary, typical, out_dir)
-    blocks = build_content(summary, axis_choice, typical is not None)
+    draw_figures(summary, data, out_dir)
+    blocks = build_content(summary, data)
     title = blocks[0][1]
     write_atomically(os.path.join(out_dir, "report.md"), render_md(blocks))
     write_atomically(os.path.join(out_dir, "report.html"), render_html(blocks, title))

@@ -17,3 +17,7 @@ add_test(NAME results_make_report
 set_tests_properties(results_report_fixture results_make_report PROPERTIES LABELS "unit")
 set_tests_properties(results_make_report PROPERTIES FIXTURES_REQUIRED results_report_dir
   TIMEOUT 300)
+# The report's verdict sentences against known per-horizon outcomes (agree with the table).
+add_test(NAME results_verdict_sentences
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_verdict_sentences.py ${BACSIM_REPORT_SCRIPT})
+set_tests_properties(results_verdict_sentences PROPERTIES LABELS "unit" TIMEOUT 120)

@@ -36,23 +36,19 @@ def main(script, fixture):
         r = run(script, good)
         check(r.returncode == 0, "make_report exit status %d: %s" % (r.returncode, r.stderr))
 
-        for name in ("fig_improvement", "fig_errors", "fig_axis_usage", "fig_typical_track"):
+        for name in ("fig_improvement", "fig_errors", "fig_paired", "fig_axis_usage", "fig_axis_choice",
+                     "fig_typical_track"):
             png = os.path.join(good, name + ".png")
-            svg = os.path.join(good, name + ".svg")
             check(os.path.isfile(png) and os.path.getsize(png) > 10000, name + ".png written")
             if os.path.isfile(png):
                 with open(png, "rb") as f:
                     check(f.read(8) == b"\x89PNG\r\n\x1a\n", name + ".png is a PNG")
-            if os.path.isfile(svg):
-                with open(svg, encoding="utf-8") as f:
-                    check("<svg" in f.read(), name + ".svg is an SVG")
-            else:
-                check(False, name + ".svg written")
+            check(name + ".png" in open(os.path.join(good, "report.html"), encoding="utf-8").read()
+                  if os.path.isfile(os.path.join(good, "report.html")) else False, name + " on the page")
         for name in ("report.md", "report.html"):
             check(os.path.isfile(os.path.join(good, name)), name + " written")
 
-        # The same folder gives the same files, byte for byte (figures drawn on two processes
-        # where there are two cores; no date and fixed ids in the SVGs).
+        # The same folder gives the same files, byte for byte (the paired plot's jitter is seeded).
         again = os.path.join(work, "again")
         shutil.copytree(fixture, again)
         r = run(script, again)
@@ -99,7 +95,9 @@ def main(script, fixture):
         check(rows == 5 * 4, "20 table rows checked, got %d" % rows)
         bac = next(m for m in summary["methods"] if m["method"] == "bac")
         check(bac["better_up_to_s"] == 1.5, "fixture: BAC better up to 1.5 s")
-        check("BAC significantly better than AVE up to 1.5 s" in page, "headline in report.html")
+        check("BAC is significantly better than AVE at " in page and "up to 1.5 s" in page,
+              "BAC's verdict sentence in report.html")
+        check(page.count("<li><strong>") == 5, "one verdict sentence per tested method")
         check("camera lost the screen, 12 frames" in page, "exclusion reason in report.html")
         check("fig_typical_track.png" in page, "typical track figure referenced")
         check("agreement" in page.lower(), "agreement reported")
