@@ -629,7 +629,7 @@ def fig_typical_track(summary, data, out_dir):
                     label=label(imu) + (" (chosen)" if is_chosen else ""))
         ax.set_ylabel("axis %s [mrad]" % axis)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper right")
+        ax.legend(fontsize=7, loc="upper right", ncol=len(imus))
         if a == 0:
             ax.set_title("aided (stage B) per-axis error, bold = BAC's choice", fontsize=10)
         if a == 2:
