@@ -21,3 +21,15 @@ set_tests_properties(results_make_report PROPERTIES FIXTURES_REQUIRED results_re
 add_test(NAME results_verdict_sentences
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_verdict_sentences.py ${BACSIM_REPORT_SCRIPT})
 set_tests_properties(results_verdict_sentences PROPERTIES LABELS "unit" TIMEOUT 120)
+# report.html and sweep.html (a sweep with a failed point) in headless Chromium: the verdict
+# sentences and the withheld point on the rendered page, every image loaded, a non-blank screenshot.
+find_program(BACSIM_CHROMIUM NAMES chromium chromium-browser)
+if(BACSIM_CHROMIUM AND BACSIM_WITH_SIM)
+  add_test(NAME results_report_browser
+    COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_report_browser.py ${BACSIM_CHROMIUM}
+            $<TARGET_FILE:bacsim> ${BACSIM_REPORT_SCRIPT} ${_fixture_dir})
+  set_tests_properties(results_report_browser PROPERTIES LABELS "browser;e2e"
+    FIXTURES_REQUIRED results_report_dir TIMEOUT 600)
+else()
+  message(STATUS "no chromium or no simulator: the browser check of the report (results_report_browser) is left out")
+endif()
