@@ -33,6 +33,7 @@ try:
     # interactive): a Figure on an Agg canvas, saved once as PNG.
     from matplotlib.figure import Figure
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.ticker import AutoLocator, MaxNLocator
 except ImportError as exc:  # pragma: no cover - depends on the machine
     sys.stderr.write(
         "make_report: error: %s; needs numpy and matplotlib (Debian: apt-get install "
@@ -386,7 +387,13 @@ def new_figure(w, h):
 
 
 def save(fig, out_dir, name):
+    # Few ticks on automatic axes (every tick is several artists: most of the drawing time);
     # PNG only, fast zlib: the figures are for the page; the same folder gives the same bytes.
+    for ax in fig.axes:
+        if isinstance(ax.yaxis.get_major_locator(), AutoLocator):
+            ax.yaxis.set_major_locator(MaxNLocator(4))
+        if isinstance(ax.xaxis.get_major_locator(), AutoLocator):
+            ax.xaxis.set_major_locator(MaxNLocator(6))
     fig.savefig(os.path.join(out_dir, name + ".png"), dpi=DPI, pil_kwargs={"compress_level": 1})
 
 
@@ -511,38 +518,42 @@ def fused_methods(summary):
 
 
 def fig_paired(summary, data, out_dir):
-    """Per-track differences method - baseline at each tested horizon: every track a dot, the
-    median a bar, the quartiles a line."""
+    """Per-track differences method - baseline at each tested horizon, every fused method side by
+    side within each horizon's group: every track a dot, the median a bar, the quartiles a line."""
     methods = fused_methods(summary) or summary["methods"][1:]
     test_h = summary["test_horizons_s"]
-    fig = new_figure(max(6.0, 2.6 * len(methods) + 1.0), 4.4)
-    axes = fig.subplots(1, len(methods), sharey=True, squeeze=False)[0]
-    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.14, top=0.86, wspace=0.08)
     base = summary["methods"][0]["method"]
     rng = np.random.RandomState(7)  # the jitter: fixed, the same folder gives the same figure
     hs_all = series(summary["methods"][0], "horizon_s")
     cols = [int(np.argmin(np.abs(hs_all - h))) for h in test_h]
     cols = [c for c, h in zip(cols, test_h) if abs(hs_all[c] - h) < 1e-9]
-    for ax, m in zip(axes, methods):
+    fig = new_figure(12, 4.6)
+    ax = fig.subplots()
+    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.11, top=0.84)
+    k = len(methods)
+    width = 0.8 / max(1, k)
+    pos = np.arange(len(cols))
+    for j, m in enumerate(methods):
         d = 1e3 * (data["values"][m["method"]][:, cols] - data["values"][base][:, cols])
         st = method_style(m["method"])
-        pos = np.arange(len(cols))
+        x = pos - 0.4 + width * (j + 0.5)
         if d.size:
-            jitter = rng.uniform(-0.22, 0.22, size=d.shape)
-            ax.scatter((pos[None, :] + jitter).ravel(), d.ravel(), s=7, color=st["color"], alpha=0.45,
-                       lw=0)
+            jitter = rng.uniform(-0.3 * width, 0.3 * width, size=d.shape)
+            ax.scatter((x[None, :] + jitter).ravel(), d.ravel(), s=6, color=st["color"], alpha=0.45, lw=0,
+                       marker=st["marker"], label="%s - %s" % (label(m["method"]), label(base)))
             q1, med, q3 = np.percentile(d, [25, 50, 75], axis=0)
-            ax.vlines(pos, q1, q3, color="black", lw=2.2)
-            ax.hlines(med, pos - 0.3, pos + 0.3, color="black", lw=2.0)
-        ax.axhline(0.0, color="0.3", lw=0.8)
-        ax.set_xticks(pos)
-        ax.set_xticklabels([fmt_h(hs_all[c]) for c in cols], fontsize=7)
-        ax.set_title("%s - %s" % (label(m["method"]), label(base)), fontsize=10)
-        ax.set_xlabel("horizon [s]")
-        ax.grid(axis="y", alpha=0.3)
-    axes[0].set_ylabel("per-track error difference [mrad] (< 0: method better)")
-    fig.suptitle("Paired per-track differences against %s (dots: tracks; bar: median; line: "
-                 "quartiles)" % label(base), fontsize=10)
+            ax.vlines(x, q1, q3, color=st["color"], lw=2.4)
+            ax.hlines(med, x - 0.45 * width, x + 0.45 * width, color="black", lw=1.8)
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    ax.set_xticks(pos)
+    ax.set_xticklabels([fmt_h(hs_all[c]) for c in cols])
+    ax.set_xlim(-0.5, len(cols) - 0.5)
+    ax.set_xlabel("open-loop horizon [s]")
+    ax.set_ylabel("per-track error difference [mrad]")
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=8, ncol=min(k, 6), loc="lower left", bbox_to_anchor=(0.0, 1.0), markerscale=2.5)
+    ax.set_title("Paired per-track differences against %s (< 0: the method is better; dots: tracks, "
+                 "black bar: median, coloured line: quartiles)" % label(base), fontsize=10, pad=24)
     save(fig, out_dir, "fig_paired")
 
 
@@ -553,56 +564,66 @@ def fig_axis_usage(summary, data, out_dir):
     n_bac = max(1, usage.get("tracks_bac", 0))
     n_oracle = max(1, usage.get("tracks_oracle", 0))
     fig = new_figure(10, 3.8)
-    axes = fig.subplots(1, 3, sharey=True)
-    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.12, top=0.9, wspace=0.08)
-    x = np.arange(len(imus))
-    for a, ax in enumerate(axes):
-        bac = [100.0 * usage["bac"][i][a] / n_bac for i in range(len(imus))]
-        oracle = [100.0 * usage["oracle"][i][a] / n_oracle for i in range(len(imus))]
-        ax.bar(x - 0.2, bac, width=0.4, color="#1f77b4", label="BAC")
-        ax.bar(x + 0.2, oracle, width=0.4, color="#aaaaaa", hatch="//", label="oracle")
-        ax.set_xticks(x)
-        ax.set_xticklabels([label(i) for i in imus])
+    ax = fig.subplots()
+    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.2, top=0.9)
+    n = len(imus)
+    ticks, names = [], []
+    for a in range(3):
+        x = np.arange(n) + a * (n + 1)
+        bac = [100.0 * usage["bac"][i][a] / n_bac for i in range(n)]
+        oracle = [100.0 * usage["oracle"][i][a] / n_oracle for i in range(n)]
+        ax.bar(x - 0.2, bac, width=0.4, color="#1f77b4", label="BAC" if a == 0 else None)
+        ax.bar(x + 0.2, oracle, width=0.4, color="#aaaaaa", hatch="//", label="oracle" if a == 0 else None)
+        ticks += list(x)
+        names += [label(i) for i in imus]
         title = "axis %s" % AXES[a]
         if agree[a] is not None:
             title += " (agreement %.0f%%)" % (100.0 * agree[a])
-        ax.set_title(title, fontsize=10)
-        ax.grid(axis="y", alpha=0.3)
-    axes[0].set_ylabel("tracks choosing this IMU's axis [%]")
-    axes[0].legend(fontsize=8, loc="upper right")
+        ax.text(a * (n + 1) + (n - 1) / 2.0, -0.16, title, transform=ax.get_xaxis_transform(),
+                ha="center", va="top", fontsize=10)
+    ax.set_xticks(ticks)
+    ax.set_xticklabels(names, fontsize=8)
+    ax.set_ylabel("tracks choosing this IMU's axis [%]")
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    ax.set_title("Axis choice per axis: BAC and the oracle", fontsize=10)
     save(fig, out_dir, "fig_axis_usage")
 
 
 def fig_axis_choice(summary, data, out_dir):
     """Which IMU each axis was taken from, track by track in run order (for a recording: in
-    time), by BAC and by the oracle."""
+    time), by BAC and by the oracle: one row per axis and IMU."""
     choice = data["axis_choice"]
     tracks = [t for t in data["included"] if t in choice]
     imus = summary["axis_usage"]["imus"]
+    n = len(imus)
     fig = new_figure(11, 4.6)
-    axes = fig.subplots(3, 1, sharex=True)
-    fig.subplots_adjust(left=0.08, right=0.99, bottom=0.1, top=0.9, hspace=0.15)
+    ax = fig.subplots()
+    fig.subplots_adjust(left=0.1, right=0.99, bottom=0.11, top=0.86)
     t = np.array(tracks)
-    for a, ax in enumerate(axes):
+    for a in range(3):
+        row0 = (2 - a) * (n + 1)  # x on top
         bac = np.array([choice[k][0][a] for k in tracks])
         oracle = np.array([choice[k][1][a] for k in tracks])
         fallback = np.array([choice[k][2] for k in tracks], dtype=bool)
-        ax.scatter(t, oracle, s=70, marker="s", facecolors="none", edgecolors="#888888", lw=1.2,
-                   label="oracle")
+        ax.scatter(t, row0 + oracle, s=60, marker="s", facecolors="none", edgecolors="#888888", lw=1.2,
+                   label="oracle" if a == 0 else None)
         colors = [imu_color("imu%d" % i) if i >= 0 else "#000000" for i in bac]
-        ax.scatter(t, bac, s=22, marker="o", c=colors, label="BAC")
+        ax.scatter(t, row0 + bac, s=20, marker="o", c=colors, label="BAC" if a == 0 else None)
         if fallback.any():
-            ax.scatter(t[fallback], bac[fallback], s=60, marker="x", color="black",
-                       label="BAC fallback")
-        ax.set_yticks(range(len(imus)))
-        ax.set_yticklabels([label(i) for i in imus], fontsize=8)
-        ax.set_ylim(-0.6, len(imus) - 0.4)
-        ax.set_ylabel("axis %s" % AXES[a])
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, ncol=3, loc="upper right", bbox_to_anchor=(1.0, 1.42))
-    axes[-1].set_xlabel("track (run order)")
-    axes[0].set_title("Axis choice over the run: the IMU each axis was taken from, per track "
-                      "(dots: BAC, squares: oracle)", fontsize=10, loc="left")
+            ax.scatter(t[fallback], row0 + bac[fallback], s=60, marker="x", color="black",
+                       label="BAC fallback" if a == 0 else None)
+        if a < 2:
+            ax.axhline(row0 - 1, color="0.6", lw=0.8)
+    ax.set_yticks([(2 - a) * (n + 1) + i for a in range(3) for i in range(n)])
+    ax.set_yticklabels(["%s: %s" % (AXES[a], label(imus[i])) for a in range(3) for i in range(n)],
+                       fontsize=8)
+    ax.set_ylim(-0.8, 3 * (n + 1) - 1.2)
+    ax.grid(axis="x", alpha=0.3)
+    ax.set_xlabel("track (run order)")
+    ax.legend(fontsize=8, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.0))
+    ax.set_title("Axis choice over the run: the IMU each axis was taken from, per track\n"
+                 "(dots: BAC, coloured by IMU; squares: oracle)", fontsize=10, loc="left")
     save(fig, out_dir, "fig_axis_choice")
 
 
