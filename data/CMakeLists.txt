@@ -9,6 +9,7 @@ bacsim_add_library(data
     src/csv.cc
     src/data_dir.cc
     src/fuse_dataset.cc
+    src/kalibr_export.cc
     src/recording.cc
     src/references.cc
     src/text_io.cc

@@ -14,6 +14,7 @@
 
 #include "bacsim/data/csv.h"
 #include "bacsim/data/text_io.h"
+#include "bacsim/fusion/number_text.h"
 
 namespace bacsim::data {
 
@@ -206,9 +207,9 @@ void WriteCalibrationYaml(const StageAResult& result, const std::string& path, P
 
 void WriteKalibrFiles(const std::vector<KalibrImu>& imus, const KalibrCamera& camera,
                       const std::string& imu_path, const std::string& camchain_path) {
-  const std::string imu = KalibrImuYaml(imus);
   const std::string chain = KalibrCamchainYaml(camera, imus);
-  WriteAtomically(imu_path, imu);
+  CheckOutputFile(camchain_path);
+  WriteKalibrImuFiles(imus, imu_path);
   WriteAtomically(camchain_path, chain);
 }
 
@@ -303,19 +304,87 @@ StageAResult ReadCalibrationYaml(const std::string& path) {
 
 namespace {
 
+// Every number of a Kalibr file is a float as a YAML 1.1 reader types it (FloatNumber): Kalibr's
+// reader refuses integer-typed intrinsics, distortion and time shifts ("320", "-0").
+void EmitFloat(YAML::Emitter& e, double v) { e << fusion::FloatNumber(v); }
+
+void EmitFloats(YAML::Emitter& e, const std::vector<double>& v) {
+  e << YAML::Flow << YAML::BeginSeq;
+  for (double x : v) EmitFloat(e, x);
+  e << YAML::EndSeq;
+}
+
+template <class M>
+void EmitFloatMatrix(YAML::Emitter& e, const M& m) {
+  e << YAML::Flow << YAML::BeginSeq;
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    e << YAML::BeginSeq;
+    for (Eigen::Index c = 0; c < m.cols(); ++c) EmitFloat(e, m(r, c));
+    e << YAML::EndSeq;
+  }
+  e << YAML::EndSeq;
+}
+
 // 4x4 homogeneous transform [R p; 0 1] as Kalibr writes it: a list of four rows.
 void EmitTransform(YAML::Emitter& e, const Mat3& R, const Vec3& p) {
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   T.topLeftCorner<3, 3>() = R;
   T.topRightCorner<3, 1>() = p;
-  EmitMatrix(e, T);
+  EmitFloatMatrix(e, T);
 }
 
 void CheckKalibrImus(const std::vector<KalibrImu>& imus, const char* who) {
   if (imus.empty()) throw std::invalid_argument(std::string(who) + ": no IMUs");
-  for (size_t i = 0; i < imus.size(); ++i)
+  for (size_t i = 0; i < imus.size(); ++i) {
     if (!(std::abs(imus[i].C.determinant()) > 1e-12))
       throw std::invalid_argument(std::string(who) + ": C of imu" + std::to_string(i) + " is singular");
+    if (!(std::abs(imus[i].accelerometer_C.determinant()) > 1e-12))
+      throw std::invalid_argument(std::string(who) + ": accelerometer_C of imu" + std::to_string(i) + " is singular");
+  }
+}
+
+// The keys an IMU input file and a results entry share: rostopic, update_rate, the four densities.
+void EmitImuInputKeys(YAML::Emitter& e, const KalibrImu& m) {
+  e << YAML::Key << "accelerometer_noise_density" << YAML::Value;
+  EmitFloat(e, m.accelerometer_noise_density);
+  e << YAML::Key << "accelerometer_random_walk" << YAML::Value;
+  EmitFloat(e, m.accelerometer_random_walk);
+  e << YAML::Key << "gyroscope_noise_density" << YAML::Value;
+  EmitFloat(e, m.gyroscope_noise_density);
+  e << YAML::Key << "gyroscope_random_walk" << YAML::Value;
+  EmitFloat(e, m.gyroscope_random_walk);
+  e << YAML::Key << "rostopic" << YAML::Value << m.rostopic;
+  e << YAML::Key << "update_rate" << YAML::Value;
+  EmitFloat(e, m.update_rate_hz);
+}
+
+// One imu<i> entry of the results layout.
+void EmitImuResult(YAML::Emitter& e, const KalibrImu& m, const KalibrImu& ref) {
+  const Mat3 M = m.C.inverse();
+  // T_i_b = T_m_i^-1 T_m_0: imu0 coordinates into IMU i.
+  const Mat3 R_i_b = m.R_m_i.transpose() * ref.R_m_i;
+  const Vec3 p_i_b = m.R_m_i.transpose() * (ref.p_m_i - m.p_m_i);
+  e << YAML::BeginMap;
+  e << YAML::Key << "T_i_b" << YAML::Value;
+  EmitTransform(e, R_i_b, p_i_b);
+  e << YAML::Key << "accelerometers" << YAML::Value << YAML::BeginMap << YAML::Key << "M" << YAML::Value;
+  EmitFloatMatrix(e, Mat3(m.accelerometer_C.inverse()));
+  e << YAML::EndMap;
+  e << YAML::Key << "gyroscopes" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "A" << YAML::Value;
+  EmitFloatMatrix(e, m.A);
+  e << YAML::Key << "C_gyro_i" << YAML::Value;
+  EmitFloatMatrix(e, Mat3::Identity());
+  e << YAML::Key << "M" << YAML::Value;
+  EmitFloatMatrix(e, M);
+  e << YAML::Key << "bias" << YAML::Value;
+  EmitFloats(e, {(M * m.b).x(), (M * m.b).y(), (M * m.b).z()});
+  e << YAML::EndMap;
+  e << YAML::Key << "model" << YAML::Value << "scale-misalignment";
+  e << YAML::Key << "time_offset" << YAML::Value;
+  EmitFloat(e, m.time_offset_s - ref.time_offset_s);
+  EmitImuInputKeys(e, m);
+  e << YAML::EndMap;
 }
 
 }  // namespace
@@ -323,38 +392,34 @@ void CheckKalibrImus(const std::vector<KalibrImu>& imus, const char* who) {
 std::string KalibrImuYaml(const std::vector<KalibrImu>& imus) {
   CheckKalibrImus(imus, "KalibrImuYaml");
   YAML::Emitter e;
-  e.SetDoublePrecision(17);
-  e << YAML::Comment("Kalibr-style IMU file (bacsim); gyro model w_meas = M w + bias, M = C^-1 of bacsim's w = C w_meas - b");
+  e << YAML::Comment("Kalibr-style IMU calibration results (bacsim); gyro model w_meas = M w + A a + bias, "
+                     "M = C^-1 of bacsim's w = C w_meas - b; A: g-sensitivity (0: not modelled)");
   e << YAML::BeginMap;
-  const KalibrImu& ref = imus[0];
   for (size_t i = 0; i < imus.size(); ++i) {
-    const KalibrImu& m = imus[i];
-    const Mat3 M = m.C.inverse();
-    // T_i_b = T_m_i^-1 T_m_0: imu0 coordinates into IMU i.
-    const Mat3 R_i_b = m.R_m_i.transpose() * ref.R_m_i;
-    const Vec3 p_i_b = m.R_m_i.transpose() * (ref.p_m_i - m.p_m_i);
-    e << YAML::Key << "imu" + std::to_string(i) << YAML::Value << YAML::BeginMap;
-    e << YAML::Key << "T_i_b" << YAML::Value;
-    EmitTransform(e, R_i_b, p_i_b);
-    e << YAML::Key << "accelerometer_noise_density" << YAML::Value << m.accelerometer_noise_density;
-    e << YAML::Key << "accelerometer_random_walk" << YAML::Value << m.accelerometer_random_walk;
-    e << YAML::Key << "gyroscope_noise_density" << YAML::Value << m.gyroscope_noise_density;
-    e << YAML::Key << "gyroscope_random_walk" << YAML::Value << m.gyroscope_random_walk;
-    e << YAML::Key << "model" << YAML::Value << "scale-misalignment";
-    e << YAML::Key << "gyroscopes" << YAML::Value << YAML::BeginMap;
-    e << YAML::Key << "M" << YAML::Value;
-    EmitMatrix(e, M);
-    e << YAML::Key << "bias" << YAML::Value;
-    EmitVec3(e, M * m.b);
-    e << YAML::EndMap;
-    e << YAML::Key << "rostopic" << YAML::Value << m.rostopic;
-    e << YAML::Key << "time_offset" << YAML::Value << m.time_offset_s - ref.time_offset_s;
-    e << YAML::Key << "update_rate" << YAML::Value << m.update_rate_hz;
-    e << YAML::EndMap;
+    e << YAML::Key << "imu" + std::to_string(i) << YAML::Value;
+    EmitImuResult(e, imus[i], imus[0]);
   }
   e << YAML::EndMap;
   if (!e.good()) throw std::runtime_error("KalibrImuYaml: " + e.GetLastError());
   return std::string(e.c_str()) + "\n";
+}
+
+std::string KalibrImuInputYaml(const KalibrImu& imu) {
+  CheckKalibrImus({imu}, "KalibrImuInputYaml");
+  YAML::Emitter e;
+  e << YAML::Comment("Kalibr-style IMU input file (bacsim), as kalibr_calibrate_imu_camera --imu reads it");
+  e << YAML::BeginMap;
+  EmitImuInputKeys(e, imu);
+  e << YAML::EndMap;
+  if (!e.good()) throw std::runtime_error("KalibrImuInputYaml: " + e.GetLastError());
+  return std::string(e.c_str()) + "\n";
+}
+
+std::string KalibrImuInputPath(const std::string& imu_path, size_t i) {
+  const std::string suffix = ".yaml";
+  const bool yaml = imu_path.size() >= suffix.size() &&
+                    imu_path.compare(imu_path.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return (yaml ? imu_path.substr(0, imu_path.size() - suffix.size()) : imu_path) + std::to_string(i) + suffix;
 }
 
 std::string KalibrCamchainYaml(const KalibrCamera& c, const std::vector<KalibrImu>& imus) {
@@ -366,21 +431,31 @@ std::string KalibrCamchainYaml(const KalibrCamera& c, const std::vector<KalibrIm
   const Mat3 R = c.R_m_c.transpose() * ref.R_m_i;
   const Vec3 p = c.R_m_c.transpose() * (ref.p_m_i - c.p_m_c);
   YAML::Emitter e;
-  e.SetDoublePrecision(17);
   e << YAML::Comment("Kalibr-style camera-IMU chain (bacsim); T_cam_imu maps imu0 into cam0, t_imu = t_cam + timeshift_cam_imu");
   e << YAML::BeginMap << YAML::Key << "cam0" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "T_cam_imu" << YAML::Value;
   EmitTransform(e, R, p);
+  e << YAML::Key << "cam_overlaps" << YAML::Value << YAML::Flow << YAML::BeginSeq << YAML::EndSeq;
   e << YAML::Key << "camera_model" << YAML::Value << "pinhole";
-  e << YAML::Key << "distortion_coeffs" << YAML::Value << YAML::Flow << c.distortion;
+  e << YAML::Key << "distortion_coeffs" << YAML::Value;
+  EmitFloats(e, c.distortion);
   e << YAML::Key << "distortion_model" << YAML::Value << "radtan";
-  e << YAML::Key << "intrinsics" << YAML::Value << YAML::Flow << c.intrinsics;
+  e << YAML::Key << "intrinsics" << YAML::Value;
+  EmitFloats(e, c.intrinsics);
   e << YAML::Key << "resolution" << YAML::Value << YAML::Flow << std::vector<int>{c.width_px, c.height_px};
   e << YAML::Key << "rostopic" << YAML::Value << c.rostopic;
-  e << YAML::Key << "timeshift_cam_imu" << YAML::Value << -(c.time_offset_s - ref.time_offset_s);
+  e << YAML::Key << "timeshift_cam_imu" << YAML::Value;
+  EmitFloat(e, -(c.time_offset_s - ref.time_offset_s));
   e << YAML::EndMap << YAML::EndMap;
   if (!e.good()) throw std::runtime_error("KalibrCamchainYaml: " + e.GetLastError());
   return std::string(e.c_str()) + "\n";
+}
+
+void WriteKalibrImuFiles(const std::vector<KalibrImu>& imus, const std::string& imu_path) {
+  std::vector<std::pair<std::string, std::string>> files = {{imu_path, KalibrImuYaml(imus)}};
+  for (size_t i = 0; i < imus.size(); ++i) files.emplace_back(KalibrImuInputPath(imu_path, i), KalibrImuInputYaml(imus[i]));
+  for (const auto& f : files) CheckOutputFile(f.first);
+  for (const auto& f : files) WriteAtomically(f.first, f.second);
 }
 
 std::string BiasCsv(const StageAResult& result) {

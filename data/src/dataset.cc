@@ -546,6 +546,8 @@ void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& 
     k.accelerometer_noise_density = rig.imus[i].accelerometer_noise_density;
     k.accelerometer_random_walk = rig.imus[i].accelerometer_random_walk;
     k.C = rig.imus[i].C0;
+    k.accelerometer_C = rig.imus[i].accelerometer_C;
+    k.A = rig.imus[i].C0.inverse() * rig.imus[i].g_sensitivity;  // w_meas = M (w + b + G f): A = M G
     k.b = t.bias_true.block<3, 1>(3 * i, 0);
     k.R_m_i = rig.imus[i].R_m_i;
     k.p_m_i = rig.imus[i].position_m;
@@ -557,6 +559,8 @@ void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& 
   kc.time_offset_s = t.time_offset_s;
   kc.R_m_c = Eigen::Matrix3d::Identity();
   WriteText(dir / "truth-imu.yaml", data::KalibrImuYaml(kimus));
+  for (int i = 0; i < n; ++i)
+    WriteText(data::KalibrImuInputPath((dir / "truth-imu.yaml").string(), i), data::KalibrImuInputYaml(kimus[i]));
   WriteText(dir / "truth-camchain-imucam.yaml", data::KalibrCamchainYaml(kc, kimus));
 }
 

@@ -108,6 +108,7 @@ std::string WriteTrack(const experiments::Scenario& sc, const sim::RigSpec& rig,
     drig.imus[i].accelerometer_noise_density = e.accel.noise_density.maxCoeff();
     drig.imus[i].accelerometer_random_walk = e.accel.random_walk.maxCoeff();
     drig.imus[i].accelerometer_C = e.accel.C;
+    drig.imus[i].g_sensitivity = e.g_sensitivity;
     // The accelerometer from the true specific force, on its own streams of IMU i.
     noise::AccelSimulator acc(e.accel, sc.imu_rate_hz, noise::SeedStream{sc.seed, track_id, static_cast<uint64_t>(i)},
                               rig.imus[i].name);

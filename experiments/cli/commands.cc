@@ -66,6 +66,9 @@ void RegisterAllCommands(CLI::App& app) {
 #ifdef BACSIM_HAVE_CMD_COMPARE
   RegisterCompareCommand(app);
 #endif
+#ifdef BACSIM_HAVE_CMD_EXPORT_KALIBR
+  RegisterExportKalibrCommand(app);
+#endif
 }
 
 int ExitCode() { return g_exit_code; }

@@ -32,6 +32,7 @@ void RegisterSyncCommand(CLI::App& app);      // bacsim sync A.csv B.csv [--refe
 void RegisterEvaluateCommand(CLI::App& app);  // bacsim evaluate DATASET --out DIR
 void RegisterCompareCommand(CLI::App& app);   // bacsim compare RUN_A RUN_B
 void RegisterSessionsCommand(CLI::App& app);  // bacsim sessions COLLECTION.yaml --out DIR
+void RegisterExportKalibrCommand(CLI::App& app);  // bacsim export-kalibr DATASET --out DIR
 
 // All of the above, in the order --help lists them.
 void RegisterAllCommands(CLI::App& app);

@@ -20,4 +20,16 @@ std::string ReadableNumber(double v, int significant) {
   return buf;
 }
 
+std::string FloatNumber(double v) {
+  if (std::isnan(v)) return ".nan";
+  if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
+  if (v == 0.0) return "0.0";  // also -0
+  const std::string s = ExactNumber(v);
+  const size_t e = s.find('e');
+  std::string mantissa = s.substr(0, e), exponent = e == std::string::npos ? "" : s.substr(e);
+  if (mantissa.find('.') == std::string::npos) mantissa += ".0";
+  if (!exponent.empty() && exponent[1] != '-' && exponent[1] != '+') exponent.insert(1, "+");
+  return mantissa + exponent;
+}
+
 }  // namespace bacsim::fusion

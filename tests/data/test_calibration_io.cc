@@ -12,6 +12,7 @@
 
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/fusion/calibration.h"
+#include "bacsim/fusion/number_text.h"
 #include "bacsim/fusion/so3.h"
 #include "calibration_synthetic.h"
 #include "common/message_of.h"
@@ -171,6 +172,43 @@ TEST(KalibrYaml, DirectionsAndSigns) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("C of imu1 is singular"), std::string::npos) << e.what();
   }
+}
+
+// Issue 22: every number of a Kalibr file reads as a YAML 1.1 float (a decimal point, a signed
+// exponent; -0 as 0.0), unquoted; the resolution alone is integers; cam_overlaps is a list; each
+// IMU has its own --imu input file.
+TEST(KalibrYaml, FloatsEverywhereAndInputFiles) {
+  EXPECT_EQ(fusion::FloatNumber(320.0), "320.0");
+  EXPECT_EQ(fusion::FloatNumber(-0.0), "0.0");
+  EXPECT_EQ(fusion::FloatNumber(1e-05), "1.0e-05");
+  EXPECT_EQ(fusion::FloatNumber(1e20), "1.0e+20");
+  EXPECT_EQ(fusion::FloatNumber(0.25), "0.25");
+  EXPECT_EQ(std::stod(fusion::FloatNumber(0.1 + 0.2)), 0.1 + 0.2);
+  std::vector<KalibrImu> imus(1);
+  imus[0].update_rate_hz = 200;
+  imus[0].gyroscope_noise_density = 1e-5;
+  KalibrCamera cam;
+  cam.width_px = 640;
+  cam.height_px = 480;
+  cam.intrinsics = {600, 600, 320, 240};
+  cam.time_offset_s = 0.0;
+  const std::string chain = KalibrCamchainYaml(cam, imus);
+  EXPECT_NE(chain.find("intrinsics: [600.0, 600.0, 320.0, 240.0]"), std::string::npos) << chain;
+  EXPECT_NE(chain.find("timeshift_cam_imu: 0.0\n"), std::string::npos) << chain;
+  EXPECT_NE(chain.find("resolution: [640, 480]"), std::string::npos) << chain;
+  const YAML::Node c = YAML::Load(chain)["cam0"];
+  EXPECT_TRUE(c["cam_overlaps"].IsSequence());
+  EXPECT_EQ(c["cam_overlaps"].size(), 0u);
+  EXPECT_EQ(c["intrinsics"][2].Tag(), "?");  // a plain scalar, not a quoted string
+  const YAML::Node in = YAML::Load(KalibrImuInputYaml(imus[0]));
+  EXPECT_EQ(in["rostopic"].as<std::string>(), "/imu0");
+  EXPECT_EQ(in["update_rate"].Scalar(), "200.0");
+  EXPECT_EQ(in["gyroscope_noise_density"].Scalar(), "1.0e-05");
+  EXPECT_EQ(KalibrImuInputPath("/a/calib-imu.yaml", 2), "/a/calib-imu2.yaml");
+  const YAML::Node r = YAML::Load(KalibrImuYaml(imus))["imu0"];
+  EXPECT_EQ(r["gyroscopes"]["A"].size(), 3u);
+  EXPECT_EQ(r["gyroscopes"]["C_gyro_i"][1][1].Scalar(), "1.0");
+  EXPECT_EQ(r["accelerometers"]["M"][0][0].Scalar(), "1.0");
 }
 
 }  // namespace

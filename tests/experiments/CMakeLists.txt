@@ -18,3 +18,9 @@ bacsim_add_test(test_evaluate test_evaluate.cc LIBS bacsim::runner)
 bacsim_add_test(test_plugins test_plugins.cc LIBS bacsim::runner)
 bacsim_add_test(test_compare test_compare.cc LIBS bacsim::runner)
 bacsim_add_test(test_sessions_e2e test_sessions_e2e.cc LIBS bacsim::runner LABELS e2e)
+# Kalibr's reading rules (restated in kalibr_rules.py) on simulate's Kalibr files, and export-kalibr
+# discovered as Kalibr's bag creator discovers a folder.
+add_test(NAME kalibr_export
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_kalibr_export.py $<TARGET_FILE:bacsim>
+          ${PROJECT_SOURCE_DIR}/experiments/scenarios ${CMAKE_CURRENT_BINARY_DIR}/kalibr_export)
+set_tests_properties(kalibr_export PROPERTIES LABELS "e2e;cli" TIMEOUT 300)

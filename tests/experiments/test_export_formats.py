@@ -16,6 +16,10 @@ import sys
 import numpy as np
 import yaml
 
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import kalibr_rules  # noqa: E402
+
 FAILURES = []
 
 
@@ -144,6 +148,10 @@ def check_dataset(root, n_expected):
 
 def check_kalibr_against(imu_path, chain_path, C, b, T_bs, T_cam, time_offset_s):
     k = check_kalibr_imu(imu_path, len(C))
+    # Kalibr's own reading rules (types, keys, list sizes) on the results file, the per-IMU input
+    # files beside it and the camchain.
+    for bad in kalibr_rules.check_imu_files(imu_path, len(C)) + kalibr_rules.check_camchain(chain_path):
+        check(False, bad)
     for i in range(len(C)):
         m = k["imu%d" % i]
         M = np.array(m["gyroscopes"]["M"], dtype=float)

@@ -121,7 +121,7 @@ void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording
   }
   const std::filesystem::path p(calib_path);
   if (!kimus.empty())
-    data::WriteAtomically((p.parent_path() / (p.stem().string() + "-imu.yaml")).string(), data::KalibrImuYaml(kimus));
+    data::WriteKalibrImuFiles(kimus, (p.parent_path() / (p.stem().string() + "-imu.yaml")).string());
 }
 
 }  // namespace bacsim::experiments

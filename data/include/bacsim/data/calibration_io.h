@@ -58,6 +58,8 @@ struct KalibrImu {
   double accelerometer_noise_density = 0.0;      // [m/s^2/sqrt(Hz)]
   double accelerometer_random_walk = 0.0;        // [m/s^3/sqrt(Hz)]
   fusion::Mat3 C = fusion::Mat3::Identity();                     // our correction matrix (eq. 4)
+  fusion::Mat3 accelerometer_C = fusion::Mat3::Identity();       // f = C_a a_meas - b_a (nominal: I)
+  fusion::Mat3 A = fusion::Mat3::Zero();                         // [rad/s per m/s^2] g-sensitivity (0: not modelled)
   fusion::Vec3 b = fusion::Vec3::Zero();                         // [rad/s] our bias b (eq. 4)
   fusion::Mat3 R_m_i = fusion::Mat3::Identity();                 // mounting of the IMU in the body/camera {M}
   fusion::Vec3 p_m_i = fusion::Vec3::Zero();                     // [m] IMU origin in {M}
@@ -75,20 +77,32 @@ struct KalibrCamera {
   double time_offset_s = 0.0;                     // [s] camera clock minus IMU clock
 };
 
-// imu.yaml: top-level imu0, imu1, ... each with rostopic, update_rate, the four noise keys, T_i_b,
-// time_offset, model scale-misalignment and gyroscopes {M, bias}. Throws std::invalid_argument
-// on no IMUs or a singular C.
+// Every number is written as a YAML float (fusion::FloatNumber: 320.0, 0.0, 1.0e-05), the
+// resolution alone as integers: Kalibr's reader refuses integer-typed intrinsics and time shifts.
+//
+// <stem>-imu.yaml: Kalibr's results layout, top-level imu0, imu1, ... each with T_i_b,
+// accelerometers {M = C_a^-1}, gyroscopes {A, C_gyro_i = I, M, bias}, model scale-misalignment,
+// time_offset, and the input keys below. Throws std::invalid_argument on no IMUs or a singular
+// C or accelerometer_C.
 std::string KalibrImuYaml(const std::vector<KalibrImu>& imus);
-// camchain: cam0 with camera_model, intrinsics, distortion, resolution, rostopic, T_cam_imu (imu0
-// into the camera) and timeshift_cam_imu.
+// The input file Kalibr's --imu takes, one per IMU, at top level: rostopic, update_rate and the
+// four noise densities.
+std::string KalibrImuInputYaml(const KalibrImu& imu);
+// Where IMU i's input file goes beside a results file: calib-imu.yaml -> calib-imu<i>.yaml.
+std::string KalibrImuInputPath(const std::string& imu_path, size_t i);
+// camchain: cam0 with T_cam_imu (imu0 into the camera), cam_overlaps (empty: one camera),
+// camera_model, distortion, intrinsics, resolution, rostopic and timeshift_cam_imu.
 std::string KalibrCamchainYaml(const KalibrCamera& camera, const std::vector<KalibrImu>& imus);
+// Writes KalibrImuYaml to imu_path and each KalibrImuInputYaml to KalibrImuInputPath(imu_path, i),
+// every path checked (CheckOutputFile) before the first is written.
+void WriteKalibrImuFiles(const std::vector<KalibrImu>& imus, const std::string& imu_path);
 
 // Bias time series of a result as CSV: "imu,t_begin [s],t_end [s],b_x [rad s^-1],b_y,b_z", one
 // row per piece per IMU, 17 significant digits.
 std::string BiasCsv(const fusion::StageAResult& result);
 
-// Writes KalibrImuYaml and KalibrCamchainYaml to the two paths (std::runtime_error naming a path
-// that cannot be written).
+// WriteKalibrImuFiles(imus, imu_path) and KalibrCamchainYaml to camchain_path (std::runtime_error
+// naming a path that cannot be written).
 void WriteKalibrFiles(const std::vector<KalibrImu>& imus, const KalibrCamera& camera,
                       const std::string& imu_path, const std::string& camchain_path);
 

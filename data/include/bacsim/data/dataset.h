@@ -66,6 +66,7 @@ struct DatasetImu {
   Eigen::Matrix3d C0 = Eigen::Matrix3d::Identity();     // nominal scale-misalignment of eq. (3)
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero(); // [m] IMU origin in {M}
   Eigen::Matrix3d accelerometer_C = Eigen::Matrix3d::Identity();  // f = C_a a_meas - b_a
+  Eigen::Matrix3d g_sensitivity = Eigen::Matrix3d::Zero();  // [rad/s / (m/s^2)] gyro bias += G f
   double gyroscope_noise_density = 0.0;      // [rad/s/sqrt(Hz)]
   double gyroscope_random_walk = 0.0;        // [rad/s^2/sqrt(Hz)]
   double accelerometer_noise_density = 0.0;  // [m/s^2/sqrt(Hz)]
