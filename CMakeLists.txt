@@ -9,6 +9,7 @@ option(BACSIM_WITH_SIM "Build the MuJoCo/OSMesa/AprilTag simulator and the exper
 option(BACSIM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(BACSIM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(BACSIM_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; see scripts/fuzz.sh)" OFF)
+option(BACSIM_PYTHON "Build the Python module bacsim (pybind11; skipped with a warning without it)" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -44,6 +45,9 @@ if(BACSIM_WITH_SIM)
   add_subdirectory(examples)
 endif()
 add_subdirectory(experiments/cli)
+if(BACSIM_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(BACSIM_BUILD_TESTS)
   enable_testing()

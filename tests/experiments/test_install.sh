@@ -40,4 +40,17 @@ dest="$tmp/out 'x'; touch $tmp/PWNED; ü"
 [ -f "$dest/fig_errors.png" ] || fail "no figures in '$dest'"
 [ ! -e "$tmp/PWNED" ] || fail "the output path was run by a shell"
 grep -q "bacsim report" "$dest/report.html" || fail "report.html is not the bacsim report"
+# The Python module, when built: importable from the moved prefix's dist-packages alone (never the
+# build tree), and it reads the run folder just written.
+if [ -f "$build/python/bacsim/__init__.py" ]; then
+  py="$(sed -n 's/^BACSIM_PYTHON3:[A-Z]*=//p' "$build/CMakeCache.txt")"
+  site="$moved/lib/python3/dist-packages"
+  [ -f "$site/bacsim/__init__.py" ] || fail "the Python module is not installed in $site"
+  got=$(cd / && PYTHONPATH="$site" PYTHONDONTWRITEBYTECODE=1 "$py" -c '
+import sys, bacsim
+print(bacsim.__file__)
+print(len(bacsim.read_run(sys.argv[1]).tracks))' "$dest") || fail "the installed module does not import: $got"
+  grep -qF "$site/bacsim/__init__.py" <<<"$got" || fail "imported bacsim is not the installed one: $got"
+  [ "$(tail -n1 <<<"$got")" = 2 ] || fail "the installed module read $(tail -n1 <<<"$got") tracks, not 2"
+fi
 echo "PASS: installed bacsim moved to '$moved' finds its data and draws the report into '$dest'"
