@@ -10,6 +10,8 @@
 # Debian's Ceres, MuJoCo and Mesa are not instrumented: Eigen must not assume their allocations
 # are 16-byte aligned beyond malloc's (EIGEN_MALLOC_ALREADY_ALIGNED=1), and the leaks of the
 # OSMesa/llvmpipe stack are suppressed by library name in scripts/sanitize.supp (none of ours).
+# No Python module (BACSIM_PYTHON=OFF): an instrumented extension cannot load into Debian's
+# uninstrumented python3 (the ASan runtime must come first).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR="${BACSIM_ASAN_BUILD_DIR:-build-asan}"
@@ -17,7 +19,7 @@ SAN="-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all 
 JOBS="${BACSIM_JOBS:-$(nproc)}"
 start=$(date +%s)
 cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
-  -DBACSIM_BUILD_BENCHMARKS=OFF \
+  -DBACSIM_BUILD_BENCHMARKS=OFF -DBACSIM_PYTHON=OFF \
   -DCMAKE_CXX_FLAGS="$SAN -DEIGEN_MALLOC_ALREADY_ALIGNED=1" \
   -DCMAKE_EXE_LINKER_FLAGS="$SAN" -DCMAKE_SHARED_LINKER_FLAGS="$SAN" > /dev/null
 cmake --build "$BUILD_DIR" -j"$JOBS" --target unit_tests bacsim
