@@ -30,11 +30,13 @@ eval_args=(--calibration "$work/ds/calibration" --aided-s 9.5 --open-loop-s 2.5 
 "$build/experiments/bacsim" run "$work/short.yaml" --out "$work/run_full" --tracks 2 --no-report > "$work/run.log" 2>&1 \
   || { tail -20 "$work/run.log"; fail "full build's run"; }
 
-# The SIM=OFF build and install (ccache makes the rebuild cheap when it is set up).
+# The SIM=OFF build and install (ccache makes the rebuild cheap when it is set up); without the
+# Python module, which this test does not look at (its pybind11 + LTO build alone is minutes on 2
+# shared cores).
 launcher=()
 if command -v ccache > /dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
 cmake -S "$src" -B "$work/build" -DCMAKE_BUILD_TYPE=Release -DBACSIM_WITH_SIM=OFF -DBACSIM_BUILD_TESTS=OFF \
-  -DBACSIM_BUILD_BENCHMARKS=OFF "${launcher[@]}" > "$work/configure.log"
+  -DBACSIM_BUILD_BENCHMARKS=OFF -DBACSIM_PYTHON=OFF "${launcher[@]}" > "$work/configure.log"
 cmake --build "$work/build" -j"$(nproc)" > "$work/build.log" || { tail -30 "$work/build.log"; fail "SIM=OFF build"; }
 cmake --install "$work/build" --prefix "$work/prefix" > "$work/install.log"
 bin="$work/prefix/bin/bacsim"
