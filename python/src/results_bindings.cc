@@ -1,5 +1,7 @@
 // Run folders from Python: the C++ readers of the result files (one reader per format), the
 // summary, `summarize` and `compare`, returned as dicts, lists and numpy arrays.
+#include <filesystem>
+
 #include "bacsim/experiments/compare.h"
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/run_folder.h"
@@ -141,12 +143,15 @@ void BindResults(py::module_& m) {
     return out; }, py::arg("dir"),
     "The tracks of a result folder (tracks.csv, axis_choice.csv, exclusions.csv) as dicts, by track");
   m.def("run_info", &RunInfoDict, py::arg("dir"), "run.json of a run folder");
-  m.def("summary_of", [](const std::string& dir, int bootstrap) {
+  m.def("summary_of", [](const std::string& dir, int bootstrap, long long seed) {
     SummaryOptions o;
     o.bootstrap = bootstrap;
-    o.seed = ReadRunInfo(dir).seed;
+    if (seed >= 0) o.seed = static_cast<uint64_t>(seed);
+    else if (std::filesystem::exists(std::filesystem::path(dir) / "run.json")) o.seed = ReadRunInfo(dir).seed;
     return SummaryDict(ComputeSummary(ReadResultFolder(dir), o)); }, py::arg("dir"), py::arg("bootstrap") = 2000,
-    "The statistics of a summarised run folder's tracks.csv (writes nothing), as summary.json has them");
+    py::arg("seed") = -1,
+    "The statistics of a result folder's tracks.csv (writes nothing), as summary.json has them; the bootstrap "
+    "seed is the run's (run.json) unless given, else 1");
   m.def("summarize", [](const std::string& dir, bool allow_missing) {
     SummarizeOptions o;
     o.allow_missing = allow_missing;
