@@ -17,3 +17,13 @@ add_test(NAME results_make_report
 set_tests_properties(results_report_fixture results_make_report PROPERTIES LABELS "unit")
 set_tests_properties(results_make_report PROPERTIES FIXTURES_REQUIRED results_report_dir
   TIMEOUT 300)
+
+# The statistics against Debian's SciPy: Wilcoxon p-values (exact and normal), Holm, BCa intervals
+# (check_stats_scipy.py states the tolerances). A few seconds, so `unit`.
+add_executable(stats_values stats_values.cc)
+target_link_libraries(stats_values PRIVATE bacsim::results)
+bacsim_set_warnings(stats_values)
+bacsim_unit_test_needs(stats_values)
+add_test(NAME results_stats_vs_scipy
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_stats_scipy.py $<TARGET_FILE:stats_values>)
+set_tests_properties(results_stats_vs_scipy PROPERTIES LABELS "unit;stats" TIMEOUT 300)

@@ -31,18 +31,31 @@ TEST(WilcoxonTest, FiveAllPositiveExact) {
   EXPECT_DOUBLE_EQ(r.p_two_sided, 1.0 / 16.0);
 }
 
-TEST(WilcoxonTest, HandComputedExactWithZerosDropped) {
+TEST(WilcoxonTest, HandComputedExact) {
   // Ranks 1..5, rank 2 negative: W+ = 13. P(W+ >= 13) = #subsets of {1..5} with sum >= 13 / 32
   // = #complements with sum <= 2 ({}, {1}, {2}) / 32 = 3/32; P(W+ <= 13) = 1 - 2/32.
-  const WilcoxonResult r = WilcoxonSignedRank({0.0, 1.0, -2.0, 0.0, 3.0, 4.0, 5.0});
+  const WilcoxonResult r = WilcoxonSignedRank({1.0, -2.0, 3.0, 4.0, 5.0});
   EXPECT_EQ(r.n, 5);
-  EXPECT_EQ(r.n_zero, 2);
   EXPECT_TRUE(r.exact);
   EXPECT_DOUBLE_EQ(r.w_plus, 13.0);
   EXPECT_DOUBLE_EQ(r.w_minus, 2.0);
   EXPECT_DOUBLE_EQ(r.p_greater, 3.0 / 32.0);
   EXPECT_DOUBLE_EQ(r.p_less, 30.0 / 32.0);
   EXPECT_DOUBLE_EQ(r.p_two_sided, 6.0 / 32.0);
+}
+
+TEST(WilcoxonTest, ZerosDroppedThenNormalApproximation) {
+  // The same ranks with two zero differences: dropped (n = 5), and with zeros the exact untied
+  // distribution is not the null one, so the normal approximation is used (as SciPy's default
+  // does): z = (|13 - 7.5| - 0.5) / sqrt(5 * 6 * 11 / 24), p = erfc(z / sqrt 2).
+  const WilcoxonResult r = WilcoxonSignedRank({0.0, 1.0, -2.0, 0.0, 3.0, 4.0, 5.0});
+  EXPECT_EQ(r.n, 5);
+  EXPECT_EQ(r.n_zero, 2);
+  EXPECT_FALSE(r.exact);
+  EXPECT_DOUBLE_EQ(r.w_plus, 13.0);
+  const double z = 5.0 / std::sqrt(13.75);
+  EXPECT_NEAR(r.z, z, 1e-12);
+  EXPECT_NEAR(r.p_two_sided, std::erfc(z / std::sqrt(2.0)), 1e-12);
 }
 
 TEST(WilcoxonTest, ExactMatchesBruteForceEnumeration) {
@@ -86,16 +99,34 @@ TEST(WilcoxonTest, TiesAverageRanksAndNormalWithTieCorrection) {
 }
 
 TEST(WilcoxonTest, NormalApproximationKnownValueAboveExactLimit) {
-  // n = 40 > 30: d = +-i with ranks {33..40, 8} negative, W- = 300, W+ = 520; mean 410,
-  // var 5535. Reference p-values from Python (math.erfc), continuity corrected.
+  // n = 60 > 50: d = +-i with ranks {49..60, 8} negative, W- = 654 + 8 = 662, W+ = 1168; mean
+  // 915, var 18452.5. Reference p-values from Python (math.erfc), continuity corrected.
+  std::vector<double> d;
+  for (int i = 1; i <= 60; ++i) d.push_back((i >= 49 || i == 8) ? -i : i);
+  const WilcoxonResult r = WilcoxonSignedRank(d);
+  EXPECT_FALSE(r.exact);
+  EXPECT_DOUBLE_EQ(r.w_plus, 1168.0);
+  const double z = 252.5 / std::sqrt(18452.5);
+  EXPECT_NEAR(r.z, z, 1e-12);
+  EXPECT_NEAR(r.p_two_sided, std::erfc(z / std::sqrt(2.0)), 1e-12);
+  EXPECT_NEAR(r.p_greater, 0.5 * std::erfc(z / std::sqrt(2.0)), 1e-12);
+}
+
+TEST(WilcoxonTest, ExactUpToFiftyWithoutTies) {
+  // n = 40 (exact since the limit is SciPy's 50): d = +-i with ranks {33..40, 8} negative,
+  // W+ = 520. The exact tail differs from the normal approximation's 0.1411.
   std::vector<double> d;
   for (int i = 1; i <= 40; ++i) d.push_back((i >= 33 || i == 8) ? -i : i);
   const WilcoxonResult r = WilcoxonSignedRank(d);
-  EXPECT_FALSE(r.exact);
+  EXPECT_TRUE(r.exact);
   EXPECT_DOUBLE_EQ(r.w_plus, 520.0);
-  EXPECT_NEAR(r.p_two_sided, 0.14106893613183422, 1e-12);
-  EXPECT_NEAR(r.p_greater, 0.07053446806591711, 1e-12);
-  EXPECT_NEAR(r.p_less, 0.9312629621517898, 1e-12);
+  EXPECT_DOUBLE_EQ(r.p_two_sided, 2.0 * r.p_greater);
+  EXPECT_NEAR(r.p_two_sided, 0.1423485195809917, 1e-12);  // scipy.stats.wilcoxon(d), SciPy 1.10
+  d.push_back(41.0);  // 41 ... 50 exact, 51 normal
+  for (int i = 42; i <= 51; ++i) d.push_back(i);
+  EXPECT_FALSE(WilcoxonSignedRank(d).exact);
+  d.pop_back();
+  EXPECT_TRUE(WilcoxonSignedRank(d).exact);
 }
 
 TEST(WilcoxonTest, ExactAndNormalAgreeNearTheLimit) {

@@ -51,7 +51,7 @@ TEST_F(SummaryTest, BacBetterAtShortHorizonsThenNoDifference) {
   EXPECT_EQ(h05.improvement_ci.method, "bca");
   EXPECT_LT(h05.mean_diff_ci.hi, 0.0);  // BAC - AVE is negative
   EXPECT_EQ(h05.wilcoxon.n, 44);
-  EXPECT_FALSE(h05.wilcoxon.exact);     // n > 30
+  EXPECT_TRUE(h05.wilcoxon.exact);      // n = 44 <= 50, no ties
   // Holm never lowers a p-value.
   for (const auto& h : bac->horizons) {
     if (h.tested) {

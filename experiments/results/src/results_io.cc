@@ -230,8 +230,9 @@ void WriteSummaryJson(const std::string& path, const ExperimentSummary& s,
       .Number("ci_level", o.ci_level)
       .Str("ci_method", o.ci_method == CiMethod::kBca ? "bca" : "percentile")
       .Str("test", "Wilcoxon signed-rank on paired differences err_method - err_baseline, zeros "
-                   "dropped, exact for n <= 30 without ties, else normal with tie and continuity "
-                   "correction; Holm over the tested horizons per method")
+                   "dropped, exact for n <= " + std::to_string(kWilcoxonExactMaxN) +
+                   " without ties or zeros, else normal with tie and continuity correction; Holm over "
+                   "the tested horizons per method")
       .Close('}');
 
   j.Open("tracks", '{')

@@ -108,7 +108,7 @@ WilcoxonResult WilcoxonSignedRank(const std::vector<double>& d, double zero_tol)
   const double corrected = std::max(0.0, std::abs(diff) - 0.5);
   r.z = (diff >= 0.0 ? corrected : -corrected) / sd;
 
-  if (!r.ties && n <= kWilcoxonExactMaxN) {
+  if (!r.ties && r.n_zero == 0 && n <= kWilcoxonExactMaxN) {
     // Exact null: each rank enters W+ with probability 1/2 independently; count[s] = number of
     // subsets of {1..n} with rank sum s.
     r.exact = true;

@@ -18,10 +18,13 @@ double NormalQuantile(double p);
 
 // Wilcoxon signed-rank test of paired differences d_i (e.g. err_method - err_baseline).
 // Zero differences (|d| <= zero_tol) are dropped before ranking (Wilcoxon's convention), ties in
-// |d| get average ranks. Without ties and n <= kWilcoxonExactMaxN the p-values come from the exact
-// null distribution of W+ (all 2^n sign patterns, by dynamic programming over rank sums);
-// otherwise from the normal approximation with tie-corrected variance and continuity correction.
-inline constexpr int kWilcoxonExactMaxN = 30;
+// |d| get average ranks. Without ties and zeros and with n <= kWilcoxonExactMaxN the p-values come
+// from the exact null distribution of W+ (all 2^n sign patterns, by dynamic programming over rank
+// sums), the limit SciPy's wilcoxon uses by default; otherwise from the normal approximation with
+// tie-corrected variance and continuity correction. (SciPy's default also takes the untied exact
+// distribution when there are ties, which is then not the null distribution; here ties go to the
+// normal approximation. tests/results/check_stats_scipy.py compares both with SciPy.)
+inline constexpr int kWilcoxonExactMaxN = 50;
 
 struct WilcoxonResult {
   double w_plus = 0.0;      // sum of the ranks of positive differences
