@@ -9,6 +9,7 @@
 #include "bacsim/experiments/static_noise.h"
 #include "bacsim/fusion/number_text.h"
 #include "commands.h"
+#include "usage.h"
 
 namespace bacsim::cli {
 namespace {
@@ -29,7 +30,8 @@ void RegisterNoiseCommand(CLI::App& app) {
                "EuRoC-style CSV, to check the noise model with any Allan-variance tool");
   cmd->add_option("scenario", args->scenario,
                   "scenario YAML file, or the name of a shipped one (paper, white, ...)")
-      ->required();
+      ->required()
+      ->check(ScenarioName());
   cmd->add_option("--imu", args->imu, "IMU number K, 0-based (imu0, imu1, ...) as in the scenario's imus list")
       ->required()
       ->check(WholeNumber(0, experiments::limits::kMaxImus - 1, "an IMU of the scenario, 0-based"));

@@ -19,6 +19,7 @@
 #include "bacsim/noise/accel_simulator.h"
 #include "bacsim/noise/seed.h"
 #include "commands.h"
+#include "usage.h"
 #include "programs.h"
 
 namespace bacsim::cli {
@@ -173,7 +174,8 @@ void RegisterSimulateCommand(CLI::App& app) {
                   "and true rates, ground truth, camera-derived orientations, TUM files)");
   cmd->add_option("scenario", args->scenario,
                   "scenario YAML file, or the name of a shipped one (paper, white, ...)")
-      ->required();
+      ->required()
+      ->check(ScenarioName());
   cmd->add_option("--out", args->out, "output folder (track_000/, track_001/, ... inside)")
       ->required();
   AddTracksOption(cmd, &args->tracks, "number of tracks (default 1)");

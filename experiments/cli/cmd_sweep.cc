@@ -6,6 +6,7 @@
 
 #include "bacsim/experiments/sweep.h"
 #include "commands.h"
+#include "usage.h"
 #include "programs.h"
 
 namespace bacsim::cli {
@@ -56,7 +57,7 @@ void RegisterSweepCommand(CLI::App& app) {
       "sweep", "Run one experiment per point of a grid of scenario values (the cartesian product of the --set "
                "lists); writes sweep.csv, sweep.json, fig_sweep.png/.svg and sweep.md/.html: where BAC wins");
   cmd->add_option("scenario", args->scenario, "scenario YAML file, or the name of a shipped one (paper, white, ...)")
-      ->required();
+      ->required()->check(ScenarioName());
   cmd->add_option("--out", args->out, "output folder (one run folder per point under points/)")->required();
   cmd->add_option("--set", args->sets,
                   "KEY=V1,V2,...: a dotted scenario key (protocol.bac_window, camera.synthetic_noise_deg, ...) "

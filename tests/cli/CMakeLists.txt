@@ -26,3 +26,8 @@ set_tests_properties(cli_concurrent_run PROPERTIES LABELS "unit;cli" TIMEOUT 300
 add_test(NAME cli_numbers
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_numbers.py $<TARGET_FILE:bacsim>)
 set_tests_properties(cli_numbers PROPERTIES LABELS "unit;cli" TIMEOUT 300)
+# What a person learning the CLI sees: bare `bacsim` prints the help, every --help fits 100 columns
+# and has an example, "did you mean" for subcommands, options and scenarios (exit 2). Fast: `unit`.
+add_test(NAME cli_help
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_help.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_help PROPERTIES LABELS "unit;cli" TIMEOUT 300)
