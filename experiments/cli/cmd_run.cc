@@ -6,6 +6,7 @@
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/runner.h"
 #include "commands.h"
+#include "usage.h"
 #include "programs.h"
 #include "run_output.h"
 
@@ -36,7 +37,8 @@ void RegisterRunCommand(CLI::App& app) {
              "BAC-2, AVE, single IMUs, oracle; writes CSV, summary.json, figures and report.html");
   cmd->add_option("scenario", args->scenario,
                   "scenario YAML file, or the name of a shipped one (paper, white, fast-systematic, ...)")
-      ->required();
+      ->required()
+      ->check(ScenarioName());
   cmd->add_option("--out", args->out, "output folder (created; refused if it holds a different run)")->required();
   AddTracksOption(cmd, &args->tracks, "number of tracks (default: the scenario's protocol.tracks)");
   AddSeedOption(cmd, &args->seed);
@@ -96,8 +98,7 @@ void RegisterRunCommand(CLI::App& app) {
     }
     PrintHeadline(r.summary);
     if (!args->no_report) {
-      DrawReport("make_report.py", args->out);
-      std::cout << "report: " << args->out << "/report.html\n";
+      DrawReport("make_report.py", args->out);  // it prints the report's path
     }
     ExitIfWithheld(!r.summary.verdict_withheld.empty(), args->accept_suspect);
   });

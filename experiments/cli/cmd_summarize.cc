@@ -52,8 +52,7 @@ void RegisterSummarizeCommand(CLI::App& app) {
                 << " tracks missing, summarised without them: " << experiments::TrackList(r.missing) << "\n";
     PrintHeadline(r.summary);
     if (!args->no_report) {
-      DrawReport("make_report.py", args->dir);
-      std::cout << "report: " << args->dir << "/report.html\n";
+      DrawReport("make_report.py", args->dir);  // it prints the report's path
     }
   });
 }

@@ -5,6 +5,8 @@
 #include <iomanip>
 #include <iostream>
 
+#include "bacsim/fusion/number_text.h"
+
 namespace bacsim::cli {
 
 // The table a person reads first: improvement over AVE at the report horizons.
@@ -19,9 +21,10 @@ void PrintHeadline(const experiments::ExperimentSummary& s) {
       bool report = false;
       for (double r : opt.report_horizons_s) report |= std::abs(r - h.horizon_s) < 1e-9;
       if (!report) continue;
-      std::cout << std::fixed << std::setprecision(1) << "  " << h.horizon_s << " s: " << std::showpos
-                << h.improvement_pct << " [" << h.improvement_ci.lo << ", " << h.improvement_ci.hi << "]"
-                << std::noshowpos;
+      std::cout << "  " << fusion::ReadableNumber(h.horizon_s) << " s: " << std::fixed << std::setprecision(1)
+                << std::showpos << h.improvement_pct << " [" << h.improvement_ci.lo << ", " << h.improvement_ci.hi
+                << "]" << std::noshowpos << std::defaultfloat << " p "
+                << (std::isfinite(h.p_holm) ? fusion::ReadableNumber(h.p_holm, 2) : "(not tested)");
     }
     std::cout << "\n          " << m.headline << "\n";
   }

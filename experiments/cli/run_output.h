@@ -6,7 +6,7 @@
 namespace bacsim::cli {
 
 // Tracks included/excluded and each tested method's improvement over the baseline at the report
-// horizons, with its verdict.
+// horizons (mean, 95% CI, Holm-adjusted Wilcoxon p), with its verdict.
 void PrintHeadline(const experiments::ExperimentSummary& s);
 
 }  // namespace bacsim::cli

@@ -78,6 +78,62 @@ def float_options(exe, sub):
     return opts
 
 
+def typed_options(exe, sub, prefixes):
+    """The options of a subcommand whose --help type starts with one of prefixes (INT, TEXT:NAME)."""
+    r = run(exe, [sub, "--help"])
+    opts = []
+    for line in r.stdout.splitlines():
+        words = line.split()
+        if len(words) >= 2 and words[0].startswith("--") and words[1].startswith(prefixes):
+            opts.append(words[0].split(",")[0])
+    return opts
+
+
+def usage_audit(exe, positionals, out):
+    """Issue 22, point 4: every usage error of every subcommand exits 2 naming the subcommand:
+    nothing given, an unknown option, a whole-number option given a word, a choice option given a
+    name not among its choices. Nothing is written."""
+    quick = 20
+    cases = 0
+    for sub, pos in sorted(positionals.items()):
+        expect(exe, [sub], 2, ["bacsim %s: error:" % sub, "required"], timeout=quick)
+        expect(exe, [sub] + pos + ["--out", out, "--no-such-option"], 2,
+               ["bacsim %s: error:" % sub, "--no-such-option"], timeout=quick)
+        cases += 2
+        for opt in typed_options(exe, sub, ("INT",)):
+            expect(exe, [sub] + pos + ["--out", out, opt, "many"], 2, ["bacsim %s: error: %s" % (sub, opt)],
+                   timeout=quick)
+            cases += 1
+        for opt in typed_options(exe, sub, ("TEXT:NAME",)):
+            expect(exe, [sub] + pos + ["--out", out, opt, "bogus"], 2,
+                   ["bacsim %s: error: %s: must be one of" % (sub, opt)], timeout=quick)
+            cases += 1
+    check(cases >= 2 * len(positionals) + 20, "usage errors audited: %d cases" % cases)
+    check(not os.path.exists(out) and not os.path.exists(out + ".csv"), "nothing written by usage errors")
+
+
+def refused_folders(exe, work, good):
+    """Issue 22, point 4: compare on a folder that is not a run, and run --out into a non-empty
+    folder that is not a run (a simulate output, a person's files) are refused by name, and the
+    folder is left as it was."""
+    sim = os.path.join(work, "sim_not_a_run")
+    r = run(exe, ["simulate", good, "--out", sim, "--quiet"])
+    check(r.returncode == 0, "simulate for the folder checks: %s" % r.stderr.strip())
+    plain = os.path.join(work, "plain_folder")
+    os.makedirs(plain)
+    expect(exe, ["compare", plain, sim], 1,
+           ["bacsim compare: error: %s is not a bacsim run folder (no scenario.resolved.yaml)" % plain],
+           absent=["cannot read"])
+    expect(exe, ["compare", sim, sim], 1, ["%s is not a bacsim run folder (no tracks.csv)" % sim])
+    before = sorted(os.listdir(sim))
+    expect(exe, ["run", good, "--out", sim, "--quiet", "--no-report"], 1,
+           ["bacsim run: error: output folder %s is not empty and is not a bacsim run folder (no run.json; "
+            "it holds scenario.resolved.yaml, tag_board.png, track_000" % sim, "choose another --out"])
+    expect(exe, ["run", good, "--out", sim, "--quiet", "--no-report", "--resume"], 1,
+           ["is not a bacsim run folder (no run.json"])
+    check(sorted(os.listdir(sim)) == before, "run left the simulate folder as it was: %s" % os.listdir(sim))
+
+
 def hardening_round_two(exe, work):
     """Issue 23, points 1, 2, 5, 6 and 8: each finding of the campaign, as it was found."""
     quick = 20  # [s] every case below is refused at once; longer is a hang
@@ -174,6 +230,8 @@ def hardening_round_two(exe, work):
                 expect(exe, [sub] + pos + ["--out", out, opt, bad], 2,
                        ["bacsim %s: error: %s: must be a number in" % (sub, opt), "got '%s'" % bad], timeout=quick)
     check(seen >= 3 * 40, "floating options found in --help: %d cases" % seen)
+    usage_audit(exe, positionals, out)
+    refused_folders(exe, work, good)
     expect(exe, ["evaluate", cal_ds, "--out", out, "--calibration-segment", "nan:5"], 2,
            ["bacsim evaluate: error: --calibration-segment: 'nan:5': expected BEGIN:END"], timeout=quick)
     check(not os.path.exists(out), "nothing written by refused NaN options")

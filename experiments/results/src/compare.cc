@@ -187,7 +187,24 @@ CompareResult CompareTracks(const std::vector<TrackScores>& a, const std::vector
   return r;
 }
 
+namespace {
+// A folder compare can read: its resolved scenario and its tracks' table.
+void RequireRunFolder(const std::string& dir) {
+  std::error_code ec;
+  for (const char* file : {"scenario.resolved.yaml", "tracks.csv"}) {
+    if (fs::exists(fs::path(dir) / file, ec)) continue;
+    throw std::invalid_argument(dir + " is not a bacsim run folder (no " + file +
+                                (std::string(file) == "tracks.csv" && fs::exists(fs::path(dir) / "run.json", ec)
+                                     ? "; a run whose tracks are not summarised yet: bacsim summarize " + dir
+                                     : "") +
+                                ")");
+  }
+}
+}  // namespace
+
 CompareResult CompareRuns(const std::string& run_a, const std::string& run_b, const CompareOptions& options) {
+  RequireRunFolder(run_a);
+  RequireRunFolder(run_b);
   const std::string ya = (fs::path(run_a) / "scenario.resolved.yaml").string();
   const std::string yb = (fs::path(run_b) / "scenario.resolved.yaml").string();
   std::vector<std::string> notes;

@@ -5,6 +5,7 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -12,6 +13,7 @@
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/data/text_io.h"
@@ -40,6 +42,26 @@ std::string RunJson(const RunInfo& r) {
 std::string Describe(const RunInfo& r) {
   return "scenario '" + r.scenario + "', seed " + std::to_string(r.seed) + ", " + std::to_string(r.tracks) +
          " tracks, identity " + r.identity;
+}
+
+// A folder that is not empty and holds no run.json (a `simulate` output, a person's files) is
+// refused before anything is written into it. What a run starting at the same moment in another
+// process creates before its run.json (tracks/, locks/, run.json's temporary file) is not refused.
+void RefuseForeignFolder(const std::string& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec) || fs::exists(fs::path(dir) / "run.json", ec)) return;
+  std::vector<std::string> foreign;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name != "tracks" && name != "locks" && name.rfind("run.json", 0) != 0) foreign.push_back(name);
+  }
+  if (foreign.empty()) return;
+  std::sort(foreign.begin(), foreign.end());
+  std::string shown;
+  for (size_t i = 0; i < foreign.size() && i < 3; ++i) shown += (i ? ", " : "") + foreign[i];
+  if (foreign.size() > 3) shown += " and " + std::to_string(foreign.size() - 3) + " more";
+  throw std::invalid_argument("output folder " + dir + " is not empty and is not a bacsim run folder (no run.json; "
+                              "it holds " + shown + "): choose another --out or empty it");
 }
 
 }  // namespace
@@ -135,6 +157,7 @@ RunFolder RunFolder::Open(const std::string& dir, const Scenario& scenario, Fold
   RunFolder f;
   f.dir_ = dir;
   f.info_ = RunInfoOf(scenario);
+  RefuseForeignFolder(dir);
   data::MakeOutputFolder(dir);  // run --out DIR is created with its parents; a file there is refused
   std::error_code ec;
   for (const char* sub : {"tracks", "locks"}) {

@@ -22,6 +22,7 @@
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/time_sync.h"
 #include "bacsim/experiments/progress.h"
+#include "bacsim/fusion/number_text.h"
 #include "sim_worker.h"
 
 namespace bacsim::experiments {
@@ -101,7 +102,7 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   const int parts = WorkerCount(options.threads, static_cast<size_t>(kMaxThreads));
   const int frames = static_cast<int>(std::floor(p.calibration_s * config.camera.rate_hz)) + 1;
   Progress progress(options.progress, "stage A frames", config.camera.render ? frames : 0, 0);
-  progress.Message("stage A: simulating and rendering the " + std::to_string(p.calibration_s) +
+  progress.Message("stage A: simulating and rendering the " + fusion::ReadableNumber(p.calibration_s) +
                    " s calibration track on " + std::to_string(parts) + " threads");
   std::vector<data::Track> tracks(parts);
   std::vector<std::vector<fusion::Mat3>> covs(parts);

@@ -59,8 +59,9 @@ std::vector<std::string> TruthDifferences(const std::string& resolved_a, const s
 CompareResult CompareTracks(const std::vector<TrackScores>& a, const std::vector<TrackScores>& b,
                             const CompareOptions& options);
 
-// Both run folders: refuses (std::invalid_argument naming every differing key or the track
-// lists) when they do not share their truth, then CompareTracks.
+// Both run folders: refuses (std::invalid_argument) a folder that is not a run ("DIR is not a bacsim
+// run folder (no scenario.resolved.yaml)", or no tracks.csv), and runs that do not share their
+// truth (naming every differing key or the track lists); then CompareTracks.
 CompareResult CompareRuns(const std::string& run_a, const std::string& run_b, const CompareOptions& options);
 
 // The table a person reads.

@@ -88,7 +88,8 @@ class RunFolder {
  public:
   // Creates DIR (and tracks/, locks/), checks the identity in run.json under run.lock, and writes
   // run.json and scenario.resolved.yaml when absent. Throws std::invalid_argument naming the
-  // folder for a different run, or for this run with kFresh (pointing at --resume).
+  // folder for a different run, for this run with kFresh (pointing at --resume), or for a folder
+  // that is not empty and holds no run (nothing is written into it then).
   static RunFolder Open(const std::string& dir, const Scenario& scenario, FolderMode mode);
   // An existing run folder, for summarising it; throws std::invalid_argument if it holds no run.
   static RunFolder Existing(const std::string& dir);
