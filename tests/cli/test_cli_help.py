@@ -6,15 +6,21 @@
 bare `bacsim` prints the subcommand list and exits 0; every --help (top level and each
 subcommand) has no line over 100 columns and an "Example:" of its own subcommand; a mistyped
 subcommand, option or scenario name is a usage error (exit 2) that suggests the nearest name,
-and an unknown scenario lists the shipped ones."""
+and an unknown scenario lists the shipped ones. And what a small run prints: the headline's Holm
+p-values that its header announces, the report's path once, stage A's duration as "20 s" on a
+terminal (a pseudo-terminal here)."""
 
 import os
+import pty
+import re
 import shutil
+import subprocess
 import sys
 import tempfile
+import threading
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from cli_util import check, finish, run  # noqa: E402
+from cli_util import check, finish, run, three_imu_scenario  # noqa: E402
 
 WIDTH = 100
 
@@ -64,6 +70,48 @@ def main(exe):
         shutil.rmtree(cwd, ignore_errors=True)
 
 
+def run_on_terminal(exe, args, cwd):
+    """Runs bacsim with stderr on a pseudo-terminal (progress shows); returns (status, stdout, stderr)."""
+    master, slave = pty.openpty()
+    chunks = []
+
+    def drain():
+        while True:
+            try:
+                data = os.read(master, 4096)
+            except OSError:  # EIO: the terminal's last writer closed it
+                return
+            if not data:
+                return
+            chunks.append(data)
+
+    reader = threading.Thread(target=drain)
+    reader.start()
+    try:
+        r = subprocess.run([exe] + args, stdout=subprocess.PIPE, stderr=slave, cwd=cwd, timeout=600)
+    finally:
+        os.close(slave)
+        reader.join(timeout=30)
+        os.close(master)
+    return r.returncode, r.stdout.decode(errors="replace"), b"".join(chunks).decode(errors="replace")
+
+
+def run_output(exe, cwd):
+    scenario = os.path.join(cwd, "small.yaml")
+    with open(scenario, "w") as f:
+        f.write(three_imu_scenario("{tracks: 2, aided_s: 1.0, open_loop_s: 0.5, calibration_s: 20.0, bac_window: 10}"))
+    out = os.path.join(cwd, "small_run")
+    code, stdout, stderr = run_on_terminal(exe, ["run", scenario, "--out", out, "--threads", "2"], cwd)
+    check(code == 0, "small run: exit 0, got %d: %s" % (code, stderr.strip()[-500:]))
+    check("Holm-adjusted Wilcoxon p" in stdout, "the headline's header: %s" % stdout)
+    rows = [l for l in stdout.splitlines() if l.startswith("  bac ")]
+    check(len(rows) == 1 and re.search(r"\] p (0|1|[0-9.e-]+|\(not tested\))(  |$)", rows[0]),
+          "BAC's headline row prints a p after each CI: %s" % rows)
+    check(stdout.count("report.html") == 1, "the report's path printed once: %s" % stdout)
+    check("the 20 s calibration track" in stderr and "20.000000" not in stderr,
+          "stage A's duration printed as '20 s': %s" % stderr[:400])
+
+
 def checks(exe, cwd):
     bare = run(exe, [], cwd)
     check(bare.returncode == 0, "bare bacsim: exit 0 (it prints the help), got %d: %s"
@@ -103,6 +151,7 @@ def checks(exe, cwd):
     check(r.returncode == 1 and "no scenario" in r.stderr, "a missing scenario file: exit 1, named: %d %s"
           % (r.returncode, r.stderr.strip()))
     check(not os.path.exists(out) and not os.path.exists(out + ".csv"), "nothing written by refused commands")
+    run_output(exe, cwd)
     return finish()
 
 
