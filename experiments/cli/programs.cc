@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <iostream>
 #include <stdexcept>
 
 #include "bacsim/data/data_dir.h"
@@ -72,6 +73,7 @@ void DrawReport(const std::string& script_name, const std::string& folder) {
   // The python3 found at configure time (with numpy and matplotlib), else python3 on PATH.
   std::string python = BACSIM_PYTHON3;
   if (python.find('/') != std::string::npos && access(python.c_str(), X_OK) != 0) python = "python3";
+  std::cout.flush();  // what was printed before comes before the generator's lines
   const int status = SpawnAndWait({python, script, folder});
   if (status != 0)
     throw std::runtime_error("report generator " + script + " failed on " + folder + " (exit status " +

@@ -44,20 +44,24 @@ class Wrapping : public CLI::Formatter {
 
 // A command per subcommand that works as written, in this order from an empty folder (simulate
 // first: calibrate, fuse, sync, evaluate and sessions use its output; summarize and compare
-// the run's).
+// the run's). Each command fits one help line; "with FILE:" is followed by the file's lines,
+// indented by four. tests/cli/test_cli_examples.py runs them all.
 const std::map<std::string, std::string>& Examples() {
   static const std::map<std::string, std::string> kExamples = {
-      {"", "bacsim run paper --out runs/paper --tracks 8     (then: bacsim SUBCOMMAND --help)"},
-      {"run", "bacsim run paper --out runs/paper --tracks 8"},
-      {"sweep", "bacsim sweep paper --out sweeps/scale --set systematic_scale=0,1,2 --tracks 4"},
+      {"", "bacsim run paper --out runs/paper --tracks 10     (then: bacsim SUBCOMMAND --help)"},
+      {"run", "bacsim run paper --out runs/paper --tracks 10"},
+      {"sweep", "bacsim sweep paper --out sweeps/scale --set systematic_scale=0,2 --tracks 4"},
       {"summarize", "bacsim summarize runs/paper --no-report"},
       {"simulate", "bacsim simulate paper --out sim --tracks 2 --calibration"},
       {"calibrate", "bacsim calibrate sim/calibration --out sim/calib.yaml"},
       {"fuse", "bacsim fuse sim/track_000 --calib sim/calib.yaml --out fused"},
       {"sync", "bacsim sync sim/track_000/mav0/imu0/data.csv sim/track_000/mav0/imu1/data.csv"},
-      {"evaluate", "bacsim evaluate sim/track_000 --calibration sim/calibration --out evaluated"},
-      {"sessions", "bacsim sessions flights.yaml --out pooled\n  with flights.yaml: "
-                   "[{name: day1, calibration: sim/calibration, recordings: [sim/track_000, sim/track_001]}]"},
+      {"evaluate", "bacsim evaluate sim/track_000 --calibration sim/calibration --out eval --aided-s 5 "
+                   "--open-loop-s 5\n  (windows of 10 s: a simulated track of `paper` is 15 s long)"},
+      {"sessions", "bacsim sessions flights.yaml --out pooled --aided-s 5 --open-loop-s 5\n"
+                   "  with flights.yaml:\n"
+                   "    sessions:\n"
+                   "      - {name: day1, calibration: sim/calibration, recordings: [sim/track_000, sim/track_001]}"},
       {"noise", "bacsim noise paper --imu 0 --seconds 600 --out imu0.csv"},
       {"compare", "bacsim compare runs/paper runs/paper-new\n  (runs/paper-new: the same `bacsim run` after a "
                   "change of the code or of the scenario's protocol)"},

@@ -31,3 +31,8 @@ set_tests_properties(cli_numbers PROPERTIES LABELS "unit;cli" TIMEOUT 300)
 add_test(NAME cli_help
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_help.py $<TARGET_FILE:bacsim>)
 set_tests_properties(cli_help PROPERTIES LABELS "unit;cli" TIMEOUT 300)
+# The example of every subcommand's --help, run as written in one folder (simulate first); the
+# rendered `paper` scenario, a few minutes: `e2e`.
+add_test(NAME cli_examples
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_examples.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_examples PROPERTIES LABELS "e2e;cli" TIMEOUT 1200)

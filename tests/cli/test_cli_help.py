@@ -108,6 +108,7 @@ def run_output(exe, cwd):
     check(len(rows) == 1 and re.search(r"\] p (0|1|[0-9.e-]+|\(not tested\))(  |$)", rows[0]),
           "BAC's headline row prints a p after each CI: %s" % rows)
     check(stdout.count("report.html") == 1, "the report's path printed once: %s" % stdout)
+    check(stdout.find("report.html") > stdout.find("improvement over AVE"), "the report's path comes last: %s" % stdout)
     check("the 20 s calibration track" in stderr and "20.000000" not in stderr,
           "stage A's duration printed as '20 s': %s" % stderr[:400])
 
