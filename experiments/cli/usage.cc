@@ -161,7 +161,8 @@ CLI::Validator ScenarioName() {
         for (const auto& n : shipped) list += (list.empty() ? "" : ", ") + n;
         const std::string near = Closest(s, shipped);
         return "unknown scenario '" + s + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") +
-               " (shipped: " + list + "; or give the path of a scenario YAML file)";
+               " (no file " + s + ", no " + (fs::path(experiments::ScenarioDir()) / (s + ".yaml")).string() +
+               "; shipped: " + list + "; or give the path of a scenario YAML file)";
       },
       "");
 }

@@ -145,7 +145,8 @@ def checks(exe, cwd):
         r = expect_usage(exe, [sub, "papr"] + extra,
                          ["bacsim %s: error:" % sub, "unknown scenario 'papr'; did you mean 'paper'?",
                           "shipped: failing-axis, fast-systematic, paper, paper-2imu, white"], cwd)
-    r = expect_usage(exe, ["run", "zzzzzz", "--out", out], ["unknown scenario 'zzzzzz' (shipped: "], cwd)
+    r = expect_usage(exe, ["run", "zzzzzz", "--out", out],
+                     ["unknown scenario 'zzzzzz' (no file zzzzzz, no ", "/scenarios/zzzzzz.yaml; shipped: "], cwd)
     check("did you mean" not in r.stderr, "no suggestion for a name unlike any scenario: %s" % r.stderr)
     # A path that does not exist is a missing input file (exit 1), not a name.
     r = run(exe, ["run", os.path.join(cwd, "no_such.yaml"), "--out", out], cwd)
