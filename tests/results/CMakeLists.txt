@@ -33,3 +33,13 @@ if(BACSIM_CHROMIUM AND BACSIM_WITH_SIM)
 else()
   message(STATUS "no chromium or no simulator: the browser check of the report (results_report_browser) is left out")
 endif()
+
+# The statistics against Debian's SciPy: Wilcoxon p-values (exact and normal), Holm, BCa intervals
+# (check_stats_scipy.py states the tolerances). A few seconds, so `unit`.
+add_executable(stats_values stats_values.cc)
+target_link_libraries(stats_values PRIVATE bacsim::results)
+bacsim_set_warnings(stats_values)
+bacsim_unit_test_needs(stats_values)
+add_test(NAME results_stats_vs_scipy
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_stats_scipy.py $<TARGET_FILE:stats_values>)
+set_tests_properties(results_stats_vs_scipy PROPERTIES LABELS "unit;stats" TIMEOUT 300)
