@@ -13,6 +13,7 @@ bacsim_add_library(data
     src/references.cc
     src/text_io.cc
     src/time_sync.cc
+    src/stage_a_target.cc
   PUBLIC_DEPS
     bacsim::fusion
     Eigen3::Eigen

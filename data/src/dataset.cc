@@ -17,6 +17,7 @@
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/csv.h"
 #include "bacsim/data/recording.h"
+#include "bacsim/data/stage_a_target.h"
 #include "bacsim/data/text_io.h"
 
 namespace bacsim::data {
@@ -512,6 +513,21 @@ void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& 
       << "{W}: board frame, screen z = 0, +z towards the camera; {M}: camera, x right, y down, "
          "z forward; R_a_b maps b to a; matrices row-major; gyro w_I = C w_meas - b, "
          "accelerometer f_I = C_a a_meas - b_a";
+    // What a constant-C stage A can recover over the references' span (none for a motion that
+    // leaves C undetermined).
+    double t_begin = 0.0, t_end = 0.0;
+    ReferenceSpan(t, &t_begin, &t_end);
+    std::vector<fusion::CalibrationTarget> targets;
+    try {
+      targets = ConstantCTargets(t, t_begin, t_end);
+      y << YAML::Key << "constant_fit_span_s" << YAML::Value << YAML::Flow << std::vector<double>{t_begin, t_end};
+      y << YAML::Key << "constant_fit_note" << YAML::Value
+        << "C_constant_fit: the constant C that best maps the noise-free rates C(t)^-1 w_true to w_true over "
+           "constant_fit_span_s (least squares per row); C_constant_fit_spread: the rate-weighted rms of C(t) "
+           "about it; C: the nominal C0";
+    } catch (const std::invalid_argument&) {
+      targets.clear();
+    }
     y << YAML::Key << "imus" << YAML::Value << YAML::BeginSeq;
     for (int i = 0; i < n; ++i) {
       y << YAML::BeginMap;
@@ -519,6 +535,10 @@ void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& 
       y << YAML::Key << "folder" << YAML::Value << "imu" + std::to_string(i);
       y << YAML::Key << "R_m_i" << YAML::Value << YAML::Flow << Flat(rig.imus[i].R_m_i);
       y << YAML::Key << "C" << YAML::Value << YAML::Flow << Flat(rig.imus[i].C0);
+      if (!targets.empty()) {
+        y << YAML::Key << "C_constant_fit" << YAML::Value << YAML::Flow << Flat(targets[i].calib.C);
+        y << YAML::Key << "C_constant_fit_spread" << YAML::Value << YAML::Flow << Flat(targets[i].C_spread);
+      }
       y << YAML::Key << "accelerometer_C" << YAML::Value << YAML::Flow << Flat(rig.imus[i].accelerometer_C);
       const Eigen::Vector3d& pos = rig.imus[i].position_m;
       y << YAML::Key << "position_m" << YAML::Value << YAML::Flow
@@ -584,6 +604,14 @@ Dataset ReadDataset(const std::string& dir_str) {
       g.R_m_i = Mat3From(Need(imus[i], "R_m_i", where), where + ".R_m_i");
       g.C = Mat3From(Need(imus[i], "C", where), where + ".C");
       t.calib_true.push_back(g);
+      if (imus[i]["C_constant_fit"]) {
+        fusion::CalibrationTarget target;
+        target.calib = g;
+        target.C_nominal = g.C;
+        target.calib.C = Mat3From(imus[i]["C_constant_fit"], where + ".C_constant_fit");
+        target.C_spread = Mat3From(Need(imus[i], "C_constant_fit_spread", where), where + ".C_constant_fit_spread");
+        ds.stage_a_targets.push_back(target);
+      }
     }
     const YAML::Node cam = Need(root, "cam0", yw);
     ds.camera.fovy_deg = Need(cam, "fovy_deg", yw + ": cam0").as<double>();

@@ -13,6 +13,7 @@
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/dataset.h"
 #include "bacsim/data/references.h"
+#include "bacsim/data/stage_a_target.h"
 #include "bacsim/fusion/protocol_defaults.h"
 #include "commands.h"
 
@@ -111,9 +112,13 @@ void RegisterCalibrateCommand(CLI::App& app) {
     std::cout << "stage A: " << t.NumImus() << " IMUs, " << t.NumImuSamples() << " samples, " << refs.size() << " of "
               << t.NumFrames() << " camera frames valid (" << with_cov << " with their own covariance)\n";
     const fusion::StageAResult r = fusion::CalibrateStageA(t.w_meas, refs, dens, opt);
-    // Checked against the dataset's true calibration when it has one.
-    const auto problems = fusion::StageAProblems(r, t.calib_true.size() == r.imus.size() ? t.calib_true
-                                                                                         : std::vector<fusion::GyroCalibration>{});
+    // Checked against what a constant C can recover from the dataset's track (its C(t) varies), as
+    // bacsim_truth.yaml states it, or computed from truth.csv for a dataset written before it did.
+    std::vector<fusion::CalibrationTarget> targets = data.stage_a_targets;
+    if (targets.size() != r.imus.size() && !refs.empty())
+      targets = data::ConstantCTargets(t, refs.front().t_s, refs.back().t_s);
+    const fusion::StageACheck check = fusion::CheckStageA(r, targets);
+    const std::vector<std::string>& problems = check.problems;
     for (const auto& q : problems) std::cerr << "bacsim calibrate: stage A failed: " << q << "\n";
     if (!problems.empty() && !a->accept_suspect)
       throw experiments::SuspectResultError("stage A failed (" + std::to_string(problems.size()) +
@@ -151,11 +156,16 @@ void RegisterCalibrateCommand(CLI::App& app) {
       std::cout << "  " << t.imu_names[i] << ": " << imu.iterations << " iterations, cost " << imu.final_cost
                 << ", chi2/dof " << std::setprecision(3) << imu.chi2_per_dof << ", R_m_i 1-sigma [deg] "
                 << imu.sigma_R_m_i_rad.transpose() * 180.0 / M_PI;
-      if (i < t.calib_true.size())
-        std::cout << ", error vs truth " << fusion::AngleBetween(imu.calib.R_m_i, t.calib_true[i].R_m_i) * 180 / M_PI
-                  << " deg, max |dC| " << (imu.calib.C - t.calib_true[i].C).cwiseAbs().maxCoeff();
+      if (i < targets.size())
+        std::cout << ", error vs truth " << fusion::AngleBetween(imu.calib.R_m_i, targets[i].calib.R_m_i) * 180 / M_PI
+                  << " deg, max |dC| " << (imu.calib.C - targets[i].calib.C).cwiseAbs().maxCoeff()
+                  << " (against the constant C the track supports; " << (imu.calib.C - targets[i].C_nominal).cwiseAbs().maxCoeff()
+                  << " against the nominal C0)";
       std::cout << "\n";
     }
+    if (!targets.empty())
+      std::cout << "stage A check: worst error / tolerance " << std::setprecision(3) << check.worst_ratio << " ("
+                << check.worst << ")\n";
     for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
     std::cout << "time " << r.time_s << " s; written: " << a->out << ", " << stem << "-bias.csv, " << stem
               << "-imu.yaml, " << stem << "-camchain-imucam.yaml\n";

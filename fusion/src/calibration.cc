@@ -597,51 +597,96 @@ void CheckPlausibleC(const Mat3& C, const std::string& who) {
   }
 }
 
-std::vector<std::string> StageAProblems(const StageAResult& result,
-                                        const std::vector<GyroCalibration>& truth, double n_sigma) {
-  std::vector<std::string> out;
-  if (!truth.empty() && truth.size() != result.imus.size())
-    throw std::invalid_argument("StageAProblems: " + std::to_string(truth.size()) + " true calibrations for " +
+namespace {
+// One IMU's estimate against its target: R_m_i per axis, C per element, C(t)'s spread.
+void CheckImuAgainst(const StageAImu& m, const CalibrationTarget& target, const std::string& who, double n_sigma,
+                     double c_floor, StageACheck* out) {
+  const auto ratio = [&](double err, double allowed, const std::string& what) {
+    const double q = std::abs(err) / allowed;
+    if (!(q <= out->worst_ratio)) {
+      out->worst_ratio = q;
+      out->worst = who + what;
+    }
+    return std::abs(err) <= allowed;
+  };
+  const GyroCalibration& truth = target.calib;
+  const bool with_spread = (target.C_spread.array() != 0.0).any();
+  // R_m_i: the right-perturbation error per IMU axis against its 1-sigma.
+  const Vec3 e = Log(truth.R_m_i.transpose() * m.calib.R_m_i);
+  bool r_said = false;
+  for (int a = 0; a < 3; ++a) {
+    const double allowed = n_sigma * m.sigma_R_m_i_rad(a) + kTruthFloorRad;
+    if (ratio(e(a), allowed, std::string(" R_m_i(") + "xyz"[a] + ")") || r_said) continue;
+    std::ostringstream os;
+    os << who << ": R_m_i is " << Fmt(AngleBetween(truth.R_m_i, m.calib.R_m_i) * 180.0 / M_PI)
+       << " deg from the truth (axis " << "xyz"[a] << ": " << Fmt(e(a) * 180.0 / M_PI) << " deg, more than "
+       << Fmt(n_sigma) << " sigma + " << Fmt(kTruthFloorRad * 180.0 / M_PI) << " deg = " << Fmt(allowed * 180.0 / M_PI)
+       << " deg)";
+    out->problems.push_back(os.str());
+    r_said = true;
+  }
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c <= r; ++c) {
+      const std::string el = "C(" + std::to_string(r) + "," + std::to_string(c) + ")";
+      const double d = m.calib.C(r, c) - truth.C(r, c), spread = target.C_spread(r, c);
+      const double allowed = n_sigma * m.sigma_C(r, c) + spread + c_floor;
+      if (ratio(d, allowed, " " + el)) continue;
+      std::ostringstream os;
+      os << who << ": " << el << " = " << Fmt(m.calib.C(r, c)) << " is " << Fmt(d) << " from the truth "
+         << Fmt(truth.C(r, c));
+      if (with_spread)
+        os << " (the constant C the calibration track supports; nominal " << Fmt(target.C_nominal(r, c)) << ")";
+      os << ", more than " << Fmt(n_sigma) << " sigma + ";
+      if (with_spread) os << "spread " << Fmt(spread) << " + ";
+      os << Fmt(c_floor) << " = " << Fmt(allowed);
+      out->problems.push_back(os.str());
+    }
+  Eigen::Index r = 0, c = 0;
+  const double spread = target.C_spread.maxCoeff(&r, &c);
+  if (spread > kMaxCSpread) {
+    std::ostringstream os;
+    os << who << ": the true C(t) moves by " << Fmt(spread) << " rms in C(" << r << "," << c
+       << ") about the constant C the calibration track supports, more than " << Fmt(kMaxCSpread)
+       << ": no constant C stands for it (a scale jump or a scale regime switching within the track)";
+    out->problems.push_back(os.str());
+  }
+}
+}  // namespace
+
+StageACheck CheckStageA(const StageAResult& result, const std::vector<CalibrationTarget>& targets, double n_sigma,
+                        double c_floor) {
+  StageACheck out;
+  if (!targets.empty() && targets.size() != result.imus.size())
+    throw std::invalid_argument("CheckStageA: " + std::to_string(targets.size()) + " targets for " +
                                 std::to_string(result.imus.size()) + " IMUs");
   for (size_t i = 0; i < result.imus.size(); ++i) {
     const StageAImu& m = result.imus[i];
-    const std::string who = "imu" + std::to_string(i) + ": ";
+    const std::string who = "imu" + std::to_string(i);
     if (!m.converged)
-      out.push_back(who + "the solve did not converge (" + std::to_string(m.iterations) + " iterations)");
+      out.problems.push_back(who + ": the solve did not converge (" + std::to_string(m.iterations) + " iterations)");
     if (!m.unobservable.empty()) {
       std::string list;
       for (const auto& u : m.unobservable) list += (list.empty() ? "" : ", ") + u;
-      out.push_back(who + list + " not observable from the calibration motion");
+      out.problems.push_back(who + ": " + list + " not observable from the calibration motion");
     }
-    if (truth.empty()) continue;
-    // R_m_i: the right-perturbation error per IMU axis against its 1-sigma.
-    const Vec3 e = Log(truth[i].R_m_i.transpose() * m.calib.R_m_i);
-    for (int a = 0; a < 3; ++a) {
-      const double allowed = n_sigma * m.sigma_R_m_i_rad(a) + kTruthFloorRad;
-      if (!(std::abs(e(a)) <= allowed)) {
-        std::ostringstream os;
-        os << who << "R_m_i is " << Fmt(AngleBetween(truth[i].R_m_i, m.calib.R_m_i) * 180.0 / M_PI)
-           << " deg from the truth (axis " << "xyz"[a] << ": " << Fmt(e(a) * 180.0 / M_PI) << " deg, more than "
-           << Fmt(n_sigma) << " sigma + " << Fmt(kTruthFloorRad * 180.0 / M_PI) << " deg = "
-           << Fmt(allowed * 180.0 / M_PI) << " deg)";
-        out.push_back(os.str());
-        break;
-      }
-    }
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c <= r; ++c) {
-        const double d = m.calib.C(r, c) - truth[i].C(r, c);
-        const double allowed = n_sigma * m.sigma_C(r, c) + kTruthFloorC;
-        if (!(std::abs(d) <= allowed)) {
-          std::ostringstream os;
-          os << who << "C(" << r << "," << c << ") = " << Fmt(m.calib.C(r, c)) << " is " << Fmt(d)
-             << " from the truth " << Fmt(truth[i].C(r, c)) << ", more than " << Fmt(n_sigma) << " sigma + "
-             << Fmt(kTruthFloorC) << " = " << Fmt(allowed);
-          out.push_back(os.str());
-        }
-      }
+    if (!targets.empty()) CheckImuAgainst(m, targets[i], who, n_sigma, c_floor, &out);
   }
   return out;
+}
+
+std::vector<std::string> StageAProblems(const StageAResult& result, const std::vector<GyroCalibration>& truth,
+                                        double n_sigma) {
+  if (!truth.empty() && truth.size() != result.imus.size())
+    throw std::invalid_argument("StageAProblems: " + std::to_string(truth.size()) + " true calibrations for " +
+                                std::to_string(result.imus.size()) + " IMUs");
+  std::vector<CalibrationTarget> targets;
+  for (const GyroCalibration& g : truth) {
+    CalibrationTarget t;
+    t.calib = g;
+    t.C_nominal = g.C;
+    targets.push_back(t);
+  }
+  return CheckStageA(result, targets, n_sigma, kTruthFloorC).problems;
 }
 
 std::vector<std::string> ScaleStageACovariance(StageAResult* result, double lo, double hi) {

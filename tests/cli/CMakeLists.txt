@@ -26,3 +26,9 @@ set_tests_properties(cli_concurrent_run PROPERTIES LABELS "unit;cli" TIMEOUT 300
 add_test(NAME cli_numbers
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_numbers.py $<TARGET_FILE:bacsim>)
 set_tests_properties(cli_numbers PROPERTIES LABELS "unit;cli" TIMEOUT 300)
+# Stage A against the constant C the calibration track supports: paper seeds 4-6 pass (run and
+# simulate --calibration + calibrate), a 173 deg reference and a 20 % scale jump still fail.
+add_test(NAME cli_stage_a
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_stage_a.py $<TARGET_FILE:bacsim>
+          ${PROJECT_SOURCE_DIR}/experiments/scenarios)
+set_tests_properties(cli_stage_a PROPERTIES LABELS "cli;regression" TIMEOUT 600)

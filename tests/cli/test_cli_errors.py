@@ -392,7 +392,7 @@ def main(exe):
         check(not os.path.exists(os.path.join(run_out, "calib.yaml")), "no calib.yaml from a failed stage A")
 
         # A stage A whose model does not hold (imu1's scale jumps by ~20 % every 2 s while stage A
-        # fits one constant C): off the truth by more than its own sigmas allow. Exit 3, said on
+        # fits one constant C): no constant C stands for the track's C(t). Exit 3, said on
         # stderr although it is not a terminal, no calib.yaml; with --accept-suspect the tracks
         # run, exit 0, and the verdict is withheld on stderr and in summary.json.
         jumpy = os.path.join(work, "jumpy.yaml")
@@ -403,7 +403,7 @@ def main(exe):
                     .replace("calibration_s: 2.0", "calibration_s: 20.0"))
         run_out = os.path.join(work, "run_jumpy")
         expect(exe, ["run", jumpy, "--out", run_out, "--quiet", "--no-report"], 3,
-               ["bacsim run: error: stage A failed: imu1: ", "from the truth", "more than 5 sigma",
+               ["bacsim run: error: stage A failed: imu1: ", "the true C(t) moves by", "no constant C stands for it",
                 "pass --accept-suspect"])
         check(not os.path.exists(os.path.join(run_out, "calib.yaml")), "no calib.yaml from a suspect stage A")
         check(not os.path.exists(os.path.join(run_out, "summary.json")), "no summary.json from a suspect stage A")

@@ -18,8 +18,8 @@
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/runner.h"
 #include "bacsim/data/calibration_io.h"
+#include "bacsim/data/stage_a_target.h"
 #include "bacsim/data/text_io.h"
-#include "bacsim/data/calibration_io.h"
 #include "bacsim/data/time_sync.h"
 #include "bacsim/experiments/progress.h"
 #include "sim_worker.h"
@@ -149,25 +149,28 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   const fusion::StageAResult a = fusion::CalibrateStageA(calib_track.w_meas, refs, densities, a_opt);
   out.timings_s["stage_a_solve"] = Seconds(t1, Clock::now());
   out.calibs = a.calibs;
-  // Stage A's accuracy against the truth the simulator knows.
+  // Stage A's accuracy against the truth the simulator knows: the mounting, and the constant C
+  // this track supports (the simulator's C(t) varies; data/stage_a_target.h).
+  const std::vector<fusion::CalibrationTarget> targets =
+      data::ConstantCTargets(calib_track, refs.front().t_s, refs.back().t_s);
   double worst_R_deg = 0.0, worst_C = 0.0;
   for (size_t i = 0; i < out.calibs.size(); ++i) {
-    worst_R_deg =
-        std::max(worst_R_deg, fusion::AngleBetween(out.calibs[i].R_m_i, calib_track.calib_true[i].R_m_i) * 180 / M_PI);
-    worst_C = std::max(worst_C, (out.calibs[i].C - calib_track.calib_true[i].C).cwiseAbs().maxCoeff());
+    worst_R_deg = std::max(worst_R_deg, fusion::AngleBetween(out.calibs[i].R_m_i, targets[i].calib.R_m_i) * 180 / M_PI);
+    worst_C = std::max(worst_C, (out.calibs[i].C - targets[i].calib.C).cwiseAbs().maxCoeff());
   }
+  // Judged by the one check of stage A (fusion::CheckStageA); a failed one writes nothing unless
+  // the user goes on, and then withholds the verdict.
+  const fusion::StageACheck check = fusion::CheckStageA(a, targets);
   std::ostringstream os;
-  os << "estimate: worst R_m_i error " << std::setprecision(3) << worst_R_deg << " deg, worst C element error "
-     << worst_C << ", " << refs.size() << " references";
+  os << "estimate: worst R_m_i error " << std::setprecision(3) << worst_R_deg
+     << " deg, worst C element error (against the constant C the track supports) " << worst_C << ", worst error / tolerance "
+     << check.worst_ratio << " (" << check.worst << "), " << refs.size() << " references";
   out.description = os.str();
   for (const auto& w : a.warnings) {
     progress.Message("stage A warning: " + w);
     out.warnings += (out.warnings.empty() ? "" : "; ") + w;
   }
-  // Stage A judged against the truth the simulator knows; a failed one writes nothing unless the
-  // user goes on, and then withholds the verdict.
-  const std::vector<std::string> problems = fusion::StageAProblems(a, calib_track.calib_true);
-  for (const auto& q : problems) out.failure += (out.failure.empty() ? "stage A failed: " : "; ") + q;
+  for (const auto& q : check.problems) out.failure += (out.failure.empty() ? "stage A failed: " : "; ") + q;
   ReportFailure(out.failure, options.accept_suspect);
   data::WriteCalibrationYaml(a, folder.Path("calib.yaml"));
   WriteAtomically(folder.Path("stage_a.json"), StageAJson(out), data::Parent::kCreate);  // last: its presence means done

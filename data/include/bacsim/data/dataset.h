@@ -24,7 +24,10 @@
 // DIR/mav0/state_groundtruth_estimate0/data.csv   true pose of {M} in {W} at IMU rate, EuRoC's 17
 //                                     columns (q_w first; velocity by central differences; biases of imu0)
 // DIR/mav0/bacsim_truth.yaml          simulator only: epoch, seed, track, per IMU R_m_i, C0,
-//                                     accelerometer C, position; camera fovy, time offset, pixel noise
+//                                     the constant C a stage A can recover from the track and the
+//                                     spread of C(t) about it (stage_a_target.h; omitted for a
+//                                     motion that does not determine it), accelerometer C,
+//                                     position; camera fovy, time offset, pixel noise
 // DIR/groundtruth.tum, DIR/attitude0.tum  TUM "t x y z qx qy qz qw" (s) for evo; attitude0.tum holds
 //                                     the reference's orientations at their stamps with the true positions
 // DIR/truth-imu.yaml, DIR/truth-camchain-imucam.yaml  the true calibration as Kalibr writes it
@@ -38,6 +41,7 @@
 #include <Eigen/Core>
 
 #include "bacsim/data/track.h"
+#include "bacsim/fusion/calibration.h"
 
 namespace bacsim::data {
 
@@ -106,6 +110,9 @@ struct Dataset {
   std::vector<Eigen::Matrix3d> ref_cov;
   std::vector<bool> ref_has_cov;
   double ref_sigma_rad = 0.0;  // [rad] attitude0/sensor.yaml sigma_rad, 0 = not given
+  // Per IMU, what a constant-C stage A can recover from this track (stage_a_target.h), as
+  // bacsim_truth.yaml states it (C_constant_fit, C_constant_fit_spread); empty when it does not.
+  std::vector<fusion::CalibrationTarget> stage_a_targets;
 };
 
 struct DatasetWriteOptions {

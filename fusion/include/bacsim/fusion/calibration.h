@@ -183,6 +183,34 @@ std::vector<std::string> StageAProblems(const StageAResult& result,
                                         const std::vector<GyroCalibration>& truth = {},
                                         double n_sigma = 5.0);
 
+// What a constant-C stage A can recover from a simulated calibration track whose true C(t)
+// varies (data::ConstantCTargets): the constant C that explains its noise-free rates best, the
+// true mounting, the nominal C0 for the record, and per element of C (lower triangle) the spread
+// of C(t) about that constant that no constant C represents (0 where C(t) is constant).
+struct CalibrationTarget {
+  GyroCalibration calib;
+  Mat3 C_nominal = Mat3::Identity();
+  Mat3 C_spread = Mat3::Zero();  // [-]
+};
+// [-] Floor of the C tolerance against a CalibrationTarget (the constant-C fit already takes the
+// drifting scale out; what is left: the fit weighting rates a little differently from stage A).
+constexpr double kTargetFloorC = 0.003;
+// [-] Above this spread in any element the track's C(t) changes too much for any constant C (a
+// scale jump, a regime switching faster than the track): stage A has nothing right to recover.
+constexpr double kMaxCSpread = 0.05;
+
+struct StageACheck {
+  std::vector<std::string> problems;  // as StageAProblems
+  double worst_ratio = 0.0;  // [-] largest |error| / allowed over the C elements and R_m_i axes
+  std::string worst;         // where: "imu1 C(0,0)"
+};
+// StageAProblems against targets (one per IMU, or none: only convergence and observability):
+// C(r,c) within n_sigma sigma_C(r,c) + C_spread(r,c) + c_floor of the target, R_m_i per axis
+// within n_sigma sigma + kTruthFloorRad, every spread at most kMaxCSpread. The one check of
+// `bacsim run`'s and `bacsim calibrate`'s stage A.
+StageACheck CheckStageA(const StageAResult& result, const std::vector<CalibrationTarget>& targets,
+                        double n_sigma = 5.0, double c_floor = kTargetFloorC);
+
 struct StageBImu {
   Vec3 bias_end = Vec3::Zero();  // [rad/s] bias of the last aided interval (for the open loop)
   BiasTrack bias;
