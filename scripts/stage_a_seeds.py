@@ -21,7 +21,7 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCENARIOS = os.path.join(HERE, "..", "experiments", "scenarios")
-RATIO = re.compile(r"worst error / tolerance ([0-9.eE+-]+) \(([^)]*)\)")
+RATIO = re.compile(r"worst error / tolerance ([0-9.eE+-]+) \((imu[0-9]+ [A-Za-z_]+\([^)]*\))\)")
 
 
 def stage_a_of(folder):
@@ -45,8 +45,8 @@ def one(exe, args, work):
 
 
 def row(name, results):
-    ok = sum(1 for r in results if r[0])
-    ratios = [(r[1], r[2]) for r in results if r[1] is not None]
+    ok = sum(1 for r in results.values() if r[0])
+    ratios = [(r[1], r[2]) for r in results.values() if r[1] is not None]
     worst = max(ratios) if ratios else (float("nan"), "")
     fails = ["seed %d: %s" % (k, r[3]) for k, r in results.items() if not r[0]]
     print("| %s | %d/%d | %.3f (%s) |" % (name, ok, len(results), worst[0], worst[1]))
