@@ -55,6 +55,8 @@ const std::map<std::string, std::string>& Examples() {
       {"simulate", "bacsim simulate paper --out sim --tracks 2 --calibration"},
       {"calibrate", "bacsim calibrate sim/calibration --out sim/calib.yaml"},
       {"fuse", "bacsim fuse sim/track_000 --calib sim/calib.yaml --out fused"},
+      {"export-kalibr", "bacsim export-kalibr sim/track_000 --out kalibr\n"
+                        "  (then: kalibr_bagcreater --folder kalibr --output-bag track.bag)"},
       {"sync", "bacsim sync sim/track_000/mav0/imu0/data.csv sim/track_000/mav0/imu1/data.csv"},
       {"evaluate", "bacsim evaluate sim/track_000 --calibration sim/calibration --out eval --aided-s 5 "
                    "--open-loop-s 5\n  (windows of 10 s: a simulated track of `paper` is 15 s long)"},

@@ -16,7 +16,7 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from cli_util import check, finish, run  # noqa: E402
 
-ORDER = ["simulate", "calibrate", "fuse", "sync", "evaluate", "sessions", "noise", "run", "summarize",
+ORDER = ["simulate", "calibrate", "fuse", "export-kalibr", "sync", "evaluate", "sessions", "noise", "run", "summarize",
          "compare", "sweep"]
 
 
