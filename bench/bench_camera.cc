@@ -7,7 +7,8 @@
 //                                      AprilTag threads 1); accuracy as counters of BM_Accuracy.
 //   bench_camera --accuracy [--tag_size_m=X --distance_m=X --gap_m=X --margin_m=X --fovy_deg=X
 //                --decimate=X --noise=X --seconds=X --seed=N]
-//                                      median / p95 board-orientation error per solver.
+//                                      median / p95 board-orientation error per solver, every
+//                                      frame detected or tags tracked between detections.
 #include <benchmark/benchmark.h>
 #include <mujoco/mujoco.h>
 
@@ -73,6 +74,8 @@ struct TrackStats {
   std::vector<double> err_deg;
   int frames = 0;
   int missing = 0;
+  int tracked = 0;  // frames measured from tracked tags
+  int lost = 0;     // frames where tracking did not fit and AprilTag detected afresh
   double seconds = 0.0;
   double Quantile(double q) const {
     if (err_deg.empty()) return 0.0;
@@ -99,6 +102,8 @@ TrackStats RunTrack(Setup& setup, const CameraParams& cam, const CameraReference
     s.err_deg.push_back(fusion::AngleBetween(pose->R_w_m, setup.motion.R_w_m(t_s)) * kRadToDeg);
   }
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.tracked = static_cast<int>(ref.frames_tracked());
+  s.lost = static_cast<int>(ref.tracking_lost());
   return s;
 }
 
@@ -318,16 +323,18 @@ int AccuracyMain(int argc, char** argv) {
   std::printf("tag %.3f m, distance %.3f m, board %.3f x %.3f m, fovy %.1f deg, decimate %.1f\n",
               rig.screen.tag_size_m, rig.screen.distance_m, setup.board.width_m, setup.board.height_m,
               fovy, rp.detector.quad_decimate);
-  std::printf("%-9s %-6s %8s %10s %8s %8s %8s %8s\n", "solver", "noise", "frames", "missing",
-              "median", "p95", "max", "fps");
+  std::printf("%-9s %-9s %-6s %7s %8s %8s %6s %8s %8s %8s %7s\n", "solver", "tags", "noise", "frames",
+              "missing", "tracked", "lost", "median", "p95", "max", "fps");
+  // The same frames for each row (a frame's pixels depend only on the state, seed and index).
   for (double sigma : {0.0, noise}) {
-    for (BoardSolver solver : {BoardSolver::kJoint, BoardSolver::kAveraged}) {
+    for (int row = 0; row < 3; ++row) {
       CameraParams cam = rig.camera;
       cam.pixel_noise_sigma = sigma;
-      rp.pose.solver = solver;
+      cam.tracking = row == 1;
+      rp.pose.solver = row == 2 ? BoardSolver::kAveraged : BoardSolver::kJoint;
       const TrackStats st = RunTrack(setup, cam, rp, seconds, static_cast<uint64_t>(seed) + 1);
-      std::printf("%-9s %-6.1f %8d %10d %8.4f %8.4f %8.4f %8.1f\n",
-                  solver == BoardSolver::kJoint ? "joint" : "averaged", sigma, st.frames, st.missing,
+      std::printf("%-9s %-9s %-6.1f %7d %8d %8d %6d %8.4f %8.4f %8.4f %7.1f\n", row == 2 ? "averaged" : "joint",
+                  row == 1 ? "tracked" : "detected", sigma, st.frames, st.missing, st.tracked, st.lost,
                   st.Quantile(0.5), st.Quantile(0.95), st.Quantile(1.0), st.frames / st.seconds);
     }
   }

@@ -11,6 +11,7 @@ bacsim_add_library(sim
     src/render.cc
     src/camera.cc
     src/board_pose.cc
+    src/tag_tracking.cc
     src/camera_reference.cc
   PUBLIC_DEPS
     bacsim::fusion

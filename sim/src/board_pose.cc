@@ -344,11 +344,14 @@ inline double Sample(const GreyImage& im, double u, double v) {
   return top + fy * (bottom - top);
 }
 
-// Sub-pixel refinement of a tag's outer corners: along each edge of the black border, points where
-// the grey level crosses the middle between the black and white levels across the edge; a line
-// fitted to them per edge; corners at the intersections of adjacent lines. The crossing of a
-// symmetric blur is unbiased, unlike the quad fit of the segmentation (~0.3 px inward here).
-bool RefineCorners(const GreyImage& im, std::array<Vec2, 4>* corners) {
+}  // namespace
+
+// Along each edge of the black border, points where the grey level crosses the middle between the
+// black and white levels across the edge; a line fitted to them per edge; corners at the
+// intersections of adjacent lines. The crossing of a symmetric blur is unbiased, unlike the quad
+// fit of the segmentation (~0.3 px inward here).
+bool RefineTagCorners(const GreyImage& im, std::array<Eigen::Vector2d, 4>* corners,
+                      const CornerRefineParams& params) {
   const std::array<Vec2, 4>& c = *corners;
   Vec2 centre = Vec2::Zero();
   for (const Vec2& p : c) centre += 0.25 * p;
@@ -361,8 +364,8 @@ bool RefineCorners(const GreyImage& im, std::array<Vec2, 4>* corners) {
     const Vec2 dir = (b - a) / length;
     Vec2 normal(-dir.y(), dir.x());
     if (normal.dot(0.5 * (a + b) - centre) < 0.0) normal = -normal;  // outward: black -> white
-    const double reach = std::min(3.0, 0.12 * length);
-    const int n_points = std::clamp(static_cast<int>(length / 2.0), 6, 40);
+    const double reach = std::min(params.max_reach_px, params.reach_fraction * length);
+    const int n_points = std::clamp(static_cast<int>(length / 2.0), 6, std::max(6, params.max_points));
     std::vector<Vec2> pts;
     pts.reserve(n_points);
     constexpr int kSteps = 24;
@@ -384,6 +387,7 @@ bool RefineCorners(const GreyImage& im, std::array<Vec2, 4>* corners) {
       double best = 1e9;
       for (int k = 0; k < kSteps; ++k) {
         if ((profile[k] - mid) * (profile[k + 1] - mid) > 0.0 || profile[k + 1] == profile[k]) continue;
+        if (params.rising_only && profile[k + 1] < profile[k]) continue;
         const double t = k + (mid - profile[k]) / (profile[k + 1] - profile[k]);
         const double s_px = -reach + 2.0 * reach * t / kSteps;
         if (std::abs(s_px) < std::abs(best)) best = s_px;
@@ -407,13 +411,11 @@ bool RefineCorners(const GreyImage& im, std::array<Vec2, 4>* corners) {
     const Eigen::Vector3d x = lines[(k + 3) % 4].cross(lines[k]);
     if (std::abs(x.z()) < 1e-12) return false;
     refined[k] = x.head<2>() / x.z();
-    if ((refined[k] - c[k]).norm() > 2.0) return false;
+    if ((refined[k] - c[k]).norm() > params.max_move_px) return false;
   }
   *corners = refined;
   return true;
 }
-
-}  // namespace
 
 TagDetector::TagDetector(const DetectorParams& params) : params_(params) {
   if (params.threads < 1 || params.quad_decimate < 1.0 || params.quad_sigma < 0.0 ||
@@ -466,7 +468,7 @@ std::vector<TagDetection> TagDetector::Detect(const GreyImage& image, const Pixe
     t.hamming = det->hamming;
     t.decision_margin = det->decision_margin;
     for (int c = 0; c < 4; ++c) t.corners_px[c] = Vec2(det->p[c][0] + r.x0, det->p[c][1] + r.y0);
-    if (params_.refine_corners) RefineCorners(image, &t.corners_px);
+    if (params_.refine_corners) RefineTagCorners(image, &t.corners_px);
     if (k && tag_size_m > 0.0) {
       // AprilTag's pose in the ROI's own pixel frame: shift the principal point.
       apriltag_detection_info_t info{det, tag_size_m, k->fx_px, k->fy_px, k->cx_px - r.x0,

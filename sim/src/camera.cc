@@ -267,7 +267,11 @@ Camera::~Camera() = default;
 int Camera::camera_id() const { return renderer_->camera_id(); }
 
 const GreyImage& Camera::Capture(const mjData* d, const PixelRect* region) {
-  renderer_->RenderGrey(d, frame_.px.data(), region);
+  {
+    StageTimer timer(&times_.render);
+    renderer_->RenderGrey(d, frame_.px.data(), region);
+  }
+  StageTimer timer(&times_.noise);
   noise_.Apply(frame_index_++, &frame_, region);
   return frame_;
 }
@@ -282,15 +286,19 @@ const GreyImage& Camera::Capture(const std::vector<const mjData*>& sub_exposure_
     throw std::invalid_argument("Camera::Capture: at most 256 sub-exposure states, got " +
                                 std::to_string(sub_exposure_states.size()));
   }
-  accumulator_.assign(frame_.px.size(), 0);
-  for (const mjData* d : sub_exposure_states) {
-    renderer_->RenderGrey(d, frame_.px.data(), region);
-    for (size_t i = 0; i < frame_.px.size(); ++i) accumulator_[i] += frame_.px[i];
+  {
+    StageTimer timer(&times_.render);
+    accumulator_.assign(frame_.px.size(), 0);
+    for (const mjData* d : sub_exposure_states) {
+      renderer_->RenderGrey(d, frame_.px.data(), region);
+      for (size_t i = 0; i < frame_.px.size(); ++i) accumulator_[i] += frame_.px[i];
+    }
+    const uint32_t n = static_cast<uint32_t>(sub_exposure_states.size());
+    for (size_t i = 0; i < frame_.px.size(); ++i) {
+      frame_.px[i] = static_cast<uint8_t>((accumulator_[i] + n / 2) / n);
+    }
   }
-  const uint32_t n = static_cast<uint32_t>(sub_exposure_states.size());
-  for (size_t i = 0; i < frame_.px.size(); ++i) {
-    frame_.px[i] = static_cast<uint8_t>((accumulator_[i] + n / 2) / n);
-  }
+  StageTimer timer(&times_.noise);
   noise_.Apply(frame_index_++, &frame_, region);
   return frame_;
 }

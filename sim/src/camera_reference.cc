@@ -32,6 +32,11 @@ CameraReference::CameraReference(const mjModel* m, const CameraParams& camera,
       board_(board),
       params_(params),
       detector_(params.detector) {
+  if (params.tracking.keyframe_every < 1 || !(params.tracking.max_rms_px > 0.0) ||
+      !(params.tracking.search_px >= 3.0)) {
+    throw std::invalid_argument("CameraReference: TrackingParams need keyframe_every >= 1, "
+                                "max_rms_px > 0, search_px >= 3");
+  }
   // Mipmaps may be skipped when the screen face carries the model's only texture, once across the
   // face (texrepeat 1 1, not uniform): then its texel density is the texture's size over the board.
   const int screen = mj_name2id(m, mjOBJ_GEOM, kScreenGeom);
@@ -94,11 +99,12 @@ void CameraReference::ChooseMipmapping(const mjData* const* states, size_t n) {
 }
 
 std::optional<BoardPose> CameraReference::Measure(const mjData* d, double t_s) {
+  const uint64_t index = camera_.frame_count();
   PlanFrame(d);
   ChooseMipmapping(&d, 1);
   camera_.Capture(d, &capture_region_);
   last_t_s_ = t_s;
-  return Detect();
+  return Detect(index);
 }
 
 std::optional<BoardPose> CameraReference::Measure(
@@ -106,26 +112,73 @@ std::optional<BoardPose> CameraReference::Measure(
   if (sub_exposure_states.empty()) {
     throw std::invalid_argument("CameraReference::Measure: no sub-exposure states");
   }
+  const uint64_t index = camera_.frame_count();
   // The mid-exposure state predicts where the screen is.
   PlanFrame(sub_exposure_states[sub_exposure_states.size() / 2]);
   ChooseMipmapping(sub_exposure_states.data(), sub_exposure_states.size());
   camera_.Capture(sub_exposure_states, &capture_region_);
   last_t_s_ = t_s;
-  return Detect();
+  return Detect(index);
 }
 
-std::optional<BoardPose> CameraReference::Detect() {
+std::optional<BoardPose> CameraReference::Track(uint64_t index) {
+  const TrackingParams& tp = params_.tracking;
+  const uint64_t in_block = index % static_cast<uint64_t>(tp.keyframe_every);
+  if (!camera_.params().tracking || params_.pose.solver != BoardSolver::kJoint || in_block == 0 ||
+      !history_[0] || history_[0]->index + 1 != index) {
+    return std::nullopt;
+  }
+  // The frame before last only from this block: the history starts again at each keyframe.
+  const bool two = in_block >= 2 && history_[1] && history_[1]->index + 2 == index;
+  Eigen::Matrix3d R_w_m;
+  Eigen::Vector3d p_w_m;
+  PredictPose(history_[0]->pose, two ? &history_[1]->pose : nullptr, &R_w_m, &p_w_m);
+  bool found = false;
+  {
+    StageTimer timer(&camera_.stage_times().track);
+    found = TrackTags(camera_.frame(), board_, camera_.intrinsics(), R_w_m, p_w_m,
+                      board_.ids, tp, &detections_);
+  }
+  std::optional<BoardPose> pose;
+  if (found) {
+    StageTimer timer(&camera_.stage_times().pose);
+    pose = SolveBoardPose(board_, camera_.intrinsics(), detections_, params_.pose);
+  }
+  if (!pose || !TrackedPoseFits(*pose, detections_.size(), tp)) {
+    ++tracking_lost_;
+    return std::nullopt;
+  }
+  return pose;
+}
+
+std::optional<BoardPose> CameraReference::Detect(uint64_t index) {
   ++frames_;
   const Intrinsics& k = camera_.intrinsics();
   detections_.clear();
-  if (!roi_.Empty()) {
-    const bool per_tag = params_.pose.solver == BoardSolver::kAveraged;
-    detections_ = detector_.Detect(camera_.frame(), &roi_, per_tag ? &k : nullptr,
-                                   per_tag ? board_.params.tag_size_m : 0.0);
+  std::optional<BoardPose> pose = Track(index);
+  last_tracked_ = pose.has_value();
+  if (pose) {
+    ++frames_tracked_;
+  } else {
+    detections_.clear();
+    if (!roi_.Empty()) {
+      StageTimer timer(&camera_.stage_times().detect);
+      const bool per_tag = params_.pose.solver == BoardSolver::kAveraged;
+      detections_ = detector_.Detect(camera_.frame(), &roi_, per_tag ? &k : nullptr,
+                                     per_tag ? board_.params.tag_size_m : 0.0);
+    }
+    StageTimer timer(&camera_.stage_times().pose);
+    pose = SolveBoardPose(board_, k, detections_, params_.pose);
   }
-  std::optional<BoardPose> pose = SolveBoardPose(board_, k, detections_, params_.pose);
   if (!pose) ++missing_;
   previous_ = pose;
+  if (pose) {
+    history_[1] = std::move(history_[0]);
+    history_[0] = Measured{index, *pose};
+  } else {
+    history_[0].reset();
+    history_[1].reset();
+  }
   return pose;
 }
 

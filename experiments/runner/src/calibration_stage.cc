@@ -2,6 +2,8 @@
 
 #include "stopwatch.h"
 
+#include <mutex>
+
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
@@ -94,9 +96,9 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   std::vector<fusion::ImuNoiseDensities> densities;
   for (const auto& imu : config.imus) densities.push_back(DensitiesOf(imu.errors));
 
-  // The calibration track rendered by all threads: part w measures the frames j with
-  // j mod parts == w; each frame's pixel noise depends only on j, so the merged track does not
-  // depend on the thread count.
+  // The calibration track rendered by all threads: part w measures the blocks of frames
+  // FrameInPart gives it; each frame's pixel noise depends only on j and the camera tracks tags
+  // only within a block, so the merged track does not depend on the thread count.
   const auto t0 = Clock::now();
   const int parts = WorkerCount(options.threads, static_cast<size_t>(kMaxThreads));
   const int frames = static_cast<int>(std::floor(p.calibration_s * config.camera.rate_hz)) + 1;
@@ -104,12 +106,13 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   progress.Message("stage A: simulating and rendering the " + std::to_string(p.calibration_s) +
                    " s calibration track on " + std::to_string(parts) + " threads");
   std::vector<data::Track> tracks(parts);
+  std::mutex timing_mutex;
   std::vector<std::vector<fusion::Mat3>> covs(parts);
   try {
     ParallelFor(
         parts, parts,
         [&](int) -> ItemFn {
-          auto worker = std::make_shared<Worker>(config, screen, board, options.truth_dir);
+          auto worker = TimedWorker(config, screen, board, options.truth_dir, "stage_a_", &out.timings_s, &timing_mutex);
           return [&, worker](size_t w) {
             tracks[w] = worker->Simulate(config.calibration_motion, p.calibration_s, kCalibrationTrack,
                                          p.calibration_s, parts, static_cast<int>(w),
@@ -125,7 +128,7 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   data::Track calib_track = tracks[0];
   std::vector<fusion::Mat3> calib_cov = covs[0];
   for (int j = 0; j < calib_track.NumFrames(); ++j) {
-    const int w = j % parts;
+    const int w = (j / FrameBlock()) % parts;
     calib_track.R_w_m_ref[j] = tracks[w].R_w_m_ref[j];
     calib_track.ref_valid[j] = tracks[w].ref_valid[j];
     calib_cov[j] = covs[w][j];

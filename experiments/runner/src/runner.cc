@@ -1,6 +1,7 @@
 #include "bacsim/experiments/runner.h"
 
 #include "stopwatch.h"
+#include "sim_worker.h"
 
 #include <unistd.h>
 
@@ -202,6 +203,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
     result.timings_s["summary"] = Seconds(t_sum, Clock::now());
   }
   result.timings_s["total_wall"] = Seconds(t_start, Clock::now());
+  result.timings_s["explained_wall"] = ExplainedWall(result.timings_s, threads);
   // Two processes of one shard (a resubmitted task while the first still runs) end together.
   std::optional<FileLock> timings_lock;
   for (int i = 0; !(timings_lock = FileLock::TryAcquire(folder.LockPath("timings"))) && i < 100; ++i) ::usleep(50000);

@@ -26,6 +26,10 @@ const sim::CameraReferenceParams& CameraParams() {
 
 }  // namespace
 
+int FrameBlock() { return CameraParams().tracking.keyframe_every; }
+
+bool FrameInPart(int j, int parts, int part) { return (j / FrameBlock()) % parts == part; }
+
 Worker::Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
                const std::filesystem::path& truth_dir)
     : config_(c), rig_(RigOf(c)), sim_(rig_, screen), board_(board), truth_dir_(truth_dir) {
@@ -41,6 +45,7 @@ data::Track Worker::Simulate(const sim::MotionParams& motion_params, double dura
                             double reference_until_s, int frame_stride, int frame_offset,
                             std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt,
                             const std::function<void()>& measured) {
+  sim::StageTimer timer(&simulate_);
   data::Track track;
   if (truth_dir_.empty()) {
     SimulateTruth(motion_params, duration_s, track_id, reference_until_s, frame_stride, frame_offset, &track, cov,
@@ -90,7 +95,7 @@ void Worker::SimulateTruth(const sim::MotionParams& motion_params, double durati
     if (interrupt && interrupt->load()) throw Interrupted();
     sim::CameraReading r;
     if (static_cast<int>(covs.size()) <= f.index) covs.resize(f.index + 1, fusion::Mat3::Zero());
-    if (f.t_exposure_s > reference_until_s + 1e-9 || f.index % frame_stride != frame_offset) return r;
+    if (f.t_exposure_s > reference_until_s + 1e-9 || !FrameInPart(f.index, frame_stride, frame_offset)) return r;
     const auto pose = camera_->Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
     if (measured) measured();
     if (!pose) return r;
@@ -101,6 +106,47 @@ void Worker::SimulateTruth(const sim::MotionParams& motion_params, double durati
   };
   *track = sim_.SimulateTruth(motion, opt, config_.seed, track_id, hook);
   covs.resize(track->NumFrames(), fusion::Mat3::Zero());
+}
+
+void Worker::AddTimes(const std::string& prefix, std::map<std::string, double>* timings) const {
+  sim::CameraStageTimes cam;
+  if (camera_) cam = camera_->stage_times();
+  sim::StageClock camera_total = cam.render;
+  camera_total += cam.noise;
+  camera_total += cam.detect;
+  camera_total += cam.track;
+  camera_total += cam.pose;
+  const std::pair<const char*, sim::StageClock> stages[] = {
+      {"render", cam.render}, {"noise", cam.noise}, {"detect", cam.detect}, {"track", cam.track}, {"pose", cam.pose},
+      {"simulate", {simulate_.wall_s - camera_total.wall_s, simulate_.cpu_s - camera_total.cpu_s}}};
+  for (const auto& [name, clock] : stages) {
+    (*timings)[prefix + name] += clock.wall_s;
+    (*timings)[prefix + name + "_cpu"] += clock.cpu_s;
+  }
+}
+
+std::shared_ptr<Worker> TimedWorker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
+                                    const std::filesystem::path& truth_dir, const std::string& prefix,
+                                    std::map<std::string, double>* timings, std::mutex* lock) {
+  return std::shared_ptr<Worker>(new Worker(c, screen, board, truth_dir), [prefix, timings, lock](Worker* w) {
+    {
+      std::lock_guard<std::mutex> guard(*lock);
+      w->AddTimes(prefix, timings);
+    }
+    delete w;
+  });
+}
+
+double ExplainedWall(const std::map<std::string, double>& timings, int threads) {
+  auto get = [&](const std::string& k) {
+    const auto it = timings.find(k);
+    return it == timings.end() ? 0.0 : it->second;
+  };
+  double parallel = get("tracks_stage_b_c");
+  for (const char* prefix : {"stage_a_", "tracks_"})
+    for (const char* stage : {"render", "noise", "detect", "track", "pose", "simulate"})
+      parallel += get(std::string(prefix) + stage);
+  return parallel / std::max(1, threads) + get("stage_a_solve") + get("summary");
 }
 
 std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, const std::vector<fusion::Mat3>& cov,

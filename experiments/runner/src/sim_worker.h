@@ -5,7 +5,10 @@
 #include <atomic>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
+#include <mutex>
+#include <string>
 #include <vector>
 
 #include "bacsim/noise/seed.h"
@@ -32,7 +35,7 @@ class Worker {
          const std::filesystem::path& truth_dir);
 
   // Simulates a track of duration_s; the camera measures the frames exposed up to
-  // reference_until_s whose index j has j % frame_stride == frame_offset; `measured` is called
+  // reference_until_s whose index j is in part frame_offset of frame_stride (FrameInPart); `measured` is called
   // after each measured frame. The truth and references come from the cache when it holds them
   // for this key, else are simulated and cached. Returns the track with R_w_m_ref/ref_valid filled
   // and the references' covariances in *cov. Throws Interrupted as soon as *interrupt is set.
@@ -40,6 +43,11 @@ class Worker {
                       double reference_until_s, int frame_stride, int frame_offset,
                       std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt = nullptr,
                       const std::function<void()>& measured = {});
+
+  // Adds this worker's time so far, summed over its calls (wall time of its thread; "_cpu": the
+  // thread's CPU time), to timings under prefix + stage: the camera's stages render, noise,
+  // detect, track, pose, and simulate (the rest of Simulate: physics, IMU sampling, the cache).
+  void AddTimes(const std::string& prefix, std::map<std::string, double>* timings) const;
 
  private:
   struct Truth;
@@ -55,7 +63,24 @@ class Worker {
   std::filesystem::path truth_dir_;
   std::string model_bytes_, texture_bytes_;
   std::unique_ptr<sim::CameraReference> camera_;
+  sim::StageClock simulate_;  // whole Simulate calls
 };
+
+// A worker for one thread of a ParallelFor whose times are added to *timings under prefix (with
+// the lock) when the last copy of the pointer is dropped.
+std::shared_ptr<Worker> TimedWorker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
+                                    const std::filesystem::path& truth_dir, const std::string& prefix,
+                                    std::map<std::string, double>* timings, std::mutex* lock);
+
+// The run's stage times summed over threads, divided by the threads, plus its serial parts
+// (stage A's solve, the summary): what explains total_wall. Written as "explained_wall".
+double ExplainedWall(const std::map<std::string, double>& timings, int threads);
+
+// A track's frames split among threads in blocks of FrameBlock() frames, block b to part
+// b mod parts: the camera's tracking history starts again at each block (its keyframes), so the
+// merged measurements do not depend on the number of parts.
+int FrameBlock();
+bool FrameInPart(int j, int parts, int part);
 
 // Track id of the stage-A calibration track's seed streams (noise/seed.h).
 using noise::kCalibrationTrack;

@@ -114,7 +114,7 @@ TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, 
   ParallelFor(
       todo.size(), options.threads,
       [&](int) -> ItemFn {
-        auto worker = std::make_shared<Worker>(config, screen, board, options.truth_dir);
+        auto worker = TimedWorker(config, screen, board, options.truth_dir, "tracks_", &result.timings_s, &timing_mutex);
         // Per-worker timings, added up when the worker ends.
         auto times = std::shared_ptr<std::pair<double, double>>(new std::pair<double, double>(0, 0), [&](auto* t) {
           std::lock_guard<std::mutex> lock(timing_mutex);

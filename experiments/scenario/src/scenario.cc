@@ -185,6 +185,7 @@ void VisitCamera(V& v, S& c) {
   v("time_offset_s", c.time_offset_s);
   v("render", c.render);
   v("synthetic_noise_deg", c.synthetic_noise_deg, Check::kNonNegative);
+  v("tracking", c.tracking);
 }
 
 template <class V, class S>

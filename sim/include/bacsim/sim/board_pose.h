@@ -94,6 +94,23 @@ std::optional<BoardPose> SolveBoardPose(const TagBoard& board, const Intrinsics&
                                         const std::vector<TagDetection>& detections,
                                         const BoardPoseParams& params = {});
 
+// How RefineTagCorners searches across each border edge.
+struct CornerRefineParams {
+  double max_reach_px = 3.0;     // [px] search half-width across the edge, at most ...
+  double reach_fraction = 0.12;  // ... this fraction of the edge's length
+  double max_move_px = 2.0;      // [px] a corner moving further fails the refinement
+  int max_points = 40;           // crossings sampled per edge (one per 2 px, at least 6)
+  // Only black-to-white crossings going outwards (the border's outer edge): a wide search then
+  // does not snap to the edge between the black border and a white data cell inside it.
+  bool rising_only = false;
+};
+
+// Sub-pixel refinement of a tag's four outer corners (AprilTag order) in place, from corners
+// within the search reach. False, corners unchanged, when an edge is too short (< 8 px), leaves
+// the image, lacks contrast along most of its length or a corner moves too far.
+bool RefineTagCorners(const GreyImage& image, std::array<Eigen::Vector2d, 4>* corners,
+                      const CornerRefineParams& params = {});
+
 // Bounding box in the image of the screen face seen from the pose (R_w_m, p_w_m), grown by
 // margin_px and clipped to the image; empty when the screen is not in view. When part of the
 // screen is behind the camera the whole image is returned.

@@ -11,6 +11,7 @@
 
 #include "bacsim/sim/params.h"
 #include "bacsim/sim/pixel_rect.h"
+#include "bacsim/sim/stage_clock.h"
 
 typedef struct mjModel_ mjModel;
 typedef struct mjData_ mjData;
@@ -110,6 +111,10 @@ class Camera {
   const GreyImage& frame() const { return frame_; }
   Renderer& renderer() { return *renderer_; }
   const PixelNoise& noise() const { return noise_; }
+  // Time spent rendering and noising so far (render and noise; the other stages are the
+  // CameraReference's), kept across Reseed.
+  CameraStageTimes& stage_times() { return times_; }
+  const CameraStageTimes& stage_times() const { return times_; }
 
  private:
   CameraParams params_;
@@ -119,6 +124,7 @@ class Camera {
   uint64_t frame_index_ = 0;
   GreyImage frame_;
   std::vector<uint16_t> accumulator_;
+  CameraStageTimes times_;
 };
 
 }  // namespace bacsim::sim

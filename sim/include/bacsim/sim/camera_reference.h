@@ -10,6 +10,7 @@
 #include "bacsim/sim/board_pose.h"
 #include "bacsim/sim/camera.h"
 #include "bacsim/sim/tag_board.h"
+#include "bacsim/sim/tag_tracking.h"
 
 namespace bacsim::sim {
 
@@ -40,6 +41,8 @@ struct CameraReferenceParams {
   // kMagnifiedTexelsPerPixel) are rendered without mipmaps (Renderer::SetMipmapping): the same
   // pixels, a third less rasterising. False: always MuJoCo's mipmapped filtering.
   bool skip_mipmaps_when_magnified = true;
+  // With CameraParams.tracking (and the joint solver): how tags are tracked between detections.
+  TrackingParams tracking;
 };
 
 // The texels-per-pixel bound under which a frame is rendered without mipmaps: llvmpipe switches
@@ -64,8 +67,12 @@ class CameraReference {
   void Reset(uint64_t seed) {
     camera_.Reseed(seed);
     previous_.reset();
+    history_[0].reset();
+    history_[1].reset();
     frames_ = 0;
     missing_ = 0;
+    frames_tracked_ = 0;
+    tracking_lost_ = 0;
   }
   // Motion blur: the frame is the mean of the renders of the sub-exposure states.
   std::optional<BoardPose> Measure(const std::vector<const mjData*>& sub_exposure_states, double t_s);
@@ -84,6 +91,14 @@ class CameraReference {
   double last_t_s() const { return last_t_s_; }
   uint64_t frames() const { return frames_; }
   uint64_t missing_frames() const { return missing_; }
+  // Frames measured from tracked tags; frames where tracking was tried but did not fit (detected
+  // afresh then). The others were detected by AprilTag (keyframes, no usable previous pose).
+  uint64_t frames_tracked() const { return frames_tracked_; }
+  uint64_t tracking_lost() const { return tracking_lost_; }
+  // Whether the last frame was measured from tracked tags.
+  bool last_tracked() const { return last_tracked_; }
+  // Time per stage so far (render and noise are the camera's), kept across Reset.
+  const CameraStageTimes& stage_times() const { return camera_.stage_times(); }
   Camera& camera() { return camera_; }
   const TagBoard& board() const { return board_; }
   const CameraReferenceParams& params() const { return params_; }
@@ -91,7 +106,10 @@ class CameraReference {
  private:
   // The detector's region and the capture region for the state d (the mid-exposure state).
   void PlanFrame(const mjData* d);
-  std::optional<BoardPose> Detect();
+  // Measures the frame just captured, frame `index` of the track.
+  std::optional<BoardPose> Detect(uint64_t index);
+  // The pose from tags tracked from the previous frames; nullopt when not applicable or lost.
+  std::optional<BoardPose> Track(uint64_t index);
   // Mipmaps off when the screen's texture is magnified in every one of the n states.
   void ChooseMipmapping(const mjData* const* states, size_t n);
 
@@ -105,6 +123,14 @@ class CameraReference {
   uint64_t frames_without_mipmaps_ = 0;
   std::vector<TagDetection> detections_;
   std::optional<BoardPose> previous_;
+  struct Measured {
+    uint64_t index;
+    BoardPose pose;
+  };
+  std::optional<Measured> history_[2];  // the last two measured frames, newest first
+  bool last_tracked_ = false;
+  uint64_t frames_tracked_ = 0;
+  uint64_t tracking_lost_ = 0;
   double last_t_s_ = 0.0;
   uint64_t frames_ = 0;
   uint64_t missing_ = 0;

@@ -31,6 +31,8 @@ struct CameraParams {
   double time_offset_s = 0.0;        // [s] camera clock minus IMU clock
   bool render = true;                // false: synthetic reference (truth + rotation noise)
   double synthetic_noise_deg = 0.05; // [deg] per-axis sigma of the synthetic reference
+  bool tracking = true;              // rendered: tags tracked between full detections (else every
+                                     // frame is detected afresh by AprilTag)
 };
 
 // Screen with the tag array and the rig's rest pose in front of it.
