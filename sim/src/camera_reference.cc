@@ -4,6 +4,7 @@
 
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "bacsim/sim/render.h"
@@ -143,6 +144,17 @@ std::optional<BoardPose> CameraReference::Track(uint64_t index) {
   if (found) {
     StageTimer timer(&camera_.stage_times().pose);
     pose = SolveBoardPose(board_, camera_.intrinsics(), detections_, params_.pose);
+  }
+  if (pose && TrackedPoseFits(*pose, detections_.size(), tp)) {
+    StageTimer timer(&camera_.stage_times().track);
+    for (const TagDetection& t : detections_) {
+      const int index = static_cast<int>(std::find(board_.ids.begin(), board_.ids.end(), t.id) - board_.ids.begin());
+      const int errors = TagCodeErrors(camera_.frame(), board_, camera_.intrinsics(), index, pose->R_w_m, pose->p_w_m);
+      if (errors < 0 || errors > tp.max_code_errors) {
+        pose.reset();
+        break;
+      }
+    }
   }
   if (!pose || !TrackedPoseFits(*pose, detections_.size(), tp)) {
     ++tracking_lost_;

@@ -24,6 +24,8 @@ struct TrackingParams {
   // [px] The wide search across each predicted edge: at most this, and at most 1.5 tag cells
   // (the edge between the border and a white data cell is 2 cells inside the outer edge).
   double search_px = 14.0;
+  // A tracked tag showing more wrong code bits than this at the solved pose fails the frame.
+  int max_code_errors = 2;
 };
 
 // The pose of frame j from those of frames j-1 (last) and j-2 (before_last, may be null: then the
@@ -41,6 +43,13 @@ bool TrackTags(const GreyImage& image, const TagBoard& board, const Intrinsics& 
                const Eigen::Matrix3d& R_w_m, const Eigen::Vector3d& p_w_m,
                const std::vector<int>& tag_ids, const TrackingParams& params,
                std::vector<TagDetection>* detections);
+
+// The number of tag `tag_index`'s 36 code bits that the image shows wrong, the cells' centres
+// projected from the pose (R_w_m, p_w_m) and thresholded halfway between the tag's black border
+// and its white ring; -1 when a cell is outside the image or the contrast is too low. Tracking
+// never decodes, so this is what keeps a tracked pose from locking onto a neighbouring tag.
+int TagCodeErrors(const GreyImage& image, const TagBoard& board, const Intrinsics& k, int tag_index,
+                  const Eigen::Matrix3d& R_w_m, const Eigen::Vector3d& p_w_m);
 
 // Whether a pose solved from tracked tags is accepted (TrackingParams.max_rms_px, all tags kept).
 bool TrackedPoseFits(const BoardPose& pose, size_t tags_tracked, const TrackingParams& params);
