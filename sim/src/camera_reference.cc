@@ -122,6 +122,28 @@ std::optional<BoardPose> CameraReference::Measure(
   return Detect(index);
 }
 
+std::optional<BoardPose> CameraReference::TrackFrom(const Eigen::Matrix3d& R_w_m, const Eigen::Vector3d& p_w_m) {
+  const TrackingParams& tp = params_.tracking;
+  bool found = false;
+  {
+    StageTimer timer(&camera_.stage_times().track);
+    found = TrackTags(camera_.frame(), board_, camera_.intrinsics(), R_w_m, p_w_m, board_.ids, tp, &detections_);
+  }
+  std::optional<BoardPose> pose;
+  if (found) {
+    StageTimer timer(&camera_.stage_times().pose);
+    pose = SolveBoardPose(board_, camera_.intrinsics(), detections_, params_.pose);
+  }
+  if (!pose || !TrackedPoseFits(*pose, detections_.size(), tp)) return std::nullopt;
+  StageTimer timer(&camera_.stage_times().track);
+  for (const TagDetection& t : detections_) {
+    const int j = static_cast<int>(std::find(board_.ids.begin(), board_.ids.end(), t.id) - board_.ids.begin());
+    const int errors = TagCodeErrors(camera_.frame(), board_, camera_.intrinsics(), j, pose->R_w_m, pose->p_w_m);
+    if (errors < 0 || errors > tp.max_code_errors) return std::nullopt;
+  }
+  return pose;
+}
+
 std::optional<BoardPose> CameraReference::Track(uint64_t index) {
   const TrackingParams& tp = params_.tracking;
   const uint64_t in_block = index % static_cast<uint64_t>(tp.keyframe_every);
@@ -134,32 +156,10 @@ std::optional<BoardPose> CameraReference::Track(uint64_t index) {
   Eigen::Matrix3d R_w_m;
   Eigen::Vector3d p_w_m;
   PredictPose(history_[0]->pose, two ? &history_[1]->pose : nullptr, &R_w_m, &p_w_m);
-  bool found = false;
-  {
-    StageTimer timer(&camera_.stage_times().track);
-    found = TrackTags(camera_.frame(), board_, camera_.intrinsics(), R_w_m, p_w_m,
-                      board_.ids, tp, &detections_);
-  }
-  std::optional<BoardPose> pose;
-  if (found) {
-    StageTimer timer(&camera_.stage_times().pose);
-    pose = SolveBoardPose(board_, camera_.intrinsics(), detections_, params_.pose);
-  }
-  if (pose && TrackedPoseFits(*pose, detections_.size(), tp)) {
-    StageTimer timer(&camera_.stage_times().track);
-    for (const TagDetection& t : detections_) {
-      const int index = static_cast<int>(std::find(board_.ids.begin(), board_.ids.end(), t.id) - board_.ids.begin());
-      const int errors = TagCodeErrors(camera_.frame(), board_, camera_.intrinsics(), index, pose->R_w_m, pose->p_w_m);
-      if (errors < 0 || errors > tp.max_code_errors) {
-        pose.reset();
-        break;
-      }
-    }
-  }
-  if (!pose || !TrackedPoseFits(*pose, detections_.size(), tp)) {
-    ++tracking_lost_;
-    return std::nullopt;
-  }
+  std::optional<BoardPose> pose = TrackFrom(R_w_m, p_w_m);
+  // The motion changed (a stop, a fast turn): once more from the last pose itself.
+  if (!pose && two) pose = TrackFrom(history_[0]->pose.R_w_m, history_[0]->pose.p_w_m);
+  if (!pose) ++tracking_lost_;
   return pose;
 }
 

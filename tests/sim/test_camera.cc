@@ -19,6 +19,7 @@
 #include "bacsim/sim/camera_reference.h"
 #include "bacsim/sim/render.h"
 #include "bacsim/sim/tag_board.h"
+#include "bacsim/sim/tag_tracking.h"
 
 namespace bacsim::sim {
 namespace {
@@ -47,7 +48,10 @@ struct Scene {
   TagBoard board;
   CameraParams camera;
 
-  explicit Scene(const ScreenParams& screen = {}, const CameraParams& cam = {}) : camera(cam) {
+  // With an occluder: a dark 6 x 6 cm card on a free joint (qpos 7..13), out of sight below the
+  // screen until PlaceOccluder.
+  explicit Scene(const ScreenParams& screen = {}, const CameraParams& cam = {}, bool occluder = false)
+      : camera(cam) {
     board = MakeTagBoard(screen);
     const std::string png = TempDir() + "/board.png";
     WriteTagBoardPng(board, 8, png);
@@ -62,6 +66,9 @@ struct Scene {
         << "<body name='rig'><freejoint name='rig_free'/><geom type='box' size='0.01 0.01 0.01' "
            "pos='0 0 -0.03' rgba='0.2 0.2 0.2 1' contype='0' conaffinity='0'/>"
         << "<camera name='cam0' xyaxes='1 0 0 0 -1 0' fovy='" << cam.fovy_deg << "'/></body>"
+        << (occluder ? "<body name='occluder' pos='0 0 -1'><freejoint name='occluder_free'/><geom type='box' "
+                       "size='0.03 0.03 0.001' rgba='0.1 0.1 0.1 1' contype='0' conaffinity='0'/></body>"
+                     : "")
         << "</worldbody></mujoco>";
     const std::string path = TempDir() + "/scene.xml";
     FILE* f = std::fopen(path.c_str(), "w");
@@ -71,6 +78,14 @@ struct Scene {
     model.reset(mj_loadXML(path.c_str(), nullptr, error, sizeof(error)));
     if (!model) throw std::runtime_error(std::string("test scene: ") + error);
     data.reset(mj_makeData(model.get()));
+  }
+
+  // Puts the occluder's centre at p_w (flat, parallel to the screen).
+  void PlaceOccluder(const Vec3& p_w) {
+    double* qpos = data->qpos + 7;
+    qpos[0] = p_w.x(), qpos[1] = p_w.y(), qpos[2] = p_w.z();
+    qpos[3] = 1.0, qpos[4] = qpos[5] = qpos[6] = 0.0;
+    mj_forward(model.get(), data.get());
   }
 
   // Places {M} at p_w_m with orientation R_w_m.
@@ -578,6 +593,163 @@ TEST(Camera, BadModelOrParamsThrow) {
   CameraParams big = scene.camera;
   big.width_px = 1280;  // larger than the model's off-screen buffer
   EXPECT_THROW(Camera(scene.model.get(), big, 1), std::invalid_argument);
+}
+
+// A slow sweep around the board (tilts and roll, up to ~25 deg/s): frame j's camera pose.
+void SweepPose(int j, Mat3* R_w_m, Vec3* p_w_m) {
+  const double t = j / 30.0, two_pi = 2.0 * 3.14159265358979323846;
+  TiltedPose(8.0 * std::sin(two_pi * 0.5 * t) * kDeg, 6.0 * std::cos(two_pi * 0.4 * t) * kDeg,
+             10.0 * std::sin(two_pi * 0.3 * t) * kDeg, 0.6 + 0.03 * std::sin(two_pi * 0.2 * t), R_w_m, p_w_m);
+}
+
+double Quantile(std::vector<double> v, double q) {
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+TEST(CameraReference, TrackingMatchesTheDetectorOnTheSameFrames) {
+  Scene scene;
+  CameraParams tracked = scene.camera, detected = scene.camera;  // pixel noise 2 grey levels
+  tracked.tracking = true;
+  detected.tracking = false;
+  CameraReference a(scene.model.get(), tracked, scene.board, 7);
+  CameraReference b(scene.model.get(), detected, scene.board, 7);
+  constexpr int kFrames = 60;
+  std::vector<double> err_a, err_b;
+  double worst_diff_deg = 0.0;
+  for (int j = 0; j < kFrames; ++j) {
+    Mat3 R_w_m;
+    Vec3 p_w_m;
+    SweepPose(j, &R_w_m, &p_w_m);
+    scene.SetPose(R_w_m, p_w_m);
+    const auto pa = a.Measure(scene.data.get(), j / 30.0, j);
+    const auto pb = b.Measure(scene.data.get(), j / 30.0, j);
+    ASSERT_TRUE(pa && pb) << "frame " << j;
+    EXPECT_EQ(a.frame().px, b.frame().px) << "frame " << j;  // the same pixels
+    err_a.push_back(fusion::AngleBetween(pa->R_w_m, R_w_m) / kDeg);
+    err_b.push_back(fusion::AngleBetween(pb->R_w_m, R_w_m) / kDeg);
+    worst_diff_deg = std::max(worst_diff_deg, fusion::AngleBetween(pa->R_w_m, pb->R_w_m) / kDeg);
+    EXPECT_LT((pa->p_w_m - p_w_m).norm(), 0.003) << "frame " << j;
+  }
+  // Detected afresh: the keyframes 0 and 30 and at most a few frames whose tracking did not fit.
+  EXPECT_GE(a.frames_tracked(), 52u);
+  EXPECT_LE(a.frames_tracked() + a.tracking_lost(), static_cast<uint64_t>(kFrames - 2));
+  EXPECT_EQ(b.frames_tracked(), 0u);
+  EXPECT_EQ(b.tracking_lost(), 0u);
+  // Tracking vs the exact truth no worse than the detector's (to a tenth, plus 0.5 mdeg), and
+  // within bench_camera --accuracy's figures for the detector with pixel noise (0.0043 / 0.042).
+  const double med_a = Quantile(err_a, 0.5), med_b = Quantile(err_b, 0.5);
+  const double p95_a = Quantile(err_a, 0.95), p95_b = Quantile(err_b, 0.95);
+  EXPECT_LE(med_a, 1.1 * med_b + 0.0005) << med_a << " vs " << med_b;
+  EXPECT_LE(p95_a, 1.1 * p95_b + 0.0005) << p95_a << " vs " << p95_b;
+  EXPECT_LT(med_a, 0.0043);
+  EXPECT_LT(p95_a, 0.042);
+  EXPECT_LT(worst_diff_deg, 0.03);
+}
+
+TEST(CameraReference, TrackingIsDeterministic) {
+  Scene scene;
+  CameraReference a(scene.model.get(), scene.camera, scene.board, 3);
+  CameraReference b(scene.model.get(), scene.camera, scene.board, 3);
+  for (int j = 0; j < 25; ++j) {
+    Mat3 R_w_m;
+    Vec3 p_w_m;
+    SweepPose(j, &R_w_m, &p_w_m);
+    scene.SetPose(R_w_m, p_w_m);
+    const auto pa = a.Measure(scene.data.get(), j / 30.0, j);
+    const auto pb = b.Measure(scene.data.get(), j / 30.0, j);
+    ASSERT_TRUE(pa && pb);
+    EXPECT_EQ(pa->R_w_m, pb->R_w_m);
+    EXPECT_EQ(pa->p_w_m, pb->p_w_m);
+  }
+  EXPECT_EQ(a.frames_tracked(), b.frames_tracked());
+  EXPECT_GT(a.frames_tracked(), 20u);
+}
+
+TEST(CameraReference, AJumpIsDetectedAfreshNotLockedOnto) {
+  Scene scene;
+  CameraReference ref(scene.model.get(), scene.camera, scene.board, 5);
+  Mat3 R_w_m;
+  Vec3 p_w_m;
+  for (int j = 0; j < 6; ++j) {
+    SweepPose(j, &R_w_m, &p_w_m);
+    scene.SetPose(R_w_m, p_w_m);
+    ASSERT_TRUE(ref.Measure(scene.data.get(), j / 30.0, j));
+  }
+  EXPECT_TRUE(ref.last_tracked());
+  // A fast turn (4 deg and 2 cm in one frame, 120 deg/s) and a jump by one tag pitch.
+  const Vec3 pitch(scene.board.centers_w[1].x() - scene.board.centers_w[0].x(), 0.0, 0.0);
+  const std::pair<Mat3, Vec3> jumps[] = {{fusion::Rx(4.0 * kDeg) * R_w_m, p_w_m + Vec3(0.02, 0.0, 0.0)},
+                                         {R_w_m, p_w_m + pitch}};
+  uint64_t j = 6;
+  for (const auto& [R_jump, p_jump] : jumps) {
+    const uint64_t lost = ref.tracking_lost();
+    scene.SetPose(R_jump, p_jump);
+    const auto pose = ref.Measure(scene.data.get(), j / 30.0, j);
+    ++j;
+    ASSERT_TRUE(pose);
+    EXPECT_FALSE(ref.last_tracked());
+    EXPECT_EQ(ref.tracking_lost(), lost + 1);
+    EXPECT_TRUE(RotationNear(pose->R_w_m, R_jump, 0.05));
+    EXPECT_LT((pose->p_w_m - p_jump).norm(), 0.003);
+    // Held still: tracked again from the fresh detection.
+    const auto again = ref.Measure(scene.data.get(), j / 30.0, j);
+    ++j;
+    ASSERT_TRUE(again);
+    EXPECT_TRUE(ref.last_tracked());
+    EXPECT_TRUE(RotationNear(again->R_w_m, R_jump, 0.05));
+  }
+}
+
+TEST(CameraReference, AnOccludedTagIsDetectedAfreshNotLockedOnto) {
+  Scene scene({}, {}, /*occluder=*/true);
+  CameraReference ref(scene.model.get(), scene.camera, scene.board, 9);
+  Mat3 R_w_m;
+  Vec3 p_w_m;
+  TiltedPose(5 * kDeg, -4 * kDeg, 10 * kDeg, 0.6, &R_w_m, &p_w_m);
+  scene.SetPose(R_w_m, p_w_m);
+  for (uint64_t j = 0; j < 3; ++j) ASSERT_TRUE(ref.Measure(scene.data.get(), j / 30.0, j));
+  EXPECT_TRUE(ref.last_tracked());
+  // The card over the left three quarters of tag 0, 2 cm above the screen.
+  scene.PlaceOccluder(scene.board.centers_w[0] + Vec3(-0.04, 0.0, 0.02));
+  for (uint64_t j = 3; j < 6; ++j) {
+    const uint64_t lost = ref.tracking_lost();
+    const auto pose = ref.Measure(scene.data.get(), j / 30.0, j);
+    ASSERT_TRUE(pose);
+    EXPECT_FALSE(ref.last_tracked()) << "frame " << j;
+    EXPECT_EQ(ref.tracking_lost(), lost + 1);
+    EXPECT_EQ(std::count(pose->tag_ids.begin(), pose->tag_ids.end(), scene.board.ids[0]), 0);
+    EXPECT_TRUE(RotationNear(pose->R_w_m, R_w_m, 0.05));
+  }
+  // Card gone: tracked again.
+  scene.PlaceOccluder(Vec3(0.0, 0.0, -1.0));
+  ASSERT_TRUE(ref.Measure(scene.data.get(), 6 / 30.0, 6));
+  EXPECT_TRUE(ref.last_tracked());
+}
+
+TEST(TagCodeErrors, TheRightTagReadsRightItsNeighbourDoesNot) {
+  Scene scene;
+  CameraParams cam = scene.camera;
+  cam.pixel_noise_sigma = 0.0;
+  CameraReferenceParams whole;
+  whole.whole_frame = true;
+  CameraReference ref(scene.model.get(), cam, scene.board, 1, whole);
+  Mat3 R_w_m;
+  Vec3 p_w_m;
+  TiltedPose(6 * kDeg, 5 * kDeg, 20 * kDeg, 0.6, &R_w_m, &p_w_m);
+  scene.SetPose(R_w_m, p_w_m);
+  ASSERT_TRUE(ref.Measure(scene.data.get(), 0.0));
+  const Intrinsics k = Intrinsics::FromParams(cam);
+  // At the true pose every tag reads right; with the pose shifted by one tag pitch each tag's
+  // cells fall on its neighbour, whose code differs in many bits.
+  const Vec3 pitch = scene.board.centers_w[1] - scene.board.centers_w[0];
+  for (int t = 0; t < static_cast<int>(scene.board.ids.size()); ++t) {
+    EXPECT_EQ(TagCodeErrors(ref.frame(), scene.board, k, t, R_w_m, p_w_m), 0) << "tag " << t;
+  }
+  for (int t : {0, 3}) {  // tags 0 and 3 read where tags 1 and 4 are
+    EXPECT_GT(TagCodeErrors(ref.frame(), scene.board, k, t, R_w_m, p_w_m - pitch), 2) << "tag " << t;
+  }
 }
 
 }  // namespace

@@ -110,6 +110,8 @@ class CameraReference {
   std::optional<BoardPose> Detect(uint64_t index);
   // The pose from tags tracked from the previous frames; nullopt when not applicable or lost.
   std::optional<BoardPose> Track(uint64_t index);
+  // Tags tracked from the predicted pose; nullopt unless they refine, fit and read right.
+  std::optional<BoardPose> TrackFrom(const Eigen::Matrix3d& R_w_m, const Eigen::Vector3d& p_w_m);
   // Mipmaps off when the screen's texture is magnified in every one of the n states.
   void ChooseMipmapping(const mjData* const* states, size_t n);
 
