@@ -18,6 +18,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -31,6 +32,7 @@
 #include "bacsim/sim/render.h"
 #include "bacsim/sim/rig_model.h"
 #include "bacsim/sim/tag_board.h"
+#include "bacsim/sim/tag_tracking.h"
 
 namespace bacsim::sim {
 namespace {
@@ -238,6 +240,38 @@ void BM_Pose(benchmark::State& state) {
   state.counters["fps"] = benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
 }
 
+// Tracking alone (the "track" stage): on 60 consecutive pre-rendered noisy frames of the track,
+// each frame's tags found around the corners predicted from the two previous frames' detected
+// poses (PredictPose, TrackTags); counter tracked: the share of frames whose tags all refined.
+void BM_Track(benchmark::State& state) {
+  Setup& s = DefaultSetup();
+  const CameraParams cam = Cam(true);
+  Camera camera(s.model->model(), cam, 3);
+  const TagDetector detector(CameraReferenceParams{}.detector);
+  std::vector<GreyImage> frames;
+  std::vector<std::optional<BoardPose>> poses;
+  TrackCursor cur;
+  for (int i = 0; i < 60; ++i) {
+    cur.Next(s);
+    frames.push_back(camera.Capture(s.model->data()));
+    poses.push_back(SolveBoardPose(s.board, camera.intrinsics(), detector.Detect(frames.back())));
+  }
+  const TrackingParams tp;
+  std::vector<TagDetection> dets;
+  size_t i = 0, tried = 0, tracked = 0;
+  for (auto _ : state) {
+    const size_t j = 2 + i++ % (frames.size() - 2);
+    if (!poses[j - 1] || !poses[j - 2]) continue;
+    Eigen::Matrix3d R_w_m;
+    Eigen::Vector3d p_w_m;
+    PredictPose(*poses[j - 1], &*poses[j - 2], &R_w_m, &p_w_m);
+    ++tried;
+    tracked += TrackTags(frames[j], s.board, camera.intrinsics(), R_w_m, p_w_m, s.board.ids, tp, &dets);
+  }
+  state.counters["fps"] = benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["tracked"] = static_cast<double>(tracked) / std::max<size_t>(1, tried);
+}
+
 // The whole pipeline, CameraReference::Measure; arg 0: noise, arg 1: RoiSource, arg 2: 1 = the
 // defaults (only the screen region rendered and noised, no mipmaps where the screen is magnified),
 // 0 = whole frames, always mipmapped (the same measurements, counter without_mipmaps: the
@@ -282,6 +316,7 @@ BENCHMARK(BM_Noise)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NoiseStdEngineDrawsOnly)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Detect)->MeasureProcessCPUTime()->ArgNames({"noise", "roi"})->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Track)->MeasureProcessCPUTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Pose)->MeasureProcessCPUTime()->ArgNames({"averaged"})->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Pipeline)->MeasureProcessCPUTime()->ArgNames({"noise", "roi", "fast"})
     ->Args({0, static_cast<int>(RoiSource::kRenderState), 1})
