@@ -7,7 +7,8 @@
 //                                      AprilTag threads 1); accuracy as counters of BM_Accuracy.
 //   bench_camera --accuracy [--tag_size_m=X --distance_m=X --gap_m=X --margin_m=X --fovy_deg=X
 //                --decimate=X --noise=X --seconds=X --seed=N]
-//                                      median / p95 board-orientation error per solver.
+//                                      median / p95 board-orientation error per solver, every
+//                                      frame detected or tags tracked between detections.
 #include <benchmark/benchmark.h>
 #include <mujoco/mujoco.h>
 
@@ -17,6 +18,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -30,6 +32,7 @@
 #include "bacsim/sim/render.h"
 #include "bacsim/sim/rig_model.h"
 #include "bacsim/sim/tag_board.h"
+#include "bacsim/sim/tag_tracking.h"
 
 namespace bacsim::sim {
 namespace {
@@ -73,6 +76,8 @@ struct TrackStats {
   std::vector<double> err_deg;
   int frames = 0;
   int missing = 0;
+  int tracked = 0;  // frames measured from tracked tags
+  int lost = 0;     // frames where tracking did not fit and AprilTag detected afresh
   double seconds = 0.0;
   double Quantile(double q) const {
     if (err_deg.empty()) return 0.0;
@@ -99,6 +104,8 @@ TrackStats RunTrack(Setup& setup, const CameraParams& cam, const CameraReference
     s.err_deg.push_back(fusion::AngleBetween(pose->R_w_m, setup.motion.R_w_m(t_s)) * kRadToDeg);
   }
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.tracked = static_cast<int>(ref.frames_tracked());
+  s.lost = static_cast<int>(ref.tracking_lost());
   return s;
 }
 
@@ -233,6 +240,38 @@ void BM_Pose(benchmark::State& state) {
   state.counters["fps"] = benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
 }
 
+// Tracking alone (the "track" stage): on 60 consecutive pre-rendered noisy frames of the track,
+// each frame's tags found around the corners predicted from the two previous frames' detected
+// poses (PredictPose, TrackTags); counter tracked: the share of frames whose tags all refined.
+void BM_Track(benchmark::State& state) {
+  Setup& s = DefaultSetup();
+  const CameraParams cam = Cam(true);
+  Camera camera(s.model->model(), cam, 3);
+  const TagDetector detector(CameraReferenceParams{}.detector);
+  std::vector<GreyImage> frames;
+  std::vector<std::optional<BoardPose>> poses;
+  TrackCursor cur;
+  for (int i = 0; i < 60; ++i) {
+    cur.Next(s);
+    frames.push_back(camera.Capture(s.model->data()));
+    poses.push_back(SolveBoardPose(s.board, camera.intrinsics(), detector.Detect(frames.back())));
+  }
+  const TrackingParams tp;
+  std::vector<TagDetection> dets;
+  size_t i = 0, tried = 0, tracked = 0;
+  for (auto _ : state) {
+    const size_t j = 2 + i++ % (frames.size() - 2);
+    if (!poses[j - 1] || !poses[j - 2]) continue;
+    Eigen::Matrix3d R_w_m;
+    Eigen::Vector3d p_w_m;
+    PredictPose(*poses[j - 1], &*poses[j - 2], &R_w_m, &p_w_m);
+    ++tried;
+    tracked += TrackTags(frames[j], s.board, camera.intrinsics(), R_w_m, p_w_m, s.board.ids, tp, &dets);
+  }
+  state.counters["fps"] = benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["tracked"] = static_cast<double>(tracked) / std::max<size_t>(1, tried);
+}
+
 // The whole pipeline, CameraReference::Measure; arg 0: noise, arg 1: RoiSource, arg 2: 1 = the
 // defaults (only the screen region rendered and noised, no mipmaps where the screen is magnified),
 // 0 = whole frames, always mipmapped (the same measurements, counter without_mipmaps: the
@@ -277,6 +316,7 @@ BENCHMARK(BM_Noise)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NoiseStdEngineDrawsOnly)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Detect)->MeasureProcessCPUTime()->ArgNames({"noise", "roi"})->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Track)->MeasureProcessCPUTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Pose)->MeasureProcessCPUTime()->ArgNames({"averaged"})->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Pipeline)->MeasureProcessCPUTime()->ArgNames({"noise", "roi", "fast"})
     ->Args({0, static_cast<int>(RoiSource::kRenderState), 1})
@@ -318,16 +358,18 @@ int AccuracyMain(int argc, char** argv) {
   std::printf("tag %.3f m, distance %.3f m, board %.3f x %.3f m, fovy %.1f deg, decimate %.1f\n",
               rig.screen.tag_size_m, rig.screen.distance_m, setup.board.width_m, setup.board.height_m,
               fovy, rp.detector.quad_decimate);
-  std::printf("%-9s %-6s %8s %10s %8s %8s %8s %8s\n", "solver", "noise", "frames", "missing",
-              "median", "p95", "max", "fps");
+  std::printf("%-9s %-9s %-6s %7s %8s %8s %6s %8s %8s %8s %7s\n", "solver", "tags", "noise", "frames",
+              "missing", "tracked", "lost", "median", "p95", "max", "fps");
+  // The same frames for each row (a frame's pixels depend only on the state, seed and index).
   for (double sigma : {0.0, noise}) {
-    for (BoardSolver solver : {BoardSolver::kJoint, BoardSolver::kAveraged}) {
+    for (int row = 0; row < 3; ++row) {
       CameraParams cam = rig.camera;
       cam.pixel_noise_sigma = sigma;
-      rp.pose.solver = solver;
+      cam.tracking = row == 1;
+      rp.pose.solver = row == 2 ? BoardSolver::kAveraged : BoardSolver::kJoint;
       const TrackStats st = RunTrack(setup, cam, rp, seconds, static_cast<uint64_t>(seed) + 1);
-      std::printf("%-9s %-6.1f %8d %10d %8.4f %8.4f %8.4f %8.1f\n",
-                  solver == BoardSolver::kJoint ? "joint" : "averaged", sigma, st.frames, st.missing,
+      std::printf("%-9s %-9s %-6.1f %7d %8d %8d %6d %8.4f %8.4f %8.4f %7.1f\n", row == 2 ? "averaged" : "joint",
+                  row == 1 ? "tracked" : "detected", sigma, st.frames, st.missing, st.tracked, st.lost,
                   st.Quantile(0.5), st.Quantile(0.95), st.Quantile(1.0), st.frames / st.seconds);
     }
   }
