@@ -17,7 +17,9 @@ import html
 import json
 import math
 import os
+import struct
 import sys
+import zlib
 
 
 class ReportError(Exception):
@@ -29,6 +31,13 @@ try:
     import matplotlib
 
     matplotlib.use("Agg")
+    # Titles at a fixed height above their axes (no x tick labels on top here): matplotlib
+    # otherwise measures every axis' tick labels once more to place them.
+    matplotlib.rcParams["axes.titley"] = 1.0
+    # The light grid of every axes made with the axes (new_figure), not by a call afterwards that
+    # goes over the ticks again.
+    matplotlib.rcParams["axes.grid"] = True
+    matplotlib.rcParams["grid.alpha"] = 0.3
     # Figures made without pyplot (its import and figure manager cost time, and nothing here is
     # interactive): a Figure on an Agg canvas, saved once as PNG.
     from matplotlib.figure import Figure
@@ -380,7 +389,9 @@ def method_style(method):
     return dict(color=color, lw=1.6, ls=ls, marker=marker)
 
 
-def new_figure(w, h):
+def new_figure(w, h, grid="both"):
+    """A figure on an Agg canvas; its axes get a light grid on the x, y or both axes."""
+    matplotlib.rcParams["axes.grid.axis"] = grid
     fig = Figure(figsize=(w, h), dpi=DPI)
     FigureCanvasAgg(fig)
     return fig
@@ -394,7 +405,29 @@ def save(fig, out_dir, name):
             ax.yaxis.set_major_locator(MaxNLocator(4))
         if isinstance(ax.xaxis.get_major_locator(), AutoLocator):
             ax.xaxis.set_major_locator(MaxNLocator(6))
-    fig.savefig(os.path.join(out_dir, name + ".png"), dpi=DPI, pil_kwargs={"compress_level": 1})
+    fig.canvas.draw()
+    write_png(os.path.join(out_dir, name + ".png"), np.asarray(fig.canvas.buffer_rgba()))
+
+
+def png_chunk(tag, data):
+    return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+
+
+def write_png(path, rgba):
+    """An opaque RGBA image (h x w x 4, the Agg canvas on the white figure) as an 8-bit RGB PNG:
+    no filter, zlib level 1 (about a third of the time savefig's PIL encoder takes; the pixels are
+    those savefig writes, the alpha channel, 255 everywhere, is left out)."""
+    h, w = rgba.shape[:2]
+    raw = np.empty((h, 1 + 3 * w), dtype=np.uint8)
+    raw[:, 0] = 0  # filter type of each row: none
+    raw[:, 1:] = rgba[:, :, :3].reshape(h, 3 * w)
+    data = (b"\x89PNG\r\n\x1a\n"
+            + png_chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+            + png_chunk(b"IDAT", zlib.compress(raw.tobytes(), 1)) + png_chunk(b"IEND", b""))
+    tmp = path + ".tmp"
+    with open(tmp, "wb") as f:
+        f.write(data)
+    os.replace(tmp, path)
 
 
 def series(m, key):
@@ -453,7 +486,6 @@ def fig_improvement(summary, data, out_dir):
     ax.set_title("Improvement over AVE, 95% bootstrap CI; tested horizons: filled better,\n"
                  "half-filled worse, hollow no significant difference (Holm)", fontsize=9)
     for a in (ax, ax_imu):
-        a.grid(alpha=0.3)
         a.legend(fontsize=8, ncol=2, loc="lower left")
     save(fig, out_dir, "fig_improvement")
 
@@ -508,7 +540,6 @@ def fig_errors(summary, data, out_dir):
     ax_imu.set_title("single IMUs", fontsize=10)
     for a in (ax, ax_imu):
         a.set_xlabel("open-loop horizon [s]")
-        a.grid(alpha=0.3)
         a.legend(fontsize=8, ncol=2, loc="upper left")
     save(fig, out_dir, "fig_errors")
 
@@ -527,7 +558,7 @@ def fig_paired(summary, data, out_dir):
     hs_all = series(summary["methods"][0], "horizon_s")
     cols = [int(np.argmin(np.abs(hs_all - h))) for h in test_h]
     cols = [c for c, h in zip(cols, test_h) if abs(hs_all[c] - h) < 1e-9]
-    fig = new_figure(12, 4.6)
+    fig = new_figure(12, 4.6, grid="y")
     ax = fig.subplots()
     fig.subplots_adjust(left=0.07, right=0.99, bottom=0.11, top=0.84)
     k = len(methods)
@@ -550,7 +581,6 @@ def fig_paired(summary, data, out_dir):
     ax.set_xlim(-0.5, len(cols) - 0.5)
     ax.set_xlabel("open-loop horizon [s]")
     ax.set_ylabel("per-track error difference [mrad]")
-    ax.grid(axis="y", alpha=0.3)
     ax.legend(fontsize=8, ncol=min(k, 6), loc="lower left", bbox_to_anchor=(0.0, 1.0), markerscale=2.5)
     ax.set_title("Paired per-track differences against %s (< 0: the method is better; dots: tracks, "
                  "black bar: median, coloured line: quartiles)" % label(base), fontsize=10, pad=24)
@@ -563,7 +593,7 @@ def fig_axis_usage(summary, data, out_dir):
     agree = summary["agreement"].get("per_axis", [None] * 3)
     n_bac = max(1, usage.get("tracks_bac", 0))
     n_oracle = max(1, usage.get("tracks_oracle", 0))
-    fig = new_figure(10, 3.8)
+    fig = new_figure(10, 3.8, grid="y")
     ax = fig.subplots()
     fig.subplots_adjust(left=0.07, right=0.99, bottom=0.2, top=0.9)
     n = len(imus)
@@ -584,7 +614,6 @@ def fig_axis_usage(summary, data, out_dir):
     ax.set_xticks(ticks)
     ax.set_xticklabels(names, fontsize=8)
     ax.set_ylabel("tracks choosing this IMU's axis [%]")
-    ax.grid(axis="y", alpha=0.3)
     ax.legend(fontsize=8, loc="upper right")
     ax.set_title("Axis choice per axis: BAC and the oracle", fontsize=10)
     save(fig, out_dir, "fig_axis_usage")
@@ -597,7 +626,7 @@ def fig_axis_choice(summary, data, out_dir):
     tracks = [t for t in data["included"] if t in choice]
     imus = summary["axis_usage"]["imus"]
     n = len(imus)
-    fig = new_figure(11, 4.6)
+    fig = new_figure(11, 4.6, grid="x")
     ax = fig.subplots()
     fig.subplots_adjust(left=0.1, right=0.99, bottom=0.11, top=0.86)
     t = np.array(tracks)
@@ -619,7 +648,6 @@ def fig_axis_choice(summary, data, out_dir):
     ax.set_yticklabels(["%s: %s" % (AXES[a], label(imus[i])) for a in range(3) for i in range(n)],
                        fontsize=8)
     ax.set_ylim(-0.8, 3 * (n + 1) - 1.2)
-    ax.grid(axis="x", alpha=0.3)
     ax.set_xlabel("track (run order)")
     ax.legend(fontsize=8, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.0))
     ax.set_title("Axis choice over the run: the IMU each axis was taken from, per track\n"
@@ -649,7 +677,6 @@ def fig_typical_track(summary, data, out_dir):
                     lw=2.2 if is_chosen else 0.9, ls="-" if is_chosen else ":",
                     label=label(imu) + (" (chosen)" if is_chosen else ""))
         ax.set_ylabel("axis %s [mrad]" % axis)
-        ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper right", ncol=len(imus))
         if a == 0:
             ax.set_title("aided (stage B) per-axis error, bold = BAC's choice", fontsize=10)
@@ -666,7 +693,6 @@ def fig_typical_track(summary, data, out_dir):
     ax.set_xlabel("time [s]")
     ax.set_ylabel("orientation error [mrad]")
     ax.set_title("open loop (stage C)", fontsize=10)
-    ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
     save(fig, out_dir, "fig_typical_track")
 
