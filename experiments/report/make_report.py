@@ -213,35 +213,44 @@ class _Recheck(Exception):
 
 
 def load_tracks(path):
-    """{track: {method: (horizons array, angles array)}}: the numbers converted by numpy per
-    series (tracks.csv of a 44-track run is ~50,000 lines); anything unusual is read again by
+    """{track: {method: (horizons array, angles array)}}: read line by line and each series
+    converted by numpy as soon as it ends (tracks.csv of a 44-track run is ~40,000 lines, written
+    series by series; holding the whole file's lines and fields cost more time, in page faults,
+    than parsing them); anything unusual, a series in two parts included, is read again by
     load_tracks_checked, which names the file and line."""
     if not os.path.isfile(path):
         return load_tracks_checked(path)
+    out = {}
+    key, h, a = None, [], []
+
+    def flush():
+        hv = np.array(h, dtype=float)
+        av = np.array(a, dtype=float)
+        if len(hv) > 1 and not np.all(np.diff(hv) > 0):
+            raise _Recheck()
+        series = out.setdefault(int(key[0]), {})
+        if key[1] in series:
+            raise _Recheck()
+        series[key[1]] = (hv, av)
+
     try:
         with open(path, encoding="utf-8") as f:
-            lines = f.read().splitlines()
-        if not lines or lines[0] != ",".join(TRACKS_HEADER) or any('"' in x for x in lines[:1]):
-            raise _Recheck()
-        groups = {}
-        for line in lines[1:]:
-            if not line:
-                continue
-            fields = line.split(",")
-            if len(fields) != 4 or not fields[1] or '"' in line:
+            if f.readline().rstrip("\n") != ",".join(TRACKS_HEADER):
                 raise _Recheck()
-            g = groups.get((fields[0], fields[1]))
-            if g is None:
-                g = groups[(fields[0], fields[1])] = ([], [])
-            g[0].append(fields[2])
-            g[1].append(fields[3])
-        out = {}
-        for (track, method), (h, a) in groups.items():
-            hv = np.array(h, dtype=float)
-            av = np.array(a, dtype=float)
-            if len(hv) > 1 and not np.all(np.diff(hv) > 0):
-                raise _Recheck()
-            out.setdefault(int(track), {})[method] = (hv, av)
+            for line in f:
+                if line == "\n":
+                    continue
+                fields = line.split(",")
+                if len(fields) != 4 or not fields[1] or '"' in line:
+                    raise _Recheck()
+                if key is None or fields[0] != key[0] or fields[1] != key[1]:
+                    if key is not None:
+                        flush()
+                    key, h, a = (fields[0], fields[1]), [], []
+                h.append(fields[2])
+                a.append(fields[3])
+        if key is not None:
+            flush()
         return out
     except (_Recheck, ValueError):
         return load_tracks_checked(path)
@@ -423,7 +432,7 @@ def write_png(path, rgba):
     raw[:, 1:] = rgba[:, :, :3].reshape(h, 3 * w)
     data = (b"\x89PNG\r\n\x1a\n"
             + png_chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
-            + png_chunk(b"IDAT", zlib.compress(raw.tobytes(), 1)) + png_chunk(b"IEND", b""))
+            + png_chunk(b"IDAT", zlib.compress(raw, 1)) + png_chunk(b"IEND", b""))
     tmp = path + ".tmp"
     with open(tmp, "wb") as f:
         f.write(data)

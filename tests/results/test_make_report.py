@@ -10,9 +10,11 @@ output exists and is non-trivial, that report.html holds the table values of sum
 import json
 import os
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
+import zlib
 
 failures = []
 
@@ -21,6 +23,38 @@ def check(cond, what):
     if not cond:
         failures.append(what)
         print("FAIL: " + what)
+
+
+# The pixel size of each figure (figsize x 80 dpi in make_report.py).
+PNG_SIZES = {"fig_improvement": (960, 400), "fig_errors": (960, 400), "fig_paired": (960, 368),
+             "fig_axis_usage": (800, 304), "fig_axis_choice": (880, 368),
+             "fig_typical_track": (880, 520)}
+
+
+def png_problem(data, size):
+    """Why data is not a valid PNG of size (w, h) that decodes to a full image, or ''."""
+    if data[:8] != b"\x89PNG\r\n\x1a\n":
+        return "no PNG signature"
+    pos, chunks = 8, []
+    while pos + 12 <= len(data):
+        n, tag = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + n]
+        if struct.unpack(">I", data[pos + 8 + n:pos + 12 + n])[0] != zlib.crc32(tag + body):
+            return "bad CRC in chunk %r" % tag
+        chunks.append((tag, body))
+        pos += 12 + n
+    if not chunks or chunks[0][0] != b"IHDR" or chunks[-1][0] != b"IEND":
+        return "chunks %s" % [t for t, _ in chunks]
+    w, h, depth, ctype = struct.unpack(">IIBB", chunks[0][1][:10])
+    if (w, h) != size:
+        return "%d x %d pixels, expected %d x %d" % (w, h, size[0], size[1])
+    channels = {2: 3, 6: 4}.get(ctype)
+    if depth != 8 or channels is None:
+        return "bit depth %d, colour type %d" % (depth, ctype)
+    raw = zlib.decompress(b"".join(b for t, b in chunks if t == b"IDAT"))
+    if len(raw) != h * (1 + channels * w):
+        return "%d bytes of image data, expected %d" % (len(raw), h * (1 + channels * w))
+    return ""
 
 
 def run(script, folder):
@@ -42,7 +76,9 @@ def main(script, fixture):
             check(os.path.isfile(png) and os.path.getsize(png) > 10000, name + ".png written")
             if os.path.isfile(png):
                 with open(png, "rb") as f:
-                    check(f.read(8) == b"\x89PNG\r\n\x1a\n", name + ".png is a PNG")
+                    problem = png_problem(f.read(), PNG_SIZES[name])
+                check(not problem, "%s.png is a PNG of %d x %d pixels: %s"
+                      % ((name,) + PNG_SIZES[name] + (problem,)))
             check(name + ".png" in open(os.path.join(good, "report.html"), encoding="utf-8").read()
                   if os.path.isfile(os.path.join(good, "report.html")) else False, name + " on the page")
         for name in ("report.md", "report.html"):
@@ -101,6 +137,29 @@ def main(script, fixture):
         check("camera lost the screen, 12 frames" in page, "exclusion reason in report.html")
         check("fig_typical_track.png" in page, "typical track figure referenced")
         check("agreement" in page.lower(), "agreement reported")
+
+        # A series of tracks.csv in two parts (valid, unusual): read by the checked reader, the
+        # same report.
+        split = os.path.join(work, "split_series")
+        shutil.copytree(fixture, split)
+        with open(os.path.join(split, "tracks.csv"), encoding="utf-8") as f:
+            lines = f.read().split("\n")
+        first = [k for k, line in enumerate(lines) if line.startswith("0,ave,")]
+        second = [k for k, line in enumerate(lines) if line.startswith("0,bac,")]
+        check(len(first) > 2 and second, "fixture: series 0/ave and 0/bac in tracks.csv")
+        if len(first) > 2 and second:
+            half = first[len(first) // 2:]
+            moved = [lines[k] for k in half]
+            rest = [line for k, line in enumerate(lines) if k not in set(half)]
+            at = rest.index(lines[second[-1]]) + 1
+            with open(os.path.join(split, "tracks.csv"), "w", encoding="utf-8") as f:
+                f.write("\n".join(rest[:at] + moved + rest[at:]))
+            r = run(script, split)
+            check(r.returncode == 0, "split series: exit status %d: %s" % (r.returncode, r.stderr))
+            same = [open(os.path.join(d, "report.md"), encoding="utf-8").read()
+                    if os.path.isfile(os.path.join(d, "report.md")) else None for d in (good, split)]
+            check(same[0] is not None and same[0] == same[1],
+                  "split series: the same report.md as the file in order")
 
         # A withheld verdict (failed stage A) is the headline; no "significantly better" claim.
         withheld = os.path.join(work, "withheld")
