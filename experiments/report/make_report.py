@@ -12,8 +12,15 @@ python3-matplotlib); the scenario table needs python3-yaml (without it the repor
 Exits with status 2 and a message naming the file (and line) on missing or malformed input.
 """
 
+import gc
+
+# No cyclic garbage collection while numpy and matplotlib are imported (their ~100,000 objects
+# would be traversed by collections that find nothing to free); on again after the imports.
+gc.disable()
+
 import csv
 import html
+import io
 import json
 import math
 import os
@@ -26,11 +33,53 @@ class ReportError(Exception):
     """Bad input: the message names the file and, where it can, the line."""
 
 
+def _fast_matplotlib():
+    """Two costs of matplotlib on this kind of script that change nothing in the figures; each
+    is skipped only where matplotlib has the names used here, otherwise it stays as it is.
+
+    - Importing matplotlib writes the docstring of every artist class's set() (the list of all
+      its properties, matplotlib.artist.kwdoc): most of a tenth of the import time; nobody reads
+      those docstrings here. kwdoc is replaced during the import only.
+    - Every glyph of every text is loaded from the font file through Python file reads (a seek
+      and a read system call per glyph, ~20 us; several thousand glyphs per report): each font
+      file is read once and given to FreeType from memory (the same bytes, the same pixels).
+    Returns the function that puts kwdoc back."""
+    import matplotlib.artist as martist
+    from matplotlib import ft2font
+
+    restore = lambda: None
+    kwdoc = getattr(martist, "kwdoc", None)
+    if callable(kwdoc):
+        martist.kwdoc = lambda artist: ""
+
+        def restore():
+            martist.kwdoc = kwdoc
+    try:
+        base = ft2font.FT2Font
+        files = {}
+
+        class FontFromMemory(base):
+            def __init__(self, filename, *args, **kwargs):
+                if isinstance(filename, (str, bytes, os.PathLike)):
+                    data = files.get(filename)
+                    if data is None:
+                        with open(filename, "rb") as f:
+                            data = files[filename] = f.read()
+                    filename = io.BytesIO(data)
+                super().__init__(filename, *args, **kwargs)
+
+        ft2font.FT2Font = FontFromMemory
+    except (AttributeError, TypeError):  # a matplotlib without it, or final: fonts as before
+        pass
+    return restore
+
+
 try:
     import numpy as np
     import matplotlib
 
     matplotlib.use("Agg")
+    _restore_kwdoc = _fast_matplotlib()
     # Titles at a fixed height above their axes (no x tick labels on top here): matplotlib
     # otherwise measures every axis' tick labels once more to place them.
     matplotlib.rcParams["axes.titley"] = 1.0
@@ -43,6 +92,7 @@ try:
     from matplotlib.figure import Figure
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.ticker import AutoLocator, MaxNLocator
+    _restore_kwdoc()
 except ImportError as exc:  # pragma: no cover - depends on the machine
     sys.stderr.write(
         "make_report: error: %s; needs numpy and matplotlib (Debian: apt-get install "
@@ -50,6 +100,8 @@ except ImportError as exc:  # pragma: no cover - depends on the machine
         "/usr/bin/python3)\n" % exc
     )
     sys.exit(2)
+gc.freeze()  # what the imports made is kept for good: later collections skip it
+gc.enable()
 
 AXES = ("x", "y", "z")
 FIGURES = ("fig_improvement", "fig_errors", "fig_paired", "fig_axis_usage", "fig_axis_choice",
