@@ -38,8 +38,8 @@ def _fast_matplotlib():
     is skipped only where matplotlib has the names used here, otherwise it stays as it is.
 
     - Importing matplotlib writes the docstring of every artist class's set() (the list of all
-      its properties, matplotlib.artist.kwdoc): most of a tenth of the import time; nobody reads
-      those docstrings here. kwdoc is replaced during the import only.
+      its properties, matplotlib.artist.kwdoc): about a seventh of the import time here; nobody
+      reads those docstrings. kwdoc is replaced during the import only.
     - Every glyph of every text is loaded from the font file through Python file reads (a seek
       and a read system call per glyph, ~20 us; several thousand glyphs per report): each font
       file is read once and given to FreeType from memory (the same bytes, the same pixels).
