@@ -12,16 +12,66 @@ python3-matplotlib); the scenario table needs python3-yaml (without it the repor
 Exits with status 2 and a message naming the file (and line) on missing or malformed input.
 """
 
+import gc
+
+# No cyclic garbage collection while numpy and matplotlib are imported (their ~100,000 objects
+# would be traversed by collections that find nothing to free); on again after the imports.
+gc.disable()
+
 import csv
 import html
+import io
 import json
 import math
 import os
+import struct
 import sys
+import zlib
 
 
 class ReportError(Exception):
     """Bad input: the message names the file and, where it can, the line."""
+
+
+def _fast_matplotlib():
+    """Two costs of matplotlib on this kind of script that change nothing in the figures; each
+    is skipped only where matplotlib has the names used here, otherwise it stays as it is.
+
+    - Importing matplotlib writes the docstring of every artist class's set() (the list of all
+      its properties, matplotlib.artist.kwdoc): about a seventh of the import time here; nobody
+      reads those docstrings. kwdoc is replaced during the import only.
+    - Every glyph of every text is loaded from the font file through Python file reads (a seek
+      and a read system call per glyph, ~20 us; several thousand glyphs per report): each font
+      file is read once and given to FreeType from memory (the same bytes, the same pixels).
+    Returns the function that puts kwdoc back."""
+    import matplotlib.artist as martist
+    from matplotlib import ft2font
+
+    restore = lambda: None
+    kwdoc = getattr(martist, "kwdoc", None)
+    if callable(kwdoc):
+        martist.kwdoc = lambda artist: ""
+
+        def restore():
+            martist.kwdoc = kwdoc
+    try:
+        base = ft2font.FT2Font
+        files = {}
+
+        class FontFromMemory(base):
+            def __init__(self, filename, *args, **kwargs):
+                if isinstance(filename, (str, bytes, os.PathLike)):
+                    data = files.get(filename)
+                    if data is None:
+                        with open(filename, "rb") as f:
+                            data = files[filename] = f.read()
+                    filename = io.BytesIO(data)
+                super().__init__(filename, *args, **kwargs)
+
+        ft2font.FT2Font = FontFromMemory
+    except (AttributeError, TypeError):  # a matplotlib without it, or final: fonts as before
+        pass
+    return restore
 
 
 try:
@@ -29,11 +79,20 @@ try:
     import matplotlib
 
     matplotlib.use("Agg")
+    _restore_kwdoc = _fast_matplotlib()
+    # Titles at a fixed height above their axes (no x tick labels on top here): matplotlib
+    # otherwise measures every axis' tick labels once more to place them.
+    matplotlib.rcParams["axes.titley"] = 1.0
+    # The light grid of every axes made with the axes (new_figure), not by a call afterwards that
+    # goes over the ticks again.
+    matplotlib.rcParams["axes.grid"] = True
+    matplotlib.rcParams["grid.alpha"] = 0.3
     # Figures made without pyplot (its import and figure manager cost time, and nothing here is
     # interactive): a Figure on an Agg canvas, saved once as PNG.
     from matplotlib.figure import Figure
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.ticker import AutoLocator, MaxNLocator
+    _restore_kwdoc()
 except ImportError as exc:  # pragma: no cover - depends on the machine
     sys.stderr.write(
         "make_report: error: %s; needs numpy and matplotlib (Debian: apt-get install "
@@ -41,6 +100,8 @@ except ImportError as exc:  # pragma: no cover - depends on the machine
         "/usr/bin/python3)\n" % exc
     )
     sys.exit(2)
+gc.freeze()  # what the imports made is kept for good: later collections skip it
+gc.enable()
 
 AXES = ("x", "y", "z")
 FIGURES = ("fig_improvement", "fig_errors", "fig_paired", "fig_axis_usage", "fig_axis_choice",
@@ -204,35 +265,44 @@ class _Recheck(Exception):
 
 
 def load_tracks(path):
-    """{track: {method: (horizons array, angles array)}}: the numbers converted by numpy per
-    series (tracks.csv of a 44-track run is ~50,000 lines); anything unusual is read again by
+    """{track: {method: (horizons array, angles array)}}: read line by line and each series
+    converted by numpy as soon as it ends (tracks.csv of a 44-track run is ~40,000 lines, written
+    series by series; holding the whole file's lines and fields cost more time, in page faults,
+    than parsing them); anything unusual, a series in two parts included, is read again by
     load_tracks_checked, which names the file and line."""
     if not os.path.isfile(path):
         return load_tracks_checked(path)
+    out = {}
+    key, h, a = None, [], []
+
+    def flush():
+        hv = np.array(h, dtype=float)
+        av = np.array(a, dtype=float)
+        if len(hv) > 1 and not np.all(np.diff(hv) > 0):
+            raise _Recheck()
+        series = out.setdefault(int(key[0]), {})
+        if key[1] in series:
+            raise _Recheck()
+        series[key[1]] = (hv, av)
+
     try:
         with open(path, encoding="utf-8") as f:
-            lines = f.read().splitlines()
-        if not lines or lines[0] != ",".join(TRACKS_HEADER) or any('"' in x for x in lines[:1]):
-            raise _Recheck()
-        groups = {}
-        for line in lines[1:]:
-            if not line:
-                continue
-            fields = line.split(",")
-            if len(fields) != 4 or not fields[1] or '"' in line:
+            if f.readline().rstrip("\n") != ",".join(TRACKS_HEADER):
                 raise _Recheck()
-            g = groups.get((fields[0], fields[1]))
-            if g is None:
-                g = groups[(fields[0], fields[1])] = ([], [])
-            g[0].append(fields[2])
-            g[1].append(fields[3])
-        out = {}
-        for (track, method), (h, a) in groups.items():
-            hv = np.array(h, dtype=float)
-            av = np.array(a, dtype=float)
-            if len(hv) > 1 and not np.all(np.diff(hv) > 0):
-                raise _Recheck()
-            out.setdefault(int(track), {})[method] = (hv, av)
+            for line in f:
+                if line == "\n":
+                    continue
+                fields = line.split(",")
+                if len(fields) != 4 or not fields[1] or '"' in line:
+                    raise _Recheck()
+                if key is None or fields[0] != key[0] or fields[1] != key[1]:
+                    if key is not None:
+                        flush()
+                    key, h, a = (fields[0], fields[1]), [], []
+                h.append(fields[2])
+                a.append(fields[3])
+        if key is not None:
+            flush()
         return out
     except (_Recheck, ValueError):
         return load_tracks_checked(path)
@@ -380,7 +450,9 @@ def method_style(method):
     return dict(color=color, lw=1.6, ls=ls, marker=marker)
 
 
-def new_figure(w, h):
+def new_figure(w, h, grid="both"):
+    """A figure on an Agg canvas; its axes get a light grid on the x, y or both axes."""
+    matplotlib.rcParams["axes.grid.axis"] = grid
     fig = Figure(figsize=(w, h), dpi=DPI)
     FigureCanvasAgg(fig)
     return fig
@@ -394,7 +466,29 @@ def save(fig, out_dir, name):
             ax.yaxis.set_major_locator(MaxNLocator(4))
         if isinstance(ax.xaxis.get_major_locator(), AutoLocator):
             ax.xaxis.set_major_locator(MaxNLocator(6))
-    fig.savefig(os.path.join(out_dir, name + ".png"), dpi=DPI, pil_kwargs={"compress_level": 1})
+    fig.canvas.draw()
+    write_png(os.path.join(out_dir, name + ".png"), np.asarray(fig.canvas.buffer_rgba()))
+
+
+def png_chunk(tag, data):
+    return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+
+
+def write_png(path, rgba):
+    """An opaque RGBA image (h x w x 4, the Agg canvas on the white figure) as an 8-bit RGB PNG:
+    no filter, zlib level 1 (about a third of the time savefig's PIL encoder takes; the pixels are
+    those savefig writes, the alpha channel, 255 everywhere, is left out)."""
+    h, w = rgba.shape[:2]
+    raw = np.empty((h, 1 + 3 * w), dtype=np.uint8)
+    raw[:, 0] = 0  # filter type of each row: none
+    raw[:, 1:] = rgba[:, :, :3].reshape(h, 3 * w)
+    data = (b"\x89PNG\r\n\x1a\n"
+            + png_chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+            + png_chunk(b"IDAT", zlib.compress(raw, 1)) + png_chunk(b"IEND", b""))
+    tmp = path + ".tmp"
+    with open(tmp, "wb") as f:
+        f.write(data)
+    os.replace(tmp, path)
 
 
 def series(m, key):
@@ -453,7 +547,6 @@ def fig_improvement(summary, data, out_dir):
     ax.set_title("Improvement over AVE, 95% bootstrap CI; tested horizons: filled better,\n"
                  "half-filled worse, hollow no significant difference (Holm)", fontsize=9)
     for a in (ax, ax_imu):
-        a.grid(alpha=0.3)
         a.legend(fontsize=8, ncol=2, loc="lower left")
     save(fig, out_dir, "fig_improvement")
 
@@ -508,7 +601,6 @@ def fig_errors(summary, data, out_dir):
     ax_imu.set_title("single IMUs", fontsize=10)
     for a in (ax, ax_imu):
         a.set_xlabel("open-loop horizon [s]")
-        a.grid(alpha=0.3)
         a.legend(fontsize=8, ncol=2, loc="upper left")
     save(fig, out_dir, "fig_errors")
 
@@ -527,7 +619,7 @@ def fig_paired(summary, data, out_dir):
     hs_all = series(summary["methods"][0], "horizon_s")
     cols = [int(np.argmin(np.abs(hs_all - h))) for h in test_h]
     cols = [c for c, h in zip(cols, test_h) if abs(hs_all[c] - h) < 1e-9]
-    fig = new_figure(12, 4.6)
+    fig = new_figure(12, 4.6, grid="y")
     ax = fig.subplots()
     fig.subplots_adjust(left=0.07, right=0.99, bottom=0.11, top=0.84)
     k = len(methods)
@@ -550,7 +642,6 @@ def fig_paired(summary, data, out_dir):
     ax.set_xlim(-0.5, len(cols) - 0.5)
     ax.set_xlabel("open-loop horizon [s]")
     ax.set_ylabel("per-track error difference [mrad]")
-    ax.grid(axis="y", alpha=0.3)
     ax.legend(fontsize=8, ncol=min(k, 6), loc="lower left", bbox_to_anchor=(0.0, 1.0), markerscale=2.5)
     ax.set_title("Paired per-track differences against %s (< 0: the method is better; dots: tracks, "
                  "black bar: median, coloured line: quartiles)" % label(base), fontsize=10, pad=24)
@@ -563,7 +654,7 @@ def fig_axis_usage(summary, data, out_dir):
     agree = summary["agreement"].get("per_axis", [None] * 3)
     n_bac = max(1, usage.get("tracks_bac", 0))
     n_oracle = max(1, usage.get("tracks_oracle", 0))
-    fig = new_figure(10, 3.8)
+    fig = new_figure(10, 3.8, grid="y")
     ax = fig.subplots()
     fig.subplots_adjust(left=0.07, right=0.99, bottom=0.2, top=0.9)
     n = len(imus)
@@ -584,7 +675,6 @@ def fig_axis_usage(summary, data, out_dir):
     ax.set_xticks(ticks)
     ax.set_xticklabels(names, fontsize=8)
     ax.set_ylabel("tracks choosing this IMU's axis [%]")
-    ax.grid(axis="y", alpha=0.3)
     ax.legend(fontsize=8, loc="upper right")
     ax.set_title("Axis choice per axis: BAC and the oracle", fontsize=10)
     save(fig, out_dir, "fig_axis_usage")
@@ -597,7 +687,7 @@ def fig_axis_choice(summary, data, out_dir):
     tracks = [t for t in data["included"] if t in choice]
     imus = summary["axis_usage"]["imus"]
     n = len(imus)
-    fig = new_figure(11, 4.6)
+    fig = new_figure(11, 4.6, grid="x")
     ax = fig.subplots()
     fig.subplots_adjust(left=0.1, right=0.99, bottom=0.11, top=0.86)
     t = np.array(tracks)
@@ -619,7 +709,6 @@ def fig_axis_choice(summary, data, out_dir):
     ax.set_yticklabels(["%s: %s" % (AXES[a], label(imus[i])) for a in range(3) for i in range(n)],
                        fontsize=8)
     ax.set_ylim(-0.8, 3 * (n + 1) - 1.2)
-    ax.grid(axis="x", alpha=0.3)
     ax.set_xlabel("track (run order)")
     ax.legend(fontsize=8, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.0))
     ax.set_title("Axis choice over the run: the IMU each axis was taken from, per track\n"
@@ -649,7 +738,6 @@ def fig_typical_track(summary, data, out_dir):
                     lw=2.2 if is_chosen else 0.9, ls="-" if is_chosen else ":",
                     label=label(imu) + (" (chosen)" if is_chosen else ""))
         ax.set_ylabel("axis %s [mrad]" % axis)
-        ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper right", ncol=len(imus))
         if a == 0:
             ax.set_title("aided (stage B) per-axis error, bold = BAC's choice", fontsize=10)
@@ -666,7 +754,6 @@ def fig_typical_track(summary, data, out_dir):
     ax.set_xlabel("time [s]")
     ax.set_ylabel("orientation error [mrad]")
     ax.set_title("open loop (stage C)", fontsize=10)
-    ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
     save(fig, out_dir, "fig_typical_track")
 
