@@ -72,7 +72,12 @@ TEST_F(SummaryTest, WorseAndOracleAndEqualMethods) {
   EXPECT_NE(imu0->headline.find("worse"), std::string::npos);
   EXPECT_DOUBLE_EQ(summary_.Find("oracle")->better_up_to_s, 5.0);
   // BAC-2 is built equal to AVE: no horizon better (Holm keeps the family-wise error at 5%).
-  EXPECT_TRUE(std::isnan(summary_.Find("bac2")->better_up_to_s));
+  const MethodSummary* bac2 = summary_.Find("bac2");
+  EXPECT_TRUE(std::isnan(bac2->better_up_to_s));
+  // No difference at every tested horizon: the headline says so, not "not better at the first".
+  for (double h : summary_.test_horizons_s) EXPECT_EQ(At(*bac2, h).verdict, kVerdictNone) << h << " s";
+  EXPECT_EQ(bac2->headline.rfind("bac2 is not significantly different from ave at any of the 9 tested horizons (", 0), 0u)
+      << bac2->headline;
 }
 
 TEST_F(SummaryTest, ResolvedMethodsHorizonsAndDescriptiveStats) {

@@ -95,6 +95,16 @@ std::string Headline(const MethodSummary& m, const ExperimentSummary& s) {
     return m.method + " is significantly worse than " + s.options.baseline +
            " at every tested horizon" + tail;
   }
+  size_t tested = 0, no_difference = 0;
+  for (const auto& h : m.horizons) {
+    if (!h.tested) continue;
+    ++tested;
+    if (h.verdict == kVerdictNone) ++no_difference;
+  }
+  if (tested > 0 && no_difference == tested) {
+    return m.method + " is not significantly different from " + s.options.baseline + " at any of the " +
+           std::to_string(tested) + " tested horizons" + tail;
+  }
   if (std::isfinite(m.better_up_to_s)) {
     out = m.method + " is significantly better than " + s.options.baseline + " up to " +
           FormatSeconds(m.better_up_to_s) + " s";
@@ -102,7 +112,10 @@ std::string Headline(const MethodSummary& m, const ExperimentSummary& s) {
     out = m.method + " is not significantly better than " + s.options.baseline +
           " at the first tested horizon (" + FormatSeconds(first->horizon_s) + " s)";
   }
-  if (!better_later.empty()) out += "; better again at " + JoinSeconds(better_later);
+  if (!better_later.empty()) {
+    out += (std::isfinite(m.better_up_to_s) ? "; better again at " : "; significantly better at ") +
+           JoinSeconds(better_later);
+  }
   if (!worse.empty()) out += "; significantly worse at " + JoinSeconds(worse);
   return out + tail;
 }
