@@ -28,10 +28,19 @@ using fusion::Mat3;
 using fusion::Vec3;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
+// One scratch folder per test process, removed when the process exits.
 std::string TempDir() {
-  const auto dir = std::filesystem::temp_directory_path() / ("bacsim_test_camera_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return dir.string();
+  struct Scratch {
+    std::filesystem::path dir =
+        std::filesystem::temp_directory_path() / ("bacsim_test_camera_" + std::to_string(::getpid()));
+    ~Scratch() {
+      std::error_code ec;
+      std::filesystem::remove_all(dir, ec);
+    }
+  };
+  static const Scratch scratch;
+  std::filesystem::create_directories(scratch.dir);
+  return scratch.dir.string();
 }
 
 // A screen box with the board texture on its +z face (z = 0) and a free body "rig" whose frame is
