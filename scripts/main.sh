@@ -8,4 +8,4 @@ bash scripts/setup.sh
 bash scripts/build.sh
 BUILD_DIR="${BACSIM_BUILD_DIR:-build}"
 "$BUILD_DIR/experiments/bacsim" run experiments/scenarios/paper.yaml --out "$OUT" --resume
-echo "report: $OUT/report.html"
+# (bacsim prints the report's path as its last line)
