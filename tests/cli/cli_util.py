@@ -50,3 +50,24 @@ imus:
 camera: {render: false}
 protocol: %s
 """ % protocol
+
+
+# Imu a with scale and bias drift, a 0.005 deg synthetic reference: stage A passes at
+# systematic_scale=0 and fails at systematic_scale=30 (about 2 s a point), so a sweep over
+# systematic_scale=0,30 has one good point and one failed one.
+FRAGILE_STAGE_A_SCENARIO = """name: t
+imu_rate_hz: 200
+imus:
+  - name: a
+    preset: mpu9150
+    scale_drift: {sigma: [0.002, 0.002, 0.002], tau_s: 30.0}
+    bias_drift: {sigma: [4.0e-4, 4.0e-4, 4.0e-4], tau_s: 20.0}
+  - name: b
+    preset: mpu9150
+    mounting_rpy_deg: [3, -2, 1]
+  - name: c
+    preset: mpu9150
+    mounting_rpy_deg: [-2, 1, 3]
+camera: {render: false, synthetic_noise_deg: 0.005}
+protocol: {tracks: 3, aided_s: 4.0, open_loop_s: 2.0, calibration_s: 20.0, bac_window: 10}
+"""

@@ -15,24 +15,8 @@ import shutil
 import sys
 import tempfile
 
-from cli_util import check, finish, run
+from cli_util import FRAGILE_STAGE_A_SCENARIO, check, finish, run
 
-SCENARIO = """name: t
-imu_rate_hz: 200
-imus:
-  - name: a
-    preset: mpu9150
-    scale_drift: {sigma: [0.002, 0.002, 0.002], tau_s: 30.0}
-    bias_drift: {sigma: [4.0e-4, 4.0e-4, 4.0e-4], tau_s: 20.0}
-  - name: b
-    preset: mpu9150
-    mounting_rpy_deg: [3, -2, 1]
-  - name: c
-    preset: mpu9150
-    mounting_rpy_deg: [-2, 1, 3]
-camera: {render: false, synthetic_noise_deg: 0.005}
-protocol: {tracks: 3, aided_s: 4.0, open_loop_s: 2.0, calibration_s: 20.0, bac_window: 10}
-"""
 FAILED = "01_systematic_scale=30"
 GOOD = "00_systematic_scale=0"
 
@@ -66,7 +50,7 @@ def main(exe):
     try:
         scen = os.path.join(work, "s.yaml")
         with open(scen, "w", encoding="utf-8") as f:
-            f.write(SCENARIO)
+            f.write(FRAGILE_STAGE_A_SCENARIO)
         out = os.path.join(work, "sweep")
         args = ["sweep", scen, "--out", out, "--set", "systematic_scale=0,30", "--quiet", "--threads", "2"]
         r = run(exe, args, work)

@@ -19,7 +19,9 @@ import sys
 import tempfile
 import zlib
 
-failures = []
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cli"))
+from cli_util import FRAGILE_STAGE_A_SCENARIO, check, finish  # noqa: E402
+
 WIDTH, HEIGHT = 1200, 1600
 COUNT_IMAGES = """<script>
 window.addEventListener("load", function () {
@@ -29,30 +31,6 @@ window.addEventListener("load", function () {
 });
 </script>
 """
-SWEEP_SCENARIO = """name: t
-imu_rate_hz: 200
-imus:
-  - name: a
-    preset: mpu9150
-    scale_drift: {sigma: [0.002, 0.002, 0.002], tau_s: 30.0}
-    bias_drift: {sigma: [4.0e-4, 4.0e-4, 4.0e-4], tau_s: 20.0}
-  - name: b
-    preset: mpu9150
-    mounting_rpy_deg: [3, -2, 1]
-  - name: c
-    preset: mpu9150
-    mounting_rpy_deg: [-2, 1, 3]
-camera: {render: false, synthetic_noise_deg: 0.005}
-protocol: {tracks: 3, aided_s: 4.0, open_loop_s: 2.0, calibration_s: 20.0, bac_window: 10}
-"""
-
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-        print("FAIL: " + what)
-
-
 def png_pixels(path):
     """(width, height, rows of bytes) of an 8-bit RGB or RGBA PNG, decoded here (no PIL needed)."""
     with open(path, "rb") as f:
@@ -158,7 +136,7 @@ def main(exe, bacsim, script, fixture):
         sweep = os.path.join(work, "sweep")
         scen = os.path.join(work, "s.yaml")
         with open(scen, "w", encoding="utf-8") as f:
-            f.write(SWEEP_SCENARIO)
+            f.write(FRAGILE_STAGE_A_SCENARIO)
         r = subprocess.run([bacsim, "sweep", scen, "--out", sweep, "--set", "systematic_scale=0,30", "--quiet",
                             "--threads", "2"], capture_output=True, text=True, timeout=600)
         check(r.returncode == 3, "sweep with a failing point: exit 3, got %d: %s" % (r.returncode, r.stderr[-1500:]))
@@ -170,11 +148,7 @@ def main(exe, bacsim, script, fixture):
                                                        "too few tracks at 0.5, 1, 2 s"])
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    if failures:
-        print("%d check(s) failed" % len(failures))
-        return 1
-    print("all browser checks passed")
-    return 0
+    return finish()
 
 
 if __name__ == "__main__":
