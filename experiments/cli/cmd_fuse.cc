@@ -98,9 +98,16 @@ void RegisterFuseCommand(CLI::App& app) {
                                     " IMUs, imu0..imu" + std::to_string(n - 1) +
                                     (n == 2 ? " (with two IMUs BAC itself is BAC-2: pass --bac2 \"\")" : ""));
     const fusion::StageAResult calib = data::ReadCalibrationYaml(a->calib);
+    // Judged against what a constant C can recover from this track (bacsim_truth.yaml), widened by
+    // how far the scenario's systematic errors move C from the nominal: the calibration comes from
+    // another track. A dataset written before the constant fit existed is judged against C0.
     const auto& truth = data.track.calib_true;
     const auto problems =
-        fusion::StageAProblems(calib, truth.size() == calib.imus.size() ? truth : std::vector<fusion::GyroCalibration>{});
+        data.stage_a_targets.size() == calib.imus.size()
+            ? fusion::CheckStageA(calib, fusion::TargetsOfAnotherTrack(data.stage_a_targets), 5.0,
+                                  fusion::kTruthFloorC).problems
+            : fusion::StageAProblems(calib, truth.size() == calib.imus.size() ? truth
+                                                                              : std::vector<fusion::GyroCalibration>{});
     for (const auto& q : problems) std::cerr << "bacsim fuse: " << a->calib << ": stage A failed: " << q << "\n";
     if (!problems.empty() && !a->accept_suspect)
       throw experiments::SuspectResultError(a->calib + ": stage A failed (" + std::to_string(problems.size()) +

@@ -629,7 +629,8 @@ void CheckImuAgainst(const StageAImu& m, const CalibrationTarget& target, const 
     for (int c = 0; c <= r; ++c) {
       const std::string el = "C(" + std::to_string(r) + "," + std::to_string(c) + ")";
       const double d = m.calib.C(r, c) - truth.C(r, c), spread = target.C_spread(r, c);
-      const double allowed = n_sigma * m.sigma_C(r, c) + spread + c_floor;
+      const double drift = target.C_drift(r, c);
+      const double allowed = n_sigma * m.sigma_C(r, c) + spread + drift + c_floor;
       if (ratio(d, allowed, " " + el)) continue;
       std::ostringstream os;
       os << who << ": " << el << " = " << Fmt(m.calib.C(r, c)) << " is " << Fmt(d) << " from the truth "
@@ -638,6 +639,7 @@ void CheckImuAgainst(const StageAImu& m, const CalibrationTarget& target, const 
         os << " (the constant C the calibration track supports; nominal " << Fmt(target.C_nominal(r, c)) << ")";
       os << ", more than " << Fmt(n_sigma) << " sigma + ";
       if (with_spread) os << "spread " << Fmt(spread) << " + ";
+      if (drift > 0.0) os << "drift from C0 " << Fmt(drift) << " + ";
       os << Fmt(c_floor) << " = " << Fmt(allowed);
       out->problems.push_back(os.str());
     }
@@ -672,6 +674,11 @@ StageACheck CheckStageA(const StageAResult& result, const std::vector<Calibratio
     if (!targets.empty()) CheckImuAgainst(m, targets[i], who, n_sigma, c_floor, &out);
   }
   return out;
+}
+
+std::vector<CalibrationTarget> TargetsOfAnotherTrack(std::vector<CalibrationTarget> targets) {
+  for (CalibrationTarget& t : targets) t.C_drift = (t.calib.C - t.C_nominal).cwiseAbs();
+  return targets;
 }
 
 std::vector<std::string> StageAProblems(const StageAResult& result, const std::vector<GyroCalibration>& truth,

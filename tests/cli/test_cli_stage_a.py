@@ -7,6 +7,8 @@
   failed against the nominal C0 before: imu1 C(0,0) 1.2 % off, the drifting scale's doing);
 - `bacsim simulate paper --calibration --seed 5` then `bacsim calibrate`: passes, and
   bacsim_truth.yaml states the constant C the check used beside the nominal C0;
+- `bacsim fuse` of the simulated track with that calibration passes (it failed against C0), and
+  with imu1's C(0,0) 5 % off it exits 3 naming it;
 - the same calibration dataset with its reference turned by 173 deg: exit 3, R_m_i named;
 - a C that jumps by 20 % half way through the calibration track (a schedule step of imu1):
   `bacsim run` exits 3 naming the spread no constant C stands for; its calib.yaml is not written.
@@ -46,6 +48,25 @@ def main(exe, scenarios):
         r = run(exe, ["calibrate", cal, "--out", "calib.yaml"], work)
         check(r.returncode == 0 and "stage A check: worst error / tolerance" in r.stdout,
               "calibrate seed 5: exit 0, got %d: %s %s" % (r.returncode, r.stdout[-300:], r.stderr.strip()[-600:]))
+
+        # fuse judges the calibration against the fused track's constant C, widened by how far
+        # the systematic errors move C from C0 (seed 5 failed against C0 before: imu1 C(0,0)).
+        track = os.path.join(work, "sim", "track_000")
+        r = run(exe, ["fuse", track, "--calib", "calib.yaml", "--out", "fused"], work)
+        check(r.returncode == 0 and "stage A failed" not in r.stderr,
+              "fuse seed 5 with its calibration: exit 0, got %d: %s" % (r.returncode, r.stderr.strip()[-600:]))
+        with open(os.path.join(work, "calib.yaml")) as f:
+            text = f.read()
+        head, imu1 = text.split("\nimu1:\n", 1)
+        c_line = imu1.split("\n", 2)[1]
+        check(c_line.startswith("  C: [["), "imu1's C line found in calib.yaml: %r" % c_line)
+        c00 = c_line[len("  C: [["):].split(",")[0]
+        off = c_line.replace(c00, repr(float(c00) * 1.05), 1)
+        with open(os.path.join(work, "calib_off.yaml"), "w") as f:  # its bias_file stays calib-bias.csv
+            f.write(head + "\nimu1:\n" + imu1.replace(c_line, off, 1))
+        r = run(exe, ["fuse", track, "--calib", "calib_off.yaml", "--out", "fused_off"], work)
+        check(r.returncode == 3 and "stage A failed: imu1: C(0,0)" in r.stderr and "drift from C0" in r.stderr,
+              "fuse with imu1's C(0,0) 5 %% off: exit 3 naming it, got %d: %s" % (r.returncode, r.stderr.strip()[-600:]))
 
         cal173 = os.path.join(work, "cal173")
         shutil.copytree(cal, cal173)

@@ -191,6 +191,7 @@ struct CalibrationTarget {
   GyroCalibration calib;
   Mat3 C_nominal = Mat3::Identity();
   Mat3 C_spread = Mat3::Zero();  // [-]
+  Mat3 C_drift = Mat3::Zero();   // [-] extra tolerance for a calibration from another track (TargetsOfAnotherTrack)
 };
 // [-] Floor of the C tolerance against a CalibrationTarget (the constant-C fit already takes the
 // drifting scale out; what is left: the fit weighting rates a little differently from stage A).
@@ -210,6 +211,13 @@ struct StageACheck {
 // `bacsim run`'s and `bacsim calibrate`'s stage A.
 StageACheck CheckStageA(const StageAResult& result, const std::vector<CalibrationTarget>& targets,
                         double n_sigma = 5.0, double c_floor = kTargetFloorC);
+// The targets of a calibration made on another recording of the same IMUs (`bacsim fuse --calib`):
+// a scenario's systematic errors move C(t) away from the nominal C0, differently on each track, so
+// a calibration from the calibration track may differ from this track's constant fit by the
+// drift of either. C_drift is this track's |C_fit - C0| per element, added to the tolerance (not
+// to the spread, which stays what no constant C represents); the caller checks with the nominal
+// floor kTruthFloorC, as a check against C0 would.
+std::vector<CalibrationTarget> TargetsOfAnotherTrack(std::vector<CalibrationTarget> targets);
 
 struct StageBImu {
   Vec3 bias_end = Vec3::Zero();  // [rad/s] bias of the last aided interval (for the open loop)
