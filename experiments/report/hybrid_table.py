@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The README's table of the hybrid estimators: for each run folder, AVE's mean error and the
+"""The table of the hybrid estimators in docs/extending.md: for each run folder, AVE's mean error and the
 improvement of BAC, the hybrids and the oracle over AVE (from summary.json: BCa 95 % CI, Holm
 verdict), and each hybrid against the better of AVE and BAC at the same horizon (paired
 Wilcoxon signed-rank, normal approximation with tie correction, Holm over the 9 test horizons;

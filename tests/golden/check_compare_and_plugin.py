@@ -26,7 +26,7 @@ def main():
     bacsim = sys.argv[1]
     tmp = tempfile.mkdtemp(prefix="bacsim_compare_")
     try:
-        # The paper rig, synthetic reference, true calibration, 44 tracks (as in the README).
+        # The paper rig, synthetic reference, true calibration, 44 tracks (as in docs/extending.md).
         golden = os.path.join(HERE, "paper-synthetic.yaml")
         scen = {}
         for name, extra in (("base", "protocol: {tracks: 44, stage_a: truth}\n"),

@@ -6,7 +6,7 @@
 //   w_M = (H^T W H)^-1 H^T W y,   H = [R_1_m; ...; R_N_m]  (3N x 3),
 // an affine map of the stacked rates like every other estimator (estimators.h). Equal weights
 // give AVE exactly (H^T H = N I); weight on BAC's three axes only gives BAC exactly (the 3 x 3
-// system of eq. 23). The README's section "Beyond the paper" derives both hybrids:
+// system of eq. 23). docs/extending.md derives both hybrids:
 //  - mse_weighted: w_ia = 1 / MSE_ia, the inverse-variance (soft) form of BAC's choice;
 //  - pruned_ave: the average of the axes that are not significantly worse than BAC's choice for
 //    that axis, judged against the reference's own noise (its per-frame covariance).
