@@ -7,6 +7,9 @@ target_include_directories(bench_calibration PRIVATE ${PROJECT_SOURCE_DIR}/tests
 bacsim_set_warnings(bench_calibration)
 add_executable(bench_results bench_results.cc)
 target_link_libraries(bench_results PRIVATE bacsim::results benchmark::benchmark)
+# BM_Report draws the report with the python3 and the script `bacsim` uses.
+target_compile_definitions(bench_results PRIVATE BACSIM_PYTHON3="${BACSIM_PYTHON3}"
+                                                 BACSIM_REPORT_SCRIPT="${BACSIM_REPORT_SCRIPT}")
 bacsim_set_warnings(bench_results)
 if(TARGET bacsim_sim)
   add_executable(bench_camera bench_camera.cc)

@@ -2,10 +2,14 @@
 // at 342 Hz with 30 fps references of 0.05 deg noise (tests/fusion/calibration_synthetic.h).
 // Targets (2-core machine): stage A on a 60 s track within 10 s, stage B on a 10 s window within
 // 0.5 s. Counters: LM iterations and final cost summed over the IMUs, and the largest R_m_i error.
+// BM_TrackStageB and BM_TrackStageC: the runner's stages B and C of one track of the paper's
+// protocol (fusion::FuseTrack, one thread), each timed by FuseTrack's own stage clocks, the ones
+// the runner's timings.json sums as tracks_stage_b and tracks_stage_c.
 // Run: build/bench/bench_calibration
 #include <benchmark/benchmark.h>
 
 #include "bacsim/fusion/calibration.h"
+#include "bacsim/fusion/track_fusion.h"
 #include "calibration_synthetic.h"
 
 namespace bf = bacsim::fusion;
@@ -86,6 +90,45 @@ BENCHMARK(BM_StageB)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(3);
+
+// One track of the paper's protocol as the runner fuses it: 10 s aided (references every 1/30 s),
+// 5 s open loop scored against the truth, three IMUs at 342 Hz with the true calibration.
+// Manual time: the stage's wall time as FuseTrack's clock measures it; counter cpu_ms: its CPU time.
+void FuseTrackStage(benchmark::State& state, bool stage_c) {
+  const double aided_s = bf::kDefaultAidedS, open_loop_s = bf::kDefaultOpenLoopS;
+  syn::Scenario sc;
+  sc.duration_s = aided_s + open_loop_s + 0.05;
+  sc.imus = syn::ThreeImus();
+  sc.ref_sigma_rad = 0.05 * syn::kDeg;
+  sc.seed = 42;
+  syn::Data d = syn::Generate(sc);
+  std::vector<bf::OrientationReference> refs;
+  for (const auto& r : d.refs)
+    if (r.t_s <= aided_s) refs.push_back(r);
+  std::vector<bf::Mat3> truth;
+  for (double t : d.series.t_s) truth.push_back(sc.motion.R(t));
+  std::vector<bf::GyroCalibration> calibs;
+  for (const auto& m : sc.imus) calibs.push_back(m.calib);
+  const std::vector<bf::ImuNoiseDensities> densities(calibs.size());
+  bf::TrackFusionOptions opt;
+  opt.aided_end_s = aided_s;
+  opt.open_loop_s = open_loop_s;
+  double cpu_s = 0.0;
+  for (auto _ : state) {
+    const bf::TrackFusionResult r = bf::FuseTrack(d.series, truth, refs, calibs, densities, opt);
+    const bf::StageClock& clock = stage_c ? r.stage_c_time : r.stage_b_time;
+    state.SetIterationTime(clock.wall_s);
+    cpu_s += clock.cpu_s;
+    benchmark::DoNotOptimize(r.stage_c.angle_rad);
+  }
+  state.counters["cpu_ms"] = benchmark::Counter(1e3 * cpu_s / static_cast<double>(state.iterations()));
+}
+
+void BM_TrackStageB(benchmark::State& state) { FuseTrackStage(state, false); }
+BENCHMARK(BM_TrackStageB)->UseManualTime()->Unit(benchmark::kMillisecond);
+
+void BM_TrackStageC(benchmark::State& state) { FuseTrackStage(state, true); }
+BENCHMARK(BM_TrackStageC)->UseManualTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -13,6 +13,22 @@
 namespace bacsim::cli {
 namespace {
 
+// The stages' share of the run's wall time (timings.json's explained_wall / total_wall).
+void PrintExplained(const experiments::RunResult& r) {
+  const auto get = [&](const char* k) { return r.timings_s.count(k) ? r.timings_s.at(k) : 0.0; };
+  std::cout << "timings: the stages explain " << std::fixed << std::setprecision(1) << get("explained_wall")
+            << " s of the run's " << get("total_wall") << " s wall time (" << 100.0 * get("explained_fraction")
+            << " %" << (r.timings_s.count("report") ? ", report included" : "") << ")\n"
+            << std::defaultfloat;
+}
+
+void PrintTimings(const experiments::RunResult& r) {
+  std::cout << "timings [s]:";
+  for (const auto& [k, v] : r.timings_s) std::cout << " " << k << "=" << std::setprecision(3) << v;
+  std::cout << "\n";
+  PrintExplained(r);
+}
+
 struct RunArgs {
   std::string scenario;
   std::string out;
@@ -73,7 +89,7 @@ void RegisterRunCommand(CLI::App& app) {
     opt.interrupt = CatchInterrupts();
     opt.accept_suspect = args->accept_suspect;
     opt.truth_cache = args->truth_cache;
-    const auto r = experiments::RunExperiment(config, opt);
+    auto r = experiments::RunExperiment(config, opt);
     const std::string part = !opt.shard.given ? "" : " (shard " + opt.shard.Label() + ")";
     if (r.interrupted) {
       std::cerr << "bacsim: interrupted" << part << ": the finished tracks are saved in " << args->out
@@ -84,9 +100,7 @@ void RegisterRunCommand(CLI::App& app) {
     std::cout << "scenario " << config.name << ", seed " << config.seed << part << ": " << r.tracks_run
               << " tracks run, " << r.tracks_resumed << " resumed, " << r.tracks_busy
               << " left to another process, " << r.tracks_excluded << " excluded\n";
-    std::cout << "timings [s]:";
-    for (const auto& [k, v] : r.timings_s) std::cout << " " << k << "=" << std::setprecision(3) << v;
-    std::cout << "\n";
+    PrintTimings(r);
     if (!r.summarized) {
       if (r.tracks_busy > 0)
         std::cerr << "bacsim: " << r.tracks_busy << " tracks are being run by another process in " << args->out
@@ -98,7 +112,9 @@ void RegisterRunCommand(CLI::App& app) {
     }
     PrintHeadline(r.summary);
     if (!args->no_report) {
-      DrawReport("make_report.py", args->out);  // it prints the report's path
+      const ReportTime t = DrawReport("make_report.py", args->out);  // it prints the report's path
+      experiments::AddReportTime(&r, t.wall_s, t.cpu_s);
+      PrintExplained(r);
     }
     ExitIfWithheld(!r.summary.verdict_withheld.empty(), args->accept_suspect);
   });

@@ -2,10 +2,12 @@
 
 #include <signal.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -19,7 +21,7 @@ extern char** environ;
 namespace bacsim::cli {
 namespace fs = std::filesystem;
 
-int SpawnAndWait(const std::vector<std::string>& argv) {
+int SpawnAndWait(const std::vector<std::string>& argv, double* cpu_s) {
   if (argv.empty()) throw std::invalid_argument("SpawnAndWait: no program");
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
@@ -30,8 +32,12 @@ int SpawnAndWait(const std::vector<std::string>& argv) {
                      : posix_spawn(&pid, argv[0].c_str(), nullptr, nullptr, args.data(), environ);
   if (rc != 0) throw std::runtime_error("cannot start " + argv[0] + ": " + std::strerror(rc));
   int status = 0;
-  while (waitpid(pid, &status, 0) < 0)
+  rusage usage{};
+  while (wait4(pid, &status, 0, &usage) < 0)
     if (errno != EINTR) throw std::runtime_error("waiting for " + argv[0] + ": " + std::strerror(errno));
+  if (cpu_s)
+    *cpu_s = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+             1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
   if (WIFEXITED(status)) return WEXITSTATUS(status);
   if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
   return 1;
@@ -62,7 +68,7 @@ std::atomic<bool>* CatchInterrupts() {
   return &g_interrupt;
 }
 
-void DrawReport(const std::string& script_name, const std::string& folder) {
+ReportTime DrawReport(const std::string& script_name, const std::string& folder) {
   std::string looked;
   const std::string data = data::FindDataDir("report/" + script_name, &looked);
   if (data.empty())
@@ -74,10 +80,14 @@ void DrawReport(const std::string& script_name, const std::string& folder) {
   std::string python = BACSIM_PYTHON3;
   if (python.find('/') != std::string::npos && access(python.c_str(), X_OK) != 0) python = "python3";
   std::cout.flush();  // what was printed before comes before the generator's lines
-  const int status = SpawnAndWait({python, script, folder});
+  ReportTime time;
+  const auto t0 = std::chrono::steady_clock::now();
+  const int status = SpawnAndWait({python, script, folder}, &time.cpu_s);
+  time.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (status != 0)
     throw std::runtime_error("report generator " + script + " failed on " + folder + " (exit status " +
                              std::to_string(status) + ")");
+  return time;
 }
 
 }  // namespace bacsim::cli

@@ -36,43 +36,49 @@ TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<Mat3>& 
   b_opt.solve.num_threads = 1;  // tracks run in parallel already
   b_opt.solve.rate_hold = options.stage_c.hold;
   b_opt.solve.max_abs_rate_rad_s = options.stage_c.max_abs_rate_rad_s;  // one limit for stages B and C
-  r.stage_b = TrackStageB(aided, refs, calibs, densities, b_opt);
+  {
+    StageTimer timer(&r.stage_b_time);
+    r.stage_b = TrackStageB(aided, refs, calibs, densities, b_opt);
+  }
 
-  StageCInput in;
-  in.calibs = calibs;
-  in.biases = r.stage_b.FinalBiases();
-  in.t_ref_s = r.stage_b.t_ref_s;
-  in.R_w_m_ref = r.stage_b.R_w_m_ref;
-  in.R_w_m_est = r.stage_b.EstimatedOrientations();
-  for (size_t j = 0, q = 0; q < in.t_ref_s.size(); ++q) {  // the covariance of each reference used
-    while (j < refs.size() && refs[j].t_s < in.t_ref_s[q] - 1e-12) ++j;
-    if (j < refs.size() && std::abs(refs[j].t_s - in.t_ref_s[q]) <= 1e-12) in.cov_ref.push_back(refs[j].cov);
+  {
+    StageTimer timer(&r.stage_c_time);
+    StageCInput in;
+    in.calibs = calibs;
+    in.biases = r.stage_b.FinalBiases();
+    in.t_ref_s = r.stage_b.t_ref_s;
+    in.R_w_m_ref = r.stage_b.R_w_m_ref;
+    in.R_w_m_est = r.stage_b.EstimatedOrientations();
+    for (size_t j = 0, q = 0; q < in.t_ref_s.size(); ++q) {  // the covariance of each reference used
+      while (j < refs.size() && refs[j].t_s < in.t_ref_s[q] - 1e-12) ++j;
+      if (j < refs.size() && std::abs(refs[j].t_s - in.t_ref_s[q]) <= 1e-12) in.cov_ref.push_back(refs[j].cov);
+    }
+    if (in.cov_ref.size() != in.t_ref_s.size()) in.cov_ref.clear();
+    in.imu = imu;
+    in.R_w_m_true = R_w_m_true;
+    in.t_open_s = r.stage_b.t_ref_s.back();
+    if (score_frames.empty()) {
+      in.R_w_m_open0 = InterpolateRotation(imu.t_s, R_w_m_true, in.t_open_s);
+    } else {
+      in.R_w_m_open0 = r.stage_b.R_w_m_ref.back();
+      in.score_period_s = options.frame_period_s;
+      for (const auto& f : score_frames)
+        if (f.t_s >= in.t_open_s - 1e-9) {
+          in.t_score_s.push_back(f.t_s);
+          in.R_w_m_score.push_back(f.R_w_m);
+        }
+    }
+    const double length = std::min(options.open_loop_s, imu.t_s.back() - in.t_open_s);
+    if (!(length >= options.horizon_step_s)) {
+      std::ostringstream os;
+      os << "the track ends less than " << options.horizon_step_s << " s after its aided part";
+      throw std::invalid_argument(os.str());
+    }
+    StageCOptions c_opt = options.stage_c;
+    c_opt.horizons_s = HorizonGrid(length, options.horizon_step_s, StandardHorizons());
+    r.stage_c = RunStageC(in, c_opt);
+    r.t_open_s = in.t_open_s;
   }
-  if (in.cov_ref.size() != in.t_ref_s.size()) in.cov_ref.clear();
-  in.imu = imu;
-  in.R_w_m_true = R_w_m_true;
-  in.t_open_s = r.stage_b.t_ref_s.back();
-  if (score_frames.empty()) {
-    in.R_w_m_open0 = InterpolateRotation(imu.t_s, R_w_m_true, in.t_open_s);
-  } else {
-    in.R_w_m_open0 = r.stage_b.R_w_m_ref.back();
-    in.score_period_s = options.frame_period_s;
-    for (const auto& f : score_frames)
-      if (f.t_s >= in.t_open_s - 1e-9) {
-        in.t_score_s.push_back(f.t_s);
-        in.R_w_m_score.push_back(f.R_w_m);
-      }
-  }
-  const double length = std::min(options.open_loop_s, imu.t_s.back() - in.t_open_s);
-  if (!(length >= options.horizon_step_s)) {
-    std::ostringstream os;
-    os << "the track ends less than " << options.horizon_step_s << " s after its aided part";
-    throw std::invalid_argument(os.str());
-  }
-  StageCOptions c_opt = options.stage_c;
-  c_opt.horizons_s = HorizonGrid(length, options.horizon_step_s, StandardHorizons());
-  r.stage_c = RunStageC(in, c_opt);
-  r.t_open_s = in.t_open_s;
   return r;
 }
 

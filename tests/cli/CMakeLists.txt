@@ -47,3 +47,9 @@ add_test(NAME cli_stage_a
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_stage_a.py $<TARGET_FILE:bacsim>
           ${PROJECT_SOURCE_DIR}/experiments/scenarios)
 set_tests_properties(cli_stage_a PROPERTIES LABELS "cli;regression" TIMEOUT 600)
+# The runner's time accounting on a short rendered run with its report (one thread): every stage's
+# wall and CPU entry in timings.json, explained_wall their sum, within 10 % of total_wall (README,
+# Speed). A consistency check, not a speed test.
+add_test(NAME cli_timings
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_timings.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_timings PROPERTIES LABELS "e2e;cli;speed" TIMEOUT 600)

@@ -8,6 +8,8 @@ ScoredTrack ScoredTrackOf(fusion::TrackFusionResult fused, int track_index) {
   ScoredTrack r;
   r.stage_b = std::move(fused.stage_b);
   r.stage_c = std::move(fused.stage_c);
+  r.stage_b_time = fused.stage_b_time;
+  r.stage_c_time = fused.stage_c_time;
   const int n = static_cast<int>(r.stage_b.imus.size());
   r.scores.track = track_index;
   r.scores.horizons_s = r.stage_c.horizons_s;

@@ -135,6 +135,7 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
     calib_cov[j] = covs[w][j];
   }
   const auto t1 = Clock::now();
+  const double cpu1 = ProcessCpuSeconds();
   out.timings_s["stage_a_simulate_render"] = Seconds(t0, t1);
   // The camera-IMU time offset the references are stamped with: estimated on the calibration
   // track by cross-correlating angular speeds (data/time_sync.h), as a real rig would. The search
@@ -152,6 +153,7 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   a_opt.solve.rate_hold = options.rate_hold;
   const fusion::StageAResult a = fusion::CalibrateStageA(calib_track.w_meas, refs, densities, a_opt);
   out.timings_s["stage_a_solve"] = Seconds(t1, Clock::now());
+  out.timings_s["stage_a_solve_cpu"] = ProcessCpuSeconds() - cpu1;  // the solve's threads
   out.calibs = a.calibs;
   // Stage A's accuracy against the truth the simulator knows: the mounting, and the constant C
   // this track supports (the simulator's C(t) varies; data/stage_a_target.h).

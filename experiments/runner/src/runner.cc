@@ -3,6 +3,7 @@
 #include "stopwatch.h"
 #include "sim_worker.h"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -103,10 +104,10 @@ namespace {
 
 // Per-process facts of a run (timings, threads, what was resumed): beside the summary, never in
 // it, so that summary.json does not depend on how the tracks were run.
-void WriteTimings(const std::string& path, const RunResult& r, int threads) {
+void WriteTimings(const RunResult& r) {
   std::ostringstream os;
   os << std::setprecision(6) << "{\n  \"format\": \"bacsim-timings\",\n  \"shard\": " << JsonString(r.shard.Label())
-     << ",\n  \"threads\": " << threads << ",\n  \"tracks_run\": " << r.tracks_run
+     << ",\n  \"threads\": " << r.threads << ",\n  \"tracks_run\": " << r.tracks_run
      << ",\n  \"tracks_resumed\": " << r.tracks_resumed << ",\n  \"tracks_busy\": " << r.tracks_busy
      << ",\n  \"stage_a_computed_here\": " << (r.stage_a_computed_here ? "true" : "false") << ",\n  \"timings_s\": {";
   bool first = true;
@@ -115,10 +116,36 @@ void WriteTimings(const std::string& path, const RunResult& r, int threads) {
     first = false;
   }
   os << "\n  }\n}\n";
-  WriteAtomically(path, os.str(), data::Parent::kCreate);
+  // Two processes of one shard (a resubmitted task while the first still runs) end together.
+  std::optional<FileLock> timings_lock;
+  for (int i = 0; !(timings_lock = FileLock::TryAcquire(r.timings_lock)) && i < 100; ++i) ::usleep(50000);
+  WriteAtomically(r.timings_file, os.str(), data::Parent::kCreate);
+}
+
+// total_wall's explained part and share from the stage entries.
+void Explain(RunResult* r) {
+  auto& t = r->timings_s;
+  t["explained_wall"] = ExplainedWall(t, r->threads);
+  t["explained_fraction"] = t["total_wall"] > 0 ? t["explained_wall"] / t["total_wall"] : 0.0;
 }
 
 }  // namespace
+
+double ProcessCpuSeconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+void AddReportTime(RunResult* r, double wall_s, double cpu_s) {
+  if (r->timings_file.empty()) throw std::logic_error("AddReportTime: the run wrote no timings.json");
+  r->timings_s["report"] = wall_s;
+  r->timings_s["report_cpu"] = cpu_s;
+  r->timings_s["total_wall"] += wall_s;
+  Explain(r);
+  WriteTimings(*r);
+}
 
 RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   const auto t_start = Clock::now();
@@ -196,21 +223,22 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   const bool summarize = !sharded && !result.interrupted && (tracks.busy == 0 || folder.MissingTracks().empty());
   if (summarize) {
     const auto t_sum = Clock::now();
+    const double cpu_sum = ProcessCpuSeconds();
     const SummarizeResult s = SummarizeRun(folder.dir());
     result.summary = s.summary;
     result.tracks_excluded = s.tracks_excluded;
     result.summarized = true;
     result.timings_s["summary"] = Seconds(t_sum, Clock::now());
+    result.timings_s["summary_cpu"] = ProcessCpuSeconds() - cpu_sum;
   }
   result.timings_s["total_wall"] = Seconds(t_start, Clock::now());
-  result.timings_s["explained_wall"] = ExplainedWall(result.timings_s, threads);
-  // Two processes of one shard (a resubmitted task while the first still runs) end together.
-  std::optional<FileLock> timings_lock;
-  for (int i = 0; !(timings_lock = FileLock::TryAcquire(folder.LockPath("timings"))) && i < 100; ++i) ::usleep(50000);
-  WriteTimings(sharded ? folder.Path("shards/shard_" + std::to_string(options.shard.index) + "_of_" +
-                                     std::to_string(options.shard.count) + ".json")
-                       : folder.Path("timings.json"),
-               result, threads);
+  result.threads = threads;
+  Explain(&result);
+  result.timings_file = sharded ? folder.Path("shards/shard_" + std::to_string(options.shard.index) + "_of_" +
+                                              std::to_string(options.shard.count) + ".json")
+                                : folder.Path("timings.json");
+  result.timings_lock = folder.LockPath("timings");
+  WriteTimings(result);
   return result;
 }
 

@@ -119,19 +119,28 @@ void Worker::AddTimes(const std::string& prefix, std::map<std::string, double>* 
   const std::pair<const char*, sim::StageClock> stages[] = {
       {"render", cam.render}, {"noise", cam.noise}, {"detect", cam.detect}, {"track", cam.track}, {"pose", cam.pose},
       {"simulate", {simulate_.wall_s - camera_total.wall_s, simulate_.cpu_s - camera_total.cpu_s}}};
-  for (const auto& [name, clock] : stages) {
-    (*timings)[prefix + name] += clock.wall_s;
-    (*timings)[prefix + name + "_cpu"] += clock.cpu_s;
-  }
+  for (const auto& [name, clock] : stages) AddStageTime(prefix + name, clock, timings);
+}
+
+void AddStageTime(const std::string& name, const fusion::StageClock& clock, std::map<std::string, double>* timings) {
+  (*timings)[name] += clock.wall_s;
+  (*timings)[name + "_cpu"] += clock.cpu_s;
 }
 
 std::shared_ptr<Worker> TimedWorker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
                                     const std::filesystem::path& truth_dir, const std::string& prefix,
                                     std::map<std::string, double>* timings, std::mutex* lock) {
-  return std::shared_ptr<Worker>(new Worker(c, screen, board, truth_dir), [prefix, timings, lock](Worker* w) {
+  fusion::StageClock setup;  // the simulator, the GL context, the detector
+  Worker* worker = nullptr;
+  {
+    fusion::StageTimer timer(&setup);
+    worker = new Worker(c, screen, board, truth_dir);
+  }
+  return std::shared_ptr<Worker>(worker, [prefix, timings, lock, setup](Worker* w) {
     {
       std::lock_guard<std::mutex> guard(*lock);
       w->AddTimes(prefix, timings);
+      AddStageTime(prefix + "setup", setup, timings);
     }
     delete w;
   });
@@ -142,11 +151,24 @@ double ExplainedWall(const std::map<std::string, double>& timings, int threads) 
     const auto it = timings.find(k);
     return it == timings.end() ? 0.0 : it->second;
   };
-  double parallel = get("tracks_stage_b_c");
-  for (const char* prefix : {"stage_a_", "tracks_"})
-    for (const char* stage : {"render", "noise", "detect", "track", "pose", "simulate"})
-      parallel += get(std::string(prefix) + stage);
-  return parallel / std::max(1, threads) + get("stage_a_solve") + get("summary");
+  double parallel = 0.0;
+  for (const std::string& stage : ThreadStages()) parallel += get(stage);
+  double serial = 0.0;
+  for (const char* stage : {"stage_a_solve", "summary", "report"}) serial += get(stage);
+  return parallel / std::max(1, threads) + serial;
+}
+
+const std::vector<std::string>& ThreadStages() {
+  static const std::vector<std::string> stages = [] {
+    std::vector<std::string> v;
+    for (const char* stage : {"setup", "render", "noise", "detect", "track", "pose", "simulate"})
+      v.push_back(std::string("stage_a_") + stage);
+    for (const char* stage : {"setup", "render", "noise", "detect", "track", "pose", "simulate", "stage_b", "stage_c",
+                              "other"})
+      v.push_back(std::string("tracks_") + stage);
+    return v;
+  }();
+  return stages;
 }
 
 std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, const std::vector<fusion::Mat3>& cov,

@@ -15,6 +15,7 @@
 #include "bacsim/data/track.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/fusion/calibration.h"
+#include "bacsim/fusion/stage_clock.h"
 #include "bacsim/sim/camera_reference.h"
 #include "bacsim/sim/driver.h"
 #include "bacsim/sim/motion.h"
@@ -66,14 +67,25 @@ class Worker {
   sim::StageClock simulate_;  // whole Simulate calls
 };
 
-// A worker for one thread of a ParallelFor whose times are added to *timings under prefix (with
-// the lock) when the last copy of the pointer is dropped.
+// A worker for one thread of a ParallelFor whose times (and its construction's, as "setup") are
+// added to *timings under prefix (with the lock) when the last copy of the pointer is dropped.
 std::shared_ptr<Worker> TimedWorker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
                                     const std::filesystem::path& truth_dir, const std::string& prefix,
                                     std::map<std::string, double>* timings, std::mutex* lock);
 
-// The run's stage times summed over threads, divided by the threads, plus its serial parts
-// (stage A's solve, the summary): what explains total_wall. Written as "explained_wall".
+// Adds a stage's clock to timings: its wall time under name, its CPU time under name + "_cpu".
+void AddStageTime(const std::string& name, const fusion::StageClock& clock, std::map<std::string, double>* timings);
+
+// The timings entries of stages that run in the worker threads, each summed over the threads:
+// stage_a_ and tracks_ + setup (a worker's construction: simulator, GL context, detector), render,
+// noise, detect, track, pose, simulate (Worker::AddTimes), and
+// tracks_stage_b, tracks_stage_c, tracks_other (the rest of a track outside Simulate: its
+// references, scores and result files).
+const std::vector<std::string>& ThreadStages();
+
+// The thread stages' wall times summed, divided by the threads, plus the serial parts (stage A's
+// solve, the summary, the report when `run` draws it): what explains total_wall. Written as
+// "explained_wall".
 double ExplainedWall(const std::map<std::string, double>& timings, int threads);
 
 // A track's frames split among threads in blocks of FrameBlock() frames, block b to part

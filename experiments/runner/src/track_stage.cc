@@ -50,18 +50,27 @@ data::Track SimulateTrack(Worker& worker, const Scenario& config, int k, std::ve
                          1, 0, cov);
 }
 
+// A track worker's times outside the camera's stages, summed over its tracks.
+struct TrackTimes {
+  fusion::StageClock item;      // whole tracks, from the claim to the done mark
+  fusion::StageClock simulate;  // Worker::Simulate (its own stages are the worker's entries)
+  fusion::StageClock stage_b, stage_c;  // fusion::FuseTrack's
+};
+
 // Track k through stages B and C, scored; an exception excludes the track with its reason.
 TrackOutcome RunOneTrack(Worker& worker, const Scenario& config, const CalibrationStage& stage_a,
                          const std::vector<fusion::ImuNoiseDensities>& densities, const fusion::StageCOptions& c_opt, int k,
-                         double* t_sim_s, double* t_bc_s) {
+                         TrackTimes* times) {
   const Protocol& p = config.protocol;
   TrackOutcome o;
   o.scores.track = k;
-  const auto a0 = Clock::now();
   try {
     std::vector<fusion::Mat3> cov;
-    const data::Track t = SimulateTrack(worker, config, k, &cov);
-    const auto a1 = Clock::now();
+    data::Track t;
+    {
+      fusion::StageTimer timer(&times->simulate);
+      t = SimulateTrack(worker, config, k, &cov);
+    }
     const auto refs = ReferencesOf(t, cov, stage_a.time_offset_s, p.aided_s);
     int frames_aided = 0;
     for (int j = 0; j < t.NumFrames(); ++j) frames_aided += t.t_cam_exposure_s[j] <= p.aided_s + 1e-9;
@@ -76,8 +85,8 @@ TrackOutcome RunOneTrack(Worker& worker, const Scenario& config, const Calibrati
       score_frames = ReferencesOf(t, cov, stage_a.time_offset_s, p.aided_s + p.open_loop_s + kTrackMargin_s);
     ScoredTrack st = ScoreTrack(t, refs, stage_a.calibs, densities, c_opt, p.aided_s, p.open_loop_s, k, score_frames,
                                 1.0 / config.camera.rate_hz);
-    *t_sim_s += Seconds(a0, a1);
-    *t_bc_s += Seconds(a1, Clock::now());
+    times->stage_b += st.stage_b_time;
+    times->stage_c += st.stage_c_time;
     o.scores = std::move(st.scores);
     o.failed_methods = st.stage_c.failed_methods;
     o.typical = std::move(st.rows);
@@ -115,14 +124,21 @@ TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, 
       todo.size(), options.threads,
       [&](int) -> ItemFn {
         auto worker = TimedWorker(config, screen, board, options.truth_dir, "tracks_", &result.timings_s, &timing_mutex);
-        // Per-worker timings, added up when the worker ends.
-        auto times = std::shared_ptr<std::pair<double, double>>(new std::pair<double, double>(0, 0), [&](auto* t) {
+        // Per-worker timings, added up when the worker ends: stages B and C, and the rest of a
+        // track outside Simulate (its references, scores and result files).
+        auto times = std::shared_ptr<TrackTimes>(new TrackTimes, [&](TrackTimes* t) {
+          fusion::StageClock other = t->item;
+          other -= t->simulate;
+          other -= t->stage_b;
+          other -= t->stage_c;
           std::lock_guard<std::mutex> lock(timing_mutex);
-          result.timings_s["tracks_simulate_render"] += t->first;
-          result.timings_s["tracks_stage_b_c"] += t->second;
+          AddStageTime("tracks_stage_b", t->stage_b, &result.timings_s);
+          AddStageTime("tracks_stage_c", t->stage_c, &result.timings_s);
+          AddStageTime("tracks_other", other, &result.timings_s);
           delete t;
         });
         return [&, worker, times](size_t q) {
+          fusion::StageTimer timer(&times->item);
           const int k = todo[q];
           const auto lock = folder.ClaimTrack(k);
           if (!lock) {
@@ -133,8 +149,7 @@ TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, 
             ++late;
             return;
           }
-          const TrackOutcome o = RunOneTrack(*worker, config, stage_a, densities, options.stage_c, k, &times->first,
-                                             &times->second);
+          const TrackOutcome o = RunOneTrack(*worker, config, stage_a, densities, options.stage_c, k, times.get());
           const std::string dir = folder.TrackDir(k);
           fs::create_directories(dir);
           WriteResultFolder(dir, {o.scores});

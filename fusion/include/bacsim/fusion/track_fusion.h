@@ -16,6 +16,7 @@
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/protocol_defaults.h"
 #include "bacsim/fusion/stage_c.h"
+#include "bacsim/fusion/stage_clock.h"
 
 namespace bacsim::fusion {
 
@@ -41,6 +42,9 @@ struct TrackFusionResult {
   StageBResult stage_b;
   StageCResult stage_c;
   double t_open_s = 0.0;  // [s] start of the open loop (the last aided reference)
+  // Time this call spent in stage B (TrackStageB) and in stage C (its input, the horizon grid,
+  // RunStageC): what the runner's timings.json reports as stage_b and stage_c.
+  StageClock stage_b_time, stage_c_time;
 };
 
 // imu: the whole track's measured rates; R_w_m_true: the exact orientation at imu.t_s (the oracle

@@ -15,6 +15,7 @@ struct ScoredTrack {
   fusion::StageCResult stage_c;
   fusion::StageBResult stage_b;
   std::vector<TypicalTrackRow> rows;  // Fig. 4 material: stage-B per-axis errors, open-loop errors
+  fusion::StageClock stage_b_time, stage_c_time;  // fusion::TrackFusionResult's
 };
 
 // The scores and rows of a fused track, numbered track_index.

@@ -61,7 +61,12 @@ struct RunResult {
   bool stage_a_computed_here = false;
   bool summarized = false;  // summary.json written (a whole run that found every track of the folder done)
   Shard shard;
-  std::map<std::string, double> timings_s;  // stage -> seconds (wall, summed over threads for tracks)
+  // timings.json's entries: stage -> seconds (wall, summed over the threads for the stages run in
+  // them; "_cpu": CPU time), total_wall, explained_wall and explained_fraction (README, Speed).
+  std::map<std::string, double> timings_s;
+  int threads = 0;            // worker threads of the run
+  std::string timings_file;   // where timings_s was written (timings.json, a shard's file)
+  std::string timings_lock;   // the lock taken to write it
   ExperimentSummary summary;                // when summarized
   // summary.verdict_withheld: why there is no verdict (also printed to stderr).
 };
@@ -69,6 +74,15 @@ struct RunResult {
 // Runs the experiment. Throws std::invalid_argument on a bad configuration or an out_dir holding
 // a different run; std::runtime_error on I/O failures (naming the file).
 RunResult RunExperiment(const Scenario& scenario, const RunOptions& options);
+
+// The report drawn after a whole run (by the command line, in another process): its wall time
+// and CPU time (user + system of the report's processes) added to r's timings as "report" and
+// "report_cpu", total_wall grown by its wall time, explained_wall and explained_fraction
+// recomputed, and r->timings_file written again. std::logic_error when r wrote no timings.
+void AddReportTime(RunResult* r, double wall_s, double cpu_s);
+
+// [s] user + system CPU time of this process so far, all threads.
+double ProcessCpuSeconds();
 
 // The per-track seed streams: independent for (seed, track), whatever the thread count.
 uint64_t TrackSeed(uint64_t base_seed, int track);
