@@ -481,7 +481,9 @@ def write_png(path, rgba):
     h, w = rgba.shape[:2]
     raw = np.empty((h, 1 + 3 * w), dtype=np.uint8)
     raw[:, 0] = 0  # filter type of each row: none
-    raw[:, 1:] = rgba[:, :, :3].reshape(h, 3 * w)
+    pixels = raw[:, 1:].reshape(h, w, 3)  # a view of raw (each row's pixels are contiguous)
+    assert pixels.base is raw
+    pixels[...] = rgba[:, :, :3]  # copied once, without an intermediate RGB array
     data = (b"\x89PNG\r\n\x1a\n"
             + png_chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
             + png_chunk(b"IDAT", zlib.compress(raw, 1)) + png_chunk(b"IEND", b""))
