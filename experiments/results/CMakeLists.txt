@@ -16,6 +16,8 @@ bacsim_add_library(results
     src/method_failures.cc
     src/run_folder.cc
     src/summarize.cc
+    src/sequential.cc
+    src/power.cc
     src/evaluate.cc
     src/evaluate_files.cc
     src/recording_sync.cc

@@ -43,3 +43,8 @@ bacsim_unit_test_needs(stats_values)
 add_test(NAME results_stats_vs_scipy
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_stats_scipy.py $<TARGET_FILE:stats_values>)
 set_tests_properties(results_stats_vs_scipy PROPERTIES LABELS "unit;stats" TIMEOUT 300)
+# The sequential procedure of `run --until-verdict` (spending, looks) and, by simulation, its false
+# verdict rate under the null (<= alpha + 3 Monte Carlo s.e.) and its early stop with an effect.
+bacsim_add_test(test_sequential test_sequential.cc LIBS bacsim::results LABELS unit stats sequential)
+# `bacsim power`'s estimate against the analytic sample size of a paired test on normal differences.
+bacsim_add_test(test_power test_power.cc LIBS bacsim::results LABELS unit stats)

@@ -234,6 +234,18 @@ void WriteSummaryJson(const std::string& path, const ExperimentSummary& s,
                    " without ties or zeros, else normal with tie and continuity correction; Holm over "
                    "the tested horizons per method")
       .Close('}');
+  if (o.sequential.look > 0) {
+    const SequentialInfo& q = o.sequential;
+    j.Open("sequential", '{')
+        .Int("look", q.look)
+        .Int("max_looks", q.max_looks)
+        .Int("max_tracks", q.max_tracks)
+        .Number("alpha_total", q.alpha_total)
+        .Number("alpha_look", o.alpha)
+        .Number("alpha_spent", q.alpha_spent)
+        .Str("spending", q.spending)
+        .Close('}');
+  }
 
   j.Open("tracks", '{')
       .Int("total", s.tracks_total)

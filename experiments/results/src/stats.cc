@@ -170,11 +170,16 @@ double Median(std::vector<double> x) { return Quantile(std::move(x), 0.5); }
 
 std::vector<std::vector<int>> BootstrapIndices(int n, int resamples, uint64_t seed) {
   if (n < 1) throw std::invalid_argument("BootstrapIndices: n must be >= 1");
+  return ResampleIndices(n, n, resamples, seed);
+}
+
+std::vector<std::vector<int>> ResampleIndices(int population, int size, int resamples, uint64_t seed) {
+  if (population < 1 || size < 1) throw std::invalid_argument("ResampleIndices: population and size must be >= 1");
   if (resamples < 1) throw std::invalid_argument("BootstrapIndices: resamples must be >= 1");
   std::mt19937_64 rng(seed);
-  std::vector<std::vector<int>> idx(resamples, std::vector<int>(n));
+  std::vector<std::vector<int>> idx(resamples, std::vector<int>(size));
   for (auto& row : idx) {
-    for (int& i : row) i = static_cast<int>(UniformIndex(rng, static_cast<uint64_t>(n)));
+    for (int& i : row) i = static_cast<int>(UniformIndex(rng, static_cast<uint64_t>(population)));
   }
   return idx;
 }

@@ -1,5 +1,6 @@
 #include "bacsim/experiments/summarize.h"
 
+#include <algorithm>
 #include <map>
 
 #include "bacsim/experiments/method_failures.h"
@@ -40,22 +41,24 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
     throw std::invalid_argument("run folder " + dir + ": stage A is not done (no stage_a.json): run `bacsim run` "
                                 "or its shards first");
   SummarizeResult r;
-  r.tracks_total = info.tracks;
-  r.missing = folder.MissingTracks();
+  const int limit = options.track_limit > 0 ? std::min(options.track_limit, info.tracks) : info.tracks;
+  r.tracks_total = limit;
+  for (int k : folder.MissingTracks())
+    if (k < limit) r.missing.push_back(k);
   if (!r.missing.empty() && !options.allow_missing)
     throw std::invalid_argument("run folder " + dir + ": " + std::to_string(r.missing.size()) + " of " +
-                                std::to_string(info.tracks) + " tracks missing: " + TrackList(r.missing) +
+                                std::to_string(limit) + " tracks missing: " + TrackList(r.missing) +
                                 "; finish them (rerun the missing shards, or `bacsim run ... --resume`) or pass "
                                 "--allow-missing to summarise the " +
-                                std::to_string(info.tracks - static_cast<int>(r.missing.size())) + " finished ones");
-  if (static_cast<int>(r.missing.size()) == info.tracks)
+                                std::to_string(limit - static_cast<int>(r.missing.size())) + " finished ones");
+  if (static_cast<int>(r.missing.size()) == limit)
     throw std::invalid_argument("run folder " + dir + ": no finished track to summarise");
 
   std::vector<TrackScores> tracks;
   std::vector<std::string> track_dirs;
-  std::vector<bool> missing(info.tracks, false);
+  std::vector<bool> missing(limit, false);
   for (int k : r.missing) missing[k] = true;
-  for (int k = 0; k < info.tracks; ++k) {
+  for (int k = 0; k < limit; ++k) {
     if (missing[k]) continue;
     track_dirs.push_back(folder.TrackDir(k));
     for (auto& s : ReadResultFolder(track_dirs.back())) tracks.push_back(std::move(s));
@@ -67,6 +70,8 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
   WriteResultFolder(dir, tracks);
   SummaryOptions s_opt;
   s_opt.seed = info.seed;
+  s_opt.alpha = options.alpha;
+  s_opt.sequential = options.sequential;
   r.summary = ComputeSummary(tracks, s_opt);
 
   // Metadata: from the folder only (no timings, thread counts or host names), so that it does

@@ -71,10 +71,18 @@ std::string JoinSeconds(const std::vector<double>& h) {
 }
 
 std::string Headline(const MethodSummary& m, const ExperimentSummary& s) {
-  const std::string tail = " (Holm-adjusted Wilcoxon signed-rank over " +
-                           std::to_string(s.test_horizons_s.size()) + " horizons, alpha " +
-                           FormatSeconds(s.options.alpha) + ", " +
-                           std::to_string(s.tracks_included) + " tracks)";
+  const SequentialInfo& q = s.options.sequential;
+  const std::string tail =
+      q.look == 0
+          ? " (Holm-adjusted Wilcoxon signed-rank over " + std::to_string(s.test_horizons_s.size()) +
+                " horizons, alpha " + FormatSeconds(s.options.alpha) + ", " + std::to_string(s.tracks_included) +
+                " tracks)"
+          : " (sequential verdict: look " + std::to_string(q.look) + " of at most " + std::to_string(q.max_looks) +
+                ", " + std::to_string(s.tracks_included) + " tracks used of at most " + std::to_string(q.max_tracks) +
+                "; Holm-adjusted Wilcoxon signed-rank over " + std::to_string(s.test_horizons_s.size()) +
+                " horizons at this look's alpha " + FormatSeconds(s.options.alpha) + ", alpha spent " +
+                FormatSeconds(q.alpha_spent) + " of " + FormatSeconds(q.alpha_total) + ", " + q.spending +
+                " spending)";
   if (s.test_horizons_s.empty()) return m.method + ": no horizon tested" + tail;
   std::vector<double> better_later, worse;
   const HorizonStats* first = nullptr;
@@ -126,6 +134,14 @@ bool TooFewForVerdict(int n, int family_size, double alpha) {
   if (n <= 0) return true;
   if (n >= 60) return false;
   return std::ldexp(2.0, -n) * std::max(1, family_size) >= alpha;
+}
+
+const char* HorizonVerdict(const WilcoxonResult& w, double p_holm, int n, int family_size, double alpha) {
+  const double null_mean = w.n * (w.n + 1.0) / 4.0;
+  if (TooFewForVerdict(n, family_size, alpha)) return kVerdictTooFew;
+  if (p_holm < alpha && w.w_plus < null_mean) return kVerdictBetter;
+  if (p_holm < alpha && w.w_plus > null_mean) return kVerdictWorse;
+  return kVerdictNone;
 }
 
 const MethodSummary* ExperimentSummary::Find(const std::string& method) const {
@@ -329,16 +345,7 @@ ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
       for (size_t j = 0; j < fam.size(); ++j) {
         HorizonStats& h = *fam[j];
         h.p_holm = adj[j];
-        const double null_mean = h.wilcoxon.n * (h.wilcoxon.n + 1.0) / 4.0;
-        if (TooFewForVerdict(n, static_cast<int>(fam.size()), options.alpha)) {
-          h.verdict = kVerdictTooFew;
-        } else if (adj[j] < options.alpha && h.wilcoxon.w_plus < null_mean) {
-          h.verdict = kVerdictBetter;
-        } else if (adj[j] < options.alpha && h.wilcoxon.w_plus > null_mean) {
-          h.verdict = kVerdictWorse;
-        } else {
-          h.verdict = kVerdictNone;
-        }
+        h.verdict = HorizonVerdict(h.wilcoxon, adj[j], n, static_cast<int>(fam.size()), options.alpha);
         prefix = prefix && h.verdict == kVerdictBetter;
         if (prefix) ms.better_up_to_s = h.horizon_s;
       }

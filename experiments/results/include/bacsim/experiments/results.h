@@ -43,6 +43,22 @@ struct TrackScores {
   double bac_condition = std::numeric_limits<double>::quiet_NaN();  // [-] of the composition
 };
 
+// The family-wise level of a method's tests across horizons, the one default of summaries, of
+// sequential runs (sequential.h) and of power estimates (power.h).
+inline constexpr double kDefaultAlpha = 0.05;
+
+// A summary that is one look of a sequential run (sequential.h): its tests are at the alpha this
+// look spends (SummaryOptions::alpha), and the headlines say so. look == 0: not a sequential look
+// (nothing of it is written, the headlines are the fixed-sample ones).
+struct SequentialInfo {
+  int look = 0;              // 1-based
+  int max_looks = 0;
+  int max_tracks = 0;
+  double alpha_total = 0.0;  // the overall false-verdict rate the procedure keeps
+  double alpha_spent = 0.0;  // spent by the looks up to and including this one
+  std::string spending;      // "obrien-fleming" | "pocock"
+};
+
 struct SummaryOptions {
   std::string baseline = "ave";
   // Methods compared with the baseline; empty = every method present except the baseline, in the
@@ -55,7 +71,8 @@ struct SummaryOptions {
   int max_curve_points = 100;  // grid horizons summarised for the curves (plus the tested ones)
   int bootstrap = 2000;        // B
   uint64_t seed = 1;           // bootstrap seed; each method gets its own stream from it
-  double alpha = 0.05;         // family-wise level of the per-method test family
+  double alpha = kDefaultAlpha;  // family-wise level of the per-method test family
+  SequentialInfo sequential;   // set for a look of a sequential run
   double ci_level = 0.95;
   CiMethod ci_method = CiMethod::kBca;
   // [s] a requested horizon matches the nearest grid horizon within this or half the local grid
@@ -74,6 +91,11 @@ inline constexpr const char* kVerdictTooFew = "too few tracks for a verdict";
 // times the family size m (Holm's first factor) is not below alpha: no verdict can be reached,
 // e.g. n < 9 over 9 horizons at alpha 0.05.
 bool TooFewForVerdict(int n, int family_size, double alpha);
+
+// The verdict at one tested horizon of n tracks: kVerdictTooFew, kVerdictBetter or kVerdictWorse
+// (Holm-adjusted p below alpha, the direction from W+ against its null mean) or kVerdictNone. The
+// summary's rule, shared with the power estimate (power.h).
+const char* HorizonVerdict(const WilcoxonResult& w, double p_holm, int n, int family_size, double alpha);
 
 // One method at one horizon, over the included tracks.
 struct HorizonStats {

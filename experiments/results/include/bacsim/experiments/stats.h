@@ -66,6 +66,9 @@ struct ConfidenceInterval {
 
 // B resamples of n indices drawn uniformly with replacement from std::mt19937_64(seed).
 std::vector<std::vector<int>> BootstrapIndices(int n, int resamples, uint64_t seed);
+// B resamples of `size` indices drawn uniformly with replacement from 0..population-1 (BootstrapIndices
+// is the case size = population: the same draws).
+std::vector<std::vector<int>> ResampleIndices(int population, int size, int resamples, uint64_t seed);
 
 // The interval of `statistic` (evaluated on index sets into the n items) over the given
 // resamples. BCa uses the jackknife over the n items for the acceleration; when BCa is

@@ -15,6 +15,11 @@ struct SummarizeOptions {
   // Summarise the finished tracks even when some are missing (named in summary.json); otherwise
   // missing tracks are an error.
   bool allow_missing = false;
+  // Summarise tracks 0..track_limit-1 only (0 = all): a look of a sequential run (sequential.h);
+  // missing tracks are then those below the limit.
+  int track_limit = 0;
+  double alpha = kDefaultAlpha;  // the level of the tests (a sequential look's share of alpha)
+  SequentialInfo sequential;     // a sequential look (SummaryOptions::sequential)
 };
 
 struct SummarizeResult {

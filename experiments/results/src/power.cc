@@ -1,0 +1,163 @@
+#include "bacsim/experiments/power.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "bacsim/data/text_io.h"
+#include "bacsim/fusion/number_text.h"
+#include "bacsim/noise/seed.h"
+
+namespace bacsim::experiments {
+namespace fs = std::filesystem;
+
+namespace {
+std::string Num(double v) { return fusion::ExactNumber(v); }
+}  // namespace
+
+PowerResult EstimatePower(const std::vector<TrackScores>& pilot, const PowerOptions& o) {
+  if (!(o.effect_pct > 0.0 && o.effect_pct <= 100.0))
+    throw std::invalid_argument("--effect: must be a percentage in (0, 100], got " + Num(o.effect_pct));
+  if (!(o.power > 0.0 && o.power < 1.0))
+    throw std::invalid_argument("--power: must be in (0, 1), got " + Num(o.power));
+  if (o.resamples < 10) throw std::invalid_argument("--resamples: must be >= 10, got " + std::to_string(o.resamples));
+  SummaryOptions so = o.summary;
+  so.tested = {o.method};
+  so.bootstrap = 1;  // only the horizons and the pilot's improvement are used
+  so.sequential = SequentialInfo{};
+  const ExperimentSummary s = ComputeSummary(pilot, so);
+  const MethodSummary* ms = s.Find(o.method);
+  if (!ms) throw std::invalid_argument("method '" + o.method + "' is not in the pilot run");
+  std::vector<const TrackScores*> inc;
+  for (const auto& t : pilot)
+    if (!t.excluded) inc.push_back(&t);
+  const int m = static_cast<int>(inc.size());
+  if (m < 2) throw std::invalid_argument("the pilot run has " + std::to_string(m) + " included tracks; at least 2 are needed");
+  const std::vector<double>& grid = inc.front()->horizons_s;
+  const double alpha = so.alpha;
+
+  PowerResult r;
+  r.options = o;
+  r.pilot_tracks = m;
+  const size_t H = s.test_horizons_s.size();
+  if (H == 0) throw std::invalid_argument("no tested horizon on the pilot's horizon grid");
+  std::vector<std::vector<double>> d(H, std::vector<double>(m));  // shifted differences [horizon][track]
+  for (size_t j = 0; j < H; ++j) {
+    const double h = s.test_horizons_s[j];
+    const size_t k = static_cast<size_t>(std::find(grid.begin(), grid.end(), h) - grid.begin());
+    double mean_d = 0.0, mean_b = 0.0;
+    for (int i = 0; i < m; ++i) {
+      const double b = inc[i]->angle_rad.at(so.baseline)[k];
+      d[j][i] = inc[i]->angle_rad.at(o.method)[k] - b;
+      mean_d += d[j][i] / m;
+      mean_b += b / m;
+    }
+    for (double& v : d[j]) v = v - mean_d - o.effect_pct / 100.0 * mean_b;
+    PowerHorizon ph;
+    ph.horizon_s = h;
+    for (const auto& hs : ms->horizons)
+      if (hs.horizon_s == h) ph.pilot_improvement_pct = hs.improvement_pct;
+    r.horizons.push_back(ph);
+  }
+
+  int n_min = 2;
+  while (TooFewForVerdict(n_min, static_cast<int>(H), alpha)) ++n_min;
+  if (o.max_tracks < n_min)
+    throw std::invalid_argument("--max-tracks: " + std::to_string(o.max_tracks) + " is below the " +
+                                std::to_string(n_min) + " tracks any verdict needs over " + std::to_string(H) +
+                                " horizons");
+
+  std::map<int, std::vector<double>> cache;
+  const auto power_at = [&](int n) -> const std::vector<double>& {
+    auto it = cache.find(n);
+    if (it != cache.end()) return it->second;
+    const auto idx = ResampleIndices(m, n, o.resamples, noise::SplitMix64(noise::SplitMix64(o.seed) ^ static_cast<uint64_t>(n)));
+    std::vector<int> better(H, 0);
+    std::vector<double> x(n), p(H);
+    std::vector<WilcoxonResult> w(H);
+    for (const auto& row : idx) {
+      for (size_t j = 0; j < H; ++j) {
+        for (int i = 0; i < n; ++i) x[i] = d[j][row[i]];
+        w[j] = WilcoxonSignedRank(x);
+        p[j] = w[j].p_two_sided;
+      }
+      const std::vector<double> adj = HolmAdjust(p);
+      for (size_t j = 0; j < H; ++j)
+        better[j] += std::string(HorizonVerdict(w[j], adj[j], n, static_cast<int>(H), alpha)) == kVerdictBetter;
+    }
+    std::vector<double> pw(H);
+    for (size_t j = 0; j < H; ++j) pw[j] = static_cast<double>(better[j]) / o.resamples;
+    return cache.emplace(n, pw).first->second;
+  };
+  const auto se = [&](double p) { return std::sqrt(p * (1.0 - p) / o.resamples); };
+
+  for (size_t j = 0; j < H; ++j) {
+    PowerHorizon& ph = r.horizons[j];
+    int lo = n_min - 1, n = n_min;
+    while (power_at(n)[j] < o.power && n < o.max_tracks) {
+      lo = n;
+      n = static_cast<int>(std::min<long long>(2LL * n, o.max_tracks));
+    }
+    if (power_at(n)[j] < o.power) {
+      ph.tracks = 0;
+      ph.power_at = power_at(n)[j];
+      ph.power_se = se(ph.power_at);
+      continue;
+    }
+    int hi = n;
+    while (hi - lo > 1) {
+      const int mid = lo + (hi - lo) / 2;
+      (power_at(mid)[j] >= o.power ? hi : lo) = mid;
+    }
+    ph.tracks = hi;
+    ph.power_at = power_at(hi)[j];
+    ph.power_se = se(ph.power_at);
+    ph.power_below = hi > n_min ? power_at(hi - 1)[j] : 0.0;
+  }
+  for (const auto& [n, pw] : cache) r.evaluated.emplace_back(n, pw);
+  return r;
+}
+
+void WritePowerJson(const std::string& path, const PowerResult& r) {
+  using data::JsonString;
+  const PowerOptions& o = r.options;
+  std::ostringstream os;
+  os << "{\n  \"format\": \"bacsim-power\",\n  \"format_version\": 1,\n  \"method\": " << JsonString(o.method)
+     << ",\n  \"baseline\": " << JsonString(o.summary.baseline) << ",\n  \"effect_pct\": " << Num(o.effect_pct)
+     << ",\n  \"power\": " << Num(o.power) << ",\n  \"alpha\": " << Num(o.summary.alpha)
+     << ",\n  \"resamples\": " << o.resamples << ",\n  \"seed\": \"" << o.seed << "\",\n  \"max_tracks\": "
+     << o.max_tracks << ",\n  \"pilot_tracks\": " << r.pilot_tracks << ",\n  \"procedure\": "
+     << JsonString("the pilot's paired differences per track re-centred to a mean of -effect/100 x the baseline's "
+                   "mean error, n tracks resampled with replacement, the summary's Wilcoxon signed-rank tests with "
+                   "Holm over the tested horizons; power = share of resamples with the verdict 'better'")
+     << ",\n  \"horizons\": [";
+  for (size_t j = 0; j < r.horizons.size(); ++j) {
+    const PowerHorizon& h = r.horizons[j];
+    os << (j ? "," : "") << "\n    {\"horizon_s\": " << Num(h.horizon_s)
+       << ", \"pilot_improvement_pct\": " << (std::isfinite(h.pilot_improvement_pct) ? Num(h.pilot_improvement_pct) : "null")
+       << ", \"tracks\": " << (h.tracks > 0 ? std::to_string(h.tracks) : "null") << ", \"power_at_tracks\": "
+       << Num(h.power_at) << ", \"power_se\": " << Num(h.power_se) << ", \"power_below\": " << Num(h.power_below) << "}";
+  }
+  os << "\n  ],\n  \"evaluated\": [";
+  for (size_t i = 0; i < r.evaluated.size(); ++i) {
+    os << (i ? "," : "") << "\n    {\"tracks\": " << r.evaluated[i].first << ", \"power\": [";
+    for (size_t j = 0; j < r.evaluated[i].second.size(); ++j) os << (j ? ", " : "") << Num(r.evaluated[i].second[j]);
+    os << "]}";
+  }
+  os << "\n  ]\n}\n";
+  data::WriteAtomically(path, os.str());
+}
+
+PowerResult PowerOfRun(const std::string& dir, const PowerOptions& options) {
+  if (!fs::exists(fs::path(dir) / "tracks.csv"))
+    throw std::invalid_argument("run folder " + dir + " holds no tracks.csv: finish the run, or `bacsim summarize " +
+                                dir + "`, first");
+  const PowerResult r = EstimatePower(ReadResultFolder(dir), options);
+  WritePowerJson((fs::path(dir) / "power.json").string(), r);
+  return r;
+}
+
+}  // namespace bacsim::experiments
