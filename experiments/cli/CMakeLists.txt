@@ -1,10 +1,10 @@
 # The `bacsim` command line: one file per subcommand, all work in the libraries. The dataset
 # subcommands (calibrate, fuse, sync, compare), `evaluate` (a real recording), `sessions` (a
-# collection of them, pooled) and `summarize` (a run or sweep folder) need data + fusion +
+# collection of them, pooled), `summarize` (a run or sweep folder) and `power` (a run folder) need data + fusion +
 # results only and build without the simulator; the
 # simulating ones (run, simulate, sweep, noise) come with BACSIM_WITH_SIM. Nothing the first set
 # links loads MuJoCo, OSMesa or AprilTag.
-set(BACSIM_CLI_COMMANDS calibrate fuse sync compare evaluate sessions summarize export_kalibr)
+set(BACSIM_CLI_COMMANDS calibrate fuse sync compare evaluate sessions summarize power export_kalibr)
 set(BACSIM_CLI_LIBS bacsim::results bacsim::data bacsim::fusion bacsim::scenario CLI11::CLI11)
 if(BACSIM_WITH_SIM)
   list(APPEND BACSIM_CLI_COMMANDS run noise simulate sweep)

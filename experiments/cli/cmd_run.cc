@@ -1,10 +1,12 @@
 // bacsim run SCENARIO --out DIR [--tracks N] [--seed S] [--threads T] [--resume] [--shard K/N]
-//            [--truth-cache DIR|off]
+//            [--truth-cache DIR|off] [--until-verdict [--look-every K] [--max-tracks N] [--spending S]]
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 
 #include "bacsim/experiments/results.h"
 #include "bacsim/experiments/runner.h"
+#include "bacsim/experiments/sequential.h"
 #include "commands.h"
 #include "usage.h"
 #include "programs.h"
@@ -26,7 +28,73 @@ struct RunArgs {
   double wait_stage_a_s = experiments::kStageAWaitS;
   bool accept_suspect = false;
   std::string truth_cache;  // empty = DIR/truth
+  bool until_verdict = false;
+  int look_every = experiments::kDefaultLookEvery;
+  int max_tracks = -1;  // -1 = --tracks, else the scenario's protocol.tracks
+  experiments::Spending spending = experiments::SequentialPlan{}.spending;
 };
+
+// `run --until-verdict`: looks of look_every tracks until the method reaches a verdict or the last
+// look (sequential.h); each look runs the missing tracks below it, then summarises them.
+void RunUntilVerdict(experiments::Scenario config, experiments::RunOptions opt, const RunArgs& args) {
+  experiments::SequentialPlan plan;
+  plan.look_every = args.look_every;
+  plan.max_tracks = args.max_tracks > 0 ? args.max_tracks : config.protocol.tracks;
+  plan.spending = args.spending;
+  config.protocol.tracks = plan.max_tracks;  // the run's identity: that of the run of max tracks
+  experiments::SequentialState st = experiments::OpenSequential(args.out, plan);
+  const std::string part = !opt.shard.given ? "" : " (shard " + opt.shard.Label() + ")";
+  const std::string state_file = (std::filesystem::path(args.out) / "sequential.json").string();
+  for (int round = 0;; ++round) {
+    if (st.stopped) {
+      if (opt.shard.given) {
+        std::cout << "sequential run in " << args.out << " stopped (" << st.stop_reason << "): nothing to run" << part
+                  << "\n";
+        return;
+      }
+      const auto s = experiments::TakeLook(args.out, &st);  // the last look again: the same summary
+      PrintLook(st);
+      PrintHeadline(s.summary);
+      if (!args.no_report) DrawReport("make_report.py", args.out);
+      ExitIfWithheld(!s.summary.verdict_withheld.empty(), args.accept_suspect);
+      return;
+    }
+    const int n = st.NextLookTracks();
+    opt.track_limit = n;
+    opt.resume = args.resume || round > 0;
+    const auto r = experiments::RunExperiment(config, opt);
+    if (!std::filesystem::exists(state_file)) experiments::WriteSequentialState(args.out, st);
+    if (r.interrupted) {
+      std::cerr << "bacsim: interrupted" << part << ": the finished tracks are saved in " << args.out
+                << "; rerun with --resume" << (!opt.shard.given ? "" : " or the same --shard")
+                << " and the same options to continue from look " << st.looks.size() + 1 << "\n";
+      SetExitCode(130);
+      return;
+    }
+    std::cout << "scenario " << config.name << ", seed " << config.seed << part << ", look " << st.looks.size() + 1
+              << " (tracks 0.." << n - 1 << "): " << r.tracks_run << " tracks run, " << r.tracks_resumed << " resumed, "
+              << r.tracks_busy << " left to another process, " << r.tracks_excluded << " excluded\n";
+    if (opt.shard.given) {
+      std::cout << "shard done for look " << st.looks.size() + 1 << "; once every shard is: bacsim summarize "
+                << args.out << " (takes the look; then rerun the shards for the next one, if any)\n";
+      return;
+    }
+    if (r.tracks_busy > 0) {
+      std::cerr << "bacsim: " << r.tracks_busy << " tracks of look " << st.looks.size() + 1
+                << " are being run by another process in " << args.out << "; once they are done: bacsim summarize "
+                << args.out << " (or rerun with --resume)\n";
+      return;
+    }
+    const auto s = experiments::TakeLook(args.out, &st);
+    PrintLook(st);
+    if (st.stopped) {
+      PrintHeadline(s.summary);
+      if (!args.no_report) DrawReport("make_report.py", args.out);
+      ExitIfWithheld(!s.summary.verdict_withheld.empty(), args.accept_suspect);
+      return;
+    }
+  }
+}
 
 }  // namespace
 
@@ -40,7 +108,8 @@ void RegisterRunCommand(CLI::App& app) {
       ->required()
       ->check(ScenarioName());
   cmd->add_option("--out", args->out, "output folder (created; refused if it holds a different run)")->required();
-  AddTracksOption(cmd, &args->tracks, "number of tracks (default: the scenario's protocol.tracks)");
+  CLI::Option* tracks_opt =
+      AddTracksOption(cmd, &args->tracks, "number of tracks (default: the scenario's protocol.tracks)");
   AddSeedOption(cmd, &args->seed);
   AddThreadsOption(cmd, &args->threads, "worker threads (default: all cores); results do not depend on it");
   AddAcceptSuspectFlag(cmd, &args->accept_suspect);
@@ -59,6 +128,25 @@ void RegisterRunCommand(CLI::App& app) {
       ->check(Number(0.0, experiments::limits::kMaxStageAWaitS, true, "seconds; a week at most"));
   cmd->add_flag("--no-report", args->no_report, "skip the figures and the HTML/Markdown report");
   cmd->add_flag("--quiet", args->quiet, "no progress display");
+  CLI::Option* until = cmd->add_flag(
+      "--until-verdict", args->until_verdict,
+      "sequential testing: run the tracks in groups of --look-every and stop at the first look where BAC's "
+      "per-horizon tests against AVE reach a verdict, the overall false-verdict rate kept at 0.05 by alpha "
+      "spending (Lan & DeMets 1983) with Bonferroni over the looks; sequential.json records the looks; "
+      "--resume continues from the last look, shards run a look's tracks and `bacsim summarize` takes it");
+  cmd->add_option("--look-every", args->look_every, "tracks per look of --until-verdict")
+      ->capture_default_str()
+      ->check(WholeNumber(1, experiments::limits::kMaxTracks, "tracks"))
+      ->needs(until);
+  cmd->add_option("--max-tracks", args->max_tracks,
+                  "the most tracks --until-verdict runs, its last look (default: --tracks, else the scenario's "
+                  "protocol.tracks); the tracks are those of a run of this many")
+      ->check(WholeNumber(1, experiments::limits::kMaxTracks, "tracks"))
+      ->needs(until)
+      ->excludes(tracks_opt);
+  AddChoiceOption(cmd, "--spending", &args->spending, experiments::kAllSpendings,
+                  "the alpha-spending function of --until-verdict")
+      ->needs(until);
   cmd->callback([args] {
     experiments::Scenario config = experiments::LoadScenario(experiments::FindScenarioFile(args->scenario));
     if (args->tracks > 0) config.protocol.tracks = args->tracks;
@@ -73,6 +161,13 @@ void RegisterRunCommand(CLI::App& app) {
     opt.interrupt = CatchInterrupts();
     opt.accept_suspect = args->accept_suspect;
     opt.truth_cache = args->truth_cache;
+    if (args->until_verdict) {
+      RunUntilVerdict(config, opt, *args);
+      return;
+    }
+    if (std::filesystem::exists(std::filesystem::path(args->out) / "sequential.json"))
+      throw CLI::ValidationError("--until-verdict", args->out + " holds a sequential run (sequential.json): continue it "
+                                 "with --until-verdict --resume and its options, or choose another --out");
     const auto r = experiments::RunExperiment(config, opt);
     const std::string part = !opt.shard.given ? "" : " (shard " + opt.shard.Label() + ")";
     if (r.interrupted) {

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "bacsim/experiments/run_folder.h"
+#include "bacsim/experiments/sequential.h"
 #include "bacsim/experiments/summarize.h"
 #include "bacsim/experiments/sweep_grid.h"
 #include "commands.h"
@@ -46,6 +47,20 @@ void RegisterSummarizeCommand(CLI::App& app) {
         DrawReport("make_sweep_report.py", args->dir);
         std::cout << "report: " << args->dir << "/sweep.html\n";
       }
+      return;
+    }
+    if (auto st = experiments::ReadSequentialState(args->dir)) {
+      // A sequential run (`run --until-verdict`): its next look (or its last one again, when stopped).
+      if (args->allow_missing)
+        throw CLI::ValidationError("--allow-missing", "a look of the sequential run in " + args->dir +
+                                                          " needs all its tracks; leave --allow-missing out");
+      const auto r = experiments::TakeLook(args->dir, &*st);
+      PrintLook(*st);
+      if (!st->stopped)
+        std::cout << "next look: rerun the shards (or `bacsim run ... --until-verdict --resume`) with the same options "
+                     "for tracks up to " << st->NextLookTracks() << ", then bacsim summarize " << args->dir << "\n";
+      PrintHeadline(r.summary);
+      if (!args->no_report) DrawReport("make_report.py", args->dir);
       return;
     }
     experiments::SummarizeOptions opt;

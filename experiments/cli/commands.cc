@@ -42,6 +42,9 @@ void RegisterAllCommands(CLI::App& app) {
 #ifdef BACSIM_HAVE_CMD_SUMMARIZE
   RegisterSummarizeCommand(app);
 #endif
+#ifdef BACSIM_HAVE_CMD_POWER
+  RegisterPowerCommand(app);
+#endif
 #ifdef BACSIM_HAVE_CMD_SIMULATE
   RegisterSimulateCommand(app);
 #endif

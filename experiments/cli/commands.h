@@ -28,6 +28,7 @@ void RegisterSimulateCommand(CLI::App& app);  // bacsim simulate SCENARIO --out 
 void RegisterCalibrateCommand(CLI::App& app); // bacsim calibrate DATASET --out calib.yaml
 void RegisterSweepCommand(CLI::App& app);     // bacsim sweep SCENARIO --out DIR --set KEY=V1,V2 ...
 void RegisterSummarizeCommand(CLI::App& app); // bacsim summarize DIR
+void RegisterPowerCommand(CLI::App& app);     // bacsim power RUN_FOLDER --effect E
 void RegisterSyncCommand(CLI::App& app);      // bacsim sync A.csv B.csv [--reference]
 void RegisterEvaluateCommand(CLI::App& app);  // bacsim evaluate DATASET --out DIR
 void RegisterCompareCommand(CLI::App& app);   // bacsim compare RUN_A RUN_B

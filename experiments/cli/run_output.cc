@@ -30,4 +30,20 @@ void PrintHeadline(const experiments::ExperimentSummary& s) {
   }
 }
 
+void PrintLook(const experiments::SequentialState& st) {
+  if (st.looks.empty()) return;
+  const experiments::LookRecord& r = st.looks.back();
+  const size_t looks = experiments::LookTracks(st.plan).size();
+  std::cout << "sequential look " << r.look << " of at most " << looks << ": " << r.tracks << " tracks ("
+            << r.tracks_included << " included), tested at alpha " << fusion::ReadableNumber(r.alpha_look, 3)
+            << ", spent " << fusion::ReadableNumber(r.alpha_spent, 3) << " of "
+            << fusion::ReadableNumber(st.plan.alpha, 3) << ": "
+            << (r.verdict ? "verdict for " + st.plan.method
+                          : !r.withheld.empty() ? std::string("verdict withheld")
+                                                : "no verdict for " + st.plan.method)
+            << (st.stopped ? "; stopped (" + st.stop_reason + ")" : "; going on to " +
+                                                                       std::to_string(st.NextLookTracks()) + " tracks")
+            << "\n";
+}
+
 }  // namespace bacsim::cli

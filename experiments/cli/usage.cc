@@ -44,14 +44,16 @@ class Wrapping : public CLI::Formatter {
 
 // A command per subcommand that works as written, in this order from an empty folder (simulate
 // first: calibrate, fuse, sync, evaluate and sessions use its output; summarize and compare
-// the run's). Each command fits one help line; "with FILE:" is followed by the file's lines,
+// the run's, as does power). Each command fits one help line; "with FILE:" is followed by the file's lines,
 // indented by four. tests/cli/test_cli_examples.py runs them all.
 const std::map<std::string, std::string>& Examples() {
   static const std::map<std::string, std::string> kExamples = {
       {"", "bacsim run paper --out runs/paper --tracks 10     (then: bacsim SUBCOMMAND --help)"},
-      {"run", "bacsim run paper --out runs/paper --tracks 10"},
+      {"run", "bacsim run paper --out runs/paper --tracks 10\n"
+              "  (sequential: bacsim run paper --out runs/seq --until-verdict --look-every 22 --max-tracks 88)"},
       {"sweep", "bacsim sweep paper --out sweeps/scale --set systematic_scale=0,2 --tracks 4"},
       {"summarize", "bacsim summarize runs/paper --no-report"},
+      {"power", "bacsim power runs/paper --effect 10 --no-report"},
       {"simulate", "bacsim simulate paper --out sim --tracks 2 --calibration"},
       {"calibrate", "bacsim calibrate sim/calibration --out sim/calib.yaml"},
       {"fuse", "bacsim fuse sim/track_000 --calib sim/calib.yaml --out fused"},

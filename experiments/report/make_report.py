@@ -1106,6 +1106,34 @@ def draw_figures(summary, data, out_dir):
         fn(summary, data, out_dir)
 
 
+def sequential_and_power_blocks(summary, out_dir):
+    """What a sequential look (summary.json "sequential", `run --until-verdict`) and a power
+    estimate (power.json, `bacsim power`) add to the verdicts: a sentence each."""
+    blocks = []
+    seq = summary.get("sequential")
+    if seq:
+        blocks.append(("p", "Sequential verdict: look %d of at most %d, %d tracks used of at most %d; this "
+                            "look's tests at alpha %.3g, alpha spent %.3g of %.3g (%s-type alpha spending, "
+                            "Lan & DeMets 1983, Bonferroni over the looks)."
+                       % (seq["look"], seq["max_looks"], summary["tracks"]["total"], seq["max_tracks"],
+                          seq["alpha_look"], seq["alpha_spent"], seq["alpha_total"], seq["spending"])))
+    path = os.path.join(out_dir, "power.json")
+    if os.path.exists(path):
+        with open(path) as f:
+            pw = json.load(f)
+        lines = []
+        for h in pw["horizons"]:
+            n = ("about %d tracks" % h["tracks"]) if h["tracks"] else ("more than %d tracks" % pw["max_tracks"])
+            lines.append("to detect +%g %% at %s s: %s (power %.2f +- %.2f)"
+                         % (pw["effect_pct"], fmt_h(h["horizon_s"]), n, h["power_at_tracks"], h["power_se"]))
+        blocks.append(("p", "Tracks needed for power %g (bacsim power: %s vs %s, the pilot's %d tracks' paired "
+                            "differences resampled, %d resamples per size):"
+                       % (pw["power"], label(pw["method"]), label(pw["baseline"]), pw["pilot_tracks"],
+                          pw["resamples"])))
+        blocks.append(("list", lines))
+    return blocks
+
+
 def make_report(out_dir):
     if not os.path.isdir(out_dir):
         raise ReportError("%s: not a folder" % out_dir)
@@ -1124,6 +1152,8 @@ def make_report(out_dir):
 
     draw_figures(summary, data, out_dir)
     blocks = build_content(summary, data)
+    at = next((i + 1 for i, b in enumerate(blocks) if b[0] == "list"), len(blocks))
+    blocks[at:at] = sequential_and_power_blocks(summary, out_dir)
     title = blocks[0][1]
     write_atomically(os.path.join(out_dir, "report.md"), render_md(blocks))
     write_atomically(os.path.join(out_dir, "report.html"), render_html(blocks, title))

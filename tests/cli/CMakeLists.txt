@@ -47,3 +47,9 @@ add_test(NAME cli_stage_a
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_stage_a.py $<TARGET_FILE:bacsim>
           ${PROJECT_SOURCE_DIR}/experiments/scenarios)
 set_tests_properties(cli_stage_a PROPERTIES LABELS "cli;regression" TIMEOUT 600)
+# `run --until-verdict` on small synthetic-camera scenarios: an effect stops at look 1, resume after
+# deleting the last look and shards + summarize reproduce it byte for byte, no verdict goes to the
+# last look; `bacsim power` on the run and the report's sentence; usage errors exit 2.
+add_test(NAME cli_sequential
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_sequential.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_sequential PROPERTIES LABELS "e2e;cli;sequential" TIMEOUT 900)

@@ -17,7 +17,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from cli_util import check, finish, run  # noqa: E402
 
 ORDER = ["simulate", "calibrate", "fuse", "export-kalibr", "sync", "evaluate", "sessions", "noise", "run", "summarize",
-         "compare", "sweep"]
+         "power", "compare", "sweep"]
 
 
 def example(exe, sub, cwd):

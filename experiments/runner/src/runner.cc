@@ -179,6 +179,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   t_opt.stage_c.criterion = p.criterion;
   t_opt.stage_c.bac2_imus = p.bac2_imus;
   t_opt.stage_c.hold = p.rate_hold;
+  t_opt.track_limit = options.track_limit;
   const TrackStageResult tracks = RunTrackStage(config, folder, *stage_a, screen, board, t_opt);
   for (const auto& [k, v] : tracks.timings_s) result.timings_s[k] = v;
   result.tracks_run = tracks.run;
@@ -193,7 +194,8 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   // done writes the summary. Each process marks its own tracks done before it looks, so the one
   // that looks last sees every track done; two processes on one folder never both end without a
   // summary (and when both see all done they write the same deterministic summary.json).
-  const bool summarize = !sharded && !result.interrupted && (tracks.busy == 0 || folder.MissingTracks().empty());
+  const bool summarize = !sharded && !result.interrupted && options.track_limit == 0 &&
+                         (tracks.busy == 0 || folder.MissingTracks().empty());
   if (summarize) {
     const auto t_sum = Clock::now();
     const SummarizeResult s = SummarizeRun(folder.dir());

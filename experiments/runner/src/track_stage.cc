@@ -6,6 +6,7 @@
 
 #include "bacsim/experiments/method_failures.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <mutex>
@@ -97,7 +98,8 @@ TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, 
   TrackStageResult result;
   std::vector<int> todo;
   int share = 0;
-  for (int k = 0; k < p.tracks; ++k) {
+  const int tracks = options.track_limit > 0 ? std::min(options.track_limit, p.tracks) : p.tracks;
+  for (int k = 0; k < tracks; ++k) {
     if (!options.shard.Owns(k)) continue;
     ++share;
     if (folder.TrackDone(k))

@@ -49,6 +49,10 @@ struct RunOptions {
   // calibration): the tracks run, the verdict is withheld. Without it such a run stops after
   // stage A with SuspectResultError and writes no calib.yaml.
   bool accept_suspect = false;
+  // Run only the tracks 0..track_limit-1 (0 = all), and leave the summary to the caller: a look of
+  // a sequential run (sequential.h, `run --until-verdict`), whose tracks are those of the run of
+  // protocol.tracks tracks (same identity), the first ones.
+  int track_limit = 0;
 };
 
 struct RunResult {

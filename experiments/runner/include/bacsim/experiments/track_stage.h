@@ -23,6 +23,7 @@ struct TrackStageOptions {
   // Set: stop after the tracks under way (they are saved).
   const std::atomic<bool>* interrupt = nullptr;
   std::string truth_dir;   // truth cache folder (truth_cache.h); empty = no cache
+  int track_limit = 0;     // only tracks 0..track_limit-1 (0 = all of protocol.tracks)
 };
 
 struct TrackStageResult {
