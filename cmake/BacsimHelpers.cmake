@@ -34,6 +34,17 @@ function(bacsim_add_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   bacsim_set_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${ARG_LABELS}")
+  # CMake's discovery (3.25) splits a list of labels into separate words, so a second label would
+  # be read as a property name: several labels are set by a script ctest reads after the
+  # discovered tests (their names in <name>_TESTS).
+  list(LENGTH ARG_LABELS _n_labels)
+  if(_n_labels GREATER 1)
+    set(_labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+    file(WRITE ${_labels_file} "foreach(t IN LISTS ${name}_TESTS)\n"
+                               "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${ARG_LABELS}\")\n"
+                               "endforeach()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_labels_file})
+  endif()
   if(unit IN_LIST ARG_LABELS)
     bacsim_unit_test_needs(${name})
   endif()
