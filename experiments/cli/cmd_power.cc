@@ -55,6 +55,9 @@ void RegisterPowerCommand(CLI::App& app) {
       else
         std::cout << "more than " << o.max_tracks << " tracks (power " << fusion::ReadableNumber(h.power_at, 3)
                   << " at " << o.max_tracks << ")";
+      if (h.walsh_below_zero <= 0.5)
+        std::cout << " [under this effect most tracks' differences are not below 0 (a few tracks carry the mean): "
+                     "the rank test does not detect it at any size]";
       std::cout << "; the pilot's improvement " << fusion::ReadableNumber(h.pilot_improvement_pct, 3) << " %\n";
     }
     std::cout << "written: " << args->dir << "/power.json\n";

@@ -43,20 +43,23 @@ double AnalyticN(double delta, double sigma, double alpha, double power) {
 }
 
 TEST(Power, NormalDifferencesMatchTheAnalyticSampleSize) {
-  // The mean AVE error is 4, so +5 % is a mean difference of -0.2: delta / sigma = 0.5 and
-  // 0.25 (analytic n 32.9 and 131.5). Tolerance 15 %: the resampling error of n (R = 1000, power s.e.
+  // The mean AVE error is 4, so +5 % is a mean difference of -0.2: delta / sd = 0.526 and 0.263
+  // (analytic n 29.7 and 118.7). Tolerance 15 %: the resampling error of n (R = 1000, power s.e.
   // 0.013, about 1.5 tracks at n = 33) plus the finite-n departure from the asymptotic formula.
   for (double sigma : {0.4, 0.8}) {
     const auto pilot = NormalPilot(3000, sigma, 17);
     const PowerResult r = EstimatePower(pilot, OneHorizon(5.0));
     ASSERT_EQ(r.horizons.size(), 1u);
-    const double want = AnalyticN(0.2, sigma, 0.05, 0.8);
+    // BAC's errors scaled by c = 0.95 mean(AVE) / mean(BAC) ~ 0.95: d' = (c - 1) AVE + c sigma N,
+    // of mean -0.2 and sd ~ 0.95 sigma (AVE's own 0.1 spread adds 0.005).
+    const double want = AnalyticN(0.2, 0.95 * sigma, 0.05, 0.8);
     const PowerHorizon& h = r.horizons[0];
     std::printf("sigma %.1f (delta 0.2): estimated n %d (power %.3f +- %.3f, %.3f at n - 1), analytic %.1f\n", sigma, h.tracks,
                 h.power_at, h.power_se, h.power_below, want);
     EXPECT_NEAR(h.tracks, want, 0.15 * want);
     EXPECT_GE(h.power_at, 0.8);
     EXPECT_LT(h.power_below, 0.8);
+    EXPECT_GT(h.walsh_below_zero, 0.5);
   }
 }
 

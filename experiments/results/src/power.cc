@@ -48,19 +48,28 @@ PowerResult EstimatePower(const std::vector<TrackScores>& pilot, const PowerOpti
   for (size_t j = 0; j < H; ++j) {
     const double h = s.test_horizons_s[j];
     const size_t k = static_cast<size_t>(std::find(grid.begin(), grid.end(), h) - grid.begin());
-    double mean_d = 0.0, mean_b = 0.0;
+    // The method's errors scaled by c so that its improvement is the hypothesised one:
+    // 1 - c mean(e_m) / mean(e_b) = E / 100.
+    double mean_m = 0.0, mean_b = 0.0;
     for (int i = 0; i < m; ++i) {
-      const double b = inc[i]->angle_rad.at(so.baseline)[k];
-      d[j][i] = inc[i]->angle_rad.at(o.method)[k] - b;
-      mean_d += d[j][i] / m;
-      mean_b += b / m;
+      mean_m += inc[i]->angle_rad.at(o.method)[k] / m;
+      mean_b += inc[i]->angle_rad.at(so.baseline)[k] / m;
     }
-    for (double& v : d[j]) v = v - mean_d - o.effect_pct / 100.0 * mean_b;
-    PowerHorizon ph;
+    if (!(mean_m > 0.0 && mean_b > 0.0))
+      throw std::invalid_argument("the pilot's mean error of " + o.method + " or " + so.baseline + " at " +
+                                  Num(h) + " s is zero: no improvement in percent is defined there");
+    const double c = (1.0 - o.effect_pct / 100.0) * mean_b / mean_m;
+    for (int i = 0; i < m; ++i)
+      d[j][i] = c * inc[i]->angle_rad.at(o.method)[k] - inc[i]->angle_rad.at(so.baseline)[k];
+    r.horizons.emplace_back();
+    long long below = 0, pairs = 0;  // Walsh averages (d'_i + d'_j) / 2, i <= j, below zero
+    for (int a = 0; a < m; ++a)
+      for (int b = a; b < m; ++b, ++pairs) below += d[j][a] + d[j][b] < 0.0;
+    r.horizons.back().walsh_below_zero = static_cast<double>(below) / static_cast<double>(pairs);
+    PowerHorizon& ph = r.horizons.back();
     ph.horizon_s = h;
     for (const auto& hs : ms->horizons)
       if (hs.horizon_s == h) ph.pilot_improvement_pct = hs.improvement_pct;
-    r.horizons.push_back(ph);
   }
 
   int n_min = 2;
@@ -130,14 +139,15 @@ void WritePowerJson(const std::string& path, const PowerResult& r) {
      << ",\n  \"power\": " << Num(o.power) << ",\n  \"alpha\": " << Num(o.summary.alpha)
      << ",\n  \"resamples\": " << o.resamples << ",\n  \"seed\": \"" << o.seed << "\",\n  \"max_tracks\": "
      << o.max_tracks << ",\n  \"pilot_tracks\": " << r.pilot_tracks << ",\n  \"procedure\": "
-     << JsonString("the pilot's paired differences per track re-centred to a mean of -effect/100 x the baseline's "
-                   "mean error, n tracks resampled with replacement, the summary's Wilcoxon signed-rank tests with "
+     << JsonString("the pilot's method errors scaled so that its improvement over the baseline is effect_pct, "
+                   "the paired differences of n tracks resampled with replacement, the summary's Wilcoxon signed-rank tests with "
                    "Holm over the tested horizons; power = share of resamples with the verdict 'better'")
      << ",\n  \"horizons\": [";
   for (size_t j = 0; j < r.horizons.size(); ++j) {
     const PowerHorizon& h = r.horizons[j];
     os << (j ? "," : "") << "\n    {\"horizon_s\": " << Num(h.horizon_s)
        << ", \"pilot_improvement_pct\": " << (std::isfinite(h.pilot_improvement_pct) ? Num(h.pilot_improvement_pct) : "null")
+       << ", \"walsh_below_zero\": " << Num(h.walsh_below_zero)
        << ", \"tracks\": " << (h.tracks > 0 ? std::to_string(h.tracks) : "null") << ", \"power_at_tracks\": "
        << Num(h.power_at) << ", \"power_se\": " << Num(h.power_se) << ", \"power_below\": " << Num(h.power_below) << "}";
   }

@@ -3,17 +3,19 @@
 // the tested horizons, a verdict "better" at alpha) to detect an improvement of E percent, estimated
 // by resampling, and per tested horizon the smallest number of tracks reaching the target power.
 //
-// The hypothesised effect: the summary's improvement is 100 (1 - mean e_method / mean e_baseline)
-// = -100 mean(d) / mean(e_baseline) with d = e_method - e_baseline per track, so an improvement of
-// E % at a horizon is a mean paired difference of -E/100 mean(e_baseline). The pilot's differences
-// are re-centred to it, d'_i = d_i - mean(d) - E/100 mean(e_baseline): their spread, skew and their
-// correlation across horizons stay the pilot's, their mean is the hypothesised one. A resample of n
-// tracks draws n of the pilot's tracks with replacement (all horizons of a track together, so the
-// Holm family sees the horizons' dependence), and the power at n is the share of R resamples where
-// the horizon's verdict is "better" (resampling error sqrt(p (1 - p) / R)). The resampled data
-// hold repeated tracks, so their Wilcoxon p-values come from the tie-corrected normal
-// approximation (the summary's exact test applies to n <= 50 distinct tracks; the two agree to a
-// few percent in n).
+// The hypothesised effect: the summary's improvement is 100 (1 - mean e_method / mean e_baseline),
+// so the pilot's method errors are scaled by c = (1 - E/100) mean(e_baseline) / mean(e_method),
+// the method made exactly E % better on average, its per-track pattern the pilot's; the paired
+// differences are d'_i = c e_method,i - e_baseline,i. A resample of n tracks draws n of the pilot's
+// tracks with replacement (all horizons of a track together, so the Holm family sees the horizons'
+// dependence), and the power at n is the share of R resamples where the horizon's verdict is
+// "better" (resampling error sqrt(p (1 - p) / R)). The resampled data hold repeated tracks, so
+// their Wilcoxon p-values come from the tie-corrected normal approximation.
+//
+// The rank test sees the differences' pseudo-median (its statistic counts Walsh averages
+// (d_i + d_j) / 2 below zero), not their mean: when a few tracks carry the mean improvement and most
+// are slightly worse, at most half of the hypothesised Walsh averages are below zero and no number
+// of tracks gives the verdict "better" (walsh_below_zero <= 0.5 says it; the power stays low).
 //
 // The search: n doubles from the smallest n that can give a verdict until the power reaches the
 // target, then bisects, per horizon (power estimates at each n are cached and shared); power is
@@ -49,6 +51,9 @@ struct PowerHorizon {
   double power_at = 0.0;      // estimated power at `tracks` (at max_tracks when not reached)
   double power_se = 0.0;      // its resampling error
   double power_below = 0.0;   // estimated power at tracks - 1 (0 when tracks is the smallest n)
+  // Share of the Walsh averages (d'_i + d'_j) / 2, i <= j, of the pilot below zero: <= 0.5, the rank
+  // test cannot detect the effect at any size.
+  double walsh_below_zero = 0.0;
 };
 
 struct PowerResult {
