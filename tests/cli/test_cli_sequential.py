@@ -10,7 +10,8 @@ On a small three-IMU scenario with a synthetic camera and the true calibration (
 - deleting that last look from sequential.json and resuming reproduces sequential.json and
   summary.json byte for byte; two shards of the same run and `bacsim summarize` give the same bytes;
 - with three equal IMUs and looks of 4 up to 8 tracks, no verdict is possible (too few tracks), so
-  the run takes both looks and stops at the last one;
+  the run takes both looks and stops at the last one; killed (-9) after its first look on one
+  thread and resumed, it gives the same sequential.json and summary.json;
 - `bacsim power` on the first run writes power.json and says "to detect +10 % at 1 s: about N
   tracks", and the report states it;
 - usage errors exit 2 naming the option; a resume with another plan is refused naming the option."""
@@ -18,8 +19,11 @@ On a small three-IMU scenario with a synthetic camera and the true calibration (
 import json
 import os
 import shutil
+import signal
+import subprocess
 import sys
 import tempfile
+import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from cli_util import check, finish, run, slurp  # noqa: E402
@@ -134,6 +138,29 @@ def main(exe):
         check([l["tracks"] for l in seq["looks"]] == [4, 8] and not any(l["verdict"] for l in seq["looks"])
               and seq["stopped"] and seq["stop_reason"].startswith("last look"),
               "two looks without a verdict, stopped at the last: %s" % json.dumps(seq))
+
+        # Killed (-9) after its first look, on one thread, and resumed: the same bytes as the run above.
+        d = os.path.join(tmp, "d")
+        p = subprocess.Popen([exe, "run", equal, "--out", d, "--until-verdict", "--look-every", "4", "--no-report",
+                              "--quiet", "--threads", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.time() + 300
+        while time.time() < deadline and p.poll() is None:
+            try:
+                if json.loads(slurp(os.path.join(d, "sequential.json")))["looks"]:
+                    break
+            except (ValueError, TypeError, KeyError):
+                pass
+            time.sleep(0.05)
+        killed = p.poll() is None
+        if killed:
+            p.send_signal(signal.SIGKILL)
+        p.wait()
+        r = run(exe, ["run", equal, "--out", d, "--until-verdict", "--look-every", "4", "--resume"] + QUIET, tmp)
+        print("killed after look 1: %s; resumed: exit %d" % (killed, r.returncode))
+        check(r.returncode == 0, "resume after kill -9: exit %d: %s" % (r.returncode, r.stderr[-800:]))
+        for name in ("sequential.json", "summary.json"):
+            check(slurp(os.path.join(d, name)) == slurp(os.path.join(c, name)),
+                  "kill -9 + resume on 1 thread: %s as the uninterrupted 2-thread run's" % name)
 
         # Power from the first run; the report states it.
         r = run(exe, ["power", a, "--effect", "10", "--resamples", "200", "--no-report"], tmp)
