@@ -117,9 +117,13 @@ def main(exe):
         check(slurp(os.path.join(a, "summary.json")) == want_sum and len(tracks_done(a)) == 12,
               "a stopped run stays as it was")
 
-        # Two shards, then summarize: the same look.
+        # Two shards, then summarize: the same look (a summarize before the second is refused).
         b = os.path.join(tmp, "b")
         for k in (1, 2):
+            if k == 2:
+                r = run(exe, ["summarize", b, "--no-report"], tmp)
+                check(r.returncode == 1 and "look 1 of the sequential run needs tracks 0..11, 6 missing" in r.stderr,
+                      "summarize with a shard missing is refused, naming the tracks: %d %s" % (r.returncode, r.stderr))
             r = run(exe, ["run", eff, "--out", b, "--shard", "%d/2" % k] + SEQ + QUIET, tmp)
             check(r.returncode == 0, "shard %d: exit %d: %s" % (k, r.returncode, r.stderr[-800:]))
         check(len(tracks_done(b)) == 12, "the shards run look 1's tracks: %d" % len(tracks_done(b)))

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "bacsim/data/text_io.h"
+#include "bacsim/experiments/run_folder.h"
 #include "bacsim/fusion/number_text.h"
 
 namespace bacsim::experiments {
@@ -206,6 +207,14 @@ SummarizeResult TakeLook(const std::string& dir, SequentialState* st) {
   const int look = redo ? static_cast<int>(st->looks.size()) : static_cast<int>(st->looks.size()) + 1;
   if (look > static_cast<int>(n.size()))
     throw std::runtime_error(dir + ": " + kFile + " holds more looks than its plan has");
+  std::vector<int> missing;
+  for (int k : RunFolder::Existing(dir).MissingTracks())
+    if (k < n[look - 1]) missing.push_back(k);
+  if (!missing.empty())
+    throw std::invalid_argument("run folder " + dir + ": look " + std::to_string(look) + " of the sequential run needs tracks 0.." +
+                                std::to_string(n[look - 1] - 1) + ", " + std::to_string(missing.size()) +
+                                " missing: " + TrackList(missing) + "; finish them (rerun the shards, or `bacsim run ... "
+                                "--until-verdict --resume` with the run's options) first");
   SummarizeOptions so;
   so.track_limit = n[look - 1];
   so.alpha = LookAlpha(st->plan, look, &so.sequential);
