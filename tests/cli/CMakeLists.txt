@@ -48,8 +48,13 @@ add_test(NAME cli_stage_a
           ${PROJECT_SOURCE_DIR}/experiments/scenarios)
 set_tests_properties(cli_stage_a PROPERTIES LABELS "cli;regression" TIMEOUT 600)
 # The runner's time accounting on a short rendered run with its report (one thread): every stage's
-# wall and CPU entry in timings.json, explained_wall their sum, within 10 % of total_wall (README,
-# Speed). A consistency check, not a speed test.
+# wall and CPU entry in timings.json, explained_wall their sum, within 10 % of total_wall (docs/measurements.md). A consistency check, not a speed test.
 add_test(NAME cli_timings
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_timings.py $<TARGET_FILE:bacsim>)
 set_tests_properties(cli_timings PROPERTIES LABELS "e2e;cli;speed" TIMEOUT 600)
+# `run --until-verdict` on small synthetic-camera scenarios: an effect stops at look 1, resume after
+# deleting the last look and shards + summarize reproduce it byte for byte, no verdict goes to the
+# last look; `bacsim power` on the run and the report's sentence; usage errors exit 2.
+add_test(NAME cli_sequential
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_sequential.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_sequential PROPERTIES LABELS "e2e;cli;sequential" TIMEOUT 900)
