@@ -33,7 +33,16 @@ function(bacsim_add_test name)
   # The helpers every suite may share: #include "common/....h" (tests/common/).
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   bacsim_set_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${ARG_LABELS}")
+  # gtest_discover_tests splits a list of labels into separate properties: it gets the first, and
+  # with several a script included after the discovered tests sets them all (<name>_TESTS lists them).
+  list(GET ARG_LABELS 0 first_label)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${first_label}")
+  list(LENGTH ARG_LABELS n_labels)
+  if(n_labels GREATER 1)
+    set(script "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
+    file(WRITE "${script}" "foreach(t IN LISTS ${name}_TESTS)\n  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${ARG_LABELS}\")\nendforeach()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
+  endif()
   if(unit IN_LIST ARG_LABELS)
     bacsim_unit_test_needs(${name})
   endif()

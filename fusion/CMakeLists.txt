@@ -12,6 +12,8 @@ bacsim_add_library(fusion
     src/track_fusion.cc
     src/online_bac.cc
     src/hybrid.cc
+    src/baselines.cc
+    src/streaming.cc
     src/estimator_registry.cc
     src/number_text.cc
     src/calibration_costs.cc

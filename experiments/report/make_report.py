@@ -440,6 +440,11 @@ def method_style(method):
         "oracle": dict(color="#555555", lw=1.4, ls=(0, (1, 1.5)), marker="D"),
         "mse_weighted": dict(color="#2ca02c", lw=1.8, ls="-.", marker="v"),
         "pruned_ave": dict(color="#9467bd", lw=1.8, ls=(0, (3, 1, 1, 1, 1, 1)), marker="P"),
+        # The literature's baselines (docs/baselines.md) and online BAC.
+        "noise_weighted": dict(color="#8c564b", lw=1.4, ls=(0, (4, 2)), marker="x"),
+        "median_axes": dict(color="#e377c2", lw=1.4, ls=(0, (1, 1)), marker="*"),
+        "kf_virtual_gyro": dict(color="#17becf", lw=1.8, ls=(0, (5, 1, 1, 1)), marker="X"),
+        "bac_online": dict(color="#aec7e8", lw=1.6, ls=(0, (2, 2)), marker="."),
     }
     if method in styles:
         return dict(styles[method])

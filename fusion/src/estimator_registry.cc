@@ -4,7 +4,9 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "bacsim/fusion/baselines.h"
 #include "bacsim/fusion/hybrid.h"
+#include "bacsim/fusion/streaming.h"
 
 namespace bacsim::fusion {
 namespace {
@@ -20,16 +22,27 @@ bool IsBuiltInName(const std::string& name) {
 struct Registry {
   std::mutex mutex;
   std::map<std::string, RegisteredEstimator> estimators;
+  std::map<std::string, RegisteredStreamingEstimator> streaming;
 };
 
-void Add(Registry& r, const std::string& name, const std::string& description, EstimatorFactory make) {
+void CheckNewName(const Registry& r, const std::string& name, bool has_factory) {
   if (name.empty() || name.size() > 64 || name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") !=
                                               std::string::npos)
     throw std::invalid_argument("RegisterEstimator: name '" + name + "' must be 1-64 characters of [a-z0-9_]");
   if (IsBuiltInName(name)) throw std::invalid_argument("RegisterEstimator: '" + name + "' is a built-in method");
-  if (!make) throw std::invalid_argument("RegisterEstimator: '" + name + "' has no factory");
-  if (!r.estimators.emplace(name, RegisteredEstimator{name, description, std::move(make)}).second)
+  if (!has_factory) throw std::invalid_argument("RegisterEstimator: '" + name + "' has no factory");
+  if (r.estimators.count(name) || r.streaming.count(name))
     throw std::invalid_argument("RegisterEstimator: '" + name + "' is registered twice");
+}
+
+void AddStreaming(Registry& r, const std::string& name, const std::string& description, StreamingFactory make) {
+  CheckNewName(r, name, static_cast<bool>(make));
+  r.streaming.emplace(name, RegisteredStreamingEstimator{name, description, std::move(make)});
+}
+
+void Add(Registry& r, const std::string& name, const std::string& description, EstimatorFactory make) {
+  CheckNewName(r, name, static_cast<bool>(make));
+  r.estimators.emplace(name, RegisteredEstimator{name, description, std::move(make)});
 }
 
 // The registry with the built-in hybrids, made on first use (so that plug-ins registering from
@@ -46,6 +59,19 @@ Registry& TheRegistry() {
             throw std::invalid_argument("needs the reference covariance of the window frames");
           return MakePrunedAve(ev.mse, ev.noise_se, ev.bac, ev.calibs, ev.biases);
         });
+    Add(*reg, "noise_weighted",
+        "inverse-variance weighted least squares over all IMU axes, weights from each IMU's gyro noise density",
+        [](const WindowEvidence& ev) { return MakeNoiseWeighted(ev.densities, ev.calibs, ev.biases); });
+    AddStreaming(*reg, "bac_online",
+                 "online BAC (online_bac.h) streamed over BAC's window, the replay criterion computed online",
+                 MakeOnlineBacStream);
+    AddStreaming(*reg, "kf_virtual_gyro",
+                 "Kalman-filter virtual gyroscope: rate and per-IMU biases as random walks, every gyro axis "
+                 "measured, the references while aided",
+                 MakeKfVirtualGyroStream);
+    AddStreaming(*reg, "median_axes",
+                 "per Master axis the median over the IMUs of their corrected rates in the Master frame",
+                 MakeMedianAxesStream);
     return reg;
   }();
   return *r;
@@ -58,6 +84,21 @@ bool RegisterEstimator(const std::string& name, const std::string& description, 
   std::lock_guard<std::mutex> lock(r.mutex);
   Add(r, name, description, std::move(make));
   return true;
+}
+
+bool RegisterStreamingEstimator(const std::string& name, const std::string& description, StreamingFactory make) {
+  Registry& r = TheRegistry();
+  std::lock_guard<std::mutex> lock(r.mutex);
+  AddStreaming(r, name, description, std::move(make));
+  return true;
+}
+
+std::vector<RegisteredStreamingEstimator> RegisteredStreamingEstimators() {
+  Registry& r = TheRegistry();
+  std::lock_guard<std::mutex> lock(r.mutex);
+  std::vector<RegisteredStreamingEstimator> out;
+  for (const auto& [name, e] : r.streaming) out.push_back(e);
+  return out;
 }
 
 std::vector<RegisteredEstimator> RegisteredEstimators() {

@@ -260,6 +260,21 @@ Vec3 OnlineBac::Rate() const {
   return fusion_.Apply(BufW(BufferSize() - 1));
 }
 
+Vec3 OnlineBac::RateAt(double t_s) const {
+  const int last = BufferSize() - 1;
+  if (last < 0) throw std::logic_error("OnlineBac::RateAt: no IMU sample yet");
+  if (t_s == BufT(last) || last == 0) {
+    if (t_s != BufT(last)) throw std::invalid_argument("OnlineBac::RateAt: " + Seconds(t_s) + " is not the only sample's time");
+    return fusion_.Apply(BufW(last));
+  }
+  if (!(t_s >= BufT(last - 1) && t_s <= BufT(last)))
+    throw std::invalid_argument("OnlineBac::RateAt: " + Seconds(t_s) + " is outside the last interval [" +
+                                Seconds(BufT(last - 1)) + ", " + Seconds(BufT(last)) + "]");
+  if (options_.hold == RateHold::kZeroOrder) return fusion_.Apply(BufW(last - 1));
+  const double u = (t_s - BufT(last - 1)) / (BufT(last) - BufT(last - 1));
+  return fusion_.Apply((1.0 - u) * BufW(last - 1) + u * BufW(last));
+}
+
 Mat3 OnlineBac::Orientation() const {
   if (!anchored_) throw std::logic_error("OnlineBac::Orientation: no reference frame yet");
   AdvanceFused(BufT(BufferSize() - 1));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -9,6 +10,7 @@
 #include "bacsim/fusion/estimator_registry.h"
 #include "bacsim/fusion/hybrid.h"
 #include "bacsim/fusion/open_loop.h"
+#include "bacsim/fusion/streaming.h"
 
 namespace bacsim::fusion {
 namespace {
@@ -183,10 +185,12 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
                                   Fmt(opt.horizons_s[q]) + " s (t = " + Fmt(t_q[q]) + " s) is not a rotation");
   // Every sample an open loop, the replay criterion or the oracle integrates: from BAC's window
   // (or the open loop's start) to the sample after the last scored time.
-  const double t_first = n >= 2 ? in.t_ref_s[in.t_ref_s.size() - opt.window] : in.t_open_s;
+  // The streaming estimators are given the aided part from its first reference on.
+  const double t_first = std::min(in.t_ref_s.front(), n >= 2 ? in.t_ref_s[in.t_ref_s.size() - opt.window] : in.t_open_s);
   const double t_last = t_q.empty() ? in.t_open_s : *std::max_element(t_q.begin(), t_q.end());
-  CheckIntegratedRates(in.imu, SampleAtOrBefore(in.imu.t_s, std::min(t_first, in.t_open_s)),
-                       SampleAtOrBefore(in.imu.t_s, t_last) + 1, opt.max_abs_rate_rad_s);
+  const int k_first = SampleAtOrBefore(in.imu.t_s, std::min(t_first, in.t_open_s));
+  const int k_last = std::min(SampleAtOrBefore(in.imu.t_s, t_last) + 1, in.imu.NumSamples() - 1);
+  CheckIntegratedRates(in.imu, k_first, k_last, opt.max_abs_rate_rad_s);
 
   // One IMU: BAC (and its oracle) does not apply; AVE and the single IMU remain.
   const Eigen::MatrixXd mse = n >= 2 ? CriterionMse(in, opt) : Eigen::MatrixXd();
@@ -216,7 +220,7 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
   }
 
   // Registered estimators from the window's evidence; one that fails is named and left out.
-  fusion::WindowEvidence evidence{in.calibs, in.biases, mse, {}, opt.window, out.bac};
+  fusion::WindowEvidence evidence{in.calibs, in.biases, mse, {}, opt.window, out.bac, in.densities};
   if (in.cov_ref.size() == in.t_ref_s.size())
     evidence.noise_se = fusion::WindowMseNoiseSe({in.cov_ref.end() - opt.window, in.cov_ref.end()}, in.calibs);
   std::set<std::string> registered;
@@ -226,6 +230,39 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
       methods.push_back({fusion::MakeRegistered(e, evidence), &in.imu});
     } catch (const std::exception& x) {
       out.failed_methods[e.name] = x.what();
+    }
+  }
+
+  // Streaming estimators: the track sample by sample from the first reference on, the frames while
+  // aided; their fused rate over the open loop is integrated like the affine maps (identity map on
+  // the rate series, same hold and query times).
+  const auto streaming = fusion::RegisteredStreamingEstimators();
+  std::deque<MultiImuSeries> streamed;
+  if (!streaming.empty()) {
+    StreamContext ctx;
+    ctx.evidence = evidence;
+    ctx.t_first_ref_s = in.t_ref_s.front();
+    ctx.t_window_s = in.t_ref_s[in.t_ref_s.size() - opt.window];
+    ctx.t_open_s = in.t_open_s;
+    ctx.hold = opt.hold;
+    ctx.bac = opt.bac;
+    const double s_ref = kDefaultRefSigmaDeg * M_PI / 180.0;
+    const std::vector<Mat3> cov = in.cov_ref.size() == in.t_ref_s.size()
+                                      ? in.cov_ref
+                                      : std::vector<Mat3>(in.t_ref_s.size(), Mat3::Identity() * s_ref * s_ref);
+    LinearFusion identity;
+    identity.M = Mat3::Identity();
+    for (const auto& e : streaming) {
+      registered.insert(e.name);
+      try {
+        MultiImuSeries rates = StreamOpenLoopRates(e, ctx, in.imu, k_first, k_last, in.t_ref_s, in.R_w_m_ref, cov);
+        if (rates.NumSamples() == 0) continue;  // not applicable to this rig
+        streamed.push_back(std::move(rates));
+        identity.name = e.name;
+        methods.push_back({identity, &streamed.back()});
+      } catch (const std::exception& x) {
+        out.failed_methods[e.name] = x.what();
+      }
     }
   }
 

@@ -49,6 +49,7 @@ TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<Mat3>& 
     if (j < refs.size() && std::abs(refs[j].t_s - in.t_ref_s[q]) <= 1e-12) in.cov_ref.push_back(refs[j].cov);
   }
   if (in.cov_ref.size() != in.t_ref_s.size()) in.cov_ref.clear();
+  in.densities = densities;
   in.imu = imu;
   in.R_w_m_true = R_w_m_true;
   in.t_open_s = r.stage_b.t_ref_s.back();

@@ -59,7 +59,7 @@ LinearFusion Estimator(const std::string& name, const std::vector<GyroCalibratio
   const BacChoice choice = fusion::ChooseBestAxes(mse, calibs, opt);
   if (name == "bac") return fusion::MakeBac(choice, calibs, b);
   for (const auto& e : fusion::RegisteredEstimators())
-    if (e.name == name) return fusion::MakeRegistered(e, fusion::WindowEvidence{calibs, b, mse, noise_se, window, choice});
+    if (e.name == name) return fusion::MakeRegistered(e, fusion::WindowEvidence{calibs, b, mse, noise_se, window, choice, {}});
   std::string known;
   for (const auto& k : MethodNames(n))
     if (k != "oracle" && k != "bac2") known += (known.empty() ? "" : ", ") + k;

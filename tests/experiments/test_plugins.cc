@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <memory>
 #include <limits>
 #include <random>
 #include <unistd.h>
@@ -12,6 +13,7 @@
 #include "bacsim/fusion/stage_c.h"
 #include "bacsim/data/text_io.h"
 #include "bacsim/fusion/estimator_registry.h"
+#include "bacsim/fusion/streaming.h"
 
 namespace be = bacsim::experiments;
 namespace bf = bacsim::fusion;
@@ -27,6 +29,18 @@ const bool kNan = bf::RegisterEstimator("test_nan", "NaN map", [](const bf::Wind
   f.M(0, 0) = std::numeric_limits<double>::quiet_NaN();
   return f;
 });
+
+// Streaming plug-ins: AVE streamed sample by sample, which must score as the built-in AVE, and one
+// whose factory throws, which is named and left out.
+const bool kStreamAve = bf::RegisterStreamingEstimator("test_stream_ave", "AVE streamed", [](const bf::StreamContext& c) {
+  const auto f = bf::MakeAve(c.evidence.calibs, c.evidence.biases);
+  return std::make_unique<bf::PerSampleStream>(static_cast<int>(c.evidence.calibs.size()), c.hold,
+                                               [f](const Eigen::VectorXd& w) { return f.Apply(w); });
+});
+const bool kStreamThrower = bf::RegisterStreamingEstimator(
+    "test_stream_thrower", "throws", [](const bf::StreamContext&) -> std::unique_ptr<bf::StreamingEstimator> {
+      throw std::runtime_error("deliberate streaming failure");
+    });
 
 // Three IMUs, IMU `bad`'s axis `axis` with an unknown scale error, white noise, references with
 // rotation noise sigma_ref (known covariance); criterion "replay".
@@ -115,6 +129,21 @@ TEST(Plugins, HybridsOnFailingAxisAndWhite) {
   EXPECT_EQ(beat_p, 8);
   EXPECT_LT(sum_pruned, 1.05 * sum_ave);
   EXPECT_GT(sum_bac, sum_ave);
+}
+
+TEST(Plugins, AStreamingPluginIsScoredLikeTheBuiltInMethods) {
+  ASSERT_TRUE(kStreamAve && kStreamThrower);
+  for (auto hold : {bf::RateHold::kZeroOrder, bf::RateHold::kLinear}) {
+    auto opt = Options();
+    opt.hold = hold;
+    const auto r = bacsim::fusion::RunStageC(MakeTrack(1, 0, 1.03, 2e-4, 5), opt);
+    ASSERT_TRUE(r.angle_rad.count("test_stream_ave"));
+    for (size_t q = 0; q < r.horizons_s.size(); ++q)
+      EXPECT_NEAR(r.angle_rad.at("test_stream_ave")[q], r.angle_rad.at("ave")[q], 1e-13);
+    EXPECT_FALSE(r.angle_rad.count("test_stream_thrower"));
+    ASSERT_TRUE(r.failed_methods.count("test_stream_thrower"));
+    EXPECT_EQ(r.failed_methods.at("test_stream_thrower"), "estimator 'test_stream_thrower': deliberate streaming failure");
+  }
 }
 
 TEST(Plugins, DropFailedMethodsNamesThemAndRemovesThemEverywhere) {

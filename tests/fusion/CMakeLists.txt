@@ -3,3 +3,5 @@ bacsim_add_test(test_calibration test_calibration.cc LIBS bacsim::fusion Ceres::
 target_include_directories(test_calibration PRIVATE ${PROJECT_SOURCE_DIR}/fusion/src)
 bacsim_add_test(test_online_bac test_online_bac.cc LIBS bacsim::fusion)
 bacsim_add_test(test_hybrid test_hybrid.cc LIBS bacsim::fusion)
+# The baselines and the streaming interface; the conformance suite of every registered estimator.
+bacsim_add_test(test_baselines test_baselines.cc LIBS bacsim::fusion LABELS unit baselines)

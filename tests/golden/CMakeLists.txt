@@ -11,3 +11,11 @@ if(TARGET bacsim_with_examples)
                    $<TARGET_FILE:bacsim_with_examples>)
   set_tests_properties(e2e_compare_and_plugin PROPERTIES LABELS e2e TIMEOUT 1800)
 endif()
+if(TARGET bacsim)
+  # Online BAC through the streaming interface equals batch BAC end to end (replay criterion); the
+  # literature's baselines are in every run's outputs (docs/baselines.md).
+  add_test(NAME golden_bac_online_equals_bac
+           COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_bac_online.py $<TARGET_FILE:bacsim>
+                   ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(golden_bac_online_equals_bac PROPERTIES LABELS "e2e;baselines" TIMEOUT 600)
+endif()

@@ -86,6 +86,7 @@ fusion::ImuNoiseDensities DensitiesOf(const noise::ImuErrorParams& p) {
   // The solve takes one density per IMU: the largest axis (conservative), floored so that an
   // ideal IMU still has a finite weight.
   d.noise_density = std::max(p.gyroscope_noise_density.maxCoeff(), 1e-6);
+  d.axis_noise_density = p.gyroscope_noise_density.cwiseMax(1e-6);  // the baselines weight each axis
   double rw = p.gyroscope_random_walk.maxCoeff();
   // A Gauss-Markov bias of sigma and tau drives like a random walk of sigma sqrt(2 / tau).
   const auto gm_rw = [](const noise::GaussMarkovParams& gm) {

@@ -40,7 +40,18 @@ struct ImuNoiseDensities {
   double noise_density = 8.7e-5;                                  // [rad/s/sqrt(Hz)]
   double bias_random_walk = 2.0e-5;                               // [rad/s^2/sqrt(Hz)]
   double bias_tau_s = std::numeric_limits<double>::infinity();    // [s] correlation time
+  // [rad/s/sqrt(Hz)] white-noise density of each gyro axis where it is known (a scenario states
+  // one per axis); 0 on an axis = noise_density there. The solves take noise_density; the
+  // noise-weighted baselines (hybrid.h, baselines.h) weight each axis by this.
+  Vec3 axis_noise_density = Vec3::Zero();
 };
+
+// The white-noise density of each gyro axis: axis_noise_density where > 0, else noise_density.
+inline Vec3 AxisNoiseDensity(const ImuNoiseDensities& d) {
+  Vec3 out;
+  for (int a = 0; a < 3; ++a) out(a) = d.axis_noise_density(a) > 0.0 ? d.axis_noise_density(a) : d.noise_density;
+  return out;
+}
 
 // Where orientation states sit.
 enum class StateRate {

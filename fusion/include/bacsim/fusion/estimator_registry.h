@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/estimators.h"
 
 namespace bacsim::fusion {
@@ -27,6 +28,9 @@ struct WindowEvidence {
                                         // alone (WindowMseNoiseSe); empty when unknown
   int window = 0;                       // p, reference frames
   BacChoice bac;                        // BAC's choice on mse (eqs. 18-19)
+  // Each IMU's gyro noise densities as stage A used them (per axis where the scenario states
+  // them, ImuNoiseDensities::axis_noise_density); empty when unknown (noise_weighted then fails).
+  std::vector<ImuNoiseDensities> densities;
 };
 
 using EstimatorFactory = std::function<LinearFusion(const WindowEvidence&)>;
@@ -42,8 +46,8 @@ struct RegisteredEstimator {
 // imuK) or already registered.
 bool RegisterEstimator(const std::string& name, const std::string& description, EstimatorFactory make);
 
-// Every registered estimator in name order: the built-in hybrids (mse_weighted, pruned_ave) and
-// the plug-ins.
+// Every registered estimator in name order: the built-in hybrids (mse_weighted, pruned_ave), the
+// affine baseline noise_weighted (baselines.h) and the plug-ins.
 std::vector<RegisteredEstimator> RegisteredEstimators();
 
 // Runs one estimator's factory and checks its map: 3 x 3N, finite. Throws std::runtime_error

@@ -74,6 +74,10 @@ class OnlineBac {
   Eigen::MatrixXd WindowMse() const;
   // The fused Master rate at the last IMU sample [rad/s]; throws before the first sample.
   Vec3 Rate() const;
+  // The fused Master rate at t_s in the last interval [previous sample, last sample] under the
+  // hold (linear: the stacked rates interpolated, as IntegrateToTimes reads them) [rad/s]; throws
+  // before the first sample or when t_s lies outside that interval.
+  Vec3 RateAt(double t_s) const;
   // The fused orientation at the last IMU sample; throws before the first reference frame.
   Mat3 Orientation() const;
   double LastImuTime() const;

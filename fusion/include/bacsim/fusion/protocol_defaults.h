@@ -19,5 +19,9 @@ inline constexpr double kDefaultRefSigmaDeg = 0.05;
 // their data with a sample above it (SolveOptions), stage C the data its open loops integrate
 // (StageCOptions): one number for every stage.
 inline constexpr double kMaxAbsRateRadS = 100.0;
+// [rad/s] kf_virtual_gyro's prior 1-sigma on each bias at the start of the aided references
+// (baselines.h): stage B's bias is its prior mean; a few 0.01 deg/s, the bias stability MEMS
+// datasheets give.
+inline constexpr double kDefaultKfBiasPriorSigmaRadS = 1e-3;
 
 }  // namespace bacsim::fusion

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/estimators.h"
 #include "bacsim/fusion/integration.h"
 #include "bacsim/fusion/protocol_defaults.h"
@@ -25,6 +26,9 @@ struct StageCInput {
   std::vector<std::vector<Mat3>> R_w_m_est;     // [imu][ref]; may be empty for BacCriterion::kReplay
   std::vector<Mat3> cov_ref;                    // [rad^2] covariance of each reference (optional:
                                                 // empty = unknown, pruned_ave then fails)
+  // Each IMU's gyro noise densities (stage A's; optional: empty = unknown, noise_weighted then
+  // fails). Registered estimators find them in WindowEvidence::densities.
+  std::vector<ImuNoiseDensities> densities;
   MultiImuSeries imu;                   // measured rates of the whole track
   std::vector<Mat3> R_w_m_true;                 // exact truth at imu.t_s
   double t_open_s = 0.0;                        // [s] start of the open loop (end of aided part)
@@ -85,8 +89,10 @@ Eigen::MatrixXd CriterionMse(const StageCInput& in, const StageCOptions& opt);
 // orientation, against the exact truth at every IMU sample (no reference noise).
 Eigen::MatrixXd OracleMse(const StageCInput& in, const StageCOptions& opt);
 
-// Runs the methods bac, bac2, ave, imu0..imu<N-1>, oracle (BAC with the oracle's choice) and every
-// registered estimator (hybrids, plug-ins; a failing one is left out and named) open loop
+// Runs the methods bac, bac2, ave, imu0..imu<N-1>, oracle (BAC with the oracle's choice), every
+// registered estimator (hybrids, baselines, plug-ins; a failing one is left out and named) and
+// every registered streaming estimator (streaming.h: given the track from the first reference
+// on, its fused rate integrated with the identity map; StreamOpenLoopRates) open loop
 // from R_w_m_open0 at t_open_s and scores them at every horizon h. Against the truth (no score
 // frames): at t_open + h, R_ref interpolated on SO(3) between the IMU samples. Against the camera:
 // at the time t_j of the score frame nearest to t_open + h, R_ref = R_w_m_score[j], R_est
@@ -96,7 +102,8 @@ Eigen::MatrixXd OracleMse(const StageCInput& in, const StageCOptions& opt);
 // in the open loop"), so a runner can exclude the track.
 //
 // The rule for implausible data (issue 23): every IMU sample stage C integrates, from the sample
-// at or before the start of BAC's window (replay criterion, oracle) to the one after the last
+// at or before the first reference (the streaming estimators; BAC's window for the replay
+// criterion and the oracle lies within) to the one after the last
 // scored time (the linear hold reads it), on every IMU, must be finite and within
 // opt.max_abs_rate_rad_s on every axis; a sample that is not refuses the whole track with
 // std::invalid_argument naming the IMU, axis, sample, time and value ("stage C: rate of IMU 1 axis
