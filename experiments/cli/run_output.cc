@@ -28,6 +28,10 @@ void PrintHeadline(const experiments::ExperimentSummary& s) {
     }
     std::cout << "\n          " << m.headline << "\n";
   }
+  if (s.best_baseline.empty()) return;
+  std::cout << "against the best literature baseline, " << s.best_baseline
+            << " (lowest mean error over the tested horizons):\n";
+  for (const auto& m : s.versus_best) std::cout << "  " << m.headline << "\n";
 }
 
 void PrintLook(const experiments::SequentialState& st) {

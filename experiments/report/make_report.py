@@ -909,6 +909,15 @@ def build_content(summary, data):
                         "differences, Holm-adjusted over the tested horizons, alpha %g):"
                    % (label(base), n_inc, opts.get("alpha", 0.05))))
     blocks.append(("list", [verdict_sentence(m, label(base), withheld) for m in tested]))
+    best = summary.get("versus_best_baseline")
+    if best and best.get("methods"):
+        # The BAC family against the strongest of the literature's baselines (summary.json
+        # "versus_best_baseline": the same tests with that method as the baseline).
+        blocks.append(("p", "Verdicts against the best baseline from the literature, %s (the lowest "
+                            "mean error over the tested horizons on these tracks; same tests):"
+                       % label(best["baseline"])))
+        blocks.append(("list", [verdict_sentence(m, label(best["baseline"]), withheld)
+                                for m in best["methods"]]))
 
     rows = [["key", "value"]]
     first = ["scenario", "seed", "version", "git_describe", "threads", "resolved_scenario"]

@@ -209,6 +209,58 @@ void WriteTypicalTrackCsv(const std::string& path, const std::vector<TypicalTrac
   WriteAtomically(path, text);
 }
 
+namespace {
+
+// The "methods" list of summary.json (and of its versus_best_baseline block).
+void MethodsJson(Json& j, const std::string& key, const std::vector<MethodSummary>& methods) {
+  j.Open(key, '[');
+  for (const auto& m : methods) {
+    j.Open("", '{')
+        .Str("method", m.method)
+        .Bool("is_baseline", m.is_baseline)
+        .Number("better_up_to_s", m.better_up_to_s)
+        .Str("headline", m.headline);
+    j.Open("horizons", '[');
+    for (const auto& h : m.horizons) {
+      j.Open("", '{')
+          .Number("horizon_s", h.horizon_s)
+          .Number("mean_rad", h.mean_rad)
+          .Number("median_rad", h.median_rad)
+          .Number("p95_rad", h.p95_rad);
+      if (!m.is_baseline) {
+        j.Number("mean_diff_rad", h.mean_diff_rad);
+        CiJson(j, "mean_diff_ci", h.mean_diff_ci);
+        j.Number("improvement_pct", h.improvement_pct);
+        CiJson(j, "improvement_ci", h.improvement_ci);
+        const WilcoxonResult& w = h.wilcoxon;
+        j.Open("wilcoxon", '{')
+            .Number("w_plus", w.w_plus)
+            .Number("w_minus", w.w_minus)
+            .Int("n", w.n)
+            .Int("n_zero", w.n_zero)
+            .Bool("exact", w.exact)
+            .Bool("ties", w.ties)
+            .Number("z", w.z)
+            .Number("p_two_sided", w.p_two_sided)
+            .Number("p_less", w.p_less)
+            .Number("p_greater", w.p_greater)
+            .Close('}');
+        j.Bool("tested", h.tested).Number("p_holm", h.p_holm);
+        if (h.tested) {
+          j.Str("verdict", h.verdict);
+        } else {
+          j.Raw("verdict", "null");
+        }
+      }
+      j.Close('}');
+    }
+    j.Close(']').Close('}');
+  }
+  j.Close(']');
+}
+
+}  // namespace
+
 void WriteSummaryJson(const std::string& path, const ExperimentSummary& s,
                       const std::map<std::string, std::string>& metadata) {
   Json j;
@@ -269,50 +321,14 @@ void WriteSummaryJson(const std::string& path, const ExperimentSummary& s,
       .Raw("report_horizons_s", JsonNums(s.report_horizons_s))
       .Raw("missing_horizons_s", JsonNums(s.missing_horizons_s));
 
-  j.Open("methods", '[');
-  for (const auto& m : s.methods) {
-    j.Open("", '{')
-        .Str("method", m.method)
-        .Bool("is_baseline", m.is_baseline)
-        .Number("better_up_to_s", m.better_up_to_s)
-        .Str("headline", m.headline);
-    j.Open("horizons", '[');
-    for (const auto& h : m.horizons) {
-      j.Open("", '{')
-          .Number("horizon_s", h.horizon_s)
-          .Number("mean_rad", h.mean_rad)
-          .Number("median_rad", h.median_rad)
-          .Number("p95_rad", h.p95_rad);
-      if (!m.is_baseline) {
-        j.Number("mean_diff_rad", h.mean_diff_rad);
-        CiJson(j, "mean_diff_ci", h.mean_diff_ci);
-        j.Number("improvement_pct", h.improvement_pct);
-        CiJson(j, "improvement_ci", h.improvement_ci);
-        const WilcoxonResult& w = h.wilcoxon;
-        j.Open("wilcoxon", '{')
-            .Number("w_plus", w.w_plus)
-            .Number("w_minus", w.w_minus)
-            .Int("n", w.n)
-            .Int("n_zero", w.n_zero)
-            .Bool("exact", w.exact)
-            .Bool("ties", w.ties)
-            .Number("z", w.z)
-            .Number("p_two_sided", w.p_two_sided)
-            .Number("p_less", w.p_less)
-            .Number("p_greater", w.p_greater)
-            .Close('}');
-        j.Bool("tested", h.tested).Number("p_holm", h.p_holm);
-        if (h.tested) {
-          j.Str("verdict", h.verdict);
-        } else {
-          j.Raw("verdict", "null");
-        }
-      }
-      j.Close('}');
-    }
-    j.Close(']').Close('}');
+  MethodsJson(j, "methods", s.methods);
+  if (!s.best_baseline.empty()) {
+    j.Open("versus_best_baseline", '{')
+        .Str("baseline", s.best_baseline)
+        .Str("chosen_by", "the literature baseline of lowest mean error over the tested horizons, on these tracks");
+    MethodsJson(j, "methods", s.versus_best);
+    j.Close('}');
   }
-  j.Close(']');
 
   const AxisUsage& u = s.axis_usage;
   auto counts = [](const std::vector<std::array<int, 3>>& c) {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "bacsim/experiments/results.h"
+#include "bacsim/fusion/baselines.h"
 
 namespace bacsim::experiments {
 namespace {
@@ -150,6 +151,42 @@ const MethodSummary* ExperimentSummary::Find(const std::string& method) const {
   }
   return nullptr;
 }
+
+namespace {
+
+// ExperimentSummary::versus_best: the best literature baseline by its mean error over the tested
+// horizons (s->methods holds it when it was tested), then the same summary with it as baseline.
+void CompareWithBestBaseline(const std::vector<TrackScores>& tracks, ExperimentSummary* s) {
+  const auto& literature = fusion::LiteratureBaselines();
+  auto is_literature = [&](const std::string& m) {
+    return std::find(literature.begin(), literature.end(), m) != literature.end();
+  };
+  double best_mean = std::numeric_limits<double>::infinity();
+  for (const MethodSummary& m : s->methods) {
+    if (!is_literature(m.method)) continue;
+    double sum = 0.0;
+    int n = 0;
+    for (const HorizonStats& h : m.horizons)
+      if (h.tested) sum += h.mean_rad, ++n;
+    if (n > 0 && sum / n < best_mean) best_mean = sum / n, s->best_baseline = m.method;
+  }
+  if (s->best_baseline.empty()) return;
+  SummaryOptions o = s->options;
+  o.baseline = s->best_baseline;
+  o.versus_best_baseline = false;
+  o.tested.clear();
+  for (const std::string& m : s->options.tested)
+    if (m != s->options.baseline && !is_literature(m) && ImuNumber(m) < 0) o.tested.push_back(m);
+  if (o.tested.empty()) {
+    s->best_baseline.clear();
+    return;
+  }
+  ExperimentSummary v = ComputeSummary(tracks, o);
+  for (MethodSummary& m : v.methods)
+    if (!m.is_baseline) s->versus_best.push_back(std::move(m));
+}
+
+}  // namespace
 
 ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
                                  const SummaryOptions& options) {
@@ -355,6 +392,7 @@ ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
   for (auto& ms : s.methods) {
     if (!ms.is_baseline) ms.headline = Headline(ms, s);
   }
+  if (options.versus_best_baseline) CompareWithBestBaseline(tracks, &s);
 
   // Axis usage (Fig. 2) and BAC-oracle agreement.
   int n_imus = 0;
@@ -416,6 +454,12 @@ void WithholdVerdict(ExperimentSummary* s, const std::string& reason) {
   for (const auto& r : s->verdict_withheld) all += (all.empty() ? "" : "; ") + r;
   for (auto& m : s->methods) {
     if (m.is_baseline) continue;
+    m.better_up_to_s = kNaN;
+    for (auto& h : m.horizons)
+      if (h.tested) h.verdict = kVerdictWithheld;
+    m.headline = m.method + ": no verdict: " + all;
+  }
+  for (auto& m : s->versus_best) {
     m.better_up_to_s = kNaN;
     for (auto& h : m.horizons)
       if (h.tested) h.verdict = kVerdictWithheld;

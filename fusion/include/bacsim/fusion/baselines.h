@@ -12,6 +12,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "bacsim/fusion/calibration.h"
@@ -20,6 +21,13 @@
 #include "bacsim/fusion/streaming.h"
 
 namespace bacsim::fusion {
+
+// The method names of the literature's baselines above (not bac_online, which is BAC): a summary
+// compares every BAC-family method with the best of them beside AVE (ComputeSummary).
+inline const std::vector<std::string>& LiteratureBaselines() {
+  static const std::vector<std::string> names = {"noise_weighted", "median_axes", "kf_virtual_gyro"};
+  return names;
+}
 
 // The variance of one sample of IMU i's corrected axis alpha, y_ia = (C_i w~_i - b_i)_alpha, per
 // unit bandwidth: sum_beta C_i(alpha, beta)^2 N_i,beta^2 with N_i = AxisNoiseDensity(densities[i])

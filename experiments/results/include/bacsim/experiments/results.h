@@ -78,6 +78,8 @@ struct SummaryOptions {
   // [s] a requested horizon matches the nearest grid horizon within this or half the local grid
   // spacing, whichever is larger; farther ones are listed as missing.
   double horizon_tol_s = 1e-9;
+  // Also compare with the best of the literature's baselines (ExperimentSummary::versus_best).
+  bool versus_best_baseline = true;
 };
 
 inline constexpr const char* kVerdictBetter = "better";
@@ -162,6 +164,13 @@ struct ExperimentSummary {
   // verdicts stand. When not empty every tested horizon's verdict is kVerdictWithheld, no
   // better_up_to_s is given and each headline reads "no verdict: <reasons>".
   std::vector<std::string> verdict_withheld;
+  // The BAC-family methods (every tested method but the single IMUs and the literature's
+  // baselines, fusion::LiteratureBaselines) against the best of those baselines: the one of lowest
+  // mean error averaged over the tested horizons, chosen on these tracks (so the hardest of them
+  // for the method). The same statistics as `methods` with that baseline; best_baseline is empty
+  // when no literature baseline was scored.
+  std::string best_baseline;
+  std::vector<MethodSummary> versus_best;
 
   const MethodSummary* Find(const std::string& method) const;  // nullptr when absent
 };
