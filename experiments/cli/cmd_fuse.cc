@@ -13,6 +13,7 @@
 #include "bacsim/experiments/results.h"
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/references.h"
+#include "bacsim/fusion/number_text.h"
 #include "commands.h"
 
 namespace bacsim::cli {
@@ -35,6 +36,7 @@ void FuseRecording(const FuseArgs& a) {
   opt.open_loop_s = a.opt.open_loop_s;
   opt.stride_s = 1e9;  // one window
   opt.ref_sigma_deg = a.opt.ref_sigma_deg;
+  opt.reference_weighting = a.opt.reference_weighting;
   opt.stage_c = a.opt.stage_c;
   opt.bac2_given = true;
   opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
@@ -74,6 +76,9 @@ void RegisterFuseCommand(CLI::App& app) {
                      "seconds, at least one horizon step"));
   cmd->add_option("--ref-sigma-deg", a->opt.ref_sigma_deg, "per-axis 1-sigma [deg] of reference frames without their own covariance (attitude0)")->capture_default_str()
       ->check(Number(0.0, 10.0, true, "degrees"));
+  AddChoiceOption(cmd, "--reference-weighting", &a->opt.reference_weighting, fusion::kReferenceWeightings,
+                  "stage B's weighting of the reference frames: one fixed sigma (sigma_rad, else --ref-sigma-deg), "
+                  "each frame's stated covariance, or that rescaled by stage B's chi2/dof");
   cmd->add_option("--window", a->opt.stage_c.window, "BAC window p in reference samples")->capture_default_str()
       ->check(WholeNumber(1, 1000000, "reference samples"));
   cmd->add_option("--max-condition", a->opt.stage_c.bac.max_condition, "BAC condition-number limit")->capture_default_str()
@@ -136,6 +141,11 @@ void RegisterFuseCommand(CLI::App& app) {
       }
       std::cout << "\n";
     }
+    const char* weighting = fusion::ToString(a->opt.reference_weighting);
+    std::cout << "stage B chi2/dof " << fusion::ReadableNumber(r.scores.stage_b_chi2_dof, 3)
+              << " (median over the IMUs; reference weighting " << weighting << ")\n";
+    if (const auto fit = experiments::StageBFitOf({r.scores}, weighting); !fit.warning.empty())
+      std::cerr << "bacsim fuse: warning: " << fit.warning << "\n";
     std::cout << "written: " << a->out << "/tracks.csv, axis_choice.csv, typical_track.csv"
               << (r.stage_c.failed_methods.empty() ? "" : ", method_failures.csv") << "\n";
     // The self-check (evaluate.h): scores that cannot be right are no verdict.

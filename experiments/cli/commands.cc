@@ -162,6 +162,9 @@ void AddRecordingOptions(CLI::App* cmd, experiments::EvaluateOptions* opt) {
   cmd->add_option("--ref-sigma-deg", opt->ref_sigma_deg,
                   "per-axis 1-sigma of the reference where the recording gives neither covariances nor sigma_rad")
       ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxRefSigmaDeg, true, "degrees"));
+  AddChoiceOption(cmd, "--reference-weighting", &opt->reference_weighting, fusion::kReferenceWeightings,
+                  "stage B's weighting of the reference frames: one fixed sigma (sigma_rad, else --ref-sigma-deg), "
+                  "each frame's stated covariance, or that rescaled by stage B's chi2/dof");
   cmd->add_option("--gyro-noise-density", opt->gyro_noise_density,
                   "gyro white-noise density of every IMU for stage A [rad/s/sqrt(Hz)] (default: sensor.yaml, else "
                   "the Allan estimate over a still segment, else " + fusion::ReadableNumber(fallback.noise_density) +

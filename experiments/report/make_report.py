@@ -238,10 +238,21 @@ def parse(conv, text, path, line, column):
                              "an integer" if conv is int else "a number"))
 
 
+def tracks_header(path):
+    """tracks.csv's header: with stage_b_chi2_dof, or the four columns of older folders."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            first = f.readline().rstrip("\r\n")
+    except OSError:
+        return TRACKS_HEADER
+    return TRACKS_HEADER[:4] if first == ",".join(TRACKS_HEADER[:4]) else TRACKS_HEADER
+
+
 def load_tracks_checked(path):
     """{track: {method: (horizons array, angles array)}}, every line checked (names the line)."""
     data = {}
-    for line, (track, method, h, a) in read_csv(path, TRACKS_HEADER):
+    for line, fields in read_csv(path, tracks_header(path)):
+        track, method, h, a = fields[:4]
         t = parse(int, track, path, line, "track")
         hv = parse(float, h, path, line, "horizon_s")
         av = parse(float, a, path, line, "angle_rad")
@@ -257,7 +268,7 @@ def load_tracks_checked(path):
             for t, ms in data.items()}
 
 
-TRACKS_HEADER = ["track", "method", "horizon_s", "angle_rad"]
+TRACKS_HEADER = ["track", "method", "horizon_s", "angle_rad", "stage_b_chi2_dof"]
 
 
 class _Recheck(Exception):
@@ -287,13 +298,15 @@ def load_tracks(path):
 
     try:
         with open(path, encoding="utf-8") as f:
-            if f.readline().rstrip("\n") != ",".join(TRACKS_HEADER):
+            header = f.readline().rstrip("\n").split(",")
+            if header not in (TRACKS_HEADER, TRACKS_HEADER[:4]):
                 raise _Recheck()
+            ncols = len(header)
             for line in f:
                 if line == "\n":
                     continue
                 fields = line.split(",")
-                if len(fields) != 4 or not fields[1] or '"' in line:
+                if len(fields) != ncols or not fields[1] or '"' in line:
                     raise _Recheck()
                 if key is None or fields[0] != key[0] or fields[1] != key[1]:
                     if key is not None:
@@ -881,6 +894,17 @@ def horizon_entry(m, h_s):
     return None
 
 
+def stage_b_fit_blocks(md):
+    """Stage B's chi2/dof over the tracks (summary metadata stage_b_chi2_dof), and the warning
+    bacsim gave when its median lies outside [0.5, 2] (stage_b_fit_warning)."""
+    if md.get("stage_b_fit_warning"):
+        return [("strong", "Warning: %s." % md["stage_b_fit_warning"])]
+    if md.get("stage_b_chi2_dof"):
+        return [("p", "Stage B's chi2/dof: %s, within [0.5, 2] (reference weighting %s)."
+                 % (md["stage_b_chi2_dof"], md.get("reference_weighting", "?")))]
+    return []
+
+
 def build_content(summary, data):
     """Everything the report says, as (kind, payload) blocks rendered to Markdown and HTML."""
     md = summary["metadata"]
@@ -902,6 +926,7 @@ def build_content(summary, data):
                         "differences, Holm-adjusted over the tested horizons, alpha %g):"
                    % (label(base), n_inc, opts.get("alpha", 0.05))))
     blocks.append(("list", [verdict_sentence(m, label(base), withheld) for m in tested]))
+    blocks.extend(stage_b_fit_blocks(md))
 
     rows = [["key", "value"]]
     first = ["scenario", "seed", "version", "git_describe", "threads", "resolved_scenario"]

@@ -724,6 +724,15 @@ std::vector<Vec3> StageBResult::FinalBiases() const {
   return out;
 }
 
+double StageBResult::MedianChi2PerDof() const {
+  std::vector<double> v;
+  for (const auto& m : imus) v.push_back(m.chi2_per_dof);
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 std::vector<std::vector<Mat3>> StageBResult::EstimatedOrientations() const {
   std::vector<std::vector<Mat3>> out;
   for (const auto& m : imus) out.push_back(m.R_w_m);

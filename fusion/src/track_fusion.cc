@@ -1,6 +1,7 @@
 #include "bacsim/fusion/track_fusion.h"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 
@@ -10,6 +11,15 @@ const char* ToString(ScoreAgainst score_against) {
   switch (score_against) {
     case ScoreAgainst::kTruth: return "truth";
     case ScoreAgainst::kCamera: return "camera";
+  }
+  return "?";
+}
+
+const char* ToString(ReferenceWeighting weighting) {
+  switch (weighting) {
+    case ReferenceWeighting::kFixed: return "fixed";
+    case ReferenceWeighting::kStated: return "stated";
+    case ReferenceWeighting::kRescaled: return "rescaled";
   }
   return "?";
 }
@@ -36,7 +46,30 @@ TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<Mat3>& 
   b_opt.solve.num_threads = 1;  // tracks run in parallel already
   b_opt.solve.rate_hold = options.stage_c.hold;
   b_opt.solve.max_abs_rate_rad_s = options.stage_c.max_abs_rate_rad_s;  // one limit for stages B and C
-  r.stage_b = TrackStageB(aided, refs, calibs, densities, b_opt);
+  // The references as stage B (and stage C's weighted MSE) weigh them.
+  std::vector<OrientationReference> weighted = refs;
+  const ReferenceWeighting weighting = options.reference.weighting;
+  if (weighting == ReferenceWeighting::kFixed) {
+    const double s = options.reference.fixed_sigma_rad;
+    if (!(s > 0.0) || !std::isfinite(s)) {
+      std::ostringstream os;
+      os << "reference weighting fixed: the fixed sigma must be > 0 rad, got " << s;
+      throw std::invalid_argument(os.str());
+    }
+    for (auto& ref : weighted) ref.cov = Mat3::Identity() * s * s;
+  }
+  r.stage_b = TrackStageB(aided, weighted, calibs, densities, b_opt);
+  if (weighting == ReferenceWeighting::kRescaled) {
+    // The usual rescaling of a least-squares covariance by its observed residual variance, once:
+    // the stated covariance times the first solve's chi2/dof, then stage B again from scratch.
+    const double scale = r.stage_b.MedianChi2PerDof();
+    if (scale > 0.0 && std::isfinite(scale)) {
+      for (auto& ref : weighted) ref.cov *= scale;
+      r.stage_b = TrackStageB(aided, weighted, calibs, densities, b_opt);
+      r.reference_scale = scale;
+    }
+  }
+  r.stage_b_chi2_dof = r.stage_b.MedianChi2PerDof();
 
   StageCInput in;
   in.calibs = calibs;
@@ -45,8 +78,8 @@ TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<Mat3>& 
   in.R_w_m_ref = r.stage_b.R_w_m_ref;
   in.R_w_m_est = r.stage_b.EstimatedOrientations();
   for (size_t j = 0, q = 0; q < in.t_ref_s.size(); ++q) {  // the covariance of each reference used
-    while (j < refs.size() && refs[j].t_s < in.t_ref_s[q] - 1e-12) ++j;
-    if (j < refs.size() && std::abs(refs[j].t_s - in.t_ref_s[q]) <= 1e-12) in.cov_ref.push_back(refs[j].cov);
+    while (j < weighted.size() && weighted[j].t_s < in.t_ref_s[q] - 1e-12) ++j;
+    if (j < weighted.size() && std::abs(weighted[j].t_s - in.t_ref_s[q]) <= 1e-12) in.cov_ref.push_back(weighted[j].cov);
   }
   if (in.cov_ref.size() != in.t_ref_s.size()) in.cov_ref.clear();
   in.imu = imu;

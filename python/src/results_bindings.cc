@@ -27,6 +27,7 @@ py::dict TrackDict(const TrackScores& t) {
   d["oracle_imu"] = std::vector<int>(t.oracle_imu.begin(), t.oracle_imu.end());
   d["bac_fallback"] = t.bac_fallback;
   d["bac_condition"] = t.bac_condition;
+  d["stage_b_chi2_dof"] = t.stage_b_chi2_dof;
   return d;
 }
 

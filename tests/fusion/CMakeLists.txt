@@ -3,3 +3,4 @@ bacsim_add_test(test_calibration test_calibration.cc LIBS bacsim::fusion Ceres::
 target_include_directories(test_calibration PRIVATE ${PROJECT_SOURCE_DIR}/fusion/src)
 bacsim_add_test(test_online_bac test_online_bac.cc LIBS bacsim::fusion)
 bacsim_add_test(test_hybrid test_hybrid.cc LIBS bacsim::fusion)
+bacsim_add_test(test_reference_weighting test_reference_weighting.cc LIBS bacsim::fusion LABELS unit weighting)

@@ -1,5 +1,6 @@
 bacsim_add_test(test_results test_stats.cc test_summary.cc test_results_io.cc
   LIBS bacsim::results)
+bacsim_add_test(test_weighting test_weighting.cc LIBS bacsim::results LABELS unit weighting)
 bacsim_add_test(test_run_folder test_run_folder.cc LIBS bacsim::results)
 bacsim_add_test(test_sweep_grid test_sweep_grid.cc LIBS bacsim::results)
 

@@ -204,7 +204,7 @@ def main(script, fixture):
         broken("missing_summary", lambda d: os.remove(os.path.join(d, "summary.json")),
                "summary.json: missing")
         broken("bad_number", lambda d: replace_line(os.path.join(d, "tracks.csv"), 5,
-                                                    "0,ave,0.2,zero"),
+                                                    "0,ave,0.2,zero,"),
                "tracks.csv:5: column angle_rad: 'zero' is not a number")
         broken("bad_json", lambda d: replace_line(os.path.join(d, "summary.json"), 3,
                                                   "  \"metadata\" {"),
@@ -213,7 +213,7 @@ def main(script, fixture):
                                                     "time,phase,series,value"),
                "typical_track.csv:1: header")
         broken("other_run", lambda d: replace_line(os.path.join(d, "tracks.csv"), 22,
-                                                   "0,ave,1,0.5"),
+                                                   "0,ave,1,0.5,"),
                "disagrees with summary.json")
     finally:
         shutil.rmtree(work, ignore_errors=True)

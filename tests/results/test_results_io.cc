@@ -93,7 +93,11 @@ TEST_F(ResultsIoTest, TracksCsvLayout) {
   t.angle_rad["ave"] = {0.0, 0.001};
   WriteTracksCsv(Path("tracks.csv"), {t});
   EXPECT_EQ(Slurp(Path("tracks.csv")),
-            "track,method,horizon_s,angle_rad\n3,ave,0,0\n3,ave,0.5,0.001\n");
+            "track,method,horizon_s,angle_rad,stage_b_chi2_dof\n3,ave,0,0,\n3,ave,0.5,0.001,\n");  // no chi2: empty
+  t.stage_b_chi2_dof = 0.25;
+  WriteTracksCsv(Path("tracks.csv"), {t});
+  EXPECT_EQ(Slurp(Path("tracks.csv")),
+            "track,method,horizon_s,angle_rad,stage_b_chi2_dof\n3,ave,0,0,0.25\n3,ave,0.5,0.001,0.25\n");
   WriteAxisChoiceCsv(Path("axis_choice.csv"), {t});
   EXPECT_EQ(Slurp(Path("axis_choice.csv")),
             "track,axis,bac_imu,oracle_imu,fallback,condition\n3,x,-1,-1,0,\n"

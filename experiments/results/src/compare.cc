@@ -37,7 +37,8 @@ void Flatten(const YAML::Node& node, const std::string& path, std::map<std::stri
 bool AllowedToDiffer(const std::string& key) {
   static const std::set<std::string> kAllowed = {
       "name", "description", "protocol.bac_window", "protocol.max_condition", "protocol.criterion",
-      "protocol.bac2_imus", "protocol.stage_a", "protocol.rate_hold", "protocol.calibration_s"};
+      "protocol.bac2_imus", "protocol.stage_a", "protocol.rate_hold", "protocol.calibration_s",
+      "protocol.reference_weighting"};
   return kAllowed.count(key) > 0;
 }
 

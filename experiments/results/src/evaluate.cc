@@ -270,7 +270,8 @@ struct Scored {
 
 // Every window scored: stage B on its aided references, stage C, scores, the self-check's input.
 Scored ScoreWindows(const SyncedRecording& s, const StageA& a, const std::vector<fusion::ImuNoiseDensities>& dens_b,
-                    const EvaluateOptions& opt, const CheckContext& check) {
+                    const EvaluateOptions& opt, const CheckContext& check,
+                    const fusion::ReferenceWeightingOptions& reference) {
   const int n = s.track.NumImus();
   fusion::StageCOptions c_opt = opt.stage_c;
   if (!opt.bac2_given) {
@@ -311,7 +312,7 @@ Scored ScoreWindows(const SyncedRecording& s, const StageA& a, const std::vector
     TrackScores sc;
     try {
       const ScoredTrack st = ScoreTrack(win, refs, a.calib.calibs, dens_b, c_opt, aided_end, opt.open_loop_s, index,
-                                        frames, s.has_truth ? 0.0 : s.reference_period_s);
+                                        frames, s.has_truth ? 0.0 : s.reference_period_s, reference);
       sc = st.scores;
       CheckContext c = check;
       c.ref_sigma_rad = StatedSigma(refs);
@@ -523,13 +524,18 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
                               ? rec.ground_truth.sigma_rad
                               : (rec.reference.sigma_rad > 0.0 ? rec.reference.sigma_rad : sigma_default);
   for (const auto& d : dens_b) check.max_noise_density = std::max(check.max_noise_density, d.noise_density);
-  Scored scored = ScoreWindows(s, a, dens_b, opt, check);
+  fusion::ReferenceWeightingOptions reference;
+  reference.weighting = opt.reference_weighting;
+  reference.fixed_sigma_rad = rec.reference.sigma_rad > 0.0 ? rec.reference.sigma_rad : sigma_default;
+  Scored scored = ScoreWindows(s, a, dens_b, opt, check, reference);
   res.windows = std::move(scored.windows);
   res.checks = std::move(scored.checks);
   int included = 0;
   for (const auto& w : res.windows) included += !w.excluded;
   if (included == 0)
     throw std::invalid_argument("evaluate: every window failed; the first: " + res.windows.front().exclusion_reason);
+  const StageBFit fit = StageBFitOf(res.windows, fusion::ToString(opt.reference_weighting));
+  if (!fit.warning.empty()) res.warnings.push_back(fit.warning);
   const std::string score_source = s.has_truth ? "ground truth" : "reference";
   for (const auto& q : CheckScores(res.checks, score_source)) res.suspect.push_back(q);
   SummaryOptions s_opt;

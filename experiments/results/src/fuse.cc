@@ -1,8 +1,52 @@
 #include "bacsim/experiments/fuse.h"
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 
+#include "bacsim/fusion/number_text.h"
+
 namespace bacsim::experiments {
+
+std::string StageBFit::Text() const {
+  if (tracks == 0) return "";
+  const auto f = [](double v) { return fusion::ReadableNumber(v, 3); };
+  return "median " + f(median) + " (IQR " + f(q25) + "-" + f(q75) + ") over " + std::to_string(tracks) +
+         (tracks == 1 ? " track" : " tracks");
+}
+
+StageBFit StageBFitOf(const std::vector<TrackScores>& tracks, const std::string& weighting) {
+  StageBFit fit;
+  std::vector<double> v;
+  for (const auto& t : tracks)
+    if (!t.excluded && std::isfinite(t.stage_b_chi2_dof)) v.push_back(t.stage_b_chi2_dof);
+  if (v.empty()) return fit;
+  std::sort(v.begin(), v.end());
+  // Linear interpolation between order statistics (type 7).
+  const auto q = [&](double p) {
+    const double x = p * static_cast<double>(v.size() - 1);
+    const size_t lo = static_cast<size_t>(std::floor(x));
+    const size_t hi = std::min(lo + 1, v.size() - 1);
+    return v[lo] + (x - static_cast<double>(lo)) * (v[hi] - v[lo]);
+  };
+  fit.tracks = static_cast<int>(v.size());
+  fit.median = q(0.5);
+  fit.q25 = q(0.25);
+  fit.q75 = q(0.75);
+  if (fit.median < kStageBChi2Low || fit.median > kStageBChi2High) {
+    const bool high = fit.median > kStageBChi2High;
+    fit.warning = "stage B's chi2/dof has " + fit.Text() + ", outside [" + fusion::ReadableNumber(kStageBChi2Low, 3) +
+                  ", " + fusion::ReadableNumber(kStageBChi2High, 3) + "] with reference weighting '" + weighting +
+                  "': " +
+                  (high ? "the residuals are larger than the references' covariance and the gyro densities say "
+                          "(references noisier than weighted, or gyro errors the model cannot represent, which "
+                          "stage B's biases then absorb)"
+                        : "the residuals are smaller than the references' covariance and the gyro densities say "
+                          "(references weighted as noisier than they are)") +
+                  "; see protocol.reference_weighting";
+  }
+  return fit;
+}
 
 ScoredTrack ScoredTrackOf(fusion::TrackFusionResult fused, int track_index) {
   ScoredTrack r;
@@ -16,6 +60,7 @@ ScoredTrack ScoredTrackOf(fusion::TrackFusionResult fused, int track_index) {
   r.scores.oracle_imu = r.stage_c.oracle.imu_of_axis;
   r.scores.bac_fallback = r.stage_c.bac.fallback;
   r.scores.bac_condition = r.stage_c.bac.condition;
+  r.scores.stage_b_chi2_dof = fused.stage_b_chi2_dof;
   for (size_t q = 0; q < r.stage_b.t_ref_s.size(); ++q)
     for (int i = 0; i < n; ++i)
       for (int a = 0; a < 3; ++a)
@@ -34,12 +79,14 @@ ScoredTrack ScoreTrack(const data::Track& t, const std::vector<fusion::Orientati
                        const std::vector<fusion::GyroCalibration>& calibs,
                        const std::vector<fusion::ImuNoiseDensities>& densities, const fusion::StageCOptions& options,
                        double aided_end_s, double open_loop_s, int track_index,
-                       const std::vector<fusion::OrientationReference>& score_frames, double frame_period_s) {
+                       const std::vector<fusion::OrientationReference>& score_frames, double frame_period_s,
+                       const fusion::ReferenceWeightingOptions& reference) {
   fusion::TrackFusionOptions f_opt;
   f_opt.aided_end_s = aided_end_s;
   f_opt.open_loop_s = open_loop_s;
   f_opt.stage_c = options;
   f_opt.frame_period_s = frame_period_s;
+  f_opt.reference = reference;
   return ScoredTrackOf(fusion::FuseTrack(t.w_meas, t.R_w_m, refs, calibs, densities, f_opt, score_frames),
                        track_index);
 }

@@ -31,7 +31,8 @@ using data::ReadTextFile;
 using data::WriteAtomically;
 
 const char* const kAxisNames[3] = {"x", "y", "z"};
-const char* const kTracksHeader = "track,method,horizon_s,angle_rad";
+const char* const kTracksHeader = "track,method,horizon_s,angle_rad,stage_b_chi2_dof";
+const char* const kTracksHeaderV1 = "track,method,horizon_s,angle_rad";  // before stage_b_chi2_dof
 const char* const kAxisHeader = "track,axis,bac_imu,oracle_imu,fallback,condition";
 const char* const kExclusionsHeader = "track,reason";
 const char* const kTypicalHeader = "time_s,phase,series,value";
@@ -162,11 +163,12 @@ void WriteTracksCsv(const std::string& path, const std::vector<TrackScores>& tra
                                     " horizons");
       }
       const std::string prefix = std::to_string(t.track) + "," + method + ",";
+      const std::string chi2 = std::isfinite(t.stage_b_chi2_dof) ? Num(t.stage_b_chi2_dof) : "";  // empty: unknown
       for (size_t k = 0; k < angles.size(); ++k) {
         const std::string where = "track " + std::to_string(t.track) + ", method '" + method + "', horizon " +
                                   std::to_string(k);
         text += prefix + FiniteNum(t.horizons_s[k], path, where + ": horizon_s") + "," +
-                FiniteNum(angles[k], path, where + ": angle_rad") + "\n";
+                FiniteNum(angles[k], path, where + ": angle_rad") + "," + chi2 + "\n";
       }
     }
   }
@@ -334,7 +336,15 @@ void WriteSummaryJson(const std::string& path, const ExperimentSummary& s,
 }
 
 std::vector<TrackScores> ReadTracksCsv(const std::string& path) {
-  const CsvFile csv = ReadCsv(path, kTracksHeader);
+  // The header decides the format: with stage_b_chi2_dof, or the four columns of older folders.
+  std::string first;
+  {
+    std::ifstream in(path);
+    std::getline(in, first);
+    if (!first.empty() && first.back() == '\r') first.pop_back();
+  }
+  const bool v1 = first == kTracksHeaderV1;
+  const CsvFile csv = ReadCsv(path, v1 ? kTracksHeaderV1 : kTracksHeader);
   std::vector<TrackScores> tracks;
   std::map<int, size_t> index;                        // track -> position in tracks
   std::map<std::pair<int, std::string>, std::vector<double>> horizons;  // per (track, method)
@@ -353,6 +363,13 @@ std::vector<TrackScores> ReadTracksCsv(const std::string& path) {
       tracks.back().track = track;
     }
     TrackScores& t = tracks[it->second];
+    if (!v1 && !f[4].empty()) {
+      const double chi2 = data::CsvDouble(csv, row, 4, "stage_b_chi2_dof", false);
+      if (std::isfinite(t.stage_b_chi2_dof) && chi2 != t.stage_b_chi2_dof)
+        throw std::runtime_error(csv.At(row, "stage_b_chi2_dof") + ": track " + std::to_string(track) +
+                                 " has two values (" + Num(t.stage_b_chi2_dof) + " and " + Num(chi2) + ")");
+      t.stage_b_chi2_dof = chi2;
+    }
     std::vector<double>& hs = horizons[{track, method}];
     if (!hs.empty() && !(h > hs.back())) {
       throw std::runtime_error(csv.At(row, "horizon_s") + ": horizons of track " +

@@ -35,6 +35,7 @@ std::string RunJson(const RunInfo& r) {
      << JsonString(r.scenario) << ",\n  \"description\": " << JsonString(r.description) << ",\n  \"seed\": "
      << r.seed << ",\n  \"tracks\": " << r.tracks << ",\n  \"imus\": " << r.imus
      << ",\n  \"score_against\": " << JsonString(r.score_against)
+     << ",\n  \"reference_weighting\": " << JsonString(r.reference_weighting)
      << ",\n  \"true_time_offset_s\": " << fusion::ExactNumber(r.true_time_offset_s) << "\n}\n";
   return os.str();
 }
@@ -123,6 +124,7 @@ RunInfo RunInfoOf(const Scenario& c) {
   r.tracks = c.protocol.tracks;
   r.imus = static_cast<int>(c.imus.size());
   r.score_against = fusion::ToString(c.protocol.score_against);
+  r.reference_weighting = fusion::ToString(c.protocol.reference_weighting);
   r.true_time_offset_s = c.camera.time_offset_s;
   return r;
 }
@@ -143,6 +145,8 @@ RunInfo ReadRunInfo(const std::string& dir) {
     r.tracks = n["tracks"].as<int>();
     r.imus = n["imus"] ? n["imus"].as<int>() : 0;
     r.score_against = n["score_against"] ? n["score_against"].as<std::string>() : "truth";
+    // Older run folders weighed each frame by its stated covariance.
+    r.reference_weighting = n["reference_weighting"] ? n["reference_weighting"].as<std::string>() : "stated";
     r.true_time_offset_s = n["true_time_offset_s"] ? n["true_time_offset_s"].as<double>() : 0.0;
   } catch (const YAML::Exception& e) {
     throw std::invalid_argument(file.string() + ": unreadable run identity: " + e.msg);

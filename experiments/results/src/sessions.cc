@@ -78,6 +78,7 @@ std::string OptionsText(const EvaluateOptions& o) {
   num("open_loop_s", o.open_loop_s);
   num("stride_s", o.stride_s);
   num("ref_sigma_deg", o.ref_sigma_deg);
+  os << "reference_weighting=" << fusion::ToString(o.reference_weighting) << "\n";
   num("gyro_noise_density", o.gyro_noise_density);
   num("gyro_random_walk", o.gyro_random_walk);
   num("static_min_s", o.static_min_s);

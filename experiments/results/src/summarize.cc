@@ -103,6 +103,13 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
   metadata["imus"] = std::to_string(info.imus);
   metadata["resolved_scenario"] = "scenario.resolved.yaml";
   metadata["score_against"] = info.score_against;
+  metadata["reference_weighting"] = info.reference_weighting;
+  const StageBFit fit = StageBFitOf(tracks, info.reference_weighting);
+  if (fit.tracks > 0) metadata["stage_b_chi2_dof"] = fit.Text();
+  if (!fit.warning.empty()) {
+    metadata["stage_b_fit_warning"] = fit.warning;
+    std::fprintf(stderr, "bacsim: warning: %s\n", fit.warning.c_str());
+  }
   if (!r.missing.empty())
     metadata["tracks_missing"] = std::to_string(r.missing.size()) + " (" + TrackList(r.missing) + ")";
   for (const auto& w : r.summary.verdict_withheld) std::fprintf(stderr, "bacsim: no verdict: %s\n", w.c_str());

@@ -179,6 +179,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   t_opt.stage_c.criterion = p.criterion;
   t_opt.stage_c.bac2_imus = p.bac2_imus;
   t_opt.stage_c.hold = p.rate_hold;
+  t_opt.reference.weighting = p.reference_weighting;
   const TrackStageResult tracks = RunTrackStage(config, folder, *stage_a, screen, board, t_opt);
   for (const auto& [k, v] : tracks.timings_s) result.timings_s[k] = v;
   result.tracks_run = tracks.run;

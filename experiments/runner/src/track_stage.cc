@@ -52,8 +52,8 @@ data::Track SimulateTrack(Worker& worker, const Scenario& config, int k, std::ve
 
 // Track k through stages B and C, scored; an exception excludes the track with its reason.
 TrackOutcome RunOneTrack(Worker& worker, const Scenario& config, const CalibrationStage& stage_a,
-                         const std::vector<fusion::ImuNoiseDensities>& densities, const fusion::StageCOptions& c_opt, int k,
-                         double* t_sim_s, double* t_bc_s) {
+                         const std::vector<fusion::ImuNoiseDensities>& densities, const fusion::StageCOptions& c_opt,
+                         const fusion::ReferenceWeightingOptions& reference, int k, double* t_sim_s, double* t_bc_s) {
   const Protocol& p = config.protocol;
   TrackOutcome o;
   o.scores.track = k;
@@ -75,7 +75,7 @@ TrackOutcome RunOneTrack(Worker& worker, const Scenario& config, const Calibrati
     if (p.score_against == fusion::ScoreAgainst::kCamera)
       score_frames = ReferencesOf(t, cov, stage_a.time_offset_s, p.aided_s + p.open_loop_s + kTrackMargin_s);
     ScoredTrack st = ScoreTrack(t, refs, stage_a.calibs, densities, c_opt, p.aided_s, p.open_loop_s, k, score_frames,
-                                1.0 / config.camera.rate_hz);
+                                1.0 / config.camera.rate_hz, reference);
     *t_sim_s += Seconds(a0, a1);
     *t_bc_s += Seconds(a1, Clock::now());
     o.scores = std::move(st.scores);
@@ -133,8 +133,8 @@ TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, 
             ++late;
             return;
           }
-          const TrackOutcome o = RunOneTrack(*worker, config, stage_a, densities, options.stage_c, k, &times->first,
-                                             &times->second);
+          const TrackOutcome o = RunOneTrack(*worker, config, stage_a, densities, options.stage_c, options.reference, k,
+                                             &times->first, &times->second);
           const std::string dir = folder.TrackDir(k);
           fs::create_directories(dir);
           WriteResultFolder(dir, {o.scores});

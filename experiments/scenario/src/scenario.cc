@@ -211,6 +211,7 @@ void VisitProtocol(V& v, S& p, int n_imus) {
   v.Bac2Imus("bac2_imus", p.bac2_imus, n_imus);
   v.Enum("stage_a", p.stage_a, kStageAs);
   v.Enum("rate_hold", p.rate_hold, fusion::kRateHolds);
+  v.Enum("reference_weighting", p.reference_weighting, fusion::kReferenceWeightings);
 }
 
 template <class V, class S>

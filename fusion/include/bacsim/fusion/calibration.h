@@ -232,6 +232,9 @@ struct StageBResult {
   double time_s = 0.0;
   std::vector<std::string> warnings;
   std::vector<Vec3> FinalBiases() const;
+  // [-] the median of the IMUs' chi2_per_dof (the mean of the middle two for an even count); 0
+  // without IMUs. One number per track: a single IMU's bad axis (BAC's signal) does not move it.
+  double MedianChi2PerDof() const;
   // R_w_m_est[i][k] for WindowAxisMse (estimators.h).
   std::vector<std::vector<Mat3>> EstimatedOrientations() const;
 };

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <vector>
 
 #include "bacsim/fusion/calibration.h"
@@ -28,6 +29,12 @@ inline constexpr std::array<ScoreAgainst, 2> kScoreAgainsts = {ScoreAgainst::kTr
 // The name scenario files, the command line and the outputs use: "truth", "camera".
 const char* ToString(ScoreAgainst score_against);
 
+// Stage B's reference weighting (reference_weighting.h) and the sigma of its fixed choice.
+struct ReferenceWeightingOptions {
+  ReferenceWeighting weighting = kDefaultReferenceWeighting;
+  double fixed_sigma_rad = kDefaultRefSigmaDeg * M_PI / 180.0;  // [rad] per axis, kFixed only
+};
+
 struct TrackFusionOptions {
   double aided_end_s = kDefaultAidedS;  // [s] IMU clock: the last sample of stage B's part
   double open_loop_s = kDefaultOpenLoopS;  // [s] scored open loop after the last reference
@@ -35,12 +42,20 @@ struct TrackFusionOptions {
   StageCOptions stage_c;         // window, condition limit, criterion, BAC-2, rate hold
   // The score frames' period [s] (needed with score frames: the nearest-frame rule).
   double frame_period_s = 0.0;
+  // How stage B weighs refs; stage C's weighted MSE (cov_ref) sees the same covariances.
+  ReferenceWeightingOptions reference;
 };
 
 struct TrackFusionResult {
   StageBResult stage_b;
   StageCResult stage_c;
   double t_open_s = 0.0;  // [s] start of the open loop (the last aided reference)
+  // [-] stage B's chi2/dof, the median over the IMUs (StageBResult::MedianChi2PerDof) of the solve
+  // used; ~1 where the weighting's covariance and the gyro densities describe the residuals.
+  double stage_b_chi2_dof = 0.0;
+  // [-] kRescaled: the factor the stated covariances were multiplied by (the first solve's
+  // chi2/dof); 1 otherwise.
+  double reference_scale = 1.0;
 };
 
 // imu: the whole track's measured rates; R_w_m_true: the exact orientation at imu.t_s (the oracle
@@ -48,7 +63,8 @@ struct TrackFusionResult {
 // std::invalid_argument when the calibrations and the IMUs disagree in number, the track ends
 // less than one horizon step after its aided part, or stage B or RunStageC rejects its input: a
 // rate sample that is not finite or above options.stage_c.max_abs_rate_rad_s anywhere in the data
-// stages B and C integrate refuses the track, naming the sample (RunStageC's rule).
+// stages B and C integrate refuses the track, naming the sample (RunStageC's rule), and a
+// fixed_sigma_rad that is not > 0 with kFixed.
 TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<Mat3>& R_w_m_true,
                             const std::vector<OrientationReference>& refs,
                             const std::vector<GyroCalibration>& calibs,

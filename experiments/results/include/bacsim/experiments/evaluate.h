@@ -132,6 +132,9 @@ struct EvaluateOptions {
   double open_loop_s = fusion::kDefaultOpenLoopS;  // [s] scored open loop after it
   double stride_s = 0.0;      // [s] between window starts; 0 = aided_s + open_loop_s (disjoint)
   double ref_sigma_deg = fusion::kDefaultRefSigmaDeg;  // [deg] reference 1-sigma where the recording gives none
+  // Stage B's weighting of the references; fixed: every frame the recording's one sigma
+  // (sigma_rad), else ref_sigma_deg. Stage A weighs each frame by its stated covariance.
+  fusion::ReferenceWeighting reference_weighting = fusion::kDefaultReferenceWeighting;
   // Stage A's gyro noise, per IMU, the first available of: these options (all IMUs), the IMU's
   // sensor.yaml, the Allan estimate over a still segment of >= static_min_s (white noise only:
   // the random walk needs a far longer record), the defaults of fusion::ImuNoiseDensities with a

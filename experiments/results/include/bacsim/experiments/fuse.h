@@ -21,13 +21,14 @@ struct ScoredTrack {
 ScoredTrack ScoredTrackOf(fusion::TrackFusionResult fused, int track_index);
 
 // fusion::FuseTrack on a simulated track (measured rates, truth) with aided part up to
-// aided_end_s, then ScoredTrackOf. frame_period_s: the camera's period (with score frames).
+// aided_end_s, then ScoredTrackOf. frame_period_s: the camera's period (with score frames);
+// reference: stage B's reference weighting.
 ScoredTrack ScoreTrack(const data::Track& track, const std::vector<fusion::OrientationReference>& refs,
                        const std::vector<fusion::GyroCalibration>& calibs,
                        const std::vector<fusion::ImuNoiseDensities>& densities, const fusion::StageCOptions& options,
                        double aided_end_s, double open_loop_s, int track_index,
                        const std::vector<fusion::OrientationReference>& score_frames = {},
-                       double frame_period_s = 0.0);
+                       double frame_period_s = 0.0, const fusion::ReferenceWeightingOptions& reference = {});
 
 // The horizons the runner tests and reports on, always on the scored grid.
 inline const std::vector<double>& TestHorizons() { return fusion::StandardHorizons(); }

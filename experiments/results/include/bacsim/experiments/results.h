@@ -4,7 +4,9 @@
 //
 // Files (all written to a temporary file in the same folder, then renamed over the target, so an
 // interrupted run never leaves a half-written file):
-//   tracks.csv        track,method,horizon_s,angle_rad          (long format, one row per value)
+//   tracks.csv        track,method,horizon_s,angle_rad,stage_b_chi2_dof   (long format, one row
+//                     per value; stage_b_chi2_dof is the track's, on each of its rows, empty when
+//                     unknown; files of the four first columns only are still read)
 //   axis_choice.csv   track,axis,bac_imu,oracle_imu,fallback,condition   (3 rows per track,
 //                     axis x|y|z, IMU indices 0-based, -1 = none, fallback 0|1, condition empty
 //                     when there is no choice)
@@ -41,7 +43,27 @@ struct TrackScores {
   std::array<int, 3> oracle_imu{{-1, -1, -1}};  // the oracle's choice (truly smallest error)
   bool bac_fallback = false;                    // BAC's argmin was ill-conditioned, eq. (24)
   double bac_condition = std::numeric_limits<double>::quiet_NaN();  // [-] of the composition
+  // [-] stage B's chi2/dof on this track (fusion::TrackFusionResult::stage_b_chi2_dof); NaN unknown.
+  double stage_b_chi2_dof = std::numeric_limits<double>::quiet_NaN();
 };
+
+// Stage B's fit over the tracks of a run or the windows of a recording: the median of
+// TrackScores::stage_b_chi2_dof over the included ones with a value. A median outside
+// [kStageBChi2Low, kStageBChi2High] gives a warning: the weighting's covariance and the gyro
+// densities do not describe stage B's residuals (docs/reference-weighting.md). The band is
+// stage A's (fusion::ScaleStageACovariance's [0.5, 2]): a factor 2 in variance either way.
+inline constexpr double kStageBChi2Low = 0.5;
+inline constexpr double kStageBChi2High = 2.0;
+struct StageBFit {
+  int tracks = 0;  // included tracks with a chi2/dof
+  double median = std::numeric_limits<double>::quiet_NaN();
+  double q25 = std::numeric_limits<double>::quiet_NaN(), q75 = std::numeric_limits<double>::quiet_NaN();
+  std::string warning;  // empty: within the band, or no track with a value
+  // "median 0.41 (IQR 0.33-0.52) over 44 tracks", "" without tracks.
+  std::string Text() const;
+};
+// weighting: the name of the reference weighting used, for the warning.
+StageBFit StageBFitOf(const std::vector<TrackScores>& tracks, const std::string& weighting);
 
 struct SummaryOptions {
   std::string baseline = "ave";

@@ -69,6 +69,7 @@ struct RunInfo {
   int tracks = 0;
   int imus = 0;
   std::string score_against;
+  std::string reference_weighting;  // protocol.reference_weighting (fusion::ToString)
   double true_time_offset_s = 0.0;
 };
 

@@ -12,6 +12,7 @@
 #include "bacsim/experiments/run_folder.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/fusion/stage_c.h"
+#include "bacsim/fusion/track_fusion.h"
 
 namespace bacsim::experiments {
 
@@ -20,6 +21,7 @@ struct TrackStageOptions {
   bool progress = true;
   Shard shard;
   fusion::StageCOptions stage_c;
+  fusion::ReferenceWeightingOptions reference;  // stage B's (the fixed sigma: kDefaultRefSigmaDeg)
   // Set: stop after the tracks under way (they are saved).
   const std::atomic<bool>* interrupt = nullptr;
   std::string truth_dir;   // truth cache folder (truth_cache.h); empty = no cache

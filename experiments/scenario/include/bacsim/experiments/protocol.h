@@ -36,6 +36,9 @@ struct Protocol {
   // linear (instantaneous samples, as MEMS gyros and MuJoCo give them) or zero_order (the
   // paper's Assumption 1; on instantaneous samples it lags by half a sample).
   fusion::RateHold rate_hold = fusion::kDefaultRateHold;
+  // How stage B weighs the camera's frames: fixed (every frame fusion::kDefaultRefSigmaDeg, the
+  // paper), stated (each frame's board-pose covariance) or rescaled (that times stage B's chi2/dof).
+  fusion::ReferenceWeighting reference_weighting = fusion::kDefaultReferenceWeighting;
 };
 
 }  // namespace bacsim::experiments
