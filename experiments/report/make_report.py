@@ -900,7 +900,7 @@ def stage_b_fit_blocks(md):
     if md.get("stage_b_fit_warning"):
         return [("strong", "Warning: %s." % md["stage_b_fit_warning"])]
     if md.get("stage_b_chi2_dof"):
-        return [("p", "Stage B's chi2/dof: %s, within [0.5, 2] (reference weighting %s)."
+        return [("p", "Stage B's chi2/dof: %s (reference weighting %s; a warning outside [0.5, 2])."
                  % (md["stage_b_chi2_dof"], md.get("reference_weighting", "?")))]
     return []
 

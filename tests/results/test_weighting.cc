@@ -128,9 +128,15 @@ TEST(StageBFit, MedianOverIncludedTracksAndItsWarning) {
       << fit.warning;
   EXPECT_NE(fit.warning.find("larger than"), std::string::npos);
   // Below it.
-  fit = StageBFitOf({Track(0, 0.1), Track(1, 0.2)}, "fixed");
-  EXPECT_NE(fit.warning.find("outside [0.5, 2] with reference weighting 'fixed'"), std::string::npos);
+  fit = StageBFitOf({Track(0, 0.1), Track(1, 0.2)}, "stated");
+  EXPECT_NE(fit.warning.find("outside [0.5, 2] with reference weighting 'stated'"), std::string::npos);
   EXPECT_NE(fit.warning.find("smaller than"), std::string::npos);
+  EXPECT_EQ(fit.note, "");
+  // Below it with the fixed weighting: its sigma is a choice, a note and no warning; above, a warning.
+  fit = StageBFitOf({Track(0, 0.1), Track(1, 0.2)}, "fixed");
+  EXPECT_EQ(fit.warning, "");
+  EXPECT_NE(fit.note.find("the fixed sigma is larger than the references' error"), std::string::npos);
+  EXPECT_NE(StageBFitOf({Track(0, 3.0)}, "fixed").warning.find("with reference weighting 'fixed'"), std::string::npos);
   // The band's edges are inside.
   EXPECT_EQ(StageBFitOf({Track(0, kStageBChi2Low)}, "x").warning, "");
   EXPECT_EQ(StageBFitOf({Track(0, kStageBChi2High)}, "x").warning, "");

@@ -79,7 +79,7 @@ Metadata EvaluateMetadata(const data::Recording& rec, const EvaluateResult& res,
   md["stage_a"] = stage_a_source;
   md["reference_weighting"] = fusion::ToString(opt.reference_weighting);
   if (const StageBFit fit = StageBFitOf(res.windows, md["reference_weighting"]); fit.tracks > 0)
-    md["stage_b_chi2_dof"] = fit.Text();
+    md["stage_b_chi2_dof"] = fit.Text() + (fit.note.empty() ? "" : "; " + fit.note);
   const double length = opt.aided_s + opt.open_loop_s;
   md["windows"] = std::to_string(res.windows.size()) + " of " + Num(opt.aided_s) + " s aided + " +
                   Num(opt.open_loop_s) + " s open loop, stride " + Num(opt.stride_s > 0.0 ? opt.stride_s : length) +

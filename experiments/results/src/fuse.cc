@@ -33,7 +33,12 @@ StageBFit StageBFitOf(const std::vector<TrackScores>& tracks, const std::string&
   fit.median = q(0.5);
   fit.q25 = q(0.25);
   fit.q75 = q(0.75);
-  if (fit.median < kStageBChi2Low || fit.median > kStageBChi2High) {
+  if (fit.median < kStageBChi2Low && weighting == "fixed") {
+    // The fixed sigma is a choice, not a claim about the frames: the paper's 0.05 deg lies above
+    // the rendered board's error by design (docs/reference-weighting.md).
+    fit.note = "below " + fusion::ReadableNumber(kStageBChi2Low, 3) +
+               ": the fixed sigma is larger than the references' error, as the fixed weighting chooses";
+  } else if (fit.median < kStageBChi2Low || fit.median > kStageBChi2High) {
     const bool high = fit.median > kStageBChi2High;
     fit.warning = "stage B's chi2/dof has " + fit.Text() + ", outside [" + fusion::ReadableNumber(kStageBChi2Low, 3) +
                   ", " + fusion::ReadableNumber(kStageBChi2High, 3) + "] with reference weighting '" + weighting +

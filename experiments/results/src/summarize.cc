@@ -105,7 +105,7 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
   metadata["score_against"] = info.score_against;
   metadata["reference_weighting"] = info.reference_weighting;
   const StageBFit fit = StageBFitOf(tracks, info.reference_weighting);
-  if (fit.tracks > 0) metadata["stage_b_chi2_dof"] = fit.Text();
+  if (fit.tracks > 0) metadata["stage_b_chi2_dof"] = fit.Text() + (fit.note.empty() ? "" : "; " + fit.note);
   if (!fit.warning.empty()) {
     metadata["stage_b_fit_warning"] = fit.warning;
     std::fprintf(stderr, "bacsim: warning: %s\n", fit.warning.c_str());

@@ -18,7 +18,8 @@ inline constexpr double kDefaultRefSigmaDeg = 0.05;
 // How stage B weighs the references: fixed sigma (kDefaultRefSigmaDeg, or the recording's one
 // sigma) for every frame, each frame's stated covariance, or that rescaled by stage B's chi2/dof.
 // The choice and the measurements behind it: docs/reference-weighting.md.
-inline constexpr ReferenceWeighting kDefaultReferenceWeighting = ReferenceWeighting::kStated;
+// The paper's fixed sigma: on every shipped scenario it gives the smallest open-loop errors.
+inline constexpr ReferenceWeighting kDefaultReferenceWeighting = ReferenceWeighting::kFixed;
 // [rad/s] the largest plausible measured rate on any gyro axis: MEMS gyros end at 2000-4000
 // deg/s (35-70 rad/s); beyond this a sample is corrupt or not in rad/s. Stages A and B refuse
 // their data with a sample above it (SolveOptions), stage C the data its open loops integrate

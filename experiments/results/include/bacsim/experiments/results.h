@@ -49,7 +49,8 @@ struct TrackScores {
 
 // Stage B's fit over the tracks of a run or the windows of a recording: the median of
 // TrackScores::stage_b_chi2_dof over the included ones with a value. A median outside
-// [kStageBChi2Low, kStageBChi2High] gives a warning: the weighting's covariance and the gyro
+// [kStageBChi2Low, kStageBChi2High] gives a warning (below it with weighting "fixed" a note
+// only): the weighting's covariance and the gyro
 // densities do not describe stage B's residuals (docs/reference-weighting.md). The band is
 // stage A's (fusion::ScaleStageACovariance's [0.5, 2]): a factor 2 in variance either way.
 inline constexpr double kStageBChi2Low = 0.5;
@@ -59,6 +60,8 @@ struct StageBFit {
   double median = std::numeric_limits<double>::quiet_NaN();
   double q25 = std::numeric_limits<double>::quiet_NaN(), q75 = std::numeric_limits<double>::quiet_NaN();
   std::string warning;  // empty: within the band, or no track with a value
+  // A median below the band with the fixed weighting: no warning (its sigma is a choice), this note.
+  std::string note;
   // "median 0.41 (IQR 0.33-0.52) over 44 tracks", "" without tracks.
   std::string Text() const;
 };
