@@ -5,3 +5,4 @@ bacsim_add_test(test_online_bac test_online_bac.cc LIBS bacsim::fusion)
 bacsim_add_test(test_hybrid test_hybrid.cc LIBS bacsim::fusion)
 # The baselines and the streaming interface; the conformance suite of every registered estimator.
 bacsim_add_test(test_baselines test_baselines.cc LIBS bacsim::fusion LABELS unit baselines)
+bacsim_add_test(test_reference_weighting test_reference_weighting.cc LIBS bacsim::fusion LABELS unit weighting)

@@ -60,8 +60,8 @@ struct TrackTimes {
 
 // Track k through stages B and C, scored; an exception excludes the track with its reason.
 TrackOutcome RunOneTrack(Worker& worker, const Scenario& config, const CalibrationStage& stage_a,
-                         const std::vector<fusion::ImuNoiseDensities>& densities, const fusion::StageCOptions& c_opt, int k,
-                         TrackTimes* times) {
+                         const std::vector<fusion::ImuNoiseDensities>& densities, const fusion::StageCOptions& c_opt,
+                         const fusion::ReferenceWeightingOptions& reference, int k, TrackTimes* times) {
   const Protocol& p = config.protocol;
   TrackOutcome o;
   o.scores.track = k;
@@ -85,7 +85,7 @@ TrackOutcome RunOneTrack(Worker& worker, const Scenario& config, const Calibrati
     if (p.score_against == fusion::ScoreAgainst::kCamera)
       score_frames = ReferencesOf(t, cov, stage_a.time_offset_s, p.aided_s + p.open_loop_s + kTrackMargin_s);
     ScoredTrack st = ScoreTrack(t, refs, stage_a.calibs, densities, c_opt, p.aided_s, p.open_loop_s, k, score_frames,
-                                1.0 / config.camera.rate_hz);
+                                1.0 / config.camera.rate_hz, reference);
     times->stage_b += st.stage_b_time;
     times->stage_c += st.stage_c_time;
     o.scores = std::move(st.scores);
@@ -151,7 +151,8 @@ TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, 
             ++late;
             return;
           }
-          const TrackOutcome o = RunOneTrack(*worker, config, stage_a, densities, options.stage_c, k, times.get());
+          const TrackOutcome o = RunOneTrack(*worker, config, stage_a, densities, options.stage_c, options.reference, k,
+                                             times.get());
           const std::string dir = folder.TrackDir(k);
           fs::create_directories(dir);
           WriteResultFolder(dir, {o.scores});
