@@ -271,8 +271,15 @@ be::ScoredTrack Clean(const bd::Track& t_all, const std::vector<bf::OrientationR
                    : t.t_imu_s[k] >= tq.back() ? Rq.back()
                                                : bf::InterpolateRotation(tq, Rq, t.t_imu_s[k]);
   }
-  if (s.vicon) return be::ScoreTrack(t, aided, calibs, dens, c_opt, aided_end, 5.0, 0, refs, (refs.back().t_s - refs.front().t_s) / (refs.size() - 1));
-  return be::ScoreTrack(t, aided, calibs, dens, c_opt, aided_end, 5.0, 0);
+  // Stage B weighs the frames as evaluate does by default: the fixed sigma, here the one the
+  // recording's reference is given with (Compare's ref_sigma_deg).
+  bf::ReferenceWeightingOptions weighting;
+  weighting.weighting = bf::ReferenceWeighting::kFixed;
+  weighting.fixed_sigma_rad = (s.truth == Shape::Truth::kOnlySource ? 0.03 : kSigmaDeg) * kDeg;
+  if (s.vicon)
+    return be::ScoreTrack(t, aided, calibs, dens, c_opt, aided_end, 5.0, 0, refs,
+                          (refs.back().t_s - refs.front().t_s) / (refs.size() - 1), weighting);
+  return be::ScoreTrack(t, aided, calibs, dens, c_opt, aided_end, 5.0, 0, {}, 0.0, weighting);
 }
 
 struct Agreement {
