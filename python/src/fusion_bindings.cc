@@ -3,6 +3,7 @@
 #include <set>
 
 #include "bacsim/fusion/estimator_registry.h"
+#include "bacsim/fusion/streaming.h"
 #include "bacsim/fusion/estimators.h"
 #include "bacsim/fusion/hybrid.h"
 #include "bacsim/fusion/protocol_defaults.h"
@@ -40,6 +41,9 @@ std::vector<std::string> MethodNames(int n) {
   if (n >= 3) names.push_back("bac2");
   for (int i = 0; i < n; ++i) names.push_back("imu" + std::to_string(i));
   for (const auto& e : fusion::RegisteredEstimators()) names.push_back(e.name);
+  // Streaming estimators (median_axes, kf_virtual_gyro, bac_online, plug-ins) are scored by runs
+  // too; Python names them but cannot run them (Estimator() builds affine maps only).
+  for (const auto& e : fusion::RegisteredStreamingEstimators()) names.push_back(e.name);
   return names;
 }
 
@@ -61,6 +65,9 @@ LinearFusion Estimator(const std::string& name, const std::vector<GyroCalibratio
   for (const auto& e : fusion::RegisteredEstimators())
     if (e.name == name) return fusion::MakeRegistered(e, fusion::WindowEvidence{calibs, b, mse, noise_se, window, choice, {}});
   std::string known;
+  for (const auto& k : fusion::RegisteredStreamingEstimators())
+    if (k.name == name)
+      throw std::invalid_argument("estimator '" + name + "': a streaming estimator, scored by runs; not available here");
   for (const auto& k : MethodNames(n))
     if (k != "oracle" && k != "bac2") known += (known.empty() ? "" : ", ") + k;
   throw std::invalid_argument("estimator '" + name + "': unknown; known for " + std::to_string(n) + " IMUs: " + known);

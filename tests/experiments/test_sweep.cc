@@ -97,13 +97,14 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
                                            "baseline_mean_rad", "improvement_pct", "ci_lo", "ci_hi", "p_holm",
                                            "verdict", "better_up_to_s", "agreement_all_axes", "tracks_included"};
   EXPECT_EQ(rows[0], header);
-  // 2 points x 8 tested methods (bac, bac2, oracle, imu1-3, then the registered mse_weighted and
-  // pruned_ave) x the report horizons within 1 s (0.5, 1).
-  ASSERT_EQ(rows.size(), 1u + 2 * 8 * 2);
+  // 2 points x 12 tested methods (bac, bac2, oracle, imu0-2, then the registered mse_weighted,
+  // pruned_ave, noise_weighted and the streaming median_axes, kf_virtual_gyro, bac_online) x the
+  // report horizons within 1 s (0.5, 1).
+  ASSERT_EQ(rows.size(), 1u + 2 * 12 * 2);
   std::set<std::string> methods;
   for (size_t i = 1; i < rows.size(); ++i) {
     ASSERT_EQ(rows[i].size(), header.size()) << i;
-    const int point = (i - 1) / 16;
+    const int point = (i - 1) / 24;
     EXPECT_EQ(rows[i][0], std::to_string(point));
     EXPECT_EQ(rows[i][1], point == 0 ? "10" : "30");
     EXPECT_TRUE(rows[i][3] == "0.5" || rows[i][3] == "1") << rows[i][3];
@@ -111,9 +112,10 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
     methods.insert(rows[i][2]);
   }
   EXPECT_EQ(methods, (std::set<std::string>{"bac", "bac2", "oracle", "imu0", "imu1", "imu2", "mse_weighted",
-                                            "pruned_ave"}));
+                                            "pruned_ave", "noise_weighted", "median_axes", "kf_virtual_gyro",
+                                            "bac_online"}));
   // The window changes BAC but not the single IMUs.
-  EXPECT_EQ(rows[1 + 6 * 2 - 1][4], rows[1 + 16 + 6 * 2 - 1][4]);  // imu2 at 1 s
+  EXPECT_EQ(rows[1 + 6 * 2 - 1][4], rows[1 + 24 + 6 * 2 - 1][4]);  // imu2 at 1 s
   for (const char* f : {"sweep.json", "sweep.id", "sweep.grid.json"})
     EXPECT_TRUE(fs::exists(tmp / "t1" / f)) << f;
   EXPECT_TRUE(fs::exists(tmp / "t1" / "points" / "00_protocol.bac_window=10" / "summary.json"));
