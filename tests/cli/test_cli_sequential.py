@@ -26,7 +26,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from cli_util import check, finish, run, slurp  # noqa: E402
+from cli_util import check, finish, run, slurp, three_imu_scenario  # noqa: E402
 
 PROTOCOL = "{tracks: 36, aided_s: 4.0, open_loop_s: 2.0, calibration_s: 20.0, bac_window: 10, stage_a: truth}"
 
@@ -48,20 +48,8 @@ camera: {render: false}
 protocol: %s
 """ % PROTOCOL
 
-EQUAL = """name: seq-equal
-imu_rate_hz: 200
-imus:
-  - name: a
-    preset: mpu9150
-  - name: b
-    preset: mpu9150
-    mounting_rpy_deg: [3, -2, 1]
-  - name: c
-    preset: mpu9150
-    mounting_rpy_deg: [-2, 1, 3]
-camera: {render: false}
-protocol: {tracks: 8, aided_s: 4.0, open_loop_s: 2.0, calibration_s: 20.0, bac_window: 10, stage_a: truth}
-"""
+EQUAL = three_imu_scenario("{tracks: 8, aided_s: 4.0, open_loop_s: 2.0, calibration_s: 20.0, bac_window: 10, "
+                           "stage_a: truth}").replace("name: t\n", "name: seq-equal\n", 1)
 
 SEQ = ["--until-verdict", "--look-every", "12", "--max-tracks", "36", "--spending", "pocock"]
 QUIET = ["--no-report", "--quiet", "--threads", "2"]

@@ -452,19 +452,14 @@ void WithholdVerdict(ExperimentSummary* s, const std::string& reason) {
   s->verdict_withheld.push_back(reason);
   std::string all;
   for (const auto& r : s->verdict_withheld) all += (all.empty() ? "" : "; ") + r;
-  for (auto& m : s->methods) {
-    if (m.is_baseline) continue;
-    m.better_up_to_s = kNaN;
-    for (auto& h : m.horizons)
-      if (h.tested) h.verdict = kVerdictWithheld;
-    m.headline = m.method + ": no verdict: " + all;
-  }
-  for (auto& m : s->versus_best) {
-    m.better_up_to_s = kNaN;
-    for (auto& h : m.horizons)
-      if (h.tested) h.verdict = kVerdictWithheld;
-    m.headline = m.method + ": no verdict: " + all;
-  }
+  for (std::vector<MethodSummary>* list : {&s->methods, &s->versus_best})
+    for (auto& m : *list) {
+      if (m.is_baseline) continue;
+      m.better_up_to_s = kNaN;
+      for (auto& h : m.horizons)
+        if (h.tested) h.verdict = kVerdictWithheld;
+      m.headline = m.method + ": no verdict: " + all;
+    }
 }
 
 int ChooseTypicalTrack(const std::vector<TrackScores>& tracks, const std::string& method,
