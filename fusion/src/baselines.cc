@@ -223,7 +223,7 @@ std::unique_ptr<StreamingEstimator> MakeKfVirtualGyroStream(const StreamContext&
 std::unique_ptr<StreamingEstimator> MakeOnlineBacStream(const StreamContext& context) {
   if (context.evidence.calibs.size() < 2) return nullptr;  // BAC needs two IMUs
   OnlineBacOptions o;
-  o.window = std::max(1, context.evidence.window);
+  o.bac_window = std::max(1, context.evidence.bac_window);
   o.bac = context.bac;
   o.hold = context.hold;
   o.tracking_gain = 0.0;

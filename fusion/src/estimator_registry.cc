@@ -12,7 +12,8 @@ namespace bacsim::fusion {
 namespace {
 
 bool IsBuiltInName(const std::string& name) {
-  if (name == "bac" || name == "bac2" || name == "ave" || name == "oracle") return true;
+  for (const std::string& b : BuiltInMethodNames(3))  // ave, bac, oracle, bac2 (imuK below)
+    if (name == b && name.compare(0, 3, "imu") != 0) return true;
   if (name.size() > 3 && name.compare(0, 3, "imu") == 0 &&
       name.find_first_not_of("0123456789", 3) == std::string::npos)
     return true;
@@ -126,6 +127,21 @@ LinearFusion MakeRegistered(const RegisteredEstimator& estimator, const WindowEv
   if (!f.M.allFinite() || !f.c.allFinite()) throw std::runtime_error(who + "its map has NaN or infinite entries");
   f.name = estimator.name;
   return f;
+}
+
+std::vector<std::string> BuiltInMethodNames(int n_imus) {
+  std::vector<std::string> names = {"ave"};
+  if (n_imus >= 2) names.insert(names.end(), {"bac", "oracle"});
+  if (n_imus >= 3) names.push_back("bac2");
+  for (int i = 0; i < n_imus; ++i) names.push_back("imu" + std::to_string(i));
+  return names;
+}
+
+std::vector<std::string> MethodNames(int n_imus) {
+  std::vector<std::string> names = BuiltInMethodNames(n_imus);
+  for (const auto& e : RegisteredEstimators()) names.push_back(e.name);
+  for (const auto& e : RegisteredStreamingEstimators()) names.push_back(e.name);
+  return names;
 }
 
 }  // namespace bacsim::fusion

@@ -49,8 +49,8 @@ OnlineBac::OnlineBac(std::vector<GyroCalibration> calibs, std::vector<Vec3> bias
     : calibs_(std::move(calibs)), biases_(std::move(biases)), options_(options) {
   const int n = NumImus();
   if (n < 2) throw std::invalid_argument("OnlineBac: BAC needs N >= 2 IMUs, got " + std::to_string(n));
-  if (options_.window < 1)
-    throw std::invalid_argument("OnlineBac: window p = " + std::to_string(options_.window) + " must be >= 1");
+  if (options_.bac_window < 1)
+    throw std::invalid_argument("OnlineBac: window p = " + std::to_string(options_.bac_window) + " must be >= 1");
   if (!(options_.tracking_gain >= 0.0 && options_.tracking_gain <= 1.0))
     throw std::invalid_argument("OnlineBac: tracking_gain must be in [0, 1]");
   if (!(options_.max_reference_delay_s >= 0.0))
@@ -61,7 +61,7 @@ OnlineBac::OnlineBac(std::vector<GyroCalibration> calibs, std::vector<Vec3> bias
     single_c_.push_back(-calibs_[i].R_m_i * biases_[i]);
   }
   R_track_.assign(n, Mat3::Identity());
-  ring_.assign(static_cast<size_t>(options_.window) * 3 * n, 0.0);
+  ring_.assign(static_cast<size_t>(options_.bac_window) * 3 * n, 0.0);
   sum_ = Eigen::MatrixXd::Zero(n, 3);
   mse_ = Eigen::MatrixXd::Zero(n, 3);
   scratch_.resize(3 * n);
@@ -202,7 +202,7 @@ void OnlineBac::AddReference(double t_s, const Mat3& R_w_m_ref) {
     anchored_ = true;
   } else {
     AdvanceTrackers(t_s);
-    const int p = options_.window;
+    const int p = options_.bac_window;
     double* slot = ring_.data() + static_cast<size_t>(next_) * 3 * n;
     for (int i = 0; i < n; ++i) {
       const Vec3 e = AxisError(R_w_m_ref, R_track_[i], calibs_[i].R_m_i);  // eq. (16)

@@ -54,12 +54,8 @@ void CheckInput(const StageCInput& in, const StageCOptions& opt) {
     throw std::invalid_argument("stage C: truth and IMU samples differ in number");
   if (in.t_ref_s.size() != in.R_w_m_ref.size())
     throw std::invalid_argument("stage C: reference times and orientations differ in number");
-  if (opt.window < 1 || opt.window > static_cast<int>(in.t_ref_s.size())) {
-    std::ostringstream os;
-    os << "stage C: BAC window p = " << opt.window << " must be in [1, " << in.t_ref_s.size()
-       << "] (the aided reference samples)";
-    throw std::invalid_argument(os.str());
-  }
+  const std::string window_problem = BacWindowProblem(opt.bac_window, static_cast<int>(in.t_ref_s.size()));
+  if (!window_problem.empty()) throw std::invalid_argument("stage C: " + window_problem);
   for (int i : opt.bac2_imus)
     if (i < 0 || i >= n) throw std::invalid_argument("stage C: BAC-2 IMU " + std::to_string(i) + " does not exist");
   if (in.t_score_s.size() != in.R_w_m_score.size())
@@ -119,12 +115,12 @@ Eigen::MatrixXd CriterionMse(const StageCInput& in, const StageCOptions& opt) {
     case BacCriterion::kStageB:
       if (in.R_w_m_est.size() != in.calibs.size())
         throw std::invalid_argument("stage C: criterion stage_b needs the stage-B estimates of every IMU");
-      return WindowAxisMse(in.R_w_m_ref, in.R_w_m_est, in.calibs, opt.window);
+      return WindowAxisMse(in.R_w_m_ref, in.R_w_m_est, in.calibs, opt.bac_window);
     case BacCriterion::kReplay: {
-      const std::vector<double> t_q(in.t_ref_s.end() - opt.window, in.t_ref_s.end());
-      const std::vector<Mat3> ref(in.R_w_m_ref.end() - opt.window, in.R_w_m_ref.end());
+      const std::vector<double> t_q(in.t_ref_s.end() - opt.bac_window, in.t_ref_s.end());
+      const std::vector<Mat3> ref(in.R_w_m_ref.end() - opt.bac_window, in.R_w_m_ref.end());
       const auto est = ReplayEach(in, ref.front(), t_q.front(), t_q, opt.hold);
-      return WindowAxisMse(ref, est, in.calibs, opt.window);
+      return WindowAxisMse(ref, est, in.calibs, opt.bac_window);
     }
   }
   throw std::invalid_argument("stage C: unknown BAC criterion " + std::to_string(static_cast<int>(opt.criterion)));
@@ -132,7 +128,7 @@ Eigen::MatrixXd CriterionMse(const StageCInput& in, const StageCOptions& opt) {
 
 Eigen::MatrixXd OracleMse(const StageCInput& in, const StageCOptions& opt) {
   CheckInput(in, opt);
-  const double t_begin = in.t_ref_s[in.t_ref_s.size() - opt.window];
+  const double t_begin = in.t_ref_s[in.t_ref_s.size() - opt.bac_window];
   const int k0 = SampleAtOrBefore(in.imu.t_s, t_begin);
   const int k1 = SampleAtOrBefore(in.imu.t_s, in.t_open_s);
   if (k1 <= k0) throw std::invalid_argument("stage C: the BAC window holds no IMU samples");
@@ -142,18 +138,12 @@ Eigen::MatrixXd OracleMse(const StageCInput& in, const StageCOptions& opt) {
   return WindowAxisMse(truth, est, in.calibs, static_cast<int>(t_q.size()));
 }
 
-StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
-  CheckInput(in, opt);
-  if (in.t_open_s < in.imu.t_s.front() || in.t_open_s > in.imu.t_s.back())
-    throw std::invalid_argument("stage C: the open loop starts outside the IMU data");
-  StageCResult out;
-  out.horizons_s = opt.horizons_s;
-  out.bac2_imus = opt.bac2_imus;
-  const int n = static_cast<int>(in.calibs.size());
+namespace {
 
-  // The reference at each horizon: the exact orientation interpolated on SO(3) between IMU
-  // samples, or the camera frame nearest to t_open + h (RunStageC's rule in stage_c.h).
-  std::vector<double>& t_q = out.t_scored_s;
+// The reference at each horizon: the exact orientation interpolated on SO(3) between IMU samples,
+// or the camera frame nearest to t_open + h (RunStageC's rule in stage_c.h). Fills *t_q with the
+// times scored.
+std::vector<Mat3> HorizonReferences(const StageCInput& in, const StageCOptions& opt, std::vector<double>* t_q) {
   std::vector<Mat3> ref;
   const bool camera = !in.t_score_s.empty();
   for (double h : opt.horizons_s) {
@@ -164,7 +154,7 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
     }
     const double t = std::min(in.t_open_s + h, in.imu.t_s.back());
     if (!camera) {
-      t_q.push_back(t);
+      t_q->push_back(t);
       ref.push_back(InterpolateRotation(in.imu.t_s, in.R_w_m_true, t));
       continue;
     }
@@ -175,18 +165,139 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
          << in.score_period_s << " s of it)";
       throw std::invalid_argument(os.str());
     }
-    t_q.push_back(in.t_score_s[j]);
+    t_q->push_back(in.t_score_s[j]);
     ref.push_back(in.R_w_m_score[j]);
   }
   if (!IsRotation(in.R_w_m_open0)) throw std::invalid_argument("stage C: the open loop's start orientation is not a rotation");
-  for (size_t q = 0; q < t_q.size(); ++q)
+  for (size_t q = 0; q < t_q->size(); ++q)
     if (!IsRotation(ref[q]))
       throw std::invalid_argument("stage C: the " + std::string(camera ? "score frame" : "truth") + " at h = " +
-                                  Fmt(opt.horizons_s[q]) + " s (t = " + Fmt(t_q[q]) + " s) is not a rotation");
+                                  Fmt(opt.horizons_s[q]) + " s (t = " + Fmt((*t_q)[q]) + " s) is not a rotation");
+  return ref;
+}
+
+// The methods to score, each a rate map and the series it maps; `series` owns the series that are
+// not the input's (BAC-2's subset, the streamed rates; a deque keeps the pointers valid).
+struct MethodSet {
+  std::vector<std::pair<LinearFusion, const MultiImuSeries*>> methods;
+  std::deque<MultiImuSeries> series;
+  std::set<std::string> registered;  // the registered estimators' names (for their failure messages)
+};
+
+// Stage C's own methods: BAC and its oracle (N >= 2), AVE, each single IMU, BAC-2 on its subset.
+void AddBuiltInMethods(const StageCInput& in, const StageCOptions& opt, const Eigen::MatrixXd& mse, StageCResult* out,
+                       MethodSet* set) {
+  const int n = static_cast<int>(in.calibs.size());
+  auto& methods = set->methods;
+  if (n >= 2) {
+    out->bac = ChooseBestAxes(mse, in.calibs, opt.bac);
+    out->oracle = ChooseBestAxes(OracleMse(in, opt), in.calibs, opt.bac);
+    methods.push_back({MakeBac(out->bac, in.calibs, in.biases), &in.imu});
+  }
+  methods.push_back({MakeAve(in.calibs, in.biases), &in.imu});
+  for (int i = 0; i < n; ++i) methods.push_back({MakeSingle(in.calibs, in.biases, i), &in.imu});
+  if (n >= 2) {
+    auto oracle = MakeBac(out->oracle, in.calibs, in.biases);
+    oracle.name = "oracle";
+    methods.push_back({oracle, &in.imu});
+  }
+  if (n >= 2 && !opt.bac2_imus.empty()) {
+    const auto calibs2 = Subset(in.calibs, opt.bac2_imus);
+    Eigen::MatrixXd mse2(opt.bac2_imus.size(), 3);
+    for (size_t j = 0; j < opt.bac2_imus.size(); ++j) mse2.row(j) = mse.row(opt.bac2_imus[j]);
+    out->bac2 = ChooseBestAxes(mse2, calibs2, opt.bac);
+    set->series.push_back(SubsetSeries(in.imu, opt.bac2_imus));
+    auto bac2 = MakeBac(out->bac2, calibs2, Subset(in.biases, opt.bac2_imus));
+    bac2.name = "bac2";
+    methods.push_back({bac2, &set->series.back()});
+  }
+}
+
+// Registered affine estimators from the window's evidence; one that fails is named and left out.
+void AddRegisteredMethods(const StageCInput& in, const WindowEvidence& evidence, StageCResult* out, MethodSet* set) {
+  for (const auto& e : fusion::RegisteredEstimators()) {
+    set->registered.insert(e.name);
+    try {
+      set->methods.push_back({fusion::MakeRegistered(e, evidence), &in.imu});
+    } catch (const std::exception& x) {
+      out->failed_methods[e.name] = x.what();
+    }
+  }
+}
+
+// Streaming estimators: the track sample by sample from the first reference on, the frames while
+// aided; their fused rate over the open loop is integrated like the affine maps (identity map on
+// the rate series, same hold and query times).
+void AddStreamingMethods(const StageCInput& in, const StageCOptions& opt, const WindowEvidence& evidence, int k_first,
+                         int k_last, StageCResult* out, MethodSet* set) {
+  const auto streaming = fusion::RegisteredStreamingEstimators();
+  if (streaming.empty()) return;
+  StreamContext ctx;
+  ctx.evidence = evidence;
+  ctx.t_first_ref_s = in.t_ref_s.front();
+  ctx.t_window_s = in.t_ref_s[in.t_ref_s.size() - opt.bac_window];
+  ctx.t_open_s = in.t_open_s;
+  ctx.hold = opt.hold;
+  ctx.bac = opt.bac;
+  const double s_ref = kDefaultRefSigmaDeg * M_PI / 180.0;
+  const std::vector<Mat3> cov = in.cov_ref.size() == in.t_ref_s.size()
+                                    ? in.cov_ref
+                                    : std::vector<Mat3>(in.t_ref_s.size(), Mat3::Identity() * s_ref * s_ref);
+  LinearFusion identity;
+  identity.M = Mat3::Identity();
+  for (const auto& e : streaming) {
+    set->registered.insert(e.name);
+    try {
+      MultiImuSeries rates = StreamOpenLoopRates(e, ctx, in.imu, k_first, k_last, in.t_ref_s, in.R_w_m_ref, cov);
+      if (rates.NumSamples() == 0) continue;  // not applicable to this rig
+      set->series.push_back(std::move(rates));
+      identity.name = e.name;
+      set->methods.push_back({identity, &set->series.back()});
+    } catch (const std::exception& x) {
+      out->failed_methods[e.name] = x.what();
+    }
+  }
+}
+
+// Integrates every method over the open loop and scores it against the horizons' references; a
+// method whose error is not finite fails, and failed methods leave the scores.
+void ScoreMethods(const StageCInput& in, const StageCOptions& opt, const MethodSet& set, const std::vector<Mat3>& ref,
+                  StageCResult* out) {
+  const std::vector<double>& t_q = out->t_scored_s;
+  for (const auto& [f, series] : set.methods) {
+    const auto R = IntegrateToTimes(f, in.R_w_m_open0, in.t_open_s, *series, t_q, opt.hold);
+    auto& ang = out->angle_rad[f.name];
+    auto& err = out->error_m[f.name];
+    for (size_t q = 0; q < R.size(); ++q) {
+      err.push_back(Log(ref[q].transpose() * R[q]));
+      ang.push_back(err.back().norm());
+      if (!std::isfinite(ang.back()) && !out->failed_methods.count(f.name))
+        out->failed_methods[f.name] = (set.registered.count(f.name) ? "estimator '" : "method '") + f.name +
+                                      "': its orientation error is not finite at h = " + Fmt(opt.horizons_s[q]) + " s";
+    }
+  }
+  for (const auto& [name, reason] : out->failed_methods) {
+    out->angle_rad.erase(name);
+    out->error_m.erase(name);
+  }
+}
+
+}  // namespace
+
+StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
+  CheckInput(in, opt);
+  if (in.t_open_s < in.imu.t_s.front() || in.t_open_s > in.imu.t_s.back())
+    throw std::invalid_argument("stage C: the open loop starts outside the IMU data");
+  StageCResult out;
+  out.horizons_s = opt.horizons_s;
+  out.bac2_imus = opt.bac2_imus;
+  const int n = static_cast<int>(in.calibs.size());
+  const std::vector<Mat3> ref = HorizonReferences(in, opt, &out.t_scored_s);
+  const std::vector<double>& t_q = out.t_scored_s;
   // Every sample an open loop, the replay criterion or the oracle integrates: from BAC's window
   // (or the open loop's start) to the sample after the last scored time.
   // The streaming estimators are given the aided part from its first reference on.
-  const double t_first = std::min(in.t_ref_s.front(), n >= 2 ? in.t_ref_s[in.t_ref_s.size() - opt.window] : in.t_open_s);
+  const double t_first = std::min(in.t_ref_s.front(), n >= 2 ? in.t_ref_s[in.t_ref_s.size() - opt.bac_window] : in.t_open_s);
   const double t_last = t_q.empty() ? in.t_open_s : *std::max_element(t_q.begin(), t_q.end());
   const int k_first = SampleAtOrBefore(in.imu.t_s, std::min(t_first, in.t_open_s));
   const int k_last = std::min(SampleAtOrBefore(in.imu.t_s, t_last) + 1, in.imu.NumSamples() - 1);
@@ -194,94 +305,14 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
 
   // One IMU: BAC (and its oracle) does not apply; AVE and the single IMU remain.
   const Eigen::MatrixXd mse = n >= 2 ? CriterionMse(in, opt) : Eigen::MatrixXd();
-  std::vector<std::pair<LinearFusion, const MultiImuSeries*>> methods;
-  if (n >= 2) {
-    out.bac = ChooseBestAxes(mse, in.calibs, opt.bac);
-    out.oracle = ChooseBestAxes(OracleMse(in, opt), in.calibs, opt.bac);
-    methods.push_back({MakeBac(out.bac, in.calibs, in.biases), &in.imu});
-  }
-  methods.push_back({MakeAve(in.calibs, in.biases), &in.imu});
-  for (int i = 0; i < n; ++i) methods.push_back({MakeSingle(in.calibs, in.biases, i), &in.imu});
-  if (n >= 2) {
-    auto oracle = MakeBac(out.oracle, in.calibs, in.biases);
-    oracle.name = "oracle";
-    methods.push_back({oracle, &in.imu});
-  }
-  MultiImuSeries imu2;
-  if (n >= 2 && !opt.bac2_imus.empty()) {
-    const auto calibs2 = Subset(in.calibs, opt.bac2_imus);
-    Eigen::MatrixXd mse2(opt.bac2_imus.size(), 3);
-    for (size_t j = 0; j < opt.bac2_imus.size(); ++j) mse2.row(j) = mse.row(opt.bac2_imus[j]);
-    out.bac2 = ChooseBestAxes(mse2, calibs2, opt.bac);
-    imu2 = SubsetSeries(in.imu, opt.bac2_imus);
-    auto bac2 = MakeBac(out.bac2, calibs2, Subset(in.biases, opt.bac2_imus));
-    bac2.name = "bac2";
-    methods.push_back({bac2, &imu2});
-  }
-
-  // Registered estimators from the window's evidence; one that fails is named and left out.
-  fusion::WindowEvidence evidence{in.calibs, in.biases, mse, {}, opt.window, out.bac, in.densities};
+  MethodSet set;
+  AddBuiltInMethods(in, opt, mse, &out, &set);
+  fusion::WindowEvidence evidence{in.calibs, in.biases, mse, {}, opt.bac_window, out.bac, in.densities};
   if (in.cov_ref.size() == in.t_ref_s.size())
-    evidence.noise_se = fusion::WindowMseNoiseSe({in.cov_ref.end() - opt.window, in.cov_ref.end()}, in.calibs);
-  std::set<std::string> registered;
-  for (const auto& e : fusion::RegisteredEstimators()) {
-    registered.insert(e.name);
-    try {
-      methods.push_back({fusion::MakeRegistered(e, evidence), &in.imu});
-    } catch (const std::exception& x) {
-      out.failed_methods[e.name] = x.what();
-    }
-  }
-
-  // Streaming estimators: the track sample by sample from the first reference on, the frames while
-  // aided; their fused rate over the open loop is integrated like the affine maps (identity map on
-  // the rate series, same hold and query times).
-  const auto streaming = fusion::RegisteredStreamingEstimators();
-  std::deque<MultiImuSeries> streamed;
-  if (!streaming.empty()) {
-    StreamContext ctx;
-    ctx.evidence = evidence;
-    ctx.t_first_ref_s = in.t_ref_s.front();
-    ctx.t_window_s = in.t_ref_s[in.t_ref_s.size() - opt.window];
-    ctx.t_open_s = in.t_open_s;
-    ctx.hold = opt.hold;
-    ctx.bac = opt.bac;
-    const double s_ref = kDefaultRefSigmaDeg * M_PI / 180.0;
-    const std::vector<Mat3> cov = in.cov_ref.size() == in.t_ref_s.size()
-                                      ? in.cov_ref
-                                      : std::vector<Mat3>(in.t_ref_s.size(), Mat3::Identity() * s_ref * s_ref);
-    LinearFusion identity;
-    identity.M = Mat3::Identity();
-    for (const auto& e : streaming) {
-      registered.insert(e.name);
-      try {
-        MultiImuSeries rates = StreamOpenLoopRates(e, ctx, in.imu, k_first, k_last, in.t_ref_s, in.R_w_m_ref, cov);
-        if (rates.NumSamples() == 0) continue;  // not applicable to this rig
-        streamed.push_back(std::move(rates));
-        identity.name = e.name;
-        methods.push_back({identity, &streamed.back()});
-      } catch (const std::exception& x) {
-        out.failed_methods[e.name] = x.what();
-      }
-    }
-  }
-
-  for (const auto& [f, series] : methods) {
-    const auto R = IntegrateToTimes(f, in.R_w_m_open0, in.t_open_s, *series, t_q, opt.hold);
-    auto& ang = out.angle_rad[f.name];
-    auto& err = out.error_m[f.name];
-    for (size_t q = 0; q < R.size(); ++q) {
-      err.push_back(Log(ref[q].transpose() * R[q]));
-      ang.push_back(err.back().norm());
-      if (!std::isfinite(ang.back()) && !out.failed_methods.count(f.name))
-        out.failed_methods[f.name] = (registered.count(f.name) ? "estimator '" : "method '") + f.name +
-                                     "': its orientation error is not finite at h = " + Fmt(opt.horizons_s[q]) + " s";
-    }
-  }
-  for (const auto& [name, reason] : out.failed_methods) {
-    out.angle_rad.erase(name);
-    out.error_m.erase(name);
-  }
+    evidence.noise_se = fusion::WindowMseNoiseSe({in.cov_ref.end() - opt.bac_window, in.cov_ref.end()}, in.calibs);
+  AddRegisteredMethods(in, evidence, &out, &set);
+  AddStreamingMethods(in, opt, evidence, k_first, k_last, &out, &set);
+  ScoreMethods(in, opt, set, ref, &out);
   return out;
 }
 
@@ -356,6 +387,17 @@ std::string Bac2ImusToString(const std::vector<int>& imus) {
   std::string s;
   for (int i : imus) s += (s.empty() ? "" : ",") + std::to_string(i);
   return s;
+}
+
+std::string BacWindowProblem(int p, int aided_references) {
+  if (p >= 1 && p <= aided_references) return "";
+  return "BAC window p = " + std::to_string(p) + " must be in [1, " + std::to_string(aided_references) +
+         "], the aided reference frames (floor(aided_s x camera.rate_hz) in a scenario)";
+}
+
+int GuaranteedAidedReferences(double aided_s, double rate_hz) {
+  const double frames = std::floor(aided_s * rate_hz);
+  return frames >= 0.0 && frames < 1e9 ? static_cast<int>(frames) : 0;
 }
 
 const std::vector<double>& StandardHorizons() {

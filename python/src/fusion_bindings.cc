@@ -34,23 +34,14 @@ py::object Apply(const LinearFusion& f, const py::array_t<double, py::array::c_s
   return py::cast(out);
 }
 
-// The built-in method names of stage C for n IMUs, in results' order, then the registered ones.
-std::vector<std::string> MethodNames(int n) {
-  std::vector<std::string> names = {"ave"};
-  if (n >= 2) names.insert(names.end(), {"bac", "oracle"});
-  if (n >= 3) names.push_back("bac2");
-  for (int i = 0; i < n; ++i) names.push_back("imu" + std::to_string(i));
-  for (const auto& e : fusion::RegisteredEstimators()) names.push_back(e.name);
-  // Streaming estimators (median_axes, kf_virtual_gyro, bac_online, plug-ins) are scored by runs
-  // too; Python names them but cannot run them (Estimator() builds affine maps only).
-  for (const auto& e : fusion::RegisteredStreamingEstimators()) names.push_back(e.name);
-  return names;
-}
+// Python names the streaming estimators (median_axes, kf_virtual_gyro, bac_online, plug-ins) that
+// runs score but cannot run them (Estimator() builds affine maps only).
+std::vector<std::string> MethodNames(int n) { return fusion::MethodNames(n); }
 
 // Any estimator by name from the window's evidence: ave, imuK, bac, or a registered one.
 LinearFusion Estimator(const std::string& name, const std::vector<GyroCalibration>& calibs,
                        const Eigen::MatrixXd& biases, const Eigen::MatrixXd& mse, const Eigen::MatrixXd& noise_se,
-                       int window, double max_condition) {
+                       int bac_window, double max_condition) {
   const std::vector<fusion::Vec3> b = BiasesOf(biases, calibs.size());
   const int n = static_cast<int>(calibs.size());
   if (name == "ave") return fusion::MakeAve(calibs, b);
@@ -63,7 +54,7 @@ LinearFusion Estimator(const std::string& name, const std::vector<GyroCalibratio
   const BacChoice choice = fusion::ChooseBestAxes(mse, calibs, opt);
   if (name == "bac") return fusion::MakeBac(choice, calibs, b);
   for (const auto& e : fusion::RegisteredEstimators())
-    if (e.name == name) return fusion::MakeRegistered(e, fusion::WindowEvidence{calibs, b, mse, noise_se, window, choice, {}});
+    if (e.name == name) return fusion::MakeRegistered(e, fusion::WindowEvidence{calibs, b, mse, noise_se, bac_window, choice, {}});
   std::string known;
   for (const auto& k : fusion::RegisteredStreamingEstimators())
     if (k.name == name)
@@ -139,7 +130,7 @@ void BindRegistry(py::module_& m) {
         "The method names a run of N IMUs scores: ave, bac, oracle, bac2, imu0.., then the registered ones");
   m.def("estimator", &Estimator, py::arg("name"), py::arg("calibs"), py::arg("biases"),
         py::arg("mse") = Eigen::MatrixXd(), py::arg("noise_se") = Eigen::MatrixXd(),
-        py::arg("window") = fusion::kDefaultBacWindow, py::arg("max_condition") = 5.0,
+        py::arg("bac_window") = fusion::kDefaultBacWindow, py::arg("max_condition") = 5.0,
         "Any estimator by name (ave, imuK, bac or a registered one) from a window's evidence (mse: N x 3)");
   m.def("so3_exp", [](const fusion::Vec3& v) { return fusion::Exp(v); }, py::arg("phi"));
   m.def("so3_log", [](const fusion::Mat3& R) { return fusion::Log(R); }, py::arg("R"));

@@ -13,10 +13,10 @@ fusion::RateHold HoldOf(const std::string& hold) {
 }
 
 fusion::OnlineBac MakeOnlineBac(const std::vector<fusion::GyroCalibration>& calibs, const Eigen::MatrixXd& biases,
-                                int window, double max_condition, double tracking_gain, const std::string& hold,
+                                int bac_window, double max_condition, double tracking_gain, const std::string& hold,
                                 double max_reference_delay_s) {
   fusion::OnlineBacOptions o;
-  o.window = window;
+  o.bac_window = bac_window;
   o.bac.max_condition = max_condition;
   o.tracking_gain = tracking_gain;
   o.hold = HoldOf(hold);
@@ -36,7 +36,7 @@ void AddImus(fusion::OnlineBac& b, const std::vector<double>& t, const RowMatrix
 
 void BindOnlineBac(py::module_& m) {
   py::class_<fusion::OnlineBac>(m, "OnlineBac", "BAC as a streaming estimator (fusion/online_bac.h)")
-      .def(py::init(&MakeOnlineBac), py::arg("calibs"), py::arg("biases"), py::arg("window") = fusion::kDefaultBacWindow,
+      .def(py::init(&MakeOnlineBac), py::arg("calibs"), py::arg("biases"), py::arg("bac_window") = fusion::kDefaultBacWindow,
            py::arg("max_condition") = 5.0, py::arg("tracking_gain") = 1.0, py::arg("hold") = "linear",
            py::arg("max_reference_delay_s") = 1.0)
       .def("add_imu", [](fusion::OnlineBac& b, double t, const Eigen::VectorXd& w) { b.AddImu(t, w); },

@@ -83,7 +83,7 @@ bacsim::fusion::StageCInput MakeTrack(int bad, int axis, double scale, double si
 bacsim::fusion::StageCOptions Options() {
   bacsim::fusion::StageCOptions opt;
   opt.criterion = bf::BacCriterion::kReplay;
-  opt.window = 30;
+  opt.bac_window = 30;
   opt.bac2_imus = {};
   opt.horizons_s = {0.5, 1.0, 2.0};
   opt.hold = bf::RateHold::kZeroOrder;  // the truth above holds each rate over its sample

@@ -121,7 +121,7 @@ void ExpectBatchEqual(const Data& d, const bf::OnlineBacOptions& opt, const Trac
       est[i].push_back(R_track[i]);
       R_track[i] = R_track[i] * bf::Exp(opt.tracking_gain * bf::Log(R_track[i].transpose() * d.R_ref[j]));
     }
-    const int p = std::min<int>(opt.window, static_cast<int>(ref.size()));
+    const int p = std::min<int>(opt.bac_window, static_cast<int>(ref.size()));
     ASSERT_EQ(tr.in_window[j], p) << "frame " << j;
     const Eigen::MatrixXd mse = bf::WindowAxisMse(ref, est, d.calibs, p);
     for (int i = 0; i < n; ++i)
@@ -143,7 +143,7 @@ void ExpectBatchEqual(const Data& d, const bf::OnlineBacOptions& opt, const Trac
 TEST(OnlineBac, EqualsBatchBacWhileWindowFillsAndAfter) {
   const Data d = MakeData(6.0, 11);
   bf::OnlineBacOptions opt;
-  opt.window = 25;
+  opt.bac_window = 25;
   const double stop_s = 4.0;  // references stop; the last choice is kept for the open loop
   const Trace tr = RunOnline(d, opt, 0, stop_s, 1);
   ExpectBatchEqual(d, opt, tr, stop_s);
@@ -157,7 +157,7 @@ TEST(OnlineBac, SameResultForAnyCausalArrivalOrder) {
   for (double gain : {1.0, 0.3}) {
     for (auto hold : {bf::RateHold::kLinear, bf::RateHold::kZeroOrder}) {
       bf::OnlineBacOptions opt;
-      opt.window = 10;
+      opt.bac_window = 10;
       opt.tracking_gain = gain;
       opt.hold = hold;
       const Trace late = RunOnline(d, opt, 40, 1e9, 2);  // frames up to 41 IMU samples late
@@ -199,6 +199,6 @@ TEST(OnlineBac, RefusesFramesOutOfOrderInTheFutureOrTooLate) {
   const std::string again = MessageOf([&] { online.AddImu(t_last, d.imu.w.col(0)); });
   EXPECT_NE(again.find("is not after the previous one"), std::string::npos) << again;
   bf::OnlineBacOptions zero;
-  zero.window = 0;
+  zero.bac_window = 0;
   EXPECT_NE(MessageOf([&] { bf::OnlineBac(d.calibs, d.biases, zero); }).find("window p = 0"), std::string::npos);
 }

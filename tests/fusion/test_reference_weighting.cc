@@ -83,7 +83,7 @@ bf::TrackFusionOptions Options(bf::ReferenceWeighting w, double fixed_sigma_rad 
   o.aided_end_s = 5.0;
   o.open_loop_s = 2.0;
   o.stage_c.hold = bf::RateHold::kZeroOrder;  // the synthetic truth follows Assumption 1 exactly
-  o.stage_c.window = 30;
+  o.stage_c.bac_window = 30;
   o.reference.weighting = w;
   o.reference.fixed_sigma_rad = fixed_sigma_rad;
   return o;

@@ -82,7 +82,7 @@ bf::StageCOptions ReplayOptions(std::vector<double> horizons_s) {
   bf::StageCOptions opt;
   opt.hold = bf::RateHold::kZeroOrder;
   opt.criterion = bf::BacCriterion::kReplay;
-  opt.window = 60;
+  opt.bac_window = 60;
   opt.horizons_s = std::move(horizons_s);
   return opt;
 }
@@ -104,7 +104,7 @@ TEST(StageC, ReplayCriterionAvoidsCorruptedAxis) {
     bf::StageCOptions opt;
     opt.hold = bf::RateHold::kZeroOrder;  // the synthetic truth follows Assumption 1 exactly
     opt.criterion = bf::BacCriterion::kReplay;
-    opt.window = 60;
+    opt.bac_window = 60;
     opt.horizons_s = bf::HorizonGrid(5.0, 0.5, {});
     const auto r = bf::RunStageC(in, opt);
     EXPECT_NE(r.bac.imu_of_axis[axis], 2);
@@ -126,7 +126,7 @@ TEST(StageC, ReferenceNoiseDegradesTheChoice) {
     bf::StageCOptions opt;
     opt.hold = bf::RateHold::kZeroOrder;  // the synthetic truth follows Assumption 1 exactly
     opt.criterion = bf::BacCriterion::kReplay;
-    opt.window = 30;
+    opt.bac_window = 30;
     opt.horizons_s = {0.0, 1.0};
     const auto clean = bf::RunStageC(MakeTrack(1, 1, 1.003, 0.0, seed), opt);
     const auto noisy = bf::RunStageC(MakeTrack(1, 1, 1.003, 0.01, seed), opt);
@@ -148,9 +148,9 @@ TEST(StageC, BadInput) {
   opt.criterion = bf::BacCriterion::kStageB;  // no stage-B estimates given
   EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
   opt.criterion = bf::BacCriterion::kReplay;
-  opt.window = 1000;
+  opt.bac_window = 1000;
   EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
-  opt.window = 30;
+  opt.bac_window = 30;
   opt.horizons_s = {6.0};
   EXPECT_THROW(bf::RunStageC(in, opt), std::invalid_argument);
   opt.horizons_s = {1.0};
@@ -336,7 +336,7 @@ TEST(StageCHardening, OnlyTheIntegratedSpanIsChecked) {
   EXPECT_TRUE(r.angle_rad.count("ave") && r.angle_rad.count("imu1") && r.angle_rad.count("bac"));
 
   auto w = MakeTrack(-1, 0, 1.0, 0.0, 4);
-  const double t_window = w.t_ref_s[w.t_ref_s.size() - opt.window];
+  const double t_window = w.t_ref_s[w.t_ref_s.size() - opt.bac_window];
   const int k = static_cast<int>(std::ceil(t_window * kImuHz)) + 1;
   w.imu.w(0, k) = 1e200;
   EXPECT_NE(MessageOf([&] { bf::RunStageC(w, opt); }).find("rate of IMU 0 axis x at sample " + std::to_string(k)),
@@ -375,7 +375,7 @@ TEST(StageCHardening, FuseTrackRefusesAnImplausibleOpenLoopSample) {
   bf::TrackFusionOptions opt;
   opt.aided_end_s = 10.0;
   opt.open_loop_s = 3.0;
-  opt.stage_c.window = 30;
+  opt.stage_c.bac_window = 30;
   const std::vector<bf::ImuNoiseDensities> dens(3);
   const auto clean = bf::FuseTrack(in.imu, in.R_w_m_true, refs, in.calibs, dens, opt);
   EXPECT_TRUE(AllFinite(clean.stage_c));
@@ -390,4 +390,18 @@ TEST(StageCHardening, FuseTrackRefusesAnImplausibleOpenLoopSample) {
   EXPECT_NE(MessageOf([&] { bf::FuseTrack(in.imu, in.R_w_m_true, refs, in.calibs, dens, opt); })
                 .find("TrackStageB: rate of IMU 2 axis y at sample " + std::to_string(k_aided)),
             std::string::npos);
+}
+
+// BAC's window has one check, shared by the scenario parser, the runner and stage C: p in
+// [1, the aided references], the references a protocol guarantees being floor(aided_s x rate).
+TEST(BacWindow, OneCheckForEveryCaller) {
+  EXPECT_EQ(bf::BacWindowProblem(1, 1), "");
+  EXPECT_EQ(bf::BacWindowProblem(300, 300), "");
+  EXPECT_EQ(bf::BacWindowProblem(301, 300), "BAC window p = 301 must be in [1, 300], the aided reference frames "
+                                            "(floor(aided_s x camera.rate_hz) in a scenario)");
+  EXPECT_NE(bf::BacWindowProblem(0, 300), "");
+  EXPECT_NE(bf::BacWindowProblem(-3, 300), "");
+  EXPECT_EQ(bf::GuaranteedAidedReferences(10.0, 30.0), 300);
+  EXPECT_EQ(bf::GuaranteedAidedReferences(0.99, 30.0), 29);  // floor(29.7)
+  EXPECT_EQ(bf::GuaranteedAidedReferences(0.0, 30.0), 0);
 }

@@ -192,7 +192,7 @@ TEST(ScenarioHardening, LateConstraintsFailAtParseTimeWithFileLineKey) {
     const char* expect;
   };
   const Case cases[] = {
-      {"protocol:\n  bac_window: 301\n", "c.yaml:8: 'protocol.bac_window': must be <= 300, the aided camera frames"},
+      {"protocol:\n  bac_window: 301\n", "c.yaml:8: 'protocol.bac_window': BAC window p = 301 must be in [1, 300], the aided reference frames"},
       {"protocol:\n  max_condition: 1\n", "c.yaml:8: 'protocol.max_condition': must be > 1"},
       {"protocol:\n  max_condition: 0.5\n", "c.yaml:8: 'protocol.max_condition': must be > 1"},
       {"protocol:\n  open_loop_s: 0.04\n", "c.yaml:8: 'protocol.open_loop_s': must be >= 0.05 (one step of the scored horizon grid)"},

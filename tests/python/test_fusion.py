@@ -98,7 +98,7 @@ def test_online_bac_equals_batch_bac():
     true_extra = np.array([[2e-3, -1e-3, 0.5e-3], [0.2e-3, 3e-3, -1e-3], [1e-3, 0.1e-3, 2e-3]])
     w = measured(calibs, b, RATE, true_extra)
     p = 5
-    online = bacsim.OnlineBac(calibs, b, window=p)
+    online = bacsim.OnlineBac(calibs, b, bac_window=p)
     t_imu = np.arange(0, 401) / 200.0
     t_ref = 0.013 + np.arange(0, 50) / 30.0
     R_ref = [bacsim.so3_exp(RATE * t) for t in t_ref]
@@ -125,7 +125,7 @@ def test_online_bac_equals_batch_bac():
 
 def test_online_bac_refuses_bad_order():
     calibs, b = rig()
-    online = bacsim.OnlineBac(calibs, b, window=3)
+    online = bacsim.OnlineBac(calibs, b, bac_window=3)
     online.add_imus(np.array([0.0, 0.005]), np.zeros((2, 9)))
     with pytest.raises(ValueError):
         online.add_imu(0.005, np.zeros(9))

@@ -91,7 +91,7 @@ std::string OptionsText(const EvaluateOptions& o) {
   num("sync.min_peak_correlation", o.clocks.sync.min_peak_correlation);
   os << "clocks.require_all_imus=" << (o.clocks.require_all_imus ? 1 : 0) << "\n";
   for (const auto& [stream, v] : o.clocks.declared_s) num(("clocks.declared." + stream).c_str(), v);
-  os << "stage_c.window=" << o.stage_c.window << "\n";
+  os << "stage_c.window=" << o.stage_c.bac_window << "\n";
   num("stage_c.bac.max_condition", o.stage_c.bac.max_condition);
   os << "stage_c.criterion=" << fusion::ToString(o.stage_c.criterion) << "\n";
   os << "stage_c.bac2_imus=" << fusion::Bac2ImusToString(o.stage_c.bac2_imus) << "\n";

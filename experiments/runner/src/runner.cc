@@ -43,10 +43,9 @@ void ValidateConfig(const Scenario& c) {
   if (n < 2) throw std::invalid_argument("scenario '" + c.name + "': BAC needs at least 2 IMUs, got " + std::to_string(n));
   if (p.tracks < 1) throw std::invalid_argument("protocol.tracks must be >= 1");
   if (!(p.aided_s > 0) || !(p.open_loop_s > 0)) throw std::invalid_argument("protocol.aided_s and open_loop_s must be > 0");
-  const int frames_aided = static_cast<int>(std::floor(p.aided_s * c.camera.rate_hz)) + 1;
-  if (p.bac_window < 1 || p.bac_window > frames_aided)
-    throw std::invalid_argument("protocol.bac_window = " + std::to_string(p.bac_window) + " must be in [1, " +
-                                std::to_string(frames_aided) + "] (camera frames in the aided part)");
+  const std::string window_problem =
+      fusion::BacWindowProblem(p.bac_window, fusion::GuaranteedAidedReferences(p.aided_s, c.camera.rate_hz));
+  if (!window_problem.empty()) throw std::invalid_argument("protocol.bac_window: " + window_problem);
   // The parser checks a bac2_imus it reads against the rig; the default (1, 2) or a base's value
   // may still name an IMU a smaller rig lacks.
   if (!p.bac2_imus.empty() && (p.bac2_imus.size() != 2 || p.bac2_imus[0] == p.bac2_imus[1]))
@@ -202,7 +201,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   t_opt.shard = options.shard;
   t_opt.interrupt = options.interrupt;
   t_opt.truth_dir = a_opt.truth_dir;
-  t_opt.stage_c.window = p.bac_window;
+  t_opt.stage_c.bac_window = p.bac_window;
   t_opt.stage_c.bac.max_condition = p.max_condition;
   t_opt.stage_c.criterion = p.criterion;
   t_opt.stage_c.bac2_imus = p.bac2_imus;

@@ -459,9 +459,9 @@ void CheckScenario(const Scenario& sc, const YAML::Node& root, const std::string
   k.AtLeast("protocol.aided_s", aided_frames, 10.0, "aided_s x camera.rate_hz: stage B needs 10 references");
   k.AtLeast("protocol.calibration_s", std::floor(p.calibration_s * c.rate_hz), 10.0,
             "calibration_s x camera.rate_hz: stage A needs 10 references");
-  if (p.bac_window > aided_frames)
-    k.Fail("protocol.bac_window", "must be <= " + Fmt(aided_frames) + ", the aided camera frames (floor(aided_s x camera.rate_hz)), got " +
-                                      std::to_string(p.bac_window));
+  const std::string window_problem =
+      fusion::BacWindowProblem(p.bac_window, fusion::GuaranteedAidedReferences(p.aided_s, c.rate_hz));
+  if (!window_problem.empty()) k.Fail("protocol.bac_window", window_problem);
   if (!(p.max_condition > 1.0))
     k.Fail("protocol.max_condition", "must be > 1 (the condition number of a composition is >= 1), got " + Fmt(p.max_condition));
 }

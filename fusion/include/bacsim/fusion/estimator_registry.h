@@ -26,7 +26,7 @@ struct WindowEvidence {
   Eigen::MatrixXd mse;                  // [rad^2] N x 3 per-axis window MSE, eq. (18)
   Eigen::MatrixXd noise_se;             // [rad^2] N x 3 SE of that MSE from the reference noise
                                         // alone (WindowMseNoiseSe); empty when unknown
-  int window = 0;                       // p, reference frames
+  int bac_window = 0;                   // p, reference frames
   BacChoice bac;                        // BAC's choice on mse (eqs. 18-19)
   // Each IMU's gyro noise densities as stage A used them (per axis where the scenario states
   // them, ImuNoiseDensities::axis_noise_density); empty when unknown (noise_weighted then fails).
@@ -49,6 +49,14 @@ bool RegisterEstimator(const std::string& name, const std::string& description, 
 // Every registered estimator in name order: the built-in hybrids (mse_weighted, pruned_ave), the
 // affine baseline noise_weighted (baselines.h) and the plug-ins.
 std::vector<RegisteredEstimator> RegisteredEstimators();
+
+// Stage C's own methods for a rig of n IMUs, in results' order: ave, then bac and oracle (n >= 2),
+// bac2 (n >= 3), imu0..imu<n-1>. These names are reserved for registered estimators.
+std::vector<std::string> BuiltInMethodNames(int n_imus);
+// Every method a run of n IMUs scores: the built-in ones, then the registered affine estimators,
+// then the registered streaming ones (streaming.h), each in name order. The one list the CLI,
+// the Python module and the docs take method names from.
+std::vector<std::string> MethodNames(int n_imus);
 
 // Runs one estimator's factory and checks its map: 3 x 3N, finite. Throws std::runtime_error
 // "estimator 'NAME': ..." naming the estimator when the factory throws or the map is not usable.

@@ -39,7 +39,7 @@
 namespace bacsim::fusion {
 
 struct OnlineBacOptions {
-  int window = kDefaultBacWindow;        // p, in reference frames (eq. 18)
+  int bac_window = kDefaultBacWindow;    // p, in reference frames (eq. 18)
   BacOptions bac;                        // condition-number limit of eq. (24)
   RateHold hold = kDefaultRateHold;      // rate between samples, as in IntegrateToTimes
   double tracking_gain = 1.0;            // g in [0, 1]
@@ -63,7 +63,7 @@ class OnlineBac {
   int NumImus() const { return static_cast<int>(calibs_.size()); }
   int FramesSeen() const { return frames_; }
   int ErrorsInWindow() const { return count_; }
-  bool WindowFull() const { return count_ == options_.window; }
+  bool WindowFull() const { return count_ == options_.bac_window; }
   bool HasChoice() const { return has_choice_; }
   // BAC's current choice; throws before the second reference frame.
   const BacChoice& Choice() const;

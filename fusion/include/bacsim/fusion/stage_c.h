@@ -57,8 +57,17 @@ std::vector<int> ParseBac2Imus(const std::string& spec);
 // The spec of ParseBac2Imus: "1,2", or "" for none.
 std::string Bac2ImusToString(const std::vector<int>& imus);
 
+// BAC's window p, one name everywhere (protocol.bac_window in scenarios, --bac-window on the
+// command line, StageCOptions::bac_window, OnlineBacOptions::bac_window, WindowEvidence::bac_window)
+// and this one check: empty when 1 <= p <= aided_references, else why not.
+std::string BacWindowProblem(int p, int aided_references);
+// The aided references a protocol of aided_s seconds at rate_hz guarantees stage C: floor(aided_s x
+// rate_hz). The frame at the start is not counted: once the camera's time offset is applied it may
+// precede the first IMU sample and be dropped.
+int GuaranteedAidedReferences(double aided_s, double rate_hz);
+
 struct StageCOptions {
-  int window = kDefaultBacWindow;           // p, in reference samples (eq. 18)
+  int bac_window = kDefaultBacWindow;       // p, in reference samples (eq. 18); checked by BacWindowProblem
   BacOptions bac;                   // condition-number limit
   BacCriterion criterion = BacCriterion::kStageB;
   std::vector<int> bac2_imus = {1, 2};      // 0-based IMUs of BAC-2; empty = no BAC-2
