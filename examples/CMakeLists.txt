@@ -1,18 +1,8 @@
-# Example plug-in estimators: bacsim_with_examples is the bacsim command line with them compiled in.
-if(TARGET bacsim)
-  get_target_property(_cli_sources bacsim SOURCES)
-  get_target_property(_cli_defs bacsim COMPILE_DEFINITIONS)
-  set(_sources "")
-  foreach(_s IN LISTS _cli_sources)
-    if(IS_ABSOLUTE "${_s}")
-      list(APPEND _sources "${_s}")
-    else()
-      list(APPEND _sources "${PROJECT_SOURCE_DIR}/experiments/cli/${_s}")
-    endif()
-  endforeach()
-  add_executable(bacsim_with_examples ${_sources} best_imu_estimator.cc)
-  target_include_directories(bacsim_with_examples PRIVATE ${PROJECT_SOURCE_DIR}/experiments/cli)
-  target_compile_definitions(bacsim_with_examples PRIVATE ${_cli_defs})
-  target_link_libraries(bacsim_with_examples PRIVATE bacsim::runner bacsim::scenario bacsim::sim CLI11::CLI11)
+# Example plug-in estimators: bacsim_with_examples is the bacsim command line (the bacsim_cli
+# library, experiments/cli) with them compiled in, plus any -DBACSIM_PLUGINS files bacsim has.
+if(TARGET bacsim_cli)
+  add_executable(bacsim_with_examples ${PROJECT_SOURCE_DIR}/experiments/cli/main.cc best_imu_estimator.cc
+    ${BACSIM_PLUGINS})
+  target_link_libraries(bacsim_with_examples PRIVATE bacsim_cli)
   bacsim_set_warnings(bacsim_with_examples)
 endif()

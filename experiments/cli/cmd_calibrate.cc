@@ -172,4 +172,8 @@ void RegisterCalibrateCommand(CLI::App& app) {
   });
 }
 
+namespace {
+const bool kRegistered = RegisterSubcommand(60, RegisterCalibrateCommand);
+}  // namespace
+
 }  // namespace bacsim::cli

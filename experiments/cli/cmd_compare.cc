@@ -43,4 +43,8 @@ void RegisterCompareCommand(CLI::App& app) {
   });
 }
 
+namespace {
+const bool kRegistered = RegisterSubcommand(120, RegisterCompareCommand);
+}  // namespace
+
 }  // namespace bacsim::cli

@@ -161,4 +161,8 @@ void RegisterEvaluateCommand(CLI::App& app) {
   });
 }
 
+namespace {
+const bool kRegistered = RegisterSubcommand(90, RegisterEvaluateCommand);
+}  // namespace
+
 }  // namespace bacsim::cli

@@ -34,4 +34,8 @@ void RegisterExportKalibrCommand(CLI::App& app) {
   });
 }
 
+namespace {
+const bool kRegistered = RegisterSubcommand(130, RegisterExportKalibrCommand);
+}  // namespace
+
 }  // namespace bacsim::cli

@@ -79,8 +79,7 @@ void RegisterFuseCommand(CLI::App& app) {
   AddChoiceOption(cmd, "--reference-weighting", &a->opt.reference_weighting, fusion::kReferenceWeightings,
                   "stage B's weighting of the reference frames: one fixed sigma (sigma_rad, else --ref-sigma-deg), "
                   "each frame's stated covariance, or that rescaled by stage B's chi2/dof");
-  cmd->add_option("--window", a->opt.stage_c.window, "BAC window p in reference samples")->capture_default_str()
-      ->check(WholeNumber(1, 1000000, "reference samples"));
+  AddBacWindowOption(cmd, &a->opt.stage_c.bac_window);
   cmd->add_option("--max-condition", a->opt.stage_c.bac.max_condition, "BAC condition-number limit")->capture_default_str()
       ->check(Number(1.0, 1e12, true, "a condition number is >= 1"));
   AddChoiceOption(cmd, "--criterion", &a->opt.stage_c.criterion, fusion::kBacCriteria, "BAC criterion");
@@ -175,5 +174,9 @@ void RegisterFuseCommand(CLI::App& app) {
     ExitIfWithheld(!suspect.empty(), a->accept_suspect);
   });
 }
+
+namespace {
+const bool kRegistered = RegisterSubcommand(70, RegisterFuseCommand);
+}  // namespace
 
 }  // namespace bacsim::cli

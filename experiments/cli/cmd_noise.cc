@@ -67,4 +67,8 @@ void RegisterNoiseCommand(CLI::App& app) {
   });
 }
 
+namespace {
+const bool kRegistered = RegisterSubcommand(110, RegisterNoiseCommand);
+}  // namespace
+
 }  // namespace bacsim::cli

@@ -65,4 +65,8 @@ void RegisterPowerCommand(CLI::App& app) {
   });
 }
 
+namespace {
+const bool kRegistered = RegisterSubcommand(40, RegisterPowerCommand);
+}  // namespace
+
 }  // namespace bacsim::cli

@@ -215,4 +215,8 @@ void RegisterRunCommand(CLI::App& app) {
   });
 }
 
+namespace {
+const bool kRegistered = RegisterSubcommand(10, RegisterRunCommand);
+}  // namespace
+
 }  // namespace bacsim::cli

@@ -105,4 +105,8 @@ void RegisterSessionsCommand(CLI::App& app) {
   });
 }
 
+namespace {
+const bool kRegistered = RegisterSubcommand(100, RegisterSessionsCommand);
+}  // namespace
+
 }  // namespace bacsim::cli

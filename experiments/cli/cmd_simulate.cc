@@ -264,4 +264,8 @@ void RegisterSimulateCommand(CLI::App& app) {
   });
 }
 
+namespace {
+const bool kRegistered = RegisterSubcommand(50, RegisterSimulateCommand);
+}  // namespace
+
 }  // namespace bacsim::cli

@@ -76,4 +76,8 @@ void RegisterSummarizeCommand(CLI::App& app) {
   });
 }
 
+namespace {
+const bool kRegistered = RegisterSubcommand(30, RegisterSummarizeCommand);
+}  // namespace
+
 }  // namespace bacsim::cli

@@ -143,4 +143,8 @@ void RegisterSweepCommand(CLI::App& app) {
   });
 }
 
+namespace {
+const bool kRegistered = RegisterSubcommand(20, RegisterSweepCommand);
+}  // namespace
+
 }  // namespace bacsim::cli

@@ -117,4 +117,8 @@ void RegisterSyncCommand(CLI::App& app) {
   });
 }
 
+namespace {
+const bool kRegistered = RegisterSubcommand(80, RegisterSyncCommand);
+}  // namespace
+
 }  // namespace bacsim::cli

@@ -1,12 +1,16 @@
 #include "commands.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
+#include <iostream>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "bacsim/experiments/evaluate.h"
 #include "bacsim/experiments/limits.h"
@@ -15,7 +19,7 @@
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/number_text.h"
 #include "bacsim/fusion/stage_c.h"
-#if defined(BACSIM_HAVE_CMD_RUN) || defined(BACSIM_HAVE_CMD_SWEEP)
+#ifdef BACSIM_CLI_WITH_SIM
 #include "bacsim/experiments/truth_cache.h"
 #endif
 #include "programs.h"
@@ -32,46 +36,23 @@ std::string G(double x) {
 }
 }  // namespace
 
+namespace {
+std::vector<std::pair<int, std::function<void(CLI::App&)>>>& Subcommands() {
+  static std::vector<std::pair<int, std::function<void(CLI::App&)>>> subcommands;
+  return subcommands;
+}
+}  // namespace
+
+bool RegisterSubcommand(int rank, std::function<void(CLI::App&)> add) {
+  Subcommands().emplace_back(rank, std::move(add));
+  return true;
+}
+
 void RegisterAllCommands(CLI::App& app) {
-#ifdef BACSIM_HAVE_CMD_RUN
-  RegisterRunCommand(app);
-#endif
-#ifdef BACSIM_HAVE_CMD_SWEEP
-  RegisterSweepCommand(app);
-#endif
-#ifdef BACSIM_HAVE_CMD_SUMMARIZE
-  RegisterSummarizeCommand(app);
-#endif
-#ifdef BACSIM_HAVE_CMD_POWER
-  RegisterPowerCommand(app);
-#endif
-#ifdef BACSIM_HAVE_CMD_SIMULATE
-  RegisterSimulateCommand(app);
-#endif
-#ifdef BACSIM_HAVE_CMD_CALIBRATE
-  RegisterCalibrateCommand(app);
-#endif
-#ifdef BACSIM_HAVE_CMD_FUSE
-  RegisterFuseCommand(app);
-#endif
-#ifdef BACSIM_HAVE_CMD_SYNC
-  RegisterSyncCommand(app);
-#endif
-#ifdef BACSIM_HAVE_CMD_EVALUATE
-  RegisterEvaluateCommand(app);
-#endif
-#ifdef BACSIM_HAVE_CMD_SESSIONS
-  RegisterSessionsCommand(app);
-#endif
-#ifdef BACSIM_HAVE_CMD_NOISE
-  RegisterNoiseCommand(app);
-#endif
-#ifdef BACSIM_HAVE_CMD_COMPARE
-  RegisterCompareCommand(app);
-#endif
-#ifdef BACSIM_HAVE_CMD_EXPORT_KALIBR
-  RegisterExportKalibrCommand(app);
-#endif
+  auto subcommands = Subcommands();
+  std::stable_sort(subcommands.begin(), subcommands.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [rank, add] : subcommands) add(app);
 }
 
 int ExitCode() { return g_exit_code; }
@@ -128,13 +109,27 @@ CLI::Option* AddAcceptSuspectFlag(CLI::App* cmd, bool* accept) {
                        "by more than its sigmas): the numbers are written, the verdict is withheld, exit 0");
 }
 
-#if defined(BACSIM_HAVE_CMD_RUN) || defined(BACSIM_HAVE_CMD_SWEEP)
+#ifdef BACSIM_CLI_WITH_SIM
 CLI::Option* AddTruthCacheOption(CLI::App* cmd, std::string* value, const std::string& help) {
   return cmd->add_option("--truth-cache", *value, help)
       ->type_name("DIR|off")
       ->check(CLI::Validator([](std::string& s) { return experiments::TruthCacheProblem(s); }, ""));
 }
 #endif
+
+void AddBacWindowOption(CLI::App* cmd, int* p) {
+  cmd->add_option("--bac-window", *p, "BAC window p in reference samples (protocol.bac_window)")
+      ->capture_default_str()->check(WholeNumber(1, 1000000, "reference samples"));
+  // The option's earlier name, kept for old scripts, with a warning.
+  cmd->add_option_function<int>(
+         "--window",
+         [p](int v) {
+           std::cerr << "bacsim: warning: --window is now --bac-window (the name of protocol.bac_window)\n";
+           *p = v;
+         },
+         "the old name of --bac-window (deprecated)")
+      ->check(WholeNumber(1, 1000000, "reference samples"));
+}
 
 CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::string& help) {
   auto* opt = cmd->add_option_function<std::string>(
@@ -192,8 +187,7 @@ void AddRecordingOptions(CLI::App* cmd, experiments::EvaluateOptions* opt) {
       ->capture_default_str()->check(Number(-1.0, 1.0, false, "a correlation"));
   cmd->add_flag("--require-all-imus", opt->clocks.require_all_imus,
                 "an IMU that cannot be synchronised is an error instead of being left out");
-  cmd->add_option("--window", opt->stage_c.window, "BAC window p in reference samples")->capture_default_str()
-      ->check(WholeNumber(1, 1000000, "reference samples"));
+  AddBacWindowOption(cmd, &opt->stage_c.bac_window);
   AddBac2Option(cmd, &opt->stage_c.bac2_imus,
                 "the two 0-based IMUs of BAC-2, empty for none (none with fewer than 3 IMUs)")
       ->each([opt](const std::string&) { opt->bac2_given = true; });

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include <array>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -21,21 +22,13 @@ struct EvaluateOptions;
 
 namespace bacsim::cli {
 
-void RegisterRunCommand(CLI::App& app);       // bacsim run SCENARIO --out DIR ...
-void RegisterFuseCommand(CLI::App& app);      // bacsim fuse DATASET --calib calib.yaml --out DIR
-void RegisterNoiseCommand(CLI::App& app);     // bacsim noise SCENARIO --imu K --seconds T --out F
-void RegisterSimulateCommand(CLI::App& app);  // bacsim simulate SCENARIO --out DIR
-void RegisterCalibrateCommand(CLI::App& app); // bacsim calibrate DATASET --out calib.yaml
-void RegisterSweepCommand(CLI::App& app);     // bacsim sweep SCENARIO --out DIR --set KEY=V1,V2 ...
-void RegisterSummarizeCommand(CLI::App& app); // bacsim summarize DIR
-void RegisterPowerCommand(CLI::App& app);     // bacsim power RUN_FOLDER --effect E
-void RegisterSyncCommand(CLI::App& app);      // bacsim sync A.csv B.csv [--reference]
-void RegisterEvaluateCommand(CLI::App& app);  // bacsim evaluate DATASET --out DIR
-void RegisterCompareCommand(CLI::App& app);   // bacsim compare RUN_A RUN_B
-void RegisterSessionsCommand(CLI::App& app);  // bacsim sessions COLLECTION.yaml --out DIR
-void RegisterExportKalibrCommand(CLI::App& app);  // bacsim export-kalibr DATASET --out DIR
+// A subcommand registers itself from its own file, as an estimator does (estimator_registry.h):
+//   namespace { const bool kRegistered = RegisterSubcommand(70, RegisterFuseCommand); }
+// `rank` orders --help (smaller first). The files built into the program are its subcommands:
+// the CLI's CMakeLists.txt leaves the simulating ones out without the simulator.
+bool RegisterSubcommand(int rank, std::function<void(CLI::App&)> add);
 
-// All of the above, in the order --help lists them.
+// Every registered subcommand into `app`, by rank.
 void RegisterAllCommands(CLI::App& app);
 
 // The exit status the last command asked for (0 unless set).
@@ -62,11 +55,13 @@ CLI::Option* AddAcceptSuspectFlag(CLI::App* cmd, bool* accept);
 CLI::Option* AddTruthCacheOption(CLI::App* cmd, std::string* value, const std::string& help);
 // --bac2 K,L: two distinct IMU numbers, or "" for none, parsed by fusion::ParseBac2Imus into *bac2
 // (whose value is the default); whether they exist is the command's check.
+// --bac-window (and its old name --window, hidden, with a warning) into *p.
+void AddBacWindowOption(CLI::App* cmd, int* p);
 CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::string& help);
 
 // The options of a recording's windows, clocks and stage C (experiments::EvaluateOptions): --aided-s,
 // --open-loop-s, --stride-s, --ref-sigma-deg, --gyro-noise-density, --gyro-random-walk,
-// --static-min-s, --max-offset-s, --center-s, --lowpass-hz, --window, --bac2, --seed; *opt holds
+// --static-min-s, --max-offset-s, --center-s, --lowpass-hz, --bac-window, --bac2, --seed; *opt holds
 // the defaults (fusion/protocol_defaults.h through EvaluateOptions). --center-s sets
 // opt->sync.center_s only when given; --bac2 sets opt->bac2_given.
 void AddRecordingOptions(CLI::App* cmd, experiments::EvaluateOptions* opt);

@@ -345,6 +345,16 @@ def main(exe):
             f.write("imu_count: 1\n")
         expect(exe, ["fuse", dataset, "--calib", calib, "--out", out, "--bac2", "1,1"], 2,
                ["bacsim fuse: error: --bac2: the two IMUs of BAC-2 must differ, got '1,1'"])
+        # BAC's window has one name on the command line, --bac-window (protocol.bac_window); the
+        # old --window still parses, with a warning, and takes the same range.
+        expect(exe, ["fuse", dataset, "--calib", calib, "--out", out, "--bac-window", "0"], 2,
+               ["bacsim fuse: error: --bac-window: must be a whole number in 1..1000000"])
+        expect(exe, ["evaluate", dataset, "--out", out, "--bac-window", "0"], 2,
+               ["bacsim evaluate: error: --bac-window: must be a whole number in 1..1000000"])
+        expect(exe, ["fuse", dataset, "--calib", calib, "--out", out, "--window", "0"], 2,
+               ["bacsim fuse: error: --window: must be a whole number in 1..1000000"])
+        expect(exe, ["fuse", dataset, "--calib", calib, "--out", out, "--window", "20"], 1,
+               ["bacsim: warning: --window is now --bac-window"])
         expect(exe, ["fuse", dataset, "--calib", calib, "--out", out, "--criterion", "best"], 2,
                ["bacsim fuse: error: --criterion: must be one of stage_b, replay, got 'best'"])
         expect(exe, ["fuse", dataset, "--calib", calib, "--out", out, "--open-loop-s", "0.04"], 2,
@@ -363,7 +373,7 @@ def main(exe):
         with open(sc, "w") as f:
             f.write(MINIMAL.replace("bac_window: 10", "bac_window: 301"))
         expect(exe, ["run", sc, "--out", out], 1,
-               ["bacsim run: error: %s:13: 'protocol.bac_window': must be <= 30" % sc])
+               ["bacsim run: error: %s:13: 'protocol.bac_window': BAC window p = 301 must be in [1, 30]" % sc])
         zero = os.path.join(work, "zero.yaml")
         with open(zero, "w") as f:
             f.write("base: /dev/zero\n" + MINIMAL)
