@@ -92,6 +92,7 @@ try:
     from matplotlib.figure import Figure
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.ticker import AutoLocator, MaxNLocator
+    from matplotlib import offsetbox as _offsetbox
     _restore_kwdoc()
 except ImportError as exc:  # pragma: no cover - depends on the machine
     sys.stderr.write(
@@ -484,8 +485,67 @@ def save(fig, out_dir, name):
             ax.yaxis.set_major_locator(MaxNLocator(4))
         if isinstance(ax.xaxis.get_major_locator(), AutoLocator):
             ax.xaxis.set_major_locator(MaxNLocator(6))
-    fig.canvas.draw()
+    draw_once(fig)
     write_png(os.path.join(out_dir, name + ".png"), np.asarray(fig.canvas.buffer_rgba()))
+
+
+# What matplotlib computes more than once while drawing one figure, computed once per draw (the
+# same results: nothing they depend on changes during a draw; the PNGs are the same bytes):
+# - every Axis updates its ticks (locator, formatter, each tick's position and label) and measures
+#   its tick labels twice per draw, the second time to place its axis label;
+# - a legend lays out its boxes again at every level of its nesting (each packer asks its
+#   children for their extents, then each child computes its own again to draw itself), and
+#   every text box measures "lp" each time, unlike the texts (whose metrics matplotlib caches).
+# The names are matplotlib's (3.6); a matplotlib without one of them draws as it does.
+_MEMO_METHODS = [(cls, name) for cls, name in
+                 ((getattr(_offsetbox, "VPacker", None), "get_extent_offsets"),
+                  (getattr(_offsetbox, "HPacker", None), "get_extent_offsets"),
+                  (getattr(_offsetbox, "TextArea", None), "get_extent"),
+                  (getattr(_offsetbox, "DrawingArea", None), "get_extent"))
+                 if cls is not None and name in vars(cls)]
+
+
+def _memoized(method, memo):
+    def once(self, renderer):
+        key = (method, id(self), id(renderer))
+        if key not in memo:
+            memo[key] = (self, method(self, renderer))  # self kept: its id is not reused
+        return memo[key][1]
+    return once
+
+
+def _axis_once(axis, name, memo):
+    method = getattr(axis, name)
+
+    def once(*args):
+        key = (name, id(axis)) + tuple(id(a) for a in args)
+        if key not in memo:
+            memo[key] = (args, method(*args))
+        return memo[key][1]
+    return once
+
+
+def draw_once(fig):
+    """fig.canvas.draw(), with the repeated work above done once."""
+    memo = {}
+    axes_names = ("_update_ticks", "_get_ticklabel_bboxes")
+    patched = []
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for name in axes_names:
+                if callable(getattr(type(axis), name, None)) and name not in vars(axis):
+                    setattr(axis, name, _axis_once(axis, name, memo))
+                    patched.append((axis, name))
+    saved = [(cls, name, vars(cls)[name]) for cls, name in _MEMO_METHODS]
+    try:
+        for cls, name, method in saved:
+            setattr(cls, name, _memoized(method, memo))
+        fig.canvas.draw()
+    finally:
+        for cls, name, method in saved:
+            setattr(cls, name, method)
+        for axis, name in patched:
+            delattr(axis, name)
 
 
 def png_chunk(tag, data):
@@ -1214,4 +1274,9 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    code = main(sys.argv)
+    # Out at once: the interpreter's teardown (freeing matplotlib's ~100,000 objects one by one)
+    # costs CPU and does nothing for the files, which are all written and closed by now.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
