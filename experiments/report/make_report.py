@@ -93,6 +93,7 @@ try:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.ticker import AutoLocator, MaxNLocator
     from matplotlib import offsetbox as _offsetbox
+    from matplotlib.markers import MarkerStyle
     _restore_kwdoc()
 except ImportError as exc:  # pragma: no cover - depends on the machine
     sys.stderr.write(
@@ -102,6 +103,12 @@ except ImportError as exc:  # pragma: no cover - depends on the machine
     )
     sys.exit(2)
 gc.freeze()  # what the imports made is kept for good: later collections skip it
+# Drawing makes and drops tens of thousands of small objects (artists, transforms, paths): a
+# young-generation collection after 20,000 net allocations instead of 700 (the default): about
+# 28 times fewer passes over the young objects. Off for good instead cost more than it saved
+# (44-track report, 7 interleaved pairs: 0.96 s median against 0.91 s with these thresholds;
+# the memory of matplotlib's reference cycles is then never reused).
+gc.set_threshold(20000, 20, 100)
 gc.enable()
 
 AXES = ("x", "y", "z")
@@ -1198,13 +1205,40 @@ def write_atomically(path, text):
     os.replace(tmp, path)
 
 
+def _marker_copied_by_name(set_marker):
+    """MarkerStyle._set_marker, where a named marker (every marker here) is copied by making it
+    again from its name, fill style and cap and join styles (a few attribute sets) instead of a
+    deep copy of its attributes (paths, transforms, a bound method: ~0.1 ms, and matplotlib copies
+    the markers of three lines for every tick it makes). The same marker either way: a named
+    marker's paths and transforms follow from those four; any other marker is deep-copied."""
+    names = getattr(MarkerStyle, "markers", {})
+
+    def _set_marker(self, marker):
+        if isinstance(marker, MarkerStyle) and getattr(marker, "_user_transform", 0) is None:
+            name = getattr(marker, "_marker", None)
+            if isinstance(name, (str, int)) and not isinstance(name, bool) and name in names:
+                self._fillstyle = marker._fillstyle
+                self._user_capstyle = marker._user_capstyle
+                self._user_joinstyle = marker._user_joinstyle
+                return set_marker(self, name)
+        return set_marker(self, marker)
+    return _set_marker
+
+
 def draw_figures(summary, data, out_dir):
     """Every figure, once, in this process (forking workers cost more than they saved)."""
     figures = [fig_improvement, fig_errors, fig_paired, fig_axis_usage, fig_axis_choice]
     if data["typical"] is not None:
         figures.append(fig_typical_track)
-    for fn in figures:
-        fn(summary, data, out_dir)
+    set_marker = vars(MarkerStyle).get("_set_marker")
+    if set_marker is not None:
+        MarkerStyle._set_marker = _marker_copied_by_name(set_marker)
+    try:
+        for fn in figures:
+            fn(summary, data, out_dir)
+    finally:
+        if set_marker is not None:
+            MarkerStyle._set_marker = set_marker
 
 
 def sequential_and_power_blocks(summary, out_dir):
