@@ -91,7 +91,7 @@ try:
     # interactive): a Figure on an Agg canvas, saved once as PNG.
     from matplotlib.figure import Figure
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.ticker import AutoLocator, MaxNLocator
+    from matplotlib.ticker import AutoLocator, FixedLocator, MaxNLocator
     from matplotlib import offsetbox as _offsetbox
     from matplotlib.markers import MarkerStyle
     _restore_kwdoc()
@@ -488,10 +488,10 @@ def save(fig, out_dir, name):
     # Few ticks on automatic axes (every tick is several artists: most of the drawing time);
     # PNG only, fast zlib: the figures are for the page; the same folder gives the same bytes.
     for ax in fig.axes:
-        if isinstance(ax.yaxis.get_major_locator(), AutoLocator):
-            ax.yaxis.set_major_locator(MaxNLocator(4))
-        if isinstance(ax.xaxis.get_major_locator(), AutoLocator):
-            ax.xaxis.set_major_locator(MaxNLocator(6))
+        for axis, nbins in ((ax.yaxis, 4), (ax.xaxis, 6)):
+            if isinstance(axis.get_major_locator(), AutoLocator):
+                axis.set_major_locator(MaxNLocator(nbins))
+                ticks_in_view(axis)
     draw_once(fig)
     write_png(os.path.join(out_dir, name + ".png"), np.asarray(fig.canvas.buffer_rgba()))
 
@@ -553,6 +553,28 @@ def draw_once(fig):
             setattr(cls, name, method)
         for axis, name in patched:
             delattr(axis, name)
+
+
+def ticks_in_view(axis):
+    """The axis' ticks fixed to those of its locator that lie in its (final) view: a locator
+    gives one more tick beyond each end, which matplotlib makes (a tick is five artists, ~0.8 ms)
+    and does not draw. Kept only where the formatter labels the ticks in view as it does with all
+    of them (the same labels and offset text); otherwise the axis is left as it is."""
+    locs = list(axis.get_majorticklocs())  # the view is settled (autoscaled) first
+    lo, hi = sorted(axis.get_view_interval())
+    slack = 1e-6 * (hi - lo)  # wider than matplotlib's own tolerance: no drawn tick is lost
+    keep = [k for k, v in enumerate(locs) if lo - slack <= v <= hi + slack]
+    if len(keep) == len(locs) or not keep:
+        return
+    formatter = axis.get_major_formatter()
+    labels, offset = formatter.format_ticks(locs), formatter.get_offset()
+    kept = [locs[k] for k in keep]
+    same = (formatter.format_ticks(kept) == [labels[k] for k in keep]
+            and formatter.get_offset() == offset)
+    if same:
+        axis.set_major_locator(FixedLocator(kept))
+    else:
+        formatter.set_locs(locs)
 
 
 def png_chunk(tag, data):
