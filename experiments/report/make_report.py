@@ -34,26 +34,37 @@ class ReportError(Exception):
 
 
 def _fast_matplotlib():
-    """Two costs of matplotlib on this kind of script that change nothing in the figures; each
-    is skipped only where matplotlib has the names used here, otherwise it stays as it is.
+    """Three costs of matplotlib on this kind of script that change nothing in the figures;
+    each is skipped only where matplotlib has the names used here, otherwise it stays as it is.
 
     - Importing matplotlib writes the docstring of every artist class's set() (the list of all
       its properties, matplotlib.artist.kwdoc): about a seventh of the import time here; nobody
       reads those docstrings. kwdoc is replaced during the import only.
+    - For the same help text, every artist class made at import (about 100) gets a signature of
+      its set() listing all its properties, found by inspecting every method of the class
+      (Artist._update_set_signature_and_docstring, ~0.3 ms a class). Skipped during the import:
+      set() then has the signature of Artist.set, and does the same (it calls Artist.set).
     - Every glyph of every text is loaded from the font file through Python file reads (a seek
       and a read system call per glyph, ~20 us; several thousand glyphs per report): each font
       file is read once and given to FreeType from memory (the same bytes, the same pixels).
-    Returns the function that puts kwdoc back."""
+    Returns the function that puts both back."""
     import matplotlib.artist as martist
     from matplotlib import ft2font
 
-    restore = lambda: None
+    undo = []
     kwdoc = getattr(martist, "kwdoc", None)
     if callable(kwdoc):
         martist.kwdoc = lambda artist: ""
+        undo.append(lambda: setattr(martist, "kwdoc", kwdoc))
+    artist = getattr(martist, "Artist", None)
+    signature = vars(artist).get("_update_set_signature_and_docstring") if artist else None
+    if isinstance(signature, classmethod):
+        artist._update_set_signature_and_docstring = classmethod(lambda cls: None)
+        undo.append(lambda: setattr(artist, "_update_set_signature_and_docstring", signature))
 
-        def restore():
-            martist.kwdoc = kwdoc
+    def restore():
+        for u in undo:
+            u()
     try:
         base = ft2font.FT2Font
         files = {}
@@ -79,7 +90,7 @@ try:
     import matplotlib
 
     matplotlib.use("Agg")
-    _restore_kwdoc = _fast_matplotlib()
+    _restore_matplotlib = _fast_matplotlib()
     # Titles at a fixed height above their axes (no x tick labels on top here): matplotlib
     # otherwise measures every axis' tick labels once more to place them.
     matplotlib.rcParams["axes.titley"] = 1.0
@@ -94,7 +105,7 @@ try:
     from matplotlib.ticker import AutoLocator, FixedLocator, MaxNLocator
     from matplotlib import offsetbox as _offsetbox
     from matplotlib.markers import MarkerStyle
-    _restore_kwdoc()
+    _restore_matplotlib()
 except ImportError as exc:  # pragma: no cover - depends on the machine
     sys.stderr.write(
         "make_report: error: %s; needs numpy and matplotlib (Debian: apt-get install "
