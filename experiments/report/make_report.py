@@ -535,10 +535,12 @@ def _memoized(method, memo):
 def _axis_once(axis, name, memo):
     method = getattr(axis, name)
 
-    def once(*args):
+    def once(*args, **kwargs):
+        if kwargs:  # not how matplotlib 3.6 calls them: no memo
+            return method(*args, **kwargs)
         key = (name, id(axis)) + tuple(id(a) for a in args)
         if key not in memo:
-            memo[key] = (args, method(*args))
+            memo[key] = (args, method(*args))  # args kept: their ids are not reused
         return memo[key][1]
     return once
 
@@ -1251,6 +1253,7 @@ def _marker_copied_by_name(set_marker):
             name = getattr(marker, "_marker", None)
             if isinstance(name, (str, int)) and not isinstance(name, bool) and name in names:
                 self._fillstyle = marker._fillstyle
+                self._user_transform = None
                 self._user_capstyle = marker._user_capstyle
                 self._user_joinstyle = marker._user_joinstyle
                 return set_marker(self, name)
