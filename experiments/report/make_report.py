@@ -34,26 +34,37 @@ class ReportError(Exception):
 
 
 def _fast_matplotlib():
-    """Two costs of matplotlib on this kind of script that change nothing in the figures; each
-    is skipped only where matplotlib has the names used here, otherwise it stays as it is.
+    """Three costs of matplotlib on this kind of script that change nothing in the figures;
+    each is skipped only where matplotlib has the names used here, otherwise it stays as it is.
 
     - Importing matplotlib writes the docstring of every artist class's set() (the list of all
       its properties, matplotlib.artist.kwdoc): about a seventh of the import time here; nobody
       reads those docstrings. kwdoc is replaced during the import only.
+    - For the same help text, every artist class made at import (about 100) gets a signature of
+      its set() listing all its properties, found by inspecting every method of the class
+      (Artist._update_set_signature_and_docstring, ~0.3 ms a class). Skipped during the import:
+      set() then has the signature of Artist.set, and does the same (it calls Artist.set).
     - Every glyph of every text is loaded from the font file through Python file reads (a seek
       and a read system call per glyph, ~20 us; several thousand glyphs per report): each font
       file is read once and given to FreeType from memory (the same bytes, the same pixels).
-    Returns the function that puts kwdoc back."""
+    Returns the function that puts both back."""
     import matplotlib.artist as martist
     from matplotlib import ft2font
 
-    restore = lambda: None
+    undo = []
     kwdoc = getattr(martist, "kwdoc", None)
     if callable(kwdoc):
         martist.kwdoc = lambda artist: ""
+        undo.append(lambda: setattr(martist, "kwdoc", kwdoc))
+    artist = getattr(martist, "Artist", None)
+    signature = vars(artist).get("_update_set_signature_and_docstring") if artist else None
+    if isinstance(signature, classmethod):
+        artist._update_set_signature_and_docstring = classmethod(lambda cls: None)
+        undo.append(lambda: setattr(artist, "_update_set_signature_and_docstring", signature))
 
-        def restore():
-            martist.kwdoc = kwdoc
+    def restore():
+        for u in undo:
+            u()
     try:
         base = ft2font.FT2Font
         files = {}
@@ -79,7 +90,7 @@ try:
     import matplotlib
 
     matplotlib.use("Agg")
-    _restore_kwdoc = _fast_matplotlib()
+    _restore_matplotlib = _fast_matplotlib()
     # Titles at a fixed height above their axes (no x tick labels on top here): matplotlib
     # otherwise measures every axis' tick labels once more to place them.
     matplotlib.rcParams["axes.titley"] = 1.0
@@ -91,8 +102,10 @@ try:
     # interactive): a Figure on an Agg canvas, saved once as PNG.
     from matplotlib.figure import Figure
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.ticker import AutoLocator, MaxNLocator
-    _restore_kwdoc()
+    from matplotlib.ticker import AutoLocator, FixedLocator, MaxNLocator
+    from matplotlib import offsetbox as _offsetbox
+    from matplotlib.markers import MarkerStyle
+    _restore_matplotlib()
 except ImportError as exc:  # pragma: no cover - depends on the machine
     sys.stderr.write(
         "make_report: error: %s; needs numpy and matplotlib (Debian: apt-get install "
@@ -101,6 +114,12 @@ except ImportError as exc:  # pragma: no cover - depends on the machine
     )
     sys.exit(2)
 gc.freeze()  # what the imports made is kept for good: later collections skip it
+# Drawing makes and drops tens of thousands of small objects (artists, transforms, paths): a
+# young-generation collection after 20,000 net allocations instead of 700 (the default): about
+# 28 times fewer passes over the young objects. Off for good instead cost more than it saved
+# (44-track report, 7 interleaved pairs: 0.96 s median against 0.91 s with these thresholds;
+# the memory of matplotlib's reference cycles is then never reused).
+gc.set_threshold(20000, 20, 100)
 gc.enable()
 
 AXES = ("x", "y", "z")
@@ -480,12 +499,95 @@ def save(fig, out_dir, name):
     # Few ticks on automatic axes (every tick is several artists: most of the drawing time);
     # PNG only, fast zlib: the figures are for the page; the same folder gives the same bytes.
     for ax in fig.axes:
-        if isinstance(ax.yaxis.get_major_locator(), AutoLocator):
-            ax.yaxis.set_major_locator(MaxNLocator(4))
-        if isinstance(ax.xaxis.get_major_locator(), AutoLocator):
-            ax.xaxis.set_major_locator(MaxNLocator(6))
-    fig.canvas.draw()
+        for axis, nbins in ((ax.yaxis, 4), (ax.xaxis, 6)):
+            if isinstance(axis.get_major_locator(), AutoLocator):
+                axis.set_major_locator(MaxNLocator(nbins))
+                ticks_in_view(axis)
+    draw_once(fig)
     write_png(os.path.join(out_dir, name + ".png"), np.asarray(fig.canvas.buffer_rgba()))
+
+
+# What matplotlib computes more than once while drawing one figure, computed once per draw (the
+# same results: nothing they depend on changes during a draw; the PNGs are the same bytes):
+# - every Axis updates its ticks (locator, formatter, each tick's position and label) and measures
+#   its tick labels twice per draw, the second time to place its axis label;
+# - a legend lays out its boxes again at every level of its nesting (each packer asks its
+#   children for their extents, then each child computes its own again to draw itself), and
+#   every text box measures "lp" each time, unlike the texts (whose metrics matplotlib caches).
+# The names are matplotlib's (3.6); a matplotlib without one of them draws as it does.
+_MEMO_METHODS = [(cls, name) for cls, name in
+                 ((getattr(_offsetbox, "VPacker", None), "get_extent_offsets"),
+                  (getattr(_offsetbox, "HPacker", None), "get_extent_offsets"),
+                  (getattr(_offsetbox, "TextArea", None), "get_extent"),
+                  (getattr(_offsetbox, "DrawingArea", None), "get_extent"))
+                 if cls is not None and name in vars(cls)]
+
+
+def _memoized(method, memo):
+    def once(self, renderer):
+        key = (method, id(self), id(renderer))
+        if key not in memo:
+            memo[key] = (self, method(self, renderer))  # self kept: its id is not reused
+        return memo[key][1]
+    return once
+
+
+def _axis_once(axis, name, memo):
+    method = getattr(axis, name)
+
+    def once(*args, **kwargs):
+        if kwargs:  # not how matplotlib 3.6 calls them: no memo
+            return method(*args, **kwargs)
+        key = (name, id(axis)) + tuple(id(a) for a in args)
+        if key not in memo:
+            memo[key] = (args, method(*args))  # args kept: their ids are not reused
+        return memo[key][1]
+    return once
+
+
+def draw_once(fig):
+    """fig.canvas.draw(), with the repeated work above done once."""
+    memo = {}
+    axes_names = ("_update_ticks", "_get_ticklabel_bboxes")
+    patched = []
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for name in axes_names:
+                if callable(getattr(type(axis), name, None)) and name not in vars(axis):
+                    setattr(axis, name, _axis_once(axis, name, memo))
+                    patched.append((axis, name))
+    saved = [(cls, name, vars(cls)[name]) for cls, name in _MEMO_METHODS]
+    try:
+        for cls, name, method in saved:
+            setattr(cls, name, _memoized(method, memo))
+        fig.canvas.draw()
+    finally:
+        for cls, name, method in saved:
+            setattr(cls, name, method)
+        for axis, name in patched:
+            delattr(axis, name)
+
+
+def ticks_in_view(axis):
+    """The axis' ticks fixed to those of its locator that lie in its (final) view: a locator
+    gives one more tick beyond each end, which matplotlib makes (a tick is five artists, ~0.8 ms)
+    and does not draw. Kept only where the formatter labels the ticks in view as it does with all
+    of them (the same labels and offset text); otherwise the axis is left as it is."""
+    locs = list(axis.get_majorticklocs())  # the view is settled (autoscaled) first
+    lo, hi = sorted(axis.get_view_interval())
+    slack = 1e-6 * (hi - lo)  # wider than matplotlib's own tolerance: no drawn tick is lost
+    keep = [k for k, v in enumerate(locs) if lo - slack <= v <= hi + slack]
+    if len(keep) == len(locs) or not keep:
+        return
+    formatter = axis.get_major_formatter()
+    labels, offset = formatter.format_ticks(locs), formatter.get_offset()
+    kept = [locs[k] for k in keep]
+    same = (formatter.format_ticks(kept) == [labels[k] for k in keep]
+            and formatter.get_offset() == offset)
+    if same:
+        axis.set_major_locator(FixedLocator(kept))
+    else:
+        formatter.set_locs(locs)
 
 
 def png_chunk(tag, data):
@@ -1138,13 +1240,41 @@ def write_atomically(path, text):
     os.replace(tmp, path)
 
 
+def _marker_copied_by_name(set_marker):
+    """MarkerStyle._set_marker, where a named marker (every marker here) is copied by making it
+    again from its name, fill style and cap and join styles (a few attribute sets) instead of a
+    deep copy of its attributes (paths, transforms, a bound method: ~0.1 ms, and matplotlib copies
+    the markers of three lines for every tick it makes). The same marker either way: a named
+    marker's paths and transforms follow from those four; any other marker is deep-copied."""
+    names = getattr(MarkerStyle, "markers", {})
+
+    def _set_marker(self, marker):
+        if isinstance(marker, MarkerStyle) and getattr(marker, "_user_transform", 0) is None:
+            name = getattr(marker, "_marker", None)
+            if isinstance(name, (str, int)) and not isinstance(name, bool) and name in names:
+                self._fillstyle = marker._fillstyle
+                self._user_transform = None
+                self._user_capstyle = marker._user_capstyle
+                self._user_joinstyle = marker._user_joinstyle
+                return set_marker(self, name)
+        return set_marker(self, marker)
+    return _set_marker
+
+
 def draw_figures(summary, data, out_dir):
     """Every figure, once, in this process (forking workers cost more than they saved)."""
     figures = [fig_improvement, fig_errors, fig_paired, fig_axis_usage, fig_axis_choice]
     if data["typical"] is not None:
         figures.append(fig_typical_track)
-    for fn in figures:
-        fn(summary, data, out_dir)
+    set_marker = vars(MarkerStyle).get("_set_marker")
+    if set_marker is not None:
+        MarkerStyle._set_marker = _marker_copied_by_name(set_marker)
+    try:
+        for fn in figures:
+            fn(summary, data, out_dir)
+    finally:
+        if set_marker is not None:
+            MarkerStyle._set_marker = set_marker
 
 
 def sequential_and_power_blocks(summary, out_dir):
@@ -1214,4 +1344,9 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    code = main(sys.argv)
+    # Out at once: the interpreter's teardown (freeing matplotlib's ~100,000 objects one by one)
+    # costs CPU and does nothing for the files, which are all written and closed by now.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
