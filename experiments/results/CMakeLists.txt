@@ -24,6 +24,7 @@ bacsim_add_library(results
     src/sessions.cc
     src/parallel_for.cc
     src/sweep_grid.cc
+    src/online_fuse.cc
   PUBLIC_DEPS bacsim::data bacsim::fusion bacsim::scenario
   PRIVATE_DEPS bacsim::noise yaml-cpp)
 target_compile_definitions(bacsim_results PRIVATE

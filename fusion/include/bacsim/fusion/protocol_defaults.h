@@ -29,5 +29,7 @@ inline constexpr double kMaxAbsRateRadS = 100.0;
 // (baselines.h): stage B's bias is its prior mean; a few 0.01 deg/s, the bias stability MEMS
 // datasheets give.
 inline constexpr double kDefaultKfBiasPriorSigmaRadS = 1e-3;
+// The streaming estimator `bacsim fuse --online` runs without --method (streaming.h).
+inline constexpr const char* kDefaultOnlineMethod = "bac_online";
 
 }  // namespace bacsim::fusion
