@@ -15,6 +15,7 @@
 #include "bacsim/data/references.h"
 #include "bacsim/fusion/number_text.h"
 #include "commands.h"
+#include "fuse_online.h"
 
 namespace bacsim::cli {
 namespace {
@@ -22,7 +23,23 @@ struct FuseArgs {
   std::string dataset, calib, out;
   data::FuseOptions opt;
   bool accept_suspect = false;
+  bool online = false;                                 // --online: fuse_online.h
+  std::string method = fusion::kDefaultOnlineMethod;  // --method (with --online)
 };
+
+OnlineFuseArgs OnlineArgsOf(const FuseArgs& a) {
+  OnlineFuseArgs o;
+  o.dataset = a.dataset;
+  o.calib = a.calib;
+  o.out = a.out;
+  o.ref_sigma_deg = a.opt.ref_sigma_deg;
+  o.opt.method = a.method;
+  o.opt.aided_s = a.opt.aided_s;
+  o.opt.window = a.opt.stage_c.window;
+  o.opt.bac = a.opt.stage_c.bac;
+  o.opt.hold = a.opt.stage_c.hold;
+  return o;
+}
 }  // namespace
 
 namespace {
@@ -65,38 +82,63 @@ void RegisterFuseCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "fuse", "Run stage B (bias tracking) and stage C (BAC, BAC-2, AVE, single IMUs, oracle open loop) on a "
               "dataset folder in the EuRoC layout; writes the per-method errors against its ground truth or its "
-              "camera poses");
+              "camera poses. With --online: one streaming estimator run sample by sample as a live system, the "
+              "fused orientation per IMU sample");
   cmd->add_option("dataset", a->dataset, "dataset folder (as written by bacsim simulate)")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--calib", a->calib, "stage-A calibration yaml (bacsim calibrate)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", a->out, "output folder")->required();
   cmd->add_option("--aided-s", a->opt.aided_s, "camera-aided seconds from the start")->capture_default_str()
       ->check(Number(0.0, experiments::limits::kMaxTrackSeconds, true, "seconds"));
-  cmd->add_option("--open-loop-s", a->opt.open_loop_s, "scored open-loop seconds")->capture_default_str()
+  CLI::Option* open_loop = cmd->add_option("--open-loop-s", a->opt.open_loop_s, "scored open-loop seconds")->capture_default_str()
       ->check(Number(experiments::limits::kHorizonStepS, experiments::limits::kMaxTrackSeconds, false,
                      "seconds, at least one horizon step"));
   cmd->add_option("--ref-sigma-deg", a->opt.ref_sigma_deg, "per-axis 1-sigma [deg] of reference frames without their own covariance (attitude0)")->capture_default_str()
       ->check(Number(0.0, 10.0, true, "degrees"));
-  AddChoiceOption(cmd, "--reference-weighting", &a->opt.reference_weighting, fusion::kReferenceWeightings,
+  CLI::Option* weighting = AddChoiceOption(cmd, "--reference-weighting", &a->opt.reference_weighting, fusion::kReferenceWeightings,
                   "stage B's weighting of the reference frames: one fixed sigma (sigma_rad, else --ref-sigma-deg), "
                   "each frame's stated covariance, or that rescaled by stage B's chi2/dof");
   cmd->add_option("--window", a->opt.stage_c.window, "BAC window p in reference samples")->capture_default_str()
       ->check(WholeNumber(1, 1000000, "reference samples"));
   cmd->add_option("--max-condition", a->opt.stage_c.bac.max_condition, "BAC condition-number limit")->capture_default_str()
       ->check(Number(1.0, 1e12, true, "a condition number is >= 1"));
-  AddChoiceOption(cmd, "--criterion", &a->opt.stage_c.criterion, fusion::kBacCriteria, "BAC criterion");
-  AddChoiceOption(cmd, "--score-against", &a->opt.score_against, fusion::kScoreAgainsts,
+  CLI::Option* criterion =
+      AddChoiceOption(cmd, "--criterion", &a->opt.stage_c.criterion, fusion::kBacCriteria, "BAC criterion");
+  CLI::Option* score = AddChoiceOption(cmd, "--score-against", &a->opt.score_against, fusion::kScoreAgainsts,
                   "score against the ground truth (open loop from the true orientation) or the camera poses "
                   "mav0/attitude0 (open loop from the last aided pose, the paper's section VI)");
-  AddBac2Option(cmd, &a->opt.stage_c.bac2_imus, "the two IMUs (0-based, imu0 = 0) of BAC-2, empty for none");
+  CLI::Option* bac2 =
+      AddBac2Option(cmd, &a->opt.stage_c.bac2_imus, "the two IMUs (0-based, imu0 = 0) of BAC-2, empty for none");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
+  CLI::Option* online = cmd->add_flag(
+      "--online", a->online,
+      "stream the data through one streaming estimator as a live system would (IMU samples and references one at a "
+      "time, references up to --aided-s, biases from --calib) and write the fused orientation per IMU sample: "
+      "fused_online.csv, fused_online.tum");
+  online->excludes(open_loop)->excludes(weighting)->excludes(criterion)->excludes(score)->excludes(bac2);
+  cmd->add_option("--method", a->method,
+                  "with --online: the streaming estimator (default " + std::string(fusion::kDefaultOnlineMethod) +
+                      "; affine methods such as bac or ave are fixed at the end of the aided part and are not "
+                      "streaming estimators)")
+      ->needs(online)
+      ->check(CLI::Validator(
+          [](std::string& s) -> std::string {
+            try {
+              experiments::FindStreamingEstimator(s);
+            } catch (const std::invalid_argument& e) {
+              return e.what();
+            }
+            return "";
+          },
+          "NAME"));
   cmd->callback([a] {
     if (!std::filesystem::exists(std::filesystem::path(a->dataset) / "mav0" / "bacsim_truth.yaml")) {
-      FuseRecording(*a);
+      if (a->online) FuseOnlineRecording(OnlineArgsOf(*a));
+      else FuseRecording(*a);
       return;
     }
     const data::Dataset data = data::ReadDataset(a->dataset);
     const int n = data.track.NumImus();
-    for (int i : a->opt.stage_c.bac2_imus)
+    for (int i : a->online ? std::vector<int>{} : a->opt.stage_c.bac2_imus)  // --online has no BAC-2
       if (i >= n)
         throw std::invalid_argument("--bac2 " + fusion::Bac2ImusToString(a->opt.stage_c.bac2_imus) + ": IMU " +
                                     std::to_string(i) + " does not exist: " + a->dataset + " has " + std::to_string(n) +
@@ -117,6 +159,11 @@ void RegisterFuseCommand(CLI::App& app) {
     if (!problems.empty() && !a->accept_suspect)
       throw experiments::SuspectResultError(a->calib + ": stage A failed (" + std::to_string(problems.size()) +
                                             " problems above); pass --accept-suspect to fuse with it anyway");
+    if (a->online) {
+      FuseOnlineDataset(OnlineArgsOf(*a), data, calib);
+      ExitIfWithheld(!problems.empty(), a->accept_suspect);
+      return;
+    }
     const experiments::ScoredTrack r = experiments::ScoredTrackOf(data::FuseDataset(data, calib, a->opt), 0);
     data::MakeOutputFolder(a->out);  // fuse --out DIR is created
     experiments::WriteResultFolder(a->out, {r.scores});

@@ -56,7 +56,8 @@ const std::map<std::string, std::string>& Examples() {
       {"power", "bacsim power runs/paper --effect 10 --no-report"},
       {"simulate", "bacsim simulate paper --out sim --tracks 2 --calibration"},
       {"calibrate", "bacsim calibrate sim/calibration --out sim/calib.yaml"},
-      {"fuse", "bacsim fuse sim/track_000 --calib sim/calib.yaml --out fused"},
+      {"fuse", "bacsim fuse sim/track_000 --calib sim/calib.yaml --out fused\n"
+               "  (live, per IMU sample: bacsim fuse sim/track_000 --calib sim/calib.yaml --out live --online)"},
       {"export-kalibr", "bacsim export-kalibr sim/track_000 --out kalibr\n"
                         "  (then: kalibr_bagcreater --folder kalibr --output-bag track.bag)"},
       {"sync", "bacsim sync sim/track_000/mav0/imu0/data.csv sim/track_000/mav0/imu1/data.csv"},

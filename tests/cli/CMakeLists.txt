@@ -58,3 +58,9 @@ set_tests_properties(cli_timings PROPERTIES LABELS "e2e;cli;speed" TIMEOUT 600)
 add_test(NAME cli_sequential
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_sequential.py $<TARGET_FILE:bacsim>)
 set_tests_properties(cli_sequential PROPERTIES LABELS "e2e;cli;sequential" TIMEOUT 900)
+# bacsim fuse --online on a simulated dataset and on a plain recording with its ground truth as the
+# only reference (own clock): one row per IMU sample, phases, the aided error at the reference's
+# level and the open loop drifting, the TUM file; usage errors (affine or unknown --method) exit 2.
+add_test(NAME cli_online
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_online.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_online PROPERTIES LABELS "e2e;cli;streaming" TIMEOUT 600)

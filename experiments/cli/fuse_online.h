@@ -1,0 +1,23 @@
+// `bacsim fuse --online` (experiments/online_fuse.h) on the two inputs `fuse` accepts: a simulated
+// dataset (its calibration already checked by cmd_fuse.cc) and a recording (read and synchronised
+// as evaluate does).
+#pragma once
+
+#include <string>
+
+#include "bacsim/data/dataset.h"
+#include "bacsim/experiments/online_fuse.h"
+#include "bacsim/fusion/calibration.h"
+
+namespace bacsim::cli {
+
+struct OnlineFuseArgs {
+  std::string dataset, calib, out;
+  double ref_sigma_deg = fusion::kDefaultRefSigmaDeg;
+  experiments::OnlineOptions opt;
+};
+
+void FuseOnlineDataset(const OnlineFuseArgs& a, const data::Dataset& dataset, const fusion::StageAResult& calib);
+void FuseOnlineRecording(const OnlineFuseArgs& a);
+
+}  // namespace bacsim::cli
