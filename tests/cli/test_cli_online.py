@@ -159,9 +159,11 @@ def main(exe):
         # Usage errors: exit 2, named, nothing written.
         base = ["fuse", ds, "--calib", "cal.yaml", "--out", "bad"]
         for args, want in [
-            (["--online", "--method", "bac"], "'bac' is an affine method, fixed at the end of the aided part"),
-            (["--online", "--method", "ave"], "one of: " + STREAMING),
-            (["--online", "--method", "kalman"], "no streaming estimator 'kalman'; one of: " + STREAMING),
+            (["--online", "--method", "bac"], "--method: must be one of " + STREAMING + " (the streaming estimators), "
+             "got 'bac': an affine method, fixed at the end of the aided part"),
+            (["--online", "--method", "ave"], "got 'ave': an affine method"),
+            (["--online", "--method", "kalman"], "--method: must be one of " + STREAMING + " (the streaming "
+             "estimators), got 'kalman'"),
             (["--method", "median_axes"], "--online"),
             (["--online", "--bac2", "0,1"], "--bac2"),
             (["--online", "--open-loop-s", "3"], "--open-loop-s"),

@@ -241,14 +241,13 @@ TEST(OnlineFuse, MethodNames) {
   EXPECT_EQ(FindStreamingEstimator("kf_virtual_gyro").name, "kf_virtual_gyro");
   const std::string names = StreamingEstimatorNames();
   EXPECT_NE(names.find("bac_online, kf_virtual_gyro, median_axes"), std::string::npos) << names;
+  const std::string choice = "must be one of " + names + " (the streaming estimators), got '";
   for (const std::string affine : {"bac", "ave", "imu0", "mse_weighted", "noise_weighted"}) {
     const std::string msg = testutil::MessageOf([&] { FindStreamingEstimator(affine); });
-    EXPECT_NE(msg.find("'" + affine + "' is an affine method, fixed at the end of the aided part"), std::string::npos)
-        << msg;
-    EXPECT_NE(msg.find(names), std::string::npos) << msg;
+    EXPECT_EQ(msg.find(choice + affine + "': an affine method, fixed at the end of the aided part"), 0u) << msg;
   }
   const std::string msg = testutil::MessageOf([] { FindStreamingEstimator("bac_onlin"); });
-  EXPECT_EQ(msg, "no streaming estimator 'bac_onlin'; one of: " + names);
+  EXPECT_EQ(msg, choice + "bac_onlin'");
 }
 
 TEST(OnlineFuse, CalibrationOfAnotherRigIsRefused) {

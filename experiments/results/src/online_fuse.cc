@@ -67,11 +67,11 @@ std::string StreamingEstimatorNames() {
 fusion::RegisteredStreamingEstimator FindStreamingEstimator(const std::string& name) {
   for (const auto& e : fusion::RegisteredStreamingEstimators())
     if (e.name == name) return e;
+  const std::string base = "must be one of " + StreamingEstimatorNames() + " (the streaming estimators), got '" + name + "'";
   if (IsBatchName(name))
-    throw std::invalid_argument("'" + name + "' is an affine method, fixed at the end of the aided part (a batch "
-                                "result, scored by fuse without --online), not a streaming estimator; one of: " +
-                                StreamingEstimatorNames());
-  throw std::invalid_argument("no streaming estimator '" + name + "'; one of: " + StreamingEstimatorNames());
+    throw std::invalid_argument(base + ": an affine method, fixed at the end of the aided part (a batch result, "
+                                       "scored by fuse without --online), is not a streaming estimator");
+  throw std::invalid_argument(base);
 }
 
 OnlineStream StreamOfDataset(const data::Dataset& dataset, double ref_sigma_deg) {

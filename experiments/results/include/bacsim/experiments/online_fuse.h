@@ -75,9 +75,10 @@ struct OnlineResult {
   double stream_wall_s = 0.0;   // [s] wall time of the streaming loop (estimator + integration)
 };
 
-// The registered streaming estimator of that name. Throws std::invalid_argument naming the
-// registered ones; for an affine method's name (bac, ave, imu0, mse_weighted, ...) it says that
-// an affine map is fixed at the end of the aided part and so is not a streaming estimator.
+// The registered streaming estimator of that name. Throws std::invalid_argument "must be one of
+// bac_online, ... (the streaming estimators), got 'NAME'" (the message of a choice option); for an
+// affine method's name (bac, ave, imu0, mse_weighted, ...) it adds that an affine map is fixed at
+// the end of the aided part and so is not a streaming estimator.
 fusion::RegisteredStreamingEstimator FindStreamingEstimator(const std::string& name);
 // "bac_online, kf_virtual_gyro, median_axes, ..." in name order.
 std::string StreamingEstimatorNames();
