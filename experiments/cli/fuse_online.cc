@@ -32,8 +32,8 @@ void Run(const OnlineFuseArgs& a, const experiments::OnlineStream& stream, const
   experiments::WriteOnlineResult(a.out, r, stream.epoch_ns);
   const double K = static_cast<double>(r.rows.size());
   std::cout << "streamed " << r.rows.size() << " IMU samples and " << r.references_given << " references through "
-            << r.method << " in " << fusion::ReadableNumber(r.stream_wall_s, 3) << " s: "
-            << fusion::ReadableNumber(r.stream_wall_s > 0.0 ? K / r.stream_wall_s : 0.0, 3) << " samples/s\n";
+            << r.method << " in " << fusion::ReadableNumber(r.stream_wall_s, 3)
+            << " s: " << fusion::ReadableNumber(r.stream_wall_s > 0.0 ? K / r.stream_wall_s : 0.0, 3) << " samples/s\n";
   if (r.has_truth && r.references_given > 0) {
     double sum2 = 0.0, max_aided = 0.0;
     int n_aided = 0;

@@ -41,8 +41,8 @@ Fixture MakeFixture(double bias_error_rad_s) {
   Fixture f;
   f.track = data::testing::SyntheticTrack(o);
   f.stream.imu = f.track.w_meas;
-  f.stream.refs = data::TrackReferences(
-      f.track, data::UniformFrameCovariance(f.track, kRefSigmaDeg * M_PI / 180.0), data::ReferenceOptions{});
+  f.stream.refs = data::TrackReferences(f.track, data::UniformFrameCovariance(f.track, kRefSigmaDeg * M_PI / 180.0),
+                                        data::ReferenceOptions{});
   f.stream.truth = f.track.R_w_m;
   f.stream.truth_name = "simulator truth";
   f.stream.epoch_ns = 1700000000000000000LL;
@@ -156,7 +156,7 @@ TEST(OnlineFuse, RowsAfterTheLastReferenceEqualTheBatchIntegration) {
 TEST(OnlineFuse, AidedErrorAtTheReferenceLevelOpenLoopGrowsWithTheBiasError) {
   const double sigma = kRefSigmaDeg * M_PI / 180.0;
   const double ref_rms = std::sqrt(3.0) * sigma;  // [rad] RMS angle of a reference frame's error
-  const double delta = 0.005;                      // [rad/s] bias error on Master x
+  const double delta = 0.005;                     // [rad/s] bias error on Master x
   const Fixture f = MakeFixture(delta);
   for (const std::string m : {"bac_online", "median_axes"}) {
     const OnlineResult r = Stream(f, f.stream, Options(m));

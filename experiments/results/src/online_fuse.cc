@@ -51,9 +51,12 @@ bool IsBatchName(const std::string& name) {
 
 const char* ToString(OnlinePhase phase) {
   switch (phase) {
-    case OnlinePhase::kUnreferenced: return "unreferenced";
-    case OnlinePhase::kAided: return "aided";
-    case OnlinePhase::kOpenLoop: return "open_loop";
+    case OnlinePhase::kUnreferenced:
+      return "unreferenced";
+    case OnlinePhase::kAided:
+      return "aided";
+    case OnlinePhase::kOpenLoop:
+      return "open_loop";
   }
   return "?";
 }
@@ -67,10 +70,12 @@ std::string StreamingEstimatorNames() {
 fusion::RegisteredStreamingEstimator FindStreamingEstimator(const std::string& name) {
   for (const auto& e : fusion::RegisteredStreamingEstimators())
     if (e.name == name) return e;
-  const std::string base = "must be one of " + StreamingEstimatorNames() + " (the streaming estimators), got '" + name + "'";
+  const std::string base =
+      "must be one of " + StreamingEstimatorNames() + " (the streaming estimators), got '" + name + "'";
   if (IsBatchName(name))
-    throw std::invalid_argument(base + ": an affine method, fixed at the end of the aided part (a batch result, "
-                                       "scored by fuse without --online), is not a streaming estimator");
+    throw std::invalid_argument(base +
+                                ": an affine method, fixed at the end of the aided part (a batch result, "
+                                "scored by fuse without --online), is not a streaming estimator");
   throw std::invalid_argument(base);
 }
 
@@ -169,15 +174,17 @@ OnlineResult StreamFuse(const fusion::RegisteredStreamingEstimator& estimator, c
       const Vec3 w_k = e->Rate(t_k);
       if (!w_k.allFinite() || !w_a.allFinite())
         throw std::runtime_error("its rate is not finite at t = " + ExactNumber(t_k) + " s");
-      if (k == 0 && !anchored) R = Mat3::Identity();
-      else R = Step(R_a, t_a, w_a, t_k, w_k, options.hold);
+      if (k == 0 && !anchored)
+        R = Mat3::Identity();
+      else
+        R = Step(R_a, t_a, w_a, t_k, w_k, options.hold);
       OnlineRow& row = out.rows[static_cast<size_t>(k)];
       row.t_s = t_k;
       row.R_w_m = R;
       row.w_m = w_k;
-      row.phase = !referenced                             ? OnlinePhase::kUnreferenced
+      row.phase = !referenced                            ? OnlinePhase::kUnreferenced
                   : t_k <= out.t_aided_end_s + kStampTol ? OnlinePhase::kAided
-                                                          : OnlinePhase::kOpenLoop;
+                                                         : OnlinePhase::kOpenLoop;
       w_prev = w_k;
       t_prev = t_k;
     }

@@ -47,9 +47,9 @@ struct OnlineStream {
 
 struct OnlineOptions {
   std::string method = fusion::kDefaultOnlineMethod;  // a registered streaming estimator
-  double aided_s = fusion::kDefaultAidedS;  // [s] from the first IMU sample: references given up to there
-  int window = fusion::kDefaultBacWindow;   // p (bac_online)
-  fusion::BacOptions bac;                   // condition-number limit (bac_online)
+  double aided_s = fusion::kDefaultAidedS;            // [s] from the first IMU sample: references given up to there
+  int window = fusion::kDefaultBacWindow;             // p (bac_online)
+  fusion::BacOptions bac;                             // condition-number limit (bac_online)
   fusion::RateHold hold = fusion::kDefaultRateHold;
 };
 
@@ -58,11 +58,11 @@ enum class OnlinePhase { kUnreferenced, kAided, kOpenLoop };
 const char* ToString(OnlinePhase phase);
 
 struct OnlineRow {
-  double t_s = 0.0;                              // [s] the IMU sample
+  double t_s = 0.0;                               // [s] the IMU sample
   fusion::Mat3 R_w_m = fusion::Mat3::Identity();  // fused Master orientation
   fusion::Vec3 w_m = fusion::Vec3::Zero();        // [rad/s] the estimator's fused Master rate at t_s
   OnlinePhase phase = OnlinePhase::kUnreferenced;
-  double error_rad = 0.0;                        // |Log(R_true^T R_w_m)| when the stream has a truth
+  double error_rad = 0.0;  // |Log(R_true^T R_w_m)| when the stream has a truth
 };
 
 struct OnlineResult {
@@ -70,9 +70,9 @@ struct OnlineResult {
   std::vector<OnlineRow> rows;  // one per IMU sample
   bool has_truth = false;       // error_rad is filled
   int references_given = 0;
-  double t_aided_end_s = 0.0;   // [s] first IMU sample + aided_s
-  double t_last_ref_s = 0.0;    // [s] the last reference given (the open loop starts there)
-  double stream_wall_s = 0.0;   // [s] wall time of the streaming loop (estimator + integration)
+  double t_aided_end_s = 0.0;  // [s] first IMU sample + aided_s
+  double t_last_ref_s = 0.0;   // [s] the last reference given (the open loop starts there)
+  double stream_wall_s = 0.0;  // [s] wall time of the streaming loop (estimator + integration)
 };
 
 // The registered streaming estimator of that name. Throws std::invalid_argument "must be one of
