@@ -13,7 +13,7 @@ endif()
 # bacsim_cli: every subcommand and the shared option code, an object library so that each
 # subcommand's self-registration (commands.h, RegisterSubcommand) is linked into every program
 # that links it: bacsim and bacsim_with_examples (examples/). main.cc is each program's own.
-set(BACSIM_CLI_SOURCES commands.cc programs.cc run_output.cc usage.cc)
+set(BACSIM_CLI_SOURCES commands.cc programs.cc run_output.cc usage.cc fuse_online.cc)
 foreach(cmd ${BACSIM_CLI_COMMANDS})
   list(APPEND BACSIM_CLI_SOURCES cmd_${cmd}.cc)
 endforeach()
