@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/runner/runner.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/so3.h"
 #include "bacsim/sim/camera_reference.h"
 #include "bacsim/sim/driver.h"
@@ -39,13 +39,13 @@ double Median(std::vector<double> v) {
 int main(int argc, char** argv) {
   const std::string name = argc > 1 ? argv[1] : "paper";
   const double seconds = argc > 2 ? std::atof(argv[2]) : 60.0;
-  experiments::Scenario sc = experiments::LoadScenario(experiments::FindScenarioFile(name));
+  scenario::Scenario sc = scenario::LoadScenario(scenario::FindScenarioFile(name));
   const uint64_t seed = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : sc.seed;
   if (!sc.camera.render) {
     std::fprintf(stderr, "scenario '%s' has no rendered camera\n", name.c_str());
     return 2;
   }
-  const sim::RigSpec rig = experiments::RigOf(sc);
+  const sim::RigSpec rig = runner::RigOf(sc);
   const sim::TagBoard board = sim::MakeTagBoard(sc.screen);
   const std::string texture =
       (std::filesystem::temp_directory_path() / ("bacsim_frame_nees_board_" + name + ".png")).string();

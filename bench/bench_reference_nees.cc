@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/runner/runner.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/sim/camera_reference.h"
 #include "bacsim/sim/driver.h"
@@ -37,14 +37,14 @@ struct Tally {
 int main(int argc, char** argv) {
   const std::string name = argc > 1 ? argv[1] : "white";
   const int seeds = argc > 2 ? std::atoi(argv[2]) : 10;
-  experiments::Scenario sc = experiments::LoadScenario(experiments::FindScenarioFile(name));
+  scenario::Scenario sc = scenario::LoadScenario(scenario::FindScenarioFile(name));
   const double seconds = argc > 3 ? std::atof(argv[3]) : sc.protocol.calibration_s;
   const double sigma_rad = (argc > 4 ? std::atof(argv[4]) : 0.05) * M_PI / 180.0;
   if (!sc.camera.render) {
     std::fprintf(stderr, "scenario '%s' has no rendered camera\n", name.c_str());
     return 2;
   }
-  const sim::RigSpec rig = experiments::RigOf(sc);
+  const sim::RigSpec rig = runner::RigOf(sc);
   const sim::TagBoard board = sim::MakeTagBoard(sc.screen);
   const std::string texture =
       (std::filesystem::temp_directory_path() / ("bacsim_nees_board_" + name + ".png")).string();
@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   sim::RigSimulator simulator(rig, screen);
   sim::CameraReference camera(simulator.mujoco().model(), sc.camera, board, 0);
   std::vector<fusion::ImuNoiseDensities> dens;
-  for (const auto& imu : rig.imus) dens.push_back(experiments::DensitiesOf(imu.errors));
+  for (const auto& imu : rig.imus) dens.push_back(runner::DensitiesOf(imu.errors));
 
   Tally own, fixed;
   double median_sigma_deg = 0.0;

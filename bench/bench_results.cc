@@ -17,11 +17,11 @@
 
 extern char** environ;
 
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 
 namespace {
 
-using namespace bacsim::experiments;
+using namespace bacsim::results;
 
 std::vector<TrackScores> PaperSizedTracks() {
   std::mt19937_64 rng(1);

@@ -6,13 +6,13 @@
 #include <stdexcept>
 #include <string>
 
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/scenario/scenario.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
     // base: paths resolve under a folder that does not exist, so no file outside is read.
-    bacsim::experiments::ParseScenario(text, "fuzz.yaml", "/nonexistent-bacsim-fuzz");
+    bacsim::scenario::ParseScenario(text, "fuzz.yaml", "/nonexistent-bacsim-fuzz");
   } catch (const std::invalid_argument&) {
   } catch (const std::runtime_error&) {
   }

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 
 namespace {
 const std::string& Path() {
@@ -26,28 +26,28 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::fwrite(data, 1, size, f);
     std::fclose(f);
   }
-  namespace be = bacsim::experiments;
+  namespace brs = bacsim::results;
   try {
     const std::string text = bacsim::data::ReadTextFile(Path(), 1 << 20);
     if (text.size() != size) __builtin_trap();  // the read must give back exactly what was written
   } catch (const std::runtime_error&) {
   }
   try {
-    std::vector<be::TrackScores> tracks = be::ReadTracksCsv(Path());
-    be::ReadAxisChoiceCsv(Path(), &tracks);
-    be::ReadExclusionsCsv(Path(), &tracks);
+    std::vector<brs::TrackScores> tracks = brs::ReadTracksCsv(Path());
+    brs::ReadAxisChoiceCsv(Path(), &tracks);
+    brs::ReadExclusionsCsv(Path(), &tracks);
   } catch (const std::runtime_error&) {
   } catch (const std::invalid_argument&) {
   }
   try {
-    std::vector<be::TrackScores> tracks;
-    be::ReadAxisChoiceCsv(Path(), &tracks);
+    std::vector<brs::TrackScores> tracks;
+    brs::ReadAxisChoiceCsv(Path(), &tracks);
   } catch (const std::runtime_error&) {
   } catch (const std::invalid_argument&) {
   }
   try {
-    std::vector<be::TrackScores> tracks;
-    be::ReadExclusionsCsv(Path(), &tracks);
+    std::vector<brs::TrackScores> tracks;
+    brs::ReadExclusionsCsv(Path(), &tracks);
   } catch (const std::runtime_error&) {
   } catch (const std::invalid_argument&) {
   }

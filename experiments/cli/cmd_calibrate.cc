@@ -5,8 +5,8 @@
 #include <iomanip>
 #include <iostream>
 
-#include "bacsim/experiments/evaluate.h"
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/evaluate.h"
+#include "bacsim/results/results.h"
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/text_io.h"
 #include "bacsim/fusion/calibration.h"
@@ -35,19 +35,19 @@ namespace {
 // clock model and noise policy, stage A on all of it.
 void CalibrateRecording(const CalibrateArgs& a) {
   data::CheckCalibrationOutput(a.out);  // before stage A: a refused --out costs nothing
-  experiments::EvaluateOptions opt;
+  results::EvaluateOptions opt;
   opt.ref_sigma_deg = a.ref_sigma_deg;
   if (a.noise_density > 0) opt.gyro_noise_density = a.noise_density;
   if (a.random_walk > 0) opt.gyro_random_walk = a.random_walk;
   opt.stage_c.hold = a.rate_hold;
   opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
-  const experiments::RecordingCalibration r = experiments::CalibrateRecording(a.dataset, opt);
+  const results::RecordingCalibration r = results::CalibrateRecording(a.dataset, opt);
   for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
   for (const auto& q : r.problems) std::cerr << "bacsim calibrate: stage A failed: " << q << "\n";
   if (!r.problems.empty() && !a.accept_suspect)
-    throw experiments::SuspectResultError("stage A failed (" + std::to_string(r.problems.size()) + " problems above); " +
+    throw results::SuspectResultError("stage A failed (" + std::to_string(r.problems.size()) + " problems above); " +
                                           a.out + " not written (pass --accept-suspect to write it anyway)");
-  experiments::WriteRecordingCalibration(r.recording, r.synced, r.stage_a, a.out);
+  results::WriteRecordingCalibration(r.recording, r.synced, r.stage_a, a.out);
   for (size_t q = 0; q < r.stage_a.imus.size(); ++q) {
     const auto& imu = r.stage_a.imus[q];
     std::cout << "  " << r.synced.track.imu_names[q] << ": " << imu.iterations << " iterations, chi2/dof "
@@ -74,11 +74,11 @@ void RegisterCalibrateCommand(CLI::App& app) {
   cmd->add_option("--ref-sigma-deg", a->ref_sigma_deg,
                   "per-axis 1-sigma [deg] of reference frames that carry no covariance of their own "
                   "(attitude0 rows without covariance columns and no sigma_rad in its sensor.yaml)")
-      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxRefSigmaDeg, true, "degrees"));
+      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxRefSigmaDeg, true, "degrees"));
   cmd->add_option("--noise-density", a->noise_density, "gyro white-noise density [rad/s/sqrt(Hz)] (default: each IMU's sensor.yaml)")
-      ->check(Number(0.0, experiments::limits::kMaxGyroNoise, true, "rad/s/sqrt(Hz)"));
+      ->check(Number(0.0, scenario::limits::kMaxGyroNoise, true, "rad/s/sqrt(Hz)"));
   cmd->add_option("--random-walk", a->random_walk, "gyro bias random walk [rad/s^2/sqrt(Hz)] (default: each IMU's sensor.yaml)")
-      ->check(Number(0.0, experiments::limits::kMaxGyroNoise, true, "rad/s^2/sqrt(Hz)"));
+      ->check(Number(0.0, scenario::limits::kMaxGyroNoise, true, "rad/s^2/sqrt(Hz)"));
   AddChoiceOption(cmd, "--rate-hold", &a->rate_hold, fusion::kRateHolds, "rate between samples");
   AddThreadsOption(cmd, &a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
@@ -121,7 +121,7 @@ void RegisterCalibrateCommand(CLI::App& app) {
     const std::vector<std::string>& problems = check.problems;
     for (const auto& q : problems) std::cerr << "bacsim calibrate: stage A failed: " << q << "\n";
     if (!problems.empty() && !a->accept_suspect)
-      throw experiments::SuspectResultError("stage A failed (" + std::to_string(problems.size()) +
+      throw results::SuspectResultError("stage A failed (" + std::to_string(problems.size()) +
                                             " problems above); " + a->out +
                                             " not written (pass --accept-suspect to write it anyway)");
 

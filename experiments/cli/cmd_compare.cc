@@ -2,14 +2,14 @@
 // truth (compare.h); exit status 3 names each method significantly worse in B.
 #include <iostream>
 
-#include "bacsim/experiments/compare.h"
+#include "bacsim/results/compare.h"
 #include "commands.h"
 
 namespace bacsim::cli {
 namespace {
 struct CompareArgs {
   std::string run_a, run_b;
-  experiments::CompareOptions options;
+  results::CompareOptions options;
 };
 }  // namespace
 
@@ -29,8 +29,8 @@ void RegisterCompareCommand(CLI::App& app) {
       ->capture_default_str()
       ->check(WholeNumber(100, 100000, "bootstrap resamples"));
   cmd->callback([args] {
-    const auto r = experiments::CompareRuns(args->run_a, args->run_b, args->options);
-    std::cout << experiments::FormatCompare(r, args->run_a, args->run_b);
+    const auto r = results::CompareRuns(args->run_a, args->run_b, args->options);
+    std::cout << results::FormatCompare(r, args->run_a, args->run_b);
     if (!r.worse.empty()) {
       std::string names;
       for (const auto& m : r.worse) names += (names.empty() ? "" : ", ") + m;

@@ -7,7 +7,7 @@
 #include <memory>
 #include <sstream>
 
-#include "bacsim/experiments/evaluate.h"
+#include "bacsim/results/evaluate.h"
 #include "commands.h"
 #include "programs.h"
 
@@ -15,7 +15,7 @@ namespace bacsim::cli {
 namespace {
 struct EvaluateArgs {
   std::string dataset, out, segment;
-  experiments::EvaluateOptions opt;
+  results::EvaluateOptions opt;
   std::vector<std::string> time_offsets;
   bool no_report = false;
   bool accept_suspect = false;
@@ -57,13 +57,13 @@ void ParseSegment(const std::string& segment, double* begin_s, double* end_s) {
     return v;
   };
   const double b = number(segment.substr(0, c)), e = number(segment.substr(c + 1));
-  if (!(b >= 0.0) || !(e > b) || e > experiments::limits::kMaxRecordingSeconds) throw std::invalid_argument(expect);
+  if (!(b >= 0.0) || !(e > b) || e > scenario::limits::kMaxRecordingSeconds) throw std::invalid_argument(expect);
   *begin_s = b;
   *end_s = e;
 }
 
 // The scores at the report's horizons [mrad], one line per method.
-void PrintScores(const experiments::ExperimentSummary& summary) {
+void PrintScores(const results::ExperimentSummary& summary) {
   int width = 7;
   for (const auto& m : summary.methods) width = std::max(width, static_cast<int>(m.method.size()) + 1);
   std::cout << "mean open-loop error [mrad] at horizon:\n  " << std::left << std::setw(width) << "method" << std::right;
@@ -136,7 +136,7 @@ void RegisterEvaluateCommand(CLI::App& app) {
     a->opt.clocks.declared_s = ParseTimeOffsets(a->time_offsets);
     if (!a->segment.empty()) ParseSegment(a->segment, &a->opt.calibration_begin_s, &a->opt.calibration_end_s);
     a->opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
-    const experiments::EvaluateResult r = experiments::EvaluateRecording(a->dataset, a->out, a->opt);
+    const results::EvaluateResult r = results::EvaluateRecording(a->dataset, a->out, a->opt);
     for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
     if (r.metadata.count("still_segment")) std::cout << "still segment: " << r.metadata.at("still_segment") << "\n";
     for (size_t i = 0; i < r.densities.size(); ++i)

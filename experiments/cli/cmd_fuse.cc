@@ -6,11 +6,11 @@
 #include <iostream>
 
 #include "bacsim/data/fuse_dataset.h"
-#include "bacsim/experiments/evaluate.h"
-#include "bacsim/experiments/fuse.h"
-#include "bacsim/experiments/limits.h"
-#include "bacsim/experiments/method_failures.h"
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/evaluate.h"
+#include "bacsim/results/fuse.h"
+#include "bacsim/scenario/limits.h"
+#include "bacsim/results/method_failures.h"
+#include "bacsim/results/results.h"
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/references.h"
 #include "bacsim/fusion/number_text.h"
@@ -30,7 +30,7 @@ namespace {
 // clock model, one window from the start (aided_s of stage B, open_loop_s scored), scored against
 // the ground truth where the recording has one, else the reference; the self-check applies.
 void FuseRecording(const FuseArgs& a) {
-  experiments::EvaluateOptions opt;
+  results::EvaluateOptions opt;
   opt.calib_file = a.calib;
   opt.aided_s = a.opt.aided_s;
   opt.open_loop_s = a.opt.open_loop_s;
@@ -40,11 +40,11 @@ void FuseRecording(const FuseArgs& a) {
   opt.stage_c = a.opt.stage_c;
   opt.bac2_given = true;
   opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
-  const experiments::EvaluateResult r = experiments::EvaluateRecording(a.dataset, a.out, opt);
+  const results::EvaluateResult r = results::EvaluateRecording(a.dataset, a.out, opt);
   if (a.opt.score_against == fusion::ScoreAgainst::kCamera && r.synced.has_truth)
     std::cerr << "bacsim fuse: warning: --score-against camera: a recording with a ground truth is scored against it\n";
   for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
-  const experiments::TrackScores& w = r.windows.front();
+  const results::TrackScores& w = r.windows.front();
   if (w.excluded) throw std::invalid_argument(a.dataset + ": the window failed: " + w.exclusion_reason);
   std::cout << "scored against " << r.metadata.at("score_against") << "; open-loop error [mrad] at horizon:\n";
   for (const auto& [method, ang] : w.angle_rad) {
@@ -70,9 +70,9 @@ void RegisterFuseCommand(CLI::App& app) {
   cmd->add_option("--calib", a->calib, "stage-A calibration yaml (bacsim calibrate)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", a->out, "output folder")->required();
   cmd->add_option("--aided-s", a->opt.aided_s, "camera-aided seconds from the start")->capture_default_str()
-      ->check(Number(0.0, experiments::limits::kMaxTrackSeconds, true, "seconds"));
+      ->check(Number(0.0, scenario::limits::kMaxTrackSeconds, true, "seconds"));
   cmd->add_option("--open-loop-s", a->opt.open_loop_s, "scored open-loop seconds")->capture_default_str()
-      ->check(Number(experiments::limits::kHorizonStepS, experiments::limits::kMaxTrackSeconds, false,
+      ->check(Number(scenario::limits::kHorizonStepS, scenario::limits::kMaxTrackSeconds, false,
                      "seconds, at least one horizon step"));
   cmd->add_option("--ref-sigma-deg", a->opt.ref_sigma_deg, "per-axis 1-sigma [deg] of reference frames without their own covariance (attitude0)")->capture_default_str()
       ->check(Number(0.0, 10.0, true, "degrees"));
@@ -115,14 +115,14 @@ void RegisterFuseCommand(CLI::App& app) {
                                                                               : std::vector<fusion::GyroCalibration>{});
     for (const auto& q : problems) std::cerr << "bacsim fuse: " << a->calib << ": stage A failed: " << q << "\n";
     if (!problems.empty() && !a->accept_suspect)
-      throw experiments::SuspectResultError(a->calib + ": stage A failed (" + std::to_string(problems.size()) +
+      throw results::SuspectResultError(a->calib + ": stage A failed (" + std::to_string(problems.size()) +
                                             " problems above); pass --accept-suspect to fuse with it anyway");
-    const experiments::ScoredTrack r = experiments::ScoredTrackOf(data::FuseDataset(data, calib, a->opt), 0);
+    const results::ScoredTrack r = results::ScoredTrackOf(data::FuseDataset(data, calib, a->opt), 0);
     data::MakeOutputFolder(a->out);  // fuse --out DIR is created
-    experiments::WriteResultFolder(a->out, {r.scores});
-    experiments::WriteTypicalTrackCsv(a->out + "/typical_track.csv", r.rows);
+    results::WriteResultFolder(a->out, {r.scores});
+    results::WriteTypicalTrackCsv(a->out + "/typical_track.csv", r.rows);
     // A method that cannot be scored is named, never shown as nan nor left out silently.
-    experiments::WriteMethodFailures(a->out, r.stage_c.failed_methods);
+    results::WriteMethodFailures(a->out, r.stage_c.failed_methods);
     for (const auto& [method, reason] : r.stage_c.failed_methods)
       std::cerr << "bacsim fuse: " << method << " not scored: " << reason << "\n";
     std::cout << "BAC axes (IMU per x, y, z): imu" << r.stage_c.bac.imu_of_axis[0] << " imu"
@@ -151,21 +151,21 @@ void RegisterFuseCommand(CLI::App& app) {
     const char* weighting = fusion::ToString(a->opt.reference_weighting);
     std::cout << "stage B chi2/dof " << fusion::ReadableNumber(r.scores.stage_b_chi2_dof, 3)
               << " (median over the IMUs; reference weighting " << weighting << ")\n";
-    if (const auto fit = experiments::StageBFitOf({r.scores}, weighting); !fit.warning.empty())
+    if (const auto fit = results::StageBFitOf({r.scores}, weighting); !fit.warning.empty())
       std::cerr << "bacsim fuse: warning: " << fit.warning << "\n";
     std::cout << "written: " << a->out << "/tracks.csv, axis_choice.csv, typical_track.csv"
               << (r.stage_c.failed_methods.empty() ? "" : ", method_failures.csv") << "\n";
     // The self-check (evaluate.h): scores that cannot be right are no verdict.
-    experiments::CheckContext check;
+    results::CheckContext check;
     check.has_truth = a->opt.score_against == fusion::ScoreAgainst::kTruth;
     std::vector<fusion::OrientationReference> stated;
     const auto cov = data::FrameCovariances(data, a->opt.ref_sigma_deg * M_PI / 180.0);
     for (int j = 0; j < data.track.NumFrames(); ++j)
       if (data.track.ref_valid[j]) stated.push_back({0.0, fusion::Mat3::Identity(), cov[j]});
-    check.ref_sigma_rad = experiments::StatedSigma(stated);
+    check.ref_sigma_rad = results::StatedSigma(stated);
     check.truth_sigma_rad = check.has_truth ? 0.0 : check.ref_sigma_rad;
     for (const auto& imu : calib.imus) check.max_noise_density = std::max(check.max_noise_density, imu.noise.noise_density);
-    const auto suspect = experiments::CheckScores({experiments::CheckFusedTrack(r, data.track, check)},
+    const auto suspect = results::CheckScores({results::CheckFusedTrack(r, data.track, check)},
                                                   check.has_truth ? "ground truth" : "reference");
     if (!suspect.empty()) {
       std::cerr << "bacsim fuse: the self-check finds these scores cannot be right; no verdict:\n";

@@ -4,7 +4,7 @@
 #include <iostream>
 #include <memory>
 
-#include "bacsim/experiments/power.h"
+#include "bacsim/results/power.h"
 #include "bacsim/fusion/number_text.h"
 #include "commands.h"
 #include "programs.h"
@@ -13,7 +13,7 @@ namespace bacsim::cli {
 namespace {
 struct PowerArgs {
   std::string dir;
-  experiments::PowerOptions opt;
+  results::PowerOptions opt;
   bool no_report = false;
 };
 }  // namespace
@@ -38,10 +38,10 @@ void RegisterPowerCommand(CLI::App& app) {
       ->check(WholeNumber(10, 1000000, "resamples"));
   cmd->add_option("--max-tracks", args->opt.max_tracks, "the most tracks the search tries")
       ->capture_default_str()
-      ->check(WholeNumber(2, experiments::limits::kMaxTracks, "tracks"));
+      ->check(WholeNumber(2, scenario::limits::kMaxTracks, "tracks"));
   cmd->add_flag("--no-report", args->no_report, "do not redraw the folder's report");
   cmd->callback([args] {
-    const auto r = experiments::PowerOfRun(args->dir, args->opt);
+    const auto r = results::PowerOfRun(args->dir, args->opt);
     const auto& o = r.options;
     std::cout << "power " << fusion::ReadableNumber(o.power, 3) << " of " << o.method << " against "
               << o.summary.baseline << " (Holm-adjusted Wilcoxon, alpha " << fusion::ReadableNumber(o.summary.alpha, 3)

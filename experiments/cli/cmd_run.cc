@@ -4,9 +4,9 @@
 #include <iomanip>
 #include <iostream>
 
-#include "bacsim/experiments/results.h"
-#include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/sequential.h"
+#include "bacsim/results/results.h"
+#include "bacsim/runner/runner.h"
+#include "bacsim/results/sequential.h"
 #include "commands.h"
 #include "usage.h"
 #include "programs.h"
@@ -16,7 +16,7 @@ namespace bacsim::cli {
 namespace {
 
 // The stages' share of the run's wall time (timings.json's explained_wall / total_wall).
-void PrintExplained(const experiments::RunResult& r) {
+void PrintExplained(const runner::RunResult& r) {
   const auto get = [&](const char* k) { return r.timings_s.count(k) ? r.timings_s.at(k) : 0.0; };
   std::cout << "timings: the stages explain " << std::fixed << std::setprecision(1) << get("explained_wall")
             << " s of the run's " << get("total_wall") << " s wall time (" << 100.0 * get("explained_fraction")
@@ -24,7 +24,7 @@ void PrintExplained(const experiments::RunResult& r) {
             << std::defaultfloat;
 }
 
-void PrintTimings(const experiments::RunResult& r) {
+void PrintTimings(const runner::RunResult& r) {
   std::cout << "timings [s]:";
   for (const auto& [k, v] : r.timings_s) std::cout << " " << k << "=" << std::setprecision(3) << v;
   std::cout << "\n";
@@ -41,24 +41,24 @@ struct RunArgs {
   bool no_report = false;
   bool quiet = false;
   std::string shard;
-  double wait_stage_a_s = experiments::kStageAWaitS;
+  double wait_stage_a_s = results::kStageAWaitS;
   bool accept_suspect = false;
   std::string truth_cache;  // empty = DIR/truth
   bool until_verdict = false;
-  int look_every = experiments::kDefaultLookEvery;
+  int look_every = results::kDefaultLookEvery;
   int max_tracks = -1;  // -1 = --tracks, else the scenario's protocol.tracks
-  experiments::Spending spending = experiments::SequentialPlan{}.spending;
+  results::Spending spending = results::SequentialPlan{}.spending;
 };
 
 // `run --until-verdict`: looks of look_every tracks until the method reaches a verdict or the last
 // look (sequential.h); each look runs the missing tracks below it, then summarises them.
-void RunUntilVerdict(experiments::Scenario config, experiments::RunOptions opt, const RunArgs& args) {
-  experiments::SequentialPlan plan;
+void RunUntilVerdict(scenario::Scenario config, runner::RunOptions opt, const RunArgs& args) {
+  results::SequentialPlan plan;
   plan.look_every = args.look_every;
   plan.max_tracks = args.max_tracks > 0 ? args.max_tracks : config.protocol.tracks;
   plan.spending = args.spending;
   config.protocol.tracks = plan.max_tracks;  // the run's identity: that of the run of max tracks
-  experiments::SequentialState st = experiments::OpenSequential(args.out, plan);
+  results::SequentialState st = results::OpenSequential(args.out, plan);
   const std::string part = !opt.shard.given ? "" : " (shard " + opt.shard.Label() + ")";
   const std::string state_file = (std::filesystem::path(args.out) / "sequential.json").string();
   for (int round = 0;; ++round) {
@@ -68,7 +68,7 @@ void RunUntilVerdict(experiments::Scenario config, experiments::RunOptions opt, 
                   << "\n";
         return;
       }
-      const auto s = experiments::TakeLook(args.out, &st);  // the last look again: the same summary
+      const auto s = results::TakeLook(args.out, &st);  // the last look again: the same summary
       PrintLook(st);
       PrintHeadline(s.summary);
       if (!args.no_report) DrawReport("make_report.py", args.out);
@@ -78,8 +78,8 @@ void RunUntilVerdict(experiments::Scenario config, experiments::RunOptions opt, 
     const int n = st.NextLookTracks();
     opt.track_limit = n;
     opt.resume = args.resume || round > 0;
-    const auto r = experiments::RunExperiment(config, opt);
-    if (!std::filesystem::exists(state_file)) experiments::WriteSequentialState(args.out, st);
+    const auto r = runner::RunExperiment(config, opt);
+    if (!std::filesystem::exists(state_file)) results::WriteSequentialState(args.out, st);
     if (r.interrupted) {
       std::cerr << "bacsim: interrupted" << part << ": the finished tracks are saved in " << args.out
                 << "; rerun with --resume" << (!opt.shard.given ? "" : " or the same --shard")
@@ -101,7 +101,7 @@ void RunUntilVerdict(experiments::Scenario config, experiments::RunOptions opt, 
                 << args.out << " (or rerun with --resume)\n";
       return;
     }
-    const auto s = experiments::TakeLook(args.out, &st);
+    const auto s = results::TakeLook(args.out, &st);
     PrintLook(st);
     if (st.stopped) {
       PrintHeadline(s.summary);
@@ -141,7 +141,7 @@ void RegisterRunCommand(CLI::App& app) {
   cmd->add_option("--wait-stage-a", args->wait_stage_a_s,
                   "seconds a shard waits for stage A computed by another process")
       ->capture_default_str()
-      ->check(Number(0.0, experiments::limits::kMaxStageAWaitS, true, "seconds; a week at most"));
+      ->check(Number(0.0, scenario::limits::kMaxStageAWaitS, true, "seconds; a week at most"));
   cmd->add_flag("--no-report", args->no_report, "skip the figures and the HTML/Markdown report");
   cmd->add_flag("--quiet", args->quiet, "no progress display");
   CLI::Option* until = cmd->add_flag(
@@ -152,27 +152,27 @@ void RegisterRunCommand(CLI::App& app) {
       "--resume continues from the last look, shards run a look's tracks and `bacsim summarize` takes it");
   cmd->add_option("--look-every", args->look_every, "tracks per look of --until-verdict")
       ->capture_default_str()
-      ->check(WholeNumber(1, experiments::limits::kMaxTracks, "tracks"))
+      ->check(WholeNumber(1, scenario::limits::kMaxTracks, "tracks"))
       ->needs(until);
   cmd->add_option("--max-tracks", args->max_tracks,
                   "the most tracks --until-verdict runs, its last look (default: --tracks, else the scenario's "
                   "protocol.tracks); the tracks are those of a run of this many")
-      ->check(WholeNumber(1, experiments::limits::kMaxTracks, "tracks"))
+      ->check(WholeNumber(1, scenario::limits::kMaxTracks, "tracks"))
       ->needs(until)
       ->excludes(tracks_opt);
-  AddChoiceOption(cmd, "--spending", &args->spending, experiments::kAllSpendings,
+  AddChoiceOption(cmd, "--spending", &args->spending, results::kAllSpendings,
                   "the alpha-spending function of --until-verdict")
       ->needs(until);
   cmd->callback([args] {
-    experiments::Scenario config = experiments::LoadScenario(experiments::FindScenarioFile(args->scenario));
+    scenario::Scenario config = scenario::LoadScenario(scenario::FindScenarioFile(args->scenario));
     if (args->tracks > 0) config.protocol.tracks = args->tracks;
     if (args->seed >= 0) config.seed = static_cast<uint64_t>(args->seed);
-    experiments::RunOptions opt;
+    runner::RunOptions opt;
     opt.out_dir = args->out;
     opt.threads = args->threads;
     opt.resume = args->resume;
     opt.progress = !args->quiet;
-    if (!args->shard.empty()) opt.shard = experiments::ParseShard(args->shard, "--shard");
+    if (!args->shard.empty()) opt.shard = results::ParseShard(args->shard, "--shard");
     opt.stage_a_wait_s = args->wait_stage_a_s;
     opt.interrupt = CatchInterrupts();
     opt.accept_suspect = args->accept_suspect;
@@ -184,7 +184,7 @@ void RegisterRunCommand(CLI::App& app) {
     if (std::filesystem::exists(std::filesystem::path(args->out) / "sequential.json"))
       throw CLI::ValidationError("--until-verdict", args->out + " holds a sequential run (sequential.json): continue it "
                                  "with --until-verdict --resume and its options, or choose another --out");
-    auto r = experiments::RunExperiment(config, opt);
+    auto r = runner::RunExperiment(config, opt);
     const std::string part = !opt.shard.given ? "" : " (shard " + opt.shard.Label() + ")";
     if (r.interrupted) {
       std::cerr << "bacsim: interrupted" << part << ": the finished tracks are saved in " << args->out
@@ -208,7 +208,7 @@ void RegisterRunCommand(CLI::App& app) {
     PrintHeadline(r.summary);
     if (!args->no_report) {
       const ReportTime t = DrawReport("make_report.py", args->out);  // it prints the report's path
-      experiments::AddReportTime(&r, t.wall_s, t.cpu_s);
+      runner::AddReportTime(&r, t.wall_s, t.cpu_s);
       PrintExplained(r);
     }
     ExitIfWithheld(!r.summary.verdict_withheld.empty(), args->accept_suspect);

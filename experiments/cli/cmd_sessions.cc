@@ -7,7 +7,7 @@
 #include <memory>
 #include <sstream>
 
-#include "bacsim/experiments/sessions.h"
+#include "bacsim/results/sessions.h"
 #include "commands.h"
 #include "programs.h"
 #include "run_output.h"
@@ -16,12 +16,12 @@ namespace bacsim::cli {
 namespace {
 struct SessionsArgs {
   std::string collection, out, shard;
-  experiments::SessionsOptions opt;
+  results::SessionsOptions opt;
   bool no_report = false;
 };
 
 // Per session: each tested method's improvement over the baseline at the report horizons.
-void PrintSessions(const experiments::SessionsResult& r) {
+void PrintSessions(const results::SessionsResult& r) {
   std::cout << "per session: improvement over AVE [%] (verdict) at the report horizons\n";
   for (const auto& b : r.sessions) {
     std::cout << "  " << b.name << ": " << b.recordings << " recordings, " << b.windows_included << " of "
@@ -75,15 +75,15 @@ void RegisterSessionsCommand(CLI::App& app) {
   cmd->add_option("--wait-stage-a", a->opt.stage_a_wait_s,
                   "seconds to wait for a session's stage A computed by another process")
       ->capture_default_str()
-      ->check(Number(0.0, experiments::limits::kMaxStageAWaitS, true, "seconds; a week at most"));
+      ->check(Number(0.0, scenario::limits::kMaxStageAWaitS, true, "seconds; a week at most"));
   AddRecordingOptions(cmd, &a->opt.evaluate);
   cmd->add_flag("--no-report", a->no_report, "skip the figures and report.html");
   cmd->callback([a] {
-    if (!a->shard.empty()) a->opt.shard = experiments::ParseShard(a->shard, "--shard");
+    if (!a->shard.empty()) a->opt.shard = results::ParseShard(a->shard, "--shard");
     a->opt.log = [](const std::string& s) { std::cout << s << std::endl; };
     a->opt.warn = [](const std::string& s) { std::cerr << "bacsim sessions: warning: " << s << std::endl; };
     if (!a->no_report) a->opt.after_pool = [](const std::string& dir) { DrawReport("make_report.py", dir); };
-    const experiments::SessionsResult r = experiments::RunSessions(a->collection, a->out, a->opt);
+    const results::SessionsResult r = results::RunSessions(a->collection, a->out, a->opt);
     const std::string part = a->opt.shard.given ? " (shard " + a->opt.shard.Label() + ")" : "";
     std::cout << r.recordings_total << " recordings" << part << ": " << r.evaluated << " evaluated, " << r.resumed
               << " done already, " << r.busy << " left to another process\n";

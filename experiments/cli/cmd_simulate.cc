@@ -8,9 +8,9 @@
 #include <iostream>
 #include <memory>
 
-#include "bacsim/experiments/progress.h"
-#include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/runner/progress.h"
+#include "bacsim/runner/runner.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/sim/camera_reference.h"
 #include "bacsim/data/dataset.h"
 #include "bacsim/sim/driver.h"
@@ -49,7 +49,7 @@ struct Interrupted : std::exception {
 };
 
 // Simulates one track into dir; returns a line for the summary.
-std::string WriteTrack(const experiments::Scenario& sc, const sim::RigSpec& rig,
+std::string WriteTrack(const scenario::Scenario& sc, const sim::RigSpec& rig,
                        sim::RigSimulator* simulator, sim::CameraReference* camera,
                        const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                        bool frames, int64_t epoch_ns, const fs::path& dir,
@@ -103,7 +103,7 @@ std::string WriteTrack(const experiments::Scenario& sc, const sim::RigSpec& rig,
   w.a_bias.resize(3 * n, K);
   for (int i = 0; i < n; ++i) {
     const noise::ImuErrorParams& e = rig.imus[i].errors;
-    const fusion::ImuNoiseDensities d = experiments::DensitiesOf(e);
+    const fusion::ImuNoiseDensities d = runner::DensitiesOf(e);
     drig.imus[i].gyroscope_noise_density = d.noise_density;
     drig.imus[i].gyroscope_random_walk = d.bias_random_walk;
     drig.imus[i].accelerometer_noise_density = e.accel.noise_density.maxCoeff();
@@ -142,7 +142,7 @@ std::string WriteTrack(const experiments::Scenario& sc, const sim::RigSpec& rig,
 // A track is written whole or not at all: into <dir>.partial/, renamed to dir when complete; on
 // any failure (a full disk, Ctrl-C, a refused value) the partial folder is removed and dir left as
 // it was. A <dir>.partial/ left by a killed process is removed first.
-std::string WriteOne(const experiments::Scenario& sc, const sim::RigSpec& rig,
+std::string WriteOne(const scenario::Scenario& sc, const sim::RigSpec& rig,
                      sim::RigSimulator* simulator, sim::CameraReference* camera,
                      const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                      bool frames, int64_t epoch_ns, const fs::path& dir,
@@ -192,8 +192,8 @@ void RegisterSimulateCommand(CLI::App& app) {
                   "are refused, as Kalibr's bag creator does)")
       ->check(WholeNumber(1000000000LL, 4000000000000000000LL, "ns"));
   cmd->callback([args]() {
-    experiments::Scenario sc =
-        experiments::LoadScenario(experiments::FindScenarioFile(args->scenario));
+    scenario::Scenario sc =
+        scenario::LoadScenario(scenario::FindScenarioFile(args->scenario));
     if (args->seed >= 0) sc.seed = static_cast<uint64_t>(args->seed);
     if (args->frames && !sc.camera.render) {
       throw std::invalid_argument("--frames needs a rendered camera (camera.render: true in " +
@@ -202,9 +202,9 @@ void RegisterSimulateCommand(CLI::App& app) {
     const fs::path out(args->out);
     RequireEmptyFolder(out.string(), args->force, "--out");
     data::PrepareOutputDir(out.string());
-    experiments::WriteResolvedScenario(sc, (out / "scenario.resolved.yaml").string());
+    scenario::WriteResolvedScenario(sc, (out / "scenario.resolved.yaml").string());
 
-    const sim::RigSpec rig = experiments::RigOf(sc);
+    const sim::RigSpec rig = runner::RigOf(sc);
     const sim::TagBoard board = sim::MakeTagBoard(sc.screen);
     const sim::ScreenModel screen = sim::MakeScreenModel(board, (out / "tag_board.png").string());
     sim::RigSimulator simulator(rig, screen);
@@ -218,7 +218,7 @@ void RegisterSimulateCommand(CLI::App& app) {
     // Ctrl-C stops after the track under way is abandoned: its folder is removed, the finished
     // ones are kept, exit status 130.
     const std::atomic<bool>* interrupt = CatchInterrupts();
-    experiments::Progress progress(!args->quiet, "simulate: tracks written", args->tracks + (args->calibration ? 1 : 0),
+    runner::Progress progress(!args->quiet, "simulate: tracks written", args->tracks + (args->calibration ? 1 : 0),
                                    0);
     std::vector<std::string> no_frames;  // tracks whose camera measured no frame
     auto write_one = [&](const sim::MotionParams& motion, double seconds, uint64_t track_id, const fs::path& dir) {

@@ -5,10 +5,10 @@
 #include <memory>
 #include <stdexcept>
 
-#include "bacsim/experiments/run_folder.h"
-#include "bacsim/experiments/sequential.h"
-#include "bacsim/experiments/summarize.h"
-#include "bacsim/experiments/sweep_grid.h"
+#include "bacsim/results/run_folder.h"
+#include "bacsim/results/sequential.h"
+#include "bacsim/results/summarize.h"
+#include "bacsim/results/sweep_grid.h"
 #include "commands.h"
 #include "programs.h"
 #include "run_output.h"
@@ -34,10 +34,10 @@ void RegisterSummarizeCommand(CLI::App& app) {
                 "summarise the finished tracks even when some are missing (they are listed in summary.json)");
   cmd->add_flag("--no-report", args->no_report, "skip the figures and the HTML/Markdown report");
   cmd->add_option("--threads", args->threads, "threads summarising a sweep's points (default: all cores)")
-      ->check(WholeNumber(0, experiments::limits::kMaxThreads, "threads; 0 = all cores"));
+      ->check(WholeNumber(0, scenario::limits::kMaxThreads, "threads; 0 = all cores"));
   cmd->callback([args] {
-    if (experiments::IsSweepFolder(args->dir)) {
-      const auto r = experiments::SummarizeSweep(args->dir, args->allow_missing, args->threads);
+    if (results::IsSweepFolder(args->dir)) {
+      const auto r = results::SummarizeSweep(args->dir, args->allow_missing, args->threads);
       std::cout << r.points.size() << " points summarised\ntable: " << r.csv_path << "\n";
       std::string withheld;
       for (size_t i = 0; i < r.points.size(); ++i)
@@ -49,12 +49,12 @@ void RegisterSummarizeCommand(CLI::App& app) {
       }
       return;
     }
-    if (auto st = experiments::ReadSequentialState(args->dir)) {
+    if (auto st = results::ReadSequentialState(args->dir)) {
       // A sequential run (`run --until-verdict`): its next look (or its last one again, when stopped).
       if (args->allow_missing)
         throw CLI::ValidationError("--allow-missing", "a look of the sequential run in " + args->dir +
                                                           " needs all its tracks; leave --allow-missing out");
-      const auto r = experiments::TakeLook(args->dir, &*st);
+      const auto r = results::TakeLook(args->dir, &*st);
       PrintLook(*st);
       if (!st->stopped)
         std::cout << "next look: rerun the shards (or `bacsim run ... --until-verdict --resume`) with the same options "
@@ -63,12 +63,12 @@ void RegisterSummarizeCommand(CLI::App& app) {
       if (!args->no_report) DrawReport("make_report.py", args->dir);
       return;
     }
-    experiments::SummarizeOptions opt;
+    results::SummarizeOptions opt;
     opt.allow_missing = args->allow_missing;
-    const auto r = experiments::SummarizeRun(args->dir, opt);
+    const auto r = results::SummarizeRun(args->dir, opt);
     if (!r.missing.empty())
       std::cerr << "bacsim summarize: " << r.missing.size() << " of " << r.tracks_total
-                << " tracks missing, summarised without them: " << experiments::TrackList(r.missing) << "\n";
+                << " tracks missing, summarised without them: " << results::TrackList(r.missing) << "\n";
     PrintHeadline(r.summary);
     if (!args->no_report) {
       DrawReport("make_report.py", args->dir);  // it prints the report's path

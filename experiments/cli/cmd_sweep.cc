@@ -4,7 +4,7 @@
 #include <iomanip>
 #include <iostream>
 
-#include "bacsim/experiments/sweep.h"
+#include "bacsim/runner/sweep.h"
 #include "commands.h"
 #include "usage.h"
 #include "programs.h"
@@ -24,13 +24,13 @@ struct SweepArgs {
   bool no_report = false;
   bool quiet = false;
   std::string shard;
-  double wait_stage_a_s = experiments::kStageAWaitS;
+  double wait_stage_a_s = results::kStageAWaitS;
   bool accept_suspect = false;
   std::string truth_cache;  // empty = DIR/truth
 };
 
 // BAC's improvement over AVE at 1 s per point: the line a person reads first.
-void PrintTable(const experiments::SweepResult& r) {
+void PrintTable(const runner::SweepResult& r) {
   std::cout << "BAC vs AVE at 1 s per point: improvement [%] (95% CI), verdict\n";
   for (size_t i = 0; i < r.results.size(); ++i) {
     const auto& s = r.results[i].run.summary;
@@ -85,26 +85,26 @@ void RegisterSweepCommand(CLI::App& app) {
   cmd->add_option("--wait-stage-a", args->wait_stage_a_s,
                   "seconds a shard waits for a point's stage A computed by another process")
       ->capture_default_str()
-      ->check(Number(0.0, experiments::limits::kMaxStageAWaitS, true, "seconds; a week at most"));
+      ->check(Number(0.0, scenario::limits::kMaxStageAWaitS, true, "seconds; a week at most"));
   cmd->add_flag("--point-reports", args->point_reports, "also draw each point's own figures and report.html");
   cmd->add_flag("--no-report", args->no_report, "skip fig_sweep.* and sweep.md/.html");
   cmd->add_flag("--quiet", args->quiet, "no progress display");
   cmd->callback([args] {
-    std::vector<experiments::SweepAxis> axes;
-    for (const auto& s : args->sets) axes.push_back(experiments::ParseSweepAxis(s));
-    experiments::SweepOptions opt;
+    std::vector<results::SweepAxis> axes;
+    for (const auto& s : args->sets) axes.push_back(results::ParseSweepAxis(s));
+    runner::SweepOptions opt;
     opt.out_dir = args->out;
     opt.tracks = args->tracks;
     opt.seed = args->seed;
     opt.threads = args->threads;
     opt.resume = args->resume;
     opt.progress = !args->quiet;
-    if (!args->shard.empty()) opt.shard = experiments::ParseShard(args->shard, "--shard");
+    if (!args->shard.empty()) opt.shard = results::ParseShard(args->shard, "--shard");
     opt.stage_a_wait_s = args->wait_stage_a_s;
     opt.interrupt = CatchInterrupts();
     opt.accept_suspect = args->accept_suspect;
     opt.truth_cache = args->truth_cache;
-    const auto r = experiments::RunSweep(experiments::FindScenarioFile(args->scenario), axes, opt);
+    const auto r = runner::RunSweep(scenario::FindScenarioFile(args->scenario), axes, opt);
     if (r.interrupted) {
       std::cerr << "bacsim: interrupted: " << r.results.size() << " of " << r.points.size()
                 << " points finished, the tracks run so far are saved in " << args->out
@@ -138,7 +138,7 @@ void RegisterSweepCommand(CLI::App& app) {
     if (!failed.empty()) {
       // Failed points have no result at all: exit 3 even with --accept-suspect.
       std::cerr << "bacsim sweep: points failed and withheld (the others are in the tables):" << failed << "\n";
-      SetExitCode(experiments::kExitSuspect);
+      SetExitCode(results::kExitSuspect);
     }
   });
 }

@@ -8,15 +8,15 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/experiments/evaluate.h"
-#include "bacsim/experiments/limits.h"
-#include "bacsim/experiments/results.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/results/evaluate.h"
+#include "bacsim/scenario/limits.h"
+#include "bacsim/results/results.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/number_text.h"
 #include "bacsim/fusion/stage_c.h"
 #if defined(BACSIM_HAVE_CMD_RUN) || defined(BACSIM_HAVE_CMD_SWEEP)
-#include "bacsim/experiments/truth_cache.h"
+#include "bacsim/runner/truth_cache.h"
 #endif
 #include "programs.h"
 
@@ -113,12 +113,12 @@ CLI::Option* AddSeedOption(CLI::App* cmd, long long* seed) {
 
 CLI::Option* AddTracksOption(CLI::App* cmd, int* tracks, const std::string& help) {
   return cmd->add_option("--tracks", *tracks, help)
-      ->check(WholeNumber(1, experiments::limits::kMaxTracks, "tracks; a day of CPU at ~1 s per track"));
+      ->check(WholeNumber(1, scenario::limits::kMaxTracks, "tracks; a day of CPU at ~1 s per track"));
 }
 
 CLI::Option* AddThreadsOption(CLI::App* cmd, int* threads, const std::string& help) {
   return cmd->add_option("--threads", *threads, help)
-      ->check(WholeNumber(0, experiments::limits::kMaxThreads,
+      ->check(WholeNumber(0, scenario::limits::kMaxThreads,
                           "0 = all cores; each worker holds ~60 MB"));
 }
 
@@ -132,7 +132,7 @@ CLI::Option* AddAcceptSuspectFlag(CLI::App* cmd, bool* accept) {
 CLI::Option* AddTruthCacheOption(CLI::App* cmd, std::string* value, const std::string& help) {
   return cmd->add_option("--truth-cache", *value, help)
       ->type_name("DIR|off")
-      ->check(CLI::Validator([](std::string& s) { return experiments::TruthCacheProblem(s); }, ""));
+      ->check(CLI::Validator([](std::string& s) { return runner::TruthCacheProblem(s); }, ""));
 }
 #endif
 
@@ -153,18 +153,18 @@ CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::str
   return opt;
 }
 
-void AddRecordingOptions(CLI::App* cmd, experiments::EvaluateOptions* opt) {
+void AddRecordingOptions(CLI::App* cmd, results::EvaluateOptions* opt) {
   const fusion::ImuNoiseDensities fallback;
   cmd->add_option("--aided-s", opt->aided_s, "aided (stage B) seconds per window")->capture_default_str()
-      ->check(Number(0.0, experiments::limits::kMaxTrackSeconds, true, "seconds"));
+      ->check(Number(0.0, scenario::limits::kMaxTrackSeconds, true, "seconds"));
   cmd->add_option("--open-loop-s", opt->open_loop_s, "scored open-loop seconds per window")->capture_default_str()
-      ->check(Number(experiments::limits::kHorizonStepS, experiments::limits::kMaxTrackSeconds, false,
+      ->check(Number(scenario::limits::kHorizonStepS, scenario::limits::kMaxTrackSeconds, false,
                      "seconds; at least one horizon step"));
   cmd->add_option("--stride-s", opt->stride_s, "seconds between window starts (0 = one window length)")
-      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxRecordingSeconds, false, "seconds"));
+      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxRecordingSeconds, false, "seconds"));
   cmd->add_option("--ref-sigma-deg", opt->ref_sigma_deg,
                   "per-axis 1-sigma of the reference where the recording gives neither covariances nor sigma_rad")
-      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxRefSigmaDeg, true, "degrees"));
+      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxRefSigmaDeg, true, "degrees"));
   AddChoiceOption(cmd, "--reference-weighting", &opt->reference_weighting, fusion::kReferenceWeightings,
                   "stage B's weighting of the reference frames: one fixed sigma (sigma_rad, else --ref-sigma-deg), "
                   "each frame's stated covariance, or that rescaled by stage B's chi2/dof");
@@ -172,20 +172,20 @@ void AddRecordingOptions(CLI::App* cmd, experiments::EvaluateOptions* opt) {
                   "gyro white-noise density of every IMU for stage A [rad/s/sqrt(Hz)] (default: sensor.yaml, else "
                   "the Allan estimate over a still segment, else " + fusion::ReadableNumber(fallback.noise_density) +
                       " with a warning)")
-      ->check(Number(0.0, experiments::limits::kMaxGyroNoise, true, "rad/s/sqrt(Hz)"));
+      ->check(Number(0.0, scenario::limits::kMaxGyroNoise, true, "rad/s/sqrt(Hz)"));
   cmd->add_option("--gyro-random-walk", opt->gyro_random_walk,
                   "gyro bias random walk of every IMU [rad/s^2/sqrt(Hz)] (default: sensor.yaml, else " +
                       fusion::ReadableNumber(fallback.bias_random_walk) + " with a warning)")
-      ->check(Number(0.0, experiments::limits::kMaxGyroNoise, true, "rad/s^2/sqrt(Hz)"));
+      ->check(Number(0.0, scenario::limits::kMaxGyroNoise, true, "rad/s^2/sqrt(Hz)"));
   cmd->add_option("--static-min-s", opt->static_min_s, "shortest still segment for the Allan noise estimate [s]")
-      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxRecordingSeconds, true, "seconds"));
+      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxRecordingSeconds, true, "seconds"));
   cmd->add_option("--max-offset-s", opt->clocks.sync.max_offset_s, "clock-offset search half-width [s]")
-      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxClockOffsetS, true, "seconds"));
+      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxClockOffsetS, true, "seconds"));
   cmd->add_option_function<double>(
       "--center-s", [opt](double v) { opt->clocks.sync.center_s = v; }, "clock-offset search center [s] (default 0)")
       ->check(Number(-1e9, 1e9, false, "seconds"));
   cmd->add_option("--lowpass-hz", opt->clocks.sync.lowpass_hz, "body-motion band for the offsets, 0 = none [Hz]")
-      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxImuRateHz, false, "Hz, 0 = none"));
+      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxImuRateHz, false, "Hz, 0 = none"));
   cmd->add_option("--min-correlation", opt->clocks.sync.min_peak_correlation,
                   "an IMU whose rates correlate with imu0's below this peak is left out (with a warning), as is one "
                   "whose offset is refused; the reference's offset is refused below it")
@@ -211,7 +211,7 @@ void RequireEmptyFolder(const std::string& dir, bool force, const std::string& o
 }
 
 void ExitIfWithheld(bool withheld, bool accept_suspect) {
-  if (withheld && !accept_suspect) SetExitCode(experiments::kExitSuspect);
+  if (withheld && !accept_suspect) SetExitCode(results::kExitSuspect);
 }
 
 }  // namespace bacsim::cli

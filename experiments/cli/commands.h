@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/limits.h"
+#include "bacsim/scenario/limits.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 struct EvaluateOptions;
 }
 
@@ -64,12 +64,12 @@ CLI::Option* AddTruthCacheOption(CLI::App* cmd, std::string* value, const std::s
 // (whose value is the default); whether they exist is the command's check.
 CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::string& help);
 
-// The options of a recording's windows, clocks and stage C (experiments::EvaluateOptions): --aided-s,
+// The options of a recording's windows, clocks and stage C (results::EvaluateOptions): --aided-s,
 // --open-loop-s, --stride-s, --ref-sigma-deg, --gyro-noise-density, --gyro-random-walk,
 // --static-min-s, --max-offset-s, --center-s, --lowpass-hz, --window, --bac2, --seed; *opt holds
 // the defaults (fusion/protocol_defaults.h through EvaluateOptions). --center-s sets
 // opt->sync.center_s only when given; --bac2 sets opt->bac2_given.
-void AddRecordingOptions(CLI::App* cmd, experiments::EvaluateOptions* opt);
+void AddRecordingOptions(CLI::App* cmd, results::EvaluateOptions* opt);
 
 // --NAME for one of the values `all` of an enum (fusion::RateHold, fusion::BacCriterion, ...), given
 // by its ToString name; *value is the default. A name not in `all` is an error listing them.

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 #include "commands.h"
 #include "usage.h"
 
@@ -57,9 +57,9 @@ int main(int argc, char** argv) {
     std::cerr << who << ": error: " << e.what() << (hint.empty() ? "" : "; " + hint) << " (" << who
               << " --help lists the options)\n";
     return 2;
-  } catch (const bacsim::experiments::SuspectResultError& e) {
+  } catch (const bacsim::results::SuspectResultError& e) {
     std::cerr << who << ": error: " << e.what() << "\n";
-    return bacsim::experiments::kExitSuspect;
+    return bacsim::results::kExitSuspect;
   } catch (const std::exception& e) {
     std::cerr << who << ": error: " << e.what() << "\n";
     return 1;

@@ -10,7 +10,7 @@
 namespace bacsim::cli {
 
 // The table a person reads first: improvement over AVE at the report horizons.
-void PrintHeadline(const experiments::ExperimentSummary& s) {
+void PrintHeadline(const results::ExperimentSummary& s) {
   const auto& opt = s.options;
   std::cout << "tracks: " << s.tracks_included << " included, " << s.excluded.size() << " excluded\n";
   std::cout << "improvement over AVE [%] (mean, 95% CI; Holm-adjusted Wilcoxon p; verdict)\n";
@@ -34,10 +34,10 @@ void PrintHeadline(const experiments::ExperimentSummary& s) {
   for (const auto& m : s.versus_best) std::cout << "  " << m.headline << "\n";
 }
 
-void PrintLook(const experiments::SequentialState& st) {
+void PrintLook(const results::SequentialState& st) {
   if (st.looks.empty()) return;
-  const experiments::LookRecord& r = st.looks.back();
-  const size_t looks = experiments::LookTracks(st.plan).size();
+  const results::LookRecord& r = st.looks.back();
+  const size_t looks = results::LookTracks(st.plan).size();
   std::cout << "sequential look " << r.look << " of at most " << looks << ": " << r.tracks << " tracks ("
             << r.tracks_included << " included), tested at alpha " << fusion::ReadableNumber(r.alpha_look, 3)
             << ", spent " << fusion::ReadableNumber(r.alpha_spent, 3) << " of "

@@ -6,7 +6,7 @@
 #include <map>
 #include <sstream>
 
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/scenario/scenario.h"
 
 namespace bacsim::cli {
 namespace {
@@ -143,7 +143,7 @@ std::string UnknownOptionHint(const CLI::App& sub, const std::vector<std::string
 
 std::vector<std::string> ShippedScenarios() {
   std::vector<std::string> names;
-  const std::string dir = experiments::ScenarioDir();
+  const std::string dir = scenario::ScenarioDir();
   std::error_code ec;
   if (dir.empty() || !fs::is_directory(dir, ec)) return names;
   for (const auto& e : fs::directory_iterator(dir, ec))
@@ -165,7 +165,7 @@ CLI::Validator ScenarioName() {
         for (const auto& n : shipped) list += (list.empty() ? "" : ", ") + n;
         const std::string near = Closest(s, shipped);
         return "unknown scenario '" + s + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") +
-               " (no file " + s + ", no " + (fs::path(experiments::ScenarioDir()) / (s + ".yaml")).string() +
+               " (no file " + s + ", no " + (fs::path(scenario::ScenarioDir()) / (s + ".yaml")).string() +
                "; shipped: " + list + "; or give the path of a scenario YAML file)";
       },
       "");

@@ -2,16 +2,16 @@
 // summary, `summarize` and `compare`, returned as dicts, lists and numpy arrays.
 #include <filesystem>
 
-#include "bacsim/experiments/compare.h"
-#include "bacsim/experiments/results.h"
-#include "bacsim/experiments/run_folder.h"
-#include "bacsim/experiments/summarize.h"
+#include "bacsim/results/compare.h"
+#include "bacsim/results/results.h"
+#include "bacsim/results/run_folder.h"
+#include "bacsim/results/summarize.h"
 #include "convert.h"
 
 namespace bacsim::python {
 namespace {
 
-using namespace experiments;
+using namespace results;
 
 py::dict TrackDict(const TrackScores& t) {
   py::dict d;

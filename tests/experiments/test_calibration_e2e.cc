@@ -6,12 +6,13 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/runner/runner.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/noise/imu_error_params.h"
 
-namespace be = bacsim::experiments;
+namespace bsc = bacsim::scenario;
+namespace brn = bacsim::runner;
 namespace bf = bacsim::fusion;
 namespace fs = std::filesystem;
 
@@ -19,7 +20,7 @@ namespace fs = std::filesystem;
 // of about 1 %: with camera references (~0.05 deg per frame) stage A must recover R_m_i within
 // 0.05 deg and each element of C within 1e-3 (the targets for camera-like references).
 TEST(CalibrationEndToEnd, RenderedCameraRecoversMountingAndScale) {
-  be::Scenario s = be::LoadScenario(be::FindScenarioFile("white"));
+  bsc::Scenario s = bsc::LoadScenario(bsc::FindScenarioFile("white"));
   const std::vector<bf::Vec3> scale = {bf::Vec3(0.011, -0.007, 0.014), bf::Vec3(-0.009, 0.012, 0.006),
                                        bf::Vec3(0.005, 0.009, -0.012)};
   const std::vector<bf::Vec3> cross = {bf::Vec3(0.006, -0.004, 0.009), bf::Vec3(-0.005, 0.008, -0.003),
@@ -31,10 +32,10 @@ TEST(CalibrationEndToEnd, RenderedCameraRecoversMountingAndScale) {
   s.protocol.calibration_s = 30.0;
   const fs::path out = fs::temp_directory_path() / ("bacsim_test_calibration_e2e_" + std::to_string(::getpid()));
   fs::remove_all(out);
-  be::RunOptions o;
+  brn::RunOptions o;
   o.out_dir = out.string();
   o.progress = false;
-  be::RunExperiment(s, o);
+  brn::RunExperiment(s, o);
   const bf::StageAResult a = bacsim::data::ReadCalibrationYaml((out / "calib.yaml").string());
   ASSERT_EQ(a.calibs.size(), s.imus.size());
   for (size_t i = 0; i < s.imus.size(); ++i) {

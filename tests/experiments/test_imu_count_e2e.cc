@@ -4,22 +4,23 @@
 
 #include <filesystem>
 
-#include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/runner/runner.h"
+#include "bacsim/scenario/scenario.h"
 
-namespace be = bacsim::experiments;
+namespace bsc = bacsim::scenario;
+namespace brn = bacsim::runner;
 namespace fs = std::filesystem;
 
 namespace {
 
 // The paper scenario with n IMUs: the paper's three error models and mountings cycled, each copy
 // turned and moved a little more, so that no two IMUs are alike.
-be::Scenario WithImus(int n) {
-  be::Scenario s = be::LoadScenario(be::FindScenarioFile("paper"));
-  const std::vector<be::ScenarioImu> paper = s.imus;
+bsc::Scenario WithImus(int n) {
+  bsc::Scenario s = bsc::LoadScenario(bsc::FindScenarioFile("paper"));
+  const std::vector<bsc::ScenarioImu> paper = s.imus;
   s.imus.clear();
   for (int k = 0; k < n; ++k) {
-    be::ScenarioImu imu = paper[k % paper.size()];
+    bsc::ScenarioImu imu = paper[k % paper.size()];
     imu.name = "imu" + std::to_string(k);
     imu.mounting_rpy_deg += Eigen::Vector3d(0.7, -0.4, 1.1) * (k / 3);
     imu.position_m += Eigen::Vector3d(0.004, -0.003, 0.002) * (k / 3);
@@ -37,14 +38,14 @@ be::Scenario WithImus(int n) {
 
 TEST(ImuCount, TwoAndSixteenImusRunEndToEnd) {
   for (int n : {2, 16}) {
-    const be::Scenario s = WithImus(n);
+    const bsc::Scenario s = WithImus(n);
     const fs::path out = fs::temp_directory_path() / ("bacsim_test_imus_" + std::to_string(n));
     fs::remove_all(out);
-    be::RunOptions o;
+    brn::RunOptions o;
     o.out_dir = out.string();
     o.threads = 2;
     o.progress = false;
-    const be::RunResult r = be::RunExperiment(s, o);
+    const brn::RunResult r = brn::RunExperiment(s, o);
     EXPECT_EQ(r.tracks_run, 2) << n;
     EXPECT_EQ(r.summary.tracks_included, 2) << n;
     // BAC and AVE fuse all IMUs, and every IMU is scored on its own (the methods besides the

@@ -9,13 +9,13 @@
 #include <random>
 #include <unistd.h>
 
-#include "bacsim/experiments/method_failures.h"
+#include "bacsim/results/method_failures.h"
 #include "bacsim/fusion/stage_c.h"
 #include "bacsim/data/text_io.h"
 #include "bacsim/fusion/estimator_registry.h"
 #include "bacsim/fusion/streaming.h"
 
-namespace be = bacsim::experiments;
+namespace brs = bacsim::results;
 namespace bf = bacsim::fusion;
 
 namespace {
@@ -151,7 +151,7 @@ TEST(Plugins, DropFailedMethodsNamesThemAndRemovesThemEverywhere) {
   const fs::path dir = fs::temp_directory_path() / ("bacsim_plugins_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   std::vector<std::string> dirs;
-  std::vector<be::TrackScores> tracks(3);
+  std::vector<brs::TrackScores> tracks(3);
   for (int k = 0; k < 3; ++k) {
     dirs.push_back((dir / ("track_" + std::to_string(k))).string());
     fs::create_directories(dirs.back());
@@ -159,9 +159,9 @@ TEST(Plugins, DropFailedMethodsNamesThemAndRemovesThemEverywhere) {
     tracks[k].horizons_s = {1.0};
     tracks[k].angle_rad = {{"ave", {1e-3}}, {"bac", {1e-3}}, {"mine", {1e-3}}};
   }
-  be::WriteMethodFailures(dirs[1], {{"mine", "estimator 'mine': boom"}});
+  brs::WriteMethodFailures(dirs[1], {{"mine", "estimator 'mine': boom"}});
   tracks[1].angle_rad.erase("mine");
-  const auto dropped = be::DropFailedMethods(dirs, &tracks);
+  const auto dropped = brs::DropFailedMethods(dirs, &tracks);
   ASSERT_EQ(dropped.size(), 1u);
   EXPECT_NE(dropped.at("mine").find("failed on 1 of 3 tracks"), std::string::npos) << dropped.at("mine");
   EXPECT_NE(dropped.at("mine").find("boom"), std::string::npos) << dropped.at("mine");

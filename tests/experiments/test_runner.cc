@@ -10,19 +10,21 @@
 
 #include <thread>
 
-#include "bacsim/experiments/run_folder.h"
-#include "bacsim/experiments/runner.h"
+#include "bacsim/results/run_folder.h"
+#include "bacsim/runner/runner.h"
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/scenario.h"
-#include "bacsim/experiments/summarize.h"
+#include "bacsim/scenario/scenario.h"
+#include "bacsim/results/summarize.h"
 
-namespace be = bacsim::experiments;
+namespace bsc = bacsim::scenario;
+namespace brs = bacsim::results;
+namespace brn = bacsim::runner;
 namespace fs = std::filesystem;
 
 namespace {
 
-be::Scenario ShortPaper() {
-  be::Scenario s = be::LoadScenario(be::FindScenarioFile("paper"));
+bsc::Scenario ShortPaper() {
+  bsc::Scenario s = bsc::LoadScenario(bsc::FindScenarioFile("paper"));
   s.protocol.tracks = 3;
   s.protocol.aided_s = 3.0;
   s.protocol.open_loop_s = 1.0;
@@ -38,8 +40,8 @@ fs::path FreshDir(const std::string& name) {
   return d;
 }
 
-be::RunOptions Options(const fs::path& out, int threads) {
-  be::RunOptions o;
+brn::RunOptions Options(const fs::path& out, int threads) {
+  brn::RunOptions o;
   o.out_dir = out.string();
   o.threads = threads;
   o.progress = false;
@@ -49,10 +51,10 @@ be::RunOptions Options(const fs::path& out, int threads) {
 }  // namespace
 
 TEST(Runner, ShortPaperRunIsCompleteAndThreadCountIndependent) {
-  const be::Scenario s = ShortPaper();
+  const bsc::Scenario s = ShortPaper();
   const fs::path a = FreshDir("t1"), b = FreshDir("t2");
-  const be::RunResult ra = be::RunExperiment(s, Options(a, 1));
-  const be::RunResult rb = be::RunExperiment(s, Options(b, 2));
+  const brn::RunResult ra = brn::RunExperiment(s, Options(a, 1));
+  const brn::RunResult rb = brn::RunExperiment(s, Options(b, 2));
   EXPECT_EQ(ra.tracks_run, 3);
   EXPECT_EQ(ra.tracks_excluded, 0);
   EXPECT_EQ(ra.summary.tracks_included, 3);
@@ -74,24 +76,24 @@ TEST(Runner, ShortPaperRunIsCompleteAndThreadCountIndependent) {
   // Resume: a track whose files are gone is run again, the others are kept, the result is the same.
   const std::string before = Slurp(a / "tracks.csv");
   fs::remove_all(a / "tracks" / "track_0001");
-  be::RunOptions o = Options(a, 2);
+  brn::RunOptions o = Options(a, 2);
   o.resume = true;
-  const be::RunResult rr = be::RunExperiment(s, o);
+  const brn::RunResult rr = brn::RunExperiment(s, o);
   EXPECT_EQ(rr.tracks_resumed, 2);
   EXPECT_EQ(rr.tracks_run, 1);
   EXPECT_EQ(Slurp(a / "tracks.csv"), before);
 
   // The same folder without --resume, or with a different run, is refused with a clear error.
   try {
-    be::RunExperiment(s, Options(a, 1));
+    brn::RunExperiment(s, Options(a, 1));
     FAIL() << "rerun without --resume accepted";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("--resume"), std::string::npos) << e.what();
   }
-  be::Scenario other = s;
+  bsc::Scenario other = s;
   other.seed = 99;
   try {
-    be::RunExperiment(other, o);
+    brn::RunExperiment(other, o);
     FAIL() << "a different run accepted in the same folder";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("different run"), std::string::npos) << e.what();
@@ -105,12 +107,12 @@ TEST(Runner, ShortPaperRunIsCompleteAndThreadCountIndependent) {
 // h = 0), and one frame later already carrying the references' own error (two AprilTag poses of
 // ~0.05 deg each, far above a gyro's drift over 0.05 s).
 TEST(Runner, ScoreAgainstCameraScoresEveryMethodAgainstTheFrames) {
-  be::Scenario s = ShortPaper();
+  bsc::Scenario s = ShortPaper();
   s.protocol.tracks = 2;
-  s.protocol.stage_a = be::StageA::kTruth;
+  s.protocol.stage_a = bsc::StageA::kTruth;
   s.protocol.score_against = bacsim::fusion::ScoreAgainst::kCamera;
   const fs::path d = FreshDir("camera");
-  const be::RunResult r = be::RunExperiment(s, Options(d, 2));
+  const brn::RunResult r = brn::RunExperiment(s, Options(d, 2));
   EXPECT_EQ(r.tracks_run, 2);
   EXPECT_EQ(r.tracks_excluded, 0);
   EXPECT_EQ(r.summary.tracks_included, 2);
@@ -128,11 +130,11 @@ TEST(Runner, ScoreAgainstCameraScoresEveryMethodAgainstTheFrames) {
 }
 
 TEST(Runner, BadProtocolIsRefusedBeforeAnyWork) {
-  be::Scenario s = ShortPaper();
+  bsc::Scenario s = ShortPaper();
   s.protocol.bac_window = 1000;
   const fs::path d = FreshDir("bad");
   try {
-    be::RunExperiment(s, Options(d, 1));
+    brn::RunExperiment(s, Options(d, 1));
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("bac_window"), std::string::npos) << e.what();
@@ -140,15 +142,15 @@ TEST(Runner, BadProtocolIsRefusedBeforeAnyWork) {
   EXPECT_FALSE(fs::exists(d / "run.json"));
   s = ShortPaper();
   s.imus.resize(1);
-  EXPECT_THROW(be::RunExperiment(s, Options(d, 1)), std::invalid_argument);
+  EXPECT_THROW(brn::RunExperiment(s, Options(d, 1)), std::invalid_argument);
   fs::remove_all(d);
 }
 
 namespace {
 
 // A run of the synthetic camera (no rendering): seconds, for the shard tests.
-be::Scenario SyntheticShort(int tracks) {
-  be::Scenario s = ShortPaper();
+bsc::Scenario SyntheticShort(int tracks) {
+  bsc::Scenario s = ShortPaper();
   s.camera.render = false;
   s.protocol.tracks = tracks;
   return s;
@@ -168,15 +170,15 @@ std::string ErrorOf(const std::function<void()>& f) {
 // Shards of one run in one folder, summarised, give the single-process run's files byte for byte;
 // stage A is computed by one shard only.
 TEST(Runner, ShardsSummarisedEqualTheSingleProcessRun) {
-  const be::Scenario s = SyntheticShort(5);
+  const bsc::Scenario s = SyntheticShort(5);
   const fs::path one = FreshDir("single"), sh = FreshDir("shards");
-  const be::RunResult r1 = be::RunExperiment(s, Options(one, 2));
+  const brn::RunResult r1 = brn::RunExperiment(s, Options(one, 2));
   ASSERT_TRUE(r1.summarized);
   int computed = 0, ran = 0;
   for (int k = 1; k <= 3; ++k) {
-    be::RunOptions o = Options(sh, 1);
-    o.shard = be::ParseShard(std::to_string(k) + "/3");
-    const be::RunResult r = be::RunExperiment(s, o);
+    brn::RunOptions o = Options(sh, 1);
+    o.shard = brs::ParseShard(std::to_string(k) + "/3");
+    const brn::RunResult r = brn::RunExperiment(s, o);
     EXPECT_FALSE(r.summarized);
     EXPECT_EQ(r.tracks_run, k <= 2 ? 2 : 1) << k;  // tracks 0,3 / 1,4 / 2
     computed += r.stage_a_computed_here;
@@ -187,34 +189,34 @@ TEST(Runner, ShardsSummarisedEqualTheSingleProcessRun) {
   EXPECT_EQ(ran, 5);
   EXPECT_NE(Slurp(sh / "tracks" / "track_0004" / "done").find("shard=2/3"), std::string::npos);
   EXPECT_FALSE(fs::exists(sh / "summary.json"));
-  be::SummarizeRun(sh.string());
+  brs::SummarizeRun(sh.string());
   for (const char* f : {"summary.json", "tracks.csv", "axis_choice.csv", "typical_track.csv"})
     EXPECT_EQ(Slurp(one / f), Slurp(sh / f)) << f;
 
   // A shard of another seed or scenario into the same folder is refused, naming the folder.
-  be::Scenario other = s;
+  bsc::Scenario other = s;
   other.seed = 7;
-  be::RunOptions o = Options(sh, 1);
-  o.shard = be::ParseShard("1/3");
-  std::string e = ErrorOf([&] { be::RunExperiment(other, o); });
+  brn::RunOptions o = Options(sh, 1);
+  o.shard = brs::ParseShard("1/3");
+  std::string e = ErrorOf([&] { brn::RunExperiment(other, o); });
   EXPECT_NE(e.find("holds a different run"), std::string::npos) << e;
   EXPECT_NE(e.find(sh.string()), std::string::npos) << e;
   EXPECT_NE(e.find("seed 7"), std::string::npos) << e;
-  be::Scenario longer = s;
+  bsc::Scenario longer = s;
   longer.protocol.tracks = 6;
-  e = ErrorOf([&] { be::RunExperiment(longer, o); });
+  e = ErrorOf([&] { brn::RunExperiment(longer, o); });
   EXPECT_NE(e.find("holds a different run"), std::string::npos) << e;
 
   // Missing tracks: named, and summarised without them only when asked.
   fs::remove_all(sh / "tracks" / "track_0001");
   fs::remove_all(sh / "tracks" / "track_0003");
-  e = ErrorOf([&] { be::SummarizeRun(sh.string()); });
+  e = ErrorOf([&] { brs::SummarizeRun(sh.string()); });
   EXPECT_NE(e.find("2 of 5 tracks missing: track_0001, track_0003"), std::string::npos) << e;
   EXPECT_NE(e.find("--allow-missing"), std::string::npos) << e;
   EXPECT_NE(e.find(sh.string()), std::string::npos) << e;
-  be::SummarizeOptions so;
+  brs::SummarizeOptions so;
   so.allow_missing = true;
-  const be::SummarizeResult part = be::SummarizeRun(sh.string(), so);
+  const brs::SummarizeResult part = brs::SummarizeRun(sh.string(), so);
   EXPECT_EQ(part.summary.tracks_included, 3);
   EXPECT_EQ(part.missing, (std::vector<int>{1, 3}));
   EXPECT_NE(Slurp(sh / "summary.json").find("\"tracks_missing\": \"2 (track_0001, track_0003)\""), std::string::npos);
@@ -222,13 +224,13 @@ TEST(Runner, ShardsSummarisedEqualTheSingleProcessRun) {
   // Rerunning the shards completes the folder without redoing finished tracks.
   int redone = 0;
   for (int k = 1; k <= 3; ++k) {
-    o.shard = be::ParseShard(std::to_string(k) + "/3");
-    const be::RunResult r = be::RunExperiment(s, o);
+    o.shard = brs::ParseShard(std::to_string(k) + "/3");
+    const brn::RunResult r = brn::RunExperiment(s, o);
     EXPECT_FALSE(r.stage_a_computed_here);
     redone += r.tracks_run;
   }
   EXPECT_EQ(redone, 2);
-  be::SummarizeRun(sh.string());
+  brs::SummarizeRun(sh.string());
   EXPECT_EQ(Slurp(one / "summary.json"), Slurp(sh / "summary.json"));
   fs::remove_all(one);
   fs::remove_all(sh);
@@ -237,38 +239,38 @@ TEST(Runner, ShardsSummarisedEqualTheSingleProcessRun) {
 // Two processes working on the same shard at once (a resubmitted array task while the first still
 // runs) never run a track twice: each track is claimed under its own lock.
 TEST(Runner, TwoWorkersOnOneShardNeverRunATrackTwice) {
-  const be::Scenario s = SyntheticShort(6);
+  const bsc::Scenario s = SyntheticShort(6);
   const fs::path d = FreshDir("concurrent");
-  be::RunOptions o = Options(d, 1);
-  o.shard = be::ParseShard("1/1");
-  be::RunResult ra, rb;
+  brn::RunOptions o = Options(d, 1);
+  o.shard = brs::ParseShard("1/1");
+  brn::RunResult ra, rb;
   std::string ea, eb;
-  std::thread ta([&] { ea = ErrorOf([&] { ra = be::RunExperiment(s, o); }); });
-  std::thread tb([&] { eb = ErrorOf([&] { rb = be::RunExperiment(s, o); }); });
+  std::thread ta([&] { ea = ErrorOf([&] { ra = brn::RunExperiment(s, o); }); });
+  std::thread tb([&] { eb = ErrorOf([&] { rb = brn::RunExperiment(s, o); }); });
   ta.join();
   tb.join();
   EXPECT_EQ(ea, "");
   EXPECT_EQ(eb, "");
   EXPECT_EQ(ra.tracks_run + rb.tracks_run, 6);
   EXPECT_EQ(ra.stage_a_computed_here + rb.stage_a_computed_here, 1);
-  const be::RunFolder folder = be::RunFolder::Existing(d.string());
+  const brs::RunFolder folder = brs::RunFolder::Existing(d.string());
   EXPECT_TRUE(folder.MissingTracks().empty());
   fs::remove_all(d);
 }
 
 // A track folder of another run is refused on resume, naming it; it is never merged.
 TEST(Runner, ResumeRefusesAForeignTrack) {
-  const be::Scenario s = SyntheticShort(2);
-  be::Scenario other = s;
+  const bsc::Scenario s = SyntheticShort(2);
+  bsc::Scenario other = s;
   other.seed = 5;
   const fs::path a = FreshDir("mine"), b = FreshDir("foreign");
-  be::RunExperiment(s, Options(a, 1));
-  be::RunExperiment(other, Options(b, 1));
+  brn::RunExperiment(s, Options(a, 1));
+  brn::RunExperiment(other, Options(b, 1));
   fs::remove_all(a / "tracks" / "track_0001");
   fs::copy(b / "tracks" / "track_0001", a / "tracks" / "track_0001");
-  be::RunOptions o = Options(a, 1);
+  brn::RunOptions o = Options(a, 1);
   o.resume = true;
-  const std::string e = ErrorOf([&] { be::RunExperiment(s, o); });
+  const std::string e = ErrorOf([&] { brn::RunExperiment(s, o); });
   EXPECT_NE(e.find("track folder " + (a / "tracks" / "track_0001").string() + " belongs to another run"),
             std::string::npos)
       << e;
@@ -278,18 +280,18 @@ TEST(Runner, ResumeRefusesAForeignTrack) {
 
 // Ctrl-C during stage A stops it at once: nothing of stage A is written.
 TEST(Runner, InterruptDuringStageAStopsAtOnce) {
-  be::Scenario s = ShortPaper();
+  bsc::Scenario s = ShortPaper();
   s.protocol.calibration_s = 60.0;
   const fs::path d = FreshDir("interrupt");
   std::atomic<bool> stop{false};
-  be::RunOptions o = Options(d, 2);
+  brn::RunOptions o = Options(d, 2);
   o.interrupt = &stop;
   std::thread t([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));
     stop = true;
   });
   const auto t0 = std::chrono::steady_clock::now();
-  const be::RunResult r = be::RunExperiment(s, o);
+  const brn::RunResult r = brn::RunExperiment(s, o);
   const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   t.join();
   EXPECT_TRUE(r.interrupted);
@@ -304,15 +306,15 @@ TEST(Runner, InterruptDuringStageAStopsAtOnce) {
 // A shard whose stage A is held by another process that never finishes gives up after
 // --wait-stage-a with a message naming the folder, the lock and the option.
 TEST(Runner, WaitingForStageATimesOutClearly) {
-  const be::Scenario s = SyntheticShort(2);
+  const bsc::Scenario s = SyntheticShort(2);
   const fs::path d = FreshDir("stage_a_wait");
-  const be::RunFolder folder = be::RunFolder::Open(d.string(), s, be::FolderMode::kJoin);
-  const auto held = be::FileLock::TryAcquire(folder.LockPath("stage_a"));
+  const brs::RunFolder folder = brs::RunFolder::Open(d.string(), s, brs::FolderMode::kJoin);
+  const auto held = brs::FileLock::TryAcquire(folder.LockPath("stage_a"));
   ASSERT_TRUE(held.has_value());
-  be::RunOptions o = Options(d, 1);
-  o.shard = be::ParseShard("2/2");
+  brn::RunOptions o = Options(d, 1);
+  o.shard = brs::ParseShard("2/2");
   o.stage_a_wait_s = 0.5;
-  const std::string e = ErrorOf([&] { be::RunExperiment(s, o); });
+  const std::string e = ErrorOf([&] { brn::RunExperiment(s, o); });
   EXPECT_NE(e.find("shard 2/2: waited 0.5 s for stage A in " + d.string()), std::string::npos) << e;
   EXPECT_NE(e.find(folder.LockPath("stage_a")), std::string::npos) << e;
   EXPECT_NE(e.find("--wait-stage-a"), std::string::npos) << e;

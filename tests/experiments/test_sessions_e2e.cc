@@ -16,13 +16,14 @@
 
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/evaluate.h"
-#include "bacsim/experiments/scenario.h"
-#include "bacsim/experiments/sessions.h"
+#include "bacsim/results/evaluate.h"
+#include "bacsim/scenario/scenario.h"
+#include "bacsim/results/sessions.h"
 #include "bacsim/sim/driver.h"
 #include "common/message_of.h"
 
-namespace be = bacsim::experiments;
+namespace bsc = bacsim::scenario;
+namespace brs = bacsim::results;
 namespace bf = bacsim::fusion;
 namespace bs = bacsim::sim;
 namespace bd = bacsim::data;
@@ -39,7 +40,7 @@ bs::RigSpec Rig() {
   bs::RigSpec rig = bs::DefaultRigSpec();
   rig.camera.time_offset_s = 0.0;
   rig.camera.synthetic_noise_deg = 0.02;
-  const be::Scenario paper = be::LoadScenario(be::FindScenarioFile("paper"));
+  const bsc::Scenario paper = bsc::LoadScenario(bsc::FindScenarioFile("paper"));
   for (size_t i = 0; i < rig.imus.size() && i < paper.imus.size(); ++i) rig.imus[i].errors = paper.imus[i].errors;
   return rig;
 }
@@ -137,8 +138,8 @@ class SessionsE2e : public ::testing::Test {
   }
   static void TearDownTestSuite() { fs::remove_all(root_); }
 
-  static be::SessionsOptions Options() {
-    be::SessionsOptions o;
+  static brs::SessionsOptions Options() {
+    brs::SessionsOptions o;
     o.evaluate.aided_s = 4.0;
     o.evaluate.open_loop_s = 2.0;
     o.evaluate.stride_s = 3.0;
@@ -147,9 +148,9 @@ class SessionsE2e : public ::testing::Test {
   }
 
   // The collection in one process, unsharded, into root_/out_whole (once per process).
-  static const be::SessionsResult& Whole() {
-    static const be::SessionsResult r =
-        be::RunSessions((root_ / "collection.yaml").string(), (root_ / "out_whole").string(), Options());
+  static const brs::SessionsResult& Whole() {
+    static const brs::SessionsResult r =
+        brs::RunSessions((root_ / "collection.yaml").string(), (root_ / "out_whole").string(), Options());
     return r;
   }
 
@@ -161,15 +162,15 @@ const std::vector<std::pair<std::string, std::string>> kRecordings = {
     {"morning", "flight1"}, {"morning", "flight2"}, {"afternoon", "flight3"}};
 
 TEST_F(SessionsE2e, PoolIsThePerRecordingWindowsRenumbered) {
-  const be::SessionsResult& whole_ = Whole();
+  const brs::SessionsResult& whole_ = Whole();
   ASSERT_TRUE(whole_.pooled);
   EXPECT_EQ(whole_.evaluated, 3);
   EXPECT_TRUE(whole_.summary.verdict_withheld.empty());
   const fs::path out = root_ / "out_whole";
-  std::vector<be::TrackScores> concat;
-  std::map<std::string, std::vector<be::TrackScores>> by_session;
+  std::vector<brs::TrackScores> concat;
+  std::map<std::string, std::vector<brs::TrackScores>> by_session;
   for (const auto& [s, r] : kRecordings) {
-    std::vector<be::TrackScores> w = be::ReadResultFolder((out / "sessions" / s / r).string());
+    std::vector<brs::TrackScores> w = brs::ReadResultFolder((out / "sessions" / s / r).string());
     EXPECT_GE(w.size(), 3u) << s << "/" << r;
     for (auto& x : w) {
       x.track = static_cast<int>(concat.size());
@@ -180,17 +181,17 @@ TEST_F(SessionsE2e, PoolIsThePerRecordingWindowsRenumbered) {
   EXPECT_EQ(whole_.summary.tracks_total, static_cast<int>(concat.size()));
   const fs::path mine = root_ / "concat";
   fs::create_directories(mine);
-  be::WriteResultFolder(mine.string(), concat);
+  brs::WriteResultFolder(mine.string(), concat);
   for (const char* f : {"tracks.csv", "axis_choice.csv", "exclusions.csv"})
     EXPECT_EQ(Slurp(out / f), Slurp(mine / f)) << f;
 
   // Per session: ComputeSummary over its windows, with the run's seed.
   ASSERT_EQ(whole_.sessions.size(), 2u);
-  be::SummaryOptions so;
+  brs::SummaryOptions so;
   so.seed = Options().evaluate.seed;
   for (const auto& b : whole_.sessions) {
     ASSERT_TRUE(b.summarized) << b.name;
-    const be::ExperimentSummary want = be::ComputeSummary(by_session[b.name], so);
+    const brs::ExperimentSummary want = brs::ComputeSummary(by_session[b.name], so);
     EXPECT_EQ(b.windows, static_cast<int>(by_session[b.name].size()));
     EXPECT_EQ(b.summary.tracks_included, want.tracks_included);
     ASSERT_EQ(b.summary.methods.size(), want.methods.size());
@@ -225,10 +226,10 @@ TEST_F(SessionsE2e, PoolIsThePerRecordingWindowsRenumbered) {
 // recording scores exactly as that command scores it.
 TEST_F(SessionsE2e, StageAIsEvaluateWithTheCalibrationRecording) {
   ASSERT_TRUE(Whole().pooled);  // root_/out_whole
-  be::EvaluateOptions eo = Options().evaluate;
+  brs::EvaluateOptions eo = Options().evaluate;
   eo.calibration_dir = (root_ / "cal_morning").string();
-  const be::EvaluateResult direct =
-      be::EvaluateRecording((root_ / "flight1").string(), (root_ / "direct_flight1").string(), eo);
+  const brs::EvaluateResult direct =
+      brs::EvaluateRecording((root_ / "flight1").string(), (root_ / "direct_flight1").string(), eo);
   const bf::StageAResult file =
       bd::ReadCalibrationYaml((root_ / "out_whole" / "sessions" / "morning" / "calib.yaml").string());
   ASSERT_EQ(file.calibs.size(), direct.stage_a.calibs.size());
@@ -248,15 +249,15 @@ TEST_F(SessionsE2e, ResumeReevaluatesOnlyTheUnfinishedRecording) {
   fs::copy(root_ / "out_whole", out, fs::copy_options::recursive);
   for (const auto& f : kPooledFiles) fs::remove(out / f);
   fs::remove(out / "sessions" / "morning" / "flight2" / "done");
-  be::SessionsOptions o = Options();
+  brs::SessionsOptions o = Options();
   o.resume = true;
-  const be::SessionsResult r = be::RunSessions((root_ / "collection.yaml").string(), out.string(), o);
+  const brs::SessionsResult r = brs::RunSessions((root_ / "collection.yaml").string(), out.string(), o);
   EXPECT_EQ(r.evaluated, 1);
   EXPECT_EQ(r.resumed, 2);
   ASSERT_TRUE(r.pooled);
   for (const auto& f : kPooledFiles) EXPECT_EQ(Slurp(out / f), Slurp(root_ / "out_whole" / f)) << f;
   // A rerun with nothing left only pools.
-  const be::SessionsResult again = be::RunSessions((root_ / "collection.yaml").string(), out.string(), Options());
+  const brs::SessionsResult again = brs::RunSessions((root_ / "collection.yaml").string(), out.string(), Options());
   EXPECT_EQ(again.evaluated, 0);
   EXPECT_TRUE(again.pooled);
 }
@@ -266,19 +267,19 @@ TEST_F(SessionsE2e, TwoShardsThenAPoolingRunEqualOneRun) {
   const fs::path out = root_ / "out_shards";
   fs::remove_all(out);
   const std::string coll = (root_ / "collection.yaml").string();
-  be::SessionsOptions o = Options();
-  o.shard = be::ParseShard("1/2");
-  const be::SessionsResult a = be::RunSessions(coll, out.string(), o);
+  brs::SessionsOptions o = Options();
+  o.shard = brs::ParseShard("1/2");
+  const brs::SessionsResult a = brs::RunSessions(coll, out.string(), o);
   EXPECT_EQ(a.evaluated, 2);  // recordings 0 and 2
   EXPECT_FALSE(a.pooled);
   EXPECT_EQ(a.missing, std::vector<std::string>{"morning/flight2"});
   EXPECT_FALSE(fs::exists(out / "summary.json"));
-  o.shard = be::ParseShard("2/2");
-  const be::SessionsResult b = be::RunSessions(coll, out.string(), o);
+  o.shard = brs::ParseShard("2/2");
+  const brs::SessionsResult b = brs::RunSessions(coll, out.string(), o);
   EXPECT_EQ(b.evaluated, 1);
   EXPECT_TRUE(b.pooled);  // the last shard finds every recording done
   for (const auto& f : kPooledFiles) fs::remove(out / f);
-  const be::SessionsResult c = be::RunSessions(coll, out.string(), Options());
+  const brs::SessionsResult c = brs::RunSessions(coll, out.string(), Options());
   EXPECT_EQ(c.evaluated, 0);
   ASSERT_TRUE(c.pooled);
   for (const auto& f : kPooledFiles) EXPECT_EQ(Slurp(out / f), Slurp(root_ / "out_whole" / f)) << f;
@@ -289,22 +290,22 @@ TEST_F(SessionsE2e, AFolderOfAnotherCollectionOrOptionsIsRefused) {
   const fs::path other = root_ / "other.yaml";
   WriteFile(other, "sessions:\n  - name: morning\n    calibration: cal_morning\n    recordings: [flight1]\n");
   const std::string out = (root_ / "out_whole").string();
-  const std::string m = MessageOf([&] { be::RunSessions(other.string(), out, Options()); });
+  const std::string m = MessageOf([&] { brs::RunSessions(other.string(), out, Options()); });
   EXPECT_NE(m.find("holds a different collection run"), std::string::npos) << m;
-  be::SessionsOptions o = Options();
+  brs::SessionsOptions o = Options();
   o.evaluate.aided_s = 5.0;
-  const std::string m2 = MessageOf([&] { be::RunSessions((root_ / "collection.yaml").string(), out, o); });
+  const std::string m2 = MessageOf([&] { brs::RunSessions((root_ / "collection.yaml").string(), out, o); });
   EXPECT_NE(m2.find("options differ: aided_s 4 there, 5 here"), std::string::npos) << m2;
   // A folder holding something else, and --resume of a folder holding nothing.
   const fs::path full = root_ / "full";
   fs::create_directories(full);
   WriteFile(full / "keep.txt", "mine\n");
-  EXPECT_NE(MessageOf([&] { be::RunSessions((root_ / "collection.yaml").string(), full.string(), Options()); })
+  EXPECT_NE(MessageOf([&] { brs::RunSessions((root_ / "collection.yaml").string(), full.string(), Options()); })
                 .find("is not empty and holds no collection"),
             std::string::npos);
   o = Options();
   o.resume = true;
-  EXPECT_NE(MessageOf([&] { be::RunSessions((root_ / "collection.yaml").string(), (root_ / "nothing").string(), o); })
+  EXPECT_NE(MessageOf([&] { brs::RunSessions((root_ / "collection.yaml").string(), (root_ / "nothing").string(), o); })
                 .find("--resume"),
             std::string::npos);
   EXPECT_FALSE(fs::exists(root_ / "nothing"));
@@ -315,7 +316,7 @@ TEST_F(SessionsE2e, ABadCollectionNamesFileLineAndKey) {
   const std::string b = bad.string();
   const auto message = [&](const std::string& text) {
     WriteFile(bad, text);
-    return MessageOf([&] { be::ReadCollection(b); });
+    return MessageOf([&] { brs::ReadCollection(b); });
   };
   const std::string head = "sessions:\n  - name: morning\n    calibration: cal_morning\n";
   EXPECT_NE(message(head + "    recordings: [flight1]\n    recording: [flight2]\n")
@@ -347,7 +348,7 @@ TEST_F(SessionsE2e, ABadCollectionNamesFileLineAndKey) {
 // left out, named, and the verdict over the others stands. A suspect recording (its done file
 // carries the self-check's findings) likewise, but it is pooled when not accepted.
 TEST_F(SessionsE2e, FailedAndSuspectRecordingsWithholdTheVerdictOrAreLeftOut) {
-  const be::SessionsResult& whole_ = Whole();
+  const brs::SessionsResult& whole_ = Whole();
   const fs::path broken = root_ / "broken";
   fs::remove_all(broken);
   fs::copy(root_ / "flight3", broken, fs::copy_options::recursive);
@@ -357,7 +358,7 @@ TEST_F(SessionsE2e, FailedAndSuspectRecordingsWithholdTheVerdictOrAreLeftOut) {
   WriteFile(coll, std::string(kCollection) + "      - broken\n");
   const fs::path out = root_ / "out_broken";
   fs::remove_all(out);
-  const be::SessionsResult r = be::RunSessions(coll.string(), out.string(), Options());
+  const brs::SessionsResult r = brs::RunSessions(coll.string(), out.string(), Options());
   ASSERT_TRUE(r.pooled);
   EXPECT_EQ(r.evaluated, 4);
   ASSERT_EQ(r.summary.verdict_withheld.size(), 1u);
@@ -368,9 +369,9 @@ TEST_F(SessionsE2e, FailedAndSuspectRecordingsWithholdTheVerdictOrAreLeftOut) {
   EXPECT_FALSE(r.sessions[1].summary.verdict_withheld.empty());
   EXPECT_TRUE(r.sessions[0].summary.verdict_withheld.empty());
 
-  be::SessionsOptions o = Options();
+  brs::SessionsOptions o = Options();
   o.accept_suspect = true;
-  const be::SessionsResult acc = be::RunSessions(coll.string(), out.string(), o);
+  const brs::SessionsResult acc = brs::RunSessions(coll.string(), out.string(), o);
   EXPECT_EQ(acc.evaluated, 0);
   ASSERT_EQ(acc.left_out.size(), 1u);
   EXPECT_EQ(acc.left_out[0].rfind("afternoon/broken: failed: ", 0), 0u) << acc.left_out[0];
@@ -384,11 +385,11 @@ TEST_F(SessionsE2e, FailedAndSuspectRecordingsWithholdTheVerdictOrAreLeftOut) {
     std::ofstream f(out / "sessions" / "morning" / "flight1" / "done", std::ios::app);
     f << "suspect=AVE's error at 0 s is not 0 (test)\n";
   }
-  const be::SessionsResult sus = be::RunSessions(coll.string(), out.string(), Options());
+  const brs::SessionsResult sus = brs::RunSessions(coll.string(), out.string(), Options());
   EXPECT_EQ(sus.summary.tracks_total, whole_.summary.tracks_total);
   ASSERT_EQ(sus.summary.verdict_withheld.size(), 2u);
   EXPECT_EQ(sus.summary.verdict_withheld[0], "recording morning/flight1 suspect: AVE's error at 0 s is not 0 (test)");
-  const be::SessionsResult sus_acc = be::RunSessions(coll.string(), out.string(), o);
+  const brs::SessionsResult sus_acc = brs::RunSessions(coll.string(), out.string(), o);
   ASSERT_EQ(sus_acc.left_out.size(), 2u);
   EXPECT_EQ(sus_acc.left_out[0], "morning/flight1: suspect: AVE's error at 0 s is not 0 (test)");
   EXPECT_TRUE(sus_acc.summary.verdict_withheld.empty());
@@ -401,12 +402,12 @@ TEST_F(SessionsE2e, FailedAndSuspectRecordingsWithholdTheVerdictOrAreLeftOut) {
     std::ofstream f(out / "sessions" / "afternoon" / "stage_a.txt", std::ios::app);
     f << "suspect=stage A's chi2 is off (test)\n";
   }
-  const be::SessionsResult a_sus = be::RunSessions(coll.string(), out.string(), Options());
+  const brs::SessionsResult a_sus = brs::RunSessions(coll.string(), out.string(), Options());
   ASSERT_EQ(a_sus.summary.verdict_withheld.size(), 3u);
   EXPECT_EQ(a_sus.summary.verdict_withheld[1],
             "session afternoon: stage A (evaluate flight3 --calibration cal_afternoon) is suspect: stage A's chi2 is "
             "off (test)");
-  const be::SessionsResult a_acc = be::RunSessions(coll.string(), out.string(), o);
+  const brs::SessionsResult a_acc = brs::RunSessions(coll.string(), out.string(), o);
   ASSERT_EQ(a_acc.left_out.size(), 3u);
   EXPECT_EQ(a_acc.left_out[1], "afternoon/flight3: its session's stage A (evaluate flight3 --calibration "
                                "cal_afternoon) is suspect: stage A's chi2 is off (test)");

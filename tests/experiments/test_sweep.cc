@@ -11,11 +11,13 @@
 #include <set>
 #include <sstream>
 
-#include "bacsim/experiments/scenario.h"
-#include "bacsim/experiments/sweep.h"
+#include "bacsim/scenario/scenario.h"
+#include "bacsim/runner/sweep.h"
 #include "bacsim/data/text_io.h"
 
-namespace be = bacsim::experiments;
+namespace bsc = bacsim::scenario;
+namespace brs = bacsim::results;
+namespace brn = bacsim::runner;
 namespace fs = std::filesystem;
 
 namespace {
@@ -41,7 +43,7 @@ std::string ErrorOf(const std::function<void()>& f) {
 fs::path ShortScenarioFile(const fs::path& dir) {
   fs::create_directories(dir);
   const fs::path f = dir / "short.yaml";
-  std::ofstream(f) << "base: " << be::FindScenarioFile("paper") << "\n"
+  std::ofstream(f) << "base: " << bsc::FindScenarioFile("paper") << "\n"
                    << "camera: {render: false}\n"
                    << "protocol: {tracks: 3, aided_s: 3.0, open_loop_s: 1.0, stage_a: truth}\n";
   return f;
@@ -63,12 +65,12 @@ std::vector<std::vector<std::string>> CsvRows(const std::string& text) {
 
 TEST(Sweep, ABadPointStopsTheSweepBeforeAnythingRuns) {
   // RunSweep validates the whole grid first: the bad last point stops it before point 0 runs.
-  const std::string paper = be::FindScenarioFile("paper");
+  const std::string paper = bsc::FindScenarioFile("paper");
   const fs::path out = FreshDir("bad");
-  be::SweepOptions o;
+  brn::SweepOptions o;
   o.out_dir = out.string();
   o.progress = false;
-  const std::string e = ErrorOf([&] { be::RunSweep(paper, {be::ParseSweepAxis("camera.pixel_noise_sigma=1,-1")}, o); });
+  const std::string e = ErrorOf([&] { brn::RunSweep(paper, {brs::ParseSweepAxis("camera.pixel_noise_sigma=1,-1")}, o); });
   EXPECT_NE(e.find("camera.pixel_noise_sigma"), std::string::npos) << e;
   EXPECT_FALSE(fs::exists(out));
 }
@@ -76,15 +78,15 @@ TEST(Sweep, ABadPointStopsTheSweepBeforeAnythingRuns) {
 TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
   const fs::path tmp = FreshDir("e2e");
   const std::string scenario = ShortScenarioFile(tmp).string();
-  const std::vector<be::SweepAxis> axes = {be::ParseSweepAxis("protocol.bac_window=10,30")};
-  be::SweepOptions o;
+  const std::vector<brs::SweepAxis> axes = {brs::ParseSweepAxis("protocol.bac_window=10,30")};
+  brn::SweepOptions o;
   o.progress = false;
   o.out_dir = (tmp / "t1").string();
   o.threads = 1;
-  const be::SweepResult r1 = be::RunSweep(scenario, axes, o);
+  const brn::SweepResult r1 = brn::RunSweep(scenario, axes, o);
   o.out_dir = (tmp / "t2").string();
   o.threads = 2;
-  const be::SweepResult r2 = be::RunSweep(scenario, axes, o);
+  const brn::SweepResult r2 = brn::RunSweep(scenario, axes, o);
   ASSERT_FALSE(r1.interrupted);
   ASSERT_EQ(r1.results.size(), 2u);
   EXPECT_EQ(r1.results[0].run.summary.tracks_included, 3);
@@ -122,13 +124,13 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
   EXPECT_NE(Slurp(tmp / "t1" / "sweep.json").find("\"resolved_scenario\""), std::string::npos);
 
   // The same folder again: refused without --resume, kept (every track resumed) with it.
-  std::string e = ErrorOf([&] { be::RunSweep(scenario, axes, o); });
+  std::string e = ErrorOf([&] { brn::RunSweep(scenario, axes, o); });
   EXPECT_NE(e.find("--resume"), std::string::npos) << e;
-  e = ErrorOf([&] { be::RunSweep(scenario, {be::ParseSweepAxis("protocol.bac_window=10,31")}, o); });
+  e = ErrorOf([&] { brn::RunSweep(scenario, {brs::ParseSweepAxis("protocol.bac_window=10,31")}, o); });
   EXPECT_NE(e.find("different sweep"), std::string::npos) << e;
   o.resume = true;
   fs::remove_all(tmp / "t2" / "points" / "01_protocol.bac_window=30" / "tracks" / "track_0002");
-  const be::SweepResult rr = be::RunSweep(scenario, axes, o);
+  const brn::SweepResult rr = brn::RunSweep(scenario, axes, o);
   EXPECT_EQ(rr.results[0].run.tracks_resumed, 3);
   EXPECT_EQ(rr.results[1].run.tracks_resumed, 2);
   EXPECT_EQ(rr.results[1].run.tracks_run, 1);
@@ -140,27 +142,27 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
 TEST(Sweep, ShardsSummarisedEqualTheUnshardedSweep) {
   const fs::path tmp = FreshDir("shards");
   const std::string scenario = ShortScenarioFile(tmp).string();
-  const std::vector<be::SweepAxis> axes = {be::ParseSweepAxis("protocol.bac_window=10,30")};
-  be::SweepOptions o;
+  const std::vector<brs::SweepAxis> axes = {brs::ParseSweepAxis("protocol.bac_window=10,30")};
+  brn::SweepOptions o;
   o.progress = false;
   o.threads = 1;
   o.out_dir = (tmp / "whole").string();
-  const be::SweepResult whole = be::RunSweep(scenario, axes, o);
+  const brn::SweepResult whole = brn::RunSweep(scenario, axes, o);
   ASSERT_TRUE(whole.summarized);
   o.out_dir = (tmp / "sharded").string();
   for (const char* k : {"1/2", "2/2"}) {
-    o.shard = be::ParseShard(k);
-    const be::SweepResult r = be::RunSweep(scenario, axes, o);
+    o.shard = brs::ParseShard(k);
+    const brn::SweepResult r = brn::RunSweep(scenario, axes, o);
     EXPECT_FALSE(r.summarized) << k;
   }
   EXPECT_FALSE(fs::exists(tmp / "sharded" / "sweep.csv"));
   fs::remove_all(tmp / "sharded" / "points" / "01_protocol.bac_window=30" / "tracks" / "track_0001");
-  const std::string e = ErrorOf([&] { be::SummarizeSweep((tmp / "sharded").string(), false, 2); });
+  const std::string e = ErrorOf([&] { brs::SummarizeSweep((tmp / "sharded").string(), false, 2); });
   EXPECT_NE(e.find("points/01_protocol.bac_window=30: track_0001"), std::string::npos) << e;
-  o.shard = be::ParseShard("2/2");
-  be::RunSweep(scenario, axes, o);
-  ASSERT_TRUE(be::IsSweepFolder((tmp / "sharded").string()));
-  be::SummarizeSweep((tmp / "sharded").string(), false, 2);
+  o.shard = brs::ParseShard("2/2");
+  brn::RunSweep(scenario, axes, o);
+  ASSERT_TRUE(brs::IsSweepFolder((tmp / "sharded").string()));
+  brs::SummarizeSweep((tmp / "sharded").string(), false, 2);
   EXPECT_EQ(Slurp(tmp / "whole" / "sweep.csv"), Slurp(tmp / "sharded" / "sweep.csv"));
   for (const char* p : {"00_protocol.bac_window=10", "01_protocol.bac_window=30"})
     EXPECT_EQ(Slurp(tmp / "whole" / "points" / p / "summary.json"), Slurp(tmp / "sharded" / "points" / p / "summary.json"));

@@ -9,22 +9,24 @@
 #include <functional>
 #include <random>
 
-#include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/scenario.h"
-#include "bacsim/experiments/sweep.h"
+#include "bacsim/runner/runner.h"
+#include "bacsim/scenario/scenario.h"
+#include "bacsim/runner/sweep.h"
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/truth_cache.h"
+#include "bacsim/runner/truth_cache.h"
 #include "bacsim/noise/gyro_simulator.h"
 #include "bacsim/sim/driver.h"
 
-namespace be = bacsim::experiments;
+namespace bsc = bacsim::scenario;
+namespace brs = bacsim::results;
+namespace brn = bacsim::runner;
 namespace sim = bacsim::sim;
 namespace fs = std::filesystem;
 
 namespace {
 
 struct Fixture {
-  be::Scenario scenario = be::LoadScenario(be::FindScenarioFile("paper"));
+  bsc::Scenario scenario = bsc::LoadScenario(bsc::FindScenarioFile("paper"));
   sim::RigSpec rig;
   sim::SimOptions options = Options();
   sim::Motion motion = sim::MakeMotion(scenario.motion, scenario.screen.distance_m, options.duration_s, 99);
@@ -50,8 +52,8 @@ struct Fixture {
   }
 };
 
-std::string Key(const be::Scenario& s, const be::TruthRequest& r = {}) {
-  return be::TruthKey(s, r, sim::CameraReferenceParams{}, "model", "texture");
+std::string Key(const bsc::Scenario& s, const brn::TruthRequest& r = {}) {
+  return brn::TruthKey(s, r, sim::CameraReferenceParams{}, "model", "texture");
 }
 
 template <class A>
@@ -76,7 +78,7 @@ TEST(TruthCache, RoundTripIsExactAndMeasuringCachedTruthEqualsMeasuringDuringThe
   Fixture f;
   sim::RigSimulator simulator(f.rig);
   const bacsim::data::Track direct = simulator.Simulate(f.motion, f.options, 7, 3);
-  be::CachedTruth truth;
+  brn::CachedTruth truth;
   truth.track = simulator.SimulateTruth(f.motion, f.options, 7, 3);
   std::mt19937_64 rng(1);
   std::normal_distribution<double> n(0.0, 1e-6);
@@ -86,9 +88,9 @@ TEST(TruthCache, RoundTripIsExactAndMeasuringCachedTruthEqualsMeasuringDuringThe
   const fs::path file = fs::temp_directory_path() / "bacsim_truth_cache_roundtrip" / "track_0003.bin";
   fs::remove_all(file.parent_path());
   const std::string key = Key(f.scenario);
-  be::WriteCachedTruth(file.string(), key, truth);
+  brn::WriteCachedTruth(file.string(), key, truth);
   std::string why;
-  std::optional<be::CachedTruth> back = be::ReadCachedTruth(file.string(), key, &why);
+  std::optional<brn::CachedTruth> back = brn::ReadCachedTruth(file.string(), key, &why);
   ASSERT_TRUE(back) << why;
   const bacsim::data::Track& a = truth.track;
   bacsim::data::Track b = back->track;
@@ -126,63 +128,63 @@ TEST(TruthCache, RoundTripIsExactAndMeasuringCachedTruthEqualsMeasuringDuringThe
   EXPECT_GT((b.w_meas.w - b.w_true.w).norm(), 1e-3);  // the errors are there
 
   // Another key (the scenario changed): stale, refused, never reused.
-  be::Scenario moved = f.scenario;
+  bsc::Scenario moved = f.scenario;
   moved.imus[0].position_m.x() += 0.001;
-  EXPECT_FALSE(be::ReadCachedTruth(file.string(), Key(moved), &why));
+  EXPECT_FALSE(brn::ReadCachedTruth(file.string(), Key(moved), &why));
   EXPECT_NE(why.find("stale"), std::string::npos) << why;
   // A damaged payload or a truncated file: refused.
   std::string bytes = bacsim::data::ReadTextFile(file.string());
   std::string damaged = bytes;
   damaged[damaged.size() - 100] ^= 0x10;
   std::ofstream(file, std::ios::binary | std::ios::trunc) << damaged;
-  EXPECT_FALSE(be::ReadCachedTruth(file.string(), key, &why));
+  EXPECT_FALSE(brn::ReadCachedTruth(file.string(), key, &why));
   EXPECT_NE(why.find("checksum"), std::string::npos) << why;
   std::ofstream(file, std::ios::binary | std::ios::trunc) << bytes.substr(0, bytes.size() - 8);
-  EXPECT_FALSE(be::ReadCachedTruth(file.string(), key, &why));
+  EXPECT_FALSE(brn::ReadCachedTruth(file.string(), key, &why));
   EXPECT_NE(why.find("truncated"), std::string::npos) << why;
-  EXPECT_FALSE(be::ReadCachedTruth((file.parent_path() / "none.bin").string(), key, &why));
+  EXPECT_FALSE(brn::ReadCachedTruth((file.parent_path() / "none.bin").string(), key, &why));
   fs::remove_all(file.parent_path());
 }
 
 TEST(TruthCache, KeyHoldsWhatTheTruthDependsOnAndNothingElse) {
-  const be::Scenario base = be::LoadScenario(be::FindScenarioFile("paper"));
+  const bsc::Scenario base = bsc::LoadScenario(bsc::FindScenarioFile("paper"));
   const std::string k0 = Key(base);
   // What changes the truth changes the key.
-  const auto changes = [&](const std::function<void(be::Scenario*)>& edit, const char* what) {
-    be::Scenario s = base;
+  const auto changes = [&](const std::function<void(bsc::Scenario*)>& edit, const char* what) {
+    bsc::Scenario s = base;
     edit(&s);
     EXPECT_NE(Key(s), k0) << what;
   };
-  changes([](be::Scenario* s) { s->seed += 1; }, "seed");
-  changes([](be::Scenario* s) { s->imu_rate_hz = 200.0; }, "imu_rate_hz");
-  changes([](be::Scenario* s) { s->imus[1].mounting_rpy_deg.y() += 0.01; }, "mounting");
-  changes([](be::Scenario* s) { s->imus[2].position_m.z() += 0.001; }, "position");
-  changes([](be::Scenario* s) { s->imus.pop_back(); }, "IMU count");
-  changes([](be::Scenario* s) { s->camera.pixel_noise_sigma = 3.0; }, "camera.pixel_noise_sigma");
-  changes([](be::Scenario* s) { s->camera.time_offset_s += 0.001; }, "camera.time_offset_s");
-  changes([](be::Scenario* s) { s->camera.render = !s->camera.render; }, "camera.render");
-  changes([](be::Scenario* s) { s->screen.distance_m = 0.7; }, "screen.distance_m");
-  changes([](be::Scenario* s) { s->screen.rows = 3; }, "screen.rows");
-  be::TruthRequest r;
+  changes([](bsc::Scenario* s) { s->seed += 1; }, "seed");
+  changes([](bsc::Scenario* s) { s->imu_rate_hz = 200.0; }, "imu_rate_hz");
+  changes([](bsc::Scenario* s) { s->imus[1].mounting_rpy_deg.y() += 0.01; }, "mounting");
+  changes([](bsc::Scenario* s) { s->imus[2].position_m.z() += 0.001; }, "position");
+  changes([](bsc::Scenario* s) { s->imus.pop_back(); }, "IMU count");
+  changes([](bsc::Scenario* s) { s->camera.pixel_noise_sigma = 3.0; }, "camera.pixel_noise_sigma");
+  changes([](bsc::Scenario* s) { s->camera.time_offset_s += 0.001; }, "camera.time_offset_s");
+  changes([](bsc::Scenario* s) { s->camera.render = !s->camera.render; }, "camera.render");
+  changes([](bsc::Scenario* s) { s->screen.distance_m = 0.7; }, "screen.distance_m");
+  changes([](bsc::Scenario* s) { s->screen.rows = 3; }, "screen.rows");
+  brn::TruthRequest r;
   r.duration_s = 15.05;
   const std::string kr = Key(base, r);
-  const auto request_changes = [&](const std::function<void(be::TruthRequest*)>& edit, const char* what) {
-    be::TruthRequest q = r;
+  const auto request_changes = [&](const std::function<void(brn::TruthRequest*)>& edit, const char* what) {
+    brn::TruthRequest q = r;
     edit(&q);
     EXPECT_NE(Key(base, q), kr) << what;
   };
-  request_changes([](be::TruthRequest* q) { q->track_id = 5; }, "track");
-  request_changes([](be::TruthRequest* q) { q->duration_s = 20.0; }, "duration");
-  request_changes([](be::TruthRequest* q) { q->reference_until_s = 15.0; }, "reference_until_s");
-  request_changes([](be::TruthRequest* q) { q->frame_stride = 2; }, "frames");
-  request_changes([](be::TruthRequest* q) { q->motion.rate_rms_dps = 50.0; }, "motion");
-  EXPECT_NE(be::TruthKey(base, r, sim::CameraReferenceParams{}, "model2", "texture"), kr) << "model file";
-  EXPECT_NE(be::TruthKey(base, r, sim::CameraReferenceParams{}, "model", "texture2"), kr) << "board image";
+  request_changes([](brn::TruthRequest* q) { q->track_id = 5; }, "track");
+  request_changes([](brn::TruthRequest* q) { q->duration_s = 20.0; }, "duration");
+  request_changes([](brn::TruthRequest* q) { q->reference_until_s = 15.0; }, "reference_until_s");
+  request_changes([](brn::TruthRequest* q) { q->frame_stride = 2; }, "frames");
+  request_changes([](brn::TruthRequest* q) { q->motion.rate_rms_dps = 50.0; }, "motion");
+  EXPECT_NE(brn::TruthKey(base, r, sim::CameraReferenceParams{}, "model2", "texture"), kr) << "model file";
+  EXPECT_NE(brn::TruthKey(base, r, sim::CameraReferenceParams{}, "model", "texture2"), kr) << "board image";
   sim::CameraReferenceParams detector;
   detector.detector.quad_decimate = 1.0;
-  EXPECT_NE(be::TruthKey(base, r, detector, "model", "texture"), kr) << "detector";
+  EXPECT_NE(brn::TruthKey(base, r, detector, "model", "texture"), kr) << "detector";
   // IMU error models, IMU names and protocol keys do not change the truth: the same key.
-  be::Scenario s = base;
+  bsc::Scenario s = base;
   s.imus[0].errors.gyroscope_noise_density *= 3.0;
   s.imus[1].errors.C(0, 1) += 0.01;
   s.imus[2].name = "other";
@@ -196,36 +198,36 @@ TEST(TruthCache, KeyHoldsWhatTheTruthDependsOnAndNothingElse) {
 // The option (RunOptions::truth_cache, --truth-cache): default, off, a folder; bad values named,
 // and refused by the runner before it creates the run folder.
 TEST(TruthCacheOption, BadValuesAreRefusedBeforeAnyWork) {
-  EXPECT_EQ(be::TruthCacheFolder("", "run"), (fs::path("run") / "truth").string());
-  EXPECT_EQ(be::TruthCacheFolder("off", "run"), "");
-  EXPECT_EQ(be::TruthCacheFolder("./off", "run"), "./off");
-  EXPECT_EQ(be::TruthCacheProblem("elsewhere/truth"), "");
-  EXPECT_NE(be::TruthCacheProblem("").find("must be a folder or 'off'"), std::string::npos);
+  EXPECT_EQ(brn::TruthCacheFolder("", "run"), (fs::path("run") / "truth").string());
+  EXPECT_EQ(brn::TruthCacheFolder("off", "run"), "");
+  EXPECT_EQ(brn::TruthCacheFolder("./off", "run"), "./off");
+  EXPECT_EQ(brn::TruthCacheProblem("elsewhere/truth"), "");
+  EXPECT_NE(brn::TruthCacheProblem("").find("must be a folder or 'off'"), std::string::npos);
   for (const char* v : {"OFF", "Off", "none", "no", "false", "0", "disabled"})
-    EXPECT_NE(be::TruthCacheProblem(v).find("write 'off'"), std::string::npos) << v;
+    EXPECT_NE(brn::TruthCacheProblem(v).find("write 'off'"), std::string::npos) << v;
   const fs::path file = fs::temp_directory_path() / "bacsim_test_truth_option_file";
   bacsim::data::WriteAtomically(file.string(), "x\n");
-  EXPECT_NE(be::TruthCacheProblem(file.string()).find("exists and is not a folder"), std::string::npos);
+  EXPECT_NE(brn::TruthCacheProblem(file.string()).find("exists and is not a folder"), std::string::npos);
 
   const fs::path out = fs::temp_directory_path() / "bacsim_test_truth_option_refused";
   fs::remove_all(out);
-  be::RunOptions o;
+  brn::RunOptions o;
   o.out_dir = out.string();
   o.truth_cache = "None";
   o.progress = false;
   try {
-    be::RunExperiment(be::LoadScenario(be::FindScenarioFile("paper")), o);
+    brn::RunExperiment(bsc::LoadScenario(bsc::FindScenarioFile("paper")), o);
     ADD_FAILURE() << "--truth-cache None accepted";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("truth cache: 'None' is ambiguous"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(out));
-  be::SweepOptions so;
+  brn::SweepOptions so;
   so.out_dir = out.string();
   so.truth_cache = file.string();
   so.progress = false;
   try {
-    be::RunSweep(be::FindScenarioFile("paper"), {be::ParseSweepAxis("systematic_scale=0,1")}, so);
+    brn::RunSweep(bsc::FindScenarioFile("paper"), {brs::ParseSweepAxis("systematic_scale=0,1")}, so);
     ADD_FAILURE() << "a sweep with a file as its truth cache accepted";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find(file.string() + ": exists and is not a folder"), std::string::npos)

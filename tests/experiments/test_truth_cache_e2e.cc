@@ -9,18 +9,19 @@
 #include <map>
 #include <set>
 
-#include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/runner/runner.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/truth_cache.h"  // kTruthCacheOff
+#include "bacsim/runner/truth_cache.h"  // kTruthCacheOff
 
-namespace be = bacsim::experiments;
+namespace bsc = bacsim::scenario;
+namespace brn = bacsim::runner;
 namespace fs = std::filesystem;
 
 namespace {
 
-be::Scenario Short() {
-  be::Scenario s = be::LoadScenario(be::FindScenarioFile("paper"));
+bsc::Scenario Short() {
+  bsc::Scenario s = bsc::LoadScenario(bsc::FindScenarioFile("paper"));
   s.protocol.tracks = 2;
   s.protocol.aided_s = 2.0;
   s.protocol.open_loop_s = 1.0;
@@ -34,15 +35,15 @@ fs::path Fresh(const std::string& name) {
   return d;
 }
 
-be::RunResult RunIn(const be::Scenario& s, const fs::path& out, const std::string& truth_cache = {},
+brn::RunResult RunIn(const bsc::Scenario& s, const fs::path& out, const std::string& truth_cache = {},
                    bool resume = false) {
-  be::RunOptions o;
+  brn::RunOptions o;
   o.out_dir = out.string();
   o.truth_cache = truth_cache;
   o.resume = resume;
   o.threads = 2;
   o.progress = false;
-  return be::RunExperiment(s, o);
+  return brn::RunExperiment(s, o);
 }
 
 // Modification time of every cache file.
@@ -58,7 +59,7 @@ std::string Summary(const fs::path& out) { return bacsim::data::ReadTextFile((ou
 }  // namespace
 
 TEST(TruthCacheRun, ReusedForImuErrorsRebuiltForGeometry) {
-  const be::Scenario s = Short();
+  const bsc::Scenario s = Short();
   const fs::path a = Fresh("a");
   RunIn(s, a);
   const fs::path truth = a / "truth";
@@ -75,7 +76,7 @@ TEST(TruthCacheRun, ReusedForImuErrorsRebuiltForGeometry) {
   EXPECT_FALSE(fs::exists(b / "truth"));
 
   // Other IMU errors: the truth is reused, and the numbers are those of a run simulating it all.
-  be::Scenario noisier = s;
+  bsc::Scenario noisier = s;
   for (auto& imu : noisier.imus) imu.errors.gyroscope_noise_density *= 2.0;
   const fs::path c = Fresh("c"), d = Fresh("d");
   RunIn(noisier, c, truth.string());
@@ -86,7 +87,7 @@ TEST(TruthCacheRun, ReusedForImuErrorsRebuiltForGeometry) {
 
   // Another mounting: every cache file is stale, rebuilt (never reused), and the numbers are those
   // of a run simulating it all.
-  be::Scenario turned = s;
+  bsc::Scenario turned = s;
   turned.imus[1].mounting_rpy_deg.x() += 1.0;
   const fs::path e = Fresh("e"), g = Fresh("g");
   RunIn(turned, e, truth.string());
@@ -100,15 +101,15 @@ TEST(TruthCacheRun, ReusedForImuErrorsRebuiltForGeometry) {
 // run holds but truth/), summary.json and tracks.csv byte-identical to the cached run's; a run
 // whose tracks were partly run with the cache off resumes with it off or on, to the same bytes.
 TEST(TruthCacheRun, OffWritesNoTruthAndGivesTheSameNumbersAndResumes) {
-  const be::Scenario s = Short();
+  const bsc::Scenario s = Short();
   const fs::path on = Fresh("on"), off = Fresh("off");
-  const be::RunResult r_on = RunIn(s, on);
+  const brn::RunResult r_on = RunIn(s, on);
   ASSERT_TRUE(r_on.summarized);
   ASSERT_TRUE(fs::exists(on / "truth" / "track_0001.bin"));
-  const be::RunResult r_off = RunIn(s, off, be::kTruthCacheOff);
+  const brn::RunResult r_off = RunIn(s, off, brn::kTruthCacheOff);
   ASSERT_TRUE(r_off.summarized);
   EXPECT_FALSE(fs::exists(off / "truth"));
-  EXPECT_FALSE(fs::exists(fs::path(be::kTruthCacheOff)));  // "off" is no folder name
+  EXPECT_FALSE(fs::exists(fs::path(brn::kTruthCacheOff)));  // "off" is no folder name
   EXPECT_EQ(Summary(off), Summary(on));
   EXPECT_EQ(Csv(off), Csv(on));
   std::set<std::string> top_on, top_off;
@@ -120,7 +121,7 @@ TEST(TruthCacheRun, OffWritesNoTruthAndGivesTheSameNumbersAndResumes) {
   // Resume with the cache off: a lost track is run again (simulated in memory), the rest resumed.
   fs::remove_all(off / "tracks" / "track_0001");
   fs::remove(off / "summary.json");
-  const be::RunResult again = RunIn(s, off, be::kTruthCacheOff, /*resume=*/true);
+  const brn::RunResult again = RunIn(s, off, brn::kTruthCacheOff, /*resume=*/true);
   EXPECT_EQ(again.tracks_run, 1);
   EXPECT_EQ(again.tracks_resumed, 1);
   EXPECT_FALSE(fs::exists(off / "truth"));
@@ -130,7 +131,7 @@ TEST(TruthCacheRun, OffWritesNoTruthAndGivesTheSameNumbersAndResumes) {
   // The run's identity does not hold the setting: the same folder resumes with the cache on, which
   // caches only what it simulates (the lost track), to the same bytes.
   fs::remove_all(off / "tracks" / "track_0000");
-  const be::RunResult on_again = RunIn(s, off, "", /*resume=*/true);
+  const brn::RunResult on_again = RunIn(s, off, "", /*resume=*/true);
   EXPECT_EQ(on_again.tracks_run, 1);
   EXPECT_TRUE(fs::exists(off / "truth" / "track_0000.bin"));
   EXPECT_FALSE(fs::exists(off / "truth" / "track_0001.bin"));

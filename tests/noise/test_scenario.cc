@@ -8,12 +8,12 @@
 #include <fstream>
 #include <sstream>
 
-#include "bacsim/experiments/scenario.h"
-#include "bacsim/experiments/static_noise.h"
+#include "bacsim/scenario/scenario.h"
+#include "bacsim/scenario/static_noise.h"
 #include "bacsim/noise/allan.h"
 #include "common/message_of.h"
 
-namespace be = bacsim::experiments;
+namespace bsc = bacsim::scenario;
 using Vec3 = Eigen::Vector3d;
 
 namespace {
@@ -34,7 +34,7 @@ std::string WriteFile(const std::string& name, const std::string& text) {
 std::string LoadError(const std::string& name, const std::string& text) {
   const std::string path = WriteFile(name, text);
   try {
-    be::LoadScenario(path);
+    bsc::LoadScenario(path);
   } catch (const std::invalid_argument& e) {
     return e.what();
   }
@@ -59,7 +59,7 @@ const std::string kMinimal =
 TEST(Scenario, ShippedScenariosParse) {
   for (const char* name : kShipped) {
     SCOPED_TRACE(name);
-    const be::Scenario sc = be::LoadScenario(be::FindScenarioFile(name));
+    const bsc::Scenario sc = bsc::LoadScenario(bsc::FindScenarioFile(name));
     EXPECT_EQ(sc.name, name);
     EXPECT_GE(sc.imus.size(), 2u);
     for (const auto& imu : sc.imus) EXPECT_NO_THROW(bacsim::noise::Validate(imu.errors, imu.name));
@@ -71,9 +71,9 @@ TEST(Scenario, ShippedScenariosComeFromTheBuildTreesDataFolderNotTheSources) {
   // <build>/tests/noise/test_scenario.
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe");
   const std::filesystem::path build = exe.parent_path().parent_path().parent_path();
-  EXPECT_EQ(std::filesystem::path(be::ScenarioDir()), build / "share" / "bacsim" / "scenarios");
-  EXPECT_EQ(std::filesystem::path(be::FindScenarioFile("paper")), build / "share" / "bacsim" / "scenarios" / "paper.yaml");
-  const std::string missing = bacsim::testutil::MessageOf([] { be::FindScenarioFile("no-such-scenario"); });
+  EXPECT_EQ(std::filesystem::path(bsc::ScenarioDir()), build / "share" / "bacsim" / "scenarios");
+  EXPECT_EQ(std::filesystem::path(bsc::FindScenarioFile("paper")), build / "share" / "bacsim" / "scenarios" / "paper.yaml");
+  const std::string missing = bacsim::testutil::MessageOf([] { bsc::FindScenarioFile("no-such-scenario"); });
   EXPECT_NE(missing.find("no scenario 'no-such-scenario' (tried 'no-such-scenario' and '" +
                          (build / "share" / "bacsim" / "scenarios" / "no-such-scenario.yaml").string() + "')"),
             std::string::npos)
@@ -81,7 +81,7 @@ TEST(Scenario, ShippedScenariosComeFromTheBuildTreesDataFolderNotTheSources) {
 }
 
 TEST(Scenario, PaperIsTheRigOfTheBrief) {
-  const be::Scenario sc = be::LoadScenario(be::FindScenarioFile("paper"));
+  const bsc::Scenario sc = bsc::LoadScenario(bsc::FindScenarioFile("paper"));
   ASSERT_EQ(sc.imus.size(), 3u);
   EXPECT_EQ(sc.imu_rate_hz, 342.0);
   EXPECT_EQ(sc.protocol.tracks, 44);
@@ -99,8 +99,8 @@ TEST(Scenario, PaperIsTheRigOfTheBrief) {
 }
 
 TEST(Scenario, BaseAndOverrides) {
-  const be::Scenario paper = be::LoadScenario(be::FindScenarioFile("paper"));
-  const be::Scenario two = be::LoadScenario(be::FindScenarioFile("paper-2imu"));
+  const bsc::Scenario paper = bsc::LoadScenario(bsc::FindScenarioFile("paper"));
+  const bsc::Scenario two = bsc::LoadScenario(bsc::FindScenarioFile("paper-2imu"));
   ASSERT_EQ(two.imus.size(), 2u);
   EXPECT_EQ(two.imus[0].name, "imu0");
   EXPECT_EQ(two.imus[0].errors.C, paper.imus[1].errors.C);
@@ -108,12 +108,12 @@ TEST(Scenario, BaseAndOverrides) {
   EXPECT_TRUE(two.protocol.bac2_imus.empty());
   EXPECT_EQ(two.camera.rate_hz, paper.camera.rate_hz);
 
-  const be::Scenario fast = be::LoadScenario(be::FindScenarioFile("fast-systematic"));
+  const bsc::Scenario fast = bsc::LoadScenario(bsc::FindScenarioFile("fast-systematic"));
   EXPECT_EQ(fast.imus[0].errors.scale_drift.sigma, paper.imus[0].errors.scale_drift.sigma);
   EXPECT_EQ(fast.imus[0].errors.scale_drift.tau_s, Vec3::Constant(0.3));
   EXPECT_LT(fast.imus[2].errors.bias_regime.mean_dwell_s.maxCoeff(), 1.0);
 
-  const be::Scenario white = be::LoadScenario(be::FindScenarioFile("white"));
+  const bsc::Scenario white = bsc::LoadScenario(bsc::FindScenarioFile("white"));
   for (const auto& imu : white.imus) {
     EXPECT_EQ(imu.errors.gyroscope_noise_density, white.imus[0].errors.gyroscope_noise_density);
     EXPECT_FALSE(imu.errors.scale_drift.Active());
@@ -121,7 +121,7 @@ TEST(Scenario, BaseAndOverrides) {
     EXPECT_EQ(imu.errors.quantisation_lsb, 0.0);
     EXPECT_EQ(imu.errors.C, Eigen::Matrix3d::Identity());
   }
-  const be::Scenario fail = be::LoadScenario(be::FindScenarioFile("failing-axis"));
+  const bsc::Scenario fail = bsc::LoadScenario(bsc::FindScenarioFile("failing-axis"));
   EXPECT_GT(fail.imus[1].errors.scale_regime.sigma.y(),
             5.0 * fail.imus[0].errors.scale_regime.sigma.maxCoeff());
 }
@@ -227,21 +227,21 @@ TEST(Scenario, ProtocolChoicesAreTyped) {
   const std::string path =
       WriteFile("typed.yaml", kMinimal + "protocol: {bac2_imus: ' 1 , 0 ', criterion: replay, score_against: camera,\n"
                                          "           stage_a: truth, rate_hold: zero_order}\n");
-  const be::Scenario sc = be::LoadScenario(path);
+  const bsc::Scenario sc = bsc::LoadScenario(path);
   EXPECT_EQ(sc.protocol.bac2_imus, (std::vector<int>{1, 0}));
   EXPECT_EQ(sc.protocol.criterion, bacsim::fusion::BacCriterion::kReplay);
   EXPECT_EQ(sc.protocol.score_against, bacsim::fusion::ScoreAgainst::kCamera);
-  EXPECT_EQ(sc.protocol.stage_a, be::StageA::kTruth);
+  EXPECT_EQ(sc.protocol.stage_a, bsc::StageA::kTruth);
   EXPECT_EQ(sc.protocol.rate_hold, bacsim::fusion::RateHold::kZeroOrder);
-  const std::string resolved = be::ResolvedScenarioYaml(sc);
+  const std::string resolved = bsc::ResolvedScenarioYaml(sc);
   for (const char* line : {"bac2_imus: \"1,0\"", "criterion: \"replay\"", "score_against: \"camera\"",
                            "stage_a: \"truth\"", "rate_hold: \"zero_order\""})
     EXPECT_TRUE(Contains(resolved, line));
-  const be::Scenario defaults = be::LoadScenario(WriteFile("defaults.yaml", kMinimal));
+  const bsc::Scenario defaults = bsc::LoadScenario(WriteFile("defaults.yaml", kMinimal));
   EXPECT_EQ(defaults.protocol.bac2_imus, (std::vector<int>{1, 2}));
   EXPECT_EQ(defaults.protocol.criterion, bacsim::fusion::BacCriterion::kStageB);
   EXPECT_EQ(defaults.protocol.score_against, bacsim::fusion::ScoreAgainst::kTruth);
-  EXPECT_EQ(defaults.protocol.stage_a, be::StageA::kEstimate);
+  EXPECT_EQ(defaults.protocol.stage_a, bsc::StageA::kEstimate);
   EXPECT_EQ(defaults.protocol.rate_hold, bacsim::fusion::RateHold::kLinear);
 
   struct Case {
@@ -272,7 +272,7 @@ TEST(ScenarioHardening, InputFilesAreRegularAndBounded) {
   EXPECT_TRUE(Contains(LoadError("dir.yaml", "base: /tmp\n" + kMinimal), "dir.yaml:1: 'base': /tmp: not a regular file (a folder)"));
   const std::string big = WriteFile("big.yaml", kMinimal + "# " + std::string(2 << 20, 'x') + "\n");
   try {
-    be::LoadScenario(big);
+    bsc::LoadScenario(big);
     ADD_FAILURE() << "no error";
   } catch (const std::exception& e) {
     EXPECT_TRUE(Contains(e.what(), big + ": " + std::to_string(kMinimal.size() + 3 + (2 << 20)) + " bytes, more than the 1048576 bytes"));
@@ -281,7 +281,7 @@ TEST(ScenarioHardening, InputFilesAreRegularAndBounded) {
 
 TEST(Scenario, ResolvedRoundTrip) {
   std::vector<std::string> files;
-  for (const char* name : kShipped) files.push_back(be::FindScenarioFile(name));
+  for (const char* name : kShipped) files.push_back(bsc::FindScenarioFile(name));
   files.push_back(WriteFile("rich.yaml",
                             kMinimal +
                                 "    allow_full_c: true\n"
@@ -293,10 +293,10 @@ TEST(Scenario, ResolvedRoundTrip) {
                                 "camera: {render: false, time_offset_s: -0.0031}\n"));
   for (const std::string& f : files) {
     SCOPED_TRACE(f);
-    const be::Scenario a = be::LoadScenario(f);
-    const std::string ya = be::ResolvedScenarioYaml(a);
-    const be::Scenario b = be::ParseScenario(ya, "resolved.yaml");
-    EXPECT_EQ(be::ResolvedScenarioYaml(b), ya);
+    const bsc::Scenario a = bsc::LoadScenario(f);
+    const std::string ya = bsc::ResolvedScenarioYaml(a);
+    const bsc::Scenario b = bsc::ParseScenario(ya, "resolved.yaml");
+    EXPECT_EQ(bsc::ResolvedScenarioYaml(b), ya);
     ASSERT_EQ(a.imus.size(), b.imus.size());
     EXPECT_EQ(a.seed, b.seed);
     EXPECT_EQ(a.protocol.bac2_imus, b.protocol.bac2_imus);
@@ -322,9 +322,9 @@ TEST(Scenario, ResolvedRoundTrip) {
     }
   }
   const std::string out = TempPath("resolved_out.yaml");
-  be::WriteResolvedScenario(be::LoadScenario(files[0]), out);
-  EXPECT_EQ(be::ResolvedScenarioYaml(be::LoadScenario(out)),
-            be::ResolvedScenarioYaml(be::LoadScenario(files[0])));
+  bsc::WriteResolvedScenario(bsc::LoadScenario(files[0]), out);
+  EXPECT_EQ(bsc::ResolvedScenarioYaml(bsc::LoadScenario(out)),
+            bsc::ResolvedScenarioYaml(bsc::LoadScenario(files[0])));
 }
 
 namespace {
@@ -340,12 +340,12 @@ std::vector<std::string> SplitCsv(const std::string& line) {
 // The static CSV: EuRoC header, one row per sample, values equal to the simulator's, and white.yaml's
 // white noise density recovered by the Allan deviation at 1 s (300 s: standard error ~4 %, tol 10 %).
 TEST(StaticNoise, CsvHasHeaderRowsAndNoiseStatistics) {
-  const be::Scenario sc = be::LoadScenario(be::FindScenarioFile("white"));
+  const bsc::Scenario sc = bsc::LoadScenario(bsc::FindScenarioFile("white"));
   const std::string path = TempPath("static.csv");
   const double seconds = 300.0;
-  const long long rows = be::WriteStaticNoiseCsv(sc, 1, seconds, 17, path);
+  const long long rows = bsc::WriteStaticNoiseCsv(sc, 1, seconds, 17, path);
   EXPECT_EQ(rows, static_cast<long long>(seconds * sc.imu_rate_hz));
-  const auto expected = be::StaticReadings(sc, 1, seconds, 17);
+  const auto expected = bsc::StaticReadings(sc, 1, seconds, 17);
   std::ifstream in(path);
   std::string line;
   std::getline(in, line);
@@ -374,9 +374,9 @@ TEST(StaticNoise, CsvHasHeaderRowsAndNoiseStatistics) {
     EXPECT_NEAR(adev / N, 1.0, 0.10) << "axis " << a;
   }
   // Reproducible per seed, different for another seed.
-  EXPECT_EQ(be::StaticReadings(sc, 1, 1.0, 17)[100], expected[100]);
-  EXPECT_NE(be::StaticReadings(sc, 1, 1.0, 18)[100], expected[100]);
-  EXPECT_THROW(be::WriteStaticNoiseCsv(sc, 3, 1.0, 1, path), std::invalid_argument);
-  EXPECT_THROW(be::WriteStaticNoiseCsv(sc, 0, -1.0, 1, path), std::invalid_argument);
-  EXPECT_THROW(be::WriteStaticNoiseCsv(sc, 0, 1.0, 1, "/no/such/dir/x.csv"), std::runtime_error);
+  EXPECT_EQ(bsc::StaticReadings(sc, 1, 1.0, 17)[100], expected[100]);
+  EXPECT_NE(bsc::StaticReadings(sc, 1, 1.0, 18)[100], expected[100]);
+  EXPECT_THROW(bsc::WriteStaticNoiseCsv(sc, 3, 1.0, 1, path), std::invalid_argument);
+  EXPECT_THROW(bsc::WriteStaticNoiseCsv(sc, 0, -1.0, 1, path), std::invalid_argument);
+  EXPECT_THROW(bsc::WriteStaticNoiseCsv(sc, 0, 1.0, 1, "/no/such/dir/x.csv"), std::runtime_error);
 }

@@ -5,10 +5,10 @@
 #include <exception>
 #include <string>
 
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 #include "synthetic.h"
 
-using namespace bacsim::experiments;
+using namespace bacsim::results;
 
 int main(int argc, char** argv) {
   if (argc != 2) {

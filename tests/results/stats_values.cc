@@ -16,9 +16,9 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/stats.h"
+#include "bacsim/results/stats.h"
 
-namespace be = bacsim::experiments;
+namespace brs = bacsim::results;
 
 namespace {
 
@@ -37,7 +37,7 @@ std::vector<double> Rest(std::istringstream& in) {
 }
 
 std::string Wilcoxon(std::istringstream& in) {
-  const be::WilcoxonResult r = be::WilcoxonSignedRank(Rest(in));
+  const brs::WilcoxonResult r = brs::WilcoxonSignedRank(Rest(in));
   return "wilcoxon " + std::to_string(r.n) + " " + std::to_string(r.n_zero) + " " + (r.exact ? "1" : "0") + " " +
          (r.ties ? "1" : "0") + " " + Num(r.w_plus) + " " + Num(r.z) + " " + Num(r.p_two_sided) + " " +
          Num(r.p_less) + " " + Num(r.p_greater);
@@ -45,15 +45,15 @@ std::string Wilcoxon(std::istringstream& in) {
 
 std::string Holm(std::istringstream& in) {
   std::string line = "holm";
-  for (double p : be::HolmAdjust(Rest(in))) line += " " + Num(p);
+  for (double p : brs::HolmAdjust(Rest(in))) line += " " + Num(p);
   return line;
 }
 
 // The interval of `statistic` as the library computes it (BCa), and the resampled values.
-std::string Interval(const std::string& name, const be::IndexStatistic& statistic, int n, uint64_t seed,
+std::string Interval(const std::string& name, const brs::IndexStatistic& statistic, int n, uint64_t seed,
                      int resamples, double level) {
-  const auto idx = be::BootstrapIndices(n, resamples, seed);
-  const be::ConfidenceInterval ci = be::BootstrapCi(statistic, n, idx, level, be::CiMethod::kBca);
+  const auto idx = brs::BootstrapIndices(n, resamples, seed);
+  const brs::ConfidenceInterval ci = brs::BootstrapCi(statistic, n, idx, level, brs::CiMethod::kBca);
   std::string out = name + " " + Num(ci.estimate) + " " + Num(ci.lo) + " " + Num(ci.hi) + " " + ci.method + "\nboot";
   for (const auto& row : idx) out += " " + Num(statistic(row));
   return out;

@@ -9,9 +9,9 @@
 #include <random>
 #include <vector>
 
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 
-namespace bacsim::experiments::testing {
+namespace bacsim::results::testing {
 
 inline double BacFactor(double h_s) {  // 1 - 0.2 f(h), f = 1 up to 1 s, linear to 0 at 2 s
   return 1.0 - 0.2 * std::clamp(2.0 - h_s, 0.0, 1.0);
@@ -58,4 +58,4 @@ inline std::vector<TrackScores> MakeSyntheticTracks(int n_tracks, uint64_t seed,
   return tracks;
 }
 
-}  // namespace bacsim::experiments::testing
+}  // namespace bacsim::results::testing

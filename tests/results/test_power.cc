@@ -6,9 +6,9 @@
 #include <random>
 #include <vector>
 
-#include "bacsim/experiments/power.h"
+#include "bacsim/results/power.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace {
 
 // A pilot of m tracks at one horizon (1 s): AVE's error 4 + 0.1 N(0,1), BAC = AVE + N(0, sigma).
@@ -91,4 +91,4 @@ TEST(Power, BadOptionsAreRefusedNamingThem) {
 }
 
 }  // namespace
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

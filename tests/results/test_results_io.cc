@@ -11,11 +11,11 @@
 #include <sstream>
 #include <string>
 
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 #include "bacsim/data/text_io.h"
 #include "synthetic.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace {
 
 namespace fs = std::filesystem;
@@ -257,4 +257,4 @@ TEST_F(ResultsIoTest, ReadsAreBoundedAndNameTheFile) {
 }
 
 }  // namespace
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -7,16 +7,16 @@
 #include <set>
 #include <thread>
 
-#include "bacsim/experiments/parallel_for.h"
-#include "bacsim/experiments/run_folder.h"
+#include "bacsim/results/parallel_for.h"
+#include "bacsim/results/run_folder.h"
 
-namespace be = bacsim::experiments;
+namespace brs = bacsim::results;
 namespace fs = std::filesystem;
 
 namespace {
 std::string ShardError(const std::string& spec) {
   try {
-    be::ParseShard(spec, "--shard");
+    brs::ParseShard(spec, "--shard");
   } catch (const std::invalid_argument& e) {
     return e.what();
   }
@@ -25,14 +25,14 @@ std::string ShardError(const std::string& spec) {
 }  // namespace
 
 TEST(Shard, ParsesKOfNAndSplitsTheTracks) {
-  const be::Shard s = be::ParseShard("3/4");
+  const brs::Shard s = brs::ParseShard("3/4");
   EXPECT_EQ(s.index, 3);
   EXPECT_EQ(s.count, 4);
   EXPECT_EQ(s.Label(), "3/4");
   // Every track belongs to exactly one of the N shards.
   for (int k = 0; k < 50; ++k) {
     int owners = 0;
-    for (int i = 1; i <= 4; ++i) owners += be::ParseShard(std::to_string(i) + "/4").Owns(k);
+    for (int i = 1; i <= 4; ++i) owners += brs::ParseShard(std::to_string(i) + "/4").Owns(k);
     EXPECT_EQ(owners, 1) << k;
   }
   EXPECT_TRUE(s.Owns(2));
@@ -54,15 +54,15 @@ TEST(FileLock, IsExclusiveUntilReleased) {
   fs::create_directories(d);
   const std::string path = (d / "x.lock").string();
   {
-    auto a = be::FileLock::TryAcquire(path);
+    auto a = brs::FileLock::TryAcquire(path);
     ASSERT_TRUE(a.has_value());
-    EXPECT_FALSE(be::FileLock::TryAcquire(path).has_value());  // a second open file description
-    std::thread t([&] { EXPECT_FALSE(be::FileLock::TryAcquire(path).has_value()); });
+    EXPECT_FALSE(brs::FileLock::TryAcquire(path).has_value());  // a second open file description
+    std::thread t([&] { EXPECT_FALSE(brs::FileLock::TryAcquire(path).has_value()); });
     t.join();
   }
-  EXPECT_TRUE(be::FileLock::TryAcquire(path).has_value());
+  EXPECT_TRUE(brs::FileLock::TryAcquire(path).has_value());
   try {
-    be::FileLock::TryAcquire((d / "no" / "such" / "dir.lock").string());
+    brs::FileLock::TryAcquire((d / "no" / "such" / "dir.lock").string());
     FAIL();
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("no/such/dir.lock: cannot open lock file"), std::string::npos) << e.what();
@@ -75,9 +75,9 @@ TEST(ParallelFor, EveryItemOnceWhateverTheThreadCount) {
     std::vector<int> hits(1000, 0);
     std::set<int> workers;
     std::mutex m;
-    be::ParallelFor(
+    brs::ParallelFor(
         hits.size(), threads,
-        [&](int w) -> be::ItemFn {
+        [&](int w) -> brs::ItemFn {
           {
             std::lock_guard<std::mutex> lock(m);
             workers.insert(w);
@@ -88,17 +88,17 @@ TEST(ParallelFor, EveryItemOnceWhateverTheThreadCount) {
     for (size_t i = 0; i < hits.size(); ++i) ASSERT_EQ(hits[i], static_cast<int>(i)) << threads;
     EXPECT_LE(static_cast<int>(workers.size()), threads);
   }
-  EXPECT_EQ(be::WorkerCount(8, 3), 3);
-  EXPECT_EQ(be::WorkerCount(100000, 1000000), be::kMaxThreads);
-  EXPECT_EQ(be::WorkerCount(4, 0), 1);
+  EXPECT_EQ(brs::WorkerCount(8, 3), 3);
+  EXPECT_EQ(brs::WorkerCount(100000, 1000000), brs::kMaxThreads);
+  EXPECT_EQ(brs::WorkerCount(4, 0), 1);
 }
 
 TEST(ParallelFor, AFailingItemStopsTheOthersAndIsReported) {
   std::atomic<int> done{0};
   try {
-    be::ParallelFor(
+    brs::ParallelFor(
         10000, 2,
-        [&](int) -> be::ItemFn {
+        [&](int) -> brs::ItemFn {
           return [&](size_t i) {
             if (i == 5) throw std::runtime_error("item 5 broke");
             ++done;
@@ -111,6 +111,6 @@ TEST(ParallelFor, AFailingItemStopsTheOthersAndIsReported) {
   }
   EXPECT_LT(done.load(), 10000);
   std::atomic<bool> stop{true};
-  be::ParallelFor(
-      10, 2, [&](int) -> be::ItemFn { return [&](size_t) { ++done; }; }, &stop, "stopped");
+  brs::ParallelFor(
+      10, 2, [&](int) -> brs::ItemFn { return [&](size_t) { ++done; }; }, &stop, "stopped");
 }

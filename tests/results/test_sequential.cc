@@ -7,9 +7,9 @@
 #include <random>
 #include <vector>
 
-#include "bacsim/experiments/sequential.h"
+#include "bacsim/results/sequential.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace {
 
 const std::vector<double> kGrid = {0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0};  // the tested horizons
@@ -160,4 +160,4 @@ TEST(SequentialSimulation, TrueEffectStopsEarly) {
 }
 
 }  // namespace
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

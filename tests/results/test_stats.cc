@@ -6,9 +6,9 @@
 #include <random>
 #include <vector>
 
-#include "bacsim/experiments/stats.h"
+#include "bacsim/results/stats.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace {
 
 TEST(NormalTest, QuantileKnownValuesAndRoundTrip) {
@@ -233,4 +233,4 @@ TEST(BootstrapTest, DegenerateCases) {
 }
 
 }  // namespace
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

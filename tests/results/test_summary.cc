@@ -4,10 +4,10 @@
 #include <cmath>
 #include <string>
 
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 #include "synthetic.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace {
 
 const HorizonStats& At(const MethodSummary& m, double h_s) {
@@ -277,4 +277,4 @@ TEST(SummaryTooFew, VerdictNamesTooFewTracks) {
 }
 
 }  // namespace
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

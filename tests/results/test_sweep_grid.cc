@@ -8,11 +8,12 @@
 #include <fstream>
 
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/scenario.h"
-#include "bacsim/experiments/sweep_grid.h"
+#include "bacsim/scenario/scenario.h"
+#include "bacsim/results/sweep_grid.h"
 #include "common/message_of.h"
 
-namespace be = bacsim::experiments;
+namespace bsc = bacsim::scenario;
+namespace brs = bacsim::results;
 namespace fs = std::filesystem;
 using bacsim::testutil::MessageOf;
 
@@ -28,39 +29,39 @@ fs::path FreshDir(const std::string& name) {
 }  // namespace
 
 TEST(SweepGrid, ParsesKeyAndValues) {
-  const be::SweepAxis a = be::ParseSweepAxis("protocol.bac_window=10, 30,90");
+  const brs::SweepAxis a = brs::ParseSweepAxis("protocol.bac_window=10, 30,90");
   EXPECT_EQ(a.key, "protocol.bac_window");
   EXPECT_EQ(a.values, (std::vector<std::string>{"10", "30", "90"}));
-  EXPECT_EQ(be::ParseSweepAxis("systematic_scale=0").values, std::vector<std::string>{"0"});
+  EXPECT_EQ(brs::ParseSweepAxis("systematic_scale=0").values, std::vector<std::string>{"0"});
 
-  std::string e = MessageOf([] { be::ParseSweepAxis("protocol.bac_window"); });
+  std::string e = MessageOf([] { brs::ParseSweepAxis("protocol.bac_window"); });
   EXPECT_NE(e.find("'='"), std::string::npos) << e;
-  e = MessageOf([] { be::ParseSweepAxis("protocol.bac_window="); });
+  e = MessageOf([] { brs::ParseSweepAxis("protocol.bac_window="); });
   EXPECT_NE(e.find("'protocol.bac_window' has no values"), std::string::npos) << e;
-  e = MessageOf([] { be::ParseSweepAxis("protocol.bac_window=10,,30"); });
+  e = MessageOf([] { brs::ParseSweepAxis("protocol.bac_window=10,,30"); });
   EXPECT_NE(e.find("empty value"), std::string::npos) << e;
-  e = MessageOf([] { be::ParseSweepAxis("=10"); });
+  e = MessageOf([] { brs::ParseSweepAxis("=10"); });
   EXPECT_NE(e.find("the key before '=' is empty"), std::string::npos) << e;
-  e = MessageOf([] { be::ParseSweepAxis("protocol..x=1"); });
+  e = MessageOf([] { brs::ParseSweepAxis("protocol..x=1"); });
   EXPECT_NE(e.find("'protocol..x' is not a dotted path of names"), std::string::npos) << e;
-  e = MessageOf([] { be::ParseSweepAxis("imus.scale_error=1"); });
+  e = MessageOf([] { brs::ParseSweepAxis("imus.scale_error=1"); });
   EXPECT_NE(e.find("systematic_scale"), std::string::npos) << e;
 }
 
 TEST(SweepGrid, CartesianProductFirstKeySlowest) {
-  const std::vector<be::SweepAxis> axes = {{"a", {"1", "2"}}, {"b", {"x", "y", "z"}}};
-  const auto rows = be::CartesianProduct(axes);
+  const std::vector<brs::SweepAxis> axes = {{"a", {"1", "2"}}, {"b", {"x", "y", "z"}}};
+  const auto rows = brs::CartesianProduct(axes);
   const std::vector<std::vector<std::string>> want = {{"1", "x"}, {"1", "y"}, {"1", "z"},
                                                       {"2", "x"}, {"2", "y"}, {"2", "z"}};
   EXPECT_EQ(rows, want);
-  EXPECT_TRUE(be::CartesianProduct({}).empty());
+  EXPECT_TRUE(brs::CartesianProduct({}).empty());
 }
 
 TEST(SweepGrid, GridAppliesEveryValueAndNamesItsPoints) {
-  const std::string paper = be::FindScenarioFile("paper");
-  const auto grid = be::BuildSweepGrid(
-      paper, {be::ParseSweepAxis("camera.synthetic_noise_deg=0.01,0.2"), be::ParseSweepAxis("protocol.bac_window=10,90"),
-              be::ParseSweepAxis("protocol.criterion=replay")},
+  const std::string paper = bsc::FindScenarioFile("paper");
+  const auto grid = brs::BuildSweepGrid(
+      paper, {brs::ParseSweepAxis("camera.synthetic_noise_deg=0.01,0.2"), brs::ParseSweepAxis("protocol.bac_window=10,90"),
+              brs::ParseSweepAxis("protocol.criterion=replay")},
       7, 5);
   ASSERT_EQ(grid.size(), 4u);
   EXPECT_EQ(grid[0].name, "00_camera.synthetic_noise_deg=0.01,protocol.bac_window=10,protocol.criterion=replay");
@@ -76,38 +77,38 @@ TEST(SweepGrid, GridAppliesEveryValueAndNamesItsPoints) {
     EXPECT_EQ(grid[i].scenario.imus.size(), 3u) << i;  // from the base
   }
   EXPECT_TRUE(grid[0].scenario.camera.render);
-  EXPECT_FALSE(be::BuildSweepGrid(paper, {be::ParseSweepAxis("camera.render=false")})[0].scenario.camera.render);
+  EXPECT_FALSE(brs::BuildSweepGrid(paper, {brs::ParseSweepAxis("camera.render=false")})[0].scenario.camera.render);
 }
 
 TEST(SweepGrid, StrictParserNamesAWrongKeyOrValueBeforeAnythingRuns) {
-  const std::string paper = be::FindScenarioFile("paper");
-  std::string e = MessageOf([&] { be::BuildSweepGrid(paper, {be::ParseSweepAxis("protocol.bac_windo=10")}); });
+  const std::string paper = bsc::FindScenarioFile("paper");
+  std::string e = MessageOf([&] { brs::BuildSweepGrid(paper, {brs::ParseSweepAxis("protocol.bac_windo=10")}); });
   EXPECT_NE(e.find("protocol.bac_windo"), std::string::npos) << e;
   EXPECT_NE(e.find("bac_window"), std::string::npos) << e;  // the nearest known key
-  e = MessageOf([&] { be::BuildSweepGrid(paper, {be::ParseSweepAxis("protocol.bac_window=10,ten")}); });
+  e = MessageOf([&] { brs::BuildSweepGrid(paper, {brs::ParseSweepAxis("protocol.bac_window=10,ten")}); });
   EXPECT_NE(e.find("protocol.bac_window"), std::string::npos) << e;
   EXPECT_NE(e.find("sweep point 1"), std::string::npos) << e;
-  e = MessageOf([&] { be::BuildSweepGrid(paper, {be::ParseSweepAxis("systematic_scale=1,-2")}); });
+  e = MessageOf([&] { brs::BuildSweepGrid(paper, {brs::ParseSweepAxis("systematic_scale=1,-2")}); });
   EXPECT_NE(e.find("systematic_scale"), std::string::npos) << e;
   e = MessageOf([&] {
-    be::BuildSweepGrid(paper, {be::ParseSweepAxis("protocol.tracks=1"), be::ParseSweepAxis("protocol.tracks=2")});
+    brs::BuildSweepGrid(paper, {brs::ParseSweepAxis("protocol.tracks=1"), brs::ParseSweepAxis("protocol.tracks=2")});
   });
   EXPECT_NE(e.find("twice"), std::string::npos) << e;
 }
 
 TEST(SweepGrid, SystematicScaleZeroRemovesEverySystematicTerm) {
-  be::Scenario s = be::ParseScenario(
-      "base: " + be::FindScenarioFile("paper") +
+  bsc::Scenario s = bsc::ParseScenario(
+      "base: " + bsc::FindScenarioFile("paper") +
           "\nimus:\n  - {base_imu: imu1, schedule: [{t_s: 1.0, bias: 0.01, scale: 0.02}]}\n  - {base_imu: imu2}\n",
       "test.yaml");
-  const be::Scenario original = s;
+  const bsc::Scenario original = s;
   ASSERT_TRUE(s.imus[0].errors.bias_drift.Active());
   ASSERT_EQ(s.imus[0].errors.schedule.size(), 1u);
-  be::Scenario doubled = s;
-  be::ScaleSystematicErrors(&doubled, 2.0);
+  bsc::Scenario doubled = s;
+  brs::ScaleSystematicErrors(&doubled, 2.0);
   EXPECT_DOUBLE_EQ(doubled.imus[1].errors.scale_regime.sigma.y(), 2.0 * original.imus[1].errors.scale_regime.sigma.y());
   EXPECT_DOUBLE_EQ(doubled.imus[0].errors.schedule[0].scale.z(), 0.04);
-  be::ScaleSystematicErrors(&s, 0.0);
+  brs::ScaleSystematicErrors(&s, 0.0);
   for (size_t i = 0; i < s.imus.size(); ++i) {
     const auto& e = s.imus[i].errors;
     EXPECT_FALSE(e.bias_drift.Active()) << i;
@@ -123,11 +124,11 @@ TEST(SweepGrid, SystematicScaleZeroRemovesEverySystematicTerm) {
     EXPECT_EQ(e.C, original.imus[i].errors.C) << i;
     EXPECT_EQ(e.bias_drift.tau_s, original.imus[i].errors.bias_drift.tau_s) << i;
   }
-  const std::string e = MessageOf([&] { be::ScaleSystematicErrors(&s, -1.0); });
+  const std::string e = MessageOf([&] { brs::ScaleSystematicErrors(&s, -1.0); });
   EXPECT_NE(e.find("systematic_scale: factor -1 is not a finite number >= 0"), std::string::npos) << e;
 
   // Through the grid.
-  const auto grid = be::BuildSweepGrid(be::FindScenarioFile("paper"), {be::ParseSweepAxis("systematic_scale=0,4")});
+  const auto grid = brs::BuildSweepGrid(bsc::FindScenarioFile("paper"), {brs::ParseSweepAxis("systematic_scale=0,4")});
   EXPECT_FALSE(grid[0].scenario.imus[2].errors.scale_drift.Active());
   EXPECT_DOUBLE_EQ(grid[1].scenario.imus[2].errors.bias_drift.sigma.z(), 4 * 9.0e-4);
 }
@@ -135,29 +136,29 @@ TEST(SweepGrid, SystematicScaleZeroRemovesEverySystematicTerm) {
 
 TEST(SweepGrid, SummarizeSweepNamesAMissingGridAChangedScenarioAndMissingPoints) {
   const fs::path dir = FreshDir("summarize");
-  std::string e = MessageOf([&] { be::SummarizeSweep(dir.string(), false, 1); });
+  std::string e = MessageOf([&] { brs::SummarizeSweep(dir.string(), false, 1); });
   EXPECT_NE(e.find("sweep folder " + dir.string() + " has no sweep.grid.json"), std::string::npos) << e;
 
   std::ofstream(dir / "sweep.grid.json") << "{\"scenario\": [1, 2";
-  e = MessageOf([&] { be::SummarizeSweep(dir.string(), false, 1); });
+  e = MessageOf([&] { brs::SummarizeSweep(dir.string(), false, 1); });
   EXPECT_NE(e.find((dir / "sweep.grid.json").string() + ": unreadable sweep grid"), std::string::npos) << e;
 
   // A grid as RunSweep writes it, of a scenario file that then changes.
   const fs::path scenario = dir / "short.yaml";
-  std::ofstream(scenario) << "base: " << be::FindScenarioFile("paper") << "\nprotocol: {tracks: 2}\n";
-  const std::vector<be::SweepAxis> axes = {be::ParseSweepAxis("protocol.bac_window=10,30")};
-  bacsim::data::WriteAtomically((dir / "sweep.grid.json").string(), be::SweepGridJson(scenario.string(), axes, -1, -1));
-  const auto grid = be::BuildSweepGrid(scenario.string(), axes);
-  const std::string identity = be::SweepIdentity(grid);
+  std::ofstream(scenario) << "base: " << bsc::FindScenarioFile("paper") << "\nprotocol: {tracks: 2}\n";
+  const std::vector<brs::SweepAxis> axes = {brs::ParseSweepAxis("protocol.bac_window=10,30")};
+  bacsim::data::WriteAtomically((dir / "sweep.grid.json").string(), brs::SweepGridJson(scenario.string(), axes, -1, -1));
+  const auto grid = brs::BuildSweepGrid(scenario.string(), axes);
+  const std::string identity = brs::SweepIdentity(grid);
   EXPECT_NE(identity.find(" 2 points\n"), std::string::npos) << identity;
   bacsim::data::WriteAtomically((dir / "sweep.id").string(), identity);
   // The grid matches, but no point folder holds a run yet.
-  e = MessageOf([&] { be::SummarizeSweep(dir.string(), false, 1); });
+  e = MessageOf([&] { brs::SummarizeSweep(dir.string(), false, 1); });
   EXPECT_NE(e.find("points/00_protocol.bac_window=10"), std::string::npos) << e;
 
-  std::ofstream(scenario) << "base: " << be::FindScenarioFile("paper") << "\nprotocol: {tracks: 3}\n";
-  EXPECT_NE(be::SweepIdentity(be::BuildSweepGrid(scenario.string(), axes)), identity);
-  e = MessageOf([&] { be::SummarizeSweep(dir.string(), false, 1); });
+  std::ofstream(scenario) << "base: " << bsc::FindScenarioFile("paper") << "\nprotocol: {tracks: 3}\n";
+  EXPECT_NE(brs::SweepIdentity(brs::BuildSweepGrid(scenario.string(), axes)), identity);
+  e = MessageOf([&] { brs::SummarizeSweep(dir.string(), false, 1); });
   EXPECT_NE(e.find("no longer matches sweep.id (the scenario file changed since the sweep ran)"), std::string::npos)
       << e;
   fs::remove_all(dir);

@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/results.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/results/results.h"
+#include "bacsim/scenario/scenario.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace {
 
 namespace fs = std::filesystem;
@@ -50,7 +50,7 @@ std::string LoadError(const std::string& name, const std::string& text) {
   const std::string path = Temp(name);
   std::ofstream(path) << text;
   try {
-    LoadScenario(path);
+    scenario::LoadScenario(path);
   } catch (const std::invalid_argument& e) {
     return e.what();
   }
@@ -61,14 +61,14 @@ TEST(ReferenceWeightingKey, ParsedWrittenBackAndCheckedAtItsLine) {
   for (auto w : fusion::kReferenceWeightings) {
     const std::string path = Temp(std::string("w_") + fusion::ToString(w) + ".yaml");
     std::ofstream(path) << kRig << "protocol:\n  reference_weighting: " << fusion::ToString(w) << "\n";
-    const Scenario sc = LoadScenario(path);
+    const scenario::Scenario sc = scenario::LoadScenario(path);
     EXPECT_EQ(sc.protocol.reference_weighting, w);
-    EXPECT_NE(ResolvedScenarioYaml(sc).find(std::string("reference_weighting: \"") + fusion::ToString(w) + "\""),
+    EXPECT_NE(scenario::ResolvedScenarioYaml(sc).find(std::string("reference_weighting: \"") + fusion::ToString(w) + "\""),
               std::string::npos);
   }
   const std::string path = Temp("w_default.yaml");
   std::ofstream(path) << kRig;
-  EXPECT_EQ(LoadScenario(path).protocol.reference_weighting, fusion::kDefaultReferenceWeighting);
+  EXPECT_EQ(scenario::LoadScenario(path).protocol.reference_weighting, fusion::kDefaultReferenceWeighting);
   const std::string m = LoadError("w_bad.yaml", std::string(kRig) + "protocol:\n  reference_weighting: covariance\n");
   EXPECT_NE(m.find("w_bad.yaml:6: 'protocol.reference_weighting': must be one of fixed, stated, rescaled, got "
                    "'covariance'"),
@@ -148,4 +148,4 @@ TEST(StageBFit, MedianOverIncludedTracksAndItsWarning) {
 }
 
 }  // namespace
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

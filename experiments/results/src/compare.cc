@@ -1,5 +1,5 @@
 #include "bacsim/fusion/number_text.h"
-#include "bacsim/experiments/compare.h"
+#include "bacsim/results/compare.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -14,7 +14,7 @@
 
 #include "bacsim/data/text_io.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 using data::Fnv1a64;
 using data::ReadTextFile;
 using data::WriteAtomically;
@@ -250,4 +250,4 @@ std::string FormatCompare(const CompareResult& r, const std::string& run_a, cons
   return os.str();
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -1,6 +1,6 @@
 // The paper's protocol on a recording (evaluate.h): read, clocks, stage A, windows, the
 // self-check, the summary and the files.
-#include "bacsim/experiments/evaluate.h"
+#include "bacsim/results/evaluate.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -13,7 +13,7 @@
 #include "bacsim/noise/allan.h"
 #include "evaluate_internal.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 namespace fs = std::filesystem;
 using detail::Ms;
@@ -553,4 +553,4 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   return res;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

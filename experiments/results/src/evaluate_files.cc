@@ -5,10 +5,10 @@
 
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/evaluate.h"
+#include "bacsim/results/evaluate.h"
 #include "evaluate_internal.h"
 
-namespace bacsim::experiments::detail {
+namespace bacsim::results::detail {
 
 namespace fs = std::filesystem;
 
@@ -97,9 +97,9 @@ Metadata EvaluateMetadata(const data::Recording& rec, const EvaluateResult& res,
   return md;
 }
 
-}  // namespace bacsim::experiments::detail
+}  // namespace bacsim::results::detail
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording& s,
                                const fusion::StageAResult& stage_a, const std::string& calib_path) {
@@ -127,12 +127,12 @@ void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording
     data::WriteKalibrImuFiles(kimus, (p.parent_path() / (p.stem().string() + "-imu.yaml")).string());
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results
 
-namespace bacsim::experiments::detail {
+namespace bacsim::results::detail {
 
 void WriteUsedCalibration(const data::Recording& rec, const EvaluateResult& res, const std::string& out_dir) {
   WriteRecordingCalibration(rec, res.synced, res.stage_a, (fs::path(out_dir) / "calib.yaml").string());
 }
 
-}  // namespace bacsim::experiments::detail
+}  // namespace bacsim::results::detail

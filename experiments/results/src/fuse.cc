@@ -1,4 +1,4 @@
-#include "bacsim/experiments/fuse.h"
+#include "bacsim/results/fuse.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include "bacsim/fusion/number_text.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 std::string StageBFit::Text() const {
   if (tracks == 0) return "";
@@ -98,4 +98,4 @@ ScoredTrack ScoreTrack(const data::Track& t, const std::vector<fusion::Orientati
                        track_index);
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -1,4 +1,4 @@
-#include "bacsim/experiments/method_failures.h"
+#include "bacsim/results/method_failures.h"
 
 #include <filesystem>
 #include <set>
@@ -6,7 +6,7 @@
 #include "bacsim/data/csv.h"
 #include "bacsim/data/text_io.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 using data::Fnv1a64;
 using data::WriteAtomically;
 namespace fs = std::filesystem;
@@ -60,4 +60,4 @@ std::map<std::string, std::string> DropFailedMethods(const std::vector<std::stri
   return out;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

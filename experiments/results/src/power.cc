@@ -1,4 +1,4 @@
-#include "bacsim/experiments/power.h"
+#include "bacsim/results/power.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +11,7 @@
 #include "bacsim/fusion/number_text.h"
 #include "bacsim/noise/seed.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace fs = std::filesystem;
 
 namespace {
@@ -170,4 +170,4 @@ PowerResult PowerOfRun(const std::string& dir, const PowerOptions& options) {
   return r;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -7,11 +7,11 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/experiments/evaluate.h"
+#include "bacsim/results/evaluate.h"
 #include "bacsim/fusion/number_text.h"
 #include "evaluate_internal.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 namespace detail {
 
@@ -395,4 +395,4 @@ SyncedRecording SyncRecording(const data::Recording& rec, const ClockOptions& cl
   return out;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

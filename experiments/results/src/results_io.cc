@@ -14,11 +14,11 @@
 #include <system_error>
 
 #include "bacsim/fusion/number_text.h"
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 #include "bacsim/data/csv.h"
 #include "bacsim/data/text_io.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace {
 
 namespace fs = std::filesystem;
@@ -493,4 +493,4 @@ void WriteResultFolder(const std::string& dir, const std::vector<TrackScores>& t
   WriteExclusionsCsv((d / "exclusions.csv").string(), tracks);
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

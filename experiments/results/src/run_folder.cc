@@ -1,4 +1,4 @@
-#include "bacsim/experiments/run_folder.h"
+#include "bacsim/results/run_folder.h"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -15,11 +15,11 @@
 #include <stdexcept>
 #include <vector>
 
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/data/text_io.h"
 #include "bacsim/fusion/number_text.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace fs = std::filesystem;
 using data::Fnv1a64;
 using data::Hex64;
@@ -115,9 +115,9 @@ Shard ParseShard(const std::string& spec, const std::string& option) {
   return sh;
 }
 
-RunInfo RunInfoOf(const Scenario& c) {
+RunInfo RunInfoOf(const scenario::Scenario& c) {
   RunInfo r;
-  r.identity = Hex64(Fnv1a64(ResolvedScenarioYaml(c) + "\nseed=" + std::to_string(c.seed)));
+  r.identity = Hex64(Fnv1a64(scenario::ResolvedScenarioYaml(c) + "\nseed=" + std::to_string(c.seed)));
   r.scenario = c.name;
   r.description = c.description;
   r.seed = c.seed;
@@ -156,7 +156,7 @@ RunInfo ReadRunInfo(const std::string& dir) {
   return r;
 }
 
-RunFolder RunFolder::Open(const std::string& dir, const Scenario& scenario, FolderMode mode) {
+RunFolder RunFolder::Open(const std::string& dir, const scenario::Scenario& scenario, FolderMode mode) {
   if (dir.empty()) throw std::invalid_argument("no output folder given (--out)");
   RunFolder f;
   f.dir_ = dir;
@@ -189,7 +189,7 @@ RunFolder RunFolder::Open(const std::string& dir, const Scenario& scenario, Fold
     WriteAtomically(run_json.string(), RunJson(f.info_), data::Parent::kCreate);
   }
   const fs::path resolved = fs::path(dir) / "scenario.resolved.yaml";
-  if (!fs::exists(resolved)) WriteAtomically(resolved.string(), ResolvedScenarioYaml(scenario), data::Parent::kCreate);
+  if (!fs::exists(resolved)) WriteAtomically(resolved.string(), scenario::ResolvedScenarioYaml(scenario), data::Parent::kCreate);
   return f;
 }
 
@@ -242,4 +242,4 @@ std::vector<int> RunFolder::MissingTracks() const {
 
 bool IsSweepFolder(const std::string& dir) { return fs::exists(fs::path(dir) / "sweep.id"); }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -1,4 +1,4 @@
-#include "bacsim/experiments/sequential.h"
+#include "bacsim/results/sequential.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -9,10 +9,10 @@
 #include <stdexcept>
 
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/run_folder.h"
+#include "bacsim/results/run_folder.h"
 #include "bacsim/fusion/number_text.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace fs = std::filesystem;
 
 namespace {
@@ -244,4 +244,4 @@ SummarizeResult TakeLook(const std::string& dir, SequentialState* st) {
   return r;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

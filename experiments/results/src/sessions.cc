@@ -1,4 +1,4 @@
-#include "bacsim/experiments/sessions.h"
+#include "bacsim/results/sessions.h"
 
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
@@ -16,11 +16,11 @@
 
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/strict_yaml.h"
+#include "bacsim/scenario/strict_yaml.h"
 #include "bacsim/fusion/number_text.h"
 #include "bacsim/fusion/stage_c.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 namespace fs = std::filesystem;
 using data::Fnv1a64;
@@ -663,12 +663,12 @@ Collection ReadCollection(const std::string& path) {
     FailAt(path, e.mark.line + 1, "(top level)", "YAML syntax error: " + e.msg);
   }
   if (!root || root.IsNull()) throw std::invalid_argument(path + ": empty collection file (expected 'sessions:', a list)");
-  StrictMap top(root, path, "");
+  scenario::StrictMap top(root, path, "");
   if (!top.Has("sessions")) {
     top.Finish();  // a misspelt 'sessions' is named as such
     top.Fail("sessions", "missing: the list of sessions");
   }
-  std::vector<StrictMap> list = top.MapList("sessions");
+  std::vector<scenario::StrictMap> list = top.MapList("sessions");
   top.Finish();
   if (list.empty()) top.Fail("sessions", "no session listed");
 
@@ -687,7 +687,7 @@ Collection ReadCollection(const std::string& path) {
   std::map<std::string, Listed> names;                     // session name -> where
   std::map<std::string, Listed> recordings, calibrations;  // canonical folder -> where
   for (size_t i = 0; i < list.size(); ++i) {
-    StrictMap& m = list[i];
+    scenario::StrictMap& m = list[i];
     CollectionSession s;
     s.line = m.Line();
     std::string cal, calib;
@@ -795,4 +795,4 @@ SessionsResult RunSessions(const std::string& collection_file, const std::string
   return runner.Run();
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

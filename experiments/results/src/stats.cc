@@ -1,4 +1,4 @@
-#include "bacsim/experiments/stats.h"
+#include "bacsim/results/stats.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -311,4 +311,4 @@ ConfidenceInterval ImprovementCi(const std::vector<double>& err_method,
                      options.level, options.method);
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

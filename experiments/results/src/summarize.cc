@@ -1,9 +1,9 @@
-#include "bacsim/experiments/summarize.h"
+#include "bacsim/results/summarize.h"
 
 #include <algorithm>
 #include <map>
 
-#include "bacsim/experiments/method_failures.h"
+#include "bacsim/results/method_failures.h"
 
 #include <cstdio>
 #include <yaml-cpp/yaml.h>
@@ -14,10 +14,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/experiments/run_folder.h"
+#include "bacsim/results/run_folder.h"
 #include "bacsim/data/text_io.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace fs = std::filesystem;
 using data::Fnv1a64;
 using data::Hex64;
@@ -122,4 +122,4 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
   return r;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

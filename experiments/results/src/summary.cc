@@ -7,10 +7,10 @@
 #include <stdexcept>
 #include <string>
 
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 #include "bacsim/fusion/baselines.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -486,4 +486,4 @@ int ChooseTypicalTrack(const std::vector<TrackScores>& tracks, const std::string
   return ratio[(ratio.size() - 1) / 2].second;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

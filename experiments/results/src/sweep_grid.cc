@@ -1,4 +1,4 @@
-#include "bacsim/experiments/sweep_grid.h"
+#include "bacsim/results/sweep_grid.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -10,14 +10,14 @@
 #include <tuple>
 
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/limits.h"
-#include "bacsim/experiments/parallel_for.h"
-#include "bacsim/experiments/run_folder.h"
-#include "bacsim/experiments/summarize.h"
+#include "bacsim/scenario/limits.h"
+#include "bacsim/results/parallel_for.h"
+#include "bacsim/results/run_folder.h"
+#include "bacsim/results/summarize.h"
 #include "bacsim/fusion/number_text.h"
 #include "bacsim/noise/imu_error_params.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace fs = std::filesystem;
 using data::Fnv1a64;
 using data::JsonString;
@@ -134,11 +134,11 @@ std::vector<std::vector<std::string>> CartesianProduct(const std::vector<SweepAx
   }
 }
 
-void ScaleSystematicErrors(Scenario* scenario, double factor) {
+void ScaleSystematicErrors(scenario::Scenario* scenario, double factor) {
   if (!std::isfinite(factor) || factor < 0.0)
     throw std::invalid_argument(std::string(kSystematicScaleKey) + ": factor " + Num(factor) +
                                 " is not a finite number >= 0");
-  for (ScenarioImu& imu : scenario->imus) {
+  for (scenario::ScenarioImu& imu : scenario->imus) {
     noise::ImuErrorParams& e = imu.errors;
     e.bias_drift.sigma *= factor;
     e.scale_drift.sigma *= factor;
@@ -172,15 +172,15 @@ std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const s
   for (const auto& a : axes) {
     sizes += (sizes.empty() ? "" : " x ") + std::to_string(a.values.size());
     if (a.values.empty()) throw std::invalid_argument("sweep: key '" + a.key + "' has no values");
-    product = product > static_cast<unsigned long long>(limits::kMaxSweepPoints) ? product : product * a.values.size();
+    product = product > static_cast<unsigned long long>(scenario::limits::kMaxSweepPoints) ? product : product * a.values.size();
   }
-  if (product > static_cast<unsigned long long>(limits::kMaxSweepPoints))
+  if (product > static_cast<unsigned long long>(scenario::limits::kMaxSweepPoints))
     throw std::invalid_argument("sweep: the grid of " + sizes + " values has more than the " +
-                                std::to_string(limits::kMaxSweepPoints) + " points a sweep may have");
-  if (tracks > 0 && product * static_cast<unsigned long long>(tracks) > static_cast<unsigned long long>(limits::kMaxTracks))
+                                std::to_string(scenario::limits::kMaxSweepPoints) + " points a sweep may have");
+  if (tracks > 0 && product * static_cast<unsigned long long>(tracks) > static_cast<unsigned long long>(scenario::limits::kMaxTracks))
     throw std::invalid_argument("sweep: " + std::to_string(product) + " points x " + std::to_string(tracks) +
                                 " tracks = " + std::to_string(product * tracks) + " tracks, more than the " +
-                                std::to_string(limits::kMaxTracks) + " a sweep may run (a day of CPU)");
+                                std::to_string(scenario::limits::kMaxTracks) + " a sweep may run (a day of CPU)");
   const auto combos = CartesianProduct(axes);
   if (combos.empty()) throw std::invalid_argument("sweep: a key has no values");
   const int width = std::max<int>(2, static_cast<int>(std::to_string(combos.size() - 1).size()));
@@ -219,7 +219,7 @@ std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const s
     YAML::Emitter em;
     em << root;
     pt.overrides_yaml = std::string(em.c_str()) + "\n";
-    pt.scenario = ParseScenario(pt.overrides_yaml, where, ".");
+    pt.scenario = scenario::ParseScenario(pt.overrides_yaml, where, ".");
     if (pt.systematic_scale != 1.0) ScaleSystematicErrors(&pt.scenario, pt.systematic_scale);
     if (tracks > 0) pt.scenario.protocol.tracks = tracks;
     if (seed >= 0) pt.scenario.seed = static_cast<uint64_t>(seed);
@@ -231,17 +231,17 @@ std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const s
   // The tracks of every point (a point may sweep protocol.tracks itself) within the run's budget.
   long long total = 0;
   for (const auto& pt : points) total += pt.scenario.protocol.tracks;
-  if (total > limits::kMaxTracks)
+  if (total > scenario::limits::kMaxTracks)
     throw std::invalid_argument("sweep: " + std::to_string(points.size()) + " points of " +
                                 std::to_string(total) + " tracks in all, more than the " +
-                                std::to_string(limits::kMaxTracks) + " a sweep may run (a day of CPU)");
+                                std::to_string(scenario::limits::kMaxTracks) + " a sweep may run (a day of CPU)");
   return points;
 }
 
 std::string SweepIdentity(const std::vector<SweepPoint>& points) {
   std::string identity_text;
   for (const auto& pt : points)
-    identity_text += pt.name + "\n" + ResolvedScenarioYaml(pt.scenario) + "seed=" + std::to_string(pt.scenario.seed) + "\n";
+    identity_text += pt.name + "\n" + scenario::ResolvedScenarioYaml(pt.scenario) + "seed=" + std::to_string(pt.scenario.seed) + "\n";
   std::ostringstream id;
   id << std::hex << std::setw(16) << std::setfill('0') << Fnv1a64(identity_text);
   return id.str() + " " + std::to_string(points.size()) + " points\n";
@@ -432,7 +432,7 @@ std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario
     for (size_t w = 0; w < s.verdict_withheld.size(); ++w) js << (w ? ", " : "") << JsonString(s.verdict_withheld[w]);
     js << "]"
        << ",\n     \"overrides_yaml\": " << JsonString(pt.overrides_yaml)
-       << ",\n     \"resolved_scenario\": " << JsonString(ResolvedScenarioYaml(pt.scenario)) << "}";
+       << ",\n     \"resolved_scenario\": " << JsonString(scenario::ResolvedScenarioYaml(pt.scenario)) << "}";
   }
   js << "\n  ]\n}\n";
   const std::string json_path = (out / "sweep.json").string();
@@ -440,4 +440,4 @@ std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario
   return {csv_path, json_path};
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -1,4 +1,4 @@
-#include "bacsim/experiments/calibration_stage.h"
+#include "bacsim/runner/calibration_stage.h"
 
 #include "stopwatch.h"
 
@@ -16,18 +16,18 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/experiments/parallel_for.h"
-#include "bacsim/experiments/results.h"
-#include "bacsim/experiments/runner.h"
+#include "bacsim/results/parallel_for.h"
+#include "bacsim/results/results.h"
+#include "bacsim/runner/runner.h"
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/stage_a_target.h"
 #include "bacsim/data/text_io.h"
 #include "bacsim/data/time_sync.h"
-#include "bacsim/experiments/progress.h"
+#include "bacsim/runner/progress.h"
 #include "bacsim/fusion/number_text.h"
 #include "sim_worker.h"
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 namespace fs = std::filesystem;
 using data::Fnv1a64;
 using data::Hex64;
@@ -53,11 +53,11 @@ void ReportFailure(const std::string& failure, bool accept_suspect) {
   if (failure.empty()) return;
   std::fprintf(stderr, "bacsim: %s\n", failure.c_str());
   if (!accept_suspect)
-    throw SuspectResultError(failure + " (pass --accept-suspect to run the tracks anyway; the verdict is then withheld)");
+    throw results::SuspectResultError(failure + " (pass --accept-suspect to run the tracks anyway; the verdict is then withheld)");
 }
 
 // Stage A as saved in the folder by whichever process computed it.
-CalibrationStage ReadStageA(const Scenario& config, const RunFolder& folder, bool accept_suspect) {
+CalibrationStage ReadStageA(const scenario::Scenario& config, const results::RunFolder& folder, bool accept_suspect) {
   const std::string file = folder.Path("stage_a.json");
   CalibrationStage s;
   try {
@@ -69,7 +69,7 @@ CalibrationStage ReadStageA(const Scenario& config, const RunFolder& folder, boo
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(file + ": unreadable stage A result: " + e.msg);
   }
-  if (config.protocol.stage_a == StageA::kTruth) {
+  if (config.protocol.stage_a == scenario::StageA::kTruth) {
     for (const auto& imu : config.imus) s.calibs.push_back(imu.TrueCalibration());
   } else {
     s.calibs = data::ReadCalibrationYaml(folder.Path("calib.yaml")).calibs;
@@ -81,13 +81,13 @@ CalibrationStage ReadStageA(const Scenario& config, const RunFolder& folder, boo
   return s;
 }
 
-std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunFolder& folder,
+std::optional<CalibrationStage> ComputeStageA(const scenario::Scenario& config, const results::RunFolder& folder,
                                               const sim::ScreenModel& screen, const sim::TagBoard& board,
                                               const CalibrationStageOptions& options) {
-  const Protocol& p = config.protocol;
+  const scenario::Protocol& p = config.protocol;
   CalibrationStage out;
   out.computed_here = true;
-  if (p.stage_a == StageA::kTruth) {
+  if (p.stage_a == scenario::StageA::kTruth) {
     for (const auto& imu : config.imus) out.calibs.push_back(imu.TrueCalibration());
     out.time_offset_s = config.camera.time_offset_s;
     out.description = "truth";
@@ -101,7 +101,7 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   // FrameInPart gives it; each frame's pixel noise depends only on j and the camera tracks tags
   // only within a block, so the merged track does not depend on the thread count.
   const auto t0 = Clock::now();
-  const int parts = WorkerCount(options.threads, static_cast<size_t>(kMaxThreads));
+  const int parts = results::WorkerCount(options.threads, static_cast<size_t>(results::kMaxThreads));
   const int frames = static_cast<int>(std::floor(p.calibration_s * config.camera.rate_hz)) + 1;
   Progress progress(options.progress, "stage A frames", config.camera.render ? frames : 0, 0);
   progress.Message("stage A: simulating and rendering the " + fusion::ReadableNumber(p.calibration_s) +
@@ -110,9 +110,9 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   std::mutex timing_mutex;
   std::vector<std::vector<fusion::Mat3>> covs(parts);
   try {
-    ParallelFor(
+    results::ParallelFor(
         parts, parts,
-        [&](int) -> ItemFn {
+        [&](int) -> results::ItemFn {
           auto worker = TimedWorker(config, screen, board, options.truth_dir, "stage_a_", &out.timings_s, &timing_mutex);
           return [&, worker](size_t w) {
             tracks[w] = worker->Simulate(config.calibration_motion, p.calibration_s, kCalibrationTrack,
@@ -185,7 +185,7 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
 
 }  // namespace
 
-std::optional<CalibrationStage> RunCalibrationStage(const Scenario& config, const RunFolder& folder,
+std::optional<CalibrationStage> RunCalibrationStage(const scenario::Scenario& config, const results::RunFolder& folder,
                                                     const sim::ScreenModel& screen, const sim::TagBoard& board,
                                                     const CalibrationStageOptions& options) {
   const std::string done = folder.Path("stage_a.json");
@@ -194,7 +194,7 @@ std::optional<CalibrationStage> RunCalibrationStage(const Scenario& config, cons
   bool said_waiting = false;
   for (;;) {
     if (fs::exists(done)) return ReadStageA(config, folder, options.accept_suspect);
-    if (auto lock = FileLock::TryAcquire(lock_path)) {
+    if (auto lock = results::FileLock::TryAcquire(lock_path)) {
       // Another process may have finished between the check and the lock.
       if (fs::exists(done)) return ReadStageA(config, folder, options.accept_suspect);
       return ComputeStageA(config, folder, screen, board, options);
@@ -216,4 +216,4 @@ std::optional<CalibrationStage> RunCalibrationStage(const Scenario& config, cons
   }
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

@@ -1,4 +1,4 @@
-#include "bacsim/experiments/runner.h"
+#include "bacsim/runner/runner.h"
 
 #include "stopwatch.h"
 #include "sim_worker.h"
@@ -15,18 +15,18 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/experiments/calibration_stage.h"
-#include "bacsim/experiments/parallel_for.h"
-#include "bacsim/experiments/run_folder.h"
-#include "bacsim/experiments/summarize.h"
+#include "bacsim/runner/calibration_stage.h"
+#include "bacsim/results/parallel_for.h"
+#include "bacsim/results/run_folder.h"
+#include "bacsim/results/summarize.h"
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/track_stage.h"
-#include "bacsim/experiments/truth_cache.h"
+#include "bacsim/runner/track_stage.h"
+#include "bacsim/runner/truth_cache.h"
 #include "bacsim/noise/seed.h"
 #include "bacsim/sim/rig_model.h"
 #include "bacsim/sim/tag_board.h"
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 namespace fs = std::filesystem;
 using data::Fnv1a64;
 using data::Hex64;
@@ -37,8 +37,8 @@ using data::WriteAtomically;
 namespace {
 
 
-void ValidateConfig(const Scenario& c) {
-  const Protocol& p = c.protocol;
+void ValidateConfig(const scenario::Scenario& c) {
+  const scenario::Protocol& p = c.protocol;
   const int n = static_cast<int>(c.imus.size());
   if (n < 2) throw std::invalid_argument("scenario '" + c.name + "': BAC needs at least 2 IMUs, got " + std::to_string(n));
   if (p.tracks < 1) throw std::invalid_argument("protocol.tracks must be >= 1");
@@ -63,7 +63,7 @@ void ValidateConfig(const Scenario& c) {
 
 }  // namespace
 
-sim::RigSpec RigOf(const Scenario& s) {
+sim::RigSpec RigOf(const scenario::Scenario& s) {
   sim::RigSpec rig;
   for (const auto& imu : s.imus) {
     sim::ImuSpec spec;
@@ -118,8 +118,8 @@ void WriteTimings(const RunResult& r) {
   }
   os << "\n  }\n}\n";
   // Two processes of one shard (a resubmitted task while the first still runs) end together.
-  std::optional<FileLock> timings_lock;
-  for (int i = 0; !(timings_lock = FileLock::TryAcquire(r.timings_lock)) && i < 100; ++i) ::usleep(50000);
+  std::optional<results::FileLock> timings_lock;
+  for (int i = 0; !(timings_lock = results::FileLock::TryAcquire(r.timings_lock)) && i < 100; ++i) ::usleep(50000);
   WriteAtomically(r.timings_file, os.str(), data::Parent::kCreate);
 }
 
@@ -148,11 +148,11 @@ void AddReportTime(RunResult* r, double wall_s, double cpu_s) {
   WriteTimings(*r);
 }
 
-RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
+RunResult RunExperiment(const scenario::Scenario& config, const RunOptions& options) {
   const auto t_start = Clock::now();
   ValidateConfig(config);
-  const Protocol& p = config.protocol;
-  const int threads = WorkerCount(options.threads, static_cast<size_t>(kMaxThreads));
+  const scenario::Protocol& p = config.protocol;
+  const int threads = results::WorkerCount(options.threads, static_cast<size_t>(results::kMaxThreads));
   RunResult result;
   result.tracks_total = p.tracks;
   result.shard = options.shard;
@@ -161,8 +161,8 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
 
   // A bad truth cache option is refused before the folder is touched.
   const std::string truth_dir = TruthCacheFolder(options.truth_cache, options.out_dir);
-  const RunFolder folder = RunFolder::Open(
-      options.out_dir, config, sharded ? FolderMode::kJoin : options.resume ? FolderMode::kResume : FolderMode::kFresh);
+  const results::RunFolder folder = results::RunFolder::Open(
+      options.out_dir, config, sharded ? results::FolderMode::kJoin : options.resume ? results::FolderMode::kResume : results::FolderMode::kFresh);
 
   // The screen texture, generated from the tag family's code bits; written under a name of this
   // process and renamed into place, so that shards starting together never read a torn file.
@@ -228,7 +228,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   if (summarize) {
     const auto t_sum = Clock::now();
     const double cpu_sum = ProcessCpuSeconds();
-    const SummarizeResult s = SummarizeRun(folder.dir());
+    const results::SummarizeResult s = results::SummarizeRun(folder.dir());
     result.summary = s.summary;
     result.tracks_excluded = s.tracks_excluded;
     result.summarized = true;
@@ -246,4 +246,4 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   return result;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

@@ -5,13 +5,13 @@
 #include <optional>
 #include <sstream>
 
-#include "bacsim/experiments/runner.h"
+#include "bacsim/runner/runner.h"
 #include "bacsim/data/references.h"
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/truth_cache.h"
+#include "bacsim/runner/truth_cache.h"
 #include "bacsim/sim/rig_model.h"
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 
 namespace {
 
@@ -30,7 +30,7 @@ int FrameBlock() { return CameraParams().tracking.keyframe_every; }
 
 bool FrameInPart(int j, int parts, int part) { return (j / FrameBlock()) % parts == part; }
 
-Worker::Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
+Worker::Worker(const scenario::Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
                const std::filesystem::path& truth_dir)
     : config_(c), rig_(RigOf(c)), sim_(rig_, screen), board_(board), truth_dir_(truth_dir) {
   if (c.camera.render)
@@ -127,7 +127,7 @@ void AddStageTime(const std::string& name, const fusion::StageClock& clock, std:
   (*timings)[name + "_cpu"] += clock.cpu_s;
 }
 
-std::shared_ptr<Worker> TimedWorker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
+std::shared_ptr<Worker> TimedWorker(const scenario::Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
                                     const std::filesystem::path& truth_dir, const std::string& prefix,
                                     std::map<std::string, double>* timings, std::mutex* lock) {
   fusion::StageClock setup;  // the simulator, the GL context, the detector
@@ -180,4 +180,4 @@ std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, con
   return data::TrackReferences(t, cov, o);
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

@@ -13,7 +13,7 @@
 
 #include "bacsim/noise/seed.h"
 #include "bacsim/data/track.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/stage_clock.h"
 #include "bacsim/sim/camera_reference.h"
@@ -21,7 +21,7 @@
 #include "bacsim/sim/motion.h"
 #include "bacsim/sim/tag_board.h"
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 
 // Thrown out of a simulation when the user interrupts (Ctrl-C).
 struct Interrupted : std::exception {
@@ -32,7 +32,7 @@ struct Interrupted : std::exception {
 // and cached there (truth_cache.h); the IMU errors are applied afterwards, every time.
 class Worker {
  public:
-  Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
+  Worker(const scenario::Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
          const std::filesystem::path& truth_dir);
 
   // Simulates a track of duration_s; the camera measures the frames exposed up to
@@ -57,7 +57,7 @@ class Worker {
                      std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt,
                      const std::function<void()>& measured);
 
-  const Scenario& config_;
+  const scenario::Scenario& config_;
   sim::RigSpec rig_;
   sim::RigSimulator sim_;
   sim::TagBoard board_;
@@ -69,7 +69,7 @@ class Worker {
 
 // A worker for one thread of a ParallelFor whose times (and its construction's, as "setup") are
 // added to *timings under prefix (with the lock) when the last copy of the pointer is dropped.
-std::shared_ptr<Worker> TimedWorker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
+std::shared_ptr<Worker> TimedWorker(const scenario::Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
                                     const std::filesystem::path& truth_dir, const std::string& prefix,
                                     std::map<std::string, double>* timings, std::mutex* lock);
 
@@ -102,4 +102,4 @@ using noise::kCalibrationTrack;
 std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, const std::vector<fusion::Mat3>& cov,
                                                        double time_offset_est_s, double until_s);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

@@ -4,11 +4,11 @@
 
 #include <chrono>
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 
 using Clock = std::chrono::steady_clock;
 
 // [s] from a to b.
 inline double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

@@ -1,4 +1,4 @@
-#include "bacsim/experiments/sweep.h"
+#include "bacsim/runner/sweep.h"
 
 #include <unistd.h>
 
@@ -10,11 +10,11 @@
 #include <tuple>
 
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/run_folder.h"
-#include "bacsim/experiments/truth_cache.h"
+#include "bacsim/results/run_folder.h"
+#include "bacsim/runner/truth_cache.h"
 #include "stopwatch.h"
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 namespace fs = std::filesystem;
 using data::ReadTextFile;
 using data::WriteAtomically;
@@ -26,25 +26,25 @@ std::string Line(const std::string& s) { return s.substr(0, s.find_last_not_of('
 
 }  // namespace
 
-SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAxis>& axes,
+SweepResult RunSweep(const std::string& scenario_path, const std::vector<results::SweepAxis>& axes,
                      const SweepOptions& options) {
   SweepResult result;
   result.axes = axes;
-  result.points = BuildSweepGrid(scenario_path, axes, options.tracks, options.seed);
+  result.points = results::BuildSweepGrid(scenario_path, axes, options.tracks, options.seed);
   if (options.out_dir.empty()) throw std::invalid_argument("sweep: no output folder given (--out)");
   const fs::path out(options.out_dir);
   const bool sharded = options.shard.given;
   const std::string truth_dir = TruthCacheFolder(options.truth_cache, out.string());  // checked before any work
 
-  const std::string identity = SweepIdentity(result.points);
+  const std::string identity = results::SweepIdentity(result.points);
   data::MakeOutputFolder(out.string());  // sweep --out DIR is created; a file there is refused
   std::error_code ec;
   fs::create_directories(out / "points", ec);
   if (ec) throw std::runtime_error("cannot create output folder " + (out / "points").string() + ": " + ec.message());
   {
     // Shards start together: one at a time checks and writes the identity.
-    std::optional<FileLock> lock;
-    for (int i = 0; !(lock = FileLock::TryAcquire((out / "sweep.lock").string())); ++i) {
+    std::optional<results::FileLock> lock;
+    for (int i = 0; !(lock = results::FileLock::TryAcquire((out / "sweep.lock").string())); ++i) {
       if (i > 600) throw std::runtime_error((out / "sweep.lock").string() + ": held by another process for over 60 s");
       ::usleep(100000);
     }
@@ -58,13 +58,13 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
         throw std::invalid_argument("output folder " + out.string() +
                                     " holds this sweep already: pass --resume to continue it, or choose another --out");
     } else {
-      WriteAtomically((out / "sweep.grid.json").string(), SweepGridJson(scenario_path, axes, options.tracks, options.seed), data::Parent::kCreate);
+      WriteAtomically((out / "sweep.grid.json").string(), results::SweepGridJson(scenario_path, axes, options.tracks, options.seed), data::Parent::kCreate);
       WriteAtomically(id_file, identity, data::Parent::kCreate);
     }
   }
 
   const int n = static_cast<int>(result.points.size());
-  for (const SweepPoint& pt : result.points) {
+  for (const results::SweepPoint& pt : result.points) {
     if (options.interrupt && options.interrupt->load()) {
       result.interrupted = true;
       return result;
@@ -84,7 +84,7 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
     SweepPointResult r;
     try {
       r.run = RunExperiment(pt.scenario, ro);
-      ClearPointFailure(ro.out_dir);  // a point that failed before and now ran
+      results::ClearPointFailure(ro.out_dir);  // a point that failed before and now ran
     } catch (const std::exception& e) {
       if (options.interrupt && options.interrupt->load()) {
         result.interrupted = true;
@@ -92,7 +92,7 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
       }
       // The point is withheld with its reason, and the sweep goes on.
       r.failure = e.what();
-      RecordPointFailure(ro.out_dir, r.failure);
+      results::RecordPointFailure(ro.out_dir, r.failure);
       std::cerr << "sweep: point " << pt.name << " failed and is withheld: " << r.failure << "\n";
     }
     r.time_s = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -105,13 +105,13 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAx
   if (sharded) return result;
   for (const auto& r : result.results)
     if (r.failure.empty() && !r.run.summarized) return result;  // tracks left to another process
-  std::vector<SweepPointSummary> tables;
+  std::vector<results::SweepPointSummary> tables;
   for (const SweepPointResult& p : result.results)
     tables.push_back({p.failure.empty() ? &p.run.summary : nullptr, p.time_s, p.failure});
   std::tie(result.csv_path, result.json_path) =
-      WriteSweepTables(scenario_path, identity, axes, result.points, tables, out.string());
+      results::WriteSweepTables(scenario_path, identity, axes, result.points, tables, out.string());
   result.summarized = true;
   return result;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

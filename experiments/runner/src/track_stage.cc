@@ -1,10 +1,10 @@
-#include "bacsim/experiments/track_stage.h"
+#include "bacsim/runner/track_stage.h"
 
 #include "stopwatch.h"
 
 #include <map>
 
-#include "bacsim/experiments/method_failures.h"
+#include "bacsim/results/method_failures.h"
 
 #include <algorithm>
 #include <chrono>
@@ -13,15 +13,15 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/experiments/fuse.h"
-#include "bacsim/experiments/parallel_for.h"
-#include "bacsim/experiments/results.h"
-#include "bacsim/experiments/runner.h"
+#include "bacsim/results/fuse.h"
+#include "bacsim/results/parallel_for.h"
+#include "bacsim/results/results.h"
+#include "bacsim/runner/runner.h"
 #include "bacsim/data/text_io.h"
-#include "bacsim/experiments/progress.h"
+#include "bacsim/runner/progress.h"
 #include "sim_worker.h"
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 namespace fs = std::filesystem;
 using data::Fnv1a64;
 using data::Hex64;
@@ -36,15 +36,15 @@ constexpr double kTrackMargin_s = 0.05;      // [s] simulated beyond the last ho
 constexpr double kMinValidFrameShare = 0.5;  // fewer measured frames: track excluded
 
 struct TrackOutcome {
-  TrackScores scores;
-  std::vector<TypicalTrackRow> typical;
+  results::TrackScores scores;
+  std::vector<results::TypicalTrackRow> typical;
   std::map<std::string, std::string> failed_methods;  // registered estimator -> why it failed here
 };
 
 // The one place a scored track is simulated: truth motion, IMU measurements and camera
 // references of track k (the aided part only, or the whole track when scoring against the camera).
-data::Track SimulateTrack(Worker& worker, const Scenario& config, int k, std::vector<fusion::Mat3>* cov) {
-  const Protocol& p = config.protocol;
+data::Track SimulateTrack(Worker& worker, const scenario::Scenario& config, int k, std::vector<fusion::Mat3>* cov) {
+  const scenario::Protocol& p = config.protocol;
   const double duration_s = p.aided_s + p.open_loop_s + kTrackMargin_s;
   const bool score_camera = p.score_against == fusion::ScoreAgainst::kCamera;
   return worker.Simulate(config.motion, duration_s, static_cast<uint64_t>(k), score_camera ? duration_s : p.aided_s,
@@ -59,10 +59,10 @@ struct TrackTimes {
 };
 
 // Track k through stages B and C, scored; an exception excludes the track with its reason.
-TrackOutcome RunOneTrack(Worker& worker, const Scenario& config, const CalibrationStage& stage_a,
+TrackOutcome RunOneTrack(Worker& worker, const scenario::Scenario& config, const CalibrationStage& stage_a,
                          const std::vector<fusion::ImuNoiseDensities>& densities, const fusion::StageCOptions& c_opt,
                          const fusion::ReferenceWeightingOptions& reference, int k, TrackTimes* times) {
-  const Protocol& p = config.protocol;
+  const scenario::Protocol& p = config.protocol;
   TrackOutcome o;
   o.scores.track = k;
   try {
@@ -84,7 +84,7 @@ TrackOutcome RunOneTrack(Worker& worker, const Scenario& config, const Calibrati
     std::vector<fusion::OrientationReference> score_frames;
     if (p.score_against == fusion::ScoreAgainst::kCamera)
       score_frames = ReferencesOf(t, cov, stage_a.time_offset_s, p.aided_s + p.open_loop_s + kTrackMargin_s);
-    ScoredTrack st = ScoreTrack(t, refs, stage_a.calibs, densities, c_opt, p.aided_s, p.open_loop_s, k, score_frames,
+    results::ScoredTrack st = results::ScoreTrack(t, refs, stage_a.calibs, densities, c_opt, p.aided_s, p.open_loop_s, k, score_frames,
                                 1.0 / config.camera.rate_hz, reference);
     times->stage_b += st.stage_b_time;
     times->stage_c += st.stage_c_time;
@@ -100,10 +100,10 @@ TrackOutcome RunOneTrack(Worker& worker, const Scenario& config, const Calibrati
 
 }  // namespace
 
-TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, const CalibrationStage& stage_a,
+TrackStageResult RunTrackStage(const scenario::Scenario& config, const results::RunFolder& folder, const CalibrationStage& stage_a,
                                const sim::ScreenModel& screen, const sim::TagBoard& board,
                                const TrackStageOptions& options) {
-  const Protocol& p = config.protocol;
+  const scenario::Protocol& p = config.protocol;
   TrackStageResult result;
   std::vector<int> todo;
   int share = 0;
@@ -122,9 +122,9 @@ TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, 
   std::atomic<int> ran{0}, busy{0}, excluded{0}, late{0};
   std::mutex timing_mutex;
   const auto t0 = Clock::now();
-  ParallelFor(
+  results::ParallelFor(
       todo.size(), options.threads,
-      [&](int) -> ItemFn {
+      [&](int) -> results::ItemFn {
         auto worker = TimedWorker(config, screen, board, options.truth_dir, "tracks_", &result.timings_s, &timing_mutex);
         // Per-worker timings, added up when the worker ends: stages B and C, and the rest of a
         // track outside Simulate (its references, scores and result files).
@@ -155,9 +155,9 @@ TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, 
                                              times.get());
           const std::string dir = folder.TrackDir(k);
           fs::create_directories(dir);
-          WriteResultFolder(dir, {o.scores});
-          WriteMethodFailures(dir, o.failed_methods);
-          if (!o.typical.empty()) WriteTypicalTrackCsv((fs::path(dir) / "typical_track.csv").string(), o.typical);
+          results::WriteResultFolder(dir, {o.scores});
+          results::WriteMethodFailures(dir, o.failed_methods);
+          if (!o.typical.empty()) results::WriteTypicalTrackCsv((fs::path(dir) / "typical_track.csv").string(), o.typical);
           folder.MarkTrackDone(k, options.shard);
           excluded += o.scores.excluded;
           ++ran;
@@ -175,4 +175,4 @@ TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, 
   return result;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

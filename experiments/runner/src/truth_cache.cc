@@ -1,5 +1,5 @@
 #include "bacsim/fusion/number_text.h"
-#include "bacsim/experiments/truth_cache.h"
+#include "bacsim/runner/truth_cache.h"
 
 #include <cctype>
 #include <cstdio>
@@ -12,7 +12,7 @@
 
 #include "bacsim/data/text_io.h"
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 
 using data::Fnv1a64;
 using data::Hex64;
@@ -123,7 +123,7 @@ std::string TruthCacheFolder(const std::string& value, const std::string& out_di
   return value == kTruthCacheOff ? std::string() : value;
 }
 
-std::string TruthKey(const Scenario& c, const TruthRequest& r, const sim::CameraReferenceParams& cam,
+std::string TruthKey(const scenario::Scenario& c, const TruthRequest& r, const sim::CameraReferenceParams& cam,
                      const std::string& model_file_bytes, const std::string& texture_bytes) {
   KeyText k;
   k("format", kMagic)("seed", std::to_string(c.seed))("track_id", std::to_string(r.track_id));
@@ -262,4 +262,4 @@ std::optional<CachedTruth> ReadCachedTruth(const std::string& path, const std::s
   return out;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

@@ -1,4 +1,4 @@
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/number_text.h"
 
 #include <yaml-cpp/yaml.h>
@@ -18,13 +18,13 @@
 #include <stdexcept>
 
 #include "bacsim/data/data_dir.h"
-#include "bacsim/experiments/limits.h"
-#include "bacsim/experiments/strict_yaml.h"
+#include "bacsim/scenario/limits.h"
+#include "bacsim/scenario/strict_yaml.h"
 #include "bacsim/data/text_io.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/so3.h"
 
-namespace bacsim::experiments {
+namespace bacsim::scenario {
 
 namespace {
 
@@ -702,4 +702,4 @@ std::string FindScenarioFile(const std::string& name_or_path) {
                               "' and '" + shipped + "')");
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::scenario

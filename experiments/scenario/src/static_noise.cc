@@ -1,4 +1,4 @@
-#include "bacsim/experiments/static_noise.h"
+#include "bacsim/scenario/static_noise.h"
 
 #include <charconv>
 #include <cmath>
@@ -9,7 +9,7 @@
 
 #include "bacsim/noise/gyro_simulator.h"
 
-namespace bacsim::experiments {
+namespace bacsim::scenario {
 
 namespace {
 
@@ -79,4 +79,4 @@ long long WriteStaticNoiseCsv(const Scenario& sc, int imu, double seconds, std::
   return static_cast<long long>(w.size());
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::scenario

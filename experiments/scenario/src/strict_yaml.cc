@@ -1,11 +1,11 @@
-#include "bacsim/experiments/strict_yaml.h"
+#include "bacsim/scenario/strict_yaml.h"
 
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
-namespace bacsim::experiments {
+namespace bacsim::scenario {
 
 namespace {
 
@@ -264,4 +264,4 @@ std::vector<StrictMap> StrictMap::MapList(const std::string& key) {
 
 YAML::Node StrictMap::Node(const std::string& key) { return Value(key); }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::scenario

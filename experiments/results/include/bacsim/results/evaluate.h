@@ -50,15 +50,15 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/fuse.h"
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/fuse.h"
+#include "bacsim/results/results.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/data/recording.h"
 #include "bacsim/data/time_sync.h"
 #include "bacsim/data/track.h"
 #include "bacsim/fusion/protocol_defaults.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 // The clock of one stream: t_stream = t_imu0 + offset_s.
 struct StreamClock {
@@ -233,4 +233,4 @@ void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording
 EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::string& out_dir,
                                  const EvaluateOptions& options);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -5,10 +5,10 @@
 #include <vector>
 
 #include "bacsim/data/track.h"
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 #include "bacsim/fusion/track_fusion.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 struct ScoredTrack {
   TrackScores scores;                 // errors against the truth or the camera
@@ -34,4 +34,4 @@ ScoredTrack ScoreTrack(const data::Track& track, const std::vector<fusion::Orien
 // The horizons the runner tests and reports on, always on the scored grid.
 inline const std::vector<double>& TestHorizons() { return fusion::StandardHorizons(); }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

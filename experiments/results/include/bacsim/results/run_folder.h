@@ -22,9 +22,11 @@
 #include <string>
 #include <vector>
 
-namespace bacsim::experiments {
-
+namespace bacsim::scenario {
 struct Scenario;
+}  // namespace bacsim::scenario
+
+namespace bacsim::results {
 
 // An exclusive advisory lock on a file (created if missing); released on destruction.
 class FileLock {
@@ -74,7 +76,7 @@ struct RunInfo {
 };
 
 // The identity of a run of `scenario`: FNV-1a of its resolved yaml and seed.
-RunInfo RunInfoOf(const Scenario& scenario);
+RunInfo RunInfoOf(const scenario::Scenario& scenario);
 
 // Reads DIR/run.json; throws std::invalid_argument naming the folder when it holds no run.
 RunInfo ReadRunInfo(const std::string& dir);
@@ -91,7 +93,7 @@ class RunFolder {
   // run.json and scenario.resolved.yaml when absent. Throws std::invalid_argument naming the
   // folder for a different run, for this run with kFresh (pointing at --resume), or for a folder
   // that is not empty and holds no run (nothing is written into it then).
-  static RunFolder Open(const std::string& dir, const Scenario& scenario, FolderMode mode);
+  static RunFolder Open(const std::string& dir, const scenario::Scenario& scenario, FolderMode mode);
   // An existing run folder, for summarising it; throws std::invalid_argument if it holds no run.
   static RunFolder Existing(const std::string& dir);
 
@@ -122,4 +124,4 @@ std::string TrackDirName(int track);
 // under points/, summarised by SummarizeSweep instead of SummarizeRun.
 bool IsSweepFolder(const std::string& dir);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

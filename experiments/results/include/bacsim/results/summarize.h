@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 struct SummarizeOptions {
   // Summarise the finished tracks even when some are missing (named in summary.json); otherwise
@@ -36,4 +36,4 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
 // "track_0001, track_0003, ... (N more)": a list of tracks for messages.
 std::string TrackList(const std::vector<int>& tracks);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 // Standard normal CDF Phi(z) and its inverse (|error| < 1e-14 relative for p in [1e-300, 1 - 1e-16]).
 double NormalCdf(double z);
@@ -96,4 +96,4 @@ ConfidenceInterval ImprovementCi(const std::vector<double>& err_method,
 double Quantile(std::vector<double> x, double q);
 double Median(std::vector<double> x);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -11,14 +11,14 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/run_folder.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/results/run_folder.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/protocol_defaults.h"
 #include "bacsim/sim/rig_model.h"
 #include "bacsim/sim/tag_board.h"
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 
 struct CalibrationStage {
   std::vector<fusion::GyroCalibration> calibs;  // per IMU
@@ -35,7 +35,7 @@ struct CalibrationStage {
 struct CalibrationStageOptions {
   int threads = 0;
   bool progress = true;
-  double wait_s = kStageAWaitS;  // [s] how long to wait for another process's stage A
+  double wait_s = results::kStageAWaitS;  // [s] how long to wait for another process's stage A
   std::string who;         // e.g. "shard 2/4", for messages
   fusion::RateHold rate_hold = fusion::kDefaultRateHold;  // protocol.rate_hold
   const std::atomic<bool>* interrupt = nullptr;  // set: stop at once (frames, waiting)
@@ -48,8 +48,8 @@ struct CalibrationStageOptions {
 // Stage A of the run in `folder`: read from the folder when done, else computed here if no
 // other process holds stage_a.lock, else waited for. nullopt when interrupted. Throws
 // std::runtime_error when the wait times out (naming the folder, the lock and the option).
-std::optional<CalibrationStage> RunCalibrationStage(const Scenario& config, const RunFolder& folder,
+std::optional<CalibrationStage> RunCalibrationStage(const scenario::Scenario& config, const results::RunFolder& folder,
                                                     const sim::ScreenModel& screen, const sim::TagBoard& board,
                                                     const CalibrationStageOptions& options);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 // Every paired difference zero: the method gives the same errors in both runs.
 inline constexpr const char* kVerdictIdentical = "identical";
@@ -67,4 +67,4 @@ CompareResult CompareRuns(const std::string& run_a, const std::string& run_b, co
 // The table a person reads.
 std::string FormatCompare(const CompareResult& r, const std::string& run_a, const std::string& run_b);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

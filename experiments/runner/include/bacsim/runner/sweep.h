@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/scenario.h"
-#include "bacsim/experiments/sweep_grid.h"
+#include "bacsim/runner/runner.h"
+#include "bacsim/scenario/scenario.h"
+#include "bacsim/results/sweep_grid.h"
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 
 struct SweepOptions {
   std::string out_dir;
@@ -23,8 +23,8 @@ struct SweepOptions {
   bool progress = true;     // a line per point on stderr, plus the runner's progress
   // Shard K of N of every point's tracks (points x shards: N processes share the whole grid);
   // a shard leaves sweep.csv/json to SummarizeSweep (sweep_grid.h) once all shards are done.
-  Shard shard;
-  double stage_a_wait_s = kStageAWaitS;  // [s] see RunOptions
+  results::Shard shard;
+  double stage_a_wait_s = results::kStageAWaitS;  // [s] see RunOptions
   std::atomic<bool>* interrupt = nullptr;  // set from a signal handler: stop after the tracks under way
   bool accept_suspect = false;  // RunOptions::accept_suspect of every point
   // `--truth-cache`: the truth cache of every point (truth_cache.h); empty = out_dir/truth, one
@@ -42,8 +42,8 @@ struct SweepPointResult {
 };
 
 struct SweepResult {
-  std::vector<SweepAxis> axes;
-  std::vector<SweepPoint> points;
+  std::vector<results::SweepAxis> axes;
+  std::vector<results::SweepPoint> points;
   std::vector<SweepPointResult> results;  // of the points finished or failed (all unless interrupted)
   bool interrupted = false;
   bool summarized = false;  // sweep.csv and sweep.json written
@@ -54,8 +54,8 @@ struct SweepResult {
 // anything) or an out_dir holding a different sweep (or this one without resume or a shard);
 // std::runtime_error on I/O failures. A point that fails while running (stage A, or any other
 // error) does not stop the sweep: see SweepPointResult::failure. The report is drawn by the caller.
-SweepResult RunSweep(const std::string& scenario_path, const std::vector<SweepAxis>& axes,
+SweepResult RunSweep(const std::string& scenario_path, const std::vector<results::SweepAxis>& axes,
                      const SweepOptions& options);
 
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

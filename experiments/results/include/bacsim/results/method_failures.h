@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 // Writes DIR/method_failures.csv atomically; nothing when `failed` is empty.
 void WriteMethodFailures(const std::string& dir, const std::map<std::string, std::string>& failed);
@@ -20,4 +20,4 @@ void WriteMethodFailures(const std::string& dir, const std::map<std::string, std
 std::map<std::string, std::string> DropFailedMethods(const std::vector<std::string>& track_dirs,
                                                      std::vector<TrackScores>* tracks);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -10,7 +10,7 @@
 #include "bacsim/fusion/stage_c.h"
 #include "bacsim/fusion/track_fusion.h"
 
-namespace bacsim::experiments {
+namespace bacsim::scenario {
 
 // Where stage A's calibration comes from.
 enum class StageA {
@@ -41,4 +41,4 @@ struct Protocol {
   fusion::ReferenceWeighting reference_weighting = fusion::kDefaultReferenceWeighting;
 };
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::scenario

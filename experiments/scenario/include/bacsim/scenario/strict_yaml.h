@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace bacsim::experiments {
+namespace bacsim::scenario {
 
 class StrictMap {
  public:
@@ -71,4 +71,4 @@ class StrictMap {
 // The nearest of `candidates` to `key` by edit distance, or "" when none is close.
 std::string NearestKey(const std::string& key, const std::set<std::string>& candidates);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::scenario

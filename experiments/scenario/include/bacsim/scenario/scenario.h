@@ -8,12 +8,12 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/protocol.h"
+#include "bacsim/scenario/protocol.h"
 #include "bacsim/fusion/gyro_model.h"
 #include "bacsim/noise/imu_error_params.h"
 #include "bacsim/sim/params.h"
 
-namespace bacsim::experiments {
+namespace bacsim::scenario {
 
 struct ScenarioImu {
   std::string name;                                     // unique, e.g. "imu0"
@@ -64,4 +64,4 @@ std::string ScenarioDir();
 // `paper` finds the shipped paper.yaml); else throws std::invalid_argument listing what was tried.
 std::string FindScenarioFile(const std::string& name_or_path);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::scenario

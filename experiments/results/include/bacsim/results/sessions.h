@@ -48,11 +48,11 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/evaluate.h"
-#include "bacsim/experiments/results.h"
-#include "bacsim/experiments/run_folder.h"
+#include "bacsim/results/evaluate.h"
+#include "bacsim/results/results.h"
+#include "bacsim/results/run_folder.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 struct CollectionRecording {
   std::string dir;         // the folder, absolute
@@ -125,4 +125,4 @@ struct SessionsResult {
 SessionsResult RunSessions(const std::string& collection_file, const std::string& out_dir,
                            const SessionsOptions& options);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

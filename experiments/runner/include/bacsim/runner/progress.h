@@ -10,7 +10,7 @@
 #include <mutex>
 #include <string>
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 
 class Progress {
  public:
@@ -42,4 +42,4 @@ class Progress {
   std::mutex mutex_;
 };
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

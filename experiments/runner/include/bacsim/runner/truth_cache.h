@@ -26,12 +26,12 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/sim/camera_reference.h"
 #include "bacsim/data/track.h"
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 
 struct CachedTruth {
   data::Track track;               // the fields SimulateTruth fills
@@ -66,7 +66,7 @@ std::string TruthCacheFolder(const std::string& value, const std::string& out_di
 // (not its error model), motion, camera, screen, the camera pipeline's detector and pose settings,
 // and FNV-1a hashes of the rig's model file and of the board image. One "name value" per line,
 // numbers with 17 significant digits.
-std::string TruthKey(const Scenario& scenario, const TruthRequest& request,
+std::string TruthKey(const scenario::Scenario& scenario, const TruthRequest& request,
                      const sim::CameraReferenceParams& camera, const std::string& model_file_bytes,
                      const std::string& texture_bytes);
 
@@ -78,4 +78,4 @@ std::optional<CachedTruth> ReadCachedTruth(const std::string& path, const std::s
 // Writes truth under key atomically (creates the folder). Throws std::runtime_error naming the file.
 void WriteCachedTruth(const std::string& path, const std::string& key, const CachedTruth& truth);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/scenario/scenario.h"
 
-namespace bacsim::experiments {
+namespace bacsim::scenario {
 
 // Bounds on a static recording's samples (rate x seconds): fewer than two are no noise record; more
 // than 1e8 (2.4 GB of readings in memory, 8 GB of CSV; a day at 1 kHz) exceed the memory budget.
@@ -32,4 +32,4 @@ long long WriteStaticNoiseCsv(const Scenario& scenario, int imu, double seconds,
                               std::uint64_t seed, const std::string& path,
                               std::uint64_t track = 0);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::scenario

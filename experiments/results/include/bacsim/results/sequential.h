@@ -28,10 +28,10 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/results.h"
-#include "bacsim/experiments/summarize.h"
+#include "bacsim/results/results.h"
+#include "bacsim/results/summarize.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 enum class Spending { kOBrienFleming, kPocock };
 std::string ToString(Spending s);  // "obrien-fleming", "pocock"
@@ -114,4 +114,4 @@ SequentialState OpenSequential(const std::string& dir, const SequentialPlan& pla
 // stopped already, the last look's summary is recomputed (the same bytes) and nothing appended.
 SummarizeResult TakeLook(const std::string& dir, SequentialState* state);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -14,17 +14,17 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/results.h"
-#include "bacsim/experiments/run_folder.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/results/results.h"
+#include "bacsim/results/run_folder.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/sim/rig_spec.h"
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 
 // The rig the simulator builds from a scenario: IMU mountings, positions and error models, the
 // camera and the screen.
-sim::RigSpec RigOf(const Scenario& scenario);
+sim::RigSpec RigOf(const scenario::Scenario& scenario);
 
 // The densities stage A/B weight their residuals with, from an IMU's error model (what a
 // Kalibr-style IMU yaml of the sensor would say).
@@ -37,8 +37,8 @@ struct RunOptions {
   bool progress = true;     // progress line on stderr when it is a terminal
   // The share of the tracks to run; a shard joins the run in out_dir (same identity) and leaves
   // the summary to SummarizeRun once all shards are done.
-  Shard shard;
-  double stage_a_wait_s = kStageAWaitS;  // [s] how long to wait for another process's stage A
+  results::Shard shard;
+  double stage_a_wait_s = results::kStageAWaitS;  // [s] how long to wait for another process's stage A
   // `--truth-cache`: the folder caching the tracks' truth (truth_cache.h); empty = out_dir/truth,
   // "off" (kTruthCacheOff) = no cache, nothing written, the same numbers. Not part of the run's
   // identity: a run may be resumed with another setting.
@@ -64,20 +64,20 @@ struct RunResult {
   bool interrupted = false;
   bool stage_a_computed_here = false;
   bool summarized = false;  // summary.json written (a whole run that found every track of the folder done)
-  Shard shard;
+  results::Shard shard;
   // timings.json's entries: stage -> seconds (wall, summed over the threads for the stages run in
   // them; "_cpu": CPU time), total_wall, explained_wall and explained_fraction (README, Speed).
   std::map<std::string, double> timings_s;
   int threads = 0;            // worker threads of the run
   std::string timings_file;   // where timings_s was written (timings.json, a shard's file)
   std::string timings_lock;   // the lock taken to write it
-  ExperimentSummary summary;                // when summarized
+  results::ExperimentSummary summary;                // when summarized
   // summary.verdict_withheld: why there is no verdict (also printed to stderr).
 };
 
 // Runs the experiment. Throws std::invalid_argument on a bad configuration or an out_dir holding
 // a different run; std::runtime_error on I/O failures (naming the file).
-RunResult RunExperiment(const Scenario& scenario, const RunOptions& options);
+RunResult RunExperiment(const scenario::Scenario& scenario, const RunOptions& options);
 
 // The report drawn after a whole run (by the command line, in another process): its wall time
 // and CPU time (user + system of the report's processes) added to r's timings as "report" and
@@ -91,4 +91,4 @@ double ProcessCpuSeconds();
 // The per-track seed streams: independent for (seed, track), whatever the thread count.
 uint64_t TrackSeed(uint64_t base_seed, int track);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

@@ -4,7 +4,7 @@
 // and the CLI both check against these.
 #pragma once
 
-namespace bacsim::experiments::limits {
+namespace bacsim::scenario::limits {
 
 // Memory: one simulated track holds, per IMU sample, the true and measured rates of every IMU
 // and the truth (about (2 N + 1) x 3 doubles + an orientation, ~300 B for N = 3), and stage A
@@ -53,4 +53,4 @@ inline constexpr double kMaxStageAWaitS = 7 * 86400.0;
 // points x tracks per point <= kMaxTracks, and at most kMaxSweepPoints points.
 inline constexpr int kMaxSweepPoints = 1000;
 
-}  // namespace bacsim::experiments::limits
+}  // namespace bacsim::scenario::limits

@@ -24,10 +24,10 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/results.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/results/results.h"
+#include "bacsim/scenario/scenario.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 // The special key that is not a scenario key: a factor on every IMU's non-stationary systematic
 // error magnitudes (ScaleSystematicErrors).
@@ -48,7 +48,7 @@ std::vector<std::vector<std::string>> CartesianProduct(const std::vector<SweepAx
 
 // Multiplies every IMU's bias_drift.sigma, scale_drift.sigma, bias_regime.sigma,
 // scale_regime.sigma and schedule bias/scale by factor (>= 0, finite; else std::invalid_argument).
-void ScaleSystematicErrors(Scenario* scenario, double factor);
+void ScaleSystematicErrors(scenario::Scenario* scenario, double factor);
 
 struct SweepPoint {
   int index = 0;
@@ -56,7 +56,7 @@ struct SweepPoint {
   std::string name;                 // folder name under points/: "<index>_<key=value,...>"
   std::string overrides_yaml;       // `base: <scenario>` plus the scenario-key overrides
   double systematic_scale = 1.0;
-  Scenario scenario;                // parsed, scaled, with the track and seed overrides applied
+  scenario::Scenario scenario;                // parsed, scaled, with the track and seed overrides applied
 };
 
 // Builds and checks every point before anything runs: each point's overrides are parsed with
@@ -115,4 +115,4 @@ struct SweepSummary {
 // allow_missing, a point without stage A or without any finished track. Throws std::invalid_argument naming the folder and what is wrong.
 SweepSummary SummarizeSweep(const std::string& dir, bool allow_missing, int threads = 0);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -8,18 +8,18 @@
 #include <map>
 #include <string>
 
-#include "bacsim/experiments/calibration_stage.h"
-#include "bacsim/experiments/run_folder.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/runner/calibration_stage.h"
+#include "bacsim/results/run_folder.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/stage_c.h"
 #include "bacsim/fusion/track_fusion.h"
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 
 struct TrackStageOptions {
   int threads = 0;
   bool progress = true;
-  Shard shard;
+  results::Shard shard;
   fusion::StageCOptions stage_c;
   fusion::ReferenceWeightingOptions reference;  // stage B's (the fixed sigma: kDefaultRefSigmaDeg)
   // Set: stop after the tracks under way (they are saved).
@@ -37,8 +37,8 @@ struct TrackStageResult {
   std::map<std::string, double> timings_s;
 };
 
-TrackStageResult RunTrackStage(const Scenario& config, const RunFolder& folder, const CalibrationStage& stage_a,
+TrackStageResult RunTrackStage(const scenario::Scenario& config, const results::RunFolder& folder, const CalibrationStage& stage_a,
                                const sim::ScreenModel& screen, const sim::TagBoard& board,
                                const TrackStageOptions& options);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner

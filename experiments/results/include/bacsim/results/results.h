@@ -26,9 +26,9 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/stats.h"
+#include "bacsim/results/stats.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 // Scores of one Monte Carlo track.
 struct TrackScores {
@@ -258,4 +258,4 @@ std::vector<TrackScores> ReadResultFolder(const std::string& dir);
 // The three per-track files into a folder (created with its parents when absent).
 void WriteResultFolder(const std::string& dir, const std::vector<TrackScores>& tracks);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

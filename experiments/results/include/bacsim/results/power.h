@@ -26,9 +26,9 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/results.h"
+#include "bacsim/results/results.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 inline constexpr double kDefaultPower = 0.8;
 inline constexpr int kDefaultPowerResamples = 1000;
@@ -73,4 +73,4 @@ PowerResult EstimatePower(const std::vector<TrackScores>& pilot, const PowerOpti
 PowerResult PowerOfRun(const std::string& dir, const PowerOptions& options);
 void WritePowerJson(const std::string& path, const PowerResult& r);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results
