@@ -27,6 +27,7 @@ find_package(Ceres CONFIG REQUIRED)
 find_package(yaml-cpp CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 
+add_subdirectory(core)
 add_subdirectory(fusion)
 add_subdirectory(data)
 add_subdirectory(noise)
@@ -63,7 +64,7 @@ if(BACSIM_BUILD_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-# Exported package: find_package(bacsim) gives bacsim::fusion, bacsim::data and bacsim::noise.
+# Exported package: find_package(bacsim) gives bacsim::core, bacsim::fusion, bacsim::data and bacsim::noise.
 include(CMakePackageConfigHelpers)
 install(EXPORT bacsimTargets NAMESPACE bacsim:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bacsim)
 configure_package_config_file(cmake/bacsimConfig.cmake.in

@@ -13,6 +13,7 @@
 #include "calibration_synthetic.h"
 
 namespace bf = bacsim::fusion;
+namespace bc = bacsim::core;
 namespace syn = bacsim::fusion::synthetic;
 
 namespace {
@@ -33,7 +34,7 @@ void ReportA(benchmark::State& state, const bf::StageAResult& res, const syn::Da
   for (size_t i = 0; i < res.imus.size(); ++i) {
     cost += res.imus[i].final_cost;
     iters += res.imus[i].iterations;
-    err_deg = std::max(err_deg, bf::AngleBetween(res.calibs[i].R_m_i, truth[i].calib.R_m_i) /
+    err_deg = std::max(err_deg, bc::AngleBetween(res.calibs[i].R_m_i, truth[i].calib.R_m_i) /
                                     syn::kDeg);
   }
   state.counters["iterations"] = iters;
@@ -105,7 +106,7 @@ void FuseTrackStage(benchmark::State& state, bool stage_c) {
   std::vector<bf::OrientationReference> refs;
   for (const auto& r : d.refs)
     if (r.t_s <= aided_s) refs.push_back(r);
-  std::vector<bf::Mat3> truth;
+  std::vector<bc::Mat3> truth;
   for (double t : d.series.t_s) truth.push_back(sc.motion.R(t));
   std::vector<bf::GyroCalibration> calibs;
   for (const auto& m : sc.imus) calibs.push_back(m.calib);

@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 #include "bacsim/sim/board_pose.h"
 #include "bacsim/sim/camera.h"
 #include "bacsim/sim/camera_reference.h"
@@ -101,7 +101,7 @@ TrackStats RunTrack(Setup& setup, const CameraParams& cam, const CameraReference
       ++s.missing;
       continue;
     }
-    s.err_deg.push_back(fusion::AngleBetween(pose->R_w_m, setup.motion.R_w_m(t_s)) * kRadToDeg);
+    s.err_deg.push_back(core::AngleBetween(pose->R_w_m, setup.motion.R_w_m(t_s)) * kRadToDeg);
   }
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   s.tracked = static_cast<int>(ref.frames_tracked());

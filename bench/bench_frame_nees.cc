@@ -16,9 +16,10 @@
 #include <string>
 #include <vector>
 
+#include "bacsim/core/quantile.h"
 #include "bacsim/runner/runner.h"
 #include "bacsim/scenario/scenario.h"
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 #include "bacsim/sim/camera_reference.h"
 #include "bacsim/sim/driver.h"
 #include "bacsim/sim/rig_model.h"
@@ -27,12 +28,6 @@
 namespace {
 
 using namespace bacsim;  // NOLINT: bench-local shorthand
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
 
 }  // namespace
 
@@ -68,7 +63,7 @@ int main(int argc, char** argv) {
     if (!pose) return r;
     r.valid = true;
     r.R_w_m = pose->R_w_m;
-    const fusion::Vec3 d = fusion::Log(f.R_w_m.transpose() * pose->R_w_m);
+    const core::Vec3 d = core::Log(f.R_w_m.transpose() * pose->R_w_m);
     const double e = d.dot(pose->cov_rot.ldlt().solve(d));
     nees.push_back(e);
     ang.push_back(d.norm());
@@ -115,17 +110,17 @@ int main(int argc, char** argv) {
   for (size_t i = 0; i < nees.size(); ++i) mean_nees += nees[i] / nees.size(), mean_eff2 += sigma_eff2[i] / nees.size();
   std::printf("scenario %s, seed %llu, %.0f s rendered track, %zu frames measured\n", name.c_str(),
               static_cast<unsigned long long>(seed), seconds, nees.size());
-  std::printf("  frame NEES (rotation, 3 dof): mean %.3f, median %.3f (expected 3, 2.37)\n", mean_nees, Median(nees));
+  std::printf("  frame NEES (rotation, 3 dof): mean %.3f, median %.3f (expected 3, 2.37)\n", mean_nees, core::UpperMedian(nees));
   double mean_resid = 0.0;
   for (double v : nees_resid) mean_resid += v / nees_resid.size();
   std::printf("  frame NEES with the unfloored residual variance: mean %.3f, median %.3f\n", mean_resid,
-              Median(nees_resid));
-  std::printf("  rotation error: median %.5f deg\n", Median(ang) * 180.0 / M_PI);
+              core::UpperMedian(nees_resid));
+  std::printf("  rotation error: median %.5f deg\n", core::UpperMedian(ang) * 180.0 / M_PI);
   std::printf("  corner sigma: stated median %.4f px, implied by the pose errors %.4f px (rms over frames)\n",
-              Median(sigma_stated), std::sqrt(mean_eff2));
-  std::printf("  corner rms: fit residual median %.4f px, against the exact projection %.4f px\n", Median(rms_fit),
-              Median(err_true));
+              core::UpperMedian(sigma_stated), std::sqrt(mean_eff2));
+  std::printf("  corner rms: fit residual median %.4f px, against the exact projection %.4f px\n", core::UpperMedian(rms_fit),
+              core::UpperMedian(err_true));
   std::printf("  tag-dilation share of the squared corner error: residual %.3f, against exact %.3f (median)\n",
-              Median(dil_share_res), Median(dil_share_true));
+              core::UpperMedian(dil_share_res), core::UpperMedian(dil_share_true));
   return 0;
 }

@@ -10,23 +10,24 @@
 #include "bacsim/fusion/open_loop.h"
 
 namespace bf = bacsim::fusion;
+namespace bc = bacsim::core;
 
 namespace {
 constexpr int kSamples = 4096;
 constexpr double kDt = 1.0 / 342.0;
 
-std::vector<bf::Vec3> RandomRates(int n, unsigned seed) {
+std::vector<bc::Vec3> RandomRates(int n, unsigned seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, 1.0);
-  std::vector<bf::Vec3> w(n);
-  for (auto& v : w) v = bf::Vec3(g(rng), g(rng), g(rng));
+  std::vector<bc::Vec3> w(n);
+  for (auto& v : w) v = bc::Vec3(g(rng), g(rng), g(rng));
   return w;
 }
 
 std::vector<bf::GyroCalibration> ThreeImus() {
   std::vector<bf::GyroCalibration> c(3);
-  c[1].R_m_i = bf::Exp(bf::Vec3(0.05, -0.03, 0.02));
-  c[2].R_m_i = bf::Exp(bf::Vec3(-0.02, 0.04, -0.05));
+  c[1].R_m_i = bc::Exp(bc::Vec3(0.05, -0.03, 0.02));
+  c[2].R_m_i = bc::Exp(bc::Vec3(-0.02, 0.04, -0.05));
   c[1].C(1, 0) = 1e-3;
   c[2].C(0, 0) = 1.002;
   return c;
@@ -48,7 +49,7 @@ static void BM_Exp(benchmark::State& state) {
   const auto w = RandomRates(kSamples, 1);
   size_t k = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(bf::Exp(w[k++ & (kSamples - 1)] * kDt));
+    benchmark::DoNotOptimize(bc::Exp(w[k++ & (kSamples - 1)] * kDt));
   }
   state.SetItemsProcessed(state.iterations());
 }
@@ -57,7 +58,7 @@ BENCHMARK(BM_Exp);
 // The bare step R = R * Exp(w dt) that the fused steps are compared with.
 static void BM_IntegrateStep(benchmark::State& state) {
   const auto w = RandomRates(kSamples, 2);
-  bf::Mat3 R = bf::Mat3::Identity();
+  bc::Mat3 R = bc::Mat3::Identity();
   size_t k = 0;
   for (auto _ : state) {
     R = bf::IntegrateStep(R, w[k++ & (kSamples - 1)], kDt);
@@ -69,7 +70,7 @@ BENCHMARK(BM_IntegrateStep);
 
 static void RunFusedSteps(benchmark::State& state, const bf::LinearFusion& f) {
   const auto s = Series3();
-  bf::Mat3 R = bf::Mat3::Identity();
+  bc::Mat3 R = bc::Mat3::Identity();
   Eigen::Index k = 0;
   for (auto _ : state) {
     R = bf::IntegrateStep(R, f.Apply(s.w.col(k)), kDt);
@@ -81,7 +82,7 @@ static void RunFusedSteps(benchmark::State& state, const bf::LinearFusion& f) {
 
 static void BM_OpenLoopStepAve3(benchmark::State& state) {
   const auto calibs = ThreeImus();
-  RunFusedSteps(state, bf::MakeAve(calibs, std::vector<bf::Vec3>(3, bf::Vec3(1e-3, 0, 0))));
+  RunFusedSteps(state, bf::MakeAve(calibs, std::vector<bc::Vec3>(3, bc::Vec3(1e-3, 0, 0))));
 }
 BENCHMARK(BM_OpenLoopStepAve3);
 
@@ -90,7 +91,7 @@ static void BM_OpenLoopStepBac3(benchmark::State& state) {
   Eigen::MatrixXd mse(3, 3);
   mse << 1, 2, 3, 3, 1, 2, 2, 3, 1;
   const auto choice = bf::ChooseBestAxes(mse, calibs);
-  RunFusedSteps(state, bf::MakeBac(choice, calibs, std::vector<bf::Vec3>(3, bf::Vec3(1e-3, 0, 0))));
+  RunFusedSteps(state, bf::MakeBac(choice, calibs, std::vector<bc::Vec3>(3, bc::Vec3(1e-3, 0, 0))));
 }
 BENCHMARK(BM_OpenLoopStepBac3);
 
@@ -102,10 +103,10 @@ static void BM_EvaluateOpenLoopBac3(benchmark::State& state) {
   Eigen::MatrixXd mse(3, 3);
   mse << 1, 2, 3, 3, 1, 2, 2, 3, 1;
   const auto f = bf::MakeBac(bf::ChooseBestAxes(mse, calibs), calibs,
-                             std::vector<bf::Vec3>(3, bf::Vec3::Zero()));
+                             std::vector<bc::Vec3>(3, bc::Vec3::Zero()));
   const auto s = Series3();
-  const std::vector<bf::Mat3> truth(kSamples, bf::Mat3::Identity());
-  for (auto _ : state) benchmark::DoNotOptimize(bf::EvaluateOpenLoop(f, bf::Mat3::Identity(), s, truth, hold));
+  const std::vector<bc::Mat3> truth(kSamples, bc::Mat3::Identity());
+  for (auto _ : state) benchmark::DoNotOptimize(bf::EvaluateOpenLoop(f, bc::Mat3::Identity(), s, truth, hold));
   state.SetItemsProcessed(state.iterations() * kSamples);
 }
 BENCHMARK(BM_EvaluateOpenLoopBac3)->Arg(0)->Arg(1);
@@ -119,7 +120,7 @@ static void BM_OnlineBac3(benchmark::State& state) {
   const auto calibs = ThreeImus();
   const auto s = Series3();
   bf::OnlineBacOptions opt;
-  bf::OnlineBac online(calibs, std::vector<bf::Vec3>(3, bf::Vec3(1e-3, 0, 0)), opt);
+  bf::OnlineBac online(calibs, std::vector<bc::Vec3>(3, bc::Vec3(1e-3, 0, 0)), opt);
   const auto jitter = RandomRates(64, 9);
   Eigen::Index k = 0;
   double t = 0.0, t_next_ref = 0.0;
@@ -127,7 +128,7 @@ static void BM_OnlineBac3(benchmark::State& state) {
   for (auto _ : state) {
     online.AddImu(t, s.w.col(k));
     if (t >= t_next_ref + 3 * kDt) {
-      online.AddReference(t_next_ref, bf::Exp(1e-3 * jitter[i++ & 63]));
+      online.AddReference(t_next_ref, bc::Exp(1e-3 * jitter[i++ & 63]));
       t_next_ref += 1.0 / 30.0;
     }
     benchmark::DoNotOptimize(online.Rate());

@@ -64,10 +64,10 @@ int main(int argc, char** argv) {
     const sim::Motion motion = sim::MakeMotion(sc.calibration_motion, sc.screen.distance_m, seconds,
                                                sim::TrackStreamSeed(seed, 0, sim::kMotionStream));
     camera.Reset(sim::TrackStreamSeed(seed, 0, noise::kCameraStream));
-    std::vector<fusion::Mat3> cov;
+    std::vector<core::Mat3> cov;
     const sim::CameraHook hook = [&](const sim::CameraFrame& f) {
       sim::CameraReading r;
-      if (static_cast<int>(cov.size()) <= f.index) cov.resize(f.index + 1, fusion::Mat3::Zero());
+      if (static_cast<int>(cov.size()) <= f.index) cov.resize(f.index + 1, core::Mat3::Zero());
       const auto pose = camera.Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
       if (pose) {
         r.valid = true;
@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
       if (!t.ref_valid[j]) continue;
       const double t_imu = t.t_cam_s[j] - t.time_offset_s;
       refs_own.push_back({t_imu, t.R_w_m_ref[j], cov[j]});
-      refs_fixed.push_back({t_imu, t.R_w_m_ref[j], fusion::Mat3::Identity() * sigma_rad * sigma_rad});
+      refs_fixed.push_back({t_imu, t.R_w_m_ref[j], core::Mat3::Identity() * sigma_rad * sigma_rad});
       sig.push_back(std::sqrt(cov[j].trace() / 3.0));
     }
     std::nth_element(sig.begin(), sig.begin() + sig.size() / 2, sig.end());
@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
                        static_cast<unsigned long long>(seed), i);
           continue;
         }
-        const fusion::Vec3 d = fusion::Log(t.calib_true[i].R_m_i.transpose() * r.imus[i].calib.R_m_i);
+        const core::Vec3 d = core::Log(t.calib_true[i].R_m_i.transpose() * r.imus[i].calib.R_m_i);
         tally.nees += d.dot(r.imus[i].CovR().ldlt().solve(d));
         tally.chi2 += r.imus[i].chi2_per_dof;
         ++tally.n;

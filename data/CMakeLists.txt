@@ -1,21 +1,20 @@
 # bacsim::data - what a recording holds, without the simulator: the track, the EuRoC/ASL dataset
 # writer/reader, the track-to-references conversion, camera-IMU time sync, the calibration files
-# (calib.yaml and Kalibr's), atomic text files, where the shipped data is (data_dir.h).
+# (calib.yaml and Kalibr's), where the shipped data is (data_dir.h).
 # Needs Eigen, the fusion core's types and yaml-cpp; no MuJoCo, GL or AprilTag.
 bacsim_add_library(data
   SOURCES
     src/dataset.cc
     src/calibration_io.cc
-    src/csv.cc
     src/data_dir.cc
     src/fuse_dataset.cc
     src/kalibr_export.cc
     src/recording.cc
     src/references.cc
-    src/text_io.cc
     src/time_sync.cc
     src/stage_a_target.cc
   PUBLIC_DEPS
+    bacsim::core
     bacsim::fusion
     Eigen3::Eigen
   PRIVATE_DEPS

@@ -1,9 +1,8 @@
-# bacsim::fusion - the fusion core: SO(3), gyro model, integration, AVE, BAC, open loop,
+# bacsim::fusion - the fusion core: gyro model, integration, AVE, BAC, open loop,
 # calibration (stages A and B, Ceres), stage C and the per-track stage B + C pipeline.
-# Needs Eigen and Ceres only.
+# Needs bacsim::core (SO(3), number text), Eigen and Ceres only.
 bacsim_add_library(fusion
   SOURCES
-    src/so3.cc
     src/gyro_model.cc
     src/integration.cc
     src/estimators.cc
@@ -15,10 +14,9 @@ bacsim_add_library(fusion
     src/baselines.cc
     src/streaming.cc
     src/estimator_registry.cc
-    src/number_text.cc
     src/calibration_costs.cc
     src/calibration.cc
-  PUBLIC_DEPS Eigen3::Eigen
+  PUBLIC_DEPS bacsim::core Eigen3::Eigen
   PRIVATE_DEPS Ceres::ceres)
 install(TARGETS bacsim_fusion EXPORT bacsimTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/results/results.h"
 
 namespace {
@@ -28,7 +28,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   namespace brs = bacsim::results;
   try {
-    const std::string text = bacsim::data::ReadTextFile(Path(), 1 << 20);
+    const std::string text = bacsim::core::ReadTextFile(Path(), 1 << 20);
     if (text.size() != size) __builtin_trap();  // the read must give back exactly what was written
   } catch (const std::runtime_error&) {
   }

@@ -7,7 +7,7 @@ bacsim_add_library(noise
     src/gyro_simulator.cc
     src/accel_simulator.cc
     src/allan.cc
-  PUBLIC_DEPS bacsim::fusion Eigen3::Eigen)
+  PUBLIC_DEPS bacsim::core bacsim::fusion Eigen3::Eigen)
 install(TARGETS bacsim_noise EXPORT bacsimTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,4 +1,5 @@
 # One GoogleTest suite per module; sim and end-to-end suites only with BACSIM_WITH_SIM.
+add_subdirectory(core)
 add_subdirectory(fusion)
 add_subdirectory(data)
 add_subdirectory(package)

@@ -12,21 +12,30 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/data/csv.h"
-#include "bacsim/data/text_io.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/csv.h"
+#include "bacsim/core/text_io.h"
+#include "bacsim/core/number_text.h"
 
 namespace bacsim::data {
+using core::CheckOutputFile;
+using core::CsvDouble;
+using core::CsvFile;
+using core::CsvOptions;
+using core::CsvRow;
+using core::Parent;
+using core::ReadCsv;
+using core::ReadTextFile;
+using core::WriteAtomically;
 
 using fusion::BiasTrack;
 using fusion::CalibParamName;
 using fusion::CheckPlausibleC;
 using fusion::kNumCalibParams;
-using fusion::Mat3;
+using core::Mat3;
 using fusion::StageAImu;
 using fusion::StageAResult;
 using fusion::ValidateCalibration;
-using fusion::Vec3;
+using core::Vec3;
 
 namespace {
 
@@ -306,7 +315,7 @@ namespace {
 
 // Every number of a Kalibr file is a float as a YAML 1.1 reader types it (FloatNumber): Kalibr's
 // reader refuses integer-typed intrinsics, distortion and time shifts ("320", "-0").
-void EmitFloat(YAML::Emitter& e, double v) { e << fusion::FloatNumber(v); }
+void EmitFloat(YAML::Emitter& e, double v) { e << core::FloatNumber(v); }
 
 void EmitFloats(YAML::Emitter& e, const std::vector<double>& v) {
   e << YAML::Flow << YAML::BeginSeq;

@@ -15,12 +15,18 @@
 #include <stdexcept>
 
 #include "bacsim/data/calibration_io.h"
-#include "bacsim/data/csv.h"
+#include "bacsim/core/csv.h"
 #include "bacsim/data/recording.h"
 #include "bacsim/data/stage_a_target.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 
 namespace bacsim::data {
+using core::CsvFile;
+using core::CsvHeader;
+using core::CsvOptions;
+using core::CsvRow;
+using core::MakeOutputFolder;
+using core::ReadTextFile;
 
 namespace fs = std::filesystem;
 
@@ -176,7 +182,7 @@ std::vector<Row> ReadCsv(const fs::path& p, const std::vector<size_t>& columns) 
   o.header = CsvHeader::kNone;
   o.columns = columns;
   o.trim = true;
-  const CsvFile csv = data::ReadCsv(p.string(), o);
+  const CsvFile csv = core::ReadCsv(p.string(), o);
   std::vector<Row> rows;
   rows.reserve(csv.rows.size());
   for (const CsvRow& c : csv.rows) {

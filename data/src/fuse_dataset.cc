@@ -17,7 +17,7 @@ fusion::TrackFusionResult FuseDataset(const Dataset& dataset, const fusion::Stag
   if (camera && !(dataset.camera.rate_hz > 0.0))
     throw std::invalid_argument("fuse: score_against camera needs the camera rate (mav0/cam0/sensor.yaml rate_hz > 0)");
   // Each frame weighted by its own covariance where the dataset has one.
-  const std::vector<fusion::Mat3> cov = FrameCovariances(dataset, options.ref_sigma_deg * M_PI / 180.0);
+  const std::vector<core::Mat3> cov = FrameCovariances(dataset, options.ref_sigma_deg * M_PI / 180.0);
   ReferenceOptions ref_opt;
   ref_opt.time_offset_s = dataset.camera.time_offset_s;
   std::vector<fusion::OrientationReference> score_frames;

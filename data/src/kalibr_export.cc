@@ -6,10 +6,12 @@
 
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/recording.h"
-#include "bacsim/data/text_io.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/text_io.h"
+#include "bacsim/core/number_text.h"
 
 namespace bacsim::data {
+using core::MakeOutputFolder;
+using core::WriteAtomically;
 namespace {
 
 namespace fs = std::filesystem;
@@ -21,8 +23,8 @@ std::string ImuCsv(const RecordedImu& imu) {
   std::string out = "timestamp,omega_x,omega_y,omega_z,alpha_x,alpha_y,alpha_z\n";
   for (size_t k = 0; k < imu.t_ns.size(); ++k) {
     out += std::to_string(imu.t_ns[k]);
-    for (int a = 0; a < 3; ++a) out += "," + fusion::ExactNumber(imu.gyro.w[k][a]);
-    for (int a = 0; a < 3; ++a) out += "," + fusion::ExactNumber(imu.accel[k][a]);
+    for (int a = 0; a < 3; ++a) out += "," + core::ExactNumber(imu.gyro.w[k][a]);
+    for (int a = 0; a < 3; ++a) out += "," + core::ExactNumber(imu.accel[k][a]);
     out += "\n";
   }
   return out;

@@ -1,5 +1,6 @@
 #include "bacsim/data/recording.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/quantile.h"
+#include "bacsim/core/number_text.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -15,10 +16,16 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/data/csv.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/csv.h"
+#include "bacsim/core/text_io.h"
 
 namespace bacsim::data {
+using core::CsvFile;
+using core::CsvOptions;
+using core::CsvRow;
+using core::ParseCsv;
+using core::ReadCsv;
+using core::ReadTextFile;
 
 namespace fs = std::filesystem;
 
@@ -27,7 +34,7 @@ namespace {
 constexpr double kRadPerDeg = M_PI / 180.0;
 constexpr double kMaxPlausibleRate = 10.0;  // [rad/s] 95th percentile of |w| of hand/vehicle motion
 
-std::string Num(double v) { return fusion::ReadableNumber(v, 6); }
+std::string Num(double v) { return core::ReadableNumber(v, 6); }
 
 std::string Trim(const std::string& s) {
   const size_t a = s.find_first_not_of(" \t\r\n");
@@ -137,12 +144,6 @@ Table SplitWhitespace(const std::string& text, const std::string& path) {
   throw std::runtime_error(file + ":" + std::to_string(line) + ": " + what);
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
-
 enum class TimeUnit { kNs, kSeconds, kDetect };
 
 // Stamps as read: integer ns (mav0 files) or seconds as doubles (free CSV logs); unwrapped.
@@ -205,7 +206,7 @@ Stamped ParseRows(const Table& t, const RowRule& rule, SampleCounts* counts) {
   std::vector<double> d;
   for (size_t r = 0; r + 1 < raw_t.size(); ++r)
     if (raw_t[r + 1] > raw_t[r]) d.push_back(static_cast<double>(raw_t[r + 1] - raw_t[r]));
-  const double med = Median(d);
+  const double med = d.empty() ? 0.0 : core::UpperMedian(d);
   if (unit == TimeUnit::kDetect) {
     if (med > 0.0 && med < 1.0) unit = TimeUnit::kSeconds;
     else if (med >= 1e5 && all_integer) unit = TimeUnit::kNs;
@@ -626,7 +627,7 @@ Recording ReadRecording(const std::string& dir) {
     if (!(imu.rate_hz > 0.0)) {
       std::vector<double> dt;
       for (size_t r = 0; r + 1 < imu.gyro.t_s.size(); ++r) dt.push_back(imu.gyro.t_s[r + 1] - imu.gyro.t_s[r]);
-      imu.rate_hz = 1.0 / Median(dt);
+      imu.rate_hz = 1.0 / (dt.empty() ? 0.0 : core::UpperMedian(dt));
     }
     rec.warnings.insert(rec.warnings.end(), imu.counts.warnings.begin(), imu.counts.warnings.end());
   }

@@ -7,7 +7,7 @@
 namespace bacsim::data {
 
 std::vector<fusion::OrientationReference> TrackReferences(const Track& t,
-                                                          const std::vector<fusion::Mat3>& frame_cov,
+                                                          const std::vector<core::Mat3>& frame_cov,
                                                           const ReferenceOptions& o) {
   if (static_cast<int>(frame_cov.size()) != t.NumFrames())
     throw std::invalid_argument("TrackReferences: " + std::to_string(frame_cov.size()) + " covariances for " +
@@ -20,14 +20,14 @@ std::vector<fusion::OrientationReference> TrackReferences(const Track& t,
     fusion::OrientationReference r;
     r.t_s = t_imu;
     r.R_w_m = t.R_w_m_ref[j];
-    r.cov = frame_cov[j] + fusion::Mat3::Identity() * o.cov_floor_rad2;
+    r.cov = frame_cov[j] + core::Mat3::Identity() * o.cov_floor_rad2;
     refs.push_back(r);
   }
   return refs;
 }
 
-std::vector<fusion::Mat3> UniformFrameCovariance(const Track& t, double sigma_rad) {
-  return std::vector<fusion::Mat3>(t.NumFrames(), fusion::Mat3::Identity() * std::pow(sigma_rad, 2));
+std::vector<core::Mat3> UniformFrameCovariance(const Track& t, double sigma_rad) {
+  return std::vector<core::Mat3>(t.NumFrames(), core::Mat3::Identity() * std::pow(sigma_rad, 2));
 }
 
 }  // namespace bacsim::data

@@ -1,5 +1,5 @@
 #include "bacsim/data/time_sync.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 
 #include <Eigen/SVD>
 #include <algorithm>
@@ -9,13 +9,13 @@
 #include <stdexcept>
 #include <string>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 
 namespace bacsim::data {
 
 namespace {
 
-std::string Num(double v) { return fusion::ReadableNumber(v, 10); }
+std::string Num(double v) { return core::ReadableNumber(v, 10); }
 
 double MedianPeriod(const std::vector<double>& t_s) {
   std::vector<double> dt(t_s.size() - 1);
@@ -253,7 +253,7 @@ Eigen::Matrix3d GyroRotation(const RateLog& g, double a, double b) {
     if (next > t) {
       const double tm = 0.5 * (t + next);
       const double u = std::clamp((tm - g.t_s[k]) / (g.t_s[k + 1] - g.t_s[k]), 0.0, 1.0);
-      R = R * fusion::Exp(((1.0 - u) * g.w[k] + u * g.w[k + 1]) * (next - t));
+      R = R * core::Exp(((1.0 - u) * g.w[k] + u * g.w[k + 1]) * (next - t));
     }
     t = next;
     ++k;
@@ -271,7 +271,7 @@ double AxisMisfit(const Intervals& A, const std::vector<Eigen::Vector3d>& v_ref,
     std::vector<Eigen::Vector3d> vg(v_ref.size());
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     for (size_t j = 0; j < v_ref.size(); ++j) {
-      vg[j] = fusion::Log(GyroRotation(g, A.a_s[j] - d, A.b_s[j] - d));
+      vg[j] = core::Log(GyroRotation(g, A.a_s[j] - d, A.b_s[j] - d));
       H += v_ref[j] * vg[j].transpose();
       norm += v_ref[j].squaredNorm();
     }
@@ -314,7 +314,7 @@ double AffineAxisMisfit(const Intervals& A, const std::vector<Eigen::Vector3d>& 
   for (const RateLog& g : logs) {
     std::vector<Eigen::Vector3d> vg(v_ref.size());
     for (size_t j = 0; j < v_ref.size(); ++j) {
-      vg[j] = fusion::Log(GyroRotation(g, A.a_s[j] - d, A.b_s[j] - d));
+      vg[j] = core::Log(GyroRotation(g, A.a_s[j] - d, A.b_s[j] - d));
       norm += v_ref[j].squaredNorm();
     }
     res += AffineResidual(v_ref, vg, len);
@@ -344,7 +344,7 @@ TimeOffsetEstimate ReferenceAgainst(const std::vector<double>& t_ref_s, const st
     if (a - center - d_max < S.front() || b - center + d_max > S.back()) continue;
     A.a_s.push_back(a);
     A.b_s.push_back(b);
-    A.speed.push_back(fusion::AngleBetween(R[j], R[j + 1]) / (b - a));
+    A.speed.push_back(core::AngleBetween(R[j], R[j + 1]) / (b - a));
   }
   TimeOffsetEstimate est = Search(A, S, center, step, L, opt, who);
   // Refinement on the rotation axes as well as the speed: minimise the Kabsch misfit of the
@@ -354,7 +354,7 @@ TimeOffsetEstimate ReferenceAgainst(const std::vector<double>& t_ref_s, const st
   std::vector<Eigen::Vector3d> v_ref;
   for (size_t j = 0, q = 0; j + 1 < t_ref_s.size() && q < A.a_s.size(); ++j)
     if (valid[j] && valid[j + 1] && t_ref_s[j] == A.a_s[q]) {
-      v_ref.push_back(fusion::Log(R[j].transpose() * R[j + 1]));
+      v_ref.push_back(core::Log(R[j].transpose() * R[j + 1]));
       ++q;
     }
   if (v_ref.size() != A.a_s.size() || logs.empty() || AxisMisfit(A, v_ref, logs, est.offset_s) > 0.25) return est;

@@ -8,7 +8,7 @@
 #include "bacsim/results/evaluate.h"
 #include "bacsim/results/results.h"
 #include "bacsim/data/calibration_io.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/dataset.h"
@@ -137,7 +137,7 @@ void RegisterCalibrateCommand(CLI::App& app) {
       k.accelerometer_noise_density = data.imu_sensors[i].accelerometer_noise_density;
       k.accelerometer_random_walk = data.imu_sensors[i].accelerometer_random_walk;
       k.C = r.imus[i].calib.C;
-      k.b = r.imus[i].bias.b.empty() ? fusion::Vec3::Zero() : r.imus[i].bias.b.back();
+      k.b = r.imus[i].bias.b.empty() ? core::Vec3::Zero() : r.imus[i].bias.b.back();
       k.R_m_i = r.imus[i].calib.R_m_i;
       k.p_m_i = data.imu_sensors[i].p_b_s;
       kimus.push_back(k);
@@ -157,7 +157,7 @@ void RegisterCalibrateCommand(CLI::App& app) {
                 << ", chi2/dof " << std::setprecision(3) << imu.chi2_per_dof << ", R_m_i 1-sigma [deg] "
                 << imu.sigma_R_m_i_rad.transpose() * 180.0 / M_PI;
       if (i < targets.size())
-        std::cout << ", error vs truth " << fusion::AngleBetween(imu.calib.R_m_i, targets[i].calib.R_m_i) * 180 / M_PI
+        std::cout << ", error vs truth " << core::AngleBetween(imu.calib.R_m_i, targets[i].calib.R_m_i) * 180 / M_PI
                   << " deg, max |dC| " << (imu.calib.C - targets[i].calib.C).cwiseAbs().maxCoeff()
                   << " (against the constant C the track supports; " << (imu.calib.C - targets[i].C_nominal).cwiseAbs().maxCoeff()
                   << " against the nominal C0)";

@@ -13,7 +13,7 @@
 #include "bacsim/results/results.h"
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/references.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 #include "commands.h"
 
 namespace bacsim::cli {
@@ -118,7 +118,7 @@ void RegisterFuseCommand(CLI::App& app) {
       throw results::SuspectResultError(a->calib + ": stage A failed (" + std::to_string(problems.size()) +
                                             " problems above); pass --accept-suspect to fuse with it anyway");
     const results::ScoredTrack r = results::ScoredTrackOf(data::FuseDataset(data, calib, a->opt), 0);
-    data::MakeOutputFolder(a->out);  // fuse --out DIR is created
+    core::MakeOutputFolder(a->out);  // fuse --out DIR is created
     results::WriteResultFolder(a->out, {r.scores});
     results::WriteTypicalTrackCsv(a->out + "/typical_track.csv", r.rows);
     // A method that cannot be scored is named, never shown as nan nor left out silently.
@@ -149,7 +149,7 @@ void RegisterFuseCommand(CLI::App& app) {
       std::cout << "\n";
     }
     const char* weighting = fusion::ToString(a->opt.reference_weighting);
-    std::cout << "stage B chi2/dof " << fusion::ReadableNumber(r.scores.stage_b_chi2_dof, 3)
+    std::cout << "stage B chi2/dof " << core::ReadableNumber(r.scores.stage_b_chi2_dof, 3)
               << " (median over the IMUs; reference weighting " << weighting << ")\n";
     if (const auto fit = results::StageBFitOf({r.scores}, weighting); !fit.warning.empty())
       std::cerr << "bacsim fuse: warning: " << fit.warning << "\n";
@@ -161,7 +161,7 @@ void RegisterFuseCommand(CLI::App& app) {
     std::vector<fusion::OrientationReference> stated;
     const auto cov = data::FrameCovariances(data, a->opt.ref_sigma_deg * M_PI / 180.0);
     for (int j = 0; j < data.track.NumFrames(); ++j)
-      if (data.track.ref_valid[j]) stated.push_back({0.0, fusion::Mat3::Identity(), cov[j]});
+      if (data.track.ref_valid[j]) stated.push_back({0.0, core::Mat3::Identity(), cov[j]});
     check.ref_sigma_rad = results::StatedSigma(stated);
     check.truth_sigma_rad = check.has_truth ? 0.0 : check.ref_sigma_rad;
     for (const auto& imu : calib.imus) check.max_noise_density = std::max(check.max_noise_density, imu.noise.noise_density);

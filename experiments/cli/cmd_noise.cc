@@ -7,7 +7,7 @@
 #include "bacsim/scenario/limits.h"
 #include "bacsim/scenario/scenario.h"
 #include "bacsim/scenario/static_noise.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 #include "commands.h"
 #include "usage.h"
 
@@ -53,11 +53,11 @@ void RegisterNoiseCommand(CLI::App& app) {
     const long long samples = static_cast<long long>(std::floor(args->seconds * sc.imu_rate_hz + 1e-9));
     if (samples < scenario::kMinStaticSamples || samples > scenario::kMaxStaticSamples)
       throw CLI::ValidationError("--seconds: " + std::to_string(samples) + " samples at " +
-                                 fusion::ReadableNumber(sc.imu_rate_hz) + " Hz; a recording has " +
+                                 core::ReadableNumber(sc.imu_rate_hz) + " Hz; a recording has " +
                                  std::to_string(scenario::kMinStaticSamples) + ".." +
                                  std::to_string(scenario::kMaxStaticSamples) + " (at least " +
-                                 fusion::ReadableNumber(scenario::kMinStaticSamples / sc.imu_rate_hz) +
-                                 " s), got " + fusion::ReadableNumber(args->seconds));
+                                 core::ReadableNumber(scenario::kMinStaticSamples / sc.imu_rate_hz) +
+                                 " s), got " + core::ReadableNumber(args->seconds));
     const std::uint64_t seed = args->seed >= 0 ? static_cast<std::uint64_t>(args->seed) : sc.seed;
     const long long rows = scenario::WriteStaticNoiseCsv(
         sc, args->imu, args->seconds, seed, args->out, static_cast<std::uint64_t>(args->track));

@@ -5,7 +5,7 @@
 #include <memory>
 
 #include "bacsim/results/power.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 #include "commands.h"
 #include "programs.h"
 
@@ -43,22 +43,22 @@ void RegisterPowerCommand(CLI::App& app) {
   cmd->callback([args] {
     const auto r = results::PowerOfRun(args->dir, args->opt);
     const auto& o = r.options;
-    std::cout << "power " << fusion::ReadableNumber(o.power, 3) << " of " << o.method << " against "
-              << o.summary.baseline << " (Holm-adjusted Wilcoxon, alpha " << fusion::ReadableNumber(o.summary.alpha, 3)
+    std::cout << "power " << core::ReadableNumber(o.power, 3) << " of " << o.method << " against "
+              << o.summary.baseline << " (Holm-adjusted Wilcoxon, alpha " << core::ReadableNumber(o.summary.alpha, 3)
               << "), from a pilot of " << r.pilot_tracks << " tracks, " << o.resamples << " resamples per size:\n";
     for (const auto& h : r.horizons) {
-      std::cout << "  to detect +" << fusion::ReadableNumber(o.effect_pct, 3) << " % at "
-                << fusion::ReadableNumber(h.horizon_s) << " s: ";
+      std::cout << "  to detect +" << core::ReadableNumber(o.effect_pct, 3) << " % at "
+                << core::ReadableNumber(h.horizon_s) << " s: ";
       if (h.tracks > 0)
-        std::cout << "about " << h.tracks << " tracks (power " << fusion::ReadableNumber(h.power_at, 3) << " +- "
-                  << fusion::ReadableNumber(h.power_se, 2) << ")";
+        std::cout << "about " << h.tracks << " tracks (power " << core::ReadableNumber(h.power_at, 3) << " +- "
+                  << core::ReadableNumber(h.power_se, 2) << ")";
       else
-        std::cout << "more than " << o.max_tracks << " tracks (power " << fusion::ReadableNumber(h.power_at, 3)
+        std::cout << "more than " << o.max_tracks << " tracks (power " << core::ReadableNumber(h.power_at, 3)
                   << " at " << o.max_tracks << ")";
       if (h.walsh_below_zero <= 0.5)
         std::cout << " [under this effect most tracks' differences are not below 0 (a few tracks carry the mean): "
                      "the rank test does not detect it at any size]";
-      std::cout << "; the pilot's improvement " << fusion::ReadableNumber(h.pilot_improvement_pct, 3) << " %\n";
+      std::cout << "; the pilot's improvement " << core::ReadableNumber(h.pilot_improvement_pct, 3) << " %\n";
     }
     std::cout << "written: " << args->dir << "/power.json\n";
     if (!args->no_report) DrawReport("make_report.py", args->dir);

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/data/recording.h"
 #include "bacsim/data/time_sync.h"
 #include "commands.h"
@@ -71,7 +71,7 @@ void RegisterSyncCommand(CLI::App& app) {
   cmd->add_option("--curve", s->curve, "write the correlation over the searched offsets to this CSV (offset_s,correlation)");
   cmd->callback([s, center] {
     if (center->count() > 0) s->opt.center_s = s->center_s;
-    if (!s->curve.empty()) data::CheckOutputFile(s->curve);  // before the work: no FIFO, device or link
+    if (!s->curve.empty()) core::CheckOutputFile(s->curve);  // before the work: no FIFO, device or link
     data::SampleCounts ca, cb;
     // What the readers repaired (a wrapped clock) or found doubtful, before any estimate can fail.
     const auto warn = [](const std::vector<std::string>& warnings) {
@@ -111,7 +111,7 @@ void RegisterSyncCommand(CLI::App& app) {
       std::ostringstream os;
       os << std::setprecision(17) << "offset_s,correlation\n";
       for (size_t k = 0; k < est.lags_s.size(); ++k) os << est.lags_s[k] << "," << est.correlation[k] << "\n";
-      data::WriteAtomically(s->curve, os.str());
+      core::WriteAtomically(s->curve, os.str());
       std::cout << "written: " << s->curve << "\n";
     }
   });

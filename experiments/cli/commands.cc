@@ -13,7 +13,7 @@
 #include "bacsim/results/results.h"
 #include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/calibration.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 #include "bacsim/fusion/stage_c.h"
 #if defined(BACSIM_HAVE_CMD_RUN) || defined(BACSIM_HAVE_CMD_SWEEP)
 #include "bacsim/runner/truth_cache.h"
@@ -170,12 +170,12 @@ void AddRecordingOptions(CLI::App* cmd, results::EvaluateOptions* opt) {
                   "each frame's stated covariance, or that rescaled by stage B's chi2/dof");
   cmd->add_option("--gyro-noise-density", opt->gyro_noise_density,
                   "gyro white-noise density of every IMU for stage A [rad/s/sqrt(Hz)] (default: sensor.yaml, else "
-                  "the Allan estimate over a still segment, else " + fusion::ReadableNumber(fallback.noise_density) +
+                  "the Allan estimate over a still segment, else " + core::ReadableNumber(fallback.noise_density) +
                       " with a warning)")
       ->check(Number(0.0, scenario::limits::kMaxGyroNoise, true, "rad/s/sqrt(Hz)"));
   cmd->add_option("--gyro-random-walk", opt->gyro_random_walk,
                   "gyro bias random walk of every IMU [rad/s^2/sqrt(Hz)] (default: sensor.yaml, else " +
-                      fusion::ReadableNumber(fallback.bias_random_walk) + " with a warning)")
+                      core::ReadableNumber(fallback.bias_random_walk) + " with a warning)")
       ->check(Number(0.0, scenario::limits::kMaxGyroNoise, true, "rad/s^2/sqrt(Hz)"));
   cmd->add_option("--static-min-s", opt->static_min_s, "shortest still segment for the Allan noise estimate [s]")
       ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxRecordingSeconds, true, "seconds"));

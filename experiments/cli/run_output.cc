@@ -5,7 +5,7 @@
 #include <iomanip>
 #include <iostream>
 
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 
 namespace bacsim::cli {
 
@@ -21,10 +21,10 @@ void PrintHeadline(const results::ExperimentSummary& s) {
       bool report = false;
       for (double r : opt.report_horizons_s) report |= std::abs(r - h.horizon_s) < 1e-9;
       if (!report) continue;
-      std::cout << "  " << fusion::ReadableNumber(h.horizon_s) << " s: " << std::fixed << std::setprecision(1)
+      std::cout << "  " << core::ReadableNumber(h.horizon_s) << " s: " << std::fixed << std::setprecision(1)
                 << std::showpos << h.improvement_pct << " [" << h.improvement_ci.lo << ", " << h.improvement_ci.hi
                 << "]" << std::noshowpos << std::defaultfloat << " p "
-                << (std::isfinite(h.p_holm) ? fusion::ReadableNumber(h.p_holm, 2) : "(not tested)");
+                << (std::isfinite(h.p_holm) ? core::ReadableNumber(h.p_holm, 2) : "(not tested)");
     }
     std::cout << "\n          " << m.headline << "\n";
   }
@@ -39,9 +39,9 @@ void PrintLook(const results::SequentialState& st) {
   const results::LookRecord& r = st.looks.back();
   const size_t looks = results::LookTracks(st.plan).size();
   std::cout << "sequential look " << r.look << " of at most " << looks << ": " << r.tracks << " tracks ("
-            << r.tracks_included << " included), tested at alpha " << fusion::ReadableNumber(r.alpha_look, 3)
-            << ", spent " << fusion::ReadableNumber(r.alpha_spent, 3) << " of "
-            << fusion::ReadableNumber(st.plan.alpha, 3) << ": "
+            << r.tracks_included << " included), tested at alpha " << core::ReadableNumber(r.alpha_look, 3)
+            << ", spent " << core::ReadableNumber(r.alpha_spent, 3) << " of "
+            << core::ReadableNumber(st.plan.alpha, 3) << ": "
             << (r.verdict ? "verdict for " + st.plan.method
                           : !r.withheld.empty() ? std::string("verdict withheld")
                                                 : "no verdict for " + st.plan.method)

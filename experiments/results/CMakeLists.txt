@@ -2,7 +2,7 @@
 # experiment (per-track CSV, summary JSON), a fused track's scores (fuse.h), the paired
 # comparison of two runs (compare.h), the run folder (run_folder.h, method_failures.h) and its
 # summary from the tracks it holds (summarize.h), a sweep's grid and tables (sweep_grid.h), the
-# one bounded parallel-for (parallel_for.h), the paper's protocol on a recording (evaluate.h) and on a
+# paper's protocol on a recording (evaluate.h) and on a
 # collection of sessions of recordings, pooled (sessions.h).
 # Builds without the simulator: the runner (bacsim::runner) writes run and sweep folders through
 # it, `bacsim summarize` (run and sweep folders) and `bacsim evaluate` need nothing else.
@@ -22,9 +22,8 @@ bacsim_add_library(results
     src/evaluate_files.cc
     src/recording_sync.cc
     src/sessions.cc
-    src/parallel_for.cc
     src/sweep_grid.cc
-  PUBLIC_DEPS bacsim::data bacsim::fusion bacsim::scenario
+  PUBLIC_DEPS bacsim::core bacsim::data bacsim::fusion bacsim::scenario
   PRIVATE_DEPS bacsim::noise yaml-cpp)
 target_compile_definitions(bacsim_results PRIVATE
   BACSIM_VERSION="${PROJECT_VERSION}")

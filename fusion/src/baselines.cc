@@ -12,6 +12,10 @@
 #include "bacsim/fusion/online_bac.h"
 
 namespace bacsim::fusion {
+using core::Exp;
+using core::Log;
+using core::Mat3;
+using core::Vec3;
 
 Eigen::MatrixXd CorrectedAxisNoiseVariance(const std::vector<ImuNoiseDensities>& densities,
                                            const std::vector<GyroCalibration>& calibs) {

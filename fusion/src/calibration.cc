@@ -1,5 +1,5 @@
 #include "bacsim/fusion/calibration.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -22,6 +22,11 @@
 #include "calibration_costs.h"
 
 namespace bacsim::fusion {
+using core::AngleBetween;
+using core::Log;
+using core::Mat3;
+using core::ProjectToSO3;
+using core::Vec3;
 namespace {
 
 using internal::BiasProcessCost;
@@ -36,7 +41,7 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-std::string Fmt(double v) { return fusion::ReadableNumber(v, 6); }
+std::string Fmt(double v) { return core::ReadableNumber(v, 6); }
 
 // References validated and cut to the span of the IMU data.
 struct PreparedRefs {

@@ -5,6 +5,11 @@
 #include <utility>
 
 namespace bacsim::fusion::internal {
+using core::Exp;
+using core::Hat;
+using core::Log;
+using core::Mat3;
+using core::Vec3;
 namespace {
 
 // Quaternion of Exp(delta): [sin(|d|/2) d/|d|, cos(|d|/2)], second-order series near 0.

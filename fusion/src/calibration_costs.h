@@ -7,19 +7,19 @@
 
 #include <vector>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 
 namespace bacsim::fusion::internal {
 
 // Rotation matrix of a stored quaternion (normalised first).
-Mat3 QuatToRot(const double* q_xyzw);
-void RotToQuat(const Mat3& R, double* q_xyzw);
+core::Mat3 QuatToRot(const double* q_xyzw);
+void RotToQuat(const core::Mat3& R, double* q_xyzw);
 // d(q (x) Exp(delta)) / d delta at delta = 0, 4 x 3, rows x, y, z, w. P^T P = I / 4.
 Eigen::Matrix<double, 4, 3> QuatPlusJacobian(const double* q_xyzw);
 
 // Lower-triangular C from its 6 parameters (C00, C10, C11, C20, C21, C22) and back.
-Mat3 LowerFromParams(const double* c6);
-void ParamsFromLower(const Mat3& C, double* c6);
+core::Mat3 LowerFromParams(const double* c6);
+void ParamsFromLower(const core::Mat3& C, double* c6);
 
 class RightQuaternionManifold : public ceres::Manifold {
  public:
@@ -33,14 +33,14 @@ class RightQuaternionManifold : public ceres::Manifold {
 
 // One piece of the gyro signal: measured rate u [rad/s] held for dt_s.
 struct RateSegment {
-  Vec3 u = Vec3::Zero();
+  core::Vec3 u = core::Vec3::Zero();
   double dt_s = 0.0;
 };
 
 // dR = prod_k Exp((C u_k - b) dt_k), eqs. (4), (9). Optional right-perturbation Jacobians:
 // dR(C + dc, b + db) = dR Exp(J_C dc + J_b db) to first order.
-Mat3 Preintegrate(const std::vector<RateSegment>& segments, const Mat3& C, const Vec3& b,
-                  Eigen::Matrix<double, 3, 6>* J_C = nullptr, Mat3* J_b = nullptr);
+core::Mat3 Preintegrate(const std::vector<RateSegment>& segments, const core::Mat3& C, const core::Vec3& b,
+                  Eigen::Matrix<double, 3, 6>* J_C = nullptr, core::Mat3* J_b = nullptr);
 
 // Gyro residual between the states at t_a and t_b, parameters (C6, b, q_m_i, q_a, q_b):
 //   r = sqrt_info * Log(dR^T R_m_i^T R_a^T R_b R_m_i).
@@ -59,13 +59,13 @@ class GyroIntervalCost : public ceres::SizedCostFunction<3, 6, 3, 4, 4, 4> {
 // Reference residual, eq. (14) first term: r = sqrt_info * Log(R_ref^T R), parameter q.
 class ReferenceCost : public ceres::SizedCostFunction<3, 4> {
  public:
-  ReferenceCost(const Mat3& R_ref, const Mat3& sqrt_info);
+  ReferenceCost(const core::Mat3& R_ref, const core::Mat3& sqrt_info);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
  private:
-  Mat3 R_ref_;
-  Mat3 sqrt_info_;  // [1/rad] L^-1 with cov = L L^T
+  core::Mat3 R_ref_;
+  core::Mat3 sqrt_info_;  // [1/rad] L^-1 with cov = L L^T
 };
 
 // Bias process, eq. (5): r = (b_next - (1 - gamma) b_prev) / sigma, parameters (b_prev, b_next).

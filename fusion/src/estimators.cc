@@ -7,6 +7,9 @@
 #include <stdexcept>
 
 namespace bacsim::fusion {
+using core::Log;
+using core::Mat3;
+using core::Vec3;
 namespace {
 
 void CheckInputs(const std::vector<GyroCalibration>& calibs, const std::vector<Vec3>& biases,

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 namespace bacsim::fusion {
+using core::Mat3;
 
 void ValidateCalibration(const GyroCalibration& calib, const std::string& who) {
   const Mat3& C = calib.C;

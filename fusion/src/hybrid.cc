@@ -7,6 +7,8 @@
 #include <stdexcept>
 
 namespace bacsim::fusion {
+using core::Mat3;
+using core::Vec3;
 namespace {
 
 void CheckShape(const Eigen::MatrixXd& m, size_t n, const char* who, const char* what) {

@@ -5,6 +5,8 @@
 #include <stdexcept>
 
 namespace bacsim::fusion {
+using core::Mat3;
+using core::Vec3;
 
 const char* ToString(RateHold hold) {
   switch (hold) {

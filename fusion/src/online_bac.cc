@@ -7,6 +7,10 @@
 #include <stdexcept>
 
 namespace bacsim::fusion {
+using core::Exp;
+using core::Log;
+using core::Mat3;
+using core::Vec3;
 namespace {
 
 std::string Seconds(double t_s) {

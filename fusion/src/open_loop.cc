@@ -5,6 +5,9 @@
 #include <stdexcept>
 
 namespace bacsim::fusion {
+using core::Log;
+using core::Mat3;
+using core::Vec3;
 namespace {
 void CheckFusion(const LinearFusion& fusion, const MultiImuSeries& series, const char* who) {
   ValidateSeries(series, who);

@@ -13,6 +13,10 @@
 #include "bacsim/fusion/streaming.h"
 
 namespace bacsim::fusion {
+using core::Exp;
+using core::Log;
+using core::Mat3;
+using core::Vec3;
 namespace {
 
 std::vector<Vec3> Subset(const std::vector<Vec3>& v, const std::vector<int>& idx) {

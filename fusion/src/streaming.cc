@@ -5,6 +5,8 @@
 #include <stdexcept>
 
 namespace bacsim::fusion {
+using core::Mat3;
+using core::Vec3;
 
 Eigen::VectorXd StackAtTime(double t_s, double t_a, const Eigen::VectorXd& w_a, double t_b, const Eigen::VectorXd& w_b,
                             RateHold hold) {

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 namespace bacsim::fusion {
+using core::Mat3;
 
 const char* ToString(ScoreAgainst score_against) {
   switch (score_against) {

@@ -18,10 +18,10 @@ namespace py = pybind11;
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // biases: N x 3 (row i = IMU i's bias [rad/s]); n: the calibrations' count.
-std::vector<fusion::Vec3> BiasesOf(const Eigen::MatrixXd& biases, size_t n);
+std::vector<core::Vec3> BiasesOf(const Eigen::MatrixXd& biases, size_t n);
 // A stack of K rotations: K x 3 x 3 numpy array.
-std::vector<fusion::Mat3> RotationsOf(const py::array_t<double>& R, const std::string& what);
-py::array_t<double> RotationsToArray(const std::vector<fusion::Mat3>& R);
+std::vector<core::Mat3> RotationsOf(const py::array_t<double>& R, const std::string& what);
+py::array_t<double> RotationsToArray(const std::vector<core::Mat3>& R);
 
 void BindFusion(py::module_& m);
 void BindOnlineBac(py::module_& m);

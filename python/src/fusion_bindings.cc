@@ -7,7 +7,7 @@
 #include "bacsim/fusion/estimators.h"
 #include "bacsim/fusion/hybrid.h"
 #include "bacsim/fusion/protocol_defaults.h"
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 #include "convert.h"
 
 namespace bacsim::python {
@@ -30,7 +30,7 @@ py::object Apply(const LinearFusion& f, const py::array_t<double, py::array::c_s
   const Eigen::Map<const RowMatrix> m(w.data(), rows, n3);
   Eigen::MatrixXd out = (f.M * m.transpose()).transpose();
   out.rowwise() += f.c.transpose();
-  if (one) return py::cast(fusion::Vec3(out.row(0).transpose()));
+  if (one) return py::cast(core::Vec3(out.row(0).transpose()));
   return py::cast(out);
 }
 
@@ -51,7 +51,7 @@ std::vector<std::string> MethodNames(int n) {
 LinearFusion Estimator(const std::string& name, const std::vector<GyroCalibration>& calibs,
                        const Eigen::MatrixXd& biases, const Eigen::MatrixXd& mse, const Eigen::MatrixXd& noise_se,
                        int window, double max_condition) {
-  const std::vector<fusion::Vec3> b = BiasesOf(biases, calibs.size());
+  const std::vector<core::Vec3> b = BiasesOf(biases, calibs.size());
   const int n = static_cast<int>(calibs.size());
   if (name == "ave") return fusion::MakeAve(calibs, b);
   for (int i = 0; i < n; ++i)
@@ -75,12 +75,12 @@ LinearFusion Estimator(const std::string& name, const std::vector<GyroCalibratio
 
 void BindTypes(py::module_& m) {
   py::class_<GyroCalibration>(m, "GyroCalibration", "C (lower triangular, w = C w_meas - b) and R_m_i (IMU into {M})")
-      .def(py::init([](const fusion::Mat3& C, const fusion::Mat3& R_m_i) {
+      .def(py::init([](const core::Mat3& C, const core::Mat3& R_m_i) {
              GyroCalibration g{C, R_m_i};
              fusion::ValidateCalibration(g, "GyroCalibration");
              return g;
            }),
-           py::arg("C") = fusion::Mat3::Identity(), py::arg("R_m_i") = fusion::Mat3::Identity())
+           py::arg("C") = core::Mat3::Identity(), py::arg("R_m_i") = core::Mat3::Identity())
       .def_readwrite("C", &GyroCalibration::C)
       .def_readwrite("R_m_i", &GyroCalibration::R_m_i);
   py::class_<LinearFusion>(m, "LinearFusion", "An affine rate estimator w_M = M [w_1; ...; w_N] + c")
@@ -123,7 +123,7 @@ void BindEstimators(py::module_& m) {
   m.def("pruned_axes", &fusion::PrunedAxes, py::arg("mse"), py::arg("noise_se"), py::arg("choice"), py::arg("z"));
   m.def("window_axis_mse", [](const py::array_t<double>& ref, const std::vector<py::array_t<double>>& est,
                               const std::vector<GyroCalibration>& c, int p) {
-    std::vector<std::vector<fusion::Mat3>> e;
+    std::vector<std::vector<core::Mat3>> e;
     for (size_t i = 0; i < est.size(); ++i) e.push_back(RotationsOf(est[i], "R_w_m_est[" + std::to_string(i) + "]"));
     return fusion::WindowAxisMse(RotationsOf(ref, "R_w_m_ref"), e, c, p); },
     py::arg("R_w_m_ref"), py::arg("R_w_m_est"), py::arg("calibs"), py::arg("p"),
@@ -141,8 +141,8 @@ void BindRegistry(py::module_& m) {
         py::arg("mse") = Eigen::MatrixXd(), py::arg("noise_se") = Eigen::MatrixXd(),
         py::arg("window") = fusion::kDefaultBacWindow, py::arg("max_condition") = 5.0,
         "Any estimator by name (ave, imuK, bac or a registered one) from a window's evidence (mse: N x 3)");
-  m.def("so3_exp", [](const fusion::Vec3& v) { return fusion::Exp(v); }, py::arg("phi"));
-  m.def("so3_log", [](const fusion::Mat3& R) { return fusion::Log(R); }, py::arg("R"));
+  m.def("so3_exp", [](const core::Vec3& v) { return core::Exp(v); }, py::arg("phi"));
+  m.def("so3_log", [](const core::Mat3& R) { return core::Log(R); }, py::arg("R"));
 }
 
 }  // namespace

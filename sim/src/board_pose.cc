@@ -16,7 +16,8 @@
 #include <map>
 #include <stdexcept>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/quantile.h"
+#include "bacsim/core/so3.h"
 
 namespace bacsim::sim {
 namespace {
@@ -75,7 +76,7 @@ bool PoseFromHomography(const std::vector<Vec3>& X_w, const std::vector<Vec2>& x
   const Vec3 r1 = H.col(0) / scale, r2 = H.col(1) / scale;
   Mat3 M;
   M << r1, r2, r1.cross(r2);
-  pose->R_m_w = fusion::ProjectToSO3(M);
+  pose->R_m_w = core::ProjectToSO3(M);
   pose->t_m = H.col(2) / scale;
   return true;
 }
@@ -102,7 +103,7 @@ void RefinePose(const Intrinsics& k, const std::vector<Vec3>& X_w, const std::ve
       J_e_Xc << k.fx_px * iz, 0.0, -k.fx_px * Xc.x() * iz * iz, 0.0, k.fy_px * iz,
           -k.fy_px * Xc.y() * iz * iz;
       Eigen::Matrix<double, 2, 6> J;
-      J.leftCols<3>() = -J_e_Xc * fusion::Hat(RX);
+      J.leftCols<3>() = -J_e_Xc * core::Hat(RX);
       J.rightCols<3>() = J_e_Xc;
       *JtJ += J.transpose() * J;
       *Jtr += J.transpose() * e;
@@ -118,7 +119,7 @@ void RefinePose(const Intrinsics& k, const std::vector<Vec3>& X_w, const std::ve
     A.diagonal() *= (1.0 + lambda);
     const Vec6 delta = -A.ldlt().solve(Jtr);
     PoseMW trial;
-    trial.R_m_w = fusion::Exp(delta.head<3>()) * pose->R_m_w;
+    trial.R_m_w = core::Exp(delta.head<3>()) * pose->R_m_w;
     trial.t_m = pose->t_m + delta.tail<3>();
     const double ssr_trial = evaluate(trial, nullptr, nullptr);
     if (ssr_trial <= ssr) {
@@ -145,11 +146,6 @@ double TagRms(const Intrinsics& k, const PoseMW& p, const std::array<Vec3, 4>& X
     ssr += (uv - u_px[c]).squaredNorm();
   }
   return std::sqrt(ssr / 4.0);
-}
-
-double Median(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 struct Matched {
@@ -236,7 +232,7 @@ std::optional<BoardPose> SolveJoint(const TagBoard& board, const Intrinsics& k,
     if (!FitJoint(board, k, others, params.max_iterations, &loo)) break;
     const double rms_worst =
         TagRms(k, loo.pose, board.CornersW(tags[worst].index), tags[worst].det->corners_px);
-    const double limit = std::max(params.reject_rms_px, params.reject_rms_factor * Median(loo.tag_rms));
+    const double limit = std::max(params.reject_rms_px, params.reject_rms_factor * core::UpperMedian(loo.tag_rms));
     if (rms_worst <= limit) break;
     tags = std::move(others);
     fit = std::move(loo);
@@ -287,7 +283,7 @@ std::optional<BoardPose> SolveAveraged(const TagBoard& board, const Intrinsics& 
   double best = 1e300;
   for (int a = 0; a < n; ++a) {
     double sum = 0.0;
-    for (int b = 0; b < n; ++b) sum += fusion::AngleBetween(R_w_m_tag[a], R_w_m_tag[b]);
+    for (int b = 0; b < n; ++b) sum += core::AngleBetween(R_w_m_tag[a], R_w_m_tag[b]);
     if (sum < best) best = sum, medoid = a;
   }
   Mat3 R_mean = R_w_m_tag[medoid];
@@ -295,11 +291,11 @@ std::optional<BoardPose> SolveAveraged(const TagBoard& board, const Intrinsics& 
   for (int pass = 0; pass < 3; ++pass) {
     std::vector<Mat3> inliers;
     for (int j = 0; j < n; ++j) {
-      keep[j] = fusion::AngleBetween(R_mean, R_w_m_tag[j]) <= params.reject_angle_deg * kDegToRad;
+      keep[j] = core::AngleBetween(R_mean, R_w_m_tag[j]) <= params.reject_angle_deg * kDegToRad;
       if (keep[j]) inliers.push_back(R_w_m_tag[j]);
     }
     if (static_cast<int>(inliers.size()) < params.min_tags) return std::nullopt;
-    R_mean = fusion::MeanRotation(inliers);
+    R_mean = core::MeanRotation(inliers);
   }
   BoardPose out;
   out.R_w_m = R_mean;
@@ -313,7 +309,7 @@ std::optional<BoardPose> SolveAveraged(const TagBoard& board, const Intrinsics& 
     }
     ++used;
     out.p_w_m += p_w_m_tag[j];
-    const Vec3 d = fusion::Log(R_mean.transpose() * R_w_m_tag[j]);
+    const Vec3 d = core::Log(R_mean.transpose() * R_w_m_tag[j]);
     scatter += d * d.transpose();
     out.tag_ids.push_back(board.ids[with_pose[j].index]);
   }

@@ -8,7 +8,7 @@
 #include <random>
 #include <stdexcept>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 #include "bacsim/noise/gyro_simulator.h"
 #include "bacsim/noise/seed.h"
 
@@ -154,7 +154,7 @@ data::Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& 
     const Eigen::Vector3d p_a(qpos[0], qpos[1], qpos[2]);
     w_a = w_b;
     motion.PoseAndRate(tb, &R_b, &p_b, &w_b);
-    const Eigen::Vector3d w_m = fusion::Log(R_a.transpose() * R_b) / (tb - ta);
+    const Eigen::Vector3d w_m = core::Log(R_a.transpose() * R_b) / (tb - ta);
     const Eigen::Vector3d v_w = (p_b - p_a) / (tb - ta);
     for (int a = 0; a < 3; ++a) {
       d->qvel[qvel_adr_ + a] = v_w[a];
@@ -223,7 +223,7 @@ data::Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& 
         } else {
           Eigen::Vector3d n;
           for (int a = 0; a < 3; ++a) n[a] = ref_sigma * normal(ref_rng);
-          tr.R_w_m_ref[j] = R_w_m * fusion::Exp(n);
+          tr.R_w_m_ref[j] = R_w_m * core::Exp(n);
           tr.ref_valid[j] = true;
         }
       }

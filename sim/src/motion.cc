@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 
 namespace bacsim::sim {
 
@@ -99,7 +99,7 @@ Eigen::Vector3d Motion::Phi(double t_s, Eigen::Vector3d* phi_dot) const {
   return g * u;
 }
 
-Eigen::Matrix3d Motion::R_w_m(double t_s) const { return R_w_rest_ * fusion::Exp(Phi(t_s, nullptr)); }
+Eigen::Matrix3d Motion::R_w_m(double t_s) const { return R_w_rest_ * core::Exp(Phi(t_s, nullptr)); }
 
 Eigen::Vector3d Motion::p_w_m(double t_s) const {
   const Eigen::Vector3d l_m(0.0, 0.0, pivot_m_);
@@ -109,7 +109,7 @@ Eigen::Vector3d Motion::p_w_m(double t_s) const {
 Eigen::Vector3d Motion::RateM(double t_s) const {
   Eigen::Vector3d phi_dot;
   const Eigen::Vector3d phi = Phi(t_s, &phi_dot);
-  return fusion::RightJacobian(phi) * phi_dot;
+  return core::RightJacobian(phi) * phi_dot;
 }
 
 Eigen::Vector3d Motion::AngularAccelM(double t_s) const {
@@ -160,8 +160,8 @@ void Motion::PoseAndRate(double t_s, Eigen::Matrix3d* R, Eigen::Vector3d* p,
                          Eigen::Vector3d* w) const {
   Eigen::Vector3d phi_dot;
   const Eigen::Vector3d phi = Phi(t_s, &phi_dot);
-  *R = R_w_rest_ * fusion::Exp(phi);
-  *w = fusion::RightJacobian(phi) * phi_dot;
+  *R = R_w_rest_ * core::Exp(phi);
+  *w = core::RightJacobian(phi) * phi_dot;
   const Eigen::Vector3d l_m(0.0, 0.0, pivot_m_);
   *p = p_w_rest_ + (R_w_rest_ - *R) * l_m + Sum(translation_terms_, t_s, nullptr, nullptr);
 }

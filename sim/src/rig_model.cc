@@ -11,7 +11,7 @@
 #include <stdexcept>
 
 #include "bacsim/data/data_dir.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 
 namespace bacsim::sim {
 
@@ -21,7 +21,7 @@ namespace {
 
 std::string ReadBytes(const std::string& path) {
   try {
-    return data::ReadTextFile(path);  // regular files only: no read blocks
+    return core::ReadTextFile(path);  // regular files only: no read blocks
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(std::string("rig model: the screen texture: ") + e.what());
   }

@@ -5,7 +5,7 @@
 #include <set>
 #include <stdexcept>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 
 namespace bacsim::sim {
 
@@ -21,9 +21,9 @@ RigSpec DefaultRigSpec() {
     return s;
   };
   rig.imus = {
-      imu("imu0", fusion::Rz(2.0 * kDeg) * fusion::Rx(-3.0 * kDeg), Eigen::Vector3d(-0.04, 0.02, -0.01)),
-      imu("imu1", fusion::Ry(4.0 * kDeg) * fusion::Rz(-1.5 * kDeg), Eigen::Vector3d(0.04, 0.02, -0.01)),
-      imu("imu2", fusion::Rx(2.5 * kDeg) * fusion::Ry(-3.5 * kDeg), Eigen::Vector3d(0.0, -0.03, -0.01)),
+      imu("imu0", core::Rz(2.0 * kDeg) * core::Rx(-3.0 * kDeg), Eigen::Vector3d(-0.04, 0.02, -0.01)),
+      imu("imu1", core::Ry(4.0 * kDeg) * core::Rz(-1.5 * kDeg), Eigen::Vector3d(0.04, 0.02, -0.01)),
+      imu("imu2", core::Rx(2.5 * kDeg) * core::Ry(-3.5 * kDeg), Eigen::Vector3d(0.0, -0.03, -0.01)),
   };
   return rig;
 }

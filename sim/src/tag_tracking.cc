@@ -8,7 +8,7 @@
 #include <map>
 #include <memory>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 
 namespace bacsim::sim {
 namespace {
@@ -76,7 +76,7 @@ void PredictPose(const BoardPose& last, const BoardPose* before_last, Eigen::Mat
   }
   // R(j) = R(j-1) * (R(j-2)^T R(j-1)): the same body-frame turn again; p likewise in {W}.
   const Eigen::Matrix3d step = before_last->R_w_m.transpose() * last.R_w_m;
-  *R_w_m = fusion::ProjectToSO3(last.R_w_m * step);
+  *R_w_m = core::ProjectToSO3(last.R_w_m * step);
   *p_w_m = 2.0 * last.p_w_m - before_last->p_w_m;
 }
 

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "bacsim/data/track.h"
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 
 namespace bacsim::data::testing {
 
@@ -24,11 +24,11 @@ struct SyntheticTrackOptions {
   uint32_t seed = 1;
 };
 
-inline fusion::Vec3 SyntheticPhi(double t, fusion::Vec3* phi_dot) {
+inline core::Vec3 SyntheticPhi(double t, core::Vec3* phi_dot) {
   static const double kAmp[3][2] = {{0.35, 0.12}, {0.28, 0.15}, {0.22, 0.10}};
   static const double kHz[3][2] = {{0.31, 1.13}, {0.47, 1.71}, {0.23, 0.89}};
   static const double kPhase[3][2] = {{0.1, 1.3}, {2.0, 0.4}, {0.7, 2.9}};
-  fusion::Vec3 phi = fusion::Vec3::Zero();
+  core::Vec3 phi = core::Vec3::Zero();
   phi_dot->setZero();
   for (int a = 0; a < 3; ++a)
     for (int h = 0; h < 2; ++h) {
@@ -43,14 +43,14 @@ inline Track SyntheticTrack(const SyntheticTrackOptions& o) {
   Track tr;
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> unit(0.0, 1.0);
-  const std::vector<fusion::Mat3> R_m_i = {fusion::Mat3::Identity(), fusion::Exp(fusion::Vec3(0.05, -0.03, 0.02)),
-                                           fusion::Exp(fusion::Vec3(-0.04, 0.02, 0.06))};
+  const std::vector<core::Mat3> R_m_i = {core::Mat3::Identity(), core::Exp(core::Vec3(0.05, -0.03, 0.02)),
+                                           core::Exp(core::Vec3(-0.04, 0.02, 0.06))};
   const int n = static_cast<int>(R_m_i.size());
   for (int i = 0; i < n; ++i) {
     tr.imu_names.push_back("imu" + std::to_string(i));
     fusion::GyroCalibration c;
     c.R_m_i = R_m_i[i];
-    c.C = fusion::Mat3::Identity() + 0.01 * (i + 1) * fusion::Mat3::Identity();
+    c.C = core::Mat3::Identity() + 0.01 * (i + 1) * core::Mat3::Identity();
     tr.calib_true.push_back(c);
   }
   const int K = static_cast<int>(std::floor(o.duration_s * o.imu_rate_hz)) + 1;
@@ -62,18 +62,18 @@ inline Track SyntheticTrack(const SyntheticTrackOptions& o) {
   for (int k = 0; k < K; ++k) {
     const double t = k / o.imu_rate_hz;
     tr.t_imu_s.push_back(t);
-    fusion::Vec3 phi_dot;
-    const fusion::Vec3 phi = SyntheticPhi(t, &phi_dot);
-    tr.R_w_m.push_back(fusion::Exp(phi));
+    core::Vec3 phi_dot;
+    const core::Vec3 phi = SyntheticPhi(t, &phi_dot);
+    tr.R_w_m.push_back(core::Exp(phi));
     tr.p_w_m.emplace_back(0.01 * std::sin(t), 0.0, 0.6);
-    const fusion::Vec3 w_m = fusion::RightJacobian(phi) * phi_dot;
+    const core::Vec3 w_m = core::RightJacobian(phi) * phi_dot;
     for (int i = 0; i < n; ++i) {
-      const fusion::Vec3 w = R_m_i[i].transpose() * w_m;
-      const fusion::Vec3 b(0.001 * (i + 1), -0.002, 0.0005 * i);
+      const core::Vec3 w = R_m_i[i].transpose() * w_m;
+      const core::Vec3 b(0.001 * (i + 1), -0.002, 0.0005 * i);
       tr.w_true.w.block<3, 1>(3 * i, k) = w;
       tr.bias_true.block<3, 1>(3 * i, k) = b;
       tr.C_true[i][k] = tr.calib_true[i].C;
-      const fusion::Vec3 noise(unit(rng), unit(rng), unit(rng));
+      const core::Vec3 noise(unit(rng), unit(rng), unit(rng));
       tr.w_meas.w.block<3, 1>(3 * i, k) = tr.calib_true[i].C.inverse() * (w + b) + o.gyro_sigma * noise;
     }
   }
@@ -86,14 +86,14 @@ inline Track SyntheticTrack(const SyntheticTrackOptions& o) {
   for (int j = j_first; j <= j_last; ++j) {
     const double stamp = j / o.cam_rate_hz;
     const double t = stamp - o.time_offset_s;
-    fusion::Vec3 phi_dot;
-    const fusion::Mat3 R = fusion::Exp(SyntheticPhi(t, &phi_dot));
+    core::Vec3 phi_dot;
+    const core::Mat3 R = core::Exp(SyntheticPhi(t, &phi_dot));
     tr.t_cam_s.push_back(stamp);
     tr.t_cam_exposure_s.push_back(t);
     tr.R_w_m_cam.push_back(R);
     tr.p_w_m_cam.emplace_back(0.01 * std::sin(t), 0.0, 0.6);
-    const fusion::Vec3 e(unit(rng), unit(rng), unit(rng));
-    tr.R_w_m_ref.push_back(R * fusion::Exp(sigma * e));
+    const core::Vec3 e(unit(rng), unit(rng), unit(rng));
+    tr.R_w_m_ref.push_back(R * core::Exp(sigma * e));
     tr.ref_valid.push_back(true);
   }
   return tr;

@@ -12,12 +12,17 @@
 
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/fusion/calibration.h"
-#include "bacsim/fusion/number_text.h"
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/number_text.h"
+#include "bacsim/core/so3.h"
 #include "calibration_synthetic.h"
 #include "common/message_of.h"
 
 namespace bacsim::data {
+using core::Mat3;
+using core::Rx;
+using core::Ry;
+using core::Rz;
+using core::Vec3;
 namespace {
 
 using bacsim::testutil::MessageOf;
@@ -178,12 +183,12 @@ TEST(KalibrYaml, DirectionsAndSigns) {
 // exponent; -0 as 0.0), unquoted; the resolution alone is integers; cam_overlaps is a list; each
 // IMU has its own --imu input file.
 TEST(KalibrYaml, FloatsEverywhereAndInputFiles) {
-  EXPECT_EQ(fusion::FloatNumber(320.0), "320.0");
-  EXPECT_EQ(fusion::FloatNumber(-0.0), "0.0");
-  EXPECT_EQ(fusion::FloatNumber(1e-05), "1.0e-05");
-  EXPECT_EQ(fusion::FloatNumber(1e20), "1.0e+20");
-  EXPECT_EQ(fusion::FloatNumber(0.25), "0.25");
-  EXPECT_EQ(std::stod(fusion::FloatNumber(0.1 + 0.2)), 0.1 + 0.2);
+  EXPECT_EQ(core::FloatNumber(320.0), "320.0");
+  EXPECT_EQ(core::FloatNumber(-0.0), "0.0");
+  EXPECT_EQ(core::FloatNumber(1e-05), "1.0e-05");
+  EXPECT_EQ(core::FloatNumber(1e20), "1.0e+20");
+  EXPECT_EQ(core::FloatNumber(0.25), "0.25");
+  EXPECT_EQ(std::stod(core::FloatNumber(0.1 + 0.2)), 0.1 + 0.2);
   std::vector<KalibrImu> imus(1);
   imus[0].update_rate_hz = 200;
   imus[0].gyroscope_noise_density = 1e-5;

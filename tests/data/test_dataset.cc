@@ -13,7 +13,7 @@
 
 #include "bacsim/data/dataset.h"
 #include "bacsim/data/recording.h"
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 #include "synthetic_track.h"
 
 namespace bacsim::data {
@@ -164,7 +164,7 @@ TEST_F(DatasetTest, RoundTripIsExactToWrittenPrecision) {
   for (int k = 0; k < r.NumImuSamples(); ++k) {
     ASSERT_NEAR(r.t_imu_s[k], track_.t_imu_s[k], 0.5e-9 + 1e-15);
     // Orientations go through unit quaternions: exact up to the rounding of that conversion.
-    ASSERT_LT(fusion::AngleBetween(r.R_w_m[k], track_.R_w_m[k]), 1e-14);
+    ASSERT_LT(core::AngleBetween(r.R_w_m[k], track_.R_w_m[k]), 1e-14);
     ASSERT_EQ(r.p_w_m[k], track_.p_w_m[k]);
   }
   const std::vector<Eigen::Matrix3d> cov = FrameCovariances(ds, 0.01);
@@ -175,14 +175,14 @@ TEST_F(DatasetTest, RoundTripIsExactToWrittenPrecision) {
     ASSERT_EQ(r.ref_valid[j], track_.ref_valid[j]);
     ASSERT_EQ(ds.ref_has_cov[j], track_.ref_valid[j]);
     if (r.ref_valid[j]) {
-      ASSERT_LT(fusion::AngleBetween(r.R_w_m_ref[j], track_.R_w_m_ref[j]), 1e-14);
+      ASSERT_LT(core::AngleBetween(r.R_w_m_ref[j], track_.R_w_m_ref[j]), 1e-14);
       ASSERT_EQ(ds.ref_cov[j], options_.ref_cov[j]);
       ASSERT_EQ(cov[j], options_.ref_cov[j]);
     } else {
       // No reference row: the default sigma.
       ASSERT_EQ(cov[j], Eigen::Matrix3d::Identity() * 1e-4);
     }
-    ASSERT_LT(fusion::AngleBetween(r.R_w_m_cam[j], track_.R_w_m_cam[j]), 1e-14);
+    ASSERT_LT(core::AngleBetween(r.R_w_m_cam[j], track_.R_w_m_cam[j]), 1e-14);
     ASSERT_EQ(ds.frame_files[j], FrameFileName(track_.t_cam_s[j]));
   }
   EXPECT_TRUE(fs::exists(dir_ / "groundtruth.tum"));

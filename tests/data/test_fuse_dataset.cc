@@ -57,7 +57,7 @@ TEST_F(FuseDatasetTest, BiasesRecoveredAndOpenLoopErrorsSmall) {
   const auto b = r.stage_b.FinalBiases();
   ASSERT_EQ(b.size(), 3u);
   for (int i = 0; i < 3; ++i) {
-    const fusion::Vec3 b_true = truth_.bias_true.block<3, 1>(3 * i, 0);
+    const core::Vec3 b_true = truth_.bias_true.block<3, 1>(3 * i, 0);
     EXPECT_LT((b[i] - b_true).norm(), 5e-4) << "IMU " << i << ": " << b[i].transpose() << " vs " << b_true.transpose();
   }
   // Stage C: every method scored; at 1 s and 2 s the errors are those of white noise (< 3 mrad).

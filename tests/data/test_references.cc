@@ -13,7 +13,7 @@ TEST(TrackReferences, StampsOnTheImuClockWithinTheWindow) {
   o.time_offset_s = 0.0073;
   Track t = testing::SyntheticTrack(o);
   t.ref_valid[4] = false;
-  const std::vector<fusion::Mat3> cov = UniformFrameCovariance(t, 1e-3);
+  const std::vector<core::Mat3> cov = UniformFrameCovariance(t, 1e-3);
   ReferenceOptions ro;
   ro.time_offset_s = o.time_offset_s;
   ro.until_s = 2.0;
@@ -49,7 +49,7 @@ TEST(TrackReferences, FramesBeforeTheFirstImuSampleAreLeftOut) {
 TEST(TrackReferences, CovarianceCountMustMatchFrames) {
   const Track t = testing::SyntheticTrack({});
   try {
-    TrackReferences(t, std::vector<fusion::Mat3>(3, fusion::Mat3::Identity()), {});
+    TrackReferences(t, std::vector<core::Mat3>(3, core::Mat3::Identity()), {});
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("3 covariances for " + std::to_string(t.NumFrames()) + " camera frames"),

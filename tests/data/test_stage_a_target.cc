@@ -7,6 +7,7 @@
 
 namespace bd = bacsim::data;
 namespace bf = bacsim::fusion;
+namespace bc = bacsim::core;
 
 namespace {
 
@@ -17,8 +18,8 @@ bf::StageAResult ResultOf(const std::vector<bf::GyroCalibration>& calibs, double
     bf::StageAImu m;
     m.calib = c;
     m.converged = true;
-    m.sigma_C = bf::Mat3::Constant(sigma_c).triangularView<Eigen::Lower>();
-    m.sigma_R_m_i_rad = bf::Vec3::Constant(1e-4);
+    m.sigma_C = bc::Mat3::Constant(sigma_c).triangularView<Eigen::Lower>();
+    m.sigma_R_m_i_rad = bc::Vec3::Constant(1e-4);
     r.imus.push_back(m);
     r.calibs.push_back(c);
   }

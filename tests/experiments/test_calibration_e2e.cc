@@ -14,6 +14,7 @@
 namespace bsc = bacsim::scenario;
 namespace brn = bacsim::runner;
 namespace bf = bacsim::fusion;
+namespace bc = bacsim::core;
 namespace fs = std::filesystem;
 
 // Stochastic errors only (white noise, bias random walk) plus constant scale and cross-axis errors
@@ -21,10 +22,10 @@ namespace fs = std::filesystem;
 // 0.05 deg and each element of C within 1e-3 (the targets for camera-like references).
 TEST(CalibrationEndToEnd, RenderedCameraRecoversMountingAndScale) {
   bsc::Scenario s = bsc::LoadScenario(bsc::FindScenarioFile("white"));
-  const std::vector<bf::Vec3> scale = {bf::Vec3(0.011, -0.007, 0.014), bf::Vec3(-0.009, 0.012, 0.006),
-                                       bf::Vec3(0.005, 0.009, -0.012)};
-  const std::vector<bf::Vec3> cross = {bf::Vec3(0.006, -0.004, 0.009), bf::Vec3(-0.005, 0.008, -0.003),
-                                       bf::Vec3(0.007, 0.003, -0.006)};
+  const std::vector<bc::Vec3> scale = {bc::Vec3(0.011, -0.007, 0.014), bc::Vec3(-0.009, 0.012, 0.006),
+                                       bc::Vec3(0.005, 0.009, -0.012)};
+  const std::vector<bc::Vec3> cross = {bc::Vec3(0.006, -0.004, 0.009), bc::Vec3(-0.005, 0.008, -0.003),
+                                       bc::Vec3(0.007, 0.003, -0.006)};
   for (size_t i = 0; i < s.imus.size(); ++i) s.imus[i].errors.C = bacsim::noise::CFromScaleAndCrossAxis(scale[i], cross[i]);
   s.protocol.tracks = 1;
   s.protocol.aided_s = 2.0;
@@ -40,7 +41,7 @@ TEST(CalibrationEndToEnd, RenderedCameraRecoversMountingAndScale) {
   ASSERT_EQ(a.calibs.size(), s.imus.size());
   for (size_t i = 0; i < s.imus.size(); ++i) {
     const bf::GyroCalibration truth = s.imus[i].TrueCalibration();
-    const double angle_deg = bf::AngleBetween(a.calibs[i].R_m_i, truth.R_m_i) * 180.0 / M_PI;
+    const double angle_deg = bc::AngleBetween(a.calibs[i].R_m_i, truth.R_m_i) * 180.0 / M_PI;
     const double dC = (a.calibs[i].C - truth.C).cwiseAbs().maxCoeff();
     std::printf("imu%zu: R_m_i error %.4f deg, max |dC| %.2e, R_m_i 1-sigma %.4f deg\n", i, angle_deg, dC,
                 a.imus[i].sigma_R_m_i_rad.maxCoeff() * 180.0 / M_PI);

@@ -25,7 +25,7 @@
 #include "bacsim/results/evaluate.h"
 #include "bacsim/results/fuse.h"
 #include "bacsim/scenario/scenario.h"
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 #include "bacsim/noise/imu_error_params.h"
 #include "bacsim/sim/driver.h"
 
@@ -34,6 +34,7 @@ namespace brs = bacsim::results;
 namespace bf = bacsim::fusion;
 namespace bs = bacsim::sim;
 namespace bd = bacsim::data;
+namespace bc = bacsim::core;
 namespace fs = std::filesystem;
 
 namespace {
@@ -51,7 +52,7 @@ bs::RigSpec Rig(int imus) {
   if (imus == 4) {
     bs::ImuSpec s = rig.imus[0];
     s.name = "imu3";
-    s.R_m_i = bf::Rz(-3.0 * kDeg) * bf::Rx(1.5 * kDeg);
+    s.R_m_i = bc::Rz(-3.0 * kDeg) * bc::Rx(1.5 * kDeg);
     s.position_m = Eigen::Vector3d(0.0, 0.03, -0.01);
     rig.imus.push_back(s);
   }
@@ -106,16 +107,16 @@ Eigen::Matrix3d Quantised(const Eigen::Matrix3d& R) {
 // The orientation samples a shape's reference holds, on the true clock, with their covariance.
 std::vector<bf::OrientationReference> ReferenceOf(const bd::Track& t, const Shape& s, uint32_t seed) {
   std::vector<bf::OrientationReference> r;
-  const bf::Mat3 cov = bf::Mat3::Identity() * std::pow(kSigmaDeg * kDeg, 2);
+  const bc::Mat3 cov = bc::Mat3::Identity() * std::pow(kSigmaDeg * kDeg, 2);
   if (s.truth == Shape::Truth::kOnlySource || s.vicon) {
     std::mt19937 rng(seed);
     std::normal_distribution<double> n(0.0, kSigmaDeg * kDeg);
     const int every = s.vicon ? 342 / 100 : 342 / 10;  // ~100 Hz or ~10 Hz of the 342 Hz truth
     for (int k = 171; k < t.NumImuSamples() - 30; k += every) {
       if (s.vicon)
-        r.push_back({t.t_imu_s[k], t.R_w_m[k] * bf::Exp(Eigen::Vector3d(n(rng), n(rng), n(rng))), cov});
+        r.push_back({t.t_imu_s[k], t.R_w_m[k] * bc::Exp(Eigen::Vector3d(n(rng), n(rng), n(rng))), cov});
       else
-        r.push_back({t.t_imu_s[k], Quantised(t.R_w_m[k]), bf::Mat3::Identity() * std::pow(0.03 * kDeg, 2)});
+        r.push_back({t.t_imu_s[k], Quantised(t.R_w_m[k]), bc::Mat3::Identity() * std::pow(0.03 * kDeg, 2)});
     }
     return r;
   }
@@ -229,7 +230,7 @@ std::string CalibrationFile(const fs::path& root, int imus) {
   const bd::Track cal = Simulate(imus, 30.0, 100);
   std::vector<bf::OrientationReference> refs;
   for (int j = 0; j < cal.NumFrames(); j += 3)
-    if (cal.ref_valid[j]) refs.push_back({cal.t_cam_exposure_s[j], cal.R_w_m_ref[j], bf::Mat3::Identity() * std::pow(kSigmaDeg * kDeg, 2)});
+    if (cal.ref_valid[j]) refs.push_back({cal.t_cam_exposure_s[j], cal.R_w_m_ref[j], bc::Mat3::Identity() * std::pow(kSigmaDeg * kDeg, 2)});
   fs::create_directories(root);
   const std::string path = (root / "calib.yaml").string();
   bd::WriteCalibrationYaml(bf::CalibrateStageA(cal.w_meas, refs, std::vector<bf::ImuNoiseDensities>(cal.NumImus())), path);

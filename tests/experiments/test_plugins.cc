@@ -11,12 +11,13 @@
 
 #include "bacsim/results/method_failures.h"
 #include "bacsim/fusion/stage_c.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/fusion/estimator_registry.h"
 #include "bacsim/fusion/streaming.h"
 
 namespace brs = bacsim::results;
 namespace bf = bacsim::fusion;
+namespace bc = bacsim::core;
 
 namespace {
 constexpr double kImuHz = 342.0, kCamHz = 30.0;
@@ -46,25 +47,25 @@ const bool kStreamThrower = bf::RegisterStreamingEstimator(
 // rotation noise sigma_ref (known covariance); criterion "replay".
 bacsim::fusion::StageCInput MakeTrack(int bad, int axis, double scale, double sigma_ref, uint64_t seed) {
   bacsim::fusion::StageCInput in;
-  const std::vector<bf::Mat3> mount = {bf::Mat3::Identity(), bf::Exp(bf::Vec3(0.05, -0.03, 0.04)),
-                                       bf::Exp(bf::Vec3(-0.04, 0.06, -0.02))};
+  const std::vector<bc::Mat3> mount = {bc::Mat3::Identity(), bc::Exp(bc::Vec3(0.05, -0.03, 0.04)),
+                                       bc::Exp(bc::Vec3(-0.04, 0.06, -0.02))};
   in.calibs.resize(3);
   for (int i = 0; i < 3; ++i) in.calibs[i].R_m_i = mount[i];
-  in.biases.assign(3, bf::Vec3::Zero());
+  in.biases.assign(3, bc::Vec3::Zero());
   const int K = static_cast<int>(13.0 * kImuHz) + 1;
   in.imu.w.resize(9, K);
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, 2e-3), gr(0.0, sigma_ref);
-  bf::Mat3 R = bf::Mat3::Identity();
+  bc::Mat3 R = bc::Mat3::Identity();
   for (int k = 0; k < K; ++k) {
     const double t = k / kImuHz;
-    const bf::Vec3 w_m(0.8 * std::sin(2.1 * t), 0.6 * std::cos(1.7 * t + 0.2), 0.7 * std::sin(1.3 * t + 1.0));
+    const bc::Vec3 w_m(0.8 * std::sin(2.1 * t), 0.6 * std::cos(1.7 * t + 0.2), 0.7 * std::sin(1.3 * t + 1.0));
     in.imu.t_s.push_back(t);
     in.R_w_m_true.push_back(R);
     for (int i = 0; i < 3; ++i) {
-      bf::Vec3 w = mount[i].transpose() * w_m;
+      bc::Vec3 w = mount[i].transpose() * w_m;
       if (i == bad) w(axis) *= scale;
-      in.imu.w.block<3, 1>(3 * i, k) = w + bf::Vec3(g(rng), g(rng), g(rng));
+      in.imu.w.block<3, 1>(3 * i, k) = w + bc::Vec3(g(rng), g(rng), g(rng));
     }
     R = bf::IntegrateStep(R, w_m, 1.0 / kImuHz);
   }
@@ -73,8 +74,8 @@ bacsim::fusion::StageCInput MakeTrack(int bad, int axis, double scale, double si
     const double t = j / kCamHz;
     in.t_ref_s.push_back(t);
     in.R_w_m_ref.push_back(bacsim::fusion::InterpolateRotation(in.imu.t_s, in.R_w_m_true, t) *
-                           bf::Exp(bf::Vec3(gr(rng), gr(rng), gr(rng))));
-    in.cov_ref.push_back(bf::Mat3::Identity() * sigma_ref * sigma_ref);
+                           bc::Exp(bc::Vec3(gr(rng), gr(rng), gr(rng))));
+    in.cov_ref.push_back(bc::Mat3::Identity() * sigma_ref * sigma_ref);
   }
   in.R_w_m_open0 = in.R_w_m_ref.back();
   return in;

@@ -12,7 +12,7 @@
 
 #include "bacsim/results/run_folder.h"
 #include "bacsim/runner/runner.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/scenario/scenario.h"
 #include "bacsim/results/summarize.h"
 
@@ -32,7 +32,7 @@ bsc::Scenario ShortPaper() {
   return s;
 }
 
-std::string Slurp(const fs::path& p) { return bacsim::data::ReadTextFile(p.string()); }
+std::string Slurp(const fs::path& p) { return bacsim::core::ReadTextFile(p.string()); }
 
 fs::path FreshDir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("bacsim_test_runner_" + std::to_string(::getpid()) + "_" + name);

@@ -15,7 +15,7 @@
 #include <sstream>
 
 #include "bacsim/data/calibration_io.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/results/evaluate.h"
 #include "bacsim/scenario/scenario.h"
 #include "bacsim/results/sessions.h"

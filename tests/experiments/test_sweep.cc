@@ -13,7 +13,7 @@
 
 #include "bacsim/scenario/scenario.h"
 #include "bacsim/runner/sweep.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 
 namespace bsc = bacsim::scenario;
 namespace brs = bacsim::results;
@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string Slurp(const fs::path& p) { return bacsim::data::ReadTextFile(p.string()); }
+std::string Slurp(const fs::path& p) { return bacsim::core::ReadTextFile(p.string()); }
 
 fs::path FreshDir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("bacsim_test_sweep_" + std::to_string(::getpid()) + "_" + name);

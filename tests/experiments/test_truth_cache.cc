@@ -12,7 +12,7 @@
 #include "bacsim/runner/runner.h"
 #include "bacsim/scenario/scenario.h"
 #include "bacsim/runner/sweep.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/runner/truth_cache.h"
 #include "bacsim/noise/gyro_simulator.h"
 #include "bacsim/sim/driver.h"
@@ -133,7 +133,7 @@ TEST(TruthCache, RoundTripIsExactAndMeasuringCachedTruthEqualsMeasuringDuringThe
   EXPECT_FALSE(brn::ReadCachedTruth(file.string(), Key(moved), &why));
   EXPECT_NE(why.find("stale"), std::string::npos) << why;
   // A damaged payload or a truncated file: refused.
-  std::string bytes = bacsim::data::ReadTextFile(file.string());
+  std::string bytes = bacsim::core::ReadTextFile(file.string());
   std::string damaged = bytes;
   damaged[damaged.size() - 100] ^= 0x10;
   std::ofstream(file, std::ios::binary | std::ios::trunc) << damaged;
@@ -206,7 +206,7 @@ TEST(TruthCacheOption, BadValuesAreRefusedBeforeAnyWork) {
   for (const char* v : {"OFF", "Off", "none", "no", "false", "0", "disabled"})
     EXPECT_NE(brn::TruthCacheProblem(v).find("write 'off'"), std::string::npos) << v;
   const fs::path file = fs::temp_directory_path() / "bacsim_test_truth_option_file";
-  bacsim::data::WriteAtomically(file.string(), "x\n");
+  bacsim::core::WriteAtomically(file.string(), "x\n");
   EXPECT_NE(brn::TruthCacheProblem(file.string()).find("exists and is not a folder"), std::string::npos);
 
   const fs::path out = fs::temp_directory_path() / "bacsim_test_truth_option_refused";

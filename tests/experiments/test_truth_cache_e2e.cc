@@ -11,7 +11,7 @@
 
 #include "bacsim/runner/runner.h"
 #include "bacsim/scenario/scenario.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/runner/truth_cache.h"  // kTruthCacheOff
 
 namespace bsc = bacsim::scenario;
@@ -53,8 +53,8 @@ std::map<std::string, fs::file_time_type> Stamps(const fs::path& dir) {
   return m;
 }
 
-std::string Csv(const fs::path& out) { return bacsim::data::ReadTextFile((out / "tracks.csv").string()); }
-std::string Summary(const fs::path& out) { return bacsim::data::ReadTextFile((out / "summary.json").string()); }
+std::string Csv(const fs::path& out) { return bacsim::core::ReadTextFile((out / "tracks.csv").string()); }
+std::string Summary(const fs::path& out) { return bacsim::core::ReadTextFile((out / "summary.json").string()); }
 
 }  // namespace
 

@@ -19,11 +19,11 @@ constexpr double kDeg = M_PI / 180.0;
 struct Motion {
   double scale = 1.0;          // [-] amplitude factor
   bool single_axis = false;    // rotate about the Master x axis only (degenerate case)
-  Vec3 Phi(double t, Vec3* phi_dot) const {
+  core::Vec3 Phi(double t, core::Vec3* phi_dot) const {
     static const double A[3][2] = {{0.6, 0.25}, {0.5, 0.2}, {0.7, 0.3}};
     static const double F[3][2] = {{0.31, 1.13}, {0.43, 0.87}, {0.23, 1.37}};
     static const double P[3][2] = {{0.3, 0.0}, {1.0, 2.0}, {2.0, 0.5}};
-    Vec3 phi, dphi;
+    core::Vec3 phi, dphi;
     for (int a = 0; a < 3; ++a) {
       phi(a) = dphi(a) = 0.0;
       for (int h = 0; h < 2; ++h) {
@@ -39,20 +39,20 @@ struct Motion {
     *phi_dot = dphi;
     return phi;
   }
-  Mat3 R(double t) const {
-    Vec3 d;
-    return Exp(Phi(t, &d));
+  core::Mat3 R(double t) const {
+    core::Vec3 d;
+    return core::Exp(Phi(t, &d));
   }
-  Vec3 RateM(double t) const {
-    Vec3 d;
-    const Vec3 phi = Phi(t, &d);
-    return RightJacobian(phi) * d;
+  core::Vec3 RateM(double t) const {
+    core::Vec3 d;
+    const core::Vec3 phi = Phi(t, &d);
+    return core::RightJacobian(phi) * d;
   }
 };
 
 struct ImuTruth {
   GyroCalibration calib;
-  Vec3 b0 = Vec3::Zero();  // [rad/s] bias at t = 0
+  core::Vec3 b0 = core::Vec3::Zero();  // [rad/s] bias at t = 0
 };
 
 struct Scenario {
@@ -72,13 +72,13 @@ struct Scenario {
 struct Data {
   MultiImuSeries series;
   std::vector<OrientationReference> refs;
-  std::vector<std::vector<Vec3>> bias;  // truth per IMU per sample
-  std::vector<Mat3> R_true_ref;         // truth at the reference times
+  std::vector<std::vector<core::Vec3>> bias;  // truth per IMU per sample
+  std::vector<core::Mat3> R_true_ref;         // truth at the reference times
 };
 
-inline Mat3 TruthC(int i) {
+inline core::Mat3 TruthC(int i) {
   const double s = 1.0 + 0.5 * i;
-  Mat3 C;
+  core::Mat3 C;
   C << 1.0 + 0.012 * s, 0, 0,
        0.004 * s, 1.0 - 0.015 * s, 0,
        -0.006 * s, 0.003 * s, 1.0 + 0.02 / s;
@@ -87,10 +87,10 @@ inline Mat3 TruthC(int i) {
 
 inline std::vector<ImuTruth> ThreeImus() {
   std::vector<ImuTruth> v(3);
-  v[0].calib.R_m_i = Exp(Vec3(0.1, -0.2, 0.3));
-  v[1].calib.R_m_i = Rz(M_PI / 2) * Exp(Vec3(-0.05, 0.02, 0.01));
-  v[2].calib.R_m_i = Rx(M_PI) * Ry(0.3);
-  const Vec3 b[3] = {Vec3(0.01, -0.02, 0.005), Vec3(-0.004, 0.008, 0.012), Vec3(0.0, 0.015, -0.01)};
+  v[0].calib.R_m_i = core::Exp(core::Vec3(0.1, -0.2, 0.3));
+  v[1].calib.R_m_i = core::Rz(M_PI / 2) * core::Exp(core::Vec3(-0.05, 0.02, 0.01));
+  v[2].calib.R_m_i = core::Rx(M_PI) * core::Ry(0.3);
+  const core::Vec3 b[3] = {core::Vec3(0.01, -0.02, 0.005), core::Vec3(-0.004, 0.008, 0.012), core::Vec3(0.0, 0.015, -0.01)};
   for (int i = 0; i < 3; ++i) {
     v[i].calib.C = TruthC(i);
     v[i].b0 = b[i];
@@ -106,10 +106,10 @@ inline Data Generate(const Scenario& sc) {
   d.series.t_s.resize(K);
   d.series.w.resize(3 * N, K);
   for (int k = 0; k < K; ++k) d.series.t_s[k] = k * dt;
-  std::vector<Vec3> w_m(K);
+  std::vector<core::Vec3> w_m(K);
   for (int k = 0; k < K; ++k) {
     const double t = d.series.t_s[k];
-    w_m[k] = sc.zero_order_samples ? Log(sc.motion.R(t).transpose() * sc.motion.R(t + dt)) / dt
+    w_m[k] = sc.zero_order_samples ? core::Log(sc.motion.R(t).transpose() * sc.motion.R(t + dt)) / dt
                                    : sc.motion.RateM(t);
   }
   d.bias.resize(N);
@@ -120,14 +120,14 @@ inline Data Generate(const Scenario& sc) {
     std::normal_distribution<double> nd(0.0, 1.0);
     const double sw = sc.noise.noise_density * std::sqrt(sc.imu_rate_hz);
     const double sb = sc.noise.bias_random_walk * std::sqrt(dt);
-    const Mat3 C_inv = sc.imus[i].calib.C.inverse();
-    Vec3 b = sc.imus[i].b0;
+    const core::Mat3 C_inv = sc.imus[i].calib.C.inverse();
+    core::Vec3 b = sc.imus[i].b0;
     for (int k = 0; k < K; ++k) {
       d.bias[i].push_back(b);
-      const Vec3 n(nd(rng_white), nd(rng_white), nd(rng_white));
-      const Vec3 w_i = sc.imus[i].calib.R_m_i.transpose() * w_m[k];
+      const core::Vec3 n(nd(rng_white), nd(rng_white), nd(rng_white));
+      const core::Vec3 w_i = sc.imus[i].calib.R_m_i.transpose() * w_m[k];
       d.series.w.block<3, 1>(3 * i, k) = C_inv * (w_i + b + sw * n);  // eq. (4) inverted
-      b += sb * Vec3(nd(rng_bias), nd(rng_bias), nd(rng_bias));
+      b += sb * core::Vec3(nd(rng_bias), nd(rng_bias), nd(rng_bias));
     }
   }
   std::mt19937_64 rng_ref(sc.seed * 1000003ULL + 999ULL);
@@ -135,12 +135,12 @@ inline Data Generate(const Scenario& sc) {
   for (double t = sc.cam_offset_s; t <= d.series.t_s.back(); t += 1.0 / sc.cam_rate_hz) {
     OrientationReference r;
     r.t_s = t;
-    const Mat3 R = sc.motion.R(t);
+    const core::Mat3 R = sc.motion.R(t);
     d.R_true_ref.push_back(R);
-    const Vec3 delta(nd(rng_ref), nd(rng_ref), nd(rng_ref));
-    r.R_w_m = R * Exp(sc.ref_sigma_rad * delta);
+    const core::Vec3 delta(nd(rng_ref), nd(rng_ref), nd(rng_ref));
+    r.R_w_m = R * core::Exp(sc.ref_sigma_rad * delta);
     const double s = std::max(sc.ref_stated_sigma_rad, sc.ref_sigma_rad);
-    r.cov = Mat3::Identity() * s * s;
+    r.cov = core::Mat3::Identity() * s * s;
     d.refs.push_back(r);
   }
   return d;

@@ -21,12 +21,13 @@
 #include "bacsim/fusion/track_fusion.h"
 
 namespace bf = bacsim::fusion;
+namespace bc = bacsim::core;
 
 namespace {
 constexpr double kImuHz = 342.0, kCamHz = 30.0;
 
-bf::Vec3 TrueRateM(double t) {
-  return bf::Vec3(0.8 * std::sin(2.1 * t) + 0.3 * std::sin(5.3 * t + 0.4),
+bc::Vec3 TrueRateM(double t) {
+  return bc::Vec3(0.8 * std::sin(2.1 * t) + 0.3 * std::sin(5.3 * t + 0.4),
                   0.6 * std::cos(1.7 * t + 0.2) - 0.2 * std::sin(4.1 * t),
                   0.7 * std::sin(1.3 * t + 1.0) + 0.25 * std::cos(6.2 * t));
 }
@@ -51,13 +52,13 @@ bf::StageCInput MakeTrack(const TrackSpec& s) {
   in.biases.resize(s.n);
   in.densities.resize(s.n);
   for (int i = 0; i < s.n; ++i) {
-    in.calibs[i].R_m_i = bf::Exp(bf::Vec3(0.05 * std::sin(1.0 + i), -0.04 * std::cos(2.0 * i), 0.03 * (i % 3 - 1)));
+    in.calibs[i].R_m_i = bc::Exp(bc::Vec3(0.05 * std::sin(1.0 + i), -0.04 * std::cos(2.0 * i), 0.03 * (i % 3 - 1)));
     if (!s.identity_c) {
       in.calibs[i].C(0, 0) = 1.0 + 0.004 * i;
       in.calibs[i].C(1, 0) = 2e-3 * (i - 1);
       in.calibs[i].C(2, 2) = 1.0 - 0.003 * i;
     }
-    in.biases[i] = bf::Vec3(1e-3 * (i - 1), -5e-4 * i, 2e-4);
+    in.biases[i] = bc::Vec3(1e-3 * (i - 1), -5e-4 * i, 2e-4);
     in.densities[i].noise_density = s.noise * std::sqrt(dt);
     in.densities[i].bias_random_walk = 1e-5;
   }
@@ -65,18 +66,18 @@ bf::StageCInput MakeTrack(const TrackSpec& s) {
   in.imu.w.resize(3 * s.n, K);
   std::mt19937_64 rng(s.seed);
   std::normal_distribution<double> g(0.0, 1.0);
-  bf::Mat3 R = bf::Mat3::Identity();
-  std::vector<bf::Vec3> w_true;
+  bc::Mat3 R = bc::Mat3::Identity();
+  std::vector<bc::Vec3> w_true;
   for (int k = 0; k < K; ++k) {
     const double t = k * dt;
-    const bf::Vec3 w = s.constant_rate ? bf::Vec3(0.3, -0.2, 0.5) : TrueRateM(t);
+    const bc::Vec3 w = s.constant_rate ? bc::Vec3(0.3, -0.2, 0.5) : TrueRateM(t);
     in.imu.t_s.push_back(t);
     in.R_w_m_true.push_back(R);
     w_true.push_back(w);
     for (int i = 0; i < s.n; ++i) {
-      bf::Vec3 y = in.calibs[i].R_m_i.transpose() * w + in.biases[i];
+      bc::Vec3 y = in.calibs[i].R_m_i.transpose() * w + in.biases[i];
       if (i == s.bad) y(0) *= 1.03;
-      in.imu.w.block(3 * i, k, 3, 1) = in.calibs[i].C.inverse() * y + s.noise * bf::Vec3(g(rng), g(rng), g(rng));
+      in.imu.w.block(3 * i, k, 3, 1) = in.calibs[i].C.inverse() * y + s.noise * bc::Vec3(g(rng), g(rng), g(rng));
     }
     R = bf::IntegrateStep(R, w, dt);
   }
@@ -84,10 +85,10 @@ bf::StageCInput MakeTrack(const TrackSpec& s) {
   for (int j = 0; j <= 300; ++j) {
     const double t = j / kCamHz;
     const int k = std::min(K - 2, static_cast<int>(std::floor(t * kImuHz + 1e-9)));
-    const bf::Mat3 R_t = in.R_w_m_true[k] * bf::Exp(w_true[k] * (t - in.imu.t_s[k]));
+    const bc::Mat3 R_t = in.R_w_m_true[k] * bc::Exp(w_true[k] * (t - in.imu.t_s[k]));
     in.t_ref_s.push_back(t);
-    in.R_w_m_ref.push_back(R_t * bf::Exp(s.sigma_ref * bf::Vec3(g(rng), g(rng), g(rng))));
-    in.cov_ref.push_back(bf::Mat3::Identity() * std::max(s.sigma_ref * s.sigma_ref, 1e-14));
+    in.R_w_m_ref.push_back(R_t * bc::Exp(s.sigma_ref * bc::Vec3(g(rng), g(rng), g(rng))));
+    in.cov_ref.push_back(bc::Mat3::Identity() * std::max(s.sigma_ref * s.sigma_ref, 1e-14));
   }
   in.R_w_m_open0 = bf::InterpolateRotation(in.imu.t_s, in.R_w_m_true, in.t_open_s);
   // stage_b criterion needs per-IMU estimates; the suite uses replay.
@@ -195,10 +196,10 @@ TEST(Baselines, NoiseWeightedIsInverseVarianceAndAveForEqualDensities) {
   // Identity mountings and C: axis alpha is sum_i y_ia / N_ia^2 / sum_i 1 / N_ia^2.
   std::vector<bf::GyroCalibration> calibs(3);
   std::vector<bf::ImuNoiseDensities> dens(3);
-  dens[0].axis_noise_density = bf::Vec3(1e-4, 2e-4, 1e-4);
-  dens[1].axis_noise_density = bf::Vec3(2e-4, 1e-4, 0.0);  // z: noise_density
+  dens[0].axis_noise_density = bc::Vec3(1e-4, 2e-4, 1e-4);
+  dens[1].axis_noise_density = bc::Vec3(2e-4, 1e-4, 0.0);  // z: noise_density
   dens[2].noise_density = 4e-4;
-  const std::vector<bf::Vec3> zero(3, bf::Vec3::Zero());
+  const std::vector<bc::Vec3> zero(3, bc::Vec3::Zero());
   const auto f = bf::MakeNoiseWeighted(dens, calibs, zero);
   for (int a = 0; a < 3; ++a) {
     double total = 0.0;
@@ -218,10 +219,10 @@ TEST(Baselines, NoiseWeightedIsInverseVarianceAndAveForEqualDensities) {
 
 TEST(Baselines, MedianAxesIsTheMedianAndAveForTwoImus) {
   std::vector<bf::GyroCalibration> calibs(3);
-  const std::vector<bf::Vec3> zero(3, bf::Vec3::Zero());
+  const std::vector<bc::Vec3> zero(3, bc::Vec3::Zero());
   Eigen::VectorXd w(9);
   w << 1, 5, -2, 3, 4, 0, 2, 100, -1;  // IMU 1 x, IMU 2 y: outliers
-  EXPECT_LT((bf::MedianAxesRate(calibs, zero, w) - bf::Vec3(2, 5, -1)).norm(), 1e-15);
+  EXPECT_LT((bf::MedianAxesRate(calibs, zero, w) - bc::Vec3(2, 5, -1)).norm(), 1e-15);
   TrackSpec s;
   s.n = 2;
   s.bad = -1;
@@ -263,7 +264,7 @@ TEST(Baselines, KalmanFilterLearnsAWrongBiasFromTheReferences) {
   s.bad = -1;
   auto in = MakeTrack(s);
   const auto truth = in.biases;
-  for (auto& b : in.biases) b += bf::Vec3(2e-3, -1.5e-3, 1e-3);  // stage B off by ~0.15 deg/s
+  for (auto& b : in.biases) b += bc::Vec3(2e-3, -1.5e-3, 1e-3);  // stage B off by ~0.15 deg/s
   const auto r = bf::RunStageC(in, Options());
   for (size_t q = 1; q < r.horizons_s.size(); ++q)
     EXPECT_LT(r.angle_rad.at("kf_virtual_gyro")[q], 0.5 * r.angle_rad.at("ave")[q]) << "horizon " << q;
@@ -303,11 +304,11 @@ TEST(Baselines, StreamedAffineMapEqualsTheBatchPath) {
     const auto rates = bf::StreamOpenLoopRates(ave_stream, ctx, in.imu, 0, k_last, in.t_ref_s, in.R_w_m_ref, in.cov_ref);
     EXPECT_EQ(rates.t_s.front(), in.t_open_s);
     bf::LinearFusion id;
-    id.M = bf::Mat3::Identity();
+    id.M = bc::Mat3::Identity();
     std::vector<double> t_q;
     for (double h : opt.horizons_s) t_q.push_back(in.t_open_s + h);
     const auto R = bf::IntegrateToTimes(id, in.R_w_m_open0, in.t_open_s, rates, t_q, hold);
     const auto R_ave = bf::IntegrateToTimes(bf::MakeAve(in.calibs, in.biases), in.R_w_m_open0, in.t_open_s, in.imu, t_q, hold);
-    for (size_t q = 0; q < t_q.size(); ++q) EXPECT_LT(bf::AngleBetween(R[q], R_ave[q]), 1e-13) << "query " << q;
+    for (size_t q = 0; q < t_q.size(); ++q) EXPECT_LT(bc::AngleBetween(R[q], R_ave[q]), 1e-13) << "query " << q;
   }
 }

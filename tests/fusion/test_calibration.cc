@@ -21,6 +21,12 @@
 #include "common/message_of.h"
 
 namespace bacsim::fusion {
+using core::AngleBetween;
+using core::Exp;
+using core::Log;
+using core::Mat3;
+using core::Rx;
+using core::Vec3;
 namespace {
 
 using bacsim::testutil::MessageOf;

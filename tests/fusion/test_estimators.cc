@@ -9,6 +9,7 @@
 #include "bacsim/fusion/open_loop.h"
 
 namespace bf = bacsim::fusion;
+namespace bc = bacsim::core;
 
 namespace {
 
@@ -19,8 +20,8 @@ constexpr bf::RateHold kAssumption1 = bf::RateHold::kZeroOrder;
 constexpr double kRateHz = 342.0;
 
 // A smooth multi-axis Master-frame rate [rad/s].
-bf::Vec3 TrueRateM(double t_s) {
-  return bf::Vec3(0.8 * std::sin(2.1 * t_s) + 0.3 * std::sin(5.3 * t_s + 0.4),
+bc::Vec3 TrueRateM(double t_s) {
+  return bc::Vec3(0.8 * std::sin(2.1 * t_s) + 0.3 * std::sin(5.3 * t_s + 0.4),
                   0.6 * std::cos(1.7 * t_s + 0.2) - 0.2 * std::sin(4.1 * t_s),
                   0.7 * std::sin(1.3 * t_s + 1.0) + 0.25 * std::cos(6.2 * t_s));
 }
@@ -28,12 +29,12 @@ bf::Vec3 TrueRateM(double t_s) {
 struct Synthetic {
   std::vector<bf::GyroCalibration> calibs;  // what the fusion core is told (exact here)
   bf::MultiImuSeries series;                // measured rates
-  std::vector<bf::Mat3> R_w_m_true;         // true orientation at each sample
+  std::vector<bc::Mat3> R_w_m_true;         // true orientation at each sample
 };
 
 // N IMUs at R_m_i; IMU `bad_imu` gets a scale error on axis `bad_axis` that the calibration does
 // not know (a systematic error), all get white noise of sigma [rad/s].
-Synthetic MakeSynthetic(const std::vector<bf::Mat3>& R_m_i, double seconds, int bad_imu,
+Synthetic MakeSynthetic(const std::vector<bc::Mat3>& R_m_i, double seconds, int bad_imu,
                         int bad_axis, double bad_scale, double sigma, uint64_t seed) {
   Synthetic s;
   const int n = static_cast<int>(R_m_i.size());
@@ -43,32 +44,32 @@ Synthetic MakeSynthetic(const std::vector<bf::Mat3>& R_m_i, double seconds, int 
   s.series.w.resize(3 * n, K);
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, sigma);
-  bf::Mat3 R = bf::Mat3::Identity();
+  bc::Mat3 R = bc::Mat3::Identity();
   for (int k = 0; k < K; ++k) {
     const double t = k / kRateHz;
     s.series.t_s.push_back(t);
     s.R_w_m_true.push_back(R);
-    const bf::Vec3 w_m = TrueRateM(t);
+    const bc::Vec3 w_m = TrueRateM(t);
     for (int i = 0; i < n; ++i) {
-      bf::Vec3 w_i = R_m_i[i].transpose() * w_m;
+      bc::Vec3 w_i = R_m_i[i].transpose() * w_m;
       if (i == bad_imu) w_i(bad_axis) *= bad_scale;
-      s.series.w.block<3, 1>(3 * i, k) = w_i + bf::Vec3(g(rng), g(rng), g(rng));
+      s.series.w.block<3, 1>(3 * i, k) = w_i + bc::Vec3(g(rng), g(rng), g(rng));
     }
     R = bf::IntegrateStep(R, w_m, 1.0 / kRateHz);  // truth is exact under Assumption 1
   }
   return s;
 }
 
-std::vector<bf::Mat3> ThreeMountings() {
-  return {bf::Mat3::Identity(), bf::Exp(bf::Vec3(0.05, -0.03, 0.04)),
-          bf::Exp(bf::Vec3(-0.04, 0.06, -0.02))};
+std::vector<bc::Mat3> ThreeMountings() {
+  return {bc::Mat3::Identity(), bc::Exp(bc::Vec3(0.05, -0.03, 0.04)),
+          bc::Exp(bc::Vec3(-0.04, 0.06, -0.02))};
 }
 
-std::vector<bf::Vec3> ZeroBiases(int n) { return std::vector<bf::Vec3>(n, bf::Vec3::Zero()); }
+std::vector<bc::Vec3> ZeroBiases(int n) { return std::vector<bc::Vec3>(n, bc::Vec3::Zero()); }
 
 // The per-IMU estimates over [0, K) each IMU alone would give (the "replay" criterion).
-std::vector<std::vector<bf::Mat3>> ReplayEach(const Synthetic& s) {
-  std::vector<std::vector<bf::Mat3>> est;
+std::vector<std::vector<bc::Mat3>> ReplayEach(const Synthetic& s) {
+  std::vector<std::vector<bc::Mat3>> est;
   for (int i = 0; i < static_cast<int>(s.calibs.size()); ++i)
     est.push_back(bf::IntegrateFusion(bf::MakeSingle(s.calibs, ZeroBiases(s.calibs.size()), i),
                                       s.R_w_m_true[0], s.series, kAssumption1));
@@ -85,14 +86,14 @@ bf::MultiImuSeries Slice(const bf::MultiImuSeries& s, int from, int to) {
 }  // namespace
 
 TEST(GyroModel, CorrectRateAndBiasProcess) {
-  bf::Mat3 C = bf::Mat3::Identity();
+  bc::Mat3 C = bc::Mat3::Identity();
   C(1, 0) = 0.01;
   C(2, 2) = 1.02;
-  const bf::Vec3 w(1.0, 2.0, 3.0), b(0.1, 0.2, 0.3);
-  EXPECT_TRUE(bf::CorrectRate(C, w, b).isApprox(bf::Vec3(0.9, 1.81, 2.76), 1e-15));
+  const bc::Vec3 w(1.0, 2.0, 3.0), b(0.1, 0.2, 0.3);
+  EXPECT_TRUE(bf::CorrectRate(C, w, b).isApprox(bc::Vec3(0.9, 1.81, 2.76), 1e-15));
   const double gamma = bf::GammaFromTau(100.0, 0.01);
   EXPECT_NEAR(gamma, 1.0 - std::exp(-1e-4), 1e-16);
-  EXPECT_TRUE(bf::PropagateBias(b, gamma, bf::Vec3::Zero()).isApprox(b * std::exp(-1e-4), 1e-15));
+  EXPECT_TRUE(bf::PropagateBias(b, gamma, bc::Vec3::Zero()).isApprox(b * std::exp(-1e-4), 1e-15));
   EXPECT_EQ(bf::GammaFromTau(std::numeric_limits<double>::infinity(), 0.01), 0.0);
   EXPECT_THROW(bf::GammaFromTau(0.0, 0.01), std::invalid_argument);
 }
@@ -108,11 +109,11 @@ TEST(GyroModel, CalibrationValidation) {
     EXPECT_NE(std::string(e.what()).find("lower triangular"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("imu0"), std::string::npos) << e.what();
   }
-  c.C = bf::Mat3::Identity();
+  c.C = bc::Mat3::Identity();
   c.C(2, 2) = 0.0;
   EXPECT_THROW(bf::ValidateCalibration(c, "imu0"), std::invalid_argument);
-  c.C = bf::Mat3::Identity();
-  c.R_m_i = 2.0 * bf::Mat3::Identity();
+  c.C = bc::Mat3::Identity();
+  c.R_m_i = 2.0 * bc::Mat3::Identity();
   EXPECT_THROW(bf::ValidateCalibration(c, "imu0"), std::invalid_argument);
 }
 
@@ -123,24 +124,24 @@ TEST(Integration, ConstantRateGivesAxisRotation) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(0.001, 0.005);
   while (t.back() < T) t.push_back(std::min(T, t.back() + u(rng)));
-  const std::vector<bf::Vec3> rates(t.size(), bf::Vec3(w, 0, 0));
-  const auto R = bf::Integrate(bf::Mat3::Identity(), t, rates);
-  EXPECT_LT(bf::AngleBetween(R.back(), bf::Rx(w * T)), 1e-12);
+  const std::vector<bc::Vec3> rates(t.size(), bc::Vec3(w, 0, 0));
+  const auto R = bf::Integrate(bc::Mat3::Identity(), t, rates);
+  EXPECT_LT(bc::AngleBetween(R.back(), bc::Rx(w * T)), 1e-12);
 }
 
 TEST(Integration, BadInputNamesTheSample) {
   std::vector<double> t = {0.0, 0.1, 0.1};
-  std::vector<bf::Vec3> w(3, bf::Vec3::Zero());
+  std::vector<bc::Vec3> w(3, bc::Vec3::Zero());
   try {
-    bf::Integrate(bf::Mat3::Identity(), t, w);
+    bf::Integrate(bc::Mat3::Identity(), t, w);
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("t[2]"), std::string::npos) << e.what();
   }
   t = {0.0, 0.1, 0.2};
   w[1].x() = std::nan("");
-  EXPECT_THROW(bf::Integrate(bf::Mat3::Identity(), t, w), std::invalid_argument);
-  EXPECT_THROW(bf::Integrate(bf::Mat3::Identity(), t, std::vector<bf::Vec3>(2)), std::invalid_argument);
+  EXPECT_THROW(bf::Integrate(bc::Mat3::Identity(), t, w), std::invalid_argument);
+  EXPECT_THROW(bf::Integrate(bc::Mat3::Identity(), t, std::vector<bc::Vec3>(2)), std::invalid_argument);
 
   bf::MultiImuSeries s;
   s.t_s = {0.0, 0.1};
@@ -176,8 +177,8 @@ TEST(Estimators, DifferentMountingsGiveTheSameMasterRate) {
 }
 
 TEST(Estimators, AveOfIdenticalNoiselessImusEqualsEachOne) {
-  const auto s = MakeSynthetic({bf::Mat3::Identity(), bf::Mat3::Identity(), bf::Mat3::Identity()}, 0.2, -1, 0, 1.0, 0.0, 1);
-  const std::vector<bf::Vec3> b(3, bf::Vec3(1e-3, -2e-3, 5e-4));
+  const auto s = MakeSynthetic({bc::Mat3::Identity(), bc::Mat3::Identity(), bc::Mat3::Identity()}, 0.2, -1, 0, 1.0, 0.0, 1);
+  const std::vector<bc::Vec3> b(3, bc::Vec3(1e-3, -2e-3, 5e-4));
   const auto ave = bf::MakeAve(s.calibs, b);
   const auto one = bf::MakeSingle(s.calibs, b, 1);
   for (int k = 0; k < s.series.NumSamples(); ++k)
@@ -188,9 +189,9 @@ TEST(Estimators, BiasAndScaleAreCorrected) {
   // One IMU with a known C and bias: the measured rate is C^-1 (w + b); the estimator undoes it.
   bf::GyroCalibration c;
   c.C << 1.01, 0, 0, 0.002, 0.99, 0, -0.003, 0.001, 1.02;
-  c.R_m_i = bf::Exp(bf::Vec3(0.1, 0.2, -0.1));
-  const bf::Vec3 b(0.01, -0.02, 0.005), w_m(0.3, -0.4, 0.5);
-  const bf::Vec3 w_meas = c.C.inverse() * (c.R_m_i.transpose() * w_m + b);
+  c.R_m_i = bc::Exp(bc::Vec3(0.1, 0.2, -0.1));
+  const bc::Vec3 b(0.01, -0.02, 0.005), w_m(0.3, -0.4, 0.5);
+  const bc::Vec3 w_meas = c.C.inverse() * (c.R_m_i.transpose() * w_m + b);
   const auto f = bf::MakeSingle({c}, {b}, 0);
   EXPECT_LT((f.Apply(w_meas) - w_m).norm(), 1e-15);
 }
@@ -205,14 +206,14 @@ TEST(Estimators, BacAvoidsCorruptedAxisAndBeatsAve) {
       const auto s = MakeSynthetic(ThreeMountings(), kAided + kOpen, 1, bad_axis, 1.02, 2e-3, seed);
       // Per-axis MSE of each IMU replayed alone over the aided part against the truth.
       auto est = ReplayEach(s);
-      std::vector<bf::Mat3> ref(s.R_w_m_true.begin(), s.R_w_m_true.begin() + K_aided);
+      std::vector<bc::Mat3> ref(s.R_w_m_true.begin(), s.R_w_m_true.begin() + K_aided);
       for (auto& e : est) e.resize(K_aided);
       const auto mse = bf::WindowAxisMse(ref, est, s.calibs, kWindow);
       const auto choice = bf::ChooseBestAxes(mse, s.calibs);
       EXPECT_NE(choice.imu_of_axis[bad_axis], 1) << "seed " << seed << " axis " << bad_axis;
       // Open loop from the true orientation at the end of the aided part.
       const auto open = Slice(s.series, K_aided - 1, s.series.NumSamples());
-      std::vector<bf::Mat3> truth(s.R_w_m_true.begin() + K_aided - 1, s.R_w_m_true.end());
+      std::vector<bc::Mat3> truth(s.R_w_m_true.begin() + K_aided - 1, s.R_w_m_true.end());
       const auto b = ZeroBiases(3);
       const auto e_bac = bf::EvaluateOpenLoop(bf::MakeBac(choice, s.calibs, b), truth[0], open, truth, kAssumption1);
       const auto e_ave = bf::EvaluateOpenLoop(bf::MakeAve(s.calibs, b), truth[0], open, truth, kAssumption1);
@@ -224,7 +225,7 @@ TEST(Estimators, BacAvoidsCorruptedAxisAndBeatsAve) {
 
 // With N = 2 BAC still composes a valid rate.
 TEST(Estimators, BacWithTwoImus) {
-  const std::vector<bf::Mat3> mount = {bf::Exp(bf::Vec3(0.02, 0.01, -0.03)), bf::Exp(bf::Vec3(-0.05, 0.04, 0.02))};
+  const std::vector<bc::Mat3> mount = {bc::Exp(bc::Vec3(0.02, 0.01, -0.03)), bc::Exp(bc::Vec3(-0.05, 0.04, 0.02))};
   const auto s = MakeSynthetic(mount, 0.3, -1, 0, 1.0, 0.0, 1);
   Eigen::MatrixXd mse(2, 3);
   mse << 1, 0.5, 2, 0.7, 1, 1;
@@ -238,7 +239,7 @@ TEST(Estimators, BacWithTwoImus) {
 // IMU 2 mounted at 90 deg about z: its x axis is the Master y axis, so x from IMU 2 and y from
 // IMU 1 are parallel. The fallback must choose a well-conditioned composition.
 TEST(Estimators, CoplanarChoiceTriggersFallback) {
-  const std::vector<bf::Mat3> mount = {bf::Mat3::Identity(), bf::Rz(M_PI / 2)};
+  const std::vector<bc::Mat3> mount = {bc::Mat3::Identity(), bc::Rz(M_PI / 2)};
   const auto s = MakeSynthetic(mount, 0.3, -1, 0, 1.0, 0.0, 1);
   Eigen::MatrixXd mse(2, 3);
   mse << 2.0, 1.0, 1.0,   // IMU 1: best y and z
@@ -260,8 +261,8 @@ TEST(Estimators, BacBadInput) {
   Eigen::MatrixXd bad = Eigen::MatrixXd::Ones(2, 3);
   bad(1, 2) = std::nan("");
   EXPECT_THROW(bf::ChooseBestAxes(bad, two), std::invalid_argument);
-  const std::vector<bf::Mat3> ref(10, bf::Mat3::Identity());
-  const std::vector<std::vector<bf::Mat3>> est(2, ref);
+  const std::vector<bc::Mat3> ref(10, bc::Mat3::Identity());
+  const std::vector<std::vector<bc::Mat3>> est(2, ref);
   try {
     bf::WindowAxisMse(ref, est, two, 11);
     FAIL();
@@ -271,17 +272,17 @@ TEST(Estimators, BacBadInput) {
   EXPECT_THROW(bf::WindowAxisMse(ref, est, two, 0), std::invalid_argument);
   EXPECT_NO_THROW(bf::WindowAxisMse(ref, est, two, 10));
   // An estimator for 3 IMUs on a series of 2.
-  const auto s = MakeSynthetic({bf::Mat3::Identity(), bf::Mat3::Identity()}, 0.1, -1, 0, 1.0, 0.0, 1);
+  const auto s = MakeSynthetic({bc::Mat3::Identity(), bc::Mat3::Identity()}, 0.1, -1, 0, 1.0, 0.0, 1);
   const auto f3 = bf::MakeAve(std::vector<bf::GyroCalibration>(3), ZeroBiases(3));
-  EXPECT_THROW(bf::IntegrateFusion(f3, bf::Mat3::Identity(), s.series), std::invalid_argument);
+  EXPECT_THROW(bf::IntegrateFusion(f3, bc::Mat3::Identity(), s.series), std::invalid_argument);
 }
 
 // The per-axis error of eq. (16): a rotation error about IMU i's own x axis shows on e_i^x only.
 TEST(Estimators, AxisErrorIsInTheImuFrame) {
-  const bf::Mat3 R_m_i = bf::Rz(M_PI / 2);
-  const bf::Mat3 R_ref = bf::Exp(bf::Vec3(0.2, 0.1, 0.3));
-  const bf::Mat3 R_est = R_ref * R_m_i * bf::Rx(1e-3) * R_m_i.transpose();
-  const bf::Vec3 e = bf::AxisError(R_ref, R_est, R_m_i);
+  const bc::Mat3 R_m_i = bc::Rz(M_PI / 2);
+  const bc::Mat3 R_ref = bc::Exp(bc::Vec3(0.2, 0.1, 0.3));
+  const bc::Mat3 R_est = R_ref * R_m_i * bc::Rx(1e-3) * R_m_i.transpose();
+  const bc::Vec3 e = bf::AxisError(R_ref, R_est, R_m_i);
   EXPECT_NEAR(e.x(), 1e-3, 1e-12);
   EXPECT_NEAR(e.y(), 0.0, 1e-12);
   EXPECT_NEAR(e.z(), 0.0, 1e-12);
@@ -302,8 +303,8 @@ TEST(OpenLoop, BiasErrorGrowsLinearlyAtRest) {
   const int K = 685;
   s.w = Eigen::MatrixXd::Zero(6, K);
   for (int k = 0; k < K; ++k) s.t_s.push_back(k / kRateHz);
-  const std::vector<bf::Mat3> truth(K, bf::Mat3::Identity());
-  const bf::Vec3 db(1e-4, -2e-4, 5e-5);
+  const std::vector<bc::Mat3> truth(K, bc::Mat3::Identity());
+  const bc::Vec3 db(1e-4, -2e-4, 5e-5);
   const auto f = bf::MakeSingle(std::vector<bf::GyroCalibration>(2), {db, db}, 0);
   const auto r = bf::EvaluateOpenLoop(f, truth[0], s, truth);
   for (int k = 0; k < K; k += 50) {
@@ -320,20 +321,20 @@ TEST(OpenLoop, IntegrateToTimesMatchesSampleIntegration) {
   const auto R_all = bf::IntegrateFusion(f, s.R_w_m_true[0], s.series, kAssumption1);
   const std::vector<double> q = {0.0, s.series.t_s[10], s.series.t_s[200], s.series.t_s.back()};
   const auto R_q = bf::IntegrateToTimes(f, s.R_w_m_true[0], 0.0, s.series, q, kAssumption1);
-  EXPECT_LT(bf::AngleBetween(R_q[1], R_all[10]), 1e-13);
-  EXPECT_LT(bf::AngleBetween(R_q[2], R_all[200]), 1e-13);
-  EXPECT_LT(bf::AngleBetween(R_q[3], R_all.back()), 1e-12);
+  EXPECT_LT(bc::AngleBetween(R_q[1], R_all[10]), 1e-13);
+  EXPECT_LT(bc::AngleBetween(R_q[2], R_all[200]), 1e-13);
+  EXPECT_LT(bc::AngleBetween(R_q[3], R_all.back()), 1e-12);
   // Between samples, starting mid-interval: a constant rate gives the exact rotation.
   bf::MultiImuSeries c;
   c.t_s = {0.0, 0.01, 0.02, 0.03};
   c.w = Eigen::MatrixXd::Zero(3, 4);
   c.w.row(2).setConstant(0.5);
   const auto f1 = bf::MakeSingle(std::vector<bf::GyroCalibration>(1), ZeroBiases(1), 0);
-  const auto R = bf::IntegrateToTimes(f1, bf::Mat3::Identity(), 0.004, c, {0.013, 0.027});
-  EXPECT_LT(bf::AngleBetween(R[0], bf::Rz(0.5 * 0.009)), 1e-15);
-  EXPECT_LT(bf::AngleBetween(R[1], bf::Rz(0.5 * 0.023)), 1e-15);
-  EXPECT_THROW(bf::IntegrateToTimes(f1, bf::Mat3::Identity(), 0.004, c, {0.002}), std::invalid_argument);
-  EXPECT_THROW(bf::IntegrateToTimes(f1, bf::Mat3::Identity(), 0.004, c, {0.04}), std::invalid_argument);
+  const auto R = bf::IntegrateToTimes(f1, bc::Mat3::Identity(), 0.004, c, {0.013, 0.027});
+  EXPECT_LT(bc::AngleBetween(R[0], bc::Rz(0.5 * 0.009)), 1e-15);
+  EXPECT_LT(bc::AngleBetween(R[1], bc::Rz(0.5 * 0.023)), 1e-15);
+  EXPECT_THROW(bf::IntegrateToTimes(f1, bc::Mat3::Identity(), 0.004, c, {0.002}), std::invalid_argument);
+  EXPECT_THROW(bf::IntegrateToTimes(f1, bc::Mat3::Identity(), 0.004, c, {0.04}), std::invalid_argument);
 }
 
 // Instantaneous samples of a smooth rate: the linear hold integrates them to second order, the
@@ -342,8 +343,8 @@ TEST(OpenLoop, LinearHoldOfInstantaneousSamples) {
   const int K = static_cast<int>(5.0 * kRateHz) + 1, kFine = 64;
   bf::MultiImuSeries s;
   s.w.resize(3, K);
-  std::vector<bf::Mat3> truth;
-  bf::Mat3 R = bf::Mat3::Identity();
+  std::vector<bc::Mat3> truth;
+  bc::Mat3 R = bc::Mat3::Identity();
   for (int k = 0; k < K; ++k) {
     const double t = k / kRateHz;
     s.t_s.push_back(t);
@@ -363,6 +364,6 @@ TEST(OpenLoop, LinearHoldOfInstantaneousSamples) {
   const double t_q = 2.0 + 0.3 / kRateHz;
   const auto R_q = bf::IntegrateToTimes(f, truth[0], 0.0, s, {t_q}, bf::RateHold::kLinear)[0];
   const int k = static_cast<int>(2.0 * kRateHz);
-  const bf::Mat3 R_ref = truth[k] * bf::Exp(TrueRateM(k / kRateHz + 0.15 / kRateHz) * (t_q - k / kRateHz));
-  EXPECT_LT(bf::AngleBetween(R_q, R_ref), 1e-5);
+  const bc::Mat3 R_ref = truth[k] * bc::Exp(TrueRateM(k / kRateHz + 0.15 / kRateHz) * (t_q - k / kRateHz));
+  EXPECT_LT(bc::AngleBetween(R_q, R_ref), 1e-5);
 }

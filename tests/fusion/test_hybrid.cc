@@ -11,6 +11,7 @@
 #include "common/message_of.h"
 
 namespace bf = bacsim::fusion;
+namespace bc = bacsim::core;
 
 namespace {
 
@@ -18,14 +19,14 @@ using bacsim::testutil::MessageOf;
 
 std::vector<bf::GyroCalibration> Calibs() {
   std::vector<bf::GyroCalibration> c(3);
-  c[1].R_m_i = bf::Exp(bf::Vec3(0.05, -0.03, 0.04));
-  c[2].R_m_i = bf::Exp(bf::Vec3(-0.04, 0.06, -0.02));
+  c[1].R_m_i = bc::Exp(bc::Vec3(0.05, -0.03, 0.04));
+  c[2].R_m_i = bc::Exp(bc::Vec3(-0.04, 0.06, -0.02));
   c[1].C(1, 0) = 2e-3;
   c[2].C(2, 2) = 1.003;
   return c;
 }
 
-const std::vector<bf::Vec3> kBiases = {bf::Vec3(1e-3, 0, 2e-4), bf::Vec3(0, -2e-3, 0), bf::Vec3(3e-4, 0, 5e-4)};
+const std::vector<bc::Vec3> kBiases = {bc::Vec3(1e-3, 0, 2e-4), bc::Vec3(0, -2e-3, 0), bc::Vec3(3e-4, 0, 5e-4)};
 
 void ExpectSameMap(const bf::LinearFusion& a, const bf::LinearFusion& b, double tol) {
   EXPECT_LT((a.M - b.M).cwiseAbs().maxCoeff(), tol) << a.name << " vs " << b.name;
@@ -52,7 +53,7 @@ TEST(Hybrid, EqualWeightsAreAveAndBacAxesAreBac) {
 TEST(Hybrid, MseWeightedIsInverseVarianceAveraging) {
   // Identity mountings and C: axis alpha of the result is sum_i w_ia y_ia / sum_i w_ia.
   std::vector<bf::GyroCalibration> calibs(3);
-  const std::vector<bf::Vec3> zero(3, bf::Vec3::Zero());
+  const std::vector<bc::Vec3> zero(3, bc::Vec3::Zero());
   Eigen::MatrixXd mse(3, 3);
   mse << 1e-6, 4e-6, 1e-6, 2e-6, 4e-6, 1e-6, 4e-6, 1e-6, 1e-6;
   const auto f = bf::MakeMseWeighted(mse, calibs, zero);
@@ -68,7 +69,7 @@ TEST(Hybrid, MseWeightedIsInverseVarianceAveraging) {
 TEST(Hybrid, NoiseSeMatchesClosedForm) {
   // Isotropic covariance s^2 I over p frames: SE = s^2 sqrt(2 / p), whatever the mounting.
   const double s2 = 4e-6;
-  const std::vector<bf::Mat3> cov(25, bf::Mat3::Identity() * s2);
+  const std::vector<bc::Mat3> cov(25, bc::Mat3::Identity() * s2);
   const Eigen::MatrixXd se = bf::WindowMseNoiseSe(cov, Calibs());
   for (int i = 0; i < 3; ++i)
     for (int a = 0; a < 3; ++a) EXPECT_NEAR(se(i, a), s2 * std::sqrt(2.0 / 25.0), 1e-18);

@@ -15,6 +15,7 @@
 #include "common/message_of.h"
 
 namespace bf = bacsim::fusion;
+namespace bc = bacsim::core;
 
 namespace {
 
@@ -25,10 +26,10 @@ constexpr double kCamHz = 30.0;
 
 struct Data {
   std::vector<bf::GyroCalibration> calibs;
-  std::vector<bf::Vec3> biases;
+  std::vector<bc::Vec3> biases;
   bf::MultiImuSeries imu;
   std::vector<double> t_ref_s;
-  std::vector<bf::Mat3> R_ref;
+  std::vector<bc::Mat3> R_ref;
 };
 
 // Three IMUs whose per-axis scale errors change over time (unknown to the calibration), white
@@ -36,34 +37,34 @@ struct Data {
 Data MakeData(double seconds, uint64_t seed) {
   Data d;
   d.calibs.resize(3);
-  d.calibs[1].R_m_i = bf::Exp(bf::Vec3(0.05, -0.03, 0.04));
-  d.calibs[2].R_m_i = bf::Exp(bf::Vec3(-0.04, 0.06, -0.02));
-  d.biases = {bf::Vec3(1e-3, 0, 0), bf::Vec3(0, -2e-3, 0), bf::Vec3(0, 0, 5e-4)};
+  d.calibs[1].R_m_i = bc::Exp(bc::Vec3(0.05, -0.03, 0.04));
+  d.calibs[2].R_m_i = bc::Exp(bc::Vec3(-0.04, 0.06, -0.02));
+  d.biases = {bc::Vec3(1e-3, 0, 0), bc::Vec3(0, -2e-3, 0), bc::Vec3(0, 0, 5e-4)};
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, 1.0);
   const int K = static_cast<int>(seconds * kImuHz) + 1;
   d.imu.w.resize(9, K);
-  std::vector<bf::Mat3> truth;
-  std::vector<bf::Vec3> w_true;
-  bf::Mat3 R = bf::Mat3::Identity();
+  std::vector<bc::Mat3> truth;
+  std::vector<bc::Vec3> w_true;
+  bc::Mat3 R = bc::Mat3::Identity();
   for (int k = 0; k < K; ++k) {
     const double t = 0.013 + k / kImuHz;
     d.imu.t_s.push_back(t);
     truth.push_back(R);
-    const bf::Vec3 w_m(0.8 * std::sin(2.1 * t), 0.6 * std::cos(1.7 * t + 0.2), 0.7 * std::sin(1.3 * t + 1.0));
+    const bc::Vec3 w_m(0.8 * std::sin(2.1 * t), 0.6 * std::cos(1.7 * t + 0.2), 0.7 * std::sin(1.3 * t + 1.0));
     w_true.push_back(w_m);
     for (int i = 0; i < 3; ++i) {
-      bf::Vec3 w_i = d.calibs[i].R_m_i.transpose() * w_m;
+      bc::Vec3 w_i = d.calibs[i].R_m_i.transpose() * w_m;
       for (int a = 0; a < 3; ++a) w_i(a) *= 1.0 + 0.01 * std::sin(0.7 * t + i + 2.0 * a);
-      d.imu.w.block<3, 1>(3 * i, k) = w_i + d.biases[i] + 2e-3 * bf::Vec3(g(rng), g(rng), g(rng));
+      d.imu.w.block<3, 1>(3 * i, k) = w_i + d.biases[i] + 2e-3 * bc::Vec3(g(rng), g(rng), g(rng));
     }
     R = bf::IntegrateStep(R, w_m, 1.0 / kImuHz);
   }
   for (double t = d.imu.t_s.front() + 0.0071; t < d.imu.t_s.back(); t += 1.0 / kCamHz) {
     d.t_ref_s.push_back(t);
     const int k = static_cast<int>((t - d.imu.t_s.front()) * kImuHz);  // truth: rate held over a sample
-    const bf::Mat3 R_t = truth[k] * bf::Exp(w_true[k] * (t - d.imu.t_s[k]));
-    d.R_ref.push_back(R_t * bf::Exp(1e-3 * bf::Vec3(g(rng), g(rng), g(rng))));
+    const bc::Mat3 R_t = truth[k] * bc::Exp(w_true[k] * (t - d.imu.t_s[k]));
+    d.R_ref.push_back(R_t * bc::Exp(1e-3 * bc::Vec3(g(rng), g(rng), g(rng))));
   }
   return d;
 }
@@ -73,8 +74,8 @@ struct Trace {
   std::vector<Eigen::MatrixXd> mse;
   std::vector<std::array<int, 3>> choice;
   std::vector<int> in_window;
-  bf::Mat3 R_end;
-  bf::Vec3 w_end;
+  bc::Mat3 R_end;
+  bc::Vec3 w_end;
 };
 
 // Feeds the IMU samples up to t_ref + delay before each frame (delay in IMU samples, random in
@@ -107,9 +108,9 @@ Trace RunOnline(const Data& d, const bf::OnlineBacOptions& opt, int max_delay, d
 // open loop from the last frame with MakeBac.
 void ExpectBatchEqual(const Data& d, const bf::OnlineBacOptions& opt, const Trace& tr, double stop_s) {
   const int n = 3;
-  std::vector<bf::Mat3> R_track(n, d.R_ref[0]);
-  std::vector<bf::Mat3> ref;
-  std::vector<std::vector<bf::Mat3>> est(n);
+  std::vector<bc::Mat3> R_track(n, d.R_ref[0]);
+  std::vector<bc::Mat3> ref;
+  std::vector<std::vector<bc::Mat3>> est(n);
   size_t last = 0;
   bf::BacChoice choice;
   for (size_t j = 1; j < d.t_ref_s.size() && d.t_ref_s[j] <= stop_s; ++j) {
@@ -119,7 +120,7 @@ void ExpectBatchEqual(const Data& d, const bf::OnlineBacOptions& opt, const Trac
       R_track[i] = bf::IntegrateToTimes(bf::MakeSingle(d.calibs, d.biases, i), R_track[i], d.t_ref_s[j - 1], d.imu,
                                         {d.t_ref_s[j]}, opt.hold)[0];
       est[i].push_back(R_track[i]);
-      R_track[i] = R_track[i] * bf::Exp(opt.tracking_gain * bf::Log(R_track[i].transpose() * d.R_ref[j]));
+      R_track[i] = R_track[i] * bc::Exp(opt.tracking_gain * bc::Log(R_track[i].transpose() * d.R_ref[j]));
     }
     const int p = std::min<int>(opt.window, static_cast<int>(ref.size()));
     ASSERT_EQ(tr.in_window[j], p) << "frame " << j;
@@ -132,9 +133,9 @@ void ExpectBatchEqual(const Data& d, const bf::OnlineBacOptions& opt, const Trac
     ASSERT_EQ(tr.choice[j], choice.imu_of_axis) << "frame " << j;
   }
   const auto bac = bf::MakeBac(choice, d.calibs, d.biases);
-  const bf::Mat3 R_end =
+  const bc::Mat3 R_end =
       bf::IntegrateToTimes(bac, d.R_ref[last], d.t_ref_s[last], d.imu, {d.imu.t_s.back()}, opt.hold)[0];
-  EXPECT_LT(bf::AngleBetween(tr.R_end, R_end), 1e-12);
+  EXPECT_LT(bc::AngleBetween(tr.R_end, R_end), 1e-12);
   EXPECT_LT((tr.w_end - bac.Apply(d.imu.w.col(d.imu.NumSamples() - 1))).norm(), 1e-12);
 }
 
@@ -163,7 +164,7 @@ TEST(OnlineBac, SameResultForAnyCausalArrivalOrder) {
       const Trace late = RunOnline(d, opt, 40, 1e9, 2);  // frames up to 41 IMU samples late
       ExpectBatchEqual(d, opt, late, 1e9);
       const Trace prompt = RunOnline(d, opt, 0, 1e9, 3);
-      EXPECT_LT(bf::AngleBetween(late.R_end, prompt.R_end), 1e-13);
+      EXPECT_LT(bc::AngleBetween(late.R_end, prompt.R_end), 1e-13);
     }
   }
 }
@@ -183,18 +184,18 @@ TEST(OnlineBac, RefusesFramesOutOfOrderInTheFutureOrTooLate) {
   bf::OnlineBacOptions opt;
   opt.max_reference_delay_s = 0.5;
   bf::OnlineBac online(d.calibs, d.biases, opt);
-  EXPECT_NE(MessageOf([&] { online.AddReference(0.1, bf::Mat3::Identity()); }).find("in the future of the IMU stream"),
+  EXPECT_NE(MessageOf([&] { online.AddReference(0.1, bc::Mat3::Identity()); }).find("in the future of the IMU stream"),
             std::string::npos);
   for (int k = 0; k < 300; ++k) online.AddImu(d.imu.t_s[k], d.imu.w.col(k));
   const double t_last = d.imu.t_s[299];
-  const std::string future = MessageOf([&] { online.AddReference(t_last + 0.01, bf::Mat3::Identity()); });
+  const std::string future = MessageOf([&] { online.AddReference(t_last + 0.01, bc::Mat3::Identity()); });
   EXPECT_NE(future.find("in the future of the IMU stream"), std::string::npos) << future;
   EXPECT_NE(future.find("last IMU sample at"), std::string::npos) << future;
-  const std::string late = MessageOf([&] { online.AddReference(t_last - 0.7, bf::Mat3::Identity()); });
+  const std::string late = MessageOf([&] { online.AddReference(t_last - 0.7, bc::Mat3::Identity()); });
   EXPECT_NE(late.find("arrives too late"), std::string::npos) << late;
   EXPECT_NE(late.find("max_reference_delay_s"), std::string::npos) << late;
-  online.AddReference(t_last - 0.2, bf::Mat3::Identity());
-  const std::string order = MessageOf([&] { online.AddReference(t_last - 0.3, bf::Mat3::Identity()); });
+  online.AddReference(t_last - 0.2, bc::Mat3::Identity());
+  const std::string order = MessageOf([&] { online.AddReference(t_last - 0.3, bc::Mat3::Identity()); });
   EXPECT_NE(order.find("out of order"), std::string::npos) << order;
   const std::string again = MessageOf([&] { online.AddImu(t_last, d.imu.w.col(0)); });
   EXPECT_NE(again.find("is not after the previous one"), std::string::npos) << again;

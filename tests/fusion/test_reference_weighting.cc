@@ -13,21 +13,22 @@
 #include "common/message_of.h"
 
 namespace bf = bacsim::fusion;
+namespace bc = bacsim::core;
 using bacsim::testutil::MessageOf;
 
 namespace {
 constexpr double kImuHz = 200.0, kCamHz = 30.0, kDeg = M_PI / 180.0;
 constexpr double kNoiseDensity = 2e-4;  // [rad/s/sqrt(Hz)]
 
-bf::Vec3 TrueRateM(double t) {
-  return bf::Vec3(0.8 * std::sin(2.1 * t) + 0.3 * std::sin(5.3 * t + 0.4),
+bc::Vec3 TrueRateM(double t) {
+  return bc::Vec3(0.8 * std::sin(2.1 * t) + 0.3 * std::sin(5.3 * t + 0.4),
                   0.6 * std::cos(1.7 * t + 0.2) - 0.2 * std::sin(4.1 * t),
                   0.7 * std::sin(1.3 * t + 1.0) + 0.25 * std::cos(6.2 * t));
 }
 
 struct Synthetic {
   bf::MultiImuSeries imu;
-  std::vector<bf::Mat3> R_w_m_true;
+  std::vector<bc::Mat3> R_w_m_true;
   std::vector<bf::OrientationReference> refs;  // aided part, [0, 5] s
   std::vector<bf::GyroCalibration> calibs;
   std::vector<bf::ImuNoiseDensities> dens;
@@ -40,10 +41,10 @@ Synthetic MakeSynthetic(double stated_factor, uint64_t seed) {
   Synthetic s;
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, 1.0);
-  const std::vector<bf::Mat3> mount = {bf::Mat3::Identity(), bf::Exp(bf::Vec3(0.05, -0.03, 0.04)),
-                                       bf::Exp(bf::Vec3(-0.04, 0.06, -0.02))};
-  const std::vector<bf::Vec3> bias = {bf::Vec3(0.002, -0.001, 0.0015), bf::Vec3(-0.003, 0.002, 0.001),
-                                      bf::Vec3(0.001, 0.0025, -0.002)};
+  const std::vector<bc::Mat3> mount = {bc::Mat3::Identity(), bc::Exp(bc::Vec3(0.05, -0.03, 0.04)),
+                                       bc::Exp(bc::Vec3(-0.04, 0.06, -0.02))};
+  const std::vector<bc::Vec3> bias = {bc::Vec3(0.002, -0.001, 0.0015), bc::Vec3(-0.003, 0.002, 0.001),
+                                      bc::Vec3(0.001, 0.0025, -0.002)};
   s.calibs.resize(3);
   for (int i = 0; i < 3; ++i) s.calibs[i].R_m_i = mount[i];
   bf::ImuNoiseDensities d;
@@ -53,26 +54,26 @@ Synthetic MakeSynthetic(double stated_factor, uint64_t seed) {
   const int K = static_cast<int>(8.0 * kImuHz) + 1;
   const double sigma_sample = kNoiseDensity * std::sqrt(kImuHz);
   s.imu.w.resize(9, K);
-  bf::Mat3 R = bf::Mat3::Identity();
+  bc::Mat3 R = bc::Mat3::Identity();
   for (int k = 0; k < K; ++k) {
     const double t = k / kImuHz;
     s.imu.t_s.push_back(t);
     s.R_w_m_true.push_back(R);
     for (int i = 0; i < 3; ++i) {
-      const bf::Vec3 w = mount[i].transpose() * TrueRateM(t) + bias[i];
-      s.imu.w.block<3, 1>(3 * i, k) = w + sigma_sample * bf::Vec3(g(rng), g(rng), g(rng));
+      const bc::Vec3 w = mount[i].transpose() * TrueRateM(t) + bias[i];
+      s.imu.w.block<3, 1>(3 * i, k) = w + sigma_sample * bc::Vec3(g(rng), g(rng), g(rng));
     }
     R = bf::IntegrateStep(R, TrueRateM(t), 1.0 / kImuHz);
   }
   for (int j = 0; j <= 150; ++j) {
     const double t = j / kCamHz;
     const int k = static_cast<int>(std::floor(t * kImuHz + 1e-9));
-    const bf::Mat3 R_t = s.R_w_m_true[k] * bf::Exp(TrueRateM(s.imu.t_s[k]) * (t - s.imu.t_s[k]));
+    const bc::Mat3 R_t = s.R_w_m_true[k] * bc::Exp(TrueRateM(s.imu.t_s[k]) * (t - s.imu.t_s[k]));
     const double sigma = (0.01 + 0.09 * std::abs(std::sin(0.7 * j))) * kDeg;
     bf::OrientationReference r;
     r.t_s = t;
-    r.R_w_m = R_t * bf::Exp(sigma * bf::Vec3(g(rng), g(rng), g(rng)));
-    r.cov = bf::Mat3::Identity() * std::pow(stated_factor * sigma, 2);
+    r.R_w_m = R_t * bc::Exp(sigma * bc::Vec3(g(rng), g(rng), g(rng)));
+    r.cov = bc::Mat3::Identity() * std::pow(stated_factor * sigma, 2);
     s.refs.push_back(r);
   }
   return s;
@@ -139,7 +140,7 @@ TEST(ReferenceWeighting, FixedIsEveryFrameWithTheFixedSigma) {
   const Synthetic s = MakeSynthetic(1.0, 11);
   const double sigma = 0.03 * kDeg;
   std::vector<bf::OrientationReference> uniform = s.refs;
-  for (auto& r : uniform) r.cov = bf::Mat3::Identity() * sigma * sigma;
+  for (auto& r : uniform) r.cov = bc::Mat3::Identity() * sigma * sigma;
   const auto fixed = Fuse(s, s.refs, Options(bf::ReferenceWeighting::kFixed, sigma));
   ExpectSame(fixed, Fuse(s, uniform, Options(bf::ReferenceWeighting::kStated)));
   EXPECT_EQ(fixed.reference_scale, 1.0);

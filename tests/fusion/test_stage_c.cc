@@ -12,12 +12,13 @@
 #include "common/message_of.h"
 
 namespace bf = bacsim::fusion;
+namespace bc = bacsim::core;
 
 namespace {
 constexpr double kImuHz = 342.0, kCamHz = 30.0;
 
-bf::Vec3 TrueRateM(double t) {
-  return bf::Vec3(0.8 * std::sin(2.1 * t) + 0.3 * std::sin(5.3 * t + 0.4),
+bc::Vec3 TrueRateM(double t) {
+  return bc::Vec3(0.8 * std::sin(2.1 * t) + 0.3 * std::sin(5.3 * t + 0.4),
                   0.6 * std::cos(1.7 * t + 0.2) - 0.2 * std::sin(4.1 * t),
                   0.7 * std::sin(1.3 * t + 1.0) + 0.25 * std::cos(6.2 * t));
 }
@@ -25,24 +26,24 @@ bf::Vec3 TrueRateM(double t) {
 // Three IMUs; IMU `bad` has an unknown scale error on axis `axis`; references with noise sigma_ref.
 bf::StageCInput MakeTrack(int bad, int axis, double scale, double sigma_ref, uint64_t seed) {
   bf::StageCInput in;
-  const std::vector<bf::Mat3> mount = {bf::Mat3::Identity(), bf::Exp(bf::Vec3(0.05, -0.03, 0.04)),
-                                       bf::Exp(bf::Vec3(-0.04, 0.06, -0.02))};
+  const std::vector<bc::Mat3> mount = {bc::Mat3::Identity(), bc::Exp(bc::Vec3(0.05, -0.03, 0.04)),
+                                       bc::Exp(bc::Vec3(-0.04, 0.06, -0.02))};
   in.calibs.resize(3);
   for (int i = 0; i < 3; ++i) in.calibs[i].R_m_i = mount[i];
-  in.biases.assign(3, bf::Vec3::Zero());
+  in.biases.assign(3, bc::Vec3::Zero());
   const int K = static_cast<int>(15.0 * kImuHz) + 1;
   in.imu.w.resize(9, K);
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, 1e-3), gr(0.0, sigma_ref);
-  bf::Mat3 R = bf::Mat3::Identity();
+  bc::Mat3 R = bc::Mat3::Identity();
   for (int k = 0; k < K; ++k) {
     const double t = k / kImuHz;
     in.imu.t_s.push_back(t);
     in.R_w_m_true.push_back(R);
     for (int i = 0; i < 3; ++i) {
-      bf::Vec3 w = mount[i].transpose() * TrueRateM(t);
+      bc::Vec3 w = mount[i].transpose() * TrueRateM(t);
       if (i == bad) w(axis) *= scale;
-      in.imu.w.block<3, 1>(3 * i, k) = w + bf::Vec3(g(rng), g(rng), g(rng));
+      in.imu.w.block<3, 1>(3 * i, k) = w + bc::Vec3(g(rng), g(rng), g(rng));
     }
     R = bf::IntegrateStep(R, TrueRateM(t), 1.0 / kImuHz);
   }
@@ -52,9 +53,9 @@ bf::StageCInput MakeTrack(int bad, int axis, double scale, double sigma_ref, uin
     const double t = j / kCamHz;
     const int k = static_cast<int>(std::floor(t * kImuHz + 1e-9));
     // Truth between samples: the held rate of sample k (Assumption 1).
-    const bf::Mat3 R_t = in.R_w_m_true[k] * bf::Exp(TrueRateM(in.imu.t_s[k]) * (t - in.imu.t_s[k]));
+    const bc::Mat3 R_t = in.R_w_m_true[k] * bc::Exp(TrueRateM(in.imu.t_s[k]) * (t - in.imu.t_s[k]));
     in.t_ref_s.push_back(t);
-    in.R_w_m_ref.push_back(R_t * bf::Exp(bf::Vec3(gr(rng), gr(rng), gr(rng))));
+    in.R_w_m_ref.push_back(R_t * bc::Exp(bc::Vec3(gr(rng), gr(rng), gr(rng))));
   }
   const int k_open = static_cast<int>(10.0 * kImuHz);
   in.R_w_m_open0 = in.R_w_m_true[k_open];
@@ -73,7 +74,7 @@ void AddScoreFrames(bf::StageCInput* in, double sigma_ref, uint64_t seed) {
     in->t_score_s.push_back(t);
     in->R_w_m_score.push_back(j == 300 ? in->R_w_m_ref.back()
                                        : bf::InterpolateRotation(in->imu.t_s, in->R_w_m_true, t) *
-                                             bf::Exp(bf::Vec3(gr(rng), gr(rng), gr(rng))));
+                                             bc::Exp(bc::Vec3(gr(rng), gr(rng), gr(rng))));
   }
   in->R_w_m_open0 = in->R_w_m_ref.back();
 }
@@ -354,7 +355,7 @@ TEST(StageCHardening, NonFiniteScoringReferenceRefusesTheTrack) {
       << MessageOf([&] { bf::RunStageC(in, opt); });
   auto cam = MakeTrack(-1, 0, 1.0, 0.0, 5);
   AddScoreFrames(&cam, 0.0, 6);
-  cam.R_w_m_score[30] = bf::Mat3::Constant(std::numeric_limits<double>::quiet_NaN());  // t = 11 s
+  cam.R_w_m_score[30] = bc::Mat3::Constant(std::numeric_limits<double>::quiet_NaN());  // t = 11 s
   EXPECT_NE(MessageOf([&] { bf::RunStageC(cam, opt); }).find("stage C: the score frame at h = 1 s"), std::string::npos)
       << MessageOf([&] { bf::RunStageC(cam, opt); });
 }
@@ -369,7 +370,7 @@ TEST(StageCHardening, FuseTrackRefusesAnImplausibleOpenLoopSample) {
     bf::OrientationReference r;
     r.t_s = in.t_ref_s[j];
     r.R_w_m = in.R_w_m_ref[j];
-    r.cov = bf::Mat3::Identity() * std::pow(0.05 * M_PI / 180.0, 2);
+    r.cov = bc::Mat3::Identity() * std::pow(0.05 * M_PI / 180.0, 2);
     refs.push_back(r);
   }
   bf::TrackFusionOptions opt;

@@ -12,7 +12,7 @@
 #include <string>
 
 #include "bacsim/results/results.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "synthetic.h"
 
 namespace bacsim::results {
@@ -218,14 +218,14 @@ TEST_F(ResultsIoTest, ConcurrentAtomicWritersNeverCollide) {
   for (size_t w = 0; w < texts.size(); ++w)
     pool.emplace_back([&, w] {
       try {
-        for (int k = 0; k < 40; ++k) data::WriteAtomically(target, texts[w]);
+        for (int k = 0; k < 40; ++k) core::WriteAtomically(target, texts[w]);
       } catch (const std::exception& e) {
         errors[w] = e.what();
       }
     });
   for (auto& t : pool) t.join();
   for (const auto& e : errors) EXPECT_EQ(e, "");
-  const std::string got = data::ReadTextFile(target);
+  const std::string got = core::ReadTextFile(target);
   EXPECT_NE(std::find(texts.begin(), texts.end(), got), texts.end()) << "torn file of " << got.size() << " bytes";
   int files = 0;
   for (const auto& entry : fs::directory_iterator(dir_)) {
@@ -237,7 +237,7 @@ TEST_F(ResultsIoTest, ConcurrentAtomicWritersNeverCollide) {
 
 TEST_F(ResultsIoTest, FailedAtomicWriteLeavesNoTemporary) {
   fs::create_directories(Path("a_folder/inside"));
-  const std::string msg = ErrorOf([&] { data::WriteAtomically(Path("a_folder"), "text"); });
+  const std::string msg = ErrorOf([&] { core::WriteAtomically(Path("a_folder"), "text"); });
   // Refused before a temporary is made (it used to fail at the rename, the temporary removed).
   EXPECT_NE(msg.find(Path("a_folder") + ": not a regular file (a folder)"), std::string::npos) << msg;
   for (const auto& entry : fs::directory_iterator(dir_))
@@ -246,13 +246,13 @@ TEST_F(ResultsIoTest, FailedAtomicWriteLeavesNoTemporary) {
 
 // Reading /dev/zero never ended; a folder gave "basic_filebuf::underflow" naming no file.
 TEST_F(ResultsIoTest, ReadsAreBoundedAndNameTheFile) {
-  EXPECT_EQ(ErrorOf([] { data::ReadTextFile("/dev/zero"); }), "/dev/zero: not a regular file (a character device)");
-  EXPECT_EQ(ErrorOf([&] { data::ReadTextFile(dir_.string()); }), dir_.string() + ": not a regular file (a folder)");
+  EXPECT_EQ(ErrorOf([] { core::ReadTextFile("/dev/zero"); }), "/dev/zero: not a regular file (a character device)");
+  EXPECT_EQ(ErrorOf([&] { core::ReadTextFile(dir_.string()); }), dir_.string() + ": not a regular file (a folder)");
   Write("ten", "0123456789");
-  EXPECT_EQ(data::ReadTextFile(Path("ten"), 10), "0123456789");
-  EXPECT_EQ(ErrorOf([&] { data::ReadTextFile(Path("ten"), 9); }),
+  EXPECT_EQ(core::ReadTextFile(Path("ten"), 10), "0123456789");
+  EXPECT_EQ(ErrorOf([&] { core::ReadTextFile(Path("ten"), 9); }),
             Path("ten") + ": 10 bytes, more than the 9 bytes this file may have");
-  EXPECT_NE(ErrorOf([&] { data::ReadTextFile(Path("missing")); }).find(Path("missing") + ": cannot read: No such file"),
+  EXPECT_NE(ErrorOf([&] { core::ReadTextFile(Path("missing")); }).find(Path("missing") + ": cannot read: No such file"),
             std::string::npos);
 }
 

@@ -7,10 +7,11 @@
 #include <set>
 #include <thread>
 
-#include "bacsim/results/parallel_for.h"
+#include "bacsim/core/parallel_for.h"
 #include "bacsim/results/run_folder.h"
 
 namespace brs = bacsim::results;
+namespace bc = bacsim::core;
 namespace fs = std::filesystem;
 
 namespace {
@@ -75,9 +76,9 @@ TEST(ParallelFor, EveryItemOnceWhateverTheThreadCount) {
     std::vector<int> hits(1000, 0);
     std::set<int> workers;
     std::mutex m;
-    brs::ParallelFor(
+    bc::ParallelFor(
         hits.size(), threads,
-        [&](int w) -> brs::ItemFn {
+        [&](int w) -> bc::ItemFn {
           {
             std::lock_guard<std::mutex> lock(m);
             workers.insert(w);
@@ -88,17 +89,17 @@ TEST(ParallelFor, EveryItemOnceWhateverTheThreadCount) {
     for (size_t i = 0; i < hits.size(); ++i) ASSERT_EQ(hits[i], static_cast<int>(i)) << threads;
     EXPECT_LE(static_cast<int>(workers.size()), threads);
   }
-  EXPECT_EQ(brs::WorkerCount(8, 3), 3);
-  EXPECT_EQ(brs::WorkerCount(100000, 1000000), brs::kMaxThreads);
-  EXPECT_EQ(brs::WorkerCount(4, 0), 1);
+  EXPECT_EQ(bc::WorkerCount(8, 3), 3);
+  EXPECT_EQ(bc::WorkerCount(100000, 1000000), bc::kMaxThreads);
+  EXPECT_EQ(bc::WorkerCount(4, 0), 1);
 }
 
 TEST(ParallelFor, AFailingItemStopsTheOthersAndIsReported) {
   std::atomic<int> done{0};
   try {
-    brs::ParallelFor(
+    bc::ParallelFor(
         10000, 2,
-        [&](int) -> brs::ItemFn {
+        [&](int) -> bc::ItemFn {
           return [&](size_t i) {
             if (i == 5) throw std::runtime_error("item 5 broke");
             ++done;
@@ -111,6 +112,6 @@ TEST(ParallelFor, AFailingItemStopsTheOthersAndIsReported) {
   }
   EXPECT_LT(done.load(), 10000);
   std::atomic<bool> stop{true};
-  brs::ParallelFor(
-      10, 2, [&](int) -> brs::ItemFn { return [&](size_t) { ++done; }; }, &stop, "stopped");
+  bc::ParallelFor(
+      10, 2, [&](int) -> bc::ItemFn { return [&](size_t) { ++done; }; }, &stop, "stopped");
 }

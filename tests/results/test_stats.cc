@@ -164,12 +164,6 @@ TEST(HolmTest, KnownVector) {
   EXPECT_THROW(HolmAdjust({0.1, 1.2}), std::invalid_argument);
 }
 
-TEST(QuantileTest, Type7) {
-  EXPECT_DOUBLE_EQ(Quantile({4, 1, 3, 2}, 0.5), 2.5);
-  EXPECT_DOUBLE_EQ(Quantile({1, 2, 3, 4, 5}, 0.95), 4.8);
-  EXPECT_DOUBLE_EQ(Median({7}), 7.0);
-}
-
 // Coverage of the 95% interval of a normal mean, n = 30, over 1000 samples (fixed seeds). A
 // bootstrap interval of a mean is about a z-interval with the biased sd, so its true coverage is
 // P(|t_29| < 1.96 sqrt(29/30)) = 0.936; binomial sd over 1000 samples is 0.008, so the band

@@ -4,10 +4,13 @@
 #include <cmath>
 #include <string>
 
+#include "bacsim/core/quantile.h"
 #include "bacsim/results/results.h"
 #include "synthetic.h"
 
 namespace bacsim::results {
+using core::Median;
+using core::Quantile;
 namespace {
 
 const HorizonStats& At(const MethodSummary& m, double h_s) {

@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/scenario/scenario.h"
 #include "bacsim/results/sweep_grid.h"
 #include "common/message_of.h"
@@ -147,11 +147,11 @@ TEST(SweepGrid, SummarizeSweepNamesAMissingGridAChangedScenarioAndMissingPoints)
   const fs::path scenario = dir / "short.yaml";
   std::ofstream(scenario) << "base: " << bsc::FindScenarioFile("paper") << "\nprotocol: {tracks: 2}\n";
   const std::vector<brs::SweepAxis> axes = {brs::ParseSweepAxis("protocol.bac_window=10,30")};
-  bacsim::data::WriteAtomically((dir / "sweep.grid.json").string(), brs::SweepGridJson(scenario.string(), axes, -1, -1));
+  bacsim::core::WriteAtomically((dir / "sweep.grid.json").string(), brs::SweepGridJson(scenario.string(), axes, -1, -1));
   const auto grid = brs::BuildSweepGrid(scenario.string(), axes);
   const std::string identity = brs::SweepIdentity(grid);
   EXPECT_NE(identity.find(" 2 points\n"), std::string::npos) << identity;
-  bacsim::data::WriteAtomically((dir / "sweep.id").string(), identity);
+  bacsim::core::WriteAtomically((dir / "sweep.id").string(), identity);
   // The grid matches, but no point folder holds a run yet.
   e = MessageOf([&] { brs::SummarizeSweep(dir.string(), false, 1); });
   EXPECT_NE(e.find("points/00_protocol.bac_window=10"), std::string::npos) << e;

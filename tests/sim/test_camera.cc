@@ -13,7 +13,7 @@
 #include <set>
 #include <sstream>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 #include "bacsim/sim/board_pose.h"
 #include "bacsim/sim/camera.h"
 #include "bacsim/sim/camera_reference.h"
@@ -24,8 +24,8 @@
 namespace bacsim::sim {
 namespace {
 
-using fusion::Mat3;
-using fusion::Vec3;
+using core::Mat3;
+using core::Vec3;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 // One scratch folder per test process, removed when the process exits.
@@ -113,12 +113,12 @@ Mat3 LookingDown() { return Vec3(1.0, -1.0, -1.0).asDiagonal(); }
 // A camera at distance h along the ray from the board centre tilted by (ax, ay), looking at the
 // board centre, rolled by rz about its axis.
 void TiltedPose(double ax_rad, double ay_rad, double rz_rad, double h_m, Mat3* R_w_m, Vec3* p_w_m) {
-  *R_w_m = fusion::Rx(ax_rad) * fusion::Ry(ay_rad) * LookingDown() * fusion::Rz(rz_rad);
+  *R_w_m = core::Rx(ax_rad) * core::Ry(ay_rad) * LookingDown() * core::Rz(rz_rad);
   *p_w_m = -h_m * R_w_m->col(2);
 }
 
 ::testing::AssertionResult RotationNear(const Mat3& R_a, const Mat3& R_b, double tol_deg) {
-  const double err_deg = fusion::AngleBetween(R_a, R_b) / kDeg;
+  const double err_deg = core::AngleBetween(R_a, R_b) / kDeg;
   if (err_deg <= tol_deg) return ::testing::AssertionSuccess();
   return ::testing::AssertionFailure() << "rotation error " << err_deg << " deg > " << tol_deg;
 }
@@ -339,7 +339,7 @@ TEST(BoardPose, JointCovariancePredictsTheScatter) {
     }
     const auto pose = SolveBoardPose(board, k, dets);
     ASSERT_TRUE(pose);
-    const Vec3 d = fusion::Log(R_w_m.transpose() * pose->R_w_m);
+    const Vec3 d = core::Log(R_w_m.transpose() * pose->R_w_m);
     sum += d.dot(pose->cov_rot.inverse() * d);
   }
   EXPECT_NEAR(sum / trials, 3.0, 0.5);
@@ -498,8 +498,8 @@ TEST(Renderer, WithoutMipmapsTheSamePixelsWhereverTheScreenIsMagnified) {
   for (double h : {0.45, 0.55, 0.6, 0.65, 0.7, 0.74, 1.0, 1.4}) {
     for (const auto& tilt : {std::array<double, 3>{0, 0, 0}, {8, -6, 30}, {-12, 10, -70}, {0, 15, 10}}) {
       // Turned about its own centre, a little off the board's centre, still facing the board.
-      const Mat3 R = LookingDown() * fusion::Rx(tilt[0] * kDeg) * fusion::Ry(tilt[1] * kDeg) *
-                     fusion::Rz(tilt[2] * kDeg);
+      const Mat3 R = LookingDown() * core::Rx(tilt[0] * kDeg) * core::Ry(tilt[1] * kDeg) *
+                     core::Rz(tilt[2] * kDeg);
       const Vec3 p(0.03, -0.02, h);
       scene.SetPose(R, p);
       camera.renderer().SetMipmapping(true);
@@ -577,7 +577,7 @@ TEST(Camera, MotionBlurAveragesSubExposures) {
   std::vector<const mjData*> ptrs;
   for (int i = 0; i < 4; ++i) {
     states.emplace_back(mj_makeData(scene.model.get()));
-    scene.SetPose(LookingDown() * fusion::Rz(0.01 * i), Vec3(0.002 * i, 0, 0.6));
+    scene.SetPose(LookingDown() * core::Rz(0.01 * i), Vec3(0.002 * i, 0, 0.6));
     mj_copyData(states.back().get(), scene.model.get(), scene.data.get());
     ptrs.push_back(states.back().get());
   }
@@ -636,9 +636,9 @@ TEST(CameraReference, TrackingMatchesTheDetectorOnTheSameFrames) {
     const auto pb = b.Measure(scene.data.get(), j / 30.0, j);
     ASSERT_TRUE(pa && pb) << "frame " << j;
     EXPECT_EQ(a.frame().px, b.frame().px) << "frame " << j;  // the same pixels
-    err_a.push_back(fusion::AngleBetween(pa->R_w_m, R_w_m) / kDeg);
-    err_b.push_back(fusion::AngleBetween(pb->R_w_m, R_w_m) / kDeg);
-    worst_diff_deg = std::max(worst_diff_deg, fusion::AngleBetween(pa->R_w_m, pb->R_w_m) / kDeg);
+    err_a.push_back(core::AngleBetween(pa->R_w_m, R_w_m) / kDeg);
+    err_b.push_back(core::AngleBetween(pb->R_w_m, R_w_m) / kDeg);
+    worst_diff_deg = std::max(worst_diff_deg, core::AngleBetween(pa->R_w_m, pb->R_w_m) / kDeg);
     EXPECT_LT((pa->p_w_m - p_w_m).norm(), 0.003) << "frame " << j;
   }
   // Detected afresh: the keyframes 0 and 30 and at most a few frames whose tracking did not fit.
@@ -689,7 +689,7 @@ TEST(CameraReference, AJumpIsDetectedAfreshNotLockedOnto) {
   EXPECT_TRUE(ref.last_tracked());
   // A fast turn (4 deg and 2 cm in one frame, 120 deg/s) and a jump by one tag pitch.
   const Vec3 pitch(scene.board.centers_w[1].x() - scene.board.centers_w[0].x(), 0.0, 0.0);
-  const std::pair<Mat3, Vec3> jumps[] = {{fusion::Rx(4.0 * kDeg) * R_w_m, p_w_m + Vec3(0.02, 0.0, 0.0)},
+  const std::pair<Mat3, Vec3> jumps[] = {{core::Rx(4.0 * kDeg) * R_w_m, p_w_m + Vec3(0.02, 0.0, 0.0)},
                                          {R_w_m, p_w_m + pitch}};
   uint64_t j = 6;
   for (const auto& [R_jump, p_jump] : jumps) {

@@ -21,13 +21,13 @@ constexpr double kDeg = M_PI / 180.0;
 double MaxIntegrationError(const data::Track& tr) {
   double worst = 0.0;
   for (int i = 0; i < tr.NumImus(); ++i) {
-    std::vector<fusion::Vec3> w_m;
+    std::vector<core::Vec3> w_m;
     for (int k = 0; k < tr.NumImuSamples(); ++k) {
       w_m.push_back(tr.calib_true[i].R_m_i * tr.w_true.Rate(i, k));
     }
     const auto R = fusion::Integrate(tr.R_w_m[0], tr.t_imu_s, w_m);
     for (int k = 0; k < tr.NumImuSamples(); ++k) {
-      worst = std::max(worst, fusion::AngleBetween(tr.R_w_m[k], R[k]));
+      worst = std::max(worst, core::AngleBetween(tr.R_w_m[k], R[k]));
     }
   }
   return worst;
@@ -49,11 +49,11 @@ class DriverTest : public MujocoTest {
     last_motion_error_ = 0.0;
     for (int k = 0; k < tr.NumImuSamples(); ++k) {
       last_motion_error_ =
-          std::max(last_motion_error_, fusion::AngleBetween(tr.R_w_m[k], mo.R_w_m(tr.t_imu_s[k])));
+          std::max(last_motion_error_, core::AngleBetween(tr.R_w_m[k], mo.R_w_m(tr.t_imu_s[k])));
     }
     for (int j = 0; j < tr.NumFrames(); ++j) {
       last_motion_error_ = std::max(
-          last_motion_error_, fusion::AngleBetween(tr.R_w_m_cam[j], mo.R_w_m(tr.t_cam_exposure_s[j])));
+          last_motion_error_, core::AngleBetween(tr.R_w_m_cam[j], mo.R_w_m(tr.t_cam_exposure_s[j])));
     }
     return tr;
   }
@@ -81,7 +81,7 @@ TEST_F(DriverTest, AllImusSeeOneRigidBodyRate) {
   const data::Track tr = Run(342.0, 4, 3.0);
   ASSERT_EQ(tr.NumImus(), 3);
   for (int k = 0; k < tr.NumImuSamples(); ++k) {
-    const fusion::Vec3 w0 = tr.calib_true[0].R_m_i * tr.w_true.Rate(0, k);
+    const core::Vec3 w0 = tr.calib_true[0].R_m_i * tr.w_true.Rate(0, k);
     for (int i = 1; i < 3; ++i) {
       EXPECT_LT((tr.calib_true[i].R_m_i * tr.w_true.Rate(i, k) - w0).norm(), 1e-12);
     }
@@ -124,8 +124,8 @@ TEST_F(DriverTest, ClockAndCameraOffset) {
 
 TEST_F(DriverTest, NoiseModelsAreAppliedAndSeeded) {
   for (ImuSpec& imu : rig_.imus) {
-    imu.errors.gyroscope_noise_density = fusion::Vec3::Constant(1e-3);
-    imu.errors.gyroscope_bias = fusion::Vec3(0.01, -0.02, 0.005);
+    imu.errors.gyroscope_noise_density = core::Vec3::Constant(1e-3);
+    imu.errors.gyroscope_bias = core::Vec3(0.01, -0.02, 0.005);
   }
   const data::Track a = Run(342.0, 4, 10.0, 9);
   const data::Track b = Run(342.0, 4, 10.0, 9);
@@ -154,7 +154,7 @@ TEST_F(DriverTest, HookSeesTheStateAtTheExposure) {
     // The scratch state at the exposure is the Motion's pose there (O(h^2) from MuJoCo's).
     const mjData* s = f.simulator->StateAt(f.t_exposure_s);
     const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> Rs(s->xmat + 9 * body);
-    EXPECT_LT(fusion::AngleBetween(Rs, f.R_w_m), 1e-5);
+    EXPECT_LT(core::AngleBetween(Rs, f.R_w_m), 1e-5);
     CameraReading r;
     r.valid = f.index % 3 != 0;
     r.R_w_m = f.R_w_m;
@@ -171,7 +171,7 @@ TEST_F(DriverTest, SyntheticReferenceNoise) {
   double ss = 0.0;
   for (int j = 0; j < tr.NumFrames(); ++j) {
     ASSERT_TRUE(tr.ref_valid[j]);
-    ss += fusion::Log(tr.R_w_m_cam[j].transpose() * tr.R_w_m_ref[j]).squaredNorm();
+    ss += core::Log(tr.R_w_m_cam[j].transpose() * tr.R_w_m_ref[j]).squaredNorm();
   }
   const double sd = std::sqrt(ss / (3.0 * tr.NumFrames()));
   EXPECT_NEAR(sd / (0.05 * kDeg), 1.0, 0.1);

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 #include "bacsim/sim/motion.h"
 
 namespace bacsim::sim {
@@ -18,7 +18,7 @@ TEST(Motion, HandheldStaysInConeWithConfiguredRms) {
     double max_angle = 0.0, max_dist = 0.0;
     for (int k = 0; k <= 15 * 500; ++k) {
       const double t = k / 500.0;
-      max_angle = std::max(max_angle, fusion::AngleBetween(mo.R_w_rest(), mo.R_w_m(t)));
+      max_angle = std::max(max_angle, core::AngleBetween(mo.R_w_rest(), mo.R_w_m(t)));
       max_dist = std::max(max_dist, (mo.p_w_m(t) - mo.p_w_rest()).norm());
     }
     EXPECT_LT(max_angle, p.max_tilt_deg * kDeg) << "seed " << seed;
@@ -41,7 +41,7 @@ TEST(Motion, RateIsDerivativeOfOrientation) {
   for (double t : {0.0, 0.37, 2.5, 7.77, 14.9}) {
     constexpr double h = 1e-6;
     const Eigen::Vector3d w_fd =
-        fusion::Log(mo.R_w_m(t - h).transpose() * mo.R_w_m(t + h)) / (2.0 * h);
+        core::Log(mo.R_w_m(t - h).transpose() * mo.R_w_m(t + h)) / (2.0 * h);
     EXPECT_LT((w_fd - mo.RateM(t)).norm(), 1e-6) << "t = " << t;
     const Eigen::Vector3d v_fd = (mo.p_w_m(t + h) - mo.p_w_m(t - h)) / (2.0 * h);
     EXPECT_LT((v_fd - mo.VelocityW(t)).norm(), 1e-7) << "t = " << t;
@@ -101,7 +101,7 @@ TEST(Motion, CalibrationExcitesEveryAxisInTurn) {
   EXPECT_LT(mo.RateM(0.5).norm(), 1e-12);
   EXPECT_LT(mo.RateM(T - 0.5).norm(), 1e-12);
   for (int k = 0; k <= 6000; ++k) {
-    EXPECT_LT(fusion::AngleBetween(mo.R_w_rest(), mo.R_w_m(k * T / 6000)), p.max_tilt_deg * kDeg);
+    EXPECT_LT(core::AngleBetween(mo.R_w_rest(), mo.R_w_m(k * T / 6000)), p.max_tilt_deg * kDeg);
   }
 }
 

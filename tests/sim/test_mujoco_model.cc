@@ -7,7 +7,7 @@
 #include <fstream>
 #include <random>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 #include "bacsim/sim/mujoco_model.h"
 #include "bacsim/sim/rig_model.h"
 #include "mujoco_fixture.h"

@@ -10,7 +10,7 @@
 #include <random>
 #include <sstream>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 #include "bacsim/sim/driver.h"
 #include "bacsim/sim/rig_model.h"
 #include "mujoco_fixture.h"
@@ -83,7 +83,7 @@ TEST_F(MujocoTest, ShippedModelIsThePaperRigWithSixteenSites) {
   // Its first three sites are the default rig's IMUs (the file writes 9 decimals).
   const RigSpec def = DefaultRigSpec();
   for (size_t k = 0; k < def.imus.size(); ++k) {
-    EXPECT_LT(fusion::AngleBetween(imus[k].R_m_i, def.imus[k].R_m_i), 1e-8) << k;
+    EXPECT_LT(core::AngleBetween(imus[k].R_m_i, def.imus[k].R_m_i), 1e-8) << k;
     EXPECT_LT((imus[k].position_m - def.imus[k].position_m).norm(), 1e-12) << k;
   }
   // Its screen is the default board, and its texture the default board's image.
@@ -104,7 +104,7 @@ TEST_F(MujocoTest, ScenarioMountingsAndScreenAreAppliedToTheLoadedModel) {
   std::mt19937_64 rng(3);
   std::normal_distribution<double> n(0.0, 0.3);
   for (ImuSpec& imu : rig.imus) {
-    imu.R_m_i = fusion::Exp(Eigen::Vector3d(n(rng), n(rng), n(rng)));
+    imu.R_m_i = core::Exp(Eigen::Vector3d(n(rng), n(rng), n(rng)));
     imu.position_m = Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.1;
   }
   rig.camera.fovy_deg = 55.0;
@@ -184,7 +184,7 @@ data::Track SimulateFileRig(const std::string& file, int n_imus) {
 TEST_F(MujocoTest, RotatingAnImuSiteInTheMjcfRotatesItsGyroReading) {
   const data::Track base = SimulateFileRig(RigModelFile(), 3);
   // Site imu1 turned by Q in its own frame: R_m_i' = R_m_i Q, so w' = Q^T w and f' = Q^T f.
-  const Eigen::Matrix3d Q = fusion::Exp(Eigen::Vector3d(0.3, -0.7, 1.1));
+  const Eigen::Matrix3d Q = core::Exp(Eigen::Vector3d(0.3, -0.7, 1.1));
   const Eigen::Quaterniond q_new(base.calib_true[1].R_m_i * Q);
   const std::string file = EditedModel("rotated", [&](std::string* x) { SetSiteAttr(x, "imu1", "quat", Str(q_new)); });
   const data::Track turned = SimulateFileRig(file, 3);
@@ -236,7 +236,7 @@ TEST_F(MujocoTest, AnyNumberOfImusFromTwoToSixteen) {
     for (int k = 0; k < n; ++k) {
       ImuSpec s;
       s.name = "a" + std::to_string(k);
-      s.R_m_i = fusion::Exp(Eigen::Vector3d(g(rng), g(rng), g(rng)));
+      s.R_m_i = core::Exp(Eigen::Vector3d(g(rng), g(rng), g(rng)));
       s.position_m = Eigen::Vector3d(g(rng), g(rng), 0.0) * 0.05;
       rig.imus.push_back(s);
     }

@@ -1,4 +1,4 @@
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 #include "bacsim/results/compare.h"
 
 #include <yaml-cpp/yaml.h>
@@ -12,12 +12,12 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 
 namespace bacsim::results {
-using data::Fnv1a64;
-using data::ReadTextFile;
-using data::WriteAtomically;
+using core::Fnv1a64;
+using core::ReadTextFile;
+using core::WriteAtomically;
 namespace {
 namespace fs = std::filesystem;
 
@@ -42,7 +42,7 @@ bool AllowedToDiffer(const std::string& key) {
   return kAllowed.count(key) > 0;
 }
 
-std::string Fmt(double v, int prec = 3) { return fusion::ReadableNumber(v, prec); }
+std::string Fmt(double v, int prec = 3) { return core::ReadableNumber(v, prec); }
 
 // Index of the grid horizon nearest h within half the local spacing, or -1.
 int NearestHorizon(const std::vector<double>& grid, double h) {

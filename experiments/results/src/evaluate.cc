@@ -407,7 +407,7 @@ WindowCheck CheckFusedTrack(const ScoredTrack& st, const data::Track& track, con
   double rms_all = 0.0;
   for (const fusion::StageBImu& imu : b.imus) {
     if (imu.R_w_m.size() < 2) continue;
-    start.push_back(fusion::Log(src.transpose() * imu.R_w_m.front().transpose() * imu.R_w_m.back()).norm());
+    start.push_back(core::Log(src.transpose() * imu.R_w_m.front().transpose() * imu.R_w_m.back()).norm());
     double sq = 0.0;
     for (const auto& e : imu.e_i) sq += e.squaredNorm();
     const double rms = std::sqrt(sq / (3.0 * static_cast<double>(std::max<size_t>(1, imu.e_i.size()))));
@@ -546,7 +546,7 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   res.metadata = detail::EvaluateMetadata(rec, res, a.source, opt);
 
   // Everything computed: write.
-  data::MakeOutputFolder(out_dir);  // evaluate --out DIR is created
+  core::MakeOutputFolder(out_dir);  // evaluate --out DIR is created
   WriteResultFolder(out_dir, res.windows);
   WriteSummaryJson((fs::path(out_dir) / "summary.json").string(), res.summary, res.metadata);
   detail::WriteUsedCalibration(rec, res, out_dir);

@@ -4,7 +4,7 @@
 #include <filesystem>
 
 #include "bacsim/data/calibration_io.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/results/evaluate.h"
 #include "evaluate_internal.h"
 
@@ -116,7 +116,7 @@ void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording
     k.accelerometer_noise_density = imu.accelerometer_noise_density;
     k.accelerometer_random_walk = imu.accelerometer_random_walk;
     k.C = m.calib.C;
-    k.b = m.bias.b.empty() ? fusion::Vec3::Zero() : m.bias.b.back();
+    k.b = m.bias.b.empty() ? core::Vec3::Zero() : m.bias.b.back();
     k.R_m_i = m.calib.R_m_i;
     k.p_m_i = imu.T_BS.topRightCorner<3, 1>();
     k.time_offset_s = s.imu_offsets[static_cast<size_t>(s.imu_index[q])].offset_s;

@@ -4,13 +4,13 @@
 #include <cmath>
 #include <string>
 
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 
 namespace bacsim::results {
 
 std::string StageBFit::Text() const {
   if (tracks == 0) return "";
-  const auto f = [](double v) { return fusion::ReadableNumber(v, 3); };
+  const auto f = [](double v) { return core::ReadableNumber(v, 3); };
   return "median " + f(median) + " (IQR " + f(q25) + "-" + f(q75) + ") over " + std::to_string(tracks) +
          (tracks == 1 ? " track" : " tracks");
 }
@@ -36,12 +36,12 @@ StageBFit StageBFitOf(const std::vector<TrackScores>& tracks, const std::string&
   if (fit.median < kStageBChi2Low && weighting == "fixed") {
     // The fixed sigma is a choice, not a claim about the frames: the paper's 0.05 deg lies above
     // the rendered board's error by design (docs/reference-weighting.md).
-    fit.note = "below " + fusion::ReadableNumber(kStageBChi2Low, 3) +
+    fit.note = "below " + core::ReadableNumber(kStageBChi2Low, 3) +
                ": the fixed sigma is larger than the references' error, as the fixed weighting chooses";
   } else if (fit.median < kStageBChi2Low || fit.median > kStageBChi2High) {
     const bool high = fit.median > kStageBChi2High;
-    fit.warning = "stage B's chi2/dof has " + fit.Text() + ", outside [" + fusion::ReadableNumber(kStageBChi2Low, 3) +
-                  ", " + fusion::ReadableNumber(kStageBChi2High, 3) + "] with reference weighting '" + weighting +
+    fit.warning = "stage B's chi2/dof has " + fit.Text() + ", outside [" + core::ReadableNumber(kStageBChi2Low, 3) +
+                  ", " + core::ReadableNumber(kStageBChi2High, 3) + "] with reference weighting '" + weighting +
                   "': " +
                   (high ? "the residuals are larger than the references' covariance and the gyro densities say "
                           "(references noisier than weighted, or gyro errors the model cannot represent, which "

@@ -3,12 +3,12 @@
 #include <filesystem>
 #include <set>
 
-#include "bacsim/data/csv.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/csv.h"
+#include "bacsim/core/text_io.h"
 
 namespace bacsim::results {
-using data::Fnv1a64;
-using data::WriteAtomically;
+using core::Fnv1a64;
+using core::WriteAtomically;
 namespace fs = std::filesystem;
 
 void WriteMethodFailures(const std::string& dir, const std::map<std::string, std::string>& failed) {
@@ -20,7 +20,7 @@ void WriteMethodFailures(const std::string& dir, const std::map<std::string, std
       if (c == '\n' || c == '\r' || c == ',') c = ';';
     text += method + "," + r + "\n";
   }
-  WriteAtomically((fs::path(dir) / "method_failures.csv").string(), text, data::Parent::kCreate);
+  WriteAtomically((fs::path(dir) / "method_failures.csv").string(), text, core::Parent::kCreate);
 }
 
 std::map<std::string, std::string> DropFailedMethods(const std::vector<std::string>& track_dirs,
@@ -33,10 +33,10 @@ std::map<std::string, std::string> DropFailedMethods(const std::vector<std::stri
   for (const auto& dir : track_dirs) {
     const fs::path file = fs::path(dir) / "method_failures.csv";
     if (!fs::exists(file)) continue;
-    data::CsvOptions opt;
-    opt.header = data::CsvHeader::kRequired;
+    core::CsvOptions opt;
+    opt.header = core::CsvHeader::kRequired;
     opt.expected_header = "method,reason";
-    for (const data::CsvRow& row : data::ReadCsv(file.string(), opt).rows) {
+    for (const core::CsvRow& row : core::ReadCsv(file.string(), opt).rows) {
       Failure& f = failed[row.cells[0]];
       if (f.count++ == 0) f.first = fs::path(dir).filename().string() + ": " + row.cells[1];
     }

@@ -7,15 +7,15 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/data/text_io.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/text_io.h"
+#include "bacsim/core/number_text.h"
 #include "bacsim/noise/seed.h"
 
 namespace bacsim::results {
 namespace fs = std::filesystem;
 
 namespace {
-std::string Num(double v) { return fusion::ExactNumber(v); }
+std::string Num(double v) { return core::ExactNumber(v); }
 }  // namespace
 
 PowerResult EstimatePower(const std::vector<TrackScores>& pilot, const PowerOptions& o) {
@@ -131,7 +131,7 @@ PowerResult EstimatePower(const std::vector<TrackScores>& pilot, const PowerOpti
 }
 
 void WritePowerJson(const std::string& path, const PowerResult& r) {
-  using data::JsonString;
+  using core::JsonString;
   const PowerOptions& o = r.options;
   std::ostringstream os;
   os << "{\n  \"format\": \"bacsim-power\",\n  \"format_version\": 1,\n  \"method\": " << JsonString(o.method)
@@ -158,7 +158,7 @@ void WritePowerJson(const std::string& path, const PowerResult& r) {
     os << "]}";
   }
   os << "\n  ]\n}\n";
-  data::WriteAtomically(path, os.str());
+  core::WriteAtomically(path, os.str());
 }
 
 PowerResult PowerOfRun(const std::string& dir, const PowerOptions& options) {

@@ -8,14 +8,14 @@
 #include <stdexcept>
 
 #include "bacsim/results/evaluate.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 #include "evaluate_internal.h"
 
 namespace bacsim::results {
 
 namespace detail {
 
-std::string Num(double v) { return fusion::ReadableNumber(v, 6); }
+std::string Num(double v) { return core::ReadableNumber(v, 6); }
 
 std::string Ms(double s) {
   std::ostringstream os;
@@ -93,7 +93,7 @@ double DirectionMisfit(const std::vector<double>& t_ref, const std::vector<Eigen
     for (size_t k = std::upper_bound(imu.t_s.begin(), imu.t_s.end(), a) - imu.t_s.begin();
          k < imu.t_s.size() && imu.t_s[k] <= b; ++k)
       g += imu.Rate(0, static_cast<int>(k)) * (imu.t_s[k] - imu.t_s[k - 1]);
-    vr.push_back(fusion::Log(R_ref[j].transpose() * R_ref[j + 1]));
+    vr.push_back(core::Log(R_ref[j].transpose() * R_ref[j + 1]));
     vg.push_back(g);
   }
   if (vr.size() < 10) return 0.0;

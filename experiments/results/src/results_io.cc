@@ -13,22 +13,22 @@
 #include <string>
 #include <system_error>
 
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 #include "bacsim/results/results.h"
-#include "bacsim/data/csv.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/csv.h"
+#include "bacsim/core/text_io.h"
 
 namespace bacsim::results {
 namespace {
 
 namespace fs = std::filesystem;
-using data::CsvFile;
-using data::CsvRow;
-using data::Fnv1a64;
-using data::Hex64;
-using data::JsonString;
-using data::ReadTextFile;
-using data::WriteAtomically;
+using core::CsvFile;
+using core::CsvRow;
+using core::Fnv1a64;
+using core::Hex64;
+using core::JsonString;
+using core::ReadTextFile;
+using core::WriteAtomically;
 
 const char* const kAxisNames[3] = {"x", "y", "z"};
 const char* const kTracksHeader = "track,method,horizon_s,angle_rad,stage_b_chi2_dof";
@@ -38,7 +38,7 @@ const char* const kExclusionsHeader = "track,reason";
 const char* const kTypicalHeader = "time_s,phase,series,value";
 
 // Shortest text that reads back to the same double; "nan", "inf", "-inf" otherwise.
-std::string Num(double v) { return fusion::ExactNumber(v); }
+std::string Num(double v) { return core::ExactNumber(v); }
 
 // A number of a result file that must be finite (an angle, a horizon, a time, a value): no "nan"
 // or "inf" is ever written; a non-finite one is a bug upstream, refused naming file and place.
@@ -69,16 +69,16 @@ const std::string& Name(const std::string& s, const std::string& path, const cha
   return s;
 }
 
-// CSV reading through data::ReadCsv: the header must be the one written, numbers parse whole.
+// CSV reading through core::ReadCsv: the header must be the one written, numbers parse whole.
 CsvFile ReadCsv(const std::string& path, const char* header) {
-  data::CsvOptions o;
-  o.header = data::CsvHeader::kRequired;
+  core::CsvOptions o;
+  o.header = core::CsvHeader::kRequired;
   o.expected_header = header;
-  return data::ReadCsv(path, o);
+  return core::ReadCsv(path, o);
 }
 
 int Int(const CsvFile& csv, const CsvRow& row, size_t col, const char* column) {
-  return static_cast<int>(data::CsvInteger(csv, row, col, column, INT_MIN, INT_MAX));
+  return static_cast<int>(core::CsvInteger(csv, row, col, column, INT_MIN, INT_MAX));
 }
 
 TrackScores& TrackOf(std::vector<TrackScores>* tracks, int track) {
@@ -382,8 +382,8 @@ std::vector<TrackScores> ReadTracksCsv(const std::string& path) {
     const std::string& method = f[1];
     if (method.empty()) throw std::runtime_error(csv.At(row, "method") + ": empty");
     // Finite only: a "nan" angle would reach the summary's statistics.
-    const double h = data::CsvDouble(csv, row, 2, "horizon_s", false);
-    const double angle = data::CsvDouble(csv, row, 3, "angle_rad", false);
+    const double h = core::CsvDouble(csv, row, 2, "horizon_s", false);
+    const double angle = core::CsvDouble(csv, row, 3, "angle_rad", false);
     auto it = index.find(track);
     if (it == index.end()) {
       it = index.emplace(track, tracks.size()).first;
@@ -392,7 +392,7 @@ std::vector<TrackScores> ReadTracksCsv(const std::string& path) {
     }
     TrackScores& t = tracks[it->second];
     if (!v1 && !f[4].empty()) {
-      const double chi2 = data::CsvDouble(csv, row, 4, "stage_b_chi2_dof", false);
+      const double chi2 = core::CsvDouble(csv, row, 4, "stage_b_chi2_dof", false);
       if (std::isfinite(t.stage_b_chi2_dof) && chi2 != t.stage_b_chi2_dof)
         throw std::runtime_error(csv.At(row, "stage_b_chi2_dof") + ": track " + std::to_string(track) +
                                  " has two values (" + Num(t.stage_b_chi2_dof) + " and " + Num(chi2) + ")");
@@ -455,7 +455,7 @@ void ReadAxisChoiceCsv(const std::string& path, std::vector<TrackScores>* tracks
     t.bac_fallback = f[4] == "1";
     // Empty (or "nan", as older folders wrote it): no BAC choice on this track.
     t.bac_condition = f[5].empty() ? std::numeric_limits<double>::quiet_NaN()
-                                   : data::CsvDouble(csv, row, 5, "condition", true);
+                                   : core::CsvDouble(csv, row, 5, "condition", true);
   }
   for (const auto& [track, mask] : seen) {
     if (mask != 7) {
@@ -486,7 +486,7 @@ std::vector<TrackScores> ReadResultFolder(const std::string& dir) {
 }
 
 void WriteResultFolder(const std::string& dir, const std::vector<TrackScores>& tracks) {
-  data::MakeOutputFolder(dir);  // a result folder is created
+  core::MakeOutputFolder(dir);  // a result folder is created
   const fs::path d(dir);
   WriteTracksCsv((d / "tracks.csv").string(), tracks);
   WriteAxisChoiceCsv((d / "axis_choice.csv").string(), tracks);

@@ -16,16 +16,16 @@
 #include <vector>
 
 #include "bacsim/scenario/scenario.h"
-#include "bacsim/data/text_io.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/text_io.h"
+#include "bacsim/core/number_text.h"
 
 namespace bacsim::results {
 namespace fs = std::filesystem;
-using data::Fnv1a64;
-using data::Hex64;
-using data::JsonString;
-using data::ReadTextFile;
-using data::WriteAtomically;
+using core::Fnv1a64;
+using core::Hex64;
+using core::JsonString;
+using core::ReadTextFile;
+using core::WriteAtomically;
 
 namespace {
 
@@ -36,7 +36,7 @@ std::string RunJson(const RunInfo& r) {
      << r.seed << ",\n  \"tracks\": " << r.tracks << ",\n  \"imus\": " << r.imus
      << ",\n  \"score_against\": " << JsonString(r.score_against)
      << ",\n  \"reference_weighting\": " << JsonString(r.reference_weighting)
-     << ",\n  \"true_time_offset_s\": " << fusion::ExactNumber(r.true_time_offset_s) << "\n}\n";
+     << ",\n  \"true_time_offset_s\": " << core::ExactNumber(r.true_time_offset_s) << "\n}\n";
   return os.str();
 }
 
@@ -162,7 +162,7 @@ RunFolder RunFolder::Open(const std::string& dir, const scenario::Scenario& scen
   f.dir_ = dir;
   f.info_ = RunInfoOf(scenario);
   RefuseForeignFolder(dir);
-  data::MakeOutputFolder(dir);  // run --out DIR is created with its parents; a file there is refused
+  core::MakeOutputFolder(dir);  // run --out DIR is created with its parents; a file there is refused
   std::error_code ec;
   for (const char* sub : {"tracks", "locks"}) {
     fs::create_directories(fs::path(dir) / sub, ec);
@@ -186,10 +186,10 @@ RunFolder RunFolder::Open(const std::string& dir, const scenario::Scenario& scen
       throw std::invalid_argument("output folder " + dir +
                                   " holds this run already: pass --resume to continue it, or choose another --out");
   } else {
-    WriteAtomically(run_json.string(), RunJson(f.info_), data::Parent::kCreate);
+    WriteAtomically(run_json.string(), RunJson(f.info_), core::Parent::kCreate);
   }
   const fs::path resolved = fs::path(dir) / "scenario.resolved.yaml";
-  if (!fs::exists(resolved)) WriteAtomically(resolved.string(), scenario::ResolvedScenarioYaml(scenario), data::Parent::kCreate);
+  if (!fs::exists(resolved)) WriteAtomically(resolved.string(), scenario::ResolvedScenarioYaml(scenario), core::Parent::kCreate);
   return f;
 }
 
@@ -228,7 +228,7 @@ bool RunFolder::TrackDone(int track) const {
 
 void RunFolder::MarkTrackDone(int track, const Shard& by) const {
   WriteAtomically((fs::path(TrackDir(track)) / "done").string(),
-                  "identity=" + info_.identity + "\nshard=" + by.Label() + "\n", data::Parent::kCreate);
+                  "identity=" + info_.identity + "\nshard=" + by.Label() + "\n", core::Parent::kCreate);
 }
 
 std::optional<FileLock> RunFolder::ClaimTrack(int track) const { return FileLock::TryAcquire(LockPath(TrackDirName(track))); }

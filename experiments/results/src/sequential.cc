@@ -8,9 +8,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/results/run_folder.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 
 namespace bacsim::results {
 namespace fs = std::filesystem;
@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 namespace {
 constexpr const char* kFile = "sequential.json";
 
-std::string Num(double v) { return fusion::ExactNumber(v); }
+std::string Num(double v) { return core::ExactNumber(v); }
 }  // namespace
 
 std::string ToString(Spending s) { return s == Spending::kPocock ? "pocock" : "obrien-fleming"; }
@@ -106,7 +106,7 @@ int SequentialState::NextLookTracks() const {
 }
 
 void WriteSequentialState(const std::string& dir, const SequentialState& st) {
-  using data::JsonString;
+  using core::JsonString;
   const std::vector<int> n = LookTracks(st.plan);
   std::ostringstream os;
   os << "{\n  \"format\": \"bacsim-sequential\",\n  \"format_version\": 1,\n  \"procedure\": "
@@ -131,7 +131,7 @@ void WriteSequentialState(const std::string& dir, const SequentialState& st) {
   }
   os << (st.looks.empty() ? "]" : "\n  ]") << ",\n  \"stopped\": " << (st.stopped ? "true" : "false")
      << ",\n  \"stop_reason\": " << JsonString(st.stop_reason) << "\n}\n";
-  data::WriteAtomically((fs::path(dir) / kFile).string(), os.str());
+  core::WriteAtomically((fs::path(dir) / kFile).string(), os.str());
 }
 
 std::optional<SequentialState> ReadSequentialState(const std::string& dir) {

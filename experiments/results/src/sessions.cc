@@ -15,19 +15,19 @@
 #include <thread>
 
 #include "bacsim/data/calibration_io.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/scenario/strict_yaml.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 #include "bacsim/fusion/stage_c.h"
 
 namespace bacsim::results {
 
 namespace fs = std::filesystem;
-using data::Fnv1a64;
-using data::Hex64;
-using data::JsonString;
-using data::ReadTextFile;
-using data::WriteAtomically;
+using core::Fnv1a64;
+using core::Hex64;
+using core::JsonString;
+using core::ReadTextFile;
+using core::WriteAtomically;
 
 namespace {
 
@@ -35,7 +35,7 @@ constexpr long long kMaxCollectionFileBytes = 1 << 20;  // far above any list of
 // Stage A's evaluation scores the first window only: stage A does not depend on the windows.
 constexpr const char* kDone = "done";
 
-std::string Num(double v) { return fusion::ReadableNumber(v, 6); }
+std::string Num(double v) { return core::ReadableNumber(v, 6); }
 
 std::string OneLine(std::string s) {
   for (char& ch : s)
@@ -73,7 +73,7 @@ struct Listed {
 
 std::string OptionsText(const EvaluateOptions& o) {
   std::ostringstream os;
-  const auto num = [&](const char* k, double v) { os << k << "=" << fusion::ExactNumber(v) << "\n"; };
+  const auto num = [&](const char* k, double v) { os << k << "=" << core::ExactNumber(v) << "\n"; };
   num("aided_s", o.aided_s);
   num("open_loop_s", o.open_loop_s);
   num("stride_s", o.stride_s);
@@ -97,7 +97,7 @@ std::string OptionsText(const EvaluateOptions& o) {
   os << "stage_c.bac2_imus=" << fusion::Bac2ImusToString(o.stage_c.bac2_imus) << "\n";
   os << "stage_c.horizons_s=";
   for (size_t i = 0; i < o.stage_c.horizons_s.size(); ++i)
-    os << (i ? "," : "") << fusion::ExactNumber(o.stage_c.horizons_s[i]);
+    os << (i ? "," : "") << core::ExactNumber(o.stage_c.horizons_s[i]);
   os << "\nstage_c.hold=" << fusion::ToString(o.stage_c.hold) << "\n";
   os << "bac2_given=" << (o.bac2_given ? 1 : 0) << "\n";
   os << "seed=" << o.seed << "\n";
@@ -195,7 +195,7 @@ void OpenFolder(const std::string& dir, const FolderInfo& me, bool resume) {
   if (resume && !fs::exists(json, ec))
     throw std::invalid_argument("--resume: output folder " + dir + " holds no collection run yet (no sessions.json); "
                                 "drop --resume to start one");
-  data::MakeOutputFolder(dir);  // sessions --out DIR is created; a file there is refused
+  core::MakeOutputFolder(dir);  // sessions --out DIR is created; a file there is refused
   fs::create_directories(d / "locks", ec);
   if (ec) throw std::runtime_error("cannot create output folder " + (d / "locks").string() + ": " + ec.message());
   // Several shards start at once: one at a time checks and writes the identity.
@@ -427,7 +427,7 @@ class Runner {
     for (const auto& w : r.warnings) Warn(ss.name + ": stage A: " + w);
     for (const auto& w : r.problems) Warn(ss.name + ": stage A is suspect: " + w);
     // stage_a.txt first: a calib.yaml on disk always has it.
-    WriteAtomically((calib.parent_path() / "stage_a.txt").string(), os.str(), data::Parent::kCreate);
+    WriteAtomically((calib.parent_path() / "stage_a.txt").string(), os.str(), core::Parent::kCreate);
     WriteRecordingCalibration(r.recording, r.synced, r.stage_a, calib.string());
     Log(ss.name + ": stage A written to " + calib.string());
   }
@@ -465,14 +465,14 @@ class Runner {
       Fail(it, &m, e.what());
       return;
     }
-    WriteAtomically((it.dir / kDone).string(), MarkerText(info_.identity, o_.shard, m), data::Parent::kCreate);
+    WriteAtomically((it.dir / kDone).string(), MarkerText(info_.identity, o_.shard, m), core::Parent::kCreate);
   }
 
   void Fail(const Item& it, Marker* m, const std::string& why) {
     m->ok = false;
     m->failure = why;
     Warn(it.name + ": failed: " + why);
-    WriteAtomically((it.dir / kDone).string(), MarkerText(info_.identity, o_.shard, *m), data::Parent::kCreate);
+    WriteAtomically((it.dir / kDone).string(), MarkerText(info_.identity, o_.shard, *m), core::Parent::kCreate);
   }
 
   void Pool(SessionsResult* res) {
@@ -619,8 +619,8 @@ class Runner {
               if (std::abs(b.summary.horizons_s[q] - h) > 1e-9) continue;
               const HorizonStats& hs = m.horizons[q];
               csv << b.name << "," << b.recordings << "," << b.windows_included << "," << m.method << ","
-                  << fusion::ExactNumber(h) << "," << fusion::ExactNumber(hs.mean_rad) << ","
-                  << (m.is_baseline ? std::string() : fusion::ExactNumber(hs.improvement_pct)) << "," << hs.verdict
+                  << core::ExactNumber(h) << "," << core::ExactNumber(hs.mean_rad) << ","
+                  << (m.is_baseline ? std::string() : core::ExactNumber(hs.improvement_pct)) << "," << hs.verdict
                   << "\n";
             }
       } else {

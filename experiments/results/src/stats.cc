@@ -1,4 +1,5 @@
 #include "bacsim/results/stats.h"
+#include "bacsim/core/quantile.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,6 +10,7 @@
 #include <string>
 
 namespace bacsim::results {
+using core::Quantile;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -155,18 +157,6 @@ std::vector<double> HolmAdjust(const std::vector<double>& p) {
   }
   return adj;
 }
-
-double Quantile(std::vector<double> x, double q) {
-  if (x.empty()) throw std::invalid_argument("Quantile: empty sample");
-  if (!(q >= 0.0 && q <= 1.0)) throw std::invalid_argument("Quantile: q outside [0, 1]");
-  std::sort(x.begin(), x.end());
-  const double h = (x.size() - 1) * q;
-  const size_t lo = static_cast<size_t>(std::floor(h));
-  const size_t hi = std::min(lo + 1, x.size() - 1);
-  return x[lo] + (h - lo) * (x[hi] - x[lo]);
-}
-
-double Median(std::vector<double> x) { return Quantile(std::move(x), 0.5); }
 
 std::vector<std::vector<int>> BootstrapIndices(int n, int resamples, uint64_t seed) {
   if (n < 1) throw std::invalid_argument("BootstrapIndices: n must be >= 1");

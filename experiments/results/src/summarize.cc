@@ -15,15 +15,15 @@
 #include <stdexcept>
 
 #include "bacsim/results/run_folder.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 
 namespace bacsim::results {
 namespace fs = std::filesystem;
-using data::Fnv1a64;
-using data::Hex64;
-using data::JsonString;
-using data::ReadTextFile;
-using data::WriteAtomically;
+using core::Fnv1a64;
+using core::Hex64;
+using core::JsonString;
+using core::ReadTextFile;
+using core::WriteAtomically;
 
 std::string TrackList(const std::vector<int>& tracks) {
   constexpr size_t kShown = 10;
@@ -95,7 +95,7 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
   try {
     const int typical = ChooseTypicalTrack(tracks, "bac", "ave", 1.0);
     WriteAtomically(typical_out.string(),
-                    ReadTextFile((fs::path(folder.TrackDir(typical)) / "typical_track.csv").string()), data::Parent::kCreate);
+                    ReadTextFile((fs::path(folder.TrackDir(typical)) / "typical_track.csv").string()), core::Parent::kCreate);
     metadata["typical_track"] = std::to_string(typical);
   } catch (const std::exception& e) {
     metadata["typical_track"] = std::string("none: ") + e.what();

@@ -7,10 +7,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "bacsim/core/quantile.h"
 #include "bacsim/results/results.h"
 #include "bacsim/fusion/baselines.h"
 
 namespace bacsim::results {
+using core::Median;
+using core::Quantile;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();

@@ -9,20 +9,22 @@
 #include <stdexcept>
 #include <tuple>
 
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/scenario/limits.h"
-#include "bacsim/results/parallel_for.h"
+#include "bacsim/core/parallel_for.h"
 #include "bacsim/results/run_folder.h"
 #include "bacsim/results/summarize.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 #include "bacsim/noise/imu_error_params.h"
 
 namespace bacsim::results {
+using core::ItemFn;
+using core::ParallelFor;
 namespace fs = std::filesystem;
-using data::Fnv1a64;
-using data::JsonString;
-using data::ReadTextFile;
-using data::WriteAtomically;
+using core::Fnv1a64;
+using core::JsonString;
+using core::ReadTextFile;
+using core::WriteAtomically;
 
 namespace {
 
@@ -52,7 +54,7 @@ bool IsName(const std::string& s) {
 }
 
 // Shortest text that reads back to the same double; "nan" when not finite.
-std::string Num(double v) { return fusion::ExactNumber(v); }
+std::string Num(double v) { return core::ExactNumber(v); }
 
 std::string JsonNum(double v) { return std::isfinite(v) ? Num(v) : "null"; }
 
@@ -341,7 +343,7 @@ void RecordPointFailure(const std::string& point_dir, const std::string& reason)
   std::string line = reason;
   for (char& c : line)
     if (c == '\n' || c == '\r') c = ' ';
-  WriteAtomically((fs::path(point_dir) / kPointFailedFile).string(), line + "\n", data::Parent::kCreate);
+  WriteAtomically((fs::path(point_dir) / kPointFailedFile).string(), line + "\n", core::Parent::kCreate);
 }
 
 std::string PointFailure(const std::string& point_dir) {
@@ -403,7 +405,7 @@ std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario
     }
   }
   const std::string csv_path = (out / "sweep.csv").string();
-  WriteAtomically(csv_path, csv.str(), data::Parent::kCreate);
+  WriteAtomically(csv_path, csv.str(), core::Parent::kCreate);
 
   // sweep.json: the grid and every point's scenario and timings.
   std::ostringstream js;
@@ -436,7 +438,7 @@ std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario
   }
   js << "\n  ]\n}\n";
   const std::string json_path = (out / "sweep.json").string();
-  WriteAtomically(json_path, js.str(), data::Parent::kCreate);
+  WriteAtomically(json_path, js.str(), core::Parent::kCreate);
   return {csv_path, json_path};
 }
 

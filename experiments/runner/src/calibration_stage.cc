@@ -16,24 +16,24 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/results/parallel_for.h"
+#include "bacsim/core/parallel_for.h"
 #include "bacsim/results/results.h"
 #include "bacsim/runner/runner.h"
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/stage_a_target.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/data/time_sync.h"
 #include "bacsim/runner/progress.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 #include "sim_worker.h"
 
 namespace bacsim::runner {
 namespace fs = std::filesystem;
-using data::Fnv1a64;
-using data::Hex64;
-using data::JsonString;
-using data::ReadTextFile;
-using data::WriteAtomically;
+using core::Fnv1a64;
+using core::Hex64;
+using core::JsonString;
+using core::ReadTextFile;
+using core::WriteAtomically;
 
 namespace {
 
@@ -91,7 +91,7 @@ std::optional<CalibrationStage> ComputeStageA(const scenario::Scenario& config, 
     for (const auto& imu : config.imus) out.calibs.push_back(imu.TrueCalibration());
     out.time_offset_s = config.camera.time_offset_s;
     out.description = "truth";
-    WriteAtomically(folder.Path("stage_a.json"), StageAJson(out), data::Parent::kCreate);
+    WriteAtomically(folder.Path("stage_a.json"), StageAJson(out), core::Parent::kCreate);
     return out;
   }
   std::vector<fusion::ImuNoiseDensities> densities;
@@ -101,18 +101,18 @@ std::optional<CalibrationStage> ComputeStageA(const scenario::Scenario& config, 
   // FrameInPart gives it; each frame's pixel noise depends only on j and the camera tracks tags
   // only within a block, so the merged track does not depend on the thread count.
   const auto t0 = Clock::now();
-  const int parts = results::WorkerCount(options.threads, static_cast<size_t>(results::kMaxThreads));
+  const int parts = core::WorkerCount(options.threads, static_cast<size_t>(core::kMaxThreads));
   const int frames = static_cast<int>(std::floor(p.calibration_s * config.camera.rate_hz)) + 1;
   Progress progress(options.progress, "stage A frames", config.camera.render ? frames : 0, 0);
-  progress.Message("stage A: simulating and rendering the " + fusion::ReadableNumber(p.calibration_s) +
+  progress.Message("stage A: simulating and rendering the " + core::ReadableNumber(p.calibration_s) +
                    " s calibration track on " + std::to_string(parts) + " threads");
   std::vector<data::Track> tracks(parts);
   std::mutex timing_mutex;
-  std::vector<std::vector<fusion::Mat3>> covs(parts);
+  std::vector<std::vector<core::Mat3>> covs(parts);
   try {
-    results::ParallelFor(
+    core::ParallelFor(
         parts, parts,
-        [&](int) -> results::ItemFn {
+        [&](int) -> core::ItemFn {
           auto worker = TimedWorker(config, screen, board, options.truth_dir, "stage_a_", &out.timings_s, &timing_mutex);
           return [&, worker](size_t w) {
             tracks[w] = worker->Simulate(config.calibration_motion, p.calibration_s, kCalibrationTrack,
@@ -127,7 +127,7 @@ std::optional<CalibrationStage> ComputeStageA(const scenario::Scenario& config, 
   }
   if (options.interrupt && options.interrupt->load()) return std::nullopt;
   data::Track calib_track = tracks[0];
-  std::vector<fusion::Mat3> calib_cov = covs[0];
+  std::vector<core::Mat3> calib_cov = covs[0];
   for (int j = 0; j < calib_track.NumFrames(); ++j) {
     const int w = (j / FrameBlock()) % parts;
     calib_track.R_w_m_ref[j] = tracks[w].R_w_m_ref[j];
@@ -161,7 +161,7 @@ std::optional<CalibrationStage> ComputeStageA(const scenario::Scenario& config, 
       data::ConstantCTargets(calib_track, refs.front().t_s, refs.back().t_s);
   double worst_R_deg = 0.0, worst_C = 0.0;
   for (size_t i = 0; i < out.calibs.size(); ++i) {
-    worst_R_deg = std::max(worst_R_deg, fusion::AngleBetween(out.calibs[i].R_m_i, targets[i].calib.R_m_i) * 180 / M_PI);
+    worst_R_deg = std::max(worst_R_deg, core::AngleBetween(out.calibs[i].R_m_i, targets[i].calib.R_m_i) * 180 / M_PI);
     worst_C = std::max(worst_C, (out.calibs[i].C - targets[i].calib.C).cwiseAbs().maxCoeff());
   }
   // Judged by the one check of stage A (fusion::CheckStageA); a failed one writes nothing unless
@@ -179,7 +179,7 @@ std::optional<CalibrationStage> ComputeStageA(const scenario::Scenario& config, 
   for (const auto& q : check.problems) out.failure += (out.failure.empty() ? "stage A failed: " : "; ") + q;
   ReportFailure(out.failure, options.accept_suspect);
   data::WriteCalibrationYaml(a, folder.Path("calib.yaml"));
-  WriteAtomically(folder.Path("stage_a.json"), StageAJson(out), data::Parent::kCreate);  // last: its presence means done
+  WriteAtomically(folder.Path("stage_a.json"), StageAJson(out), core::Parent::kCreate);  // last: its presence means done
   return out;
 }
 

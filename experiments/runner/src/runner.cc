@@ -16,10 +16,10 @@
 #include <stdexcept>
 
 #include "bacsim/runner/calibration_stage.h"
-#include "bacsim/results/parallel_for.h"
+#include "bacsim/core/parallel_for.h"
 #include "bacsim/results/run_folder.h"
 #include "bacsim/results/summarize.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/runner/track_stage.h"
 #include "bacsim/runner/truth_cache.h"
 #include "bacsim/noise/seed.h"
@@ -28,11 +28,11 @@
 
 namespace bacsim::runner {
 namespace fs = std::filesystem;
-using data::Fnv1a64;
-using data::Hex64;
-using data::JsonString;
-using data::ReadTextFile;
-using data::WriteAtomically;
+using core::Fnv1a64;
+using core::Hex64;
+using core::JsonString;
+using core::ReadTextFile;
+using core::WriteAtomically;
 
 namespace {
 
@@ -120,7 +120,7 @@ void WriteTimings(const RunResult& r) {
   // Two processes of one shard (a resubmitted task while the first still runs) end together.
   std::optional<results::FileLock> timings_lock;
   for (int i = 0; !(timings_lock = results::FileLock::TryAcquire(r.timings_lock)) && i < 100; ++i) ::usleep(50000);
-  WriteAtomically(r.timings_file, os.str(), data::Parent::kCreate);
+  WriteAtomically(r.timings_file, os.str(), core::Parent::kCreate);
 }
 
 // total_wall's explained part and share from the stage entries.
@@ -152,7 +152,7 @@ RunResult RunExperiment(const scenario::Scenario& config, const RunOptions& opti
   const auto t_start = Clock::now();
   ValidateConfig(config);
   const scenario::Protocol& p = config.protocol;
-  const int threads = results::WorkerCount(options.threads, static_cast<size_t>(results::kMaxThreads));
+  const int threads = core::WorkerCount(options.threads, static_cast<size_t>(core::kMaxThreads));
   RunResult result;
   result.tracks_total = p.tracks;
   result.shard = options.shard;

@@ -7,7 +7,7 @@
 
 #include "bacsim/runner/runner.h"
 #include "bacsim/data/references.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/runner/truth_cache.h"
 #include "bacsim/sim/rig_model.h"
 
@@ -36,14 +36,14 @@ Worker::Worker(const scenario::Scenario& c, const sim::ScreenModel& screen, cons
   if (c.camera.render)
     camera_ = std::make_unique<sim::CameraReference>(sim_.mujoco().model(), c.camera, board_, 0, CameraParams());
   if (!truth_dir_.empty()) {
-    model_bytes_ = data::ReadTextFile(sim::RigModelFile(rig_.model_file));
-    if (!screen.texture_png.empty()) texture_bytes_ = data::ReadTextFile(screen.texture_png);
+    model_bytes_ = core::ReadTextFile(sim::RigModelFile(rig_.model_file));
+    if (!screen.texture_png.empty()) texture_bytes_ = core::ReadTextFile(screen.texture_png);
   }
 }
 
 data::Track Worker::Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                             double reference_until_s, int frame_stride, int frame_offset,
-                            std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt,
+                            std::vector<core::Mat3>* cov, const std::atomic<bool>* interrupt,
                             const std::function<void()>& measured) {
   sim::StageTimer timer(&simulate_);
   data::Track track;
@@ -75,7 +75,7 @@ data::Track Worker::Simulate(const sim::MotionParams& motion_params, double dura
 
 void Worker::SimulateTruth(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                            double reference_until_s, int frame_stride, int frame_offset, data::Track* track,
-                           std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt,
+                           std::vector<core::Mat3>* cov, const std::atomic<bool>* interrupt,
                            const std::function<void()>& measured) {
   sim::SimOptions opt;
   opt.duration_s = duration_s;
@@ -86,15 +86,15 @@ void Worker::SimulateTruth(const sim::MotionParams& motion_params, double durati
   const double synth_var = std::pow(config_.camera.synthetic_noise_deg * M_PI / 180.0, 2);
   if (!camera_) {
     *track = sim_.SimulateTruth(motion, opt, config_.seed, track_id);
-    cov->assign(track->NumFrames(), fusion::Mat3::Identity() * synth_var);
+    cov->assign(track->NumFrames(), core::Mat3::Identity() * synth_var);
     return;
   }
   camera_->Reset(sim::TrackStreamSeed(config_.seed, track_id, kCameraStream));
-  std::vector<fusion::Mat3>& covs = *cov;
+  std::vector<core::Mat3>& covs = *cov;
   sim::CameraHook hook = [&](const sim::CameraFrame& f) {
     if (interrupt && interrupt->load()) throw Interrupted();
     sim::CameraReading r;
-    if (static_cast<int>(covs.size()) <= f.index) covs.resize(f.index + 1, fusion::Mat3::Zero());
+    if (static_cast<int>(covs.size()) <= f.index) covs.resize(f.index + 1, core::Mat3::Zero());
     if (f.t_exposure_s > reference_until_s + 1e-9 || !FrameInPart(f.index, frame_stride, frame_offset)) return r;
     const auto pose = camera_->Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
     if (measured) measured();
@@ -105,7 +105,7 @@ void Worker::SimulateTruth(const sim::MotionParams& motion_params, double durati
     return r;
   };
   *track = sim_.SimulateTruth(motion, opt, config_.seed, track_id, hook);
-  covs.resize(track->NumFrames(), fusion::Mat3::Zero());
+  covs.resize(track->NumFrames(), core::Mat3::Zero());
 }
 
 void Worker::AddTimes(const std::string& prefix, std::map<std::string, double>* timings) const {
@@ -171,7 +171,7 @@ const std::vector<std::string>& ThreadStages() {
   return stages;
 }
 
-std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, const std::vector<fusion::Mat3>& cov,
+std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, const std::vector<core::Mat3>& cov,
                                                        double time_offset_est_s, double until_s) {
   data::ReferenceOptions o;
   o.time_offset_s = time_offset_est_s;

@@ -42,7 +42,7 @@ class Worker {
   // and the references' covariances in *cov. Throws Interrupted as soon as *interrupt is set.
   data::Track Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                       double reference_until_s, int frame_stride, int frame_offset,
-                      std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt = nullptr,
+                      std::vector<core::Mat3>* cov, const std::atomic<bool>* interrupt = nullptr,
                       const std::function<void()>& measured = {});
 
   // Adds this worker's time so far, summed over its calls (wall time of its thread; "_cpu": the
@@ -54,7 +54,7 @@ class Worker {
   struct Truth;
   void SimulateTruth(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                      double reference_until_s, int frame_stride, int frame_offset, data::Track* track,
-                     std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt,
+                     std::vector<core::Mat3>* cov, const std::atomic<bool>* interrupt,
                      const std::function<void()>& measured);
 
   const scenario::Scenario& config_;
@@ -99,7 +99,7 @@ using noise::kCalibrationTrack;
 
 // References for the fusion core from a track's camera frames up to until_s (IMU clock), the
 // covariance floored at 1e-8 rad^2 per axis.
-std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, const std::vector<fusion::Mat3>& cov,
+std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, const std::vector<core::Mat3>& cov,
                                                        double time_offset_est_s, double until_s);
 
 }  // namespace bacsim::runner

@@ -9,15 +9,15 @@
 #include <stdexcept>
 #include <tuple>
 
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/results/run_folder.h"
 #include "bacsim/runner/truth_cache.h"
 #include "stopwatch.h"
 
 namespace bacsim::runner {
 namespace fs = std::filesystem;
-using data::ReadTextFile;
-using data::WriteAtomically;
+using core::ReadTextFile;
+using core::WriteAtomically;
 
 namespace {
 
@@ -37,7 +37,7 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<results
   const std::string truth_dir = TruthCacheFolder(options.truth_cache, out.string());  // checked before any work
 
   const std::string identity = results::SweepIdentity(result.points);
-  data::MakeOutputFolder(out.string());  // sweep --out DIR is created; a file there is refused
+  core::MakeOutputFolder(out.string());  // sweep --out DIR is created; a file there is refused
   std::error_code ec;
   fs::create_directories(out / "points", ec);
   if (ec) throw std::runtime_error("cannot create output folder " + (out / "points").string() + ": " + ec.message());
@@ -58,8 +58,8 @@ SweepResult RunSweep(const std::string& scenario_path, const std::vector<results
         throw std::invalid_argument("output folder " + out.string() +
                                     " holds this sweep already: pass --resume to continue it, or choose another --out");
     } else {
-      WriteAtomically((out / "sweep.grid.json").string(), results::SweepGridJson(scenario_path, axes, options.tracks, options.seed), data::Parent::kCreate);
-      WriteAtomically(id_file, identity, data::Parent::kCreate);
+      WriteAtomically((out / "sweep.grid.json").string(), results::SweepGridJson(scenario_path, axes, options.tracks, options.seed), core::Parent::kCreate);
+      WriteAtomically(id_file, identity, core::Parent::kCreate);
     }
   }
 

@@ -14,20 +14,20 @@
 #include <stdexcept>
 
 #include "bacsim/results/fuse.h"
-#include "bacsim/results/parallel_for.h"
+#include "bacsim/core/parallel_for.h"
 #include "bacsim/results/results.h"
 #include "bacsim/runner/runner.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/runner/progress.h"
 #include "sim_worker.h"
 
 namespace bacsim::runner {
 namespace fs = std::filesystem;
-using data::Fnv1a64;
-using data::Hex64;
-using data::JsonString;
-using data::ReadTextFile;
-using data::WriteAtomically;
+using core::Fnv1a64;
+using core::Hex64;
+using core::JsonString;
+using core::ReadTextFile;
+using core::WriteAtomically;
 
 namespace {
 
@@ -43,7 +43,7 @@ struct TrackOutcome {
 
 // The one place a scored track is simulated: truth motion, IMU measurements and camera
 // references of track k (the aided part only, or the whole track when scoring against the camera).
-data::Track SimulateTrack(Worker& worker, const scenario::Scenario& config, int k, std::vector<fusion::Mat3>* cov) {
+data::Track SimulateTrack(Worker& worker, const scenario::Scenario& config, int k, std::vector<core::Mat3>* cov) {
   const scenario::Protocol& p = config.protocol;
   const double duration_s = p.aided_s + p.open_loop_s + kTrackMargin_s;
   const bool score_camera = p.score_against == fusion::ScoreAgainst::kCamera;
@@ -66,7 +66,7 @@ TrackOutcome RunOneTrack(Worker& worker, const scenario::Scenario& config, const
   TrackOutcome o;
   o.scores.track = k;
   try {
-    std::vector<fusion::Mat3> cov;
+    std::vector<core::Mat3> cov;
     data::Track t;
     {
       fusion::StageTimer timer(&times->simulate);
@@ -122,9 +122,9 @@ TrackStageResult RunTrackStage(const scenario::Scenario& config, const results::
   std::atomic<int> ran{0}, busy{0}, excluded{0}, late{0};
   std::mutex timing_mutex;
   const auto t0 = Clock::now();
-  results::ParallelFor(
+  core::ParallelFor(
       todo.size(), options.threads,
-      [&](int) -> results::ItemFn {
+      [&](int) -> core::ItemFn {
         auto worker = TimedWorker(config, screen, board, options.truth_dir, "tracks_", &result.timings_s, &timing_mutex);
         // Per-worker timings, added up when the worker ends: stages B and C, and the rest of a
         // track outside Simulate (its references, scores and result files).

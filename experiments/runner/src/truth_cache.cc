@@ -1,4 +1,4 @@
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 #include "bacsim/runner/truth_cache.h"
 
 #include <cctype>
@@ -10,19 +10,19 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 
 namespace bacsim::runner {
 
-using data::Fnv1a64;
-using data::Hex64;
-using data::WriteAtomically;
+using core::Fnv1a64;
+using core::Hex64;
+using core::WriteAtomically;
 
 namespace {
 
 constexpr const char* kMagic = "bacsim-truth-cache 1";
 
-std::string Num(double v) { return fusion::ExactNumber(v); }
+std::string Num(double v) { return core::ExactNumber(v); }
 
 class KeyText {
  public:
@@ -131,7 +131,7 @@ std::string TruthKey(const scenario::Scenario& c, const TruthRequest& r, const s
   k("frames", std::to_string(r.frame_offset) + " mod " + std::to_string(r.frame_stride));
   k("imu_rate_hz", c.imu_rate_hz)("substeps", r.substeps)("imus", static_cast<double>(c.imus.size()));
   for (size_t i = 0; i < c.imus.size(); ++i) {
-    const fusion::Mat3 R = c.imus[i].R_m_i();
+    const core::Mat3 R = c.imus[i].R_m_i();
     std::string v;
     for (int a = 0; a < 9; ++a) v += Num(R(a / 3, a % 3)) + " ";
     for (int a = 0; a < 3; ++a) v += Num(c.imus[i].position_m[a]) + (a < 2 ? " " : "");
@@ -197,7 +197,7 @@ void WriteCachedTruth(const std::string& path, const std::string& key, const Cac
   std::string file = std::string(kMagic) + "\nkey " + std::to_string(key.size()) + "\n" + key + "payload " +
                      std::to_string(payload.size()) + " " + Hex64(Fnv1a64(payload)) + "\n";
   file += payload;
-  WriteAtomically(path, file, data::Parent::kCreate);  // the cache folder is created
+  WriteAtomically(path, file, core::Parent::kCreate);  // the cache folder is created
 }
 
 std::optional<CachedTruth> ReadCachedTruth(const std::string& path, const std::string& key, std::string* why_not) {
@@ -208,7 +208,7 @@ std::optional<CachedTruth> ReadCachedTruth(const std::string& path, const std::s
   std::error_code ec;
   if (!std::filesystem::exists(std::filesystem::symlink_status(path, ec))) return fail("no file " + path);
   // Through the one reader: a FIFO or a folder in the cache is an error naming it, not a hang.
-  const std::string bytes = data::ReadTextFile(path, std::numeric_limits<long long>::max());
+  const std::string bytes = core::ReadTextFile(path, std::numeric_limits<long long>::max());
   size_t at = 0;
   std::string line;
   if (!Line(bytes, &at, &line) || line != kMagic) return fail(path + ": not a truth cache of this format");

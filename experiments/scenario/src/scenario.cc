@@ -1,5 +1,5 @@
 #include "bacsim/scenario/scenario.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -20,16 +20,16 @@
 #include "bacsim/data/data_dir.h"
 #include "bacsim/scenario/limits.h"
 #include "bacsim/scenario/strict_yaml.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/fusion/calibration.h"
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 
 namespace bacsim::scenario {
 
 namespace {
 
-using fusion::Mat3;
-using fusion::Vec3;
+using core::Mat3;
+using core::Vec3;
 constexpr double kPi = 3.14159265358979323846;
 
 // ---------------------------------------------------------------------------------------------
@@ -111,7 +111,7 @@ class Reader {
 
 // Shortest decimal form that reads back as the same double.
 std::string Num(double x) {
-  std::string s = fusion::ExactNumber(x);
+  std::string s = core::ExactNumber(x);
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // keep it a float in YAML
   return s;
 }
@@ -348,8 +348,8 @@ void ReadImuErrors(StrictMap& m, noise::ImuErrorParams* p) {
 
 // A number in an error message: whole numbers in full, others in %g form.
 std::string Fmt(double x) {
-  return std::isfinite(x) && x == std::floor(x) && std::abs(x) < 1e15 ? fusion::ReadableNumber(x, 15)
-                                                                       : fusion::ReadableNumber(x);
+  return std::isfinite(x) && x == std::floor(x) && std::abs(x) < 1e15 ? core::ReadableNumber(x, 15)
+                                                                       : core::ReadableNumber(x);
 }
 
 class Constraints {
@@ -564,7 +564,7 @@ void ReadScenarioNode(const YAML::Node& root, const std::string& file, const std
 YAML::Node LoadYaml(const std::string& text, const std::string& file) {
   // A scenario is UTF-8 text (YAML's encoding): its name, description and IMU names go into
   // run.json, summary.json and the report, which a byte that is not UTF-8 would make invalid.
-  const size_t bad = data::InvalidUtf8At(text);
+  const size_t bad = core::InvalidUtf8At(text);
   if (bad != std::string::npos) {
     const size_t line_start = text.rfind('\n', bad == 0 ? 0 : bad - 1);
     const size_t column = bad - (line_start == std::string::npos ? 0 : line_start + 1) + 1;
@@ -589,7 +589,7 @@ void ReadScenarioFile(const std::string& path, Scenario* sc, ReadContext* ctx) {
     if (f == path) throw std::invalid_argument(path + ": scenario includes itself through 'base'");
   if (ctx->chain.size() > static_cast<size_t>(limits::kMaxBaseChain))
     throw std::invalid_argument(path + ": 'base' chain too deep");
-  const std::string text = data::ReadTextFile(path, limits::kMaxScenarioFileBytes);
+  const std::string text = core::ReadTextFile(path, limits::kMaxScenarioFileBytes);
   ctx->chain.push_back(path);
   ReadScenarioNode(LoadYaml(text, path), path, DirOf(path), sc, ctx);
   ctx->chain.pop_back();
@@ -599,7 +599,7 @@ void ReadScenarioFile(const std::string& path, Scenario* sc, ReadContext* ctx) {
 
 Mat3 ScenarioImu::R_m_i() const {
   const Vec3 a = mounting_rpy_deg * (kPi / 180.0);
-  return fusion::Rz(a.z()) * fusion::Ry(a.y()) * fusion::Rx(a.x());
+  return core::Rz(a.z()) * core::Ry(a.y()) * core::Rx(a.x());
 }
 
 fusion::GyroCalibration ScenarioImu::TrueCalibration() const {
@@ -672,7 +672,7 @@ std::string ResolvedScenarioYaml(const Scenario& sc) {
 }
 
 void WriteResolvedScenario(const Scenario& scenario, const std::string& path) {
-  data::WriteAtomically(path, ResolvedScenarioYaml(scenario));
+  core::WriteAtomically(path, ResolvedScenarioYaml(scenario));
 }
 
 std::string ScenarioDir() {

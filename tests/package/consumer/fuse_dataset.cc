@@ -25,6 +25,7 @@ constexpr double kMaxAngle = 0.02;      // [rad] BAC and AVE open-loop error, ho
 int main(int argc, char** argv) try {
   namespace bd = bacsim::data;
   namespace bf = bacsim::fusion;
+  namespace bc = bacsim::core;
   if (argc != 3) {
     std::fprintf(stderr, "usage: fuse_dataset CALIBRATION_DATASET TRACK_DATASET\n");
     return 2;
@@ -51,12 +52,12 @@ int main(int argc, char** argv) try {
   opt.stage_c.bac2_imus = {};
   const bf::TrackFusionResult r = bd::FuseDataset(ds, a, opt);
   const auto& t = ds.track;
-  const std::vector<bf::Vec3> b = r.stage_b.FinalBiases();
+  const std::vector<bc::Vec3> b = r.stage_b.FinalBiases();
   // The true bias at the last reference stage B used.
   const double t_last = r.stage_b.t_ref_s.back();
   const int k = static_cast<int>(std::lower_bound(t.t_imu_s.begin(), t.t_imu_s.end(), t_last) - t.t_imu_s.begin());
   for (int i = 0; i < t.NumImus(); ++i) {
-    const bf::Vec3 b_true = t.bias_true.block<3, 1>(3 * i, std::min(k, t.NumImuSamples() - 1));
+    const bc::Vec3 b_true = t.bias_true.block<3, 1>(3 * i, std::min(k, t.NumImuSamples() - 1));
     const double e = (b[i] - b_true).norm();
     std::printf("imu%d: stage-B bias error %.3g rad/s, true bias %.3g rad/s (bounds %.3g, %.2f of it)\n", i, e,
                 b_true.norm(), kMaxBiasError, kMaxBiasShare);

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "bacsim/fusion/calibration.h"
-#include "bacsim/fusion/so3.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/so3.h"
+#include "bacsim/core/text_io.h"
 
 namespace bacsim::data {
 
@@ -22,13 +22,13 @@ std::string CalibrationToYaml(const fusion::StageAResult& result, const std::str
 // std::runtime_error naming the path when it cannot. Every file of CalibrationOutputFiles is
 // checked first (CheckCalibrationOutput), so that nothing is written beside a refused path.
 void WriteCalibrationYaml(const fusion::StageAResult& result, const std::string& path,
-                          Parent parent = Parent::kMustExist);
+                          core::Parent parent = core::Parent::kMustExist);
 // The files a calibration at `path` is written to: path, <stem>-bias.csv, and the Kalibr-style
 // <stem>-imu.yaml and <stem>-camchain-imucam.yaml that `calibrate` and `evaluate` write beside it.
 std::vector<std::string> CalibrationOutputFiles(const std::string& path);
 // CheckOutputFile of each of them (text_io.h: absent or a regular file, not a link; the folder must
 // exist unless parent is kCreate); throws naming the first refused one.
-void CheckCalibrationOutput(const std::string& path, Parent parent = Parent::kMustExist);
+void CheckCalibrationOutput(const std::string& path, core::Parent parent = core::Parent::kMustExist);
 
 // Parses a file written by CalibrationToYaml (R_w_m, t_ref_s and the bias track stay empty).
 // Throws std::runtime_error naming the file and key that is missing or malformed, and
@@ -57,12 +57,12 @@ struct KalibrImu {
   double gyroscope_random_walk = 0.0;            // [rad/s^2/sqrt(Hz)]
   double accelerometer_noise_density = 0.0;      // [m/s^2/sqrt(Hz)]
   double accelerometer_random_walk = 0.0;        // [m/s^3/sqrt(Hz)]
-  fusion::Mat3 C = fusion::Mat3::Identity();                     // our correction matrix (eq. 4)
-  fusion::Mat3 accelerometer_C = fusion::Mat3::Identity();       // f = C_a a_meas - b_a (nominal: I)
-  fusion::Mat3 A = fusion::Mat3::Zero();                         // [rad/s per m/s^2] g-sensitivity (0: not modelled)
-  fusion::Vec3 b = fusion::Vec3::Zero();                         // [rad/s] our bias b (eq. 4)
-  fusion::Mat3 R_m_i = fusion::Mat3::Identity();                 // mounting of the IMU in the body/camera {M}
-  fusion::Vec3 p_m_i = fusion::Vec3::Zero();                     // [m] IMU origin in {M}
+  core::Mat3 C = core::Mat3::Identity();                     // our correction matrix (eq. 4)
+  core::Mat3 accelerometer_C = core::Mat3::Identity();       // f = C_a a_meas - b_a (nominal: I)
+  core::Mat3 A = core::Mat3::Zero();                         // [rad/s per m/s^2] g-sensitivity (0: not modelled)
+  core::Vec3 b = core::Vec3::Zero();                         // [rad/s] our bias b (eq. 4)
+  core::Mat3 R_m_i = core::Mat3::Identity();                 // mounting of the IMU in the body/camera {M}
+  core::Vec3 p_m_i = core::Vec3::Zero();                     // [m] IMU origin in {M}
   double time_offset_s = 0.0;                    // [s] this IMU's clock minus imu0's
 };
 
@@ -72,8 +72,8 @@ struct KalibrCamera {
   int height_px = 0;
   std::vector<double> intrinsics;                 // [px] fu, fv, cu, cv
   std::vector<double> distortion = {0, 0, 0, 0};  // radial-tangential k1, k2, p1, p2
-  fusion::Mat3 R_m_c = fusion::Mat3::Identity();                  // camera frame into {M}
-  fusion::Vec3 p_m_c = fusion::Vec3::Zero();                      // [m]
+  core::Mat3 R_m_c = core::Mat3::Identity();                  // camera frame into {M}
+  core::Vec3 p_m_c = core::Vec3::Zero();                      // [m]
   double time_offset_s = 0.0;                     // [s] camera clock minus IMU clock
 };
 

@@ -39,11 +39,11 @@ Eigen::MatrixXd CorrectedAxisNoiseVariance(const std::vector<ImuNoiseDensities>&
 // Equal densities and C_i = I give AVE exactly. Throws (naming what is missing) when the
 // densities are not one per IMU.
 LinearFusion MakeNoiseWeighted(const std::vector<ImuNoiseDensities>& densities,
-                               const std::vector<GyroCalibration>& calibs, const std::vector<Vec3>& biases);
+                               const std::vector<GyroCalibration>& calibs, const std::vector<core::Vec3>& biases);
 
 // median_axes on one sample: component alpha is the median over i of (R_m_i (C_i w~_i - b_i))_alpha
 // (the mean of the two middle values for an even N).
-Vec3 MedianAxesRate(const std::vector<GyroCalibration>& calibs, const std::vector<Vec3>& biases,
+core::Vec3 MedianAxesRate(const std::vector<GyroCalibration>& calibs, const std::vector<core::Vec3>& biases,
                     const Eigen::Ref<const Eigen::VectorXd>& w_stack);
 
 struct KfVirtualGyroOptions {
@@ -70,12 +70,12 @@ struct KfVirtualGyroOptions {
 // Rate() is the filtered w^. Throws when the densities are not one per IMU or not positive.
 class KfVirtualGyro : public StreamingEstimator {
  public:
-  KfVirtualGyro(const std::vector<GyroCalibration>& calibs, const std::vector<Vec3>& biases,
+  KfVirtualGyro(const std::vector<GyroCalibration>& calibs, const std::vector<core::Vec3>& biases,
                 const std::vector<ImuNoiseDensities>& densities, KfVirtualGyroOptions options = {});
   void AddImu(double t_s, const Eigen::Ref<const Eigen::VectorXd>& w_stack) override;
-  void AddReference(double t_s, const Mat3& R_w_m, const Mat3& cov) override;
-  Vec3 Rate(double) const override { return w_; }
-  const std::vector<Vec3>& Biases() const { return b_; }
+  void AddReference(double t_s, const core::Mat3& R_w_m, const core::Mat3& cov) override;
+  core::Vec3 Rate(double) const override { return w_; }
+  const std::vector<core::Vec3>& Biases() const { return b_; }
   const Eigen::MatrixXd& Covariance() const { return P_; }
   double RatePsd() const { return q_w_; }
 
@@ -83,19 +83,19 @@ class KfVirtualGyro : public StreamingEstimator {
   void Propagate(double dt);
   int n_;
   KfVirtualGyroOptions options_;
-  std::vector<Mat3> C_inv_, C_inv_R_i_m_;  // C_i^-1, C_i^-1 R_i_m
+  std::vector<core::Mat3> C_inv_, C_inv_R_i_m_;  // C_i^-1, C_i^-1 R_i_m
   Eigen::MatrixXd var_axis_;               // N x 3 axis noise densities squared
   std::vector<double> q_b_;                // bias random-walk densities squared
   LinearFusion weighted_;                  // noise_weighted's map (the q_w estimate, the first rate)
   double s_a2_ = 0.0;                      // per-axis variance density of that map's noise [rad^2/s]
-  Mat3 R_ = Mat3::Identity();
-  Vec3 w_ = Vec3::Zero();
-  std::vector<Vec3> b_;
+  core::Mat3 R_ = core::Mat3::Identity();
+  core::Vec3 w_ = core::Vec3::Zero();
+  std::vector<core::Vec3> b_;
   Eigen::MatrixXd P_;
   bool anchored_ = false;
   int samples_ = 0;
   double t_last_ = 0.0, q_w_ = 0.0;
-  Vec3 a_last_ = Vec3::Zero();
+  core::Vec3 a_last_ = core::Vec3::Zero();
   double inc_sum_ = 0.0, dt_sum_ = 0.0, noise_sum_ = 0.0;
   int inc_n_ = 0;
 };

@@ -28,8 +28,8 @@ using Mat9 = Eigen::Matrix<double, 9, 9>;
 // A camera orientation reference. R_w_m = R_true Exp(delta), delta ~ N(0, cov).
 struct OrientationReference {
   double t_s = 0.0;                           // [s] on the IMU clock
-  Mat3 R_w_m = Mat3::Identity();              // Master -> World
-  Mat3 cov = Mat3::Identity() * 1e-6;         // [rad^2] right-perturbation covariance
+  core::Mat3 R_w_m = core::Mat3::Identity();              // Master -> World
+  core::Mat3 cov = core::Mat3::Identity() * 1e-6;         // [rad^2] right-perturbation covariance
 };
 
 // Continuous-time gyro densities, Kalibr names. The bias follows eq. (2); tau = infinity is a
@@ -43,12 +43,12 @@ struct ImuNoiseDensities {
   // [rad/s/sqrt(Hz)] white-noise density of each gyro axis where it is known (a scenario states
   // one per axis); 0 on an axis = noise_density there. The solves take noise_density; the
   // noise-weighted baselines (hybrid.h, baselines.h) weight each axis by this.
-  Vec3 axis_noise_density = Vec3::Zero();
+  core::Vec3 axis_noise_density = core::Vec3::Zero();
 };
 
 // The white-noise density of each gyro axis: axis_noise_density where > 0, else noise_density.
-inline Vec3 AxisNoiseDensity(const ImuNoiseDensities& d) {
-  Vec3 out;
+inline core::Vec3 AxisNoiseDensity(const ImuNoiseDensities& d) {
+  core::Vec3 out;
   for (int a = 0; a < 3; ++a) out(a) = d.axis_noise_density(a) > 0.0 ? d.axis_noise_density(a) : d.noise_density;
   return out;
 }
@@ -105,16 +105,16 @@ struct StageAOptions {
 
 struct StageBOptions {
   SolveOptions solve;
-  std::vector<Vec3> initial_biases;  // [rad/s] per IMU start values; empty: least-squares constant
+  std::vector<core::Vec3> initial_biases;  // [rad/s] per IMU start values; empty: least-squares constant
 };
 
 // Piecewise-constant bias: b[j] holds on [t_begin_s[j], t_end_s[j]).
 struct BiasTrack {
   std::vector<double> t_begin_s;  // [s]
   std::vector<double> t_end_s;    // [s]
-  std::vector<Vec3> b;            // [rad/s]
+  std::vector<core::Vec3> b;            // [rad/s]
   // Bias at t_s (the first / last piece outside the covered span). Throws when empty.
-  Vec3 At(double t_s) const;
+  core::Vec3 At(double t_s) const;
 };
 
 // [-] A gyro's C (eq. 4) lies within this of the identity in every element (datasheets give scale
@@ -124,7 +124,7 @@ constexpr double kMaxCDeviation = 0.5;
 constexpr double kMaxCCondition = 4.0;
 // Throws std::invalid_argument "who: C(r,c) = ... is not within 0.5 of the identity ..." or
 // "...condition number ..." for an implausible C.
-void CheckPlausibleC(const Mat3& C, const std::string& who);
+void CheckPlausibleC(const core::Mat3& C, const std::string& who);
 
 // Order of the calibration parameters in the joint covariance.
 constexpr int kNumCalibParams = 9;
@@ -137,11 +137,11 @@ struct StageAImu {
   // Joint covariance of (C00, C10, C11, C20, C21, C22, delta_R_m_i) at the optimum; delta is the
   // right perturbation of R_m_i (IMU frame) [rad]. Gauss-Newton inverse, states marginalised.
   Mat9 cov = Mat9::Zero();
-  Mat3 sigma_C = Mat3::Zero();          // [-] 1-sigma of each element of C (0 above the diagonal)
-  Vec3 sigma_R_m_i_rad = Vec3::Zero();  // [rad] 1-sigma of delta_R_m_i per IMU axis
+  core::Mat3 sigma_C = core::Mat3::Zero();          // [-] 1-sigma of each element of C (0 above the diagonal)
+  core::Vec3 sigma_R_m_i_rad = core::Vec3::Zero();  // [rad] 1-sigma of delta_R_m_i per IMU axis
   std::vector<std::string> unobservable;  // CalibParamName of parameters the motion does not fix
   BiasTrack bias;                       // biases over time, one piece per reference interval
-  std::vector<Mat3> R_w_m;              // estimated Master orientation at each reference used
+  std::vector<core::Mat3> R_w_m;              // estimated Master orientation at each reference used
   double initial_cost = 0.0;            // [-] 1/2 sum of squared whitened residuals
   double final_cost = 0.0;              // [-]
   double chi2_per_dof = 0.0;            // [-] 2 final_cost / (residuals - parameters), ~1 if fit
@@ -150,7 +150,7 @@ struct StageAImu {
   bool converged = false;
   std::vector<std::string> warnings;
   Mat6 CovC() const { return cov.topLeftCorner<6, 6>(); }
-  Mat3 CovR() const { return cov.bottomRightCorner<3, 3>(); }
+  core::Mat3 CovR() const { return cov.bottomRightCorner<3, 3>(); }
 };
 
 struct StageAResult {
@@ -159,7 +159,7 @@ struct StageAResult {
   std::vector<double> t_ref_s;          // [s] times of the references used
   double time_s = 0.0;                  // [s] wall time of the whole call
   std::vector<std::string> warnings;    // every IMU's warnings, prefixed "imu<i>: "
-  std::vector<Vec3> FinalBiases() const;
+  std::vector<core::Vec3> FinalBiases() const;
 };
 
 // Stage A. noise holds one entry per IMU (or one for all). Throws std::invalid_argument on an
@@ -200,9 +200,9 @@ std::vector<std::string> StageAProblems(const StageAResult& result,
 // of C(t) about that constant that no constant C represents (0 where C(t) is constant).
 struct CalibrationTarget {
   GyroCalibration calib;
-  Mat3 C_nominal = Mat3::Identity();
-  Mat3 C_spread = Mat3::Zero();  // [-]
-  Mat3 C_drift = Mat3::Zero();   // [-] extra tolerance for a calibration from another track (TargetsOfAnotherTrack)
+  core::Mat3 C_nominal = core::Mat3::Identity();
+  core::Mat3 C_spread = core::Mat3::Zero();  // [-]
+  core::Mat3 C_drift = core::Mat3::Zero();   // [-] extra tolerance for a calibration from another track (TargetsOfAnotherTrack)
 };
 // [-] Floor of the C tolerance against a CalibrationTarget (the constant-C fit already takes the
 // drifting scale out; what is left: the fit weighting rates a little differently from stage A).
@@ -231,10 +231,10 @@ StageACheck CheckStageA(const StageAResult& result, const std::vector<Calibratio
 std::vector<CalibrationTarget> TargetsOfAnotherTrack(std::vector<CalibrationTarget> targets);
 
 struct StageBImu {
-  Vec3 bias_end = Vec3::Zero();  // [rad/s] bias of the last aided interval (for the open loop)
+  core::Vec3 bias_end = core::Vec3::Zero();  // [rad/s] bias of the last aided interval (for the open loop)
   BiasTrack bias;
-  std::vector<Mat3> R_w_m;       // estimated Master orientation R_w_m^i at each reference used
-  std::vector<Vec3> e_i;         // [rad] eq. (16) at each reference, IMU frame, per axis
+  std::vector<core::Mat3> R_w_m;       // estimated Master orientation R_w_m^i at each reference used
+  std::vector<core::Vec3> e_i;         // [rad] eq. (16) at each reference, IMU frame, per axis
   double initial_cost = 0.0;
   double final_cost = 0.0;
   double chi2_per_dof = 0.0;
@@ -246,16 +246,16 @@ struct StageBImu {
 
 struct StageBResult {
   std::vector<double> t_ref_s;     // [s] times of the references used
-  std::vector<Mat3> R_w_m_ref;     // the references used
+  std::vector<core::Mat3> R_w_m_ref;     // the references used
   std::vector<StageBImu> imus;
   double time_s = 0.0;
   std::vector<std::string> warnings;
-  std::vector<Vec3> FinalBiases() const;
+  std::vector<core::Vec3> FinalBiases() const;
   // [-] the median of the IMUs' chi2_per_dof (the mean of the middle two for an even count); 0
   // without IMUs. One number per track: a single IMU's bad axis (BAC's signal) does not move it.
   double MedianChi2PerDof() const;
   // R_w_m_est[i][k] for WindowAxisMse (estimators.h).
-  std::vector<std::vector<Mat3>> EstimatedOrientations() const;
+  std::vector<std::vector<core::Mat3>> EstimatedOrientations() const;
 };
 
 // Stage B: C_i and R_m_i fixed, biases and orientations estimated over the references' span.

@@ -5,14 +5,14 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 
 namespace bacsim::fusion {
 
 // Calibration of one IMU as the fusion core uses it.
 struct GyroCalibration {
-  Mat3 C = Mat3::Identity();      // [-] lower-triangular scale + misalignment, eq. (3)
-  Mat3 R_m_i = Mat3::Identity();  // rotation IMU -> Master (camera) frame, eq. (11)
+  core::Mat3 C = core::Mat3::Identity();      // [-] lower-triangular scale + misalignment, eq. (3)
+  core::Mat3 R_m_i = core::Mat3::Identity();  // rotation IMU -> Master (camera) frame, eq. (11)
 };
 
 // Throws std::invalid_argument naming `who` when C is not lower triangular, is singular or not
@@ -20,10 +20,10 @@ struct GyroCalibration {
 void ValidateCalibration(const GyroCalibration& calib, const std::string& who);
 
 // Corrected rate in the IMU frame, eq. (4) without the noise term: C * w_meas - b. [rad/s]
-inline Vec3 CorrectRate(const Mat3& C, const Vec3& w_meas, const Vec3& b) { return C * w_meas - b; }
+inline core::Vec3 CorrectRate(const core::Mat3& C, const core::Vec3& w_meas, const core::Vec3& b) { return C * w_meas - b; }
 
 // Bias process of eq. (5): b(k+1) = b(k) - gamma * b(k) + n_b.
-inline Vec3 PropagateBias(const Vec3& b, double gamma, const Vec3& n_b) { return b - gamma * b + n_b; }
+inline core::Vec3 PropagateBias(const core::Vec3& b, double gamma, const core::Vec3& n_b) { return b - gamma * b + n_b; }
 
 // gamma of eq. (5) for a correlation time tau and a step dt, exact discretisation of eq. (2):
 // 1 - exp(-dt/tau); gamma = 0 is a pure random walk (tau = infinity).

@@ -24,18 +24,18 @@ namespace bacsim::fusion {
 // is negative or not finite, the shapes differ, or H^T W H is singular (its condition number
 // exceeds 1e12, e.g. an axis direction with no weight).
 LinearFusion MakeWeightedAxes(const Eigen::MatrixXd& weights, const std::vector<GyroCalibration>& calibs,
-                              const std::vector<Vec3>& biases, const std::string& name);
+                              const std::vector<core::Vec3>& biases, const std::string& name);
 
 // mse_weighted: w_ia = 1 / max(MSE_ia, floor_rad2).
 LinearFusion MakeMseWeighted(const Eigen::MatrixXd& mse, const std::vector<GyroCalibration>& calibs,
-                             const std::vector<Vec3>& biases, double floor_rad2 = 1e-14);
+                             const std::vector<core::Vec3>& biases, double floor_rad2 = 1e-14);
 
 // The standard error of a window MSE that only the reference's noise makes: with the per-frame
 // rotation covariance Sigma_k (right perturbation of R_w_m, Master frame) the error of IMU i's
 // axis alpha has variance s_ia,k = (R_i_m Sigma_k R_m_i)_alpha,alpha, its square has variance
 // 2 s^2, so SE_ia = sqrt(2 sum_k s_ia,k^2) / p over the window's p frames. N x 3; throws when
 // cov_window is empty or a covariance is not finite.
-Eigen::MatrixXd WindowMseNoiseSe(const std::vector<Mat3>& cov_window, const std::vector<GyroCalibration>& calibs);
+Eigen::MatrixXd WindowMseNoiseSe(const std::vector<core::Mat3>& cov_window, const std::vector<GyroCalibration>& calibs);
 
 // pruned_ave's axes: 1 where IMU i's axis alpha is kept, 0 where
 //   MSE_ia - MSE_(b alpha) > z sqrt(SE_ia^2 + SE_(b alpha)^2),  b = choice.imu_of_axis[alpha]
@@ -49,7 +49,7 @@ struct HybridOptions {
 };
 
 LinearFusion MakePrunedAve(const Eigen::MatrixXd& mse, const Eigen::MatrixXd& noise_se, const BacChoice& choice,
-                           const std::vector<GyroCalibration>& calibs, const std::vector<Vec3>& biases,
+                           const std::vector<GyroCalibration>& calibs, const std::vector<core::Vec3>& biases,
                            double z = HybridOptions{}.z);
 
 }  // namespace bacsim::fusion

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 
 namespace bacsim::fusion {
 
@@ -28,7 +28,7 @@ struct MultiImuSeries {
   Eigen::MatrixXd w;        // [rad/s] 3N x K measured rates, each IMU in its own frame
   int NumImus() const { return static_cast<int>(w.rows() / 3); }
   int NumSamples() const { return static_cast<int>(t_s.size()); }
-  Vec3 Rate(int imu, int k) const { return w.block<3, 1>(3 * imu, k); }
+  core::Vec3 Rate(int imu, int k) const { return w.block<3, 1>(3 * imu, k); }
 };
 
 // Throws std::invalid_argument naming `who` and the first bad sample: non-finite times or rates,
@@ -37,11 +37,11 @@ void ValidateSeries(const MultiImuSeries& series, const std::string& who);
 void ValidateTimes(const std::vector<double>& t_s, const std::string& who);
 
 // One step of eq. (9).
-inline Mat3 IntegrateStep(const Mat3& R, const Vec3& w, double dt_s) { return R * Exp(w * dt_s); }
+inline core::Mat3 IntegrateStep(const core::Mat3& R, const core::Vec3& w, double dt_s) { return R * core::Exp(w * dt_s); }
 
 // Orientations at every t_s[k] from R_0 at t_s[0], rates w[k] held over [t_k, t_(k+1)].
 // Uneven dt allowed; w must have one rate per time (the last one is not used).
-std::vector<Mat3> Integrate(const Mat3& R_0, const std::vector<double>& t_s,
-                            const std::vector<Vec3>& w);
+std::vector<core::Mat3> Integrate(const core::Mat3& R_0, const std::vector<double>& t_s,
+                            const std::vector<core::Vec3>& w);
 
 }  // namespace bacsim::fusion

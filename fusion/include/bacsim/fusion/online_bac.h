@@ -50,7 +50,7 @@ class OnlineBac {
  public:
   // Throws std::invalid_argument for invalid calibrations or biases, N < 2, p < 1, g outside
   // [0, 1] or a negative delay.
-  OnlineBac(std::vector<GyroCalibration> calibs, std::vector<Vec3> biases, OnlineBacOptions options = {});
+  OnlineBac(std::vector<GyroCalibration> calibs, std::vector<core::Vec3> biases, OnlineBacOptions options = {});
 
   // One synchronised sample of the N IMUs: w_stack = [w~_1; ...; w~_N] [rad/s] at t_s [s].
   // Throws when t_s is not after the previous sample or a value is not finite.
@@ -58,7 +58,7 @@ class OnlineBac {
 
   // A reference frame R_w_m at t_s [s] on the IMU clock. Throws (naming both times) when t_s is
   // not after the previous frame, after the last IMU sample, or older than the kept samples.
-  void AddReference(double t_s, const Mat3& R_w_m_ref);
+  void AddReference(double t_s, const core::Mat3& R_w_m_ref);
 
   int NumImus() const { return static_cast<int>(calibs_.size()); }
   int FramesSeen() const { return frames_; }
@@ -73,13 +73,13 @@ class OnlineBac {
   // the window is empty).
   Eigen::MatrixXd WindowMse() const;
   // The fused Master rate at the last IMU sample [rad/s]; throws before the first sample.
-  Vec3 Rate() const;
+  core::Vec3 Rate() const;
   // The fused Master rate at t_s in the last interval [previous sample, last sample] under the
   // hold (linear: the stacked rates interpolated, as IntegrateToTimes reads them) [rad/s]; throws
   // before the first sample or when t_s lies outside that interval.
-  Vec3 RateAt(double t_s) const;
+  core::Vec3 RateAt(double t_s) const;
   // The fused orientation at the last IMU sample; throws before the first reference frame.
-  Mat3 Orientation() const;
+  core::Mat3 Orientation() const;
   double LastImuTime() const;
 
  private:
@@ -88,7 +88,7 @@ class OnlineBac {
   // Advances the trackers from t_track_ to t_s (<= last sample time).
   void AdvanceTrackers(double t_s);
   // Anchors the fused orientation at a frame; AdvanceFused integrates it up to t_s (lazily).
-  void ReanchorFused(double t_s, const Mat3& R_w_m);
+  void ReanchorFused(double t_s, const core::Mat3& R_w_m);
   void AdvanceFused(double t_s) const;
   // u of the midpoint of [t_a, t_b] in buffered interval j (0 for the zero-order hold).
   double MidpointShare(int j, double t_a, double t_b) const;
@@ -99,10 +99,10 @@ class OnlineBac {
   void Trim();
 
   std::vector<GyroCalibration> calibs_;
-  std::vector<Vec3> biases_;
+  std::vector<core::Vec3> biases_;
   OnlineBacOptions options_;
-  std::vector<Mat3> single_M_;  // R_m_i C_i
-  std::vector<Vec3> single_c_;  // -R_m_i b_i
+  std::vector<core::Mat3> single_M_;  // R_m_i C_i
+  std::vector<core::Vec3> single_c_;  // -R_m_i b_i
 
   // IMU samples kept for late frames: times and stacked rates, from head_ on.
   std::vector<double> t_buf_, w_buf_;
@@ -112,7 +112,7 @@ class OnlineBac {
 
   // Trackers (valid after the first frame) at time t_track_, whose buffer interval is j_track_.
   bool anchored_ = false;
-  std::vector<Mat3> R_track_;
+  std::vector<core::Mat3> R_track_;
   double t_track_ = 0.0;
   double t_last_ref_ = 0.0;
 
@@ -126,7 +126,7 @@ class OnlineBac {
   LinearFusion fusion_;
 
   // Fused orientation at t_fused_, integrated on demand up to the last sample.
-  mutable Mat3 R_fused_ = Mat3::Identity();
+  mutable core::Mat3 R_fused_ = core::Mat3::Identity();
   mutable double t_fused_ = 0.0;
 };
 

@@ -18,26 +18,26 @@ namespace bacsim::fusion {
 
 struct StageCInput {
   std::vector<GyroCalibration> calibs;  // stage A (or the true values)
-  std::vector<Vec3> biases;                     // [rad/s] per IMU, stage B's last estimate
+  std::vector<core::Vec3> biases;                     // [rad/s] per IMU, stage B's last estimate
   // The aided window BAC selects on: reference times and orientations (the camera), and each
   // IMU's stage-B Master orientation at the same times (the paper's criterion).
   std::vector<double> t_ref_s;
-  std::vector<Mat3> R_w_m_ref;
-  std::vector<std::vector<Mat3>> R_w_m_est;     // [imu][ref]; may be empty for BacCriterion::kReplay
-  std::vector<Mat3> cov_ref;                    // [rad^2] covariance of each reference (optional:
+  std::vector<core::Mat3> R_w_m_ref;
+  std::vector<std::vector<core::Mat3>> R_w_m_est;     // [imu][ref]; may be empty for BacCriterion::kReplay
+  std::vector<core::Mat3> cov_ref;                    // [rad^2] covariance of each reference (optional:
                                                 // empty = unknown, pruned_ave then fails)
   // Each IMU's gyro noise densities (stage A's; optional: empty = unknown, noise_weighted then
   // fails). Registered estimators find them in WindowEvidence::densities.
   std::vector<ImuNoiseDensities> densities;
   MultiImuSeries imu;                   // measured rates of the whole track
-  std::vector<Mat3> R_w_m_true;                 // exact truth at imu.t_s
+  std::vector<core::Mat3> R_w_m_true;                 // exact truth at imu.t_s
   double t_open_s = 0.0;                        // [s] start of the open loop (end of aided part)
-  Mat3 R_w_m_open0 = Mat3::Identity();          // orientation the open loop starts from
+  core::Mat3 R_w_m_open0 = core::Mat3::Identity();          // orientation the open loop starts from
   // Optional (score_against camera, section VI): the camera frames of the open loop, valid ones
   // only, on the IMU clock, ascending. Non-empty: every method is scored against these instead of
   // R_w_m_true (see RunStageC); empty: against the truth.
   std::vector<double> t_score_s;
-  std::vector<Mat3> R_w_m_score;
+  std::vector<core::Mat3> R_w_m_score;
   double score_period_s = 0.0;                  // [s] camera frame period, needed with t_score_s
 };
 
@@ -73,7 +73,7 @@ struct StageCResult {
   std::vector<double> horizons_s;
   std::vector<double> t_scored_s;                        // [s] when each horizon was scored
   std::map<std::string, std::vector<double>> angle_rad;  // method -> |Log(R_ref^T R_est)|
-  std::map<std::string, std::vector<Vec3>> error_m;      // method -> Log(R_ref^T R_est)
+  std::map<std::string, std::vector<core::Vec3>> error_m;      // method -> Log(R_ref^T R_est)
   BacChoice bac, bac2, oracle;                   // bac2 in the subset's IMU numbering
   std::vector<int> bac2_imus;
   // Methods that cannot be scored on this track: name -> reason. A registered estimator
@@ -122,7 +122,7 @@ int NearestScoreFrame(const std::vector<double>& t_frames_s, double period_s, do
 
 // The exact orientation at t_s, interpolated on SO(3) between the samples (t_samples_s, R) that
 // enclose it. Throws when t_s lies outside the samples.
-Mat3 InterpolateRotation(const std::vector<double>& t_samples_s, const std::vector<Mat3>& R, double t_s);
+core::Mat3 InterpolateRotation(const std::vector<double>& t_samples_s, const std::vector<core::Mat3>& R, double t_s);
 
 // The horizons every track is tested and reported at [s]: 0.25, 0.5, 1, 1.5, 2, 2.5, 3, 4, 5.
 const std::vector<double>& StandardHorizons();

@@ -42,12 +42,12 @@ class StreamingEstimator {
   // One synchronised sample of the N IMUs: w_stack = [w~_1; ...; w~_N] [rad/s] at t_s [s].
   virtual void AddImu(double t_s, const Eigen::Ref<const Eigen::VectorXd>& w_stack) = 0;
   // A reference frame: R_w_m at t_s [s] on the IMU clock, its right-perturbation covariance [rad^2].
-  virtual void AddReference(double t_s, const Mat3& R_w_m, const Mat3& cov) = 0;
+  virtual void AddReference(double t_s, const core::Mat3& R_w_m, const core::Mat3& cov) = 0;
   // The fused Master rate [rad/s] at t_s, which lies in the last interval given
   // [previous IMU sample, last IMU sample] (or at the only sample), from everything given so far,
   // the rate between samples as the context's hold says (linear: interpolated; zero order: the
   // sample at or before t_s).
-  virtual Vec3 Rate(double t_s) const = 0;
+  virtual core::Vec3 Rate(double t_s) const = 0;
 };
 
 // A factory may return nullptr: the estimator does not apply to this rig (online BAC with one IMU);
@@ -72,15 +72,15 @@ std::vector<RegisteredStreamingEstimator> RegisteredStreamingEstimators();
 // at t under the hold (linear: interpolated between the last two samples). References are ignored.
 class PerSampleStream : public StreamingEstimator {
  public:
-  PerSampleStream(int num_imus, RateHold hold, std::function<Vec3(const Eigen::VectorXd&)> g);
+  PerSampleStream(int num_imus, RateHold hold, std::function<core::Vec3(const Eigen::VectorXd&)> g);
   void AddImu(double t_s, const Eigen::Ref<const Eigen::VectorXd>& w_stack) override;
-  void AddReference(double, const Mat3&, const Mat3&) override {}
-  Vec3 Rate(double t_s) const override;
+  void AddReference(double, const core::Mat3&, const core::Mat3&) override {}
+  core::Vec3 Rate(double t_s) const override;
 
  private:
   int rows_;
   RateHold hold_;
-  std::function<Vec3(const Eigen::VectorXd&)> g_;
+  std::function<core::Vec3(const Eigen::VectorXd&)> g_;
   int samples_ = 0;
   double t_prev_ = 0.0, t_last_ = 0.0;
   Eigen::VectorXd w_prev_, w_last_;
@@ -101,7 +101,7 @@ Eigen::VectorXd StackAtTime(double t_s, double t_a, const Eigen::VectorXd& w_a, 
 // "estimator 'NAME': ..." when the factory or the estimator throws or a rate is not finite.
 MultiImuSeries StreamOpenLoopRates(const RegisteredStreamingEstimator& estimator, const StreamContext& context,
                                    const MultiImuSeries& imu, int k_first, int k_last,
-                                   const std::vector<double>& t_ref_s, const std::vector<Mat3>& R_ref,
-                                   const std::vector<Mat3>& cov_ref);
+                                   const std::vector<double>& t_ref_s, const std::vector<core::Mat3>& R_ref,
+                                   const std::vector<core::Mat3>& cov_ref);
 
 }  // namespace bacsim::fusion

@@ -69,7 +69,7 @@ struct TrackFusionResult {
 // rate sample that is not finite or above options.stage_c.max_abs_rate_rad_s anywhere in the data
 // stages B and C integrate refuses the track, naming the sample (RunStageC's rule), and a
 // fixed_sigma_rad that is not > 0 with kFixed.
-TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<Mat3>& R_w_m_true,
+TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<core::Mat3>& R_w_m_true,
                             const std::vector<OrientationReference>& refs,
                             const std::vector<GyroCalibration>& calibs,
                             const std::vector<ImuNoiseDensities>& densities, const TrackFusionOptions& options,

@@ -15,12 +15,12 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 
 namespace bacsim::noise {
 
-using fusion::Mat3;
-using fusion::Vec3;
+using core::Mat3;
+using core::Vec3;
 
 // First-order Gauss-Markov process per axis, paper eq. (2): stationary sigma and correlation time.
 // Discretised exactly: x(k+1) = phi x(k) + sqrt(1 - phi^2) sigma w(k), phi = exp(-dt/tau), which

@@ -92,8 +92,4 @@ ConfidenceInterval ImprovementCi(const std::vector<double>& err_method,
                                  const std::vector<double>& err_baseline,
                                  const BootstrapOptions& options);
 
-// Sample quantile with linear interpolation between order statistics (Hyndman-Fan type 7).
-double Quantile(std::vector<double> x, double q);
-double Median(std::vector<double> x);
-
 }  // namespace bacsim::results

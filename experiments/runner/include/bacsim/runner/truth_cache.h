@@ -35,7 +35,7 @@ namespace bacsim::runner {
 
 struct CachedTruth {
   data::Track track;               // the fields SimulateTruth fills
-  std::vector<fusion::Mat3> cov;  // [rad^2] reference covariance per camera frame
+  std::vector<core::Mat3> cov;  // [rad^2] reference covariance per camera frame
 };
 
 // What one track's truth is simulated from, besides the scenario.

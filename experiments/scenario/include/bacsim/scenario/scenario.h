@@ -22,7 +22,7 @@ struct ScenarioImu {
   noise::ImuErrorParams errors;                         // error model of the gyroscope triad
 
   // R_m_i = Rz(yaw) Ry(pitch) Rx(roll): IMU frame -> Master frame.
-  fusion::Mat3 R_m_i() const;
+  core::Mat3 R_m_i() const;
   // The calibration the fusion core would ideally estimate: the true C and mounting.
   fusion::GyroCalibration TrueCalibration() const;
 };

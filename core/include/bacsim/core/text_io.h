@@ -7,7 +7,7 @@
 #include <cstddef>
 #include <string>
 
-namespace bacsim::data {
+namespace bacsim::core {
 
 // Output files. A path bacsim writes must be absent or a regular file: a folder, device node,
 // FIFO or socket in its place is refused, named, before anything is written (a FIFO would block
@@ -75,4 +75,4 @@ std::string JsonString(const std::string& s);
 uint64_t Fnv1a64(const std::string& s);
 std::string Hex64(uint64_t v);
 
-}  // namespace bacsim::data
+}  // namespace bacsim::core

@@ -9,7 +9,7 @@
 #include <functional>
 #include <string>
 
-namespace bacsim::results {
+namespace bacsim::core {
 
 // The most worker threads any stage starts; more cannot help on a machine's cores and only cost
 // memory (each worker holds a simulator and a render context).
@@ -30,4 +30,4 @@ using MakeWorkerFn = std::function<ItemFn(int worker)>;
 void ParallelFor(size_t n, int threads, const MakeWorkerFn& make_worker, const std::atomic<bool>* stop,
                  const std::string& what);
 
-}  // namespace bacsim::results
+}  // namespace bacsim::core

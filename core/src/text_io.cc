@@ -1,4 +1,4 @@
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -13,7 +13,7 @@
 #include <random>
 #include <stdexcept>
 
-namespace bacsim::data {
+namespace bacsim::core {
 namespace fs = std::filesystem;
 
 namespace {
@@ -294,4 +294,4 @@ std::string Hex64(uint64_t v) {
   return buf;
 }
 
-}  // namespace bacsim::data
+}  // namespace bacsim::core

@@ -6,10 +6,10 @@
 #include <functional>
 #include <string>
 
-#include "bacsim/data/csv.h"
+#include "bacsim/core/csv.h"
 #include "common/message_of.h"
 
-namespace bacsim::data {
+namespace bacsim::core {
 namespace {
 
 using bacsim::testutil::MessageOf;
@@ -75,4 +75,4 @@ TEST(Csv, FilesAreReadWithASizeLimit) {
 }
 
 }  // namespace
-}  // namespace bacsim::data
+}  // namespace bacsim::core

@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 
-namespace bacsim::data {
+namespace bacsim::core {
 
 struct CsvRow {
   int line = 0;                    // 1-based line in the file
@@ -64,4 +64,4 @@ double CsvDouble(const CsvFile& file, const CsvRow& row, size_t col, const std::
 int64_t CsvInteger(const CsvFile& file, const CsvRow& row, size_t col, const std::string& column,
                    int64_t lo = INT64_MIN, int64_t hi = INT64_MAX);
 
-}  // namespace bacsim::data
+}  // namespace bacsim::core

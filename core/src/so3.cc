@@ -1,10 +1,10 @@
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 
 #include <Eigen/SVD>
 #include <cmath>
 #include <stdexcept>
 
-namespace bacsim::fusion {
+namespace bacsim::core {
 namespace {
 constexpr double kSmallAngle = 1e-4;          // [rad] below: Taylor branches
 constexpr double kNearPi = M_PI - 1e-3;       // [rad] above: Log reads the axis from the diagonal
@@ -127,4 +127,4 @@ Mat3 Rx(double a) { return Exp(Vec3(a, 0, 0)); }
 Mat3 Ry(double a) { return Exp(Vec3(0, a, 0)); }
 Mat3 Rz(double a) { return Exp(Vec3(0, 0, a)); }
 
-}  // namespace bacsim::fusion
+}  // namespace bacsim::core

@@ -1,4 +1,4 @@
-#include "bacsim/data/csv.h"
+#include "bacsim/core/csv.h"
 
 #include <charconv>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <system_error>
 
-namespace bacsim::data {
+namespace bacsim::core {
 namespace {
 
 std::string Trimmed(const std::string& s) {
@@ -152,4 +152,4 @@ int64_t CsvInteger(const CsvFile& file, const CsvRow& row, size_t col, const std
   return v;
 }
 
-}  // namespace bacsim::data
+}  // namespace bacsim::core

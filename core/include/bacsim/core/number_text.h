@@ -9,10 +9,10 @@
 
 #include <string>
 
-namespace bacsim::fusion {
+namespace bacsim::core {
 
 std::string ExactNumber(double v);
 std::string ReadableNumber(double v, int significant = 6);
 std::string FloatNumber(double v);
 
-}  // namespace bacsim::fusion
+}  // namespace bacsim::core

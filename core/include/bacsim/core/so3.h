@@ -7,7 +7,7 @@
 #include <Eigen/Geometry>
 #include <vector>
 
-namespace bacsim::fusion {
+namespace bacsim::core {
 
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
@@ -45,4 +45,4 @@ Mat3 Rx(double angle_rad);
 Mat3 Ry(double angle_rad);
 Mat3 Rz(double angle_rad);
 
-}  // namespace bacsim::fusion
+}  // namespace bacsim::core

@@ -1,4 +1,4 @@
-// The one reader and the one atomic writer of text files (data/text_io.h), on what issue 23's
+// The one reader and the one atomic writer of text files (core/text_io.h), on what issue 23's
 // fault-injection campaign found: a FIFO read or written blocked forever, a device node or a link
 // given as an output became a regular file, a missing folder was created silently, a full disk
 // left a partial file, and a byte that is not UTF-8 made the JSON written invalid.
@@ -13,10 +13,10 @@
 #include <fstream>
 #include <string>
 
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "common/message_of.h"
 
-namespace bacsim::data {
+namespace bacsim::core {
 namespace {
 
 namespace fs = std::filesystem;
@@ -137,4 +137,4 @@ TEST_F(TextIoTest, JsonStaysValidWhateverTheBytes) {
 }
 
 }  // namespace
-}  // namespace bacsim::data
+}  // namespace bacsim::core

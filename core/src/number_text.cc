@@ -1,10 +1,10 @@
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 
-namespace bacsim::fusion {
+namespace bacsim::core {
 
 std::string ExactNumber(double v) {
   if (std::isnan(v)) return "nan";
@@ -32,4 +32,4 @@ std::string FloatNumber(double v) {
   return mantissa + exponent;
 }
 
-}  // namespace bacsim::fusion
+}  // namespace bacsim::core

@@ -1,4 +1,4 @@
-#include "bacsim/results/parallel_for.h"
+#include "bacsim/core/parallel_for.h"
 
 #include <algorithm>
 #include <mutex>
@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-namespace bacsim::results {
+namespace bacsim::core {
 
 int WorkerCount(int requested, size_t n_items) {
   int t = requested > 0 ? requested : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -58,4 +58,4 @@ void ParallelFor(size_t n, int threads, const MakeWorkerFn& make_worker, const s
   if (failed.load()) throw std::runtime_error(what + ": " + first_error);
 }
 
-}  // namespace bacsim::results
+}  // namespace bacsim::core

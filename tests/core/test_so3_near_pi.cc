@@ -4,15 +4,15 @@
 
 #include <random>
 
-#include "bacsim/fusion/so3.h"
+#include "bacsim/core/so3.h"
 
-namespace bf = bacsim::fusion;
+namespace bc = bacsim::core;
 
 namespace {
 
 struct NearPi {
-  bf::Mat3 R;
-  bf::Vec3 axis;  // Q e_x
+  bc::Mat3 R;
+  bc::Vec3 axis;  // Q e_x
   double angle;   // pi - eps
   double eps;
 };
@@ -22,20 +22,20 @@ std::vector<NearPi> Cases() {
   std::mt19937_64 rng(2718);
   std::normal_distribution<double> g;
   for (int n = 0; n < 20; ++n) {
-    const bf::Mat3 Q = bf::Exp(bf::Vec3(g(rng), g(rng), g(rng)));
+    const bc::Mat3 Q = bc::Exp(bc::Vec3(g(rng), g(rng), g(rng)));
     for (double eps : {0.0, 1e-9, 1e-6})
-      out.push_back({Q * bf::Rx(M_PI - eps) * Q.transpose(), Q.col(0), M_PI - eps, eps});
+      out.push_back({Q * bc::Rx(M_PI - eps) * Q.transpose(), Q.col(0), M_PI - eps, eps});
   }
   return out;
 }
 
-double RelErr(const bf::Vec3& a, const bf::Vec3& b) { return (a - b).norm() / b.norm(); }
-double RelErrM(const bf::Mat3& a, const bf::Mat3& b) { return (a - b).norm() / b.norm(); }
+double RelErr(const bc::Vec3& a, const bc::Vec3& b) { return (a - b).norm() / b.norm(); }
+double RelErrM(const bc::Mat3& a, const bc::Mat3& b) { return (a - b).norm() / b.norm(); }
 
 TEST(So3NearPi, LogRecoversAngleAndAxis) {
   for (const NearPi& c : Cases()) {
-    const bf::Vec3 phi = bf::Log(c.R);
-    const bf::Vec3 expect = c.angle * c.axis;
+    const bc::Vec3 phi = bc::Log(c.R);
+    const bc::Vec3 expect = c.angle * c.axis;
     if (c.eps > 0.0) {
       // Not exactly pi: the sign is fixed by the skew part.
       EXPECT_LT(RelErr(phi, expect), 1e-9) << "eps " << c.eps << ": " << phi.transpose() << " vs " << expect.transpose();
@@ -44,20 +44,20 @@ TEST(So3NearPi, LogRecoversAngleAndAxis) {
       EXPECT_LT(std::min(RelErr(phi, expect), RelErr(phi, -expect)), 1e-9) << phi.transpose();
     }
     EXPECT_NEAR(phi.norm() / c.angle, 1.0, 1e-12) << "eps " << c.eps;
-    EXPECT_LT(RelErrM(bf::Exp(phi), c.R), 1e-13) << "eps " << c.eps;
+    EXPECT_LT(RelErrM(bc::Exp(phi), c.R), 1e-13) << "eps " << c.eps;
   }
 }
 
 TEST(So3NearPi, JacobiansAreInversesAndFinite) {
   for (const NearPi& c : Cases()) {
-    bf::Mat3 J_r_inv, J_r;
-    const bf::Vec3 phi = bf::Log(c.R, &J_r_inv);
-    bf::Exp(phi, &J_r);
+    bc::Mat3 J_r_inv, J_r;
+    const bc::Vec3 phi = bc::Log(c.R, &J_r_inv);
+    bc::Exp(phi, &J_r);
     ASSERT_TRUE(J_r_inv.allFinite()) << "eps " << c.eps;
     // J_r^-1's coefficient 1/th^2 - (1 + cos th) / (2 th sin th): at th = pi - eps, 1 + cos th
     // ~ eps^2 / 2 falls below double resolution for eps = 1e-9, a relative error of ~4e-10.
-    EXPECT_LT(RelErrM(J_r * J_r_inv, bf::Mat3::Identity()), 1e-9) << "eps " << c.eps;
-    EXPECT_LT(RelErrM(J_r_inv, bf::RightJacobianInverse(phi)), 1e-14);
+    EXPECT_LT(RelErrM(J_r * J_r_inv, bc::Mat3::Identity()), 1e-9) << "eps " << c.eps;
+    EXPECT_LT(RelErrM(J_r_inv, bc::RightJacobianInverse(phi)), 1e-14);
   }
 }
 
@@ -65,14 +65,14 @@ TEST(So3NearPi, RightJacobianMatchesCentralDifferences) {
   // Exp(phi + d) = Exp(phi) Exp(J_r(phi) d) to first order; Exp has no branch at pi.
   const double h = 1e-6;
   for (const NearPi& c : Cases()) {
-    const bf::Vec3 phi = c.angle * c.axis;
-    bf::Mat3 J_num;
+    const bc::Vec3 phi = c.angle * c.axis;
+    bc::Mat3 J_num;
     for (int j = 0; j < 3; ++j) {
-      const bf::Vec3 d = h * bf::Vec3::Unit(j);
-      const bf::Mat3 R0 = bf::Exp(phi);
-      J_num.col(j) = (bf::Log(R0.transpose() * bf::Exp(phi + d)) - bf::Log(R0.transpose() * bf::Exp(phi - d))) / (2 * h);
+      const bc::Vec3 d = h * bc::Vec3::Unit(j);
+      const bc::Mat3 R0 = bc::Exp(phi);
+      J_num.col(j) = (bc::Log(R0.transpose() * bc::Exp(phi + d)) - bc::Log(R0.transpose() * bc::Exp(phi - d))) / (2 * h);
     }
-    EXPECT_LT(RelErrM(J_num, bf::RightJacobian(phi)), 1e-8) << "eps " << c.eps;
+    EXPECT_LT(RelErrM(J_num, bc::RightJacobian(phi)), 1e-8) << "eps " << c.eps;
   }
 }
 
@@ -82,12 +82,12 @@ TEST(So3NearPi, LogJacobianMatchesCentralDifferencesBelowPi) {
   const double h = 1e-9;
   for (const NearPi& c : Cases()) {
     if (c.eps < 1e-6) continue;
-    bf::Mat3 J_r_inv;
-    bf::Log(c.R, &J_r_inv);
-    bf::Mat3 J_num;
+    bc::Mat3 J_r_inv;
+    bc::Log(c.R, &J_r_inv);
+    bc::Mat3 J_num;
     for (int j = 0; j < 3; ++j) {
-      const bf::Vec3 d = h * bf::Vec3::Unit(j);
-      J_num.col(j) = (bf::Log(c.R * bf::Exp(d)) - bf::Log(c.R * bf::Exp(-d))) / (2 * h);
+      const bc::Vec3 d = h * bc::Vec3::Unit(j);
+      J_num.col(j) = (bc::Log(c.R * bc::Exp(d)) - bc::Log(c.R * bc::Exp(-d))) / (2 * h);
     }
     EXPECT_LT(RelErrM(J_num, J_r_inv), 1e-4) << "eps " << c.eps << "\n" << J_num << "\n" << J_r_inv;
   }
