@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/experiments/runner.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/runner/runner.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/sim/camera_reference.h"
 #include "bacsim/sim/driver.h"
@@ -37,14 +37,14 @@ struct Tally {
 int main(int argc, char** argv) {
   const std::string name = argc > 1 ? argv[1] : "white";
   const int seeds = argc > 2 ? std::atoi(argv[2]) : 10;
-  experiments::Scenario sc = experiments::LoadScenario(experiments::FindScenarioFile(name));
+  scenario::Scenario sc = scenario::LoadScenario(scenario::FindScenarioFile(name));
   const double seconds = argc > 3 ? std::atof(argv[3]) : sc.protocol.calibration_s;
   const double sigma_rad = (argc > 4 ? std::atof(argv[4]) : 0.05) * M_PI / 180.0;
   if (!sc.camera.render) {
     std::fprintf(stderr, "scenario '%s' has no rendered camera\n", name.c_str());
     return 2;
   }
-  const sim::RigSpec rig = experiments::RigOf(sc);
+  const sim::RigSpec rig = runner::RigOf(sc);
   const sim::TagBoard board = sim::MakeTagBoard(sc.screen);
   const std::string texture =
       (std::filesystem::temp_directory_path() / ("bacsim_nees_board_" + name + ".png")).string();
@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   sim::RigSimulator simulator(rig, screen);
   sim::CameraReference camera(simulator.mujoco().model(), sc.camera, board, 0);
   std::vector<fusion::ImuNoiseDensities> dens;
-  for (const auto& imu : rig.imus) dens.push_back(experiments::DensitiesOf(imu.errors));
+  for (const auto& imu : rig.imus) dens.push_back(runner::DensitiesOf(imu.errors));
 
   Tally own, fixed;
   double median_sigma_deg = 0.0;
@@ -64,10 +64,10 @@ int main(int argc, char** argv) {
     const sim::Motion motion = sim::MakeMotion(sc.calibration_motion, sc.screen.distance_m, seconds,
                                                sim::TrackStreamSeed(seed, 0, sim::kMotionStream));
     camera.Reset(sim::TrackStreamSeed(seed, 0, noise::kCameraStream));
-    std::vector<fusion::Mat3> cov;
+    std::vector<core::Mat3> cov;
     const sim::CameraHook hook = [&](const sim::CameraFrame& f) {
       sim::CameraReading r;
-      if (static_cast<int>(cov.size()) <= f.index) cov.resize(f.index + 1, fusion::Mat3::Zero());
+      if (static_cast<int>(cov.size()) <= f.index) cov.resize(f.index + 1, core::Mat3::Zero());
       const auto pose = camera.Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
       if (pose) {
         r.valid = true;
@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
       if (!t.ref_valid[j]) continue;
       const double t_imu = t.t_cam_s[j] - t.time_offset_s;
       refs_own.push_back({t_imu, t.R_w_m_ref[j], cov[j]});
-      refs_fixed.push_back({t_imu, t.R_w_m_ref[j], fusion::Mat3::Identity() * sigma_rad * sigma_rad});
+      refs_fixed.push_back({t_imu, t.R_w_m_ref[j], core::Mat3::Identity() * sigma_rad * sigma_rad});
       sig.push_back(std::sqrt(cov[j].trace() / 3.0));
     }
     std::nth_element(sig.begin(), sig.begin() + sig.size() / 2, sig.end());
@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
                        static_cast<unsigned long long>(seed), i);
           continue;
         }
-        const fusion::Vec3 d = fusion::Log(t.calib_true[i].R_m_i.transpose() * r.imus[i].calib.R_m_i);
+        const core::Vec3 d = core::Log(t.calib_true[i].R_m_i.transpose() * r.imus[i].calib.R_m_i);
         tally.nees += d.dot(r.imus[i].CovR().ldlt().solve(d));
         tally.chi2 += r.imus[i].chi2_per_dof;
         ++tally.n;

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/data/recording.h"
 #include "bacsim/data/time_sync.h"
 #include "commands.h"
@@ -53,16 +53,16 @@ void RegisterSyncCommand(CLI::App& app) {
                 "B is an orientation reference: a source folder, its data.csv, an attitude0/vicon0/ground-truth "
                 "layout CSV or a TUM file");
   cmd->add_option("--max-offset-s", s->opt.max_offset_s, "search half-width around the center [s]")
-      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxClockOffsetS, true, "seconds"));
+      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxClockOffsetS, true, "seconds"));
   auto* center = cmd->add_option("--center-s", s->center_s,
                                  "search center [s] (default: 0 when the logs overlap in time, else the difference of "
                                  "their first stamps)")
       ->check(Number(-1e9, 1e9, false, "seconds"));
   cmd->add_option("--lowpass-hz", s->opt.lowpass_hz,
                   "body-motion band: zero-phase low-pass cut-off of the rates before correlating, 0 = none [Hz]")
-      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxImuRateHz, false, "Hz, 0 = none"));
+      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxImuRateHz, false, "Hz, 0 = none"));
   cmd->add_option("--static-s", s->opt.static_s, "remove each gyro's mean rate over its first seconds (still start)")
-      ->capture_default_str()->check(Number(0.0, experiments::limits::kMaxRecordingSeconds, false, "seconds"));
+      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxRecordingSeconds, false, "seconds"));
   cmd->add_option("--max-second-peak", s->opt.max_second_peak_ratio,
                   "refuse when a second correlation peak reaches this share of the first")
       ->capture_default_str()->check(Number(0.0, 1.0, false, "a ratio"));
@@ -71,7 +71,7 @@ void RegisterSyncCommand(CLI::App& app) {
   cmd->add_option("--curve", s->curve, "write the correlation over the searched offsets to this CSV (offset_s,correlation)");
   cmd->callback([s, center] {
     if (center->count() > 0) s->opt.center_s = s->center_s;
-    if (!s->curve.empty()) data::CheckOutputFile(s->curve);  // before the work: no FIFO, device or link
+    if (!s->curve.empty()) core::CheckOutputFile(s->curve);  // before the work: no FIFO, device or link
     data::SampleCounts ca, cb;
     // What the readers repaired (a wrapped clock) or found doubtful, before any estimate can fail.
     const auto warn = [](const std::vector<std::string>& warnings) {
@@ -111,7 +111,7 @@ void RegisterSyncCommand(CLI::App& app) {
       std::ostringstream os;
       os << std::setprecision(17) << "offset_s,correlation\n";
       for (size_t k = 0; k < est.lags_s.size(); ++k) os << est.lags_s[k] << "," << est.correlation[k] << "\n";
-      data::WriteAtomically(s->curve, os.str());
+      core::WriteAtomically(s->curve, os.str());
       std::cout << "written: " << s->curve << "\n";
     }
   });

@@ -5,12 +5,12 @@
 #include <iomanip>
 #include <iostream>
 
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 
 namespace bacsim::cli {
 
 // The table a person reads first: improvement over AVE at the report horizons.
-void PrintHeadline(const experiments::ExperimentSummary& s) {
+void PrintHeadline(const results::ExperimentSummary& s) {
   const auto& opt = s.options;
   std::cout << "tracks: " << s.tracks_included << " included, " << s.excluded.size() << " excluded\n";
   std::cout << "improvement over AVE [%] (mean, 95% CI; Holm-adjusted Wilcoxon p; verdict)\n";
@@ -21,10 +21,10 @@ void PrintHeadline(const experiments::ExperimentSummary& s) {
       bool report = false;
       for (double r : opt.report_horizons_s) report |= std::abs(r - h.horizon_s) < 1e-9;
       if (!report) continue;
-      std::cout << "  " << fusion::ReadableNumber(h.horizon_s) << " s: " << std::fixed << std::setprecision(1)
+      std::cout << "  " << core::ReadableNumber(h.horizon_s) << " s: " << std::fixed << std::setprecision(1)
                 << std::showpos << h.improvement_pct << " [" << h.improvement_ci.lo << ", " << h.improvement_ci.hi
                 << "]" << std::noshowpos << std::defaultfloat << " p "
-                << (std::isfinite(h.p_holm) ? fusion::ReadableNumber(h.p_holm, 2) : "(not tested)");
+                << (std::isfinite(h.p_holm) ? core::ReadableNumber(h.p_holm, 2) : "(not tested)");
     }
     std::cout << "\n          " << m.headline << "\n";
   }
@@ -34,14 +34,14 @@ void PrintHeadline(const experiments::ExperimentSummary& s) {
   for (const auto& m : s.versus_best) std::cout << "  " << m.headline << "\n";
 }
 
-void PrintLook(const experiments::SequentialState& st) {
+void PrintLook(const results::SequentialState& st) {
   if (st.looks.empty()) return;
-  const experiments::LookRecord& r = st.looks.back();
-  const size_t looks = experiments::LookTracks(st.plan).size();
+  const results::LookRecord& r = st.looks.back();
+  const size_t looks = results::LookTracks(st.plan).size();
   std::cout << "sequential look " << r.look << " of at most " << looks << ": " << r.tracks << " tracks ("
-            << r.tracks_included << " included), tested at alpha " << fusion::ReadableNumber(r.alpha_look, 3)
-            << ", spent " << fusion::ReadableNumber(r.alpha_spent, 3) << " of "
-            << fusion::ReadableNumber(st.plan.alpha, 3) << ": "
+            << r.tracks_included << " included), tested at alpha " << core::ReadableNumber(r.alpha_look, 3)
+            << ", spent " << core::ReadableNumber(r.alpha_spent, 3) << " of "
+            << core::ReadableNumber(st.plan.alpha, 3) << ": "
             << (r.verdict ? "verdict for " + st.plan.method
                           : !r.withheld.empty() ? std::string("verdict withheld")
                                                 : "no verdict for " + st.plan.method)

@@ -10,18 +10,18 @@
 #include <cstdio>
 #include <sstream>
 
-#include "bacsim/data/csv.h"
+#include "bacsim/core/csv.h"
 #include "bacsim/data/references.h"
-#include "bacsim/experiments/online_fuse.h"
+#include "bacsim/results/online_fuse.h"
 #include "bacsim/fusion/open_loop.h"
 #include "common/message_of.h"
 #include "data/synthetic_track.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace {
 
-using fusion::Mat3;
-using fusion::Vec3;
+using core::Mat3;
+using core::Vec3;
 
 constexpr double kRefSigmaDeg = 0.05;
 constexpr double kAidedS = 3.0;
@@ -146,7 +146,7 @@ TEST(OnlineFuse, RowsAfterTheLastReferenceEqualTheBatchIntegration) {
       ASSERT_GT(R_batch.size(), 900u);  // 3 s of open loop at 342 Hz
       double worst = 0.0;
       for (size_t q = 0; q < R_batch.size(); ++q)
-        worst = std::max(worst, fusion::Log(R_batch[q].transpose() * R_online[q]).norm());
+        worst = std::max(worst, core::Log(R_batch[q].transpose() * R_online[q]).norm());
       EXPECT_LT(worst, 1e-12) << m << " hold " << fusion::ToString(hold);
       // The fused rate written is the batch series' rate at the same sample.
       EXPECT_LT((r.rows.back().w_m - Vec3(rates.w.col(rates.NumSamples() - 1))).norm(), 1e-15) << m;
@@ -214,21 +214,21 @@ TEST(OnlineFuse, UnreferencedRowsBeforeTheFirstReference) {
 TEST(OnlineFuse, CsvReadsBackWithTheCsvReader) {
   const Fixture f = MakeFixture(0.0);
   const OnlineResult r = Stream(f, f.stream, Options("bac_online"));
-  data::CsvOptions o;
-  o.header = data::CsvHeader::kRequired;
+  core::CsvOptions o;
+  o.header = core::CsvHeader::kRequired;
   o.expected_header = "time_s,phase,qw,qx,qy,qz,wx_rad_s,wy_rad_s,wz_rad_s,error_rad";
-  const data::CsvFile csv = data::ParseCsv(OnlineCsv(r), "fused_online.csv", o);
+  const core::CsvFile csv = core::ParseCsv(OnlineCsv(r), "fused_online.csv", o);
   ASSERT_EQ(csv.rows.size(), r.rows.size());
   for (size_t k = 0; k < r.rows.size(); ++k) {
     const auto& row = csv.rows[k];
-    EXPECT_EQ(data::CsvDouble(csv, row, 0, "time_s"), r.rows[k].t_s);
+    EXPECT_EQ(core::CsvDouble(csv, row, 0, "time_s"), r.rows[k].t_s);
     EXPECT_EQ(row.cells[1], ToString(r.rows[k].phase));
-    const Eigen::Quaterniond q(data::CsvDouble(csv, row, 2, "qw"), data::CsvDouble(csv, row, 3, "qx"),
-                               data::CsvDouble(csv, row, 4, "qy"), data::CsvDouble(csv, row, 5, "qz"));
+    const Eigen::Quaterniond q(core::CsvDouble(csv, row, 2, "qw"), core::CsvDouble(csv, row, 3, "qx"),
+                               core::CsvDouble(csv, row, 4, "qy"), core::CsvDouble(csv, row, 5, "qz"));
     EXPECT_GE(q.w(), 0.0);
-    EXPECT_LT(fusion::Log(q.toRotationMatrix().transpose() * r.rows[k].R_w_m).norm(), 1e-14);
-    for (int a = 0; a < 3; ++a) EXPECT_EQ(data::CsvDouble(csv, row, 6 + a, "w"), r.rows[k].w_m(a));
-    EXPECT_EQ(data::CsvDouble(csv, row, 9, "error_rad"), r.rows[k].error_rad);
+    EXPECT_LT(core::Log(q.toRotationMatrix().transpose() * r.rows[k].R_w_m).norm(), 1e-14);
+    for (int a = 0; a < 3; ++a) EXPECT_EQ(core::CsvDouble(csv, row, 6 + a, "w"), r.rows[k].w_m(a));
+    EXPECT_EQ(core::CsvDouble(csv, row, 9, "error_rad"), r.rows[k].error_rad);
   }
   // Without a truth there is no error column.
   OnlineStream no_truth = f.stream;
@@ -261,4 +261,4 @@ TEST(OnlineFuse, CalibrationOfAnotherRigIsRefused) {
 }
 
 }  // namespace
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -4,10 +4,13 @@
 #include <cmath>
 #include <string>
 
-#include "bacsim/experiments/results.h"
+#include "bacsim/core/quantile.h"
+#include "bacsim/results/results.h"
 #include "synthetic.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
+using core::Median;
+using core::Quantile;
 namespace {
 
 const HorizonStats& At(const MethodSummary& m, double h_s) {
@@ -277,4 +280,4 @@ TEST(SummaryTooFew, VerdictNamesTooFewTracks) {
 }
 
 }  // namespace
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -4,11 +4,11 @@
 #include <filesystem>
 
 #include "bacsim/data/calibration_io.h"
-#include "bacsim/data/text_io.h"
-#include "bacsim/experiments/evaluate.h"
+#include "bacsim/core/text_io.h"
+#include "bacsim/results/evaluate.h"
 #include "evaluate_internal.h"
 
-namespace bacsim::experiments::detail {
+namespace bacsim::results::detail {
 
 namespace fs = std::filesystem;
 
@@ -97,9 +97,9 @@ Metadata EvaluateMetadata(const data::Recording& rec, const EvaluateResult& res,
   return md;
 }
 
-}  // namespace bacsim::experiments::detail
+}  // namespace bacsim::results::detail
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording& s,
                                const fusion::StageAResult& stage_a, const std::string& calib_path) {
@@ -116,7 +116,7 @@ void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording
     k.accelerometer_noise_density = imu.accelerometer_noise_density;
     k.accelerometer_random_walk = imu.accelerometer_random_walk;
     k.C = m.calib.C;
-    k.b = m.bias.b.empty() ? fusion::Vec3::Zero() : m.bias.b.back();
+    k.b = m.bias.b.empty() ? core::Vec3::Zero() : m.bias.b.back();
     k.R_m_i = m.calib.R_m_i;
     k.p_m_i = imu.T_BS.topRightCorner<3, 1>();
     k.time_offset_s = s.imu_offsets[static_cast<size_t>(s.imu_index[q])].offset_s;
@@ -127,12 +127,12 @@ void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording
     data::WriteKalibrImuFiles(kimus, (p.parent_path() / (p.stem().string() + "-imu.yaml")).string());
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results
 
-namespace bacsim::experiments::detail {
+namespace bacsim::results::detail {
 
 void WriteUsedCalibration(const data::Recording& rec, const EvaluateResult& res, const std::string& out_dir) {
   WriteRecordingCalibration(rec, res.synced, res.stage_a, (fs::path(out_dir) / "calib.yaml").string());
 }
 
-}  // namespace bacsim::experiments::detail
+}  // namespace bacsim::results::detail

@@ -1,5 +1,5 @@
 // `bacsim fuse --online` (online_fuse.h): a streaming estimator over one stream, row by row.
-#include "bacsim/experiments/online_fuse.h"
+#include "bacsim/results/online_fuse.h"
 
 #include <Eigen/Geometry>
 #include <chrono>
@@ -8,17 +8,17 @@
 #include <stdexcept>
 
 #include "bacsim/data/references.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/fusion/estimator_registry.h"
-#include "bacsim/fusion/number_text.h"
+#include "bacsim/core/number_text.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 
 namespace {
 
-using fusion::ExactNumber;
-using fusion::Mat3;
-using fusion::Vec3;
+using core::ExactNumber;
+using core::Mat3;
+using core::Vec3;
 
 constexpr double kStampTol = 1e-9;  // [s] a reference within this of aided_end is still given
 
@@ -195,7 +195,7 @@ OnlineResult StreamFuse(const fusion::RegisteredStreamingEstimator& estimator, c
   if (has_truth)
     for (int k = 0; k < K; ++k) {
       OnlineRow& row = out.rows[static_cast<size_t>(k)];
-      row.error_rad = fusion::Log(stream.truth[static_cast<size_t>(k)].transpose() * row.R_w_m).norm();
+      row.error_rad = core::Log(stream.truth[static_cast<size_t>(k)].transpose() * row.R_w_m).norm();
     }
   return out;
 }
@@ -231,9 +231,9 @@ std::string OnlineTum(const OnlineResult& r, int64_t epoch_ns) {
 
 void WriteOnlineResult(const std::string& out_dir, const OnlineResult& result, int64_t epoch_ns) {
   const std::string csv = OnlineCsv(result), tum = OnlineTum(result, epoch_ns);
-  data::MakeOutputFolder(out_dir);
-  data::WriteAtomically(out_dir + "/fused_online.csv", csv);
-  data::WriteAtomically(out_dir + "/fused_online.tum", tum);
+  core::MakeOutputFolder(out_dir);
+  core::WriteAtomically(out_dir + "/fused_online.csv", csv);
+  core::WriteAtomically(out_dir + "/fused_online.tum", tum);
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -1,9 +1,9 @@
-#include "bacsim/experiments/summarize.h"
+#include "bacsim/results/summarize.h"
 
 #include <algorithm>
 #include <map>
 
-#include "bacsim/experiments/method_failures.h"
+#include "bacsim/results/method_failures.h"
 
 #include <cstdio>
 #include <yaml-cpp/yaml.h>
@@ -14,16 +14,16 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/experiments/run_folder.h"
-#include "bacsim/data/text_io.h"
+#include "bacsim/results/run_folder.h"
+#include "bacsim/core/text_io.h"
 
-namespace bacsim::experiments {
+namespace bacsim::results {
 namespace fs = std::filesystem;
-using data::Fnv1a64;
-using data::Hex64;
-using data::JsonString;
-using data::ReadTextFile;
-using data::WriteAtomically;
+using core::Fnv1a64;
+using core::Hex64;
+using core::JsonString;
+using core::ReadTextFile;
+using core::WriteAtomically;
 
 std::string TrackList(const std::vector<int>& tracks) {
   constexpr size_t kShown = 10;
@@ -95,7 +95,7 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
   try {
     const int typical = ChooseTypicalTrack(tracks, "bac", "ave", 1.0);
     WriteAtomically(typical_out.string(),
-                    ReadTextFile((fs::path(folder.TrackDir(typical)) / "typical_track.csv").string()), data::Parent::kCreate);
+                    ReadTextFile((fs::path(folder.TrackDir(typical)) / "typical_track.csv").string()), core::Parent::kCreate);
     metadata["typical_track"] = std::to_string(typical);
   } catch (const std::exception& e) {
     metadata["typical_track"] = std::string("none: ") + e.what();
@@ -122,4 +122,4 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
   return r;
 }
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::results

@@ -13,7 +13,7 @@
 
 #include "bacsim/noise/seed.h"
 #include "bacsim/data/track.h"
-#include "bacsim/experiments/scenario.h"
+#include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/stage_clock.h"
 #include "bacsim/sim/camera_reference.h"
@@ -21,7 +21,7 @@
 #include "bacsim/sim/motion.h"
 #include "bacsim/sim/tag_board.h"
 
-namespace bacsim::experiments {
+namespace bacsim::runner {
 
 // Thrown out of a simulation when the user interrupts (Ctrl-C).
 struct Interrupted : std::exception {
@@ -32,7 +32,7 @@ struct Interrupted : std::exception {
 // and cached there (truth_cache.h); the IMU errors are applied afterwards, every time.
 class Worker {
  public:
-  Worker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
+  Worker(const scenario::Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
          const std::filesystem::path& truth_dir);
 
   // Simulates a track of duration_s; the camera measures the frames exposed up to
@@ -42,7 +42,7 @@ class Worker {
   // and the references' covariances in *cov. Throws Interrupted as soon as *interrupt is set.
   data::Track Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                       double reference_until_s, int frame_stride, int frame_offset,
-                      std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt = nullptr,
+                      std::vector<core::Mat3>* cov, const std::atomic<bool>* interrupt = nullptr,
                       const std::function<void()>& measured = {});
 
   // Adds this worker's time so far, summed over its calls (wall time of its thread; "_cpu": the
@@ -54,10 +54,10 @@ class Worker {
   struct Truth;
   void SimulateTruth(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                      double reference_until_s, int frame_stride, int frame_offset, data::Track* track,
-                     std::vector<fusion::Mat3>* cov, const std::atomic<bool>* interrupt,
+                     std::vector<core::Mat3>* cov, const std::atomic<bool>* interrupt,
                      const std::function<void()>& measured);
 
-  const Scenario& config_;
+  const scenario::Scenario& config_;
   sim::RigSpec rig_;
   sim::RigSimulator sim_;
   sim::TagBoard board_;
@@ -69,7 +69,7 @@ class Worker {
 
 // A worker for one thread of a ParallelFor whose times (and its construction's, as "setup") are
 // added to *timings under prefix (with the lock) when the last copy of the pointer is dropped.
-std::shared_ptr<Worker> TimedWorker(const Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
+std::shared_ptr<Worker> TimedWorker(const scenario::Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
                                     const std::filesystem::path& truth_dir, const std::string& prefix,
                                     std::map<std::string, double>* timings, std::mutex* lock);
 
@@ -99,7 +99,7 @@ using noise::kCalibrationTrack;
 
 // References for the fusion core from a track's camera frames up to until_s (IMU clock), the
 // covariance floored at 1e-8 rad^2 per axis.
-std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, const std::vector<fusion::Mat3>& cov,
+std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, const std::vector<core::Mat3>& cov,
                                                        double time_offset_est_s, double until_s);
 
-}  // namespace bacsim::experiments
+}  // namespace bacsim::runner
