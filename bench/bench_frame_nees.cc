@@ -74,11 +74,13 @@ int main(int argc, char** argv) {
     ang.push_back(d.norm());
     const int n_pts = 4 * pose->n_tags;
     const double dof = std::max(1, 2 * n_pts - 6);
-    const double sigma2 = std::max(pose->rms_px * pose->rms_px * n_pts / dof, 0.05 * 0.05);
+    const sim::BoardPoseParams& bp = camera.params().pose;
+    const double sigma2 = std::max(bp.residual_variance_factor * pose->rms_px * pose->rms_px * n_pts / dof,
+                                   bp.min_sigma_px * bp.min_sigma_px);
     sigma_stated.push_back(std::sqrt(sigma2));
     sigma_eff2.push_back(e * sigma2 / 3.0);
     const double resid2 = pose->rms_px * pose->rms_px * n_pts / dof;
-    nees_resid.push_back(e * sigma2 / resid2);
+    nees_resid.push_back(e * sigma2 / resid2);  // as if residual_variance_factor were 1, no floor
     rms_fit.push_back(pose->rms_px);
     // Corner errors against the exact projection and the fit's residuals, per used tag.
     double ss_true = 0.0, ss_true_dil = 0.0, ss_res = 0.0, ss_res_dil = 0.0;

@@ -253,10 +253,12 @@ std::optional<BoardPose> SolveJoint(const TagBoard& board, const Intrinsics& k,
   out.n_tags = static_cast<int>(tags.size());
   out.n_rejected = n_rejected;
   out.rms_px = std::sqrt(ssr / n_points);
-  // Corner noise variance from the residual (2n - 6 degrees of freedom), floored; R_w_m's right
+  // Corner noise variance from the residual (2n - 6 degrees of freedom), scaled and floored
+  // (BoardPoseParams::residual_variance_factor); R_w_m's right
   // perturbation in {M} is minus the left perturbation of R_m_w, with the same covariance.
   const double dof = std::max(1, 2 * n_points - 6);
-  const double sigma2 = std::max(ssr / dof, params.min_sigma_px * params.min_sigma_px);
+  const double sigma2 =
+      std::max(params.residual_variance_factor * ssr / dof, params.min_sigma_px * params.min_sigma_px);
   const Mat6 cov = sigma2 * JtJ.ldlt().solve(Mat6::Identity());
   out.cov_rot = cov.topLeftCorner<3, 3>();
   for (const Matched& t : tags) out.tag_ids.push_back(board.ids[t.index]);

@@ -4,6 +4,7 @@ bacsim_add_test(test_sweep test_sweep.cc LIBS bacsim::runner LABELS e2e)
 add_test(NAME install_relocatable
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(install_relocatable PROPERTIES LABELS e2e TIMEOUT 300)
+bacsim_add_test(test_frame_nees_e2e test_frame_nees_e2e.cc LIBS bacsim::runner bacsim::sim mujoco::mujoco LABELS e2e weighting)
 bacsim_add_test(test_imu_count_e2e test_imu_count_e2e.cc LIBS bacsim::runner LABELS e2e)
 bacsim_add_test(test_truth_cache test_truth_cache.cc LIBS bacsim::runner)
 bacsim_add_test(test_truth_cache_e2e test_truth_cache_e2e.cc LIBS bacsim::runner LABELS e2e)

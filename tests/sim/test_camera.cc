@@ -337,7 +337,12 @@ TEST(BoardPose, JointCovariancePredictsTheScatter) {
       }
       dets.push_back(d);
     }
-    const auto pose = SolveBoardPose(board, k, dets);
+    // Independent corner noise: the residual variance is the corners' own (factor 1); the default
+    // factor is the rendered board's, whose corner errors are not independent
+    // (RenderedFrameCovariance in test_frame_nees_e2e.cc).
+    BoardPoseParams iid;
+    iid.residual_variance_factor = 1.0;
+    const auto pose = SolveBoardPose(board, k, dets, iid);
     ASSERT_TRUE(pose);
     const Vec3 d = fusion::Log(R_w_m.transpose() * pose->R_w_m);
     sum += d.dot(pose->cov_rot.inverse() * d);

@@ -72,7 +72,15 @@ struct BoardPoseParams {
   double reject_angle_deg = 1.5;       // averaged: a tag's rotation further than this from the
                                        //   robust mean is rejected
   int max_iterations = 15;             // Gauss-Newton iterations
-  double min_sigma_px = 0.05;          // [px] floor of the corner noise used for the covariance
+  // Joint: cov_rot = sigma^2 [(J^T J)^-1]_rot with the corner variance
+  // sigma^2 = max(residual_variance_factor * SSR / (2n - 6), min_sigma_px^2). Measured on the
+  // rendered board (bench_frame_nees paper 30, 901 frames against the exact exposure pose): the
+  // fit's residual variance alone gives a mean frame NEES of 1.62 (3 expected): the corner errors
+  // the pose sees are about half the residual's; the factor 0.54 makes it 3. The floor was 0.05 px,
+  // about 6x the corners' actual error (residual 0.0074 px RMS), which made every frame's stated
+  // sigma ~5x too large (mean NEES 0.11); it now only keeps a noise-free render's frame finite.
+  double residual_variance_factor = 0.54;  // [-]
+  double min_sigma_px = 0.002;             // [px] floor of the corner noise used for the covariance
 };
 
 // The camera pose measured from the board: x_w = R_w_m * x_m + p_w_m.
