@@ -1,9 +1,13 @@
-// Consistency of stage A with the references' own uncertainty: over S seeds of a scenario's
-// calibration track (rendered camera, true camera-IMU offset), NEES of each mounting,
-//   NEES = d^T Cov(R_m_i)^-1 d,   d = Log(R_m_i,true^T R_m_i,est)  (right perturbation, IMU axes),
-// with mean 3 when the reported covariance is right, and chi2/dof of the fit. Two weightings:
-// each reference frame by its board-pose covariance (what the dataset carries), and one default
-// sigma for every frame (the old behaviour).
+// Consistency of stage A's stated uncertainty: over S seeds of a scenario's calibration track
+// (rendered camera, true camera-IMU offset), the NEES of each IMU's calibration,
+//   NEES = d^T Cov^-1 d,   d = (C - C_target lower triangle, Log(R_m_i,true^T R_m_i,est)),
+// of R_m_i (3 dof), of C (6: stage A's lower-triangular C) and of the joint 9, whose means are 3,
+// 6 and 9 when the reported covariance is right, and the chi2/dof of the fit. C_target is the
+// constant C the track supports (data::ConstantCTargets; the true C where it is constant).
+// Frames weighted by their board-pose covariance (what the dataset carries) with stage A's
+// covariance models: the information I^-1, the sandwich with the bandwidth from the data, and
+// the sandwich with a few fixed bandwidths; and one fixed sigma for every frame (information and
+// sandwich). Each line: mean NEES +- its standard error over the IMUs x seeds.
 //
 // usage: bench_reference_nees [SCENARIO=white] [SEEDS=10] [SECONDS=calibration_s] [SIGMA_DEG=0.05]
 #include <algorithm>
@@ -15,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "bacsim/data/stage_a_target.h"
 #include "bacsim/experiments/runner.h"
 #include "bacsim/experiments/scenario.h"
 #include "bacsim/fusion/calibration.h"
@@ -28,9 +33,20 @@ namespace {
 using namespace bacsim;  // NOLINT: bench-local shorthand
 
 struct Tally {
-  double nees = 0.0, chi2 = 0.0;
-  int n = 0;
+  std::string name;
+  fusion::StageAOptions options;
+  bool fixed = false;
+  std::vector<double> nees_R, nees_C, nees_joint, chi2, bandwidth;
 };
+
+void MeanSe(const std::vector<double>& v, double* mean, double* se) {
+  double m = 0.0, q = 0.0;
+  for (double x : v) m += x;
+  m /= static_cast<double>(v.size());
+  for (double x : v) q += (x - m) * (x - m);
+  *mean = m;
+  *se = v.size() > 1 ? std::sqrt(q / static_cast<double>(v.size() - 1) / static_cast<double>(v.size())) : 0.0;
+}
 
 }  // namespace
 
@@ -54,7 +70,20 @@ int main(int argc, char** argv) {
   std::vector<fusion::ImuNoiseDensities> dens;
   for (const auto& imu : rig.imus) dens.push_back(experiments::DensitiesOf(imu.errors));
 
-  Tally own, fixed;
+  std::vector<Tally> tallies;
+  const auto add = [&](const std::string& n, fusion::CovarianceModel model, int bandwidth, bool fixed) {
+    Tally t;
+    t.name = n;
+    t.options.model = model;
+    t.options.hac_bandwidth = bandwidth;
+    t.fixed = fixed;
+    tallies.push_back(t);
+  };
+  add("board pose, information", fusion::CovarianceModel::kInformation, 0, false);
+  add("board pose, sandwich L auto", fusion::CovarianceModel::kSandwich, 0, false);
+  for (int L : {5, 30}) add("board pose, sandwich L " + std::to_string(L), fusion::CovarianceModel::kSandwich, L, false);
+  add("fixed sigma, information", fusion::CovarianceModel::kInformation, 0, true);
+  add("fixed sigma, sandwich L auto", fusion::CovarianceModel::kSandwich, 0, true);
   double median_sigma_deg = 0.0;
   for (int s = 0; s < seeds; ++s) {
     const uint64_t seed = sc.seed + static_cast<uint64_t>(s);
@@ -88,28 +117,46 @@ int main(int argc, char** argv) {
     }
     std::nth_element(sig.begin(), sig.begin() + sig.size() / 2, sig.end());
     median_sigma_deg += sig[sig.size() / 2] * 180.0 / M_PI / seeds;
-    for (int w = 0; w < 2; ++w) {
-      const fusion::StageAResult r = fusion::CalibrateStageA(t.w_meas, w == 0 ? refs_own : refs_fixed, dens);
-      Tally& tally = w == 0 ? own : fixed;
+    double tb = 0.0, te = 0.0;
+    data::ReferenceSpan(t, &tb, &te);
+    const std::vector<fusion::CalibrationTarget> targets = data::ConstantCTargets(t, tb, te);
+    for (Tally& tally : tallies) {
+      const fusion::StageAResult r = fusion::CalibrateStageA(t.w_meas, tally.fixed ? refs_fixed : refs_own, dens,
+                                                             tally.options);
       for (size_t i = 0; i < r.imus.size(); ++i) {
-        if (!r.imus[i].converged) {
+        const fusion::StageAImu& m = r.imus[i];
+        if (!m.converged) {
           std::fprintf(stderr, "seed %llu imu%zu: stage A did not converge; left out\n",
                        static_cast<unsigned long long>(seed), i);
           continue;
         }
-        const fusion::Vec3 d = fusion::Log(t.calib_true[i].R_m_i.transpose() * r.imus[i].calib.R_m_i);
-        tally.nees += d.dot(r.imus[i].CovR().ldlt().solve(d));
-        tally.chi2 += r.imus[i].chi2_per_dof;
-        ++tally.n;
+        Eigen::Matrix<double, 9, 1> d;
+        const fusion::Mat3 dC = m.calib.C - targets[i].calib.C;
+        d << dC(0, 0), dC(1, 0), dC(1, 1), dC(2, 0), dC(2, 1), dC(2, 2),
+            fusion::Log(targets[i].calib.R_m_i.transpose() * m.calib.R_m_i);
+        const fusion::Vec3 dR = d.tail<3>();
+        const Eigen::Matrix<double, 6, 1> dc = d.head<6>();
+        tally.nees_R.push_back(dR.dot(m.CovR().ldlt().solve(dR)));
+        tally.nees_C.push_back(dc.dot(m.CovC().ldlt().solve(dc)));
+        tally.nees_joint.push_back(d.dot(m.cov.ldlt().solve(d)));
+        tally.chi2.push_back(m.chi2_per_dof);
+        tally.bandwidth.push_back(m.hac_bandwidth);
       }
     }
     std::fprintf(stderr, "seed %llu done (%d frames)\n", static_cast<unsigned long long>(seed), t.NumFrames());
   }
   std::printf("scenario %s, %d seeds x %zu IMUs, %.0f s calibration track, median reference sigma %.4f deg\n",
               name.c_str(), seeds, rig.imus.size(), seconds, median_sigma_deg);
-  std::printf("  per-frame covariance: mean NEES(R_m_i) %.2f (expected 3), mean chi2/dof %.3f\n",
-              own.nees / own.n, own.chi2 / own.n);
-  std::printf("  fixed %.3f deg:        mean NEES(R_m_i) %.2f (expected 3), mean chi2/dof %.3f\n",
-              sigma_rad * 180.0 / M_PI, fixed.nees / fixed.n, fixed.chi2 / fixed.n);
+  for (const Tally& tally : tallies) {
+    double r, r_se, c, c_se, j, j_se, x, x_se, l, l_se;
+    MeanSe(tally.nees_R, &r, &r_se);
+    MeanSe(tally.nees_C, &c, &c_se);
+    MeanSe(tally.nees_joint, &j, &j_se);
+    MeanSe(tally.chi2, &x, &x_se);
+    MeanSe(tally.bandwidth, &l, &l_se);
+    std::printf("  %-30s NEES R_m_i %6.2f +- %.2f (3)  C %6.2f +- %.2f (6)  joint %6.2f +- %.2f (9)  chi2/dof %.3f  L %.1f  (n %zu)\n",
+                tally.name.c_str(), r, r_se, c, c_se, j, j_se, x, l, tally.nees_R.size());
+  }
+  std::printf("  (fixed sigma: %.3f deg per axis)\n", sigma_rad * 180.0 / M_PI);
   return 0;
 }

@@ -18,6 +18,7 @@ bacsim_add_library(fusion
     src/number_text.cc
     src/calibration_costs.cc
     src/calibration.cc
+    src/stage_a_sandwich.cc
   PUBLIC_DEPS Eigen3::Eigen
   PRIVATE_DEPS Ceres::ceres)
 install(TARGETS bacsim_fusion EXPORT bacsimTargets

@@ -20,6 +20,7 @@
 
 #include "bacsim/fusion/estimators.h"
 #include "calibration_costs.h"
+#include "stage_a_sandwich.h"
 
 namespace bacsim::fusion {
 namespace {
@@ -31,6 +32,8 @@ using internal::ReferenceCost;
 
 constexpr double kTimeEps = 1e-9;          // [s] two times closer than this are one node
 constexpr double kMaxInitIntervalS = 0.2;  // [s] longer reference gaps are not used for the init
+// [-] Draws of white errors that estimate the sandwich's leverage correction (stage_a_sandwich.h).
+constexpr int kSandwichDraws = 8;
 
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
@@ -202,11 +205,16 @@ struct ImuJob {
   Vec3 bias_init = Vec3::Zero();
   double unobservable_sigma = 1e-2;
   CovarianceMethod covariance = CovarianceMethod::kSchur;
+  CovarianceModel model = CovarianceModel::kSandwich;
+  int hac_bandwidth = 0;
 };
 
 struct ImuOutcome {
   GyroCalibration calib;
   Mat9 cov = Mat9::Zero();
+  Mat9 cov_information = Mat9::Zero();
+  bool sandwich = false;
+  int hac_bandwidth = 0;
   std::vector<std::string> unobservable;
   std::vector<Mat3> R_ref_nodes;  // at the references
   std::vector<Vec3> bias;         // per bias piece
@@ -307,12 +315,17 @@ ImuOutcome SolveImu(const ImuJob& job) {
     problem.SetParameterBlockConstant(c6.data());
     problem.SetParameterBlockConstant(q_m.data());
   }
+  // Every residual block in the order added and the reference interval it belongs to (the
+  // sandwich covariance groups the score by it).
+  std::vector<ceres::ResidualBlockId> blocks;
+  std::vector<double> block_t;
   // Gyro kinematics, eqs. (4), (9)-(11): white noise integrated over the interval.
   for (int n = 0; n + 1 < num_nodes; ++n) {
     const double sqrt_info = 1.0 / (job.noise.noise_density * std::sqrt(L.t_node[n + 1] - L.t_node[n]));
-    problem.AddResidualBlock(new GyroIntervalCost(std::move(segs[n]), sqrt_info), nullptr,
+    block_t.push_back(0.5 * (L.t_node[n] + L.t_node[n + 1]));
+    blocks.push_back(problem.AddResidualBlock(new GyroIntervalCost(std::move(segs[n]), sqrt_info), nullptr,
                              c6.data(), b[L.bias_of_interval[n]].data(), q_m.data(), q[n].data(),
-                             q[n + 1].data());
+                             q[n + 1].data()));
   }
   // References, eq. (14) first term, through the robust loss (SolveOptions::reference_loss_k),
   // plain least squares (a = infinity) until a wild frame switches it on below.
@@ -321,9 +334,11 @@ ImuOutcome SolveImu(const ImuJob& job) {
   for (size_t j = 0; j < refs.size(); ++j) {
     const Mat3 Lc = refs[j].cov.llt().matrixL();
     sqrt_info_ref[j] = Lc.inverse();
-    problem.AddResidualBlock(new ReferenceCost(refs[j].R_w_m, sqrt_info_ref[j]),
-                             job.solve.reference_loss_k > 0.0 ? new internal::QuadraticLogTailLoss(&loss_a) : nullptr,
-                             q[L.node_of_ref[j]].data());
+    block_t.push_back(refs[j].t_s);
+    blocks.push_back(problem.AddResidualBlock(
+        new ReferenceCost(refs[j].R_w_m, sqrt_info_ref[j]),
+        job.solve.reference_loss_k > 0.0 ? new internal::QuadraticLogTailLoss(&loss_a) : nullptr,
+        q[L.node_of_ref[j]].data()));
   }
   // Bias process between the centres of consecutive pieces, eq. (5) with the exact
   // discretisation of eq. (2).
@@ -334,8 +349,9 @@ ImuOutcome SolveImu(const ImuJob& job) {
     const double gamma = GammaFromTau(tau, dt);
     const double q_rw = job.noise.bias_random_walk * job.noise.bias_random_walk;
     const double var = std::isinf(tau) ? q_rw * dt : -q_rw * 0.5 * tau * std::expm1(-2.0 * dt / tau);
-    problem.AddResidualBlock(new BiasProcessCost(gamma, std::sqrt(var)), nullptr, b[j].data(),
-                             b[j + 1].data());
+    block_t.push_back(0.5 * (L.bias_begin_s[j + 1] + L.bias_end_s[j]));
+    blocks.push_back(problem.AddResidualBlock(new BiasProcessCost(gamma, std::sqrt(var)), nullptr, b[j].data(),
+                                              b[j + 1].data()));
   }
 
   ceres::Solver::Options so;
@@ -424,8 +440,10 @@ ImuOutcome SolveImu(const ImuJob& job) {
     eo.parameter_blocks.push_back(q_m.data());
     for (auto& qq : q) eo.parameter_blocks.push_back(qq.data());
     for (auto& bb : b) eo.parameter_blocks.push_back(bb.data());
+    eo.residual_blocks = blocks;
     ceres::CRSMatrix crs;
-    if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &crs))
+    std::vector<double> residuals;
+    if (!problem.Evaluate(eo, nullptr, &residuals, nullptr, &crs))
       throw std::runtime_error(failed + "the Jacobian cannot be evaluated at the solution");
     if (crs.num_cols != kNumCalibParams + 3 * num_nodes + 3 * num_bias ||
         crs.rows.size() != static_cast<size_t>(crs.num_rows) + 1 ||
@@ -443,12 +461,14 @@ ImuOutcome SolveImu(const ImuJob& job) {
     const Eigen::SparseMatrix<double> H_ss = J_s.transpose() * J_s;
     const Eigen::MatrixXd H_sp = J_s.transpose() * J_p;
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H_ss);
+    Eigen::MatrixXd X;  // H_ss^-1 H_sp
+    Mat9 info = Mat9::Zero();
     if (ldlt.info() != Eigen::Success) {
       out.warnings.push_back("covariance: the state block is singular; no uncertainty available");
       out.cov = Mat9::Constant(std::numeric_limits<double>::infinity());
     } else {
-      const Eigen::MatrixXd X = ldlt.solve(H_sp);
-      Mat9 info = J_p.transpose() * J_p - H_sp.transpose() * X;
+      X = ldlt.solve(H_sp);
+      info = J_p.transpose() * J_p - H_sp.transpose() * X;
       info = 0.5 * (info + info.transpose()).eval();
       // Directions the data do not fix have (near) zero information; their variance is capped at
       // 1e20 times the best-determined one instead of dividing by zero.
@@ -472,10 +492,44 @@ ImuOutcome SolveImu(const ImuJob& job) {
       else
         out.warnings.push_back("ceres::Covariance failed (rank deficient); using the Schur complement");
     }
+    out.cov_information = out.cov;
+    if (job.model == CovarianceModel::kSandwich && out.cov.allFinite() && X.size() > 0) {
+      // The score per reference interval (stage_a_sandwich.h): rows of A = J_p - J_s X.
+      if (residuals.size() != static_cast<size_t>(crs.num_rows) || crs.num_rows != 3 * static_cast<int>(blocks.size()))
+        throw std::runtime_error(failed + "the residuals have an unexpected shape");
+      const Eigen::MatrixXd A = J_p - J_s * X;
+      std::vector<double> t_ref;
+      for (const auto& r : refs) t_ref.push_back(r.t_s);
+      std::vector<int> group(residuals.size());
+      for (size_t k = 0; k < blocks.size(); ++k) {
+        const int t = static_cast<int>(std::upper_bound(t_ref.begin(), t_ref.end(), block_t[k] + kTimeEps) -
+                                       t_ref.begin()) - 1;
+        for (int row = 0; row < 3; ++row) group[3 * k + row] = std::clamp(t, 0, static_cast<int>(refs.size()) - 1);
+      }
+      // (I - P) e: e minus its least-squares fit by the whole Jacobian, the states eliminated.
+      const Eigen::LDLT<Mat9> info_ldlt(info);
+      const auto residual_of = [&](const Eigen::VectorXd& e) -> Eigen::VectorXd {
+        const Eigen::VectorXd b_s = J_s.transpose() * e;
+        const Eigen::Matrix<double, 9, 1> x_p =
+            info_ldlt.solve(J_p.transpose() * e - H_sp.transpose() * ldlt.solve(b_s));
+        const Eigen::VectorXd x_s = ldlt.solve(b_s - H_sp * x_p);
+        return e - J_p * x_p - J_s * x_s;
+      };
+      const internal::SandwichResult sw = internal::SandwichCovariance(
+          A, Eigen::Map<const Eigen::VectorXd>(residuals.data(), static_cast<Eigen::Index>(residuals.size())), group,
+          static_cast<int>(refs.size()), info, job.hac_bandwidth, kMinHacBandwidth, residual_of, kSandwichDraws,
+          0x5a4d7769636bULL + static_cast<uint64_t>(job.index));
+      if (sw.ok) {
+        out.cov = sw.cov;
+        out.sandwich = true;
+        out.hac_bandwidth = sw.bandwidth;
+      }
+    }
     if (!out.cov.allFinite())
       throw std::runtime_error(failed + "the covariance of C and R_m_i is not finite (the state block is singular)");
     for (int k = 0; k < kNumCalibParams; ++k) {
-      const double sigma = std::sqrt(std::max(out.cov(k, k), 0.0));
+      // Observability is a property of the information, not of the residuals: the plain inverse.
+      const double sigma = std::sqrt(std::max(out.cov_information(k, k), 0.0));
       if (!(sigma <= job.unobservable_sigma)) {
         out.unobservable.push_back(CalibParamName(k));
         out.warnings.push_back(std::string(CalibParamName(k)) +
@@ -702,6 +756,19 @@ std::vector<std::string> ScaleStageACovariance(StageAResult* result, double lo, 
     StageAImu& m = result->imus[i];
     const double s = m.chi2_per_dof;
     if (!(s > 0.0) || !std::isfinite(s) || (s >= lo && s <= hi)) continue;
+    if (m.model == CovarianceModel::kSandwich) {
+      // The sandwich is measured from the residuals themselves: their size is in it already.
+      std::ostringstream os;
+      os << "imu" << i << ": stage A chi2/dof " << Fmt(s) << " is outside [" << Fmt(lo) << ", " << Fmt(hi)
+         << "]: the noise model does not describe the residuals ("
+         << (s > hi ? "larger than it says: a drifting scale or bias, a residual time offset, noise densities or "
+                      "a reference covariance set too small"
+                    : "smaller than it says: noise densities or a reference covariance set too large")
+         << "); the covariance reported is the sandwich's, which carries that, not scaled";
+      out.push_back(os.str());
+      result->warnings.push_back(os.str());
+      continue;
+    }
     m.cov *= s;
     m.sigma_C *= std::sqrt(s);
     m.sigma_R_m_i_rad *= std::sqrt(s);
@@ -762,6 +829,8 @@ StageAResult CalibrateStageA(const MultiImuSeries& imu, const std::vector<Orient
     job->estimate_calib = true;
     job->unobservable_sigma = options.unobservable_sigma;
     job->covariance = options.covariance;
+    job->model = options.model;
+    job->hac_bandwidth = options.hac_bandwidth;
   });
 
   StageAResult res;
@@ -773,6 +842,9 @@ StageAResult CalibrateStageA(const MultiImuSeries& imu, const std::vector<Orient
     m.calib = o.calib;
     m.noise = dens[i];
     m.cov = o.cov;
+    m.cov_information = o.cov_information;
+    m.model = o.sandwich ? CovarianceModel::kSandwich : CovarianceModel::kInformation;
+    m.hac_bandwidth = o.hac_bandwidth;
     for (int k = 0; k < 6; ++k) {
       static const int kRow[6] = {0, 1, 1, 2, 2, 2}, kCol[6] = {0, 0, 1, 0, 1, 2};
       m.sigma_C(kRow[k], kCol[k]) = std::sqrt(std::max(o.cov(k, k), 0.0));

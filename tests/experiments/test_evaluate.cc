@@ -295,3 +295,21 @@ TEST(StageANoise, CovarianceScaledByChi2OutsideTheBand) {
   EXPECT_NE(w[1].find("set too large"), std::string::npos) << w[1];
   EXPECT_EQ(r.warnings, w);
 }
+
+// A sandwich covariance (stage A's default) is measured from the residuals: outside the band it
+// is named, not scaled a second time.
+TEST(StageANoise, SandwichCovarianceIsNotScaledByChi2) {
+  bacsim::fusion::StageAResult r;
+  bacsim::fusion::StageAImu m;
+  m.chi2_per_dof = 4.0;
+  m.model = bacsim::fusion::CovarianceModel::kSandwich;
+  m.cov = bacsim::fusion::Mat9::Identity() * 1e-6;
+  m.sigma_R_m_i_rad = Eigen::Vector3d::Constant(1e-3);
+  r.imus.push_back(m);
+  const std::vector<std::string> w = bacsim::fusion::ScaleStageACovariance(&r, 0.5, 2.0);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_DOUBLE_EQ(r.imus[0].cov(8, 8), 1e-6);
+  EXPECT_DOUBLE_EQ(r.imus[0].sigma_R_m_i_rad(2), 1e-3);
+  EXPECT_NE(w[0].find("imu0: stage A chi2/dof 4 is outside [0.5, 2]"), std::string::npos) << w[0];
+  EXPECT_NE(w[0].find("the sandwich's"), std::string::npos) << w[0];
+}

@@ -62,6 +62,9 @@ struct Scenario {
   double cam_offset_s = 0.0113;     // [s] first reference time
   double ref_sigma_rad = 0.0;       // [rad] applied reference noise per axis
   double ref_stated_sigma_rad = 1e-6;  // [rad] covariance given to the solver
+  // [-] reference errors as an AR(1) across frames with this coefficient (stationary sigma
+  // ref_sigma_rad): errors correlated in time, as rendered frames of a slow motion have; 0 = iid
+  double ref_ar1_rho = 0.0;
   ImuNoiseDensities noise;
   bool zero_order_samples = false;  // samples are the mean rate over [t_k, t_k+1)
   Motion motion;
@@ -132,12 +135,16 @@ inline Data Generate(const Scenario& sc) {
   }
   std::mt19937_64 rng_ref(sc.seed * 1000003ULL + 999ULL);
   std::normal_distribution<double> nd(0.0, 1.0);
+  Vec3 delta = Vec3::Zero();
+  bool first = true;
   for (double t = sc.cam_offset_s; t <= d.series.t_s.back(); t += 1.0 / sc.cam_rate_hz) {
     OrientationReference r;
     r.t_s = t;
     const Mat3 R = sc.motion.R(t);
     d.R_true_ref.push_back(R);
-    const Vec3 delta(nd(rng_ref), nd(rng_ref), nd(rng_ref));
+    const Vec3 n(nd(rng_ref), nd(rng_ref), nd(rng_ref));
+    delta = first ? n : (sc.ref_ar1_rho * delta + std::sqrt(1.0 - sc.ref_ar1_rho * sc.ref_ar1_rho) * n).eval();
+    first = false;
     r.R_w_m = R * Exp(sc.ref_sigma_rad * delta);
     const double s = std::max(sc.ref_stated_sigma_rad, sc.ref_sigma_rad);
     r.cov = Mat3::Identity() * s * s;

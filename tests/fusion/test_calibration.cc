@@ -218,8 +218,14 @@ TEST(StageA, PerSampleStatesReachTheSameOptimum) {
   const auto b = CalibrateStageA(d.series, d.refs, {sc.noise}, per_sample);
   EXPECT_LT(AngleBetween(a.calibs[0].R_m_i, b.calibs[0].R_m_i), 1e-6);
   EXPECT_LT(MaxAbs(a.calibs[0].C - b.calibs[0].C), 1e-6);
+  // The information is the same; the sandwich (the default covariance) is estimated from residuals
+  // that the per-sample layout splits into more, shorter gyro blocks, so it agrees less closely
+  // (measured 8 % on this case).
+  const Vec3 info_a = a.imus[0].cov_information.diagonal().tail<3>().cwiseSqrt();
+  const Vec3 info_b = b.imus[0].cov_information.diagonal().tail<3>().cwiseSqrt();
+  EXPECT_LT((info_a - info_b).norm(), 0.01 * info_a.norm());
   EXPECT_LT((a.imus[0].sigma_R_m_i_rad - b.imus[0].sigma_R_m_i_rad).norm(),
-            0.01 * a.imus[0].sigma_R_m_i_rad.norm());
+            0.15 * a.imus[0].sigma_R_m_i_rad.norm());
 }
 
 // The Schur-complement covariance equals ceres::Covariance in the tangent space.

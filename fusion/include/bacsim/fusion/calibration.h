@@ -96,9 +96,28 @@ enum class CovarianceMethod {
   kCeres,  // ceres::Covariance (sparse QR); falls back to kSchur when it reports rank deficiency
 };
 
+// What stage A's reported covariance of (C, R_m_i) stands for.
+enum class CovarianceModel {
+  // I^-1 = (J^T W J)^-1 with the states marginalised: right when the noise model (gyro densities,
+  // the frames' covariance) describes the residuals, as white noise of unit whitened variance.
+  kInformation,
+  // I^-1 S I^-1, S the long-run covariance of the score per reference interval (Newey-West,
+  // Bartlett kernel, bandwidth from the data: fusion/src/stage_a_sandwich.h): also right when the
+  // residuals are larger than the model says or correlated in time, as a drifting scale or bias
+  // that a constant C cannot follow makes them. docs/reference-weighting.md measures both.
+  kSandwich,
+};
+// [reference intervals] The sandwich's smallest bandwidth: the orientation states smooth the
+// residuals over neighbouring references (measured: docs/reference-weighting.md).
+constexpr int kMinHacBandwidth = 10;
+
 struct StageAOptions {
   SolveOptions solve;
   CovarianceMethod covariance = CovarianceMethod::kSchur;
+  CovarianceModel model = CovarianceModel::kSandwich;
+  // [reference intervals] the sandwich's bandwidth L; 0 = from the data (Andrews 1991's AR(1)
+  // plug-in, at least kMinHacBandwidth, at most a quarter of the references).
+  int hac_bandwidth = 0;
   // [-] / [rad]: a C element or R_m_i axis whose 1-sigma exceeds this is reported unobservable.
   double unobservable_sigma = 1e-2;
 };
@@ -136,7 +155,13 @@ struct StageAImu {
   ImuNoiseDensities noise;  // the densities the solve used
   // Joint covariance of (C00, C10, C11, C20, C21, C22, delta_R_m_i) at the optimum; delta is the
   // right perturbation of R_m_i (IMU frame) [rad]. Gauss-Newton inverse, states marginalised.
+  // The covariance of StageAOptions::model; sigma_C and sigma_R_m_i_rad are its diagonal.
   Mat9 cov = Mat9::Zero();
+  Mat9 cov_information = Mat9::Zero();  // I^-1, whatever the model (observability is judged by it)
+  // what cov is: kInformation also where the sandwich was asked for but the information is
+  // (near) singular, as with unobservable parameters
+  CovarianceModel model = CovarianceModel::kInformation;
+  int hac_bandwidth = 0;                // [reference intervals] the sandwich's L (0: not a sandwich)
   Mat3 sigma_C = Mat3::Zero();          // [-] 1-sigma of each element of C (0 above the diagonal)
   Vec3 sigma_R_m_i_rad = Vec3::Zero();  // [rad] 1-sigma of delta_R_m_i per IMU axis
   std::vector<std::string> unobservable;  // CalibParamName of parameters the motion does not fix
