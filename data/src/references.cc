@@ -1,5 +1,6 @@
 #include "bacsim/data/references.h"
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -20,7 +21,15 @@ std::vector<fusion::OrientationReference> TrackReferences(const Track& t,
     fusion::OrientationReference r;
     r.t_s = t_imu;
     r.R_w_m = t.R_w_m_ref[j];
-    r.cov = frame_cov[j] + fusion::Mat3::Identity() * o.cov_floor_rad2;
+    r.cov = frame_cov[j];
+    if (o.cov_floor_rad2 > 0.0) {
+      // A maximum, not a sum: variances below the floor (per eigen-direction) are raised to it,
+      // the others are left as stated.
+      const Eigen::SelfAdjointEigenSolver<fusion::Mat3> es(0.5 * (r.cov + r.cov.transpose()));
+      const fusion::Vec3 ev = es.eigenvalues().cwiseMax(o.cov_floor_rad2);
+      if ((es.eigenvalues().array() < o.cov_floor_rad2).any())
+        r.cov = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
+    }
     refs.push_back(r);
   }
   return refs;

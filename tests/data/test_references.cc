@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "bacsim/data/references.h"
+#include "bacsim/fusion/so3.h"
 #include "synthetic_track.h"
 
 namespace bacsim::data {
@@ -27,11 +28,28 @@ TEST(TrackReferences, StampsOnTheImuClockWithinTheWindow) {
     if (!t.ref_valid[j] || t.t_cam_exposure_s[j] > 2.0 + 1e-9) continue;
     EXPECT_NEAR(refs[q].t_s, t.t_cam_exposure_s[j], 1e-12);
     EXPECT_EQ(refs[q].R_w_m, t.R_w_m_ref[j]);
-    EXPECT_NEAR(refs[q].cov(0, 0), 1e-6 + 1e-8, 1e-20);
+    EXPECT_NEAR(refs[q].cov(0, 0), 1e-6, 1e-20);  // above the floor: as stated, nothing added
     EXPECT_EQ(refs[q].cov(0, 1), 0.0);
     ++q;
   }
   EXPECT_LE(refs.back().t_s, 2.0 + 1e-9);
+}
+
+// The floor is a maximum per eigen-direction: a variance below it is raised to it, the rest of
+// the covariance (its other directions, its axes) is left as stated.
+TEST(TrackReferences, TheFloorRaisesOnlyTheDirectionsBelowIt) {
+  const Track t = testing::SyntheticTrack({});
+  const fusion::Mat3 R = fusion::Exp(fusion::Vec3(0.3, -0.5, 0.8));
+  const fusion::Mat3 cov = R * fusion::Vec3(4e-8, 1e-9, 2e-6).asDiagonal() * R.transpose();
+  ReferenceOptions ro;
+  ro.cov_floor_rad2 = 1e-8;
+  const auto refs = TrackReferences(t, std::vector<fusion::Mat3>(t.NumFrames(), cov), ro);
+  ASSERT_FALSE(refs.empty());
+  const fusion::Mat3 expected = R * fusion::Vec3(4e-8, 1e-8, 2e-6).asDiagonal() * R.transpose();
+  EXPECT_LT((refs[0].cov - expected).cwiseAbs().maxCoeff(), 1e-18);
+  ro.cov_floor_rad2 = 1e-9 * 0.5;  // below every variance: the covariance unchanged
+  const auto same = TrackReferences(t, std::vector<fusion::Mat3>(t.NumFrames(), cov), ro);
+  EXPECT_EQ(same[0].cov, cov);
 }
 
 TEST(TrackReferences, FramesBeforeTheFirstImuSampleAreLeftOut) {

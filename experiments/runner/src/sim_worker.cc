@@ -176,7 +176,9 @@ std::vector<fusion::OrientationReference> ReferencesOf(const data::Track& t, con
   data::ReferenceOptions o;
   o.time_offset_s = time_offset_est_s;
   o.until_s = until_s;
-  o.cov_floor_rad2 = 1e-8;  // a reference is never better than 1e-4 rad per axis
+  // A maximum, not added: only a degenerate covariance (a synthetic camera without noise) is
+  // raised, to 1e-6 rad per axis, 100x below the rendered frames' median sigma (1.2e-4 rad).
+  o.cov_floor_rad2 = 1e-12;
   return data::TrackReferences(t, cov, o);
 }
 

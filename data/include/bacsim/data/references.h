@@ -1,7 +1,7 @@
 // The one conversion from a track's camera frames to the fusion core's orientation references.
 // A frame stamped t_cam on the camera clock was exposed at t_cam - time_offset_s on the IMU clock;
 // valid frames from the first IMU sample up to until_s (IMU clock) become references with their
-// covariance plus cov_floor_rad2 on the diagonal.
+// covariance, every variance below cov_floor_rad2 (per eigen-direction) raised to it.
 #pragma once
 
 #include <limits>
@@ -15,7 +15,7 @@ namespace bacsim::data {
 struct ReferenceOptions {
   double time_offset_s = 0.0;  // [s] camera clock minus IMU clock used to stamp the frames
   double until_s = std::numeric_limits<double>::infinity();  // [s] IMU clock, last frame kept (+1 ns)
-  double cov_floor_rad2 = 0.0;  // [rad^2] added per axis: no reference is better than this
+  double cov_floor_rad2 = 0.0;  // [rad^2] smallest variance per direction (a maximum, not added); 0 = none
 };
 
 // frame_cov: one tangent-space covariance [rad^2] per frame of the track. Throws
