@@ -315,7 +315,12 @@ Scored ScoreWindows(const SyncedRecording& s, const StageA& a, const std::vector
                                         frames, s.has_truth ? 0.0 : s.reference_period_s, reference);
       sc = st.scores;
       CheckContext c = check;
-      c.ref_sigma_rad = StatedSigma(refs);
+      // Stage B's residuals are judged against the sigma it weighed the frames by: under `fixed`
+      // the fixed sigma (the fit only had to come that close; the frames' own, smaller sigma would
+      // judge the gyro model's drift, which stage A's and B's models leave to the weighting),
+      // else the frames' stated one.
+      c.ref_sigma_rad = reference.weighting == fusion::ReferenceWeighting::kFixed ? reference.fixed_sigma_rad
+                                                                                  : StatedSigma(refs);
       out.checks.push_back(CheckFusedTrack(st, win, c));
     } catch (const std::invalid_argument& e) {
       sc.track = index;
@@ -480,7 +485,7 @@ std::vector<std::string> CheckScores(const std::vector<WindowCheck>& windows, co
                   " other than the reference's, or orientations in other units or order");
   if (f > kFitSigmas)
     out.push_back("while aided, stage B's residuals against the reference are " + Num(f) +
-                  " times its stated 1-sigma per axis (median over windows; limit " + Num(kFitSigmas) +
+                  " times the 1-sigma per axis stage B weighed it by (median over windows; limit " + Num(kFitSigmas) +
                   "): the gyros do not follow the reference. Likely causes: a wrong clock offset of the reference "
                   "(declared or estimated), rates or stamps in other units, a reference of another body or frame, "
                   "or a reference far noisier than stated (--ref-sigma-deg)");

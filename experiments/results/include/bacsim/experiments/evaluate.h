@@ -31,10 +31,12 @@
 // - start: the rotation of the scoring source (truth, else the reference) from the window's
 //   first aided reference to its last, against stage B's estimate of the same rotation (stage B
 //   has just aligned to the reference there), must be within kStartSigmas sigma of the two
-//   sources' noise (the reference's stated sigma, or stage B's measured residual when larger);
+//   sources' noise (the sigma stage B weighed the reference by, or stage B's measured residual
+//   when larger);
 //   a constant frame difference of the world cancels, a clock or body-frame difference does not.
-// - fit: stage B's residuals against the references, per axis, within kFitSigmas of the
-//   reference's stated sigma (the gyros follow the reference while aided).
+// - fit: stage B's residuals against the references, per axis, within kFitSigmas of the sigma
+//   stage B weighed them by (the gyros follow the reference while aided): the fixed sigma under
+//   `fixed` weighting, else the reference's stated one.
 // - growth: the best method's open-loop error at the last horizon within what the IMUs can do:
 //   kGrowthSigmas x the angle random walk and a bias error of kGrowthBiasRadS, plus
 //   kGrowthScale of the angle turned.
@@ -170,7 +172,7 @@ inline constexpr double kGrowthScale = 0.05;     // [-] share of the angle turne
 struct WindowCheck {
   double start_rad = 0.0;       // [rad] |Log| of (source rotation)^T (stage B rotation) over the aided part
   double start_sigma_rad = 0.0; // [rad] per-axis 1-sigma of that difference
-  double fit_ratio = 0.0;       // [-] stage B's residual RMS per axis / the reference's stated sigma
+  double fit_ratio = 0.0;       // [-] stage B's residual RMS per axis / CheckContext::ref_sigma_rad
   double growth_rad = 0.0;      // [rad] the best method's error at the last horizon
   double growth_bound_rad = 0.0;  // [rad] what the IMUs can do by then
 };
@@ -178,7 +180,7 @@ struct WindowCheck {
 // What the self-check knows of the sources besides a fused track.
 struct CheckContext {
   bool has_truth = false;          // scored against a truth held in the track's R_w_m, else the reference
-  double ref_sigma_rad = 0.0;      // [rad] the references' stated per-axis 1-sigma (median)
+  double ref_sigma_rad = 0.0;      // [rad] per-axis 1-sigma stage B weighed the references by (fixed, or the stated median)
   double truth_sigma_rad = 0.0;    // [rad] per-axis 1-sigma of the scoring source
   double max_noise_density = 0.0;  // [rad/s/sqrt(Hz)] the noisiest IMU's gyro white noise
 };
