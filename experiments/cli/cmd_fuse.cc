@@ -162,7 +162,11 @@ void RegisterFuseCommand(CLI::App& app) {
     const auto cov = data::FrameCovariances(data, a->opt.ref_sigma_deg * M_PI / 180.0);
     for (int j = 0; j < data.track.NumFrames(); ++j)
       if (data.track.ref_valid[j]) stated.push_back({0.0, fusion::Mat3::Identity(), cov[j]});
-    check.ref_sigma_rad = experiments::StatedSigma(stated);
+    // Judged against the sigma stage B weighed the frames by (as evaluate's self-check): the
+    // fixed one under `fixed` (data::FuseDataset's rule), else the stated median.
+    check.ref_sigma_rad = a->opt.reference_weighting == fusion::ReferenceWeighting::kFixed
+                              ? (data.ref_sigma_rad > 0.0 ? data.ref_sigma_rad : a->opt.ref_sigma_deg * M_PI / 180.0)
+                              : experiments::StatedSigma(stated);
     check.truth_sigma_rad = check.has_truth ? 0.0 : check.ref_sigma_rad;
     for (const auto& imu : calib.imus) check.max_noise_density = std::max(check.max_noise_density, imu.noise.noise_density);
     const auto suspect = experiments::CheckScores({experiments::CheckFusedTrack(r, data.track, check)},
