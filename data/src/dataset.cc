@@ -287,10 +287,11 @@ void PrepareDatasetDir(const std::string& dir, bool frames) {
   if (frames) MakeDir(fs::path(dir) / "mav0" / "cam0" / "data");
 }
 
-void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& rig,
-                  const DatasetWriteOptions& options) {
-  const std::string who = "dataset '" + dir_str + "'";
-  ValidateTrack(t, who);
+namespace {
+
+// The inputs WriteDataset refuses, before it writes anything.
+void CheckDatasetInputs(const Track& t, const DatasetRig& rig, const DatasetWriteOptions& options,
+                        const std::string& who) {
   const int n = t.NumImus();
   const int K = t.NumImuSamples();
   const int J = t.NumFrames();
@@ -320,76 +321,79 @@ void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& 
       throw std::invalid_argument(who + ": epoch_ns " + std::to_string(options.epoch_ns) +
                                   " puts IMU stamps under 1 s; use a realistic epoch");
   }
-  const fs::path dir(dir_str);
+}
+
+// body.yaml: {M} is the body.
+void WriteBodyYaml(const fs::path& mav0, const std::string& who) {
+  YAML::Emitter y;
+  y << YAML::BeginMap;
+  y << YAML::Key << "comment" << YAML::Value
+    << "body frame {M} = cam0 (x right, y down, z along the optical axis); every sensor's T_BS "
+       "maps its frame into {M}; the reference attitude0 and the ground truth are R_w_m of {M} in "
+       "the tag board frame {W} (screen z = 0, +z towards the camera)";
+  y << YAML::Key << "frame" << YAML::Value << "M";
+  y << YAML::EndMap;
+  WriteText(mav0 / "body.yaml", Text(y, who));
+}
+
+// IMU i's sensor.yaml.
+void WriteImuSensorYaml(const fs::path& path, const std::string& imu_name, const DatasetImu& di,
+                        double imu_rate_hz, const std::string& who) {
+  YAML::Emitter y;
+  y.SetDoublePrecision(17);
+  y << YAML::BeginMap;
+  y << YAML::Key << "sensor_type" << YAML::Value << "imu";
+  y << YAML::Key << "comment" << YAML::Value
+    << "bacsim simulated IMU '" + imu_name + "'; gyro corrected as w = C w_meas - b (C, "
+       "mounting and biases in bacsim_truth.yaml and truth.csv)";
+  EmitT(y, di.R_m_i, di.position_m);
+  y << YAML::Key << "rate_hz" << YAML::Value << imu_rate_hz;
+  y << YAML::Key << "gyroscope_noise_density" << YAML::Value << di.gyroscope_noise_density;
+  y << YAML::Key << "gyroscope_random_walk" << YAML::Value << di.gyroscope_random_walk;
+  y << YAML::Key << "accelerometer_noise_density" << YAML::Value << di.accelerometer_noise_density;
+  y << YAML::Key << "accelerometer_random_walk" << YAML::Value << di.accelerometer_random_walk;
+  y << YAML::EndMap;
+  WriteText(path, Text(y, who));
+}
+
+// IMU i's folder: 7-column (or 4-column without accelerometer) measurements, sensor.yaml, truth.
+void WriteImuFolder(const fs::path& mav0, int i, const Track& t, const DatasetImu& di,
+                    const DatasetWriteOptions& options, const Eigen::MatrixXd& a_bias, const std::string& who) {
+  const std::string folder = "imu" + std::to_string(i);
+  const bool accel = options.a_meas.size() > 0;
+  MakeDir(mav0 / folder);
+  WriteImuSensorYaml(mav0 / folder / "sensor.yaml", t.imu_names[i], di, options.imu_rate_hz, who);
+  OutFile data(mav0 / folder / "data.csv");
+  std::fprintf(data.get(), "%s\n", accel ? kImuHeader : kGyroHeader);
+  OutFile truth(mav0 / folder / "truth.csv");
+  std::fprintf(truth.get(),
+               "#timestamp [ns],w_x [rad s^-1],w_y [rad s^-1],w_z [rad s^-1],f_x [m s^-2],"
+               "f_y [m s^-2],f_z [m s^-2],b_x [rad s^-1],b_y [rad s^-1],b_z [rad s^-1],"
+               "C_00,C_01,C_02,C_10,C_11,C_12,C_20,C_21,C_22,ba_x [m s^-2],ba_y [m s^-2],"
+               "ba_z [m s^-2]\n");
+  for (int k = 0; k < t.NumImuSamples(); ++k) {
+    const int64_t t_ns = options.epoch_ns + ToNs(t.t_imu_s[k]);
+    PutNs(data.get(), t_ns);
+    for (int a = 0; a < 3; ++a) Put(data.get(), t.w_meas.w(3 * i + a, k));
+    if (accel)
+      for (int a = 0; a < 3; ++a) Put(data.get(), options.a_meas(3 * i + a, k));
+    std::fprintf(data.get(), "\n");
+    PutNs(truth.get(), t_ns);
+    for (int a = 0; a < 3; ++a) Put(truth.get(), t.w_true.w(3 * i + a, k));
+    for (int a = 0; a < 3; ++a) Put(truth.get(), t.f_true(3 * i + a, k));
+    for (int a = 0; a < 3; ++a) Put(truth.get(), t.bias_true(3 * i + a, k));
+    for (double c : Flat(t.C_true[i][k])) Put(truth.get(), c);
+    for (int a = 0; a < 3; ++a) Put(truth.get(), a_bias(3 * i + a, k));
+    std::fprintf(truth.get(), "\n");
+  }
+  data.Close();
+  truth.Close();
+}
+
+// Ground truth of {M} at IMU rate (EuRoC's 17 columns) and TUM.
+void WriteGroundTruth(const fs::path& dir, const Track& t, const Eigen::MatrixXd& a_bias, int64_t epoch_ns) {
   const fs::path mav0 = dir / "mav0";
-  PrepareDatasetDir(dir_str, options.frames);
-  const auto ns = [&](double t_s) { return options.epoch_ns + ToNs(t_s); };
-
-  const Eigen::MatrixXd a_bias = accel ? options.a_bias : Eigen::MatrixXd::Zero(3 * n, K);
-
-  // body.yaml: {M} is the body.
-  {
-    YAML::Emitter y;
-    y << YAML::BeginMap;
-    y << YAML::Key << "comment" << YAML::Value
-      << "body frame {M} = cam0 (x right, y down, z along the optical axis); every sensor's T_BS "
-         "maps its frame into {M}; the reference attitude0 and the ground truth are R_w_m of {M} in "
-         "the tag board frame {W} (screen z = 0, +z towards the camera)";
-    y << YAML::Key << "frame" << YAML::Value << "M";
-    y << YAML::EndMap;
-    WriteText(mav0 / "body.yaml", Text(y, who));
-  }
-
-  // Per IMU: 7-column measurements, sensor.yaml, truth.
-  for (int i = 0; i < n; ++i) {
-    const std::string folder = "imu" + std::to_string(i);
-    MakeDir(mav0 / folder);
-    const DatasetImu& di = rig.imus[i];
-    {
-      YAML::Emitter y;
-      y.SetDoublePrecision(17);
-      y << YAML::BeginMap;
-      y << YAML::Key << "sensor_type" << YAML::Value << "imu";
-      y << YAML::Key << "comment" << YAML::Value
-        << "bacsim simulated IMU '" + t.imu_names[i] + "'; gyro corrected as w = C w_meas - b (C, "
-           "mounting and biases in bacsim_truth.yaml and truth.csv)";
-      EmitT(y, di.R_m_i, di.position_m);
-      y << YAML::Key << "rate_hz" << YAML::Value << options.imu_rate_hz;
-      y << YAML::Key << "gyroscope_noise_density" << YAML::Value << di.gyroscope_noise_density;
-      y << YAML::Key << "gyroscope_random_walk" << YAML::Value << di.gyroscope_random_walk;
-      y << YAML::Key << "accelerometer_noise_density" << YAML::Value << di.accelerometer_noise_density;
-      y << YAML::Key << "accelerometer_random_walk" << YAML::Value << di.accelerometer_random_walk;
-      y << YAML::EndMap;
-      WriteText(mav0 / folder / "sensor.yaml", Text(y, who));
-    }
-    OutFile data(mav0 / folder / "data.csv");
-    std::fprintf(data.get(), "%s\n", accel ? kImuHeader : kGyroHeader);
-    OutFile truth(mav0 / folder / "truth.csv");
-    std::fprintf(truth.get(),
-                 "#timestamp [ns],w_x [rad s^-1],w_y [rad s^-1],w_z [rad s^-1],f_x [m s^-2],"
-                 "f_y [m s^-2],f_z [m s^-2],b_x [rad s^-1],b_y [rad s^-1],b_z [rad s^-1],"
-                 "C_00,C_01,C_02,C_10,C_11,C_12,C_20,C_21,C_22,ba_x [m s^-2],ba_y [m s^-2],"
-                 "ba_z [m s^-2]\n");
-    for (int k = 0; k < K; ++k) {
-      const int64_t t_ns = ns(t.t_imu_s[k]);
-      PutNs(data.get(), t_ns);
-      for (int a = 0; a < 3; ++a) Put(data.get(), t.w_meas.w(3 * i + a, k));
-      if (accel)
-        for (int a = 0; a < 3; ++a) Put(data.get(), options.a_meas(3 * i + a, k));
-      std::fprintf(data.get(), "\n");
-      PutNs(truth.get(), t_ns);
-      for (int a = 0; a < 3; ++a) Put(truth.get(), t.w_true.w(3 * i + a, k));
-      for (int a = 0; a < 3; ++a) Put(truth.get(), t.f_true(3 * i + a, k));
-      for (int a = 0; a < 3; ++a) Put(truth.get(), t.bias_true(3 * i + a, k));
-      for (double c : Flat(t.C_true[i][k])) Put(truth.get(), c);
-      for (int a = 0; a < 3; ++a) Put(truth.get(), a_bias(3 * i + a, k));
-      std::fprintf(truth.get(), "\n");
-    }
-    data.Close();
-    truth.Close();
-  }
-
-  // Ground truth of {M} at IMU rate (EuRoC's 17 columns) and TUM.
+  const int K = t.NumImuSamples();
   MakeDir(mav0 / "state_groundtruth_estimate0");
   OutFile gt(mav0 / "state_groundtruth_estimate0" / "data.csv");
   std::fprintf(gt.get(),
@@ -400,7 +404,7 @@ void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& 
   OutFile gt_tum(dir / "groundtruth.tum");
   std::fprintf(gt_tum.get(), "# t x y z qx qy qz qw: true pose of {M} in {W}, IMU clock\n");
   for (int k = 0; k < K; ++k) {
-    const int64_t t_ns = ns(t.t_imu_s[k]);
+    const int64_t t_ns = epoch_ns + ToNs(t.t_imu_s[k]);
     PutNs(gt.get(), t_ns);
     for (int a = 0; a < 3; ++a) Put(gt.get(), t.p_w_m[k][a]);
     PutQuat(gt.get(), t.R_w_m[k]);
@@ -417,37 +421,43 @@ void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& 
   }
   gt.Close();
   gt_tum.Close();
+}
 
-  // Camera: frame list, sensor.yaml, truth at the exposures.
-  const DatasetCamera& c = rig.camera;
-  {
-    YAML::Emitter y;
-    y.SetDoublePrecision(17);
-    y << YAML::BeginMap;
-    y << YAML::Key << "sensor_type" << YAML::Value << "camera";
-    y << YAML::Key << "comment" << YAML::Value
-      << "bacsim rendered camera (the body frame {M} itself); frames in data/ when written";
-    EmitT(y, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero());
-    y << YAML::Key << "rate_hz" << YAML::Value << c.rate_hz;
-    y << YAML::Key << "resolution" << YAML::Value << YAML::Flow << std::vector<int>{c.width_px, c.height_px};
-    y << YAML::Key << "camera_model" << YAML::Value << "pinhole";
-    y << YAML::Key << "intrinsics" << YAML::Value << YAML::Flow
-      << std::vector<double>{c.fx_px, c.fy_px, c.cx_px, c.cy_px};
-    y << YAML::Key << "distortion_model" << YAML::Value << "radial-tangential";
-    y << YAML::Key << "distortion_coefficients" << YAML::Value << YAML::Flow
-      << std::vector<double>{0.0, 0.0, 0.0, 0.0};
-    y << YAML::EndMap;
-    WriteText(mav0 / "cam0" / "sensor.yaml", Text(y, who));
-  }
+// The camera's sensor.yaml.
+void WriteCameraSensorYaml(const fs::path& path, const DatasetCamera& c, const std::string& who) {
+  YAML::Emitter y;
+  y.SetDoublePrecision(17);
+  y << YAML::BeginMap;
+  y << YAML::Key << "sensor_type" << YAML::Value << "camera";
+  y << YAML::Key << "comment" << YAML::Value
+    << "bacsim rendered camera (the body frame {M} itself); frames in data/ when written";
+  EmitT(y, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero());
+  y << YAML::Key << "rate_hz" << YAML::Value << c.rate_hz;
+  y << YAML::Key << "resolution" << YAML::Value << YAML::Flow << std::vector<int>{c.width_px, c.height_px};
+  y << YAML::Key << "camera_model" << YAML::Value << "pinhole";
+  y << YAML::Key << "intrinsics" << YAML::Value << YAML::Flow
+    << std::vector<double>{c.fx_px, c.fy_px, c.cx_px, c.cy_px};
+  y << YAML::Key << "distortion_model" << YAML::Value << "radial-tangential";
+  y << YAML::Key << "distortion_coefficients" << YAML::Value << YAML::Flow
+    << std::vector<double>{0.0, 0.0, 0.0, 0.0};
+  y << YAML::EndMap;
+  WriteText(path, Text(y, who));
+}
+
+// Camera: frame list, sensor.yaml, truth at the exposures.
+void WriteCameraFolder(const fs::path& mav0, const Track& t, const DatasetCamera& c, int64_t epoch_ns,
+                       const std::string& who) {
+  const auto ns = [&](double t_s) { return epoch_ns + ToNs(t_s); };
+  WriteCameraSensorYaml(mav0 / "cam0" / "sensor.yaml", c, who);
   OutFile cam(mav0 / "cam0" / "data.csv");
   std::fprintf(cam.get(), "#timestamp [ns],filename\n");
   OutFile ctruth(mav0 / "cam0" / "truth.csv");
   std::fprintf(ctruth.get(),
                "#timestamp [ns],exposure [ns],p_x [m],p_y [m],p_z [m],q_w [],q_x [],q_y [],q_z []\n");
-  for (int j = 0; j < J; ++j) {
+  for (int j = 0; j < t.NumFrames(); ++j) {
     const int64_t t_ns = ns(t.t_cam_s[j]);
     PutNs(cam.get(), t_ns);
-    std::fprintf(cam.get(), ",%s\n", FrameFileName(t.t_cam_s[j], options.epoch_ns).c_str());
+    std::fprintf(cam.get(), ",%s\n", FrameFileName(t.t_cam_s[j], epoch_ns).c_str());
     PutNs(ctruth.get(), t_ns);
     std::fprintf(ctruth.get(), ",");
     PutNs(ctruth.get(), ns(t.t_cam_exposure_s[j]));
@@ -457,23 +467,31 @@ void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& 
   }
   cam.Close();
   ctruth.Close();
+}
 
-  // The reference: the frames the camera measured, with their covariance.
+// attitude0's sensor.yaml.
+void WriteAttitudeSensorYaml(const fs::path& path, double rate_hz, const DatasetWriteOptions& options,
+                             const std::string& who) {
+  YAML::Emitter y;
+  y.SetDoublePrecision(17);
+  y << YAML::BeginMap;
+  y << YAML::Key << "sensor_type" << YAML::Value << "attitude";
+  y << YAML::Key << "comment" << YAML::Value
+    << "orientation R_w_m of the body {M} in the tag board frame {W}, camera clock; covariance "
+       "columns: right perturbation R = R_true Exp(d), d in {M} [rad^2]";
+  y << YAML::Key << "source" << YAML::Value << options.ref_source;
+  y << YAML::Key << "rate_hz" << YAML::Value << rate_hz;
+  if (options.ref_sigma_rad > 0.0) y << YAML::Key << "sigma_rad" << YAML::Value << options.ref_sigma_rad;
+  y << YAML::EndMap;
+  WriteText(path, Text(y, who));
+}
+
+// The reference: the frames the camera measured, with their covariance.
+void WriteReference(const fs::path& dir, const Track& t, double camera_rate_hz, const DatasetWriteOptions& options,
+                    const std::string& who) {
+  const fs::path mav0 = dir / "mav0";
   MakeDir(mav0 / "attitude0");
-  {
-    YAML::Emitter y;
-    y.SetDoublePrecision(17);
-    y << YAML::BeginMap;
-    y << YAML::Key << "sensor_type" << YAML::Value << "attitude";
-    y << YAML::Key << "comment" << YAML::Value
-      << "orientation R_w_m of the body {M} in the tag board frame {W}, camera clock; covariance "
-         "columns: right perturbation R = R_true Exp(d), d in {M} [rad^2]";
-    y << YAML::Key << "source" << YAML::Value << options.ref_source;
-    y << YAML::Key << "rate_hz" << YAML::Value << c.rate_hz;
-    if (options.ref_sigma_rad > 0.0) y << YAML::Key << "sigma_rad" << YAML::Value << options.ref_sigma_rad;
-    y << YAML::EndMap;
-    WriteText(mav0 / "attitude0" / "sensor.yaml", Text(y, who));
-  }
+  WriteAttitudeSensorYaml(mav0 / "attitude0" / "sensor.yaml", camera_rate_hz, options, who);
   OutFile att(mav0 / "attitude0" / "data.csv");
   const bool with_cov = !options.ref_cov.empty();
   std::fprintf(att.get(), "#timestamp [ns],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z []%s\n",
@@ -483,9 +501,9 @@ void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& 
   OutFile att_tum(dir / "attitude0.tum");
   std::fprintf(att_tum.get(),
                "# t x y z qx qy qz qw: reference orientation (attitude0), true position, camera clock\n");
-  for (int j = 0; j < J; ++j) {
+  for (int j = 0; j < t.NumFrames(); ++j) {
     if (!t.ref_valid[j]) continue;
-    const int64_t t_ns = ns(t.t_cam_s[j]);
+    const int64_t t_ns = options.epoch_ns + ToNs(t.t_cam_s[j]);
     PutNs(att.get(), t_ns);
     PutQuat(att.get(), t.R_w_m_ref[j]);
     if (with_cov) {
@@ -497,70 +515,84 @@ void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& 
   }
   att.Close();
   att_tum.Close();
+}
 
-  // Simulator-only truth.
-  {
-    YAML::Emitter y;
-    y.SetDoublePrecision(17);
-    y << YAML::BeginMap;
-    y << YAML::Key << "format" << YAML::Value << "bacsim-truth-1";
-    y << YAML::Key << "epoch_ns" << YAML::Value << static_cast<long long>(options.epoch_ns);
-    y << YAML::Key << "seed" << YAML::Value << options.seed;
-    y << YAML::Key << "track" << YAML::Value << options.track;
-    y << YAML::Key << "imu_rate_hz" << YAML::Value << options.imu_rate_hz;
-    y << YAML::Key << "frames" << YAML::Value << options.frames;
-    y << YAML::Key << "frames_note" << YAML::Value
-      << "{W}: board frame, screen z = 0, +z towards the camera; {M}: camera, x right, y down, "
-         "z forward; R_a_b maps b to a; matrices row-major; gyro w_I = C w_meas - b, "
-         "accelerometer f_I = C_a a_meas - b_a";
-    // What a constant-C stage A can recover over the references' span (none for a motion that
-    // leaves C undetermined).
-    double t_begin = 0.0, t_end = 0.0;
-    ReferenceSpan(t, &t_begin, &t_end);
-    std::vector<fusion::CalibrationTarget> targets;
-    try {
-      targets = ConstantCTargets(t, t_begin, t_end);
-      y << YAML::Key << "constant_fit_span_s" << YAML::Value << YAML::Flow << std::vector<double>{t_begin, t_end};
-      y << YAML::Key << "constant_fit_note" << YAML::Value
-        << "C_constant_fit: the constant C that best maps the noise-free rates C(t)^-1 w_true to w_true over "
-           "constant_fit_span_s (least squares per row); C_constant_fit_spread: the rate-weighted rms of C(t) "
-           "about it; C: the nominal C0";
-    } catch (const std::invalid_argument&) {
-      targets.clear();
-    }
-    y << YAML::Key << "imus" << YAML::Value << YAML::BeginSeq;
-    for (int i = 0; i < n; ++i) {
-      y << YAML::BeginMap;
-      y << YAML::Key << "name" << YAML::Value << t.imu_names[i];
-      y << YAML::Key << "folder" << YAML::Value << "imu" + std::to_string(i);
-      y << YAML::Key << "R_m_i" << YAML::Value << YAML::Flow << Flat(rig.imus[i].R_m_i);
-      y << YAML::Key << "C" << YAML::Value << YAML::Flow << Flat(rig.imus[i].C0);
-      if (!targets.empty()) {
-        y << YAML::Key << "C_constant_fit" << YAML::Value << YAML::Flow << Flat(targets[i].calib.C);
-        y << YAML::Key << "C_constant_fit_spread" << YAML::Value << YAML::Flow << Flat(targets[i].C_spread);
-      }
-      y << YAML::Key << "accelerometer_C" << YAML::Value << YAML::Flow << Flat(rig.imus[i].accelerometer_C);
-      const Eigen::Vector3d& pos = rig.imus[i].position_m;
-      y << YAML::Key << "position_m" << YAML::Value << YAML::Flow
-        << std::vector<double>{pos.x(), pos.y(), pos.z()};
-      y << YAML::EndMap;
-    }
-    y << YAML::EndSeq;
-    y << YAML::Key << "cam0" << YAML::Value << YAML::BeginMap;
-    y << YAML::Key << "fovy_deg" << YAML::Value << c.fovy_deg;
-    y << YAML::Key << "time_offset_s" << YAML::Value << t.time_offset_s;
-    y << YAML::Key << "pixel_noise_sigma" << YAML::Value << c.pixel_noise_sigma;
-    y << YAML::EndMap;
-    y << YAML::EndMap;
-    WriteText(mav0 / "bacsim_truth.yaml", Text(y, who));
+// What a constant-C stage A can recover over the references' span (none for a motion that leaves
+// C undetermined), with its span and note in y.
+std::vector<fusion::CalibrationTarget> EmitConstantFit(YAML::Emitter& y, const Track& t) {
+  double t_begin = 0.0, t_end = 0.0;
+  ReferenceSpan(t, &t_begin, &t_end);
+  std::vector<fusion::CalibrationTarget> targets;
+  try {
+    targets = ConstantCTargets(t, t_begin, t_end);
+    y << YAML::Key << "constant_fit_span_s" << YAML::Value << YAML::Flow << std::vector<double>{t_begin, t_end};
+    y << YAML::Key << "constant_fit_note" << YAML::Value
+      << "C_constant_fit: the constant C that best maps the noise-free rates C(t)^-1 w_true to w_true over "
+         "constant_fit_span_s (least squares per row); C_constant_fit_spread: the rate-weighted rms of C(t) "
+         "about it; C: the nominal C0";
+  } catch (const std::invalid_argument&) {
+    targets.clear();
   }
+  return targets;
+}
 
-  // The true calibration as Kalibr writes it.
+// bacsim_truth.yaml's entry of IMU i.
+void EmitTruthImu(YAML::Emitter& y, int i, const std::string& name, const DatasetImu& di,
+                  const std::vector<fusion::CalibrationTarget>& targets) {
+  y << YAML::BeginMap;
+  y << YAML::Key << "name" << YAML::Value << name;
+  y << YAML::Key << "folder" << YAML::Value << "imu" + std::to_string(i);
+  y << YAML::Key << "R_m_i" << YAML::Value << YAML::Flow << Flat(di.R_m_i);
+  y << YAML::Key << "C" << YAML::Value << YAML::Flow << Flat(di.C0);
+  if (!targets.empty()) {
+    y << YAML::Key << "C_constant_fit" << YAML::Value << YAML::Flow << Flat(targets[i].calib.C);
+    y << YAML::Key << "C_constant_fit_spread" << YAML::Value << YAML::Flow << Flat(targets[i].C_spread);
+  }
+  y << YAML::Key << "accelerometer_C" << YAML::Value << YAML::Flow << Flat(di.accelerometer_C);
+  const Eigen::Vector3d& pos = di.position_m;
+  y << YAML::Key << "position_m" << YAML::Value << YAML::Flow << std::vector<double>{pos.x(), pos.y(), pos.z()};
+  y << YAML::EndMap;
+}
+
+// Simulator-only truth: bacsim_truth.yaml.
+void WriteTruthYaml(const fs::path& mav0, const Track& t, const DatasetRig& rig, const DatasetWriteOptions& options,
+                    const std::string& who) {
+  const DatasetCamera& c = rig.camera;
+  YAML::Emitter y;
+  y.SetDoublePrecision(17);
+  y << YAML::BeginMap;
+  y << YAML::Key << "format" << YAML::Value << "bacsim-truth-1";
+  y << YAML::Key << "epoch_ns" << YAML::Value << static_cast<long long>(options.epoch_ns);
+  y << YAML::Key << "seed" << YAML::Value << options.seed;
+  y << YAML::Key << "track" << YAML::Value << options.track;
+  y << YAML::Key << "imu_rate_hz" << YAML::Value << options.imu_rate_hz;
+  y << YAML::Key << "frames" << YAML::Value << options.frames;
+  y << YAML::Key << "frames_note" << YAML::Value
+    << "{W}: board frame, screen z = 0, +z towards the camera; {M}: camera, x right, y down, "
+       "z forward; R_a_b maps b to a; matrices row-major; gyro w_I = C w_meas - b, "
+       "accelerometer f_I = C_a a_meas - b_a";
+  const std::vector<fusion::CalibrationTarget> targets = EmitConstantFit(y, t);
+  y << YAML::Key << "imus" << YAML::Value << YAML::BeginSeq;
+  for (int i = 0; i < t.NumImus(); ++i) EmitTruthImu(y, i, t.imu_names[i], rig.imus[i], targets);
+  y << YAML::EndSeq;
+  y << YAML::Key << "cam0" << YAML::Value << YAML::BeginMap;
+  y << YAML::Key << "fovy_deg" << YAML::Value << c.fovy_deg;
+  y << YAML::Key << "time_offset_s" << YAML::Value << t.time_offset_s;
+  y << YAML::Key << "pixel_noise_sigma" << YAML::Value << c.pixel_noise_sigma;
+  y << YAML::EndMap;
+  y << YAML::EndMap;
+  WriteText(mav0 / "bacsim_truth.yaml", Text(y, who));
+}
+
+// The true calibration as Kalibr writes it: truth-imu.yaml, its per-IMU inputs, the camchain.
+void WriteKalibrTruth(const fs::path& dir, const Track& t, const DatasetRig& rig, double imu_rate_hz) {
+  const int n = t.NumImus();
+  const DatasetCamera& c = rig.camera;
   std::vector<data::KalibrImu> kimus(n);
   for (int i = 0; i < n; ++i) {
     data::KalibrImu& k = kimus[i];
     k.rostopic = "/imu" + std::to_string(i);
-    k.update_rate_hz = options.imu_rate_hz;
+    k.update_rate_hz = imu_rate_hz;
     k.gyroscope_noise_density = rig.imus[i].gyroscope_noise_density;
     k.gyroscope_random_walk = rig.imus[i].gyroscope_random_walk;
     k.accelerometer_noise_density = rig.imus[i].accelerometer_noise_density;
@@ -584,13 +616,36 @@ void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& 
   WriteText(dir / "truth-camchain-imucam.yaml", data::KalibrCamchainYaml(kc, kimus));
 }
 
-Dataset ReadDataset(const std::string& dir_str) {
+}  // namespace
+
+void WriteDataset(const std::string& dir_str, const Track& t, const DatasetRig& rig,
+                  const DatasetWriteOptions& options) {
+  const std::string who = "dataset '" + dir_str + "'";
+  ValidateTrack(t, who);
+  CheckDatasetInputs(t, rig, options, who);
+  const int n = t.NumImus();
+  const int K = t.NumImuSamples();
+  const bool accel = options.a_meas.size() > 0;
   const fs::path dir(dir_str);
   const fs::path mav0 = dir / "mav0";
-  if (!fs::is_directory(mav0)) throw std::runtime_error("dataset folder '" + mav0.string() + "' is missing");
+  PrepareDatasetDir(dir_str, options.frames);
+  const Eigen::MatrixXd a_bias = accel ? options.a_bias : Eigen::MatrixXd::Zero(3 * n, K);
+  WriteBodyYaml(mav0, who);
+  for (int i = 0; i < n; ++i) WriteImuFolder(mav0, i, t, rig.imus[i], options, a_bias, who);
+  WriteGroundTruth(dir, t, a_bias, options.epoch_ns);
+  WriteCameraFolder(mav0, t, rig.camera, options.epoch_ns, who);
+  WriteReference(dir, t, rig.camera.rate_hz, options, who);
+  WriteTruthYaml(mav0, t, rig, options, who);
+  WriteKalibrTruth(dir, t, rig, options.imu_rate_hz);
+}
+
+namespace {
+
+// bacsim_truth.yaml: epoch, seed, track, rate, frames, the IMUs' names, true mountings and C (and
+// the constant-C targets when stated), the camera's fovy and time offset.
+Dataset ReadTruthYaml(const fs::path& truth_path) {
   Dataset ds;
   Track& t = ds.track;
-  const fs::path truth_path = mav0 / "bacsim_truth.yaml";
   const std::string yw = truth_path.string();
   const YAML::Node root = LoadYaml(truth_path);
   try {
@@ -624,111 +679,108 @@ Dataset ReadDataset(const std::string& dir_str) {
     throw std::runtime_error(yw + ": " + e.what());
   }
   t.time_offset_s = ds.camera.time_offset_s;
-  const int n = t.NumImus();
-  const auto rel_s = [&](int64_t t_ns) { return FromNs(t_ns - ds.epoch_ns); };
+  return ds;
+}
 
-  // Camera sensor.yaml: intrinsics and rate.
-  {
-    const fs::path p = mav0 / "cam0" / "sensor.yaml";
-    const YAML::Node y = LoadYaml(p);
-    const std::string w = p.string();
-    try {
-      const std::vector<double> in = Numbers(Need(y, "intrinsics", w), 4, w + ": intrinsics");
-      const std::vector<double> res = Numbers(Need(y, "resolution", w), 2, w + ": resolution");
-      ds.camera.fx_px = in[0];
-      ds.camera.fy_px = in[1];
-      ds.camera.cx_px = in[2];
-      ds.camera.cy_px = in[3];
-      ds.camera.width_px = static_cast<int>(res[0]);
-      ds.camera.height_px = static_cast<int>(res[1]);
-      ds.camera.rate_hz = Need(y, "rate_hz", w).as<double>();
-    } catch (const YAML::Exception& e) {
-      throw std::runtime_error(w + ": " + e.what());
-    }
+// Camera sensor.yaml: camera with its intrinsics, size and rate set.
+DatasetCamera ReadCameraSensorYaml(const fs::path& p, DatasetCamera camera) {
+  const YAML::Node y = LoadYaml(p);
+  const std::string w = p.string();
+  try {
+    const std::vector<double> in = Numbers(Need(y, "intrinsics", w), 4, w + ": intrinsics");
+    const std::vector<double> res = Numbers(Need(y, "resolution", w), 2, w + ": resolution");
+    camera.fx_px = in[0];
+    camera.fy_px = in[1];
+    camera.cx_px = in[2];
+    camera.cy_px = in[3];
+    camera.width_px = static_cast<int>(res[0]);
+    camera.height_px = static_cast<int>(res[1]);
+    camera.rate_hz = Need(y, "rate_hz", w).as<double>();
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(w + ": " + e.what());
   }
+  return camera;
+}
 
-  // The measurements, through the one reader of the layout (recording.h) and its checks: finite
-  // values, rad/s-looking rates, integer-ns stamps, monotonicity, unit quaternions, rigid T_BS.
-  const Recording rec = ReadRecording(dir_str);
-  // A simulated dataset drops nothing: every row the sample rule would drop is an error here.
-  const auto all_kept = [](const std::string& file, const SampleCounts& c, bool gaps_allowed) {
-    if (c.kept != c.rows)
-      throw std::runtime_error(file + ":" + std::to_string(c.first_dropped_line) + ": row dropped by the sample rule (" +
-                               Describe(c) + "); a simulated dataset drops none");
-    if (!gaps_allowed && c.gaps > 0)
-      throw std::runtime_error(file + ": " + Describe(c) + "; a simulated dataset has no gaps");
+// A simulated dataset drops nothing: every row the sample rule would drop is an error here.
+void CheckAllKept(const std::string& file, const SampleCounts& c, bool gaps_allowed) {
+  if (c.kept != c.rows)
+    throw std::runtime_error(file + ":" + std::to_string(c.first_dropped_line) + ": row dropped by the sample rule (" +
+                             Describe(c) + "); a simulated dataset drops none");
+  if (!gaps_allowed && c.gaps > 0)
+    throw std::runtime_error(file + ": " + Describe(c) + "; a simulated dataset has no gaps");
+}
+
+// An IMU's sensor.yaml (w) as the recording reader read it; rate and gyro noise must be > 0.
+DatasetImuSensor ImuSensorOf(const RecordedImu& imu, const std::string& w) {
+  if (!imu.has_sensor_yaml) throw std::runtime_error("'" + w + "' is missing");
+  DatasetImuSensor s;
+  s.R_b_s = imu.T_BS.topLeftCorner<3, 3>();
+  s.p_b_s = imu.T_BS.topRightCorner<3, 1>();
+  const auto positive = [&](const char* key, double v) {
+    if (!(v > 0.0) || !std::isfinite(v)) throw std::runtime_error(w + ": key '" + key + "' must be > 0");
+    return v;
   };
-  // Ground truth defines the IMU sample times.
-  const fs::path gt_path = mav0 / "state_groundtruth_estimate0" / "data.csv";
-  if (rec.ground_truth.empty()) throw std::runtime_error(gt_path.string() + ": missing");
-  all_kept(gt_path.string(), rec.ground_truth.counts, false);
-  const std::vector<int64_t>& t_ns = rec.ground_truth.t_ns;
-  for (size_t k = 0; k < t_ns.size(); ++k) {
-    t.t_imu_s.push_back(rel_s(t_ns[k]));
-    t.p_w_m.push_back(rec.ground_truth.p_w_m[k]);
-    t.R_w_m.push_back(rec.ground_truth.R_w_m[k]);
-  }
-  const int K = static_cast<int>(t_ns.size());
-  if (static_cast<int>(rec.imus.size()) != n) {
-    throw std::runtime_error(yw + ": " + std::to_string(n) + " IMUs, but " + (mav0 / "imu0").string() + ".. holds " +
-                             std::to_string(rec.imus.size()));
-  }
-  t.w_true.t_s = t.w_meas.t_s = t.t_imu_s;
-  t.w_true.w.resize(3 * n, K);
-  t.w_meas.w.resize(3 * n, K);
-  t.f_true.resize(3 * n, K);
-  t.bias_true.resize(3 * n, K);
-  ds.a_meas = Eigen::MatrixXd::Zero(3 * n, K);
-  t.C_true.assign(n, std::vector<Eigen::Matrix3d>(K));
-  for (int i = 0; i < n; ++i) {
-    const fs::path folder = mav0 / ("imu" + std::to_string(i));
-    const RecordedImu& imu = rec.imus[i];
-    {
-      const std::string w = (folder / "sensor.yaml").string();
-      if (!imu.has_sensor_yaml) throw std::runtime_error("'" + w + "' is missing");
-      DatasetImuSensor s;
-      s.R_b_s = imu.T_BS.topLeftCorner<3, 3>();
-      s.p_b_s = imu.T_BS.topRightCorner<3, 1>();
-      const auto positive = [&](const char* key, double v) {
-        if (!(v > 0.0) || !std::isfinite(v)) throw std::runtime_error(w + ": key '" + key + "' must be > 0");
-        return v;
-      };
-      s.rate_hz = positive("rate_hz", imu.rate_hz);
-      s.update_rate_hz = UpdateRateHz(imu);
-      s.gyroscope_noise_density = positive("gyroscope_noise_density", imu.gyroscope_noise_density);
-      s.gyroscope_random_walk = positive("gyroscope_random_walk", imu.gyroscope_random_walk);
-      s.accelerometer_noise_density = imu.accelerometer_noise_density;
-      s.accelerometer_random_walk = imu.accelerometer_random_walk;
-      ds.imu_positions_m.push_back(s.p_b_s);
-      ds.imu_sensors.push_back(s);
-    }
-    const fs::path data_path = folder / "data.csv";
-    all_kept(imu.file, imu.counts, false);
-    if (imu.t_ns.size() != t_ns.size()) {
-      throw std::runtime_error(imu.file + ": " + std::to_string(imu.t_ns.size()) + " rows, " + gt_path.string() +
-                               " has " + std::to_string(t_ns.size()));
-    }
-    for (size_t k = 0; k < t_ns.size(); ++k)
-      if (imu.t_ns[k] != t_ns[k]) {
-        throw std::runtime_error(imu.file + ":" + std::to_string(imu.line[k]) + ": timestamp " +
-                                 std::to_string(imu.t_ns[k]) + " differs from " + gt_path.string() + " (" +
-                                 std::to_string(t_ns[k]) + ")");
-      }
-    const fs::path true_path = folder / "truth.csv";
-    const std::vector<Row> tru = ReadCsv(true_path, {22});
-    CheckTimes(true_path, tru, t_ns, gt_path.string());
-    for (int k = 0; k < K; ++k) {
-      t.w_meas.w.block<3, 1>(3 * i, k) = imu.gyro.w[k];
-      if (!imu.accel.empty()) ds.a_meas.block<3, 1>(3 * i, k) = imu.accel[k];
-      for (int a = 0; a < 3; ++a) {
-        t.w_true.w(3 * i + a, k) = Number(true_path, tru[k], a);
-        t.f_true(3 * i + a, k) = Number(true_path, tru[k], 3 + a);
-        t.bias_true(3 * i + a, k) = Number(true_path, tru[k], 6 + a);
-      }
-      for (int e = 0; e < 9; ++e) t.C_true[i][k](e / 3, e % 3) = Number(true_path, tru[k], 9 + e);
-    }
-  }
+  s.rate_hz = positive("rate_hz", imu.rate_hz);
+  s.update_rate_hz = UpdateRateHz(imu);
+  s.gyroscope_noise_density = positive("gyroscope_noise_density", imu.gyroscope_noise_density);
+  s.gyroscope_random_walk = positive("gyroscope_random_walk", imu.gyroscope_random_walk);
+  s.accelerometer_noise_density = imu.accelerometer_noise_density;
+  s.accelerometer_random_walk = imu.accelerometer_random_walk;
+  return s;
+}
 
+// Ground truth (gt, read from gt_file) defines the IMU sample times: appends its stamps relative
+// to epoch_ns, positions and orientations to t.
+void ReadGroundTruth(const RecordedAttitude& gt, const std::string& gt_file, int64_t epoch_ns, Track* t) {
+  if (gt.empty()) throw std::runtime_error(gt_file + ": missing");
+  CheckAllKept(gt_file, gt.counts, false);
+  for (size_t k = 0; k < gt.t_ns.size(); ++k) {
+    t->t_imu_s.push_back(FromNs(gt.t_ns[k] - epoch_ns));
+    t->p_w_m.push_back(gt.p_w_m[k]);
+    t->R_w_m.push_back(gt.R_w_m[k]);
+  }
+}
+
+// IMU i of folder: its sensor, measurements (read by the recording reader, stamps those of the
+// ground truth t_ns from gt_file) and truth.csv, into ds.
+void ReadImuFolder(const fs::path& folder, int i, const RecordedImu& imu, const std::vector<int64_t>& t_ns,
+                   const std::string& gt_file, Dataset* ds) {
+  Track& t = ds->track;
+  const DatasetImuSensor s = ImuSensorOf(imu, (folder / "sensor.yaml").string());
+  ds->imu_positions_m.push_back(s.p_b_s);
+  ds->imu_sensors.push_back(s);
+  CheckAllKept(imu.file, imu.counts, false);
+  if (imu.t_ns.size() != t_ns.size()) {
+    throw std::runtime_error(imu.file + ": " + std::to_string(imu.t_ns.size()) + " rows, " + gt_file + " has " +
+                             std::to_string(t_ns.size()));
+  }
+  for (size_t k = 0; k < t_ns.size(); ++k)
+    if (imu.t_ns[k] != t_ns[k]) {
+      throw std::runtime_error(imu.file + ":" + std::to_string(imu.line[k]) + ": timestamp " +
+                               std::to_string(imu.t_ns[k]) + " differs from " + gt_file + " (" +
+                               std::to_string(t_ns[k]) + ")");
+    }
+  const fs::path true_path = folder / "truth.csv";
+  const std::vector<Row> tru = ReadCsv(true_path, {22});
+  CheckTimes(true_path, tru, t_ns, gt_file);
+  for (int k = 0; k < static_cast<int>(t_ns.size()); ++k) {
+    t.w_meas.w.block<3, 1>(3 * i, k) = imu.gyro.w[k];
+    if (!imu.accel.empty()) ds->a_meas.block<3, 1>(3 * i, k) = imu.accel[k];
+    for (int a = 0; a < 3; ++a) {
+      t.w_true.w(3 * i + a, k) = Number(true_path, tru[k], a);
+      t.f_true(3 * i + a, k) = Number(true_path, tru[k], 3 + a);
+      t.bias_true(3 * i + a, k) = Number(true_path, tru[k], 6 + a);
+    }
+    for (int e = 0; e < 9; ++e) t.C_true[i][k](e / 3, e % 3) = Number(true_path, tru[k], 9 + e);
+  }
+}
+
+// cam0/data.csv and cam0/truth.csv into ds: the frames' stamps, files, exposures and true poses.
+// Returns the frames' absolute stamps [ns].
+std::vector<int64_t> ReadCameraFrames(const fs::path& mav0, Dataset* ds) {
+  Track& t = ds->track;
+  const auto rel_s = [&](int64_t t_ns) { return FromNs(t_ns - ds->epoch_ns); };
   const fs::path cam_path = mav0 / "cam0" / "data.csv";
   const std::vector<Row> cam = ReadCsv(cam_path, {2});
   std::vector<int64_t> cam_ns;
@@ -739,9 +791,8 @@ Dataset ReadDataset(const std::string& dir_str) {
     }
     cam_ns.push_back(r.t_ns);
     t.t_cam_s.push_back(rel_s(r.t_ns));
-    ds.frame_files.push_back(r.cells[0]);
+    ds->frame_files.push_back(r.cells[0]);
   }
-  const int J = static_cast<int>(cam_ns.size());
   const fs::path ctruth_path = mav0 / "cam0" / "truth.csv";
   const std::vector<Row> ctruth = ReadCsv(ctruth_path, {9});
   CheckTimes(ctruth_path, ctruth, cam_ns, cam_path.string());
@@ -757,32 +808,75 @@ Dataset ReadDataset(const std::string& dir_str) {
                              Number(ctruth_path, r, 3));
     t.R_w_m_cam.push_back(QuatAt(ctruth_path, r, 4));
   }
+  return cam_ns;
+}
 
-  // The reference: rows at a subset of the camera stamps.
-  const fs::path att_path = mav0 / "attitude0" / "data.csv";
-  const RecordedAttitude& att = rec.reference;
+// The reference (att, read from att_path): rows at a subset of the camera stamps cam_ns (from
+// cam_file), into ds's per-frame reference and covariance.
+void ReadReferenceFrames(const RecordedAttitude& att, const fs::path& att_path, const std::vector<int64_t>& cam_ns,
+                         const std::string& cam_file, Dataset* ds) {
+  Track& t = ds->track;
+  const int J = static_cast<int>(cam_ns.size());
   if (att.source != "attitude0") throw std::runtime_error("'" + att_path.string() + "' is missing");
-  all_kept(att.file, att.counts, true);  // gaps: frames without a reference
-  ds.ref_sigma_rad = att.sigma_rad;
+  CheckAllKept(att.file, att.counts, true);  // gaps: frames without a reference
+  ds->ref_sigma_rad = att.sigma_rad;
   t.R_w_m_ref.assign(J, Eigen::Matrix3d::Identity());
   t.ref_valid.assign(J, false);
-  ds.ref_cov.assign(J, Eigen::Matrix3d::Zero());
-  ds.ref_has_cov.assign(J, false);
+  ds->ref_cov.assign(J, Eigen::Matrix3d::Zero());
+  ds->ref_has_cov.assign(J, false);
   size_t j = 0;
   for (size_t r = 0; r < att.t_ns.size(); ++r) {
     while (j < cam_ns.size() && cam_ns[j] < att.t_ns[r]) ++j;
     if (j == cam_ns.size() || cam_ns[j] != att.t_ns[r]) {
       throw std::runtime_error(att_path.string() + ":" + std::to_string(att.line[r]) + ": timestamp " +
-                               std::to_string(att.t_ns[r]) + " is not a later stamp of " + cam_path.string());
+                               std::to_string(att.t_ns[r]) + " is not a later stamp of " + cam_file);
     }
     t.ref_valid[j] = true;
     t.R_w_m_ref[j] = att.R_w_m[r];
     if (!att.cov.empty()) {
-      ds.ref_cov[j] = att.cov[r];
-      ds.ref_has_cov[j] = true;
+      ds->ref_cov[j] = att.cov[r];
+      ds->ref_has_cov[j] = true;
     }
     ++j;
   }
+}
+
+}  // namespace
+
+Dataset ReadDataset(const std::string& dir_str) {
+  const fs::path dir(dir_str);
+  const fs::path mav0 = dir / "mav0";
+  if (!fs::is_directory(mav0)) throw std::runtime_error("dataset folder '" + mav0.string() + "' is missing");
+  const fs::path truth_path = mav0 / "bacsim_truth.yaml";
+  Dataset ds = ReadTruthYaml(truth_path);
+  Track& t = ds.track;
+  const int n = t.NumImus();
+  ds.camera = ReadCameraSensorYaml(mav0 / "cam0" / "sensor.yaml", ds.camera);
+
+  // The measurements, through the one reader of the layout (recording.h) and its checks: finite
+  // values, rad/s-looking rates, integer-ns stamps, monotonicity, unit quaternions, rigid T_BS.
+  const Recording rec = ReadRecording(dir_str);
+  const std::string gt_file = (mav0 / "state_groundtruth_estimate0" / "data.csv").string();
+  ReadGroundTruth(rec.ground_truth, gt_file, ds.epoch_ns, &t);
+  const std::vector<int64_t>& t_ns = rec.ground_truth.t_ns;
+  const int K = static_cast<int>(t_ns.size());
+  if (static_cast<int>(rec.imus.size()) != n) {
+    throw std::runtime_error(truth_path.string() + ": " + std::to_string(n) + " IMUs, but " +
+                             (mav0 / "imu0").string() + ".. holds " + std::to_string(rec.imus.size()));
+  }
+  t.w_true.t_s = t.w_meas.t_s = t.t_imu_s;
+  t.w_true.w.resize(3 * n, K);
+  t.w_meas.w.resize(3 * n, K);
+  t.f_true.resize(3 * n, K);
+  t.bias_true.resize(3 * n, K);
+  ds.a_meas = Eigen::MatrixXd::Zero(3 * n, K);
+  t.C_true.assign(n, std::vector<Eigen::Matrix3d>(K));
+  for (int i = 0; i < n; ++i)
+    ReadImuFolder(mav0 / ("imu" + std::to_string(i)), i, rec.imus[i], t_ns, gt_file, &ds);
+
+  const std::vector<int64_t> cam_ns = ReadCameraFrames(mav0, &ds);
+  ReadReferenceFrames(rec.reference, mav0 / "attitude0" / "data.csv", cam_ns,
+                      (mav0 / "cam0" / "data.csv").string(), &ds);
   ValidateTrack(t, "dataset '" + dir_str + "'");
   return ds;
 }
