@@ -162,25 +162,29 @@ struct RowRule {
   std::string rate_from;        // the file rate_hz was read from, for messages
 };
 
-// Parses every row (columns must be one of rule.columns), applies the sample rule, the wrap rule
-// and the unit checks of the time column.
-Stamped ParseRows(const Table& t, const RowRule& rule, SampleCounts* counts) {
-  SampleCounts c;
-  c.rows = static_cast<int>(t.fields.size());
-  const std::vector<size_t>& allowed = rule.columns;
+// The time unit the header's first field names ([ns] or _ns, [s]); unit when it is not kDetect or
+// the header names none.
+TimeUnit HeaderTimeUnit(const Table& t, TimeUnit unit) {
+  if (unit != TimeUnit::kDetect) return unit;
+  const std::string h0 = t.header.empty() ? "" : SplitFields(t.header)[0];
+  if (h0.find("[ns]") != std::string::npos || h0.find("_ns") != std::string::npos) return TimeUnit::kNs;
+  if (h0.find("[s]") != std::string::npos) return TimeUnit::kSeconds;
+  return unit;
+}
+
+// Every row as parsed, before the sample rule.
+struct RawRows {
+  std::vector<long double> t;  // the stamps in the file's unit
+  std::vector<std::vector<double>> values;
+  std::vector<int> line;
+  bool all_integer = true;  // no stamp has a '.', 'e' or 'E'
+};
+
+// Parses every row of t: as many columns as the first row, one of allowed, numbers throughout.
+RawRows ParseRawRows(const Table& t, const std::vector<size_t>& allowed) {
   std::string allowed_s;
   for (size_t k = 0; k < allowed.size(); ++k) allowed_s += (k ? " or " : "") + std::to_string(allowed[k]);
-  TimeUnit unit = rule.unit;
-  if (unit == TimeUnit::kDetect) {
-    const std::string h0 = t.header.empty() ? "" : SplitFields(t.header)[0];
-    if (h0.find("[ns]") != std::string::npos || h0.find("_ns") != std::string::npos) unit = TimeUnit::kNs;
-    else if (h0.find("[s]") != std::string::npos) unit = TimeUnit::kSeconds;
-  }
-  // Raw parse.
-  std::vector<long double> raw_t;
-  std::vector<std::vector<double>> vals;
-  std::vector<int> lines;
-  bool all_integer = true;
+  RawRows raw;
   for (size_t r = 0; r < t.fields.size(); ++r) {
     const auto& f = t.fields[r];
     if (r > 0 && f.size() != t.fields[0].size())
@@ -193,101 +197,143 @@ Stamped ParseRows(const Table& t, const RowRule& rule, SampleCounts* counts) {
     const long double tv = std::strtold(ts.c_str(), &end);
     if (ts.empty() || end != ts.c_str() + ts.size()) Fail(t.file, t.line[r], "timestamp '" + ts + "' is not a number");
     if (!std::isfinite(tv)) Fail(t.file, t.line[r], "timestamp '" + ts + "' is not a finite number");
-    if (ts.find_first_of(".eE") != std::string::npos) all_integer = false;
+    if (ts.find_first_of(".eE") != std::string::npos) raw.all_integer = false;
     std::vector<double> v(f.size() - 1);
     for (size_t k = 1; k < f.size(); ++k)
       if (!ParseDouble(f[k], &v[k - 1])) Fail(t.file, t.line[r], "column " + std::to_string(k + 1) + " '" + f[k] + "' is not a number");
-    raw_t.push_back(tv);
-    vals.push_back(std::move(v));
-    lines.push_back(t.line[r]);
+    raw.t.push_back(tv);
+    raw.values.push_back(std::move(v));
+    raw.line.push_back(t.line[r]);
   }
-  if (raw_t.size() < 2) throw std::runtime_error(t.file + ": fewer than 2 data rows");
+  return raw;
+}
+
+// The median of the increasing spacings of raw_t (in its unit), 0 when none increases.
+double MedianSpacing(const std::vector<long double>& raw_t) {
   std::vector<double> d;
   for (size_t r = 0; r + 1 < raw_t.size(); ++r)
     if (raw_t[r + 1] > raw_t[r]) d.push_back(static_cast<double>(raw_t[r + 1] - raw_t[r]));
-  const double med = Median(d);
+  return Median(d);
+}
+
+// The time unit of file's stamps: unit, or when kDetect the one the median spacing med tells;
+// integer ns must be integers at a rate at most max_rate_hz.
+TimeUnit StampUnit(const std::string& file, TimeUnit unit, double med, bool all_integer, double max_rate_hz) {
   if (unit == TimeUnit::kDetect) {
     if (med > 0.0 && med < 1.0) unit = TimeUnit::kSeconds;
     else if (med >= 1e5 && all_integer) unit = TimeUnit::kNs;
     else
-      throw std::runtime_error(t.file + ": cannot tell the time unit: median stamp spacing " + Num(med) +
+      throw std::runtime_error(file + ": cannot tell the time unit: median stamp spacing " + Num(med) +
                                " is neither seconds (< 1) nor integer ns (>= 1e5; microseconds?); put [s] or "
                                "[ns] in the header's first field");
   }
   if (unit == TimeUnit::kNs) {
-    if (!all_integer) throw std::runtime_error(t.file + ": timestamps must be integer nanoseconds");
+    if (!all_integer) throw std::runtime_error(file + ": timestamps must be integer nanoseconds");
     const double rate = med > 0.0 ? 1e9 / med : 0.0;
-    if (rate > rule.max_rate_hz) {
-      throw std::runtime_error(t.file + ": median stamp spacing " + Num(med) + " ns is a rate of " + Num(rate) +
+    if (rate > max_rate_hz) {
+      throw std::runtime_error(file + ": median stamp spacing " + Num(med) + " ns is a rate of " + Num(rate) +
                                " Hz: the timestamps look like microseconds (or seconds), not ns (x1000 would give " +
                                Num(rate / 1000.0) + " Hz)");
     }
   }
-  const double unit_s = unit == TimeUnit::kNs ? 1e-9 : 1.0;
-  // The nominal period: sensor.yaml's rate_hz when given, else the median spacing.
+  return unit;
+}
+
+// The nominal period into c: sensor.yaml's rate_hz when given, else the median spacing
+// median_s [s]; a warning when they disagree by more than a quarter.
+void SetNominalPeriod(const std::string& file, const RowRule& rule, double median_s, SampleCounts* c) {
   const bool from_rate = rule.rate_hz > 0.0 && std::isfinite(rule.rate_hz);
-  c.period_s = from_rate ? 1.0 / rule.rate_hz : med * unit_s;
-  c.period_from_rate_hz = from_rate;
-  c.median_interval_s = med * unit_s;
-  if (from_rate && std::abs(med * unit_s - c.period_s) > 0.25 * c.period_s) {
-    c.warnings.push_back(t.file + ": median stamp spacing " + Num(med * unit_s) + " s is not the nominal period " +
-                         Num(c.period_s) + " s (rate_hz " + Num(rule.rate_hz) + " of " + rule.rate_from +
-                         "); gaps are counted in the nominal period");
+  c->period_s = from_rate ? 1.0 / rule.rate_hz : median_s;
+  c->period_from_rate_hz = from_rate;
+  c->median_interval_s = median_s;
+  if (from_rate && std::abs(median_s - c->period_s) > 0.25 * c->period_s) {
+    c->warnings.push_back(file + ": median stamp spacing " + Num(median_s) + " s is not the nominal period " +
+                          Num(c->period_s) + " s (rate_hz " + Num(rule.rate_hz) + " of " + rule.rate_from +
+                          "); gaps are counted in the nominal period");
   }
+}
+
+// The sample rule and the wrap rule: the rows kept (stamps unwrapped), the dropped and wrapped
+// ones counted in c (its period_s set), a warning naming file when the clock wrapped.
+Stamped KeepSamples(const std::string& file, const RawRows& raw, TimeUnit unit, SampleCounts* c) {
+  const double unit_s = unit == TimeUnit::kNs ? 1e-9 : 1.0;
   // A 32-bit microsecond clock's wrap in the file's unit, and how far from it a jump back may be.
   const long double wrap = unit == TimeUnit::kNs ? static_cast<long double>(kClockWrapNs) : 4294.967296L;
-  const long double wrap_tolerance = 4.0L * static_cast<long double>(c.period_s / unit_s) + 0.01L * wrap;
+  const long double wrap_tolerance = 4.0L * static_cast<long double>(c->period_s / unit_s) + 0.01L * wrap;
   Stamped out;
   bool have_last = false;
   long double last = 0.0L;
   long double unwrap = 0.0L;  // added to every raw stamp: the wraps so far
-  for (size_t r = 0; r < raw_t.size(); ++r) {
-    long double tr = raw_t[r] + unwrap;
+  for (size_t r = 0; r < raw.t.size(); ++r) {
+    long double tr = raw.t[r] + unwrap;
     if (have_last && tr < last && std::abs((last - tr) - wrap) <= wrap_tolerance) {
       unwrap += wrap;
       tr += wrap;
-      ++c.wraps;
-      if (c.first_wrap_line == 0) c.first_wrap_line = lines[r];
+      ++c->wraps;
+      if (c->first_wrap_line == 0) c->first_wrap_line = raw.line[r];
     }
     bool finite = true;
-    for (double v : vals[r]) finite = finite && std::isfinite(v);
+    for (double v : raw.values[r]) finite = finite && std::isfinite(v);
     const bool drop = !finite || (have_last && tr <= last);
-    if (drop && c.first_dropped_line == 0) c.first_dropped_line = lines[r];
+    if (drop && c->first_dropped_line == 0) c->first_dropped_line = raw.line[r];
     if (!finite) {
-      ++c.nan_rows;
+      ++c->nan_rows;
       continue;
     }
     if (have_last && tr == last) {
-      ++c.duplicates;
+      ++c->duplicates;
       continue;
     }
     if (have_last && tr < last) {
-      ++c.non_monotonic;
+      ++c->non_monotonic;
       continue;
     }
     have_last = true;
     last = tr;
     if (unit == TimeUnit::kNs) out.t_ns.push_back(static_cast<int64_t>(tr));
     else out.t_s.push_back(static_cast<double>(tr));
-    out.values.push_back(vals[r]);
-    out.line.push_back(lines[r]);
+    out.values.push_back(raw.values[r]);
+    out.line.push_back(raw.line[r]);
   }
-  if (c.wraps > 0) {
-    c.warnings.push_back(t.file + ":" + std::to_string(c.first_wrap_line) +
-                         ": the clock wrapped (a 32-bit microsecond counter, 4294.967296 s)" +
-                         (c.wraps > 1 ? ", " + std::to_string(c.wraps) + " times from here" : std::string()) +
-                         "; unwrapped");
+  if (c->wraps > 0) {
+    c->warnings.push_back(file + ":" + std::to_string(c->first_wrap_line) +
+                          ": the clock wrapped (a 32-bit microsecond counter, 4294.967296 s)" +
+                          (c->wraps > 1 ? ", " + std::to_string(c->wraps) + " times from here" : std::string()) +
+                          "; unwrapped");
   }
-  c.kept = static_cast<int>(out.values.size());
-  if (c.kept < 2) throw std::runtime_error(t.file + ": fewer than 2 usable rows (" + Describe(c) + ")");
+  return out;
+}
+
+// The gaps (intervals over 1.5 nominal periods), the samples missing in them and the longest
+// interval of the kept rows out, into c.
+void CountGaps(const Stamped& out, TimeUnit unit, SampleCounts* c) {
+  const double unit_s = unit == TimeUnit::kNs ? 1e-9 : 1.0;
   for (size_t r = 0; r + 1 < out.values.size(); ++r) {
     const double dt = unit == TimeUnit::kNs ? (out.t_ns[r + 1] - out.t_ns[r]) * unit_s : out.t_s[r + 1] - out.t_s[r];
-    if (c.period_s > 0.0 && dt > 1.5 * c.period_s) {
-      ++c.gaps;
-      c.missing += std::llround(dt / c.period_s) - 1;
+    if (c->period_s > 0.0 && dt > 1.5 * c->period_s) {
+      ++c->gaps;
+      c->missing += std::llround(dt / c->period_s) - 1;
     }
-    c.max_interval_s = std::max(c.max_interval_s, dt);
+    c->max_interval_s = std::max(c->max_interval_s, dt);
   }
+}
+
+// Parses every row (columns must be one of rule.columns), applies the sample rule, the wrap rule
+// and the unit checks of the time column.
+Stamped ParseRows(const Table& t, const RowRule& rule, SampleCounts* counts) {
+  SampleCounts c;
+  c.rows = static_cast<int>(t.fields.size());
+  TimeUnit unit = HeaderTimeUnit(t, rule.unit);
+  const RawRows raw = ParseRawRows(t, rule.columns);
+  if (raw.t.size() < 2) throw std::runtime_error(t.file + ": fewer than 2 data rows");
+  const double med = MedianSpacing(raw.t);
+  unit = StampUnit(t.file, unit, med, raw.all_integer, rule.max_rate_hz);
+  const double unit_s = unit == TimeUnit::kNs ? 1e-9 : 1.0;
+  SetNominalPeriod(t.file, rule, med * unit_s, &c);
+  Stamped out = KeepSamples(t.file, raw, unit, &c);
+  c.kept = static_cast<int>(out.values.size());
+  if (c.kept < 2) throw std::runtime_error(t.file + ": fewer than 2 usable rows (" + Describe(c) + ")");
+  CountGaps(out, unit, &c);
   if (counts) *counts = c;
   return out;
 }
