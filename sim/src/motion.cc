@@ -179,7 +179,10 @@ double RmsRatePerAxis(const Motion& motion, double duration_s, double sample_hz)
   return std::sqrt(sum / (3.0 * n));
 }
 
-Motion MakeMotion(const MotionParams& params, double distance_m, double duration_s, uint64_t seed) {
+namespace {
+
+// The arguments MakeMotion refuses.
+void CheckMotionParams(const MotionParams& params, double distance_m, double duration_s) {
   const auto bad = [](const std::string& field, const std::string& why) {
     return std::invalid_argument("motion: " + field + " " + why);
   };
@@ -194,63 +197,80 @@ Motion MakeMotion(const MotionParams& params, double distance_m, double duration
   if (!(params.pivot_fraction >= 0.0 && params.pivot_fraction <= 1.0)) {
     throw bad("pivot_fraction", "must be in [0, 1]");
   }
-  const double pivot_m = params.pivot_fraction * distance_m;
+}
 
-  const Eigen::Matrix3d R_rest = RestOrientation();
-  const Eigen::Vector3d p_rest(0.0, 0.0, distance_m);
-  const double L = params.max_tilt_deg * kDeg;
-  const double f_hi = params.bandwidth_hz;
-  const double f_lo = 0.25 * f_hi;
-  const double target_rad_s = params.rate_rms_dps * kDeg;
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> freq(f_lo, f_hi);
-  std::uniform_real_distribution<double> phase(0.0, 2.0 * M_PI);
-
-  if (params.kind == "static") return Motion(R_rest, p_rest, L, {}, {}, pivot_m);
-  if (params.kind != "handheld" && params.kind != "calibration") {
-    throw bad("kind", "'" + params.kind + "' is not handheld, calibration or static");
+// Where a motion rests, how far it may tilt and its pivot; With: the motion of the given terms.
+struct MotionRest {
+  Eigen::Matrix3d R_w_rest;
+  Eigen::Vector3d p_w_rest;
+  double max_angle_rad;
+  double pivot_m;
+  Motion With(std::vector<MotionTerm> rot, std::vector<MotionTerm> trans) const {
+    return Motion(R_w_rest, p_w_rest, max_angle_rad, std::move(rot), std::move(trans), pivot_m);
   }
+};
 
-  // Small translation: 4 sinusoids per world axis, RMS translation_rms_m per axis.
+// The random draws of a motion's sinusoids, in the order they are made: frequencies uniform in
+// [f_lo, f_hi], phases uniform in [0, 2 pi).
+struct TermDraws {
+  std::mt19937_64 rng;
+  std::uniform_real_distribution<double> freq;
+  std::uniform_real_distribution<double> phase;
+  double Freq() { return freq(rng); }
+  double Phase() { return phase(rng); }
+};
+
+// Small translation: 4 sinusoids per world axis, RMS rms_m per axis (none when 0).
+std::vector<MotionTerm> TranslationTerms(double rms_m, TermDraws* draws) {
   std::vector<MotionTerm> trans;
   constexpr int kTransTerms = 4;
-  const double b = params.translation_rms_m / std::sqrt(0.5 * kTransTerms);
+  const double b = rms_m / std::sqrt(0.5 * kTransTerms);
   for (int axis = 0; axis < 3 && b > 0.0; ++axis) {
     for (int k = 0; k < kTransTerms; ++k) {
       MotionTerm t;
       t.amplitude = b * Eigen::Vector3d::Unit(axis);
-      t.freq_hz = freq(rng);
-      t.phase_rad = phase(rng);
+      t.freq_hz = draws->Freq();
+      t.phase_rad = draws->Phase();
       trans.push_back(t);
     }
   }
+  return trans;
+}
 
+// Hand-held rotation about rest: 8 sinusoids per axis scaled to an RMS rate of target_rad_s per
+// axis over duration_s (the soft tilt limit included); none when target_rad_s is 0.
+Motion HandheldMotion(const MotionRest& rest, const std::vector<MotionTerm>& trans, double target_rad_s,
+                      double duration_s, TermDraws* draws) {
+  // Equal rate amplitude a per sinusoid: unlimited RMS per axis = a sqrt(K/2).
+  constexpr int kRotTerms = 8;
   std::vector<MotionTerm> rot;
-  if (params.kind == "handheld") {
-    // Equal rate amplitude a per sinusoid: unlimited RMS per axis = a sqrt(K/2).
-    constexpr int kRotTerms = 8;
-    for (int axis = 0; axis < 3; ++axis) {
-      for (int k = 0; k < kRotTerms; ++k) {
-        MotionTerm t;
-        t.freq_hz = freq(rng);
-        t.phase_rad = phase(rng);
-        t.amplitude = Eigen::Vector3d::Unit(axis) / (2.0 * M_PI * t.freq_hz);
-        rot.push_back(t);
-      }
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int k = 0; k < kRotTerms; ++k) {
+      MotionTerm t;
+      t.freq_hz = draws->Freq();
+      t.phase_rad = draws->Phase();
+      t.amplitude = Eigen::Vector3d::Unit(axis) / (2.0 * M_PI * t.freq_hz);
+      rot.push_back(t);
     }
-    Motion motion(R_rest, p_rest, L, rot, trans, pivot_m);
-    if (target_rad_s == 0.0) return Motion(R_rest, p_rest, L, {}, trans, pivot_m);
-    motion.ScaleRotation(target_rad_s / std::sqrt(0.5 * kRotTerms));
-    // The soft limit lowers the rate near the cone's edge: rescale until the RMS matches.
-    for (int iter = 0; iter < 30; ++iter) {
-      const double rms = RmsRatePerAxis(motion, duration_s, 100.0);
-      if (std::abs(rms / target_rad_s - 1.0) < 1e-3) break;
-      motion.ScaleRotation(target_rad_s / rms);
-    }
-    return motion;
   }
+  Motion motion = rest.With(rot, trans);
+  if (target_rad_s == 0.0) return rest.With({}, trans);
+  motion.ScaleRotation(target_rad_s / std::sqrt(0.5 * kRotTerms));
+  // The soft limit lowers the rate near the cone's edge: rescale until the RMS matches.
+  for (int iter = 0; iter < 30; ++iter) {
+    const double rms = RmsRatePerAxis(motion, duration_s, 100.0);
+    if (std::abs(rms / target_rad_s - 1.0) < 1e-3) break;
+    motion.ScaleRotation(target_rad_s / rms);
+  }
+  return motion;
+}
 
-  // Calibration: rest, 7 excitation segments (x, y, z, xy, yz, zx, xyz), rest.
+// Calibration rotation within the tilt limit max_angle_rad: rest, 7 excitation segments (x, y, z,
+// xy, yz, zx, xyz) at an RMS rate of target_rad_s, rest; none when target_rad_s is 0.
+std::vector<MotionTerm> CalibrationTerms(double max_angle_rad, double target_rad_s, double duration_s,
+                                         TermDraws* draws) {
+  std::vector<MotionTerm> rot;
+  const double L = max_angle_rad;
   const double rest_s = std::min(1.0, 0.05 * duration_s);
   const double seg_s = (duration_s - 2.0 * rest_s) / 7.0;
   const double ramp_s = std::min(0.5, 0.2 * seg_s);
@@ -267,14 +287,36 @@ Motion MakeMotion(const MotionParams& params, double distance_m, double duration
       const double ratio = freq_ratio[n++];
       t.amplitude = (amp / ratio) * Eigen::Vector3d::Unit(axis);
       t.freq_hz = ratio * target_rad_s * std::sqrt(2.0) / (2.0 * M_PI * amp);
-      t.phase_rad = phase(rng);
+      t.phase_rad = draws->Phase();
       t.t_begin_s = rest_s + s * seg_s;
       t.t_end_s = rest_s + (s + 1) * seg_s;
       t.ramp_s = ramp_s;
       rot.push_back(t);
     }
   }
-  return Motion(R_rest, p_rest, L, rot, trans, pivot_m);
+  return rot;
+}
+
+}  // namespace
+
+Motion MakeMotion(const MotionParams& params, double distance_m, double duration_s, uint64_t seed) {
+  CheckMotionParams(params, distance_m, duration_s);
+  const double pivot_m = params.pivot_fraction * distance_m;
+  const MotionRest rest{RestOrientation(), Eigen::Vector3d(0.0, 0.0, distance_m), params.max_tilt_deg * kDeg,
+                        pivot_m};
+  const double f_hi = params.bandwidth_hz;
+  const double f_lo = 0.25 * f_hi;
+  const double target_rad_s = params.rate_rms_dps * kDeg;
+  TermDraws draws{std::mt19937_64(seed), std::uniform_real_distribution<double>(f_lo, f_hi),
+                  std::uniform_real_distribution<double>(0.0, 2.0 * M_PI)};
+
+  if (params.kind == "static") return rest.With({}, {});
+  if (params.kind != "handheld" && params.kind != "calibration") {
+    throw std::invalid_argument("motion: kind '" + params.kind + "' is not handheld, calibration or static");
+  }
+  const std::vector<MotionTerm> trans = TranslationTerms(params.translation_rms_m, &draws);
+  if (params.kind == "handheld") return HandheldMotion(rest, trans, target_rad_s, duration_s, &draws);
+  return rest.With(CalibrationTerms(rest.max_angle_rad, target_rad_s, duration_s, &draws), trans);
 }
 
 }  // namespace bacsim::sim
