@@ -83,8 +83,10 @@ data::Track RigSimulator::Simulate(const Motion& motion, const SimOptions& optio
   return tr;
 }
 
-data::Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& options, uint64_t base_seed,
-                                  uint64_t track_index, const CameraHook& hook) {
+namespace {
+
+// The options SimulateTruth refuses.
+void CheckSimOptions(const SimOptions& options) {
   if (!(options.duration_s > 0.0) || !std::isfinite(options.duration_s)) {
     throw std::invalid_argument("simulate: duration_s must be > 0");
   }
@@ -92,19 +94,15 @@ data::Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& 
     throw std::invalid_argument("simulate: imu_rate_hz must be > 0");
   }
   if (options.substeps < 1) throw std::invalid_argument("simulate: substeps must be >= 1");
-  const mjModel* m = mujoco_.model();
-  mjData* d = mujoco_.data();
-  const int n_imu = static_cast<int>(rig_.imus.size());
-  const double dt_imu = 1.0 / options.imu_rate_hz;
-  const int K = static_cast<int>(std::floor(options.duration_s * options.imu_rate_hz + 1e-9)) + 1;
-  const double t_last = (K - 1) * dt_imu;
+}
 
-  // Camera frames with their exposure inside [0, t_last].
-  const double cam_rate = rig_.camera.rate_hz;
-  const double offset = rig_.camera.time_offset_s;
+// A track of K IMU samples dt_imu apart for n_imu IMUs and the frames of a camera at cam_rate
+// (clock offset) with their exposure inside [0, t_last]: the times set, the truth sized, no
+// reference valid yet.
+data::Track TrackOfTimes(int K, double dt_imu, int n_imu, double cam_rate, double offset) {
+  const double t_last = (K - 1) * dt_imu;
   const int j_first = std::max(0, static_cast<int>(std::ceil(offset * cam_rate - 1e-9)));
   const int j_last = static_cast<int>(std::floor((t_last + offset) * cam_rate + 1e-9));
-
   data::Track tr;
   tr.time_offset_s = offset;
   tr.t_imu_s.resize(K);
@@ -123,15 +121,127 @@ data::Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& 
   tr.p_w_m_cam.resize(n_frames);
   tr.R_w_m_ref.assign(n_frames, Eigen::Matrix3d::Identity());
   tr.ref_valid.assign(n_frames, false);
+  return tr;
+}
 
-  std::mt19937_64 ref_rng(TrackStreamSeed(base_seed, track_index, kReferenceStream));
-  std::normal_distribution<double> normal(0.0, 1.0);
-  const double ref_sigma = rig_.camera.synthetic_noise_deg * M_PI / 180.0;
+// Sample instants inside step s (ending at tb) of substeps per IMU sample: the IMU sample (if the
+// step is centred on one) and the camera exposures of tr from *next_frame on (advanced past
+// them), in time order.
+std::vector<Boundary> StepBoundaries(int s, int substeps, double tb, const data::Track& tr, int* next_frame) {
+  std::vector<Boundary> bounds;
+  const int n_frames = static_cast<int>(tr.t_cam_exposure_s.size());
+  if (s % substeps == 0) bounds.push_back({tr.t_imu_s[s / substeps], true, -1});
+  while (*next_frame < n_frames && tr.t_cam_exposure_s[*next_frame] < tb - kSameTime_s) {
+    const double te = tr.t_cam_exposure_s[*next_frame];
+    if (!bounds.empty() && std::abs(bounds[0].t_s - te) <= kSameTime_s) {
+      bounds[0].frame = *next_frame;
+    } else {
+      bounds.push_back({te, false, *next_frame});
+    }
+    ++*next_frame;
+  }
+  std::sort(bounds.begin(), bounds.end(), [](const Boundary& x, const Boundary& y) { return x.t_s < y.t_s; });
+  return bounds;
+}
 
+// A body's pose in a forwarded mjData.
+struct BodyPose {
+  Eigen::Matrix3d R_w_m;
+  Eigen::Vector3d p_w_m;
+};
+
+BodyPose PoseOf(const mjData* d, int body) {
+  return {BodyRotation(d, body), Eigen::Vector3d(d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2])};
+}
+
+// IMU sample k of tr at the forwarded state d: the pose, every IMU's gyro sensor reading (at
+// gyro_adr) and its specific force from the orientation, rate w_m, angular acceleration alpha_m
+// and linear acceleration a_w.
+void RecordImuSample(const mjData* d, int k, const BodyPose& pose, const RigSpec& rig,
+                     const std::vector<int>& gyro_adr, const Eigen::Vector3d& w_m, const Eigen::Vector3d& alpha_m,
+                     const Eigen::Vector3d& a_w, data::Track* tr) {
+  tr->R_w_m[k] = pose.R_w_m;
+  tr->p_w_m[k] = pose.p_w_m;
+  for (int i = 0; i < static_cast<int>(rig.imus.size()); ++i) {
+    const ImuSpec& imu = rig.imus[i];
+    const Eigen::Vector3d w_i(d->sensordata[gyro_adr[i]], d->sensordata[gyro_adr[i] + 1],
+                              d->sensordata[gyro_adr[i] + 2]);
+    const Eigen::Vector3d f_i = imu.R_m_i.transpose() * SpecificForceM(pose.R_w_m, w_m, alpha_m, a_w, imu.position_m);
+    tr->w_true.w.block<3, 1>(3 * i, k) = w_i;
+    tr->f_true.block<3, 1>(3 * i, k) = f_i;
+  }
+}
+
+// The synthetic reference without a camera hook: truth * Exp(n), n ~ N(0, sigma_rad^2) per axis.
+struct SyntheticReference {
+  std::mt19937_64 rng;
+  std::normal_distribution<double> normal;
+  double sigma_rad;
+  Eigen::Matrix3d Draw(const Eigen::Matrix3d& R_w_m) {
+    Eigen::Vector3d n;
+    for (int a = 0; a < 3; ++a) n[a] = sigma_rad * normal(rng);
+    return R_w_m * fusion::Exp(n);
+  }
+};
+
+// Sets the free joint's velocity (qvel_adr in d) to the secant body rate and world velocity from
+// its pose in d (qpos_adr) onto R_b, p_b dt later, constant over the step; returns the rate.
+Eigen::Vector3d SetSecantVelocity(mjData* d, int qpos_adr, int qvel_adr, const Eigen::Matrix3d& R_b,
+                                  const Eigen::Vector3d& p_b, double dt) {
+  mjtNum* qpos = d->qpos + qpos_adr;
+  const Eigen::Matrix3d R_a = QposRotation(qpos + 3);
+  const Eigen::Vector3d p_a(qpos[0], qpos[1], qpos[2]);
+  const Eigen::Vector3d w_m = fusion::Log(R_a.transpose() * R_b) / dt;
+  const Eigen::Vector3d v_w = (p_b - p_a) / dt;
+  for (int a = 0; a < 3; ++a) {
+    d->qvel[qvel_adr + a] = v_w[a];
+    d->qvel[qvel_adr + 3 + a] = w_m[a];
+  }
+  return w_m;
+}
+
+// Frame j of tr at the forwarded state d (model m) of simulator: its true pose, and its reference
+// from the camera hook, or synthetic without one.
+void RecordFrame(int j, const BodyPose& pose, const CameraHook& hook, const mjModel* m, const mjData* d,
+                 RigSimulator* simulator, SyntheticReference* synthetic, data::Track* tr) {
+  tr->R_w_m_cam[j] = pose.R_w_m;
+  tr->p_w_m_cam[j] = pose.p_w_m;
+  if (hook) {
+    CameraFrame frame;
+    frame.index = j;
+    frame.t_stamp_s = tr->t_cam_s[j];
+    frame.t_exposure_s = tr->t_cam_exposure_s[j];
+    frame.R_w_m = pose.R_w_m;
+    frame.p_w_m = pose.p_w_m;
+    frame.model = m;
+    frame.data = d;
+    frame.simulator = simulator;
+    const CameraReading reading = hook(frame);
+    tr->ref_valid[j] = reading.valid;
+    tr->R_w_m_ref[j] = reading.valid ? reading.R_w_m : Eigen::Matrix3d::Identity();
+  } else {
+    tr->R_w_m_ref[j] = synthetic->Draw(pose.R_w_m);
+    tr->ref_valid[j] = true;
+  }
+}
+
+}  // namespace
+
+data::Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& options, uint64_t base_seed,
+                                  uint64_t track_index, const CameraHook& hook) {
+  CheckSimOptions(options);
+  const mjModel* m = mujoco_.model();
+  mjData* d = mujoco_.data();
+  const int n_imu = static_cast<int>(rig_.imus.size());
+  const double dt_imu = 1.0 / options.imu_rate_hz;
+  const int K = static_cast<int>(std::floor(options.duration_s * options.imu_rate_hz + 1e-9)) + 1;
+  data::Track tr = TrackOfTimes(K, dt_imu, n_imu, rig_.camera.rate_hz, rig_.camera.time_offset_s);
+  SyntheticReference synthetic{std::mt19937_64(TrackStreamSeed(base_seed, track_index, kReferenceStream)),
+                               std::normal_distribution<double>(0.0, 1.0),
+                               rig_.camera.synthetic_noise_deg * M_PI / 180.0};
   motion_ = &motion;
   mujoco_.Reset();
 
-  std::vector<Boundary> bounds;
   // MuJoCo steps of length h centred on the IMU samples: step s of sample k spans
   // t_k + (s - 1/2) h .. t_k + (s + 1/2) h, so each gyro sample reads the secant rate of the step
   // around it (the instantaneous rate to O(h^2)), not of the step after it.
@@ -149,84 +259,26 @@ data::Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& 
     const double ta = step_begin(s);
     const double tb = step_begin(s + 1);
     // Secant body rate and world velocity onto the Motion's pose at tb, constant over the step.
-    mjtNum* qpos = d->qpos + qpos_adr_;
-    const Eigen::Matrix3d R_a = QposRotation(qpos + 3);
-    const Eigen::Vector3d p_a(qpos[0], qpos[1], qpos[2]);
     w_a = w_b;
     motion.PoseAndRate(tb, &R_b, &p_b, &w_b);
-    const Eigen::Vector3d w_m = fusion::Log(R_a.transpose() * R_b) / (tb - ta);
-    const Eigen::Vector3d v_w = (p_b - p_a) / (tb - ta);
-    for (int a = 0; a < 3; ++a) {
-      d->qvel[qvel_adr_ + a] = v_w[a];
-      d->qvel[qvel_adr_ + 3 + a] = w_m[a];
-    }
-    // Sample instants inside the step: the IMU sample (if this step is centred on one) and any
-    // camera exposures, in time order. MuJoCo integrates the free joint up to each of them.
-    bounds.clear();
-    if (s % options.substeps == 0) bounds.push_back({tr.t_imu_s[s / options.substeps], true, -1});
-    while (next_frame < n_frames && tr.t_cam_exposure_s[next_frame] < tb - kSameTime_s) {
-      const double te = tr.t_cam_exposure_s[next_frame];
-      if (!bounds.empty() && std::abs(bounds[0].t_s - te) <= kSameTime_s) {
-        bounds[0].frame = next_frame;
-      } else {
-        bounds.push_back({te, false, next_frame});
-      }
-      ++next_frame;
-    }
-    std::sort(bounds.begin(), bounds.end(),
-              [](const Boundary& x, const Boundary& y) { return x.t_s < y.t_s; });
-    for (const Boundary& e : bounds) {
+    const Eigen::Vector3d w_m = SetSecantVelocity(d, qpos_adr_, qvel_adr_, R_b, p_b, tb - ta);
+    // MuJoCo integrates the free joint up to each sample instant of the step.
+    for (const Boundary& e : StepBoundaries(s, options.substeps, tb, tr, &next_frame)) {
       if (e.t_s > d->time) {
         mj_integratePos(m, d->qpos, d->qvel, e.t_s - d->time);
         d->time = e.t_s;
       }
       mj_forward(m, d);
-      const Eigen::Matrix3d R_w_m = BodyRotation(d, rig_body_);
-      const Eigen::Vector3d p_w_m(d->xpos[3 * rig_body_], d->xpos[3 * rig_body_ + 1],
-                                  d->xpos[3 * rig_body_ + 2]);
+      const BodyPose pose = PoseOf(d, rig_body_);
       if (e.imu) {
-        const int k = s / options.substeps;
-        tr.R_w_m[k] = R_w_m;
-        tr.p_w_m[k] = p_w_m;
         // Specific force of the sample: MuJoCo's orientation and rate, the Motion's angular
         // acceleration (central difference of its rates at the step ends t_k -+ h/2) and
         // linear acceleration.
         const Eigen::Vector3d alpha_m = (w_b - w_a) / h;
-        const Eigen::Vector3d a_w = motion.AccelerationW(e.t_s, R_w_m, w_m, alpha_m);
-        for (int i = 0; i < n_imu; ++i) {
-          const ImuSpec& imu = rig_.imus[i];
-          const Eigen::Vector3d w_i(d->sensordata[gyro_adr_[i]], d->sensordata[gyro_adr_[i] + 1],
-                                    d->sensordata[gyro_adr_[i] + 2]);
-          const Eigen::Vector3d f_i =
-              imu.R_m_i.transpose() * SpecificForceM(R_w_m, w_m, alpha_m, a_w, imu.position_m);
-          tr.w_true.w.block<3, 1>(3 * i, k) = w_i;
-          tr.f_true.block<3, 1>(3 * i, k) = f_i;
-        }
+        const Eigen::Vector3d a_w = motion.AccelerationW(e.t_s, pose.R_w_m, w_m, alpha_m);
+        RecordImuSample(d, s / options.substeps, pose, rig_, gyro_adr_, w_m, alpha_m, a_w, &tr);
       }
-      if (e.frame >= 0) {
-        const int j = e.frame;
-        tr.R_w_m_cam[j] = R_w_m;
-        tr.p_w_m_cam[j] = p_w_m;
-        if (hook) {
-          CameraFrame frame;
-          frame.index = j;
-          frame.t_stamp_s = tr.t_cam_s[j];
-          frame.t_exposure_s = tr.t_cam_exposure_s[j];
-          frame.R_w_m = R_w_m;
-          frame.p_w_m = p_w_m;
-          frame.model = m;
-          frame.data = d;
-          frame.simulator = this;
-          const CameraReading reading = hook(frame);
-          tr.ref_valid[j] = reading.valid;
-          tr.R_w_m_ref[j] = reading.valid ? reading.R_w_m : Eigen::Matrix3d::Identity();
-        } else {
-          Eigen::Vector3d n;
-          for (int a = 0; a < 3; ++a) n[a] = ref_sigma * normal(ref_rng);
-          tr.R_w_m_ref[j] = R_w_m * fusion::Exp(n);
-          tr.ref_valid[j] = true;
-        }
-      }
+      if (e.frame >= 0) RecordFrame(e.frame, pose, hook, m, d, this, &synthetic, &tr);
     }
     mj_integratePos(m, d->qpos, d->qvel, tb - d->time);
     d->time = tb;
