@@ -648,17 +648,13 @@ int Collection::NumRecordings() const {
   return n;
 }
 
-Collection ReadCollection(const std::string& path) {
-  Collection c;
-  c.file = path;
-  try {
-    c.text = ReadTextFile(path, kMaxCollectionFileBytes);
-  } catch (const std::runtime_error& e) {
-    throw std::invalid_argument(std::string("collection file: ") + e.what());
-  }
+namespace {
+
+// The collection file's top level: its 'sessions' list, each a map (strict: unknown keys named).
+std::vector<StrictMap> SessionMaps(const std::string& path, const std::string& text) {
   YAML::Node root;
   try {
-    root = YAML::Load(c.text);
+    root = YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     FailAt(path, e.mark.line + 1, "(top level)", "YAML syntax error: " + e.msg);
   }
@@ -671,109 +667,164 @@ Collection ReadCollection(const std::string& path) {
   std::vector<StrictMap> list = top.MapList("sessions");
   top.Finish();
   if (list.empty()) top.Fail("sessions", "no session listed");
+  return list;
+}
 
-  std::error_code ec;
-  const fs::path base = fs::absolute(fs::path(path), ec).parent_path();
-  const auto resolve = [&](const std::string& v) {
+// Folders as the collection file names them: relative ones from the file's folder.
+class CollectionPaths {
+ public:
+  explicit CollectionPaths(const std::string& path) {
+    std::error_code ec;
+    base_ = fs::absolute(fs::path(path), ec).parent_path();
+  }
+  fs::path Resolve(const std::string& v) const {
     fs::path p(v);
-    if (p.is_relative()) p = base / p;
+    if (p.is_relative()) p = base_ / p;
     return p.lexically_normal();
-  };
-  const auto canonical = [&](const fs::path& p) {
+  }
+  // The folder's canonical path where it resolves, else p itself: the key of the duplicate checks.
+  static std::string Canonical(const fs::path& p) {
     std::error_code e;
     const fs::path q = fs::weakly_canonical(p, e);
     return (e ? p : q).string();
-  };
+  }
+
+ private:
+  fs::path base_;
+};
+
+// Where the sessions read so far listed their names and folders, for the duplicate checks.
+struct CollectionListings {
   std::map<std::string, Listed> names;                     // session name -> where
   std::map<std::string, Listed> recordings, calibrations;  // canonical folder -> where
-  for (size_t i = 0; i < list.size(); ++i) {
-    StrictMap& m = list[i];
-    CollectionSession s;
-    s.line = m.Line();
-    std::string cal, calib;
-    const bool has_name = m.Read("name", &s.name);
-    const bool has_cal = m.Read("calibration", &cal);
-    const bool has_calib = m.Read("calib", &calib);
-    const bool has_recs = m.Has("recordings");
-    const YAML::Node recs = m.Node("recordings");
-    m.Finish();
-    if (!has_name) m.Fail("name", "missing: every session needs a name");
-    if (!ValidSessionName(s.name))
-      m.Fail("name", "'" + s.name + "' is not a folder name: letters, digits, '_', '-', '.' only, not starting with '.'");
-    if (names.count(s.name))
-      m.Fail("name", "duplicate session name '" + s.name + "' (also " + names[s.name].path + " at line " +
-                         std::to_string(names[s.name].line) + ")");
-    names[s.name] = {m.Path("name"), m.Line("name")};
-    if (has_cal && has_calib)
-      m.Fail("calib", "give either 'calibration' (a calibration recording) or 'calib' (a stage-A file), not both");
-    if (!has_cal && !has_calib)
-      m.Fail("calibration", "missing: a calibration recording ('calibration: FOLDER') or a stage-A file "
-                            "('calib: FILE')");
-    if (has_cal) {
-      if (cal.empty()) m.Fail("calibration", "empty: expected a calibration recording folder");
-      const fs::path p = resolve(cal);
-      if (!fs::is_directory(p, ec)) m.Fail("calibration", p.string() + ": no such folder");
-      if (!fs::is_directory(p / "mav0", ec))
-        m.Fail("calibration", p.string() + ": not a recording in the EuRoC layout (no mav0/ in it)");
-      s.calibration_dir = p.string();
-      s.calibration_source = "recording " + cal;
-      if (!calibrations.count(canonical(p))) calibrations[canonical(p)] = {m.Path("calibration"), m.Line("calibration")};
-    } else {
-      if (calib.empty()) m.Fail("calib", "empty: expected a stage-A file (bacsim calibrate)");
-      const fs::path p = resolve(calib);
-      if (!fs::is_regular_file(p, ec)) m.Fail("calib", p.string() + ": no such file");
-      try {
-        data::ReadCalibrationYaml(p.string());
-      } catch (const std::exception& e) {
-        m.Fail("calib", std::string("not a stage-A file: ") + e.what());
-      }
-      s.calib_file = p.string();
-      s.calibration_source = "file " + calib;
+};
+
+// Session m's calibration into s: the recording folder cal when has_cal (listed in
+// *calibrations), else the stage-A file calib.
+void ReadSessionCalibration(const StrictMap& m, bool has_cal, const std::string& cal, const std::string& calib,
+                            const CollectionPaths& paths, CollectionSession* s,
+                            std::map<std::string, Listed>* calibrations) {
+  std::error_code ec;
+  if (has_cal) {
+    if (cal.empty()) m.Fail("calibration", "empty: expected a calibration recording folder");
+    const fs::path p = paths.Resolve(cal);
+    if (!fs::is_directory(p, ec)) m.Fail("calibration", p.string() + ": no such folder");
+    if (!fs::is_directory(p / "mav0", ec))
+      m.Fail("calibration", p.string() + ": not a recording in the EuRoC layout (no mav0/ in it)");
+    s->calibration_dir = p.string();
+    s->calibration_source = "recording " + cal;
+    const std::string key = CollectionPaths::Canonical(p);
+    if (!calibrations->count(key)) (*calibrations)[key] = {m.Path("calibration"), m.Line("calibration")};
+  } else {
+    if (calib.empty()) m.Fail("calib", "empty: expected a stage-A file (bacsim calibrate)");
+    const fs::path p = paths.Resolve(calib);
+    if (!fs::is_regular_file(p, ec)) m.Fail("calib", p.string() + ": no such file");
+    try {
+      data::ReadCalibrationYaml(p.string());
+    } catch (const std::exception& e) {
+      m.Fail("calib", std::string("not a stage-A file: ") + e.what());
     }
-    if (!has_recs) m.Fail("recordings", "missing: the list of recording folders flown with this calibration");
-    if (!recs.IsSequence() || recs.size() == 0)
-      m.Fail("recordings", "expected a non-empty list of recording folders, e.g. [flight1, flight2]");
-    std::map<std::string, Listed> own_names;
-    for (size_t k = 0; k < recs.size(); ++k) {
-      const YAML::Node& v = recs[k];
-      const std::string where = m.Path("recordings") + "[" + std::to_string(k) + "]";
-      const int line = v.Mark().line + 1;
-      if (!v.IsScalar() || v.Scalar().empty()) FailAt(path, line, where, "expected a recording folder");
-      CollectionRecording r;
-      r.as_written = v.Scalar();
-      r.line = line;
-      const fs::path p = resolve(r.as_written);
-      if (!fs::is_directory(p, ec)) FailAt(path, line, where, p.string() + ": no such folder");
-      if (!fs::is_directory(p / "mav0", ec))
-        FailAt(path, line, where, p.string() + ": not a recording in the EuRoC layout (no mav0/ in it)");
-      r.dir = p.string();
-      const std::string key = canonical(p);
-      if (recordings.count(key))
-        FailAt(path, line, where, "'" + r.as_written + "' is listed twice (also " + recordings[key].path + " at line " +
-                                      std::to_string(recordings[key].line) + ")");
-      recordings[key] = {where, line};
-      r.name = fs::path(key).filename().string();
-      if (r.name.empty() || r.name == "." || r.name == "..")
-        FailAt(path, line, where, "'" + r.as_written + "': a recording folder needs a name");
-      for (const char* reserved : {"calib.yaml", "calib-bias.csv", "stage_a.txt", "summary.json"})
-        if (r.name == reserved)
-          FailAt(path, line, where, "a recording folder may not be named " + r.name + " (a file of its session)");
-      if (own_names.count(r.name))
-        FailAt(path, line, where, "two recordings of session '" + s.name + "' share the folder name '" + r.name +
-                                      "' (also " + own_names[r.name].path + " at line " +
-                                      std::to_string(own_names[r.name].line) +
-                                      "): their output folders would collide; rename one");
-      own_names[r.name] = {where, line};
-      s.recordings.push_back(r);
-    }
-    c.sessions.push_back(s);
+    s->calib_file = p.string();
+    s->calibration_source = "file " + calib;
   }
+}
+
+// Entry v (key path where) of session_name's recordings in the collection file path: a recording
+// folder listed once in the whole collection (*recordings) whose name is its own in the session
+// (*own_names) and no file of the session's.
+CollectionRecording ReadListedRecording(const std::string& path, const YAML::Node& v, const std::string& where,
+                                        const std::string& session_name, const CollectionPaths& paths,
+                                        std::map<std::string, Listed>* recordings,
+                                        std::map<std::string, Listed>* own_names) {
+  std::error_code ec;
+  const int line = v.Mark().line + 1;
+  if (!v.IsScalar() || v.Scalar().empty()) FailAt(path, line, where, "expected a recording folder");
+  CollectionRecording r;
+  r.as_written = v.Scalar();
+  r.line = line;
+  const fs::path p = paths.Resolve(r.as_written);
+  if (!fs::is_directory(p, ec)) FailAt(path, line, where, p.string() + ": no such folder");
+  if (!fs::is_directory(p / "mav0", ec))
+    FailAt(path, line, where, p.string() + ": not a recording in the EuRoC layout (no mav0/ in it)");
+  r.dir = p.string();
+  const std::string key = CollectionPaths::Canonical(p);
+  if (recordings->count(key))
+    FailAt(path, line, where, "'" + r.as_written + "' is listed twice (also " + (*recordings)[key].path + " at line " +
+                                  std::to_string((*recordings)[key].line) + ")");
+  (*recordings)[key] = {where, line};
+  r.name = fs::path(key).filename().string();
+  if (r.name.empty() || r.name == "." || r.name == "..")
+    FailAt(path, line, where, "'" + r.as_written + "': a recording folder needs a name");
+  for (const char* reserved : {"calib.yaml", "calib-bias.csv", "stage_a.txt", "summary.json"})
+    if (r.name == reserved)
+      FailAt(path, line, where, "a recording folder may not be named " + r.name + " (a file of its session)");
+  if (own_names->count(r.name))
+    FailAt(path, line, where, "two recordings of session '" + session_name + "' share the folder name '" + r.name +
+                                  "' (also " + (*own_names)[r.name].path + " at line " +
+                                  std::to_string((*own_names)[r.name].line) +
+                                  "): their output folders would collide; rename one");
+  (*own_names)[r.name] = {where, line};
+  return r;
+}
+
+// Session m of the collection file path: a name of its own, a calibration, its recordings; its
+// name and folders added to *seen.
+CollectionSession ReadSession(StrictMap& m, const std::string& path, const CollectionPaths& paths,
+                              CollectionListings* seen) {
+  CollectionSession s;
+  s.line = m.Line();
+  std::string cal, calib;
+  const bool has_name = m.Read("name", &s.name);
+  const bool has_cal = m.Read("calibration", &cal);
+  const bool has_calib = m.Read("calib", &calib);
+  const bool has_recs = m.Has("recordings");
+  const YAML::Node recs = m.Node("recordings");
+  m.Finish();
+  std::map<std::string, Listed>& names = seen->names;
+  if (!has_name) m.Fail("name", "missing: every session needs a name");
+  if (!ValidSessionName(s.name))
+    m.Fail("name", "'" + s.name + "' is not a folder name: letters, digits, '_', '-', '.' only, not starting with '.'");
+  if (names.count(s.name))
+    m.Fail("name", "duplicate session name '" + s.name + "' (also " + names[s.name].path + " at line " +
+                       std::to_string(names[s.name].line) + ")");
+  names[s.name] = {m.Path("name"), m.Line("name")};
+  if (has_cal && has_calib)
+    m.Fail("calib", "give either 'calibration' (a calibration recording) or 'calib' (a stage-A file), not both");
+  if (!has_cal && !has_calib)
+    m.Fail("calibration", "missing: a calibration recording ('calibration: FOLDER') or a stage-A file "
+                          "('calib: FILE')");
+  ReadSessionCalibration(m, has_cal, cal, calib, paths, &s, &seen->calibrations);
+  if (!has_recs) m.Fail("recordings", "missing: the list of recording folders flown with this calibration");
+  if (!recs.IsSequence() || recs.size() == 0)
+    m.Fail("recordings", "expected a non-empty list of recording folders, e.g. [flight1, flight2]");
+  std::map<std::string, Listed> own_names;
+  for (size_t k = 0; k < recs.size(); ++k) {
+    const std::string where = m.Path("recordings") + "[" + std::to_string(k) + "]";
+    s.recordings.push_back(ReadListedRecording(path, recs[k], where, s.name, paths, &seen->recordings, &own_names));
+  }
+  return s;
+}
+
+}  // namespace
+
+Collection ReadCollection(const std::string& path) {
+  Collection c;
+  c.file = path;
+  try {
+    c.text = ReadTextFile(path, kMaxCollectionFileBytes);
+  } catch (const std::runtime_error& e) {
+    throw std::invalid_argument(std::string("collection file: ") + e.what());
+  }
+  std::vector<StrictMap> list = SessionMaps(path, c.text);
+  const CollectionPaths paths(path);
+  CollectionListings seen;
+  for (size_t i = 0; i < list.size(); ++i) c.sessions.push_back(ReadSession(list[i], path, paths, &seen));
   // A calibration recording is never scored: its windows would be in-sample.
-  for (const auto& [key, where] : recordings)
-    if (calibrations.count(key))
+  for (const auto& [key, where] : seen.recordings)
+    if (seen.calibrations.count(key))
       FailAt(path, where.line, where.path,
-             "is also a calibration recording (" + calibrations[key].path + " at line " +
-                 std::to_string(calibrations[key].line) + "): its scores would be in-sample");
+             "is also a calibration recording (" + seen.calibrations[key].path + " at line " +
+                 std::to_string(seen.calibrations[key].line) + "): its scores would be in-sample");
   return c;
 }
 
