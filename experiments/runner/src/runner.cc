@@ -148,6 +148,72 @@ void AddReportTime(RunResult* r, double wall_s, double cpu_s) {
   WriteTimings(*r);
 }
 
+namespace {
+
+// The screen of the run: its texture, generated from the tag family's code bits, written into
+// folder under a name of this process and renamed into place, so that shards starting together
+// never read a torn file.
+sim::ScreenModel PlaceScreenTexture(const sim::TagBoard& board, const RunFolder& folder) {
+  const std::string texture = folder.Path("tag_board.png");
+  static std::atomic<int> texture_count{0};
+  const std::string texture_tmp =
+      texture + "." + std::to_string(::getpid()) + "." + std::to_string(texture_count++) + ".tmp";
+  sim::ScreenModel screen = sim::MakeScreenModel(board, texture_tmp);
+  std::error_code ec;
+  fs::rename(texture_tmp, texture, ec);
+  if (ec) throw std::runtime_error(texture + ": cannot rename the temporary file into place: " + ec.message());
+  screen.texture_png = fs::absolute(texture).string();
+  return screen;
+}
+
+// Stage A's options of a run of protocol p by process options (who: "run" or "shard K/N").
+CalibrationStageOptions StageAOptions(const Protocol& p, const RunOptions& options, int threads,
+                                      const std::string& who, const std::string& truth_dir) {
+  CalibrationStageOptions a_opt;
+  a_opt.threads = threads;
+  a_opt.progress = options.progress;
+  a_opt.wait_s = options.stage_a_wait_s;
+  a_opt.who = who;
+  a_opt.rate_hold = p.rate_hold;
+  a_opt.interrupt = options.interrupt;
+  a_opt.truth_dir = truth_dir;
+  a_opt.accept_suspect = options.accept_suspect;
+  return a_opt;
+}
+
+// The track stage's options of a run of protocol p by process options.
+TrackStageOptions TrackOptions(const Protocol& p, const RunOptions& options, int threads,
+                               const std::string& truth_dir) {
+  TrackStageOptions t_opt;
+  t_opt.threads = threads;
+  t_opt.progress = options.progress;
+  t_opt.shard = options.shard;
+  t_opt.interrupt = options.interrupt;
+  t_opt.truth_dir = truth_dir;
+  t_opt.stage_c.window = p.bac_window;
+  t_opt.stage_c.bac.max_condition = p.max_condition;
+  t_opt.stage_c.criterion = p.criterion;
+  t_opt.stage_c.bac2_imus = p.bac2_imus;
+  t_opt.stage_c.hold = p.rate_hold;
+  t_opt.track_limit = options.track_limit;
+  t_opt.reference.weighting = p.reference_weighting;
+  return t_opt;
+}
+
+// The summary of the whole folder into result, with its wall and CPU time.
+void SummarizeFolder(const RunFolder& folder, RunResult* result) {
+  const auto t_sum = Clock::now();
+  const double cpu_sum = ProcessCpuSeconds();
+  const SummarizeResult s = SummarizeRun(folder.dir());
+  result->summary = s.summary;
+  result->tracks_excluded = s.tracks_excluded;
+  result->summarized = true;
+  result->timings_s["summary"] = Seconds(t_sum, Clock::now());
+  result->timings_s["summary_cpu"] = ProcessCpuSeconds() - cpu_sum;
+}
+
+}  // namespace
+
 RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   const auto t_start = Clock::now();
   ValidateConfig(config);
@@ -163,31 +229,12 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   const std::string truth_dir = TruthCacheFolder(options.truth_cache, options.out_dir);
   const RunFolder folder = RunFolder::Open(
       options.out_dir, config, sharded ? FolderMode::kJoin : options.resume ? FolderMode::kResume : FolderMode::kFresh);
-
-  // The screen texture, generated from the tag family's code bits; written under a name of this
-  // process and renamed into place, so that shards starting together never read a torn file.
   const sim::TagBoard board = sim::MakeTagBoard(config.screen);
-  const std::string texture = folder.Path("tag_board.png");
-  static std::atomic<int> texture_count{0};
-  const std::string texture_tmp =
-      texture + "." + std::to_string(::getpid()) + "." + std::to_string(texture_count++) + ".tmp";
-  sim::ScreenModel screen = sim::MakeScreenModel(board, texture_tmp);
-  std::error_code ec;
-  fs::rename(texture_tmp, texture, ec);
-  if (ec) throw std::runtime_error(texture + ": cannot rename the temporary file into place: " + ec.message());
-  screen.texture_png = fs::absolute(texture).string();
+  const sim::ScreenModel screen = PlaceScreenTexture(board, folder);
 
   // Stage A, once per run folder.
-  CalibrationStageOptions a_opt;
-  a_opt.threads = threads;
-  a_opt.progress = options.progress;
-  a_opt.wait_s = options.stage_a_wait_s;
-  a_opt.who = who;
-  a_opt.rate_hold = p.rate_hold;
-  a_opt.interrupt = options.interrupt;
-  a_opt.truth_dir = truth_dir;
-  a_opt.accept_suspect = options.accept_suspect;
-  const std::optional<CalibrationStage> stage_a = RunCalibrationStage(config, folder, screen, board, a_opt);
+  const std::optional<CalibrationStage> stage_a =
+      RunCalibrationStage(config, folder, screen, board, StageAOptions(p, options, threads, who, truth_dir));
   if (!stage_a) {
     result.interrupted = true;
     return result;
@@ -196,20 +243,8 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   for (const auto& [k, v] : stage_a->timings_s) result.timings_s[k] = v;
 
   // The tracks of this shard.
-  TrackStageOptions t_opt;
-  t_opt.threads = threads;
-  t_opt.progress = options.progress;
-  t_opt.shard = options.shard;
-  t_opt.interrupt = options.interrupt;
-  t_opt.truth_dir = a_opt.truth_dir;
-  t_opt.stage_c.window = p.bac_window;
-  t_opt.stage_c.bac.max_condition = p.max_condition;
-  t_opt.stage_c.criterion = p.criterion;
-  t_opt.stage_c.bac2_imus = p.bac2_imus;
-  t_opt.stage_c.hold = p.rate_hold;
-  t_opt.track_limit = options.track_limit;
-  t_opt.reference.weighting = p.reference_weighting;
-  const TrackStageResult tracks = RunTrackStage(config, folder, *stage_a, screen, board, t_opt);
+  const TrackStageResult tracks =
+      RunTrackStage(config, folder, *stage_a, screen, board, TrackOptions(p, options, threads, truth_dir));
   for (const auto& [k, v] : tracks.timings_s) result.timings_s[k] = v;
   result.tracks_run = tracks.run;
   result.tracks_resumed = tracks.resumed;
@@ -225,16 +260,7 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
   // summary (and when both see all done they write the same deterministic summary.json).
   const bool summarize = !sharded && !result.interrupted && options.track_limit == 0 &&
                          (tracks.busy == 0 || folder.MissingTracks().empty());
-  if (summarize) {
-    const auto t_sum = Clock::now();
-    const double cpu_sum = ProcessCpuSeconds();
-    const SummarizeResult s = SummarizeRun(folder.dir());
-    result.summary = s.summary;
-    result.tracks_excluded = s.tracks_excluded;
-    result.summarized = true;
-    result.timings_s["summary"] = Seconds(t_sum, Clock::now());
-    result.timings_s["summary_cpu"] = ProcessCpuSeconds() - cpu_sum;
-  }
+  if (summarize) SummarizeFolder(folder, &result);
   result.timings_s["total_wall"] = Seconds(t_start, Clock::now());
   result.threads = threads;
   Explain(&result);
