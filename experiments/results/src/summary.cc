@@ -188,33 +188,25 @@ void CompareWithBestBaseline(const std::vector<TrackScores>& tracks, ExperimentS
 
 }  // namespace
 
-ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
-                                 const SummaryOptions& options) {
-  if (options.bootstrap < 1) throw std::invalid_argument("ComputeSummary: bootstrap must be >= 1");
-  if (!(options.alpha > 0.0 && options.alpha < 1.0)) {
-    throw std::invalid_argument("ComputeSummary: alpha outside (0, 1)");
-  }
-  ExperimentSummary s;
-  s.options = options;
-  s.tracks_total = static_cast<int>(tracks.size());
+namespace {
 
+// The tracks not excluded; the excluded ones and their reasons into s.
+std::vector<const TrackScores*> IncludedTracks(const std::vector<TrackScores>& tracks, ExperimentSummary* s) {
   std::vector<const TrackScores*> inc;
   for (const auto& t : tracks) {
     if (t.excluded) {
       const std::string reason = t.exclusion_reason.empty() ? "unspecified" : t.exclusion_reason;
-      s.excluded.push_back({t.track, reason});
-      ++s.exclusion_reasons[reason];
+      s->excluded.push_back({t.track, reason});
+      ++s->exclusion_reasons[reason];
     } else {
       inc.push_back(&t);
     }
   }
-  s.tracks_included = static_cast<int>(inc.size());
-  if (inc.empty()) {
-    throw std::invalid_argument("ComputeSummary: no included track (" +
-                                std::to_string(s.tracks_total) + " tracks, all excluded)");
-  }
+  return inc;
+}
 
-  // One horizon grid for all included tracks.
+// One horizon grid for all included tracks (within tol_s): the first's.
+const std::vector<double>& CommonHorizonGrid(const std::vector<const TrackScores*>& inc, double tol_s) {
   const std::vector<double>& grid = inc.front()->horizons_s;
   if (grid.empty()) {
     throw std::invalid_argument("ComputeSummary: track " + std::to_string(inc.front()->track) +
@@ -223,7 +215,7 @@ ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
   for (const TrackScores* t : inc) {
     bool same = t->horizons_s.size() == grid.size();
     for (size_t k = 0; same && k < grid.size(); ++k) {
-      same = std::abs(t->horizons_s[k] - grid[k]) <= options.horizon_tol_s;
+      same = std::abs(t->horizons_s[k] - grid[k]) <= tol_s;
     }
     if (!same) {
       throw std::invalid_argument("ComputeSummary: track " + std::to_string(t->track) +
@@ -231,180 +223,205 @@ ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
                                   std::to_string(inc.front()->track));
     }
   }
+  return grid;
+}
 
-  std::set<std::string> present;
-  for (const TrackScores* t : inc) {
-    for (const auto& kv : t->angle_rad) present.insert(kv.first);
-  }
-  if (!present.count(options.baseline)) {
-    throw std::invalid_argument("ComputeSummary: baseline method '" + options.baseline +
-                                "' not in the scores");
-  }
-  if (s.options.tested.empty()) s.options.tested = AutoTested(present, options.baseline);
-  std::vector<std::string> methods = {options.baseline};
-  for (const auto& m : s.options.tested) {
-    if (m == options.baseline) continue;
+// The summarized methods: the baseline first, then each of tested once (all in present).
+std::vector<std::string> SummarizedMethods(const std::set<std::string>& present, const std::string& baseline,
+                                           const std::vector<std::string>& tested) {
+  std::vector<std::string> methods = {baseline};
+  for (const auto& m : tested) {
+    if (m == baseline) continue;
     if (!present.count(m)) {
       throw std::invalid_argument("ComputeSummary: tested method '" + m + "' not in the scores");
     }
     if (std::find(methods.begin(), methods.end(), m) == methods.end()) methods.push_back(m);
   }
+  return methods;
+}
+
+// Every included track has every method's angles on the grid, finite and non-negative.
+void CheckScores(const std::vector<const TrackScores*>& inc, const std::vector<std::string>& methods,
+                 const std::vector<double>& grid) {
   for (const auto& m : methods) {
     for (const TrackScores* t : inc) {
       auto it = t->angle_rad.find(m);
-      const std::string where = "ComputeSummary: track " + std::to_string(t->track) +
-                                ", method '" + m + "'";
+      const std::string where = "ComputeSummary: track " + std::to_string(t->track) + ", method '" + m + "'";
       if (it == t->angle_rad.end()) throw std::invalid_argument(where + " missing");
       if (it->second.size() != grid.size()) {
-        throw std::invalid_argument(where + ": " + std::to_string(it->second.size()) +
-                                    " values for " + std::to_string(grid.size()) + " horizons");
+        throw std::invalid_argument(where + ": " + std::to_string(it->second.size()) + " values for " +
+                                    std::to_string(grid.size()) + " horizons");
       }
       for (size_t k = 0; k < grid.size(); ++k) {
         if (!(std::isfinite(it->second[k]) && it->second[k] >= 0.0)) {
-          throw std::invalid_argument(where + ", horizon " + FormatSeconds(grid[k]) +
-                                      " s: angle " + std::to_string(it->second[k]) +
-                                      " is not a finite non-negative number");
+          throw std::invalid_argument(where + ", horizon " + FormatSeconds(grid[k]) + " s: angle " +
+                                      std::to_string(it->second[k]) + " is not a finite non-negative number");
         }
       }
     }
   }
+}
 
-  // The test family (requested test and report horizons on the grid) and the curve grid.
+// A requested horizon h takes the nearest grid horizon (*k_out) within half the local grid
+// spacing or tol_s (so 0.25 s maps to 0.2515 s on a 342 Hz grid); false when there is none.
+bool NearestGridHorizon(const std::vector<double>& grid, double h, double tol_s, size_t* k_out) {
+  size_t best = 0;
+  for (size_t k = 1; k < grid.size(); ++k) {
+    if (std::abs(grid[k] - h) < std::abs(grid[best] - h)) best = k;
+  }
+  double spacing = 0.0;
+  if (best > 0) spacing = grid[best] - grid[best - 1];
+  if (best + 1 < grid.size()) spacing = std::max(spacing, grid[best + 1] - grid[best]);
+  *k_out = best;
+  return std::abs(grid[best] - h) <= std::max(tol_s, 0.5 * spacing + 1e-12);
+}
+
+// The grid indices of the test family (requested test and report horizons on the grid) and of
+// the curves (the test family and at most options.max_curve_points more, the last included).
+struct HorizonChoice {
   std::set<size_t> test_idx;
+  std::set<size_t> curve_idx;
+};
+
+// Chooses them on grid; the summary's missing, report, curve and test horizons into s (the
+// grid's values).
+HorizonChoice ChooseHorizons(const std::vector<double>& grid, const SummaryOptions& options, ExperimentSummary* s) {
+  HorizonChoice c;
   std::vector<double> requested = options.test_horizons_s;
-  requested.insert(requested.end(), options.report_horizons_s.begin(),
-                   options.report_horizons_s.end());
+  requested.insert(requested.end(), options.report_horizons_s.begin(), options.report_horizons_s.end());
   std::sort(requested.begin(), requested.end());
   requested.erase(std::unique(requested.begin(), requested.end()), requested.end());
-  // A requested horizon takes the nearest grid horizon within half the local grid spacing (so
-  // 0.25 s maps to 0.2515 s on a 342 Hz grid); the summary reports the grid's value.
-  auto nearest = [&](double h, size_t* k_out) {
-    size_t best = 0;
-    for (size_t k = 1; k < grid.size(); ++k) {
-      if (std::abs(grid[k] - h) < std::abs(grid[best] - h)) best = k;
-    }
-    double spacing = 0.0;
-    if (best > 0) spacing = grid[best] - grid[best - 1];
-    if (best + 1 < grid.size()) spacing = std::max(spacing, grid[best + 1] - grid[best]);
-    *k_out = best;
-    return std::abs(grid[best] - h) <= std::max(options.horizon_tol_s, 0.5 * spacing + 1e-12);
-  };
   for (double h : requested) {
     size_t k = 0;
-    if (nearest(h, &k)) {
-      test_idx.insert(k);
+    if (NearestGridHorizon(grid, h, options.horizon_tol_s, &k)) {
+      c.test_idx.insert(k);
     } else {
-      s.missing_horizons_s.push_back(h);
+      s->missing_horizons_s.push_back(h);
     }
   }
   for (double h : options.report_horizons_s) {
     size_t k = 0;
-    if (nearest(h, &k)) s.report_horizons_s.push_back(grid[k]);
+    if (NearestGridHorizon(grid, h, options.horizon_tol_s, &k)) s->report_horizons_s.push_back(grid[k]);
   }
-  std::set<size_t> curve_idx = test_idx;
+  c.curve_idx = c.test_idx;
   const size_t max_points = static_cast<size_t>(std::max(2, options.max_curve_points));
   const size_t step = (grid.size() + max_points - 1) / max_points;
-  for (size_t k = 0; k < grid.size(); k += step) curve_idx.insert(k);
-  curve_idx.insert(grid.size() - 1);
-  for (size_t k : curve_idx) s.horizons_s.push_back(grid[k]);
-  for (size_t k : test_idx) s.test_horizons_s.push_back(grid[k]);
+  for (size_t k = 0; k < grid.size(); k += step) c.curve_idx.insert(k);
+  c.curve_idx.insert(grid.size() - 1);
+  for (size_t k : c.curve_idx) s->horizons_s.push_back(grid[k]);
+  for (size_t k : c.test_idx) s->test_horizons_s.push_back(grid[k]);
+  return c;
+}
 
-  BootstrapOptions bo;
-  bo.resamples = options.bootstrap;
-  bo.level = options.ci_level;
-  bo.method = options.ci_method;
-  const int n = s.tracks_included;
-  auto column = [&](const std::string& m, size_t k) {
-    std::vector<double> v(inc.size());
-    for (size_t i = 0; i < inc.size(); ++i) v[i] = inc[i]->angle_rad.at(m)[k];
-    return v;
-  };
+// Method m's errors at grid index k over the included tracks.
+std::vector<double> ErrorColumn(const std::vector<const TrackScores*>& inc, const std::string& m, size_t k) {
+  std::vector<double> v(inc.size());
+  for (size_t i = 0; i < inc.size(); ++i) v[i] = inc[i]->angle_rad.at(m)[k];
+  return v;
+}
 
-  for (const auto& m : methods) {
-    MethodSummary ms;
-    ms.method = m;
-    ms.is_baseline = m == options.baseline;
-    const auto resamples = BootstrapIndices(n, options.bootstrap, MethodSeed(options.seed, m));
-    for (size_t k : curve_idx) {
-      HorizonStats h;
-      h.horizon_s = grid[k];
-      const std::vector<double> e = column(m, k);
-      double sum = 0.0;
-      for (double v : e) sum += v;
-      h.mean_rad = sum / n;
-      h.median_rad = Median(e);
-      h.p95_rad = Quantile(e, 0.95);
-      h.tested = !ms.is_baseline && test_idx.count(k);
-      if (ms.is_baseline) {
-        h.mean_diff_rad = kNaN;
-        h.improvement_pct = 0.0;
-        h.mean_diff_ci = {kNaN, kNaN, kNaN, options.ci_level, "none"};
-        h.improvement_ci = {0.0, kNaN, kNaN, options.ci_level, "none"};
-      } else {
-        const std::vector<double> b = column(options.baseline, k);
-        std::vector<double> d(n);
-        for (int i = 0; i < n; ++i) d[i] = e[i] - b[i];
-        h.wilcoxon = WilcoxonSignedRank(d);
-        h.mean_diff_ci = BootstrapCi(
-            [&](const std::vector<int>& idx) {
-              double acc = 0.0;
-              for (int i : idx) acc += d[i];
-              return acc / static_cast<double>(idx.size());
-            },
-            n, resamples, bo.level, bo.method);
-        h.mean_diff_rad = h.mean_diff_ci.estimate;
-        h.improvement_ci = BootstrapCi(
-            [&](const std::vector<int>& idx) {
-              double sm = 0.0, sb = 0.0;
-              for (int i : idx) {
-                sm += e[i];
-                sb += b[i];
-              }
-              return sb > 0.0 ? 100.0 * (1.0 - sm / sb) : kNaN;
-            },
-            n, resamples, bo.level, bo.method);
-        h.improvement_pct = h.improvement_ci.estimate;
-      }
-      ms.horizons.push_back(std::move(h));
-    }
-    if (!ms.is_baseline) {
-      // Holm over the method's tested horizons; direction from W+ against its null mean.
-      std::vector<double> p;
-      std::vector<HorizonStats*> fam;
-      for (auto& h : ms.horizons) {
-        if (h.tested) {
-          p.push_back(h.wilcoxon.p_two_sided);
-          fam.push_back(&h);
+// Against the baseline's errors b at the same horizon: the paired Wilcoxon test of the
+// differences and the bootstrap intervals (over resamples) of their mean and of the improvement.
+void CompareWithBaseline(const std::vector<double>& e, const std::vector<double>& b,
+                         const std::vector<std::vector<int>>& resamples, const SummaryOptions& options,
+                         HorizonStats* h) {
+  const int n = static_cast<int>(e.size());
+  std::vector<double> d(n);
+  for (int i = 0; i < n; ++i) d[i] = e[i] - b[i];
+  h->wilcoxon = WilcoxonSignedRank(d);
+  h->mean_diff_ci = BootstrapCi(
+      [&](const std::vector<int>& idx) {
+        double acc = 0.0;
+        for (int i : idx) acc += d[i];
+        return acc / static_cast<double>(idx.size());
+      },
+      n, resamples, options.ci_level, options.ci_method);
+  h->mean_diff_rad = h->mean_diff_ci.estimate;
+  h->improvement_ci = BootstrapCi(
+      [&](const std::vector<int>& idx) {
+        double sm = 0.0, sb = 0.0;
+        for (int i : idx) {
+          sm += e[i];
+          sb += b[i];
         }
-      }
-      const std::vector<double> adj = HolmAdjust(p);
-      bool prefix = true;
-      for (size_t j = 0; j < fam.size(); ++j) {
-        HorizonStats& h = *fam[j];
-        h.p_holm = adj[j];
-        h.verdict = HorizonVerdict(h.wilcoxon, adj[j], n, static_cast<int>(fam.size()), options.alpha);
-        prefix = prefix && h.verdict == kVerdictBetter;
-        if (prefix) ms.better_up_to_s = h.horizon_s;
-      }
-    }
-    s.methods.push_back(std::move(ms));
-  }
-  for (auto& ms : s.methods) {
-    if (!ms.is_baseline) ms.headline = Headline(ms, s);
-  }
-  if (options.versus_best_baseline) CompareWithBestBaseline(tracks, &s);
+        return sb > 0.0 ? 100.0 * (1.0 - sm / sb) : kNaN;
+      },
+      n, resamples, options.ci_level, options.ci_method);
+  h->improvement_pct = h->improvement_ci.estimate;
+}
 
-  // Axis usage (Fig. 2) and BAC-oracle agreement.
+// Holm over the method's tested horizons; direction from W+ against its null mean: each tested
+// horizon's adjusted p and verdict, and how far the method is better from the first on.
+void ApplyHolm(int n, double alpha, MethodSummary* ms) {
+  std::vector<double> p;
+  std::vector<HorizonStats*> fam;
+  for (auto& h : ms->horizons) {
+    if (h.tested) {
+      p.push_back(h.wilcoxon.p_two_sided);
+      fam.push_back(&h);
+    }
+  }
+  const std::vector<double> adj = HolmAdjust(p);
+  bool prefix = true;
+  for (size_t j = 0; j < fam.size(); ++j) {
+    HorizonStats& h = *fam[j];
+    h.p_holm = adj[j];
+    h.verdict = HorizonVerdict(h.wilcoxon, adj[j], n, static_cast<int>(fam.size()), alpha);
+    prefix = prefix && h.verdict == kVerdictBetter;
+    if (prefix) ms->better_up_to_s = h.horizon_s;
+  }
+}
+
+// Method m over the included tracks at the chosen horizons of grid: errors, and against the
+// baseline (unless m is it) the tests and intervals.
+MethodSummary SummarizeMethod(const std::string& m, const std::vector<const TrackScores*>& inc,
+                              const std::vector<double>& grid, const HorizonChoice& c, const SummaryOptions& options) {
+  const int n = static_cast<int>(inc.size());
+  MethodSummary ms;
+  ms.method = m;
+  ms.is_baseline = m == options.baseline;
+  const auto resamples = BootstrapIndices(n, options.bootstrap, MethodSeed(options.seed, m));
+  for (size_t k : c.curve_idx) {
+    HorizonStats h;
+    h.horizon_s = grid[k];
+    const std::vector<double> e = ErrorColumn(inc, m, k);
+    double sum = 0.0;
+    for (double v : e) sum += v;
+    h.mean_rad = sum / n;
+    h.median_rad = Median(e);
+    h.p95_rad = Quantile(e, 0.95);
+    h.tested = !ms.is_baseline && c.test_idx.count(k);
+    if (ms.is_baseline) {
+      h.mean_diff_rad = kNaN;
+      h.improvement_pct = 0.0;
+      h.mean_diff_ci = {kNaN, kNaN, kNaN, options.ci_level, "none"};
+      h.improvement_ci = {0.0, kNaN, kNaN, options.ci_level, "none"};
+    } else {
+      CompareWithBaseline(e, ErrorColumn(inc, options.baseline, k), resamples, options, &h);
+    }
+    ms.horizons.push_back(std::move(h));
+  }
+  if (!ms.is_baseline) ApplyHolm(n, options.alpha, &ms);
+  return ms;
+}
+
+// The IMUs the scores name (imuK methods, BAC's and the oracle's axis choices).
+int ImuCount(const std::set<std::string>& present, const std::vector<const TrackScores*>& inc) {
   int n_imus = 0;
   for (const auto& m : present) n_imus = std::max(n_imus, ImuNumber(m) + 1);
   for (const TrackScores* t : inc) {
     for (int a = 0; a < 3; ++a) n_imus = std::max({n_imus, t->bac_imu[a] + 1, t->oracle_imu[a] + 1});
   }
-  AxisUsage& u = s.axis_usage;
+  return n_imus;
+}
+
+// Axis usage (Fig. 2) and BAC-oracle agreement over the included tracks, of n_imus IMUs, into s.
+void CountAxisChoices(const std::vector<const TrackScores*>& inc, int n_imus, ExperimentSummary* s) {
+  AxisUsage& u = s->axis_usage;
   for (int i = 0; i < n_imus; ++i) u.imus.push_back("imu" + std::to_string(i));
   u.bac.assign(n_imus, {{0, 0, 0}});
   u.oracle.assign(n_imus, {{0, 0, 0}});
-  Agreement& g = s.agreement;
+  Agreement& g = s->agreement;
   int agree_all = 0;
   std::array<int, 3> agree{{0, 0, 0}};
   for (const TrackScores* t : inc) {
@@ -442,6 +459,45 @@ ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
     g.all_axes = kNaN;
   }
   g.chance_per_axis = n_imus > 0 ? 1.0 / n_imus : kNaN;
+}
+
+}  // namespace
+
+ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
+                                 const SummaryOptions& options) {
+  if (options.bootstrap < 1) throw std::invalid_argument("ComputeSummary: bootstrap must be >= 1");
+  if (!(options.alpha > 0.0 && options.alpha < 1.0)) {
+    throw std::invalid_argument("ComputeSummary: alpha outside (0, 1)");
+  }
+  ExperimentSummary s;
+  s.options = options;
+  s.tracks_total = static_cast<int>(tracks.size());
+  const std::vector<const TrackScores*> inc = IncludedTracks(tracks, &s);
+  s.tracks_included = static_cast<int>(inc.size());
+  if (inc.empty()) {
+    throw std::invalid_argument("ComputeSummary: no included track (" +
+                                std::to_string(s.tracks_total) + " tracks, all excluded)");
+  }
+  const std::vector<double>& grid = CommonHorizonGrid(inc, options.horizon_tol_s);
+  std::set<std::string> present;
+  for (const TrackScores* t : inc) {
+    for (const auto& kv : t->angle_rad) present.insert(kv.first);
+  }
+  if (!present.count(options.baseline)) {
+    throw std::invalid_argument("ComputeSummary: baseline method '" + options.baseline +
+                                "' not in the scores");
+  }
+  if (s.options.tested.empty()) s.options.tested = AutoTested(present, options.baseline);
+  const std::vector<std::string> methods = SummarizedMethods(present, options.baseline, s.options.tested);
+  CheckScores(inc, methods, grid);
+
+  const HorizonChoice chosen = ChooseHorizons(grid, options, &s);
+  for (const auto& m : methods) s.methods.push_back(SummarizeMethod(m, inc, grid, chosen, options));
+  for (auto& ms : s.methods) {
+    if (!ms.is_baseline) ms.headline = Headline(ms, s);
+  }
+  if (options.versus_best_baseline) CompareWithBestBaseline(tracks, &s);
+  CountAxisChoices(inc, ImuCount(present, inc), &s);
   if (static_cast<double>(s.excluded.size()) > kMaxExcludedShare * s.tracks_total)
     WithholdVerdict(&s, "most tracks excluded: " + std::to_string(s.excluded.size()) + " of " +
                             std::to_string(s.tracks_total));
