@@ -263,15 +263,10 @@ void MethodsJson(Json& j, const std::string& key, const std::vector<MethodSummar
 
 }  // namespace
 
-void WriteSummaryJson(const std::string& path, const ExperimentSummary& s,
-                      const std::map<std::string, std::string>& metadata) {
-  Json j;
-  j.Open("", '{').Str("format", "bacsim-summary").Int("format_version", 1);
-  j.Open("metadata", '{');
-  for (const auto& [k, v] : metadata) j.Str(k, v);
-  j.Close('}');
+namespace {
 
-  const SummaryOptions& o = s.options;
+// summary.json's "options" (and "sequential" for a look of a sequential run).
+void OptionsJson(Json& j, const SummaryOptions& o) {
   j.Open("options", '{').Str("baseline", o.baseline);
   std::string tested = "[";
   for (size_t i = 0; i < o.tested.size(); ++i) tested += (i ? ", " : "") + JsonString(o.tested[i]);
@@ -300,7 +295,10 @@ void WriteSummaryJson(const std::string& path, const ExperimentSummary& s,
         .Str("spending", q.spending)
         .Close('}');
   }
+}
 
+// summary.json's "tracks": counts, the excluded ones and the exclusion reasons.
+void TracksJson(Json& j, const ExperimentSummary& s) {
   j.Open("tracks", '{')
       .Int("total", s.tracks_total)
       .Int("included", s.tracks_included)
@@ -313,25 +311,10 @@ void WriteSummaryJson(const std::string& path, const ExperimentSummary& s,
   j.Open("exclusion_reasons", '{');
   for (const auto& [reason, count] : s.exclusion_reasons) j.Int(reason, count);
   j.Close('}').Close('}');
+}
 
-  std::string withheld = "[";
-  for (size_t i = 0; i < s.verdict_withheld.size(); ++i)
-    withheld += (i ? ", " : "") + JsonString(s.verdict_withheld[i]);
-  j.Raw("verdict_withheld", withheld + "]");
-  j.Raw("horizons_s", JsonNums(s.horizons_s))
-      .Raw("test_horizons_s", JsonNums(s.test_horizons_s))
-      .Raw("report_horizons_s", JsonNums(s.report_horizons_s))
-      .Raw("missing_horizons_s", JsonNums(s.missing_horizons_s));
-
-  MethodsJson(j, "methods", s.methods);
-  if (!s.best_baseline.empty()) {
-    j.Open("versus_best_baseline", '{')
-        .Str("baseline", s.best_baseline)
-        .Str("chosen_by", "the literature baseline of lowest mean error over the tested horizons, on these tracks");
-    MethodsJson(j, "methods", s.versus_best);
-    j.Close('}');
-  }
-
+// summary.json's "axis_usage" and "agreement".
+void AxisChoicesJson(Json& j, const ExperimentSummary& s) {
   const AxisUsage& u = s.axis_usage;
   auto counts = [](const std::vector<std::array<int, 3>>& c) {
     std::string out = "[";
@@ -359,6 +342,38 @@ void WriteSummaryJson(const std::string& path, const ExperimentSummary& s,
       .Int("tracks_compared", g.tracks_compared)
       .Number("chance_per_axis", g.chance_per_axis)
       .Close('}');
+}
+
+}  // namespace
+
+void WriteSummaryJson(const std::string& path, const ExperimentSummary& s,
+                      const std::map<std::string, std::string>& metadata) {
+  Json j;
+  j.Open("", '{').Str("format", "bacsim-summary").Int("format_version", 1);
+  j.Open("metadata", '{');
+  for (const auto& [k, v] : metadata) j.Str(k, v);
+  j.Close('}');
+  OptionsJson(j, s.options);
+  TracksJson(j, s);
+
+  std::string withheld = "[";
+  for (size_t i = 0; i < s.verdict_withheld.size(); ++i)
+    withheld += (i ? ", " : "") + JsonString(s.verdict_withheld[i]);
+  j.Raw("verdict_withheld", withheld + "]");
+  j.Raw("horizons_s", JsonNums(s.horizons_s))
+      .Raw("test_horizons_s", JsonNums(s.test_horizons_s))
+      .Raw("report_horizons_s", JsonNums(s.report_horizons_s))
+      .Raw("missing_horizons_s", JsonNums(s.missing_horizons_s));
+
+  MethodsJson(j, "methods", s.methods);
+  if (!s.best_baseline.empty()) {
+    j.Open("versus_best_baseline", '{')
+        .Str("baseline", s.best_baseline)
+        .Str("chosen_by", "the literature baseline of lowest mean error over the tested horizons, on these tracks");
+    MethodsJson(j, "methods", s.versus_best);
+    j.Close('}');
+  }
+  AxisChoicesJson(j, s);
   j.Close('}');
   WriteAtomically(path, j.str() + "\n");
 }
