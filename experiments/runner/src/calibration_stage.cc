@@ -81,31 +81,34 @@ CalibrationStage ReadStageA(const Scenario& config, const RunFolder& folder, boo
   return s;
 }
 
-std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunFolder& folder,
-                                              const sim::ScreenModel& screen, const sim::TagBoard& board,
-                                              const CalibrationStageOptions& options) {
-  const Protocol& p = config.protocol;
+// Stage A as the truth (protocol.stage_a: truth): the true calibrations, the true time offset;
+// stage_a.json written.
+CalibrationStage TruthStageA(const Scenario& config, const RunFolder& folder) {
   CalibrationStage out;
   out.computed_here = true;
-  if (p.stage_a == StageA::kTruth) {
-    for (const auto& imu : config.imus) out.calibs.push_back(imu.TrueCalibration());
-    out.time_offset_s = config.camera.time_offset_s;
-    out.description = "truth";
-    WriteAtomically(folder.Path("stage_a.json"), StageAJson(out), data::Parent::kCreate);
-    return out;
-  }
-  std::vector<fusion::ImuNoiseDensities> densities;
-  for (const auto& imu : config.imus) densities.push_back(DensitiesOf(imu.errors));
+  for (const auto& imu : config.imus) out.calibs.push_back(imu.TrueCalibration());
+  out.time_offset_s = config.camera.time_offset_s;
+  out.description = "truth";
+  WriteAtomically(folder.Path("stage_a.json"), StageAJson(out), data::Parent::kCreate);
+  return out;
+}
 
-  // The calibration track rendered by all threads: part w measures the blocks of frames
-  // FrameInPart gives it; each frame's pixel noise depends only on j and the camera tracks tags
-  // only within a block, so the merged track does not depend on the thread count.
-  const auto t0 = Clock::now();
-  const int parts = WorkerCount(options.threads, static_cast<size_t>(kMaxThreads));
-  const int frames = static_cast<int>(std::floor(p.calibration_s * config.camera.rate_hz)) + 1;
-  Progress progress(options.progress, "stage A frames", config.camera.render ? frames : 0, 0);
-  progress.Message("stage A: simulating and rendering the " + fusion::ReadableNumber(p.calibration_s) +
-                   " s calibration track on " + std::to_string(parts) + " threads");
+// The calibration track and the covariance of each of its references.
+struct CalibrationTrack {
+  data::Track track;
+  std::vector<fusion::Mat3> cov;
+};
+
+// The calibration track rendered by parts threads: part w measures the blocks of frames
+// FrameInPart gives it; each frame's pixel noise depends only on j and the camera tracks tags
+// only within a block, so the merged track does not depend on the thread count. The workers'
+// timings into *timings_s; nothing when interrupted.
+std::optional<CalibrationTrack> SimulateCalibrationTrack(const Scenario& config, const sim::ScreenModel& screen,
+                                                         const sim::TagBoard& board,
+                                                         const CalibrationStageOptions& options, int parts,
+                                                         Progress* progress,
+                                                         std::map<std::string, double>* timings_s) {
+  const Protocol& p = config.protocol;
   std::vector<data::Track> tracks(parts);
   std::mutex timing_mutex;
   std::vector<std::vector<fusion::Mat3>> covs(parts);
@@ -113,11 +116,11 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
     ParallelFor(
         parts, parts,
         [&](int) -> ItemFn {
-          auto worker = TimedWorker(config, screen, board, options.truth_dir, "stage_a_", &out.timings_s, &timing_mutex);
+          auto worker = TimedWorker(config, screen, board, options.truth_dir, "stage_a_", timings_s, &timing_mutex);
           return [&, worker](size_t w) {
             tracks[w] = worker->Simulate(config.calibration_motion, p.calibration_s, kCalibrationTrack,
                                          p.calibration_s, parts, static_cast<int>(w),
-                                         &covs[w], options.interrupt, [&] { progress.Step(); });
+                                         &covs[w], options.interrupt, [&] { progress->Step(); });
           };
         },
         options.interrupt, "stage A calibration track");
@@ -126,14 +129,53 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
     throw;
   }
   if (options.interrupt && options.interrupt->load()) return std::nullopt;
-  data::Track calib_track = tracks[0];
-  std::vector<fusion::Mat3> calib_cov = covs[0];
-  for (int j = 0; j < calib_track.NumFrames(); ++j) {
+  CalibrationTrack c{tracks[0], covs[0]};
+  for (int j = 0; j < c.track.NumFrames(); ++j) {
     const int w = (j / FrameBlock()) % parts;
-    calib_track.R_w_m_ref[j] = tracks[w].R_w_m_ref[j];
-    calib_track.ref_valid[j] = tracks[w].ref_valid[j];
-    calib_cov[j] = covs[w][j];
+    c.track.R_w_m_ref[j] = tracks[w].R_w_m_ref[j];
+    c.track.ref_valid[j] = tracks[w].ref_valid[j];
+    c.cov[j] = covs[w][j];
   }
+  return c;
+}
+
+// Stage A's description: its accuracy against the truth the simulator knows (targets: the
+// mounting, and the constant C the track supports) and the check's worst ratio.
+std::string StageAAccuracy(const std::vector<fusion::GyroCalibration>& calibs,
+                           const std::vector<fusion::CalibrationTarget>& targets, const fusion::StageACheck& check,
+                           size_t n_refs) {
+  double worst_R_deg = 0.0, worst_C = 0.0;
+  for (size_t i = 0; i < calibs.size(); ++i) {
+    worst_R_deg = std::max(worst_R_deg, fusion::AngleBetween(calibs[i].R_m_i, targets[i].calib.R_m_i) * 180 / M_PI);
+    worst_C = std::max(worst_C, (calibs[i].C - targets[i].calib.C).cwiseAbs().maxCoeff());
+  }
+  std::ostringstream os;
+  os << "estimate: worst R_m_i error " << std::setprecision(3) << worst_R_deg
+     << " deg, worst C element error (against the constant C the track supports) " << worst_C << ", worst error / tolerance "
+     << check.worst_ratio << " (" << check.worst << "), " << n_refs << " references";
+  return os.str();
+}
+
+std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunFolder& folder,
+                                              const sim::ScreenModel& screen, const sim::TagBoard& board,
+                                              const CalibrationStageOptions& options) {
+  const Protocol& p = config.protocol;
+  if (p.stage_a == StageA::kTruth) return TruthStageA(config, folder);
+  CalibrationStage out;
+  out.computed_here = true;
+  std::vector<fusion::ImuNoiseDensities> densities;
+  for (const auto& imu : config.imus) densities.push_back(DensitiesOf(imu.errors));
+
+  const auto t0 = Clock::now();
+  const int parts = WorkerCount(options.threads, static_cast<size_t>(kMaxThreads));
+  const int frames = static_cast<int>(std::floor(p.calibration_s * config.camera.rate_hz)) + 1;
+  Progress progress(options.progress, "stage A frames", config.camera.render ? frames : 0, 0);
+  progress.Message("stage A: simulating and rendering the " + fusion::ReadableNumber(p.calibration_s) +
+                   " s calibration track on " + std::to_string(parts) + " threads");
+  const std::optional<CalibrationTrack> calib =
+      SimulateCalibrationTrack(config, screen, board, options, parts, &progress, &out.timings_s);
+  if (!calib) return std::nullopt;
+  const data::Track& calib_track = calib->track;
   const auto t1 = Clock::now();
   const double cpu1 = ProcessCpuSeconds();
   out.timings_s["stage_a_simulate_render"] = Seconds(t0, t1);
@@ -146,7 +188,7 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   out.time_offset_s = data::EstimateTimeOffset(calib_track.t_cam_s, calib_track.R_w_m_ref, calib_track.ref_valid,
                                                calib_track.w_meas, sync)
                           .offset_s;
-  const auto refs = ReferencesOf(calib_track, calib_cov, out.time_offset_s, p.calibration_s);
+  const auto refs = ReferencesOf(calib_track, calib->cov, out.time_offset_s, p.calibration_s);
   progress.Message("stage A: solving with " + std::to_string(refs.size()) + " references");
   fusion::StageAOptions a_opt;
   a_opt.solve.num_threads = parts;
@@ -159,19 +201,10 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   // this track supports (the simulator's C(t) varies; data/stage_a_target.h).
   const std::vector<fusion::CalibrationTarget> targets =
       data::ConstantCTargets(calib_track, refs.front().t_s, refs.back().t_s);
-  double worst_R_deg = 0.0, worst_C = 0.0;
-  for (size_t i = 0; i < out.calibs.size(); ++i) {
-    worst_R_deg = std::max(worst_R_deg, fusion::AngleBetween(out.calibs[i].R_m_i, targets[i].calib.R_m_i) * 180 / M_PI);
-    worst_C = std::max(worst_C, (out.calibs[i].C - targets[i].calib.C).cwiseAbs().maxCoeff());
-  }
   // Judged by the one check of stage A (fusion::CheckStageA); a failed one writes nothing unless
   // the user goes on, and then withholds the verdict.
   const fusion::StageACheck check = fusion::CheckStageA(a, targets);
-  std::ostringstream os;
-  os << "estimate: worst R_m_i error " << std::setprecision(3) << worst_R_deg
-     << " deg, worst C element error (against the constant C the track supports) " << worst_C << ", worst error / tolerance "
-     << check.worst_ratio << " (" << check.worst << "), " << refs.size() << " references";
-  out.description = os.str();
+  out.description = StageAAccuracy(out.calibs, targets, check, refs.size());
   for (const auto& w : a.warnings) {
     progress.Message("stage A warning: " + w);
     out.warnings += (out.warnings.empty() ? "" : "; ") + w;
