@@ -135,7 +135,7 @@ inline Data Generate(const Scenario& sc) {
   }
   std::mt19937_64 rng_ref(sc.seed * 1000003ULL + 999ULL);
   std::normal_distribution<double> nd(0.0, 1.0);
-  Vec3 delta = Vec3::Zero();
+  core::Vec3 delta = core::Vec3::Zero();
   bool first = true;
   for (double t = sc.cam_offset_s; t <= d.series.t_s.back(); t += 1.0 / sc.cam_rate_hz) {
     OrientationReference r;

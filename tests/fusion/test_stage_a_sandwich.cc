@@ -14,6 +14,9 @@
 
 namespace bacsim::fusion {
 namespace {
+using core::Log;
+using core::Mat3;
+using core::Vec3;
 
 using synthetic::Data;
 using synthetic::Generate;

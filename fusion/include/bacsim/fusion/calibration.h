@@ -162,8 +162,8 @@ struct StageAImu {
   // (near) singular, as with unobservable parameters
   CovarianceModel model = CovarianceModel::kInformation;
   int hac_bandwidth = 0;                // [reference intervals] the sandwich's L (0: not a sandwich)
-  core::Mat3 sigma_C = Mat3::Zero();          // [-] 1-sigma of each element of C (0 above the diagonal)
-  core::Vec3 sigma_R_m_i_rad = Vec3::Zero();  // [rad] 1-sigma of delta_R_m_i per IMU axis
+  core::Mat3 sigma_C = core::Mat3::Zero();    // [-] 1-sigma of each element of C (0 above the diagonal)
+  core::Vec3 sigma_R_m_i_rad = core::Vec3::Zero();// [rad] 1-sigma of delta_R_m_i per IMU axis
   std::vector<std::string> unobservable;  // CalibParamName of parameters the motion does not fix
   BiasTrack bias;                       // biases over time, one piece per reference interval
   std::vector<core::Mat3> R_w_m;              // estimated Master orientation at each reference used
