@@ -53,8 +53,8 @@ protocol: %s
 
 
 # Imu a with scale and bias drift, a 0.005 deg synthetic reference: stage A passes at
-# systematic_scale=0 and fails at systematic_scale=30 (about 2 s a point), so a sweep over
-# systematic_scale=0,30 has one good point and one failed one.
+# systematic_scale=0 and fails at systematic_scale=100 (about 2 s a point), so a sweep over
+# systematic_scale=0,100 has one good point and one failed one.
 FRAGILE_STAGE_A_SCENARIO = """name: t
 imu_rate_hz: 200
 imus:

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A sweep whose second point fails its stage A (IMU a's drift scaled by 30, reference 0.005 deg):
+"""A sweep whose second point fails its stage A (IMU a's drift scaled by 100, reference 0.005 deg: the true C(t) moves about its constant fit by more than stage A's check allows; at 30 the sandwich covariance of stage A covers the drift and the point passes):
 
     test_cli_sweep_withheld.py BACSIM
 
@@ -17,7 +17,7 @@ import tempfile
 
 from cli_util import FRAGILE_STAGE_A_SCENARIO, check, finish, run
 
-FAILED = "01_systematic_scale=30"
+FAILED = "01_systematic_scale=100"
 GOOD = "00_systematic_scale=0"
 
 
@@ -52,7 +52,7 @@ def main(exe):
         with open(scen, "w", encoding="utf-8") as f:
             f.write(FRAGILE_STAGE_A_SCENARIO)
         out = os.path.join(work, "sweep")
-        args = ["sweep", scen, "--out", out, "--set", "systematic_scale=0,30", "--quiet", "--threads", "2"]
+        args = ["sweep", scen, "--out", out, "--set", "systematic_scale=0,100", "--quiet", "--threads", "2"]
         r = run(exe, args, work)
         check(r.returncode == 3, "sweep exit status 3, got %d: %s" % (r.returncode, r.stderr[-2000:]))
         check("points failed and withheld" in r.stderr and FAILED in r.stderr and "stage A failed" in r.stderr,

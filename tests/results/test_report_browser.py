@@ -137,7 +137,7 @@ def main(exe, bacsim, script, fixture):
         scen = os.path.join(work, "s.yaml")
         with open(scen, "w", encoding="utf-8") as f:
             f.write(FRAGILE_STAGE_A_SCENARIO)
-        r = subprocess.run([bacsim, "sweep", scen, "--out", sweep, "--set", "systematic_scale=0,30", "--quiet",
+        r = subprocess.run([bacsim, "sweep", scen, "--out", sweep, "--set", "systematic_scale=0,100", "--quiet",
                             "--threads", "2"], capture_output=True, text=True, timeout=600)
         check(r.returncode == 3, "sweep with a failing point: exit 3, got %d: %s" % (r.returncode, r.stderr[-1500:]))
         page = os.path.join(sweep, "sweep.html")
