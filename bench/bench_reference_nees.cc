@@ -23,6 +23,7 @@
 #include "bacsim/runner/runner.h"
 #include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/calibration.h"
+#include "bacsim/fusion/stage_a_nees.h"
 #include "bacsim/sim/camera_reference.h"
 #include "bacsim/sim/driver.h"
 #include "bacsim/sim/rig_model.h"
@@ -130,15 +131,10 @@ int main(int argc, char** argv) {
                        static_cast<unsigned long long>(seed), i);
           continue;
         }
-        Eigen::Matrix<double, 9, 1> d;
-        const core::Mat3 dC = m.calib.C - targets[i].calib.C;
-        d << dC(0, 0), dC(1, 0), dC(1, 1), dC(2, 0), dC(2, 1), dC(2, 2),
-            core::Log(targets[i].calib.R_m_i.transpose() * m.calib.R_m_i);
-        const core::Vec3 dR = d.tail<3>();
-        const Eigen::Matrix<double, 6, 1> dc = d.head<6>();
-        tally.nees_R.push_back(dR.dot(m.CovR().ldlt().solve(dR)));
-        tally.nees_C.push_back(dc.dot(m.CovC().ldlt().solve(dc)));
-        tally.nees_joint.push_back(d.dot(m.cov.ldlt().solve(d)));
+        const fusion::StageANees e = fusion::NeesOf(m, targets[i]);
+        tally.nees_R.push_back(e.R_m_i);
+        tally.nees_C.push_back(e.C);
+        tally.nees_joint.push_back(e.joint);
         tally.chi2.push_back(m.chi2_per_dof);
         tally.bandwidth.push_back(m.hac_bandwidth);
       }

@@ -17,6 +17,7 @@ bacsim_add_library(fusion
     src/calibration_costs.cc
     src/calibration.cc
     src/stage_a_sandwich.cc
+    src/stage_a_nees.cc
   PUBLIC_DEPS bacsim::core Eigen3::Eigen
   PRIVATE_DEPS Ceres::ceres)
 install(TARGETS bacsim_fusion EXPORT bacsimTargets

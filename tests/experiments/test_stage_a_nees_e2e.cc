@@ -21,6 +21,7 @@
 #include "bacsim/runner/runner.h"
 #include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/calibration.h"
+#include "bacsim/fusion/stage_a_nees.h"
 #include "bacsim/core/so3.h"
 #include "bacsim/sim/camera_reference.h"
 #include "bacsim/sim/driver.h"
@@ -79,16 +80,11 @@ TEST(StageANees, RenderedWhiteCalibrationIsConsistent) {
       const fusion::StageAImu& m = r.imus[i];
       ASSERT_TRUE(m.converged);
       ASSERT_EQ(m.model, fusion::CovarianceModel::kSandwich);
-      Eigen::Matrix<double, 9, 1> d;
-      const core::Mat3 dC = m.calib.C - targets[i].calib.C;
-      d << dC(0, 0), dC(1, 0), dC(1, 1), dC(2, 0), dC(2, 1), dC(2, 2),
-          core::Log(targets[i].calib.R_m_i.transpose() * m.calib.R_m_i);
-      const core::Vec3 dR = d.tail<3>();
-      const Eigen::Matrix<double, 6, 1> dc = d.head<6>();
-      sum_R += dR.dot(m.CovR().ldlt().solve(dR));
-      sum_info_R += dR.dot(m.cov_information.bottomRightCorner<3, 3>().ldlt().solve(dR));
-      sum_C += dc.dot(m.CovC().ldlt().solve(dc));
-      sum_joint += d.dot(m.cov.ldlt().solve(d));
+      const fusion::StageANees e = fusion::NeesOf(m, targets[i]);
+      sum_R += e.R_m_i;
+      sum_info_R += e.R_m_i_information;
+      sum_C += e.C;
+      sum_joint += e.joint;
       ++n;
     }
   }
