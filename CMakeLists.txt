@@ -34,6 +34,7 @@ add_subdirectory(noise)
 add_subdirectory(sim/params)
 add_subdirectory(experiments/scenario)
 add_subdirectory(experiments/results)
+add_subdirectory(pipeline)
 if(BACSIM_WITH_SIM)
   find_package(mujoco CONFIG REQUIRED)
   find_package(apriltag CONFIG REQUIRED)
@@ -65,7 +66,7 @@ if(BACSIM_BUILD_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-# Exported package: find_package(bacsim) gives bacsim::core, bacsim::fusion, bacsim::data and bacsim::noise.
+# Exported package: find_package(bacsim) gives bacsim::core, bacsim::fusion, bacsim::data, bacsim::noise, bacsim::scenario, bacsim::results and bacsim::pipeline.
 include(CMakePackageConfigHelpers)
 install(EXPORT bacsimTargets NAMESPACE bacsim:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bacsim)
 configure_package_config_file(cmake/bacsimConfig.cmake.in

@@ -7,7 +7,6 @@ bacsim_add_library(data
     src/dataset.cc
     src/calibration_io.cc
     src/data_dir.cc
-    src/fuse_dataset.cc
     src/kalibr_export.cc
     src/recording.cc
     src/references.cc

@@ -16,7 +16,7 @@ if(NOT pybind11_FOUND)
 endif()
 
 pybind11_add_module(_bacsim src/module.cc src/fusion_bindings.cc src/online_bac_bindings.cc src/results_bindings.cc)
-target_link_libraries(_bacsim PRIVATE bacsim::results bacsim::fusion)
+target_link_libraries(_bacsim PRIVATE bacsim::pipeline bacsim::results bacsim::fusion)
 target_compile_definitions(_bacsim PRIVATE BACSIM_VERSION="${PROJECT_VERSION}")
 set(BACSIM_PYTHON_DIR ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "PYTHONPATH of the build tree's module")
 set_target_properties(_bacsim PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${BACSIM_PYTHON_DIR}/bacsim)

@@ -5,7 +5,7 @@
 # simulating ones (run, simulate, sweep, noise) come with BACSIM_WITH_SIM. Nothing the first set
 # links loads MuJoCo, OSMesa or AprilTag.
 set(BACSIM_CLI_COMMANDS calibrate fuse sync compare evaluate sessions summarize power export_kalibr)
-set(BACSIM_CLI_LIBS bacsim::results bacsim::data bacsim::fusion bacsim::scenario CLI11::CLI11)
+set(BACSIM_CLI_LIBS bacsim::pipeline bacsim::results bacsim::data bacsim::fusion bacsim::scenario CLI11::CLI11)
 if(BACSIM_WITH_SIM)
   list(APPEND BACSIM_CLI_COMMANDS run noise simulate sweep)
   list(APPEND BACSIM_CLI_LIBS bacsim::runner bacsim::sim)

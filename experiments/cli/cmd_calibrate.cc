@@ -5,10 +5,10 @@
 #include <iomanip>
 #include <iostream>
 
-#include "bacsim/results/evaluate.h"
+#include "bacsim/pipeline/evaluate.h"
 #include "bacsim/results/results.h"
-#include "bacsim/data/calibration_io.h"
 #include "bacsim/core/text_io.h"
+#include "bacsim/pipeline/stage_a.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/dataset.h"
@@ -35,19 +35,19 @@ namespace {
 // clock model and noise policy, stage A on all of it.
 void CalibrateRecording(const CalibrateArgs& a) {
   data::CheckCalibrationOutput(a.out);  // before stage A: a refused --out costs nothing
-  results::EvaluateOptions opt;
+  pipeline::EvaluateOptions opt;
   opt.ref_sigma_deg = a.ref_sigma_deg;
   if (a.noise_density > 0) opt.gyro_noise_density = a.noise_density;
   if (a.random_walk > 0) opt.gyro_random_walk = a.random_walk;
   opt.stage_c.hold = a.rate_hold;
   opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
-  const results::RecordingCalibration r = results::CalibrateRecording(a.dataset, opt);
+  const pipeline::RecordingCalibration r = pipeline::CalibrateRecording(a.dataset, opt);
   for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
   for (const auto& q : r.problems) std::cerr << "bacsim calibrate: stage A failed: " << q << "\n";
   if (!r.problems.empty() && !a.accept_suspect)
     throw results::SuspectResultError("stage A failed (" + std::to_string(r.problems.size()) + " problems above); " +
                                           a.out + " not written (pass --accept-suspect to write it anyway)");
-  results::WriteRecordingCalibration(r.recording, r.synced, r.stage_a, a.out);
+  pipeline::WriteRecordingCalibration(r.recording, r.synced, r.stage_a, a.out);
   for (size_t q = 0; q < r.stage_a.imus.size(); ++q) {
     const auto& imu = r.stage_a.imus[q];
     std::cout << "  " << r.synced.track.imu_names[q] << ": " << imu.iterations << " iterations, chi2/dof "
@@ -99,25 +99,29 @@ void RegisterCalibrateCommand(CLI::App& app) {
         data::TrackReferences(t, data::FrameCovariances(data, a->ref_sigma_deg * M_PI / 180.0), ref_opt);
     int with_cov = 0;
     for (int j = 0; j < t.NumFrames(); ++j) with_cov += t.ref_valid[j] && data.ref_has_cov[j] ? 1 : 0;
-    std::vector<fusion::ImuNoiseDensities> dens;
-    for (const data::DatasetImuSensor& s : data.imu_sensors) {
-      fusion::ImuNoiseDensities d;
-      d.noise_density = a->noise_density > 0 ? a->noise_density : s.gyroscope_noise_density;
-      d.bias_random_walk = a->random_walk > 0 ? a->random_walk : s.gyroscope_random_walk;
-      dens.push_back(d);
-    }
-    fusion::StageAOptions opt;
-    opt.solve.num_threads = a->threads;
-    opt.solve.rate_hold = a->rate_hold;
-    std::cout << "stage A: " << t.NumImus() << " IMUs, " << t.NumImuSamples() << " samples, " << refs.size() << " of "
-              << t.NumFrames() << " camera frames valid (" << with_cov << " with their own covariance)\n";
-    const fusion::StageAResult r = fusion::CalibrateStageA(t.w_meas, refs, dens, opt);
+    // Densities in stage A's one precedence (pipeline/stage_a.h): the options, then sensor.yaml.
+    std::vector<pipeline::DensityEvidence> evidence;
+    for (size_t i = 0; i < data.imu_sensors.size(); ++i)
+      evidence.push_back({t.imu_names[i], data.imu_sensors[i].gyroscope_noise_density,
+                          data.imu_sensors[i].gyroscope_random_walk, std::nullopt});
+    std::vector<std::string> density_source, density_warnings;
+    const std::vector<fusion::ImuNoiseDensities> dens = pipeline::ChooseDensities(
+        evidence, {a->noise_density, a->random_walk, 0.0}, &density_source, &density_warnings);
+    for (const auto& w : density_warnings) std::cerr << "bacsim: warning: " << w << "\n";
+    pipeline::StageARun run;
+    run.solve.solve.num_threads = a->threads;
+    run.solve.solve.rate_hold = a->rate_hold;
     // Checked against what a constant C can recover from the dataset's track (its C(t) varies), as
     // bacsim_truth.yaml states it, or computed from truth.csv for a dataset written before it did.
-    std::vector<fusion::CalibrationTarget> targets = data.stage_a_targets;
-    if (targets.size() != r.imus.size() && !refs.empty())
-      targets = data::ConstantCTargets(t, refs.front().t_s, refs.back().t_s);
-    const fusion::StageACheck check = fusion::CheckStageA(r, targets);
+    run.targets = data.stage_a_targets;
+    if (run.targets.size() != static_cast<size_t>(t.NumImus()) && !refs.empty())
+      run.targets = data::ConstantCTargets(t, refs.front().t_s, refs.back().t_s);
+    std::cout << "stage A: " << t.NumImus() << " IMUs, " << t.NumImuSamples() << " samples, " << refs.size() << " of "
+              << t.NumFrames() << " camera frames valid (" << with_cov << " with their own covariance)\n";
+    const pipeline::StageAOutcome outcome = pipeline::RunStageA(t.w_meas, refs, dens, run);
+    const fusion::StageAResult& r = outcome.result;
+    const std::vector<fusion::CalibrationTarget>& targets = run.targets;
+    const fusion::StageACheck& check = outcome.check;
     const std::vector<std::string>& problems = check.problems;
     for (const auto& q : problems) std::cerr << "bacsim calibrate: stage A failed: " << q << "\n";
     if (!problems.empty() && !a->accept_suspect)

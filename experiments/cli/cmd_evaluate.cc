@@ -7,7 +7,7 @@
 #include <memory>
 #include <sstream>
 
-#include "bacsim/results/evaluate.h"
+#include "bacsim/pipeline/evaluate.h"
 #include "commands.h"
 #include "programs.h"
 
@@ -15,7 +15,7 @@ namespace bacsim::cli {
 namespace {
 struct EvaluateArgs {
   std::string dataset, out, segment;
-  results::EvaluateOptions opt;
+  pipeline::EvaluateOptions opt;
   std::vector<std::string> time_offsets;
   bool no_report = false;
   bool accept_suspect = false;
@@ -136,7 +136,7 @@ void RegisterEvaluateCommand(CLI::App& app) {
     a->opt.clocks.declared_s = ParseTimeOffsets(a->time_offsets);
     if (!a->segment.empty()) ParseSegment(a->segment, &a->opt.calibration_begin_s, &a->opt.calibration_end_s);
     a->opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
-    const results::EvaluateResult r = results::EvaluateRecording(a->dataset, a->out, a->opt);
+    const pipeline::EvaluateResult r = pipeline::EvaluateRecording(a->dataset, a->out, a->opt);
     for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
     if (r.metadata.count("still_segment")) std::cout << "still segment: " << r.metadata.at("still_segment") << "\n";
     for (size_t i = 0; i < r.densities.size(); ++i)

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <iostream>
 
-#include "bacsim/data/fuse_dataset.h"
-#include "bacsim/results/evaluate.h"
-#include "bacsim/results/fuse.h"
+#include "bacsim/pipeline/fuse_dataset.h"
+#include "bacsim/pipeline/evaluate.h"
+#include "bacsim/pipeline/fuse.h"
 #include "bacsim/scenario/limits.h"
 #include "bacsim/results/method_failures.h"
 #include "bacsim/results/results.h"
@@ -21,7 +21,7 @@ namespace bacsim::cli {
 namespace {
 struct FuseArgs {
   std::string dataset, calib, out;
-  data::FuseOptions opt;
+  pipeline::FuseOptions opt;
   bool accept_suspect = false;
   bool online = false;                                 // --online: fuse_online.h
   std::string method = fusion::kDefaultOnlineMethod;  // --method (with --online)
@@ -47,7 +47,7 @@ namespace {
 // clock model, one window from the start (aided_s of stage B, open_loop_s scored), scored against
 // the ground truth where the recording has one, else the reference; the self-check applies.
 void FuseRecording(const FuseArgs& a) {
-  results::EvaluateOptions opt;
+  pipeline::EvaluateOptions opt;
   opt.calib_file = a.calib;
   opt.aided_s = a.opt.aided_s;
   opt.open_loop_s = a.opt.open_loop_s;
@@ -57,7 +57,7 @@ void FuseRecording(const FuseArgs& a) {
   opt.stage_c = a.opt.stage_c;
   opt.bac2_given = true;
   opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
-  const results::EvaluateResult r = results::EvaluateRecording(a.dataset, a.out, opt);
+  const pipeline::EvaluateResult r = pipeline::EvaluateRecording(a.dataset, a.out, opt);
   if (a.opt.score_against == fusion::ScoreAgainst::kCamera && r.synced.has_truth)
     std::cerr << "bacsim fuse: warning: --score-against camera: a recording with a ground truth is scored against it\n";
   for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
@@ -122,7 +122,7 @@ void RegisterFuseCommand(CLI::App& app) {
       ->check(CLI::Validator(
           [](std::string& s) -> std::string {
             try {
-              results::FindStreamingEstimator(s);
+              pipeline::FindStreamingEstimator(s);
             } catch (const std::invalid_argument& e) {
               return e.what();
             }
@@ -163,7 +163,7 @@ void RegisterFuseCommand(CLI::App& app) {
       ExitIfWithheld(!problems.empty(), a->accept_suspect);
       return;
     }
-    const results::ScoredTrack r = results::ScoredTrackOf(data::FuseDataset(data, calib, a->opt), 0);
+    const pipeline::ScoredTrack r = pipeline::ScoredTrackOf(pipeline::FuseDataset(data, calib, a->opt), 0);
     core::MakeOutputFolder(a->out);  // fuse --out DIR is created
     results::WriteResultFolder(a->out, {r.scores});
     results::WriteTypicalTrackCsv(a->out + "/typical_track.csv", r.rows);
@@ -202,20 +202,20 @@ void RegisterFuseCommand(CLI::App& app) {
     std::cout << "written: " << a->out << "/tracks.csv, axis_choice.csv, typical_track.csv"
               << (r.stage_c.failed_methods.empty() ? "" : ", method_failures.csv") << "\n";
     // The self-check (evaluate.h): scores that cannot be right are no verdict.
-    results::CheckContext check;
+    pipeline::CheckContext check;
     check.has_truth = a->opt.score_against == fusion::ScoreAgainst::kTruth;
     std::vector<fusion::OrientationReference> stated;
     const auto cov = data::FrameCovariances(data, a->opt.ref_sigma_deg * M_PI / 180.0);
     for (int j = 0; j < data.track.NumFrames(); ++j)
       if (data.track.ref_valid[j]) stated.push_back({0.0, core::Mat3::Identity(), cov[j]});
     // Judged against the sigma stage B weighed the frames by (as evaluate's self-check): the
-    // fixed one under `fixed` (data::FuseDataset's rule), else the stated median.
+    // fixed one under `fixed` (pipeline::FuseDataset's rule), else the stated median.
     check.ref_sigma_rad = a->opt.reference_weighting == fusion::ReferenceWeighting::kFixed
                               ? (data.ref_sigma_rad > 0.0 ? data.ref_sigma_rad : a->opt.ref_sigma_deg * M_PI / 180.0)
-                              : results::StatedSigma(stated);
+                              : pipeline::StatedSigma(stated);
     check.truth_sigma_rad = check.has_truth ? 0.0 : check.ref_sigma_rad;
     for (const auto& imu : calib.imus) check.max_noise_density = std::max(check.max_noise_density, imu.noise.noise_density);
-    const auto suspect = results::CheckScores({results::CheckFusedTrack(r, data.track, check)},
+    const auto suspect = pipeline::CheckScores({pipeline::CheckFusedTrack(r, data.track, check)},
                                                   check.has_truth ? "ground truth" : "reference");
     if (!suspect.empty()) {
       std::cerr << "bacsim fuse: the self-check finds these scores cannot be right; no verdict:\n";

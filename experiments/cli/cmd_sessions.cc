@@ -7,7 +7,7 @@
 #include <memory>
 #include <sstream>
 
-#include "bacsim/results/sessions.h"
+#include "bacsim/pipeline/sessions.h"
 #include "commands.h"
 #include "programs.h"
 #include "run_output.h"
@@ -16,12 +16,12 @@ namespace bacsim::cli {
 namespace {
 struct SessionsArgs {
   std::string collection, out, shard;
-  results::SessionsOptions opt;
+  pipeline::SessionsOptions opt;
   bool no_report = false;
 };
 
 // Per session: each tested method's improvement over the baseline at the report horizons.
-void PrintSessions(const results::SessionsResult& r) {
+void PrintSessions(const pipeline::SessionsResult& r) {
   std::cout << "per session: improvement over AVE [%] (verdict) at the report horizons\n";
   for (const auto& b : r.sessions) {
     std::cout << "  " << b.name << ": " << b.recordings << " recordings, " << b.windows_included << " of "
@@ -83,7 +83,7 @@ void RegisterSessionsCommand(CLI::App& app) {
     a->opt.log = [](const std::string& s) { std::cout << s << std::endl; };
     a->opt.warn = [](const std::string& s) { std::cerr << "bacsim sessions: warning: " << s << std::endl; };
     if (!a->no_report) a->opt.after_pool = [](const std::string& dir) { DrawReport("make_report.py", dir); };
-    const results::SessionsResult r = results::RunSessions(a->collection, a->out, a->opt);
+    const pipeline::SessionsResult r = pipeline::RunSessions(a->collection, a->out, a->opt);
     const std::string part = a->opt.shard.given ? " (shard " + a->opt.shard.Label() + ")" : "";
     std::cout << r.recordings_total << " recordings" << part << ": " << r.evaluated << " evaluated, " << r.resumed
               << " done already, " << r.busy << " left to another process\n";

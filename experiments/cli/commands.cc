@@ -12,7 +12,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "bacsim/results/evaluate.h"
+#include "bacsim/pipeline/evaluate.h"
 #include "bacsim/scenario/limits.h"
 #include "bacsim/results/results.h"
 #include "bacsim/scenario/scenario.h"
@@ -148,7 +148,7 @@ CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::str
   return opt;
 }
 
-void AddRecordingOptions(CLI::App* cmd, results::EvaluateOptions* opt) {
+void AddRecordingOptions(CLI::App* cmd, pipeline::EvaluateOptions* opt) {
   const fusion::ImuNoiseDensities fallback;
   cmd->add_option("--aided-s", opt->aided_s, "aided (stage B) seconds per window")->capture_default_str()
       ->check(Number(0.0, scenario::limits::kMaxTrackSeconds, true, "seconds"));

@@ -16,7 +16,7 @@
 
 #include "bacsim/scenario/limits.h"
 
-namespace bacsim::results {
+namespace bacsim::pipeline {
 struct EvaluateOptions;
 }
 
@@ -59,12 +59,12 @@ CLI::Option* AddTruthCacheOption(CLI::App* cmd, std::string* value, const std::s
 void AddBacWindowOption(CLI::App* cmd, int* p);
 CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::string& help);
 
-// The options of a recording's windows, clocks and stage C (results::EvaluateOptions): --aided-s,
+// The options of a recording's windows, clocks and stage C (pipeline::EvaluateOptions): --aided-s,
 // --open-loop-s, --stride-s, --ref-sigma-deg, --gyro-noise-density, --gyro-random-walk,
 // --static-min-s, --max-offset-s, --center-s, --lowpass-hz, --bac-window, --bac2, --seed; *opt holds
 // the defaults (fusion/protocol_defaults.h through EvaluateOptions). --center-s sets
 // opt->sync.center_s only when given; --bac2 sets opt->bac2_given.
-void AddRecordingOptions(CLI::App* cmd, results::EvaluateOptions* opt);
+void AddRecordingOptions(CLI::App* cmd, pipeline::EvaluateOptions* opt);
 
 // --NAME for one of the values `all` of an enum (fusion::RateHold, fusion::BacCriterion, ...), given
 // by its ToString name; *value is the default. A name not in `all` is an error listing them.

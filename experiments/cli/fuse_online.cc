@@ -9,7 +9,7 @@
 
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/recording.h"
-#include "bacsim/results/evaluate.h"
+#include "bacsim/pipeline/evaluate.h"
 #include "bacsim/core/number_text.h"
 
 namespace bacsim::cli {
@@ -22,14 +22,14 @@ std::string Mrad(double rad) {
 }
 
 // Streams, writes and prints: the throughput line, the errors where there is a truth.
-void Run(const OnlineFuseArgs& a, const results::OnlineStream& stream, const fusion::StageAResult& calib) {
-  const fusion::RegisteredStreamingEstimator e = results::FindStreamingEstimator(a.opt.method);
-  const fusion::StreamContext ctx = results::OnlineContext(calib, stream, a.opt);
-  const results::OnlineResult r = results::StreamFuse(e, ctx, stream, a.opt);
+void Run(const OnlineFuseArgs& a, const pipeline::OnlineStream& stream, const fusion::StageAResult& calib) {
+  const fusion::RegisteredStreamingEstimator e = pipeline::FindStreamingEstimator(a.opt.method);
+  const fusion::StreamContext ctx = pipeline::OnlineContext(calib, stream, a.opt);
+  const pipeline::OnlineResult r = pipeline::StreamFuse(e, ctx, stream, a.opt);
   if (r.references_given == 0)
     std::cerr << "bacsim fuse: warning: no reference in the first " << core::ReadableNumber(a.opt.aided_s)
               << " s (--aided-s): every row is unreferenced (integrated from the identity)\n";
-  results::WriteOnlineResult(a.out, r, stream.epoch_ns);
+  pipeline::WriteOnlineResult(a.out, r, stream.epoch_ns);
   const double K = static_cast<double>(r.rows.size());
   std::cout << "streamed " << r.rows.size() << " IMU samples and " << r.references_given << " references through "
             << r.method << " in " << core::ReadableNumber(r.stream_wall_s, 3)
@@ -38,7 +38,7 @@ void Run(const OnlineFuseArgs& a, const results::OnlineStream& stream, const fus
     double sum2 = 0.0, max_aided = 0.0;
     int n_aided = 0;
     for (const auto& row : r.rows)
-      if (row.phase == results::OnlinePhase::kAided) {
+      if (row.phase == pipeline::OnlinePhase::kAided) {
         sum2 += row.error_rad * row.error_rad;
         max_aided = std::max(max_aided, row.error_rad);
         ++n_aided;
@@ -66,15 +66,15 @@ void FuseOnlineDataset(const OnlineFuseArgs& a, const data::Dataset& dataset, co
   if (calib.calibs.size() != static_cast<size_t>(dataset.track.NumImus()))
     throw std::invalid_argument("fuse: the calibration " + a.calib + " has " + std::to_string(calib.calibs.size()) +
                                 " IMUs, the dataset " + std::to_string(dataset.track.NumImus()));
-  Run(a, results::StreamOfDataset(dataset, a.ref_sigma_deg), calib);
+  Run(a, pipeline::StreamOfDataset(dataset, a.ref_sigma_deg), calib);
 }
 
 void FuseOnlineRecording(const OnlineFuseArgs& a) {
-  results::FindStreamingEstimator(a.opt.method);  // a bad name before any reading
+  pipeline::FindStreamingEstimator(a.opt.method);  // a bad name before any reading
   const data::Recording rec = data::ReadRecording(a.dataset);
   for (const auto& w : rec.warnings) std::cerr << "bacsim: warning: " << w << "\n";
-  const results::SyncedRecording s =
-      results::SyncRecording(rec, results::ClockOptions{}, a.ref_sigma_deg * M_PI / 180.0);
+  const pipeline::SyncedRecording s =
+      pipeline::SyncRecording(rec, pipeline::ClockOptions{}, a.ref_sigma_deg * M_PI / 180.0);
   std::cout << "clock offsets (t_X = t_imu0 + offset):\n";
   for (const auto& c : s.clocks)
     std::cout << "  " << c.stream << ": " << (c.how == "left out" ? std::string("left out") : c.Describe()) << "\n";
@@ -94,7 +94,7 @@ void FuseOnlineRecording(const OnlineFuseArgs& a) {
                                 " IMUs, the recording " + std::to_string(rec.imus.size()) + " (" +
                                 std::to_string(s.imu_index.size()) + " synchronised)");
   }
-  Run(a, results::StreamOfRecording(s, rec.epoch_ns), calib);
+  Run(a, pipeline::StreamOfRecording(s, rec.epoch_ns), calib);
 }
 
 }  // namespace bacsim::cli

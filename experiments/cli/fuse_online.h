@@ -6,7 +6,7 @@
 #include <string>
 
 #include "bacsim/data/dataset.h"
-#include "bacsim/results/online_fuse.h"
+#include "bacsim/pipeline/online_fuse.h"
 #include "bacsim/fusion/calibration.h"
 
 namespace bacsim::cli {
@@ -14,7 +14,7 @@ namespace bacsim::cli {
 struct OnlineFuseArgs {
   std::string dataset, calib, out;
   double ref_sigma_deg = fusion::kDefaultRefSigmaDeg;
-  results::OnlineOptions opt;
+  pipeline::OnlineOptions opt;
 };
 
 void FuseOnlineDataset(const OnlineFuseArgs& a, const data::Dataset& dataset, const fusion::StageAResult& calib);

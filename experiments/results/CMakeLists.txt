@@ -1,31 +1,26 @@
 # bacsim::results - statistics (Wilcoxon signed-rank, bootstrap CIs, Holm), the result files of an
-# experiment (per-track CSV, summary JSON), a fused track's scores (fuse.h), the paired
-# comparison of two runs (compare.h), the run folder (run_folder.h, method_failures.h) and its
-# summary from the tracks it holds (summarize.h), a sweep's grid and tables (sweep_grid.h), the
-# paper's protocol on a recording (evaluate.h) and on a
-# collection of sessions of recordings, pooled (sessions.h).
-# Builds without the simulator: the runner (bacsim::runner) writes run and sweep folders through
-# it, `bacsim summarize` (run and sweep folders) and `bacsim evaluate` need nothing else.
+# experiment (per-track CSV, summary JSON), the paired comparison of two runs (compare.h), the run
+# folder (run_folder.h, method_failures.h) and its summary from the tracks it holds
+# (summarize.h), a sweep's grid and tables (sweep_grid.h), sequential looks and power.
+# Builds without the simulator; the protocol that produces these files is bacsim::pipeline's.
 bacsim_add_library(results
   SOURCES
     src/stats.cc
     src/summary.cc
+    src/stage_b_fit.cc
     src/results_io.cc
-    src/fuse.cc
     src/compare.cc
     src/method_failures.cc
     src/run_folder.cc
     src/summarize.cc
     src/sequential.cc
     src/power.cc
-    src/evaluate.cc
-    src/evaluate_files.cc
-    src/recording_sync.cc
-    src/sessions.cc
     src/sweep_grid.cc
-    src/online_fuse.cc
   PUBLIC_DEPS bacsim::core bacsim::data bacsim::fusion bacsim::scenario
   PRIVATE_DEPS bacsim::noise yaml-cpp)
+install(TARGETS bacsim_results EXPORT bacsimTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 target_compile_definitions(bacsim_results PRIVATE
   BACSIM_VERSION="${PROJECT_VERSION}")
 

@@ -8,5 +8,5 @@ bacsim_add_library(runner
     src/truth_cache.cc
     src/runner.cc
     src/sweep.cc
-  PUBLIC_DEPS bacsim::fusion bacsim::data bacsim::results bacsim::scenario bacsim::sim Eigen3::Eigen
+  PUBLIC_DEPS bacsim::fusion bacsim::data bacsim::pipeline bacsim::results bacsim::scenario bacsim::sim Eigen3::Eigen
   PRIVATE_DEPS yaml-cpp)

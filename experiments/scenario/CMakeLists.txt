@@ -7,3 +7,6 @@ bacsim_add_library(scenario
     src/scenario.cc
     src/static_noise.cc
   PUBLIC_DEPS bacsim::noise bacsim::fusion bacsim::data bacsim::sim_params yaml-cpp Eigen3::Eigen)
+install(TARGETS bacsim_scenario EXPORT bacsimTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -11,11 +11,12 @@
 #include <random>
 #include <string>
 
-#include "bacsim/results/evaluate.h"
+#include "bacsim/pipeline/evaluate.h"
 #include "bacsim/data/recording.h"
 #include "bacsim/fusion/calibration.h"
 
 namespace brs = bacsim::results;
+namespace bpl = bacsim::pipeline;
 namespace bs = bacsim::data;
 namespace fs = std::filesystem;
 
@@ -95,8 +96,8 @@ fs::path Write(const std::string& name, const Spec& s) {
   return dir;
 }
 
-brs::EvaluateOptions Options() {
-  brs::EvaluateOptions o;
+bpl::EvaluateOptions Options() {
+  bpl::EvaluateOptions o;
   o.aided_s = 6.0;
   o.open_loop_s = 2.0;
   o.ref_sigma_deg = 0.01;
@@ -104,10 +105,10 @@ brs::EvaluateOptions Options() {
 }
 
 // The error message of EvaluateRecording, and that the output folder was not created.
-std::string EvaluateError(const fs::path& dir, const brs::EvaluateOptions& o = Options()) {
+std::string EvaluateError(const fs::path& dir, const bpl::EvaluateOptions& o = Options()) {
   const fs::path out = dir / "out";
   try {
-    brs::EvaluateRecording(dir.string(), out.string(), o);
+    bpl::EvaluateRecording(dir.string(), out.string(), o);
   } catch (const std::exception& e) {
     EXPECT_FALSE(fs::exists(out)) << "output written despite the error";
     return e.what();
@@ -140,7 +141,7 @@ TEST(Recording, ReadsTheLayoutAndCountsTheSampleRule) {
 
 TEST(Evaluate, TwoImusAgainstTheReferenceAndOneImuWithoutBac) {
   const fs::path dir = Write("two", Spec{});
-  const brs::EvaluateResult r = brs::EvaluateRecording(dir.string(), (dir / "out").string(), Options());
+  const bpl::EvaluateResult r = bpl::EvaluateRecording(dir.string(), (dir / "out").string(), Options());
   EXPECT_NEAR(r.synced.imu_offsets[1].offset_s, 0.012, 2e-4);
   EXPECT_NEAR(r.synced.reference_offset.offset_s, 0.3, 5e-4);
   EXPECT_FALSE(r.synced.has_truth);
@@ -150,28 +151,28 @@ TEST(Evaluate, TwoImusAgainstTheReferenceAndOneImuWithoutBac) {
   EXPECT_NE(r.metadata.at("score_against").find("reference"), std::string::npos);
   EXPECT_TRUE(fs::exists(dir / "out" / "summary.json"));
   // Stride: overlapping windows.
-  brs::EvaluateOptions o = Options();
+  bpl::EvaluateOptions o = Options();
   o.stride_s = 4.0;
-  EXPECT_EQ(brs::EvaluateRecording(dir.string(), (dir / "out2").string(), o).windows.size(), 5u);
+  EXPECT_EQ(bpl::EvaluateRecording(dir.string(), (dir / "out2").string(), o).windows.size(), 5u);
   // A calibration segment: windows before it where one fits, and from its end on (none overlaps
   // it); the calibration used is written for reuse.
   o = Options();
   o.calibration_begin_s = 8.5;
   o.calibration_end_s = 12.0;
-  const brs::EvaluateResult rs = brs::EvaluateRecording(dir.string(), (dir / "out3").string(), o);
+  const bpl::EvaluateResult rs = bpl::EvaluateRecording(dir.string(), (dir / "out3").string(), o);
   EXPECT_EQ(rs.windows.size(), 2u);  // [0.3, 8.3] before it, [12, 20] after it
   EXPECT_TRUE(rs.suspect.empty()) << (rs.suspect.empty() ? "" : rs.suspect[0]);
   EXPECT_TRUE(fs::exists(dir / "out3" / "calib.yaml"));
   EXPECT_TRUE(fs::exists(dir / "out3" / "calib-imu.yaml"));
   o = Options();
   o.calib_file = (dir / "out3" / "calib.yaml").string();
-  EXPECT_EQ(brs::EvaluateRecording(dir.string(), (dir / "out4").string(), o).windows.size(), 3u);
+  EXPECT_EQ(bpl::EvaluateRecording(dir.string(), (dir / "out4").string(), o).windows.size(), 3u);
   EXPECT_TRUE(r.suspect.empty()) << (r.suspect.empty() ? "" : r.suspect[0]);
 
   Spec one;
   one.imus = 1;
   const fs::path d1 = Write("one", one);
-  const brs::EvaluateResult r1 = brs::EvaluateRecording(d1.string(), (d1 / "out").string(), Options());
+  const bpl::EvaluateResult r1 = bpl::EvaluateRecording(d1.string(), (d1 / "out").string(), Options());
   EXPECT_FALSE(r1.windows[0].angle_rad.count("bac"));
   EXPECT_TRUE(r1.windows[0].angle_rad.count("ave"));
   EXPECT_EQ(r1.metadata.at("bac"), "not applicable (single IMU)");
@@ -220,7 +221,7 @@ TEST(Evaluate, BadInputIsAClearErrorAndWritesNothing) {
   m = EvaluateError(Write("inverted", s));
   EXPECT_NE(m.find("inverted"), std::string::npos) << m;
 
-  brs::EvaluateOptions o = Options();
+  bpl::EvaluateOptions o = Options();
   o.open_loop_s = 30.0;
   m = EvaluateError(Write("short", Spec{}), o);
   EXPECT_NE(m.find("shorter than one window"), std::string::npos) << m;
@@ -249,7 +250,7 @@ TEST(StageANoise, AllanDensitiesFromTheStillSegmentPerImuAndAxis) {
     }
     rec.imus.push_back(imu);
   }
-  const brs::StaticNoiseEstimate e = brs::EstimateStaticNoise(rec, offset_s, 5.0);
+  const bpl::StaticNoiseEstimate e = bpl::EstimateStaticNoise(rec, offset_s, 5.0);
   ASSERT_TRUE(e.found);
   EXPECT_NEAR(e.t0_s, 0.0, 1e-9);
   EXPECT_NEAR(e.t1_s, kStillS, 1.0);
@@ -264,7 +265,7 @@ TEST(StageANoise, AllanDensitiesFromTheStillSegmentPerImuAndAxis) {
   bs::Recording moving = rec;
   for (auto& imu : moving.imus)
     for (size_t k = 0; k < imu.gyro.t_s.size(); ++k) imu.gyro.w[k] += BodyRate(imu.gyro.t_s[k]);
-  EXPECT_FALSE(brs::EstimateStaticNoise(moving, offset_s, 5.0).found);
+  EXPECT_FALSE(bpl::EstimateStaticNoise(moving, offset_s, 5.0).found);
 }
 
 // A poor stage-A fit rescales its covariance by chi2/dof and says why; a good one is left alone.

@@ -22,8 +22,8 @@
 #include <random>
 
 #include "bacsim/data/calibration_io.h"
-#include "bacsim/results/evaluate.h"
-#include "bacsim/results/fuse.h"
+#include "bacsim/pipeline/evaluate.h"
+#include "bacsim/pipeline/fuse.h"
 #include "bacsim/scenario/scenario.h"
 #include "bacsim/core/so3.h"
 #include "bacsim/noise/imu_error_params.h"
@@ -31,6 +31,7 @@
 
 namespace bsc = bacsim::scenario;
 namespace brs = bacsim::results;
+namespace bpl = bacsim::pipeline;
 namespace bf = bacsim::fusion;
 namespace bs = bacsim::sim;
 namespace bd = bacsim::data;
@@ -239,7 +240,7 @@ std::string CalibrationFile(const fs::path& root, int imus) {
 
 // The clean path of one track: what evaluate should reproduce, scored in memory on true clocks
 // (the weak IMU, which evaluate leaves out, left out here too).
-brs::ScoredTrack Clean(const bd::Track& t_all, const std::vector<bf::OrientationReference>& refs, const Shape& s,
+bpl::ScoredTrack Clean(const bd::Track& t_all, const std::vector<bf::OrientationReference>& refs, const Shape& s,
                       const bf::StageAResult& calib, double t0) {
   std::vector<int> keep;
   for (int i = 0; i < t_all.NumImus(); ++i)
@@ -279,9 +280,9 @@ brs::ScoredTrack Clean(const bd::Track& t_all, const std::vector<bf::Orientation
   weighting.weighting = bf::ReferenceWeighting::kFixed;
   weighting.fixed_sigma_rad = (s.truth == Shape::Truth::kOnlySource ? 0.03 : kSigmaDeg) * kDeg;
   if (s.vicon)
-    return brs::ScoreTrack(t, aided, calibs, dens, c_opt, aided_end, 5.0, 0, refs,
+    return bpl::ScoreTrack(t, aided, calibs, dens, c_opt, aided_end, 5.0, 0, refs,
                           (refs.back().t_s - refs.front().t_s) / (refs.size() - 1), weighting);
-  return brs::ScoreTrack(t, aided, calibs, dens, c_opt, aided_end, 5.0, 0, {}, 0.0, weighting);
+  return bpl::ScoreTrack(t, aided, calibs, dens, c_opt, aided_end, 5.0, 0, {}, 0.0, weighting);
 }
 
 struct Agreement {
@@ -293,7 +294,7 @@ struct Agreement {
   int same_bac_choice = 0;       // of them, with the same BAC choice in both paths
 };
 
-void CheckOffsets(const brs::EvaluateResult& r, const Shape& s, const std::string& who, Agreement* out) {
+void CheckOffsets(const bpl::EvaluateResult& r, const Shape& s, const std::string& who, Agreement* out) {
   const auto& c = r.synced.imu_offsets;
   EXPECT_EQ(c.size(), static_cast<size_t>(s.imus)) << who;
   if (c.size() != static_cast<size_t>(s.imus)) return;
@@ -338,7 +339,7 @@ Agreement Compare(const fs::path& root, const Shape& s) {
   const int tracks = s.tracks;
   const std::string calib_path = CalibrationFile(root, s.imus);
   const bf::StageAResult calib = bd::ReadCalibrationYaml(calib_path);
-  brs::EvaluateOptions opt;
+  bpl::EvaluateOptions opt;
   opt.calib_file = calib_path;
   opt.ref_sigma_deg = s.truth == Shape::Truth::kOnlySource ? 0.03 : kSigmaDeg;
   opt.clocks.declared_s = s.declared;
@@ -350,7 +351,7 @@ Agreement Compare(const fs::path& root, const Shape& s) {
     const fs::path dir = root / ("rec" + std::to_string(tr));
     WriteRecording(dir, t, refs, 10 + tr, s);
     const std::string who = s.name + " track " + std::to_string(tr);
-    const brs::EvaluateResult r = brs::EvaluateRecording(dir.string(), (root / ("out" + std::to_string(tr))).string(), opt);
+    const bpl::EvaluateResult r = bpl::EvaluateRecording(dir.string(), (root / ("out" + std::to_string(tr))).string(), opt);
     CheckOffsets(r, s, who, &out);
     EXPECT_TRUE(r.suspect.empty()) << who << ": " << (r.suspect.empty() ? "" : r.suspect[0]);
     EXPECT_EQ(r.synced.has_truth, s.truth != Shape::Truth::kNone && !s.vicon) << who;
@@ -358,19 +359,19 @@ Agreement Compare(const fs::path& root, const Shape& s) {
     if (s.weak_imu >= 0 && r.synced.left_out.size() == 1u) {
       // Left out for its peak (0.64-0.80 measured, below the default 0.85), named with it; kept with a lower
       // --min-correlation; an error with --require-all-imus.
-      const brs::LeftOutImu& l = r.synced.left_out[0];
+      const bpl::LeftOutImu& l = r.synced.left_out[0];
       EXPECT_EQ(l.name, "imu" + std::to_string(s.weak_imu));
       EXPECT_GT(l.peak_correlation, 0.6) << who;
       EXPECT_LT(l.peak_correlation, 0.85) << who;
       EXPECT_NE(l.reason.find("peak"), std::string::npos) << l.reason;
       std::printf("%s: %s left out, peak %.3f\n", who.c_str(), l.name.c_str(), l.peak_correlation);
       if (tr == 0) {
-        brs::EvaluateOptions low = opt;
+        bpl::EvaluateOptions low = opt;
         low.clocks.sync.min_peak_correlation = 0.5;
-        EXPECT_TRUE(brs::EvaluateRecording(dir.string(), (root / "out_low").string(), low).synced.left_out.empty());
-        brs::EvaluateOptions all = opt;
+        EXPECT_TRUE(bpl::EvaluateRecording(dir.string(), (root / "out_low").string(), low).synced.left_out.empty());
+        bpl::EvaluateOptions all = opt;
         all.clocks.require_all_imus = true;
-        EXPECT_THROW(brs::EvaluateRecording(dir.string(), (root / "out_all").string(), all), std::invalid_argument);
+        EXPECT_THROW(bpl::EvaluateRecording(dir.string(), (root / "out_all").string(), all), std::invalid_argument);
       }
     }
     // The windows start at evaluate's first reference (a reference whose stamp its offset error
@@ -385,7 +386,7 @@ Agreement Compare(const fs::path& root, const Shape& s) {
     if (r.windows.size() != windows) return out;
     for (size_t w = 0; w < windows; ++w) {
     EXPECT_FALSE(r.windows[w].excluded) << r.windows[w].exclusion_reason;
-    const brs::ScoredTrack clean = Clean(t, refs, s, calib, t_first + 15.0 * w);
+    const bpl::ScoredTrack clean = Clean(t, refs, s, calib, t_first + 15.0 * w);
     ++out.windows;
     out.same_bac_choice += SameChoice(clean.scores.bac_imu, r.windows[w].bac_imu, s);
     for (const auto& [method, ang] : clean.scores.angle_rad) {
@@ -525,7 +526,7 @@ TEST(EvaluateEndToEnd, GroundTruthOnAWrongClockIsRefusedBySelfCheck) {
   Shape s = Named("wrong_clock");
   s.truth_offset_s = 0.7;
   s.declared = {{"ground_truth", 0.0}};
-  brs::EvaluateOptions opt;
+  bpl::EvaluateOptions opt;
   opt.calib_file = CalibrationFile(root, 3);
   opt.ref_sigma_deg = kSigmaDeg;
   opt.clocks.declared_s = s.declared;
@@ -534,7 +535,7 @@ TEST(EvaluateEndToEnd, GroundTruthOnAWrongClockIsRefusedBySelfCheck) {
     const bd::Track t = Simulate(3, 16.0, static_cast<uint64_t>(tr));
     const fs::path dir = root / ("rec" + std::to_string(tr));
     WriteRecording(dir, t, ReferenceOf(t, s, 50 + tr), 10 + tr, s);
-    const brs::EvaluateResult r = brs::EvaluateRecording(dir.string(), (root / "out").string(), opt);
+    const bpl::EvaluateResult r = bpl::EvaluateRecording(dir.string(), (root / "out").string(), opt);
     ASSERT_FALSE(r.suspect.empty()) << "track " << tr << ": scores of a wrong clock not flagged";
     EXPECT_NE(r.suspect[0].find("clock offset"), std::string::npos) << r.suspect[0];
     EXPECT_FALSE(r.summary.verdict_withheld.empty());

@@ -16,14 +16,15 @@
 
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/core/text_io.h"
-#include "bacsim/results/evaluate.h"
+#include "bacsim/pipeline/evaluate.h"
 #include "bacsim/scenario/scenario.h"
-#include "bacsim/results/sessions.h"
+#include "bacsim/pipeline/sessions.h"
 #include "bacsim/sim/driver.h"
 #include "common/message_of.h"
 
 namespace bsc = bacsim::scenario;
 namespace brs = bacsim::results;
+namespace bpl = bacsim::pipeline;
 namespace bf = bacsim::fusion;
 namespace bs = bacsim::sim;
 namespace bd = bacsim::data;
@@ -138,8 +139,8 @@ class SessionsE2e : public ::testing::Test {
   }
   static void TearDownTestSuite() { fs::remove_all(root_); }
 
-  static brs::SessionsOptions Options() {
-    brs::SessionsOptions o;
+  static bpl::SessionsOptions Options() {
+    bpl::SessionsOptions o;
     o.evaluate.aided_s = 4.0;
     o.evaluate.open_loop_s = 2.0;
     o.evaluate.stride_s = 3.0;
@@ -148,9 +149,9 @@ class SessionsE2e : public ::testing::Test {
   }
 
   // The collection in one process, unsharded, into root_/out_whole (once per process).
-  static const brs::SessionsResult& Whole() {
-    static const brs::SessionsResult r =
-        brs::RunSessions((root_ / "collection.yaml").string(), (root_ / "out_whole").string(), Options());
+  static const bpl::SessionsResult& Whole() {
+    static const bpl::SessionsResult r =
+        bpl::RunSessions((root_ / "collection.yaml").string(), (root_ / "out_whole").string(), Options());
     return r;
   }
 
@@ -162,7 +163,7 @@ const std::vector<std::pair<std::string, std::string>> kRecordings = {
     {"morning", "flight1"}, {"morning", "flight2"}, {"afternoon", "flight3"}};
 
 TEST_F(SessionsE2e, PoolIsThePerRecordingWindowsRenumbered) {
-  const brs::SessionsResult& whole_ = Whole();
+  const bpl::SessionsResult& whole_ = Whole();
   ASSERT_TRUE(whole_.pooled);
   EXPECT_EQ(whole_.evaluated, 3);
   EXPECT_TRUE(whole_.summary.verdict_withheld.empty());
@@ -226,10 +227,10 @@ TEST_F(SessionsE2e, PoolIsThePerRecordingWindowsRenumbered) {
 // recording scores exactly as that command scores it.
 TEST_F(SessionsE2e, StageAIsEvaluateWithTheCalibrationRecording) {
   ASSERT_TRUE(Whole().pooled);  // root_/out_whole
-  brs::EvaluateOptions eo = Options().evaluate;
+  bpl::EvaluateOptions eo = Options().evaluate;
   eo.calibration_dir = (root_ / "cal_morning").string();
-  const brs::EvaluateResult direct =
-      brs::EvaluateRecording((root_ / "flight1").string(), (root_ / "direct_flight1").string(), eo);
+  const bpl::EvaluateResult direct =
+      bpl::EvaluateRecording((root_ / "flight1").string(), (root_ / "direct_flight1").string(), eo);
   const bf::StageAResult file =
       bd::ReadCalibrationYaml((root_ / "out_whole" / "sessions" / "morning" / "calib.yaml").string());
   ASSERT_EQ(file.calibs.size(), direct.stage_a.calibs.size());
@@ -249,15 +250,15 @@ TEST_F(SessionsE2e, ResumeReevaluatesOnlyTheUnfinishedRecording) {
   fs::copy(root_ / "out_whole", out, fs::copy_options::recursive);
   for (const auto& f : kPooledFiles) fs::remove(out / f);
   fs::remove(out / "sessions" / "morning" / "flight2" / "done");
-  brs::SessionsOptions o = Options();
+  bpl::SessionsOptions o = Options();
   o.resume = true;
-  const brs::SessionsResult r = brs::RunSessions((root_ / "collection.yaml").string(), out.string(), o);
+  const bpl::SessionsResult r = bpl::RunSessions((root_ / "collection.yaml").string(), out.string(), o);
   EXPECT_EQ(r.evaluated, 1);
   EXPECT_EQ(r.resumed, 2);
   ASSERT_TRUE(r.pooled);
   for (const auto& f : kPooledFiles) EXPECT_EQ(Slurp(out / f), Slurp(root_ / "out_whole" / f)) << f;
   // A rerun with nothing left only pools.
-  const brs::SessionsResult again = brs::RunSessions((root_ / "collection.yaml").string(), out.string(), Options());
+  const bpl::SessionsResult again = bpl::RunSessions((root_ / "collection.yaml").string(), out.string(), Options());
   EXPECT_EQ(again.evaluated, 0);
   EXPECT_TRUE(again.pooled);
 }
@@ -267,19 +268,19 @@ TEST_F(SessionsE2e, TwoShardsThenAPoolingRunEqualOneRun) {
   const fs::path out = root_ / "out_shards";
   fs::remove_all(out);
   const std::string coll = (root_ / "collection.yaml").string();
-  brs::SessionsOptions o = Options();
+  bpl::SessionsOptions o = Options();
   o.shard = brs::ParseShard("1/2");
-  const brs::SessionsResult a = brs::RunSessions(coll, out.string(), o);
+  const bpl::SessionsResult a = bpl::RunSessions(coll, out.string(), o);
   EXPECT_EQ(a.evaluated, 2);  // recordings 0 and 2
   EXPECT_FALSE(a.pooled);
   EXPECT_EQ(a.missing, std::vector<std::string>{"morning/flight2"});
   EXPECT_FALSE(fs::exists(out / "summary.json"));
   o.shard = brs::ParseShard("2/2");
-  const brs::SessionsResult b = brs::RunSessions(coll, out.string(), o);
+  const bpl::SessionsResult b = bpl::RunSessions(coll, out.string(), o);
   EXPECT_EQ(b.evaluated, 1);
   EXPECT_TRUE(b.pooled);  // the last shard finds every recording done
   for (const auto& f : kPooledFiles) fs::remove(out / f);
-  const brs::SessionsResult c = brs::RunSessions(coll, out.string(), Options());
+  const bpl::SessionsResult c = bpl::RunSessions(coll, out.string(), Options());
   EXPECT_EQ(c.evaluated, 0);
   ASSERT_TRUE(c.pooled);
   for (const auto& f : kPooledFiles) EXPECT_EQ(Slurp(out / f), Slurp(root_ / "out_whole" / f)) << f;
@@ -290,22 +291,22 @@ TEST_F(SessionsE2e, AFolderOfAnotherCollectionOrOptionsIsRefused) {
   const fs::path other = root_ / "other.yaml";
   WriteFile(other, "sessions:\n  - name: morning\n    calibration: cal_morning\n    recordings: [flight1]\n");
   const std::string out = (root_ / "out_whole").string();
-  const std::string m = MessageOf([&] { brs::RunSessions(other.string(), out, Options()); });
+  const std::string m = MessageOf([&] { bpl::RunSessions(other.string(), out, Options()); });
   EXPECT_NE(m.find("holds a different collection run"), std::string::npos) << m;
-  brs::SessionsOptions o = Options();
+  bpl::SessionsOptions o = Options();
   o.evaluate.aided_s = 5.0;
-  const std::string m2 = MessageOf([&] { brs::RunSessions((root_ / "collection.yaml").string(), out, o); });
+  const std::string m2 = MessageOf([&] { bpl::RunSessions((root_ / "collection.yaml").string(), out, o); });
   EXPECT_NE(m2.find("options differ: aided_s 4 there, 5 here"), std::string::npos) << m2;
   // A folder holding something else, and --resume of a folder holding nothing.
   const fs::path full = root_ / "full";
   fs::create_directories(full);
   WriteFile(full / "keep.txt", "mine\n");
-  EXPECT_NE(MessageOf([&] { brs::RunSessions((root_ / "collection.yaml").string(), full.string(), Options()); })
+  EXPECT_NE(MessageOf([&] { bpl::RunSessions((root_ / "collection.yaml").string(), full.string(), Options()); })
                 .find("is not empty and holds no collection"),
             std::string::npos);
   o = Options();
   o.resume = true;
-  EXPECT_NE(MessageOf([&] { brs::RunSessions((root_ / "collection.yaml").string(), (root_ / "nothing").string(), o); })
+  EXPECT_NE(MessageOf([&] { bpl::RunSessions((root_ / "collection.yaml").string(), (root_ / "nothing").string(), o); })
                 .find("--resume"),
             std::string::npos);
   EXPECT_FALSE(fs::exists(root_ / "nothing"));
@@ -316,7 +317,7 @@ TEST_F(SessionsE2e, ABadCollectionNamesFileLineAndKey) {
   const std::string b = bad.string();
   const auto message = [&](const std::string& text) {
     WriteFile(bad, text);
-    return MessageOf([&] { brs::ReadCollection(b); });
+    return MessageOf([&] { bpl::ReadCollection(b); });
   };
   const std::string head = "sessions:\n  - name: morning\n    calibration: cal_morning\n";
   EXPECT_NE(message(head + "    recordings: [flight1]\n    recording: [flight2]\n")
@@ -348,7 +349,7 @@ TEST_F(SessionsE2e, ABadCollectionNamesFileLineAndKey) {
 // left out, named, and the verdict over the others stands. A suspect recording (its done file
 // carries the self-check's findings) likewise, but it is pooled when not accepted.
 TEST_F(SessionsE2e, FailedAndSuspectRecordingsWithholdTheVerdictOrAreLeftOut) {
-  const brs::SessionsResult& whole_ = Whole();
+  const bpl::SessionsResult& whole_ = Whole();
   const fs::path broken = root_ / "broken";
   fs::remove_all(broken);
   fs::copy(root_ / "flight3", broken, fs::copy_options::recursive);
@@ -358,7 +359,7 @@ TEST_F(SessionsE2e, FailedAndSuspectRecordingsWithholdTheVerdictOrAreLeftOut) {
   WriteFile(coll, std::string(kCollection) + "      - broken\n");
   const fs::path out = root_ / "out_broken";
   fs::remove_all(out);
-  const brs::SessionsResult r = brs::RunSessions(coll.string(), out.string(), Options());
+  const bpl::SessionsResult r = bpl::RunSessions(coll.string(), out.string(), Options());
   ASSERT_TRUE(r.pooled);
   EXPECT_EQ(r.evaluated, 4);
   ASSERT_EQ(r.summary.verdict_withheld.size(), 1u);
@@ -369,9 +370,9 @@ TEST_F(SessionsE2e, FailedAndSuspectRecordingsWithholdTheVerdictOrAreLeftOut) {
   EXPECT_FALSE(r.sessions[1].summary.verdict_withheld.empty());
   EXPECT_TRUE(r.sessions[0].summary.verdict_withheld.empty());
 
-  brs::SessionsOptions o = Options();
+  bpl::SessionsOptions o = Options();
   o.accept_suspect = true;
-  const brs::SessionsResult acc = brs::RunSessions(coll.string(), out.string(), o);
+  const bpl::SessionsResult acc = bpl::RunSessions(coll.string(), out.string(), o);
   EXPECT_EQ(acc.evaluated, 0);
   ASSERT_EQ(acc.left_out.size(), 1u);
   EXPECT_EQ(acc.left_out[0].rfind("afternoon/broken: failed: ", 0), 0u) << acc.left_out[0];
@@ -385,11 +386,11 @@ TEST_F(SessionsE2e, FailedAndSuspectRecordingsWithholdTheVerdictOrAreLeftOut) {
     std::ofstream f(out / "sessions" / "morning" / "flight1" / "done", std::ios::app);
     f << "suspect=AVE's error at 0 s is not 0 (test)\n";
   }
-  const brs::SessionsResult sus = brs::RunSessions(coll.string(), out.string(), Options());
+  const bpl::SessionsResult sus = bpl::RunSessions(coll.string(), out.string(), Options());
   EXPECT_EQ(sus.summary.tracks_total, whole_.summary.tracks_total);
   ASSERT_EQ(sus.summary.verdict_withheld.size(), 2u);
   EXPECT_EQ(sus.summary.verdict_withheld[0], "recording morning/flight1 suspect: AVE's error at 0 s is not 0 (test)");
-  const brs::SessionsResult sus_acc = brs::RunSessions(coll.string(), out.string(), o);
+  const bpl::SessionsResult sus_acc = bpl::RunSessions(coll.string(), out.string(), o);
   ASSERT_EQ(sus_acc.left_out.size(), 2u);
   EXPECT_EQ(sus_acc.left_out[0], "morning/flight1: suspect: AVE's error at 0 s is not 0 (test)");
   EXPECT_TRUE(sus_acc.summary.verdict_withheld.empty());
@@ -402,12 +403,12 @@ TEST_F(SessionsE2e, FailedAndSuspectRecordingsWithholdTheVerdictOrAreLeftOut) {
     std::ofstream f(out / "sessions" / "afternoon" / "stage_a.txt", std::ios::app);
     f << "suspect=stage A's chi2 is off (test)\n";
   }
-  const brs::SessionsResult a_sus = brs::RunSessions(coll.string(), out.string(), Options());
+  const bpl::SessionsResult a_sus = bpl::RunSessions(coll.string(), out.string(), Options());
   ASSERT_EQ(a_sus.summary.verdict_withheld.size(), 3u);
   EXPECT_EQ(a_sus.summary.verdict_withheld[1],
             "session afternoon: stage A (evaluate flight3 --calibration cal_afternoon) is suspect: stage A's chi2 is "
             "off (test)");
-  const brs::SessionsResult a_acc = brs::RunSessions(coll.string(), out.string(), o);
+  const bpl::SessionsResult a_acc = bpl::RunSessions(coll.string(), out.string(), o);
   ASSERT_EQ(a_acc.left_out.size(), 3u);
   EXPECT_EQ(a_acc.left_out[1], "afternoon/flight3: its session's stage A (evaluate flight3 --calibration "
                                "cal_afternoon) is suspect: stage A's chi2 is off (test)");

@@ -3,8 +3,6 @@ bacsim_add_test(test_results test_stats.cc test_summary.cc test_results_io.cc
 bacsim_add_test(test_weighting test_weighting.cc LIBS bacsim::results LABELS unit weighting)
 bacsim_add_test(test_run_folder test_run_folder.cc LIBS bacsim::results)
 bacsim_add_test(test_sweep_grid test_sweep_grid.cc LIBS bacsim::results)
-# fuse --online's streaming loop (online_fuse.h): causal, equal to the batch integration, the CSV.
-bacsim_add_test(test_online_fuse test_online_fuse.cc LIBS bacsim::results LABELS unit streaming)
 
 # The report generator on a tiny synthetic result folder made with the library itself.
 add_executable(make_results_fixture make_results_fixture.cc)

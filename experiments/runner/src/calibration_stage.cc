@@ -23,6 +23,7 @@
 #include "bacsim/data/stage_a_target.h"
 #include "bacsim/core/text_io.h"
 #include "bacsim/data/time_sync.h"
+#include "bacsim/pipeline/stage_a.h"
 #include "bacsim/runner/progress.h"
 #include "bacsim/core/number_text.h"
 #include "sim_worker.h"
@@ -198,20 +199,21 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
                           .offset_s;
   const auto refs = ReferencesOf(calib_track, calib->cov, out.time_offset_s, p.calibration_s);
   progress.Message("stage A: solving with " + std::to_string(refs.size()) + " references");
-  fusion::StageAOptions a_opt;
-  a_opt.solve.num_threads = parts;
-  a_opt.solve.rate_hold = options.rate_hold;
-  const fusion::StageAResult a = fusion::CalibrateStageA(calib_track.w_meas, refs, densities, a_opt);
+  // The one stage A (pipeline/stage_a.h), judged against the truth the simulator knows: the
+  // mounting, and the constant C this track supports (the simulator's C(t) varies;
+  // data/stage_a_target.h). A failed one writes nothing unless the user goes on, and then
+  // withholds the verdict.
+  pipeline::StageARun run;
+  run.solve.solve.num_threads = parts;
+  run.solve.solve.rate_hold = options.rate_hold;
+  run.targets = data::ConstantCTargets(calib_track, refs.front().t_s, refs.back().t_s);
+  const pipeline::StageAOutcome outcome = pipeline::RunStageA(calib_track.w_meas, refs, densities, run);
+  const fusion::StageAResult& a = outcome.result;
+  const fusion::StageACheck& check = outcome.check;
+  const std::vector<fusion::CalibrationTarget>& targets = run.targets;
   out.timings_s["stage_a_solve"] = Seconds(t1, Clock::now());
   out.timings_s["stage_a_solve_cpu"] = ProcessCpuSeconds() - cpu1;  // the solve's threads
   out.calibs = a.calibs;
-  // Stage A's accuracy against the truth the simulator knows: the mounting, and the constant C
-  // this track supports (the simulator's C(t) varies; data/stage_a_target.h).
-  const std::vector<fusion::CalibrationTarget> targets =
-      data::ConstantCTargets(calib_track, refs.front().t_s, refs.back().t_s);
-  // Judged by the one check of stage A (fusion::CheckStageA); a failed one writes nothing unless
-  // the user goes on, and then withholds the verdict.
-  const fusion::StageACheck check = fusion::CheckStageA(a, targets);
   out.description = StageAAccuracy(out.calibs, targets, check, refs.size());
   for (const auto& w : a.warnings) {
     progress.Message("stage A warning: " + w);

@@ -13,7 +13,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/results/fuse.h"
+#include "bacsim/pipeline/fuse.h"
 #include "bacsim/core/parallel_for.h"
 #include "bacsim/results/results.h"
 #include "bacsim/runner/runner.h"
@@ -84,7 +84,7 @@ TrackOutcome RunOneTrack(Worker& worker, const scenario::Scenario& config, const
     std::vector<fusion::OrientationReference> score_frames;
     if (p.score_against == fusion::ScoreAgainst::kCamera)
       score_frames = ReferencesOf(t, cov, stage_a.time_offset_s, p.aided_s + p.open_loop_s + kTrackMargin_s);
-    results::ScoredTrack st = results::ScoreTrack(t, refs, stage_a.calibs, densities, c_opt, p.aided_s, p.open_loop_s, k, score_frames,
+    pipeline::ScoredTrack st = pipeline::ScoreTrack(t, refs, stage_a.calibs, densities, c_opt, p.aided_s, p.open_loop_s, k, score_frames,
                                 1.0 / config.camera.rate_hz, reference);
     times->stage_b += st.stage_b_time;
     times->stage_c += st.stage_c_time;

@@ -1,11 +1,11 @@
-// Stages A, B and C on a dataset folder through an installed bacsim (bacsim::data + bacsim::fusion),
+// Stages A, B and C on a dataset folder through an installed bacsim (bacsim::pipeline + bacsim::data + bacsim::fusion),
 // as a library user without the simulator would run them. Args: CALIBRATION_DATASET TRACK_DATASET.
 // Exit 0 when stage A can be trusted (StageAProblems against the dataset's true calibration),
 // every IMU's stage-B bias at the end of the aided part is within kMaxBiasError of the truth and
 // removes at least half of it, and
 // BAC's and AVE's open-loop errors are finite and below kMaxAngle at every horizon up to 2 s.
 #include <bacsim/data/dataset.h>
-#include <bacsim/data/fuse_dataset.h>
+#include <bacsim/pipeline/fuse_dataset.h>
 #include <bacsim/data/references.h>
 #include <bacsim/fusion/calibration.h>
 
@@ -46,11 +46,11 @@ int main(int argc, char** argv) try {
 
   // Stages B and C on the track.
   const bd::Dataset ds = bd::ReadDataset(argv[2]);
-  bd::FuseOptions opt;
+  bacsim::pipeline::FuseOptions opt;
   opt.aided_s = 10.0;
   opt.open_loop_s = 2.0;
   opt.stage_c.bac2_imus = {};
-  const bf::TrackFusionResult r = bd::FuseDataset(ds, a, opt);
+  const bf::TrackFusionResult r = bacsim::pipeline::FuseDataset(ds, a, opt);
   const auto& t = ds.track;
   const std::vector<bc::Vec3> b = r.stage_b.FinalBiases();
   // The true bias at the last reference stage B used.

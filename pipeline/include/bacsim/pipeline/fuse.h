@@ -8,13 +8,13 @@
 #include "bacsim/results/results.h"
 #include "bacsim/fusion/track_fusion.h"
 
-namespace bacsim::results {
+namespace bacsim::pipeline {
 
 struct ScoredTrack {
-  TrackScores scores;                 // errors against the truth or the camera
+  results::TrackScores scores;                 // errors against the truth or the camera
   fusion::StageCResult stage_c;
   fusion::StageBResult stage_b;
-  std::vector<TypicalTrackRow> rows;  // Fig. 4 material: stage-B per-axis errors, open-loop errors
+  std::vector<results::TypicalTrackRow> rows;  // Fig. 4 material: stage-B per-axis errors, open-loop errors
   fusion::StageClock stage_b_time, stage_c_time;  // fusion::TrackFusionResult's
 };
 
@@ -34,4 +34,4 @@ ScoredTrack ScoreTrack(const data::Track& track, const std::vector<fusion::Orien
 // The horizons the runner tests and reports on, always on the scored grid.
 inline const std::vector<double>& TestHorizons() { return fusion::StandardHorizons(); }
 
-}  // namespace bacsim::results
+}  // namespace bacsim::pipeline

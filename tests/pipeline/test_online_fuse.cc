@@ -12,12 +12,12 @@
 
 #include "bacsim/core/csv.h"
 #include "bacsim/data/references.h"
-#include "bacsim/results/online_fuse.h"
+#include "bacsim/pipeline/online_fuse.h"
 #include "bacsim/fusion/open_loop.h"
 #include "common/message_of.h"
 #include "data/synthetic_track.h"
 
-namespace bacsim::results {
+namespace bacsim::pipeline {
 namespace {
 
 using core::Mat3;
@@ -261,4 +261,4 @@ TEST(OnlineFuse, CalibrationOfAnotherRigIsRefused) {
 }
 
 }  // namespace
-}  // namespace bacsim::results
+}  // namespace bacsim::pipeline

@@ -7,11 +7,11 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "bacsim/results/evaluate.h"
+#include "bacsim/pipeline/evaluate.h"
 #include "bacsim/core/number_text.h"
 #include "evaluate_internal.h"
 
-namespace bacsim::results {
+namespace bacsim::pipeline {
 
 namespace detail {
 
@@ -395,4 +395,4 @@ SyncedRecording SyncRecording(const data::Recording& rec, const ClockOptions& cl
   return out;
 }
 
-}  // namespace bacsim::results
+}  // namespace bacsim::pipeline

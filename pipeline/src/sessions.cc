@@ -1,4 +1,4 @@
-#include "bacsim/results/sessions.h"
+#include "bacsim/pipeline/sessions.h"
 
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
@@ -20,7 +20,18 @@
 #include "bacsim/core/number_text.h"
 #include "bacsim/fusion/stage_c.h"
 
-namespace bacsim::results {
+namespace bacsim::pipeline {
+
+using results::ComputeSummary;
+using results::FileLock;
+using results::HorizonStats;
+using results::ReadResultFolder;
+using results::Shard;
+using results::SummaryOptions;
+using results::TrackScores;
+using results::WithholdVerdict;
+using results::WriteResultFolder;
+using results::WriteSummaryJson;
 
 namespace fs = std::filesystem;
 using core::Fnv1a64;
@@ -846,4 +857,4 @@ SessionsResult RunSessions(const std::string& collection_file, const std::string
   return runner.Run();
 }
 
-}  // namespace bacsim::results
+}  // namespace bacsim::pipeline

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <filesystem>
 
-#include "bacsim/data/fuse_dataset.h"
-#include "synthetic_track.h"
+#include "bacsim/pipeline/fuse_dataset.h"
+#include "data/synthetic_track.h"
 
 namespace bacsim::data {
 namespace {
@@ -49,10 +49,10 @@ class FuseDatasetTest : public ::testing::Test {
 
 TEST_F(FuseDatasetTest, BiasesRecoveredAndOpenLoopErrorsSmall) {
   const Dataset ds = ReadDataset(dir_.string());
-  FuseOptions opt;
+  pipeline::FuseOptions opt;
   opt.aided_s = 10.0;
   opt.open_loop_s = 2.0;
-  const fusion::TrackFusionResult r = FuseDataset(ds, calib_, opt);
+  const fusion::TrackFusionResult r = pipeline::FuseDataset(ds, calib_, opt);
   // Stage B: the constant biases of the synthetic IMUs, to a few 1e-4 rad/s.
   const auto b = r.stage_b.FinalBiases();
   ASSERT_EQ(b.size(), 3u);
@@ -81,16 +81,16 @@ TEST_F(FuseDatasetTest, BadInputIsNamed) {
   fusion::StageAResult two = calib_;
   two.calibs.pop_back();
   try {
-    FuseDataset(ds, two, {});
+    pipeline::FuseDataset(ds, two, {});
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("fuse: the calibration has 2 IMUs but the track 3"), std::string::npos)
         << e.what();
   }
-  FuseOptions shortened;
+  pipeline::FuseOptions shortened;
   shortened.aided_s = 12.49;
   try {
-    FuseDataset(ds, calib_, shortened);
+    pipeline::FuseDataset(ds, calib_, shortened);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("fuse: the track ends less than 0.05 s after its aided part"),

@@ -5,10 +5,13 @@
 
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/core/text_io.h"
-#include "bacsim/results/evaluate.h"
+#include "bacsim/pipeline/evaluate.h"
 #include "evaluate_internal.h"
 
-namespace bacsim::results::detail {
+namespace bacsim::pipeline::detail {
+
+using results::StageBFit;
+using results::StageBFitOf;
 
 namespace fs = std::filesystem;
 
@@ -97,9 +100,9 @@ Metadata EvaluateMetadata(const data::Recording& rec, const EvaluateResult& res,
   return md;
 }
 
-}  // namespace bacsim::results::detail
+}  // namespace bacsim::pipeline::detail
 
-namespace bacsim::results {
+namespace bacsim::pipeline {
 
 void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording& s,
                                const fusion::StageAResult& stage_a, const std::string& calib_path) {
@@ -127,12 +130,12 @@ void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording
     data::WriteKalibrImuFiles(kimus, (p.parent_path() / (p.stem().string() + "-imu.yaml")).string());
 }
 
-}  // namespace bacsim::results
+}  // namespace bacsim::pipeline
 
-namespace bacsim::results::detail {
+namespace bacsim::pipeline::detail {
 
 void WriteUsedCalibration(const data::Recording& rec, const EvaluateResult& res, const std::string& out_dir) {
   WriteRecordingCalibration(rec, res.synced, res.stage_a, (fs::path(out_dir) / "calib.yaml").string());
 }
 
-}  // namespace bacsim::results::detail
+}  // namespace bacsim::pipeline::detail

@@ -48,11 +48,11 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/results/evaluate.h"
+#include "bacsim/pipeline/evaluate.h"
 #include "bacsim/results/results.h"
 #include "bacsim/results/run_folder.h"
 
-namespace bacsim::results {
+namespace bacsim::pipeline {
 
 struct CollectionRecording {
   std::string dir;         // the folder, absolute
@@ -84,11 +84,11 @@ struct SessionsOptions {
   // Every recording's window, clock and stage-C options; the calibration fields (calib_file,
   // calibration_dir, calibration_begin_s/end_s) must be unset: the collection gives them.
   EvaluateOptions evaluate;
-  Shard shard;  // K of N: the recordings whose global index (session order, then recording
+  results::Shard shard;  // K of N: the recordings whose global index (session order, then recording
                 // order, from 0) mod N is K - 1
   bool resume = false;          // DIR must hold this collection already
   bool accept_suspect = false;  // see Trust above
-  double stage_a_wait_s = kStageAWaitS;  // [s] for a stage A another process computes
+  double stage_a_wait_s = results::kStageAWaitS;  // [s] for a stage A another process computes
   std::function<void(const std::string&)> log;   // a line per recording evaluated (may be empty)
   std::function<void(const std::string&)> warn;  // warnings, one sentence each (may be empty)
   // Called with DIR after the pool is written, still holding the pool's lock (the report).
@@ -102,7 +102,7 @@ struct SessionBreakdown {
   int windows = 0;           // pooled, excluded ones included
   int windows_included = 0;
   bool summarized = false;   // false when none of its windows is included (summary empty)
-  ExperimentSummary summary; // ComputeSummary over its pooled windows, its verdicts withheld as above
+  results::ExperimentSummary summary; // ComputeSummary over its pooled windows, its verdicts withheld as above
 };
 
 struct SessionsResult {
@@ -113,7 +113,7 @@ struct SessionsResult {
   int busy = 0;            // of this process's share, held by another process
   std::vector<std::string> missing;  // "session/recording" not complete: nothing pooled
   bool pooled = false;
-  ExperimentSummary summary;               // over every pooled window
+  results::ExperimentSummary summary;               // over every pooled window
   std::vector<SessionBreakdown> sessions;  // in collection order
   std::vector<std::string> left_out;       // "session/recording: why" (accept_suspect)
 };
@@ -125,4 +125,4 @@ struct SessionsResult {
 SessionsResult RunSessions(const std::string& collection_file, const std::string& out_dir,
                            const SessionsOptions& options);
 
-}  // namespace bacsim::results
+}  // namespace bacsim::pipeline

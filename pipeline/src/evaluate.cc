@@ -1,6 +1,6 @@
 // The paper's protocol on a recording (evaluate.h): read, clocks, stage A, windows, the
 // self-check, the summary and the files.
-#include "bacsim/results/evaluate.h"
+#include "bacsim/pipeline/evaluate.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -11,9 +11,19 @@
 
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/noise/allan.h"
+#include "bacsim/pipeline/stage_a.h"
 #include "evaluate_internal.h"
 
-namespace bacsim::results {
+namespace bacsim::pipeline {
+
+using results::ComputeSummary;
+using results::StageBFit;
+using results::StageBFitOf;
+using results::SummaryOptions;
+using results::TrackScores;
+using results::WithholdVerdict;
+using results::WriteResultFolder;
+using results::WriteSummaryJson;
 
 namespace fs = std::filesystem;
 using detail::Ms;
@@ -46,42 +56,23 @@ void SayClocks(const SyncedRecording& s, const std::string& role, const Evaluate
     Say(opt, "  " + c.stream + ": " + (c.how == "left out" ? std::string("left out") : c.Describe()));
 }
 
-// Per IMU of the recording, the first available of: the options, sensor.yaml, the Allan estimate
-// (white noise; the RMS over the axes, as stage A takes one density per IMU), the defaults with a
-// warning.
+// Per IMU of the recording, its densities in stage A's one precedence (stage_a.h): the options,
+// sensor.yaml, the Allan estimate of a still segment, the defaults with a warning.
 std::vector<fusion::ImuNoiseDensities> DensitiesOf(const data::Recording& rec, const EvaluateOptions& opt,
                                                    const StaticNoiseEstimate& still, std::vector<std::string>* source,
                                                    std::vector<std::string>* warnings) {
-  std::vector<fusion::ImuNoiseDensities> d(rec.imus.size());
-  source->assign(rec.imus.size(), "");
+  std::vector<DensityEvidence> evidence(rec.imus.size());
   for (size_t i = 0; i < rec.imus.size(); ++i) {
-    const auto& imu = rec.imus[i];
-    std::string& src = (*source)[i];
-    if (opt.gyro_noise_density > 0.0) {
-      d[i].noise_density = opt.gyro_noise_density;
-      src = "option";
-    } else if (imu.gyroscope_noise_density > 0.0) {
-      d[i].noise_density = imu.gyroscope_noise_density;
-      src = "sensor.yaml";
-    } else if (still.found && i < still.density.size()) {
-      d[i].noise_density = std::sqrt(still.density[i].squaredNorm() / 3.0);
-      src = "allan";
-    } else {
-      src = "default";
-      warnings->push_back(imu.name + ": no gyroscope_noise_density (option, sensor.yaml, or a still segment of >= " +
-                          Num(opt.static_min_s) + " s for an Allan estimate); using the default " +
-                          Num(d[i].noise_density) + " rad/s/sqrt(Hz)");
-    }
-    if (opt.gyro_random_walk > 0.0) {
-      d[i].bias_random_walk = opt.gyro_random_walk;
-    } else if (imu.gyroscope_random_walk > 0.0) {
-      d[i].bias_random_walk = imu.gyroscope_random_walk;
-    } else {
-      warnings->push_back(imu.name + ": no gyroscope_random_walk (option or sensor.yaml); using the default " +
-                          Num(d[i].bias_random_walk) + " rad/s^2/sqrt(Hz)");
-    }
+    evidence[i].name = rec.imus[i].name;
+    evidence[i].stated_noise = rec.imus[i].gyroscope_noise_density;
+    evidence[i].stated_random_walk = rec.imus[i].gyroscope_random_walk;
+    if (still.found && i < still.density.size()) evidence[i].allan = still.density[i];
   }
-  return d;
+  DensityOverride chosen;
+  chosen.noise = opt.gyro_noise_density;
+  chosen.random_walk = opt.gyro_random_walk;
+  chosen.static_min_s = opt.static_min_s;
+  return ChooseDensities(evidence, chosen, source, warnings);
 }
 
 template <class T>
@@ -162,9 +153,9 @@ StageA StageAOnRecording(const data::Recording& rec, SyncedRecording* s, const E
   for (const auto& w : cs.warnings) warnings->push_back("calibration recording: " + w);
   KeepOnly(s, cs.imu_index, "left out of the calibration recording, so stage A cannot calibrate it");
   KeepOnly(&cs, s->imu_index, "left out of the evaluated recording");
-  fusion::StageAOptions a_opt;
-  a_opt.solve.rate_hold = opt.stage_c.hold;
-  a.calib = fusion::CalibrateStageA(cs.track.w_meas, cs.refs, Pick(densities, s->imu_index), a_opt);
+  StageARun run;
+  run.solve.solve.rate_hold = opt.stage_c.hold;
+  a.calib = RunStageA(cs.track.w_meas, cs.refs, Pick(densities, s->imu_index), run).result;
   a.source = "recording " + opt.calibration_dir;
   a.solved = true;
   return a;
@@ -192,23 +183,22 @@ StageA StageAOnSegment(const SyncedRecording& s, const EvaluateOptions& opt,
   std::vector<fusion::OrientationReference> refs;
   for (const auto& r : s.refs)
     if (r.t_s >= seg0 - kStampTol && r.t_s < seg1 - kStampTol) refs.push_back(r);
-  fusion::StageAOptions a_opt;
-  a_opt.solve.rate_hold = opt.stage_c.hold;
-  a.calib = fusion::CalibrateStageA(seg.w_meas, refs, Pick(densities, s.imu_index), a_opt);
+  StageARun run;
+  run.solve.solve.rate_hold = opt.stage_c.hold;
+  a.calib = RunStageA(seg.w_meas, refs, Pick(densities, s.imu_index), run).result;
   a.solved = true;
   return a;
 }
 
-StageA RunStageA(const data::Recording& rec, SyncedRecording* s, const EvaluateOptions& opt,
+StageA StageAOfEvaluation(const data::Recording& rec, SyncedRecording* s, const EvaluateOptions& opt,
                  const std::vector<fusion::ImuNoiseDensities>& densities, double sigma_default,
                  std::vector<std::string>* warnings) {
   StageA a = !opt.calib_file.empty()         ? StageAFromFile(opt.calib_file, rec, *s)
              : !opt.calibration_dir.empty() ? StageAOnRecording(rec, s, opt, densities, sigma_default, warnings)
                                             : StageAOnSegment(*s, opt, densities, warnings);
-  if (a.solved) {
-    fusion::ScaleStageACovariance(&a.calib);
+  // Solved here: its covariance policy applied by pipeline::RunStageA.
+  if (a.solved)
     for (const auto& w : a.calib.warnings) warnings->push_back("stage A: " + w);
-  }
   return a;
 }
 
@@ -453,7 +443,6 @@ RecordingCalibration CalibrateRecording(const std::string& dataset_dir, const Ev
   whole.calibration_begin_s = whole.calibration_end_s = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::string> ignored;  // the "optimistic" warning is evaluate's, not calibrate's
   StageA a = StageAOnSegment(out.synced, whole, densities, &ignored);
-  fusion::ScaleStageACovariance(&a.calib);
   for (const auto& w : a.calib.warnings) out.warnings.push_back("stage A: " + w);
   out.warnings.insert(out.warnings.begin(), out.synced.warnings.begin(), out.synced.warnings.end());
   out.warnings.insert(out.warnings.begin(), rec.warnings.begin(), rec.warnings.end());
@@ -515,7 +504,7 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   const std::vector<fusion::ImuNoiseDensities> densities =
       DensitiesOf(rec, opt, res.static_noise, &res.density_source, &res.warnings);
   res.densities = densities;
-  StageA a = RunStageA(rec, &s, opt, densities, sigma_default, &res.warnings);
+  StageA a = StageAOfEvaluation(rec, &s, opt, densities, sigma_default, &res.warnings);
   res.warnings.insert(res.warnings.begin(), s.warnings.begin(), s.warnings.end());
   res.warnings.insert(res.warnings.begin(), rec.warnings.begin(), rec.warnings.end());
   for (const auto& q : fusion::StageAProblems(a.calib)) res.suspect.push_back("stage A (" + a.source + "): " + q);
@@ -558,4 +547,4 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   return res;
 }
 
-}  // namespace bacsim::results
+}  // namespace bacsim::pipeline

@@ -1,15 +1,15 @@
-#include "bacsim/data/fuse_dataset.h"
+#include "bacsim/pipeline/fuse_dataset.h"
 
 #include <cmath>
 #include <stdexcept>
 
 #include "bacsim/data/references.h"
 
-namespace bacsim::data {
+namespace bacsim::pipeline {
 
-fusion::TrackFusionResult FuseDataset(const Dataset& dataset, const fusion::StageAResult& calib,
+fusion::TrackFusionResult FuseDataset(const data::Dataset& dataset, const fusion::StageAResult& calib,
                                       const FuseOptions& options) {
-  const Track& t = dataset.track;
+  const data::Track& t = dataset.track;
   if (t.NumImuSamples() < 2) throw std::invalid_argument("fuse: the dataset has fewer than 2 IMU samples");
   const double t0 = t.t_imu_s.front();
   const double t_aided_end = t0 + options.aided_s;
@@ -18,7 +18,7 @@ fusion::TrackFusionResult FuseDataset(const Dataset& dataset, const fusion::Stag
     throw std::invalid_argument("fuse: score_against camera needs the camera rate (mav0/cam0/sensor.yaml rate_hz > 0)");
   // Each frame weighted by its own covariance where the dataset has one.
   const std::vector<core::Mat3> cov = FrameCovariances(dataset, options.ref_sigma_deg * M_PI / 180.0);
-  ReferenceOptions ref_opt;
+  data::ReferenceOptions ref_opt;
   ref_opt.time_offset_s = dataset.camera.time_offset_s;
   std::vector<fusion::OrientationReference> score_frames;
   if (camera) score_frames = TrackReferences(t, cov, ref_opt);
@@ -41,4 +41,4 @@ fusion::TrackFusionResult FuseDataset(const Dataset& dataset, const fusion::Stag
   }
 }
 
-}  // namespace bacsim::data
+}  // namespace bacsim::pipeline

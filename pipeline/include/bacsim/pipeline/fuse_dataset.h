@@ -9,7 +9,7 @@
 #include "bacsim/fusion/protocol_defaults.h"
 #include "bacsim/fusion/track_fusion.h"
 
-namespace bacsim::data {
+namespace bacsim::pipeline {
 
 struct FuseOptions {
   double aided_s = fusion::kDefaultAidedS;        // [s] from the first IMU sample: camera-aided part (stage B)
@@ -26,7 +26,7 @@ struct FuseOptions {
 // (IMU count), the aided part holds too few valid references, the open loop is shorter than one
 // horizon step, or (score_against camera) a horizon has no valid camera pose within one frame
 // period.
-fusion::TrackFusionResult FuseDataset(const Dataset& dataset, const fusion::StageAResult& calib,
+fusion::TrackFusionResult FuseDataset(const data::Dataset& dataset, const fusion::StageAResult& calib,
                                       const FuseOptions& options);
 
-}  // namespace bacsim::data
+}  // namespace bacsim::pipeline

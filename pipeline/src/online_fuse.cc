@@ -1,5 +1,5 @@
 // `bacsim fuse --online` (online_fuse.h): a streaming estimator over one stream, row by row.
-#include "bacsim/results/online_fuse.h"
+#include "bacsim/pipeline/online_fuse.h"
 
 #include <Eigen/Geometry>
 #include <chrono>
@@ -12,7 +12,7 @@
 #include "bacsim/fusion/estimator_registry.h"
 #include "bacsim/core/number_text.h"
 
-namespace bacsim::results {
+namespace bacsim::pipeline {
 
 namespace {
 
@@ -236,4 +236,4 @@ void WriteOnlineResult(const std::string& out_dir, const OnlineResult& result, i
   core::WriteAtomically(out_dir + "/fused_online.tum", tum);
 }
 
-}  // namespace bacsim::results
+}  // namespace bacsim::pipeline

@@ -52,7 +52,7 @@
 #include <string>
 #include <vector>
 
-#include "bacsim/results/fuse.h"
+#include "bacsim/pipeline/fuse.h"
 #include "bacsim/results/results.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/data/recording.h"
@@ -60,7 +60,7 @@
 #include "bacsim/data/track.h"
 #include "bacsim/fusion/protocol_defaults.h"
 
-namespace bacsim::results {
+namespace bacsim::pipeline {
 
 // The clock of one stream: t_stream = t_imu0 + offset_s.
 struct StreamClock {
@@ -197,8 +197,8 @@ std::vector<std::string> CheckScores(const std::vector<WindowCheck>& windows, co
 
 struct EvaluateResult {
   SyncedRecording synced;
-  std::vector<TrackScores> windows;
-  ExperimentSummary summary;
+  std::vector<results::TrackScores> windows;
+  results::ExperimentSummary summary;
   std::map<std::string, std::string> metadata;
   std::vector<std::string> warnings;  // also printed by the CLI
   StaticNoiseEstimate static_noise;
@@ -235,4 +235,4 @@ void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording
 EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::string& out_dir,
                                  const EvaluateOptions& options);
 
-}  // namespace bacsim::results
+}  // namespace bacsim::pipeline

@@ -9,12 +9,12 @@
 #include "bacsim/data/time_sync.h"
 #include "bacsim/data/track.h"
 
-namespace bacsim::results {
+namespace bacsim::pipeline {
 struct EvaluateOptions;
 struct EvaluateResult;
-}  // namespace bacsim::results
+}  // namespace bacsim::pipeline
 
-namespace bacsim::results::detail {
+namespace bacsim::pipeline::detail {
 
 // A number as the messages print it (6 significant digits).
 std::string Num(double v);
@@ -35,11 +35,11 @@ data::Track SliceTrack(const data::Track& t, double t0, double t1, bool covering
 
 // summary.json's metadata of an evaluation (strings, as run's): the recording, its clocks with
 // their peak quality, its damage, the IMUs left out, the noise used, stage A, the self-check.
-std::map<std::string, std::string> EvaluateMetadata(const data::Recording& rec, const results::EvaluateResult& res,
+std::map<std::string, std::string> EvaluateMetadata(const data::Recording& rec, const EvaluateResult& res,
                                                     const std::string& stage_a_source, const EvaluateOptions& opt);
 
 // The calibration the evaluation used, as calib.yaml (+ calib-bias.csv) and Kalibr's results
 // layout (calib-imu.yaml), in out_dir: for the evaluated IMUs, in their order.
 void WriteUsedCalibration(const data::Recording& rec, const EvaluateResult& res, const std::string& out_dir);
 
-}  // namespace bacsim::results::detail
+}  // namespace bacsim::pipeline::detail

@@ -29,12 +29,12 @@
 #include <vector>
 
 #include "bacsim/data/dataset.h"
-#include "bacsim/results/evaluate.h"
+#include "bacsim/pipeline/evaluate.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/protocol_defaults.h"
 #include "bacsim/fusion/streaming.h"
 
-namespace bacsim::results {
+namespace bacsim::pipeline {
 
 // What a live system is given, all on imu0's clock.
 struct OnlineStream {
@@ -111,4 +111,4 @@ std::string OnlineTum(const OnlineResult& result, int64_t epoch_ns);
 // OUT/fused_online.csv and OUT/fused_online.tum, written atomically (out_dir is created).
 void WriteOnlineResult(const std::string& out_dir, const OnlineResult& result, int64_t epoch_ns);
 
-}  // namespace bacsim::results
+}  // namespace bacsim::pipeline
