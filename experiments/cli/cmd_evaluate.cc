@@ -138,15 +138,15 @@ void RegisterEvaluateCommand(CLI::App& app) {
     a->opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
     const pipeline::EvaluateResult r = pipeline::EvaluateRecording(a->dataset, a->out, a->opt);
     for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
-    if (r.metadata.count("still_segment")) std::cout << "still segment: " << r.metadata.at("still_segment") << "\n";
-    for (size_t i = 0; i < r.densities.size(); ++i)
-      std::cout << "  imu" << i << " gyro noise: " << r.metadata.at("gyro_noise_imu" + std::to_string(i)) << "\n";
-    for (const auto& name : r.synced.track.imu_names)
-      if (r.metadata.count("stage_a_" + name)) std::cout << "  " << name << " stage A: " << r.metadata.at("stage_a_" + name) << "\n";
-    std::cout << "scored against " << r.metadata.at("score_against") << "; stage A: " << r.metadata.at("stage_a")
-              << "; windows: " << r.metadata.at("windows") << " (" << r.summary.tracks_included << " included)\n";
-    std::cout << "evaluated IMUs: " << r.metadata.at("evaluated_imus") << "\n";
-    if (r.metadata.count("bac")) std::cout << "BAC: " << r.metadata.at("bac") << "\n";
+    const pipeline::EvaluateDescription& d = r.description;
+    if (!d.still_segment.empty()) std::cout << "still segment: " << d.still_segment << "\n";
+    for (size_t i = 0; i < d.gyro_noise.size(); ++i) std::cout << "  imu" << i << " gyro noise: " << d.gyro_noise[i] << "\n";
+    for (size_t q = 0; q < d.stage_a_fit.size(); ++q)
+      std::cout << "  " << r.synced.track.imu_names[q] << " stage A: " << d.stage_a_fit[q] << "\n";
+    std::cout << "scored against " << d.score_against << "; stage A: " << d.stage_a << "; windows: " << d.windows << " ("
+              << r.summary.tracks_included << " included)\n";
+    std::cout << "evaluated IMUs: " << d.evaluated_imus << "\n";
+    if (!d.bac.empty()) std::cout << "BAC: " << d.bac << "\n";
     PrintScores(r.summary);
     if (!a->no_report) DrawReport("make_report.py", a->out);
     std::cout << "written: " << a->out << "/tracks.csv, axis_choice.csv, summary.json, calib.yaml, calib-imu.yaml"

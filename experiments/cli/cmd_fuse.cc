@@ -63,7 +63,7 @@ void FuseRecording(const FuseArgs& a) {
   for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
   const results::TrackScores& w = r.windows.front();
   if (w.excluded) throw std::invalid_argument(a.dataset + ": the window failed: " + w.exclusion_reason);
-  std::cout << "scored against " << r.metadata.at("score_against") << "; open-loop error [mrad] at horizon:\n";
+  std::cout << "scored against " << r.description.score_against << "; open-loop error [mrad] at horizon:\n";
   for (const auto& [method, ang] : w.angle_rad) {
     std::cout << "  " << std::left << std::setw(7) << method << std::right;
     for (double h : {0.5, 1.0, 2.0, 5.0})

@@ -537,7 +537,8 @@ EvaluateResult EvaluateRecording(const std::string& dataset_dir, const std::stri
   res.summary = ComputeSummary(res.windows, s_opt);
   for (const auto& q : res.suspect) WithholdVerdict(&res.summary, "suspect scores: " + q);
   res.stage_a = a.calib;
-  res.metadata = detail::EvaluateMetadata(rec, res, a.source, opt);
+  res.description = detail::DescribeEvaluation(rec, res, a.source, opt);
+  res.metadata = detail::EvaluateMetadata(rec, res, opt);
 
   // Everything computed: write.
   core::MakeOutputFolder(out_dir);  // evaluate --out DIR is created

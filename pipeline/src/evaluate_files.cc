@@ -37,66 +37,89 @@ void ClockMetadata(const data::Recording& rec, const EvaluateResult& res, Metada
   for (const LeftOutImu& l : s.left_out)
     left += (left.empty() ? "" : "; ") + l.name + " (peak " + Num(l.peak_correlation) + "): " + l.reason;
   if (!left.empty()) (*md)["left_out_imus"] = left;
-  std::string evaluated;
-  for (const auto& name : s.track.imu_names) evaluated += (evaluated.empty() ? "" : " ") + name;
-  (*md)["evaluated_imus"] = evaluated;
+  (*md)["evaluated_imus"] = res.description.evaluated_imus;
 }
 
-void NoiseMetadata(const data::Recording& rec, const EvaluateResult& res, const EvaluateOptions& opt, Metadata* md) {
-  if (res.static_noise.found)
-    (*md)["still_segment"] = "[" + Num(res.static_noise.t0_s) + ", " + Num(res.static_noise.t1_s) + "] s (imu0 clock)";
+void NoiseMetadata(const data::Recording& rec, const EvaluateResult& res, Metadata* md) {
+  const EvaluateDescription& d = res.description;
+  if (!d.still_segment.empty()) (*md)["still_segment"] = d.still_segment;
+  for (size_t i = 0; i < rec.imus.size() && i < d.gyro_noise.size(); ++i) (*md)["gyro_noise_" + rec.imus[i].name] = d.gyro_noise[i];
+  const auto& names = res.synced.track.imu_names;
+  for (size_t q = 0; q < d.stage_a_fit.size() && q < names.size(); ++q) (*md)["stage_a_" + names[q]] = d.stage_a_fit[q];
+}
+
+std::vector<std::string> GyroNoiseText(const data::Recording& rec, const EvaluateResult& res) {
+  std::vector<std::string> out;
   for (size_t i = 0; i < rec.imus.size(); ++i) {
     std::string v = Num(res.densities[i].noise_density) + " rad/s/sqrt(Hz) (" + res.density_source[i] + ")";
     if (res.static_noise.found && i < res.static_noise.density.size()) {
       const Eigen::Vector3d& a = res.static_noise.density[i];
       v += "; Allan over the still segment x " + Num(a(0)) + ", y " + Num(a(1)) + ", z " + Num(a(2));
     }
-    (*md)["gyro_noise_" + rec.imus[i].name] = v;
+    out.push_back(v);
   }
-  if (!opt.calib_file.empty()) return;
-  const auto& names = res.synced.track.imu_names;
-  for (size_t q = 0; q < res.stage_a.imus.size() && q < names.size(); ++q) {
+  return out;
+}
+
+std::vector<std::string> StageAFitText(const EvaluateResult& res) {
+  std::vector<std::string> out;
+  const size_t n = std::min(res.stage_a.imus.size(), res.synced.track.imu_names.size());
+  for (size_t q = 0; q < n; ++q) {
     const auto& m = res.stage_a.imus[q];
-    (*md)["stage_a_" + names[q]] = "chi2/dof " + Num(m.chi2_per_dof) + ", sigma R_m_i [deg] " +
-                                   Num(m.sigma_R_m_i_rad(0) * 180.0 / M_PI) + " " +
-                                   Num(m.sigma_R_m_i_rad(1) * 180.0 / M_PI) + " " +
-                                   Num(m.sigma_R_m_i_rad(2) * 180.0 / M_PI);
+    out.push_back("chi2/dof " + Num(m.chi2_per_dof) + ", sigma R_m_i [deg] " + Num(m.sigma_R_m_i_rad(0) * 180.0 / M_PI) +
+                  " " + Num(m.sigma_R_m_i_rad(1) * 180.0 / M_PI) + " " + Num(m.sigma_R_m_i_rad(2) * 180.0 / M_PI));
   }
+  return out;
 }
 
 }  // namespace
 
-Metadata EvaluateMetadata(const data::Recording& rec, const EvaluateResult& res, const std::string& stage_a_source,
-                          const EvaluateOptions& opt) {
-  Metadata md;
+EvaluateDescription DescribeEvaluation(const data::Recording& rec, const EvaluateResult& res,
+                                       const std::string& stage_a_source, const EvaluateOptions& opt) {
+  EvaluateDescription d;
   const SyncedRecording& s = res.synced;
-  const int n = s.track.NumImus();
+  d.imus = std::to_string(s.track.NumImus());
+  d.score_against = !s.has_truth ? "reference (" + rec.reference.source + ")"
+                    : s.truth_is_reference
+                        ? "ground truth (state_groundtruth_estimate0, also the reference: one clock offset)"
+                        : "ground truth (state_groundtruth_estimate0, its own clock offset)";
+  d.stage_a = stage_a_source;
+  const double length = opt.aided_s + opt.open_loop_s;
+  d.windows = std::to_string(res.windows.size()) + " of " + Num(opt.aided_s) + " s aided + " + Num(opt.open_loop_s) +
+              " s open loop, stride " + Num(opt.stride_s > 0.0 ? opt.stride_s : length) + " s";
+  for (const auto& name : s.track.imu_names) d.evaluated_imus += (d.evaluated_imus.empty() ? "" : " ") + name;
+  if (res.static_noise.found)
+    d.still_segment = "[" + Num(res.static_noise.t0_s) + ", " + Num(res.static_noise.t1_s) + "] s (imu0 clock)";
+  d.gyro_noise = GyroNoiseText(rec, res);
+  if (opt.calib_file.empty()) d.stage_a_fit = StageAFitText(res);
+  if (s.track.NumImus() == 1) d.bac = "not applicable (single IMU)";
+  return d;
+}
+
+Metadata EvaluateMetadata(const data::Recording& rec, const EvaluateResult& res, const EvaluateOptions& opt) {
+  Metadata md;
+  const EvaluateDescription& d = res.description;
+  const int n = res.synced.track.NumImus();
   md["scenario"] = "recording " + rec.dir;
   md["version"] = BACSIM_VERSION;
-  md["imus"] = std::to_string(n);
-  md["score_against"] = !s.has_truth ? "reference (" + rec.reference.source + ")"
-                        : s.truth_is_reference
-                            ? "ground truth (state_groundtruth_estimate0, also the reference: one clock offset)"
-                            : "ground truth (state_groundtruth_estimate0, its own clock offset)";
+  md["imus"] = d.imus;
+  md["score_against"] = d.score_against;
   md["reference_source"] = rec.reference.source;
-  md["stage_a"] = stage_a_source;
+  md["stage_a"] = d.stage_a;
   md["reference_weighting"] = fusion::ToString(opt.reference_weighting);
   if (const StageBFit fit = StageBFitOf(res.windows, md["reference_weighting"]); fit.tracks > 0)
     md["stage_b_chi2_dof"] = fit.Text() + (fit.note.empty() ? "" : "; " + fit.note);
-  const double length = opt.aided_s + opt.open_loop_s;
-  md["windows"] = std::to_string(res.windows.size()) + " of " + Num(opt.aided_s) + " s aided + " +
-                  Num(opt.open_loop_s) + " s open loop, stride " + Num(opt.stride_s > 0.0 ? opt.stride_s : length) +
-                  " s";
+  md["windows"] = d.windows;
   md["seed"] = std::to_string(opt.seed);
-  if (n == 1) md["bac"] = "not applicable (single IMU)";
+  if (!d.bac.empty()) md["bac"] = d.bac;
   ClockMetadata(rec, res, &md);
-  NoiseMetadata(rec, res, opt, &md);
+  NoiseMetadata(rec, res, &md);
   md["self_check"] = res.suspect.empty() ? "passed (" + std::to_string(res.checks.size()) + " windows)"
                                          : std::to_string(res.suspect.size()) + " finding(s): scores suspect";
   for (size_t k = 0; k < res.suspect.size(); ++k) md["suspect_" + std::to_string(k + 1)] = res.suspect[k];
   for (size_t k = 0; k < res.warnings.size(); ++k) md["warning_" + std::to_string(k + 1)] = res.warnings[k];
   md["calibration_written"] = "calib.yaml, calib-bias.csv, calib-imu.yaml (" + std::to_string(n) + " IMUs: " +
-                              md["evaluated_imus"] + ")";
+                              d.evaluated_imus + ")";
   return md;
 }
 

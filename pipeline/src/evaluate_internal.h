@@ -33,10 +33,13 @@ double MedianSpacing(const std::vector<double>& t);
 // inside the slice's span and is not dropped by stage B.
 data::Track SliceTrack(const data::Track& t, double t0, double t1, bool covering);
 
-// summary.json's metadata of an evaluation (strings, as run's): the recording, its clocks with
-// their peak quality, its damage, the IMUs left out, the noise used, stage A, the self-check.
+// The words of an evaluation (EvaluateDescription), from its result.
+EvaluateDescription DescribeEvaluation(const data::Recording& rec, const EvaluateResult& res,
+                                       const std::string& stage_a_source, const EvaluateOptions& opt);
+// summary.json's metadata of an evaluation (strings, as run's): res.description's text, the
+// recording, its clocks with their peak quality, its damage, the IMUs left out, the self-check.
 std::map<std::string, std::string> EvaluateMetadata(const data::Recording& rec, const EvaluateResult& res,
-                                                    const std::string& stage_a_source, const EvaluateOptions& opt);
+                                                    const EvaluateOptions& opt);
 
 // The calibration the evaluation used, as calib.yaml (+ calib-bias.csv) and Kalibr's results
 // layout (calib-imu.yaml), in out_dir: for the evaluated IMUs, in their order.

@@ -461,9 +461,8 @@ class Runner {
       for (const auto& w : r.windows) m.included += !w.excluded;
       m.suspect = r.suspect;
       m.warnings = static_cast<int>(r.warnings.size());
-      const auto md = [&](const std::string& k) { return r.metadata.count(k) ? r.metadata.at(k) : std::string(); };
-      m.imus = md("imus");
-      m.score_against = md("score_against");
+      m.imus = r.description.imus;
+      m.score_against = r.description.score_against;
       std::vector<std::string> offsets;
       for (const StreamClock& c : r.synced.clocks)
         if (c.how != "time base") offsets.push_back(c.stream + " " + (c.how == "left out" ? c.how : c.Describe()));
@@ -486,159 +485,180 @@ class Runner {
     WriteAtomically((it.dir / kDone).string(), MarkerText(info_.identity, o_.shard, *m), core::Parent::kCreate);
   }
 
-  void Pool(SessionsResult* res) {
-    const EvaluateOptions& eo = o_.evaluate;
+  // What pooling gathers from the recordings' folders, session by session.
+  struct PoolState {
     std::vector<TrackScores> pooled;
-    std::vector<std::vector<TrackScores>> per_session(c_.sessions.size());
-    std::vector<std::vector<std::string>> problems(c_.sessions.size());
-    std::vector<int> session_recordings(c_.sessions.size(), 0);
-    std::map<std::string, std::string> md;
+    std::vector<std::vector<TrackScores>> per_session;
+    std::vector<std::vector<std::string>> problems;
+    std::vector<int> session_recordings;
+    std::map<std::string, std::string> md;               // summary.json's metadata
     std::map<std::string, std::string> imus_of, score_of;  // value -> first recording with it
     int track = 0;
-    for (size_t s = 0; s < c_.sessions.size(); ++s) {
-      const CollectionSession& ss = c_.sessions[s];
-      StageAInfo a;
-      if (ss.calib_file.empty()) {
-        a = ReadStageAInfo(SessionDir(s) / "stage_a.txt");
-        if (!a.warnings.empty()) md["session_" + ss.name + "_stage_a_warnings"] = Join(a.warnings, "; ");
-      }
-      const std::string stage_a_suspect =
-          a.suspect.empty() ? "" : "its session's stage A (" + StageADescription(s) + ") is suspect: " + Join(a.suspect, "; ");
-      if (!stage_a_suspect.empty() && !o_.accept_suspect)
-        problems[s].push_back("session " + ss.name + ": stage A (" + StageADescription(s) + ") is suspect: " +
-                              Join(a.suspect, "; "));
-      std::vector<std::string> names;
-      for (const Item& it : items_) {
-        if (it.session != s) continue;
-        const Marker m = ReadMarker(it.dir, info_.identity);
-        std::string why;
-        if (!m.ok)
-          why = "failed: " + m.failure + " (delete sessions/" + it.name + "/" + kDone + " to retry it)";
-        else if (!m.suspect.empty())
-          why = "suspect: " + Join(m.suspect, "; ");
-        else if (!stage_a_suspect.empty() && o_.accept_suspect)
-          why = stage_a_suspect;
-        if (!why.empty()) {
-          if (o_.accept_suspect) {
-            res->left_out.push_back(it.name + ": " + why);
-            md["left_out_" + it.name] = why;
-            continue;
-          }
-          problems[s].push_back("recording " + it.name + " " + why);
-          if (!m.ok) continue;
-        }
-        std::vector<TrackScores> windows = ReadResultFolder(it.dir.string());
-        if (static_cast<int>(windows.size()) != m.windows)
-          throw std::runtime_error(it.dir.string() + ": holds " + std::to_string(windows.size()) +
-                                   " windows, its done file says " + std::to_string(m.windows) +
-                                   ": delete that folder to evaluate it again");
-        const int first = track;
-        for (auto& w : windows) {
-          w.track = track++;
-          pooled.push_back(w);
-          per_session[s].push_back(w);
-        }
-        names.push_back(c_.sessions[s].recordings[it.recording].name);
-        ++session_recordings[s];
-        if (!imus_of.count(m.imus)) imus_of[m.imus] = it.name;
-        if (!score_of.count(m.score_against)) score_of[m.score_against] = it.name;
-        std::string line = (m.windows ? "tracks " + std::to_string(first) + ".." + std::to_string(track - 1) + ": "
-                                      : std::string()) +
-                           std::to_string(m.windows) + " windows (" + std::to_string(m.included) + " included)";
-        if (!m.offsets.empty()) line += "; offsets: " + m.offsets;
-        if (m.warnings > 0)
-          line += "; " + std::to_string(m.warnings) + " warnings (sessions/" + it.name + "/summary.json)";
-        if (!m.suspect.empty()) line += "; suspect: " + Join(m.suspect, "; ");
-        md["recording_" + it.name] = line;
-      }
-      md["session_" + ss.name] = "calibration: " + ss.calibration_source + "; recordings: " +
-                                 (names.empty() ? std::string("none pooled") : Join(names, ", ")) + "; windows " +
-                                 std::to_string(per_session[s].size());
-    }
-    if (imus_of.size() > 1) {
-      std::vector<std::string> v;
-      for (const auto& [n, who] : imus_of) v.push_back(who + " has " + n);
-      throw std::invalid_argument("cannot pool recordings of different IMU counts: " + Join(v, ", "));
-    }
-    std::vector<std::string> all_problems;
-    for (const auto& p : problems) all_problems.insert(all_problems.end(), p.begin(), p.end());
-    int included = 0;
-    for (const auto& w : pooled) included += !w.excluded;
-    if (included == 0)
-      throw std::invalid_argument("no window to pool: " +
-                                  (all_problems.empty() && res->left_out.empty()
-                                       ? std::string("every window of every recording is excluded")
-                                       : Join(all_problems.empty() ? res->left_out : all_problems, "; ")));
-    SummaryOptions s_opt;
-    s_opt.seed = eo.seed;
-    try {
-      res->summary = ComputeSummary(pooled, s_opt);
-    } catch (const std::invalid_argument& e) {
-      throw std::invalid_argument(std::string("pooling the windows of every recording: ") + e.what());
-    }
-    for (const auto& p : all_problems) WithholdVerdict(&res->summary, p);
+  };
 
+  // One recording's windows into the pool (renumbered), or its reason to be left out.
+  void GatherRecording(const Item& it, size_t s, const std::string& stage_a_suspect, PoolState* st,
+                       SessionsResult* res, std::vector<std::string>* names) {
+    const Marker m = ReadMarker(it.dir, info_.identity);
+    std::string why;
+    if (!m.ok)
+      why = "failed: " + m.failure + " (delete sessions/" + it.name + "/" + kDone + " to retry it)";
+    else if (!m.suspect.empty())
+      why = "suspect: " + Join(m.suspect, "; ");
+    else if (!stage_a_suspect.empty() && o_.accept_suspect)
+      why = stage_a_suspect;
+    if (!why.empty()) {
+      if (o_.accept_suspect) {
+        res->left_out.push_back(it.name + ": " + why);
+        st->md["left_out_" + it.name] = why;
+        return;
+      }
+      st->problems[s].push_back("recording " + it.name + " " + why);
+      if (!m.ok) return;
+    }
+    std::vector<TrackScores> windows = ReadResultFolder(it.dir.string());
+    if (static_cast<int>(windows.size()) != m.windows)
+      throw std::runtime_error(it.dir.string() + ": holds " + std::to_string(windows.size()) +
+                               " windows, its done file says " + std::to_string(m.windows) +
+                               ": delete that folder to evaluate it again");
+    const int first = st->track;
+    for (auto& w : windows) {
+      w.track = st->track++;
+      st->pooled.push_back(w);
+      st->per_session[s].push_back(w);
+    }
+    names->push_back(c_.sessions[s].recordings[it.recording].name);
+    ++st->session_recordings[s];
+    if (!st->imus_of.count(m.imus)) st->imus_of[m.imus] = it.name;
+    if (!st->score_of.count(m.score_against)) st->score_of[m.score_against] = it.name;
+    std::string line = (m.windows ? "tracks " + std::to_string(first) + ".." + std::to_string(st->track - 1) + ": "
+                                  : std::string()) +
+                       std::to_string(m.windows) + " windows (" + std::to_string(m.included) + " included)";
+    if (!m.offsets.empty()) line += "; offsets: " + m.offsets;
+    if (m.warnings > 0) line += "; " + std::to_string(m.warnings) + " warnings (sessions/" + it.name + "/summary.json)";
+    if (!m.suspect.empty()) line += "; suspect: " + Join(m.suspect, "; ");
+    st->md["recording_" + it.name] = line;
+  }
+
+  // A session's stage A and recordings into the pool.
+  void GatherSession(size_t s, PoolState* st, SessionsResult* res) {
+    const CollectionSession& ss = c_.sessions[s];
+    StageAInfo a;
+    if (ss.calib_file.empty()) {
+      a = ReadStageAInfo(SessionDir(s) / "stage_a.txt");
+      if (!a.warnings.empty()) st->md["session_" + ss.name + "_stage_a_warnings"] = Join(a.warnings, "; ");
+    }
+    const std::string stage_a_suspect =
+        a.suspect.empty() ? "" : "its session's stage A (" + StageADescription(s) + ") is suspect: " + Join(a.suspect, "; ");
+    if (!stage_a_suspect.empty() && !o_.accept_suspect)
+      st->problems[s].push_back("session " + ss.name + ": stage A (" + StageADescription(s) + ") is suspect: " +
+                                Join(a.suspect, "; "));
+    std::vector<std::string> names;
+    for (const Item& it : items_)
+      if (it.session == s) GatherRecording(it, s, stage_a_suspect, st, res, &names);
+    st->md["session_" + ss.name] = "calibration: " + ss.calibration_source + "; recordings: " +
+                                   (names.empty() ? std::string("none pooled") : Join(names, ", ")) + "; windows " +
+                                   std::to_string(st->per_session[s].size());
+  }
+
+  // The pool's own metadata: the collection, the IMUs, what it is scored against, its windows.
+  void PoolMetadata(PoolState* st) {
+    const EvaluateOptions& eo = o_.evaluate;
+    auto& md = st->md;
     const std::string stride = Num(eo.stride_s > 0.0 ? eo.stride_s : eo.aided_s + eo.open_loop_s);
     md["scenario"] = "collection " + info_.collection;
     md["collection"] = info_.collection;
     md["collection_identity"] = info_.identity;
     md["version"] = BACSIM_VERSION;
     md["seed"] = std::to_string(eo.seed);
-    md["imus"] = imus_of.empty() ? std::string() : imus_of.begin()->first;
-    if (score_of.size() == 1) {
-      md["score_against"] = score_of.begin()->first;
+    md["imus"] = st->imus_of.empty() ? std::string() : st->imus_of.begin()->first;
+    if (st->score_of.size() == 1) {
+      md["score_against"] = st->score_of.begin()->first;
     } else {
       std::vector<std::string> v;
-      for (const auto& [n, who] : score_of) v.push_back(n + " (" + who + ", ...)");
+      for (const auto& [n, who] : st->score_of) v.push_back(n + " (" + who + ", ...)");
       md["score_against"] = "mixed: " + Join(v, "; ");
       Warn("the pool mixes windows scored against different references: " + md["score_against"]);
     }
     int recordings_pooled = 0;
-    for (int n : session_recordings) recordings_pooled += n;
-    md["windows"] = std::to_string(pooled.size()) + " of " + Num(eo.aided_s) + " s aided + " + Num(eo.open_loop_s) +
+    for (int n : st->session_recordings) recordings_pooled += n;
+    md["windows"] = std::to_string(st->pooled.size()) + " of " + Num(eo.aided_s) + " s aided + " + Num(eo.open_loop_s) +
                     " s open loop, stride " + stride + " s, from " + std::to_string(recordings_pooled) + " of " +
                     std::to_string(c_.NumRecordings()) + " recordings in " + std::to_string(c_.sessions.size()) +
                     " sessions";
-    WriteResultFolder(dir_, pooled);
-    WriteSummaryJson((fs::path(dir_) / "summary.json").string(), res->summary, md);
+  }
 
-    // Per session.
+  // One session's summary.json (its share of the pool's metadata) and its rows of sessions.csv.
+  void WriteSessionBreakdown(size_t s, const PoolState& st, const SummaryOptions& s_opt, std::ostringstream* csv,
+                             SessionsResult* res) {
+    SessionBreakdown b;
+    b.name = c_.sessions[s].name;
+    b.recordings = st.session_recordings[s];
+    b.windows = static_cast<int>(st.per_session[s].size());
+    for (const auto& w : st.per_session[s]) b.windows_included += !w.excluded;
+    if (b.windows_included == 0) {
+      *csv << b.name << "," << b.recordings << ",0,,,,,no window included\n";
+      res->sessions.push_back(std::move(b));
+      return;
+    }
+    b.summary = ComputeSummary(st.per_session[s], s_opt);
+    for (const auto& p : st.problems[s]) WithholdVerdict(&b.summary, p);
+    b.summarized = true;
+    std::map<std::string, std::string> smd;
+    for (const auto& [k, v] : st.md)
+      if (k == "session_" + b.name || k.rfind("session_" + b.name + "_", 0) == 0 ||
+          k.rfind("recording_" + b.name + "/", 0) == 0 || k.rfind("left_out_" + b.name + "/", 0) == 0 ||
+          k == "collection" || k == "collection_identity" || k == "version" || k == "seed" || k == "imus" ||
+          k == "score_against")
+        smd[k] = v;
+    smd["scenario"] = "session " + b.name + " of collection " + info_.collection;
+    WriteSummaryJson((SessionDir(s) / "summary.json").string(), b.summary, smd);
+    for (const auto& m : b.summary.methods)
+      for (double h : b.summary.report_horizons_s)
+        for (size_t q = 0; q < b.summary.horizons_s.size() && q < m.horizons.size(); ++q) {
+          if (std::abs(b.summary.horizons_s[q] - h) > 1e-9) continue;
+          const HorizonStats& hs = m.horizons[q];
+          *csv << b.name << "," << b.recordings << "," << b.windows_included << "," << m.method << ","
+               << core::ExactNumber(h) << "," << core::ExactNumber(hs.mean_rad) << ","
+               << (m.is_baseline ? std::string() : core::ExactNumber(hs.improvement_pct)) << "," << hs.verdict << "\n";
+        }
+    res->sessions.push_back(std::move(b));
+  }
+
+  void Pool(SessionsResult* res) {
+    PoolState st;
+    st.per_session.resize(c_.sessions.size());
+    st.problems.resize(c_.sessions.size());
+    st.session_recordings.assign(c_.sessions.size(), 0);
+    for (size_t s = 0; s < c_.sessions.size(); ++s) GatherSession(s, &st, res);
+    if (st.imus_of.size() > 1) {
+      std::vector<std::string> v;
+      for (const auto& [n, who] : st.imus_of) v.push_back(who + " has " + n);
+      throw std::invalid_argument("cannot pool recordings of different IMU counts: " + Join(v, ", "));
+    }
+    std::vector<std::string> all_problems;
+    for (const auto& p : st.problems) all_problems.insert(all_problems.end(), p.begin(), p.end());
+    int included = 0;
+    for (const auto& w : st.pooled) included += !w.excluded;
+    if (included == 0)
+      throw std::invalid_argument("no window to pool: " +
+                                  (all_problems.empty() && res->left_out.empty()
+                                       ? std::string("every window of every recording is excluded")
+                                       : Join(all_problems.empty() ? res->left_out : all_problems, "; ")));
+    SummaryOptions s_opt;
+    s_opt.seed = o_.evaluate.seed;
+    try {
+      res->summary = ComputeSummary(st.pooled, s_opt);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("pooling the windows of every recording: ") + e.what());
+    }
+    for (const auto& p : all_problems) WithholdVerdict(&res->summary, p);
+    PoolMetadata(&st);
+    WriteResultFolder(dir_, st.pooled);
+    WriteSummaryJson((fs::path(dir_) / "summary.json").string(), res->summary, st.md);
     std::ostringstream csv;
     csv << "session,recordings,windows_included,method,horizon_s,mean_rad,improvement_pct,verdict\n";
-    for (size_t s = 0; s < c_.sessions.size(); ++s) {
-      SessionBreakdown b;
-      b.name = c_.sessions[s].name;
-      b.recordings = session_recordings[s];
-      b.windows = static_cast<int>(per_session[s].size());
-      for (const auto& w : per_session[s]) b.windows_included += !w.excluded;
-      if (b.windows_included > 0) {
-        b.summary = ComputeSummary(per_session[s], s_opt);
-        for (const auto& p : problems[s]) WithholdVerdict(&b.summary, p);
-        b.summarized = true;
-        std::map<std::string, std::string> smd;
-        for (const auto& [k, v] : md)
-          if (k == "session_" + b.name || k.rfind("session_" + b.name + "_", 0) == 0 ||
-              k.rfind("recording_" + b.name + "/", 0) == 0 ||
-              k.rfind("left_out_" + b.name + "/", 0) == 0 || k == "collection" || k == "collection_identity" ||
-              k == "version" || k == "seed" || k == "imus" || k == "score_against")
-            smd[k] = v;
-        smd["scenario"] = "session " + b.name + " of collection " + info_.collection;
-        WriteSummaryJson((SessionDir(s) / "summary.json").string(), b.summary, smd);
-        for (const auto& m : b.summary.methods)
-          for (double h : b.summary.report_horizons_s)
-            for (size_t q = 0; q < b.summary.horizons_s.size() && q < m.horizons.size(); ++q) {
-              if (std::abs(b.summary.horizons_s[q] - h) > 1e-9) continue;
-              const HorizonStats& hs = m.horizons[q];
-              csv << b.name << "," << b.recordings << "," << b.windows_included << "," << m.method << ","
-                  << core::ExactNumber(h) << "," << core::ExactNumber(hs.mean_rad) << ","
-                  << (m.is_baseline ? std::string() : core::ExactNumber(hs.improvement_pct)) << "," << hs.verdict
-                  << "\n";
-            }
-      } else {
-        csv << b.name << "," << b.recordings << ",0,,,,,no window included\n";
-      }
-      res->sessions.push_back(std::move(b));
-    }
+    for (size_t s = 0; s < c_.sessions.size(); ++s) WriteSessionBreakdown(s, st, s_opt, &csv, res);
     WriteAtomically((fs::path(dir_) / "sessions.csv").string(), csv.str());
     res->pooled = true;
   }

@@ -195,11 +195,25 @@ WindowCheck CheckFusedTrack(const ScoredTrack& st, const data::Track& track, con
 // scores are against ("ground truth", "reference").
 std::vector<std::string> CheckScores(const std::vector<WindowCheck>& windows, const std::string& score_source);
 
+// What an evaluation was, in words, for the CLI and summary.json's metadata (the same text).
+struct EvaluateDescription {
+  std::string imus;                         // how many IMUs the recording has
+  std::string score_against;                // what the windows are scored against
+  std::string stage_a;                      // where stage A came from
+  std::string windows;                      // "N of A s aided + O s open loop, stride S s"
+  std::string evaluated_imus;               // their names, space separated
+  std::string still_segment;                // empty: none found
+  std::vector<std::string> gyro_noise;      // per IMU of the recording: density, source, Allan
+  std::vector<std::string> stage_a_fit;     // per evaluated IMU: chi2/dof, sigmas; empty with --calib
+  std::string bac;                          // empty: BAC applies
+};
+
 struct EvaluateResult {
   SyncedRecording synced;
   std::vector<results::TrackScores> windows;
   results::ExperimentSummary summary;
-  std::map<std::string, std::string> metadata;
+  EvaluateDescription description;
+  std::map<std::string, std::string> metadata;  // summary.json's: description's text and the rest
   std::vector<std::string> warnings;  // also printed by the CLI
   StaticNoiseEstimate static_noise;
   std::vector<fusion::ImuNoiseDensities> densities;  // what stage A used, per IMU
