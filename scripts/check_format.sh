@@ -13,13 +13,18 @@ if [ "$fix" = 1 ]; then
   "$fmt" -i --style=file "${files[@]}"
   exit 0
 fi
-bad=()
-for f in "${files[@]}"; do
-  "$fmt" --style=file --dry-run --Werror "$f" > /dev/null 2>&1 || bad+=("$f")
-done
+# One clang-format process over every file (seconds, not minutes): each place that differs is a
+# "file:line:col: error: code should be clang-formatted" line; the files are listed once each.
+out="$("$fmt" --style=file --dry-run --Werror "${files[@]}" 2>&1 || true)"
+mapfile -t bad < <(printf '%s\n' "$out" | sed -n 's/^\([^:]*\):[0-9]*:[0-9]*: error: code should be clang-formatted.*/\1/p' | sort -u)
 if [ "${#bad[@]}" -gt 0 ]; then
   echo "check_format: ${#bad[@]} of ${#files[@]} C++ files differ from .clang-format (run scripts/check_format.sh --fix):" >&2
   printf '  %s\n' "${bad[@]}" >&2
+  exit 1
+fi
+if [ -n "$out" ]; then
+  echo "check_format: clang-format failed:" >&2
+  printf '%s\n' "$out" | head -20 >&2
   exit 1
 fi
 echo "check_format: ${#files[@]} C++ files formatted as .clang-format says"

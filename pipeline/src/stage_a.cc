@@ -37,7 +37,8 @@ std::vector<fusion::ImuNoiseDensities> ChooseDensities(const std::vector<Density
       d[i].noise_density = white;
     else
       warnings->push_back(e.name + ": no gyroscope_noise_density (option, sensor.yaml, or a still segment of >= " +
-                          core::ReadableNumber(chosen.static_min_s, 6) + " s for an Allan estimate); using the default " +
+                          core::ReadableNumber(chosen.static_min_s, 6) +
+                          " s for an Allan estimate); using the default " +
                           core::ReadableNumber(d[i].noise_density, 6) + " rad/s/sqrt(Hz)");
     if (chosen.random_walk > 0.0)
       d[i].bias_random_walk = chosen.random_walk;

@@ -49,7 +49,6 @@ TEST(ChooseDensities, OptionThenSensorYamlThenAllanThenDefault) {
   EXPECT_TRUE(warnings.empty());
 }
 
-
 // A 20 s synthetic track of known calibration: the solve passes the check against the constant C
 // the track supports; the same solve judged against a C 20 % off (a scale jump) fails it, naming
 // the IMU.

@@ -23,10 +23,10 @@ namespace bacsim::pipeline {
 
 // What is known of one IMU's gyro noise, for ChooseDensities. A value <= 0 is unknown.
 struct DensityEvidence {
-  std::string name;                // "imu0": named in the warnings
-  double stated_noise = 0.0;       // [rad/s/sqrt(Hz)] sensor.yaml's gyroscope_noise_density
-  double stated_random_walk = 0.0; // [rad/s^2/sqrt(Hz)] sensor.yaml's gyroscope_random_walk
-  std::optional<core::Vec3> allan; // [rad/s/sqrt(Hz)] per axis, from a still segment
+  std::string name;                 // "imu0": named in the warnings
+  double stated_noise = 0.0;        // [rad/s/sqrt(Hz)] sensor.yaml's gyroscope_noise_density
+  double stated_random_walk = 0.0;  // [rad/s^2/sqrt(Hz)] sensor.yaml's gyroscope_random_walk
+  std::optional<core::Vec3> allan;  // [rad/s/sqrt(Hz)] per axis, from a still segment
 };
 // The user's choice for every IMU (a value <= 0: none), and the still length the Allan estimate
 // needs (named in the warning when none was found).
@@ -42,8 +42,8 @@ std::vector<fusion::ImuNoiseDensities> ChooseDensities(const std::vector<Density
                                                        std::vector<std::string>* warnings);
 
 struct StageARun {
-  fusion::StageAOptions solve;                      // threads, rate hold, covariance model
-  std::vector<fusion::CalibrationTarget> targets;   // what the data supports, one per IMU, or none
+  fusion::StageAOptions solve;                     // threads, rate hold, covariance model
+  std::vector<fusion::CalibrationTarget> targets;  // what the data supports, one per IMU, or none
 };
 struct StageAOutcome {
   fusion::StageAResult result;  // covariance after the policy; its warnings include the policy's
