@@ -1,5 +1,5 @@
 # The Python module `bacsim`: the extension _bacsim (pybind11, bindings of fusion/ and
-# experiments/results/) and the pure-Python package beside it (python/bacsim/). Both land in
+# results/) and the pure-Python package beside it (python/bacsim/). Both land in
 # <build>/python/bacsim/, so PYTHONPATH=<build>/python imports the build tree's; installed to
 # BACSIM_PYTHON_INSTALL_DIR/bacsim (Debian's dist-packages under the prefix).
 execute_process(COMMAND ${BACSIM_PYTHON3} -c "import sysconfig; print(sysconfig.get_paths()['include'])"
