@@ -172,9 +172,26 @@ Layout MakeLayout(const std::vector<double>& t_imu, const std::vector<Orientatio
   return L;
 }
 
-// The measured rate of IMU i over [a, b] cut at the sample times.
+// The cubic through the rates at samples k-1 .. k+2 of IMU i, at time t (Lagrange form).
+Vec3 CubicRate(const MultiImuSeries& imu, int i, int k, double t) {
+  Vec3 out = Vec3::Zero();
+  for (int m = k - 1; m <= k + 2; ++m) {
+    double l = 1.0;
+    for (int n = k - 1; n <= k + 2; ++n)
+      if (n != m) l *= (t - imu.t_s[n]) / (imu.t_s[m] - imu.t_s[n]);
+    out += l * imu.Rate(i, m);
+  }
+  return out;
+}
+
+// The measured rate of IMU i over [a, b] cut at the sample times. Linear hold: each piece's rate
+// is the mean over the piece of the line between its two samples, or, with `cubic` and a sample
+// on either side, of the cubic through the four nearest samples (its mean is exact by the
+// two-point Gauss rule). Summed over whole steps the line's mean is the trapezoid rule, which
+// shrinks a rate oscillating at Omega by (Omega h)^2 / 12 (3e-5 at 1.1 Hz and 342 Hz): stage A
+// would fit that into C; the cubic's error is O(h^4).
 std::vector<RateSegment> MakeSegments(const MultiImuSeries& imu, int i, double a, double b,
-                                      RateHold hold) {
+                                      RateHold hold, bool cubic = false) {
   std::vector<RateSegment> segs;
   const auto& t = imu.t_s;
   const int K = imu.NumSamples();
@@ -188,6 +205,9 @@ std::vector<RateSegment> MakeSegments(const MultiImuSeries& imu, int i, double a
     seg.dt_s = e - s;
     if (hold == RateHold::kZeroOrder) {
       seg.u = imu.Rate(i, k);
+    } else if (cubic && k >= 1 && k + 2 < K) {
+      const double c = 0.5 * (s + e), g = 0.5 * (e - s) / std::sqrt(3.0);
+      seg.u = 0.5 * (CubicRate(imu, i, k, c - g) + CubicRate(imu, i, k, c + g));
     } else {
       const double alpha = (0.5 * (s + e) - t[k]) / (t[k + 1] - t[k]);
       seg.u = (1.0 - alpha) * imu.Rate(i, k) + alpha * imu.Rate(i, k + 1);
@@ -212,6 +232,7 @@ struct ImuJob {
   CovarianceMethod covariance = CovarianceMethod::kSchur;
   CovarianceModel model = CovarianceModel::kSandwich;
   int hac_bandwidth = 0;
+  bool cubic_rates = false;  // MakeSegments' cubic (stage A: StageAOptions::cubic_rates)
 };
 
 struct ImuOutcome {
@@ -292,7 +313,7 @@ ImuOutcome SolveImu(const ImuJob& job) {
 
   std::vector<std::vector<RateSegment>> segs(num_nodes - 1);
   for (int n = 0; n + 1 < num_nodes; ++n)
-    segs[n] = MakeSegments(*job.imu, job.index, L.t_node[n], L.t_node[n + 1], job.solve.rate_hold);
+    segs[n] = MakeSegments(*job.imu, job.index, L.t_node[n], L.t_node[n + 1], job.solve.rate_hold, job.cubic_rates);
   {
     // Orientation states: the references, states between them integrated from the last one.
     int j = 0;
@@ -836,6 +857,7 @@ StageAResult CalibrateStageA(const MultiImuSeries& imu, const std::vector<Orient
     job->covariance = options.covariance;
     job->model = options.model;
     job->hac_bandwidth = options.hac_bandwidth;
+    job->cubic_rates = options.cubic_rates;
   });
 
   StageAResult res;

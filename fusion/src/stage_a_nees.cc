@@ -17,6 +17,7 @@ StageANees NeesOf(const StageAImu& m, const CalibrationTarget& target) {
   n.joint = d.dot(m.cov.ldlt().solve(d));
   const core::Mat3 info_R = m.cov_information.bottomRightCorner<3, 3>();
   n.R_m_i_information = dR.dot(info_R.ldlt().solve(dR));
+  n.z = d.cwiseQuotient(m.cov.diagonal().cwiseSqrt());
   return n;
 }
 

@@ -212,6 +212,28 @@ TEST(StageA, ZeroOrderHoldOnInstantaneousSamplesIsBiased) {
   EXPECT_TRUE(lin.warnings.empty());
 }
 
+// Linear interpolation of instantaneous samples integrates each step by the trapezoid rule, which
+// shrinks the increments of a rate oscillating at Omega by (Omega h)^2 / 12: with exact references
+// and almost no rate noise stage A takes that into C. The cubic through the four nearest samples
+// (StageAOptions::cubic_rates, the default) leaves an O(h^4) error; what remains (measured 3.7e-6
+// against the line's 1.24e-5) is the product of per-piece rotations against the exact one.
+TEST(StageA, CubicRatesRemoveTheTrapezoidRulesScaleBias) {
+  Scenario sc;
+  sc.imus = {ThreeImus()[0]};
+  sc.noise.noise_density = 1e-7;
+  sc.noise.bias_random_walk = 1e-9;
+  const Data d = Generate(sc);
+  StageAOptions linear;
+  linear.cubic_rates = false;
+  const auto cub = CalibrateStageA(d.series, d.refs, {sc.noise});
+  const auto lin = CalibrateStageA(d.series, d.refs, {sc.noise}, linear);
+  const double err_cub = MaxAbs(cub.calibs[0].C - sc.imus[0].calib.C);
+  const double err_lin = MaxAbs(lin.calibs[0].C - sc.imus[0].calib.C);
+  std::printf("max|dC| with exact references: cubic %.2e, linear %.2e\n", err_cub, err_lin);
+  EXPECT_LT(err_cub, 6e-6);
+  EXPECT_GT(err_lin, 2.5 * err_cub);
+}
+
 TEST(StageA, PerSampleStatesReachTheSameOptimum) {
   Scenario sc;
   sc.duration_s = 8.0;

@@ -120,6 +120,11 @@ struct StageAOptions {
   int hac_bandwidth = 0;
   // [-] / [rad]: a C element or R_m_i axis whose 1-sigma exceeds this is reported unobservable.
   double unobservable_sigma = 1e-2;
+  // Under the linear rate hold, integrate each step's rate by the cubic through the four nearest
+  // samples instead of the line between two (the trapezoid rule): the line shrinks the increments
+  // of an oscillating rate by (Omega h)^2 / 12, which the fit takes into C (measured: C(2,2) +3.4e-5,
+  // 1.3 sigma, on white's 60 s calibration track at 342 Hz, with exact references).
+  bool cubic_rates = true;
 };
 
 struct StageBOptions {
