@@ -5,8 +5,8 @@ add_test(NAME install_relocatable
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(install_relocatable PROPERTIES LABELS e2e TIMEOUT 300)
 bacsim_add_test(test_frame_nees_e2e test_frame_nees_e2e.cc LIBS bacsim::runner bacsim::sim mujoco::mujoco LABELS e2e weighting)
-# Stage A's NEES on rendered white calibration tracks (issue 21, point 3; 11 s measured).
-bacsim_add_test(test_stage_a_nees_e2e test_stage_a_nees_e2e.cc LIBS bacsim::runner bacsim::sim mujoco::mujoco LABELS e2e nees)
+# Stage A's NEES on rendered white calibration tracks of 60 s within 20 % of the dof (issue 21, point 3).
+bacsim_add_test(test_stage_a_nees_e2e test_stage_a_nees_e2e.cc LIBS bacsim::runner bacsim::sim mujoco::mujoco LABELS e2e nees slow)
 bacsim_add_test(test_imu_count_e2e test_imu_count_e2e.cc LIBS bacsim::runner LABELS e2e)
 bacsim_add_test(test_truth_cache test_truth_cache.cc LIBS bacsim::runner)
 bacsim_add_test(test_truth_cache_e2e test_truth_cache_e2e.cc LIBS bacsim::runner LABELS e2e)

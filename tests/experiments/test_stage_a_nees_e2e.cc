@@ -1,13 +1,12 @@
-// Stage A's stated uncertainty means what it says on rendered data: over a few seeds of the
-// `white` scenario's calibration track (rendered camera, board-pose frame covariance, the true
-// camera-IMU offset), the mean NEES of each IMU's R_m_i (3 dof), C (6) and the joint 9 against the
-// simulator's truth lie near their degrees of freedom with the default (sandwich) covariance.
-// The measurement over 20 seeds is bench/bench_reference_nees.cc (docs/reference-weighting.md);
-// this test runs 4 seeds x 3 IMUs = 12 NEES values, whose mean has a Monte Carlo standard error
-// of sqrt(2 / 12) = 41 % of the dof for R_m_i, 29 % for the joint 9 if chi2-distributed, so its
-// bounds are wider than the 20 % asked of the 20-seed measurement (which 20 s tracks miss by a
-// few points: see the docs).
+// Stage A's stated uncertainty means what it says on rendered data: over seeds of the `white`
+// scenario's calibration track (its own 60 s, rendered camera, board-pose frame covariance, the
+// true camera-IMU offset), the mean NEES of each IMU's R_m_i (3 dof), C (6) and the joint 9
+// against the simulator's truth lie within 20 % of their degrees of freedom, widened by the Monte
+// Carlo error of this test's 6 seeds x 3 IMUs = 18 values. The 20-seed measurement is
+// bench/bench_reference_nees.cc (docs/reference-weighting.md: 3.35 / 5.96 / 9.50).
 #include <gtest/gtest.h>
+
+#include <Eigen/Core>
 
 #include <unistd.h>
 
@@ -36,7 +35,8 @@ TEST(StageANees, RenderedWhiteCalibrationIsConsistent) {
   const scenario::Scenario sc =
       scenario::LoadScenario(std::string(BACSIM_SOURCE_DIR) + "/experiments/scenarios/white.yaml");
   ASSERT_TRUE(sc.camera.render);
-  const double seconds = 20.0;
+  const double seconds = sc.protocol.calibration_s;
+  ASSERT_EQ(seconds, 60.0);
   const sim::RigSpec rig = runner::RigOf(sc);
   const sim::TagBoard board = sim::MakeTagBoard(sc.screen);
   const std::string texture =
@@ -48,8 +48,9 @@ TEST(StageANees, RenderedWhiteCalibrationIsConsistent) {
   std::vector<fusion::ImuNoiseDensities> dens;
   for (const auto& imu : rig.imus) dens.push_back(runner::DensitiesOf(imu.errors));
   double sum_R = 0.0, sum_C = 0.0, sum_joint = 0.0, sum_info_R = 0.0;
+  Eigen::Matrix<double, 9, 1> sum_z = Eigen::Matrix<double, 9, 1>::Zero();  // errors / their sigmas
   int n = 0;
-  for (uint64_t seed = 101; seed < 105; ++seed) {
+  for (uint64_t seed = 101; seed < 107; ++seed) {
     sim::SimOptions opt;
     opt.duration_s = seconds;
     opt.imu_rate_hz = sc.imu_rate_hz;
@@ -85,25 +86,30 @@ TEST(StageANees, RenderedWhiteCalibrationIsConsistent) {
       sum_info_R += e.R_m_i_information;
       sum_C += e.C;
       sum_joint += e.joint;
+      sum_z += e.z;
       ++n;
     }
   }
   std::filesystem::remove(texture);
-  ASSERT_EQ(n, 12);
+  ASSERT_EQ(n, 18);
   const double R = sum_R / n, C = sum_C / n, joint = sum_joint / n;
-  std::printf("white, 4 seeds x 3 IMUs, %.0f s: mean NEES R_m_i %.2f (3; information %.2f), C %.2f (6), joint %.2f (9)\n",
+  std::printf("white, 6 seeds x 3 IMUs, %.0f s: mean NEES R_m_i %.2f (3; information %.2f), C %.2f (6), joint %.2f (9)\n",
               seconds, R, sum_info_R / n, C, joint);
-  // The 20-seed measurement (20 s tracks, seeds 1-20): R_m_i 3.72 +- 0.47, C 7.57 +- 0.61, joint
-  // 11.95 +- 0.87. These four seeds (101-104) measured R_m_i 3.53 (information 3.47), C 12.05,
-  // joint 21.6: 3.3 standard errors of a 12-value mean above the 20-seed C, so C's NEES is
-  // heavier-tailed than chi2(6). The bounds on C and the joint were widened to 2.5x the dof after
-  // that measurement (they catch the information's 9x overconfidence on paper, not a 20 % one).
-  EXPECT_GT(R, 0.35 * 3.0);
-  EXPECT_LT(R, 2.2 * 3.0);
-  EXPECT_GT(C, 0.45 * 6.0);
-  EXPECT_LT(C, 2.5 * 6.0);
-  EXPECT_GT(joint, 0.5 * 9.0);
-  EXPECT_LT(joint, 2.5 * 9.0);
+  // Bounds: 20 % of the dof plus two standard errors of an 18-value mean of chi2(k) values,
+  // 2 sqrt(2 k / 18) (R_m_i 1.15, C 1.63, joint 2.0). Before stage A integrated the rates by the
+  // cubic (StageAOptions::cubic_rates), C's NEES over 20 seeds was 7.92 (the trapezoid rule's
+  // shrinking of the increments biased C(2,2) by +1.3 sigma). These seeds measured (2026-12-24)
+  // R_m_i 3.65 (information 3.53), C 6.91, joint 9.98; largest mean error / sigma C(2,0) -0.46.
+  // 330 s wall on 2 cores under a load average of 14; the rendering is most of it.
+  EXPECT_NEAR(R, 3.0, 0.2 * 3.0 + 1.15);
+  EXPECT_NEAR(C, 6.0, 0.2 * 6.0 + 1.63);
+  EXPECT_NEAR(joint, 9.0, 0.2 * 9.0 + 2.0);
+  // No bias: each parameter's mean standardised error within 3 standard errors (3 / sqrt(18)) of
+  // 0. The trapezoid rule's C(2,2) bias was +1.35 over 20 seeds.
+  for (int k = 0; k < 9; ++k) {
+    std::printf("  %s: mean error / sigma %+.2f\n", fusion::CalibParamName(k), sum_z(k) / n);
+    EXPECT_LT(std::abs(sum_z(k) / n), 3.0 / std::sqrt(18.0)) << fusion::CalibParamName(k);
+  }
 }
 
 }  // namespace
