@@ -182,8 +182,8 @@ std::vector<Tally> ParseTallies(const std::string& list) {
     if (t.model_name.rfind("sand5", 0) == 0) t.options.hac_bandwidth = 5;
     const size_t lin = t.model_name.find("-lin");
     if (lin != std::string::npos) t.options.cubic_rates = false;
-    t.options.model = t.model_name.rfind("info", 0) == 0 ? fusion::CovarianceModel::kInformation
-                                                         : fusion::CovarianceModel::kSandwich;
+    t.options.model =
+        t.model_name.rfind("info", 0) == 0 ? fusion::CovarianceModel::kInformation : fusion::CovarianceModel::kSandwich;
     if (t.weighting != "own" && t.weighting != "fixed" && t.weighting != "pooled" && t.weighting != "iso" &&
         t.weighting != "truth" && t.weighting != "synthetic") {
       std::fprintf(stderr, "unknown weighting '%s' (own, fixed, pooled, iso, truth, synthetic)\n", t.weighting.c_str());
@@ -218,8 +218,8 @@ std::vector<fusion::OrientationReference> Weighted(const SeedData& d, const std:
 
 void Solve(const SeedData& d, double sigma_rad, const std::vector<fusion::ImuNoiseDensities>& dens, uint64_t seed,
            Tally* tally) {
-  const fusion::StageAResult r = fusion::CalibrateStageA(d.w, Weighted(d, tally->weighting, sigma_rad), dens,
-                                                         tally->options);
+  const fusion::StageAResult r =
+      fusion::CalibrateStageA(d.w, Weighted(d, tally->weighting, sigma_rad), dens, tally->options);
   for (size_t i = 0; i < r.imus.size(); ++i) {
     const fusion::StageAImu& m = r.imus[i];
     if (!m.converged) {
@@ -262,14 +262,19 @@ void PrintTally(const Tally& t) {
   for (const auto& v : t.d) dm += v / static_cast<double>(t.d.size());
   for (const auto& v : t.sd) sm += v.cwiseAbs2() / static_cast<double>(t.sd.size());
   sm = sm.cwiseSqrt();
-  std::printf("  %-7s %-6s NEES R_m_i %6.2f +- %.2f (3)  C %6.2f +- %.2f (6)  joint %6.2f +- %.2f (9)  chi2/dof %.3f  L %.1f  (n %zu)\n",
-              t.weighting.c_str(), t.model_name.c_str(), r, r_se, c, c_se, j, j_se, x, l, t.nees_R.size());
-  std::printf("                 mean d/sigma C %+.2f %+.2f %+.2f %+.2f %+.2f %+.2f  R %+.2f %+.2f %+.2f  (se %.2f)\n", zm(0),
-              zm(1), zm(2), zm(3), zm(4), zm(5), zm(6), zm(7), zm(8), 1.0 / std::sqrt(static_cast<double>(t.z.size())));
-  std::printf("                 mean d [1e-5]  C %+.2f %+.2f %+.2f %+.2f %+.2f %+.2f  R %+.2f %+.2f %+.2f\n", 1e5 * dm(0),
-              1e5 * dm(1), 1e5 * dm(2), 1e5 * dm(3), 1e5 * dm(4), 1e5 * dm(5), 1e5 * dm(6), 1e5 * dm(7), 1e5 * dm(8));
-  std::printf("                 rms sigma [1e-5] C %5.2f %5.2f %5.2f %5.2f %5.2f %5.2f  R %5.2f %5.2f %5.2f\n", 1e5 * sm(0),
-              1e5 * sm(1), 1e5 * sm(2), 1e5 * sm(3), 1e5 * sm(4), 1e5 * sm(5), 1e5 * sm(6), 1e5 * sm(7), 1e5 * sm(8));
+  std::printf(
+      "  %-7s %-6s NEES R_m_i %6.2f +- %.2f (3)  C %6.2f +- %.2f (6)  joint %6.2f +- %.2f (9)  chi2/dof %.3f  L %.1f  "
+      "(n %zu)\n",
+      t.weighting.c_str(), t.model_name.c_str(), r, r_se, c, c_se, j, j_se, x, l, t.nees_R.size());
+  std::printf("                 mean d/sigma C %+.2f %+.2f %+.2f %+.2f %+.2f %+.2f  R %+.2f %+.2f %+.2f  (se %.2f)\n",
+              zm(0), zm(1), zm(2), zm(3), zm(4), zm(5), zm(6), zm(7), zm(8),
+              1.0 / std::sqrt(static_cast<double>(t.z.size())));
+  std::printf("                 mean d [1e-5]  C %+.2f %+.2f %+.2f %+.2f %+.2f %+.2f  R %+.2f %+.2f %+.2f\n",
+              1e5 * dm(0), 1e5 * dm(1), 1e5 * dm(2), 1e5 * dm(3), 1e5 * dm(4), 1e5 * dm(5), 1e5 * dm(6), 1e5 * dm(7),
+              1e5 * dm(8));
+  std::printf("                 rms sigma [1e-5] C %5.2f %5.2f %5.2f %5.2f %5.2f %5.2f  R %5.2f %5.2f %5.2f\n",
+              1e5 * sm(0), 1e5 * sm(1), 1e5 * sm(2), 1e5 * sm(3), 1e5 * sm(4), 1e5 * sm(5), 1e5 * sm(6), 1e5 * sm(7),
+              1e5 * sm(8));
 }
 
 // The frames' own NEES against their exact exposure pose, by quintile of a key (of frame j of d).
@@ -361,8 +366,9 @@ int main(int argc, char** argv) {
   double median_sigma_deg = 0.0;
   for (int s = 0; s < seeds; ++s) {
     const uint64_t seed = w.sc.seed + static_cast<uint64_t>(s);
-    const std::string path = cache.empty() ? "" : cache + "/" + w.sc.name + "_" + std::to_string(static_cast<int>(seconds)) +
-                                                      "s_seed" + std::to_string(seed) + ".bin";
+    const std::string path = cache.empty() ? ""
+                                           : cache + "/" + w.sc.name + "_" + std::to_string(static_cast<int>(seconds)) +
+                                                 "s_seed" + std::to_string(seed) + ".bin";
     SeedData d;
     if (path.empty() || !Load(path, &d)) {
       d = Render(w, seed, seconds);

@@ -93,8 +93,9 @@ TEST(StageANees, RenderedWhiteCalibrationIsConsistent) {
   std::filesystem::remove(texture);
   ASSERT_EQ(n, 18);
   const double R = sum_R / n, C = sum_C / n, joint = sum_joint / n;
-  std::printf("white, 6 seeds x 3 IMUs, %.0f s: mean NEES R_m_i %.2f (3; information %.2f), C %.2f (6), joint %.2f (9)\n",
-              seconds, R, sum_info_R / n, C, joint);
+  std::printf(
+      "white, 6 seeds x 3 IMUs, %.0f s: mean NEES R_m_i %.2f (3; information %.2f), C %.2f (6), joint %.2f (9)\n",
+      seconds, R, sum_info_R / n, C, joint);
   // Bounds: 20 % of the dof plus two standard errors of an 18-value mean of chi2(k) values,
   // 2 sqrt(2 k / 18) (R_m_i 1.15, C 1.63, joint 2.0). Before stage A integrated the rates by the
   // cubic (StageAOptions::cubic_rates), C's NEES over 20 seeds was 7.92 (the trapezoid rule's
