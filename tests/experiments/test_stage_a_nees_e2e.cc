@@ -101,7 +101,7 @@ TEST(StageANees, RenderedWhiteCalibrationIsConsistent) {
   // cubic (StageAOptions::cubic_rates), C's NEES over 20 seeds was 7.92 (the trapezoid rule's
   // shrinking of the increments biased C(2,2) by +1.3 sigma). These seeds measured (2026-12-24)
   // R_m_i 3.65 (information 3.53), C 6.91, joint 9.98; largest mean error / sigma C(2,0) -0.46.
-  // 330 s wall on 2 cores under a load average of 14; the rendering is most of it.
+  // 79 s under ctest on 2 cores at a load average of 18 (330 s beside a build); rendering is most of it.
   EXPECT_NEAR(R, 3.0, 0.2 * 3.0 + 1.15);
   EXPECT_NEAR(C, 6.0, 0.2 * 6.0 + 1.63);
   EXPECT_NEAR(joint, 9.0, 0.2 * 9.0 + 2.0);
