@@ -132,9 +132,11 @@ struct TrackCursor {
   }
 };
 
+// arg skip_depth: 1 = the depth buffer only where it can change a pixel (the default), 0 = always.
 void BM_Render(benchmark::State& state) {
   Setup& s = DefaultSetup();
   Renderer r(s.model->model(), kCamera, s.rig.camera.width_px, s.rig.camera.height_px);
+  r.SetSkipUnneededDepth(state.range(0) != 0);
   std::vector<uint8_t> grey(static_cast<size_t>(r.width_px()) * r.height_px());
   TrackCursor cur;
   for (auto _ : state) {
@@ -144,6 +146,7 @@ void BM_Render(benchmark::State& state) {
     r.RenderGrey(s.model->data(), grey.data());
   }
   state.counters["fps"] = benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["without_depth"] = static_cast<double>(r.frames_without_depth()) / static_cast<double>(state.iterations());
 }
 
 void BM_RenderDrawOnly(benchmark::State& state) {
@@ -284,13 +287,25 @@ void BM_Pipeline(benchmark::State& state) {
   rp.skip_mipmaps_when_magnified = state.range(2) != 0;
   CameraReference ref(s.model->model(), Cam(state.range(0) != 0), s.board, 11, rp);
   TrackCursor cur;
+  double region_px = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
     const double t_s = cur.Next(s);
     state.ResumeTiming();
     benchmark::DoNotOptimize(ref.Measure(s.model->data(), t_s));
+    region_px += static_cast<double>(ref.last_capture_region().Area());
   }
+  const double frames = static_cast<double>(std::max<uint64_t>(1, ref.frames()));
   state.counters["fps"] = benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
+  // Each stage's CPU time a frame (the calling thread's, llvmpipe rasterising in it) and the
+  // rendered share of the image.
+  const CameraStageTimes& st = ref.stage_times();
+  state.counters["render_ms"] = 1e3 * st.render.cpu_s / frames;
+  state.counters["noise_ms"] = 1e3 * st.noise.cpu_s / frames;
+  state.counters["track_ms"] = 1e3 * st.track.cpu_s / frames;
+  state.counters["detect_ms"] = 1e3 * st.detect.cpu_s / frames;
+  state.counters["region"] = region_px / frames / (640.0 * 480.0);
+  state.counters["without_depth"] = static_cast<double>(ref.camera().renderer().frames_without_depth()) / frames;
   state.counters["missing"] = static_cast<double>(ref.missing_frames());
   state.counters["without_mipmaps"] =
       static_cast<double>(ref.frames_without_mipmaps()) / static_cast<double>(std::max<uint64_t>(1, ref.frames()));
@@ -310,7 +325,7 @@ void BM_Accuracy(benchmark::State& state) {
   state.counters["frames"] = st.frames;
 }
 
-BENCHMARK(BM_Render)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Render)->MeasureProcessCPUTime()->ArgNames({"skip_depth"})->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderDrawOnly)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Noise)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NoiseStdEngineDrawsOnly)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);

@@ -9,6 +9,7 @@
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <vector>
 #include <stdexcept>
@@ -21,6 +22,45 @@ namespace {
 // 65408, so 16-bit lanes hold it exactly and the compiler vectorises the row loops.
 inline uint8_t Luma(uint16_t r, uint16_t g, uint16_t b) {
   return static_cast<uint8_t>(static_cast<uint16_t>(77 * r + 150 * g + 29 * b + 128) >> 8);
+}
+
+// How far a box, sphere or ellipsoid reaches from its centre along the unit direction f (its
+// support function); -1 for other types.
+float Reach(const mjvGeom& g, const float f[3]) {
+  float along[3];  // f on the geom's axes, the columns of its row-major mat
+  for (int k = 0; k < 3; ++k) along[k] = f[0] * g.mat[k] + f[1] * g.mat[3 + k] + f[2] * g.mat[6 + k];
+  switch (g.type) {
+    case mjGEOM_BOX:
+      return g.size[0] * std::abs(along[0]) + g.size[1] * std::abs(along[1]) + g.size[2] * std::abs(along[2]);
+    case mjGEOM_SPHERE:
+      return g.size[0];
+    case mjGEOM_ELLIPSOID: {
+      float r2 = 0.0f;
+      for (int k = 0; k < 3; ++k) r2 += g.size[k] * g.size[k] * along[k] * along[k];
+      return std::sqrt(r2);
+    }
+    default:
+      return -1.0f;
+  }
+}
+
+// Whether the depth buffer can change a pixel of the scene seen from its camera: not when at most
+// one geom reaches in front of the camera and it is a closed convex solid (box, sphere, ellipsoid)
+// drawn with back faces culled, whose front faces cover each pixel once. A geom is behind when
+// all of it lies behind the camera's plane (then clipped); any other geom type needs the buffer.
+bool NeedsDepth(const mjvScene& scn) {
+  if (!scn.flags[mjRND_CULL_FACE] || scn.flags[mjRND_WIREFRAME]) return true;
+  const mjvGLCamera cam = mjv_averageCamera(scn.camera, scn.camera + 1);
+  int in_front = 0;
+  for (int i = 0; i < scn.ngeom; ++i) {
+    const mjvGeom& g = scn.geoms[i];
+    const float reach = Reach(g, cam.forward);
+    if (reach < 0.0f) return true;
+    float ahead = 0.0f;  // the centre's distance along the view direction
+    for (int c = 0; c < 3; ++c) ahead += (g.pos[c] - cam.pos[c]) * cam.forward[c];
+    if (ahead + reach >= 0.0f && ++in_front > 1) return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -126,8 +166,24 @@ void Renderer::Draw(const mjData* d) {
   // MuJoCo clears colour and depth but not stencil, which llvmpipe then does as a masked
   // read-modify-write of every depth-stencil word; clearing the (unused) stencil first merges
   // the two into one plain fill. The depth and colour values are MuJoCo's.
-  glClear(GL_STENCIL_BUFFER_BIT);
+  UseDepth(!skip_unneeded_depth_ || lights_ || NeedsDepth(gl_->scene));
+  if (depth_attached_) {
+    glClear(GL_STENCIL_BUFFER_BIT);
+  } else {
+    ++frames_without_depth_;
+  }
   mjr_render(viewport, &gl_->scene, &gl_->context_mj);
+}
+
+void Renderer::UseDepth(bool on) {
+  if (on == depth_attached_) return;
+  // Without a depth attachment GL passes every depth test and clears no depth: llvmpipe then
+  // neither clears nor tests a depth-stencil word per pixel.
+  const mjrContext& con = gl_->context_mj;
+  glBindFramebuffer(GL_FRAMEBUFFER, con.offFBO);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
+                            on ? con.offDepthStencil : 0);
+  depth_attached_ = on;
 }
 
 void Renderer::Read(uint8_t* grey, const PixelRect* region) {

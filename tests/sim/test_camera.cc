@@ -528,6 +528,43 @@ TEST(Renderer, WithoutMipmapsTheSamePixelsWhereverTheScreenIsMagnified) {
   camera.renderer().SetMipmapping(true);
 }
 
+// The claim behind rendering without the depth buffer: with the screen the only geom in front of
+// the camera the frames are the same pixel for pixel as with it, over poses near and far, tilted
+// and with the box's sides in view; the skip is taken there, and not with a second geom in view.
+TEST(Renderer, WithoutTheDepthBufferTheSamePixelsWhenOnlyTheScreenIsInView) {
+  Scene scene;
+  CameraParams cam = scene.camera;
+  cam.pixel_noise_sigma = 0.0;
+  Camera with(scene.model.get(), cam, 1), without(scene.model.get(), cam, 1);
+  with.renderer().SetSkipUnneededDepth(false);
+  int frames = 0, in_view = 0;
+  for (double h : {0.3, 0.6, 1.0, 1.6}) {
+    for (const auto& tilt : {std::array<double, 3>{0, 0, 0}, {8, -6, 30}, {-12, 10, -70}, {0, 20, 10}}) {
+      const Mat3 R = LookingDown() * core::Rx(tilt[0] * kDeg) * core::Ry(tilt[1] * kDeg) *
+                     core::Rz(tilt[2] * kDeg);
+      scene.SetPose(R, Vec3(0.05, -0.03, h));
+      const std::vector<uint8_t> a = with.Capture(scene.data.get()).px;
+      const std::vector<uint8_t> b = without.Capture(scene.data.get()).px;
+      EXPECT_EQ(a, b) << "h " << h << " tilt " << tilt[0] << " " << tilt[1] << " " << tilt[2];
+      in_view += *std::max_element(b.begin(), b.end()) > 200;  // the screen is in the frame
+      ++frames;
+    }
+  }
+  EXPECT_GE(in_view, 12);
+  EXPECT_EQ(with.renderer().frames_without_depth(), 0u);
+  EXPECT_EQ(without.renderer().frames_without_depth(), static_cast<uint64_t>(frames));
+
+  // A card 2 cm in front of the screen, over a tag: the depth buffer is kept, and the card hides
+  // the same pixels (drawn after the screen or before, the depth decides).
+  Scene occluded(ScreenParams{}, CameraParams{}, /*occluder=*/true);
+  occluded.PlaceOccluder(occluded.board.centers_w[0] + Vec3(-0.04, 0.0, 0.02));
+  occluded.SetPose(LookingDown(), Vec3(0.0, 0.0, 0.6));
+  Camera plain(occluded.model.get(), cam, 1), skipping(occluded.model.get(), cam, 1);
+  plain.renderer().SetSkipUnneededDepth(false);
+  EXPECT_EQ(plain.Capture(occluded.data.get()).px, skipping.Capture(occluded.data.get()).px);
+  EXPECT_EQ(skipping.renderer().frames_without_depth(), 0u);
+}
+
 // Only the screen region rendered and noised: the detector sees the same pixels where it looks,
 // so the same detections and poses as from whole frames, for every region source.
 TEST(CameraReference, ScreenRegionGivesTheWholeFramesMeasurements) {

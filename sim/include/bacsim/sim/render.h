@@ -45,6 +45,16 @@ class Renderer {
   void SetMipmapping(bool on);
   bool mipmapping() const { return mipmapping_; }
 
+  // Depth buffer only where it can change a pixel (on, the default): a frame in which at most one
+  // geom reaches in front of the camera and that geom is a box, sphere or ellipsoid drawn with
+  // back faces culled (the screen alone; the rig's plate is behind the camera) is rendered
+  // without MuJoCo's depth-stencil attachment. The same pixels (its front faces cover each pixel
+  // once), and llvmpipe neither clears nor tests depth. Off: always with it. Never with lights
+  // (shadows and reflections use depth and stencil).
+  void SetSkipUnneededDepth(bool on) { skip_unneeded_depth_ = on; }
+  // Frames drawn without the depth buffer so far.
+  uint64_t frames_without_depth() const { return frames_without_depth_; }
+
   // Re-uploads texture tex_id of the model after its pixels were changed in memory.
   void UploadTexture(int tex_id);
 
@@ -55,6 +65,8 @@ class Renderer {
  private:
   struct Gl;  // OSMesa context and MuJoCo's scene, camera, options and GL context
   void MakeCurrent();
+  // Attaches or detaches the depth-stencil buffer of MuJoCo's off-screen framebuffer.
+  void UseDepth(bool on);
 
   const mjModel* m_;
   int camera_id_ = -1;
@@ -62,6 +74,9 @@ class Renderer {
   int height_px_ = 0;
   bool lights_ = false;
   bool mipmapping_ = true;
+  bool skip_unneeded_depth_ = true;
+  bool depth_attached_ = true;
+  uint64_t frames_without_depth_ = 0;
   std::unique_ptr<Gl> gl_;
 };
 
