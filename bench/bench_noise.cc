@@ -1,9 +1,11 @@
 // Speed of the gyro error model: samples per second of one IMU with every term of the MPU-9150
 // preset plus the paper scenario's systematic errors, with white noise only, and of the batch
-// SimulateGyros for three IMUs. Run: build/bench/bench_noise
+// SimulateGyros for three IMUs, and of the noise stage MeasureTrack (gyro and accelerometer) for
+// three IMUs. Run: build/bench/bench_noise
 #include <benchmark/benchmark.h>
 
 #include "bacsim/noise/gyro_simulator.h"
+#include "bacsim/noise/measure_track.h"
 
 namespace bn = bacsim::noise;
 
@@ -59,5 +61,20 @@ static void BM_SimulateGyrosTrack(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * 3 * K);
 }
 BENCHMARK(BM_SimulateGyrosTrack);
+
+// The same track through the noise stage (MeasureTrack): gyro and accelerometer, as the runner
+// and `simulate` measure every track; items = IMU samples.
+static void BM_MeasureTrack(benchmark::State& state) {
+  const int K = 15 * 342;
+  bacsim::fusion::MultiImuSeries truth;
+  truth.w = Eigen::MatrixXd::Constant(9, K, 0.2);
+  for (int k = 0; k < K; ++k) truth.t_s.push_back(k / kRateHz);
+  const Eigen::MatrixXd f = Eigen::MatrixXd::Constant(9, K, 3.0);
+  const std::vector<bn::ImuErrorParams> ps(3, FullModel());
+  std::uint64_t track = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(bn::MeasureTrack(ps, kRateHz, 1, track++, truth, f));
+  state.SetItemsProcessed(state.iterations() * 3 * K);
+}
+BENCHMARK(BM_MeasureTrack);
 
 BENCHMARK_MAIN();

@@ -6,6 +6,7 @@ bacsim_add_library(noise
     src/imu_error_params.cc
     src/gyro_simulator.cc
     src/accel_simulator.cc
+    src/measure_track.cc
     src/allan.cc
   PUBLIC_DEPS bacsim::core bacsim::fusion Eigen3::Eigen)
 install(TARGETS bacsim_noise EXPORT bacsimTargets

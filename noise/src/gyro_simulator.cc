@@ -167,38 +167,6 @@ Vec3 GyroSimulator::Measure(double t_s, const Vec3& w_true_i, const Vec3& f_i,
   return Output(t_s, w_true_i, f_i, temperature_degc);
 }
 
-fusion::MultiImuSeries SimulateGyros(const std::vector<ImuErrorParams>& params, double rate_hz,
-                                     std::uint64_t base_seed, std::uint64_t track,
-                                     const fusion::MultiImuSeries& w_true,
-                                     const Eigen::MatrixXd* f_i,
-                                     std::vector<GyroTruthSeries>* truth) {
-  fusion::ValidateSeries(w_true, "SimulateGyros");
-  const int n = w_true.NumImus(), K = w_true.NumSamples();
-  if (static_cast<int>(params.size()) != n)
-    throw std::invalid_argument("SimulateGyros: " + std::to_string(params.size()) +
-                                " IMU parameter sets for " + std::to_string(n) + " IMUs");
-  if (f_i && (f_i->rows() != 3 * n || f_i->cols() != K))
-    throw std::invalid_argument("SimulateGyros: specific forces must be 3N x K");
-  fusion::MultiImuSeries out;
-  out.t_s = w_true.t_s;
-  out.w.resize(3 * n, K);
-  if (truth) truth->assign(n, GyroTruthSeries{});
-  for (int i = 0; i < n; ++i) {
-    GyroSimulator sim(params[i], rate_hz, SeedStream{base_seed, track, static_cast<std::uint64_t>(i)});
-    if (truth) {
-      (*truth)[i].b.resize(K);
-      (*truth)[i].C.resize(K);
-    }
-    for (int k = 0; k < K; ++k) {
-      const Vec3 f = f_i ? Vec3(f_i->block<3, 1>(3 * i, k)) : Vec3::Zero();
-      out.w.block<3, 1>(3 * i, k) = sim.Measure(w_true.t_s[k], w_true.Rate(i, k), f);
-      if (truth) {
-        (*truth)[i].b[k] = sim.Truth().b;
-        (*truth)[i].C[k] = sim.Truth().C;
-      }
-    }
-  }
-  return out;
-}
+// SimulateGyros: measure_track.cc, beside the noise stage whose gyro part it shares.
 
 }  // namespace bacsim::noise

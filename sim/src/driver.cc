@@ -9,7 +9,7 @@
 #include <stdexcept>
 
 #include "bacsim/core/so3.h"
-#include "bacsim/noise/gyro_simulator.h"
+#include "bacsim/noise/measure_track.h"
 #include "bacsim/noise/seed.h"
 
 namespace bacsim::sim {
@@ -298,28 +298,23 @@ void ApplyImuErrors(const RigSpec& rig, double imu_rate_hz, uint64_t base_seed, 
   }
   tr->imu_names.clear();
   tr->calib_true.clear();
+  std::vector<noise::ImuErrorParams> errors;
   for (const ImuSpec& imu : rig.imus) {
     tr->imu_names.push_back(imu.name);
     fusion::GyroCalibration c;
     c.C = imu.errors.C;
     c.R_m_i = imu.R_m_i;
     tr->calib_true.push_back(c);
+    errors.push_back(imu.errors);
   }
-  tr->w_meas.t_s = tr->t_imu_s;
-  tr->w_meas.w.resize(3 * n_imu, K);
-  tr->bias_true.resize(3 * n_imu, K);
-  tr->C_true.assign(n_imu, std::vector<Eigen::Matrix3d>(K));
-  // Each IMU's error processes run over its own samples in time order, from its own streams.
-  for (int i = 0; i < n_imu; ++i) {
-    noise::GyroSimulator gyro(rig.imus[i].errors, imu_rate_hz,
-                              noise::SeedStream{base_seed, track_index, static_cast<uint64_t>(i)});
-    for (int k = 0; k < K; ++k) {
-      tr->w_meas.w.block<3, 1>(3 * i, k) =
-          gyro.Measure(tr->t_imu_s[k], tr->w_true.w.block<3, 1>(3 * i, k), tr->f_true.block<3, 1>(3 * i, k));
-      tr->bias_true.block<3, 1>(3 * i, k) = gyro.Truth().b;
-      tr->C_true[i][k] = gyro.Truth().C;
-    }
-  }
+  // The noise stage: each IMU's gyro and accelerometer over its own samples, from its own streams.
+  noise::ImuMeasurements m =
+      noise::MeasureTrack(errors, imu_rate_hz, base_seed, track_index, tr->w_true, tr->f_true, tr->imu_names);
+  tr->w_meas = std::move(m.w_meas);
+  tr->bias_true = std::move(m.gyro_bias);
+  tr->C_true = std::move(m.gyro_C);
+  tr->a_meas = std::move(m.a_meas);
+  tr->a_bias = std::move(m.a_bias);
 }
 
 data::Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options,

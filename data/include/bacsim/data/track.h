@@ -24,6 +24,8 @@ struct Track {
   Eigen::MatrixXd bias_true;               // [rad/s] 3N x K total bias b of eq. (3) per IMU
   std::vector<std::vector<Eigen::Matrix3d>> C_true;  // [IMU][sample] effective C(t) of eq. (3)
   std::vector<fusion::GyroCalibration> calib_true;   // nominal C0 and mounting R_m_i per IMU
+  Eigen::MatrixXd a_meas;                  // [m/s^2] 3N x K measured specific force (accelerometer)
+  Eigen::MatrixXd a_bias;                  // [m/s^2] 3N x K total accelerometer bias b_a per IMU
 
   // Camera: stamps on the camera clock, exposures on the IMU clock (stamp - time_offset_s).
   double time_offset_s = 0.0;              // [s] camera clock minus IMU clock

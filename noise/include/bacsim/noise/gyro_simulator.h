@@ -95,7 +95,8 @@ struct GyroTruthSeries {
 
 // Measured rates of N IMUs for the true rates w_true (rows 3i..3i+2: IMU i in its own frame),
 // IMU i seeded with SeedStream{base_seed, track, i}. f_i (3N x K, optional) holds the specific
-// forces; truth (optional) receives one GyroTruthSeries per IMU.
+// forces; truth (optional) receives one GyroTruthSeries per IMU. The gyroscope part of the noise
+// stage (noise::MeasureTrack, measure_track.h) alone: the same numbers, no accelerometer.
 fusion::MultiImuSeries SimulateGyros(const std::vector<ImuErrorParams>& params, double rate_hz,
                                      std::uint64_t base_seed, std::uint64_t track,
                                      const fusion::MultiImuSeries& w_true,

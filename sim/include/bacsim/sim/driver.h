@@ -1,7 +1,8 @@
 // Runs MuJoCo: the free-jointed rig follows a Motion kinematically, the gyro sensors of the IMU
-// sites are sampled at the IMU rate, the camera's exposures are hit exactly, noise/ corrupts the
-// true rates. One clock: IMU times k / imu_rate_hz from 0 are true time; camera frame j has the
-// stamp j / camera_rate on the camera clock and its exposure at stamp - time_offset_s.
+// sites are sampled at the IMU rate, the camera's exposures are hit exactly, noise/'s noise stage
+// (measure_track.h) turns the true rates and specific forces into gyro and accelerometer output.
+// One clock: IMU times k / imu_rate_hz from 0 are true time; camera frame j has the stamp
+// j / camera_rate on the camera clock and its exposure at stamp - time_offset_s.
 //
 // Stepping: MuJoCo steps of period / substeps, centred on the IMU samples (step s of sample k
 // spans t_k + (s -+ 1/2) h). Over each step the rig moves with the constant body rate and world
@@ -95,8 +96,9 @@ class RigSimulator {
   std::vector<int> gyro_adr_;
 };
 
-// The IMU measurements of a track's truth under the rig's error models: w_meas, bias_true, C_true,
-// imu_names and calib_true. IMU k's noise is seeded with noise::SeedStream{base_seed, track, k}.
+// The IMU measurements of a track's truth under the rig's error models, by the noise stage
+// (noise::MeasureTrack): w_meas, bias_true, C_true, a_meas, a_bias, imu_names and calib_true. IMU
+// k's noise is seeded with noise::SeedStream{base_seed, track, k}.
 // Throws std::invalid_argument when the truth does not hold the rig's IMUs.
 void ApplyImuErrors(const RigSpec& rig, double imu_rate_hz, uint64_t base_seed, uint64_t track,
                     data::Track* tr);
