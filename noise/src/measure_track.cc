@@ -44,13 +44,12 @@ void MeasureAccel(const AccelErrorParams& p, double rate_hz, std::uint64_t base_
 }
 
 // Throws unless there is one parameter set per IMU of w_true and, when given, f is 3N x K.
-void CheckSizes(const std::string& who, size_t params, const fusion::MultiImuSeries& w_true,
-                const Eigen::MatrixXd* f) {
+void CheckSizes(const std::string& who, size_t params, const fusion::MultiImuSeries& w_true, const Eigen::MatrixXd* f) {
   fusion::ValidateSeries(w_true, who);
   const int n = w_true.NumImus(), K = w_true.NumSamples();
   if (static_cast<int>(params) != n)
-    throw std::invalid_argument(who + ": " + std::to_string(params) + " IMU parameter sets for " +
-                                std::to_string(n) + " IMUs");
+    throw std::invalid_argument(who + ": " + std::to_string(params) + " IMU parameter sets for " + std::to_string(n) +
+                                " IMUs");
   if (f && (f->rows() != 3 * n || f->cols() != K))
     throw std::invalid_argument(who + ": specific forces must be 3N x K (" + std::to_string(3 * n) + " x " +
                                 std::to_string(K) + "), got " + std::to_string(f->rows()) + " x " +
@@ -60,8 +59,8 @@ void CheckSizes(const std::string& who, size_t params, const fusion::MultiImuSer
 }  // namespace
 
 ImuMeasurements MeasureTrack(const std::vector<ImuErrorParams>& imus, double rate_hz, std::uint64_t base_seed,
-                             std::uint64_t track, const fusion::MultiImuSeries& w_true,
-                             const Eigen::MatrixXd& f_true, const std::vector<std::string>& names) {
+                             std::uint64_t track, const fusion::MultiImuSeries& w_true, const Eigen::MatrixXd& f_true,
+                             const std::vector<std::string>& names) {
   CheckSizes("MeasureTrack", imus.size(), w_true, &f_true);
   const int n = w_true.NumImus(), K = w_true.NumSamples();
   if (!names.empty() && static_cast<int>(names.size()) != n)
@@ -80,10 +79,9 @@ ImuMeasurements MeasureTrack(const std::vector<ImuErrorParams>& imus, double rat
   return out;
 }
 
-fusion::MultiImuSeries SimulateGyros(const std::vector<ImuErrorParams>& params, double rate_hz,
-                                     std::uint64_t base_seed, std::uint64_t track,
-                                     const fusion::MultiImuSeries& w_true, const Eigen::MatrixXd* f_i,
-                                     std::vector<GyroTruthSeries>* truth) {
+fusion::MultiImuSeries SimulateGyros(const std::vector<ImuErrorParams>& params, double rate_hz, std::uint64_t base_seed,
+                                     std::uint64_t track, const fusion::MultiImuSeries& w_true,
+                                     const Eigen::MatrixXd* f_i, std::vector<GyroTruthSeries>* truth) {
   CheckSizes("SimulateGyros", params.size(), w_true, f_i);
   const int n = w_true.NumImus(), K = w_true.NumSamples();
   ImuMeasurements m;
