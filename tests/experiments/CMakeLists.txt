@@ -27,3 +27,8 @@ add_test(NAME kalibr_export
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_kalibr_export.py $<TARGET_FILE:bacsim>
           ${PROJECT_SOURCE_DIR}/experiments/scenarios ${CMAKE_CURRENT_BINARY_DIR}/kalibr_export)
 set_tests_properties(kalibr_export PROPERTIES LABELS "e2e;cli" TIMEOUT 300)
+# `bacsim simulate` writes the runner's tracks: the IMU samples (gyro and accelerometer) and camera
+# references of runner::Worker::Simulate, bit for bit, for a scored and the calibration track.
+bacsim_add_test(test_simulate_same_track_e2e test_simulate_same_track_e2e.cc LIBS bacsim::runner LABELS e2e noise)
+target_compile_definitions(test_simulate_same_track_e2e PRIVATE BACSIM_EXE="$<TARGET_FILE:bacsim>")
+add_dependencies(test_simulate_same_track_e2e bacsim)

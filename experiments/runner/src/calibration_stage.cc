@@ -128,7 +128,8 @@ std::optional<CalibrationTrack> SimulateCalibrationTrack(const Scenario& config,
           return [&, worker](size_t w) {
             tracks[w] = worker->Simulate(config.calibration_motion, p.calibration_s, kCalibrationTrack,
                                          p.calibration_s, parts, static_cast<int>(w),
-                                         &covs[w], options.interrupt, [&] { progress->Step(); });
+                                         &covs[w], options.interrupt,
+                                         [&](const sim::CameraFrame&, const sim::CameraReference&) { progress->Step(); });
           };
         },
         options.interrupt, "stage A calibration track");

@@ -31,10 +31,12 @@ int FrameBlock() { return CameraParams().tracking.keyframe_every; }
 bool FrameInPart(int j, int parts, int part) { return (j / FrameBlock()) % parts == part; }
 
 Worker::Worker(const scenario::Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
-               const std::filesystem::path& truth_dir)
-    : config_(c), rig_(RigOf(c)), sim_(rig_, screen), board_(board), truth_dir_(truth_dir) {
+               const std::filesystem::path& truth_dir, bool whole_frame)
+    : config_(c), rig_(RigOf(c)), sim_(rig_, screen), board_(board), truth_dir_(truth_dir),
+      camera_params_(CameraParams()) {
+  camera_params_.whole_frame = whole_frame;
   if (c.camera.render)
-    camera_ = std::make_unique<sim::CameraReference>(sim_.mujoco().model(), c.camera, board_, 0, CameraParams());
+    camera_ = std::make_unique<sim::CameraReference>(sim_.mujoco().model(), c.camera, board_, 0, camera_params_);
   if (!truth_dir_.empty()) {
     model_bytes_ = core::ReadTextFile(sim::RigModelFile(rig_.model_file));
     if (!screen.texture_png.empty()) texture_bytes_ = core::ReadTextFile(screen.texture_png);
@@ -44,7 +46,7 @@ Worker::Worker(const scenario::Scenario& c, const sim::ScreenModel& screen, cons
 data::Track Worker::Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                             double reference_until_s, int frame_stride, int frame_offset,
                             std::vector<core::Mat3>* cov, const std::atomic<bool>* interrupt,
-                            const std::function<void()>& measured) {
+                            const FrameMeasured& measured) {
   sim::StageTimer timer(&simulate_);
   data::Track track;
   if (truth_dir_.empty()) {
@@ -52,7 +54,7 @@ data::Track Worker::Simulate(const sim::MotionParams& motion_params, double dura
                   interrupt, measured);
   } else {
     const TruthRequest request{motion_params, duration_s, track_id, reference_until_s, frame_stride, frame_offset};
-    const std::string key = TruthKey(config_, request, CameraParams(), model_bytes_, texture_bytes_);
+    const std::string key = TruthKey(config_, request, camera_params_, model_bytes_, texture_bytes_);
     std::ostringstream name;
     if (track_id == kCalibrationTrack)
       name << "calibration_" << frame_offset << "_of_" << frame_stride << ".bin";
@@ -76,7 +78,7 @@ data::Track Worker::Simulate(const sim::MotionParams& motion_params, double dura
 void Worker::SimulateTruth(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
                            double reference_until_s, int frame_stride, int frame_offset, data::Track* track,
                            std::vector<core::Mat3>* cov, const std::atomic<bool>* interrupt,
-                           const std::function<void()>& measured) {
+                           const FrameMeasured& measured) {
   sim::SimOptions opt;
   opt.duration_s = duration_s;
   opt.imu_rate_hz = config_.imu_rate_hz;
@@ -97,7 +99,7 @@ void Worker::SimulateTruth(const sim::MotionParams& motion_params, double durati
     if (static_cast<int>(covs.size()) <= f.index) covs.resize(f.index + 1, core::Mat3::Zero());
     if (f.t_exposure_s > reference_until_s + 1e-9 || !FrameInPart(f.index, frame_stride, frame_offset)) return r;
     const auto pose = camera_->Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
-    if (measured) measured();
+    if (measured) measured(f, *camera_);
     if (!pose) return r;
     r.valid = true;
     r.R_w_m = pose->R_w_m;

@@ -1,5 +1,5 @@
-// One thread's simulator and camera (MuJoCo model, OSMesa context, AprilTag detector), shared by
-// the calibration stage and the track stage. Internal to the runner.
+// The runner's internals around its track simulator (Worker, bacsim/runner/sim_worker.h): timed
+// workers, the thread stages' timings, the frame split, the references of a track.
 #pragma once
 
 #include <atomic>
@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "bacsim/noise/seed.h"
+#include "bacsim/runner/sim_worker.h"
 #include "bacsim/data/track.h"
 #include "bacsim/scenario/scenario.h"
 #include "bacsim/fusion/calibration.h"
@@ -22,50 +23,6 @@
 #include "bacsim/sim/tag_board.h"
 
 namespace bacsim::runner {
-
-// Thrown out of a simulation when the user interrupts (Ctrl-C).
-struct Interrupted : std::exception {
-  const char* what() const noexcept override { return "interrupted"; }
-};
-
-// With a truth folder, the truth motion and the camera references of a track are simulated once
-// and cached there (truth_cache.h); the IMU errors are applied afterwards, every time.
-class Worker {
- public:
-  Worker(const scenario::Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
-         const std::filesystem::path& truth_dir);
-
-  // Simulates a track of duration_s; the camera measures the frames exposed up to
-  // reference_until_s whose index j is in part frame_offset of frame_stride (FrameInPart); `measured` is called
-  // after each measured frame. The truth and references come from the cache when it holds them
-  // for this key, else are simulated and cached. Returns the track with R_w_m_ref/ref_valid filled
-  // and the references' covariances in *cov. Throws Interrupted as soon as *interrupt is set.
-  data::Track Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
-                      double reference_until_s, int frame_stride, int frame_offset,
-                      std::vector<core::Mat3>* cov, const std::atomic<bool>* interrupt = nullptr,
-                      const std::function<void()>& measured = {});
-
-  // Adds this worker's time so far, summed over its calls (wall time of its thread; "_cpu": the
-  // thread's CPU time), to timings under prefix + stage: the camera's stages render, noise,
-  // detect, track, pose, and simulate (the rest of Simulate: physics, IMU sampling, the cache).
-  void AddTimes(const std::string& prefix, std::map<std::string, double>* timings) const;
-
- private:
-  struct Truth;
-  void SimulateTruth(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
-                     double reference_until_s, int frame_stride, int frame_offset, data::Track* track,
-                     std::vector<core::Mat3>* cov, const std::atomic<bool>* interrupt,
-                     const std::function<void()>& measured);
-
-  const scenario::Scenario& config_;
-  sim::RigSpec rig_;
-  sim::RigSimulator sim_;
-  sim::TagBoard board_;
-  std::filesystem::path truth_dir_;
-  std::string model_bytes_, texture_bytes_;
-  std::unique_ptr<sim::CameraReference> camera_;
-  sim::StageClock simulate_;  // whole Simulate calls
-};
 
 // A worker for one thread of a ParallelFor whose times (and its construction's, as "setup") are
 // added to *timings under prefix (with the lock) when the last copy of the pointer is dropped.
