@@ -25,6 +25,7 @@ include(GNUInstallDirs)
 find_package(Eigen3 3.3 CONFIG REQUIRED)
 find_package(Ceres CONFIG REQUIRED)
 find_package(yaml-cpp CONFIG REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 
 add_subdirectory(core)

@@ -11,7 +11,7 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libeigen3-dev libceres-dev libgoogle-glog-dev libgflags-dev \
   libmujoco-dev libqhull-dev libosmesa6-dev libapriltag-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
-  libyaml-cpp-dev libcli11-dev libpng-dev zlib1g-dev \
+  libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libpng-dev zlib1g-dev \
   python3 python3-numpy python3-matplotlib python3-yaml \
   python3-scipy python3-pandas python3-pytest python3-dev pybind11-dev chromium \
   slurm-wlm munge clang-14 libclang-rt-14-dev clang-format ccache

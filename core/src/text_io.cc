@@ -246,39 +246,6 @@ size_t InvalidUtf8At(const std::string& s) {
   return std::string::npos;
 }
 
-std::string JsonString(const std::string& s) {
-  std::string out = "\"";
-  for (size_t at = 0; at < s.size(); ++at) {
-    const unsigned char c = static_cast<unsigned char>(s[at]);
-    if (c >= 0x80) {  // UTF-8 as it is; a byte that is not UTF-8 becomes U+FFFD: the JSON stays valid
-      const size_t n = Utf8Length(s, at);
-      if (n == 0) {
-        out += "\\ufffd";
-      } else {
-        out.append(s, at, n);
-        at += n - 1;
-      }
-      continue;
-    }
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (c < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += static_cast<char>(c);
-        }
-    }
-  }
-  return out + "\"";
-}
-
 uint64_t Fnv1a64(const std::string& s) {
   uint64_t h = 1469598103934665603ULL;
   for (unsigned char c : s) {

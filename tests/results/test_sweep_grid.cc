@@ -141,7 +141,7 @@ TEST(SweepGrid, SummarizeSweepNamesAMissingGridAChangedScenarioAndMissingPoints)
 
   std::ofstream(dir / "sweep.grid.json") << "{\"scenario\": [1, 2";
   e = MessageOf([&] { brs::SummarizeSweep(dir.string(), false, 1); });
-  EXPECT_NE(e.find((dir / "sweep.grid.json").string() + ": unreadable sweep grid"), std::string::npos) << e;
+  EXPECT_NE(e.find((dir / "sweep.grid.json").string() + ":1:19: "), std::string::npos) << e;  // its end, cut short
 
   // A grid as RunSweep writes it, of a scenario file that then changes.
   const fs::path scenario = dir / "short.yaml";

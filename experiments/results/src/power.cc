@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bacsim/core/json.h"
 #include "bacsim/core/text_io.h"
 #include "bacsim/core/number_text.h"
 #include "bacsim/noise/seed.h"
@@ -184,34 +185,38 @@ PowerResult EstimatePower(const std::vector<TrackScores>& pilot, const PowerOpti
 }
 
 void WritePowerJson(const std::string& path, const PowerResult& r) {
-  using core::JsonString;
+  using core::Json;
   const PowerOptions& o = r.options;
-  std::ostringstream os;
-  os << "{\n  \"format\": \"bacsim-power\",\n  \"format_version\": 1,\n  \"method\": " << JsonString(o.method)
-     << ",\n  \"baseline\": " << JsonString(o.summary.baseline) << ",\n  \"effect_pct\": " << Num(o.effect_pct)
-     << ",\n  \"power\": " << Num(o.power) << ",\n  \"alpha\": " << Num(o.summary.alpha)
-     << ",\n  \"resamples\": " << o.resamples << ",\n  \"seed\": \"" << o.seed << "\",\n  \"max_tracks\": "
-     << o.max_tracks << ",\n  \"pilot_tracks\": " << r.pilot_tracks << ",\n  \"procedure\": "
-     << JsonString("the pilot's method errors scaled so that its improvement over the baseline is effect_pct, "
-                   "the paired differences of n tracks resampled with replacement, the summary's Wilcoxon signed-rank tests with "
-                   "Holm over the tested horizons; power = share of resamples with the verdict 'better'")
-     << ",\n  \"horizons\": [";
-  for (size_t j = 0; j < r.horizons.size(); ++j) {
-    const PowerHorizon& h = r.horizons[j];
-    os << (j ? "," : "") << "\n    {\"horizon_s\": " << Num(h.horizon_s)
-       << ", \"pilot_improvement_pct\": " << (std::isfinite(h.pilot_improvement_pct) ? Num(h.pilot_improvement_pct) : "null")
-       << ", \"walsh_below_zero\": " << Num(h.walsh_below_zero)
-       << ", \"tracks\": " << (h.tracks > 0 ? std::to_string(h.tracks) : "null") << ", \"power_at_tracks\": "
-       << Num(h.power_at) << ", \"power_se\": " << Num(h.power_se) << ", \"power_below\": " << Num(h.power_below) << "}";
+  Json j;
+  j["format"] = "bacsim-power";
+  j["format_version"] = 1;
+  j["method"] = o.method;
+  j["baseline"] = o.summary.baseline;
+  j["effect_pct"] = o.effect_pct;
+  j["power"] = o.power;
+  j["alpha"] = o.summary.alpha;
+  j["resamples"] = o.resamples;
+  j["seed"] = std::to_string(o.seed);
+  j["max_tracks"] = o.max_tracks;
+  j["pilot_tracks"] = r.pilot_tracks;
+  j["procedure"] = "the pilot's method errors scaled so that its improvement over the baseline is effect_pct, "
+                   "the paired differences of n tracks resampled with replacement, the summary's Wilcoxon signed-rank "
+                   "tests with Holm over the tested horizons; power = share of resamples with the verdict 'better'";
+  j["horizons"] = Json::array();
+  for (const PowerHorizon& h : r.horizons) {
+    j["horizons"].push_back({{"horizon_s", h.horizon_s},
+                             {"pilot_improvement_pct", h.pilot_improvement_pct},
+                             {"walsh_below_zero", h.walsh_below_zero},
+                             {"tracks", h.tracks > 0 ? Json(h.tracks) : Json(nullptr)},
+                             {"power_at_tracks", h.power_at},
+                             {"power_se", h.power_se},
+                             {"power_below", h.power_below}});
   }
-  os << "\n  ],\n  \"evaluated\": [";
-  for (size_t i = 0; i < r.evaluated.size(); ++i) {
-    os << (i ? "," : "") << "\n    {\"tracks\": " << r.evaluated[i].first << ", \"power\": [";
-    for (size_t j = 0; j < r.evaluated[i].second.size(); ++j) os << (j ? ", " : "") << Num(r.evaluated[i].second[j]);
-    os << "]}";
-  }
-  os << "\n  ]\n}\n";
-  core::WriteAtomically(path, os.str());
+  j["evaluated"] = Json::array();
+  for (const auto& [n, power] : r.evaluated) j["evaluated"].push_back({{"tracks", n}, {"power", power}});
+  // One horizon, one evaluated size per line.
+  const core::JsonStyle style = {0, {}, {"horizons", "evaluated"}, {}, {"horizons", "evaluated"}};
+  core::WriteJsonFile(path, j, style);
 }
 
 PowerResult PowerOfRun(const std::string& dir, const PowerOptions& options) {

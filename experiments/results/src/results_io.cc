@@ -16,6 +16,7 @@
 #include "bacsim/core/number_text.h"
 #include "bacsim/results/results.h"
 #include "bacsim/core/csv.h"
+#include "bacsim/core/json.h"
 #include "bacsim/core/text_io.h"
 
 namespace bacsim::results {
@@ -26,7 +27,7 @@ using core::CsvFile;
 using core::CsvRow;
 using core::Fnv1a64;
 using core::Hex64;
-using core::JsonString;
+using core::Json;
 using core::ReadTextFile;
 using core::WriteAtomically;
 
@@ -93,60 +94,14 @@ TrackScores& TrackOf(std::vector<TrackScores>* tracks, int track) {
 // --- summary.json -----------------------------------------------------------------------------
 
 
-std::string JsonNum(double v) { return std::isfinite(v) ? Num(v) : "null"; }
-
-std::string JsonNums(const std::vector<double>& v) {
-  std::string out = "[";
-  for (size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + JsonNum(v[i]);
-  return out + "]";
-}
-
-// A tiny pretty-printing writer: objects and arrays with commas managed by a stack.
-class Json {
- public:
-  std::string str() const { return out_; }
-  Json& Open(const std::string& key, char bracket) {
-    Item(key);
-    out_ += bracket;
-    first_.push_back(true);
-    return *this;
-  }
-  Json& Close(char bracket) {
-    first_.pop_back();
-    out_ += "\n" + std::string(2 * first_.size(), ' ') + bracket;
-    return *this;
-  }
-  Json& Raw(const std::string& key, const std::string& value) {
-    Item(key);
-    out_ += value;
-    return *this;
-  }
-  Json& Str(const std::string& key, const std::string& v) { return Raw(key, JsonString(v)); }
-  Json& Number(const std::string& key, double v) { return Raw(key, JsonNum(v)); }
-  Json& Int(const std::string& key, long long v) { return Raw(key, std::to_string(v)); }
-  Json& Bool(const std::string& key, bool v) { return Raw(key, v ? "true" : "false"); }
-
- private:
-  void Item(const std::string& key) {
-    if (!first_.empty()) {
-      out_ += first_.back() ? "\n" : ",\n";
-      first_.back() = false;
-      out_ += std::string(2 * first_.size(), ' ');
-    }
-    if (!key.empty()) out_ += JsonString(key) + ": ";
-  }
-  std::string out_;
-  std::vector<bool> first_;
-};
-
-void CiJson(Json& j, const std::string& key, const ConfidenceInterval& ci) {
-  j.Open(key, '{')
-      .Number("estimate", ci.estimate)
-      .Number("lo", ci.lo)
-      .Number("hi", ci.hi)
-      .Number("level", ci.level)
-      .Str("method", ci.method)
-      .Close('}');
+Json CiJson(const ConfidenceInterval& ci) {
+  Json j;
+  j["estimate"] = ci.estimate;
+  j["lo"] = ci.lo;
+  j["hi"] = ci.hi;
+  j["level"] = ci.level;
+  j["method"] = ci.method;
+  return j;
 }
 
 }  // namespace
@@ -213,135 +168,118 @@ void WriteTypicalTrackCsv(const std::string& path, const std::vector<TypicalTrac
 
 namespace {
 
-// The "methods" list of summary.json (and of its versus_best_baseline block).
-void MethodsJson(Json& j, const std::string& key, const std::vector<MethodSummary>& methods) {
-  j.Open(key, '[');
-  for (const auto& m : methods) {
-    j.Open("", '{')
-        .Str("method", m.method)
-        .Bool("is_baseline", m.is_baseline)
-        .Number("better_up_to_s", m.better_up_to_s)
-        .Str("headline", m.headline);
-    j.Open("horizons", '[');
-    for (const auto& h : m.horizons) {
-      j.Open("", '{')
-          .Number("horizon_s", h.horizon_s)
-          .Number("mean_rad", h.mean_rad)
-          .Number("median_rad", h.median_rad)
-          .Number("p95_rad", h.p95_rad);
-      if (!m.is_baseline) {
-        j.Number("mean_diff_rad", h.mean_diff_rad);
-        CiJson(j, "mean_diff_ci", h.mean_diff_ci);
-        j.Number("improvement_pct", h.improvement_pct);
-        CiJson(j, "improvement_ci", h.improvement_ci);
-        const WilcoxonResult& w = h.wilcoxon;
-        j.Open("wilcoxon", '{')
-            .Number("w_plus", w.w_plus)
-            .Number("w_minus", w.w_minus)
-            .Int("n", w.n)
-            .Int("n_zero", w.n_zero)
-            .Bool("exact", w.exact)
-            .Bool("ties", w.ties)
-            .Number("z", w.z)
-            .Number("p_two_sided", w.p_two_sided)
-            .Number("p_less", w.p_less)
-            .Number("p_greater", w.p_greater)
-            .Close('}');
-        j.Bool("tested", h.tested).Number("p_holm", h.p_holm);
-        if (h.tested) {
-          j.Str("verdict", h.verdict);
-        } else {
-          j.Raw("verdict", "null");
-        }
-      }
-      j.Close('}');
-    }
-    j.Close(']').Close('}');
-  }
-  j.Close(']');
+// summary.json's layout: the lists of objects one element per line even when empty.
+const core::JsonStyle kSummaryStyle = {0, {}, {}, {}, {"excluded_list", "methods", "horizons"}};
+
+Json WilcoxonJson(const WilcoxonResult& w) {
+  Json j;
+  j["w_plus"] = w.w_plus;
+  j["w_minus"] = w.w_minus;
+  j["n"] = w.n;
+  j["n_zero"] = w.n_zero;
+  j["exact"] = w.exact;
+  j["ties"] = w.ties;
+  j["z"] = w.z;
+  j["p_two_sided"] = w.p_two_sided;
+  j["p_less"] = w.p_less;
+  j["p_greater"] = w.p_greater;
+  return j;
 }
 
-}  // namespace
+// One horizon of a method in summary.json's "methods" list; the tests only for a tested method.
+Json HorizonJson(const HorizonStats& h, bool is_baseline) {
+  Json j;
+  j["horizon_s"] = h.horizon_s;
+  j["mean_rad"] = h.mean_rad;
+  j["median_rad"] = h.median_rad;
+  j["p95_rad"] = h.p95_rad;
+  if (is_baseline) return j;
+  j["mean_diff_rad"] = h.mean_diff_rad;
+  j["mean_diff_ci"] = CiJson(h.mean_diff_ci);
+  j["improvement_pct"] = h.improvement_pct;
+  j["improvement_ci"] = CiJson(h.improvement_ci);
+  j["wilcoxon"] = WilcoxonJson(h.wilcoxon);
+  j["tested"] = h.tested;
+  j["p_holm"] = h.p_holm;
+  j["verdict"] = h.tested ? Json(h.verdict) : Json(nullptr);
+  return j;
+}
 
-namespace {
+// The "methods" list of summary.json (and of its versus_best_baseline block).
+Json MethodsJson(const std::vector<MethodSummary>& methods) {
+  Json list = Json::array();
+  for (const auto& m : methods) {
+    Json j;
+    j["method"] = m.method;
+    j["is_baseline"] = m.is_baseline;
+    j["better_up_to_s"] = m.better_up_to_s;
+    j["headline"] = m.headline;
+    j["horizons"] = Json::array();
+    for (const auto& h : m.horizons) j["horizons"].push_back(HorizonJson(h, m.is_baseline));
+    list.push_back(std::move(j));
+  }
+  return list;
+}
 
 // summary.json's "options" (and "sequential" for a look of a sequential run).
 void OptionsJson(Json& j, const SummaryOptions& o) {
-  j.Open("options", '{').Str("baseline", o.baseline);
-  std::string tested = "[";
-  for (size_t i = 0; i < o.tested.size(); ++i) tested += (i ? ", " : "") + JsonString(o.tested[i]);
-  j.Raw("tested", tested + "]")
-      .Raw("report_horizons_s", JsonNums(o.report_horizons_s))
-      .Raw("test_horizons_requested_s", JsonNums(o.test_horizons_s))
-      .Int("bootstrap", o.bootstrap)
-      .Str("seed", std::to_string(o.seed))
-      .Number("alpha", o.alpha)
-      .Number("ci_level", o.ci_level)
-      .Str("ci_method", o.ci_method == CiMethod::kBca ? "bca" : "percentile")
-      .Str("test", "Wilcoxon signed-rank on paired differences err_method - err_baseline, zeros "
-                   "dropped, exact for n <= " + std::to_string(kWilcoxonExactMaxN) +
-                   " without ties or zeros, else normal with tie and continuity correction; Holm over "
-                   "the tested horizons per method")
-      .Close('}');
+  Json& opt = j["options"];
+  opt["baseline"] = o.baseline;
+  opt["tested"] = o.tested;
+  opt["report_horizons_s"] = o.report_horizons_s;
+  opt["test_horizons_requested_s"] = o.test_horizons_s;
+  opt["bootstrap"] = o.bootstrap;
+  opt["seed"] = std::to_string(o.seed);
+  opt["alpha"] = o.alpha;
+  opt["ci_level"] = o.ci_level;
+  opt["ci_method"] = o.ci_method == CiMethod::kBca ? "bca" : "percentile";
+  opt["test"] = "Wilcoxon signed-rank on paired differences err_method - err_baseline, zeros "
+                "dropped, exact for n <= " + std::to_string(kWilcoxonExactMaxN) +
+                " without ties or zeros, else normal with tie and continuity correction; Holm over "
+                "the tested horizons per method";
   if (o.sequential.look > 0) {
     const SequentialInfo& q = o.sequential;
-    j.Open("sequential", '{')
-        .Int("look", q.look)
-        .Int("max_looks", q.max_looks)
-        .Int("max_tracks", q.max_tracks)
-        .Number("alpha_total", q.alpha_total)
-        .Number("alpha_look", o.alpha)
-        .Number("alpha_spent", q.alpha_spent)
-        .Str("spending", q.spending)
-        .Close('}');
+    Json& seq = j["sequential"];
+    seq["look"] = q.look;
+    seq["max_looks"] = q.max_looks;
+    seq["max_tracks"] = q.max_tracks;
+    seq["alpha_total"] = q.alpha_total;
+    seq["alpha_look"] = o.alpha;
+    seq["alpha_spent"] = q.alpha_spent;
+    seq["spending"] = q.spending;
   }
 }
 
 // summary.json's "tracks": counts, the excluded ones and the exclusion reasons.
-void TracksJson(Json& j, const ExperimentSummary& s) {
-  j.Open("tracks", '{')
-      .Int("total", s.tracks_total)
-      .Int("included", s.tracks_included)
-      .Int("excluded", static_cast<long long>(s.excluded.size()));
-  j.Open("excluded_list", '[');
-  for (const auto& e : s.excluded) {
-    j.Open("", '{').Int("track", e.track).Str("reason", e.reason).Close('}');
-  }
-  j.Close(']');
-  j.Open("exclusion_reasons", '{');
-  for (const auto& [reason, count] : s.exclusion_reasons) j.Int(reason, count);
-  j.Close('}').Close('}');
+Json TracksJson(const ExperimentSummary& s) {
+  Json j;
+  j["total"] = s.tracks_total;
+  j["included"] = s.tracks_included;
+  j["excluded"] = static_cast<long long>(s.excluded.size());
+  j["excluded_list"] = Json::array();
+  for (const auto& e : s.excluded) j["excluded_list"].push_back(Json{{"track", e.track}, {"reason", e.reason}});
+  j["exclusion_reasons"] = Json::object();
+  for (const auto& [reason, count] : s.exclusion_reasons) j["exclusion_reasons"][reason] = count;
+  return j;
 }
 
 // summary.json's "axis_usage" and "agreement".
 void AxisChoicesJson(Json& j, const ExperimentSummary& s) {
   const AxisUsage& u = s.axis_usage;
-  auto counts = [](const std::vector<std::array<int, 3>>& c) {
-    std::string out = "[";
-    for (size_t i = 0; i < c.size(); ++i) {
-      out += (i ? ", [" : "[") + std::to_string(c[i][0]) + ", " + std::to_string(c[i][1]) + ", " +
-             std::to_string(c[i][2]) + "]";
-    }
-    return out + "]";
-  };
-  std::string imus = "[";
-  for (size_t i = 0; i < u.imus.size(); ++i) imus += (i ? ", " : "") + JsonString(u.imus[i]);
-  j.Open("axis_usage", '{')
-      .Raw("imus", imus + "]")
-      .Raw("axes", "[\"x\", \"y\", \"z\"]")
-      .Raw("bac", counts(u.bac))
-      .Raw("oracle", counts(u.oracle))
-      .Int("tracks_bac", u.tracks_bac)
-      .Int("tracks_oracle", u.tracks_oracle)
-      .Int("bac_fallbacks", u.bac_fallbacks)
-      .Close('}');
+  Json& usage = j["axis_usage"];
+  usage["imus"] = u.imus;
+  usage["axes"] = {"x", "y", "z"};
+  usage["bac"] = u.bac;
+  usage["oracle"] = u.oracle;
+  usage["tracks_bac"] = u.tracks_bac;
+  usage["tracks_oracle"] = u.tracks_oracle;
+  usage["bac_fallbacks"] = u.bac_fallbacks;
   const Agreement& g = s.agreement;
-  j.Open("agreement", '{')
-      .Raw("per_axis", JsonNums({g.per_axis[0], g.per_axis[1], g.per_axis[2]}))
-      .Number("all_axes", g.all_axes)
-      .Int("tracks_compared", g.tracks_compared)
-      .Number("chance_per_axis", g.chance_per_axis)
-      .Close('}');
+  Json& agreement = j["agreement"];
+  agreement["per_axis"] = {g.per_axis[0], g.per_axis[1], g.per_axis[2]};
+  agreement["all_axes"] = g.all_axes;
+  agreement["tracks_compared"] = g.tracks_compared;
+  agreement["chance_per_axis"] = g.chance_per_axis;
 }
 
 }  // namespace
@@ -349,33 +287,26 @@ void AxisChoicesJson(Json& j, const ExperimentSummary& s) {
 void WriteSummaryJson(const std::string& path, const ExperimentSummary& s,
                       const std::map<std::string, std::string>& metadata) {
   Json j;
-  j.Open("", '{').Str("format", "bacsim-summary").Int("format_version", 1);
-  j.Open("metadata", '{');
-  for (const auto& [k, v] : metadata) j.Str(k, v);
-  j.Close('}');
+  j["format"] = "bacsim-summary";
+  j["format_version"] = 1;
+  j["metadata"] = Json::object();
+  for (const auto& [k, v] : metadata) j["metadata"][k] = v;
   OptionsJson(j, s.options);
-  TracksJson(j, s);
-
-  std::string withheld = "[";
-  for (size_t i = 0; i < s.verdict_withheld.size(); ++i)
-    withheld += (i ? ", " : "") + JsonString(s.verdict_withheld[i]);
-  j.Raw("verdict_withheld", withheld + "]");
-  j.Raw("horizons_s", JsonNums(s.horizons_s))
-      .Raw("test_horizons_s", JsonNums(s.test_horizons_s))
-      .Raw("report_horizons_s", JsonNums(s.report_horizons_s))
-      .Raw("missing_horizons_s", JsonNums(s.missing_horizons_s));
-
-  MethodsJson(j, "methods", s.methods);
+  j["tracks"] = TracksJson(s);
+  j["verdict_withheld"] = s.verdict_withheld;
+  j["horizons_s"] = s.horizons_s;
+  j["test_horizons_s"] = s.test_horizons_s;
+  j["report_horizons_s"] = s.report_horizons_s;
+  j["missing_horizons_s"] = s.missing_horizons_s;
+  j["methods"] = MethodsJson(s.methods);
   if (!s.best_baseline.empty()) {
-    j.Open("versus_best_baseline", '{')
-        .Str("baseline", s.best_baseline)
-        .Str("chosen_by", "the literature baseline of lowest mean error over the tested horizons, on these tracks");
-    MethodsJson(j, "methods", s.versus_best);
-    j.Close('}');
+    Json& best = j["versus_best_baseline"];
+    best["baseline"] = s.best_baseline;
+    best["chosen_by"] = "the literature baseline of lowest mean error over the tested horizons, on these tracks";
+    best["methods"] = MethodsJson(s.versus_best);
   }
   AxisChoicesJson(j, s);
-  j.Close('}');
-  WriteAtomically(path, j.str() + "\n");
+  core::WriteJsonFile(path, j, kSummaryStyle);
 }
 
 std::vector<TrackScores> ReadTracksCsv(const std::string& path) {

@@ -3,7 +3,6 @@
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -16,6 +15,7 @@
 #include <vector>
 
 #include "bacsim/scenario/scenario.h"
+#include "bacsim/core/json.h"
 #include "bacsim/core/text_io.h"
 #include "bacsim/core/number_text.h"
 
@@ -23,21 +23,24 @@ namespace bacsim::results {
 namespace fs = std::filesystem;
 using core::Fnv1a64;
 using core::Hex64;
-using core::JsonString;
 using core::ReadTextFile;
 using core::WriteAtomically;
 
 namespace {
 
 std::string RunJson(const RunInfo& r) {
-  std::ostringstream os;
-  os << "{\n  \"format\": \"bacsim-run\",\n  \"identity\": \"" << r.identity << "\",\n  \"scenario\": "
-     << JsonString(r.scenario) << ",\n  \"description\": " << JsonString(r.description) << ",\n  \"seed\": "
-     << r.seed << ",\n  \"tracks\": " << r.tracks << ",\n  \"imus\": " << r.imus
-     << ",\n  \"score_against\": " << JsonString(r.score_against)
-     << ",\n  \"reference_weighting\": " << JsonString(r.reference_weighting)
-     << ",\n  \"true_time_offset_s\": " << core::ExactNumber(r.true_time_offset_s) << "\n}\n";
-  return os.str();
+  core::Json j;
+  j["format"] = "bacsim-run";
+  j["identity"] = r.identity;
+  j["scenario"] = r.scenario;
+  j["description"] = r.description;
+  j["seed"] = r.seed;
+  j["tracks"] = r.tracks;
+  j["imus"] = r.imus;
+  j["score_against"] = r.score_against;
+  j["reference_weighting"] = r.reference_weighting;
+  j["true_time_offset_s"] = r.true_time_offset_s;
+  return core::JsonText(j);
 }
 
 std::string Describe(const RunInfo& r) {
@@ -133,24 +136,21 @@ RunInfo ReadRunInfo(const std::string& dir) {
   const fs::path file = fs::path(dir) / "run.json";
   if (!fs::is_regular_file(file))
     throw std::invalid_argument("folder " + dir + " holds no bacsim run (no run.json)");
+  const core::Json doc = core::ReadJsonFile(file.string());
+  const core::JsonFields n(doc, file.string());
+  if (!n.Has("format") || !n.At("format").is_string() || n.String("format") != "bacsim-run")
+    throw std::invalid_argument(file.string() + ": not a bacsim run (format is not bacsim-run)");
   RunInfo r;
-  try {
-    const YAML::Node n = YAML::Load(ReadTextFile(file.string()));
-    if (!n["format"] || n["format"].as<std::string>() != "bacsim-run")
-      throw std::invalid_argument(file.string() + ": not a bacsim run (format is not bacsim-run)");
-    r.identity = n["identity"].as<std::string>();
-    r.scenario = n["scenario"].as<std::string>();
-    r.description = n["description"] ? n["description"].as<std::string>() : "";
-    r.seed = n["seed"].as<uint64_t>();
-    r.tracks = n["tracks"].as<int>();
-    r.imus = n["imus"] ? n["imus"].as<int>() : 0;
-    r.score_against = n["score_against"] ? n["score_against"].as<std::string>() : "truth";
-    // Older run folders weighed each frame by its stated covariance.
-    r.reference_weighting = n["reference_weighting"] ? n["reference_weighting"].as<std::string>() : "stated";
-    r.true_time_offset_s = n["true_time_offset_s"] ? n["true_time_offset_s"].as<double>() : 0.0;
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(file.string() + ": unreadable run identity: " + e.msg);
-  }
+  r.identity = n.String("identity");
+  r.scenario = n.String("scenario");
+  r.description = n.Has("description") ? n.String("description") : "";
+  r.seed = n.Unsigned("seed");
+  r.tracks = static_cast<int>(n.Integer("tracks"));
+  r.imus = n.Has("imus") ? static_cast<int>(n.Integer("imus")) : 0;
+  r.score_against = n.Has("score_against") ? n.String("score_against") : "truth";
+  // Older run folders weighed each frame by its stated covariance.
+  r.reference_weighting = n.Has("reference_weighting") ? n.String("reference_weighting") : "stated";
+  r.true_time_offset_s = n.Has("true_time_offset_s") ? n.Number("true_time_offset_s") : 0.0;
   if (r.identity.size() != 16 || r.tracks < 1)
     throw std::invalid_argument(file.string() + ": bad identity or track count");
   return r;

@@ -1,13 +1,12 @@
 #include "bacsim/results/sequential.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
 
+#include "bacsim/core/json.h"
 #include "bacsim/core/text_io.h"
 #include "bacsim/results/run_folder.h"
 #include "bacsim/core/number_text.h"
@@ -106,74 +105,89 @@ int SequentialState::NextLookTracks() const {
 }
 
 void WriteSequentialState(const std::string& dir, const SequentialState& st) {
-  using core::JsonString;
-  const std::vector<int> n = LookTracks(st.plan);
-  std::ostringstream os;
-  os << "{\n  \"format\": \"bacsim-sequential\",\n  \"format_version\": 1,\n  \"procedure\": "
-     << JsonString("alpha spending (Lan & DeMets 1983, " + ToString(st.plan.spending) +
+  using core::Json;
+  Json j;
+  j["format"] = "bacsim-sequential";
+  j["format_version"] = 1;
+  j["procedure"] = "alpha spending (Lan & DeMets 1983, " + ToString(st.plan.spending) +
                    " type); each look's Holm-adjusted Wilcoxon tests at the alpha it spends, looks combined by "
-                   "Bonferroni: overall false-verdict rate <= alpha")
-     << ",\n  \"plan\": {\n    \"method\": " << JsonString(st.plan.method) << ",\n    \"alpha\": " << Num(st.plan.alpha)
-     << ",\n    \"look_every\": " << st.plan.look_every << ",\n    \"max_tracks\": " << st.plan.max_tracks
-     << ",\n    \"spending\": " << JsonString(ToString(st.plan.spending)) << ",\n    \"look_tracks\": [";
-  for (size_t k = 0; k < n.size(); ++k) os << (k ? ", " : "") << n[k];
-  os << "]\n  },\n  \"looks\": [";
-  for (size_t i = 0; i < st.looks.size(); ++i) {
-    const LookRecord& r = st.looks[i];
+                   "Bonferroni: overall false-verdict rate <= alpha";
+  Json& plan = j["plan"];
+  plan["method"] = st.plan.method;
+  plan["alpha"] = st.plan.alpha;
+  plan["look_every"] = st.plan.look_every;
+  plan["max_tracks"] = st.plan.max_tracks;
+  plan["spending"] = ToString(st.plan.spending);
+  plan["look_tracks"] = LookTracks(st.plan);
+  j["looks"] = Json::array();
+  for (const LookRecord& r : st.looks) {
     SequentialInfo info;
     const double a = LookAlpha(st.plan, r.look, &info);  // from the plan, never from the file's digits
-    os << (i ? "," : "") << "\n    {\"look\": " << r.look << ", \"tracks\": " << r.tracks
-       << ", \"tracks_included\": " << r.tracks_included << ", \"alpha_look\": " << Num(a)
-       << ", \"alpha_spent\": " << Num(info.alpha_spent) << ", \"verdict\": " << (r.verdict ? "true" : "false")
-       << ",\n     \"withheld\": [";
-    for (size_t w = 0; w < r.withheld.size(); ++w) os << (w ? ", " : "") << JsonString(r.withheld[w]);
-    os << "],\n     \"headline\": " << JsonString(r.headline) << "}";
+    j["looks"].push_back({{"look", r.look},
+                          {"tracks", r.tracks},
+                          {"tracks_included", r.tracks_included},
+                          {"alpha_look", a},
+                          {"alpha_spent", info.alpha_spent},
+                          {"verdict", r.verdict},
+                          {"withheld", r.withheld},
+                          {"headline", r.headline}});
   }
-  os << (st.looks.empty() ? "]" : "\n  ]") << ",\n  \"stopped\": " << (st.stopped ? "true" : "false")
-     << ",\n  \"stop_reason\": " << JsonString(st.stop_reason) << "\n}\n";
-  core::WriteAtomically((fs::path(dir) / kFile).string(), os.str());
+  j["stopped"] = st.stopped;
+  j["stop_reason"] = st.stop_reason;
+  // One look per line, its reasons and headline on lines of their own.
+  const core::JsonStyle style = {0, {}, {"looks"}, {"withheld", "headline"}, {}};
+  core::WriteJsonFile((fs::path(dir) / kFile).string(), j, style);
 }
+
+namespace {
+
+// The plan of a sequential.json.
+SequentialPlan ReadPlan(const core::JsonFields& p) {
+  SequentialPlan plan;
+  plan.method = p.String("method");
+  plan.alpha = p.Number("alpha");
+  plan.look_every = static_cast<int>(p.Integer("look_every"));
+  plan.max_tracks = static_cast<int>(p.Integer("max_tracks"));
+  const std::string sp = p.String("spending");
+  bool known = false;
+  for (Spending s : kAllSpendings)
+    if (sp == ToString(s)) plan.spending = s, known = true;
+  if (!known) p.Fail("spending", "unknown spending '" + sp + "'");
+  return plan;
+}
+
+}  // namespace
 
 std::optional<SequentialState> ReadSequentialState(const std::string& dir) {
   const std::string path = (fs::path(dir) / kFile).string();
   if (!fs::exists(path)) return std::nullopt;
   SequentialState st;
+  const core::Json doc = core::ReadJsonFile(path);
+  const core::JsonFields y(doc, path);
+  if (!y.Has("format") || !y.At("format").is_string() || y.String("format") != "bacsim-sequential")
+    y.Fail("format", "not a bacsim-sequential file");
+  st.plan = ReadPlan(y.Object("plan"));
   try {
-    const YAML::Node y = YAML::LoadFile(path);
-    if (!y["format"] || y["format"].as<std::string>() != "bacsim-sequential")
-      throw std::runtime_error("not a bacsim-sequential file");
-    const YAML::Node p = y["plan"];
-    st.plan.method = p["method"].as<std::string>();
-    st.plan.alpha = p["alpha"].as<double>();
-    st.plan.look_every = p["look_every"].as<int>();
-    st.plan.max_tracks = p["max_tracks"].as<int>();
-    const std::string sp = p["spending"].as<std::string>();
-    bool known = false;
-    for (Spending s : kAllSpendings)
-      if (sp == ToString(s)) st.plan.spending = s, known = true;
-    if (!known) throw std::runtime_error("unknown spending '" + sp + "'");
     ValidatePlan(st.plan);
-    for (const YAML::Node& l : y["looks"]) {
-      LookRecord r;
-      r.look = l["look"].as<int>();
-      r.tracks = l["tracks"].as<int>();
-      r.tracks_included = l["tracks_included"].as<int>();
-      r.alpha_look = l["alpha_look"].as<double>();
-      r.alpha_spent = l["alpha_spent"].as<double>();
-      r.verdict = l["verdict"].as<bool>();
-      for (const YAML::Node& w : l["withheld"]) r.withheld.push_back(w.as<std::string>());
-      r.headline = l["headline"].as<std::string>();
-      if (r.look != static_cast<int>(st.looks.size()) + 1)
-        throw std::runtime_error("look " + std::to_string(r.look) + " out of order");
-      st.looks.push_back(std::move(r));
-    }
-    st.stopped = y["stopped"].as<bool>();
-    st.stop_reason = y["stop_reason"].as<std::string>();
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(path + ": malformed sequential state: " + e.msg);
   } catch (const std::exception& e) {
     throw std::runtime_error(path + ": malformed sequential state: " + e.what());
   }
+  for (const core::JsonFields& l : y.Objects("looks")) {
+    LookRecord r;
+    r.look = static_cast<int>(l.Integer("look"));
+    r.tracks = static_cast<int>(l.Integer("tracks"));
+    r.tracks_included = static_cast<int>(l.Integer("tracks_included"));
+    r.alpha_look = l.Number("alpha_look");
+    r.alpha_spent = l.Number("alpha_spent");
+    r.verdict = l.Bool("verdict");
+    r.withheld = l.Strings("withheld");
+    r.headline = l.String("headline");
+    if (r.look != static_cast<int>(st.looks.size()) + 1)
+      l.Fail("look", "look " + std::to_string(r.look) + " out of order");
+    st.looks.push_back(std::move(r));
+  }
+  st.stopped = y.Bool("stopped");
+  st.stop_reason = y.String("stop_reason");
   return st;
 }
 

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "bacsim/data/calibration_io.h"
+#include "bacsim/core/json.h"
 #include "bacsim/core/text_io.h"
 #include "bacsim/scenario/strict_yaml.h"
 #include "bacsim/core/number_text.h"
@@ -25,7 +26,6 @@ namespace bacsim::results {
 namespace fs = std::filesystem;
 using core::Fnv1a64;
 using core::Hex64;
-using core::JsonString;
 using core::ReadTextFile;
 using core::WriteAtomically;
 
@@ -126,27 +126,27 @@ FolderInfo InfoOf(const Collection& c, const EvaluateOptions& o) {
 }
 
 std::string SessionsJson(const FolderInfo& f) {
-  std::ostringstream os;
-  os << "{\n  \"format\": \"bacsim-sessions\",\n  \"identity\": \"" << f.identity << "\",\n  \"collection\": "
-     << JsonString(f.collection) << ",\n  \"sessions\": " << f.sessions << ",\n  \"recordings\": " << f.recordings
-     << ",\n  \"options\": " << JsonString(f.options) << "\n}\n";
-  return os.str();
+  core::Json j;
+  j["format"] = "bacsim-sessions";
+  j["identity"] = f.identity;
+  j["collection"] = f.collection;
+  j["sessions"] = f.sessions;
+  j["recordings"] = f.recordings;
+  j["options"] = f.options;
+  return core::JsonText(j);
 }
 
 FolderInfo ReadSessionsJson(const std::string& path) {
+  const core::Json doc = core::ReadJsonFile(path);
+  const core::JsonFields n(doc, path);
+  if (!n.Has("format") || !n.At("format").is_string() || n.String("format") != "bacsim-sessions")
+    throw std::invalid_argument(path + ": not a bacsim sessions folder (format is not bacsim-sessions)");
   FolderInfo f;
-  try {
-    const YAML::Node n = YAML::Load(ReadTextFile(path));
-    if (!n.IsMap() || !n["format"] || n["format"].as<std::string>() != "bacsim-sessions")
-      throw std::invalid_argument(path + ": not a bacsim sessions folder (format is not bacsim-sessions)");
-    f.identity = n["identity"].as<std::string>();
-    f.collection = n["collection"].as<std::string>();
-    f.options = n["options"].as<std::string>();
-    f.sessions = n["sessions"].as<int>();
-    f.recordings = n["recordings"].as<int>();
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(path + ": unreadable identity: " + e.msg);
-  }
+  f.identity = n.String("identity");
+  f.collection = n.String("collection");
+  f.options = n.String("options");
+  f.sessions = static_cast<int>(n.Integer("sessions"));
+  f.recordings = static_cast<int>(n.Integer("recordings"));
   return f;
 }
 

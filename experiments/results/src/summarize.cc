@@ -6,7 +6,6 @@
 #include "bacsim/results/method_failures.h"
 
 #include <cstdio>
-#include <yaml-cpp/yaml.h>
 
 #include <filesystem>
 #include <iomanip>
@@ -15,13 +14,14 @@
 #include <stdexcept>
 
 #include "bacsim/results/run_folder.h"
+#include "bacsim/core/json.h"
 #include "bacsim/core/text_io.h"
 
 namespace bacsim::results {
 namespace fs = std::filesystem;
 using core::Fnv1a64;
+using core::Json;
 using core::Hex64;
-using core::JsonString;
 using core::ReadTextFile;
 using core::WriteAtomically;
 
@@ -75,20 +75,16 @@ FinishedTracks ReadFinishedTracks(const RunFolder& folder, int limit, const std:
 std::map<std::string, std::string> StageAMetadata(const std::string& stage_a_file, double true_time_offset_s,
                                                   ExperimentSummary* summary) {
   std::map<std::string, std::string> metadata;
-  try {
-    const YAML::Node a = YAML::Load(ReadTextFile(stage_a_file));
-    metadata["stage_a"] = a["description"].as<std::string>();
-    const std::string warnings = a["warnings"].as<std::string>();
-    if (!warnings.empty()) metadata["stage_a_warnings"] = warnings;
-    if (a["failure"] && !a["failure"].as<std::string>().empty())
-      WithholdVerdict(summary, a["failure"].as<std::string>());
-    std::ostringstream os;
-    os << std::setprecision(4) << a["time_offset_s"].as<double>() * 1e3 << " ms used (true "
-       << true_time_offset_s * 1e3 << " ms)";
-    metadata["camera_imu_time_offset"] = os.str();
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(stage_a_file + ": unreadable stage A result: " + e.msg);
-  }
+  const Json doc = core::ReadJsonFile(stage_a_file);
+  const core::JsonFields a(doc, stage_a_file);
+  metadata["stage_a"] = a.String("description");
+  const std::string warnings = a.String("warnings");
+  if (!warnings.empty()) metadata["stage_a_warnings"] = warnings;
+  if (a.Has("failure") && !a.String("failure").empty()) WithholdVerdict(summary, a.String("failure"));
+  std::ostringstream os;
+  os << std::setprecision(4) << a.Number("time_offset_s") * 1e3 << " ms used (true " << true_time_offset_s * 1e3
+     << " ms)";
+  metadata["camera_imu_time_offset"] = os.str();
   return metadata;
 }
 

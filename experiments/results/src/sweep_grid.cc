@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <climits>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -9,6 +10,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "bacsim/core/json.h"
 #include "bacsim/core/text_io.h"
 #include "bacsim/scenario/limits.h"
 #include "bacsim/core/parallel_for.h"
@@ -22,7 +24,7 @@ using core::ItemFn;
 using core::ParallelFor;
 namespace fs = std::filesystem;
 using core::Fnv1a64;
-using core::JsonString;
+using core::Json;
 using core::ReadTextFile;
 using core::WriteAtomically;
 
@@ -56,7 +58,6 @@ bool IsName(const std::string& s) {
 // Shortest text that reads back to the same double; "nan" when not finite.
 std::string Num(double v) { return core::ExactNumber(v); }
 
-std::string JsonNum(double v) { return std::isfinite(v) ? Num(v) : "null"; }
 
 // "key=value,key=value" with characters a folder name should not hold replaced.
 std::string PointLabel(const std::vector<SweepAxis>& axes, const std::vector<std::string>& values) {
@@ -249,21 +250,29 @@ std::string SweepIdentity(const std::vector<SweepPoint>& points) {
   return id.str() + " " + std::to_string(points.size()) + " points\n";
 }
 
-std::string SweepGridJson(const std::string& scenario_path, const std::vector<SweepAxis>& axes, int tracks,
-                          long long seed) {
-  std::ostringstream js;
-  js << "{\n  \"format\": \"bacsim-sweep-grid\",\n  \"scenario\": "
-     << JsonString(fs::absolute(scenario_path).lexically_normal().string()) << ",\n  \"tracks\": " << tracks
-     << ",\n  \"seed\": " << seed << ",\n  \"axes\": [";
-  for (size_t a = 0; a < axes.size(); ++a) {
-    js << (a ? ", " : "") << "{\"key\": " << JsonString(axes[a].key) << ", \"values\": [";
-    for (size_t v = 0; v < axes[a].values.size(); ++v) js << (v ? ", " : "") << JsonString(axes[a].values[v]);
-    js << "]}";
-  }
-  js << "]\n}\n";
-  return js.str();
+namespace {
+
+// The "axes" of sweep.grid.json and sweep.json: [{"key": K, "values": [V, ...]}, ...] on one line.
+Json AxesJson(const std::vector<SweepAxis>& axes) {
+  Json list = Json::array();
+  for (const auto& a : axes) list.push_back({{"key", a.key}, {"values", a.values}});
+  return list;
 }
 
+}  // namespace
+
+std::string SweepGridJson(const std::string& scenario_path, const std::vector<SweepAxis>& axes, int tracks,
+                          long long seed) {
+  Json j;
+  j["format"] = "bacsim-sweep-grid";
+  j["scenario"] = fs::absolute(scenario_path).lexically_normal().string();
+  j["tracks"] = tracks;
+  j["seed"] = seed;
+  j["axes"] = AxesJson(axes);
+  core::JsonStyle style;
+  style.one_line = {"axes"};
+  return core::JsonText(j, style);
+}
 
 SweepSummary SummarizeSweep(const std::string& dir, bool allow_missing, int threads) {
   const fs::path out(dir);
@@ -273,19 +282,16 @@ SweepSummary SummarizeSweep(const std::string& dir, bool allow_missing, int thre
   std::vector<SweepAxis> axes;
   int tracks = -1;
   long long seed = -1;
-  try {
-    const YAML::Node g = YAML::Load(ReadTextFile(grid_file));
-    scenario = g["scenario"].as<std::string>();
-    tracks = g["tracks"].as<int>();
-    seed = g["seed"].as<long long>();
-    for (const auto& a : g["axes"]) {
-      SweepAxis axis;
-      axis.key = a["key"].as<std::string>();
-      for (const auto& v : a["values"]) axis.values.push_back(v.as<std::string>());
-      axes.push_back(axis);
-    }
-  } catch (const YAML::Exception& e) {
-    throw std::invalid_argument(grid_file + ": unreadable sweep grid: " + e.msg);
+  const Json doc = core::ReadJsonFile(grid_file);
+  const core::JsonFields g(doc, grid_file);
+  scenario = g.String("scenario");
+  tracks = static_cast<int>(g.Integer("tracks"));
+  seed = g.Integer("seed", LLONG_MIN, LLONG_MAX);
+  for (const core::JsonFields& a : g.Objects("axes")) {
+    SweepAxis axis;
+    axis.key = a.String("key");
+    axis.values = a.Strings("values");
+    axes.push_back(axis);
   }
   SweepSummary result;
   result.axes = axes;
@@ -361,6 +367,45 @@ void ClearPointFailure(const std::string& point_dir) {
                              ec.message());
 }
 
+namespace {
+
+// sweep.json's document: the grid and every point's scenario and timings.
+Json SweepJson(const std::string& scenario_path, const std::string& identity, const std::vector<SweepAxis>& axes,
+               const std::vector<SweepPoint>& points, const std::vector<SweepPointSummary>& summaries) {
+  Json j;
+  j["format"] = "bacsim-sweep";
+  j["format_version"] = 1;
+  j["scenario"] = fs::absolute(scenario_path).lexically_normal().string();
+  j["identity"] = Trim(identity);
+  j["axes"] = AxesJson(axes);
+  j["points"] = Json::array();
+  for (size_t i = 0; i < points.size(); ++i) {
+    const SweepPoint& pt = points[i];
+    static const ExperimentSummary kNone;
+    const ExperimentSummary& s = summaries[i].summary ? *summaries[i].summary : kNone;
+    Json p;
+    p["index"] = i;
+    p["name"] = pt.name;
+    p["dir"] = "points/" + pt.name;
+    p["values"] = Json::object();
+    for (size_t a = 0; a < axes.size(); ++a) p["values"][axes[a].key] = pt.values[a];
+    p["systematic_scale"] = pt.systematic_scale;
+    p["tracks"] = pt.scenario.protocol.tracks;
+    p["seed"] = pt.scenario.seed;
+    p["tracks_excluded"] = s.excluded.size();
+    p["tracks_included"] = s.tracks_included;
+    p["time_s"] = summaries[i].time_s;
+    p["failure"] = summaries[i].failure.empty() ? Json(nullptr) : Json(summaries[i].failure);
+    p["verdict_withheld"] = s.verdict_withheld;
+    p["overrides_yaml"] = pt.overrides_yaml;
+    p["resolved_scenario"] = scenario::ResolvedScenarioYaml(pt.scenario);
+    j["points"].push_back(std::move(p));
+  }
+  return j;
+}
+
+}  // namespace
+
 std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario_path, const std::string& identity,
                                                      const std::vector<SweepAxis>& axes,
                                                      const std::vector<SweepPoint>& points,
@@ -408,37 +453,14 @@ std::pair<std::string, std::string> WriteSweepTables(const std::string& scenario
   WriteAtomically(csv_path, csv.str(), core::Parent::kCreate);
 
   // sweep.json: the grid and every point's scenario and timings.
-  std::ostringstream js;
-  js << "{\n  \"format\": \"bacsim-sweep\",\n  \"format_version\": 1,\n  \"scenario\": "
-     << JsonString(fs::absolute(scenario_path).lexically_normal().string()) << ",\n  \"identity\": "
-     << JsonString(Trim(identity)) << ",\n  \"axes\": [";
-  for (size_t a = 0; a < axes.size(); ++a) {
-    js << (a ? ", " : "") << "{\"key\": " << JsonString(axes[a].key) << ", \"values\": [";
-    for (size_t v = 0; v < axes[a].values.size(); ++v) js << (v ? ", " : "") << JsonString(axes[a].values[v]);
-    js << "]}";
-  }
-  js << "],\n  \"points\": [";
-  for (int i = 0; i < n; ++i) {
-    const SweepPoint& pt = points[i];
-    static const ExperimentSummary kNone;
-    const ExperimentSummary& s = summaries[i].summary ? *summaries[i].summary : kNone;
-    js << (i ? "," : "") << "\n    {\"index\": " << i << ", \"name\": " << JsonString(pt.name)
-       << ", \"dir\": " << JsonString("points/" + pt.name) << ", \"values\": {";
-    for (size_t a = 0; a < axes.size(); ++a)
-      js << (a ? ", " : "") << JsonString(axes[a].key) << ": " << JsonString(pt.values[a]);
-    js << "}, \"systematic_scale\": " << JsonNum(pt.systematic_scale) << ", \"tracks\": " << pt.scenario.protocol.tracks
-       << ", \"seed\": " << pt.scenario.seed << ", \"tracks_excluded\": " << s.excluded.size()
-       << ", \"tracks_included\": " << s.tracks_included << ", \"time_s\": " << JsonNum(summaries[i].time_s)
-       << ",\n     \"failure\": " << (summaries[i].failure.empty() ? "null" : JsonString(summaries[i].failure))
-       << ", \"verdict_withheld\": [";
-    for (size_t w = 0; w < s.verdict_withheld.size(); ++w) js << (w ? ", " : "") << JsonString(s.verdict_withheld[w]);
-    js << "]"
-       << ",\n     \"overrides_yaml\": " << JsonString(pt.overrides_yaml)
-       << ",\n     \"resolved_scenario\": " << JsonString(scenario::ResolvedScenarioYaml(pt.scenario)) << "}";
-  }
-  js << "\n  ]\n}\n";
+  const Json js = SweepJson(scenario_path, identity, axes, points, summaries);
   const std::string json_path = (out / "sweep.json").string();
-  WriteAtomically(json_path, js.str(), core::Parent::kCreate);
+  core::JsonStyle style;
+  style.one_line = {"axes"};
+  style.one_line_items = {"points"};  // one point per line, its failure and scenarios on lines of their own
+  style.wrap_before = {"failure", "overrides_yaml", "resolved_scenario"};
+  style.block_when_empty = {"points"};
+  core::WriteJsonFile(json_path, js, style, core::Parent::kCreate);
   return {csv_path, json_path};
 }
 

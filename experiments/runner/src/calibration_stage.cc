@@ -5,7 +5,6 @@
 #include <mutex>
 
 #include <unistd.h>
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <chrono>
@@ -16,6 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bacsim/core/json.h"
 #include "bacsim/core/parallel_for.h"
 #include "bacsim/results/results.h"
 #include "bacsim/runner/runner.h"
@@ -39,7 +39,6 @@ using scenario::StageA;
 namespace fs = std::filesystem;
 using core::Fnv1a64;
 using core::Hex64;
-using core::JsonString;
 using core::ReadTextFile;
 using core::WriteAtomically;
 
@@ -48,12 +47,15 @@ namespace {
 
 
 std::string StageAJson(const CalibrationStage& s) {
-  std::ostringstream os;
-  os.precision(17);
-  os << "{\n  \"format\": \"bacsim-stage-a\",\n  \"time_offset_s\": " << s.time_offset_s
-     << ",\n  \"description\": " << JsonString(s.description) << ",\n  \"warnings\": " << JsonString(s.warnings)
-     << ",\n  \"failure\": " << JsonString(s.failure) << "\n}\n";
-  return os.str();
+  core::Json j;
+  j["format"] = "bacsim-stage-a";
+  j["time_offset_s"] = s.time_offset_s;
+  j["description"] = s.description;
+  j["warnings"] = s.warnings;
+  j["failure"] = s.failure;
+  core::JsonStyle style;
+  style.significant = 17;  // the offset to 17 significant digits, as stage_a.json always had it
+  return core::JsonText(j, style);
 }
 
 // A failed stage A is printed to stderr (terminal or not); without accept_suspect it stops the run.
@@ -68,15 +70,12 @@ void ReportFailure(const std::string& failure, bool accept_suspect) {
 CalibrationStage ReadStageA(const scenario::Scenario& config, const results::RunFolder& folder, bool accept_suspect) {
   const std::string file = folder.Path("stage_a.json");
   CalibrationStage s;
-  try {
-    const YAML::Node n = YAML::Load(ReadTextFile(file));
-    s.time_offset_s = n["time_offset_s"].as<double>();
-    s.description = n["description"].as<std::string>();
-    s.warnings = n["warnings"].as<std::string>();
-    if (n["failure"]) s.failure = n["failure"].as<std::string>();
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(file + ": unreadable stage A result: " + e.msg);
-  }
+  const core::Json doc = core::ReadJsonFile(file);
+  const core::JsonFields n(doc, file);
+  s.time_offset_s = n.Number("time_offset_s");
+  s.description = n.String("description");
+  s.warnings = n.String("warnings");
+  if (n.Has("failure")) s.failure = n.String("failure");
   if (config.protocol.stage_a == scenario::StageA::kTruth) {
     for (const auto& imu : config.imus) s.calibs.push_back(imu.TrueCalibration());
   } else {

@@ -16,6 +16,7 @@
 #include <stdexcept>
 
 #include "bacsim/runner/calibration_stage.h"
+#include "bacsim/core/json.h"
 #include "bacsim/core/parallel_for.h"
 #include "bacsim/results/run_folder.h"
 #include "bacsim/results/summarize.h"
@@ -37,7 +38,6 @@ using scenario::Scenario;
 namespace fs = std::filesystem;
 using core::Fnv1a64;
 using core::Hex64;
-using core::JsonString;
 using core::ReadTextFile;
 using core::WriteAtomically;
 
@@ -112,21 +112,22 @@ namespace {
 // Per-process facts of a run (timings, threads, what was resumed): beside the summary, never in
 // it, so that summary.json does not depend on how the tracks were run.
 void WriteTimings(const RunResult& r) {
-  std::ostringstream os;
-  os << std::setprecision(6) << "{\n  \"format\": \"bacsim-timings\",\n  \"shard\": " << JsonString(r.shard.Label())
-     << ",\n  \"threads\": " << r.threads << ",\n  \"tracks_run\": " << r.tracks_run
-     << ",\n  \"tracks_resumed\": " << r.tracks_resumed << ",\n  \"tracks_busy\": " << r.tracks_busy
-     << ",\n  \"stage_a_computed_here\": " << (r.stage_a_computed_here ? "true" : "false") << ",\n  \"timings_s\": {";
-  bool first = true;
-  for (const auto& [k, v] : r.timings_s) {
-    os << (first ? "" : ",") << "\n    " << JsonString(k) << ": " << v;
-    first = false;
-  }
-  os << "\n  }\n}\n";
+  core::Json j;
+  j["format"] = "bacsim-timings";
+  j["shard"] = r.shard.Label();
+  j["threads"] = r.threads;
+  j["tracks_run"] = r.tracks_run;
+  j["tracks_resumed"] = r.tracks_resumed;
+  j["tracks_busy"] = r.tracks_busy;
+  j["stage_a_computed_here"] = r.stage_a_computed_here;
+  j["timings_s"] = core::Json::object();
+  for (const auto& [k, v] : r.timings_s) j["timings_s"][k] = v;
+  core::JsonStyle style;
+  style.significant = 6;  // seconds to 6 significant digits
   // Two processes of one shard (a resubmitted task while the first still runs) end together.
   std::optional<results::FileLock> timings_lock;
   for (int i = 0; !(timings_lock = results::FileLock::TryAcquire(r.timings_lock)) && i < 100; ++i) ::usleep(50000);
-  WriteAtomically(r.timings_file, os.str(), core::Parent::kCreate);
+  core::WriteJsonFile(r.timings_file, j, style, core::Parent::kCreate);
 }
 
 // total_wall's explained part and share from the stage entries.

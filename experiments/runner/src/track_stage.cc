@@ -25,7 +25,6 @@ namespace bacsim::runner {
 namespace fs = std::filesystem;
 using core::Fnv1a64;
 using core::Hex64;
-using core::JsonString;
 using core::ReadTextFile;
 using core::WriteAtomically;
 

@@ -1,6 +1,6 @@
 // Small text-file helpers shared by the result writers, the runner and the sweep: atomic writes
-// (an interrupted run never leaves a half-written file), whole-file reads, JSON string quoting,
-// and the FNV-1a hash that identifies a run in its output folder.
+// (an interrupted run never leaves a half-written file), whole-file reads, UTF-8 checks, and the
+// FNV-1a hash that identifies a run in its output folder.
 #pragma once
 
 #include <cstdint>
@@ -63,13 +63,14 @@ inline constexpr long long kMaxTextFileBytes = 1LL << 30;
 // open, so no read blocks) or is larger than max_bytes.
 std::string ReadTextFile(const std::string& path, long long max_bytes = kMaxTextFileBytes);
 
+// The length in bytes of the UTF-8 character starting at s[at] (1 to 4), 0 when the bytes there
+// are not valid UTF-8 (overlong forms, surrogates, cut short).
+size_t Utf8Length(const std::string& s, size_t at);
+
 // The byte offset of the first byte of s that is not part of valid UTF-8 (overlong forms and
 // surrogates included), std::string::npos when s is UTF-8 text.
 size_t InvalidUtf8At(const std::string& s);
 
-// s as a JSON string literal, quotes included; a byte that is not UTF-8 is written as \ufffd, so
-// that the JSON is valid whatever s holds.
-std::string JsonString(const std::string& s);
 
 // 64-bit FNV-1a of s, and a 64-bit value as 16 hex digits.
 uint64_t Fnv1a64(const std::string& s);
