@@ -10,7 +10,7 @@
 #include "bacsim/core/json.h"
 #include "bacsim/core/text_io.h"
 #include "bacsim/core/number_text.h"
-#include "bacsim/noise/seed.h"
+#include "bacsim/core/seed.h"
 
 namespace bacsim::results {
 namespace fs = std::filesystem;
@@ -87,7 +87,7 @@ class ResampledPower {
     const size_t H = d_.size();
     const int m = static_cast<int>(d_.front().size());
     const auto idx =
-        ResampleIndices(m, n, o_.resamples, noise::SplitMix64(noise::SplitMix64(o_.seed) ^ static_cast<uint64_t>(n)));
+        ResampleIndices(m, n, o_.resamples, core::DeriveSeed(o_.seed, {static_cast<uint64_t>(n)}));
     std::vector<int> better(H, 0);
     std::vector<double> x(n), p(H);
     std::vector<WilcoxonResult> w(H);

@@ -8,6 +8,8 @@
 #include <string>
 
 #include "bacsim/core/quantile.h"
+#include "bacsim/core/seed.h"
+#include "bacsim/core/text_io.h"
 #include "bacsim/results/results.h"
 #include "bacsim/fusion/baselines.h"
 
@@ -20,18 +22,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // FNV-1a of a name and a SplitMix64 finaliser: one bootstrap stream per method, independent of
 // which other methods are tested and of their order.
-uint64_t MethodSeed(uint64_t seed, const std::string& method) {
-  uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : method) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  uint64_t z = seed ^ h;
-  z += 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
+uint64_t MethodSeed(uint64_t seed, const std::string& method) { return core::SplitMix64(seed ^ core::Fnv1a64(method)); }
 
 // imuK -> K (0-based, >= 0), else -1.
 int ImuNumber(const std::string& method) {

@@ -18,6 +18,7 @@
 #include "bacsim/runner/calibration_stage.h"
 #include "bacsim/core/json.h"
 #include "bacsim/core/parallel_for.h"
+#include "bacsim/core/seed.h"
 #include "bacsim/results/run_folder.h"
 #include "bacsim/results/summarize.h"
 #include "bacsim/core/text_io.h"
@@ -85,7 +86,7 @@ sim::RigSpec RigOf(const scenario::Scenario& s) {
 }
 
 uint64_t TrackSeed(uint64_t base_seed, int track) {
-  return noise::SplitMix64(noise::SplitMix64(base_seed) ^ static_cast<uint64_t>(track));
+  return core::DeriveSeed(base_seed, {static_cast<uint64_t>(track)});
 }
 
 fusion::ImuNoiseDensities DensitiesOf(const noise::ImuErrorParams& p) {

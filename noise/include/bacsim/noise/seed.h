@@ -1,10 +1,13 @@
 // Seed streams of the noise models: one independent std::mt19937_64 per (base seed, track, IMU,
-// error term), derived with the splitmix64 mixer, so switching one term on or off never changes
-// the draws of any other term, and tracks are independent and reproducible.
+// error term), derived by core::DeriveSeed (core/seed.h), so switching one term on or off never
+// changes the draws of any other term, and tracks are independent and reproducible. This file
+// names the streams; the derivation is core's.
 #pragma once
 
 #include <cstdint>
 #include <random>
+
+#include "bacsim/core/seed.h"
 
 namespace bacsim::noise {
 
@@ -24,21 +27,10 @@ enum class NoiseTerm : std::uint64_t {
   kAccelTurnOn = 11,     // accelerometer per-track constant bias
 };
 
-// splitmix64 finaliser (a bijection on 64-bit words with full avalanche).
-inline std::uint64_t SplitMix64(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
-
-// Seed of one stream: each index is mixed in turn, so neighbouring indices give unrelated seeds.
+// Seed of one stream: the path (track, IMU, term) below the base seed.
 inline std::uint64_t SeedFor(std::uint64_t base_seed, std::uint64_t track, std::uint64_t imu,
                              NoiseTerm term) {
-  std::uint64_t h = SplitMix64(base_seed);
-  h = SplitMix64(h ^ track);
-  h = SplitMix64(h ^ imu);
-  return SplitMix64(h ^ static_cast<std::uint64_t>(term));
+  return core::DeriveSeed(base_seed, {track, imu, static_cast<std::uint64_t>(term)});
 }
 
 // Track-level streams (the one registry of them): the motion, the synthetic reference and the
@@ -51,9 +43,7 @@ inline constexpr std::uint64_t kCameraStream = 0x63616dULL;        // "cam"
 inline constexpr std::uint64_t kCalibrationTrack = 0xca11b000ULL;
 
 inline std::uint64_t TrackStreamSeed(std::uint64_t base_seed, std::uint64_t track, std::uint64_t stream) {
-  std::uint64_t h = SplitMix64(base_seed);
-  h = SplitMix64(h ^ track);
-  return SplitMix64(h ^ stream);
+  return core::DeriveSeed(base_seed, {track, stream});
 }
 
 // Where the streams of one IMU come from: the scenario seed, the track index and the IMU index
