@@ -1,6 +1,7 @@
 #include "bacsim/core/parallel_for.h"
 
 #include <algorithm>
+#include <exception>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -56,6 +57,35 @@ void ParallelFor(size_t n, int threads, const MakeWorkerFn& make_worker, const s
   for (auto& t : pool) t.join();
   if (!spawn_error.empty()) throw std::runtime_error(what + ": " + spawn_error);
   if (failed.load()) throw std::runtime_error(what + ": " + first_error);
+}
+
+void ParallelForAll(size_t n, int threads, const ItemFn& item) {
+  if (n == 0) return;
+  const int workers = WorkerCount(threads, n);
+  std::vector<std::exception_ptr> errors(n);
+  std::atomic<size_t> next{0};
+  const auto body = [&] {
+    for (size_t i; (i = next.fetch_add(1)) < n;) {
+      try {
+        item(i);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(workers - 1);
+  for (int w = 1; w < workers; ++w) {
+    try {
+      pool.emplace_back(body);
+    } catch (const std::exception&) {  // no more threads: the ones started and this one do the rest
+      break;
+    }
+  }
+  body();
+  for (auto& t : pool) t.join();
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
 }
 
 }  // namespace bacsim::core

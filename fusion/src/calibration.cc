@@ -1,5 +1,6 @@
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/core/number_text.h"
+#include "bacsim/core/parallel_for.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -8,14 +9,11 @@
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <chrono>
 #include <functional>
 #include <cmath>
-#include <exception>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 #include <utility>
 
 #include "bacsim/fusion/estimators.h"
@@ -557,31 +555,6 @@ ImuOutcome SolveImu(const ImuJob& job) {
   return out;
 }
 
-// Runs f(0..n-1) on up to num_threads threads; exceptions are rethrown by lowest index.
-template <class F>
-void ParallelFor(int n, int num_threads, const F& f) {
-  int threads = num_threads > 0 ? num_threads
-                                : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = std::clamp(threads, 1, std::max(n, 1));
-  std::vector<std::exception_ptr> errors(n);
-  std::atomic<int> next{0};
-  auto worker = [&]() {
-    for (int i = next++; i < n; i = next++) {
-      try {
-        f(i);
-      } catch (...) {
-        errors[i] = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& th : pool) th.join();
-  for (auto& e : errors)
-    if (e) std::rethrow_exception(e);
-}
-
 BiasTrack MakeTrack(const Layout& L, const std::vector<Vec3>& b) {
   BiasTrack t;
   t.t_begin_s = L.bias_begin_s;
@@ -599,7 +572,9 @@ std::vector<ImuOutcome> SolveEachImu(const MultiImuSeries& imu, const PreparedRe
   const int N = imu.NumImus();
   layouts->assign(N, Layout{});
   std::vector<ImuOutcome> outcomes(N);
-  ParallelFor(N, solve.num_threads, [&](int i) {
+  // Every IMU solved whatever fails; the lowest failing IMU's error rethrown as it was thrown.
+  core::ParallelForAll(N, solve.num_threads, [&](size_t item) {
+    const int i = static_cast<int>(item);
     (*layouts)[i] = MakeLayout(imu.t_s, prepared.refs, solve.state_rate, dens[i].bias_random_walk == 0.0);
     ImuJob job;
     job.imu = &imu;

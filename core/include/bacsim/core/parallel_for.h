@@ -1,7 +1,9 @@
-// One bounded parallel-for for the runner and the sweep: items [0, n) pulled in order by at most
-// `threads` worker threads, each with its own state made on that thread (a simulator, an OSMesa
-// context). Which worker runs an item never changes what the item computes, so results do not
-// depend on the thread count.
+// One bounded parallel-for for the runner, the sweep and the calibration: items [0, n) pulled in
+// order by at most `threads` worker threads, each with its own state made on that thread (a
+// simulator, an OSMesa context). Which worker runs an item never changes what the item computes,
+// so results do not depend on the thread count. Two ways to fail: ParallelFor stops at the first
+// error (a run of many tracks), ParallelForAll runs every item and reports the lowest failing one
+// (a library call of a few independent items, whose error must not depend on the threads).
 #pragma once
 
 #include <atomic>
@@ -29,5 +31,11 @@ using MakeWorkerFn = std::function<ItemFn(int worker)>;
 // thread that cannot be created is an error naming the count, never std::terminate.
 void ParallelFor(size_t n, int threads, const MakeWorkerFn& make_worker, const std::atomic<bool>* stop,
                  const std::string& what);
+
+// Runs every item of [0, n) on WorkerCount(threads, n) threads, the calling thread one of them,
+// whatever fails; then rethrows the exception of the lowest failing item as it was thrown (its
+// type and message), so the error reported is the same for any thread count. A thread that cannot
+// be created leaves its share to the others (the calling thread at least).
+void ParallelForAll(size_t n, int threads, const ItemFn& item);
 
 }  // namespace bacsim::core
