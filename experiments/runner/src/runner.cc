@@ -16,7 +16,9 @@
 #include <stdexcept>
 
 #include "bacsim/runner/calibration_stage.h"
+#include "bacsim/core/json.h"
 #include "bacsim/core/parallel_for.h"
+#include "bacsim/core/seed.h"
 #include "bacsim/results/run_folder.h"
 #include "bacsim/results/summarize.h"
 #include "bacsim/core/text_io.h"
@@ -37,7 +39,6 @@ using scenario::Scenario;
 namespace fs = std::filesystem;
 using core::Fnv1a64;
 using core::Hex64;
-using core::JsonString;
 using core::ReadTextFile;
 using core::WriteAtomically;
 
@@ -85,7 +86,7 @@ sim::RigSpec RigOf(const scenario::Scenario& s) {
 }
 
 uint64_t TrackSeed(uint64_t base_seed, int track) {
-  return noise::SplitMix64(noise::SplitMix64(base_seed) ^ static_cast<uint64_t>(track));
+  return core::DeriveSeed(base_seed, {static_cast<uint64_t>(track)});
 }
 
 fusion::ImuNoiseDensities DensitiesOf(const noise::ImuErrorParams& p) {
@@ -112,21 +113,22 @@ namespace {
 // Per-process facts of a run (timings, threads, what was resumed): beside the summary, never in
 // it, so that summary.json does not depend on how the tracks were run.
 void WriteTimings(const RunResult& r) {
-  std::ostringstream os;
-  os << std::setprecision(6) << "{\n  \"format\": \"bacsim-timings\",\n  \"shard\": " << JsonString(r.shard.Label())
-     << ",\n  \"threads\": " << r.threads << ",\n  \"tracks_run\": " << r.tracks_run
-     << ",\n  \"tracks_resumed\": " << r.tracks_resumed << ",\n  \"tracks_busy\": " << r.tracks_busy
-     << ",\n  \"stage_a_computed_here\": " << (r.stage_a_computed_here ? "true" : "false") << ",\n  \"timings_s\": {";
-  bool first = true;
-  for (const auto& [k, v] : r.timings_s) {
-    os << (first ? "" : ",") << "\n    " << JsonString(k) << ": " << v;
-    first = false;
-  }
-  os << "\n  }\n}\n";
+  core::Json j;
+  j["format"] = "bacsim-timings";
+  j["shard"] = r.shard.Label();
+  j["threads"] = r.threads;
+  j["tracks_run"] = r.tracks_run;
+  j["tracks_resumed"] = r.tracks_resumed;
+  j["tracks_busy"] = r.tracks_busy;
+  j["stage_a_computed_here"] = r.stage_a_computed_here;
+  j["timings_s"] = core::Json::object();
+  for (const auto& [k, v] : r.timings_s) j["timings_s"][k] = v;
+  core::JsonStyle style;
+  style.significant = 6;  // seconds to 6 significant digits
   // Two processes of one shard (a resubmitted task while the first still runs) end together.
   std::optional<results::FileLock> timings_lock;
   for (int i = 0; !(timings_lock = results::FileLock::TryAcquire(r.timings_lock)) && i < 100; ++i) ::usleep(50000);
-  WriteAtomically(r.timings_file, os.str(), core::Parent::kCreate);
+  core::WriteJsonFile(r.timings_file, j, style, core::Parent::kCreate);
 }
 
 // total_wall's explained part and share from the stage entries.
