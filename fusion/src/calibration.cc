@@ -268,293 +268,428 @@ void InitialAlignment(const ImuJob& job, bool align_rotation, Mat3* R_m_i, Vec3*
   *b = u_mean - R_m_i->transpose() * w_m_mean;
 }
 
-ImuOutcome SolveImu(const ImuJob& job) {
-  const auto start = std::chrono::steady_clock::now();
-  const auto& refs = *job.refs;
-  const Layout& L = *job.layout;
-  const int num_nodes = static_cast<int>(L.t_node.size());
-  const int num_bias = static_cast<int>(L.bias_begin_s.size());
-  ImuOutcome out;
+// The Jacobian at the solution, its columns split into the calibration's (p) and the states' (s),
+// and the pieces of the Schur complement that eliminates the states.
+struct Linearization {
+  std::vector<double> residuals;
+  int num_rows = 0;
+  Eigen::MatrixXd J_p;
+  Eigen::SparseMatrix<double> J_s;
+  Eigen::MatrixXd H_sp;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;  // of H_ss = J_s^T J_s
+  Eigen::MatrixXd X;                                         // H_ss^-1 H_sp (empty: H_ss singular)
+  Mat9 info = Mat9::Zero();                                  // of (C, R_m_i), the states eliminated
+};
 
-  // Start values.
-  Mat3 R_m_i = job.calib.R_m_i;
-  Vec3 b0 = Vec3::Zero();
-  InitialAlignment(job, job.estimate_calib, &R_m_i, &b0);
-  if (job.has_bias_init) b0 = job.bias_init;
+// Reference residuals beyond the robust loss's threshold after a least-squares fit.
+struct WildReferences {
+  double a = 0.0;  // [sigma] the threshold k max(1, s_hat)
+  int beyond = 0;
+  double worst = 0.0, t_worst = 0.0;
+};
 
-  std::array<double, 6> c6;
-  internal::ParamsFromLower(job.calib.C, c6.data());
-  std::array<double, 4> q_m;
-  internal::RotToQuat(R_m_i, q_m.data());
-  std::vector<std::array<double, 4>> q(num_nodes);
-  std::vector<std::array<double, 3>> b(num_bias);
-  for (auto& bb : b) Eigen::Map<Vec3>{bb.data()} = b0;
+// Stage A or B for one IMU, in its phases: start values, parameter and residual blocks, the solve
+// (again with the robust loss when a reference is wild), checks of the result, its assembly and
+// the covariance of (C, R_m_i). The problem points into the members: an ImuSolver is not copied.
+class ImuSolver {
+ public:
+  explicit ImuSolver(const ImuJob& job);
+  ImuSolver(const ImuSolver&) = delete;
+  ImuSolver& operator=(const ImuSolver&) = delete;
+  ImuOutcome Run();
 
-  std::vector<std::vector<RateSegment>> segs(num_nodes - 1);
-  for (int n = 0; n + 1 < num_nodes; ++n)
-    segs[n] = MakeSegments(*job.imu, job.index, L.t_node[n], L.t_node[n + 1], job.solve.rate_hold);
-  {
-    // Orientation states: the references, states between them integrated from the last one.
-    int j = 0;
-    Mat3 R = refs[0].R_w_m;
-    for (int n = 0; n < num_nodes; ++n) {
-      if (j < static_cast<int>(refs.size()) && L.node_of_ref[j] == n) {
-        R = refs[j].R_w_m;
-        ++j;
-      }
-      internal::RotToQuat(R, q[n].data());
-      if (n + 1 < num_nodes)
-        R = R * R_m_i * internal::Preintegrate(segs[n], job.calib.C, b0) * R_m_i.transpose();
-    }
-  }
+ private:
+  static ceres::Problem::Options ProblemOptions();
+  std::vector<std::vector<RateSegment>> StartValues();
+  void AddParameterBlocks();
+  void AddGyroBlocks(std::vector<std::vector<RateSegment>>* segs);
+  void AddReferenceBlocks();
+  void AddBiasProcessBlocks();
+  ceres::Solver::Options SolverOptions() const;
+  void Solve();
+  WildReferences FindWildReferences() const;
+  void CheckSolve();
+  void AssembleResult();
+  void Covariance();
+  void Linearize(Linearization* lin);
+  void SchurCovariance(Linearization* lin);
+  void CeresCovariance();
+  void SandwichCovariance(const Linearization& lin);
+  void CheckObservability();
 
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  internal::RightQuaternionManifold manifold;
-  problem.AddParameterBlock(c6.data(), 6);
-  problem.AddParameterBlock(q_m.data(), 4, &manifold);
-  for (auto& qq : q) problem.AddParameterBlock(qq.data(), 4, &manifold);
-  for (auto& bb : b) problem.AddParameterBlock(bb.data(), 3);
-  if (!job.estimate_calib) {
-    problem.SetParameterBlockConstant(c6.data());
-    problem.SetParameterBlockConstant(q_m.data());
-  }
+  const ImuJob& job_;
+  const std::vector<OrientationReference>& refs_;
+  const Layout& L_;
+  const int num_nodes_;
+  const int num_bias_;
+  const std::string failed_;  // the start of every error message
+  std::array<double, 6> c6_;
+  std::array<double, 4> q_m_;
+  std::vector<std::array<double, 4>> q_;
+  std::vector<std::array<double, 3>> b_;
+  internal::RightQuaternionManifold manifold_;
+  // The robust loss's threshold: plain least squares (infinity) until a wild frame switches it on.
+  double loss_a_ = std::numeric_limits<double>::infinity();
+  std::vector<Mat3> sqrt_info_ref_;
   // Every residual block in the order added and the reference interval it belongs to (the
   // sandwich covariance groups the score by it).
-  std::vector<ceres::ResidualBlockId> blocks;
-  std::vector<double> block_t;
-  // Gyro kinematics, eqs. (4), (9)-(11): white noise integrated over the interval.
-  for (int n = 0; n + 1 < num_nodes; ++n) {
-    const double sqrt_info = 1.0 / (job.noise.noise_density * std::sqrt(L.t_node[n + 1] - L.t_node[n]));
-    block_t.push_back(0.5 * (L.t_node[n] + L.t_node[n + 1]));
-    blocks.push_back(problem.AddResidualBlock(new GyroIntervalCost(std::move(segs[n]), sqrt_info), nullptr,
-                             c6.data(), b[L.bias_of_interval[n]].data(), q_m.data(), q[n].data(),
-                             q[n + 1].data()));
-  }
-  // References, eq. (14) first term, through the robust loss (SolveOptions::reference_loss_k),
-  // plain least squares (a = infinity) until a wild frame switches it on below.
-  double loss_a = std::numeric_limits<double>::infinity();
-  std::vector<Mat3> sqrt_info_ref(refs.size());
-  for (size_t j = 0; j < refs.size(); ++j) {
-    const Mat3 Lc = refs[j].cov.llt().matrixL();
-    sqrt_info_ref[j] = Lc.inverse();
-    block_t.push_back(refs[j].t_s);
-    blocks.push_back(problem.AddResidualBlock(
-        new ReferenceCost(refs[j].R_w_m, sqrt_info_ref[j]),
-        job.solve.reference_loss_k > 0.0 ? new internal::QuadraticLogTailLoss(&loss_a) : nullptr,
-        q[L.node_of_ref[j]].data()));
-  }
-  // Bias process between the centres of consecutive pieces, eq. (5) with the exact
-  // discretisation of eq. (2).
-  for (int j = 0; j + 1 < num_bias; ++j) {
-    const double dt = 0.5 * (L.bias_begin_s[j + 1] + L.bias_end_s[j + 1]) -
-                      0.5 * (L.bias_begin_s[j] + L.bias_end_s[j]);
-    const double tau = job.noise.bias_tau_s;
-    const double gamma = GammaFromTau(tau, dt);
-    const double q_rw = job.noise.bias_random_walk * job.noise.bias_random_walk;
-    const double var = std::isinf(tau) ? q_rw * dt : -q_rw * 0.5 * tau * std::expm1(-2.0 * dt / tau);
-    block_t.push_back(0.5 * (L.bias_begin_s[j + 1] + L.bias_end_s[j]));
-    blocks.push_back(problem.AddResidualBlock(new BiasProcessCost(gamma, std::sqrt(var)), nullptr, b[j].data(),
-                                              b[j + 1].data()));
-  }
+  std::vector<ceres::ResidualBlockId> blocks_;
+  std::vector<double> block_t_;
+  ceres::Problem problem_;
+  ceres::Solver::Summary summary_;
+  ImuOutcome out_;
+};
 
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  so.max_num_iterations = job.solve.max_iterations;
-  so.function_tolerance = job.solve.function_tolerance;
-  so.gradient_tolerance = job.solve.gradient_tolerance;
-  so.parameter_tolerance = job.solve.parameter_tolerance;
-  so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  const auto c6_0 = c6;
-  const auto q_m_0 = q_m;
-  const auto q_0 = q;
-  const auto b_0 = b;
-  ceres::Solve(so, &problem, &summary);
-  if (job.solve.reference_loss_k > 0.0 && summary.IsSolutionUsable()) {
-    // The whitened reference residuals of the least-squares fit, their robust scale, and the
-    // threshold a = k max(1, s_hat); a residual beyond it: solved again with the loss on.
-    std::vector<double> u(refs.size());
-    for (size_t j = 0; j < refs.size(); ++j)
-      u[j] = (sqrt_info_ref[j] * Log(refs[j].R_w_m.transpose() * internal::QuatToRot(q[L.node_of_ref[j]].data()))).norm();
-    std::vector<double> sorted = u;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double s_hat = sorted[sorted.size() / 2] / 1.5382;
-    const double a = job.solve.reference_loss_k * std::max(1.0, s_hat);
-    int beyond = 0;
-    double worst = 0.0, t_worst = 0.0;
-    for (size_t j = 0; j < refs.size(); ++j)
-      if (u[j] > a) {
-        ++beyond;
-        if (u[j] > worst) worst = u[j], t_worst = refs[j].t_s;
-      }
-    if (beyond > 0) {
-      // In place: the parameter blocks point into these arrays.
-      c6 = c6_0, q_m = q_m_0;
-      std::copy(q_0.begin(), q_0.end(), q.begin());
-      std::copy(b_0.begin(), b_0.end(), b.begin());
-      loss_a = a;
-      summary = ceres::Solver::Summary();
-      ceres::Solve(so, &problem, &summary);
-      out.warnings.push_back(std::to_string(beyond) + " of " + std::to_string(refs.size()) + " references lie beyond " +
-                             Fmt(a) + " sigma of the least-squares fit (the worst at t = " + Fmt(t_worst) + " s, " +
-                             Fmt(worst) + " sigma): solved with the robust loss, which all but ignores them (wild "
-                             "frames, or a reference covariance set far too small)");
-    }
-  }
-  const std::string failed = std::string(job.estimate_calib ? "stage A" : "stage B") +
-                             " failed: imu" + std::to_string(job.index) + ": ";
-  // A solve that failed, or whose cost is not finite, gives no estimate at all.
-  if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE)
-    throw std::runtime_error(failed + "the solver failed: " + summary.message);
-  if (!std::isfinite(summary.initial_cost) || !std::isfinite(summary.final_cost))
-    throw std::runtime_error(failed + "the cost is not finite (initial " + Fmt(summary.initial_cost) +
-                             ", final " + Fmt(summary.final_cost) + ")");
-  out.initial_cost = summary.initial_cost;
-  out.final_cost = summary.final_cost;
-  out.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  out.converged = summary.termination_type == ceres::CONVERGENCE;
-  if (!out.converged)
-    out.warnings.push_back("solver did not converge after " + std::to_string(out.iterations) +
-                           " iterations: " + summary.message);
-  const int num_params = (job.estimate_calib ? kNumCalibParams : 0) + 3 * num_nodes + 3 * num_bias;
-  const int dof = problem.NumResiduals() - num_params;
-  out.chi2_per_dof = dof > 0 ? 2.0 * out.final_cost / dof : 0.0;
-  if (out.chi2_per_dof > job.solve.max_chi2_per_dof)
-    out.warnings.push_back("poor fit: chi2 per degree of freedom " + Fmt(out.chi2_per_dof) +
-                           " > " + Fmt(job.solve.max_chi2_per_dof) +
-                           " (noise densities, reference covariance or rate hold do not match)");
+ImuSolver::ImuSolver(const ImuJob& job)
+    : job_(job),
+      refs_(*job.refs),
+      L_(*job.layout),
+      num_nodes_(static_cast<int>(L_.t_node.size())),
+      num_bias_(static_cast<int>(L_.bias_begin_s.size())),
+      failed_(std::string(job.estimate_calib ? "stage A" : "stage B") + " failed: imu" +
+              std::to_string(job.index) + ": "),
+      problem_(ProblemOptions()) {}
 
-  out.calib.C = internal::LowerFromParams(c6.data());
-  out.calib.R_m_i = internal::QuatToRot(q_m.data());
-  for (size_t j = 0; j < refs.size(); ++j)
-    out.R_ref_nodes.push_back(internal::QuatToRot(q[L.node_of_ref[j]].data()));
-  for (auto& bb : b) out.bias.emplace_back(bb[0], bb[1], bb[2]);
-  if (!out.calib.C.allFinite() || !out.calib.R_m_i.allFinite())
-    throw std::runtime_error(failed + "C or R_m_i is not finite");
-  for (const Vec3& bb : out.bias)
-    if (!bb.allFinite()) throw std::runtime_error(failed + "a bias is not finite");
+ceres::Problem::Options ImuSolver::ProblemOptions() {
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  return problem_options;
+}
 
-  if (job.estimate_calib) {
-    // Marginal covariance of (C, R_m_i): Schur complement of the states in J^T J, in the tangent
-    // space (Problem::Evaluate applies the manifolds' Plus Jacobians).
-    ceres::Problem::EvaluateOptions eo;
-    eo.parameter_blocks.push_back(c6.data());
-    eo.parameter_blocks.push_back(q_m.data());
-    for (auto& qq : q) eo.parameter_blocks.push_back(qq.data());
-    for (auto& bb : b) eo.parameter_blocks.push_back(bb.data());
-    eo.residual_blocks = blocks;
-    ceres::CRSMatrix crs;
-    std::vector<double> residuals;
-    if (!problem.Evaluate(eo, nullptr, &residuals, nullptr, &crs))
-      throw std::runtime_error(failed + "the Jacobian cannot be evaluated at the solution");
-    if (crs.num_cols != kNumCalibParams + 3 * num_nodes + 3 * num_bias ||
-        crs.rows.size() != static_cast<size_t>(crs.num_rows) + 1 ||
-        crs.values.size() != crs.cols.size())
-      throw std::runtime_error(failed + "the Jacobian has an unexpected shape");
-    for (double v : crs.values)
-      if (!std::isfinite(v)) throw std::runtime_error(failed + "the Jacobian is not finite at the solution");
-    const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor>> J_row(
-        crs.num_rows, crs.num_cols, static_cast<Eigen::Index>(crs.values.size()), crs.rows.data(),
-        crs.cols.data(), crs.values.data());
-    const Eigen::SparseMatrix<double> J = J_row;
-    const int ns = crs.num_cols - kNumCalibParams;
-    const Eigen::MatrixXd J_p = J.leftCols(kNumCalibParams);
-    const Eigen::SparseMatrix<double> J_s = J.rightCols(ns);
-    const Eigen::SparseMatrix<double> H_ss = J_s.transpose() * J_s;
-    const Eigen::MatrixXd H_sp = J_s.transpose() * J_p;
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H_ss);
-    Eigen::MatrixXd X;  // H_ss^-1 H_sp
-    Mat9 info = Mat9::Zero();
-    if (ldlt.info() != Eigen::Success) {
-      out.warnings.push_back("covariance: the state block is singular; no uncertainty available");
-      out.cov = Mat9::Constant(std::numeric_limits<double>::infinity());
-    } else {
-      X = ldlt.solve(H_sp);
-      info = J_p.transpose() * J_p - H_sp.transpose() * X;
-      info = 0.5 * (info + info.transpose()).eval();
-      // Directions the data do not fix have (near) zero information; their variance is capped at
-      // 1e20 times the best-determined one instead of dividing by zero.
-      Eigen::SelfAdjointEigenSolver<Mat9> es(info);
-      const double d_max = std::max(es.eigenvalues().maxCoeff(), 1e-300);
-      Eigen::Matrix<double, 9, 1> inv;
-      for (int k = 0; k < 9; ++k) inv(k) = 1.0 / std::max(es.eigenvalues()(k), 1e-20 * d_max);
-      out.cov = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
-    }
-    if (job.covariance == CovarianceMethod::kCeres) {
-      ceres::Covariance::Options co;
-      co.algorithm_type = ceres::SPARSE_QR;
-      co.num_threads = 1;
-      ceres::Covariance covariance(co);
-      const std::vector<std::pair<const double*, const double*>> blocks = {
-          {c6.data(), c6.data()}, {c6.data(), q_m.data()}, {q_m.data(), q_m.data()}};
-      Eigen::Matrix<double, 9, 9, Eigen::RowMajor> cov_rm;
-      if (covariance.Compute(blocks, &problem) &&
-          covariance.GetCovarianceMatrixInTangentSpace({c6.data(), q_m.data()}, cov_rm.data()))
-        out.cov = cov_rm;
-      else
-        out.warnings.push_back("ceres::Covariance failed (rank deficient); using the Schur complement");
-    }
-    out.cov_information = out.cov;
-    if (job.model == CovarianceModel::kSandwich && out.cov.allFinite() && X.size() > 0) {
-      // The score per reference interval (stage_a_sandwich.h): rows of A = J_p - J_s X.
-      if (residuals.size() != static_cast<size_t>(crs.num_rows) || crs.num_rows != 3 * static_cast<int>(blocks.size()))
-        throw std::runtime_error(failed + "the residuals have an unexpected shape");
-      const Eigen::MatrixXd A = J_p - J_s * X;
-      std::vector<double> t_ref;
-      for (const auto& r : refs) t_ref.push_back(r.t_s);
-      std::vector<int> group(residuals.size());
-      for (size_t k = 0; k < blocks.size(); ++k) {
-        const int t = static_cast<int>(std::upper_bound(t_ref.begin(), t_ref.end(), block_t[k] + kTimeEps) -
-                                       t_ref.begin()) - 1;
-        for (int row = 0; row < 3; ++row) group[3 * k + row] = std::clamp(t, 0, static_cast<int>(refs.size()) - 1);
-      }
-      // (I - P) e: e minus its least-squares fit by the whole Jacobian, the states eliminated.
-      const Eigen::LDLT<Mat9> info_ldlt(info);
-      const auto residual_of = [&](const Eigen::VectorXd& e) -> Eigen::VectorXd {
-        const Eigen::VectorXd b_s = J_s.transpose() * e;
-        const Eigen::Matrix<double, 9, 1> x_p =
-            info_ldlt.solve(J_p.transpose() * e - H_sp.transpose() * ldlt.solve(b_s));
-        const Eigen::VectorXd x_s = ldlt.solve(b_s - H_sp * x_p);
-        return e - J_p * x_p - J_s * x_s;
-      };
-      const internal::SandwichResult sw = internal::SandwichCovariance(
-          A, Eigen::Map<const Eigen::VectorXd>(residuals.data(), static_cast<Eigen::Index>(residuals.size())), group,
-          static_cast<int>(refs.size()), info, job.hac_bandwidth, kMinHacBandwidth, residual_of, kSandwichDraws,
-          0x5a4d7769636bULL + static_cast<uint64_t>(job.index));
-      if (sw.ok) {
-        out.cov = sw.cov;
-        out.sandwich = true;
-        out.hac_bandwidth = sw.bandwidth;
-      }
-    }
-    if (!out.cov.allFinite())
-      throw std::runtime_error(failed + "the covariance of C and R_m_i is not finite (the state block is singular)");
-    for (int k = 0; k < kNumCalibParams; ++k) {
-      // Observability is a property of the information, not of the residuals: the plain inverse.
-      const double sigma = std::sqrt(std::max(out.cov_information(k, k), 0.0));
-      if (!(sigma <= job.unobservable_sigma)) {
-        out.unobservable.push_back(CalibParamName(k));
-        out.warnings.push_back(std::string(CalibParamName(k)) +
-                               " is not observable from this motion: 1-sigma " + Fmt(sigma) +
-                               " > " + Fmt(job.unobservable_sigma) +
-                               ": the value returned is not an estimate");
-      }
-    }
-  }
+ImuOutcome ImuSolver::Run() {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::vector<RateSegment>> segs = StartValues();
+  AddParameterBlocks();
+  AddGyroBlocks(&segs);
+  AddReferenceBlocks();
+  AddBiasProcessBlocks();
+  Solve();
+  CheckSolve();
+  AssembleResult();
+  if (job_.estimate_calib) Covariance();
   // A parameter the motion does not fix is reported unobservable, whatever its value; the others
   // must give a plausible C.
-  if (job.estimate_calib && out.unobservable.empty()) {
+  if (job_.estimate_calib && out_.unobservable.empty()) {
     try {
-      CheckPlausibleC(out.calib.C, "estimated");
+      CheckPlausibleC(out_.calib.C, "estimated");
     } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(failed + e.what());
+      throw std::runtime_error(failed_ + e.what());
     }
   }
-  out.time_s = Seconds(start);
-  return out;
+  out_.time_s = Seconds(start);
+  return std::move(out_);
+}
+
+// Start values of C, R_m_i, the biases and the orientation states; returns the measured rate of
+// each state interval.
+std::vector<std::vector<RateSegment>> ImuSolver::StartValues() {
+  Mat3 R_m_i = job_.calib.R_m_i;
+  Vec3 b0 = Vec3::Zero();
+  InitialAlignment(job_, job_.estimate_calib, &R_m_i, &b0);
+  if (job_.has_bias_init) b0 = job_.bias_init;
+
+  internal::ParamsFromLower(job_.calib.C, c6_.data());
+  internal::RotToQuat(R_m_i, q_m_.data());
+  q_.resize(num_nodes_);
+  b_.resize(num_bias_);
+  for (auto& bb : b_) Eigen::Map<Vec3>{bb.data()} = b0;
+
+  std::vector<std::vector<RateSegment>> segs(num_nodes_ - 1);
+  for (int n = 0; n + 1 < num_nodes_; ++n)
+    segs[n] = MakeSegments(*job_.imu, job_.index, L_.t_node[n], L_.t_node[n + 1], job_.solve.rate_hold);
+  // Orientation states: the references, states between them integrated from the last one.
+  int j = 0;
+  Mat3 R = refs_[0].R_w_m;
+  for (int n = 0; n < num_nodes_; ++n) {
+    if (j < static_cast<int>(refs_.size()) && L_.node_of_ref[j] == n) {
+      R = refs_[j].R_w_m;
+      ++j;
+    }
+    internal::RotToQuat(R, q_[n].data());
+    if (n + 1 < num_nodes_)
+      R = R * R_m_i * internal::Preintegrate(segs[n], job_.calib.C, b0) * R_m_i.transpose();
+  }
+  return segs;
+}
+
+void ImuSolver::AddParameterBlocks() {
+  problem_.AddParameterBlock(c6_.data(), 6);
+  problem_.AddParameterBlock(q_m_.data(), 4, &manifold_);
+  for (auto& qq : q_) problem_.AddParameterBlock(qq.data(), 4, &manifold_);
+  for (auto& bb : b_) problem_.AddParameterBlock(bb.data(), 3);
+  if (!job_.estimate_calib) {
+    problem_.SetParameterBlockConstant(c6_.data());
+    problem_.SetParameterBlockConstant(q_m_.data());
+  }
+}
+
+// Gyro kinematics, eqs. (4), (9)-(11): white noise integrated over the interval.
+void ImuSolver::AddGyroBlocks(std::vector<std::vector<RateSegment>>* segs) {
+  for (int n = 0; n + 1 < num_nodes_; ++n) {
+    const double sqrt_info = 1.0 / (job_.noise.noise_density * std::sqrt(L_.t_node[n + 1] - L_.t_node[n]));
+    block_t_.push_back(0.5 * (L_.t_node[n] + L_.t_node[n + 1]));
+    blocks_.push_back(problem_.AddResidualBlock(new GyroIntervalCost(std::move((*segs)[n]), sqrt_info), nullptr,
+                                                c6_.data(), b_[L_.bias_of_interval[n]].data(), q_m_.data(),
+                                                q_[n].data(), q_[n + 1].data()));
+  }
+}
+
+// References, eq. (14) first term, through the robust loss (SolveOptions::reference_loss_k),
+// plain least squares (a = infinity) until a wild frame switches it on (Solve).
+void ImuSolver::AddReferenceBlocks() {
+  sqrt_info_ref_.resize(refs_.size());
+  for (size_t j = 0; j < refs_.size(); ++j) {
+    const Mat3 Lc = refs_[j].cov.llt().matrixL();
+    sqrt_info_ref_[j] = Lc.inverse();
+    block_t_.push_back(refs_[j].t_s);
+    blocks_.push_back(problem_.AddResidualBlock(
+        new ReferenceCost(refs_[j].R_w_m, sqrt_info_ref_[j]),
+        job_.solve.reference_loss_k > 0.0 ? new internal::QuadraticLogTailLoss(&loss_a_) : nullptr,
+        q_[L_.node_of_ref[j]].data()));
+  }
+}
+
+// Bias process between the centres of consecutive pieces, eq. (5) with the exact
+// discretisation of eq. (2).
+void ImuSolver::AddBiasProcessBlocks() {
+  for (int j = 0; j + 1 < num_bias_; ++j) {
+    const double dt = 0.5 * (L_.bias_begin_s[j + 1] + L_.bias_end_s[j + 1]) -
+                      0.5 * (L_.bias_begin_s[j] + L_.bias_end_s[j]);
+    const double tau = job_.noise.bias_tau_s;
+    const double gamma = GammaFromTau(tau, dt);
+    const double q_rw = job_.noise.bias_random_walk * job_.noise.bias_random_walk;
+    const double var = std::isinf(tau) ? q_rw * dt : -q_rw * 0.5 * tau * std::expm1(-2.0 * dt / tau);
+    block_t_.push_back(0.5 * (L_.bias_begin_s[j + 1] + L_.bias_end_s[j]));
+    blocks_.push_back(problem_.AddResidualBlock(new BiasProcessCost(gamma, std::sqrt(var)), nullptr,
+                                                b_[j].data(), b_[j + 1].data()));
+  }
+}
+
+ceres::Solver::Options ImuSolver::SolverOptions() const {
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.max_num_iterations = job_.solve.max_iterations;
+  so.function_tolerance = job_.solve.function_tolerance;
+  so.gradient_tolerance = job_.solve.gradient_tolerance;
+  so.parameter_tolerance = job_.solve.parameter_tolerance;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  return so;
+}
+
+// Least squares first; a reference residual beyond the robust threshold: solved again from the
+// same start values with the loss on.
+void ImuSolver::Solve() {
+  const ceres::Solver::Options so = SolverOptions();
+  const auto c6_0 = c6_;
+  const auto q_m_0 = q_m_;
+  const auto q_0 = q_;
+  const auto b_0 = b_;
+  ceres::Solve(so, &problem_, &summary_);
+  if (!(job_.solve.reference_loss_k > 0.0 && summary_.IsSolutionUsable())) return;
+  const WildReferences wild = FindWildReferences();
+  if (wild.beyond == 0) return;
+  // In place: the parameter blocks point into these arrays.
+  c6_ = c6_0, q_m_ = q_m_0;
+  std::copy(q_0.begin(), q_0.end(), q_.begin());
+  std::copy(b_0.begin(), b_0.end(), b_.begin());
+  loss_a_ = wild.a;
+  summary_ = ceres::Solver::Summary();
+  ceres::Solve(so, &problem_, &summary_);
+  out_.warnings.push_back(std::to_string(wild.beyond) + " of " + std::to_string(refs_.size()) +
+                          " references lie beyond " + Fmt(wild.a) + " sigma of the least-squares fit (the worst at t = " +
+                          Fmt(wild.t_worst) + " s, " + Fmt(wild.worst) +
+                          " sigma): solved with the robust loss, which all but ignores them (wild "
+                          "frames, or a reference covariance set far too small)");
+}
+
+// The whitened reference residuals of the least-squares fit, their robust scale, and the
+// threshold a = k max(1, s_hat); the residuals beyond it.
+WildReferences ImuSolver::FindWildReferences() const {
+  std::vector<double> u(refs_.size());
+  for (size_t j = 0; j < refs_.size(); ++j)
+    u[j] = (sqrt_info_ref_[j] * Log(refs_[j].R_w_m.transpose() * internal::QuatToRot(q_[L_.node_of_ref[j]].data())))
+               .norm();
+  std::vector<double> sorted = u;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double s_hat = sorted[sorted.size() / 2] / 1.5382;
+  WildReferences wild;
+  wild.a = job_.solve.reference_loss_k * std::max(1.0, s_hat);
+  for (size_t j = 0; j < refs_.size(); ++j)
+    if (u[j] > wild.a) {
+      ++wild.beyond;
+      if (u[j] > wild.worst) wild.worst = u[j], wild.t_worst = refs_[j].t_s;
+    }
+  return wild;
+}
+
+// A solve that failed, or whose cost is not finite, gives no estimate at all; the solver's
+// statistics and the fit's chi2.
+void ImuSolver::CheckSolve() {
+  const ceres::Solver::Summary& summary = summary_;
+  if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE)
+    throw std::runtime_error(failed_ + "the solver failed: " + summary.message);
+  if (!std::isfinite(summary.initial_cost) || !std::isfinite(summary.final_cost))
+    throw std::runtime_error(failed_ + "the cost is not finite (initial " + Fmt(summary.initial_cost) +
+                             ", final " + Fmt(summary.final_cost) + ")");
+  out_.initial_cost = summary.initial_cost;
+  out_.final_cost = summary.final_cost;
+  out_.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  out_.converged = summary.termination_type == ceres::CONVERGENCE;
+  if (!out_.converged)
+    out_.warnings.push_back("solver did not converge after " + std::to_string(out_.iterations) +
+                            " iterations: " + summary.message);
+  const int num_params = (job_.estimate_calib ? kNumCalibParams : 0) + 3 * num_nodes_ + 3 * num_bias_;
+  const int dof = problem_.NumResiduals() - num_params;
+  out_.chi2_per_dof = dof > 0 ? 2.0 * out_.final_cost / dof : 0.0;
+  if (out_.chi2_per_dof > job_.solve.max_chi2_per_dof)
+    out_.warnings.push_back("poor fit: chi2 per degree of freedom " + Fmt(out_.chi2_per_dof) + " > " +
+                            Fmt(job_.solve.max_chi2_per_dof) +
+                            " (noise densities, reference covariance or rate hold do not match)");
+}
+
+void ImuSolver::AssembleResult() {
+  out_.calib.C = internal::LowerFromParams(c6_.data());
+  out_.calib.R_m_i = internal::QuatToRot(q_m_.data());
+  for (size_t j = 0; j < refs_.size(); ++j)
+    out_.R_ref_nodes.push_back(internal::QuatToRot(q_[L_.node_of_ref[j]].data()));
+  for (auto& bb : b_) out_.bias.emplace_back(bb[0], bb[1], bb[2]);
+  if (!out_.calib.C.allFinite() || !out_.calib.R_m_i.allFinite())
+    throw std::runtime_error(failed_ + "C or R_m_i is not finite");
+  for (const Vec3& bb : out_.bias)
+    if (!bb.allFinite()) throw std::runtime_error(failed_ + "a bias is not finite");
+}
+
+// The covariance of (C, R_m_i): the inverse information (Schur complement, or ceres::Covariance),
+// then by default the sandwich about it; and which parameters the motion does not fix.
+void ImuSolver::Covariance() {
+  Linearization lin;
+  Linearize(&lin);
+  SchurCovariance(&lin);
+  if (job_.covariance == CovarianceMethod::kCeres) CeresCovariance();
+  out_.cov_information = out_.cov;
+  if (job_.model == CovarianceModel::kSandwich && out_.cov.allFinite() && lin.X.size() > 0)
+    SandwichCovariance(lin);
+  if (!out_.cov.allFinite())
+    throw std::runtime_error(failed_ + "the covariance of C and R_m_i is not finite (the state block is singular)");
+  CheckObservability();
+}
+
+// The Jacobian at the solution in the tangent space (Problem::Evaluate applies the manifolds'
+// Plus Jacobians), split into its calibration and state columns.
+void ImuSolver::Linearize(Linearization* lin) {
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks.push_back(c6_.data());
+  eo.parameter_blocks.push_back(q_m_.data());
+  for (auto& qq : q_) eo.parameter_blocks.push_back(qq.data());
+  for (auto& bb : b_) eo.parameter_blocks.push_back(bb.data());
+  eo.residual_blocks = blocks_;
+  ceres::CRSMatrix crs;
+  if (!problem_.Evaluate(eo, nullptr, &lin->residuals, nullptr, &crs))
+    throw std::runtime_error(failed_ + "the Jacobian cannot be evaluated at the solution");
+  if (crs.num_cols != kNumCalibParams + 3 * num_nodes_ + 3 * num_bias_ ||
+      crs.rows.size() != static_cast<size_t>(crs.num_rows) + 1 || crs.values.size() != crs.cols.size())
+    throw std::runtime_error(failed_ + "the Jacobian has an unexpected shape");
+  for (double v : crs.values)
+    if (!std::isfinite(v)) throw std::runtime_error(failed_ + "the Jacobian is not finite at the solution");
+  lin->num_rows = crs.num_rows;
+  const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor>> J_row(
+      crs.num_rows, crs.num_cols, static_cast<Eigen::Index>(crs.values.size()), crs.rows.data(), crs.cols.data(),
+      crs.values.data());
+  const Eigen::SparseMatrix<double> J = J_row;
+  const int ns = crs.num_cols - kNumCalibParams;
+  lin->J_p = J.leftCols(kNumCalibParams);
+  lin->J_s = J.rightCols(ns);
+  const Eigen::SparseMatrix<double> H_ss = lin->J_s.transpose() * lin->J_s;
+  lin->H_sp = lin->J_s.transpose() * lin->J_p;
+  lin->ldlt.compute(H_ss);
+}
+
+// Marginal covariance of (C, R_m_i): the Schur complement of the states in J^T J, inverted.
+void ImuSolver::SchurCovariance(Linearization* lin) {
+  if (lin->ldlt.info() != Eigen::Success) {
+    out_.warnings.push_back("covariance: the state block is singular; no uncertainty available");
+    out_.cov = Mat9::Constant(std::numeric_limits<double>::infinity());
+    return;
+  }
+  lin->X = lin->ldlt.solve(lin->H_sp);
+  Mat9& info = lin->info;
+  info = lin->J_p.transpose() * lin->J_p - lin->H_sp.transpose() * lin->X;
+  info = 0.5 * (info + info.transpose()).eval();
+  // Directions the data do not fix have (near) zero information; their variance is capped at
+  // 1e20 times the best-determined one instead of dividing by zero.
+  Eigen::SelfAdjointEigenSolver<Mat9> es(info);
+  const double d_max = std::max(es.eigenvalues().maxCoeff(), 1e-300);
+  Eigen::Matrix<double, 9, 1> inv;
+  for (int k = 0; k < 9; ++k) inv(k) = 1.0 / std::max(es.eigenvalues()(k), 1e-20 * d_max);
+  out_.cov = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+}
+
+void ImuSolver::CeresCovariance() {
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::SPARSE_QR;
+  co.num_threads = 1;
+  ceres::Covariance covariance(co);
+  const std::vector<std::pair<const double*, const double*>> pairs = {
+      {c6_.data(), c6_.data()}, {c6_.data(), q_m_.data()}, {q_m_.data(), q_m_.data()}};
+  Eigen::Matrix<double, 9, 9, Eigen::RowMajor> cov_rm;
+  if (covariance.Compute(pairs, &problem_) &&
+      covariance.GetCovarianceMatrixInTangentSpace({c6_.data(), q_m_.data()}, cov_rm.data()))
+    out_.cov = cov_rm;
+  else
+    out_.warnings.push_back("ceres::Covariance failed (rank deficient); using the Schur complement");
+}
+
+// The score per reference interval (stage_a_sandwich.h): rows of A = J_p - J_s X.
+void ImuSolver::SandwichCovariance(const Linearization& lin) {
+  const std::vector<double>& residuals = lin.residuals;
+  if (residuals.size() != static_cast<size_t>(lin.num_rows) || lin.num_rows != 3 * static_cast<int>(blocks_.size()))
+    throw std::runtime_error(failed_ + "the residuals have an unexpected shape");
+  const Eigen::MatrixXd A = lin.J_p - lin.J_s * lin.X;
+  std::vector<double> t_ref;
+  for (const auto& r : refs_) t_ref.push_back(r.t_s);
+  std::vector<int> group(residuals.size());
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    const int t =
+        static_cast<int>(std::upper_bound(t_ref.begin(), t_ref.end(), block_t_[k] + kTimeEps) - t_ref.begin()) - 1;
+    for (int row = 0; row < 3; ++row) group[3 * k + row] = std::clamp(t, 0, static_cast<int>(refs_.size()) - 1);
+  }
+  // (I - P) e: e minus its least-squares fit by the whole Jacobian, the states eliminated.
+  const Eigen::LDLT<Mat9> info_ldlt(lin.info);
+  const auto residual_of = [&](const Eigen::VectorXd& e) -> Eigen::VectorXd {
+    const Eigen::VectorXd b_s = lin.J_s.transpose() * e;
+    const Eigen::Matrix<double, 9, 1> x_p =
+        info_ldlt.solve(lin.J_p.transpose() * e - lin.H_sp.transpose() * lin.ldlt.solve(b_s));
+    const Eigen::VectorXd x_s = lin.ldlt.solve(b_s - lin.H_sp * x_p);
+    return e - lin.J_p * x_p - lin.J_s * x_s;
+  };
+  const internal::SandwichResult sw = internal::SandwichCovariance(
+      A, Eigen::Map<const Eigen::VectorXd>(residuals.data(), static_cast<Eigen::Index>(residuals.size())), group,
+      static_cast<int>(refs_.size()), lin.info, job_.hac_bandwidth, kMinHacBandwidth, residual_of, kSandwichDraws,
+      0x5a4d7769636bULL + static_cast<uint64_t>(job_.index));
+  if (sw.ok) {
+    out_.cov = sw.cov;
+    out_.sandwich = true;
+    out_.hac_bandwidth = sw.bandwidth;
+  }
+}
+
+// Observability is a property of the information, not of the residuals: the plain inverse.
+void ImuSolver::CheckObservability() {
+  for (int k = 0; k < kNumCalibParams; ++k) {
+    const double sigma = std::sqrt(std::max(out_.cov_information(k, k), 0.0));
+    if (!(sigma <= job_.unobservable_sigma)) {
+      out_.unobservable.push_back(CalibParamName(k));
+      out_.warnings.push_back(std::string(CalibParamName(k)) + " is not observable from this motion: 1-sigma " +
+                              Fmt(sigma) + " > " + Fmt(job_.unobservable_sigma) +
+                              ": the value returned is not an estimate");
+    }
+  }
+}
+
+ImuOutcome SolveImu(const ImuJob& job) {
+  ImuSolver solver(job);
+  return solver.Run();
 }
 
 // Runs f(0..n-1) on up to num_threads threads; exceptions are rethrown by lowest index.
