@@ -84,8 +84,12 @@ std::vector<std::string> TruthDifferences(const std::string& resolved_a, const s
   return diff;
 }
 
-CompareResult CompareTracks(const std::vector<TrackScores>& a, const std::vector<TrackScores>& b,
-                            const CompareOptions& options) {
+namespace {
+using TrackPairs = std::vector<std::pair<const TrackScores*, const TrackScores*>>;
+
+// The tracks of A and B paired by number (both runs must hold the same tracks), those excluded
+// in either left out; their numbers into r->tracks.
+TrackPairs PairTracks(const std::vector<TrackScores>& a, const std::vector<TrackScores>& b, CompareResult* r) {
   std::map<int, const TrackScores*> ma, mb;
   for (const auto& t : a) ma[t.track] = &t;
   for (const auto& t : b) mb[t.track] = &t;
@@ -101,15 +105,93 @@ CompareResult CompareTracks(const std::vector<TrackScores>& a, const std::vector
     if (!only_b.empty()) os << "; only in B: track " << only_b.front() << (only_b.size() > 1 ? " and others" : "");
     throw std::invalid_argument(os.str());
   }
-  CompareResult r;
-  std::vector<std::pair<const TrackScores*, const TrackScores*>> pairs;
+  TrackPairs pairs;
   for (const auto& [k, ta] : ma) {
     const TrackScores* tb = mb.at(k);
     if (ta->excluded || tb->excluded) continue;
     pairs.emplace_back(ta, tb);
-    r.tracks.push_back(k);
+    r->tracks.push_back(k);
   }
   if (pairs.empty()) throw std::invalid_argument("no track is included in both runs");
+  return pairs;
+}
+
+// The compared horizons both grids hold: (index in A, index in B).
+std::vector<std::pair<int, int>> SharedHorizons(const TrackPairs& pairs, const CompareOptions& options) {
+  const std::vector<double>& grid_a = pairs.front().first->horizons_s;
+  const std::vector<double>& grid_b = pairs.front().second->horizons_s;
+  std::vector<std::pair<int, int>> hk;
+  for (double h : options.horizons_s) {
+    const int ka = NearestHorizon(grid_a, h), kb = NearestHorizon(grid_b, h);
+    if (ka >= 0 && kb >= 0 && std::abs(grid_a[ka] - grid_b[kb]) < 1e-6) hk.emplace_back(ka, kb);
+  }
+  if (hk.empty()) throw std::invalid_argument("the runs share none of the compared horizons");
+  return hk;
+}
+
+// Method m at horizon (ka, kb): the mean errors, the signed-rank test of B - A and the bootstrap
+// interval of the change in percent.
+CompareCell CompareAtHorizon(const TrackPairs& pairs, const std::string& m, int ka, int kb,
+                             const std::vector<std::vector<int>>& resamples, const CompareOptions& options) {
+  const int n = static_cast<int>(pairs.size());
+  CompareCell c;
+  c.horizon_s = pairs.front().first->horizons_s[ka];
+  c.n = n;
+  std::vector<double> ea(n), eb(n), d(n);
+  for (int i = 0; i < n; ++i) {
+    const auto& va = pairs[i].first->angle_rad.at(m);
+    const auto& vb = pairs[i].second->angle_rad.at(m);
+    if (ka >= static_cast<int>(va.size()) || kb >= static_cast<int>(vb.size()))
+      throw std::invalid_argument("method '" + m + "' lacks horizon " + Fmt(c.horizon_s) + " s on track " +
+                                  std::to_string(pairs[i].first->track));
+    ea[i] = va[ka];
+    eb[i] = vb[kb];
+    d[i] = eb[i] - ea[i];
+    c.mean_a_rad += ea[i] / n;
+    c.mean_b_rad += eb[i] / n;
+  }
+  c.wilcoxon = WilcoxonSignedRank(d);
+  c.change_pct = BootstrapCi(
+      [&](const std::vector<int>& idx) {
+        double sa = 0.0, sb = 0.0;
+        for (int i : idx) sa += ea[i], sb += eb[i];
+        return sa > 0.0 ? 100.0 * (sb / sa - 1.0) : std::nan("");
+      },
+      n, resamples, options.ci_level, CiMethod::kBca);
+  return c;
+}
+
+// Holm-adjusts the method's p values over its horizons and gives each cell its verdict; true when
+// B is worse at some horizon.
+bool JudgeCells(const std::vector<double>& p, const CompareOptions& options, CompareMethod* cm) {
+  const auto adj = HolmAdjust(p);
+  bool worse = false;
+  for (size_t j = 0; j < cm->cells.size(); ++j) {
+    CompareCell& c = cm->cells[j];
+    c.p_holm = adj[j];
+    const double null_mean = c.wilcoxon.n * (c.wilcoxon.n + 1.0) / 4.0;
+    if (c.wilcoxon.n == 0) {
+      c.verdict = kVerdictIdentical;
+    } else if (TooFewForVerdict(c.n, static_cast<int>(cm->cells.size()), options.alpha)) {
+      c.verdict = kVerdictTooFew;
+    } else if (adj[j] < options.alpha && c.wilcoxon.w_plus > null_mean) {
+      c.verdict = kVerdictWorse;
+      worse = true;
+    } else if (adj[j] < options.alpha && c.wilcoxon.w_plus < null_mean) {
+      c.verdict = kVerdictBetter;
+    } else {
+      c.verdict = kVerdictNone;
+    }
+  }
+  return worse;
+}
+
+}  // namespace
+
+CompareResult CompareTracks(const std::vector<TrackScores>& a, const std::vector<TrackScores>& b,
+                            const CompareOptions& options) {
+  CompareResult r;
+  const TrackPairs pairs = PairTracks(a, b, &r);
   std::set<std::string> ms_a, ms_b;
   for (const auto& [ta, tb] : pairs) {
     for (const auto& kv : ta->angle_rad) ms_a.insert(kv.first);
@@ -119,15 +201,7 @@ CompareResult CompareTracks(const std::vector<TrackScores>& a, const std::vector
     if (!ms_b.count(m)) r.only_in_a.push_back(m);
   for (const auto& m : ms_b)
     if (!ms_a.count(m)) r.only_in_b.push_back(m);
-
-  const std::vector<double>& grid_a = pairs.front().first->horizons_s;
-  const std::vector<double>& grid_b = pairs.front().second->horizons_s;
-  std::vector<std::pair<int, int>> hk;  // (index in A, index in B)
-  for (double h : options.horizons_s) {
-    const int ka = NearestHorizon(grid_a, h), kb = NearestHorizon(grid_b, h);
-    if (ka >= 0 && kb >= 0 && std::abs(grid_a[ka] - grid_b[kb]) < 1e-6) hk.emplace_back(ka, kb);
-  }
-  if (hk.empty()) throw std::invalid_argument("the runs share none of the compared horizons");
+  const std::vector<std::pair<int, int>> hk = SharedHorizons(pairs, options);
   const int n = static_cast<int>(pairs.size());
   for (const auto& m : ms_a) {
     if (!ms_b.count(m)) continue;
@@ -136,53 +210,10 @@ CompareResult CompareTracks(const std::vector<TrackScores>& a, const std::vector
     const auto resamples = BootstrapIndices(n, options.bootstrap, MethodSeed(options.seed, m));
     std::vector<double> p;
     for (const auto& [ka, kb] : hk) {
-      CompareCell c;
-      c.horizon_s = grid_a[ka];
-      c.n = n;
-      std::vector<double> ea(n), eb(n), d(n);
-      for (int i = 0; i < n; ++i) {
-        const auto& va = pairs[i].first->angle_rad.at(m);
-        const auto& vb = pairs[i].second->angle_rad.at(m);
-        if (ka >= static_cast<int>(va.size()) || kb >= static_cast<int>(vb.size()))
-          throw std::invalid_argument("method '" + m + "' lacks horizon " + Fmt(c.horizon_s) + " s on track " +
-                                      std::to_string(pairs[i].first->track));
-        ea[i] = va[ka];
-        eb[i] = vb[kb];
-        d[i] = eb[i] - ea[i];
-        c.mean_a_rad += ea[i] / n;
-        c.mean_b_rad += eb[i] / n;
-      }
-      c.wilcoxon = WilcoxonSignedRank(d);
-      c.change_pct = BootstrapCi(
-          [&](const std::vector<int>& idx) {
-            double sa = 0.0, sb = 0.0;
-            for (int i : idx) sa += ea[i], sb += eb[i];
-            return sa > 0.0 ? 100.0 * (sb / sa - 1.0) : std::nan("");
-          },
-          n, resamples, options.ci_level, CiMethod::kBca);
-      p.push_back(c.wilcoxon.p_two_sided);
-      cm.cells.push_back(c);
+      cm.cells.push_back(CompareAtHorizon(pairs, m, ka, kb, resamples, options));
+      p.push_back(cm.cells.back().wilcoxon.p_two_sided);
     }
-    const auto adj = HolmAdjust(p);
-    bool worse = false;
-    for (size_t j = 0; j < cm.cells.size(); ++j) {
-      CompareCell& c = cm.cells[j];
-      c.p_holm = adj[j];
-      const double null_mean = c.wilcoxon.n * (c.wilcoxon.n + 1.0) / 4.0;
-      if (c.wilcoxon.n == 0) {
-        c.verdict = kVerdictIdentical;
-      } else if (TooFewForVerdict(c.n, static_cast<int>(cm.cells.size()), options.alpha)) {
-        c.verdict = kVerdictTooFew;
-      } else if (adj[j] < options.alpha && c.wilcoxon.w_plus > null_mean) {
-        c.verdict = kVerdictWorse;
-        worse = true;
-      } else if (adj[j] < options.alpha && c.wilcoxon.w_plus < null_mean) {
-        c.verdict = kVerdictBetter;
-      } else {
-        c.verdict = kVerdictNone;
-      }
-    }
-    if (worse) r.worse.push_back(m);
+    if (JudgeCells(p, options, &cm)) r.worse.push_back(m);
     r.methods.push_back(std::move(cm));
   }
   return r;

@@ -174,6 +174,45 @@ std::vector<std::vector<int>> ResampleIndices(int population, int size, int resa
   return idx;
 }
 
+namespace {
+// The levels q[0], q[1] of the BCa interval's ends (Efron 1987): bias correction z0 from the share
+// of resamples below the estimate (ties count half), acceleration a from the jackknife skewness.
+// False when they do not exist (the percentile interval then).
+bool BcaLevels(const IndexStatistic& statistic, int n, const std::vector<double>& stats, double estimate,
+               double alpha, double q[2]) {
+  double below = 0.0;
+  for (double s : stats) below += s < estimate ? 1.0 : (s == estimate ? 0.5 : 0.0);
+  const double share = below / static_cast<double>(stats.size());
+  if (share <= 0.0 || share >= 1.0) return false;
+  const double z0 = NormalQuantile(share);
+  std::vector<double> jack(n);
+  std::vector<int> loo(n - 1);
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0, j = 0; k < n; ++k) {
+      if (k != i) loo[j++] = k;
+    }
+    jack[i] = statistic(loo);
+  }
+  const double jack_mean = std::accumulate(jack.begin(), jack.end(), 0.0) / n;
+  double num = 0.0, den = 0.0;
+  for (double t : jack) {
+    const double u = jack_mean - t;
+    num += u * u * u;
+    den += u * u;
+  }
+  const double a = den > 0.0 ? num / (6.0 * std::pow(den, 1.5)) : 0.0;
+  if (!std::isfinite(a)) return false;
+  const double z_tail[2] = {NormalQuantile(alpha), NormalQuantile(1.0 - alpha)};
+  for (int k = 0; k < 2; ++k) {
+    const double zz = z0 + z_tail[k];
+    const double denom = 1.0 - a * zz;
+    if (denom <= 0.0) return false;
+    q[k] = NormalCdf(z0 + zz / denom);
+  }
+  return true;
+}
+}  // namespace
+
 ConfidenceInterval BootstrapCi(const IndexStatistic& statistic, int n,
                                const std::vector<std::vector<int>>& resamples, double level,
                                CiMethod method) {
@@ -202,56 +241,13 @@ ConfidenceInterval BootstrapCi(const IndexStatistic& statistic, int n,
   }
   std::sort(stats.begin(), stats.end());
   const double alpha = 0.5 * (1.0 - level);
-  auto percentile = [&]() {
+  double q[2];
+  if (method == CiMethod::kPercentile || n < 2 || stats.front() == stats.back() ||
+      !BcaLevels(statistic, n, stats, ci.estimate, alpha, q)) {
     ci.lo = Quantile(stats, alpha);
     ci.hi = Quantile(stats, 1.0 - alpha);
     ci.method = "percentile";
-  };
-  if (method == CiMethod::kPercentile || n < 2 || stats.front() == stats.back()) {
-    percentile();
     return ci;
-  }
-
-  // BCa (Efron 1987): bias correction z0 from the share of resamples below the estimate (ties
-  // count half), acceleration a from the jackknife skewness.
-  double below = 0.0;
-  for (double s : stats) below += s < ci.estimate ? 1.0 : (s == ci.estimate ? 0.5 : 0.0);
-  const double share = below / static_cast<double>(stats.size());
-  if (share <= 0.0 || share >= 1.0) {
-    percentile();
-    return ci;
-  }
-  const double z0 = NormalQuantile(share);
-  std::vector<double> jack(n);
-  std::vector<int> loo(n - 1);
-  for (int i = 0; i < n; ++i) {
-    for (int k = 0, j = 0; k < n; ++k) {
-      if (k != i) loo[j++] = k;
-    }
-    jack[i] = statistic(loo);
-  }
-  const double jack_mean = std::accumulate(jack.begin(), jack.end(), 0.0) / n;
-  double num = 0.0, den = 0.0;
-  for (double t : jack) {
-    const double u = jack_mean - t;
-    num += u * u * u;
-    den += u * u;
-  }
-  const double a = den > 0.0 ? num / (6.0 * std::pow(den, 1.5)) : 0.0;
-  if (!std::isfinite(a)) {
-    percentile();
-    return ci;
-  }
-  double q[2];
-  const double z_tail[2] = {NormalQuantile(alpha), NormalQuantile(1.0 - alpha)};
-  for (int k = 0; k < 2; ++k) {
-    const double zz = z0 + z_tail[k];
-    const double denom = 1.0 - a * zz;
-    if (denom <= 0.0) {
-      percentile();
-      return ci;
-    }
-    q[k] = NormalCdf(z0 + zz / denom);
   }
   ci.lo = Quantile(stats, q[0]);
   ci.hi = Quantile(stats, q[1]);

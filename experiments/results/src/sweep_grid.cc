@@ -153,12 +153,10 @@ void ScaleSystematicErrors(scenario::Scenario* scenario, double factor) {
   }
 }
 
-std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const std::vector<SweepAxis>& axes,
-                                       int tracks, long long seed) {
-  if (axes.empty()) throw std::invalid_argument("sweep: no key to sweep (give --set KEY=V1,V2,...)");
-  if (!fs::is_regular_file(scenario_path))
-    throw std::invalid_argument("sweep: scenario file '" + scenario_path + "' does not exist");
-  const std::string base = fs::absolute(scenario_path).lexically_normal().string();
+namespace {
+// The swept keys differ and do not overlap, and the grid (and its tracks) is within the limits;
+// checked before the grid is made (10 keys of 100 values would be 1e20 points).
+void CheckSweepAxes(const std::vector<SweepAxis>& axes, int tracks) {
   for (size_t a = 0; a < axes.size(); ++a)
     for (size_t b = 0; b < axes.size(); ++b) {
       if (a == b) continue;
@@ -168,7 +166,6 @@ std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const s
         throw std::invalid_argument("sweep: key '" + axes[a].key + "' and key '" + axes[b].key +
                                     "' overlap (one is inside the other)");
     }
-  // The grid's size before the grid is made (10 keys of 100 values would be 1e20 points).
   unsigned long long product = 1;
   std::string sizes;
   for (const auto& a : axes) {
@@ -183,53 +180,74 @@ std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const s
     throw std::invalid_argument("sweep: " + std::to_string(product) + " points x " + std::to_string(tracks) +
                                 " tracks = " + std::to_string(product * tracks) + " tracks, more than the " +
                                 std::to_string(scenario::limits::kMaxTracks) + " a sweep may run (a day of CPU)");
+}
+
+// The overrides of one point as a scenario file over `base` (systematic_scale, not a scenario
+// key, into pt->systematic_scale).
+std::string PointOverrides(const std::string& base, const std::vector<SweepAxis>& axes, const std::string& where,
+                           SweepPoint* pt) {
+  YAML::Node root(YAML::NodeType::Map);
+  root["base"] = base;
+  for (size_t a = 0; a < axes.size(); ++a) {
+    if (axes[a].key == kSystematicScaleKey) {
+      pt->systematic_scale = ParseFactor(pt->values[a], where);
+      continue;
+    }
+    YAML::Node value;
+    try {
+      value = YAML::Load(pt->values[a]);
+    } catch (const YAML::Exception& e) {
+      throw std::invalid_argument(where + ": '" + axes[a].key + "': value '" + pt->values[a] +
+                                  "' is not a YAML scalar: " + e.msg);
+    }
+    const std::vector<std::string> path = Split(axes[a].key, '.');
+    std::vector<YAML::Node> chain{root};
+    for (size_t s = 0; s + 1 < path.size(); ++s) chain.push_back(chain.back()[path[s]]);
+    chain.back()[path.back()] = value;
+  }
+  YAML::Emitter em;
+  em << root;
+  return std::string(em.c_str()) + "\n";
+}
+
+// Point i of the grid: its name, overrides and parsed scenario.
+SweepPoint MakeSweepPoint(const std::string& base, const std::vector<SweepAxis>& axes,
+                          const std::vector<std::string>& values, size_t i, int width, int tracks, long long seed) {
+  SweepPoint pt;
+  pt.index = static_cast<int>(i);
+  pt.values = values;
+  std::ostringstream name;
+  name << std::setw(width) << std::setfill('0') << i << "_" << PointLabel(axes, pt.values);
+  pt.name = name.str();
+  std::string where = "sweep point " + std::to_string(i) + " (";
+  for (size_t a = 0; a < axes.size(); ++a) where += (a ? ", " : "") + axes[a].key + "=" + pt.values[a];
+  where += ")";
+  pt.overrides_yaml = PointOverrides(base, axes, where, &pt);
+  pt.scenario = scenario::ParseScenario(pt.overrides_yaml, where, ".");
+  if (pt.systematic_scale != 1.0) ScaleSystematicErrors(&pt.scenario, pt.systematic_scale);
+  if (tracks > 0) pt.scenario.protocol.tracks = tracks;
+  if (seed >= 0) pt.scenario.seed = static_cast<uint64_t>(seed);
+  pt.scenario.source_file = base;
+  for (size_t k = 0; k < pt.scenario.imus.size(); ++k)
+    noise::Validate(pt.scenario.imus[k].errors, where + ": imus[" + std::to_string(k) + "]");
+  return pt;
+}
+}  // namespace
+
+std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const std::vector<SweepAxis>& axes,
+                                       int tracks, long long seed) {
+  if (axes.empty()) throw std::invalid_argument("sweep: no key to sweep (give --set KEY=V1,V2,...)");
+  if (!fs::is_regular_file(scenario_path))
+    throw std::invalid_argument("sweep: scenario file '" + scenario_path + "' does not exist");
+  const std::string base = fs::absolute(scenario_path).lexically_normal().string();
+  CheckSweepAxes(axes, tracks);
   const auto combos = CartesianProduct(axes);
   if (combos.empty()) throw std::invalid_argument("sweep: a key has no values");
   const int width = std::max<int>(2, static_cast<int>(std::to_string(combos.size() - 1).size()));
 
   std::vector<SweepPoint> points;
-  for (size_t i = 0; i < combos.size(); ++i) {
-    SweepPoint pt;
-    pt.index = static_cast<int>(i);
-    pt.values = combos[i];
-    std::ostringstream name;
-    name << std::setw(width) << std::setfill('0') << i << "_" << PointLabel(axes, pt.values);
-    pt.name = name.str();
-    std::string where = "sweep point " + std::to_string(i) + " (";
-    for (size_t a = 0; a < axes.size(); ++a) where += (a ? ", " : "") + axes[a].key + "=" + pt.values[a];
-    where += ")";
-
-    YAML::Node root(YAML::NodeType::Map);
-    root["base"] = base;
-    for (size_t a = 0; a < axes.size(); ++a) {
-      if (axes[a].key == kSystematicScaleKey) {
-        pt.systematic_scale = ParseFactor(pt.values[a], where);
-        continue;
-      }
-      YAML::Node value;
-      try {
-        value = YAML::Load(pt.values[a]);
-      } catch (const YAML::Exception& e) {
-        throw std::invalid_argument(where + ": '" + axes[a].key + "': value '" + pt.values[a] +
-                                    "' is not a YAML scalar: " + e.msg);
-      }
-      const std::vector<std::string> path = Split(axes[a].key, '.');
-      std::vector<YAML::Node> chain{root};
-      for (size_t s = 0; s + 1 < path.size(); ++s) chain.push_back(chain.back()[path[s]]);
-      chain.back()[path.back()] = value;
-    }
-    YAML::Emitter em;
-    em << root;
-    pt.overrides_yaml = std::string(em.c_str()) + "\n";
-    pt.scenario = scenario::ParseScenario(pt.overrides_yaml, where, ".");
-    if (pt.systematic_scale != 1.0) ScaleSystematicErrors(&pt.scenario, pt.systematic_scale);
-    if (tracks > 0) pt.scenario.protocol.tracks = tracks;
-    if (seed >= 0) pt.scenario.seed = static_cast<uint64_t>(seed);
-    pt.scenario.source_file = base;
-    for (size_t k = 0; k < pt.scenario.imus.size(); ++k)
-      noise::Validate(pt.scenario.imus[k].errors, where + ": imus[" + std::to_string(k) + "]");
-    points.push_back(std::move(pt));
-  }
+  for (size_t i = 0; i < combos.size(); ++i)
+    points.push_back(MakeSweepPoint(base, axes, combos[i], i, width, tracks, seed));
   // The tracks of every point (a point may sweep protocol.tracks itself) within the run's budget.
   long long total = 0;
   for (const auto& pt : points) total += pt.scenario.protocol.tracks;
