@@ -477,6 +477,64 @@ std::string DirOf(const std::string& path) {
   return slash == std::string::npos ? "." : path.substr(0, slash);
 }
 
+// Entry i of 'imus': imu_defaults, or the base scenario's IMU it names (base_imu), with its own
+// keys over them; checked against the IMUs read before it.
+ScenarioImu ReadImuEntry(StrictMap& m, size_t i, const std::string& file, const noise::ImuErrorParams& defaults,
+                         const std::vector<ScenarioImu>& base_imus, const std::vector<ScenarioImu>& imus) {
+  ScenarioImu imu;
+  imu.errors = defaults;
+  std::string from;
+  if (m.Read("base_imu", &from)) {
+    bool found = false;
+    for (const auto& b : base_imus)
+      if (b.name == from) {
+        imu = b;
+        found = true;
+      }
+    if (!found) m.Fail("base_imu", "no IMU named '" + from + "' in the base scenario");
+  }
+  if (imu.name.empty()) imu.name = "imu" + std::to_string(i);
+  m.Read("name", &imu.name);
+  m.Read("mounting_rpy_deg", &imu.mounting_rpy_deg);
+  m.Read("position_m", &imu.position_m);
+  ReadImuErrors(m, &imu.errors);
+  m.Finish();
+  if (imu.name.empty()) m.Fail("name", "must not be empty");
+  for (const auto& other : imus)
+    if (other.name == imu.name) m.Fail("name", "repeats the IMU name '" + imu.name + "'");
+  try {
+    noise::Validate(imu.errors, imu.name);
+  } catch (const noise::ParamError& e) {
+    std::ostringstream os;
+    os << file << ":" << LineOfTerm(m.Yaml(), e.term()) << ": '" << m.Path(e.term()) << "': " << e.what();
+    throw std::invalid_argument(os.str());
+  }
+  return imu;
+}
+
+// imu_defaults and the 'imus' list into sc->imus (a file without 'imus' keeps its base's).
+void ReadImus(StrictMap& top, const std::string& file, Scenario* sc) {
+  const std::vector<ScenarioImu> base_imus = sc->imus;
+  noise::ImuErrorParams defaults;
+  const bool has_defaults = top.Has("imu_defaults");
+  if (has_defaults) {
+    StrictMap d = top.Map("imu_defaults");
+    ReadImuErrors(d, &defaults);
+    d.Finish();
+  }
+  if (top.Has("imus")) {
+    std::vector<ScenarioImu> imus;
+    std::vector<StrictMap> entries = top.MapList("imus");
+    if (entries.empty()) top.Fail("imus", "needs at least one IMU");
+    for (size_t i = 0; i < entries.size(); ++i)
+      imus.push_back(ReadImuEntry(entries[i], i, file, defaults, base_imus, imus));
+    sc->imus = imus;
+  } else if (has_defaults) {
+    top.Fail("imu_defaults", "applies to the imus of the same file, but it has no 'imus'");
+  }
+  if (sc->imus.empty()) top.Fail("imus", "missing required section (a list of at least one IMU)");
+}
+
 void ReadScenarioNode(const YAML::Node& root, const std::string& file, const std::string& base_dir,
                       Scenario* sc, ReadContext* ctx) {
   if (!root || root.IsNull()) throw std::invalid_argument(file + ":1: the scenario is empty");
@@ -493,63 +551,12 @@ void ReadScenarioNode(const YAML::Node& root, const std::string& file, const std
       top.Fail("base", e.what());
     }
   }
-  const std::vector<ScenarioImu> base_imus = sc->imus;
 
   top.Read("name", &sc->name);
   top.Read("description", &sc->description);
   top.Read("seed", &sc->seed);
   top.ReadPositive("imu_rate_hz", &sc->imu_rate_hz);
-
-  noise::ImuErrorParams defaults;
-  const bool has_defaults = top.Has("imu_defaults");
-  if (has_defaults) {
-    StrictMap d = top.Map("imu_defaults");
-    ReadImuErrors(d, &defaults);
-    d.Finish();
-  }
-
-  if (top.Has("imus")) {
-    std::vector<ScenarioImu> imus;
-    std::vector<StrictMap> entries = top.MapList("imus");
-    if (entries.empty()) top.Fail("imus", "needs at least one IMU");
-    for (size_t i = 0; i < entries.size(); ++i) {
-      StrictMap& m = entries[i];
-      ScenarioImu imu;
-      imu.errors = defaults;
-      std::string from;
-      if (m.Read("base_imu", &from)) {
-        bool found = false;
-        for (const auto& b : base_imus)
-          if (b.name == from) {
-            imu = b;
-            found = true;
-          }
-        if (!found) m.Fail("base_imu", "no IMU named '" + from + "' in the base scenario");
-      }
-      if (imu.name.empty()) imu.name = "imu" + std::to_string(i);
-      m.Read("name", &imu.name);
-      m.Read("mounting_rpy_deg", &imu.mounting_rpy_deg);
-      m.Read("position_m", &imu.position_m);
-      ReadImuErrors(m, &imu.errors);
-      m.Finish();
-      if (imu.name.empty()) m.Fail("name", "must not be empty");
-      for (const auto& other : imus)
-        if (other.name == imu.name) m.Fail("name", "repeats the IMU name '" + imu.name + "'");
-      try {
-        noise::Validate(imu.errors, imu.name);
-      } catch (const noise::ParamError& e) {
-        std::ostringstream os;
-        os << file << ":" << LineOfTerm(m.Yaml(), e.term()) << ": '" << m.Path(e.term())
-           << "': " << e.what();
-        throw std::invalid_argument(os.str());
-      }
-      imus.push_back(imu);
-    }
-    sc->imus = imus;
-  } else if (has_defaults) {
-    top.Fail("imu_defaults", "applies to the imus of the same file, but it has no 'imus'");
-  }
-  if (sc->imus.empty()) top.Fail("imus", "missing required section (a list of at least one IMU)");
+  ReadImus(top, file, sc);
 
   Reader r(&top);
   r.Section("motion", [&](Reader& s) { VisitMotion(s, sc->motion); });
