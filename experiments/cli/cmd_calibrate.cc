@@ -59,6 +59,115 @@ void CalibrateRecording(const CalibrateArgs& a) {
   std::cout << "written: " << a.out << ", " << stem << "-bias.csv, " << stem << "-imu.yaml (" << r.synced.track.NumImus()
             << " IMUs: the evaluated ones, in their order; no camchain: a recording has no camera model)\n";
 }
+
+// Each IMU's noise densities: the options', else its sensor.yaml's.
+std::vector<fusion::ImuNoiseDensities> DatasetNoise(const CalibrateArgs& a, const data::Dataset& data) {
+  std::vector<fusion::ImuNoiseDensities> dens;
+  for (const data::DatasetImuSensor& s : data.imu_sensors) {
+    fusion::ImuNoiseDensities d;
+    d.noise_density = a.noise_density > 0 ? a.noise_density : s.gyroscope_noise_density;
+    d.bias_random_walk = a.random_walk > 0 ? a.random_walk : s.gyroscope_random_walk;
+    dens.push_back(d);
+  }
+  return dens;
+}
+
+// Kalibr's view of the same result: densities and positions from the dataset, camera offset as
+// the dataset states it (stage A does not estimate it); written beside --out.
+void WriteKalibrView(const data::Dataset& data, const fusion::StageAResult& r, const std::string& stem) {
+  std::vector<data::KalibrImu> kimus;
+  for (size_t i = 0; i < r.imus.size(); ++i) {
+    data::KalibrImu k;
+    k.rostopic = "/imu" + std::to_string(i);
+    k.update_rate_hz = data.imu_sensors[i].update_rate_hz;  // the stamps' rate
+    k.gyroscope_noise_density = r.imus[i].noise.noise_density;
+    k.gyroscope_random_walk = r.imus[i].noise.bias_random_walk;
+    k.accelerometer_noise_density = data.imu_sensors[i].accelerometer_noise_density;
+    k.accelerometer_random_walk = data.imu_sensors[i].accelerometer_random_walk;
+    k.C = r.imus[i].calib.C;
+    k.b = r.imus[i].bias.b.empty() ? core::Vec3::Zero() : r.imus[i].bias.b.back();
+    k.R_m_i = r.imus[i].calib.R_m_i;
+    k.p_m_i = data.imu_sensors[i].p_b_s;
+    kimus.push_back(k);
+  }
+  data::KalibrCamera kc;
+  kc.width_px = data.camera.width_px;
+  kc.height_px = data.camera.height_px;
+  kc.intrinsics = {data.camera.fx_px, data.camera.fy_px, data.camera.cx_px, data.camera.cy_px};
+  kc.time_offset_s = data.camera.time_offset_s;
+  data::WriteKalibrFiles(kimus, kc, stem + "-imu.yaml", stem + "-camchain-imucam.yaml");
+}
+
+// Per IMU the solve's statistics and, where the dataset states it, the error against the truth.
+void PrintStageA(const data::Track& t, const fusion::StageAResult& r,
+                 const std::vector<fusion::CalibrationTarget>& targets, const fusion::StageACheck& check) {
+  for (size_t i = 0; i < r.imus.size(); ++i) {
+    const auto& imu = r.imus[i];
+    std::cout << "  " << t.imu_names[i] << ": " << imu.iterations << " iterations, cost " << imu.final_cost
+              << ", chi2/dof " << std::setprecision(3) << imu.chi2_per_dof << ", R_m_i 1-sigma [deg] "
+              << imu.sigma_R_m_i_rad.transpose() * 180.0 / M_PI;
+    if (i < targets.size())
+      std::cout << ", error vs truth " << core::AngleBetween(imu.calib.R_m_i, targets[i].calib.R_m_i) * 180 / M_PI
+                << " deg, max |dC| " << (imu.calib.C - targets[i].calib.C).cwiseAbs().maxCoeff()
+                << " (against the constant C the track supports; " << (imu.calib.C - targets[i].C_nominal).cwiseAbs().maxCoeff()
+                << " against the nominal C0)";
+    std::cout << "\n";
+  }
+  if (!targets.empty())
+    std::cout << "stage A check: worst error / tolerance " << std::setprecision(3) << check.worst_ratio << " ("
+              << check.worst << ")\n";
+}
+
+// Stage A on a simulated dataset, checked against its truth, written as calib.yaml and Kalibr's files.
+void CalibrateDataset(const CalibrateArgs& a) {
+  const data::Dataset data = data::ReadDataset(a.dataset);
+  const data::Track& t = data.track;
+  // Each frame weighted by its own covariance where the dataset has one.
+  data::ReferenceOptions ref_opt;
+  ref_opt.time_offset_s = data.camera.time_offset_s;
+  const std::vector<fusion::OrientationReference> refs =
+      data::TrackReferences(t, data::FrameCovariances(data, a.ref_sigma_deg * M_PI / 180.0), ref_opt);
+  int with_cov = 0;
+  for (int j = 0; j < t.NumFrames(); ++j) with_cov += t.ref_valid[j] && data.ref_has_cov[j] ? 1 : 0;
+  const std::vector<fusion::ImuNoiseDensities> dens = DatasetNoise(a, data);
+  fusion::StageAOptions opt;
+  opt.solve.num_threads = a.threads;
+  opt.solve.rate_hold = a.rate_hold;
+  std::cout << "stage A: " << t.NumImus() << " IMUs, " << t.NumImuSamples() << " samples, " << refs.size() << " of "
+            << t.NumFrames() << " camera frames valid (" << with_cov << " with their own covariance)\n";
+  const fusion::StageAResult r = fusion::CalibrateStageA(t.w_meas, refs, dens, opt);
+  // Checked against what a constant C can recover from the dataset's track (its C(t) varies), as
+  // bacsim_truth.yaml states it, or computed from truth.csv for a dataset written before it did.
+  std::vector<fusion::CalibrationTarget> targets = data.stage_a_targets;
+  if (targets.size() != r.imus.size() && !refs.empty())
+    targets = data::ConstantCTargets(t, refs.front().t_s, refs.back().t_s);
+  const fusion::StageACheck check = fusion::CheckStageA(r, targets);
+  const std::vector<std::string>& problems = check.problems;
+  for (const auto& q : problems) std::cerr << "bacsim calibrate: stage A failed: " << q << "\n";
+  if (!problems.empty() && !a.accept_suspect)
+    throw results::SuspectResultError("stage A failed (" + std::to_string(problems.size()) +
+                                      " problems above); " + a.out +
+                                      " not written (pass --accept-suspect to write it anyway)");
+  const std::filesystem::path out(a.out);
+  const std::string stem = (out.parent_path() / out.stem()).string();
+  data::WriteCalibrationYaml(r, a.out);
+  WriteKalibrView(data, r, stem);
+  PrintStageA(t, r, targets, check);
+  for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
+  std::cout << "time " << r.time_s << " s; written: " << a.out << ", " << stem << "-bias.csv, " << stem
+            << "-imu.yaml, " << stem << "-camchain-imucam.yaml\n";
+}
+
+// calibrate's callback. --out and the files beside it are checked before any work: absent or
+// regular files, not links, in an existing folder (calibrate creates no folder).
+void RunCalibrate(const CalibrateArgs& a) {
+  data::CheckCalibrationOutput(a.out);
+  if (!std::filesystem::exists(std::filesystem::symlink_status(std::filesystem::path(a.dataset) / "mav0" / "bacsim_truth.yaml"))) {
+    CalibrateRecording(a);
+    return;
+  }
+  CalibrateDataset(a);
+}
 }  // namespace
 
 void RegisterCalibrateCommand(CLI::App& app) {
@@ -82,94 +191,7 @@ void RegisterCalibrateCommand(CLI::App& app) {
   AddChoiceOption(cmd, "--rate-hold", &a->rate_hold, fusion::kRateHolds, "rate between samples");
   AddThreadsOption(cmd, &a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
-  cmd->callback([a] {
-    // --out and the files beside it are checked before any work: absent or regular files, not
-    // links, in an existing folder (calibrate creates no folder).
-    data::CheckCalibrationOutput(a->out);
-    if (!std::filesystem::exists(std::filesystem::symlink_status(std::filesystem::path(a->dataset) / "mav0" / "bacsim_truth.yaml"))) {
-      CalibrateRecording(*a);
-      return;
-    }
-    const data::Dataset data = data::ReadDataset(a->dataset);
-    const data::Track& t = data.track;
-    // Each frame weighted by its own covariance where the dataset has one.
-    data::ReferenceOptions ref_opt;
-    ref_opt.time_offset_s = data.camera.time_offset_s;
-    const std::vector<fusion::OrientationReference> refs =
-        data::TrackReferences(t, data::FrameCovariances(data, a->ref_sigma_deg * M_PI / 180.0), ref_opt);
-    int with_cov = 0;
-    for (int j = 0; j < t.NumFrames(); ++j) with_cov += t.ref_valid[j] && data.ref_has_cov[j] ? 1 : 0;
-    std::vector<fusion::ImuNoiseDensities> dens;
-    for (const data::DatasetImuSensor& s : data.imu_sensors) {
-      fusion::ImuNoiseDensities d;
-      d.noise_density = a->noise_density > 0 ? a->noise_density : s.gyroscope_noise_density;
-      d.bias_random_walk = a->random_walk > 0 ? a->random_walk : s.gyroscope_random_walk;
-      dens.push_back(d);
-    }
-    fusion::StageAOptions opt;
-    opt.solve.num_threads = a->threads;
-    opt.solve.rate_hold = a->rate_hold;
-    std::cout << "stage A: " << t.NumImus() << " IMUs, " << t.NumImuSamples() << " samples, " << refs.size() << " of "
-              << t.NumFrames() << " camera frames valid (" << with_cov << " with their own covariance)\n";
-    const fusion::StageAResult r = fusion::CalibrateStageA(t.w_meas, refs, dens, opt);
-    // Checked against what a constant C can recover from the dataset's track (its C(t) varies), as
-    // bacsim_truth.yaml states it, or computed from truth.csv for a dataset written before it did.
-    std::vector<fusion::CalibrationTarget> targets = data.stage_a_targets;
-    if (targets.size() != r.imus.size() && !refs.empty())
-      targets = data::ConstantCTargets(t, refs.front().t_s, refs.back().t_s);
-    const fusion::StageACheck check = fusion::CheckStageA(r, targets);
-    const std::vector<std::string>& problems = check.problems;
-    for (const auto& q : problems) std::cerr << "bacsim calibrate: stage A failed: " << q << "\n";
-    if (!problems.empty() && !a->accept_suspect)
-      throw results::SuspectResultError("stage A failed (" + std::to_string(problems.size()) +
-                                            " problems above); " + a->out +
-                                            " not written (pass --accept-suspect to write it anyway)");
-
-    // Kalibr's view of the same result: densities and positions from the dataset, camera offset
-    // as the dataset states it (stage A does not estimate it).
-    std::vector<data::KalibrImu> kimus;
-    for (size_t i = 0; i < r.imus.size(); ++i) {
-      data::KalibrImu k;
-      k.rostopic = "/imu" + std::to_string(i);
-      k.update_rate_hz = data.imu_sensors[i].update_rate_hz;  // the stamps' rate
-      k.gyroscope_noise_density = r.imus[i].noise.noise_density;
-      k.gyroscope_random_walk = r.imus[i].noise.bias_random_walk;
-      k.accelerometer_noise_density = data.imu_sensors[i].accelerometer_noise_density;
-      k.accelerometer_random_walk = data.imu_sensors[i].accelerometer_random_walk;
-      k.C = r.imus[i].calib.C;
-      k.b = r.imus[i].bias.b.empty() ? core::Vec3::Zero() : r.imus[i].bias.b.back();
-      k.R_m_i = r.imus[i].calib.R_m_i;
-      k.p_m_i = data.imu_sensors[i].p_b_s;
-      kimus.push_back(k);
-    }
-    data::KalibrCamera kc;
-    kc.width_px = data.camera.width_px;
-    kc.height_px = data.camera.height_px;
-    kc.intrinsics = {data.camera.fx_px, data.camera.fy_px, data.camera.cx_px, data.camera.cy_px};
-    kc.time_offset_s = data.camera.time_offset_s;
-    const std::filesystem::path out(a->out);
-    const std::string stem = (out.parent_path() / out.stem()).string();
-    data::WriteCalibrationYaml(r, a->out);
-    data::WriteKalibrFiles(kimus, kc, stem + "-imu.yaml", stem + "-camchain-imucam.yaml");
-    for (size_t i = 0; i < r.imus.size(); ++i) {
-      const auto& imu = r.imus[i];
-      std::cout << "  " << t.imu_names[i] << ": " << imu.iterations << " iterations, cost " << imu.final_cost
-                << ", chi2/dof " << std::setprecision(3) << imu.chi2_per_dof << ", R_m_i 1-sigma [deg] "
-                << imu.sigma_R_m_i_rad.transpose() * 180.0 / M_PI;
-      if (i < targets.size())
-        std::cout << ", error vs truth " << core::AngleBetween(imu.calib.R_m_i, targets[i].calib.R_m_i) * 180 / M_PI
-                  << " deg, max |dC| " << (imu.calib.C - targets[i].calib.C).cwiseAbs().maxCoeff()
-                  << " (against the constant C the track supports; " << (imu.calib.C - targets[i].C_nominal).cwiseAbs().maxCoeff()
-                  << " against the nominal C0)";
-      std::cout << "\n";
-    }
-    if (!targets.empty())
-      std::cout << "stage A check: worst error / tolerance " << std::setprecision(3) << check.worst_ratio << " ("
-                << check.worst << ")\n";
-    for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
-    std::cout << "time " << r.time_s << " s; written: " << a->out << ", " << stem << "-bias.csv, " << stem
-              << "-imu.yaml, " << stem << "-camchain-imucam.yaml\n";
-  });
+  cmd->callback([a] { RunCalibrate(*a); });
 }
 
 namespace {

@@ -75,6 +75,136 @@ void FuseRecording(const FuseArgs& a) {
   for (const auto& q : r.suspect) std::cerr << "bacsim fuse: suspect: " << q << "\n";
   ExitIfWithheld(!r.suspect.empty(), a.accept_suspect);
 }
+
+// --method's check: the name of a streaming estimator ("" when it is one, else why not).
+std::string StreamingEstimatorProblem(std::string& s) {
+  try {
+    results::FindStreamingEstimator(s);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// --bac2's IMUs exist in the dataset (--online has no BAC-2).
+void CheckBac2Imus(const FuseArgs& a, const data::Dataset& data) {
+  const int n = data.track.NumImus();
+  for (int i : a.online ? std::vector<int>{} : a.opt.stage_c.bac2_imus)
+    if (i >= n)
+      throw std::invalid_argument("--bac2 " + fusion::Bac2ImusToString(a.opt.stage_c.bac2_imus) + ": IMU " +
+                                  std::to_string(i) + " does not exist: " + a.dataset + " has " + std::to_string(n) +
+                                  " IMUs, imu0..imu" + std::to_string(n - 1) +
+                                  (n == 2 ? " (with two IMUs BAC itself is BAC-2: pass --bac2 \"\")" : ""));
+}
+
+// The calibration's problems, printed; refused unless --accept-suspect. Judged against what a
+// constant C can recover from this track (bacsim_truth.yaml), widened by how far the scenario's
+// systematic errors move C from the nominal: the calibration comes from another track. A dataset
+// written before the constant fit existed is judged against C0.
+std::vector<std::string> CheckCalibration(const FuseArgs& a, const data::Dataset& data,
+                                          const fusion::StageAResult& calib) {
+  const auto& truth = data.track.calib_true;
+  const auto problems =
+      data.stage_a_targets.size() == calib.imus.size()
+          ? fusion::CheckStageA(calib, fusion::TargetsOfAnotherTrack(data.stage_a_targets), 5.0,
+                                fusion::kTruthFloorC).problems
+          : fusion::StageAProblems(calib, truth.size() == calib.imus.size() ? truth
+                                                                            : std::vector<fusion::GyroCalibration>{});
+  for (const auto& q : problems) std::cerr << "bacsim fuse: " << a.calib << ": stage A failed: " << q << "\n";
+  if (!problems.empty() && !a.accept_suspect)
+    throw results::SuspectResultError(a.calib + ": stage A failed (" + std::to_string(problems.size()) +
+                                      " problems above); pass --accept-suspect to fuse with it anyway");
+  return problems;
+}
+
+// BAC's and the oracle's axes, the open-loop errors at the shown horizons, stage B's fit.
+void PrintFuseScores(const FuseArgs& a, const results::ScoredTrack& r) {
+  std::cout << "BAC axes (IMU per x, y, z): imu" << r.stage_c.bac.imu_of_axis[0] << " imu"
+            << r.stage_c.bac.imu_of_axis[1] << " imu" << r.stage_c.bac.imu_of_axis[2]
+            << (r.stage_c.bac.fallback ? " (fallback)" : "") << ", oracle imu" << r.stage_c.oracle.imu_of_axis[0]
+            << " imu" << r.stage_c.oracle.imu_of_axis[1] << " imu" << r.stage_c.oracle.imu_of_axis[2] << "\n";
+  std::cout << "open-loop error [mrad] against the " << fusion::ToString(a.opt.score_against)
+            << " at horizon:\n  method ";
+  const std::vector<double> show = {0.5, 1.0, 2.0, 5.0};
+  for (double h : show) std::cout << std::setw(9) << h << " s";
+  std::cout << "\n";
+  for (const auto& [method, ang] : r.scores.angle_rad) {
+    std::cout << "  " << std::left << std::setw(7) << method << std::right;
+    for (double h : show) {
+      std::string cell = "-";
+      for (size_t q = 0; q < r.scores.horizons_s.size(); ++q)
+        if (std::abs(r.scores.horizons_s[q] - h) < 1e-9) {
+          std::ostringstream os;
+          os << std::fixed << std::setprecision(3) << ang[q] * 1e3;
+          cell = os.str();
+        }
+      std::cout << std::setw(11) << cell;
+    }
+    std::cout << "\n";
+  }
+  const char* weighting = fusion::ToString(a.opt.reference_weighting);
+  std::cout << "stage B chi2/dof " << core::ReadableNumber(r.scores.stage_b_chi2_dof, 3)
+            << " (median over the IMUs; reference weighting " << weighting << ")\n";
+  if (const auto fit = results::StageBFitOf({r.scores}, weighting); !fit.warning.empty())
+    std::cerr << "bacsim fuse: warning: " << fit.warning << "\n";
+}
+
+// The self-check (evaluate.h): scores that cannot be right are no verdict.
+std::vector<std::string> SelfCheckFused(const FuseArgs& a, const data::Dataset& data,
+                                        const fusion::StageAResult& calib, const results::ScoredTrack& r) {
+  results::CheckContext check;
+  check.has_truth = a.opt.score_against == fusion::ScoreAgainst::kTruth;
+  std::vector<fusion::OrientationReference> stated;
+  const auto cov = data::FrameCovariances(data, a.opt.ref_sigma_deg * M_PI / 180.0);
+  for (int j = 0; j < data.track.NumFrames(); ++j)
+    if (data.track.ref_valid[j]) stated.push_back({0.0, core::Mat3::Identity(), cov[j]});
+  // Judged against the sigma stage B weighed the frames by (as evaluate's self-check): the
+  // fixed one under `fixed` (data::FuseDataset's rule), else the stated median.
+  check.ref_sigma_rad = a.opt.reference_weighting == fusion::ReferenceWeighting::kFixed
+                            ? (data.ref_sigma_rad > 0.0 ? data.ref_sigma_rad : a.opt.ref_sigma_deg * M_PI / 180.0)
+                            : results::StatedSigma(stated);
+  check.truth_sigma_rad = check.has_truth ? 0.0 : check.ref_sigma_rad;
+  for (const auto& imu : calib.imus) check.max_noise_density = std::max(check.max_noise_density, imu.noise.noise_density);
+  const auto suspect = results::CheckScores({results::CheckFusedTrack(r, data.track, check)},
+                                            check.has_truth ? "ground truth" : "reference");
+  if (!suspect.empty()) {
+    std::cerr << "bacsim fuse: the self-check finds these scores cannot be right; no verdict:\n";
+    for (const auto& q : suspect) std::cerr << "  - " << q << "\n";
+    if (!a.accept_suspect) std::cerr << "bacsim fuse: exit 3 (pass --accept-suspect to exit 0)\n";
+  }
+  return suspect;
+}
+
+// fuse's callback: a recording (FuseRecording), or a simulated dataset through stages B and C
+// (or streamed with --online).
+void RunFuse(const FuseArgs& a) {
+  if (!std::filesystem::exists(std::filesystem::path(a.dataset) / "mav0" / "bacsim_truth.yaml")) {
+    if (a.online) FuseOnlineRecording(OnlineArgsOf(a));
+    else FuseRecording(a);
+    return;
+  }
+  const data::Dataset data = data::ReadDataset(a.dataset);
+  CheckBac2Imus(a, data);
+  const fusion::StageAResult calib = data::ReadCalibrationYaml(a.calib);
+  const auto problems = CheckCalibration(a, data, calib);
+  if (a.online) {
+    FuseOnlineDataset(OnlineArgsOf(a), data, calib);
+    ExitIfWithheld(!problems.empty(), a.accept_suspect);
+    return;
+  }
+  const results::ScoredTrack r = results::ScoredTrackOf(data::FuseDataset(data, calib, a.opt), 0);
+  core::MakeOutputFolder(a.out);  // fuse --out DIR is created
+  results::WriteResultFolder(a.out, {r.scores});
+  results::WriteTypicalTrackCsv(a.out + "/typical_track.csv", r.rows);
+  // A method that cannot be scored is named, never shown as nan nor left out silently.
+  results::WriteMethodFailures(a.out, r.stage_c.failed_methods);
+  for (const auto& [method, reason] : r.stage_c.failed_methods)
+    std::cerr << "bacsim fuse: " << method << " not scored: " << reason << "\n";
+  PrintFuseScores(a, r);
+  std::cout << "written: " << a.out << "/tracks.csv, axis_choice.csv, typical_track.csv"
+            << (r.stage_c.failed_methods.empty() ? "" : ", method_failures.csv") << "\n";
+  ExitIfWithheld(!SelfCheckFused(a, data, calib, r).empty(), a.accept_suspect);
+}
 }  // namespace
 
 void RegisterFuseCommand(CLI::App& app) {
@@ -119,111 +249,8 @@ void RegisterFuseCommand(CLI::App& app) {
                       "; affine methods such as bac or ave are fixed at the end of the aided part and are not "
                       "streaming estimators)")
       ->needs(online)
-      ->check(CLI::Validator(
-          [](std::string& s) -> std::string {
-            try {
-              results::FindStreamingEstimator(s);
-            } catch (const std::invalid_argument& e) {
-              return e.what();
-            }
-            return "";
-          },
-          "NAME"));
-  cmd->callback([a] {
-    if (!std::filesystem::exists(std::filesystem::path(a->dataset) / "mav0" / "bacsim_truth.yaml")) {
-      if (a->online) FuseOnlineRecording(OnlineArgsOf(*a));
-      else FuseRecording(*a);
-      return;
-    }
-    const data::Dataset data = data::ReadDataset(a->dataset);
-    const int n = data.track.NumImus();
-    for (int i : a->online ? std::vector<int>{} : a->opt.stage_c.bac2_imus)  // --online has no BAC-2
-      if (i >= n)
-        throw std::invalid_argument("--bac2 " + fusion::Bac2ImusToString(a->opt.stage_c.bac2_imus) + ": IMU " +
-                                    std::to_string(i) + " does not exist: " + a->dataset + " has " + std::to_string(n) +
-                                    " IMUs, imu0..imu" + std::to_string(n - 1) +
-                                    (n == 2 ? " (with two IMUs BAC itself is BAC-2: pass --bac2 \"\")" : ""));
-    const fusion::StageAResult calib = data::ReadCalibrationYaml(a->calib);
-    // Judged against what a constant C can recover from this track (bacsim_truth.yaml), widened by
-    // how far the scenario's systematic errors move C from the nominal: the calibration comes from
-    // another track. A dataset written before the constant fit existed is judged against C0.
-    const auto& truth = data.track.calib_true;
-    const auto problems =
-        data.stage_a_targets.size() == calib.imus.size()
-            ? fusion::CheckStageA(calib, fusion::TargetsOfAnotherTrack(data.stage_a_targets), 5.0,
-                                  fusion::kTruthFloorC).problems
-            : fusion::StageAProblems(calib, truth.size() == calib.imus.size() ? truth
-                                                                              : std::vector<fusion::GyroCalibration>{});
-    for (const auto& q : problems) std::cerr << "bacsim fuse: " << a->calib << ": stage A failed: " << q << "\n";
-    if (!problems.empty() && !a->accept_suspect)
-      throw results::SuspectResultError(a->calib + ": stage A failed (" + std::to_string(problems.size()) +
-                                            " problems above); pass --accept-suspect to fuse with it anyway");
-    if (a->online) {
-      FuseOnlineDataset(OnlineArgsOf(*a), data, calib);
-      ExitIfWithheld(!problems.empty(), a->accept_suspect);
-      return;
-    }
-    const results::ScoredTrack r = results::ScoredTrackOf(data::FuseDataset(data, calib, a->opt), 0);
-    core::MakeOutputFolder(a->out);  // fuse --out DIR is created
-    results::WriteResultFolder(a->out, {r.scores});
-    results::WriteTypicalTrackCsv(a->out + "/typical_track.csv", r.rows);
-    // A method that cannot be scored is named, never shown as nan nor left out silently.
-    results::WriteMethodFailures(a->out, r.stage_c.failed_methods);
-    for (const auto& [method, reason] : r.stage_c.failed_methods)
-      std::cerr << "bacsim fuse: " << method << " not scored: " << reason << "\n";
-    std::cout << "BAC axes (IMU per x, y, z): imu" << r.stage_c.bac.imu_of_axis[0] << " imu"
-              << r.stage_c.bac.imu_of_axis[1] << " imu" << r.stage_c.bac.imu_of_axis[2]
-              << (r.stage_c.bac.fallback ? " (fallback)" : "") << ", oracle imu" << r.stage_c.oracle.imu_of_axis[0]
-              << " imu" << r.stage_c.oracle.imu_of_axis[1] << " imu" << r.stage_c.oracle.imu_of_axis[2] << "\n";
-    std::cout << "open-loop error [mrad] against the " << fusion::ToString(a->opt.score_against)
-              << " at horizon:\n  method ";
-    const std::vector<double> show = {0.5, 1.0, 2.0, 5.0};
-    for (double h : show) std::cout << std::setw(9) << h << " s";
-    std::cout << "\n";
-    for (const auto& [method, ang] : r.scores.angle_rad) {
-      std::cout << "  " << std::left << std::setw(7) << method << std::right;
-      for (double h : show) {
-        std::string cell = "-";
-        for (size_t q = 0; q < r.scores.horizons_s.size(); ++q)
-          if (std::abs(r.scores.horizons_s[q] - h) < 1e-9) {
-            std::ostringstream os;
-            os << std::fixed << std::setprecision(3) << ang[q] * 1e3;
-            cell = os.str();
-          }
-        std::cout << std::setw(11) << cell;
-      }
-      std::cout << "\n";
-    }
-    const char* weighting = fusion::ToString(a->opt.reference_weighting);
-    std::cout << "stage B chi2/dof " << core::ReadableNumber(r.scores.stage_b_chi2_dof, 3)
-              << " (median over the IMUs; reference weighting " << weighting << ")\n";
-    if (const auto fit = results::StageBFitOf({r.scores}, weighting); !fit.warning.empty())
-      std::cerr << "bacsim fuse: warning: " << fit.warning << "\n";
-    std::cout << "written: " << a->out << "/tracks.csv, axis_choice.csv, typical_track.csv"
-              << (r.stage_c.failed_methods.empty() ? "" : ", method_failures.csv") << "\n";
-    // The self-check (evaluate.h): scores that cannot be right are no verdict.
-    results::CheckContext check;
-    check.has_truth = a->opt.score_against == fusion::ScoreAgainst::kTruth;
-    std::vector<fusion::OrientationReference> stated;
-    const auto cov = data::FrameCovariances(data, a->opt.ref_sigma_deg * M_PI / 180.0);
-    for (int j = 0; j < data.track.NumFrames(); ++j)
-      if (data.track.ref_valid[j]) stated.push_back({0.0, core::Mat3::Identity(), cov[j]});
-    // Judged against the sigma stage B weighed the frames by (as evaluate's self-check): the
-    // fixed one under `fixed` (data::FuseDataset's rule), else the stated median.
-    check.ref_sigma_rad = a->opt.reference_weighting == fusion::ReferenceWeighting::kFixed
-                              ? (data.ref_sigma_rad > 0.0 ? data.ref_sigma_rad : a->opt.ref_sigma_deg * M_PI / 180.0)
-                              : results::StatedSigma(stated);
-    check.truth_sigma_rad = check.has_truth ? 0.0 : check.ref_sigma_rad;
-    for (const auto& imu : calib.imus) check.max_noise_density = std::max(check.max_noise_density, imu.noise.noise_density);
-    const auto suspect = results::CheckScores({results::CheckFusedTrack(r, data.track, check)},
-                                                  check.has_truth ? "ground truth" : "reference");
-    if (!suspect.empty()) {
-      std::cerr << "bacsim fuse: the self-check finds these scores cannot be right; no verdict:\n";
-      for (const auto& q : suspect) std::cerr << "  - " << q << "\n";
-      if (!a->accept_suspect) std::cerr << "bacsim fuse: exit 3 (pass --accept-suspect to exit 0)\n";
-    }
-    ExitIfWithheld(!suspect.empty(), a->accept_suspect);
-  });
+      ->check(CLI::Validator(StreamingEstimatorProblem, "NAME"));
+  cmd->callback([a] { RunFuse(*a); });
 }
 
 namespace {

@@ -112,6 +112,63 @@ void RunUntilVerdict(scenario::Scenario config, runner::RunOptions opt, const Ru
   }
 }
 
+runner::RunOptions RunOptionsOf(const RunArgs& args) {
+  runner::RunOptions opt;
+  opt.out_dir = args.out;
+  opt.threads = args.threads;
+  opt.resume = args.resume;
+  opt.progress = !args.quiet;
+  if (!args.shard.empty()) opt.shard = results::ParseShard(args.shard, "--shard");
+  opt.stage_a_wait_s = args.wait_stage_a_s;
+  opt.interrupt = CatchInterrupts();
+  opt.accept_suspect = args.accept_suspect;
+  opt.truth_cache = args.truth_cache;
+  return opt;
+}
+
+// run's callback: the scenario's tracks (or --until-verdict's looks), their summary and report.
+void RunScenario(const RunArgs& args) {
+  scenario::Scenario config = scenario::LoadScenario(scenario::FindScenarioFile(args.scenario));
+  if (args.tracks > 0) config.protocol.tracks = args.tracks;
+  if (args.seed >= 0) config.seed = static_cast<uint64_t>(args.seed);
+  const runner::RunOptions opt = RunOptionsOf(args);
+  if (args.until_verdict) {
+    RunUntilVerdict(config, opt, args);
+    return;
+  }
+  if (std::filesystem::exists(std::filesystem::path(args.out) / "sequential.json"))
+    throw CLI::ValidationError("--until-verdict", args.out + " holds a sequential run (sequential.json): continue it "
+                               "with --until-verdict --resume and its options, or choose another --out");
+  auto r = runner::RunExperiment(config, opt);
+  const std::string part = !opt.shard.given ? "" : " (shard " + opt.shard.Label() + ")";
+  if (r.interrupted) {
+    std::cerr << "bacsim: interrupted" << part << ": the finished tracks are saved in " << args.out
+              << "; rerun with --resume" << (!opt.shard.given ? "" : " or the same --shard") << " to finish\n";
+    SetExitCode(130);
+    return;
+  }
+  std::cout << "scenario " << config.name << ", seed " << config.seed << part << ": " << r.tracks_run
+            << " tracks run, " << r.tracks_resumed << " resumed, " << r.tracks_busy
+            << " left to another process, " << r.tracks_excluded << " excluded\n";
+  PrintTimings(r);
+  if (!r.summarized) {
+    if (r.tracks_busy > 0)
+      std::cerr << "bacsim: " << r.tracks_busy << " tracks are being run by another process in " << args.out
+                << "; the process that finishes the last track writes summary.json (if it stops first: bacsim run "
+                << "--resume with --out " << args.out << ")\n";
+    else
+      std::cout << "shard done; once every shard is: bacsim summarize " << args.out << "\n";
+    return;
+  }
+  PrintHeadline(r.summary);
+  if (!args.no_report) {
+    const ReportTime t = DrawReport("make_report.py", args.out);  // it prints the report's path
+    runner::AddReportTime(&r, t.wall_s, t.cpu_s);
+    PrintExplained(r);
+  }
+  ExitIfWithheld(!r.summary.verdict_withheld.empty(), args.accept_suspect);
+}
+
 }  // namespace
 
 void RegisterRunCommand(CLI::App& app) {
@@ -163,56 +220,7 @@ void RegisterRunCommand(CLI::App& app) {
   AddChoiceOption(cmd, "--spending", &args->spending, results::kAllSpendings,
                   "the alpha-spending function of --until-verdict")
       ->needs(until);
-  cmd->callback([args] {
-    scenario::Scenario config = scenario::LoadScenario(scenario::FindScenarioFile(args->scenario));
-    if (args->tracks > 0) config.protocol.tracks = args->tracks;
-    if (args->seed >= 0) config.seed = static_cast<uint64_t>(args->seed);
-    runner::RunOptions opt;
-    opt.out_dir = args->out;
-    opt.threads = args->threads;
-    opt.resume = args->resume;
-    opt.progress = !args->quiet;
-    if (!args->shard.empty()) opt.shard = results::ParseShard(args->shard, "--shard");
-    opt.stage_a_wait_s = args->wait_stage_a_s;
-    opt.interrupt = CatchInterrupts();
-    opt.accept_suspect = args->accept_suspect;
-    opt.truth_cache = args->truth_cache;
-    if (args->until_verdict) {
-      RunUntilVerdict(config, opt, *args);
-      return;
-    }
-    if (std::filesystem::exists(std::filesystem::path(args->out) / "sequential.json"))
-      throw CLI::ValidationError("--until-verdict", args->out + " holds a sequential run (sequential.json): continue it "
-                                 "with --until-verdict --resume and its options, or choose another --out");
-    auto r = runner::RunExperiment(config, opt);
-    const std::string part = !opt.shard.given ? "" : " (shard " + opt.shard.Label() + ")";
-    if (r.interrupted) {
-      std::cerr << "bacsim: interrupted" << part << ": the finished tracks are saved in " << args->out
-                << "; rerun with --resume" << (!opt.shard.given ? "" : " or the same --shard") << " to finish\n";
-      SetExitCode(130);
-      return;
-    }
-    std::cout << "scenario " << config.name << ", seed " << config.seed << part << ": " << r.tracks_run
-              << " tracks run, " << r.tracks_resumed << " resumed, " << r.tracks_busy
-              << " left to another process, " << r.tracks_excluded << " excluded\n";
-    PrintTimings(r);
-    if (!r.summarized) {
-      if (r.tracks_busy > 0)
-        std::cerr << "bacsim: " << r.tracks_busy << " tracks are being run by another process in " << args->out
-                  << "; the process that finishes the last track writes summary.json (if it stops first: bacsim run "
-                  << "--resume with --out " << args->out << ")\n";
-      else
-        std::cout << "shard done; once every shard is: bacsim summarize " << args->out << "\n";
-      return;
-    }
-    PrintHeadline(r.summary);
-    if (!args->no_report) {
-      const ReportTime t = DrawReport("make_report.py", args->out);  // it prints the report's path
-      runner::AddReportTime(&r, t.wall_s, t.cpu_s);
-      PrintExplained(r);
-    }
-    ExitIfWithheld(!r.summary.verdict_withheld.empty(), args->accept_suspect);
-  });
+  cmd->callback([args] { RunScenario(*args); });
 }
 
 namespace {

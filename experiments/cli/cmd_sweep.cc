@@ -53,6 +53,66 @@ void PrintTable(const runner::SweepResult& r) {
     std::cout << std::fixed << std::setprecision(1) << "  (" << r.results[i].time_s << " s)\n";
   }
 }
+runner::SweepOptions SweepOptionsOf(const SweepArgs& args) {
+  runner::SweepOptions opt;
+  opt.out_dir = args.out;
+  opt.tracks = args.tracks;
+  opt.seed = args.seed;
+  opt.threads = args.threads;
+  opt.resume = args.resume;
+  opt.progress = !args.quiet;
+  if (!args.shard.empty()) opt.shard = results::ParseShard(args.shard, "--shard");
+  opt.stage_a_wait_s = args.wait_stage_a_s;
+  opt.interrupt = CatchInterrupts();
+  opt.accept_suspect = args.accept_suspect;
+  opt.truth_cache = args.truth_cache;
+  return opt;
+}
+
+// sweep's callback: every point's run, the sweep's tables and report; exit 3 for a withheld
+// verdict or a failed point.
+void RunSweepPoints(const SweepArgs& args) {
+  std::vector<results::SweepAxis> axes;
+  for (const auto& s : args.sets) axes.push_back(results::ParseSweepAxis(s));
+  const runner::SweepOptions opt = SweepOptionsOf(args);
+  const auto r = runner::RunSweep(scenario::FindScenarioFile(args.scenario), axes, opt);
+  if (r.interrupted) {
+    std::cerr << "bacsim: interrupted: " << r.results.size() << " of " << r.points.size()
+              << " points finished, the tracks run so far are saved in " << args.out
+              << "; rerun with --resume to finish\n";
+    SetExitCode(130);
+    return;
+  }
+  if (!r.summarized) {
+    std::cout << r.points.size() << " points, shard " << opt.shard.Label()
+              << " done; once every shard is: bacsim summarize " << args.out << "\n";
+    return;
+  }
+  std::cout << r.points.size() << " points\n";
+  PrintTable(r);
+  std::cout << "table: " << r.csv_path << "\n";
+  if (args.point_reports)
+    for (size_t i = 0; i < r.points.size(); ++i)
+      if (r.results[i].failure.empty())
+        DrawReport("make_report.py", (std::filesystem::path(args.out) / "points" / r.points[i].name).string());
+  if (!args.no_report) {
+    DrawReport("make_sweep_report.py", args.out);
+    std::cout << "report: " << args.out << "/sweep.html\n";
+  }
+  bool withheld = false;
+  std::string failed;
+  for (size_t i = 0; i < r.results.size(); ++i) {
+    withheld |= !r.results[i].run.summary.verdict_withheld.empty();
+    if (!r.results[i].failure.empty()) failed += "\n  " + r.points[i].name + ": " + r.results[i].failure;
+  }
+  ExitIfWithheld(withheld, args.accept_suspect);
+  if (!failed.empty()) {
+    // Failed points have no result at all: exit 3 even with --accept-suspect.
+    std::cerr << "bacsim sweep: points failed and withheld (the others are in the tables):" << failed << "\n";
+    SetExitCode(results::kExitSuspect);
+  }
+}
+
 }  // namespace
 
 void RegisterSweepCommand(CLI::App& app) {
@@ -89,58 +149,7 @@ void RegisterSweepCommand(CLI::App& app) {
   cmd->add_flag("--point-reports", args->point_reports, "also draw each point's own figures and report.html");
   cmd->add_flag("--no-report", args->no_report, "skip fig_sweep.* and sweep.md/.html");
   cmd->add_flag("--quiet", args->quiet, "no progress display");
-  cmd->callback([args] {
-    std::vector<results::SweepAxis> axes;
-    for (const auto& s : args->sets) axes.push_back(results::ParseSweepAxis(s));
-    runner::SweepOptions opt;
-    opt.out_dir = args->out;
-    opt.tracks = args->tracks;
-    opt.seed = args->seed;
-    opt.threads = args->threads;
-    opt.resume = args->resume;
-    opt.progress = !args->quiet;
-    if (!args->shard.empty()) opt.shard = results::ParseShard(args->shard, "--shard");
-    opt.stage_a_wait_s = args->wait_stage_a_s;
-    opt.interrupt = CatchInterrupts();
-    opt.accept_suspect = args->accept_suspect;
-    opt.truth_cache = args->truth_cache;
-    const auto r = runner::RunSweep(scenario::FindScenarioFile(args->scenario), axes, opt);
-    if (r.interrupted) {
-      std::cerr << "bacsim: interrupted: " << r.results.size() << " of " << r.points.size()
-                << " points finished, the tracks run so far are saved in " << args->out
-                << "; rerun with --resume to finish\n";
-      SetExitCode(130);
-      return;
-    }
-    if (!r.summarized) {
-      std::cout << r.points.size() << " points, shard " << opt.shard.Label()
-                << " done; once every shard is: bacsim summarize " << args->out << "\n";
-      return;
-    }
-    std::cout << r.points.size() << " points\n";
-    PrintTable(r);
-    std::cout << "table: " << r.csv_path << "\n";
-    if (args->point_reports)
-      for (size_t i = 0; i < r.points.size(); ++i)
-        if (r.results[i].failure.empty())
-          DrawReport("make_report.py", (std::filesystem::path(args->out) / "points" / r.points[i].name).string());
-    if (!args->no_report) {
-      DrawReport("make_sweep_report.py", args->out);
-      std::cout << "report: " << args->out << "/sweep.html\n";
-    }
-    bool withheld = false;
-    std::string failed;
-    for (size_t i = 0; i < r.results.size(); ++i) {
-      withheld |= !r.results[i].run.summary.verdict_withheld.empty();
-      if (!r.results[i].failure.empty()) failed += "\n  " + r.points[i].name + ": " + r.results[i].failure;
-    }
-    ExitIfWithheld(withheld, args->accept_suspect);
-    if (!failed.empty()) {
-      // Failed points have no result at all: exit 3 even with --accept-suspect.
-      std::cerr << "bacsim sweep: points failed and withheld (the others are in the tables):" << failed << "\n";
-      SetExitCode(results::kExitSuspect);
-    }
-  });
+  cmd->callback([args] { RunSweepPoints(*args); });
 }
 
 namespace {

@@ -33,6 +33,61 @@ struct SyncArgs {
   double center_s = 0.0;
   std::string curve;
 };
+
+// The estimate as sync prints it, and its correlation curve into --curve.
+void PrintSync(const SyncArgs& s, const data::TimeOffsetEstimate& est, const std::string& a_counts,
+               const std::string& b_label, const std::string& b_counts) {
+  if (s.reference)
+    std::cout << "offset: t_B = t_A + offset, offset = " << Seconds(est.offset_s) << " s  (B = reference " << s.b
+              << ", A = gyro " << s.a << ")\n";
+  else
+    std::cout << "offset: t_A = t_B + offset, offset = " << Seconds(est.offset_s) << " s  (A = " << s.a
+              << ", B = " << s.b << ")\n";
+  std::cout << std::setprecision(4) << "peak correlation " << est.peak_correlation << ", second peak "
+            << est.second_peak_ratio << " of it";
+  if (std::isfinite(est.second_peak_offset_s)) std::cout << " (at " << Seconds(est.second_peak_offset_s) << " s)";
+  std::cout << std::setprecision(12) << "\nsearch " << Seconds(est.center_s) << " +- " << est.max_offset_s << " s, grid "
+            << std::setprecision(4) << est.grid_step_s * 1e3 << " ms, low-pass " << est.lowpass_hz << " Hz, "
+            << est.intervals_used << " intervals\n";
+  std::cout << "A: " << a_counts << "\n" << b_label << b_counts << "\n";
+  if (!s.curve.empty()) {
+    std::ostringstream os;
+    os << std::setprecision(17) << "offset_s,correlation\n";
+    for (size_t k = 0; k < est.lags_s.size(); ++k) os << est.lags_s[k] << "," << est.correlation[k] << "\n";
+    core::WriteAtomically(s.curve, os.str());
+    std::cout << "written: " << s.curve << "\n";
+  }
+}
+
+// sync's callback (center_given: --center-s was given).
+void RunSync(const SyncArgs& s, bool center_given) {
+  data::TimeOffsetOptions opt = s.opt;
+  if (center_given) opt.center_s = s.center_s;
+  if (!s.curve.empty()) core::CheckOutputFile(s.curve);  // before the work: no FIFO, device or link
+  data::SampleCounts ca, cb;
+  // What the readers repaired (a wrapped clock) or found doubtful, before any estimate can fail.
+  const auto warn = [](const std::vector<std::string>& warnings) {
+    for (const std::string& w : warnings) std::cerr << "bacsim: warning: " << w << "\n";
+  };
+  const data::RateLog a = data::ReadGyroCsv(s.a, &ca);
+  warn(ca.warnings);
+  data::TimeOffsetEstimate est;
+  std::string b_counts, b_label = "B: ";
+  if (s.reference) {
+    const data::RecordedAttitude ref = data::ReadAttitudeCsv(s.b);
+    warn(ref.counts.warnings);
+    b_label = "B (" + ref.layout + " layout): ";
+    b_counts = data::Describe(ref.counts);
+    // Reference minus gyro: t_B = t_A + offset.
+    est = data::EstimateReferenceOffset(ref.t_s, ref.R_w_m, std::vector<bool>(ref.t_s.size(), true), a, opt);
+  } else {
+    const data::RateLog b = data::ReadGyroCsv(s.b, &cb);
+    warn(cb.warnings);
+    b_counts = data::Describe(cb);
+    est = data::EstimateGyroOffset(a, b, opt);
+  }
+  PrintSync(s, est, data::Describe(ca), b_label, b_counts);
+}
 }  // namespace
 
 void RegisterSyncCommand(CLI::App& app) {
@@ -69,52 +124,7 @@ void RegisterSyncCommand(CLI::App& app) {
   cmd->add_option("--min-correlation", s->opt.min_peak_correlation, "refuse a weaker peak correlation")
       ->capture_default_str()->check(Number(-1.0, 1.0, false, "a correlation"));
   cmd->add_option("--curve", s->curve, "write the correlation over the searched offsets to this CSV (offset_s,correlation)");
-  cmd->callback([s, center] {
-    if (center->count() > 0) s->opt.center_s = s->center_s;
-    if (!s->curve.empty()) core::CheckOutputFile(s->curve);  // before the work: no FIFO, device or link
-    data::SampleCounts ca, cb;
-    // What the readers repaired (a wrapped clock) or found doubtful, before any estimate can fail.
-    const auto warn = [](const std::vector<std::string>& warnings) {
-      for (const std::string& w : warnings) std::cerr << "bacsim: warning: " << w << "\n";
-    };
-    const data::RateLog a = data::ReadGyroCsv(s->a, &ca);
-    warn(ca.warnings);
-    data::TimeOffsetEstimate est;
-    std::string b_counts, b_label = "B: ";
-    if (s->reference) {
-      const data::RecordedAttitude ref = data::ReadAttitudeCsv(s->b);
-      warn(ref.counts.warnings);
-      b_label = "B (" + ref.layout + " layout): ";
-      b_counts = data::Describe(ref.counts);
-      // Reference minus gyro: t_B = t_A + offset.
-      est = data::EstimateReferenceOffset(ref.t_s, ref.R_w_m, std::vector<bool>(ref.t_s.size(), true), a, s->opt);
-    } else {
-      const data::RateLog b = data::ReadGyroCsv(s->b, &cb);
-      warn(cb.warnings);
-      b_counts = data::Describe(cb);
-      est = data::EstimateGyroOffset(a, b, s->opt);
-    }
-    if (s->reference)
-      std::cout << "offset: t_B = t_A + offset, offset = " << Seconds(est.offset_s) << " s  (B = reference " << s->b
-                << ", A = gyro " << s->a << ")\n";
-    else
-      std::cout << "offset: t_A = t_B + offset, offset = " << Seconds(est.offset_s) << " s  (A = " << s->a
-                << ", B = " << s->b << ")\n";
-    std::cout << std::setprecision(4) << "peak correlation " << est.peak_correlation << ", second peak "
-              << est.second_peak_ratio << " of it";
-    if (std::isfinite(est.second_peak_offset_s)) std::cout << " (at " << Seconds(est.second_peak_offset_s) << " s)";
-    std::cout << std::setprecision(12) << "\nsearch " << Seconds(est.center_s) << " +- " << est.max_offset_s << " s, grid "
-              << std::setprecision(4) << est.grid_step_s * 1e3 << " ms, low-pass " << est.lowpass_hz << " Hz, "
-              << est.intervals_used << " intervals\n";
-    std::cout << "A: " << data::Describe(ca) << "\n" << b_label << b_counts << "\n";
-    if (!s->curve.empty()) {
-      std::ostringstream os;
-      os << std::setprecision(17) << "offset_s,correlation\n";
-      for (size_t k = 0; k < est.lags_s.size(); ++k) os << est.lags_s[k] << "," << est.correlation[k] << "\n";
-      core::WriteAtomically(s->curve, os.str());
-      std::cout << "written: " << s->curve << "\n";
-    }
-  });
+  cmd->callback([s, center] { RunSync(*s, center->count() > 0); });
 }
 
 namespace {
