@@ -155,10 +155,13 @@ def find_functions(src):
             if not stack or stack[-1][0] == "scope":
                 last, pending = k + 1, None
         elif c == "{":
-            if stack and stack[-1][0] != "scope":
+            if stack and stack[-1][0] not in ("scope", "paren"):
                 stack.append(("inner", None, None))
                 continue
             header = text[last:k]
+            if header.count("(") > header.count(")"):  # `f(Options o = {})`: inside an argument list
+                stack.append(("paren", None, None))
+                continue
             kind = classify(header) if pending is None else "function"
             start = header_start(text, last, k) if pending is None else pending[0]
             name = function_name(header) if pending is None else pending[1]
@@ -169,7 +172,7 @@ def find_functions(src):
             if not stack:
                 continue
             kind, start, name = stack.pop()
-            if stack and stack[-1][0] != "scope":
+            if kind == "paren" or (stack and stack[-1][0] != "scope"):
                 continue
             if kind == "function":
                 rest = text[k + 1:k + 200].lstrip()
@@ -223,4 +226,8 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    try:
+        sys.exit(main(sys.argv[1:]))
+    except BrokenPipeError:  # `... | head`
+        sys.stderr.close()
+        sys.exit(1)
