@@ -109,8 +109,8 @@ void PrintStageA(const data::Track& t, const fusion::StageAResult& r,
     if (i < targets.size())
       std::cout << ", error vs truth " << core::AngleBetween(imu.calib.R_m_i, targets[i].calib.R_m_i) * 180 / M_PI
                 << " deg, max |dC| " << (imu.calib.C - targets[i].calib.C).cwiseAbs().maxCoeff()
-                << " (against the constant C the track supports; " << (imu.calib.C - targets[i].C_nominal).cwiseAbs().maxCoeff()
-                << " against the nominal C0)";
+                << " (against the constant C the track supports; "
+                << (imu.calib.C - targets[i].C_nominal).cwiseAbs().maxCoeff() << " against the nominal C0)";
     std::cout << "\n";
   }
   if (!targets.empty())
@@ -145,24 +145,24 @@ void CalibrateDataset(const CalibrateArgs& a) {
   const std::vector<std::string>& problems = check.problems;
   for (const auto& q : problems) std::cerr << "bacsim calibrate: stage A failed: " << q << "\n";
   if (!problems.empty() && !a.accept_suspect)
-    throw results::SuspectResultError("stage A failed (" + std::to_string(problems.size()) +
-                                      " problems above); " + a.out +
-                                      " not written (pass --accept-suspect to write it anyway)");
+    throw results::SuspectResultError("stage A failed (" + std::to_string(problems.size()) + " problems above); " +
+                                      a.out + " not written (pass --accept-suspect to write it anyway)");
   const std::filesystem::path out(a.out);
   const std::string stem = (out.parent_path() / out.stem()).string();
   data::WriteCalibrationYaml(r, a.out);
   WriteKalibrView(data, r, stem);
   PrintStageA(t, r, targets, check);
   for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
-  std::cout << "time " << r.time_s << " s; written: " << a.out << ", " << stem << "-bias.csv, " << stem
-            << "-imu.yaml, " << stem << "-camchain-imucam.yaml\n";
+  std::cout << "time " << r.time_s << " s; written: " << a.out << ", " << stem << "-bias.csv, " << stem << "-imu.yaml, "
+            << stem << "-camchain-imucam.yaml\n";
 }
 
 // calibrate's callback. --out and the files beside it are checked before any work: absent or
 // regular files, not links, in an existing folder (calibrate creates no folder).
 void RunCalibrate(const CalibrateArgs& a) {
   data::CheckCalibrationOutput(a.out);
-  if (!std::filesystem::exists(std::filesystem::symlink_status(std::filesystem::path(a.dataset) / "mav0" / "bacsim_truth.yaml"))) {
+  if (!std::filesystem::exists(
+          std::filesystem::symlink_status(std::filesystem::path(a.dataset) / "mav0" / "bacsim_truth.yaml"))) {
     CalibrateRecording(a);
     return;
   }

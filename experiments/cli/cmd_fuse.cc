@@ -106,10 +106,10 @@ std::vector<std::string> CheckCalibration(const FuseArgs& a, const data::Dataset
   const auto& truth = data.track.calib_true;
   const auto problems =
       data.stage_a_targets.size() == calib.imus.size()
-          ? fusion::CheckStageA(calib, fusion::TargetsOfAnotherTrack(data.stage_a_targets), 5.0,
-                                fusion::kTruthFloorC).problems
-          : fusion::StageAProblems(calib, truth.size() == calib.imus.size() ? truth
-                                                                            : std::vector<fusion::GyroCalibration>{});
+          ? fusion::CheckStageA(calib, fusion::TargetsOfAnotherTrack(data.stage_a_targets), 5.0, fusion::kTruthFloorC)
+                .problems
+          : fusion::StageAProblems(calib,
+                                   truth.size() == calib.imus.size() ? truth : std::vector<fusion::GyroCalibration>{});
   for (const auto& q : problems) std::cerr << "bacsim fuse: " << a.calib << ": stage A failed: " << q << "\n";
   if (!problems.empty() && !a.accept_suspect)
     throw results::SuspectResultError(a.calib + ": stage A failed (" + std::to_string(problems.size()) +
@@ -150,8 +150,8 @@ void PrintFuseScores(const FuseArgs& a, const results::ScoredTrack& r) {
 }
 
 // The self-check (evaluate.h): scores that cannot be right are no verdict.
-std::vector<std::string> SelfCheckFused(const FuseArgs& a, const data::Dataset& data,
-                                        const fusion::StageAResult& calib, const results::ScoredTrack& r) {
+std::vector<std::string> SelfCheckFused(const FuseArgs& a, const data::Dataset& data, const fusion::StageAResult& calib,
+                                        const results::ScoredTrack& r) {
   results::CheckContext check;
   check.has_truth = a.opt.score_against == fusion::ScoreAgainst::kTruth;
   std::vector<fusion::OrientationReference> stated;
@@ -164,7 +164,8 @@ std::vector<std::string> SelfCheckFused(const FuseArgs& a, const data::Dataset& 
                             ? (data.ref_sigma_rad > 0.0 ? data.ref_sigma_rad : a.opt.ref_sigma_deg * M_PI / 180.0)
                             : results::StatedSigma(stated);
   check.truth_sigma_rad = check.has_truth ? 0.0 : check.ref_sigma_rad;
-  for (const auto& imu : calib.imus) check.max_noise_density = std::max(check.max_noise_density, imu.noise.noise_density);
+  for (const auto& imu : calib.imus)
+    check.max_noise_density = std::max(check.max_noise_density, imu.noise.noise_density);
   const auto suspect = results::CheckScores({results::CheckFusedTrack(r, data.track, check)},
                                             check.has_truth ? "ground truth" : "reference");
   if (!suspect.empty()) {
@@ -179,8 +180,10 @@ std::vector<std::string> SelfCheckFused(const FuseArgs& a, const data::Dataset& 
 // (or streamed with --online).
 void RunFuse(const FuseArgs& a) {
   if (!std::filesystem::exists(std::filesystem::path(a.dataset) / "mav0" / "bacsim_truth.yaml")) {
-    if (a.online) FuseOnlineRecording(OnlineArgsOf(a));
-    else FuseRecording(a);
+    if (a.online)
+      FuseOnlineRecording(OnlineArgsOf(a));
+    else
+      FuseRecording(a);
     return;
   }
   const data::Dataset data = data::ReadDataset(a.dataset);

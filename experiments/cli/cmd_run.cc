@@ -137,8 +137,10 @@ void RunScenario(const RunArgs& args) {
     return;
   }
   if (std::filesystem::exists(std::filesystem::path(args.out) / "sequential.json"))
-    throw CLI::ValidationError("--until-verdict", args.out + " holds a sequential run (sequential.json): continue it "
-                               "with --until-verdict --resume and its options, or choose another --out");
+    throw CLI::ValidationError("--until-verdict",
+                               args.out +
+                                   " holds a sequential run (sequential.json): continue it "
+                                   "with --until-verdict --resume and its options, or choose another --out");
   auto r = runner::RunExperiment(config, opt);
   const std::string part = !opt.shard.given ? "" : " (shard " + opt.shard.Label() + ")";
   if (r.interrupted) {
@@ -147,9 +149,9 @@ void RunScenario(const RunArgs& args) {
     SetExitCode(130);
     return;
   }
-  std::cout << "scenario " << config.name << ", seed " << config.seed << part << ": " << r.tracks_run
-            << " tracks run, " << r.tracks_resumed << " resumed, " << r.tracks_busy
-            << " left to another process, " << r.tracks_excluded << " excluded\n";
+  std::cout << "scenario " << config.name << ", seed " << config.seed << part << ": " << r.tracks_run << " tracks run, "
+            << r.tracks_resumed << " resumed, " << r.tracks_busy << " left to another process, " << r.tracks_excluded
+            << " excluded\n";
   PrintTimings(r);
   if (!r.summarized) {
     if (r.tracks_busy > 0)

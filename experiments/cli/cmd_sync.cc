@@ -46,9 +46,9 @@ void PrintSync(const SyncArgs& s, const data::TimeOffsetEstimate& est, const std
   std::cout << std::setprecision(4) << "peak correlation " << est.peak_correlation << ", second peak "
             << est.second_peak_ratio << " of it";
   if (std::isfinite(est.second_peak_offset_s)) std::cout << " (at " << Seconds(est.second_peak_offset_s) << " s)";
-  std::cout << std::setprecision(12) << "\nsearch " << Seconds(est.center_s) << " +- " << est.max_offset_s << " s, grid "
-            << std::setprecision(4) << est.grid_step_s * 1e3 << " ms, low-pass " << est.lowpass_hz << " Hz, "
-            << est.intervals_used << " intervals\n";
+  std::cout << std::setprecision(12) << "\nsearch " << Seconds(est.center_s) << " +- " << est.max_offset_s
+            << " s, grid " << std::setprecision(4) << est.grid_step_s * 1e3 << " ms, low-pass " << est.lowpass_hz
+            << " Hz, " << est.intervals_used << " intervals\n";
   std::cout << "A: " << a_counts << "\n" << b_label << b_counts << "\n";
   if (!s.curve.empty()) {
     std::ostringstream os;

@@ -277,8 +277,8 @@ struct Linearization {
   Eigen::SparseMatrix<double> J_s;
   Eigen::MatrixXd H_sp;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;  // of H_ss = J_s^T J_s
-  Eigen::MatrixXd X;                                         // H_ss^-1 H_sp (empty: H_ss singular)
-  Mat9 info = Mat9::Zero();                                  // of (C, R_m_i), the states eliminated
+  Eigen::MatrixXd X;                                        // H_ss^-1 H_sp (empty: H_ss singular)
+  Mat9 info = Mat9::Zero();                                 // of (C, R_m_i), the states eliminated
 };
 
 // Reference residuals beyond the robust loss's threshold after a least-squares fit.
@@ -346,8 +346,8 @@ ImuSolver::ImuSolver(const ImuJob& job)
       L_(*job.layout),
       num_nodes_(static_cast<int>(L_.t_node.size())),
       num_bias_(static_cast<int>(L_.bias_begin_s.size())),
-      failed_(std::string(job.estimate_calib ? "stage A" : "stage B") + " failed: imu" +
-              std::to_string(job.index) + ": "),
+      failed_(std::string(job.estimate_calib ? "stage A" : "stage B") + " failed: imu" + std::to_string(job.index) +
+              ": "),
       problem_(ProblemOptions()) {}
 
 ceres::Problem::Options ImuSolver::ProblemOptions() {
@@ -406,8 +406,7 @@ std::vector<std::vector<RateSegment>> ImuSolver::StartValues() {
       ++j;
     }
     internal::RotToQuat(R, q_[n].data());
-    if (n + 1 < num_nodes_)
-      R = R * R_m_i * internal::Preintegrate(segs[n], job_.calib.C, b0) * R_m_i.transpose();
+    if (n + 1 < num_nodes_) R = R * R_m_i * internal::Preintegrate(segs[n], job_.calib.C, b0) * R_m_i.transpose();
   }
   return segs;
 }
@@ -453,15 +452,15 @@ void ImuSolver::AddReferenceBlocks() {
 // discretisation of eq. (2).
 void ImuSolver::AddBiasProcessBlocks() {
   for (int j = 0; j + 1 < num_bias_; ++j) {
-    const double dt = 0.5 * (L_.bias_begin_s[j + 1] + L_.bias_end_s[j + 1]) -
-                      0.5 * (L_.bias_begin_s[j] + L_.bias_end_s[j]);
+    const double dt =
+        0.5 * (L_.bias_begin_s[j + 1] + L_.bias_end_s[j + 1]) - 0.5 * (L_.bias_begin_s[j] + L_.bias_end_s[j]);
     const double tau = job_.noise.bias_tau_s;
     const double gamma = GammaFromTau(tau, dt);
     const double q_rw = job_.noise.bias_random_walk * job_.noise.bias_random_walk;
     const double var = std::isinf(tau) ? q_rw * dt : -q_rw * 0.5 * tau * std::expm1(-2.0 * dt / tau);
     block_t_.push_back(0.5 * (L_.bias_begin_s[j + 1] + L_.bias_end_s[j]));
-    blocks_.push_back(problem_.AddResidualBlock(new BiasProcessCost(gamma, std::sqrt(var)), nullptr,
-                                                b_[j].data(), b_[j + 1].data()));
+    blocks_.push_back(
+        problem_.AddResidualBlock(new BiasProcessCost(gamma, std::sqrt(var)), nullptr, b_[j].data(), b_[j + 1].data()));
   }
 }
 
@@ -496,11 +495,11 @@ void ImuSolver::Solve() {
   loss_a_ = wild.a;
   summary_ = ceres::Solver::Summary();
   ceres::Solve(so, &problem_, &summary_);
-  out_.warnings.push_back(std::to_string(wild.beyond) + " of " + std::to_string(refs_.size()) +
-                          " references lie beyond " + Fmt(wild.a) + " sigma of the least-squares fit (the worst at t = " +
-                          Fmt(wild.t_worst) + " s, " + Fmt(wild.worst) +
-                          " sigma): solved with the robust loss, which all but ignores them (wild "
-                          "frames, or a reference covariance set far too small)");
+  out_.warnings.push_back(
+      std::to_string(wild.beyond) + " of " + std::to_string(refs_.size()) + " references lie beyond " + Fmt(wild.a) +
+      " sigma of the least-squares fit (the worst at t = " + Fmt(wild.t_worst) + " s, " + Fmt(wild.worst) +
+      " sigma): solved with the robust loss, which all but ignores them (wild "
+      "frames, or a reference covariance set far too small)");
 }
 
 // The whitened reference residuals of the least-squares fit, their robust scale, and the
@@ -530,8 +529,8 @@ void ImuSolver::CheckSolve() {
   if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE)
     throw std::runtime_error(failed_ + "the solver failed: " + summary.message);
   if (!std::isfinite(summary.initial_cost) || !std::isfinite(summary.final_cost))
-    throw std::runtime_error(failed_ + "the cost is not finite (initial " + Fmt(summary.initial_cost) +
-                             ", final " + Fmt(summary.final_cost) + ")");
+    throw std::runtime_error(failed_ + "the cost is not finite (initial " + Fmt(summary.initial_cost) + ", final " +
+                             Fmt(summary.final_cost) + ")");
   out_.initial_cost = summary.initial_cost;
   out_.final_cost = summary.final_cost;
   out_.iterations = static_cast<int>(summary.iterations.size()) - 1;
@@ -568,8 +567,7 @@ void ImuSolver::Covariance() {
   SchurCovariance(&lin);
   if (job_.covariance == CovarianceMethod::kCeres) CeresCovariance();
   out_.cov_information = out_.cov;
-  if (job_.model == CovarianceModel::kSandwich && out_.cov.allFinite() && lin.X.size() > 0)
-    SandwichCovariance(lin);
+  if (job_.model == CovarianceModel::kSandwich && out_.cov.allFinite() && lin.X.size() > 0) SandwichCovariance(lin);
   if (!out_.cov.allFinite())
     throw std::runtime_error(failed_ + "the covariance of C and R_m_i is not finite (the state block is singular)");
   CheckObservability();

@@ -178,8 +178,8 @@ namespace {
 // The levels q[0], q[1] of the BCa interval's ends (Efron 1987): bias correction z0 from the share
 // of resamples below the estimate (ties count half), acceleration a from the jackknife skewness.
 // False when they do not exist (the percentile interval then).
-bool BcaLevels(const IndexStatistic& statistic, int n, const std::vector<double>& stats, double estimate,
-               double alpha, double q[2]) {
+bool BcaLevels(const IndexStatistic& statistic, int n, const std::vector<double>& stats, double estimate, double alpha,
+               double q[2]) {
   double below = 0.0;
   for (double s : stats) below += s < estimate ? 1.0 : (s == estimate ? 0.5 : 0.0);
   const double share = below / static_cast<double>(stats.size());

@@ -234,8 +234,8 @@ SweepPoint MakeSweepPoint(const std::string& base, const std::vector<SweepAxis>&
 }
 }  // namespace
 
-std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const std::vector<SweepAxis>& axes,
-                                       int tracks, long long seed) {
+std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const std::vector<SweepAxis>& axes, int tracks,
+                                       long long seed) {
   if (axes.empty()) throw std::invalid_argument("sweep: no key to sweep (give --set KEY=V1,V2,...)");
   if (!fs::is_regular_file(scenario_path))
     throw std::invalid_argument("sweep: scenario file '" + scenario_path + "' does not exist");

@@ -48,7 +48,8 @@ void ClaimSweepFolder(const fs::path& out, const std::string& identity, const st
       throw std::invalid_argument("output folder " + out.string() +
                                   " holds this sweep already: pass --resume to continue it, or choose another --out");
   } else {
-    WriteAtomically((out / "sweep.grid.json").string(), results::SweepGridJson(scenario_path, axes, options.tracks, options.seed), core::Parent::kCreate);
+    WriteAtomically((out / "sweep.grid.json").string(),
+                    results::SweepGridJson(scenario_path, axes, options.tracks, options.seed), core::Parent::kCreate);
     WriteAtomically(id_file, identity, core::Parent::kCreate);
   }
 }
@@ -70,8 +71,7 @@ RunOptions PointRunOptions(const results::SweepPoint& pt, const fs::path& out, c
 
 // Runs one point into *r; a point that fails is withheld with its reason and the sweep goes on.
 // False when the sweep was interrupted.
-bool RunPoint(const results::SweepPoint& pt, const RunOptions& ro, const SweepOptions& options,
-              SweepPointResult* r) {
+bool RunPoint(const results::SweepPoint& pt, const RunOptions& ro, const SweepOptions& options, SweepPointResult* r) {
   const auto t0 = Clock::now();
   try {
     r->run = RunExperiment(pt.scenario, ro);
