@@ -10,6 +10,9 @@ bacsim_add_library(data
     src/fuse_dataset.cc
     src/kalibr_export.cc
     src/recording.cc
+    src/recording_source.cc
+    src/bacsim_source.cc
+    src/euroc_source.cc
     src/references.cc
     src/time_sync.cc
     src/stage_a_target.cc
