@@ -6,6 +6,7 @@
 
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/recording.h"
+#include "bacsim/data/recording_source.h"
 #include "bacsim/core/text_io.h"
 #include "bacsim/core/number_text.h"
 
@@ -59,8 +60,9 @@ int CopyFrames(const fs::path& from, const fs::path& to) {
 
 }  // namespace
 
-KalibrExportSummary ExportKalibrBagFolder(const std::string& dataset_dir, const std::string& out_dir) {
-  const Recording rec = ReadRecording(dataset_dir);
+KalibrExportSummary ExportKalibrBagFolder(const std::string& dataset_dir, const std::string& out_dir,
+                                          const std::string& format) {
+  const Recording rec = ReadRecordingAs(dataset_dir, format);
   std::vector<std::string> csv;
   for (const RecordedImu& imu : rec.imus) csv.push_back(ImuCsv(imu));  // all refused before any is written
   MakeOutputFolder(out_dir);

@@ -12,6 +12,7 @@
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/dataset.h"
+#include "bacsim/data/recording_source.h"
 #include "bacsim/data/references.h"
 #include "bacsim/data/stage_a_target.h"
 #include "bacsim/fusion/protocol_defaults.h"
@@ -27,19 +28,21 @@ struct CalibrateArgs {
   fusion::RateHold rate_hold = fusion::kDefaultRateHold;
   int threads = 0;
   bool accept_suspect = false;
+  std::string format = data::kAutoFormat;  // --format
 };
 }  // namespace
 
 namespace {
-// A recording that is not a simulated dataset (no mav0/bacsim_truth.yaml): evaluate's reader,
-// clock model and noise policy, stage A on all of it.
-void CalibrateRecording(const CalibrateArgs& a) {
+// A recording without the simulator's truth (a format other than bacsim): evaluate's reader of
+// `format`, clock model and noise policy, stage A on all of it.
+void CalibrateRecording(const CalibrateArgs& a, const std::string& format) {
   data::CheckCalibrationOutput(a.out);  // before stage A: a refused --out costs nothing
   results::EvaluateOptions opt;
   opt.ref_sigma_deg = a.ref_sigma_deg;
   if (a.noise_density > 0) opt.gyro_noise_density = a.noise_density;
   if (a.random_walk > 0) opt.gyro_random_walk = a.random_walk;
   opt.stage_c.hold = a.rate_hold;
+  opt.format = format;
   opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
   const results::RecordingCalibration r = results::CalibrateRecording(a.dataset, opt);
   for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
@@ -82,15 +85,17 @@ void RegisterCalibrateCommand(CLI::App& app) {
   AddChoiceOption(cmd, "--rate-hold", &a->rate_hold, fusion::kRateHolds, "rate between samples");
   AddThreadsOption(cmd, &a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
+  AddFormatOption(cmd, &a->format);
   cmd->callback([a] {
     // --out and the files beside it are checked before any work: absent or regular files, not
     // links, in an existing folder (calibrate creates no folder).
     data::CheckCalibrationOutput(a->out);
-    if (!std::filesystem::exists(std::filesystem::symlink_status(std::filesystem::path(a->dataset) / "mav0" / "bacsim_truth.yaml"))) {
-      CalibrateRecording(*a);
+    const data::RecordingSource& source = data::RecordingSourceFor(a->dataset, a->format);
+    if (!source.HasSimulation()) {
+      CalibrateRecording(*a, source.Name());
       return;
     }
-    const data::Dataset data = data::ReadDataset(a->dataset);
+    const data::Dataset data = source.Simulation(a->dataset);
     const data::Track& t = data.track;
     // Each frame weighted by its own covariance where the dataset has one.
     data::ReferenceOptions ref_opt;

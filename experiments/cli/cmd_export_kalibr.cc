@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "bacsim/data/kalibr_export.h"
+#include "bacsim/data/recording_source.h"
 #include "commands.h"
 
 namespace bacsim::cli {
@@ -10,6 +11,7 @@ namespace {
 struct ExportKalibrArgs {
   std::string dataset, out;
   bool force = false;
+  std::string format = data::kAutoFormat;
 };
 }  // namespace
 
@@ -22,9 +24,10 @@ void RegisterExportKalibrCommand(CLI::App& app) {
   cmd->add_option("dataset", args->dataset, "dataset folder (holding mav0/)")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--out", args->out, "output folder (for kalibr_bagcreater --folder)")->required();
   cmd->add_flag("--force", args->force, "write into --out even when it is not empty (files are overwritten)");
+  AddFormatOption(cmd, &args->format);
   cmd->callback([args] {
     RequireEmptyFolder(args->out, args->force, "--out");
-    const data::KalibrExportSummary s = data::ExportKalibrBagFolder(args->dataset, args->out);
+    const data::KalibrExportSummary s = data::ExportKalibrBagFolder(args->dataset, args->out, args->format);
     for (size_t i = 0; i < s.imu_files.size(); ++i)
       std::cout << "written: " << s.imu_files[i] << " (" << s.imu_rows[i] << " rows)\n";
     for (size_t c = 0; c < s.cameras.size(); ++c)

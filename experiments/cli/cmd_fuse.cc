@@ -12,6 +12,7 @@
 #include "bacsim/results/method_failures.h"
 #include "bacsim/results/results.h"
 #include "bacsim/data/calibration_io.h"
+#include "bacsim/data/recording_source.h"
 #include "bacsim/data/references.h"
 #include "bacsim/core/number_text.h"
 #include "commands.h"
@@ -25,6 +26,7 @@ struct FuseArgs {
   bool accept_suspect = false;
   bool online = false;                                 // --online: fuse_online.h
   std::string method = fusion::kDefaultOnlineMethod;  // --method (with --online)
+  std::string format = data::kAutoFormat;              // --format
 };
 
 OnlineFuseArgs OnlineArgsOf(const FuseArgs& a) {
@@ -32,6 +34,7 @@ OnlineFuseArgs OnlineArgsOf(const FuseArgs& a) {
   o.dataset = a.dataset;
   o.calib = a.calib;
   o.out = a.out;
+  o.format = a.format;
   o.ref_sigma_deg = a.opt.ref_sigma_deg;
   o.opt.method = a.method;
   o.opt.aided_s = a.opt.aided_s;
@@ -43,8 +46,8 @@ OnlineFuseArgs OnlineArgsOf(const FuseArgs& a) {
 }  // namespace
 
 namespace {
-// A recording that is not a simulated dataset (no mav0/bacsim_truth.yaml): evaluate's reader and
-// clock model, one window from the start (aided_s of stage B, open_loop_s scored), scored against
+// A recording without the simulator's truth (a format other than bacsim): evaluate's reader (of
+// a.format, resolved) and clock model, one window from the start (aided_s of stage B, open_loop_s scored), scored against
 // the ground truth where the recording has one, else the reference; the self-check applies.
 void FuseRecording(const FuseArgs& a) {
   results::EvaluateOptions opt;
@@ -56,6 +59,7 @@ void FuseRecording(const FuseArgs& a) {
   opt.reference_weighting = a.opt.reference_weighting;
   opt.stage_c = a.opt.stage_c;
   opt.bac2_given = true;
+  opt.format = a.format;
   opt.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
   const results::EvaluateResult r = results::EvaluateRecording(a.dataset, a.out, opt);
   if (a.opt.score_against == fusion::ScoreAgainst::kCamera && r.synced.has_truth)
@@ -108,6 +112,7 @@ void RegisterFuseCommand(CLI::App& app) {
   CLI::Option* bac2 =
       AddBac2Option(cmd, &a->opt.stage_c.bac2_imus, "the two IMUs (0-based, imu0 = 0) of BAC-2, empty for none");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);
+  AddFormatOption(cmd, &a->format);
   CLI::Option* online = cmd->add_flag(
       "--online", a->online,
       "stream the data through one streaming estimator as a live system would (IMU samples and references one at a "
@@ -130,12 +135,14 @@ void RegisterFuseCommand(CLI::App& app) {
           },
           "NAME"));
   cmd->callback([a] {
-    if (!std::filesystem::exists(std::filesystem::path(a->dataset) / "mav0" / "bacsim_truth.yaml")) {
+    const data::RecordingSource& source = data::RecordingSourceFor(a->dataset, a->format);
+    if (!source.HasSimulation()) {
+      a->format = source.Name();
       if (a->online) FuseOnlineRecording(OnlineArgsOf(*a));
       else FuseRecording(*a);
       return;
     }
-    const data::Dataset data = data::ReadDataset(a->dataset);
+    const data::Dataset data = source.Simulation(a->dataset);
     const int n = data.track.NumImus();
     for (int i : a->online ? std::vector<int>{} : a->opt.stage_c.bac2_imus)  // --online has no BAC-2
       if (i >= n)

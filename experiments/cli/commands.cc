@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "bacsim/data/recording_source.h"
 #include "bacsim/results/evaluate.h"
 #include "bacsim/scenario/limits.h"
 #include "bacsim/results/results.h"
@@ -148,6 +149,23 @@ CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::str
   return opt;
 }
 
+CLI::Option* AddFormatOption(CLI::App* cmd, std::string* format) {
+  return cmd->add_option("--format", *format,
+                         "recording format: " + std::string(data::kAutoFormat) + " (by detection), " +
+                             data::RecordingFormatNames() + " (docs/formats.md)")
+      ->capture_default_str()
+      ->check(CLI::Validator(
+          [](std::string& s) -> std::string {
+            if (s == data::kAutoFormat) return "";
+            for (const auto& source : data::RecordingSources())
+              if (source->Name() == s) return "";
+            // The words of every choice option (AddChoiceOption).
+            return "must be one of " + std::string(data::kAutoFormat) + ", " + data::RecordingFormatNames() +
+                   ", got '" + s + "'";
+          },
+          "NAME"));
+}
+
 void AddRecordingOptions(CLI::App* cmd, results::EvaluateOptions* opt) {
   const fusion::ImuNoiseDensities fallback;
   cmd->add_option("--aided-s", opt->aided_s, "aided (stage B) seconds per window")->capture_default_str()
@@ -192,6 +210,7 @@ void AddRecordingOptions(CLI::App* cmd, results::EvaluateOptions* opt) {
                 "the two 0-based IMUs of BAC-2, empty for none (none with fewer than 3 IMUs)")
       ->each([opt](const std::string&) { opt->bac2_given = true; });
   cmd->add_option("--seed", opt->seed, "bootstrap seed")->capture_default_str();
+  AddFormatOption(cmd, &opt->format);
 }
 
 void RequireEmptyFolder(const std::string& dir, bool force, const std::string& option) {

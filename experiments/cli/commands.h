@@ -59,9 +59,14 @@ CLI::Option* AddTruthCacheOption(CLI::App* cmd, std::string* value, const std::s
 void AddBacWindowOption(CLI::App* cmd, int* p);
 CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::string& help);
 
+// --format NAME: the format of the recording(s) a command reads (data/recording_source.h), into
+// *format, whose value is the default (data::kAutoFormat: by detection). A name no source has is
+// an error listing the known ones, exit 2.
+CLI::Option* AddFormatOption(CLI::App* cmd, std::string* format);
+
 // The options of a recording's windows, clocks and stage C (results::EvaluateOptions): --aided-s,
 // --open-loop-s, --stride-s, --ref-sigma-deg, --gyro-noise-density, --gyro-random-walk,
-// --static-min-s, --max-offset-s, --center-s, --lowpass-hz, --bac-window, --bac2, --seed; *opt holds
+// --static-min-s, --max-offset-s, --center-s, --lowpass-hz, --bac-window, --bac2, --seed, --format; *opt holds
 // the defaults (fusion/protocol_defaults.h through EvaluateOptions). --center-s sets
 // opt->sync.center_s only when given; --bac2 sets opt->bac2_given.
 void AddRecordingOptions(CLI::App* cmd, results::EvaluateOptions* opt);

@@ -9,6 +9,7 @@
 
 #include "bacsim/data/calibration_io.h"
 #include "bacsim/data/recording.h"
+#include "bacsim/data/recording_source.h"
 #include "bacsim/results/evaluate.h"
 #include "bacsim/core/number_text.h"
 
@@ -71,7 +72,7 @@ void FuseOnlineDataset(const OnlineFuseArgs& a, const data::Dataset& dataset, co
 
 void FuseOnlineRecording(const OnlineFuseArgs& a) {
   results::FindStreamingEstimator(a.opt.method);  // a bad name before any reading
-  const data::Recording rec = data::ReadRecording(a.dataset);
+  const data::Recording rec = data::ReadRecordingAs(a.dataset, a.format);
   for (const auto& w : rec.warnings) std::cerr << "bacsim: warning: " << w << "\n";
   const results::SyncedRecording s =
       results::SyncRecording(rec, results::ClockOptions{}, a.ref_sigma_deg * M_PI / 180.0);

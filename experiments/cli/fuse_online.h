@@ -6,6 +6,7 @@
 #include <string>
 
 #include "bacsim/data/dataset.h"
+#include "bacsim/data/recording_source.h"
 #include "bacsim/results/online_fuse.h"
 #include "bacsim/fusion/calibration.h"
 
@@ -15,6 +16,7 @@ struct OnlineFuseArgs {
   std::string dataset, calib, out;
   double ref_sigma_deg = fusion::kDefaultRefSigmaDeg;
   results::OnlineOptions opt;
+  std::string format = data::kAutoFormat;  // the recording's format (data/recording_source.h)
 };
 
 void FuseOnlineDataset(const OnlineFuseArgs& a, const data::Dataset& dataset, const fusion::StageAResult& calib);

@@ -64,3 +64,9 @@ set_tests_properties(cli_sequential PROPERTIES LABELS "e2e;cli;sequential" TIMEO
 add_test(NAME cli_online
   COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_online.py $<TARGET_FILE:bacsim>)
 set_tests_properties(cli_online PROPERTIES LABELS "e2e;cli;streaming" TIMEOUT 600)
+# --format (data/recording_source.h): evaluate of a simulated dataset as euroc and as bacsim gives
+# auto's bytes; calibrate and fuse take the recording path under --format euroc; unknown, wrong
+# and undetected formats are errors naming what and where.
+add_test(NAME cli_format
+  COMMAND ${BACSIM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_format.py $<TARGET_FILE:bacsim>)
+set_tests_properties(cli_format PROPERTIES LABELS "e2e;cli;formats" TIMEOUT 600)

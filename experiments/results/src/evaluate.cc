@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "bacsim/data/calibration_io.h"
+#include "bacsim/data/recording_source.h"
 #include "bacsim/noise/allan.h"
 #include "evaluate_internal.h"
 
@@ -28,9 +29,10 @@ void Say(const EvaluateOptions& opt, const std::string& line) {
   if (opt.progress) opt.progress(line);
 }
 
-// ReadRecording, and at once what it holds and its damage, so that it is seen whatever comes next.
+// The recording in its format (opt.format, data/recording_source.h), and at once what it holds and
+// its damage, so that it is seen whatever comes next.
 data::Recording ReadReported(const std::string& dir, const std::string& role, const EvaluateOptions& opt) {
-  data::Recording rec = data::ReadRecording(dir);
+  data::Recording rec = data::ReadRecordingAs(dir, opt.format);
   Say(opt, role + " " + dir + ":");
   for (const auto& imu : rec.imus) Say(opt, "  " + imu.name + " samples: " + data::Describe(imu.counts));
   Say(opt, "  reference (" + rec.reference.source + ") samples: " + data::Describe(rec.reference.counts));

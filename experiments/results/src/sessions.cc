@@ -101,6 +101,8 @@ std::string OptionsText(const EvaluateOptions& o) {
   os << "\nstage_c.hold=" << fusion::ToString(o.stage_c.hold) << "\n";
   os << "bac2_given=" << (o.bac2_given ? 1 : 0) << "\n";
   os << "seed=" << o.seed << "\n";
+  // Only a format given by name: a folder run with the default keeps its identity.
+  if (o.format != data::kAutoFormat) os << "format=" << o.format << "\n";
   return os.str();
 }
 

@@ -7,11 +7,14 @@
 // OUT/cam0/<timestamp ns>.png   the frames of DIR/mav0/cam0/data/ (topic /cam0/image_raw)
 // OUT/imu0.yaml, imu1.yaml, ... the input file Kalibr's --imu takes for each IMU (calibration_io.h)
 //
-// The IMUs are read by ReadRecording (recording.h), the one reader of the layout, with its checks.
+// The IMUs are read through the recording formats (recording_source.h; a EuRoC folder by
+// ReadRecording, recording.h, the one reader of the layout, with its checks).
 #pragma once
 
 #include <string>
 #include <vector>
+
+#include "bacsim/data/recording_source.h"
 
 namespace bacsim::data {
 
@@ -24,7 +27,9 @@ struct KalibrExportSummary {
 
 // Writes the layout above into out_dir (created when absent). Throws std::runtime_error naming
 // the file: an IMU without accelerometer columns (the bag creator needs both), a frame whose name
-// is not <digits>.png, a file that cannot be written.
-KalibrExportSummary ExportKalibrBagFolder(const std::string& dataset_dir, const std::string& out_dir);
+// is not <digits>.png, a file that cannot be written. The IMUs are read in `format`
+// (recording_source.h; "auto": by detection); the frames are taken from DIR/mav0/camK/data/.
+KalibrExportSummary ExportKalibrBagFolder(const std::string& dataset_dir, const std::string& out_dir,
+                                          const std::string& format = kAutoFormat);
 
 }  // namespace bacsim::data

@@ -56,6 +56,7 @@
 #include "bacsim/results/results.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/data/recording.h"
+#include "bacsim/data/recording_source.h"
 #include "bacsim/data/time_sync.h"
 #include "bacsim/data/track.h"
 #include "bacsim/fusion/protocol_defaults.h"
@@ -156,6 +157,9 @@ struct EvaluateOptions {
   fusion::StageCOptions stage_c;
   bool bac2_given = false;      // stage_c.bac2_imus set by the user (else {1, 2} when >= 3 IMUs)
   uint64_t seed = 1;            // bootstrap seed of the summary
+  // The format of the recording and its calibration recording (data/recording_source.h): a
+  // format's name, or data::kAutoFormat (each detected).
+  std::string format = data::kAutoFormat;
   // Called with each line worth printing as soon as it is known (what each recording read holds,
   // its damage, its clocks), so that it is seen even when a later step refuses the recording.
   std::function<void(const std::string&)> progress;
