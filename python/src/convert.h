@@ -26,5 +26,6 @@ py::array_t<double> RotationsToArray(const std::vector<core::Mat3>& R);
 void BindFusion(py::module_& m);
 void BindOnlineBac(py::module_& m);
 void BindResults(py::module_& m);
+void BindData(py::module_& m);
 
 }  // namespace bacsim::python

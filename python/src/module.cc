@@ -43,4 +43,5 @@ PYBIND11_MODULE(_bacsim, m) {
   bacsim::python::BindFusion(m);
   bacsim::python::BindOnlineBac(m);
   bacsim::python::BindResults(m);
+  bacsim::python::BindData(m);
 }
