@@ -13,7 +13,7 @@
 #include <utility>
 
 #include "bacsim/data/recording_source.h"
-#include "bacsim/results/evaluate.h"
+#include "bacsim/pipeline/evaluate.h"
 #include "bacsim/scenario/limits.h"
 #include "bacsim/results/results.h"
 #include "bacsim/scenario/scenario.h"
@@ -166,7 +166,7 @@ CLI::Option* AddFormatOption(CLI::App* cmd, std::string* format) {
           "NAME"));
 }
 
-void AddRecordingOptions(CLI::App* cmd, results::EvaluateOptions* opt) {
+void AddRecordingOptions(CLI::App* cmd, pipeline::EvaluateOptions* opt) {
   const fusion::ImuNoiseDensities fallback;
   cmd->add_option("--aided-s", opt->aided_s, "aided (stage B) seconds per window")->capture_default_str()
       ->check(Number(0.0, scenario::limits::kMaxTrackSeconds, true, "seconds"));

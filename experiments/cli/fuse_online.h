@@ -7,7 +7,7 @@
 
 #include "bacsim/data/dataset.h"
 #include "bacsim/data/recording_source.h"
-#include "bacsim/results/online_fuse.h"
+#include "bacsim/pipeline/online_fuse.h"
 #include "bacsim/fusion/calibration.h"
 
 namespace bacsim::cli {
@@ -15,7 +15,7 @@ namespace bacsim::cli {
 struct OnlineFuseArgs {
   std::string dataset, calib, out;
   double ref_sigma_deg = fusion::kDefaultRefSigmaDeg;
-  results::OnlineOptions opt;
+  pipeline::OnlineOptions opt;
   std::string format = data::kAutoFormat;  // the recording's format (data/recording_source.h)
 };
 
