@@ -9,6 +9,9 @@ bacsim_add_library(data
     src/data_dir.cc
     src/kalibr_export.cc
     src/recording.cc
+    src/recording_source.cc
+    src/bacsim_source.cc
+    src/euroc_source.cc
     src/references.cc
     src/time_sync.cc
     src/stage_a_target.cc
