@@ -34,8 +34,7 @@ void ReportA(benchmark::State& state, const bf::StageAResult& res, const syn::Da
   for (size_t i = 0; i < res.imus.size(); ++i) {
     cost += res.imus[i].final_cost;
     iters += res.imus[i].iterations;
-    err_deg = std::max(err_deg, bc::AngleBetween(res.calibs[i].R_m_i, truth[i].calib.R_m_i) /
-                                    syn::kDeg);
+    err_deg = std::max(err_deg, bc::AngleBetween(res.calibs[i].R_m_i, truth[i].calib.R_m_i) / syn::kDeg);
   }
   state.counters["iterations"] = iters;
   state.counters["final_cost"] = cost;
@@ -48,8 +47,7 @@ void ReportA(benchmark::State& state, const bf::StageAResult& res, const syn::Da
 void BM_StageA(benchmark::State& state) {
   const syn::Data d = MakeData(static_cast<double>(state.range(0)), 3);
   bf::StageAOptions opts;
-  opts.solve.state_rate = state.range(1) == 0 ? bf::StateRate::kPerReference
-                                              : bf::StateRate::kPerImuSample;
+  opts.solve.state_rate = state.range(1) == 0 ? bf::StateRate::kPerReference : bf::StateRate::kPerImuSample;
   opts.solve.num_threads = static_cast<int>(state.range(2));
   bf::StageAResult res;
   for (auto _ : state) res = bf::CalibrateStageA(d.series, d.refs, {bf::ImuNoiseDensities{}}, opts);
@@ -72,8 +70,7 @@ void BM_StageB(benchmark::State& state) {
   std::vector<bf::GyroCalibration> calibs;
   for (const auto& m : syn::ThreeImus()) calibs.push_back(m.calib);
   bf::StageBOptions opts;
-  opts.solve.state_rate = state.range(1) == 0 ? bf::StateRate::kPerReference
-                                              : bf::StateRate::kPerImuSample;
+  opts.solve.state_rate = state.range(1) == 0 ? bf::StateRate::kPerReference : bf::StateRate::kPerImuSample;
   bf::StageBResult res;
   for (auto _ : state) res = bf::TrackStageB(d.series, d.refs, calibs, {bf::ImuNoiseDensities{}}, opts);
   double cost = 0.0, iters = 0.0;

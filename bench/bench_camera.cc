@@ -88,8 +88,8 @@ struct TrackStats {
   }
 };
 
-TrackStats RunTrack(Setup& setup, const CameraParams& cam, const CameraReferenceParams& rp,
-                    double seconds, uint64_t seed) {
+TrackStats RunTrack(Setup& setup, const CameraParams& cam, const CameraReferenceParams& rp, double seconds,
+                    uint64_t seed) {
   CameraReference ref(setup.model->model(), cam, setup.board, seed, rp);
   TrackStats s;
   const auto t0 = std::chrono::steady_clock::now();
@@ -146,7 +146,8 @@ void BM_Render(benchmark::State& state) {
     r.RenderGrey(s.model->data(), grey.data());
   }
   state.counters["fps"] = benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
-  state.counters["without_depth"] = static_cast<double>(r.frames_without_depth()) / static_cast<double>(state.iterations());
+  state.counters["without_depth"] =
+      static_cast<double>(r.frames_without_depth()) / static_cast<double>(state.iterations());
 }
 
 void BM_RenderDrawOnly(benchmark::State& state) {
@@ -231,8 +232,8 @@ void BM_Pose(benchmark::State& state) {
   TrackCursor cur;
   for (int i = 0; i < 60; ++i) {
     cur.Next(s);
-    dets.push_back(detector.Detect(camera.Capture(s.model->data()), nullptr,
-                                   averaged ? &camera.intrinsics() : nullptr, s.board.params.tag_size_m));
+    dets.push_back(detector.Detect(camera.Capture(s.model->data()), nullptr, averaged ? &camera.intrinsics() : nullptr,
+                                   s.board.params.tag_size_m));
   }
   BoardPoseParams bp;
   bp.solver = averaged ? BoardSolver::kAveraged : BoardSolver::kJoint;
@@ -329,11 +330,19 @@ BENCHMARK(BM_Render)->MeasureProcessCPUTime()->ArgNames({"skip_depth"})->Arg(1)-
 BENCHMARK(BM_RenderDrawOnly)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Noise)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NoiseStdEngineDrawsOnly)->MeasureProcessCPUTime()->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Detect)->MeasureProcessCPUTime()->ArgNames({"noise", "roi"})->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})
+BENCHMARK(BM_Detect)
+    ->MeasureProcessCPUTime()
+    ->ArgNames({"noise", "roi"})
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({0, 1})
+    ->Args({1, 1})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Track)->MeasureProcessCPUTime()->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Pose)->MeasureProcessCPUTime()->ArgNames({"averaged"})->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_Pipeline)->MeasureProcessCPUTime()->ArgNames({"noise", "roi", "fast"})
+BENCHMARK(BM_Pipeline)
+    ->MeasureProcessCPUTime()
+    ->ArgNames({"noise", "roi", "fast"})
     ->Args({0, static_cast<int>(RoiSource::kRenderState), 1})
     ->Args({1, static_cast<int>(RoiSource::kRenderState), 1})
     ->Args({1, static_cast<int>(RoiSource::kTracking), 1})
@@ -341,8 +350,14 @@ BENCHMARK(BM_Pipeline)->MeasureProcessCPUTime()->ArgNames({"noise", "roi", "fast
     ->Args({1, static_cast<int>(RoiSource::kRenderState), 0})
     ->Args({1, static_cast<int>(RoiSource::kFullFrame), 0})
     ->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Accuracy)->ArgNames({"noise", "averaged"})->Args({0, 0})->Args({1, 0})->Args({0, 1})
-    ->Args({1, 1})->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_Accuracy)
+    ->ArgNames({"noise", "averaged"})
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
 
 // ---------------------------------------------------------------- --accuracy mode
 
@@ -370,11 +385,10 @@ int AccuracyMain(int argc, char** argv) {
   }
   rig.camera.fovy_deg = fovy;
   Setup setup(rig, seconds, static_cast<uint64_t>(seed));
-  std::printf("tag %.3f m, distance %.3f m, board %.3f x %.3f m, fovy %.1f deg, decimate %.1f\n",
-              rig.screen.tag_size_m, rig.screen.distance_m, setup.board.width_m, setup.board.height_m,
-              fovy, rp.detector.quad_decimate);
-  std::printf("%-9s %-9s %-6s %7s %8s %8s %6s %8s %8s %8s %7s\n", "solver", "tags", "noise", "frames",
-              "missing", "tracked", "lost", "median", "p95", "max", "fps");
+  std::printf("tag %.3f m, distance %.3f m, board %.3f x %.3f m, fovy %.1f deg, decimate %.1f\n", rig.screen.tag_size_m,
+              rig.screen.distance_m, setup.board.width_m, setup.board.height_m, fovy, rp.detector.quad_decimate);
+  std::printf("%-9s %-9s %-6s %7s %8s %8s %6s %8s %8s %8s %7s\n", "solver", "tags", "noise", "frames", "missing",
+              "tracked", "lost", "median", "p95", "max", "fps");
   // The same frames for each row (a frame's pixels depend only on the state, seed and index).
   for (double sigma : {0.0, noise}) {
     for (int row = 0; row < 3; ++row) {

@@ -112,7 +112,8 @@ int main(int argc, char** argv) {
   for (size_t i = 0; i < nees.size(); ++i) mean_nees += nees[i] / nees.size(), mean_eff2 += sigma_eff2[i] / nees.size();
   std::printf("scenario %s, seed %llu, %.0f s rendered track, %zu frames measured\n", name.c_str(),
               static_cast<unsigned long long>(seed), seconds, nees.size());
-  std::printf("  frame NEES (rotation, 3 dof): mean %.3f, median %.3f (expected 3, 2.37)\n", mean_nees, core::UpperMedian(nees));
+  std::printf("  frame NEES (rotation, 3 dof): mean %.3f, median %.3f (expected 3, 2.37)\n", mean_nees,
+              core::UpperMedian(nees));
   double mean_resid = 0.0;
   for (double v : nees_resid) mean_resid += v / nees_resid.size();
   std::printf("  frame NEES with the unfloored residual variance: mean %.3f, median %.3f\n", mean_resid,
@@ -120,8 +121,8 @@ int main(int argc, char** argv) {
   std::printf("  rotation error: median %.5f deg\n", core::UpperMedian(ang) * 180.0 / M_PI);
   std::printf("  corner sigma: stated median %.4f px, implied by the pose errors %.4f px (rms over frames)\n",
               core::UpperMedian(sigma_stated), std::sqrt(mean_eff2));
-  std::printf("  corner rms: fit residual median %.4f px, against the exact projection %.4f px\n", core::UpperMedian(rms_fit),
-              core::UpperMedian(err_true));
+  std::printf("  corner rms: fit residual median %.4f px, against the exact projection %.4f px\n",
+              core::UpperMedian(rms_fit), core::UpperMedian(err_true));
   std::printf("  tag-dilation share of the squared corner error: residual %.3f, against exact %.3f (median)\n",
               core::UpperMedian(dil_share_res), core::UpperMedian(dil_share_true));
   return 0;

@@ -102,8 +102,7 @@ static void BM_EvaluateOpenLoopBac3(benchmark::State& state) {
   const auto calibs = ThreeImus();
   Eigen::MatrixXd mse(3, 3);
   mse << 1, 2, 3, 3, 1, 2, 2, 3, 1;
-  const auto f = bf::MakeBac(bf::ChooseBestAxes(mse, calibs), calibs,
-                             std::vector<bc::Vec3>(3, bc::Vec3::Zero()));
+  const auto f = bf::MakeBac(bf::ChooseBestAxes(mse, calibs), calibs, std::vector<bc::Vec3>(3, bc::Vec3::Zero()));
   const auto s = Series3();
   const std::vector<bc::Mat3> truth(kSamples, bc::Mat3::Identity());
   for (auto _ : state) benchmark::DoNotOptimize(bf::EvaluateOpenLoop(f, bc::Mat3::Identity(), s, truth, hold));

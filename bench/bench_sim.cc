@@ -58,8 +58,7 @@ void BM_Track15s(benchmark::State& state) {
     benchmark::DoNotOptimize(tr.w_meas.w.data());
   }
   const double steps = options.duration_s * options.imu_rate_hz * options.substeps;
-  state.counters["driver steps/s"] =
-      benchmark::Counter(state.iterations() * steps, benchmark::Counter::kIsRate);
+  state.counters["driver steps/s"] = benchmark::Counter(state.iterations() * steps, benchmark::Counter::kIsRate);
   state.counters["tracks/s"] = benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Track15s)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);

@@ -129,8 +129,7 @@ CsvFile ReadCsv(const std::string& path, const CsvOptions& options) {
   return ParseCsv(ReadTextFile(path, options.max_bytes), path, options);
 }
 
-double CsvDouble(const CsvFile& file, const CsvRow& row, size_t col, const std::string& column,
-                 bool allow_non_finite) {
+double CsvDouble(const CsvFile& file, const CsvRow& row, size_t col, const std::string& column, bool allow_non_finite) {
   const std::string& s = row.cells.at(col);
   double v = 0.0;
   if (!ParseNumber(s, &v)) throw std::runtime_error(file.At(row, column) + ": '" + s + "' is not a number");

@@ -48,8 +48,8 @@ void ParallelFor(size_t n, int threads, const MakeWorkerFn& make_worker, const s
     try {
       pool.emplace_back(body, w);
     } catch (const std::exception& e) {  // a system error, or bad_alloc under a memory limit
-      spawn_error = "cannot start worker thread " + std::to_string(w + 1) + " of " + std::to_string(workers) +
-                    " (" + e.what() + "): lower --threads";
+      spawn_error = "cannot start worker thread " + std::to_string(w + 1) + " of " + std::to_string(workers) + " (" +
+                    e.what() + "): lower --threads";
       fail(spawn_error);
       break;
     }

@@ -6,21 +6,17 @@
 
 namespace bacsim::core {
 namespace {
-constexpr double kSmallAngle = 1e-4;          // [rad] below: Taylor branches
-constexpr double kNearPi = M_PI - 1e-3;       // [rad] above: Log reads the axis from the diagonal
+constexpr double kSmallAngle = 1e-4;     // [rad] below: Taylor branches
+constexpr double kNearPi = M_PI - 1e-3;  // [rad] above: Log reads the axis from the diagonal
 }  // namespace
 
 Mat3 Hat(const Vec3& v) {
   Mat3 S;
-  S << 0.0, -v.z(), v.y(),
-       v.z(), 0.0, -v.x(),
-       -v.y(), v.x(), 0.0;
+  S << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
   return S;
 }
 
-Vec3 Vee(const Mat3& S) {
-  return Vec3(S(2, 1) - S(1, 2), S(0, 2) - S(2, 0), S(1, 0) - S(0, 1)) * 0.5;
-}
+Vec3 Vee(const Mat3& S) { return Vec3(S(2, 1) - S(1, 2), S(0, 2) - S(2, 0), S(1, 0) - S(0, 1)) * 0.5; }
 
 Mat3 RightJacobian(const Vec3& phi) {
   const double th2 = phi.squaredNorm();
@@ -101,8 +97,8 @@ Mat3 ProjectToSO3(const Mat3& M) {
 Mat3 MeanRotation(const std::vector<Mat3>& Rs, const std::vector<double>* weights) {
   if (Rs.empty()) throw std::invalid_argument("MeanRotation: no rotations given");
   if (weights && weights->size() != Rs.size())
-    throw std::invalid_argument("MeanRotation: " + std::to_string(weights->size()) +
-                                " weights for " + std::to_string(Rs.size()) + " rotations");
+    throw std::invalid_argument("MeanRotation: " + std::to_string(weights->size()) + " weights for " +
+                                std::to_string(Rs.size()) + " rotations");
   double w_sum = 0.0;
   Mat3 M = Mat3::Zero();
   for (size_t i = 0; i < Rs.size(); ++i) {
@@ -114,8 +110,7 @@ Mat3 MeanRotation(const std::vector<Mat3>& Rs, const std::vector<double>* weight
   Mat3 R_mean = ProjectToSO3(M);  // chordal mean as the start
   for (int iter = 0; iter < 20; ++iter) {
     Vec3 step = Vec3::Zero();
-    for (size_t i = 0; i < Rs.size(); ++i)
-      step += (weights ? (*weights)[i] : 1.0) * Log(R_mean.transpose() * Rs[i]);
+    for (size_t i = 0; i < Rs.size(); ++i) step += (weights ? (*weights)[i] : 1.0) * Log(R_mean.transpose() * Rs[i]);
     step /= w_sum;
     R_mean = R_mean * Exp(step);
     if (step.norm() < 1e-15) break;

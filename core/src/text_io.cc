@@ -70,7 +70,8 @@ void CheckOutputFile(const std::string& path, Parent parent) {
   struct stat st {};
   if (::lstat(path.c_str(), &st) == 0) {
     if (S_ISLNK(st.st_mode))
-      throw std::runtime_error(path + ": is a symbolic link; bacsim replaces only regular files and does not "
+      throw std::runtime_error(path +
+                               ": is a symbolic link; bacsim replaces only regular files and does not "
                                "write through links (give the file it points to)");
     if (!S_ISREG(st.st_mode))
       throw std::runtime_error(path + ": not a regular file (" + KindOf(st.st_mode) +
@@ -88,7 +89,8 @@ void CheckOutputFile(const std::string& path, Parent parent) {
   }
   if (errno != ENOENT) throw std::runtime_error(path + ": its folder " + dir.string() + ": " + Errno());
   if (parent == Parent::kMustExist)
-    throw std::runtime_error(path + ": the folder " + dir.string() + " does not exist (it is not created for this file)");
+    throw std::runtime_error(path + ": the folder " + dir.string() +
+                             " does not exist (it is not created for this file)");
   MakeOutputFolder(dir.string());
 }
 
@@ -210,8 +212,7 @@ std::string ReadTextFile(const std::string& path, long long max_bytes) {
     out.append(buf, static_cast<size_t>(n));
     if (static_cast<long long>(out.size()) > max_bytes) {  // grew while being read
       ::close(fd);
-      throw std::runtime_error(path + ": more than the " + std::to_string(max_bytes) +
-                               " bytes this file may have");
+      throw std::runtime_error(path + ": more than the " + std::to_string(max_bytes) + " bytes this file may have");
     }
   }
   ::close(fd);
@@ -224,10 +225,14 @@ size_t Utf8Length(const std::string& s, size_t at) {
   if (c < 0x80) return 1;
   size_t n = 0;
   unsigned min = 0, cp = 0;
-  if ((c & 0xe0) == 0xc0) n = 2, min = 0x80, cp = c & 0x1f;
-  else if ((c & 0xf0) == 0xe0) n = 3, min = 0x800, cp = c & 0x0f;
-  else if ((c & 0xf8) == 0xf0) n = 4, min = 0x10000, cp = c & 0x07;
-  else return 0;
+  if ((c & 0xe0) == 0xc0)
+    n = 2, min = 0x80, cp = c & 0x1f;
+  else if ((c & 0xf0) == 0xe0)
+    n = 3, min = 0x800, cp = c & 0x0f;
+  else if ((c & 0xf8) == 0xf0)
+    n = 4, min = 0x10000, cp = c & 0x07;
+  else
+    return 0;
   if (at + n > s.size()) return 0;
   for (size_t k = 1; k < n; ++k) {
     if ((byte(at + k) & 0xc0) != 0x80) return 0;

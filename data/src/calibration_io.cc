@@ -27,15 +27,15 @@ using core::ReadCsv;
 using core::ReadTextFile;
 using core::WriteAtomically;
 
+using core::Mat3;
+using core::Vec3;
 using fusion::BiasTrack;
 using fusion::CalibParamName;
 using fusion::CheckPlausibleC;
 using fusion::kNumCalibParams;
-using core::Mat3;
 using fusion::StageAImu;
 using fusion::StageAResult;
 using fusion::ValidateCalibration;
-using core::Vec3;
 
 namespace {
 
@@ -71,7 +71,8 @@ struct Reader {
     // where is "imuK." or "": a scalar or list in place of the map is named, not yaml-cpp's
     // "operator[] call on a scalar" without the file.
     if (!map.IsMap())
-      throw std::runtime_error(source + ": key '" + (where.empty() ? std::string("(top level)") : where.substr(0, where.size() - 1)) +
+      throw std::runtime_error(source + ": key '" +
+                               (where.empty() ? std::string("(top level)") : where.substr(0, where.size() - 1)) +
                                "' must be a map of keys");
     const YAML::Node n = map[key];
     if (!n) throw std::runtime_error(source + ": missing key '" + where + key + "'");
@@ -86,19 +87,18 @@ struct Reader {
   }
   Eigen::MatrixXd Matrix(const YAML::Node& n, int rows, int cols, const std::string& name) const {
     if (!n.IsSequence() || static_cast<int>(n.size()) != rows)
-      throw std::runtime_error(source + ": key '" + name + "' must be a list of " +
-                               std::to_string(rows) + " rows");
+      throw std::runtime_error(source + ": key '" + name + "' must be a list of " + std::to_string(rows) + " rows");
     Eigen::MatrixXd m(rows, cols);
     for (int r = 0; r < rows; ++r) {
       if (!n[r].IsSequence() || static_cast<int>(n[r].size()) != cols)
-        throw std::runtime_error(source + ": key '" + name + "' row " + std::to_string(r) +
-                                 " must have " + std::to_string(cols) + " numbers");
+        throw std::runtime_error(source + ": key '" + name + "' row " + std::to_string(r) + " must have " +
+                                 std::to_string(cols) + " numbers");
       for (int c = 0; c < cols; ++c) {
         try {
           m(r, c) = n[r][c].as<double>();
         } catch (const YAML::Exception&) {
-          throw std::runtime_error(source + ": key '" + name + "' element (" + std::to_string(r) +
-                                   "," + std::to_string(c) + ") is not a number");
+          throw std::runtime_error(source + ": key '" + name + "' element (" + std::to_string(r) + "," +
+                                   std::to_string(c) + ") is not a number");
         }
       }
     }
@@ -112,8 +112,7 @@ struct Reader {
       try {
         v(k) = n[k].as<double>();
       } catch (const YAML::Exception&) {
-        throw std::runtime_error(source + ": key '" + name + "' element " + std::to_string(k) +
-                                 " is not a number");
+        throw std::runtime_error(source + ": key '" + name + "' element " + std::to_string(k) + " is not a number");
       }
     }
     return v;
@@ -189,9 +188,7 @@ std::string CalibrationToYaml(const StageAResult& result, const std::string& bia
 
 namespace {
 
-std::string BiasFileOf(const std::string& path) {
-  return std::filesystem::path(path).stem().string() + "-bias.csv";
-}
+std::string BiasFileOf(const std::string& path) { return std::filesystem::path(path).stem().string() + "-bias.csv"; }
 
 }  // namespace
 
@@ -214,8 +211,8 @@ void WriteCalibrationYaml(const StageAResult& result, const std::string& path, P
   WriteAtomically(path, text);
 }
 
-void WriteKalibrFiles(const std::vector<KalibrImu>& imus, const KalibrCamera& camera,
-                      const std::string& imu_path, const std::string& camchain_path) {
+void WriteKalibrFiles(const std::vector<KalibrImu>& imus, const KalibrCamera& camera, const std::string& imu_path,
+                      const std::string& camchain_path) {
   const std::string chain = KalibrCamchainYaml(camera, imus);
   CheckOutputFile(camchain_path);
   WriteKalibrImuFiles(imus, imu_path);
@@ -401,8 +398,9 @@ void EmitImuResult(YAML::Emitter& e, const KalibrImu& m, const KalibrImu& ref) {
 std::string KalibrImuYaml(const std::vector<KalibrImu>& imus) {
   CheckKalibrImus(imus, "KalibrImuYaml");
   YAML::Emitter e;
-  e << YAML::Comment("Kalibr-style IMU calibration results (bacsim); gyro model w_meas = M w + A a + bias, "
-                     "M = C^-1 of bacsim's w = C w_meas - b; A: g-sensitivity (0: not modelled)");
+  e << YAML::Comment(
+      "Kalibr-style IMU calibration results (bacsim); gyro model w_meas = M w + A a + bias, "
+      "M = C^-1 of bacsim's w = C w_meas - b; A: g-sensitivity (0: not modelled)");
   e << YAML::BeginMap;
   for (size_t i = 0; i < imus.size(); ++i) {
     e << YAML::Key << "imu" + std::to_string(i) << YAML::Value;
@@ -426,8 +424,8 @@ std::string KalibrImuInputYaml(const KalibrImu& imu) {
 
 std::string KalibrImuInputPath(const std::string& imu_path, size_t i) {
   const std::string suffix = ".yaml";
-  const bool yaml = imu_path.size() >= suffix.size() &&
-                    imu_path.compare(imu_path.size() - suffix.size(), suffix.size(), suffix) == 0;
+  const bool yaml =
+      imu_path.size() >= suffix.size() && imu_path.compare(imu_path.size() - suffix.size(), suffix.size(), suffix) == 0;
   return (yaml ? imu_path.substr(0, imu_path.size() - suffix.size()) : imu_path) + std::to_string(i) + suffix;
 }
 
@@ -440,7 +438,8 @@ std::string KalibrCamchainYaml(const KalibrCamera& c, const std::vector<KalibrIm
   const Mat3 R = c.R_m_c.transpose() * ref.R_m_i;
   const Vec3 p = c.R_m_c.transpose() * (ref.p_m_i - c.p_m_c);
   YAML::Emitter e;
-  e << YAML::Comment("Kalibr-style camera-IMU chain (bacsim); T_cam_imu maps imu0 into cam0, t_imu = t_cam + timeshift_cam_imu");
+  e << YAML::Comment(
+      "Kalibr-style camera-IMU chain (bacsim); T_cam_imu maps imu0 into cam0, t_imu = t_cam + timeshift_cam_imu");
   e << YAML::BeginMap << YAML::Key << "cam0" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "T_cam_imu" << YAML::Value;
   EmitTransform(e, R, p);
@@ -462,7 +461,8 @@ std::string KalibrCamchainYaml(const KalibrCamera& c, const std::vector<KalibrIm
 
 void WriteKalibrImuFiles(const std::vector<KalibrImu>& imus, const std::string& imu_path) {
   std::vector<std::pair<std::string, std::string>> files = {{imu_path, KalibrImuYaml(imus)}};
-  for (size_t i = 0; i < imus.size(); ++i) files.emplace_back(KalibrImuInputPath(imu_path, i), KalibrImuInputYaml(imus[i]));
+  for (size_t i = 0; i < imus.size(); ++i)
+    files.emplace_back(KalibrImuInputPath(imu_path, i), KalibrImuInputYaml(imus[i]));
   for (const auto& f : files) CheckOutputFile(f.first);
   for (const auto& f : files) WriteAtomically(f.first, f.second);
 }
@@ -473,8 +473,8 @@ std::string BiasCsv(const StageAResult& result) {
   for (size_t i = 0; i < result.imus.size(); ++i) {
     const BiasTrack& bt = result.imus[i].bias;
     for (size_t k = 0; k < bt.b.size(); ++k) {
-      std::snprintf(buf, sizeof(buf), "imu%zu,%.17g,%.17g,%.17g,%.17g,%.17g\n", i, bt.t_begin_s[k],
-                    bt.t_end_s[k], bt.b[k].x(), bt.b[k].y(), bt.b[k].z());
+      std::snprintf(buf, sizeof(buf), "imu%zu,%.17g,%.17g,%.17g,%.17g,%.17g\n", i, bt.t_begin_s[k], bt.t_end_s[k],
+                    bt.b[k].x(), bt.b[k].y(), bt.b[k].z());
       out += buf;
     }
   }

@@ -31,9 +31,7 @@ using core::ReadTextFile;
 namespace fs = std::filesystem;
 
 void ValidateTrack(const Track& t, const std::string& who) {
-  const auto bad = [&](const std::string& what) {
-    return std::invalid_argument(who + ": " + what);
-  };
+  const auto bad = [&](const std::string& what) { return std::invalid_argument(who + ": " + what); };
   const size_t n = t.imu_names.size();
   const size_t K = t.t_imu_s.size();
   if (n == 0) throw bad("no IMUs");
@@ -41,8 +39,8 @@ void ValidateTrack(const Track& t, const std::string& who) {
   if (t.w_true.t_s.size() != K || t.w_meas.t_s.size() != K) throw bad("rate series times != t_imu_s");
   const auto dims = [&](const Eigen::MatrixXd& M, const std::string& name) {
     if (static_cast<size_t>(M.rows()) != 3 * n || static_cast<size_t>(M.cols()) != K) {
-      throw bad(name + " is " + std::to_string(M.rows()) + " x " + std::to_string(M.cols()) +
-                ", expected " + std::to_string(3 * n) + " x " + std::to_string(K));
+      throw bad(name + " is " + std::to_string(M.rows()) + " x " + std::to_string(M.cols()) + ", expected " +
+                std::to_string(3 * n) + " x " + std::to_string(K));
     }
   };
   dims(t.w_true.w, "w_true");
@@ -55,8 +53,8 @@ void ValidateTrack(const Track& t, const std::string& who) {
   }
   if (t.calib_true.size() != n) throw bad("calib_true size != IMUs");
   const size_t J = t.t_cam_s.size();
-  if (t.t_cam_exposure_s.size() != J || t.R_w_m_cam.size() != J || t.p_w_m_cam.size() != J ||
-      t.R_w_m_ref.size() != J || t.ref_valid.size() != J) {
+  if (t.t_cam_exposure_s.size() != J || t.R_w_m_cam.size() != J || t.p_w_m_cam.size() != J || t.R_w_m_ref.size() != J ||
+      t.ref_valid.size() != J) {
     throw bad("camera fields differ in size from t_cam_s (" + std::to_string(J) + ")");
   }
 }
@@ -76,8 +74,7 @@ namespace {
 constexpr char kImuHeader[] =
     "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
     "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]";
-constexpr char kGyroHeader[] =
-    "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1]";
+constexpr char kGyroHeader[] = "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1]";
 
 void MakeDir(const fs::path& p) { MakeOutputFolder(p.string()); }
 
@@ -204,18 +201,17 @@ double Number(const fs::path& p, const Row& r, size_t col) {
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
   if (s.empty() || *end != '\0' || !std::isfinite(v)) {
-    throw std::runtime_error(p.string() + ":" + std::to_string(r.line) + ": column " +
-                             std::to_string(col + 2) + " '" + s + "' is not a finite number");
+    throw std::runtime_error(p.string() + ":" + std::to_string(r.line) + ": column " + std::to_string(col + 2) + " '" +
+                             s + "' is not a finite number");
   }
   return v;
 }
 
 Eigen::Matrix3d QuatAt(const fs::path& p, const Row& r, size_t col) {
-  const Eigen::Quaterniond q(Number(p, r, col), Number(p, r, col + 1), Number(p, r, col + 2),
-                             Number(p, r, col + 3));
+  const Eigen::Quaterniond q(Number(p, r, col), Number(p, r, col + 1), Number(p, r, col + 2), Number(p, r, col + 3));
   if (std::abs(q.norm() - 1.0) > 1e-6) {
-    throw std::runtime_error(p.string() + ":" + std::to_string(r.line) +
-                             ": quaternion is not unit (norm " + std::to_string(q.norm()) + ")");
+    throw std::runtime_error(p.string() + ":" + std::to_string(r.line) + ": quaternion is not unit (norm " +
+                             std::to_string(q.norm()) + ")");
   }
   return q.normalized().toRotationMatrix();
 }
@@ -223,8 +219,8 @@ Eigen::Matrix3d QuatAt(const fs::path& p, const Row& r, size_t col) {
 void CheckTimes(const fs::path& p, const std::vector<Row>& rows, const std::vector<int64_t>& t_ns,
                 const std::string& against) {
   if (rows.size() != t_ns.size()) {
-    throw std::runtime_error(p.string() + ": " + std::to_string(rows.size()) + " rows, " + against +
-                             " has " + std::to_string(t_ns.size()));
+    throw std::runtime_error(p.string() + ": " + std::to_string(rows.size()) + " rows, " + against + " has " +
+                             std::to_string(t_ns.size()));
   }
   for (size_t k = 0; k < rows.size(); ++k) {
     if (rows[k].t_ns != t_ns[k]) {
@@ -265,7 +261,9 @@ YAML::Node LoadYaml(const fs::path& p) {
     // (indexing it would throw yaml-cpp's message without the name).
     if (!n.IsMap())
       throw std::runtime_error(p.string() + ":" + std::to_string(n.Mark().line + 1) + ": not a map of keys (" +
-                               (n.IsSequence() ? "a list" : n.IsNull() ? "empty" : "a bare value") +
+                               (n.IsSequence() ? "a list"
+                                : n.IsNull()   ? "empty"
+                                               : "a bare value") +
                                " at the top level)");
     return n;
   } catch (const YAML::ParserException& e) {
@@ -343,15 +341,16 @@ void WriteBodyYaml(const fs::path& mav0, const std::string& who) {
 }
 
 // IMU i's sensor.yaml.
-void WriteImuSensorYaml(const fs::path& path, const std::string& imu_name, const DatasetImu& di,
-                        double imu_rate_hz, const std::string& who) {
+void WriteImuSensorYaml(const fs::path& path, const std::string& imu_name, const DatasetImu& di, double imu_rate_hz,
+                        const std::string& who) {
   YAML::Emitter y;
   y.SetDoublePrecision(17);
   y << YAML::BeginMap;
   y << YAML::Key << "sensor_type" << YAML::Value << "imu";
   y << YAML::Key << "comment" << YAML::Value
-    << "bacsim simulated IMU '" + imu_name + "'; gyro corrected as w = C w_meas - b (C, "
-       "mounting and biases in bacsim_truth.yaml and truth.csv)";
+    << "bacsim simulated IMU '" + imu_name +
+           "'; gyro corrected as w = C w_meas - b (C, "
+           "mounting and biases in bacsim_truth.yaml and truth.csv)";
   EmitT(y, di.R_m_i, di.position_m);
   y << YAML::Key << "rate_hz" << YAML::Value << imu_rate_hz;
   y << YAML::Key << "gyroscope_noise_density" << YAML::Value << di.gyroscope_noise_density;
@@ -416,9 +415,8 @@ void WriteGroundTruth(const fs::path& dir, const Track& t, const Eigen::MatrixXd
     PutQuat(gt.get(), t.R_w_m[k]);
     // v = dp/dt by central differences (one-sided at the ends).
     const int k0 = std::max(0, k - 1), k1 = std::min(K - 1, k + 1);
-    const Eigen::Vector3d v =
-        k1 > k0 ? Eigen::Vector3d((t.p_w_m[k1] - t.p_w_m[k0]) / (t.t_imu_s[k1] - t.t_imu_s[k0]))
-                : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d v = k1 > k0 ? Eigen::Vector3d((t.p_w_m[k1] - t.p_w_m[k0]) / (t.t_imu_s[k1] - t.t_imu_s[k0]))
+                                      : Eigen::Vector3d::Zero();
     for (int a = 0; a < 3; ++a) Put(gt.get(), v[a]);
     for (int a = 0; a < 3; ++a) Put(gt.get(), t.bias_true(a, k));
     for (int a = 0; a < 3; ++a) Put(gt.get(), a_bias(a, k));
@@ -444,8 +442,7 @@ void WriteCameraSensorYaml(const fs::path& path, const DatasetCamera& c, const s
   y << YAML::Key << "intrinsics" << YAML::Value << YAML::Flow
     << std::vector<double>{c.fx_px, c.fy_px, c.cx_px, c.cy_px};
   y << YAML::Key << "distortion_model" << YAML::Value << "radial-tangential";
-  y << YAML::Key << "distortion_coefficients" << YAML::Value << YAML::Flow
-    << std::vector<double>{0.0, 0.0, 0.0, 0.0};
+  y << YAML::Key << "distortion_coefficients" << YAML::Value << YAML::Flow << std::vector<double>{0.0, 0.0, 0.0, 0.0};
   y << YAML::EndMap;
   WriteText(path, Text(y, who));
 }
@@ -458,8 +455,7 @@ void WriteCameraFolder(const fs::path& mav0, const Track& t, const DatasetCamera
   OutFile cam(mav0 / "cam0" / "data.csv");
   std::fprintf(cam.get(), "#timestamp [ns],filename\n");
   OutFile ctruth(mav0 / "cam0" / "truth.csv");
-  std::fprintf(ctruth.get(),
-               "#timestamp [ns],exposure [ns],p_x [m],p_y [m],p_z [m],q_w [],q_x [],q_y [],q_z []\n");
+  std::fprintf(ctruth.get(), "#timestamp [ns],exposure [ns],p_x [m],p_y [m],p_z [m],q_w [],q_x [],q_y [],q_z []\n");
   for (int j = 0; j < t.NumFrames(); ++j) {
     const int64_t t_ns = ns(t.t_cam_s[j]);
     PutNs(cam.get(), t_ns);
@@ -792,8 +788,7 @@ std::vector<int64_t> ReadCameraFrames(const fs::path& mav0, Dataset* ds) {
   std::vector<int64_t> cam_ns;
   for (const Row& r : cam) {
     if (!cam_ns.empty() && r.t_ns <= cam_ns.back()) {
-      throw std::runtime_error(cam_path.string() + ":" + std::to_string(r.line) +
-                               ": timestamps not increasing");
+      throw std::runtime_error(cam_path.string() + ":" + std::to_string(r.line) + ": timestamps not increasing");
     }
     cam_ns.push_back(r.t_ns);
     t.t_cam_s.push_back(rel_s(r.t_ns));
@@ -806,12 +801,11 @@ std::vector<int64_t> ReadCameraFrames(const fs::path& mav0, Dataset* ds) {
     char* end = nullptr;
     const long long ex = std::strtoll(r.cells[0].c_str(), &end, 10);
     if (r.cells[0].empty() || *end != '\0') {
-      throw std::runtime_error(ctruth_path.string() + ":" + std::to_string(r.line) +
-                               ": exposure '" + r.cells[0] + "' is not an integer [ns]");
+      throw std::runtime_error(ctruth_path.string() + ":" + std::to_string(r.line) + ": exposure '" + r.cells[0] +
+                               "' is not an integer [ns]");
     }
     t.t_cam_exposure_s.push_back(rel_s(ex));
-    t.p_w_m_cam.emplace_back(Number(ctruth_path, r, 1), Number(ctruth_path, r, 2),
-                             Number(ctruth_path, r, 3));
+    t.p_w_m_cam.emplace_back(Number(ctruth_path, r, 1), Number(ctruth_path, r, 2), Number(ctruth_path, r, 3));
     t.R_w_m_cam.push_back(QuatAt(ctruth_path, r, 4));
   }
   return cam_ns;
@@ -867,8 +861,8 @@ Dataset ReadDataset(const std::string& dir_str) {
   const std::vector<int64_t>& t_ns = rec.ground_truth.t_ns;
   const int K = static_cast<int>(t_ns.size());
   if (static_cast<int>(rec.imus.size()) != n) {
-    throw std::runtime_error(truth_path.string() + ": " + std::to_string(n) + " IMUs, but " +
-                             (mav0 / "imu0").string() + ".. holds " + std::to_string(rec.imus.size()));
+    throw std::runtime_error(truth_path.string() + ": " + std::to_string(n) + " IMUs, but " + (mav0 / "imu0").string() +
+                             ".. holds " + std::to_string(rec.imus.size()));
   }
   t.w_true.t_s = t.w_meas.t_s = t.t_imu_s;
   t.w_true.w.resize(3 * n, K);
@@ -877,12 +871,11 @@ Dataset ReadDataset(const std::string& dir_str) {
   t.bias_true.resize(3 * n, K);
   ds.a_meas = Eigen::MatrixXd::Zero(3 * n, K);
   t.C_true.assign(n, std::vector<Eigen::Matrix3d>(K));
-  for (int i = 0; i < n; ++i)
-    ReadImuFolder(mav0 / ("imu" + std::to_string(i)), i, rec.imus[i], t_ns, gt_file, &ds);
+  for (int i = 0; i < n; ++i) ReadImuFolder(mav0 / ("imu" + std::to_string(i)), i, rec.imus[i], t_ns, gt_file, &ds);
 
   const std::vector<int64_t> cam_ns = ReadCameraFrames(mav0, &ds);
-  ReadReferenceFrames(rec.reference, mav0 / "attitude0" / "data.csv", cam_ns,
-                      (mav0 / "cam0" / "data.csv").string(), &ds);
+  ReadReferenceFrames(rec.reference, mav0 / "attitude0" / "data.csv", cam_ns, (mav0 / "cam0" / "data.csv").string(),
+                      &ds);
   ValidateTrack(t, "dataset '" + dir_str + "'");
   return ds;
 }

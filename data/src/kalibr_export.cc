@@ -19,7 +19,8 @@ namespace fs = std::filesystem;
 
 std::string ImuCsv(const RecordedImu& imu) {
   if (imu.accel.size() != imu.t_ns.size())
-    throw std::runtime_error(imu.file + ": no accelerometer columns (4-column file); Kalibr's bag creator needs "
+    throw std::runtime_error(imu.file +
+                             ": no accelerometer columns (4-column file); Kalibr's bag creator needs "
                              "the gyro and the accelerometer of every IMU");
   std::string out = "timestamp,omega_x,omega_y,omega_z,alpha_x,alpha_y,alpha_z\n";
   for (size_t k = 0; k < imu.t_ns.size(); ++k) {
@@ -44,7 +45,8 @@ int CopyFrames(const fs::path& from, const fs::path& to) {
     const std::string name = e.path().filename().string();
     if (!e.is_regular_file() || name.size() < 4 || name.compare(name.size() - 4, 4, ".png") != 0) continue;
     if (!IsStampPng(name))
-      throw std::runtime_error(e.path().string() + ": a frame must be named <timestamp ns>.png for Kalibr's bag creator");
+      throw std::runtime_error(e.path().string() +
+                               ": a frame must be named <timestamp ns>.png for Kalibr's bag creator");
     frames.push_back(e.path());
   }
   std::sort(frames.begin(), frames.end());

@@ -69,9 +69,9 @@ bool ParseDouble(const std::string& s, double* v) {
 
 struct Table {
   std::string file;
-  std::string header;                      // first line when it is not all numbers, else ""
-  int header_line = 0;                     // its 1-based line, 0 = none
-  std::vector<int> line;                   // 1-based line numbers of the data rows
+  std::string header;     // first line when it is not all numbers, else ""
+  int header_line = 0;    // its 1-based line, 0 = none
+  std::vector<int> line;  // 1-based line numbers of the data rows
   std::vector<std::vector<std::string>> fields;
 };
 
@@ -148,8 +148,8 @@ enum class TimeUnit { kNs, kSeconds, kDetect };
 
 // Stamps as read: integer ns (mav0 files) or seconds as doubles (free CSV logs); unwrapped.
 struct Stamped {
-  std::vector<int64_t> t_ns;    // when integer ns
-  std::vector<double> t_s;      // absolute [s] otherwise
+  std::vector<int64_t> t_ns;  // when integer ns
+  std::vector<double> t_s;    // absolute [s] otherwise
   std::vector<std::vector<double>> values;
   std::vector<int> line;
 };
@@ -158,9 +158,9 @@ struct Stamped {
 struct RowRule {
   std::vector<size_t> columns;  // allowed column counts (the stamp included)
   TimeUnit unit = TimeUnit::kDetect;
-  double max_rate_hz = 2e4;     // [Hz] a median rate above it: the stamps look like microseconds
-  double rate_hz = 0.0;         // [Hz] the nominal rate (sensor.yaml), 0 = the median spacing
-  std::string rate_from;        // the file rate_hz was read from, for messages
+  double max_rate_hz = 2e4;  // [Hz] a median rate above it: the stamps look like microseconds
+  double rate_hz = 0.0;      // [Hz] the nominal rate (sensor.yaml), 0 = the median spacing
+  std::string rate_from;     // the file rate_hz was read from, for messages
 };
 
 // The time unit the header's first field names ([ns] or _ns, [s]); unit when it is not kDetect or
@@ -189,8 +189,9 @@ RawRows ParseRawRows(const Table& t, const std::vector<size_t>& allowed) {
   for (size_t r = 0; r < t.fields.size(); ++r) {
     const auto& f = t.fields[r];
     if (r > 0 && f.size() != t.fields[0].size())
-      Fail(t.file, t.line[r], "expected " + std::to_string(t.fields[0].size()) + " columns (as the first row), got " +
-                                  std::to_string(f.size()));
+      Fail(t.file, t.line[r],
+           "expected " + std::to_string(t.fields[0].size()) + " columns (as the first row), got " +
+               std::to_string(f.size()));
     if (std::find(allowed.begin(), allowed.end(), f.size()) == allowed.end())
       Fail(t.file, t.line[r], "expected " + allowed_s + " columns, got " + std::to_string(f.size()));
     const std::string& ts = f[0];
@@ -201,7 +202,8 @@ RawRows ParseRawRows(const Table& t, const std::vector<size_t>& allowed) {
     if (ts.find_first_of(".eE") != std::string::npos) raw.all_integer = false;
     std::vector<double> v(f.size() - 1);
     for (size_t k = 1; k < f.size(); ++k)
-      if (!ParseDouble(f[k], &v[k - 1])) Fail(t.file, t.line[r], "column " + std::to_string(k + 1) + " '" + f[k] + "' is not a number");
+      if (!ParseDouble(f[k], &v[k - 1]))
+        Fail(t.file, t.line[r], "column " + std::to_string(k + 1) + " '" + f[k] + "' is not a number");
     raw.t.push_back(tv);
     raw.values.push_back(std::move(v));
     raw.line.push_back(t.line[r]);
@@ -221,8 +223,10 @@ double MedianSpacing(const std::vector<long double>& raw_t) {
 // integer ns must be integers at a rate at most max_rate_hz.
 TimeUnit StampUnit(const std::string& file, TimeUnit unit, double med, bool all_integer, double max_rate_hz) {
   if (unit == TimeUnit::kDetect) {
-    if (med > 0.0 && med < 1.0) unit = TimeUnit::kSeconds;
-    else if (med >= 1e5 && all_integer) unit = TimeUnit::kNs;
+    if (med > 0.0 && med < 1.0)
+      unit = TimeUnit::kSeconds;
+    else if (med >= 1e5 && all_integer)
+      unit = TimeUnit::kNs;
     else
       throw std::runtime_error(file + ": cannot tell the time unit: median stamp spacing " + Num(med) +
                                " is neither seconds (< 1) nor integer ns (>= 1e5; microseconds?); put [s] or "
@@ -291,8 +295,10 @@ Stamped KeepSamples(const std::string& file, const RawRows& raw, TimeUnit unit, 
     }
     have_last = true;
     last = tr;
-    if (unit == TimeUnit::kNs) out.t_ns.push_back(static_cast<int64_t>(tr));
-    else out.t_s.push_back(static_cast<double>(tr));
+    if (unit == TimeUnit::kNs)
+      out.t_ns.push_back(static_cast<int64_t>(tr));
+    else
+      out.t_s.push_back(static_cast<double>(tr));
     out.values.push_back(raw.values[r]);
     out.line.push_back(raw.line[r]);
   }
@@ -348,14 +354,14 @@ double Percentile(std::vector<double> v, double p) {
 
 // The quaternion at value `at` (0-based among the values after the stamp): q_w, q_x, q_y, q_z, or
 // with w_last q_x, q_y, q_z, q_w.
-Eigen::Matrix3d QuaternionRow(const std::vector<double>& v, size_t at, bool w_last, const std::string& file,
-                              int line) {
+Eigen::Matrix3d QuaternionRow(const std::vector<double>& v, size_t at, bool w_last, const std::string& file, int line) {
   const Eigen::Quaterniond q = w_last ? Eigen::Quaterniond(v[at + 3], v[at], v[at + 1], v[at + 2])
                                       : Eigen::Quaterniond(v[at], v[at + 1], v[at + 2], v[at + 3]);
   const double n = q.norm();
   if (std::abs(n - 1.0) > 1e-2) {
-    Fail(file, line, "quaternion norm " + Num(n) + " is not 1: the columns are not a unit quaternion " +
-                         (w_last ? "q_x, q_y, q_z, q_w" : "q_w, q_x, q_y, q_z") + " (Euler angles? positions?)");
+    Fail(file, line,
+         "quaternion norm " + Num(n) + " is not 1: the columns are not a unit quaternion " +
+             (w_last ? "q_x, q_y, q_z, q_w" : "q_w, q_x, q_y, q_z") + " (Euler angles? positions?)");
   }
   return q.normalized().toRotationMatrix();
 }
@@ -370,7 +376,8 @@ double YamlNumber(const YAML::Node& n, const std::string& key, const std::string
 
 YAML::Node LoadYaml(const std::string& path) {
   std::string text = ReadTextFile(path);
-  if (text.rfind("%YAML:", 0) == 0) text = text.substr(text.find('\n') == std::string::npos ? text.size() : text.find('\n'));
+  if (text.rfind("%YAML:", 0) == 0)
+    text = text.substr(text.find('\n') == std::string::npos ? text.size() : text.find('\n'));
   YAML::Node n;
   try {
     n = YAML::Load(text);
@@ -391,8 +398,10 @@ constexpr double kMaxTimeOffsetS = 1e6;  // [s] a declared clock offset beyond i
 double YamlTimeOffset(const YAML::Node& y, const std::string& path) {
   const double v = YamlNumber(y, "time_offset_s", path);
   if (!std::isfinite(v) || std::abs(v) > kMaxTimeOffsetS) {
-    throw std::runtime_error(path + ": key time_offset_s: " + Num(v) + " is not a clock offset (a finite number of "
-                             "seconds within +-" + Num(kMaxTimeOffsetS) + ")");
+    throw std::runtime_error(path + ": key time_offset_s: " + Num(v) +
+                             " is not a clock offset (a finite number of "
+                             "seconds within +-" +
+                             Num(kMaxTimeOffsetS) + ")");
   }
   return v;
 }
@@ -425,8 +434,8 @@ void ReadImuYaml(const std::string& path, bool time_base, RecordedImu* imu) {
     const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
     const double orth = (R.transpose() * R - Eigen::Matrix3d::Identity()).norm();
     if (orth > 1e-5 || R.determinant() < 0.0 || (M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9) {
-      throw std::runtime_error(path + ": key T_BS: not a rigid transform (|R^T R - I| = " + Num(orth) + ", det R = " +
-                               Num(R.determinant()) + ", last row must be 0 0 0 1)");
+      throw std::runtime_error(path + ": key T_BS: not a rigid transform (|R^T R - I| = " + Num(orth) +
+                               ", det R = " + Num(R.determinant()) + ", last row must be 0 0 0 1)");
     }
     imu->T_BS = M;
   }
@@ -482,12 +491,18 @@ char QuaternionComponent(std::string f) {
 // The layout of a table of `columns` columns (the stamp included), checked against its header.
 Layout LayoutOf(const Table& t, size_t columns, bool tum) {
   Layout l;
-  if (tum) l = {"tum", 3, true, true, false};
-  else if (columns == 5) l = {"attitude", 0, false, false, false};
-  else if (columns == 11) l = {"attitude_cov", 0, false, false, true};
-  else if (columns == 8) l = {"pose", 3, false, true, false};
-  else if (columns == 17) l = {"euroc_groundtruth", 3, false, true, false};
-  else throw std::runtime_error(t.file + ": " + std::to_string(columns) + " columns: no orientation layout");
+  if (tum)
+    l = {"tum", 3, true, true, false};
+  else if (columns == 5)
+    l = {"attitude", 0, false, false, false};
+  else if (columns == 11)
+    l = {"attitude_cov", 0, false, false, true};
+  else if (columns == 8)
+    l = {"pose", 3, false, true, false};
+  else if (columns == 17)
+    l = {"euroc_groundtruth", 3, false, true, false};
+  else
+    throw std::runtime_error(t.file + ": " + std::to_string(columns) + " columns: no orientation layout");
   if (tum || t.header.empty()) return l;
   const std::vector<std::string> f = SplitFields(t.header);
   int at[4] = {-1, -1, -1, -1};  // the columns (0-based, the stamp is 0) the header names w, x, y, z
@@ -505,7 +520,8 @@ Layout LayoutOf(const Table& t, size_t columns, bool tum) {
          "the header names the quaternion q_w, q_x, q_y, q_z at columns " + std::to_string(at[0] + 1) + ", " +
              std::to_string(at[1] + 1) + ", " + std::to_string(at[2] + 1) + ", " + std::to_string(at[3] + 1) +
              "; the " + std::to_string(columns) + "-column layout (" + l.name + ") has it at columns " +
-             std::to_string(first + 1) + " to " + std::to_string(first + 4) + ", in the order w, x, y, z or x, y, z, w");
+             std::to_string(first + 1) + " to " + std::to_string(first + 4) +
+             ", in the order w, x, y, z or x, y, z, w");
   }
   l.w_last = xyzw;
   return l;
@@ -525,9 +541,12 @@ void AttitudeFromRows(const Stamped& rows, const Layout& l, const std::optional<
   const size_t q_at = l.q_at;
   for (size_t r = 0; r < rows.values.size(); ++r) {
     const auto& v = rows.values[r];
-    if (rows.t_ns.empty()) a->t_s.push_back(rows.t_s[r]);
-    else if (epoch_ns) a->t_s.push_back(static_cast<double>(rows.t_ns[r] - *epoch_ns) * 1e-9);
-    else a->t_s.push_back(AbsoluteSeconds(rows.t_ns[r]));
+    if (rows.t_ns.empty())
+      a->t_s.push_back(rows.t_s[r]);
+    else if (epoch_ns)
+      a->t_s.push_back(static_cast<double>(rows.t_ns[r] - *epoch_ns) * 1e-9);
+    else
+      a->t_s.push_back(AbsoluteSeconds(rows.t_ns[r]));
     a->R_w_m.push_back(QuaternionRow(v, q_at, l.w_last, a->file, rows.line[r]));
     if (l.position) a->p_w_m.emplace_back(v[0], v[1], v[2]);
     if (l.cov) {
@@ -550,7 +569,9 @@ std::string Describe(const SampleCounts& c) {
   if (c.nan_rows) os << ", " << c.nan_rows << " non-finite dropped";
   if (c.duplicates) os << ", " << c.duplicates << " duplicate stamps dropped";
   if (c.non_monotonic) os << ", " << c.non_monotonic << " non-monotonic stamps dropped";
-  if (c.wraps) os << ", the clock wrapped " << (c.wraps == 1 ? std::string("once") : std::to_string(c.wraps) + " times") << " (unwrapped)";
+  if (c.wraps)
+    os << ", the clock wrapped " << (c.wraps == 1 ? std::string("once") : std::to_string(c.wraps) + " times")
+       << " (unwrapped)";
   if (c.gaps) {
     os << ", " << c.gaps << (c.gaps == 1 ? " gap (" : " gaps (") << c.missing
        << (c.missing == 1 ? " sample" : " samples") << " missing, longest " << Num(c.max_interval_s) << " s)";
@@ -602,7 +623,8 @@ RecordedAttitude ReadAttitudeCsv(const std::string& path, const AttitudeReadOpti
     yaml = folder / "sensor.yaml";
     a.source = fs::absolute(folder).lexically_normal().filename().string();
     if (!fs::exists(file)) {
-      throw std::runtime_error(file.string() + ": missing (" + path + " is a folder: a source folder such as "
+      throw std::runtime_error(file.string() + ": missing (" + path +
+                               " is a folder: a source folder such as "
                                "mav0/attitude0 holds data.csv)");
     }
   } else if (file.filename() == "data.csv") {
@@ -619,9 +641,12 @@ RecordedAttitude ReadAttitudeCsv(const std::string& path, const AttitudeReadOpti
   const std::string text = ReadTextFile(a.file);
   const bool tum = IsWhitespaceSeparated(text);
   const Table t = tum ? SplitWhitespace(text, a.file) : TableOf(ParseCsv(text, a.file, TableCsvOptions()));
-  if (tum) rule.columns = {8};
-  else if (!options.columns.empty()) rule.columns = options.columns;
-  else rule.columns = {5, 8, 11, 17};
+  if (tum)
+    rule.columns = {8};
+  else if (!options.columns.empty())
+    rule.columns = options.columns;
+  else
+    rule.columns = {5, 8, 11, 17};
   rule.unit = options.epoch_ns ? TimeUnit::kNs : tum ? TimeUnit::kSeconds : TimeUnit::kDetect;
   rule.max_rate_hz = 2e3;
   const Stamped rows = ParseRows(t, rule, &a.counts);
@@ -683,7 +708,8 @@ Recording ReadRecording(const std::string& dir) {
     const char* name;
     std::vector<size_t> columns;
   };
-  const std::vector<Source> sources = {{"attitude0", {5, 11}}, {"vicon0", {8}}, {"state_groundtruth_estimate0", {8, 17}}};
+  const std::vector<Source> sources = {
+      {"attitude0", {5, 11}}, {"vicon0", {8}}, {"state_groundtruth_estimate0", {8, 17}}};
   const auto present = [&](const Source& s) { return fs::exists(mav0 / s.name / "data.csv"); };
   const auto read = [&](const Source& s) {
     AttitudeReadOptions o;

@@ -7,8 +7,7 @@
 
 namespace bacsim::data {
 
-std::vector<fusion::OrientationReference> TrackReferences(const Track& t,
-                                                          const std::vector<core::Mat3>& frame_cov,
+std::vector<fusion::OrientationReference> TrackReferences(const Track& t, const std::vector<core::Mat3>& frame_cov,
                                                           const ReferenceOptions& o) {
   if (static_cast<int>(frame_cov.size()) != t.NumFrames())
     throw std::invalid_argument("TrackReferences: " + std::to_string(frame_cov.size()) + " covariances for " +

@@ -30,8 +30,8 @@ fusion::CalibrationTarget FitOne(const Track& t, int i, int k0, int k1) {
     const Eigen::MatrixXd A = UU.topLeftCorner(r + 1, r + 1);
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(A);
     if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-10))
-      throw std::invalid_argument("ConstantCTargets: imu" + std::to_string(i) + ": the motion over the span leaves row " +
-                                  std::to_string(r) + " of C undetermined");
+      throw std::invalid_argument("ConstantCTargets: imu" + std::to_string(i) +
+                                  ": the motion over the span leaves row " + std::to_string(r) + " of C undetermined");
     const Eigen::VectorXd row = ldlt.solve(UY.col(r).head(r + 1));
     for (int c = 0; c <= r; ++c) out.calib.C(r, c) = row(c);
   }

@@ -132,8 +132,7 @@ struct Intervals {
 };
 
 // Golden-section minimisation of f over [x0, x1] to a bracket of tol (at most max_iterations).
-double GoldenMin(const std::function<double(double)>& f, double x0, double x1, double tol,
-                 int max_iterations = 80) {
+double GoldenMin(const std::function<double(double)>& f, double x0, double x1, double tol, int max_iterations = 80) {
   const double g = 0.5 * (std::sqrt(5.0) - 1.0);
   double xa = x1 - g * (x1 - x0), xb = x0 + g * (x1 - x0);
   double fa = f(xa), fb = f(xb);
@@ -306,8 +305,8 @@ double AffineResidual(const std::vector<Eigen::Vector3d>& y, const std::vector<E
 // The affine misfit of the reference's relative rotations against each gyro's over the intervals
 // shifted by d: sum over gyros of AffineResidual(v_ref, v_gyro, interval length) / (gyros sum
 // |v_ref|^2). Used to refine the lag; AxisMisfit (a rotation only) judges the fit.
-double AffineAxisMisfit(const Intervals& A, const std::vector<Eigen::Vector3d>& v_ref,
-                        const std::vector<RateLog>& logs, double d) {
+double AffineAxisMisfit(const Intervals& A, const std::vector<Eigen::Vector3d>& v_ref, const std::vector<RateLog>& logs,
+                        double d) {
   double res = 0.0, norm = 0.0;
   std::vector<double> len(v_ref.size());
   for (size_t j = 0; j < v_ref.size(); ++j) len[j] = A.b_s[j] - A.a_s[j];
@@ -340,7 +339,8 @@ TimeOffsetEstimate ReferenceAgainst(const std::vector<double>& t_ref_s, const st
   for (size_t j = 0; j + 1 < t_ref_s.size(); ++j) {
     if (!valid[j] || !valid[j + 1]) continue;
     const double a = t_ref_s[j], b = t_ref_s[j + 1];
-    if (!(b > a)) throw std::invalid_argument(who + ": reference times not increasing at sample " + std::to_string(j + 1));
+    if (!(b > a))
+      throw std::invalid_argument(who + ": reference times not increasing at sample " + std::to_string(j + 1));
     if (a - center - d_max < S.front() || b - center + d_max > S.back()) continue;
     A.a_s.push_back(a);
     A.b_s.push_back(b);
@@ -465,10 +465,8 @@ TimeOffsetEstimate EstimateReferenceOffset(const std::vector<double>& t_ref_s,
   return ReferenceAgainst(t_ref_s, R_w_m_ref, valid, MakeSpeedIntegral({gyro}, opt), opt, who, {gyro});
 }
 
-TimeOffsetEstimate EstimateTimeOffset(const std::vector<double>& t_cam_s,
-                                      const std::vector<Eigen::Matrix3d>& R_w_m_cam,
-                                      const std::vector<bool>& valid,
-                                      const fusion::MultiImuSeries& gyro,
+TimeOffsetEstimate EstimateTimeOffset(const std::vector<double>& t_cam_s, const std::vector<Eigen::Matrix3d>& R_w_m_cam,
+                                      const std::vector<bool>& valid, const fusion::MultiImuSeries& gyro,
                                       const TimeOffsetOptions& opt) {
   const std::string who = "time offset";
   CheckOptions(opt, who);

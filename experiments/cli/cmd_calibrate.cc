@@ -23,7 +23,7 @@ namespace {
 struct CalibrateArgs {
   std::string dataset, out;
   double ref_sigma_deg = fusion::kDefaultRefSigmaDeg;
-  double noise_density = -1.0;   // default: each IMU's sensor.yaml
+  double noise_density = -1.0;  // default: each IMU's sensor.yaml
   double random_walk = -1.0;
   fusion::RateHold rate_hold = fusion::kDefaultRateHold;
   int threads = 0;
@@ -49,7 +49,7 @@ void CalibrateRecording(const CalibrateArgs& a, const std::string& format) {
   for (const auto& q : r.problems) std::cerr << "bacsim calibrate: stage A failed: " << q << "\n";
   if (!r.problems.empty() && !a.accept_suspect)
     throw results::SuspectResultError("stage A failed (" + std::to_string(r.problems.size()) + " problems above); " +
-                                          a.out + " not written (pass --accept-suspect to write it anyway)");
+                                      a.out + " not written (pass --accept-suspect to write it anyway)");
   pipeline::WriteRecordingCalibration(r.recording, r.synced, r.stage_a, a.out);
   for (size_t q = 0; q < r.stage_a.imus.size(); ++q) {
     const auto& imu = r.stage_a.imus[q];
@@ -59,7 +59,8 @@ void CalibrateRecording(const CalibrateArgs& a, const std::string& format) {
   }
   const std::filesystem::path out(a.out);
   const std::string stem = (out.parent_path() / out.stem()).string();
-  std::cout << "written: " << a.out << ", " << stem << "-bias.csv, " << stem << "-imu.yaml (" << r.synced.track.NumImus()
+  std::cout << "written: " << a.out << ", " << stem << "-bias.csv, " << stem << "-imu.yaml ("
+            << r.synced.track.NumImus()
             << " IMUs: the evaluated ones, in their order; no camchain: a recording has no camera model)\n";
 }
 
@@ -70,8 +71,8 @@ std::vector<fusion::ImuNoiseDensities> DatasetNoise(const CalibrateArgs& a, cons
     evidence.push_back({data.track.imu_names[i], data.imu_sensors[i].gyroscope_noise_density,
                         data.imu_sensors[i].gyroscope_random_walk, std::nullopt});
   std::vector<std::string> density_source, density_warnings;
-  const std::vector<fusion::ImuNoiseDensities> dens = pipeline::ChooseDensities(
-      evidence, {a.noise_density, a.random_walk, 0.0}, &density_source, &density_warnings);
+  const std::vector<fusion::ImuNoiseDensities> dens =
+      pipeline::ChooseDensities(evidence, {a.noise_density, a.random_walk, 0.0}, &density_source, &density_warnings);
   for (const auto& w : density_warnings) std::cerr << "bacsim: warning: " << w << "\n";
   return dens;
 }
@@ -178,20 +179,28 @@ void RunCalibrate(const CalibrateArgs& a) {
 void RegisterCalibrateCommand(CLI::App& app) {
   auto a = std::make_shared<CalibrateArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "calibrate", "Stage A: estimate each IMU's C (scale-misalignment), R_m_i (mounting), biases over time and "
-                   "their uncertainties from a dataset folder (EuRoC layout; a simulated dataset, or any recording "
-                   "through evaluate's reader and clock model); writes calib.yaml, a bias CSV and Kalibr-style "
-                   "imu.yaml (+ camchain for a simulated dataset)");
-  cmd->add_option("dataset", a->dataset, "dataset folder (as written by bacsim simulate)")->required()->check(CLI::ExistingDirectory);
-  cmd->add_option("--out", a->out, "calibration yaml to write (<stem>-bias.csv, <stem>-imu.yaml, "
-                                   "<stem>-camchain-imucam.yaml beside it)")->required();
+      "calibrate",
+      "Stage A: estimate each IMU's C (scale-misalignment), R_m_i (mounting), biases over time and "
+      "their uncertainties from a dataset folder (EuRoC layout; a simulated dataset, or any recording "
+      "through evaluate's reader and clock model); writes calib.yaml, a bias CSV and Kalibr-style "
+      "imu.yaml (+ camchain for a simulated dataset)");
+  cmd->add_option("dataset", a->dataset, "dataset folder (as written by bacsim simulate)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--out", a->out,
+                  "calibration yaml to write (<stem>-bias.csv, <stem>-imu.yaml, "
+                  "<stem>-camchain-imucam.yaml beside it)")
+      ->required();
   cmd->add_option("--ref-sigma-deg", a->ref_sigma_deg,
                   "per-axis 1-sigma [deg] of reference frames that carry no covariance of their own "
                   "(attitude0 rows without covariance columns and no sigma_rad in its sensor.yaml)")
-      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxRefSigmaDeg, true, "degrees"));
-  cmd->add_option("--noise-density", a->noise_density, "gyro white-noise density [rad/s/sqrt(Hz)] (default: each IMU's sensor.yaml)")
+      ->capture_default_str()
+      ->check(Number(0.0, scenario::limits::kMaxRefSigmaDeg, true, "degrees"));
+  cmd->add_option("--noise-density", a->noise_density,
+                  "gyro white-noise density [rad/s/sqrt(Hz)] (default: each IMU's sensor.yaml)")
       ->check(Number(0.0, scenario::limits::kMaxGyroNoise, true, "rad/s/sqrt(Hz)"));
-  cmd->add_option("--random-walk", a->random_walk, "gyro bias random walk [rad/s^2/sqrt(Hz)] (default: each IMU's sensor.yaml)")
+  cmd->add_option("--random-walk", a->random_walk,
+                  "gyro bias random walk [rad/s^2/sqrt(Hz)] (default: each IMU's sensor.yaml)")
       ->check(Number(0.0, scenario::limits::kMaxGyroNoise, true, "rad/s^2/sqrt(Hz)"));
   AddChoiceOption(cmd, "--rate-hold", &a->rate_hold, fusion::kRateHolds, "rate between samples");
   AddThreadsOption(cmd, &a->threads, "IMUs solved at once (0 = all cores); results do not depend on it");

@@ -20,7 +20,9 @@ void RegisterCompareCommand(CLI::App& app) {
       "Paired comparison of two run folders of the same truth (rig, motion, IMU errors, reference, seeds, tracks): "
       "per method and horizon a Wilcoxon signed-rank test (Holm) and a bootstrap CI of the change of the mean "
       "error; exit status 3 when a method is significantly worse in RUN_B (a CI gate)");
-  cmd->add_option("run_a", args->run_a, "the baseline run folder (e.g. last week's)")->required()->check(CLI::ExistingDirectory);
+  cmd->add_option("run_a", args->run_a, "the baseline run folder (e.g. last week's)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   cmd->add_option("run_b", args->run_b, "the run folder under test")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--alpha", args->options.alpha, "family-wise level per method")
       ->capture_default_str()

@@ -46,8 +46,8 @@ std::map<std::string, double> ParseTimeOffsets(const std::vector<std::string>& i
 
 // --calibration-segment BEGIN:END [s] into *begin_s, *end_s: finite, 0 <= BEGIN < END <= a day.
 void ParseSegment(const std::string& segment, double* begin_s, double* end_s) {
-  const std::string expect = "'" + segment +
-                             "': expected BEGIN:END, 0 <= BEGIN < END <= 86400 seconds from the recording's start";
+  const std::string expect =
+      "'" + segment + "': expected BEGIN:END, 0 <= BEGIN < END <= 86400 seconds from the recording's start";
   const size_t c = segment.find(':');
   if (c == std::string::npos) throw std::invalid_argument(expect);
   const auto number = [&](const std::string& s) {
@@ -96,7 +96,8 @@ void RegisterEvaluateCommand(CLI::App& app) {
       "tracks.csv, summary.json, report as bacsim run");
   cmd->add_option("dataset", a->dataset, "recording folder (holding mav0/)")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--out", a->out, "output folder")->required();
-  cmd->add_option("--calib", a->opt.calib_file, "stage-A calibration yaml (bacsim calibrate) instead of solving stage A")
+  cmd->add_option("--calib", a->opt.calib_file,
+                  "stage-A calibration yaml (bacsim calibrate) instead of solving stage A")
       ->check(CLI::ExistingFile);
   cmd->add_option("--calibration", a->opt.calibration_dir, "a calibration recording: stage A on all of it")
       ->check(CLI::ExistingDirectory);
@@ -140,11 +141,12 @@ void RegisterEvaluateCommand(CLI::App& app) {
     for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
     const pipeline::EvaluateDescription& d = r.description;
     if (!d.still_segment.empty()) std::cout << "still segment: " << d.still_segment << "\n";
-    for (size_t i = 0; i < d.gyro_noise.size(); ++i) std::cout << "  imu" << i << " gyro noise: " << d.gyro_noise[i] << "\n";
+    for (size_t i = 0; i < d.gyro_noise.size(); ++i)
+      std::cout << "  imu" << i << " gyro noise: " << d.gyro_noise[i] << "\n";
     for (size_t q = 0; q < d.stage_a_fit.size(); ++q)
       std::cout << "  " << r.synced.track.imu_names[q] << " stage A: " << d.stage_a_fit[q] << "\n";
-    std::cout << "scored against " << d.score_against << "; stage A: " << d.stage_a << "; windows: " << d.windows << " ("
-              << r.summary.tracks_included << " included)\n";
+    std::cout << "scored against " << d.score_against << "; stage A: " << d.stage_a << "; windows: " << d.windows
+              << " (" << r.summary.tracks_included << " included)\n";
     std::cout << "evaluated IMUs: " << d.evaluated_imus << "\n";
     if (!d.bac.empty()) std::cout << "BAC: " << d.bac << "\n";
     PrintScores(r.summary);

@@ -21,7 +21,9 @@ void RegisterExportKalibrCommand(CLI::App& app) {
       "export-kalibr",
       "Write a dataset folder in the layout Kalibr's bag creator reads: imu0.csv, imu1.csv, ... (ns, rad/s, "
       "m/s^2), cam0/<timestamp ns>.png, and one Kalibr --imu input file per IMU (imu0.yaml, ...)");
-  cmd->add_option("dataset", args->dataset, "dataset folder (holding mav0/)")->required()->check(CLI::ExistingDirectory);
+  cmd->add_option("dataset", args->dataset, "dataset folder (holding mav0/)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   cmd->add_option("--out", args->out, "output folder (for kalibr_bagcreater --folder)")->required();
   cmd->add_flag("--force", args->force, "write into --out even when it is not empty (files are overwritten)");
   AddFormatOption(cmd, &args->format);

@@ -24,9 +24,9 @@ struct FuseArgs {
   std::string dataset, calib, out;
   pipeline::FuseOptions opt;
   bool accept_suspect = false;
-  bool online = false;                                 // --online: fuse_online.h
+  bool online = false;                                // --online: fuse_online.h
   std::string method = fusion::kDefaultOnlineMethod;  // --method (with --online)
-  std::string format = data::kAutoFormat;              // --format
+  std::string format = data::kAutoFormat;             // --format
 };
 
 OnlineFuseArgs OnlineArgsOf(const FuseArgs& a) {
@@ -47,8 +47,8 @@ OnlineFuseArgs OnlineArgsOf(const FuseArgs& a) {
 
 namespace {
 // A recording without the simulator's truth (a format other than bacsim): evaluate's reader (of
-// a.format, resolved) and clock model, one window from the start (aided_s of stage B, open_loop_s scored), scored against
-// the ground truth where the recording has one, else the reference; the self-check applies.
+// a.format, resolved) and clock model, one window from the start (aided_s of stage B, open_loop_s scored), scored
+// against the ground truth where the recording has one, else the reference; the self-check applies.
 void FuseRecording(const FuseArgs& a) {
   pipeline::EvaluateOptions opt;
   opt.calib_file = a.calib;
@@ -72,7 +72,8 @@ void FuseRecording(const FuseArgs& a) {
     std::cout << "  " << std::left << std::setw(7) << method << std::right;
     for (double h : {0.5, 1.0, 2.0, 5.0})
       for (size_t q = 0; q < w.horizons_s.size(); ++q)
-        if (std::abs(w.horizons_s[q] - h) < 1e-9) std::cout << std::setw(11) << std::fixed << std::setprecision(3) << ang[q] * 1e3;
+        if (std::abs(w.horizons_s[q] - h) < 1e-9)
+          std::cout << std::setw(11) << std::fixed << std::setprecision(3) << ang[q] * 1e3;
     std::cout << "\n";
   }
   std::cout << "written: " << a.out << "/tracks.csv, axis_choice.csv, summary.json\n";
@@ -171,7 +172,7 @@ std::vector<std::string> SelfCheckFused(const FuseArgs& a, const data::Dataset& 
   for (const auto& imu : calib.imus)
     check.max_noise_density = std::max(check.max_noise_density, imu.noise.noise_density);
   const auto suspect = pipeline::CheckScores({pipeline::CheckFusedTrack(r, data.track, check)},
-                                            check.has_truth ? "ground truth" : "reference");
+                                             check.has_truth ? "ground truth" : "reference");
   if (!suspect.empty()) {
     std::cerr << "bacsim fuse: the self-check finds these scores cannot be right; no verdict:\n";
     for (const auto& q : suspect) std::cerr << "  - " << q << "\n";
@@ -220,31 +221,43 @@ void RunFuse(const FuseArgs& a) {
 void RegisterFuseCommand(CLI::App& app) {
   auto a = std::make_shared<FuseArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "fuse", "Run stage B (bias tracking) and stage C (BAC, BAC-2, AVE, single IMUs, oracle open loop) on a "
-              "dataset folder in the EuRoC layout; writes the per-method errors against its ground truth or its "
-              "camera poses. With --online: one streaming estimator run sample by sample as a live system, the "
-              "fused orientation per IMU sample");
-  cmd->add_option("dataset", a->dataset, "dataset folder (as written by bacsim simulate)")->required()->check(CLI::ExistingDirectory);
-  cmd->add_option("--calib", a->calib, "stage-A calibration yaml (bacsim calibrate)")->required()->check(CLI::ExistingFile);
+      "fuse",
+      "Run stage B (bias tracking) and stage C (BAC, BAC-2, AVE, single IMUs, oracle open loop) on a "
+      "dataset folder in the EuRoC layout; writes the per-method errors against its ground truth or its "
+      "camera poses. With --online: one streaming estimator run sample by sample as a live system, the "
+      "fused orientation per IMU sample");
+  cmd->add_option("dataset", a->dataset, "dataset folder (as written by bacsim simulate)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--calib", a->calib, "stage-A calibration yaml (bacsim calibrate)")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_option("--out", a->out, "output folder")->required();
-  cmd->add_option("--aided-s", a->opt.aided_s, "camera-aided seconds from the start")->capture_default_str()
+  cmd->add_option("--aided-s", a->opt.aided_s, "camera-aided seconds from the start")
+      ->capture_default_str()
       ->check(Number(0.0, scenario::limits::kMaxTrackSeconds, true, "seconds"));
-  CLI::Option* open_loop = cmd->add_option("--open-loop-s", a->opt.open_loop_s, "scored open-loop seconds")->capture_default_str()
-      ->check(Number(scenario::limits::kHorizonStepS, scenario::limits::kMaxTrackSeconds, false,
-                     "seconds, at least one horizon step"));
-  cmd->add_option("--ref-sigma-deg", a->opt.ref_sigma_deg, "per-axis 1-sigma [deg] of reference frames without their own covariance (attitude0)")->capture_default_str()
+  CLI::Option* open_loop = cmd->add_option("--open-loop-s", a->opt.open_loop_s, "scored open-loop seconds")
+                               ->capture_default_str()
+                               ->check(Number(scenario::limits::kHorizonStepS, scenario::limits::kMaxTrackSeconds,
+                                              false, "seconds, at least one horizon step"));
+  cmd->add_option("--ref-sigma-deg", a->opt.ref_sigma_deg,
+                  "per-axis 1-sigma [deg] of reference frames without their own covariance (attitude0)")
+      ->capture_default_str()
       ->check(Number(0.0, 10.0, true, "degrees"));
-  CLI::Option* weighting = AddChoiceOption(cmd, "--reference-weighting", &a->opt.reference_weighting, fusion::kReferenceWeightings,
-                  "stage B's weighting of the reference frames: one fixed sigma (sigma_rad, else --ref-sigma-deg), "
-                  "each frame's stated covariance, or that rescaled by stage B's chi2/dof");
+  CLI::Option* weighting =
+      AddChoiceOption(cmd, "--reference-weighting", &a->opt.reference_weighting, fusion::kReferenceWeightings,
+                      "stage B's weighting of the reference frames: one fixed sigma (sigma_rad, else --ref-sigma-deg), "
+                      "each frame's stated covariance, or that rescaled by stage B's chi2/dof");
   AddBacWindowOption(cmd, &a->opt.stage_c.bac_window);
-  cmd->add_option("--max-condition", a->opt.stage_c.bac.max_condition, "BAC condition-number limit")->capture_default_str()
+  cmd->add_option("--max-condition", a->opt.stage_c.bac.max_condition, "BAC condition-number limit")
+      ->capture_default_str()
       ->check(Number(1.0, 1e12, true, "a condition number is >= 1"));
   CLI::Option* criterion =
       AddChoiceOption(cmd, "--criterion", &a->opt.stage_c.criterion, fusion::kBacCriteria, "BAC criterion");
-  CLI::Option* score = AddChoiceOption(cmd, "--score-against", &a->opt.score_against, fusion::kScoreAgainsts,
-                  "score against the ground truth (open loop from the true orientation) or the camera poses "
-                  "mav0/attitude0 (open loop from the last aided pose, the paper's section VI)");
+  CLI::Option* score =
+      AddChoiceOption(cmd, "--score-against", &a->opt.score_against, fusion::kScoreAgainsts,
+                      "score against the ground truth (open loop from the true orientation) or the camera poses "
+                      "mav0/attitude0 (open loop from the last aided pose, the paper's section VI)");
   CLI::Option* bac2 =
       AddBac2Option(cmd, &a->opt.stage_c.bac2_imus, "the two IMUs (0-based, imu0 = 0) of BAC-2, empty for none");
   AddAcceptSuspectFlag(cmd, &a->accept_suspect);

@@ -25,11 +25,10 @@ struct NoiseArgs {
 
 void RegisterNoiseCommand(CLI::App& app) {
   auto args = std::make_shared<NoiseArgs>();
-  CLI::App* cmd = app.add_subcommand(
-      "noise", "Write the readings of one IMU of a scenario held still (zero true rate) as "
-               "EuRoC-style CSV, to check the noise model with any Allan-variance tool");
-  cmd->add_option("scenario", args->scenario,
-                  "scenario YAML file, or the name of a shipped one (paper, white, ...)")
+  CLI::App* cmd = app.add_subcommand("noise",
+                                     "Write the readings of one IMU of a scenario held still (zero true rate) as "
+                                     "EuRoC-style CSV, to check the noise model with any Allan-variance tool");
+  cmd->add_option("scenario", args->scenario, "scenario YAML file, or the name of a shipped one (paper, white, ...)")
       ->required()
       ->check(ScenarioName());
   cmd->add_option("--imu", args->imu, "IMU number K, 0-based (imu0, imu1, ...) as in the scenario's imus list")
@@ -43,8 +42,7 @@ void RegisterNoiseCommand(CLI::App& app) {
   cmd->add_option("--track", args->track, "track index of the seed streams (default 0)")
       ->check(WholeNumber(0, std::numeric_limits<long long>::max(), "a track index"));
   cmd->callback([args]() {
-    const scenario::Scenario sc =
-        scenario::LoadScenario(scenario::FindScenarioFile(args->scenario));
+    const scenario::Scenario sc = scenario::LoadScenario(scenario::FindScenarioFile(args->scenario));
     if (args->imu >= static_cast<int>(sc.imus.size()))
       throw CLI::ValidationError("--imu: the scenario has " + std::to_string(sc.imus.size()) + " IMUs (0.." +
                                  std::to_string(sc.imus.size() - 1) + "), got " + std::to_string(args->imu));
@@ -56,14 +54,13 @@ void RegisterNoiseCommand(CLI::App& app) {
                                  core::ReadableNumber(sc.imu_rate_hz) + " Hz; a recording has " +
                                  std::to_string(scenario::kMinStaticSamples) + ".." +
                                  std::to_string(scenario::kMaxStaticSamples) + " (at least " +
-                                 core::ReadableNumber(scenario::kMinStaticSamples / sc.imu_rate_hz) +
-                                 " s), got " + core::ReadableNumber(args->seconds));
+                                 core::ReadableNumber(scenario::kMinStaticSamples / sc.imu_rate_hz) + " s), got " +
+                                 core::ReadableNumber(args->seconds));
     const std::uint64_t seed = args->seed >= 0 ? static_cast<std::uint64_t>(args->seed) : sc.seed;
-    const long long rows = scenario::WriteStaticNoiseCsv(
-        sc, args->imu, args->seconds, seed, args->out, static_cast<std::uint64_t>(args->track));
-    std::cout << "wrote " << rows << " samples of " << sc.imus[args->imu].name << " ("
-              << sc.name << ", " << sc.imu_rate_hz << " Hz, seed " << seed << ") to " << args->out
-              << "\n";
+    const long long rows = scenario::WriteStaticNoiseCsv(sc, args->imu, args->seconds, seed, args->out,
+                                                         static_cast<std::uint64_t>(args->track));
+    std::cout << "wrote " << rows << " samples of " << sc.imus[args->imu].name << " (" << sc.name << ", "
+              << sc.imu_rate_hz << " Hz, seed " << seed << ") to " << args->out << "\n";
   });
 }
 

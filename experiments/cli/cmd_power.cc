@@ -21,9 +21,10 @@ struct PowerArgs {
 void RegisterPowerCommand(CLI::App& app) {
   auto args = std::make_shared<PowerArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "power", "How many tracks a run needs: from a pilot run folder, the tracks giving the target power to detect "
-               "an improvement of --effect percent over AVE at each tested horizon, by resampling the pilot's paired "
-               "differences through the summary's tests (Wilcoxon, Holm); writes power.json, stated in the report");
+      "power",
+      "How many tracks a run needs: from a pilot run folder, the tracks giving the target power to detect "
+      "an improvement of --effect percent over AVE at each tested horizon, by resampling the pilot's paired "
+      "differences through the summary's tests (Wilcoxon, Holm); writes power.json, stated in the report");
   cmd->add_option("dir", args->dir, "a summarised run folder (holding tracks.csv): the pilot")->required();
   cmd->add_option("--effect", args->opt.effect_pct,
                   "the improvement to detect, percent of AVE's mean error (the summary's improvement)")
@@ -43,9 +44,9 @@ void RegisterPowerCommand(CLI::App& app) {
   cmd->callback([args] {
     const auto r = results::PowerOfRun(args->dir, args->opt);
     const auto& o = r.options;
-    std::cout << "power " << core::ReadableNumber(o.power, 3) << " of " << o.method << " against "
-              << o.summary.baseline << " (Holm-adjusted Wilcoxon, alpha " << core::ReadableNumber(o.summary.alpha, 3)
-              << "), from a pilot of " << r.pilot_tracks << " tracks, " << o.resamples << " resamples per size:\n";
+    std::cout << "power " << core::ReadableNumber(o.power, 3) << " of " << o.method << " against " << o.summary.baseline
+              << " (Holm-adjusted Wilcoxon, alpha " << core::ReadableNumber(o.summary.alpha, 3) << "), from a pilot of "
+              << r.pilot_tracks << " tracks, " << o.resamples << " resamples per size:\n";
     for (const auto& h : r.horizons) {
       std::cout << "  to detect +" << core::ReadableNumber(o.effect_pct, 3) << " % at "
                 << core::ReadableNumber(h.horizon_s) << " s: ";
@@ -53,8 +54,8 @@ void RegisterPowerCommand(CLI::App& app) {
         std::cout << "about " << h.tracks << " tracks (power " << core::ReadableNumber(h.power_at, 3) << " +- "
                   << core::ReadableNumber(h.power_se, 2) << ")";
       else
-        std::cout << "more than " << o.max_tracks << " tracks (power " << core::ReadableNumber(h.power_at, 3)
-                  << " at " << o.max_tracks << ")";
+        std::cout << "more than " << o.max_tracks << " tracks (power " << core::ReadableNumber(h.power_at, 3) << " at "
+                  << o.max_tracks << ")";
       if (h.walsh_below_zero <= 0.5)
         std::cout << " [under this effect most tracks' differences are not below 0 (a few tracks carry the mean): "
                      "the rank test does not detect it at any size]";

@@ -24,8 +24,8 @@ struct SessionsArgs {
 void PrintSessions(const pipeline::SessionsResult& r) {
   std::cout << "per session: improvement over AVE [%] (verdict) at the report horizons\n";
   for (const auto& b : r.sessions) {
-    std::cout << "  " << b.name << ": " << b.recordings << " recordings, " << b.windows_included << " of "
-              << b.windows << " windows included\n";
+    std::cout << "  " << b.name << ": " << b.recordings << " recordings, " << b.windows_included << " of " << b.windows
+              << " windows included\n";
     if (!b.summarized) continue;
     const auto& s = b.summary;
     for (const auto& m : s.methods) {
@@ -88,8 +88,7 @@ void RegisterSessionsCommand(CLI::App& app) {
     std::cout << r.recordings_total << " recordings" << part << ": " << r.evaluated << " evaluated, " << r.resumed
               << " done already, " << r.busy << " left to another process\n";
     if (!r.pooled) {
-      std::cout << "not pooled yet: " << r.missing.size() << " of " << r.recordings_total
-                << " recordings not done:";
+      std::cout << "not pooled yet: " << r.missing.size() << " of " << r.recordings_total << " recordings not done:";
       for (size_t i = 0; i < r.missing.size(); ++i) std::cout << (i ? ", " : " ") << r.missing[i];
       std::cout << "\nonce they are (the other shards, or a rerun), any run of the same command pools\n";
       return;

@@ -25,10 +25,11 @@ struct SummarizeArgs {
 
 void RegisterSummarizeCommand(CLI::App& app) {
   auto args = std::make_shared<SummarizeArgs>();
-  CLI::App* cmd = app.add_subcommand(
-      "summarize", "Summarise a run folder (or a sweep folder) from the tracks it holds, e.g. after the shards "
-                   "of `run --shard K/N`: tracks.csv, summary.json (byte-identical to a single-process run), "
-                   "figures and report.html");
+  CLI::App* cmd =
+      app.add_subcommand("summarize",
+                         "Summarise a run folder (or a sweep folder) from the tracks it holds, e.g. after the shards "
+                         "of `run --shard K/N`: tracks.csv, summary.json (byte-identical to a single-process run), "
+                         "figures and report.html");
   cmd->add_option("dir", args->dir, "run folder (holding run.json) or sweep folder (holding sweep.id)")->required();
   cmd->add_flag("--allow-missing", args->allow_missing,
                 "summarise the finished tracks even when some are missing (they are listed in summary.json)");
@@ -58,7 +59,8 @@ void RegisterSummarizeCommand(CLI::App& app) {
       PrintLook(*st);
       if (!st->stopped)
         std::cout << "next look: rerun the shards (or `bacsim run ... --until-verdict --resume`) with the same options "
-                     "for tracks up to " << st->NextLookTracks() << ", then bacsim summarize " << args->dir << "\n";
+                     "for tracks up to "
+                  << st->NextLookTracks() << ", then bacsim summarize " << args->dir << "\n";
       PrintHeadline(r.summary);
       if (!args->no_report) DrawReport("make_report.py", args->dir);
       return;

@@ -108,22 +108,28 @@ void RegisterSyncCommand(CLI::App& app) {
                 "B is an orientation reference: a source folder, its data.csv, an attitude0/vicon0/ground-truth "
                 "layout CSV or a TUM file");
   cmd->add_option("--max-offset-s", s->opt.max_offset_s, "search half-width around the center [s]")
-      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxClockOffsetS, true, "seconds"));
+      ->capture_default_str()
+      ->check(Number(0.0, scenario::limits::kMaxClockOffsetS, true, "seconds"));
   auto* center = cmd->add_option("--center-s", s->center_s,
                                  "search center [s] (default: 0 when the logs overlap in time, else the difference of "
                                  "their first stamps)")
-      ->check(Number(-1e9, 1e9, false, "seconds"));
+                     ->check(Number(-1e9, 1e9, false, "seconds"));
   cmd->add_option("--lowpass-hz", s->opt.lowpass_hz,
                   "body-motion band: zero-phase low-pass cut-off of the rates before correlating, 0 = none [Hz]")
-      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxImuRateHz, false, "Hz, 0 = none"));
+      ->capture_default_str()
+      ->check(Number(0.0, scenario::limits::kMaxImuRateHz, false, "Hz, 0 = none"));
   cmd->add_option("--static-s", s->opt.static_s, "remove each gyro's mean rate over its first seconds (still start)")
-      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxRecordingSeconds, false, "seconds"));
+      ->capture_default_str()
+      ->check(Number(0.0, scenario::limits::kMaxRecordingSeconds, false, "seconds"));
   cmd->add_option("--max-second-peak", s->opt.max_second_peak_ratio,
                   "refuse when a second correlation peak reaches this share of the first")
-      ->capture_default_str()->check(Number(0.0, 1.0, false, "a ratio"));
+      ->capture_default_str()
+      ->check(Number(0.0, 1.0, false, "a ratio"));
   cmd->add_option("--min-correlation", s->opt.min_peak_correlation, "refuse a weaker peak correlation")
-      ->capture_default_str()->check(Number(-1.0, 1.0, false, "a correlation"));
-  cmd->add_option("--curve", s->curve, "write the correlation over the searched offsets to this CSV (offset_s,correlation)");
+      ->capture_default_str()
+      ->check(Number(-1.0, 1.0, false, "a correlation"));
+  cmd->add_option("--curve", s->curve,
+                  "write the correlation over the searched offsets to this CSV (offset_s,correlation)");
   cmd->callback([s, center] { RunSync(*s, center->count() > 0); });
 }
 

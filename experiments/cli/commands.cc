@@ -75,8 +75,8 @@ CLI::Validator WholeNumber(long long lo, long long hi, const std::string& what) 
 }
 
 CLI::Validator Number(double lo, double hi, bool lo_open, const std::string& what) {
-  const std::string expect = "must be a number in " + std::string(lo_open ? "(" : "[") + G(lo) + ", " + G(hi) +
-                             "]" + (what.empty() ? "" : " (" + what + ")");
+  const std::string expect = "must be a number in " + std::string(lo_open ? "(" : "[") + G(lo) + ", " + G(hi) + "]" +
+                             (what.empty() ? "" : " (" + what + ")");
   return CLI::Validator(
       [=](std::string& s) -> std::string {
         char* end = nullptr;
@@ -100,8 +100,7 @@ CLI::Option* AddTracksOption(CLI::App* cmd, int* tracks, const std::string& help
 
 CLI::Option* AddThreadsOption(CLI::App* cmd, int* threads, const std::string& help) {
   return cmd->add_option("--threads", *threads, help)
-      ->check(WholeNumber(0, scenario::limits::kMaxThreads,
-                          "0 = all cores; each worker holds ~60 MB"));
+      ->check(WholeNumber(0, scenario::limits::kMaxThreads, "0 = all cores; each worker holds ~60 MB"));
 }
 
 CLI::Option* AddAcceptSuspectFlag(CLI::App* cmd, bool* accept) {
@@ -120,7 +119,8 @@ CLI::Option* AddTruthCacheOption(CLI::App* cmd, std::string* value, const std::s
 
 void AddBacWindowOption(CLI::App* cmd, int* p) {
   cmd->add_option("--bac-window", *p, "BAC window p in reference samples (protocol.bac_window)")
-      ->capture_default_str()->check(WholeNumber(1, 1000000, "reference samples"));
+      ->capture_default_str()
+      ->check(WholeNumber(1, 1000000, "reference samples"));
   // The option's earlier name, kept for old scripts, with a warning.
   cmd->add_option_function<int>(
          "--window",
@@ -150,9 +150,10 @@ CLI::Option* AddBac2Option(CLI::App* cmd, std::vector<int>* bac2, const std::str
 }
 
 CLI::Option* AddFormatOption(CLI::App* cmd, std::string* format) {
-  return cmd->add_option("--format", *format,
-                         "recording format: " + std::string(data::kAutoFormat) + " (by detection), " +
-                             data::RecordingFormatNames() + " (docs/formats.md)")
+  return cmd
+      ->add_option("--format", *format,
+                   "recording format: " + std::string(data::kAutoFormat) + " (by detection), " +
+                       data::RecordingFormatNames() + " (docs/formats.md)")
       ->capture_default_str()
       ->check(CLI::Validator(
           [](std::string& s) -> std::string {
@@ -168,41 +169,49 @@ CLI::Option* AddFormatOption(CLI::App* cmd, std::string* format) {
 
 void AddRecordingOptions(CLI::App* cmd, pipeline::EvaluateOptions* opt) {
   const fusion::ImuNoiseDensities fallback;
-  cmd->add_option("--aided-s", opt->aided_s, "aided (stage B) seconds per window")->capture_default_str()
+  cmd->add_option("--aided-s", opt->aided_s, "aided (stage B) seconds per window")
+      ->capture_default_str()
       ->check(Number(0.0, scenario::limits::kMaxTrackSeconds, true, "seconds"));
-  cmd->add_option("--open-loop-s", opt->open_loop_s, "scored open-loop seconds per window")->capture_default_str()
+  cmd->add_option("--open-loop-s", opt->open_loop_s, "scored open-loop seconds per window")
+      ->capture_default_str()
       ->check(Number(scenario::limits::kHorizonStepS, scenario::limits::kMaxTrackSeconds, false,
                      "seconds; at least one horizon step"));
   cmd->add_option("--stride-s", opt->stride_s, "seconds between window starts (0 = one window length)")
-      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxRecordingSeconds, false, "seconds"));
+      ->capture_default_str()
+      ->check(Number(0.0, scenario::limits::kMaxRecordingSeconds, false, "seconds"));
   cmd->add_option("--ref-sigma-deg", opt->ref_sigma_deg,
                   "per-axis 1-sigma of the reference where the recording gives neither covariances nor sigma_rad")
-      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxRefSigmaDeg, true, "degrees"));
+      ->capture_default_str()
+      ->check(Number(0.0, scenario::limits::kMaxRefSigmaDeg, true, "degrees"));
   AddChoiceOption(cmd, "--reference-weighting", &opt->reference_weighting, fusion::kReferenceWeightings,
                   "stage B's weighting of the reference frames: one fixed sigma (sigma_rad, else --ref-sigma-deg), "
                   "each frame's stated covariance, or that rescaled by stage B's chi2/dof");
   cmd->add_option("--gyro-noise-density", opt->gyro_noise_density,
                   "gyro white-noise density of every IMU for stage A [rad/s/sqrt(Hz)] (default: sensor.yaml, else "
-                  "the Allan estimate over a still segment, else " + core::ReadableNumber(fallback.noise_density) +
-                      " with a warning)")
+                  "the Allan estimate over a still segment, else " +
+                      core::ReadableNumber(fallback.noise_density) + " with a warning)")
       ->check(Number(0.0, scenario::limits::kMaxGyroNoise, true, "rad/s/sqrt(Hz)"));
   cmd->add_option("--gyro-random-walk", opt->gyro_random_walk,
                   "gyro bias random walk of every IMU [rad/s^2/sqrt(Hz)] (default: sensor.yaml, else " +
                       core::ReadableNumber(fallback.bias_random_walk) + " with a warning)")
       ->check(Number(0.0, scenario::limits::kMaxGyroNoise, true, "rad/s^2/sqrt(Hz)"));
   cmd->add_option("--static-min-s", opt->static_min_s, "shortest still segment for the Allan noise estimate [s]")
-      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxRecordingSeconds, true, "seconds"));
+      ->capture_default_str()
+      ->check(Number(0.0, scenario::limits::kMaxRecordingSeconds, true, "seconds"));
   cmd->add_option("--max-offset-s", opt->clocks.sync.max_offset_s, "clock-offset search half-width [s]")
-      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxClockOffsetS, true, "seconds"));
+      ->capture_default_str()
+      ->check(Number(0.0, scenario::limits::kMaxClockOffsetS, true, "seconds"));
   cmd->add_option_function<double>(
-      "--center-s", [opt](double v) { opt->clocks.sync.center_s = v; }, "clock-offset search center [s] (default 0)")
+         "--center-s", [opt](double v) { opt->clocks.sync.center_s = v; }, "clock-offset search center [s] (default 0)")
       ->check(Number(-1e9, 1e9, false, "seconds"));
   cmd->add_option("--lowpass-hz", opt->clocks.sync.lowpass_hz, "body-motion band for the offsets, 0 = none [Hz]")
-      ->capture_default_str()->check(Number(0.0, scenario::limits::kMaxImuRateHz, false, "Hz, 0 = none"));
+      ->capture_default_str()
+      ->check(Number(0.0, scenario::limits::kMaxImuRateHz, false, "Hz, 0 = none"));
   cmd->add_option("--min-correlation", opt->clocks.sync.min_peak_correlation,
                   "an IMU whose rates correlate with imu0's below this peak is left out (with a warning), as is one "
                   "whose offset is refused; the reference's offset is refused below it")
-      ->capture_default_str()->check(Number(-1.0, 1.0, false, "a correlation"));
+      ->capture_default_str()
+      ->check(Number(-1.0, 1.0, false, "a correlation"));
   cmd->add_flag("--require-all-imus", opt->clocks.require_all_imus,
                 "an IMU that cannot be synchronised is an error instead of being left out");
   AddBacWindowOption(cmd, &opt->stage_c.bac_window);
@@ -217,10 +226,10 @@ void RequireEmptyFolder(const std::string& dir, bool force, const std::string& o
   namespace fs = std::filesystem;
   std::error_code ec;
   if (force || !fs::exists(dir, ec)) return;
-  if (!fs::is_directory(dir, ec))
-    throw std::invalid_argument(option + " " + dir + ": exists and is not a folder");
+  if (!fs::is_directory(dir, ec)) throw std::invalid_argument(option + " " + dir + ": exists and is not a folder");
   if (!fs::is_empty(dir, ec))
-    throw std::invalid_argument(option + " " + dir + ": the folder is not empty; choose another or pass --force to overwrite");
+    throw std::invalid_argument(option + " " + dir +
+                                ": the folder is not empty; choose another or pass --force to overwrite");
 }
 
 void ExitIfWithheld(bool withheld, bool accept_suspect) {

@@ -45,7 +45,7 @@ CLI::Validator Number(double lo, double hi, bool lo_open, const std::string& wha
 
 // The shared options.
 CLI::Option* AddSeedOption(CLI::App* cmd, long long* seed);  // --seed S, 0..2^63-1, -1 = scenario's
-CLI::Option* AddTracksOption(CLI::App* cmd, int* tracks, const std::string& help);  // 1..kMaxTracks
+CLI::Option* AddTracksOption(CLI::App* cmd, int* tracks, const std::string& help);    // 1..kMaxTracks
 CLI::Option* AddThreadsOption(CLI::App* cmd, int* threads, const std::string& help);  // 0..kMaxThreads
 // --accept-suspect: go on after a failed or suspect stage A (the verdict is withheld, exit 0).
 CLI::Option* AddAcceptSuspectFlag(CLI::App* cmd, bool* accept);

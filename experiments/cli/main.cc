@@ -15,9 +15,10 @@
 #include "usage.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"bacsim: simulation-based validation of multi-gyroscope orientation fusion "
-               "(Best Axes Composition vs averaging)",
-               "bacsim"};
+  CLI::App app{
+      "bacsim: simulation-based validation of multi-gyroscope orientation fusion "
+      "(Best Axes Composition vs averaging)",
+      "bacsim"};
   app.require_subcommand(1);
   app.set_version_flag("--version", BACSIM_VERSION);
   app.formatter(bacsim::cli::WrappingFormatter());  // before the subcommands, which take it

@@ -40,13 +40,13 @@ void PrintLook(const results::SequentialState& st) {
   const size_t looks = results::LookTracks(st.plan).size();
   std::cout << "sequential look " << r.look << " of at most " << looks << ": " << r.tracks << " tracks ("
             << r.tracks_included << " included), tested at alpha " << core::ReadableNumber(r.alpha_look, 3)
-            << ", spent " << core::ReadableNumber(r.alpha_spent, 3) << " of "
-            << core::ReadableNumber(st.plan.alpha, 3) << ": "
-            << (r.verdict ? "verdict for " + st.plan.method
-                          : !r.withheld.empty() ? std::string("verdict withheld")
-                                                : "no verdict for " + st.plan.method)
-            << (st.stopped ? "; stopped (" + st.stop_reason + ")" : "; going on to " +
-                                                                       std::to_string(st.NextLookTracks()) + " tracks")
+            << ", spent " << core::ReadableNumber(r.alpha_spent, 3) << " of " << core::ReadableNumber(st.plan.alpha, 3)
+            << ": "
+            << (r.verdict             ? "verdict for " + st.plan.method
+                : !r.withheld.empty() ? std::string("verdict withheld")
+                                      : "no verdict for " + st.plan.method)
+            << (st.stopped ? "; stopped (" + st.stop_reason + ")"
+                           : "; going on to " + std::to_string(st.NextLookTracks()) + " tracks")
             << "\n";
 }
 

@@ -49,27 +49,33 @@ class Wrapping : public CLI::Formatter {
 const std::map<std::string, std::string>& Examples() {
   static const std::map<std::string, std::string> kExamples = {
       {"", "bacsim run paper --out runs/paper --tracks 10     (then: bacsim SUBCOMMAND --help)"},
-      {"run", "bacsim run paper --out runs/paper --tracks 10\n"
-              "  (sequential: bacsim run paper --out runs/seq --until-verdict --look-every 22 --max-tracks 88)"},
+      {"run",
+       "bacsim run paper --out runs/paper --tracks 10\n"
+       "  (sequential: bacsim run paper --out runs/seq --until-verdict --look-every 22 --max-tracks 88)"},
       {"sweep", "bacsim sweep paper --out sweeps/scale --set systematic_scale=0,2 --tracks 4"},
       {"summarize", "bacsim summarize runs/paper --no-report"},
       {"power", "bacsim power runs/paper --effect 10 --no-report"},
       {"simulate", "bacsim simulate paper --out sim --tracks 2 --calibration"},
       {"calibrate", "bacsim calibrate sim/calibration --out sim/calib.yaml"},
-      {"fuse", "bacsim fuse sim/track_000 --calib sim/calib.yaml --out fused\n"
-               "  (live, per IMU sample: bacsim fuse sim/track_000 --calib sim/calib.yaml --out live --online)"},
-      {"export-kalibr", "bacsim export-kalibr sim/track_000 --out kalibr\n"
-                        "  (then: kalibr_bagcreater --folder kalibr --output-bag track.bag)"},
+      {"fuse",
+       "bacsim fuse sim/track_000 --calib sim/calib.yaml --out fused\n"
+       "  (live, per IMU sample: bacsim fuse sim/track_000 --calib sim/calib.yaml --out live --online)"},
+      {"export-kalibr",
+       "bacsim export-kalibr sim/track_000 --out kalibr\n"
+       "  (then: kalibr_bagcreater --folder kalibr --output-bag track.bag)"},
       {"sync", "bacsim sync sim/track_000/mav0/imu0/data.csv sim/track_000/mav0/imu1/data.csv"},
-      {"evaluate", "bacsim evaluate sim/track_000 --calibration sim/calibration --out eval --aided-s 5 "
-                   "--open-loop-s 5\n  (windows of 10 s: a simulated track of `paper` is 15 s long)"},
-      {"sessions", "bacsim sessions flights.yaml --out pooled --aided-s 5 --open-loop-s 5\n"
-                   "  with flights.yaml:\n"
-                   "    sessions:\n"
-                   "      - {name: day1, calibration: sim/calibration, recordings: [sim/track_000, sim/track_001]}"},
+      {"evaluate",
+       "bacsim evaluate sim/track_000 --calibration sim/calibration --out eval --aided-s 5 "
+       "--open-loop-s 5\n  (windows of 10 s: a simulated track of `paper` is 15 s long)"},
+      {"sessions",
+       "bacsim sessions flights.yaml --out pooled --aided-s 5 --open-loop-s 5\n"
+       "  with flights.yaml:\n"
+       "    sessions:\n"
+       "      - {name: day1, calibration: sim/calibration, recordings: [sim/track_000, sim/track_001]}"},
       {"noise", "bacsim noise paper --imu 0 --seconds 600 --out imu0.csv"},
-      {"compare", "bacsim compare runs/paper runs/paper-new\n  (runs/paper-new: the same `bacsim run` after a "
-                  "change of the code or of the scenario's protocol)"},
+      {"compare",
+       "bacsim compare runs/paper runs/paper-new\n  (runs/paper-new: the same `bacsim run` after a "
+       "change of the code or of the scenario's protocol)"},
   };
   return kExamples;
 }
@@ -99,7 +105,8 @@ size_t EditDistance(const std::string& a, const std::string& b) {
   for (size_t i = 1; i <= a.size(); ++i) {
     for (size_t j = 1; j <= b.size(); ++j) {
       d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
     }
   }
   return d[a.size()][b.size()];
@@ -136,8 +143,8 @@ std::string UnknownOptionHint(const CLI::App& sub, const std::vector<std::string
     const std::string name = a.substr(0, a.find('='));
     if (std::find(names.begin(), names.end(), name) != names.end()) continue;
     const std::string near = Closest(name, names);
-    hint += (hint.empty() ? "" : "; ") + ("unknown option " + name) +
-            (near.empty() ? "" : " (did you mean " + near + "?)");
+    hint +=
+        (hint.empty() ? "" : "; ") + ("unknown option " + name) + (near.empty() ? "" : " (did you mean " + near + "?)");
   }
   return hint;
 }
@@ -157,17 +164,17 @@ CLI::Validator ScenarioName() {
   return CLI::Validator(
       [](std::string& s) -> std::string {
         std::error_code ec;
-        const bool bare = s.find('/') == std::string::npos && fs::path(s).extension() != ".yaml" &&
-                          fs::path(s).extension() != ".yml";
+        const bool bare =
+            s.find('/') == std::string::npos && fs::path(s).extension() != ".yaml" && fs::path(s).extension() != ".yml";
         if (!bare || fs::exists(fs::symlink_status(s, ec))) return "";
         const std::vector<std::string> shipped = ShippedScenarios();
         if (shipped.empty() || std::find(shipped.begin(), shipped.end(), s) != shipped.end()) return "";
         std::string list;
         for (const auto& n : shipped) list += (list.empty() ? "" : ", ") + n;
         const std::string near = Closest(s, shipped);
-        return "unknown scenario '" + s + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") +
-               " (no file " + s + ", no " + (fs::path(scenario::ScenarioDir()) / (s + ".yaml")).string() +
-               "; shipped: " + list + "; or give the path of a scenario YAML file)";
+        return "unknown scenario '" + s + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") + " (no file " +
+               s + ", no " + (fs::path(scenario::ScenarioDir()) / (s + ".yaml")).string() + "; shipped: " + list +
+               "; or give the path of a scenario YAML file)";
       },
       "");
 }

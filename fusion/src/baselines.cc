@@ -31,7 +31,8 @@ Eigen::MatrixXd CorrectedAxisNoiseVariance(const std::vector<ImuNoiseDensities>&
     for (int a = 0; a < 3; ++a)
       if (!std::isfinite(N(a)) || !(N(a) > 0.0)) {
         std::ostringstream os;
-        os << "gyro noise density of IMU " << i << " axis " << "xyz"[a] << " is " << N(a) << ", not finite and > 0";
+        os << "gyro noise density of IMU " << i << " axis "
+           << "xyz"[a] << " is " << N(a) << ", not finite and > 0";
         throw std::invalid_argument(os.str());
       }
     // y = C w~ - b with white noise n on w~ (diagonal N^2): var(y_a) = sum_b C(a, b)^2 N_b^2.
@@ -102,7 +103,8 @@ KfVirtualGyro::KfVirtualGyro(const std::vector<GyroCalibration>& calibs, const s
   for (int i = 0; i < n_; ++i) {
     const double rw = densities[i].bias_random_walk;
     if (!std::isfinite(rw) || rw < 0.0)
-      throw std::invalid_argument("KfVirtualGyro: bias random walk of IMU " + std::to_string(i) + " is not finite and >= 0");
+      throw std::invalid_argument("KfVirtualGyro: bias random walk of IMU " + std::to_string(i) +
+                                  " is not finite and >= 0");
     q_b_.push_back(rw * rw);
     C_inv_.push_back(calibs[i].C.inverse());
     C_inv_R_i_m_.push_back(C_inv_.back() * calibs[i].R_m_i.transpose());
@@ -143,7 +145,8 @@ void KfVirtualGyro::AddImu(double t_s, const Eigen::Ref<const Eigen::VectorXd>& 
   if (w_stack.size() != 3 * n_)
     throw std::invalid_argument("KfVirtualGyro::AddImu: " + std::to_string(w_stack.size()) + " rates for " +
                                 std::to_string(n_) + " IMUs");
-  if (!std::isfinite(t_s) || !w_stack.allFinite()) throw std::invalid_argument("KfVirtualGyro::AddImu: sample not finite");
+  if (!std::isfinite(t_s) || !w_stack.allFinite())
+    throw std::invalid_argument("KfVirtualGyro::AddImu: sample not finite");
   if (samples_ > 0 && !(t_s > t_last_)) throw std::invalid_argument("KfVirtualGyro::AddImu: samples out of order");
   const Vec3 a = weighted_.Apply(w_stack);
   if (samples_ == 0) {  // the first sample: the rate's prior mean
@@ -188,7 +191,8 @@ void KfVirtualGyro::AddImu(double t_s, const Eigen::Ref<const Eigen::VectorXd>& 
 void KfVirtualGyro::AddReference(double t_s, const Mat3& R_w_m, const Mat3& cov) {
   if (samples_ == 0 || !(t_s <= t_last_))
     throw std::invalid_argument("KfVirtualGyro::AddReference: the frame is in the future of the IMU stream");
-  if (!R_w_m.allFinite() || !cov.allFinite()) throw std::invalid_argument("KfVirtualGyro::AddReference: frame not finite");
+  if (!R_w_m.allFinite() || !cov.allFinite())
+    throw std::invalid_argument("KfVirtualGyro::AddReference: frame not finite");
   const double lag = t_last_ - t_s;  // the frame, carried to the last sample with the current rate
   const Mat3 R_ref = R_w_m * Exp(w_ * lag);
   const int D = static_cast<int>(P_.rows());

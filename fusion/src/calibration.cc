@@ -50,28 +50,26 @@ struct PreparedRefs {
   std::vector<std::string> warnings;
 };
 
-PreparedRefs PrepareReferences(const MultiImuSeries& imu,
-                               const std::vector<OrientationReference>& refs, const SolveOptions& solve,
-                               const std::string& who) {
+PreparedRefs PrepareReferences(const MultiImuSeries& imu, const std::vector<OrientationReference>& refs,
+                               const SolveOptions& solve, const std::string& who) {
   const int min_refs = solve.min_references;
   ValidateSeries(imu, who);
-  if (!(solve.max_abs_rate_rad_s > 0.0))
-    throw std::invalid_argument(who + ": max_abs_rate_rad_s must be > 0");
+  if (!(solve.max_abs_rate_rad_s > 0.0)) throw std::invalid_argument(who + ": max_abs_rate_rad_s must be > 0");
   if (!(solve.reference_loss_k >= 0.0) || !std::isfinite(solve.reference_loss_k))
     throw std::invalid_argument(who + ": reference_loss_k must be finite and >= 0 (0: no robust loss)");
   for (Eigen::Index k = 0; k < imu.w.cols(); ++k)
     for (Eigen::Index r = 0; r < imu.w.rows(); ++r)
       if (std::abs(imu.w(r, k)) > solve.max_abs_rate_rad_s) {
         std::ostringstream os;
-        os << who << ": rate of IMU " << r / 3 << " axis " << "xyz"[r % 3] << " at sample " << k
-           << " (t = " << Fmt(imu.t_s[k]) << " s) is " << Fmt(imu.w(r, k)) << " rad/s, beyond "
-           << Fmt(solve.max_abs_rate_rad_s) << " rad/s: no gyroscope measures that (a corrupt sample, "
+        os << who << ": rate of IMU " << r / 3 << " axis "
+           << "xyz"[r % 3] << " at sample " << k << " (t = " << Fmt(imu.t_s[k]) << " s) is " << Fmt(imu.w(r, k))
+           << " rad/s, beyond " << Fmt(solve.max_abs_rate_rad_s)
+           << " rad/s: no gyroscope measures that (a corrupt sample, "
            << "or not in rad/s?)";
         throw std::invalid_argument(os.str());
       }
   if (imu.NumSamples() < 2)
-    throw std::invalid_argument(who + ": need at least 2 IMU samples, got " +
-                                std::to_string(imu.NumSamples()));
+    throw std::invalid_argument(who + ": need at least 2 IMU samples, got " + std::to_string(imu.NumSamples()));
   if (refs.empty()) throw std::invalid_argument(who + ": no orientation references given");
   for (size_t j = 0; j < refs.size(); ++j) {
     const auto& r = refs[j];
@@ -93,32 +91,26 @@ PreparedRefs PrepareReferences(const MultiImuSeries& imu,
     if (r.t_s >= t0 - kTimeEps && r.t_s <= t1 + kTimeEps) out.refs.push_back(r);
   for (auto& r : out.refs) r.t_s = std::clamp(r.t_s, t0, t1);
   if (out.refs.empty())
-    throw std::invalid_argument(who + ": references [" + Fmt(refs.front().t_s) + ", " +
-                                Fmt(refs.back().t_s) + "] s and IMU data [" + Fmt(t0) + ", " +
-                                Fmt(t1) + "] s do not overlap in time");
+    throw std::invalid_argument(who + ": references [" + Fmt(refs.front().t_s) + ", " + Fmt(refs.back().t_s) +
+                                "] s and IMU data [" + Fmt(t0) + ", " + Fmt(t1) + "] s do not overlap in time");
   if (static_cast<int>(out.refs.size()) < std::max(min_refs, 2))
     throw std::invalid_argument(who + ": only " + std::to_string(out.refs.size()) +
-                                " references lie inside the IMU data [" + Fmt(t0) + ", " +
-                                Fmt(t1) + "] s, need at least " +
-                                std::to_string(std::max(min_refs, 2)));
+                                " references lie inside the IMU data [" + Fmt(t0) + ", " + Fmt(t1) +
+                                "] s, need at least " + std::to_string(std::max(min_refs, 2)));
   const size_t dropped = refs.size() - out.refs.size();
-  if (dropped > 0)
-    out.warnings.push_back(std::to_string(dropped) +
-                           " references outside the IMU data were not used");
+  if (dropped > 0) out.warnings.push_back(std::to_string(dropped) + " references outside the IMU data were not used");
   return out;
 }
 
-std::vector<ImuNoiseDensities> ExpandNoise(const std::vector<ImuNoiseDensities>& noise, int n,
-                                           const std::string& who) {
+std::vector<ImuNoiseDensities> ExpandNoise(const std::vector<ImuNoiseDensities>& noise, int n, const std::string& who) {
   std::vector<ImuNoiseDensities> out;
   if (noise.size() == 1)
     out.assign(n, noise[0]);
   else if (static_cast<int>(noise.size()) == n)
     out = noise;
   else
-    throw std::invalid_argument(who + ": " + std::to_string(noise.size()) +
-                                " noise densities for " + std::to_string(n) +
-                                " IMUs (give 1 or one per IMU)");
+    throw std::invalid_argument(who + ": " + std::to_string(noise.size()) + " noise densities for " +
+                                std::to_string(n) + " IMUs (give 1 or one per IMU)");
   for (int i = 0; i < n; ++i) {
     const auto& d = out[i];
     const std::string at = who + ": noise of IMU " + std::to_string(i);
@@ -133,15 +125,15 @@ std::vector<ImuNoiseDensities> ExpandNoise(const std::vector<ImuNoiseDensities>&
 
 // State times and the bias piece of each state interval (shared by all IMUs).
 struct Layout {
-  std::vector<double> t_node;        // [s]
-  std::vector<int> node_of_ref;      // reference j sits on node node_of_ref[j]
-  std::vector<int> bias_of_interval; // node interval n uses bias piece bias_of_interval[n]
-  std::vector<double> bias_begin_s;  // [s] per bias piece
-  std::vector<double> bias_end_s;    // [s]
+  std::vector<double> t_node;         // [s]
+  std::vector<int> node_of_ref;       // reference j sits on node node_of_ref[j]
+  std::vector<int> bias_of_interval;  // node interval n uses bias piece bias_of_interval[n]
+  std::vector<double> bias_begin_s;   // [s] per bias piece
+  std::vector<double> bias_end_s;     // [s]
 };
 
-Layout MakeLayout(const std::vector<double>& t_imu, const std::vector<OrientationReference>& refs,
-                  StateRate rate, bool constant_bias) {
+Layout MakeLayout(const std::vector<double>& t_imu, const std::vector<OrientationReference>& refs, StateRate rate,
+                  bool constant_bias) {
   Layout L;
   const int J = static_cast<int>(refs.size());
   for (int j = 0; j < J; ++j) {
@@ -188,8 +180,8 @@ Vec3 CubicRate(const MultiImuSeries& imu, int i, int k, double t) {
 // two-point Gauss rule). Summed over whole steps the line's mean is the trapezoid rule, which
 // shrinks a rate oscillating at Omega by (Omega h)^2 / 12 (3e-5 at 1.1 Hz and 342 Hz): stage A
 // would fit that into C; the cubic's error is O(h^4).
-std::vector<RateSegment> MakeSegments(const MultiImuSeries& imu, int i, double a, double b,
-                                      RateHold hold, bool cubic = false) {
+std::vector<RateSegment> MakeSegments(const MultiImuSeries& imu, int i, double a, double b, RateHold hold,
+                                      bool cubic = false) {
   std::vector<RateSegment> segs;
   const auto& t = imu.t_s;
   const int K = imu.NumSamples();
@@ -223,7 +215,7 @@ struct ImuJob {
   ImuNoiseDensities noise;
   SolveOptions solve;
   bool estimate_calib = true;
-  GyroCalibration calib;        // start values (stage A) or fixed values (stage B)
+  GyroCalibration calib;  // start values (stage A) or fixed values (stage B)
   bool has_bias_init = false;
   Vec3 bias_init = Vec3::Zero();
   double unobservable_sigma = 1e-2;
@@ -257,8 +249,7 @@ void InitialAlignment(const ImuJob& job, bool align_rotation, Mat3* R_m_i, Vec3*
   for (size_t j = 0; j + 1 < refs.size(); ++j) {
     const double dt = refs[j + 1].t_s - refs[j].t_s;
     if (dt > kMaxInitIntervalS) continue;
-    const auto segs = MakeSegments(*job.imu, job.index, refs[j].t_s, refs[j + 1].t_s,
-                                   job.solve.rate_hold);
+    const auto segs = MakeSegments(*job.imu, job.index, refs[j].t_s, refs[j + 1].t_s, job.solve.rate_hold);
     Vec3 sum = Vec3::Zero();
     for (const auto& s : segs) sum += s.u * s.dt_s;
     w_m.push_back(Log(refs[j].R_w_m.transpose() * refs[j + 1].R_w_m) / dt);
@@ -280,8 +271,7 @@ void InitialAlignment(const ImuJob& job, bool align_rotation, Mat3* R_m_i, Vec3*
   u_mean /= w_sum;
   if (align_rotation) {
     Mat3 H = Mat3::Zero();
-    for (size_t k = 0; k < w.size(); ++k)
-      H += w[k] * (w_m[k] - w_m_mean) * (u[k] - u_mean).transpose();
+    for (size_t k = 0; k < w.size(); ++k) H += w[k] * (w_m[k] - w_m_mean) * (u[k] - u_mean).transpose();
     *R_m_i = H.norm() > 0.0 ? ProjectToSO3(H) : Mat3::Identity();
   }
   *b = u_mean - R_m_i->transpose() * w_m_mean;
@@ -415,8 +405,8 @@ std::vector<std::vector<RateSegment>> ImuSolver::StartValues() {
 
   std::vector<std::vector<RateSegment>> segs(num_nodes_ - 1);
   for (int n = 0; n + 1 < num_nodes_; ++n)
-    segs[n] = MakeSegments(*job_.imu, job_.index, L_.t_node[n], L_.t_node[n + 1], job_.solve.rate_hold,
-                           job_.cubic_rates);
+    segs[n] =
+        MakeSegments(*job_.imu, job_.index, L_.t_node[n], L_.t_node[n + 1], job_.solve.rate_hold, job_.cubic_rates);
   // Orientation states: the references, states between them integrated from the last one.
   int j = 0;
   Mat3 R = refs_[0].R_w_m;
@@ -722,8 +712,7 @@ BiasTrack MakeTrack(const Layout& L, const std::vector<Vec3>& b) {
 // sets the fields that differ between stage A and stage B.
 std::vector<ImuOutcome> SolveEachImu(const MultiImuSeries& imu, const PreparedRefs& prepared,
                                      const std::vector<ImuNoiseDensities>& dens, const SolveOptions& solve,
-                                     std::vector<Layout>* layouts,
-                                     const std::function<void(int, ImuJob*)>& stage) {
+                                     std::vector<Layout>* layouts, const std::function<void(int, ImuJob*)>& stage) {
   const int N = imu.NumImus();
   layouts->assign(N, Layout{});
   std::vector<ImuOutcome> outcomes(N);
@@ -754,9 +743,8 @@ Vec3 BiasTrack::At(double t_s) const {
 }
 
 const char* CalibParamName(int index) {
-  static const char* kNames[kNumCalibParams] = {"C(0,0)", "C(1,0)", "C(1,1)",
-                                                "C(2,0)", "C(2,1)", "C(2,2)",
-                                                "R_m_i(x)", "R_m_i(y)", "R_m_i(z)"};
+  static const char* kNames[kNumCalibParams] = {"C(0,0)", "C(1,0)",   "C(1,1)",   "C(2,0)",  "C(2,1)",
+                                                "C(2,2)", "R_m_i(x)", "R_m_i(y)", "R_m_i(z)"};
   if (index < 0 || index >= kNumCalibParams)
     throw std::invalid_argument("CalibParamName: index " + std::to_string(index) + " not in [0, 9)");
   return kNames[index];
@@ -769,8 +757,8 @@ void CheckPlausibleC(const Mat3& C, const std::string& who) {
       const double d = C(r, c) - (r == c ? 1.0 : 0.0);
       if (!(std::abs(d) <= kMaxCDeviation)) {
         std::ostringstream os;
-        os << who << " C(" << r << "," << c << ") = " << Fmt(C(r, c)) << " is not within "
-           << Fmt(kMaxCDeviation) << " of the identity: no gyroscope's scale or cross-axis error "
+        os << who << " C(" << r << "," << c << ") = " << Fmt(C(r, c)) << " is not within " << Fmt(kMaxCDeviation)
+           << " of the identity: no gyroscope's scale or cross-axis error "
            << "is that large";
         throw std::invalid_argument(os.str());
       }
@@ -780,8 +768,8 @@ void CheckPlausibleC(const Mat3& C, const std::string& who) {
   const double cond = sv(2) > 0.0 ? sv(0) / sv(2) : std::numeric_limits<double>::infinity();
   if (!(cond <= kMaxCCondition)) {
     std::ostringstream os;
-    os << who << " C is near singular: condition number " << Fmt(cond) << " > " << Fmt(kMaxCCondition)
-       << " (det " << Fmt(C.determinant()) << ")";
+    os << who << " C is near singular: condition number " << Fmt(cond) << " > " << Fmt(kMaxCCondition) << " (det "
+       << Fmt(C.determinant()) << ")";
     throw std::invalid_argument(os.str());
   }
 }
@@ -808,9 +796,9 @@ void CheckImuAgainst(const StageAImu& m, const CalibrationTarget& target, const 
     if (ratio(e(a), allowed, std::string(" R_m_i(") + "xyz"[a] + ")") || r_said) continue;
     std::ostringstream os;
     os << who << ": R_m_i is " << Fmt(AngleBetween(truth.R_m_i, m.calib.R_m_i) * 180.0 / M_PI)
-       << " deg from the truth (axis " << "xyz"[a] << ": " << Fmt(e(a) * 180.0 / M_PI) << " deg, more than "
-       << Fmt(n_sigma) << " sigma + " << Fmt(kTruthFloorRad * 180.0 / M_PI) << " deg = " << Fmt(allowed * 180.0 / M_PI)
-       << " deg)";
+       << " deg from the truth (axis "
+       << "xyz"[a] << ": " << Fmt(e(a) * 180.0 / M_PI) << " deg, more than " << Fmt(n_sigma) << " sigma + "
+       << Fmt(kTruthFloorRad * 180.0 / M_PI) << " deg = " << Fmt(allowed * 180.0 / M_PI) << " deg)";
     out->problems.push_back(os.str());
     r_said = true;
   }
@@ -949,15 +937,13 @@ std::vector<std::vector<Mat3>> StageBResult::EstimatedOrientations() const {
 }
 
 StageAResult CalibrateStageA(const MultiImuSeries& imu, const std::vector<OrientationReference>& refs,
-                             const std::vector<ImuNoiseDensities>& noise,
-                             const StageAOptions& options) {
+                             const std::vector<ImuNoiseDensities>& noise, const StageAOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const std::string who = "CalibrateStageA";
   PreparedRefs prepared = PrepareReferences(imu, refs, options.solve, who);
   const int N = imu.NumImus();
   const auto dens = ExpandNoise(noise, N, who);
-  if (!(options.unobservable_sigma > 0.0))
-    throw std::invalid_argument(who + ": unobservable_sigma must be > 0");
+  if (!(options.unobservable_sigma > 0.0)) throw std::invalid_argument(who + ": unobservable_sigma must be > 0");
 
   std::vector<Layout> layouts;
   std::vector<ImuOutcome> outcomes = SolveEachImu(imu, prepared, dens, options.solve, &layouts, [&](int, ImuJob* job) {
@@ -1005,8 +991,7 @@ StageAResult CalibrateStageA(const MultiImuSeries& imu, const std::vector<Orient
 }
 
 StageBResult TrackStageB(const MultiImuSeries& imu, const std::vector<OrientationReference>& refs,
-                         const std::vector<GyroCalibration>& calibs,
-                         const std::vector<ImuNoiseDensities>& noise,
+                         const std::vector<GyroCalibration>& calibs, const std::vector<ImuNoiseDensities>& noise,
                          const StageBOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const std::string who = "TrackStageB";
@@ -1014,22 +999,23 @@ StageBResult TrackStageB(const MultiImuSeries& imu, const std::vector<Orientatio
   const int N = imu.NumImus();
   const auto dens = ExpandNoise(noise, N, who);
   if (static_cast<int>(calibs.size()) != N)
-    throw std::invalid_argument(who + ": " + std::to_string(calibs.size()) +
-                                " calibrations for " + std::to_string(N) + " IMUs");
+    throw std::invalid_argument(who + ": " + std::to_string(calibs.size()) + " calibrations for " + std::to_string(N) +
+                                " IMUs");
   for (int i = 0; i < N; ++i) ValidateCalibration(calibs[i], who + ": calibration of IMU " + std::to_string(i));
   if (!options.initial_biases.empty() && static_cast<int>(options.initial_biases.size()) != N)
-    throw std::invalid_argument(who + ": " + std::to_string(options.initial_biases.size()) +
-                                " initial biases for " + std::to_string(N) + " IMUs");
+    throw std::invalid_argument(who + ": " + std::to_string(options.initial_biases.size()) + " initial biases for " +
+                                std::to_string(N) + " IMUs");
 
   std::vector<Layout> layouts;
-  std::vector<ImuOutcome> outcomes = SolveEachImu(imu, prepared, dens, options.solve, &layouts, [&](int i, ImuJob* job) {
-    job->estimate_calib = false;
-    job->calib = calibs[i];
-    if (!options.initial_biases.empty()) {
-      job->has_bias_init = true;
-      job->bias_init = options.initial_biases[i];
-    }
-  });
+  std::vector<ImuOutcome> outcomes =
+      SolveEachImu(imu, prepared, dens, options.solve, &layouts, [&](int i, ImuJob* job) {
+        job->estimate_calib = false;
+        job->calib = calibs[i];
+        if (!options.initial_biases.empty()) {
+          job->has_bias_init = true;
+          job->bias_init = options.initial_biases[i];
+        }
+      });
 
   StageBResult res;
   for (const auto& w : prepared.warnings) res.warnings.push_back(w);

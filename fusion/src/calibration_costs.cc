@@ -31,13 +31,9 @@ void WriteRotationJacobian(const Mat3& J_t, const double* q, double* out) {
 
 }  // namespace
 
-Mat3 QuatToRot(const double* q) {
-  return Eigen::Map<const Eigen::Quaterniond>(q).normalized().toRotationMatrix();
-}
+Mat3 QuatToRot(const double* q) { return Eigen::Map<const Eigen::Quaterniond>(q).normalized().toRotationMatrix(); }
 
-void RotToQuat(const Mat3& R, double* q) {
-  Eigen::Map<Eigen::Quaterniond>{q} = Eigen::Quaterniond(R).normalized();
-}
+void RotToQuat(const Mat3& R, double* q) { Eigen::Map<Eigen::Quaterniond>{q} = Eigen::Quaterniond(R).normalized(); }
 
 Eigen::Matrix<double, 4, 3> QuatPlusJacobian(const double* q) {
   const Vec3 v(q[0], q[1], q[2]);
@@ -50,9 +46,7 @@ Eigen::Matrix<double, 4, 3> QuatPlusJacobian(const double* q) {
 
 Mat3 LowerFromParams(const double* c) {
   Mat3 C;
-  C << c[0], 0.0, 0.0,
-       c[1], c[2], 0.0,
-       c[3], c[4], c[5];
+  C << c[0], 0.0, 0.0, c[1], c[2], 0.0, c[3], c[4], c[5];
   return C;
 }
 
@@ -65,8 +59,7 @@ void ParamsFromLower(const Mat3& C, double* c) {
   c[5] = C(2, 2);
 }
 
-bool RightQuaternionManifold::Plus(const double* x, const double* delta,
-                                   double* x_plus_delta) const {
+bool RightQuaternionManifold::Plus(const double* x, const double* delta, double* x_plus_delta) const {
   const Eigen::Map<const Eigen::Quaterniond> q(x);
   Eigen::Map<Eigen::Quaterniond>{x_plus_delta} = (q * QuatExp(Vec3(delta))).normalized();
   return true;
@@ -83,8 +76,7 @@ bool RightQuaternionManifold::Minus(const double* y, const double* x, double* y_
 }
 
 bool RightQuaternionManifold::MinusJacobian(const double* x, double* jacobian) const {
-  Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>>{jacobian} =
-      4.0 * QuatPlusJacobian(x).transpose();
+  Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>>{jacobian} = 4.0 * QuatPlusJacobian(x).transpose();
   return true;
 }
 
@@ -123,8 +115,7 @@ Mat3 Preintegrate(const std::vector<RateSegment>& segments, const Mat3& C, const
 GyroIntervalCost::GyroIntervalCost(std::vector<RateSegment> segments, double sqrt_info)
     : segments_(std::move(segments)), sqrt_info_(sqrt_info) {}
 
-bool GyroIntervalCost::Evaluate(double const* const* p, double* residuals,
-                                double** jacobians) const {
+bool GyroIntervalCost::Evaluate(double const* const* p, double* residuals, double** jacobians) const {
   const Mat3 C = LowerFromParams(p[0]);
   const Vec3 b(p[1]);
   const Mat3 R_m = QuatToRot(p[2]);
@@ -133,8 +124,7 @@ bool GyroIntervalCost::Evaluate(double const* const* p, double* residuals,
   const bool want_calib = jacobians && (jacobians[0] || jacobians[1]);
   Eigen::Matrix<double, 3, 6> J_C;
   Mat3 J_b;
-  const Mat3 dR = Preintegrate(segments_, C, b, want_calib ? &J_C : nullptr,
-                               want_calib ? &J_b : nullptr);
+  const Mat3 dR = Preintegrate(segments_, C, b, want_calib ? &J_C : nullptr, want_calib ? &J_b : nullptr);
   const Mat3 Q = R_m.transpose() * R_a.transpose() * R_b * R_m;
   const Mat3 E = dR.transpose() * Q;
   Mat3 J_inv;
@@ -144,8 +134,7 @@ bool GyroIntervalCost::Evaluate(double const* const* p, double* residuals,
   const Mat3 S = sqrt_info_ * J_inv;
   if (want_calib) {
     const Mat3 G = -S * E.transpose();  // d r / d(right perturbation of dR)
-    if (jacobians[0])
-      Eigen::Map<Eigen::Matrix<double, 3, 6, Eigen::RowMajor>>{jacobians[0]} = G * J_C;
+    if (jacobians[0]) Eigen::Map<Eigen::Matrix<double, 3, 6, Eigen::RowMajor>>{jacobians[0]} = G * J_C;
     if (jacobians[1]) Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>{jacobians[1]} = G * J_b;
   }
   if (jacobians[2]) WriteRotationJacobian(S * (Mat3::Identity() - Q.transpose()), p[2], jacobians[2]);
@@ -154,8 +143,7 @@ bool GyroIntervalCost::Evaluate(double const* const* p, double* residuals,
   return true;
 }
 
-ReferenceCost::ReferenceCost(const Mat3& R_ref, const Mat3& sqrt_info)
-    : R_ref_(R_ref), sqrt_info_(sqrt_info) {}
+ReferenceCost::ReferenceCost(const Mat3& R_ref, const Mat3& sqrt_info) : R_ref_(R_ref), sqrt_info_(sqrt_info) {}
 
 bool ReferenceCost::Evaluate(double const* const* p, double* residuals, double** jacobians) const {
   Mat3 J_inv;
@@ -165,11 +153,9 @@ bool ReferenceCost::Evaluate(double const* const* p, double* residuals, double**
   return true;
 }
 
-BiasProcessCost::BiasProcessCost(double gamma, double sigma)
-    : gamma_(gamma), inv_sigma_(1.0 / sigma) {}
+BiasProcessCost::BiasProcessCost(double gamma, double sigma) : gamma_(gamma), inv_sigma_(1.0 / sigma) {}
 
-bool BiasProcessCost::Evaluate(double const* const* p, double* residuals,
-                               double** jacobians) const {
+bool BiasProcessCost::Evaluate(double const* const* p, double* residuals, double** jacobians) const {
   const Vec3 b_prev(p[0]);
   const Vec3 b_next(p[1]);
   Eigen::Map<Vec3>{residuals} = inv_sigma_ * (b_next - (1.0 - gamma_) * b_prev);

@@ -40,15 +40,14 @@ struct RateSegment {
 // dR = prod_k Exp((C u_k - b) dt_k), eqs. (4), (9). Optional right-perturbation Jacobians:
 // dR(C + dc, b + db) = dR Exp(J_C dc + J_b db) to first order.
 core::Mat3 Preintegrate(const std::vector<RateSegment>& segments, const core::Mat3& C, const core::Vec3& b,
-                  Eigen::Matrix<double, 3, 6>* J_C = nullptr, core::Mat3* J_b = nullptr);
+                        Eigen::Matrix<double, 3, 6>* J_C = nullptr, core::Mat3* J_b = nullptr);
 
 // Gyro residual between the states at t_a and t_b, parameters (C6, b, q_m_i, q_a, q_b):
 //   r = sqrt_info * Log(dR^T R_m_i^T R_a^T R_b R_m_i).
 class GyroIntervalCost : public ceres::SizedCostFunction<3, 6, 3, 4, 4, 4> {
  public:
   GyroIntervalCost(std::vector<RateSegment> segments, double sqrt_info);
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override;
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   const std::vector<RateSegment>& segments() const { return segments_; }
 
  private:
@@ -60,8 +59,7 @@ class GyroIntervalCost : public ceres::SizedCostFunction<3, 6, 3, 4, 4, 4> {
 class ReferenceCost : public ceres::SizedCostFunction<3, 4> {
  public:
   ReferenceCost(const core::Mat3& R_ref, const core::Mat3& sqrt_info);
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override;
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
   core::Mat3 R_ref_;
@@ -72,8 +70,7 @@ class ReferenceCost : public ceres::SizedCostFunction<3, 4> {
 class BiasProcessCost : public ceres::SizedCostFunction<3, 3, 3> {
  public:
   BiasProcessCost(double gamma, double sigma);
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override;
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
   double gamma_;

@@ -14,8 +14,7 @@ namespace {
 bool IsBuiltInName(const std::string& name) {
   for (const std::string& b : BuiltInMethodNames(3))  // ave, bac, oracle, bac2 (imuK below)
     if (name == b && name.compare(0, 3, "imu") != 0) return true;
-  if (name.size() > 3 && name.compare(0, 3, "imu") == 0 &&
-      name.find_first_not_of("0123456789", 3) == std::string::npos)
+  if (name.size() > 3 && name.compare(0, 3, "imu") == 0 && name.find_first_not_of("0123456789", 3) == std::string::npos)
     return true;
   return false;
 }
@@ -27,8 +26,8 @@ struct Registry {
 };
 
 void CheckNewName(const Registry& r, const std::string& name, bool has_factory) {
-  if (name.empty() || name.size() > 64 || name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") !=
-                                              std::string::npos)
+  if (name.empty() || name.size() > 64 ||
+      name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") != std::string::npos)
     throw std::invalid_argument("RegisterEstimator: name '" + name + "' must be 1-64 characters of [a-z0-9_]");
   if (IsBuiltInName(name)) throw std::invalid_argument("RegisterEstimator: '" + name + "' is a built-in method");
   if (!has_factory) throw std::invalid_argument("RegisterEstimator: '" + name + "' has no factory");
@@ -53,8 +52,7 @@ Registry& TheRegistry() {
     auto* reg = new Registry;
     Add(*reg, "mse_weighted", "per-axis inverse-MSE weighted least squares over all IMU axes (soft BAC)",
         [](const WindowEvidence& ev) { return MakeMseWeighted(ev.mse, ev.calibs, ev.biases); });
-    Add(*reg, "pruned_ave",
-        "AVE over the axes not significantly worse than BAC's choice against the reference noise",
+    Add(*reg, "pruned_ave", "AVE over the axes not significantly worse than BAC's choice against the reference noise",
         [](const WindowEvidence& ev) {
           if (ev.noise_se.size() == 0)
             throw std::invalid_argument("needs the reference covariance of the window frames");

@@ -12,8 +12,7 @@ using core::Mat3;
 using core::Vec3;
 namespace {
 
-void CheckInputs(const std::vector<GyroCalibration>& calibs, const std::vector<Vec3>& biases,
-                 const char* who) {
+void CheckInputs(const std::vector<GyroCalibration>& calibs, const std::vector<Vec3>& biases, const char* who) {
   if (calibs.empty()) throw std::invalid_argument(std::string(who) + ": no IMUs given");
   if (biases.size() != calibs.size()) {
     std::ostringstream os;
@@ -23,8 +22,7 @@ void CheckInputs(const std::vector<GyroCalibration>& calibs, const std::vector<V
   for (size_t i = 0; i < calibs.size(); ++i) {
     ValidateCalibration(calibs[i], std::string(who) + ": IMU " + std::to_string(i));
     if (!biases[i].allFinite())
-      throw std::invalid_argument(std::string(who) + ": bias of IMU " + std::to_string(i) +
-                                  " is not finite");
+      throw std::invalid_argument(std::string(who) + ": bias of IMU " + std::to_string(i) + " is not finite");
   }
 }
 
@@ -42,13 +40,12 @@ Mat3 StackRows(const std::array<int, 3>& imu_of_axis, const std::vector<GyroCali
 
 }  // namespace
 
-LinearFusion MakeSingle(const std::vector<GyroCalibration>& calibs, const std::vector<Vec3>& biases,
-                        int imu) {
+LinearFusion MakeSingle(const std::vector<GyroCalibration>& calibs, const std::vector<Vec3>& biases, int imu) {
   CheckInputs(calibs, biases, "MakeSingle");
   const int n = static_cast<int>(calibs.size());
   if (imu < 0 || imu >= n)
-    throw std::invalid_argument("MakeSingle: IMU index " + std::to_string(imu) + " not in [0, " +
-                                std::to_string(n) + ")");
+    throw std::invalid_argument("MakeSingle: IMU index " + std::to_string(imu) + " not in [0, " + std::to_string(n) +
+                                ")");
   LinearFusion f;
   f.name = "imu" + std::to_string(imu);
   f.M.setZero(3, 3 * n);
@@ -74,8 +71,7 @@ Vec3 AxisError(const Mat3& R_w_m_ref, const Mat3& R_w_m_est, const Mat3& R_m_i) 
   return Log(R_m_i.transpose() * R_w_m_ref.transpose() * R_w_m_est * R_m_i);
 }
 
-Eigen::MatrixXd WindowAxisMse(const std::vector<Mat3>& R_w_m_ref,
-                              const std::vector<std::vector<Mat3>>& R_w_m_est,
+Eigen::MatrixXd WindowAxisMse(const std::vector<Mat3>& R_w_m_ref, const std::vector<std::vector<Mat3>>& R_w_m_est,
                               const std::vector<GyroCalibration>& calibs, int p) {
   const size_t n = calibs.size();
   if (R_w_m_est.size() != n) {
@@ -107,8 +103,7 @@ Eigen::MatrixXd WindowAxisMse(const std::vector<Mat3>& R_w_m_ref,
 BacChoice ChooseBestAxes(const Eigen::MatrixXd& mse, const std::vector<GyroCalibration>& calibs,
                          const BacOptions& options) {
   const int n = static_cast<int>(calibs.size());
-  if (n < 2)
-    throw std::invalid_argument("ChooseBestAxes: BAC needs N >= 2 IMUs, got " + std::to_string(n));
+  if (n < 2) throw std::invalid_argument("ChooseBestAxes: BAC needs N >= 2 IMUs, got " + std::to_string(n));
   if (mse.rows() != n || mse.cols() != 3) {
     std::ostringstream os;
     os << "ChooseBestAxes: MSE must be " << n << " x 3, got " << mse.rows() << " x " << mse.cols();
@@ -119,12 +114,12 @@ BacChoice ChooseBestAxes(const Eigen::MatrixXd& mse, const std::vector<GyroCalib
     for (int a = 0; a < 3; ++a)
       if (!std::isfinite(mse(i, a)) || mse(i, a) < 0.0) {
         std::ostringstream os;
-        os << "ChooseBestAxes: MSE of IMU " << i << " axis " << "xyz"[a] << " is " << mse(i, a);
+        os << "ChooseBestAxes: MSE of IMU " << i << " axis "
+           << "xyz"[a] << " is " << mse(i, a);
         throw std::invalid_argument(os.str());
       }
   }
-  if (!(options.max_condition >= 1.0))
-    throw std::invalid_argument("ChooseBestAxes: max_condition must be >= 1");
+  if (!(options.max_condition >= 1.0)) throw std::invalid_argument("ChooseBestAxes: max_condition must be >= 1");
 
   BacChoice choice;
   choice.mse = mse;
@@ -154,8 +149,8 @@ BacChoice ChooseBestAxes(const Eigen::MatrixXd& mse, const std::vector<GyroCalib
       }
   if (!found) {
     std::ostringstream os;
-    os << "ChooseBestAxes: no combination of axes has a condition number <= "
-       << options.max_condition << "; the IMU mountings leave no well-conditioned composition";
+    os << "ChooseBestAxes: no combination of axes has a condition number <= " << options.max_condition
+       << "; the IMU mountings leave no well-conditioned composition";
     throw std::invalid_argument(os.str());
   }
   return choice;
@@ -170,8 +165,7 @@ LinearFusion MakeBac(const BacChoice& choice, const std::vector<GyroCalibration>
   Vec3 g0;
   for (int a = 0; a < 3; ++a) {
     const int i = choice.imu_of_axis[a];
-    if (i < 0 || i >= n)
-      throw std::invalid_argument("MakeBac: chosen IMU " + std::to_string(i) + " out of range");
+    if (i < 0 || i >= n) throw std::invalid_argument("MakeBac: chosen IMU " + std::to_string(i) + " out of range");
     G.block<1, 3>(a, 3 * i) = calibs[i].C.row(a);  // alpha-th component of C_i w~_i
     g0(a) = -biases[i](a);
   }

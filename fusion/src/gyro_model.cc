@@ -24,8 +24,7 @@ void ValidateCalibration(const GyroCalibration& calib, const std::string& who) {
     throw std::invalid_argument(os.str());
   }
   const Mat3& R = calib.R_m_i;
-  if (!R.allFinite() || (R.transpose() * R - Mat3::Identity()).norm() > 1e-6 ||
-      std::abs(R.determinant() - 1.0) > 1e-6)
+  if (!R.allFinite() || (R.transpose() * R - Mat3::Identity()).norm() > 1e-6 || std::abs(R.determinant() - 1.0) > 1e-6)
     throw std::invalid_argument(who + ": R_m_i is not a rotation matrix");
 }
 

@@ -38,7 +38,8 @@ LinearFusion MakeWeightedAxes(const Eigen::MatrixXd& weights, const std::vector<
       const double w = weights(i, a);
       if (!std::isfinite(w) || w < 0.0) {
         std::ostringstream os;
-        os << "MakeWeightedAxes: weight of IMU " << i << " axis " << "xyz"[a] << " is " << w;
+        os << "MakeWeightedAxes: weight of IMU " << i << " axis "
+           << "xyz"[a] << " is " << w;
         throw std::invalid_argument(os.str());
       }
       if (w == 0.0) continue;
@@ -69,7 +70,8 @@ LinearFusion MakeMseWeighted(const Eigen::MatrixXd& mse, const std::vector<GyroC
     for (int a = 0; a < 3; ++a) {
       if (!std::isfinite(mse(i, a)) || mse(i, a) < 0.0) {
         std::ostringstream os;
-        os << "MakeMseWeighted: MSE of IMU " << i << " axis " << "xyz"[a] << " is " << mse(i, a);
+        os << "MakeMseWeighted: MSE of IMU " << i << " axis "
+           << "xyz"[a] << " is " << mse(i, a);
         throw std::invalid_argument(os.str());
       }
       w(i, a) = 1.0 / std::max(mse(i, a), floor_rad2);

@@ -10,8 +10,10 @@ using core::Vec3;
 
 const char* ToString(RateHold hold) {
   switch (hold) {
-    case RateHold::kLinear: return "linear";
-    case RateHold::kZeroOrder: return "zero_order";
+    case RateHold::kLinear:
+      return "linear";
+    case RateHold::kZeroOrder:
+      return "zero_order";
   }
   return "?";
 }
@@ -26,8 +28,8 @@ void ValidateTimes(const std::vector<double>& t_s, const std::string& who) {
     if (k > 0 && !(t_s[k] > t_s[k - 1])) {
       std::ostringstream os;
       os.precision(12);
-      os << who << ": timestamps must increase strictly, but t[" << k << "] = " << t_s[k]
-         << " s after t[" << k - 1 << "] = " << t_s[k - 1] << " s";
+      os << who << ": timestamps must increase strictly, but t[" << k << "] = " << t_s[k] << " s after t[" << k - 1
+         << "] = " << t_s[k - 1] << " s";
       throw std::invalid_argument(os.str());
     }
   }
@@ -49,14 +51,13 @@ void ValidateSeries(const MultiImuSeries& s, const std::string& who) {
     for (Eigen::Index r = 0; r < s.w.rows(); ++r)
       if (!std::isfinite(s.w(r, k))) {
         std::ostringstream os;
-        os << who << ": rate of IMU " << r / 3 << " axis " << "xyz"[r % 3] << " at sample " << k
-           << " is not finite";
+        os << who << ": rate of IMU " << r / 3 << " axis "
+           << "xyz"[r % 3] << " at sample " << k << " is not finite";
         throw std::invalid_argument(os.str());
       }
 }
 
-std::vector<Mat3> Integrate(const Mat3& R_0, const std::vector<double>& t_s,
-                            const std::vector<Vec3>& w) {
+std::vector<Mat3> Integrate(const Mat3& R_0, const std::vector<double>& t_s, const std::vector<Vec3>& w) {
   if (w.size() != t_s.size()) {
     std::ostringstream os;
     os << "Integrate: " << w.size() << " rates for " << t_s.size() << " timestamps";

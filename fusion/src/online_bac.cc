@@ -40,8 +40,8 @@ inline Mat3 Step(const Mat3& R, const Vec3& w, double dt_s) {
   Mat3 out;
   for (int r = 0; r < 3; ++r) {
     const Vec3 row = R.row(r).transpose();
-    const Vec3 rw = row.cross(phi);     // row r of R W
-    const Vec3 rww = rw.cross(phi);     // row r of R W^2
+    const Vec3 rw = row.cross(phi);  // row r of R W
+    const Vec3 rww = rw.cross(phi);  // row r of R W^2
     out.row(r) = (row + a * rw + b * rww).transpose();
   }
   return out;
@@ -189,11 +189,13 @@ void OnlineBac::AddReference(double t_s, const Mat3& R_w_m_ref) {
     throw std::invalid_argument("OnlineBac::AddReference: reference frame at " + Seconds(t_s) + " " + what);
   };
   if (!std::isfinite(t_s) || !R_w_m_ref.allFinite()) fail("is not finite");
-  if (frames_ > 0 && !(t_s > t_last_ref_)) fail("is out of order: not after the previous frame at " + Seconds(t_last_ref_));
+  if (frames_ > 0 && !(t_s > t_last_ref_))
+    fail("is out of order: not after the previous frame at " + Seconds(t_last_ref_));
   if (BufferSize() == 0) fail("is in the future of the IMU stream (no IMU sample yet)");
   const double t_imu = BufT(BufferSize() - 1);
   if (t_s > t_imu)
-    fail("is in the future of the IMU stream (last IMU sample at " + Seconds(t_imu) + "); give the IMU samples up to it first");
+    fail("is in the future of the IMU stream (last IMU sample at " + Seconds(t_imu) +
+         "); give the IMU samples up to it first");
   const double t_oldest = anchored_ ? std::max(t_track_, BufT(0)) : BufT(0);
   if (t_s < t_oldest)
     fail("arrives too late: the IMU samples kept start at " + Seconds(t_oldest) +
@@ -268,7 +270,8 @@ Vec3 OnlineBac::RateAt(double t_s) const {
   const int last = BufferSize() - 1;
   if (last < 0) throw std::logic_error("OnlineBac::RateAt: no IMU sample yet");
   if (t_s == BufT(last) || last == 0) {
-    if (t_s != BufT(last)) throw std::invalid_argument("OnlineBac::RateAt: " + Seconds(t_s) + " is not the only sample's time");
+    if (t_s != BufT(last))
+      throw std::invalid_argument("OnlineBac::RateAt: " + Seconds(t_s) + " is not the only sample's time");
     return fusion_.Apply(BufW(last));
   }
   if (!(t_s >= BufT(last - 1) && t_s <= BufT(last)))

@@ -13,8 +13,8 @@ void CheckFusion(const LinearFusion& fusion, const MultiImuSeries& series, const
   ValidateSeries(series, who);
   if (fusion.M.cols() != series.w.rows()) {
     std::ostringstream os;
-    os << who << ": estimator '" << fusion.name << "' takes " << fusion.M.cols() / 3
-       << " IMUs but the series has " << series.NumImus();
+    os << who << ": estimator '" << fusion.name << "' takes " << fusion.M.cols() / 3 << " IMUs but the series has "
+       << series.NumImus();
     throw std::invalid_argument(os.str());
   }
 }
@@ -33,8 +33,8 @@ Vec3 PartRate(const LinearFusion& f, const MultiImuSeries& s, int k, double t_a,
 
 }  // namespace
 
-std::vector<Mat3> IntegrateFusion(const LinearFusion& fusion, const Mat3& R_w_m_0,
-                                  const MultiImuSeries& series, RateHold hold) {
+std::vector<Mat3> IntegrateFusion(const LinearFusion& fusion, const Mat3& R_w_m_0, const MultiImuSeries& series,
+                                  RateHold hold) {
   CheckFusion(fusion, series, "IntegrateFusion");
   const int K = series.NumSamples();
   std::vector<Mat3> R(K);
@@ -45,15 +45,13 @@ std::vector<Mat3> IntegrateFusion(const LinearFusion& fusion, const Mat3& R_w_m_
   return R;
 }
 
-OpenLoopErrors EvaluateOpenLoop(const LinearFusion& fusion, const Mat3& R_w_m_0,
-                                const MultiImuSeries& series, const std::vector<Mat3>& R_w_m_true,
-                                RateHold hold) {
+OpenLoopErrors EvaluateOpenLoop(const LinearFusion& fusion, const Mat3& R_w_m_0, const MultiImuSeries& series,
+                                const std::vector<Mat3>& R_w_m_true, RateHold hold) {
   CheckFusion(fusion, series, "EvaluateOpenLoop");
   const int K = series.NumSamples();
   if (static_cast<int>(R_w_m_true.size()) != K) {
     std::ostringstream os;
-    os << "EvaluateOpenLoop: " << R_w_m_true.size() << " true orientations for " << K
-       << " samples";
+    os << "EvaluateOpenLoop: " << R_w_m_true.size() << " true orientations for " << K << " samples";
     throw std::invalid_argument(os.str());
   }
   OpenLoopErrors out;
@@ -71,8 +69,7 @@ OpenLoopErrors EvaluateOpenLoop(const LinearFusion& fusion, const Mat3& R_w_m_0,
 }
 
 std::vector<Mat3> IntegrateToTimes(const LinearFusion& fusion, const Mat3& R_w_m_0, double t_0_s,
-                                   const MultiImuSeries& series, const std::vector<double>& t_query_s,
-                                   RateHold hold) {
+                                   const MultiImuSeries& series, const std::vector<double>& t_query_s, RateHold hold) {
   CheckFusion(fusion, series, "IntegrateToTimes");
   const int K = series.NumSamples();
   std::vector<Mat3> out;
@@ -87,9 +84,8 @@ std::vector<Mat3> IntegrateToTimes(const LinearFusion& fusion, const Mat3& R_w_m
   // The trajectory steps from t_0 to the next sample, then sample to sample; each query time
   // branches off it with a partial step that is never carried forward, so the query times do not
   // change the trajectory (nor the other queries' results). Sample k holds interval [t_k, t_(k+1)).
-  int k = static_cast<int>(std::upper_bound(series.t_s.begin(), series.t_s.end(), t_0_s) -
-                           series.t_s.begin()) - 1;
-  Mat3 R = R_w_m_0;    // on the trajectory at time t
+  int k = static_cast<int>(std::upper_bound(series.t_s.begin(), series.t_s.end(), t_0_s) - series.t_s.begin()) - 1;
+  Mat3 R = R_w_m_0;  // on the trajectory at time t
   double t = t_0_s;
   double t_prev = t_0_s;
   for (size_t q = 0; q < t_query_s.size(); ++q) {

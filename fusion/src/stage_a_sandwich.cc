@@ -66,8 +66,8 @@ Mat9 SymPow(const Mat9& X, double p, double floor) {
 
 SandwichResult SandwichCovariance(const Eigen::MatrixXd& A, const Eigen::VectorXd& r, const std::vector<int>& group,
                                   int T, const Mat9& info, int bandwidth, int min_bandwidth,
-                                  const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& residual_of,
-                                  int draws, uint64_t seed) {
+                                  const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& residual_of, int draws,
+                                  uint64_t seed) {
   if (A.cols() != 9 || A.rows() != r.size() || static_cast<Eigen::Index>(group.size()) != r.size() || T < 1 ||
       draws < 1)
     throw std::invalid_argument("SandwichCovariance: inconsistent sizes");

@@ -53,7 +53,7 @@ struct SandwichResult {
 // vector e of n rows; draws of it (seeded by seed) estimate the leverage correction.
 SandwichResult SandwichCovariance(const Eigen::MatrixXd& A, const Eigen::VectorXd& r, const std::vector<int>& group,
                                   int T, const Eigen::Matrix<double, 9, 9>& info, int bandwidth, int min_bandwidth,
-                                  const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& residual_of,
-                                  int draws, uint64_t seed);
+                                  const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& residual_of, int draws,
+                                  uint64_t seed);
 
 }  // namespace bacsim::fusion::internal

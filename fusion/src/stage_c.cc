@@ -25,8 +25,7 @@ std::vector<Vec3> Subset(const std::vector<Vec3>& v, const std::vector<int>& idx
   return out;
 }
 
-std::vector<GyroCalibration> Subset(const std::vector<GyroCalibration>& v,
-                                            const std::vector<int>& idx) {
+std::vector<GyroCalibration> Subset(const std::vector<GyroCalibration>& v, const std::vector<int>& idx) {
   std::vector<GyroCalibration> out;
   for (int i : idx) out.push_back(v[i]);
   return out;
@@ -50,8 +49,8 @@ void CheckInput(const StageCInput& in, const StageCOptions& opt) {
   if (n < 1) throw std::invalid_argument("stage C: no IMU");
   if (static_cast<int>(in.biases.size()) != n || in.imu.NumImus() != n) {
     std::ostringstream os;
-    os << "stage C: " << n << " calibrations, " << in.biases.size() << " biases and "
-       << in.imu.NumImus() << " IMU streams";
+    os << "stage C: " << n << " calibrations, " << in.biases.size() << " biases and " << in.imu.NumImus()
+       << " IMU streams";
     throw std::invalid_argument(os.str());
   }
   if (in.R_w_m_true.size() != in.imu.t_s.size())
@@ -88,10 +87,11 @@ void CheckIntegratedRates(const MultiImuSeries& imu, int k_first, int k_last, do
       const double w = imu.w(r, k);
       if (std::isfinite(w) && std::abs(w) <= max_abs_rate_rad_s) continue;
       std::ostringstream os;
-      os << "stage C: rate of IMU " << r / 3 << " axis " << "xyz"[r % 3] << " at sample " << k << " (t = "
-         << Fmt(imu.t_s[k]) << " s) is " << Fmt(w) << " rad/s, "
-         << (std::isfinite(w) ? "beyond " + Fmt(max_abs_rate_rad_s) + " rad/s: no gyroscope measures that (a "
-                                "corrupt sample, or not in rad/s?)"
+      os << "stage C: rate of IMU " << r / 3 << " axis "
+         << "xyz"[r % 3] << " at sample " << k << " (t = " << Fmt(imu.t_s[k]) << " s) is " << Fmt(w) << " rad/s, "
+         << (std::isfinite(w) ? "beyond " + Fmt(max_abs_rate_rad_s) +
+                                    " rad/s: no gyroscope measures that (a "
+                                    "corrupt sample, or not in rad/s?)"
                               : std::string("not a number"))
          << "; the open loops integrate it, so the track is not scored";
       throw std::invalid_argument(os.str());
@@ -172,7 +172,8 @@ std::vector<Mat3> HorizonReferences(const StageCInput& in, const StageCOptions& 
     t_q->push_back(in.t_score_s[j]);
     ref.push_back(in.R_w_m_score[j]);
   }
-  if (!IsRotation(in.R_w_m_open0)) throw std::invalid_argument("stage C: the open loop's start orientation is not a rotation");
+  if (!IsRotation(in.R_w_m_open0))
+    throw std::invalid_argument("stage C: the open loop's start orientation is not a rotation");
   for (size_t q = 0; q < t_q->size(); ++q)
     if (!IsRotation(ref[q]))
       throw std::invalid_argument("stage C: the " + std::string(camera ? "score frame" : "truth") + " at h = " +
@@ -301,7 +302,8 @@ StageCResult RunStageC(const StageCInput& in, const StageCOptions& opt) {
   // Every sample an open loop, the replay criterion or the oracle integrates: from BAC's window
   // (or the open loop's start) to the sample after the last scored time.
   // The streaming estimators are given the aided part from its first reference on.
-  const double t_first = std::min(in.t_ref_s.front(), n >= 2 ? in.t_ref_s[in.t_ref_s.size() - opt.bac_window] : in.t_open_s);
+  const double t_first =
+      std::min(in.t_ref_s.front(), n >= 2 ? in.t_ref_s[in.t_ref_s.size() - opt.bac_window] : in.t_open_s);
   const double t_last = t_q.empty() ? in.t_open_s : *std::max_element(t_q.begin(), t_q.end());
   const int k_first = SampleAtOrBefore(in.imu.t_s, std::min(t_first, in.t_open_s));
   const int k_last = std::min(SampleAtOrBefore(in.imu.t_s, t_last) + 1, in.imu.NumSamples() - 1);
@@ -354,8 +356,10 @@ Mat3 InterpolateRotation(const std::vector<double>& t_samples_s, const std::vect
 
 const char* ToString(BacCriterion criterion) {
   switch (criterion) {
-    case BacCriterion::kStageB: return "stage_b";
-    case BacCriterion::kReplay: return "replay";
+    case BacCriterion::kStageB:
+      return "stage_b";
+    case BacCriterion::kReplay:
+      return "replay";
   }
   return "?";
 }
@@ -378,8 +382,7 @@ std::vector<int> ParseBac2Imus(const std::string& spec) {
   for (const std::string& f : fields) {
     bool digits = !f.empty() && f.size() <= 4;
     for (char c : f) digits = digits && c >= '0' && c <= '9';
-    if (!digits)
-      throw std::invalid_argument("'" + f + "' in '" + spec + "' is not an IMU number (0-based, imu0 = 0)");
+    if (!digits) throw std::invalid_argument("'" + f + "' in '" + spec + "' is not an IMU number (0-based, imu0 = 0)");
     out.push_back(std::stoi(f));
   }
   if (out[0] == out[1])

@@ -10,17 +10,22 @@ using core::Mat3;
 
 const char* ToString(ScoreAgainst score_against) {
   switch (score_against) {
-    case ScoreAgainst::kTruth: return "truth";
-    case ScoreAgainst::kCamera: return "camera";
+    case ScoreAgainst::kTruth:
+      return "truth";
+    case ScoreAgainst::kCamera:
+      return "camera";
   }
   return "?";
 }
 
 const char* ToString(ReferenceWeighting weighting) {
   switch (weighting) {
-    case ReferenceWeighting::kFixed: return "fixed";
-    case ReferenceWeighting::kStated: return "stated";
-    case ReferenceWeighting::kRescaled: return "rescaled";
+    case ReferenceWeighting::kFixed:
+      return "fixed";
+    case ReferenceWeighting::kStated:
+      return "stated";
+    case ReferenceWeighting::kRescaled:
+      return "rescaled";
   }
   return "?";
 }
@@ -93,8 +98,7 @@ StageCInput StageCInputOf(const MultiImuSeries& imu, const std::vector<Mat3>& R_
 }  // namespace
 
 TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<Mat3>& R_w_m_true,
-                            const std::vector<OrientationReference>& refs,
-                            const std::vector<GyroCalibration>& calibs,
+                            const std::vector<OrientationReference>& refs, const std::vector<GyroCalibration>& calibs,
                             const std::vector<ImuNoiseDensities>& densities, const TrackFusionOptions& options,
                             const std::vector<OrientationReference>& score_frames) {
   const int n = imu.NumImus();

@@ -5,14 +5,11 @@
 
 namespace bacsim::noise {
 
-AccelSimulator::AccelSimulator(const AccelErrorParams& params, double rate_hz,
-                               const SeedStream& seeds, const std::string& who)
-    : p_(params),
-      white_(seeds.Engine(NoiseTerm::kAccelWhite)),
-      walk_(seeds.Engine(NoiseTerm::kAccelRandomWalk)) {
+AccelSimulator::AccelSimulator(const AccelErrorParams& params, double rate_hz, const SeedStream& seeds,
+                               const std::string& who)
+    : p_(params), white_(seeds.Engine(NoiseTerm::kAccelWhite)), walk_(seeds.Engine(NoiseTerm::kAccelRandomWalk)) {
   Validate(p_, who);
-  if (!(rate_hz > 0.0) || !std::isfinite(rate_hz))
-    throw std::invalid_argument(who + ": rate must be > 0 Hz");
+  if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) throw std::invalid_argument(who + ": rate must be > 0 Hz");
   dt_s_ = 1.0 / rate_hz;
   M_ = p_.C.inverse();
   white_sigma_ = p_.noise_density * std::sqrt(rate_hz);

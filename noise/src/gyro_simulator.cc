@@ -16,8 +16,7 @@ constexpr double kNominalStepTolerance = 1e-6;
 GyroSimulator::GyroSimulator(const ImuErrorParams& params, double rate_hz, const SeedStream& seeds)
     : p_(params), rate_hz_(rate_hz), dt_s_(0.0) {
   Validate(p_, "GyroSimulator(imu " + std::to_string(seeds.imu) + ")");
-  if (!(rate_hz > 0.0) || !std::isfinite(rate_hz))
-    throw std::invalid_argument("GyroSimulator: rate_hz must be > 0");
+  if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) throw std::invalid_argument("GyroSimulator: rate_hz must be > 0");
   dt_s_ = 1.0 / rate_hz_;
   M0_ = p_.C.inverse();
   white_sigma_ = p_.WhiteSigma(rate_hz_);
@@ -57,8 +56,7 @@ void GyroSimulator::InitGm(Gm* g, const GaussMarkovParams& gp, Stream* s) {
   }
 }
 
-void GyroSimulator::StepGm(Gm* g, const GaussMarkovParams& gp, double dt_s, bool nominal,
-                           Stream* s) {
+void GyroSimulator::StepGm(Gm* g, const GaussMarkovParams& gp, double dt_s, bool nominal, Stream* s) {
   if (!g->on) return;
   const Vec3 n = s->Normal3();
   if (nominal) {
@@ -66,8 +64,7 @@ void GyroSimulator::StepGm(Gm* g, const GaussMarkovParams& gp, double dt_s, bool
     return;
   }
   for (int a = 0; a < 3; ++a)
-    g->x[a] = GaussMarkovPhi(gp.tau_s[a], dt_s) * g->x[a] +
-              GaussMarkovStepSigma(gp.sigma[a], gp.tau_s[a], dt_s) * n[a];
+    g->x[a] = GaussMarkovPhi(gp.tau_s[a], dt_s) * g->x[a] + GaussMarkovStepSigma(gp.sigma[a], gp.tau_s[a], dt_s) * n[a];
 }
 
 // First levels drawn now; the first switch of each axis after an exponential dwell. Draws are of
@@ -107,8 +104,7 @@ void GyroSimulator::Advance(double t_s) {
   const bool nominal = std::abs(dt_s - dt_s_) <= kNominalStepTolerance * dt_s_;
   if (rw_on_) {
     const Vec3 n = rw_stream_.Normal3();
-    rw_ += (nominal ? rw_step_sigma_ : Vec3(p_.gyroscope_random_walk * std::sqrt(dt_s)))
-               .cwiseProduct(n);
+    rw_ += (nominal ? rw_step_sigma_ : Vec3(p_.gyroscope_random_walk * std::sqrt(dt_s))).cwiseProduct(n);
   }
   StepGm(&bias_gm_, p_.bias_gm, dt_s, nominal, &bias_gm_stream_);
   StepGm(&bias_drift_, p_.bias_drift, dt_s, nominal, &bias_drift_stream_);
@@ -118,10 +114,8 @@ void GyroSimulator::Advance(double t_s) {
   last_t_s_ = t_s;
 }
 
-Vec3 GyroSimulator::Output(double t_s, const Vec3& w_true_i, const Vec3& f_i,
-                           double temperature_degc) {
-  while (schedule_index_ < p_.schedule.size() && p_.schedule[schedule_index_].t_s <= t_s)
-    ++schedule_index_;
+Vec3 GyroSimulator::Output(double t_s, const Vec3& w_true_i, const Vec3& f_i, double temperature_degc) {
+  while (schedule_index_ < p_.schedule.size() && p_.schedule[schedule_index_].t_s <= t_s) ++schedule_index_;
   const double dT = temperature_degc - p_.temperature.reference_degc;
 
   // Total additive bias and scale error of this sample (imu_error_params.h).
@@ -161,8 +155,7 @@ Vec3 GyroSimulator::Measure(double t_s, const Vec3& w_true_i, const Vec3& f_i) {
   return Output(t_s, w_true_i, f_i, p_.temperature.At(t_s));
 }
 
-Vec3 GyroSimulator::Measure(double t_s, const Vec3& w_true_i, const Vec3& f_i,
-                            double temperature_degc) {
+Vec3 GyroSimulator::Measure(double t_s, const Vec3& w_true_i, const Vec3& f_i, double temperature_degc) {
   Advance(t_s);
   return Output(t_s, w_true_i, f_i, temperature_degc);
 }

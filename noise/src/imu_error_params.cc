@@ -22,7 +22,8 @@ void CheckNonNegative(const Vec3& v, const std::string& who, const std::string& 
     if (!std::isfinite(v[a])) Fail(who, term, "is not finite");
     if (v[a] < 0.0) {
       std::ostringstream os;
-      os << "must be >= 0, axis " << "xyz"[a] << " is " << v[a];
+      os << "must be >= 0, axis "
+         << "xyz"[a] << " is " << v[a];
       Fail(who, term, os.str());
     }
   }
@@ -32,7 +33,8 @@ void CheckPositive(const Vec3& v, const std::string& who, const std::string& ter
   for (int a = 0; a < 3; ++a) {
     if (!(v[a] > 0.0) || std::isnan(v[a])) {
       std::ostringstream os;
-      os << "must be > 0, axis " << "xyz"[a] << " is " << v[a];
+      os << "must be > 0, axis "
+         << "xyz"[a] << " is " << v[a];
       Fail(who, term, os.str());
     }
   }
@@ -45,25 +47,20 @@ void CheckFinite(const Vec3& v, const std::string& who, const std::string& term)
 }  // namespace
 
 double TemperatureProfile::At(double t_s) const {
-  return t0_degc + ramp_degc_per_s * t_s +
-         amplitude_degc * std::sin(2.0 * kPi * t_s / period_s + phase_rad);
+  return t0_degc + ramp_degc_per_s * t_s + amplitude_degc * std::sin(2.0 * kPi * t_s / period_s + phase_rad);
 }
 
 double GaussMarkovPhi(double tau_s, double dt_s) {
-  if (!(tau_s > 0.0) || !(dt_s > 0.0))
-    throw std::invalid_argument("GaussMarkovPhi: tau and dt must be > 0 s");
+  if (!(tau_s > 0.0) || !(dt_s > 0.0)) throw std::invalid_argument("GaussMarkovPhi: tau and dt must be > 0 s");
   return std::exp(-dt_s / tau_s);
 }
 
 double GaussMarkovStepSigma(double sigma, double tau_s, double dt_s) {
-  if (!(tau_s > 0.0) || !(dt_s > 0.0))
-    throw std::invalid_argument("GaussMarkovStepSigma: tau and dt must be > 0 s");
+  if (!(tau_s > 0.0) || !(dt_s > 0.0)) throw std::invalid_argument("GaussMarkovStepSigma: tau and dt must be > 0 s");
   return sigma * std::sqrt(-std::expm1(-2.0 * dt_s / tau_s));  // 1 - phi^2 without cancellation
 }
 
-Vec3 ImuErrorParams::WhiteSigma(double rate_hz) const {
-  return gyroscope_noise_density * std::sqrt(rate_hz);
-}
+Vec3 ImuErrorParams::WhiteSigma(double rate_hz) const { return gyroscope_noise_density * std::sqrt(rate_hz); }
 
 void Validate(const AccelErrorParams& p, const std::string& who) {
   CheckNonNegative(p.noise_density, who, "accelerometer_noise_density");
@@ -98,8 +95,7 @@ void Validate(const ImuErrorParams& p, const std::string& who) {
       for (int c = r + 1; c < 3; ++c)
         if (p.C(r, c) != 0.0) {
           std::ostringstream os;
-          os << "must be lower triangular (or set allow_full_c), but C(" << r << "," << c
-             << ") = " << p.C(r, c);
+          os << "must be lower triangular (or set allow_full_c), but C(" << r << "," << c << ") = " << p.C(r, c);
           Fail(who, "C", os.str());
         }
   }
@@ -109,12 +105,10 @@ void Validate(const ImuErrorParams& p, const std::string& who) {
   CheckFinite(p.bias_temp_coeff, who, "bias_temp_coeff");
   CheckFinite(p.scale_temp_coeff, who, "scale_temp_coeff");
   const TemperatureProfile& T = p.temperature;
-  if (!std::isfinite(T.t0_degc) || !std::isfinite(T.ramp_degc_per_s) ||
-      !std::isfinite(T.amplitude_degc) || !std::isfinite(T.phase_rad) ||
-      !std::isfinite(T.reference_degc))
+  if (!std::isfinite(T.t0_degc) || !std::isfinite(T.ramp_degc_per_s) || !std::isfinite(T.amplitude_degc) ||
+      !std::isfinite(T.phase_rad) || !std::isfinite(T.reference_degc))
     Fail(who, "temperature", "has a non-finite value");
-  if (!(T.period_s > 0.0) || !std::isfinite(T.period_s))
-    Fail(who, "temperature.period_s", "must be > 0");
+  if (!(T.period_s > 0.0) || !std::isfinite(T.period_s)) Fail(who, "temperature.period_s", "must be > 0");
 
   if (!(p.quantisation_lsb >= 0.0) || !std::isfinite(p.quantisation_lsb))
     Fail(who, "quantisation_lsb", "must be >= 0 (0 = not quantised)");
@@ -156,8 +150,7 @@ Mat3 CFromScaleAndCrossAxis(const Vec3& scale_error, const Vec3& cross_axis) {
 }
 
 LowerTriangularForm FullToLowerTriangular(const Mat3& C) {
-  if (!(C.determinant() > 0.0))
-    throw std::invalid_argument("FullToLowerTriangular: det C must be > 0");
+  if (!(C.determinant() > 0.0)) throw std::invalid_argument("FullToLowerTriangular: det C must be > 0");
   // With the exchange matrix P (P^2 = I): P C P = Q' R' (QR), so C = (P Q' P)(P R' P) with
   // P R' P lower triangular.
   Mat3 P = Mat3::Zero();
@@ -198,19 +191,19 @@ ImuErrorParams Preset(const std::string& name) {
     return p;
   }
   if (name == "mpu9150") {
-    const double fs = 250.0 * kDegToRad;                                   // [rad/s]
-    p.gyroscope_noise_density = Vec3::Constant(0.005 * kDegToRad);         // 8.73e-5
-    p.gyroscope_random_walk = Vec3::Constant(3.0e-6);                      // [rad/s^2/sqrt(Hz)]
-    p.bias_gm.sigma = Vec3::Constant(7.0e-5);                              // ~10 deg/h / 0.664
+    const double fs = 250.0 * kDegToRad;                            // [rad/s]
+    p.gyroscope_noise_density = Vec3::Constant(0.005 * kDegToRad);  // 8.73e-5
+    p.gyroscope_random_walk = Vec3::Constant(3.0e-6);               // [rad/s^2/sqrt(Hz)]
+    p.bias_gm.sigma = Vec3::Constant(7.0e-5);                       // ~10 deg/h / 0.664
     p.bias_gm.tau_s = Vec3::Constant(100.0);
     p.turn_on_bias = Vec3::Constant(0.05 * kDegToRad);
     // 0.2 % of full scale from the best-fit line: a k w^2 term deviates from its best line on
     // [-fs, fs] by at most (2/3) k fs^2, so k = 0.003 / fs.
     p.scale_nonlinearity = Vec3::Constant(0.003 / fs);
     p.g_sensitivity = Mat3::Identity() * (0.1 * kDegToRad / kStandardGravity);
-    p.bias_temp_coeff = Vec3::Constant(0.25 * 20.0 * kDegToRad / 125.0);   // 7.0e-4 rad/s/degC
-    p.scale_temp_coeff = Vec3::Constant(0.25 * 0.02 / 125.0);              // 4.0e-5 1/degC
-    p.quantisation_lsb = kDegToRad / 131.0;                                // 1.33e-4 rad/s
+    p.bias_temp_coeff = Vec3::Constant(0.25 * 20.0 * kDegToRad / 125.0);  // 7.0e-4 rad/s/degC
+    p.scale_temp_coeff = Vec3::Constant(0.25 * 0.02 / 125.0);             // 4.0e-5 1/degC
+    p.quantisation_lsb = kDegToRad / 131.0;                               // 1.33e-4 rad/s
     p.saturation_range = fs;
     return p;
   }

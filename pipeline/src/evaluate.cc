@@ -120,7 +120,7 @@ struct StageA {
   fusion::StageAResult calib;  // for the evaluated IMUs, in track order
   std::string source;
   double seg0 = std::numeric_limits<double>::quiet_NaN(), seg1 = seg0;  // [s] imu0 clock, NaN = none
-  bool solved = false;  // here (not read from a file)
+  bool solved = false;                                                  // here (not read from a file)
 };
 
 // A calibration file: one entry per IMU of the recording, or per evaluated IMU.
@@ -128,8 +128,10 @@ StageA StageAFromFile(const std::string& path, const data::Recording& rec, const
   StageA a;
   const fusion::StageAResult all = data::ReadCalibrationYaml(path);
   a.source = "file " + path;
-  if (all.calibs.size() == rec.imus.size()) a.calib = PickImus(all, s.imu_index);
-  else if (all.calibs.size() == s.imu_index.size()) a.calib = all;
+  if (all.calibs.size() == rec.imus.size())
+    a.calib = PickImus(all, s.imu_index);
+  else if (all.calibs.size() == s.imu_index.size())
+    a.calib = all;
   else
     throw std::invalid_argument("evaluate: the calibration " + path + " has " + std::to_string(all.calibs.size()) +
                                 " IMUs, the recording " + std::to_string(rec.imus.size()) + " (" +
@@ -178,8 +180,9 @@ StageA StageAOnSegment(const SyncedRecording& s, const EvaluateOptions& opt,
     a.seg1 = seg1;
   } else {
     a.source = "the whole recording";
-    warnings->push_back("stage A calibrated on the evaluated recording itself (optimistic): give --calib, "
-                        "--calibration or --calibration-segment");
+    warnings->push_back(
+        "stage A calibrated on the evaluated recording itself (optimistic): give --calib, "
+        "--calibration or --calibration-segment");
   }
   const data::Track seg = SliceTrack(s.track, seg0, seg1, true);
   std::vector<fusion::OrientationReference> refs;
@@ -193,9 +196,9 @@ StageA StageAOnSegment(const SyncedRecording& s, const EvaluateOptions& opt,
 }
 
 StageA StageAOfEvaluation(const data::Recording& rec, SyncedRecording* s, const EvaluateOptions& opt,
-                 const std::vector<fusion::ImuNoiseDensities>& densities, double sigma_default,
-                 std::vector<std::string>* warnings) {
-  StageA a = !opt.calib_file.empty()         ? StageAFromFile(opt.calib_file, rec, *s)
+                          const std::vector<fusion::ImuNoiseDensities>& densities, double sigma_default,
+                          std::vector<std::string>* warnings) {
+  StageA a = !opt.calib_file.empty()        ? StageAFromFile(opt.calib_file, rec, *s)
              : !opt.calibration_dir.empty() ? StageAOnRecording(rec, s, opt, densities, sigma_default, warnings)
                                             : StageAOnSegment(*s, opt, densities, warnings);
   // Solved here: its covariance policy applied by pipeline::RunStageA.
@@ -311,8 +314,8 @@ Scored ScoreWindows(const SyncedRecording& s, const StageA& a, const std::vector
       // the fixed sigma (the fit only had to come that close; the frames' own, smaller sigma would
       // judge the gyro model's drift, which stage A's and B's models leave to the weighting),
       // else the frames' stated one.
-      c.ref_sigma_rad = reference.weighting == fusion::ReferenceWeighting::kFixed ? reference.fixed_sigma_rad
-                                                                                  : StatedSigma(refs);
+      c.ref_sigma_rad =
+          reference.weighting == fusion::ReferenceWeighting::kFixed ? reference.fixed_sigma_rad : StatedSigma(refs);
       out.checks.push_back(CheckFusedTrack(st, win, c));
     } catch (const std::invalid_argument& e) {
       sc.track = index;
@@ -439,8 +442,8 @@ RecordingCalibration CalibrateRecording(const std::string& dataset_dir, const Ev
   std::vector<double> offsets;
   for (const auto& e : out.synced.imu_offsets) offsets.push_back(e.offset_s);
   std::vector<std::string> sources;
-  const auto densities = DensitiesOf(rec, opt, EstimateStaticNoise(rec, offsets, opt.static_min_s), &sources,
-                                     &out.warnings);
+  const auto densities =
+      DensitiesOf(rec, opt, EstimateStaticNoise(rec, offsets, opt.static_min_s), &sources, &out.warnings);
   EvaluateOptions whole = opt;
   whole.calibration_begin_s = whole.calibration_end_s = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::string> ignored;  // the "optimistic" warning is evaluate's, not calibrate's
@@ -467,13 +470,14 @@ std::vector<std::string> CheckScores(const std::vector<WindowCheck>& windows, co
   if (start.empty()) return out;
   const double s = MedianOf(start), f = MedianOf(fit), g = MedianOf(growth);
   if (s > kStartSigmas)
-    out.push_back("at the start of the open loops, where stage B has just aligned to the reference, its rotation over "
-                  "the aided part differs from the " + score_source + "'s by " + Num(s) + " sigma (median over " +
-                  std::to_string(start.size()) + " windows; limit " + Num(kStartSigmas) + ", sigma " +
-                  Num(start_sigma * 180.0 / M_PI) + " deg): the " + score_source +
-                  " and the reference disagree. Likely causes: a clock offset not applied or wrong (declared "
-                  "time_offset_s, --time-offset), a body frame of the " + score_source +
-                  " other than the reference's, or orientations in other units or order");
+    out.push_back(
+        "at the start of the open loops, where stage B has just aligned to the reference, its rotation over "
+        "the aided part differs from the " +
+        score_source + "'s by " + Num(s) + " sigma (median over " + std::to_string(start.size()) + " windows; limit " +
+        Num(kStartSigmas) + ", sigma " + Num(start_sigma * 180.0 / M_PI) + " deg): the " + score_source +
+        " and the reference disagree. Likely causes: a clock offset not applied or wrong (declared "
+        "time_offset_s, --time-offset), a body frame of the " +
+        score_source + " other than the reference's, or orientations in other units or order");
   if (f > kFitSigmas)
     out.push_back("while aided, stage B's residuals against the reference are " + Num(f) +
                   " times the 1-sigma per axis stage B weighed it by (median over windows; limit " + Num(kFitSigmas) +

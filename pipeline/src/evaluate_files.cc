@@ -43,7 +43,8 @@ void ClockMetadata(const data::Recording& rec, const EvaluateResult& res, Metada
 void NoiseMetadata(const data::Recording& rec, const EvaluateResult& res, Metadata* md) {
   const EvaluateDescription& d = res.description;
   if (!d.still_segment.empty()) (*md)["still_segment"] = d.still_segment;
-  for (size_t i = 0; i < rec.imus.size() && i < d.gyro_noise.size(); ++i) (*md)["gyro_noise_" + rec.imus[i].name] = d.gyro_noise[i];
+  for (size_t i = 0; i < rec.imus.size() && i < d.gyro_noise.size(); ++i)
+    (*md)["gyro_noise_" + rec.imus[i].name] = d.gyro_noise[i];
   const auto& names = res.synced.track.imu_names;
   for (size_t q = 0; q < d.stage_a_fit.size() && q < names.size(); ++q) (*md)["stage_a_" + names[q]] = d.stage_a_fit[q];
 }
@@ -66,8 +67,9 @@ std::vector<std::string> StageAFitText(const EvaluateResult& res) {
   const size_t n = std::min(res.stage_a.imus.size(), res.synced.track.imu_names.size());
   for (size_t q = 0; q < n; ++q) {
     const auto& m = res.stage_a.imus[q];
-    out.push_back("chi2/dof " + Num(m.chi2_per_dof) + ", sigma R_m_i [deg] " + Num(m.sigma_R_m_i_rad(0) * 180.0 / M_PI) +
-                  " " + Num(m.sigma_R_m_i_rad(1) * 180.0 / M_PI) + " " + Num(m.sigma_R_m_i_rad(2) * 180.0 / M_PI));
+    out.push_back("chi2/dof " + Num(m.chi2_per_dof) + ", sigma R_m_i [deg] " +
+                  Num(m.sigma_R_m_i_rad(0) * 180.0 / M_PI) + " " + Num(m.sigma_R_m_i_rad(1) * 180.0 / M_PI) + " " +
+                  Num(m.sigma_R_m_i_rad(2) * 180.0 / M_PI));
   }
   return out;
 }
@@ -118,8 +120,8 @@ Metadata EvaluateMetadata(const data::Recording& rec, const EvaluateResult& res,
                                          : std::to_string(res.suspect.size()) + " finding(s): scores suspect";
   for (size_t k = 0; k < res.suspect.size(); ++k) md["suspect_" + std::to_string(k + 1)] = res.suspect[k];
   for (size_t k = 0; k < res.warnings.size(); ++k) md["warning_" + std::to_string(k + 1)] = res.warnings[k];
-  md["calibration_written"] = "calib.yaml, calib-bias.csv, calib-imu.yaml (" + std::to_string(n) + " IMUs: " +
-                              d.evaluated_imus + ")";
+  md["calibration_written"] =
+      "calib.yaml, calib-bias.csv, calib-imu.yaml (" + std::to_string(n) + " IMUs: " + d.evaluated_imus + ")";
   return md;
 }
 
@@ -149,8 +151,7 @@ void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording
     kimus.push_back(k);
   }
   const std::filesystem::path p(calib_path);
-  if (!kimus.empty())
-    data::WriteKalibrImuFiles(kimus, (p.parent_path() / (p.stem().string() + "-imu.yaml")).string());
+  if (!kimus.empty()) data::WriteKalibrImuFiles(kimus, (p.parent_path() / (p.stem().string() + "-imu.yaml")).string());
 }
 
 }  // namespace bacsim::pipeline

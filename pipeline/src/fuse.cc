@@ -26,8 +26,8 @@ ScoredTrack ScoredTrackOf(fusion::TrackFusionResult fused, int track_index) {
   for (size_t q = 0; q < r.stage_b.t_ref_s.size(); ++q)
     for (int i = 0; i < n; ++i)
       for (int a = 0; a < 3; ++a)
-        r.rows.push_back({r.stage_b.t_ref_s[q], "aided", "e_imu" + std::to_string(i) + "_" + "xyz"[a],
-                          r.stage_b.imus[i].e_i[q](a)});
+        r.rows.push_back(
+            {r.stage_b.t_ref_s[q], "aided", "e_imu" + std::to_string(i) + "_" + "xyz"[a], r.stage_b.imus[i].e_i[q](a)});
   for (int a = 0; a < 3; ++a)
     r.rows.push_back({fused.t_open_s, "aided", std::string("bac_chosen_") + "xyz"[a],
                       static_cast<double>(r.stage_c.bac.imu_of_axis[a])});
@@ -49,8 +49,7 @@ ScoredTrack ScoreTrack(const data::Track& t, const std::vector<fusion::Orientati
   f_opt.stage_c = options;
   f_opt.frame_period_s = frame_period_s;
   f_opt.reference = reference;
-  return ScoredTrackOf(fusion::FuseTrack(t.w_meas, t.R_w_m, refs, calibs, densities, f_opt, score_frames),
-                       track_index);
+  return ScoredTrackOf(fusion::FuseTrack(t.w_meas, t.R_w_m, refs, calibs, densities, f_opt, score_frames), track_index);
 }
 
 }  // namespace bacsim::pipeline

@@ -33,7 +33,8 @@ fusion::TrackFusionResult FuseDataset(const data::Dataset& dataset, const fusion
   f_opt.stage_c = options.stage_c;
   f_opt.frame_period_s = camera ? 1.0 / dataset.camera.rate_hz : 0.0;
   f_opt.reference.weighting = options.reference_weighting;
-  f_opt.reference.fixed_sigma_rad = dataset.ref_sigma_rad > 0.0 ? dataset.ref_sigma_rad : options.ref_sigma_deg * M_PI / 180.0;
+  f_opt.reference.fixed_sigma_rad =
+      dataset.ref_sigma_rad > 0.0 ? dataset.ref_sigma_rad : options.ref_sigma_deg * M_PI / 180.0;
   try {
     return fusion::FuseTrack(t.w_meas, t.R_w_m, refs, calib.calibs, densities, f_opt, score_frames);
   } catch (const std::invalid_argument& e) {

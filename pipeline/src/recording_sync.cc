@@ -134,8 +134,10 @@ void CheckDirections(const data::RecordedAttitude& ref, double offset_s, const f
   const bool inverse = as_inverse < 0.5 * as_read && as_inverse <= kMaxMisfit;
   if (declared && !xyzw && !inverse) return;
   if (xyzw && inverse)
-    cause = "the quaternions look like x, y, z, w order, or the orientations inverted (world to body): either "
-            "fits (misfit " + Num(as_xyzw) + " / " + Num(as_inverse) + "); the layout wants q_w first, body to world";
+    cause =
+        "the quaternions look like x, y, z, w order, or the orientations inverted (world to body): either "
+        "fits (misfit " +
+        Num(as_xyzw) + " / " + Num(as_inverse) + "); the layout wants q_w first, body to world";
   else if (xyzw)
     cause = "the quaternions look like x, y, z, w order (read so, the misfit is " + Num(as_xyzw) +
             "); the layout wants q_w first";
@@ -223,7 +225,8 @@ void SyncImus(const data::Recording& rec, const ClockOptions& opt, SyncedRecordi
   const auto declared0 = opt.declared_s.find(rec.imus[0].name);
   const double d0 = declared0 != opt.declared_s.end() ? declared0->second : rec.imus[0].time_offset_s;
   if (std::isfinite(d0) && d0 != 0.0)
-    throw std::invalid_argument(rec.imus[0].name + ": a clock offset of " + Num(d0) + " s was declared, but imu0 is "
+    throw std::invalid_argument(rec.imus[0].name + ": a clock offset of " + Num(d0) +
+                                " s was declared, but imu0 is "
                                 "the time base (its offset is 0 by definition): declare the others relative to it");
   out->clocks.push_back(base);
   out->imu_index.push_back(0);
@@ -339,15 +342,16 @@ SyncedRecording SyncRecording(const data::Recording& rec, const ClockOptions& cl
   ClockOptions opt = clocks_in;
   if (!std::isfinite(opt.sync.center_s)) opt.sync.center_s = 0.0;
   if (rec.reference.empty()) {
-    throw std::invalid_argument(rec.dir + ": no reference orientation (none of mav0/attitude0/data.csv, "
-                                          "mav0/vicon0/data.csv, mav0/state_groundtruth_estimate0/data.csv)");
+    throw std::invalid_argument(rec.dir +
+                                ": no reference orientation (none of mav0/attitude0/data.csv, "
+                                "mav0/vicon0/data.csv, mav0/state_groundtruth_estimate0/data.csv)");
   }
   for (const auto& [stream, v] : opt.declared_s) {
     bool known = stream == "reference" || (stream == "ground_truth" && !rec.ground_truth.empty());
     for (const auto& imu : rec.imus) known = known || stream == imu.name;
     if (!known)
-      throw std::invalid_argument("--time-offset " + stream + ": no such stream in " + rec.dir +
-                                  " (imu0..imu" + std::to_string(rec.imus.size() - 1) + ", reference" +
+      throw std::invalid_argument("--time-offset " + stream + ": no such stream in " + rec.dir + " (imu0..imu" +
+                                  std::to_string(rec.imus.size() - 1) + ", reference" +
                                   (rec.ground_truth.empty() ? "" : ", ground_truth") + ")");
   }
   SyncedRecording out;
@@ -356,10 +360,11 @@ SyncedRecording SyncRecording(const data::Recording& rec, const ClockOptions& cl
   const data::Track& t = out.track;
   if (ref.t_s.back() < t.t_imu_s.front() - opt.sync.max_offset_s ||
       ref.t_s.front() > t.t_imu_s.back() + opt.sync.max_offset_s) {
-    throw std::invalid_argument(ref.file + ": the reference never overlaps the IMUs: it spans [" + Num(ref.t_s.front()) +
-                                ", " + Num(ref.t_s.back()) + "] s, the IMUs [" + Num(t.t_imu_s.front()) + ", " +
-                                Num(t.t_imu_s.back()) + "] s (from imu0's first stamp), search +-" +
-                                Num(opt.sync.max_offset_s) + " s: a different recording or a clock in other units");
+    throw std::invalid_argument(ref.file + ": the reference never overlaps the IMUs: it spans [" +
+                                Num(ref.t_s.front()) + ", " + Num(ref.t_s.back()) + "] s, the IMUs [" +
+                                Num(t.t_imu_s.front()) + ", " + Num(t.t_imu_s.back()) +
+                                "] s (from imu0's first stamp), search +-" + Num(opt.sync.max_offset_s) +
+                                " s: a different recording or a clock in other units");
   }
   StreamClock rc = OrientationClock(ref, "reference", opt, t.w_meas, &out.warnings);
   rc.stream = "reference";

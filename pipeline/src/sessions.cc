@@ -203,10 +203,12 @@ void OpenFolder(const std::string& dir, const FolderInfo& me, bool resume) {
     return false;
   };
   if (holds_other())
-    throw std::invalid_argument("output folder " + dir + " is not empty and holds no collection (no sessions.json): "
+    throw std::invalid_argument("output folder " + dir +
+                                " is not empty and holds no collection (no sessions.json): "
                                 "choose an empty or new --out");
   if (resume && !fs::exists(json, ec))
-    throw std::invalid_argument("--resume: output folder " + dir + " holds no collection run yet (no sessions.json); "
+    throw std::invalid_argument("--resume: output folder " + dir +
+                                " holds no collection run yet (no sessions.json); "
                                 "drop --resume to start one");
   core::MakeOutputFolder(dir);  // sessions --out DIR is created; a file there is refused
   fs::create_directories(d / "locks", ec);
@@ -240,8 +242,8 @@ void OpenFolder(const std::string& dir, const FolderInfo& me, bool resume) {
 
 struct Marker {
   bool present = false;
-  bool ok = false;           // status=ok; else failed
-  std::string failure;       // status=failed: why
+  bool ok = false;      // status=ok; else failed
+  std::string failure;  // status=failed: why
   int windows = 0, included = 0;
   std::string imus, score_against, offsets;
   std::vector<std::string> suspect;
@@ -269,8 +271,8 @@ Marker ReadMarker(const fs::path& rec_dir, const std::string& identity) {
   const std::string want = "identity=" + identity + "\n";
   if (text.rfind(want, 0) != 0)
     throw std::invalid_argument("recording folder " + rec_dir.string() + " belongs to another collection run (its " +
-                                kDone + " file: '" + text.substr(0, text.find('\n')) + "', this run: identity=" +
-                                identity + "): delete that folder or choose another --out");
+                                kDone + " file: '" + text.substr(0, text.find('\n')) +
+                                "', this run: identity=" + identity + "): delete that folder or choose another --out");
   m.present = true;
   std::istringstream is(text);
   std::string line;
@@ -279,15 +281,24 @@ Marker ReadMarker(const fs::path& rec_dir, const std::string& identity) {
     if (eq == std::string::npos) continue;
     const std::string k = line.substr(0, eq), v = line.substr(eq + 1);
     try {
-      if (k == "status") m.ok = v == "ok";
-      else if (k == "failure") m.failure = v;
-      else if (k == "windows") m.windows = std::stoi(v);
-      else if (k == "included") m.included = std::stoi(v);
-      else if (k == "imus") m.imus = v;
-      else if (k == "score_against") m.score_against = v;
-      else if (k == "offsets") m.offsets = v;
-      else if (k == "warnings") m.warnings = std::stoi(v);
-      else if (k == "suspect") m.suspect.push_back(v);
+      if (k == "status")
+        m.ok = v == "ok";
+      else if (k == "failure")
+        m.failure = v;
+      else if (k == "windows")
+        m.windows = std::stoi(v);
+      else if (k == "included")
+        m.included = std::stoi(v);
+      else if (k == "imus")
+        m.imus = v;
+      else if (k == "score_against")
+        m.score_against = v;
+      else if (k == "offsets")
+        m.offsets = v;
+      else if (k == "warnings")
+        m.warnings = std::stoi(v);
+      else if (k == "suspect")
+        m.suspect.push_back(v);
     } catch (const std::exception&) {
       throw std::runtime_error(file.string() + ": malformed line '" + line + "'");
     }
@@ -311,9 +322,12 @@ StageAInfo ReadStageAInfo(const fs::path& file) {
     const size_t eq = line.find('=');
     if (eq == std::string::npos) continue;
     const std::string k = line.substr(0, eq), v = line.substr(eq + 1);
-    if (k == "source") s.source = v;
-    else if (k == "warning") s.warnings.push_back(v);
-    else if (k == "suspect") s.suspect.push_back(v);
+    if (k == "source")
+      s.source = v;
+    else if (k == "warning")
+      s.warnings.push_back(v);
+    else if (k == "suspect")
+      s.suspect.push_back(v);
   }
   return s;
 }
@@ -493,14 +507,14 @@ class Runner {
     std::vector<std::vector<TrackScores>> per_session;
     std::vector<std::vector<std::string>> problems;
     std::vector<int> session_recordings;
-    std::map<std::string, std::string> md;               // summary.json's metadata
+    std::map<std::string, std::string> md;                 // summary.json's metadata
     std::map<std::string, std::string> imus_of, score_of;  // value -> first recording with it
     int track = 0;
   };
 
   // One recording's windows into the pool (renumbered), or its reason to be left out.
-  void GatherRecording(const Item& it, size_t s, const std::string& stage_a_suspect, PoolState* st,
-                       SessionsResult* res, std::vector<std::string>* names) {
+  void GatherRecording(const Item& it, size_t s, const std::string& stage_a_suspect, PoolState* st, SessionsResult* res,
+                       std::vector<std::string>* names) {
     const Marker m = ReadMarker(it.dir, info_.identity);
     std::string why;
     if (!m.ok)
@@ -533,9 +547,9 @@ class Runner {
     ++st->session_recordings[s];
     if (!st->imus_of.count(m.imus)) st->imus_of[m.imus] = it.name;
     if (!st->score_of.count(m.score_against)) st->score_of[m.score_against] = it.name;
-    std::string line = (m.windows ? "tracks " + std::to_string(first) + ".." + std::to_string(st->track - 1) + ": "
-                                  : std::string()) +
-                       std::to_string(m.windows) + " windows (" + std::to_string(m.included) + " included)";
+    std::string line =
+        (m.windows ? "tracks " + std::to_string(first) + ".." + std::to_string(st->track - 1) + ": " : std::string()) +
+        std::to_string(m.windows) + " windows (" + std::to_string(m.included) + " included)";
     if (!m.offsets.empty()) line += "; offsets: " + m.offsets;
     if (m.warnings > 0) line += "; " + std::to_string(m.warnings) + " warnings (sessions/" + it.name + "/summary.json)";
     if (!m.suspect.empty()) line += "; suspect: " + Join(m.suspect, "; ");
@@ -551,16 +565,17 @@ class Runner {
       if (!a.warnings.empty()) st->md["session_" + ss.name + "_stage_a_warnings"] = Join(a.warnings, "; ");
     }
     const std::string stage_a_suspect =
-        a.suspect.empty() ? "" : "its session's stage A (" + StageADescription(s) + ") is suspect: " + Join(a.suspect, "; ");
+        a.suspect.empty() ? ""
+                          : "its session's stage A (" + StageADescription(s) + ") is suspect: " + Join(a.suspect, "; ");
     if (!stage_a_suspect.empty() && !o_.accept_suspect)
-      st->problems[s].push_back("session " + ss.name + ": stage A (" + StageADescription(s) + ") is suspect: " +
-                                Join(a.suspect, "; "));
+      st->problems[s].push_back("session " + ss.name + ": stage A (" + StageADescription(s) +
+                                ") is suspect: " + Join(a.suspect, "; "));
     std::vector<std::string> names;
     for (const Item& it : items_)
       if (it.session == s) GatherRecording(it, s, stage_a_suspect, st, res, &names);
-    st->md["session_" + ss.name] = "calibration: " + ss.calibration_source + "; recordings: " +
-                                   (names.empty() ? std::string("none pooled") : Join(names, ", ")) + "; windows " +
-                                   std::to_string(st->per_session[s].size());
+    st->md["session_" + ss.name] = "calibration: " + ss.calibration_source +
+                                   "; recordings: " + (names.empty() ? std::string("none pooled") : Join(names, ", ")) +
+                                   "; windows " + std::to_string(st->per_session[s].size());
   }
 
   // The pool's own metadata: the collection, the IMUs, what it is scored against, its windows.
@@ -691,7 +706,8 @@ std::vector<scenario::StrictMap> SessionMaps(const std::string& path, const std:
   } catch (const YAML::ParserException& e) {
     FailAt(path, e.mark.line + 1, "(top level)", "YAML syntax error: " + e.msg);
   }
-  if (!root || root.IsNull()) throw std::invalid_argument(path + ": empty collection file (expected 'sessions:', a list)");
+  if (!root || root.IsNull())
+    throw std::invalid_argument(path + ": empty collection file (expected 'sessions:', a list)");
   scenario::StrictMap top(root, path, "");
   if (!top.Has("sessions")) {
     top.Finish();  // a misspelt 'sessions' is named as such
@@ -734,8 +750,8 @@ struct CollectionListings {
 
 // Session m's calibration into s: the recording folder cal when has_cal (listed in
 // *calibrations), else the stage-A file calib.
-void ReadSessionCalibration(const scenario::StrictMap& m, bool has_cal, const std::string& cal, const std::string& calib,
-                            const CollectionPaths& paths, CollectionSession* s,
+void ReadSessionCalibration(const scenario::StrictMap& m, bool has_cal, const std::string& cal,
+                            const std::string& calib, const CollectionPaths& paths, CollectionSession* s,
                             std::map<std::string, Listed>* calibrations) {
   std::error_code ec;
   if (has_cal) {
@@ -782,8 +798,9 @@ CollectionRecording ReadListedRecording(const std::string& path, const YAML::Nod
   r.dir = p.string();
   const std::string key = CollectionPaths::Canonical(p);
   if (recordings->count(key))
-    FailAt(path, line, where, "'" + r.as_written + "' is listed twice (also " + (*recordings)[key].path + " at line " +
-                                  std::to_string((*recordings)[key].line) + ")");
+    FailAt(path, line, where,
+           "'" + r.as_written + "' is listed twice (also " + (*recordings)[key].path + " at line " +
+               std::to_string((*recordings)[key].line) + ")");
   (*recordings)[key] = {where, line};
   r.name = fs::path(key).filename().string();
   if (r.name.empty() || r.name == "." || r.name == "..")
@@ -792,10 +809,10 @@ CollectionRecording ReadListedRecording(const std::string& path, const YAML::Nod
     if (r.name == reserved)
       FailAt(path, line, where, "a recording folder may not be named " + r.name + " (a file of its session)");
   if (own_names->count(r.name))
-    FailAt(path, line, where, "two recordings of session '" + session_name + "' share the folder name '" + r.name +
-                                  "' (also " + (*own_names)[r.name].path + " at line " +
-                                  std::to_string((*own_names)[r.name].line) +
-                                  "): their output folders would collide; rename one");
+    FailAt(path, line, where,
+           "two recordings of session '" + session_name + "' share the folder name '" + r.name + "' (also " +
+               (*own_names)[r.name].path + " at line " + std::to_string((*own_names)[r.name].line) +
+               "): their output folders would collide; rename one");
   (*own_names)[r.name] = {where, line};
   return r;
 }
@@ -824,8 +841,9 @@ CollectionSession ReadSession(scenario::StrictMap& m, const std::string& path, c
   if (has_cal && has_calib)
     m.Fail("calib", "give either 'calibration' (a calibration recording) or 'calib' (a stage-A file), not both");
   if (!has_cal && !has_calib)
-    m.Fail("calibration", "missing: a calibration recording ('calibration: FOLDER') or a stage-A file "
-                          "('calib: FILE')");
+    m.Fail("calibration",
+           "missing: a calibration recording ('calibration: FOLDER') or a stage-A file "
+           "('calib: FILE')");
   ReadSessionCalibration(m, has_cal, cal, calib, paths, &s, &seen->calibrations);
   if (!has_recs) m.Fail("recordings", "missing: the list of recording folders flown with this calibration");
   if (!recs.IsSequence() || recs.size() == 0)
@@ -866,8 +884,9 @@ SessionsResult RunSessions(const std::string& collection_file, const std::string
   const EvaluateOptions& e = options.evaluate;
   if (!e.calib_file.empty() || !e.calibration_dir.empty() || std::isfinite(e.calibration_begin_s) ||
       std::isfinite(e.calibration_end_s))
-    throw std::invalid_argument("sessions: the calibration of each session comes from the collection file, not the "
-                                "options (calib_file, calibration_dir, calibration segment must be unset)");
+    throw std::invalid_argument(
+        "sessions: the calibration of each session comes from the collection file, not the "
+        "options (calib_file, calibration_dir, calibration segment must be unset)");
   if (options.shard.count < 1 || options.shard.index < 1 || options.shard.index > options.shard.count)
     throw std::invalid_argument("sessions: shard " + options.shard.Label() + ": expected K/N with 1 <= K <= N");
   if (!(e.aided_s > 0.0) || !(e.open_loop_s > 0.0) || !(e.stride_s >= 0.0))

@@ -54,11 +54,13 @@ LinearFusion Estimator(const std::string& name, const std::vector<GyroCalibratio
   const BacChoice choice = fusion::ChooseBestAxes(mse, calibs, opt);
   if (name == "bac") return fusion::MakeBac(choice, calibs, b);
   for (const auto& e : fusion::RegisteredEstimators())
-    if (e.name == name) return fusion::MakeRegistered(e, fusion::WindowEvidence{calibs, b, mse, noise_se, bac_window, choice, {}});
+    if (e.name == name)
+      return fusion::MakeRegistered(e, fusion::WindowEvidence{calibs, b, mse, noise_se, bac_window, choice, {}});
   std::string known;
   for (const auto& k : fusion::RegisteredStreamingEstimators())
     if (k.name == name)
-      throw std::invalid_argument("estimator '" + name + "': a streaming estimator, scored by runs; not available here");
+      throw std::invalid_argument("estimator '" + name +
+                                  "': a streaming estimator, scored by runs; not available here");
   for (const auto& k : MethodNames(n))
     if (k != "oracle" && k != "bac2") known += (known.empty() ? "" : ", ") + k;
   throw std::invalid_argument("estimator '" + name + "': unknown; known for " + std::to_string(n) + " IMUs: " + known);
@@ -81,7 +83,9 @@ void BindTypes(py::module_& m) {
       .def("apply", &Apply, py::arg("rates"),
            "Master-frame rates [rad/s] of measured rates: (3N,) -> (3,) or (K, 3N) -> (K, 3)");
   py::class_<BacChoice>(m, "BacChoice", "BAC's axes: imu_of_axis[alpha] is the IMU whose axis alpha is used")
-      .def_property_readonly("imu_of_axis", [](const BacChoice& c) { return std::vector<int>(c.imu_of_axis.begin(), c.imu_of_axis.end()); })
+      .def_property_readonly(
+          "imu_of_axis",
+          [](const BacChoice& c) { return std::vector<int>(c.imu_of_axis.begin(), c.imu_of_axis.end()); })
       .def_readonly("B", &BacChoice::B)
       .def_readonly("condition", &BacChoice::condition)
       .def_readonly("fallback", &BacChoice::fallback)
@@ -89,51 +93,84 @@ void BindTypes(py::module_& m) {
 }
 
 void BindEstimators(py::module_& m) {
-  m.def("single", [](const std::vector<GyroCalibration>& c, const Eigen::MatrixXd& b, int i) {
-    return fusion::MakeSingle(c, BiasesOf(b, c.size()), i); }, py::arg("calibs"), py::arg("biases"), py::arg("imu"),
-    "Single IMU i, eq. (11)");
-  m.def("ave", [](const std::vector<GyroCalibration>& c, const Eigen::MatrixXd& b) {
-    return fusion::MakeAve(c, BiasesOf(b, c.size())); }, py::arg("calibs"), py::arg("biases"), "AVE, eq. (12)");
-  m.def("choose_best_axes", [](const Eigen::MatrixXd& mse, const std::vector<GyroCalibration>& c, double max_condition) {
-    fusion::BacOptions o;
-    o.max_condition = max_condition;
-    return fusion::ChooseBestAxes(mse, c, o); }, py::arg("mse"), py::arg("calibs"), py::arg("max_condition") = 5.0,
-    "BAC's choice on an N x 3 window MSE, eqs. (18)-(19)");
-  m.def("bac", [](const BacChoice& ch, const std::vector<GyroCalibration>& c, const Eigen::MatrixXd& b) {
-    return fusion::MakeBac(ch, c, BiasesOf(b, c.size())); }, py::arg("choice"), py::arg("calibs"), py::arg("biases"),
-    "BAC's composed estimator, eq. (24)");
-  m.def("weighted_axes", [](const Eigen::MatrixXd& w, const std::vector<GyroCalibration>& c, const Eigen::MatrixXd& b,
-                            const std::string& name) { return fusion::MakeWeightedAxes(w, c, BiasesOf(b, c.size()), name); },
-        py::arg("weights"), py::arg("calibs"), py::arg("biases"), py::arg("name") = "weighted",
-        "Weighted least squares over all 3N axes (hybrid.h); equal weights give AVE");
-  m.def("mse_weighted", [](const Eigen::MatrixXd& mse, const std::vector<GyroCalibration>& c, const Eigen::MatrixXd& b,
-                           double floor) { return fusion::MakeMseWeighted(mse, c, BiasesOf(b, c.size()), floor); },
-        py::arg("mse"), py::arg("calibs"), py::arg("biases"), py::arg("floor_rad2") = 1e-14, "The mse_weighted hybrid");
-  m.def("window_mse_noise_se", [](const py::array_t<double>& cov, const std::vector<GyroCalibration>& c) {
-    return fusion::WindowMseNoiseSe(RotationsOf(cov, "cov_window"), c); }, py::arg("cov_window"), py::arg("calibs"));
+  m.def(
+      "single",
+      [](const std::vector<GyroCalibration>& c, const Eigen::MatrixXd& b, int i) {
+        return fusion::MakeSingle(c, BiasesOf(b, c.size()), i);
+      },
+      py::arg("calibs"), py::arg("biases"), py::arg("imu"), "Single IMU i, eq. (11)");
+  m.def(
+      "ave",
+      [](const std::vector<GyroCalibration>& c, const Eigen::MatrixXd& b) {
+        return fusion::MakeAve(c, BiasesOf(b, c.size()));
+      },
+      py::arg("calibs"), py::arg("biases"), "AVE, eq. (12)");
+  m.def(
+      "choose_best_axes",
+      [](const Eigen::MatrixXd& mse, const std::vector<GyroCalibration>& c, double max_condition) {
+        fusion::BacOptions o;
+        o.max_condition = max_condition;
+        return fusion::ChooseBestAxes(mse, c, o);
+      },
+      py::arg("mse"), py::arg("calibs"), py::arg("max_condition") = 5.0,
+      "BAC's choice on an N x 3 window MSE, eqs. (18)-(19)");
+  m.def(
+      "bac",
+      [](const BacChoice& ch, const std::vector<GyroCalibration>& c, const Eigen::MatrixXd& b) {
+        return fusion::MakeBac(ch, c, BiasesOf(b, c.size()));
+      },
+      py::arg("choice"), py::arg("calibs"), py::arg("biases"), "BAC's composed estimator, eq. (24)");
+  m.def(
+      "weighted_axes",
+      [](const Eigen::MatrixXd& w, const std::vector<GyroCalibration>& c, const Eigen::MatrixXd& b,
+         const std::string& name) { return fusion::MakeWeightedAxes(w, c, BiasesOf(b, c.size()), name); },
+      py::arg("weights"), py::arg("calibs"), py::arg("biases"), py::arg("name") = "weighted",
+      "Weighted least squares over all 3N axes (hybrid.h); equal weights give AVE");
+  m.def(
+      "mse_weighted",
+      [](const Eigen::MatrixXd& mse, const std::vector<GyroCalibration>& c, const Eigen::MatrixXd& b, double floor) {
+        return fusion::MakeMseWeighted(mse, c, BiasesOf(b, c.size()), floor);
+      },
+      py::arg("mse"), py::arg("calibs"), py::arg("biases"), py::arg("floor_rad2") = 1e-14, "The mse_weighted hybrid");
+  m.def(
+      "window_mse_noise_se",
+      [](const py::array_t<double>& cov, const std::vector<GyroCalibration>& c) {
+        return fusion::WindowMseNoiseSe(RotationsOf(cov, "cov_window"), c);
+      },
+      py::arg("cov_window"), py::arg("calibs"));
   m.def("pruned_axes", &fusion::PrunedAxes, py::arg("mse"), py::arg("noise_se"), py::arg("choice"), py::arg("z"));
-  m.def("window_axis_mse", [](const py::array_t<double>& ref, const std::vector<py::array_t<double>>& est,
-                              const std::vector<GyroCalibration>& c, int p) {
-    std::vector<std::vector<core::Mat3>> e;
-    for (size_t i = 0; i < est.size(); ++i) e.push_back(RotationsOf(est[i], "R_w_m_est[" + std::to_string(i) + "]"));
-    return fusion::WindowAxisMse(RotationsOf(ref, "R_w_m_ref"), e, c, p); },
-    py::arg("R_w_m_ref"), py::arg("R_w_m_est"), py::arg("calibs"), py::arg("p"),
-    "BAC's per-axis MSE of each IMU over the last p samples, eq. (18): N x 3");
+  m.def(
+      "window_axis_mse",
+      [](const py::array_t<double>& ref, const std::vector<py::array_t<double>>& est,
+         const std::vector<GyroCalibration>& c, int p) {
+        std::vector<std::vector<core::Mat3>> e;
+        for (size_t i = 0; i < est.size(); ++i)
+          e.push_back(RotationsOf(est[i], "R_w_m_est[" + std::to_string(i) + "]"));
+        return fusion::WindowAxisMse(RotationsOf(ref, "R_w_m_ref"), e, c, p);
+      },
+      py::arg("R_w_m_ref"), py::arg("R_w_m_est"), py::arg("calibs"), py::arg("p"),
+      "BAC's per-axis MSE of each IMU over the last p samples, eq. (18): N x 3");
 }
 
 void BindRegistry(py::module_& m) {
-  m.def("registered_estimators", [] {
-    std::vector<std::pair<std::string, std::string>> out;
-    for (const auto& e : fusion::RegisteredEstimators()) out.emplace_back(e.name, e.description);
-    return out; }, "(name, description) of every registered estimator (hybrids, plug-ins), in name order");
+  m.def(
+      "registered_estimators",
+      [] {
+        std::vector<std::pair<std::string, std::string>> out;
+        for (const auto& e : fusion::RegisteredEstimators()) out.emplace_back(e.name, e.description);
+        return out;
+      },
+      "(name, description) of every registered estimator (hybrids, plug-ins), in name order");
   m.def("method_names", &MethodNames, py::arg("imus"),
         "The method names a run of N IMUs scores: ave, bac, oracle, bac2, imu0.., then the registered ones");
   m.def("estimator", &Estimator, py::arg("name"), py::arg("calibs"), py::arg("biases"),
         py::arg("mse") = Eigen::MatrixXd(), py::arg("noise_se") = Eigen::MatrixXd(),
         py::arg("bac_window") = fusion::kDefaultBacWindow, py::arg("max_condition") = 5.0,
         "Any estimator by name (ave, imuK, bac or a registered one) from a window's evidence (mse: N x 3)");
-  m.def("so3_exp", [](const core::Vec3& v) { return core::Exp(v); }, py::arg("phi"));
-  m.def("so3_log", [](const core::Mat3& R) { return core::Log(R); }, py::arg("R"));
+  m.def(
+      "so3_exp", [](const core::Vec3& v) { return core::Exp(v); }, py::arg("phi"));
+  m.def(
+      "so3_log", [](const core::Mat3& R) { return core::Log(R); }, py::arg("R"));
 }
 
 }  // namespace

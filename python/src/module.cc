@@ -6,8 +6,9 @@ namespace bacsim::python {
 
 std::vector<core::Vec3> BiasesOf(const Eigen::MatrixXd& biases, size_t n) {
   if (biases.rows() != static_cast<Eigen::Index>(n) || biases.cols() != 3)
-    throw std::invalid_argument("biases: expected an array of shape (" + std::to_string(n) + ", 3) (one row per IMU), got (" +
-                                std::to_string(biases.rows()) + ", " + std::to_string(biases.cols()) + ")");
+    throw std::invalid_argument("biases: expected an array of shape (" + std::to_string(n) +
+                                ", 3) (one row per IMU), got (" + std::to_string(biases.rows()) + ", " +
+                                std::to_string(biases.cols()) + ")");
   std::vector<core::Vec3> out;
   for (Eigen::Index i = 0; i < biases.rows(); ++i) out.emplace_back(biases.row(i).transpose());
   return out;

@@ -36,11 +36,12 @@ void AddImus(fusion::OnlineBac& b, const std::vector<double>& t, const RowMatrix
 
 void BindOnlineBac(py::module_& m) {
   py::class_<fusion::OnlineBac>(m, "OnlineBac", "BAC as a streaming estimator (fusion/online_bac.h)")
-      .def(py::init(&MakeOnlineBac), py::arg("calibs"), py::arg("biases"), py::arg("bac_window") = fusion::kDefaultBacWindow,
-           py::arg("max_condition") = 5.0, py::arg("tracking_gain") = 1.0, py::arg("hold") = "linear",
-           py::arg("max_reference_delay_s") = 1.0)
-      .def("add_imu", [](fusion::OnlineBac& b, double t, const Eigen::VectorXd& w) { b.AddImu(t, w); },
-           py::arg("t_s"), py::arg("w_stack"), "One synchronised sample [w_1; ...; w_N] (3N,) [rad/s] at t_s")
+      .def(py::init(&MakeOnlineBac), py::arg("calibs"), py::arg("biases"),
+           py::arg("bac_window") = fusion::kDefaultBacWindow, py::arg("max_condition") = 5.0,
+           py::arg("tracking_gain") = 1.0, py::arg("hold") = "linear", py::arg("max_reference_delay_s") = 1.0)
+      .def(
+          "add_imu", [](fusion::OnlineBac& b, double t, const Eigen::VectorXd& w) { b.AddImu(t, w); }, py::arg("t_s"),
+          py::arg("w_stack"), "One synchronised sample [w_1; ...; w_N] (3N,) [rad/s] at t_s")
       .def("add_imus", &AddImus, py::arg("t_s"), py::arg("rates"), "Samples (K,) times and (K, 3N) rates")
       .def("add_reference", &fusion::OnlineBac::AddReference, py::arg("t_s"), py::arg("R_w_m"),
            "A reference orientation of {M} at t_s (IMU clock)")

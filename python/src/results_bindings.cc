@@ -18,10 +18,12 @@ py::dict TrackDict(const TrackScores& t) {
   d["track"] = t.track;
   d["excluded"] = t.excluded;
   d["exclusion_reason"] = t.exclusion_reason;
-  d["horizons_s"] = Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(t.horizons_s.data(), static_cast<Eigen::Index>(t.horizons_s.size())));
+  d["horizons_s"] = Eigen::VectorXd(
+      Eigen::Map<const Eigen::VectorXd>(t.horizons_s.data(), static_cast<Eigen::Index>(t.horizons_s.size())));
   py::dict angles;
   for (const auto& [method, v] : t.angle_rad)
-    angles[py::str(method)] = Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+    angles[py::str(method)] =
+        Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
   d["angle_rad"] = angles;
   d["bac_imu"] = std::vector<int>(t.bac_imu.begin(), t.bac_imu.end());
   d["oracle_imu"] = std::vector<int>(t.oracle_imu.begin(), t.oracle_imu.end());
@@ -138,32 +140,48 @@ py::dict RunInfoDict(const std::string& dir) {
 }  // namespace
 
 void BindResults(py::module_& m) {
-  m.def("read_result_folder", [](const std::string& dir) {
-    py::list out;
-    for (const TrackScores& t : ReadResultFolder(dir)) out.append(TrackDict(t));
-    return out; }, py::arg("dir"),
-    "The tracks of a result folder (tracks.csv, axis_choice.csv, exclusions.csv) as dicts, by track");
+  m.def(
+      "read_result_folder",
+      [](const std::string& dir) {
+        py::list out;
+        for (const TrackScores& t : ReadResultFolder(dir)) out.append(TrackDict(t));
+        return out;
+      },
+      py::arg("dir"), "The tracks of a result folder (tracks.csv, axis_choice.csv, exclusions.csv) as dicts, by track");
   m.def("run_info", &RunInfoDict, py::arg("dir"), "run.json of a run folder");
-  m.def("summary_of", [](const std::string& dir, int bootstrap, long long seed) {
-    SummaryOptions o;
-    o.bootstrap = bootstrap;
-    if (seed >= 0) o.seed = static_cast<uint64_t>(seed);
-    else if (std::filesystem::exists(std::filesystem::path(dir) / "run.json")) o.seed = ReadRunInfo(dir).seed;
-    return SummaryDict(ComputeSummary(ReadResultFolder(dir), o)); }, py::arg("dir"), py::arg("bootstrap") = 2000,
-    py::arg("seed") = -1,
-    "The statistics of a result folder's tracks.csv (writes nothing), as summary.json has them; the bootstrap "
-    "seed is the run's (run.json) unless given, else 1");
-  m.def("summarize", [](const std::string& dir, bool allow_missing) {
-    SummarizeOptions o;
-    o.allow_missing = allow_missing;
-    return SummaryDict(SummarizeRun(dir, o).summary); }, py::arg("dir"), py::arg("allow_missing") = false,
-    "`bacsim summarize DIR --no-report`: merges the finished tracks, rewrites tracks.csv and summary.json");
-  m.def("compare", [](const std::string& a, const std::string& b, double alpha, int bootstrap) {
-    CompareOptions o;
-    o.alpha = alpha;
-    o.bootstrap = bootstrap;
-    return CompareDict(CompareRuns(a, b, o)); }, py::arg("run_a"), py::arg("run_b"), py::arg("alpha") = 0.05,
-    py::arg("bootstrap") = 2000, "`bacsim compare RUN_A RUN_B`: the paired comparison; 'worse' names the methods");
+  m.def(
+      "summary_of",
+      [](const std::string& dir, int bootstrap, long long seed) {
+        SummaryOptions o;
+        o.bootstrap = bootstrap;
+        if (seed >= 0)
+          o.seed = static_cast<uint64_t>(seed);
+        else if (std::filesystem::exists(std::filesystem::path(dir) / "run.json"))
+          o.seed = ReadRunInfo(dir).seed;
+        return SummaryDict(ComputeSummary(ReadResultFolder(dir), o));
+      },
+      py::arg("dir"), py::arg("bootstrap") = 2000, py::arg("seed") = -1,
+      "The statistics of a result folder's tracks.csv (writes nothing), as summary.json has them; the bootstrap "
+      "seed is the run's (run.json) unless given, else 1");
+  m.def(
+      "summarize",
+      [](const std::string& dir, bool allow_missing) {
+        SummarizeOptions o;
+        o.allow_missing = allow_missing;
+        return SummaryDict(SummarizeRun(dir, o).summary);
+      },
+      py::arg("dir"), py::arg("allow_missing") = false,
+      "`bacsim summarize DIR --no-report`: merges the finished tracks, rewrites tracks.csv and summary.json");
+  m.def(
+      "compare",
+      [](const std::string& a, const std::string& b, double alpha, int bootstrap) {
+        CompareOptions o;
+        o.alpha = alpha;
+        o.bootstrap = bootstrap;
+        return CompareDict(CompareRuns(a, b, o));
+      },
+      py::arg("run_a"), py::arg("run_b"), py::arg("alpha") = 0.05, py::arg("bootstrap") = 2000,
+      "`bacsim compare RUN_A RUN_B`: the paired comparison; 'worse' names the methods");
 }
 
 }  // namespace bacsim::python

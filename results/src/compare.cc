@@ -35,10 +35,16 @@ void Flatten(const YAML::Node& node, const std::string& path, std::map<std::stri
 }
 
 bool AllowedToDiffer(const std::string& key) {
-  static const std::set<std::string> kAllowed = {
-      "name", "description", "protocol.bac_window", "protocol.max_condition", "protocol.criterion",
-      "protocol.bac2_imus", "protocol.stage_a", "protocol.rate_hold", "protocol.calibration_s",
-      "protocol.reference_weighting"};
+  static const std::set<std::string> kAllowed = {"name",
+                                                 "description",
+                                                 "protocol.bac_window",
+                                                 "protocol.max_condition",
+                                                 "protocol.criterion",
+                                                 "protocol.bac2_imus",
+                                                 "protocol.stage_a",
+                                                 "protocol.rate_hold",
+                                                 "protocol.calibration_s",
+                                                 "protocol.reference_weighting"};
   return kAllowed.count(key) > 0;
 }
 
@@ -260,7 +266,8 @@ CompareResult CompareRuns(const std::string& run_a, const std::string& run_b, co
 
 std::string FormatCompare(const CompareResult& r, const std::string& run_a, const std::string& run_b) {
   std::ostringstream os;
-  os << "A = " << run_a << "\nB = " << run_b << "\n" << r.tracks.size()
+  os << "A = " << run_a << "\nB = " << run_b << "\n"
+     << r.tracks.size()
      << " paired tracks; change = 100 (mean err B / mean err A - 1) [%], positive = B worse; paired Wilcoxon "
         "signed-rank, Holm over each method's horizons\n";
   for (const auto& n : r.notes) os << "differs (allowed): " << n << "\n";

@@ -25,8 +25,7 @@ namespace {
 void CheckPowerOptions(const PowerOptions& o) {
   if (!(o.effect_pct > 0.0 && o.effect_pct <= 100.0))
     throw std::invalid_argument("--effect: must be a percentage in (0, 100], got " + Num(o.effect_pct));
-  if (!(o.power > 0.0 && o.power < 1.0))
-    throw std::invalid_argument("--power: must be in (0, 1), got " + Num(o.power));
+  if (!(o.power > 0.0 && o.power < 1.0)) throw std::invalid_argument("--power: must be in (0, 1), got " + Num(o.power));
   if (o.resamples < 10) throw std::invalid_argument("--resamples: must be >= 10, got " + std::to_string(o.resamples));
 }
 
@@ -86,8 +85,7 @@ class ResampledPower {
     if (it != cache_.end()) return it->second;
     const size_t H = d_.size();
     const int m = static_cast<int>(d_.front().size());
-    const auto idx =
-        ResampleIndices(m, n, o_.resamples, core::DeriveSeed(o_.seed, {static_cast<uint64_t>(n)}));
+    const auto idx = ResampleIndices(m, n, o_.resamples, core::DeriveSeed(o_.seed, {static_cast<uint64_t>(n)}));
     std::vector<int> better(H, 0);
     std::vector<double> x(n), p(H);
     std::vector<WilcoxonResult> w(H);
@@ -155,7 +153,8 @@ PowerResult EstimatePower(const std::vector<TrackScores>& pilot, const PowerOpti
   if (!ms) throw std::invalid_argument("method '" + o.method + "' is not in the pilot run");
   const std::vector<const TrackScores*> inc = IncludedTracks(pilot);
   const int m = static_cast<int>(inc.size());
-  if (m < 2) throw std::invalid_argument("the pilot run has " + std::to_string(m) + " included tracks; at least 2 are needed");
+  if (m < 2)
+    throw std::invalid_argument("the pilot run has " + std::to_string(m) + " included tracks; at least 2 are needed");
   const std::vector<double>& grid = inc.front()->horizons_s;
   const double alpha = so.alpha;
 
@@ -199,9 +198,10 @@ void WritePowerJson(const std::string& path, const PowerResult& r) {
   j["seed"] = std::to_string(o.seed);
   j["max_tracks"] = o.max_tracks;
   j["pilot_tracks"] = r.pilot_tracks;
-  j["procedure"] = "the pilot's method errors scaled so that its improvement over the baseline is effect_pct, "
-                   "the paired differences of n tracks resampled with replacement, the summary's Wilcoxon signed-rank "
-                   "tests with Holm over the tested horizons; power = share of resamples with the verdict 'better'";
+  j["procedure"] =
+      "the pilot's method errors scaled so that its improvement over the baseline is effect_pct, "
+      "the paired differences of n tracks resampled with replacement, the summary's Wilcoxon signed-rank "
+      "tests with Holm over the tested horizons; power = share of resamples with the verdict 'better'";
   j["horizons"] = Json::array();
   for (const PowerHorizon& h : r.horizons) {
     j["horizons"].push_back({{"horizon_s", h.horizon_s},

@@ -64,8 +64,7 @@ std::string Field(std::string s) {
 // A name field (method, phase, series) must not need quoting.
 const std::string& Name(const std::string& s, const std::string& path, const char* what) {
   if (s.empty() || s.find_first_of(",\"\n\r") != std::string::npos) {
-    throw std::invalid_argument(path + ": " + what + " '" + s +
-                                "' is empty or holds a comma, quote or line break");
+    throw std::invalid_argument(path + ": " + what + " '" + s + "' is empty or holds a comma, quote or line break");
   }
   return s;
 }
@@ -93,7 +92,6 @@ TrackScores& TrackOf(std::vector<TrackScores>* tracks, int track) {
 
 // --- summary.json -----------------------------------------------------------------------------
 
-
 Json CiJson(const ConfidenceInterval& ci) {
   Json j;
   j["estimate"] = ci.estimate;
@@ -112,16 +110,15 @@ void WriteTracksCsv(const std::string& path, const std::vector<TrackScores>& tra
     for (const auto& [method, angles] : t.angle_rad) {
       Name(method, path, "method");
       if (angles.size() != t.horizons_s.size()) {
-        throw std::invalid_argument(path + ": track " + std::to_string(t.track) + ", method '" +
-                                    method + "': " + std::to_string(angles.size()) +
-                                    " values for " + std::to_string(t.horizons_s.size()) +
-                                    " horizons");
+        throw std::invalid_argument(path + ": track " + std::to_string(t.track) + ", method '" + method +
+                                    "': " + std::to_string(angles.size()) + " values for " +
+                                    std::to_string(t.horizons_s.size()) + " horizons");
       }
       const std::string prefix = std::to_string(t.track) + "," + method + ",";
       const std::string chi2 = std::isfinite(t.stage_b_chi2_dof) ? Num(t.stage_b_chi2_dof) : "";  // empty: unknown
       for (size_t k = 0; k < angles.size(); ++k) {
-        const std::string where = "track " + std::to_string(t.track) + ", method '" + method + "', horizon " +
-                                  std::to_string(k);
+        const std::string where =
+            "track " + std::to_string(t.track) + ", method '" + method + "', horizon " + std::to_string(k);
         text += prefix + FiniteNum(t.horizons_s[k], path, where + ": horizon_s") + "," +
                 FiniteNum(angles[k], path, where + ": angle_rad") + "," + chi2 + "\n";
       }
@@ -134,8 +131,8 @@ void WriteAxisChoiceCsv(const std::string& path, const std::vector<TrackScores>&
   std::string text = std::string(kAxisHeader) + "\n";
   for (const auto& t : tracks) {
     for (int a = 0; a < 3; ++a) {
-      text += std::to_string(t.track) + "," + kAxisNames[a] + "," + std::to_string(t.bac_imu[a]) +
-              "," + std::to_string(t.oracle_imu[a]) + "," + (t.bac_fallback ? "1" : "0") + "," +
+      text += std::to_string(t.track) + "," + kAxisNames[a] + "," + std::to_string(t.bac_imu[a]) + "," +
+              std::to_string(t.oracle_imu[a]) + "," + (t.bac_fallback ? "1" : "0") + "," +
               (std::isnan(t.bac_condition) ? "" : Num(t.bac_condition)) + "\n";  // empty: no BAC choice
     }
   }
@@ -146,8 +143,8 @@ void WriteExclusionsCsv(const std::string& path, const std::vector<TrackScores>&
   std::string text = std::string(kExclusionsHeader) + "\n";
   for (const auto& t : tracks) {
     if (t.excluded) {
-      text += std::to_string(t.track) + "," +
-              Field(t.exclusion_reason.empty() ? "unspecified" : t.exclusion_reason) + "\n";
+      text +=
+          std::to_string(t.track) + "," + Field(t.exclusion_reason.empty() ? "unspecified" : t.exclusion_reason) + "\n";
     }
   }
   WriteAtomically(path, text);
@@ -160,8 +157,8 @@ void WriteTypicalTrackCsv(const std::string& path, const std::vector<TypicalTrac
       throw std::invalid_argument(path + ": phase '" + r.phase + "' is not aided or open_loop");
     }
     const std::string where = "series '" + r.series + "' at " + Num(r.time_s) + " s";
-    text += FiniteNum(r.time_s, path, where + ": time_s") + "," + r.phase + "," + Name(r.series, path, "series") +
-            "," + FiniteNum(r.value, path, where + ": value") + "\n";
+    text += FiniteNum(r.time_s, path, where + ": time_s") + "," + r.phase + "," + Name(r.series, path, "series") + "," +
+            FiniteNum(r.value, path, where + ": value") + "\n";
   }
   WriteAtomically(path, text);
 }
@@ -233,10 +230,12 @@ void OptionsJson(Json& j, const SummaryOptions& o) {
   opt["alpha"] = o.alpha;
   opt["ci_level"] = o.ci_level;
   opt["ci_method"] = o.ci_method == CiMethod::kBca ? "bca" : "percentile";
-  opt["test"] = "Wilcoxon signed-rank on paired differences err_method - err_baseline, zeros "
-                "dropped, exact for n <= " + std::to_string(kWilcoxonExactMaxN) +
-                " without ties or zeros, else normal with tie and continuity correction; Holm over "
-                "the tested horizons per method";
+  opt["test"] =
+      "Wilcoxon signed-rank on paired differences err_method - err_baseline, zeros "
+      "dropped, exact for n <= " +
+      std::to_string(kWilcoxonExactMaxN) +
+      " without ties or zeros, else normal with tie and continuity correction; Holm over "
+      "the tested horizons per method";
   if (o.sequential.look > 0) {
     const SequentialInfo& q = o.sequential;
     Json& seq = j["sequential"];
@@ -320,7 +319,7 @@ std::vector<TrackScores> ReadTracksCsv(const std::string& path) {
   const bool v1 = first == kTracksHeaderV1;
   const CsvFile csv = ReadCsv(path, v1 ? kTracksHeaderV1 : kTracksHeader);
   std::vector<TrackScores> tracks;
-  std::map<int, size_t> index;                        // track -> position in tracks
+  std::map<int, size_t> index;                                          // track -> position in tracks
   std::map<std::pair<int, std::string>, std::vector<double>> horizons;  // per (track, method)
   for (const CsvRow& row : csv.rows) {
     const auto& f = row.cells;
@@ -346,9 +345,8 @@ std::vector<TrackScores> ReadTracksCsv(const std::string& path) {
     }
     std::vector<double>& hs = horizons[{track, method}];
     if (!hs.empty() && !(h > hs.back())) {
-      throw std::runtime_error(csv.At(row, "horizon_s") + ": horizons of track " +
-                               std::to_string(track) + ", method '" + method +
-                               "' are not increasing");
+      throw std::runtime_error(csv.At(row, "horizon_s") + ": horizons of track " + std::to_string(track) +
+                               ", method '" + method + "' are not increasing");
     }
     hs.push_back(h);
     t.angle_rad[method].push_back(angle);
@@ -361,9 +359,8 @@ std::vector<TrackScores> ReadTracksCsv(const std::string& path) {
         t.horizons_s = hs;
         first = false;
       } else if (hs != t.horizons_s) {
-        throw std::runtime_error(path + ": track " + std::to_string(t.track) + ", method '" +
-                                 kv.first + "' has a different horizon grid from method '" +
-                                 t.angle_rad.begin()->first + "'");
+        throw std::runtime_error(path + ": track " + std::to_string(t.track) + ", method '" + kv.first +
+                                 "' has a different horizon grid from method '" + t.angle_rad.begin()->first + "'");
       }
     }
   }
@@ -382,15 +379,13 @@ void ReadAxisChoiceCsv(const std::string& path, std::vector<TrackScores>* tracks
     }
     if (axis < 0) throw std::runtime_error(csv.At(row, "axis") + ": '" + f[1] + "' is not x, y or z");
     if (seen[track] & (1 << axis)) {
-      throw std::runtime_error(csv.Where(row) + "track " +
-                               std::to_string(track) + " axis " + f[1] + " repeated");
+      throw std::runtime_error(csv.Where(row) + "track " + std::to_string(track) + " axis " + f[1] + " repeated");
     }
     seen[track] |= 1 << axis;
     const int bac = Int(csv, row, 2, "bac_imu");
     const int oracle = Int(csv, row, 3, "oracle_imu");
     if (bac < -1 || oracle < -1) {
-      throw std::runtime_error(csv.Where(row) +
-                               "IMU indices must be >= 0, or -1 for none");
+      throw std::runtime_error(csv.Where(row) + "IMU indices must be >= 0, or -1 for none");
     }
     if (f[4] != "0" && f[4] != "1") {
       throw std::runtime_error(csv.At(row, "fallback") + ": '" + f[4] + "' is not 0 or 1");
@@ -400,13 +395,12 @@ void ReadAxisChoiceCsv(const std::string& path, std::vector<TrackScores>* tracks
     t.oracle_imu[axis] = oracle;
     t.bac_fallback = f[4] == "1";
     // Empty (or "nan", as older folders wrote it): no BAC choice on this track.
-    t.bac_condition = f[5].empty() ? std::numeric_limits<double>::quiet_NaN()
-                                   : core::CsvDouble(csv, row, 5, "condition", true);
+    t.bac_condition =
+        f[5].empty() ? std::numeric_limits<double>::quiet_NaN() : core::CsvDouble(csv, row, 5, "condition", true);
   }
   for (const auto& [track, mask] : seen) {
     if (mask != 7) {
-      throw std::runtime_error(path + ": track " + std::to_string(track) +
-                               " does not have all of the axes x, y, z");
+      throw std::runtime_error(path + ": track " + std::to_string(track) + " does not have all of the axes x, y, z");
     }
   }
 }
@@ -426,8 +420,7 @@ std::vector<TrackScores> ReadResultFolder(const std::string& dir) {
   std::vector<TrackScores> tracks = ReadTracksCsv((d / "tracks.csv").string());
   if (fs::exists(d / "axis_choice.csv")) ReadAxisChoiceCsv((d / "axis_choice.csv").string(), &tracks);
   if (fs::exists(d / "exclusions.csv")) ReadExclusionsCsv((d / "exclusions.csv").string(), &tracks);
-  std::sort(tracks.begin(), tracks.end(),
-            [](const TrackScores& a, const TrackScores& b) { return a.track < b.track; });
+  std::sort(tracks.begin(), tracks.end(), [](const TrackScores& a, const TrackScores& b) { return a.track < b.track; });
   return tracks;
 }
 

@@ -64,8 +64,10 @@ void RefuseForeignFolder(const std::string& dir) {
   std::string shown;
   for (size_t i = 0; i < foreign.size() && i < 3; ++i) shown += (i ? ", " : "") + foreign[i];
   if (foreign.size() > 3) shown += " and " + std::to_string(foreign.size() - 3) + " more";
-  throw std::invalid_argument("output folder " + dir + " is not empty and is not a bacsim run folder (no run.json; "
-                              "it holds " + shown + "): choose another --out or empty it");
+  throw std::invalid_argument("output folder " + dir +
+                              " is not empty and is not a bacsim run folder (no run.json; "
+                              "it holds " +
+                              shown + "): choose another --out or empty it");
 }
 
 }  // namespace
@@ -96,9 +98,7 @@ FileLock::~FileLock() {
 }
 
 Shard ParseShard(const std::string& spec, const std::string& option) {
-  const auto bad = [&](const std::string& why) {
-    return std::invalid_argument(option + " '" + spec + "': " + why);
-  };
+  const auto bad = [&](const std::string& why) { return std::invalid_argument(option + " '" + spec + "': " + why); };
   const size_t slash = spec.find('/');
   if (slash == std::string::npos) throw bad("expected K/N (shard K of N, 1 <= K <= N), e.g. 1/4");
   const auto parse = [&](const std::string& s, const char* what) {
@@ -134,8 +134,7 @@ RunInfo RunInfoOf(const scenario::Scenario& c) {
 
 RunInfo ReadRunInfo(const std::string& dir) {
   const fs::path file = fs::path(dir) / "run.json";
-  if (!fs::is_regular_file(file))
-    throw std::invalid_argument("folder " + dir + " holds no bacsim run (no run.json)");
+  if (!fs::is_regular_file(file)) throw std::invalid_argument("folder " + dir + " holds no bacsim run (no run.json)");
   const core::Json doc = core::ReadJsonFile(file.string());
   const core::JsonFields n(doc, file.string());
   if (!n.Has("format") || !n.At("format").is_string() || n.String("format") != "bacsim-run")
@@ -166,7 +165,8 @@ RunFolder RunFolder::Open(const std::string& dir, const scenario::Scenario& scen
   std::error_code ec;
   for (const char* sub : {"tracks", "locks"}) {
     fs::create_directories(fs::path(dir) / sub, ec);
-    if (ec) throw std::runtime_error("cannot create output folder " + (fs::path(dir) / sub).string() + ": " + ec.message());
+    if (ec)
+      throw std::runtime_error("cannot create output folder " + (fs::path(dir) / sub).string() + ": " + ec.message());
   }
   // Several shards start at once: one at a time checks and writes the identity.
   std::optional<FileLock> lock;
@@ -189,7 +189,8 @@ RunFolder RunFolder::Open(const std::string& dir, const scenario::Scenario& scen
     WriteAtomically(run_json.string(), RunJson(f.info_), core::Parent::kCreate);
   }
   const fs::path resolved = fs::path(dir) / "scenario.resolved.yaml";
-  if (!fs::exists(resolved)) WriteAtomically(resolved.string(), scenario::ResolvedScenarioYaml(scenario), core::Parent::kCreate);
+  if (!fs::exists(resolved))
+    WriteAtomically(resolved.string(), scenario::ResolvedScenarioYaml(scenario), core::Parent::kCreate);
   return f;
 }
 
@@ -231,7 +232,9 @@ void RunFolder::MarkTrackDone(int track, const Shard& by) const {
                   "identity=" + info_.identity + "\nshard=" + by.Label() + "\n", core::Parent::kCreate);
 }
 
-std::optional<FileLock> RunFolder::ClaimTrack(int track) const { return FileLock::TryAcquire(LockPath(TrackDirName(track))); }
+std::optional<FileLock> RunFolder::ClaimTrack(int track) const {
+  return FileLock::TryAcquire(LockPath(TrackDirName(track)));
+}
 
 std::vector<int> RunFolder::MissingTracks() const {
   std::vector<int> missing;

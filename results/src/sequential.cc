@@ -70,8 +70,7 @@ double LookAlpha(const SequentialPlan& plan, int look, SequentialInfo* info) {
 
 bool ReachedVerdict(const ExperimentSummary& s, const std::string& method) {
   const MethodSummary* m = s.Find(method);
-  if (!m)
-    throw std::invalid_argument("sequential test: method '" + method + "' is not in the run's scores");
+  if (!m) throw std::invalid_argument("sequential test: method '" + method + "' is not in the run's scores");
   for (const auto& h : m->horizons)
     if (h.tested && (h.verdict == kVerdictBetter || h.verdict == kVerdictWorse)) return true;
   return false;
@@ -201,8 +200,8 @@ SequentialState OpenSequential(const std::string& dir, const SequentialPlan& pla
   }
   const SequentialPlan& was = st->plan;
   const auto differs = [&](const std::string& option, const std::string& then, const std::string& now) {
-    throw std::invalid_argument(option + ": " + dir + " holds a sequential run with " + option + " " + then +
-                                ", not " + now + "; resume it with the same options or use a new --out");
+    throw std::invalid_argument(option + ": " + dir + " holds a sequential run with " + option + " " + then + ", not " +
+                                now + "; resume it with the same options or use a new --out");
   };
   if (was.look_every != plan.look_every)
     differs("--look-every", std::to_string(was.look_every), std::to_string(plan.look_every));
@@ -225,9 +224,10 @@ SummarizeResult TakeLook(const std::string& dir, SequentialState* st) {
   for (int k : RunFolder::Existing(dir).MissingTracks())
     if (k < n[look - 1]) missing.push_back(k);
   if (!missing.empty())
-    throw std::invalid_argument("run folder " + dir + ": look " + std::to_string(look) + " of the sequential run needs tracks 0.." +
-                                std::to_string(n[look - 1] - 1) + ", " + std::to_string(missing.size()) +
-                                " missing: " + TrackList(missing) + "; finish them (rerun the shards, or `bacsim run ... "
+    throw std::invalid_argument("run folder " + dir + ": look " + std::to_string(look) +
+                                " of the sequential run needs tracks 0.." + std::to_string(n[look - 1] - 1) + ", " +
+                                std::to_string(missing.size()) + " missing: " + TrackList(missing) +
+                                "; finish them (rerun the shards, or `bacsim run ... "
                                 "--until-verdict --resume` with the run's options) first");
   SummarizeOptions so;
   so.track_limit = n[look - 1];

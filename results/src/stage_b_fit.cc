@@ -41,8 +41,7 @@ StageBFit StageBFitOf(const std::vector<TrackScores>& tracks, const std::string&
   } else if (fit.median < kStageBChi2Low || fit.median > kStageBChi2High) {
     const bool high = fit.median > kStageBChi2High;
     fit.warning = "stage B's chi2/dof has " + fit.Text() + ", outside [" + core::ReadableNumber(kStageBChi2Low, 3) +
-                  ", " + core::ReadableNumber(kStageBChi2High, 3) + "] with reference weighting '" + weighting +
-                  "': " +
+                  ", " + core::ReadableNumber(kStageBChi2High, 3) + "] with reference weighting '" + weighting + "': " +
                   (high ? "the residuals are larger than the references' covariance and the gyro densities say "
                           "(references noisier than weighted, or gyro errors the model cannot represent, which "
                           "stage B's biases then absorb)"

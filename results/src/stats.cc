@@ -21,8 +21,7 @@ constexpr double kSqrt2Pi = 2.50662827463100050242;
 // (|error| < 4.5e-4), refined by Halley steps on Phi(x) - p.
 double LowerQuantile(double p) {
   const double t = std::sqrt(-2.0 * std::log(p));
-  double x = -(t - (2.515517 + t * (0.802853 + t * 0.010328)) /
-                       (1.0 + t * (1.432788 + t * (0.189269 + t * 0.001308))));
+  double x = -(t - (2.515517 + t * (0.802853 + t * 0.010328)) / (1.0 + t * (1.432788 + t * (0.189269 + t * 0.001308))));
   for (int it = 0; it < 3; ++it) {
     const double e = NormalCdf(x) - p;
     const double u = e * kSqrt2Pi * std::exp(0.5 * x * x);
@@ -48,8 +47,8 @@ double Mean(const std::vector<double>& x, const std::vector<int>& idx) {
 
 void CheckSameSize(const std::vector<double>& a, const std::vector<double>& b, const char* where) {
   if (a.size() != b.size()) {
-    throw std::invalid_argument(std::string(where) + ": paired samples differ in size (" +
-                                std::to_string(a.size()) + " vs " + std::to_string(b.size()) + ")");
+    throw std::invalid_argument(std::string(where) + ": paired samples differ in size (" + std::to_string(a.size()) +
+                                " vs " + std::to_string(b.size()) + ")");
   }
   if (a.empty()) throw std::invalid_argument(std::string(where) + ": empty sample");
 }
@@ -73,8 +72,7 @@ WilcoxonResult WilcoxonSignedRank(const std::vector<double>& d, double zero_tol)
   abs_pos.reserve(d.size());
   for (size_t i = 0; i < d.size(); ++i) {
     if (!std::isfinite(d[i])) {
-      throw std::invalid_argument("WilcoxonSignedRank: difference " + std::to_string(i) +
-                                  " is not finite");
+      throw std::invalid_argument("WilcoxonSignedRank: difference " + std::to_string(i) + " is not finite");
     }
     if (std::abs(d[i]) <= zero_tol) {
       ++r.n_zero;
@@ -85,8 +83,7 @@ WilcoxonResult WilcoxonSignedRank(const std::vector<double>& d, double zero_tol)
   const int n = static_cast<int>(abs_pos.size());
   r.n = n;
   if (n == 0) return r;
-  std::sort(abs_pos.begin(), abs_pos.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::sort(abs_pos.begin(), abs_pos.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
 
   // Average ranks over runs of equal |d|; tie term sum(t^3 - t) for the variance.
   double tie_term = 0.0;
@@ -142,8 +139,8 @@ std::vector<double> HolmAdjust(const std::vector<double>& p) {
   const size_t m = p.size();
   for (size_t i = 0; i < m; ++i) {
     if (!(p[i] >= 0.0 && p[i] <= 1.0)) {
-      throw std::invalid_argument("HolmAdjust: p[" + std::to_string(i) + "] = " +
-                                  std::to_string(p[i]) + " is not a probability");
+      throw std::invalid_argument("HolmAdjust: p[" + std::to_string(i) + "] = " + std::to_string(p[i]) +
+                                  " is not a probability");
     }
   }
   std::vector<size_t> order(m);
@@ -213,9 +210,8 @@ bool BcaLevels(const IndexStatistic& statistic, int n, const std::vector<double>
 }
 }  // namespace
 
-ConfidenceInterval BootstrapCi(const IndexStatistic& statistic, int n,
-                               const std::vector<std::vector<int>>& resamples, double level,
-                               CiMethod method) {
+ConfidenceInterval BootstrapCi(const IndexStatistic& statistic, int n, const std::vector<std::vector<int>>& resamples,
+                               double level, CiMethod method) {
   if (n < 1) throw std::invalid_argument("BootstrapCi: n must be >= 1");
   if (!(level > 0.0 && level < 1.0)) throw std::invalid_argument("BootstrapCi: level outside (0, 1)");
   ConfidenceInterval ci;
@@ -259,8 +255,7 @@ ConfidenceInterval MeanCi(const std::vector<double>& x, const BootstrapOptions& 
   if (x.empty()) throw std::invalid_argument("MeanCi: empty sample");
   const int n = static_cast<int>(x.size());
   return BootstrapCi([&](const std::vector<int>& idx) { return Mean(x, idx); }, n,
-                     BootstrapIndices(n, options.resamples, options.seed), options.level,
-                     options.method);
+                     BootstrapIndices(n, options.resamples, options.seed), options.level, options.method);
 }
 
 ConfidenceInterval MeanDifferenceCi(const std::vector<double>& a, const std::vector<double>& b,
@@ -271,8 +266,7 @@ ConfidenceInterval MeanDifferenceCi(const std::vector<double>& a, const std::vec
   return MeanCi(d, options);
 }
 
-double ImprovementPercent(const std::vector<double>& err_method,
-                          const std::vector<double>& err_baseline) {
+double ImprovementPercent(const std::vector<double>& err_method, const std::vector<double>& err_baseline) {
   CheckSameSize(err_method, err_baseline, "ImprovementPercent");
   const double sm = std::accumulate(err_method.begin(), err_method.end(), 0.0);
   const double sb = std::accumulate(err_baseline.begin(), err_baseline.end(), 0.0);
@@ -280,8 +274,7 @@ double ImprovementPercent(const std::vector<double>& err_method,
   return 100.0 * (1.0 - sm / sb);
 }
 
-ConfidenceInterval ImprovementCi(const std::vector<double>& err_method,
-                                 const std::vector<double>& err_baseline,
+ConfidenceInterval ImprovementCi(const std::vector<double>& err_method, const std::vector<double>& err_baseline,
                                  const BootstrapOptions& options) {
   CheckSameSize(err_method, err_baseline, "ImprovementCi");
   const int n = static_cast<int>(err_method.size());
@@ -293,8 +286,7 @@ ConfidenceInterval ImprovementCi(const std::vector<double>& err_method,
     }
     return sb > 0.0 ? 100.0 * (1.0 - sm / sb) : kNaN;
   };
-  return BootstrapCi(statistic, n, BootstrapIndices(n, options.resamples, options.seed),
-                     options.level, options.method);
+  return BootstrapCi(statistic, n, BootstrapIndices(n, options.resamples, options.seed), options.level, options.method);
 }
 
 }  // namespace bacsim::results

@@ -20,8 +20,8 @@
 namespace bacsim::results {
 namespace fs = std::filesystem;
 using core::Fnv1a64;
-using core::Json;
 using core::Hex64;
+using core::Json;
 using core::ReadTextFile;
 using core::WriteAtomically;
 
@@ -95,7 +95,8 @@ std::string CopyTypicalTrack(const RunFolder& folder, const std::string& dir, co
   try {
     const int typical = ChooseTypicalTrack(tracks, "bac", "ave", 1.0);
     WriteAtomically(typical_out.string(),
-                    ReadTextFile((fs::path(folder.TrackDir(typical)) / "typical_track.csv").string()), core::Parent::kCreate);
+                    ReadTextFile((fs::path(folder.TrackDir(typical)) / "typical_track.csv").string()),
+                    core::Parent::kCreate);
     return std::to_string(typical);
   } catch (const std::exception& e) {
     return std::string("none: ") + e.what();
@@ -130,7 +131,8 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
   const RunInfo& info = folder.info();
   const std::string stage_a_file = folder.Path("stage_a.json");
   if (!fs::exists(stage_a_file))
-    throw std::invalid_argument("run folder " + dir + ": stage A is not done (no stage_a.json): run `bacsim run` "
+    throw std::invalid_argument("run folder " + dir +
+                                ": stage A is not done (no stage_a.json): run `bacsim run` "
                                 "or its shards first");
   SummarizeResult r;
   const int limit = options.track_limit > 0 ? std::min(options.track_limit, info.tracks) : info.tracks;
@@ -140,7 +142,8 @@ SummarizeResult SummarizeRun(const std::string& dir, const SummarizeOptions& opt
   std::vector<TrackScores>& tracks = finished.tracks;
   // A registered estimator (hybrid, plug-in) that failed on any track is left out, and named.
   const std::map<std::string, std::string> failed = DropFailedMethods(finished.dirs, &tracks);
-  for (const auto& [method, why] : failed) std::fprintf(stderr, "[bacsim] estimator '%s' %s\n", method.c_str(), why.c_str());
+  for (const auto& [method, why] : failed)
+    std::fprintf(stderr, "[bacsim] estimator '%s' %s\n", method.c_str(), why.c_str());
   for (const auto& t : tracks) r.tracks_excluded += t.excluded;
   WriteResultFolder(dir, tracks);
   SummaryOptions s_opt;

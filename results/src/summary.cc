@@ -45,9 +45,8 @@ std::vector<std::string> AutoTested(const std::set<std::string>& present, const 
     if (m == base || m == "bac" || m == "bac2" || m == "oracle") continue;
     (ImuNumber(m) >= 0 ? imus : rest).push_back(m);
   }
-  std::sort(imus.begin(), imus.end(), [](const std::string& a, const std::string& b) {
-    return ImuNumber(a) < ImuNumber(b);
-  });
+  std::sort(imus.begin(), imus.end(),
+            [](const std::string& a, const std::string& b) { return ImuNumber(a) < ImuNumber(b); });
   out.insert(out.end(), imus.begin(), imus.end());
   out.insert(out.end(), rest.begin(), rest.end());
   return out;
@@ -76,8 +75,7 @@ std::string Headline(const MethodSummary& m, const ExperimentSummary& s) {
                 ", " + std::to_string(s.tracks_included) + " tracks used of at most " + std::to_string(q.max_tracks) +
                 "; Holm-adjusted Wilcoxon signed-rank over " + std::to_string(s.test_horizons_s.size()) +
                 " horizons at this look's alpha " + FormatSeconds(s.options.alpha) + ", alpha spent " +
-                FormatSeconds(q.alpha_spent) + " of " + FormatSeconds(q.alpha_total) + ", " + q.spending +
-                " spending)";
+                FormatSeconds(q.alpha_spent) + " of " + FormatSeconds(q.alpha_total) + ", " + q.spending + " spending)";
   if (s.test_horizons_s.empty()) return m.method + ": no horizon tested" + tail;
   std::vector<double> better_later, worse;
   const HorizonStats* first = nullptr;
@@ -95,8 +93,7 @@ std::string Headline(const MethodSummary& m, const ExperimentSummary& s) {
     if (h.tested) too_few = too_few && h.verdict == kVerdictTooFew;
   if (too_few) return m.method + ": " + kVerdictTooFew + tail;
   if (worse.size() == s.test_horizons_s.size()) {
-    return m.method + " is significantly worse than " + s.options.baseline +
-           " at every tested horizon" + tail;
+    return m.method + " is significantly worse than " + s.options.baseline + " at every tested horizon" + tail;
   }
   size_t tested = 0, no_difference = 0;
   for (const auto& h : m.horizons) {
@@ -112,8 +109,8 @@ std::string Headline(const MethodSummary& m, const ExperimentSummary& s) {
     out = m.method + " is significantly better than " + s.options.baseline + " up to " +
           FormatSeconds(m.better_up_to_s) + " s";
   } else {
-    out = m.method + " is not significantly better than " + s.options.baseline +
-          " at the first tested horizon (" + FormatSeconds(first->horizon_s) + " s)";
+    out = m.method + " is not significantly better than " + s.options.baseline + " at the first tested horizon (" +
+          FormatSeconds(first->horizon_s) + " s)";
   }
   if (!better_later.empty()) {
     out += (std::isfinite(m.better_up_to_s) ? "; better again at " : "; significantly better at ") +
@@ -203,8 +200,7 @@ std::vector<const TrackScores*> IncludedTracks(const std::vector<TrackScores>& t
 const std::vector<double>& CommonHorizonGrid(const std::vector<const TrackScores*>& inc, double tol_s) {
   const std::vector<double>& grid = inc.front()->horizons_s;
   if (grid.empty()) {
-    throw std::invalid_argument("ComputeSummary: track " + std::to_string(inc.front()->track) +
-                                " has no horizons");
+    throw std::invalid_argument("ComputeSummary: track " + std::to_string(inc.front()->track) + " has no horizons");
   }
   for (const TrackScores* t : inc) {
     bool same = t->horizons_s.size() == grid.size();
@@ -213,8 +209,7 @@ const std::vector<double>& CommonHorizonGrid(const std::vector<const TrackScores
     }
     if (!same) {
       throw std::invalid_argument("ComputeSummary: track " + std::to_string(t->track) +
-                                  " has a different horizon grid from track " +
-                                  std::to_string(inc.front()->track));
+                                  " has a different horizon grid from track " + std::to_string(inc.front()->track));
     }
   }
   return grid;
@@ -457,8 +452,7 @@ void CountAxisChoices(const std::vector<const TrackScores*>& inc, int n_imus, Ex
 
 }  // namespace
 
-ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
-                                 const SummaryOptions& options) {
+ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks, const SummaryOptions& options) {
   if (options.bootstrap < 1) throw std::invalid_argument("ComputeSummary: bootstrap must be >= 1");
   if (!(options.alpha > 0.0 && options.alpha < 1.0)) {
     throw std::invalid_argument("ComputeSummary: alpha outside (0, 1)");
@@ -469,8 +463,8 @@ ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
   const std::vector<const TrackScores*> inc = IncludedTracks(tracks, &s);
   s.tracks_included = static_cast<int>(inc.size());
   if (inc.empty()) {
-    throw std::invalid_argument("ComputeSummary: no included track (" +
-                                std::to_string(s.tracks_total) + " tracks, all excluded)");
+    throw std::invalid_argument("ComputeSummary: no included track (" + std::to_string(s.tracks_total) +
+                                " tracks, all excluded)");
   }
   const std::vector<double>& grid = CommonHorizonGrid(inc, options.horizon_tol_s);
   std::set<std::string> present;
@@ -478,8 +472,7 @@ ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
     for (const auto& kv : t->angle_rad) present.insert(kv.first);
   }
   if (!present.count(options.baseline)) {
-    throw std::invalid_argument("ComputeSummary: baseline method '" + options.baseline +
-                                "' not in the scores");
+    throw std::invalid_argument("ComputeSummary: baseline method '" + options.baseline + "' not in the scores");
   }
   if (s.options.tested.empty()) s.options.tested = AutoTested(present, options.baseline);
   const std::vector<std::string> methods = SummarizedMethods(present, options.baseline, s.options.tested);
@@ -493,8 +486,8 @@ ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
   if (options.versus_best_baseline) CompareWithBestBaseline(tracks, &s);
   CountAxisChoices(inc, ImuCount(present, inc), &s);
   if (static_cast<double>(s.excluded.size()) > kMaxExcludedShare * s.tracks_total)
-    WithholdVerdict(&s, "most tracks excluded: " + std::to_string(s.excluded.size()) + " of " +
-                            std::to_string(s.tracks_total));
+    WithholdVerdict(
+        &s, "most tracks excluded: " + std::to_string(s.excluded.size()) + " of " + std::to_string(s.tracks_total));
   return s;
 }
 
@@ -512,16 +505,16 @@ void WithholdVerdict(ExperimentSummary* s, const std::string& reason) {
     }
 }
 
-int ChooseTypicalTrack(const std::vector<TrackScores>& tracks, const std::string& method,
-                       const std::string& baseline, double horizon_s) {
+int ChooseTypicalTrack(const std::vector<TrackScores>& tracks, const std::string& method, const std::string& baseline,
+                       double horizon_s) {
   std::vector<std::pair<double, int>> ratio;
   for (const auto& t : tracks) {
     if (t.excluded) continue;
     auto im = t.angle_rad.find(method), ib = t.angle_rad.find(baseline);
     if (im == t.angle_rad.end() || ib == t.angle_rad.end()) continue;
     for (size_t k = 0; k < t.horizons_s.size(); ++k) {
-      if (std::abs(t.horizons_s[k] - horizon_s) > 1e-9 || k >= im->second.size() ||
-          k >= ib->second.size() || !(ib->second[k] > 0.0)) {
+      if (std::abs(t.horizons_s[k] - horizon_s) > 1e-9 || k >= im->second.size() || k >= ib->second.size() ||
+          !(ib->second[k] > 0.0)) {
         continue;
       }
       ratio.emplace_back(im->second[k] / ib->second[k], t.track);
@@ -529,8 +522,8 @@ int ChooseTypicalTrack(const std::vector<TrackScores>& tracks, const std::string
     }
   }
   if (ratio.empty()) {
-    throw std::invalid_argument("ChooseTypicalTrack: no included track has '" + method +
-                                "' and '" + baseline + "' at " + FormatSeconds(horizon_s) + " s");
+    throw std::invalid_argument("ChooseTypicalTrack: no included track has '" + method + "' and '" + baseline +
+                                "' at " + FormatSeconds(horizon_s) + " s");
   }
   std::sort(ratio.begin(), ratio.end());
   return ratio[(ratio.size() - 1) / 2].second;

@@ -58,7 +58,6 @@ bool IsName(const std::string& s) {
 // Shortest text that reads back to the same double; "nan" when not finite.
 std::string Num(double v) { return core::ExactNumber(v); }
 
-
 // "key=value,key=value" with characters a folder name should not hold replaced.
 std::string PointLabel(const std::vector<SweepAxis>& axes, const std::vector<std::string>& values) {
   std::string label;
@@ -91,8 +90,7 @@ bool IsReportHorizon(const ExperimentSummary& s, double h) {
 
 SweepAxis ParseSweepAxis(const std::string& spec) {
   const size_t eq = spec.find('=');
-  if (eq == std::string::npos)
-    throw std::invalid_argument("--set '" + spec + "': expected KEY=V1,V2,... (no '=')");
+  if (eq == std::string::npos) throw std::invalid_argument("--set '" + spec + "': expected KEY=V1,V2,... (no '=')");
   SweepAxis axis;
   axis.key = Trim(spec.substr(0, eq));
   if (axis.key.empty()) throw std::invalid_argument("--set '" + spec + "': the key before '=' is empty");
@@ -161,8 +159,7 @@ void CheckSweepAxes(const std::vector<SweepAxis>& axes, int tracks) {
   for (size_t a = 0; a < axes.size(); ++a)
     for (size_t b = 0; b < axes.size(); ++b) {
       if (a == b) continue;
-      if (axes[a].key == axes[b].key)
-        throw std::invalid_argument("sweep: key '" + axes[a].key + "' is given twice");
+      if (axes[a].key == axes[b].key) throw std::invalid_argument("sweep: key '" + axes[a].key + "' is given twice");
       if (axes[b].key.rfind(axes[a].key + ".", 0) == 0)
         throw std::invalid_argument("sweep: key '" + axes[a].key + "' and key '" + axes[b].key +
                                     "' overlap (one is inside the other)");
@@ -172,12 +169,14 @@ void CheckSweepAxes(const std::vector<SweepAxis>& axes, int tracks) {
   for (const auto& a : axes) {
     sizes += (sizes.empty() ? "" : " x ") + std::to_string(a.values.size());
     if (a.values.empty()) throw std::invalid_argument("sweep: key '" + a.key + "' has no values");
-    product = product > static_cast<unsigned long long>(scenario::limits::kMaxSweepPoints) ? product : product * a.values.size();
+    product = product > static_cast<unsigned long long>(scenario::limits::kMaxSweepPoints) ? product
+                                                                                           : product * a.values.size();
   }
   if (product > static_cast<unsigned long long>(scenario::limits::kMaxSweepPoints))
     throw std::invalid_argument("sweep: the grid of " + sizes + " values has more than the " +
                                 std::to_string(scenario::limits::kMaxSweepPoints) + " points a sweep may have");
-  if (tracks > 0 && product * static_cast<unsigned long long>(tracks) > static_cast<unsigned long long>(scenario::limits::kMaxTracks))
+  if (tracks > 0 &&
+      product * static_cast<unsigned long long>(tracks) > static_cast<unsigned long long>(scenario::limits::kMaxTracks))
     throw std::invalid_argument("sweep: " + std::to_string(product) + " points x " + std::to_string(tracks) +
                                 " tracks = " + std::to_string(product * tracks) + " tracks, more than the " +
                                 std::to_string(scenario::limits::kMaxTracks) + " a sweep may run (a day of CPU)");
@@ -253,16 +252,17 @@ std::vector<SweepPoint> BuildSweepGrid(const std::string& scenario_path, const s
   long long total = 0;
   for (const auto& pt : points) total += pt.scenario.protocol.tracks;
   if (total > scenario::limits::kMaxTracks)
-    throw std::invalid_argument("sweep: " + std::to_string(points.size()) + " points of " +
-                                std::to_string(total) + " tracks in all, more than the " +
-                                std::to_string(scenario::limits::kMaxTracks) + " a sweep may run (a day of CPU)");
+    throw std::invalid_argument("sweep: " + std::to_string(points.size()) + " points of " + std::to_string(total) +
+                                " tracks in all, more than the " + std::to_string(scenario::limits::kMaxTracks) +
+                                " a sweep may run (a day of CPU)");
   return points;
 }
 
 std::string SweepIdentity(const std::vector<SweepPoint>& points) {
   std::string identity_text;
   for (const auto& pt : points)
-    identity_text += pt.name + "\n" + scenario::ResolvedScenarioYaml(pt.scenario) + "seed=" + std::to_string(pt.scenario.seed) + "\n";
+    identity_text += pt.name + "\n" + scenario::ResolvedScenarioYaml(pt.scenario) +
+                     "seed=" + std::to_string(pt.scenario.seed) + "\n";
   std::ostringstream id;
   id << std::hex << std::setw(16) << std::setfill('0') << Fnv1a64(identity_text);
   return id.str() + " " + std::to_string(points.size()) + " points\n";
@@ -338,8 +338,7 @@ SweepSummary SummarizeSweep(const std::string& dir, bool allow_missing, int thre
     const RunFolder folder = RunFolder::Existing(pdir);
     const auto m = folder.MissingTracks();
     if (!m.empty()) missing += "\n  points/" + result.points[i].name + ": " + TrackList(m);
-    if (allow_missing && static_cast<int>(m.size()) == folder.info().tracks)
-      result.failures[i] = "no finished track";
+    if (allow_missing && static_cast<int>(m.size()) == folder.info().tracks) result.failures[i] = "no finished track";
   }
   if (!missing.empty() && !allow_missing)
     throw std::invalid_argument("sweep folder " + dir + ": tracks missing:" + missing +

@@ -124,16 +124,12 @@ class Writer {
     e_ << YAML::Key << key << YAML::Value;
     Emit(value);
   }
-  void Choice(const char* key, const std::string& value, std::initializer_list<const char*>) {
-    (*this)(key, value);
-  }
+  void Choice(const char* key, const std::string& value, std::initializer_list<const char*>) { (*this)(key, value); }
   template <class E, size_t N>
   void Enum(const char* key, const E& value, const std::array<E, N>&) {
     (*this)(key, std::string(ToString(value)));
   }
-  void Bac2Imus(const char* key, const std::vector<int>& value, int) {
-    (*this)(key, fusion::Bac2ImusToString(value));
-  }
+  void Bac2Imus(const char* key, const std::vector<int>& value, int) { (*this)(key, fusion::Bac2ImusToString(value)); }
   template <class F>
   void Section(const char* key, F&& visit) {
     e_ << YAML::Key << key << YAML::Value << YAML::BeginMap;
@@ -152,8 +148,7 @@ class Writer {
   void Emit(const Mat3& M) {
     e_ << YAML::Flow << YAML::BeginSeq;
     for (int r = 0; r < 3; ++r)
-      e_ << YAML::Flow << YAML::BeginSeq << Num(M(r, 0)) << Num(M(r, 1)) << Num(M(r, 2))
-         << YAML::EndSeq;
+      e_ << YAML::Flow << YAML::BeginSeq << Num(M(r, 0)) << Num(M(r, 1)) << Num(M(r, 2)) << YAML::EndSeq;
     e_ << YAML::EndSeq;
   }
   YAML::Emitter& Out() { return e_; }
@@ -349,7 +344,7 @@ void ReadImuErrors(StrictMap& m, noise::ImuErrorParams* p) {
 // A number in an error message: whole numbers in full, others in %g form.
 std::string Fmt(double x) {
   return std::isfinite(x) && x == std::floor(x) && std::abs(x) < 1e15 ? core::ReadableNumber(x, 15)
-                                                                       : core::ReadableNumber(x);
+                                                                      : core::ReadableNumber(x);
 }
 
 class Constraints {
@@ -383,8 +378,8 @@ void CheckMotion(const Constraints& k, const std::string& sec, const sim::Motion
   if (!(m.max_tilt_deg > 0.0 && m.max_tilt_deg < 90.0))
     k.Fail(sec + ".max_tilt_deg", "must be in (0, 90) deg, got " + Fmt(m.max_tilt_deg));
   if (!(m.pivot_fraction >= 0.0 && m.pivot_fraction <= 1.0))
-    k.Fail(sec + ".pivot_fraction", "must be in [0, 1] (0: about the camera, 1: about the screen), got " +
-                                        Fmt(m.pivot_fraction));
+    k.Fail(sec + ".pivot_fraction",
+           "must be in [0, 1] (0: about the camera, 1: about the screen), got " + Fmt(m.pivot_fraction));
   k.AtMost(sec + ".bandwidth_hz", m.bandwidth_hz, 0.25 * imu_rate_hz,
            "a quarter of imu_rate_hz: the motion must be sampled well by the IMUs");
   k.AtMost(sec + ".rate_rms_dps", m.rate_rms_dps, 1000.0, "hand-held motion; gyros saturate at 2000 deg/s");
@@ -427,11 +422,13 @@ void CheckScenario(const Scenario& sc, const YAML::Node& root, const std::string
   const sim::CameraParams& c = sc.camera;
   k.AtMost("camera.rate_hz", c.rate_hz, std::min(kMaxCameraRateHz, sc.imu_rate_hz),
            "a machine-vision camera, and no faster than the IMUs");
-  for (const auto& [key, px] : {std::pair<const char*, int>{"camera.width_px", c.width_px}, {"camera.height_px", c.height_px}}) {
+  for (const auto& [key, px] :
+       {std::pair<const char*, int>{"camera.width_px", c.width_px}, {"camera.height_px", c.height_px}}) {
     k.AtLeast(key, px, 16, "the smallest image the tag detector works on");
     k.AtMost(key, px, kMaxImagePx, "an 8192 x 8192 px frame is 256 MB");
   }
-  if (!(c.fovy_deg > 1.0 && c.fovy_deg < 170.0)) k.Fail("camera.fovy_deg", "must be in (1, 170) deg, got " + Fmt(c.fovy_deg));
+  if (!(c.fovy_deg > 1.0 && c.fovy_deg < 170.0))
+    k.Fail("camera.fovy_deg", "must be in (1, 170) deg, got " + Fmt(c.fovy_deg));
   k.AtMost("camera.synthetic_noise_deg", c.synthetic_noise_deg, 10.0, "a reference worse than that is not one");
   k.AtMost("camera.pixel_noise_sigma", c.pixel_noise_sigma, 255.0, "grey levels 0-255");
   k.AtMost("camera.motion_blur_s", c.motion_blur_s, 1.0 / c.rate_hz, "an exposure fits in a frame period");
@@ -446,7 +443,8 @@ void CheckScenario(const Scenario& sc, const YAML::Node& root, const std::string
                                {"protocol.open_loop_s", p.open_loop_s},
                                {"protocol.calibration_s", p.calibration_s}})
     k.AtMost(key, v, kMaxTrackSeconds, "simulated seconds per track");
-  k.AtMost("protocol.open_loop_s", p.aided_s + p.open_loop_s, kMaxTrackSeconds, "aided_s + open_loop_s, simulated seconds per track");
+  k.AtMost("protocol.open_loop_s", p.aided_s + p.open_loop_s, kMaxTrackSeconds,
+           "aided_s + open_loop_s, simulated seconds per track");
   const double samples = sc.imu_rate_hz * std::max(p.aided_s + p.open_loop_s, p.calibration_s);
   if (!(samples <= kMaxSamplesPerTrack)) {
     k.Fail("imu_rate_hz", "imu_rate_hz x track length = " + Fmt(samples) + " samples per track, more than " +
@@ -463,7 +461,8 @@ void CheckScenario(const Scenario& sc, const YAML::Node& root, const std::string
       fusion::BacWindowProblem(p.bac_window, fusion::GuaranteedAidedReferences(p.aided_s, c.rate_hz));
   if (!window_problem.empty()) k.Fail("protocol.bac_window", window_problem);
   if (!(p.max_condition > 1.0))
-    k.Fail("protocol.max_condition", "must be > 1 (the condition number of a composition is >= 1), got " + Fmt(p.max_condition));
+    k.Fail("protocol.max_condition",
+           "must be > 1 (the condition number of a composition is >= 1), got " + Fmt(p.max_condition));
 }
 
 struct ReadContext {
@@ -535,8 +534,8 @@ void ReadImus(StrictMap& top, const std::string& file, Scenario* sc) {
   if (sc->imus.empty()) top.Fail("imus", "missing required section (a list of at least one IMU)");
 }
 
-void ReadScenarioNode(const YAML::Node& root, const std::string& file, const std::string& base_dir,
-                      Scenario* sc, ReadContext* ctx) {
+void ReadScenarioNode(const YAML::Node& root, const std::string& file, const std::string& base_dir, Scenario* sc,
+                      ReadContext* ctx) {
   if (!root || root.IsNull()) throw std::invalid_argument(file + ":1: the scenario is empty");
   StrictMap top(root, file, "");
 
@@ -630,8 +629,7 @@ Scenario LoadScenario(const std::string& path) {
   return sc;
 }
 
-Scenario ParseScenario(const std::string& yaml_text, const std::string& file,
-                       const std::string& base_dir) {
+Scenario ParseScenario(const std::string& yaml_text, const std::string& file, const std::string& base_dir) {
   Scenario sc;
   ReadContext ctx;
   ReadScenarioNode(LoadYaml(yaml_text, file), file, base_dir, &sc, &ctx);
@@ -701,12 +699,13 @@ std::string FindScenarioFile(const std::string& name_or_path) {
   std::string looked;
   const std::string data = data::FindDataDir("scenarios", &looked);
   if (data.empty())
-    throw std::invalid_argument("no scenario '" + name_or_path + "': no such file, and no shipped scenarios found (looked for " +
-                                looked + "; set BACSIM_DATA_DIR to a folder holding scenarios/)");
+    throw std::invalid_argument("no scenario '" + name_or_path +
+                                "': no such file, and no shipped scenarios found (looked for " + looked +
+                                "; set BACSIM_DATA_DIR to a folder holding scenarios/)");
   const std::string shipped = data + "/scenarios/" + name_or_path + ".yaml";
   if (Exists(shipped)) return shipped;
-  throw std::invalid_argument("no scenario '" + name_or_path + "' (tried '" + name_or_path +
-                              "' and '" + shipped + "')");
+  throw std::invalid_argument("no scenario '" + name_or_path + "' (tried '" + name_or_path + "' and '" + shipped +
+                              "')");
 }
 
 }  // namespace bacsim::scenario

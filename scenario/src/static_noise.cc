@@ -21,10 +21,9 @@ constexpr double kStandardGravity = 9.80665;  // [m/s^2]
 
 void CheckArgs(const Scenario& sc, int imu, double seconds) {
   if (imu < 0 || imu >= static_cast<int>(sc.imus.size()))
-    throw std::invalid_argument("IMU index " + std::to_string(imu) + " out of range: scenario '" +
-                                sc.name + "' has " + std::to_string(sc.imus.size()) + " IMUs");
-  if (!(seconds > 0.0) || !std::isfinite(seconds))
-    throw std::invalid_argument("the duration must be > 0 s");
+    throw std::invalid_argument("IMU index " + std::to_string(imu) + " out of range: scenario '" + sc.name + "' has " +
+                                std::to_string(sc.imus.size()) + " IMUs");
+  if (!(seconds > 0.0) || !std::isfinite(seconds)) throw std::invalid_argument("the duration must be > 0 s");
   // Fewer than two samples is no noise record (no Allan variance, no rate): refused, not an empty CSV.
   const long long n = SampleCount(sc, seconds);
   if (n < kMinStaticSamples)
@@ -40,8 +39,8 @@ void CheckArgs(const Scenario& sc, int imu, double seconds) {
 
 }  // namespace
 
-std::vector<core::Vec3> StaticReadings(const Scenario& sc, int imu, double seconds,
-                                         std::uint64_t seed, std::uint64_t track) {
+std::vector<core::Vec3> StaticReadings(const Scenario& sc, int imu, double seconds, std::uint64_t seed,
+                                       std::uint64_t track) {
   CheckArgs(sc, imu, seconds);
   const ScenarioImu& spec = sc.imus[imu];
   // At rest the specific force points up: -y in the Master (vision) frame.
@@ -51,13 +50,12 @@ std::vector<core::Vec3> StaticReadings(const Scenario& sc, int imu, double secon
   const long long n = SampleCount(sc, seconds);
   std::vector<core::Vec3> out;
   out.reserve(n);
-  for (long long k = 0; k < n; ++k)
-    out.push_back(sim.Measure(k / sc.imu_rate_hz, core::Vec3::Zero(), f_i));
+  for (long long k = 0; k < n; ++k) out.push_back(sim.Measure(k / sc.imu_rate_hz, core::Vec3::Zero(), f_i));
   return out;
 }
 
-long long WriteStaticNoiseCsv(const Scenario& sc, int imu, double seconds, std::uint64_t seed,
-                              const std::string& path, std::uint64_t track) {
+long long WriteStaticNoiseCsv(const Scenario& sc, int imu, double seconds, std::uint64_t seed, const std::string& path,
+                              std::uint64_t track) {
   CheckArgs(sc, imu, seconds);
   // The file is checked before the work and written whole or not at all (core::AtomicFile): a
   // FIFO or a device is refused, a full disk leaves no partial CSV.

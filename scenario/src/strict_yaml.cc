@@ -58,8 +58,7 @@ StrictMap::StrictMap(const YAML::Node& node, std::string file, std::string path)
     }
     if (!seen.insert(kv.first.Scalar()).second) {
       std::ostringstream os;
-      os << file_ << ":" << LineOf(kv.first) << ": duplicate key '" << Path(kv.first.Scalar())
-         << "'";
+      os << file_ << ":" << LineOf(kv.first) << ": duplicate key '" << Path(kv.first.Scalar()) << "'";
       throw std::invalid_argument(os.str());
     }
   }
@@ -79,8 +78,7 @@ int StrictMap::Line(const std::string& key) const {
 
 void StrictMap::Fail(const std::string& key, const std::string& message) const {
   std::ostringstream os;
-  os << file_ << ":" << Line(key) << ": '" << (Path(key).empty() ? "(top level)" : Path(key))
-     << "': " << message;
+  os << file_ << ":" << Line(key) << ": '" << (Path(key).empty() ? "(top level)" : Path(key)) << "': " << message;
   throw std::invalid_argument(os.str());
 }
 
@@ -208,8 +206,7 @@ bool StrictMap::ReadNonNegative(const std::string& key, Eigen::Vector3d* out) {
   Eigen::Vector3d x;
   if (!Read(key, &x)) return false;
   for (int a = 0; a < 3; ++a)
-    if (x[a] < 0.0)
-      Fail(key, std::string("must be >= 0, axis ") + "xyz"[a] + " is " + std::to_string(x[a]));
+    if (x[a] < 0.0) Fail(key, std::string("must be >= 0, axis ") + "xyz"[a] + " is " + std::to_string(x[a]));
   *out = x;
   return true;
 }
@@ -226,8 +223,7 @@ bool StrictMap::ReadPositive(const std::string& key, Eigen::Vector3d* out) {
   Eigen::Vector3d x;
   if (!Read(key, &x)) return false;
   for (int a = 0; a < 3; ++a)
-    if (!(x[a] > 0.0))
-      Fail(key, std::string("must be > 0, axis ") + "xyz"[a] + " is " + std::to_string(x[a]));
+    if (!(x[a] > 0.0)) Fail(key, std::string("must be > 0, axis ") + "xyz"[a] + " is " + std::to_string(x[a]));
   *out = x;
   return true;
 }

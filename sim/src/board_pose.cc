@@ -84,8 +84,8 @@ bool PoseFromHomography(const std::vector<Vec3>& X_w, const std::vector<Vec2>& x
 // Gauss-Newton on the pixel reprojection error of all points, left perturbation of R_m_w:
 // R_m_w <- Exp(d_theta) R_m_w, t_m <- t_m + d_t. Returns the normal matrix J^T J at the solution
 // and the sum of squared residuals.
-void RefinePose(const Intrinsics& k, const std::vector<Vec3>& X_w, const std::vector<Vec2>& u_px,
-                int max_iterations, PoseMW* pose, Mat6* JtJ_out, double* ssr_out) {
+void RefinePose(const Intrinsics& k, const std::vector<Vec3>& X_w, const std::vector<Vec2>& u_px, int max_iterations,
+                PoseMW* pose, Mat6* JtJ_out, double* ssr_out) {
   const int n = static_cast<int>(X_w.size());
   auto evaluate = [&](const PoseMW& p, Mat6* JtJ, Vec6* Jtr) {
     double ssr = 0.0;
@@ -95,13 +95,11 @@ void RefinePose(const Intrinsics& k, const std::vector<Vec3>& X_w, const std::ve
       const Vec3 RX = p.R_m_w * X_w[i];
       const Vec3 Xc = RX + p.t_m;
       const double iz = 1.0 / Xc.z();
-      const Vec2 e(k.fx_px * Xc.x() * iz + k.cx_px - u_px[i].x(),
-                   k.fy_px * Xc.y() * iz + k.cy_px - u_px[i].y());
+      const Vec2 e(k.fx_px * Xc.x() * iz + k.cx_px - u_px[i].x(), k.fy_px * Xc.y() * iz + k.cy_px - u_px[i].y());
       ssr += e.squaredNorm();
       if (!JtJ) continue;
       Eigen::Matrix<double, 2, 3> J_e_Xc;
-      J_e_Xc << k.fx_px * iz, 0.0, -k.fx_px * Xc.x() * iz * iz, 0.0, k.fy_px * iz,
-          -k.fy_px * Xc.y() * iz * iz;
+      J_e_Xc << k.fx_px * iz, 0.0, -k.fx_px * Xc.x() * iz * iz, 0.0, k.fy_px * iz, -k.fy_px * Xc.y() * iz * iz;
       Eigen::Matrix<double, 2, 6> J;
       J.leftCols<3>() = -J_e_Xc * core::Hat(RX);
       J.rightCols<3>() = J_e_Xc;
@@ -137,8 +135,7 @@ void RefinePose(const Intrinsics& k, const std::vector<Vec3>& X_w, const std::ve
   *ssr_out = ssr;
 }
 
-double TagRms(const Intrinsics& k, const PoseMW& p, const std::array<Vec3, 4>& X_w,
-              const std::array<Vec2, 4>& u_px) {
+double TagRms(const Intrinsics& k, const PoseMW& p, const std::array<Vec3, 4>& X_w, const std::array<Vec2, 4>& u_px) {
   double ssr = 0.0;
   for (int c = 0; c < 4; ++c) {
     Vec2 uv;
@@ -154,8 +151,7 @@ struct Matched {
 };
 
 // Known ids, one detection per id (the highest decision margin).
-std::vector<Matched> MatchToBoard(const TagBoard& board, const std::vector<TagDetection>& dets,
-                                  int* n_rejected) {
+std::vector<Matched> MatchToBoard(const TagBoard& board, const std::vector<TagDetection>& dets, int* n_rejected) {
   std::map<int, int> index_of_id;
   for (size_t j = 0; j < board.ids.size(); ++j) index_of_id[board.ids[j]] = static_cast<int>(j);
   std::map<int, const TagDetection*> best;
@@ -186,8 +182,8 @@ struct JointFit {
 };
 
 // One joint solve over all corners of the tags: homography initialisation, Gauss-Newton.
-bool FitJoint(const TagBoard& board, const Intrinsics& k, const std::vector<Matched>& tags,
-              int max_iterations, JointFit* fit) {
+bool FitJoint(const TagBoard& board, const Intrinsics& k, const std::vector<Matched>& tags, int max_iterations,
+              JointFit* fit) {
   std::vector<Vec3> X_w;
   std::vector<Vec2> u_px, x_n;
   for (const Matched& t : tags) {
@@ -208,12 +204,10 @@ bool FitJoint(const TagBoard& board, const Intrinsics& k, const std::vector<Matc
   return std::isfinite(fit->ssr);
 }
 
-std::optional<BoardPose> SolveJoint(const TagBoard& board, const Intrinsics& k,
-                                    std::vector<Matched> tags, int n_rejected,
-                                    const BoardPoseParams& params) {
+std::optional<BoardPose> SolveJoint(const TagBoard& board, const Intrinsics& k, std::vector<Matched> tags,
+                                    int n_rejected, const BoardPoseParams& params) {
   JointFit fit;
-  if (static_cast<int>(tags.size()) < params.min_tags ||
-      !FitJoint(board, k, tags, params.max_iterations, &fit)) {
+  if (static_cast<int>(tags.size()) < params.min_tags || !FitJoint(board, k, tags, params.max_iterations, &fit)) {
     return std::nullopt;
   }
   // A bad tag pulls the joint fit towards itself and hides part of its own error, so the tag with
@@ -230,8 +224,7 @@ std::optional<BoardPose> SolveJoint(const TagBoard& board, const Intrinsics& k,
     others.erase(others.begin() + worst);
     JointFit loo;
     if (!FitJoint(board, k, others, params.max_iterations, &loo)) break;
-    const double rms_worst =
-        TagRms(k, loo.pose, board.CornersW(tags[worst].index), tags[worst].det->corners_px);
+    const double rms_worst = TagRms(k, loo.pose, board.CornersW(tags[worst].index), tags[worst].det->corners_px);
     const double limit = std::max(params.reject_rms_px, params.reject_rms_factor * core::UpperMedian(loo.tag_rms));
     if (rms_worst <= limit) break;
     tags = std::move(others);
@@ -261,9 +254,8 @@ std::optional<BoardPose> SolveJoint(const TagBoard& board, const Intrinsics& k,
   return out;
 }
 
-std::optional<BoardPose> SolveAveraged(const TagBoard& board, const Intrinsics& k,
-                                       std::vector<Matched> tags, int n_rejected,
-                                       const BoardPoseParams& params) {
+std::optional<BoardPose> SolveAveraged(const TagBoard& board, const Intrinsics& k, std::vector<Matched> tags,
+                                       int n_rejected, const BoardPoseParams& params) {
   std::vector<Mat3> R_w_m_tag;
   std::vector<Vec3> p_w_m_tag;
   std::vector<Matched> with_pose;
@@ -348,8 +340,7 @@ inline double Sample(const GreyImage& im, double u, double v) {
 // black and white levels across the edge; a line fitted to them per edge; corners at the
 // intersections of adjacent lines. The crossing of a symmetric blur is unbiased, unlike the quad
 // fit of the segmentation (~0.3 px inward here).
-bool RefineTagCorners(const GreyImage& im, std::array<Eigen::Vector2d, 4>* corners,
-                      const CornerRefineParams& params) {
+bool RefineTagCorners(const GreyImage& im, std::array<Eigen::Vector2d, 4>* corners, const CornerRefineParams& params) {
   const std::array<Vec2, 4>& c = *corners;
   Vec2 centre = Vec2::Zero();
   for (const Vec2& p : c) centre += 0.25 * p;
@@ -416,8 +407,8 @@ bool RefineTagCorners(const GreyImage& im, std::array<Eigen::Vector2d, 4>* corne
 }
 
 TagDetector::TagDetector(const DetectorParams& params) : params_(params) {
-  if (params.threads < 1 || params.quad_decimate < 1.0 || params.quad_sigma < 0.0 ||
-      params.max_hamming < 0 || params.max_hamming > 2) {
+  if (params.threads < 1 || params.quad_decimate < 1.0 || params.quad_sigma < 0.0 || params.max_hamming < 0 ||
+      params.max_hamming > 2) {
     throw std::invalid_argument(
         "TagDetector: DetectorParams need threads >= 1, quad_decimate >= 1, quad_sigma >= 0, "
         "max_hamming in 0..2");
@@ -440,8 +431,8 @@ TagDetector::~TagDetector() {
   tag36h11_destroy(static_cast<apriltag_family_t*>(family_));
 }
 
-std::vector<TagDetection> TagDetector::Detect(const GreyImage& image, const PixelRect* roi,
-                                              const Intrinsics* k, double tag_size_m) const {
+std::vector<TagDetection> TagDetector::Detect(const GreyImage& image, const PixelRect* roi, const Intrinsics* k,
+                                              double tag_size_m) const {
   if (image.px.size() != static_cast<size_t>(image.width_px) * image.height_px) {
     throw std::invalid_argument("TagDetector::Detect: image buffer does not match its size");
   }
@@ -469,8 +460,7 @@ std::vector<TagDetection> TagDetector::Detect(const GreyImage& image, const Pixe
     if (params_.refine_corners) RefineTagCorners(image, &t.corners_px);
     if (k && tag_size_m > 0.0) {
       // AprilTag's pose in the ROI's own pixel frame: shift the principal point.
-      apriltag_detection_info_t info{det, tag_size_m, k->fx_px, k->fy_px, k->cx_px - r.x0,
-                                     k->cy_px - r.y0};
+      apriltag_detection_info_t info{det, tag_size_m, k->fx_px, k->fy_px, k->cx_px - r.x0, k->cy_px - r.y0};
       apriltag_pose_t pose{nullptr, nullptr};
       t.pose_error = estimate_tag_pose(&info, &pose);
       if (pose.R && pose.t) {
@@ -490,8 +480,7 @@ std::vector<TagDetection> TagDetector::Detect(const GreyImage& image, const Pixe
 }
 
 std::optional<BoardPose> SolveBoardPose(const TagBoard& board, const Intrinsics& k,
-                                        const std::vector<TagDetection>& detections,
-                                        const BoardPoseParams& params) {
+                                        const std::vector<TagDetection>& detections, const BoardPoseParams& params) {
   if (params.min_tags < 1) {
     throw std::invalid_argument("SolveBoardPose: BoardPoseParams.min_tags must be >= 1, got " +
                                 std::to_string(params.min_tags));
@@ -538,7 +527,7 @@ double ScreenTexelsPerPixel(const TagBoard& board, int texture_w, int texture_h,
   // face is in view.
   if (!(p_w_m.z() > 0.0 && std::abs(p_w_m.x()) < hx && std::abs(p_w_m.y()) < hy)) return kInf;
   const Eigen::Matrix3d R_m_w = R_w_m.transpose();
-  const Vec3 a = R_m_w.col(0), b = R_m_w.col(1);  // d x_m / d x_w, d x_m / d y_w
+  const Vec3 a = R_m_w.col(0), b = R_m_w.col(1);                                 // d x_m / d x_w, d x_m / d y_w
   const double sx = texture_w / board.width_m, sy = texture_h / board.height_m;  // texels per m
   constexpr int kGrid = 9;
   double worst = 0.0;
@@ -550,8 +539,8 @@ double ScreenTexelsPerPixel(const TagBoard& board, int texture_w, int texture_h,
       // Pixel (u, v) per board metre (X, Y): J = d(u, v) / d(X, Y).
       const double z = x_m.z(), u = x_m.x() / z, v = x_m.y() / z;
       Eigen::Matrix2d J;
-      J << k.fx_px * (a.x() - u * a.z()) / z, k.fx_px * (b.x() - u * b.z()) / z,
-          k.fy_px * (a.y() - v * a.z()) / z, k.fy_px * (b.y() - v * b.z()) / z;
+      J << k.fx_px * (a.x() - u * a.z()) / z, k.fx_px * (b.x() - u * b.z()) / z, k.fy_px * (a.y() - v * a.z()) / z,
+          k.fy_px * (b.y() - v * b.z()) / z;
       const double det = J.determinant();
       if (!(std::abs(det) > 1e-12)) return kInf;
       // Texels per pixel, T = diag(sx, sy) J^-1; its largest singular value, the longest texel

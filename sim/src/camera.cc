@@ -100,8 +100,7 @@ class Mt19937_64 {
 Intrinsics Intrinsics::FromParams(const CameraParams& params) {
   if (params.width_px < 1 || params.height_px < 1) {
     throw std::invalid_argument("Intrinsics: CameraParams width_px/height_px must be >= 1, got " +
-                                std::to_string(params.width_px) + " x " +
-                                std::to_string(params.height_px));
+                                std::to_string(params.width_px) + " x " + std::to_string(params.height_px));
   }
   if (!(params.fovy_deg > 0.0 && params.fovy_deg < 180.0)) {
     throw std::invalid_argument("Intrinsics: CameraParams.fovy_deg must be in (0, 180), got " +
@@ -125,8 +124,7 @@ bool Intrinsics::Project(const Eigen::Vector3d& p_m, Eigen::Vector2d* uv_px) con
 
 PixelNoise::PixelNoise(double sigma, uint64_t seed) : sigma_(sigma), seed_(seed) {
   if (!(sigma >= 0.0) || sigma > 1000.0) {
-    throw std::invalid_argument("PixelNoise: sigma must be in [0, 1000] grey levels, got " +
-                                std::to_string(sigma));
+    throw std::invalid_argument("PixelNoise: sigma must be in [0, 1000] grey levels, got " + std::to_string(sigma));
   }
   if (sigma == 0.0) return;
   static const std::vector<double> z = InverseCdfTable();
@@ -142,8 +140,7 @@ PixelNoise::PixelNoise(double sigma, uint64_t seed) : sigma_(sigma), seed_(seed)
 void PixelNoise::Apply(uint64_t frame_index, GreyImage* image, const PixelRect* region) const {
   if (offset_.empty()) return;
   const int w = image->width_px;
-  const PixelRect r = region ? region->GrownClipped(0, w, image->height_px)
-                             : PixelRect{0, 0, w, image->height_px};
+  const PixelRect r = region ? region->GrownClipped(0, w, image->height_px) : PixelRect{0, 0, w, image->height_px};
   if (r.Empty()) return;
   std::seed_seq seq{static_cast<uint32_t>(seed_), static_cast<uint32_t>(seed_ >> 32),
                     static_cast<uint32_t>(frame_index), static_cast<uint32_t>(frame_index >> 32)};
@@ -205,8 +202,8 @@ void WriteGreyPng(const uint8_t* px, int width_px, int height_px, const std::str
     throw std::runtime_error("WriteGreyPng: libpng failed writing '" + path + "'");
   }
   png_init_io(png, fp);
-  png_set_IHDR(png, info, width_px, height_px, 8, PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(png, info, width_px, height_px, 8, PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+               PNG_FILTER_TYPE_DEFAULT);
   png_set_compression_level(png, 1);
   png_write_info(png, info);
   for (int y = 0; y < height_px; ++y) {
@@ -243,21 +240,17 @@ Eigen::Matrix3d CameraRotationWM(const mjData* d, int camera_id) {
 }
 
 Eigen::Vector3d CameraPositionW(const mjData* d, int camera_id) {
-  return Eigen::Vector3d(d->cam_xpos[3 * camera_id], d->cam_xpos[3 * camera_id + 1],
-                         d->cam_xpos[3 * camera_id + 2]);
+  return Eigen::Vector3d(d->cam_xpos[3 * camera_id], d->cam_xpos[3 * camera_id + 1], d->cam_xpos[3 * camera_id + 2]);
 }
 
-Camera::Camera(const mjModel* m, const CameraParams& params, uint64_t seed,
-               const std::string& camera_name)
-    : params_(params),
-      intrinsics_(Intrinsics::FromParams(params)),
-      noise_(params.pixel_noise_sigma, seed) {
+Camera::Camera(const mjModel* m, const CameraParams& params, uint64_t seed, const std::string& camera_name)
+    : params_(params), intrinsics_(Intrinsics::FromParams(params)), noise_(params.pixel_noise_sigma, seed) {
   renderer_ = std::make_unique<Renderer>(m, camera_name, params.width_px, params.height_px);
   const double fovy_model = m->cam_fovy[renderer_->camera_id()];
   if (std::abs(fovy_model - params.fovy_deg) > 1e-6) {
-    throw std::invalid_argument("Camera: camera '" + camera_name + "' has fovy " +
-                                std::to_string(fovy_model) + " deg in the model but " +
-                                std::to_string(params.fovy_deg) + " deg in CameraParams.fovy_deg");
+    throw std::invalid_argument("Camera: camera '" + camera_name + "' has fovy " + std::to_string(fovy_model) +
+                                " deg in the model but " + std::to_string(params.fovy_deg) +
+                                " deg in CameraParams.fovy_deg");
   }
   frame_.Resize(params.width_px, params.height_px);
 }
@@ -276,8 +269,7 @@ const GreyImage& Camera::Capture(const mjData* d, const PixelRect* region) {
   return frame_;
 }
 
-const GreyImage& Camera::Capture(const std::vector<const mjData*>& sub_exposure_states,
-                                 const PixelRect* region) {
+const GreyImage& Camera::Capture(const std::vector<const mjData*>& sub_exposure_states, const PixelRect* region) {
   if (sub_exposure_states.empty()) {
     throw std::invalid_argument("Camera::Capture: no sub-exposure states");
   }

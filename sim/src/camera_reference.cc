@@ -26,17 +26,14 @@ PixelRect Union(const PixelRect& a, const PixelRect& b) {
 
 }  // namespace
 
-CameraReference::CameraReference(const mjModel* m, const CameraParams& camera,
-                                 const TagBoard& board, uint64_t seed,
+CameraReference::CameraReference(const mjModel* m, const CameraParams& camera, const TagBoard& board, uint64_t seed,
                                  const CameraReferenceParams& params)
-    : camera_(m, camera, seed, params.camera_name),
-      board_(board),
-      params_(params),
-      detector_(params.detector) {
+    : camera_(m, camera, seed, params.camera_name), board_(board), params_(params), detector_(params.detector) {
   if (params.tracking.keyframe_every < 1 || !(params.tracking.max_rms_px > 0.0) ||
       !(params.tracking.search_px >= 3.0)) {
-    throw std::invalid_argument("CameraReference: TrackingParams need keyframe_every >= 1, "
-                                "max_rms_px > 0, search_px >= 3");
+    throw std::invalid_argument(
+        "CameraReference: TrackingParams need keyframe_every >= 1, "
+        "max_rms_px > 0, search_px >= 3");
   }
   // Mipmaps may be skipped when the screen face carries the model's only texture, once across the
   // face (texrepeat 1 1, not uniform): then its texel density is the texture's size over the board.
@@ -48,9 +45,8 @@ CameraReference::CameraReference(const mjModel* m, const CameraParams& camera,
   }
   const int mat = screen >= 0 ? m->geom_matid[screen] : -1;
   const int tex = mat >= 0 ? m->mat_texid[mat] : -1;
-  if (tex >= 0 && textured_others == 0 && m->tex_type[tex] == mjTEXTURE_2D &&
-      m->mat_texrepeat[2 * mat] == 1.0f && m->mat_texrepeat[2 * mat + 1] == 1.0f &&
-      !m->mat_texuniform[mat]) {
+  if (tex >= 0 && textured_others == 0 && m->tex_type[tex] == mjTEXTURE_2D && m->mat_texrepeat[2 * mat] == 1.0f &&
+      m->mat_texrepeat[2 * mat + 1] == 1.0f && !m->mat_texuniform[mat]) {
     texture_w_ = m->tex_width[tex];
     texture_h_ = m->tex_height[tex];
   }
@@ -69,20 +65,16 @@ void CameraReference::PlanFrame(const mjData* d) {
       roi_ = PredictBoardRoi(board_, k, R_w_m, p_w_m, params_.roi_margin_px);
       break;
     case RoiSource::kTracking:
-      roi_ = previous_ ? PredictBoardRoi(board_, k, previous_->R_w_m, previous_->p_w_m,
-                                         params_.roi_margin_px)
-                       : whole;
+      roi_ = previous_ ? PredictBoardRoi(board_, k, previous_->R_w_m, previous_->p_w_m, params_.roi_margin_px) : whole;
       break;
   }
   if (params_.whole_frame) {
     capture_region_ = whole;
     return;
   }
-  const PixelRect screen =
-      PredictBoardRoi(board_, k, R_w_m, p_w_m, params_.roi_margin_px + kRefineReachPx);
-  const PixelRect detected = roi_.Area() == whole.Area()
-                                 ? PixelRect{}
-                                 : roi_.GrownClipped(kRefineReachPx, k.width_px, k.height_px);
+  const PixelRect screen = PredictBoardRoi(board_, k, R_w_m, p_w_m, params_.roi_margin_px + kRefineReachPx);
+  const PixelRect detected =
+      roi_.Area() == whole.Area() ? PixelRect{} : roi_.GrownClipped(kRefineReachPx, k.width_px, k.height_px);
   capture_region_ = Union(screen, detected);
 }
 
@@ -92,8 +84,7 @@ void CameraReference::ChooseMipmapping(const mjData* const* states, size_t n) {
     const mjData* d = states[i];
     magnified = ScreenTexelsPerPixel(board_, texture_w_, texture_h_, camera_.intrinsics(),
                                      CameraRotationWM(d, camera_.camera_id()),
-                                     CameraPositionW(d, camera_.camera_id())) <
-                kMagnifiedTexelsPerPixel;
+                                     CameraPositionW(d, camera_.camera_id())) < kMagnifiedTexelsPerPixel;
   }
   camera_.renderer().SetMipmapping(!magnified);
   if (magnified) ++frames_without_mipmaps_;
@@ -108,8 +99,7 @@ std::optional<BoardPose> CameraReference::Measure(const mjData* d, double t_s) {
   return Detect(index);
 }
 
-std::optional<BoardPose> CameraReference::Measure(
-    const std::vector<const mjData*>& sub_exposure_states, double t_s) {
+std::optional<BoardPose> CameraReference::Measure(const std::vector<const mjData*>& sub_exposure_states, double t_s) {
   if (sub_exposure_states.empty()) {
     throw std::invalid_argument("CameraReference::Measure: no sub-exposure states");
   }
@@ -147,8 +137,8 @@ std::optional<BoardPose> CameraReference::TrackFrom(const Eigen::Matrix3d& R_w_m
 std::optional<BoardPose> CameraReference::Track(uint64_t index) {
   const TrackingParams& tp = params_.tracking;
   const uint64_t in_block = index % static_cast<uint64_t>(tp.keyframe_every);
-  if (!camera_.params().tracking || params_.pose.solver != BoardSolver::kJoint || in_block == 0 ||
-      !history_[0] || history_[0]->index + 1 != index) {
+  if (!camera_.params().tracking || params_.pose.solver != BoardSolver::kJoint || in_block == 0 || !history_[0] ||
+      history_[0]->index + 1 != index) {
     return std::nullopt;
   }
   // The frame before last only from this block: the history starts again at each keyframe.
@@ -176,8 +166,8 @@ std::optional<BoardPose> CameraReference::Detect(uint64_t index) {
     if (!roi_.Empty()) {
       StageTimer timer(&camera_.stage_times().detect);
       const bool per_tag = params_.pose.solver == BoardSolver::kAveraged;
-      detections_ = detector_.Detect(camera_.frame(), &roi_, per_tag ? &k : nullptr,
-                                     per_tag ? board_.params.tag_size_m : 0.0);
+      detections_ =
+          detector_.Detect(camera_.frame(), &roi_, per_tag ? &k : nullptr, per_tag ? board_.params.tag_size_m : 0.0);
     }
     StageTimer timer(&camera_.stage_times().pose);
     pose = SolveBoardPose(board_, k, detections_, params_.pose);
@@ -196,8 +186,9 @@ std::optional<BoardPose> CameraReference::Detect(uint64_t index) {
 
 void CameraReference::WriteFramePng(const std::string& path) const {
   if (!params_.whole_frame) {
-    throw std::logic_error("CameraReference::WriteFramePng: only the screen region of the frame "
-                           "was rendered; set CameraReferenceParams.whole_frame to write frames");
+    throw std::logic_error(
+        "CameraReference::WriteFramePng: only the screen region of the frame "
+        "was rendered; set CameraReferenceParams.whole_frame to write frames");
   }
   const GreyImage& f = camera_.frame();
   WriteGreyPng(f.px.data(), f.width_px, f.height_px, path);

@@ -77,7 +77,7 @@ const mjData* RigSimulator::StateAt(double t_s) {
 }
 
 data::Track RigSimulator::Simulate(const Motion& motion, const SimOptions& options, uint64_t base_seed,
-                             uint64_t track_index, const CameraHook& hook) {
+                                   uint64_t track_index, const CameraHook& hook) {
   data::Track tr = SimulateTruth(motion, options, base_seed, track_index, hook);
   ApplyImuErrors(rig_, options.imu_rate_hz, base_seed, track_index, &tr);
   return tr;
@@ -157,9 +157,9 @@ BodyPose PoseOf(const mjData* d, int body) {
 // IMU sample k of tr at the forwarded state d: the pose, every IMU's gyro sensor reading (at
 // gyro_adr) and its specific force from the orientation, rate w_m, angular acceleration alpha_m
 // and linear acceleration a_w.
-void RecordImuSample(const mjData* d, int k, const BodyPose& pose, const RigSpec& rig,
-                     const std::vector<int>& gyro_adr, const Eigen::Vector3d& w_m, const Eigen::Vector3d& alpha_m,
-                     const Eigen::Vector3d& a_w, data::Track* tr) {
+void RecordImuSample(const mjData* d, int k, const BodyPose& pose, const RigSpec& rig, const std::vector<int>& gyro_adr,
+                     const Eigen::Vector3d& w_m, const Eigen::Vector3d& alpha_m, const Eigen::Vector3d& a_w,
+                     data::Track* tr) {
   tr->R_w_m[k] = pose.R_w_m;
   tr->p_w_m[k] = pose.p_w_m;
   for (int i = 0; i < static_cast<int>(rig.imus.size()); ++i) {
@@ -228,7 +228,7 @@ void RecordFrame(int j, const BodyPose& pose, const CameraHook& hook, const mjMo
 }  // namespace
 
 data::Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& options, uint64_t base_seed,
-                                  uint64_t track_index, const CameraHook& hook) {
+                                        uint64_t track_index, const CameraHook& hook) {
   CheckSimOptions(options);
   const mjModel* m = mujoco_.model();
   mjData* d = mujoco_.data();
@@ -287,14 +287,13 @@ data::Track RigSimulator::SimulateTruth(const Motion& motion, const SimOptions& 
   return tr;
 }
 
-void ApplyImuErrors(const RigSpec& rig, double imu_rate_hz, uint64_t base_seed, uint64_t track_index,
-                    data::Track* tr) {
+void ApplyImuErrors(const RigSpec& rig, double imu_rate_hz, uint64_t base_seed, uint64_t track_index, data::Track* tr) {
   const int n_imu = static_cast<int>(rig.imus.size());
   const int K = tr->NumImuSamples();
   if (tr->w_true.w.rows() != 3 * n_imu || tr->w_true.w.cols() != K || tr->f_true.rows() != 3 * n_imu ||
       tr->f_true.cols() != K) {
-    throw std::invalid_argument("ApplyImuErrors: the track's true rates are not " + std::to_string(n_imu) +
-                                " IMUs x " + std::to_string(K) + " samples");
+    throw std::invalid_argument("ApplyImuErrors: the track's true rates are not " + std::to_string(n_imu) + " IMUs x " +
+                                std::to_string(K) + " samples");
   }
   tr->imu_names.clear();
   tr->calib_true.clear();
@@ -317,11 +316,11 @@ void ApplyImuErrors(const RigSpec& rig, double imu_rate_hz, uint64_t base_seed, 
   tr->a_bias = std::move(m.a_bias);
 }
 
-data::Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options,
-                    uint64_t base_seed, uint64_t track) {
+data::Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options, uint64_t base_seed,
+                          uint64_t track) {
   RigSimulator sim(rig);
-  const Motion mo = MakeMotion(motion, rig.screen.distance_m, options.duration_s,
-                               TrackStreamSeed(base_seed, track, kMotionStream));
+  const Motion mo =
+      MakeMotion(motion, rig.screen.distance_m, options.duration_s, TrackStreamSeed(base_seed, track, kMotionStream));
   return sim.Simulate(mo, options, base_seed, track);
 }
 

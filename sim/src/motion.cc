@@ -35,8 +35,7 @@ void Window(const MotionTerm& term, double t_s, double* w, double* w_dot) {
 }
 
 // Sum of terms and its time derivative.
-Eigen::Vector3d Sum(const std::vector<MotionTerm>& terms, double t_s, Eigen::Vector3d* dot,
-                    Eigen::Vector3d* ddot) {
+Eigen::Vector3d Sum(const std::vector<MotionTerm>& terms, double t_s, Eigen::Vector3d* dot, Eigen::Vector3d* ddot) {
   Eigen::Vector3d v = Eigen::Vector3d::Zero();
   if (dot) dot->setZero();
   if (ddot) ddot->setZero();
@@ -58,9 +57,8 @@ Eigen::Vector3d Sum(const std::vector<MotionTerm>& terms, double t_s, Eigen::Vec
 
 }  // namespace
 
-Motion::Motion(const Eigen::Matrix3d& R_w_rest, const Eigen::Vector3d& p_w_rest,
-               double max_angle_rad, std::vector<MotionTerm> rotation_terms,
-               std::vector<MotionTerm> translation_terms, double pivot_m)
+Motion::Motion(const Eigen::Matrix3d& R_w_rest, const Eigen::Vector3d& p_w_rest, double max_angle_rad,
+               std::vector<MotionTerm> rotation_terms, std::vector<MotionTerm> translation_terms, double pivot_m)
     : R_w_rest_(R_w_rest),
       p_w_rest_(p_w_rest),
       max_angle_rad_(max_angle_rad),
@@ -140,14 +138,13 @@ Eigen::Vector3d Motion::AccelerationW(double t_s, const Eigen::Matrix3d& R, cons
 }
 
 Eigen::Vector3d Motion::AccelerationW(double t_s) const {
-  if (pivot_m_ == 0.0) return AccelerationW(t_s, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(),
-                                            Eigen::Vector3d::Zero());
+  if (pivot_m_ == 0.0)
+    return AccelerationW(t_s, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   return AccelerationW(t_s, R_w_m(t_s), RateM(t_s), AngularAccelM(t_s));
 }
 
-Eigen::Vector3d SpecificForceM(const Eigen::Matrix3d& R_w_m, const Eigen::Vector3d& w_m,
-                               const Eigen::Vector3d& alpha_m, const Eigen::Vector3d& a_w,
-                               const Eigen::Vector3d& r_m) {
+Eigen::Vector3d SpecificForceM(const Eigen::Matrix3d& R_w_m, const Eigen::Vector3d& w_m, const Eigen::Vector3d& alpha_m,
+                               const Eigen::Vector3d& a_w, const Eigen::Vector3d& r_m) {
   return R_w_m.transpose() * (a_w + Eigen::Vector3d(0.0, 0.0, kGravity)) + alpha_m.cross(r_m) +
          w_m.cross(w_m.cross(r_m));
 }
@@ -156,8 +153,7 @@ Eigen::Vector3d Motion::SpecificForceM(double t_s, const Eigen::Vector3d& r_m) c
   return sim::SpecificForceM(R_w_m(t_s), RateM(t_s), AngularAccelM(t_s), AccelerationW(t_s), r_m);
 }
 
-void Motion::PoseAndRate(double t_s, Eigen::Matrix3d* R, Eigen::Vector3d* p,
-                         Eigen::Vector3d* w) const {
+void Motion::PoseAndRate(double t_s, Eigen::Matrix3d* R, Eigen::Vector3d* p, Eigen::Vector3d* w) const {
   Eigen::Vector3d phi_dot;
   const Eigen::Vector3d phi = Phi(t_s, &phi_dot);
   *R = R_w_rest_ * core::Exp(phi);
@@ -302,8 +298,7 @@ std::vector<MotionTerm> CalibrationTerms(double max_angle_rad, double target_rad
 Motion MakeMotion(const MotionParams& params, double distance_m, double duration_s, uint64_t seed) {
   CheckMotionParams(params, distance_m, duration_s);
   const double pivot_m = params.pivot_fraction * distance_m;
-  const MotionRest rest{RestOrientation(), Eigen::Vector3d(0.0, 0.0, distance_m), params.max_tilt_deg * kDeg,
-                        pivot_m};
+  const MotionRest rest{RestOrientation(), Eigen::Vector3d(0.0, 0.0, distance_m), params.max_tilt_deg * kDeg, pivot_m};
   const double f_hi = params.bandwidth_hz;
   const double f_lo = 0.25 * f_hi;
   const double target_rad_s = params.rate_rms_dps * kDeg;

@@ -34,8 +34,7 @@ MujocoModel MujocoModel::FromXmlString(const std::string& xml, const std::string
   return MujocoModel(m, name);
 }
 
-MujocoModel MujocoModel::FromFile(const std::string& path,
-                                  const std::map<std::string, std::string>& assets) {
+MujocoModel MujocoModel::FromFile(const std::string& path, const std::map<std::string, std::string>& assets) {
   // MuJoCo opens the file itself: only a regular file, so that its read cannot block.
   {
     std::error_code ec;
@@ -65,8 +64,8 @@ int MujocoModel::Id(int type, const std::string& name) const {
   const int id = mj_name2id(model_.get(), type, name.c_str());
   if (id < 0) {
     throw std::invalid_argument("MuJoCo model has no " +
-                                std::string(mju_type2Str(type) ? mju_type2Str(type) : "element") +
-                                " named '" + name + "'");
+                                std::string(mju_type2Str(type) ? mju_type2Str(type) : "element") + " named '" + name +
+                                "'");
   }
   return id;
 }

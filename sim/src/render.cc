@@ -75,21 +75,18 @@ struct Renderer::Gl {
   mjrContext context_mj;
 };
 
-Renderer::Renderer(const mjModel* m, const std::string& camera_name, int width_px, int height_px,
-                   bool lights)
+Renderer::Renderer(const mjModel* m, const std::string& camera_name, int width_px, int height_px, bool lights)
     : m_(m), width_px_(width_px), height_px_(height_px), lights_(lights) {
   if (!m) throw std::invalid_argument("Renderer: model is null");
   camera_id_ = mj_name2id(m, mjOBJ_CAMERA, camera_name.c_str());
   if (camera_id_ < 0) {
     throw std::invalid_argument("Renderer: the model has no camera named '" + camera_name + "'");
   }
-  if (width_px < 1 || height_px < 1 || width_px > m->vis.global.offwidth ||
-      height_px > m->vis.global.offheight) {
+  if (width_px < 1 || height_px < 1 || width_px > m->vis.global.offwidth || height_px > m->vis.global.offheight) {
     throw std::invalid_argument(
         "Renderer: image " + std::to_string(width_px) + " x " + std::to_string(height_px) +
-        " px does not fit the model's off-screen buffer " + std::to_string(m->vis.global.offwidth) +
-        " x " + std::to_string(m->vis.global.offheight) +
-        " (set <visual><global offwidth offheight/>)");
+        " px does not fit the model's off-screen buffer " + std::to_string(m->vis.global.offwidth) + " x " +
+        std::to_string(m->vis.global.offheight) + " (set <visual><global offwidth offheight/>)");
   }
   // 0: llvmpipe rasterises in the calling thread (one core per renderer, no hand-off between
   // threads): 6% faster than 1 with two renderers on two cores (bacsim run paper --tracks 12).
@@ -181,8 +178,7 @@ void Renderer::UseDepth(bool on) {
   // neither clears nor tests a depth-stencil word per pixel.
   const mjrContext& con = gl_->context_mj;
   glBindFramebuffer(GL_FRAMEBUFFER, con.offFBO);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
-                            on ? con.offDepthStencil : 0);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, on ? con.offDepthStencil : 0);
   depth_attached_ = on;
 }
 
@@ -250,8 +246,8 @@ void Renderer::SetMipmapping(bool on) {
 
 void Renderer::UploadTexture(int tex_id) {
   if (tex_id < 0 || tex_id >= m_->ntex) {
-    throw std::out_of_range("Renderer::UploadTexture: texture id " + std::to_string(tex_id) +
-                            " not in [0, " + std::to_string(m_->ntex) + ")");
+    throw std::out_of_range("Renderer::UploadTexture: texture id " + std::to_string(tex_id) + " not in [0, " +
+                            std::to_string(m_->ntex) + ")");
   }
   MakeCurrent();
   mjr_uploadTexture(m_, &gl_->context_mj, tex_id);

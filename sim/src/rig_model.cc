@@ -43,8 +43,8 @@ std::pair<int, int> PngSize(const std::string& bytes) {
 int NeedId(const mjModel* m, int type, const std::string& name, const std::string& file) {
   const int id = mj_name2id(m, type, name.c_str());
   if (id < 0) {
-    throw std::runtime_error("rig model '" + file + "': no " + std::string(mju_type2Str(type)) + " named '" +
-                             name + "'");
+    throw std::runtime_error("rig model '" + file + "': no " + std::string(mju_type2Str(type)) + " named '" + name +
+                             "'");
   }
   return id;
 }
@@ -56,13 +56,13 @@ int CheckImuSites(const mjModel* m, int needed, const std::string& file) {
   while (mj_name2id(m, mjOBJ_SITE, ImuSiteName(n).c_str()) >= 0) ++n;
   if (n == 0) {
     throw std::runtime_error("rig model '" + file +
-                             "' names no IMU site: the simulator looks for sites imu0, imu1, ... on body '" +
-                             kRigBody + "'");
+                             "' names no IMU site: the simulator looks for sites imu0, imu1, ... on body '" + kRigBody +
+                             "'");
   }
   if (n < needed) {
     throw std::runtime_error("rig model '" + file + "' has " + std::to_string(n) + " IMU sites (imu0..imu" +
-                             std::to_string(n - 1) + ") but the rig has " + std::to_string(needed) +
-                             " IMUs: site '" + ImuSiteName(n) + "' is missing");
+                             std::to_string(n - 1) + ") but the rig has " + std::to_string(needed) + " IMUs: site '" +
+                             ImuSiteName(n) + "' is missing");
   }
   for (int k = 0; k < std::max(needed, 1); ++k) {
     const std::string site = ImuSiteName(k);
@@ -162,10 +162,11 @@ MujocoModel LoadRigModel(const RigSpec& rig, const ScreenModel& screen) {
     throw std::runtime_error("rig model '" + file + "': joint '" + kRigJoint + "' must be the free joint of body '" +
                              kRigBody + "'");
   }
-  if (texture_size.first > 0 && (m->tex_width[tex] != texture_size.first || m->tex_height[tex] != texture_size.second)) {
+  if (texture_size.first > 0 &&
+      (m->tex_width[tex] != texture_size.first || m->tex_height[tex] != texture_size.second)) {
     throw std::runtime_error("rig model '" + file + "': texture '" + kScreenTexture + "' does not come from file " +
-                             kScreenTextureFile + " (the board image is " + std::to_string(texture_size.first) +
-                             " x " + std::to_string(texture_size.second) + " px, the texture " +
+                             kScreenTextureFile + " (the board image is " + std::to_string(texture_size.first) + " x " +
+                             std::to_string(texture_size.second) + " px, the texture " +
                              std::to_string(m->tex_width[tex]) + " x " + std::to_string(m->tex_height[tex]) + ")");
   }
 
@@ -190,8 +191,8 @@ MujocoModel LoadRigModel(const RigSpec& rig, const ScreenModel& screen) {
   m->geom_pos[3 * face] = 0.0;
   m->geom_pos[3 * face + 1] = 0.0;
   m->geom_pos[3 * face + 2] = -0.5 * screen.thickness_m;
-  m->geom_rbound[face] = 0.5 * std::sqrt(width_m * width_m + height_m * height_m +
-                                         screen.thickness_m * screen.thickness_m);
+  m->geom_rbound[face] =
+      0.5 * std::sqrt(width_m * width_m + height_m * height_m + screen.thickness_m * screen.thickness_m);
   m->geom_sameframe[face] = 0;
   // IMU k on site imu<k>: position and mounting R_m_i in {M}.
   for (size_t k = 0; k < rig.imus.size(); ++k) {

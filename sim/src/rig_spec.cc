@@ -51,8 +51,7 @@ void ValidateRigSpec(const RigSpec& rig) {
     }
     const double orth = (imu.R_m_i.transpose() * imu.R_m_i - Eigen::Matrix3d::Identity()).norm();
     if (orth > 1e-9 || imu.R_m_i.determinant() < 0.0) {
-      throw std::invalid_argument(who + ": R_m_i is not a rotation (|R^T R - I| = " +
-                                  std::to_string(orth) + ")");
+      throw std::invalid_argument(who + ": R_m_i is not a rotation (|R^T R - I| = " + std::to_string(orth) + ")");
     }
   }
   const CameraParams& c = rig.camera;
@@ -67,8 +66,7 @@ void ValidateRigSpec(const RigSpec& rig) {
   }
   if (!std::isfinite(c.time_offset_s)) throw std::invalid_argument("rig: camera time_offset_s");
   const ScreenParams& s = rig.screen;
-  if (!(s.distance_m > 0.0) || !(s.tag_size_m > 0.0) || s.rows < 1 || s.cols < 1 ||
-      !(s.gap_m >= 0.0)) {
+  if (!(s.distance_m > 0.0) || !(s.tag_size_m > 0.0) || s.rows < 1 || s.cols < 1 || !(s.gap_m >= 0.0)) {
     throw std::invalid_argument("rig: screen distance_m, tag_size_m > 0, rows, cols >= 1, gap_m >= 0");
   }
 }

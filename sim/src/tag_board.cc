@@ -20,8 +20,8 @@ constexpr int kBorderCells = 8;
 // any integer number of texture pixels per cell draws the layout exactly.
 int ToCells(double length_m, double cell_m, int min_cells, const char* what) {
   if (!(length_m >= 0.0)) {
-    throw std::invalid_argument(std::string("MakeTagBoard: ScreenParams.") + what +
-                                " must be >= 0, got " + std::to_string(length_m));
+    throw std::invalid_argument(std::string("MakeTagBoard: ScreenParams.") + what + " must be >= 0, got " +
+                                std::to_string(length_m));
   }
   const int n = static_cast<int>(std::lround(length_m / cell_m));
   return n < min_cells ? min_cells : n;
@@ -41,8 +41,8 @@ std::array<Eigen::Vector3d, 4> TagBoard::CornersW(int j) const {
   // Tag-frame corners (-s,+s), (+s,+s), (+s,-s), (-s,-s); R_w_tag = diag(1, -1, -1).
   const double s = 0.5 * params.tag_size_m;
   const Eigen::Vector3d& c = centers_w[j];
-  return {c + Eigen::Vector3d(-s, -s, 0.0), c + Eigen::Vector3d(s, -s, 0.0),
-          c + Eigen::Vector3d(s, s, 0.0), c + Eigen::Vector3d(-s, s, 0.0)};
+  return {c + Eigen::Vector3d(-s, -s, 0.0), c + Eigen::Vector3d(s, -s, 0.0), c + Eigen::Vector3d(s, s, 0.0),
+          c + Eigen::Vector3d(-s, s, 0.0)};
 }
 
 TagBoard MakeTagBoard(const ScreenParams& params) {
@@ -80,12 +80,11 @@ TagBoard MakeTagBoard(const ScreenParams& params) {
 
 void WriteTagBoardPng(const TagBoard& board, int px_per_cell, const std::string& path) {
   if (px_per_cell < 1) {
-    throw std::invalid_argument("WriteTagBoardPng: px_per_cell must be >= 1, got " +
-                                std::to_string(px_per_cell));
+    throw std::invalid_argument("WriteTagBoardPng: px_per_cell must be >= 1, got " + std::to_string(px_per_cell));
   }
   if (board.ids.size() != board.centers_w.size() || board.ids.empty()) {
-    throw std::invalid_argument("WriteTagBoardPng: board has " + std::to_string(board.ids.size()) +
-                                " ids and " + std::to_string(board.centers_w.size()) + " centres");
+    throw std::invalid_argument("WriteTagBoardPng: board has " + std::to_string(board.ids.size()) + " ids and " +
+                                std::to_string(board.centers_w.size()) + " centres");
   }
   std::unique_ptr<apriltag_family_t, FamilyDeleter> family(tag36h11_create());
   const double cell_m = board.params.tag_size_m / kBorderCells;
@@ -98,9 +97,8 @@ void WriteTagBoardPng(const TagBoard& board, int px_per_cell, const std::string&
   for (size_t j = 0; j < board.ids.size(); ++j) {
     const int id = board.ids[j];
     if (id < 0 || id >= static_cast<int>(family->ncodes)) {
-      throw std::invalid_argument("WriteTagBoardPng: tag id " + std::to_string(id) + " at index " +
-                                  std::to_string(j) + " is not in tag36h11 (0.." +
-                                  std::to_string(family->ncodes - 1) + ")");
+      throw std::invalid_argument("WriteTagBoardPng: tag id " + std::to_string(id) + " at index " + std::to_string(j) +
+                                  " is not in tag36h11 (0.." + std::to_string(family->ncodes - 1) + ")");
     }
     // Cell grid of the tag (total_width cells, white ring outside the black border ring), row 0
     // at the top of the tag as seen on the screen.

@@ -67,8 +67,7 @@ int TagCodeErrors(const GreyImage& image, const TagBoard& board, const Intrinsic
   return errors;
 }
 
-void PredictPose(const BoardPose& last, const BoardPose* before_last, Eigen::Matrix3d* R_w_m,
-                 Eigen::Vector3d* p_w_m) {
+void PredictPose(const BoardPose& last, const BoardPose* before_last, Eigen::Matrix3d* R_w_m, Eigen::Vector3d* p_w_m) {
   if (!before_last) {
     *R_w_m = last.R_w_m;
     *p_w_m = last.p_w_m;
@@ -80,9 +79,8 @@ void PredictPose(const BoardPose& last, const BoardPose* before_last, Eigen::Mat
   *p_w_m = 2.0 * last.p_w_m - before_last->p_w_m;
 }
 
-bool TrackTags(const GreyImage& image, const TagBoard& board, const Intrinsics& k,
-               const Eigen::Matrix3d& R_w_m, const Eigen::Vector3d& p_w_m,
-               const std::vector<int>& tag_ids, const TrackingParams& params,
+bool TrackTags(const GreyImage& image, const TagBoard& board, const Intrinsics& k, const Eigen::Matrix3d& R_w_m,
+               const Eigen::Vector3d& p_w_m, const std::vector<int>& tag_ids, const TrackingParams& params,
                std::vector<TagDetection>* detections) {
   detections->clear();
   if (tag_ids.empty()) return false;
@@ -105,7 +103,8 @@ bool TrackTags(const GreyImage& image, const TagBoard& board, const Intrinsics& 
     double edge_px = 0.0;
     for (int c = 0; c < 4; ++c) {
       const Eigen::Vector2d& u = t.corners_px[c];
-      inside = inside && u.x() >= kRoom && u.y() >= kRoom && u.x() <= k.width_px - kRoom && u.y() <= k.height_px - kRoom;
+      inside =
+          inside && u.x() >= kRoom && u.y() >= kRoom && u.x() <= k.width_px - kRoom && u.y() <= k.height_px - kRoom;
       edge_px = std::max(edge_px, (t.corners_px[(c + 1) % 4] - u).norm());
     }
     if (!inside) continue;
@@ -128,8 +127,7 @@ bool TrackTags(const GreyImage& image, const TagBoard& board, const Intrinsics& 
 }
 
 bool TrackedPoseFits(const BoardPose& pose, size_t tags_tracked, const TrackingParams& params) {
-  return static_cast<size_t>(pose.n_tags) == tags_tracked && pose.n_rejected == 0 &&
-         pose.rms_px <= params.max_rms_px;
+  return static_cast<size_t>(pose.n_tags) == tags_tracked && pose.n_rejected == 0 && pose.rms_px <= params.max_rms_px;
 }
 
 }  // namespace bacsim::sim

@@ -33,7 +33,7 @@ TEST(Csv, QuotesCommentsBlankLinesAndCrLf) {
 }
 
 TEST(Csv, HeaderDetectedRequiredOrNone) {
-  EXPECT_EQ(ParseCsv("t,x\n1,2\n", "d.csv").header, "t,x");  // not all numbers: a header
+  EXPECT_EQ(ParseCsv("t,x\n1,2\n", "d.csv").header, "t,x");    // not all numbers: a header
   EXPECT_EQ(ParseCsv("1,2\n3,4\n", "d.csv").rows.size(), 2u);  // all numbers: a record
   CsvOptions req;
   req.header = CsvHeader::kRequired;
@@ -70,7 +70,8 @@ TEST(Csv, NumbersParseWholeAndNameTheColumn) {
 }
 
 TEST(Csv, FilesAreReadWithASizeLimit) {
-  EXPECT_NE(MessageOf([] { ReadCsv("/nonexistent/x.csv"); }).find("/nonexistent/x.csv: cannot read"), std::string::npos);
+  EXPECT_NE(MessageOf([] { ReadCsv("/nonexistent/x.csv"); }).find("/nonexistent/x.csv: cannot read"),
+            std::string::npos);
   EXPECT_NE(MessageOf([] { ReadCsv("/dev/zero"); }).find("/dev/zero: not a regular file"), std::string::npos);
 }
 

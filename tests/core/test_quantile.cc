@@ -26,7 +26,7 @@ TEST(Median, IsTheMeanOfTheTwoMiddleValuesOfAnEvenCount) {
 
 TEST(UpperMedian, IsTheUpperOfTheTwoMiddleValuesAndAlwaysASampleValue) {
   EXPECT_DOUBLE_EQ(UpperMedian({7}), 7.0);
-  EXPECT_DOUBLE_EQ(UpperMedian({5, 1, 3}), 3.0);    // odd count: both medians agree
+  EXPECT_DOUBLE_EQ(UpperMedian({5, 1, 3}), 3.0);     // odd count: both medians agree
   EXPECT_DOUBLE_EQ(UpperMedian({4, 1, 3, 2}), 3.0);  // even count: 3, where Median gives 2.5
   EXPECT_TRUE(std::isnan(UpperMedian({})));
 }

@@ -12,15 +12,14 @@ namespace {
 ::testing::AssertionResult MatNear(const bc::Mat3& a, const bc::Mat3& b, double tol) {
   const double d = (a - b).cwiseAbs().maxCoeff();
   if (d <= tol) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "max |a - b| = " << d << " > " << tol << "\na =\n"
-                                       << a << "\nb =\n" << b;
+  return ::testing::AssertionFailure() << "max |a - b| = " << d << " > " << tol << "\na =\n" << a << "\nb =\n" << b;
 }
 
 ::testing::AssertionResult VecNear(const bc::Vec3& a, const bc::Vec3& b, double tol) {
   const double d = (a - b).norm();
   if (d <= tol) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "|a - b| = " << d << " > " << tol << "\na = "
-                                       << a.transpose() << "\nb = " << b.transpose();
+  return ::testing::AssertionFailure() << "|a - b| = " << d << " > " << tol << "\na = " << a.transpose()
+                                       << "\nb = " << b.transpose();
 }
 
 // Tangent vectors of the hard cases, each along a few directions.
@@ -55,7 +54,8 @@ TEST(So3, ExpIsRotation) {
 }
 
 TEST(So3, LogExpRoundTrip) {
-  for (const auto& v : HardCases()) EXPECT_TRUE(VecNear(bc::Log(bc::Exp(v)), v, 1e-9 + 1e-9 * v.norm())) << v.transpose();
+  for (const auto& v : HardCases())
+    EXPECT_TRUE(VecNear(bc::Log(bc::Exp(v)), v, 1e-9 + 1e-9 * v.norm())) << v.transpose();
 }
 
 TEST(So3, ExpLogRoundTrip) {
@@ -65,9 +65,8 @@ TEST(So3, ExpLogRoundTrip) {
   for (const auto& v : HardCases()) Rs.push_back(bc::Exp(v));
   for (int i = 0; i < 50; ++i) Rs.push_back(bc::Exp(bc::Vec3(g(rng), g(rng), g(rng))));
   // Exactly pi about several axes: Log must still return a valid rotation vector of length pi.
-  for (const bc::Vec3& a : std::vector<bc::Vec3>{bc::Vec3::UnitX(), bc::Vec3::UnitY(),
-                                                  bc::Vec3(1, 1, 0).normalized(),
-                                                  bc::Vec3(1, -2, 3).normalized()}) {
+  for (const bc::Vec3& a : std::vector<bc::Vec3>{bc::Vec3::UnitX(), bc::Vec3::UnitY(), bc::Vec3(1, 1, 0).normalized(),
+                                                 bc::Vec3(1, -2, 3).normalized()}) {
     const bc::Mat3 R = bc::Mat3::Identity() * -1.0 + 2.0 * a * a.transpose();  // rotation by pi
     Rs.push_back(R);
     EXPECT_NEAR(bc::Log(R).norm(), M_PI, 1e-12);

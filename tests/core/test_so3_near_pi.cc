@@ -38,7 +38,8 @@ TEST(So3NearPi, LogRecoversAngleAndAxis) {
     const bc::Vec3 expect = c.angle * c.axis;
     if (c.eps > 0.0) {
       // Not exactly pi: the sign is fixed by the skew part.
-      EXPECT_LT(RelErr(phi, expect), 1e-9) << "eps " << c.eps << ": " << phi.transpose() << " vs " << expect.transpose();
+      EXPECT_LT(RelErr(phi, expect), 1e-9)
+          << "eps " << c.eps << ": " << phi.transpose() << " vs " << expect.transpose();
     } else {
       // Exactly pi: +-axis are the same rotation.
       EXPECT_LT(std::min(RelErr(phi, expect), RelErr(phi, -expect)), 1e-9) << phi.transpose();
@@ -70,7 +71,8 @@ TEST(So3NearPi, RightJacobianMatchesCentralDifferences) {
     for (int j = 0; j < 3; ++j) {
       const bc::Vec3 d = h * bc::Vec3::Unit(j);
       const bc::Mat3 R0 = bc::Exp(phi);
-      J_num.col(j) = (bc::Log(R0.transpose() * bc::Exp(phi + d)) - bc::Log(R0.transpose() * bc::Exp(phi - d))) / (2 * h);
+      J_num.col(j) =
+          (bc::Log(R0.transpose() * bc::Exp(phi + d)) - bc::Log(R0.transpose() * bc::Exp(phi - d))) / (2 * h);
     }
     EXPECT_LT(RelErrM(J_num, bc::RightJacobian(phi)), 1e-8) << "eps " << c.eps;
   }

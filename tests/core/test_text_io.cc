@@ -127,11 +127,13 @@ TEST_F(TextIoTest, AnUncommittedOrFailedFileLeavesTheOldOneAndNoTemporary) {
 
 TEST_F(TextIoTest, InvalidUtf8IsFound) {
   EXPECT_EQ(InvalidUtf8At("plain"), std::string::npos);
-  EXPECT_EQ(InvalidUtf8At("gr\xc3\xbc\xc3\x9f" "e \xe2\x86\x92 \xf0\x9f\x99\x82"), std::string::npos);
+  EXPECT_EQ(InvalidUtf8At("gr\xc3\xbc\xc3\x9f"
+                          "e \xe2\x86\x92 \xf0\x9f\x99\x82"),
+            std::string::npos);
   EXPECT_EQ(InvalidUtf8At("t\xff\xfe"), 1u);
-  EXPECT_EQ(InvalidUtf8At("\xc0\xaf"), 0u);          // overlong '/'
-  EXPECT_EQ(InvalidUtf8At("ab\xed\xa0\x80"), 2u);    // a surrogate
-  EXPECT_EQ(InvalidUtf8At("x\xe2\x86"), 1u);         // cut short
+  EXPECT_EQ(InvalidUtf8At("\xc0\xaf"), 0u);        // overlong '/'
+  EXPECT_EQ(InvalidUtf8At("ab\xed\xa0\x80"), 2u);  // a surrogate
+  EXPECT_EQ(InvalidUtf8At("x\xe2\x86"), 1u);       // cut short
   EXPECT_EQ(Utf8Length("a\xc3\xbc", 1), 2u);
   EXPECT_EQ(Utf8Length("\xf0\x9f\x99\x82", 0), 4u);
   EXPECT_EQ(Utf8Length("\xf0\x9f\x99", 0), 0u);  // cut short

@@ -1,8 +1,9 @@
 // A track made without the simulator, for the data suite: rotation R_w_m(t) = Exp(phi(t)) with
 // phi a sum of sinusoids per axis (hand-held-like, 0.3-1.7 Hz), body rate from the exact
 // derivative w_m = J_r(phi) dphi/dt (right Jacobian of SO(3)), each IMU's true rate R_m_i^T w_m,
-// measured rate C0^-1 (w + b) + white noise (fixed seed), so that eq. (4) w = C0 w_meas - b holds. Camera frames at cam_rate_hz stamped on the
-// camera clock (exposure + time_offset_s), the reference the truth perturbed by sigma per axis.
+// measured rate C0^-1 (w + b) + white noise (fixed seed), so that eq. (4) w = C0 w_meas - b holds. Camera frames at
+// cam_rate_hz stamped on the camera clock (exposure + time_offset_s), the reference the truth perturbed by sigma per
+// axis.
 #pragma once
 
 #include <cmath>
@@ -18,9 +19,9 @@ struct SyntheticTrackOptions {
   double duration_s = 2.0;
   double imu_rate_hz = 342.0;
   double cam_rate_hz = 30.0;
-  double time_offset_s = 0.0;     // [s] camera clock minus IMU clock
-  double gyro_sigma = 0.005;      // [rad/s] white noise per sample
-  double ref_sigma_deg = 0.05;    // [deg] per-axis reference noise
+  double time_offset_s = 0.0;   // [s] camera clock minus IMU clock
+  double gyro_sigma = 0.005;    // [rad/s] white noise per sample
+  double ref_sigma_deg = 0.05;  // [deg] per-axis reference noise
   uint32_t seed = 1;
 };
 
@@ -44,7 +45,7 @@ inline Track SyntheticTrack(const SyntheticTrackOptions& o) {
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> unit(0.0, 1.0);
   const std::vector<core::Mat3> R_m_i = {core::Mat3::Identity(), core::Exp(core::Vec3(0.05, -0.03, 0.02)),
-                                           core::Exp(core::Vec3(-0.04, 0.02, 0.06))};
+                                         core::Exp(core::Vec3(-0.04, 0.02, 0.06))};
   const int n = static_cast<int>(R_m_i.size());
   for (int i = 0; i < n; ++i) {
     tr.imu_names.push_back("imu" + std::to_string(i));

@@ -107,8 +107,7 @@ TEST(CalibrationYaml, RoundTrip) {
   }
   std::remove(bias_path.c_str());
   std::remove(path.c_str());
-  EXPECT_THROW(CalibrationFromYaml("imu_count: 1\nimu0: {C: [[1, 0, 0]]}\n", "bad.yaml"),
-               std::runtime_error);
+  EXPECT_THROW(CalibrationFromYaml("imu_count: 1\nimu0: {C: [[1, 0, 0]]}\n", "bad.yaml"), std::runtime_error);
   EXPECT_THROW(ReadCalibrationYaml("/nonexistent/calib.yaml"), std::runtime_error);
 }
 

@@ -20,8 +20,10 @@ class DataDirTest : public ::testing::Test {
     unsetenv("BACSIM_DATA_DIR");
   }
   void TearDown() override {
-    if (had_) setenv("BACSIM_DATA_DIR", saved_.c_str(), 1);
-    else unsetenv("BACSIM_DATA_DIR");
+    if (had_)
+      setenv("BACSIM_DATA_DIR", saved_.c_str(), 1);
+    else
+      unsetenv("BACSIM_DATA_DIR");
   }
   std::string saved_;
   bool had_ = false;
@@ -37,8 +39,7 @@ TEST_F(DataDirTest, TheBuildTreesShareFolderTwoLevelsAboveATestProgram) {
   EXPECT_TRUE(fs::exists(fs::path(dir) / "models" / "bacsim_rig.xml"));
   EXPECT_TRUE(fs::exists(fs::path(dir) / "report" / "make_report.py"));
   // The first place tried is next to the program's own folder.
-  EXPECT_EQ(looked.find((exe.parent_path().parent_path() / "share" / "bacsim" / "scenarios/paper.yaml").string()),
-            0u)
+  EXPECT_EQ(looked.find((exe.parent_path().parent_path() / "share" / "bacsim" / "scenarios/paper.yaml").string()), 0u)
       << looked;
 }
 
@@ -46,7 +47,9 @@ TEST_F(DataDirTest, NowhereListsTheThreePlacesTried) {
   std::string looked;
   EXPECT_EQ(FindDataDir("no_such_file.yaml", &looked), "");
   size_t n = 0;
-  for (size_t at = looked.find("no_such_file.yaml"); at != std::string::npos; at = looked.find("no_such_file.yaml", at + 1)) ++n;
+  for (size_t at = looked.find("no_such_file.yaml"); at != std::string::npos;
+       at = looked.find("no_such_file.yaml", at + 1))
+    ++n;
   EXPECT_EQ(n, 3u) << looked;
 }
 

@@ -70,9 +70,8 @@ DatasetWriteOptions OptionsFor(const Track& t) {
 class DatasetTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::path(::testing::TempDir()) /
-           ("bacsim_dataset_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::path(::testing::TempDir()) / ("bacsim_dataset_" + std::to_string(::getpid()) + "_" +
+                                             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     testing::SyntheticTrackOptions o;
     o.duration_s = 2.0;
@@ -244,7 +243,9 @@ TEST_F(DatasetTest, FourColumnImuFilesAreRead) {
   EXPECT_EQ((ds.track.w_meas.w - track_.w_meas.w).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ(ds.a_meas.topRows(3).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ((ds.a_meas.bottomRows(3 * (track_.NumImus() - 1)) - options_.a_meas.bottomRows(3 * (track_.NumImus() - 1)))
-                .cwiseAbs().maxCoeff(), 0.0);  // the other IMUs keep their accelerometers
+                .cwiseAbs()
+                .maxCoeff(),
+            0.0);  // the other IMUs keep their accelerometers
 }
 
 TEST_F(DatasetTest, MalformedRowNamesFileAndLine) {
@@ -400,7 +401,8 @@ TEST_F(DatasetTest, ScalarYamlFifoAndFolderAreNamed) {
     std::ifstream in(truth);
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   }();
-  std::ofstream(truth) << "imus: [1, 2]\nepoch_ns: 1700000000000000000\nseed: 1\ntrack: 0\nimu_rate_hz: 342\nframes: false\n";
+  std::ofstream(truth)
+      << "imus: [1, 2]\nepoch_ns: 1700000000000000000\nseed: 1\ntrack: 0\nimu_rate_hz: 342\nframes: false\n";
   msg = ReadError();
   EXPECT_NE(msg.find("bacsim_truth.yaml: imus[0]: must be a map of keys, holding 'name'"), std::string::npos) << msg;
   fs::remove(truth);
@@ -472,8 +474,7 @@ TEST_F(DatasetTest, UnwritableOutputFolder) {
       WriteDataset((file / "out").string(), track_, rig_, options_);
       FAIL() << "no exception";
     } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find("cannot create output folder"), std::string::npos)
-          << e.what();
+      EXPECT_NE(std::string(e.what()).find("cannot create output folder"), std::string::npos) << e.what();
     }
     return;
   }

@@ -183,7 +183,8 @@ TEST(RecordingClockWrap, A32BitMicrosecondClockInAnNsFileIsUnwrapped) {
   EXPECT_EQ(r.imus[0].t_ns[400], kClockWrapNs);  // 2^32 us added
   EXPECT_NEAR(r.imus[1].gyro.t_s[400] - r.imus[1].gyro.t_s[399], 0.015, 1e-12);
   ASSERT_EQ(r.warnings.size(), 2u);
-  const std::string want = "imu0/data.csv:402: the clock wrapped (a 32-bit microsecond counter, 4294.967296 s); unwrapped";
+  const std::string want =
+      "imu0/data.csv:402: the clock wrapped (a 32-bit microsecond counter, 4294.967296 s); unwrapped";
   EXPECT_NE(r.warnings[0].find(want), std::string::npos) << r.warnings[0];
   EXPECT_NE(r.imus[0].counts.warnings[0].find(want), std::string::npos);
   EXPECT_NE(r.warnings[1].find("imu1/data.csv:402: the clock wrapped"), std::string::npos) << r.warnings[1];
@@ -231,9 +232,9 @@ TEST(RecordingClockWrap, ASecondsGyroLogIsUnwrappedEveryWrap) {
 TEST(RecordingClockWrap, AGenuineBackwardStepIsStillDropped) {
   const fs::path dir = Fresh("backward");
   std::vector<int64_t> t = Grid(1000, 200.0);
-  t.insert(t.begin() + 300, t[299] - 3000000);              // 3 ms back
-  t.insert(t.begin() + 600, t[599] - 1000000000000LL);     // 1000 s back
-  t.insert(t.begin() + 800, t[799] - kClockWrapNs / 2);    // half the wrap back
+  t.insert(t.begin() + 300, t[299] - 3000000);           // 3 ms back
+  t.insert(t.begin() + 600, t[599] - 1000000000000LL);   // 1000 s back
+  t.insert(t.begin() + 800, t[799] - kClockWrapNs / 2);  // half the wrap back
   WriteImu(dir / "mav0" / "imu0" / "data.csv", t);
   const Recording r = ReadRecording(dir.string());
   const SampleCounts& c = r.imus[0].counts;
@@ -272,7 +273,8 @@ TEST(RecordingTimeOffset, DeclaredOffsetsAreReadPerStream) {
   WriteAttitude(mav0 / "attitude0" / "data.csv", Grid(80, 40.0));
   WriteText(mav0 / "attitude0" / "sensor.yaml", "rate_hz: 40\nsigma_rad: 0.002\ntime_offset_s: 0.3\n");
   WriteGroundTruth17(mav0 / "state_groundtruth_estimate0" / "data.csv", Grid(400, 200.0));
-  WriteText(mav0 / "state_groundtruth_estimate0" / "sensor.yaml", "%YAML:1.0\nsigma_rad: 0.0001\ntime_offset_s: -0.02\n");
+  WriteText(mav0 / "state_groundtruth_estimate0" / "sensor.yaml",
+            "%YAML:1.0\nsigma_rad: 0.0001\ntime_offset_s: -0.02\n");
   const Recording r = ReadRecording(dir.string());
   ASSERT_EQ(r.imus.size(), 3u);
   EXPECT_TRUE(r.imus[0].has_time_offset());
@@ -357,7 +359,8 @@ Trajectory MakeTrajectory() {
 std::string Ns(int64_t ns) { return std::to_string(ns); }
 std::string Seconds(int64_t ns) {
   char s[40];
-  std::snprintf(s, sizeof s, "%lld.%09lld", static_cast<long long>(ns / 1000000000), static_cast<long long>(ns % 1000000000));
+  std::snprintf(s, sizeof s, "%lld.%09lld", static_cast<long long>(ns / 1000000000),
+                static_cast<long long>(ns % 1000000000));
   return s;
 }
 
@@ -371,7 +374,8 @@ void WriteLayout(const fs::path& file, const Trajectory& tr, const std::string& 
   if (layout == "attitude_cov")
     f << "#timestamp [ns],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z [],cov_xx [rad^2],cov_xy [rad^2],cov_xz [rad^2],"
          "cov_yy [rad^2],cov_yz [rad^2],cov_zz [rad^2]\n";
-  if (layout == "vicon") f << "#timestamp [ns], p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z []\n";
+  if (layout == "vicon")
+    f << "#timestamp [ns], p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z []\n";
   if (layout == "gt17")
     f << "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], "
          "v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], "
@@ -471,7 +475,8 @@ TEST(AttitudeLayouts, EveryLayoutOfOneTrajectoryReadsTheSame) {
 
   // A source folder, or its data.csv: the sensor.yaml beside it is read.
   WriteText(dir / "vicon0" / "sensor.yaml", "%YAML:1.0\nsensor_type: vicon\nrate_hz: 50\ntime_offset_s: 0.25\n");
-  for (const std::string& p : {(dir / "vicon0").string(), (dir / "vicon0").string() + "/", (dir / "vicon0" / "data.csv").string()}) {
+  for (const std::string& p :
+       {(dir / "vicon0").string(), (dir / "vicon0").string() + "/", (dir / "vicon0" / "data.csv").string()}) {
     const RecordedAttitude v = ReadAttitudeCsv(p);
     EXPECT_EQ(v.source, "vicon0") << p;
     EXPECT_EQ(v.file, (dir / "vicon0" / "data.csv").string()) << p;

@@ -29,8 +29,7 @@ TEST(TimeSync, RecoversKnownOffsetsWithinOneMillisecond) {
   int t = 0;
   for (double offset : {0.0073, -0.0121, 0.0, 0.0456}) {
     const Track tr = NoisyTrack(offset, t++);
-    const TimeOffsetEstimate est =
-        EstimateTimeOffset(tr.t_cam_s, tr.R_w_m_ref, tr.ref_valid, tr.w_meas);
+    const TimeOffsetEstimate est = EstimateTimeOffset(tr.t_cam_s, tr.R_w_m_ref, tr.ref_valid, tr.w_meas);
     EXPECT_NEAR(est.offset_s, offset, 1e-3) << "offset " << offset;
     std::printf("time offset %+.4f s: estimate %+.5f s, error %+.3f ms\n", offset, est.offset_s,
                 1e3 * (est.offset_s - offset));
@@ -45,16 +44,14 @@ TEST(TimeSync, SkipsInvalidFramesAndRejectsBadInput) {
   const TimeOffsetEstimate est = EstimateTimeOffset(tr.t_cam_s, tr.R_w_m_ref, tr.ref_valid, tr.w_meas);
   EXPECT_NEAR(est.offset_s, 0.0073, 1e-3);
   std::vector<bool> short_valid(3, true);
-  EXPECT_THROW(EstimateTimeOffset(tr.t_cam_s, tr.R_w_m_ref, short_valid, tr.w_meas),
-               std::invalid_argument);
+  EXPECT_THROW(EstimateTimeOffset(tr.t_cam_s, tr.R_w_m_ref, short_valid, tr.w_meas), std::invalid_argument);
   std::vector<bool> none(tr.ref_valid.size(), false);
   EXPECT_THROW(EstimateTimeOffset(tr.t_cam_s, tr.R_w_m_ref, none, tr.w_meas), std::invalid_argument);
   // Offset outside the search range: the peak is at the edge.
   const Track far = NoisyTrack(0.2, 8);
   TimeOffsetOptions o;
   o.max_offset_s = 0.05;
-  EXPECT_THROW(EstimateTimeOffset(far.t_cam_s, far.R_w_m_ref, far.ref_valid, far.w_meas, o),
-               std::invalid_argument);
+  EXPECT_THROW(EstimateTimeOffset(far.t_cam_s, far.R_w_m_ref, far.ref_valid, far.w_meas, o), std::invalid_argument);
 }
 
 // Smooth hand-like body rate (sum of incommensurate sinusoids per axis) at true time t.
@@ -87,7 +84,9 @@ TEST(TimeSync, GyroLogsOnSeparateClocksWithinAThirdOfAMillisecond) {
   // Different rates, unaligned axes, 3 rad/s vibration at 140 and 190 Hz on one, white noise of
   // 0.01 rad/s per sample: t_A = t_B + (offA - offB). The error is statistical (noise and the
   // vibration's residual after the low-pass), about 0.02-0.2 ms here.
-  struct Case { double off_a, off_b; };
+  struct Case {
+    double off_a, off_b;
+  };
   for (const Case c : {Case{0.0213, -0.0071}, Case{-0.3127, 0.25}, Case{5000.7311, 3.0}}) {
     const RateLog a = MakeLog(c.off_a, 400.0, Eigen::Matrix3d::Identity(), 0.0, 1);
     const RateLog b = MakeLog(c.off_b, 237.0, kTilted, 3.0, 2);

@@ -26,7 +26,8 @@ TEST(CalibrationEndToEnd, RenderedCameraRecoversMountingAndScale) {
                                        bc::Vec3(0.005, 0.009, -0.012)};
   const std::vector<bc::Vec3> cross = {bc::Vec3(0.006, -0.004, 0.009), bc::Vec3(-0.005, 0.008, -0.003),
                                        bc::Vec3(0.007, 0.003, -0.006)};
-  for (size_t i = 0; i < s.imus.size(); ++i) s.imus[i].errors.C = bacsim::noise::CFromScaleAndCrossAxis(scale[i], cross[i]);
+  for (size_t i = 0; i < s.imus.size(); ++i)
+    s.imus[i].errors.C = bacsim::noise::CFromScaleAndCrossAxis(scale[i], cross[i]);
   s.protocol.tracks = 1;
   s.protocol.aided_s = 2.0;
   s.protocol.open_loop_s = 0.5;

@@ -54,12 +54,14 @@ TEST(Compare, FlagsADegradedMethodAndPassesIdenticalRuns) {
   const auto same = brs::CompareTracks(a, a, {});
   EXPECT_TRUE(same.worse.empty());
   // Too few tracks: 2 / 2^8 * 9 >= 0.05, no verdict however large the change.
-  const auto few = brs::CompareTracks(Tracks(8, 2, 1.0), [&] {
-    auto t = Tracks(8, 2, 1.0);
-    for (auto& s : t)
-      for (double& v : s.angle_rad["bac"]) v *= 2.0;
-    return t;
-  }(), {});
+  const auto few = brs::CompareTracks(Tracks(8, 2, 1.0),
+                                      [&] {
+                                        auto t = Tracks(8, 2, 1.0);
+                                        for (auto& s : t)
+                                          for (double& v : s.angle_rad["bac"]) v *= 2.0;
+                                        return t;
+                                      }(),
+                                      {});
   EXPECT_TRUE(few.worse.empty());
   for (const auto& c : few.methods[1].cells) EXPECT_EQ(c.verdict, brs::kVerdictTooFew);
 }
@@ -70,10 +72,10 @@ TEST(Compare, RefusesOtherTracksAndOtherTruths) {
   EXPECT_NE(MessageOf([&] { brs::CompareTracks(a, b, {}); }).find("only in B: track 12"), std::string::npos);
   std::vector<std::string> notes;
   const auto diff = brs::TruthDifferences("name: x\nseed: 1\nprotocol: {bac_window: 30, tracks: 44}\n",
-                                         "name: y\nseed: 7\nprotocol: {bac_window: 2, tracks: 44}\n", &notes);
+                                          "name: y\nseed: 7\nprotocol: {bac_window: 2, tracks: 44}\n", &notes);
   EXPECT_EQ(diff, std::vector<std::string>{"seed: 1 vs 7"});
   EXPECT_EQ(notes, (std::vector<std::string>{"name: x vs y", "protocol.bac_window: 30 vs 2"}));
   const auto imu = brs::TruthDifferences("imus: [{name: imu0, bias_drift: {sigma: [1, 2, 3]}}]\n",
-                                        "imus: [{name: imu0, bias_drift: {sigma: [1, 5, 3]}}]\n", nullptr);
+                                         "imus: [{name: imu0, bias_drift: {sigma: [1, 5, 3]}}]\n", nullptr);
   EXPECT_EQ(imu, std::vector<std::string>{"imus[0].bias_drift.sigma[1]: 2 vs 5"});
 }

@@ -86,8 +86,10 @@ fs::path Write(const std::string& name, const Spec& s) {
         const int64_t ns = kEpochNs + static_cast<int64_t>(std::llround((t + s.ref_offset_s) * 1e9));
         f << ns << ",";
         const Eigen::Quaterniond qo = s.inverted ? q.conjugate() : q;
-        if (s.xyzw) f << q.x() << "," << q.y() << "," << q.z() << "," << q.w() << "\n";
-        else f << qo.w() << "," << qo.x() << "," << qo.y() << "," << qo.z() << "\n";
+        if (s.xyzw)
+          f << q.x() << "," << q.y() << "," << q.z() << "," << q.w() << "\n";
+        else
+          f << qo.w() << "," << qo.x() << "," << qo.y() << "," << qo.z() << "\n";
       }
       const Eigen::Vector3d w = BodyRate(t + 0.5 * dt) * dt;
       q = (q * Eigen::Quaterniond(Eigen::AngleAxisd(w.norm(), w.normalized()))).normalized();
@@ -256,8 +258,7 @@ TEST(StageANoise, AllanDensitiesFromTheStillSegmentPerImuAndAxis) {
   EXPECT_NEAR(e.t1_s, kStillS, 1.0);
   ASSERT_EQ(e.density.size(), N.size());
   for (size_t i = 0; i < N.size(); ++i)
-    for (int a = 0; a < 3; ++a)
-    {
+    for (int a = 0; a < 3; ++a) {
       EXPECT_NEAR(e.density[i](a) / N[i](a), 1.0, 0.10) << "imu" << i << " axis " << a;
       std::printf("imu%zu axis %d: Allan density / true %.3f\n", i, a, e.density[i](a) / N[i](a));
     }

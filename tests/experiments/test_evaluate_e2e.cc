@@ -73,17 +73,17 @@ struct Shape {
   double seconds = 16.0;  // [s] of recording: one window of 10 s aided + 5 s open loop per 15 s
   int tracks = 4;         // recordings (tracks) compared
   std::vector<double> imu_offsets_s = {0.0, 0.0237, -0.0291};  // t_imuK = t_true + offset
-  double drop = 0.01;  // share of IMU rows dropped
-  double dup = 0.01;   // share of IMU rows written twice
-  bool attitude = true;          // attitude0 at 10 Hz (the camera's every third frame)
+  double drop = 0.01;                                          // share of IMU rows dropped
+  double dup = 0.01;                                           // share of IMU rows written twice
+  bool attitude = true;                                        // attitude0 at 10 Hz (the camera's every third frame)
   double attitude_offset_s = 0.7;
   enum class Truth { kNone, kImuRate, kOnlySource } truth = Truth::kImuRate;
-  double truth_offset_s = 0.0;   // the ground truth's clock
-  bool vicon = false;            // vicon0 at 100 Hz, EuRoC's raw layout, the only source
+  double truth_offset_s = 0.0;  // the ground truth's clock
+  bool vicon = false;           // vicon0 at 100 Hz, EuRoC's raw layout, the only source
   double vicon_offset_s = 0.0;
-  int weak_imu = -1;             // this IMU's rates drowned in noise (left out)
-  double weak_noise = 0.0;       // [rad/s] per-axis white noise added to it
-  bool hand_typed = false;       // imu1: rows typed twice, single samples missing, a wrapping 32-bit us clock
+  int weak_imu = -1;                       // this IMU's rates drowned in noise (left out)
+  double weak_noise = 0.0;                 // [rad/s] per-axis white noise added to it
+  bool hand_typed = false;                 // imu1: rows typed twice, single samples missing, a wrapping 32-bit us clock
   std::map<std::string, double> declared;  // --time-offset given to evaluate
 };
 
@@ -153,7 +153,7 @@ void WriteImus(const fs::path& mav0, const bd::Track& t, const Shape& s, uint32_
     for (int k = 0; k < t.NumImuSamples(); ++k) {
       const double p = u(rng);
       if (k > 0 && k + 1 < t.NumImuSamples() && p < s.drop) continue;  // dropped
-      if (typed && k % 997 == 500) continue;                            // one sample missing
+      if (typed && k % 997 == 500) continue;                           // one sample missing
       const int copies = p > 1.0 - s.dup || (typed && k % 1009 == 300) ? 2 : 1;
       Eigen::Vector3d w = t.w_meas.w.block<3, 1>(3 * i, k);
       if (i == s.weak_imu) w += Eigen::Vector3d(weak(rng), weak(rng), weak(rng));
@@ -231,17 +231,19 @@ std::string CalibrationFile(const fs::path& root, int imus) {
   const bd::Track cal = Simulate(imus, 30.0, 100);
   std::vector<bf::OrientationReference> refs;
   for (int j = 0; j < cal.NumFrames(); j += 3)
-    if (cal.ref_valid[j]) refs.push_back({cal.t_cam_exposure_s[j], cal.R_w_m_ref[j], bc::Mat3::Identity() * std::pow(kSigmaDeg * kDeg, 2)});
+    if (cal.ref_valid[j])
+      refs.push_back({cal.t_cam_exposure_s[j], cal.R_w_m_ref[j], bc::Mat3::Identity() * std::pow(kSigmaDeg * kDeg, 2)});
   fs::create_directories(root);
   const std::string path = (root / "calib.yaml").string();
-  bd::WriteCalibrationYaml(bf::CalibrateStageA(cal.w_meas, refs, std::vector<bf::ImuNoiseDensities>(cal.NumImus())), path);
+  bd::WriteCalibrationYaml(bf::CalibrateStageA(cal.w_meas, refs, std::vector<bf::ImuNoiseDensities>(cal.NumImus())),
+                           path);
   return path;
 }
 
 // The clean path of one track: what evaluate should reproduce, scored in memory on true clocks
 // (the weak IMU, which evaluate leaves out, left out here too).
 bpl::ScoredTrack Clean(const bd::Track& t_all, const std::vector<bf::OrientationReference>& refs, const Shape& s,
-                      const bf::StageAResult& calib, double t0) {
+                       const bf::StageAResult& calib, double t0) {
   std::vector<int> keep;
   for (int i = 0; i < t_all.NumImus(); ++i)
     if (i != s.weak_imu) keep.push_back(i);
@@ -259,7 +261,8 @@ bpl::ScoredTrack Clean(const bd::Track& t_all, const std::vector<bf::Orientation
   t.w_meas.w = w;
   std::vector<bf::OrientationReference> aided;
   for (const auto& r : refs)
-    if (r.t_s >= t0 - 1e-9 && r.t_s <= t0 + 10.0 + 1e-9) aided.push_back(r);  // the reference on the bound in, as evaluate does
+    if (r.t_s >= t0 - 1e-9 && r.t_s <= t0 + 10.0 + 1e-9)
+      aided.push_back(r);  // the reference on the bound in, as evaluate does
   bf::StageCOptions c_opt;
   if (s.weak_imu == 1 || s.weak_imu == 2) c_opt.bac2_imus = {};
   double aided_end = t0 + 10.0;
@@ -270,7 +273,7 @@ bpl::ScoredTrack Clean(const bd::Track& t_all, const std::vector<bf::Orientation
     std::vector<Eigen::Matrix3d> Rq;
     for (const auto& r : refs) tq.push_back(r.t_s), Rq.push_back(r.R_w_m);
     for (int k = 0; k < t.NumImuSamples(); ++k)  // the truth where the 10 Hz samples cover it
-      t.R_w_m[k] = t.t_imu_s[k] <= tq.front() ? Rq.front()
+      t.R_w_m[k] = t.t_imu_s[k] <= tq.front()  ? Rq.front()
                    : t.t_imu_s[k] >= tq.back() ? Rq.back()
                                                : bf::InterpolateRotation(tq, Rq, t.t_imu_s[k]);
   }
@@ -281,7 +284,7 @@ bpl::ScoredTrack Clean(const bd::Track& t_all, const std::vector<bf::Orientation
   weighting.fixed_sigma_rad = (s.truth == Shape::Truth::kOnlySource ? 0.03 : kSigmaDeg) * kDeg;
   if (s.vicon)
     return bpl::ScoreTrack(t, aided, calibs, dens, c_opt, aided_end, 5.0, 0, refs,
-                          (refs.back().t_s - refs.front().t_s) / (refs.size() - 1), weighting);
+                           (refs.back().t_s - refs.front().t_s) / (refs.size() - 1), weighting);
   return bpl::ScoreTrack(t, aided, calibs, dens, c_opt, aided_end, 5.0, 0, {}, 0.0, weighting);
 }
 
@@ -351,7 +354,8 @@ Agreement Compare(const fs::path& root, const Shape& s) {
     const fs::path dir = root / ("rec" + std::to_string(tr));
     WriteRecording(dir, t, refs, 10 + tr, s);
     const std::string who = s.name + " track " + std::to_string(tr);
-    const bpl::EvaluateResult r = bpl::EvaluateRecording(dir.string(), (root / ("out" + std::to_string(tr))).string(), opt);
+    const bpl::EvaluateResult r =
+        bpl::EvaluateRecording(dir.string(), (root / ("out" + std::to_string(tr))).string(), opt);
     CheckOffsets(r, s, who, &out);
     EXPECT_TRUE(r.suspect.empty()) << who << ": " << (r.suspect.empty() ? "" : r.suspect[0]);
     EXPECT_EQ(r.synced.has_truth, s.truth != Shape::Truth::kNone && !s.vicon) << who;
@@ -378,44 +382,45 @@ Agreement Compare(const fs::path& root, const Shape& s) {
     // moves out of the data is not used), here on the true clock.
     double t_first = refs.front().t_s;
     for (const auto& ref : refs)
-      if (std::abs(ref.t_s - r.synced.refs.front().t_s) < std::abs(t_first - r.synced.refs.front().t_s)) t_first = ref.t_s;
-    const double t_end = s.truth == Shape::Truth::kImuRate ? std::min(t.t_imu_s.back(), refs.back().t_s + 5.0)
-                                                           : refs.back().t_s;
+      if (std::abs(ref.t_s - r.synced.refs.front().t_s) < std::abs(t_first - r.synced.refs.front().t_s))
+        t_first = ref.t_s;
+    const double t_end =
+        s.truth == Shape::Truth::kImuRate ? std::min(t.t_imu_s.back(), refs.back().t_s + 5.0) : refs.back().t_s;
     const size_t windows = static_cast<size_t>((t_end - t_first + 1e-6) / 15.0);
     EXPECT_EQ(r.windows.size(), windows) << who;
     if (r.windows.size() != windows) return out;
     for (size_t w = 0; w < windows; ++w) {
-    EXPECT_FALSE(r.windows[w].excluded) << r.windows[w].exclusion_reason;
-    const bpl::ScoredTrack clean = Clean(t, refs, s, calib, t_first + 15.0 * w);
-    ++out.windows;
-    out.same_bac_choice += SameChoice(clean.scores.bac_imu, r.windows[w].bac_imu, s);
-    for (const auto& [method, ang] : clean.scores.angle_rad) {
-      const std::string name = RecordingName(method, s);
-      if (!r.windows[w].angle_rad.count(name)) {
-        EXPECT_TRUE(method == "oracle" && !r.synced.has_truth) << who << ": " << name << " not scored";
-        continue;
+      EXPECT_FALSE(r.windows[w].excluded) << r.windows[w].exclusion_reason;
+      const bpl::ScoredTrack clean = Clean(t, refs, s, calib, t_first + 15.0 * w);
+      ++out.windows;
+      out.same_bac_choice += SameChoice(clean.scores.bac_imu, r.windows[w].bac_imu, s);
+      for (const auto& [method, ang] : clean.scores.angle_rad) {
+        const std::string name = RecordingName(method, s);
+        if (!r.windows[w].angle_rad.count(name)) {
+          EXPECT_TRUE(method == "oracle" && !r.synced.has_truth) << who << ": " << name << " not scored";
+          continue;
+        }
+        // The hybrids weigh the window by the reference's covariance, which the clean path here
+        // does not pass (a uniform default) while evaluate reads attitude0's: compared elsewhere.
+        if (method == "mse_weighted" || method == "pruned_ave") continue;
+        // BAC and the oracle are compared where both paths chose the same axes (a near tie flips
+        // with any perturbation, and a flipped choice is another estimate); how often they agree
+        // is asserted below.
+        if ((method == "bac" && !SameChoice(clean.scores.bac_imu, r.windows[w].bac_imu, s)) ||
+            (method == "oracle" && !SameChoice(clean.scores.oracle_imu, r.windows[w].oracle_imu, s)))
+          continue;
+        const auto& got = r.windows[w].angle_rad.at(name);
+        for (double h : {1.0, 2.0, 5.0}) {
+          size_t q = 0;
+          while (q < clean.scores.horizons_s.size() && std::abs(clean.scores.horizons_s[q] - h) > 1e-9) ++q;
+          EXPECT_LT(q, got.size()) << who;
+          EXPECT_LT(q, clean.scores.horizons_s.size()) << who;
+          if (q >= got.size() || q >= clean.scores.horizons_s.size()) continue;
+          out.worst_track_rel = std::max(out.worst_track_rel, std::abs(got[q] - ang[q]) / ang[q]);
+          mean[name][h].first += got[q] / (tracks * windows);
+          mean[name][h].second += ang[q] / (tracks * windows);
+        }
       }
-      // The hybrids weigh the window by the reference's covariance, which the clean path here
-      // does not pass (a uniform default) while evaluate reads attitude0's: compared elsewhere.
-      if (method == "mse_weighted" || method == "pruned_ave") continue;
-      // BAC and the oracle are compared where both paths chose the same axes (a near tie flips
-      // with any perturbation, and a flipped choice is another estimate); how often they agree
-      // is asserted below.
-      if ((method == "bac" && !SameChoice(clean.scores.bac_imu, r.windows[w].bac_imu, s)) ||
-          (method == "oracle" && !SameChoice(clean.scores.oracle_imu, r.windows[w].oracle_imu, s)))
-        continue;
-      const auto& got = r.windows[w].angle_rad.at(name);
-      for (double h : {1.0, 2.0, 5.0}) {
-        size_t q = 0;
-        while (q < clean.scores.horizons_s.size() && std::abs(clean.scores.horizons_s[q] - h) > 1e-9) ++q;
-        EXPECT_LT(q, got.size()) << who;
-        EXPECT_LT(q, clean.scores.horizons_s.size()) << who;
-        if (q >= got.size() || q >= clean.scores.horizons_s.size()) continue;
-        out.worst_track_rel = std::max(out.worst_track_rel, std::abs(got[q] - ang[q]) / ang[q]);
-        mean[name][h].first += got[q] / (tracks * windows);
-        mean[name][h].second += ang[q] / (tracks * windows);
-      }
-    }
     }
   }
   for (const auto& [method, by_h] : mean)
@@ -426,10 +431,11 @@ Agreement Compare(const fs::path& root, const Shape& s) {
         out.worst_what = method + " at " + std::to_string(h) + " s";
       }
     }
-  std::printf("%s: worst offset error %.4f ms; mean scores within %.2f %% of the clean path (%s; single tracks "
-              "within %.1f %%); the same BAC choice in %d of %d windows\n", s.name.c_str(), out.worst_offset_ms,
-              100.0 * out.worst_rel, out.worst_what.c_str(), 100.0 * out.worst_track_rel, out.same_bac_choice,
-              out.windows);
+  std::printf(
+      "%s: worst offset error %.4f ms; mean scores within %.2f %% of the clean path (%s; single tracks "
+      "within %.1f %%); the same BAC choice in %d of %d windows\n",
+      s.name.c_str(), out.worst_offset_ms, 100.0 * out.worst_rel, out.worst_what.c_str(), 100.0 * out.worst_track_rel,
+      out.same_bac_choice, out.windows);
   return out;
 }
 
@@ -513,7 +519,9 @@ TEST(EvaluateEndToEnd, HandTypedDuplicatesGapsAndAWrappedClock) {
   EXPECT_EQ(c.non_monotonic, 0);
   EXPECT_EQ(rec.imus[1].gyro.t_s.size(), rec.imus[0].gyro.t_s.size() - static_cast<size_t>(c.missing));
   bool named = false;
-  for (const auto& w : rec.warnings) named = named || (w.find("imu1/data.csv:" + std::to_string(c.first_wrap_line)) != std::string::npos && w.find("wrap") != std::string::npos);
+  for (const auto& w : rec.warnings)
+    named = named || (w.find("imu1/data.csv:" + std::to_string(c.first_wrap_line)) != std::string::npos &&
+                      w.find("wrap") != std::string::npos);
   EXPECT_TRUE(named) << "no warning naming the wrapped row";
   fs::remove_all(dir);
 }

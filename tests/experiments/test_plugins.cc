@@ -22,9 +22,9 @@ namespace bc = bacsim::core;
 namespace {
 constexpr double kImuHz = 342.0, kCamHz = 30.0;
 
-const bool kThrower = bf::RegisterEstimator("test_thrower", "always throws", [](const bf::WindowEvidence&) -> bf::LinearFusion {
-  throw std::runtime_error("deliberate failure");
-});
+const bool kThrower = bf::RegisterEstimator(
+    "test_thrower", "always throws",
+    [](const bf::WindowEvidence&) -> bf::LinearFusion { throw std::runtime_error("deliberate failure"); });
 const bool kNan = bf::RegisterEstimator("test_nan", "NaN map", [](const bf::WindowEvidence& ev) {
   auto f = bf::MakeAve(ev.calibs, ev.biases);
   f.M(0, 0) = std::numeric_limits<double>::quiet_NaN();
@@ -33,11 +33,12 @@ const bool kNan = bf::RegisterEstimator("test_nan", "NaN map", [](const bf::Wind
 
 // Streaming plug-ins: AVE streamed sample by sample, which must score as the built-in AVE, and one
 // whose factory throws, which is named and left out.
-const bool kStreamAve = bf::RegisterStreamingEstimator("test_stream_ave", "AVE streamed", [](const bf::StreamContext& c) {
-  const auto f = bf::MakeAve(c.evidence.calibs, c.evidence.biases);
-  return std::make_unique<bf::PerSampleStream>(static_cast<int>(c.evidence.calibs.size()), c.hold,
-                                               [f](const Eigen::VectorXd& w) { return f.Apply(w); });
-});
+const bool kStreamAve =
+    bf::RegisterStreamingEstimator("test_stream_ave", "AVE streamed", [](const bf::StreamContext& c) {
+      const auto f = bf::MakeAve(c.evidence.calibs, c.evidence.biases);
+      return std::make_unique<bf::PerSampleStream>(static_cast<int>(c.evidence.calibs.size()), c.hold,
+                                                   [f](const Eigen::VectorXd& w) { return f.Apply(w); });
+    });
 const bool kStreamThrower = bf::RegisterStreamingEstimator(
     "test_stream_thrower", "throws", [](const bf::StreamContext&) -> std::unique_ptr<bf::StreamingEstimator> {
       throw std::runtime_error("deliberate streaming failure");
@@ -143,7 +144,8 @@ TEST(Plugins, AStreamingPluginIsScoredLikeTheBuiltInMethods) {
       EXPECT_NEAR(r.angle_rad.at("test_stream_ave")[q], r.angle_rad.at("ave")[q], 1e-13);
     EXPECT_FALSE(r.angle_rad.count("test_stream_thrower"));
     ASSERT_TRUE(r.failed_methods.count("test_stream_thrower"));
-    EXPECT_EQ(r.failed_methods.at("test_stream_thrower"), "estimator 'test_stream_thrower': deliberate streaming failure");
+    EXPECT_EQ(r.failed_methods.at("test_stream_thrower"),
+              "estimator 'test_stream_thrower': deliberate streaming failure");
   }
 }
 

@@ -119,8 +119,12 @@ const char* kCollection =
     "      - flight3\n";
 
 // The pooled files a run writes, and those of the sessions.
-const std::vector<std::string> kPooledFiles = {"tracks.csv", "axis_choice.csv", "exclusions.csv", "summary.json",
-                                               "sessions.csv", "sessions/morning/summary.json",
+const std::vector<std::string> kPooledFiles = {"tracks.csv",
+                                               "axis_choice.csv",
+                                               "exclusions.csv",
+                                               "summary.json",
+                                               "sessions.csv",
+                                               "sessions/morning/summary.json",
                                                "sessions/afternoon/summary.json"};
 
 class SessionsE2e : public ::testing::Test {
@@ -210,7 +214,8 @@ TEST_F(SessionsE2e, PoolIsThePerRecordingWindowsRenumbered) {
   }
   // sessions.csv: a row per session, method and report horizon, from those summaries.
   const std::string csv = Slurp(out / "sessions.csv");
-  EXPECT_EQ(csv.rfind("session,recordings,windows_included,method,horizon_s,mean_rad,improvement_pct,verdict\n", 0), 0u);
+  EXPECT_EQ(csv.rfind("session,recordings,windows_included,method,horizon_s,mean_rad,improvement_pct,verdict\n", 0),
+            0u);
   const auto* bac = whole_.sessions[0].summary.Find("bac");
   ASSERT_NE(bac, nullptr);
   EXPECT_NE(csv.find("morning,2," + std::to_string(whole_.sessions[0].windows_included) + ",bac,1,"), std::string::npos)
@@ -301,13 +306,15 @@ TEST_F(SessionsE2e, AFolderOfAnotherCollectionOrOptionsIsRefused) {
   const fs::path full = root_ / "full";
   fs::create_directories(full);
   WriteFile(full / "keep.txt", "mine\n");
-  EXPECT_NE(MessageOf([&] { bpl::RunSessions((root_ / "collection.yaml").string(), full.string(), Options()); })
-                .find("is not empty and holds no collection"),
+  EXPECT_NE(MessageOf([&] {
+              bpl::RunSessions((root_ / "collection.yaml").string(), full.string(), Options());
+            }).find("is not empty and holds no collection"),
             std::string::npos);
   o = Options();
   o.resume = true;
-  EXPECT_NE(MessageOf([&] { bpl::RunSessions((root_ / "collection.yaml").string(), (root_ / "nothing").string(), o); })
-                .find("--resume"),
+  EXPECT_NE(MessageOf([&] {
+              bpl::RunSessions((root_ / "collection.yaml").string(), (root_ / "nothing").string(), o);
+            }).find("--resume"),
             std::string::npos);
   EXPECT_FALSE(fs::exists(root_ / "nothing"));
 }
@@ -342,7 +349,8 @@ TEST_F(SessionsE2e, ABadCollectionNamesFileLineAndKey) {
                 .find(b + ":2: 'sessions[0].calibration': missing"),
             std::string::npos);
   EXPECT_NE(message(head).find(b + ":2: 'sessions[0].recordings': missing"), std::string::npos);
-  EXPECT_NE(message(head + "    recordings: [cal_morning]\n").find("is also a calibration recording"), std::string::npos);
+  EXPECT_NE(message(head + "    recordings: [cal_morning]\n").find("is also a calibration recording"),
+            std::string::npos);
 }
 
 // Trust: a recording that fails withholds the pooled verdict, naming it; with accept_suspect it is
@@ -410,8 +418,9 @@ TEST_F(SessionsE2e, FailedAndSuspectRecordingsWithholdTheVerdictOrAreLeftOut) {
             "off (test)");
   const bpl::SessionsResult a_acc = bpl::RunSessions(coll.string(), out.string(), o);
   ASSERT_EQ(a_acc.left_out.size(), 3u);
-  EXPECT_EQ(a_acc.left_out[1], "afternoon/flight3: its session's stage A (evaluate flight3 --calibration "
-                               "cal_afternoon) is suspect: stage A's chi2 is off (test)");
+  EXPECT_EQ(a_acc.left_out[1],
+            "afternoon/flight3: its session's stage A (evaluate flight3 --calibration "
+            "cal_afternoon) is suspect: stage A's chi2 is off (test)");
   EXPECT_EQ(a_acc.sessions[1].recordings, 0);
   EXPECT_FALSE(a_acc.sessions[1].summarized);
   EXPECT_NE(Slurp(out / "sessions.csv").find("afternoon,0,0,,,,,no window included\n"), std::string::npos);

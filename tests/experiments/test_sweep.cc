@@ -70,7 +70,8 @@ TEST(Sweep, ABadPointStopsTheSweepBeforeAnythingRuns) {
   brn::SweepOptions o;
   o.out_dir = out.string();
   o.progress = false;
-  const std::string e = ErrorOf([&] { brn::RunSweep(paper, {brs::ParseSweepAxis("camera.pixel_noise_sigma=1,-1")}, o); });
+  const std::string e =
+      ErrorOf([&] { brn::RunSweep(paper, {brs::ParseSweepAxis("camera.pixel_noise_sigma=1,-1")}, o); });
   EXPECT_NE(e.find("camera.pixel_noise_sigma"), std::string::npos) << e;
   EXPECT_FALSE(fs::exists(out));
 }
@@ -95,9 +96,20 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
   EXPECT_EQ(csv, Slurp(tmp / "t2" / "sweep.csv"));
   const auto rows = CsvRows(csv);
   ASSERT_FALSE(rows.empty());
-  const std::vector<std::string> header = {"point", "protocol.bac_window", "method", "horizon_s", "mean_rad",
-                                           "baseline_mean_rad", "improvement_pct", "ci_lo", "ci_hi", "p_holm",
-                                           "verdict", "better_up_to_s", "agreement_all_axes", "tracks_included"};
+  const std::vector<std::string> header = {"point",
+                                           "protocol.bac_window",
+                                           "method",
+                                           "horizon_s",
+                                           "mean_rad",
+                                           "baseline_mean_rad",
+                                           "improvement_pct",
+                                           "ci_lo",
+                                           "ci_hi",
+                                           "p_holm",
+                                           "verdict",
+                                           "better_up_to_s",
+                                           "agreement_all_axes",
+                                           "tracks_included"};
   EXPECT_EQ(rows[0], header);
   // 2 points x 12 tested methods (bac, bac2, oracle, imu0-2, then the registered mse_weighted,
   // pruned_ave, noise_weighted and the streaming median_axes, kf_virtual_gyro, bac_online) x the
@@ -113,13 +125,12 @@ TEST(Sweep, EndToEndIsThreadCountIndependentAndResumes) {
     EXPECT_EQ(rows[i][13], "3");
     methods.insert(rows[i][2]);
   }
-  EXPECT_EQ(methods, (std::set<std::string>{"bac", "bac2", "oracle", "imu0", "imu1", "imu2", "mse_weighted",
-                                            "pruned_ave", "noise_weighted", "median_axes", "kf_virtual_gyro",
-                                            "bac_online"}));
+  EXPECT_EQ(methods,
+            (std::set<std::string>{"bac", "bac2", "oracle", "imu0", "imu1", "imu2", "mse_weighted", "pruned_ave",
+                                   "noise_weighted", "median_axes", "kf_virtual_gyro", "bac_online"}));
   // The window changes BAC but not the single IMUs.
   EXPECT_EQ(rows[1 + 6 * 2 - 1][4], rows[1 + 24 + 6 * 2 - 1][4]);  // imu2 at 1 s
-  for (const char* f : {"sweep.json", "sweep.id", "sweep.grid.json"})
-    EXPECT_TRUE(fs::exists(tmp / "t1" / f)) << f;
+  for (const char* f : {"sweep.json", "sweep.id", "sweep.grid.json"}) EXPECT_TRUE(fs::exists(tmp / "t1" / f)) << f;
   EXPECT_TRUE(fs::exists(tmp / "t1" / "points" / "00_protocol.bac_window=10" / "summary.json"));
   EXPECT_NE(Slurp(tmp / "t1" / "sweep.json").find("\"resolved_scenario\""), std::string::npos);
 
@@ -165,6 +176,7 @@ TEST(Sweep, ShardsSummarisedEqualTheUnshardedSweep) {
   brs::SummarizeSweep((tmp / "sharded").string(), false, 2);
   EXPECT_EQ(Slurp(tmp / "whole" / "sweep.csv"), Slurp(tmp / "sharded" / "sweep.csv"));
   for (const char* p : {"00_protocol.bac_window=10", "01_protocol.bac_window=30"})
-    EXPECT_EQ(Slurp(tmp / "whole" / "points" / p / "summary.json"), Slurp(tmp / "sharded" / "points" / p / "summary.json"));
+    EXPECT_EQ(Slurp(tmp / "whole" / "points" / p / "summary.json"),
+              Slurp(tmp / "sharded" / "points" / p / "summary.json"));
   fs::remove_all(tmp);
 }

@@ -36,7 +36,7 @@ fs::path Fresh(const std::string& name) {
 }
 
 brn::RunResult RunIn(const bsc::Scenario& s, const fs::path& out, const std::string& truth_cache = {},
-                   bool resume = false) {
+                     bool resume = false) {
   brn::RunOptions o;
   o.out_dir = out.string();
   o.truth_cache = truth_cache;

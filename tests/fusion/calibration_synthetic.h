@@ -17,8 +17,8 @@ constexpr double kDeg = M_PI / 180.0;
 
 // R_w_m(t) = Exp(phi(t)) with phi a sum of sinusoids per axis; body rate J_r(phi) phi_dot.
 struct Motion {
-  double scale = 1.0;          // [-] amplitude factor
-  bool single_axis = false;    // rotate about the Master x axis only (degenerate case)
+  double scale = 1.0;        // [-] amplitude factor
+  bool single_axis = false;  // rotate about the Master x axis only (degenerate case)
   core::Vec3 Phi(double t, core::Vec3* phi_dot) const {
     static const double A[3][2] = {{0.6, 0.25}, {0.5, 0.2}, {0.7, 0.3}};
     static const double F[3][2] = {{0.31, 1.13}, {0.43, 0.87}, {0.23, 1.37}};
@@ -59,8 +59,8 @@ struct Scenario {
   double duration_s = 60.0;
   double imu_rate_hz = 342.0;
   double cam_rate_hz = 30.0;
-  double cam_offset_s = 0.0113;     // [s] first reference time
-  double ref_sigma_rad = 0.0;       // [rad] applied reference noise per axis
+  double cam_offset_s = 0.0113;        // [s] first reference time
+  double ref_sigma_rad = 0.0;          // [rad] applied reference noise per axis
   double ref_stated_sigma_rad = 1e-6;  // [rad] covariance given to the solver
   // [-] reference errors as an AR(1) across frames with this coefficient (stationary sigma
   // ref_sigma_rad): errors correlated in time, as rendered frames of a slow motion have; 0 = iid
@@ -82,9 +82,7 @@ struct Data {
 inline core::Mat3 TruthC(int i) {
   const double s = 1.0 + 0.5 * i;
   core::Mat3 C;
-  C << 1.0 + 0.012 * s, 0, 0,
-       0.004 * s, 1.0 - 0.015 * s, 0,
-       -0.006 * s, 0.003 * s, 1.0 + 0.02 / s;
+  C << 1.0 + 0.012 * s, 0, 0, 0.004 * s, 1.0 - 0.015 * s, 0, -0.006 * s, 0.003 * s, 1.0 + 0.02 / s;
   return C;
 }
 
@@ -93,7 +91,8 @@ inline std::vector<ImuTruth> ThreeImus() {
   v[0].calib.R_m_i = core::Exp(core::Vec3(0.1, -0.2, 0.3));
   v[1].calib.R_m_i = core::Rz(M_PI / 2) * core::Exp(core::Vec3(-0.05, 0.02, 0.01));
   v[2].calib.R_m_i = core::Rx(M_PI) * core::Ry(0.3);
-  const core::Vec3 b[3] = {core::Vec3(0.01, -0.02, 0.005), core::Vec3(-0.004, 0.008, 0.012), core::Vec3(0.0, 0.015, -0.01)};
+  const core::Vec3 b[3] = {core::Vec3(0.01, -0.02, 0.005), core::Vec3(-0.004, 0.008, 0.012),
+                           core::Vec3(0.0, 0.015, -0.01)};
   for (int i = 0; i < 3; ++i) {
     v[i].calib.C = TruthC(i);
     v[i].b0 = b[i];
@@ -112,8 +111,8 @@ inline Data Generate(const Scenario& sc) {
   std::vector<core::Vec3> w_m(K);
   for (int k = 0; k < K; ++k) {
     const double t = d.series.t_s[k];
-    w_m[k] = sc.zero_order_samples ? core::Log(sc.motion.R(t).transpose() * sc.motion.R(t + dt)) / dt
-                                   : sc.motion.RateM(t);
+    w_m[k] =
+        sc.zero_order_samples ? core::Log(sc.motion.R(t).transpose() * sc.motion.R(t + dt)) / dt : sc.motion.RateM(t);
   }
   d.bias.resize(N);
   for (int i = 0; i < N; ++i) {

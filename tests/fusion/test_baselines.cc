@@ -178,10 +178,10 @@ TEST(Baselines, TheBuiltInsAreRegistered) {
   for (const char* m : {"noise_weighted", "median_axes", "kf_virtual_gyro", "bac_online", "mse_weighted"})
     EXPECT_NE(std::find(names.begin(), names.end(), m), names.end()) << m;
   // One name space for both kinds.
-  EXPECT_THROW(bf::RegisterStreamingEstimator("noise_weighted", "dup", bf::MakeMedianAxesStream), std::invalid_argument);
-  EXPECT_THROW(bf::RegisterEstimator("median_axes", "dup", [](const bf::WindowEvidence& ev) {
-                 return bf::MakeAve(ev.calibs, ev.biases);
-               }),
+  EXPECT_THROW(bf::RegisterStreamingEstimator("noise_weighted", "dup", bf::MakeMedianAxesStream),
+               std::invalid_argument);
+  EXPECT_THROW(bf::RegisterEstimator("median_axes", "dup",
+                                     [](const bf::WindowEvidence& ev) { return bf::MakeAve(ev.calibs, ev.biases); }),
                std::invalid_argument);
 }
 
@@ -301,14 +301,16 @@ TEST(Baselines, StreamedAffineMapEqualsTheBatchPath) {
     ctx.t_open_s = in.t_open_s;
     ctx.hold = hold;
     const int k_last = static_cast<int>(15.0 * kImuHz) - 1;
-    const auto rates = bf::StreamOpenLoopRates(ave_stream, ctx, in.imu, 0, k_last, in.t_ref_s, in.R_w_m_ref, in.cov_ref);
+    const auto rates =
+        bf::StreamOpenLoopRates(ave_stream, ctx, in.imu, 0, k_last, in.t_ref_s, in.R_w_m_ref, in.cov_ref);
     EXPECT_EQ(rates.t_s.front(), in.t_open_s);
     bf::LinearFusion id;
     id.M = bc::Mat3::Identity();
     std::vector<double> t_q;
     for (double h : opt.horizons_s) t_q.push_back(in.t_open_s + h);
     const auto R = bf::IntegrateToTimes(id, in.R_w_m_open0, in.t_open_s, rates, t_q, hold);
-    const auto R_ave = bf::IntegrateToTimes(bf::MakeAve(in.calibs, in.biases), in.R_w_m_open0, in.t_open_s, in.imu, t_q, hold);
+    const auto R_ave =
+        bf::IntegrateToTimes(bf::MakeAve(in.calibs, in.biases), in.R_w_m_open0, in.t_open_s, in.imu, t_q, hold);
     for (size_t q = 0; q < t_q.size(); ++q) EXPECT_LT(bc::AngleBetween(R[q], R_ave[q]), 1e-13) << "query " << q;
   }
 }

@@ -5,7 +5,6 @@
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
-
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -84,8 +83,7 @@ TEST(CalibrationCosts, GyroIntervalCostGradients) {
   const std::vector<const ceres::Manifold*> manifolds = {nullptr, nullptr, &m, &m, &m};
   for (int trial = 0; trial < 5; ++trial) {
     std::vector<internal::RateSegment> segs;
-    for (int k = 0; k < 13; ++k)
-      segs.push_back({Vec3(nd(rng), nd(rng), nd(rng)) * 1.5, 0.0029 * (k == 0 ? 0.4 : 1.0)});
+    for (int k = 0; k < 13; ++k) segs.push_back({Vec3(nd(rng), nd(rng), nd(rng)) * 1.5, 0.0029 * (k == 0 ? 0.4 : 1.0)});
     internal::GyroIntervalCost cost(segs, 1.0 / (8.7e-5 * std::sqrt(0.033)));
     double c6[6], b[3], qm[4], qa[4], qb[4];
     Mat3 C = TruthC(trial % 3);
@@ -134,16 +132,16 @@ TEST(CalibrationCosts, ReferenceAndBiasCostGradients) {
 // ---------------------------------------------------------------------------------------------
 // Stage A accuracy.
 
-void ExpectCalibration(const StageAResult& res, const std::vector<ImuTruth>& truth,
-                       double tol_R_deg, double tol_C) {
+void ExpectCalibration(const StageAResult& res, const std::vector<ImuTruth>& truth, double tol_R_deg, double tol_C) {
   ASSERT_EQ(res.imus.size(), truth.size());
   for (size_t i = 0; i < truth.size(); ++i) {
     const auto& m = res.imus[i];
     const double err_R_deg = AngleBetween(m.calib.R_m_i, truth[i].calib.R_m_i) / kDeg;
     const double err_C = MaxAbs(m.calib.C - truth[i].calib.C);
-    std::printf("imu%zu: |dR| = %.5f deg, max|dC| = %.2e, sigma_R = %.2e rad, iters %d, cost %.1f, "
-                "chi2/dof %.3f, %.3f s\n", i, err_R_deg, err_C, m.sigma_R_m_i_rad.maxCoeff(),
-                m.iterations, m.final_cost, m.chi2_per_dof, m.time_s);
+    std::printf(
+        "imu%zu: |dR| = %.5f deg, max|dC| = %.2e, sigma_R = %.2e rad, iters %d, cost %.1f, "
+        "chi2/dof %.3f, %.3f s\n",
+        i, err_R_deg, err_C, m.sigma_R_m_i_rad.maxCoeff(), m.iterations, m.final_cost, m.chi2_per_dof, m.time_s);
     EXPECT_LT(err_R_deg, tol_R_deg) << "imu " << i;
     EXPECT_LT(err_C, tol_C) << "imu " << i;
     EXPECT_TRUE(m.converged) << "imu " << i;
@@ -200,10 +198,12 @@ TEST(StageA, ZeroOrderHoldOnInstantaneousSamplesIsBiased) {
   const auto bad = CalibrateStageA(d.series, d.refs, {sc.noise}, zoh);
   const double err_lin = MaxAbs(lin.calibs[0].C - sc.imus[0].calib.C);
   const double err_zoh = MaxAbs(bad.calibs[0].C - sc.imus[0].calib.C);
-  std::printf("max|dC|: linear %.2e, zero-order hold %.2e; |dR| %.4f vs %.4f deg; chi2/dof %.2f vs "
-              "%.2f\n", err_lin, err_zoh, AngleBetween(lin.calibs[0].R_m_i, sc.imus[0].calib.R_m_i) / kDeg,
-              AngleBetween(bad.calibs[0].R_m_i, sc.imus[0].calib.R_m_i) / kDeg,
-              lin.imus[0].chi2_per_dof, bad.imus[0].chi2_per_dof);
+  std::printf(
+      "max|dC|: linear %.2e, zero-order hold %.2e; |dR| %.4f vs %.4f deg; chi2/dof %.2f vs "
+      "%.2f\n",
+      err_lin, err_zoh, AngleBetween(lin.calibs[0].R_m_i, sc.imus[0].calib.R_m_i) / kDeg,
+      AngleBetween(bad.calibs[0].R_m_i, sc.imus[0].calib.R_m_i) / kDeg, lin.imus[0].chi2_per_dof,
+      bad.imus[0].chi2_per_dof);
   EXPECT_LT(err_lin, 2e-4);
   EXPECT_GT(err_zoh, 5.0 * err_lin);
   // The mismatch is not silent: the fit is flagged.
@@ -252,8 +252,7 @@ TEST(StageA, PerSampleStatesReachTheSameOptimum) {
   const Vec3 info_a = a.imus[0].cov_information.diagonal().tail<3>().cwiseSqrt();
   const Vec3 info_b = b.imus[0].cov_information.diagonal().tail<3>().cwiseSqrt();
   EXPECT_LT((info_a - info_b).norm(), 0.01 * info_a.norm());
-  EXPECT_LT((a.imus[0].sigma_R_m_i_rad - b.imus[0].sigma_R_m_i_rad).norm(),
-            0.15 * a.imus[0].sigma_R_m_i_rad.norm());
+  EXPECT_LT((a.imus[0].sigma_R_m_i_rad - b.imus[0].sigma_R_m_i_rad).norm(), 0.15 * a.imus[0].sigma_R_m_i_rad.norm());
 }
 
 // The Schur-complement covariance equals ceres::Covariance in the tangent space.
@@ -322,8 +321,7 @@ TEST(StageA, ReportedUncertaintyIsConsistent) {
       }
   }
   const double z_rms = std::sqrt(z2_sum / z_count);
-  std::printf("R_m_i inside 3 sigma: %d / %d seeds; RMS normalised error of C, R_m_i: %.3f\n",
-              inside, kSeeds, z_rms);
+  std::printf("R_m_i inside 3 sigma: %d / %d seeds; RMS normalised error of C, R_m_i: %.3f\n", inside, kSeeds, z_rms);
   EXPECT_GE(inside, static_cast<int>(std::ceil(0.95 * kSeeds)));
   EXPECT_GT(z_rms, 0.7);
   EXPECT_LT(z_rms, 1.3);
@@ -441,8 +439,7 @@ TEST(StageAHardening, ImplausibleCIsRefused) {
             std::string::npos);
   Mat3 ill = Mat3::Identity();
   ill << 1.5, 0, 0, -0.5, 0.5, 0, 0.5, -0.5, 0.5;  // condition number 5.5
-  EXPECT_NE(MessageOf([&] { CheckPlausibleC(ill, "x"); }).find("near singular: condition number"),
-            std::string::npos);
+  EXPECT_NE(MessageOf([&] { CheckPlausibleC(ill, "x"); }).find("near singular: condition number"), std::string::npos);
 }
 
 TEST(StageAHardening, ProblemsNameNonConvergenceUnobservabilityAndTruthMismatch) {
@@ -511,8 +508,10 @@ TEST(StageB, TracksSlowlyVaryingBias) {
     }
     const double rms = std::sqrt(se / n), rms_const = std::sqrt(se_const / n);
     const double end_err = (m.bias_end - d.bias[i].back()).norm();
-    std::printf("imu%d: bias rms error %.2e rad/s (best constant %.2e), at end %.2e, %d iters, "
-                "%.3f s\n", i, rms, rms_const, end_err, m.iterations, m.time_s);
+    std::printf(
+        "imu%d: bias rms error %.2e rad/s (best constant %.2e), at end %.2e, %d iters, "
+        "%.3f s\n",
+        i, rms, rms_const, end_err, m.iterations, m.time_s);
     // With reference noise s_r at f = 30 Hz and bias random walk q the best smoothing window is
     // T = (12 s_r^2 / (f q^2))^(1/4) = 1 s, giving a bias error of about q sqrt(T) = 5e-4 rad/s.
     EXPECT_LT(rms, 6.5e-4);
@@ -588,7 +587,8 @@ TEST(StageBRobustLoss, OneWildReferenceFrameMovesTheBiasesLessThanTheirNoise) {
     plain_opt.solve.reference_loss_k = 0.0;
     const StageBResult plain = TrackStageB(wild.series, wild.refs, calibs, {sc.noise}, plain_opt);
     ASSERT_FALSE(robust.warnings.empty());
-    EXPECT_NE(robust.warnings.front().find("solved with the robust loss"), std::string::npos) << robust.warnings.front();
+    EXPECT_NE(robust.warnings.front().find("solved with the robust loss"), std::string::npos)
+        << robust.warnings.front();
     bool plain_within = true;
     for (int i = 0; i < 3; ++i) {
       const double noise = std::sqrt(se[i] / kDraws);  // [rad/s] 1-sigma per axis
@@ -638,7 +638,8 @@ TEST(StageARobustLoss, OneWildReferenceFrameBarelyMovesTheCalibration) {
       for (int a = 0; a < 3; ++a) m = std::max(m, std::abs(e(a)) / clean.imus[i].sigma_R_m_i_rad(a));
       for (int row = 0; row < 3; ++row)
         for (int c = 0; c <= row; ++c)
-          m = std::max(m, std::abs(r.imus[i].calib.C(row, c) - clean.imus[i].calib.C(row, c)) / clean.imus[i].sigma_C(row, c));
+          m = std::max(
+              m, std::abs(r.imus[i].calib.C(row, c) - clean.imus[i].calib.C(row, c)) / clean.imus[i].sigma_C(row, c));
     }
     return m;
   };

@@ -34,8 +34,8 @@ struct Synthetic {
 
 // N IMUs at R_m_i; IMU `bad_imu` gets a scale error on axis `bad_axis` that the calibration does
 // not know (a systematic error), all get white noise of sigma [rad/s].
-Synthetic MakeSynthetic(const std::vector<bc::Mat3>& R_m_i, double seconds, int bad_imu,
-                        int bad_axis, double bad_scale, double sigma, uint64_t seed) {
+Synthetic MakeSynthetic(const std::vector<bc::Mat3>& R_m_i, double seconds, int bad_imu, int bad_axis, double bad_scale,
+                        double sigma, uint64_t seed) {
   Synthetic s;
   const int n = static_cast<int>(R_m_i.size());
   const int K = static_cast<int>(seconds * kRateHz) + 1;
@@ -61,8 +61,7 @@ Synthetic MakeSynthetic(const std::vector<bc::Mat3>& R_m_i, double seconds, int 
 }
 
 std::vector<bc::Mat3> ThreeMountings() {
-  return {bc::Mat3::Identity(), bc::Exp(bc::Vec3(0.05, -0.03, 0.04)),
-          bc::Exp(bc::Vec3(-0.04, 0.06, -0.02))};
+  return {bc::Mat3::Identity(), bc::Exp(bc::Vec3(0.05, -0.03, 0.04)), bc::Exp(bc::Vec3(-0.04, 0.06, -0.02))};
 }
 
 std::vector<bc::Vec3> ZeroBiases(int n) { return std::vector<bc::Vec3>(n, bc::Vec3::Zero()); }
@@ -71,8 +70,8 @@ std::vector<bc::Vec3> ZeroBiases(int n) { return std::vector<bc::Vec3>(n, bc::Ve
 std::vector<std::vector<bc::Mat3>> ReplayEach(const Synthetic& s) {
   std::vector<std::vector<bc::Mat3>> est;
   for (int i = 0; i < static_cast<int>(s.calibs.size()); ++i)
-    est.push_back(bf::IntegrateFusion(bf::MakeSingle(s.calibs, ZeroBiases(s.calibs.size()), i),
-                                      s.R_w_m_true[0], s.series, kAssumption1));
+    est.push_back(bf::IntegrateFusion(bf::MakeSingle(s.calibs, ZeroBiases(s.calibs.size()), i), s.R_w_m_true[0],
+                                      s.series, kAssumption1));
   return est;
 }
 
@@ -177,7 +176,8 @@ TEST(Estimators, DifferentMountingsGiveTheSameMasterRate) {
 }
 
 TEST(Estimators, AveOfIdenticalNoiselessImusEqualsEachOne) {
-  const auto s = MakeSynthetic({bc::Mat3::Identity(), bc::Mat3::Identity(), bc::Mat3::Identity()}, 0.2, -1, 0, 1.0, 0.0, 1);
+  const auto s =
+      MakeSynthetic({bc::Mat3::Identity(), bc::Mat3::Identity(), bc::Mat3::Identity()}, 0.2, -1, 0, 1.0, 0.0, 1);
   const std::vector<bc::Vec3> b(3, bc::Vec3(1e-3, -2e-3, 5e-4));
   const auto ave = bf::MakeAve(s.calibs, b);
   const auto one = bf::MakeSingle(s.calibs, b, 1);
@@ -242,8 +242,8 @@ TEST(Estimators, CoplanarChoiceTriggersFallback) {
   const std::vector<bc::Mat3> mount = {bc::Mat3::Identity(), bc::Rz(M_PI / 2)};
   const auto s = MakeSynthetic(mount, 0.3, -1, 0, 1.0, 0.0, 1);
   Eigen::MatrixXd mse(2, 3);
-  mse << 2.0, 1.0, 1.0,   // IMU 1: best y and z
-         1.0, 3.0, 3.0;   // IMU 2: best x (which is parallel to IMU 1's y)
+  mse << 2.0, 1.0, 1.0,  // IMU 1: best y and z
+      1.0, 3.0, 3.0;     // IMU 2: best x (which is parallel to IMU 1's y)
   const auto choice = bf::ChooseBestAxes(mse, s.calibs);
   EXPECT_TRUE(choice.fallback);
   EXPECT_LE(choice.condition, 5.0);
@@ -290,8 +290,8 @@ TEST(Estimators, AxisErrorIsInTheImuFrame) {
 
 TEST(OpenLoop, ExactRatesGiveZeroError) {
   const auto s = MakeSynthetic(ThreeMountings(), 2.0, -1, 0, 1.0, 0.0, 1);
-  const auto r = bf::EvaluateOpenLoop(bf::MakeAve(s.calibs, ZeroBiases(3)), s.R_w_m_true[0], s.series, s.R_w_m_true,
-                                    kAssumption1);
+  const auto r =
+      bf::EvaluateOpenLoop(bf::MakeAve(s.calibs, ZeroBiases(3)), s.R_w_m_true[0], s.series, s.R_w_m_true, kAssumption1);
   ASSERT_EQ(r.angle_rad.size(), s.R_w_m_true.size());
   EXPECT_NEAR(r.horizon_s.back(), s.series.t_s.back(), 1e-12);
   for (double a : r.angle_rad) EXPECT_LT(a, 1e-11);

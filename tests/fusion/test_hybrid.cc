@@ -80,7 +80,7 @@ TEST(Hybrid, PrunedAveDropsOnlySignificantlyWorseAxes) {
   const auto calibs = Calibs();
   Eigen::MatrixXd mse(3, 3);
   mse << 1.0e-6, 1.1e-6, 1.0e-6,  //
-      9.0e-6, 1.0e-6, 1.05e-6,     //
+      9.0e-6, 1.0e-6, 1.05e-6,    //
       1.2e-6, 1.2e-6, 1.01e-6;
   const auto choice = bf::ChooseBestAxes(mse, calibs);
   const Eigen::MatrixXd se = Eigen::MatrixXd::Constant(3, 3, 0.2e-6);  // sqrt(2) * 0.2e-6 * 1.96 = 0.55e-6
@@ -98,17 +98,21 @@ TEST(EstimatorRegistry, BuiltInHybridsAndChecks) {
   for (const auto& e : bf::RegisteredEstimators()) names.push_back(e.name);
   EXPECT_NE(std::find(names.begin(), names.end(), "mse_weighted"), names.end());
   EXPECT_NE(std::find(names.begin(), names.end(), "pruned_ave"), names.end());
-  EXPECT_NE(MessageOf([] { bf::RegisterEstimator("bac", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; }); })
-                .find("'bac' is a built-in method"),
+  EXPECT_NE(MessageOf([] {
+              bf::RegisterEstimator("bac", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; });
+            }).find("'bac' is a built-in method"),
             std::string::npos);
-  EXPECT_NE(MessageOf([] { bf::RegisterEstimator("imu0", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; }); })
-                .find("built-in"),
+  EXPECT_NE(MessageOf([] {
+              bf::RegisterEstimator("imu0", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; });
+            }).find("built-in"),
             std::string::npos);
-  EXPECT_NE(MessageOf([] { bf::RegisterEstimator("Bad Name", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; }); })
-                .find("[a-z0-9_]"),
+  EXPECT_NE(MessageOf([] {
+              bf::RegisterEstimator("Bad Name", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; });
+            }).find("[a-z0-9_]"),
             std::string::npos);
-  EXPECT_NE(MessageOf([] { bf::RegisterEstimator("mse_weighted", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; }); })
-                .find("registered twice"),
+  EXPECT_NE(MessageOf([] {
+              bf::RegisterEstimator("mse_weighted", "x", [](const bf::WindowEvidence&) { return bf::LinearFusion{}; });
+            }).find("registered twice"),
             std::string::npos);
 
   bf::WindowEvidence ev;
@@ -116,16 +120,16 @@ TEST(EstimatorRegistry, BuiltInHybridsAndChecks) {
   ev.biases = kBiases;
   ev.mse = Eigen::MatrixXd::Constant(3, 3, 1e-6);
   ev.bac = bf::ChooseBestAxes(ev.mse, ev.calibs);
-  const bf::RegisteredEstimator throws{"thrower", "", [](const bf::WindowEvidence&) -> bf::LinearFusion {
-                                         throw std::runtime_error("boom");
-                                       }};
+  const bf::RegisteredEstimator throws{
+      "thrower", "", [](const bf::WindowEvidence&) -> bf::LinearFusion { throw std::runtime_error("boom"); }};
   EXPECT_EQ(MessageOf([&] { bf::MakeRegistered(throws, ev); }), "estimator 'thrower': boom");
   const bf::RegisteredEstimator nan{"nan_map", "", [](const bf::WindowEvidence& e) {
                                       auto f = bf::MakeAve(e.calibs, e.biases);
                                       f.c(1) = std::numeric_limits<double>::quiet_NaN();
                                       return f;
                                     }};
-  EXPECT_EQ(MessageOf([&] { bf::MakeRegistered(nan, ev); }), "estimator 'nan_map': its map has NaN or infinite entries");
+  EXPECT_EQ(MessageOf([&] { bf::MakeRegistered(nan, ev); }),
+            "estimator 'nan_map': its map has NaN or infinite entries");
   // pruned_ave without the reference covariance names what it lacks.
   bool found = false;
   for (const auto& e : bf::RegisteredEstimators()) {

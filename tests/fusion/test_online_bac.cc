@@ -89,7 +89,8 @@ Trace RunOnline(const Data& d, const bf::OnlineBacOptions& opt, int max_delay, d
   const int K = d.imu.NumSamples();
   for (size_t j = 0; j < d.t_ref_s.size() && d.t_ref_s[j] <= stop_s; ++j) {
     // The frame arrives once the IMU samples up to `delay` samples after it are in.
-    const int after = static_cast<int>(std::upper_bound(d.imu.t_s.begin(), d.imu.t_s.end(), d.t_ref_s[j]) - d.imu.t_s.begin());
+    const int after =
+        static_cast<int>(std::upper_bound(d.imu.t_s.begin(), d.imu.t_s.end(), d.t_ref_s[j]) - d.imu.t_s.begin());
     const int until = std::min(K, after + delay(rng) + 1);
     for (; k < until; ++k) online.AddImu(d.imu.t_s[k], d.imu.w.col(k));
     online.AddReference(d.t_ref_s[j], d.R_ref[j]);

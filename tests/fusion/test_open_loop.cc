@@ -45,8 +45,7 @@ TEST(IntegrateToTimes, AddedEvaluationTimesLeaveTheOtherResultsBitIdentical) {
     for (size_t q = 0; q < sparse.size(); ++q) {
       const size_t j = std::find(dense.begin(), dense.end(), sparse[q]) - dense.begin();
       ASSERT_LT(j, dense.size());
-      EXPECT_TRUE(a[q] == b[j]) << "t = " << sparse[q] << " differs by "
-                                << bc::AngleBetween(a[q], b[j]) << " rad";
+      EXPECT_TRUE(a[q] == b[j]) << "t = " << sparse[q] << " differs by " << bc::AngleBetween(a[q], b[j]) << " rad";
     }
   }
 }

@@ -64,8 +64,8 @@ Nees MeanNees(double rho, CovarianceModel model, int seeds) {
 TEST(StageASandwich, AgreesWithTheInformationWhenTheNoiseModelHolds) {
   const Nees info = MeanNees(0.0, CovarianceModel::kInformation, 16);
   const Nees sw = MeanNees(0.0, CovarianceModel::kSandwich, 16);
-  std::printf("iid frames: mean NEES R_m_i information %.2f, sandwich %.2f +- %.2f; joint %.2f, %.2f (3, 9)\n",
-              info.R, sw.R, sw.R_se, info.joint, sw.joint);
+  std::printf("iid frames: mean NEES R_m_i information %.2f, sandwich %.2f +- %.2f; joint %.2f, %.2f (3, 9)\n", info.R,
+              sw.R, sw.R_se, info.joint, sw.joint);
   // 16 seeds: the mean of chi2(3) has a standard error of 0.61; bounds at about 2 of them
   // (measured: information 2.93, sandwich 3.17; joint 9.64, 11.12).
   EXPECT_GT(sw.R, 1.6);
@@ -77,9 +77,10 @@ TEST(StageASandwich, AgreesWithTheInformationWhenTheNoiseModelHolds) {
 TEST(StageASandwich, CarriesReferenceErrorsCorrelatedInTime) {
   const Nees info = MeanNees(0.8, CovarianceModel::kInformation, 16);
   const Nees sw = MeanNees(0.8, CovarianceModel::kSandwich, 16);
-  std::printf("AR(1) frames, rho 0.8: mean NEES R_m_i information %.2f +- %.2f, sandwich %.2f +- %.2f; "
-              "joint %.2f, %.2f (3, 9)\n",
-              info.R, info.R_se, sw.R, sw.R_se, info.joint, sw.joint);
+  std::printf(
+      "AR(1) frames, rho 0.8: mean NEES R_m_i information %.2f +- %.2f, sandwich %.2f +- %.2f; "
+      "joint %.2f, %.2f (3, 9)\n",
+      info.R, info.R_se, sw.R, sw.R_se, info.joint, sw.joint);
   EXPECT_GT(info.R, 1.5 * 3.0);  // overconfident: the correlation is not in the noise model
   EXPECT_GT(sw.R, 1.6);
   EXPECT_LT(sw.R, 4.6);

@@ -301,8 +301,8 @@ bool AllFinite(const bf::StageCResult& r) {
 TEST(StageCHardening, ImplausibleOpenLoopSampleRefusesTheTrack) {
   const bf::StageCOptions opt = ReplayOptions({0.0, 1.0, 2.0, 5.0});
   const int k = static_cast<int>(12.0 * kImuHz);  // 2 s into the open loop
-  for (double bad : {1e200, -150.0, std::numeric_limits<double>::infinity(),
-                     std::numeric_limits<double>::quiet_NaN()}) {
+  for (double bad :
+       {1e200, -150.0, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()}) {
     auto in = MakeTrack(-1, 0, 1.0, 0.0, 3);
     in.imu.w(3, k) = bad;  // IMU 1, axis x
     std::string msg;
@@ -382,14 +382,16 @@ TEST(StageCHardening, FuseTrackRefusesAnImplausibleOpenLoopSample) {
   EXPECT_TRUE(AllFinite(clean.stage_c));
   const int k_open = static_cast<int>(12.0 * kImuHz);
   in.imu.w(7, k_open) = 1e200;  // IMU 2, axis y, in the open loop
-  EXPECT_NE(MessageOf([&] { bf::FuseTrack(in.imu, in.R_w_m_true, refs, in.calibs, dens, opt); })
-                .find("stage C: rate of IMU 2 axis y at sample " + std::to_string(k_open)),
+  EXPECT_NE(MessageOf([&] {
+              bf::FuseTrack(in.imu, in.R_w_m_true, refs, in.calibs, dens, opt);
+            }).find("stage C: rate of IMU 2 axis y at sample " + std::to_string(k_open)),
             std::string::npos);
   in.imu.w(7, k_open) = 0.0;
   const int k_aided = static_cast<int>(9.5 * kImuHz);
   in.imu.w(7, k_aided) = 1e200;  // in the aided part: stage B's refusal
-  EXPECT_NE(MessageOf([&] { bf::FuseTrack(in.imu, in.R_w_m_true, refs, in.calibs, dens, opt); })
-                .find("TrackStageB: rate of IMU 2 axis y at sample " + std::to_string(k_aided)),
+  EXPECT_NE(MessageOf([&] {
+              bf::FuseTrack(in.imu, in.R_w_m_true, refs, in.calibs, dens, opt);
+            }).find("TrackStageB: rate of IMU 2 axis y at sample " + std::to_string(k_aided)),
             std::string::npos);
 }
 
@@ -398,8 +400,9 @@ TEST(StageCHardening, FuseTrackRefusesAnImplausibleOpenLoopSample) {
 TEST(BacWindow, OneCheckForEveryCaller) {
   EXPECT_EQ(bf::BacWindowProblem(1, 1), "");
   EXPECT_EQ(bf::BacWindowProblem(300, 300), "");
-  EXPECT_EQ(bf::BacWindowProblem(301, 300), "BAC window p = 301 must be in [1, 300], the aided reference frames "
-                                            "(floor(aided_s x camera.rate_hz) in a scenario)");
+  EXPECT_EQ(bf::BacWindowProblem(301, 300),
+            "BAC window p = 301 must be in [1, 300], the aided reference frames "
+            "(floor(aided_s x camera.rate_hz) in a scenario)");
   EXPECT_NE(bf::BacWindowProblem(0, 300), "");
   EXPECT_NE(bf::BacWindowProblem(-3, 300), "");
   EXPECT_EQ(bf::GuaranteedAidedReferences(10.0, 30.0), 300);

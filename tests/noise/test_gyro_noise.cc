@@ -76,11 +76,10 @@ double AdevAt(const std::vector<double>& y, double rate_hz, double tau_s) {
 ::testing::AssertionResult RelNear(double value, double expected, double rel_tol) {
   const double rel = std::abs(value - expected) / std::abs(expected);
   if (std::getenv("BACSIM_TEST_VERBOSE"))
-    std::printf("  recovered %.6g, configured %.6g, relative error %.2f %%\n", value, expected,
-                100.0 * rel);
+    std::printf("  recovered %.6g, configured %.6g, relative error %.2f %%\n", value, expected, 100.0 * rel);
   if (rel <= rel_tol) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << value << " vs expected " << expected << ": relative error "
-                                       << rel << " > " << rel_tol;
+  return ::testing::AssertionFailure() << value << " vs expected " << expected << ": relative error " << rel << " > "
+                                       << rel_tol;
 }
 
 }  // namespace
@@ -93,8 +92,7 @@ TEST(Allan, WhiteNoiseDensityAtOneSecond) {
   p.gyroscope_noise_density = Vec3(8.73e-5, 1.5e-4, 4.0e-5);
   const Recording r = Record(p, kRateHz, static_cast<long long>(600 * kRateHz), {7, 0, 0});
   for (int a = 0; a < 3; ++a)
-    EXPECT_TRUE(RelNear(AdevAt(r.Axis(r.y, a), kRateHz, 1.0), p.gyroscope_noise_density[a], 0.10))
-        << "axis " << a;
+    EXPECT_TRUE(RelNear(AdevAt(r.Axis(r.y, a), kRateHz, 1.0), p.gyroscope_noise_density[a], 0.10)) << "axis " << a;
 }
 
 // Random walk only: sigma(tau = 3 s) = K. 3600 s give 1200 independent 3 s clusters (~3 %).
@@ -103,8 +101,7 @@ TEST(Allan, RandomWalkAtThreeSeconds) {
   p.gyroscope_random_walk = Vec3(3.0e-5, 1.0e-4, 1.0e-5);
   const Recording r = Record(p, kRateHz, static_cast<long long>(3600 * kRateHz), {8, 0, 0});
   for (int a = 0; a < 3; ++a)
-    EXPECT_TRUE(RelNear(AdevAt(r.Axis(r.y, a), kRateHz, 3.0), p.gyroscope_random_walk[a], 0.10))
-        << "axis " << a;
+    EXPECT_TRUE(RelNear(AdevAt(r.Axis(r.y, a), kRateHz, 3.0), p.gyroscope_random_walk[a], 0.10)) << "axis " << a;
 }
 
 // Both together, MPU-9150 white noise plus a visible random walk (crossover near 1.5 s): a
@@ -234,8 +231,8 @@ TEST(Seeds, TracksAndImusAreIndependent) {
   const long long n = 100000;
   const double tol = 4.5 / std::sqrt(double(n));
   const Recording t0 = Record(p, kRateHz, n, {5, 0, 0});
-  for (const bn::SeedStream s : {bn::SeedStream{5, 1, 0}, bn::SeedStream{5, 2, 0},
-                                 bn::SeedStream{5, 0, 1}, bn::SeedStream{6, 0, 0}}) {
+  for (const bn::SeedStream s :
+       {bn::SeedStream{5, 1, 0}, bn::SeedStream{5, 2, 0}, bn::SeedStream{5, 0, 1}, bn::SeedStream{6, 0, 0}}) {
     const Recording o = Record(p, kRateHz, n, s);
     for (int a = 0; a < 3; ++a)
       EXPECT_LT(std::abs(Correlation(t0.Axis(t0.y, a), o.Axis(o.y, a))), tol)
@@ -333,8 +330,7 @@ TEST_P(SystematicPerAxis, OnlyConfiguredAxisAndImu) {
   for (int imu = 0; imu < 3; ++imu) {
     bn::ImuErrorParams p;
     kc.set(&p, mags[imu]);
-    const Recording r = Record(p, rate_hz, n, {51, 0, static_cast<std::uint64_t>(imu)},
-                               Vec3(0.5, 0.5, 0.5));
+    const Recording r = Record(p, rate_hz, n, {51, 0, static_cast<std::uint64_t>(imu)}, Vec3(0.5, 0.5, 0.5));
     for (int a = 0; a < 3; ++a) {
       const auto x = r.Axis(kc.on_scale ? r.scale : r.b, a);
       const auto other = r.Axis(kc.on_scale ? r.b : r.scale, a);
@@ -353,30 +349,28 @@ TEST_P(SystematicPerAxis, OnlyConfiguredAxisAndImu) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Kinds, SystematicPerAxis,
-    ::testing::Values(
-        KindCase{"bias_drift", false,
-                 [](bn::ImuErrorParams* p, const Vec3& m) {
-                   p->bias_drift.sigma = m;
-                   p->bias_drift.tau_s = Vec3::Constant(5.0);
-                 }},
-        KindCase{"scale_drift", true,
-                 [](bn::ImuErrorParams* p, const Vec3& m) {
-                   p->scale_drift.sigma = m;
-                   p->scale_drift.tau_s = Vec3::Constant(5.0);
-                 }},
-        KindCase{"bias_regime", false,
-                 [](bn::ImuErrorParams* p, const Vec3& m) {
-                   p->bias_regime.sigma = m;
-                   p->bias_regime.mean_dwell_s = Vec3::Constant(5.0);
-                 }},
-        KindCase{"scale_regime", true,
-                 [](bn::ImuErrorParams* p, const Vec3& m) {
-                   p->scale_regime.sigma = m;
-                   p->scale_regime.mean_dwell_s = Vec3::Constant(5.0);
-                 }}),
-    [](const ::testing::TestParamInfo<KindCase>& info) { return std::string(info.param.name); });
+INSTANTIATE_TEST_SUITE_P(Kinds, SystematicPerAxis,
+                         ::testing::Values(KindCase{"bias_drift", false,
+                                                    [](bn::ImuErrorParams* p, const Vec3& m) {
+                                                      p->bias_drift.sigma = m;
+                                                      p->bias_drift.tau_s = Vec3::Constant(5.0);
+                                                    }},
+                                           KindCase{"scale_drift", true,
+                                                    [](bn::ImuErrorParams* p, const Vec3& m) {
+                                                      p->scale_drift.sigma = m;
+                                                      p->scale_drift.tau_s = Vec3::Constant(5.0);
+                                                    }},
+                                           KindCase{"bias_regime", false,
+                                                    [](bn::ImuErrorParams* p, const Vec3& m) {
+                                                      p->bias_regime.sigma = m;
+                                                      p->bias_regime.mean_dwell_s = Vec3::Constant(5.0);
+                                                    }},
+                                           KindCase{"scale_regime", true,
+                                                    [](bn::ImuErrorParams* p, const Vec3& m) {
+                                                      p->scale_regime.sigma = m;
+                                                      p->scale_regime.mean_dwell_s = Vec3::Constant(5.0);
+                                                    }}),
+                         [](const ::testing::TestParamInfo<KindCase>& info) { return std::string(info.param.name); });
 
 // Regime switching: piecewise constant, with about T / dwell switches (Poisson: mean 400, sd 20;
 // tolerance 5 sd) on the configured axis.

@@ -20,9 +20,7 @@ namespace {
 
 const char* kShipped[] = {"paper", "white", "fast-systematic", "failing-axis", "paper-2imu"};
 
-std::string TempPath(const std::string& name) {
-  return ::testing::TempDir() + "/bacsim_scenario_" + name;
-}
+std::string TempPath(const std::string& name) { return ::testing::TempDir() + "/bacsim_scenario_" + name; }
 
 std::string WriteFile(const std::string& name, const std::string& text) {
   const std::string path = TempPath(name);
@@ -47,12 +45,12 @@ std::string LoadError(const std::string& name, const std::string& text) {
 }
 
 const std::string kMinimal =
-    "name: t\n"                                  // line 1
-    "imus:\n"                                    // line 2
-    "  - name: a\n"                              // line 3
-    "    preset: mpu9150\n"                      // line 4
-    "  - name: b\n"                              // line 5
-    "    gyroscope_noise_density: 1.0e-4\n";     // line 6
+    "name: t\n"                               // line 1
+    "imus:\n"                                 // line 2
+    "  - name: a\n"                           // line 3
+    "    preset: mpu9150\n"                   // line 4
+    "  - name: b\n"                           // line 5
+    "    gyroscope_noise_density: 1.0e-4\n";  // line 6
 
 }  // namespace
 
@@ -72,7 +70,8 @@ TEST(Scenario, ShippedScenariosComeFromTheBuildTreesDataFolderNotTheSources) {
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe");
   const std::filesystem::path build = exe.parent_path().parent_path().parent_path();
   EXPECT_EQ(std::filesystem::path(bsc::ScenarioDir()), build / "share" / "bacsim" / "scenarios");
-  EXPECT_EQ(std::filesystem::path(bsc::FindScenarioFile("paper")), build / "share" / "bacsim" / "scenarios" / "paper.yaml");
+  EXPECT_EQ(std::filesystem::path(bsc::FindScenarioFile("paper")),
+            build / "share" / "bacsim" / "scenarios" / "paper.yaml");
   const std::string missing = bacsim::testutil::MessageOf([] { bsc::FindScenarioFile("no-such-scenario"); });
   EXPECT_NE(missing.find("no scenario 'no-such-scenario' (tried 'no-such-scenario' and '" +
                          (build / "share" / "bacsim" / "scenarios" / "no-such-scenario.yaml").string() + "')"),
@@ -92,9 +91,9 @@ TEST(Scenario, PaperIsTheRigOfTheBrief) {
   EXPECT_NEAR(1.0 / e2.C(1, 1), 1.012, 1e-12);  // scale_error y of imu1
   // R_m_i = Rz(yaw) Ry(pitch) Rx(roll).
   const Vec3 rpy = sc.imus[1].mounting_rpy_deg * M_PI / 180.0;
-  const Eigen::Matrix3d R =
-      (Eigen::AngleAxisd(rpy.z(), Vec3::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vec3::UnitY()) *
-       Eigen::AngleAxisd(rpy.x(), Vec3::UnitX())).toRotationMatrix();
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(rpy.z(), Vec3::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vec3::UnitY()) *
+                             Eigen::AngleAxisd(rpy.x(), Vec3::UnitX()))
+                                .toRotationMatrix();
   EXPECT_LT((sc.imus[1].R_m_i() - R).norm(), 1e-15);
 }
 
@@ -122,36 +121,34 @@ TEST(Scenario, BaseAndOverrides) {
     EXPECT_EQ(imu.errors.C, Eigen::Matrix3d::Identity());
   }
   const bsc::Scenario fail = bsc::LoadScenario(bsc::FindScenarioFile("failing-axis"));
-  EXPECT_GT(fail.imus[1].errors.scale_regime.sigma.y(),
-            5.0 * fail.imus[0].errors.scale_regime.sigma.maxCoeff());
+  EXPECT_GT(fail.imus[1].errors.scale_regime.sigma.y(), 5.0 * fail.imus[0].errors.scale_regime.sigma.maxCoeff());
 }
 
 TEST(Scenario, TypoNamesFileLineAndKey) {
   const std::string err = LoadError("typo.yaml", kMinimal + "    gyroscope_nois_density: 1.0e-4\n");
-  EXPECT_TRUE(Contains(err, "bacsim_scenario_typo.yaml:7: unknown key "
-                            "'imus[1].gyroscope_nois_density'; did you mean "
-                            "'gyroscope_noise_density'?"));
+  EXPECT_TRUE(Contains(err,
+                       "bacsim_scenario_typo.yaml:7: unknown key "
+                       "'imus[1].gyroscope_nois_density'; did you mean "
+                       "'gyroscope_noise_density'?"));
   const std::string top = LoadError("typo_top.yaml", kMinimal + "motoin: {kind: static}\n");
   EXPECT_TRUE(Contains(top, ":7: unknown key 'motoin'; did you mean 'motion'?"));
   const std::string nested = LoadError("typo_nested.yaml", kMinimal + "protocol:\n  trakcs: 3\n");
   EXPECT_TRUE(Contains(nested, ":8: unknown key 'protocol.trakcs'; did you mean 'tracks'?"));
-  const std::string sub =
-      LoadError("typo_sub.yaml", kMinimal + "    bias_gm: {sigma: 1.0e-4, tau: 3.0}\n");
+  const std::string sub = LoadError("typo_sub.yaml", kMinimal + "    bias_gm: {sigma: 1.0e-4, tau: 3.0}\n");
   EXPECT_TRUE(Contains(sub, ":7: unknown key 'imus[1].bias_gm.tau'; did you mean 'tau_s'?"));
 }
 
 TEST(Scenario, BadValuesNameFileLineAndKey) {
   const std::string neg = LoadError("neg.yaml", kMinimal + "    gyroscope_random_walk: [0, -1.0e-5, 0]\n");
   EXPECT_TRUE(Contains(neg, "neg.yaml:7: 'imus[1].gyroscope_random_walk': must be >= 0, axis y"));
-  const std::string tau = LoadError("tau.yaml", kMinimal + "    scale_drift:\n      sigma: 0.001\n"
-                                                           "      tau_s: 0.0\n");
+  const std::string tau = LoadError("tau.yaml", kMinimal +
+                                                    "    scale_drift:\n      sigma: 0.001\n"
+                                                    "      tau_s: 0.0\n");
   EXPECT_TRUE(Contains(tau, "tau.yaml:9: 'imus[1].scale_drift.tau_s': must be > 0"));
-  const std::string sing =
-      LoadError("sing.yaml", kMinimal + "    C: [[1, 0, 0], [0, 1, 0], [0, 0, 0]]\n");
+  const std::string sing = LoadError("sing.yaml", kMinimal + "    C: [[1, 0, 0], [0, 1, 0], [0, 0, 0]]\n");
   EXPECT_TRUE(Contains(sing, "sing.yaml:7: 'imus[1].C'"));
   EXPECT_TRUE(Contains(sing, "singular"));
-  const std::string upper =
-      LoadError("upper.yaml", kMinimal + "    C: [[1, 0.01, 0], [0, 1, 0], [0, 0, 1]]\n");
+  const std::string upper = LoadError("upper.yaml", kMinimal + "    C: [[1, 0.01, 0], [0, 1, 0], [0, 0, 1]]\n");
   EXPECT_TRUE(Contains(upper, "upper.yaml:7: 'imus[1].C'"));
   EXPECT_TRUE(Contains(upper, "lower triangular"));
   EXPECT_EQ(LoadError("full.yaml", kMinimal + "    allow_full_c: true\n"
@@ -175,9 +172,9 @@ TEST(Scenario, BadValuesNameFileLineAndKey) {
   EXPECT_TRUE(Contains(self, "includes itself"));
   const std::string nobase = LoadError("nobase.yaml", "base: no_such_file.yaml\n");
   EXPECT_TRUE(Contains(nobase, "nobase.yaml:1: 'base'"));
-  const std::string sched = LoadError(
-      "sched.yaml", kMinimal + "    schedule:\n      - {t_s: 5.0, bias: 0.001}\n"
-                               "      - {t_s: 2.0, scale: [0, 0.01, 0]}\n");
+  const std::string sched = LoadError("sched.yaml", kMinimal +
+                                                        "    schedule:\n      - {t_s: 5.0, bias: 0.001}\n"
+                                                        "      - {t_s: 2.0, scale: [0, 0.01, 0]}\n");
   EXPECT_TRUE(Contains(sched, "sched.yaml:9: 'imus[1].schedule[1].t_s'"));
 }
 
@@ -192,20 +189,26 @@ TEST(ScenarioHardening, LateConstraintsFailAtParseTimeWithFileLineKey) {
     const char* expect;
   };
   const Case cases[] = {
-      {"protocol:\n  bac_window: 301\n", "c.yaml:8: 'protocol.bac_window': BAC window p = 301 must be in [1, 300], the aided reference frames"},
+      {"protocol:\n  bac_window: 301\n",
+       "c.yaml:8: 'protocol.bac_window': BAC window p = 301 must be in [1, 300], the aided reference frames"},
       {"protocol:\n  max_condition: 1\n", "c.yaml:8: 'protocol.max_condition': must be > 1"},
       {"protocol:\n  max_condition: 0.5\n", "c.yaml:8: 'protocol.max_condition': must be > 1"},
-      {"protocol:\n  open_loop_s: 0.04\n", "c.yaml:8: 'protocol.open_loop_s': must be >= 0.05 (one step of the scored horizon grid)"},
+      {"protocol:\n  open_loop_s: 0.04\n",
+       "c.yaml:8: 'protocol.open_loop_s': must be >= 0.05 (one step of the scored horizon grid)"},
       {"motion:\n  pivot_fraction: 2\n", "c.yaml:8: 'motion.pivot_fraction': must be in [0, 1]"},
       {"calibration_motion:\n  max_tilt_deg: 95\n", "c.yaml:8: 'calibration_motion.max_tilt_deg': must be in (0, 90)"},
       {"camera:\n  width_px: 10\n", "c.yaml:8: 'camera.width_px': must be >= 16"},
       {"camera:\n  fovy_deg: 179\n", "c.yaml:8: 'camera.fovy_deg': must be in (1, 170)"},
-      {"imu_rate_hz: 1e7\n", "c.yaml:7: 'imu_rate_hz': must be <= 10000 (the fastest MEMS gyro output rate), got 10000000"},
-      {"protocol:\n  open_loop_s: 1e7\n", "c.yaml:8: 'protocol.open_loop_s': must be <= 3600 (simulated seconds per track)"},
+      {"imu_rate_hz: 1e7\n",
+       "c.yaml:7: 'imu_rate_hz': must be <= 10000 (the fastest MEMS gyro output rate), got 10000000"},
+      {"protocol:\n  open_loop_s: 1e7\n",
+       "c.yaml:8: 'protocol.open_loop_s': must be <= 3600 (simulated seconds per track)"},
       {"protocol:\n  aided_s: 1e300\n", "c.yaml:8: 'protocol.aided_s': must be <= 3600"},
       {"protocol:\n  tracks: 1000000\n", "c.yaml:8: 'protocol.tracks': must be <= 100000"},
-      {"imu_rate_hz: 9000\nprotocol:\n  calibration_s: 3000\n", "c.yaml:7: 'imu_rate_hz': imu_rate_hz x track length = 27000000 samples per track, more than 20000000"},
-      {"protocol:\n  aided_s: 0.2\n", "c.yaml:8: 'protocol.aided_s': must be >= 10 (aided_s x camera.rate_hz: stage B needs 10 references), got 6"},
+      {"imu_rate_hz: 9000\nprotocol:\n  calibration_s: 3000\n",
+       "c.yaml:7: 'imu_rate_hz': imu_rate_hz x track length = 27000000 samples per track, more than 20000000"},
+      {"protocol:\n  aided_s: 0.2\n",
+       "c.yaml:8: 'protocol.aided_s': must be >= 10 (aided_s x camera.rate_hz: stage B needs 10 references), got 6"},
   };
   for (const Case& c : cases) {
     EXPECT_TRUE(Contains(LoadError("c.yaml", kMinimal + c.yaml), c.expect)) << c.yaml;
@@ -225,8 +228,9 @@ TEST(ScenarioHardening, LateConstraintsFailAtParseTimeWithFileLineKey) {
 // at its file, line and key naming what is allowed.
 TEST(Scenario, ProtocolChoicesAreTyped) {
   const std::string path =
-      WriteFile("typed.yaml", kMinimal + "protocol: {bac2_imus: ' 1 , 0 ', criterion: replay, score_against: camera,\n"
-                                         "           stage_a: truth, rate_hold: zero_order}\n");
+      WriteFile("typed.yaml", kMinimal +
+                                  "protocol: {bac2_imus: ' 1 , 0 ', criterion: replay, score_against: camera,\n"
+                                  "           stage_a: truth, rate_hold: zero_order}\n");
   const bsc::Scenario sc = bsc::LoadScenario(path);
   EXPECT_EQ(sc.protocol.bac2_imus, (std::vector<int>{1, 0}));
   EXPECT_EQ(sc.protocol.criterion, bacsim::fusion::BacCriterion::kReplay);
@@ -249,12 +253,16 @@ TEST(Scenario, ProtocolChoicesAreTyped) {
     const char* expect;
   };
   const Case cases[] = {
-      {"protocol:\n  rate_hold: cubic\n", "p.yaml:8: 'protocol.rate_hold': must be one of linear, zero_order, got 'cubic'"},
+      {"protocol:\n  rate_hold: cubic\n",
+       "p.yaml:8: 'protocol.rate_hold': must be one of linear, zero_order, got 'cubic'"},
       {"protocol:\n  stage_a: guess\n", "p.yaml:8: 'protocol.stage_a': must be one of estimate, truth, got 'guess'"},
-      {"protocol:\n  score_against: ground\n", "p.yaml:8: 'protocol.score_against': must be one of truth, camera, got 'ground'"},
+      {"protocol:\n  score_against: ground\n",
+       "p.yaml:8: 'protocol.score_against': must be one of truth, camera, got 'ground'"},
       {"protocol:\n  criterion: best\n", "p.yaml:8: 'protocol.criterion': must be one of stage_b, replay, got 'best'"},
-      {"protocol:\n  bac2_imus: '1,1'\n", "p.yaml:8: 'protocol.bac2_imus': the two IMUs of BAC-2 must differ, got '1,1'"},
-      {"protocol:\n  bac2_imus: 'a,1'\n", "p.yaml:8: 'protocol.bac2_imus': 'a' in 'a,1' is not an IMU number (0-based, imu0 = 0)"},
+      {"protocol:\n  bac2_imus: '1,1'\n",
+       "p.yaml:8: 'protocol.bac2_imus': the two IMUs of BAC-2 must differ, got '1,1'"},
+      {"protocol:\n  bac2_imus: 'a,1'\n",
+       "p.yaml:8: 'protocol.bac2_imus': 'a' in 'a,1' is not an IMU number (0-based, imu0 = 0)"},
       {"protocol:\n  bac2_imus: '-1,1'\n", "p.yaml:8: 'protocol.bac2_imus': '-1' in '-1,1' is not an IMU number"},
       {"protocol:\n  bac2_imus: '0,1,2'\n", "p.yaml:8: 'protocol.bac2_imus': BAC-2 takes exactly two IMUs"},
       {"protocol:\n  bac2_imus: '1,'\n", "p.yaml:8: 'protocol.bac2_imus': '' in '1,' is not an IMU number"},
@@ -269,28 +277,29 @@ TEST(ScenarioHardening, InputFilesAreRegularAndBounded) {
   // base: /dev/zero used to read forever; a folder gave "basic_filebuf::underflow" naming no file.
   EXPECT_TRUE(Contains(LoadError("z.yaml", "base: /dev/zero\n" + kMinimal),
                        "z.yaml:1: 'base': /dev/zero: not a regular file (a character device)"));
-  EXPECT_TRUE(Contains(LoadError("dir.yaml", "base: /tmp\n" + kMinimal), "dir.yaml:1: 'base': /tmp: not a regular file (a folder)"));
+  EXPECT_TRUE(Contains(LoadError("dir.yaml", "base: /tmp\n" + kMinimal),
+                       "dir.yaml:1: 'base': /tmp: not a regular file (a folder)"));
   const std::string big = WriteFile("big.yaml", kMinimal + "# " + std::string(2 << 20, 'x') + "\n");
   try {
     bsc::LoadScenario(big);
     ADD_FAILURE() << "no error";
   } catch (const std::exception& e) {
-    EXPECT_TRUE(Contains(e.what(), big + ": " + std::to_string(kMinimal.size() + 3 + (2 << 20)) + " bytes, more than the 1048576 bytes"));
+    EXPECT_TRUE(Contains(e.what(), big + ": " + std::to_string(kMinimal.size() + 3 + (2 << 20)) +
+                                       " bytes, more than the 1048576 bytes"));
   }
 }
 
 TEST(Scenario, ResolvedRoundTrip) {
   std::vector<std::string> files;
   for (const char* name : kShipped) files.push_back(bsc::FindScenarioFile(name));
-  files.push_back(WriteFile("rich.yaml",
-                            kMinimal +
-                                "    allow_full_c: true\n"
-                                "    C: [[1.01, 0.002, -0.003], [0.001, 0.99, 0.004], [0, 0.1, 1.02]]\n"
-                                "    g_sensitivity: [[1e-4, 0, 0], [0, 2e-4, 0], [0, 0, 3e-4]]\n"
-                                "    schedule:\n      - {t_s: 2.0, bias: [0, 0.01, 0]}\n"
-                                "      - {t_s: 5.5, scale: 0.02}\n"
-                                "protocol: {bac2_imus: '', criterion: replay}\n"
-                                "camera: {render: false, time_offset_s: -0.0031}\n"));
+  files.push_back(WriteFile("rich.yaml", kMinimal +
+                                             "    allow_full_c: true\n"
+                                             "    C: [[1.01, 0.002, -0.003], [0.001, 0.99, 0.004], [0, 0.1, 1.02]]\n"
+                                             "    g_sensitivity: [[1e-4, 0, 0], [0, 2e-4, 0], [0, 0, 3e-4]]\n"
+                                             "    schedule:\n      - {t_s: 2.0, bias: [0, 0.01, 0]}\n"
+                                             "      - {t_s: 5.5, scale: 0.02}\n"
+                                             "protocol: {bac2_imus: '', criterion: replay}\n"
+                                             "camera: {render: false, time_offset_s: -0.0031}\n"));
   for (const std::string& f : files) {
     SCOPED_TRACE(f);
     const bsc::Scenario a = bsc::LoadScenario(f);
@@ -323,8 +332,7 @@ TEST(Scenario, ResolvedRoundTrip) {
   }
   const std::string out = TempPath("resolved_out.yaml");
   bsc::WriteResolvedScenario(bsc::LoadScenario(files[0]), out);
-  EXPECT_EQ(bsc::ResolvedScenarioYaml(bsc::LoadScenario(out)),
-            bsc::ResolvedScenarioYaml(bsc::LoadScenario(files[0])));
+  EXPECT_EQ(bsc::ResolvedScenarioYaml(bsc::LoadScenario(out)), bsc::ResolvedScenarioYaml(bsc::LoadScenario(files[0])));
 }
 
 namespace {
@@ -368,8 +376,8 @@ TEST(StaticNoise, CsvHasHeaderRowsAndNoiseStatistics) {
   }
   EXPECT_EQ(k, rows);
   for (int a = 0; a < 3; ++a) {
-    const double adev = bacsim::noise::OverlappingAllanDeviation(
-                            w[a], sc.imu_rate_hz, {std::llround(sc.imu_rate_hz)})[0].adev;
+    const double adev =
+        bacsim::noise::OverlappingAllanDeviation(w[a], sc.imu_rate_hz, {std::llround(sc.imu_rate_hz)})[0].adev;
     const double N = sc.imus[1].errors.gyroscope_noise_density[a];
     EXPECT_NEAR(adev / N, 1.0, 0.10) << "axis " << a;
   }

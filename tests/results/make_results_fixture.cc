@@ -25,8 +25,9 @@ int main(int argc, char** argv) {
     WriteResultFolder(dir, tracks);
     WriteSummaryJson(dir + "/summary.json", s,
                      {{"scenario", "synthetic"},
-                      {"scenario_description", "Synthetic scores: BAC 20% better up to 1 s, "
-                                               "equal from 2 s (report test fixture)"},
+                      {"scenario_description",
+                       "Synthetic scores: BAC 20% better up to 1 s, "
+                       "equal from 2 s (report test fixture)"},
                       {"seed", "17"},
                       {"version", "0.1.0"},
                       {"git_describe", "test"},
@@ -42,14 +43,14 @@ int main(int argc, char** argv) {
       for (int i = 0; i < 3; ++i) {
         for (int a = 0; a < 3; ++a) {
           const double amp = 1e-3 * (1.0 + 0.5 * ((i + 2 * a) % 3));
-          rows.push_back({t_s, "aided", "e_imu" + std::to_string(i + 1) + "_" + axes[a],
-                          amp * std::sin(0.7 * t_s + i + a)});
+          rows.push_back(
+              {t_s, "aided", "e_imu" + std::to_string(i + 1) + "_" + axes[a], amp * std::sin(0.7 * t_s + i + a)});
         }
       }
     }
     for (int a = 0; a < 3; ++a) {
-      rows.push_back({10.0, "aided", std::string("bac_chosen_") + axes[a],
-                      static_cast<double>(tracks[typical].bac_imu[a])});
+      rows.push_back(
+          {10.0, "aided", std::string("bac_chosen_") + axes[a], static_cast<double>(tracks[typical].bac_imu[a])});
     }
     const TrackScores& t = tracks[typical];
     for (const auto& [method, angles] : t.angle_rad) {

@@ -39,8 +39,8 @@ std::vector<double> Rest(std::istringstream& in) {
 std::string Wilcoxon(std::istringstream& in) {
   const brs::WilcoxonResult r = brs::WilcoxonSignedRank(Rest(in));
   return "wilcoxon " + std::to_string(r.n) + " " + std::to_string(r.n_zero) + " " + (r.exact ? "1" : "0") + " " +
-         (r.ties ? "1" : "0") + " " + Num(r.w_plus) + " " + Num(r.z) + " " + Num(r.p_two_sided) + " " +
-         Num(r.p_less) + " " + Num(r.p_greater);
+         (r.ties ? "1" : "0") + " " + Num(r.w_plus) + " " + Num(r.z) + " " + Num(r.p_two_sided) + " " + Num(r.p_less) +
+         " " + Num(r.p_greater);
 }
 
 std::string Holm(std::istringstream& in) {
@@ -50,8 +50,8 @@ std::string Holm(std::istringstream& in) {
 }
 
 // The interval of `statistic` as the library computes it (BCa), and the resampled values.
-std::string Interval(const std::string& name, const brs::IndexStatistic& statistic, int n, uint64_t seed,
-                     int resamples, double level) {
+std::string Interval(const std::string& name, const brs::IndexStatistic& statistic, int n, uint64_t seed, int resamples,
+                     double level) {
   const auto idx = brs::BootstrapIndices(n, resamples, seed);
   const brs::ConfidenceInterval ci = brs::BootstrapCi(statistic, n, idx, level, brs::CiMethod::kBca);
   std::string out = name + " " + Num(ci.estimate) + " " + Num(ci.lo) + " " + Num(ci.hi) + " " + ci.method + "\nboot";
@@ -105,10 +105,14 @@ int main(int argc, char** argv) {
     std::string kind;
     if (!(words >> kind)) continue;
     try {
-      if (kind == "wilcoxon") out << Wilcoxon(words) << "\n";
-      else if (kind == "holm") out << Holm(words) << "\n";
-      else if (kind == "mean_ci" || kind == "improvement_ci") out << Ci(kind, words) << "\n";
-      else throw std::invalid_argument("unknown case '" + kind + "'");
+      if (kind == "wilcoxon")
+        out << Wilcoxon(words) << "\n";
+      else if (kind == "holm")
+        out << Holm(words) << "\n";
+      else if (kind == "mean_ci" || kind == "improvement_ci")
+        out << Ci(kind, words) << "\n";
+      else
+        throw std::invalid_argument("unknown case '" + kind + "'");
     } catch (const std::exception& e) {
       std::cerr << "stats_values: " << argv[1] << ":" << no << ": " << e.what() << "\n";
       return 1;

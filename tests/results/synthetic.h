@@ -17,8 +17,7 @@ inline double BacFactor(double h_s) {  // 1 - 0.2 f(h), f = 1 up to 1 s, linear 
   return 1.0 - 0.2 * std::clamp(2.0 - h_s, 0.0, 1.0);
 }
 
-inline std::vector<TrackScores> MakeSyntheticTracks(int n_tracks, uint64_t seed,
-                                                    int n_excluded = 2) {
+inline std::vector<TrackScores> MakeSyntheticTracks(int n_tracks, uint64_t seed, int n_excluded = 2) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(0.5, 1.5);

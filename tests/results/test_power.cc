@@ -54,8 +54,8 @@ TEST(Power, NormalDifferencesMatchTheAnalyticSampleSize) {
     // of mean -0.2 and sd ~ 0.95 sigma (AVE's own 0.1 spread adds 0.005).
     const double want = AnalyticN(0.2, 0.95 * sigma, 0.05, 0.8);
     const PowerHorizon& h = r.horizons[0];
-    std::printf("sigma %.1f (delta 0.2): estimated n %d (power %.3f +- %.3f, %.3f at n - 1), analytic %.1f\n", sigma, h.tracks,
-                h.power_at, h.power_se, h.power_below, want);
+    std::printf("sigma %.1f (delta 0.2): estimated n %d (power %.3f +- %.3f, %.3f at n - 1), analytic %.1f\n", sigma,
+                h.tracks, h.power_at, h.power_se, h.power_below, want);
     EXPECT_NEAR(h.tracks, want, 0.15 * want);
     EXPECT_GE(h.power_at, 0.8);
     EXPECT_LT(h.power_below, 0.8);

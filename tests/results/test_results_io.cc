@@ -24,16 +24,13 @@ class ResultsIoTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("bacsim_results_io_" + std::string(::testing::UnitTest::GetInstance()
-                                                   ->current_test_info()->name()));
+           ("bacsim_results_io_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::string Path(const std::string& name) const { return (dir_ / name).string(); }
-  void Write(const std::string& name, const std::string& text) const {
-    std::ofstream(Path(name)) << text;
-  }
+  void Write(const std::string& name, const std::string& text) const { std::ofstream(Path(name)) << text; }
   static std::string Slurp(const std::string& path) {
     std::ifstream in(path);
     std::stringstream ss;
@@ -80,8 +77,7 @@ TEST_F(ResultsIoTest, RoundTripIsExactAndGivesTheSameSummary) {
   SummaryOptions o;
   o.bootstrap = 300;
   const ExperimentSummary a = ComputeSummary(tracks, o), b = ComputeSummary(back, o);
-  EXPECT_EQ(a.Find("bac")->horizons[10].improvement_ci.lo,
-            b.Find("bac")->horizons[10].improvement_ci.lo);
+  EXPECT_EQ(a.Find("bac")->horizons[10].improvement_ci.lo, b.Find("bac")->horizons[10].improvement_ci.lo);
   EXPECT_DOUBLE_EQ(a.Find("bac")->better_up_to_s, 1.5);
   EXPECT_EQ(a.Find("bac")->better_up_to_s, b.Find("bac")->better_up_to_s);
 }
@@ -137,8 +133,9 @@ TEST_F(ResultsIoTest, NoNanIsWrittenOrRead) {
   back[0].bac_condition = 1.0;
   ReadAxisChoiceCsv(Path("axis_choice.csv"), &back);
   EXPECT_TRUE(std::isnan(back[0].bac_condition));
-  Write("old.csv", "track,axis,bac_imu,oracle_imu,fallback,condition\n2,x,-1,-1,0,nan\n2,y,-1,-1,0,nan\n"
-                   "2,z,-1,-1,0,nan\n");
+  Write("old.csv",
+        "track,axis,bac_imu,oracle_imu,fallback,condition\n2,x,-1,-1,0,nan\n2,y,-1,-1,0,nan\n"
+        "2,z,-1,-1,0,nan\n");
   back[0].bac_condition = 1.0;
   ReadAxisChoiceCsv(Path("old.csv"), &back);
   EXPECT_TRUE(std::isnan(back[0].bac_condition));
@@ -154,31 +151,26 @@ TEST_F(ResultsIoTest, MalformedFilesNameFileAndLine) {
 
   Write("n.csv", "track,method,horizon_s,angle_rad\n0,ave,0,0\n0,ave,0.5,abc\n");
   const std::string number = ErrorOf([&] { ReadTracksCsv(Path("n.csv")); });
-  EXPECT_NE(number.find("n.csv:3: column angle_rad: 'abc' is not a number"), std::string::npos)
-      << number;
+  EXPECT_NE(number.find("n.csv:3: column angle_rad: 'abc' is not a number"), std::string::npos) << number;
 
   Write("f.csv", "track,method,horizon_s,angle_rad\n0,ave,0\n");
   EXPECT_NE(ErrorOf([&] { ReadTracksCsv(Path("f.csv")); }).find("f.csv:2: expected 4 columns, got 3"),
             std::string::npos);
 
   Write("o.csv", "track,method,horizon_s,angle_rad\n0,ave,0.5,0\n0,ave,0.5,0\n");
-  EXPECT_NE(ErrorOf([&] { ReadTracksCsv(Path("o.csv")); }).find("not increasing"),
-            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReadTracksCsv(Path("o.csv")); }).find("not increasing"), std::string::npos);
 
   Write("g.csv", "track,method,horizon_s,angle_rad\n0,ave,0,0\n0,ave,1,0\n0,bac,0,0\n");
-  EXPECT_NE(ErrorOf([&] { ReadTracksCsv(Path("g.csv")); }).find("different horizon grid"),
-            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReadTracksCsv(Path("g.csv")); }).find("different horizon grid"), std::string::npos);
 
   std::vector<TrackScores> tracks;
   Write("a.csv", "track,axis,bac_imu,oracle_imu,fallback,condition\n0,x,0,0,0,1\n0,w,0,0,0,1\n");
   EXPECT_NE(ErrorOf([&] { ReadAxisChoiceCsv(Path("a.csv"), &tracks); }).find("a.csv:3: column axis"),
             std::string::npos);
   Write("b.csv", "track,axis,bac_imu,oracle_imu,fallback,condition\n0,x,0,0,0,1\n0,y,0,0,0,1\n");
-  EXPECT_NE(ErrorOf([&] { ReadAxisChoiceCsv(Path("b.csv"), &tracks); }).find("all of the axes"),
-            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReadAxisChoiceCsv(Path("b.csv"), &tracks); }).find("all of the axes"), std::string::npos);
   Write("q.csv", "track,reason\n1,\"unclosed\n");
-  EXPECT_NE(ErrorOf([&] { ReadExclusionsCsv(Path("q.csv"), &tracks); }).find("q.csv:2: unclosed"),
-            std::string::npos);
+  EXPECT_NE(ErrorOf([&] { ReadExclusionsCsv(Path("q.csv"), &tracks); }).find("q.csv:2: unclosed"), std::string::npos);
 }
 
 TEST_F(ResultsIoTest, SummaryJsonHasTheKeysAndNullForNonFinite) {
@@ -188,11 +180,10 @@ TEST_F(ResultsIoTest, SummaryJsonHasTheKeysAndNullForNonFinite) {
   WriteSummaryJson(Path("summary.json"), ComputeSummary(tracks, o),
                    {{"scenario", "synthetic \"test\""}, {"seed", "4"}});
   const std::string json = Slurp(Path("summary.json"));
-  for (const char* key : {"\"format\": \"bacsim-summary\"", "\"metadata\"",
-                          "\"scenario\": \"synthetic \\\"test\\\"\"", "\"methods\"",
-                          "\"improvement_ci\"", "\"p_holm\"", "\"verdict\"", "\"axis_usage\"",
-                          "\"agreement\"", "\"excluded_list\"", "\"better_up_to_s\"",
-                          "\"improvement_pct\": null", "\"verdict_withheld\": []"}) {
+  for (const char* key :
+       {"\"format\": \"bacsim-summary\"", "\"metadata\"", "\"scenario\": \"synthetic \\\"test\\\"\"", "\"methods\"",
+        "\"improvement_ci\"", "\"p_holm\"", "\"verdict\"", "\"axis_usage\"", "\"agreement\"", "\"excluded_list\"",
+        "\"better_up_to_s\"", "\"improvement_pct\": null", "\"verdict_withheld\": []"}) {
     EXPECT_NE(json.find(key), std::string::npos) << key;
   }
   EXPECT_EQ(json.find("nan"), std::string::npos);
@@ -202,8 +193,7 @@ TEST_F(ResultsIoTest, SummaryJsonHasTheKeysAndNullForNonFinite) {
 
 TEST_F(ResultsIoTest, UnwritablePathThrowsNamingIt) {
   Write("plain_file", "x");
-  const std::string msg =
-      ErrorOf([&] { WriteTracksCsv(Path("plain_file") + "/sub/tracks.csv", {}); });
+  const std::string msg = ErrorOf([&] { WriteTracksCsv(Path("plain_file") + "/sub/tracks.csv", {}); });
   EXPECT_NE(msg.find("plain_file"), std::string::npos) << msg;
 }
 

@@ -105,15 +105,17 @@ constexpr int kSequences = 2000;
 const double kMcSe = std::sqrt(0.05 * 0.95 / kSequences);  // 0.0049
 
 TEST(SequentialSimulation, NullFalseVerdictRateAtMostAlpha) {
-  SequentialPlan two;  // 22 + 22 tracks, O'Brien-Fleming type
+  SequentialPlan two;   // 22 + 22 tracks, O'Brien-Fleming type
   SequentialPlan five;  // 5 looks of 9 tracks (9, 18, 27, 36, 44), Pocock type: alpha spent early
   five.look_every = 9;
   five.spending = Spending::kPocock;
   const double two_ind = NullRate(two, kSequences, 1000, false);
   const double five_ind = NullRate(five, kSequences, 50000, false);
   const double two_dep = NullRate(two, kSequences, 90000, true);
-  std::printf("null false-verdict rate (MC s.e. %.4f): independent horizons: 2 looks OBF %.4f, 5 looks Pocock "
-              "%.4f; dependent horizons: 2 looks OBF %.4f\n", kMcSe, two_ind, five_ind, two_dep);
+  std::printf(
+      "null false-verdict rate (MC s.e. %.4f): independent horizons: 2 looks OBF %.4f, 5 looks Pocock "
+      "%.4f; dependent horizons: 2 looks OBF %.4f\n",
+      kMcSe, two_ind, five_ind, two_dep);
   EXPECT_LE(two_ind, 0.05 + 3 * kMcSe);
   EXPECT_LE(five_ind, 0.05 + 3 * kMcSe);
   EXPECT_LE(two_dep, 0.05 + 3 * kMcSe);
@@ -132,7 +134,8 @@ TEST(SequentialSimulation, NaiveRepeatedLooksExceedAlpha) {
   for (int s = 0; s < kSequences; ++s) {
     const auto tracks = Sequence(five.max_tracks, 50000 + s, 1.0, false);
     for (int n : LookTracks(five)) {
-      const ExperimentSummary sum = ComputeSummary(std::vector<TrackScores>(tracks.begin(), tracks.begin() + n), Fast());
+      const ExperimentSummary sum =
+          ComputeSummary(std::vector<TrackScores>(tracks.begin(), tracks.begin() + n), Fast());
       if (ReachedVerdict(sum, "bac")) {
         ++false_verdicts;
         break;

@@ -122,7 +122,7 @@ TEST(WilcoxonTest, ExactUpToFiftyWithoutTies) {
   EXPECT_DOUBLE_EQ(r.w_plus, 520.0);
   EXPECT_DOUBLE_EQ(r.p_two_sided, 2.0 * r.p_greater);
   EXPECT_NEAR(r.p_two_sided, 0.1423485195809917, 1e-12);  // scipy.stats.wilcoxon(d), SciPy 1.10
-  d.push_back(41.0);  // 41 ... 50 exact, 51 normal
+  d.push_back(41.0);                                      // 41 ... 50 exact, 51 normal
   for (int i = 42; i <= 51; ++i) d.push_back(i);
   EXPECT_FALSE(WilcoxonSignedRank(d).exact);
   d.pop_back();

@@ -54,7 +54,7 @@ TEST_F(SummaryTest, BacBetterAtShortHorizonsThenNoDifference) {
   EXPECT_EQ(h05.improvement_ci.method, "bca");
   EXPECT_LT(h05.mean_diff_ci.hi, 0.0);  // BAC - AVE is negative
   EXPECT_EQ(h05.wilcoxon.n, 44);
-  EXPECT_TRUE(h05.wilcoxon.exact);      // n = 44 <= 50, no ties
+  EXPECT_TRUE(h05.wilcoxon.exact);  // n = 44 <= 50, no ties
   // Holm never lowers a p-value.
   for (const auto& h : bac->horizons) {
     if (h.tested) {
@@ -79,7 +79,8 @@ TEST_F(SummaryTest, WorseAndOracleAndEqualMethods) {
   EXPECT_TRUE(std::isnan(bac2->better_up_to_s));
   // No difference at every tested horizon: the headline says so, not "not better at the first".
   for (double h : summary_.test_horizons_s) EXPECT_EQ(At(*bac2, h).verdict, kVerdictNone) << h << " s";
-  EXPECT_EQ(bac2->headline.rfind("bac2 is not significantly different from ave at any of the 9 tested horizons (", 0), 0u)
+  EXPECT_EQ(bac2->headline.rfind("bac2 is not significantly different from ave at any of the 9 tested horizons (", 0),
+            0u)
       << bac2->headline;
 }
 
@@ -89,8 +90,7 @@ TEST_F(SummaryTest, ResolvedMethodsHorizonsAndDescriptiveStats) {
   EXPECT_TRUE(summary_.methods[0].is_baseline);
   const std::vector<std::string> order = {"bac", "bac2", "oracle", "imu0", "imu1"};
   EXPECT_EQ(summary_.options.tested, order);
-  EXPECT_EQ(summary_.test_horizons_s,
-            (std::vector<double>{0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0}));
+  EXPECT_EQ(summary_.test_horizons_s, (std::vector<double>{0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0}));
   EXPECT_TRUE(summary_.missing_horizons_s.empty());
   // 101 grid points > max_curve_points = 100: every 2nd (51, with the last) plus 0.25 s.
   EXPECT_EQ(summary_.horizons_s.size(), 52u);
@@ -149,8 +149,7 @@ TEST_F(SummaryTest, DeterministicPerSeedAndPerMethodStream) {
   EXPECT_EQ(At(*solo.Find("bac"), 1.0).improvement_ci.lo, a.improvement_ci.lo);
   SummaryOptions other = options_;
   other.seed = 6;
-  EXPECT_NE(At(*ComputeSummary(tracks_, other).Find("bac"), 1.0).improvement_ci.lo,
-            a.improvement_ci.lo);
+  EXPECT_NE(At(*ComputeSummary(tracks_, other).Find("bac"), 1.0).improvement_ci.lo, a.improvement_ci.lo);
 }
 
 TEST_F(SummaryTest, CurveSubsamplingKeepsTestedHorizonsAndReportsMissingOnes) {
@@ -193,8 +192,7 @@ TEST(SummaryErrors, BadInputNamesTheTrack) {
     ComputeSummary(missing, o);
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("track 3, method 'bac' missing"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("track 3, method 'bac' missing"), std::string::npos) << e.what();
   }
   auto nan = tracks;
   nan[2].angle_rad["ave"][7] = std::nan("");

@@ -60,8 +60,9 @@ TEST(SweepGrid, CartesianProductFirstKeySlowest) {
 TEST(SweepGrid, GridAppliesEveryValueAndNamesItsPoints) {
   const std::string paper = bsc::FindScenarioFile("paper");
   const auto grid = brs::BuildSweepGrid(
-      paper, {brs::ParseSweepAxis("camera.synthetic_noise_deg=0.01,0.2"), brs::ParseSweepAxis("protocol.bac_window=10,90"),
-              brs::ParseSweepAxis("protocol.criterion=replay")},
+      paper,
+      {brs::ParseSweepAxis("camera.synthetic_noise_deg=0.01,0.2"), brs::ParseSweepAxis("protocol.bac_window=10,90"),
+       brs::ParseSweepAxis("protocol.criterion=replay")},
       7, 5);
   ASSERT_EQ(grid.size(), 4u);
   EXPECT_EQ(grid[0].name, "00_camera.synthetic_noise_deg=0.01,protocol.bac_window=10,protocol.criterion=replay");
@@ -133,7 +134,6 @@ TEST(SweepGrid, SystematicScaleZeroRemovesEverySystematicTerm) {
   EXPECT_DOUBLE_EQ(grid[1].scenario.imus[2].errors.bias_drift.sigma.z(), 4 * 9.0e-4);
 }
 
-
 TEST(SweepGrid, SummarizeSweepNamesAMissingGridAChangedScenarioAndMissingPoints) {
   const fs::path dir = FreshDir("summarize");
   std::string e = MessageOf([&] { brs::SummarizeSweep(dir.string(), false, 1); });
@@ -147,7 +147,8 @@ TEST(SweepGrid, SummarizeSweepNamesAMissingGridAChangedScenarioAndMissingPoints)
   const fs::path scenario = dir / "short.yaml";
   std::ofstream(scenario) << "base: " << bsc::FindScenarioFile("paper") << "\nprotocol: {tracks: 2}\n";
   const std::vector<brs::SweepAxis> axes = {brs::ParseSweepAxis("protocol.bac_window=10,30")};
-  bacsim::core::WriteAtomically((dir / "sweep.grid.json").string(), brs::SweepGridJson(scenario.string(), axes, -1, -1));
+  bacsim::core::WriteAtomically((dir / "sweep.grid.json").string(),
+                                brs::SweepGridJson(scenario.string(), axes, -1, -1));
   const auto grid = brs::BuildSweepGrid(scenario.string(), axes);
   const std::string identity = brs::SweepIdentity(grid);
   EXPECT_NE(identity.find(" 2 points\n"), std::string::npos) << identity;

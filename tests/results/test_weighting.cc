@@ -63,8 +63,9 @@ TEST(ReferenceWeightingKey, ParsedWrittenBackAndCheckedAtItsLine) {
     std::ofstream(path) << kRig << "protocol:\n  reference_weighting: " << fusion::ToString(w) << "\n";
     const scenario::Scenario sc = scenario::LoadScenario(path);
     EXPECT_EQ(sc.protocol.reference_weighting, w);
-    EXPECT_NE(scenario::ResolvedScenarioYaml(sc).find(std::string("reference_weighting: \"") + fusion::ToString(w) + "\""),
-              std::string::npos);
+    EXPECT_NE(
+        scenario::ResolvedScenarioYaml(sc).find(std::string("reference_weighting: \"") + fusion::ToString(w) + "\""),
+        std::string::npos);
   }
   const std::string path = Temp("w_default.yaml");
   std::ofstream(path) << kRig;
@@ -110,9 +111,9 @@ TEST(StageBFit, BadColumnValuesAreRefusedNamingTheLine) {
 
 TEST(StageBFit, MedianOverIncludedTracksAndItsWarning) {
   // Median of 0.4, 0.6, 0.8, 1.0 (the excluded 50 and the unknown left out) = 0.7: no warning.
-  StageBFit fit = StageBFitOf({Track(0, 0.4), Track(1, 0.6), Track(2, 0.8), Track(3, 1.0), Track(4, 50.0, true),
-                               Track(5, std::nan(""))},
-                              "stated");
+  StageBFit fit = StageBFitOf(
+      {Track(0, 0.4), Track(1, 0.6), Track(2, 0.8), Track(3, 1.0), Track(4, 50.0, true), Track(5, std::nan(""))},
+      "stated");
   EXPECT_EQ(fit.tracks, 4);
   EXPECT_DOUBLE_EQ(fit.median, 0.7);
   EXPECT_DOUBLE_EQ(fit.q25, 0.55);

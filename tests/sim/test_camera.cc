@@ -59,14 +59,13 @@ struct Scene {
 
   // With an occluder: a dark 6 x 6 cm card on a free joint (qpos 7..13), out of sight below the
   // screen until PlaceOccluder.
-  explicit Scene(const ScreenParams& screen = {}, const CameraParams& cam = {}, bool occluder = false)
-      : camera(cam) {
+  explicit Scene(const ScreenParams& screen = {}, const CameraParams& cam = {}, bool occluder = false) : camera(cam) {
     board = MakeTagBoard(screen);
     const std::string png = TempDir() + "/board.png";
     WriteTagBoardPng(board, 8, png);
     std::ostringstream xml;
-    xml << "<mujoco><visual><global offwidth='" << cam.width_px << "' offheight='"
-        << cam.height_px << "'/><quality offsamples='0'/></visual>"
+    xml << "<mujoco><visual><global offwidth='" << cam.width_px << "' offheight='" << cam.height_px
+        << "'/><quality offsamples='0'/></visual>"
         << "<asset><texture name='tags' type='2d' file='" << png << "'/>"
         << "<material name='screen' texture='tags' texrepeat='1 1' emission='1' specular='0' "
            "shininess='0' reflectance='0'/></asset><worldbody>"
@@ -218,7 +217,7 @@ TEST(PixelNoise, SeededDeterministicAndGaussian) {
   }
   const double n = static_cast<double>(a.px.size());
   const double mean = sum / n, var = sum2 / n - mean * mean;
-  EXPECT_NEAR(mean, 0.0, 0.03);                       // 5 standard errors
+  EXPECT_NEAR(mean, 0.0, 0.03);  // 5 standard errors
   EXPECT_NEAR(std::sqrt(var), std::sqrt(9.0 + 1.0 / 12.0), 0.03);
   EXPECT_THROW(PixelNoise(-1.0, 1), std::invalid_argument);
 }
@@ -360,7 +359,7 @@ TEST_P(RenderedPose, KnownPosesYieldKnownBoardPose) {
   rp.pose.solver = GetParam();
   CameraReference ref(scene.model.get(), cam, scene.board, 1, rp);
   // (tilt x, tilt y, roll, distance): fronto-parallel, tilted, rolled, off-centre.
-  const double cases[][4] = {{0, 0, 0, 0.6},    {15, 0, 0, 0.6},  {0, -20, 0, 0.55},
+  const double cases[][4] = {{0, 0, 0, 0.6},    {15, 0, 0, 0.6},    {0, -20, 0, 0.55},
                              {10, 12, 35, 0.6}, {-18, 8, -60, 0.5}, {5, -5, 90, 0.7}};
   // Joint: 0.05 deg, all six tags, 3 mm. Averaged per-tag AprilTag poses: 1 deg and 1 cm (a
   // single tag flips by up to ~1 deg near fronto-parallel: the two-solution ambiguity), flipped tags rejected.
@@ -381,8 +380,7 @@ TEST_P(RenderedPose, KnownPosesYieldKnownBoardPose) {
   EXPECT_EQ(ref.missing_frames(), 0u);
 }
 
-INSTANTIATE_TEST_SUITE_P(Solvers, RenderedPose,
-                         ::testing::Values(BoardSolver::kJoint, BoardSolver::kAveraged));
+INSTANTIATE_TEST_SUITE_P(Solvers, RenderedPose, ::testing::Values(BoardSolver::kJoint, BoardSolver::kAveraged));
 
 TEST(CameraReference, OutOfViewGivesCountedMissingFrames) {
   Scene scene;
@@ -441,7 +439,7 @@ TEST(PixelNoise, RegionGetsTheWholeFrameNoiseAndNothingElse) {
   GreyImage whole = flat;
   noise.Apply(5, &whole);
   // Regions starting, ending and lying inside the engine's 1248-pixel blocks, one row, the image.
-  const PixelRect regions[] = {{100, 37, 533, 411}, {0, 0, 640, 1}, {639, 479, 640, 480},
+  const PixelRect regions[] = {{100, 37, 533, 411}, {0, 0, 640, 1},   {639, 479, 640, 480},
                                {3, 1, 5, 2},        {0, 0, 640, 480}, {-20, -5, 700, 3}};
   for (const PixelRect& r : regions) {
     GreyImage part = flat;
@@ -503,8 +501,7 @@ TEST(Renderer, WithoutMipmapsTheSamePixelsWhereverTheScreenIsMagnified) {
   for (double h : {0.45, 0.55, 0.6, 0.65, 0.7, 0.74, 1.0, 1.4}) {
     for (const auto& tilt : {std::array<double, 3>{0, 0, 0}, {8, -6, 30}, {-12, 10, -70}, {0, 15, 10}}) {
       // Turned about its own centre, a little off the board's centre, still facing the board.
-      const Mat3 R = LookingDown() * core::Rx(tilt[0] * kDeg) * core::Ry(tilt[1] * kDeg) *
-                     core::Rz(tilt[2] * kDeg);
+      const Mat3 R = LookingDown() * core::Rx(tilt[0] * kDeg) * core::Ry(tilt[1] * kDeg) * core::Rz(tilt[2] * kDeg);
       const Vec3 p(0.03, -0.02, h);
       scene.SetPose(R, p);
       camera.renderer().SetMipmapping(true);
@@ -540,8 +537,7 @@ TEST(Renderer, WithoutTheDepthBufferTheSamePixelsWhenOnlyTheScreenIsInView) {
   int frames = 0, in_view = 0;
   for (double h : {0.3, 0.6, 1.0, 1.6}) {
     for (const auto& tilt : {std::array<double, 3>{0, 0, 0}, {8, -6, 30}, {-12, 10, -70}, {0, 20, 10}}) {
-      const Mat3 R = LookingDown() * core::Rx(tilt[0] * kDeg) * core::Ry(tilt[1] * kDeg) *
-                     core::Rz(tilt[2] * kDeg);
+      const Mat3 R = LookingDown() * core::Rx(tilt[0] * kDeg) * core::Ry(tilt[1] * kDeg) * core::Rz(tilt[2] * kDeg);
       scene.SetPose(R, Vec3(0.05, -0.03, h));
       const std::vector<uint8_t> a = with.Capture(scene.data.get()).px;
       const std::vector<uint8_t> b = without.Capture(scene.data.get()).px;

@@ -36,7 +36,7 @@ double MaxIntegrationError(const data::Track& tr) {
 class DriverTest : public MujocoTest {
  protected:
   data::Track Run(double imu_rate_hz, int substeps, double duration_s = 15.0, uint64_t seed = 5,
-            const CameraHook& hook = {}) {
+                  const CameraHook& hook = {}) {
     RigSimulator sim(rig_);
     const Motion mo = MakeMotion(motion_, rig_.screen.distance_m, duration_s, 77);
     SimOptions o;
@@ -48,12 +48,11 @@ class DriverTest : public MujocoTest {
     for (int i = 0; i < mjNWARNING; ++i) EXPECT_EQ(sim.mujoco().data()->warning[i].number, 0);
     last_motion_error_ = 0.0;
     for (int k = 0; k < tr.NumImuSamples(); ++k) {
-      last_motion_error_ =
-          std::max(last_motion_error_, core::AngleBetween(tr.R_w_m[k], mo.R_w_m(tr.t_imu_s[k])));
+      last_motion_error_ = std::max(last_motion_error_, core::AngleBetween(tr.R_w_m[k], mo.R_w_m(tr.t_imu_s[k])));
     }
     for (int j = 0; j < tr.NumFrames(); ++j) {
-      last_motion_error_ = std::max(
-          last_motion_error_, core::AngleBetween(tr.R_w_m_cam[j], mo.R_w_m(tr.t_cam_exposure_s[j])));
+      last_motion_error_ =
+          std::max(last_motion_error_, core::AngleBetween(tr.R_w_m_cam[j], mo.R_w_m(tr.t_cam_exposure_s[j])));
     }
     return tr;
   }
@@ -98,8 +97,7 @@ TEST_F(DriverTest, AllImusSeeOneRigidBodyRate) {
     const auto site = [&](int k) { return tr.p_w_m[k] + tr.R_w_m[k] * imu.position_m; };
     for (int k = 1; k + 1 < tr.NumImuSamples(); ++k) {
       const Eigen::Vector3d a_w = (site(k + 1) - 2.0 * site(k) + site(k - 1)) / (dt * dt);
-      const Eigen::Vector3d f = (tr.R_w_m[k] * imu.R_m_i).transpose() *
-                                (a_w + Eigen::Vector3d(0.0, 0.0, kGravity));
+      const Eigen::Vector3d f = (tr.R_w_m[k] * imu.R_m_i).transpose() * (a_w + Eigen::Vector3d(0.0, 0.0, kGravity));
       worst = std::max(worst, (f - tr.f_true.block<3, 1>(3 * i, k)).norm());
     }
   }

@@ -40,8 +40,7 @@ TEST(Motion, RateIsDerivativeOfOrientation) {
   const Motion mo = MakeMotion(MotionParams{}, 0.6, 15.0, 11);
   for (double t : {0.0, 0.37, 2.5, 7.77, 14.9}) {
     constexpr double h = 1e-6;
-    const Eigen::Vector3d w_fd =
-        core::Log(mo.R_w_m(t - h).transpose() * mo.R_w_m(t + h)) / (2.0 * h);
+    const Eigen::Vector3d w_fd = core::Log(mo.R_w_m(t - h).transpose() * mo.R_w_m(t + h)) / (2.0 * h);
     EXPECT_LT((w_fd - mo.RateM(t)).norm(), 1e-6) << "t = " << t;
     const Eigen::Vector3d v_fd = (mo.p_w_m(t + h) - mo.p_w_m(t - h)) / (2.0 * h);
     EXPECT_LT((v_fd - mo.VelocityW(t)).norm(), 1e-7) << "t = " << t;

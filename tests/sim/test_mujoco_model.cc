@@ -86,9 +86,7 @@ TEST_F(MujocoTest, RigModelHasNamedElementsAndMountings) {
   // MuJoCo's camera frame is R_m_gl = diag(1, -1, -1).
   const int cam = mj.Id(mjOBJ_CAMERA, kCamera);
   const RowMat R_w_gl(d->cam_xmat + 9 * cam);
-  EXPECT_LT((R_w_m.transpose() * R_w_gl - Eigen::Matrix3d(Eigen::Vector3d(1, -1, -1).asDiagonal()))
-                .norm(),
-            1e-12);
+  EXPECT_LT((R_w_m.transpose() * R_w_gl - Eigen::Matrix3d(Eigen::Vector3d(1, -1, -1).asDiagonal())).norm(), 1e-12);
   EXPECT_NEAR(m->cam_fovy[cam], rig.camera.fovy_deg, 1e-12);
   EXPECT_EQ(m->vis.global.offwidth, rig.camera.width_px);
   EXPECT_EQ(m->vis.global.offheight, rig.camera.height_px);
@@ -108,8 +106,7 @@ TEST_F(MujocoTest, MalformedXmlGivesMujocoErrorText) {
     EXPECT_NE(msg.find("XML"), std::string::npos) << msg;  // MuJoCo's own text
   }
   try {
-    MujocoModel::FromXmlString("<mujoco><worldbody><geom type='sphere' size='-1'/></worldbody></mujoco>",
-                               "neg.xml");
+    MujocoModel::FromXmlString("<mujoco><worldbody><geom type='sphere' size='-1'/></worldbody></mujoco>", "neg.xml");
     FAIL() << "no exception";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("neg.xml"), std::string::npos) << e.what();

@@ -129,8 +129,7 @@ TEST_F(MujocoTest, ScenarioMountingsAndScreenAreAppliedToTheLoadedModel) {
     const RowMat R_w_i(d->site_xmat + 9 * site);
     EXPECT_LT((R_w_m.transpose() * R_w_i - rig.imus[k].R_m_i).norm(), 1e-12) << k;
     const Eigen::Vector3d p_w(d->site_xpos + 3 * site);
-    EXPECT_LT((R_w_m.transpose() * (p_w - Eigen::Vector3d(d->xpos + 3 * body)) - rig.imus[k].position_m).norm(),
-              1e-12)
+    EXPECT_LT((R_w_m.transpose() * (p_w - Eigen::Vector3d(d->xpos + 3 * body)) - rig.imus[k].position_m).norm(), 1e-12)
         << k;
   }
   const int cam = mj.Id(mjOBJ_CAMERA, kCamera);
@@ -153,8 +152,7 @@ TEST_F(MujocoTest, ScreenTextureIsTheScenariosBoard) {
   RigSpec rig = DefaultRigSpec();
   rig.screen = sp;
   const TagBoard board = MakeTagBoard(sp);
-  const ScreenModel screen =
-      MakeScreenModel(board, (fs::temp_directory_path() / "bacsim_board_3x4.png").string(), 8);
+  const ScreenModel screen = MakeScreenModel(board, (fs::temp_directory_path() / "bacsim_board_3x4.png").string(), 8);
   MujocoModel mj = LoadRigModel(rig, screen);
   MujocoModel shipped = MujocoModel::FromFile(RigModelFile());
   const int tex = mj.Id(mjOBJ_TEXTURE, kScreenTexture);
@@ -191,7 +189,8 @@ TEST_F(MujocoTest, RotatingAnImuSiteInTheMjcfRotatesItsGyroReading) {
   double worst_w = 0.0, worst_f = 0.0, other = 0.0;
   for (int k = 0; k < base.NumImuSamples(); ++k) {
     worst_w = std::max(worst_w, (turned.w_true.Rate(1, k) - Q.transpose() * base.w_true.Rate(1, k)).norm());
-    worst_f = std::max(worst_f, (turned.f_true.block<3, 1>(3, k) - Q.transpose() * base.f_true.block<3, 1>(3, k)).norm());
+    worst_f =
+        std::max(worst_f, (turned.f_true.block<3, 1>(3, k) - Q.transpose() * base.f_true.block<3, 1>(3, k)).norm());
     other = std::max(other, (turned.w_true.Rate(0, k) - base.w_true.Rate(0, k)).norm() +
                                 (turned.w_true.Rate(2, k) - base.w_true.Rate(2, k)).norm());
   }

@@ -45,8 +45,6 @@ using core::WriteAtomically;
 
 namespace {
 
-
-
 std::string StageAJson(const CalibrationStage& s) {
   core::Json j;
   j["format"] = "bacsim-stage-a";
@@ -64,7 +62,8 @@ void ReportFailure(const std::string& failure, bool accept_suspect) {
   if (failure.empty()) return;
   std::fprintf(stderr, "bacsim: %s\n", failure.c_str());
   if (!accept_suspect)
-    throw results::SuspectResultError(failure + " (pass --accept-suspect to run the tracks anyway; the verdict is then withheld)");
+    throw results::SuspectResultError(
+        failure + " (pass --accept-suspect to run the tracks anyway; the verdict is then withheld)");
 }
 
 // Stage A as saved in the folder by whichever process computed it.
@@ -114,8 +113,7 @@ struct CalibrationTrack {
 std::optional<CalibrationTrack> SimulateCalibrationTrack(const Scenario& config, const sim::ScreenModel& screen,
                                                          const sim::TagBoard& board,
                                                          const CalibrationStageOptions& options, int parts,
-                                                         Progress* progress,
-                                                         std::map<std::string, double>* timings_s) {
+                                                         Progress* progress, std::map<std::string, double>* timings_s) {
   const Protocol& p = config.protocol;
   std::vector<data::Track> tracks(parts);
   std::mutex timing_mutex;
@@ -126,10 +124,10 @@ std::optional<CalibrationTrack> SimulateCalibrationTrack(const Scenario& config,
         [&](int) -> ItemFn {
           auto worker = TimedWorker(config, screen, board, options.truth_dir, "stage_a_", timings_s, &timing_mutex);
           return [&, worker](size_t w) {
-            tracks[w] = worker->Simulate(config.calibration_motion, p.calibration_s, kCalibrationTrack,
-                                         p.calibration_s, parts, static_cast<int>(w),
-                                         &covs[w], options.interrupt,
-                                         [&](const sim::CameraFrame&, const sim::CameraReference&) { progress->Step(); });
+            tracks[w] =
+                worker->Simulate(config.calibration_motion, p.calibration_s, kCalibrationTrack, p.calibration_s, parts,
+                                 static_cast<int>(w), &covs[w], options.interrupt,
+                                 [&](const sim::CameraFrame&, const sim::CameraReference&) { progress->Step(); });
           };
         },
         options.interrupt, "stage A calibration track");
@@ -160,8 +158,8 @@ std::string StageAAccuracy(const std::vector<fusion::GyroCalibration>& calibs,
   }
   std::ostringstream os;
   os << "estimate: worst R_m_i error " << std::setprecision(3) << worst_R_deg
-     << " deg, worst C element error (against the constant C the track supports) " << worst_C << ", worst error / tolerance "
-     << check.worst_ratio << " (" << check.worst << "), " << n_refs << " references";
+     << " deg, worst C element error (against the constant C the track supports) " << worst_C
+     << ", worst error / tolerance " << check.worst_ratio << " (" << check.worst << "), " << n_refs << " references";
   return os.str();
 }
 
@@ -222,7 +220,8 @@ std::optional<CalibrationStage> ComputeStageA(const Scenario& config, const RunF
   for (const auto& q : check.problems) out.failure += (out.failure.empty() ? "stage A failed: " : "; ") + q;
   ReportFailure(out.failure, options.accept_suspect);
   data::WriteCalibrationYaml(a, folder.Path("calib.yaml"));
-  WriteAtomically(folder.Path("stage_a.json"), StageAJson(out), core::Parent::kCreate);  // last: its presence means done
+  WriteAtomically(folder.Path("stage_a.json"), StageAJson(out),
+                  core::Parent::kCreate);  // last: its presence means done
   return out;
 }
 

@@ -30,8 +30,8 @@
 
 namespace bacsim::runner {
 // Names of the rooms below used throughout this file.
-using results::RunFolder;
 using results::FolderMode;
+using results::RunFolder;
 using results::SummarizeResult;
 using results::SummarizeRun;
 using scenario::Protocol;
@@ -44,13 +44,14 @@ using core::WriteAtomically;
 
 namespace {
 
-
 void ValidateConfig(const scenario::Scenario& c) {
   const scenario::Protocol& p = c.protocol;
   const int n = static_cast<int>(c.imus.size());
-  if (n < 2) throw std::invalid_argument("scenario '" + c.name + "': BAC needs at least 2 IMUs, got " + std::to_string(n));
+  if (n < 2)
+    throw std::invalid_argument("scenario '" + c.name + "': BAC needs at least 2 IMUs, got " + std::to_string(n));
   if (p.tracks < 1) throw std::invalid_argument("protocol.tracks must be >= 1");
-  if (!(p.aided_s > 0) || !(p.open_loop_s > 0)) throw std::invalid_argument("protocol.aided_s and open_loop_s must be > 0");
+  if (!(p.aided_s > 0) || !(p.open_loop_s > 0))
+    throw std::invalid_argument("protocol.aided_s and open_loop_s must be > 0");
   const std::string window_problem =
       fusion::BacWindowProblem(p.bac_window, fusion::GuaranteedAidedReferences(p.aided_s, c.camera.rate_hz));
   if (!window_problem.empty()) throw std::invalid_argument("protocol.bac_window: " + window_problem);
@@ -175,8 +176,8 @@ sim::ScreenModel PlaceScreenTexture(const sim::TagBoard& board, const RunFolder&
 }
 
 // Stage A's options of a run of protocol p by process options (who: "run" or "shard K/N").
-CalibrationStageOptions StageAOptions(const Protocol& p, const RunOptions& options, int threads,
-                                      const std::string& who, const std::string& truth_dir) {
+CalibrationStageOptions StageAOptions(const Protocol& p, const RunOptions& options, int threads, const std::string& who,
+                                      const std::string& truth_dir) {
   CalibrationStageOptions a_opt;
   a_opt.threads = threads;
   a_opt.progress = options.progress;
@@ -235,8 +236,10 @@ RunResult RunExperiment(const Scenario& config, const RunOptions& options) {
 
   // A bad truth cache option is refused before the folder is touched.
   const std::string truth_dir = TruthCacheFolder(options.truth_cache, options.out_dir);
-  const RunFolder folder = RunFolder::Open(
-      options.out_dir, config, sharded ? FolderMode::kJoin : options.resume ? FolderMode::kResume : FolderMode::kFresh);
+  const RunFolder folder = RunFolder::Open(options.out_dir, config,
+                                           sharded          ? FolderMode::kJoin
+                                           : options.resume ? FolderMode::kResume
+                                                            : FolderMode::kFresh);
   const sim::TagBoard board = sim::MakeTagBoard(config.screen);
   const sim::ScreenModel screen = PlaceScreenTexture(board, folder);
 

@@ -32,7 +32,11 @@ bool FrameInPart(int j, int parts, int part) { return (j / FrameBlock()) % parts
 
 Worker::Worker(const scenario::Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
                const std::filesystem::path& truth_dir, bool whole_frame)
-    : config_(c), rig_(RigOf(c)), sim_(rig_, screen), board_(board), truth_dir_(truth_dir),
+    : config_(c),
+      rig_(RigOf(c)),
+      sim_(rig_, screen),
+      board_(board),
+      truth_dir_(truth_dir),
       camera_params_(CameraParams()) {
   camera_params_.whole_frame = whole_frame;
   if (c.camera.render)
@@ -44,9 +48,8 @@ Worker::Worker(const scenario::Scenario& c, const sim::ScreenModel& screen, cons
 }
 
 data::Track Worker::Simulate(const sim::MotionParams& motion_params, double duration_s, uint64_t track_id,
-                            double reference_until_s, int frame_stride, int frame_offset,
-                            std::vector<core::Mat3>* cov, const std::atomic<bool>* interrupt,
-                            const FrameMeasured& measured) {
+                             double reference_until_s, int frame_stride, int frame_offset, std::vector<core::Mat3>* cov,
+                             const std::atomic<bool>* interrupt, const FrameMeasured& measured) {
   sim::StageTimer timer(&simulate_);
   data::Track track;
   if (truth_dir_.empty()) {
@@ -64,8 +67,8 @@ data::Track Worker::Simulate(const sim::MotionParams& motion_params, double dura
     std::optional<CachedTruth> cached = ReadCachedTruth(file, key);
     if (!cached) {
       cached.emplace();
-      SimulateTruth(motion_params, duration_s, track_id, reference_until_s, frame_stride, frame_offset,
-                    &cached->track, &cached->cov, interrupt, measured);
+      SimulateTruth(motion_params, duration_s, track_id, reference_until_s, frame_stride, frame_offset, &cached->track,
+                    &cached->cov, interrupt, measured);
       WriteCachedTruth(file, key, *cached);
     }
     track = std::move(cached->track);
@@ -119,7 +122,11 @@ void Worker::AddTimes(const std::string& prefix, std::map<std::string, double>* 
   camera_total += cam.track;
   camera_total += cam.pose;
   const std::pair<const char*, sim::StageClock> stages[] = {
-      {"render", cam.render}, {"noise", cam.noise}, {"detect", cam.detect}, {"track", cam.track}, {"pose", cam.pose},
+      {"render", cam.render},
+      {"noise", cam.noise},
+      {"detect", cam.detect},
+      {"track", cam.track},
+      {"pose", cam.pose},
       {"simulate", {simulate_.wall_s - camera_total.wall_s, simulate_.cpu_s - camera_total.cpu_s}}};
   for (const auto& [name, clock] : stages) AddStageTime(prefix + name, clock, timings);
 }
@@ -129,9 +136,10 @@ void AddStageTime(const std::string& name, const fusion::StageClock& clock, std:
   (*timings)[name + "_cpu"] += clock.cpu_s;
 }
 
-std::shared_ptr<Worker> TimedWorker(const scenario::Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
-                                    const std::filesystem::path& truth_dir, const std::string& prefix,
-                                    std::map<std::string, double>* timings, std::mutex* lock) {
+std::shared_ptr<Worker> TimedWorker(const scenario::Scenario& c, const sim::ScreenModel& screen,
+                                    const sim::TagBoard& board, const std::filesystem::path& truth_dir,
+                                    const std::string& prefix, std::map<std::string, double>* timings,
+                                    std::mutex* lock) {
   fusion::StageClock setup;  // the simulator, the GL context, the detector
   Worker* worker = nullptr;
   {
@@ -165,8 +173,8 @@ const std::vector<std::string>& ThreadStages() {
     std::vector<std::string> v;
     for (const char* stage : {"setup", "render", "noise", "detect", "track", "pose", "simulate"})
       v.push_back(std::string("stage_a_") + stage);
-    for (const char* stage : {"setup", "render", "noise", "detect", "track", "pose", "simulate", "stage_b", "stage_c",
-                              "other"})
+    for (const char* stage :
+         {"setup", "render", "noise", "detect", "track", "pose", "simulate", "stage_b", "stage_c", "other"})
       v.push_back(std::string("tracks_") + stage);
     return v;
   }();

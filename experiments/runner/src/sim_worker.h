@@ -26,9 +26,10 @@ namespace bacsim::runner {
 
 // A worker for one thread of a ParallelFor whose times (and its construction's, as "setup") are
 // added to *timings under prefix (with the lock) when the last copy of the pointer is dropped.
-std::shared_ptr<Worker> TimedWorker(const scenario::Scenario& c, const sim::ScreenModel& screen, const sim::TagBoard& board,
-                                    const std::filesystem::path& truth_dir, const std::string& prefix,
-                                    std::map<std::string, double>* timings, std::mutex* lock);
+std::shared_ptr<Worker> TimedWorker(const scenario::Scenario& c, const sim::ScreenModel& screen,
+                                    const sim::TagBoard& board, const std::filesystem::path& truth_dir,
+                                    const std::string& prefix, std::map<std::string, double>* timings,
+                                    std::mutex* lock);
 
 // Adds a stage's clock to timings: its wall time under name, its CPU time under name + "_cpu".
 void AddStageTime(const std::string& name, const fusion::StageClock& clock, std::map<std::string, double>* timings);

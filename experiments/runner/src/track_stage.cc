@@ -30,7 +30,6 @@ using core::WriteAtomically;
 
 namespace {
 
-
 constexpr double kTrackMargin_s = 0.05;      // [s] simulated beyond the last horizon
 constexpr double kMinValidFrameShare = 0.5;  // fewer measured frames: track excluded
 
@@ -46,14 +45,14 @@ data::Track SimulateTrack(Worker& worker, const scenario::Scenario& config, int 
   const scenario::Protocol& p = config.protocol;
   const double duration_s = p.aided_s + p.open_loop_s + kTrackMargin_s;
   const bool score_camera = p.score_against == fusion::ScoreAgainst::kCamera;
-  return worker.Simulate(config.motion, duration_s, static_cast<uint64_t>(k), score_camera ? duration_s : p.aided_s,
-                         1, 0, cov);
+  return worker.Simulate(config.motion, duration_s, static_cast<uint64_t>(k), score_camera ? duration_s : p.aided_s, 1,
+                         0, cov);
 }
 
 // A track worker's times outside the camera's stages, summed over its tracks.
 struct TrackTimes {
-  fusion::StageClock item;      // whole tracks, from the claim to the done mark
-  fusion::StageClock simulate;  // Worker::Simulate (its own stages are the worker's entries)
+  fusion::StageClock item;              // whole tracks, from the claim to the done mark
+  fusion::StageClock simulate;          // Worker::Simulate (its own stages are the worker's entries)
   fusion::StageClock stage_b, stage_c;  // fusion::FuseTrack's
 };
 
@@ -83,8 +82,8 @@ TrackOutcome RunOneTrack(Worker& worker, const scenario::Scenario& config, const
     std::vector<fusion::OrientationReference> score_frames;
     if (p.score_against == fusion::ScoreAgainst::kCamera)
       score_frames = ReferencesOf(t, cov, stage_a.time_offset_s, p.aided_s + p.open_loop_s + kTrackMargin_s);
-    pipeline::ScoredTrack st = pipeline::ScoreTrack(t, refs, stage_a.calibs, densities, c_opt, p.aided_s, p.open_loop_s, k, score_frames,
-                                1.0 / config.camera.rate_hz, reference);
+    pipeline::ScoredTrack st = pipeline::ScoreTrack(t, refs, stage_a.calibs, densities, c_opt, p.aided_s, p.open_loop_s,
+                                                    k, score_frames, 1.0 / config.camera.rate_hz, reference);
     times->stage_b += st.stage_b_time;
     times->stage_c += st.stage_c_time;
     o.scores = std::move(st.scores);
@@ -99,9 +98,9 @@ TrackOutcome RunOneTrack(Worker& worker, const scenario::Scenario& config, const
 
 }  // namespace
 
-TrackStageResult RunTrackStage(const scenario::Scenario& config, const results::RunFolder& folder, const CalibrationStage& stage_a,
-                               const sim::ScreenModel& screen, const sim::TagBoard& board,
-                               const TrackStageOptions& options) {
+TrackStageResult RunTrackStage(const scenario::Scenario& config, const results::RunFolder& folder,
+                               const CalibrationStage& stage_a, const sim::ScreenModel& screen,
+                               const sim::TagBoard& board, const TrackStageOptions& options) {
   const scenario::Protocol& p = config.protocol;
   TrackStageResult result;
   std::vector<int> todo;
@@ -124,7 +123,8 @@ TrackStageResult RunTrackStage(const scenario::Scenario& config, const results::
   core::ParallelFor(
       todo.size(), options.threads,
       [&](int) -> core::ItemFn {
-        auto worker = TimedWorker(config, screen, board, options.truth_dir, "tracks_", &result.timings_s, &timing_mutex);
+        auto worker =
+            TimedWorker(config, screen, board, options.truth_dir, "tracks_", &result.timings_s, &timing_mutex);
         // Per-worker timings, added up when the worker ends: stages B and C, and the rest of a
         // track outside Simulate (its references, scores and result files).
         auto times = std::shared_ptr<TrackTimes>(new TrackTimes, [&](TrackTimes* t) {
@@ -150,13 +150,14 @@ TrackStageResult RunTrackStage(const scenario::Scenario& config, const results::
             ++late;
             return;
           }
-          const TrackOutcome o = RunOneTrack(*worker, config, stage_a, densities, options.stage_c, options.reference, k,
-                                             times.get());
+          const TrackOutcome o =
+              RunOneTrack(*worker, config, stage_a, densities, options.stage_c, options.reference, k, times.get());
           const std::string dir = folder.TrackDir(k);
           fs::create_directories(dir);
           results::WriteResultFolder(dir, {o.scores});
           results::WriteMethodFailures(dir, o.failed_methods);
-          if (!o.typical.empty()) results::WriteTypicalTrackCsv((fs::path(dir) / "typical_track.csv").string(), o.typical);
+          if (!o.typical.empty())
+            results::WriteTypicalTrackCsv((fs::path(dir) / "typical_track.csv").string(), o.typical);
           folder.MarkTrackDone(k, options.shard);
           excluded += o.scores.excluded;
           ++ran;
@@ -169,8 +170,8 @@ TrackStageResult RunTrackStage(const scenario::Scenario& config, const results::
   result.resumed += late.load();
   result.busy = busy.load();
   result.excluded = excluded.load();
-  result.interrupted = options.interrupt && options.interrupt->load() &&
-                       result.run + result.resumed + result.busy < share;
+  result.interrupted =
+      options.interrupt && options.interrupt->load() && result.run + result.resumed + result.busy < share;
   return result;
 }
 

@@ -19,7 +19,7 @@ namespace {
 // paper's IMUs drift and switch regimes, so a 10 s window does not pin the bias exactly).
 constexpr double kMaxBiasError = 3e-3;
 constexpr double kMaxBiasShare = 0.5;
-constexpr double kMaxAngle = 0.02;      // [rad] BAC and AVE open-loop error, horizons <= 2 s
+constexpr double kMaxAngle = 0.02;  // [rad] BAC and AVE open-loop error, horizons <= 2 s
 }  // namespace
 
 int main(int argc, char** argv) try {

@@ -71,7 +71,6 @@ size_t Utf8Length(const std::string& s, size_t at);
 // surrogates included), std::string::npos when s is UTF-8 text.
 size_t InvalidUtf8At(const std::string& s);
 
-
 // 64-bit FNV-1a of s, and a 64-bit value as 16 hex digits.
 uint64_t Fnv1a64(const std::string& s);
 std::string Hex64(uint64_t v);

@@ -37,7 +37,6 @@ fusion::StageAResult CalibrationFromYaml(const std::string& text, const std::str
 // Reads a file written by WriteCalibrationYaml with its bias CSV (errors name file and line).
 fusion::StageAResult ReadCalibrationYaml(const std::string& path);
 
-
 // ---------------------------------------------------------------------------------------------
 // Kalibr-style files beside our own: what Kalibr's multi-IMU calibration writes and reads.
 //
@@ -52,18 +51,18 @@ fusion::StageAResult ReadCalibrationYaml(const std::string& path);
 
 struct KalibrImu {
   std::string rostopic = "/imu0";
-  double update_rate_hz = 0.0;                   // [Hz]
-  double gyroscope_noise_density = 0.0;          // [rad/s/sqrt(Hz)]
-  double gyroscope_random_walk = 0.0;            // [rad/s^2/sqrt(Hz)]
-  double accelerometer_noise_density = 0.0;      // [m/s^2/sqrt(Hz)]
-  double accelerometer_random_walk = 0.0;        // [m/s^3/sqrt(Hz)]
-  core::Mat3 C = core::Mat3::Identity();                     // our correction matrix (eq. 4)
-  core::Mat3 accelerometer_C = core::Mat3::Identity();       // f = C_a a_meas - b_a (nominal: I)
-  core::Mat3 A = core::Mat3::Zero();                         // [rad/s per m/s^2] g-sensitivity (0: not modelled)
-  core::Vec3 b = core::Vec3::Zero();                         // [rad/s] our bias b (eq. 4)
-  core::Mat3 R_m_i = core::Mat3::Identity();                 // mounting of the IMU in the body/camera {M}
-  core::Vec3 p_m_i = core::Vec3::Zero();                     // [m] IMU origin in {M}
-  double time_offset_s = 0.0;                    // [s] this IMU's clock minus imu0's
+  double update_rate_hz = 0.0;                          // [Hz]
+  double gyroscope_noise_density = 0.0;                 // [rad/s/sqrt(Hz)]
+  double gyroscope_random_walk = 0.0;                   // [rad/s^2/sqrt(Hz)]
+  double accelerometer_noise_density = 0.0;             // [m/s^2/sqrt(Hz)]
+  double accelerometer_random_walk = 0.0;               // [m/s^3/sqrt(Hz)]
+  core::Mat3 C = core::Mat3::Identity();                // our correction matrix (eq. 4)
+  core::Mat3 accelerometer_C = core::Mat3::Identity();  // f = C_a a_meas - b_a (nominal: I)
+  core::Mat3 A = core::Mat3::Zero();                    // [rad/s per m/s^2] g-sensitivity (0: not modelled)
+  core::Vec3 b = core::Vec3::Zero();                    // [rad/s] our bias b (eq. 4)
+  core::Mat3 R_m_i = core::Mat3::Identity();            // mounting of the IMU in the body/camera {M}
+  core::Vec3 p_m_i = core::Vec3::Zero();                // [m] IMU origin in {M}
+  double time_offset_s = 0.0;                           // [s] this IMU's clock minus imu0's
 };
 
 struct KalibrCamera {
@@ -72,8 +71,8 @@ struct KalibrCamera {
   int height_px = 0;
   std::vector<double> intrinsics;                 // [px] fu, fv, cu, cv
   std::vector<double> distortion = {0, 0, 0, 0};  // radial-tangential k1, k2, p1, p2
-  core::Mat3 R_m_c = core::Mat3::Identity();                  // camera frame into {M}
-  core::Vec3 p_m_c = core::Vec3::Zero();                      // [m]
+  core::Mat3 R_m_c = core::Mat3::Identity();      // camera frame into {M}
+  core::Vec3 p_m_c = core::Vec3::Zero();          // [m]
   double time_offset_s = 0.0;                     // [s] camera clock minus IMU clock
 };
 
@@ -103,7 +102,7 @@ std::string BiasCsv(const fusion::StageAResult& result);
 
 // WriteKalibrImuFiles(imus, imu_path) and KalibrCamchainYaml to camchain_path (std::runtime_error
 // naming a path that cannot be written).
-void WriteKalibrFiles(const std::vector<KalibrImu>& imus, const KalibrCamera& camera,
-                      const std::string& imu_path, const std::string& camchain_path);
+void WriteKalibrFiles(const std::vector<KalibrImu>& imus, const KalibrCamera& camera, const std::string& imu_path,
+                      const std::string& camchain_path);
 
 }  // namespace bacsim::data

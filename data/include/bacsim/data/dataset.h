@@ -52,13 +52,13 @@ constexpr int64_t kDefaultEpochNs = 1700000000000000000LL;
 struct DatasetCamera {
   int width_px = 0;
   int height_px = 0;
-  double fovy_deg = 0.0;      // [deg]
-  double fx_px = 0.0;         // [px] (H/2) / tan(fovy/2)
-  double fy_px = 0.0;         // [px]
-  double cx_px = 0.0;         // [px] W/2
-  double cy_px = 0.0;         // [px] H/2
-  double rate_hz = 0.0;       // [Hz]
-  double time_offset_s = 0.0; // [s] camera clock minus IMU clock
+  double fovy_deg = 0.0;           // [deg]
+  double fx_px = 0.0;              // [px] (H/2) / tan(fovy/2)
+  double fy_px = 0.0;              // [px]
+  double cx_px = 0.0;              // [px] W/2
+  double cy_px = 0.0;              // [px] H/2
+  double rate_hz = 0.0;            // [Hz]
+  double time_offset_s = 0.0;      // [s] camera clock minus IMU clock
   double pixel_noise_sigma = 0.0;  // [grey levels] written for the record, not read back
 };
 
@@ -66,15 +66,15 @@ struct DatasetCamera {
 // of its sensor.yaml. Its folder is imu<index>.
 struct DatasetImu {
   std::string name;
-  Eigen::Matrix3d R_m_i = Eigen::Matrix3d::Identity();  // IMU frame -> {M}
-  Eigen::Matrix3d C0 = Eigen::Matrix3d::Identity();     // nominal scale-misalignment of eq. (3)
-  Eigen::Vector3d position_m = Eigen::Vector3d::Zero(); // [m] IMU origin in {M}
+  Eigen::Matrix3d R_m_i = Eigen::Matrix3d::Identity();            // IMU frame -> {M}
+  Eigen::Matrix3d C0 = Eigen::Matrix3d::Identity();               // nominal scale-misalignment of eq. (3)
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();           // [m] IMU origin in {M}
   Eigen::Matrix3d accelerometer_C = Eigen::Matrix3d::Identity();  // f = C_a a_meas - b_a
-  Eigen::Matrix3d g_sensitivity = Eigen::Matrix3d::Zero();  // [rad/s / (m/s^2)] gyro bias += G f
-  double gyroscope_noise_density = 0.0;      // [rad/s/sqrt(Hz)]
-  double gyroscope_random_walk = 0.0;        // [rad/s^2/sqrt(Hz)]
-  double accelerometer_noise_density = 0.0;  // [m/s^2/sqrt(Hz)]
-  double accelerometer_random_walk = 0.0;    // [m/s^3/sqrt(Hz)]
+  Eigen::Matrix3d g_sensitivity = Eigen::Matrix3d::Zero();        // [rad/s / (m/s^2)] gyro bias += G f
+  double gyroscope_noise_density = 0.0;                           // [rad/s/sqrt(Hz)]
+  double gyroscope_random_walk = 0.0;                             // [rad/s^2/sqrt(Hz)]
+  double accelerometer_noise_density = 0.0;                       // [m/s^2/sqrt(Hz)]
+  double accelerometer_random_walk = 0.0;                         // [m/s^3/sqrt(Hz)]
 };
 
 // The rig a dataset describes besides its measurements; the simulator fills it from its own rig.
@@ -87,8 +87,8 @@ struct DatasetRig {
 struct DatasetImuSensor {
   Eigen::Matrix3d R_b_s = Eigen::Matrix3d::Identity();  // T_BS rotation: sensor into body {M}
   Eigen::Vector3d p_b_s = Eigen::Vector3d::Zero();      // [m] T_BS translation
-  double rate_hz = 0.0;           // [Hz] sensor.yaml's rate_hz
-  double update_rate_hz = 0.0;  // [Hz] the stamps' (data::UpdateRateHz): what Kalibr files state
+  double rate_hz = 0.0;                                 // [Hz] sensor.yaml's rate_hz
+  double update_rate_hz = 0.0;               // [Hz] the stamps' (data::UpdateRateHz): what Kalibr files state
   double gyroscope_noise_density = 0.0;      // [rad/s/sqrt(Hz)]
   double gyroscope_random_walk = 0.0;        // [rad/s^2/sqrt(Hz)]
   double accelerometer_noise_density = 0.0;  // [m/s^2/sqrt(Hz)]
@@ -103,10 +103,10 @@ struct Dataset {
   double imu_rate_hz = 0.0;
   uint64_t seed = 0;
   uint64_t track_index = 0;
-  int64_t epoch_ns = kDefaultEpochNs;  // absolute stamp of t_s = 0
-  bool frames = false;                 // cam0/data/ holds the PNG frames
+  int64_t epoch_ns = kDefaultEpochNs;    // absolute stamp of t_s = 0
+  bool frames = false;                   // cam0/data/ holds the PNG frames
   std::vector<std::string> frame_files;  // cam0/data.csv's filename column
-  Eigen::MatrixXd a_meas;              // [m/s^2] 3N x K measured specific force (0 for 4-column files)
+  Eigen::MatrixXd a_meas;                // [m/s^2] 3N x K measured specific force (0 for 4-column files)
   // Per camera frame: the reference's rotation covariance [rad^2] where attitude0 gives one.
   std::vector<Eigen::Matrix3d> ref_cov;
   std::vector<bool> ref_has_cov;
@@ -119,7 +119,7 @@ struct Dataset {
 struct DatasetWriteOptions {
   double imu_rate_hz = 342.0;
   uint64_t seed = 0;
-  uint64_t track = 0;               // track index, for the record
+  uint64_t track = 0;  // track index, for the record
   int64_t epoch_ns = kDefaultEpochNs;
   bool frames = false;  // true: the frames are (being) written to FramePath(dir, stamp)
   // [m/s^2] 3N x K measured specific force and the accelerometer bias behind it (empty: 4-column
@@ -128,7 +128,7 @@ struct DatasetWriteOptions {
   Eigen::MatrixXd a_bias;
   // Per camera frame rotation covariance of the reference [rad^2] (empty: no covariance columns).
   std::vector<Eigen::Matrix3d> ref_cov;
-  double ref_sigma_rad = 0.0;       // [rad] attitude0 sigma_rad default, 0 = not written
+  double ref_sigma_rad = 0.0;  // [rad] attitude0 sigma_rad default, 0 = not written
   std::string ref_source = "camera";
 };
 

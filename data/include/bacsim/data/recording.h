@@ -63,37 +63,37 @@ inline constexpr int64_t kClockWrapNs = 4294967296000;  // [ns]
 inline constexpr double kClockWrapS = 4294.967296;      // [s]
 
 struct SampleCounts {
-  int rows = 0;           // data rows in the file
+  int rows = 0;  // data rows in the file
   int kept = 0;
-  int nan_rows = 0;       // dropped: a value not finite
-  int duplicates = 0;     // dropped: stamp equal to the previous kept one
-  int non_monotonic = 0;  // dropped: stamp before the previous kept one (not a wrap)
-  int wraps = 0;          // wraps of a 32-bit microsecond clock, unwrapped (rows kept)
-  int first_wrap_line = 0;  // 1-based file line of the first wrapped row, 0 = none
-  double period_s = 0.0;    // [s] the nominal period the gaps are counted in
+  int nan_rows = 0;                  // dropped: a value not finite
+  int duplicates = 0;                // dropped: stamp equal to the previous kept one
+  int non_monotonic = 0;             // dropped: stamp before the previous kept one (not a wrap)
+  int wraps = 0;                     // wraps of a 32-bit microsecond clock, unwrapped (rows kept)
+  int first_wrap_line = 0;           // 1-based file line of the first wrapped row, 0 = none
+  double period_s = 0.0;             // [s] the nominal period the gaps are counted in
   bool period_from_rate_hz = false;  // period_s is 1 / rate_hz of sensor.yaml (else the median spacing)
   double median_interval_s = 0.0;    // [s] the median spacing of the stamps, whatever rate_hz says
-  int gaps = 0;             // intervals > 1.5 nominal periods (kept)
-  int64_t missing = 0;      // samples missing in the gaps: sum of round(interval / period_s) - 1
-  double max_interval_s = 0.0;  // [s] the longest interval between kept rows, a gap or not
-  int first_dropped_line = 0;   // 1-based file line of the first dropped row, 0 = none
+  int gaps = 0;                      // intervals > 1.5 nominal periods (kept)
+  int64_t missing = 0;               // samples missing in the gaps: sum of round(interval / period_s) - 1
+  double max_interval_s = 0.0;       // [s] the longest interval between kept rows, a gap or not
+  int first_dropped_line = 0;        // 1-based file line of the first dropped row, 0 = none
   // "file:line: what" for what the reader repaired or found doubtful but kept (a wrapped clock;
   // a median spacing far from the nominal period).
   std::vector<std::string> warnings;
 };
 
 struct RecordedImu {
-  std::string name;           // folder name, e.g. imu0
-  std::string file;           // its data.csv
-  RateLog gyro;               // [s] on this IMU's clock, relative to Recording::epoch_ns; [rad/s]
-  std::vector<int64_t> t_ns;  // [ns] the kept rows' absolute stamps, as in the file (unwrapped)
-  std::vector<int> line;      // 1-based file line of each kept row
+  std::string name;                    // folder name, e.g. imu0
+  std::string file;                    // its data.csv
+  RateLog gyro;                        // [s] on this IMU's clock, relative to Recording::epoch_ns; [rad/s]
+  std::vector<int64_t> t_ns;           // [ns] the kept rows' absolute stamps, as in the file (unwrapped)
+  std::vector<int> line;               // 1-based file line of each kept row
   std::vector<Eigen::Vector3d> accel;  // [m/s^2] per sample, empty for 4-column files
   Eigen::Matrix4d T_BS = Eigen::Matrix4d::Identity();  // sensor to body (identity when absent)
   bool has_sensor_yaml = false;
-  double rate_hz = 0.0;                    // [Hz] sensor.yaml, else from the median period
-  double gyroscope_noise_density = 0.0;    // [rad/s/sqrt(Hz)], 0 = not given
-  double gyroscope_random_walk = 0.0;      // [rad/s^2/sqrt(Hz)], 0 = not given
+  double rate_hz = 0.0;                  // [Hz] sensor.yaml, else from the median period
+  double gyroscope_noise_density = 0.0;  // [rad/s/sqrt(Hz)], 0 = not given
+  double gyroscope_random_walk = 0.0;    // [rad/s^2/sqrt(Hz)], 0 = not given
   double accelerometer_noise_density = 0.0;
   double accelerometer_random_walk = 0.0;
   // [s] sensor.yaml time_offset_s: t_this_imu = t_imu0 + time_offset_s; NaN = not declared.
@@ -114,33 +114,33 @@ inline double UpdateRateHz(const RecordedImu& imu) {
 }
 
 struct RecordedAttitude {
-  std::string source;         // the folder's name (attitude0 | vicon0 | state_groundtruth_estimate0)
-                              // for DIR/data.csv, else the file's name
-  std::string layout;         // how the file was read: attitude, attitude_cov, pose, euroc_groundtruth, tum
+  std::string source;  // the folder's name (attitude0 | vicon0 | state_groundtruth_estimate0)
+                       // for DIR/data.csv, else the file's name
+  std::string layout;  // how the file was read: attitude, attitude_cov, pose, euroc_groundtruth, tum
   std::string file;
-  std::vector<double> t_s;    // [s] on the source's clock, relative to Recording::epoch_ns
-                              // (ReadAttitudeCsv without an epoch: absolute)
+  std::vector<double> t_s;  // [s] on the source's clock, relative to Recording::epoch_ns
+                            // (ReadAttitudeCsv without an epoch: absolute)
   std::vector<Eigen::Matrix3d> R_w_m;
   std::vector<Eigen::Vector3d> p_w_m;  // [m] positions where the file has them (pose, ground truth, TUM)
-  std::vector<int64_t> t_ns;         // [ns] absolute stamps when the file's are integer ns, else empty
-  std::vector<int> line;             // 1-based file line of each kept row
-  std::vector<Eigen::Matrix3d> cov;  // [rad^2] per sample when the file has them, else empty
-  bool has_sensor_yaml = false;      // the sensor.yaml beside DIR/data.csv was read
-  double rate_hz = 0.0;              // [Hz] sensor.yaml rate_hz, 0 = not given
-  double sigma_rad = 0.0;            // [rad] sensor.yaml sigma_rad, 0 = not given
+  std::vector<int64_t> t_ns;           // [ns] absolute stamps when the file's are integer ns, else empty
+  std::vector<int> line;               // 1-based file line of each kept row
+  std::vector<Eigen::Matrix3d> cov;    // [rad^2] per sample when the file has them, else empty
+  bool has_sensor_yaml = false;        // the sensor.yaml beside DIR/data.csv was read
+  double rate_hz = 0.0;                // [Hz] sensor.yaml rate_hz, 0 = not given
+  double sigma_rad = 0.0;              // [rad] sensor.yaml sigma_rad, 0 = not given
   // [s] sensor.yaml time_offset_s: t_source = t_imu0 + time_offset_s; NaN = not declared.
   double time_offset_s = std::numeric_limits<double>::quiet_NaN();
   bool has_time_offset() const { return !std::isnan(time_offset_s); }
-  SampleCounts counts;               // counts.warnings: this source's warnings
+  SampleCounts counts;  // counts.warnings: this source's warnings
   bool empty() const { return t_s.empty(); }
 };
 
 struct Recording {
   std::string dir;
-  int64_t epoch_ns = 0;              // first stamp of imu0; every t_s is relative to it
-  std::vector<RecordedImu> imus;     // imu0, imu1, ... in order
-  RecordedAttitude reference;        // empty when no source exists
-  RecordedAttitude ground_truth;     // empty when absent
+  int64_t epoch_ns = 0;           // first stamp of imu0; every t_s is relative to it
+  std::vector<RecordedImu> imus;  // imu0, imu1, ... in order
+  RecordedAttitude reference;     // empty when no source exists
+  RecordedAttitude ground_truth;  // empty when absent
   // Every stream's counts.warnings: the IMUs in order, the reference, the ground truth (when it is
   // another file than the reference).
   std::vector<std::string> warnings;

@@ -20,8 +20,7 @@ struct ReferenceOptions {
 
 // frame_cov: one tangent-space covariance [rad^2] per frame of the track. Throws
 // std::invalid_argument when its size differs from the track's frame count.
-std::vector<fusion::OrientationReference> TrackReferences(const Track& track,
-                                                          const std::vector<core::Mat3>& frame_cov,
+std::vector<fusion::OrientationReference> TrackReferences(const Track& track, const std::vector<core::Mat3>& frame_cov,
                                                           const ReferenceOptions& options);
 
 // sigma_rad^2 I for every frame of the track (a camera of known per-axis accuracy).

@@ -49,23 +49,23 @@ struct TimeOffsetOptions {
   // [s] search center; NaN = automatic: 0 when the two logs' spans overlap, otherwise the
   // difference of their first stamps (the logs were started together on unrelated clocks).
   double center_s = std::numeric_limits<double>::quiet_NaN();
-  double grid_step_s = 0.0;    // [s] lag grid; 0 = max(gyro sample period, 1 / (10 lowpass_hz))
-  double lowpass_hz = 15.0;    // [Hz] body-motion band of the gyro rates; <= 0: no filter
-  double static_s = 0.0;       // [s] each gyro's mean rate over its first static_s is removed
+  double grid_step_s = 0.0;            // [s] lag grid; 0 = max(gyro sample period, 1 / (10 lowpass_hz))
+  double lowpass_hz = 15.0;            // [Hz] body-motion band of the gyro rates; <= 0: no filter
+  double static_s = 0.0;               // [s] each gyro's mean rate over its first static_s is removed
   double max_second_peak_ratio = 0.9;  // [-] refuse when the second peak reaches this share
   double min_peak_correlation = 0.85;  // [-] refuse a weaker peak (one rigid body: > 0.95 typical)
 };
 
 struct TimeOffsetEstimate {
-  double offset_s = 0.0;          // [s] t_A = t_B + offset_s
-  double peak_correlation = 0.0;  // [-] normalised correlation at the refined offset
-  double second_peak_ratio = 0.0; // [-] highest correlation outside the main lobe / the peak
+  double offset_s = 0.0;           // [s] t_A = t_B + offset_s
+  double peak_correlation = 0.0;   // [-] normalised correlation at the refined offset
+  double second_peak_ratio = 0.0;  // [-] highest correlation outside the main lobe / the peak
   double second_peak_offset_s = std::numeric_limits<double>::quiet_NaN();  // [s] where
-  double center_s = 0.0;          // [s] the search center used
-  double max_offset_s = 0.0;      // [s] the search half-width used
-  double grid_step_s = 0.0;       // [s] the lag grid used
-  double lowpass_hz = 0.0;        // [Hz] the cut-off used (0 = none)
-  int intervals_used = 0;         // intervals of A inside B's span at every lag
+  double center_s = 0.0;                                                   // [s] the search center used
+  double max_offset_s = 0.0;                                               // [s] the search half-width used
+  double grid_step_s = 0.0;                                                // [s] the lag grid used
+  double lowpass_hz = 0.0;                                                 // [Hz] the cut-off used (0 = none)
+  int intervals_used = 0;           // intervals of A inside B's span at every lag
   std::vector<double> lags_s;       // [s] the lag grid searched
   std::vector<double> correlation;  // [-] the correlation at each lag
 };
@@ -89,10 +89,8 @@ TimeOffsetEstimate EstimateReferenceOffset(const std::vector<double>& t_ref_s,
 
 // Camera-IMU offset of a simulated track (camera clock minus IMU clock): the reference against
 // the speed averaged over the synchronised IMUs. Same rules and errors.
-TimeOffsetEstimate EstimateTimeOffset(const std::vector<double>& t_cam_s,
-                                      const std::vector<Eigen::Matrix3d>& R_w_m_cam,
-                                      const std::vector<bool>& valid,
-                                      const fusion::MultiImuSeries& gyro,
+TimeOffsetEstimate EstimateTimeOffset(const std::vector<double>& t_cam_s, const std::vector<Eigen::Matrix3d>& R_w_m_cam,
+                                      const std::vector<bool>& valid, const fusion::MultiImuSeries& gyro,
                                       const TimeOffsetOptions& options = {});
 
 // The body-motion band of a gyro log: the zero-phase low-pass above, on the uniform grid of the

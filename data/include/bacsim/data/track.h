@@ -12,20 +12,20 @@
 namespace bacsim::data {
 
 struct Track {
-  std::vector<std::string> imu_names;      // one per IMU, the order of the 3N rows below
+  std::vector<std::string> imu_names;  // one per IMU, the order of the 3N rows below
 
   // IMU clock (= true time), samples at imu_rate_hz from 0.
-  std::vector<double> t_imu_s;             // [s]
-  std::vector<Eigen::Matrix3d> R_w_m;      // true camera orientation at t_imu_s
-  std::vector<Eigen::Vector3d> p_w_m;      // [m] true camera position in {W} at t_imu_s
-  fusion::MultiImuSeries w_true;           // [rad/s] true rate of each IMU in its own frame
-  fusion::MultiImuSeries w_meas;           // [rad/s] measured rates (noise models applied)
-  Eigen::MatrixXd f_true;                  // [m/s^2] 3N x K true specific force, IMU frames
-  Eigen::MatrixXd bias_true;               // [rad/s] 3N x K total bias b of eq. (3) per IMU
+  std::vector<double> t_imu_s;                       // [s]
+  std::vector<Eigen::Matrix3d> R_w_m;                // true camera orientation at t_imu_s
+  std::vector<Eigen::Vector3d> p_w_m;                // [m] true camera position in {W} at t_imu_s
+  fusion::MultiImuSeries w_true;                     // [rad/s] true rate of each IMU in its own frame
+  fusion::MultiImuSeries w_meas;                     // [rad/s] measured rates (noise models applied)
+  Eigen::MatrixXd f_true;                            // [m/s^2] 3N x K true specific force, IMU frames
+  Eigen::MatrixXd bias_true;                         // [rad/s] 3N x K total bias b of eq. (3) per IMU
   std::vector<std::vector<Eigen::Matrix3d>> C_true;  // [IMU][sample] effective C(t) of eq. (3)
   std::vector<fusion::GyroCalibration> calib_true;   // nominal C0 and mounting R_m_i per IMU
-  Eigen::MatrixXd a_meas;                  // [m/s^2] 3N x K measured specific force (accelerometer)
-  Eigen::MatrixXd a_bias;                  // [m/s^2] 3N x K total accelerometer bias b_a per IMU
+  Eigen::MatrixXd a_meas;                            // [m/s^2] 3N x K measured specific force (accelerometer)
+  Eigen::MatrixXd a_bias;                            // [m/s^2] 3N x K total accelerometer bias b_a per IMU
 
   // Camera: stamps on the camera clock, exposures on the IMU clock (stamp - time_offset_s).
   double time_offset_s = 0.0;              // [s] camera clock minus IMU clock

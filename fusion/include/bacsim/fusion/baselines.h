@@ -44,7 +44,7 @@ LinearFusion MakeNoiseWeighted(const std::vector<ImuNoiseDensities>& densities,
 // median_axes on one sample: component alpha is the median over i of (R_m_i (C_i w~_i - b_i))_alpha
 // (the mean of the two middle values for an even N).
 core::Vec3 MedianAxesRate(const std::vector<GyroCalibration>& calibs, const std::vector<core::Vec3>& biases,
-                    const Eigen::Ref<const Eigen::VectorXd>& w_stack);
+                          const Eigen::Ref<const Eigen::VectorXd>& w_stack);
 
 struct KfVirtualGyroOptions {
   double bias_prior_sigma_rad_s = kDefaultKfBiasPriorSigmaRadS;  // [rad/s] prior 1-sigma per bias axis
@@ -84,10 +84,10 @@ class KfVirtualGyro : public StreamingEstimator {
   int n_;
   KfVirtualGyroOptions options_;
   std::vector<core::Mat3> C_inv_, C_inv_R_i_m_;  // C_i^-1, C_i^-1 R_i_m
-  Eigen::MatrixXd var_axis_;               // N x 3 axis noise densities squared
-  std::vector<double> q_b_;                // bias random-walk densities squared
-  LinearFusion weighted_;                  // noise_weighted's map (the q_w estimate, the first rate)
-  double s_a2_ = 0.0;                      // per-axis variance density of that map's noise [rad^2/s]
+  Eigen::MatrixXd var_axis_;                     // N x 3 axis noise densities squared
+  std::vector<double> q_b_;                      // bias random-walk densities squared
+  LinearFusion weighted_;                        // noise_weighted's map (the q_w estimate, the first rate)
+  double s_a2_ = 0.0;                            // per-axis variance density of that map's noise [rad^2/s]
   core::Mat3 R_ = core::Mat3::Identity();
   core::Vec3 w_ = core::Vec3::Zero();
   std::vector<core::Vec3> b_;

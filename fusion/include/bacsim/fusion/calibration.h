@@ -27,9 +27,9 @@ using Mat9 = Eigen::Matrix<double, 9, 9>;
 
 // A camera orientation reference. R_w_m = R_true Exp(delta), delta ~ N(0, cov).
 struct OrientationReference {
-  double t_s = 0.0;                           // [s] on the IMU clock
-  core::Mat3 R_w_m = core::Mat3::Identity();              // Master -> World
-  core::Mat3 cov = core::Mat3::Identity() * 1e-6;         // [rad^2] right-perturbation covariance
+  double t_s = 0.0;                                // [s] on the IMU clock
+  core::Mat3 R_w_m = core::Mat3::Identity();       // Master -> World
+  core::Mat3 cov = core::Mat3::Identity() * 1e-6;  // [rad^2] right-perturbation covariance
 };
 
 // Continuous-time gyro densities, Kalibr names. The bias follows eq. (2); tau = infinity is a
@@ -37,9 +37,9 @@ struct OrientationReference {
 // sigma s (as noise/ does) has bias_random_walk = s sqrt(2 / tau). Isotropic: for per-axis
 // densities pass the largest.
 struct ImuNoiseDensities {
-  double noise_density = 8.7e-5;                                  // [rad/s/sqrt(Hz)]
-  double bias_random_walk = 2.0e-5;                               // [rad/s^2/sqrt(Hz)]
-  double bias_tau_s = std::numeric_limits<double>::infinity();    // [s] correlation time
+  double noise_density = 8.7e-5;                                // [rad/s/sqrt(Hz)]
+  double bias_random_walk = 2.0e-5;                             // [rad/s^2/sqrt(Hz)]
+  double bias_tau_s = std::numeric_limits<double>::infinity();  // [s] correlation time
   // [rad/s/sqrt(Hz)] white-noise density of each gyro axis where it is known (a scenario states
   // one per axis); 0 on an axis = noise_density there. The solves take noise_density; the
   // noise-weighted baselines (hybrid.h, baselines.h) weight each axis by this.
@@ -136,7 +136,7 @@ struct StageBOptions {
 struct BiasTrack {
   std::vector<double> t_begin_s;  // [s]
   std::vector<double> t_end_s;    // [s]
-  std::vector<core::Vec3> b;            // [rad/s]
+  std::vector<core::Vec3> b;      // [rad/s]
   // Bias at t_s (the first / last piece outside the covered span). Throws when empty.
   core::Vec3 At(double t_s) const;
 };
@@ -166,17 +166,17 @@ struct StageAImu {
   // what cov is: kInformation also where the sandwich was asked for but the information is
   // (near) singular, as with unobservable parameters
   CovarianceModel model = CovarianceModel::kInformation;
-  int hac_bandwidth = 0;                // [reference intervals] the sandwich's L (0: not a sandwich)
-  core::Mat3 sigma_C = core::Mat3::Zero();    // [-] 1-sigma of each element of C (0 above the diagonal)
-  core::Vec3 sigma_R_m_i_rad = core::Vec3::Zero();// [rad] 1-sigma of delta_R_m_i per IMU axis
-  std::vector<std::string> unobservable;  // CalibParamName of parameters the motion does not fix
-  BiasTrack bias;                       // biases over time, one piece per reference interval
-  std::vector<core::Mat3> R_w_m;              // estimated Master orientation at each reference used
-  double initial_cost = 0.0;            // [-] 1/2 sum of squared whitened residuals
-  double final_cost = 0.0;              // [-]
-  double chi2_per_dof = 0.0;            // [-] 2 final_cost / (residuals - parameters), ~1 if fit
+  int hac_bandwidth = 0;                            // [reference intervals] the sandwich's L (0: not a sandwich)
+  core::Mat3 sigma_C = core::Mat3::Zero();          // [-] 1-sigma of each element of C (0 above the diagonal)
+  core::Vec3 sigma_R_m_i_rad = core::Vec3::Zero();  // [rad] 1-sigma of delta_R_m_i per IMU axis
+  std::vector<std::string> unobservable;            // CalibParamName of parameters the motion does not fix
+  BiasTrack bias;                                   // biases over time, one piece per reference interval
+  std::vector<core::Mat3> R_w_m;                    // estimated Master orientation at each reference used
+  double initial_cost = 0.0;                        // [-] 1/2 sum of squared whitened residuals
+  double final_cost = 0.0;                          // [-]
+  double chi2_per_dof = 0.0;                        // [-] 2 final_cost / (residuals - parameters), ~1 if fit
   int iterations = 0;
-  double time_s = 0.0;                  // [s] wall time of this IMU's solve incl. covariance
+  double time_s = 0.0;  // [s] wall time of this IMU's solve incl. covariance
   bool converged = false;
   std::vector<std::string> warnings;
   Mat6 CovC() const { return cov.topLeftCorner<6, 6>(); }
@@ -186,9 +186,9 @@ struct StageAImu {
 struct StageAResult {
   std::vector<GyroCalibration> calibs;  // calibs[i] == imus[i].calib
   std::vector<StageAImu> imus;
-  std::vector<double> t_ref_s;          // [s] times of the references used
-  double time_s = 0.0;                  // [s] wall time of the whole call
-  std::vector<std::string> warnings;    // every IMU's warnings, prefixed "imu<i>: "
+  std::vector<double> t_ref_s;        // [s] times of the references used
+  double time_s = 0.0;                // [s] wall time of the whole call
+  std::vector<std::string> warnings;  // every IMU's warnings, prefixed "imu<i>: "
   std::vector<core::Vec3> FinalBiases() const;
 };
 
@@ -201,8 +201,7 @@ struct StageAResult {
 // that did not converge and a poor fit are reported in warnings (and unobservable); see
 // StageAProblems.
 StageAResult CalibrateStageA(const MultiImuSeries& imu, const std::vector<OrientationReference>& refs,
-                             const std::vector<ImuNoiseDensities>& noise,
-                             const StageAOptions& options = {});
+                             const std::vector<ImuNoiseDensities>& noise, const StageAOptions& options = {});
 
 // Stage A's covariance where its fit says the noise model is off: for each IMU whose chi2/dof lies
 // outside [lo, hi], cov is multiplied by chi2/dof (sigma_C and sigma_R_m_i_rad by its square root),
@@ -220,8 +219,7 @@ std::vector<std::string> ScaleStageACovariance(StageAResult* result, double lo =
 // the constant-C model does not represent, such as drifting scale). Empty when it can be trusted.
 constexpr double kTruthFloorC = 0.01;
 constexpr double kTruthFloorRad = 0.25 * 3.14159265358979323846 / 180.0;
-std::vector<std::string> StageAProblems(const StageAResult& result,
-                                        const std::vector<GyroCalibration>& truth = {},
+std::vector<std::string> StageAProblems(const StageAResult& result, const std::vector<GyroCalibration>& truth = {},
                                         double n_sigma = 5.0);
 
 // What a constant-C stage A can recover from a simulated calibration track whose true C(t)
@@ -232,7 +230,8 @@ struct CalibrationTarget {
   GyroCalibration calib;
   core::Mat3 C_nominal = core::Mat3::Identity();
   core::Mat3 C_spread = core::Mat3::Zero();  // [-]
-  core::Mat3 C_drift = core::Mat3::Zero();   // [-] extra tolerance for a calibration from another track (TargetsOfAnotherTrack)
+  core::Mat3 C_drift =
+      core::Mat3::Zero();  // [-] extra tolerance for a calibration from another track (TargetsOfAnotherTrack)
 };
 // [-] Floor of the C tolerance against a CalibrationTarget (the constant-C fit already takes the
 // drifting scale out; what is left: the fit weighting rates a little differently from stage A).
@@ -243,15 +242,15 @@ constexpr double kMaxCSpread = 0.05;
 
 struct StageACheck {
   std::vector<std::string> problems;  // as StageAProblems
-  double worst_ratio = 0.0;  // [-] largest |error| / allowed over the C elements and R_m_i axes
-  std::string worst;         // where: "imu1 C(0,0)"
+  double worst_ratio = 0.0;           // [-] largest |error| / allowed over the C elements and R_m_i axes
+  std::string worst;                  // where: "imu1 C(0,0)"
 };
 // StageAProblems against targets (one per IMU, or none: only convergence and observability):
 // C(r,c) within n_sigma sigma_C(r,c) + C_spread(r,c) + c_floor of the target, R_m_i per axis
 // within n_sigma sigma + kTruthFloorRad, every spread at most kMaxCSpread. The one check of
 // `bacsim run`'s and `bacsim calibrate`'s stage A.
-StageACheck CheckStageA(const StageAResult& result, const std::vector<CalibrationTarget>& targets,
-                        double n_sigma = 5.0, double c_floor = kTargetFloorC);
+StageACheck CheckStageA(const StageAResult& result, const std::vector<CalibrationTarget>& targets, double n_sigma = 5.0,
+                        double c_floor = kTargetFloorC);
 // The targets of a calibration made on another recording of the same IMUs (`bacsim fuse --calib`):
 // a scenario's systematic errors move C(t) away from the nominal C0, differently on each track, so
 // a calibration from the calibration track may differ from this track's constant fit by the
@@ -263,8 +262,8 @@ std::vector<CalibrationTarget> TargetsOfAnotherTrack(std::vector<CalibrationTarg
 struct StageBImu {
   core::Vec3 bias_end = core::Vec3::Zero();  // [rad/s] bias of the last aided interval (for the open loop)
   BiasTrack bias;
-  std::vector<core::Mat3> R_w_m;       // estimated Master orientation R_w_m^i at each reference used
-  std::vector<core::Vec3> e_i;         // [rad] eq. (16) at each reference, IMU frame, per axis
+  std::vector<core::Mat3> R_w_m;  // estimated Master orientation R_w_m^i at each reference used
+  std::vector<core::Vec3> e_i;    // [rad] eq. (16) at each reference, IMU frame, per axis
   double initial_cost = 0.0;
   double final_cost = 0.0;
   double chi2_per_dof = 0.0;
@@ -275,8 +274,8 @@ struct StageBImu {
 };
 
 struct StageBResult {
-  std::vector<double> t_ref_s;     // [s] times of the references used
-  std::vector<core::Mat3> R_w_m_ref;     // the references used
+  std::vector<double> t_ref_s;        // [s] times of the references used
+  std::vector<core::Mat3> R_w_m_ref;  // the references used
   std::vector<StageBImu> imus;
   double time_s = 0.0;
   std::vector<std::string> warnings;
@@ -290,8 +289,7 @@ struct StageBResult {
 
 // Stage B: C_i and R_m_i fixed, biases and orientations estimated over the references' span.
 StageBResult TrackStageB(const MultiImuSeries& imu, const std::vector<OrientationReference>& refs,
-                         const std::vector<GyroCalibration>& calibs,
-                         const std::vector<ImuNoiseDensities>& noise,
+                         const std::vector<GyroCalibration>& calibs, const std::vector<ImuNoiseDensities>& noise,
                          const StageBOptions& options = {});
 
 }  // namespace bacsim::fusion

@@ -22,7 +22,7 @@ namespace bacsim::fusion {
 // What an estimator may use, all from the aided part of one track.
 struct WindowEvidence {
   std::vector<GyroCalibration> calibs;  // stage A (or true) calibrations, N of them
-  std::vector<core::Vec3> biases;             // [rad/s] stage B's last bias of each IMU
+  std::vector<core::Vec3> biases;       // [rad/s] stage B's last bias of each IMU
   Eigen::MatrixXd mse;                  // [rad^2] N x 3 per-axis window MSE, eq. (18)
   Eigen::MatrixXd noise_se;             // [rad^2] N x 3 SE of that MSE from the reference noise
                                         // alone (WindowMseNoiseSe); empty when unknown

@@ -17,13 +17,12 @@ namespace bacsim::fusion {
 struct LinearFusion {
   std::string name;
   Eigen::Matrix<double, 3, Eigen::Dynamic> M;  // [-] 3 x 3N
-  core::Vec3 c = core::Vec3::Zero();                       // [rad/s]
+  core::Vec3 c = core::Vec3::Zero();           // [rad/s]
   core::Vec3 Apply(const Eigen::Ref<const Eigen::VectorXd>& w_stack) const { return M * w_stack + c; }
 };
 
 // Single IMU i: w_M = R_m_i (C_i w~_i - b_i), eq. (11).
-LinearFusion MakeSingle(const std::vector<GyroCalibration>& calibs, const std::vector<core::Vec3>& biases,
-                        int imu);
+LinearFusion MakeSingle(const std::vector<GyroCalibration>& calibs, const std::vector<core::Vec3>& biases, int imu);
 // AVE, eq. (12) with the C_i correction: the mean of all IMUs' corrected rates in the Master frame.
 LinearFusion MakeAve(const std::vector<GyroCalibration>& calibs, const std::vector<core::Vec3>& biases);
 
@@ -46,10 +45,10 @@ struct BacOptions {
 // The axes BAC composes: imu_of_axis[alpha] is the IMU whose axis alpha is used.
 struct BacChoice {
   std::array<int, 3> imu_of_axis{{0, 0, 0}};
-  core::Mat3 B = core::Mat3::Identity();   // stacked rows r^alpha of R_i_m of the chosen IMUs, eq. (23)
-  double condition = 1.0;      // [-] 2-norm condition number of B
-  bool fallback = false;       // true when the per-axis argmin (eq. 18) was ill-conditioned
-  Eigen::MatrixXd mse;         // N x 3 per-axis MSE the choice was made on
+  core::Mat3 B = core::Mat3::Identity();  // stacked rows r^alpha of R_i_m of the chosen IMUs, eq. (23)
+  double condition = 1.0;                 // [-] 2-norm condition number of B
+  bool fallback = false;                  // true when the per-axis argmin (eq. 18) was ill-conditioned
+  Eigen::MatrixXd mse;                    // N x 3 per-axis MSE the choice was made on
 };
 
 // BAC's choice, eqs. (18)-(19): per axis the IMU of lowest MSE. When that composition's condition

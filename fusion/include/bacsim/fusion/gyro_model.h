@@ -20,10 +20,14 @@ struct GyroCalibration {
 void ValidateCalibration(const GyroCalibration& calib, const std::string& who);
 
 // Corrected rate in the IMU frame, eq. (4) without the noise term: C * w_meas - b. [rad/s]
-inline core::Vec3 CorrectRate(const core::Mat3& C, const core::Vec3& w_meas, const core::Vec3& b) { return C * w_meas - b; }
+inline core::Vec3 CorrectRate(const core::Mat3& C, const core::Vec3& w_meas, const core::Vec3& b) {
+  return C * w_meas - b;
+}
 
 // Bias process of eq. (5): b(k+1) = b(k) - gamma * b(k) + n_b.
-inline core::Vec3 PropagateBias(const core::Vec3& b, double gamma, const core::Vec3& n_b) { return b - gamma * b + n_b; }
+inline core::Vec3 PropagateBias(const core::Vec3& b, double gamma, const core::Vec3& n_b) {
+  return b - gamma * b + n_b;
+}
 
 // gamma of eq. (5) for a correlation time tau and a step dt, exact discretisation of eq. (2):
 // 1 - exp(-dt/tau); gamma = 0 is a pure random walk (tau = infinity).

@@ -37,11 +37,13 @@ void ValidateSeries(const MultiImuSeries& series, const std::string& who);
 void ValidateTimes(const std::vector<double>& t_s, const std::string& who);
 
 // One step of eq. (9).
-inline core::Mat3 IntegrateStep(const core::Mat3& R, const core::Vec3& w, double dt_s) { return R * core::Exp(w * dt_s); }
+inline core::Mat3 IntegrateStep(const core::Mat3& R, const core::Vec3& w, double dt_s) {
+  return R * core::Exp(w * dt_s);
+}
 
 // Orientations at every t_s[k] from R_0 at t_s[0], rates w[k] held over [t_k, t_(k+1)].
 // Uneven dt allowed; w must have one rate per time (the last one is not used).
 std::vector<core::Mat3> Integrate(const core::Mat3& R_0, const std::vector<double>& t_s,
-                            const std::vector<core::Vec3>& w);
+                                  const std::vector<core::Vec3>& w);
 
 }  // namespace bacsim::fusion

@@ -39,11 +39,11 @@
 namespace bacsim::fusion {
 
 struct OnlineBacOptions {
-  int bac_window = kDefaultBacWindow;    // p, in reference frames (eq. 18)
-  BacOptions bac;                        // condition-number limit of eq. (24)
-  RateHold hold = kDefaultRateHold;      // rate between samples, as in IntegrateToTimes
-  double tracking_gain = 1.0;            // g in [0, 1]
-  double max_reference_delay_s = 1.0;    // [s] how late a reference frame may arrive
+  int bac_window = kDefaultBacWindow;  // p, in reference frames (eq. 18)
+  BacOptions bac;                      // condition-number limit of eq. (24)
+  RateHold hold = kDefaultRateHold;    // rate between samples, as in IntegrateToTimes
+  double tracking_gain = 1.0;          // g in [0, 1]
+  double max_reference_delay_s = 1.0;  // [s] how late a reference frame may arrive
 };
 
 class OnlineBac {

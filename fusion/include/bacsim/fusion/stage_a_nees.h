@@ -9,9 +9,9 @@
 namespace bacsim::fusion {
 
 struct StageANees {
-  double R_m_i = 0.0;        // against CovR() (3 dof)
-  double C = 0.0;            // against CovC() (6 dof)
-  double joint = 0.0;        // against cov (9 dof)
+  double R_m_i = 0.0;              // against CovR() (3 dof)
+  double C = 0.0;                  // against CovC() (6 dof)
+  double joint = 0.0;              // against cov (9 dof)
   double R_m_i_information = 0.0;  // R_m_i against the information's block (cov_information)
   // d / sqrt(diag(cov)): each parameter's error over its stated sigma. Its mean over solves is 0
   // for an unbiased estimate (a mean of m adds about m^2 to the NEES).

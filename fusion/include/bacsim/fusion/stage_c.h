@@ -18,27 +18,27 @@ namespace bacsim::fusion {
 
 struct StageCInput {
   std::vector<GyroCalibration> calibs;  // stage A (or the true values)
-  std::vector<core::Vec3> biases;                     // [rad/s] per IMU, stage B's last estimate
+  std::vector<core::Vec3> biases;       // [rad/s] per IMU, stage B's last estimate
   // The aided window BAC selects on: reference times and orientations (the camera), and each
   // IMU's stage-B Master orientation at the same times (the paper's criterion).
   std::vector<double> t_ref_s;
   std::vector<core::Mat3> R_w_m_ref;
-  std::vector<std::vector<core::Mat3>> R_w_m_est;     // [imu][ref]; may be empty for BacCriterion::kReplay
-  std::vector<core::Mat3> cov_ref;                    // [rad^2] covariance of each reference (optional:
-                                                // empty = unknown, pruned_ave then fails)
+  std::vector<std::vector<core::Mat3>> R_w_m_est;  // [imu][ref]; may be empty for BacCriterion::kReplay
+  std::vector<core::Mat3> cov_ref;                 // [rad^2] covariance of each reference (optional:
+                                                   // empty = unknown, pruned_ave then fails)
   // Each IMU's gyro noise densities (stage A's; optional: empty = unknown, noise_weighted then
   // fails). Registered estimators find them in WindowEvidence::densities.
   std::vector<ImuNoiseDensities> densities;
-  MultiImuSeries imu;                   // measured rates of the whole track
-  std::vector<core::Mat3> R_w_m_true;                 // exact truth at imu.t_s
-  double t_open_s = 0.0;                        // [s] start of the open loop (end of aided part)
-  core::Mat3 R_w_m_open0 = core::Mat3::Identity();          // orientation the open loop starts from
+  MultiImuSeries imu;                               // measured rates of the whole track
+  std::vector<core::Mat3> R_w_m_true;               // exact truth at imu.t_s
+  double t_open_s = 0.0;                            // [s] start of the open loop (end of aided part)
+  core::Mat3 R_w_m_open0 = core::Mat3::Identity();  // orientation the open loop starts from
   // Optional (score_against camera, section VI): the camera frames of the open loop, valid ones
   // only, on the IMU clock, ascending. Non-empty: every method is scored against these instead of
   // R_w_m_true (see RunStageC); empty: against the truth.
   std::vector<double> t_score_s;
   std::vector<core::Mat3> R_w_m_score;
-  double score_period_s = 0.0;                  // [s] camera frame period, needed with t_score_s
+  double score_period_s = 0.0;  // [s] camera frame period, needed with t_score_s
 };
 
 // What BAC's per-axis MSE of eq. (18) is computed from over the window.
@@ -67,12 +67,12 @@ std::string BacWindowProblem(int p, int aided_references);
 int GuaranteedAidedReferences(double aided_s, double rate_hz);
 
 struct StageCOptions {
-  int bac_window = kDefaultBacWindow;       // p, in reference samples (eq. 18); checked by BacWindowProblem
-  BacOptions bac;                   // condition-number limit
+  int bac_window = kDefaultBacWindow;  // p, in reference samples (eq. 18); checked by BacWindowProblem
+  BacOptions bac;                      // condition-number limit
   BacCriterion criterion = BacCriterion::kStageB;
-  std::vector<int> bac2_imus = {1, 2};      // 0-based IMUs of BAC-2; empty = no BAC-2
-  std::vector<double> horizons_s;           // [s] scored horizons after t_open_s
-  RateHold hold = kDefaultRateHold;  // rate between samples (open loop, replay)
+  std::vector<int> bac2_imus = {1, 2};  // 0-based IMUs of BAC-2; empty = no BAC-2
+  std::vector<double> horizons_s;       // [s] scored horizons after t_open_s
+  RateHold hold = kDefaultRateHold;     // rate between samples (open loop, replay)
   // [rad/s] a sample of the data stage C integrates (see RunStageC) that is not finite or exceeds
   // this on any axis refuses the track (kMaxAbsRateRadS, the limit stages A and B apply).
   double max_abs_rate_rad_s = kMaxAbsRateRadS;
@@ -80,10 +80,10 @@ struct StageCOptions {
 
 struct StageCResult {
   std::vector<double> horizons_s;
-  std::vector<double> t_scored_s;                        // [s] when each horizon was scored
-  std::map<std::string, std::vector<double>> angle_rad;  // method -> |Log(R_ref^T R_est)|
-  std::map<std::string, std::vector<core::Vec3>> error_m;      // method -> Log(R_ref^T R_est)
-  BacChoice bac, bac2, oracle;                   // bac2 in the subset's IMU numbering
+  std::vector<double> t_scored_s;                          // [s] when each horizon was scored
+  std::map<std::string, std::vector<double>> angle_rad;    // method -> |Log(R_ref^T R_est)|
+  std::map<std::string, std::vector<core::Vec3>> error_m;  // method -> Log(R_ref^T R_est)
+  BacChoice bac, bac2, oracle;                             // bac2 in the subset's IMU numbering
   std::vector<int> bac2_imus;
   // Methods that cannot be scored on this track: name -> reason. A registered estimator
   // (estimator_registry.h) that cannot be built, or any method whose orientation error is not

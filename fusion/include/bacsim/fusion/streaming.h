@@ -30,7 +30,7 @@ struct StreamContext {
   double t_window_s = 0.0;     // [s] the first reference of BAC's window (eq. 18)
   double t_open_s = 0.0;       // [s] the last reference: the open loop starts here
   RateHold hold = kDefaultRateHold;
-  BacOptions bac;              // the condition-number limit BAC uses
+  BacOptions bac;  // the condition-number limit BAC uses
 };
 
 // Order of the calls (what StreamOpenLoopRates does): IMU samples in strictly increasing time;

@@ -37,10 +37,10 @@ struct ReferenceWeightingOptions {
 };
 
 struct TrackFusionOptions {
-  double aided_end_s = kDefaultAidedS;  // [s] IMU clock: the last sample of stage B's part
+  double aided_end_s = kDefaultAidedS;     // [s] IMU clock: the last sample of stage B's part
   double open_loop_s = kDefaultOpenLoopS;  // [s] scored open loop after the last reference
-  double horizon_step_s = 0.05;  // [s] scored horizon grid, plus StandardHorizons()
-  StageCOptions stage_c;         // window, condition limit, criterion, BAC-2, rate hold
+  double horizon_step_s = 0.05;            // [s] scored horizon grid, plus StandardHorizons()
+  StageCOptions stage_c;                   // window, condition limit, criterion, BAC-2, rate hold
   // The score frames' period [s] (needed with score frames: the nearest-frame rule).
   double frame_period_s = 0.0;
   // How stage B weighs refs; stage C's weighted MSE (cov_ref) sees the same covariances.
@@ -70,8 +70,7 @@ struct TrackFusionResult {
 // stages B and C integrate refuses the track, naming the sample (RunStageC's rule), and a
 // fixed_sigma_rad that is not > 0 with kFixed.
 TrackFusionResult FuseTrack(const MultiImuSeries& imu, const std::vector<core::Mat3>& R_w_m_true,
-                            const std::vector<OrientationReference>& refs,
-                            const std::vector<GyroCalibration>& calibs,
+                            const std::vector<OrientationReference>& refs, const std::vector<GyroCalibration>& calibs,
                             const std::vector<ImuNoiseDensities>& densities, const TrackFusionOptions& options,
                             const std::vector<OrientationReference>& score_frames = {});
 

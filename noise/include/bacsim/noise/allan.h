@@ -8,8 +8,8 @@
 namespace bacsim::noise {
 
 struct AllanPoint {
-  double tau_s = 0.0;    // [s] cluster time m / rate_hz
-  double adev = 0.0;     // [unit of the rate] overlapping Allan deviation
+  double tau_s = 0.0;      // [s] cluster time m / rate_hz
+  double adev = 0.0;       // [unit of the rate] overlapping Allan deviation
   long long clusters = 0;  // number of overlapping second differences averaged
 };
 

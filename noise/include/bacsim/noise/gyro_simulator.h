@@ -15,10 +15,10 @@ namespace bacsim::noise {
 
 // The error state behind one sample.
 struct GyroTruth {
-  Vec3 b = Vec3::Zero();          // [rad/s] total additive bias of eq. (3) (all bias terms)
-  Vec3 scale = Vec3::Zero();      // [-] time-varying scale error s(t) of the output axes
-  Mat3 C = Mat3::Identity();      // [-] effective C(t) = C0 diag(1 / (1 + s(t)))
-  double temperature_degc = 25.0; // [degC]
+  Vec3 b = Vec3::Zero();           // [rad/s] total additive bias of eq. (3) (all bias terms)
+  Vec3 scale = Vec3::Zero();       // [-] time-varying scale error s(t) of the output axes
+  Mat3 C = Mat3::Identity();       // [-] effective C(t) = C0 diag(1 / (1 + s(t)))
+  double temperature_degc = 25.0;  // [degC]
 };
 
 class GyroSimulator {
@@ -70,16 +70,16 @@ class GyroSimulator {
   ImuErrorParams p_;
   double rate_hz_;
   double dt_s_;
-  Mat3 M0_;                 // C0^-1
-  Vec3 white_sigma_;        // [rad/s] discrete white sigma at rate_hz
-  Vec3 rw_step_sigma_;      // [rad/s] random-walk step sigma at dt_s_
+  Mat3 M0_;             // C0^-1
+  Vec3 white_sigma_;    // [rad/s] discrete white sigma at rate_hz
+  Vec3 rw_step_sigma_;  // [rad/s] random-walk step sigma at dt_s_
   Vec3 turn_on_ = Vec3::Zero();
   Vec3 rw_ = Vec3::Zero();
   Gm bias_gm_, bias_drift_, scale_drift_;
   Regime bias_regime_, scale_regime_;
   bool white_on_ = false, rw_on_ = false;
-  Stream white_, rw_stream_, bias_gm_stream_, bias_drift_stream_, scale_drift_stream_,
-      bias_regime_stream_, scale_regime_stream_;
+  Stream white_, rw_stream_, bias_gm_stream_, bias_drift_stream_, scale_drift_stream_, bias_regime_stream_,
+      scale_regime_stream_;
   bool started_ = false;
   double first_t_s_ = 0.0;
   double last_t_s_ = 0.0;
@@ -97,9 +97,8 @@ struct GyroTruthSeries {
 // IMU i seeded with SeedStream{base_seed, track, i}. f_i (3N x K, optional) holds the specific
 // forces; truth (optional) receives one GyroTruthSeries per IMU. The gyroscope part of the noise
 // stage (noise::MeasureTrack, measure_track.h) alone: the same numbers, no accelerometer.
-fusion::MultiImuSeries SimulateGyros(const std::vector<ImuErrorParams>& params, double rate_hz,
-                                     std::uint64_t base_seed, std::uint64_t track,
-                                     const fusion::MultiImuSeries& w_true,
+fusion::MultiImuSeries SimulateGyros(const std::vector<ImuErrorParams>& params, double rate_hz, std::uint64_t base_seed,
+                                     std::uint64_t track, const fusion::MultiImuSeries& w_true,
                                      const Eigen::MatrixXd* f_i = nullptr,
                                      std::vector<GyroTruthSeries>* truth = nullptr);
 

@@ -26,8 +26,8 @@ using core::Vec3;
 // Discretised exactly: x(k+1) = phi x(k) + sqrt(1 - phi^2) sigma w(k), phi = exp(-dt/tau), which
 // is eq. (5) with gamma = 1 - phi and Var(n_b) = sigma^2 (1 - phi^2). Starts stationary.
 struct GaussMarkovParams {
-  Vec3 sigma = Vec3::Zero();             // [unit of the process] stationary standard deviation
-  Vec3 tau_s = Vec3::Constant(100.0);    // [s] correlation time, > 0
+  Vec3 sigma = Vec3::Zero();           // [unit of the process] stationary standard deviation
+  Vec3 tau_s = Vec3::Constant(100.0);  // [s] correlation time, > 0
   bool Active() const { return (sigma.array() > 0.0).any(); }
 };
 
@@ -50,21 +50,21 @@ struct RegimeParams {
 // Deterministic piecewise-constant systematic error: from t_s on (until the next step) the bias
 // and scale error below are added. Steps sorted by time; before the first step nothing is added.
 struct ScheduleStep {
-  double t_s = 0.0;               // [s] start time on the caller's clock
-  Vec3 bias = Vec3::Zero();       // [rad/s] added bias
-  Vec3 scale = Vec3::Zero();      // [-] added scale error of the output axes
+  double t_s = 0.0;           // [s] start time on the caller's clock
+  Vec3 bias = Vec3::Zero();   // [rad/s] added bias
+  Vec3 scale = Vec3::Zero();  // [-] added scale error of the output axes
 };
 
 // Temperature of the sensor die against time: T(t) = t0 + ramp * t + amplitude sin(2 pi t / period
 // + phase). Drives the temperature coefficients relative to reference_degc.
 struct TemperatureProfile {
-  double t0_degc = 25.0;          // [degC] temperature at t = 0
-  double ramp_degc_per_s = 0.0;   // [degC/s] linear warm-up
-  double amplitude_degc = 0.0;    // [degC] sinusoid amplitude
-  double period_s = 600.0;        // [s] sinusoid period, > 0
-  double phase_rad = 0.0;         // [rad] sinusoid phase
-  double reference_degc = 25.0;   // [degC] temperature of zero temperature error
-  double At(double t_s) const;    // [degC]
+  double t0_degc = 25.0;         // [degC] temperature at t = 0
+  double ramp_degc_per_s = 0.0;  // [degC/s] linear warm-up
+  double amplitude_degc = 0.0;   // [degC] sinusoid amplitude
+  double period_s = 600.0;       // [s] sinusoid period, > 0
+  double phase_rad = 0.0;        // [rad] sinusoid phase
+  double reference_degc = 25.0;  // [degC] temperature of zero temperature error
+  double At(double t_s) const;   // [degC]
 };
 
 // Accelerometer triad, the same shape as the gyro's linear model (the fusion core does not use it;
@@ -91,32 +91,32 @@ struct ImuErrorParams {
   GaussMarkovParams bias_gm;                    // [rad/s] Gauss-Markov bias, eq. (2)
 
   // Constant biases.
-  Vec3 gyroscope_bias = Vec3::Zero();           // [rad/s] fixed bias of the rig
-  Vec3 turn_on_bias = Vec3::Zero();             // [rad/s] sigma of a constant bias drawn per track
+  Vec3 gyroscope_bias = Vec3::Zero();  // [rad/s] fixed bias of the rig
+  Vec3 turn_on_bias = Vec3::Zero();    // [rad/s] sigma of a constant bias drawn per track
 
   // Linear deterministic errors: the true C of eq. (3).
-  Mat3 C = Mat3::Identity();                    // [-] lower triangular unless allow_full_c
-  bool allow_full_c = false;                    // true: any non-singular C (see FullToLowerTriangular)
+  Mat3 C = Mat3::Identity();  // [-] lower triangular unless allow_full_c
+  bool allow_full_c = false;  // true: any non-singular C (see FullToLowerTriangular)
 
   // Further deterministic errors the paper's model does not contain.
-  Vec3 scale_nonlinearity = Vec3::Zero();       // [1/(rad/s)] output += k w_meas^2 per axis
-  Mat3 g_sensitivity = Mat3::Zero();            // [rad/s / (m/s^2)] bias += G f_I (specific force)
-  Vec3 bias_temp_coeff = Vec3::Zero();          // [rad/s/degC] bias += k (T - T_ref)
-  Vec3 scale_temp_coeff = Vec3::Zero();         // [1/degC] scale error += k (T - T_ref)
+  Vec3 scale_nonlinearity = Vec3::Zero();  // [1/(rad/s)] output += k w_meas^2 per axis
+  Mat3 g_sensitivity = Mat3::Zero();       // [rad/s / (m/s^2)] bias += G f_I (specific force)
+  Vec3 bias_temp_coeff = Vec3::Zero();     // [rad/s/degC] bias += k (T - T_ref)
+  Vec3 scale_temp_coeff = Vec3::Zero();    // [1/degC] scale error += k (T - T_ref)
   TemperatureProfile temperature;
 
   // Output stage.
-  double quantisation_lsb = 0.0;                // [rad/s] LSB size, 0 = not quantised
-  double saturation_range = 0.0;                // [rad/s] |output| <= range, 0 = unlimited
+  double quantisation_lsb = 0.0;  // [rad/s] LSB size, 0 = not quantised
+  double saturation_range = 0.0;  // [rad/s] |output| <= range, 0 = unlimited
 
   // Non-stationary per-axis systematic errors.
-  GaussMarkovParams bias_drift;                 // [rad/s] slowly drifting bias
-  GaussMarkovParams scale_drift;                // [-] slowly drifting scale error
-  RegimeParams bias_regime;                     // [rad/s] regime-switching bias
-  RegimeParams scale_regime;                    // [-] regime-switching scale error
-  std::vector<ScheduleStep> schedule;           // deterministic piecewise-constant errors
+  GaussMarkovParams bias_drift;        // [rad/s] slowly drifting bias
+  GaussMarkovParams scale_drift;       // [-] slowly drifting scale error
+  RegimeParams bias_regime;            // [rad/s] regime-switching bias
+  RegimeParams scale_regime;           // [-] regime-switching scale error
+  std::vector<ScheduleStep> schedule;  // deterministic piecewise-constant errors
 
-  AccelErrorParams accel;                       // the accelerometer of the same IMU
+  AccelErrorParams accel;  // the accelerometer of the same IMU
 
   // Discrete white-noise sigma per axis at a sample rate [rad/s].
   Vec3 WhiteSigma(double rate_hz) const;

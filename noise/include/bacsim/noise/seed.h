@@ -14,22 +14,21 @@ namespace bacsim::noise {
 // Error terms with their own random stream. Values are part of the seed derivation: append new
 // terms at the end, never renumber.
 enum class NoiseTerm : std::uint64_t {
-  kWhite = 1,        // white rate noise
-  kRandomWalk = 2,   // bias random walk
-  kTurnOn = 3,       // per-track constant bias
-  kBiasGm = 4,       // Gauss-Markov bias of eq. (2)
-  kBiasDrift = 5,    // systematic slowly drifting bias
-  kScaleDrift = 6,   // systematic slowly drifting scale error
-  kBiasRegime = 7,   // systematic regime-switching bias
-  kScaleRegime = 8,  // systematic regime-switching scale error
-  kAccelWhite = 9,       // accelerometer white noise
-  kAccelRandomWalk = 10, // accelerometer bias random walk
-  kAccelTurnOn = 11,     // accelerometer per-track constant bias
+  kWhite = 1,             // white rate noise
+  kRandomWalk = 2,        // bias random walk
+  kTurnOn = 3,            // per-track constant bias
+  kBiasGm = 4,            // Gauss-Markov bias of eq. (2)
+  kBiasDrift = 5,         // systematic slowly drifting bias
+  kScaleDrift = 6,        // systematic slowly drifting scale error
+  kBiasRegime = 7,        // systematic regime-switching bias
+  kScaleRegime = 8,       // systematic regime-switching scale error
+  kAccelWhite = 9,        // accelerometer white noise
+  kAccelRandomWalk = 10,  // accelerometer bias random walk
+  kAccelTurnOn = 11,      // accelerometer per-track constant bias
 };
 
 // Seed of one stream: the path (track, IMU, term) below the base seed.
-inline std::uint64_t SeedFor(std::uint64_t base_seed, std::uint64_t track, std::uint64_t imu,
-                             NoiseTerm term) {
+inline std::uint64_t SeedFor(std::uint64_t base_seed, std::uint64_t track, std::uint64_t imu, NoiseTerm term) {
   return core::DeriveSeed(base_seed, {track, imu, static_cast<std::uint64_t>(term)});
 }
 
@@ -52,9 +51,7 @@ struct SeedStream {
   std::uint64_t base_seed = 1;
   std::uint64_t track = 0;
   std::uint64_t imu = 0;
-  std::mt19937_64 Engine(NoiseTerm term) const {
-    return std::mt19937_64(SeedFor(base_seed, track, imu, term));
-  }
+  std::mt19937_64 Engine(NoiseTerm term) const { return std::mt19937_64(SeedFor(base_seed, track, imu, term)); }
 };
 
 }  // namespace bacsim::noise

@@ -65,12 +65,12 @@ namespace bacsim::pipeline {
 
 // The clock of one stream: t_stream = t_imu0 + offset_s.
 struct StreamClock {
-  std::string stream;       // imu0, imu1, ..., "reference", "ground_truth"
-  std::string file;         // its data.csv
-  std::string how;          // "time base" | "estimated" | "declared (option)" | "declared (sensor.yaml)"
-                            // | "the reference's (one source)"
-  double offset_s = 0.0;    // [s]
-  bool estimated = false;   // estimate holds the peak quality
+  std::string stream;      // imu0, imu1, ..., "reference", "ground_truth"
+  std::string file;        // its data.csv
+  std::string how;         // "time base" | "estimated" | "declared (option)" | "declared (sensor.yaml)"
+                           // | "the reference's (one source)"
+  double offset_s = 0.0;   // [s]
+  bool estimated = false;  // estimate holds the peak quality
   data::TimeOffsetEstimate estimate;
   std::string Describe() const;  // one line: offset in ms, how, peak and second-peak ratio
 };
@@ -114,7 +114,6 @@ struct SyncedRecording {
 // that order fits), an IMU that cannot be synchronised under require_all_imus, fewer than one IMU.
 SyncedRecording SyncRecording(const data::Recording& rec, const ClockOptions& clocks, double sigma_default_rad);
 
-
 // The static segment of a recording and the gyro white-noise densities read off it.
 struct StaticNoiseEstimate {
   bool found = false;
@@ -131,9 +130,9 @@ StaticNoiseEstimate EstimateStaticNoise(const data::Recording& rec, const std::v
                                         double min_static_s = 5.0);
 
 struct EvaluateOptions {
-  double aided_s = fusion::kDefaultAidedS;        // [s] stage-B part of each window
+  double aided_s = fusion::kDefaultAidedS;         // [s] stage-B part of each window
   double open_loop_s = fusion::kDefaultOpenLoopS;  // [s] scored open loop after it
-  double stride_s = 0.0;      // [s] between window starts; 0 = aided_s + open_loop_s (disjoint)
+  double stride_s = 0.0;                           // [s] between window starts; 0 = aided_s + open_loop_s (disjoint)
   double ref_sigma_deg = fusion::kDefaultRefSigmaDeg;  // [deg] reference 1-sigma where the recording gives none
   // Stage B's weighting of the references; fixed: every frame the recording's one sigma
   // (sigma_rad), else ref_sigma_deg. Stage A weighs each frame by its stated covariance.
@@ -155,8 +154,8 @@ struct EvaluateOptions {
   double calibration_end_s = std::numeric_limits<double>::quiet_NaN();
   ClockOptions clocks;  // search centred on 0 unless set
   fusion::StageCOptions stage_c;
-  bool bac2_given = false;      // stage_c.bac2_imus set by the user (else {1, 2} when >= 3 IMUs)
-  uint64_t seed = 1;            // bootstrap seed of the summary
+  bool bac2_given = false;  // stage_c.bac2_imus set by the user (else {1, 2} when >= 3 IMUs)
+  uint64_t seed = 1;        // bootstrap seed of the summary
   // The format of the recording and its calibration recording (data/recording_source.h): a
   // format's name, or data::kAutoFormat (each detected).
   std::string format = data::kAutoFormat;
@@ -174,17 +173,17 @@ inline constexpr double kGrowthScale = 0.05;     // [-] share of the angle turne
 
 // What the self-check looks at in one scored window.
 struct WindowCheck {
-  double start_rad = 0.0;       // [rad] |Log| of (source rotation)^T (stage B rotation) over the aided part
-  double start_sigma_rad = 0.0; // [rad] per-axis 1-sigma of that difference
-  double fit_ratio = 0.0;       // [-] stage B's residual RMS per axis / CheckContext::ref_sigma_rad
-  double growth_rad = 0.0;      // [rad] the best method's error at the last horizon
+  double start_rad = 0.0;         // [rad] |Log| of (source rotation)^T (stage B rotation) over the aided part
+  double start_sigma_rad = 0.0;   // [rad] per-axis 1-sigma of that difference
+  double fit_ratio = 0.0;         // [-] stage B's residual RMS per axis / CheckContext::ref_sigma_rad
+  double growth_rad = 0.0;        // [rad] the best method's error at the last horizon
   double growth_bound_rad = 0.0;  // [rad] what the IMUs can do by then
 };
 
 // What the self-check knows of the sources besides a fused track.
 struct CheckContext {
-  bool has_truth = false;          // scored against a truth held in the track's R_w_m, else the reference
-  double ref_sigma_rad = 0.0;      // [rad] per-axis 1-sigma stage B weighed the references by (fixed, or the stated median)
+  bool has_truth = false;      // scored against a truth held in the track's R_w_m, else the reference
+  double ref_sigma_rad = 0.0;  // [rad] per-axis 1-sigma stage B weighed the references by (fixed, or the stated median)
   double truth_sigma_rad = 0.0;    // [rad] per-axis 1-sigma of the scoring source
   double max_noise_density = 0.0;  // [rad/s/sqrt(Hz)] the noisiest IMU's gyro white noise
 };
@@ -201,15 +200,15 @@ std::vector<std::string> CheckScores(const std::vector<WindowCheck>& windows, co
 
 // What an evaluation was, in words, for the CLI and summary.json's metadata (the same text).
 struct EvaluateDescription {
-  std::string imus;                         // how many IMUs the recording has
-  std::string score_against;                // what the windows are scored against
-  std::string stage_a;                      // where stage A came from
-  std::string windows;                      // "N of A s aided + O s open loop, stride S s"
-  std::string evaluated_imus;               // their names, space separated
-  std::string still_segment;                // empty: none found
-  std::vector<std::string> gyro_noise;      // per IMU of the recording: density, source, Allan
-  std::vector<std::string> stage_a_fit;     // per evaluated IMU: chi2/dof, sigmas; empty with --calib
-  std::string bac;                          // empty: BAC applies
+  std::string imus;                      // how many IMUs the recording has
+  std::string score_against;             // what the windows are scored against
+  std::string stage_a;                   // where stage A came from
+  std::string windows;                   // "N of A s aided + O s open loop, stride S s"
+  std::string evaluated_imus;            // their names, space separated
+  std::string still_segment;             // empty: none found
+  std::vector<std::string> gyro_noise;   // per IMU of the recording: density, source, Allan
+  std::vector<std::string> stage_a_fit;  // per evaluated IMU: chi2/dof, sigmas; empty with --calib
+  std::string bac;                       // empty: BAC applies
 };
 
 struct EvaluateResult {
@@ -218,7 +217,7 @@ struct EvaluateResult {
   results::ExperimentSummary summary;
   EvaluateDescription description;
   std::map<std::string, std::string> metadata;  // summary.json's: description's text and the rest
-  std::vector<std::string> warnings;  // also printed by the CLI
+  std::vector<std::string> warnings;            // also printed by the CLI
   StaticNoiseEstimate static_noise;
   std::vector<fusion::ImuNoiseDensities> densities;  // what stage A used, per IMU
   std::vector<std::string> density_source;           // per IMU: option | sensor.yaml | allan | default
@@ -237,7 +236,7 @@ struct EvaluateResult {
 struct RecordingCalibration {
   data::Recording recording;
   SyncedRecording synced;
-  fusion::StageAResult stage_a;     // for synced.imu_index, in that order
+  fusion::StageAResult stage_a;  // for synced.imu_index, in that order
   std::vector<std::string> warnings;
   std::vector<std::string> problems;  // fusion::StageAProblems: why it cannot be trusted
 };

@@ -11,10 +11,10 @@
 namespace bacsim::pipeline {
 
 struct ScoredTrack {
-  results::TrackScores scores;                 // errors against the truth or the camera
+  results::TrackScores scores;  // errors against the truth or the camera
   fusion::StageCResult stage_c;
   fusion::StageBResult stage_b;
-  std::vector<results::TypicalTrackRow> rows;  // Fig. 4 material: stage-B per-axis errors, open-loop errors
+  std::vector<results::TypicalTrackRow> rows;     // Fig. 4 material: stage-B per-axis errors, open-loop errors
   fusion::StageClock stage_b_time, stage_c_time;  // fusion::TrackFusionResult's
 };
 
@@ -28,8 +28,8 @@ ScoredTrack ScoreTrack(const data::Track& track, const std::vector<fusion::Orien
                        const std::vector<fusion::GyroCalibration>& calibs,
                        const std::vector<fusion::ImuNoiseDensities>& densities, const fusion::StageCOptions& options,
                        double aided_end_s, double open_loop_s, int track_index,
-                       const std::vector<fusion::OrientationReference>& score_frames = {},
-                       double frame_period_s = 0.0, const fusion::ReferenceWeightingOptions& reference = {});
+                       const std::vector<fusion::OrientationReference>& score_frames = {}, double frame_period_s = 0.0,
+                       const fusion::ReferenceWeightingOptions& reference = {});
 
 // The horizons the runner tests and reports on, always on the scored grid.
 inline const std::vector<double>& TestHorizons() { return fusion::StandardHorizons(); }

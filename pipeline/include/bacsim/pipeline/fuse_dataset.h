@@ -12,14 +12,15 @@
 namespace bacsim::pipeline {
 
 struct FuseOptions {
-  double aided_s = fusion::kDefaultAidedS;        // [s] from the first IMU sample: camera-aided part (stage B)
+  double aided_s = fusion::kDefaultAidedS;         // [s] from the first IMU sample: camera-aided part (stage B)
   double open_loop_s = fusion::kDefaultOpenLoopS;  // [s] scored open loop after it (clipped to the data)
-  double ref_sigma_deg = fusion::kDefaultRefSigmaDeg;  // [deg] per-axis 1-sigma of references without their own covariance
+  double ref_sigma_deg =
+      fusion::kDefaultRefSigmaDeg;  // [deg] per-axis 1-sigma of references without their own covariance
   // Stage B's weighting of the references; fixed: every frame the recording's one sigma
   // (attitude0/sensor.yaml sigma_rad), else ref_sigma_deg.
   fusion::ReferenceWeighting reference_weighting = fusion::kDefaultReferenceWeighting;
   fusion::ScoreAgainst score_against = fusion::ScoreAgainst::kTruth;  // ground truth | camera poses (section VI)
-  fusion::StageCOptions stage_c;        // window, condition limit, criterion, BAC-2 IMUs
+  fusion::StageCOptions stage_c;                                      // window, condition limit, criterion, BAC-2 IMUs
 };
 
 // Throws std::invalid_argument starting "fuse: " when the calibration and the dataset disagree

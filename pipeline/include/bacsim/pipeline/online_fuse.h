@@ -40,7 +40,7 @@ namespace bacsim::pipeline {
 struct OnlineStream {
   fusion::MultiImuSeries imu;                      // every IMU sample, [w_1; ...; w_N]
   std::vector<fusion::OrientationReference> refs;  // every valid reference, ascending
-  std::vector<core::Mat3> truth;                 // at imu.t_s (scoring only, never streamed); empty: none
+  std::vector<core::Mat3> truth;                   // at imu.t_s (scoring only, never streamed); empty: none
   std::string truth_name;                          // "simulator truth" | "ground truth" (with truth)
   int64_t epoch_ns = 0;                            // absolute stamp of t = 0 (the TUM file's stamps)
 };
@@ -58,7 +58,7 @@ enum class OnlinePhase { kUnreferenced, kAided, kOpenLoop };
 const char* ToString(OnlinePhase phase);
 
 struct OnlineRow {
-  double t_s = 0.0;                               // [s] the IMU sample
+  double t_s = 0.0;                           // [s] the IMU sample
   core::Mat3 R_w_m = core::Mat3::Identity();  // fused Master orientation
   core::Vec3 w_m = core::Vec3::Zero();        // [rad/s] the estimator's fused Master rate at t_s
   OnlinePhase phase = OnlinePhase::kUnreferenced;

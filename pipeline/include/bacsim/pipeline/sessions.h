@@ -63,8 +63,8 @@ struct CollectionRecording {
 
 struct CollectionSession {
   std::string name;
-  std::string calibration_dir;  // absolute; a calibration recording, or empty
-  std::string calib_file;       // absolute; a stage-A file, or empty (exactly one of the two set)
+  std::string calibration_dir;     // absolute; a calibration recording, or empty
+  std::string calib_file;          // absolute; a stage-A file, or empty (exactly one of the two set)
   std::string calibration_source;  // "recording cal_morning" | "file morning_calib.yaml" (as written)
   std::vector<CollectionRecording> recordings;
   int line = 0;
@@ -84,13 +84,13 @@ struct SessionsOptions {
   // Every recording's window, clock and stage-C options; the calibration fields (calib_file,
   // calibration_dir, calibration_begin_s/end_s) must be unset: the collection gives them.
   EvaluateOptions evaluate;
-  results::Shard shard;  // K of N: the recordings whose global index (session order, then recording
-                // order, from 0) mod N is K - 1
+  results::Shard shard;         // K of N: the recordings whose global index (session order, then recording
+                                // order, from 0) mod N is K - 1
   bool resume = false;          // DIR must hold this collection already
   bool accept_suspect = false;  // see Trust above
   double stage_a_wait_s = results::kStageAWaitS;  // [s] for a stage A another process computes
-  std::function<void(const std::string&)> log;   // a line per recording evaluated (may be empty)
-  std::function<void(const std::string&)> warn;  // warnings, one sentence each (may be empty)
+  std::function<void(const std::string&)> log;    // a line per recording evaluated (may be empty)
+  std::function<void(const std::string&)> warn;   // warnings, one sentence each (may be empty)
   // Called with DIR after the pool is written, still holding the pool's lock (the report).
   std::function<void(const std::string&)> after_pool;
 };
@@ -98,22 +98,22 @@ struct SessionsOptions {
 // One session of the pool.
 struct SessionBreakdown {
   std::string name;
-  int recordings = 0;        // pooled
-  int windows = 0;           // pooled, excluded ones included
+  int recordings = 0;  // pooled
+  int windows = 0;     // pooled, excluded ones included
   int windows_included = 0;
-  bool summarized = false;   // false when none of its windows is included (summary empty)
-  results::ExperimentSummary summary; // ComputeSummary over its pooled windows, its verdicts withheld as above
+  bool summarized = false;             // false when none of its windows is included (summary empty)
+  results::ExperimentSummary summary;  // ComputeSummary over its pooled windows, its verdicts withheld as above
 };
 
 struct SessionsResult {
-  std::string identity;    // 16 hex digits
+  std::string identity;  // 16 hex digits
   int recordings_total = 0;
-  int evaluated = 0;       // by this process
-  int resumed = 0;         // of this process's share, complete already
-  int busy = 0;            // of this process's share, held by another process
+  int evaluated = 0;                 // by this process
+  int resumed = 0;                   // of this process's share, complete already
+  int busy = 0;                      // of this process's share, held by another process
   std::vector<std::string> missing;  // "session/recording" not complete: nothing pooled
   bool pooled = false;
-  results::ExperimentSummary summary;               // over every pooled window
+  results::ExperimentSummary summary;      // over every pooled window
   std::vector<SessionBreakdown> sessions;  // in collection order
   std::vector<std::string> left_out;       // "session/recording: why" (accept_suspect)
 };

@@ -25,13 +25,13 @@ struct CompareOptions {
 };
 
 struct CompareCell {
-  double horizon_s = 0.0;     // [s] as on A's grid
-  int n = 0;                  // paired tracks
+  double horizon_s = 0.0;  // [s] as on A's grid
+  int n = 0;               // paired tracks
   double mean_a_rad = 0.0, mean_b_rad = 0.0;
   ConfidenceInterval change_pct;  // 100 (mean_B / mean_A - 1): positive = B worse
   WilcoxonResult wilcoxon;
   double p_holm = 1.0;
-  std::string verdict;        // "worse" | "better" | kVerdictNone | kVerdictTooFew | kVerdictIdentical
+  std::string verdict;  // "worse" | "better" | kVerdictNone | kVerdictTooFew | kVerdictIdentical
 };
 
 struct CompareMethod {
@@ -40,11 +40,11 @@ struct CompareMethod {
 };
 
 struct CompareResult {
-  std::vector<int> tracks;                 // paired (included in both)
-  std::vector<std::string> notes;          // allowed differences found (protocol keys), one line each
+  std::vector<int> tracks;                        // paired (included in both)
+  std::vector<std::string> notes;                 // allowed differences found (protocol keys), one line each
   std::vector<std::string> only_in_a, only_in_b;  // methods in one run only
   std::vector<CompareMethod> methods;
-  std::vector<std::string> worse;          // methods significantly worse in B at some horizon
+  std::vector<std::string> worse;  // methods significantly worse in B at some horizon
 };
 
 // The truth-defining differences of two resolved scenarios (scenario.resolved.yaml texts): every

@@ -36,21 +36,21 @@ inline constexpr int kDefaultPowerMaxTracks = 5000;
 
 struct PowerOptions {
   std::string method = "bac";
-  double effect_pct = 10.0;   // the improvement to detect, percent of the baseline's mean error
+  double effect_pct = 10.0;  // the improvement to detect, percent of the baseline's mean error
   double power = kDefaultPower;
-  int resamples = kDefaultPowerResamples;  // R per n
-  uint64_t seed = 1;          // the resampling's std::mt19937_64 seed (mixed with n)
+  int resamples = kDefaultPowerResamples;   // R per n
+  uint64_t seed = 1;                        // the resampling's std::mt19937_64 seed (mixed with n)
   int max_tracks = kDefaultPowerMaxTracks;  // the search stops here
-  SummaryOptions summary;     // the tests: baseline, test and report horizons (the Holm family), alpha
+  SummaryOptions summary;                   // the tests: baseline, test and report horizons (the Holm family), alpha
 };
 
 struct PowerHorizon {
   double horizon_s = 0.0;
   double pilot_improvement_pct = 0.0;  // the pilot's own improvement there
-  int tracks = 0;             // smallest n with power >= target; 0 = not reached by max_tracks
-  double power_at = 0.0;      // estimated power at `tracks` (at max_tracks when not reached)
-  double power_se = 0.0;      // its resampling error
-  double power_below = 0.0;   // estimated power at tracks - 1 (0 when tracks is the smallest n)
+  int tracks = 0;                      // smallest n with power >= target; 0 = not reached by max_tracks
+  double power_at = 0.0;               // estimated power at `tracks` (at max_tracks when not reached)
+  double power_se = 0.0;               // its resampling error
+  double power_below = 0.0;            // estimated power at tracks - 1 (0 when tracks is the smallest n)
   // Share of the Walsh averages (d'_i + d'_j) / 2, i <= j, of the pilot below zero: <= 0.5, the rank
   // test cannot detect the effect at any size.
   double walsh_below_zero = 0.0;
@@ -58,8 +58,8 @@ struct PowerHorizon {
 
 struct PowerResult {
   PowerOptions options;
-  int pilot_tracks = 0;       // included tracks of the pilot
-  std::vector<PowerHorizon> horizons;  // the tested horizons
+  int pilot_tracks = 0;                                        // included tracks of the pilot
+  std::vector<PowerHorizon> horizons;                          // the tested horizons
   std::vector<std::pair<int, std::vector<double>>> evaluated;  // n -> power per horizon, ascending n
 };
 

@@ -39,9 +39,9 @@ struct TrackScores {
   // method -> |Log(R_true^T R_est)| [rad] at each horizon; methods "bac", "bac2", "ave",
   // "imu0".."imu<N-1>", "oracle" (BAC with the oracle's axis choice), or any other name.
   std::map<std::string, std::vector<double>> angle_rad;
-  std::array<int, 3> bac_imu{{-1, -1, -1}};     // 0-based IMU chosen per axis x, y, z; -1 = none
-  std::array<int, 3> oracle_imu{{-1, -1, -1}};  // the oracle's choice (truly smallest error)
-  bool bac_fallback = false;                    // BAC's argmin was ill-conditioned, eq. (24)
+  std::array<int, 3> bac_imu{{-1, -1, -1}};                         // 0-based IMU chosen per axis x, y, z; -1 = none
+  std::array<int, 3> oracle_imu{{-1, -1, -1}};                      // the oracle's choice (truly smallest error)
+  bool bac_fallback = false;                                        // BAC's argmin was ill-conditioned, eq. (24)
   double bac_condition = std::numeric_limits<double>::quiet_NaN();  // [-] of the composition
   // [-] stage B's chi2/dof on this track (fusion::TrackFusionResult::stage_b_chi2_dof); NaN unknown.
   double stage_b_chi2_dof = std::numeric_limits<double>::quiet_NaN();
@@ -55,7 +55,7 @@ inline constexpr double kDefaultAlpha = 0.05;
 // look spends (SummaryOptions::alpha), and the headlines say so. look == 0: not a sequential look
 // (nothing of it is written, the headlines are the fixed-sample ones).
 struct SequentialInfo {
-  int look = 0;              // 1-based
+  int look = 0;  // 1-based
   int max_looks = 0;
   int max_tracks = 0;
   double alpha_total = 0.0;  // the overall false-verdict rate the procedure keeps
@@ -93,11 +93,11 @@ struct SummaryOptions {
   // [s] the family of hypothesis tests (Holm over these, per method) and the prefix behind
   // "better up to H s"; merged with report_horizons_s and kept where the grid has them.
   std::vector<double> test_horizons_s = {0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0};
-  int max_curve_points = 100;  // grid horizons summarised for the curves (plus the tested ones)
-  int bootstrap = 2000;        // B
-  uint64_t seed = 1;           // bootstrap seed; each method gets its own stream from it
+  int max_curve_points = 100;    // grid horizons summarised for the curves (plus the tested ones)
+  int bootstrap = 2000;          // B
+  uint64_t seed = 1;             // bootstrap seed; each method gets its own stream from it
   double alpha = kDefaultAlpha;  // family-wise level of the per-method test family
-  SequentialInfo sequential;   // set for a look of a sequential run
+  SequentialInfo sequential;     // set for a look of a sequential run
   double ci_level = 0.95;
   CiMethod ci_method = CiMethod::kBca;
   // [s] a requested horizon matches the nearest grid horizon within this or half the local grid
@@ -135,9 +135,9 @@ struct HorizonStats {
   double improvement_pct = 0.0;  // 100 (1 - mean err_method / mean err_baseline); NaN if baseline 0
   ConfidenceInterval improvement_ci;
   WilcoxonResult wilcoxon;
-  bool tested = false;   // in the Holm family
+  bool tested = false;                                       // in the Holm family
   double p_holm = std::numeric_limits<double>::quiet_NaN();  // Holm-adjusted two-sided p
-  std::string verdict;   // kVerdict* at tested horizons, "" elsewhere
+  std::string verdict;                                       // kVerdict* at tested horizons, "" elsewhere
 };
 
 struct MethodSummary {
@@ -152,19 +152,19 @@ struct MethodSummary {
 
 // How often each axis of each IMU was chosen (paper Fig. 2): count[imu][axis].
 struct AxisUsage {
-  std::vector<std::string> imus;             // "imu0".."imu<N-1>"
-  std::vector<std::array<int, 3>> bac;       // BAC's choice (whether or not it fell back)
+  std::vector<std::string> imus;        // "imu0".."imu<N-1>"
+  std::vector<std::array<int, 3>> bac;  // BAC's choice (whether or not it fell back)
   std::vector<std::array<int, 3>> oracle;
-  int tracks_bac = 0;                        // included tracks with a BAC choice
-  int tracks_oracle = 0;                     // included tracks with an oracle choice
-  int bac_fallbacks = 0;                     // included tracks where BAC fell back
+  int tracks_bac = 0;     // included tracks with a BAC choice
+  int tracks_oracle = 0;  // included tracks with an oracle choice
+  int bac_fallbacks = 0;  // included tracks where BAC fell back
 };
 
 struct Agreement {
   std::array<double, 3> per_axis{{0.0, 0.0, 0.0}};  // share of tracks with BAC's IMU = oracle's
-  double all_axes = 0.0;                           // share with all three equal
+  double all_axes = 0.0;                            // share with all three equal
   int tracks_compared = 0;
-  double chance_per_axis = 0.0;                    // 1 / N
+  double chance_per_axis = 0.0;  // 1 / N
 };
 
 struct Exclusion {
@@ -173,16 +173,16 @@ struct Exclusion {
 };
 
 struct ExperimentSummary {
-  SummaryOptions options;             // as resolved: tested methods filled in
+  SummaryOptions options;  // as resolved: tested methods filled in
   int tracks_total = 0;
   int tracks_included = 0;
   std::vector<Exclusion> excluded;
   std::map<std::string, int> exclusion_reasons;  // reason -> count
-  std::vector<double> horizons_s;       // [s] the summarised horizons (curve grid + tested)
-  std::vector<double> test_horizons_s;  // [s] the Holm family, on the grid
-  std::vector<double> report_horizons_s;  // [s] options.report_horizons_s on the grid
-  std::vector<double> missing_horizons_s;  // [s] requested but not on the grid
-  std::vector<MethodSummary> methods;   // baseline first, then options.tested in order
+  std::vector<double> horizons_s;                // [s] the summarised horizons (curve grid + tested)
+  std::vector<double> test_horizons_s;           // [s] the Holm family, on the grid
+  std::vector<double> report_horizons_s;         // [s] options.report_horizons_s on the grid
+  std::vector<double> missing_horizons_s;        // [s] requested but not on the grid
+  std::vector<MethodSummary> methods;            // baseline first, then options.tested in order
   AxisUsage axis_usage;
   Agreement agreement;
   // Why no verdict is given ("stage A failed: ...", "most tracks excluded: ..."); empty when the
@@ -215,8 +215,7 @@ inline constexpr double kMaxExcludedShare = 0.5;
 // Throws std::invalid_argument when no track is included, the included tracks' horizon grids
 // differ, a method is missing on an included track, a value is negative or not finite (naming
 // the track, method and horizon), or a requested method is absent.
-ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks,
-                                 const SummaryOptions& options);
+ExperimentSummary ComputeSummary(const std::vector<TrackScores>& tracks, const SummaryOptions& options);
 
 // Withholds every verdict of s for `reason` (appended to s->verdict_withheld; see there).
 // ComputeSummary does it itself when more than kMaxExcludedShare of the tracks are excluded.
@@ -224,8 +223,8 @@ void WithholdVerdict(ExperimentSummary* s, const std::string& reason);
 
 // The included track whose method/baseline error ratio at horizon_s is the median one (ties to
 // the lower track number): a "typical track" for Fig. 4. Throws when none qualifies.
-int ChooseTypicalTrack(const std::vector<TrackScores>& tracks, const std::string& method,
-                       const std::string& baseline, double horizon_s);
+int ChooseTypicalTrack(const std::vector<TrackScores>& tracks, const std::string& method, const std::string& baseline,
+                       double horizon_s);
 
 // Result files. Each throws std::runtime_error naming the file when it cannot be written.
 void WriteTracksCsv(const std::string& path, const std::vector<TrackScores>& tracks);

@@ -51,8 +51,8 @@ inline constexpr double kStageAWaitS = 1800.0;
 
 // Shard K of N (1-based) takes the tracks k with k mod N == K - 1.
 struct Shard {
-  int index = 1;  // K, 1..count
-  int count = 1;  // N
+  int index = 1;       // K, 1..count
+  int count = 1;       // N
   bool given = false;  // set by ParseShard: the process joins a shared run (no summary of its own)
   bool IsWhole() const { return count == 1; }
   bool Owns(int track) const { return track % count == index - 1; }
@@ -64,8 +64,8 @@ Shard ParseShard(const std::string& spec, const std::string& option = "--shard")
 
 // What run.json records.
 struct RunInfo {
-  std::string identity;     // 16 hex digits
-  std::string scenario;     // name
+  std::string identity;  // 16 hex digits
+  std::string scenario;  // name
   std::string description;
   uint64_t seed = 0;
   int tracks = 0;
@@ -99,8 +99,8 @@ class RunFolder {
 
   const std::string& dir() const { return dir_; }
   const RunInfo& info() const { return info_; }
-  std::string Path(const std::string& name) const;  // DIR/name
-  std::string TrackDir(int track) const;            // DIR/tracks/track_NNNN
+  std::string Path(const std::string& name) const;      // DIR/name
+  std::string TrackDir(int track) const;                // DIR/tracks/track_NNNN
   std::string LockPath(const std::string& name) const;  // DIR/locks/name.lock
 
   // True when track's `done` file holds this run's identity; false when the track is not

@@ -41,8 +41,8 @@ inline constexpr std::array<Spending, 2> kAllSpendings = {{Spending::kOBrienFlem
 inline constexpr int kDefaultLookEvery = 22;
 
 struct SequentialPlan {
-  std::string method = "bac";   // the method whose verdict (against the baseline) stops the run
-  double alpha = kDefaultAlpha; // the overall false-verdict rate
+  std::string method = "bac";    // the method whose verdict (against the baseline) stops the run
+  double alpha = kDefaultAlpha;  // the overall false-verdict rate
   int look_every = kDefaultLookEvery;
   int max_tracks = 44;
   Spending spending = Spending::kOBrienFleming;
@@ -70,8 +70,8 @@ bool ReachedVerdict(const ExperimentSummary& s, const std::string& method);
 // look k): the summary of each look with `base`'s options at the look's alpha, until a verdict.
 // The reference of what a run folder does, and what the simulation test checks.
 struct SequentialOutcome {
-  int stop_look = 0;     // the look that reached a verdict; 0 = none by the last look
-  int looks = 0;         // looks taken
+  int stop_look = 0;  // the look that reached a verdict; 0 = none by the last look
+  int looks = 0;      // looks taken
   int tracks_used = 0;
   ExperimentSummary last;  // the summary of the last look taken
 };
@@ -81,13 +81,13 @@ SequentialOutcome RunSequential(const std::vector<TrackScores>& tracks, const Se
 // One look as recorded in sequential.json.
 struct LookRecord {
   int look = 0;
-  int tracks = 0;          // tracks of the look (0..tracks-1), excluded ones included
+  int tracks = 0;  // tracks of the look (0..tracks-1), excluded ones included
   int tracks_included = 0;
   double alpha_look = 0.0;
   double alpha_spent = 0.0;
   bool verdict = false;
   std::vector<std::string> withheld;  // why the summary withheld its verdict (the run stops)
-  std::string headline;    // the method's headline at this look
+  std::string headline;               // the method's headline at this look
 };
 
 struct SequentialState {

@@ -27,16 +27,16 @@ double NormalQuantile(double p);
 inline constexpr int kWilcoxonExactMaxN = 50;
 
 struct WilcoxonResult {
-  double w_plus = 0.0;      // sum of the ranks of positive differences
-  double w_minus = 0.0;     // sum of the ranks of negative differences
-  int n = 0;                // differences used (non-zero)
-  int n_zero = 0;           // zero differences dropped
-  bool exact = false;       // p-values from the exact distribution
-  bool ties = false;        // some |d| were tied (average ranks used)
-  double z = 0.0;           // normal-approximation z of W+ (continuity corrected; 0 when n = 0)
-  double p_two_sided = 1.0; // H1: the differences are not centred on zero
-  double p_less = 1.0;      // H1: differences tend to be negative (method error smaller)
-  double p_greater = 1.0;   // H1: differences tend to be positive
+  double w_plus = 0.0;       // sum of the ranks of positive differences
+  double w_minus = 0.0;      // sum of the ranks of negative differences
+  int n = 0;                 // differences used (non-zero)
+  int n_zero = 0;            // zero differences dropped
+  bool exact = false;        // p-values from the exact distribution
+  bool ties = false;         // some |d| were tied (average ranks used)
+  double z = 0.0;            // normal-approximation z of W+ (continuity corrected; 0 when n = 0)
+  double p_two_sided = 1.0;  // H1: the differences are not centred on zero
+  double p_less = 1.0;       // H1: differences tend to be negative (method error smaller)
+  double p_greater = 1.0;    // H1: differences tend to be positive
 };
 
 WilcoxonResult WilcoxonSignedRank(const std::vector<double>& d, double zero_tol = 0.0);
@@ -50,18 +50,18 @@ std::vector<double> HolmAdjust(const std::vector<double>& p);
 enum class CiMethod { kPercentile, kBca };
 
 struct BootstrapOptions {
-  int resamples = 2000;       // B
-  uint64_t seed = 1;          // std::mt19937_64 seed of the resampling
-  double level = 0.95;        // two-sided coverage
+  int resamples = 2000;  // B
+  uint64_t seed = 1;     // std::mt19937_64 seed of the resampling
+  double level = 0.95;   // two-sided coverage
   CiMethod method = CiMethod::kBca;
 };
 
 struct ConfidenceInterval {
-  double estimate = 0.0;      // the statistic on the full sample
+  double estimate = 0.0;  // the statistic on the full sample
   double lo = 0.0;
   double hi = 0.0;
   double level = 0.95;
-  std::string method;         // "bca", "percentile" (also when BCa was degenerate), "none"
+  std::string method;  // "bca", "percentile" (also when BCa was degenerate), "none"
 };
 
 // B resamples of n indices drawn uniformly with replacement from std::mt19937_64(seed).
@@ -75,9 +75,8 @@ std::vector<std::vector<int>> ResampleIndices(int population, int size, int resa
 // degenerate (all resamples on one side of the estimate) the percentile interval is returned and
 // `method` says so. A non-finite estimate gives a NaN interval with method "none".
 using IndexStatistic = std::function<double(const std::vector<int>& idx)>;
-ConfidenceInterval BootstrapCi(const IndexStatistic& statistic, int n,
-                               const std::vector<std::vector<int>>& resamples, double level,
-                               CiMethod method);
+ConfidenceInterval BootstrapCi(const IndexStatistic& statistic, int n, const std::vector<std::vector<int>>& resamples,
+                               double level, CiMethod method);
 
 // The mean of x.
 ConfidenceInterval MeanCi(const std::vector<double>& x, const BootstrapOptions& options);
@@ -86,10 +85,8 @@ ConfidenceInterval MeanDifferenceCi(const std::vector<double>& a, const std::vec
                                     const BootstrapOptions& options);
 // The paper's Fig.-3 improvement in percent, 100 (1 - mean(err_method) / mean(err_baseline)),
 // resampling the pairs (tracks) together.
-double ImprovementPercent(const std::vector<double>& err_method,
-                          const std::vector<double>& err_baseline);
-ConfidenceInterval ImprovementCi(const std::vector<double>& err_method,
-                                 const std::vector<double>& err_baseline,
+double ImprovementPercent(const std::vector<double>& err_method, const std::vector<double>& err_baseline);
+ConfidenceInterval ImprovementCi(const std::vector<double>& err_method, const std::vector<double>& err_baseline,
                                  const BootstrapOptions& options);
 
 }  // namespace bacsim::results

@@ -56,7 +56,7 @@ struct SweepPoint {
   std::string name;                 // folder name under points/: "<index>_<key=value,...>"
   std::string overrides_yaml;       // `base: <scenario>` plus the scenario-key overrides
   double systematic_scale = 1.0;
-  scenario::Scenario scenario;                // parsed, scaled, with the track and seed overrides applied
+  scenario::Scenario scenario;  // parsed, scaled, with the track and seed overrides applied
 };
 
 // Builds and checks every point before anything runs: each point's overrides are parsed with
@@ -85,8 +85,8 @@ void ClearPointFailure(const std::string& point_dir);
 // One point's outcome as the tables need it.
 struct SweepPointSummary {
   const ExperimentSummary* summary = nullptr;  // null exactly when the point failed
-  double time_s = 0.0;  // [s] wall time of the point; NaN when unknown (written as null)
-  std::string failure;  // non-empty: the point failed (and is withheld) for this reason
+  double time_s = 0.0;                         // [s] wall time of the point; NaN when unknown (written as null)
+  std::string failure;                         // non-empty: the point failed (and is withheld) for this reason
 };
 
 // Writes out_dir/sweep.csv and out_dir/sweep.json (atomically) for the grid `points` of `axes`,
@@ -112,7 +112,8 @@ struct SweepSummary {
 // point folder (SummarizeRun, points in parallel on `threads` threads, 0 = all cores), writes
 // sweep.csv and sweep.json. Missing tracks of any point are an error listing all of them unless
 // allow_missing. A point that failed (point_failed.txt) is withheld in the tables, as is, with
-// allow_missing, a point without stage A or without any finished track. Throws std::invalid_argument naming the folder and what is wrong.
+// allow_missing, a point without stage A or without any finished track. Throws std::invalid_argument naming the folder
+// and what is wrong.
 SweepSummary SummarizeSweep(const std::string& dir, bool allow_missing, int threads = 0);
 
 }  // namespace bacsim::results

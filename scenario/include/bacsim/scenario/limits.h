@@ -10,14 +10,14 @@ namespace bacsim::scenario::limits {
 // and the truth (about (2 N + 1) x 3 doubles + an orientation, ~300 B for N = 3), and stage A
 // holds its Ceres problem over the calibration track. Budget: 2 GB per track in memory.
 //   samples per track = rate x (aided + open loop) <= kMaxSamplesPerTrack
-inline constexpr double kMaxSamplesPerTrack = 2e7;   // ~6 GB worst case at N = 16, ~2 GB at N = 3
-inline constexpr double kMaxImuRateHz = 10000.0;     // [Hz] fastest MEMS gyro output data rate (8 kHz)
-inline constexpr double kMaxCameraRateHz = 1000.0;   // [Hz] beyond any machine-vision camera in use
-inline constexpr int kMaxImus = 16;                   // the rig model holds 2..16 IMUs
+inline constexpr double kMaxSamplesPerTrack = 2e7;  // ~6 GB worst case at N = 16, ~2 GB at N = 3
+inline constexpr double kMaxImuRateHz = 10000.0;    // [Hz] fastest MEMS gyro output data rate (8 kHz)
+inline constexpr double kMaxCameraRateHz = 1000.0;  // [Hz] beyond any machine-vision camera in use
+inline constexpr int kMaxImus = 16;                 // the rig model holds 2..16 IMUs
 
 // Time: one track of 15 s takes about 1 s of CPU with the rendered camera; budget one day of
 // CPU for a run: durations up to an hour of simulated time per track, 1e5 tracks.
-inline constexpr double kMaxTrackSeconds = 3600.0;    // [s] aided_s + open_loop_s, calibration_s
+inline constexpr double kMaxTrackSeconds = 3600.0;  // [s] aided_s + open_loop_s, calibration_s
 inline constexpr int kMaxTracks = 100000;
 // Rendering: a frame of 8192 x 8192 px is 256 MB of RGBA; the camera model refuses beyond.
 inline constexpr int kMaxImagePx = 8192;
@@ -31,7 +31,7 @@ inline constexpr int kMaxThreads = 256;
 // A seed is any 64-bit value the CLI accepts as a signed 64-bit integer: 0..2^63-1.
 // Input files: a scenario is a few kB; anything above this is not a scenario.
 inline constexpr long long kMaxScenarioFileBytes = 1 << 20;  // 1 MiB
-inline constexpr int kMaxBaseChain = 16;  // `base:` includes
+inline constexpr int kMaxBaseChain = 16;                     // `base:` includes
 // [s] step of the grid of scored open-loop horizons; an open loop shorter than one step scores
 // nothing.
 inline constexpr double kHorizonStepS = 0.05;

@@ -21,12 +21,12 @@ inline constexpr std::array<StageA, 2> kStageAs = {StageA::kEstimate, StageA::kT
 inline const char* ToString(StageA stage_a) { return stage_a == StageA::kTruth ? "truth" : "estimate"; }
 
 struct Protocol {
-  int tracks = 44;                    // Monte Carlo tracks
-  double aided_s = fusion::kDefaultAidedS;        // [s] camera-aided part of a track (stage B)
+  int tracks = 44;                                 // Monte Carlo tracks
+  double aided_s = fusion::kDefaultAidedS;         // [s] camera-aided part of a track (stage B)
   double open_loop_s = fusion::kDefaultOpenLoopS;  // [s] open-loop part (stage C)
-  double calibration_s = 60.0;        // [s] stage-A calibration track, once per rig
-  int bac_window = fusion::kDefaultBacWindow;     // BAC window p, in aided reference samples (eq. 18)
-  double max_condition = 5.0;         // [-] BAC condition-number limit
+  double calibration_s = 60.0;                     // [s] stage-A calibration track, once per rig
+  int bac_window = fusion::kDefaultBacWindow;      // BAC window p, in aided reference samples (eq. 18)
+  double max_condition = 5.0;                      // [-] BAC condition-number limit
   // stage_b (the paper) | replay (each IMU open loop over the window)
   fusion::BacCriterion criterion = fusion::BacCriterion::kStageB;
   fusion::ScoreAgainst score_against = fusion::ScoreAgainst::kTruth;  // truth | camera

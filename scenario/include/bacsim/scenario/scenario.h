@@ -16,10 +16,10 @@
 namespace bacsim::scenario {
 
 struct ScenarioImu {
-  std::string name;                                     // unique, e.g. "imu0"
+  std::string name;                                            // unique, e.g. "imu0"
   Eigen::Vector3d mounting_rpy_deg = Eigen::Vector3d::Zero();  // [deg] roll, pitch, yaw of R_m_i
-  Eigen::Vector3d position_m = Eigen::Vector3d::Zero(); // [m] IMU site in the Master (camera) frame
-  noise::ImuErrorParams errors;                         // error model of the gyroscope triad
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();        // [m] IMU site in the Master (camera) frame
+  noise::ImuErrorParams errors;                                // error model of the gyroscope triad
 
   // R_m_i = Rz(yaw) Ry(pitch) Rx(roll): IMU frame -> Master frame.
   core::Mat3 R_m_i() const;
@@ -30,15 +30,15 @@ struct ScenarioImu {
 struct Scenario {
   std::string name = "paper";
   std::string description;
-  std::uint64_t seed = 1;                 // base seed of every random stream
-  double imu_rate_hz = 342.0;             // [Hz] IMU sample rate (the paper's rig)
-  std::vector<ScenarioImu> imus;          // N >= 1
-  sim::MotionParams motion;               // Monte Carlo tracks
+  std::uint64_t seed = 1;                                             // base seed of every random stream
+  double imu_rate_hz = 342.0;                                         // [Hz] IMU sample rate (the paper's rig)
+  std::vector<ScenarioImu> imus;                                      // N >= 1
+  sim::MotionParams motion;                                           // Monte Carlo tracks
   sim::MotionParams calibration_motion = DefaultCalibrationMotion();  // the stage-A track
   sim::CameraParams camera;
   sim::ScreenParams screen;
   Protocol protocol;
-  std::string source_file;                // the file it was read from (not written out)
+  std::string source_file;  // the file it was read from (not written out)
 
   static sim::MotionParams DefaultCalibrationMotion();
 };
@@ -48,8 +48,7 @@ struct Scenario {
 // density, tau <= 0, singular C, ...), a missing `imus` section or a base file that cannot be read.
 Scenario LoadScenario(const std::string& path);
 // The same from text; `file` names it in errors and relative `base:` paths start at base_dir.
-Scenario ParseScenario(const std::string& yaml_text, const std::string& file,
-                       const std::string& base_dir = ".");
+Scenario ParseScenario(const std::string& yaml_text, const std::string& file, const std::string& base_dir = ".");
 
 // The resolved scenario (every default filled in, no base, presets or imu_defaults) as YAML;
 // ParseScenario of it gives the same scenario.

@@ -17,8 +17,8 @@ inline constexpr long long kMaxStaticSamples = 100000000;
 // Readings of IMU imu (0-based) of the scenario held still for `seconds`: zero true rate, the
 // specific force of the rig at rest facing the screen (9.81 m/s^2 along -y of the Master frame,
 // whose y axis points down), seeded with SeedStream{seed, track, imu}. Sample k is at k / rate.
-std::vector<core::Vec3> StaticReadings(const Scenario& scenario, int imu, double seconds,
-                                         std::uint64_t seed, std::uint64_t track = 0);
+std::vector<core::Vec3> StaticReadings(const Scenario& scenario, int imu, double seconds, std::uint64_t seed,
+                                       std::uint64_t track = 0);
 
 // The same written as EuRoC-style CSV: the header
 //   #timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1]
@@ -28,8 +28,7 @@ std::vector<core::Vec3> StaticReadings(const Scenario& scenario, int imu, double
 // file when it cannot be written: the file is checked before the readings are made
 // (core::CheckOutputFile: a FIFO, device or link refused, its folder must exist) and written
 // whole or not at all (core::AtomicFile: a full disk leaves no partial CSV).
-long long WriteStaticNoiseCsv(const Scenario& scenario, int imu, double seconds,
-                              std::uint64_t seed, const std::string& path,
-                              std::uint64_t track = 0);
+long long WriteStaticNoiseCsv(const Scenario& scenario, int imu, double seconds, std::uint64_t seed,
+                              const std::string& path, std::uint64_t track = 0);
 
 }  // namespace bacsim::scenario

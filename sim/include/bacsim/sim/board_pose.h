@@ -19,26 +19,26 @@ namespace bacsim::sim {
 
 struct TagDetection {
   int id = -1;
-  int hamming = 0;                            // bits corrected
+  int hamming = 0;  // bits corrected
   double decision_margin = 0.0;
   std::array<Eigen::Vector2d, 4> corners_px;  // [px] full-image pixels, AprilTag order p[0..3]
   bool has_pose = false;                      // AprilTag's per-tag pose (estimate_tag_pose)
   Eigen::Matrix3d R_m_tag = Eigen::Matrix3d::Identity();
   Eigen::Vector3d t_m_tag = Eigen::Vector3d::Zero();  // [m]
-  double pose_error = 0.0;                    // AprilTag's object-space error of that pose
+  double pose_error = 0.0;                            // AprilTag's object-space error of that pose
 };
 
 struct DetectorParams {
-  int threads = 1;                 // AprilTag worker threads
-  double quad_decimate = 2.0;      // quad search on a 1/decimate image; corners refined at full res
-  double quad_sigma = 0.0;         // [px] Gaussian blur before the quad search
-  bool refine_edges = true;        // snap quad edges to the full-resolution gradient
+  int threads = 1;             // AprilTag worker threads
+  double quad_decimate = 2.0;  // quad search on a 1/decimate image; corners refined at full res
+  double quad_sigma = 0.0;     // [px] Gaussian blur before the quad search
+  bool refine_edges = true;    // snap quad edges to the full-resolution gradient
   double decode_sharpening = 0.25;
-  int min_white_black_diff = 40;   // [grey levels] tiles of lower contrast are skipped: with pixel
-                                   // noise this keeps flat screen areas out of the quad search
-  int max_hamming = 1;             // detections with more corrected bits are dropped
-  bool refine_corners = true;      // own sub-pixel refinement of the outer corners from the
-                                   // black/white crossing along each border edge (board_pose.cc)
+  int min_white_black_diff = 40;  // [grey levels] tiles of lower contrast are skipped: with pixel
+                                  // noise this keeps flat screen areas out of the quad search
+  int max_hamming = 1;            // detections with more corrected bits are dropped
+  bool refine_corners = true;     // own sub-pixel refinement of the outer corners from the
+                                  // black/white crossing along each border edge (board_pose.cc)
 };
 
 // Owns an AprilTag detector with the tag36h11 family. Not thread safe: one per thread.
@@ -66,12 +66,12 @@ enum class BoardSolver { kJoint, kAveraged };
 
 struct BoardPoseParams {
   BoardSolver solver = BoardSolver::kJoint;
-  int min_tags = 3;                    // fewer accepted tags: the frame is missing
-  double reject_rms_px = 1.0;          // joint: a tag's RMS reprojection error above
-  double reject_rms_factor = 4.0;      //   max(reject_rms_px, factor * median tag RMS) is rejected
-  double reject_angle_deg = 1.5;       // averaged: a tag's rotation further than this from the
-                                       //   robust mean is rejected
-  int max_iterations = 15;             // Gauss-Newton iterations
+  int min_tags = 3;                // fewer accepted tags: the frame is missing
+  double reject_rms_px = 1.0;      // joint: a tag's RMS reprojection error above
+  double reject_rms_factor = 4.0;  //   max(reject_rms_px, factor * median tag RMS) is rejected
+  double reject_angle_deg = 1.5;   // averaged: a tag's rotation further than this from the
+                                   //   robust mean is rejected
+  int max_iterations = 15;         // Gauss-Newton iterations
   // Joint: cov_rot = sigma^2 [(J^T J)^-1]_rot with the corner variance
   // sigma^2 = max(residual_variance_factor * SSR / (2n - 6), min_sigma_px^2). Measured on the
   // rendered board (bench_frame_nees paper 30, 901 frames against the exact exposure pose): the
@@ -86,15 +86,15 @@ struct BoardPoseParams {
 // The camera pose measured from the board: x_w = R_w_m * x_m + p_w_m.
 struct BoardPose {
   Eigen::Matrix3d R_w_m = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d p_w_m = Eigen::Vector3d::Zero();     // [m] camera centre in {W}
+  Eigen::Vector3d p_w_m = Eigen::Vector3d::Zero();  // [m] camera centre in {W}
   // [rad^2] covariance of the rotation error d in R_w_m = R_true * Exp(d), d in {M}: joint, from
   // the Gauss-Newton normal matrix times the corner residual variance; averaged, the scatter of
   // the per-tag rotations divided by their number.
   Eigen::Matrix3d cov_rot = Eigen::Matrix3d::Zero();
-  int n_tags = 0;                 // tags used
-  int n_rejected = 0;             // tags detected but rejected (disagreeing or unknown id)
-  double rms_px = 0.0;            // [px] RMS corner reprojection error of the used tags
-  std::vector<int> tag_ids;       // ids of the tags used
+  int n_tags = 0;            // tags used
+  int n_rejected = 0;        // tags detected but rejected (disagreeing or unknown id)
+  double rms_px = 0.0;       // [px] RMS corner reprojection error of the used tags
+  std::vector<int> tag_ids;  // ids of the tags used
 };
 
 // The board pose from the detections; nullopt when fewer than params.min_tags tags remain.

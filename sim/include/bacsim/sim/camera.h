@@ -81,8 +81,7 @@ Eigen::Vector3d CameraPositionW(const mjData* d, int camera_id);
 class Camera {
  public:
   // Throws when the camera is missing or its fovy in the model differs from params.fovy_deg.
-  Camera(const mjModel* m, const CameraParams& params, uint64_t seed,
-         const std::string& camera_name = "cam0");
+  Camera(const mjModel* m, const CameraParams& params, uint64_t seed, const std::string& camera_name = "cam0");
   ~Camera();
   Camera(const Camera&) = delete;
   Camera& operator=(const Camera&) = delete;
@@ -92,8 +91,7 @@ class Camera {
   // the rest of the frame is 0 (black, no noise).
   const GreyImage& Capture(const mjData* d, const PixelRect* region = nullptr);
   // Motion blur: the mean of the renders of the states over the exposure, then noise.
-  const GreyImage& Capture(const std::vector<const mjData*>& sub_exposure_states,
-                           const PixelRect* region = nullptr);
+  const GreyImage& Capture(const std::vector<const mjData*>& sub_exposure_states, const PixelRect* region = nullptr);
 
   // Noise streams of a new base seed, frame index back to 0 (one camera serving many tracks).
   void Reseed(uint64_t seed) {

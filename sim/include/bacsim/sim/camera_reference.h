@@ -16,9 +16,9 @@ namespace bacsim::sim {
 
 // Where the detector looks.
 enum class RoiSource {
-  kFullFrame,  // the whole image
+  kFullFrame,    // the whole image
   kRenderState,  // the screen's bounding box seen from the rendered camera pose (simulation only)
-  kTracking,   // the screen's box seen from the previous measured pose; full frame when there is none
+  kTracking,     // the screen's box seen from the previous measured pose; full frame when there is none
 };
 
 struct CameraReferenceParams {
@@ -29,7 +29,7 @@ struct CameraReferenceParams {
   // frame whole, 2.72 ms in the region, one core), and the detections do not depend on a
   // predicted region's tiling.
   RoiSource roi = RoiSource::kFullFrame;
-  double roi_margin_px = 24.0;   // [px] grown around the predicted screen box
+  double roi_margin_px = 24.0;  // [px] grown around the predicted screen box
   std::string camera_name = "cam0";
   // Render, read back and noise the whole frame (needed to write frames). Otherwise only the
   // screen's box seen from the rendered state, grown by roi_margin_px + 4 px, together with the
@@ -52,8 +52,8 @@ inline constexpr double kMagnifiedTexelsPerPixel = 0.95;
 
 class CameraReference {
  public:
-  CameraReference(const mjModel* m, const CameraParams& camera, const TagBoard& board,
-                  uint64_t seed, const CameraReferenceParams& params = {});
+  CameraReference(const mjModel* m, const CameraParams& camera, const TagBoard& board, uint64_t seed,
+                  const CameraReferenceParams& params = {});
 
   // Measures the camera pose from the frame of state d (taken at t_s); nullopt is a missing frame
   // (too few tags), counted in missing_frames().

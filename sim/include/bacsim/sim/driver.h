@@ -34,20 +34,20 @@
 namespace bacsim::sim {
 
 struct SimOptions {
-  double duration_s = 15.0;   // [s] last IMU sample at or before this time
-  double imu_rate_hz = 342.0; // [Hz]
-  int substeps = 4;           // MuJoCo steps per IMU period (timestep = period / substeps)
+  double duration_s = 15.0;    // [s] last IMU sample at or before this time
+  double imu_rate_hz = 342.0;  // [Hz]
+  int substeps = 4;            // MuJoCo steps per IMU period (timestep = period / substeps)
 };
 
 // What the camera hook sees at one exposure; mujoco.data() is at exactly t_exposure_s
 // (mj_forward done) and must not be changed by the hook.
 class RigSimulator;
 struct CameraFrame {
-  int index = 0;                 // frame index within the track
-  double t_stamp_s = 0.0;        // [s] camera clock
-  double t_exposure_s = 0.0;     // [s] IMU clock
-  Eigen::Matrix3d R_w_m;         // true orientation
-  Eigen::Vector3d p_w_m;         // [m] true position
+  int index = 0;              // frame index within the track
+  double t_stamp_s = 0.0;     // [s] camera clock
+  double t_exposure_s = 0.0;  // [s] IMU clock
+  Eigen::Matrix3d R_w_m;      // true orientation
+  Eigen::Vector3d p_w_m;      // [m] true position
   const mjModel* model = nullptr;
   const mjData* data = nullptr;
   RigSimulator* simulator = nullptr;  // for StateAt (motion blur over the exposure)
@@ -55,7 +55,7 @@ struct CameraFrame {
 
 // The camera's measurement of one frame (CameraParams::render: rendered + AprilTag board pose).
 struct CameraReading {
-  bool valid = false;                                 // false: too few tags, frame missing
+  bool valid = false;  // false: too few tags, frame missing
   Eigen::Matrix3d R_w_m = Eigen::Matrix3d::Identity();
 };
 using CameraHook = std::function<CameraReading(const CameraFrame&)>;
@@ -70,16 +70,16 @@ class RigSimulator {
   MujocoModel& mujoco() { return mujoco_; }
 
   // Simulates one track: SimulateTruth, then ApplyImuErrors.
-  data::Track Simulate(const Motion& motion, const SimOptions& options, uint64_t base_seed,
-                 uint64_t track, const CameraHook& hook = {});
+  data::Track Simulate(const Motion& motion, const SimOptions& options, uint64_t base_seed, uint64_t track,
+                       const CameraHook& hook = {});
   // The truth of one track without the IMU measurements: poses, true rates and specific forces,
   // camera exposures and references (w_meas, bias_true, C_true, imu_names and calib_true stay
   // empty). Without a hook the reference is synthetic: truth * Exp(n), n ~ N(0,
   // synthetic_noise_deg^2) per axis of {M}, every frame valid. Nothing here depends on the IMU
   // error models, so the truth can be cached and measured again under other errors.
   // Throws std::invalid_argument on bad options.
-  data::Track SimulateTruth(const Motion& motion, const SimOptions& options, uint64_t base_seed,
-                      uint64_t track, const CameraHook& hook = {});
+  data::Track SimulateTruth(const Motion& motion, const SimOptions& options, uint64_t base_seed, uint64_t track,
+                            const CameraHook& hook = {});
 
   // A scratch mjData (not the simulation's) set to the Motion's pose and rate at t_s, forwarded:
   // for rendering sub-exposures. Valid during Simulate only, until the next call.
@@ -100,8 +100,7 @@ class RigSimulator {
 // (noise::MeasureTrack): w_meas, bias_true, C_true, a_meas, a_bias, imu_names and calib_true. IMU
 // k's noise is seeded with noise::SeedStream{base_seed, track, k}.
 // Throws std::invalid_argument when the truth does not hold the rig's IMUs.
-void ApplyImuErrors(const RigSpec& rig, double imu_rate_hz, uint64_t base_seed, uint64_t track,
-                    data::Track* tr);
+void ApplyImuErrors(const RigSpec& rig, double imu_rate_hz, uint64_t base_seed, uint64_t track, data::Track* tr);
 
 // A track's streams (motion, synthetic reference, camera) are seeded by noise::TrackStreamSeed
 // with the ids registered in noise/seed.h.
@@ -111,7 +110,7 @@ using noise::TrackStreamSeed;
 
 // One call: builds the rig, the Motion (MakeMotion seeded by TrackStreamSeed(.., kMotionStream))
 // and simulates it with the synthetic reference.
-data::Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options,
-                    uint64_t base_seed, uint64_t track);
+data::Track SimulateTrack(const RigSpec& rig, const MotionParams& motion, const SimOptions& options, uint64_t base_seed,
+                          uint64_t track);
 
 }  // namespace bacsim::sim

@@ -23,25 +23,24 @@ namespace bacsim::sim {
 // sin^2 ramps of ramp_s inside both ends (ramp_s = 0 and infinite bounds: always on).
 struct MotionTerm {
   Eigen::Vector3d amplitude = Eigen::Vector3d::Zero();  // [rad] or [m], along a fixed direction
-  double freq_hz = 0.0;                                  // [Hz]
-  double phase_rad = 0.0;                                // [rad]
-  double t_begin_s = -1e300;                             // [s]
-  double t_end_s = 1e300;                                // [s]
-  double ramp_s = 0.0;                                   // [s]
+  double freq_hz = 0.0;                                 // [Hz]
+  double phase_rad = 0.0;                               // [rad]
+  double t_begin_s = -1e300;                            // [s]
+  double t_end_s = 1e300;                               // [s]
+  double ramp_s = 0.0;                                  // [s]
 };
 
 class Motion {
  public:
   Motion(const Eigen::Matrix3d& R_w_rest, const Eigen::Vector3d& p_w_rest, double max_angle_rad,
-         std::vector<MotionTerm> rotation_terms, std::vector<MotionTerm> translation_terms,
-         double pivot_m = 0.0);
+         std::vector<MotionTerm> rotation_terms, std::vector<MotionTerm> translation_terms, double pivot_m = 0.0);
 
   Eigen::Matrix3d R_w_m(double t_s) const;
   Eigen::Vector3d p_w_m(double t_s) const;
-  Eigen::Vector3d RateM(double t_s) const;           // [rad/s] body rate, {M}
-  Eigen::Vector3d AngularAccelM(double t_s) const;   // [rad/s^2] d/dt RateM (central difference)
-  Eigen::Vector3d VelocityW(double t_s) const;       // [m/s] of the {M} origin, {W}
-  Eigen::Vector3d AccelerationW(double t_s) const;   // [m/s^2] of the {M} origin, {W}
+  Eigen::Vector3d RateM(double t_s) const;          // [rad/s] body rate, {M}
+  Eigen::Vector3d AngularAccelM(double t_s) const;  // [rad/s^2] d/dt RateM (central difference)
+  Eigen::Vector3d VelocityW(double t_s) const;      // [m/s] of the {M} origin, {W}
+  Eigen::Vector3d AccelerationW(double t_s) const;  // [m/s^2] of the {M} origin, {W}
   // The same from the orientation, body rate and angular acceleration at t_s (no re-evaluation).
   Eigen::Vector3d AccelerationW(double t_s, const Eigen::Matrix3d& R_w_m, const Eigen::Vector3d& w_m,
                                 const Eigen::Vector3d& alpha_m) const;
@@ -50,8 +49,7 @@ class Motion {
   Eigen::Vector3d SpecificForceM(double t_s, const Eigen::Vector3d& r_m) const;
   // Orientation, position and body rate in one pass over the terms (what the driver needs at
   // every step end).
-  void PoseAndRate(double t_s, Eigen::Matrix3d* R_w_m, Eigen::Vector3d* p_w_m,
-                   Eigen::Vector3d* w_m) const;
+  void PoseAndRate(double t_s, Eigen::Matrix3d* R_w_m, Eigen::Vector3d* p_w_m, Eigen::Vector3d* w_m) const;
 
   const Eigen::Matrix3d& R_w_rest() const { return R_w_rest_; }
   const Eigen::Vector3d& p_w_rest() const { return p_w_rest_; }
@@ -77,9 +75,8 @@ inline constexpr double kGravity = 9.81;  // [m/s^2] along -z of {W}
 // [m/s^2] specific force at r_m (in {M}) of a rigid body with orientation R_w_m, body rate w_m,
 // body angular acceleration alpha_m and origin acceleration a_w: R^T (a_w + alpha x r +
 // w x (w x r) - g), g = (0, 0, -kGravity) in {W}.
-Eigen::Vector3d SpecificForceM(const Eigen::Matrix3d& R_w_m, const Eigen::Vector3d& w_m,
-                               const Eigen::Vector3d& alpha_m, const Eigen::Vector3d& a_w,
-                               const Eigen::Vector3d& r_m);
+Eigen::Vector3d SpecificForceM(const Eigen::Matrix3d& R_w_m, const Eigen::Vector3d& w_m, const Eigen::Vector3d& alpha_m,
+                               const Eigen::Vector3d& a_w, const Eigen::Vector3d& r_m);
 
 // Rest pose over the screen centre (see above).
 Eigen::Matrix3d RestOrientation();

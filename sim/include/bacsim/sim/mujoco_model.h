@@ -20,8 +20,7 @@ class MujocoModel {
   // Loads an MJCF file. `assets` (file name -> bytes) are served in place of the files of those
   // names the model refers to (MuJoCo's virtual file system matches names without their folder).
   // Throws std::runtime_error naming the path, with MuJoCo's error text.
-  static MujocoModel FromFile(const std::string& path,
-                              const std::map<std::string, std::string>& assets = {});
+  static MujocoModel FromFile(const std::string& path, const std::map<std::string, std::string>& assets = {});
 
   mjModel* model() const { return model_.get(); }
   mjData* data() const { return data_.get(); }
@@ -33,8 +32,12 @@ class MujocoModel {
   void Reset();
 
  private:
-  struct ModelDeleter { void operator()(mjModel* m) const; };
-  struct DataDeleter { void operator()(mjData* d) const; };
+  struct ModelDeleter {
+    void operator()(mjModel* m) const;
+  };
+  struct DataDeleter {
+    void operator()(mjData* d) const;
+  };
   MujocoModel(mjModel* m, const std::string& who);
 
   std::unique_ptr<mjModel, ModelDeleter> model_;

@@ -13,8 +13,8 @@ struct PixelRect {
   int Area() const { return Empty() ? 0 : (x1 - x0) * (y1 - y0); }
   // Grown by margin_px on every side and clipped to a width_px x height_px image.
   PixelRect GrownClipped(int margin_px, int width_px, int height_px) const {
-    return PixelRect{std::max(0, x0 - margin_px), std::max(0, y0 - margin_px),
-                     std::min(width_px, x1 + margin_px), std::min(height_px, y1 + margin_px)};
+    return PixelRect{std::max(0, x0 - margin_px), std::max(0, y0 - margin_px), std::min(width_px, x1 + margin_px),
+                     std::min(height_px, y1 + margin_px)};
   }
 };
 

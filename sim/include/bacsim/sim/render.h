@@ -20,8 +20,7 @@ class Renderer {
   // renderer) unless the environment already sets it. Throws naming the camera or the size.
   // lights = false renders emission only: the tag screen is self-luminous, and lights on top of
   // its emission clip white and bias the tag edges (render.cc).
-  Renderer(const mjModel* m, const std::string& camera_name, int width_px, int height_px,
-           bool lights = false);
+  Renderer(const mjModel* m, const std::string& camera_name, int width_px, int height_px, bool lights = false);
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;

@@ -39,13 +39,13 @@ inline constexpr const char* kScreenTextureFile = "tag_board.png";
 inline constexpr const char* kRigModelFile = "bacsim_rig.xml";
 
 struct ScreenModel {
-  double width_m = 0.0;          // [m] screen face along x of {W} (TagBoard::width_m); 0 = from
-                                 //     ScreenParams as rows x cols tags with gaps plus one gap
-  double height_m = 0.0;         // [m] screen face along y of {W} (TagBoard::height_m)
-  std::string texture_png;       // board image shown on the screen; empty = the one the model
-                                 //     file ships (the default 2 x 3 board)
-  double thickness_m = 0.01;     // [m] box depth below z = 0
-  int offsamples = 0;            // off-screen MSAA samples (0: fastest; 4x MSAA costs 2-4x, same pose accuracy)
+  double width_m = 0.0;       // [m] screen face along x of {W} (TagBoard::width_m); 0 = from
+                              //     ScreenParams as rows x cols tags with gaps plus one gap
+  double height_m = 0.0;      // [m] screen face along y of {W} (TagBoard::height_m)
+  std::string texture_png;    // board image shown on the screen; empty = the one the model
+                              //     file ships (the default 2 x 3 board)
+  double thickness_m = 0.01;  // [m] box depth below z = 0
+  int offsamples = 0;         // off-screen MSAA samples (0: fastest; 4x MSAA costs 2-4x, same pose accuracy)
 };
 
 // Site of IMU k (0-based): "imu<k>".

@@ -18,10 +18,10 @@
 namespace bacsim::sim {
 
 struct ImuSpec {
-  std::string name;                                     // e.g. "imu0"; IMU k (0-based) rides site "imu<k>"
-  Eigen::Matrix3d R_m_i = Eigen::Matrix3d::Identity();  // mounting, IMU frame -> {M}
-  Eigen::Vector3d position_m = Eigen::Vector3d::Zero(); // [m] IMU origin in {M}
-  noise::ImuErrorParams errors;                         // error model (default: ideal)
+  std::string name;                                      // e.g. "imu0"; IMU k (0-based) rides site "imu<k>"
+  Eigen::Matrix3d R_m_i = Eigen::Matrix3d::Identity();   // mounting, IMU frame -> {M}
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // [m] IMU origin in {M}
+  noise::ImuErrorParams errors;                          // error model (default: ideal)
 };
 
 struct RigSpec {

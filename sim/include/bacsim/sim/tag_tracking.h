@@ -30,8 +30,7 @@ struct TrackingParams {
 
 // The pose of frame j from those of frames j-1 (last) and j-2 (before_last, may be null: then the
 // last pose itself): the relative motion from j-2 to j-1 applied once more, in the camera frame.
-void PredictPose(const BoardPose& last, const BoardPose* before_last, Eigen::Matrix3d* R_w_m,
-                 Eigen::Vector3d* p_w_m);
+void PredictPose(const BoardPose& last, const BoardPose* before_last, Eigen::Matrix3d* R_w_m, Eigen::Vector3d* p_w_m);
 
 // The tags `tag_ids` of the board found around their corners projected from the pose
 // (R_w_m, p_w_m): a wide rising-edge search, then the detector's own sub-pixel refinement from
@@ -39,9 +38,8 @@ void PredictPose(const BoardPose& last, const BoardPose* before_last, Eigen::Mat
 // left out: they are leaving the view. False when a tag inside does not refine (occluded, the
 // prediction too far off) or none is left. The detections carry the ids and corners only
 // (hamming 0, no per-tag pose).
-bool TrackTags(const GreyImage& image, const TagBoard& board, const Intrinsics& k,
-               const Eigen::Matrix3d& R_w_m, const Eigen::Vector3d& p_w_m,
-               const std::vector<int>& tag_ids, const TrackingParams& params,
+bool TrackTags(const GreyImage& image, const TagBoard& board, const Intrinsics& k, const Eigen::Matrix3d& R_w_m,
+               const Eigen::Vector3d& p_w_m, const std::vector<int>& tag_ids, const TrackingParams& params,
                std::vector<TagDetection>* detections);
 
 // The number of tag `tag_index`'s 36 code bits that the image shows wrong, the cells' centres

@@ -22,9 +22,9 @@ namespace bacsim::runner {
 
 struct CalibrationStage {
   std::vector<fusion::GyroCalibration> calibs;  // per IMU
-  double time_offset_s = 0.0;  // [s] camera-IMU offset the references are stamped with
-  std::string description;     // how stage A went, for the summary ("estimate: worst R_m_i error ...")
-  std::string warnings;        // stage A's warnings, "; "-joined (empty: none)
+  double time_offset_s = 0.0;                   // [s] camera-IMU offset the references are stamped with
+  std::string description;                      // how stage A went, for the summary ("estimate: worst R_m_i error ...")
+  std::string warnings;                         // stage A's warnings, "; "-joined (empty: none)
   // "stage A failed: ..." when stage A is off against the scenario's truth by more than its own
   // sigmas allow, unobservable or not converged (fusion::StageAProblems); empty when sound.
   std::string failure;
@@ -35,11 +35,11 @@ struct CalibrationStage {
 struct CalibrationStageOptions {
   int threads = 0;
   bool progress = true;
-  double wait_s = results::kStageAWaitS;  // [s] how long to wait for another process's stage A
-  std::string who;         // e.g. "shard 2/4", for messages
+  double wait_s = results::kStageAWaitS;                  // [s] how long to wait for another process's stage A
+  std::string who;                                        // e.g. "shard 2/4", for messages
   fusion::RateHold rate_hold = fusion::kDefaultRateHold;  // protocol.rate_hold
-  const std::atomic<bool>* interrupt = nullptr;  // set: stop at once (frames, waiting)
-  std::string truth_dir;   // truth cache folder (truth_cache.h); empty = no cache
+  const std::atomic<bool>* interrupt = nullptr;           // set: stop at once (frames, waiting)
+  std::string truth_dir;                                  // truth cache folder (truth_cache.h); empty = no cache
   // Go on after a failed stage A (the verdict is then withheld); without it RunCalibrationStage
   // throws SuspectResultError and no calib.yaml is written.
   bool accept_suspect = false;

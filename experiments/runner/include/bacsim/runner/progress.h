@@ -16,8 +16,12 @@ class Progress {
  public:
   using Clock = std::chrono::steady_clock;
   Progress(bool enabled, std::string what, int total, int already)
-      : enabled_(enabled && isatty(STDERR_FILENO)), what_(std::move(what)), total_(total), done_(already),
-        start_done_(already), start_(Clock::now()) {}
+      : enabled_(enabled && isatty(STDERR_FILENO)),
+        what_(std::move(what)),
+        total_(total),
+        done_(already),
+        start_done_(already),
+        start_(Clock::now()) {}
   void Step() {
     std::lock_guard<std::mutex> lock(mutex_);
     ++done_;

@@ -32,9 +32,9 @@ fusion::ImuNoiseDensities DensitiesOf(const noise::ImuErrorParams& p);
 
 struct RunOptions {
   std::string out_dir;
-  int threads = 0;          // 0 = hardware concurrency
-  bool resume = false;      // keep the finished tracks of the same run in out_dir
-  bool progress = true;     // progress line on stderr when it is a terminal
+  int threads = 0;       // 0 = hardware concurrency
+  bool resume = false;   // keep the finished tracks of the same run in out_dir
+  bool progress = true;  // progress line on stderr when it is a terminal
   // The share of the tracks to run; a shard joins the run in out_dir (same identity) and leaves
   // the summary to SummarizeRun once all shards are done.
   results::Shard shard;
@@ -57,9 +57,9 @@ struct RunOptions {
 
 struct RunResult {
   int tracks_total = 0;
-  int tracks_run = 0;       // run in this call
-  int tracks_resumed = 0;   // found finished in out_dir
-  int tracks_busy = 0;      // held by another process working in out_dir
+  int tracks_run = 0;      // run in this call
+  int tracks_resumed = 0;  // found finished in out_dir
+  int tracks_busy = 0;     // held by another process working in out_dir
   int tracks_excluded = 0;
   bool interrupted = false;
   bool stage_a_computed_here = false;
@@ -68,10 +68,10 @@ struct RunResult {
   // timings.json's entries: stage -> seconds (wall, summed over the threads for the stages run in
   // them; "_cpu": CPU time), total_wall, explained_wall and explained_fraction (README, Speed).
   std::map<std::string, double> timings_s;
-  int threads = 0;            // worker threads of the run
-  std::string timings_file;   // where timings_s was written (timings.json, a shard's file)
-  std::string timings_lock;   // the lock taken to write it
-  results::ExperimentSummary summary;                // when summarized
+  int threads = 0;                     // worker threads of the run
+  std::string timings_file;            // where timings_s was written (timings.json, a shard's file)
+  std::string timings_lock;            // the lock taken to write it
+  results::ExperimentSummary summary;  // when summarized
   // summary.verdict_withheld: why there is no verdict (also printed to stderr).
 };
 

@@ -16,17 +16,17 @@ namespace bacsim::runner {
 
 struct SweepOptions {
   std::string out_dir;
-  int tracks = -1;          // > 0: every point's protocol.tracks
-  long long seed = -1;      // >= 0: every point's seed
-  int threads = 0;          // per point; 0 = hardware concurrency. Results do not depend on it.
-  bool resume = false;      // keep finished points and tracks in out_dir
-  bool progress = true;     // a line per point on stderr, plus the runner's progress
+  int tracks = -1;       // > 0: every point's protocol.tracks
+  long long seed = -1;   // >= 0: every point's seed
+  int threads = 0;       // per point; 0 = hardware concurrency. Results do not depend on it.
+  bool resume = false;   // keep finished points and tracks in out_dir
+  bool progress = true;  // a line per point on stderr, plus the runner's progress
   // Shard K of N of every point's tracks (points x shards: N processes share the whole grid);
   // a shard leaves sweep.csv/json to SummarizeSweep (sweep_grid.h) once all shards are done.
   results::Shard shard;
   double stage_a_wait_s = results::kStageAWaitS;  // [s] see RunOptions
-  std::atomic<bool>* interrupt = nullptr;  // set from a signal handler: stop after the tracks under way
-  bool accept_suspect = false;  // RunOptions::accept_suspect of every point
+  std::atomic<bool>* interrupt = nullptr;         // set from a signal handler: stop after the tracks under way
+  bool accept_suspect = false;                    // RunOptions::accept_suspect of every point
   // `--truth-cache`: the truth cache of every point (truth_cache.h); empty = out_dir/truth, one
   // truth simulated at the first point and read by the others; "off" = none: every point
   // simulates and renders its tracks again (~ points x one run), nothing written.
@@ -56,6 +56,5 @@ struct SweepResult {
 // error) does not stop the sweep: see SweepPointResult::failure. The report is drawn by the caller.
 SweepResult RunSweep(const std::string& scenario_path, const std::vector<results::SweepAxis>& axes,
                      const SweepOptions& options);
-
 
 }  // namespace bacsim::runner

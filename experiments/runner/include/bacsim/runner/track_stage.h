@@ -24,8 +24,8 @@ struct TrackStageOptions {
   fusion::ReferenceWeightingOptions reference;  // stage B's (the fixed sigma: kDefaultRefSigmaDeg)
   // Set: stop after the tracks under way (they are saved).
   const std::atomic<bool>* interrupt = nullptr;
-  std::string truth_dir;   // truth cache folder (truth_cache.h); empty = no cache
-  int track_limit = 0;     // only tracks 0..track_limit-1 (0 = all of protocol.tracks)
+  std::string truth_dir;  // truth cache folder (truth_cache.h); empty = no cache
+  int track_limit = 0;    // only tracks 0..track_limit-1 (0 = all of protocol.tracks)
 };
 
 struct TrackStageResult {
@@ -37,8 +37,8 @@ struct TrackStageResult {
   std::map<std::string, double> timings_s;
 };
 
-TrackStageResult RunTrackStage(const scenario::Scenario& config, const results::RunFolder& folder, const CalibrationStage& stage_a,
-                               const sim::ScreenModel& screen, const sim::TagBoard& board,
-                               const TrackStageOptions& options);
+TrackStageResult RunTrackStage(const scenario::Scenario& config, const results::RunFolder& folder,
+                               const CalibrationStage& stage_a, const sim::ScreenModel& screen,
+                               const sim::TagBoard& board, const TrackStageOptions& options);
 
 }  // namespace bacsim::runner

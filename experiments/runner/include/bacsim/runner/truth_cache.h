@@ -34,7 +34,7 @@
 namespace bacsim::runner {
 
 struct CachedTruth {
-  data::Track track;               // the fields SimulateTruth fills
+  data::Track track;            // the fields SimulateTruth fills
   std::vector<core::Mat3> cov;  // [rad^2] reference covariance per camera frame
 };
 
@@ -46,7 +46,7 @@ struct TruthRequest {
   double reference_until_s = 0.0;  // [s] frames exposed up to here are measured
   int frame_stride = 1;            // and of those the frames j with j % stride == offset
   int frame_offset = 0;
-  int substeps = 4;                // MuJoCo steps per IMU period
+  int substeps = 4;  // MuJoCo steps per IMU period
 };
 
 // The value of the truth cache option that turns it off.
