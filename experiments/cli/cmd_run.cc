@@ -19,8 +19,8 @@ namespace {
 void PrintExplained(const runner::RunResult& r) {
   const auto get = [&](const char* k) { return r.timings_s.count(k) ? r.timings_s.at(k) : 0.0; };
   std::cout << "timings: the stages explain " << std::fixed << std::setprecision(1) << get("explained_wall")
-            << " s of the run's " << get("total_wall") << " s wall time (" << 100.0 * get("explained_fraction")
-            << " %" << (r.timings_s.count("report") ? ", report included" : "") << ")\n"
+            << " s of the run's " << get("total_wall") << " s wall time (" << 100.0 * get("explained_fraction") << " %"
+            << (r.timings_s.count("report") ? ", report included" : "") << ")\n"
             << std::defaultfloat;
 }
 
@@ -114,15 +114,7 @@ void RunUntilVerdict(scenario::Scenario config, runner::RunOptions opt, const Ru
 
 runner::RunOptions RunOptionsOf(const RunArgs& args) {
   runner::RunOptions opt;
-  opt.out_dir = args.out;
-  opt.threads = args.threads;
-  opt.resume = args.resume;
-  opt.progress = !args.quiet;
-  if (!args.shard.empty()) opt.shard = results::ParseShard(args.shard, "--shard");
-  opt.stage_a_wait_s = args.wait_stage_a_s;
-  opt.interrupt = CatchInterrupts();
-  opt.accept_suspect = args.accept_suspect;
-  opt.truth_cache = args.truth_cache;
+  SetRunControls(args, &opt);
   return opt;
 }
 
@@ -175,9 +167,10 @@ void RunScenario(const RunArgs& args) {
 
 void RegisterRunCommand(CLI::App& app) {
   auto args = std::make_shared<RunArgs>();
-  CLI::App* cmd = app.add_subcommand(
-      "run", "Run a Monte Carlo experiment: stage A once, then tracks of stage B + open-loop BAC, "
-             "BAC-2, AVE, single IMUs, oracle; writes CSV, summary.json, figures and report.html");
+  CLI::App* cmd =
+      app.add_subcommand("run",
+                         "Run a Monte Carlo experiment: stage A once, then tracks of stage B + open-loop BAC, "
+                         "BAC-2, AVE, single IMUs, oracle; writes CSV, summary.json, figures and report.html");
   cmd->add_option("scenario", args->scenario,
                   "scenario YAML file, or the name of a shipped one (paper, white, fast-systematic, ...)")
       ->required()

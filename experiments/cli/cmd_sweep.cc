@@ -6,6 +6,7 @@
 
 #include "bacsim/runner/sweep.h"
 #include "commands.h"
+#include "run_output.h"
 #include "usage.h"
 #include "programs.h"
 
@@ -45,8 +46,7 @@ void PrintTable(const runner::SweepResult& r) {
       for (const auto& h : bac->horizons)
         if (std::abs(h.horizon_s - 1.0) < 1e-9) {
           std::cout << std::fixed << std::setprecision(1) << std::showpos << " " << h.improvement_pct << " ["
-                    << h.improvement_ci.lo << ", " << h.improvement_ci.hi << "]" << std::noshowpos << ", "
-                    << h.verdict;
+                    << h.improvement_ci.lo << ", " << h.improvement_ci.hi << "]" << std::noshowpos << ", " << h.verdict;
           found = true;
         }
     if (!found) std::cout << " (no 1 s horizon)";
@@ -55,17 +55,9 @@ void PrintTable(const runner::SweepResult& r) {
 }
 runner::SweepOptions SweepOptionsOf(const SweepArgs& args) {
   runner::SweepOptions opt;
-  opt.out_dir = args.out;
+  SetRunControls(args, &opt);
   opt.tracks = args.tracks;
   opt.seed = args.seed;
-  opt.threads = args.threads;
-  opt.resume = args.resume;
-  opt.progress = !args.quiet;
-  if (!args.shard.empty()) opt.shard = results::ParseShard(args.shard, "--shard");
-  opt.stage_a_wait_s = args.wait_stage_a_s;
-  opt.interrupt = CatchInterrupts();
-  opt.accept_suspect = args.accept_suspect;
-  opt.truth_cache = args.truth_cache;
   return opt;
 }
 
@@ -118,10 +110,12 @@ void RunSweepPoints(const SweepArgs& args) {
 void RegisterSweepCommand(CLI::App& app) {
   auto args = std::make_shared<SweepArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "sweep", "Run one experiment per point of a grid of scenario values (the cartesian product of the --set "
-               "lists); writes sweep.csv, sweep.json, fig_sweep.png/.svg and sweep.md/.html: where BAC wins");
+      "sweep",
+      "Run one experiment per point of a grid of scenario values (the cartesian product of the --set "
+      "lists); writes sweep.csv, sweep.json, fig_sweep.png/.svg and sweep.md/.html: where BAC wins");
   cmd->add_option("scenario", args->scenario, "scenario YAML file, or the name of a shipped one (paper, white, ...)")
-      ->required()->check(ScenarioName());
+      ->required()
+      ->check(ScenarioName());
   cmd->add_option("--out", args->out, "output folder (one run folder per point under points/)")->required();
   cmd->add_option("--set", args->sets,
                   "KEY=V1,V2,...: a dotted scenario key (protocol.bac_window, camera.synthetic_noise_deg, ...) "
