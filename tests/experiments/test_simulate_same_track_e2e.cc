@@ -5,10 +5,14 @@
 // calibration track (the same call as the calibration stage's, one part). Rendered `paper`,
 // shortened to 3 s tracks and a 6 s calibration track.
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "bacsim/data/dataset.h"
 #include "bacsim/noise/seed.h"
@@ -43,6 +47,25 @@ void ExpectSameTrack(const bacsim::data::Track& runner, const bacsim::data::Data
   EXPECT_GT(runner.a_meas.cwiseAbs().maxCoeff(), 5.0) << who;
 }
 
+// Runs argv[0] with argv (no shell: an argument vector), stdout and stderr into log_path; its exit
+// status, or -1 if it could not be started or did not exit normally.
+int RunProgram(const std::vector<std::string>& argv, const std::string& log_path) {
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) return -1;
+  int status = 0;
+  if (waitpid(pid, &status, 0) != pid || !WIFEXITED(status)) return -1;
+  return WEXITSTATUS(status);
+}
+
 TEST(SimulateSameTrack, SimulateWritesTheRunnersTracks) {
   bsc::Scenario sc = bsc::LoadScenario(bsc::FindScenarioFile("paper"));
   sc.seed = 23;
@@ -55,9 +78,12 @@ TEST(SimulateSameTrack, SimulateWritesTheRunnersTracks) {
   const std::string yaml = (dir / "short.yaml").string();
   bsc::WriteResolvedScenario(sc, yaml);
   const fs::path out = dir / "datasets";
-  const std::string cmd = std::string(BACSIM_EXE) + " simulate " + yaml + " --tracks 2 --calibration --quiet --out " +
-                          out.string() + " > " + (dir / "log.txt").string() + " 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  // The program and its arguments as a vector (no shell), its output into log.txt.
+  ASSERT_EQ(
+      RunProgram({BACSIM_EXE, "simulate", yaml, "--tracks", "2", "--calibration", "--quiet", "--out", out.string()},
+                 (dir / "log.txt").string()),
+      0)
+      << "bacsim simulate failed; see " << (dir / "log.txt").string();
 
   const bsc::Scenario loaded = bsc::LoadScenario(yaml);
   const bacsim::sim::TagBoard board = bacsim::sim::MakeTagBoard(loaded.screen);
