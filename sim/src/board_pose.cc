@@ -321,17 +321,38 @@ std::optional<BoardPose> SolveAveraged(const TagBoard& board, const Intrinsics& 
   return out;
 }
 
-// Bilinear grey level at continuous image coordinates (u, v): pixel (i, j) covers
-// [i, i+1) x [j, j+1), its value is the sample at its centre (i + 0.5, j + 0.5).
-inline double Sample(const GreyImage& im, double u, double v) {
-  const double x = u - 0.5, y = v - 0.5;
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  if (x0 < 0 || y0 < 0 || x0 + 1 >= im.width_px || y0 + 1 >= im.height_px) return -1.0;
-  const double fx = x - x0, fy = y - y0;
-  const uint8_t* p = im.px.data() + static_cast<size_t>(y0) * im.width_px + x0;
-  const double top = p[0] + fx * (p[1] - p[0]);
-  const double bottom = p[im.width_px] + fx * (p[im.width_px + 1] - p[im.width_px]);
-  return top + fy * (bottom - top);
+// The bilinear grey levels profile[k] at the points q + offset[k] n, k = 0..kProfileSteps, and
+// their range [*lo, *hi]. Pixel (i, j) covers [i, i+1) x [j, j+1) and its value is the sample at
+// its centre (i + 0.5, j + 0.5). False when a point's four pixels are not all in the image (the
+// profile is then not used). The offsets increase with k, so each coordinate of the points changes
+// monotonically along the profile (rounding is monotonic too) and all points are inside when both
+// ends are; inside, x >= 0 and the truncation to int is the floor.
+constexpr int kProfileSteps = 24;
+bool SampleProfile(const GreyImage& im, const Vec2& q, const Vec2& n, const double* offset, double* profile, double* lo,
+                   double* hi) {
+  const double x_first = q.x() + offset[0] * n.x() - 0.5, y_first = q.y() + offset[0] * n.y() - 0.5;
+  const double x_last = q.x() + offset[kProfileSteps] * n.x() - 0.5;
+  const double y_last = q.y() + offset[kProfileSteps] * n.y() - 0.5;
+  const double x_end = im.width_px - 1, y_end = im.height_px - 1;
+  if (!(x_first >= 0.0 && x_last >= 0.0 && x_first < x_end && x_last < x_end)) return false;
+  if (!(y_first >= 0.0 && y_last >= 0.0 && y_first < y_end && y_last < y_end)) return false;
+  const uint8_t* px = im.px.data();
+  const size_t w = static_cast<size_t>(im.width_px);
+  double min = 1e9, max = -1e9;
+  for (int k = 0; k <= kProfileSteps; ++k) {
+    const double x = q.x() + offset[k] * n.x() - 0.5, y = q.y() + offset[k] * n.y() - 0.5;
+    const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+    const double fx = x - x0, fy = y - y0;
+    const uint8_t* p = px + static_cast<size_t>(y0) * w + x0;
+    const double top = p[0] + fx * (p[1] - p[0]);
+    const double bottom = p[w] + fx * (p[w + 1] - p[w]);
+    profile[k] = top + fy * (bottom - top);
+    min = std::min(min, profile[k]);
+    max = std::max(max, profile[k]);
+  }
+  *lo = min;
+  *hi = max;
+  return true;
 }
 
 }  // namespace
@@ -357,20 +378,14 @@ bool RefineTagCorners(const GreyImage& im, std::array<Eigen::Vector2d, 4>* corne
     const int n_points = std::clamp(static_cast<int>(length / 2.0), 6, std::max(6, params.max_points));
     std::vector<Vec2> pts;
     pts.reserve(n_points);
-    constexpr int kSteps = 24;
+    constexpr int kSteps = kProfileSteps;
+    double offset[kSteps + 1];  // [px] along the normal, the same for every point of the edge
+    for (int k = 0; k <= kSteps; ++k) offset[k] = -reach + 2.0 * reach * k / kSteps;
     double profile[kSteps + 1];
     for (int i = 0; i < n_points; ++i) {
       const Vec2 q = a + (0.15 + 0.7 * i / (n_points - 1)) * (b - a);
-      double lo = 1e9, hi = -1e9;
-      bool inside = true;
-      for (int k = 0; k <= kSteps; ++k) {
-        const Vec2 x = q + (-reach + 2.0 * reach * k / kSteps) * normal;
-        profile[k] = Sample(im, x.x(), x.y());
-        if (profile[k] < 0.0) inside = false;
-        lo = std::min(lo, profile[k]);
-        hi = std::max(hi, profile[k]);
-      }
-      if (!inside || hi - lo < 30.0) continue;
+      double lo = 0.0, hi = 0.0;
+      if (!SampleProfile(im, q, normal, offset, profile, &lo, &hi) || hi - lo < 30.0) continue;
       const double mid = 0.5 * (lo + hi);
       // The crossing nearest to the detected edge.
       double best = 1e9;
