@@ -14,6 +14,7 @@ bacsim_add_library(pipeline
     src/recording_sync.cc
     src/sessions.cc
     src/online_fuse.cc
+    src/online_check.cc
   PUBLIC_DEPS bacsim::core bacsim::data bacsim::fusion bacsim::results bacsim::scenario
   PRIVATE_DEPS bacsim::noise yaml-cpp)
 target_compile_definitions(bacsim_pipeline PRIVATE BACSIM_VERSION="${PROJECT_VERSION}")

@@ -41,6 +41,7 @@ OnlineFuseArgs OnlineArgsOf(const FuseArgs& a) {
   o.opt.bac_window = a.opt.stage_c.bac_window;
   o.opt.bac = a.opt.stage_c.bac;
   o.opt.hold = a.opt.stage_c.hold;
+  o.accept_suspect = a.accept_suspect;
   return o;
 }
 }  // namespace
@@ -189,7 +190,7 @@ void RunFuse(const FuseArgs& a) {
     FuseArgs resolved = a;  // the recording read in the format detected
     resolved.format = source.Name();
     if (resolved.online)
-      FuseOnlineRecording(OnlineArgsOf(resolved));
+      ExitIfWithheld(FuseOnlineRecording(OnlineArgsOf(resolved)), a.accept_suspect);
     else
       FuseRecording(resolved);
     return;
@@ -199,8 +200,8 @@ void RunFuse(const FuseArgs& a) {
   const fusion::StageAResult calib = data::ReadCalibrationYaml(a.calib);
   const auto problems = CheckCalibration(a, data, calib);
   if (a.online) {
-    FuseOnlineDataset(OnlineArgsOf(a), data, calib);
-    ExitIfWithheld(!problems.empty(), a.accept_suspect);
+    const bool suspect = FuseOnlineDataset(OnlineArgsOf(a), data, calib);
+    ExitIfWithheld(suspect || !problems.empty(), a.accept_suspect);
     return;
   }
   const pipeline::ScoredTrack r = pipeline::ScoredTrackOf(pipeline::FuseDataset(data, calib, a.opt), 0);

@@ -1,6 +1,7 @@
 // bacsim fuse DATASET --calib calib.yaml --out DIR --online [--method NAME] (fuse_online.h).
 #include "fuse_online.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
@@ -22,8 +23,29 @@ std::string Mrad(double rad) {
   return os.str();
 }
 
-// Streams, writes and prints: the throughput line, the errors where there is a truth.
-void Run(const OnlineFuseArgs& a, const pipeline::OnlineStream& stream, const fusion::StageAResult& calib) {
+// The self-check (CheckOnline): its line on stdout, its reasons on stderr; true when suspect.
+bool SelfCheck(const pipeline::OnlineResult& r, const pipeline::OnlineStream& stream, const fusion::StreamContext& ctx,
+               const OnlineFuseArgs& a) {
+  double density = 0.0;
+  for (const auto& d : ctx.evidence.densities) density = std::max(density, d.noise_density);
+  const pipeline::OnlineCheck c =
+      pipeline::CheckOnline(r, stream, ctx, a.opt, pipeline::StatedSigma(stream.refs), density);
+  std::cout << "self-check: " << c.spans << " aided spans of >= " << core::ReadableNumber(pipeline::kOnlineCheckSpanS)
+            << " s, median residual " << (c.spans ? core::ReadableNumber(c.span_ratio, 3) : std::string("-"))
+            << " x the stated sigma (limit " << core::ReadableNumber(pipeline::kFitSigmas) << "); open loop at "
+            << core::ReadableNumber(c.horizon_s)
+            << " s: " << (std::isfinite(c.growth_ratio) ? core::ReadableNumber(c.growth_ratio, 3) : std::string("-"))
+            << " of the bound\n";
+  if (c.reasons.empty()) return false;
+  std::cerr << "bacsim fuse: the self-check finds these results cannot be right:\n";
+  for (const auto& q : c.reasons) std::cerr << "  - " << q << "\n";
+  if (!a.accept_suspect) std::cerr << "bacsim fuse: exit 3 (pass --accept-suspect to exit 0)\n";
+  return true;
+}
+
+// Streams, writes and prints: the throughput line, the errors where there is a truth, the
+// self-check; true when the self-check finds the results suspect.
+bool Run(const OnlineFuseArgs& a, const pipeline::OnlineStream& stream, const fusion::StageAResult& calib) {
   const fusion::RegisteredStreamingEstimator e = pipeline::FindStreamingEstimator(a.opt.method);
   const fusion::StreamContext ctx = pipeline::OnlineContext(calib, stream, a.opt);
   const pipeline::OnlineResult r = pipeline::StreamFuse(e, ctx, stream, a.opt);
@@ -59,18 +81,19 @@ void Run(const OnlineFuseArgs& a, const pipeline::OnlineStream& stream, const fu
     std::cout << "\n";
   }
   std::cout << "written: " << a.out << "/fused_online.csv, fused_online.tum\n";
+  return SelfCheck(r, stream, ctx, a);
 }
 
 }  // namespace
 
-void FuseOnlineDataset(const OnlineFuseArgs& a, const data::Dataset& dataset, const fusion::StageAResult& calib) {
+bool FuseOnlineDataset(const OnlineFuseArgs& a, const data::Dataset& dataset, const fusion::StageAResult& calib) {
   if (calib.calibs.size() != static_cast<size_t>(dataset.track.NumImus()))
     throw std::invalid_argument("fuse: the calibration " + a.calib + " has " + std::to_string(calib.calibs.size()) +
                                 " IMUs, the dataset " + std::to_string(dataset.track.NumImus()));
-  Run(a, pipeline::StreamOfDataset(dataset, a.ref_sigma_deg), calib);
+  return Run(a, pipeline::StreamOfDataset(dataset, a.ref_sigma_deg), calib);
 }
 
-void FuseOnlineRecording(const OnlineFuseArgs& a) {
+bool FuseOnlineRecording(const OnlineFuseArgs& a) {
   pipeline::FindStreamingEstimator(a.opt.method);  // a bad name before any reading
   const data::Recording rec = data::ReadRecordingAs(a.dataset, a.format);
   for (const auto& w : rec.warnings) std::cerr << "bacsim: warning: " << w << "\n";
@@ -95,7 +118,7 @@ void FuseOnlineRecording(const OnlineFuseArgs& a) {
                                 " IMUs, the recording " + std::to_string(rec.imus.size()) + " (" +
                                 std::to_string(s.imu_index.size()) + " synchronised)");
   }
-  Run(a, pipeline::StreamOfRecording(s, rec.epoch_ns), calib);
+  return Run(a, pipeline::StreamOfRecording(s, rec.epoch_ns), calib);
 }
 
 }  // namespace bacsim::cli

@@ -17,9 +17,12 @@ struct OnlineFuseArgs {
   double ref_sigma_deg = fusion::kDefaultRefSigmaDeg;
   pipeline::OnlineOptions opt;
   std::string format = data::kAutoFormat;  // the recording's format (data/recording_source.h)
+  bool accept_suspect = false;             // --accept-suspect: only the exit code changes
 };
 
-void FuseOnlineDataset(const OnlineFuseArgs& a, const data::Dataset& dataset, const fusion::StageAResult& calib);
-void FuseOnlineRecording(const OnlineFuseArgs& a);
+// Stream, write, print; true when the self-check (pipeline::CheckOnline) finds the results
+// suspect (its reasons printed to stderr; the caller decides the exit code).
+bool FuseOnlineDataset(const OnlineFuseArgs& a, const data::Dataset& dataset, const fusion::StageAResult& calib);
+bool FuseOnlineRecording(const OnlineFuseArgs& a);
 
 }  // namespace bacsim::cli

@@ -13,6 +13,9 @@ A simulated three-IMU dataset (synthetic camera) and its stage-A calibration:
 - the same dataset as a plain recording whose only orientation source is its ground truth on its
   own clock (250 ms late): the clock printed, the aided error near zero (reset to the truth),
   errors written;
+- the self-check (spans of the aided part, the open loop) passes on both, printed on stdout; the
+  recording with its ground truth's clock declared 0 in its sensor.yaml (so 250 ms off) fails it:
+  exit 3 naming the spans and the clock, exit 0 with --accept-suspect and the same files;
 - usage errors exit 2 and write nothing: an affine or unknown --method (listing the streaming
   estimators), --method without --online, --online with a batch-only option, no --calib."""
 
@@ -79,6 +82,18 @@ def make_plain(sim_dir, out_dir):
         f.write("\n".join(out) + "\n")
 
 
+def self_check_line(stdout):
+    """(median residual ratio, open-loop ratio) from the self-check line, or None."""
+    for line in stdout.splitlines():
+        if line.startswith("self-check: "):
+            words = line.split()
+            try:
+                return float(words[words.index("residual") + 1]), float(words[words.index("bound") - 3])
+            except (ValueError, IndexError):
+                return None
+    return None
+
+
 def main(exe):
     work = tempfile.mkdtemp(prefix="bacsim_cli_online_")
     try:
@@ -101,6 +116,9 @@ def main(exe):
             check(r.returncode == 0, "%s: exit 0, got %d: %s" % (method, r.returncode, r.stderr.strip()))
             check(("through %s in" % method) in r.stdout and "samples/s" in r.stdout,
                   "%s: the throughput line: %s" % (method, r.stdout.strip()))
+            sc = self_check_line(r.stdout)
+            check(sc is not None and sc[0] < 3.0 and sc[1] < 1.0,
+                  "%s: the self-check passes (residual < 3 sigma, open loop < its bound): %s" % (method, sc))
             rows = read_rows(os.path.join(work, out, "fused_online.csv"))
             check(len(rows) == n_imu, "%s: one row per IMU sample: %d rows, %d samples" % (method, len(rows), n_imu))
             check(phases_in_order(rows), "%s: phases unreferenced* aided+ open_loop+ in time order" % method)
@@ -155,6 +173,26 @@ def main(exe):
             rms, opened = error_summary(rows)
             check(rms < 5e-4, "recording: aided RMS %.3g mrad below 0.5 mrad (reset to the truth)" % (rms * 1e3))
             check(opened[-1][1] > 5 * rms, "recording: the open loop drifts past 5x the aided RMS")
+        sc = self_check_line(r.stdout)
+        check(sc is not None and sc[0] < 3.0 and sc[1] < 1.0, "recording: the self-check passes: %s" % (sc,))
+
+        # The ground truth's clock declared 0 in its sensor.yaml: it is 250 ms off, and the self-check says so.
+        shutil.copytree(os.path.join(work, "rec"), os.path.join(work, "rec_bad"))
+        with open(os.path.join(work, "rec_bad", "mav0", "state_groundtruth_estimate0", "sensor.yaml"), "a") as f:
+            f.write("\ntime_offset_s: 0.0\n")
+        for extra, code in (([], 3), (["--accept-suspect"], 0)):
+            out = "on_bad%d" % code
+            r = run(exe, ["fuse", "rec_bad", "--calib", "cal.yaml", "--out", out, "--online", "--aided-s",
+                          str(AIDED_S)] + extra, work)
+            check(r.returncode == code, "wrong declared clock %s: exit %d, got %d: %s"
+                  % (extra, code, r.returncode, r.stderr.strip()[-600:]))
+            check("the self-check finds these results cannot be right" in r.stderr
+                  and "the gyros do not follow the reference" in r.stderr and "clock offset" in r.stderr,
+                  "wrong declared clock %s: the self-check's reason on stderr: %s" % (extra, r.stderr.strip()[-600:]))
+            sc = self_check_line(r.stdout)
+            check(sc is not None and sc[0] > 10.0, "wrong declared clock: residual above the limit 10: %s" % (sc,))
+            check(os.path.exists(os.path.join(work, out, "fused_online.csv")),
+                  "wrong declared clock %s: the files are still written" % extra)
 
         # Usage errors: exit 2, named, nothing written.
         base = ["fuse", ds, "--calib", "cal.yaml", "--out", "bad"]

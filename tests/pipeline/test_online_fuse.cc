@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "bacsim/core/csv.h"
+#include "bacsim/core/so3.h"
 #include "bacsim/data/references.h"
 #include "bacsim/pipeline/online_fuse.h"
 #include "bacsim/fusion/open_loop.h"
@@ -258,6 +259,47 @@ TEST(OnlineFuse, CalibrationOfAnotherRigIsRefused) {
   const std::string msg = testutil::MessageOf(
       [&] { StreamFuse(FindStreamingEstimator("median_axes"), OnlineContext(f.calib, f.stream, opt), f.stream, opt); });
   EXPECT_EQ(msg, "fuse --online: the calibration has 2 IMUs, the data 3");
+}
+
+}  // namespace
+}  // namespace bacsim::pipeline
+
+namespace bacsim::pipeline {
+namespace {
+
+// The self-check: a right stream passes for every streaming estimator, with and without a truth;
+// references on a clock 0.2 s off, references of another body frame (turned 90 deg about z) and
+// rates in deg/s each fail it while aided (spans), whatever the truth says.
+TEST(OnlineFuse, SelfCheckPassesARightStreamAndRefusesAWrongClockFrameOrUnit) {
+  const Fixture f = MakeFixture(0.0);
+  const double sigma = kRefSigmaDeg * M_PI / 180.0;
+  const double density = f.calib.imus[0].noise.noise_density;
+  OnlineStream no_truth = f.stream;
+  no_truth.truth.clear();
+  for (const std::string& m : kMethods)
+    for (const OnlineStream* s : std::vector<const OnlineStream*>{&f.stream, &no_truth}) {
+      const OnlineCheck c = CheckOnline(Stream(f, *s, Options(m)), *s, OnlineContext(f.calib, *s, Options(m)),
+                                        Options(m), sigma, density);
+      EXPECT_TRUE(c.reasons.empty()) << m << ": " << (c.reasons.empty() ? "" : c.reasons.front());
+      EXPECT_EQ(c.spans, 3) << m;         // references at 0, 1, 2, 3 s
+      EXPECT_GT(c.span_ratio, 0.7) << m;  // the references' own noise
+      EXPECT_LT(c.span_ratio, 2.0) << m;
+      EXPECT_EQ(c.horizon_s, 2.0) << m;  // 3 s of open loop
+      EXPECT_LT(c.growth_ratio, 0.5) << m;
+    }
+  OnlineStream late = f.stream, turned = f.stream, degrees = f.stream;
+  for (auto& r : late.refs) r.t_s += 0.2;
+  for (auto& r : turned.refs) r.R_w_m = r.R_w_m * core::Rz(M_PI / 2.0);
+  degrees.imu.w *= 180.0 / M_PI;
+  for (const OnlineStream* s : {&late, &turned, &degrees})
+    for (const std::string& m : kMethods) {
+      const OnlineCheck c = CheckOnline(Stream(f, *s, Options(m)), *s, OnlineContext(f.calib, *s, Options(m)),
+                                        Options(m), sigma, density);
+      EXPECT_GT(c.span_ratio, 2.0 * kFitSigmas) << m;
+      ASSERT_FALSE(c.reasons.empty()) << m;
+      EXPECT_NE(c.reasons.front().find("the gyros do not follow the reference"), std::string::npos)
+          << c.reasons.front();
+    }
 }
 
 }  // namespace

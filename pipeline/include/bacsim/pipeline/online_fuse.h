@@ -25,6 +25,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -101,6 +102,41 @@ fusion::StreamContext OnlineContext(const fusion::StageAResult& calib, const Onl
 // factory returns nullptr), throws, or gives a rate that is not finite.
 OnlineResult StreamFuse(const fusion::RegisteredStreamingEstimator& estimator, const fusion::StreamContext& context,
                         const OnlineStream& stream, const OnlineOptions& options);
+
+// The self-check of a streamed fusion: evaluate's (evaluate.h) on what a stream has.
+// - spans (evaluate's fit): the aided part cut into spans from a reference to the first one at
+//   least kOnlineCheckSpanS later; in each, the calibrated IMUs' rates (the stream through
+//   kOnlineCheckRates, each IMU corrected by the calibration and its fixed biases; rates linear
+//   between rows) integrated from the span's first reference, against each reference in it. The
+//   errors' residual after a straight line per axis (the anchor frame's error and a constant bias
+//   error) must stay within kFitSigmas of the references' stated per-axis 1-sigma (median over
+//   the spans). A wrong clock offset, a reference of another body frame, rates in other units or
+//   a calibration of another rig show here, with or without a truth. Not the estimator's own
+//   rate: one that tracks biases against the references absorbs part of a wrong clock while aided.
+// - open loop (evaluate's growth): the estimator's error at the last of kOnlineCheckHorizonsS the
+//   open loop reaches, against the truth, else against the first reference at or after that time
+//   (the row carried to its time by its rate), within evaluate's bound of what the IMUs can do
+//   (kStartSigmas sigma of the two ends' noise per axis, kGrowthSigmas sigma of the noisiest
+//   IMU's angle random walk, a bias error of kGrowthBiasRadS, kGrowthScale of the angle turned).
+// A check over its limit is a reason the results cannot be right (reasons; empty: they can).
+inline constexpr double kOnlineCheckSpanS = 1.0;  // [s]
+inline constexpr const char* kOnlineCheckRates = "median_axes";
+inline constexpr double kOnlineCheckHorizonsS[] = {0.5, 1.0, 2.0, 5.0};
+struct OnlineCheck {
+  int spans = 0;
+  double span_ratio = std::numeric_limits<double>::quiet_NaN();    // [-] median residual / stated sigma
+  double horizon_s = 0.0;                                          // [s] the open loop's horizon checked; 0: none
+  double growth_ratio = std::numeric_limits<double>::quiet_NaN();  // [-] error / bound there
+  std::vector<std::string> reasons;
+};
+// ref_sigma_rad: the references' per-axis 1-sigma (StatedSigma); max_noise_density: the noisiest
+// IMU's gyro white noise [rad/s/sqrt(Hz)].
+// calibrated: the stream through kOnlineCheckRates.
+OnlineCheck CheckOnline(const OnlineResult& result, const OnlineResult& calibrated, const OnlineStream& stream,
+                        double ref_sigma_rad, double max_noise_density);
+// The same, streaming kOnlineCheckRates itself (with the context and options result was made with).
+OnlineCheck CheckOnline(const OnlineResult& result, const OnlineStream& stream, const fusion::StreamContext& context,
+                        const OnlineOptions& options, double ref_sigma_rad, double max_noise_density);
 
 // The CSV text: header "time_s,phase,qw,qx,qy,qz,wx_rad_s,wy_rad_s,wz_rad_s" (+ ",error_rad" with
 // a truth), one row per IMU sample, numbers by core::ExactNumber, quaternion w >= 0.
