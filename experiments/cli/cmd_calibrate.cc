@@ -77,32 +77,6 @@ std::vector<fusion::ImuNoiseDensities> DatasetNoise(const CalibrateArgs& a, cons
   return dens;
 }
 
-// Kalibr's view of the same result: densities and positions from the dataset, camera offset as
-// the dataset states it (stage A does not estimate it); written beside --out.
-void WriteKalibrView(const data::Dataset& data, const fusion::StageAResult& r, const std::string& stem) {
-  std::vector<data::KalibrImu> kimus;
-  for (size_t i = 0; i < r.imus.size(); ++i) {
-    data::KalibrImu k;
-    k.rostopic = "/imu" + std::to_string(i);
-    k.update_rate_hz = data.imu_sensors[i].update_rate_hz;  // the stamps' rate
-    k.gyroscope_noise_density = r.imus[i].noise.noise_density;
-    k.gyroscope_random_walk = r.imus[i].noise.bias_random_walk;
-    k.accelerometer_noise_density = data.imu_sensors[i].accelerometer_noise_density;
-    k.accelerometer_random_walk = data.imu_sensors[i].accelerometer_random_walk;
-    k.C = r.imus[i].calib.C;
-    k.b = r.imus[i].bias.b.empty() ? core::Vec3::Zero() : r.imus[i].bias.b.back();
-    k.R_m_i = r.imus[i].calib.R_m_i;
-    k.p_m_i = data.imu_sensors[i].p_b_s;
-    kimus.push_back(k);
-  }
-  data::KalibrCamera kc;
-  kc.width_px = data.camera.width_px;
-  kc.height_px = data.camera.height_px;
-  kc.intrinsics = {data.camera.fx_px, data.camera.fy_px, data.camera.cx_px, data.camera.cy_px};
-  kc.time_offset_s = data.camera.time_offset_s;
-  data::WriteKalibrFiles(kimus, kc, stem + "-imu.yaml", stem + "-camchain-imucam.yaml");
-}
-
 // Per IMU the solve's statistics and, where the dataset states it, the error against the truth.
 void PrintStageA(const data::Track& t, const fusion::StageAResult& r,
                  const std::vector<fusion::CalibrationTarget>& targets, const fusion::StageACheck& check) {
@@ -156,7 +130,7 @@ void CalibrateDataset(const CalibrateArgs& a, const data::Dataset& data) {
   const std::filesystem::path out(a.out);
   const std::string stem = (out.parent_path() / out.stem()).string();
   data::WriteCalibrationYaml(r, a.out);
-  WriteKalibrView(data, r, stem);
+  pipeline::WriteDatasetKalibrView(data, r, stem);
   PrintStageA(t, r, targets, check);
   for (const auto& w : r.warnings) std::cerr << "bacsim: warning: " << w << "\n";
   std::cout << "time " << r.time_s << " s; written: " << a.out << ", " << stem << "-bias.csv, " << stem << "-imu.yaml, "

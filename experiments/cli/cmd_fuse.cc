@@ -155,25 +155,10 @@ void PrintFuseScores(const FuseArgs& a, const pipeline::ScoredTrack& r) {
     std::cerr << "bacsim fuse: warning: " << fit.warning << "\n";
 }
 
-// The self-check (evaluate.h): scores that cannot be right are no verdict.
+// The self-check (pipeline::SelfCheckFusedDataset): scores that cannot be right are no verdict.
 std::vector<std::string> SelfCheckFused(const FuseArgs& a, const data::Dataset& data, const fusion::StageAResult& calib,
                                         const pipeline::ScoredTrack& r) {
-  pipeline::CheckContext check;
-  check.has_truth = a.opt.score_against == fusion::ScoreAgainst::kTruth;
-  std::vector<fusion::OrientationReference> stated;
-  const auto cov = data::FrameCovariances(data, a.opt.ref_sigma_deg * M_PI / 180.0);
-  for (int j = 0; j < data.track.NumFrames(); ++j)
-    if (data.track.ref_valid[j]) stated.push_back({0.0, core::Mat3::Identity(), cov[j]});
-  // Judged against the sigma stage B weighed the frames by (as evaluate's self-check): the
-  // fixed one under `fixed` (pipeline::FuseDataset's rule), else the stated median.
-  check.ref_sigma_rad = a.opt.reference_weighting == fusion::ReferenceWeighting::kFixed
-                            ? (data.ref_sigma_rad > 0.0 ? data.ref_sigma_rad : a.opt.ref_sigma_deg * M_PI / 180.0)
-                            : pipeline::StatedSigma(stated);
-  check.truth_sigma_rad = check.has_truth ? 0.0 : check.ref_sigma_rad;
-  for (const auto& imu : calib.imus)
-    check.max_noise_density = std::max(check.max_noise_density, imu.noise.noise_density);
-  const auto suspect = pipeline::CheckScores({pipeline::CheckFusedTrack(r, data.track, check)},
-                                             check.has_truth ? "ground truth" : "reference");
+  const auto suspect = pipeline::SelfCheckFusedDataset(data, calib, a.opt, r);
   if (!suspect.empty()) {
     std::cerr << "bacsim fuse: the self-check finds these scores cannot be right; no verdict:\n";
     for (const auto& q : suspect) std::cerr << "  - " << q << "\n";

@@ -128,6 +128,41 @@ Metadata EvaluateMetadata(const data::Recording& rec, const EvaluateResult& res,
 }  // namespace bacsim::pipeline::detail
 
 namespace bacsim::pipeline {
+namespace {
+
+// Kalibr's IMU entry from stage A's result for one IMU: the gyro's densities, C, the last bias
+// and R_m_i; the sensor's own fields (topic, rate, accelerometer, position, clock) are the
+// caller's.
+data::KalibrImu KalibrImuOf(const fusion::StageAImu& m) {
+  data::KalibrImu k;
+  k.gyroscope_noise_density = m.noise.noise_density;
+  k.gyroscope_random_walk = m.noise.bias_random_walk;
+  k.C = m.calib.C;
+  k.b = m.bias.b.empty() ? core::Vec3::Zero() : m.bias.b.back();
+  k.R_m_i = m.calib.R_m_i;
+  return k;
+}
+
+}  // namespace
+
+void WriteDatasetKalibrView(const data::Dataset& data, const fusion::StageAResult& r, const std::string& stem) {
+  std::vector<data::KalibrImu> kimus;
+  for (size_t i = 0; i < r.imus.size(); ++i) {
+    data::KalibrImu k = KalibrImuOf(r.imus[i]);
+    k.rostopic = "/imu" + std::to_string(i);
+    k.update_rate_hz = data.imu_sensors[i].update_rate_hz;  // the stamps' rate
+    k.accelerometer_noise_density = data.imu_sensors[i].accelerometer_noise_density;
+    k.accelerometer_random_walk = data.imu_sensors[i].accelerometer_random_walk;
+    k.p_m_i = data.imu_sensors[i].p_b_s;
+    kimus.push_back(k);
+  }
+  data::KalibrCamera kc;
+  kc.width_px = data.camera.width_px;
+  kc.height_px = data.camera.height_px;
+  kc.intrinsics = {data.camera.fx_px, data.camera.fy_px, data.camera.cx_px, data.camera.cy_px};
+  kc.time_offset_s = data.camera.time_offset_s;
+  data::WriteKalibrFiles(kimus, kc, stem + "-imu.yaml", stem + "-camchain-imucam.yaml");
+}
 
 void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording& s,
                                const fusion::StageAResult& stage_a, const std::string& calib_path) {
@@ -135,17 +170,11 @@ void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording
   std::vector<data::KalibrImu> kimus;
   for (size_t q = 0; q < stage_a.imus.size() && q < s.imu_index.size(); ++q) {
     const data::RecordedImu& imu = rec.imus[static_cast<size_t>(s.imu_index[q])];
-    const auto& m = stage_a.imus[q];
-    data::KalibrImu k;
+    data::KalibrImu k = KalibrImuOf(stage_a.imus[q]);
     k.rostopic = "/" + imu.name;
     k.update_rate_hz = data::UpdateRateHz(imu);  // the stamps' rate, not a sensor.yaml that disagrees
-    k.gyroscope_noise_density = m.noise.noise_density;
-    k.gyroscope_random_walk = m.noise.bias_random_walk;
     k.accelerometer_noise_density = imu.accelerometer_noise_density;
     k.accelerometer_random_walk = imu.accelerometer_random_walk;
-    k.C = m.calib.C;
-    k.b = m.bias.b.empty() ? core::Vec3::Zero() : m.bias.b.back();
-    k.R_m_i = m.calib.R_m_i;
     k.p_m_i = imu.T_BS.topRightCorner<3, 1>();
     k.time_offset_s = s.imu_offsets[static_cast<size_t>(s.imu_index[q])].offset_s;
     kimus.push_back(k);

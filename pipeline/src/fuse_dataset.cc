@@ -1,9 +1,11 @@
 #include "bacsim/pipeline/fuse_dataset.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 #include "bacsim/data/references.h"
+#include "bacsim/pipeline/evaluate.h"
 
 namespace bacsim::pipeline {
 
@@ -40,6 +42,25 @@ fusion::TrackFusionResult FuseDataset(const data::Dataset& dataset, const fusion
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string("fuse: ") + e.what());
   }
+}
+
+std::vector<std::string> SelfCheckFusedDataset(const data::Dataset& data, const fusion::StageAResult& calib,
+                                               const FuseOptions& opt, const ScoredTrack& r) {
+  CheckContext check;
+  check.has_truth = opt.score_against == fusion::ScoreAgainst::kTruth;
+  std::vector<fusion::OrientationReference> stated;
+  const auto cov = data::FrameCovariances(data, opt.ref_sigma_deg * M_PI / 180.0);
+  for (int j = 0; j < data.track.NumFrames(); ++j)
+    if (data.track.ref_valid[j]) stated.push_back({0.0, core::Mat3::Identity(), cov[j]});
+  // Judged against the sigma stage B weighed the frames by (as evaluate's self-check): the
+  // fixed one under `fixed` (FuseDataset's rule), else the stated median.
+  check.ref_sigma_rad = opt.reference_weighting == fusion::ReferenceWeighting::kFixed
+                            ? (data.ref_sigma_rad > 0.0 ? data.ref_sigma_rad : opt.ref_sigma_deg * M_PI / 180.0)
+                            : StatedSigma(stated);
+  check.truth_sigma_rad = check.has_truth ? 0.0 : check.ref_sigma_rad;
+  for (const auto& imu : calib.imus)
+    check.max_noise_density = std::max(check.max_noise_density, imu.noise.noise_density);
+  return CheckScores({CheckFusedTrack(r, data.track, check)}, check.has_truth ? "ground truth" : "reference");
 }
 
 }  // namespace bacsim::pipeline

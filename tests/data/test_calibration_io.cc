@@ -16,6 +16,7 @@
 #include "bacsim/core/so3.h"
 #include "calibration_synthetic.h"
 #include "common/message_of.h"
+#include "common/temp_path.h"
 
 namespace bacsim::data {
 using core::Mat3;
@@ -73,7 +74,7 @@ TEST(CalibrationYaml, RoundTrip) {
   const Data d = Generate(sc);
   StageAResult a = CalibrateStageA(d.series, d.refs, {sc.noise});
   a.imus[1].noise.bias_tau_s = std::numeric_limits<double>::infinity();  // written as .inf
-  const std::string path = ::testing::TempDir() + "bacsim_calib_roundtrip.yaml";
+  const std::string path = testutil::TempPath("bacsim_calib_roundtrip.yaml").string();
   WriteCalibrationYaml(a, path);
   const StageAResult b = ReadCalibrationYaml(path);
   ASSERT_EQ(b.imus.size(), a.imus.size());
@@ -93,9 +94,10 @@ TEST(CalibrationYaml, RoundTrip) {
   }
   EXPECT_EQ(b.FinalBiases(), a.FinalBiases());
   // The biases over time live in the CSV beside the yaml, not inline.
-  const std::string bias_path = ::testing::TempDir() + "bacsim_calib_roundtrip-bias.csv";
+  const std::string bias_name = std::filesystem::path(path).stem().string() + "-bias.csv";
+  const std::string bias_path = (std::filesystem::path(path).parent_path() / bias_name).string();
   const std::string text = ReadFile(path);
-  EXPECT_NE(text.find("bias_file: bacsim_calib_roundtrip-bias.csv"), std::string::npos) << text;
+  EXPECT_NE(text.find("bias_file: " + bias_name), std::string::npos) << text;
   EXPECT_EQ(text.find("t_begin_s"), std::string::npos);
   std::ofstream(bias_path, std::ios::app) << "imu7,0,1,0,0,0\n";
   try {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "bacsim/data/recording.h"
+#include "common/temp_path.h"
 
 namespace bacsim::data {
 namespace {
@@ -28,7 +29,7 @@ Eigen::Vector3d BodyRate(double t) {
 }
 
 fs::path Fresh(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("bacsim_test_recording_" + name);
+  const fs::path dir = testutil::TempPath("bacsim_test_recording_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

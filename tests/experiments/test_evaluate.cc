@@ -14,6 +14,7 @@
 #include "bacsim/pipeline/evaluate.h"
 #include "bacsim/data/recording.h"
 #include "bacsim/fusion/calibration.h"
+#include "common/temp_path.h"
 
 namespace brs = bacsim::results;
 namespace bpl = bacsim::pipeline;
@@ -45,7 +46,7 @@ struct Spec {
 constexpr int64_t kEpochNs = 1700000000000000000;
 
 fs::path Write(const std::string& name, const Spec& s) {
-  const fs::path dir = fs::temp_directory_path() / ("bacsim_test_evaluate_" + name);
+  const fs::path dir = bacsim::testutil::TempPath("bacsim_test_evaluate_" + name);
   fs::remove_all(dir);
   const Eigen::Matrix3d R_1 = Eigen::AngleAxisd(0.8, Eigen::Vector3d(0.2, 1, -0.4).normalized()).toRotationMatrix();
   for (int i = 0; i < s.imus; ++i) {

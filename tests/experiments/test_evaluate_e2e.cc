@@ -28,6 +28,7 @@
 #include "bacsim/core/so3.h"
 #include "bacsim/noise/imu_error_params.h"
 #include "bacsim/sim/driver.h"
+#include "common/temp_path.h"
 
 namespace bsc = bacsim::scenario;
 namespace brs = bacsim::results;
@@ -440,7 +441,7 @@ Agreement Compare(const fs::path& root, const Shape& s) {
 }
 
 void ExpectAgreement(const Shape& s) {
-  const fs::path root = fs::temp_directory_path() / ("bacsim_test_evaluate_e2e_" + s.name);
+  const fs::path root = bacsim::testutil::TempPath("bacsim_test_evaluate_e2e_" + s.name);
   fs::remove_all(root);
   const Agreement a = Compare(root, s);
   EXPECT_LT(a.worst_rel, 0.05) << s.name << ": " << a.worst_what;
@@ -505,7 +506,7 @@ TEST(EvaluateEndToEnd, HandTypedDuplicatesGapsAndAWrappedClock) {
   s.imu_offsets_s = {0.0, 0.0, 0.0};
   s.drop = s.dup = 0.0;
   ExpectAgreement(s);
-  const fs::path dir = fs::temp_directory_path() / "bacsim_test_evaluate_e2e_hand_typed_read";
+  const fs::path dir = bacsim::testutil::TempPath("bacsim_test_evaluate_e2e_hand_typed_read");
   fs::remove_all(dir);
   const bd::Track t = Simulate(3, 16.0, 0);
   WriteRecording(dir, t, ReferenceOf(t, s, 50), 10, s);
@@ -529,7 +530,7 @@ TEST(EvaluateEndToEnd, HandTypedDuplicatesGapsAndAWrappedClock) {
 // A ground truth on its own clock 0.7 s off, declared (wrongly) on imu0's: the scores would be
 // those of a wrong clock, and the self-check must say so instead of reporting them.
 TEST(EvaluateEndToEnd, GroundTruthOnAWrongClockIsRefusedBySelfCheck) {
-  const fs::path root = fs::temp_directory_path() / "bacsim_test_evaluate_e2e_wrong_clock";
+  const fs::path root = bacsim::testutil::TempPath("bacsim_test_evaluate_e2e_wrong_clock");
   fs::remove_all(root);
   Shape s = Named("wrong_clock");
   s.truth_offset_s = 0.7;

@@ -6,6 +6,7 @@
 
 #include "bacsim/runner/runner.h"
 #include "bacsim/scenario/scenario.h"
+#include "common/temp_path.h"
 
 namespace bsc = bacsim::scenario;
 namespace brn = bacsim::runner;
@@ -39,7 +40,7 @@ bsc::Scenario WithImus(int n) {
 TEST(ImuCount, TwoAndSixteenImusRunEndToEnd) {
   for (int n : {2, 16}) {
     const bsc::Scenario s = WithImus(n);
-    const fs::path out = fs::temp_directory_path() / ("bacsim_test_imus_" + std::to_string(n));
+    const fs::path out = bacsim::testutil::TempPath("bacsim_test_imus_" + std::to_string(n));
     fs::remove_all(out);
     brn::RunOptions o;
     o.out_dir = out.string();

@@ -20,6 +20,7 @@
 #include "bacsim/scenario/scenario.h"
 #include "bacsim/sim/rig_model.h"
 #include "bacsim/sim/tag_board.h"
+#include "common/temp_path.h"
 
 namespace bsc = bacsim::scenario;
 namespace fs = std::filesystem;
@@ -72,7 +73,7 @@ TEST(SimulateSameTrack, SimulateWritesTheRunnersTracks) {
   sc.protocol.aided_s = 2.0;
   sc.protocol.open_loop_s = 1.0;
   sc.protocol.calibration_s = 6.0;
-  const fs::path dir = fs::temp_directory_path() / "bacsim_test_simulate_same_track";
+  const fs::path dir = bacsim::testutil::TempPath("bacsim_test_simulate_same_track");
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string yaml = (dir / "short.yaml").string();

@@ -16,6 +16,7 @@
 #include "bacsim/runner/truth_cache.h"
 #include "bacsim/noise/gyro_simulator.h"
 #include "bacsim/sim/driver.h"
+#include "common/temp_path.h"
 
 namespace bsc = bacsim::scenario;
 namespace brs = bacsim::results;
@@ -85,7 +86,7 @@ TEST(TruthCache, RoundTripIsExactAndMeasuringCachedTruthEqualsMeasuringDuringThe
   for (int j = 0; j < truth.track.NumFrames(); ++j) {
     truth.cov.push_back(Eigen::Matrix3d::NullaryExpr([&] { return n(rng); }));
   }
-  const fs::path file = fs::temp_directory_path() / "bacsim_truth_cache_roundtrip" / "track_0003.bin";
+  const fs::path file = bacsim::testutil::TempPath("bacsim_truth_cache_roundtrip") / "track_0003.bin";
   fs::remove_all(file.parent_path());
   const std::string key = Key(f.scenario);
   brn::WriteCachedTruth(file.string(), key, truth);
@@ -205,11 +206,11 @@ TEST(TruthCacheOption, BadValuesAreRefusedBeforeAnyWork) {
   EXPECT_NE(brn::TruthCacheProblem("").find("must be a folder or 'off'"), std::string::npos);
   for (const char* v : {"OFF", "Off", "none", "no", "false", "0", "disabled"})
     EXPECT_NE(brn::TruthCacheProblem(v).find("write 'off'"), std::string::npos) << v;
-  const fs::path file = fs::temp_directory_path() / "bacsim_test_truth_option_file";
+  const fs::path file = bacsim::testutil::TempPath("bacsim_test_truth_option_file");
   bacsim::core::WriteAtomically(file.string(), "x\n");
   EXPECT_NE(brn::TruthCacheProblem(file.string()).find("exists and is not a folder"), std::string::npos);
 
-  const fs::path out = fs::temp_directory_path() / "bacsim_test_truth_option_refused";
+  const fs::path out = bacsim::testutil::TempPath("bacsim_test_truth_option_refused");
   fs::remove_all(out);
   brn::RunOptions o;
   o.out_dir = out.string();

@@ -12,6 +12,7 @@
 #include "bacsim/runner/runner.h"
 #include "bacsim/scenario/scenario.h"
 #include "bacsim/core/text_io.h"
+#include "common/temp_path.h"
 #include "bacsim/runner/truth_cache.h"  // kTruthCacheOff
 
 namespace bsc = bacsim::scenario;
@@ -30,7 +31,7 @@ bsc::Scenario Short() {
 }
 
 fs::path Fresh(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("bacsim_test_truth_" + name);
+  const fs::path d = bacsim::testutil::TempPath("bacsim_test_truth_" + name);
   fs::remove_all(d);
   return d;
 }

@@ -12,6 +12,7 @@
 #include "bacsim/scenario/static_noise.h"
 #include "bacsim/noise/allan.h"
 #include "common/message_of.h"
+#include "common/temp_path.h"
 
 namespace bsc = bacsim::scenario;
 using Vec3 = Eigen::Vector3d;
@@ -20,7 +21,12 @@ namespace {
 
 const char* kShipped[] = {"paper", "white", "fast-systematic", "failing-axis", "paper-2imu"};
 
-std::string TempPath(const std::string& name) { return ::testing::TempDir() + "/bacsim_scenario_" + name; }
+// In a folder of this process's own, under the names the messages are checked with.
+std::string TempPath(const std::string& name) {
+  const std::filesystem::path dir = bacsim::testutil::TempPath("bacsim_scenario");
+  std::filesystem::create_directories(dir);
+  return (dir / ("bacsim_scenario_" + name)).string();
+}
 
 std::string WriteFile(const std::string& name, const std::string& text) {
   const std::string path = TempPath(name);

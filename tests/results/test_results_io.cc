@@ -14,6 +14,7 @@
 #include "bacsim/results/results.h"
 #include "bacsim/core/text_io.h"
 #include "synthetic.h"
+#include "common/temp_path.h"
 
 namespace bacsim::results {
 namespace {
@@ -23,8 +24,8 @@ namespace fs = std::filesystem;
 class ResultsIoTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("bacsim_results_io_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir_ = testutil::TempPath("bacsim_results_io_" +
+                              std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

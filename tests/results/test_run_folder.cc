@@ -9,6 +9,7 @@
 
 #include "bacsim/core/parallel_for.h"
 #include "bacsim/results/run_folder.h"
+#include "common/temp_path.h"
 
 namespace brs = bacsim::results;
 namespace bc = bacsim::core;
@@ -51,7 +52,7 @@ TEST(Shard, BadSpecsNameTheOptionAndTheRule) {
 }
 
 TEST(FileLock, IsExclusiveUntilReleased) {
-  const fs::path d = fs::temp_directory_path() / "bacsim_test_file_lock";
+  const fs::path d = bacsim::testutil::TempPath("bacsim_test_file_lock");
   fs::create_directories(d);
   const std::string path = (d / "x.lock").string();
   {

@@ -12,6 +12,7 @@
 
 #include "bacsim/results/results.h"
 #include "bacsim/scenario/scenario.h"
+#include "common/temp_path.h"
 
 namespace bacsim::results {
 namespace {
@@ -19,7 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string Temp(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / "bacsim_test_stage_b_fit";
+  const fs::path dir = testutil::TempPath("bacsim_test_stage_b_fit");
   fs::create_directories(dir);
   return (dir / name).string();
 }

@@ -11,6 +11,7 @@
 #include "bacsim/sim/mujoco_model.h"
 #include "bacsim/sim/rig_model.h"
 #include "mujoco_fixture.h"
+#include "common/temp_path.h"
 
 namespace bacsim::sim {
 namespace {
@@ -120,7 +121,7 @@ TEST_F(MujocoTest, MissingAndMalformedModelFiles) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/rig.xml"), std::string::npos) << e.what();
   }
-  const std::string path = ::testing::TempDir() + "/bacsim_bad_model.xml";
+  const std::string path = testutil::TempPath("bacsim_bad_model.xml").string();
   std::ofstream(path) << "<mujoco><worldbody><body name='a'><joint type='hinge'/></body>"
                          "<body name='a'/></worldbody></mujoco>";
   try {

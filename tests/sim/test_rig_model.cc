@@ -15,6 +15,7 @@
 #include "bacsim/sim/rig_model.h"
 #include "mujoco_fixture.h"
 #include "common/message_of.h"
+#include "common/temp_path.h"
 
 namespace bacsim::sim {
 namespace {
@@ -35,7 +36,7 @@ std::string Slurp(const std::string& path) {
 
 // A copy of the shipped model (with its texture) in a fresh folder, `edit` applied to its text.
 std::string EditedModel(const std::string& name, const std::function<void(std::string*)>& edit) {
-  const fs::path dir = fs::temp_directory_path() / ("bacsim_rig_model_" + name);
+  const fs::path dir = testutil::TempPath("bacsim_rig_model_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path shipped(ModelsDir());
@@ -91,7 +92,7 @@ TEST_F(MujocoTest, ShippedModelIsThePaperRigWithSixteenSites) {
   const int face = mj.Id(mjOBJ_GEOM, kScreenGeom);
   EXPECT_NEAR(2.0 * m->geom_size[3 * face], board.width_m, 1e-12);
   EXPECT_NEAR(2.0 * m->geom_size[3 * face + 1], board.height_m, 1e-12);
-  const std::string png = (fs::temp_directory_path() / "bacsim_default_board.png").string();
+  const std::string png = testutil::TempPath("bacsim_default_board.png").string();
   WriteTagBoardPng(board, 8, png);
   EXPECT_EQ(Slurp(png), Slurp((fs::path(ModelsDir()) / kScreenTextureFile).string()))
       << "models/tag_board.png is not the default board: regenerate it with WriteTagBoardPng";
@@ -152,7 +153,7 @@ TEST_F(MujocoTest, ScreenTextureIsTheScenariosBoard) {
   RigSpec rig = DefaultRigSpec();
   rig.screen = sp;
   const TagBoard board = MakeTagBoard(sp);
-  const ScreenModel screen = MakeScreenModel(board, (fs::temp_directory_path() / "bacsim_board_3x4.png").string(), 8);
+  const ScreenModel screen = MakeScreenModel(board, testutil::TempPath("bacsim_board_3x4.png").string(), 8);
   MujocoModel mj = LoadRigModel(rig, screen);
   MujocoModel shipped = MujocoModel::FromFile(RigModelFile());
   const int tex = mj.Id(mjOBJ_TEXTURE, kScreenTexture);

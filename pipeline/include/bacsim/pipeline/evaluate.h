@@ -55,6 +55,7 @@
 #include "bacsim/pipeline/fuse.h"
 #include "bacsim/results/results.h"
 #include "bacsim/fusion/calibration.h"
+#include "bacsim/data/dataset.h"
 #include "bacsim/data/recording.h"
 #include "bacsim/data/recording_source.h"
 #include "bacsim/data/time_sync.h"
@@ -246,6 +247,10 @@ RecordingCalibration CalibrateRecording(const std::string& dataset_dir, const Ev
 // (+ its bias CSV) at calib_path, Kalibr's results layout at <stem>-imu.yaml beside it.
 void WriteRecordingCalibration(const data::Recording& rec, const SyncedRecording& synced,
                                const fusion::StageAResult& stage_a, const std::string& calib_path);
+// Kalibr's view of stage A on a simulated dataset, <stem>-imu.yaml and <stem>-camchain-imucam.yaml:
+// the densities, C, bias and R_m_i stage A found; rates, accelerometer densities and positions
+// from the dataset; the camera's offset as the dataset states it (stage A does not estimate it).
+void WriteDatasetKalibrView(const data::Dataset& data, const fusion::StageAResult& stage_a, const std::string& stem);
 
 // Everything is computed before the first file is written to out_dir; bad input throws
 // std::invalid_argument / std::runtime_error naming what is wrong and leaves out_dir untouched.

@@ -3,11 +3,13 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "bacsim/data/dataset.h"
 #include "bacsim/fusion/calibration.h"
 #include "bacsim/fusion/protocol_defaults.h"
 #include "bacsim/fusion/track_fusion.h"
+#include "bacsim/pipeline/fuse.h"
 
 namespace bacsim::pipeline {
 
@@ -29,5 +31,12 @@ struct FuseOptions {
 // period.
 fusion::TrackFusionResult FuseDataset(const data::Dataset& dataset, const fusion::StageAResult& calib,
                                       const FuseOptions& options);
+
+// The self-check of a fused dataset: evaluate's (evaluate.h, CheckScores) on its one window,
+// judged against the sigma stage B weighed the frames by (the fixed one under `fixed`, as
+// FuseDataset weighs them; else the stated median) and the calibration's noisiest IMU. The
+// reasons the scores cannot be right; empty: they can.
+std::vector<std::string> SelfCheckFusedDataset(const data::Dataset& dataset, const fusion::StageAResult& calib,
+                                               const FuseOptions& options, const ScoredTrack& scored);
 
 }  // namespace bacsim::pipeline
