@@ -7,14 +7,25 @@
 // against the exact projection, and the share of that error the pose cannot absorb (each tag's
 // corners moved along their own diagonals, out of or into the tag: a tag drawn larger or smaller).
 //
-// usage: bench_frame_nees [SCENARIO=paper] [SECONDS=60] [SEED=scenario seed]
+// Each frame's detections are also solved again under each frame covariance model
+// (BoardPoseParams::covariance; the pose is the same, only the covariance differs): their mean,
+// median and mean by quintile of the true angular rate.
+//
+// usage: bench_frame_nees [SCENARIO=paper] [SECONDS=60] [SEED=scenario seed] [MOTION=track|calibration]
+//                        [CSV]
+// CSV: one row per measured frame: index, each model's NEES (in the order printed), the true rate
+// [rad/s], tags used, rotation error [rad], tracked (1) or detected, mipmaps off this frame (1),
+// camera distance from the board's origin [m], the view's tilt [rad].
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
+
+#include <Eigen/Cholesky>
 
 #include "bacsim/core/quantile.h"
 #include "bacsim/runner/runner.h"
@@ -28,6 +39,140 @@
 namespace {
 
 using namespace bacsim;  // NOLINT: bench-local shorthand
+
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+using Mat26 = Eigen::Matrix<double, 2, 6>;
+
+// The joint solve's linearisation at its solution, four points a used tag: the Jacobian of each
+// corner's residual (projection minus detection) in the left perturbation of R_m_w and t_m (the
+// solver's; its covariance is R_w_m's right one), the residual, and the unit image direction from
+// the tag's projected centre to the projected corner (a dilation's direction).
+struct FramePoints {
+  std::vector<Mat26> J;
+  std::vector<Eigen::Vector2d> e, dir;
+  Mat6 JtJ = Mat6::Zero();
+  double ssr = 0.0;
+  int tags = 0;
+};
+
+FramePoints Linearise(const sim::TagBoard& board, const sim::Intrinsics& k, const sim::BoardPose& pose,
+                      const std::vector<sim::TagDetection>& dets) {
+  FramePoints fp;
+  const Eigen::Matrix3d R_m_w = pose.R_w_m.transpose();
+  const Eigen::Vector3d t_m = -R_m_w * pose.p_w_m;
+  for (const sim::TagDetection& det : dets) {
+    if (std::find(pose.tag_ids.begin(), pose.tag_ids.end(), det.id) == pose.tag_ids.end()) continue;
+    const int j = static_cast<int>(std::find(board.ids.begin(), board.ids.end(), det.id) - board.ids.begin());
+    const auto cw = board.CornersW(j);
+    Eigen::Vector2d uv[4], c = Eigen::Vector2d::Zero();
+    for (int q = 0; q < 4; ++q) {
+      const Eigen::Vector3d Xc = R_m_w * cw[q] + t_m;
+      uv[q] = Eigen::Vector2d(k.fx_px * Xc.x() / Xc.z() + k.cx_px, k.fy_px * Xc.y() / Xc.z() + k.cy_px);
+      c += uv[q] / 4.0;
+    }
+    for (int q = 0; q < 4; ++q) {
+      const Eigen::Vector3d RX = R_m_w * cw[q], Xc = RX + t_m;
+      const double iz = 1.0 / Xc.z();
+      Eigen::Matrix<double, 2, 3> J_e_Xc;
+      J_e_Xc << k.fx_px * iz, 0.0, -k.fx_px * Xc.x() * iz * iz, 0.0, k.fy_px * iz, -k.fy_px * Xc.y() * iz * iz;
+      Mat26 J;
+      J.leftCols<3>() = -J_e_Xc * core::Hat(RX);
+      J.rightCols<3>() = J_e_Xc;
+      fp.J.push_back(J);
+      fp.e.push_back(uv[q] - det.corners_px[q]);
+      fp.dir.push_back((uv[q] - c).normalized());
+      fp.JtJ += J.transpose() * J;
+      fp.ssr += fp.e.back().squaredNorm();
+    }
+    ++fp.tags;
+  }
+  return fp;
+}
+
+// The solver's own model: sigma^2 [(J^T J)^-1]_rot, sigma^2 = max(factor SSR / (2n - 6), floor^2).
+Eigen::Matrix3d ResidualCov(const FramePoints& fp, double factor, double floor_px) {
+  const double dof = std::max(1, 2 * static_cast<int>(fp.e.size()) - 6);
+  const double sigma2 = std::max(factor * fp.ssr / dof, floor_px * floor_px);
+  return (sigma2 * fp.JtJ.ldlt().solve(Mat6::Identity())).topLeftCorner<3, 3>();
+}
+
+// One nuisance dilation per tag (its corners moved by delta_t along dir): the corner noise from the
+// residual left after fitting pose and dilations (2n - 6 - m dof). marginal: the augmented normal
+// matrix's pose block (the dilations marginalised: the covariance of the estimate that fits
+// them); otherwise the plain estimate's with the dilations random, their variance from the
+// fitted ones: (J^T J)^-1 (sigma^2 J^T J + sigma_d^2 J^T D D^T J) (J^T J)^-1.
+Eigen::Matrix3d DilationCov(const FramePoints& fp, double factor, double floor_px, bool marginal) {
+  const int n = static_cast<int>(fp.e.size()), m = fp.tags, q = 6 + m;
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(q, q);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(q);
+  N.topLeftCorner<6, 6>() = fp.JtJ;
+  for (int i = 0; i < n; ++i) {
+    const int t = 6 + i / 4;
+    N.block<6, 1>(0, t) += fp.J[i].transpose() * fp.dir[i];
+    N(t, t) += 1.0;
+    g.head<6>() += fp.J[i].transpose() * fp.e[i];
+    g(t) += fp.dir[i].dot(fp.e[i]);
+  }
+  N.bottomLeftCorner(m, 6) = N.topRightCorner(6, m).transpose();
+  const Eigen::MatrixXd Ninv = N.ldlt().solve(Eigen::MatrixXd::Identity(q, q));
+  const double ssr_left = std::max(0.0, fp.ssr - g.dot(Ninv * g));
+  const double sigma2 = std::max(factor * ssr_left / std::max(1, 2 * n - 6 - m), floor_px * floor_px);
+  if (marginal) return sigma2 * Ninv.topLeftCorner<3, 3>();
+  const Eigen::VectorXd delta = Ninv * g;
+  const double sigma2_d =
+      std::max(0.0, (delta.tail(m).squaredNorm() - sigma2 * Ninv.bottomRightCorner(m, m).trace()) / m);
+  const Eigen::MatrixXd JtD = N.topRightCorner(6, m);
+  const Mat6 H = fp.JtJ.ldlt().solve(Mat6::Identity());
+  return (H * (sigma2 * fp.JtJ + sigma2_d * JtD * JtD.transpose()) * H).topLeftCorner<3, 3>();
+}
+
+// One corner variance per tag from its own residual (8 values less its leverage), the plain
+// estimate's covariance (J^T J)^-1 (sum_t sigma_t^2 J_t^T J_t) (J^T J)^-1.
+Eigen::Matrix3d PerTagCov(const FramePoints& fp, double factor, double floor_px) {
+  const Mat6 H = fp.JtJ.ldlt().solve(Mat6::Identity());
+  Mat6 meat = Mat6::Zero();
+  for (int t = 0; t < fp.tags; ++t) {
+    Mat6 JtJ_t = Mat6::Zero();
+    double ss = 0.0;
+    for (int i = 4 * t; i < 4 * t + 4; ++i) JtJ_t += fp.J[i].transpose() * fp.J[i], ss += fp.e[i].squaredNorm();
+    const double leverage = (H * JtJ_t).trace();
+    meat += std::max(factor * ss / std::max(1.0, 8.0 - leverage), floor_px * floor_px) * JtJ_t;
+  }
+  return (H * meat * H).topLeftCorner<3, 3>();
+}
+
+// One frame covariance model and each measured frame's (rate, NEES).
+struct Variant {
+  const char* name;
+  std::function<Eigen::Matrix3d(const FramePoints&)> cov;
+  std::vector<std::pair<double, double>> rate_nees;
+};
+
+std::vector<Variant> MakeVariants(const sim::BoardPoseParams& bp) {
+  const double f0 = bp.residual_variance_factor, fl = bp.min_sigma_px;
+  std::vector<Variant> v;
+  v.push_back({"residual (stated)", [=](const FramePoints& fp) { return ResidualCov(fp, f0, fl); }, {}});
+  v.push_back({"residual x1", [=](const FramePoints& fp) { return ResidualCov(fp, 1.0, fl); }, {}});
+  v.push_back({"dilation x1", [=](const FramePoints& fp) { return DilationCov(fp, 1.0, fl, true); }, {}});
+  v.push_back({"dilation-random x1", [=](const FramePoints& fp) { return DilationCov(fp, 1.0, fl, false); }, {}});
+  v.push_back({"per-tag x1", [=](const FramePoints& fp) { return PerTagCov(fp, 1.0, fl); }, {}});
+  return v;
+}
+
+void PrintVariant(Variant& v) {
+  std::vector<double> nees;
+  double mean = 0.0;
+  for (const auto& rn : v.rate_nees) nees.push_back(rn.second), mean += rn.second / v.rate_nees.size();
+  std::sort(v.rate_nees.begin(), v.rate_nees.end());
+  std::printf("  %-20s mean %.3f median %.3f  by rate quintile:", v.name, mean, core::UpperMedian(nees));
+  for (int q = 0; q < 5; ++q) {
+    const size_t b = v.rate_nees.size() * q / 5, e = v.rate_nees.size() * (q + 1) / 5;
+    double m = 0.0;
+    for (size_t i = b; i < e; ++i) m += v.rate_nees[i].second / static_cast<double>(e - b);
+    std::printf(" [%.2f..%.2f] %.2f", v.rate_nees[b].first, v.rate_nees[e - 1].first, m);
+  }
+  std::printf("\n");
+}
 
 }  // namespace
 
@@ -51,20 +196,52 @@ int main(int argc, char** argv) {
   sim::SimOptions opt;
   opt.duration_s = seconds;
   opt.imu_rate_hz = sc.imu_rate_hz;
-  const sim::Motion motion =
-      sim::MakeMotion(sc.motion, sc.screen.distance_m, seconds, sim::TrackStreamSeed(seed, 0, sim::kMotionStream));
+  const bool calibration = argc > 4 && std::string(argv[4]) == "calibration";
+  const sim::Motion motion = sim::MakeMotion(calibration ? sc.calibration_motion : sc.motion, sc.screen.distance_m,
+                                             seconds, sim::TrackStreamSeed(seed, 0, sim::kMotionStream));
+  std::vector<Variant> variants = MakeVariants(camera.params().pose);
+  FILE* csv = argc > 5 ? std::fopen(argv[5], "w") : nullptr;  // CSV: one row per measured frame
+  uint64_t no_mip_before = 0;
+  double max_stated_diff = 0.0;  // the bench's own "residual (stated)" against the solver's cov_rot
+  Eigen::Matrix3d R_prev = Eigen::Matrix3d::Identity();
+  double t_prev = 0.0;
   camera.Reset(sim::TrackStreamSeed(seed, 0, noise::kCameraStream));
 
   std::vector<double> nees_resid;  // NEES had the covariance used the residual variance, unfloored
   std::vector<double> nees, sigma_stated, sigma_eff2, rms_fit, err_true, dil_share_res, dil_share_true, ang;
   const sim::CameraHook hook = [&](const sim::CameraFrame& f) {
     sim::CameraReading r;
+    struct Keep {  // the true pose of this frame for the next one's rate
+      const sim::CameraFrame& f;
+      Eigen::Matrix3d& R;
+      double& t;
+      ~Keep() { R = f.R_w_m, t = f.t_exposure_s; }
+    } keep{f, R_prev, t_prev};
     const auto pose = camera.Measure(f.data, f.t_exposure_s, static_cast<uint64_t>(f.index));
     if (!pose) return r;
     r.valid = true;
     r.R_w_m = pose->R_w_m;
     const core::Vec3 d = core::Log(f.R_w_m.transpose() * pose->R_w_m);
     const double e = d.dot(pose->cov_rot.ldlt().solve(d));
+    if (csv) std::fprintf(csv, "%d", f.index);
+    // The true angular rate over the frame interval before this one (rendered frames are periodic).
+    const double rate =
+        f.index == 0 ? 0.0 : core::Log(R_prev.transpose() * f.R_w_m).norm() / std::max(1e-9, f.t_exposure_s - t_prev);
+    const FramePoints fp = Linearise(board, k, *pose, camera.last_detections());
+    for (Variant& v : variants) {
+      const double nees_v = d.dot(v.cov(fp).ldlt().solve(d));
+      v.rate_nees.push_back({rate, nees_v});
+      if (&v == &variants[0]) max_stated_diff = std::max(max_stated_diff, std::abs(nees_v - e) / e);
+      if (csv) std::fprintf(csv, ",%.6g", nees_v);
+    }
+    if (csv) {
+      const uint64_t no_mip = camera.frames_without_mipmaps();
+      // The view's tilt: the angle between the camera's axis and the board's normal.
+      const double tilt = std::acos(std::min(1.0, std::abs(f.R_w_m(2, 2))));
+      std::fprintf(csv, ",%.6g,%d,%.6g,%d,%d,%.4f,%.4f\n", rate, pose->n_tags, d.norm(), camera.last_tracked() ? 1 : 0,
+                   no_mip != no_mip_before ? 1 : 0, f.p_w_m.norm(), tilt);
+      no_mip_before = no_mip;
+    }
     nees.push_back(e);
     ang.push_back(d.norm());
     const int n_pts = 4 * pose->n_tags;
@@ -110,8 +287,8 @@ int main(int argc, char** argv) {
   simulator.Simulate(motion, opt, seed, 0, hook);
   double mean_nees = 0.0, mean_eff2 = 0.0;
   for (size_t i = 0; i < nees.size(); ++i) mean_nees += nees[i] / nees.size(), mean_eff2 += sigma_eff2[i] / nees.size();
-  std::printf("scenario %s, seed %llu, %.0f s rendered track, %zu frames measured\n", name.c_str(),
-              static_cast<unsigned long long>(seed), seconds, nees.size());
+  std::printf("scenario %s, seed %llu, %.0f s rendered %s track, %zu frames measured\n", name.c_str(),
+              static_cast<unsigned long long>(seed), seconds, calibration ? "calibration" : "track", nees.size());
   std::printf("  frame NEES (rotation, 3 dof): mean %.3f, median %.3f (expected 3, 2.37)\n", mean_nees,
               core::UpperMedian(nees));
   double mean_resid = 0.0;
@@ -125,5 +302,10 @@ int main(int argc, char** argv) {
               core::UpperMedian(rms_fit), core::UpperMedian(err_true));
   std::printf("  tag-dilation share of the squared corner error: residual %.3f, against exact %.3f (median)\n",
               core::UpperMedian(dil_share_res), core::UpperMedian(dil_share_true));
+  std::printf("  frame covariance models (same poses; NEES 3 expected; rate in rad/s):\n");
+  for (Variant& v : variants) PrintVariant(v);
+  std::printf("  (\"residual (stated)\" recomputed here: largest relative NEES difference to the solver's %.1e)\n",
+              max_stated_diff);
+  if (csv) std::fclose(csv);
   return 0;
 }
