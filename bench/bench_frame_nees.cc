@@ -14,8 +14,9 @@
 // usage: bench_frame_nees [SCENARIO=paper] [SECONDS=60] [SEED=scenario seed] [MOTION=track|calibration]
 //                        [CSV]
 // CSV: one row per measured frame: index, each model's NEES (in the order printed), the true rate
-// [rad/s], tags used, rotation error [rad], tracked (1) or detected, mipmaps off this frame (1),
-// camera distance from the board's origin [m], the view's tilt [rad].
+// [rad/s], tags used, rotation error d [rad] (3 values, {M}), tracked (1) or detected, mipmaps off this frame (1),
+// camera distance from the board's origin [m], the view's tilt [rad], the tag edges' mean angle to
+// the nearest pixel axis [deg].
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -49,10 +50,11 @@ using Mat26 = Eigen::Matrix<double, 2, 6>;
 // the tag's projected centre to the projected corner (a dilation's direction).
 struct FramePoints {
   std::vector<Mat26> J;
-  std::vector<Eigen::Vector2d> e, dir;
+  std::vector<Eigen::Vector2d> e, dir, uv;
   Mat6 JtJ = Mat6::Zero();
   double ssr = 0.0;
   int tags = 0;
+  double edge_axis_deg = 0.0;  // [deg] mean angle of the projected tag edges to the nearest pixel axis
 };
 
 FramePoints Linearise(const sim::TagBoard& board, const sim::Intrinsics& k, const sim::BoardPose& pose,
@@ -71,6 +73,11 @@ FramePoints Linearise(const sim::TagBoard& board, const sim::Intrinsics& k, cons
       c += uv[q] / 4.0;
     }
     for (int q = 0; q < 4; ++q) {
+      const Eigen::Vector2d edge = uv[(q + 1) % 4] - uv[q];
+      const double a = std::fmod(std::abs(std::atan2(edge.y(), edge.x())) * 180.0 / M_PI, 90.0);
+      fp.edge_axis_deg += std::min(a, 90.0 - a) / (4.0 * pose.tag_ids.size());
+    }
+    for (int q = 0; q < 4; ++q) {
       const Eigen::Vector3d RX = R_m_w * cw[q], Xc = RX + t_m;
       const double iz = 1.0 / Xc.z();
       Eigen::Matrix<double, 2, 3> J_e_Xc;
@@ -81,6 +88,7 @@ FramePoints Linearise(const sim::TagBoard& board, const sim::Intrinsics& k, cons
       fp.J.push_back(J);
       fp.e.push_back(uv[q] - det.corners_px[q]);
       fp.dir.push_back((uv[q] - c).normalized());
+      fp.uv.push_back(uv[q]);
       fp.JtJ += J.transpose() * J;
       fp.ssr += fp.e.back().squaredNorm();
     }
@@ -141,6 +149,72 @@ Eigen::Matrix3d PerTagCov(const FramePoints& fp, double factor, double floor_px)
   return (H * meat * H).topLeftCorner<3, 3>();
 }
 
+// A tag's 8 corner coordinates as functions of its 4 border lines (line q through corners q and
+// q + 1): columns 0-3 each line's offset along its normal, columns 4-7 each line's turn about its
+// midpoint, by its ends moving +-1 px along the normal; from the projected corners.
+Eigen::Matrix<double, 8, 8> LineModes(const Eigen::Vector2d* uv) {
+  auto corners = [&](const Eigen::Matrix<double, 8, 1>& x) {
+    Eigen::Vector2d p[4], t[4];  // a point and the direction of each line
+    for (int q = 0; q < 4; ++q) {
+      const Eigen::Vector2d a = uv[q], b = uv[(q + 1) % 4], mid = 0.5 * (a + b);
+      const Eigen::Vector2d dir = (b - a).normalized(), nrm(-dir.y(), dir.x());
+      const double half = 0.5 * (b - a).norm();
+      p[q] = mid + x(q) * nrm;
+      t[q] = (dir * half + x(4 + q) * nrm).normalized();
+    }
+    Eigen::Matrix<double, 8, 1> c;
+    for (int q = 0; q < 4; ++q) {  // corner q: lines q - 1 and q
+      const int r = (q + 3) % 4;
+      Eigen::Matrix2d A;
+      A << t[r], -t[q];
+      const Eigen::Vector2d st = A.colPivHouseholderQr().solve(p[q] - p[r]);
+      c.segment<2>(2 * q) = p[r] + st(0) * t[r];
+    }
+    return c;
+  };
+  Eigen::Matrix<double, 8, 8> B;
+  const double h = 1e-4;
+  for (int k = 0; k < 8; ++k) {
+    Eigen::Matrix<double, 8, 1> x = Eigen::Matrix<double, 8, 1>::Zero();
+    x(k) = h;
+    const Eigen::Matrix<double, 8, 1> up = corners(x);
+    x(k) = -h;
+    B.col(k) = (up - corners(x)) / (2.0 * h);
+  }
+  return B;
+}
+
+// The corner errors as those of the tags' border lines: each line's offset (variance s_o^2) and
+// turn (s_a^2) independent. Both variances from the residual by moments: the residual split per tag
+// into the lines' offset and turn coefficients, E[r^T W r] = s_o^2 tr(W M S_o M) + s_a^2 tr(W M S_a M)
+// with M = I - J (J^T J)^-1 J^T; the plain estimate's covariance (J^T J)^-1 J^T S J (J^T J)^-1.
+Eigen::Matrix3d LineCov(const FramePoints& fp, double factor, double floor_px) {
+  const int n2 = 2 * static_cast<int>(fp.e.size());
+  Eigen::MatrixXd J(n2, 6), So = Eigen::MatrixXd::Zero(n2, n2), Sa = So, Wo = So, Wa = So;
+  Eigen::VectorXd r(n2);
+  for (size_t i = 0; i < fp.e.size(); ++i) J.middleRows<2>(2 * i) = fp.J[i], r.segment<2>(2 * i) = fp.e[i];
+  for (int t = 0; t < fp.tags; ++t) {
+    const Eigen::Matrix<double, 8, 8> B = LineModes(&fp.uv[4 * t]);
+    const Eigen::Matrix<double, 8, 8> G = B.inverse();  // corner coordinates to line coefficients
+    So.block<8, 8>(8 * t, 8 * t) = B.leftCols<4>() * B.leftCols<4>().transpose();
+    Sa.block<8, 8>(8 * t, 8 * t) = B.rightCols<4>() * B.rightCols<4>().transpose();
+    Wo.block<8, 8>(8 * t, 8 * t) = G.topRows<4>().transpose() * G.topRows<4>();
+    Wa.block<8, 8>(8 * t, 8 * t) = G.bottomRows<4>().transpose() * G.bottomRows<4>();
+  }
+  const Mat6 H = fp.JtJ.ldlt().solve(Mat6::Identity());
+  const Eigen::MatrixXd M = Eigen::MatrixXd::Identity(n2, n2) - J * H * J.transpose();
+  const Eigen::MatrixXd MoM = M * So * M, MaM = M * Sa * M;
+  Eigen::Matrix2d A;
+  A << (Wo * MoM).trace(), (Wo * MaM).trace(), (Wa * MoM).trace(), (Wa * MaM).trace();
+  const Eigen::Vector2d q(r.dot(Wo * r), r.dot(Wa * r));
+  Eigen::Vector2d s2 = A.colPivHouseholderQr().solve(q);
+  if (s2(0) < 0.0) s2 << 0.0, q(1) / A(1, 1);  // one variance alone where the pair is not positive
+  if (s2(1) < 0.0) s2 << q(0) / A(0, 0), 0.0;
+  s2 = (factor * s2).cwiseMax(floor_px * floor_px);
+  const Mat6 cov = H * J.transpose() * (s2(0) * So + s2(1) * Sa) * J * H;
+  return cov.topLeftCorner<3, 3>();
+}
+
 // One frame covariance model and each measured frame's (rate, NEES).
 struct Variant {
   const char* name;
@@ -156,6 +230,7 @@ std::vector<Variant> MakeVariants(const sim::BoardPoseParams& bp) {
   v.push_back({"dilation x1", [=](const FramePoints& fp) { return DilationCov(fp, 1.0, fl, true); }, {}});
   v.push_back({"dilation-random x1", [=](const FramePoints& fp) { return DilationCov(fp, 1.0, fl, false); }, {}});
   v.push_back({"per-tag x1", [=](const FramePoints& fp) { return PerTagCov(fp, 1.0, fl); }, {}});
+  v.push_back({"border lines x1", [=](const FramePoints& fp) { return LineCov(fp, 1.0, fl); }, {}});
   return v;
 }
 
@@ -238,8 +313,9 @@ int main(int argc, char** argv) {
       const uint64_t no_mip = camera.frames_without_mipmaps();
       // The view's tilt: the angle between the camera's axis and the board's normal.
       const double tilt = std::acos(std::min(1.0, std::abs(f.R_w_m(2, 2))));
-      std::fprintf(csv, ",%.6g,%d,%.6g,%d,%d,%.4f,%.4f\n", rate, pose->n_tags, d.norm(), camera.last_tracked() ? 1 : 0,
-                   no_mip != no_mip_before ? 1 : 0, f.p_w_m.norm(), tilt);
+      std::fprintf(csv, ",%.6g,%d,%.6g,%.6g,%.6g,%d,%d,%.4f,%.4f,%.4f\n", rate, pose->n_tags, d.x(), d.y(), d.z(),
+                   camera.last_tracked() ? 1 : 0, no_mip != no_mip_before ? 1 : 0, f.p_w_m.norm(), tilt,
+                   fp.edge_axis_deg);
       no_mip_before = no_mip;
     }
     nees.push_back(e);
