@@ -7,9 +7,11 @@
 // against the exact projection, and the share of that error the pose cannot absorb (each tag's
 // corners moved along their own diagonals, out of or into the tag: a tag drawn larger or smaller).
 //
-// Each frame's detections are also solved again under each frame covariance model
-// (BoardPoseParams::covariance; the pose is the same, only the covariance differs): their mean,
-// median and mean by quintile of the true angular rate.
+// Each frame's covariance is also recomputed here, at the solver's pose from its detections, under
+// other corner models (the pose is the same, only the covariance differs): the residual's
+// (FrameCovariance::kResidual) with factor 1 and 0.54, one nuisance dilation per tag (marginalised,
+// or random), one variance per tag, and the border lines' (kBorderLines, as the solver's default):
+// each one's NEES mean, median and mean by quintile of the true angular rate.
 //
 // usage: bench_frame_nees [SCENARIO=paper] [SECONDS=60] [SEED=scenario seed] [MOTION=track|calibration]
 //                        [CSV]
@@ -223,10 +225,11 @@ struct Variant {
 };
 
 std::vector<Variant> MakeVariants(const sim::BoardPoseParams& bp) {
-  const double f0 = bp.residual_variance_factor, fl = bp.min_sigma_px;
+  const double fl = bp.min_sigma_px;
   std::vector<Variant> v;
-  v.push_back({"residual (stated)", [=](const FramePoints& fp) { return ResidualCov(fp, f0, fl); }, {}});
+  v.push_back({"stated (the solver's)", nullptr, {}});
   v.push_back({"residual x1", [=](const FramePoints& fp) { return ResidualCov(fp, 1.0, fl); }, {}});
+  v.push_back({"residual x0.54", [=](const FramePoints& fp) { return ResidualCov(fp, 0.54, fl); }, {}});
   v.push_back({"dilation x1", [=](const FramePoints& fp) { return DilationCov(fp, 1.0, fl, true); }, {}});
   v.push_back({"dilation-random x1", [=](const FramePoints& fp) { return DilationCov(fp, 1.0, fl, false); }, {}});
   v.push_back({"per-tag x1", [=](const FramePoints& fp) { return PerTagCov(fp, 1.0, fl); }, {}});
@@ -282,8 +285,7 @@ int main(int argc, char** argv) {
   double t_prev = 0.0;
   camera.Reset(sim::TrackStreamSeed(seed, 0, noise::kCameraStream));
 
-  std::vector<double> nees_resid;  // NEES had the covariance used the residual variance, unfloored
-  std::vector<double> nees, sigma_stated, sigma_eff2, rms_fit, err_true, dil_share_res, dil_share_true, ang;
+  std::vector<double> nees, sigma_resid, sigma_eff2, rms_fit, err_true, dil_share_res, dil_share_true, ang;
   const sim::CameraHook hook = [&](const sim::CameraFrame& f) {
     sim::CameraReading r;
     struct Keep {  // the true pose of this frame for the next one's rate
@@ -304,9 +306,9 @@ int main(int argc, char** argv) {
         f.index == 0 ? 0.0 : core::Log(R_prev.transpose() * f.R_w_m).norm() / std::max(1e-9, f.t_exposure_s - t_prev);
     const FramePoints fp = Linearise(board, k, *pose, camera.last_detections());
     for (Variant& v : variants) {
-      const double nees_v = d.dot(v.cov(fp).ldlt().solve(d));
+      const double nees_v = &v == &variants[0] ? e : d.dot(v.cov(fp).ldlt().solve(d));
       v.rate_nees.push_back({rate, nees_v});
-      if (&v == &variants[0]) max_stated_diff = std::max(max_stated_diff, std::abs(nees_v - e) / e);
+      if (&v == &variants.back()) max_stated_diff = std::max(max_stated_diff, std::abs(nees_v - e) / e);
       if (csv) std::fprintf(csv, ",%.6g", nees_v);
     }
     if (csv) {
@@ -322,13 +324,11 @@ int main(int argc, char** argv) {
     ang.push_back(d.norm());
     const int n_pts = 4 * pose->n_tags;
     const double dof = std::max(1, 2 * n_pts - 6);
-    const sim::BoardPoseParams& bp = camera.params().pose;
-    const double sigma2 = std::max(bp.residual_variance_factor * pose->rms_px * pose->rms_px * n_pts / dof,
-                                   bp.min_sigma_px * bp.min_sigma_px);
-    sigma_stated.push_back(std::sqrt(sigma2));
-    sigma_eff2.push_back(e * sigma2 / 3.0);
+    // The corner variance the residual alone implies (SSR / dof) and the one the pose error implies
+    // under the residual model's geometry: NEES_x1 * SSR / dof / 3.
     const double resid2 = pose->rms_px * pose->rms_px * n_pts / dof;
-    nees_resid.push_back(e * sigma2 / resid2);  // as if residual_variance_factor were 1, no floor
+    sigma_resid.push_back(std::sqrt(resid2));
+    sigma_eff2.push_back(variants[1].rate_nees.back().second * resid2 / 3.0);
     rms_fit.push_back(pose->rms_px);
     // Corner errors against the exact projection and the fit's residuals, per used tag.
     double ss_true = 0.0, ss_true_dil = 0.0, ss_res = 0.0, ss_res_dil = 0.0;
@@ -367,20 +367,16 @@ int main(int argc, char** argv) {
               static_cast<unsigned long long>(seed), seconds, calibration ? "calibration" : "track", nees.size());
   std::printf("  frame NEES (rotation, 3 dof): mean %.3f, median %.3f (expected 3, 2.37)\n", mean_nees,
               core::UpperMedian(nees));
-  double mean_resid = 0.0;
-  for (double v : nees_resid) mean_resid += v / nees_resid.size();
-  std::printf("  frame NEES with the unfloored residual variance: mean %.3f, median %.3f\n", mean_resid,
-              core::UpperMedian(nees_resid));
   std::printf("  rotation error: median %.5f deg\n", core::UpperMedian(ang) * 180.0 / M_PI);
-  std::printf("  corner sigma: stated median %.4f px, implied by the pose errors %.4f px (rms over frames)\n",
-              core::UpperMedian(sigma_stated), std::sqrt(mean_eff2));
+  std::printf("  corner sigma: residual SSR/dof median %.4f px, implied by the pose errors %.4f px (rms over frames)\n",
+              core::UpperMedian(sigma_resid), std::sqrt(mean_eff2));
   std::printf("  corner rms: fit residual median %.4f px, against the exact projection %.4f px\n",
               core::UpperMedian(rms_fit), core::UpperMedian(err_true));
   std::printf("  tag-dilation share of the squared corner error: residual %.3f, against exact %.3f (median)\n",
               core::UpperMedian(dil_share_res), core::UpperMedian(dil_share_true));
   std::printf("  frame covariance models (same poses; NEES 3 expected; rate in rad/s):\n");
   for (Variant& v : variants) PrintVariant(v);
-  std::printf("  (\"residual (stated)\" recomputed here: largest relative NEES difference to the solver's %.1e)\n",
+  std::printf("  (\"border lines x1\" recomputed here: largest relative NEES difference to the solver's %.1e)\n",
               max_stated_diff);
   if (csv) std::fclose(csv);
   return 0;

@@ -62,7 +62,7 @@ struct SeedData {
   fusion::MultiImuSeries w;
   std::vector<fusion::OrientationReference> refs;  // the board pose's own covariance
   std::vector<core::Mat3> R_true;                  // exact exposure pose of each reference
-  std::vector<double> sigma2_px;                   // corner variance behind each covariance
+  std::vector<double> sigma2_px;                   // the residual's corner variance SSR / dof, scaled
   std::vector<fusion::CalibrationTarget> targets;
 };
 

@@ -8,8 +8,11 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <Eigen/QR>
 #include <Eigen/SVD>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -204,6 +207,94 @@ bool FitJoint(const TagBoard& board, const Intrinsics& k, const std::vector<Matc
   return std::isfinite(fit->ssr);
 }
 
+// A tag's 8 corner coordinates (AprilTag order, x y each) as functions of its 4 border lines (line
+// q through corners q and q + 1), at its projected corners uv: columns 0-3 each line's offset along
+// its normal, columns 4-7 each line's turn about its midpoint (its ends moving +-1 px along the
+// normal). By central differences of the lines' crossings.
+Eigen::Matrix<double, 8, 8> BorderLineModes(const std::array<Vec2, 4>& uv) {
+  using Vec8 = Eigen::Matrix<double, 8, 1>;
+  auto corners = [&](const Vec8& x) {
+    Vec2 p[4], t[4];  // a point on each line and its direction
+    for (int q = 0; q < 4; ++q) {
+      const Vec2 a = uv[q], b = uv[(q + 1) % 4];
+      const Vec2 dir = (b - a).normalized(), nrm(-dir.y(), dir.x());
+      p[q] = 0.5 * (a + b) + x(q) * nrm;
+      t[q] = (dir * (0.5 * (b - a).norm()) + x(4 + q) * nrm).normalized();
+    }
+    Vec8 c;
+    for (int q = 0; q < 4; ++q) {  // corner q: lines q - 1 and q
+      const int r = (q + 3) % 4;
+      Eigen::Matrix2d A;
+      A << t[r], -t[q];
+      const Vec2 st = A.colPivHouseholderQr().solve(p[q] - p[r]);
+      c.segment<2>(2 * q) = p[r] + st(0) * t[r];
+    }
+    return c;
+  };
+  Eigen::Matrix<double, 8, 8> B;
+  const double h = 1e-4;  // [px]
+  for (int k = 0; k < 8; ++k) {
+    Vec8 x = Vec8::Zero();
+    x(k) = h;
+    const Vec8 up = corners(x);
+    x(k) = -h;
+    B.col(k) = (up - corners(x)) / (2.0 * h);
+  }
+  return B;
+}
+
+// The rotation block of the joint pose's covariance under FrameCovariance::kBorderLines. X_w and
+// u_px hold four corners a tag. With P = J H J^T (H = (J^T J)^-1), W_i the projector of a tag's
+// residual onto its lines' offsets (i = o) or turns (a), S_j = B_j B_j^T: the moments
+// E[r^T W_i r] = sum_j s_j^2 tr(W_i (I - P) S_j (I - P)), each trace by tags and 6 x 6 blocks.
+Mat3 BorderLineCovRot(const Intrinsics& k, const std::vector<Vec3>& X_w, const std::vector<Vec2>& u_px, const PoseMW& p,
+                      const Mat6& JtJ, const BoardPoseParams& params) {
+  using Mat86 = Eigen::Matrix<double, 8, 6>;
+  using Mat8 = Eigen::Matrix<double, 8, 8>;
+  const Mat6 H = JtJ.ldlt().solve(Mat6::Identity());
+  Mat6 JSJ[2] = {Mat6::Zero(), Mat6::Zero()}, JWJ[2] = {Mat6::Zero(), Mat6::Zero()};
+  Mat6 JSWJ[2][2] = {{Mat6::Zero(), Mat6::Zero()}, {Mat6::Zero(), Mat6::Zero()}};
+  Eigen::Matrix2d trWS = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d q = Eigen::Vector2d::Zero();
+  for (size_t t = 0; 4 * t < X_w.size(); ++t) {
+    Mat86 J;
+    Eigen::Matrix<double, 8, 1> r;
+    std::array<Vec2, 4> uv;
+    for (int c = 0; c < 4; ++c) {
+      const Vec3 RX = p.R_m_w * X_w[4 * t + c], Xc = RX + p.t_m;
+      const double iz = 1.0 / Xc.z();
+      Eigen::Matrix<double, 2, 3> J_e_Xc;
+      J_e_Xc << k.fx_px * iz, 0.0, -k.fx_px * Xc.x() * iz * iz, 0.0, k.fy_px * iz, -k.fy_px * Xc.y() * iz * iz;
+      J.block<2, 3>(2 * c, 0) = -J_e_Xc * core::Hat(RX);
+      J.block<2, 3>(2 * c, 3) = J_e_Xc;
+      uv[c] = Vec2(k.fx_px * Xc.x() * iz + k.cx_px, k.fy_px * Xc.y() * iz + k.cy_px);
+      r.segment<2>(2 * c) = uv[c] - u_px[4 * t + c];
+    }
+    const Mat8 B = BorderLineModes(uv), G = B.inverse();  // corner coordinates to line coefficients
+    Mat8 S[2], W[2];
+    for (int i = 0; i < 2; ++i) {
+      S[i] = B.middleCols<4>(4 * i) * B.middleCols<4>(4 * i).transpose();
+      W[i] = G.middleRows<4>(4 * i).transpose() * G.middleRows<4>(4 * i);
+      JSJ[i] += J.transpose() * S[i] * J;
+      JWJ[i] += J.transpose() * W[i] * J;
+      q(i) += r.dot(W[i] * r);
+    }
+    for (int i = 0; i < 2; ++i) {
+      for (int j = 0; j < 2; ++j) trWS(i, j) += (W[i] * S[j]).trace(), JSWJ[i][j] += J.transpose() * S[j] * W[i] * J;
+    }
+  }
+  Eigen::Matrix2d A;
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 2; ++j)
+      A(i, j) = trWS(i, j) - 2.0 * (H * JSWJ[i][j]).trace() + (H * JSJ[j] * H * JWJ[i]).trace();
+  }
+  Eigen::Vector2d s2 = A.colPivHouseholderQr().solve(q);
+  if (!(s2(0) >= 0.0)) s2 << 0.0, q(1) / A(1, 1);  // one variance alone where the pair is not positive
+  if (!(s2(1) >= 0.0)) s2 << q(0) / A(0, 0), 0.0;
+  s2 = (params.residual_variance_factor * s2).cwiseMax(params.min_sigma_px * params.min_sigma_px);
+  return (H * (s2(0) * JSJ[0] + s2(1) * JSJ[1]) * H).topLeftCorner<3, 3>();
+}
+
 std::optional<BoardPose> SolveJoint(const TagBoard& board, const Intrinsics& k, std::vector<Matched> tags,
                                     int n_rejected, const BoardPoseParams& params) {
   JointFit fit;
@@ -242,14 +333,23 @@ std::optional<BoardPose> SolveJoint(const TagBoard& board, const Intrinsics& k, 
   out.n_tags = static_cast<int>(tags.size());
   out.n_rejected = n_rejected;
   out.rms_px = std::sqrt(ssr / n_points);
-  // Corner noise variance from the residual (2n - 6 degrees of freedom), scaled and floored
-  // (BoardPoseParams::residual_variance_factor); R_w_m's right
-  // perturbation in {M} is minus the left perturbation of R_m_w, with the same covariance.
+  // FrameCovariance::kResidual: the corner noise variance from the residual (2n - 6 degrees of
+  // freedom), scaled and floored; kBorderLines below. R_w_m's right perturbation in {M} is minus the
+  // left perturbation of R_m_w, with the same covariance.
   const double dof = std::max(1, 2 * n_points - 6);
   const double sigma2 =
       std::max(params.residual_variance_factor * ssr / dof, params.min_sigma_px * params.min_sigma_px);
   const Mat6 cov = sigma2 * JtJ.ldlt().solve(Mat6::Identity());
   out.cov_rot = cov.topLeftCorner<3, 3>();
+  if (params.covariance == FrameCovariance::kBorderLines) {
+    std::vector<Vec3> X_w;
+    std::vector<Vec2> u_px;
+    for (const Matched& t : tags) {
+      const auto cw = board.CornersW(t.index);
+      for (int c = 0; c < 4; ++c) X_w.push_back(cw[c]), u_px.push_back(t.det->corners_px[c]);
+    }
+    out.cov_rot = BorderLineCovRot(k, X_w, u_px, pose, JtJ, params);
+  }
   for (const Matched& t : tags) out.tag_ids.push_back(board.ids[t.index]);
   return out;
 }

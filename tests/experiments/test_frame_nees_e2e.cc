@@ -1,7 +1,7 @@
 // The rendered camera's stated frame covariance means what it says: over a long rendered track
 // (the white scenario's rig and camera, a seed and motion other than the 30 s paper track the
-// residual factor was measured on), the mean NEES of the measured frames' rotation against the
-// simulator's exact exposure pose lies within 20 % of its 3 degrees of freedom.
+// frame covariance was first checked on; the border-line model, factor 1), the mean NEES of the measured frames'
+// rotation against the simulator's exact exposure pose lies within 20 % of its 3 degrees of freedom.
 #include <gtest/gtest.h>
 
 #include <unistd.h>

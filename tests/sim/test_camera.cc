@@ -336,17 +336,73 @@ TEST(BoardPose, JointCovariancePredictsTheScatter) {
       }
       dets.push_back(d);
     }
-    // Independent corner noise: the residual variance is the corners' own (factor 1); the default
-    // factor is the rendered board's, whose corner errors are not independent
-    // (RenderedFrameCovariance in test_frame_nees_e2e.cc).
-    BoardPoseParams iid;
-    iid.residual_variance_factor = 1.0;
-    const auto pose = SolveBoardPose(board, k, dets, iid);
+    // Independent corner noise: for a square tag that is the border-line model with equal offset
+    // and turn variances (the default model, factor 1).
+    const auto pose = SolveBoardPose(board, k, dets);
     ASSERT_TRUE(pose);
     const Vec3 d = core::Log(R_w_m.transpose() * pose->R_w_m);
     sum += d.dot(pose->cov_rot.inverse() * d);
   }
   EXPECT_NEAR(sum / trials, 3.0, 0.5);
+}
+
+// Detected corners as the crossings of each tag's four border lines, the true lines moved along
+// their normals by N(0, sigma_offset^2) and turned about their midpoints by N(0, sigma_turn^2) (the
+// ends moving along the normal): the corner errors the pose sees are not those of independent
+// corners. Returns the mean frame NEES over the trials under the given parameters.
+double BorderLineNees(const BoardPoseParams& params, double sigma_offset, double sigma_turn, int trials) {
+  const TagBoard board = MakeTagBoard(ScreenParams{});
+  const Intrinsics k = Intrinsics::FromParams(CameraParams{});
+  Mat3 R_w_m;
+  Vec3 p_w_m;
+  TiltedPose(8 * kDeg, -12 * kDeg, 25 * kDeg, 0.6, &R_w_m, &p_w_m);
+  std::mt19937_64 rng(321);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  double sum = 0.0;
+  for (int trial = 0; trial < trials; ++trial) {
+    std::vector<TagDetection> dets;
+    for (size_t j = 0; j < board.ids.size(); ++j) {
+      TagDetection d;
+      d.id = board.ids[j];
+      const auto cw = board.CornersW(static_cast<int>(j));
+      Eigen::Vector2d uv[4], p[4], t[4];
+      for (int c = 0; c < 4; ++c) k.Project(R_w_m.transpose() * (cw[c] - p_w_m), &uv[c]);
+      for (int q = 0; q < 4; ++q) {  // line q through corners q and q + 1, moved and turned
+        const Eigen::Vector2d e = uv[(q + 1) % 4] - uv[q], n = Eigen::Vector2d(-e.y(), e.x()).normalized();
+        p[q] = 0.5 * (uv[q] + uv[(q + 1) % 4]) + sigma_offset * unit(rng) * n;
+        t[q] = (0.5 * e + sigma_turn * unit(rng) * n).normalized();
+      }
+      for (int q = 0; q < 4; ++q) {  // corner q: the crossing of lines q - 1 and q
+        const int r = (q + 3) % 4;
+        Eigen::Matrix2d A;
+        A << t[r], -t[q];
+        d.corners_px[q] = p[r] + A.colPivHouseholderQr().solve(p[q] - p[r])(0) * t[r];
+      }
+      dets.push_back(d);
+    }
+    const auto pose = SolveBoardPose(board, k, dets, params);
+    if (!pose) return -1.0;
+    const Vec3 d = core::Log(R_w_m.transpose() * pose->R_w_m);
+    sum += d.dot(pose->cov_rot.inverse() * d);
+  }
+  return sum / trials;
+}
+
+TEST(BoardPose, BorderLineCovariancePredictsTheScatter) {
+  // 400 trials: the mean of a chi-square with 3 dof has standard error 0.12; the bound is 4 of them.
+  // Offsets dominant (the edges along the pixel axes on the calibration motion: the pose sees more
+  // of the corner error than the residual) and turns dominant: the default (border lines, factor
+  // 1) states the scatter both times; one variance for independent corners does not.
+  BoardPoseParams residual;
+  residual.covariance = FrameCovariance::kResidual;
+  for (const auto& [offset, turn] : {std::pair{0.3, 0.03}, std::pair{0.03, 0.3}}) {
+    const double lines = BorderLineNees(BoardPoseParams{}, offset, turn, 400);
+    const double one = BorderLineNees(residual, offset, turn, 400);
+    std::printf("offset %.2f px, turn %.2f px: mean NEES border lines %.2f, one corner variance %.2f\n", offset, turn,
+                lines, one);
+    EXPECT_NEAR(lines, 3.0, 0.5) << offset << " " << turn;
+    EXPECT_GT(std::abs(one - 3.0), 1.0) << offset << " " << turn;
+  }
 }
 
 class RenderedPose : public ::testing::TestWithParam<BoardSolver> {};

@@ -158,7 +158,7 @@ std::string TruthKey(const scenario::Scenario& c, const TruthRequest& r, const s
   k("pose.solver", static_cast<int>(b.solver))("pose.min_tags", b.min_tags)("pose.reject_rms_px", b.reject_rms_px);
   k("pose.reject_rms_factor", b.reject_rms_factor)("pose.reject_angle_deg", b.reject_angle_deg);
   k("pose.max_iterations", b.max_iterations)("pose.min_sigma_px", b.min_sigma_px);
-  k("pose.residual_variance_factor", b.residual_variance_factor);
+  k("pose.residual_variance_factor", b.residual_variance_factor)("pose.covariance", static_cast<int>(b.covariance));
   k("camera.tracking", c.camera.tracking ? 1.0 : 0.0)("tracking.keyframe_every", cam.tracking.keyframe_every);
   k("tracking.max_rms_px", cam.tracking.max_rms_px)("tracking.search_px", cam.tracking.search_px);
   k("roi", static_cast<int>(cam.roi))("roi_margin_px", cam.roi_margin_px)("camera_name", cam.camera_name);

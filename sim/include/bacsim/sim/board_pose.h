@@ -64,6 +64,15 @@ class TagDetector {
 
 enum class BoardSolver { kJoint, kAveraged };
 
+// How the joint solve states its frame covariance; the pose estimate is the same under both.
+//   kBorderLines: each tag's corners are the crossings of its four border lines (how the corners
+//     are found), whose offsets (variance s_o^2) and turns about their midpoints (ends moving
+//     +-1 px along the normal, s_a^2) are independent; both variances from the fit's residual by
+//     moments (the residual split per tag into its lines' offsets and turns), and the covariance
+//     the least-squares pose's: (J^T J)^-1 J^T S J (J^T J)^-1, S = s_o^2 S_o + s_a^2 S_a.
+//   kResidual: independent corners of one variance, sigma^2 [(J^T J)^-1]_rot, sigma^2 = SSR / (2n - 6).
+enum class FrameCovariance { kBorderLines, kResidual };
+
 struct BoardPoseParams {
   BoardSolver solver = BoardSolver::kJoint;
   int min_tags = 3;                // fewer accepted tags: the frame is missing
@@ -72,15 +81,17 @@ struct BoardPoseParams {
   double reject_angle_deg = 1.5;   // averaged: a tag's rotation further than this from the
                                    //   robust mean is rejected
   int max_iterations = 15;         // Gauss-Newton iterations
-  // Joint: cov_rot = sigma^2 [(J^T J)^-1]_rot with the corner variance
-  // sigma^2 = max(residual_variance_factor * SSR / (2n - 6), min_sigma_px^2). Measured on the
-  // rendered board (bench_frame_nees paper 30, 901 frames against the exact exposure pose): the
-  // fit's residual variance alone gives a mean frame NEES of 1.62 (3 expected): the corner errors
-  // the pose sees are about half the residual's; the factor 0.54 makes it 3. The floor was 0.05 px,
-  // about 6x the corners' actual error (residual 0.0074 px RMS), which made every frame's stated
-  // sigma ~5x too large (mean NEES 0.11); it now only keeps a noise-free render's frame finite.
-  double residual_variance_factor = 0.54;  // [-]
-  double min_sigma_px = 0.002;             // [px] floor of the corner noise used for the covariance
+  // Joint: the frame covariance model (FrameCovariance). The corner variances are the model's
+  // moments times residual_variance_factor, floored at min_sigma_px^2. Measured against the exact
+  // exposure pose (bench_frame_nees; docs/reference-weighting.md): with kBorderLines the factor is
+  // 1 (mean frame NEES 3.01 on paper's track motion, 3.22 on white's calibration motion); with
+  // kResidual it was 0.54 (3.00 on the track motion, but 4.6 on the calibration motion, 7.9 in its
+  // slowest fifth, where the tag edges stay aligned with the pixel axes and the lines' offsets, which
+  // the pose sees, carry more of the error than their turns). The floor only keeps a noise-free
+  // render's frame finite.
+  FrameCovariance covariance = FrameCovariance::kBorderLines;
+  double residual_variance_factor = 1.0;  // [-]
+  double min_sigma_px = 0.002;            // [px] floor of the corner noise used for the covariance
 };
 
 // The camera pose measured from the board: x_w = R_w_m * x_m + p_w_m.
