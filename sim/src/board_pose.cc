@@ -9,7 +9,6 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
-#include <Eigen/QR>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <array>
@@ -224,10 +223,11 @@ Eigen::Matrix<double, 8, 8> BorderLineModes(const std::array<Vec2, 4>& uv) {
     Vec8 c;
     for (int q = 0; q < 4; ++q) {  // corner q: lines q - 1 and q
       const int r = (q + 3) % 4;
-      Eigen::Matrix2d A;
-      A << t[r], -t[q];
-      const Vec2 st = A.colPivHouseholderQr().solve(p[q] - p[r]);
-      c.segment<2>(2 * q) = p[r] + st(0) * t[r];
+      // p[r] + s t[r] = p[q] + u t[q]: s by Cramer's rule (the lines of a tag are far from parallel).
+      const Vec2 d = p[q] - p[r];
+      const double det = t[q].x() * t[r].y() - t[q].y() * t[r].x();
+      const double s = (t[q].x() * d.y() - t[q].y() * d.x()) / det;
+      c.segment<2>(2 * q) = p[r] + s * t[r];
     }
     return c;
   };
@@ -270,17 +270,19 @@ Mat3 BorderLineCovRot(const Intrinsics& k, const std::vector<Vec3>& X_w, const s
       uv[c] = Vec2(k.fx_px * Xc.x() * iz + k.cx_px, k.fy_px * Xc.y() * iz + k.cy_px);
       r.segment<2>(2 * c) = uv[c] - u_px[4 * t + c];
     }
-    const Mat8 B = BorderLineModes(uv), G = B.inverse();  // corner coordinates to line coefficients
+    const Mat8 B = BorderLineModes(uv), G = B.partialPivLu().inverse();  // corner coordinates to line coefficients
     Mat8 S[2], W[2];
+    Mat86 SJ[2], WJ[2];
     for (int i = 0; i < 2; ++i) {
       S[i] = B.middleCols<4>(4 * i) * B.middleCols<4>(4 * i).transpose();
       W[i] = G.middleRows<4>(4 * i).transpose() * G.middleRows<4>(4 * i);
-      JSJ[i] += J.transpose() * S[i] * J;
-      JWJ[i] += J.transpose() * W[i] * J;
+      SJ[i] = S[i] * J, WJ[i] = W[i] * J;
+      JSJ[i] += J.transpose() * SJ[i];
+      JWJ[i] += J.transpose() * WJ[i];
       q(i) += r.dot(W[i] * r);
     }
-    for (int i = 0; i < 2; ++i) {
-      for (int j = 0; j < 2; ++j) trWS(i, j) += (W[i] * S[j]).trace(), JSWJ[i][j] += J.transpose() * S[j] * W[i] * J;
+    for (int i = 0; i < 2; ++i) {  // S and W symmetric: tr(W S) elementwise, J^T S W J = (S J)^T (W J)
+      for (int j = 0; j < 2; ++j) trWS(i, j) += W[i].cwiseProduct(S[j]).sum(), JSWJ[i][j] += SJ[j].transpose() * WJ[i];
     }
   }
   Eigen::Matrix2d A;
@@ -288,7 +290,7 @@ Mat3 BorderLineCovRot(const Intrinsics& k, const std::vector<Vec3>& X_w, const s
     for (int j = 0; j < 2; ++j)
       A(i, j) = trWS(i, j) - 2.0 * (H * JSWJ[i][j]).trace() + (H * JSJ[j] * H * JWJ[i]).trace();
   }
-  Eigen::Vector2d s2 = A.colPivHouseholderQr().solve(q);
+  Eigen::Vector2d s2 = A.partialPivLu().solve(q);
   if (!(s2(0) >= 0.0)) s2 << 0.0, q(1) / A(1, 1);  // one variance alone where the pair is not positive
   if (!(s2(1) >= 0.0)) s2 << q(0) / A(0, 0), 0.0;
   s2 = (params.residual_variance_factor * s2).cwiseMax(params.min_sigma_px * params.min_sigma_px);
