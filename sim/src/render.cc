@@ -88,8 +88,10 @@ Renderer::Renderer(const mjModel* m, const std::string& camera_name, int width_p
         " px does not fit the model's off-screen buffer " + std::to_string(m->vis.global.offwidth) + " x " +
         std::to_string(m->vis.global.offheight) + " (set <visual><global offwidth offheight/>)");
   }
-  // 0: llvmpipe rasterises in the calling thread (one core per renderer, no hand-off between
-  // threads): 6% faster than 1 with two renderers on two cores (bacsim run paper --tracks 12).
+  // 0: llvmpipe rasterises in the calling thread (no hand-off between threads): 6% faster than 1
+  // with two renderers on two cores (bacsim run paper --tracks 12), 2 is slower still. Renderers
+  // of one process share OSMesa's one llvmpipe screen, whose rasteriser takes one scene at a
+  // time: they take turns; renderers in separate processes do not (docs/measurements.md).
   setenv("LP_NUM_THREADS", "0", /*overwrite=*/0);
 
   gl_ = std::make_unique<Gl>();

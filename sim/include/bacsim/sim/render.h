@@ -16,8 +16,9 @@ namespace bacsim::sim {
 class Renderer {
  public:
   // Renders camera `camera_name` of m at width_px x height_px. The size must fit the model's
-  // off-screen buffer (<visual><global offwidth offheight/>). Sets LP_NUM_THREADS=0 (one core per
-  // renderer) unless the environment already sets it. Throws naming the camera or the size.
+  // off-screen buffer (<visual><global offwidth offheight/>). Sets LP_NUM_THREADS=0 (rasterised in
+  // the calling thread) unless the environment already sets it; the Renderers of one process take
+  // turns on llvmpipe's one screen (render.cc). Throws naming the camera or the size.
   // lights = false renders emission only: the tag screen is self-luminous, and lights on top of
   // its emission clip white and bias the tag edges (render.cc).
   Renderer(const mjModel* m, const std::string& camera_name, int width_px, int height_px, bool lights = false);
