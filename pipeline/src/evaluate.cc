@@ -27,6 +27,7 @@ using results::WriteResultFolder;
 using results::WriteSummaryJson;
 
 namespace fs = std::filesystem;
+using detail::MedianOf;
 using detail::Ms;
 using detail::Num;
 using detail::SliceTrack;
@@ -251,13 +252,6 @@ double AngleTurned(const data::Track& t, double t0, double h) {
   return a;
 }
 
-double MedianOf(std::vector<double> v) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 struct Scored {
   std::vector<TrackScores> windows;
   std::vector<WindowCheck> checks;
@@ -394,6 +388,12 @@ double StatedSigma(const std::vector<fusion::OrientationReference>& refs) {
   return MedianOf(stated);
 }
 
+double GrowthBound(double start_sigma_rad, double max_noise_density, double h_s, double turned_rad) {
+  return kStartSigmas * std::sqrt(3.0) * start_sigma_rad +
+         std::sqrt(3.0) * (kGrowthSigmas * max_noise_density * std::sqrt(h_s) + kGrowthBiasRadS * h_s) +
+         kGrowthScale * turned_rad;
+}
+
 WindowCheck CheckFusedTrack(const ScoredTrack& st, const data::Track& track, const CheckContext& in) {
   WindowCheck c;
   const fusion::StageBResult& b = st.stage_b;
@@ -426,9 +426,7 @@ WindowCheck CheckFusedTrack(const ScoredTrack& st, const data::Track& track, con
   c.growth_rad = std::numeric_limits<double>::infinity();
   for (const auto& [m, v] : scores.angle_rad)
     if (q < v.size() && std::isfinite(v[q])) c.growth_rad = std::min(c.growth_rad, v[q]);
-  c.growth_bound_rad = kStartSigmas * std::sqrt(3.0) * c.start_sigma_rad +
-                       std::sqrt(3.0) * (kGrowthSigmas * in.max_noise_density * std::sqrt(h) + kGrowthBiasRadS * h) +
-                       kGrowthScale * AngleTurned(track, tb, h);
+  c.growth_bound_rad = GrowthBound(c.start_sigma_rad, in.max_noise_density, h, AngleTurned(track, tb, h));
   return c;
 }
 

@@ -1,4 +1,5 @@
-// Helpers shared by the files of `evaluate` (recording_sync.cc, evaluate.cc); not installed.
+// Helpers shared by the files of `evaluate` (recording_sync.cc, evaluate.cc, online_check.cc); not
+// installed.
 #pragma once
 
 #include <map>
@@ -24,6 +25,9 @@ std::string Ms(double s);
 
 // Linear interpolation of a rate log at t (t inside its span).
 Eigen::Vector3d RateAt(const data::RateLog& log, double t);
+
+// The median (the mean of the two middle values of an even count); NaN for none.
+double MedianOf(std::vector<double> v);
 
 // The median spacing of ascending stamps (0 for fewer than two).
 double MedianSpacing(const std::vector<double>& t);

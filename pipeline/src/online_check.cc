@@ -5,11 +5,10 @@
 #include <limits>
 #include <utility>
 
-#include "bacsim/core/number_text.h"
-#include "bacsim/core/quantile.h"
 #include "bacsim/core/so3.h"
 #include "bacsim/fusion/integration.h"
 #include "bacsim/pipeline/online_fuse.h"
+#include "evaluate_internal.h"
 
 namespace bacsim::pipeline {
 namespace {
@@ -17,17 +16,14 @@ namespace {
 using core::Mat3;
 using core::Vec3;
 
-std::string Num(double v) { return core::ReadableNumber(v, 3); }
-
-double Median(std::vector<double> v) {
-  return v.empty() ? std::numeric_limits<double>::quiet_NaN() : core::Median(std::move(v));
-}
+using detail::MedianOf;
+using detail::Num;
 
 // The rows' fused rate integrated over [t_a, t_b] from the identity (the rate between two rows
-// linear, each piece by its midpoint), and the angle it turns, sum |w| dt.
-Mat3 IntegrateRows(const std::vector<OnlineRow>& rows, double t_a, double t_b, double* turned) {
+// linear, each piece by its midpoint) and, with turned, the angle it turns, sum |w| dt.
+Mat3 IntegrateRows(const std::vector<OnlineRow>& rows, double t_a, double t_b, double* turned = nullptr) {
   Mat3 R = Mat3::Identity();
-  *turned = 0.0;
+  if (turned) *turned = 0.0;
   auto k = std::upper_bound(rows.begin(), rows.end(), t_a, [](double t, const OnlineRow& r) { return t < r.t_s; });
   if (k == rows.begin()) k = rows.begin() + 1;
   for (; k != rows.end(); ++k) {
@@ -38,19 +34,11 @@ Mat3 IntegrateRows(const std::vector<OnlineRow>& rows, double t_a, double t_b, d
       const double u = (0.5 * (a + b) - lo.t_s) / (hi.t_s - lo.t_s);
       const Vec3 w = (1.0 - u) * lo.w_m + u * hi.w_m;
       R = fusion::IntegrateStep(R, w, b - a);
-      *turned += w.norm() * (b - a);
+      if (turned) *turned += w.norm() * (b - a);
     }
     if (hi.t_s >= t_b) break;
   }
   return R;
-}
-
-// evaluate's bound: kStartSigmas of the two ends' noise (sigma_ends per axis), angle random walk,
-// a bias error and a share of the angle turned, over h seconds.
-double Bound(double sigma_ends, double max_noise_density, double h, double turned) {
-  return kStartSigmas * std::sqrt(3.0) * sigma_ends +
-         std::sqrt(3.0) * (kGrowthSigmas * max_noise_density * std::sqrt(h) + kGrowthBiasRadS * h) +
-         kGrowthScale * turned;
 }
 
 // The residual RMS per axis of one span's errors e_k (anchored at its first reference, time
@@ -82,8 +70,7 @@ void CheckSpans(const OnlineResult& calibrated, const OnlineStream& s, double si
   for (const auto& ref : s.refs) {
     if (ref.t_s < calibrated.rows.front().t_s || ref.t_s > calibrated.t_last_ref_s) continue;
     if (a) {
-      double turned = 0.0;
-      R = R * IntegrateRows(calibrated.rows, last->t_s, ref.t_s, &turned);
+      R = R * IntegrateRows(calibrated.rows, last->t_s, ref.t_s);
       tau.push_back(ref.t_s - a->t_s);
       e.push_back(core::Log(ref.R_w_m.transpose() * R));
     }
@@ -97,7 +84,7 @@ void CheckSpans(const OnlineResult& calibrated, const OnlineStream& s, double si
     }
   }
   c->spans = static_cast<int>(ratios.size());
-  c->span_ratio = Median(ratios);
+  c->span_ratio = MedianOf(ratios);
 }
 
 // The open loop's error at the last horizon it reaches, against the truth, else the reference
@@ -130,7 +117,7 @@ void CheckOpenLoop(const OnlineResult& r, const OnlineStream& s, double sigma, d
   IntegrateRows(r.rows, t0, t_at, &turned);
   const double sigma_ends = std::sqrt(sigma * sigma + (r.has_truth ? 0.0 : sigma * sigma));
   c->horizon_s = h;
-  c->growth_ratio = error / Bound(sigma_ends, density, t_at - t0, turned);
+  c->growth_ratio = error / GrowthBound(sigma_ends, density, t_at - t0, turned);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
@@ -29,6 +30,13 @@ Eigen::Vector3d RateAt(const data::RateLog& log, double t) {
   k = std::clamp<size_t>(k, 1, log.t_s.size() - 1) - 1;
   const double a = std::clamp((t - log.t_s[k]) / (log.t_s[k + 1] - log.t_s[k]), 0.0, 1.0);
   return (1.0 - a) * log.w[k] + a * log.w[k + 1];
+}
+
+double MedianOf(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 double MedianSpacing(const std::vector<double>& t) {

@@ -83,6 +83,23 @@ bool PoseFromHomography(const std::vector<Vec3>& X_w, const std::vector<Vec2>& x
   return true;
 }
 
+using Mat26 = Eigen::Matrix<double, 2, 6>;
+
+// The pixel of board point X_w seen from pose p and, with J, its Jacobian in the left perturbation
+// of R_m_w (first three columns) and t_m.
+Vec2 ProjectCorner(const Intrinsics& k, const PoseMW& p, const Vec3& X_w, Mat26* J) {
+  const Vec3 RX = p.R_m_w * X_w;
+  const Vec3 Xc = RX + p.t_m;
+  const double iz = 1.0 / Xc.z();
+  if (J) {
+    Eigen::Matrix<double, 2, 3> J_e_Xc;
+    J_e_Xc << k.fx_px * iz, 0.0, -k.fx_px * Xc.x() * iz * iz, 0.0, k.fy_px * iz, -k.fy_px * Xc.y() * iz * iz;
+    J->leftCols<3>() = -J_e_Xc * core::Hat(RX);
+    J->rightCols<3>() = J_e_Xc;
+  }
+  return Vec2(k.fx_px * Xc.x() * iz + k.cx_px, k.fy_px * Xc.y() * iz + k.cy_px);
+}
+
 // Gauss-Newton on the pixel reprojection error of all points, left perturbation of R_m_w:
 // R_m_w <- Exp(d_theta) R_m_w, t_m <- t_m + d_t. Returns the normal matrix J^T J at the solution
 // and the sum of squared residuals.
@@ -94,17 +111,10 @@ void RefinePose(const Intrinsics& k, const std::vector<Vec3>& X_w, const std::ve
     if (JtJ) JtJ->setZero();
     if (Jtr) Jtr->setZero();
     for (int i = 0; i < n; ++i) {
-      const Vec3 RX = p.R_m_w * X_w[i];
-      const Vec3 Xc = RX + p.t_m;
-      const double iz = 1.0 / Xc.z();
-      const Vec2 e(k.fx_px * Xc.x() * iz + k.cx_px - u_px[i].x(), k.fy_px * Xc.y() * iz + k.cy_px - u_px[i].y());
+      Mat26 J;
+      const Vec2 e = ProjectCorner(k, p, X_w[i], JtJ ? &J : nullptr) - u_px[i];
       ssr += e.squaredNorm();
       if (!JtJ) continue;
-      Eigen::Matrix<double, 2, 3> J_e_Xc;
-      J_e_Xc << k.fx_px * iz, 0.0, -k.fx_px * Xc.x() * iz * iz, 0.0, k.fy_px * iz, -k.fy_px * Xc.y() * iz * iz;
-      Eigen::Matrix<double, 2, 6> J;
-      J.leftCols<3>() = -J_e_Xc * core::Hat(RX);
-      J.rightCols<3>() = J_e_Xc;
       *JtJ += J.transpose() * J;
       *Jtr += J.transpose() * e;
     }
@@ -181,13 +191,18 @@ struct JointFit {
   Mat6 JtJ;
   double ssr = 0.0;
   std::vector<double> tag_rms;  // [px] per tag
+  std::vector<Vec3> X_w;        // the tags' corners on the board, four a tag
+  std::vector<Vec2> u_px;       // and where they were detected
 };
 
 // One joint solve over all corners of the tags: homography initialisation, Gauss-Newton.
 bool FitJoint(const TagBoard& board, const Intrinsics& k, const std::vector<Matched>& tags, int max_iterations,
               JointFit* fit) {
-  std::vector<Vec3> X_w;
-  std::vector<Vec2> u_px, x_n;
+  std::vector<Vec3>& X_w = fit->X_w;
+  std::vector<Vec2>& u_px = fit->u_px;
+  std::vector<Vec2> x_n;
+  X_w.clear();
+  u_px.clear();
   for (const Matched& t : tags) {
     const auto cw = board.CornersW(t.index);
     for (int c = 0; c < 4; ++c) {
@@ -248,10 +263,9 @@ Eigen::Matrix<double, 8, 8> BorderLineModes(const std::array<Vec2, 4>& uv) {
 // residual onto its lines' offsets (i = o) or turns (a), S_j = B_j B_j^T: the moments
 // E[r^T W_i r] = sum_j s_j^2 tr(W_i (I - P) S_j (I - P)), each trace by tags and 6 x 6 blocks.
 Mat3 BorderLineCovRot(const Intrinsics& k, const std::vector<Vec3>& X_w, const std::vector<Vec2>& u_px, const PoseMW& p,
-                      const Mat6& JtJ, const BoardPoseParams& params) {
+                      const Mat6& H, const BoardPoseParams& params) {
   using Mat86 = Eigen::Matrix<double, 8, 6>;
   using Mat8 = Eigen::Matrix<double, 8, 8>;
-  const Mat6 H = JtJ.ldlt().solve(Mat6::Identity());
   Mat6 JSJ[2] = {Mat6::Zero(), Mat6::Zero()}, JWJ[2] = {Mat6::Zero(), Mat6::Zero()};
   Mat6 JSWJ[2][2] = {{Mat6::Zero(), Mat6::Zero()}, {Mat6::Zero(), Mat6::Zero()}};
   Eigen::Matrix2d trWS = Eigen::Matrix2d::Zero();
@@ -261,13 +275,9 @@ Mat3 BorderLineCovRot(const Intrinsics& k, const std::vector<Vec3>& X_w, const s
     Eigen::Matrix<double, 8, 1> r;
     std::array<Vec2, 4> uv;
     for (int c = 0; c < 4; ++c) {
-      const Vec3 RX = p.R_m_w * X_w[4 * t + c], Xc = RX + p.t_m;
-      const double iz = 1.0 / Xc.z();
-      Eigen::Matrix<double, 2, 3> J_e_Xc;
-      J_e_Xc << k.fx_px * iz, 0.0, -k.fx_px * Xc.x() * iz * iz, 0.0, k.fy_px * iz, -k.fy_px * Xc.y() * iz * iz;
-      J.block<2, 3>(2 * c, 0) = -J_e_Xc * core::Hat(RX);
-      J.block<2, 3>(2 * c, 3) = J_e_Xc;
-      uv[c] = Vec2(k.fx_px * Xc.x() * iz + k.cx_px, k.fy_px * Xc.y() * iz + k.cy_px);
+      Mat26 Jc;
+      uv[c] = ProjectCorner(k, p, X_w[4 * t + c], &Jc);
+      J.middleRows<2>(2 * c) = Jc;
       r.segment<2>(2 * c) = uv[c] - u_px[4 * t + c];
     }
     const Mat8 B = BorderLineModes(uv), G = B.partialPivLu().inverse();  // corner coordinates to line coefficients
@@ -336,21 +346,16 @@ std::optional<BoardPose> SolveJoint(const TagBoard& board, const Intrinsics& k, 
   out.n_rejected = n_rejected;
   out.rms_px = std::sqrt(ssr / n_points);
   // FrameCovariance::kResidual: the corner noise variance from the residual (2n - 6 degrees of
-  // freedom), scaled and floored; kBorderLines below. R_w_m's right perturbation in {M} is minus the
-  // left perturbation of R_m_w, with the same covariance.
-  const double dof = std::max(1, 2 * n_points - 6);
-  const double sigma2 =
-      std::max(params.residual_variance_factor * ssr / dof, params.min_sigma_px * params.min_sigma_px);
-  const Mat6 cov = sigma2 * JtJ.ldlt().solve(Mat6::Identity());
-  out.cov_rot = cov.topLeftCorner<3, 3>();
-  if (params.covariance == FrameCovariance::kBorderLines) {
-    std::vector<Vec3> X_w;
-    std::vector<Vec2> u_px;
-    for (const Matched& t : tags) {
-      const auto cw = board.CornersW(t.index);
-      for (int c = 0; c < 4; ++c) X_w.push_back(cw[c]), u_px.push_back(t.det->corners_px[c]);
-    }
-    out.cov_rot = BorderLineCovRot(k, X_w, u_px, pose, JtJ, params);
+  // freedom), scaled and floored; else the border-line model (BorderLineCovRot). R_w_m's right
+  // perturbation in {M} is minus the left perturbation of R_m_w, with the same covariance.
+  const Mat6 H = JtJ.ldlt().solve(Mat6::Identity());
+  if (params.covariance == FrameCovariance::kResidual) {
+    const double dof = std::max(1, 2 * n_points - 6);
+    const double sigma2 =
+        std::max(params.residual_variance_factor * ssr / dof, params.min_sigma_px * params.min_sigma_px);
+    out.cov_rot = sigma2 * H.topLeftCorner<3, 3>();
+  } else {
+    out.cov_rot = BorderLineCovRot(k, fit.X_w, fit.u_px, pose, H, params);
   }
   for (const Matched& t : tags) out.tag_ids.push_back(board.ids[t.index]);
   return out;

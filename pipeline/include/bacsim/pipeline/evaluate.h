@@ -172,6 +172,11 @@ inline constexpr double kGrowthSigmas = 5.0;     // [sigma] angle random walk
 inline constexpr double kGrowthBiasRadS = 0.01;  // [rad/s] bias error allowed in the open loop
 inline constexpr double kGrowthScale = 0.05;     // [-] share of the angle turned
 
+// [rad] The growth bound, what the IMUs can do over h_s seconds from a start whose two sources
+// differ by start_sigma_rad per axis: kStartSigmas sqrt(3) start_sigma_rad + sqrt(3) (kGrowthSigmas
+// max_noise_density sqrt(h_s) + kGrowthBiasRadS h_s) + kGrowthScale turned_rad.
+double GrowthBound(double start_sigma_rad, double max_noise_density, double h_s, double turned_rad);
+
 // What the self-check looks at in one scored window.
 struct WindowCheck {
   double start_rad = 0.0;         // [rad] |Log| of (source rotation)^T (stage B rotation) over the aided part
